@@ -1,0 +1,24 @@
+# One GoogleTest executable per library folder, built from tests/<folder>/*_test.cpp; every test
+# case is registered with ctest by gtest_discover_tests. Integration tests (tests/integration) launch
+# the real processes in a private network namespace and carry the ctest label "integration".
+set(HDD_TEST_DATA_DIR ${CMAKE_SOURCE_DIR})
+function(hdd_unit_tests folder libs)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(test_${folder} ${sources})
+  target_link_libraries(test_${folder} PRIVATE ${libs} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(test_${folder} PRIVATE HDD_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HDD_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  gtest_discover_tests(test_${folder} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${folder} ${ARGN})
+endfunction()
+# Each folder's tests link only the libraries they test, so work in progress elsewhere cannot stop them.
+hdd_unit_tests(common hdd_common)
+hdd_unit_tests(plant "hdd_plant;hdd_controller")
+hdd_unit_tests(controller "hdd_controller;hdd_plant;hdd_monitor")
+hdd_unit_tests(refgen "hdd_refgen;hdd_plant")
+hdd_unit_tests(monitor hdd_monitor)
+hdd_unit_tests(scenario "hdd_scenario")
+hdd_unit_tests(transport "hdd_transport;hdd_scenario")
+hdd_unit_tests(integration "hdd_scenario;hdd_transport" TIMEOUT 240 RUN_SERIAL TRUE)
