@@ -21,6 +21,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Java COMPONENTS Development)
 enable_testing()
@@ -75,10 +76,10 @@ endfunction()
 hdd_folder_library(hdd_common common)
 target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 
-# LCM-facing helpers (files named lcm_*.cpp under common/): the only library that includes LCM.
-file(GLOB COMMON_LCM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/common/lcm_*.cpp)
+# LCM-facing code (files named lcm_*.cpp in any folder): the only library that includes LCM.
+file(GLOB COMMON_LCM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/*/lcm_*.cpp)
 add_library(hdd_transport STATIC ${COMMON_LCM_SOURCES})
-target_link_libraries(hdd_transport PUBLIC hdd_common hdd_lcmtypes spdlog::spdlog)
+target_link_libraries(hdd_transport PUBLIC hdd_common hdd_monitor hdd_lcmtypes spdlog::spdlog)
 
 hdd_folder_library(hdd_plant plant)
 target_link_libraries(hdd_plant PUBLIC hdd_common)
@@ -95,7 +96,7 @@ target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hd
 
 function(hdd_process name folder)
   add_executable(${name} ${CMAKE_SOURCE_DIR}/${folder}/main.cpp)
-  target_link_libraries(${name} PRIVATE hdd_scenario hdd_transport spdlog::spdlog)
+  target_link_libraries(${name} PRIVATE hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
 endfunction()
 hdd_process(hddservo_plant plant)
 hdd_process(hddservo_refgen refgen)

@@ -1,12 +1,24 @@
 // The control-law factory: one line per `law:` value of a controller YAML.
+#include "controller/ieej_baseline.hpp"
+#include "controller/cnf.hpp"
 #include "controller/law.hpp"
+#include "controller/ptos.hpp"
 #include "controller/pd_lead.hpp"
+#include "controller/two_dof.hpp"
+#include "controller/fssmc.hpp"
+#include "controller/smc.hpp"
 
 namespace hddservo::controller {
 
 std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
-  const std::string law = c.choice("law", {"pd_lead"});
+  const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof"});
   if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx.plant));
+  if (law == "two_dof") return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
+  if (law == "ieej_baseline") return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model);
+  if (law == "smc") return make_smc(c, ctx);
+  if (law == "fssmc") return make_fssmc(c, ctx);
+  if (law == "ptos") return std::make_unique<PtosLaw>(load_ptos(c, ctx));
+  if (law == "cnf") return std::make_unique<CnfLaw>(load_cnf(c, ctx));
   c.fail("law", "no builder for \"" + law + "\"");
 }
 

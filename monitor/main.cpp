@@ -1,1 +1,104 @@
-int main() { return 0; }
+// hddservo_monitor: subscribes to every channel, prints a one-line status each second, and at the end
+// (the plant's "stopped" event, SIGINT/SIGTERM, or --max-wait) writes summary.json. It is not a real-time
+// process: it joins messages by sample index and may allocate freely.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "common/lcm_process.hpp"
+#include "monitor/lcm_ingest.hpp"
+#include "scenario/scenario.hpp"
+
+using namespace hddservo;
+
+int main(int argc, char** argv) {
+  CLI::App app{"hddservo monitor"};
+  std::string scenario_path, out_dir, mode = "launch";
+  double max_wait_s = 3600.0;
+  bool quiet = false;
+  std::optional<double> duration;
+  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("--out", out_dir, "folder for summary.json")->required();
+  app.add_option("--mode", mode, "run mode recorded in the summary (launch | lockstep)");
+  app.add_option("--max-wait", max_wait_s, "give up after this many seconds [s]");
+  app.add_flag("--quiet", quiet, "no live status line");
+  app.add_option("--duration", duration, "override duration_s [s]");
+  CLI11_PARSE(app, argc, argv);
+  install_stop_handlers();
+  die_with_parent();
+  try {
+    scenario::Overrides o;
+    o.duration_s = duration;
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
+    const scenario::ScenarioParts parts = scenario::build_parts(spec);
+    monitor::RunInfo info = scenario::run_info(spec, parts, mode);
+    std::filesystem::create_directories(out_dir);
+    // Not a real-time loop: a low SCHED_FIFO priority only keeps it from being starved into dropping
+    // packets by compilers or stress load (it blocks in poll() between messages).
+    if (spec.realtime.monitor.priority > 0) {
+      RtRequest r;
+      r.priority = spec.realtime.monitor.priority;
+      r.cpu = spec.realtime.monitor.cpu;
+      r.lock_memory = false;
+      enter_realtime(r);
+    }
+    LcmBus bus("monitor");
+    monitor::TraceBuilder builder(spec.sample_time_s, spec.samples());
+    bool plant_stopped = false;
+    std::vector<monitor::EventRecord> events;
+    monitor::LiveIngest ingest(bus, builder, [&](const monitor::EventRecord& e) {
+      events.push_back(e);
+      if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
+      if (e.kind == "seek_rejected" || e.kind == "fault") std::fprintf(stderr, "monitor: %s: %s\n", e.process.c_str(), e.text.c_str());
+    });
+    publish_event(bus, kMonitor, "monitor", "run_info", run_info_to_json(info, spec.sample_time_s, spec.samples()).dump());
+    publish_event(bus, kMonitor, "monitor", "ready", "writing to " + out_dir);
+    const int64_t t_start = monotonic_ns();
+    int64_t next_status = t_start + 1'000'000'000, stop_at = 0;
+    int64_t last_seq_status = -1;
+    while (true) {
+      bus.handle_timeout(50);
+      const int64_t now = monotonic_ns();
+      if ((plant_stopped || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
+      if (stop_at != 0 && now >= stop_at) break;
+      if (now - t_start > static_cast<int64_t>(max_wait_s * 1e9)) break;
+      if (!quiet && now >= next_status) {
+        next_status += 1'000'000'000;
+        const int64_t seq = builder.last_position_seq();
+        const auto& c = builder.counts();
+        std::string timing;
+        for (const auto& s : builder.timing())
+          timing += " | " + s.process + " wake p99 " + std::to_string(s.wake.quantile_ns(0.99) / 1000) + " us, miss " +
+                    std::to_string(s.deadline_misses);
+        std::fprintf(stderr, "monitor: t=%.1f s sample %lld (+%lld/s) pos %lld ctl %lld ref %lld%s\n",
+                     static_cast<double>(seq + 1) * spec.sample_time_s, static_cast<long long>(seq),
+                     static_cast<long long>(seq - last_seq_status), static_cast<long long>(c.positions),
+                     static_cast<long long>(c.controls), static_cast<long long>(c.references), timing.c_str());
+        last_seq_status = seq;
+      }
+    }
+    const monitor::Trace trace = builder.finish();
+    const auto seeks = monitor::seeks_from_trace(trace, spec.initial_position);
+    nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
+    const auto& c = builder.counts();
+    summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},       {"controls", c.controls},
+                           {"references", c.references}, {"timing_reports", c.timing_reports},
+                           {"events", c.events},         {"duplicates", c.duplicates},
+                           {"out_of_order", c.out_of_order}, {"bad_values", c.bad_values}, {"unknown", c.unknown}};
+    nlohmann::json ev = nlohmann::json::array();
+    for (const auto& e : events)
+      if (e.kind != "run_info") ev.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
+    summary["events"] = ev;
+    if (!plant_stopped) {
+      summary["passed"] = false;
+      summary["failures"].push_back("the plant did not report a clean stop");
+    }
+    monitor::write_json(out_dir + "/summary.json", summary);
+    if (!quiet) std::fprintf(stderr, "monitor: wrote %s/summary.json\n", out_dir.c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "monitor: %s\n", e.what());
+    return 2;
+  }
+}

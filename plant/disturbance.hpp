@@ -2,8 +2,51 @@
 // Disturbances: deterministic signals for a config and seed, one value per call, called once per
 // (sub-)sample in order. Each source owns its own Rng seeded from (scenario seed, source name), so
 // adding or removing one source never changes the numbers another produces.
+//
+// ---- YAML: a scenario's `disturbances:` mapping (every key optional; an absent mapping: none) ----
+//   sensor_noise_sigma: 0.015    # [output unit] white Gaussian, one value per sample T, added to the
+//                                #   measured position only (the controller sees it; the head does not move)
+//   force_noise_sigma: 1.0e-4    # [input unit] white Gaussian at the plant input (added to the amplifier
+//                                #   output), one value per control sub-sample T/n_u
+//   force_noise_sigma_at: substep  # substep (default): sigma is per sub-sample, as written above;
+//                                #   sample: sigma is "1 sigma with sampling T" as the IEEJ benchmark defines
+//                                #   it, so each sub-sample gets sigma sqrt(n_u) (same PSD as sigma at T)
+//   flutter:                     # output (NRRO): sum of resonant-filtered noises (disturbance_sources.hpp)
+//     preset: ieej_v1            #   the benchmark's nine modes: 750..5000 Hz, A = .09 .. .12 track; or
+//     modes:                     #   an explicit list instead of the preset:
+//       - { frequency_hz: 900, zeta: 0.01, amplitude: 0.20 }   # A 2 zeta w^2 / (s^2 + 2 zeta w s + w^2)
+//     noise_psd: 3.7879e-5       #   two-sided PSD S_w of each driving white noise [1/Hz]; default the
+//                                #   benchmark's Ts = 60/7200/220 s (its whitenoise(N,Ts) * sqrt(2 Ts));
+//                                #   each mode's variance is A^2 zeta w S_w
+//     scale: 1.0                 #   multiplies every amplitude
+//   rro:                         # output: repeatable run-out, one table of N sectors repeated every revolution
+//     preset: ieej_v1            #   harmonics 1,2,3 of 120 Hz at 0.15, 0.03, 0.006 track, N = 220, 7200 rpm
+//     sectors_per_revolution: 220  # N; the revolution lasts N plant samples
+//     spindle_rpm: 7200          #   optional check: N T must equal 60 / rpm (refused otherwise)
+//     harmonics: [1, 2, 3]       #   multiples of the spindle frequency (default 1..n)
+//     amplitudes: [0.15, 0.03, 0.006]  # [output unit]
+//     phases_rad: [0, 1, 2]      #   optional; default seeded uniform on [0, 2 pi)
+//     written_in: [ ... ]        #   optional per-sector written-in run-out, N values [output unit], or
+//     written_in_csv: wi.csv     #   the same from a CSV (header "sample,<name>", sector 0..N-1), or
+//     written_in_sigma: 0.01     #   a seeded white Gaussian per-sector sequence of this sigma
+//     scale: 1.0                 #   multiplies the whole table
+//   audio_vibration:             # output (lumped at the PES, as the FSSMC paper does): narrow-band noise
+//     preset: 1                  #   1 | 2 | 3: sets with main peaks near 1200 / 900 / 2500 Hz; or
+//     peaks:                     #   an explicit list:
+//       - { frequency_hz: 1200, bandwidth_hz: 48, level: 0.08 }  # level: rms [output unit];
+//                                #   zeta: 0.02 instead of bandwidth_hz (half-power bandwidth = 2 zeta f)
+//     scale: 1.0                 #   multiplies every level
+//   replay:                      # signals from CSV files; a list, or one mapping
+//     - file: vib.csv            #   relative to the scenario file; header "time_s,<name>" or "sample,<name>"
+//       at: output               #   output | sensor | input (input: one value per sub-sample T/n_u)
+//       column: vib              #   optional value column (default: the second)
+//       after_end: zero          #   zero | hold | repeat
+//       scale: 1.0
+// The IEEJ benchmark's full set: { sensor_noise_sigma: 0.015, force_noise_sigma: 1.0e-4,
+//   force_noise_sigma_at: sample, flutter: { preset: ieej_v1 }, rro: { preset: ieej_v1 } }.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,8 +91,8 @@ struct DisturbanceSet {
   void restart();
 };
 
-// Builds the set that a scenario's `disturbances:` mapping describes; an absent mapping gives none.
-// Keys: sensor_noise_sigma, force_noise_sigma (white), and further sources (see README).
+// Builds the set that a scenario's `disturbances:` mapping describes (keys above); an absent mapping
+// gives none. Throws ConfigError naming file, line and key.
 DisturbanceSet make_disturbances(const std::optional<Config>& disturbances, const PlantInfo& plant, uint64_t seed);
 
 }  // namespace hddservo::plant

@@ -1,7 +1,10 @@
 // The plant-model factory: one builder per `model:` value of a plant YAML.
 #include <stdexcept>
 
+#include "plant/cnf_vcm_model.hpp"
+#include "plant/ieej_model.hpp"
 #include "plant/linear_model.hpp"
+#include "plant/vcm_emf_model.hpp"
 
 namespace hddservo::plant {
 namespace {
@@ -41,9 +44,12 @@ std::unique_ptr<PlantModel> make_double_integrator(const Config& c) {
 }  // namespace
 
 std::unique_ptr<PlantModel> make_plant_model(const Config& c) {
-  const std::string model = c.choice("model", {"double_integrator"});
+  const std::string model = c.choice("model", {"double_integrator", "ieej_v1", "vcm_emf", "cnf_st31276a"});
   try {
     if (model == "double_integrator") return make_double_integrator(c);
+    if (model == "vcm_emf") return make_vcm_emf(c);
+    if (model == "ieej_v1") return make_ieej_v1(c);
+    if (model == "cnf_st31276a") return make_cnf_st31276a(c);
   } catch (const std::invalid_argument& e) {
     c.fail(std::string("cannot build the model: ") + e.what());
   }

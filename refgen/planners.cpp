@@ -1,4 +1,5 @@
 #include "refgen/planners.hpp"
+#include "refgen/shim_morris.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -22,22 +23,28 @@ void MinJerkPlanner::plan(double from, double to, std::vector<ReferenceSample>& 
   const long n = static_cast<long>(std::ceil(tf_min / T));
   const double tf = static_cast<double>(std::max(n, 1L)) * T;
   profile.reserve(static_cast<size_t>(n) + 1);
+  auto velocity = [&](double t) {
+    const double tau = t / tf;
+    return D / tf * (30.0 * tau * tau - 60.0 * tau * tau * tau + 30.0 * tau * tau * tau * tau);
+  };
   for (long k = 0; k <= n; ++k) {
-    const double tau = static_cast<double>(k) * T / tf;
-    const double t2 = tau * tau, t3 = t2 * tau, t4 = t3 * tau, t5 = t4 * tau;
+    const double t = static_cast<double>(k) * T;
+    const double tau = t / tf;
+    const double t3 = tau * tau * tau, t4 = t3 * tau, t5 = t4 * tau;
     ReferenceSample s;
     s.position = from + D * (10.0 * t3 - 15.0 * t4 + 6.0 * t5);
-    s.velocity = D / tf * (30.0 * t2 - 60.0 * t3 + 30.0 * t4);
-    const double accel = D / (tf * tf) * (60.0 * tau - 180.0 * t2 + 120.0 * t3);
-    s.feedforward = p_.acceleration_constant > 0.0 ? accel / p_.acceleration_constant : 0.0;
+    s.velocity = velocity(t);
+    const double mean_accel = k < n ? (velocity(t + T) - s.velocity) / T : 0.0;
+    s.feedforward = p_.acceleration_constant > 0.0 ? mean_accel / p_.acceleration_constant : 0.0;
     s.current = s.feedforward;
     profile.push_back(s);
   }
   profile.back() = ReferenceSample{to, 0.0, 0.0, 0.0};
 }
 
-std::unique_ptr<SeekPlanner> make_planner(const Config& c, const plant::PlantInfo& plant, const plant::PlantModel&) {
-  const std::string profile = c.choice("profile", {"step", "min_jerk"});
+std::unique_ptr<SeekPlanner> make_planner(const Config& c, const plant::PlantInfo& plant, const plant::PlantModel& model) {
+  const std::string profile = c.choice("profile", {"step", "min_jerk", "shim"});
+  if (profile == "shim") return make_shim_planner(c, plant, model);
   if (profile == "step") {
     c.expect_only({"profile", "lead_samples"});
     return std::make_unique<StepPlanner>();

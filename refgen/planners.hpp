@@ -16,8 +16,11 @@ class StepPlanner final : public SeekPlanner {
 //   r(t)  = from + D (10 tau^3 - 15 tau^4 + 6 tau^5)
 //   r'(t) = D / t_f (30 tau^2 - 60 tau^3 + 30 tau^4)
 //   r''(t)= D / t_f^2 (60 tau - 180 tau^2 + 120 tau^3),  peak |r''| = (10 / sqrt 3) |D| / t_f^2,
-// so t_f = sqrt((10 / sqrt 3) |D| / a_max), rounded up to whole samples. The feed-forward is
-// r'' / K with K the acceleration per unit input [output unit / s^2 per input unit] (0: none).
+// so t_f = sqrt((10 / sqrt 3) |D| / a_max), rounded up to whole samples. The feed-forward held over
+// [kT, (k+1)T) is u_ff,k = (r'((k+1)T) - r'(kT)) / (K T), the mean acceleration over the hold, so that a
+// ZOH double integrator driven by it reaches the profile's velocity exactly at every sample instant
+// (sampling r''(kT) instead lags by half a sample). K is the acceleration per unit input
+// [output unit / s^2 per input unit]; 0 disables the feed-forward.
 struct MinJerkParams {
   double max_acceleration = 0.0;      // a_max [output unit / s^2]
   double acceleration_constant = 0.0; // K [output unit / s^2 per input unit]; 0 disables feed-forward

@@ -24,13 +24,14 @@ struct PlannedSeek {
 
 class ReferenceStreamer {
  public:
-  static constexpr size_t kPoolSize = 16;
+  static constexpr size_t kPoolSize = 64;  // a scenario's seeks are all submitted before the plant starts
 
   explicit ReferenceStreamer(double initial_position);
 
   // Non-real-time side: a free slot to plan into (nullptr when all are in use), then hand it over.
   PlannedSeek* acquire_slot();
   bool submit(PlannedSeek* slot);
+  void release_slot(PlannedSeek* slot);  // give back a slot that was acquired but not submitted
   // The target the next submitted seek starts from (the last submitted seek's target).
   double planning_origin() const { return planning_origin_; }
   void set_planning_origin(double p) { planning_origin_ = p; }

@@ -1,1 +1,134 @@
-// placeholder
+#include "scenario/scenario.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+namespace hddservo::scenario {
+namespace {
+
+// A section that is either inline or a path to another YAML file, relative to the scenario.
+Config section(const Config& scenario, const std::string& key) {
+  const Config c = scenario.at(key);
+  if (c.is_map()) return c;
+  const std::string rel = scenario.string(key);
+  const std::filesystem::path p = std::filesystem::path(scenario.directory()) / rel;
+  try {
+    return Config::load_file(p.lexically_normal().string());
+  } catch (const ConfigError& e) {
+    scenario.fail(key, std::string("cannot load the file it names: ") + e.what());
+  }
+}
+
+Config merged(const Config& base, const std::optional<Config>& overrides, const Overrides& o) {
+  YAML::Node node = YAML::Clone(base.node());
+  if (overrides)
+    for (const auto& kv : overrides->node()) node[kv.first.as<std::string>()] = kv.second;
+  if (o.variation_case) node["variation_case"] = *o.variation_case;
+  const bool changed = (overrides && overrides->node().size() > 0) || o.variation_case;
+  return Config(node, changed ? base.file() + " (with the scenario's plant_overrides)" : base.file(), base.path());
+}
+
+ProcessRt process_rt(const std::optional<Config>& rt, const std::string& key, ProcessRt fallback) {
+  if (!rt || !rt->has(key)) return fallback;
+  const Config c = rt->at(key);
+  c.expect_only({"priority", "cpu"});
+  ProcessRt p;
+  p.priority = static_cast<int>(c.integer("priority", fallback.priority, 0, 98));
+  p.cpu = static_cast<int>(c.integer("cpu", fallback.cpu, -1, 1023));
+  return p;
+}
+
+}  // namespace
+
+int64_t ScenarioSpec::samples() const { return static_cast<int64_t>(std::llround(duration_s / sample_time_s)); }
+
+std::string check_seek_target(const plant::PlantInfo& plant, double target) {
+  if (!std::isfinite(target)) return "the target is not a finite number";
+  if (target < 0.0 || target > plant.last_track)
+    return "target " + std::to_string(target) + " " + plant.output_unit + " is outside the stroke [0, " +
+           std::to_string(plant.last_track) + "] of plant " + plant.name;
+  return "";
+}
+
+ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
+  const Config c = Config::load_file(path);
+  c.expect_only({"name", "description", "plant", "plant_overrides", "controller", "refgen", "disturbances", "seed",
+                 "initial_position", "duration_s", "seeks", "settle_band", "settle_window_s", "criteria", "realtime"});
+  ScenarioSpec s{path,
+                 c.string("name", std::filesystem::path(path).stem().string()),
+                 merged(section(c, "plant"), c.find("plant_overrides"), o),
+                 section(c, "controller"),
+                 section(c, "refgen"),
+                 c.find("disturbances")};
+  s.seed = o.seed ? *o.seed : static_cast<uint64_t>(c.integer("seed", 1, 0, std::numeric_limits<long>::max()));
+  s.initial_position = c.number("initial_position", 0.0, Range{});
+  const double file_duration_s = c.number("duration_s", Range{0.0, 3600.0, true});
+  s.duration_s = o.duration_s ? *o.duration_s : file_duration_s;
+  s.settle_band = c.number("settle_band", 0.1, Range::positive());
+  s.settle_window_s = c.number("settle_window_s", 0.02, Range::positive());
+  s.sample_time_s = s.plant_config.number("sample_time_s", Range{1e-7, 1.0});
+  const double last_track = s.plant_config.number("last_track", 1e9, Range::positive());
+  if (s.initial_position < 0.0 || s.initial_position > last_track)
+    c.fail("initial_position", "expected a position in [0, " + std::to_string(last_track) + "] (the plant's last_track)");
+  if (auto seeks = c.find("seeks")) {
+    if (!seeks->is_sequence()) seeks->fail("expected a list of { at_s: S, target: X }");
+    for (size_t i = 0; i < seeks->size(); ++i) {
+      const Config e = seeks->at(i);
+      e.expect_only({"at_s", "target"});
+      const double at = e.number("at_s", Range{0.0, file_duration_s});
+      const double target = e.number("target", Range{});
+      if (target < 0.0 || target > last_track)
+        e.fail("target", "seek beyond the plant's stroke: expected a target in [0, " + std::to_string(last_track) +
+                             "] (last_track of " + s.plant_config.file() + "), got " + std::to_string(target));
+      // A shorter run (--duration) keeps the seeks that start inside it.
+      if (at < s.duration_s) s.seeks.push_back({static_cast<int64_t>(std::llround(at / s.sample_time_s)), target});
+    }
+  }
+  if (auto cr = c.find("criteria")) {
+    cr->expect_only({"settle_time_max_s", "pes_3sigma_max", "deadline_misses_max"});
+    if (cr->has("settle_time_max_s")) s.criteria.settle_time_max_s = cr->number("settle_time_max_s", Range::positive());
+    if (cr->has("pes_3sigma_max")) s.criteria.pes_3sigma_max = cr->number("pes_3sigma_max", Range::positive());
+    if (cr->has("deadline_misses_max"))
+      s.criteria.deadline_misses_max = cr->integer("deadline_misses_max", 0, std::numeric_limits<long>::max());
+  }
+  const auto rt = c.find("realtime");
+  if (rt) {
+    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor"});
+    s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
+    s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
+  }
+  s.realtime.plant = process_rt(rt, "plant", s.realtime.plant);
+  s.realtime.controller = process_rt(rt, "controller", s.realtime.controller);
+  s.realtime.refgen = process_rt(rt, "refgen", s.realtime.refgen);
+  s.realtime.monitor = process_rt(rt, "monitor", s.realtime.monitor);
+  return s;
+}
+
+ScenarioParts build_parts(const ScenarioSpec& s) {
+  ScenarioParts p;
+  auto model = plant::make_plant_model(s.plant_config);
+  const plant::PlantInfo info = model->info();
+  auto disturbances = plant::make_disturbances(s.disturbances, info, s.seed);
+  p.planner = refgen::make_planner(s.refgen_config, info, *model);
+  p.law = controller::make_law(s.controller_config, controller::LawContext{info, *model});
+  p.plant = std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances));
+  return p;
+}
+
+monitor::RunInfo run_info(const ScenarioSpec& s, const ScenarioParts& p, const std::string& mode) {
+  monitor::RunInfo r;
+  r.scenario = s.name;
+  r.mode = mode;
+  r.plant = p.plant->info().name;
+  r.law = p.law->name();
+  r.output_unit = p.plant->info().output_unit;
+  r.input_unit = p.plant->info().input_unit;
+  r.settle_band = s.settle_band;
+  r.settle_window_s = s.settle_window_s;
+  r.initial_position = s.initial_position;
+  r.time_scale = s.realtime.time_scale;
+  r.criteria = s.criteria;
+  return r;
+}
+
+}  // namespace hddservo::scenario

@@ -1,0 +1,100 @@
+#pragma once
+// LCM transport helpers: the session's URL, a start-up receive check, and allocation-free publish and
+// receive of the fixed-size loop messages.
+//
+// The network rule: UDP multicast with ttl=0, on loopback, inside the private network namespace that
+// `servo launch` creates. Nothing here ever names another address.
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hddservo {
+
+namespace channel {
+inline constexpr const char* position = "HDD_POSITION";
+inline constexpr const char* control = "HDD_CONTROL";
+inline constexpr const char* reference = "HDD_REFERENCE";
+inline constexpr const char* seek_command = "HDD_SEEK_CMD";
+inline constexpr const char* timing = "HDD_TIMING";
+inline constexpr const char* truth = "HDD_TRUTH";
+inline constexpr const char* event = "HDD_EVENT";
+}  // namespace channel
+
+// Sender ids (the `sender_id` field): one per process role.
+enum SenderId : int32_t { kPlant = 1, kController = 2, kRefgen = 3, kMonitor = 4, kLauncher = 5 };
+
+// recv_buf_size: a 2 MiB socket buffer (the kernel caps it at net.core.rmem_max) holds about 100 ms of
+// the loop's traffic, so a receiver descheduled for a few milliseconds does not drop packets.
+inline constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152";
+
+// HDDSERVO_LCM_URL if set, else the default (ttl=0). Refuses a udpm URL with a ttl other than 0.
+std::string lcm_url();
+
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class LcmBus {
+ public:
+  // Creates the LCM instance and checks that it can receive its own multicast; throws TransportError
+  // with what to do otherwise (the usual cause: no multicast route on lo).
+  explicit LcmBus(const std::string& process, const std::string& url = lcm_url());
+
+  lcm::LCM& lcm() { return lcm_; }
+  lcm_t* raw() { return lcm_.getUnderlyingLCM(); }
+  int fd() { return lcm_.getFileno(); }
+  const std::string& url() const { return url_; }
+
+  // Encodes into a buffer sized at construction and publishes the bytes: no allocation for
+  // fixed-size types. Returns false when encoding or sending failed.
+  template <typename Msg>
+  bool publish(const char* channel_name, const Msg& msg) noexcept {
+    const int n = msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+    if (n < 0) return false;
+    return lcm_publish(raw(), channel_name, buffer_.data(), static_cast<unsigned>(n)) == 0;
+  }
+
+  // Waits up to timeout_ms for traffic and dispatches it; returns >0 handled, 0 timeout, <0 error.
+  int handle_timeout(int timeout_ms) { return lcm_.handleTimeout(timeout_ms); }
+
+ private:
+  std::string url_;
+  lcm::LCM lcm_;
+  std::vector<uint8_t> buffer_;
+};
+
+// Raw subscription decoding into a preallocated message: the callback sees the decoded message or,
+// when the bytes are not of type Msg (fingerprint mismatch, truncated), a decode failure it counts.
+template <typename Msg, typename Handler>
+class TypedSubscription {
+ public:
+  TypedSubscription(LcmBus& bus, const char* channel_name, Handler handler) : handler_(std::move(handler)) {
+    sub_ = lcm_subscribe(bus.raw(), channel_name, &TypedSubscription::dispatch, this);
+  }
+  // Registered by address with LCM: never copied or moved.
+  TypedSubscription(const TypedSubscription&) = delete;
+  TypedSubscription& operator=(const TypedSubscription&) = delete;
+  ~TypedSubscription() = default;  // the LCM instance outlives its subscriptions and frees them
+  int64_t decode_errors() const { return decode_errors_; }
+
+ private:
+  static void dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* self_ptr) {
+    auto* self = static_cast<TypedSubscription*>(self_ptr);
+    if (self->msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+      ++self->decode_errors_;
+      self->handler_(nullptr, channel, rbuf->recv_utime);
+      return;
+    }
+    self->handler_(&self->msg_, channel, rbuf->recv_utime);
+  }
+  Handler handler_;
+  Msg msg_{};
+  lcm_subscription_t* sub_ = nullptr;
+  int64_t decode_errors_ = 0;
+};
+
+}  // namespace hddservo

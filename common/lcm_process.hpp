@@ -1,0 +1,26 @@
+#pragma once
+// What every process main shares: signal handling that only sets a flag, the scenario path and mode
+// flags, the real-time set-up with its banner, and events.
+#include <atomic>
+#include <csignal>
+#include <string>
+
+#include "common/lcm_bus.hpp"
+#include "common/rt_loop.hpp"
+
+namespace hddservo {
+
+// SIGINT and SIGTERM set this flag; loops poll it. Nothing else happens in the handler.
+extern volatile std::sig_atomic_t g_stop_requested;
+void install_stop_handlers();
+
+// The child dies with its parent (no orphan loop spinning at SCHED_FIFO if the launcher is killed).
+void die_with_parent();
+
+void publish_event(LcmBus& bus, int32_t sender, const std::string& process, const std::string& kind,
+                   const std::string& text, int64_t seq = -1, int64_t ref_id = 0);
+
+// Enters real time as configured and prints the banner to stderr when it did not take effect.
+RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt);
+
+}  // namespace hddservo

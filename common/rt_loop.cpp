@@ -1,0 +1,125 @@
+#include "common/rt_loop.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+
+namespace hddservo {
+namespace {
+
+// Touch a stack region so its pages are resident before the loop (page faults there would be
+// latency the loop never budgets for). noinline so the array is really on the stack.
+__attribute__((noinline)) void prefault_stack(size_t bytes) {
+  volatile unsigned char* buf = static_cast<volatile unsigned char*>(__builtin_alloca(bytes));
+  for (size_t i = 0; i < bytes; i += 4096) buf[i] = 0;
+}
+
+}  // namespace
+
+std::string RtStatus::banner(const std::string& process) const {
+  if (realtime()) return "";
+  return "*** " + process + ": NOT REAL-TIME: " + problems +
+         " -- timing numbers from this run do not show what the machine can do (\"rt\": false in summary.json) ***";
+}
+
+RtStatus enter_realtime(const RtRequest& r) {
+  RtStatus s;
+  if (r.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      s.memory_locked = true;
+    } else {
+      s.problems += std::string("mlockall failed (") + std::strerror(errno) +
+                    "; needs root or CAP_IPC_LOCK and a large enough RLIMIT_MEMLOCK); ";
+    }
+  } else {
+    s.problems += "memory locking disabled by configuration; ";
+  }
+  prefault_stack(r.prefault_stack_bytes);
+  if (r.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(r.cpu, &set);
+    cpu_set_t got;
+    CPU_ZERO(&got);
+    if (sched_setaffinity(0, sizeof set, &set) == 0 && sched_getaffinity(0, sizeof got, &got) == 0 && CPU_EQUAL(&set, &got))
+      s.pinned = true;
+    else
+      s.problems += "could not pin to CPU " + std::to_string(r.cpu) + " (" + std::strerror(errno) + "); ";
+  } else {
+    s.pinned = true;
+  }
+  if (r.priority > 0) {
+    sched_param p{};
+    p.sched_priority = r.priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &p) == 0 && sched_getscheduler(0) == SCHED_FIFO) {
+      s.fifo = true;
+    } else {
+      s.problems += std::string("SCHED_FIFO priority ") + std::to_string(r.priority) + " refused (" +
+                    std::strerror(errno) + "; needs root or CAP_SYS_NICE and an RLIMIT_RTPRIO that allows it); ";
+    }
+  } else {
+    s.problems += "no SCHED_FIFO priority configured; ";
+  }
+  return s;
+}
+
+PeriodicClock::Tick PeriodicClock::wait_next() noexcept {
+  Tick t;
+  int64_t target = start_ns_ + next_index_ * period_ns_;
+  timespec ts{static_cast<time_t>(target / 1'000'000'000), static_cast<long>(target % 1'000'000'000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+  t.woke_ns = monotonic_ns();
+  // Skip every period whose deadline (its successor's start) has already passed.
+  while (t.woke_ns >= start_ns_ + (next_index_ + 1) * period_ns_) {
+    ++next_index_;
+    ++t.skipped;
+  }
+  overruns_ += t.skipped;
+  t.index = next_index_;
+  t.intended_ns = start_ns_ + next_index_ * period_ns_;
+  ++next_index_;
+  return t;
+}
+
+namespace alloc_counter {
+namespace {
+thread_local bool armed = false;
+thread_local int64_t count = 0;
+}  // namespace
+void arm_this_thread() noexcept {
+  count = 0;
+  armed = true;
+}
+void disarm_this_thread() noexcept { armed = false; }
+int64_t this_thread_count() noexcept { return count; }
+void note_allocation() noexcept {
+  if (armed) ++count;
+}
+}  // namespace alloc_counter
+
+}  // namespace hddservo
+
+// Global operator new replacements: count, then allocate as usual. Defined in the library every process
+// links, so the count covers all C++ allocations made by an armed thread (liblcm is C and allocates with
+// malloc directly: it is covered by the heaptrack measurement in the README instead).
+void* operator new(size_t n) {
+  hddservo::alloc_counter::note_allocation();
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](size_t n) { return ::operator new(n); }
+void* operator new(size_t n, const std::nothrow_t&) noexcept {
+  hddservo::alloc_counter::note_allocation();
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* operator new[](size_t n, const std::nothrow_t& t) noexcept { return ::operator new(n, t); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete[](void* p, size_t) noexcept { std::free(p); }

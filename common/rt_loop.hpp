@@ -1,0 +1,72 @@
+#pragma once
+// The fixed-period real-time loop, after cyclictest and LinuxCNC:
+//  - enter_realtime(): mlockall(MCL_CURRENT | MCL_FUTURE), prefault the stack, SCHED_FIFO at a priority
+//    and CPU affinity, each checked to have taken effect (a caller prints a "NOT REAL-TIME" banner and
+//    reports "rt": false when any did not);
+//  - PeriodicClock: clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) on t_0 + k T with next += T; a loop
+//    that wakes after later deadlines skips those periods and counts them as overruns.
+// Nothing here allocates after construction.
+#include <cstdint>
+#include <ctime>
+#include <string>
+
+namespace hddservo {
+
+inline int64_t monotonic_ns() noexcept {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+struct RtRequest {
+  int priority = 0;            // SCHED_FIFO 1..98; 0 leaves the scheduler as it is
+  int cpu = -1;                // pin the calling thread to this CPU; -1: any
+  bool lock_memory = true;     // mlockall
+  size_t prefault_stack_bytes = 512 * 1024;
+};
+
+struct RtStatus {
+  bool fifo = false, memory_locked = false, pinned = false;
+  std::string problems;  // what did not take effect and how to fix it
+  bool realtime() const { return fifo && memory_locked; }
+  std::string banner(const std::string& process) const;  // "" when real-time
+};
+
+// Applies to the calling thread (and threads it creates afterwards, which inherit the policy).
+RtStatus enter_realtime(const RtRequest& request);
+
+class PeriodicClock {
+ public:
+  struct Tick {
+    int64_t index = 0;         // period number k since start: the sample index for the plant
+    int64_t intended_ns = 0;   // t_0 + k T
+    int64_t woke_ns = 0;       // when the thread actually ran
+    int64_t skipped = 0;       // periods skipped because the wake-up came after their deadline
+  };
+
+  PeriodicClock(int64_t period_ns, int64_t start_ns) : period_ns_(period_ns), start_ns_(start_ns) {}
+
+  // Sleeps until the next period and returns it. If the thread woke after the deadline of one or more
+  // later periods, those are skipped (index jumps) and counted.
+  Tick wait_next() noexcept;
+  int64_t period_ns() const noexcept { return period_ns_; }
+  int64_t overruns() const noexcept { return overruns_; }
+  int64_t deadline(int64_t index) const noexcept { return start_ns_ + index * period_ns_; }
+
+ private:
+  int64_t period_ns_;
+  int64_t start_ns_;
+  int64_t next_index_ = 0;
+  int64_t overruns_ = 0;
+};
+
+// Counts heap allocations (operator new) made by threads that opted in: the measurement behind "the
+// real-time loop never allocates after start-up". Every process links it; it counts only while armed.
+namespace alloc_counter {
+void arm_this_thread() noexcept;     // start counting allocations of the calling thread
+void disarm_this_thread() noexcept;
+int64_t this_thread_count() noexcept;
+void note_allocation() noexcept;  // called by the global operator new
+}  // namespace alloc_counter
+
+}  // namespace hddservo

@@ -1,0 +1,119 @@
+#pragma once
+// Discrete-time sliding mode control for track following (Zheng, Chen & Tomizuka, sec. 2-3, with Q_f = 1).
+//
+// Error dynamics, eq. (2), from the double integrator (1) sampled with ZOH at T:
+//   e(k+1) = A e(k) + B (u(k) + d(k)) + B_a v_a(k),  e = [e_1, e_2] = [y - y_r, y' - y_r'] [track, track/s],
+//   A = [[1, T], [0, 1]],  B = [T^2 ky kv / 2, T ky kv],  B_a = [1, 0],  |d| <= D [A],  |v_a| <= V_a [track].
+// Surface s = H e = e_1 + h2 e_2 (h2 > 0 [s]); control law (8) with reaching law (9):
+//   u(k) = (H B)^{-1} [ (1 - qT) s(k) - H A e(k) - (eps T + beta) sat(s(k) / phi) ],
+//   beta = H B D + H B_a V_a,
+// so that s(k+1) = (1 - qT) s(k) - (eps T + gamma(k)) sgn(s(k)) while |s| > phi, and s enters the band
+// |s| <= Delta = (eps T + 2 beta) / (1 - qT) of eq. (11) (with sgn; with sat, see smc_test.cpp).
+// sgn is replaced by sat(s/phi) (sec. 3.1) against chatter. Inside the boundary layer the reaching law
+// is linear, s(k+1) = (1 - qT - (eps T + beta)/phi) s(k) + ...; that pole must lie inside the unit circle,
+// which the loader checks.
+//
+// The paper assumes e_2 is available; the drive measures only y. We estimate e_2 with a current
+// estimator on the same nominal model (2) (predict with the applied law output, correct with y_k):
+//   xbar(k) = A xhat(k-1) + B u(k-1),   xhat(k) = xbar(k) + L (y(k) - xbar_1(k)),
+// estimation error dynamics (A - L C A), C = [1, 0]; for a double pole at z = p (observer_pole):
+//   l1 = 1 - p^2,  l2 = (1 - p)^2 / T.
+// e_1 is the measured PES y - r; e_2 = xhat_2 - r'.
+//
+// The law's output u (plus the reference feed-forward) goes through the notch chain (resonance
+// suppression, sec. 2.1 "high frequency resonances are usually attenuated by notch filters") once per
+// sub-sample Tu = T / n_u, so out.u[i] = N(u) for i = 0..n_u-1.
+#include <vector>
+
+#include "controller/law.hpp"
+#include "controller/notch.hpp"
+
+namespace hddservo::controller {
+
+struct SmcParams {
+  double sample_time_s = 3.7879e-5;  // T [s]
+  double kv = 951.2;                 // acceleration constant [m/(s^2 A)]
+  double ky = 3.937e6;               // position measurement gain [track/m]
+  double h2 = 2e-4;                  // surface gain [s]
+  double q = 0.1 / 3.7879e-5;        // reaching rate [1/s], 0 < qT < 1
+  double epsilon = 1e-4;             // [track/s]: eps T is in track
+  double phi = 1.0;                  // boundary layer of sat(s/phi) [track]
+  double D = 0.0;                    // bound on the input disturbance |d| [A]
+  double Va = 0.0;                   // bound on the audio vibration |v_a| [track]
+  double observer_pole = 0.3;        // double pole of the velocity estimator, z in [0, 1)
+  std::vector<NotchSpec> notches;    // in front of the plant input, run at Tu
+  int substeps = 1;                  // n_u
+  double input_limit = 0.0;          // for the saturated flag [A]; 0: none
+};
+
+// Keys (all optional except h2): kv, ky, h2, qT (q T, default 0.1), epsilon, phi, D, Va, observer_pole,
+// notches: [{frequency_hz, depth_db, width_hz}], plus `law` and `source`. `extra_keys` lets FSSMC add its own.
+SmcParams load_smc_params(const Config& c, const plant::PlantInfo& plant, const std::vector<std::string>& extra_keys = {});
+
+// The nominal model (2) and the estimator shared by SMC and FSSMC.
+struct NominalErrorModel {
+  double T = 0.0, B1 = 0.0, B2 = 0.0;  // A = [[1, T], [0, 1]], B = [B1, B2]
+  double l1 = 0.0, l2 = 0.0;           // estimator gain
+  explicit NominalErrorModel(const SmcParams& p = {});
+};
+
+class SmcVelocityEstimator {
+ public:
+  explicit SmcVelocityEstimator(const NominalErrorModel& m) : m_(m) {}
+  void reset(double position) { pos_ = position; vel_ = 0.0; }
+  // Correct with y(k); afterwards velocity() is xhat_2(k) [track/s].
+  void correct(double measured) noexcept {
+    const double r = measured - pos_;
+    pos_ += m_.l1 * r;
+    vel_ += m_.l2 * r;
+  }
+  // Predict to k+1 with the law output u(k) [A].
+  void predict(double u) noexcept {
+    pos_ += m_.T * vel_ + m_.B1 * u;
+    vel_ += m_.B2 * u;
+  }
+  double position() const { return pos_; }
+  double velocity() const { return vel_; }
+
+ private:
+  NominalErrorModel m_;
+  double pos_ = 0.0, vel_ = 0.0;
+};
+
+// sat(x) = x for |x| <= 1, sgn(x) otherwise.
+inline double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
+
+// Throws ConfigError at `where` if the boundary-layer pole 1 - qT - (eps T + beta)/phi is not inside
+// the unit circle.
+void require_stable_boundary_layer(const SmcParams& p, double beta, const Config& where);
+
+class SmcLaw final : public ControlLaw {
+ public:
+  explicit SmcLaw(const SmcParams& p);
+  std::string name() const override { return "smc"; }
+  void reset(double position) override;
+  UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
+
+  // Eq. (8) for a known error state [track, track/s]; returns u [A] (before the notches).
+  double control(double e1, double e2) const noexcept;
+  double surface(double e1, double e2) const noexcept { return e1 + p_.h2 * e2; }
+  double beta() const { return beta_; }
+  double HB() const { return hb_; }
+  // Band of eq. (11): Delta = (eps T + 2 beta) / (1 - qT) [track].
+  double band() const;
+  const SmcParams& params() const { return p_; }
+  double last_surface() const { return last_s_; }
+
+ private:
+  SmcParams p_;
+  NominalErrorModel m_;
+  SmcVelocityEstimator est_;
+  NotchChain notch_;
+  double hb_ = 0.0, beta_ = 0.0;
+  double last_s_ = 0.0;
+};
+
+// Loads, checks (boundary layer) and builds the `law: smc` of a controller YAML.
+std::unique_ptr<SmcLaw> make_smc(const Config& c, const LawContext& ctx);
+
+}  // namespace hddservo::controller

@@ -1,0 +1,123 @@
+#include "controller/two_dof.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "plant/linear_model.hpp"
+
+namespace hddservo::controller {
+namespace {
+
+// Steady solution of the discrete Riccati equation P = A'PA - A'PB (R + B'PB)^{-1} B'PA + Q by
+// iteration from P = Q (converges for (A, B) stabilizable and (A, Q^1/2) detectable).
+Eigen::MatrixXd dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q, double R) {
+  Eigen::MatrixXd P = Q;
+  for (int it = 0; it < 200000; ++it) {
+    const Eigen::MatrixXd BtP = B.transpose() * P;
+    const double s = R + (BtP * B)(0, 0);
+    const Eigen::MatrixXd next = A.transpose() * P * A - (A.transpose() * P * B) * (BtP * A) / s + Q;
+    const double change = (next - P).norm();
+    P = next;
+    if (change <= 1e-13 * std::max(1.0, P.norm())) return P;
+  }
+  throw std::invalid_argument("the Riccati iteration did not converge (check the weights)");
+}
+
+}  // namespace
+
+TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
+  c.expect_only({"law", "lqr", "observer", "source"});
+  const auto* lin = dynamic_cast<const plant::LinearPlantModel*>(&ctx.model);
+  if (lin == nullptr) c.fail("law", "two_dof needs a linear plant model");
+  const plant::LinearPlantSpec& spec = lin->spec();
+  TwoDofParams p;
+  p.plant = ctx.model.linear_model();
+  p.substeps = ctx.plant.control_substeps;
+  p.input_limit = ctx.plant.input_limit;
+  const int n = p.plant.order();
+  const int nc = static_cast<int>(spec.continuous.A.rows());
+  // Rows of position [output unit], velocity [output unit / s] and current [A] on the discrete state.
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(3, n);
+  S.row(0) = Eigen::RowVectorXd(p.plant.C);
+  if (spec.velocity_row.size() == nc) S.block(1, 0, 1, nc) = spec.velocity_row;
+  if (spec.current_row.size() == nc) S.block(2, 0, 1, nc) = spec.current_row;
+  if (S.row(1).norm() == 0.0) c.fail("law", "two_dof needs a plant with a velocity state");
+  const bool has_current = S.row(2).norm() > 0.0;
+
+  const Config lqr = c.at("lqr");
+  lqr.expect_only({"q_position", "q_velocity", "q_current", "r_input"});
+  const double qp = lqr.number("q_position", Range::positive());
+  const double qv = lqr.number("q_velocity", 0.0, Range::non_negative());
+  const double qi = lqr.number("q_current", 0.0, Range::non_negative());
+  const double ru = lqr.number("r_input", Range::positive());
+  const Config obs = c.at("observer");
+  obs.expect_only({"process_noise", "measurement_noise"});
+  const double qw = obs.number("process_noise", Range::positive());
+  const double ry = obs.number("measurement_noise", Range::positive());
+
+  const Eigen::MatrixXd A = p.plant.A, B = Eigen::MatrixXd(p.plant.B), C = Eigen::RowVectorXd(p.plant.C);
+  // The LQR acts once per sub-sample on the sub-sample model; the law holds u over the sample, which for
+  // n_u = 1 (vcm_emf) is exact.
+  Eigen::MatrixXd Q = qp * S.row(0).transpose() * S.row(0) + qv * S.row(1).transpose() * S.row(1) +
+                      qi * S.row(2).transpose() * S.row(2) + 1e-12 * Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd P = dare(A, B, Q, ru);
+  const Eigen::RowVectorXd K = (B.transpose() * P * A) / (ru + (B.transpose() * P * B)(0, 0));
+  // Kalman (dual): a-priori covariance Z from the dual Riccati equation, then L = Z C' (C Z C' + ry)^-1.
+  const Eigen::MatrixXd Qn = qw * B * B.transpose() + 1e-12 * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd Z = dare(A.transpose(), C.transpose(), Qn, ry);
+  const Eigen::VectorXd L = Z * C.transpose() / ((C * Z * C.transpose())(0, 0) + ry);
+  p.K = K;
+  p.L = L;
+  // Reference map: with a current state, S is square for a 3-state plant and M = S^{-1}; otherwise the
+  // minimum-norm right inverse (current ignored when the model has no current state).
+  Eigen::MatrixXd Su = has_current ? S : Eigen::MatrixXd(S.topRows(2));
+  Eigen::MatrixXd Mi = Su.completeOrthogonalDecomposition().pseudoInverse();
+  p.M = Mat::Zero(n, 3);
+  p.M.leftCols(Su.rows()) = Mi;
+  return p;
+}
+
+TwoDofLaw::TwoDofLaw(const TwoDofParams& p) : p_(p) {
+  const int n = p_.plant.order();
+  xhat_ = Vec::Zero(n);
+  xref_ = Vec::Zero(n);
+  scratch_ = Vec::Zero(n);
+  r3_ = Vec::Zero(3);
+}
+
+void TwoDofLaw::reset(double position) {
+  r3_ << position, 0.0, 0.0;
+  xhat_.noalias() = p_.M * r3_;
+  for (double& u : last_u_) u = 0.0;
+  first_ = true;
+}
+
+UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexcept {
+  out.n_u = p_.substeps;
+  if (!std::isfinite(in.measured) || !std::isfinite(in.reference.position) || !std::isfinite(in.reference.feedforward)) {
+    for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
+    return UpdateStatus::bad_input;
+  }
+  if (!first_) {
+    for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);  // prediction
+  }
+  first_ = false;
+  const double innovation = in.measured - p_.plant.C.dot(xhat_);
+  xhat_ += p_.L * innovation;  // measurement update
+  r3_ << in.reference.position, in.reference.velocity, in.reference.current;
+  xref_.noalias() = p_.M * r3_;
+  scratch_ = xref_ - xhat_;
+  const double u = in.reference.feedforward + p_.K.dot(scratch_);
+  if (!std::isfinite(u)) return UpdateStatus::diverged;
+  const double applied = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+  for (int i = 0; i < out.n_u; ++i) {
+    out.u[i] = u;
+    last_u_[i] = applied;
+  }
+  out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
+  out.saturated = p_.input_limit > 0.0 && std::abs(u) > p_.input_limit;
+  return UpdateStatus::ok;
+}
+
+}  // namespace hddservo::controller

@@ -1,0 +1,48 @@
+#pragma once
+// 2-DOF tracking law for a seek reference generator that streams the whole reference state
+// (Shim & Morris, paper 000, Fig. 10: the profile's current is the feed-forward, position and velocity
+// go to the feedback controller; the paper leaves the feedback design open).
+//
+// Estimator (current estimator, Franklin, Powell & Workman sec. 8.2), on the plant's own discrete
+// model (A, B, C) at T / n_u:
+//   xbar_k = A^{n_u} xhat_{k-1} + sum_i A^{n_u-1-i} B sat(u_{k-1,i})      (prediction, applied inputs)
+//   xhat_k = xbar_k + L (y_k - C xbar_k)                                  (measurement update)
+// Reference state from the streamed reference r = [position, velocity, current]:
+//   xref_k = M r_k,  M = S^+ with S = [C; velocity row; current row] (exact inverse for a 3-state model)
+// Control, feed-forward plus state feedback on the reference error:
+//   u_k = u_ff,k + K (xref_k - xhat_k)
+// K is the steady LQR gain for Q = q_p C^T C + q_v V^T V + q_i I^T I (the same rows), R = r_u;
+// L is the steady Kalman gain with process noise q_w B B^T and measurement noise r_y.
+#include "controller/law.hpp"
+
+namespace hddservo::controller {
+
+struct TwoDofParams {
+  DiscreteStateSpace plant;  // one sub-sample
+  RowVec K;                  // [input unit per state unit]
+  Vec L;                     // current-estimator gain
+  Mat M;                     // reference -> state (n x 3)
+  double input_limit = 0.0;  // the amplifier saturation the estimator applies to its input copy
+  int substeps = 1;
+};
+
+TwoDofParams load_two_dof(const Config& c, const LawContext& ctx);
+
+class TwoDofLaw final : public ControlLaw {
+ public:
+  explicit TwoDofLaw(const TwoDofParams& p);
+  std::string name() const override { return "two_dof"; }
+  void reset(double position) override;
+  UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
+
+  const TwoDofParams& params() const { return p_; }
+  const Vec& estimate() const { return xhat_; }
+
+ private:
+  TwoDofParams p_;
+  Vec xhat_, xref_, scratch_, r3_;
+  double last_u_[kMaxSubsteps] = {};
+  bool first_ = true;
+};
+
+}  // namespace hddservo::controller

@@ -1,0 +1,48 @@
+#include "controller/velocity_estimator.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "common/discretize.hpp"
+
+namespace hddservo::controller {
+
+VelocityEstimatorParams design_velocity_estimator(double a, double T, double pole) {
+  if (!(pole >= 0.0 && pole < 1.0)) throw std::invalid_argument("estimator pole must be in [0, 1)");
+  VelocityEstimatorParams p;
+  p.pole = pole;
+  p.position_gain = (1.0 - pole) / T;     // L = (1 - p) / T
+  p.input_gain = a * T * (1.0 + pole) / 2.0;  // b_u = a T (1 - L T / 2) = a T (1 + p) / 2
+  return p;
+}
+
+VelocityEstimatorParams load_velocity_estimator(const std::optional<Config>& c, double a, double T) {
+  if (!c) return design_velocity_estimator(a, T, 0.6);
+  c->expect_only({"pole", "position_gain", "input_gain"});
+  const double pole = c->number("pole", 0.6, Range{0.0, 0.999});
+  VelocityEstimatorParams p = design_velocity_estimator(a, T, pole);
+  // The paper prints rounded coefficients (4000, 5121); they may be given to use them exactly.
+  p.position_gain = c->number("position_gain", p.position_gain, Range::positive());
+  p.input_gain = c->number("input_gain", p.input_gain, Range::non_negative());
+  return p;
+}
+
+namespace {
+double accel_at(const DiscreteStateSpace& d, double w) {
+  const double T = d.sample_time_s;
+  const std::complex<double> z = std::exp(std::complex<double>(0.0, w * T));
+  return std::abs(freqresp(d, w)) * std::norm(z - 1.0) / (T * T);
+}
+}  // namespace
+
+double measured_acceleration_constant(const plant::PlantModel& model) {
+  const DiscreteStateSpace d = model.linear_model();
+  const double w = 2.0 * std::numbers::pi / d.sample_time_s * 1e-4;
+  const double a1 = accel_at(d, w), a2 = accel_at(d, 2.0 * w);
+  if (!std::isfinite(a1) || !(a1 > 0.0) || std::abs(a2 / a1 - 1.0) > 0.01)
+    throw std::invalid_argument("the plant's low-frequency response is not a rigid body a/s^2 (give acceleration_constant)");
+  return a1;
+}
+
+}  // namespace hddservo::controller

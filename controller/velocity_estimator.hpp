@@ -1,0 +1,93 @@
+#pragma once
+// The velocity estimator of the CNF paper, its eq. (47), used by both PTOS and CNF (only the position
+// is measured):
+//
+//   v^(z) = 5121 / (z - 0.6) sat(u) + 4000 (z - 1) / (z - 0.6) y,
+//   i.e.  v^_k = p v^_{k-1} + b_u sat(u_{k-1}) + L (y_k - y_{k-1}),   p = 0.6, b_u = 5121, L = 4000.
+//
+// How we read the printed numbers: (47) is the reduced-order (Luenberger) observer of the rigid body
+// y_{k+1} = y_k + T v_k + a T^2/2 u_k, v_{k+1} = v_k + a T u_k with observer gain L:
+//   v^_{k+1} = v^_k + a T u_k + L (y_{k+1} - y_k - T v^_k - a T^2/2 u_k)
+//            = (1 - L T) v^_k + L (y_{k+1} - y_k) + a T (1 - L T / 2) u_k,
+// so p = 1 - L T and b_u = a T (1 + p) / 2. With a = 6.4013e7 um/(s^2 V), T = 1e-4 s and p = 0.6 this gives
+// L = 4000 1/s and b_u = 5121.04 um/(s V): the paper's coefficients. For another plant we derive L and b_u
+// from its acceleration constant and a chosen pole p (p = 0: dead-beat, exact on the rigid body in one step).
+//
+// StateSource wraps it: the laws see (y, v) either from the measurement and this estimator, or, in
+// simulation only, from the plant model's true state ("full-state feedback", the ideal the estimator
+// approximates).
+#include "plant/model.hpp"
+
+namespace hddservo::controller {
+
+struct VelocityEstimatorParams {
+  double pole = 0.6;             // p, in [0, 1)
+  double position_gain = 0.0;    // L [1/s]
+  double input_gain = 0.0;       // b_u [output unit / (s input unit)]
+};
+
+// L = (1 - p) / T, b_u = a T (1 + p) / 2, for acceleration constant a [output unit / (s^2 input unit)].
+VelocityEstimatorParams design_velocity_estimator(double acceleration_constant, double sample_time_s, double pole);
+
+// Reads an `estimator:` mapping { pole, position_gain, input_gain } (gains optional: derived from the pole).
+VelocityEstimatorParams load_velocity_estimator(const std::optional<Config>& c, double acceleration_constant,
+                                                double sample_time_s);
+
+class VelocityEstimator {
+ public:
+  VelocityEstimator() = default;
+  explicit VelocityEstimator(const VelocityEstimatorParams& p) : p_(p) {}
+  // Head at rest at y.
+  void reset(double y) noexcept {
+    v_ = 0.0;
+    y_prev_ = y;
+  }
+  // v^_k from y_k and the saturated input applied over [k-1, k]. Real-time safe.
+  double update(double y, double u_prev_saturated) noexcept {
+    v_ = p_.pole * v_ + p_.input_gain * u_prev_saturated + p_.position_gain * (y - y_prev_);
+    y_prev_ = y;
+    return v_;
+  }
+  double velocity() const noexcept { return v_; }
+  const VelocityEstimatorParams& params() const { return p_; }
+
+ private:
+  VelocityEstimatorParams p_;
+  double v_ = 0.0;
+  double y_prev_ = 0.0;
+};
+
+// Position and velocity for a state-feedback law.
+class StateSource {
+ public:
+  StateSource() = default;
+  explicit StateSource(const VelocityEstimatorParams& p) : estimator_(p) {}
+  // Full-state feedback for simulation: read y and v from this model (the emulator's own model, which
+  // must outlive the law); nullptr goes back to the estimator.
+  void use_plant_state(const plant::PlantModel* model) { truth_ = model; }
+  bool full_state() const { return truth_ != nullptr; }
+  void reset(double y) noexcept { estimator_.reset(y); }
+  void update(double y_measured, double u_prev_saturated, double& y, double& v) noexcept {
+    const double v_est = estimator_.update(y_measured, u_prev_saturated);
+    if (truth_ != nullptr) {
+      y = truth_->position();
+      v = truth_->velocity();
+    } else {
+      y = y_measured;
+      v = v_est;
+    }
+  }
+  const VelocityEstimator& estimator() const { return estimator_; }
+
+ private:
+  VelocityEstimator estimator_;
+  const plant::PlantModel* truth_ = nullptr;
+};
+
+// Acceleration constant of a plant whose low-frequency behaviour is a rigid body a / s^2, measured on its
+// discrete linear model: a = |G(e^{jwT})| |e^{jwT} - 1|^2 / T^2 at w = 2 pi fs / 1e4 (there the resonances,
+// the delay and the ZOH change it by far less than 1e-6). Throws std::invalid_argument if the response
+// is not a double integrator's (|G| w^2 changes by more than 1 % between w and 2 w).
+double measured_acceleration_constant(const plant::PlantModel& model);
+
+}  // namespace hddservo::controller

@@ -1,0 +1,113 @@
+#include "monitor/lcm_ingest.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+#include "hddservo/control_t.hpp"
+#include "hddservo/event_t.hpp"
+#include "hddservo/loop_timing_t.hpp"
+#include "hddservo/plant_truth_t.hpp"
+#include "hddservo/position_t.hpp"
+#include "hddservo/reference_t.hpp"
+
+namespace hddservo::monitor {
+
+bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
+            const std::function<void(const EventRecord&)>& on_event) {
+  auto decode = [&](auto& msg) { return msg.decode(data, 0, size) >= 0; };
+  if (ch == channel::position) {
+    hddservo::position_t m;
+    if (!decode(m)) return b.on_unknown(), false;
+    b.on_position(m.seq, m.position);
+  } else if (ch == channel::truth) {
+    hddservo::plant_truth_t m;
+    if (!decode(m)) return b.on_unknown(), false;
+    for (int i = 0; i < std::min<int>(m.n, 25); ++i)
+      b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i], m.output_disturbance[i], m.control_missed[i] != 0);
+  } else if (ch == channel::control) {
+    hddservo::control_t m;
+    if (!decode(m)) return b.on_unknown(), false;
+    b.on_control(m.seq, m.u[0], m.reference, m.mode, m.saturated != 0);
+  } else if (ch == channel::reference) {
+    hddservo::reference_t m;
+    if (!decode(m)) return b.on_unknown(), false;
+    for (int64_t q = m.seq; q <= std::max(m.seq, m.last_seq); ++q)
+      b.on_reference(q, m.position, m.target, m.feedforward, m.seeking != 0, m.seek_id);
+  } else if (ch == channel::timing) {
+    hddservo::loop_timing_t m;
+    if (!decode(m)) return b.on_unknown(), false;
+    LoopTimingStats s;
+    s.process = m.process;
+    s.realtime = m.realtime != 0;
+    s.period_ns = m.period_ns;
+    s.cycles = m.cycles;
+    s.overruns = m.overruns;
+    s.deadline_misses = m.deadline_misses;
+    s.missing_inputs = m.missing_inputs;
+    s.allocations = m.allocations;
+    s.last_seq = m.last_seq;
+    s.wake = LatencyHistogram(m.bin_ns);
+    s.exec = LatencyHistogram(m.bin_ns);
+    s.wake.assign(m.wake_latency.data(), m.n_bins, m.wake_overflow, m.wake_max_ns, m.wake_max_seq);
+    s.exec.assign(m.exec_time.data(), m.n_bins, m.exec_overflow, m.exec_max_ns, m.exec_max_seq);
+    b.on_timing(s);
+  } else if (ch == channel::event) {
+    hddservo::event_t m;
+    if (!decode(m)) return b.on_unknown(), false;
+    b.on_event();
+    if (on_event) on_event({m.seq, m.ref_id, m.t_mono_ns, m.sender_id, m.process, m.kind, m.text});
+  } else {
+    return false;
+  }
+  return true;
+}
+
+LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event)
+    : bus_(bus), builder_(builder), on_event_(std::move(on_event)) {
+  sub_ = lcm_subscribe(bus_.raw(), "HDD_.*", &LiveIngest::dispatch, this);
+}
+
+LiveIngest::~LiveIngest() { lcm_unsubscribe(bus_.raw(), sub_); }
+
+void LiveIngest::dispatch(const lcm_recv_buf_t* rbuf, const char* ch, void* self_ptr) {
+  auto* self = static_cast<LiveIngest*>(self_ptr);
+  ingest(self->builder_, ch, rbuf->data, static_cast<int>(rbuf->data_size), self->on_event_);
+}
+
+LogReplay replay_log(const std::string& path, TraceBuilder& builder) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
+  LogReplay r;
+  while (const lcm::LogEvent* e = log.readNextEvent()) {
+    ++r.events_read;
+    if (e->channel.rfind("HDD_", 0) != 0) {
+      ++r.other_channels;
+      continue;
+    }
+    ingest(builder, e->channel, e->data, e->datalen, [&](const EventRecord& ev) { r.events.push_back(ev); });
+  }
+  return r;
+}
+
+nlohmann::json find_run_info(const std::string& path) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
+  while (const lcm::LogEvent* e = log.readNextEvent()) {
+    if (e->channel != channel::event) continue;
+    hddservo::event_t m;
+    if (m.decode(e->data, 0, e->datalen) < 0) continue;
+    if (m.kind == "run_info") {
+      try {
+        return nlohmann::json::parse(m.text);
+      } catch (const nlohmann::json::exception& ex) {
+        throw std::runtime_error(path + ": the run_info event does not hold valid JSON: " + ex.what());
+      }
+    }
+  }
+  throw std::runtime_error(path + ": no run_info event in the log (was it written by servo launch?)");
+}
+
+}  // namespace hddservo::monitor

@@ -1,0 +1,51 @@
+#pragma once
+// Message -> TraceBuilder translation, shared by the live monitor and `servo replay` so that a log
+// replays through exactly the code that summarised the run.
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "common/lcm_bus.hpp"
+#include "monitor/trace_builder.hpp"
+
+namespace hddservo::monitor {
+
+struct EventRecord {
+  int64_t seq, ref_id, t_mono_ns;
+  int32_t sender_id;
+  std::string process, kind, text;
+};
+
+// Decodes one message of any project channel into the builder; events go to `on_event`.
+// Returns false when the bytes are not the channel's type (counted as unknown).
+bool ingest(TraceBuilder& builder, const std::string& channel_name, const void* data, int size,
+            const std::function<void(const EventRecord&)>& on_event);
+
+// Subscribes to every project channel on `bus`, feeding `builder`.
+class LiveIngest {
+ public:
+  LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event);
+  ~LiveIngest();
+  LiveIngest(const LiveIngest&) = delete;
+  LiveIngest& operator=(const LiveIngest&) = delete;
+
+ private:
+  static void dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
+  LcmBus& bus_;
+  TraceBuilder& builder_;
+  std::function<void(const EventRecord&)> on_event_;
+  lcm_subscription_t* sub_ = nullptr;
+};
+
+struct LogReplay {
+  int64_t events_read = 0;
+  int64_t other_channels = 0;  // e.g. LCM_SELF_TEST
+  std::vector<EventRecord> events;
+};
+// Reads an LCM log file; throws std::runtime_error naming the file when it cannot be read.
+LogReplay replay_log(const std::string& path, TraceBuilder& builder);
+// The run_info event the monitor writes at start; throws naming the file if the log has none.
+nlohmann::json find_run_info(const std::string& path);
+
+}  // namespace hddservo::monitor

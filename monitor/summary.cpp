@@ -1,0 +1,216 @@
+#include "monitor/summary.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+
+#include "monitor/seek_metrics.hpp"
+
+namespace hddservo::monitor {
+namespace {
+
+nlohmann::json latency_json(const LatencyHistogram& h) {
+  return {{"count", h.count()},
+          {"p50", h.quantile_ns(0.50)},
+          {"p99", h.quantile_ns(0.99)},
+          {"p999", h.quantile_ns(0.999)},
+          {"max", h.max_ns()},
+          {"max_seq", h.max_seq()},
+          {"overflow", h.overflow()},
+          {"bin_ns", h.bin_ns()}};
+}
+
+}  // namespace
+
+std::vector<SeekRecord> seeks_from_trace(const Trace& t, double initial_position) {
+  std::vector<SeekRecord> seeks;
+  int64_t current = 0;
+  double from = initial_position;
+  for (size_t k = 0; k < t.size(); ++k) {
+    if (t.seek_id[k] != current && t.seek_id[k] != 0) {
+      current = t.seek_id[k];
+      seeks.push_back({current, static_cast<int64_t>(k), from, t.target[k]});
+      from = t.target[k];
+    }
+  }
+  return seeks;
+}
+
+std::vector<PesWindow> track_following_windows(const Trace& t, const std::vector<SeekRecord>& seeks, double band,
+                                               int64_t settle_window) {
+  std::vector<PesWindow> windows;
+  const auto n = static_cast<int64_t>(t.size());
+  if (seeks.empty()) {
+    if (n > 0) windows.push_back({0, n});
+    return windows;
+  }
+  for (size_t i = 0; i < seeks.size(); ++i) {
+    const int64_t begin = seeks[i].start_seq;
+    const int64_t end = i + 1 < seeks.size() ? seeks[i + 1].start_seq : n;
+    if (begin >= end) continue;
+    const SeekMetrics m =
+        seek_metrics(t.true_position, {}, begin, std::min(end, begin + settle_window), seeks[i].from, seeks[i].target, band, 1.0);
+    if (!m.settled) continue;
+    const int64_t settled_at = begin + static_cast<int64_t>(std::llround(m.settling_time_s));
+    if (settled_at < end) windows.push_back({settled_at, end});
+  }
+  return windows;
+}
+
+std::string trace_digest(const Trace& t) {
+  uint64_t h = 1469598103934665603ULL;
+  auto mix = [&h](const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ULL;
+  };
+  mix(t.measured.data(), t.measured.size() * sizeof(double));
+  mix(t.u.data(), t.u.size() * sizeof(double));
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
+                         const std::vector<LoopTimingStats>& timing, const RunInfo& info) {
+  nlohmann::json j;
+  const auto n = static_cast<int64_t>(t.size());
+  j["scenario"] = info.scenario;
+  j["mode"] = info.mode;
+  j["plant"] = {{"name", info.plant}, {"output_unit", info.output_unit}, {"input_unit", info.input_unit}};
+  j["law"] = info.law;
+  j["sample_time_s"] = t.sample_time_s;
+  j["samples"] = n;
+  j["duration_s"] = static_cast<double>(n) * t.sample_time_s;
+  j["time_scale"] = info.time_scale;
+  j["digest"] = trace_digest(t);
+
+  std::vector<std::string> failures;
+  nlohmann::json seek_rows = nlohmann::json::array();
+  for (size_t i = 0; i < seeks.size(); ++i) {
+    const SeekRecord& s = seeks[i];
+    const int64_t window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+    const int64_t end = std::min(i + 1 < seeks.size() ? seeks[i + 1].start_seq : n, s.start_seq + window);
+    if (s.start_seq >= end) continue;
+    const SeekMetrics m =
+        seek_metrics(t.true_position, t.applied_u, s.start_seq, end, s.from, s.target, info.settle_band, t.sample_time_s);
+    seek_rows.push_back({{"id", s.id},
+                         {"start_seq", s.start_seq},
+                         {"from", s.from},
+                         {"target", s.target},
+                         {"length", std::abs(s.target - s.from)},
+                         {"settled", m.settled},
+                         {"settling_time_s", m.settled ? nlohmann::json(m.settling_time_s) : nlohmann::json(nullptr)},
+                         {"overshoot", m.overshoot},
+                         {"peak_abs_u", m.peak_abs_u}});
+    if (info.criteria.settle_time_max_s) {
+      if (!m.settled)
+        failures.push_back("seek " + std::to_string(s.id) + " to " + std::to_string(s.target) + " never settled within " +
+                           std::to_string(info.settle_band) + " " + info.output_unit);
+      else if (m.settling_time_s > *info.criteria.settle_time_max_s)
+        failures.push_back("seek " + std::to_string(s.id) + " settled in " + std::to_string(m.settling_time_s * 1e3) +
+                           " ms, more than the " + std::to_string(*info.criteria.settle_time_max_s * 1e3) + " ms allowed");
+    }
+  }
+  j["settle_band"] = info.settle_band;
+  j["settle_window_s"] = info.settle_window_s;
+  j["seeks"] = seek_rows;
+
+  // Track-following PES: measured position minus the target, inside the windows.
+  std::vector<double> pes;
+  const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+  for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window))
+    for (int64_t k = w.begin; k < w.end; ++k) pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
+  double mean = 0.0, sq = 0.0;
+  for (double e : pes) mean += e;
+  if (!pes.empty()) mean /= static_cast<double>(pes.size());
+  for (double e : pes) sq += (e - mean) * (e - mean);
+  const double sigma = pes.size() > 1 ? std::sqrt(sq / static_cast<double>(pes.size() - 1)) : 0.0;
+  double rms = 0.0;
+  for (double e : pes) rms += e * e;
+  rms = pes.empty() ? 0.0 : std::sqrt(rms / static_cast<double>(pes.size()));
+  j["pes"] = {{"samples", pes.size()}, {"mean", mean}, {"rms", rms}, {"total_3sigma", 3.0 * sigma}};
+  if (info.criteria.pes_3sigma_max) {
+    if (pes.empty()) failures.push_back("no track-following samples to judge the PES bound on");
+    else if (3.0 * sigma > *info.criteria.pes_3sigma_max)
+      failures.push_back("PES 3-sigma " + std::to_string(3.0 * sigma) + " " + info.output_unit + " exceeds the bound " +
+                         std::to_string(*info.criteria.pes_3sigma_max));
+  }
+
+  int64_t misses = 0, saturated = 0, bad_status = 0;
+  for (size_t k = 0; k < t.size(); ++k) {
+    misses += t.control_missed[k];
+    saturated += t.saturated[k];
+    bad_status += t.status[k] != 0 ? 1 : 0;
+  }
+  j["control_misses"] = misses;
+  j["saturated_samples"] = saturated;
+  j["law_errors"] = bad_status;
+
+  bool all_rt = !timing.empty();
+  nlohmann::json tj = nlohmann::json::object();
+  for (const LoopTimingStats& s : timing) {
+    all_rt = all_rt && s.realtime;
+    tj[s.process] = {{"realtime", s.realtime},           {"period_ns", s.period_ns},
+                     {"cycles", s.cycles},               {"overruns", s.overruns},
+                     {"deadline_misses", s.deadline_misses}, {"missing_inputs", s.missing_inputs},
+                     {"allocations", s.allocations},     {"last_seq", s.last_seq},
+                     {"wake_latency_ns", latency_json(s.wake)}, {"exec_time_ns", latency_json(s.exec)}};
+    if (info.criteria.deadline_misses_max && s.deadline_misses > *info.criteria.deadline_misses_max)
+      failures.push_back(s.process + ": " + std::to_string(s.deadline_misses) + " deadline misses, more than " +
+                         std::to_string(*info.criteria.deadline_misses_max));
+    if (s.allocations > 0)
+      failures.push_back(s.process + ": " + std::to_string(s.allocations) + " heap allocations in the real-time loop");
+  }
+  j["rt"] = all_rt;
+  j["timing"] = tj;
+  j["passed"] = failures.empty();
+  j["failures"] = failures;
+  return j;
+}
+
+nlohmann::json run_info_to_json(const RunInfo& r, double sample_time_s, int64_t expected_samples) {
+  nlohmann::json c = nlohmann::json::object();
+  if (r.criteria.settle_time_max_s) c["settle_time_max_s"] = *r.criteria.settle_time_max_s;
+  if (r.criteria.pes_3sigma_max) c["pes_3sigma_max"] = *r.criteria.pes_3sigma_max;
+  if (r.criteria.deadline_misses_max) c["deadline_misses_max"] = *r.criteria.deadline_misses_max;
+  return {{"scenario", r.scenario},       {"mode", r.mode},
+          {"plant", r.plant},             {"law", r.law},
+          {"output_unit", r.output_unit}, {"input_unit", r.input_unit},
+          {"settle_band", r.settle_band}, {"settle_window_s", r.settle_window_s}, {"initial_position", r.initial_position},
+          {"time_scale", r.time_scale},   {"criteria", c},
+          {"sectors_per_revolution", r.sectors_per_revolution}, {"track_pitch", r.track_pitch},
+          {"sample_time_s", sample_time_s}, {"expected_samples", expected_samples}};
+}
+
+RunInfo run_info_from_json(const nlohmann::json& j) {
+  RunInfo r;
+  r.scenario = j.at("scenario");
+  r.mode = j.at("mode");
+  r.plant = j.at("plant");
+  r.law = j.at("law");
+  r.output_unit = j.at("output_unit");
+  r.input_unit = j.at("input_unit");
+  r.settle_band = j.at("settle_band");
+  r.settle_window_s = j.value("settle_window_s", 0.02);
+  r.initial_position = j.at("initial_position");
+  r.time_scale = j.at("time_scale");
+  r.sectors_per_revolution = j.value("sectors_per_revolution", 0);
+  r.track_pitch = j.value("track_pitch", 1.0);
+  const auto& c = j.at("criteria");
+  if (c.contains("settle_time_max_s")) r.criteria.settle_time_max_s = c["settle_time_max_s"].get<double>();
+  if (c.contains("pes_3sigma_max")) r.criteria.pes_3sigma_max = c["pes_3sigma_max"].get<double>();
+  if (c.contains("deadline_misses_max")) r.criteria.deadline_misses_max = c["deadline_misses_max"].get<int64_t>();
+  return r;
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace hddservo::monitor

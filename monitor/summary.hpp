@@ -1,0 +1,73 @@
+#pragma once
+// summary.json: the contract between runs, reports and tests (keys documented in the README).
+//
+// The same function summarises an offline lockstep run, a live real-time run and a replayed log; they
+// differ only in where the Trace and the timing reports come from.
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/histogram.hpp"
+#include "monitor/trace.hpp"
+
+namespace hddservo::monitor {
+
+struct SeekRecord {
+  int64_t id = 0;
+  int64_t start_seq = 0;  // the seek command's first sample
+  double from = 0.0, target = 0.0;
+};
+
+// Seeks as the reference stream shows them: a new seek id starts a seek at that sample.
+std::vector<SeekRecord> seeks_from_trace(const Trace& trace, double initial_position);
+
+struct LoopTimingStats {
+  std::string process;
+  bool realtime = false;
+  int64_t period_ns = 0, cycles = 0, overruns = 0, deadline_misses = 0, missing_inputs = 0, allocations = 0;
+  int64_t last_seq = -1;
+  LatencyHistogram wake, exec;
+};
+
+struct Criteria {
+  std::optional<double> settle_time_max_s;  // every seek settles within this [s]
+  std::optional<double> pes_3sigma_max;     // track-following PES 3-sigma bound [output unit]
+  std::optional<int64_t> deadline_misses_max;
+};
+
+struct RunInfo {
+  std::string scenario, mode;  // mode: "sim", "launch", "lockstep", "replay"
+  std::string plant, law, output_unit = "track", input_unit = "A";
+  double settle_band = 0.1;    // [output unit]
+  double settle_window_s = 0.02;  // settling is judged over [seek start, start + window) or to the next seek
+  double initial_position = 0.0;
+  double time_scale = 1.0;
+  Criteria criteria;
+  int sectors_per_revolution = 0;  // 0: not a rotating-media plant (no RPE/NRPE split)
+  double track_pitch = 1.0;        // one track in output units
+};
+
+// RunInfo travels in the log (the monitor's run_info event) so that a replay needs nothing but the log.
+nlohmann::json run_info_to_json(const RunInfo& info, double sample_time_s, int64_t expected_samples);
+RunInfo run_info_from_json(const nlohmann::json& j);
+
+// PES windows: from each settled seek's settling sample to the next seek's start (or the end).
+struct PesWindow {
+  int64_t begin, end;
+};
+// Settling of each seek is judged over at most `settle_window` samples from its start.
+std::vector<PesWindow> track_following_windows(const Trace& trace, const std::vector<SeekRecord>& seeks,
+                                               double settle_band, int64_t settle_window);
+
+// FNV-1a over the exact bytes of measured positions and control outputs: equal digests mean bit-for-bit
+// equal runs.
+std::string trace_digest(const Trace& trace);
+
+nlohmann::json summarize(const Trace& trace, const std::vector<SeekRecord>& seeks,
+                         const std::vector<LoopTimingStats>& timing, const RunInfo& info);
+
+// Writes JSON with a trailing newline; throws std::runtime_error naming the file.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+}  // namespace hddservo::monitor

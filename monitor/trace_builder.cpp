@@ -1,0 +1,109 @@
+#include "monitor/trace_builder.hpp"
+
+#include <cmath>
+
+namespace hddservo::monitor {
+
+TraceBuilder::TraceBuilder(double sample_time_s, int64_t expected_samples) : T_(sample_time_s) {
+  t_.sample_time_s = sample_time_s;
+  ensure(expected_samples > 0 ? expected_samples - 1 : 0);
+}
+
+void TraceBuilder::ensure(int64_t seq) {
+  const auto need = static_cast<size_t>(seq + 1);
+  if (need <= t_.size()) return;
+  const size_t n = std::max(need, t_.size() * 2);
+  t_.resize(n);
+  for (auto* v : {&have_position_, &have_truth_, &have_control_, &have_reference_}) v->resize(n, 0);
+}
+
+bool TraceBuilder::accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_seen) {
+  if (seq < 0) {
+    ++counts_.bad_values;
+    return false;
+  }
+  ensure(seq);
+  if (seen[static_cast<size_t>(seq)]) {
+    ++counts_.duplicates;
+    return false;
+  }
+  if (seq < last_seen) ++counts_.out_of_order;
+  last_seen = std::max(last_seen, seq);
+  seen[static_cast<size_t>(seq)] = 1;
+  return true;
+}
+
+void TraceBuilder::on_position(int64_t seq, double measured) {
+  ++counts_.positions;
+  if (!std::isfinite(measured)) ++counts_.bad_values;
+  if (!accept(seq, have_position_, last_position_)) return;
+  t_.measured[static_cast<size_t>(seq)] = measured;
+}
+
+void TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, double applied_u,
+                            double output_disturbance, bool control_missed) {
+  ++counts_.truths;
+  if (!accept(seq, have_truth_, last_truth_)) return;
+  const auto k = static_cast<size_t>(seq);
+  t_.true_position[k] = true_position;
+  t_.velocity[k] = velocity;
+  t_.applied_u[k] = applied_u;
+  t_.output_disturbance[k] = output_disturbance;
+  t_.control_missed[k] = control_missed ? 1 : 0;
+}
+
+void TraceBuilder::on_control(int64_t seq, double u0, double reference, int mode, bool saturated) {
+  ++counts_.controls;
+  if (!std::isfinite(u0)) ++counts_.bad_values;
+  if (!accept(seq, have_control_, last_control_)) return;
+  const auto k = static_cast<size_t>(seq);
+  t_.u[k] = u0;
+  t_.reference[k] = reference;
+  t_.mode[k] = static_cast<int8_t>(mode);
+  t_.saturated[k] = saturated ? 1 : 0;
+}
+
+void TraceBuilder::on_reference(int64_t seq, double position, double target, double feedforward, bool seeking,
+                                int64_t seek_id) {
+  ++counts_.references;
+  if (!accept(seq, have_reference_, last_reference_)) return;
+  const auto k = static_cast<size_t>(seq);
+  // The controller's control_t carries the reference it used; this one fills the seek bookkeeping.
+  if (!have_control_[k]) t_.reference[k] = position;
+  t_.target[k] = target;
+  t_.feedforward[k] = feedforward;
+  t_.seeking[k] = seeking ? 1 : 0;
+  t_.seek_id[k] = seek_id;
+}
+
+void TraceBuilder::on_timing(const LoopTimingStats& s) {
+  ++counts_.timing_reports;
+  timing_[s.process] = s;
+}
+
+Trace TraceBuilder::finish() const {
+  Trace t = t_;
+  t.resize(static_cast<size_t>(last_position_ + 1));
+  // Samples the plant never published (skipped periods) hold the last known values, so that the PES
+  // statistics see the head where it was; they are counted as misses.
+  for (size_t k = 0; k < t.size(); ++k) {
+    if (!have_position_[k] && k > 0) {
+      t.measured[k] = t.measured[k - 1];
+      t.true_position[k] = t.true_position[k - 1];
+      t.control_missed[k] = 1;
+    }
+    if (!have_reference_[k] && k > 0) {
+      t.target[k] = t.target[k - 1];
+      t.seek_id[k] = t.seek_id[k - 1];
+    }
+  }
+  return t;
+}
+
+std::vector<LoopTimingStats> TraceBuilder::timing() const {
+  std::vector<LoopTimingStats> v;
+  for (const auto& [name, s] : timing_) v.push_back(s);
+  return v;
+}
+
+}  // namespace hddservo::monitor

@@ -1,0 +1,53 @@
+#pragma once
+// Rebuilds a Trace from the loop's messages, joined by their sample index, never by arrival order
+// (LCM logs and live traffic can be out of order under load). Used by the live monitor and by replay.
+// Plain values in, no LCM types: the translation from messages lives in the mains.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "monitor/summary.hpp"
+#include "monitor/trace.hpp"
+
+namespace hddservo::monitor {
+
+struct MessageCounts {
+  int64_t positions = 0, truths = 0, controls = 0, references = 0, timing_reports = 0, events = 0;
+  int64_t duplicates = 0;     // a second message for the same sample and channel
+  int64_t out_of_order = 0;   // arrived with a lower sample index than one already seen on its channel
+  int64_t bad_values = 0;     // NaN or infinite fields
+  int64_t unknown = 0;        // messages that did not decode as the channel's type
+};
+
+class TraceBuilder {
+ public:
+  TraceBuilder(double sample_time_s, int64_t expected_samples);
+
+  void on_position(int64_t seq, double measured);
+  void on_truth(int64_t seq, double true_position, double velocity, double applied_u, double output_disturbance,
+                bool control_missed);
+  void on_control(int64_t seq, double u0, double reference, int mode, bool saturated);
+  void on_reference(int64_t seq, double position, double target, double feedforward, bool seeking, int64_t seek_id);
+  void on_timing(const LoopTimingStats& stats);  // the latest report per process wins
+  void on_unknown() { ++counts_.unknown; }
+  void on_event() { ++counts_.events; }
+
+  // The trace up to the last sample that has a position; samples with no control are marked missed.
+  Trace finish() const;
+  std::vector<LoopTimingStats> timing() const;
+  const MessageCounts& counts() const { return counts_; }
+  int64_t last_position_seq() const { return last_position_; }
+
+ private:
+  void ensure(int64_t seq);
+  bool accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_seen);
+  double T_;
+  Trace t_;
+  std::vector<int8_t> have_position_, have_truth_, have_control_, have_reference_;
+  int64_t last_position_ = -1, last_truth_ = -1, last_control_ = -1, last_reference_ = -1;
+  std::map<std::string, LoopTimingStats> timing_;
+  MessageCounts counts_;
+};
+
+}  // namespace hddservo::monitor

@@ -1,0 +1,48 @@
+#pragma once
+// `servo reproduce fssmc`: SMC vs FSSMC (Zheng, Chen & Tomizuka) in track following on the IEEJ benchmark
+// plant `ieej_v1` (nominal, 26.4 kHz, control at Tu = T/2 through the notches) under the three audio-vibration
+// sets. Per set: total PES 3-sigma of each law and the reduction beside the paper's (~20 %, 26 %, 13 %), the
+// PES amplitude reduction at the set's main peak (paper: ~50 %), PES spectra with cumulative 3-sigma (Figs.
+// 6-8), the measured sensitivity from vibration to PES (Fig. 9). Beyond the paper: the adaptive FSSMC against
+// fixed, known peaks, and both laws over the benchmark's 30 plant variations.
+// Every run goes through scenario::run_lockstep (the same math as the real-time trio).
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "common/config.hpp"
+#include "monitor/spectrum.hpp"
+#include "scenario/lockstep.hpp"
+
+namespace hddservo::scenario {
+
+struct FollowOptions {
+  double duration_s = 0.5;      // [s]
+  double drop_s = 0.05;         // transient left out of the metrics [s]
+  uint64_t seed = 1;
+  int vibration = 1;            // audio_vibration preset 1 | 2 | 3 (0: none)
+  double sensor_noise_sigma = 0.015;  // [track] (IEEJ benchmark)
+  double force_noise_sigma = 1.0e-4;  // [A] (IEEJ benchmark)
+};
+
+struct FollowResult {
+  std::string law;
+  Trace trace;
+  std::vector<double> pes;          // y - r after the drop [track]
+  std::vector<double> vibration;    // the output disturbance over the same samples [track]
+  double total_3sigma = 0.0;        // 3 std(PES) [track]
+  bool finite = true;
+};
+
+// One track-following run at position 0 (reference 0) with the given plant and controller YAML.
+FollowResult run_follow(const Config& plant_config, const Config& law_config, const FollowOptions& options);
+
+// The main peak of each audio-vibration preset [Hz] (plant/disturbance_sources.cpp: 1200, 900, 2500).
+double vibration_main_peak_hz(int preset);
+
+// Runs everything; `repo_dir` holds config/; writes DIR/reproduce_fssmc.json and SVGs; returns the JSON.
+nlohmann::json run_fssmc_experiment(const std::string& repo_dir, const std::string& out_dir, std::ostream& log);
+
+}  // namespace hddservo::scenario

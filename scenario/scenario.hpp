@@ -1,0 +1,74 @@
+#pragma once
+// A scenario file names a plant, a controller, a reference profile, disturbances, seeks and pass
+// criteria (format: README, "Scenario files"). Loading checks everything once, before any process
+// starts; every process and `servo sim` build their parts from the same file, so the math is the same.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/config.hpp"
+#include "controller/law.hpp"
+#include "monitor/summary.hpp"
+#include "plant/emulator.hpp"
+#include "refgen/planner.hpp"
+#include "scenario/lockstep.hpp"
+
+namespace hddservo::scenario {
+
+struct ProcessRt {
+  int priority = 0;  // SCHED_FIFO priority 1..99 (0: leave the scheduler alone)
+  int cpu = -1;      // CPU to pin to (-1: any)
+};
+
+struct RealtimeSpec {
+  double time_scale = 1.0;  // wall-clock period = T * time_scale (>= 1 slows the loop for slow machines)
+  // The plant has CPU 1 to itself; the controller, refgen, monitor and logger share CPU 0. The monitor
+  // and the logger get a low SCHED_FIFO priority only so that compilers or stress load cannot make them
+  // drop packets; they never spin.
+  ProcessRt plant{80, 1}, controller{79, 0}, refgen{70, 0}, monitor{10, 0};
+  int lead_samples = 64;    // how far ahead of the plant the reference generator streams
+};
+
+struct ScenarioSpec {
+  std::string file;
+  std::string name;
+  Config plant_config;
+  Config controller_config;
+  Config refgen_config;
+  std::optional<Config> disturbances;
+  uint64_t seed = 1;
+  double initial_position = 0.0;
+  double duration_s = 1.0;
+  std::vector<SeekSpec> seeks;  // start_seq from at_s, rounded to samples
+  double settle_band = 0.1;
+  double settle_window_s = 0.02;
+  monitor::Criteria criteria;
+  RealtimeSpec realtime;
+  double sample_time_s = 0.0;
+  int64_t samples() const;
+};
+
+struct Overrides {
+  std::optional<double> duration_s;
+  std::optional<uint64_t> seed;
+  std::optional<int> variation_case;  // plant_overrides.variation_case
+};
+
+// Throws ConfigError naming the file, line and key.
+ScenarioSpec load_scenario(const std::string& path, const Overrides& overrides = {});
+
+struct ScenarioParts {
+  std::unique_ptr<plant::PlantEmulator> plant;
+  std::unique_ptr<controller::ControlLaw> law;
+  std::unique_ptr<refgen::SeekPlanner> planner;
+};
+ScenarioParts build_parts(const ScenarioSpec& spec);
+
+monitor::RunInfo run_info(const ScenarioSpec& spec, const ScenarioParts& parts, const std::string& mode);
+
+// Checks a seek target against the plant's range; returns an empty string when it is fine, otherwise why not.
+std::string check_seek_target(const plant::PlantInfo& plant, double target);
+
+}  // namespace hddservo::scenario

@@ -1,0 +1,90 @@
+#include "common/rt_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+#include <vector>
+
+#include "common/histogram.hpp"
+#include "common/spsc_ring.hpp"
+
+namespace hddservo {
+namespace {
+
+// A step that takes 2.5 periods makes the loop wake after two further deadlines: those two periods are
+// skipped (the index jumps by 3) and counted as overruns; later periods run on the original grid.
+TEST(PeriodicClock, InjectedSlowStepSkipsAndCountsTheMissedPeriods) {
+  const int64_t period = 20'000'000;  // 20 ms: coarse enough for a loaded VM's timer noise
+  PeriodicClock clock(period, monotonic_ns() + period);
+  std::vector<PeriodicClock::Tick> ticks;
+  for (int i = 0; i < 6; ++i) {
+    ticks.push_back(clock.wait_next());
+    if (i == 2) std::this_thread::sleep_for(std::chrono::nanoseconds(period * 5 / 2));
+  }
+  EXPECT_EQ(ticks[0].index, 0);
+  EXPECT_EQ(ticks[1].index, 1);
+  EXPECT_EQ(ticks[2].index, 2);
+  EXPECT_EQ(ticks[3].index, 5) << "woke in period 5 after a 2.5-period step started in period 2";
+  EXPECT_EQ(ticks[3].skipped, 2);
+  EXPECT_EQ(ticks[4].index, 6);
+  EXPECT_EQ(ticks[4].skipped, 0);
+  EXPECT_EQ(clock.overruns(), 2);
+  for (const auto& t : ticks) {
+    EXPECT_EQ(t.intended_ns, clock.deadline(t.index));
+    EXPECT_GE(t.woke_ns, t.intended_ns);
+  }
+}
+
+TEST(LatencyHistogram, QuantilesOverflowAndOutlier) {
+  LatencyHistogram h(1000);
+  for (int i = 0; i < 1000; ++i) h.record(500 + (i % 10) * 1000, i);  // bins 0..9, 100 each
+  h.record(5'000'000, 4242);                                           // past the last bin
+  EXPECT_EQ(h.count(), 1001);
+  EXPECT_EQ(h.overflow(), 1);
+  EXPECT_EQ(h.max_ns(), 5'000'000);
+  EXPECT_EQ(h.max_seq(), 4242);
+  EXPECT_EQ(h.quantile_ns(0.5), 5000);    // the 501st value lies in bin 4: [4000, 5000)
+  EXPECT_EQ(h.quantile_ns(0.99), 10000);  // bin 9
+  EXPECT_EQ(h.quantile_ns(1.0), 5'000'000);
+}
+
+TEST(SpscRing, PreservesOrderAcrossThreadsAndRefusesWhenFull) {
+  SpscRing<int64_t, 8> small;
+  for (int i = 0; i < 8; ++i) EXPECT_TRUE(small.try_push(i));
+  EXPECT_FALSE(small.try_push(8));
+  SpscRing<int64_t, 1024> ring;
+  constexpr int64_t n = 200000;
+  std::thread producer([&] {
+    for (int64_t i = 0; i < n;)
+      if (ring.try_push(i)) ++i;
+  });
+  int64_t expected = 0, v = 0;
+  while (expected < n)
+    if (ring.try_pop(v)) ASSERT_EQ(v, expected++);
+  producer.join();
+}
+
+TEST(AllocCounter, CountsOnlyArmedThreadAllocations) {
+  std::atomic<bool> go{false}, done{false};
+  std::thread other([&] {  // created before arming: std::thread allocates its state in this thread
+    while (!go.load()) std::this_thread::yield();
+    std::vector<int> v(1000);
+    (void)v;
+    done = true;
+  });
+  alloc_counter::arm_this_thread();
+  auto* p = new std::vector<int>(100);
+  const int64_t after_new = alloc_counter::this_thread_count();
+  delete p;
+  go = true;
+  while (!done.load()) std::this_thread::yield();
+  const int64_t after_other = alloc_counter::this_thread_count();
+  alloc_counter::disarm_this_thread();
+  other.join();
+  EXPECT_EQ(after_new, 2);  // the vector object and its buffer
+  EXPECT_EQ(after_other, after_new) << "another thread's allocations are not counted";
+}
+
+}  // namespace
+}  // namespace hddservo

@@ -1,0 +1,223 @@
+// FSSMC (eqs. (3)-(8)), the sliding-surface check of eq. (32) and the online peak identifier.
+#include <gtest/gtest.h>
+
+#include <unsupported/Eigen/Polynomials>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "common/rng.hpp"
+#include "controller/fssmc.hpp"
+#include "controller/peak_identifier.hpp"
+#include "controller/sliding_surface_check.hpp"
+#include "controller/smc.hpp"
+#include "plant/model.hpp"
+
+namespace hddservo::controller {
+namespace {
+
+const std::string kRoot = HDD_SOURCE_DIR;
+constexpr double kT = 3.7879e-5;
+constexpr double kPi = std::numbers::pi;
+
+SmcParams base_params(double h2) {
+  SmcParams p;
+  p.sample_time_s = kT;
+  p.h2 = h2;
+  p.q = 0.1 / kT;
+  p.phi = 0.05;
+  p.D = 1e-4;
+  p.Va = 1e-3;
+  return p;
+}
+
+TEST(Fssmc, WithoutPeaksItIsSmc) {
+  FssmcParams fp;
+  fp.smc = base_params(2e-4);
+  FssmcLaw f(fp);
+  SmcLaw s(fp.smc);
+  EXPECT_NEAR(f.HB(), s.HB(), 1e-12 * s.HB());
+  EXPECT_NEAR(f.beta(), s.beta(), 1e-12 * s.beta());
+  Rng rng(3);
+  Vec ew = Vec::Zero(0);
+  for (int i = 0; i < 100; ++i) {
+    const double e1 = 0.2 * rng.gaussian(), e2 = 500.0 * rng.gaussian();
+    EXPECT_NEAR(f.control(ew, e1, e2), s.control(e1, e2), 1e-12 * std::abs(s.control(e1, e2)) + 1e-15);
+  }
+}
+
+TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {
+  // Augmented dynamics (5)-(7) simulated here from the filter realization and eq. (2): with d = v_a = 0 and
+  // the sat in its linear region, s(k+1) = (1 - qT - (eps T + beta)/phi) s(k) exactly.
+  FssmcParams fp;
+  fp.smc = base_params(2e-4);
+  fp.smc.phi = 10.0;
+  fp.peaks = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
+  FssmcLaw law(fp);
+  const double rho = 1.0 - 0.1 - (1e-4 * kT + law.beta()) / fp.smc.phi;
+  const double k = fp.smc.ky * fp.smc.kv;
+  Vec ew = Vec::Zero(6);
+  double e1 = 0.5, e2 = -200.0;
+  double s = law.surface(ew, e1, e2);
+  for (int i = 0; i < 300; ++i) {
+    const double u = law.control(ew, e1, e2);
+    law.advance_filter(ew, e1);
+    const double n1 = e1 + kT * e2 + kT * kT * k / 2.0 * u, n2 = e2 + kT * k * u;
+    e1 = n1;
+    e2 = n2;
+    const double s_next = law.surface(ew, e1, e2);
+    // Rounding scale: s is a sum of terms much larger than s itself (C_w e_w, D_w e_1, h2 e_2).
+    const auto& w = law.filter().realization();
+    double scale = std::abs(w.D * e1) + std::abs(fp.smc.h2 * e2);
+    for (int j = 0; j < 6; ++j) scale += std::abs(w.C(j) * ew(j));
+    ASSERT_NEAR(s_next, rho * s, 1e-12 * scale * 300 + 1e-14) << i;
+    s = s_next;
+  }
+}
+
+TEST(SlidingSurface, SinglePeakTheoremHoldsOverAGrid) {
+  // Theorem (sec. 4.1): 0 < a < b < 1 and h2 > 0 -> the surface is stable. Checked three ways: eq. (32)
+  // (discrete, Aberth and Eigen's PolynomialSolver), eq. (29) (continuous), and Routh on the cubic (25).
+  int cases = 0;
+  for (double a : {0.001, 0.01, 0.05, 0.2, 0.5, 0.9})
+    for (double b : {0.002, 0.02, 0.1, 0.3, 0.6, 0.95, 0.999})
+      for (double h2 : {1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1})
+        for (double hz : {300.0, 1200.0, 4000.0}) {
+          if (!(a < b)) continue;
+          const PeakSpec pk{hz, a, b};
+          PeakFilter f;
+          f.design(&pk, 1, kT, false);
+          const SurfaceRoots r = sliding_surface_roots(f, h2);
+          const SurfaceRoots ref = sliding_surface_roots_reference(f, h2);
+          const SurfaceRoots c = sliding_surface_roots_continuous(&pk, 1, h2);
+          ASSERT_TRUE(r.stable) << describe_unstable_surface(f, h2, r);
+          ASSERT_TRUE(ref.stable) << describe_unstable_surface(f, h2, ref);
+          ASSERT_TRUE(c.stable) << "continuous, a = " << a << " b = " << b << " h2 = " << h2;
+          EXPECT_NEAR(r.worst, ref.worst, 1e-9);
+          // Routh on (25): h2 p^3 + (1 + 2 a w h2) p^2 + (h2 w^2 + 2 b w) p + w^2.
+          const double w = 2 * kPi * hz;
+          const double c2 = 1 + 2 * a * w * h2, c1 = h2 * w * w + 2 * b * w, c0 = w * w;
+          EXPECT_GT(c2 * c1 - h2 * c0, 0.0);
+          ++cases;
+        }
+  EXPECT_GT(cases, 450);
+}
+
+TEST(SlidingSurface, DiscreteRootsAreTheTustinImagesOfTheContinuousOnes) {
+  const PeakSpec peaks[3] = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
+  for (double h2 : {1e-5, 2e-4, 1e-2}) {
+    PeakFilter f;
+    f.design(peaks, 3, kT, false);
+    const SurfaceRoots d = sliding_surface_roots(f, h2);
+    const SurfaceRoots c = sliding_surface_roots_continuous(peaks, 3, h2);
+    ASSERT_EQ(d.count, 7);
+    ASSERT_EQ(c.count, 7);
+    for (int i = 0; i < c.count; ++i) {
+      const std::complex<double> z = (1.0 + c.roots[i] * kT / 2.0) / (1.0 - c.roots[i] * kT / 2.0);
+      double best = 1e9;
+      for (int j = 0; j < d.count; ++j) best = std::min(best, std::abs(d.roots[j] - z));
+      EXPECT_LT(best, 1e-7) << "h2 = " << h2 << " root " << c.roots[i];
+    }
+  }
+}
+
+TEST(SlidingSurface, NominalClosedLoopPolesAreTheRootsOf32AndTheReachingPole) {
+  FssmcParams fp;
+  fp.smc = base_params(2e-4);
+  fp.peaks = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
+  FssmcLaw law(fp);
+  const Eigen::VectorXcd poles = law.nominal_closed_loop_poles();
+  const SurfaceRoots r = sliding_surface_roots(law.filter(), fp.smc.h2);
+  ASSERT_EQ(poles.size(), r.count + 1);
+  const double rho = 1.0 - 0.1 - (1e-4 * kT + law.beta()) / fp.smc.phi;
+  std::vector<std::complex<double>> expected(r.roots.begin(), r.roots.begin() + r.count);
+  expected.push_back(rho);
+  for (const auto& e : expected) {
+    double best = 1e9;
+    for (int j = 0; j < poles.size(); ++j) best = std::min(best, std::abs(poles(j) - e));
+    EXPECT_LT(best, 1e-6) << e;
+  }
+}
+
+TEST(SlidingSurface, PapersThreePeakExampleOverARangeOfH2) {
+  // Sec. 4.2 claims a = 0.03, b = 3, peaks 900 / 1170 / 2500 Hz is stable for every h2 > 0. We scan
+  // h2 over 1e-7 .. 1 s (log grid); the discrete and continuous verdicts must agree, and we print what we find.
+  const PeakSpec peaks[3] = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
+  PeakFilter f;
+  f.design(peaks, 3, kT, false);
+  int unstable = 0, n = 0;
+  double first_bad = 0.0, last_bad = 0.0, worst = 0.0;
+  for (double lg = -7.0; lg <= 0.0 + 1e-9; lg += 0.02, ++n) {
+    const double h2 = std::pow(10.0, lg);
+    const SurfaceRoots d = sliding_surface_roots(f, h2);
+    const SurfaceRoots c = sliding_surface_roots_continuous(peaks, 3, h2);
+    const SurfaceRoots ref = sliding_surface_roots_reference(f, h2);
+    ASSERT_EQ(d.stable, c.stable) << "h2 = " << h2;
+    ASSERT_EQ(d.stable, ref.stable) << "h2 = " << h2;
+    worst = std::max(worst, d.worst);
+    if (!d.stable) {
+      if (unstable == 0) first_bad = h2;
+      last_bad = h2;
+      ++unstable;
+    }
+  }
+  std::printf("three-peak example: %d of %d h2 values in [1e-7, 1] s unstable", unstable, n);
+  if (unstable) std::printf(" (from h2 = %.3g to %.3g s)", first_bad, last_bad);
+  std::printf("; worst |z| = %.9f\n", worst);
+  RecordProperty("unstable_h2_count", unstable);
+  // What we find (and the report quotes): the claim does NOT hold. The root loci of (29) leave the left
+  // half plane for h2 between about 1.8e-5 s and 4.4e-2 s (both root finders and the continuous check agree).
+  EXPECT_GT(unstable, 0);
+  EXPECT_NEAR(first_bad, 1.8e-5, 0.1e-5);
+  EXPECT_NEAR(last_bad, 4.4e-2, 0.3e-2);
+}
+
+TEST(SlidingSurface, AnUnstableDesignIsRefusedWithRootsAndParameters) {
+  // The paper's own three-peak example (a = 0.03, b = 3, 900 / 1170 / 2500 Hz) at h2 = 2e-4 s: inside the
+  // unstable range found above.
+  const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
+  auto plant = plant::make_plant_model(pc);
+  const LawContext ctx{plant->info(), *plant};
+  const std::string yaml =
+      "law: fssmc\nh2: 2.0e-4\nphi: 1.0\npeak_filter: {a: 0.03, b: 3, peaks_hz: [900, 1170, 2500]}\n";
+  // First make sure the design really is unstable by the independent continuous check.
+  const PeakSpec pk[3] = {{900, 0.03, 3}, {1170, 0.03, 3}, {2500, 0.03, 3}};
+  ASSERT_FALSE(sliding_surface_roots_continuous(pk, 3, 2e-4).stable);
+  try {
+    make_law(Config::parse(yaml, "unstable_fssmc.yaml"), ctx);
+    FAIL() << "accepted an unstable sliding surface";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("unstable_fssmc.yaml"), std::string::npos) << m;
+    EXPECT_NE(m.find("unstable sliding surface (characteristic equation (32))"), std::string::npos) << m;
+    EXPECT_NE(m.find("|z| = "), std::string::npos) << m;
+    EXPECT_NE(m.find("h2 = 0.0002 s"), std::string::npos) << m;
+    EXPECT_NE(m.find("2500 Hz (a = 0.03, b = 3)"), std::string::npos) << m;
+  }
+}
+
+TEST(PeakIdentifier, FindsThreeTonesInNoise) {
+  // Three sinusoids (900, 1200, 2500 Hz, different levels) plus white noise, as a PES would carry them.
+  PeakIdentifierParams p;
+  p.peaks = 3;
+  p.min_hz = 300.0;
+  p.max_hz = 4000.0;
+  PeakIdentifier id(p, kT);
+  Rng rng(5);
+  const double f[3] = {900.0, 1200.0, 2500.0}, amp[3] = {0.1, 0.06, 0.04};
+  const int n = static_cast<int>(0.6 / kT);
+  for (int k = 0; k < n; ++k) {
+    double x = 0.01 * rng.gaussian();
+    for (int j = 0; j < 3; ++j) x += amp[j] * std::sin(2 * kPi * f[j] * k * kT + j);
+    id.update(x);
+  }
+  std::vector<double> est;
+  for (int j = 0; j < 3; ++j) est.push_back(id.frequency_hz(j));
+  std::sort(est.begin(), est.end());
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(est[j], f[j], 0.01 * f[j]) << j;
+  EXPECT_TRUE(id.all_settled());
+}
+
+}  // namespace
+}  // namespace hddservo::controller

@@ -1,0 +1,124 @@
+// Peak filters (20), (26), (27), (30): Tustin coefficients, peak gain b/a, unity far from the peak,
+// and the series realization (4) against the product of the sections.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "common/discretize.hpp"
+#include "controller/peak_filter.hpp"
+
+namespace hddservo::controller {
+namespace {
+
+constexpr double kT = 3.7879e-5;  // [s], the paper's sample time
+constexpr double kPi = std::numbers::pi;
+
+TEST(PeakFilter, ContinuousPeakGainIsBOverAAndUnityFarAway) {
+  const PeakSpec pk{900.0, 0.03, 3.0};
+  const double wd = 2 * kPi * 900.0;
+  // |Q(j w_d)| = (2 b w_d^2) / (2 a w_d^2) = b / a, and the phase is 0 there.
+  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd)), 100.0, 1e-10);
+  EXPECT_NEAR(std::arg(peak_response_continuous(pk, wd)), 0.0, 1e-12);
+  // Far below and above: |Q| -> 1. At w = wd/1000: Q = (1 + 2jb r - r^2)/(1 + 2ja r - r^2), |Q|^2 - 1 ~ 4 (b^2 - a^2) r^2.
+  const double r = 1e-3;
+  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd * r)), std::sqrt(1 + 4 * (9.0 - 0.0009) * r * r), 1e-8);
+  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd / r)), std::sqrt(1 + 4 * (9.0 - 0.0009) * r * r), 1e-8);
+}
+
+TEST(PeakFilter, Eq26MatchesTheGenericTustinTransform) {
+  // Independent computation: the bilinear transform of (20) by common/discretize.
+  for (double f : {900.0, 1170.0, 2500.0}) {
+    const PeakSpec pk{f, 0.03, 3.0};
+    const double wd = 2 * kPi * f;
+    const TransferFunction c{{1.0, 2 * pk.b * wd, wd * wd}, {1.0, 2 * pk.a * wd, wd * wd}};
+    const TransferFunction d = tustin(c, kT);
+    const Biquad q = tustin_peak(pk, kT, false);
+    EXPECT_NEAR(q.b0, d.num[0], 1e-12);
+    EXPECT_NEAR(q.b1, d.num[1], 1e-12);
+    EXPECT_NEAR(q.b2, d.num[2], 1e-12);
+    EXPECT_NEAR(q.a1, d.den[1], 1e-12);
+    EXPECT_NEAR(q.a2, d.den[2], 1e-12);
+  }
+}
+
+TEST(PeakFilter, DiscretePeakGainAndUnityAtDcAndNyquist) {
+  const PeakSpec pk{2500.0, 0.03, 3.0};
+  const double wd = 2 * kPi * pk.frequency_hz;
+  PeakFilter pre, plain;
+  pre.design(&pk, 1, kT, true);
+  plain.design(&pk, 1, kT, false);
+  // Prewarped: the discrete response equals the continuous one exactly at w_d: b / a.
+  EXPECT_NEAR(std::abs(pre.response(wd)), pk.b / pk.a, 1e-8);
+  // Plain Tustin: the peak b/a sits at the warped frequency (2/T) atan(w_d T / 2) ...
+  const double warped = 2.0 / kT * std::atan(wd * kT / 2.0);
+  EXPECT_NEAR(std::abs(plain.response(warped)), pk.b / pk.a, 1e-8);
+  // ... and at w_d the gain is the continuous one at (2/T) tan(w_d T / 2).
+  EXPECT_NEAR(std::abs(plain.response(wd)),
+              std::abs(peak_response_continuous(pk, 2.0 / kT * std::tan(wd * kT / 2.0))), 1e-9);
+  // Unity far from the peak: exactly 1 at z = 1 (DC) and z = -1 (Nyquist): B_d(+-1) = A_d(+-1).
+  EXPECT_NEAR(std::abs(plain.response(0.0)), 1.0, 1e-12);
+  EXPECT_NEAR(std::abs(plain.response(kPi / kT)), 1.0, 1e-12);
+  // 10 Hz: within 0.1 % of 1 (continuous estimate |Q| - 1 ~ 2 (b^2 - a^2) r^2 = 2.9e-4 with r = 1/250).
+  EXPECT_NEAR(std::abs(plain.response(2 * kPi * 10.0)), 1.0, 1e-3);
+}
+
+TEST(PeakFilter, MultiPeakRealizationEqualsTheProductOfSections) {
+  const PeakSpec peaks[3] = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
+  PeakFilter f;
+  f.design(peaks, 3, kT, false);
+  ASSERT_EQ(f.order(), 6);
+  const DiscreteStateSpace& ss = f.realization();
+  for (double hz : {50.0, 600.0, 900.0, 1000.0, 1170.0, 2000.0, 2500.0, 6000.0, 12000.0}) {
+    const double w = 2 * kPi * hz;
+    std::complex<double> prod = 1.0;
+    for (const auto& pk : peaks) prod *= tustin_peak(pk, kT, false).response(std::polar(1.0, w * kT));
+    const std::complex<double> h = freqresp(ss, w);
+    EXPECT_NEAR(std::abs(h - prod) / std::abs(prod), 0.0, 1e-9) << hz << " Hz";
+    EXPECT_NEAR(std::abs(f.response(w) - prod) / std::abs(prod), 0.0, 1e-12) << hz << " Hz";
+    // The polynomial products B_d / A_d of eq. (30).
+    const std::complex<double> z = std::polar(1.0, w * kT);
+    std::complex<double> num = 0.0, den = 0.0;
+    for (int i = 0; i <= 6; ++i) {
+      num = num * z + f.numerator()[i];
+      den = den * z + f.denominator()[i];
+    }
+    EXPECT_NEAR(std::abs(num / den - prod) / std::abs(prod), 0.0, 1e-9) << hz << " Hz";
+  }
+}
+
+TEST(PeakFilter, TimeDomainSinusoidAtThePeakIsAmplifiedByTheResponse) {
+  // Simulate the realization (4) with a sinusoid at the (warped) peak of a single section; after the
+  // transient (pole radius ~ 1 - a w T: time constant ~ 1/(a w) = 2 ms) the amplitude is |Q| = b/a.
+  const PeakSpec pk{1200.0, 0.03, 3.0};
+  PeakFilter f;
+  f.design(&pk, 1, kT, true);
+  const auto& ss = f.realization();
+  Vec x = Vec::Zero(2), scratch = Vec::Zero(2);
+  const double w = 2 * kPi * pk.frequency_hz;
+  // Amplitude by projection on sin and cos over the second half (10^4 samples: leakage ~ 1e-4).
+  double ps = 0.0, pc = 0.0;
+  const int n = 20000;  // 0.76 s
+  for (int k = 0; k < n; ++k) {
+    const double u = std::sin(w * k * kT);
+    const double y = ss.output(x, u);
+    ss.step(x, u, scratch);
+    if (k >= n / 2) {
+      ps += y * std::sin(w * k * kT);
+      pc += y * std::cos(w * k * kT);
+    }
+  }
+  const double amplitude = 2.0 / (n / 2) * std::hypot(ps, pc);
+  EXPECT_NEAR(amplitude / (pk.b / pk.a), 1.0, 1e-3);
+}
+
+TEST(PeakFilter, NoPeaksIsTheIdentity) {
+  PeakFilter f;
+  f.design(nullptr, 0, kT, false);
+  EXPECT_EQ(f.order(), 0);
+  EXPECT_DOUBLE_EQ(f.realization().D, 1.0);
+  EXPECT_DOUBLE_EQ(std::abs(f.response(1000.0)), 1.0);
+}
+
+}  // namespace
+}  // namespace hddservo::controller

@@ -1,0 +1,131 @@
+// PTOS (CNF paper eqs. (45)-(46)), its design function, and the velocity estimator (47).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "controller/ptos.hpp"
+#include "controller/velocity_estimator.hpp"
+#include "plant/emulator.hpp"
+
+namespace hddservo::controller {
+namespace {
+
+const std::string kRoot = HDD_SOURCE_DIR;
+
+std::unique_ptr<plant::PlantModel> load_plant(const std::string& name) {
+  return plant::make_plant_model(Config::load_file(kRoot + "/config/plants/" + name + ".yaml"));
+}
+
+TEST(Ptos, DesignReproducesThePapersParameters) {
+  // With the paper's a, u_max, alpha and the bandwidth implied by k1 (w^2 = a k1), Workman's continuity
+  // conditions give k2 and y_l; the paper prints them rounded: 0.2 % tolerance.
+  const PtosParams paper = paper_ptos_params();
+  const double w = std::sqrt(paper.acceleration_constant * paper.k1);
+  const PtosParams d = design_ptos(paper.acceleration_constant, paper.u_max, w, paper.alpha);
+  EXPECT_NEAR(d.k1, paper.k1, 1e-12);
+  EXPECT_NEAR(d.k2 / paper.k2, 1.0, 2e-3);
+  EXPECT_NEAR(d.linear_region / paper.linear_region, 1.0, 2e-3);
+  EXPECT_NEAR(w / (2.0 * M_PI), 169.9, 0.1);  // Hz
+}
+
+TEST(Ptos, DesignedCurveIsContinuousWithContinuousSlope) {
+  const PtosParams d = design_ptos(3.745e9, 1.0, 2.0 * M_PI * 500.0, 0.7);
+  const double yl = d.linear_region, h = 1e-7 * yl;
+  const double below = ptos_f(d, yl), above = ptos_f(d, yl + h);
+  EXPECT_NEAR(above / below, 1.0, 1e-6);
+  const double slope_below = (ptos_f(d, yl) - ptos_f(d, yl - h)) / h;
+  const double slope_above = (ptos_f(d, yl + 2 * h) - ptos_f(d, yl + h)) / h;
+  EXPECT_NEAR(slope_above / slope_below, 1.0, 1e-4);
+  EXPECT_DOUBLE_EQ(ptos_f(d, -2.0 * yl), -ptos_f(d, 2.0 * yl));  // odd
+}
+
+TEST(Ptos, LinearRegionIsPdAndOutputIsBounded) {
+  const PtosParams p = paper_ptos_params();
+  // |e| <= y_l and unsaturated: u = k1 e - k2 v.
+  EXPECT_NEAR(ptos_u(p, 10.0, 2000.0), p.k1 * 10.0 - p.k2 * 2000.0, 1e-12);
+  for (double e : {-1e4, -300.0, -169.0, 0.0, 169.0, 300.0, 1e4})
+    for (double v : {-1e6, -1e5, 0.0, 1e5, 1e6}) EXPECT_LE(std::abs(ptos_u(p, e, v)), p.u_max);
+  EXPECT_DOUBLE_EQ(ptos_u(p, 1e4, 0.0), p.u_max);
+}
+
+TEST(VelocityEstimator, DerivedCoefficientsArePapers) {
+  // Eq. (47): 5121 / (z - 0.6) and 4000 (z - 1) / (z - 0.6) for a = 6.4013e7, T = 1e-4.
+  const VelocityEstimatorParams p = design_velocity_estimator(6.4013e7, 1e-4, 0.6);
+  EXPECT_NEAR(p.position_gain, 4000.0, 1e-9);
+  EXPECT_NEAR(p.input_gain, 5121.0, 0.05);
+}
+
+TEST(VelocityEstimator, DeadBeatIsExactAndPaperPoleDecaysAtPointSix) {
+  // On the exact rigid body (cnf_rigid, eq. (40)) under a varying input: with pole 0 the estimate equals
+  // the true velocity from the first step on; with pole 0.6 the error shrinks by 0.6 per sample.
+  for (double pole : {0.0, 0.6}) {
+    plant::PlantEmulator emu(load_plant("cnf_rigid"), plant::DisturbanceSet{});
+    const VelocityEstimatorParams p = design_velocity_estimator(6.4013e7, 1e-4, pole);
+    VelocityEstimator est(p);
+    est.reset(emu.start(0.0).measured);
+    ControlOutput out;
+    double prev_err = 0.0;
+    for (int k = 0; k < 40; ++k) {
+      out.u[0] = 2.0 * std::sin(0.3 * k);
+      const plant::PlantSample& s = emu.step(&out);
+      const double err = est.update(s.measured, out.u[0]) - s.velocity;
+      const double scale = 1e-9 * (1.0 + std::abs(s.velocity));
+      if (pole == 0.0) {
+        EXPECT_NEAR(err, 0.0, scale) << "k = " << k;
+      } else if (k > 0) {
+        EXPECT_NEAR(err, 0.6 * prev_err, scale) << "k = " << k;
+      }
+      prev_err = err;
+    }
+  }
+}
+
+TEST(VelocityEstimator, MeasuredAccelerationConstant) {
+  // The 4th-order model (4) and its rigid body have the same a = 6.4013e7 um/(s^2 V); 1e-5 relative.
+  EXPECT_NEAR(measured_acceleration_constant(*load_plant("cnf_st31276a")) / 6.4013e7, 1.0, 1e-5);
+  EXPECT_NEAR(measured_acceleration_constant(*load_plant("cnf_rigid")) / 6.4013e7, 1.0, 1e-5);
+}
+
+TEST(Ptos, YamlErrorsNameFileAndKey) {
+  auto model = load_plant("cnf_st31276a");
+  const LawContext ctx{model->info(), *model};
+  try {
+    load_ptos(Config::parse("law: ptos\ngains: { k1: 0.0178, k2: -1, alpha: 0.62, linear_region: 168 }\n", "bad_ptos.yaml"),
+              ctx);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_ptos.yaml:2: gains.k2: expected"), std::string::npos) << e.what();
+  }
+  try {
+    load_ptos(Config::parse("law: ptos\ndesign: { bandwidth_hz: 150, discount_factor: 0.6 }\ngains: {}\n", "two.yaml"), ctx);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("exactly one of 'gains' and 'design'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Ptos, ClosedLoopOnPapersModelReachesTarget) {
+  auto model = load_plant("cnf_st31276a");
+  const LawContext ctx{model->info(), *model};
+  PtosLaw law(load_ptos(Config::load_file(kRoot + "/config/controllers/ptos.yaml"), ctx));
+  plant::PlantEmulator emu(std::move(model), plant::DisturbanceSet{});
+  const plant::PlantSample* s = &emu.start(0.0);
+  law.reset(0.0);
+  ControlInput in;
+  in.reference.target = 300.0;
+  in.reference.seek_id = 1;
+  ControlOutput out;
+  double peak = 0.0;
+  for (int k = 0; k < 300; ++k) {  // 30 ms
+    in.seq = k;
+    in.measured = s->measured;
+    ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
+    peak = std::max(peak, std::abs(out.u[0]));
+    s = &emu.step(&out);
+  }
+  EXPECT_NEAR(s->true_position, 300.0, 0.05);  // um, after 30 ms at rest
+  EXPECT_NEAR(peak, 3.0, 1e-12);               // the seek uses the full +-3 V
+}
+
+}  // namespace
+}  // namespace hddservo::controller

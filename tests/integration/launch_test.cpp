@@ -1,0 +1,137 @@
+// Integration tests: the real processes, over LCM, inside a private network namespace (tools/netns_run).
+// They need root (unshare, SCHED_FIFO) as CI has; they are serial (RUN_SERIAL) because real-time
+// processes on two cores disturb each other.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSrc = HDD_SOURCE_DIR;
+const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
+
+int run(const std::string& cmd, const std::string& log) {
+  const int rc = std::system((cmd + " >" + log + " 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  return nlohmann::json::parse(in);
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string out_dir(const std::string& name) {
+  const std::string d = std::string(HDD_BINARY_DIR) + "/test_out/" + name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// One real-time launch shared by the tests below (launching is the expensive part).
+class LaunchedDemo : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = out_dir("launch_demo");
+    status_ = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
+                      "/config/scenarios/demo.yaml --quiet --duration 3 --out " + dir_,
+                  dir_ + "/launch.txt");
+    summary_ = read_json(dir_ + "/summary.json");
+  }
+  static std::string dir_;
+  static int status_;
+  static nlohmann::json summary_;
+};
+std::string LaunchedDemo::dir_;
+int LaunchedDemo::status_ = -1;
+nlohmann::json LaunchedDemo::summary_;
+
+TEST_F(LaunchedDemo, RunsToTheEndAndTheSeekSettles) {
+  ASSERT_FALSE(summary_.is_null()) << slurp(dir_ + "/launch.txt");
+  EXPECT_EQ(status_, 0) << slurp(dir_ + "/launch.txt");
+  EXPECT_EQ(summary_["samples"], 15000);  // 3 s at 5 kHz
+  ASSERT_EQ(summary_["seeks"].size(), 1u);
+  EXPECT_TRUE(summary_["seeks"][0]["settled"].get<bool>());
+  EXPECT_TRUE(fs::file_size(dir_ + "/run.lcmlog") > 15000u * 50u) << "the log holds every sample's messages";
+}
+
+TEST_F(LaunchedDemo, SampleAndMissCountsAgreeBetweenPlantControllerAndMonitor) {
+  ASSERT_FALSE(summary_.is_null());
+  const auto& plant = summary_["timing"]["plant"];
+  const auto& ctl = summary_["timing"]["controller"];
+  const auto& msgs = summary_["messages"];
+  const int64_t samples = summary_["samples"];
+  // Every sample the plant produced was either published (and seen by the monitor) or skipped by an
+  // overrun; the monitor saw every published one (loopback multicast does not drop at this rate, and
+  // a drop would show here).
+  EXPECT_EQ(plant["cycles"].get<int64_t>() + plant["overruns"].get<int64_t>(), samples);
+  EXPECT_EQ(msgs["positions"].get<int64_t>(), plant["cycles"].get<int64_t>());
+  EXPECT_EQ(msgs["truths"].get<int64_t>(), plant["cycles"].get<int64_t>());
+  // The controller answered what it received; the monitor saw each answer once.
+  EXPECT_EQ(msgs["controls"].get<int64_t>(), ctl["cycles"].get<int64_t>());
+  EXPECT_LE(ctl["cycles"].get<int64_t>(), plant["cycles"].get<int64_t>());
+  // Misses: the plant's count, the truth messages' flags (monitor) and the summary agree.
+  EXPECT_EQ(summary_["control_misses"].get<int64_t>(), plant["deadline_misses"].get<int64_t>());
+  EXPECT_EQ(msgs["duplicates"], 0);
+  EXPECT_EQ(msgs["unknown"], 0);
+  for (const char* p : {"plant", "controller", "refgen"}) {
+    EXPECT_EQ(summary_["timing"][p]["allocations"], 0) << p << " allocated in its real-time loop";
+    EXPECT_TRUE(summary_["timing"][p]["realtime"].get<bool>()) << p << " did not get SCHED_FIFO + mlockall";
+  }
+}
+
+TEST_F(LaunchedDemo, LogReplaysToTheSameSummary) {
+  ASSERT_FALSE(summary_.is_null());
+  const std::string rdir = out_dir("launch_demo_replay");
+  ASSERT_EQ(run(kBin + "/hddservo_replay " + dir_ + "/run.lcmlog --out " + rdir, rdir + "/replay.txt"), 0)
+      << slurp(rdir + "/replay.txt");
+  const nlohmann::json r = read_json(rdir + "/summary.json");
+  EXPECT_EQ(r["digest"], summary_["digest"]);
+  EXPECT_EQ(r["samples"], summary_["samples"]);
+  EXPECT_EQ(r["pes"], summary_["pes"]);
+  EXPECT_EQ(r["seeks"], summary_["seeks"]);
+  EXPECT_EQ(r["control_misses"], summary_["control_misses"]);
+  EXPECT_EQ(r["timing"], summary_["timing"]);
+}
+
+// Lockstep over LCM (the plant waits for each control) equals `servo sim` bit for bit.
+TEST(Lockstep, OverLcmEqualsServoSimBitForBit) {
+  const std::string ldir = out_dir("lockstep"), sdir = out_dir("lockstep_sim");
+  const std::string scenario = kSrc + "/config/scenarios/demo.yaml";
+  ASSERT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario + " --lockstep --quiet --duration 1 --out " + ldir,
+                ldir + "/launch.txt"),
+            0)
+      << slurp(ldir + "/launch.txt");
+  ASSERT_EQ(run(kBin + "/hddservo_sim " + scenario + " --duration 1 --out " + sdir, sdir + "/sim.txt"), 0) << slurp(sdir + "/sim.txt");
+  const nlohmann::json l = read_json(ldir + "/summary.json"), s = read_json(sdir + "/summary.json");
+  EXPECT_EQ(l["samples"], s["samples"]);
+  EXPECT_EQ(l["control_misses"], 0);
+  EXPECT_EQ(l["digest"], s["digest"]) << "measured positions and controls differ between lockstep LCM and sim";
+  EXPECT_EQ(l["pes"], s["pes"]);
+  EXPECT_EQ(l["seeks"], s["seeks"]);
+}
+
+// A seek command beyond the stroke is refused by the refgen with a reason, and the launch reports it.
+TEST(Launch, BadScenarioIsRefusedBeforeAnythingStarts) {
+  const std::string dir = out_dir("bad_scenario");
+  const std::string bad = dir + "/bad.yaml";
+  std::ofstream(bad) << "plant: " << kSrc << "/config/plants/skeleton_double_integrator.yaml\ncontroller: " << kSrc
+                     << "/config/controllers/pd_lead_skeleton.yaml\nrefgen: { profile: step }\nduration_s: 1\n"
+                        "seeks:\n  - { at_s: 0.1, target: -5 }\n";
+  EXPECT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + bad + " --out " + dir, dir + "/launch.txt"), 2);
+  const std::string text = slurp(dir + "/launch.txt");
+  EXPECT_NE(text.find("seeks[0].target: seek beyond the plant's stroke"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(dir + "/run.lcmlog")) << "nothing was started";
+}
+
+}  // namespace

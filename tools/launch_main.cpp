@@ -1,0 +1,304 @@
+// hddservo_launch: `servo launch SCENARIO.yaml [--out DIR] [--duration S]` -- the real-time trio, the
+// monitor and lcm-logger, started in order and stopped cleanly. `./servo` runs it inside a private
+// network namespace (lo up, multicast on, 224.0.0.0/4 routed to lo), so nothing leaves the machine.
+//
+// Start-up order: logger, monitor (publishes run_info), controller, refgen (each announces "ready"),
+// the scenario's seek commands (each answered seek_accepted or seek_rejected), "go" (the refgen streams
+// its first window), then the plant, which is the sample clock and ends the run after duration_s.
+// Stop: SIGTERM to controller and refgen, the monitor writes summary.json on the plant's "stopped"
+// event, SIGINT closes the log. Ctrl-C or SIGTERM to the launcher stops everything the same way.
+// Exit status: 0 only if every process ran to the end and the scenario's criteria held.
+#include <CLI/CLI.hpp>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "common/lcm_process.hpp"
+#include "hddservo/event_t.hpp"
+#include "hddservo/seek_command_t.hpp"
+#include "refgen/streamer.hpp"
+#include "scenario/scenario.hpp"
+
+using namespace hddservo;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  int status = -1;
+  bool exited = false;
+};
+
+pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (!log_path.empty()) {
+      FILE* f = std::fopen(log_path.c_str(), "w");
+      if (f != nullptr) {
+        dup2(fileno(f), STDOUT_FILENO);
+        dup2(fileno(f), STDERR_FILENO);
+      }
+    }
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execvp(args[0], args.data());
+    std::fprintf(stderr, "cannot start %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  return pid;
+}
+
+bool reap(Child& c, bool block) {
+  if (c.exited || c.pid <= 0) return true;
+  int st = 0;
+  const pid_t r = waitpid(c.pid, &st, block ? 0 : WNOHANG);
+  if (r == c.pid) {
+    c.exited = true;
+    c.status = st;
+    return true;
+  }
+  return false;
+}
+
+bool wait_exit(Child& c, double seconds) {
+  const int64_t until = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
+  while (monotonic_ns() < until) {
+    if (reap(c, false)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return reap(c, false);
+}
+
+void stop_child(Child& c, int sig, double grace_s) {
+  if (c.pid <= 0 || reap(c, false)) return;
+  kill(c.pid, sig);
+  if (!wait_exit(c, grace_s)) {
+    std::cerr << "launch: " << c.name << " did not stop within " << grace_s << " s; killing it\n";
+    kill(c.pid, SIGKILL);
+    reap(c, true);
+  }
+}
+
+std::string describe_exit(const Child& c) {
+  if (!c.exited) return "still running";
+  if (WIFEXITED(c.status)) return "exit status " + std::to_string(WEXITSTATUS(c.status));
+  if (WIFSIGNALED(c.status)) return std::string("killed by signal ") + strsignal(WTERMSIG(c.status));
+  return "ended";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Launch the real-time trio, the monitor and lcm-logger on a scenario"};
+  std::string scenario_path, out_dir = "out/launch", bin_dir, stress_args;
+  std::optional<double> duration;
+  bool lockstep = false, no_rt = false, quiet = false;
+  int64_t inject_every = 0, inject_us = 0;
+  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("--out", out_dir, "output folder: summary.json, run.lcmlog, process logs");
+  app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
+  app.add_flag("--lockstep", lockstep, "the plant waits for each control instead of the clock (equals servo sim)");
+  app.add_flag("--no-rt", no_rt, "run without SCHED_FIFO / mlockall");
+  app.add_flag("--quiet", quiet, "no live status line");
+  app.add_option("--bin", bin_dir, "folder of the hddservo executables (default: next to this one)");
+  app.add_option("--stress", stress_args, "run stress-ng with these arguments for the whole run (e.g. \"--cpu 2\")");
+  app.add_option("--inject-delay-every", inject_every, "controller: every N samples spend extra time")->check(CLI::NonNegativeNumber);
+  app.add_option("--inject-delay-us", inject_us, "controller: the extra time [us]")->check(CLI::Range(0, 100000));
+  CLI11_PARSE(app, argc, argv);
+  install_stop_handlers();
+
+  scenario::Overrides o;
+  o.duration_s = duration;
+  scenario::ScenarioSpec spec = [&] {
+    try {
+      scenario::ScenarioSpec s = scenario::load_scenario(scenario_path, o);
+      scenario::build_parts(s);  // designs every part once: a bad law or model fails here, before any process starts
+      return s;
+    } catch (const std::exception& e) {
+      std::cerr << "servo launch: " << e.what() << "\n";
+      std::exit(2);
+    }
+  }();
+  if (spec.seeks.size() >= refgen::ReferenceStreamer::kPoolSize) {
+    std::cerr << "servo launch: " << scenario_path << ": seeks: " << spec.seeks.size() << " seeks, at most "
+              << refgen::ReferenceStreamer::kPoolSize - 1 << " per run\n";
+    return 2;
+  }
+  if (bin_dir.empty()) bin_dir = fs::canonical("/proc/self/exe").parent_path().parent_path().string();
+  const std::string scenario_abs = fs::absolute(scenario_path).string();
+  fs::create_directories(out_dir);
+  for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
+  { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace
+
+  std::map<std::string, Child> children;
+  auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
+    children[name] = Child{name, spawn(argv, own_log ? (fs::path(out_dir) / (name + ".log")).string() : ""), -1, false};
+  };
+  auto stop_all = [&] {
+    for (const char* n : {"plant", "controller", "refgen"})
+      if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
+    if (children.count("monitor")) stop_child(children["monitor"], SIGTERM, 5.0);
+    if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
+    if (children.count("logger")) stop_child(children["logger"], SIGINT, 3.0);
+  };
+  auto fail = [&](const std::string& why) {
+    std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
+    stop_all();
+    return 1;
+  };
+
+  try {
+    LcmBus bus("launch");
+    std::vector<hddservo::event_t> events;
+    TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>> sub(
+        bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
+          if (e != nullptr) events.push_back(*e);
+        });
+    auto wait_for = [&](const std::string& process, const std::string& kind, double seconds, int64_t ref_id = -1) {
+      const int64_t until = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
+      while (monotonic_ns() < until && !g_stop_requested) {
+        for (const auto& e : events)
+          if (e.process == process && e.kind == kind && (ref_id < 0 || e.ref_id == ref_id)) return true;
+        for (auto& [name, c] : children)
+          if (name != "stress" && reap(c, false)) return false;  // a process died during start-up
+        bus.handle_timeout(20);
+      }
+      return false;
+    };
+    const std::string url = bus.url();
+    // The logger, like the monitor, at a low SCHED_FIFO priority so that load cannot make it drop packets.
+    std::vector<std::string> logger{"lcm-logger", "--lcm-url=" + url, "-f", (fs::path(out_dir) / "run.lcmlog").string()};
+    if (geteuid() == 0 && !no_rt && spec.realtime.monitor.priority > 0)
+      logger.insert(logger.begin(), {"chrt", "-f", std::to_string(spec.realtime.monitor.priority)});
+    start("logger", logger);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    if (!stress_args.empty()) {
+      std::vector<std::string> a{"stress-ng"};
+      std::istringstream words(stress_args);
+      for (std::string w; words >> w;) a.push_back(w);
+      a.insert(a.end(), {"--timeout", std::to_string(static_cast<int>(std::ceil(spec.duration_s * spec.realtime.time_scale)) + 30)});
+      start("stress", a);
+    }
+    std::vector<std::string> rt_flags;
+    if (lockstep) rt_flags.push_back("--lockstep");
+    if (no_rt) rt_flags.push_back("--no-rt");
+    auto with = [](std::vector<std::string> a, const std::vector<std::string>& extra) {
+      a.insert(a.end(), extra.begin(), extra.end());
+      return a;
+    };
+    std::vector<std::string> mon{bin_dir + "/hddservo_monitor", scenario_abs, "--out", out_dir, "--mode", lockstep ? "lockstep" : "launch"};
+    if (quiet) mon.push_back("--quiet");
+    if (duration) mon.insert(mon.end(), {"--duration", std::to_string(*duration)});
+    start("monitor", mon, false);
+    if (!wait_for("monitor", "ready", 10.0)) return fail("the monitor did not start");
+    std::vector<std::string> ctl = with({bin_dir + "/hddservo_controller", scenario_abs}, rt_flags);
+    if (inject_every > 0)
+      ctl.insert(ctl.end(), {"--inject-delay-every", std::to_string(inject_every), "--inject-delay-us", std::to_string(inject_us)});
+    start("controller", ctl);
+    if (!wait_for("controller", "ready", 10.0)) return fail("the controller did not start");
+    start("refgen", with({bin_dir + "/hddservo_refgen", scenario_abs}, rt_flags));
+    if (!wait_for("refgen", "ready", 10.0)) return fail("the reference generator did not start");
+
+    hddservo::seek_command_t cmd{};
+    cmd.sender_id = kLauncher;
+    for (size_t i = 0; i < spec.seeks.size(); ++i) {
+      cmd.seq = static_cast<int64_t>(i + 1);
+      cmd.t_mono_ns = monotonic_ns();
+      cmd.start_seq = spec.seeks[i].start_seq;
+      cmd.target = spec.seeks[i].target;
+      bus.lcm().publish(channel::seek_command, &cmd);
+      const int64_t until = monotonic_ns() + 5'000'000'000;
+      bool answered = false;
+      while (!answered && monotonic_ns() < until && !g_stop_requested) {
+        bus.handle_timeout(20);
+        for (const auto& e : events)
+          if (e.process == "refgen" && e.ref_id == cmd.seq && (e.kind == "seek_accepted" || e.kind == "seek_rejected")) {
+            answered = true;
+            if (e.kind == "seek_rejected") return fail("the reference generator refused seek " + std::to_string(cmd.seq) + ": " + e.text);
+          }
+      }
+      if (!answered) return fail("no answer from the reference generator to seek " + std::to_string(cmd.seq));
+    }
+    publish_event(bus, kLauncher, "launch", "go", "start streaming");
+    if (!wait_for("refgen", "streaming", 10.0)) return fail("the reference generator did not start streaming");
+
+    std::vector<std::string> pl = with({bin_dir + "/hddservo_plant", scenario_abs}, rt_flags);
+    if (duration) pl.insert(pl.end(), {"--duration", std::to_string(*duration)});
+    start("plant", pl);
+    const double run_s = spec.duration_s * spec.realtime.time_scale;
+    if (!quiet) std::cerr << "launch: running " << spec.name << " for " << run_s << " s (" << spec.samples() << " samples"
+                          << (lockstep ? ", lockstep" : "") << "); logs in " << out_dir << "\n";
+    const int64_t give_up = monotonic_ns() + static_cast<int64_t>((lockstep ? 20.0 * run_s + 60.0 : run_s + 30.0) * 1e9);
+    while (!reap(children["plant"], false)) {
+      if (g_stop_requested) {
+        std::cerr << "launch: interrupted; stopping every process\n";
+        stop_all();
+        return 130;
+      }
+      if (monotonic_ns() > give_up) return fail("the plant did not finish in time");
+      for (const char* n : {"controller", "refgen", "monitor"})
+        if (reap(children[n], false)) return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
+      bus.handle_timeout(50);
+    }
+    // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
+    for (const char* n : {"controller", "refgen"}) stop_child(children[n], SIGTERM, 3.0);
+    if (!wait_exit(children["monitor"], 10.0)) stop_child(children["monitor"], SIGTERM, 5.0);
+    if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the logger's last flush (100 ms interval)
+    stop_child(children["logger"], SIGINT, 3.0);
+
+    std::vector<std::string> problems;
+    for (const char* n : {"plant", "controller", "refgen", "monitor"}) {
+      const Child& c = children[n];
+      if (!(c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) problems.push_back(std::string(n) + ": " + describe_exit(c));
+    }
+    const fs::path summary_path = fs::path(out_dir) / "summary.json";
+    nlohmann::json summary;
+    try {
+      std::ifstream in(summary_path);
+      summary = nlohmann::json::parse(in);
+    } catch (const std::exception& e) {
+      problems.push_back("no readable " + summary_path.string() + ": " + e.what());
+    }
+    if (!summary.is_null()) {
+      for (const auto& f : summary["failures"]) problems.push_back(f.get<std::string>());
+      std::cout << "scenario " << spec.name << ": " << summary["samples"] << " samples, rt=" << summary["rt"]
+                << ", PES 3-sigma " << summary["pes"]["total_3sigma"] << " " << summary["plant"]["output_unit"] << "\n";
+      for (const auto& s : summary["seeks"])
+        std::cout << "  seek " << s["id"] << " " << s["from"] << " -> " << s["target"] << ": settling "
+                  << (s["settled"].get<bool>() ? std::to_string(s["settling_time_s"].get<double>() * 1e3) + " ms" : "never")
+                  << ", overshoot " << s["overshoot"] << "\n";
+      for (const auto& [p, t] : summary["timing"].items())
+        std::cout << "  " << p << ": cycles " << t["cycles"] << ", deadline misses " << t["deadline_misses"] << ", overruns "
+                  << t["overruns"] << ", wake latency p50/p99/max " << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
+                  << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
+                  << " us, allocations " << t["allocations"] << "\n";
+    }
+    std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
+    if (!problems.empty()) {
+      std::cout << "FAILED:\n";
+      for (const auto& p : problems) std::cout << "  - " << p << "\n";
+      return 1;
+    }
+    std::cout << "passed\n";
+    return 0;
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+}

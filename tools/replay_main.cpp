@@ -1,0 +1,41 @@
+// hddservo_replay: `servo replay LOG [--out DIR]` recomputes the monitor's summary from an LCM log,
+// joining messages by their own sample indices (never by their order in the log).
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+
+#include "monitor/lcm_ingest.hpp"
+
+int main(int argc, char** argv) {
+  using namespace hddservo;
+  CLI::App app{"Recompute a run's summary from its LCM log"};
+  std::string log_path, out_dir = "out/replay";
+  app.add_option("log", log_path, "LCM log (run.lcmlog)")->required()->check(CLI::ExistingFile);
+  app.add_option("--out", out_dir, "output folder");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const nlohmann::json info_json = monitor::find_run_info(log_path);
+    monitor::RunInfo info = monitor::run_info_from_json(info_json);
+    info.mode = "replay";
+    monitor::TraceBuilder builder(info_json.at("sample_time_s").get<double>(), info_json.at("expected_samples").get<int64_t>());
+    const monitor::LogReplay r = monitor::replay_log(log_path, builder);
+    const monitor::Trace trace = builder.finish();
+    if (trace.size() == 0) throw std::runtime_error(log_path + ": the log holds no position samples");
+    const auto seeks = monitor::seeks_from_trace(trace, info.initial_position);
+    nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
+    const auto& c = builder.counts();
+    summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},       {"controls", c.controls},
+                           {"references", c.references}, {"timing_reports", c.timing_reports},
+                           {"events", c.events},         {"duplicates", c.duplicates},
+                           {"out_of_order", c.out_of_order}, {"bad_values", c.bad_values}, {"unknown", c.unknown}};
+    summary["log"] = {{"path", log_path}, {"events", r.events_read}, {"other_channels", r.other_channels}};
+    std::filesystem::create_directories(out_dir);
+    monitor::write_json(out_dir + "/summary.json", summary);
+    std::cout << summary.dump(2) << "\n";
+    std::cerr << "wrote " << out_dir << "/summary.json\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "servo replay: " << e.what() << "\n";
+    return 2;
+  }
+}
