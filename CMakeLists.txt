@@ -84,7 +84,7 @@ target_link_libraries(hdd_transport PUBLIC hdd_common hdd_monitor hdd_lcmtypes s
 hdd_folder_library(hdd_plant plant)
 target_link_libraries(hdd_plant PUBLIC hdd_common)
 hdd_folder_library(hdd_refgen refgen)
-target_link_libraries(hdd_refgen PUBLIC hdd_common)
+target_link_libraries(hdd_refgen PUBLIC hdd_common hdd_plant)
 hdd_folder_library(hdd_controller controller)
 target_link_libraries(hdd_controller PUBLIC hdd_common hdd_plant)
 hdd_folder_library(hdd_monitor monitor)

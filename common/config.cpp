@@ -1,5 +1,7 @@
 #include "common/config.hpp"
 
+#include "common/format.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -10,12 +12,6 @@
 
 namespace hddservo {
 namespace {
-
-std::string format_number(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 std::string scalar_text(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "nothing";

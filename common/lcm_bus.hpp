@@ -28,6 +28,10 @@ enum SenderId : int32_t { kPlant = 1, kController = 2, kRefgen = 3, kMonitor = 4
 
 // recv_buf_size: a 2 MiB socket buffer (the kernel caps it at net.core.rmem_max) holds about 100 ms of
 // the loop's traffic, so a receiver descheduled for a few milliseconds does not drop packets.
+// LCM queues at most 30 undelivered messages per subscription by default and silently drops the
+// rest; every subscription here gets this bound instead (about 2 s of the loop's traffic).
+inline constexpr int kSubscriptionQueue = 10000;
+
 inline constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152";
 
 // HDDSERVO_LCM_URL if set, else the default (ttl=0). Refuses a udpm URL with a ttl other than 0.
@@ -74,6 +78,7 @@ class TypedSubscription {
  public:
   TypedSubscription(LcmBus& bus, const char* channel_name, Handler handler) : handler_(std::move(handler)) {
     sub_ = lcm_subscribe(bus.raw(), channel_name, &TypedSubscription::dispatch, this);
+    lcm_subscription_set_queue_capacity(sub_, kSubscriptionQueue);
   }
   // Registered by address with LCM: never copied or moved.
   TypedSubscription(const TypedSubscription&) = delete;

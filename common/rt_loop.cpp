@@ -75,6 +75,7 @@ PeriodicClock::Tick PeriodicClock::wait_next() noexcept {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
   t.woke_ns = monotonic_ns();
+  t.late_ns = t.woke_ns - target;
   // Skip every period whose deadline (its successor's start) has already passed.
   while (t.woke_ns >= start_ns_ + (next_index_ + 1) * period_ns_) {
     ++next_index_;

@@ -42,6 +42,8 @@ class PeriodicClock {
     int64_t intended_ns = 0;   // t_0 + k T
     int64_t woke_ns = 0;       // when the thread actually ran
     int64_t skipped = 0;       // periods skipped because the wake-up came after their deadline
+    int64_t late_ns = 0;       // woke_ns minus the wake time the thread asked for (before any skip):
+                               // the honest wake-up latency, even when it spans several periods
   };
 
   PeriodicClock(int64_t period_ns, int64_t start_ns) : period_ns_(period_ns), start_ns_(start_ns) {}

@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <stdexcept>
 
@@ -65,16 +66,35 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   return true;
 }
 
-LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event)
+LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
+                       const std::string& log_path)
     : bus_(bus), builder_(builder), on_event_(std::move(on_event)) {
-  sub_ = lcm_subscribe(bus_.raw(), "HDD_.*", &LiveIngest::dispatch, this);
+  if (!log_path.empty()) {
+    log_ = std::make_unique<lcm::LogFile>(log_path, "w");
+    if (!log_->good()) throw std::runtime_error(log_path + ": cannot write the LCM log (" + std::strerror(errno) + ")");
+  }
+  sub_ = lcm_subscribe(bus_.raw(), ".*", &LiveIngest::dispatch, this);
+  lcm_subscription_set_queue_capacity(sub_, kSubscriptionQueue);
 }
 
-LiveIngest::~LiveIngest() { lcm_unsubscribe(bus_.raw(), sub_); }
+LiveIngest::~LiveIngest() {
+  lcm_unsubscribe(bus_.raw(), sub_);
+  log_.reset();  // closes the file
+}
 
 void LiveIngest::dispatch(const lcm_recv_buf_t* rbuf, const char* ch, void* self_ptr) {
   auto* self = static_cast<LiveIngest*>(self_ptr);
-  ingest(self->builder_, ch, rbuf->data, static_cast<int>(rbuf->data_size), self->on_event_);
+  if (self->log_) {
+    lcm::LogEvent e;
+    e.eventnum = self->logged_++;
+    e.timestamp = rbuf->recv_utime;
+    e.channel = ch;
+    e.datalen = static_cast<int32_t>(rbuf->data_size);
+    e.data = rbuf->data;
+    self->log_->writeEvent(&e);
+  }
+  if (std::strncmp(ch, "HDD_", 4) == 0)
+    ingest(self->builder_, ch, rbuf->data, static_cast<int>(rbuf->data_size), self->on_event_);
 }
 
 LogReplay replay_log(const std::string& path, TraceBuilder& builder) {

@@ -22,10 +22,15 @@ struct EventRecord {
 bool ingest(TraceBuilder& builder, const std::string& channel_name, const void* data, int size,
             const std::function<void(const EventRecord&)>& on_event);
 
-// Subscribes to every project channel on `bus`, feeding `builder`.
+// Subscribes to every channel on `bus`, feeding `builder` with the project's and, when `log_path` is not
+// empty, writing every message to an LCM log file there (the run's run.lcmlog). The monitor writes the
+// log rather than lcm-logger, whose fixed 30-message subscription queue drops messages whenever it is
+// preempted for more than about 2 ms (measured on this VM: 2-10 messages lost per 15,000-sample run).
 class LiveIngest {
  public:
-  LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event);
+  LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
+             const std::string& log_path = "");
+  int64_t logged() const { return logged_; }
   ~LiveIngest();
   LiveIngest(const LiveIngest&) = delete;
   LiveIngest& operator=(const LiveIngest&) = delete;
@@ -36,6 +41,8 @@ class LiveIngest {
   TraceBuilder& builder_;
   std::function<void(const EventRecord&)> on_event_;
   lcm_subscription_t* sub_ = nullptr;
+  std::unique_ptr<lcm::LogFile> log_;
+  int64_t logged_ = 0;
 };
 
 struct LogReplay {

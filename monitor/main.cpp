@@ -8,6 +8,7 @@
 
 #include "common/lcm_process.hpp"
 #include "monitor/lcm_ingest.hpp"
+#include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace hddservo;
@@ -16,13 +17,16 @@ int main(int argc, char** argv) {
   CLI::App app{"hddservo monitor"};
   std::string scenario_path, out_dir, mode = "launch";
   double max_wait_s = 3600.0;
-  bool quiet = false;
+  bool quiet = false, no_rt = false;
+  std::string log_path;
   std::optional<double> duration;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "folder for summary.json")->required();
   app.add_option("--mode", mode, "run mode recorded in the summary (launch | lockstep)");
   app.add_option("--max-wait", max_wait_s, "give up after this many seconds [s]");
   app.add_flag("--quiet", quiet, "no live status line");
+  app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the monitor");
+  app.add_option("--log", log_path, "write every message to this LCM log file");
   app.add_option("--duration", duration, "override duration_s [s]");
   CLI11_PARSE(app, argc, argv);
   install_stop_handlers();
@@ -36,7 +40,7 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(out_dir);
     // Not a real-time loop: a low SCHED_FIFO priority only keeps it from being starved into dropping
     // packets by compilers or stress load (it blocks in poll() between messages).
-    if (spec.realtime.monitor.priority > 0) {
+    if (spec.realtime.monitor.priority > 0 && !no_rt) {
       RtRequest r;
       r.priority = spec.realtime.monitor.priority;
       r.cpu = spec.realtime.monitor.cpu;
@@ -51,7 +55,7 @@ int main(int argc, char** argv) {
       events.push_back(e);
       if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
       if (e.kind == "seek_rejected" || e.kind == "fault") std::fprintf(stderr, "monitor: %s: %s\n", e.process.c_str(), e.text.c_str());
-    });
+    }, log_path);
     publish_event(bus, kMonitor, "monitor", "run_info", run_info_to_json(info, spec.sample_time_s, spec.samples()).dump());
     publish_event(bus, kMonitor, "monitor", "ready", "writing to " + out_dir);
     const int64_t t_start = monotonic_ns();
@@ -86,6 +90,7 @@ int main(int argc, char** argv) {
                            {"references", c.references}, {"timing_reports", c.timing_reports},
                            {"events", c.events},         {"duplicates", c.duplicates},
                            {"out_of_order", c.out_of_order}, {"bad_values", c.bad_values}, {"unknown", c.unknown}};
+    summary["skipped_samples"] = builder.skipped_samples();
     nlohmann::json ev = nlohmann::json::array();
     for (const auto& e : events)
       if (e.kind != "run_info") ev.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
@@ -95,6 +100,7 @@ int main(int argc, char** argv) {
       summary["failures"].push_back("the plant did not report a clean stop");
     }
     monitor::write_json(out_dir + "/summary.json", summary);
+    scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (!quiet) std::fprintf(stderr, "monitor: wrote %s/summary.json\n", out_dir.c_str());
     return 0;
   } catch (const std::exception& e) {

@@ -2,11 +2,14 @@
 
 #include <cerrno>
 #include <cmath>
+
+#include "common/format.hpp"
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
 
+#include "monitor/pes_metrics.hpp"
 #include "monitor/seek_metrics.hpp"
 
 namespace hddservo::monitor {
@@ -107,11 +110,11 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
                          {"peak_abs_u", m.peak_abs_u}});
     if (info.criteria.settle_time_max_s) {
       if (!m.settled)
-        failures.push_back("seek " + std::to_string(s.id) + " to " + std::to_string(s.target) + " never settled within " +
-                           std::to_string(info.settle_band) + " " + info.output_unit);
+        failures.push_back("seek " + std::to_string(s.id) + " to " + format_number(s.target) + " never settled within " +
+                           format_number(info.settle_band) + " " + info.output_unit);
       else if (m.settling_time_s > *info.criteria.settle_time_max_s)
-        failures.push_back("seek " + std::to_string(s.id) + " settled in " + std::to_string(m.settling_time_s * 1e3) +
-                           " ms, more than the " + std::to_string(*info.criteria.settle_time_max_s * 1e3) + " ms allowed");
+        failures.push_back("seek " + std::to_string(s.id) + " settled in " + format_number(m.settling_time_s * 1e3) +
+                           " ms, more than the " + format_number(*info.criteria.settle_time_max_s * 1e3) + " ms allowed");
     }
   }
   j["settle_band"] = info.settle_band;
@@ -121,7 +124,8 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   // Track-following PES: measured position minus the target, inside the windows.
   std::vector<double> pes;
   const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
-  for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window))
+  const std::vector<PesWindow> windows = track_following_windows(t, seeks, info.settle_band, settle_window);
+  for (const PesWindow& w : windows)
     for (int64_t k = w.begin; k < w.end; ++k) pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
   double mean = 0.0, sq = 0.0;
   for (double e : pes) mean += e;
@@ -132,11 +136,35 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   for (double e : pes) rms += e * e;
   rms = pes.empty() ? 0.0 : std::sqrt(rms / static_cast<double>(pes.size()));
   j["pes"] = {{"samples", pes.size()}, {"mean", mean}, {"rms", rms}, {"total_3sigma", 3.0 * sigma}};
+  // The IEEJ benchmark's metrics (monitor/pes_metrics.hpp) on the longest following window, cut to
+  // whole servo sectors from a sector-0 boundary, when the plant is a rotating disk.
+  const int S = info.sectors_per_revolution;
+  if (S > 0 && !windows.empty()) {
+    const PesWindow* longest = &windows[0];
+    for (const PesWindow& w : windows)
+      if (w.end - w.begin > longest->end - longest->begin) longest = &w;
+    const int64_t begin = (longest->begin + S - 1) / S * S;
+    const double drop_s = 0.01;
+    const auto drop = static_cast<int64_t>(std::llround(drop_s / t.sample_time_s));
+    if (longest->end - begin >= 2 * S + drop) {
+      std::vector<double> e;
+      for (int64_t k = begin; k < longest->end; ++k) e.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
+      const PesMetrics m = pes_metrics(e, t.sample_time_s, S, drop_s, info.track_pitch);
+      j["pes"]["benchmark"] = {{"first_sample", begin},
+                               {"revolutions", m.revolutions},
+                               {"total_3sigma", m.total_3sigma},
+                               {"rpe_pp", m.rpe_pp},
+                               {"nrpe_3sigma", m.nrpe_3sigma}};
+      j["pes"]["total_3sigma_pct_tp"] = m.total_3sigma_pct_tp;
+      j["pes"]["rpe_pp_pct_tp"] = m.rpe_pp_pct_tp;
+      j["pes"]["nrpe_3sigma_pct_tp"] = m.nrpe_3sigma_pct_tp;
+    }
+  }
   if (info.criteria.pes_3sigma_max) {
     if (pes.empty()) failures.push_back("no track-following samples to judge the PES bound on");
     else if (3.0 * sigma > *info.criteria.pes_3sigma_max)
-      failures.push_back("PES 3-sigma " + std::to_string(3.0 * sigma) + " " + info.output_unit + " exceeds the bound " +
-                         std::to_string(*info.criteria.pes_3sigma_max));
+      failures.push_back("PES 3-sigma " + format_number(3.0 * sigma) + " " + info.output_unit + " exceeds the bound " +
+                         format_number(*info.criteria.pes_3sigma_max));
   }
 
   int64_t misses = 0, saturated = 0, bad_status = 0;

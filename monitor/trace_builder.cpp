@@ -84,13 +84,15 @@ void TraceBuilder::on_timing(const LoopTimingStats& s) {
 Trace TraceBuilder::finish() const {
   Trace t = t_;
   t.resize(static_cast<size_t>(last_position_ + 1));
-  // Samples the plant never published (skipped periods) hold the last known values, so that the PES
-  // statistics see the head where it was; they are counted as misses.
+  // Samples the plant never published (its own overruns: the model paused through them) hold the
+  // last known values; they are counted as skipped, not as control misses.
   for (size_t k = 0; k < t.size(); ++k) {
     if (!have_position_[k] && k > 0) {
       t.measured[k] = t.measured[k - 1];
       t.true_position[k] = t.true_position[k - 1];
-      t.control_missed[k] = 1;
+      t.u[k] = t.u[k - 1];
+      t.applied_u[k] = t.applied_u[k - 1];
+      t.reference[k] = t.reference[k - 1];
     }
     if (!have_reference_[k] && k > 0) {
       t.target[k] = t.target[k - 1];
@@ -98,6 +100,12 @@ Trace TraceBuilder::finish() const {
     }
   }
   return t;
+}
+
+int64_t TraceBuilder::skipped_samples() const {
+  int64_t n = 0;
+  for (int64_t k = 0; k <= last_position_; ++k) n += have_position_[static_cast<size_t>(k)] ? 0 : 1;
+  return n;
 }
 
 std::vector<LoopTimingStats> TraceBuilder::timing() const {

@@ -38,6 +38,7 @@ class TraceBuilder {
   std::vector<LoopTimingStats> timing() const;
   const MessageCounts& counts() const { return counts_; }
   int64_t last_position_seq() const { return last_position_; }
+  int64_t skipped_samples() const;  // sample indices up to the last one with no position message
 
  private:
   void ensure(int64_t seq);

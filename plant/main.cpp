@@ -85,16 +85,17 @@ int main(int argc, char** argv) {
       bus.publish(channel::truth, truth);
       truth.n = 0;
     };
-    auto publish_sample = [&](const plant::PlantSample& s, int64_t intended_ns) {
-      pos.seq = s.seq;
+    // seq is the clock's sample index k; after an emulator overrun it runs ahead of the model's step count.
+    auto publish_sample = [&](const plant::PlantSample& s, int64_t seq, int64_t intended_ns) {
+      pos.seq = seq;
       pos.t_sample_ns = intended_ns;
       pos.position = s.measured;
       pos.misses = static_cast<int32_t>(emulator.misses());
       pos.t_mono_ns = monotonic_ns();
       bus.publish(channel::position, pos);
       // Truth for the samples skipped by an overrun is not published: a gap starts a new batch.
-      if (truth.n > 0 && truth.seq + truth.n != s.seq) flush_truth();
-      if (truth.n == 0) truth.seq = s.seq;
+      if (truth.n > 0 && truth.seq + truth.n != seq) flush_truth();
+      if (truth.n == 0) truth.seq = seq;
       const int i = truth.n++;
       truth.true_position[i] = s.true_position;
       truth.velocity[i] = s.velocity;
@@ -116,13 +117,14 @@ int main(int argc, char** argv) {
     PeriodicClock clock(lockstep ? 1 : period_ns, t0);
     alloc_counter::arm_this_thread();
     const plant::PlantSample* s = nullptr;
+    int64_t last_published = 0;  // the sample whose answer the next step applies
     bool lockstep_timeout = false;
     if (lockstep) {
       s = &emulator.start(spec.initial_position);
-      publish_sample(*s, monotonic_ns());
+      publish_sample(*s, 0, monotonic_ns());
     }
     for (int64_t k = lockstep ? 1 : 0; k < n_samples && !g_stop_requested;) {
-      int64_t woke = 0, intended = 0;
+      int64_t woke = 0, intended = 0, late = 0;
       if (lockstep) {
         // Wait for the control answering k-1 (5 s: a stalled controller is an error, not a miss).
         const int64_t give_up = monotonic_ns() + 5'000'000'000;
@@ -136,28 +138,31 @@ int main(int argc, char** argv) {
         const PeriodicClock::Tick tick = clock.wait_next();
         woke = tick.woke_ns;
         intended = tick.intended_ns;
+        late = tick.late_ns;
         k = tick.index;
         if (k >= n_samples) break;
         while (bus.handle_timeout(0) > 0) {
         }
         if (k == 0) {
           s = &emulator.start(spec.initial_position);
-          publish_sample(*s, intended);
-          reporter.push({k, woke - intended, monotonic_ns() - woke});
+          publish_sample(*s, 0, intended);
+          reporter.push({k, late, monotonic_ns() - woke});
           count.cycles.fetch_add(1, std::memory_order_relaxed);
           count.last_seq.store(0, std::memory_order_relaxed);
           ++k;
           continue;
         }
-        // Periods skipped by a late wake-up: physics goes on (samples k - skipped .. k - 1 are produced
-        // but not published); each applies the control answering its predecessor if it came, else holds.
-        for (int64_t m = k - tick.skipped; m < k; ++m) emulator.step(newest.seq == m - 1 ? &newest.out : nullptr);
+        // Periods skipped by a late wake-up of the emulator itself are an emulation fault, not a late
+        // controller: their sample indices are skipped (and counted as overruns) but the model does not
+        // run on through them with an input no controller chose. The model advances one period per
+        // published sample; the newest control is applied if it answers the last published sample.
         count.overruns.store(clock.overruns(), std::memory_order_relaxed);
       }
-      s = &emulator.step(newest.seq == k - 1 ? &newest.out : nullptr);
-      publish_sample(*s, intended);
+      s = &emulator.step(newest.seq == last_published ? &newest.out : nullptr);
+      publish_sample(*s, k, intended);
+      last_published = k;
       const int64_t done = monotonic_ns();
-      reporter.push({k, woke - intended, done - woke});
+      reporter.push({k, late, done - woke});
       count.cycles.fetch_add(1, std::memory_order_relaxed);
       count.last_seq.store(k, std::memory_order_relaxed);
       count.deadline_misses.store(emulator.misses(), std::memory_order_relaxed);
@@ -166,12 +171,14 @@ int main(int argc, char** argv) {
       ++k;
     }
     flush_truth();
+    // Overruns: the sample indices of this run that were skipped (a skip past the last sample is not one).
+    if (!lockstep && !g_stop_requested) count.overruns.store(n_samples - count.cycles.load(), std::memory_order_relaxed);
     alloc_counter::disarm_this_thread();
     reporter.stop();
     const int64_t last = count.last_seq.load();
     publish_event(aux, kPlant, "plant", "stopped",
                   "last sample " + std::to_string(last) + ", deadline misses " + std::to_string(emulator.misses()) +
-                      ", overruns " + std::to_string(clock.overruns()) + ", late controls " + std::to_string(late_controls) +
+                      ", overruns " + std::to_string(count.overruns.load()) + ", late controls " + std::to_string(late_controls) +
                       ", wrong-type messages " + std::to_string(wrong_type),
                   last);
     if (lockstep_timeout) {

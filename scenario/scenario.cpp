@@ -1,6 +1,8 @@
 #include "scenario/scenario.hpp"
 
 #include <cmath>
+
+#include "common/format.hpp"
 #include <filesystem>
 
 namespace hddservo::scenario {
@@ -45,8 +47,8 @@ int64_t ScenarioSpec::samples() const { return static_cast<int64_t>(std::llround
 std::string check_seek_target(const plant::PlantInfo& plant, double target) {
   if (!std::isfinite(target)) return "the target is not a finite number";
   if (target < 0.0 || target > plant.last_track)
-    return "target " + std::to_string(target) + " " + plant.output_unit + " is outside the stroke [0, " +
-           std::to_string(plant.last_track) + "] of plant " + plant.name;
+    return "target " + format_number(target) + " " + plant.output_unit + " is outside the stroke [0, " +
+           format_number(plant.last_track) + "] of plant " + plant.name;
   return "";
 }
 
@@ -69,7 +71,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.sample_time_s = s.plant_config.number("sample_time_s", Range{1e-7, 1.0});
   const double last_track = s.plant_config.number("last_track", 1e9, Range::positive());
   if (s.initial_position < 0.0 || s.initial_position > last_track)
-    c.fail("initial_position", "expected a position in [0, " + std::to_string(last_track) + "] (the plant's last_track)");
+    c.fail("initial_position", "expected a position in [0, " + format_number(last_track) + "] (the plant's last_track)");
   if (auto seeks = c.find("seeks")) {
     if (!seeks->is_sequence()) seeks->fail("expected a list of { at_s: S, target: X }");
     for (size_t i = 0; i < seeks->size(); ++i) {
@@ -78,8 +80,8 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
       const double at = e.number("at_s", Range{0.0, file_duration_s});
       const double target = e.number("target", Range{});
       if (target < 0.0 || target > last_track)
-        e.fail("target", "seek beyond the plant's stroke: expected a target in [0, " + std::to_string(last_track) +
-                             "] (last_track of " + s.plant_config.file() + "), got " + std::to_string(target));
+        e.fail("target", "seek beyond the plant's stroke: expected a target in [0, " + format_number(last_track) +
+                             "] (last_track of " + s.plant_config.file() + "), got " + format_number(target));
       // A shorter run (--duration) keeps the seeks that start inside it.
       if (at < s.duration_s) s.seeks.push_back({static_cast<int64_t>(std::llround(at / s.sample_time_s)), target});
     }
@@ -93,7 +95,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   }
   const auto rt = c.find("realtime");
   if (rt) {
-    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor"});
+    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "logger"});
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
   }
@@ -101,6 +103,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.realtime.controller = process_rt(rt, "controller", s.realtime.controller);
   s.realtime.refgen = process_rt(rt, "refgen", s.realtime.refgen);
   s.realtime.monitor = process_rt(rt, "monitor", s.realtime.monitor);
+  s.realtime.logger = process_rt(rt, "logger", s.realtime.logger);
   return s;
 }
 
@@ -127,6 +130,11 @@ monitor::RunInfo run_info(const ScenarioSpec& s, const ScenarioParts& p, const s
   r.settle_window_s = s.settle_window_s;
   r.initial_position = s.initial_position;
   r.time_scale = s.realtime.time_scale;
+  // Rotating-media plants declare their servo sectors per revolution (ieej_v1: 220); positions in
+  // tracks make the track pitch 1.
+  r.sectors_per_revolution = static_cast<int>(s.plant_config.integer("servo_sectors", 0, 0, 100000));
+  r.track_pitch = p.plant->info().output_unit == "track" ? 1.0 : 0.0;
+  if (r.track_pitch == 0.0) r.sectors_per_revolution = 0;
   r.criteria = s.criteria;
   return r;
 }

@@ -1,12 +1,12 @@
 // hddservo_launch: `servo launch SCENARIO.yaml [--out DIR] [--duration S]` -- the real-time trio, the
-// monitor and lcm-logger, started in order and stopped cleanly. `./servo` runs it inside a private
+// monitor (which also writes the LCM log), started in order and stopped cleanly. `./servo` runs it inside a private
 // network namespace (lo up, multicast on, 224.0.0.0/4 routed to lo), so nothing leaves the machine.
 //
-// Start-up order: logger, monitor (publishes run_info), controller, refgen (each announces "ready"),
+// Start-up order: monitor (publishes run_info, opens run.lcmlog), controller, refgen (each announces "ready"),
 // the scenario's seek commands (each answered seek_accepted or seek_rejected), "go" (the refgen streams
 // its first window), then the plant, which is the sample clock and ends the run after duration_s.
 // Stop: SIGTERM to controller and refgen, the monitor writes summary.json on the plant's "stopped"
-// event, SIGINT closes the log. Ctrl-C or SIGTERM to the launcher stops everything the same way.
+// event and closes the log. Ctrl-C or SIGTERM to the launcher stops everything the same way.
 // Exit status: 0 only if every process ran to the end and the scenario's criteria held.
 #include <CLI/CLI.hpp>
 #include <signal.h>
@@ -105,7 +105,7 @@ std::string describe_exit(const Child& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Launch the real-time trio, the monitor and lcm-logger on a scenario"};
+  CLI::App app{"Launch the real-time trio and the monitor on a scenario"};
   std::string scenario_path, out_dir = "out/launch", bin_dir, stress_args;
   std::optional<double> duration;
   bool lockstep = false, no_rt = false, quiet = false;
@@ -155,7 +155,6 @@ int main(int argc, char** argv) {
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
     if (children.count("monitor")) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
-    if (children.count("logger")) stop_child(children["logger"], SIGINT, 3.0);
   };
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
@@ -181,13 +180,6 @@ int main(int argc, char** argv) {
       }
       return false;
     };
-    const std::string url = bus.url();
-    // The logger, like the monitor, at a low SCHED_FIFO priority so that load cannot make it drop packets.
-    std::vector<std::string> logger{"lcm-logger", "--lcm-url=" + url, "-f", (fs::path(out_dir) / "run.lcmlog").string()};
-    if (geteuid() == 0 && !no_rt && spec.realtime.monitor.priority > 0)
-      logger.insert(logger.begin(), {"chrt", "-f", std::to_string(spec.realtime.monitor.priority)});
-    start("logger", logger);
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
     if (!stress_args.empty()) {
       std::vector<std::string> a{"stress-ng"};
       std::istringstream words(stress_args);
@@ -195,15 +187,20 @@ int main(int argc, char** argv) {
       a.insert(a.end(), {"--timeout", std::to_string(static_cast<int>(std::ceil(spec.duration_s * spec.realtime.time_scale)) + 30)});
       start("stress", a);
     }
+    // Lockstep is a correctness mode, not a timing run: the trio ping-pongs flat out, and at SCHED_FIFO
+    // it would starve the monitor and the logger; so it runs without real-time priority.
     std::vector<std::string> rt_flags;
     if (lockstep) rt_flags.push_back("--lockstep");
-    if (no_rt) rt_flags.push_back("--no-rt");
+    if (no_rt || lockstep) rt_flags.push_back("--no-rt");
     auto with = [](std::vector<std::string> a, const std::vector<std::string>& extra) {
       a.insert(a.end(), extra.begin(), extra.end());
       return a;
     };
-    std::vector<std::string> mon{bin_dir + "/hddservo_monitor", scenario_abs, "--out", out_dir, "--mode", lockstep ? "lockstep" : "launch"};
+    // The monitor also writes run.lcmlog (monitor/lcm_ingest.hpp says why it, not lcm-logger, does).
+    std::vector<std::string> mon{bin_dir + "/hddservo_monitor", scenario_abs, "--out", out_dir, "--mode",
+                                 lockstep ? "lockstep" : "launch", "--log", (fs::path(out_dir) / "run.lcmlog").string()};
     if (quiet) mon.push_back("--quiet");
+    if (no_rt || lockstep) mon.push_back("--no-rt");
     if (duration) mon.insert(mon.end(), {"--duration", std::to_string(*duration)});
     start("monitor", mon, false);
     if (!wait_for("monitor", "ready", 10.0)) return fail("the monitor did not start");
@@ -260,8 +257,6 @@ int main(int argc, char** argv) {
     for (const char* n : {"controller", "refgen"}) stop_child(children[n], SIGTERM, 3.0);
     if (!wait_exit(children["monitor"], 10.0)) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the logger's last flush (100 ms interval)
-    stop_child(children["logger"], SIGINT, 3.0);
 
     std::vector<std::string> problems;
     for (const char* n : {"plant", "controller", "refgen", "monitor"}) {

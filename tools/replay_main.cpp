@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "monitor/lcm_ingest.hpp"
+#include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
   using namespace hddservo;
@@ -28,9 +29,11 @@ int main(int argc, char** argv) {
                            {"references", c.references}, {"timing_reports", c.timing_reports},
                            {"events", c.events},         {"duplicates", c.duplicates},
                            {"out_of_order", c.out_of_order}, {"bad_values", c.bad_values}, {"unknown", c.unknown}};
+    summary["skipped_samples"] = builder.skipped_samples();
     summary["log"] = {{"path", log_path}, {"events", r.events_read}, {"other_channels", r.other_channels}};
     std::filesystem::create_directories(out_dir);
     monitor::write_json(out_dir + "/summary.json", summary);
+    scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     std::cout << summary.dump(2) << "\n";
     std::cerr << "wrote " << out_dir << "/summary.json\n";
     return 0;

@@ -12,21 +12,23 @@
 namespace hddservo {
 namespace {
 
-// A step that takes 2.5 periods makes the loop wake after two further deadlines: those two periods are
-// skipped (the index jumps by 3) and counted as overruns; later periods run on the original grid.
+// A step that starts at t_2 and takes 3.5 periods ends at t_5.5: the deadlines of periods 3 (t_4) and
+// 4 (t_5) have passed, so both are skipped and counted; period 5 runs late (its deadline t_6 is still
+// ahead) and later periods run on the original grid.
 TEST(PeriodicClock, InjectedSlowStepSkipsAndCountsTheMissedPeriods) {
   const int64_t period = 20'000'000;  // 20 ms: coarse enough for a loaded VM's timer noise
   PeriodicClock clock(period, monotonic_ns() + period);
   std::vector<PeriodicClock::Tick> ticks;
   for (int i = 0; i < 6; ++i) {
     ticks.push_back(clock.wait_next());
-    if (i == 2) std::this_thread::sleep_for(std::chrono::nanoseconds(period * 5 / 2));
+    if (i == 2) std::this_thread::sleep_for(std::chrono::nanoseconds(period * 7 / 2));
   }
   EXPECT_EQ(ticks[0].index, 0);
   EXPECT_EQ(ticks[1].index, 1);
   EXPECT_EQ(ticks[2].index, 2);
-  EXPECT_EQ(ticks[3].index, 5) << "woke in period 5 after a 2.5-period step started in period 2";
+  EXPECT_EQ(ticks[3].index, 5) << "woke in period 5 after a 3.5-period step started in period 2";
   EXPECT_EQ(ticks[3].skipped, 2);
+  EXPECT_GE(ticks[3].late_ns, 2 * period) << "the latency is measured against the wake time asked for";
   EXPECT_EQ(ticks[4].index, 6);
   EXPECT_EQ(ticks[4].skipped, 0);
   EXPECT_EQ(clock.overruns(), 2);
@@ -44,7 +46,7 @@ TEST(LatencyHistogram, QuantilesOverflowAndOutlier) {
   EXPECT_EQ(h.overflow(), 1);
   EXPECT_EQ(h.max_ns(), 5'000'000);
   EXPECT_EQ(h.max_seq(), 4242);
-  EXPECT_EQ(h.quantile_ns(0.5), 5000);    // the 501st value lies in bin 4: [4000, 5000)
+  EXPECT_EQ(h.quantile_ns(0.5), 6000);    // bins 0..4 hold 500 values: the 501st lies in bin 5, [5000, 6000)
   EXPECT_EQ(h.quantile_ns(0.99), 10000);  // bin 9
   EXPECT_EQ(h.quantile_ns(1.0), 5'000'000);
 }

@@ -80,8 +80,10 @@ TEST_F(LaunchedDemo, SampleAndMissCountsAgreeBetweenPlantControllerAndMonitor) {
   // The controller answered what it received; the monitor saw each answer once.
   EXPECT_EQ(msgs["controls"].get<int64_t>(), ctl["cycles"].get<int64_t>());
   EXPECT_LE(ctl["cycles"].get<int64_t>(), plant["cycles"].get<int64_t>());
-  // Misses: the plant's count, the truth messages' flags (monitor) and the summary agree.
+  // Misses: the plant's count, the truth messages' flags (monitor) and the summary agree; the samples the
+  // plant skipped in its own overruns are the ones the monitor found no message for.
   EXPECT_EQ(summary_["control_misses"].get<int64_t>(), plant["deadline_misses"].get<int64_t>());
+  EXPECT_EQ(summary_["skipped_samples"].get<int64_t>(), plant["overruns"].get<int64_t>());
   EXPECT_EQ(msgs["duplicates"], 0);
   EXPECT_EQ(msgs["unknown"], 0);
   for (const char* p : {"plant", "controller", "refgen"}) {
