@@ -20,25 +20,25 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
             const std::function<void(const EventRecord&)>& on_event) {
   auto decode = [&](auto& msg) { return msg.decode(data, 0, size) >= 0; };
   if (ch == channel::position) {
-    hddservo::position_t m;
+    hddservo::position_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     b.on_position(m.seq, m.position);
   } else if (ch == channel::truth) {
-    hddservo::plant_truth_t m;
+    hddservo::plant_truth_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     for (int i = 0; i < std::min<int>(m.n, 25); ++i)
       b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i], m.output_disturbance[i], m.control_missed[i] != 0);
   } else if (ch == channel::control) {
-    hddservo::control_t m;
+    hddservo::control_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     b.on_control(m.seq, m.u[0], m.reference, m.mode, m.saturated != 0);
   } else if (ch == channel::reference) {
-    hddservo::reference_t m;
+    hddservo::reference_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     for (int64_t q = m.seq; q <= std::max(m.seq, m.last_seq); ++q)
       b.on_reference(q, m.position, m.target, m.feedforward, m.seeking != 0, m.seek_id);
   } else if (ch == channel::timing) {
-    hddservo::loop_timing_t m;
+    hddservo::loop_timing_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     LoopTimingStats s;
     s.process = m.process;
@@ -56,7 +56,7 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
     s.exec.assign(m.exec_time.data(), m.n_bins, m.exec_overflow, m.exec_max_ns, m.exec_max_seq);
     b.on_timing(s);
   } else if (ch == channel::event) {
-    hddservo::event_t m;
+    hddservo::event_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     b.on_event();
     if (on_event) on_event({m.seq, m.ref_id, m.t_mono_ns, m.sender_id, m.process, m.kind, m.text});
@@ -117,7 +117,7 @@ nlohmann::json find_run_info(const std::string& path) {
   if (!log.good()) throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
   while (const lcm::LogEvent* e = log.readNextEvent()) {
     if (e->channel != channel::event) continue;
-    hddservo::event_t m;
+    hddservo::event_t m{};
     if (m.decode(e->data, 0, e->datalen) < 0) continue;
     if (m.kind == "run_info") {
       try {

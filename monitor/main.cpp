@@ -85,12 +85,7 @@ int main(int argc, char** argv) {
     const monitor::Trace trace = builder.finish();
     const auto seeks = monitor::seeks_from_trace(trace, spec.initial_position);
     nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
-    const auto& c = builder.counts();
-    summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},       {"controls", c.controls},
-                           {"references", c.references}, {"timing_reports", c.timing_reports},
-                           {"events", c.events},         {"duplicates", c.duplicates},
-                           {"out_of_order", c.out_of_order}, {"bad_values", c.bad_values}, {"unknown", c.unknown}};
-    summary["skipped_samples"] = builder.skipped_samples();
+    monitor::add_message_counts(summary, builder);
     nlohmann::json ev = nlohmann::json::array();
     for (const auto& e : events)
       if (e.kind != "run_info") ev.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});

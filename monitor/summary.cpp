@@ -63,6 +63,14 @@ std::vector<PesWindow> track_following_windows(const Trace& t, const std::vector
   return windows;
 }
 
+std::vector<double> following_pes(const Trace& t, const std::vector<SeekRecord>& seeks, const RunInfo& info) {
+  const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+  std::vector<double> pes;
+  for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window))
+    for (int64_t k = w.begin; k < w.end; ++k) pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
+  return pes;
+}
+
 std::string trace_digest(const Trace& t) {
   uint64_t h = 1469598103934665603ULL;
   auto mix = [&h](const void* p, size_t n) {
@@ -122,11 +130,9 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   j["seeks"] = seek_rows;
 
   // Track-following PES: measured position minus the target, inside the windows.
-  std::vector<double> pes;
+  const std::vector<double> pes = following_pes(t, seeks, info);
   const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
   const std::vector<PesWindow> windows = track_following_windows(t, seeks, info.settle_band, settle_window);
-  for (const PesWindow& w : windows)
-    for (int64_t k = w.begin; k < w.end; ++k) pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
   double mean = 0.0, sq = 0.0;
   for (double e : pes) mean += e;
   if (!pes.empty()) mean /= static_cast<double>(pes.size());

@@ -60,6 +60,9 @@ struct PesWindow {
 std::vector<PesWindow> track_following_windows(const Trace& trace, const std::vector<SeekRecord>& seeks,
                                                double settle_band, int64_t settle_window);
 
+// Track-following PES (measured minus target) over those windows, in sample order.
+std::vector<double> following_pes(const Trace& trace, const std::vector<SeekRecord>& seeks, const RunInfo& info);
+
 // FNV-1a over the exact bytes of measured positions and control outputs: equal digests mean bit-for-bit
 // equal runs.
 std::string trace_digest(const Trace& trace);

@@ -108,6 +108,15 @@ int64_t TraceBuilder::skipped_samples() const {
   return n;
 }
 
+void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
+  const MessageCounts& c = builder.counts();
+  summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
+                         {"references", c.references}, {"timing_reports", c.timing_reports},
+                         {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
+                         {"bad_values", c.bad_values}, {"unknown", c.unknown}};
+  summary["skipped_samples"] = builder.skipped_samples();
+}
+
 std::vector<LoopTimingStats> TraceBuilder::timing() const {
   std::vector<LoopTimingStats> v;
   for (const auto& [name, s] : timing_) v.push_back(s);

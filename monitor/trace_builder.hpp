@@ -4,6 +4,7 @@
 // Plain values in, no LCM types: the translation from messages lives in the mains.
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,10 @@ struct MessageCounts {
   int64_t bad_values = 0;     // NaN or infinite fields
   int64_t unknown = 0;        // messages that did not decode as the channel's type
 };
+
+class TraceBuilder;
+// The `messages` and `skipped_samples` keys of summary.json, from what a builder received.
+void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder);
 
 class TraceBuilder {
  public:

@@ -71,11 +71,6 @@ std::string sci(double v, int prec = 4) {
 }
 std::vector<double> to_vec(const Eigen::RowVectorXd& v) { return {v.data(), v.data() + v.size()}; }
 
-Config with_keys(const Config& base, const std::vector<std::pair<std::string, double>>& keys, const std::string& what) {
-  YAML::Node n = YAML::Clone(base.node());
-  for (const auto& [k, v] : keys) n[k] = v;
-  return Config(n, base.file() + " (" + what + ")", base.path());
-}
 
 json metrics_json(const LawSeekResult& r) {
   return {{"settling_ms", r.metrics.settling_time_s * 1e3}, {"settled", r.metrics.settled},

@@ -61,7 +61,16 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
                  merged(section(c, "plant"), c.find("plant_overrides"), o),
                  section(c, "controller"),
                  section(c, "refgen"),
-                 c.find("disturbances")};
+                 c.find("disturbances"),
+                 1,
+                 0.0,
+                 1.0,
+                 {},
+                 0.1,
+                 0.02,
+                 {},
+                 {},
+                 0.0};
   s.seed = o.seed ? *o.seed : static_cast<uint64_t>(c.integer("seed", 1, 0, std::numeric_limits<long>::max()));
   s.initial_position = c.number("initial_position", 0.0, Range{});
   const double file_duration_s = c.number("duration_s", Range{0.0, 3600.0, true});

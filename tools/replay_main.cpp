@@ -24,12 +24,7 @@ int main(int argc, char** argv) {
     if (trace.size() == 0) throw std::runtime_error(log_path + ": the log holds no position samples");
     const auto seeks = monitor::seeks_from_trace(trace, info.initial_position);
     nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
-    const auto& c = builder.counts();
-    summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},       {"controls", c.controls},
-                           {"references", c.references}, {"timing_reports", c.timing_reports},
-                           {"events", c.events},         {"duplicates", c.duplicates},
-                           {"out_of_order", c.out_of_order}, {"bad_values", c.bad_values}, {"unknown", c.unknown}};
-    summary["skipped_samples"] = builder.skipped_samples();
+    monitor::add_message_counts(summary, builder);
     summary["log"] = {{"path", log_path}, {"events", r.events_read}, {"other_channels", r.other_channels}};
     std::filesystem::create_directories(out_dir);
     monitor::write_json(out_dir + "/summary.json", summary);

@@ -1,16 +1,18 @@
-// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR]` -- the scenario offline, in lockstep, as fast as the
-// machine allows; writes DIR/summary.json (the schema of a real-time run) and DIR/trace.csv.
+// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots]` -- the scenario offline, in
+// lockstep, as fast as the machine allows; writes DIR/summary.json (the schema of a real-time run) and
+// DIR/trace.csv. With --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case)
+// and adds `cases` (one row each), `cases_mean` and `cases_worst` to the summary.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
 
-#include "common/plot.hpp"
+#include "plant/ieej_model.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
   using namespace hddservo;
   CLI::App app{"Run a scenario offline in lockstep (same libraries as the real-time trio)"};
-  std::string scenario_path, out_dir = "out/sim";
+  std::string scenario_path, out_dir = "out/sim", cases;
   std::optional<double> duration;
   std::optional<uint64_t> seed;
   bool plots = false, csv = true;
@@ -18,6 +20,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "output folder");
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "override the scenario seed");
+  app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   app.add_flag("--plots", plots, "write SVG plots of the run");
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
   CLI11_PARSE(app, argc, argv);
@@ -27,19 +30,48 @@ int main(int argc, char** argv) {
     o.seed = seed;
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
     std::filesystem::create_directories(out_dir);
-    const scenario::SimResult r = scenario::simulate(spec);
-    monitor::write_json(out_dir + "/summary.json", r.summary);
+    scenario::SimResult r = scenario::simulate(spec);
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
-      std::vector<double> t(r.trace.size());
-      for (size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) * r.trace.sample_time_s;
-      const std::string unit = r.summary["plant"]["output_unit"];
-      write_svg_panels(out_dir + "/trace.svg", spec.name,
-                       {{"position", "time [s]", unit, false, false,
-                         {{"measured", t, r.trace.measured}, {"reference", t, r.trace.reference}}},
-                        {"plant input", "time [s]", r.summary["plant"]["input_unit"], false, false,
-                         {{"applied u", t, r.trace.applied_u}}}});
+      const scenario::ScenarioParts parts = scenario::build_parts(spec);
+      for (const auto& f : scenario::write_run_plots(out_dir, r.trace, r.seeks, scenario::run_info(spec, parts, "sim"),
+                                                     &parts.plant->model()))
+        std::cerr << "wrote " << f << "\n";
     }
+    if (!cases.empty()) {
+      std::vector<int> which;
+      if (cases == "all") {
+        for (int c = 1; c <= plant::ieej_variation_count(); ++c) which.push_back(c);
+      } else {
+        const int c = std::stoi(cases);
+        if (c < 0 || c > plant::ieej_variation_count())
+          throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(plant::ieej_variation_count()) + ", got " + cases);
+        which.push_back(c);
+      }
+      nlohmann::json rows = nlohmann::json::array();
+      nlohmann::json mean = nlohmann::json::object(), worst = nlohmann::json::object();
+      const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp", "rpe_pp_pct_tp", "total_3sigma"};
+      for (int c : which) {
+        scenario::Overrides oc = o;
+        oc.variation_case = c;
+        const scenario::SimResult rc = scenario::simulate(scenario::load_scenario(scenario_path, oc));
+        nlohmann::json row = {{"case", c}, {"label", plant::ieej_variation_label(c)}, {"passed", rc.summary["passed"]},
+                              {"law_errors", rc.summary["law_errors"]}};
+        for (const auto& k : keys)
+          if (rc.summary["pes"].contains(k)) {
+            const double v = rc.summary["pes"][k];
+            row[k] = v;
+            mean[k] = mean.value(k, 0.0) + v / static_cast<double>(which.size());
+            worst[k] = std::max(worst.value(k, -1e300), v);
+          }
+        std::cerr << "case " << c << ": PES 3-sigma " << rc.summary["pes"].value("total_3sigma_pct_tp", 0.0) << " % TP\n";
+        rows.push_back(row);
+      }
+      r.summary["cases"] = rows;
+      r.summary["cases_mean"] = mean;
+      r.summary["cases_worst"] = worst;
+    }
+    monitor::write_json(out_dir + "/summary.json", r.summary);
     std::cout << r.summary.dump(2) << "\n";
     std::cerr << "wrote " << out_dir << "/summary.json\n";
     return r.summary["passed"].get<bool>() ? 0 : 3;

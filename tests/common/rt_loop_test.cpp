@@ -63,7 +63,9 @@ TEST(SpscRing, PreservesOrderAcrossThreadsAndRefusesWhenFull) {
   });
   int64_t expected = 0, v = 0;
   while (expected < n)
-    if (ring.try_pop(v)) ASSERT_EQ(v, expected++);
+    if (ring.try_pop(v)) {
+      ASSERT_EQ(v, expected++);
+    }
   producer.join();
 }
 

@@ -76,7 +76,9 @@ TEST(Smc, ReachingLawEq9AndBandEq11HoldWithSgn) {
       if (std::abs(s) > Delta) {
         // Approach: monotone, no crossing (condition (a) of Gao et al.).
         ASSERT_LT(std::abs(s_next), std::abs(s)) << k;
-        if (std::abs(s_next) > Delta) ASSERT_GT(s_next * s, 0.0) << k;
+        if (std::abs(s_next) > Delta) {
+          ASSERT_GT(s_next * s, 0.0) << k;
+        }
       }
       if (std::abs(s_next) <= Delta) {
         inside = true;

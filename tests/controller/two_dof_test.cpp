@@ -92,7 +92,9 @@ TEST(TwoDof, FeedbackCorrectsModelError) {
     in.reference.current = ref_model->current();
     in.reference.feedforward = uff;
     law->update(in, out);
-    if (k >= n) EXPECT_NEAR(real.position(), ref_model->position(), 0.1) << k;
+    if (k >= n) {
+      EXPECT_NEAR(real.position(), ref_model->position(), 0.1) << k;
+    }
     const double u[1] = {std::clamp(out.u[0], -12.0, 12.0)}, ur[1] = {uff};
     real.advance(u, d, 1);
     ref_model->advance(ur, d, 1);
