@@ -49,6 +49,11 @@ add_custom_target(lcmtypes_gen DEPENDS ${LCM_CPP_HEADERS})
 add_library(hdd_lcmtypes INTERFACE)
 add_dependencies(hdd_lcmtypes lcmtypes_gen)
 target_include_directories(hdd_lcmtypes INTERFACE ${LCM_GEN_DIR}/cpp)
+# lcm-gen's C++ coders write doubles through int64_t pointer casts, which breaks strict aliasing: at -O3
+# a message value-initialised and then decoded in the same function read back its zeros (found by the
+# lockstep test; tests/transport checks it). Everything that includes the generated headers is compiled
+# without strict-aliasing assumptions. It changes alias analysis only, not floating-point semantics.
+target_compile_options(hdd_lcmtypes INTERFACE -fno-strict-aliasing)
 target_link_libraries(hdd_lcmtypes INTERFACE PkgConfig::LCM)
 if(Java_FOUND)
   set(LCM_JAR /usr/share/java/lcm.jar)

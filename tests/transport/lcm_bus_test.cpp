@@ -54,6 +54,20 @@ TEST(LcmBus, WrongTypeOnAChannelIsDetectedAndCounted) {
   EXPECT_EQ(sub.decode_errors(), 1);
 }
 
+// Regression: decoding into a value-initialised message in the same function must see the decoded
+// doubles (lcm-gen's coders alias doubles through int64_t*; see CMakeLists.txt, -fno-strict-aliasing).
+TEST(LcmTypes, DecodeIntoValueInitialisedMessageSeesTheValues) {
+  hddservo::position_t sent{};
+  sent.seq = 7;
+  sent.position = 999.9923969836909;
+  std::vector<uint8_t> buf(static_cast<size_t>(sent.getEncodedSize()));
+  ASSERT_GT(sent.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  hddservo::position_t got{};
+  ASSERT_GE(got.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  EXPECT_EQ(got.seq, 7);
+  EXPECT_EQ(got.position, 999.9923969836909);
+}
+
 TEST(LcmBus, UrlWithoutTtlZeroIsRefused) {
   setenv("HDDSERVO_LCM_URL", "udpm://239.255.76.67:7667?ttl=1", 1);
   EXPECT_THROW(lcm_url(), TransportError);
