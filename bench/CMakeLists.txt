@@ -1,8 +1,8 @@
-# Google Benchmark kernels. Each benchmark file compares a kernel with its baseline in the same run;
-# `servo bench` prints the ratios (tools/bench_ratios.py is not needed: the ratio is computed by
-# bench/ratio counters in each file).
+# Google Benchmark kernels. Each file compares side by side in one run and reports the comparison as a
+# counter (a ratio against its baseline, or a fraction of the sample period), printed by `servo bench`.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 if(bench_sources)
   add_executable(hddservo_bench ${bench_sources})
   target_link_libraries(hddservo_bench PRIVATE hdd_scenario benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(hddservo_bench PRIVATE HDD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()
