@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   double max_wait_s = 3600.0;
   bool quiet = false, no_rt = false;
   std::string log_path;
+  bool plots = false;
   std::optional<double> duration;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "folder for summary.json")->required();
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no live status line");
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the monitor");
   app.add_option("--log", log_path, "write every message to this LCM log file");
+  app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum, plant Bode) at the end");
   app.add_option("--duration", duration, "override duration_s [s]");
   CLI11_PARSE(app, argc, argv);
   install_stop_handlers();
@@ -70,19 +72,21 @@ int main(int argc, char** argv) {
       if (!quiet && now >= next_status) {
         next_status += 1'000'000'000;
         const int64_t seq = builder.last_position_seq();
+        const double pes3 = builder.recent_following_3sigma(static_cast<int64_t>(std::llround(1.0 / spec.sample_time_s)));
         const auto& c = builder.counts();
         std::string timing;
         for (const auto& s : builder.timing())
           timing += " | " + s.process + " wake p99 " + std::to_string(s.wake.quantile_ns(0.99) / 1000) + " us, miss " +
                     std::to_string(s.deadline_misses);
-        std::fprintf(stderr, "monitor: t=%.1f s sample %lld (+%lld/s) pos %lld ctl %lld ref %lld%s\n",
+        std::fprintf(stderr, "monitor: t=%.1f s sample %lld (+%lld/s) PES 3-sigma (last 1 s following) %.4g %s | pos %lld ctl %lld ref %lld%s\n",
                      static_cast<double>(seq + 1) * spec.sample_time_s, static_cast<long long>(seq),
-                     static_cast<long long>(seq - last_seq_status), static_cast<long long>(c.positions),
+                     static_cast<long long>(seq - last_seq_status), pes3, info.output_unit.c_str(), static_cast<long long>(c.positions),
                      static_cast<long long>(c.controls), static_cast<long long>(c.references), timing.c_str());
         last_seq_status = seq;
       }
     }
     const monitor::Trace trace = builder.finish();
+    const bool write_plots = plots;
     const auto seeks = monitor::seeks_from_trace(trace, spec.initial_position);
     nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
     monitor::add_message_counts(summary, builder);
@@ -96,6 +100,9 @@ int main(int argc, char** argv) {
     }
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
+    if (write_plots)
+      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, &parts.plant->model()))
+        if (!quiet) std::fprintf(stderr, "monitor: wrote %s\n", f.c_str());
     if (!quiet) std::fprintf(stderr, "monitor: wrote %s/summary.json\n", out_dir.c_str());
     return 0;
   } catch (const std::exception& e) {

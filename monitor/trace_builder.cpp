@@ -1,5 +1,6 @@
 #include "monitor/trace_builder.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace hddservo::monitor {
@@ -100,6 +101,22 @@ Trace TraceBuilder::finish() const {
     }
   }
   return t;
+}
+
+double TraceBuilder::recent_following_3sigma(int64_t window) const {
+  double sum = 0.0, sq = 0.0;
+  int64_t n = 0;
+  for (int64_t k = last_position_; k >= 0 && k > last_position_ - window; --k) {
+    const auto i = static_cast<size_t>(k);
+    if (!have_position_[i] || !have_reference_[i] || t_.seeking[i]) continue;
+    const double e = t_.measured[i] - t_.target[i];
+    sum += e;
+    sq += e * e;
+    ++n;
+  }
+  if (n < 2) return 0.0;
+  const double mean = sum / static_cast<double>(n);
+  return 3.0 * std::sqrt(std::max(0.0, (sq - static_cast<double>(n) * mean * mean) / static_cast<double>(n - 1)));
 }
 
 int64_t TraceBuilder::skipped_samples() const {

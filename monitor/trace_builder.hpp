@@ -43,7 +43,9 @@ class TraceBuilder {
   std::vector<LoopTimingStats> timing() const;
   const MessageCounts& counts() const { return counts_; }
   int64_t last_position_seq() const { return last_position_; }
-  int64_t skipped_samples() const;  // sample indices up to the last one with no position message
+  int64_t skipped_samples() const;
+  // 3 x std of measured - target over the last `window` samples that were not seeking (live status).
+  double recent_following_3sigma(int64_t window) const;  // sample indices up to the last one with no position message
 
  private:
   void ensure(int64_t seq);

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "common/format.hpp"
 #include "common/lcm_process.hpp"
 #include "common/lcm_timing.hpp"
 #include "hddservo/event_t.hpp"
@@ -166,8 +167,8 @@ int main(int argc, char** argv) {
           streamer.submit(slot);
           ++accepted;
           publish_event(aux, kRefgen, "refgen", "seek_accepted",
-                        "seek " + std::to_string(m->seq) + " from " + std::to_string(slot->from) + " to " +
-                            std::to_string(slot->to) + " starts at sample " + std::to_string(slot->start_seq) + ", " +
+                        "seek " + std::to_string(m->seq) + " from " + format_number(slot->from) + " to " +
+                            format_number(slot->to) + " starts at sample " + std::to_string(slot->start_seq) + ", " +
                             std::to_string(slot->samples.size()) + " samples" +
                             (m->start_seq >= 0 && slot->start_seq != m->start_seq ? " (later than asked: already streamed)" : ""),
                         slot->start_seq, m->seq);

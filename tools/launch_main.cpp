@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Launch the real-time trio and the monitor on a scenario"};
   std::string scenario_path, out_dir = "out/launch", bin_dir, stress_args;
   std::optional<double> duration;
-  bool lockstep = false, no_rt = false, quiet = false;
+  bool lockstep = false, no_rt = false, quiet = false, plots = false;
   int64_t inject_every = 0, inject_us = 0;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder: summary.json, run.lcmlog, process logs");
@@ -116,6 +116,7 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", lockstep, "the plant waits for each control instead of the clock (equals servo sim)");
   app.add_flag("--no-rt", no_rt, "run without SCHED_FIFO / mlockall");
   app.add_flag("--quiet", quiet, "no live status line");
+  app.add_flag("--plots", plots, "the monitor writes SVG plots at the end");
   app.add_option("--bin", bin_dir, "folder of the hddservo executables (default: next to this one)");
   app.add_option("--stress", stress_args, "run stress-ng with these arguments for the whole run (e.g. \"--cpu 2\")");
   app.add_option("--inject-delay-every", inject_every, "controller: every N samples spend extra time")->check(CLI::NonNegativeNumber);
@@ -201,6 +202,7 @@ int main(int argc, char** argv) {
                                  lockstep ? "lockstep" : "launch", "--log", (fs::path(out_dir) / "run.lcmlog").string()};
     if (quiet) mon.push_back("--quiet");
     if (no_rt || lockstep) mon.push_back("--no-rt");
+    if (plots) mon.push_back("--plots");
     if (duration) mon.insert(mon.end(), {"--duration", std::to_string(*duration)});
     start("monitor", mon, false);
     if (!wait_for("monitor", "ready", 10.0)) return fail("the monitor did not start");

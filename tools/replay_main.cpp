@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   std::string log_path, out_dir = "out/replay";
   app.add_option("log", log_path, "LCM log (run.lcmlog)")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder");
+  bool plots = false;
+  app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum; no Bode: a log has no plant model)");
   CLI11_PARSE(app, argc, argv);
   try {
     const nlohmann::json info_json = monitor::find_run_info(log_path);
@@ -29,6 +31,8 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(out_dir);
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
+    if (plots)
+      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, nullptr)) std::cerr << "wrote " << f << "\n";
     std::cout << summary.dump(2) << "\n";
     std::cerr << "wrote " << out_dir << "/summary.json\n";
     return 0;
