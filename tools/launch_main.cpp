@@ -238,6 +238,13 @@ int main(int argc, char** argv) {
     if (!wait_for("refgen", "streaming", 10.0)) return fail("the reference generator did not start streaming");
 
     std::vector<std::string> pl = with({bin_dir + "/hddservo_plant", scenario_abs}, rt_flags);
+    // HDDSERVO_PLANT_WRAPPER (e.g. "heaptrack -o /tmp/plant") runs the plant under a measuring tool.
+    if (const char* wrap = std::getenv("HDDSERVO_PLANT_WRAPPER"); wrap != nullptr && *wrap != '\0') {
+      std::istringstream words(wrap);
+      std::vector<std::string> w;
+      for (std::string x; words >> x;) w.push_back(x);
+      pl.insert(pl.begin(), w.begin(), w.end());
+    }
     if (duration) pl.insert(pl.end(), {"--duration", std::to_string(*duration)});
     start("plant", pl);
     const double run_s = spec.duration_s * spec.realtime.time_scale;
