@@ -257,17 +257,9 @@ CnfLawConfig load_cnf(const Config& c, const LawContext& ctx) {
   out.sample_time_s = ctx.plant.sample_time_s;
   out.substeps = ctx.plant.control_substeps;
   out.input_limit = ctx.plant.input_limit;
-  double a = 0.0;
-  if (c.has("acceleration_constant")) {
-    a = c.number("acceleration_constant", Range::positive());
-  } else {
-    try {
-      a = measured_acceleration_constant(ctx.model);
-    } catch (const std::invalid_argument& e) {
-      c.fail(e.what());
-    }
-  }
-  out.u_max = c.has("u_max") || !(ctx.plant.input_limit > 0.0) ? c.number("u_max", Range::positive()) : ctx.plant.input_limit;
+  const SaturatedRigidBody body = load_saturated_rigid_body(c, ctx.model, ctx.plant);
+  const double a = body.acceleration_constant;
+  out.u_max = body.u_max;
   const CnfDesignModel m = rigid_body_design_model(a, ctx.plant.sample_time_s, out.u_max);
   const bool has_gains = c.has("gains"), has_design = c.has("design");
   if (has_gains == has_design) c.fail("expected exactly one of 'gains' and 'design'");

@@ -45,4 +45,21 @@ double measured_acceleration_constant(const plant::PlantModel& model) {
   return a1;
 }
 
+
+SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
+                                             const plant::PlantInfo& plant) {
+  SaturatedRigidBody r;
+  if (c.has("acceleration_constant")) {
+    r.acceleration_constant = c.number("acceleration_constant", Range::positive());
+  } else {
+    try {
+      r.acceleration_constant = measured_acceleration_constant(model);
+    } catch (const std::invalid_argument& e) {
+      c.fail(e.what());
+    }
+  }
+  r.u_max = c.has("u_max") || !(plant.input_limit > 0.0) ? c.number("u_max", Range::positive()) : plant.input_limit;
+  return r;
+}
+
 }  // namespace hddservo::controller

@@ -90,4 +90,14 @@ class StateSource {
 // is not a double integrator's (|G| w^2 changes by more than 1 % between w and 2 w).
 double measured_acceleration_constant(const plant::PlantModel& model);
 
+// The saturated rigid body PTOS and CNF are designed on: y'' = a u, |u| <= u_max.
+struct SaturatedRigidBody {
+  double acceleration_constant = 0.0;  // a [output unit / s^2 per input unit]
+  double u_max = 0.0;                  // [input unit]
+};
+// `acceleration_constant` from the law's YAML, else measured from the plant's linear model; `u_max` from
+// the YAML, else the plant's input_limit (required in the YAML when the plant has none).
+SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
+                                             const plant::PlantInfo& plant);
+
 }  // namespace hddservo::controller

@@ -56,21 +56,12 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   const Config c = Config::load_file(path);
   c.expect_only({"name", "description", "plant", "plant_overrides", "controller", "refgen", "disturbances", "seed",
                  "initial_position", "duration_s", "seeks", "settle_band", "settle_window_s", "criteria", "realtime"});
-  ScenarioSpec s{path,
-                 c.string("name", std::filesystem::path(path).stem().string()),
-                 merged(section(c, "plant"), c.find("plant_overrides"), o),
-                 section(c, "controller"),
-                 section(c, "refgen"),
-                 c.find("disturbances"),
-                 1,
-                 0.0,
-                 1.0,
-                 {},
-                 0.1,
-                 0.02,
-                 {},
-                 {},
-                 0.0};
+  ScenarioSpec s{.file = path,
+                 .name = c.string("name", std::filesystem::path(path).stem().string()),
+                 .plant_config = merged(section(c, "plant"), c.find("plant_overrides"), o),
+                 .controller_config = section(c, "controller"),
+                 .refgen_config = section(c, "refgen"),
+                 .disturbances = c.find("disturbances")};
   s.seed = o.seed ? *o.seed : static_cast<uint64_t>(c.integer("seed", 1, 0, std::numeric_limits<long>::max()));
   s.initial_position = c.number("initial_position", 0.0, Range{});
   const double file_duration_s = c.number("duration_s", Range{0.0, 3600.0, true});

@@ -41,11 +41,11 @@ struct ScenarioSpec {
   uint64_t seed = 1;
   double initial_position = 0.0;
   double duration_s = 1.0;
-  std::vector<SeekSpec> seeks;  // start_seq from at_s, rounded to samples
+  std::vector<SeekSpec> seeks{};  // start_seq from at_s, rounded to samples
   double settle_band = 0.1;
   double settle_window_s = 0.02;
-  monitor::Criteria criteria;
-  RealtimeSpec realtime;
+  monitor::Criteria criteria{};
+  RealtimeSpec realtime{};
   double sample_time_s = 0.0;
   int64_t samples() const;
 };

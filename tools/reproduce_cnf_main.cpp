@@ -1,29 +1,16 @@
 // hddservo_reproduce_cnf --out DIR [--repo DIR]: the CNF paper's Table I beside ours, gains, plots and sweeps.
-#include <cstring>
-#include <exception>
+#include <CLI/CLI.hpp>
 #include <iostream>
 #include <string>
 
 #include "scenario/cnf_experiment.hpp"
 
 int main(int argc, char** argv) {
+  CLI::App app{"PTOS vs CNF (Venkataramanan et al. 2003): Table I, gains, Figs. 4-5, seek-length sweeps"};
   std::string out = "out/reproduce_cnf", repo = ".";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--out" && i + 1 < argc) {
-      out = argv[++i];
-    } else if (a == "--repo" && i + 1 < argc) {
-      repo = argv[++i];
-    } else if (a == "-h" || a == "--help") {
-      std::cout << "usage: hddservo_reproduce_cnf [--out DIR] [--repo DIR]\n"
-                   "  PTOS vs CNF (Venkataramanan et al. 2003): Table I, gains, Figs. 4-5, seek-length sweeps;\n"
-                   "  writes DIR/reproduce_cnf.json and SVG plots. --repo: the checkout holding config/ (default: .)\n";
-      return 0;
-    } else {
-      std::cerr << "hddservo_reproduce_cnf: unknown argument '" << a << "' (try --help)\n";
-      return 2;
-    }
-  }
+  app.add_option("--out", out, "output folder: reproduce_cnf.json and SVG plots");
+  app.add_option("--repo", repo, "the checkout holding config/")->check(CLI::ExistingDirectory);
+  CLI11_PARSE(app, argc, argv);
   try {
     hddservo::scenario::run_cnf_experiment(repo, out, std::cout);
   } catch (const std::exception& e) {
