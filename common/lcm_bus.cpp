@@ -18,11 +18,12 @@ std::string lcm_url() {
   return url;
 }
 
-LcmBus::LcmBus(const std::string& process, const std::string& url) : url_(url), lcm_(url), buffer_(64 * 1024) {
+LcmBus::LcmBus(const std::string& process, const std::string& url, Use use) : url_(url), lcm_(url), buffer_(64 * 1024) {
   if (!lcm_.good())
     throw TransportError(process + ": cannot open LCM at " + url_ +
                          " -- run it through ./servo (which gives it a private network namespace with multicast on lo), "
                          "or add the route yourself: ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo");
+  if (use == Use::send_only) return;
   // Receive check: publish on a private channel and wait for our own message to come back.
   const std::string probe_channel = "HDD_PROBE_" + std::to_string(::getpid());
   bool received = false;

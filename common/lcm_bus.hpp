@@ -46,7 +46,11 @@ class LcmBus {
  public:
   // Creates the LCM instance and checks that it can receive its own multicast; throws TransportError
   // with what to do otherwise (the usual cause: no multicast route on lo).
-  explicit LcmBus(const std::string& process, const std::string& url = lcm_url());
+  enum class Use { send_and_receive, send_only };
+  // A send-only bus skips the receive check: subscribing would start LCM's receive thread, which reads
+  // every packet on the group, and every socket in the group costs each sender one more loopback copy.
+  explicit LcmBus(const std::string& process, const std::string& url = lcm_url(), Use use = Use::send_and_receive);
+  LcmBus(const std::string& process, Use use) : LcmBus(process, lcm_url(), use) {}
 
   lcm::LCM& lcm() { return lcm_; }
   lcm_t* raw() { return lcm_.getUnderlyingLCM(); }

@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
     const plant::PlantInfo info = parts.plant->info();
     const auto period_ns = static_cast<int64_t>(std::llround(spec.sample_time_s * spec.realtime.time_scale * 1e9));
 
-    LcmBus aux("controller");
+    LcmBus aux("controller", LcmBus::Use::send_only);
     const RtStatus rt =
         enter_realtime_or_warn("controller", spec.realtime.controller.priority, spec.realtime.controller.cpu, !no_rt);
     LcmBus bus("controller");

@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
     const int64_t n_samples = spec.samples();
     const auto period_ns = static_cast<int64_t>(std::llround(spec.sample_time_s * spec.realtime.time_scale * 1e9));
 
-    LcmBus aux("plant");  // non-real-time side: timing reports and events
+    LcmBus aux("plant", LcmBus::Use::send_only);  // non-real-time side: timing reports and events
     const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
     LcmBus bus("plant");  // real-time side (created after SCHED_FIFO so LCM's receive thread inherits it)
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());

@@ -95,7 +95,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   }
   const auto rt = c.find("realtime");
   if (rt) {
-    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "logger"});
+    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor"});
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
   }
@@ -103,7 +103,6 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.realtime.controller = process_rt(rt, "controller", s.realtime.controller);
   s.realtime.refgen = process_rt(rt, "refgen", s.realtime.refgen);
   s.realtime.monitor = process_rt(rt, "monitor", s.realtime.monitor);
-  s.realtime.logger = process_rt(rt, "logger", s.realtime.logger);
   return s;
 }
 

@@ -24,10 +24,10 @@ struct ProcessRt {
 
 struct RealtimeSpec {
   double time_scale = 1.0;  // wall-clock period = T * time_scale (>= 1 slows the loop for slow machines)
-  // The plant and the logger share CPU 1; the controller, refgen and monitor share CPU 0. The monitor
-  // and the logger get SCHED_FIFO only so that compilers or stress load cannot make them drop packets;
-  // they never spin.
-  ProcessRt plant{80, 1}, controller{79, 0}, refgen{70, 0}, monitor{10, 0}, logger{75, 1};
+  // The plant has CPU 1; the controller and refgen share CPU 0. The monitor is not real-time (priority
+  // 0: SCHED_OTHER, any CPU): its 10,000-message subscription queue absorbs delays, and at SCHED_FIFO it
+  // took a quarter of CPU 0's real-time budget, which brought RT throttling within reach.
+  ProcessRt plant{80, 1}, controller{79, 0}, refgen{70, 0}, monitor{0, -1};
   int lead_samples = 64;    // how far ahead of the plant the reference generator streams
 };
 
