@@ -10,18 +10,19 @@ FssmcParams load_fssmc_params(const Config& c, const plant::PlantInfo& plant) {
   FssmcParams p;
   p.smc = load_smc_params(c, plant, {"peak_filter", "adaptive"});
   const Config pf = c.at("peak_filter");
-  pf.expect_only({"a", "b", "peaks_hz", "prewarp"});
+  pf.expect_only({"a", "b", "phase_deg", "peaks_hz", "prewarp"});
   const double a = pf.number("a", Range{0.0, 1.0, true});
   const double b = pf.number("b", Range::positive());
   if (!(b > a)) pf.fail("b", "expected b > a (a peak, not a notch: gain b/a > 1 at the peak, eq. (20))");
   p.prewarp = pf.boolean("prewarp", false);
+  p.phase_deg = pf.number("phase_deg", 0.0, Range{-180.0, 180.0});
   p.a = a;
   p.b = b;
   const double nyquist = 0.5 / p.smc.sample_time_s;
   std::vector<double> hz = pf.has("peaks_hz") ? pf.numbers("peaks_hz", Range{0.0, nyquist, true}) : std::vector<double>{};
   if (static_cast<int>(hz.size()) > kMaxPeaks)
     pf.fail("peaks_hz", "expected at most " + std::to_string(kMaxPeaks) + " peaks, got " + std::to_string(hz.size()));
-  for (double f : hz) p.peaks.push_back(PeakSpec{f, a, b});
+  for (double f : hz) p.peaks.push_back(PeakSpec{f, a, b, p.phase_deg});
   if (auto ad = c.find("adaptive")) {
     FssmcAdaptiveParams A;
     A.identifier = load_peak_identifier(*ad, p.smc.sample_time_s, {"retune_interval_s", "retune_threshold_hz"});
@@ -111,7 +112,7 @@ void FssmcLaw::try_retune(int64_t seq) noexcept {
   if (!ident_.all_settled()) return;
   const int n = std::clamp(ident_.count(), 0, kMaxPeaks);
   std::array<PeakSpec, kMaxPeaks> pk{};
-  for (int j = 0; j < n; ++j) pk[j] = PeakSpec{ident_.frequency_hz(j), p_.a, p_.b};
+  for (int j = 0; j < n; ++j) pk[j] = PeakSpec{ident_.frequency_hz(j), p_.a, p_.b, p_.phase_deg};
   std::sort(pk.begin(), pk.begin() + n, [](const PeakSpec& x, const PeakSpec& y) { return x.frequency_hz < y.frequency_hz; });
   // Retune only when the peaks changed: different count, or some peak moved by more than the threshold.
   bool changed = n != filter_.peaks();

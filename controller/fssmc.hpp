@@ -42,6 +42,7 @@ struct FssmcParams {
   SmcParams smc;
   std::vector<PeakSpec> peaks;        // may be empty (then SMC, or the adaptive start)
   double a = 0.03, b = 3.0;           // peak_filter a, b (every peak; the adaptive retunes use them too)
+  double phase_deg = 0.0;             // peak_filter phase_deg (peak_filter.hpp; 0 is the paper's (20))
   bool prewarp = false;               // not in the paper: see peak_filter.hpp
   std::optional<FssmcAdaptiveParams> adaptive;
 };

@@ -9,7 +9,9 @@ namespace hddservo::controller {
 std::complex<double> peak_response_continuous(const PeakSpec& pk, double w) {
   const double wd = 2.0 * std::numbers::pi * pk.frequency_hz;
   const std::complex<double> p(0.0, w);
-  return (p * p + 2.0 * pk.b * wd * p + wd * wd) / (p * p + 2.0 * pk.a * wd * p + wd * wd);
+  const double psi = pk.phase_deg * std::numbers::pi / 180.0;
+  const double b1 = pk.a + (pk.b - pk.a) * std::cos(psi), b0 = 1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi);
+  return (p * p + 2.0 * b1 * wd * p + b0 * wd * wd) / (p * p + 2.0 * pk.a * wd * p + wd * wd);
 }
 
 Biquad tustin_peak(const PeakSpec& pk, double T, bool prewarp) noexcept {
@@ -17,16 +19,19 @@ Biquad tustin_peak(const PeakSpec& pk, double T, bool prewarp) noexcept {
   if (prewarp) wd = 2.0 / T * std::tan(wd * T / 2.0);
   // Eq. (26) expanded in powers of z:
   //   4 (z-1)^2 = 4 z^2 - 8 z + 4;  4 T c w (z-1)(z+1) = 4 T c w (z^2 - 1);  T^2 w^2 (z+1)^2 = T^2 w^2 (z^2 + 2 z + 1).
+  // The phase-rotated numerator (see the header) has damping c = a + (b - a) cos(psi) and stiffness scale
+  // g = 1 - 2 (b - a) sin(psi); psi = 0 gives c = b, g = 1.
   const double tw2 = T * T * wd * wd;
-  auto poly = [&](double c, double& p2, double& p1, double& p0) {
+  auto poly = [&](double c, double g, double& p2, double& p1, double& p0) {
     const double m = 4.0 * T * c * wd;
-    p2 = 4.0 + m + tw2;
-    p1 = -8.0 + 2.0 * tw2;
-    p0 = 4.0 - m + tw2;
+    p2 = 4.0 + m + g * tw2;
+    p1 = -8.0 + 2.0 * g * tw2;
+    p0 = 4.0 - m + g * tw2;
   };
+  const double psi = pk.phase_deg * std::numbers::pi / 180.0;
   double n2, n1, n0, d2, d1, d0;
-  poly(pk.b, n2, n1, n0);
-  poly(pk.a, d2, d1, d0);
+  poly(pk.a + (pk.b - pk.a) * std::cos(psi), 1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi), n2, n1, n0);
+  poly(pk.a, 1.0, d2, d1, d0);
   return Biquad{n2 / d2, n1 / d2, n0 / d2, d1 / d2, d0 / d2};
 }
 

@@ -107,14 +107,17 @@ SurfaceRoots sliding_surface_roots_continuous(const PeakSpec* peaks, int n, doub
   A[0] = B[0] = 1.0;
   for (int i = 0; i < n; ++i) {
     const double w = 2.0 * std::numbers::pi * peaks[i].frequency_hz;
+    const double psi = peaks[i].phase_deg * std::numbers::pi / 180.0;  // phase-rotated numerator, peak_filter.hpp
+    const double c = peaks[i].a + (peaks[i].b - peaks[i].a) * std::cos(psi);
+    const double g = 1.0 - 2.0 * (peaks[i].b - peaks[i].a) * std::sin(psi);
     Poly a2{}, b2{};
     for (int j = 0; j <= 2 * i; ++j) {
       a2[j] += A[j];
       a2[j + 1] += A[j] * 2.0 * peaks[i].a * w;
       a2[j + 2] += A[j] * w * w;
       b2[j] += B[j];
-      b2[j + 1] += B[j] * 2.0 * peaks[i].b * w;
-      b2[j + 2] += B[j] * w * w;
+      b2[j + 1] += B[j] * 2.0 * c * w;
+      b2[j + 2] += B[j] * g * w * w;
     }
     A = a2;
     B = b2;
@@ -147,7 +150,9 @@ std::string describe_unstable_surface(const PeakFilter& f, double h2, const Surf
   if (f.peaks() == 0) o << " none";
   for (int i = 0; i < f.peaks(); ++i) {
     const auto& p = f.peak(i);
-    o << (i ? ", " : " ") << p.frequency_hz << " Hz (a = " << p.a << ", b = " << p.b << ")";
+    o << (i ? ", " : " ") << p.frequency_hz << " Hz (a = " << p.a << ", b = " << p.b;
+    if (p.phase_deg != 0.0) o << ", phase = " << p.phase_deg << " deg";
+    o << ")";
   }
   return o.str();
 }

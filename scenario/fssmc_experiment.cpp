@@ -63,6 +63,35 @@ FollowResult run_follow(const Config& plant_config, const Config& law_config, co
   return r;
 }
 
+PeakSensitivity measure_peak_sensitivity(const Config& plant_config, const Config& law_config, uint64_t seed) {
+  FollowOptions o;
+  o.vibration = 0;
+  o.duration_s = 2.0;
+  o.drop_s = 0.05;
+  o.sensor_noise_sigma = 0.05;
+  o.force_noise_sigma = 0.0;
+  o.seed = seed;
+  const FollowResult r = run_follow(plant_config, law_config, o);
+  PeakSensitivity out;
+  if (!r.finite) {
+    out.max_gain = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  const double T = r.trace.sample_time_s;
+  const auto sp = monitor::welch_spectrum(r.pes, T, 1024);
+  const double white = o.sensor_noise_sigma * std::sqrt(2.0 * T);  // one-sided ASD of the noise [track/sqrt(Hz)]
+  for (size_t k = 0; k < sp.frequency_hz.size(); ++k) {
+    const double f = sp.frequency_hz[k];
+    if (f < 100.0 || f > 10000.0) continue;
+    const double g = sp.amplitude[k] / white;
+    if (g > out.max_gain) {
+      out.max_gain = g;
+      out.frequency_hz = f;
+    }
+  }
+  return out;
+}
+
 namespace {
 
 std::string fmt(double v, int prec = 3) {
@@ -123,12 +152,16 @@ double pick_peak_hz(const monitor::Spectrum& s) {
   return f;
 }
 
-Config with_filter(const Config& base, double a, double b, const std::vector<double>& hz, const std::string& what) {
+Config with_filter(const Config& base, double a, double b, double phase_deg, const std::vector<double>& hz,
+                   const std::string& what) {
   YAML::Node n = YAML::Clone(base.node());
   n["peak_filter"]["a"] = a;
   n["peak_filter"]["b"] = b;
+  n["peak_filter"]["phase_deg"] = phase_deg;
   return with_peaks(Config(n, base.file(), base.path()), hz, what);
 }
+
+double reduction_pct(double smc, double fssmc) { return 100.0 * (smc - fssmc) / smc; }
 
 }  // namespace
 
@@ -143,9 +176,17 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
   const double paper_fssmc[3] = {0.31265, std::nan(""), std::nan("")};
 
   json rows = json::array(), extra = json::array();
+  const Config& pf = fssmc.at("peak_filter");
+  const double design_a = pf.number("a"), design_b = pf.number("b"), design_phase = pf.number("phase_deg", 0.0, Range{});
+  // The paper's own peak form (20) (phase 0) at the b/a = 2 that kept it stable on this loop.
+  const double paper_form_b = 0.2;
   log << "FSSMC vs SMC on ieej_v1 (nominal), T = 3.7879e-5 s, control at T/2 through 4 notches; 2.0 s per run,\n"
-         "first 0.05 s dropped; disturbances: audio vibration set + sensor noise 0.015 track + force noise 1e-4 A\n\n";
-  log << " vib | main peak | SMC 3sig | FSSMC 3sig | reduction [%] (paper) | peak ampl. reduction [%] (paper)\n";
+         "first 0.05 s dropped; disturbances: audio vibration set + sensor noise 0.015 track + force noise 1e-4 A\n"
+         "FSSMC: one peak at the largest bin of the SMC PES spectrum, a = "
+      << design_a << ", b = " << design_b << ", phase " << design_phase
+      << " deg (config/controllers/fssmc.yaml);\npaper form: the same peak with eq. (20) as printed (phase 0), a = "
+      << design_a << ", b = " << paper_form_b << "\n\n";
+  log << " vib | main peak | SMC 3sig | FSSMC 3sig | reduction [%] (paper) | peak ampl. red. [%] (paper) | paper form 3sig (red. [%])\n";
   std::vector<FollowResult> smc_runs, fssmc_runs;
   std::vector<double> picked(3, 0.0);
   for (int v = 1; v <= 3; ++v) {
@@ -158,20 +199,26 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
     picked[v - 1] = pick_peak_hz(sa);
     const Config fssmc_v = with_peaks(fssmc, {picked[v - 1]}, "peak from the SMC PES spectrum");
     FollowResult b = run_follow(plant, fssmc_v, o);
+    const FollowResult c = run_follow(
+        plant, with_filter(fssmc, design_a, paper_form_b, 0.0, {picked[v - 1]}, "paper form (20)"), o);
     const auto sb = monitor::welch_spectrum(b.pes, b.trace.sample_time_s, kSegment);
     const double pa = monitor::band_amplitude(sa, 0.95 * f0, 1.05 * f0);
     const double pb = monitor::band_amplitude(sb, 0.95 * f0, 1.05 * f0);
-    const double red = 100.0 * (a.total_3sigma - b.total_3sigma) / a.total_3sigma;
-    const double pred = 100.0 * (pa - pb) / pa;
+    const double red = reduction_pct(a.total_3sigma, b.total_3sigma);
+    const double pred = reduction_pct(pa, pb);
+    const double cred = reduction_pct(a.total_3sigma, c.total_3sigma);
     log << "  " << v << "  | " << std::setw(6) << fmt(f0, 0) << " Hz | " << std::setw(8) << fmt(a.total_3sigma, 4)
         << " | " << std::setw(10) << fmt(b.total_3sigma, 4) << " | " << std::setw(8) << fmt(red, 1) << " (~"
-        << fmt(paper_reduction[v - 1], 0) << ")          | " << std::setw(8) << fmt(pred, 1) << " (~50)\n";
+        << fmt(paper_reduction[v - 1], 0) << ")          | " << std::setw(8) << fmt(pred, 1) << " (~50)          | "
+        << std::setw(8) << fmt(c.total_3sigma, 4) << " (" << fmt(cred, 1) << ")\n";
     rows.push_back({{"vibration", v}, {"smc_3sigma_track", a.total_3sigma}, {"fssmc_3sigma_track", b.total_3sigma},
                     {"reduction_pct", red}, {"peak_reduction_pct", pred}});
     extra.push_back({{"vibration", v}, {"main_peak_hz", f0}, {"fssmc_peak_hz_from_smc_pes", picked[v - 1]}, {"paper_reduction_pct", paper_reduction[v - 1]},
                      {"paper_smc_3sigma", std::isnan(paper_smc[v - 1]) ? json() : json(paper_smc[v - 1])},
                      {"paper_fssmc_3sigma", std::isnan(paper_fssmc[v - 1]) ? json() : json(paper_fssmc[v - 1])},
-                     {"smc_peak_asd", pa}, {"fssmc_peak_asd", pb}});
+                     {"smc_peak_asd", pa}, {"fssmc_peak_asd", pb},
+                     {"paper_form_fssmc_3sigma_track", c.finite ? json(c.total_3sigma) : json("diverged")},
+                     {"paper_form_reduction_pct", c.finite ? json(cred) : json()}});
     // Figs. 6-8: PES spectrum and cumulative 3-sigma.
     PlotSpec amp{"PES amplitude spectrum, audio vibration " + std::to_string(v), "frequency [Hz]",
                  "ASD [track/sqrt(Hz)]", true, true, {spectrum_series(sa, "SMC", false), spectrum_series(sb, "FSSMC", false)}};
@@ -185,13 +232,12 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
     fssmc_runs.push_back(std::move(b));
   }
   log << "  FSSMC peak (picked from each SMC PES spectrum) [Hz]: " << fmt(picked[0], 1) << ", " << fmt(picked[1], 1) << ", "
-      << fmt(picked[2], 1) << "; a = " << fssmc.at("peak_filter").number("a") << ", b = "
-      << fssmc.at("peak_filter").number("b") << "\n";
+      << fmt(picked[2], 1) << "\n";
   log << "  paper (Fig. 6, vibration 1): SMC 0.37447, FSSMC 0.31265 (~20 %); its PES unit is not stated\n";
   // The paper's own three-peak filter on this loop.
   json paper_filter;
   {
-    const Config paper3 = with_filter(fssmc, 0.03, 3.0, {900, 1170, 2500}, "paper three-peak a = 0.03, b = 3");
+    const Config paper3 = with_filter(fssmc, 0.03, 3.0, 0.0, {900, 1170, 2500}, "paper three-peak a = 0.03, b = 3");
     auto model = plant::make_plant_model(plant);
     std::string verdict;
     try {
@@ -202,7 +248,7 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
     }
     log << "\n  paper's three-peak filter (a = 0.03, b = 3, 900/1170/2500 Hz, h2 = "
         << fssmc.number("h2") << " s): " << verdict << "\n";
-    const Config b03 = with_filter(fssmc, 0.03, 0.3, {900, 1170, 2500}, "three-peak a = 0.03, b = 0.3");
+    const Config b03 = with_filter(fssmc, 0.03, 0.3, 0.0, {900, 1170, 2500}, "three-peak a = 0.03, b = 0.3");
     json r3 = json::array();
     log << "  three-peak with b = 0.3 (surface check passes) on ieej_v1, total 3-sigma per vibration set:";
     for (int v = 1; v <= 3; ++v) {
@@ -215,6 +261,86 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
     log << "\n";
     paper_filter = {{"a0.03_b3_check", verdict}, {"a0.03_b0.3_3sigma_track", r3}};
   }
+  // Design scan behind config/controllers/fssmc.yaml: b (a fixed) and the peak's phase, on a tuning seed
+  // other than the reported one; per set the PES reduction and the measured peak sensitivity with the peak
+  // at that set's frequency. Refused designs (surface check (32)) and diverged loops are marked.
+  constexpr uint64_t kTuningSeed = 7;
+  constexpr double kSurfaceRootLimit = 0.98;  // a surface time constant under ~50 samples (1.9 ms)
+  log << "\ndesign scan (seed " << kTuningSeed << ", 1.0 s runs, a = " << design_a
+      << "): PES reduction vs SMC [%] per set, the worst measured peak sensitivity max|S| [dB] over the three\n"
+         "  peaks, and the largest root magnitude of the sliding-surface polynomial (32) (refused at 1)\n";
+  const PeakSensitivity smc_ms = measure_peak_sensitivity(plant, smc);
+  log << "  SMC max|S| = " << fmt(smc_ms.db(), 1) << " dB at " << fmt(smc_ms.frequency_hz, 0) << " Hz\n";
+  log << "     b | phase [deg] |  vib1   vib2   vib3 | max|S| [dB] | max |z| of (32)\n";
+  const double T_ieej = plant.number("sample_time_s");  // the peak filter runs at the position sample rate
+  const double h2 = fssmc.number("h2");
+  json scan_rows = json::array();
+  double best_reduction = -std::numeric_limits<double>::infinity(), best_b = 0.0, best_phase = 0.0;
+  {
+    double smc_tuning[3];
+    for (int v = 1; v <= 3; ++v) {
+      FollowOptions o;
+      o.vibration = v;
+      o.duration_s = 1.0;
+      o.seed = kTuningSeed;
+      smc_tuning[v - 1] = run_follow(plant, smc, o).total_3sigma;
+    }
+    for (double b : {0.2, 0.3, 0.4, 0.5, 0.6, 0.8}) {
+      for (double phase : {0.0, 60.0, 90.0, 105.0, 120.0, 135.0, 150.0}) {
+        json red = json::array();
+        double worst_db = -std::numeric_limits<double>::infinity(), worst_root = 0.0;
+        double worst_reduction = std::numeric_limits<double>::infinity();
+        std::ostringstream line;
+        for (int v = 1; v <= 3; ++v) {
+          // Largest |z| of the sliding-surface polynomial (32): how close the surface is to refusal.
+          const controller::PeakSpec spec{picked[v - 1], design_a, b, phase};
+          controller::PeakFilter filter;
+          filter.design(&spec, 1, T_ieej, false);
+          worst_root = std::max(worst_root, controller::sliding_surface_roots_reference(filter, h2).worst);
+          const Config cand = with_filter(fssmc, design_a, b, phase, {picked[v - 1]}, "design scan");
+          FollowOptions o;
+          o.vibration = v;
+          o.duration_s = 1.0;
+          o.seed = kTuningSeed;
+          try {
+            const FollowResult r = run_follow(plant, cand, o);
+            const double x = r.finite ? reduction_pct(smc_tuning[v - 1], r.total_3sigma) : std::nan("");
+            line << " " << std::setw(6) << (r.finite ? fmt(x, 1) : std::string("diverg"));
+            red.push_back(r.finite ? json(x) : json("diverged"));
+            worst_reduction = std::min(worst_reduction, r.finite ? x : -std::numeric_limits<double>::infinity());
+            worst_db = std::max(worst_db, measure_peak_sensitivity(plant, cand).db());
+          } catch (const ConfigError&) {
+            line << " " << std::setw(6) << "refuse";
+            red.push_back("refused");
+            worst_reduction = -std::numeric_limits<double>::infinity();
+            worst_db = std::numeric_limits<double>::infinity();
+          }
+        }
+        const bool chosen = b == design_b && phase == design_phase;
+        log << "  " << std::setw(4) << fmt(b, 2) << " | " << std::setw(11) << fmt(phase, 0) << " |" << line.str() << " | "
+            << std::setw(8) << (std::isfinite(worst_db) ? fmt(worst_db, 1) : std::string("inf")) << "    | "
+            << fmt(worst_root, 4) << (chosen ? "   <- fssmc.yaml" : "") << "\n";
+        // The rule behind fssmc.yaml: the largest worst-set reduction among the designs whose measured peak
+        // sensitivity is no higher than SMC's (a peak filter must not buy PES with margin) and whose surface
+        // roots keep |z| <= kSurfaceRootLimit (the check (32) refuses at 1; near it the surface is slow and
+        // a small change of peak or plant tips it over).
+        if (worst_db <= smc_ms.db() && worst_root <= kSurfaceRootLimit && worst_reduction > best_reduction) {
+          best_reduction = worst_reduction;
+          best_b = b;
+          best_phase = phase;
+        }
+        scan_rows.push_back({{"b", b}, {"phase_deg", phase}, {"reduction_pct", red}, {"surface_worst_root_abs", worst_root},
+                             {"peak_sensitivity_db", std::isfinite(worst_db) ? json(worst_db) : json()}});
+      }
+    }
+  }
+  log << "  scan's pick (largest worst-set reduction with max|S| <= SMC's and max |z| <= " << kSurfaceRootLimit << "): b = " << fmt(best_b, 2) << ", phase "
+      << fmt(best_phase, 0) << " deg"
+      << (best_b == design_b && best_phase == design_phase ? " = config/controllers/fssmc.yaml\n"
+                                                            : "; config/controllers/fssmc.yaml DIFFERS\n");
+  const json design_scan = {{"tuning_seed", kTuningSeed}, {"pick", {{"b", best_b}, {"phase_deg", best_phase}}}, {"a", design_a}, {"smc_peak_sensitivity_db", smc_ms.db()},
+                            {"smc_peak_sensitivity_hz", smc_ms.frequency_hz}, {"rows", scan_rows}};
+
   // Fig. 9: measured sensitivity from vibration 3 to PES.
   write_svg_plot(out_dir + "/fig9_sensitivity_vib3.svg",
                  PlotSpec{"measured |S| from audio vibration 3 to PES (cf. paper Fig. 9)", "frequency [Hz]",
@@ -308,6 +434,7 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
   json out = {{"rows", rows},
               {"paper", extra},
               {"paper_filter", paper_filter},
+              {"design_scan", design_scan},
               {"adaptive", adaptive_rows},
               {"variations", {{"rows", var_rows}, {"fssmc_better", fssmc_better}, {"pairs", total},
                               {"diverged_smc", unstable_smc}, {"diverged_fssmc", unstable_fssmc}}}};

@@ -6,6 +6,7 @@
 // 6-8), the measured sensitivity from vibration to PES (Fig. 9). Beyond the paper: the adaptive FSSMC against
 // fixed, known peaks, and both laws over the benchmark's 30 plant variations.
 // Every run goes through scenario::run_lockstep (the same math as the real-time trio).
+#include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -38,6 +39,17 @@ struct FollowResult {
 
 // One track-following run at position 0 (reference 0) with the given plant and controller YAML.
 FollowResult run_follow(const Config& plant_config, const Config& law_config, const FollowOptions& options);
+
+// Peak sensitivity max |S(f)| over 100 Hz .. 10 kHz, measured: a track-following run with white sensor
+// noise only (sigma 0.05 track, no vibration, no force noise), where the measured PES is S applied to the
+// noise, so |S(f)| = ASD(PES)(f) / (sigma sqrt(2 T)) (Welch, 1024-sample segments, 2 s). Returns
+// {max |S| (linear), frequency [Hz]}; max |S| is infinite if the loop diverges.
+struct PeakSensitivity {
+  double max_gain = 0.0;
+  double frequency_hz = 0.0;
+  double db() const { return 20.0 * std::log10(max_gain); }
+};
+PeakSensitivity measure_peak_sensitivity(const Config& plant_config, const Config& law_config, uint64_t seed = 11);
 
 // The main peak of each audio-vibration preset [Hz] (plant/disturbance_sources.cpp: 1200, 900, 2500).
 double vibration_main_peak_hz(int preset);

@@ -1,7 +1,7 @@
 # FSSMC with peaks identified online (beyond the paper; its Sec. 4.2 / conclusion name adaptive notch
 # filters as the way to find the peaks in real time). Starts as plain SMC (no peaks), identifies the main
 # peak in the PES with a cascade of adaptive notch filters (controller/peak_identifier.hpp), and retunes
-# the peak filter (same a, b as config/controllers/fssmc.yaml) every 20 ms when an estimate moved by more
+# the peak filter (same a, b, phase_deg as config/controllers/fssmc.yaml) every 20 ms when an estimate moved by more
 # than 5 Hz, after re-running the sliding-surface check (32) and the boundary-layer check on the candidate.
 # Every other parameter equals config/controllers/smc.yaml.
 law: fssmc
@@ -22,7 +22,8 @@ notches:
   - {frequency_hz: 12300, depth_db: 6,  width_hz: 2500}
 peak_filter:
   a: 0.1
-  b: 0.2
+  b: 0.6
+  phase_deg: 120
   prewarp: false
   peaks_hz: []
 adaptive:

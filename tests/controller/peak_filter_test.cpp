@@ -14,6 +14,15 @@ namespace {
 constexpr double kT = 3.7879e-5;  // [s], the paper's sample time
 constexpr double kPi = std::numbers::pi;
 
+// A normalised biquad against the (normalised) Tustin image from common/discretize, to 1e-12.
+void expect_coefficients_equal(const Biquad& q, const TransferFunction& d) {
+  EXPECT_NEAR(q.b0, d.num[0], 1e-12);
+  EXPECT_NEAR(q.b1, d.num[1], 1e-12);
+  EXPECT_NEAR(q.b2, d.num[2], 1e-12);
+  EXPECT_NEAR(q.a1, d.den[1], 1e-12);
+  EXPECT_NEAR(q.a2, d.den[2], 1e-12);
+}
+
 TEST(PeakFilter, ContinuousPeakGainIsBOverAAndUnityFarAway) {
   const PeakSpec pk{900.0, 0.03, 3.0};
   const double wd = 2 * kPi * 900.0;
@@ -34,11 +43,7 @@ TEST(PeakFilter, Eq26MatchesTheGenericTustinTransform) {
     const TransferFunction c{{1.0, 2 * pk.b * wd, wd * wd}, {1.0, 2 * pk.a * wd, wd * wd}};
     const TransferFunction d = tustin(c, kT);
     const Biquad q = tustin_peak(pk, kT, false);
-    EXPECT_NEAR(q.b0, d.num[0], 1e-12);
-    EXPECT_NEAR(q.b1, d.num[1], 1e-12);
-    EXPECT_NEAR(q.b2, d.num[2], 1e-12);
-    EXPECT_NEAR(q.a1, d.den[1], 1e-12);
-    EXPECT_NEAR(q.a2, d.den[2], 1e-12);
+    expect_coefficients_equal(q, d);
   }
 }
 
@@ -61,6 +66,38 @@ TEST(PeakFilter, DiscretePeakGainAndUnityAtDcAndNyquist) {
   EXPECT_NEAR(std::abs(plain.response(kPi / kT)), 1.0, 1e-12);
   // 10 Hz: within 0.1 % of 1 (continuous estimate |Q| - 1 ~ 2 (b^2 - a^2) r^2 = 2.9e-4 with r = 1/250).
   EXPECT_NEAR(std::abs(plain.response(2 * kPi * 10.0)), 1.0, 1e-3);
+}
+
+TEST(PeakFilter, PhaseRotatedPeakIs1PlusTheRotatedResonanceAtTheLineAndEq20AtZero) {
+  // Q(j w_d) = 1 + (b/a - 1) e^{j psi} (peak_filter.hpp), continuous and prewarped discrete.
+  for (double psi_deg : {-150.0, -60.0, 0.0, 45.0, 120.0, 180.0}) {
+    const PeakSpec pk{2500.0, 0.1, 0.6, psi_deg};
+    const double wd = 2 * kPi * pk.frequency_hz;
+    const std::complex<double> expected = 1.0 + (pk.b / pk.a - 1.0) * std::polar(1.0, psi_deg * kPi / 180.0);
+    EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd) - expected), 0.0, 1e-10) << psi_deg;
+    PeakFilter pre;
+    pre.design(&pk, 1, kT, true);
+    EXPECT_NEAR(std::abs(pre.response(wd) - expected), 0.0, 1e-8) << psi_deg;
+    // Independent computation: Tustin of the rotated (20) by common/discretize.
+    const double psi = psi_deg * kPi / 180.0;
+    const TransferFunction c{{1.0, 2 * wd * (pk.a + (pk.b - pk.a) * std::cos(psi)),
+                              wd * wd * (1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi))},
+                             {1.0, 2 * pk.a * wd, wd * wd}};
+    const TransferFunction d = tustin(c, kT);
+    const Biquad q = tustin_peak(pk, kT, false);
+    expect_coefficients_equal(q, d);
+    // Unity at Nyquist (z = -1) whatever the phase; at DC Q(0) = 1 - 2 (b - a) sin(psi).
+    PeakFilter plain;
+    plain.design(&pk, 1, kT, false);
+    EXPECT_NEAR(std::abs(plain.response(kPi / kT) - 1.0), 0.0, 1e-12);
+    EXPECT_NEAR(std::abs(plain.response(0.0) - (1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi))), 0.0, 1e-12);
+  }
+  // psi = 0 is eq. (20) exactly: the same coefficients as the spec without a phase.
+  const Biquad zero = tustin_peak(PeakSpec{1200.0, 0.1, 0.6, 0.0}, kT, false);
+  const Biquad plain = tustin_peak(PeakSpec{1200.0, 0.1, 0.6}, kT, false);
+  EXPECT_EQ(zero.b0, plain.b0);
+  EXPECT_EQ(zero.b1, plain.b1);
+  EXPECT_EQ(zero.b2, plain.b2);
 }
 
 TEST(PeakFilter, MultiPeakRealizationEqualsTheProductOfSections) {
