@@ -18,20 +18,7 @@ IeejBaselineParams load_ieej_baseline(const Config& c, const plant::PlantInfo& p
   if (p.compensator.num.empty() || p.compensator.num.size() > p.compensator.den.size())
     c.fail("numerator", "expected a proper compensator (no more coefficients than the denominator)");
   p.use_feedforward = c.boolean("use_feedforward", true);
-  if (auto notches = c.find("notches")) {
-    if (!notches->is_sequence()) notches->fail("expected a list of notches");
-    const double tu = p.sample_time_s / p.substeps;
-    for (size_t i = 0; i < notches->size(); ++i) {
-      const Config n = notches->at(i);
-      NotchSpec s = load_notch(n);
-      try {
-        design_notch(s, tu);
-      } catch (const std::invalid_argument& e) {
-        n.fail("frequency_hz", std::string(e.what()) + " at Tu = Ts / " + std::to_string(p.substeps));
-      }
-      p.notches.push_back(s);
-    }
-  }
+  p.notches = load_notch_list(c, p.sample_time_s, p.substeps);
   return p;
 }
 

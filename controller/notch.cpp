@@ -90,4 +90,24 @@ NotchSpec load_notch(const Config& c) {
   return s;
 }
 
+std::vector<NotchSpec> load_notch_list(const Config& law, double sample_time_s, int substeps) {
+  std::vector<NotchSpec> out;
+  const auto list = law.find("notches");
+  if (!list) return out;
+  if (!list->is_sequence()) list->fail("expected a list of {frequency_hz, depth_db, width_hz}");
+  const double tu = sample_time_s / substeps;
+  for (size_t i = 0; i < list->size(); ++i) {
+    const Config item = list->at(i);
+    NotchSpec s = load_notch(item);
+    try {
+      design_notch(s, tu);
+    } catch (const std::invalid_argument& e) {
+      item.fail("frequency_hz", std::string(e.what()) + " at Tu = T / " + std::to_string(substeps) + " = " +
+                                    std::to_string(tu) + " s (Nyquist " + std::to_string(0.5 / tu) + " Hz)");
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
 }  // namespace hddservo::controller

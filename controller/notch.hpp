@@ -59,6 +59,9 @@ class NotchChain {
 
 // Keys frequency_hz, depth_db, width_hz (each checked: positive; the Nyquist check is design_notch's).
 NotchSpec load_notch(const Config& c);
+// An optional `notches:` list of a law's YAML, each designed at Tu = T / n_u (so a notch at or beyond the
+// Nyquist frequency of Tu is refused, naming the item and Tu). Empty if the key is absent.
+std::vector<NotchSpec> load_notch_list(const Config& law, double sample_time_s, int substeps);
 
 // Series connection of two discrete systems at the same sample time: first a, then b.
 DiscreteStateSpace series(const DiscreteStateSpace& a, const DiscreteStateSpace& b);

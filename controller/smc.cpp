@@ -25,18 +25,7 @@ SmcParams load_smc_params(const Config& c, const plant::PlantInfo& plant, const 
   p.D = c.number("D", 0.0, Range::non_negative());
   p.Va = c.number("Va", 0.0, Range::non_negative());
   p.observer_pole = c.number("observer_pole", 0.3, Range::closed(0.0, 0.999));
-  if (auto n = c.find("notches")) {
-    if (!n->is_sequence()) n->fail("expected a list of {frequency_hz, depth_db, width_hz}");
-    const double nyquist_u = 0.5 * p.substeps / p.sample_time_s;
-    for (size_t i = 0; i < n->size(); ++i) {
-      const Config item = n->at(i);
-      NotchSpec s = load_notch(item);
-      if (!(s.frequency_hz < nyquist_u))
-        item.fail("frequency_hz", "expected below the Nyquist frequency of Tu = T / n_u (" +
-                                      std::to_string(nyquist_u) + " Hz)");
-      p.notches.push_back(s);
-    }
-  }
+  p.notches = load_notch_list(c, p.sample_time_s, p.substeps);
   return p;
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "common/discretize.hpp"
 #include "plant/linear_model.hpp"
 
 namespace hddservo::controller {
@@ -26,22 +27,64 @@ Eigen::MatrixXd dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const E
 
 }  // namespace
 
+namespace {
+
+// The rigid-body design model y'' = a u of one sub-sample Tu with the input delay tau folded in, and its
+// position, velocity and "current" (delayed input, if any) rows.
+DiscreteStateSpace rigid_body_design_model(double a, double Tu, double tau, Eigen::MatrixXd& S) {
+  ContinuousStateSpace cs;
+  cs.A = Eigen::MatrixXd{{0.0, 1.0}, {0.0, 0.0}};
+  cs.B = Eigen::VectorXd{{0.0, a}};
+  cs.C = Eigen::RowVectorXd{{1.0, 0.0}};
+  const DiscreteStateSpace d = tau > 0.0 ? zoh_with_input_delay(cs, Tu, tau) : zoh(cs, Tu);
+  const int n = d.order();
+  S = Eigen::MatrixXd::Zero(3, n);
+  S(0, 0) = 1.0;
+  S(1, 1) = 1.0;
+  if (n == 3) S(2, 2) = 1.0;
+  return d;
+}
+
+}  // namespace
+
 TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
-  c.expect_only({"law", "lqr", "observer", "source"});
+  c.expect_only({"law", "lqr", "observer", "source", "design_model", "acceleration_constant", "notches"});
   const auto* lin = dynamic_cast<const plant::LinearPlantModel*>(&ctx.model);
   if (lin == nullptr) c.fail("law", "two_dof needs a linear plant model");
   const plant::LinearPlantSpec& spec = lin->spec();
   TwoDofParams p;
-  p.plant = ctx.model.linear_model();
   p.substeps = ctx.plant.control_substeps;
   p.input_limit = ctx.plant.input_limit;
+  const bool rigid = c.choice("design_model", "plant", {"plant", "rigid_body"}) == "rigid_body";
+  Eigen::MatrixXd S;
+  if (rigid) {
+    double a = 0.0;
+    if (c.has("acceleration_constant")) {
+      a = c.number("acceleration_constant", Range::positive());
+    } else {
+      try {
+        a = plant::measured_acceleration_constant(ctx.model);
+      } catch (const std::invalid_argument& e) {
+        c.fail("design_model", e.what());
+      }
+    }
+    const double Tu = ctx.plant.sample_time_s / p.substeps;
+    if (!(spec.input_delay_s < Tu)) c.fail("design_model", "the plant's input delay must be shorter than Tu = T / n_u");
+    p.plant = rigid_body_design_model(a, Tu, spec.input_delay_s, S);
+    p.notches = load_notch_list(c, ctx.plant.sample_time_s, p.substeps);
+  } else {
+    if (c.has("acceleration_constant") || c.has("notches"))
+      c.fail(c.has("notches") ? "notches" : "acceleration_constant", "applies to design_model: rigid_body only");
+    p.plant = ctx.model.linear_model();
+    const int n = p.plant.order();
+    const int nc = static_cast<int>(spec.continuous.A.rows());
+    // Rows of position [output unit], velocity [output unit / s] and current [A] on the discrete state.
+    S = Eigen::MatrixXd::Zero(3, n);
+    S.row(0) = Eigen::RowVectorXd(p.plant.C);
+    if (spec.velocity_row.size() == nc) S.block(1, 0, 1, nc) = spec.velocity_row;
+    if (spec.current_row.size() == nc) S.block(2, 0, 1, nc) = spec.current_row;
+  }
   const int n = p.plant.order();
-  const int nc = static_cast<int>(spec.continuous.A.rows());
-  // Rows of position [output unit], velocity [output unit / s] and current [A] on the discrete state.
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(3, n);
-  S.row(0) = Eigen::RowVectorXd(p.plant.C);
-  if (spec.velocity_row.size() == nc) S.block(1, 0, 1, nc) = spec.velocity_row;
-  if (spec.current_row.size() == nc) S.block(2, 0, 1, nc) = spec.current_row;
   if (S.row(1).norm() == 0.0) c.fail("law", "two_dof needs a plant with a velocity state");
   const bool has_current = S.row(2).norm() > 0.0;
 
@@ -56,9 +99,14 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   const double qw = obs.number("process_noise", Range::positive());
   const double ry = obs.number("measurement_noise", Range::positive());
 
-  const Eigen::MatrixXd A = p.plant.A, B = Eigen::MatrixXd(p.plant.B), C = Eigen::RowVectorXd(p.plant.C);
-  // The LQR acts once per sub-sample on the sub-sample model; the law holds u over the sample, which for
-  // n_u = 1 (vcm_emf) is exact.
+  // The lifted one-sample model (u held over the n_u sub-samples), the one K and L act on.
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd B = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < p.substeps; ++i) {
+    B = Eigen::MatrixXd(p.plant.A) * B + Eigen::VectorXd(p.plant.B);
+    A = Eigen::MatrixXd(p.plant.A) * A;
+  }
+  const Eigen::RowVectorXd C = Eigen::RowVectorXd(p.plant.C);
   Eigen::MatrixXd Q = qp * S.row(0).transpose() * S.row(0) + qv * S.row(1).transpose() * S.row(1) +
                       qi * S.row(2).transpose() * S.row(2) + 1e-12 * Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd P = dare(A, B, Q, ru);
@@ -69,7 +117,7 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   const Eigen::VectorXd L = Z * C.transpose() / ((C * Z * C.transpose())(0, 0) + ry);
   p.K = K;
   p.L = L;
-  // Reference map: with a current state, S is square for a 3-state plant and M = S^{-1}; otherwise the
+  // Reference map: with a current state, S is square for a 3-state model and M = S^{-1}; otherwise the
   // minimum-norm right inverse (current ignored when the model has no current state).
   Eigen::MatrixXd Su = has_current ? S : Eigen::MatrixXd(S.topRows(2));
   Eigen::MatrixXd Mi = Su.completeOrthogonalDecomposition().pseudoInverse();
@@ -78,7 +126,11 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   return p;
 }
 
-TwoDofLaw::TwoDofLaw(const TwoDofParams& p) : p_(p) {
+TwoDofLaw::TwoDofLaw(const TwoDofParams& p)
+    : p_(p),
+      notch_(p.notches, p.plant.sample_time_s),
+      ref_position_notch_(p.notches, p.plant.sample_time_s * p.substeps),
+      ref_velocity_notch_(p.notches, p.plant.sample_time_s * p.substeps) {
   const int n = p_.plant.order();
   xhat_ = Vec::Zero(n);
   xref_ = Vec::Zero(n);
@@ -90,6 +142,9 @@ void TwoDofLaw::reset(double position) {
   r3_ << position, 0.0, 0.0;
   xhat_.noalias() = p_.M * r3_;
   for (double& u : last_u_) u = 0.0;
+  notch_.reset();
+  ref_position_notch_.reset_to_constant(position);
+  ref_velocity_notch_.reset();
   first_ = true;
 }
 
@@ -105,18 +160,24 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
   first_ = false;
   const double innovation = in.measured - p_.plant.C.dot(xhat_);
   xhat_ += p_.L * innovation;  // measurement update
-  r3_ << in.reference.position, in.reference.velocity, in.reference.current;
+  // The plant is fed N{u_ff + ...}, so for the rigid body (LTI, N and P commute) the position and velocity
+  // it can follow are N{r_position} and N{r_velocity}: the references pass through the same notches.
+  r3_ << ref_position_notch_.step(in.reference.position), ref_velocity_notch_.step(in.reference.velocity),
+      in.reference.current;
   xref_.noalias() = p_.M * r3_;
   scratch_ = xref_ - xhat_;
-  const double u = in.reference.feedforward + p_.K.dot(scratch_);
-  if (!std::isfinite(u)) return UpdateStatus::diverged;
-  const double applied = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+  const double feedback = p_.K.dot(scratch_);
+  if (!std::isfinite(feedback)) return UpdateStatus::diverged;
+  out.saturated = false;
   for (int i = 0; i < out.n_u; ++i) {
+    // The notch chain (empty for design_model: plant) runs once per sub-sample on the held input.
+    const double u = notch_.step(in.reference.feedforward + feedback);
+    const double applied = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
     out.u[i] = u;
     last_u_[i] = applied;
+    out.saturated = out.saturated || applied != u;
   }
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
-  out.saturated = p_.input_limit > 0.0 && std::abs(u) > p_.input_limit;
   return UpdateStatus::ok;
 }
 

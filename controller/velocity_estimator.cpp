@@ -28,24 +28,6 @@ VelocityEstimatorParams load_velocity_estimator(const std::optional<Config>& c, 
   return p;
 }
 
-namespace {
-double accel_at(const DiscreteStateSpace& d, double w) {
-  const double T = d.sample_time_s;
-  const std::complex<double> z = std::exp(std::complex<double>(0.0, w * T));
-  return std::abs(freqresp(d, w)) * std::norm(z - 1.0) / (T * T);
-}
-}  // namespace
-
-double measured_acceleration_constant(const plant::PlantModel& model) {
-  const DiscreteStateSpace d = model.linear_model();
-  const double w = 2.0 * std::numbers::pi / d.sample_time_s * 1e-4;
-  const double a1 = accel_at(d, w), a2 = accel_at(d, 2.0 * w);
-  if (!std::isfinite(a1) || !(a1 > 0.0) || std::abs(a2 / a1 - 1.0) > 0.01)
-    throw std::invalid_argument("the plant's low-frequency response is not a rigid body a/s^2 (give acceleration_constant)");
-  return a1;
-}
-
-
 SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
                                              const plant::PlantInfo& plant) {
   SaturatedRigidBody r;

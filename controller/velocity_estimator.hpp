@@ -84,11 +84,8 @@ class StateSource {
   const plant::PlantModel* truth_ = nullptr;
 };
 
-// Acceleration constant of a plant whose low-frequency behaviour is a rigid body a / s^2, measured on its
-// discrete linear model: a = |G(e^{jwT})| |e^{jwT} - 1|^2 / T^2 at w = 2 pi fs / 1e4 (there the resonances,
-// the delay and the ZOH change it by far less than 1e-6). Throws std::invalid_argument if the response
-// is not a double integrator's (|G| w^2 changes by more than 1 % between w and 2 w).
-double measured_acceleration_constant(const plant::PlantModel& model);
+// plant/model.hpp: the acceleration constant a of a plant's rigid-body low-frequency response.
+using plant::measured_acceleration_constant;
 
 // The saturated rigid body PTOS and CNF are designed on: y'' = a u, |u| <= u_max.
 struct SaturatedRigidBody {

@@ -45,6 +45,14 @@ class PlantModel {
   virtual DiscreteStateSpace linear_model() const = 0;
 };
 
+// Acceleration constant of a plant whose low-frequency behaviour is a rigid body a / s^2, measured on its
+// discrete linear model: a = |G(e^{jwT})| |e^{jwT} - 1|^2 / T^2 at w = 2 pi fs / 1e4 (there the resonances,
+// the delay and the ZOH change it by far less than 1e-6) [output unit / s^2 per input unit]. Throws
+// std::invalid_argument if the response is not a double integrator's (|G| w^2 changes by more than 1 %
+// between w and 2 w). Used by the laws designed on a rigid body (PTOS, CNF, 2-DOF) and the shim profile
+// on a current-driven plant.
+double measured_acceleration_constant(const PlantModel& model);
+
 // Builds the model a plant YAML describes ("model: double_integrator | ieej_v1 | cnf_st31276a | vcm_emf").
 // Throws ConfigError naming the file, key and expectation.
 std::unique_ptr<PlantModel> make_plant_model(const Config& plant_config);

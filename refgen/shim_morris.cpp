@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -45,6 +46,16 @@ ShimModel shim_model_from_plant(const plant::PlantModel& model) {
   const Mat3 Ac = S * s.continuous.A * lu.inverse();
   const Vec3 Bc = S * s.continuous.B;
   return shim_model_from_continuous(Ac, Bc, Ts);
+}
+
+ShimModel shim_model_current_loop(double a, double wc, double Ts) {
+  if (!(a > 0.0) || !(wc > 0.0) || !(Ts > 0.0)) throw std::invalid_argument("current-loop design model: a, wc and Ts must be > 0");
+  // [position, velocity * Ts, current]:  x1' = x2 / Ts,  x2' = a Ts x3,  x3' = wc (u - x3).
+  Mat3 Ac = Mat3::Zero();
+  Ac(0, 1) = 1.0 / Ts;
+  Ac(1, 2) = a * Ts;
+  Ac(2, 2) = -wc;
+  return shim_model_from_continuous(Ac, Vec3(0.0, 0.0, wc), Ts);
 }
 
 ConvolutionTable::ConvolutionTable(const Mat3& Phi, const Vec3& Gamma, int length) {
@@ -437,23 +448,45 @@ void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample
     const Vec3& x = states[k];
     profile.push_back(ReferenceSample{from + sign * x(0), sign * x(1) / Ts, sign * x(2), sign * inputs[k]});
   }
+  if (params_.feedforward_acceleration_constant > 0.0) {
+    // Current-driven plant: its input is held over each sample, so the feed-forward is the current
+    // whose held value gives the profile's velocity change over that sample,
+    //   u_ff(k) = (v(k+1) - v(k)) / (a Ts)   [A],
+    // i.e. the sample mean of the design model's current (velocities match the plant's at every sample).
+    const double a = params_.feedforward_acceleration_constant;
+    for (size_t k = 0; k + 1 < profile.size(); ++k)
+      profile[k].feedforward = (profile[k + 1].velocity - profile[k].velocity) / (a * Ts);
+    profile.back().feedforward = 0.0;
+  }
 }
 
 std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const plant::PlantInfo& plant,
                                                const plant::PlantModel& model) {
-  c.expect_only({"profile", "lead_samples", "R_diagonal", "voltage_limit_v", "velocity_limit_track_per_s",
-                 "coast_velocity_fraction", "final_tolerance", "stop_samples_max", "table_length",
-                 "intermediate_levels", "timing", "timing_grid_points"});
+  c.expect_only({"profile", "lead_samples", "R_diagonal", "voltage_limit_v", "current_limit_a", "current_loop_hz",
+                 "velocity_limit_track_per_s", "coast_velocity_fraction", "final_tolerance", "stop_samples_max",
+                 "table_length", "intermediate_levels", "timing", "timing_grid_points"});
   ShimParams p;
   if (c.has("R_diagonal")) {
     const std::vector<double> r = c.numbers("R_diagonal", Range::positive());
     if (r.size() != 3) c.fail("R_diagonal", "expected 3 positive numbers (position, velocity, current)");
     p.R = Eigen::Vector3d(r[0], r[1], r[2]).asDiagonal();
   }
-  if (plant.input_unit != "V") c.fail("profile", "the shim profile needs a voltage-driven plant (vcm_emf), got input unit " + plant.input_unit);
+  const bool current_driven = plant.input_unit == "A";
+  if (!current_driven && plant.input_unit != "V")
+    c.fail("profile", "the shim profile needs a voltage- or current-driven plant, got input unit " + plant.input_unit);
   const double supply = plant.input_limit;
-  if (supply <= 0.0) c.fail("profile", "the shim profile needs the plant's input_limit (amplifier supply) > 0");
-  p.voltage_limit_v = c.number("voltage_limit_v", supply, Range{0.0, supply, true});
+  if (supply <= 0.0) c.fail("profile", "the shim profile needs the plant's input_limit (amplifier limit) > 0");
+  if (current_driven) {
+    // The plant's input is the coil current (ieej_v1): the profile's command level is a current.
+    if (c.has("voltage_limit_v")) c.fail("voltage_limit_v", "expected current_limit_a: the plant is current-driven");
+    if (!c.has("current_loop_hz"))
+      c.fail("current_loop_hz", "expected the design current loop's bandwidth [Hz] for a current-driven plant");
+    p.voltage_limit_v = c.number("current_limit_a", supply, Range{0.0, supply, true});
+  } else {
+    for (const char* k : {"current_limit_a", "current_loop_hz"})
+      if (c.has(k)) c.fail(k, "applies to a current-driven plant only (this one is voltage-driven: use voltage_limit_v)");
+    p.voltage_limit_v = c.number("voltage_limit_v", supply, Range{0.0, supply, true});
+  }
   p.velocity_limit_track_per_s = c.number("velocity_limit_track_per_s", Range::positive());
   p.coast_velocity_fraction = c.number("coast_velocity_fraction", 0.95, Range{0.0, 1.0, true});
   if (auto t = c.find("final_tolerance")) {
@@ -478,7 +511,14 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const plant::Pla
   const long grid = c.integer("timing_grid_points", 24, 2, 256);
   ShimModel m;
   try {
-    m = shim_model_from_plant(model);
+    if (current_driven) {
+      const double nyquist = 0.5 / plant.sample_time_s;
+      const double wc = 2.0 * std::numbers::pi * c.number("current_loop_hz", Range{0.0, nyquist, true});
+      m = shim_model_current_loop(plant::measured_acceleration_constant(model), wc, plant.sample_time_s);
+      p.feedforward_acceleration_constant = plant::measured_acceleration_constant(model);
+    } else {
+      m = shim_model_from_plant(model);
+    }
   } catch (const std::invalid_argument& e) {
     c.fail("profile", e.what());
   }

@@ -60,6 +60,15 @@ ShimModel shim_model_from_continuous(const Mat3& Ac, const Vec3& Bc, double Ts);
 // per sample; the coordinates are changed to [position, velocity * Ts, current]. Throws invalid_argument.
 ShimModel shim_model_from_plant(const plant::PlantModel& model);
 
+// Beyond the paper: a current-driven plant (ieej_v1: the input is the coil current, a rigid body
+// y'' = a i at low frequency) has no electrical state to shape. The profile is designed on the rigid body
+// behind a first-order current loop of bandwidth wc [rad/s], the paper's third state:
+//   pos' = vel,  vel' = a i,  i' = wc (u - i),  |u| <= current limit,
+// so the closed form yields a current reference with bounded slew instead of a bang-bang step (the
+// plant's 4.1 kHz arm mode is excited less). u is the current command of the design model only; the
+// plant is fed the sample-held current (ShimParams::feedforward_acceleration_constant).
+ShimModel shim_model_current_loop(double a, double wc, double Ts);
+
 // Section IV's table: G(i) = Phi^i Gamma and P(m) = sum_{i<m} G(i), i < N, m <= N. Built once per plant.
 class ConvolutionTable {
  public:
@@ -124,6 +133,9 @@ struct ShimParams {
   std::vector<double> intermediate_weights; // eq. (10)-(11); empty: none
   double last_track = 1e9;                  // seeks outside [0, last_track] are refused
   bool use_fast_timing = false;             // Section IV: timing from the TransitionTable
+  // > 0 for a current-driven plant (shim_model_current_loop): the feed-forward is then the held current
+  // that reproduces the profile's velocity at every sample [track/(s^2 A)]; 0: the voltage u(k) itself.
+  double feedforward_acceleration_constant = 0.0;
 };
 
 // Counters of one search (for the report and the benchmark).
