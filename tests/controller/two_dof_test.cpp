@@ -125,5 +125,63 @@ TEST(TwoDof, MissingLqrSectionNamesKey) {
   }
 }
 
+// design_model: rigid_body on ieej_v1 (seek mode, n_u = 2, 10 us input delay): the law against a plant
+// that IS its design model (sub-sample steps with u held over the sample, the law's own notches on the
+// input) returns from a 5-track error to within 1e-6 track and settles u, so the lifted LQR / Kalman
+// design is stable in the way the law applies it; and the reference map inverts the rows it was built on.
+TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
+  YAML::Node pn = YAML::Clone(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml").node());
+  pn["seek_mode"] = true;
+  auto m = plant::make_plant_model(Config(pn, "ieej_v1 seek", ""));
+  const Config lc = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml");
+  const TwoDofParams p = load_two_dof(lc, LawContext{m->info(), *m});
+  ASSERT_EQ(p.plant.order(), 3);   // position, velocity, delayed input
+  ASSERT_EQ(p.substeps, 2);
+  EXPECT_NEAR(p.plant.sample_time_s, m->info().sample_time_s / 2, 1e-18);
+  // S M = I on (position, velocity, current = delayed input).
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(3, 3);
+  S(0, 0) = S(1, 1) = S(2, 2) = 1.0;
+  EXPECT_LT((S * Eigen::MatrixXd(p.M) - Eigen::MatrixXd::Identity(3, 3)).norm(), 1e-12);
+  TwoDofLaw law(p);
+  law.reset(100.0);
+  Vec x = Vec::Zero(3), next = Vec::Zero(3);
+  x(0) = 105.0;  // 5 tracks off, at rest
+  ControlOutput out;
+  double late_error = 0.0, late_u = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    ControlInput in;
+    in.seq = k;
+    in.measured = p.plant.C.dot(x);
+    in.reference.position = 100.0;
+    ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
+    for (int i = 0; i < out.n_u; ++i) p.plant.step(x, out.u[i], next);
+    if (k >= 3000) {
+      late_error = std::max(late_error, std::abs(p.plant.C.dot(x) - 100.0));
+      late_u = std::max(late_u, std::abs(out.u[0]));
+    }
+  }
+  EXPECT_LT(late_error, 1e-6);
+  EXPECT_LT(late_u, 1e-9);
+}
+
+TEST(TwoDofRigidBody, KeysOfTheOtherDesignModelAreRefused) {
+  auto m = plant::make_plant_model(Config::load_file(kPlant));
+  const std::string text = "law: two_dof\nlqr: {q_position: 1, r_input: 1}\nobserver: {process_noise: 1, measurement_noise: 1}\n";
+  try {
+    load_two_dof(Config::parse(text + "notches: [{frequency_hz: 4100, depth_db: 18, width_hz: 6000}]\n", "td.yaml"),
+                 LawContext{m->info(), *m});
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("td.yaml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("notches: applies to design_model: rigid_body only"), std::string::npos) << e.what();
+  }
+  try {
+    load_two_dof(Config::parse(text + "design_model: rigid\n", "td.yaml"), LawContext{m->info(), *m});
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("design_model"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::controller
