@@ -13,6 +13,21 @@
 // L = 4000 1/s and b_u = 5121.04 um/(s V): the paper's coefficients. For another plant we derive L and b_u
 // from its acceleration constant and a chosen pole p (p = 0: dead-beat, exact on the rigid body in one step).
 //
+// Current lag (beyond the paper). On a voltage-driven VCM (vcm_emf) the acceleration follows the coil
+// current, which lags the voltage: L di/dt + R i = u, tau = L / R. In voltage units the rigid body is driven
+// by u_f = R i, tau u_f' = u - u_f. Under ZOH over [k, k+1] with u_f(k) known (the exact discretisation of the
+// rigid body plus lag, phi = e^{-T / tau}):
+//   u_f(k+1) = phi u_f(k) + (1 - phi) u_k
+//   v(k+1)   = v_k + a [T u_k + tau (1 - phi) (u_f(k) - u_k)]
+//   y(k+1)   = y_k + T v_k + a [T^2/2 u_k + tau (T - tau (1 - phi)) (u_f(k) - u_k)]
+// The same observer as above on this model adds one term,
+//   v^_{k+1} = p v^_k + b_u u_k + b_f (u_f(k) - u_k) + L (y_{k+1} - y_k),
+//   b_f = a tau [(1 - phi) - L (T - tau (1 - phi))]   [output unit / (s input unit)],
+// with u_f run open loop from the input (the estimator starts at rest, u_f = 0). tau = 0 gives b_f = 0: (47).
+// With the pole 0 the estimate is exact on the rigid body with lag (a test checks it on vcm_emf without
+// back-EMF). The estimator neglects the back-EMF (the current is (u - Ke w) / R): 1.4 V at 1.5 m/s on vcm_emf,
+// a slowly varying input error that the observer's correction absorbs.
+//
 // StateSource wraps it: the laws see (y, v) either from the measurement and this estimator, or, in
 // simulation only, from the plant model's true state ("full-state feedback", the ideal the estimator
 // approximates).
@@ -24,12 +39,18 @@ struct VelocityEstimatorParams {
   double pole = 0.6;             // p, in [0, 1)
   double position_gain = 0.0;    // L [1/s]
   double input_gain = 0.0;       // b_u [output unit / (s input unit)]
+  double input_lag_s = 0.0;      // tau of the input-to-acceleration lag [s]; 0: none (the paper's (47))
+  double lag_pole = 0.0;         // phi = e^{-T / tau} (0 when tau = 0)
+  double lag_gain = 0.0;         // b_f [output unit / (s input unit)]
 };
 
-// L = (1 - p) / T, b_u = a T (1 + p) / 2, for acceleration constant a [output unit / (s^2 input unit)].
-VelocityEstimatorParams design_velocity_estimator(double acceleration_constant, double sample_time_s, double pole);
+// L = (1 - p) / T, b_u = a T (1 + p) / 2, for acceleration constant a [output unit / (s^2 input unit)];
+// with input_lag_s = tau > 0 also phi and b_f (above).
+VelocityEstimatorParams design_velocity_estimator(double acceleration_constant, double sample_time_s, double pole,
+                                                  double input_lag_s = 0.0);
 
-// Reads an `estimator:` mapping { pole, position_gain, input_gain } (gains optional: derived from the pole).
+// Reads an `estimator:` mapping { pole, position_gain, input_gain, input_lag_s } (gains optional: derived
+// from the pole; input_lag_s default 0).
 VelocityEstimatorParams load_velocity_estimator(const std::optional<Config>& c, double acceleration_constant,
                                                 double sample_time_s);
 
@@ -40,11 +61,16 @@ class VelocityEstimator {
   // Head at rest at y.
   void reset(double y) noexcept {
     v_ = 0.0;
+    u_lag_ = 0.0;
     y_prev_ = y;
   }
   // v^_k from y_k and the saturated input applied over [k-1, k]. Real-time safe.
   double update(double y, double u_prev_saturated) noexcept {
     v_ = p_.pole * v_ + p_.input_gain * u_prev_saturated + p_.position_gain * (y - y_prev_);
+    if (p_.input_lag_s > 0.0) {
+      v_ += p_.lag_gain * (u_lag_ - u_prev_saturated);
+      u_lag_ = p_.lag_pole * u_lag_ + (1.0 - p_.lag_pole) * u_prev_saturated;
+    }
     y_prev_ = y;
     return v_;
   }
@@ -54,6 +80,7 @@ class VelocityEstimator {
  private:
   VelocityEstimatorParams p_;
   double v_ = 0.0;
+  double u_lag_ = 0.0;  // u_f(k): the lagged input at the start of the interval [input unit]
   double y_prev_ = 0.0;
 };
 

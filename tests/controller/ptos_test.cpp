@@ -1,5 +1,6 @@
 // PTOS (CNF paper eqs. (45)-(46)), its design function, and the velocity estimator (47).
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 
@@ -78,6 +79,49 @@ TEST(VelocityEstimator, DeadBeatIsExactAndPaperPoleDecaysAtPointSix) {
       prev_err = err;
     }
   }
+}
+
+TEST(VelocityEstimator, LagModelIsExactOnTheCoilWithoutBackEmf) {
+  // vcm_emf with Ke = 0 is the rigid body y'' = a R i driven through L di/dt + R i = u: the lag model of the
+  // header with tau = L / R. With pole 0 its estimate equals the true velocity from the first step on, under
+  // an input that keeps the current far from steady state; without the lag model (tau = 0, the paper's (47))
+  // the dead-beat estimate is off by more than 10 % of the velocity scale.
+  YAML::Node n = YAML::LoadFile(kRoot + "/config/plants/vcm_emf.yaml");
+  n["back_emf_v_s_per_rad"] = 0.0;
+  const Config c(n, "vcm_emf_no_emf", "");
+  const double R = c.number("coil_resistance_ohm") + c.number("sense_resistance_ohm");
+  const double tau = c.number("inductance_h") / R;
+  const double a = c.number("torque_constant_nm_per_a") * c.number("arm_length_m") / c.number("inertia_kg_m2") *
+                   (c.number("tpi") / 0.0254) / R;  // [track/(s^2 V)]
+  for (double lag : {tau, 0.0}) {
+    plant::PlantEmulator emu(plant::make_plant_model(c), plant::DisturbanceSet{});
+    const double T = emu.info().sample_time_s;
+    VelocityEstimator est(design_velocity_estimator(a, T, 0.0, lag));
+    est.reset(emu.start(0.0).measured);
+    ControlOutput out;
+    double worst = 0.0, vmax = 0.0;
+    for (int k = 0; k < 60; ++k) {
+      out.u[0] = 6.0 * std::sin(0.7 * k);  // period 9 samples, against tau = 2.4 samples
+      const plant::PlantSample& s = emu.step(&out);
+      worst = std::max(worst, std::abs(est.update(s.measured, out.u[0]) - s.velocity));
+      vmax = std::max(vmax, std::abs(s.velocity));
+    }
+    if (lag > 0.0) {
+      EXPECT_LE(worst, 1e-9 * vmax) << "lag model";
+    } else {
+      EXPECT_GT(worst, 0.1 * vmax) << "no lag model";
+    }
+  }
+}
+
+TEST(VelocityEstimator, ZeroLagIsThePapersEstimator) {
+  const VelocityEstimatorParams p = design_velocity_estimator(6.4013e7, 1e-4, 0.6, 0.0);
+  EXPECT_EQ(p.lag_gain, 0.0);
+  EXPECT_EQ(p.input_lag_s, 0.0);
+  const VelocityEstimatorParams q = load_velocity_estimator(
+      Config::parse("{pole: 0.6, position_gain: 4000, input_gain: 5121}", "e.yaml"), 6.4013e7, 1e-4);
+  EXPECT_EQ(q.lag_gain, 0.0);
+  EXPECT_EQ(q.position_gain, 4000.0);
 }
 
 TEST(VelocityEstimator, MeasuredAccelerationConstant) {
