@@ -1,13 +1,20 @@
 #include "scenario/shim_experiment.hpp"
 
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
+#include <sstream>
 #include <stdexcept>
 
 #include "common/plot.hpp"
+#include "controller/law.hpp"
 #include "monitor/seek_metrics.hpp"
+#include "plant/disturbance.hpp"
 #include "refgen/planners.hpp"
 #include "refgen/shim_morris.hpp"
 #include "scenario/scenario.hpp"
@@ -75,7 +82,201 @@ void profile_plot(const std::string& path, const std::string& title, const std::
 
 }  // namespace
 
-nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::string& out_dir, std::ostream& log) {
+std::vector<monitor::SeekMetrics> run_step_law_seeks(const ScenarioSpec& spec, const Config& law_config) {
+  // A fresh plant (model, disturbances from the scenario's seed) per law, so every law sees the same noise.
+  auto model = plant::make_plant_model(spec.plant_config);
+  const plant::PlantInfo info = model->info();
+  auto law = controller::make_law(law_config, controller::LawContext{info, *model});
+  plant::PlantEmulator emu(std::move(model), plant::make_disturbances(spec.disturbances, info, spec.seed));
+  const refgen::StepPlanner step;
+  const Trace t = run_lockstep(emu, *law, step, spec.initial_position, spec.seeks, spec.samples());
+  std::vector<monitor::SeekMetrics> out;
+  double from = spec.initial_position;
+  for (size_t i = 0; i < spec.seeks.size(); ++i) {
+    const int64_t start = spec.seeks[i].start_seq;
+    const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(t.size());
+    const double to = spec.seeks[i].target;
+    out.push_back(monitor::seek_metrics(t.true_position, t.applied_u, start, end, from, to, spec.settle_band,
+                                        info.sample_time_s));
+    from = to;
+  }
+  return out;
+}
+
+AcrossScore score_across(const std::vector<monitor::SeekMetrics>& seeks) {
+  AcrossScore s;
+  s.all_settled = !seeks.empty();
+  for (const auto& m : seeks) {
+    s.all_settled = s.all_settled && m.settled;
+    s.max_overshoot = std::max(s.max_overshoot, m.overshoot);
+    s.worst_settle_s = std::max(s.worst_settle_s, m.settling_time_s);
+    s.mean_settle_s += m.settling_time_s / static_cast<double>(seeks.size());
+  }
+  return s;
+}
+
+bool across_admissible(const AcrossScore& s, double band) { return s.all_settled && s.max_overshoot <= band; }
+
+bool across_better(const AcrossScore& a, const AcrossScore& b, double Ts) {
+  if (a.worst_settle_s < b.worst_settle_s - 0.5 * Ts) return true;
+  if (a.worst_settle_s > b.worst_settle_s + 0.5 * Ts) return false;
+  return a.mean_settle_s < b.mean_settle_s;
+}
+
+namespace {
+
+// YAML for a JSON patch of numbers and maps (the scan's overrides).
+void apply_patch(YAML::Node node, const nlohmann::json& patch) {
+  for (const auto& [key, value] : patch.items()) {
+    if (value.is_object()) {
+      if (!node[key] || !node[key].IsMap()) node[key] = YAML::Node(YAML::NodeType::Map);
+      apply_patch(node[key], value);
+    } else {
+      node[key] = value.get<double>();
+    }
+  }
+}
+
+Config patched(const Config& base, const nlohmann::json& patch) {
+  YAML::Node n = YAML::Clone(base.node());
+  apply_patch(n, patch);
+  return Config(n, base.file(), base.path());
+}
+
+AcrossScan run_scan(const ScenarioSpec& spec, const Config& base, const std::vector<nlohmann::json>& grid) {
+  AcrossScan scan;
+  for (const auto& patch : grid) {
+    AcrossCandidate c;
+    c.design = patch;
+    c.score = score_across(run_step_law_seeks(spec, patched(base, patch)));
+    c.admissible = across_admissible(c.score, spec.settle_band);
+    scan.candidates.push_back(c);
+    const int i = static_cast<int>(scan.candidates.size()) - 1;
+    if (c.admissible && (scan.pick < 0 || across_better(c.score, scan.candidates[scan.pick].score, spec.sample_time_s)))
+      scan.pick = i;
+  }
+  return scan;
+}
+
+// The estimator variants of the scan: poles dead-beat, the paper's 0.6 and between (eq. (47), L = (1 - p) / T),
+// each without and with the coil's current lag tau = L / (Rc + Rs) modelled (velocity_estimator.hpp).
+std::vector<nlohmann::json> estimator_variants(const ScenarioSpec& spec) {
+  const Config& p = spec.plant_config;
+  const double tau = p.number("inductance_h", 0.0, Range::non_negative()) /
+                     (p.number("coil_resistance_ohm", 1.0, Range::positive()) +
+                      p.number("sense_resistance_ohm", 0.0, Range::non_negative()));
+  std::vector<nlohmann::json> out;
+  for (double lag : {0.0, tau})
+    for (double pole : {0.0, 0.3, 0.6}) out.push_back({{"pole", pole}, {"input_lag_s", lag}});
+  return out;
+}
+
+}  // namespace
+
+AcrossScan scan_ptos(const ScenarioSpec& spec, const Config& base) {
+  std::vector<nlohmann::json> grid;
+  for (double bw : {200.0, 300.0, 400.0, 500.0, 600.0, 800.0, 1000.0})
+    for (double alpha : {0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95})
+      for (const auto& est : estimator_variants(spec))
+        grid.push_back({{"design", {{"bandwidth_hz", bw}, {"discount_factor", alpha}}}, {"estimator", est}});
+  return run_scan(spec, base, grid);
+}
+
+AcrossScan scan_cnf(const ScenarioSpec& spec, const Config& base) {
+  std::vector<nlohmann::json> grid;
+  for (double fraction : {0.97, 1.0})
+    for (double wn : {150.0, 200.0, 300.0, 400.0, 600.0, 800.0})
+      for (double zeta : {0.3, 0.5, 0.7, 0.9, 0.95})
+        for (double ratio : {0.5, 0.75, 1.0, 1.25})
+          for (const auto& est : estimator_variants(spec))
+            grid.push_back({{"design", {{"input_fraction", fraction}, {"max_natural_freq_hz", wn}, {"damping", zeta},
+                                        {"slow_pole_ratio", ratio}}},
+                            {"estimator", est}});
+  return run_scan(spec, base, grid);
+}
+
+namespace {
+
+// True when every entry of the patch equals the config's value (the configured design is the scan's pick).
+bool config_matches(const Config& c, const nlohmann::json& patch) {
+  for (const auto& [key, value] : patch.items()) {
+    if (!c.has(key)) return false;
+    if (value.is_object()) {
+      if (!config_matches(c.at(key), value)) return false;
+    } else if (std::abs(c.number(key) - value.get<double>()) > 1e-12 * std::max(1.0, std::abs(value.get<double>()))) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string ms_text(double s) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(2) << s * 1e3;
+  return os.str();
+}
+
+// Compact print of a scan: one line per value of the design entry `row_key`, one cell per value of
+// `col_key`: the worst settling time [ms] of the best admissible design with those two values (over the
+// other design entries and the estimator), "os" when every one that settles overshoots past the band, "--"
+// when none settles every seek. Returns the scan as JSON.
+nlohmann::json scan_report(const std::string& name, const AcrossScan& scan, const Config& law, const ScenarioSpec& spec,
+                           const std::string& row_key, const std::string& col_key, std::ostream& log) {
+  std::ostringstream rule;
+  rule << "admissible: every seek settles and overshoot <= the settle band (" << spec.settle_band
+       << " track); pick: least worst settling time, ties within half a sample to the least mean";
+  nlohmann::json j = {{"rule", rule.str()}, {"candidates", nlohmann::json::array()}};
+  std::map<double, std::map<double, std::string>> cells;
+  std::map<double, std::map<double, double>> best;
+  std::vector<double> rows, cols;
+  for (const AcrossCandidate& c : scan.candidates) {
+    j["candidates"].push_back({{"design", c.design}, {"admissible", c.admissible}, {"all_settled", c.score.all_settled},
+                               {"max_overshoot_track", c.score.max_overshoot}, {"worst_settle_s", c.score.worst_settle_s},
+                               {"mean_settle_s", c.score.mean_settle_s}});
+    const double r = c.design.at("design").at(row_key).get<double>(), k = c.design.at("design").at(col_key).get<double>();
+    if (std::find(rows.begin(), rows.end(), r) == rows.end()) rows.push_back(r);
+    if (std::find(cols.begin(), cols.end(), k) == cols.end()) cols.push_back(k);
+    std::string& cell = cells[r][k];
+    if (c.admissible) {
+      if (!best[r].count(k) || c.score.worst_settle_s < best[r][k]) {
+        best[r][k] = c.score.worst_settle_s;
+        cell = ms_text(c.score.worst_settle_s);
+      }
+    } else if (!best[r].count(k) && (c.score.all_settled || cell.empty())) {
+      cell = c.score.all_settled ? "os" : "--";
+    }
+  }
+  const std::string corner = row_key + " \\ " + col_key;
+  log << "  " << name << " design scan, " << scan.candidates.size() << " designs (estimator pole {0, 0.3, 0.6} x current"
+      << " lag {0, L/R} included); cell: worst settle ms of the best admissible design, os: all overshoot > band,"
+      << " --: none settles every seek\n  " << corner;
+  for (double k : cols) log << std::setw(7) << k;
+  log << "\n";
+  for (double r : rows) {
+    log << "  " << std::setw(static_cast<int>(corner.size())) << r;
+    for (double k : cols) log << std::setw(7) << cells[r][k];
+    log << "\n";
+  }
+  if (scan.pick >= 0) {
+    const AcrossCandidate& p = scan.candidates[static_cast<size_t>(scan.pick)];
+    const bool same = config_matches(law, p.design);
+    j["pick"] = p.design;
+    j["pick_is_configured"] = same;
+    log << "  pick: " << p.design.dump() << ": worst " << ms_text(p.score.worst_settle_s) << " ms, mean "
+        << ms_text(p.score.mean_settle_s) << " ms, max overshoot " << std::setprecision(3) << p.score.max_overshoot
+        << " track" << (same ? " (the configured design)" : "  ** NOT the configured design **") << "\n";
+  } else {
+    j["pick"] = nullptr;
+    j["pick_is_configured"] = false;
+    log << "  pick: none admissible\n";
+  }
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::string& out_dir, std::ostream& log,
+                                   bool with_scan) {
   std::filesystem::create_directories(out_dir);
   const ScenarioSpec spec = load_scenario(scenario_path);
   ScenarioParts parts = build_parts(spec);
@@ -268,36 +469,24 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
                       {"tracking error r - y_true", "time [ms]", "track", false, false, {{"error", t, err}}},
                       {"input", "time [ms]", "V", false, false, {{"applied", t, tr.applied_u}, {"feed-forward", t, tr.feedforward}}}});
     // Item 7: the same seeks on the same plant with PTOS and CNF (the CNF paper's laws, step reference: they
-    // plan the motion themselves). Both are designed for a double integrator u -> y'' = a u; on vcm_emf we
-    // give them its rest acceleration constant a = (Kt Ra / J) ky / (Rc + Rs) [track/(s^2 V)] (the coil
-    // current per volt at rest), i.e. they see the inductance and back-EMF as unmodelled dynamics.
+    // plan the motion themselves), designed for vcm_emf by the scan rule of score_across / across_better;
+    // config/controllers/ptos_vcm.yaml and cnf_vcm.yaml say how (and hold the picks).
     nlohmann::json across = nlohmann::json::array();
     across.push_back({{"law", "two_dof+shim"}, {"seeks", cl}});
-    const double a_rest = 951.2 * (1e5 / 0.0254) / 6.5;  // vcm_emf.yaml constants [track/(s^2 V)]
-    std::ostringstream a_txt;
-    a_txt << std::setprecision(8) << a_rest;
-    const std::vector<std::pair<std::string, std::string>> others = {
-        {"ptos", "{law: ptos, acceleration_constant: " + a_txt.str() +
-                     ", u_max: 12.0, design: {bandwidth_hz: 600.0, discount_factor: 0.8}}"},
-        {"cnf", "{law: cnf, acceleration_constant: " + a_txt.str() +
-                    ", u_max: 12.0, design: {max_natural_freq_hz: 600.0, seek_lengths: [1, 10, 100, 1000, 10000]}}"}};
-    refgen::StepPlanner step;
-    for (const auto& [name, yaml] : others) {
-      nlohmann::json row = {{"law", name}, {"reference", "step"}, {"config", yaml}};
+    const std::filesystem::path controllers = std::filesystem::path(scenario_path).parent_path() / "../controllers";
+    nlohmann::json scans = nlohmann::json::object();
+    for (const std::string name : {"ptos", "cnf"}) {
+      const std::string file = (controllers / (name + "_vcm.yaml")).lexically_normal().string();
+      nlohmann::json row = {{"law", name}, {"reference", "step"}, {"config", file}};
       try {
-        ScenarioParts fresh = build_parts(spec);
-        controller::LawContext ctx{fresh.plant->info(), fresh.plant->model()};
-        auto law = controller::make_law(Config::parse(yaml, "reproduce_shim:" + name), ctx);
-        const Trace t2 = run_lockstep(*fresh.plant, *law, step, spec.initial_position, spec.seeks, spec.samples());
+        const Config law = Config::load_file(file);
+        const std::vector<monitor::SeekMetrics> ms = run_step_law_seeks(spec, law);
         nlohmann::json seeks = nlohmann::json::array();
         double f0 = spec.initial_position;
-        log << name << " (step reference, a = " << a_rest << " track/(s^2 V)):";
-        for (size_t i = 0; i < spec.seeks.size(); ++i) {
-          const int64_t start = spec.seeks[i].start_seq;
-          const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(t2.size());
+        log << name << " (step reference, " << file << "):";
+        for (size_t i = 0; i < ms.size(); ++i) {
+          const monitor::SeekMetrics& m = ms[i];
           const double to = spec.seeks[i].target;
-          const monitor::SeekMetrics m =
-              monitor::seek_metrics(t2.true_position, t2.applied_u, start, end, f0, to, spec.settle_band, Ts);
           seeks.push_back({{"seek_tracks", to - f0}, {"settling_time_s", m.settling_time_s}, {"settled", m.settled},
                            {"overshoot_track", m.overshoot}, {"peak_abs_u_v", m.peak_abs_u}});
           log << "  " << to - f0 << ": " << std::setprecision(4) << m.settling_time_s * 1e3 << " ms" << (m.settled ? "" : "*")
@@ -306,6 +495,10 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
         }
         log << "\n";
         row["seeks"] = seeks;
+        if (with_scan && name == "ptos")
+          scans[name] = scan_report(name, scan_ptos(spec, law), law, spec, "bandwidth_hz", "discount_factor", log);
+        if (with_scan && name == "cnf")
+          scans[name] = scan_report(name, scan_cnf(spec, law), law, spec, "max_natural_freq_hz", "damping", log);
       } catch (const std::exception& e) {
         row["seeks"] = nullptr;
         row["note"] = std::string("could not run: ") + e.what();
@@ -316,6 +509,7 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
     out["across_papers"] = {{"plant", parts.plant->info().name}, {"settle_band_track", spec.settle_band},
                             {"note", "settling on the true head position; * in the log: not settled in the window"},
                             {"rows", across}};
+    if (with_scan) out["across_design_scan"] = scans;
   }
   std::ofstream f(out_dir + "/reproduce_shim.json");
   if (!f) throw std::runtime_error("cannot write " + out_dir + "/reproduce_shim.json");
