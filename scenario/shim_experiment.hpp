@@ -6,7 +6,9 @@
 //   - the seek time vs length curve (the paper's Fig. 4, computed);
 //   - Section IV's processor-friendly timing (transition table) against the exact search;
 //   - reference plots like Figs. 4, 5, 6, 8, 9 (SVG);
-//   - closed-loop seeks through scenario::run_lockstep with the 2-DOF law (settling time, overshoot).
+//   - closed-loop seeks through scenario::run_lockstep with the 2-DOF law (settling time, overshoot);
+//   - across the three papers (issue 6 item 7): the same seeks with PTOS and CNF (step reference), from
+//     config/controllers/ptos_vcm.yaml and cnf_vcm.yaml, and the design scans that picked them.
 // Writes DIR/reproduce_shim.json; returns it.
 #include <nlohmann/json.hpp>
 #include <ostream>
