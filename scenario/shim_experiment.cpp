@@ -483,17 +483,13 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
         const std::vector<monitor::SeekMetrics> ms = run_step_law_seeks(spec, law);
         nlohmann::json seeks = nlohmann::json::array();
         double f0 = spec.initial_position;
-        log << name << " (step reference, " << file << "):";
         for (size_t i = 0; i < ms.size(); ++i) {
           const monitor::SeekMetrics& m = ms[i];
           const double to = spec.seeks[i].target;
           seeks.push_back({{"seek_tracks", to - f0}, {"settling_time_s", m.settling_time_s}, {"settled", m.settled},
                            {"overshoot_track", m.overshoot}, {"peak_abs_u_v", m.peak_abs_u}});
-          log << "  " << to - f0 << ": " << std::setprecision(4) << m.settling_time_s * 1e3 << " ms" << (m.settled ? "" : "*")
-              << " os " << m.overshoot;
           f0 = to;
         }
-        log << "\n";
         row["seeks"] = seeks;
         if (with_scan && name == "ptos")
           scans[name] = scan_report(name, scan_ptos(spec, law), law, spec, "bandwidth_hz", "discount_factor", log);
@@ -505,6 +501,27 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
         log << name << ": could not run: " << e.what() << "\n";
       }
       across.push_back(row);
+    }
+    // The table: settle ms / overshoot track per seek and law (* not settled within the window).
+    log << "\nAcross the three papers on " << parts.plant->info().name << " (settle ms / overshoot track, band "
+        << spec.settle_band << " track; PTOS and CNF: step reference, config/controllers/{ptos,cnf}_vcm.yaml):\n"
+        << std::setw(8) << "tracks";
+    for (const auto& row : across) log << std::setw(20) << row.at("law").get<std::string>();
+    log << "\n";
+    for (size_t i = 0; i < spec.seeks.size(); ++i) {
+      log << std::setw(8) << std::llround(cl[i].at("seek_tracks").get<double>());
+      for (const auto& row : across) {
+        std::ostringstream c;
+        if (row.at("seeks").is_array()) {
+          const nlohmann::json& m = row.at("seeks")[i];
+          c << ms_text(m.at("settling_time_s").get<double>()) << (m.at("settled").get<bool>() ? "" : "*") << " / "
+            << std::fixed << std::setprecision(3) << m.at("overshoot_track").get<double>();
+        } else {
+          c << "n/a";
+        }
+        log << std::setw(20) << c.str();
+      }
+      log << "\n";
     }
     out["across_papers"] = {{"plant", parts.plant->info().name}, {"settle_band_track", spec.settle_band},
                             {"note", "settling on the true head position; * in the log: not settled in the window"},
