@@ -17,7 +17,8 @@
 #   settle 1.33 / 2.73 / 3.60 / 4.77 / 7.46 ms, overshoot 0.026 / 0.024 / 0.032 / 0.038 / 0.039 track;
 #   worst 7.46 ms, mean 3.98 ms. Every slow_pole_ratio of the grid gives the same seeks at damping 0.9, so the
 #   first grid value is kept (the scan keeps the first of equals). The lag-modelled estimator does not help CNF here: its best is
-#   19.0 ms worst (8 admissible designs).
+#   19.0 ms worst (8 admissible designs). Our reading, not checked: without the lag model the estimate leads
+#   the true velocity by about tau (it credits u at once), a phase lead for CNF's linear loop.
 # tests/scenario/shim_experiment_test.cpp checks that this file is the scan's pick.
 law: cnf
 acceleration_constant: 5.761356753482738e8   # a = (Kt Ra / J) ky / (Rc + Rs) = 951.2 x 3.937e6 / 6.5 [track/(s^2 V)]
