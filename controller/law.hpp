@@ -20,6 +20,8 @@ struct ControlInput {
   double measured = 0.0;       // y_k with sensor noise [output unit]
   Reference reference;         // r_k (the last one held if reference_missing)
   bool reference_missing = false;
+  Reference next_reference;    // r_{k+1}, if next_reference_valid (the refgen streams ahead)
+  bool next_reference_valid = false;
 };
 
 inline constexpr int kMaxSubsteps = 4;
@@ -31,6 +33,12 @@ struct ControlOutput {
   double u[kMaxSubsteps] = {}; // [A or V], before the amplifier's saturation
   LawMode mode = LawMode::follow;
   bool saturated = false;
+  // Control-ahead (optional): the law's prediction of its next output u_{k+1}, made from y_k alone. The
+  // plant applies it once if the control answering k+1 misses its deadline, instead of holding u_k; a
+  // held seek current at a profile's switch would throw the head off the profile. has_next = false:
+  // the plant holds u_k.
+  bool has_next = false;
+  double u_next[kMaxSubsteps] = {};
 };
 
 enum class UpdateStatus : int8_t { ok = 0, bad_input = 1, diverged = 2 };

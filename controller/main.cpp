@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--inject-delay-every", inject_every, "stress: every N samples, spend extra time in the loop")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--inject-delay-us", inject_us, "stress: the extra time [us] (at most 100000)")->check(CLI::Range(0, 100000));
+  bool hold_on_miss = false;
+  app.add_flag("--hold-on-miss", hold_on_miss, "send no control-ahead prediction: the plant holds u_k on a miss (A/B runs)");
   CLI11_PARSE(app, argc, argv);
   install_stop_handlers();
   die_with_parent();
@@ -134,6 +136,9 @@ int main(int argc, char** argv) {
         count.missing_inputs.fetch_add(1, std::memory_order_relaxed);
       }
       in.reference = held;
+      const ReferenceSlot& next_slot = refs[static_cast<size_t>(k + 1) & (kReferenceTable - 1)];
+      in.next_reference_valid = next_slot.seq == k + 1;
+      if (in.next_reference_valid) in.next_reference = next_slot.ref;
       controller::ControlOutput out;
       const controller::UpdateStatus status = law.update(in, out);
       if (status != controller::UpdateStatus::ok) count.bad_inputs.fetch_add(1, std::memory_order_relaxed);
@@ -141,6 +146,8 @@ int main(int argc, char** argv) {
       msg.seq = k;
       msg.n_u = static_cast<int8_t>(out.n_u);
       for (int i = 0; i < controller::kMaxSubsteps; ++i) msg.u[i] = i < out.n_u ? out.u[i] : 0.0;
+      msg.has_next = out.has_next && !hold_on_miss ? 1 : 0;
+      for (int i = 0; i < controller::kMaxSubsteps; ++i) msg.u_next[i] = out.has_next && i < out.n_u ? out.u_next[i] : 0.0;
       msg.reference = in.reference.position;
       msg.error = in.reference.position - in.measured;
       msg.mode = static_cast<int8_t>(out.mode);

@@ -56,6 +56,8 @@ NotchChain::NotchChain(const std::vector<NotchSpec>& specs, double T) : specs_(s
   const int n = ss_.order();
   x_ = Vec::Zero(n);
   scratch_ = Vec::Zero(n);
+  preview_x_ = Vec::Zero(n);
+  preview_next_ = Vec::Zero(n);
   // Fixed point of x = A x + B u for u = 1: x = (I - A)^{-1} B (a notch has no pole at z = 1).
   rest_unit_ = Vec::Zero(n);
   if (n > 0) {
@@ -68,6 +70,14 @@ double NotchChain::step(double u) noexcept {
   const double y = ss_.output(x_, u);
   ss_.step(x_, u, scratch_);
   return y;
+}
+
+void NotchChain::preview(double u, int n, double* y) noexcept {
+  preview_x_ = x_;
+  for (int i = 0; i < n; ++i) {
+    y[i] = ss_.output(preview_x_, u);
+    ss_.step(preview_x_, u, preview_next_);
+  }
 }
 
 void NotchChain::reset() { x_.setZero(); }

@@ -40,6 +40,9 @@ class NotchChain {
   NotchChain(const std::vector<NotchSpec>& specs, double sample_time_s);
 
   double step(double u) noexcept;   // one sample: y_k = C x_k + D u_k, x_{k+1} = A x_k + B u_k
+  // The outputs of the next n samples for a constant input u, without advancing the state (a law's
+  // control-ahead prediction). Allocation-free; n <= 4.
+  void preview(double u, int n, double* y) noexcept;
   void reset();                      // x = 0
   void reset_to_constant(double u);  // the state a constant input u settles in (N(1) = 1: output u)
   std::complex<double> response(double w_rad_s) const;  // product of the sections' N_d(e^{jwT})
@@ -53,7 +56,7 @@ class NotchChain {
   std::vector<NotchSpec> specs_;
   std::vector<TransferFunction> sections_;
   DiscreteStateSpace ss_;
-  Vec x_, scratch_;
+  Vec x_, scratch_, preview_x_, preview_next_;
   Vec rest_unit_;  // (I - A)^{-1} B
 };
 

@@ -136,6 +136,7 @@ TwoDofLaw::TwoDofLaw(const TwoDofParams& p)
   xref_ = Vec::Zero(n);
   scratch_ = Vec::Zero(n);
   r3_ = Vec::Zero(3);
+  xpred_ = Vec::Zero(n);
 }
 
 void TwoDofLaw::reset(double position) {
@@ -178,6 +179,20 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
     out.saturated = out.saturated || applied != u;
   }
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
+  // Control-ahead: u_{k+1} as the law would compute it if y_{k+1} equalled its prediction
+  // C xbar_{k+1}, i.e. with the innovation zero: xhat_{k+1} = xbar_{k+1} = the model stepped over this
+  // sample with the inputs just applied; r_{k+1} from the stream (the current one held if absent).
+  xpred_ = xhat_;
+  for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xpred_, last_u_[i], scratch_);
+  const Reference& rn = in.next_reference_valid ? in.next_reference : in.reference;
+  double pos_next = 0.0, vel_next = 0.0;
+  ref_position_notch_.preview(rn.position, 1, &pos_next);
+  ref_velocity_notch_.preview(rn.velocity, 1, &vel_next);
+  r3_ << pos_next, vel_next, rn.current;
+  scratch_.noalias() = p_.M * r3_;
+  scratch_ -= xpred_;
+  notch_.preview(rn.feedforward + p_.K.dot(scratch_), out.n_u, out.u_next);
+  out.has_next = std::isfinite(out.u_next[0]);
   return UpdateStatus::ok;
 }
 

@@ -61,7 +61,7 @@ class TwoDofLaw final : public ControlLaw {
   TwoDofParams p_;
   NotchChain notch_;                                   // on the input, at Tu
   NotchChain ref_position_notch_, ref_velocity_notch_;  // on the references, at T
-  Vec xhat_, xref_, scratch_, r3_;
+  Vec xhat_, xref_, scratch_, r3_, xpred_;
   double last_u_[kMaxSubsteps] = {};
   bool first_ = true;
 };

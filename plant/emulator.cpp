@@ -12,7 +12,8 @@ const PlantSample& PlantEmulator::start(double position) {
   model_->reset(position);
   disturbances_.restart();
   std::fill(std::begin(held_u_), std::end(held_u_), 0.0);
-  misses_ = 0;
+  have_prediction_ = false;
+  misses_ = predicted_ = 0;
   sample_ = PlantSample{};
   measure();
   return sample_;
@@ -22,11 +23,23 @@ const PlantSample& PlantEmulator::step(const controller::ControlOutput* control)
   const PlantInfo& info = model_->info();
   const int n_u = info.control_substeps;
   sample_.control_missed = control == nullptr;
+  sample_.control_predicted = false;
+  // A law that sends fewer sub-samples than the plant takes repeats its last one.
+  auto sub = [&](const double* v, int n, int i) { return v[std::min(i, std::max(n, 1) - 1)]; };
   if (control == nullptr) {
     ++misses_;
+    if (have_prediction_) {
+      // Control-ahead: the last control's prediction for this period, used once; further misses hold it.
+      for (int i = 0; i < n_u; ++i) held_u_[i] = predicted_u_[i];
+      have_prediction_ = false;
+      sample_.control_predicted = true;
+      ++predicted_;
+    }
   } else {
-    // A law that sends fewer sub-samples than the plant takes repeats its last one.
-    for (int i = 0; i < n_u; ++i) held_u_[i] = control->u[std::min(i, std::max(control->n_u, 1) - 1)];
+    for (int i = 0; i < n_u; ++i) held_u_[i] = sub(control->u, control->n_u, i);
+    have_prediction_ = control->has_next;
+    if (have_prediction_)
+      for (int i = 0; i < n_u; ++i) predicted_u_[i] = sub(control->u_next, control->n_u, i);
   }
   double u[controller::kMaxSubsteps];
   double d[controller::kMaxSubsteps];

@@ -72,6 +72,8 @@ int main(int argc, char** argv) {
           newest.seq = m->seq;
           newest.out.n_u = std::clamp<int>(m->n_u, 1, controller::kMaxSubsteps);
           for (int i = 0; i < controller::kMaxSubsteps; ++i) newest.out.u[i] = m->u[i];
+          newest.out.has_next = m->has_next != 0;
+          for (int i = 0; i < controller::kMaxSubsteps; ++i) newest.out.u_next[i] = m->u_next[i];
         });
 
     hddservo::position_t pos{};

@@ -121,6 +121,9 @@ int main(int argc, char** argv) {
   app.add_option("--stress", stress_args, "run stress-ng with these arguments for the whole run (e.g. \"--cpu 2\")");
   app.add_option("--inject-delay-every", inject_every, "controller: every N samples spend extra time")->check(CLI::NonNegativeNumber);
   app.add_option("--inject-delay-us", inject_us, "controller: the extra time [us]")->check(CLI::Range(0, 100000));
+  bool hold_on_miss = false;
+  app.add_flag("--hold-on-miss", hold_on_miss,
+               "controller: send no control-ahead prediction (the plant holds the last input on a miss; for A/B runs)");
   CLI11_PARSE(app, argc, argv);
   install_stop_handlers();
 
@@ -209,6 +212,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> ctl = with({bin_dir + "/hddservo_controller", scenario_abs}, rt_flags);
     if (inject_every > 0)
       ctl.insert(ctl.end(), {"--inject-delay-every", std::to_string(inject_every), "--inject-delay-us", std::to_string(inject_us)});
+    if (hold_on_miss) ctl.push_back("--hold-on-miss");
     start("controller", ctl);
     if (!wait_for("controller", "ready", 10.0)) return fail("the controller did not start");
     start("refgen", with({bin_dir + "/hddservo_refgen", scenario_abs}, rt_flags));

@@ -64,6 +64,42 @@ TEST(TwoDof, ExactModelFollowsConsistentReferenceExactly) {
   EXPECT_LT(worst_u, 1e-6);
 }
 
+// Control-ahead: with an exact model, exact start and no noise the measurement equals the estimator's
+// prediction, so the u_next sent with u_k is the u_{k+1} the law then computes (to 1e-9 V), given r_{k+1};
+// here the reference is a step the model cannot follow, so the feedback (and the prediction) are busy.
+TEST(TwoDof, ControlAheadPredictionIsTheNextControlWhenTheMeasurementIsAsPredicted) {
+  auto m = plant::make_plant_model(Config::load_file(kPlant));
+  auto law = make(*m);
+  m->reset(500.0);
+  law->reset(500.0);
+  ControlOutput out;
+  const double d[1] = {0.0};
+  auto ref = [](int k) {
+    Reference r;
+    r.position = k < 10 ? 500.0 : 502.0;
+    r.feedforward = k == 10 ? 1.0 : 0.0;
+    return r;
+  };
+  double predicted = 0.0, worst = 0.0, largest_u = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    ControlInput in;
+    in.seq = k;
+    in.measured = m->position();
+    in.reference = ref(k);
+    in.next_reference = ref(k + 1);
+    in.next_reference_valid = true;
+    ASSERT_EQ(law->update(in, out), UpdateStatus::ok);
+    ASSERT_TRUE(out.has_next);
+    if (k > 0) worst = std::max(worst, std::abs(out.u[0] - predicted));
+    largest_u = std::max(largest_u, std::abs(out.u[0]));
+    predicted = out.u_next[0];
+    const double u[1] = {std::clamp(out.u[0], -12.0, 12.0)};
+    m->advance(u, d, 1);
+  }
+  EXPECT_GT(largest_u, 0.5);
+  EXPECT_LT(worst, 1e-9);
+}
+
 // With the plant's inertia 20 % above the design (the feed-forward then under-accelerates), the feedback
 // still brings the head to the target: within 0.1 track 3 ms after the reference stops, and stays.
 TEST(TwoDof, FeedbackCorrectsModelError) {
@@ -147,21 +183,31 @@ TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
   Vec x = Vec::Zero(3), next = Vec::Zero(3);
   x(0) = 105.0;  // 5 tracks off, at rest
   ControlOutput out;
-  double late_error = 0.0, late_u = 0.0;
+  double late_error = 0.0, late_u = 0.0, early_u = 0.0, prediction_error = 0.0;
+  double predicted[kMaxSubsteps] = {};
   for (int k = 0; k < 4000; ++k) {
     ControlInput in;
     in.seq = k;
     in.measured = p.plant.C.dot(x);
-    in.reference.position = 100.0;
+    in.reference.position = k < 2000 ? 100.0 : 101.0;  // a step at k = 2000 wakes the loop again
+    in.next_reference = in.reference;
+    in.next_reference.position = k + 1 < 2000 ? 100.0 : 101.0;
+    in.next_reference_valid = true;
     ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
+    // Control-ahead through the input notches: once the estimate has converged onto the (exact) model the
+    // measurement is as predicted and u_next of k is u of k + 1, sub-sample by sub-sample.
+    if (k > 1900 && k < 2400)
+      for (int i = 0; i < out.n_u; ++i) prediction_error = std::max(prediction_error, std::abs(out.u[i] - predicted[i]));
+    for (int i = 0; i < out.n_u; ++i) predicted[i] = out.u_next[i];
+    if (k > 2000 && k < 2400) early_u = std::max(early_u, std::abs(out.u[0]));
     for (int i = 0; i < out.n_u; ++i) p.plant.step(x, out.u[i], next);
-    if (k >= 3000) {
-      late_error = std::max(late_error, std::abs(p.plant.C.dot(x) - 100.0));
-      late_u = std::max(late_u, std::abs(out.u[0]));
-    }
+    if (k >= 1500 && k < 2000) late_error = std::max(late_error, std::abs(p.plant.C.dot(x) - 100.0));
+    if (k >= 1500 && k < 2000) late_u = std::max(late_u, std::abs(out.u[0]));
   }
   EXPECT_LT(late_error, 1e-6);
   EXPECT_LT(late_u, 1e-9);
+  EXPECT_GT(early_u, 1e-4);               // the step made the loop work ...
+  EXPECT_LT(prediction_error, 1e-9 * std::max(1.0, early_u));  // ... and the prediction held
 }
 
 TEST(TwoDofRigidBody, KeysOfTheOtherDesignModelAreRefused) {

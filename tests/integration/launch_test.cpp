@@ -106,15 +106,19 @@ TEST_F(LaunchedDemo, LogReplaysToTheSameSummary) {
   EXPECT_EQ(r["timing"], summary_["timing"]);
 }
 
-// Lockstep over LCM (the plant waits for each control) equals `servo sim` bit for bit.
-TEST(Lockstep, OverLcmEqualsServoSimBitForBit) {
-  const std::string ldir = out_dir("lockstep"), sdir = out_dir("lockstep_sim");
-  const std::string scenario = kSrc + "/config/scenarios/demo.yaml";
-  ASSERT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario + " --lockstep --quiet --duration 1 --out " + ldir,
+// Lockstep over LCM (the plant waits for each control) equals `servo sim` bit for bit: the demo (PD/lead,
+// step reference), and both shim-profile scenarios, whose references, feed-forward and control-ahead
+// fields travel through the refgen and controller processes.
+void expect_lockstep_equals_sim(const std::string& name, const std::string& duration_arg) {
+  const std::string ldir = out_dir("lockstep_" + name), sdir = out_dir("lockstep_sim_" + name);
+  const std::string scenario = kSrc + "/config/scenarios/" + name + ".yaml";
+  ASSERT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario + " --lockstep --quiet " + duration_arg +
+                    " --out " + ldir,
                 ldir + "/launch.txt"),
             0)
       << slurp(ldir + "/launch.txt");
-  ASSERT_EQ(run(kBin + "/hddservo_sim " + scenario + " --duration 1 --out " + sdir, sdir + "/sim.txt"), 0) << slurp(sdir + "/sim.txt");
+  ASSERT_EQ(run(kBin + "/hddservo_sim " + scenario + " " + duration_arg + " --out " + sdir, sdir + "/sim.txt"), 0)
+      << slurp(sdir + "/sim.txt");
   const nlohmann::json l = read_json(ldir + "/summary.json"), s = read_json(sdir + "/summary.json");
   EXPECT_EQ(l["samples"], s["samples"]);
   EXPECT_EQ(l["control_misses"], 0);
@@ -122,6 +126,10 @@ TEST(Lockstep, OverLcmEqualsServoSimBitForBit) {
   EXPECT_EQ(l["pes"], s["pes"]);
   EXPECT_EQ(l["seeks"], s["seeks"]);
 }
+
+TEST(Lockstep, OverLcmEqualsServoSimBitForBit) { expect_lockstep_equals_sim("demo", "--duration 1"); }
+TEST(Lockstep, ShimSeeksOnVcmEmfOverLcmEqualServoSim) { expect_lockstep_equals_sim("shim_seek", ""); }
+TEST(Lockstep, ShimSeeksOnIeejV1OverLcmEqualServoSim) { expect_lockstep_equals_sim("shim_seek_ieej", ""); }
 
 // A seek command beyond the stroke is refused by the refgen with a reason, and the launch reports it.
 TEST(Launch, BadScenarioIsRefusedBeforeAnythingStarts) {
