@@ -275,6 +275,48 @@ nlohmann::json scan_report(const std::string& name, const AcrossScan& scan, cons
 
 }  // namespace
 
+// The scenario's seeks through run_lockstep with its own law and planner: per seek the profile time,
+// settling time and overshoot on the true head position (the measured one carries the 0.015-track sensor
+// noise, whose rare 3-4 sigma samples over a long window would otherwise decide the "settling time"), and
+// the largest input; a table in the log, a plot at `svg_path`, the rows returned.
+nlohmann::json closed_loop_seeks(const ScenarioSpec& spec, ScenarioParts& parts, const std::string& svg_path, std::ostream& log) {
+  const plant::PlantInfo& info = parts.plant->info();
+  const double Ts = info.sample_time_s;
+  const Trace tr = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples());
+  nlohmann::json cl = nlohmann::json::array();
+  log << "\nClosed loop (" << parts.law->name() << " on " << info.name << ", lockstep, " << spec.file << ", settle band "
+      << spec.settle_band << " track):\n" << std::setw(8) << "tracks" << std::setw(10) << "kf*Ts ms" << std::setw(12)
+      << "settle ms" << std::setw(13) << "overshoot" << std::setw(10) << ("max|u| " + info.input_unit) << "\n";
+  double from = spec.initial_position;
+  for (size_t i = 0; i < spec.seeks.size(); ++i) {
+    const int64_t start = spec.seeks[i].start_seq;
+    const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(tr.size());
+    const double to = spec.seeks[i].target;
+    const monitor::SeekMetrics m = monitor::seek_metrics(tr.true_position, tr.applied_u, start, end, from, to, spec.settle_band, Ts);
+    std::vector<refgen::ReferenceSample> prof;
+    parts.planner->plan(from, to, prof);
+    const double kf_ms = (static_cast<double>(prof.size()) - 1.0) * Ts * 1e3;
+    cl.push_back({{"seek_tracks", to - from}, {"profile_time_s", kf_ms * 1e-3}, {"settling_time_s", m.settling_time_s},
+                  {"settled", m.settled}, {"overshoot_track", m.overshoot}, {"peak_abs_u", m.peak_abs_u},
+                  {"input_unit", info.input_unit}});
+    log << std::setw(8) << to - from << std::setw(10) << std::setprecision(4) << kf_ms << std::setw(12)
+        << m.settling_time_s * 1e3 << (m.settled ? " " : "*") << std::setw(12) << m.overshoot << std::setw(10)
+        << m.peak_abs_u << "\n";
+    from = to;
+  }
+  std::vector<double> t(tr.size()), err(tr.size());
+  for (size_t k = 0; k < t.size(); ++k) {
+    t[k] = static_cast<double>(k) * Ts * 1e3;
+    err[k] = tr.reference[k] - tr.true_position[k];
+  }
+  write_svg_panels(svg_path, parts.law->name() + " seeks on " + info.name + " with the shim profile",
+                   {{"position", "time [ms]", "track", false, false, {{"reference", t, tr.reference}, {"measured", t, tr.measured}}},
+                    {"tracking error r - y_true", "time [ms]", "track", false, false, {{"error", t, err}}},
+                    {"input", "time [ms]", info.input_unit, false, false,
+                     {{"applied", t, tr.applied_u}, {"feed-forward", t, tr.feedforward}}}});
+  return cl;
+}
+
 nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::string& out_dir, std::ostream& log,
                                    bool with_scan) {
   std::filesystem::create_directories(out_dir);
@@ -436,38 +478,19 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
 
   // --- 5. closed loop: the scenario's seeks through the lockstep loop, 2-DOF law ---
   {
-    const Trace tr = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples());
-    nlohmann::json cl = nlohmann::json::array();
-    log << "\nClosed loop (" << parts.law->name() << ", lockstep, " << spec.file << ", settle band " << spec.settle_band
-        << " track):\n" << std::setw(8) << "tracks" << std::setw(10) << "kf*Ts ms" << std::setw(12) << "settle ms"
-        << std::setw(13) << "overshoot" << std::setw(10) << "max|u| V" << "\n";
-    double from = spec.initial_position;
-    for (size_t i = 0; i < spec.seeks.size(); ++i) {
-      const int64_t start = spec.seeks[i].start_seq;
-      const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(tr.size());
-      const double to = spec.seeks[i].target;
-      // Settling on the true head position: the measured one carries the 0.015-track sensor noise, whose
-      // rare 3-4 sigma samples over a long window would otherwise decide the "settling time".
-      const monitor::SeekMetrics m = monitor::seek_metrics(tr.true_position, tr.applied_u, start, end, from, to, spec.settle_band, Ts);
-      std::vector<refgen::ReferenceSample> prof;
-      parts.planner->plan(from, to, prof);
-      const double kf_ms = (static_cast<double>(prof.size()) - 1.0) * Ts * 1e3;
-      cl.push_back({{"seek_tracks", to - from}, {"profile_time_s", kf_ms * 1e-3}, {"settling_time_s", m.settling_time_s},
-                    {"settled", m.settled}, {"overshoot_track", m.overshoot}, {"peak_abs_u_v", m.peak_abs_u}});
-      log << std::setw(8) << to - from << std::setw(10) << std::setprecision(4) << kf_ms << std::setw(12)
-          << m.settling_time_s * 1e3 << (m.settled ? " " : "*") << std::setw(12) << m.overshoot << std::setw(10)
-          << m.peak_abs_u << "\n";
-      from = to;
-    }
+    nlohmann::json cl = closed_loop_seeks(spec, parts, out_dir + "/closed_loop.svg", log);
     out["closed_loop"] = {{"law", parts.law->name()}, {"settle_band_track", spec.settle_band}, {"seeks", cl}};
-    std::vector<double> t(tr.size());
-    for (size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) * Ts * 1e3;
-    std::vector<double> err(tr.size());
-    for (size_t k = 0; k < t.size(); ++k) err[k] = tr.reference[k] - tr.true_position[k];
-    write_svg_panels(out_dir + "/closed_loop.svg", "2-DOF seeks on vcm_emf with the shim profile",
-                     {{"position", "time [ms]", "track", false, false, {{"reference", t, tr.reference}, {"measured", t, tr.measured}}},
-                      {"tracking error r - y_true", "time [ms]", "track", false, false, {{"error", t, err}}},
-                      {"input", "time [ms]", "V", false, false, {{"applied", t, tr.applied_u}, {"feed-forward", t, tr.feedforward}}}});
+    // The same profile and law structure on the IEEJ benchmark plant (current-driven: the profile behind
+    // a design current loop; 2-DOF on the rigid body with notches), config/scenarios/shim_seek_ieej.yaml.
+    const std::string ieej_path =
+        (std::filesystem::path(scenario_path).parent_path() / "shim_seek_ieej.yaml").lexically_normal().string();
+    if (std::filesystem::exists(ieej_path)) {
+      const ScenarioSpec ieej = load_scenario(ieej_path);
+      ScenarioParts ieej_parts = build_parts(ieej);
+      const nlohmann::json icl = closed_loop_seeks(ieej, ieej_parts, out_dir + "/closed_loop_ieej.svg", log);
+      out["closed_loop_ieej"] = {{"law", ieej_parts.law->name()}, {"scenario", ieej_path},
+                                 {"settle_band_track", ieej.settle_band}, {"seeks", icl}};
+    }
     // Item 7: the same seeks on the same plant with PTOS and CNF (the CNF paper's laws, step reference: they
     // plan the motion themselves), designed for vcm_emf by the scan rule of score_across / across_better;
     // config/controllers/ptos_vcm.yaml and cnf_vcm.yaml say how (and hold the picks).
@@ -487,7 +510,7 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
           const monitor::SeekMetrics& m = ms[i];
           const double to = spec.seeks[i].target;
           seeks.push_back({{"seek_tracks", to - f0}, {"settling_time_s", m.settling_time_s}, {"settled", m.settled},
-                           {"overshoot_track", m.overshoot}, {"peak_abs_u_v", m.peak_abs_u}});
+                           {"overshoot_track", m.overshoot}, {"peak_abs_u", m.peak_abs_u}, {"input_unit", "V"}});
           f0 = to;
         }
         row["seeks"] = seeks;

@@ -41,8 +41,20 @@ TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
       EXPECT_TRUE(s.at("settled").get<bool>()) << laws[r] << " " << lengths[i] << " tracks";
       EXPECT_GT(s.at("settling_time_s").get<double>(), 0.0) << laws[r] << " " << lengths[i];
       EXPECT_LE(s.at("overshoot_track").get<double>(), band) << laws[r] << " " << lengths[i] << " tracks";
-      EXPECT_LE(s.at("peak_abs_u_v").get<double>(), 12.0) << laws[r] << " " << lengths[i];
+      EXPECT_LE(s.at("peak_abs_u").get<double>(), 12.0) << laws[r] << " " << lengths[i];
     }
+  }
+  // The same profile structure on ieej_v1 (config/scenarios/shim_seek_ieej.yaml): every seek settles inside
+  // the band and within the 1 A amplifier limit.
+  ASSERT_TRUE(j.contains("closed_loop_ieej")) << log.str();
+  const nlohmann::json& ieej = j.at("closed_loop_ieej").at("seeks");
+  ASSERT_EQ(ieej.size(), lengths.size());
+  for (size_t i = 0; i < ieej.size(); ++i) {
+    EXPECT_DOUBLE_EQ(ieej[i].at("seek_tracks").get<double>(), lengths[i]);
+    EXPECT_TRUE(ieej[i].at("settled").get<bool>()) << lengths[i];
+    EXPECT_LE(ieej[i].at("overshoot_track").get<double>(), 0.1) << lengths[i];
+    EXPECT_LE(ieej[i].at("peak_abs_u").get<double>(), 1.0) << lengths[i];
+    EXPECT_EQ(ieej[i].at("input_unit").get<std::string>(), "A");
   }
 }
 
