@@ -20,11 +20,14 @@ struct ControlInput {
   double measured = 0.0;       // y_k with sensor noise [output unit]
   Reference reference;         // r_k (the last one held if reference_missing)
   bool reference_missing = false;
-  Reference next_reference;    // r_{k+1}, if next_reference_valid (the refgen streams ahead)
-  bool next_reference_valid = false;
+  // r_{k+1} .. r_{k+ahead_count}: the references already streamed for the next samples (caller-owned;
+  // ahead_count may be 0), for a law's control-ahead prediction.
+  const Reference* ahead = nullptr;
+  int ahead_count = 0;
 };
 
 inline constexpr int kMaxSubsteps = 4;
+inline constexpr int kMaxAhead = 8;  // control-ahead horizon [samples] (control_t.u_ahead)
 
 enum class LawMode : int8_t { follow = 0, seek = 1, settle = 2 };
 
@@ -33,12 +36,12 @@ struct ControlOutput {
   double u[kMaxSubsteps] = {}; // [A or V], before the amplifier's saturation
   LawMode mode = LawMode::follow;
   bool saturated = false;
-  // Control-ahead (optional): the law's prediction of its next output u_{k+1}, made from y_k alone. The
-  // plant applies it once if the control answering k+1 misses its deadline, instead of holding u_k; a
-  // held seek current at a profile's switch would throw the head off the profile. has_next = false:
-  // the plant holds u_k.
-  bool has_next = false;
-  double u_next[kMaxSubsteps] = {};
+  // Control-ahead (optional): the law's predictions of its next outputs u_{k+1} .. u_{k+n_ahead}, made
+  // from y_k alone. When controls miss their deadlines the plant applies them in order, instead of holding
+  // u_k: a held seek current at a profile's switch would throw the head off the profile. n_ahead = 0: the
+  // plant holds u_k.
+  int n_ahead = 0;
+  double u_ahead[kMaxAhead][kMaxSubsteps] = {};
 };
 
 enum class UpdateStatus : int8_t { ok = 0, bad_input = 1, diverged = 2 };

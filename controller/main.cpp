@@ -69,6 +69,7 @@ int main(int argc, char** argv) {
     LoopCounters& count = reporter.counters;
 
     static std::array<ReferenceSlot, kReferenceTable> refs;  // static: not on the stack, allocated at load
+    Reference ahead[controller::kMaxAhead];
     hddservo::position_t pending{};
     bool have_pending = false;
     int64_t recv_ns = 0;
@@ -136,9 +137,15 @@ int main(int argc, char** argv) {
         count.missing_inputs.fetch_add(1, std::memory_order_relaxed);
       }
       in.reference = held;
-      const ReferenceSlot& next_slot = refs[static_cast<size_t>(k + 1) & (kReferenceTable - 1)];
-      in.next_reference_valid = next_slot.seq == k + 1;
-      if (in.next_reference_valid) in.next_reference = next_slot.ref;
+      // The references already here for k+1, k+2, ... (the refgen streams ahead), for control-ahead.
+      in.ahead = ahead;
+      in.ahead_count = 0;
+      for (int h = 1; h <= controller::kMaxAhead; ++h) {
+        const ReferenceSlot& s = refs[static_cast<size_t>(k + h) & (kReferenceTable - 1)];
+        if (s.seq != k + h) break;
+        ahead[h - 1] = s.ref;
+        in.ahead_count = h;
+      }
       controller::ControlOutput out;
       const controller::UpdateStatus status = law.update(in, out);
       if (status != controller::UpdateStatus::ok) count.bad_inputs.fetch_add(1, std::memory_order_relaxed);
@@ -146,8 +153,9 @@ int main(int argc, char** argv) {
       msg.seq = k;
       msg.n_u = static_cast<int8_t>(out.n_u);
       for (int i = 0; i < controller::kMaxSubsteps; ++i) msg.u[i] = i < out.n_u ? out.u[i] : 0.0;
-      msg.has_next = out.has_next && !hold_on_miss ? 1 : 0;
-      for (int i = 0; i < controller::kMaxSubsteps; ++i) msg.u_next[i] = out.has_next && i < out.n_u ? out.u_next[i] : 0.0;
+      msg.n_ahead = static_cast<int8_t>(hold_on_miss ? 0 : std::clamp(out.n_ahead, 0, controller::kMaxAhead));
+      for (int h = 0; h < controller::kMaxAhead; ++h)
+        for (int i = 0; i < controller::kMaxSubsteps; ++i) msg.u_ahead[h][i] = h < msg.n_ahead && i < out.n_u ? out.u_ahead[h][i] : 0.0;
       msg.reference = in.reference.position;
       msg.error = in.reference.position - in.measured;
       msg.mode = static_cast<int8_t>(out.mode);

@@ -72,12 +72,10 @@ double NotchChain::step(double u) noexcept {
   return y;
 }
 
-void NotchChain::preview(double u, int n, double* y) noexcept {
-  preview_x_ = x_;
-  for (int i = 0; i < n; ++i) {
-    y[i] = ss_.output(preview_x_, u);
-    ss_.step(preview_x_, u, preview_next_);
-  }
+double NotchChain::preview_step(double u) noexcept {
+  const double y = ss_.output(preview_x_, u);
+  ss_.step(preview_x_, u, preview_next_);
+  return y;
 }
 
 void NotchChain::reset() { x_.setZero(); }

@@ -40,9 +40,11 @@ class NotchChain {
   NotchChain(const std::vector<NotchSpec>& specs, double sample_time_s);
 
   double step(double u) noexcept;   // one sample: y_k = C x_k + D u_k, x_{k+1} = A x_k + B u_k
-  // The outputs of the next n samples for a constant input u, without advancing the state (a law's
-  // control-ahead prediction). Allocation-free; n <= 4.
-  void preview(double u, int n, double* y) noexcept;
+  // A look-ahead from the current state that leaves it untouched (a law's control-ahead prediction):
+  // preview_begin() copies the state, preview_step(u) returns the output for u and advances the copy.
+  // Allocation-free.
+  void preview_begin() noexcept { preview_x_ = x_; }
+  double preview_step(double u) noexcept;
   void reset();                      // x = 0
   void reset_to_constant(double u);  // the state a constant input u settles in (N(1) = 1: output u)
   std::complex<double> response(double w_rad_s) const;  // product of the sections' N_d(e^{jwT})

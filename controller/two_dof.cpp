@@ -179,21 +179,39 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
     out.saturated = out.saturated || applied != u;
   }
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
-  // Control-ahead: u_{k+1} as the law would compute it if y_{k+1} equalled its prediction
-  // C xbar_{k+1}, i.e. with the innovation zero: xhat_{k+1} = xbar_{k+1} = the model stepped over this
-  // sample with the inputs just applied; r_{k+1} from the stream (the current one held if absent).
-  xpred_ = xhat_;
-  for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xpred_, last_u_[i], scratch_);
-  const Reference& rn = in.next_reference_valid ? in.next_reference : in.reference;
-  double pos_next = 0.0, vel_next = 0.0;
-  ref_position_notch_.preview(rn.position, 1, &pos_next);
-  ref_velocity_notch_.preview(rn.velocity, 1, &vel_next);
-  r3_ << pos_next, vel_next, rn.current;
-  scratch_.noalias() = p_.M * r3_;
-  scratch_ -= xpred_;
-  notch_.preview(rn.feedforward + p_.K.dot(scratch_), out.n_u, out.u_next);
-  out.has_next = std::isfinite(out.u_next[0]);
+  predict_ahead(in, out);
   return UpdateStatus::ok;
+}
+
+void TwoDofLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
+  // Control-ahead: u_{k+h}, h = 1..kMaxAhead, as the law would compute them if every measurement from
+  // y_{k+1} on equalled its prediction, i.e. with the innovations zero: xhat_{k+h} = the model stepped
+  // from xhat_k with the inputs applied (then predicted) sample by sample; r_{k+h} from the stream,
+  // the last one streamed held beyond it.
+  xpred_ = xhat_;
+  const double* applied = last_u_;
+  double predicted_applied[kMaxSubsteps];
+  ref_position_notch_.preview_begin();
+  ref_velocity_notch_.preview_begin();
+  notch_.preview_begin();
+  const Reference* r = &in.reference;
+  out.n_ahead = 0;
+  for (int h = 0; h < kMaxAhead; ++h) {
+    for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xpred_, applied[i], scratch_);
+    if (h < in.ahead_count) r = &in.ahead[h];
+    r3_ << ref_position_notch_.preview_step(r->position), ref_velocity_notch_.preview_step(r->velocity), r->current;
+    scratch_.noalias() = p_.M * r3_;
+    scratch_ -= xpred_;
+    const double feedback = p_.K.dot(scratch_);
+    for (int i = 0; i < out.n_u; ++i) {
+      const double u = notch_.preview_step(r->feedforward + feedback);
+      out.u_ahead[h][i] = u;
+      predicted_applied[i] = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+    }
+    if (!std::isfinite(out.u_ahead[h][0])) return;  // keep the finite ones
+    applied = predicted_applied;
+    out.n_ahead = h + 1;
+  }
 }
 
 }  // namespace hddservo::controller

@@ -53,6 +53,8 @@ class TwoDofLaw final : public ControlLaw {
   std::string name() const override { return "two_dof"; }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
+  // Fills out.u_ahead / n_ahead (see ControlOutput) after update() has computed u_k.
+  void predict_ahead(const ControlInput& in, ControlOutput& out) noexcept;
 
   const TwoDofParams& params() const { return p_; }
   const Vec& estimate() const { return xhat_; }

@@ -12,7 +12,8 @@ const PlantSample& PlantEmulator::start(double position) {
   model_->reset(position);
   disturbances_.restart();
   std::fill(std::begin(held_u_), std::end(held_u_), 0.0);
-  have_prediction_ = false;
+  last_ = controller::ControlOutput{};
+  misses_in_a_row_ = 0;
   misses_ = predicted_ = 0;
   sample_ = PlantSample{};
   measure();
@@ -28,18 +29,18 @@ const PlantSample& PlantEmulator::step(const controller::ControlOutput* control)
   auto sub = [&](const double* v, int n, int i) { return v[std::min(i, std::max(n, 1) - 1)]; };
   if (control == nullptr) {
     ++misses_;
-    if (have_prediction_) {
-      // Control-ahead: the last control's prediction for this period, used once; further misses hold it.
-      for (int i = 0; i < n_u; ++i) held_u_[i] = predicted_u_[i];
-      have_prediction_ = false;
+    // Control-ahead: the last control's prediction for this period, h periods after it; past its horizon
+    // the last input is held.
+    if (misses_in_a_row_ < last_.n_ahead) {
+      for (int i = 0; i < n_u; ++i) held_u_[i] = sub(last_.u_ahead[misses_in_a_row_], last_.n_u, i);
       sample_.control_predicted = true;
       ++predicted_;
     }
+    ++misses_in_a_row_;
   } else {
+    last_ = *control;
+    misses_in_a_row_ = 0;
     for (int i = 0; i < n_u; ++i) held_u_[i] = sub(control->u, control->n_u, i);
-    have_prediction_ = control->has_next;
-    if (have_prediction_)
-      for (int i = 0; i < n_u; ++i) predicted_u_[i] = sub(control->u_next, control->n_u, i);
   }
   double u[controller::kMaxSubsteps];
   double d[controller::kMaxSubsteps];

@@ -24,7 +24,7 @@ struct PlantSample {
   double output_disturbance = 0.0;  // [output unit]
   double input_disturbance = 0.0;   // mean over the period [input unit]
   bool control_missed = false;
-  bool control_predicted = false;   // missed, and the law's prediction (ControlOutput::u_next) was applied
+  bool control_predicted = false;   // missed, and the law's prediction (ControlOutput::u_ahead) was applied
 };
 
 class PlantEmulator {
@@ -34,15 +34,15 @@ class PlantEmulator {
   // Head at rest at `position`; disturbances restart; returns the measurement for sample 0.
   const PlantSample& start(double position);
   // Advance from sample k-1 to k. `control` is the control answering k-1, or nullptr if it missed the
-  // deadline (then the last control's prediction u_next is applied if it sent one, else the last applied
-  // input is held). Real-time safe.
+  // deadline (then the last control's prediction for this period is applied if it sent one that far
+  // ahead, else the last applied input is held). Real-time safe.
   const PlantSample& step(const controller::ControlOutput* control) noexcept;
 
   const PlantSample& last() const { return sample_; }
   const PlantModel& model() const { return *model_; }
   const PlantInfo& info() const { return model_->info(); }
   int64_t misses() const { return misses_; }
-  int64_t predicted_misses() const { return predicted_; }  // misses bridged by a law's prediction
+  int64_t predicted_misses() const { return predicted_; }  // misses bridged by a law's predictions
 
  private:
   void measure() noexcept;
@@ -50,8 +50,8 @@ class PlantEmulator {
   DisturbanceSet disturbances_;
   PlantSample sample_;
   double held_u_[controller::kMaxSubsteps] = {};
-  double predicted_u_[controller::kMaxSubsteps] = {};
-  bool have_prediction_ = false;
+  controller::ControlOutput last_;  // the last control received (its control-ahead predictions)
+  int misses_in_a_row_ = 0;
   int64_t misses_ = 0, predicted_ = 0;
 };
 

@@ -72,8 +72,9 @@ int main(int argc, char** argv) {
           newest.seq = m->seq;
           newest.out.n_u = std::clamp<int>(m->n_u, 1, controller::kMaxSubsteps);
           for (int i = 0; i < controller::kMaxSubsteps; ++i) newest.out.u[i] = m->u[i];
-          newest.out.has_next = m->has_next != 0;
-          for (int i = 0; i < controller::kMaxSubsteps; ++i) newest.out.u_next[i] = m->u_next[i];
+          newest.out.n_ahead = std::clamp<int>(m->n_ahead, 0, controller::kMaxAhead);
+          for (int h = 0; h < controller::kMaxAhead; ++h)
+            for (int i = 0; i < controller::kMaxSubsteps; ++i) newest.out.u_ahead[h][i] = m->u_ahead[h][i];
         });
 
     hddservo::position_t pos{};

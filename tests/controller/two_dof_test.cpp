@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "plant/linear_model.hpp"
 #include "plant/vcm_emf_model.hpp"
@@ -64,10 +66,11 @@ TEST(TwoDof, ExactModelFollowsConsistentReferenceExactly) {
   EXPECT_LT(worst_u, 1e-6);
 }
 
-// Control-ahead: with an exact model, exact start and no noise the measurement equals the estimator's
-// prediction, so the u_next sent with u_k is the u_{k+1} the law then computes (to 1e-9 V), given r_{k+1};
-// here the reference is a step the model cannot follow, so the feedback (and the prediction) are busy.
-TEST(TwoDof, ControlAheadPredictionIsTheNextControlWhenTheMeasurementIsAsPredicted) {
+// Control-ahead: with an exact model, exact start and no noise every measurement equals the estimator's
+// prediction, so the predictions u_ahead[h] sent with u_k are the controls u_{k+1+h} the law then computes
+// (to 1e-9 V), h = 0..7, given the references ahead; the reference is a step the model cannot follow, so
+// the feedback (and the predictions) are busy.
+TEST(TwoDof, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredicted) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
   m->reset(500.0);
@@ -80,22 +83,31 @@ TEST(TwoDof, ControlAheadPredictionIsTheNextControlWhenTheMeasurementIsAsPredict
     r.feedforward = k == 10 ? 1.0 : 0.0;
     return r;
   };
-  double predicted = 0.0, worst = 0.0, largest_u = 0.0;
+  std::vector<std::array<double, kMaxAhead>> predictions;
+  std::vector<double> controls;
+  double largest_u = 0.0;
   for (int k = 0; k < 300; ++k) {
+    Reference ahead[kMaxAhead];
+    for (int h = 0; h < kMaxAhead; ++h) ahead[h] = ref(k + 1 + h);
     ControlInput in;
     in.seq = k;
     in.measured = m->position();
     in.reference = ref(k);
-    in.next_reference = ref(k + 1);
-    in.next_reference_valid = true;
+    in.ahead = ahead;
+    in.ahead_count = kMaxAhead;
     ASSERT_EQ(law->update(in, out), UpdateStatus::ok);
-    ASSERT_TRUE(out.has_next);
-    if (k > 0) worst = std::max(worst, std::abs(out.u[0] - predicted));
+    ASSERT_EQ(out.n_ahead, kMaxAhead);
+    std::array<double, kMaxAhead> p{};
+    for (int h = 0; h < kMaxAhead; ++h) p[h] = out.u_ahead[h][0];
+    predictions.push_back(p);
+    controls.push_back(out.u[0]);
     largest_u = std::max(largest_u, std::abs(out.u[0]));
-    predicted = out.u_next[0];
     const double u[1] = {std::clamp(out.u[0], -12.0, 12.0)};
     m->advance(u, d, 1);
   }
+  double worst = 0.0;
+  for (size_t k = 0; k + kMaxAhead < controls.size(); ++k)
+    for (int h = 0; h < kMaxAhead; ++h) worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
   EXPECT_GT(largest_u, 0.5);
   EXPECT_LT(worst, 1e-9);
 }
@@ -190,15 +202,16 @@ TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
     in.seq = k;
     in.measured = p.plant.C.dot(x);
     in.reference.position = k < 2000 ? 100.0 : 101.0;  // a step at k = 2000 wakes the loop again
-    in.next_reference = in.reference;
-    in.next_reference.position = k + 1 < 2000 ? 100.0 : 101.0;
-    in.next_reference_valid = true;
+    Reference next_ref = in.reference;
+    next_ref.position = k + 1 < 2000 ? 100.0 : 101.0;
+    in.ahead = &next_ref;
+    in.ahead_count = 1;
     ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
     // Control-ahead through the input notches: once the estimate has converged onto the (exact) model the
-    // measurement is as predicted and u_next of k is u of k + 1, sub-sample by sub-sample.
+    // measurement is as predicted and u_ahead[0] of k is u of k + 1, sub-sample by sub-sample.
     if (k > 1900 && k < 2400)
       for (int i = 0; i < out.n_u; ++i) prediction_error = std::max(prediction_error, std::abs(out.u[i] - predicted[i]));
-    for (int i = 0; i < out.n_u; ++i) predicted[i] = out.u_next[i];
+    for (int i = 0; i < out.n_u; ++i) predicted[i] = out.u_ahead[0][i];
     if (k > 2000 && k < 2400) early_u = std::max(early_u, std::abs(out.u[0]));
     for (int i = 0; i < out.n_u; ++i) p.plant.step(x, out.u[i], next);
     if (k >= 1500 && k < 2000) late_error = std::max(late_error, std::abs(p.plant.C.dot(x) - 100.0));
