@@ -41,5 +41,6 @@ BENCHMARK_CAPTURE(loop_kernel, ieej_baseline_all_disturbances, std::string("ieej
 BENCHMARK_CAPTURE(loop_kernel, cnf_seek, std::string("cnf_seek.yaml"));
 BENCHMARK_CAPTURE(loop_kernel, fssmc_follow, std::string("fssmc_follow.yaml"));
 BENCHMARK_CAPTURE(loop_kernel, shim_two_dof, std::string("shim_seek.yaml"));
+BENCHMARK_CAPTURE(loop_kernel, shim_two_dof_ieej, std::string("shim_seek_ieej.yaml"));
 
 }  // namespace
