@@ -3,6 +3,8 @@
 // processes on two cores disturb each other.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -38,15 +40,35 @@ std::string out_dir(const std::string& name) {
   return d;
 }
 
+// The longest wake-up latency of any real-time loop in a run's summary [ns].
+int64_t worst_wake_ns(const nlohmann::json& summary) {
+  int64_t worst = 0;
+  if (summary.is_object() && summary.contains("timing"))
+    for (const auto& [name, t] : summary["timing"].items())
+      if (t.contains("wake_latency_ns")) worst = std::max(worst, t["wake_latency_ns"].value("max", int64_t{0}));
+  return worst;
+}
+
 // One real-time launch shared by the tests below (launching is the expensive part).
+// This VM stalls a process for milliseconds at times (cyclictest: 2.6 ms maximum; seen up to 13 ms in a
+// launch). A stall longer than kVmStallNs holds the input for dozens of samples and can break the PES bound,
+// through no fault of the loop. So a failed run whose own timing shows such a stall is launched once more,
+// and the test says so. A failure without a stall, or a second failure, stands.
+constexpr int64_t kVmStallNs = 5'000'000;
+
 class LaunchedDemo : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = out_dir("launch_demo");
-    status_ = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
-                      "/config/scenarios/demo.yaml --quiet --duration 3 --out " + dir_,
-                  dir_ + "/launch.txt");
-    summary_ = read_json(dir_ + "/summary.json");
+    for (int attempt = 1; attempt <= 2; ++attempt) {
+      dir_ = out_dir("launch_demo");
+      status_ = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
+                        "/config/scenarios/demo.yaml --quiet --duration 3 --out " + dir_,
+                    dir_ + "/launch.txt");
+      summary_ = read_json(dir_ + "/summary.json");
+      const int64_t stall = worst_wake_ns(summary_);
+      if (status_ == 0 || stall <= kVmStallNs || attempt == 2) break;
+      std::printf("launch_demo: run failed after a %.1f ms VM stall; launching once more\n", stall * 1e-6);
+    }
   }
   static std::string dir_;
   static int status_;
