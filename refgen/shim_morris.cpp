@@ -514,8 +514,8 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const plant::Pla
     if (current_driven) {
       const double nyquist = 0.5 / plant.sample_time_s;
       const double wc = 2.0 * std::numbers::pi * c.number("current_loop_hz", Range{0.0, nyquist, true});
-      m = shim_model_current_loop(plant::measured_acceleration_constant(model), wc, plant.sample_time_s);
       p.feedforward_acceleration_constant = plant::measured_acceleration_constant(model);
+      m = shim_model_current_loop(p.feedforward_acceleration_constant, wc, plant.sample_time_s);
     } else {
       m = shim_model_from_plant(model);
     }

@@ -178,7 +178,8 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
   json rows = json::array(), extra = json::array();
   const Config& pf = fssmc.at("peak_filter");
   const double design_a = pf.number("a"), design_b = pf.number("b"), design_phase = pf.number("phase_deg", 0.0, Range{});
-  // The paper's own peak form (20) (phase 0) at the b/a = 2 that kept it stable on this loop.
+  // The paper's own peak form (20) (phase 0) at b/a = 2, its best in the design scan below (b/a = 3, 4
+  // raise the set-3 PES further; b/a = 5 diverges on set 1).
   const double paper_form_b = 0.2;
   log << "FSSMC vs SMC on ieej_v1 (nominal), T = 3.7879e-5 s, control at T/2 through 4 notches; 2.0 s per run,\n"
          "first 0.05 s dropped; disturbances: audio vibration set + sensor noise 0.015 track + force noise 1e-4 A\n"
