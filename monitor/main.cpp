@@ -7,11 +7,50 @@
 #include <filesystem>
 
 #include "common/lcm_process.hpp"
+#include "hddservo/pes_spectrum_t.hpp"
 #include "monitor/lcm_ingest.hpp"
+#include "monitor/spectrum.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace hddservo;
+
+namespace {
+
+// Welch spectrum (1024-sample Hann segments) of the last window's following PES, published as
+// pes_spectrum_t; returns " | PES peaks f1 Hz s1, ..." (each peak's +-2-bin 3-sigma) for the status line,
+// or "" when the window holds too few following samples.
+std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, double T, int64_t seq,
+                                 const std::string& unit) {
+  constexpr int kSegment = 1024;
+  if (pes.size() < 2 * kSegment) return "";
+  const monitor::Spectrum s = monitor::welch_spectrum(pes, T, kSegment);
+  const std::vector<monitor::SpectralPeak> peaks = monitor::dominant_peaks(s, 3, 50.0);
+  hddservo::pes_spectrum_t m{};
+  m.seq = seq;
+  m.sender_id = kMonitor;
+  m.t_mono_ns = monotonic_ns();
+  m.window_samples = static_cast<int32_t>(pes.size());
+  m.resolution_hz = s.resolution_hz;
+  m.total_3sigma = s.cumulative_3sigma.empty() ? 0.0 : s.cumulative_3sigma.back();
+  m.n = static_cast<int32_t>(s.frequency_hz.size());
+  m.frequency_hz = s.frequency_hz;
+  m.asd = s.amplitude;
+  m.cumulative_3sigma = s.cumulative_3sigma;
+  m.n_peaks = static_cast<int8_t>(peaks.size());
+  std::string line = " | PES peaks";
+  for (const auto& p : peaks) {
+    m.peak_hz.push_back(p.frequency_hz);
+    m.peak_3sigma.push_back(p.band_3sigma);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " %.0f Hz %.3g", p.frequency_hz, p.band_3sigma);
+    line += buf;
+  }
+  bus.publish(channel::pes_spectrum, m);
+  return line + " " + unit;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo monitor"};
@@ -69,19 +108,26 @@ int main(int argc, char** argv) {
       if ((plant_stopped || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
       if (stop_at != 0 && now >= stop_at) break;
       if (now - t_start > static_cast<int64_t>(max_wait_s * 1e9)) break;
-      if (!quiet && now >= next_status) {
+      if (now >= next_status) {
         next_status += 1'000'000'000;
         const int64_t seq = builder.last_position_seq();
-        const double pes3 = builder.recent_following_3sigma(static_cast<int64_t>(std::llround(1.0 / spec.sample_time_s)));
+        const int64_t window = static_cast<int64_t>(std::llround(1.0 / spec.sample_time_s));
+        const double pes3 = builder.recent_following_3sigma(window);
+        // The spectrum of the last second of following (issue 5 item 7): published for lcm-spy and any
+        // live view, and its largest peaks on the status line.
+        const std::string peaks = publish_pes_spectrum(bus, builder.recent_following_pes(window), spec.sample_time_s, seq,
+                                                       info.output_unit);
+        if (quiet) continue;
         const auto& c = builder.counts();
         std::string timing;
         for (const auto& s : builder.timing())
           timing += " | " + s.process + " wake p99 " + std::to_string(s.wake.quantile_ns(0.99) / 1000) + " us, miss " +
                     std::to_string(s.deadline_misses);
-        std::fprintf(stderr, "monitor: t=%.1f s sample %lld (+%lld/s) PES 3-sigma (last 1 s following) %.4g %s | pos %lld ctl %lld ref %lld%s\n",
+        std::fprintf(stderr, "monitor: t=%.1f s sample %lld (+%lld/s) PES 3-sigma (last 1 s following) %.4g %s%s | pos %lld ctl %lld ref %lld%s\n",
                      static_cast<double>(seq + 1) * spec.sample_time_s, static_cast<long long>(seq),
-                     static_cast<long long>(seq - last_seq_status), pes3, info.output_unit.c_str(), static_cast<long long>(c.positions),
-                     static_cast<long long>(c.controls), static_cast<long long>(c.references), timing.c_str());
+                     static_cast<long long>(seq - last_seq_status), pes3, info.output_unit.c_str(), peaks.c_str(),
+                     static_cast<long long>(c.positions), static_cast<long long>(c.controls),
+                     static_cast<long long>(c.references), timing.c_str());
         last_seq_status = seq;
       }
     }

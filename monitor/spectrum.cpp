@@ -2,6 +2,7 @@
 
 #include <unsupported/Eigen/FFT>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -75,6 +76,25 @@ double band_3sigma(const Spectrum& s, double f_lo, double f_hi) {
     }
   if (!any) throw std::invalid_argument("band_3sigma: no bin in [" + std::to_string(f_lo) + ", " + std::to_string(f_hi) + "] Hz");
   return 3.0 * std::sqrt(power);
+}
+
+std::vector<SpectralPeak> dominant_peaks(const Spectrum& s, int n, double f_min) {
+  std::vector<size_t> maxima;
+  for (size_t k = 1; k + 1 < s.amplitude.size(); ++k)
+    if (s.frequency_hz[k] >= f_min && s.amplitude[k] > s.amplitude[k - 1] && s.amplitude[k] >= s.amplitude[k + 1])
+      maxima.push_back(k);
+  std::sort(maxima.begin(), maxima.end(), [&](size_t a, size_t b) { return s.amplitude[a] > s.amplitude[b]; });
+  std::vector<SpectralPeak> out;
+  const double df = s.resolution_hz;
+  for (size_t k : maxima) {
+    if (static_cast<int>(out.size()) >= n) break;
+    const double f = s.frequency_hz[k];
+    // A maximum within the +-2-bin band of a larger one is part of that peak (a Hann window's main lobe).
+    bool separate = true;
+    for (const SpectralPeak& p : out) separate = separate && std::abs(p.frequency_hz - f) > 2.5 * df;
+    if (separate) out.push_back({f, band_3sigma(s, f - 2.0 * df, f + 2.0 * df)});
+  }
+  return out;
 }
 
 }  // namespace hddservo::monitor

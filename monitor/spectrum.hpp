@@ -32,4 +32,12 @@ double band_amplitude(const Spectrum& s, double f_lo, double f_hi);
 // 3 sqrt(integral of the PSD over f_lo <= f <= f_hi) [unit]: the 3-sigma contributed by a band.
 double band_3sigma(const Spectrum& s, double f_lo, double f_hi);
 
+// The n largest local maxima of the ASD at or above f_min [Hz], largest first, each with the 3-sigma of
+// the band of +-2 bins around it (band_3sigma): what the PES is made of, for the live monitor.
+struct SpectralPeak {
+  double frequency_hz = 0.0;
+  double band_3sigma = 0.0;  // [unit]
+};
+std::vector<SpectralPeak> dominant_peaks(const Spectrum& s, int n, double f_min);
+
 }  // namespace hddservo::monitor

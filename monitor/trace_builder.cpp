@@ -119,6 +119,16 @@ double TraceBuilder::recent_following_3sigma(int64_t window) const {
   return 3.0 * std::sqrt(std::max(0.0, (sq - static_cast<double>(n) * mean * mean) / static_cast<double>(n - 1)));
 }
 
+std::vector<double> TraceBuilder::recent_following_pes(int64_t window) const {
+  std::vector<double> pes;
+  for (int64_t k = std::max<int64_t>(0, last_position_ - window + 1); k <= last_position_; ++k) {
+    const auto i = static_cast<size_t>(k);
+    if (!have_position_[i] || !have_reference_[i] || t_.seeking[i]) continue;
+    pes.push_back(t_.measured[i] - t_.target[i]);
+  }
+  return pes;
+}
+
 int64_t TraceBuilder::skipped_samples() const {
   int64_t n = 0;
   for (int64_t k = 0; k <= last_position_; ++k) n += have_position_[static_cast<size_t>(k)] ? 0 : 1;

@@ -45,7 +45,9 @@ class TraceBuilder {
   int64_t last_position_seq() const { return last_position_; }
   int64_t skipped_samples() const;
   // 3 x std of measured - target over the last `window` samples that were not seeking (live status).
-  double recent_following_3sigma(int64_t window) const;  // sample indices up to the last one with no position message
+  double recent_following_3sigma(int64_t window) const;
+  // The PES (measured - target) of the track-following samples among the last `window`, oldest first.
+  std::vector<double> recent_following_pes(int64_t window) const;  // sample indices up to the last one with no position message
 
  private:
   void ensure(int64_t seq);

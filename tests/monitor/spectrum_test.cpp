@@ -101,6 +101,28 @@ TEST(Welch, RefusesShortInputAndEmptyBands) {
   EXPECT_THROW(band_amplitude(s, 20000.0, 30000.0), std::invalid_argument);
 }
 
+// The live monitor's peak list: two sines (0.1 track at 1200 Hz, 0.05 at 2500 Hz) in white noise
+// (0.01 track): found largest first within one bin, each band's 3-sigma that of its sine, 3 A / sqrt(2),
+// within 5 %; a third, weaker maximum is noise, and no peak is reported twice for one sine's main lobe.
+TEST(DominantPeaks, TwoSinesInNoiseAreFoundWithTheirThreeSigma) {
+  Rng rng(3);
+  std::vector<double> x(26400);
+  for (size_t k = 0; k < x.size(); ++k) {
+    const double t = static_cast<double>(k) * kTs;
+    x[k] = 0.1 * std::sin(2 * kPi * 1200.0 * t) + 0.05 * std::sin(2 * kPi * 2500.0 * t + 0.3) + 0.01 * rng.gaussian();
+  }
+  const Spectrum s = welch_spectrum(x, kTs, 1024);
+  const std::vector<SpectralPeak> p = dominant_peaks(s, 3, 50.0);
+  ASSERT_EQ(p.size(), 3u);
+  EXPECT_NEAR(p[0].frequency_hz, 1200.0, s.resolution_hz);
+  EXPECT_NEAR(p[1].frequency_hz, 2500.0, s.resolution_hz);
+  EXPECT_NEAR(p[0].band_3sigma, 3 * 0.1 / std::sqrt(2.0), 0.05 * 3 * 0.1 / std::sqrt(2.0));
+  EXPECT_NEAR(p[1].band_3sigma, 3 * 0.05 / std::sqrt(2.0), 0.05 * 3 * 0.05 / std::sqrt(2.0));
+  EXPECT_GT(std::abs(p[2].frequency_hz - 1200.0), 2.5 * s.resolution_hz);
+  EXPECT_GT(std::abs(p[2].frequency_hz - 2500.0), 2.5 * s.resolution_hz);
+  EXPECT_LT(p[2].band_3sigma, 0.1 * p[1].band_3sigma);
+}
+
 TEST(PesPlots, WritesTheTraceAndTheSpectrumWithItsThreeSigma) {
   Rng rng(3);
   std::vector<double> pes(8192);
