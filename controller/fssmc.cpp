@@ -41,6 +41,7 @@ FssmcLaw::FssmcLaw(const FssmcParams& p)
   PeakFilter f;
   f.design(p_.peaks.data(), static_cast<int>(p_.peaks.size()), p_.smc.sample_time_s, p_.prewarp);
   ew_ = Vec::Zero(2 * kMaxPeaks);
+  ew_ahead_ = Vec::Zero(2 * kMaxPeaks);
   set_filter(f);
   if (p_.adaptive) {
     ident_ = PeakIdentifier(p_.adaptive->identifier, p_.smc.sample_time_s);
@@ -163,6 +164,7 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
   }
   out.saturated = saturated;
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
+  if (std::isfinite(u)) predict_ahead(in, out);
   if (p_.adaptive) {
     ident_.update(e1);
     if (++since_retune_ >= retune_every_) {
@@ -171,6 +173,25 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
     }
   }
   return std::isfinite(u) ? UpdateStatus::ok : UpdateStatus::diverged;
+}
+
+void FssmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
+  // As SmcLaw::predict_ahead, with a copy of the peak-filter state e_w advanced by the predicted e_1.
+  SmcVelocityEstimator est = est_;
+  ew_ahead_ = ew_;
+  notch_.preview_begin();
+  const Reference* r = &in.reference;
+  out.n_ahead = 0;
+  for (int h = 0; h < kMaxAhead; ++h) {
+    if (h < in.ahead_count) r = &in.ahead[h];
+    const double e1 = est.position() - r->position, e2 = est.velocity() - r->velocity;
+    const double u = r->feedforward + control(ew_ahead_, e1, e2);
+    if (!std::isfinite(u)) return;
+    advance_filter(ew_ahead_, e1);
+    est.predict(u);
+    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = notch_.preview_step(u);
+    out.n_ahead = h + 1;
+  }
 }
 
 Eigen::VectorXcd FssmcLaw::nominal_closed_loop_poles() const {

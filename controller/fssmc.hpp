@@ -66,6 +66,8 @@ class FssmcLaw final : public ControlLaw {
   std::string name() const override { return p_.adaptive ? "fssmc_adaptive" : "fssmc"; }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
+  // Control-ahead (law.hpp): fills out.u_ahead / n_ahead after update() has computed u_k.
+  void predict_ahead(const ControlInput& in, ControlOutput& out) noexcept;
 
   // Eq. (8) for a known augmented state; returns u [A]. `ew` has the filter's order.
   double control(const Vec& ew, double e1, double e2) const noexcept;
@@ -100,7 +102,7 @@ class FssmcLaw final : public ControlLaw {
   SmcVelocityEstimator est_;
   NotchChain notch_;
   PeakFilter filter_, candidate_;
-  Vec ew_;
+  Vec ew_, ew_ahead_;
   double hb_ = 0.0, beta_ = 0.0;
   // adaptive
   PeakIdentifier ident_;

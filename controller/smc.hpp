@@ -93,6 +93,8 @@ class SmcLaw final : public ControlLaw {
   std::string name() const override { return "smc"; }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
+  // Control-ahead (law.hpp): fills out.u_ahead / n_ahead after update() has computed u_k.
+  void predict_ahead(const ControlInput& in, ControlOutput& out) noexcept;
 
   // Eq. (8) for a known error state [track, track/s]; returns u [A] (before the notches).
   double control(double e1, double e2) const noexcept;

@@ -3,9 +3,11 @@
 
 #include <unsupported/Eigen/Polynomials>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <vector>
 
 #include "common/rng.hpp"
 #include "controller/fssmc.hpp"
@@ -45,6 +47,65 @@ TEST(Fssmc, WithoutPeaksItIsSmc) {
     const double e1 = 0.2 * rng.gaussian(), e2 = 500.0 * rng.gaussian();
     EXPECT_NEAR(f.control(ew, e1, e2), s.control(e1, e2), 1e-12 * std::abs(s.control(e1, e2)) + 1e-15);
   }
+}
+
+// Control-ahead for SMC and FSSMC: on their own nominal model (exact start, no noise, no notches) every
+// measurement equals the estimator's prediction, so the predictions u_ahead[h] sent with u_k are the
+// controls u_{k+1+h} the law then computes (to 1e-12 A), given the references ahead. The reference steps
+// by 2 tracks (inside neither law's boundary layer: the saturated reaching law is exercised too).
+template <class Law>
+void expect_predictions_are_the_next_controls(Law& law, const SmcParams& p) {
+  const NominalErrorModel m(p);
+  law.reset(0.0);
+  auto ref = [](int k) {
+    Reference r;
+    r.position = k < 10 ? 0.0 : 2.0;
+    return r;
+  };
+  double y = 0.0, v = 0.0, largest_u = 0.0, worst = 0.0;
+  std::vector<std::array<double, kMaxAhead>> predictions;
+  std::vector<double> controls;
+  ControlOutput out;
+  for (int k = 0; k < 400; ++k) {
+    Reference ahead[kMaxAhead];
+    for (int h = 0; h < kMaxAhead; ++h) ahead[h] = ref(k + 1 + h);
+    ControlInput in;
+    in.seq = k;
+    in.measured = y;
+    in.reference = ref(k);
+    in.ahead = ahead;
+    in.ahead_count = kMaxAhead;
+    ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
+    ASSERT_EQ(out.n_ahead, kMaxAhead);
+    std::array<double, kMaxAhead> pr{};
+    for (int h = 0; h < kMaxAhead; ++h) pr[h] = out.u_ahead[h][0];
+    predictions.push_back(pr);
+    controls.push_back(out.u[0]);
+    largest_u = std::max(largest_u, std::abs(out.u[0]));
+    y += m.T * v + m.B1 * out.u[0];
+    v += m.B2 * out.u[0];
+  }
+  for (size_t k = 0; k + kMaxAhead < controls.size(); ++k)
+    for (int h = 0; h < kMaxAhead; ++h) worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
+  EXPECT_GT(largest_u, 1e-3);
+  EXPECT_LT(worst, 1e-12 * std::max(1.0, largest_u));
+  EXPECT_NEAR(y, 2.0, 0.05);  // and the loop did follow the step
+}
+
+TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
+  SmcParams p = base_params(2e-4);
+  p.kv = 951.2;
+  p.ky = 3.937e6;
+  SmcLaw smc(p);
+  expect_predictions_are_the_next_controls(smc, p);
+  FssmcParams fp;
+  fp.smc = p;
+  fp.a = 0.1;
+  fp.b = 0.6;
+  fp.phase_deg = 120.0;
+  fp.peaks = {PeakSpec{1200.0, 0.1, 0.6, 120.0}};
+  FssmcLaw fssmc(fp);
+  expect_predictions_are_the_next_controls(fssmc, p);
 }
 
 TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {
