@@ -176,22 +176,11 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
 }
 
 void FssmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
-  // As SmcLaw::predict_ahead, with a copy of the peak-filter state e_w advanced by the predicted e_1.
-  SmcVelocityEstimator est = est_;
+  // As SmcLaw's, with a copy of the peak-filter state e_w advanced by the predicted e_1.
   ew_ahead_ = ew_;
-  notch_.preview_begin();
-  const Reference* r = &in.reference;
-  out.n_ahead = 0;
-  for (int h = 0; h < kMaxAhead; ++h) {
-    if (h < in.ahead_count) r = &in.ahead[h];
-    const double e1 = est.position() - r->position, e2 = est.velocity() - r->velocity;
-    const double u = r->feedforward + control(ew_ahead_, e1, e2);
-    if (!std::isfinite(u)) return;
-    advance_filter(ew_ahead_, e1);
-    est.predict(u);
-    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = notch_.preview_step(u);
-    out.n_ahead = h + 1;
-  }
+  predict_ahead_smc(
+      est_, notch_, in, out, [this](double e1, double e2) { return control(ew_ahead_, e1, e2); },
+      [this](double e1) { advance_filter(ew_ahead_, e1); });
 }
 
 Eigen::VectorXcd FssmcLaw::nominal_closed_loop_poles() const {

@@ -101,22 +101,7 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
 }
 
 void SmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
-  // u_{k+h} as update() would compute them if every measurement from y_{k+1} on equalled the estimator's
-  // prediction (zero innovation): a copy of the estimator runs on, fed its own predicted position;
-  // r_{k+h} from the stream, the last one streamed held beyond it.
-  SmcVelocityEstimator est = est_;
-  notch_.preview_begin();
-  const Reference* r = &in.reference;
-  out.n_ahead = 0;
-  for (int h = 0; h < kMaxAhead; ++h) {
-    if (h < in.ahead_count) r = &in.ahead[h];
-    const double e1 = est.position() - r->position, e2 = est.velocity() - r->velocity;
-    const double u = r->feedforward + control(e1, e2);
-    if (!std::isfinite(u)) return;
-    est.predict(u);
-    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = notch_.preview_step(u);
-    out.n_ahead = h + 1;
-  }
+  predict_ahead_smc(est_, notch_, in, out, [this](double e1, double e2) { return control(e1, e2); }, [](double) {});
 }
 
 std::unique_ptr<SmcLaw> make_smc(const Config& c, const LawContext& ctx) {

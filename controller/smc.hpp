@@ -23,6 +23,7 @@
 // The law's output u (plus the reference feed-forward) goes through the notch chain (resonance
 // suppression, sec. 2.1 "high frequency resonances are usually attenuated by notch filters") once per
 // sub-sample Tu = T / n_u, so out.u[i] = N(u) for i = 0..n_u-1.
+#include <cmath>
 #include <vector>
 
 #include "controller/law.hpp"
@@ -79,6 +80,29 @@ class SmcVelocityEstimator {
   NominalErrorModel m_;
   double pos_ = 0.0, vel_ = 0.0;
 };
+
+// Control-ahead for the SMC family (law.hpp): u_{k+h}, h = 1..kMaxAhead, as update() would compute them if
+// every measurement from y_{k+1} on equalled the estimator's prediction (zero innovation). `est` is a copy
+// of the law's estimator, run on with its own predicted position; `control(e1, e2)` is the law's output
+// without the feed-forward, and `advance(e1)` moves any further state of the law's copy on (FSSMC's peak
+// filter); r_{k+h} from the stream, the last one streamed held beyond it; `notch` is previewed, not stepped.
+template <class Control, class Advance>
+void predict_ahead_smc(SmcVelocityEstimator est, NotchChain& notch, const ControlInput& in, ControlOutput& out,
+                       Control&& control, Advance&& advance) noexcept {
+  notch.preview_begin();
+  const Reference* r = &in.reference;
+  out.n_ahead = 0;
+  for (int h = 0; h < kMaxAhead; ++h) {
+    if (h < in.ahead_count) r = &in.ahead[h];
+    const double e1 = est.position() - r->position, e2 = est.velocity() - r->velocity;
+    const double u = r->feedforward + control(e1, e2);
+    if (!std::isfinite(u)) return;
+    advance(e1);
+    est.predict(u);
+    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = notch.preview_step(u);
+    out.n_ahead = h + 1;
+  }
+}
 
 // sat(x) = x for |x| <= 1, sgn(x) otherwise.
 inline double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
