@@ -17,4 +17,4 @@ duration_s: 2.0
 seeks: []
 settle_band: 0.2
 criteria: { settle_time_max_s: 0.006, pes_3sigma_max: 0.3 }   # SMC (0.575) fails it
-realtime: { time_scale: 10.0 }   # 2.64 kHz wall clock: this VM cannot wake a process every 38 us (cyclictest: 21 us mean, ms outliers)
+realtime: { time_scale: 10.0 }   # 2.64 kHz wall clock: this VM cannot wake a process every 38 us (cyclictest: 20 us mean; launches see ms stalls)

@@ -20,4 +20,4 @@ seeks:
   - { at_s: 0.030, target: 12111.0 }
 settle_band: 0.1
 criteria: { settle_time_max_s: 0.005, pes_3sigma_max: 0.5 }
-realtime: { time_scale: 10.0 }   # 2.64 kHz wall clock: this VM cannot wake a process every 38 us (cyclictest: 21 us mean, ms outliers)
+realtime: { time_scale: 10.0 }   # 2.64 kHz wall clock: this VM cannot wake a process every 38 us (cyclictest: 20 us mean; launches see ms stalls)

@@ -50,7 +50,7 @@ int64_t worst_wake_ns(const nlohmann::json& summary) {
 }
 
 // One real-time launch shared by the tests below (launching is the expensive part).
-// This VM stalls a process for milliseconds at times (cyclictest: 2.6 ms maximum; seen up to 13 ms in a
+// This VM stalls a process for milliseconds at times (cyclictest: 460 us in 5 s; seen up to 13 ms in a
 // launch). A stall longer than kVmStallNs holds the input for dozens of samples and can break the PES bound,
 // through no fault of the loop. So a failed run whose own timing shows such a stall is launched once more,
 // and the test says so. A failure without a stall, or a second failure, stands.
