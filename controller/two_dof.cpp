@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common/discretize.hpp"
+#include "controller/velocity_estimator.hpp"
 #include "plant/linear_model.hpp"
 
 namespace hddservo::controller {
@@ -58,16 +59,7 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   const bool rigid = c.choice("design_model", "plant", {"plant", "rigid_body"}) == "rigid_body";
   Eigen::MatrixXd S;
   if (rigid) {
-    double a = 0.0;
-    if (c.has("acceleration_constant")) {
-      a = c.number("acceleration_constant", Range::positive());
-    } else {
-      try {
-        a = plant::measured_acceleration_constant(ctx.model);
-      } catch (const std::invalid_argument& e) {
-        c.fail("design_model", e.what());
-      }
-    }
+    const double a = load_acceleration_constant(c, ctx.model);
     const double Tu = ctx.plant.sample_time_s / p.substeps;
     if (!(spec.input_delay_s < Tu)) c.fail("design_model", "the plant's input delay must be shorter than Tu = T / n_u");
     p.plant = rigid_body_design_model(a, Tu, spec.input_delay_s, S);

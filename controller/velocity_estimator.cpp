@@ -43,18 +43,19 @@ VelocityEstimatorParams load_velocity_estimator(const std::optional<Config>& c, 
   return p;
 }
 
+double load_acceleration_constant(const Config& c, const plant::PlantModel& model) {
+  if (c.has("acceleration_constant")) return c.number("acceleration_constant", Range::positive());
+  try {
+    return measured_acceleration_constant(model);
+  } catch (const std::invalid_argument& e) {
+    c.fail(e.what());
+  }
+}
+
 SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
                                              const plant::PlantInfo& plant) {
   SaturatedRigidBody r;
-  if (c.has("acceleration_constant")) {
-    r.acceleration_constant = c.number("acceleration_constant", Range::positive());
-  } else {
-    try {
-      r.acceleration_constant = measured_acceleration_constant(model);
-    } catch (const std::invalid_argument& e) {
-      c.fail(e.what());
-    }
-  }
+  r.acceleration_constant = load_acceleration_constant(c, model);
   r.u_max = c.has("u_max") || !(plant.input_limit > 0.0) ? c.number("u_max", Range::positive()) : plant.input_limit;
   return r;
 }

@@ -119,7 +119,10 @@ struct SaturatedRigidBody {
   double acceleration_constant = 0.0;  // a [output unit / s^2 per input unit]
   double u_max = 0.0;                  // [input unit]
 };
-// `acceleration_constant` from the law's YAML, else measured from the plant's linear model; `u_max` from
+// `acceleration_constant` from the law's YAML, else measured from the plant's linear model (throws ConfigError
+// at `c` if the plant is not a rigid body at low frequency).
+double load_acceleration_constant(const Config& c, const plant::PlantModel& model);
+// The same acceleration constant; `u_max` from
 // the YAML, else the plant's input_limit (required in the YAML when the plant has none).
 SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
                                              const plant::PlantInfo& plant);

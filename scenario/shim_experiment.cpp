@@ -82,6 +82,22 @@ void profile_plot(const std::string& path, const std::string& title, const std::
 
 }  // namespace
 
+// Settling, overshoot and peak input of each of the scenario's seeks in a trace, on the true head position
+// (the measured one carries the sensor noise, whose rare 3-4 sigma samples over a long window would
+// otherwise decide the "settling time"); a seek's window ends where the next one starts.
+std::vector<monitor::SeekMetrics> per_seek_metrics(const ScenarioSpec& spec, const Trace& t) {
+  std::vector<monitor::SeekMetrics> out;
+  double from = spec.initial_position;
+  for (size_t i = 0; i < spec.seeks.size(); ++i) {
+    const int64_t start = spec.seeks[i].start_seq;
+    const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(t.size());
+    const double to = spec.seeks[i].target;
+    out.push_back(monitor::seek_metrics(t.true_position, t.applied_u, start, end, from, to, spec.settle_band, t.sample_time_s));
+    from = to;
+  }
+  return out;
+}
+
 std::vector<monitor::SeekMetrics> run_step_law_seeks(const ScenarioSpec& spec, const Config& law_config) {
   // A fresh plant (model, disturbances from the scenario's seed) per law, so every law sees the same noise.
   auto model = plant::make_plant_model(spec.plant_config);
@@ -89,18 +105,7 @@ std::vector<monitor::SeekMetrics> run_step_law_seeks(const ScenarioSpec& spec, c
   auto law = controller::make_law(law_config, controller::LawContext{info, *model});
   plant::PlantEmulator emu(std::move(model), plant::make_disturbances(spec.disturbances, info, spec.seed));
   const refgen::StepPlanner step;
-  const Trace t = run_lockstep(emu, *law, step, spec.initial_position, spec.seeks, spec.samples());
-  std::vector<monitor::SeekMetrics> out;
-  double from = spec.initial_position;
-  for (size_t i = 0; i < spec.seeks.size(); ++i) {
-    const int64_t start = spec.seeks[i].start_seq;
-    const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(t.size());
-    const double to = spec.seeks[i].target;
-    out.push_back(monitor::seek_metrics(t.true_position, t.applied_u, start, end, from, to, spec.settle_band,
-                                        info.sample_time_s));
-    from = to;
-  }
-  return out;
+  return per_seek_metrics(spec, run_lockstep(emu, *law, step, spec.initial_position, spec.seeks, spec.samples()));
 }
 
 AcrossScore score_across(const std::vector<monitor::SeekMetrics>& seeks) {
@@ -275,10 +280,8 @@ nlohmann::json scan_report(const std::string& name, const AcrossScan& scan, cons
 
 }  // namespace
 
-// The scenario's seeks through run_lockstep with its own law and planner: per seek the profile time,
-// settling time and overshoot on the true head position (the measured one carries the 0.015-track sensor
-// noise, whose rare 3-4 sigma samples over a long window would otherwise decide the "settling time"), and
-// the largest input; a table in the log, a plot at `svg_path`, the rows returned.
+// The scenario's seeks through run_lockstep with its own law and planner: per seek the profile time and
+// per_seek_metrics; a table in the log, a plot at `svg_path`, the rows returned.
 nlohmann::json closed_loop_seeks(const ScenarioSpec& spec, ScenarioParts& parts, const std::string& svg_path, std::ostream& log) {
   const plant::PlantInfo& info = parts.plant->info();
   const double Ts = info.sample_time_s;
@@ -287,12 +290,11 @@ nlohmann::json closed_loop_seeks(const ScenarioSpec& spec, ScenarioParts& parts,
   log << "\nClosed loop (" << parts.law->name() << " on " << info.name << ", lockstep, " << spec.file << ", settle band "
       << spec.settle_band << " track):\n" << std::setw(8) << "tracks" << std::setw(10) << "kf*Ts ms" << std::setw(12)
       << "settle ms" << std::setw(13) << "overshoot" << std::setw(10) << ("max|u| " + info.input_unit) << "\n";
+  const std::vector<monitor::SeekMetrics> metrics = per_seek_metrics(spec, tr);
   double from = spec.initial_position;
   for (size_t i = 0; i < spec.seeks.size(); ++i) {
-    const int64_t start = spec.seeks[i].start_seq;
-    const int64_t end = i + 1 < spec.seeks.size() ? spec.seeks[i + 1].start_seq : static_cast<int64_t>(tr.size());
     const double to = spec.seeks[i].target;
-    const monitor::SeekMetrics m = monitor::seek_metrics(tr.true_position, tr.applied_u, start, end, from, to, spec.settle_band, Ts);
+    const monitor::SeekMetrics& m = metrics[i];
     std::vector<refgen::ReferenceSample> prof;
     parts.planner->plan(from, to, prof);
     const double kf_ms = (static_cast<double>(prof.size()) - 1.0) * Ts * 1e3;
