@@ -68,45 +68,67 @@ if(Java_FOUND)
   add_custom_target(lcmtypes_jar ALL DEPENDS ${TYPES_JAR})
 endif()
 
-# A library per folder from the .cpp files in it, except main.cpp (the process wiring).
-# Globbing keeps a new law or model a one-file change; CONFIGURE_DEPENDS re-globs on each build.
-function(hdd_folder_library name folder)
-  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${folder}/*.cpp)
-  list(FILTER sources EXCLUDE REGEX ".*/main\\.cpp$")
-  list(FILTER sources EXCLUDE REGEX ".*/lcm_[^/]*\\.cpp$")
-  add_library(${name} STATIC ${sources})
+# One library per layer, with its sources listed (a new file is a one-line change here) and linked in the
+# direction of the layers only:
+#   common                      shared code: config, discretization, linear algebra, loop signals, RT loop
+#   plant, controller, refgen,  the process libraries: pure logic, each topped by its node; they link common
+#   monitor                     and nothing of each other (a law never sees the plant, the plant no law)
+#   transport                   LCM: message <-> signal translators, the bus, timing reports, monitor ingest
+#   scenario                    the composition root: loads a scenario, builds its parts, lockstep sim
+#   experiments                 the papers' reproductions (they tie plant, refgen and controller together)
+# Executables: one thin main per process, tools/ for the front end's commands.
+function(hdd_library name)
+  add_library(${name} STATIC ${ARGN})
   target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR})
 endfunction()
 
-hdd_folder_library(hdd_common common)
+hdd_library(hdd_common
+  common/config.cpp common/discretize.cpp common/plant_design.cpp common/plot.cpp common/rt_loop.cpp)
 target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 
-# LCM-facing code (files named lcm_*.cpp in any folder): the only library that includes LCM.
-file(GLOB COMMON_LCM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/*/lcm_*.cpp)
-add_library(hdd_transport STATIC ${COMMON_LCM_SOURCES})
-target_link_libraries(hdd_transport PUBLIC hdd_common hdd_monitor hdd_lcmtypes spdlog::spdlog)
-
-hdd_folder_library(hdd_plant plant)
+hdd_library(hdd_plant
+  plant/cnf_vcm_model.cpp plant/disturbance.cpp plant/disturbance_sources.cpp plant/emulator.cpp
+  plant/ieej_model.cpp plant/linear_model.cpp plant/models.cpp plant/plant_node.cpp plant/vcm_emf_model.cpp)
 target_link_libraries(hdd_plant PUBLIC hdd_common)
-hdd_folder_library(hdd_refgen refgen)
-target_link_libraries(hdd_refgen PUBLIC hdd_common hdd_plant)
-hdd_folder_library(hdd_controller controller)
-target_link_libraries(hdd_controller PUBLIC hdd_common hdd_plant)
-hdd_folder_library(hdd_monitor monitor)
+
+hdd_library(hdd_refgen
+  refgen/planners.cpp refgen/refgen_node.cpp refgen/shim_morris.cpp refgen/streamer.cpp)
+target_link_libraries(hdd_refgen PUBLIC hdd_common)
+
+hdd_library(hdd_controller
+  controller/cnf.cpp controller/controller_node.cpp controller/fssmc.cpp controller/ieej_baseline.cpp
+  controller/law_factory.cpp controller/notch.cpp controller/pd_lead.cpp controller/peak_filter.cpp
+  controller/peak_identifier.cpp controller/ptos.cpp controller/sliding_surface_check.cpp controller/smc.cpp
+  controller/two_dof.cpp controller/velocity_estimator.cpp)
+target_link_libraries(hdd_controller PUBLIC hdd_common)
+
+hdd_library(hdd_monitor
+  monitor/bode.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/seek_metrics.cpp monitor/spectrum.cpp
+  monitor/summary.cpp monitor/trace_builder.cpp)
 target_link_libraries(hdd_monitor PUBLIC hdd_common)
-# The scenario layer: one scenario file -> plant, refgen, controller and pass criteria; used by
-# `servo sim`, `servo reproduce` and the process mains alike.
-hdd_folder_library(hdd_scenario scenario)
+
+# LCM-facing code: the only library that includes LCM.
+hdd_library(hdd_transport
+  transport/lcm_bus.cpp transport/monitor_ingest.cpp transport/process.cpp transport/timing_reporter.cpp
+  transport/translators.cpp)
+target_link_libraries(hdd_transport PUBLIC hdd_common hdd_plant hdd_monitor hdd_lcmtypes spdlog::spdlog)
+
+# The composition root: one scenario file -> plant, refgen, controller and pass criteria; `servo sim`.
+hdd_library(hdd_scenario scenario/lockstep.cpp scenario/run.cpp scenario/scenario.cpp)
 target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor)
 
-function(hdd_process name folder)
+hdd_library(hdd_experiments
+  experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp experiments/shim_experiment.cpp)
+target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
+
+function(hdd_process name folder node_library)
   add_executable(${name} ${CMAKE_SOURCE_DIR}/${folder}/main.cpp)
-  target_link_libraries(${name} PRIVATE hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
+  target_link_libraries(${name} PRIVATE ${node_library} hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
 endfunction()
-hdd_process(hddservo_plant plant)
-hdd_process(hddservo_refgen refgen)
-hdd_process(hddservo_controller controller)
-hdd_process(hddservo_monitor monitor)
+hdd_process(hddservo_plant plant hdd_plant)
+hdd_process(hddservo_refgen refgen hdd_refgen)
+hdd_process(hddservo_controller controller hdd_controller)
+hdd_process(hddservo_monitor monitor hdd_monitor)
 
 add_subdirectory(tools)
 add_subdirectory(tests)

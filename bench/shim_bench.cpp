@@ -20,8 +20,7 @@ struct Setup {
   Setup() {
     plant = plant::make_plant_model(Config::load_file("config/plants/vcm_emf.yaml"));
     base = refgen::make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, voltage_limit_v: 11}",
-                                              "bench"),
-                                plant->info(), *plant);
+                                              "bench"), plant->design_model());
     shim = dynamic_cast<const refgen::ShimMorrisPlanner*>(base.get());
   }
 };

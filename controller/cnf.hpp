@@ -135,8 +135,8 @@ class CnfLaw final : public ControlLaw {
   std::string name() const override { return "cnf"; }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
-  // Simulation only: feed back the plant's true position and velocity instead of y and v^.
-  void use_plant_state(const plant::PlantModel* model) { state_.use_plant_state(model); }
+  // Full-state feedback from ControlInput::state (simulation studies: the paper's true-velocity runs).
+  void use_full_state(bool on) { state_.use_full_state(on); }
   // Test hook: rho forced to 0 (the linear law (7) alone).
   void disable_nonlinear_part(bool off) { linear_only_ = off; }
   const CnfLawConfig& config() const { return c_; }

@@ -6,7 +6,7 @@
 
 namespace hddservo::controller {
 
-FssmcParams load_fssmc_params(const Config& c, const plant::PlantInfo& plant) {
+FssmcParams load_fssmc_params(const Config& c, const PlantInfo& plant) {
   FssmcParams p;
   p.smc = load_smc_params(c, plant, {"peak_filter", "adaptive"});
   const Config pf = c.at("peak_filter");

@@ -49,7 +49,7 @@ struct FssmcParams {
 
 // SMC keys plus peak_filter: {a, b, peaks_hz: [...], prewarp} and optional adaptive: {identifier keys,
 // retune_interval_s, retune_threshold_hz}; the adaptive peaks use peak_filter's a and b.
-FssmcParams load_fssmc_params(const Config& c, const plant::PlantInfo& plant);
+FssmcParams load_fssmc_params(const Config& c, const PlantInfo& plant);
 
 struct RetuneEvent {
   int64_t seq = 0;

@@ -5,7 +5,7 @@
 
 namespace hddservo::controller {
 
-IeejBaselineParams load_ieej_baseline(const Config& c, const plant::PlantInfo& plant) {
+IeejBaselineParams load_ieej_baseline(const Config& c, const PlantInfo& plant) {
   c.expect_only({"law", "source", "numerator", "denominator", "notches", "use_feedforward"});
   IeejBaselineParams p;
   p.sample_time_s = plant.sample_time_s;
@@ -22,7 +22,7 @@ IeejBaselineParams load_ieej_baseline(const Config& c, const plant::PlantInfo& p
   return p;
 }
 
-IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p, const plant::PlantModel* model)
+IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p, const DiscreteStateSpace* sub_sample_plant)
     : p_(p),
       compensator_(realize(p.compensator, p.sample_time_s)),
       notches_(p.notches, p.sample_time_s / p.substeps) {
@@ -42,8 +42,8 @@ IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p, const plant::Plant
     if ((M * x - rhs).norm() < 1e-9) compensator_rest_unit_ = x;
   }
   // Holding current per track, 1 / P(0), from the sub-sample model (ZOH keeps the DC gain).
-  if (model != nullptr) {
-    const DiscreteStateSpace plant = model->linear_model();
+  if (sub_sample_plant != nullptr) {
+    const DiscreteStateSpace& plant = *sub_sample_plant;
     const int n = plant.order();
     const Eigen::MatrixXd I_A = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd(plant.A);
     Eigen::FullPivLU<Eigen::MatrixXd> lu(I_A);

@@ -35,13 +35,13 @@ struct IeejBaselineParams {
   double input_limit = 0.0;         // for the `saturated` flag only [A]
 };
 
-IeejBaselineParams load_ieej_baseline(const Config& c, const plant::PlantInfo& plant);
+IeejBaselineParams load_ieej_baseline(const Config& c, const PlantInfo& plant);
 
 class IeejBaselineLaw final : public ControlLaw {
  public:
   // `model` (may be null) supplies the holding current p / P(0) used by reset(p) when the plant has a
   // finite DC gain (ieej_v1 track-following model: mode 1 is a 90 Hz spring, see plant/ieej_model.hpp).
-  IeejBaselineLaw(const IeejBaselineParams& p, const plant::PlantModel* model);
+  IeejBaselineLaw(const IeejBaselineParams& p, const DiscreteStateSpace* sub_sample_plant);
   std::string name() const override { return "ieej_baseline"; }
   // Starts in the equilibrium that holds the head at `position`: e = 0, integrator and notches at the
   // holding current (0 when the plant has a rigid body or no model was given).

@@ -3,17 +3,31 @@
 //   configure  - the factory: load parameters, check them, design filters and gains, allocate;
 //   reset      - activate: clear state for a head at rest at a known position;
 //   update     - one sample, real-time safe: no allocation, no lock, no log, no throw; returns a status.
+// A law sees the plant only as the configuration-time design model (common/plant_design.hpp) and, at
+// run time, through its input: the measurement y_k (and, for full-state studies, a state measurement).
 #include <cstdint>
 #include <memory>
 #include <string>
 
 #include "common/config.hpp"
+#include "common/loop_signals.hpp"
+#include "common/plant_design.hpp"
 #include "common/reference.hpp"
-#include "plant/model.hpp"
 
 namespace hddservo::controller {
 
+using hddservo::ControlOutput;
+using hddservo::kMaxAhead;
+using hddservo::kMaxSubsteps;
+using hddservo::LawMode;
 using hddservo::Reference;
+
+// A full-state sensor: position and velocity measured without noise. Only simulation studies supply
+// one (the CNF paper's "true velocity" comparison); a drive measures the position alone.
+struct StateMeasurement {
+  double position = 0.0;  // [output unit]
+  double velocity = 0.0;  // [output unit / s]
+};
 
 struct ControlInput {
   int64_t seq = 0;             // sample index k
@@ -24,24 +38,11 @@ struct ControlInput {
   // ahead_count may be 0), for a law's control-ahead prediction.
   const Reference* ahead = nullptr;
   int ahead_count = 0;
-};
-
-inline constexpr int kMaxSubsteps = 4;
-inline constexpr int kMaxAhead = 8;  // control-ahead horizon [samples] (control_t.u_ahead)
-
-enum class LawMode : int8_t { follow = 0, seek = 1, settle = 2 };
-
-struct ControlOutput {
-  int n_u = 1;                 // sub-samples in u (the plant's control_substeps)
-  double u[kMaxSubsteps] = {}; // [A or V], before the amplifier's saturation
-  LawMode mode = LawMode::follow;
-  bool saturated = false;
-  // Control-ahead (optional): the law's predictions of its next outputs u_{k+1} .. u_{k+n_ahead}, made
-  // from y_k alone. When controls miss their deadlines the plant applies them in order, instead of holding
-  // u_k: a held seek current at a profile's switch would throw the head off the profile. n_ahead = 0: the
-  // plant holds u_k.
-  int n_ahead = 0;
-  double u_ahead[kMaxAhead][kMaxSubsteps] = {};
+  // Samples skipped since the previous update (a stalled controller answers the newest sample): the law
+  // keeps its state coherent across them (each law's header says how). 0 in normal operation.
+  int64_t skipped = 0;
+  // Optional full-state measurement (nullptr: none); laws configured for full-state feedback use it.
+  const StateMeasurement* state = nullptr;
 };
 
 enum class UpdateStatus : int8_t { ok = 0, bad_input = 1, diverged = 2 };
@@ -56,10 +57,14 @@ class ControlLaw {
   virtual UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept = 0;
 };
 
-// Everything a law may use to design itself at configure time.
+// Everything a law may use to design itself at configure time: a copy of the plant's facts and linear
+// design model, never the running plant.
 struct LawContext {
-  const plant::PlantInfo& plant;
-  const plant::PlantModel& model;  // for designs that need the plant's linear model
+  explicit LawContext(PlantDesignModel design) : model(std::move(design)), plant(model.info) {}
+  LawContext(const LawContext&) = delete;  // `plant` refers into `model`
+  LawContext& operator=(const LawContext&) = delete;
+  const PlantDesignModel model;
+  const PlantInfo& plant;  // = model.info
 };
 
 // Builds the law a controller YAML describes ("law: pd_lead | ptos | cnf | smc | fssmc | ieej_baseline | two_dof").

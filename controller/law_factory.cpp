@@ -14,7 +14,7 @@ std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof"});
   if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx.plant));
   if (law == "two_dof") return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
-  if (law == "ieej_baseline") return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model);
+  if (law == "ieej_baseline") return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model.discrete);
   if (law == "smc") return make_smc(c, ctx);
   if (law == "fssmc") return make_fssmc(c, ctx);
   if (law == "ptos") return std::make_unique<PtosLaw>(load_ptos(c, ctx));

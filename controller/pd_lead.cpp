@@ -5,7 +5,7 @@
 
 namespace hddservo::controller {
 
-PdLeadParams load_pd_lead(const Config& c, const plant::PlantInfo& plant) {
+PdLeadParams load_pd_lead(const Config& c, const PlantInfo& plant) {
   c.expect_only({"law", "kp", "kd", "ki", "derivative_filter_hz", "design", "source"});
   PdLeadParams p;
   p.sample_time_s = plant.sample_time_s;

@@ -24,7 +24,7 @@ struct PdLeadParams {
   int substeps = 1;
 };
 
-PdLeadParams load_pd_lead(const Config& c, const plant::PlantInfo& plant);
+PdLeadParams load_pd_lead(const Config& c, const PlantInfo& plant);
 
 class PdLeadLaw final : public ControlLaw {
  public:

@@ -13,7 +13,7 @@
 //        = (p^2 + 2 w_d (a + (b - a) cos(psi)) p + w_d^2 (1 - 2 (b - a) sin(psi))) / (p^2 + 2 a w_d p + w_d^2),
 // gives Q(j w_d) = 1 + (b/a - 1) e^{j psi}, and Q -> 1 far above w_d (Q(0) = 1 - 2 (b - a) sin(psi)).
 // Why: a peak above the loop crossover, where the loop phase is past -180 deg, adds loop gain that points
-// towards the critical point and raises the PES there; psi turns it away (see scenario/fssmc_experiment).
+// towards the critical point and raises the PES there; psi turns it away (see experiments/fssmc_experiment).
 //
 // Discrete by Tustin p = (2/T)(z - 1)/(z + 1), eq. (26) (psi = 0; otherwise b -> a + (b - a) cos(psi) and
 // the last term of B_d is scaled by 1 - 2 (b - a) sin(psi)):

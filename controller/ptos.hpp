@@ -59,8 +59,8 @@ class PtosLaw final : public ControlLaw {
   std::string name() const override { return "ptos"; }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
-  // Simulation only: feed back the plant's true position and velocity instead of y and v^.
-  void use_plant_state(const plant::PlantModel* model) { state_.use_plant_state(model); }
+  // Full-state feedback from ControlInput::state (simulation studies: the paper's true-velocity runs).
+  void use_full_state(bool on) { state_.use_full_state(on); }
   const PtosLawConfig& config() const { return c_; }
 
  private:

@@ -5,7 +5,7 @@
 
 namespace hddservo::controller {
 
-SmcParams load_smc_params(const Config& c, const plant::PlantInfo& plant, const std::vector<std::string>& extra) {
+SmcParams load_smc_params(const Config& c, const PlantInfo& plant, const std::vector<std::string>& extra) {
   std::vector<std::string> known = {"law", "source", "kv", "ky", "h2", "qT", "epsilon", "phi", "D", "Va",
                                     "observer_pole", "notches"};
   known.insert(known.end(), extra.begin(), extra.end());

@@ -49,7 +49,7 @@ struct SmcParams {
 
 // Keys (all optional except h2): kv, ky, h2, qT (q T, default 0.1), epsilon, phi, D, Va, observer_pole,
 // notches: [{frequency_hz, depth_db, width_hz}], plus `law` and `source`. `extra_keys` lets FSSMC add its own.
-SmcParams load_smc_params(const Config& c, const plant::PlantInfo& plant, const std::vector<std::string>& extra_keys = {});
+SmcParams load_smc_params(const Config& c, const PlantInfo& plant, const std::vector<std::string>& extra_keys = {});
 
 // The nominal model (2) and the estimator shared by SMC and FSSMC.
 struct NominalErrorModel {

@@ -6,7 +6,6 @@
 
 #include "common/discretize.hpp"
 #include "controller/velocity_estimator.hpp"
-#include "plant/linear_model.hpp"
 
 namespace hddservo::controller {
 namespace {
@@ -50,9 +49,8 @@ DiscreteStateSpace rigid_body_design_model(double a, double Tu, double tau, Eige
 
 TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   c.expect_only({"law", "lqr", "observer", "source", "design_model", "acceleration_constant", "notches"});
-  const auto* lin = dynamic_cast<const plant::LinearPlantModel*>(&ctx.model);
-  if (lin == nullptr) c.fail("law", "two_dof needs a linear plant model");
-  const plant::LinearPlantSpec& spec = lin->spec();
+  if (!ctx.model.linear) c.fail("law", "two_dof needs a linear plant model");
+  const ContinuousPlantDesign& spec = *ctx.model.linear;
   TwoDofParams p;
   p.substeps = ctx.plant.control_substeps;
   p.input_limit = ctx.plant.input_limit;
@@ -67,7 +65,7 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   } else {
     if (c.has("acceleration_constant") || c.has("notches"))
       c.fail(c.has("notches") ? "notches" : "acceleration_constant", "applies to design_model: rigid_body only");
-    p.plant = ctx.model.linear_model();
+    p.plant = ctx.model.discrete;
     const int n = p.plant.order();
     const int nc = static_cast<int>(spec.continuous.A.rows());
     // Rows of position [output unit], velocity [output unit / s] and current [A] on the discrete state.

@@ -43,7 +43,7 @@ VelocityEstimatorParams load_velocity_estimator(const std::optional<Config>& c, 
   return p;
 }
 
-double load_acceleration_constant(const Config& c, const plant::PlantModel& model) {
+double load_acceleration_constant(const Config& c, const PlantDesignModel& model) {
   if (c.has("acceleration_constant")) return c.number("acceleration_constant", Range::positive());
   try {
     return measured_acceleration_constant(model);
@@ -52,8 +52,8 @@ double load_acceleration_constant(const Config& c, const plant::PlantModel& mode
   }
 }
 
-SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
-                                             const plant::PlantInfo& plant) {
+SaturatedRigidBody load_saturated_rigid_body(const Config& c, const PlantDesignModel& model,
+                                             const PlantInfo& plant) {
   SaturatedRigidBody r;
   r.acceleration_constant = load_acceleration_constant(c, model);
   r.u_max = c.has("u_max") || !(plant.input_limit > 0.0) ? c.number("u_max", Range::positive()) : plant.input_limit;

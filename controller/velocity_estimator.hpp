@@ -29,9 +29,10 @@
 // a slowly varying input error that the observer's correction absorbs.
 //
 // StateSource wraps it: the laws see (y, v) either from the measurement and this estimator, or, in
-// simulation only, from the plant model's true state ("full-state feedback", the ideal the estimator
-// approximates).
-#include "plant/model.hpp"
+// simulation only, from a full-state measurement the caller supplies in the law's input ("full-state
+// feedback", the ideal the estimator approximates). The law never holds a handle on the plant.
+#include "common/plant_design.hpp"
+#include "controller/law.hpp"
 
 namespace hddservo::controller {
 
@@ -84,21 +85,23 @@ class VelocityEstimator {
   double y_prev_ = 0.0;
 };
 
-// Position and velocity for a state-feedback law.
+// Position and velocity for a state-feedback law: y_k and the estimator's v^_k, or, when configured for
+// full-state feedback (simulation studies), the state measurement the caller puts in the law's input.
 class StateSource {
  public:
   StateSource() = default;
   explicit StateSource(const VelocityEstimatorParams& p) : estimator_(p) {}
-  // Full-state feedback for simulation: read y and v from this model (the emulator's own model, which
-  // must outlive the law); nullptr goes back to the estimator.
-  void use_plant_state(const plant::PlantModel* model) { truth_ = model; }
-  bool full_state() const { return truth_ != nullptr; }
+  // Full-state feedback: take y and v from ControlInput::state when one is given. The estimator keeps
+  // running either way, so switching back finds it converged.
+  void use_full_state(bool on) { full_state_ = on; }
+  bool full_state() const { return full_state_; }
   void reset(double y) noexcept { estimator_.reset(y); }
-  void update(double y_measured, double u_prev_saturated, double& y, double& v) noexcept {
+  void update(double y_measured, double u_prev_saturated, const StateMeasurement* state, double& y,
+              double& v) noexcept {
     const double v_est = estimator_.update(y_measured, u_prev_saturated);
-    if (truth_ != nullptr) {
-      y = truth_->position();
-      v = truth_->velocity();
+    if (full_state_ && state != nullptr) {
+      y = state->position;
+      v = state->velocity;
     } else {
       y = y_measured;
       v = v_est;
@@ -108,11 +111,11 @@ class StateSource {
 
  private:
   VelocityEstimator estimator_;
-  const plant::PlantModel* truth_ = nullptr;
+  bool full_state_ = false;
 };
 
-// plant/model.hpp: the acceleration constant a of a plant's rigid-body low-frequency response.
-using plant::measured_acceleration_constant;
+// common/plant_design.hpp: the acceleration constant a of a plant's rigid-body low-frequency response.
+using hddservo::measured_acceleration_constant;
 
 // The saturated rigid body PTOS and CNF are designed on: y'' = a u, |u| <= u_max.
 struct SaturatedRigidBody {
@@ -121,10 +124,10 @@ struct SaturatedRigidBody {
 };
 // `acceleration_constant` from the law's YAML, else measured from the plant's linear model (throws ConfigError
 // at `c` if the plant is not a rigid body at low frequency).
-double load_acceleration_constant(const Config& c, const plant::PlantModel& model);
+double load_acceleration_constant(const Config& c, const PlantDesignModel& model);
 // The same acceleration constant; `u_max` from
 // the YAML, else the plant's input_limit (required in the YAML when the plant has none).
-SaturatedRigidBody load_saturated_rigid_body(const Config& c, const plant::PlantModel& model,
-                                             const plant::PlantInfo& plant);
+SaturatedRigidBody load_saturated_rigid_body(const Config& c, const PlantDesignModel& model,
+                                             const PlantInfo& plant);
 
 }  // namespace hddservo::controller

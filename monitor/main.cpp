@@ -1,17 +1,19 @@
 // hddservo_monitor: subscribes to every channel, prints a one-line status each second, and at the end
 // (the plant's "stopped" event, SIGINT/SIGTERM, or --max-wait) writes summary.json. It is not a real-time
-// process: it joins messages by sample index and may allocate freely.
+// process: it joins messages by sample index and may allocate freely. Its ingest core is the
+// TraceBuilder (monitor/trace_builder.hpp: join by seq, duplicates, out-of-run seqs), fed through the
+// transport's translators (transport/monitor_ingest.hpp), the same path `servo replay` takes.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
-#include "common/lcm_process.hpp"
 #include "hddservo/pes_spectrum_t.hpp"
-#include "monitor/lcm_ingest.hpp"
+#include "transport/monitor_ingest.hpp"
 #include "monitor/spectrum.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
+#include "transport/process.hpp"
 
 using namespace hddservo;
 
@@ -70,14 +72,11 @@ int main(int argc, char** argv) {
   app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum, plant Bode) at the end");
   app.add_option("--duration", duration, "override duration_s [s]");
   CLI11_PARSE(app, argc, argv);
-  install_stop_handlers();
-  die_with_parent();
-  try {
-    scenario::Overrides o;
-    o.duration_s = duration;
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
-    const scenario::ScenarioParts parts = scenario::build_parts(spec);
-    monitor::RunInfo info = scenario::run_info(spec, parts, mode);
+  return run_process("monitor", [&] {
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, {.duration_s = duration});
+    // The plant model, for the plant's facts and its Bode plot; the monitor builds nothing else.
+    const std::unique_ptr<plant::PlantModel> plant_model = plant::make_plant_model(spec.plant_config);
+    monitor::RunInfo info = scenario::run_info(spec, plant_model->info(), scenario::law_name(spec), mode);
     std::filesystem::create_directories(out_dir);
     // Not a real-time loop: a low SCHED_FIFO priority only keeps it from being starved into dropping
     // packets by compilers or stress load (it blocks in poll() between messages).
@@ -113,8 +112,8 @@ int main(int argc, char** argv) {
         const int64_t seq = builder.last_position_seq();
         const int64_t window = static_cast<int64_t>(std::llround(1.0 / spec.sample_time_s));
         const double pes3 = builder.recent_following_3sigma(window);
-        // The spectrum of the last second of following (issue 5 item 7): published for lcm-spy and any
-        // live view, and its largest peaks on the status line.
+        // The spectrum of the last second of following: published for lcm-spy and any live view, and
+        // its largest peaks on the status line.
         const std::string peaks = publish_pes_spectrum(bus, builder.recent_following_pes(window), spec.sample_time_s, seq,
                                                        info.output_unit);
         if (quiet) continue;
@@ -147,12 +146,9 @@ int main(int argc, char** argv) {
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (write_plots)
-      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, &parts.plant->model()))
+      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, plant_model.get()))
         if (!quiet) std::fprintf(stderr, "monitor: wrote %s\n", f.c_str());
     if (!quiet) std::fprintf(stderr, "monitor: wrote %s/summary.json\n", out_dir.c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "monitor: %s\n", e.what());
-    return 2;
-  }
+  });
 }

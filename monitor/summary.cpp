@@ -190,6 +190,7 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
     tj[s.process] = {{"realtime", s.realtime},           {"period_ns", s.period_ns},
                      {"cycles", s.cycles},               {"overruns", s.overruns},
                      {"deadline_misses", s.deadline_misses}, {"missing_inputs", s.missing_inputs},
+                     {"refused_inputs", s.refused_inputs}, {"skipped_inputs", s.skipped_inputs},
                      {"allocations", s.allocations},     {"last_seq", s.last_seq},
                      {"wake_latency_ns", latency_json(s.wake)}, {"exec_time_ns", latency_json(s.exec)}};
     if (info.criteria.deadline_misses_max && s.deadline_misses > *info.criteria.deadline_misses_max)

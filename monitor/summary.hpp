@@ -27,6 +27,8 @@ struct LoopTimingStats {
   bool realtime = false;
   int64_t period_ns = 0, cycles = 0, overruns = 0, deadline_misses = 0, missing_inputs = 0, allocations = 0;
   int64_t last_seq = -1;
+  int64_t refused_inputs = 0;  // messages the process's node refused, all causes (its stopped event lists them)
+  int64_t skipped_inputs = 0;  // controller: positions superseded before they were answered (after a stall)
   LatencyHistogram wake, exec;
 };
 

@@ -5,7 +5,8 @@
 
 namespace hddservo::monitor {
 
-TraceBuilder::TraceBuilder(double sample_time_s, int64_t expected_samples) : T_(sample_time_s) {
+TraceBuilder::TraceBuilder(double sample_time_s, int64_t expected_samples)
+    : T_(sample_time_s), expected_(expected_samples) {
   t_.sample_time_s = sample_time_s;
   ensure(expected_samples > 0 ? expected_samples - 1 : 0);
 }
@@ -21,6 +22,12 @@ void TraceBuilder::ensure(int64_t seq) {
 bool TraceBuilder::accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_seen) {
   if (seq < 0) {
     ++counts_.bad_values;
+    return false;
+  }
+  // The run has `expected_` samples: a seq past it is a rogue or corrupt message (it must neither grow
+  // the trace without bound nor count as the run's progress).
+  if (expected_ > 0 && seq >= expected_) {
+    ++counts_.out_of_run;
     return false;
   }
   ensure(seq);
@@ -62,6 +69,18 @@ void TraceBuilder::on_control(int64_t seq, double u0, double reference, int mode
   t_.reference[k] = reference;
   t_.mode[k] = static_cast<int8_t>(mode);
   t_.saturated[k] = saturated ? 1 : 0;
+}
+
+void TraceBuilder::on_reference_run(int64_t seq, int64_t last_seq, double position, double target, double feedforward,
+                                    bool seeking, int64_t seek_id) {
+  // The refgen streams up to its lead past the run's end: those samples are not the run's.
+  const int64_t last = expected_ > 0 ? std::min(last_seq, expected_ - 1) : last_seq;
+  if (last_seq < seq) {
+    ++counts_.references;
+    ++counts_.bad_values;
+    return;
+  }
+  for (int64_t q = seq; q <= last; ++q) on_reference(q, position, target, feedforward, seeking, seek_id);
 }
 
 void TraceBuilder::on_reference(int64_t seq, double position, double target, double feedforward, bool seeking,
@@ -140,7 +159,7 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
   summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
                          {"references", c.references}, {"timing_reports", c.timing_reports},
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
-                         {"bad_values", c.bad_values}, {"unknown", c.unknown}};
+                         {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run}};
   summary["skipped_samples"] = builder.skipped_samples();
 }
 

@@ -19,6 +19,7 @@ struct MessageCounts {
   int64_t out_of_order = 0;   // arrived with a lower sample index than one already seen on its channel
   int64_t bad_values = 0;     // NaN or infinite fields
   int64_t unknown = 0;        // messages that did not decode as the channel's type
+  int64_t out_of_run = 0;     // a sample index at or past the run's last sample (a rogue or corrupt seq)
 };
 
 class TraceBuilder;
@@ -34,6 +35,9 @@ class TraceBuilder {
                 bool control_missed);
   void on_control(int64_t seq, double u0, double reference, int mode, bool saturated);
   void on_reference(int64_t seq, double position, double target, double feedforward, bool seeking, int64_t seek_id);
+  // A reference run seq .. last_seq (reference_t), clipped to the run.
+  void on_reference_run(int64_t seq, int64_t last_seq, double position, double target, double feedforward,
+                        bool seeking, int64_t seek_id);
   void on_timing(const LoopTimingStats& stats);  // the latest report per process wins
   void on_unknown() { ++counts_.unknown; }
   void on_event() { ++counts_.events; }
@@ -53,6 +57,7 @@ class TraceBuilder {
   void ensure(int64_t seq);
   bool accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_seen);
   double T_;
+  int64_t expected_;
   Trace t_;
   std::vector<int8_t> have_position_, have_truth_, have_control_, have_reference_;
   int64_t last_position_ = -1, last_truth_ = -1, last_control_ = -1, last_reference_ = -1;

@@ -12,42 +12,24 @@ const PlantSample& PlantEmulator::start(double position) {
   model_->reset(position);
   disturbances_.restart();
   std::fill(std::begin(held_u_), std::end(held_u_), 0.0);
-  last_ = controller::ControlOutput{};
-  misses_in_a_row_ = 0;
-  misses_ = predicted_ = 0;
   sample_ = PlantSample{};
   measure();
   return sample_;
 }
 
-const PlantSample& PlantEmulator::step(const controller::ControlOutput* control) noexcept {
+const PlantSample& PlantEmulator::step(const double* u_in, int n_in, AppliedInput source) noexcept {
   const PlantInfo& info = model_->info();
   const int n_u = info.control_substeps;
-  sample_.control_missed = control == nullptr;
-  sample_.control_predicted = false;
-  // A law that sends fewer sub-samples than the plant takes repeats its last one.
-  auto sub = [&](const double* v, int n, int i) { return v[std::min(i, std::max(n, 1) - 1)]; };
-  if (control == nullptr) {
-    ++misses_;
-    // Control-ahead: the last control's prediction for this period, h periods after it; past its horizon
-    // the last input is held.
-    if (misses_in_a_row_ < last_.n_ahead) {
-      for (int i = 0; i < n_u; ++i) held_u_[i] = sub(last_.u_ahead[misses_in_a_row_], last_.n_u, i);
-      sample_.control_predicted = true;
-      ++predicted_;
-    }
-    ++misses_in_a_row_;
-  } else {
-    last_ = *control;
-    misses_in_a_row_ = 0;
-    for (int i = 0; i < n_u; ++i) held_u_[i] = sub(control->u, control->n_u, i);
-  }
-  double u[controller::kMaxSubsteps];
-  double d[controller::kMaxSubsteps];
+  sample_.control_missed = source != AppliedInput::control;
+  sample_.control_predicted = source == AppliedInput::prediction;
+  if (source != AppliedInput::held && u_in != nullptr)
+    for (int i = 0; i < n_u; ++i) held_u_[i] = u_in[std::min(i, std::max(n_in, 1) - 1)];
+  double u[kMaxSubsteps];
+  double d[kMaxSubsteps];
   double u_sum = 0.0, d_sum = 0.0;
   for (int i = 0; i < n_u; ++i) {
     double v = held_u_[i];
-    if (!std::isfinite(v)) v = 0.0;  // a NaN never reaches the model; the controller reports it
+    if (!std::isfinite(v)) v = 0.0;
     if (info.input_limit > 0.0) v = std::clamp(v, -info.input_limit, info.input_limit);
     u[i] = v;
     d[i] = 0.0;

@@ -1,18 +1,26 @@
 #pragma once
 // The plant emulator's per-sample logic, shared by the real-time plant process and `servo sim`.
 //
-// The plant is the sample clock. At t_k it applies the newest control answering sample k-1 (if none
-// arrived: a deadline miss, the last input is held and the miss counted), saturates it at the
-// amplifier, advances the model one period T, and measures
+// The emulator applies the inputs it is given, saturates them at the amplifier, advances the model one
+// period T, and measures
 //   y_k = position_k + sum(output disturbances)_k + sum(sensor noise)_k.
+// Which input to apply (the control answering k-1, a prediction, or the held one) is the plant node's
+// rule (plant/plant_node.hpp), not the emulator's.
 #include <cstdint>
 #include <memory>
 
-#include "controller/law.hpp"
+#include "common/loop_signals.hpp"
 #include "plant/disturbance.hpp"
 #include "plant/model.hpp"
 
 namespace hddservo::plant {
+
+// Where the input applied over the last period came from.
+enum class AppliedInput : int8_t {
+  control = 0,     // the control answering the previous sample
+  prediction = 1,  // missed: a law's control-ahead prediction for this period (ControlOutput::u_ahead)
+  held = 2,        // missed: the last applied input, held
+};
 
 struct PlantSample {
   int64_t seq = 0;
@@ -33,26 +41,29 @@ class PlantEmulator {
 
   // Head at rest at `position`; disturbances restart; returns the measurement for sample 0.
   const PlantSample& start(double position);
-  // Advance from sample k-1 to k. `control` is the control answering k-1, or nullptr if it missed the
-  // deadline (then the last control's prediction for this period is applied if it sent one that far
-  // ahead, else the last applied input is held). Real-time safe.
-  const PlantSample& step(const controller::ControlOutput* control) noexcept;
+  // Advance one period T with the sub-sample inputs u[0 .. n_u-1] (a law that sends fewer sub-samples
+  // than the plant's control_substeps has its last one repeated), saturated at the amplifier:
+  //   u_applied,i = clamp(u_i, -input_limit, input_limit),  x <- model(x, u_applied + d_input),
+  //   y = position + sum(output disturbances) + sum(sensor noise).
+  // `source` = held ignores u and applies the last input again. A non-finite input is applied as 0 (the
+  // plant node never passes one: it refuses such controls). Real-time safe.
+  const PlantSample& step(const double* u, int n_u, AppliedInput source) noexcept;
+  // Offline convenience: the control's u, or (nullptr) the last input held.
+  const PlantSample& step(const ControlOutput* control) noexcept {
+    return control != nullptr ? step(control->u, control->n_u, AppliedInput::control)
+                              : step(nullptr, 0, AppliedInput::held);
+  }
 
   const PlantSample& last() const { return sample_; }
   const PlantModel& model() const { return *model_; }
   const PlantInfo& info() const { return model_->info(); }
-  int64_t misses() const { return misses_; }
-  int64_t predicted_misses() const { return predicted_; }  // misses bridged by a law's predictions
 
  private:
   void measure() noexcept;
   std::unique_ptr<PlantModel> model_;
   DisturbanceSet disturbances_;
   PlantSample sample_;
-  double held_u_[controller::kMaxSubsteps] = {};
-  controller::ControlOutput last_;  // the last control received (its control-ahead predictions)
-  int misses_in_a_row_ = 0;
-  int64_t misses_ = 0, predicted_ = 0;
+  double held_u_[kMaxSubsteps] = {};
 };
 
 }  // namespace hddservo::plant

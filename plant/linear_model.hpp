@@ -7,13 +7,9 @@
 
 namespace hddservo::plant {
 
-struct LinearPlantSpec {
+// The continuous model (common/plant_design.hpp: ContinuousPlantDesign) plus what the emulator needs.
+struct LinearPlantSpec : ContinuousPlantDesign {
   PlantInfo info;
-  ContinuousStateSpace continuous;  // input [input unit] -> position [output unit]; C is the position row
-  Eigen::RowVectorXd velocity_row;  // velocity = velocity_row * x_continuous [output unit / s]
-  Eigen::RowVectorXd current_row;   // coil current = current_row * x + current_feedthrough * u [A]
-  double current_feedthrough = 0.0; // 1 for current-driven models
-  double input_delay_s = 0.0;       // pure delay between the amplifier command and the plant [s]
   // State the head rests in at a position p: x = rest_direction * p (a unit-gain position mode);
   // all-zero rows mean the model has no rigid-body mode (then reset() only clears the state).
   Eigen::VectorXd rest_direction;
@@ -30,6 +26,7 @@ class LinearPlantModel final : public PlantModel {
   double velocity() const noexcept override { return velocity_row_.dot(x_); }
   double current() const noexcept override { return current_row_.dot(x_) + spec_.current_feedthrough * last_u_; }
   DiscreteStateSpace linear_model() const override { return discrete_; }
+  PlantDesignModel design_model() const override { return {spec_.info, discrete_, ContinuousPlantDesign(spec_)}; }
 
   const LinearPlantSpec& spec() const { return spec_; }
 

@@ -7,18 +7,11 @@
 
 #include "common/config.hpp"
 #include "common/linalg.hpp"
+#include "common/plant_design.hpp"
 
 namespace hddservo::plant {
 
-struct PlantInfo {
-  std::string name;               // e.g. "double_integrator", "ieej_v1"
-  std::string input_unit = "A";   // "A" (current-driven) or "V" (voltage-driven)
-  std::string output_unit = "track";  // "track" or "um"
-  double sample_time_s = 0.0;     // T: position sampling period [s]
-  int control_substeps = 1;       // n_u: control updates per sample (ieej_v1 multirate: 2, Tu = T/2)
-  double input_limit = 0.0;       // |u| <= input_limit after the amplifier [A or V]; 0: no limit
-  double last_track = 1e9;        // outermost reachable position [output unit]; seeks beyond it are refused
-};
+using hddservo::PlantInfo;  // common/plant_design.hpp
 
 class PlantModel {
  public:
@@ -43,15 +36,16 @@ class PlantModel {
   // Linear discrete model of one sub-sample (T / n_u) from input to true position, for analysis
   // (frequency responses, closed-loop eigenvalues). Saturation is not part of it.
   virtual DiscreteStateSpace linear_model() const = 0;
+
+  // The configuration-time copy a law or a planner designs on (common/plant_design.hpp): the facts,
+  // the linear model above and, for linear models, the continuous model it came from.
+  virtual PlantDesignModel design_model() const { return {info(), linear_model(), std::nullopt}; }
 };
 
-// Acceleration constant of a plant whose low-frequency behaviour is a rigid body a / s^2, measured on its
-// discrete linear model: a = |G(e^{jwT})| |e^{jwT} - 1|^2 / T^2 at w = 2 pi fs / 1e4 (there the resonances,
-// the delay and the ZOH change it by far less than 1e-6) [output unit / s^2 per input unit]. Throws
-// std::invalid_argument if the response is not a double integrator's (|G| w^2 changes by more than 1 %
-// between w and 2 w). Used by the laws designed on a rigid body (PTOS, CNF, 2-DOF) and the shim profile
-// on a current-driven plant.
-double measured_acceleration_constant(const PlantModel& model);
+// The plant's rigid-body acceleration constant (common/plant_design.hpp), measured on its linear model.
+inline double measured_acceleration_constant(const PlantModel& model) {
+  return hddservo::measured_acceleration_constant(model.linear_model());
+}
 
 // Builds the model a plant YAML describes ("model: double_integrator | ieej_v1 | cnf_st31276a | vcm_emf").
 // Throws ConfigError naming the file, key and expectation.

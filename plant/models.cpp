@@ -14,11 +14,6 @@
 namespace hddservo::plant {
 namespace {
 
-double accel_at(const DiscreteStateSpace& d, double w) {
-  const double T = d.sample_time_s;
-  const std::complex<double> z = std::exp(std::complex<double>(0.0, w * T));
-  return std::abs(freqresp(d, w)) * std::norm(z - 1.0) / (T * T);
-}
 
 PlantInfo read_common_info(const Config& c, const std::string& model) {
   PlantInfo info;
@@ -67,13 +62,5 @@ std::unique_ptr<PlantModel> make_plant_model(const Config& c) {
   c.fail("model", "no builder for \"" + model + "\"");
 }
 
-double measured_acceleration_constant(const PlantModel& model) {
-  const DiscreteStateSpace d = model.linear_model();
-  const double w = 2.0 * std::numbers::pi / d.sample_time_s * 1e-4;
-  const double a1 = accel_at(d, w), a2 = accel_at(d, 2.0 * w);
-  if (!std::isfinite(a1) || !(a1 > 0.0) || std::abs(a2 / a1 - 1.0) > 0.01)
-    throw std::invalid_argument("the plant's low-frequency response is not a rigid body a/s^2 (give acceleration_constant)");
-  return a1;
-}
 
 }  // namespace hddservo::plant

@@ -1,52 +1,38 @@
-// hddservo_refgen: the reference-generator process.
-//
-// Non-real-time side (main thread): seek commands on HDD_SEEK_CMD are checked (finite, inside the
-// stroke, a known start sample), planned by the scenario's planner into a preallocated slot and handed
-// to the real-time side; each is answered with a seek_accepted or seek_rejected event that says why.
-// A bad command never stops the loop.
-// Real-time side (its own SCHED_FIFO thread): on each position sample k it streams references up to
-// k + lead (refilled in bursts), each tagged with the samples it applies to, so the controller finds r_k
-// before y_k arrives.
+// hddservo_refgen: the reference-generator process. Wiring only: seek admission and streaming are
+// RefgenNode's (refgen/refgen_node.hpp). The main thread takes seek commands (planning allocates, so it
+// is not real-time) and answers each with a seek_accepted or seek_rejected event that says why; the
+// real-time thread streams references on each position sample. A bad command never stops the loop.
 #include <CLI/CLI.hpp>
-#include <cmath>
-#include <cstdio>
+#include <functional>
 #include <thread>
 
-#include "common/format.hpp"
-#include "common/lcm_process.hpp"
-#include "common/lcm_timing.hpp"
-#include "hddservo/event_t.hpp"
-#include "hddservo/position_t.hpp"
-#include "hddservo/reference_t.hpp"
-#include "hddservo/seek_command_t.hpp"
-#include "refgen/streamer.hpp"
+#include "refgen/refgen_node.hpp"
 #include "scenario/scenario.hpp"
+#include "transport/process.hpp"
+#include "transport/timing_reporter.hpp"
+#include "hddservo/event_t.hpp"
+#include "transport/translators.hpp"
 
 using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo reference generator"};
   std::string scenario_path;
-  bool no_rt = false;
+  bool no_rt = false, lockstep = false;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
-  app.add_flag("--lockstep", [](int64_t) {}, "accepted for symmetry: the refgen is driven by samples in both modes");
+  app.add_flag("--lockstep", lockstep, "no wall clock: the position window follows the samples only");
   CLI11_PARSE(app, argc, argv);
-  install_stop_handlers();
-  die_with_parent();
-  try {
+  return run_process("refgen", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path);
-    scenario::ScenarioParts parts = scenario::build_parts(spec);
-    const refgen::SeekPlanner& planner = *parts.planner;
-    const plant::PlantInfo info = parts.plant->info();
-    const int64_t lead = spec.realtime.lead_samples;
-    refgen::ReferenceStreamer streamer(spec.initial_position);
-    std::atomic<int64_t> next_unstreamed{0};
+    const PlantDesignModel design = scenario::build_design_model(spec);
+    const std::unique_ptr<refgen::SeekPlanner> planner = scenario::build_planner(spec, design);
+    refgen::RefgenNode node(*planner, design.info, scenario::refgen_node_config(spec, lockstep));
     LcmBus aux("refgen");
     TimingReporter reporter("refgen", kRefgen, 0, false);
     LoopCounters& count = reporter.counters;
 
-    // Real-time thread: position in, references out.
+    // Real-time thread: positions in, references out; it starts streaming on the launcher's go.
     std::atomic<bool> rt_ready{false}, rt_ok{true}, go{false}, streaming{false};
     std::string rt_error;
     std::thread rt_thread([&] {
@@ -55,68 +41,37 @@ int main(int argc, char** argv) {
             enter_realtime_or_warn("refgen", spec.realtime.refgen.priority, spec.realtime.refgen.cpu, !no_rt);
         LcmBus bus("refgen");
         hddservo::reference_t msg{};
-        msg.sender_id = kRefgen;
-        int64_t next = 0;
-        // Streams r_next .. r_last. A moving profile goes out one message per sample; a run of samples
-        // holding the same target goes out as one message covering the run (reference_t.last_seq).
-        auto stream_to = [&](int64_t last) {
-          while (next <= last) {
-            const Reference r = streamer.reference(next);
-            msg.seq = next;
-            msg.last_seq = next;
-            msg.seek_id = r.seek_id;
-            msg.position = r.position;
-            msg.velocity = r.velocity;
-            msg.current = r.current;
-            msg.feedforward = r.feedforward;
-            msg.target = r.target;
-            msg.seeking = r.seeking ? 1 : 0;
-            ++next;
-            if (!r.seeking) {
-              while (next <= last) {
-                const Reference h = streamer.reference(next);
-                // reference(seq) is idempotent for a repeated seq: the sample that ends the run is
-                // streamed again as the head of the next message.
-                if (h.seeking || h.seek_id != r.seek_id || h.position != r.position || h.feedforward != 0.0) break;
-                msg.last_seq = next++;
-              }
-            }
-            msg.t_mono_ns = monotonic_ns();
-            bus.publish(channel::reference, msg);
-          }
-          next_unstreamed.store(next, std::memory_order_release);
+        auto emit = [&](const ReferenceRun& run) {
+          transport::to_message(run, msg);
+          msg.t_mono_ns = monotonic_ns();
+          bus.publish(channel::reference, msg);
         };
-        int64_t last_position = -1;
-        int64_t recv_ns = 0, sent_ns = 0;
-        using Handler = std::function<void(const hddservo::position_t*, const char*, int64_t)>;
-        TypedSubscription<hddservo::position_t, Handler> sub(bus, channel::position,
-                                                             [&](const hddservo::position_t* m, const char*, int64_t) {
-                                                               if (m == nullptr) {
-                                                                 count.wrong_type.fetch_add(1);
-                                                                 return;
-                                                               }
-                                                               recv_ns = monotonic_ns();
-                                                               last_position = m->seq;
-                                                               sent_ns = m->t_mono_ns;
-                                                             });
+        MeasuredPosition y;
+        int64_t recv_ns = 0;
+        bool have_position = false;
+        TypedSubscription<hddservo::position_t, std::function<void(const hddservo::position_t*, const char*, int64_t)>>
+            sub(bus, channel::position, [&](const hddservo::position_t* m, const char*, int64_t) {
+              if (m == nullptr) return void(count.wrong_type.fetch_add(1, std::memory_order_relaxed));
+              transport::from_message(*m, y);
+              recv_ns = monotonic_ns();
+              have_position = node.on_position(y, recv_ns, emit);
+            });
         reporter.set_realtime(rt.realtime());
         rt_ready = true;
-        // Wait for the launcher's go (every start-up seek is submitted by then), then stream the first
-        // window, so the controller has r_0 .. r_lead before the plant publishes y_0.
+        // Every start-up seek is submitted before the go: r_0 .. r_lead reach the controller before y_0.
         while (!go.load() && !g_stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        stream_to(lead);
+        node.start_streaming(emit);
         streaming = true;
         alloc_counter::arm_this_thread();
         while (!g_stop_requested) {
-          if (bus.handle_timeout(50) <= 0 || last_position < 0) continue;
-          const int64_t k = last_position;
-          last_position = -1;
-          // Refill in bursts when less than half the lead remains, so a held target covers lead/2
-          // samples per message; the controller always has at least lead/2 samples in hand.
-          if (next <= k + lead / 2) stream_to(k + lead);
-          reporter.push({k, recv_ns - sent_ns, monotonic_ns() - recv_ns});
-          count.cycles.fetch_add(1, std::memory_order_relaxed);
-          count.last_seq.store(k, std::memory_order_relaxed);
+          if (bus.handle_timeout(50) <= 0 || !have_position) continue;
+          have_position = false;
+          reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
+          const refgen::RefgenNodeCounts& c = node.counts();
+          count.cycles.store(c.positions.load(std::memory_order_relaxed), std::memory_order_relaxed);
+          count.last_seq.store(y.seq, std::memory_order_relaxed);
+          count.refused_inputs.store(c.wrong_sender + c.old + c.future, std::memory_order_relaxed);
+          count.skipped_inputs.store(c.resumed_after_stall, std::memory_order_relaxed);
           count.allocations.store(alloc_counter::this_thread_count(), std::memory_order_relaxed);
         }
         alloc_counter::disarm_this_thread();
@@ -127,75 +82,49 @@ int main(int argc, char** argv) {
       }
     });
     while (!rt_ready.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    if (!rt_ok) throw std::runtime_error(rt_error);
+    if (!rt_ok) {
+      rt_thread.join();
+      throw std::runtime_error(rt_error);
+    }
 
-    // Non-real-time side: seek commands.
-    int64_t accepted = 0, rejected = 0;
-    auto reject = [&](int64_t id, const std::string& why) {
-      ++rejected;
-      publish_event(aux, kRefgen, "refgen", "seek_rejected", why, -1, id);
-    };
-    using CmdHandler = std::function<void(const hddservo::seek_command_t*, const char*, int64_t)>;
-    TypedSubscription<hddservo::seek_command_t, CmdHandler> cmd_sub(
-        aux, channel::seek_command, [&](const hddservo::seek_command_t* m, const char*, int64_t) {
+    // Non-real-time side: seek commands and the launcher's go.
+    SeekRequest request;
+    TypedSubscription<hddservo::seek_command_t, std::function<void(const hddservo::seek_command_t*, const char*, int64_t)>>
+        cmd_sub(aux, channel::seek_command, [&](const hddservo::seek_command_t* m, const char*, int64_t) {
           if (m == nullptr) {
-            reject(0, std::string("a message on ") + channel::seek_command + " that is not a hddservo.seek_command_t");
+            publish_event(aux, kRefgen, "refgen", "seek_rejected",
+                          std::string("a message on ") + channel::seek_command + " that is not a hddservo.seek_command_t");
             return;
           }
-          if (const std::string why = scenario::check_seek_target(info, m->target); !why.empty()) {
-            reject(m->seq, "seek " + std::to_string(m->seq) + " refused: " + why);
-            return;
-          }
-          refgen::PlannedSeek* slot = streamer.acquire_slot();
-          if (slot == nullptr) {
-            reject(m->seq, "seek " + std::to_string(m->seq) + " refused: " + std::to_string(refgen::ReferenceStreamer::kPoolSize) +
-                               " seeks already queued");
-            return;
-          }
-          const int64_t horizon = next_unstreamed.load(std::memory_order_acquire);
-          slot->id = m->seq;
-          slot->start_seq = m->start_seq < 0 ? horizon : std::max(m->start_seq, horizon);
-          slot->from = streamer.planning_origin();
-          slot->to = m->target;
-          try {
-            planner.plan(slot->from, slot->to, slot->samples);
-          } catch (const std::exception& e) {
-            streamer.release_slot(slot);
-            reject(m->seq, "seek " + std::to_string(m->seq) + " refused: " + e.what());
-            return;
-          }
-          streamer.submit(slot);
-          ++accepted;
-          publish_event(aux, kRefgen, "refgen", "seek_accepted",
-                        "seek " + std::to_string(m->seq) + " from " + format_number(slot->from) + " to " +
-                            format_number(slot->to) + " starts at sample " + std::to_string(slot->start_seq) + ", " +
-                            std::to_string(slot->samples.size()) + " samples" +
-                            (m->start_seq >= 0 && slot->start_seq != m->start_seq ? " (later than asked: already streamed)" : ""),
-                        slot->start_seq, m->seq);
+          transport::from_message(*m, request);
+          const refgen::SeekDecision d = node.on_seek(request);
+          publish_event(aux, kRefgen, "refgen", d.accepted ? "seek_accepted" : "seek_rejected", d.text, d.start_seq,
+                        request.id);
         });
-    using EventHandler = std::function<void(const hddservo::event_t*, const char*, int64_t)>;
-    TypedSubscription<hddservo::event_t, EventHandler> go_sub(aux, channel::event,
-                                                              [&](const hddservo::event_t* m, const char*, int64_t) {
-                                                                if (m != nullptr && m->sender_id == kLauncher && m->kind == "go")
-                                                                  go = true;
-                                                              });
-    publish_event(aux, kRefgen, "refgen", "ready", planner.name() + " profiles, lead " + std::to_string(lead) + " samples");
+    TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>> go_sub(
+        aux, channel::event, [&](const hddservo::event_t* m, const char*, int64_t) {
+          if (m != nullptr && m->sender_id == kLauncher && m->kind == "go") go = true;
+        });
+    publish_event(aux, kRefgen, "refgen", "ready",
+                  planner->name() + " profiles, lead " + std::to_string(spec.realtime.lead_samples) + " samples");
     reporter.start(aux);
     bool announced = false;
     while (!g_stop_requested) {
       aux.handle_timeout(20);
       if (streaming.load() && !announced) {
         announced = true;
-        publish_event(aux, kRefgen, "refgen", "streaming", "first " + std::to_string(lead + 1) + " references sent");
+        publish_event(aux, kRefgen, "refgen", "streaming",
+                      "first " + std::to_string(spec.realtime.lead_samples + 1) + " references sent");
       }
     }
     rt_thread.join();
     reporter.stop();
+    const refgen::RefgenNodeCounts& c = node.counts();
     publish_event(aux, kRefgen, "refgen", "stopped",
-                  "accepted " + std::to_string(accepted) + " seeks, rejected " + std::to_string(rejected));
+                  "accepted " + std::to_string(c.seeks_accepted.load()) + " seeks, rejected " +
+                      std::to_string(c.seeks_refused.load()) + ", positions refused " +
+                      std::to_string(c.wrong_sender + c.old + c.future) + ", samples passed during a stall " +
+                      std::to_string(c.resumed_after_stall.load()));
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "refgen: %s\n", e.what());
-    return 2;
-  }
+  });
 }

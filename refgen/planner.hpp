@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "common/config.hpp"
-#include "plant/model.hpp"
+#include "common/plant_design.hpp"
 
 namespace hddservo::refgen {
 
@@ -31,7 +31,7 @@ class SeekPlanner {
 };
 
 // Builds the planner a refgen YAML section describes ("profile: step | min_jerk | shim").
-std::unique_ptr<SeekPlanner> make_planner(const Config& refgen_config, const plant::PlantInfo& plant,
-                                          const plant::PlantModel& model);
+// `plant` is the configuration-time design model (common/plant_design.hpp).
+std::unique_ptr<SeekPlanner> make_planner(const Config& refgen_config, const PlantDesignModel& plant);
 
 }  // namespace hddservo::refgen

@@ -42,9 +42,9 @@ void MinJerkPlanner::plan(double from, double to, std::vector<ReferenceSample>& 
   profile.back() = ReferenceSample{to, 0.0, 0.0, 0.0};
 }
 
-std::unique_ptr<SeekPlanner> make_planner(const Config& c, const plant::PlantInfo& plant, const plant::PlantModel& model) {
+std::unique_ptr<SeekPlanner> make_planner(const Config& c, const PlantDesignModel& model) {
   const std::string profile = c.choice("profile", {"step", "min_jerk", "shim"});
-  if (profile == "shim") return make_shim_planner(c, plant, model);
+  if (profile == "shim") return make_shim_planner(c, model);
   if (profile == "step") {
     c.expect_only({"profile", "lead_samples"});
     return std::make_unique<StepPlanner>();
@@ -53,7 +53,7 @@ std::unique_ptr<SeekPlanner> make_planner(const Config& c, const plant::PlantInf
   MinJerkParams p;
   p.max_acceleration = c.number("max_acceleration", Range::positive());
   p.acceleration_constant = c.number("acceleration_constant", 0.0, Range::non_negative());
-  p.sample_time_s = plant.sample_time_s;
+  p.sample_time_s = model.info.sample_time_s;
   return std::make_unique<MinJerkPlanner>(p);
 }
 

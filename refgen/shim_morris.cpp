@@ -7,7 +7,6 @@
 #include <stdexcept>
 
 #include "common/discretize.hpp"
-#include "plant/linear_model.hpp"
 
 namespace hddservo::refgen {
 
@@ -26,16 +25,15 @@ ShimModel shim_model_from_continuous(const Mat3& Ac, const Vec3& Bc, double Ts) 
   return m;
 }
 
-ShimModel shim_model_from_plant(const plant::PlantModel& model) {
-  const auto* lin = dynamic_cast<const plant::LinearPlantModel*>(&model);
-  if (lin == nullptr) throw std::invalid_argument("the shim profile needs a linear plant model (vcm_emf)");
-  const plant::LinearPlantSpec& s = lin->spec();
-  if (s.continuous.A.rows() != 3 || s.input_delay_s != 0.0 || s.info.control_substeps != 1 ||
+ShimModel shim_model_from_plant(const PlantDesignModel& model) {
+  if (!model.linear) throw std::invalid_argument("the shim profile needs a linear plant model (vcm_emf)");
+  const ContinuousPlantDesign& s = *model.linear;
+  if (s.continuous.A.rows() != 3 || s.input_delay_s != 0.0 || model.info.control_substeps != 1 ||
       s.velocity_row.size() != 3 || s.current_row.size() != 3)
     throw std::invalid_argument(
         "the shim profile needs the 3rd-order model of Shim & Morris eq. (1) (position, velocity, current; "
         "no input delay; one control update per sample), e.g. model: vcm_emf");
-  const double Ts = s.info.sample_time_s;
+  const double Ts = model.info.sample_time_s;
   // New coordinates z = S x = [position, velocity * Ts, current] (the paper's X).
   Eigen::Matrix3d S;
   S.row(0) = s.continuous.C;
@@ -460,8 +458,8 @@ void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample
   }
 }
 
-std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const plant::PlantInfo& plant,
-                                               const plant::PlantModel& model) {
+std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesignModel& model) {
+  const PlantInfo& plant = model.info;
   c.expect_only({"profile", "lead_samples", "R_diagonal", "voltage_limit_v", "current_limit_a", "current_loop_hz",
                  "velocity_limit_track_per_s", "coast_velocity_fraction", "final_tolerance", "stop_samples_max",
                  "table_length", "intermediate_levels", "timing", "timing_grid_points"});
@@ -514,7 +512,7 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const plant::Pla
     if (current_driven) {
       const double nyquist = 0.5 / plant.sample_time_s;
       const double wc = 2.0 * std::numbers::pi * c.number("current_loop_hz", Range{0.0, nyquist, true});
-      p.feedforward_acceleration_constant = plant::measured_acceleration_constant(model);
+      p.feedforward_acceleration_constant = measured_acceleration_constant(model);
       m = shim_model_current_loop(p.feedforward_acceleration_constant, wc, plant.sample_time_s);
     } else {
       m = shim_model_from_plant(model);

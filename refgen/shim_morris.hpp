@@ -56,9 +56,9 @@ struct ShimModel {
 };
 
 ShimModel shim_model_from_continuous(const Mat3& Ac, const Vec3& Bc, double Ts);
-// From a plant: it must be a 3-state LinearPlantModel without input delay and with one control update
+// From a plant's design model: it must be a 3-state linear model without input delay and with one control update
 // per sample; the coordinates are changed to [position, velocity * Ts, current]. Throws invalid_argument.
-ShimModel shim_model_from_plant(const plant::PlantModel& model);
+ShimModel shim_model_from_plant(const PlantDesignModel& model);
 
 // Beyond the paper: a current-driven plant (ieej_v1: the input is the coil current, a rigid body
 // y'' = a i at low frequency) has no electrical state to shape. The profile is designed on the rigid body
@@ -206,7 +206,6 @@ class TransitionTable {
 };
 
 // Builds the planner from a refgen section: profile: shim, plus the keys above (see config/scenarios).
-std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const plant::PlantInfo& plant,
-                                               const plant::PlantModel& model);
+std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesignModel& model);
 
 }  // namespace hddservo::refgen

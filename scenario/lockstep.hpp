@@ -1,9 +1,15 @@
 #pragma once
-// The offline lockstep loop: the same libraries as the real-time trio, one process, as fast as possible.
+// The offline lockstep loop: the real-time trio's nodes composed in one process, as fast as possible.
 //
-// For k = 0 .. n-1:  y_k = plant measurement;  r_k = streamer(k);  u_k = law(y_k, r_k);  the plant then
-// advances from k to k+1 with u_k. This is exactly the order of the real-time trio when every control
-// arrives before its deadline, so a lockstep run over LCM equals it bit for bit.
+// The plant node, the refgen node and the controller node are the ones the processes run
+// (plant/plant_node.hpp, refgen/refgen_node.hpp, controller/controller_node.hpp), fed the same signal
+// structs the translators produce, so every loop rule (first tick, miss/hold/ahead accounting, the
+// reference table, held-reference runs, validation) is shared by construction. Order per sample k, as in
+// the trio when every message arrives in time:
+//   y_k = plant.on_tick(k);  refgen.on_position(y_k) -> references;  controller.on_position(y_k);
+//   u_k = controller.answer();  plant.on_control(u_k)   (applied on the next tick).
+// The refgen streams its first window before y_0, and every seek is submitted before the run starts,
+// as the launcher does.
 #include <cstdint>
 #include <vector>
 
@@ -21,9 +27,17 @@ struct SeekSpec {
 
 using monitor::Trace;  // monitor/trace.hpp
 
+struct LockstepOptions {
+  int64_t lead_samples = 64;  // the refgen's lead (RealtimeSpec::lead_samples)
+  // Give the law a full-state measurement (the plant's true position and velocity) with each sample,
+  // for laws configured for full-state feedback (the CNF paper's ideal-velocity comparison).
+  bool full_state_measurement = false;
+};
+
 // `applied_u[k]` is the saturated input the plant applied over [k-1, k] (0 at k = 0); `u[k]` the law's
-// first sub-sample output for sample k before saturation.
+// first sub-sample output for sample k before saturation. Throws std::runtime_error if a seek is refused.
 Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, const refgen::SeekPlanner& planner,
-                   double initial_position, const std::vector<SeekSpec>& seeks, int64_t n_samples);
+                   double initial_position, const std::vector<SeekSpec>& seeks, int64_t n_samples,
+                   const LockstepOptions& options = {});
 
 }  // namespace hddservo::scenario

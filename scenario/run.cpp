@@ -15,9 +15,10 @@ namespace hddservo::scenario {
 SimResult simulate(const ScenarioSpec& spec) {
   ScenarioParts parts = build_parts(spec);
   SimResult r;
-  r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples());
+  r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples(),
+                         {.lead_samples = spec.realtime.lead_samples});
   r.seeks = monitor::seeks_from_trace(r.trace, spec.initial_position);
-  r.summary = monitor::summarize(r.trace, r.seeks, {}, run_info(spec, parts, "sim"));
+  r.summary = monitor::summarize(r.trace, r.seeks, {}, run_info(spec, parts.plant->info(), parts.law->name(), "sim"));
   return r;
 }
 

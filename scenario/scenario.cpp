@@ -44,13 +44,6 @@ ProcessRt process_rt(const std::optional<Config>& rt, const std::string& key, Pr
 
 int64_t ScenarioSpec::samples() const { return static_cast<int64_t>(std::llround(duration_s / sample_time_s)); }
 
-std::string check_seek_target(const plant::PlantInfo& plant, double target) {
-  if (!std::isfinite(target)) return "the target is not a finite number";
-  if (target < 0.0 || target > plant.last_track)
-    return "target " + format_number(target) + " " + plant.output_unit + " is outside the stroke [0, " +
-           format_number(plant.last_track) + "] of plant " + plant.name;
-  return "";
-}
 
 ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   const Config c = Config::load_file(path);
@@ -106,25 +99,74 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   return s;
 }
 
+std::unique_ptr<plant::PlantEmulator> build_plant(const ScenarioSpec& s) {
+  auto model = plant::make_plant_model(s.plant_config);
+  auto disturbances = plant::make_disturbances(s.disturbances, model->info(), s.seed);
+  return std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances));
+}
+
+PlantDesignModel build_design_model(const ScenarioSpec& s) { return plant::make_plant_model(s.plant_config)->design_model(); }
+
+std::unique_ptr<controller::ControlLaw> build_law(const ScenarioSpec& s, const PlantDesignModel& design) {
+  return controller::make_law(s.controller_config, controller::LawContext(design));
+}
+
+std::unique_ptr<refgen::SeekPlanner> build_planner(const ScenarioSpec& s, const PlantDesignModel& design) {
+  return refgen::make_planner(s.refgen_config, design);
+}
+
 ScenarioParts build_parts(const ScenarioSpec& s) {
   ScenarioParts p;
-  auto model = plant::make_plant_model(s.plant_config);
-  const plant::PlantInfo info = model->info();
-  auto disturbances = plant::make_disturbances(s.disturbances, info, s.seed);
-  p.planner = refgen::make_planner(s.refgen_config, info, *model);
-  p.law = controller::make_law(s.controller_config, controller::LawContext{info, *model});
-  p.plant = std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances));
+  p.plant = build_plant(s);
+  const PlantDesignModel design = p.plant->model().design_model();
+  p.planner = build_planner(s, design);
+  p.law = build_law(s, design);
   return p;
 }
 
-monitor::RunInfo run_info(const ScenarioSpec& s, const ScenarioParts& p, const std::string& mode) {
+int64_t wall_period_ns(const ScenarioSpec& s) {
+  return static_cast<int64_t>(std::llround(s.sample_time_s * s.realtime.time_scale * 1e9));
+}
+
+plant::PlantNodeConfig plant_node_config(const ScenarioSpec& s) {
+  plant::PlantNodeConfig c;
+  c.samples = s.samples();
+  c.initial_position = s.initial_position;
+  return c;
+}
+
+controller::ControllerNodeConfig controller_node_config(const ScenarioSpec& s, bool lockstep, bool send_predictions) {
+  controller::ControllerNodeConfig c;
+  c.samples = s.samples();
+  c.initial_position = s.initial_position;
+  c.period_ns = lockstep ? 0 : wall_period_ns(s);
+  c.send_predictions = send_predictions;
+  return c;
+}
+
+refgen::RefgenNodeConfig refgen_node_config(const ScenarioSpec& s, bool lockstep) {
+  refgen::RefgenNodeConfig c;
+  c.samples = s.samples();
+  c.initial_position = s.initial_position;
+  c.lead = s.realtime.lead_samples;
+  c.period_ns = lockstep ? 0 : wall_period_ns(s);
+  return c;
+}
+
+std::string law_name(const ScenarioSpec& s) {
+  const std::string law = s.controller_config.string("law");
+  return law == "fssmc" && s.controller_config.has("adaptive") ? "fssmc_adaptive" : law;
+}
+
+monitor::RunInfo run_info(const ScenarioSpec& s, const PlantInfo& plant, const std::string& law_name,
+                          const std::string& mode) {
   monitor::RunInfo r;
   r.scenario = s.name;
   r.mode = mode;
-  r.plant = p.plant->info().name;
-  r.law = p.law->name();
-  r.output_unit = p.plant->info().output_unit;
-  r.input_unit = p.plant->info().input_unit;
+  r.plant = plant.name;
+  r.law = law_name;
+  r.output_unit = plant.output_unit;
+  r.input_unit = plant.input_unit;
   r.settle_band = s.settle_band;
   r.settle_window_s = s.settle_window_s;
   r.initial_position = s.initial_position;
@@ -132,7 +174,7 @@ monitor::RunInfo run_info(const ScenarioSpec& s, const ScenarioParts& p, const s
   // Rotating-media plants declare their servo sectors per revolution (ieej_v1: 220); positions in
   // tracks make the track pitch 1.
   r.sectors_per_revolution = static_cast<int>(s.plant_config.integer("servo_sectors", 0, 0, 100000));
-  r.track_pitch = p.plant->info().output_unit == "track" ? 1.0 : 0.0;
+  r.track_pitch = plant.output_unit == "track" ? 1.0 : 0.0;
   if (r.track_pitch == 0.0) r.sectors_per_revolution = 0;
   r.criteria = s.criteria;
   return r;

@@ -9,10 +9,13 @@
 #include <vector>
 
 #include "common/config.hpp"
+#include "controller/controller_node.hpp"
 #include "controller/law.hpp"
 #include "monitor/summary.hpp"
 #include "plant/emulator.hpp"
+#include "plant/plant_node.hpp"
 #include "refgen/planner.hpp"
+#include "refgen/refgen_node.hpp"
 #include "scenario/lockstep.hpp"
 
 namespace hddservo::scenario {
@@ -59,16 +62,35 @@ struct Overrides {
 // Throws ConfigError naming the file, line and key.
 ScenarioSpec load_scenario(const std::string& path, const Overrides& overrides = {});
 
+// Each process builds only its own part: the plant its emulator (model and disturbances, which may read
+// CSV files), the controller its law and the refgen its planner, both designed on the plant's design
+// model (the plant model alone, no disturbances, never a running emulator).
+std::unique_ptr<plant::PlantEmulator> build_plant(const ScenarioSpec& spec);
+PlantDesignModel build_design_model(const ScenarioSpec& spec);
+std::unique_ptr<controller::ControlLaw> build_law(const ScenarioSpec& spec, const PlantDesignModel& design);
+std::unique_ptr<refgen::SeekPlanner> build_planner(const ScenarioSpec& spec, const PlantDesignModel& design);
+
 struct ScenarioParts {
   std::unique_ptr<plant::PlantEmulator> plant;
   std::unique_ptr<controller::ControlLaw> law;
   std::unique_ptr<refgen::SeekPlanner> planner;
 };
+// All three (servo sim, the launcher's up-front check, the experiments).
 ScenarioParts build_parts(const ScenarioSpec& spec);
 
-monitor::RunInfo run_info(const ScenarioSpec& spec, const ScenarioParts& parts, const std::string& mode);
+// The wall-clock sample period T' = T * time_scale [ns].
+int64_t wall_period_ns(const ScenarioSpec& spec);
 
-// Checks a seek target against the plant's range; returns an empty string when it is fine, otherwise why not.
-std::string check_seek_target(const plant::PlantInfo& plant, double target);
+// The nodes' configurations for this scenario. `lockstep`: no wall clock (period 0, no deadlines).
+plant::PlantNodeConfig plant_node_config(const ScenarioSpec& spec);
+controller::ControllerNodeConfig controller_node_config(const ScenarioSpec& spec, bool lockstep, bool send_predictions = true);
+refgen::RefgenNodeConfig refgen_node_config(const ScenarioSpec& spec, bool lockstep);
+
+// The law's name as ControlLaw::name() gives it, read from the controller YAML without designing it.
+std::string law_name(const ScenarioSpec& spec);
+
+monitor::RunInfo run_info(const ScenarioSpec& spec, const PlantInfo& plant, const std::string& law_name,
+                          const std::string& mode);
+
 
 }  // namespace hddservo::scenario

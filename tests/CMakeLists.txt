@@ -15,10 +15,12 @@ function(hdd_unit_tests folder libs)
 endfunction()
 # Each folder's tests link only the libraries they test, so work in progress elsewhere cannot stop them.
 hdd_unit_tests(common hdd_common)
-hdd_unit_tests(plant "hdd_plant;hdd_controller")
+hdd_unit_tests(plant "hdd_plant")
+# Laws are tested on real plant models (their design model and a closed loop), so the tests link plant.
 hdd_unit_tests(controller "hdd_controller;hdd_plant;hdd_monitor")
 hdd_unit_tests(refgen "hdd_refgen;hdd_plant")
 hdd_unit_tests(monitor hdd_monitor)
 hdd_unit_tests(scenario "hdd_scenario")
+hdd_unit_tests(experiments "hdd_experiments")
 hdd_unit_tests(transport "hdd_transport;hdd_scenario")
 hdd_unit_tests(integration "hdd_scenario;hdd_transport" TIMEOUT 240 RUN_SERIAL TRUE)

@@ -1,9 +1,12 @@
-# Command-line tools behind ./servo: the offline lockstep simulator, the paper reproductions and the
-# launcher that starts the real-time processes.
-file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_main.cpp)
-foreach(src ${tool_sources})
-  get_filename_component(stem ${src} NAME_WE)
-  string(REPLACE "_main" "" tool ${stem})
-  add_executable(hddservo_${tool} ${src})
-  target_link_libraries(hddservo_${tool} PRIVATE hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
-endforeach()
+# Command-line tools behind ./servo: the offline lockstep simulator, replay, the paper reproductions and
+# the launcher that starts the real-time processes. Listed, one line each.
+function(hdd_tool name)
+  add_executable(hddservo_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_main.cpp)
+  target_link_libraries(hddservo_${name} PRIVATE ${ARGN} spdlog::spdlog CLI11::CLI11)
+endfunction()
+hdd_tool(sim hdd_scenario)
+hdd_tool(replay hdd_scenario hdd_transport)
+hdd_tool(launch hdd_scenario hdd_transport)
+hdd_tool(reproduce_cnf hdd_experiments)
+hdd_tool(reproduce_fssmc hdd_experiments)
+hdd_tool(reproduce_shim hdd_experiments)

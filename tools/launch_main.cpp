@@ -24,7 +24,7 @@
 #include <sstream>
 #include <thread>
 
-#include "common/lcm_process.hpp"
+#include "transport/process.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
@@ -200,7 +200,7 @@ int main(int argc, char** argv) {
       a.insert(a.end(), extra.begin(), extra.end());
       return a;
     };
-    // The monitor also writes run.lcmlog (monitor/lcm_ingest.hpp says why it, not lcm-logger, does).
+    // The monitor also writes run.lcmlog (transport/monitor_ingest.hpp says why it, not lcm-logger, does).
     std::vector<std::string> mon{bin_dir + "/hddservo_monitor", scenario_abs, "--out", out_dir, "--mode",
                                  lockstep ? "lockstep" : "launch", "--log", (fs::path(out_dir) / "run.lcmlog").string()};
     if (quiet) mon.push_back("--quiet");

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "monitor/lcm_ingest.hpp"
+#include "transport/monitor_ingest.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {

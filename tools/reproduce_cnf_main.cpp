@@ -3,7 +3,7 @@
 #include <iostream>
 #include <string>
 
-#include "scenario/cnf_experiment.hpp"
+#include "experiments/cnf_experiment.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"PTOS vs CNF (Venkataramanan et al. 2003): Table I, gains, Figs. 4-5, seek-length sweeps"};
@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   app.add_option("--repo", repo, "the checkout holding config/")->check(CLI::ExistingDirectory);
   CLI11_PARSE(app, argc, argv);
   try {
-    hddservo::scenario::run_cnf_experiment(repo, out, std::cout);
+    hddservo::experiments::run_cnf_experiment(repo, out, std::cout);
   } catch (const std::exception& e) {
     std::cerr << "hddservo_reproduce_cnf: " << e.what() << "\n";
     return 1;

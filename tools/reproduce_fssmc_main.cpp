@@ -4,7 +4,7 @@
 #include <iostream>
 #include <string>
 
-#include "scenario/fssmc_experiment.hpp"
+#include "experiments/fssmc_experiment.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"SMC vs FSSMC on ieej_v1 under audio vibrations 1-3 (Figs. 6-9), adaptive FSSMC, 30 plant variations"};
@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   app.add_option("--repo", repo, "the checkout holding config/")->check(CLI::ExistingDirectory);
   CLI11_PARSE(app, argc, argv);
   try {
-    hddservo::scenario::run_fssmc_experiment(repo, out, std::cout);
+    hddservo::experiments::run_fssmc_experiment(repo, out, std::cout);
   } catch (const std::exception& e) {
     std::cerr << "hddservo_reproduce_fssmc: " << e.what() << "\n";
     return 1;

@@ -3,7 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "scenario/shim_experiment.hpp"
+#include "experiments/shim_experiment.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Reproduce Shim & Morris (closed-form time-optimal seek profiles)"};
@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-scan", no_scan, "skip the PTOS and CNF design scans of the across-papers table");
   CLI11_PARSE(app, argc, argv);
   try {
-    hddservo::scenario::run_shim_experiment(scenario, out_dir, std::cout, !no_scan);
+    hddservo::experiments::run_shim_experiment(scenario, out_dir, std::cout, !no_scan);
   } catch (const std::exception& e) {
     std::cerr << "reproduce shim: " << e.what() << "\n";
     return 1;

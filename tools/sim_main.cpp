@@ -33,9 +33,10 @@ int main(int argc, char** argv) {
     scenario::SimResult r = scenario::simulate(spec);
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
-      const scenario::ScenarioParts parts = scenario::build_parts(spec);
-      for (const auto& f : scenario::write_run_plots(out_dir, r.trace, r.seeks, scenario::run_info(spec, parts, "sim"),
-                                                     &parts.plant->model()))
+      const std::unique_ptr<plant::PlantModel> model = plant::make_plant_model(spec.plant_config);
+      for (const auto& f : scenario::write_run_plots(out_dir, r.trace, r.seeks,
+                                                     scenario::run_info(spec, model->info(), scenario::law_name(spec), "sim"),
+                                                     model.get()))
         std::cerr << "wrote " << f << "\n";
     }
     if (!cases.empty()) {

@@ -198,7 +198,7 @@ TEST(Cnf, WithRhoZeroEqualsTheLinearLawSampleForSample) {
   // An independent implementation of (7) with the estimator (47) as printed, on the 4th-order plant with
   // sensor noise: u_k = sat(F [y_k - r, v^_k]), v^_k = 0.6 v^_{k-1} + 5121 u_{k-1} + 4000 (y_k - y_{k-1}).
   auto model = load_plant("cnf_st31276a");
-  const LawContext ctx{model->info(), *model};
+  const LawContext ctx(model->design_model());
   CnfLaw law(load_cnf(Config::load_file(kRoot + "/config/controllers/cnf.yaml"), ctx));
   law.disable_nonlinear_part(true);
   const Config noise = Config::parse("sensor_noise_sigma: 0.05\n", "noise");
@@ -218,7 +218,7 @@ TEST(Cnf, WithRhoZeroEqualsTheLinearLawSampleForSample) {
 TEST(Cnf, InputNeverExceedsTheLimit) {
   // A 1000 um seek with the 300 um gains (the linear part saturates) and a seek back, with noise.
   auto model = load_plant("cnf_st31276a");
-  const LawContext ctx{model->info(), *model};
+  const LawContext ctx(model->design_model());
   CnfLaw law(load_cnf(Config::load_file(kRoot + "/config/controllers/cnf.yaml"), ctx));
   const Config noise = Config::parse("sensor_noise_sigma: 0.1\n", "noise");
   plant::PlantEmulator emu(std::move(model), plant::make_disturbances(noise, ctx.plant, 5));
@@ -232,7 +232,7 @@ TEST(Cnf, InputNeverExceedsTheLimit) {
 
 TEST(Cnf, ScheduleSelectsTheSmallestDesignCoveringTheSeek) {
   auto model = load_plant("cnf_st31276a");
-  const LawContext ctx{model->info(), *model};
+  const LawContext ctx(model->design_model());
   const CnfLawConfig c = load_cnf(Config::load_file(kRoot + "/config/controllers/cnf_scheduled.yaml"), ctx);
   ASSERT_EQ(c.schedule.size(), 31u);
   EXPECT_NEAR(c.schedule.front().design_seek, 1.0, 1e-12);
@@ -250,7 +250,7 @@ TEST(Cnf, ScheduleSelectsTheSmallestDesignCoveringTheSeek) {
 
 TEST(Cnf, YamlErrorsNameFileAndKey) {
   auto model = load_plant("cnf_st31276a");
-  const LawContext ctx{model->info(), *model};
+  const LawContext ctx(model->design_model());
   try {
     load_cnf(Config::parse("law: cnf\nu_max: 3\ngains:\n  - { seek_length: 100, F: [-0.01, -1e-5, 0], H: [0.01, 2e-5], beta: 1 }\n",
                            "bad_cnf.yaml"),

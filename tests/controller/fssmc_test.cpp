@@ -239,7 +239,7 @@ TEST(SlidingSurface, AnUnstableDesignIsRefusedWithRootsAndParameters) {
   // unstable range found above.
   const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
   auto plant = plant::make_plant_model(pc);
-  const LawContext ctx{plant->info(), *plant};
+  const LawContext ctx(plant->design_model());
   const std::string yaml =
       "law: fssmc\nh2: 2.0e-4\nphi: 1.0\npeak_filter: {a: 0.03, b: 3, peaks_hz: [900, 1170, 2500]}\n";
   // First make sure the design really is unstable by the independent continuous check.

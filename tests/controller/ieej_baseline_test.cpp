@@ -33,7 +33,7 @@ std::unique_ptr<plant::PlantModel> plant_case(int c) {
 }
 
 std::unique_ptr<IeejBaselineLaw> law_for(const plant::PlantModel& model, const Config& law_config) {
-  const LawContext ctx{model.info(), model};
+  const LawContext ctx(model.design_model());
   auto law = make_law(law_config, ctx);
   auto* typed = dynamic_cast<IeejBaselineLaw*>(law.get());
   if (typed == nullptr) return nullptr;
@@ -105,7 +105,8 @@ TEST(IeejBaseline, ClosedLoopStableOnAll30Cases) {
   auto model = plant_case(0);
   IeejBaselineParams p = load_ieej_baseline(law_config, model->info());
   p.notches.clear();
-  const IeejBaselineLaw bare(p, model.get());
+  const DiscreteStateSpace sub_sample = model->linear_model();
+  const IeejBaselineLaw bare(p, &sub_sample);
   const double r_bare = radius(bare, *model);
   std::printf("nominal without notches: %.6f\n", r_bare);
   EXPECT_GT(r_bare, 1.0);

@@ -132,7 +132,7 @@ TEST(VelocityEstimator, MeasuredAccelerationConstant) {
 
 TEST(Ptos, YamlErrorsNameFileAndKey) {
   auto model = load_plant("cnf_st31276a");
-  const LawContext ctx{model->info(), *model};
+  const LawContext ctx(model->design_model());
   try {
     load_ptos(Config::parse("law: ptos\ngains: { k1: 0.0178, k2: -1, alpha: 0.62, linear_region: 168 }\n", "bad_ptos.yaml"),
               ctx);
@@ -150,7 +150,7 @@ TEST(Ptos, YamlErrorsNameFileAndKey) {
 
 TEST(Ptos, ClosedLoopOnPapersModelReachesTarget) {
   auto model = load_plant("cnf_st31276a");
-  const LawContext ctx{model->info(), *model};
+  const LawContext ctx(model->design_model());
   PtosLaw law(load_ptos(Config::load_file(kRoot + "/config/controllers/ptos.yaml"), ctx));
   plant::PlantEmulator emu(std::move(model), plant::DisturbanceSet{});
   const plant::PlantSample* s = &emu.start(0.0);

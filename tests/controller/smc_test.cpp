@@ -123,7 +123,7 @@ TEST(Smc, ClosedLoopThroughUpdateDecaysAtTheReachingPole) {
   // estimator's double pole. From a 1-track offset the error decays at the slowest: 0.9 per sample.
   const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
   auto plant = plant::make_plant_model(pc);
-  const LawContext ctx{plant->info(), *plant};
+  const LawContext ctx(plant->design_model());
   const Config lc = Config::parse("law: smc\nh2: 2.0e-4\nphi: 1.0\nobserver_pole: 0.3\n", "smc_test.yaml");
   auto law = make_law(lc, ctx);
   ASSERT_EQ(law->name(), "smc");
@@ -169,7 +169,7 @@ TEST(Smc, EstimatorConvergesToTheTrueVelocity) {
 TEST(Smc, RefusesAnUnstableBoundaryLayer) {
   const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
   auto plant = plant::make_plant_model(pc);
-  const LawContext ctx{plant->info(), *plant};
+  const LawContext ctx(plant->design_model());
   // beta = HB D + Va = 31 * 1e-3 + 0 = 0.031 track, phi = 0.01: pole 0.9 - 3.1 = -2.2.
   const Config lc = Config::parse("law: smc\nh2: 2.0e-4\nphi: 0.01\nD: 1.0e-3\n", "bad_smc.yaml");
   try {
@@ -186,7 +186,7 @@ TEST(Smc, RefusesAnUnstableBoundaryLayer) {
 TEST(Smc, BadKeysAreRefusedWithFileAndKey) {
   const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
   auto plant = plant::make_plant_model(pc);
-  const LawContext ctx{plant->info(), *plant};
+  const LawContext ctx(plant->design_model());
   auto expect_error = [&](const std::string& text, const std::string& needle) {
     try {
       make_law(Config::parse(text, "smc_keys.yaml"), ctx);

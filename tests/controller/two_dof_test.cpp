@@ -17,7 +17,7 @@ const std::string kPlant = std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf
 const std::string kLaw = std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_vcm.yaml";
 
 std::unique_ptr<TwoDofLaw> make(const plant::PlantModel& m) {
-  LawContext ctx{m.info(), m};
+  LawContext ctx(m.design_model());
   return std::make_unique<TwoDofLaw>(load_two_dof(Config::load_file(kLaw), ctx));
 }
 
@@ -163,7 +163,7 @@ TEST(TwoDof, NonFiniteInputIsBadInput) {
 
 TEST(TwoDof, MissingLqrSectionNamesKey) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
-  LawContext ctx{m->info(), *m};
+  LawContext ctx(m->design_model());
   try {
     load_two_dof(Config::parse("{law: two_dof, observer: {process_noise: 1, measurement_noise: 1}}", "bad_law.yaml"), ctx);
     FAIL();
@@ -182,7 +182,7 @@ TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
   pn["seek_mode"] = true;
   auto m = plant::make_plant_model(Config(pn, "ieej_v1 seek", ""));
   const Config lc = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml");
-  const TwoDofParams p = load_two_dof(lc, LawContext{m->info(), *m});
+  const TwoDofParams p = load_two_dof(lc, LawContext(m->design_model()));
   ASSERT_EQ(p.plant.order(), 3);   // position, velocity, delayed input
   ASSERT_EQ(p.substeps, 2);
   EXPECT_NEAR(p.plant.sample_time_s, m->info().sample_time_s / 2, 1e-18);
@@ -228,14 +228,14 @@ TEST(TwoDofRigidBody, KeysOfTheOtherDesignModelAreRefused) {
   const std::string text = "law: two_dof\nlqr: {q_position: 1, r_input: 1}\nobserver: {process_noise: 1, measurement_noise: 1}\n";
   try {
     load_two_dof(Config::parse(text + "notches: [{frequency_hz: 4100, depth_db: 18, width_hz: 6000}]\n", "td.yaml"),
-                 LawContext{m->info(), *m});
+                 LawContext(m->design_model()));
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("td.yaml"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("notches: applies to design_model: rigid_body only"), std::string::npos) << e.what();
   }
   try {
-    load_two_dof(Config::parse(text + "design_model: rigid\n", "td.yaml"), LawContext{m->info(), *m});
+    load_two_dof(Config::parse(text + "design_model: rigid\n", "td.yaml"), LawContext(m->design_model()));
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("design_model"), std::string::npos) << e.what();

@@ -11,7 +11,7 @@
 #include <limits>
 #include <vector>
 
-#include "common/lcm_bus.hpp"
+#include "transport/lcm_bus.hpp"
 #include "common/rt_loop.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/position_t.hpp"

@@ -23,8 +23,7 @@ std::unique_ptr<plant::PlantModel> seek_plant() {
 std::unique_ptr<SeekPlanner> planner(const plant::PlantModel& m, const std::string& extra = "") {
   return make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, current_limit_a: 0.9, "
                                     "current_loop_hz: 600" + extra + "}",
-                                    "shim_ieej.yaml"),
-                      m.info(), m);
+                                    "shim_ieej.yaml"), m.design_model());
 }
 
 // The design model is eq. (1)'s structure with the coil replaced by a first-order current loop: its
@@ -90,24 +89,21 @@ TEST(ShimCurrentLoop, KeysOfTheOtherDriveAreRefusedByName) {
     EXPECT_NE(std::string(e.what()).find("voltage_limit_v: expected current_limit_a"), std::string::npos) << e.what();
   }
   try {
-    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_limit_a: 0.9}", "no_loop.yaml"),
-                 m->info(), *m);
+    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_limit_a: 0.9}", "no_loop.yaml"), m->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("current_loop_hz"), std::string::npos) << e.what();
   }
   try {
     make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_limit_a: 1.5, current_loop_hz: 600}",
-                               "over.yaml"),
-                 m->info(), *m);
+                               "over.yaml"), m->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("current_limit_a"), std::string::npos) << e.what();
   }
   auto vcm = plant::make_plant_model(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf.yaml"));
   try {
-    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_loop_hz: 600}", "vcm.yaml"),
-                 vcm->info(), *vcm);
+    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_loop_hz: 600}", "vcm.yaml"), vcm->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("current_loop_hz: applies to a current-driven plant only"), std::string::npos)

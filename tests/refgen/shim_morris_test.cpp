@@ -21,8 +21,7 @@ struct Fixture {
   explicit Fixture(const std::string& extra = "") {
     base = make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, voltage_limit_v: 11.0" +
                                           extra + "}",
-                                      "shim_test.yaml"),
-                        plant->info(), *plant);
+                                      "shim_test.yaml"), plant->design_model());
     shim = dynamic_cast<const ShimMorrisPlanner*>(base.get());
   }
 };
@@ -189,7 +188,7 @@ TEST(ShimMorris, RefusesSeeksItCannotPlan) {
 TEST(ShimMorris, BadConfigNamesFileAndKey) {
   auto plant = plant::make_plant_model(Config::load_file(kPlant));
   try {
-    make_planner(Config::parse("{profile: shim}", "bad_refgen.yaml"), plant->info(), *plant);
+    make_planner(Config::parse("{profile: shim}", "bad_refgen.yaml"), plant->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("bad_refgen.yaml"), std::string::npos) << e.what();
@@ -197,8 +196,7 @@ TEST(ShimMorris, BadConfigNamesFileAndKey) {
   }
   try {
     make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 1e6, intermediate_levels: [0.7, 0.3]}",
-                               "bad_levels.yaml"),
-                 plant->info(), *plant);
+                               "bad_levels.yaml"), plant->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("intermediate_levels"), std::string::npos) << e.what();

@@ -1,5 +1,5 @@
 // Transport tests on LCM's in-process memq:// provider: no network at all.
-#include "common/lcm_bus.hpp"
+#include "transport/lcm_bus.hpp"
 
 #include <gtest/gtest.h>
 
@@ -79,7 +79,7 @@ TEST(LcmBus, UrlWithoutTtlZeroIsRefused) {
 // A NaN in a position message reaches the law as a bad input: it answers with zero current and a
 // status, never a NaN command.
 TEST(BadInput, NanPositionGivesBadInputStatusAndAFiniteOutput) {
-  plant::PlantInfo info;
+  PlantInfo info;
   info.sample_time_s = 2e-4;
   controller::PdLeadParams p;
   p.kp = 1e-3;

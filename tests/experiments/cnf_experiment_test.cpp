@@ -5,9 +5,10 @@
 #include <cmath>
 
 #include "monitor/seek_metrics.hpp"
-#include "scenario/cnf_experiment.hpp"
+#include "experiments/cnf_experiment.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
 namespace {
 
 const std::string kRoot = HDD_SOURCE_DIR;
@@ -70,4 +71,4 @@ TEST(CnfExperiment, ScheduledCnfSweepOvershootBound) {
 }
 
 }  // namespace
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

@@ -18,9 +18,13 @@
 
 #include "common/config.hpp"
 #include "monitor/seek_metrics.hpp"
-#include "scenario/lockstep.hpp"
+#include "scenario/scenario.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+
+using scenario::ScenarioSpec;
+using scenario::SeekSpec;
+using scenario::Trace;
 
 struct LawSeekOptions {
   double band = 0.2;              // settle band [output unit]
@@ -53,4 +57,4 @@ double sweep_band(double seek_length);
 // Runs everything above; `repo_dir` holds config/; writes DIR/reproduce_cnf.json and the SVGs; returns the JSON.
 nlohmann::json run_cnf_experiment(const std::string& repo_dir, const std::string& out_dir, std::ostream& log);
 
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

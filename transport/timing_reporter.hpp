@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "common/histogram.hpp"
-#include "common/lcm_bus.hpp"
+#include "transport/lcm_bus.hpp"
 #include "common/spsc_ring.hpp"
 
 namespace hddservo {
@@ -23,6 +23,7 @@ struct TimingSample {
 struct LoopCounters {
   std::atomic<int64_t> cycles{0}, overruns{0}, deadline_misses{0}, missing_inputs{0}, allocations{0}, last_seq{-1};
   std::atomic<int64_t> dropped_samples{0}, bad_inputs{0}, wrong_type{0};
+  std::atomic<int64_t> refused_inputs{0}, skipped_inputs{0};
 };
 
 class TimingReporter {

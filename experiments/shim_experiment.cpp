@@ -1,4 +1,4 @@
-#include "scenario/shim_experiment.hpp"
+#include "experiments/shim_experiment.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -19,7 +19,8 @@
 #include "refgen/shim_morris.hpp"
 #include "scenario/scenario.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
 
 double max_didt(const std::vector<double>& current_a, double sample_time_s) {
   double m = 0.0;
@@ -102,7 +103,7 @@ std::vector<monitor::SeekMetrics> run_step_law_seeks(const ScenarioSpec& spec, c
   // A fresh plant (model, disturbances from the scenario's seed) per law, so every law sees the same noise.
   auto model = plant::make_plant_model(spec.plant_config);
   const plant::PlantInfo info = model->info();
-  auto law = controller::make_law(law_config, controller::LawContext{info, *model});
+  auto law = controller::make_law(law_config, controller::LawContext(model->design_model()));
   plant::PlantEmulator emu(std::move(model), plant::make_disturbances(spec.disturbances, info, spec.seed));
   const refgen::StepPlanner step;
   return per_seek_metrics(spec, run_lockstep(emu, *law, step, spec.initial_position, spec.seeks, spec.samples()));
@@ -560,4 +561,4 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
   return out;
 }
 
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

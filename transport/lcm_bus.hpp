@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "common/loop_signals.hpp"
+
 namespace hddservo {
 
 namespace channel {
@@ -24,8 +26,7 @@ inline constexpr const char* event = "HDD_EVENT";
 inline constexpr const char* pes_spectrum = "HDD_PES_SPECTRUM";  // monitor output (pes_spectrum_t); not ingested
 }  // namespace channel
 
-// Sender ids (the `sender_id` field): one per process role.
-enum SenderId : int32_t { kPlant = 1, kController = 2, kRefgen = 3, kMonitor = 4, kLauncher = 5 };
+// Sender ids: common/loop_signals.hpp (SenderId).
 
 // recv_buf_size: a 2 MiB socket buffer (the kernel caps it at net.core.rmem_max) holds about 100 ms of
 // the loop's traffic, so a receiver descheduled for a few milliseconds does not drop packets.

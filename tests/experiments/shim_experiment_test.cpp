@@ -5,9 +5,10 @@
 #include <filesystem>
 #include <sstream>
 
-#include "scenario/shim_experiment.hpp"
+#include "experiments/shim_experiment.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
 namespace {
 
 const std::string kRoot = HDD_SOURCE_DIR;
@@ -116,4 +117,4 @@ TEST(ShimExperiment, DesignRuleOnKnownScores) {
 }
 
 }  // namespace
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

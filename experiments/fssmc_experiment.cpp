@@ -1,4 +1,4 @@
-#include "scenario/fssmc_experiment.hpp"
+#include "experiments/fssmc_experiment.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -15,7 +15,8 @@
 #include "plant/emulator.hpp"
 #include "refgen/planners.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
 
 using nlohmann::json;
 
@@ -31,7 +32,7 @@ double vibration_main_peak_hz(int preset) {
 FollowResult run_follow(const Config& plant_config, const Config& law_config, const FollowOptions& o) {
   auto model = plant::make_plant_model(plant_config);
   const plant::PlantInfo info = model->info();
-  auto law = controller::make_law(law_config, controller::LawContext{info, *model});
+  auto law = controller::make_law(law_config, controller::LawContext(model->design_model()));
   std::ostringstream d;
   d << "sensor_noise_sigma: " << o.sensor_noise_sigma << "\nforce_noise_sigma: " << o.force_noise_sigma << "\n";
   if (o.vibration > 0) d << "audio_vibration: { preset: " << o.vibration << " }\n";
@@ -242,7 +243,7 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
     auto model = plant::make_plant_model(plant);
     std::string verdict;
     try {
-      controller::make_law(paper3, controller::LawContext{model->info(), *model});
+      controller::make_law(paper3, controller::LawContext(model->design_model()));
       verdict = "accepted";
     } catch (const ConfigError& e) {
       verdict = e.what();
@@ -364,7 +365,7 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
     // The adaptive law itself, to read its identifier and retune log after the run.
     auto model = plant::make_plant_model(plant);
     const plant::PlantInfo info = model->info();
-    auto law = controller::make_fssmc(adaptive, controller::LawContext{info, *model});
+    auto law = controller::make_fssmc(adaptive, controller::LawContext(model->design_model()));
     std::ostringstream d;
     d << "sensor_noise_sigma: " << o.sensor_noise_sigma << "\nforce_noise_sigma: " << o.force_noise_sigma
       << "\naudio_vibration: { preset: " << v << " }\n";
@@ -446,4 +447,4 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
   return out;
 }
 
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

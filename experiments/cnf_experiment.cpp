@@ -1,4 +1,4 @@
-#include "scenario/cnf_experiment.hpp"
+#include "experiments/cnf_experiment.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -15,7 +15,8 @@
 #include "plant/emulator.hpp"
 #include "refgen/planners.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
 
 double sweep_band(double r) { return std::max(0.002 * std::abs(r), 0.01); }
 
@@ -23,13 +24,14 @@ LawSeekResult run_law_seek(const Config& plant_config, const Config& law_config,
                            const LawSeekOptions& o) {
   auto model = plant::make_plant_model(plant_config);
   const plant::PlantInfo info = model->info();
-  auto law = controller::make_law(law_config, controller::LawContext{info, *model});
+  auto law = controller::make_law(law_config, controller::LawContext(model->design_model()));
   plant::PlantEmulator emulator(std::move(model), plant::make_disturbances(o.disturbances, info, o.seed));
   auto* cnf = dynamic_cast<controller::CnfLaw*>(law.get());
   auto* ptos = dynamic_cast<controller::PtosLaw*>(law.get());
   if (o.full_state) {
-    if (cnf != nullptr) cnf->use_plant_state(&emulator.model());
-    else if (ptos != nullptr) ptos->use_plant_state(&emulator.model());
+    // The law is fed the plant's true (y, v) through its input (ControlInput::state), never a handle on the plant.
+    if (cnf != nullptr) cnf->use_full_state(true);
+    else if (ptos != nullptr) ptos->use_full_state(true);
     else throw std::invalid_argument("run_law_seek: full_state needs a ptos or cnf law");
   }
   const refgen::StepPlanner planner;
@@ -41,7 +43,8 @@ LawSeekResult run_law_seek(const Config& plant_config, const Config& law_config,
   r.seek_length = seek_length;
   r.band = o.band;
   r.start_seq = o.start_seq;
-  r.trace = run_lockstep(emulator, *law, planner, o.initial_position, {SeekSpec{o.start_seq, target}}, n);
+  r.trace = run_lockstep(emulator, *law, planner, o.initial_position, {SeekSpec{o.start_seq, target}}, n,
+                         {.full_state_measurement = o.full_state});
   r.metrics = monitor::seek_metrics(r.trace.measured, r.trace.u, o.start_seq, n, o.initial_position, target, o.band, T);
   if (cnf != nullptr) {
     // rho as the law computed it: eq. (39) on the position it fed back, from the state at the seek command.
@@ -289,4 +292,4 @@ nlohmann::json run_cnf_experiment(const std::string& repo_dir, const std::string
   return out;
 }
 
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

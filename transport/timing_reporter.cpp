@@ -1,4 +1,4 @@
-#include "common/lcm_timing.hpp"
+#include "transport/timing_reporter.hpp"
 
 #include <chrono>
 
@@ -34,6 +34,8 @@ void TimingReporter::publish_report(LcmBus& bus) {
   m.overruns = counters.overruns.load();
   m.deadline_misses = counters.deadline_misses.load();
   m.missing_inputs = counters.missing_inputs.load();
+  m.refused_inputs = counters.refused_inputs.load();
+  m.skipped_inputs = counters.skipped_inputs.load();
   m.allocations = counters.allocations.load();
   m.last_seq = counters.last_seq.load();
   m.bin_ns = wake_.bin_ns();

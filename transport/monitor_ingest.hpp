@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "common/lcm_bus.hpp"
+#include "transport/lcm_bus.hpp"
 #include "monitor/trace_builder.hpp"
 
 namespace hddservo::monitor {

@@ -1,4 +1,4 @@
-#include "common/lcm_bus.hpp"
+#include "transport/lcm_bus.hpp"
 
 #include <poll.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "common/lcm_process.hpp"
+#include "transport/process.hpp"
 
 #include <sys/prctl.h>
 #include <unistd.h>
@@ -39,6 +39,17 @@ void publish_event(LcmBus& bus, int32_t sender, const std::string& process, cons
   e.ref_id = ref_id;
   e.text = text;
   bus.lcm().publish(channel::event, &e);
+}
+
+int run_process(const char* process, const std::function<int()>& body) {
+  install_stop_handlers();
+  die_with_parent();
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", process, e.what());
+    return 2;
+  }
 }
 
 RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt) {

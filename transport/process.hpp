@@ -3,9 +3,10 @@
 // flags, the real-time set-up with its banner, and events.
 #include <atomic>
 #include <csignal>
+#include <functional>
 #include <string>
 
-#include "common/lcm_bus.hpp"
+#include "transport/lcm_bus.hpp"
 #include "common/rt_loop.hpp"
 
 namespace hddservo {
@@ -19,6 +20,10 @@ void die_with_parent();
 
 void publish_event(LcmBus& bus, int32_t sender, const std::string& process, const std::string& kind,
                    const std::string& text, int64_t seq = -1, int64_t ref_id = 0);
+
+// The shared frame of a process main: installs the stop handlers, ties the process to its parent, runs
+// `body` and returns its exit code; an exception is printed as "process: what" and exits 2.
+int run_process(const char* process, const std::function<int()>& body);
 
 // Enters real time as configured and prints the banner to stderr when it did not take effect.
 RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt);

@@ -1,4 +1,4 @@
-#include "monitor/lcm_ingest.hpp"
+#include "transport/monitor_ingest.hpp"
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -26,7 +26,7 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   } else if (ch == channel::truth) {
     hddservo::plant_truth_t m{};
     if (!decode(m)) return b.on_unknown(), false;
-    for (int i = 0; i < std::min<int>(m.n, 25); ++i)
+    for (int i = 0; i < std::clamp<int>(m.n, 0, 25); ++i)
       b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i], m.output_disturbance[i], m.control_missed[i] != 0);
   } else if (ch == channel::control) {
     hddservo::control_t m{};
@@ -35,8 +35,7 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   } else if (ch == channel::reference) {
     hddservo::reference_t m{};
     if (!decode(m)) return b.on_unknown(), false;
-    for (int64_t q = m.seq; q <= std::max(m.seq, m.last_seq); ++q)
-      b.on_reference(q, m.position, m.target, m.feedforward, m.seeking != 0, m.seek_id);
+    b.on_reference_run(m.seq, m.last_seq, m.position, m.target, m.feedforward, m.seeking != 0, m.seek_id);
   } else if (ch == channel::timing) {
     hddservo::loop_timing_t m{};
     if (!decode(m)) return b.on_unknown(), false;
@@ -48,6 +47,8 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
     s.overruns = m.overruns;
     s.deadline_misses = m.deadline_misses;
     s.missing_inputs = m.missing_inputs;
+    s.refused_inputs = m.refused_inputs;
+    s.skipped_inputs = m.skipped_inputs;
     s.allocations = m.allocations;
     s.last_seq = m.last_seq;
     s.wake = LatencyHistogram(m.bin_ns);

@@ -6,10 +6,11 @@
 #include <filesystem>
 #include <sstream>
 
-#include "scenario/fssmc_experiment.hpp"
+#include "experiments/fssmc_experiment.hpp"
 #include "scenario/scenario.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
 namespace {
 
 const std::string kRoot = HDD_SOURCE_DIR;
@@ -113,4 +114,4 @@ TEST(FssmcExperiment, FollowScenarioLoadsAndBuilds) {
 }
 
 }  // namespace
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

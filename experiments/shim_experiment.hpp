@@ -19,7 +19,11 @@
 #include "monitor/seek_metrics.hpp"
 #include "scenario/scenario.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+
+using scenario::ScenarioSpec;
+using scenario::SeekSpec;
+using scenario::Trace;
 
 // `scenario_path`: a scenario YAML with the vcm_emf plant, the shim refgen section and a two_dof controller
 // (config/scenarios/shim_seek.yaml). PTOS and CNF of the across-papers table come from ptos_vcm.yaml and
@@ -63,4 +67,4 @@ AcrossScan scan_cnf(const ScenarioSpec& spec, const Config& base);
 // max |i(k+1) - i(k)| / Ts over a current profile [A/s] (the discrete rate of change, as in Fig. 9).
 double max_didt(const std::vector<double>& current_a, double sample_time_s);
 
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

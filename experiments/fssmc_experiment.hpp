@@ -15,9 +15,13 @@
 
 #include "common/config.hpp"
 #include "monitor/spectrum.hpp"
-#include "scenario/lockstep.hpp"
+#include "scenario/scenario.hpp"
 
-namespace hddservo::scenario {
+namespace hddservo::experiments {
+
+using scenario::ScenarioSpec;
+using scenario::SeekSpec;
+using scenario::Trace;
 
 struct FollowOptions {
   double duration_s = 0.5;      // [s]
@@ -57,4 +61,4 @@ double vibration_main_peak_hz(int preset);
 // Runs everything; `repo_dir` holds config/; writes DIR/reproduce_fssmc.json and SVGs; returns the JSON.
 nlohmann::json run_fssmc_experiment(const std::string& repo_dir, const std::string& out_dir, std::ostream& log);
 
-}  // namespace hddservo::scenario
+}  // namespace hddservo::experiments

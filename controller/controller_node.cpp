@@ -1,0 +1,117 @@
+#include "controller/controller_node.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hddservo::controller {
+namespace {
+
+bool finite_reference(const Reference& r) noexcept {
+  return std::isfinite(r.position) && std::isfinite(r.velocity) && std::isfinite(r.current) &&
+         std::isfinite(r.feedforward) && std::isfinite(r.target);
+}
+
+// The first position may come late (the plant's first wake-up can skip samples): up to about a second
+// of samples, never past the run.
+int64_t first_seq_max(const ControllerNodeConfig& c) {
+  const int64_t per_second = c.period_ns > 0 ? 1'000'000'000 / c.period_ns : 0;
+  return std::min(c.samples - 1, std::max(c.window_slack, per_second));
+}
+
+}  // namespace
+
+ControllerNode::ControllerNode(ControlLaw& law, const ControllerNodeConfig& config)
+    : law_(law), config_(config), refs_(kReferenceTable), window_(config.period_ns, config.window_slack, first_seq_max(config)) {
+  held_.position = held_.target = config.initial_position;
+  answer_.sender_id = config.sender_id;
+  law_.reset(config.initial_position);
+}
+
+InputVerdict ControllerNode::on_reference(const ReferenceRun& m) noexcept {
+  auto refuse = [](int64_t& count, InputVerdict v) {
+    ++count;
+    return v;
+  };
+  if (m.sender_id != config_.refgen_id) return refuse(counts_.reference_wrong_sender, InputVerdict::wrong_sender);
+  if (!finite_reference(m.ref)) return refuse(counts_.reference_not_finite, InputVerdict::not_finite);
+  if (m.seq < 0 || m.last_seq < m.seq) return refuse(counts_.reference_bad_range, InputVerdict::bad_range);
+  // The refgen streams up to its lead past the last sample; nothing honest starts a table length beyond.
+  if (m.seq >= config_.samples + kReferenceTable) return refuse(counts_.reference_out_of_run, InputVerdict::out_of_run);
+  // One message may cover a run of samples (a held target); the table is far longer than any useful run.
+  const int64_t last = std::min(m.last_seq, m.seq + kReferenceTable - 1);
+  for (int64_t q = m.seq; q <= last; ++q) {
+    ReferenceSlot& s = slot(q);
+    s.seq = q;
+    s.ref = m.ref;
+  }
+  return InputVerdict::accepted;
+}
+
+InputVerdict ControllerNode::on_position(const MeasuredPosition& y, int64_t now_ns, const StateMeasurement* state) noexcept {
+  auto refuse = [](int64_t& count, InputVerdict v) {
+    ++count;
+    return v;
+  };
+  if (y.sender_id != config_.plant_id) return refuse(counts_.position_wrong_sender, InputVerdict::wrong_sender);
+  if (!std::isfinite(y.position)) return refuse(counts_.position_not_finite, InputVerdict::not_finite);
+  if (y.seq < 0 || y.seq >= config_.samples) return refuse(counts_.position_out_of_run, InputVerdict::out_of_run);
+  switch (window_.check(y.seq, now_ns)) {
+    case SeqWindow::Fit::old: return refuse(counts_.position_old, InputVerdict::old);
+    case SeqWindow::Fit::future: return refuse(counts_.position_future, InputVerdict::future);
+    case SeqWindow::Fit::ok: break;
+  }
+  window_.accept(y.seq, now_ns);
+  if (has_pending_) ++counts_.superseded;
+  pending_ = y;
+  has_pending_ = true;
+  pending_has_state_ = state != nullptr;
+  if (state != nullptr) pending_state_ = *state;
+  return InputVerdict::accepted;
+}
+
+bool ControllerNode::reference_ready() const noexcept { return has_pending_ && slot(pending_.seq).seq == pending_.seq; }
+
+const ControlAnswer& ControllerNode::answer() noexcept {
+  const int64_t k = pending_.seq;
+  has_pending_ = false;
+  ControlInput in;
+  in.seq = k;
+  in.measured = pending_.position;
+  in.skipped = last_answered_ >= 0 ? k - last_answered_ - 1 : 0;
+  in.state = pending_has_state_ ? &pending_state_ : nullptr;
+  if (const ReferenceSlot& s = slot(k); s.seq == k) {
+    held_ = s.ref;
+  } else {
+    in.reference_missing = true;
+    ++counts_.missing_references;
+  }
+  in.reference = held_;
+  // The references already here for k+1, k+2, ... (the refgen streams ahead), for control-ahead.
+  in.ahead = ahead_;
+  in.ahead_count = 0;
+  for (int h = 1; h <= kMaxAhead; ++h) {
+    const ReferenceSlot& s = slot(k + h);
+    if (s.seq != k + h) break;
+    ahead_[h - 1] = s.ref;
+    in.ahead_count = h;
+  }
+  ControlOutput& out = answer_.out;
+  out = ControlOutput{};
+  last_status_ = law_.update(in, out);
+  if (last_status_ != UpdateStatus::ok) ++counts_.bad_inputs;
+  out.n_ahead = config_.send_predictions ? std::clamp(out.n_ahead, 0, kMaxAhead) : 0;
+  answer_.seq = k;
+  answer_.reference = in.reference.position;
+  answer_.error = in.reference.position - in.measured;
+  answer_.missing_refs = static_cast<int32_t>(counts_.missing_references);
+  last_answered_ = k;
+  ++counts_.answered;
+  return answer_;
+}
+
+void ControllerNode::sent(int64_t t_sent_ns) noexcept {
+  answer_.t_sent_ns = t_sent_ns;
+  if (config_.period_ns > 0 && t_sent_ns > pending_.t_sample_ns + config_.period_ns) ++counts_.late;
+}
+
+}  // namespace hddservo::controller

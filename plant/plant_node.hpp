@@ -1,0 +1,87 @@
+#pragma once
+// The plant process's node: the sample clock's rules, with no transport, clock or file I/O.
+//
+// The plant is the sample clock, like servo sectors passing under the head (DESIGN.md, "Messages and
+// timing"). The main calls on_tick(k, t_k) at t_k = t_0 + k T' and publishes what it returns; controls
+// are handed to on_control() as they arrive, in between ticks. The node decides, per tick:
+//   - the first tick (whatever its index k_0: a late first wake-up may skip samples) starts the model at
+//     the scenario's initial position and publishes y_{k_0}; the indices before it count as skipped;
+//   - a later tick k applies the control answering the last published sample p if it has arrived;
+//     otherwise it is a deadline miss: the newest accepted control j < p still covers this period with
+//     its prediction u_ahead[p - j - 1] when p - j - 1 < its n_ahead (control-ahead), else the last
+//     input is held; then the model advances one period and y_k is published;
+//   - indices skipped by the emulator's own late wake-up (k > p + 1) are counted as skipped samples; the
+//     model still advances one period (running it on through a stall with an input nobody chose once
+//     threw the head 150 tracks);
+//   - ticks at or past the run's last sample are refused (the run is over).
+//
+// Control validation, in on_control(): a control is accepted only if it comes from the controller's
+// sender id, has 1..kMaxSubsteps sub-samples and 0..kMaxAhead predictions, every value it carries is
+// finite, and its seq answers the last published sample, or an earlier one whose predictions still reach
+// the next period and that is newer than the control already held. Everything else is counted by cause
+// and ignored: a far-future seq can never shadow the real controls that follow it.
+//
+// Real-time safety: on_control() and on_tick() never allocate, lock, log or throw.
+#include <cstdint>
+
+#include "common/loop_signals.hpp"
+#include "plant/emulator.hpp"
+
+namespace hddservo::plant {
+
+struct PlantNodeConfig {
+  int64_t samples = 0;             // the run's length: ticks 0 .. samples-1
+  double initial_position = 0.0;   // [output unit]
+  int32_t controller_id = kController;
+};
+
+// Why a control was not taken (ControlVerdict::accepted: it was).
+enum class ControlVerdict : int8_t {
+  accepted = 0,
+  wrong_sender,  // not from the controller's sender id
+  bad_size,      // n_u outside 1..kMaxSubsteps or n_ahead outside 0..kMaxAhead
+  not_finite,    // a NaN or infinite u or prediction
+  stale,         // answers an older sample than the last published one, and its predictions do not reach
+                 // the next period (or a newer control is already held)
+  future,        // answers a sample not yet published (no honest controller can)
+};
+
+struct PlantNodeCounts {
+  int64_t ticks = 0;            // samples published
+  int64_t skipped = 0;          // sample indices skipped by the plant's own late wake-ups (overruns)
+  int64_t deadline_misses = 0;  // ticks at which the control answering the last sample had not arrived
+  int64_t predicted = 0;        // ... of which bridged by a control-ahead prediction
+  int64_t held = 0;             // ... of which the last input was held
+  int64_t accepted = 0;         // controls accepted
+  int64_t wrong_sender = 0, bad_size = 0, not_finite = 0, stale = 0, future = 0;  // controls refused, by cause
+  int64_t refused() const { return wrong_sender + bad_size + not_finite + stale + future; }
+};
+
+class PlantNode {
+ public:
+  PlantNode(PlantEmulator& emulator, const PlantNodeConfig& config);
+
+  // A control arrived. Real-time safe.
+  ControlVerdict on_control(const ControlAnswer& control) noexcept;
+
+  // The clock ticked for sample k. Returns the sample to publish (its seq is the emulator's step count;
+  // publish it under k), or nullptr when k is past the run's end or not after the last tick.
+  const PlantSample* on_tick(int64_t k) noexcept;
+
+  bool started() const { return last_published_ >= 0; }
+  int64_t last_published() const { return last_published_; }  // -1 before the first tick
+  // Lockstep: the control answering the last published sample has arrived.
+  bool answered() const { return started() && held_.seq == last_published_; }
+  bool finished() const { return last_published_ >= config_.samples - 1; }
+  const PlantNodeCounts& counts() const { return counts_; }
+  const PlantNodeConfig& config() const { return config_; }
+
+ private:
+  PlantEmulator& emulator_;
+  PlantNodeConfig config_;
+  ControlAnswer held_;  // the newest accepted control (seq -1: none)
+  int64_t last_published_ = -1;
+  PlantNodeCounts counts_;
+};
+
+}  // namespace hddservo::plant

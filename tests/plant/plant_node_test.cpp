@@ -1,0 +1,182 @@
+// The plant node's rules (plant/plant_node.hpp), driven with hand-made ticks and controls: the first tick
+// starts the model whatever its index, a miss applies the newest control's prediction in order and then
+// holds, skipped ticks are counted, and a control is accepted only when it answers the last published
+// sample (or an older one whose predictions still reach the next period) from the controller, finite and
+// of a valid size. The plant is a double integrator without disturbances, so every applied input and
+// position is known exactly.
+#include "plant/plant_node.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "plant/disturbance.hpp"
+
+namespace hddservo::plant {
+namespace {
+
+PlantEmulator make_emulator() {
+  const Config c = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
+  auto model = make_plant_model(c);
+  const PlantInfo info = model->info();
+  return PlantEmulator(std::move(model), make_disturbances(std::nullopt, info, 1));
+}
+
+ControlAnswer control(int64_t seq, double u, std::initializer_list<double> ahead = {}) {
+  ControlAnswer a;
+  a.seq = seq;
+  a.sender_id = kController;
+  a.out.n_u = 1;
+  a.out.u[0] = u;
+  for (double v : ahead) a.out.u_ahead[a.out.n_ahead++][0] = v;
+  return a;
+}
+
+struct Fixture {
+  PlantEmulator emulator = make_emulator();
+  PlantNode node{emulator, {.samples = 100, .initial_position = 1000.0}};
+};
+
+TEST(PlantNode, ALateFirstTickStartsTheModelAtTheInitialPositionAndCountsTheSkippedSamples) {
+  Fixture f;
+  const PlantSample* s = f.node.on_tick(2);  // samples 0 and 1 were missed by a late first wake-up
+  ASSERT_NE(s, nullptr);
+  EXPECT_DOUBLE_EQ(s->true_position, 1000.0);
+  EXPECT_DOUBLE_EQ(s->measured, 1000.0);
+  EXPECT_EQ(f.node.counts().skipped, 2);
+  EXPECT_EQ(f.node.last_published(), 2);
+  // The first control answers sample 2, and is applied on the next tick: no miss.
+  EXPECT_EQ(f.node.on_control(control(2, 0.25)), ControlVerdict::accepted);
+  EXPECT_DOUBLE_EQ(f.node.on_tick(3)->applied_u, 0.25);
+  EXPECT_EQ(f.node.counts().deadline_misses, 0);
+}
+
+TEST(PlantNode, MissesApplyTheNewestControlsPredictionsInOrderThenHoldTheLastInput) {
+  Fixture f;
+  f.node.on_tick(0);
+  f.node.on_control(control(0, 0.3, {-0.2, 0.1}));
+  EXPECT_DOUBLE_EQ(f.node.on_tick(1)->applied_u, 0.3);
+  for (double expected : {-0.2, 0.1}) {  // the controls answering 1 and 2 never come
+    const PlantSample* s = f.node.on_tick(f.node.last_published() + 1);
+    EXPECT_TRUE(s->control_missed);
+    EXPECT_TRUE(s->control_predicted);
+    EXPECT_DOUBLE_EQ(s->applied_u, expected);
+  }
+  const PlantSample* beyond = f.node.on_tick(4);  // past the horizon: the last applied input is held
+  EXPECT_TRUE(beyond->control_missed);
+  EXPECT_FALSE(beyond->control_predicted);
+  EXPECT_DOUBLE_EQ(beyond->applied_u, 0.1);
+  EXPECT_EQ(f.node.counts().deadline_misses, 3);
+  EXPECT_EQ(f.node.counts().predicted, 2);
+  EXPECT_EQ(f.node.counts().held, 1);
+}
+
+TEST(PlantNode, ALateControlWhosePredictionsStillReachTheNextPeriodIsUsed) {
+  Fixture f;
+  f.node.on_tick(0);
+  f.node.on_control(control(0, 0.1));
+  f.node.on_tick(1);
+  f.node.on_tick(2);  // the answer to 1 missed this tick; the input was held
+  // The answer to 1 arrives now, after 2 was published: its first prediction is the control for 2.
+  EXPECT_EQ(f.node.on_control(control(1, 0.5, {0.7, 0.9})), ControlVerdict::accepted);
+  const PlantSample* s = f.node.on_tick(3);
+  EXPECT_TRUE(s->control_predicted);
+  EXPECT_DOUBLE_EQ(s->applied_u, 0.7);
+  // Without predictions that reach the next period, the same late control is stale.
+  EXPECT_EQ(f.node.on_control(control(1, 0.5)), ControlVerdict::stale);
+}
+
+TEST(PlantNode, RefusesFarFutureControlsAndKeepsAcceptingTheRealOnes) {
+  Fixture f;
+  f.node.on_tick(0);
+  EXPECT_EQ(f.node.on_control(control(1'000'000'000'000, 9.0)), ControlVerdict::future);
+  EXPECT_EQ(f.node.on_control(control(1, 9.0)), ControlVerdict::future);  // sample 1 is not published yet
+  EXPECT_EQ(f.node.on_control(control(0, 0.2)), ControlVerdict::accepted);
+  EXPECT_DOUBLE_EQ(f.node.on_tick(1)->applied_u, 0.2);
+  for (int64_t k = 1; k < 20; ++k) {
+    EXPECT_EQ(f.node.on_control(control(k, 0.01 * static_cast<double>(k))), ControlVerdict::accepted);
+    EXPECT_DOUBLE_EQ(f.node.on_tick(k + 1)->applied_u, 0.01 * static_cast<double>(k));
+  }
+  EXPECT_EQ(f.node.counts().future, 2);
+  EXPECT_EQ(f.node.counts().deadline_misses, 0);
+}
+
+TEST(PlantNode, RefusesStaleDuplicateNonFiniteWrongSenderAndBadSizeControls) {
+  Fixture f;
+  f.node.on_tick(0);
+  f.node.on_control(control(0, 0.1));
+  f.node.on_tick(1);
+  EXPECT_EQ(f.node.on_control(control(0, 0.4)), ControlVerdict::stale);  // answers an older sample
+  ControlAnswer nan = control(1, std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(f.node.on_control(nan), ControlVerdict::not_finite);
+  ControlAnswer inf_prediction = control(1, 0.1, {std::numeric_limits<double>::infinity()});
+  EXPECT_EQ(f.node.on_control(inf_prediction), ControlVerdict::not_finite);
+  ControlAnswer rogue = control(1, 0.1);
+  rogue.sender_id = kRefgen;
+  EXPECT_EQ(f.node.on_control(rogue), ControlVerdict::wrong_sender);
+  for (int n_u : {0, kMaxSubsteps + 1}) {
+    ControlAnswer bad = control(1, 0.1);
+    bad.out.n_u = n_u;
+    EXPECT_EQ(f.node.on_control(bad), ControlVerdict::bad_size) << n_u;
+  }
+  ControlAnswer bad_ahead = control(1, 0.1);
+  bad_ahead.out.n_ahead = kMaxAhead + 1;
+  EXPECT_EQ(f.node.on_control(bad_ahead), ControlVerdict::bad_size);
+  EXPECT_EQ(f.node.on_control(control(1, 0.3)), ControlVerdict::accepted);
+  EXPECT_EQ(f.node.on_control(control(1, 0.6)), ControlVerdict::stale);  // a duplicate: the first one stands
+  // Nothing refused reached the model: the NaN is not applied as 0, the first valid control is.
+  EXPECT_DOUBLE_EQ(f.node.on_tick(2)->applied_u, 0.3);
+  const PlantNodeCounts& c = f.node.counts();
+  EXPECT_EQ(c.stale, 2);
+  EXPECT_EQ(c.not_finite, 2);
+  EXPECT_EQ(c.wrong_sender, 1);
+  EXPECT_EQ(c.bad_size, 3);
+  EXPECT_EQ(c.refused(), 8);
+}
+
+TEST(PlantNode, AnOverrunSkipsSampleIndicesButAdvancesTheModelOnePeriod) {
+  Fixture f;
+  f.node.on_tick(0);
+  f.node.on_control(control(0, 1.0));
+  // The plant's own wake-up came three periods late: 1, 2 and 3 are skipped, 4 is published.
+  const PlantSample* s = f.node.on_tick(4);
+  EXPECT_EQ(f.node.counts().skipped, 3);
+  EXPECT_EQ(s->seq, 1);  // one model step
+  EXPECT_DOUBLE_EQ(s->applied_u, 1.0);  // the control answering the last published sample (0)
+  EXPECT_EQ(f.node.counts().deadline_misses, 0);
+  // The next control must answer 4, the newest published sample.
+  EXPECT_EQ(f.node.on_control(control(1, 0.0)), ControlVerdict::stale);
+  EXPECT_EQ(f.node.on_control(control(4, 0.5)), ControlVerdict::accepted);
+}
+
+TEST(PlantNode, TicksAtOrPastTheEndOrNotAfterTheLastAreRefused) {
+  Fixture f;
+  EXPECT_EQ(f.node.on_tick(-1), nullptr);
+  EXPECT_NE(f.node.on_tick(0), nullptr);
+  EXPECT_EQ(f.node.on_tick(0), nullptr);
+  EXPECT_NE(f.node.on_tick(99), nullptr);  // the last sample
+  EXPECT_TRUE(f.node.finished());
+  EXPECT_EQ(f.node.on_tick(100), nullptr);
+  EXPECT_EQ(f.node.counts().ticks, 2);
+}
+
+TEST(PlantNode, FewerSubSamplesThanThePlantRateRepeatTheLastOne) {
+  const Config c = Config::parse("{model: double_integrator, sample_time_s: 1e-4, control_substeps: 2, kv: 1.0, ky: 1.0}",
+                                 "two_rate.yaml");
+  auto model = make_plant_model(c);
+  const PlantInfo info = model->info();
+  PlantEmulator e(std::move(model), make_disturbances(std::nullopt, info, 1));
+  PlantNode node(e, {.samples = 10});
+  node.on_tick(0);
+  node.on_control(control(0, 0.4));  // one sub-sample for a 2-rate plant
+  EXPECT_DOUBLE_EQ(node.on_tick(1)->applied_u, 0.4);  // the mean of (0.4, 0.4)
+  ControlAnswer two = control(1, 0.2);
+  two.out.n_u = 2;
+  two.out.u[1] = 0.6;
+  node.on_control(two);
+  EXPECT_DOUBLE_EQ(node.on_tick(2)->applied_u, 0.4);  // the mean of (0.2, 0.6)
+}
+
+}  // namespace
+}  // namespace hddservo::plant

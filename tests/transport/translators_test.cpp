@@ -1,0 +1,171 @@
+// The message <-> signal translators (transport/translators.hpp): every field survives a round trip
+// through the LCM encoding bit for bit, a message of another type does not decode, NaN passes through for
+// the node to refuse, sizes outside their arrays are passed through unchanged (never used to index), and
+// truth batches split at gaps.
+#include "transport/translators.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "plant/plant_node.hpp"
+
+namespace hddservo::transport {
+namespace {
+
+template <typename Msg>
+Msg through_bytes(const Msg& m) {
+  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+  EXPECT_EQ(m.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  Msg out{};
+  EXPECT_EQ(out.decode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  return out;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(Translators, PositionRoundTripsBitForBit) {
+  const MeasuredPosition in{.seq = 123456789012, .sender_id = kPlant, .t_sent_ns = 77, .t_sample_ns = 55,
+                            .position = 1000.0 + 1.0 / 3.0, .misses = 4};
+  hddservo::position_t m{};
+  to_message(in, m);
+  MeasuredPosition out;
+  from_message(through_bytes(m), out);
+  EXPECT_EQ(out.seq, in.seq);
+  EXPECT_EQ(out.sender_id, in.sender_id);
+  EXPECT_EQ(out.t_sent_ns, in.t_sent_ns);
+  EXPECT_EQ(out.t_sample_ns, in.t_sample_ns);
+  EXPECT_TRUE(same_bits(out.position, in.position));
+  EXPECT_EQ(out.misses, in.misses);
+}
+
+TEST(Translators, ControlRoundTripsWithItsPredictionsAndZeroesWhatIsNotValid) {
+  ControlAnswer in;
+  in.seq = 9;
+  in.sender_id = kController;
+  in.t_sent_ns = 3;
+  in.out.n_u = 2;
+  in.out.u[0] = 0.1;
+  in.out.u[1] = -0.2;
+  in.out.u[2] = 99.0;  // beyond n_u: not sent
+  in.out.n_ahead = 3;
+  for (int h = 0; h < kMaxAhead; ++h)
+    for (int i = 0; i < kMaxSubsteps; ++i) in.out.u_ahead[h][i] = 0.01 * (h * 10 + i + 1);
+  in.out.mode = LawMode::settle;
+  in.out.saturated = true;
+  in.reference = 5.5;
+  in.error = -0.25;
+  in.missing_refs = 2;
+  hddservo::control_t m{};
+  to_message(in, m);
+  ControlAnswer out;
+  from_message(through_bytes(m), out);
+  EXPECT_EQ(out.seq, 9);
+  EXPECT_EQ(out.out.n_u, 2);
+  EXPECT_TRUE(same_bits(out.out.u[0], 0.1));
+  EXPECT_TRUE(same_bits(out.out.u[1], -0.2));
+  EXPECT_EQ(out.out.u[2], 0.0);
+  EXPECT_EQ(out.out.n_ahead, 3);
+  for (int h = 0; h < kMaxAhead; ++h)
+    for (int i = 0; i < kMaxSubsteps; ++i)
+      EXPECT_EQ(out.out.u_ahead[h][i], h < 3 && i < 2 ? in.out.u_ahead[h][i] : 0.0) << h << "," << i;
+  EXPECT_EQ(out.out.mode, LawMode::settle);
+  EXPECT_TRUE(out.out.saturated);
+  EXPECT_EQ(out.reference, 5.5);
+  EXPECT_EQ(out.error, -0.25);
+  EXPECT_EQ(out.missing_refs, 2);
+}
+
+TEST(Translators, ReferenceAndSeekRoundTrip) {
+  ReferenceRun in;
+  in.seq = 10;
+  in.last_seq = 20;
+  in.sender_id = kRefgen;
+  in.ref = {.position = 1.5, .velocity = 2.5, .current = 0.5, .feedforward = -0.125, .target = 7.0, .seeking = true,
+            .seek_id = 3};
+  hddservo::reference_t m{};
+  to_message(in, m);
+  ReferenceRun out;
+  from_message(through_bytes(m), out);
+  EXPECT_EQ(out.seq, 10);
+  EXPECT_EQ(out.last_seq, 20);
+  EXPECT_EQ(out.ref.position, 1.5);
+  EXPECT_EQ(out.ref.velocity, 2.5);
+  EXPECT_EQ(out.ref.current, 0.5);
+  EXPECT_EQ(out.ref.feedforward, -0.125);
+  EXPECT_EQ(out.ref.target, 7.0);
+  EXPECT_TRUE(out.ref.seeking);
+  EXPECT_EQ(out.ref.seek_id, 3);
+  const SeekRequest seek{.id = 4, .sender_id = kLauncher, .start_seq = -1, .target = 250.0};
+  hddservo::seek_command_t c{};
+  to_message(seek, c);
+  SeekRequest back;
+  from_message(through_bytes(c), back);
+  EXPECT_EQ(back.id, 4);
+  EXPECT_EQ(back.sender_id, kLauncher);
+  EXPECT_EQ(back.start_seq, -1);
+  EXPECT_EQ(back.target, 250.0);
+}
+
+TEST(Translators, AMessageOfAnotherTypeDoesNotDecode) {
+  hddservo::position_t p{};
+  std::vector<uint8_t> buf(static_cast<size_t>(p.getEncodedSize()));
+  p.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  hddservo::control_t c{};
+  EXPECT_LT(c.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);  // fingerprint mismatch
+}
+
+TEST(Translators, NaNAndOutOfRangeSizesPassThroughForTheNodeToRefuse) {
+  hddservo::control_t m{};
+  m.seq = 0;
+  m.sender_id = kController;
+  m.n_u = 100;  // outside u[4]
+  m.n_ahead = -3;
+  m.u[0] = std::numeric_limits<double>::quiet_NaN();
+  ControlAnswer out;
+  from_message(through_bytes(m), out);
+  EXPECT_EQ(out.out.n_u, 100);
+  EXPECT_EQ(out.out.n_ahead, -3);
+  EXPECT_TRUE(std::isnan(out.out.u[0]));
+  // The plant node then refuses it by its size, before it looks at the values.
+  const Config cfg = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
+  auto model = plant::make_plant_model(cfg);
+  const PlantInfo info = model->info();
+  plant::PlantEmulator emulator(std::move(model), plant::make_disturbances(std::nullopt, info, 1));
+  plant::PlantNode node(emulator, {.samples = 10});
+  node.on_tick(0);
+  EXPECT_EQ(node.on_control(out), plant::ControlVerdict::bad_size);
+  out.out.n_u = 1;
+  out.out.n_ahead = 0;
+  EXPECT_EQ(node.on_control(out), plant::ControlVerdict::not_finite);
+}
+
+TEST(Translators, TruthBatchesHoldConsecutiveSamplesAndSplitAtAGap) {
+  TruthBatcher b(kPlant);
+  plant::PlantSample s;
+  int published = 0;
+  int64_t first_seqs[4] = {};
+  auto take = [&](hddservo::plant_truth_t* m) {
+    if (m != nullptr) first_seqs[published++] = m->seq;
+  };
+  for (int64_t k = 0; k < 30; ++k) {
+    s.true_position = static_cast<double>(k);
+    take(b.add(k, s));
+  }
+  EXPECT_EQ(published, 1);  // 0 .. 24 went out when 25 came
+  take(b.add(40, s));       // a gap (30 .. 39 skipped) closes 25 .. 29
+  EXPECT_EQ(published, 2);
+  hddservo::plant_truth_t* last = b.flush();
+  ASSERT_NE(last, nullptr);
+  EXPECT_EQ(last->seq, 40);
+  EXPECT_EQ(last->n, 1);
+  EXPECT_EQ(b.flush(), nullptr);
+  EXPECT_EQ(first_seqs[0], 0);
+  EXPECT_EQ(first_seqs[1], 25);
+}
+
+}  // namespace
+}  // namespace hddservo::transport

@@ -1,0 +1,122 @@
+#include "transport/translators.hpp"
+
+#include <algorithm>
+
+namespace hddservo::transport {
+
+void to_message(const MeasuredPosition& s, hddservo::position_t& m) noexcept {
+  m.seq = s.seq;
+  m.sender_id = s.sender_id;
+  m.t_mono_ns = s.t_sent_ns;
+  m.t_sample_ns = s.t_sample_ns;
+  m.position = s.position;
+  m.misses = s.misses;
+}
+
+void from_message(const hddservo::position_t& m, MeasuredPosition& s) noexcept {
+  s.seq = m.seq;
+  s.sender_id = m.sender_id;
+  s.t_sent_ns = m.t_mono_ns;
+  s.t_sample_ns = m.t_sample_ns;
+  s.position = m.position;
+  s.misses = m.misses;
+}
+
+void to_message(const ControlAnswer& s, hddservo::control_t& m) noexcept {
+  const ControlOutput& o = s.out;
+  m.seq = s.seq;
+  m.sender_id = s.sender_id;
+  m.t_mono_ns = s.t_sent_ns;
+  m.n_u = static_cast<int8_t>(o.n_u);
+  for (int i = 0; i < kMaxSubsteps; ++i) m.u[i] = i < o.n_u ? o.u[i] : 0.0;
+  m.n_ahead = static_cast<int8_t>(o.n_ahead);
+  for (int h = 0; h < kMaxAhead; ++h)
+    for (int i = 0; i < kMaxSubsteps; ++i) m.u_ahead[h][i] = h < o.n_ahead && i < o.n_u ? o.u_ahead[h][i] : 0.0;
+  m.reference = s.reference;
+  m.error = s.error;
+  m.mode = static_cast<int8_t>(o.mode);
+  m.saturated = o.saturated ? 1 : 0;
+  m.missing_refs = s.missing_refs;
+}
+
+void from_message(const hddservo::control_t& m, ControlAnswer& s) noexcept {
+  ControlOutput& o = s.out;
+  s.seq = m.seq;
+  s.sender_id = m.sender_id;
+  s.t_sent_ns = m.t_mono_ns;
+  o.n_u = m.n_u;
+  std::copy(std::begin(m.u), std::end(m.u), o.u);
+  o.n_ahead = m.n_ahead;
+  for (int h = 0; h < kMaxAhead; ++h) std::copy(std::begin(m.u_ahead[h]), std::end(m.u_ahead[h]), o.u_ahead[h]);
+  o.mode = static_cast<LawMode>(m.mode);
+  o.saturated = m.saturated != 0;
+  s.reference = m.reference;
+  s.error = m.error;
+  s.missing_refs = m.missing_refs;
+}
+
+void to_message(const ReferenceRun& s, hddservo::reference_t& m) noexcept {
+  m.seq = s.seq;
+  m.last_seq = s.last_seq;
+  m.sender_id = s.sender_id;
+  m.t_mono_ns = s.t_sent_ns;
+  m.seek_id = s.ref.seek_id;
+  m.position = s.ref.position;
+  m.velocity = s.ref.velocity;
+  m.current = s.ref.current;
+  m.feedforward = s.ref.feedforward;
+  m.target = s.ref.target;
+  m.seeking = s.ref.seeking ? 1 : 0;
+}
+
+void from_message(const hddservo::reference_t& m, ReferenceRun& s) noexcept {
+  s.seq = m.seq;
+  s.last_seq = m.last_seq;
+  s.sender_id = m.sender_id;
+  s.t_sent_ns = m.t_mono_ns;
+  s.ref.seek_id = m.seek_id;
+  s.ref.position = m.position;
+  s.ref.velocity = m.velocity;
+  s.ref.current = m.current;
+  s.ref.feedforward = m.feedforward;
+  s.ref.target = m.target;
+  s.ref.seeking = m.seeking != 0;
+}
+
+void to_message(const SeekRequest& s, hddservo::seek_command_t& m) noexcept {
+  m.seq = s.id;
+  m.sender_id = s.sender_id;
+  m.start_seq = s.start_seq;
+  m.target = s.target;
+}
+
+void from_message(const hddservo::seek_command_t& m, SeekRequest& s) noexcept {
+  s.id = m.seq;
+  s.sender_id = m.sender_id;
+  s.start_seq = m.start_seq;
+  s.target = m.target;
+}
+
+hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& s) noexcept {
+  hddservo::plant_truth_t* done = nullptr;
+  if (msg_.n > 0 && (msg_.n == kBatch || msg_.seq + msg_.n != k)) done = flush();
+  if (msg_.n == 0) msg_.seq = k;
+  const int i = msg_.n++;
+  msg_.true_position[i] = s.true_position;
+  msg_.velocity[i] = s.velocity;
+  msg_.applied_u[i] = s.applied_u;
+  msg_.sensor_noise[i] = s.sensor_noise;
+  msg_.output_disturbance[i] = s.output_disturbance;
+  msg_.input_disturbance[i] = s.input_disturbance;
+  msg_.control_missed[i] = s.control_missed ? 1 : 0;
+  return done;
+}
+
+hddservo::plant_truth_t* TruthBatcher::flush() noexcept {
+  if (msg_.n == 0) return nullptr;
+  out_ = msg_;
+  msg_.n = 0;
+  return &out_;
+}
+
+}  // namespace hddservo::transport

@@ -1,0 +1,49 @@
+#pragma once
+// Message <-> signal translators, written once: every process main, the lockstep-over-LCM path, the
+// monitor's ingest and `servo replay` convert LCM messages (lcmtypes/) to the neutral loop signals
+// (common/loop_signals.hpp) and back here and nowhere else. They only copy: validation (sender, seq
+// window, finiteness, sizes) is the receiving node's rule. A size field outside its array's bounds is
+// passed through unchanged so that the node refuses and counts it; the arrays are copied whole, so a bad
+// size never reads or writes outside them. Real-time safe: no allocation for the fixed-size types.
+#include "common/loop_signals.hpp"
+#include "hddservo/control_t.hpp"
+#include "hddservo/plant_truth_t.hpp"
+#include "hddservo/position_t.hpp"
+#include "hddservo/reference_t.hpp"
+#include "hddservo/seek_command_t.hpp"
+#include "plant/emulator.hpp"
+
+namespace hddservo::transport {
+
+void to_message(const MeasuredPosition& s, hddservo::position_t& m) noexcept;
+void from_message(const hddservo::position_t& m, MeasuredPosition& s) noexcept;
+
+// Sub-samples u[i] for i >= n_u and predictions past n_ahead go out as 0.
+void to_message(const ControlAnswer& s, hddservo::control_t& m) noexcept;
+void from_message(const hddservo::control_t& m, ControlAnswer& s) noexcept;
+
+void to_message(const ReferenceRun& s, hddservo::reference_t& m) noexcept;
+void from_message(const hddservo::reference_t& m, ReferenceRun& s) noexcept;
+
+void to_message(const SeekRequest& s, hddservo::seek_command_t& m) noexcept;
+void from_message(const hddservo::seek_command_t& m, SeekRequest& s) noexcept;
+
+// The plant's truth goes out in batches of consecutive samples (plant_truth_t holds 25): nothing in the
+// loop waits for it, and one message per sample would double the loopback traffic.
+class TruthBatcher {
+ public:
+  static constexpr int kBatch = 25;
+  explicit TruthBatcher(int32_t sender_id) { msg_.sender_id = sender_id; }
+  // Adds sample k. When the batch was full, or k does not follow it (a skipped sample starts a new
+  // batch), the finished batch is returned first to be published; else nullptr.
+  hddservo::plant_truth_t* add(int64_t k, const plant::PlantSample& s) noexcept;
+  // The partial batch at the end of a run (nullptr when empty); publish it, then it is empty.
+  hddservo::plant_truth_t* flush() noexcept;
+  hddservo::plant_truth_t& message() noexcept { return msg_; }
+
+ private:
+  hddservo::plant_truth_t msg_{};
+  hddservo::plant_truth_t out_{};
+};
+
+}  // namespace hddservo::transport
