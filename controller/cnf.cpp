@@ -341,7 +341,7 @@ UpdateStatus CnfLaw::update(const ControlInput& in, ControlOutput& out) noexcept
     return UpdateStatus::bad_input;
   }
   double y = 0.0, v = 0.0;
-  state_.update(in.measured, u_prev_sat_, in.state, y, v);
+  state_.update(in.measured, u_prev_sat_, in.state, in.skipped, y, v);
   // A new seek (the law plans the motion itself from a step reference): x0 is the state now.
   if (in.reference.seek_id != seek_id_ || in.reference.target != target_) {
     seek_id_ = in.reference.seek_id;

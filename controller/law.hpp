@@ -39,11 +39,20 @@ struct ControlInput {
   const Reference* ahead = nullptr;
   int ahead_count = 0;
   // Samples skipped since the previous update (a stalled controller answers the newest sample): the law
-  // keeps its state coherent across them (each law's header says how). 0 in normal operation.
+  // keeps its state coherent across them. 0 in normal operation. How, per law:
+  //   pd_lead, ieej_baseline: their state is a filter on the error; it continues from the last answered
+  //     sample, as a drive's compensator does over a missed servo sector;
+  //   ptos, cnf (velocity estimator (47)): the position change over the gap is spread over its n + 1
+  //     periods, so the velocity estimate sees the mean per-period change, not an n + 1 times larger step;
+  //   smc, fssmc (estimator on model (2)) and two_dof (Kalman predictor): the estimator is propagated
+  //     open loop through the gap with the last law output held (what the plant applies once the
+  //     control-ahead predictions run out), at most kMaxCatchUp samples; the measurement corrects the rest.
   int64_t skipped = 0;
   // Optional full-state measurement (nullptr: none); laws configured for full-state feedback use it.
   const StateMeasurement* state = nullptr;
 };
+
+inline constexpr int64_t kMaxCatchUp = 256;  // samples an estimator is propagated through a gap, at most
 
 enum class UpdateStatus : int8_t { ok = 0, bad_input = 1, diverged = 2 };
 

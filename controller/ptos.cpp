@@ -87,7 +87,7 @@ UpdateStatus PtosLaw::update(const ControlInput& in, ControlOutput& out) noexcep
     return UpdateStatus::bad_input;
   }
   double y = 0.0, v = 0.0;
-  state_.update(in.measured, u_prev_sat_, in.state, y, v);
+  state_.update(in.measured, u_prev_sat_, in.state, in.skipped, y, v);
   // The law plans the motion itself: the error is to the seek's final target (a step reference).
   const double e = in.reference.target - y;
   const double u = ptos_u(c_.ptos, e, v);  // already within +-u_max

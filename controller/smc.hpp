@@ -23,6 +23,7 @@
 // The law's output u (plus the reference feed-forward) goes through the notch chain (resonance
 // suppression, sec. 2.1 "high frequency resonances are usually attenuated by notch filters") once per
 // sub-sample Tu = T / n_u, so out.u[i] = N(u) for i = 0..n_u-1.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -61,7 +62,10 @@ struct NominalErrorModel {
 class SmcVelocityEstimator {
  public:
   explicit SmcVelocityEstimator(const NominalErrorModel& m) : m_(m) {}
-  void reset(double position) { pos_ = position; vel_ = 0.0; }
+  void reset(double position) {
+    pos_ = position;
+    vel_ = last_u_ = 0.0;
+  }
   // Correct with y(k); afterwards velocity() is xhat_2(k) [track/s].
   void correct(double measured) noexcept {
     const double r = measured - pos_;
@@ -72,13 +76,19 @@ class SmcVelocityEstimator {
   void predict(double u) noexcept {
     pos_ += m_.T * vel_ + m_.B1 * u;
     vel_ += m_.B2 * u;
+    last_u_ = u;
+  }
+  // `samples` were skipped since the last correction: predict through them with the last output held
+  // (law.hpp, ControlInput::skipped), at most kMaxCatchUp of them.
+  void catch_up(int64_t samples) noexcept {
+    for (int64_t i = 0; i < std::min(samples, kMaxCatchUp); ++i) predict(last_u_);
   }
   double position() const { return pos_; }
   double velocity() const { return vel_; }
 
  private:
   NominalErrorModel m_;
-  double pos_ = 0.0, vel_ = 0.0;
+  double pos_ = 0.0, vel_ = 0.0, last_u_ = 0.0;
 };
 
 // Control-ahead for the SMC family (law.hpp): u_{k+h}, h = 1..kMaxAhead, as update() would compute them if

@@ -146,7 +146,10 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
     return UpdateStatus::bad_input;
   }
   if (!first_) {
-    for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);  // prediction
+    // Prediction, through any skipped samples too (law.hpp, ControlInput::skipped): the last input held.
+    const int64_t periods = 1 + std::min(in.skipped, kMaxCatchUp);
+    for (int64_t j = 0; j < periods; ++j)
+      for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);
   }
   first_ = false;
   const double innovation = in.measured - p_.plant.C.dot(xhat_);

@@ -65,8 +65,11 @@ class VelocityEstimator {
     u_lag_ = 0.0;
     y_prev_ = y;
   }
-  // v^_k from y_k and the saturated input applied over [k-1, k]. Real-time safe.
-  double update(double y, double u_prev_saturated) noexcept {
+  // v^_k from y_k and the saturated input applied over [k-1, k]. Real-time safe. After `skipped` samples
+  // without an update (law.hpp, ControlInput::skipped) the position change y_k - y_prev spans skipped + 1
+  // periods: its per-period mean enters the estimate.
+  double update(double y, double u_prev_saturated, int64_t skipped = 0) noexcept {
+    if (skipped > 0) y_prev_ = y - (y - y_prev_) / static_cast<double>(skipped + 1);
     v_ = p_.pole * v_ + p_.input_gain * u_prev_saturated + p_.position_gain * (y - y_prev_);
     if (p_.input_lag_s > 0.0) {
       v_ += p_.lag_gain * (u_lag_ - u_prev_saturated);
@@ -96,9 +99,9 @@ class StateSource {
   void use_full_state(bool on) { full_state_ = on; }
   bool full_state() const { return full_state_; }
   void reset(double y) noexcept { estimator_.reset(y); }
-  void update(double y_measured, double u_prev_saturated, const StateMeasurement* state, double& y,
+  void update(double y_measured, double u_prev_saturated, const StateMeasurement* state, int64_t skipped, double& y,
               double& v) noexcept {
-    const double v_est = estimator_.update(y_measured, u_prev_saturated);
+    const double v_est = estimator_.update(y_measured, u_prev_saturated, skipped);
     if (full_state_ && state != nullptr) {
       y = state->position;
       v = state->velocity;

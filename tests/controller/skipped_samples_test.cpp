@@ -1,0 +1,68 @@
+// How the estimators keep a coherent state when the controller skips samples (it fell behind and answers
+// the newest one; law.hpp, ControlInput::skipped). Each check compares with the exact answer of a
+// noise-free trajectory, and would fail if the gap were treated as one period.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "controller/smc.hpp"
+#include "controller/velocity_estimator.hpp"
+
+namespace hddservo::controller {
+namespace {
+
+// Estimator (47) on a constant-velocity ramp y_k = v0 k T with no input converges to
+// v_ss = L v0 T / (1 - p) (= v0 for the designed L = (1 - p) / T). A gap of n samples with the same ramp
+// must leave it there: the mean per-period change is still v0 T.
+TEST(SkippedSamples, VelocityEstimatorSpreadsTheGapsPositionChangeOverItsPeriods) {
+  const double T = 1e-4, v0 = 250.0;  // [s], [track/s]
+  VelocityEstimatorParams p;
+  p.pole = 0.6;
+  p.position_gain = (1.0 - p.pole) / T;
+  VelocityEstimator est(p);
+  est.reset(0.0);
+  int64_t k = 0;
+  for (; k < 400; ++k) est.update(v0 * T * static_cast<double>(k), 0.0);
+  ASSERT_NEAR(est.velocity(), v0, 1e-9 * v0);
+  const int64_t gap = 20;
+  k += gap;  // samples k - gap .. k - 1 were never seen
+  EXPECT_NEAR(est.update(v0 * T * static_cast<double>(k), 0.0, gap), v0, 1e-9 * v0);
+  // Treated as one period, the same gap reads as a 21 times faster head.
+  VelocityEstimator naive(p);
+  naive.reset(0.0);
+  for (int64_t j = 0; j < 400; ++j) naive.update(v0 * T * static_cast<double>(j), 0.0);
+  EXPECT_GT(naive.update(v0 * T * static_cast<double>(400 + gap), 0.0), 5.0 * v0);
+}
+
+// The SMC family's estimator on its own nominal model (2) with the input held: predicting through the gap
+// with the held input is exact, so after the correction the estimate equals the true state.
+TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithTheHeldInput) {
+  SmcParams params;  // the paper's T, kv, ky
+  const NominalErrorModel m(params);
+  double pos = 10.0, vel = 0.0;  // the true state [track], [track/s]
+  auto plant_step = [&](double u) {
+    pos += m.T * vel + m.B1 * u;
+    vel += m.B2 * u;
+  };
+  SmcVelocityEstimator est(m);
+  est.reset(pos);
+  const double u = 0.02;  // [A], held
+  for (int k = 0; k < 50; ++k) {
+    est.correct(pos);
+    est.predict(u);
+    plant_step(u);
+  }
+  ASSERT_NEAR(est.velocity(), vel, 1e-9 * std::abs(vel));
+  SmcVelocityEstimator naive = est;
+  const int gap = 30;
+  for (int k = 0; k < gap; ++k) plant_step(u);  // the controller stalled; the plant held u
+  est.catch_up(gap);
+  est.correct(pos);
+  EXPECT_NEAR(est.position(), pos, 1e-9 * std::abs(pos));
+  EXPECT_NEAR(est.velocity(), vel, 1e-9 * std::abs(vel));
+  naive.correct(pos);
+  EXPECT_GT(std::abs(naive.velocity() - vel), 0.05 * std::abs(vel));
+}
+
+}  // namespace
+}  // namespace hddservo::controller
