@@ -1,0 +1,58 @@
+// The monitor's ingest core (monitor/trace_builder.hpp): messages joined by their own sample index, never
+// by arrival order; duplicates and seqs past the run refused and counted, so a rogue far-future seq can
+// neither grow the trace without bound nor pass for the run's progress.
+#include "monitor/trace_builder.hpp"
+
+#include <gtest/gtest.h>
+
+namespace hddservo::monitor {
+namespace {
+
+TEST(TraceBuilder, JoinsBySampleIndexWhateverTheArrivalOrder) {
+  TraceBuilder b(1e-4, 4);
+  b.on_position(2, 2.5);
+  b.on_position(0, 0.5);
+  b.on_position(1, 1.5);
+  b.on_control(1, 0.1, 1.0, 0, false);
+  const Trace t = b.finish();
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_EQ(t.measured[0], 0.5);
+  EXPECT_EQ(t.measured[1], 1.5);
+  EXPECT_EQ(t.measured[2], 2.5);
+  EXPECT_EQ(t.u[1], 0.1);
+  EXPECT_EQ(b.counts().out_of_order, 2);
+  EXPECT_EQ(b.last_position_seq(), 2);
+}
+
+TEST(TraceBuilder, RefusesSeqsPastTheRunAndDuplicates) {
+  TraceBuilder b(1e-4, 100);
+  b.on_position(0, 1.0);
+  b.on_position(1'000'000'000'000, 9.0);  // would be a 10^12-sample trace
+  b.on_position(100, 9.0);                // one past the last sample
+  b.on_position(99, 2.0);                 // the last sample: fine
+  b.on_position(0, 3.0);                  // a duplicate: the first one stands
+  b.on_truth(100, 0, 0, 0, 0, false);
+  b.on_control(5'000'000'000, 0, 0, 0, false);
+  EXPECT_EQ(b.counts().out_of_run, 4);
+  EXPECT_EQ(b.counts().duplicates, 1);
+  EXPECT_EQ(b.last_position_seq(), 99);
+  const Trace t = b.finish();
+  EXPECT_EQ(t.size(), 100u);
+  EXPECT_EQ(t.measured[0], 1.0);
+  EXPECT_EQ(t.measured[99], 2.0);
+}
+
+TEST(TraceBuilder, AReferenceRunIsClippedToTheRunAndABackwardRunIsABadValue) {
+  TraceBuilder b(1e-4, 10);
+  b.on_reference_run(5, 1'000'000'000'000, 7.0, 7.0, 0.0, false, 1);  // a held target past the end
+  b.on_reference_run(3, 2, 1.0, 1.0, 0.0, false, 1);                 // last_seq < seq
+  b.on_position(9, 7.0);
+  const Trace t = b.finish();
+  EXPECT_EQ(b.counts().references, 5 + 1);  // samples 5 .. 9, and the bad run
+  EXPECT_EQ(b.counts().bad_values, 1);
+  EXPECT_EQ(t.target[9], 7.0);
+  EXPECT_EQ(t.target[4], 0.0);
+}
+
+}  // namespace
+}  // namespace hddservo::monitor
