@@ -13,7 +13,7 @@
 namespace hddservo {
 namespace {
 
-constexpr double kWidth = 900.0, kPanelHeight = 300.0, kLeft = 80.0, kRight = 170.0, kTop = 30.0, kBottom = 45.0;
+constexpr double kLeft = 80.0, kTop = 30.0, kBottom = 45.0;
 const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
 std::string escape(const std::string& s) {
@@ -68,12 +68,17 @@ Axis make_axis(const PlotSpec& spec, bool x_axis) {
   Axis a;
   a.log = x_axis ? spec.log_x : spec.log_y;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const auto& s : spec.series)
+  for (const auto& s : spec.series) {
+    if (!x_axis && s.style == SeriesStyle::vlines) continue;  // vertical lines span whatever y range there is
     for (double v : x_axis ? s.x : s.y) {
       if (!std::isfinite(v) || (a.log && v <= 0.0)) continue;
       lo = std::min(lo, v);
       hi = std::max(hi, v);
     }
+  }
+  const std::optional<double> fixed_lo = x_axis ? spec.x_min : spec.y_min, fixed_hi = x_axis ? spec.x_max : spec.y_max;
+  if (fixed_lo) lo = *fixed_lo;
+  if (fixed_hi) hi = *fixed_hi;
   if (!std::isfinite(lo)) lo = a.log ? 1.0 : 0.0, hi = a.log ? 10.0 : 1.0;
   if (hi <= lo) {
     const double pad = a.log ? 0.0 : std::max(std::abs(lo) * 0.1, 1e-12);
@@ -81,9 +86,9 @@ Axis make_axis(const PlotSpec& spec, bool x_axis) {
     else lo -= pad, hi += pad;
   }
   if (a.log) {
-    lo = std::pow(10.0, std::floor(std::log10(lo)));
-    hi = std::pow(10.0, std::ceil(std::log10(hi)));
-  } else if (!x_axis) {
+    if (!fixed_lo) lo = std::pow(10.0, std::floor(std::log10(lo)));
+    if (!fixed_hi) hi = std::pow(10.0, std::ceil(std::log10(hi)));
+  } else if (!x_axis && !fixed_lo && !fixed_hi) {
     const double pad = 0.05 * (hi - lo);
     lo -= pad;
     hi += pad;
@@ -93,9 +98,9 @@ Axis make_axis(const PlotSpec& spec, bool x_axis) {
   return a;
 }
 
-void panel(std::ostream& os, const PlotSpec& spec, double y0) {
+void panel(std::ostream& os, const PlotSpec& spec, double y0, const PlotSize& size) {
   const Axis ax = make_axis(spec, true), ay = make_axis(spec, false);
-  const double px0 = kLeft, px1 = kWidth - kRight, py0 = y0 + kPanelHeight - kBottom, py1 = y0 + kTop;
+  const double px0 = kLeft, px1 = size.width - size.legend_width, py0 = y0 + size.panel_height - kBottom, py1 = y0 + kTop;
   os << "<text x='" << (px0 + px1) / 2 << "' y='" << y0 + 18 << "' text-anchor='middle' font-weight='bold'>"
      << escape(spec.title) << "</text>\n";
   os << "<rect x='" << px0 << "' y='" << py1 << "' width='" << px1 - px0 << "' height='" << py0 - py1
@@ -117,30 +122,59 @@ void panel(std::ostream& os, const PlotSpec& spec, double y0) {
   for (size_t i = 0; i < spec.series.size(); ++i) {
     const Series& s = spec.series[i];
     const char* colour = kColours[i % (sizeof kColours / sizeof kColours[0])];
-    os << "<polyline fill='none' stroke='" << colour << "' stroke-width='1.2' points='";
     const size_t n = std::min(s.x.size(), s.y.size());
-    // Long traces are decimated to min/max pairs per pixel column so the file stays small and peaks survive.
-    const size_t columns = static_cast<size_t>(px1 - px0) * 2;
-    if (n > 4 * columns && !ax.log) {
-      const size_t per = n / columns + 1;
-      for (size_t c = 0; c * per < n; ++c) {
-        size_t lo = c * per, hi = std::min(n, lo + per), imin = lo, imax = lo;
-        for (size_t k = lo; k < hi; ++k) {
-          if (s.y[k] < s.y[imin]) imin = k;
-          if (s.y[k] > s.y[imax]) imax = k;
+    if (s.style == SeriesStyle::impulses || s.style == SeriesStyle::vlines) {
+      // One path of vertical strokes: a bar per finite point inside the axes.
+      os << "<path fill='none' stroke='" << colour << "' stroke-width='" << (s.style == SeriesStyle::vlines ? 1.0 : 1.5)
+         << "' d='";
+      const size_t m = s.style == SeriesStyle::vlines ? s.x.size() : n;
+      for (size_t k = 0; k < m; ++k) {
+        const double xv = s.x[k];
+        if (!std::isfinite(xv) || xv < ax.lo || xv > ax.hi || (ax.log && xv <= 0)) continue;
+        double top = py1;
+        if (s.style == SeriesStyle::impulses) {
+          const double yv = s.y[k];
+          if (!std::isfinite(yv) || yv <= ay.lo) continue;
+          top = ay.map(std::min(yv, ay.hi), py0, py1);
         }
-        for (size_t k : {std::min(imin, imax), std::max(imin, imax)})
-          if (std::isfinite(s.y[k]))
-            os << num(ax.map(s.x[k], px0, px1)) << "," << num(ay.map(std::clamp(s.y[k], ay.lo, ay.hi), py0, py1)) << " ";
+        const std::string xs = num(ax.map(xv, px0, px1));
+        os << "M" << xs << "," << num(py0) << "V" << num(top);
       }
+      os << "'/>\n";
     } else {
-      for (size_t k = 0; k < n; ++k) {
-        if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) continue;
-        if ((ax.log && s.x[k] <= 0) || (ay.log && s.y[k] <= 0)) continue;
-        os << num(ax.map(s.x[k], px0, px1)) << "," << num(ay.map(std::clamp(s.y[k], ay.lo, ay.hi), py0, py1)) << " ";
+      // A non-finite y (or an x outside the axis) ends a segment: gaps in a trace stay gaps.
+      std::vector<std::string> segments(1);
+      auto point = [&](size_t k) {
+        const double xv = s.x[k], yv = s.y[k];
+        if (!std::isfinite(xv) || !std::isfinite(yv) || xv < ax.lo || xv > ax.hi || (ax.log && xv <= 0) || (ay.log && yv <= 0)) {
+          if (!segments.back().empty()) segments.emplace_back();
+          return;
+        }
+        segments.back() += num(ax.map(xv, px0, px1)) + "," + num(ay.map(std::clamp(yv, ay.lo, ay.hi), py0, py1)) + " ";
+      };
+      // Long traces are decimated to min/max pairs per pixel column so the file stays small and peaks survive.
+      const size_t columns = static_cast<size_t>(px1 - px0) * 2;
+      if (n > 4 * columns && !ax.log) {
+        const size_t per = n / columns + 1;
+        for (size_t c = 0; c * per < n; ++c) {
+          size_t lo = c * per, hi = std::min(n, lo + per), imin = lo, imax = lo;
+          bool gap = false;
+          for (size_t k = lo; k < hi; ++k) {
+            if (!std::isfinite(s.y[k])) gap = true;
+            else if (!std::isfinite(s.y[imin]) || s.y[k] < s.y[imin]) imin = k;
+            if (std::isfinite(s.y[k]) && (!std::isfinite(s.y[imax]) || s.y[k] > s.y[imax])) imax = k;
+          }
+          for (size_t k : {std::min(imin, imax), std::max(imin, imax)}) point(k);
+          if (gap && !segments.back().empty()) segments.emplace_back();
+        }
+      } else {
+        for (size_t k = 0; k < n; ++k) point(k);
       }
+      for (const std::string& pts : segments)
+        if (!pts.empty())
+          os << "<polyline fill='none' stroke='" << colour << "' stroke-width='1.2'"
+             << (s.style == SeriesStyle::dashed ? " stroke-dasharray='5,3'" : "") << " points='" << pts << "'/>\n";
     }
-    os << "'/>\n";
     const double ly = py1 + 15 + 16 * static_cast<double>(i);
     os << "<line x1='" << px1 + 10 << "' y1='" << ly << "' x2='" << px1 + 30 << "' y2='" << ly << "' stroke='" << colour
        << "' stroke-width='2'/><text x='" << px1 + 35 << "' y='" << ly + 4 << "' font-size='11'>" << escape(s.label)
@@ -157,18 +191,22 @@ void write_file(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-void write_svg_panels(const std::string& path, const std::string& title, const std::vector<PlotSpec>& panels) {
+std::string svg_panels(const std::string& title, const std::vector<PlotSpec>& panels, const PlotSize& size) {
   std::ostringstream os;
   const double top = title.empty() ? 0.0 : 30.0;
-  const double height = top + kPanelHeight * static_cast<double>(panels.size());
-  os << "<svg xmlns='http://www.w3.org/2000/svg' width='" << kWidth << "' height='" << height
-     << "' font-family='sans-serif'>\n<rect width='100%' height='100%' fill='white'/>\n";
+  const double height = top + size.panel_height * static_cast<double>(panels.size());
+  os << "<svg xmlns='http://www.w3.org/2000/svg' width='" << size.width << "' height='" << height << "' viewBox='0 0 "
+     << size.width << " " << height << "' font-family='sans-serif'>\n<rect width='100%' height='100%' fill='white'/>\n";
   if (!title.empty())
-    os << "<text x='" << kWidth / 2 << "' y='20' text-anchor='middle' font-size='15' font-weight='bold'>" << escape(title)
+    os << "<text x='" << size.width / 2 << "' y='20' text-anchor='middle' font-size='15' font-weight='bold'>" << escape(title)
        << "</text>\n";
-  for (size_t i = 0; i < panels.size(); ++i) panel(os, panels[i], top + kPanelHeight * static_cast<double>(i));
+  for (size_t i = 0; i < panels.size(); ++i) panel(os, panels[i], top + size.panel_height * static_cast<double>(i), size);
   os << "</svg>\n";
-  write_file(path, os.str());
+  return os.str();
+}
+
+void write_svg_panels(const std::string& path, const std::string& title, const std::vector<PlotSpec>& panels) {
+  write_file(path, svg_panels(title, panels));
 }
 
 void write_svg_plot(const std::string& path, const PlotSpec& spec) { write_svg_panels(path, "", {spec}); }

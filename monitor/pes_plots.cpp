@@ -33,7 +33,16 @@ std::vector<std::string> write_pes_plots(const std::string& dir, const std::stri
   write_svg_plot(trace_path, t);
   written.push_back(trace_path);
 
-  if (pes.size() < 64) return written;
+  const std::optional<Figure> f = pes_spectrum_figure(pes, sample_time_s, unit);
+  if (!f) return written;
+  const std::string spectrum_path = (std::filesystem::path(dir) / (prefix + "_pes_spectrum.svg")).string();
+  write_svg_panels(spectrum_path, f->title, f->panels);
+  written.push_back(spectrum_path);
+  return written;
+}
+
+std::optional<Figure> pes_spectrum_figure(const std::vector<double>& pes, double sample_time_s, const std::string& unit) {
+  if (pes.size() < 64) return std::nullopt;
   int L = 64;
   while (L * 2 <= 4096 && static_cast<size_t>(L) * 2 <= pes.size()) L *= 2;
   const Spectrum s = welch_spectrum(pes, sample_time_s, L);
@@ -46,10 +55,7 @@ std::vector<std::string> write_pes_plots(const std::string& dir, const std::stri
                 L, s.resolution_hz, s.segments, s.cumulative_3sigma.back(), unit.c_str());
   PlotSpec a{"amplitude spectral density", "frequency [Hz]", "PES [" + unit + "/sqrt(Hz)]", false, true, {std::move(amp)}};
   PlotSpec c{"cumulative 3-sigma", "frequency [Hz]", "3-sigma [" + unit + "]", false, false, {std::move(cum)}};
-  const std::string spectrum_path = (std::filesystem::path(dir) / (prefix + "_pes_spectrum.svg")).string();
-  write_svg_panels(spectrum_path, title, {a, c});
-  written.push_back(spectrum_path);
-  return written;
+  return Figure{title, {a, c}};
 }
 
 }  // namespace hddservo::monitor

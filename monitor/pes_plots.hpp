@@ -1,8 +1,11 @@
 #pragma once
 // PES plots for reports (`--plots`): the time trace and the Welch spectrum with its cumulative 3-sigma
 // (as the FSSMC paper's Figs. 6-8), SVG through common/plot.hpp. Offline; throws on I/O errors.
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "common/plot.hpp"
 
 namespace hddservo::monitor {
 
@@ -13,5 +16,13 @@ namespace hddservo::monitor {
 // `unit` labels the axes ("track", "um"). Returns the paths written.
 std::vector<std::string> write_pes_plots(const std::string& dir, const std::string& prefix, const std::vector<double>& pes,
                                          double sample_time_s, const std::string& unit = "track");
+
+// The spectrum figure write_pes_plots writes (title and its two panels), for the run report;
+// nullopt with fewer than 64 samples.
+struct Figure {
+  std::string title;
+  std::vector<PlotSpec> panels;
+};
+std::optional<Figure> pes_spectrum_figure(const std::vector<double>& pes, double sample_time_s, const std::string& unit);
 
 }  // namespace hddservo::monitor

@@ -15,7 +15,12 @@
 namespace hddservo::monitor {
 namespace {
 
+// The histogram itself rides along, sparse ([bin index, count] for the non-empty bins only: a loop's
+// latencies fill tens of the 1000 bins), so a report can draw it without the log.
 nlohmann::json latency_json(const LatencyHistogram& h) {
+  nlohmann::json bins = nlohmann::json::array();
+  for (int i = 0; i < LatencyHistogram::kBins; ++i)
+    if (const int64_t c = h.bins()[static_cast<size_t>(i)]; c > 0) bins.push_back({i, c});
   return {{"count", h.count()},
           {"p50", h.quantile_ns(0.50)},
           {"p99", h.quantile_ns(0.99)},
@@ -23,7 +28,8 @@ nlohmann::json latency_json(const LatencyHistogram& h) {
           {"max", h.max_ns()},
           {"max_seq", h.max_seq()},
           {"overflow", h.overflow()},
-          {"bin_ns", h.bin_ns()}};
+          {"bin_ns", h.bin_ns()},
+          {"bins", bins}};
 }
 
 }  // namespace
@@ -157,6 +163,9 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
       for (int64_t k = begin; k < longest->end; ++k) e.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
       const PesMetrics m = pes_metrics(e, t.sample_time_s, S, drop_s, info.track_pitch);
       j["pes"]["benchmark"] = {{"first_sample", begin},
+                               {"end_sample", longest->end},
+                               {"sectors_per_revolution", S},
+                               {"drop_s", drop_s},
                                {"revolutions", m.revolutions},
                                {"total_3sigma", m.total_3sigma},
                                {"rpe_pp", m.rpe_pp},
@@ -200,6 +209,35 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   }
   j["rt"] = all_rt;
   j["timing"] = tj;
+
+  // Each scenario criterion with its bound and the measured value it was judged on (the report's verdict
+  // table). settle_time: the slowest seek (null when one never settled); deadline_misses: the worst process.
+  nlohmann::json criteria = nlohmann::json::array();
+  if (info.criteria.settle_time_max_s) {
+    nlohmann::json worst = 0.0;
+    for (const auto& row : seek_rows)
+      if (!row["settled"].get<bool>()) worst = nullptr;
+      else if (!worst.is_null()) worst = std::max(worst.get<double>(), row["settling_time_s"].get<double>());
+    const bool ok = !worst.is_null() && worst.get<double>() <= *info.criteria.settle_time_max_s;
+    criteria.push_back({{"name", "settle_time_max_s"}, {"bound", *info.criteria.settle_time_max_s}, {"measured", worst}, {"passed", ok}});
+  }
+  if (info.criteria.pes_3sigma_max)
+    criteria.push_back({{"name", "pes_3sigma_max"},
+                        {"bound", *info.criteria.pes_3sigma_max},
+                        {"measured", pes.empty() ? nlohmann::json(nullptr) : nlohmann::json(3.0 * sigma)},
+                        {"passed", !pes.empty() && 3.0 * sigma <= *info.criteria.pes_3sigma_max}});
+  if (info.criteria.deadline_misses_max) {
+    int64_t worst = 0;
+    for (const LoopTimingStats& s : timing) worst = std::max(worst, s.deadline_misses);
+    criteria.push_back({{"name", "deadline_misses_max"}, {"bound", *info.criteria.deadline_misses_max}, {"measured", worst},
+                        {"passed", worst <= *info.criteria.deadline_misses_max}});
+  }
+  {
+    int64_t allocations = 0;
+    for (const LoopTimingStats& s : timing) allocations += s.allocations;
+    criteria.push_back({{"name", "rt_loop_allocations"}, {"bound", 0}, {"measured", allocations}, {"passed", allocations == 0}});
+  }
+  j["criteria"] = criteria;
   j["passed"] = failures.empty();
   j["failures"] = failures;
   return j;

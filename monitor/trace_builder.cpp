@@ -142,6 +142,20 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
                          {"bad_values", c.bad_values}, {"unknown", c.unknown}};
   summary["skipped_samples"] = builder.skipped_samples();
+  summary["skipped_runs"] = builder.skipped_runs();
+}
+
+nlohmann::json TraceBuilder::skipped_runs() const {
+  // [first skipped sample, run length] per run of samples the plant never published; at most 10,000 runs.
+  nlohmann::json runs = nlohmann::json::array();
+  for (int64_t k = 0; k <= last_position_ && runs.size() < 10000; ++k) {
+    if (have_position_[static_cast<size_t>(k)]) continue;
+    int64_t end = k;
+    while (end <= last_position_ && !have_position_[static_cast<size_t>(end)]) ++end;
+    runs.push_back({k, end - k});
+    k = end;
+  }
+  return runs;
 }
 
 std::vector<LoopTimingStats> TraceBuilder::timing() const {

@@ -44,6 +44,7 @@ class TraceBuilder {
   const MessageCounts& counts() const { return counts_; }
   int64_t last_position_seq() const { return last_position_; }
   int64_t skipped_samples() const;
+  nlohmann::json skipped_runs() const;  // [[first sample, length], ...] of the runs skipped_samples counts
   // 3 x std of measured - target over the last `window` samples that were not seeking (live status).
   double recent_following_3sigma(int64_t window) const;
   // The PES (measured - target) of the track-following samples among the last `window`, oldest first.

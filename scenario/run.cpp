@@ -3,11 +3,15 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
+#include <yaml-cpp/yaml.h>
 
 #include "common/plot.hpp"
 #include "monitor/bode.hpp"
 #include "monitor/pes_plots.hpp"
+#include "monitor/report.hpp"
 #include "plant/linear_model.hpp"
 
 namespace hddservo::scenario {
@@ -41,6 +45,91 @@ std::vector<std::string> write_run_plots(const std::string& dir, const Trace& tr
     written.push_back(bode);
   }
   return written;
+}
+
+namespace {
+
+// A relative `file:` inside a disturbance section names a file next to the scenario; written elsewhere,
+// the resolved scenario must name it absolutely.
+YAML::Node absolute_files(const YAML::Node& node, const std::string& directory) {
+  YAML::Node out = YAML::Clone(node);
+  if (out.IsMap()) {
+    for (auto kv : out) {
+      const std::string key = kv.first.as<std::string>();
+      if (key == "file" && kv.second.IsScalar() && !directory.empty()) {
+        const std::filesystem::path p(kv.second.as<std::string>());
+        if (p.is_relative()) out[key] = std::filesystem::absolute(std::filesystem::path(directory) / p).lexically_normal().string();
+      } else {
+        out[key] = absolute_files(kv.second, directory);
+      }
+    }
+  } else if (out.IsSequence()) {
+    for (size_t i = 0; i < out.size(); ++i) out[i] = absolute_files(out[i], directory);
+  }
+  return out;
+}
+
+YAML::Node process_rt_node(const ProcessRt& p) {
+  YAML::Node n;
+  n["priority"] = p.priority;
+  n["cpu"] = p.cpu;
+  return n;
+}
+
+}  // namespace
+
+std::string resolved_scenario_yaml(const ScenarioSpec& s) {
+  YAML::Node root;
+  root["name"] = s.name;
+  root["description"] = "resolved from " + s.file;
+  root["plant"] = absolute_files(s.plant_config.node(), s.plant_config.directory());
+  root["controller"] = absolute_files(s.controller_config.node(), s.controller_config.directory());
+  root["refgen"] = absolute_files(s.refgen_config.node(), s.refgen_config.directory());
+  if (s.disturbances) root["disturbances"] = absolute_files(s.disturbances->node(), s.disturbances->directory());
+  root["seed"] = s.seed;
+  root["initial_position"] = s.initial_position;
+  root["duration_s"] = s.duration_s;
+  YAML::Node seeks(YAML::NodeType::Sequence);
+  for (const SeekSpec& k : s.seeks) {
+    YAML::Node e;
+    e["at_s"] = static_cast<double>(k.start_seq) * s.sample_time_s;  // load_scenario rounds it back to start_seq
+    e["target"] = k.target;
+    seeks.push_back(e);
+  }
+  root["seeks"] = seeks;
+  root["settle_band"] = s.settle_band;
+  root["settle_window_s"] = s.settle_window_s;
+  YAML::Node criteria(YAML::NodeType::Map);
+  if (s.criteria.settle_time_max_s) criteria["settle_time_max_s"] = *s.criteria.settle_time_max_s;
+  if (s.criteria.pes_3sigma_max) criteria["pes_3sigma_max"] = *s.criteria.pes_3sigma_max;
+  if (s.criteria.deadline_misses_max) criteria["deadline_misses_max"] = *s.criteria.deadline_misses_max;
+  root["criteria"] = criteria;
+  YAML::Node rt;
+  rt["time_scale"] = s.realtime.time_scale;
+  rt["lead_samples"] = s.realtime.lead_samples;
+  rt["plant"] = process_rt_node(s.realtime.plant);
+  rt["controller"] = process_rt_node(s.realtime.controller);
+  rt["refgen"] = process_rt_node(s.realtime.refgen);
+  rt["monitor"] = process_rt_node(s.realtime.monitor);
+  root["realtime"] = rt;
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);  // every number reads back to the same double
+  out << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+void write_resolved_scenario(const std::string& path, const ScenarioSpec& spec) {
+  const std::string text = resolved_scenario_yaml(spec);
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+  out << text;
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+void write_run_record(const std::string& dir, const ScenarioSpec& spec) {
+  std::filesystem::create_directories(dir);
+  write_resolved_scenario(dir + "/scenario.yaml", spec);
+  monitor::write_json(dir + "/machine.json", monitor::machine_info());
 }
 
 void write_trace_csv(const std::string& path, const Trace& t) {

@@ -21,6 +21,17 @@ SimResult simulate(const ScenarioSpec& spec);
 std::vector<std::string> write_run_plots(const std::string& dir, const Trace& trace, const std::vector<monitor::SeekRecord>& seeks,
                                          const monitor::RunInfo& info, const plant::PlantModel* model);
 
+// The scenario as it was run, as one self-contained YAML file (DIR/scenario.yaml): plant (with its
+// plant_overrides and --cases variation merged in), controller and refgen inline, the effective seed and
+// duration (after --seed/--duration), seeks as kept, criteria and real-time settings, and disturbance
+// `file:` paths made absolute. load_scenario() reads it back to the same run (tests check the digest).
+std::string resolved_scenario_yaml(const ScenarioSpec& spec);
+void write_resolved_scenario(const std::string& path, const ScenarioSpec& spec);
+
+// What a run directory records beside summary.json for the report: DIR/scenario.yaml (the resolved
+// scenario) and DIR/machine.json (monitor::machine_info()). The mains call it once, before the run.
+void write_run_record(const std::string& dir, const ScenarioSpec& spec);
+
 // Trace as CSV (one row per sample), for plotting elsewhere and for golden comparisons.
 void write_trace_csv(const std::string& path, const Trace& trace);
 

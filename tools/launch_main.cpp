@@ -28,6 +28,8 @@
 #include "hddservo/event_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
+#include "monitor/report.hpp"
+#include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace hddservo;
@@ -108,7 +110,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Launch the real-time trio and the monitor on a scenario"};
   std::string scenario_path, out_dir = "out/launch", bin_dir, stress_args;
   std::optional<double> duration;
-  bool lockstep = false, no_rt = false, quiet = false, plots = false;
+  bool lockstep = false, no_rt = false, quiet = false, plots = false, report = true;
   int64_t inject_every = 0, inject_us = 0;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder: summary.json, run.lcmlog, process logs");
@@ -117,6 +119,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-rt", no_rt, "run without SCHED_FIFO / mlockall");
   app.add_flag("--quiet", quiet, "no live status line");
   app.add_flag("--plots", plots, "the monitor writes SVG plots at the end");
+  app.add_flag("!--no-report", report, "do not write report.html");
   app.add_option("--bin", bin_dir, "folder of the hddservo executables (default: next to this one)");
   app.add_option("--stress", stress_args, "run stress-ng with these arguments for the whole run (e.g. \"--cpu 2\")");
   app.add_option("--inject-delay-every", inject_every, "controller: every N samples spend extra time")->check(CLI::NonNegativeNumber);
@@ -149,6 +152,7 @@ int main(int argc, char** argv) {
   fs::create_directories(out_dir);
   for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
   { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace
+  scenario::write_run_record(out_dir, spec);  // scenario.yaml and machine.json, for the report
 
   std::map<std::string, Child> children;
   auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
@@ -299,6 +303,11 @@ int main(int argc, char** argv) {
                   << " us, allocations " << t["allocations"] << "\n";
     }
     std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
+    if (report && !summary.is_null()) try {
+        std::cout << "report:  " << monitor::write_report(out_dir) << "\n";
+      } catch (const std::exception& e) {  // the run's verdict stands without its page
+        std::cerr << "servo launch: no report: " << e.what() << "\n";
+      }
     if (!problems.empty()) {
       std::cout << "FAILED:\n";
       for (const auto& p : problems) std::cout << "  - " << p << "\n";

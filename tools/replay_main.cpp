@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "monitor/lcm_ingest.hpp"
+#include "monitor/report.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
@@ -13,7 +14,8 @@ int main(int argc, char** argv) {
   std::string log_path, out_dir = "out/replay";
   app.add_option("log", log_path, "LCM log (run.lcmlog)")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder");
-  bool plots = false;
+  bool plots = false, report = true;
+  app.add_flag("!--no-report", report, "do not write report.html");
   app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum; no Bode: a log has no plant model)");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -27,6 +29,10 @@ int main(int argc, char** argv) {
     const auto seeks = monitor::seeks_from_trace(trace, info.initial_position);
     nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
     monitor::add_message_counts(summary, builder);
+    nlohmann::json events = nlohmann::json::array();  // as the live monitor lists them
+    for (const auto& e : r.events)
+      if (e.kind != "run_info") events.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
+    summary["events"] = events;
     summary["log"] = {{"path", log_path}, {"events", r.events_read}, {"other_channels", r.other_channels}};
     std::filesystem::create_directories(out_dir);
     monitor::write_json(out_dir + "/summary.json", summary);
@@ -34,7 +40,14 @@ int main(int argc, char** argv) {
     if (plots)
       for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, nullptr)) std::cerr << "wrote " << f << "\n";
     std::cout << summary.dump(2) << "\n";
+    // The run's scenario.yaml and machine.json, when they sit next to the log, travel with the replay.
+    for (const char* f : {"scenario.yaml", "machine.json"}) {
+      const auto from = std::filesystem::path(log_path).parent_path() / f, to = std::filesystem::path(out_dir) / f;
+      if (std::filesystem::exists(from) && !std::filesystem::equivalent(from.parent_path(), to.parent_path()))
+        std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
+    }
     std::cerr << "wrote " << out_dir << "/summary.json\n";
+    if (report) std::cerr << "wrote " << monitor::write_report(out_dir) << "\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "servo replay: " << e.what() << "\n";

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "plant/ieej_model.hpp"
+#include "monitor/report.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
@@ -15,7 +16,7 @@ int main(int argc, char** argv) {
   std::string scenario_path, out_dir = "out/sim", cases;
   std::optional<double> duration;
   std::optional<uint64_t> seed;
-  bool plots = false, csv = true;
+  bool plots = false, csv = true, report = true;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder");
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   app.add_flag("--plots", plots, "write SVG plots of the run");
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
+  app.add_flag("!--no-report", report, "do not write report.html");
   CLI11_PARSE(app, argc, argv);
   try {
     scenario::Overrides o;
@@ -30,6 +32,7 @@ int main(int argc, char** argv) {
     o.seed = seed;
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
     std::filesystem::create_directories(out_dir);
+    scenario::write_run_record(out_dir, spec);
     scenario::SimResult r = scenario::simulate(spec);
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
@@ -74,6 +77,7 @@ int main(int argc, char** argv) {
     monitor::write_json(out_dir + "/summary.json", r.summary);
     std::cout << r.summary.dump(2) << "\n";
     std::cerr << "wrote " << out_dir << "/summary.json\n";
+    if (report) std::cerr << "wrote " << monitor::write_report(out_dir) << "\n";
     return r.summary["passed"].get<bool>() ? 0 : 3;
   } catch (const std::exception& e) {
     std::cerr << "servo sim: " << e.what() << "\n";
