@@ -22,3 +22,6 @@ hdd_unit_tests(monitor hdd_monitor)
 hdd_unit_tests(scenario "hdd_scenario")
 hdd_unit_tests(transport "hdd_transport;hdd_scenario")
 hdd_unit_tests(integration "hdd_scenario;hdd_transport" TIMEOUT 240 RUN_SERIAL TRUE)
+# The report's browser test decodes Chromium's screenshot (libpng).
+find_package(PNG REQUIRED)
+target_link_libraries(test_integration PRIVATE PNG::PNG)
