@@ -160,7 +160,7 @@ void verdict_section(std::ostream& os, const json& s) {
 // period and the maximum marked.
 std::string histogram_svg(const json& h, const std::string& what, double period_us) {
   const double bin_us = h.value("bin_ns", 1000) / 1e3;
-  Series bars{what, {}, {}, SeriesStyle::impulses};
+  Series bars{"samples", {}, {}, SeriesStyle::impulses};
   double top = 1.0, x_hi = 0.0;
   for (const auto& b : h.value("bins", json::array())) {
     bars.x.push_back((b[0].get<double>() + 0.5) * bin_us);
@@ -232,8 +232,8 @@ void timing_section(std::ostream& os, const json& s) {
 void timeline_section(std::ostream& os, const json& s, const std::optional<Trace>& trace) {
   os << "<section id='timeline'><h2>Timeline</h2>\n";
   os << "<p class='note'>Control misses (the plant held its input) " << num(s, "/control_misses")
-     << ", plant overruns (skipped samples) " << num(s, "/skipped_samples")
-     << ". Thin vertical lines in the top panel mark seek commands.</p>\n";
+     << "; samples with no position at the monitor (the plant's overruns, or messages the monitor lost) "
+     << num(s, "/skipped_samples") << ". Thin vertical lines mark seek commands.</p>\n";
   if (!trace || trace->size() == 0) {
     os << "<p class='note'>trace.csv not found: no timeline.</p></section>\n";
     return;
@@ -265,8 +265,8 @@ void timeline_section(std::ostream& os, const json& s, const std::optional<Trace
   for (const auto& run : s.value("skipped_runs", json::array()))
     for (int64_t k = run[0].get<int64_t>(); k < run[0].get<int64_t>() + run[1].get<int64_t>() && k < static_cast<int64_t>(n); ++k)
       overruns[bin_of(k)] += 1.0;
-  PlotSpec counts{"control misses and plant overruns per " + fmt(bin_s * 1e3, 3) + " ms", "time [s]", "samples", false, false,
-                  {{"control misses", centre, misses, SeriesStyle::impulses}, {"plant overruns", centre, overruns, SeriesStyle::impulses}}};
+  PlotSpec counts{"control misses and missing samples per " + fmt(bin_s * 1e3, 3) + " ms", "time [s]", "samples", false, false,
+                  {{"control misses", centre, misses, SeriesStyle::impulses}, {"no position at monitor", centre, overruns, SeriesStyle::impulses}}};
   counts.y_min = 0.0;
   counts.y_max = std::max(1.0, std::max(*std::max_element(misses.begin(), misses.end()), *std::max_element(overruns.begin(), overruns.end()))) * 1.1;
   for (PlotSpec* p : {&position, &pes_panel, &counts}) {

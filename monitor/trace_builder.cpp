@@ -99,6 +99,10 @@ Trace TraceBuilder::finish() const {
       t.target[k] = t.target[k - 1];
       t.seek_id[k] = t.seek_id[k - 1];
     }
+    // The reference comes with the control message (the one the law used) or else the reference message;
+    // with both lost the plot shows the last one rather than a drop to 0. (u stays 0: it feeds the
+    // digest, and no control is what arrived.)
+    if (!have_control_[k] && !have_reference_[k] && have_position_[k] && k > 0) t.reference[k] = t.reference[k - 1];
   }
   return t;
 }
