@@ -79,7 +79,7 @@ function(hdd_folder_library name folder)
 endfunction()
 
 hdd_folder_library(hdd_common common)
-target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)
 
 # LCM-facing code (files named lcm_*.cpp in any folder): the only library that includes LCM.
 file(GLOB COMMON_LCM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/*/lcm_*.cpp)

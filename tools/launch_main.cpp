@@ -28,6 +28,7 @@
 #include "hddservo/event_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
+#include "common/log.hpp"
 #include "monitor/report.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
@@ -127,7 +128,10 @@ int main(int argc, char** argv) {
   bool hold_on_miss = false;
   app.add_flag("--hold-on-miss", hold_on_miss,
                "controller: send no control-ahead prediction (the plant holds the last input on a miss; for A/B runs)");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
   CLI11_PARSE(app, argc, argv);
+  log::setup("launch", log_level);
   install_stop_handlers();
 
   scenario::Overrides o;
@@ -306,7 +310,7 @@ int main(int argc, char** argv) {
     if (report && !summary.is_null()) try {
         std::cout << "report:  " << monitor::write_report(out_dir) << "\n";
       } catch (const std::exception& e) {  // the run's verdict stands without its page
-        std::cerr << "servo launch: no report: " << e.what() << "\n";
+        spdlog::warn("no report: {}", e.what());
       }
     if (!problems.empty()) {
       std::cout << "FAILED:\n";

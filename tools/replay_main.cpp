@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "monitor/lcm_ingest.hpp"
+#include "common/log.hpp"
 #include "monitor/report.hpp"
 #include "scenario/run.hpp"
 
@@ -17,7 +18,10 @@ int main(int argc, char** argv) {
   bool plots = false, report = true;
   app.add_flag("!--no-report", report, "do not write report.html");
   app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum; no Bode: a log has no plant model)");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
   CLI11_PARSE(app, argc, argv);
+  log::setup("replay", log_level);
   try {
     const nlohmann::json info_json = monitor::find_run_info(log_path);
     monitor::RunInfo info = monitor::run_info_from_json(info_json);
@@ -38,7 +42,7 @@ int main(int argc, char** argv) {
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (plots)
-      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, nullptr)) std::cerr << "wrote " << f << "\n";
+      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, nullptr)) spdlog::info("wrote {}", f);
     std::cout << summary.dump(2) << "\n";
     // The run's scenario.yaml and machine.json, when they sit next to the log, travel with the replay.
     for (const char* f : {"scenario.yaml", "machine.json"}) {
@@ -46,11 +50,11 @@ int main(int argc, char** argv) {
       if (std::filesystem::exists(from) && !std::filesystem::equivalent(from.parent_path(), to.parent_path()))
         std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
     }
-    std::cerr << "wrote " << out_dir << "/summary.json\n";
-    if (report) std::cerr << "wrote " << monitor::write_report(out_dir) << "\n";
+    spdlog::info("wrote {}/summary.json", out_dir);
+    if (report) spdlog::info("wrote {}", monitor::write_report(out_dir));
     return 0;
   } catch (const std::exception& e) {
-    std::cerr << "servo replay: " << e.what() << "\n";
+    spdlog::error("servo replay: {}", e.what());
     return 2;
   }
 }

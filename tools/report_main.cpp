@@ -4,18 +4,22 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "common/log.hpp"
 #include "monitor/report.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Write the run report (DIR/report.html) of a launch, sim or replay directory"};
   std::string dir;
   app.add_option("dir", dir, "run directory (holds summary.json)")->required()->check(CLI::ExistingDirectory);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(hddservo::log::level_names()));
   CLI11_PARSE(app, argc, argv);
+  hddservo::log::setup("report", log_level);
   try {
-    std::cout << hddservo::monitor::write_report(dir) << "\n";
+    spdlog::info("wrote {}", hddservo::monitor::write_report(dir));
     return 0;
   } catch (const std::exception& e) {
-    std::cerr << "servo report: " << e.what() << "\n";
+    spdlog::error("servo report: {}", e.what());
     return 2;
   }
 }

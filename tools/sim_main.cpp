@@ -7,6 +7,8 @@
 #include <iostream>
 
 #include "plant/ieej_model.hpp"
+#include "common/log.hpp"
+#include "common/progress.hpp"
 #include "monitor/report.hpp"
 #include "scenario/run.hpp"
 
@@ -25,7 +27,10 @@ int main(int argc, char** argv) {
   app.add_flag("--plots", plots, "write SVG plots of the run");
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
   app.add_flag("!--no-report", report, "do not write report.html");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
   CLI11_PARSE(app, argc, argv);
+  log::setup("sim", log_level);
   try {
     scenario::Overrides o;
     o.duration_s = duration;
@@ -39,7 +44,7 @@ int main(int argc, char** argv) {
       const scenario::ScenarioParts parts = scenario::build_parts(spec);
       for (const auto& f : scenario::write_run_plots(out_dir, r.trace, r.seeks, scenario::run_info(spec, parts, "sim"),
                                                      &parts.plant->model()))
-        std::cerr << "wrote " << f << "\n";
+        spdlog::info("wrote {}", f);
     }
     if (!cases.empty()) {
       std::vector<int> which;
@@ -54,6 +59,8 @@ int main(int argc, char** argv) {
       nlohmann::json rows = nlohmann::json::array();
       nlohmann::json mean = nlohmann::json::object(), worst = nlohmann::json::object();
       const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp", "rpe_pp_pct_tp", "total_3sigma"};
+      Progress progress("IEEJ plant variations", static_cast<int64_t>(which.size()));
+      int64_t finished = 0;
       for (int c : which) {
         scenario::Overrides oc = o;
         oc.variation_case = c;
@@ -67,20 +74,22 @@ int main(int argc, char** argv) {
             mean[k] = mean.value(k, 0.0) + v / static_cast<double>(which.size());
             worst[k] = std::max(worst.value(k, -1e300), v);
           }
-        std::cerr << "case " << c << ": PES 3-sigma " << rc.summary["pes"].value("total_3sigma_pct_tp", 0.0) << " % TP\n";
+        progress.update(++finished, fmt::format("case {}: PES 3-sigma {:.2f} % TP", c,
+                                                rc.summary["pes"].value("total_3sigma_pct_tp", 0.0)));
         rows.push_back(row);
       }
+      progress.finish();
       r.summary["cases"] = rows;
       r.summary["cases_mean"] = mean;
       r.summary["cases_worst"] = worst;
     }
     monitor::write_json(out_dir + "/summary.json", r.summary);
     std::cout << r.summary.dump(2) << "\n";
-    std::cerr << "wrote " << out_dir << "/summary.json\n";
-    if (report) std::cerr << "wrote " << monitor::write_report(out_dir) << "\n";
+    spdlog::info("wrote {}/summary.json", out_dir);
+    if (report) spdlog::info("wrote {}", monitor::write_report(out_dir));
     return r.summary["passed"].get<bool>() ? 0 : 3;
   } catch (const std::exception& e) {
-    std::cerr << "servo sim: " << e.what() << "\n";
+    spdlog::error("servo sim: {}", e.what());
     return 2;
   }
 }
