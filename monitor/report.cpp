@@ -444,7 +444,11 @@ void scenario_section(std::ostream& os, const RunDirectory& run) {
 void machine_section(std::ostream& os, const RunDirectory& run) {
   const json& s = run.summary;
   os << "<section id='machine'><h2>Machine</h2>\n<table>";
-  os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td>" << num(s, "/rt") << "</td></tr>\n";
+  if (s.value("timing", json::object()).empty())
+    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td class='l'>no real-time loops (" << escape(str(s, "mode"))
+       << ")</td></tr>\n";
+  else
+    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td>" << num(s, "/rt") << "</td></tr>\n";
   if (run.machine) {
     const json& m = *run.machine;
     for (const auto& [k, v] : m.items())
