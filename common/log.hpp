@@ -3,11 +3,11 @@
 // millisecond, the process, the level, the text, one format everywhere:
 //   2026-12-15 14:21:56.123 [sim] [info] wrote out/sim/summary.json
 // A real-time loop never logs (it keeps counters; its non-real-time side logs them).
+#include <spdlog/spdlog.h>
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <spdlog/spdlog.h>
 
 namespace hddservo::log {
 

@@ -12,13 +12,13 @@ namespace hddservo {
 
 class Progress {
  public:
-  using Clock = std::function<double()>;              // seconds, monotonic
+  using Clock = std::function<double()>;  // seconds, monotonic
   using LineSink = std::function<void(const std::string&)>;
 
   // `what` names the work ("IEEJ cases"). With tty unset it is isatty(out). Plain lines go to
   // `lines` (default: spdlog::info, i.e. the process's log format) .
-  Progress(std::string what, int64_t total, std::FILE* out = stderr, int tty = -1, Clock clock = {}, LineSink lines = {},
-           double line_interval_s = 10.0);
+  Progress(std::string what, int64_t total, std::FILE* out = stderr, int tty = -1, Clock clock = {},
+           LineSink lines = {}, double line_interval_s = 10.0);
   ~Progress();
 
   // `done` items finished; `note` says what the last one gave ("case 7: 9.41 % TP").

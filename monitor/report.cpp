@@ -30,11 +30,16 @@ std::string escape(const std::string& s) {
   std::string r;
   r.reserve(s.size());
   for (char c : s) {
-    if (c == '<') r += "&lt;";
-    else if (c == '>') r += "&gt;";
-    else if (c == '&') r += "&amp;";
-    else if (c == '"') r += "&quot;";
-    else r += c;
+    if (c == '<')
+      r += "&lt;";
+    else if (c == '>')
+      r += "&gt;";
+    else if (c == '&')
+      r += "&amp;";
+    else if (c == '"')
+      r += "&quot;";
+    else
+      r += c;
   }
   return r;
 }
@@ -62,7 +67,8 @@ std::string num(const json& summary, const std::string& key, double scale = 1.0)
   const json& v = summary.at(ptr);
   if (v.is_boolean()) return "<span " + attrs + ">" + (v.get<bool>() ? "yes" : "no") + "</span>";
   if (!v.is_number()) return "<span " + attrs + ">" + escape(v.dump()) + "</span>";
-  if (v.is_number_integer() && scale == 1.0) return "<span " + attrs + ">" + std::to_string(v.get<int64_t>()) + "</span>";
+  if (v.is_number_integer() && scale == 1.0)
+    return "<span " + attrs + ">" + std::to_string(v.get<int64_t>()) + "</span>";
   return "<span " + attrs + ">" + fmt(v.get<double>() * scale) + "</span>";
 }
 
@@ -81,7 +87,8 @@ std::string inline_svg(const std::string& title, const std::vector<PlotSpec>& pa
 std::vector<SeekRecord> seek_records(const json& summary) {
   std::vector<SeekRecord> v;
   for (const auto& s : summary.value("seeks", json::array()))
-    v.push_back({s.at("id").get<int64_t>(), s.at("start_seq").get<int64_t>(), s.at("from").get<double>(), s.at("target").get<double>()});
+    v.push_back({s.at("id").get<int64_t>(), s.at("start_seq").get<int64_t>(), s.at("from").get<double>(),
+                 s.at("target").get<double>()});
   return v;
 }
 
@@ -127,12 +134,14 @@ pre{background:#f6f6f6;border:1px solid #ddd;padding:8px;font-size:12px;overflow
 
 void verdict_section(std::ostream& os, const json& s) {
   const bool passed = s.value("passed", false);
-  os << "<section id='verdict'><h2>Verdict</h2>\n<div class='verdict " << (passed ? "pass'>PASSED" : "fail'>FAILED") << "</div>\n";
+  os << "<section id='verdict'><h2>Verdict</h2>\n<div class='verdict " << (passed ? "pass'>PASSED" : "fail'>FAILED")
+     << "</div>\n";
   os << "<table><tr><th class='l'>criterion</th><th>bound</th><th>measured</th><th>held</th></tr>\n";
   const json crit = s.value("criteria", json::array());
   static const std::map<std::string, std::pair<std::string, double>> shown = {
       {"settle_time_max_s", {"slowest seek settling time [ms]", 1e3}},
-      {"pes_3sigma_max", {"track-following PES 3&sigma; [" + str(s.value("plant", json::object()), "output_unit", "unit") + "]", 1.0}},
+      {"pes_3sigma_max",
+       {"track-following PES 3&sigma; [" + str(s.value("plant", json::object()), "output_unit", "unit") + "]", 1.0}},
       {"deadline_misses_max", {"deadline misses, worst process", 1.0}},
       {"rt_loop_allocations", {"heap allocations in real-time loops", 1.0}}};
   for (size_t i = 0; i < crit.size(); ++i) {
@@ -199,9 +208,11 @@ void timing_section(std::ostream& os, const json& s) {
   os << "<p class='note'>Wake latency: wake time minus the time the loop asked for (for the controller: reception "
         "minus the plant's publication). Exec: one iteration's work. Histograms: 1-bin bars on a log count axis; a "
         "bar at the maximum holds the overflow count. p-values in &micro;s.</p>\n";
-  os << "<table><tr><th class='l'>process</th><th>RT</th><th>period [&micro;s]</th><th>cycles</th><th>deadline misses</th>"
+  os << "<table><tr><th class='l'>process</th><th>RT</th><th>period [&micro;s]</th><th>cycles</th><th>deadline "
+        "misses</th>"
         "<th>overruns</th><th>missing inputs</th><th>allocations</th>"
-        "<th>wake p50</th><th>p99</th><th>p99.9</th><th>max</th><th>exec p50</th><th>p99</th><th>p99.9</th><th>max</th></tr>\n";
+        "<th>wake p50</th><th>p99</th><th>p99.9</th><th>max</th><th>exec "
+        "p50</th><th>p99</th><th>p99.9</th><th>max</th></tr>\n";
   for (const auto& [name, t] : timing.items()) {
     const std::string b = "/timing/" + name;
     os << "<tr><td class='l'>" << escape(name) << "</td><td>" << num(s, b + "/realtime") << "</td><td>"
@@ -209,7 +220,8 @@ void timing_section(std::ostream& os, const json& s) {
     for (const char* k : {"cycles", "deadline_misses", "overruns", "missing_inputs", "allocations"})
       os << "<td>" << num(s, b + "/" + k) << "</td>";
     for (const char* h : {"wake_latency_ns", "exec_time_ns"})
-      for (const char* q : {"p50", "p99", "p999", "max"}) os << "<td>" << num(s, b + "/" + h + "/" + q, 1e-3) << "</td>";
+      for (const char* q : {"p50", "p99", "p999", "max"})
+        os << "<td>" << num(s, b + "/" + h + "/" + q, 1e-3) << "</td>";
     os << "</tr>\n";
   }
   os << "</table>\n";
@@ -246,29 +258,42 @@ void timeline_section(std::ostream& os, const json& s, const std::optional<Trace
   const std::string unit = info.output_unit;
   Series seek_marks{"seek command", {}, {}, SeriesStyle::vlines};
   for (const auto& k : seeks) seek_marks.x.push_back(static_cast<double>(k.start_seq) * t.sample_time_s);
-  PlotSpec position{"position", "time [s]", unit, false, false,
-                    {{"measured", time, t.measured}, {"reference", time, t.reference}, seek_marks}};
+  PlotSpec position{"position", "time [s]",
+                    unit,       false,
+                    false,      {{"measured", time, t.measured}, {"reference", time, t.reference}, seek_marks}};
   // PES where the summary judges it (track-following windows), gaps elsewhere.
   std::vector<double> pes(n, std::nan(""));
   const auto window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
   for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, window))
-    for (int64_t k = w.begin; k < w.end; ++k) pes[static_cast<size_t>(k)] = t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)];
-  PlotSpec pes_panel{"track-following PES (measured - target)", "time [s]", unit, false, false, {{"PES", time, pes}, seek_marks}};
+    for (int64_t k = w.begin; k < w.end; ++k)
+      pes[static_cast<size_t>(k)] = t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)];
+  PlotSpec pes_panel{"track-following PES (measured - target)", "time [s]", unit, false, false,
+                     {{"PES", time, pes}, seek_marks}};
   // Misses and overruns counted per time bin, so thousands of them stay readable.
   const size_t bins = std::min<size_t>(300, n);
   const double bin_s = static_cast<double>(n) * t.sample_time_s / static_cast<double>(bins);
   std::vector<double> centre(bins), misses(bins, 0.0), overruns(bins, 0.0);
   for (size_t b = 0; b < bins; ++b) centre[b] = (static_cast<double>(b) + 0.5) * bin_s;
-  auto bin_of = [&](int64_t k) { return std::min(bins - 1, static_cast<size_t>(static_cast<double>(k) * t.sample_time_s / bin_s)); };
+  auto bin_of = [&](int64_t k) {
+    return std::min(bins - 1, static_cast<size_t>(static_cast<double>(k) * t.sample_time_s / bin_s));
+  };
   for (size_t k = 0; k < n; ++k)
     if (t.control_missed[k]) misses[bin_of(static_cast<int64_t>(k))] += 1.0;
   for (const auto& run : s.value("skipped_runs", json::array()))
-    for (int64_t k = run[0].get<int64_t>(); k < run[0].get<int64_t>() + run[1].get<int64_t>() && k < static_cast<int64_t>(n); ++k)
+    for (int64_t k = run[0].get<int64_t>();
+         k < run[0].get<int64_t>() + run[1].get<int64_t>() && k < static_cast<int64_t>(n); ++k)
       overruns[bin_of(k)] += 1.0;
-  PlotSpec counts{"control misses and missing samples per " + fmt(bin_s * 1e3, 3) + " ms", "time [s]", "samples", false, false,
-                  {{"control misses", centre, misses, SeriesStyle::impulses}, {"no position at monitor", centre, overruns, SeriesStyle::impulses}}};
+  PlotSpec counts{"control misses and missing samples per " + fmt(bin_s * 1e3, 3) + " ms",
+                  "time [s]",
+                  "samples",
+                  false,
+                  false,
+                  {{"control misses", centre, misses, SeriesStyle::impulses},
+                   {"no position at monitor", centre, overruns, SeriesStyle::impulses}}};
   counts.y_min = 0.0;
-  counts.y_max = std::max(1.0, std::max(*std::max_element(misses.begin(), misses.end()), *std::max_element(overruns.begin(), overruns.end()))) * 1.1;
+  counts.y_max = std::max(1.0, std::max(*std::max_element(misses.begin(), misses.end()),
+                                        *std::max_element(overruns.begin(), overruns.end()))) *
+                 1.1;
   for (PlotSpec* p : {&position, &pes_panel, &counts}) {
     p->x_min = 0.0;
     p->x_max = static_cast<double>(n) * t.sample_time_s;
@@ -282,19 +307,21 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
   const RunInfo info = info_from_summary(s);
   os << "<p class='note'>Settling: from the seek command until |true position - target| stays within the band "
      << num(s, "/settle_band") << " " << escape(info.output_unit) << " to the end of the window "
-     << num(s, "/settle_window_s", 1e3) << " ms (or the next seek). Overshoot: past the target in the direction of motion.</p>\n";
+     << num(s, "/settle_window_s", 1e3)
+     << " ms (or the next seek). Overshoot: past the target in the direction of motion.</p>\n";
   if (rows.empty()) {
     os << "<p class='note'>No seeks in this run.</p></section>\n";
     return;
   }
   os << "<table><tr><th>id</th><th>start sample</th><th>from</th><th>target</th><th>length</th><th>settled</th>"
-        "<th>settling time [ms]</th><th>overshoot</th><th>peak |u| [" << escape(info.input_unit) << "]</th></tr>\n";
+        "<th>settling time [ms]</th><th>overshoot</th><th>peak |u| ["
+     << escape(info.input_unit) << "]</th></tr>\n";
   for (size_t i = 0; i < rows.size(); ++i) {
     const std::string b = "/seeks/" + std::to_string(i);
-    os << "<tr><td>" << num(s, b + "/id") << "</td><td>" << num(s, b + "/start_seq") << "</td><td>" << num(s, b + "/from")
-       << "</td><td>" << num(s, b + "/target") << "</td><td>" << num(s, b + "/length") << "</td><td>" << num(s, b + "/settled")
-       << "</td><td>" << num(s, b + "/settling_time_s", 1e3) << "</td><td>" << num(s, b + "/overshoot") << "</td><td>"
-       << num(s, b + "/peak_abs_u") << "</td></tr>\n";
+    os << "<tr><td>" << num(s, b + "/id") << "</td><td>" << num(s, b + "/start_seq") << "</td><td>"
+       << num(s, b + "/from") << "</td><td>" << num(s, b + "/target") << "</td><td>" << num(s, b + "/length")
+       << "</td><td>" << num(s, b + "/settled") << "</td><td>" << num(s, b + "/settling_time_s", 1e3) << "</td><td>"
+       << num(s, b + "/overshoot") << "</td><td>" << num(s, b + "/peak_abs_u") << "</td></tr>\n";
   }
   os << "</table>\n";
   if (!trace || trace->size() == 0) {
@@ -311,9 +338,10 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
   for (size_t i = 0; i < shown; ++i) {
     const SeekRecord& k = seeks[i];
     const double dir = k.target >= k.from ? 1.0 : -1.0;
-    const int64_t end = std::min<int64_t>(static_cast<int64_t>(t.size()),
-                                          std::min(i + 1 < seeks.size() ? seeks[i + 1].start_seq : INT64_MAX,
-                                                   k.start_seq + static_cast<int64_t>(std::llround(1.5 * info.settle_window_s / t.sample_time_s))));
+    const int64_t end = std::min<int64_t>(
+        static_cast<int64_t>(t.size()),
+        std::min(i + 1 < seeks.size() ? seeks[i + 1].start_seq : INT64_MAX,
+                 k.start_seq + static_cast<int64_t>(std::llround(1.5 * info.settle_window_s / t.sample_time_s))));
     Series e{"seek " + std::to_string(k.id) + ": " + fmt(k.from) + " -> " + fmt(k.target), {}, {}};
     for (int64_t j = k.start_seq; j < end; ++j) {
       e.x.push_back(static_cast<double>(j - k.start_seq) * t.sample_time_s * 1e3);
@@ -324,17 +352,25 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
   }
   const double band = info.settle_band;
   // Both band edges in one series (one colour), split by a gap.
-  zoom.push_back({"+/- settle band", {0.0, 1.5 * window_ms, 0.0, 0.0, 1.5 * window_ms}, {band, band, std::nan(""), -band, -band},
+  zoom.push_back({"+/- settle band",
+                  {0.0, 1.5 * window_ms, 0.0, 0.0, 1.5 * window_ms},
+                  {band, band, std::nan(""), -band, -band},
                   SeriesStyle::dashed});
   zoom.push_back({"settle window end", {window_ms}, {}, SeriesStyle::vlines});
-  PlotSpec a{"position - target, in the direction of motion", "time since the seek command [ms]", info.output_unit, false, false, full};
+  PlotSpec a{"position - target, in the direction of motion",
+             "time since the seek command [ms]",
+             info.output_unit,
+             false,
+             false,
+             full};
   PlotSpec z{"zoom on the settle band", "time since the seek command [ms]", info.output_unit, false, false, zoom};
   a.x_min = z.x_min = 0.0;
   a.x_max = z.x_max = 1.5 * window_ms;
   z.y_min = -4.0 * band;
   z.y_max = 4.0 * band;
   os << inline_svg("", {a, z}, {1200.0, 300.0, 230.0});
-  if (shown < seeks.size()) os << "<p class='note'>The first " << shown << " of " << seeks.size() << " seeks are drawn.</p>\n";
+  if (shown < seeks.size())
+    os << "<p class='note'>The first " << shown << " of " << seeks.size() << " seeks are drawn.</p>\n";
   os << "</section>\n";
 }
 
@@ -342,15 +378,16 @@ void pes_section(std::ostream& os, const json& s, const std::optional<Trace>& tr
   const RunInfo info = info_from_summary(s);
   const std::string unit = escape(info.output_unit);
   os << "<section id='pes'><h2>Position error (track following)</h2>\n";
-  os << "<table><tr><th>samples</th><th>mean [" << unit << "]</th><th>rms [" << unit << "]</th><th>total 3&sigma; [" << unit
-     << "]</th>";
+  os << "<table><tr><th>samples</th><th>mean [" << unit << "]</th><th>rms [" << unit << "]</th><th>total 3&sigma; ["
+     << unit << "]</th>";
   const bool bench = s.contains("pes") && s["pes"].contains("benchmark");
-  if (bench) os << "<th>total 3&sigma; [% TP]</th><th>NRPE 3&sigma; [% TP]</th><th>RPEpp [% TP]</th><th>revolutions</th>";
-  os << "</tr><tr><td>" << num(s, "/pes/samples") << "</td><td>" << num(s, "/pes/mean") << "</td><td>" << num(s, "/pes/rms")
-     << "</td><td>" << num(s, "/pes/total_3sigma") << "</td>";
   if (bench)
-    os << "<td>" << num(s, "/pes/total_3sigma_pct_tp") << "</td><td>" << num(s, "/pes/nrpe_3sigma_pct_tp") << "</td><td>"
-       << num(s, "/pes/rpe_pp_pct_tp") << "</td><td>" << num(s, "/pes/benchmark/revolutions") << "</td>";
+    os << "<th>total 3&sigma; [% TP]</th><th>NRPE 3&sigma; [% TP]</th><th>RPEpp [% TP]</th><th>revolutions</th>";
+  os << "</tr><tr><td>" << num(s, "/pes/samples") << "</td><td>" << num(s, "/pes/mean") << "</td><td>"
+     << num(s, "/pes/rms") << "</td><td>" << num(s, "/pes/total_3sigma") << "</td>";
+  if (bench)
+    os << "<td>" << num(s, "/pes/total_3sigma_pct_tp") << "</td><td>" << num(s, "/pes/nrpe_3sigma_pct_tp")
+       << "</td><td>" << num(s, "/pes/rpe_pp_pct_tp") << "</td><td>" << num(s, "/pes/benchmark/revolutions") << "</td>";
   os << "</tr></table>\n";
   if (!bench) os << "<p class='note'>The plant has no servo sectors: no RPE/NRPE split.</p>\n";
   if (!trace || trace->size() == 0) {
@@ -370,12 +407,18 @@ void pes_section(std::ostream& os, const json& s, const std::optional<Trace>& tr
     const int S = b.value("sectors_per_revolution", 0);
     if (S > 0 && end > first && end <= static_cast<int64_t>(trace->size())) {
       std::vector<double> e;
-      for (int64_t k = first; k < end; ++k) e.push_back(trace->measured[static_cast<size_t>(k)] - trace->target[static_cast<size_t>(k)]);
+      for (int64_t k = first; k < end; ++k)
+        e.push_back(trace->measured[static_cast<size_t>(k)] - trace->target[static_cast<size_t>(k)]);
       const std::vector<double> rpe = repeatable_pes(e, trace->sample_time_s, S, b.value("drop_s", 0.01));
       std::vector<double> sector(rpe.size());
       for (size_t i = 0; i < sector.size(); ++i) sector[i] = static_cast<double>(i);
-      PlotSpec p{"repeatable PES over one revolution (mean over " + std::to_string(b.value("revolutions", 0)) + " revolutions)",
-                 "servo sector", info.output_unit, false, false, {{"RPE", sector, rpe}}};
+      PlotSpec p{"repeatable PES over one revolution (mean over " + std::to_string(b.value("revolutions", 0)) +
+                     " revolutions)",
+                 "servo sector",
+                 info.output_unit,
+                 false,
+                 false,
+                 {{"RPE", sector, rpe}}};
       os << inline_svg("", {p}, {1200.0, 260.0, 170.0});
     }
   }
@@ -410,8 +453,8 @@ void cases_section(std::ostream& os, const json& s) {
     return;
   }
   const std::vector<std::pair<std::string, std::string>> cols = {{"total_3sigma_pct_tp", "total 3&sigma; [% TP]"},
-                                                                  {"nrpe_3sigma_pct_tp", "NRPE 3&sigma; [% TP]"},
-                                                                  {"rpe_pp_pct_tp", "RPEpp [% TP]"}};
+                                                                 {"nrpe_3sigma_pct_tp", "NRPE 3&sigma; [% TP]"},
+                                                                 {"rpe_pp_pct_tp", "RPEpp [% TP]"}};
   os << "<table><tr><th>case</th><th class='l'>variation</th>";
   for (const auto& c : cols) os << "<th>" << c.second << "</th>";
   os << "<th>passed</th></tr>\n";
@@ -433,8 +476,9 @@ void scenario_section(std::ostream& os, const RunDirectory& run) {
   os << "<section id='scenario'><h2>Scenario as run</h2>\n";
   if (run.scenario_yaml)
     os << "<p class='note'>scenario.yaml: every file it named inlined, the overrides applied. "
-          "<code>servo sim " << escape(run.dir) << "/scenario.yaml</code> runs it again.</p><pre>"
-       << escape(*run.scenario_yaml) << "</pre>\n";
+          "<code>servo sim "
+       << escape(run.dir) << "/scenario.yaml</code> runs it again.</p><pre>" << escape(*run.scenario_yaml)
+       << "</pre>\n";
   else
     os << "<p class='note'>scenario.yaml not found in the run directory (written by launch and sim since the report "
           "was added; a replay copies it when it sits next to the log).</p>\n";
@@ -445,15 +489,15 @@ void machine_section(std::ostream& os, const RunDirectory& run) {
   const json& s = run.summary;
   os << "<section id='machine'><h2>Machine</h2>\n<table>";
   if (s.value("timing", json::object()).empty())
-    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td class='l'>no real-time loops (" << escape(str(s, "mode"))
-       << ")</td></tr>\n";
+    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td class='l'>no real-time loops ("
+       << escape(str(s, "mode")) << ")</td></tr>\n";
   else
     os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td>" << num(s, "/rt") << "</td></tr>\n";
   if (run.machine) {
     const json& m = *run.machine;
     for (const auto& [k, v] : m.items())
-      os << "<tr><th class='l'>" << escape(k) << "</th><td class='l'>" << escape(v.is_string() ? v.get<std::string>() : v.dump())
-         << "</td></tr>\n";
+      os << "<tr><th class='l'>" << escape(k) << "</th><td class='l'>"
+         << escape(v.is_string() ? v.get<std::string>() : v.dump()) << "</td></tr>\n";
   } else {
     os << "<tr><td colspan='2' class='note'>machine.json not found in the run directory.</td></tr>\n";
   }
@@ -478,8 +522,8 @@ Trace read_trace_csv(const std::string& path, double sample_time_s) {
     return static_cast<size_t>(it - names.begin());
   };
   const size_t c_measured = column("measured"), c_true = column("true_position"), c_ref = column("reference"),
-               c_target = column("target"), c_u = column("u"), c_applied = column("applied_u"), c_ff = column("feedforward"),
-               c_seeking = column("seeking"), c_missed = column("control_missed");
+               c_target = column("target"), c_u = column("u"), c_applied = column("applied_u"),
+               c_ff = column("feedforward"), c_seeking = column("seeking"), c_missed = column("control_missed");
   Trace t;
   t.sample_time_s = sample_time_s;
   std::string line;
@@ -492,7 +536,8 @@ Trace read_trace_csv(const std::string& path, double sample_time_s) {
     for (size_t i = 0; i < names.size(); ++i) {
       char* end = nullptr;
       v[i] = std::strtod(p, &end);
-      if (end == p) throw std::runtime_error(path + ":" + std::to_string(line_no) + ": column " + names[i] + ": expected a number");
+      if (end == p)
+        throw std::runtime_error(path + ":" + std::to_string(line_no) + ": column " + names[i] + ": expected a number");
       p = *end == ',' ? end + 1 : end;
     }
     t.measured.push_back(v[c_measured]);
@@ -529,7 +574,8 @@ RunDirectory read_run_directory(const std::string& dir) {
   }
   if (!r.summary.is_object() || !r.summary.contains("sample_time_s") || !r.summary["sample_time_s"].is_number())
     throw std::runtime_error(summary_path.string() + ": sample_time_s: expected a number (not a summary.json?)");
-  if (fs::exists(base / "trace.csv")) r.trace = read_trace_csv((base / "trace.csv").string(), r.summary["sample_time_s"].get<double>());
+  if (fs::exists(base / "trace.csv"))
+    r.trace = read_trace_csv((base / "trace.csv").string(), r.summary["sample_time_s"].get<double>());
   r.scenario_yaml = read_text(base / "scenario.yaml");
   if (const auto m = read_text(base / "machine.json")) {
     try {
@@ -549,13 +595,15 @@ std::string render_report(const RunDirectory& run) {
   // browser test sees a refusal as a console error.
   os << "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>\n"
         "<meta http-equiv='Content-Security-Policy' content=\"default-src 'none'; style-src 'unsafe-inline'\">\n"
-        "<title>" << escape(title) << "</title>\n<style>" << kCss << "</style></head><body>\n";
+        "<title>"
+     << escape(title) << "</title>\n<style>" << kCss << "</style></head><body>\n";
   const json plant = s.value("plant", json::object());
   os << "<header><h1>" << escape(title) << "</h1><p>plant <b>" << escape(str(plant, "name")) << "</b>, law <b>"
      << escape(str(s, "law")) << "</b>, " << num(s, "/samples") << " samples of " << num(s, "/sample_time_s", 1e6)
-     << " &micro;s (" << num(s, "/duration_s") << " s model time, time scale " << num(s, "/time_scale") << "), digest <code>"
-     << escape(str(s, "digest")) << "</code>";
-  if (run.machine && run.machine->contains("written_utc")) os << ", run at " << escape(str(*run.machine, "written_utc"));
+     << " &micro;s (" << num(s, "/duration_s") << " s model time, time scale " << num(s, "/time_scale")
+     << "), digest <code>" << escape(str(s, "digest")) << "</code>";
+  if (run.machine && run.machine->contains("written_utc"))
+    os << ", run at " << escape(str(*run.machine, "written_utc"));
   os << "</p>\n<nav>";
   for (const char* id : kReportSections) os << "<a href='#" << id << "'>" << id << "</a>";
   os << "</nav></header>\n";
@@ -568,8 +616,8 @@ std::string render_report(const RunDirectory& run) {
   cases_section(os, s);
   scenario_section(os, run);
   machine_section(os, run);
-  os << "<footer class='note'><p>Written by <code>servo report</code> from " << escape(run.dir)
-     << " (summary.json" << (run.trace ? ", trace.csv" : "") << (run.scenario_yaml ? ", scenario.yaml" : "")
+  os << "<footer class='note'><p>Written by <code>servo report</code> from " << escape(run.dir) << " (summary.json"
+     << (run.trace ? ", trace.csv" : "") << (run.scenario_yaml ? ", scenario.yaml" : "")
      << (run.machine ? ", machine.json" : "") << ").</p></footer>\n</body></html>\n";
   return os.str();
 }

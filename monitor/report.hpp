@@ -18,13 +18,13 @@
 namespace hddservo::monitor {
 
 // The section ids, in page order (the browser test checks each is rendered).
-inline constexpr const char* kReportSections[] = {"verdict", "timing", "timeline", "seeks", "pes",
+inline constexpr const char* kReportSections[] = {"verdict", "timing", "timeline", "seeks",  "pes",
                                                   "events",  "cases",  "scenario", "machine"};
 
 struct RunDirectory {
   std::string dir;
-  nlohmann::json summary;           // summary.json
-  std::optional<Trace> trace;       // trace.csv (sample time from the summary)
+  nlohmann::json summary;      // summary.json
+  std::optional<Trace> trace;  // trace.csv (sample time from the summary)
   std::optional<std::string> scenario_yaml;
   std::optional<nlohmann::json> machine;
 };

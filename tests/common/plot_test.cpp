@@ -25,8 +25,8 @@ TEST(Plot, ImpulsesDrawOneBarPerPointAboveTheAxisFloor) {
 }
 
 TEST(Plot, VerticalLinesSpanThePlotAndDoNotScaleY) {
-  PlotSpec p{"t", "x", "y", false, false,
-             {{"trace", {0, 1, 2}, {5, 6, 7}}, {"events", {0.5, 1.5, 9.0}, {}, SeriesStyle::vlines}}};
+  PlotSpec p{"t",   "x",   "y",
+             false, false, {{"trace", {0, 1, 2}, {5, 6, 7}}, {"events", {0.5, 1.5, 9.0}, {}, SeriesStyle::vlines}}};
   p.x_min = 0.0;
   p.x_max = 2.0;  // the event at 9 is outside the axis
   const std::string svg = svg_panels("", {p});

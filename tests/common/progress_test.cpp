@@ -14,7 +14,9 @@ namespace {
 TEST(Progress, PlainLinesAtMostEveryIntervalWithTheEta) {
   double now = 100.0;
   std::vector<std::string> lines;
-  Progress p("IEEJ cases", 30, stderr, /*tty=*/0, [&] { return now; }, [&](const std::string& s) { lines.push_back(s); }, 10.0);
+  Progress p(
+      "IEEJ cases", 30, stderr, /*tty=*/0, [&] { return now; }, [&](const std::string& s) { lines.push_back(s); },
+      10.0);
   for (int done = 1; done <= 30; ++done) {
     now += 2.0;  // 2 s per case
     p.update(done, "case " + std::to_string(done));
@@ -33,7 +35,8 @@ TEST(Progress, BarRedrawsInPlaceOnATerminal) {
   double now = 0.0;
   std::vector<std::string> lines;
   {
-    Progress p("scan", 4, out, /*tty=*/1, [&] { return now; }, [&](const std::string& s) { lines.push_back(s); });
+    Progress p(
+        "scan", 4, out, /*tty=*/1, [&] { return now; }, [&](const std::string& s) { lines.push_back(s); });
     now = 3.0;
     p.update(1);
     now = 6.0;

@@ -41,11 +41,15 @@ int run(const std::string& command) {
 int chromium(const std::string& dir, const std::string& what, const std::string& tag, const std::string& url) {
   const std::string profile = dir + "/chromium_profile_" + tag;
   fs::remove_all(profile);
-  return run(kSource + "/tools/netns_run timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic "
+  return run(kSource +
+             "/tools/netns_run timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic "
              "--no-first-run --disable-background-networking --disable-component-update --disable-sync "
-             "--user-data-dir=" + profile + " --host-resolver-rules='MAP * ~NOTFOUND' --hide-scrollbars "
-             "--window-size=1280,5000 --enable-logging=stderr --v=0 --log-net-log=" + dir + "/netlog_" + tag + ".json " +
-             what + " '" + url + "' > " + dir + "/chromium_" + tag + ".out 2> " + dir + "/chromium_" + tag + ".err");
+             "--user-data-dir=" +
+             profile +
+             " --host-resolver-rules='MAP * ~NOTFOUND' --hide-scrollbars "
+             "--window-size=1280,5000 --enable-logging=stderr --v=0 --log-net-log=" +
+             dir + "/netlog_" + tag + ".json " + what + " '" + url + "' > " + dir + "/chromium_" + tag + ".out 2> " +
+             dir + "/chromium_" + tag + ".err");
 }
 
 struct Pixels {
@@ -94,8 +98,8 @@ TEST(ReportBrowser, SimReportRendersInChromium) {
   ASSERT_EQ(run("command -v chromium > /dev/null"), 0) << "chromium is not installed (./servo installs it)";
   const std::string dir = std::string(HDD_BINARY_DIR) + "/report_browser_" + std::to_string(::getpid());
   fs::remove_all(dir);
-  ASSERT_EQ(run(kTools + "/hddservo_sim " + kSource + "/config/scenarios/demo.yaml --duration 6 --out " + dir + " > " + dir +
-                ".sim.out 2>&1"),
+  ASSERT_EQ(run(kTools + "/hddservo_sim " + kSource + "/config/scenarios/demo.yaml --duration 6 --out " + dir + " > " +
+                dir + ".sim.out 2>&1"),
             0)
       << slurp(dir + ".sim.out");
   const std::string report = dir + "/report.html";
@@ -127,7 +131,8 @@ TEST(ReportBrowser, SimReportRendersInChromium) {
   // Every section rendered, with its figures.
   const std::string dom = slurp(dir + "/chromium_dom.out");
   for (const char* id : hddservo::monitor::kReportSections)
-    EXPECT_NE(dom.find(std::string("<section id=\"") + id + "\">"), std::string::npos) << "section " << id << " missing";
+    EXPECT_NE(dom.find(std::string("<section id=\"") + id + "\">"), std::string::npos)
+        << "section " << id << " missing";
   size_t svgs = 0;
   for (size_t at = dom.find("<svg"); at != std::string::npos; at = dom.find("<svg", at + 1)) ++svgs;
   EXPECT_EQ(svgs, 3u) << "a sim has the timeline, the seek traces and the PES spectrum (no timing histograms)";

@@ -62,8 +62,9 @@ std::string demo_run_directory(const std::string& name) {
   const SimResult r = simulate(spec);
   const ScenarioParts parts = build_parts(spec);
   json summary = monitor::summarize(r.trace, r.seeks, synthetic_timing(), run_info(spec, parts, "launch"));
-  summary["events"] = json::array({{{"process", "plant"}, {"kind", "started"}, {"seq", 0}, {"text", "clock <running>"}},
-                                   {{"process", "refgen"}, {"kind", "seek_rejected"}, {"seq", 1234}, {"text", "beyond & out"}}});
+  summary["events"] =
+      json::array({{{"process", "plant"}, {"kind", "started"}, {"seq", 0}, {"text", "clock <running>"}},
+                   {{"process", "refgen"}, {"kind", "seek_rejected"}, {"seq", 1234}, {"text", "beyond & out"}}});
   summary["skipped_runs"] = json::array({json::array({2000, 3}), json::array({9000, 1})});
   summary["skipped_samples"] = 4;
   monitor::write_json(dir + "/summary.json", summary);
@@ -100,7 +101,8 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
     if (key.rfind("/criteria/", 0) == 0)
       return summary.at(json::json_pointer(key.substr(0, key.rfind('/')) + "/name")) == "settle_time_max_s" ? 1e3 : 1.0;
     if (key.find("_ns") != std::string::npos) return 1e-3;
-    if (key.find("settling_time_s") != std::string::npos || key.find("settle_window_s") != std::string::npos) return 1e3;
+    if (key.find("settling_time_s") != std::string::npos || key.find("settle_window_s") != std::string::npos)
+      return 1e3;
     if (key == "/sample_time_s") return 1e6;
     return 1.0;
   };
@@ -122,12 +124,15 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
     ASSERT_TRUE(v.is_number()) << n.key;
     const double shown = std::stod(n.text), expected = v.get<double>() * n.scale;
     // Integers are printed exactly; others to 6 significant digits (relative error <= 5e-6).
-    if (v.is_number_integer() && n.scale == 1.0) EXPECT_EQ(static_cast<int64_t>(shown), v.get<int64_t>()) << n.key;
-    else EXPECT_NEAR(shown, expected, 5e-6 * std::abs(expected) + 1e-300) << n.key << " shows " << n.text;
+    if (v.is_number_integer() && n.scale == 1.0)
+      EXPECT_EQ(static_cast<int64_t>(shown), v.get<int64_t>()) << n.key;
+    else
+      EXPECT_NEAR(shown, expected, 5e-6 * std::abs(expected) + 1e-300) << n.key << " shows " << n.text;
   }
   // The page shows every number a servo engineer reads from the summary (an omission fails here).
-  std::vector<std::string> required = {"/samples", "/pes/total_3sigma", "/pes/rms", "/pes/mean", "/pes/samples",
-                                       "/control_misses", "/skipped_samples", "/settle_band", "/rt"};
+  std::vector<std::string> required = {"/samples",         "/pes/total_3sigma", "/pes/rms",
+                                       "/pes/mean",        "/pes/samples",      "/control_misses",
+                                       "/skipped_samples", "/settle_band",      "/rt"};
   for (size_t i = 0; i < summary["criteria"].size(); ++i)
     for (const char* f : {"bound", "measured"}) required.push_back("/criteria/" + std::to_string(i) + "/" + f);
   for (size_t i = 0; i < summary["seeks"].size(); ++i)
@@ -137,7 +142,8 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
     for (const char* f : {"period_ns", "cycles", "deadline_misses", "overruns", "allocations"})
       required.push_back(std::string("/timing/") + p + "/" + f);
     for (const char* h : {"wake_latency_ns", "exec_time_ns"})
-      for (const char* q : {"p50", "p99", "p999", "max"}) required.push_back(std::string("/timing/") + p + "/" + h + "/" + q);
+      for (const char* q : {"p50", "p99", "p999", "max"})
+        required.push_back(std::string("/timing/") + p + "/" + h + "/" + q);
   }
   for (const std::string& k : required) EXPECT_TRUE(keys.count(k)) << k << " is not on the page";
   EXPECT_EQ(summary["seeks"].size(), 2u);
