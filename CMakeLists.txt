@@ -83,8 +83,9 @@ function(hdd_library name)
 endfunction()
 
 hdd_library(hdd_common
-  common/config.cpp common/discretize.cpp common/plant_design.cpp common/plot.cpp common/rt_loop.cpp)
-target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+  common/config.cpp common/discretize.cpp common/log.cpp common/plant_design.cpp common/plot.cpp common/progress.cpp
+  common/rt_loop.cpp)
+target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)
 
 hdd_library(hdd_plant
   plant/cnf_vcm_model.cpp plant/disturbance.cpp plant/disturbance_sources.cpp plant/emulator.cpp
@@ -103,7 +104,7 @@ hdd_library(hdd_controller
 target_link_libraries(hdd_controller PUBLIC hdd_common)
 
 hdd_library(hdd_monitor
-  monitor/bode.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/seek_metrics.cpp monitor/spectrum.cpp
+  monitor/bode.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/report.cpp monitor/seek_metrics.cpp monitor/spectrum.cpp
   monitor/summary.cpp monitor/trace_builder.cpp)
 target_link_libraries(hdd_monitor PUBLIC hdd_common)
 

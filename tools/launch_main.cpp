@@ -28,6 +28,9 @@
 #include "hddservo/event_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
+#include "common/log.hpp"
+#include "monitor/report.hpp"
+#include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace hddservo;
@@ -108,7 +111,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Launch the real-time trio and the monitor on a scenario"};
   std::string scenario_path, out_dir = "out/launch", bin_dir, stress_args;
   std::optional<double> duration;
-  bool lockstep = false, no_rt = false, quiet = false, plots = false;
+  bool lockstep = false, no_rt = false, quiet = false, plots = false, report = true;
   int64_t inject_every = 0, inject_us = 0;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder: summary.json, run.lcmlog, process logs");
@@ -117,6 +120,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-rt", no_rt, "run without SCHED_FIFO / mlockall");
   app.add_flag("--quiet", quiet, "no live status line");
   app.add_flag("--plots", plots, "the monitor writes SVG plots at the end");
+  app.add_flag("!--no-report", report, "do not write report.html");
   app.add_option("--bin", bin_dir, "folder of the hddservo executables (default: next to this one)");
   app.add_option("--stress", stress_args, "run stress-ng with these arguments for the whole run (e.g. \"--cpu 2\")");
   app.add_option("--inject-delay-every", inject_every, "controller: every N samples spend extra time")->check(CLI::NonNegativeNumber);
@@ -124,7 +128,10 @@ int main(int argc, char** argv) {
   bool hold_on_miss = false;
   app.add_flag("--hold-on-miss", hold_on_miss,
                "controller: send no control-ahead prediction (the plant holds the last input on a miss; for A/B runs)");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
   CLI11_PARSE(app, argc, argv);
+  log::setup("launch", log_level);
   install_stop_handlers();
 
   scenario::Overrides o;
@@ -149,6 +156,7 @@ int main(int argc, char** argv) {
   fs::create_directories(out_dir);
   for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
   { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace
+  scenario::write_run_record(out_dir, spec);  // scenario.yaml and machine.json, for the report
 
   std::map<std::string, Child> children;
   auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
@@ -299,6 +307,11 @@ int main(int argc, char** argv) {
                   << " us, allocations " << t["allocations"] << "\n";
     }
     std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
+    if (report && !summary.is_null()) try {
+        std::cout << "report:  " << monitor::write_report(out_dir) << "\n";
+      } catch (const std::exception& e) {  // the run's verdict stands without its page
+        spdlog::warn("no report: {}", e.what());
+      }
     if (!problems.empty()) {
       std::cout << "FAILED:\n";
       for (const auto& p : problems) std::cout << "  - " << p << "\n";

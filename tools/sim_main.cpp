@@ -7,6 +7,9 @@
 #include <iostream>
 
 #include "plant/ieej_model.hpp"
+#include "common/log.hpp"
+#include "common/progress.hpp"
+#include "monitor/report.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
@@ -15,7 +18,7 @@ int main(int argc, char** argv) {
   std::string scenario_path, out_dir = "out/sim", cases;
   std::optional<double> duration;
   std::optional<uint64_t> seed;
-  bool plots = false, csv = true;
+  bool plots = false, csv = true, report = true;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "output folder");
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
@@ -23,13 +26,18 @@ int main(int argc, char** argv) {
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   app.add_flag("--plots", plots, "write SVG plots of the run");
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
+  app.add_flag("!--no-report", report, "do not write report.html");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
   CLI11_PARSE(app, argc, argv);
+  log::setup("sim", log_level);
   try {
     scenario::Overrides o;
     o.duration_s = duration;
     o.seed = seed;
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
     std::filesystem::create_directories(out_dir);
+    scenario::write_run_record(out_dir, spec);
     scenario::SimResult r = scenario::simulate(spec);
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
@@ -37,7 +45,7 @@ int main(int argc, char** argv) {
       for (const auto& f : scenario::write_run_plots(out_dir, r.trace, r.seeks,
                                                      scenario::run_info(spec, model->info(), scenario::law_name(spec), "sim"),
                                                      model.get()))
-        std::cerr << "wrote " << f << "\n";
+        spdlog::info("wrote {}", f);
     }
     if (!cases.empty()) {
       std::vector<int> which;
@@ -52,6 +60,8 @@ int main(int argc, char** argv) {
       nlohmann::json rows = nlohmann::json::array();
       nlohmann::json mean = nlohmann::json::object(), worst = nlohmann::json::object();
       const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp", "rpe_pp_pct_tp", "total_3sigma"};
+      Progress progress("IEEJ plant variations", static_cast<int64_t>(which.size()));
+      int64_t finished = 0;
       for (int c : which) {
         scenario::Overrides oc = o;
         oc.variation_case = c;
@@ -65,19 +75,22 @@ int main(int argc, char** argv) {
             mean[k] = mean.value(k, 0.0) + v / static_cast<double>(which.size());
             worst[k] = std::max(worst.value(k, -1e300), v);
           }
-        std::cerr << "case " << c << ": PES 3-sigma " << rc.summary["pes"].value("total_3sigma_pct_tp", 0.0) << " % TP\n";
+        progress.update(++finished, fmt::format("case {}: PES 3-sigma {:.2f} % TP", c,
+                                                rc.summary["pes"].value("total_3sigma_pct_tp", 0.0)));
         rows.push_back(row);
       }
+      progress.finish();
       r.summary["cases"] = rows;
       r.summary["cases_mean"] = mean;
       r.summary["cases_worst"] = worst;
     }
     monitor::write_json(out_dir + "/summary.json", r.summary);
     std::cout << r.summary.dump(2) << "\n";
-    std::cerr << "wrote " << out_dir << "/summary.json\n";
+    spdlog::info("wrote {}/summary.json", out_dir);
+    if (report) spdlog::info("wrote {}", monitor::write_report(out_dir));
     return r.summary["passed"].get<bool>() ? 0 : 3;
   } catch (const std::exception& e) {
-    std::cerr << "servo sim: " << e.what() << "\n";
+    spdlog::error("servo sim: {}", e.what());
     return 2;
   }
 }
