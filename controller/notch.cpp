@@ -50,8 +50,20 @@ NotchChain::NotchChain(const std::vector<NotchSpec>& specs, double T) : specs_(s
   ss_.C = RowVec::Zero(0);
   ss_.D = 1.0;  // an empty chain passes its input through
   for (const NotchSpec& spec : specs_) {
-    sections_.push_back(design_notch(spec, T));
-    ss_ = series(ss_, realize(sections_.back(), T));
+    if (spec.given) {
+      if (std::abs(spec.given->sample_time_s / T - 1.0) > 1e-9)
+        throw std::invalid_argument("notch chain: section " + spec.name + " is given at " +
+                                    std::to_string(spec.given->sample_time_s) + " s, the chain runs at " +
+                                    std::to_string(T) + " s");
+      section_models_.push_back(*spec.given);
+      section_models_.back().sample_time_s = T;
+      designed_.push_back(false);
+    } else {
+      sections_.push_back(design_notch(spec, T));
+      section_models_.push_back(realize(sections_.back(), T));
+      designed_.push_back(true);
+    }
+    ss_ = series(ss_, section_models_.back());
   }
   const int n = ss_.order();
   x_ = Vec::Zero(n);
@@ -85,11 +97,53 @@ void NotchChain::reset_to_constant(double u) { x_ = rest_unit_ * u; }
 std::complex<double> NotchChain::response(double w) const {
   const std::complex<double> z = std::exp(std::complex<double>(0.0, w * ss_.sample_time_s));
   std::complex<double> r = 1.0;
-  for (const TransferFunction& tf : sections_) r *= evaluate(tf, z);
+  size_t designed = 0;
+  for (size_t i = 0; i < section_models_.size(); ++i)
+    r *= designed_[i] ? evaluate(sections_[designed++], z) : freqresp(section_models_[i], w);
   return r;
 }
 
-NotchSpec load_notch(const Config& c) {
+namespace {
+
+// A given section's matrices (load_notch). Order n = rows of a.
+NotchSpec load_given_section(const Config& c, double run_at_s) {
+  c.expect_only({"name", "sample_time_s", "a", "b", "c", "d"});
+  NotchSpec s;
+  s.name = c.string("name", "");
+  const double ts = c.number("sample_time_s", Range::positive());
+  if (std::abs(ts / run_at_s - 1.0) > 1e-9)
+    c.fail("sample_time_s", "expected the rate the filters run at, Tu = " + std::to_string(run_at_s) +
+                                " s (the plant's sample time / control_substeps), got " + std::to_string(ts) + " s");
+  const Config a = c.at("a");
+  const size_t n = a.size();
+  if (!a.is_sequence() || n == 0 || n > 8) c.fail("a", "expected a square matrix as a list of 1 to 8 rows");
+  DiscreteStateSpace ss;
+  ss.sample_time_s = ts;
+  ss.A = Mat::Zero(n, n);
+  for (size_t i = 0; i < n; ++i) {
+    const Config row = a.at(i);
+    if (!row.is_sequence() || row.size() != n)
+      row.fail("expected a row of " + std::to_string(n) + " numbers (a is " + std::to_string(n) + " x " +
+               std::to_string(n) + ")");
+    for (size_t j = 0; j < n; ++j) ss.A(i, j) = row.at(j).as_number();
+  }
+  const std::vector<double> b = c.numbers("b"), cr = c.numbers("c");
+  if (b.size() != n) c.fail("b", "expected " + std::to_string(n) + " numbers (one per row of a), got " + std::to_string(b.size()));
+  if (cr.size() != n) c.fail("c", "expected " + std::to_string(n) + " numbers (one per column of a), got " + std::to_string(cr.size()));
+  ss.B = Vec::Zero(n);
+  ss.C = RowVec::Zero(n);
+  for (size_t i = 0; i < n; ++i) ss.B(i) = b[i], ss.C(i) = cr[i];
+  ss.D = c.number("d");
+  const double radius = Eigen::MatrixXd(ss.A).eigenvalues().cwiseAbs().maxCoeff();
+  if (!(radius < 1.0)) c.fail("a", "the section is not stable: its largest pole has |z| = " + std::to_string(radius));
+  s.given = ss;
+  return s;
+}
+
+}  // namespace
+
+NotchSpec load_notch(const Config& c, double run_at_s) {
+  if (c.has("a")) return load_given_section(c, run_at_s);
   c.expect_only({"frequency_hz", "depth_db", "width_hz"});
   NotchSpec s;
   s.frequency_hz = c.number("frequency_hz", Range::positive());
@@ -102,16 +156,20 @@ std::vector<NotchSpec> load_notch_list(const Config& law, double sample_time_s, 
   std::vector<NotchSpec> out;
   const auto list = law.find("notches");
   if (!list) return out;
-  if (!list->is_sequence()) list->fail("expected a list of {frequency_hz, depth_db, width_hz}");
+  if (!list->is_sequence())
+    list->fail("expected a list of {frequency_hz, depth_db, width_hz} or {sample_time_s, a, b, c, d}");
   const double tu = sample_time_s / substeps;
   for (size_t i = 0; i < list->size(); ++i) {
     const Config item = list->at(i);
-    NotchSpec s = load_notch(item);
-    try {
-      design_notch(s, tu);
-    } catch (const std::invalid_argument& e) {
-      item.fail("frequency_hz", std::string(e.what()) + " at Tu = T / " + std::to_string(substeps) + " = " +
-                                    std::to_string(tu) + " s (Nyquist " + std::to_string(0.5 / tu) + " Hz)");
+    if (!item.is_map()) item.fail("expected a mapping {frequency_hz, depth_db, width_hz} or {sample_time_s, a, b, c, d}");
+    NotchSpec s = load_notch(item, tu);
+    if (!s.given) {
+      try {
+        design_notch(s, tu);
+      } catch (const std::invalid_argument& e) {
+        item.fail("frequency_hz", std::string(e.what()) + " at Tu = T / " + std::to_string(substeps) + " = " +
+                                      std::to_string(tu) + " s (Nyquist " + std::to_string(0.5 / tu) + " Hz)");
+      }
     }
     out.push_back(s);
   }

@@ -106,12 +106,23 @@ std::unique_ptr<Disturbance> make_audio(const Config& c, const PlantInfo& plant,
 std::unique_ptr<Disturbance> make_rro(const Config& c, const PlantInfo& plant, uint64_t seed) {
   c.expect_only({"preset", "sectors_per_revolution", "spindle_rpm", "harmonics", "amplitudes", "phases_rad",
                  "written_in", "written_in_csv", "written_in_sigma", "scale"});
+  // ieej_v1: the benchmark's RRO as SetRRO.m builds it (harmonics + written-in sequence);
+  // ieej_v1_harmonics: the three harmonics alone. Both with fixed phases (kIeejRroPhasesRad).
   const bool preset = c.has("preset");
-  if (preset) c.choice("preset", {"ieej_v1"});
+  const std::string preset_name = preset ? c.choice("preset", {"ieej_v1", "ieej_v1_harmonics"}) : "";
   if (preset && (c.has("harmonics") || c.has("amplitudes")))
     c.fail("preset", "give either 'preset' or 'harmonics'/'amplitudes', not both");
+  const bool preset_written_in = preset_name == "ieej_v1";
+  if (preset_written_in) {
+    for (const char* key : {"written_in", "written_in_csv", "written_in_sigma"})
+      if (c.has(key))
+        c.fail(key, "preset ieej_v1 already includes the benchmark's written-in sequence; use preset "
+                    "ieej_v1_harmonics to give another one");
+  }
   const long n = c.integer("sectors_per_revolution", preset ? 220 : -1, 1, 1000000);
   if (n < 1) c.fail("missing required key 'sectors_per_revolution'");
+  if (preset_written_in && n != 220)
+    c.fail("sectors_per_revolution", "preset ieej_v1's written-in sequence has 220 sectors, got " + std::to_string(n));
   const double rpm = c.number("spindle_rpm", preset ? 7200.0 : 0.0, Range::non_negative());
   if (rpm > 0.0) {
     // The revolution is N plant samples: N T = 60 / rpm.
@@ -121,7 +132,7 @@ std::unique_ptr<Disturbance> make_rro(const Config& c, const PlantInfo& plant, u
              std::to_string(n) + " sectors at the plant's T = " + std::to_string(plant.sample_time_s) +
                  " s make " + std::to_string(60.0 / rev_s) + " rpm, not " + std::to_string(rpm));
   }
-  std::vector<double> amplitudes = preset ? std::vector<double>{0.15, 0.03, 0.006}
+  std::vector<double> amplitudes = preset ? std::vector<double>(std::begin(kIeejRroAmplitudes), std::end(kIeejRroAmplitudes))
                                           : (c.has("amplitudes") ? c.numbers("amplitudes", Range::non_negative())
                                                                  : std::vector<double>{});
   std::vector<double> harmonics;
@@ -144,6 +155,8 @@ std::unique_ptr<Disturbance> make_rro(const Config& c, const PlantInfo& plant, u
     if (phases.size() != amplitudes.size())
       c.fail("phases_rad", "expected one phase per amplitude (" + std::to_string(amplitudes.size()) + "), got " +
                                std::to_string(phases.size()));
+  } else if (preset) {
+    phases.assign(std::begin(kIeejRroPhasesRad), std::end(kIeejRroPhasesRad));  // fixed: not the seed's
   } else {
     // Seeded random phases, uniform on [0, 2 pi) (the benchmark: rand(1) * 2 pi per harmonic).
     for (size_t j = 0; j < amplitudes.size(); ++j) phases.push_back(2.0 * std::numbers::pi * rng.uniform());
@@ -151,7 +164,9 @@ std::unique_ptr<Disturbance> make_rro(const Config& c, const PlantInfo& plant, u
   const int sources = int(c.has("written_in")) + int(c.has("written_in_csv")) + int(c.has("written_in_sigma"));
   if (sources > 1) c.fail("give at most one of 'written_in', 'written_in_csv', 'written_in_sigma'");
   std::vector<double> written;
-  if (c.has("written_in")) {
+  if (preset_written_in) {
+    written = ieej_rro_written_in();
+  } else if (c.has("written_in")) {
     written = c.numbers("written_in");
     if (written.size() != static_cast<size_t>(n))
       c.fail("written_in", "expected " + std::to_string(n) + " values (one per sector), got " + std::to_string(written.size()));

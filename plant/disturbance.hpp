@@ -20,12 +20,15 @@
 //                                #   each mode's variance is A^2 zeta w S_w
 //     scale: 1.0                 #   multiplies every amplitude
 //   rro:                         # output: repeatable run-out, one table of N sectors repeated every revolution
-//     preset: ieej_v1            #   harmonics 1,2,3 of 120 Hz at 0.15, 0.03, 0.006 track, N = 220, 7200 rpm
+//     preset: ieej_v1            #   the benchmark's RRO (SetRRO.m): harmonics 1,2,3 of 120 Hz at 0.15, 0.03,
+//                                #   0.006 track plus its 220-value written-in sequence (RROSequence.mat),
+//                                #   N = 220, 7200 rpm, phases fixed at 0 (not seeded; phases_rad overrides);
+//                                #   ieej_v1_harmonics: the same harmonics and phases without the sequence
 //     sectors_per_revolution: 220  # N; the revolution lasts N plant samples
 //     spindle_rpm: 7200          #   optional check: N T must equal 60 / rpm (refused otherwise)
 //     harmonics: [1, 2, 3]       #   multiples of the spindle frequency (default 1..n)
 //     amplitudes: [0.15, 0.03, 0.006]  # [output unit]
-//     phases_rad: [0, 1, 2]      #   optional; default seeded uniform on [0, 2 pi)
+//     phases_rad: [0, 1, 2]      #   optional; default: a preset's fixed phases, else seeded uniform on [0, 2 pi)
 //     written_in: [ ... ]        #   optional per-sector written-in run-out, N values [output unit], or
 //     written_in_csv: wi.csv     #   the same from a CSV (header "sample,<name>", sector 0..N-1), or
 //     written_in_sigma: 0.01     #   a seeded white Gaussian per-sector sequence of this sigma

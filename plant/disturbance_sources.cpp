@@ -115,11 +115,12 @@ std::vector<double> rro_revolution(int sectors, const std::vector<double>& harmo
   if (!written_in.empty() && written_in.size() != static_cast<size_t>(sectors))
     throw std::invalid_argument("rro: the written-in sequence must have one value per sector");
   std::vector<double> table(sectors, 0.0);
+  // Summed in SetRRO.m's order: the harmonics one by one, then the written-in value.
   for (int n = 0; n < sectors; ++n) {
-    double v = written_in.empty() ? 0.0 : written_in[n];
+    double v = 0.0;
     for (size_t j = 0; j < harmonics.size(); ++j)
       v += amplitudes[j] * std::sin(2.0 * std::numbers::pi * harmonics[j] * n / sectors + phases_rad[j]);
-    table[n] = v;
+    table[n] = written_in.empty() ? v : v + written_in[n];
   }
   return table;
 }

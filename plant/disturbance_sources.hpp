@@ -93,6 +93,17 @@ std::vector<double> rro_revolution(int sectors_per_revolution, const std::vector
                                    const std::vector<double>& amplitudes, const std::vector<double>& phases_rad,
                                    const std::vector<double>& written_in);
 
+// The IEEJ benchmark's RRO (hdd_distparam_v1.m, SetRRO.m): harmonics 1, 2, 3 of the 120 Hz spindle at
+// 0.15, 0.03, 0.006 track, and the benchmark's 220-value written-in sequence (RROSequence.mat), N = 220.
+inline constexpr double kIeejRroAmplitudes[3] = {0.15, 0.03, 0.006};  // [track]
+// The harmonics' phases of the `ieej_v1` presets [rad]. SetRRO.m draws them with MATLAB's legacy
+// rand('state', 4) generator, which is not reproduced here; so they are fixed at 0 (each harmonic a sine
+// starting at sector 0), independent of the scenario seed, and `phases_rad` sets others.
+// `servo reproduce ieej` states how the score spreads over other phases.
+inline constexpr double kIeejRroPhasesRad[3] = {0.0, 0.0, 0.0};
+// RROSequence.mat, 220 values [track], sector 0 first (plant/ieej_rro_sequence.cpp).
+const std::vector<double>& ieej_rro_written_in();
+
 class RepeatingTable final : public Disturbance {
  public:
   RepeatingTable(std::string name, std::vector<double> one_period);

@@ -50,6 +50,24 @@ std::string ieej_variation_label(int c) {
   return out;
 }
 
+IeejBenchmarkCase ieej_benchmark_case(int c) {
+  split_case(c);  // range check
+  return {(c - 1) / 3 + 1, (c - 1) % 3};
+}
+
+int ieej_case_number(int model, int loop_gain_index) {
+  if (model < 1 || model > 10) throw std::invalid_argument("benchmark model must be 1..10, got " + std::to_string(model));
+  if (loop_gain_index < 0 || loop_gain_index > 2)
+    throw std::invalid_argument("loop gain index must be 0 (1.0), 1 (+10 %) or 2 (-10 %), got " + std::to_string(loop_gain_index));
+  return 3 * (model - 1) + loop_gain_index + 1;
+}
+
+std::string ieej_benchmark_label(int c) {
+  const IeejBenchmarkCase b = ieej_benchmark_case(c);
+  static const char* const gains[3] = {"loop gain 1", "loop gain +10 %", "loop gain -10 %"};
+  return "Model " + std::to_string(b.model) + ", " + gains[b.loop_gain_index];
+}
+
 IeejParams apply_ieej_variation(const IeejParams& nominal, int c) {
   IeejParams p = nominal;
   p.variation_case = c;

@@ -67,6 +67,16 @@ struct IeejParams {
 // The benchmark's variation cases.
 int ieej_variation_count();                 // 30
 std::string ieej_variation_label(int c);    // e.g. "case 7: freq +15/+15/+10/+10/+5/+5 %, k as listed, loop gain 1.0"
+// The benchmark's own numbering (hdd_plantparam_v1.m, example1/evperf.m): model m = 1..10 is row m of
+// pert_idx (frequency set (m-1)/2, gain set (m-1)%2), run inside loop gain DeltaKp = 0, +10 %, -10 %
+// (gain index 0, 1, 2). Our case c = 3 (m - 1) + gain index + 1, so c <-> (m, gain) both ways:
+struct IeejBenchmarkCase {
+  int model = 1;             // m = 1..10
+  int loop_gain_index = 0;   // 0: loop gain 1, 1: +10 %, 2: -10 %
+};
+IeejBenchmarkCase ieej_benchmark_case(int c);               // c = 1..30; throws std::invalid_argument otherwise
+int ieej_case_number(int model, int loop_gain_index);        // inverse; throws on m outside 1..10 or index outside 0..2
+std::string ieej_benchmark_label(int c);                     // e.g. "Model 5, loop gain +10 %"
 // Applies case c (0..30) to nominal parameters with the benchmark's 7 modes; case 0 returns them unchanged.
 // Throws std::invalid_argument if c is out of range or a case > 0 is asked of a model without 7 modes.
 IeejParams apply_ieej_variation(const IeejParams& nominal, int c);

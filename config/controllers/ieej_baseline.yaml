@@ -1,26 +1,40 @@
-# The IEEJ NSS benchmark's example track-following controller (issue 3, item 4):
-#   C(z) = (72 z^2 - 141.95 z + 70) / ((z^2 - z) * 1665)  at Ts = 3.7879e-5 s, on e = r - y [track] -> [A],
-# followed by four second-order notches at Tu = Ts / 2 (controller/notch.hpp:
-#   N(s) = (s^2 + 2 zeta_z w s + w^2) / (s^2 + 2 zeta_p w s + w^2), zeta_p = width / (2 f),
-#   zeta_z = zeta_p 10^(-depth/20), Tustin prewarped at f).
-# The compensator coefficients are the benchmark's; the notch depths and widths are ours (the benchmark
-# leaves them to the designer): chosen by a coordinate search on depth and width (frequencies fixed near
-# the modes) that maximises the loop-gain factor keeping all 30 variation cases stable, then rounded.
-# Measured (tests/controller/ieej_baseline_test.cpp, multirate closed-loop eigenvalues): all 30 cases stable,
-# each stays stable up to x1.91 loop gain (worst case 8; nominal x2.62). Without notches the nominal loop
-# is unstable (max |eig| 1.040). An ad-hoc open-loop sweep (not in the tree) put the nominal crossover near
-# 0.95 kHz with about 54 deg phase margin.
+# The IEEJ NSS HDD benchmark's example track-following controller, exactly as example1/followdemo.m
+# (Ver.3.1, "PID + Notch Filter", H. Uchida) gives it:
+#   C(z) = (2 (z^2 - z) + 0.05 z + 70 (z - 1)^2) / ((z^2 - z) 1665)
+#        = (72 z^2 - 141.95 z + 70) / ((z^2 - z) 1665)       at Ts = 3.7879e-5 s, e = r - y [track] -> [A]
+# followed by its four notch filters, given as discrete state-space matrices at Tc = Ts / 2 (the
+# benchmark's multirate notch; the plant input is held for Tu = Tc). followdemo.m connects them as
+#   sys_NF = sys_NF_4100 * sys_NF_8200 * sys_NF_12300 * sys_NF_5000,
+# so the signal passes NF_5000 first, then NF_12300, NF_8200 and NF_4100: listed here in that order.
+# The matrices are followdemo.m's to the digit. (ieej_baseline_tustin.yaml is the project's earlier
+# design with Tustin notches of its own.)
 law: ieej_baseline
-source: "IEEJ NSS benchmark example controller (issue 3 item 4); notch depth/width: our design"
+source: "IEEJ NSS HDD benchmark Ver.3.1, example1/followdemo.m (compensator and notch matrices as given)"
 numerator: [72.0, -141.95, 70.0]
 denominator: [1665.0, -1665.0, 0.0]
 notches:
-  # 4.1 kHz mode (k = -1, the largest) moves by +-15 % over the cases: a wide, moderately deep notch.
-  - {frequency_hz: 4100,  depth_db: 18, width_hz: 6000}
-  # 5.0 kHz weak, lightly damped mode (k = 0.03, zeta = 0.001), +-5 %.
-  - {frequency_hz: 5000,  depth_db: 6,  width_hz: 1500}
-  # 8.2 kHz mode (k = +1), +-15 %.
-  - {frequency_hz: 8200,  depth_db: 12, width_hz: 4000}
-  # 12.3 kHz mode (k = -1), +-10 %; just below the PES Nyquist frequency (13.2 kHz).
-  - {frequency_hz: 12300, depth_db: 6,  width_hz: 2500}
+  - name: NF_5000
+    sample_time_s: 1.893939393939394e-05   # Tc = Ts / 2 [s]
+    a: [[1.533, -0.8506], [1, 0]]
+    b: [0.9308, 0]
+    c: [-0.1097, 0.1333]
+    d: 0.9308
+  - name: NF_12300
+    sample_time_s: 1.893939393939394e-05
+    a: [[0.2247, -0.4117], [1, 0]]
+    b: [0.6945, 0]
+    c: [0.01887, 0.5033]
+    d: 0.6945
+  - name: NF_8200
+    sample_time_s: 1.893939393939394e-05
+    a: [[0.8627, -0.4936], [1, 0]]
+    b: [0.7434, 0]
+    c: [-0.2204, 0.4382]
+    d: 0.7434
+  - name: NF_4100
+    sample_time_s: 1.893939393939394e-05
+    a: [[1.606, -0.8177], [1, 0]]
+    b: [0.935, 0]
+    c: [-0.1059, 0.1206]
+    d: 0.935
 use_feedforward: true

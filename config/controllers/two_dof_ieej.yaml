@@ -18,7 +18,7 @@ lqr:
 observer:
   process_noise: 1.0e-4  # [A^2]: input-referred model error
   measurement_noise: 2.25e-4  # [track^2] = 0.015^2, the benchmark's sensor noise
-notches:                 # the same four as config/controllers/ieej_baseline.yaml
+notches:                 # the same four as config/controllers/ieej_baseline_tustin.yaml
   - {frequency_hz: 4100,  depth_db: 18, width_hz: 6000}
   - {frequency_hz: 5000,  depth_db: 6,  width_hz: 1500}
   - {frequency_hz: 8200,  depth_db: 12, width_hz: 4000}

@@ -23,7 +23,9 @@ namespace {
 using cd = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
 const std::string kPlantYaml = std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml";
-const std::string kLawYaml = std::string(HDD_SOURCE_DIR) + "/config/controllers/ieej_baseline.yaml";
+// The Tustin-notch design (the tests below are about it); the benchmark's own example: IeejExample tests.
+const std::string kLawYaml = std::string(HDD_SOURCE_DIR) + "/config/controllers/ieej_baseline_tustin.yaml";
+const std::string kExampleYaml = std::string(HDD_SOURCE_DIR) + "/config/controllers/ieej_baseline.yaml";
 
 std::unique_ptr<plant::PlantModel> plant_case(int c) {
   const Config base = Config::load_file(kPlantYaml);
@@ -191,6 +193,103 @@ TEST(IeejBaseline, BadInputNamesFileAndKey) {
   EXPECT_NE(message("law: ieej_baseline\nnumerator: [1, 2, 3, 4]\ndenominator: [1, 0]\n").find("numerator: expected a proper"),
             std::string::npos);
   EXPECT_NE(message(head + "notchez: []\n").find("notchez"), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The benchmark's example controller (config/controllers/ieej_baseline.yaml): followdemo.m's notches.
+
+// followdemo.m's four notch filters, typed here from the benchmark file (not read from the YAML), in
+// signal order (sys_NF = NF_4100 * NF_8200 * NF_12300 * NF_5000: NF_5000 acts first).
+struct TypedSection {
+  double a11, a12, a21, a22, b1, b2, c1, c2, d;
+};
+const TypedSection kFollowdemo[4] = {
+    {1.533, -0.8506, 1, 0, 0.9308, 0, -0.1097, 0.1333, 0.9308},   // NF_5000
+    {0.2247, -0.4117, 1, 0, 0.6945, 0, 0.01887, 0.5033, 0.6945},  // NF_12300
+    {0.8627, -0.4936, 1, 0, 0.7434, 0, -0.2204, 0.4382, 0.7434},  // NF_8200
+    {1.606, -0.8177, 1, 0, 0.935, 0, -0.1059, 0.1206, 0.935},     // NF_4100
+};
+// C (zI - A)^{-1} B + D of one 2x2 section, the inverse written out: adj(zI - A) / det(zI - A).
+cd typed_response(const TypedSection& s, cd z) {
+  const cd m11 = z - s.a11, m12 = -s.a12, m21 = -s.a21, m22 = z - s.a22;
+  const cd det = m11 * m22 - m12 * m21;
+  const cd x1 = (m22 * s.b1 - m12 * s.b2) / det, x2 = (-m21 * s.b1 + m11 * s.b2) / det;
+  return s.c1 * x1 + s.c2 * x2 + s.d;
+}
+
+// The chain that runs (its stacked state-space model) and its response() equal the product of the four
+// sections evaluated from followdemo.m's matrices at Tc = Ts / 2, at 12 frequencies from 100 Hz to 26 kHz
+// including the four notch centres (relative 1e-12); the chain runs at Tc.
+TEST(IeejExample, NotchesAreFollowdemosMatrices) {
+  auto model = plant_case(0);
+  auto law = law_for(*model, Config::load_file(kExampleYaml));
+  ASSERT_NE(law, nullptr);
+  const double tc = 60.0 / 7200.0 / 220.0 / 2.0;
+  const NotchChain& chain = law->notches();
+  ASSERT_EQ(chain.section_models().size(), 4u);
+  EXPECT_EQ(chain.state_space().order(), 8);
+  EXPECT_NEAR(chain.state_space().sample_time_s, tc, 1e-18);
+  for (const double f : {100.0, 1000.0, 3000.0, 4100.0, 5000.0, 6500.0, 8200.0, 10000.0, 12300.0, 15000.0, 20000.0, 26000.0}) {
+    const double w = 2 * kPi * f;
+    const cd z = std::exp(cd(0.0, w * tc));
+    cd expected = 1.0;
+    for (const TypedSection& s : kFollowdemo) expected *= typed_response(s, z);
+    EXPECT_LT(std::abs(freqresp(chain.state_space(), w) - expected), 1e-12 * std::abs(expected)) << f << " Hz";
+    EXPECT_LT(std::abs(chain.response(w) - expected), 1e-12 * std::abs(expected)) << f << " Hz";
+    std::printf("followdemo notches at %7.0f Hz: %7.2f dB\n", f, 20 * std::log10(std::abs(expected)));
+  }
+  // The step() that the loop calls runs that model: an impulse through the chain equals the stacked
+  // model's Markov parameters D, C B, C A B, ... (1e-15).
+  NotchChain run = chain;
+  run.reset();
+  const DiscreteStateSpace& ss = chain.state_space();
+  Vec x = ss.B;
+  EXPECT_NEAR(run.step(1.0), ss.D, 1e-15);
+  for (int k = 1; k < 50; ++k) {
+    EXPECT_NEAR(run.step(0.0), Eigen::RowVectorXd(ss.C).dot(Eigen::VectorXd(x)), 1e-15) << k;
+    x = Vec(ss.A * x);
+  }
+}
+
+// The example closes a stable multirate loop on the nominal plant and all 30 variation cases (max |eig| of
+// Phi below 1); the table is the report's measurement.
+TEST(IeejExample, ClosedLoopStableOnAll30Cases) {
+  const Config law_config = Config::load_file(kExampleYaml);
+  double worst = 0.0;
+  for (int c = 0; c <= plant::ieej_variation_count(); ++c) {
+    auto model = plant_case(c);
+    auto law = law_for(*model, law_config);
+    const double r = radius(*law, *model);
+    EXPECT_LT(r, 1.0) << plant::ieej_variation_label(c);
+    if (c > 0) worst = std::max(worst, r);
+  }
+  std::printf("followdemo example: worst max|eig| over the 30 cases %.6f\n", worst);
+}
+
+TEST(IeejExample, GivenSectionErrorsNameFileAndKey) {
+  auto model = plant_case(0);
+  auto message = [&](const std::string& text) {
+    try {
+      law_for(*model, Config::parse(text, "law.yaml"));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = "law: ieej_baseline\nnumerator: [72.0, -141.95, 70.0]\ndenominator: [1665.0, -1665.0, 0.0]\nnotches:\n";
+  // Stated at Ts, not Tc = Ts / 2.
+  const std::string m1 = message(head + "  - {sample_time_s: 3.787878787878788e-05, a: [[1.606, -0.8177], [1, 0]], "
+                                        "b: [0.935, 0], c: [-0.1059, 0.1206], d: 0.935}\n");
+  EXPECT_NE(m1.find("law.yaml:5: notches[0].sample_time_s: expected the rate the filters run at"), std::string::npos) << m1;
+  const std::string m2 = message(head + "  - {sample_time_s: 1.893939393939394e-05, a: [[1.606, -0.8177], [1]], "
+                                        "b: [0.935, 0], c: [-0.1059, 0.1206], d: 0.935}\n");
+  EXPECT_NE(m2.find("notches[0].a[1]: expected a row of 2 numbers"), std::string::npos) << m2;
+  const std::string m3 = message(head + "  - {sample_time_s: 1.893939393939394e-05, a: [[2.0, 0], [1, 0]], "
+                                        "b: [1, 0], c: [1, 0], d: 1}\n");
+  EXPECT_NE(m3.find("notches[0].a: the section is not stable"), std::string::npos) << m3;
+  const std::string m4 = message(head + "  - {sample_time_s: 1.893939393939394e-05, a: [[0.5, 0], [1, 0]], "
+                                        "b: [1], c: [1, 0], d: 1}\n");
+  EXPECT_NE(m4.find("notches[0].b: expected 2 numbers"), std::string::npos) << m4;
 }
 
 // monitor/bode: the sampled curves equal freqresp of the discrete model and of the continuous one times

@@ -141,7 +141,7 @@ TEST(NotchChain, ResetToConstantIsAtRest) {
 TEST(Notch, LoadNotchNamesFileAndKey) {
   auto message = [](const std::string& text) {
     try {
-      load_notch(Config::parse(text, "notch.yaml"));
+      load_notch(Config::parse(text, "notch.yaml"), 1.0 / 52800.0);
     } catch (const ConfigError& e) {
       return std::string(e.what());
     }
@@ -151,7 +151,7 @@ TEST(Notch, LoadNotchNamesFileAndKey) {
             std::string::npos);
   EXPECT_NE(message("frequency_hz: 4100\ndepth_db: 3\n").find("width_hz"), std::string::npos);
   EXPECT_NE(message("frequency_hz: 4100\ndepth_db: 3\nwidth_hz: 5\nwidht: 3\n").find("widht"), std::string::npos);
-  const NotchSpec s = load_notch(Config::parse("frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 6000\n", "x.yaml"));
+  const NotchSpec s = load_notch(Config::parse("frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 6000\n", "x.yaml"), 1.0 / 52800.0);
   EXPECT_EQ(s.frequency_hz, 4100.0);
   EXPECT_EQ(s.depth_db, 18.0);
   EXPECT_EQ(s.width_hz, 6000.0);

@@ -4,6 +4,7 @@
 
 #include <unsupported/Eigen/FFT>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <filesystem>
@@ -175,8 +176,8 @@ TEST(AudioVibration, BandwidthMeansTwoZetaF) {
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST(Rro, PresetTableHasTheBenchmarksHarmonicAmplitudesAndRepeatsEachRevolution) {
-  const auto set = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 4);
+TEST(Rro, HarmonicsPresetHasTheBenchmarksHarmonicAmplitudesAndRepeatsEachRevolution) {
+  const auto set = make_disturbances(disturbances("{ rro: { preset: ieej_v1_harmonics } }"), ieej_info(), 4);
   ASSERT_EQ(set.output.size(), 1u);
   const int N = 220;
   const auto x = draw(*set.output[0], 3 * N);
@@ -190,13 +191,70 @@ TEST(Rro, PresetTableHasTheBenchmarksHarmonicAmplitudesAndRepeatsEachRevolution)
   }
 }
 
-TEST(Rro, PhasesAreSeeded) {
+// The benchmark's written-in sequence, read from the repository's copy of RROSequence.mat as CSV.
+std::vector<double> written_in_from_csv() {
+  std::ifstream in(std::string(HDD_SOURCE_DIR) + "/data/ieej/rro_sequence.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "sample,rro");
+  std::vector<double> v;
+  while (std::getline(in, line)) {
+    const size_t comma = line.find(',');
+    EXPECT_EQ(std::stoi(line.substr(0, comma)), static_cast<int>(v.size()));
+    v.push_back(std::stod(line.substr(comma + 1)));
+  }
+  return v;
+}
+
+// preset ieej_v1 is SetRRO.m's table: sum_j A_j sin(2 pi F_j t_n + phi_j) + RROSequence(n), t_n = n Ts,
+// F_j = j 7200/60 Hz, with the preset's fixed phases 0; computed here in the benchmark's form (time, not
+// sector index), so it agrees with the library's 2 pi h n / N to rounding (1e-15 track).
+TEST(Rro, BenchmarkPresetIsTheHarmonicsPlusTheWrittenInSequence) {
+  const std::vector<double> written = written_in_from_csv();
+  ASSERT_EQ(written.size(), 220u);
+  EXPECT_EQ(written, ieej_rro_written_in());  // the typed-in table is the file, bit for bit
+  const auto set = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 4);
+  const auto x = draw(*set.output[0], 2 * 220);
+  const double f_rev = 7200.0 / 60.0, amp[3] = {0.15, 0.03, 0.006};
+  for (int n = 0; n < 440; ++n) {
+    double expected = written[n % 220];
+    const double t = (n % 220) * kTs;
+    for (int j = 0; j < 3; ++j) expected += amp[j] * std::sin(2.0 * kPi * (j + 1) * f_rev * t);
+    ASSERT_NEAR(x[n], expected, 1e-15) << "sample " << n;
+  }
+  // The sequence's own figures (data/ieej/README.md): peak-to-peak 0.09243 track.
+  const auto [lo, hi] = std::minmax_element(written.begin(), written.end());
+  EXPECT_NEAR(*hi - *lo, 0.09243, 5e-6);
+}
+
+TEST(Rro, PresetPhasesAreFixedOthersSeeded) {
+  // The presets' phases do not move with the seed (a benchmark score must not depend on the noise seed).
   const auto a = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 4);
-  const auto b = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 4);
   const auto c = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 5);
-  const auto xa = draw(*a.output[0], 220), xb = draw(*b.output[0], 220), xc = draw(*c.output[0], 220);
+  EXPECT_EQ(draw(*a.output[0], 220), draw(*c.output[0], 220));
+  // `phases_rad` moves them: harmonic 1 at pi/2 adds 0.15 (cos 0 - sin 0) at sector 0.
+  const auto p = make_disturbances(disturbances("{ rro: { preset: ieej_v1, phases_rad: [1.5707963267948966, 0, 0] } }"),
+                                   ieej_info(), 4);
+  a.output[0]->restart();
+  EXPECT_NEAR(p.output[0]->next() - a.output[0]->next(), 0.15, 1e-15);
+  // Without a preset or phases_rad they are seeded.
+  const std::string own = "{ rro: { sectors_per_revolution: 220, amplitudes: [0.1, 0.02] } }";
+  const auto s4 = make_disturbances(disturbances(own), ieej_info(), 4);
+  const auto s4b = make_disturbances(disturbances(own), ieej_info(), 4);
+  const auto s5 = make_disturbances(disturbances(own), ieej_info(), 5);
+  const auto xa = draw(*s4.output[0], 220), xb = draw(*s4b.output[0], 220), xc = draw(*s5.output[0], 220);
   EXPECT_EQ(xa, xb);
   EXPECT_NE(xa, xc);
+}
+
+TEST(Rro, BenchmarkPresetRefusesASecondWrittenInSequence) {
+  try {
+    make_disturbances(disturbances("{ rro: { preset: ieej_v1, written_in_sigma: 0.01 } }"), ieej_info(), 1);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("test.yaml:1: disturbances.rro.written_in_sigma:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("ieej_v1_harmonics"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Rro, ExplicitPhasesAndWrittenInSequence) {
@@ -300,7 +358,7 @@ TEST_F(CsvTest, WrittenInFromCsv) {
 // ---------------------------------------------------------------------------------------------
 const char* kFullSet =
     "{ sensor_noise_sigma: 0.015, force_noise_sigma: 1.0e-4, flutter: { preset: ieej_v1 },"
-    "  rro: { preset: ieej_v1, written_in_sigma: 0.01 }, audio_vibration: { preset: 2 } }";
+    "  rro: { preset: ieej_v1_harmonics, written_in_sigma: 0.01 }, audio_vibration: { preset: 2 } }";
 
 std::vector<double> run_all(DisturbanceSet& set, int n) {
   std::vector<double> x;

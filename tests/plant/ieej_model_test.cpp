@@ -7,6 +7,7 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <vector>
 
 #include "common/discretize.hpp"
 #include "plant/model.hpp"
@@ -228,6 +229,49 @@ TEST(IeejModel, VariationCasesFollowTheDocumentedOrder) {
 // Held at u0 the head stays at p; the only transient is the delay register starting at 0 (the first Td of
 // current missing, LinearPlantModel::reset clears it): a velocity deficit Kp u0 Td ~ w1^2 p Td on the
 // 90 Hz mode, i.e. an excursion below w1 Td p (5.7e-3 p; its damping makes it ~3e-3 p), dying out.
+// The benchmark's numbering, both ways: model m = 1..10 is row m of hdd_plantparam_v1.m's pert_idx
+// (typed here from the file: frequency-set row, gain-set row), loop gain 1 + DeltaKp with DeltaKp = 0, +10 %,
+// -10 % (evperf.m runs loop gains outer, models inner). Our case c = ieej_case_number(m, g) must be that plant:
+// mode frequencies MechFn0 (1 + DeltaFn(row)), gains MechGain0 (1 + DeltaGain(row)), Kp (1 + DeltaKp).
+TEST(IeejModel, BenchmarkModelAndLoopGainMapToOurCasesBothWays) {
+  const int pert_idx[10][2] = {{1, 1}, {1, 2}, {2, 1}, {2, 2}, {3, 1}, {3, 2}, {4, 1}, {4, 2}, {5, 1}, {5, 2}};
+  const double fn0[7] = {90, 4100, 8200, 12300, 16400, 3000, 5000}, gain0[7] = {1.0, -1.0, 1.0, -1.0, 1.0, 0.01, 0.03};
+  const double delta_fn[5][7] = {{0, 0, 0, 0, 0, 0, 0},
+                                 {0, 15, 15, 10, 10, 5, 5},
+                                 {0, -15, -15, -10, -10, -5, -5},
+                                 {0, 15, -15, -10, 10, 5, 5},
+                                 {0, -15, 15, 10, -10, -5, -5}};
+  const double delta_gain[2][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, 0, -200, -200}};
+  const double delta_kp[3] = {0.0, 0.10, -0.10};
+  const IeejParams nom = nominal();
+  std::vector<int> seen(31, 0);
+  for (int m = 1; m <= 10; ++m) {
+    for (int g = 0; g < 3; ++g) {
+      const int c = ieej_case_number(m, g);
+      ASSERT_GE(c, 1);
+      ASSERT_LE(c, 30);
+      ++seen[c];
+      const IeejBenchmarkCase back = ieej_benchmark_case(c);
+      EXPECT_EQ(back.model, m);
+      EXPECT_EQ(back.loop_gain_index, g);
+      const IeejParams p = apply_ieej_variation(nom, c);
+      for (int i = 0; i < 7; ++i) {
+        EXPECT_NEAR(p.modes[i].frequency_hz, fn0[i] * (1 + delta_fn[pert_idx[m - 1][0] - 1][i] / 100.0), 1e-9)
+            << "model " << m << " mode " << i + 1;
+        EXPECT_DOUBLE_EQ(p.modes[i].gain, gain0[i] * (1 + delta_gain[pert_idx[m - 1][1] - 1][i] / 100.0))
+            << "model " << m << " mode " << i + 1;
+      }
+      EXPECT_NEAR(p.acceleration_constant(), nom.acceleration_constant() * (1 + delta_kp[g]), 1e-6);
+    }
+  }
+  for (int c = 1; c <= 30; ++c) EXPECT_EQ(seen[c], 1) << "case " << c;  // a bijection
+  EXPECT_EQ(ieej_benchmark_label(ieej_case_number(5, 1)), "Model 5, loop gain +10 %");
+  EXPECT_EQ(ieej_benchmark_label(ieej_case_number(10, 2)), "Model 10, loop gain -10 %");
+  EXPECT_THROW(ieej_case_number(11, 0), std::invalid_argument);
+  EXPECT_THROW(ieej_case_number(1, 3), std::invalid_argument);
+  EXPECT_THROW(ieej_benchmark_case(0), std::invalid_argument);
+}
+
 TEST(IeejModel, RestsAtPositionUnderHoldingCurrent) {
   auto model = make_plant_model(Config::load_file(kYaml));
   ASSERT_EQ(model->info().control_substeps, 2);
