@@ -97,6 +97,10 @@ target_link_libraries(hdd_monitor PUBLIC hdd_common)
 # The scenario layer: one scenario file -> plant, refgen, controller and pass criteria; used by
 # `servo sim`, `servo reproduce` and the process mains alike.
 hdd_folder_library(hdd_scenario scenario)
+# Experiments (paper and benchmark reproductions tying plant, refgen and controller together) in
+# experiments/, compiled into the scenario library.
+file(GLOB EXPERIMENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/experiments/*.cpp)
+target_sources(hdd_scenario PRIVATE ${EXPERIMENT_SOURCES})
 target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor)
 
 function(hdd_process name folder)
