@@ -1,0 +1,90 @@
+// The fast IEEJ simulator (experiments/ieej_batch.hpp): the 30-case batch equals one case at a time bit for
+// bit; against `servo sim` (the unbatched path: emulator + law, same disturbance numbers) the measured
+// positions agree to 1e-12 track and the benchmark metrics to 1e-9 relative; its on-the-fly metrics equal
+// monitor::pes_metrics on its own trace to 1e-9 relative (RPE sums exactly); other laws are refused.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "experiments/ieej_batch.hpp"
+#include "monitor/pes_metrics.hpp"
+#include "scenario/run.hpp"
+
+namespace hddservo::scenario {
+namespace {
+
+const std::string kScenario = std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml";
+
+ScenarioSpec short_spec(double duration_s) {
+  Overrides o;
+  o.duration_s = duration_s;
+  return load_scenario(kScenario, o);
+}
+
+TEST(IeejBatch, BatchOf30EqualsOneCaseAtATimeBitForBit) {
+  const ScenarioSpec spec = short_spec(0.1);  // 10 revolutions
+  std::vector<int> all;
+  for (int c = 1; c <= 30; ++c) all.push_back(c);
+  const IeejBatch batch(spec, all);
+  EXPECT_EQ(batch.lanes(), 32u);
+  const DisturbanceRecord d = batch.record();
+  const BatchResult b = batch.run(d, {.keep_measured = true});
+  ASSERT_EQ(b.metrics.size(), 30u);
+  for (int c : {1, 2, 14, 17, 29, 30}) {
+    const IeejBatch one(spec, {c});
+    EXPECT_EQ(one.lanes(), 1u);
+    const BatchResult s = one.run(one.record(), {.keep_measured = true});
+    EXPECT_EQ(s.measured[0], b.measured[static_cast<size_t>(c - 1)]) << "case " << c;
+    EXPECT_EQ(s.metrics[0].nrpe_3sigma, b.metrics[static_cast<size_t>(c - 1)].nrpe_3sigma) << "case " << c;
+    EXPECT_EQ(s.metrics[0].rpe_pp, b.metrics[static_cast<size_t>(c - 1)].rpe_pp) << "case " << c;
+    EXPECT_EQ(s.metrics[0].total_3sigma, b.metrics[static_cast<size_t>(c - 1)].total_3sigma) << "case " << c;
+  }
+  // Cases differ from each other (the lanes really carry their own plants).
+  EXPECT_NE(b.measured[0], b.measured[13]);
+}
+
+TEST(IeejBatch, AgreesWithServoSim) {
+  for (const double duration : {0.25}) {
+    for (int c : {1, 14, 27}) {
+      Overrides o;
+      o.duration_s = duration;
+      o.variation_case = c;
+      const ScenarioSpec spec = load_scenario(kScenario, o);
+      const SimResult sim = simulate(spec);
+      const IeejBatch fast(short_spec(duration), {c});
+      const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
+      ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
+      double worst = 0.0;
+      for (size_t k = 0; k < r.measured[0].size(); ++k) worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
+      EXPECT_LT(worst, 1e-12) << "case " << c;
+      std::printf("case %d: max |y_fast - y_sim| = %.3g track over %zu samples\n", c, worst, r.measured[0].size());
+      const nlohmann::json& pes = sim.summary["pes"];
+      ASSERT_EQ(pes["benchmark"]["first_sample"].get<int>(), 0);
+      EXPECT_NEAR(r.metrics[0].nrpe_3sigma_pct_tp, pes["nrpe_3sigma_pct_tp"].get<double>(), 1e-9 * pes["nrpe_3sigma_pct_tp"].get<double>());
+      EXPECT_NEAR(r.metrics[0].rpe_pp_pct_tp, pes["rpe_pp_pct_tp"].get<double>(), 1e-9 * pes["rpe_pp_pct_tp"].get<double>());
+      EXPECT_NEAR(r.metrics[0].total_3sigma_pct_tp, pes["total_3sigma_pct_tp"].get<double>(), 1e-9 * pes["total_3sigma_pct_tp"].get<double>());
+      // Its own on-the-fly metrics against pes_metrics on its own trace.
+      const monitor::PesMetrics m = monitor::pes_metrics(r.measured[0], spec.sample_time_s, 220, 0.01, 1.0);
+      EXPECT_EQ(r.metrics[0].rpe_pp, m.rpe_pp);
+      EXPECT_EQ(r.metrics[0].rms, m.rms);
+      EXPECT_EQ(r.metrics[0].revolutions, m.revolutions);
+      EXPECT_NEAR(r.metrics[0].nrpe_3sigma, m.nrpe_3sigma, 1e-9 * m.nrpe_3sigma);
+      EXPECT_NEAR(r.metrics[0].total_3sigma, m.total_3sigma, 1e-9 * m.total_3sigma);
+    }
+  }
+}
+
+TEST(IeejBatch, RefusesOtherLaws) {
+  ScenarioSpec spec = short_spec(0.1);
+  spec.controller_config = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/smc.yaml");
+  try {
+    IeejBatch b(spec, {1});
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the law must be ieej_baseline, got smc"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace hddservo::scenario
