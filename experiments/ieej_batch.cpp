@@ -71,6 +71,7 @@ struct IeejBatch::Impl {
   int substeps = 1;
   int sectors = 220;
   double sample_time_s = 0.0, track_pitch = 1.0;
+  plant::PlantInfo info;  // of the first case (the disturbances need only T, n_u and the name)
 };
 
 namespace {
@@ -253,6 +254,7 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
       impl_->plants.push_back(modal_plant(model.linear_model()));
       if (impl_->plants.size() == 1) {
         const plant::PlantInfo& info = model.info();
+        impl_->info = info;
         impl_->substeps = info.control_substeps;
         impl_->sample_time_s = info.sample_time_s;
         impl_->track_pitch = 1.0;  // ieej_v1's output unit is the track
@@ -300,9 +302,7 @@ IeejBatch::~IeejBatch() { delete impl_; }
 size_t IeejBatch::lanes() const { return impl_->cases.size() == 1 ? 1 : kBatchLanes; }
 
 DisturbanceRecord IeejBatch::record() const {
-  ScenarioSpec sc = spec_;
-  const ScenarioParts parts = build_parts(sc);
-  plant::DisturbanceSet set = plant::make_disturbances(spec_.disturbances, parts.plant->info(), spec_.seed);
+  plant::DisturbanceSet set = plant::make_disturbances(spec_.disturbances, impl_->info, spec_.seed);
   return record_disturbances(set, samples_, impl_->substeps);
 }
 
