@@ -25,6 +25,8 @@ constexpr double kDropS = 0.01;     // evperf.m: PES from 10 ms on
 // evperf.m's plotting ranges for the example controller's 30 cases [% TP].
 constexpr double kNrpeAxis[2] = {7.0, 10.0};
 constexpr double kRpeppAxis[2] = {10.0, 14.0};
+// A PES 3-sigma beyond one track pitch: the loop does not hold the track (in practice it diverged).
+constexpr double kOffTrackPct = 100.0;
 const char* const kLoopGainName[3] = {"loop gain 1", "loop gain +10 %", "loop gain -10 %"};
 
 // Controllers scored: the benchmark's example first, then every law in config/controllers that tracks on
@@ -75,8 +77,8 @@ std::string fixed(double v, int digits = 2) {
   return b;
 }
 
-std::string case_name(int c) {
-  return plant::ieej_benchmark_label(c) + "; case " + std::to_string(c);
+std::string case_name(int c, int version) {
+  return plant::ieej_benchmark_label(c, version) + "; case " + std::to_string(c);
 }
 
 nlohmann::json score_json(const IeejScore& s) {
@@ -90,17 +92,113 @@ void write_cases_plot(const std::string& path, const IeejLawScores& s) {
   std::vector<Series> nrpe, rpe;
   for (int g = 0; g < 3; ++g) {
     Series a{kLoopGainName[g], {}, {}}, b{kLoopGainName[g], {}, {}};
-    for (int m = 1; m <= 10; ++m) {
-      const IeejScore& x = s.cases[static_cast<size_t>(plant::ieej_case_number(m, g) - 1)];
+    for (int m = 1; m <= plant::ieej_model_count(s.version); ++m) {
+      const IeejScore& x = s.cases[static_cast<size_t>(plant::ieej_case_number(m, g, s.version) - 1)];
       a.x.push_back(m), a.y.push_back(x.nrpe_3sigma);
       b.x.push_back(m), b.y.push_back(x.rpe_pp);
     }
     nrpe.push_back(a);
     rpe.push_back(b);
   }
-  write_svg_panels(path, s.controller + ": the benchmark's 30 cases (evperf.m)",
+  write_svg_panels(path, s.controller + " on ieej_v" + std::to_string(s.version) + ": the benchmark's " +
+                             std::to_string(s.cases.size()) + " cases (evperf.m)",
                    {{"Non-repeatable position error (NRPE)", "model number", "NRPE 3 sigma [% TP]", false, false, nrpe},
                     {"Repeatable position error peak-to-peak (RPEpp)", "model number", "RPEpp [% TP]", false, false, rpe}});
+}
+
+// Scores every controller of kControllers on the scenario's plant (Ver. `version`), prints the table and
+// fills `rows`; the example's and the Tustin baseline's nominal PES go to `example_pes` / `tustin_pes`.
+std::vector<IeejLawScores> score_table(const std::string& repo, const std::string& out, const std::string& scenario, int version,
+                                       const IeejRunOptions& o, const ScenarioSpec& nominal, std::ostream& log,
+                                       nlohmann::json& rows_out, std::vector<double>* example_pes,
+                                       std::vector<double>* tustin_pes) {
+  std::vector<IeejLawScores> laws;
+  for (const ControllerEntry& e : kControllers) {
+    const std::string path = repo + "/config/controllers/" + e.file + ".yaml";
+    Config controller = Config::load_file(path);
+    if (e.give_acceleration_constant) {
+      YAML::Node node = YAML::Clone(controller.node());
+      node["acceleration_constant"] = plant::load_ieej_v1(nominal.plant_config).acceleration_constant();
+      controller = Config(node, controller.file(), controller.path());
+    }
+    IeejLawScores s;
+    s.controller = e.file;
+    s.law = controller.string("law");
+    s.version = version;
+    for (int c = 1; c <= plant::ieej_variation_count(version); ++c) {
+      std::vector<double>* pes = nullptr;
+      if (c == 1 && std::string(e.file) == "ieej_baseline") pes = example_pes;
+      if (c == 1 && std::string(e.file) == "ieej_baseline_tustin") pes = tustin_pes;
+      s.cases.push_back(score_ieej_case(scenario, controller, c, o, pes));
+    }
+    summarize_ieej_cases(s);
+    if (std::string(e.file) == "ieej_baseline") {
+      // evperf.m's own printout, in its order (loop gains outer, models inner).
+      log << "Benchmark example (followdemo.m) on ieej_v" << version << ", evperf.m's printout:\n";
+      for (int g = 0; g < 3; ++g)
+        for (int m = 1; m <= plant::ieej_model_count(version); ++m) {
+          const int c = plant::ieej_case_number(m, g, version);
+          const IeejScore& x = s.cases[static_cast<size_t>(c - 1)];
+          char line[160];
+          std::snprintf(line, sizeof line, "Model No.%d, loopgain = %4.2f : NRPE 3sigma = %f, RPEpp = %f   (our case %d)\n", m,
+                        g == 0 ? 1.0 : g == 1 ? 1.1 : 0.9, x.nrpe_3sigma, x.rpe_pp, c);
+          log << line;
+        }
+      log << "\n";
+    }
+    std::cerr << "scored " << e.file << " on ieej_v" << version << "\n";
+    laws.push_back(s);
+  }
+
+  // The score table (README's IEEJ section is this output).
+  log << "ieej_v" << version << " (" << plant::ieej_variation_count(version) << " cases):\n\n| controller | NRPE 3σ mean | NRPE 3σ worst | RPEpp mean | RPEpp worst | total 3σ mean | total 3σ worst |\n"
+      << "|---|---|---|---|---|---|---|\n";
+  nlohmann::json rows = nlohmann::json::array();
+  for (size_t i = 0; i < laws.size(); ++i) {
+    const IeejLawScores& s = laws[i];
+    auto worst = [&](double v, int c) { return fixed(v) + " (" + case_name(c, version) + ")"; };
+    if (s.diverged > 0) {
+      // Mean and worst are undefined; say how many cases lost the track and name the first.
+      int first = 0;
+      for (size_t k = 0; k < s.cases.size() && first == 0; ++k)
+        if (!s.cases[k].finite) first = static_cast<int>(k) + 1;
+      const std::string lost = std::to_string(s.diverged) + " of " + std::to_string(s.cases.size()) +
+                               " cases diverge (3σ > 1 track), first " + case_name(first, version);
+      log << "| `" << s.controller << "`: " << kControllers[i].what << " | " << lost << " | | | | | |\n";
+    } else {
+      log << "| `" << s.controller << "`: " << kControllers[i].what << " | " << fixed(s.mean.nrpe_3sigma) << " | "
+          << worst(s.worst.nrpe_3sigma, s.worst_nrpe_case) << " | " << fixed(s.mean.rpe_pp) << " | "
+          << worst(s.worst.rpe_pp, s.worst_rpe_pp_case) << " | " << fixed(s.mean.total_3sigma) << " | "
+          << worst(s.worst.total_3sigma, s.worst_total_case) << " |\n";
+    }
+    nlohmann::json cases = nlohmann::json::array();
+    for (size_t k = 0; k < s.cases.size(); ++k) {
+      const int c = static_cast<int>(k) + 1;
+      const plant::IeejBenchmarkCase b = plant::ieej_benchmark_case(c, version);
+      nlohmann::json row = score_json(s.cases[k]);
+      row["case"] = c;
+      row["model"] = b.model;
+      row["loop_gain"] = b.loop_gain_index == 0 ? 1.0 : b.loop_gain_index == 1 ? 1.1 : 0.9;
+      row["benchmark_label"] = plant::ieej_benchmark_label(c, version);
+      cases.push_back(row);
+    }
+    auto worst_json = [&](double v, int c) {
+      return nlohmann::json{{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr)},
+                            {"case", c}, {"benchmark_label", plant::ieej_benchmark_label(c, version)}};
+    };
+    rows.push_back({{"controller", s.controller}, {"law", s.law}, {"what", kControllers[i].what},
+                    {"diverged_cases", s.diverged},
+                    {"mean", score_json(s.mean)},
+                    {"worst", {{"nrpe_3sigma_pct_tp", worst_json(s.worst.nrpe_3sigma, s.worst_nrpe_case)},
+                               {"rpe_pp_pct_tp", worst_json(s.worst.rpe_pp, s.worst_rpe_pp_case)},
+                               {"total_3sigma_pct_tp", worst_json(s.worst.total_3sigma, s.worst_total_case)}}},
+                    {"cases", cases}});
+    write_cases_plot(out + "/ieej_v" + std::to_string(version) + "_cases_" + s.controller + ".svg", s);
+  }
+  log << "(% of track pitch over the " << plant::ieej_variation_count(version)
+      << " cases; worst case named as the benchmark names it, with our case number)\n\n";
+  rows_out = rows;
+  return laws;
 }
 
 }  // namespace
@@ -114,7 +212,8 @@ IeejScore score_ieej_case(const std::string& scenario_path, const Config& contro
   s.nrpe_3sigma = pct(p, "nrpe_3sigma_pct_tp");
   s.rpe_pp = pct(p, "rpe_pp_pct_tp");
   s.total_3sigma = pct(p, "total_3sigma_pct_tp");
-  s.finite = std::isfinite(s.nrpe_3sigma) && std::isfinite(s.rpe_pp) && std::isfinite(s.total_3sigma);
+  s.finite = std::isfinite(s.nrpe_3sigma) && std::isfinite(s.rpe_pp) && std::isfinite(s.total_3sigma) &&
+             s.total_3sigma <= kOffTrackPct;
   if (pes != nullptr && p.contains("benchmark")) {
     // The samples the metrics were taken on: from the first whole revolution of the following window.
     const auto first = p["benchmark"]["first_sample"].get<size_t>();
@@ -125,6 +224,7 @@ IeejScore score_ieej_case(const std::string& scenario_path, const Config& contro
 }
 
 void summarize_ieej_cases(IeejLawScores& s) {
+  s.diverged = 0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   IeejScore mean, worst;
   worst.nrpe_3sigma = worst.rpe_pp = worst.total_3sigma = -std::numeric_limits<double>::infinity();
@@ -134,7 +234,7 @@ void summarize_ieej_cases(IeejLawScores& s) {
     const int c = static_cast<int>(i) + 1;
     // A diverged case is the worst case, and makes the mean undefined.
     auto take = [&](double v, double& m, double& w, int& wc) {
-      const double val = std::isfinite(v) ? v : std::numeric_limits<double>::infinity();
+      const double val = x.finite && std::isfinite(v) ? v : std::numeric_limits<double>::infinity();
       m += val / n;
       if (val > w) w = val, wc = c;
     };
@@ -142,6 +242,7 @@ void summarize_ieej_cases(IeejLawScores& s) {
     take(x.rpe_pp, mean.rpe_pp, worst.rpe_pp, s.worst_rpe_pp_case);
     take(x.total_3sigma, mean.total_3sigma, worst.total_3sigma, s.worst_total_case);
     mean.finite = mean.finite && x.finite;
+    if (!x.finite) ++s.diverged;
   }
   if (!mean.finite) mean.nrpe_3sigma = mean.rpe_pp = mean.total_3sigma = nan;
   worst.finite = mean.finite;
@@ -155,7 +256,9 @@ IeejLawScores score_ieej_law(const std::string& scenario_path, const std::string
   IeejLawScores s;
   s.controller = std::filesystem::path(controller_path).stem().string();
   s.law = controller.string("law");
-  for (int c = 1; c <= plant::ieej_variation_count(); ++c) s.cases.push_back(score_ieej_case(scenario_path, controller, c, o));
+  s.version = plant::load_ieej_v1(load_scenario(scenario_path).plant_config).benchmark_version;
+  for (int c = 1; c <= plant::ieej_variation_count(s.version); ++c)
+    s.cases.push_back(score_ieej_case(scenario_path, controller, c, o));
   summarize_ieej_cases(s);
   return s;
 }
@@ -176,80 +279,9 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
       << " samples per case (PES from 10 ms on, whole revolutions of " << kSectors << " sectors), seed " << nominal.seed
       << ", RRO = harmonics at phases 0 + the written-in sequence (SetRRO.m).\n\n";
 
-  std::vector<IeejLawScores> laws;
   std::vector<double> example_pes, tustin_pes;
-  for (const ControllerEntry& e : kControllers) {
-    const std::string path = repo + "/config/controllers/" + e.file + ".yaml";
-    Config controller = Config::load_file(path);
-    if (e.give_acceleration_constant) {
-      YAML::Node node = YAML::Clone(controller.node());
-      node["acceleration_constant"] = plant::load_ieej_v1(nominal.plant_config).acceleration_constant();
-      controller = Config(node, controller.file(), controller.path());
-    }
-    IeejLawScores s;
-    s.controller = e.file;
-    s.law = controller.string("law");
-    for (int c = 1; c <= plant::ieej_variation_count(); ++c) {
-      std::vector<double>* pes = nullptr;
-      if (c == 1 && std::string(e.file) == "ieej_baseline") pes = &example_pes;
-      if (c == 1 && std::string(e.file) == "ieej_baseline_tustin") pes = &tustin_pes;
-      s.cases.push_back(score_ieej_case(scenario, controller, c, o, pes));
-    }
-    summarize_ieej_cases(s);
-    if (std::string(e.file) == "ieej_baseline") {
-      // evperf.m's own printout, in its order (loop gains outer, models inner).
-      log << "Benchmark example (followdemo.m), evperf.m's printout:\n";
-      for (int g = 0; g < 3; ++g)
-        for (int m = 1; m <= 10; ++m) {
-          const int c = plant::ieej_case_number(m, g);
-          const IeejScore& x = s.cases[static_cast<size_t>(c - 1)];
-          char line[160];
-          std::snprintf(line, sizeof line, "Model No.%d, loopgain = %4.2f : NRPE 3sigma = %f, RPEpp = %f   (our case %d)\n", m,
-                        g == 0 ? 1.0 : g == 1 ? 1.1 : 0.9, x.nrpe_3sigma, x.rpe_pp, c);
-          log << line;
-        }
-      log << "\n";
-    }
-    std::cerr << "scored " << e.file << "\n";
-    laws.push_back(s);
-  }
+  const std::vector<IeejLawScores> laws = score_table(repo, out, scenario, 1, o, nominal, log, j["controllers"], &example_pes, &tustin_pes);
 
-  // The score table (README's IEEJ section is this output).
-  log << "| controller | NRPE 3σ mean | NRPE 3σ worst | RPEpp mean | RPEpp worst | total 3σ mean | total 3σ worst |\n"
-      << "|---|---|---|---|---|---|---|\n";
-  nlohmann::json rows = nlohmann::json::array();
-  for (size_t i = 0; i < laws.size(); ++i) {
-    const IeejLawScores& s = laws[i];
-    auto worst = [&](double v, int c) { return fixed(v) + " (" + case_name(c) + ")"; };
-    log << "| `" << s.controller << "`: " << kControllers[i].what << " | " << fixed(s.mean.nrpe_3sigma) << " | "
-        << worst(s.worst.nrpe_3sigma, s.worst_nrpe_case) << " | " << fixed(s.mean.rpe_pp) << " | "
-        << worst(s.worst.rpe_pp, s.worst_rpe_pp_case) << " | " << fixed(s.mean.total_3sigma) << " | "
-        << worst(s.worst.total_3sigma, s.worst_total_case) << " |\n";
-    nlohmann::json cases = nlohmann::json::array();
-    for (size_t k = 0; k < s.cases.size(); ++k) {
-      const int c = static_cast<int>(k) + 1;
-      const plant::IeejBenchmarkCase b = plant::ieej_benchmark_case(c);
-      nlohmann::json row = score_json(s.cases[k]);
-      row["case"] = c;
-      row["model"] = b.model;
-      row["loop_gain"] = b.loop_gain_index == 0 ? 1.0 : b.loop_gain_index == 1 ? 1.1 : 0.9;
-      row["benchmark_label"] = plant::ieej_benchmark_label(c);
-      cases.push_back(row);
-    }
-    auto worst_json = [&](double v, int c) {
-      return nlohmann::json{{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr)},
-                            {"case", c}, {"benchmark_label", plant::ieej_benchmark_label(c)}};
-    };
-    rows.push_back({{"controller", s.controller}, {"law", s.law}, {"what", kControllers[i].what},
-                    {"mean", score_json(s.mean)},
-                    {"worst", {{"nrpe_3sigma_pct_tp", worst_json(s.worst.nrpe_3sigma, s.worst_nrpe_case)},
-                               {"rpe_pp_pct_tp", worst_json(s.worst.rpe_pp, s.worst_rpe_pp_case)},
-                               {"total_3sigma_pct_tp", worst_json(s.worst.total_3sigma, s.worst_total_case)}}},
-                    {"cases", cases}});
-    write_cases_plot(out + "/ieej_cases_" + s.controller + ".svg", s);
-  }
-  j["controllers"] = rows;
-  log << "(% of track pitch over the 30 cases; worst case named as the benchmark names it, with our case number)\n\n";
 
   // The example against evperf.m's plotting ranges.
   const IeejLawScores& ex = laws.front();
@@ -310,7 +342,15 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
     write_svg_plot(rpe_path, {"RPE over one revolution (Model 1, loop gain 1)", "sector", "RPE [% TP]", false, false, series});
     figures.push_back(rpe_path);
     for (const auto& f : monitor::write_pes_plots(out, "ieej_example", example_pes, ts, "track")) figures.push_back(f);
-    for (size_t i = 0; i < laws.size(); ++i) figures.push_back(out + "/ieej_cases_" + laws[i].controller + ".svg");
+    for (size_t i = 0; i < laws.size(); ++i) figures.push_back(out + "/ieej_v1_cases_" + laws[i].controller + ".svg");
+  }
+  // Ver.2 of the plant (hdd_plantparam_v2.m), the same controllers and disturbances, its 54 cases.
+  if (options.plant_v2) {
+    const std::string scenario_v2 = repo + "/config/scenarios/ieej_v2_follow.yaml";
+    const ScenarioSpec nominal_v2 = load_scenario(scenario_v2, Overrides{options.duration_s, std::nullopt, std::nullopt});
+    const std::vector<IeejLawScores> v2 =
+        score_table(repo, out, scenario_v2, 2, o, nominal_v2, log, j["ieej_v2"]["controllers"], nullptr, nullptr);
+    for (const IeejLawScores& s : v2) figures.push_back(out + "/ieej_v2_cases_" + s.controller + ".svg");
   }
   j["figures"] = figures;
   const std::string json_path = out + "/reproduce_ieej.json";

@@ -12,6 +12,8 @@
 // in config/ that tracks on ieej_v1. For the example also: whether its 30-case scores fall inside the
 // ranges evperf.m plots them on (NRPE 3-sigma 7-10 %TP, RPEpp 10-14 %TP), and the spread of its nominal
 // score over other RRO harmonic phases (the benchmark draws them at random, SetRRO.m; our preset fixes 0).
+// Then the same controllers on the benchmark's Ver.2 plant (hdd_plantparam_v2.m, config/plants/ieej_v2.yaml,
+// the same disturbances, hdd_distparam_v2.m) over its 54 cases (model m = 1..18 x the three loop gains).
 // Every run goes through scenario::simulate (the same math as `servo sim` and the real-time trio).
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -28,7 +30,8 @@ struct IeejScore {
   double nrpe_3sigma = 0.0;   // [% TP]
   double rpe_pp = 0.0;        // [% TP]
   double total_3sigma = 0.0;  // [% TP]
-  bool finite = true;         // false if the loop diverged or the metrics are missing
+  bool finite = true;         // false if the metrics are missing or not finite, or total 3-sigma > 100 % TP
+                              // (the loop does not hold the track: diverged)
 };
 
 struct IeejRunOptions {
@@ -45,20 +48,24 @@ IeejScore score_ieej_case(const std::string& scenario_path, const Config& contro
 struct IeejLawScores {
   std::string controller;          // controller file stem, e.g. "ieej_baseline"
   std::string law;                 // law name
-  std::vector<IeejScore> cases;    // cases[c - 1], c = 1..30
+  int version = 1;                 // plant: ieej_v1 (30 cases) or ieej_v2 (54)
+  std::vector<IeejScore> cases;    // cases[c - 1], c = 1..30 (54)
   IeejScore mean, worst;
   int worst_nrpe_case = 0, worst_rpe_pp_case = 0, worst_total_case = 0;  // our case numbers
+  int diverged = 0;                // cases that are not finite (then mean and worst are undefined)
 };
 
 // The 30 cases of one controller, with mean and worst.
 IeejLawScores score_ieej_law(const std::string& scenario_path, const std::string& controller_path,
                              const IeejRunOptions& options);
-// Mean and worst of already scored cases (every case must be finite for a finite mean).
+// Mean and worst of already scored cases (every case must be finite for a finite mean; a diverged case is
+// the worst of every metric).
 void summarize_ieej_cases(IeejLawScores& s);
 
 struct IeejExperimentOptions {
   std::optional<double> duration_s;  // shorter runs for a quick look (default: the scenario's)
   int phase_sets = 16;               // random RRO phase sets for the spread (nominal case, example only)
+  bool plant_v2 = true;              // also score every controller on ieej_v2 (config/scenarios/ieej_v2_follow.yaml)
 };
 
 // Runs everything; `repo_dir` holds config/; writes DIR/reproduce_ieej.json and SVGs; prints the tables.

@@ -31,12 +31,33 @@ CaseIndex split_case(int c) {
   return {idx / 6, (idx / 3) % 2, idx % 3};
 }
 
+// Ver.2 (hdd_plantparam_v2.m): 18 models, row m of pert_idx = (frequency row, damping row, gain row), each a
+// multiplicative change of all 7 modes [%]; loop gains 1 + DeltaKp, DeltaKp = 0, +10, -10 % as in Ver.1.
+constexpr int kModelsV2 = 18;
+constexpr std::array<std::array<double, 7>, 3> kDeltaFnV2{{
+    {0, 0, 0, 0, 0, 0, 0}, {0, 1, 2.5, 0.5, 0.5, 0.5, 0.5}, {0, -2, -5, -2, -2, -2, -2}}};
+constexpr std::array<std::array<double, 7>, 3> kDeltaZetaV2{{
+    {0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, -50, -50, -50}, {0, 0, 0, 0, 100, 100, 100}}};
+constexpr std::array<std::array<double, 7>, 2> kDeltaGainV2{{{0, 0, 0, 0, 0, 0, 0}, {0, -200, 20, -200, 0, 0, 0}}};
+// pert_idx rows (1-based in the file): frequency row runs slowest, then damping, then gain.
+std::array<int, 3> pert_idx_v2(int model) {
+  const int i = model - 1;
+  return {i / 6, (i / 2) % 3, i % 2};
+}
+
 }  // namespace
 
-int ieej_variation_count() { return kCases; }
+int ieej_variation_count(int version) {
+  if (version == 1) return kCases;
+  if (version == 2) return 3 * kModelsV2;
+  throw std::invalid_argument("IEEJ benchmark version must be 1 or 2, got " + std::to_string(version));
+}
 
-std::string ieej_variation_label(int c) {
+int ieej_model_count(int version) { return ieej_variation_count(version) / 3; }
+
+std::string ieej_variation_label(int c, int version) {
   if (c == 0) return "case 0: nominal";
+  if (version == 2) return "case " + std::to_string(c) + ": " + ieej_benchmark_label(c, 2);
   const CaseIndex k = split_case(c);
   std::string freq;
   for (int i = 0; i < 6; ++i) {
@@ -50,20 +71,23 @@ std::string ieej_variation_label(int c) {
   return out;
 }
 
-IeejBenchmarkCase ieej_benchmark_case(int c) {
-  split_case(c);  // range check
+IeejBenchmarkCase ieej_benchmark_case(int c, int version) {
+  const int n = ieej_variation_count(version);
+  if (c < 1 || c > n) throw std::invalid_argument("variation case must be 1.." + std::to_string(n) + ", got " + std::to_string(c));
   return {(c - 1) / 3 + 1, (c - 1) % 3};
 }
 
-int ieej_case_number(int model, int loop_gain_index) {
-  if (model < 1 || model > 10) throw std::invalid_argument("benchmark model must be 1..10, got " + std::to_string(model));
+int ieej_case_number(int model, int loop_gain_index, int version) {
+  const int models = ieej_model_count(version);
+  if (model < 1 || model > models)
+    throw std::invalid_argument("benchmark model must be 1.." + std::to_string(models) + ", got " + std::to_string(model));
   if (loop_gain_index < 0 || loop_gain_index > 2)
     throw std::invalid_argument("loop gain index must be 0 (1.0), 1 (+10 %) or 2 (-10 %), got " + std::to_string(loop_gain_index));
   return 3 * (model - 1) + loop_gain_index + 1;
 }
 
-std::string ieej_benchmark_label(int c) {
-  const IeejBenchmarkCase b = ieej_benchmark_case(c);
+std::string ieej_benchmark_label(int c, int version) {
+  const IeejBenchmarkCase b = ieej_benchmark_case(c, version);
   static const char* const gains[3] = {"loop gain 1", "loop gain +10 %", "loop gain -10 %"};
   return "Model " + std::to_string(b.model) + ", " + gains[b.loop_gain_index];
 }
@@ -72,10 +96,22 @@ IeejParams apply_ieej_variation(const IeejParams& nominal, int c) {
   IeejParams p = nominal;
   p.variation_case = c;
   if (c == 0) return p;
-  const CaseIndex k = split_case(c);
   if (static_cast<int>(p.modes.size()) != kBenchmarkModes)
     throw std::invalid_argument("variation cases need the benchmark's 7 modes, the model has " +
                                 std::to_string(p.modes.size()));
+  if (p.benchmark_version == 2) {
+    // hdd_plantparam_v2.m: MechFn = MechFn0 (1 + DeltaFn(row)), likewise zeta and gain; loop gain 1 + DeltaKp.
+    const IeejBenchmarkCase b = ieej_benchmark_case(c, 2);
+    const std::array<int, 3> row = pert_idx_v2(b.model);
+    for (int i = 0; i < kBenchmarkModes; ++i) {
+      p.modes[i].frequency_hz *= 1.0 + kDeltaFnV2[row[0]][i] / 100.0;
+      p.modes[i].damping *= 1.0 + kDeltaZetaV2[row[1]][i] / 100.0;
+      p.modes[i].gain *= 1.0 + kDeltaGainV2[row[2]][i] / 100.0;
+    }
+    p.loop_gain *= kLoopGain[b.loop_gain_index];
+    return p;
+  }
+  const CaseIndex k = split_case(c);
   for (int i = 1; i < kBenchmarkModes; ++i)
     p.modes[i].frequency_hz *= 1.0 + kFrequencyDelta[k.frequency_set][i - 1] / 100.0;
   if (k.gain_set == 1) {
@@ -91,7 +127,9 @@ IeejParams load_ieej_v1(const Config& c) {
                  "input_limit", "last_track", "force_constant_n_per_a", "mass_kg", "track_pitch_m", "loop_gain",
                  "modes", "input_delay_s", "seek_mode", "variation_case"});
   IeejParams p;
-  p.name = c.string("name", "ieej_v1");
+  // ieej_v1: hdd_plantparam_v1.m and its 30 cases; ieej_v2: hdd_plantparam_v2.m and its 54.
+  p.benchmark_version = c.string("model") == "ieej_v2" ? 2 : 1;
+  p.name = c.string("name", p.benchmark_version == 2 ? "ieej_v2" : "ieej_v1");
   p.sample_time_s = c.number("sample_time_s", Range{1e-7, 1.0});
   // Optional cross-check: Ts = 60 / (rpm * sectors), the servo sector period.
   if (c.has("spindle_rpm") || c.has("servo_sectors")) {
@@ -111,7 +149,7 @@ IeejParams load_ieej_v1(const Config& c) {
   p.loop_gain = c.number("loop_gain", 1.0, Range::positive());
   p.input_delay_s = c.number("input_delay_s", Range::closed(0.0, 1e-3));
   p.seek_mode = c.boolean("seek_mode", false);
-  p.variation_case = static_cast<int>(c.integer("variation_case", 0, 0, kCases));
+  p.variation_case = static_cast<int>(c.integer("variation_case", 0, 0, ieej_variation_count(p.benchmark_version)));
 
   const Config modes = c.at("modes");
   if (!modes.is_sequence() || modes.size() == 0) modes.fail("expected a non-empty list of modes");

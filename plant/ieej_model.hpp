@@ -58,6 +58,7 @@ struct IeejParams {
   double last_track = 1e9;                 // [track]
   bool seek_mode = false;
   int variation_case = 0;
+  int benchmark_version = 1;               // 1: Ver.1 (hdd_plantparam_v1.m), 2: Ver.2 (hdd_plantparam_v2.m)
 
   double acceleration_constant() const {   // Kp [track / (s^2 A)], loop gain included
     return loop_gain * force_constant_n_per_a / mass_kg / track_pitch_m;
@@ -65,8 +66,10 @@ struct IeejParams {
 };
 
 // The benchmark's variation cases.
-int ieej_variation_count();                 // 30
-std::string ieej_variation_label(int c);    // e.g. "case 7: freq +15/+15/+10/+10/+5/+5 %, k as listed, loop gain 1.0"
+int ieej_variation_count(int version = 1);  // Ver.1: 30, Ver.2: 54 (18 models x 3 loop gains)
+int ieej_model_count(int version = 1);      // Ver.1: 10, Ver.2: 18
+// e.g. "case 7: freq +15/+15/+10/+10/+5/+5 %, k as listed, loop gain 1.0" (Ver.2: "case 7: Model 3, loop gain 1")
+std::string ieej_variation_label(int c, int version = 1);
 // The benchmark's own numbering (hdd_plantparam_v1.m, example1/evperf.m): model m = 1..10 is row m of
 // pert_idx (frequency set (m-1)/2, gain set (m-1)%2), run inside loop gain DeltaKp = 0, +10 %, -10 %
 // (gain index 0, 1, 2). Our case c = 3 (m - 1) + gain index + 1, so c <-> (m, gain) both ways:
@@ -74,14 +77,16 @@ struct IeejBenchmarkCase {
   int model = 1;             // m = 1..10
   int loop_gain_index = 0;   // 0: loop gain 1, 1: +10 %, 2: -10 %
 };
-IeejBenchmarkCase ieej_benchmark_case(int c);               // c = 1..30; throws std::invalid_argument otherwise
-int ieej_case_number(int model, int loop_gain_index);        // inverse; throws on m outside 1..10 or index outside 0..2
-std::string ieej_benchmark_label(int c);                     // e.g. "Model 5, loop gain +10 %"
+// Ver.2 (hdd_plantparam_v2.m) numbers the same way with m = 1..18 (pert_idx rows: frequency row (m-1)/6,
+// damping row ((m-1)/2) % 3, gain row (m-1) % 2), so c = 1..54.
+IeejBenchmarkCase ieej_benchmark_case(int c, int version = 1);         // c = 1..30 (54); throws otherwise
+int ieej_case_number(int model, int loop_gain_index, int version = 1);  // inverse; throws on m or index out of range
+std::string ieej_benchmark_label(int c, int version = 1);               // e.g. "Model 5, loop gain +10 %"
 // Applies case c (0..30) to nominal parameters with the benchmark's 7 modes; case 0 returns them unchanged.
 // Throws std::invalid_argument if c is out of range or a case > 0 is asked of a model without 7 modes.
 IeejParams apply_ieej_variation(const IeejParams& nominal, int c);
 
-// Reads a plant YAML (`model: ieej_v1`); every key is checked, the variation and seek mode applied.
+// Reads a plant YAML (`model: ieej_v1` or `ieej_v2`); every key is checked, the variation and seek mode applied.
 IeejParams load_ieej_v1(const Config& c);
 // The continuous modal model, rows and rest state described above.
 LinearPlantSpec ieej_spec(const IeejParams& p);

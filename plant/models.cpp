@@ -55,11 +55,11 @@ std::unique_ptr<PlantModel> make_double_integrator(const Config& c) {
 }  // namespace
 
 std::unique_ptr<PlantModel> make_plant_model(const Config& c) {
-  const std::string model = c.choice("model", {"double_integrator", "ieej_v1", "vcm_emf", "cnf_st31276a"});
+  const std::string model = c.choice("model", {"double_integrator", "ieej_v1", "ieej_v2", "vcm_emf", "cnf_st31276a"});
   try {
     if (model == "double_integrator") return make_double_integrator(c);
     if (model == "vcm_emf") return make_vcm_emf(c);
-    if (model == "ieej_v1") return make_ieej_v1(c);
+    if (model == "ieej_v1" || model == "ieej_v2") return make_ieej_v1(c);
     if (model == "cnf_st31276a") return make_cnf_st31276a(c);
   } catch (const std::invalid_argument& e) {
     c.fail(std::string("cannot build the model: ") + e.what());

@@ -19,7 +19,10 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--phase-sets", options.phase_sets, "random RRO phase sets for the spread (0: skip)")
       ->check(CLI::Range(0, 1000));
+  bool no_v2 = false;
+  app.add_flag("--no-v2", no_v2, "score on ieej_v1 only (skip the Ver.2 plant's 54 cases)");
   CLI11_PARSE(app, argc, argv);
+  options.plant_v2 = !no_v2;
   options.duration_s = duration;
   try {
     hddservo::scenario::run_ieej_experiment(repo, out, std::cout, options);

@@ -272,6 +272,47 @@ TEST(IeejModel, BenchmarkModelAndLoopGainMapToOurCasesBothWays) {
   EXPECT_THROW(ieej_benchmark_case(0), std::invalid_argument);
 }
 
+// Ver.2 (config/plants/ieej_v2.yaml, hdd_plantparam_v2.m): its 18 models x 3 loop gains, typed here from
+// the file (pert_idx, DeltaFn, DeltaZeta, DeltaGain, MechFn0, MechZeta0, MechGain0, Kf = 1.0), both ways.
+TEST(IeejModel, Version2ModelsAndLoopGainsAreTheBenchmarksBothWays) {
+  const int pert_idx[18][3] = {{1, 1, 1}, {1, 1, 2}, {1, 2, 1}, {1, 2, 2}, {1, 3, 1}, {1, 3, 2},
+                               {2, 1, 1}, {2, 1, 2}, {2, 2, 1}, {2, 2, 2}, {2, 3, 1}, {2, 3, 2},
+                               {3, 1, 1}, {3, 1, 2}, {3, 2, 1}, {3, 2, 2}, {3, 3, 1}, {3, 3, 2}};
+  const double fn0[7] = {90, 3000, 4100, 5000, 7000, 12300, 16400};
+  const double zeta0[7] = {0.5, 0.01, 0.03, 0.01, 0.01, 0.005, 0.005};
+  const double gain0[7] = {1.0, -0.01, -1.0, 0.3, -1.0, 1.0, -1.0};
+  const double delta_fn[3][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, 1, 2.5, 0.5, 0.5, 0.5, 0.5}, {0, -2, -5, -2, -2, -2, -2}};
+  const double delta_zeta[3][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, -50, -50, -50}, {0, 0, 0, 0, 100, 100, 100}};
+  const double delta_gain[2][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, -200, 20, -200, 0, 0, 0}};
+  const double delta_kp[3] = {0.0, 0.10, -0.10};
+  const IeejParams nom = load_ieej_v1(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v2.yaml"));
+  EXPECT_EQ(nom.benchmark_version, 2);
+  EXPECT_NEAR(nom.acceleration_constant(), 1.0 / 1e-3 / 2.54e-7, 1e-3);  // Kp = Kf / m / Tp with Kf = 1.0
+  EXPECT_EQ(ieej_variation_count(2), 54);
+  std::vector<int> seen(55, 0);
+  for (int m = 1; m <= 18; ++m)
+    for (int g = 0; g < 3; ++g) {
+      const int c = ieej_case_number(m, g, 2);
+      ASSERT_GE(c, 1);
+      ASSERT_LE(c, 54);
+      ++seen[c];
+      EXPECT_EQ(ieej_benchmark_case(c, 2).model, m);
+      EXPECT_EQ(ieej_benchmark_case(c, 2).loop_gain_index, g);
+      const IeejParams p = apply_ieej_variation(nom, c);
+      const int* row = pert_idx[m - 1];
+      for (int i = 0; i < 7; ++i) {
+        EXPECT_NEAR(p.modes[i].frequency_hz, fn0[i] * (1 + delta_fn[row[0] - 1][i] / 100.0), 1e-9) << m << " " << i;
+        EXPECT_NEAR(p.modes[i].damping, zeta0[i] * (1 + delta_zeta[row[1] - 1][i] / 100.0), 1e-15) << m << " " << i;
+        EXPECT_NEAR(p.modes[i].gain, gain0[i] * (1 + delta_gain[row[2] - 1][i] / 100.0), 1e-15) << m << " " << i;
+      }
+      EXPECT_NEAR(p.acceleration_constant(), nom.acceleration_constant() * (1 + delta_kp[g]), 1e-3);
+    }
+  for (int c = 1; c <= 54; ++c) EXPECT_EQ(seen[c], 1) << "case " << c;
+  EXPECT_EQ(ieej_benchmark_label(ieej_case_number(18, 2, 2), 2), "Model 18, loop gain -10 %");
+  EXPECT_THROW(ieej_case_number(11, 0, 1), std::invalid_argument);  // Ver.1 has 10 models
+  EXPECT_THROW(ieej_benchmark_case(31, 1), std::invalid_argument);
+}
+
 TEST(IeejModel, RestsAtPositionUnderHoldingCurrent) {
   auto model = make_plant_model(Config::load_file(kYaml));
   ASSERT_EQ(model->info().control_substeps, 2);

@@ -43,6 +43,7 @@ TEST(IeejExperiment, SummaryTakesMeanAndNamesWorstCase) {
   EXPECT_EQ(s.worst_rpe_pp_case, 21);
   EXPECT_FALSE(s.mean.finite);
   EXPECT_TRUE(std::isnan(s.mean.nrpe_3sigma));
+  EXPECT_EQ(s.diverged, 1);
 }
 
 // score_ieej_case(case 14, the Tustin baseline) is `servo sim` of ieej_follow with that controller and
