@@ -29,6 +29,9 @@
 //   freq. set  f = idx / 6        : modes 2..7 frequencies x (1 + delta/100) with delta =
 //       f0 {0,0,0,0,0,0}; f1 {+15,+15,+10,+10,+5,+5}; f2 = -f1; f3 {+15,-15,-10,+10,+5,+5}; f4 = -f3 [%]
 // (loop gain runs fastest). Case 0 is the nominal plant (equal to case 1).
+// Ver.2 (`model: ieej_v2`, config/plants/ieej_v2.yaml, hdd_plantparam_v2.m): its own 7 modes and Kf = 1.0, and
+// 54 cases: model m = 1..18 changes every mode's frequency, damping and gain by the rows pert_idx(m) of
+// DeltaFn / DeltaZeta / DeltaGain, inside the same three loop gains (c = 3 (m - 1) + g + 1, below).
 #include <memory>
 #include <string>
 #include <vector>

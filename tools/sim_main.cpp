@@ -40,12 +40,15 @@ int main(int argc, char** argv) {
     }
     if (!cases.empty()) {
       std::vector<int> which;
+      // ieej_v1 has 30 cases, ieej_v2 54.
+      const int version = spec.plant_config.string("model", "") == "ieej_v2" ? 2 : 1;
+      const int n_cases = plant::ieej_variation_count(version);
       if (cases == "all") {
-        for (int c = 1; c <= plant::ieej_variation_count(); ++c) which.push_back(c);
+        for (int c = 1; c <= n_cases; ++c) which.push_back(c);
       } else {
         const int c = std::stoi(cases);
-        if (c < 0 || c > plant::ieej_variation_count())
-          throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(plant::ieej_variation_count()) + ", got " + cases);
+        if (c < 0 || c > n_cases)
+          throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(n_cases) + ", got " + cases);
         which.push_back(c);
       }
       nlohmann::json rows = nlohmann::json::array();
@@ -55,7 +58,8 @@ int main(int argc, char** argv) {
         scenario::Overrides oc = o;
         oc.variation_case = c;
         const scenario::SimResult rc = scenario::simulate(scenario::load_scenario(scenario_path, oc));
-        nlohmann::json row = {{"case", c}, {"label", plant::ieej_variation_label(c)}, {"passed", rc.summary["passed"]},
+        nlohmann::json row = {{"case", c}, {"label", plant::ieej_variation_label(c, version)},
+                              {"benchmark_label", c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal")}, {"passed", rc.summary["passed"]},
                               {"law_errors", rc.summary["law_errors"]}};
         for (const auto& k : keys)
           if (rc.summary["pes"].contains(k)) {
