@@ -243,8 +243,6 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
     samples_ = spec.samples();
     impl_->cases = cases;
     for (int c : cases) {
-      Overrides o;
-      o.variation_case = c;
       ScenarioSpec sc = spec;
       YAML::Node node = YAML::Clone(spec.plant_config.node());
       node["variation_case"] = c;
@@ -261,8 +259,6 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
         if (info.output_unit != "track") throw std::invalid_argument("ieej batch: the plant's output unit must be track");
         const auto* law = dynamic_cast<const controller::IeejBaselineLaw*>(parts.law.get());
         if (law == nullptr) throw std::invalid_argument("ieej batch: expected the ieej_baseline law");
-        if (law->holding_current_per_track() != 0.0 && spec.initial_position != 0.0)
-          throw std::invalid_argument("ieej batch: starts at rest at 0 only");
         LinearLaw& L = impl_->law;
         const DiscreteStateSpace& k = law->compensator();
         L.nc = k.order();

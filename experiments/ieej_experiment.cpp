@@ -346,6 +346,7 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
   }
   // Ver.2 of the plant (hdd_plantparam_v2.m), the same controllers and disturbances, its 54 cases.
   if (options.plant_v2) {
+    log << "\n";
     const std::string scenario_v2 = repo + "/config/scenarios/ieej_v2_follow.yaml";
     const ScenarioSpec nominal_v2 = load_scenario(scenario_v2, Overrides{options.duration_s, std::nullopt, std::nullopt});
     const std::vector<IeejLawScores> v2 =
