@@ -5,8 +5,9 @@
 #   N(s) = (s^2 + 2 zeta_z w s + w^2) / (s^2 + 2 zeta_p w s + w^2), zeta_p = width / (2 f),
 #   zeta_z = zeta_p 10^(-depth/20), Tustin prewarped at f).
 # The compensator coefficients are the benchmark's; the notch depths and widths are ours (the benchmark's
-# example gives its own, as state-space matrices: ieej_baseline.yaml): chosen by a coordinate search on depth and width (frequencies fixed near
-# the modes) that maximises the loop-gain factor keeping all 30 variation cases stable, then rounded.
+# example gives its own, as state-space matrices: ieej_baseline.yaml): chosen by a coordinate search on
+# depth and width (frequencies fixed near the modes) that maximises the loop-gain factor keeping all 30
+# variation cases stable, then rounded.
 # Measured (tests/controller/ieej_baseline_test.cpp, multirate closed-loop eigenvalues): all 30 cases stable,
 # each stays stable up to x1.91 loop gain (worst case 8; nominal x2.62). Without notches the nominal loop
 # is unstable (max |eig| 1.040). An ad-hoc open-loop sweep (not in the tree) put the nominal crossover near
