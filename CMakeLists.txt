@@ -89,7 +89,8 @@ target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nl
 
 hdd_library(hdd_plant
   plant/cnf_vcm_model.cpp plant/disturbance.cpp plant/disturbance_sources.cpp plant/emulator.cpp
-  plant/ieej_model.cpp plant/linear_model.cpp plant/models.cpp plant/plant_node.cpp plant/vcm_emf_model.cpp)
+  plant/ieej_model.cpp plant/ieej_rro_sequence.cpp plant/linear_model.cpp plant/models.cpp plant/plant_node.cpp
+  plant/vcm_emf_model.cpp)
 target_link_libraries(hdd_plant PUBLIC hdd_common)
 
 hdd_library(hdd_refgen
@@ -119,7 +120,8 @@ hdd_library(hdd_scenario scenario/lockstep.cpp scenario/run.cpp scenario/scenari
 target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor)
 
 hdd_library(hdd_experiments
-  experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp experiments/shim_experiment.cpp)
+  experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp experiments/ieej_batch.cpp
+  experiments/ieej_experiment.cpp experiments/shim_experiment.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
 
 function(hdd_process name folder node_library)
