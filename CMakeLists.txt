@@ -118,7 +118,8 @@ hdd_library(hdd_scenario scenario/lockstep.cpp scenario/run.cpp scenario/scenari
 target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor)
 
 hdd_library(hdd_experiments
-  experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp experiments/shim_experiment.cpp)
+  experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp experiments/shim_experiment.cpp
+  experiments/shim_profile_tables.cpp experiments/across_papers.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
 
 function(hdd_process name folder node_library)

@@ -1,17 +1,15 @@
 #pragma once
 // `servo reproduce cnf`: the CNF paper (Venkataramanan, Peng, Chen & Lee, IEEE TCST 2003)
 // reproduced.
-//   - Table I: PTOS (45)-(46) and CNF (41)-(44), seeks of 100 and 300 um on the 4th-order model (4)
-//   at 10 kHz
-//     with the velocity estimator (47); settling time as Sec. V defines it (from the seek command
-//     until |y - r| stays within 0.2 um for 100 um, 0.5 um for 300 um), overshoot and peak |u|; our
-//     table beside the paper's. Variants: full-state feedback, and CNF with gains from our Sec. IV
-//     design procedure.
+//   - Table I: PTOS (45)-(46) and CNF (41)-(44), seeks of 100 and 300 um on the 4th-order model
+//     (4) at 10 kHz with the velocity estimator (47); settling time as Sec. V defines it (from the
+//     seek command until |y - r| stays within 0.2 um for 100 um, 0.5 um for 300 um), overshoot and
+//     peak |u|; our table beside the paper's. Variants: full-state feedback, and CNF with gains
+//     from our Sec. IV design procedure.
 //   - the printed gains against the design procedure (F, W, P, B'P(A + BF), beta, rho*);
 //   - plots of y / r, u and rho over time like Figs. 4-5 (SVG);
 //   - beyond the paper: a seek-length sweep 1 .. 1000 um, PTOS against CNF with scheduled gains,
-//   and the same
-//     on ieej_v1 in seek mode (mode 1 a rigid body).
+//     and the same on ieej_v1 in seek mode (mode 1 a rigid body).
 // Every run goes through scenario::run_lockstep (the same math as the real-time trio).
 #include <cstdint>
 #include <nlohmann/json.hpp>
