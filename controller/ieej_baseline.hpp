@@ -1,5 +1,5 @@
 #pragma once
-// The IEEJ NSS benchmark's example track-following controller (issue 3, item 4):
+// The IEEJ NSS benchmark's example track-following controller:
 //
 //   e_k = r_k - y_k                                           [track], at Ts
 //   c(z) = C(z) e(z) + u_ff,   C(z) = (72 z^2 - 141.95 z + 70) / ((z^2 - z) * 1665)    [A / track]

@@ -1,6 +1,6 @@
 #pragma once
 // 2-DOF tracking law for a seek reference generator that streams the whole reference state
-// (Shim & Morris, paper 000, Fig. 10: the profile's current is the feed-forward, position and velocity
+// (Shim & Morris, Fig. 10: the profile's current is the feed-forward, position and velocity
 // go to the feedback controller; the paper leaves the feedback design open).
 //
 // Estimator (current estimator, Franklin, Powell & Workman sec. 8.2), on the plant's own discrete

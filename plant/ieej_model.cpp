@@ -11,7 +11,7 @@ namespace {
 
 constexpr int kCases = 30;
 constexpr int kBenchmarkModes = 7;
-// Frequency deviations of modes 2..7 [%], per frequency set (issue 3, the benchmark's variation table).
+// Frequency deviations of modes 2..7 [%], per frequency set (the benchmark's variation table).
 constexpr std::array<std::array<double, 6>, 5> kFrequencyDelta{{
     {0, 0, 0, 0, 0, 0},
     {+15, +15, +10, +10, +5, +5},

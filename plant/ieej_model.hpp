@@ -23,7 +23,7 @@
 // sub-sample sees no current. In seek mode the rigid body rests anywhere with u = 0: rest_direction puts
 // q_1 = p and leaves the flexible modes at zero.
 //
-// The 30 variation cases (the benchmark's set, issue 3): case c = 1..30, idx = c - 1,
+// The 30 variation cases (the benchmark's set): case c = 1..30, idx = c - 1,
 //   loop gain  l = idx % 3        : Kp x {1.0, 1.1, 0.9}
 //   gain set   g = (idx / 3) % 2  : {as listed; modes 6 and 7 with the sign of k flipped}
 //   freq. set  f = idx / 6        : modes 2..7 frequencies x (1 + delta/100) with delta =

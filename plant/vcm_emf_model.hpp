@@ -1,6 +1,6 @@
 #pragma once
 // Shim & Morris's VCM with back-EMF and coil inductance, driven by a voltage power amplifier
-// (paper 000, Section II.A, eq. (1)).
+// (the paper's Section II.A, eq. (1)).
 //
 // States, scaled as in the paper so that the three are of comparable size in a seek:
 //   x1 = Ra theta TPI           head position          [track]

@@ -1,6 +1,6 @@
 #pragma once
 // Shim & Morris, "Discrete-Time Closed-Form Solution of Time-Optimal Seek Control for Hard Disk
-// Drives" (paper 000): the seek reference generator of a 2-DOF loop.
+// Drives": the seek reference generator of a 2-DOF loop.
 //
 // Model. The 3rd-order VCM of eq. (1) in the paper's coordinates X = [pos, vel, cur] =
 // [track, track/sample, A], input the amplifier voltage u [V], discretized with ZOH at Ts, eq. (2):

@@ -1,5 +1,5 @@
 # CNF (Venkataramanan et al. 2003), the Sec. IV design procedure, for vcm_emf (track, V, 26.4 kHz), for the
-# across-papers table of `servo reproduce shim` (issue 6 item 7). Gains scheduled at the scenario's five seeks.
+# across-papers table of `servo reproduce shim`. Gains scheduled at the scenario's five seeks.
 #
 # Why not the ad-hoc design (600 Hz cap, damping 0.3, pole-0.6 estimator): it is designed on the rigid body
 # (40) y'' = a u, while on vcm_emf the current lags the voltage by L / (Rc + Rs) = 92.3 us (2.4 samples). With
@@ -8,7 +8,7 @@
 # at the seek start) caps wn at about sqrt(input_fraction u_max a / r), 130 Hz at 10000 tracks, so CNF is slow
 # on long seeks whatever the cap.
 #
-# How this design was chosen (scan_cnf in scenario/shim_experiment.cpp, printed by `servo reproduce shim`,
+# How this design was chosen (scan_cnf in experiments/across_papers.cpp, printed by `servo reproduce shim`,
 # about 1 s): the scenario's five seeks (shim_seek.yaml, seed 1, sensor noise 0.015 track) over input_fraction
 # {0.97, 1} x max_natural_freq_hz {150 .. 800} x damping {0.3 .. 0.95} x slow_pole_ratio {0.5 .. 1.25} x
 # estimator pole {0, 0.3, 0.6} x input_lag_s {0, L/R}, 1440 designs. The rule is PTOS's (ptos_vcm.yaml):

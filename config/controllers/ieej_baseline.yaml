@@ -1,4 +1,4 @@
-# The IEEJ NSS benchmark's example track-following controller (issue 3, item 4):
+# The IEEJ NSS benchmark's example track-following controller:
 #   C(z) = (72 z^2 - 141.95 z + 70) / ((z^2 - z) * 1665)  at Ts = 3.7879e-5 s, on e = r - y [track] -> [A],
 # followed by four second-order notches at Tu = Ts / 2 (controller/notch.hpp:
 #   N(s) = (s^2 + 2 zeta_z w s + w^2) / (s^2 + 2 zeta_p w s + w^2), zeta_p = width / (2 f),
@@ -11,7 +11,7 @@
 # is unstable (max |eig| 1.040). An ad-hoc open-loop sweep (not in the tree) put the nominal crossover near
 # 0.95 kHz with about 54 deg phase margin.
 law: ieej_baseline
-source: "IEEJ NSS benchmark example controller (issue 3 item 4); notch depth/width: our design"
+source: "IEEJ NSS benchmark example controller; notch depth/width: our design"
 numerator: [72.0, -141.95, 70.0]
 denominator: [1665.0, -1665.0, 0.0]
 notches:

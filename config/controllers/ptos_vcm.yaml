@@ -1,5 +1,5 @@
 # PTOS (Workman 1987, as the CNF paper states it, eqs. (45)-(47)) designed for vcm_emf (track, V, 26.4 kHz),
-# for the across-papers table of `servo reproduce shim` (issue 6 item 7).
+# for the across-papers table of `servo reproduce shim` (the same seeks as its 2-DOF + Shim profile).
 #
 # Why not the paper's recipe as is: PTOS and its estimator (47) are designed for the rigid body y'' = a u.
 # On vcm_emf the acceleration follows the coil current, which lags the voltage by tau = L / (Rc + Rs) =
@@ -9,7 +9,7 @@
 # (600 Hz, alpha 0.8) overshot 41 tracks on the 1000-track seek; the same design with the lag-modelled estimator
 # (input_lag_s below, controller/velocity_estimator.hpp) overshoots 1.0 track, and no longer 41.
 #
-# How this design was chosen (scan_ptos in scenario/shim_experiment.cpp, printed by `servo reproduce shim`,
+# How this design was chosen (scan_ptos in experiments/across_papers.cpp, printed by `servo reproduce shim`,
 # about 1 s): the scenario's five seeks (1, 10, 100, 1000, 10000 tracks, shim_seek.yaml, seed 1, sensor noise
 # 0.015 track) over bandwidth_hz {200 .. 1000} x discount_factor {0.4 .. 0.95} x estimator pole {0, 0.3, 0.6}
 # x input_lag_s {0, L/R}, 294 designs. Admissible: every seek settles (true position within the 0.1-track band

@@ -5,7 +5,7 @@
 # them): h2 = 2e-4 s puts the sliding pole near 800 Hz and the loop crossover near 1 kHz like the benchmark's
 # example controller; phi = 0.5 track keeps the nominal PES inside the boundary layer (reaching pole
 # 1 - qT - (eps T + beta)/phi ~ 0.79); D = 1e-4 A (the benchmark's force-noise sigma), V_a = 0.05 track.
-# Notches: the same four as config/controllers/ieej_baseline.yaml (issue 5 item 4: shared with the baseline).
+# Notches: the same four as config/controllers/ieej_baseline.yaml (shared with the baseline).
 law: smc
 source: "Zheng, Chen & Tomizuka, FSSMC paper eqs. (2), (8)-(9); h2, phi, D, Va and the estimator are ours"
 kv: 951.2            # [m/(s^2 A)], paper Sec. 5

@@ -1,11 +1,11 @@
 # IEEJ NSS HDD benchmark problem (Ver.1), full-order plant model, as used by Zheng, Chen & Tomizuka
 # (FSSMC paper, Sec. 5 and Fig. 1; IEEJ 2007, http://mizugaki.iis.u-tokyo.ac.jp/nss/), numbers as given
-# in issue 3:
+# in the benchmark's model description:
 #   P(s) = Kp * sum_i k_i / (s^2 + 2 zeta_i w_i s + w_i^2) * exp(-s Td),  Kp = (Kf / m) / Tp,
 #   input: VCM current [A]; output: head position [track].
 model: ieej_v1
 name: ieej_v1
-source: "IEEJ NSS benchmark Ver.1 (IEEJ 2007), via the FSSMC paper Sec. 5 and issue 3"
+source: "IEEJ NSS benchmark Ver.1 (IEEJ 2007), via the FSSMC paper Sec. 5"
 # PES sampling: one servo sector, Ts = 60 / 7200 rpm / 220 sectors = 3.7879e-5 s (26.4 kHz); the FSSMC
 # paper's T = 3.7879e-5 s. spindle_rpm and servo_sectors are checked against sample_time_s.
 sample_time_s: 3.787878787878788e-05

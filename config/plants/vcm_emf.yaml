@@ -1,6 +1,6 @@
-# Shim & Morris (paper 000) eq. (1): VCM with back-EMF and coil inductance, voltage amplifier.
+# Shim & Morris eq. (1): VCM with back-EMF and coil inductance, voltage amplifier.
 # The paper gives no numbers. The mechanical constants are chosen so that the head sees the IEEJ NSS
-# benchmark's acceleration constant and track pitch (issue 3, ieej_v1):
+# benchmark's acceleration constant and track pitch (ieej_v1):
 #   Kt Ra / J = Kf / m = 0.9512 N/A / 1e-3 kg = 951.2 m/(s^2 A)   (equivalent head mass m = J / Ra^2)
 #   Tp = 2.54e-7 m, i.e. 1e5 tracks per inch (ky = 3.937e6 track/m)
 model: vcm_emf

@@ -1,4 +1,4 @@
-# Track following under audio vibration (issue 5 item 7): FSSMC (one phase-rotated peak at 1200 Hz, the main
+# Track following under audio vibration: FSSMC (one phase-rotated peak at 1200 Hz, the main
 # peak of audio-vibration set 1) on the IEEJ benchmark plant at 26.4 kHz, control at T/2 through the notches.
 # Offline, 2 s: total PES 3-sigma 0.176 track for FSSMC against 0.575 for SMC with the same parameters
 # (`servo reproduce fssmc`, peak at 1198.8 Hz). To compare, point `controller:` at ../controllers/smc.yaml.

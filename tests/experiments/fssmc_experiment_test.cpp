@@ -1,6 +1,6 @@
 // `servo reproduce fssmc` pieces: FSSMC lowers the total PES 3-sigma against SMC (same parameters) on ieej_v1
 // under each audio-vibration set, the paper's peak form (20) does not above crossover, and the reproduce
-// JSON has the issue's shape.
+// JSON has the documented shape (rows, paper columns, design scan, figures).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -80,7 +80,7 @@ TEST(FssmcExperiment, PhaseRotatedPeakLowersThePeakSensitivityWhereThePapersForm
   EXPECT_LT(measure_peak_sensitivity(plant, at(120.0)).db(), smc_db);
 }
 
-TEST(FssmcExperiment, WritesTheIssuesJson) {
+TEST(FssmcExperiment, WritesTheReproductionJsonAndFigures) {
   const std::string out = (std::filesystem::temp_directory_path() / "hddservo_fssmc_test").string();
   std::ostringstream log;
   const nlohmann::json j = run_fssmc_experiment(kRoot, out, log);

@@ -1,4 +1,4 @@
-// Issue 6 item 7, the across-papers table of `servo reproduce shim`: the same five seeks on vcm_emf with
+// The across-papers table of `servo reproduce shim`: the same five seeks on vcm_emf with
 // 2-DOF + Shim profile, PTOS and CNF (PTOS and CNF from config/controllers/ptos_vcm.yaml and cnf_vcm.yaml).
 #include <gtest/gtest.h>
 
