@@ -3,7 +3,7 @@
 // (26,400 samples) per case. items_per_second: samples (one case) or case-samples (the 30-case batch).
 // `ratio_vs_today`: this benchmark's samples per second over today's path's, both measured in this run
 // (today's path: the fastest of 3 rounds of one case, so load on the machine does not inflate the ratio).
-// Targets (issue 13): >= 4 M samples/s for one case, >= 40 M case-samples/s for the batch.
+// Targets for design studies: >= 4 M samples/s for one case, >= 40 M case-samples/s for the batch.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
