@@ -20,6 +20,15 @@ int64_t first_seq_max(const ControllerNodeConfig& c) {
 
 }  // namespace
 
+std::string describe(const ControllerNodeCounts& c) {
+  auto n = [](int64_t v) { return std::to_string(v); };
+  return "answered " + n(c.answered) + " samples, late " + n(c.late) + ", superseded before answered " +
+         n(c.superseded) + ", missing references " + n(c.missing_references) + ", bad inputs " + n(c.bad_inputs) +
+         ", positions refused " + n(c.refused_positions()) + " (future " + n(c.position_future) + ", old " +
+         n(c.position_old) + ", non-finite " + n(c.position_not_finite) + ", out of run " + n(c.position_out_of_run) +
+         ", wrong sender " + n(c.position_wrong_sender) + "), references refused " + n(c.refused_references());
+}
+
 ControllerNode::ControllerNode(ControlLaw& law, const ControllerNodeConfig& config)
     : law_(law), config_(config), refs_(kReferenceTable), window_(config.period_ns, config.window_slack, first_seq_max(config)) {
   held_.position = held_.target = config.initial_position;

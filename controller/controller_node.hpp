@@ -23,6 +23,7 @@
 //
 // Real-time safety: every call after construction is allocation-, lock- and log-free and never throws.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common/loop_signals.hpp"
@@ -60,6 +61,9 @@ struct ControllerNodeCounts {
     return reference_wrong_sender + reference_not_finite + reference_out_of_run + reference_bad_range;
   }
 };
+
+// The counts in words, for the controller's "stopped" event (not real-time: it allocates).
+std::string describe(const ControllerNodeCounts& c);
 
 class ControllerNode {
  public:

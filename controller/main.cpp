@@ -51,22 +51,14 @@ int main(int argc, char** argv) {
     LcmBus bus("controller");
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;
-    MeasuredPosition position;
-    ReferenceRun reference;
     int64_t recv_ns = 0;
-    TypedSubscription<hddservo::position_t, std::function<void(const hddservo::position_t*, const char*, int64_t)>>
-        pos_sub(bus, channel::position, [&](const hddservo::position_t* m, const char*, int64_t) {
-          if (m == nullptr) return void(count.wrong_type.fetch_add(1, std::memory_order_relaxed));
-          transport::from_message(*m, position);
+    transport::SignalSubscription<hddservo::position_t, MeasuredPosition> positions(
+        bus, channel::position, count.wrong_type, [&](const MeasuredPosition& y) {
           recv_ns = monotonic_ns();
-          node.on_position(position, recv_ns);
+          node.on_position(y, recv_ns);
         });
-    TypedSubscription<hddservo::reference_t, std::function<void(const hddservo::reference_t*, const char*, int64_t)>>
-        ref_sub(bus, channel::reference, [&](const hddservo::reference_t* m, const char*, int64_t) {
-          if (m == nullptr) return void(count.wrong_type.fetch_add(1, std::memory_order_relaxed));
-          transport::from_message(*m, reference);
-          node.on_reference(reference);
-        });
+    transport::SignalSubscription<hddservo::reference_t, ReferenceRun> references(
+        bus, channel::reference, count.wrong_type, [&](const ReferenceRun& r) { node.on_reference(r); });
     hddservo::control_t msg{};
     publish_event(aux, kController, "controller", "ready",
                   law->name() + " on " + design.info.name + (lockstep ? ", lockstep" : "") +
@@ -92,27 +84,14 @@ int main(int argc, char** argv) {
       bus.publish(channel::control, msg);
       reporter.push({answer.seq, recv_ns - y.t_sent_ns, sent_ns - recv_ns});
       const controller::ControllerNodeCounts& c = node.counts();
-      count.cycles.store(c.answered, std::memory_order_relaxed);
-      count.last_seq.store(answer.seq, std::memory_order_relaxed);
-      count.deadline_misses.store(c.late, std::memory_order_relaxed);
-      count.missing_inputs.store(c.missing_references, std::memory_order_relaxed);
-      count.bad_inputs.store(c.bad_inputs, std::memory_order_relaxed);
-      count.refused_inputs.store(c.refused_positions() + c.refused_references(), std::memory_order_relaxed);
-      count.skipped_inputs.store(c.superseded, std::memory_order_relaxed);
-      count.allocations.store(alloc_counter::this_thread_count(), std::memory_order_relaxed);
+      count.store({.cycles = c.answered, .deadline_misses = c.late, .missing_inputs = c.missing_references,
+                   .last_seq = answer.seq, .bad_inputs = c.bad_inputs,
+                   .refused_inputs = c.refused_positions() + c.refused_references(), .skipped_inputs = c.superseded});
     }
     alloc_counter::disarm_this_thread();
     reporter.stop();
-    const controller::ControllerNodeCounts& c = node.counts();
     publish_event(aux, kController, "controller", "stopped",
-                  "answered " + std::to_string(c.answered) + " samples, late " + std::to_string(c.late) +
-                      ", superseded before answered " + std::to_string(c.superseded) + ", missing references " +
-                      std::to_string(c.missing_references) + ", bad inputs " + std::to_string(c.bad_inputs) +
-                      ", positions refused " + std::to_string(c.refused_positions()) + " (future " +
-                      std::to_string(c.position_future) + ", old " + std::to_string(c.position_old) + ", non-finite " +
-                      std::to_string(c.position_not_finite) + "), references refused " +
-                      std::to_string(c.refused_references()) + ", wrong-type messages " +
-                      std::to_string(count.wrong_type.load()),
+                  controller::describe(node.counts()) + ", wrong-type messages " + std::to_string(count.wrong_type.load()),
                   node.last_answered());
     return 0;
   });

@@ -8,51 +8,13 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "hddservo/pes_spectrum_t.hpp"
 #include "transport/monitor_ingest.hpp"
-#include "monitor/spectrum.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/process.hpp"
 
 using namespace hddservo;
 
-namespace {
-
-// Welch spectrum (1024-sample Hann segments) of the last window's following PES, published as
-// pes_spectrum_t; returns " | PES peaks f1 Hz s1, ..." (each peak's +-2-bin 3-sigma) for the status line,
-// or "" when the window holds too few following samples.
-std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, double T, int64_t seq,
-                                 const std::string& unit) {
-  constexpr int kSegment = 1024;
-  if (pes.size() < 2 * kSegment) return "";
-  const monitor::Spectrum s = monitor::welch_spectrum(pes, T, kSegment);
-  const std::vector<monitor::SpectralPeak> peaks = monitor::dominant_peaks(s, 3, 50.0);
-  hddservo::pes_spectrum_t m{};
-  m.seq = seq;
-  m.sender_id = kMonitor;
-  m.t_mono_ns = monotonic_ns();
-  m.window_samples = static_cast<int32_t>(pes.size());
-  m.resolution_hz = s.resolution_hz;
-  m.total_3sigma = s.cumulative_3sigma.empty() ? 0.0 : s.cumulative_3sigma.back();
-  m.n = static_cast<int32_t>(s.frequency_hz.size());
-  m.frequency_hz = s.frequency_hz;
-  m.asd = s.amplitude;
-  m.cumulative_3sigma = s.cumulative_3sigma;
-  m.n_peaks = static_cast<int8_t>(peaks.size());
-  std::string line = " | PES peaks";
-  for (const auto& p : peaks) {
-    m.peak_hz.push_back(p.frequency_hz);
-    m.peak_3sigma.push_back(p.band_3sigma);
-    char buf[64];
-    std::snprintf(buf, sizeof buf, " %.0f Hz %.3g", p.frequency_hz, p.band_3sigma);
-    line += buf;
-  }
-  bus.publish(channel::pes_spectrum, m);
-  return line + " " + unit;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo monitor"};
@@ -114,7 +76,7 @@ int main(int argc, char** argv) {
         const double pes3 = builder.recent_following_3sigma(window);
         // The spectrum of the last second of following: published for lcm-spy and any live view, and
         // its largest peaks on the status line.
-        const std::string peaks = publish_pes_spectrum(bus, builder.recent_following_pes(window), spec.sample_time_s, seq,
+        const std::string peaks = monitor::publish_pes_spectrum(bus, builder.recent_following_pes(window), spec.sample_time_s, seq,
                                                        info.output_unit);
         if (quiet) continue;
         const auto& c = builder.counts();

@@ -37,13 +37,8 @@ int main(int argc, char** argv) {
     LcmBus bus("plant");  // real-time side (created after SCHED_FIFO: LCM's receive thread inherits it)
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
-    ControlAnswer control;
-    TypedSubscription<hddservo::control_t, std::function<void(const hddservo::control_t*, const char*, int64_t)>> sub(
-        bus, channel::control, [&](const hddservo::control_t* m, const char*, int64_t) {
-          if (m == nullptr) return void(count.wrong_type.fetch_add(1, std::memory_order_relaxed));
-          transport::from_message(*m, control);
-          node.on_control(control);
-        });
+    transport::SignalSubscription<hddservo::control_t, ControlAnswer> controls(
+        bus, channel::control, count.wrong_type, [&](const ControlAnswer& c) { node.on_control(c); });
     hddservo::position_t pos{};
     transport::TruthBatcher truth(kPlant);
     auto publish_truth = [&](hddservo::plant_truth_t* batch) {
@@ -87,27 +82,17 @@ int main(int argc, char** argv) {
       publish_truth(truth.add(tick.index, *s));
       reporter.push({tick.index, tick.late_ns, monotonic_ns() - tick.woke_ns});
       const plant::PlantNodeCounts& c = node.counts();
-      count.cycles.store(c.ticks, std::memory_order_relaxed);
-      count.last_seq.store(tick.index, std::memory_order_relaxed);
-      count.overruns.store(c.skipped, std::memory_order_relaxed);
-      count.deadline_misses.store(c.deadline_misses, std::memory_order_relaxed);
-      count.missing_inputs.store(c.deadline_misses, std::memory_order_relaxed);
-      count.refused_inputs.store(c.refused(), std::memory_order_relaxed);
-      count.allocations.store(alloc_counter::this_thread_count(), std::memory_order_relaxed);
+      count.store({.cycles = c.ticks, .overruns = c.skipped, .deadline_misses = c.deadline_misses,
+                   .missing_inputs = c.deadline_misses, .last_seq = tick.index, .refused_inputs = c.refused()});
     }
     publish_truth(truth.flush());
     // Skipped samples: indices of this run that never ticked (a stop before the end is not an overrun).
     if (!lockstep && !g_stop_requested) count.overruns.store(spec.samples() - node.counts().ticks, std::memory_order_relaxed);
     alloc_counter::disarm_this_thread();
     reporter.stop();
-    const plant::PlantNodeCounts& c = node.counts();
     publish_event(aux, kPlant, "plant", "stopped",
-                  "last sample " + std::to_string(node.last_published()) + ", deadline misses " +
-                      std::to_string(c.deadline_misses) + " (" + std::to_string(c.predicted) + " bridged by predictions), " +
-                      "skipped samples " + std::to_string(count.overruns.load()) + ", controls refused: stale " +
-                      std::to_string(c.stale) + ", future " + std::to_string(c.future) + ", non-finite " +
-                      std::to_string(c.not_finite) + ", wrong sender " + std::to_string(c.wrong_sender) + ", bad size " +
-                      std::to_string(c.bad_size) + ", wrong type " + std::to_string(count.wrong_type.load()),
+                  "last sample " + std::to_string(node.last_published()) + ", " + plant::describe(node.counts()) +
+                      ", wrong-type messages " + std::to_string(count.wrong_type.load()),
                   node.last_published());
     if (lockstep_timeout) {
       std::fprintf(stderr, "plant: lockstep: no control answering sample %lld within 5 s; stopping\n",

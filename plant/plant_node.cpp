@@ -16,6 +16,14 @@ bool all_finite(const ControlOutput& out) noexcept {
 
 }  // namespace
 
+std::string describe(const PlantNodeCounts& c) {
+  auto n = [](int64_t v) { return std::to_string(v); };
+  return "deadline misses " + n(c.deadline_misses) + " (" + n(c.predicted) + " bridged by predictions, " + n(c.held) +
+         " held), skipped samples " + n(c.skipped) + ", controls accepted " + n(c.accepted) + ", refused: stale " +
+         n(c.stale) + ", future " + n(c.future) + ", non-finite " + n(c.not_finite) + ", wrong sender " +
+         n(c.wrong_sender) + ", bad size " + n(c.bad_size);
+}
+
 PlantNode::PlantNode(PlantEmulator& emulator, const PlantNodeConfig& config) : emulator_(emulator), config_(config) {
   held_.seq = -1;
 }

@@ -23,6 +23,7 @@
 //
 // Real-time safety: on_control() and on_tick() never allocate, lock, log or throw.
 #include <cstdint>
+#include <string>
 
 #include "common/loop_signals.hpp"
 #include "plant/emulator.hpp"
@@ -56,6 +57,9 @@ struct PlantNodeCounts {
   int64_t wrong_sender = 0, bad_size = 0, not_finite = 0, stale = 0, future = 0;  // controls refused, by cause
   int64_t refused() const { return wrong_sender + bad_size + not_finite + stale + future; }
 };
+
+// The counts in words, for the plant's "stopped" event (not real-time: it allocates).
+std::string describe(const PlantNodeCounts& c);
 
 class PlantNode {
  public:

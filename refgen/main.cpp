@@ -49,12 +49,12 @@ int main(int argc, char** argv) {
         MeasuredPosition y;
         int64_t recv_ns = 0;
         bool have_position = false;
-        TypedSubscription<hddservo::position_t, std::function<void(const hddservo::position_t*, const char*, int64_t)>>
-            sub(bus, channel::position, [&](const hddservo::position_t* m, const char*, int64_t) {
-              if (m == nullptr) return void(count.wrong_type.fetch_add(1, std::memory_order_relaxed));
-              transport::from_message(*m, y);
+        transport::SignalSubscription<hddservo::position_t, MeasuredPosition> positions(
+            bus, channel::position, count.wrong_type, [&](const MeasuredPosition& m) {
               recv_ns = monotonic_ns();
-              have_position = node.on_position(y, recv_ns, emit);
+              if (!node.on_position(m, recv_ns, emit)) return;
+              y = m;
+              have_position = true;
             });
         reporter.set_realtime(rt.realtime());
         rt_ready = true;
@@ -68,11 +68,8 @@ int main(int argc, char** argv) {
           have_position = false;
           reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
           const refgen::RefgenNodeCounts& c = node.counts();
-          count.cycles.store(c.positions.load(std::memory_order_relaxed), std::memory_order_relaxed);
-          count.last_seq.store(y.seq, std::memory_order_relaxed);
-          count.refused_inputs.store(c.wrong_sender + c.old + c.future, std::memory_order_relaxed);
-          count.skipped_inputs.store(c.resumed_after_stall, std::memory_order_relaxed);
-          count.allocations.store(alloc_counter::this_thread_count(), std::memory_order_relaxed);
+          count.store({.cycles = c.positions, .last_seq = y.seq, .refused_inputs = c.wrong_sender + c.old + c.future,
+                       .skipped_inputs = c.resumed_after_stall});
         }
         alloc_counter::disarm_this_thread();
       } catch (const std::exception& e) {
@@ -119,12 +116,7 @@ int main(int argc, char** argv) {
     }
     rt_thread.join();
     reporter.stop();
-    const refgen::RefgenNodeCounts& c = node.counts();
-    publish_event(aux, kRefgen, "refgen", "stopped",
-                  "accepted " + std::to_string(c.seeks_accepted.load()) + " seeks, rejected " +
-                      std::to_string(c.seeks_refused.load()) + ", positions refused " +
-                      std::to_string(c.wrong_sender + c.old + c.future) + ", samples passed during a stall " +
-                      std::to_string(c.resumed_after_stall.load()));
+    publish_event(aux, kRefgen, "refgen", "stopped", refgen::describe(node.counts()));
     return 0;
   });
 }

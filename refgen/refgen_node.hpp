@@ -54,6 +54,9 @@ struct RefgenNodeCounts {
 // An empty string when `target` is a reachable position of `plant`, otherwise why not.
 std::string check_seek_target(const PlantInfo& plant, double target);
 
+// The counts in words, for the refgen's "stopped" event (not real-time: it allocates).
+std::string describe(const RefgenNodeCounts& c);
+
 class RefgenNode {
  public:
   RefgenNode(const SeekPlanner& planner, const PlantInfo& plant, const RefgenNodeConfig& config);

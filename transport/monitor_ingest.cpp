@@ -8,6 +8,9 @@
 #include <stdexcept>
 
 #include "hddservo/control_t.hpp"
+#include "hddservo/pes_spectrum_t.hpp"
+#include "monitor/spectrum.hpp"
+#include "transport/process.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/loop_timing_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
@@ -96,6 +99,36 @@ void LiveIngest::dispatch(const lcm_recv_buf_t* rbuf, const char* ch, void* self
   }
   if (std::strncmp(ch, "HDD_", 4) == 0)
     ingest(self->builder_, ch, rbuf->data, static_cast<int>(rbuf->data_size), self->on_event_);
+}
+
+std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, double T, int64_t seq,
+                                 const std::string& unit) {
+  constexpr int kSegment = 1024;
+  if (pes.size() < 2 * kSegment) return "";
+  const monitor::Spectrum s = monitor::welch_spectrum(pes, T, kSegment);
+  const std::vector<monitor::SpectralPeak> peaks = monitor::dominant_peaks(s, 3, 50.0);
+  hddservo::pes_spectrum_t m{};
+  m.seq = seq;
+  m.sender_id = kMonitor;
+  m.t_mono_ns = monotonic_ns();
+  m.window_samples = static_cast<int32_t>(pes.size());
+  m.resolution_hz = s.resolution_hz;
+  m.total_3sigma = s.cumulative_3sigma.empty() ? 0.0 : s.cumulative_3sigma.back();
+  m.n = static_cast<int32_t>(s.frequency_hz.size());
+  m.frequency_hz = s.frequency_hz;
+  m.asd = s.amplitude;
+  m.cumulative_3sigma = s.cumulative_3sigma;
+  m.n_peaks = static_cast<int8_t>(peaks.size());
+  std::string line = " | PES peaks";
+  for (const auto& p : peaks) {
+    m.peak_hz.push_back(p.frequency_hz);
+    m.peak_3sigma.push_back(p.band_3sigma);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " %.0f Hz %.3g", p.frequency_hz, p.band_3sigma);
+    line += buf;
+  }
+  bus.publish(channel::pes_spectrum, m);
+  return line + " " + unit;
 }
 
 LogReplay replay_log(const std::string& path, TraceBuilder& builder) {

@@ -45,6 +45,13 @@ class LiveIngest {
   int64_t logged_ = 0;
 };
 
+// The monitor's live spectrum: the Welch spectrum (1024-sample Hann segments) of the last window's
+// following PES, published as pes_spectrum_t on HDD_PES_SPECTRUM (for lcm-spy and any live view); returns
+// " | PES peaks f1 Hz s1, ..." (each peak's +-2-bin 3-sigma) for the status line, or "" when the window
+// holds too few following samples.
+std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, double T, int64_t seq,
+                                 const std::string& unit);
+
 struct LogReplay {
   int64_t events_read = 0;
   int64_t other_channels = 0;  // e.g. LCM_SELF_TEST

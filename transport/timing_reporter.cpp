@@ -7,6 +7,19 @@
 
 namespace hddservo {
 
+void LoopCounters::store(const Snapshot& s) noexcept {
+  constexpr auto r = std::memory_order_relaxed;
+  cycles.store(s.cycles, r);
+  overruns.store(s.overruns, r);
+  deadline_misses.store(s.deadline_misses, r);
+  missing_inputs.store(s.missing_inputs, r);
+  last_seq.store(s.last_seq, r);
+  bad_inputs.store(s.bad_inputs, r);
+  refused_inputs.store(s.refused_inputs, r);
+  skipped_inputs.store(s.skipped_inputs, r);
+  allocations.store(alloc_counter::this_thread_count(), r);
+}
+
 TimingReporter::TimingReporter(std::string process, int32_t sender_id, int64_t period_ns, bool realtime, int32_t bin_ns)
     : process_(std::move(process)), sender_id_(sender_id), period_ns_(period_ns), realtime_(realtime), wake_(bin_ns),
       exec_(bin_ns) {}

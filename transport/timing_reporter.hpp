@@ -24,6 +24,13 @@ struct LoopCounters {
   std::atomic<int64_t> cycles{0}, overruns{0}, deadline_misses{0}, missing_inputs{0}, allocations{0}, last_seq{-1};
   std::atomic<int64_t> dropped_samples{0}, bad_inputs{0}, wrong_type{0};
   std::atomic<int64_t> refused_inputs{0}, skipped_inputs{0};
+
+  // One iteration's counts from a node, plus the calling thread's allocation count (real-time safe).
+  struct Snapshot {
+    int64_t cycles = 0, overruns = 0, deadline_misses = 0, missing_inputs = 0, last_seq = -1, bad_inputs = 0,
+            refused_inputs = 0, skipped_inputs = 0;
+  };
+  void store(const Snapshot& s) noexcept;
 };
 
 class TimingReporter {

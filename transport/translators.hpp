@@ -5,6 +5,9 @@
 // window, finiteness, sizes) is the receiving node's rule. A size field outside its array's bounds is
 // passed through unchanged so that the node refuses and counts it; the arrays are copied whole, so a bad
 // size never reads or writes outside them. Real-time safe: no allocation for the fixed-size types.
+#include <atomic>
+#include <functional>
+
 #include "common/loop_signals.hpp"
 #include "hddservo/control_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
@@ -12,6 +15,7 @@
 #include "hddservo/reference_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "plant/emulator.hpp"
+#include "transport/lcm_bus.hpp"
 
 namespace hddservo::transport {
 
@@ -27,6 +31,28 @@ void from_message(const hddservo::reference_t& m, ReferenceRun& s) noexcept;
 
 void to_message(const SeekRequest& s, hddservo::seek_command_t& m) noexcept;
 void from_message(const hddservo::seek_command_t& m, SeekRequest& s) noexcept;
+
+// Subscribes to `channel` for messages of type Msg and hands each one, translated, to `on_signal`
+// (called on the thread that handles the bus; the signal is a preallocated member, nothing allocates).
+// A message that is not a Msg is counted in `wrong_type`.
+template <typename Msg, typename Signal>
+class SignalSubscription {
+ public:
+  SignalSubscription(LcmBus& bus, const char* channel, std::atomic<int64_t>& wrong_type,
+                     std::function<void(const Signal&)> on_signal)
+      : wrong_type_(wrong_type), on_signal_(std::move(on_signal)),
+        sub_(bus, channel, [this](const Msg* m, const char*, int64_t) {
+          if (m == nullptr) return void(wrong_type_.fetch_add(1, std::memory_order_relaxed));
+          from_message(*m, signal_);
+          on_signal_(signal_);
+        }) {}
+
+ private:
+  std::atomic<int64_t>& wrong_type_;
+  std::function<void(const Signal&)> on_signal_;
+  Signal signal_{};
+  TypedSubscription<Msg, std::function<void(const Msg*, const char*, int64_t)>> sub_;
+};
 
 // The plant's truth goes out in batches of consecutive samples (plant_truth_t holds 25): nothing in the
 // loop waits for it, and one message per sample would double the loopback traffic.
