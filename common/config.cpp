@@ -25,9 +25,9 @@ std::string scalar_text(const YAML::Node& n) {
 std::string Range::describe() const {
   const bool lo_inf = std::isinf(lo), hi_inf = std::isinf(hi);
   if (lo_inf && hi_inf) return "a number";
-  if (hi_inf) return std::string("a number ") + (lo_open ? "> " : ">= ") + format_number(lo);
-  if (lo_inf) return "a number <= " + format_number(hi);
-  return std::string("a number in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) + "]";
+  if (hi_inf) return std::string("a number ") + (lo_open ? "> " : ">= ") + format_exact(lo);
+  if (lo_inf) return "a number <= " + format_exact(hi);
+  return std::string("a number in ") + (lo_open ? "(" : "[") + format_exact(lo) + ", " + format_exact(hi) + "]";
 }
 
 Config::Config(YAML::Node node, std::string file, std::string path)
@@ -112,7 +112,7 @@ double Config::as_number(Range range) const {
     }
   }
   if (!ok || !std::isfinite(v)) fail("expected " + range.describe() + ", got " + scalar_text(node_));
-  if (!range.contains(v)) fail("expected " + range.describe() + ", got " + format_number(v));
+  if (!range.contains(v)) fail("expected " + range.describe() + ", got " + format_exact(v));
   return v;
 }
 

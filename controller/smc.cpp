@@ -17,8 +17,10 @@ SmcParams load_smc_params(const Config& c, const plant::PlantInfo& plant, const 
   p.kv = c.number("kv", 951.2, Range::positive());
   p.ky = c.number("ky", 3.937e6, Range::positive());
   p.h2 = c.number("h2", Range::positive());
-  p.q = c.number("qT", 0.1, Range{0.0, 1.0, true}) / p.sample_time_s;
-  if (!(p.q * p.sample_time_s < 1.0)) c.fail("qT", "expected q T < 1 (eq. (8): 1 - qT > 0)");
+  // Checked on qT as written: (1 / T) * T after the division can round below 1 and let qT = 1 through.
+  const double qT = c.number("qT", 0.1, Range{0.0, 1.0, true});
+  if (!(qT < 1.0)) c.fail("qT", "expected q T < 1 (eq. (8): 1 - qT > 0)");
+  p.q = qT / p.sample_time_s;
   p.epsilon = c.number("epsilon", 1e-4, Range::closed(0.0, 1.0));
   if (p.epsilon >= 1.0) c.fail("epsilon", "expected 0 <= epsilon < 1 (eq. (8))");
   p.phi = c.number("phi", Range::positive());

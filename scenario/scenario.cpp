@@ -47,8 +47,8 @@ int64_t ScenarioSpec::samples() const { return static_cast<int64_t>(std::llround
 std::string check_seek_target(const plant::PlantInfo& plant, double target) {
   if (!std::isfinite(target)) return "the target is not a finite number";
   if (target < 0.0 || target > plant.last_track)
-    return "target " + format_number(target) + " " + plant.output_unit + " is outside the stroke [0, " +
-           format_number(plant.last_track) + "] of plant " + plant.name;
+    return "target " + format_exact(target) + " " + plant.output_unit + " is outside the stroke [0, " +
+           format_exact(plant.last_track) + "] of plant " + plant.name;
   return "";
 }
 
@@ -71,7 +71,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.sample_time_s = s.plant_config.number("sample_time_s", Range{1e-7, 1.0});
   const double last_track = s.plant_config.number("last_track", 1e9, Range::positive());
   if (s.initial_position < 0.0 || s.initial_position > last_track)
-    c.fail("initial_position", "expected a position in [0, " + format_number(last_track) + "] (the plant's last_track)");
+    c.fail("initial_position", "expected a position in [0, " + format_exact(last_track) + "] (the plant's last_track)");
   if (auto seeks = c.find("seeks")) {
     if (!seeks->is_sequence()) seeks->fail("expected a list of { at_s: S, target: X }");
     for (size_t i = 0; i < seeks->size(); ++i) {
@@ -80,8 +80,8 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
       const double at = e.number("at_s", Range{0.0, file_duration_s});
       const double target = e.number("target", Range{});
       if (target < 0.0 || target > last_track)
-        e.fail("target", "seek beyond the plant's stroke: expected a target in [0, " + format_number(last_track) +
-                             "] (last_track of " + s.plant_config.file() + "), got " + format_number(target));
+        e.fail("target", "seek beyond the plant's stroke: expected a target in [0, " + format_exact(last_track) +
+                             "] (last_track of " + s.plant_config.file() + "), got " + format_exact(target));
       // A shorter run (--duration) keeps the seeks that start inside it.
       if (at < s.duration_s) s.seeks.push_back({static_cast<int64_t>(std::llround(at / s.sample_time_s)), target});
     }

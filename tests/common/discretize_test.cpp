@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 namespace hddservo {
 namespace {
@@ -61,6 +62,51 @@ TEST(Zoh, WholeSampleDelayShiftsTheResponse) {
     delayed.step(x2, 1.0, s2);
   }
   for (int k = 2; k < 10; ++k) EXPECT_NEAR(y2[k], y1[k - 2], 1e-14) << "k=" << k;
+}
+
+// Asymmetric fractional delays (tau' = 0.3 T, 0.8 T, and 1.3 T, 2.7 T with whole samples) on a double
+// integrator y'' = K u, against an independent piecewise-exact simulation: the controller's u_k is held on
+// [kT, (k+1)T) and reaches the plant tau later, so the plant input is constant between the breakpoints
+// {kT} and {kT + tau}; over each such piece of length h, y += v h + K u h^2 / 2, v += K u h. A swap of B0
+// and B1 (invisible at tau' = T/2 on a symmetric input) or an off-by-one in the whole-sample count fails.
+TEST(Zoh, AsymmetricFractionalDelaysMatchAPiecewiseExactSimulation) {
+  const double K = 3.7449e9, T = 3.7879e-5;
+  const ContinuousStateSpace c{Eigen::MatrixXd{{0, 1}, {0, 0}}, Eigen::VectorXd{{0, K}}, Eigen::RowVectorXd{{1, 0}}, 0};
+  // An input sequence with no symmetry [A].
+  const std::vector<double> u = {1.0, -0.4, 0.25, 0.9, -1.3, 0.0, 0.6, -0.2, 0.05, 0.7, -0.9, 0.3};
+  for (double frac : {0.3, 0.8, 1.3, 2.7}) {
+    const double tau = frac * T;
+    const DiscreteStateSpace d = zoh_with_input_delay(c, T, tau);
+    const int whole = static_cast<int>(std::floor(frac));
+    ASSERT_EQ(d.order(), 2 + whole + 1) << frac;
+    Vec x = Vec::Zero(d.order()), scratch(d.order());
+    double y = 0.0, v = 0.0;  // the continuous plant, at t = kT
+    for (size_t k = 0; k < u.size(); ++k) {
+      EXPECT_NEAR(d.output(x, u[k]), y, 1e-9 * K * T * T) << "tau = " << frac << " T, k = " << k;
+      d.step(x, u[k], scratch);
+      // Plant input on [kT, (k+1)T): u_{k-whole-1} before kT + (tau - whole T), u_{k-whole} after.
+      const double split = tau - whole * T;
+      const long i_before = static_cast<long>(k) - whole - 1, i_after = static_cast<long>(k) - whole;
+      for (const auto& [h, i] : {std::pair<double, long>{split, i_before}, {T - split, i_after}}) {
+        const double ui = i >= 0 ? u[static_cast<size_t>(i)] : 0.0;
+        y += v * h + K * ui * h * h / 2.0;
+        v += K * ui * h;
+      }
+    }
+  }
+}
+
+// The same on a first-order lag at tau' = 0.2 T, in closed form:
+//   B0 = 1 - e^{-a (T - tau')},  B1 = e^{-a (T - tau')} (1 - e^{-a tau'}).
+TEST(Zoh, FractionalDelayAtOneFifthOfASampleMatchesClosedForm) {
+  const double a = 500.0, T = 1e-3, tau = 0.2e-3;
+  ContinuousStateSpace c{Eigen::MatrixXd{{-a}}, Eigen::VectorXd{{a}}, Eigen::RowVectorXd{{1}}, 0};
+  const DiscreteStateSpace d = zoh_with_input_delay(c, T, tau);
+  ASSERT_EQ(d.order(), 2);
+  const double late = std::exp(-a * (T - tau));
+  EXPECT_NEAR(d.A(0, 0), std::exp(-a * T), 1e-14);
+  EXPECT_NEAR(d.B(0), 1.0 - late, 1e-14);
+  EXPECT_NEAR(d.A(0, 1), late * (1.0 - std::exp(-a * tau)), 1e-14);
 }
 
 // Discrete frequency response of the ZOH model equals the continuous response times the ZOH and

@@ -3,6 +3,7 @@
 
 #include <unsupported/Eigen/Polynomials>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,39 @@ namespace {
 const std::string kRoot = HDD_SOURCE_DIR;
 constexpr double kT = 3.7879e-5;
 constexpr double kPi = std::numbers::pi;
+
+// Every h2 > 0 at which a root of eq. (29), h2 p A(p) + B(p) = 0 (A, B the products of (20)'s denominators and
+// numerators), lies on the imaginary axis, sorted. With F(g) = B(jg) / (jg A(jg)) that is h2 = -F(g) where
+// Im F(g) = 0: sign changes of Im F on a fine log grid of g (1 Hz .. 100 kHz), refined by bisection.
+std::vector<double> imaginary_axis_crossings(const PeakSpec* peaks, int n) {
+  auto F = [&](double g) {
+    const std::complex<double> p(0.0, g);
+    std::complex<double> num = 1.0, den = p;
+    for (int i = 0; i < n; ++i) {
+      const double wd = 2 * kPi * peaks[i].frequency_hz;
+      num *= p * p + 2.0 * peaks[i].b * wd * p + wd * wd;
+      den *= p * p + 2.0 * peaks[i].a * wd * p + wd * wd;
+    }
+    return num / den;
+  };
+  std::vector<double> h;
+  double g0 = 2 * kPi * 1.0;
+  for (double lg = 0.0; lg < 5.0; lg += 1e-4) {
+    const double g1 = 2 * kPi * std::pow(10.0, lg + 1e-4);
+    if ((F(g0).imag() > 0) != (F(g1).imag() > 0)) {
+      double lo = g0, hi = g1;
+      for (int it = 0; it < 100; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        ((F(mid).imag() > 0) == (F(lo).imag() > 0) ? lo : hi) = mid;
+      }
+      const double h2 = -F(0.5 * (lo + hi)).real();
+      if (h2 > 0) h.push_back(h2);
+    }
+    g0 = g1;
+  }
+  std::sort(h.begin(), h.end());
+  return h;
+}
 
 SmcParams base_params(double h2) {
   SmcParams p;
@@ -228,10 +262,40 @@ TEST(SlidingSurface, PapersThreePeakExampleOverARangeOfH2) {
   std::printf("; worst |z| = %.9f\n", worst);
   RecordProperty("unstable_h2_count", unstable);
   // What we find (and the report quotes): the claim does NOT hold. The root loci of (29) leave the left
-  // half plane for h2 between about 1.8e-5 s and 4.4e-2 s (both root finders and the continuous check agree).
+  // half plane for h2 between about 1.8e-5 s and 4.4e-2 s. The boundaries are checked independently of the
+  // root finders below (ImaginaryAxisCrossings...); here the scan must bracket them to one grid step.
+  const std::vector<double> crossings = imaginary_axis_crossings(peaks, 3);
+  ASSERT_EQ(crossings.size(), 2u);
   EXPECT_GT(unstable, 0);
-  EXPECT_NEAR(first_bad, 1.8e-5, 0.1e-5);
-  EXPECT_NEAR(last_bad, 4.4e-2, 0.3e-2);
+  const double step = std::pow(10.0, 0.02);
+  EXPECT_GE(first_bad, crossings[0]);
+  EXPECT_LT(first_bad, crossings[0] * step);
+  EXPECT_LE(last_bad, crossings[1]);
+  EXPECT_GT(last_bad, crossings[1] / step);
+}
+
+TEST(SlidingSurface, ImaginaryAxisCrossingsOfThePapersExampleBoundItsUnstableRange) {
+  // Independent of the root finders: the paper's own argument (sec. 4.1). A root of (29),
+  // h2 p A(p) + B(p) = 0, sits on the imaginary axis at p = j g exactly when h2 = -B(jg) / (jg A(jg)) is real and
+  // positive; scanning g for sign changes of the imaginary part gives every h2 at which a root crosses.
+  const PeakSpec peaks[3] = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
+  const std::vector<double> h = imaginary_axis_crossings(peaks, 3);
+  ASSERT_EQ(h.size(), 2u);
+  // The figures quoted in the README.
+  EXPECT_NEAR(h[0], 1.8e-5, 0.1e-5);
+  EXPECT_NEAR(h[1], 4.4e-2, 0.3e-2);
+  PeakFilter f;
+  f.design(peaks, 3, kT, false);
+  // Just inside and just outside each crossing (1 %): the discrete check (32) and the continuous one flip there.
+  for (const double hc : h) {
+    EXPECT_NE(sliding_surface_roots(f, hc * 0.99).stable, sliding_surface_roots(f, hc * 1.01).stable) << hc;
+    EXPECT_NE(sliding_surface_roots_continuous(peaks, 3, hc * 0.99).stable,
+              sliding_surface_roots_continuous(peaks, 3, hc * 1.01).stable)
+        << hc;
+  }
+  EXPECT_TRUE(sliding_surface_roots(f, h[0] * 0.99).stable);
+  EXPECT_FALSE(sliding_surface_roots(f, std::sqrt(h[0] * h[1])).stable);
+  EXPECT_TRUE(sliding_surface_roots(f, h[1] * 1.01).stable);
 }
 
 TEST(SlidingSurface, AnUnstableDesignIsRefusedWithRootsAndParameters) {

@@ -92,12 +92,63 @@ TEST(PeakFilter, PhaseRotatedPeakIs1PlusTheRotatedResonanceAtTheLineAndEq20AtZer
     EXPECT_NEAR(std::abs(plain.response(kPi / kT) - 1.0), 0.0, 1e-12);
     EXPECT_NEAR(std::abs(plain.response(0.0) - (1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi))), 0.0, 1e-12);
   }
-  // psi = 0 is eq. (20) exactly: the same coefficients as the spec without a phase.
-  const Biquad zero = tustin_peak(PeakSpec{1200.0, 0.1, 0.6, 0.0}, kT, false);
-  const Biquad plain = tustin_peak(PeakSpec{1200.0, 0.1, 0.6}, kT, false);
-  EXPECT_EQ(zero.b0, plain.b0);
-  EXPECT_EQ(zero.b1, plain.b1);
-  EXPECT_EQ(zero.b2, plain.b2);
+}
+
+// Independent of the code's expanded polynomials: eq. (20) in the paper's form, and its rotation written as
+// unity plus the rotated resonant part (peak_filter.hpp), evaluated directly at p = j W.
+std::complex<double> eq20(const PeakSpec& pk, double W) {
+  const double wd = 2 * kPi * pk.frequency_hz;
+  const std::complex<double> p(0.0, W);
+  return (p * p + 2.0 * pk.b * wd * p + wd * wd) / (p * p + 2.0 * pk.a * wd * p + wd * wd);
+}
+std::complex<double> rotated_resonance(const PeakSpec& pk, double W) {
+  const double wd = 2 * kPi * pk.frequency_hz, psi = pk.phase_deg * kPi / 180.0;
+  const std::complex<double> p(0.0, W);
+  return 1.0 + 2.0 * (pk.b - pk.a) * wd * (p * std::cos(psi) - wd * std::sin(psi)) /
+                   (p * p + 2.0 * pk.a * wd * p + wd * wd);
+}
+// Eq. (26) as printed, B_d(z)/A_d(z) in factored form, at z = e^{j w T}.
+std::complex<double> eq26(const PeakSpec& pk, double w) {
+  const double wd = 2 * kPi * pk.frequency_hz;
+  const std::complex<double> z = std::polar(1.0, w * kT);
+  auto poly = [&](double c) {
+    return 4.0 * (z - 1.0) * (z - 1.0) + 4.0 * kT * c * wd * (z - 1.0) * (z + 1.0) +
+           kT * kT * wd * wd * (z + 1.0) * (z + 1.0);
+  };
+  return poly(pk.b) / poly(pk.a);
+}
+
+TEST(PeakFilter, ResponseEqualsEq20AndTheRotatedFormAtEveryFrequency) {
+  // Tustin maps z = e^{j w T} to p = j (2/T) tan(w T / 2) exactly, so the plain discrete response at w is
+  // the continuous one at the warped frequency, at every w, not only at the peak.
+  const double freqs_hz[] = {37.0, 410.0, 1000.0, 1300.0, 2400.0, 2500.0, 2650.0, 7000.0, 12500.0};
+  for (double psi_deg : {0.0, -150.0, -60.0, 30.0, 120.0, 180.0}) {
+    const PeakSpec pk{2500.0, 0.07, 0.45, psi_deg};
+    PeakFilter plain;
+    plain.design(&pk, 1, kT, false);
+    const Biquad q = tustin_peak(pk, kT, false);
+    for (double hz : freqs_hz) {
+      const double w = 2 * kPi * hz, W = 2.0 / kT * std::tan(w * kT / 2.0);
+      const std::complex<double> expected = rotated_resonance(pk, W);
+      EXPECT_LT(std::abs(peak_response_continuous(pk, W) - expected), 1e-11 * std::abs(expected))
+          << psi_deg << " deg, " << hz << " Hz";
+      EXPECT_LT(std::abs(plain.response(w) - expected), 1e-9 * std::abs(expected)) << psi_deg << " deg, " << hz << " Hz";
+      EXPECT_LT(std::abs(q.response(std::polar(1.0, w * kT)) - expected), 1e-9 * std::abs(expected))
+          << psi_deg << " deg, " << hz << " Hz";
+      if (psi_deg == 0.0) {
+        // psi = 0 is the paper's (20) and (26): their printed forms, not the code's expansion.
+        EXPECT_LT(std::abs(expected - eq20(pk, W)), 1e-12 * std::abs(expected)) << hz << " Hz";
+        EXPECT_LT(std::abs(plain.response(w) - eq26(pk, w)), 1e-9 * std::abs(expected)) << hz << " Hz";
+        EXPECT_LT(std::abs(peak_response_continuous(pk, W) - eq20(pk, W)), 1e-11 * std::abs(expected)) << hz << " Hz";
+      }
+    }
+    // The phase at w_d of the prewarped filter is psi itself (mod 360) when b/a - 1 dominates: arg(1 + 5.4 e^{j psi}).
+    PeakFilter pre;
+    pre.design(&pk, 1, kT, true);
+    const std::complex<double> at_peak = pre.response(2 * kPi * pk.frequency_hz);
+    const double psi = psi_deg * kPi / 180.0, g = pk.b / pk.a - 1.0;
+    EXPECT_NEAR(std::arg(at_peak), std::atan2(g * std::sin(psi), 1.0 + g * std::cos(psi)), 1e-8) << psi_deg;
+  }
 }
 
 TEST(PeakFilter, MultiPeakRealizationEqualsTheProductOfSections) {

@@ -201,6 +201,23 @@ TEST(Smc, BadKeysAreRefusedWithFileAndKey) {
   expect_error("law: smc\nh2: 2.0e-4\nphi: 1.0\nqT: 1.5\n", "qT");     // 1 - qT > 0
   expect_error("law: smc\nh2: -1\nphi: 1.0\n", "h2");                  // h2 > 0
   expect_error("law: smc\nh2: 2.0e-4\nphi: 1.0\nh3: 1\n", "h3");       // misspelt key
+  // The limits of eq. (8) at their edges: 0 < qT < 1 and 0 <= epsilon < 1, both ends open where the
+  // paper's inequalities are strict (a pole at 1 - qT = 0 or an epsilon of 1 is not a reaching law).
+  auto expect_ok = [&](const std::string& text) {
+    EXPECT_NO_THROW(make_law(Config::parse(text, "smc_keys.yaml"), ctx)) << text;
+  };
+  const std::string base = "law: smc\nh2: 2.0e-4\nphi: 1.0\n";
+  expect_error(base + "qT: 1.0\n", "qT");
+  expect_error(base + "qT: 0\n", "qT");
+  expect_error(base + "qT: .nan\n", "qT");
+  expect_ok(base + "qT: 0.999\n");
+  expect_ok(base + "qT: 1.0e-6\n");
+  expect_error(base + "epsilon: 1.0\n", "epsilon");
+  expect_error(base + "epsilon: -1.0e-9\n", "epsilon");
+  expect_ok(base + "epsilon: 0\n");
+  expect_ok(base + "epsilon: 0.999\n");
+  expect_error("law: smc\nh2: 2.0e-4\nphi: 0\n", "phi");
+  expect_error("law: smc\nh2: 0\nphi: 1.0\n", "h2");
 }
 
 }  // namespace

@@ -111,5 +111,63 @@ TEST(PesMetrics, RefusesFewerThanTwoRevolutions) {
   }
 }
 
+// Two revolutions of three sectors by hand (T = 1 s, the first sample dropped, one partial sample kept):
+//   pes = [100 | 1 2 6 | 3 0 2 | 5]
+//   RPE = [(1+3)/2, (2+0)/2, (6+2)/2] = [2, 1, 4]             RPEpp = 4 - 1 = 3
+//   var = [(1+1)/1, (1+1)/1, (4+4)/1] = [2, 2, 8] (R - 1 = 1)  NRPE 3sig = 3 sqrt(12/3) = 6
+//   total over the 7 kept samples: sum 19, sum of squares 79, sum (x - 19/7)^2 = 79 - 361/7 = 192/7,
+//   3 sigma = 3 sqrt(192/7/6) = 3 sqrt(32/7);  rms = sqrt(79/7).
+// Track pitch 2: the % values are 50 times the values.
+TEST(PesMetrics, TwoRevolutionsOfThreeSectorsByHand) {
+  const std::vector<double> pes = {100.0, 1.0, 2.0, 6.0, 3.0, 0.0, 2.0, 5.0};
+  const PesMetrics m = pes_metrics(pes, 1.0, 3, 1.0, 2.0);
+  EXPECT_EQ(m.samples, 7);
+  EXPECT_EQ(m.revolutions, 2);
+  EXPECT_DOUBLE_EQ(m.rpe_pp, 3.0);
+  EXPECT_DOUBLE_EQ(m.nrpe_3sigma, 6.0);
+  EXPECT_NEAR(m.total_3sigma, 3.0 * std::sqrt(32.0 / 7.0), 1e-13 * 3.0 * std::sqrt(32.0 / 7.0));
+  EXPECT_NEAR(m.rms, std::sqrt(79.0 / 7.0), 1e-13 * std::sqrt(79.0 / 7.0));
+  EXPECT_DOUBLE_EQ(m.rpe_pp_pct_tp, 150.0);
+  EXPECT_DOUBLE_EQ(m.nrpe_3sigma_pct_tp, 300.0);
+  EXPECT_NEAR(m.total_3sigma_pct_tp, 150.0 * std::sqrt(32.0 / 7.0), 1e-13 * 150.0 * std::sqrt(32.0 / 7.0));
+  const std::vector<double> rpe = repeatable_pes(pes, 1.0, 3, 1.0);
+  EXPECT_EQ(rpe, (std::vector<double>{2.0, 1.0, 4.0}));
+}
+
+// Three revolutions of two sectors, no drop, a non-zero mean (the total removes it, the rms does not):
+//   pes = [1 4 | 3 4 | 5 10]: RPE = [3, 6], RPEpp = 3; var = [(4+0+4)/2, (4+4+16)/2] = [4, 12],
+//   NRPE 3sig = 3 sqrt(8); mean 27/6 = 4.5, sum (x - 4.5)^2 = 12.25+0.25+2.25+0.25+0.25+30.25 = 45.5,
+//   3 sigma = 3 sqrt(45.5/5) = 3 sqrt(9.1); rms = sqrt((1+16+9+16+25+100)/6) = sqrt(167/6).
+TEST(PesMetrics, ThreeRevolutionsOfTwoSectorsByHand) {
+  const std::vector<double> pes = {1.0, 4.0, 3.0, 4.0, 5.0, 10.0};
+  const PesMetrics m = pes_metrics(pes, 0.5, 2, 0.0, 1.0);
+  EXPECT_EQ(m.revolutions, 3);
+  EXPECT_DOUBLE_EQ(m.rpe_pp, 3.0);
+  EXPECT_NEAR(m.nrpe_3sigma, 3.0 * std::sqrt(8.0), 1e-13 * 3.0 * std::sqrt(8.0));
+  EXPECT_NEAR(m.total_3sigma, 3.0 * std::sqrt(9.1), 1e-13 * 3.0 * std::sqrt(9.1));
+  EXPECT_NEAR(m.rms, std::sqrt(167.0 / 6.0), 1e-13 * std::sqrt(167.0 / 6.0));
+}
+
+TEST(PesMetrics, ExactlyTwoRevolutionsAreEnoughOneSampleLessIsNot) {
+  const std::vector<double> two = {1.0, 2.0, 3.0, 2.0, 4.0, 1.0};
+  const PesMetrics m = pes_metrics(two, 1.0, 3, 0.0, 1.0);
+  EXPECT_EQ(m.revolutions, 2);
+  EXPECT_DOUBLE_EQ(m.rpe_pp, 3.0 - 1.5);  // RPE = [(1+2)/2, (2+4)/2, (3+1)/2] = [1.5, 3, 2]
+  const std::vector<double> short_by_one(two.begin(), two.end() - 1);
+  EXPECT_THROW(pes_metrics(short_by_one, 1.0, 3, 0.0, 1.0), std::invalid_argument);
+  // The drop is rounded to the sample at or after drop_s: 2.0 s at T = 1 s drops exactly 2 samples, so
+  // 8 samples leave 6 (two revolutions) and 7 leave 5 (refused).
+  std::vector<double> dropped = {9.0, 9.0};
+  dropped.insert(dropped.end(), two.begin(), two.end());
+  EXPECT_EQ(pes_metrics(dropped, 1.0, 3, 2.0, 1.0).samples, 6);
+  dropped.pop_back();
+  EXPECT_THROW(pes_metrics(dropped, 1.0, 3, 2.0, 1.0), std::invalid_argument);
+  // Bad arguments.
+  EXPECT_THROW(pes_metrics(two, 0.0, 3, 0.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(pes_metrics(two, 1.0, 0, 0.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(pes_metrics(two, 1.0, 3, -1e-9, 1.0), std::invalid_argument);
+  EXPECT_THROW(pes_metrics(two, 1.0, 3, 0.0, 0.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace hddservo::monitor

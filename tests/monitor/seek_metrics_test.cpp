@@ -41,6 +41,35 @@ TEST(SeekMetrics, NeverSettlingAndNegativeSeeks) {
   EXPECT_THROW(seek_metrics(y, {}, 3, 99, 0, 0, 1, 1), std::invalid_argument);
 }
 
+// The band edge by hand (band 0.25, exact in binary): |y - target| = band is inside. Settling is counted
+// from the window's start, one sample after the last one outside; a last sample outside is not settled.
+TEST(SeekMetrics, OnTheBandEdgeIsInsideAndTimesCountFromTheWindowStart) {
+  const std::vector<double> y = {0.0, 99.0, 100.25, 99.75, 100.0};
+  const SeekMetrics m = seek_metrics(y, {}, 0, 5, 0.0, 100.0, 0.25, 0.5);
+  EXPECT_TRUE(m.settled);
+  EXPECT_DOUBLE_EQ(m.settling_time_s, 2 * 0.5);  // sample 1 is the last outside
+  EXPECT_DOUBLE_EQ(m.overshoot, 0.25);
+  const SeekMetrics inside = seek_metrics({100.0, 100.25}, {}, 0, 2, 100.0, 100.0, 0.25, 1.0);
+  EXPECT_TRUE(inside.settled);
+  EXPECT_DOUBLE_EQ(inside.settling_time_s, 0.0);
+  const SeekMetrics late = seek_metrics({100.0, 100.0, 100.5}, {}, 0, 3, 0.0, 100.0, 0.25, 1.0);
+  EXPECT_FALSE(late.settled);
+  // A window that starts at sample 2 of a longer trace (samples before it are ignored).
+  const SeekMetrics offset = seek_metrics({7.0, 7.0, 0.0, 100.0, 100.0}, {9.0, 9.0, 1.0, -2.0, 0.5}, 2, 5, 0.0, 100.0,
+                                          0.25, 1.0);
+  EXPECT_TRUE(offset.settled);
+  EXPECT_DOUBLE_EQ(offset.settling_time_s, 1.0);
+  EXPECT_DOUBLE_EQ(offset.peak_abs_u, 2.0);
+  // Downwards: overshoot is below the target; a rise above it is not overshoot.
+  const SeekMetrics down = seek_metrics({500.0, 300.0, 299.0, 300.5, 300.0}, {}, 0, 5, 500.0, 300.0, 0.25, 1.0);
+  EXPECT_DOUBLE_EQ(down.overshoot, 1.0);
+  // Window edges: empty or beyond the trace is refused; the whole trace is allowed.
+  EXPECT_THROW(seek_metrics(y, {}, 2, 2, 0.0, 100.0, 0.25, 1.0), std::invalid_argument);
+  EXPECT_THROW(seek_metrics(y, {}, -1, 3, 0.0, 100.0, 0.25, 1.0), std::invalid_argument);
+  EXPECT_THROW(seek_metrics(y, {}, 0, 6, 0.0, 100.0, 0.25, 1.0), std::invalid_argument);
+  EXPECT_NO_THROW(seek_metrics(y, {}, 0, 5, 0.0, 100.0, 0.25, 1.0));
+}
+
 // Messages joined by sample index: the same trace whatever order they arrive in.
 TEST(TraceBuilder, OrderOfArrivalDoesNotMatter) {
   TraceBuilder in_order(1e-3, 4), shuffled(1e-3, 4);

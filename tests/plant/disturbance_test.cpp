@@ -110,16 +110,50 @@ TEST(ResonantNoiseTest, DiscretisationMatchesClosedFormAndStationaryCovariance) 
   }
 }
 
+// The benchmark's flutter table, typed in from IEEJ NSS HDD benchmark Ver.1, hdd_distparam_v1.m
+// (FlutterFreq [Hz], FlutterFreqZeta, AmpFlutterDist [track] before the scl = sqrt(2 Ts) factor); not read
+// from the code under test, so a typo in plant/disturbance_sources.cpp fails here.
+struct TypedMode {
+  double frequency_hz, zeta, amplitude;
+};
+constexpr TypedMode kBenchmarkFlutter[] = {
+    {750, 0.01, 0.09}, {780, 0.01, 0.17},   {900, 0.01, 0.20},    {1020, 0.01, 0.17},   {1080, 0.005, 0.06},
+    {1230, 0.01, 0.09}, {1800, 0.005, 0.06}, {3000, 0.002, 0.06}, {5000, 0.002, 0.12}};
+
+TEST(ResonantNoiseTest, IeejFlutterTableIsTheBenchmarksTable) {
+  const auto& modes = ieej_flutter_modes();
+  ASSERT_EQ(modes.size(), std::size(kBenchmarkFlutter));
+  for (size_t i = 0; i < modes.size(); ++i) {
+    EXPECT_EQ(modes[i].frequency_hz, kBenchmarkFlutter[i].frequency_hz) << "mode " << i;
+    EXPECT_EQ(modes[i].zeta, kBenchmarkFlutter[i].zeta) << "mode " << i;
+    EXPECT_EQ(modes[i].amplitude, kBenchmarkFlutter[i].amplitude) << "mode " << i;
+  }
+  // The benchmark's white-noise PSD: Ts = 60 / 7200 rpm / 220 sectors [s] (hdd_plantparam_v1.m, num_servo).
+  EXPECT_DOUBLE_EQ(kIeejNoisePsd, 60.0 / 7200.0 / 220.0);
+}
+
 TEST(ResonantNoiseTest, IeejFlutterVarianceEqualsAnalytic) {
-  // Analytic: sigma^2 = S_w sum_i A_i^2 zeta_i w_i with S_w = Ts (the benchmark's sqrt(2 Ts) scaling).
-  double expected = 0.0;
-  for (const auto& m : ieej_flutter_modes()) expected += kTs * m.amplitude * m.amplitude * m.zeta * 2.0 * kPi * m.frequency_hz;
-  // Independent hand value: sum A^2 zeta w = 7.90 1/s, so sigma = sqrt(7.90 Ts) = 0.0173 track.
-  EXPECT_NEAR(std::sqrt(expected), 0.0173, 0.0002);
+  // Analytic, per mode, for the benchmark's A 2 zeta w^2 / (s^2 + 2 zeta w s + w^2) driven by white noise of
+  // two-sided PSD S_w = Ts: sigma_i^2 = S_w A_i^2 (2 zeta_i w_i^2)^2 / (4 zeta_i w_i^3) = Ts A_i^2 zeta_i w_i.
+  // Summed over the typed table: sum A^2 zeta w = 7.904373 1/s (by hand, python3), sigma^2 = 2.994081e-4 track^2.
+  double sum = 0.0;
+  for (const auto& m : kBenchmarkFlutter) sum += m.amplitude * m.amplitude * m.zeta * 2.0 * kPi * m.frequency_hz;
+  EXPECT_NEAR(sum, 7.904373, 1e-6);
+  const double expected = kTs * sum;
   const auto set = make_disturbances(disturbances("{ flutter: { preset: ieej_v1 } }"), ieej_info(), 3);
   ASSERT_EQ(set.output.size(), 1u);
   const auto* flutter = dynamic_cast<const ResonantNoise*>(set.output[0].get());
   ASSERT_NE(flutter, nullptr);
+  // Each mode's rms from the typed table (an error in one mode's rms or in resonant_rms fails here).
+  ASSERT_EQ(flutter->modes().size(), std::size(kBenchmarkFlutter));
+  for (size_t i = 0; i < std::size(kBenchmarkFlutter); ++i) {
+    const auto& m = kBenchmarkFlutter[i];
+    const double rms = m.amplitude * std::sqrt(kTs * m.zeta * 2.0 * kPi * m.frequency_hz);
+    EXPECT_NEAR(flutter->modes()[i].rms, rms, 1e-12 * rms) << "mode " << i;
+    EXPECT_EQ(flutter->modes()[i].frequency_hz, m.frequency_hz) << "mode " << i;
+    EXPECT_EQ(flutter->modes()[i].zeta, m.zeta) << "mode " << i;
+  }
+  EXPECT_NEAR(flutter->variance(), 2.994081e-4, 1e-9);
   EXPECT_NEAR(flutter->variance(), expected, 1e-12 * expected);
   // 200 s of samples. A narrow-band mode's sample variance has relative std 1/sqrt(T_run zeta w); for
   // this sum it is 0.4 %; tolerance 2 % (5 sigma).

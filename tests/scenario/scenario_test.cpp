@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 
 #include "scenario/run.hpp"
@@ -83,6 +85,48 @@ TEST(Scenario, SeekBeyondTheLastTrackIsRefused) {
   const std::string msg = error_of([&] { load_scenario(t.path); });
   EXPECT_THAT(msg, HasSubstr(t.path + ":7: seeks[0].target: seek beyond the plant's stroke"));
   EXPECT_THAT(msg, HasSubstr("expected a target in [0, 100000]"));
+}
+
+// The stroke [0, last_track] at its edges: -1, just below 0, 0, the last track, just past it, NaN, +-inf.
+TEST(Scenario, CheckSeekTargetAtTheEdgesOfTheStroke) {
+  plant::PlantInfo info;
+  info.name = "edge";
+  info.output_unit = "track";
+  info.last_track = 100000.0;
+  EXPECT_EQ(check_seek_target(info, 0.0), "");
+  EXPECT_EQ(check_seek_target(info, 100000.0), "");
+  EXPECT_EQ(check_seek_target(info, 50000.5), "");
+  EXPECT_THAT(check_seek_target(info, -1.0), HasSubstr("target -1 track is outside the stroke [0, 100000] of plant edge"));
+  EXPECT_THAT(check_seek_target(info, -1e-300), HasSubstr("outside the stroke"));
+  EXPECT_THAT(check_seek_target(info, 100001.0), HasSubstr("target 100001 track is outside the stroke"));
+  EXPECT_THAT(check_seek_target(info, std::nextafter(100000.0, 1e6)), HasSubstr("outside the stroke"));
+  for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()})
+    EXPECT_EQ(check_seek_target(info, bad), "the target is not a finite number") << bad;
+}
+
+TEST(Scenario, SeekTargetsAndInitialPositionAtTheEdgesOfTheStroke) {
+  // The skeleton plant's last_track is 100000.
+  auto load_with = [](const std::string& extra) {
+    TempScenario t(base_text() + extra);
+    return std::make_pair(t.path, error_of([&] { load_scenario(t.path); }));
+  };
+  for (const char* ok : {"0", "100000", "99999.999"}) {
+    EXPECT_EQ(load_with(std::string("seeks:\n  - { at_s: 0.05, target: ") + ok + " }\n").second, "(no error)") << ok;
+    EXPECT_EQ(load_with(std::string("initial_position: ") + ok + "\n").second, "(no error)") << ok;
+  }
+  for (const char* bad : {"-1", "-0.001", "100000.001", "100001"}) {
+    const auto [path, msg] = load_with(std::string("seeks:\n  - { at_s: 0.05, target: ") + bad + " }\n");
+    EXPECT_THAT(msg, HasSubstr(path + ":7: seeks[0].target: seek beyond the plant's stroke")) << bad;
+    EXPECT_THAT(msg, HasSubstr(std::string("got ") + bad)) << bad;
+    const auto [ipath, imsg] = load_with(std::string("initial_position: ") + bad + "\n");
+    EXPECT_THAT(imsg, HasSubstr(ipath + ":6: initial_position: expected a position in [0, 100000]")) << bad;
+  }
+  for (const char* bad : {".nan", ".inf", "-.inf"}) {
+    const auto [path, msg] = load_with(std::string("seeks:\n  - { at_s: 0.05, target: ") + bad + " }\n");
+    EXPECT_THAT(msg, HasSubstr(path + ":7: seeks[0].target: expected a number, got \"" + bad + "\"")) << bad;
+    const auto [ipath, imsg] = load_with(std::string("initial_position: ") + bad + "\n");
+    EXPECT_THAT(imsg, HasSubstr(ipath + ":6: initial_position: expected a number, got \"" + bad + "\"")) << bad;
+  }
 }
 
 TEST(Scenario, MisspeltKeyIsRefused) {
