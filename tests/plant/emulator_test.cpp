@@ -99,6 +99,31 @@ TEST(PlantEmulator, FewerSubSamplesThanThePlantTakesRepeatTheLastOneAndSaturate)
   EXPECT_NEAR(s.applied_u, (-0.3 + 0.25 + 0.25) / 3.0, 1e-15);
 }
 
+// The force disturbance reaches the model: with no control, the head moves as the exact ZOH of the input
+// disturbance the emulator reports (one sub-step per sample, so the reported mean is the applied value).
+TEST(PlantEmulator, TheInputDisturbanceDrivesTheModel) {
+  const Config c = Config::parse("{model: double_integrator, sample_time_s: 3.7879e-5, kv: 951.2, ky: 3.937e6}",
+                                 "one_substep.yaml");
+  auto model = make_plant_model(c);
+  const PlantInfo info = model->info();
+  const Config d = Config::parse("disturbances: { force_noise_sigma: 1.0e-3 }", "d.yaml").at("disturbances");
+  PlantEmulator e(std::move(model), make_disturbances(d, info, 5));
+  e.start(500.0);
+  const controller::ControlOutput zero = sub_samples({0.0});
+  double y = 500.0, v = 0.0, largest = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const PlantSample& s = e.step(&zero);
+    const double u = s.input_disturbance;
+    y += v * kT + kGain * u * kT * kT / 2.0;
+    v += kGain * u * kT;
+    largest = std::max(largest, std::abs(u));
+    ASSERT_NEAR(s.true_position, y, 1e-12 * std::abs(y)) << k;
+    EXPECT_EQ(s.applied_u, 0.0);
+  }
+  EXPECT_GT(largest, 1e-4);  // the disturbance was there (sigma 1e-3 A)
+  EXPECT_GT(std::abs(y - 500.0), 1e-3);
+}
+
 TEST(PlantEmulator, MissesApplyTheLastControlsPredictionsInOrderThenHoldTheLast) {
   PlantEmulator e = make();
   e.start(0.0);
