@@ -19,8 +19,8 @@ int64_t first_seq_max(const RefgenNodeConfig& c) {
 std::string check_seek_target(const PlantInfo& plant, double target) {
   if (!std::isfinite(target)) return "the target is not a finite number";
   if (target < 0.0 || target > plant.last_track)
-    return "target " + format_number(target) + " " + plant.output_unit + " is outside the stroke [0, " +
-           format_number(plant.last_track) + "] of plant " + plant.name;
+    return "target " + format_exact(target) + " " + plant.output_unit + " is outside the stroke [0, " +
+           format_exact(plant.last_track) + "] of plant " + plant.name;
   return "";
 }
 
