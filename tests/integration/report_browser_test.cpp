@@ -86,11 +86,14 @@ std::vector<std::string> page_requests(const std::string& netlog_path) {
   return urls;
 }
 
+// Console messages of the page itself. Chromium's own UI pages (sources under chrome://) log too, e.g.
+// "Slow network is detected" from its omnibox resources on this closed network: they are not the report's.
 std::string console_messages(const std::string& err_path) {
   std::istringstream in(slurp(err_path));
   std::string found;
   for (std::string line; std::getline(in, line);)
-    if (line.find(":CONSOLE") != std::string::npos) found += line + "\n";
+    if (line.find(":CONSOLE") != std::string::npos && line.find("source: chrome://") == std::string::npos)
+      found += line + "\n";
   return found;
 }
 
