@@ -76,7 +76,7 @@ endif()
 #   transport                   LCM: message <-> signal translators, the bus, timing reports, monitor ingest
 #   scenario                    the composition root: loads a scenario, builds its parts, lockstep sim
 #   experiments                 the papers' reproductions (they tie plant, refgen and controller together)
-# Executables: one thin main per process, tools/ for the front end's commands.
+# Executables: one thin main per process in processes/, tools/ for the front end's commands.
 function(hdd_library name)
   add_library(${name} STATIC ${ARGN})
   target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR})
@@ -125,14 +125,16 @@ hdd_library(hdd_experiments
   experiments/shim_profile_tables.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
 
-function(hdd_process name folder node_library)
-  add_executable(${name} ${CMAKE_SOURCE_DIR}/${folder}/main.cpp)
-  target_link_libraries(${name} PRIVATE ${node_library} hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
+# The process executables: processes/<name>_main.cpp wires config, transport, translators and the node;
+# the wiring lives outside the process libraries so that none of them includes the scenario loader or LCM.
+function(hdd_process name node_library)
+  add_executable(hddservo_${name} ${CMAKE_SOURCE_DIR}/processes/${name}_main.cpp)
+  target_link_libraries(hddservo_${name} PRIVATE ${node_library} hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
 endfunction()
-hdd_process(hddservo_plant plant hdd_plant)
-hdd_process(hddservo_refgen refgen hdd_refgen)
-hdd_process(hddservo_controller controller hdd_controller)
-hdd_process(hddservo_monitor monitor hdd_monitor)
+hdd_process(plant hdd_plant)
+hdd_process(refgen hdd_refgen)
+hdd_process(controller hdd_controller)
+hdd_process(monitor hdd_monitor)
 
 add_subdirectory(tools)
 add_subdirectory(tests)
