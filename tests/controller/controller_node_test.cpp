@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <vector>
 
@@ -129,9 +130,30 @@ TEST(ControllerNode, TheWindowFollowsTheTimeThatPassed) {
   f.node.answer();
   // 300 periods later a jump of 300 samples is honest (a plant overrun, or a stall of this process).
   EXPECT_EQ(f.node.on_position(y(300, 0.0), 300 * kPeriod), InputVerdict::accepted);
-  // ... but at the same moment, sample 300 + 1 + slack + 1 is not.
-  EXPECT_EQ(f.node.on_position(y(300 + 1 + 64 + 1, 0.0), 300 * kPeriod), InputVerdict::future);
-  EXPECT_EQ(f.node.on_position(y(300 + 1 + 64, 0.0), 300 * kPeriod), InputVerdict::accepted);
+  // ... but at the same moment, no sample beyond 300 + slack exists yet.
+  EXPECT_EQ(f.node.on_position(y(300 + 64 + 1, 0.0), 300 * kPeriod), InputVerdict::future);
+  EXPECT_EQ(f.node.on_position(y(300 + 64, 0.0), 300 * kPeriod), InputVerdict::accepted);
+}
+
+// A stall whose backlog lost messages (the socket buffer overflowed): the backlog is handed over at one
+// instant, then the live samples follow a gap of thousands. They are honest and must be answered; a window
+// that measured time from the last accepted message refused every one of them (seen in a launch with the
+// controller stopped for 1 s: 20,780 positions refused, 26,030 plant misses).
+TEST(ControllerNode, AGapAfterAStalledBacklogIsAcceptedAndTheLiveSamplesFollow) {
+  Fixture f;
+  for (int64_t k = 0; k <= 10; ++k) {
+    ASSERT_EQ(f.node.on_position(y(k, 0.0), k * kPeriod), InputVerdict::accepted);
+    f.node.answer();
+  }
+  const int64_t resumed = 900 * kPeriod;  // the controller runs again at t_900
+  for (int64_t k = 11; k <= 100; ++k) ASSERT_EQ(f.node.on_position(y(k, 0.0), resumed), InputVerdict::accepted) << k;
+  for (int64_t k = 895; k < 999; ++k) {  // 101 .. 894 were dropped; the live ones come on time
+    const int64_t arrival = std::max(resumed, k * kPeriod);
+    EXPECT_EQ(f.node.on_position(y(k, 0.0), arrival), InputVerdict::accepted) << k;
+    f.node.answer();
+  }
+  EXPECT_EQ(f.node.last_answered(), 998);
+  EXPECT_EQ(f.node.counts().position_future, 0);
 }
 
 TEST(ControllerNode, RefusesStaleNonFiniteAndWrongSenderInputs) {
