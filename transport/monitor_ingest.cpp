@@ -11,6 +11,7 @@
 #include "hddservo/pes_spectrum_t.hpp"
 #include "monitor/spectrum.hpp"
 #include "transport/process.hpp"
+#include "transport/translators.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/loop_timing_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
@@ -25,7 +26,9 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   if (ch == channel::position) {
     hddservo::position_t m{};
     if (!decode(m)) return b.on_unknown(), false;
-    b.on_position(m.seq, m.position);
+    MeasuredPosition y;
+    transport::from_message(m, y);
+    b.on_position(y.seq, y.position);
   } else if (ch == channel::truth) {
     hddservo::plant_truth_t m{};
     if (!decode(m)) return b.on_unknown(), false;
@@ -34,11 +37,15 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   } else if (ch == channel::control) {
     hddservo::control_t m{};
     if (!decode(m)) return b.on_unknown(), false;
-    b.on_control(m.seq, m.u[0], m.reference, m.mode, m.saturated != 0);
+    ControlAnswer a;
+    transport::from_message(m, a);
+    b.on_control(a.seq, a.out.u[0], a.reference, static_cast<int>(a.out.mode), a.out.saturated);
   } else if (ch == channel::reference) {
     hddservo::reference_t m{};
     if (!decode(m)) return b.on_unknown(), false;
-    b.on_reference_run(m.seq, m.last_seq, m.position, m.target, m.feedforward, m.seeking != 0, m.seek_id);
+    ReferenceRun r;
+    transport::from_message(m, r);
+    b.on_reference_run(r.seq, r.last_seq, r.ref.position, r.ref.target, r.ref.feedforward, r.ref.seeking, r.ref.seek_id);
   } else if (ch == channel::timing) {
     hddservo::loop_timing_t m{};
     if (!decode(m)) return b.on_unknown(), false;
