@@ -22,6 +22,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# iceoryx (Debian's libiceoryx-posh-dev 2.0.3): the shared-memory hot path (transport/shm_transport.cpp).
+find_package(iceoryx_posh REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Java COMPONENTS Development)
 enable_testing()
@@ -111,9 +113,10 @@ target_link_libraries(hdd_monitor PUBLIC hdd_common)
 
 # LCM-facing code: the only library that includes LCM.
 hdd_library(hdd_transport
-  transport/lcm_bus.cpp transport/monitor_ingest.cpp transport/process.cpp transport/timing_reporter.cpp
-  transport/translators.cpp)
-target_link_libraries(hdd_transport PUBLIC hdd_common hdd_plant hdd_monitor hdd_lcmtypes spdlog::spdlog)
+  transport/lcm_bus.cpp transport/loop_transport.cpp transport/monitor_ingest.cpp transport/process.cpp
+  transport/roudi_launch.cpp transport/shm_transport.cpp transport/timing_reporter.cpp transport/translators.cpp)
+target_link_libraries(hdd_transport PUBLIC hdd_common hdd_plant hdd_monitor hdd_lcmtypes spdlog::spdlog
+  PRIVATE iceoryx_posh::iceoryx_posh)
 
 # The composition root: one scenario file -> plant, refgen, controller and pass criteria; `servo sim`.
 hdd_library(hdd_scenario scenario/lockstep.cpp scenario/run.cpp scenario/scenario.cpp)
@@ -135,6 +138,7 @@ hdd_process(plant hdd_plant)
 hdd_process(refgen hdd_refgen)
 hdd_process(controller hdd_controller)
 hdd_process(monitor hdd_monitor)
+hdd_process(bridge hdd_transport)
 
 add_subdirectory(tools)
 add_subdirectory(tests)

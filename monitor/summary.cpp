@@ -195,7 +195,8 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   bool all_rt = !timing.empty();
   nlohmann::json tj = nlohmann::json::object();
   for (const LoopTimingStats& s : timing) {
-    all_rt = all_rt && s.realtime;
+    // "rt" is about the loop: the bridge of a shared-memory launch is an observer, real-time or not.
+    if (s.process != "bridge") all_rt = all_rt && s.realtime;
     tj[s.process] = {{"realtime", s.realtime},           {"period_ns", s.period_ns},
                      {"cycles", s.cycles},               {"overruns", s.overruns},
                      {"deadline_misses", s.deadline_misses}, {"missing_inputs", s.missing_inputs},

@@ -1,13 +1,14 @@
 // hddservo_controller: the controller process, triggered by each position sample (the servo-sector
 // interrupt of a drive). Wiring only: the rules (reference table and held reference, answering the
 // newest sample after a stall, validation, deadline accounting) are ControllerNode's
-// (controller/controller_node.hpp). The real-time thread polls LCM, hands every message that is there to
-// the node (a backlog after a stall included), then answers the newest sample; --lockstep waits for r_k
-// before answering instead of holding the last reference.
+// (controller/controller_node.hpp). The real-time thread waits on its hot channels (shm or lcm), hands
+// every message that is there to the node (a backlog after a stall included), then answers the newest
+// sample; --lockstep waits for r_k before answering instead of holding the last reference.
 #include <CLI/CLI.hpp>
 #include <functional>
 
 #include "controller/controller_node.hpp"
+#include "processes/hot_channels.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
@@ -38,9 +39,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--inject-delay-us", inject_us, "stress: the extra time [us] (at most 100000)")->check(CLI::Range(0, 100000));
   app.add_flag("--hold-on-miss", hold_on_miss, "send no control-ahead prediction: the plant holds u_k on a miss (A/B runs)");
+  HotChannelOptions hot_options;
+  hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   return run_process("controller", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path);
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    transport::prepare_process_transport(hot_transport_kind(spec), "controller");
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<controller::ControlLaw> law = scenario::build_law(spec, design);
     controller::ControllerNode node(*law, scenario::controller_node_config(spec, lockstep, !hold_on_miss));
@@ -48,32 +52,33 @@ int main(int argc, char** argv) {
     LcmBus aux("controller", LcmBus::Use::send_only);
     const RtStatus rt =
         enter_realtime_or_warn("controller", spec.realtime.controller.priority, spec.realtime.controller.cpu, !no_rt);
-    LcmBus bus("controller");
+    const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "controller", hot_wait_policy(spec));
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;
     int64_t recv_ns = 0;
-    transport::SignalSubscription<hddservo::position_t, MeasuredPosition> positions(
-        bus, channel::position, count.wrong_type, [&](const MeasuredPosition& y) {
+    // References first: a dispatch hands the node r_k (streamed ahead) before y_k.
+    transport::HotSubscription<hddservo::reference_t, ReferenceRun> references(
+        *bus, transport::HotChannel::reference, count.wrong_type, [&](const ReferenceRun& r) { node.on_reference(r); });
+    transport::HotSubscription<hddservo::position_t, MeasuredPosition> positions(
+        *bus, transport::HotChannel::position, count.wrong_type, [&](const MeasuredPosition& y) {
           recv_ns = monotonic_ns();
           node.on_position(y, recv_ns);
         });
-    transport::SignalSubscription<hddservo::reference_t, ReferenceRun> references(
-        bus, channel::reference, count.wrong_type, [&](const ReferenceRun& r) { node.on_reference(r); });
+    bus->advertise(transport::HotChannel::control);
     hddservo::control_t msg{};
+    transport::reserve_arrays(msg);
     publish_event(aux, kController, "controller", "ready",
                   law->name() + " on " + design.info.name + (lockstep ? ", lockstep" : "") +
                       ", rt=" + (rt.realtime() ? "yes" : "no"));
     reporter.start(aux);
     alloc_counter::arm_this_thread();
     while (!g_stop_requested) {  // until SIGTERM from the launcher (after the plant has stopped)
-      if (bus.handle_timeout(50) <= 0) continue;
-      while (bus.handle_timeout(0) > 0) {  // the rest of a backlog: the node keeps the newest position
-      }
-      if (!node.has_pending()) continue;
+      // Everything that has come, a backlog included: the node keeps the newest position.
+      if (bus->dispatch(50'000'000) <= 0 || !node.has_pending()) continue;
       if (lockstep) {
         // Lockstep: r_k must come (the refgen streams ahead); wait for it.
         const int64_t give_up = monotonic_ns() + 5'000'000'000;
-        while (!node.reference_ready() && !g_stop_requested && monotonic_ns() < give_up) bus.handle_timeout(100);
+        while (!node.reference_ready() && !g_stop_requested && monotonic_ns() < give_up) bus->dispatch(100'000'000);
       }
       const MeasuredPosition y = node.pending();
       const ControlAnswer& answer = node.answer();
@@ -81,7 +86,7 @@ int main(int argc, char** argv) {
       const int64_t sent_ns = monotonic_ns();
       node.sent(sent_ns);
       transport::to_message(answer, msg);
-      bus.publish(channel::control, msg);
+      bus->publish(transport::HotChannel::control, msg);
       reporter.push({answer.seq, recv_ns - y.t_sent_ns, sent_ns - recv_ns});
       const controller::ControllerNodeCounts& c = node.counts();
       count.store({.cycles = c.answered, .deadline_misses = c.late, .missing_inputs = c.missing_references,

@@ -1,5 +1,6 @@
 // hddservo_monitor: subscribes to every channel, prints a one-line status each second, and at the end
-// (the plant's "stopped" event, SIGINT/SIGTERM, or --max-wait) writes summary.json. It is not a real-time
+// (the "stopped" event of the plant, or of the bridge in a shared-memory launch, whose stream lags the
+// plant's; SIGINT/SIGTERM; or --max-wait) writes summary.json. It is not a real-time
 // process: it joins messages by sample index and may allocate freely. Its ingest core is the
 // TraceBuilder (monitor/trace_builder.hpp: join by seq, duplicates, out-of-run seqs), fed through the
 // transport's translators (transport/monitor_ingest.hpp), the same path `servo replay` takes.
@@ -8,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "processes/hot_channels.hpp"
 #include "transport/monitor_ingest.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
@@ -33,9 +35,14 @@ int main(int argc, char** argv) {
   app.add_option("--log", log_path, "write every message to this LCM log file");
   app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum, plant Bode) at the end");
   app.add_option("--duration", duration, "override duration_s [s]");
+  std::string end_on = "plant";
+  app.add_option("--end-on", end_on, "end at this process's \"stopped\" event (plant, or bridge over shm)")
+      ->check(CLI::IsMember({"plant", "bridge"}));
+  HotChannelOptions hot_options;  // the launcher's overrides, so that run_info records what really ran
+  hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   return run_process("monitor", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, {.duration_s = duration});
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides({.duration_s = duration}));
     // The plant model, for the plant's facts and its Bode plot; the monitor builds nothing else.
     const std::unique_ptr<plant::PlantModel> plant_model = plant::make_plant_model(spec.plant_config);
     monitor::RunInfo info = scenario::run_info(spec, plant_model->info(), scenario::law_name(spec), mode);
@@ -51,11 +58,12 @@ int main(int argc, char** argv) {
     }
     LcmBus bus("monitor");
     monitor::TraceBuilder builder(spec.sample_time_s, spec.samples());
-    bool plant_stopped = false;
+    bool plant_stopped = false, end_seen = false;
     std::vector<monitor::EventRecord> events;
     monitor::LiveIngest ingest(bus, builder, [&](const monitor::EventRecord& e) {
       events.push_back(e);
       if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
+      if (e.process == end_on && e.kind == "stopped") end_seen = true;
       if (e.kind == "seek_rejected" || e.kind == "fault") std::fprintf(stderr, "monitor: %s: %s\n", e.process.c_str(), e.text.c_str());
     }, log_path);
     publish_event(bus, kMonitor, "monitor", "run_info", run_info_to_json(info, spec.sample_time_s, spec.samples()).dump());
@@ -66,7 +74,7 @@ int main(int argc, char** argv) {
     while (true) {
       bus.handle_timeout(50);
       const int64_t now = monotonic_ns();
-      if ((plant_stopped || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
+      if ((end_seen || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
       if (stop_at != 0 && now >= stop_at) break;
       if (now - t_start > static_cast<int64_t>(max_wait_s * 1e9)) break;
       if (now >= next_status) {

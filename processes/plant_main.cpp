@@ -1,12 +1,13 @@
 // hddservo_plant: the plant emulator process, the loop's sample clock. Wiring only: the rules (first
 // tick, which input to apply, miss/hold/ahead accounting, control validation) are PlantNode's
 // (plant/plant_node.hpp). At t_k = t_0 + k T' it hands the node the tick and publishes y_k on
-// HDD_POSITION and the truth on HDD_TRUTH. --lockstep replaces the clock by the controller: the plant
+// HDD_POSITION and the truth on HDD_TRUTH, over the scenario's hot-channel transport (shm or lcm). --lockstep replaces the clock by the controller: the plant
 // waits for the control answering the last sample before it ticks, so a run over LCM equals `servo sim`.
 #include <CLI/CLI.hpp>
 #include <functional>
 
 #include "plant/plant_node.hpp"
+#include "processes/hot_channels.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
@@ -25,26 +26,34 @@ int main(int argc, char** argv) {
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
   app.add_option("--start-delay", start_delay_s, "seconds between start-up and sample 0");
+  HotChannelOptions hot_options;
+  hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   return run_process("plant", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, {.duration_s = duration});
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides({.duration_s = duration}));
+    transport::prepare_process_transport(hot_transport_kind(spec), "plant");
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
     plant::PlantNode node(*emulator, scenario::plant_node_config(spec));
     const int64_t period_ns = scenario::wall_period_ns(spec);
 
     LcmBus aux("plant", LcmBus::Use::send_only);  // non-real-time side: timing reports and events
     const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
-    LcmBus bus("plant");  // real-time side (created after SCHED_FIFO: LCM's receive thread inherits it)
+    // Real-time side (created after SCHED_FIFO: an LCM receive thread inherits it).
+    const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec));
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
-    transport::SignalSubscription<hddservo::control_t, ControlAnswer> controls(
-        bus, channel::control, count.wrong_type, [&](const ControlAnswer& c) { node.on_control(c); });
+    transport::HotSubscription<hddservo::control_t, ControlAnswer> controls(
+        *bus, transport::HotChannel::control, count.wrong_type, [&](const ControlAnswer& c) { node.on_control(c); });
+    bus->advertise(transport::HotChannel::position);
+    bus->advertise(transport::HotChannel::truth);
+    if (!bus->wait_for_subscribers(5.0) || !bus->wait_for_subscriptions(5.0))
+      throw TransportError("plant: no controller on the hot channels within 5 s");
     hddservo::position_t pos{};
     transport::TruthBatcher truth(kPlant);
     auto publish_truth = [&](hddservo::plant_truth_t* batch) {
       if (batch == nullptr) return;
       batch->t_mono_ns = monotonic_ns();
-      bus.publish(channel::truth, *batch);
+      bus->publish(transport::HotChannel::truth, *batch);
     };
     publish_event(aux, kPlant, "plant", "started",
                   std::string(lockstep ? "lockstep" : "clocked") + ", " + std::to_string(spec.samples()) +
@@ -61,7 +70,8 @@ int main(int argc, char** argv) {
       if (lockstep) {
         // Wait for the control answering the last sample (5 s: a stalled controller is an error, not a miss).
         const int64_t give_up = monotonic_ns() + 5'000'000'000;
-        while (node.started() && !node.answered() && !g_stop_requested && monotonic_ns() < give_up) bus.handle_timeout(100);
+        while (node.started() && !node.answered() && !g_stop_requested && monotonic_ns() < give_up)
+          bus->dispatch(100'000'000);
         if (node.started() && !node.answered()) {
           lockstep_timeout = !g_stop_requested;
           break;
@@ -70,15 +80,14 @@ int main(int argc, char** argv) {
         tick.woke_ns = tick.intended_ns = monotonic_ns();
       } else {
         tick = clock.wait_next();
-        while (bus.handle_timeout(0) > 0) {
-        }
+        bus->dispatch(0);  // every control that has come
       }
       const plant::PlantSample* s = node.on_tick(tick.index);
       if (s == nullptr) break;
       transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, s->measured,
                              static_cast<int32_t>(node.counts().deadline_misses)},
                             pos);
-      bus.publish(channel::position, pos);
+      bus->publish(transport::HotChannel::position, pos);
       publish_truth(truth.add(tick.index, *s));
       reporter.push({tick.index, tick.late_ns, monotonic_ns() - tick.woke_ns});
       const plant::PlantNodeCounts& c = node.counts();

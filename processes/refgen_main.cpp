@@ -6,6 +6,7 @@
 #include <functional>
 #include <thread>
 
+#include "processes/hot_channels.hpp"
 #include "refgen/refgen_node.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/process.hpp"
@@ -22,9 +23,12 @@ int main(int argc, char** argv) {
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   app.add_flag("--lockstep", lockstep, "no wall clock: the position window follows the samples only");
+  HotChannelOptions hot_options;
+  hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   return run_process("refgen", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path);
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    transport::prepare_process_transport(hot_transport_kind(spec), "refgen");  // before any thread
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<refgen::SeekPlanner> planner = scenario::build_planner(spec, design);
     refgen::RefgenNode node(*planner, design.info, scenario::refgen_node_config(spec, lockstep));
@@ -39,23 +43,26 @@ int main(int argc, char** argv) {
       try {
         const RtStatus rt =
             enter_realtime_or_warn("refgen", spec.realtime.refgen.priority, spec.realtime.refgen.cpu, !no_rt);
-        LcmBus bus("refgen");
+        const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "refgen", hot_wait_policy(spec));
         hddservo::reference_t msg{};
         auto emit = [&](const ReferenceRun& run) {
           transport::to_message(run, msg);
           msg.t_mono_ns = monotonic_ns();
-          bus.publish(channel::reference, msg);
+          bus->publish(transport::HotChannel::reference, msg);
         };
         MeasuredPosition y;
         int64_t recv_ns = 0;
         bool have_position = false;
-        transport::SignalSubscription<hddservo::position_t, MeasuredPosition> positions(
-            bus, channel::position, count.wrong_type, [&](const MeasuredPosition& m) {
+        transport::HotSubscription<hddservo::position_t, MeasuredPosition> positions(
+            *bus, transport::HotChannel::position, count.wrong_type, [&](const MeasuredPosition& m) {
               recv_ns = monotonic_ns();
               if (!node.on_position(m, recv_ns, emit)) return;
               y = m;
               have_position = true;
             });
+        bus->advertise(transport::HotChannel::reference);
+        // The controller (started first) must see the first window: wait until it is connected.
+        if (!bus->wait_for_subscribers(5.0)) throw TransportError("refgen: no controller on HDD_REFERENCE within 5 s");
         reporter.set_realtime(rt.realtime());
         rt_ready = true;
         // Every start-up seek is submitted before the go: r_0 .. r_lead reach the controller before y_0.
@@ -64,7 +71,7 @@ int main(int argc, char** argv) {
         streaming = true;
         alloc_counter::arm_this_thread();
         while (!g_stop_requested) {
-          if (bus.handle_timeout(50) <= 0 || !have_position) continue;
+          if (bus->dispatch(50'000'000) <= 0 || !have_position) continue;
           have_position = false;
           reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
           const refgen::RefgenNodeCounts& c = node.counts();

@@ -88,14 +88,32 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   }
   const auto rt = c.find("realtime");
   if (rt) {
-    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor"});
+    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "transport", "spin_us"});
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
+    s.realtime.transport = rt->choice("transport", "shm", {"shm", "lcm"});
+    s.realtime.spin_us = rt->number("spin_us", 0.0, Range::closed(0.0, 1000.0));
   }
   s.realtime.plant = process_rt(rt, "plant", s.realtime.plant);
   s.realtime.controller = process_rt(rt, "controller", s.realtime.controller);
   s.realtime.refgen = process_rt(rt, "refgen", s.realtime.refgen);
   s.realtime.monitor = process_rt(rt, "monitor", s.realtime.monitor);
+  s.realtime.bridge = process_rt(rt, "bridge", s.realtime.bridge);
+  if (o.transport) {
+    if (*o.transport != "shm" && *o.transport != "lcm")
+      throw ConfigError(path + ": --transport: expected shm or lcm, got \"" + *o.transport + "\"");
+    s.realtime.transport = *o.transport;
+  }
+  if (o.time_scale) {
+    if (!(*o.time_scale >= 1.0 && *o.time_scale <= 1000.0))
+      throw ConfigError(path + ": --time-scale: expected 1 .. 1000, got " + std::to_string(*o.time_scale));
+    s.realtime.time_scale = *o.time_scale;
+  }
+  if (o.spin_us) {
+    if (!(*o.spin_us >= 0.0 && *o.spin_us <= 1000.0))
+      throw ConfigError(path + ": --spin-us: expected 0 .. 1000 us, got " + std::to_string(*o.spin_us));
+    s.realtime.spin_us = *o.spin_us;
+  }
   return s;
 }
 

@@ -31,7 +31,16 @@ struct RealtimeSpec {
   // 0: SCHED_OTHER, any CPU): its 10,000-message subscription queue absorbs delays, and at SCHED_FIFO it
   // took a quarter of CPU 0's real-time budget, which brought RT throttling within reach.
   ProcessRt plant{80, 1}, controller{79, 0}, refgen{70, 0}, monitor{0, -1};
+  // The shm launch's bridge (shm -> LCM for the monitor and the log): the lowest SCHED_FIFO priority, any
+  // CPU, so that compilers or stress load cannot starve it into dropping, while every loop preempts it.
+  ProcessRt bridge{1, -1};
   int lead_samples = 64;    // how far ahead of the plant the reference generator streams
+  // The hot channels' middleware (README, "Transports"): "shm" (iceoryx shared memory, one host) or "lcm"
+  // (UDP multicast: multi-host, and the comparison runs). Events, timing and the monitor stay on LCM.
+  std::string transport = "shm";
+  // How a real-time loop waits for its input (README, "Wake-up strategy"): block at once (0, a futex
+  // wake) or poll for up to spin_us first.
+  double spin_us = 0.0;
 };
 
 struct ScenarioSpec {
@@ -55,6 +64,9 @@ struct ScenarioSpec {
 
 struct Overrides {
   std::optional<double> duration_s;
+  std::optional<std::string> transport;  // realtime.transport
+  std::optional<double> spin_us;         // realtime.spin_us
+  std::optional<double> time_scale;      // realtime.time_scale
   std::optional<uint64_t> seed;
   std::optional<int> variation_case;  // plant_overrides.variation_case
 };

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,11 +26,14 @@
 #include <thread>
 
 #include "transport/process.hpp"
+#include "transport/roudi_launch.hpp"
+#include "transport/shm_transport.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
 #include "common/log.hpp"
 #include "monitor/report.hpp"
+#include "monitor/summary.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -43,6 +47,7 @@ struct Child {
   pid_t pid = -1;
   int status = -1;
   bool exited = false;
+  double cpu_s = 0.0;  // user + system CPU time of the process (and its waited-for children) [s]
 };
 
 pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path) {
@@ -70,10 +75,13 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path) {
 bool reap(Child& c, bool block) {
   if (c.exited || c.pid <= 0) return true;
   int st = 0;
-  const pid_t r = waitpid(c.pid, &st, block ? 0 : WNOHANG);
+  struct rusage use {};
+  const pid_t r = wait4(c.pid, &st, block ? 0 : WNOHANG, &use);
   if (r == c.pid) {
     c.exited = true;
     c.status = st;
+    c.cpu_s = static_cast<double>(use.ru_utime.tv_sec + use.ru_stime.tv_sec) +
+              static_cast<double>(use.ru_utime.tv_usec + use.ru_stime.tv_usec) * 1e-6;
     return true;
   }
   return false;
@@ -128,6 +136,13 @@ int main(int argc, char** argv) {
   bool hold_on_miss = false;
   app.add_flag("--hold-on-miss", hold_on_miss,
                "controller: send no control-ahead prediction (the plant holds the last input on a miss; for A/B runs)");
+  std::optional<std::string> transport;
+  std::optional<double> spin_us;
+  app.add_option("--transport", transport, "hot channels over shm (iceoryx) or lcm (overrides realtime.transport)")
+      ->check(CLI::IsMember({"shm", "lcm"}));
+  app.add_option("--spin-us", spin_us, "loops poll this long before blocking [us] (overrides realtime.spin_us)");
+  std::optional<double> time_scale;
+  app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
   CLI11_PARSE(app, argc, argv);
@@ -136,6 +151,9 @@ int main(int argc, char** argv) {
 
   scenario::Overrides o;
   o.duration_s = duration;
+  o.transport = transport;
+  o.spin_us = spin_us;
+  o.time_scale = time_scale;
   scenario::ScenarioSpec spec = [&] {
     try {
       scenario::ScenarioSpec s = scenario::load_scenario(scenario_path, o);
@@ -162,9 +180,11 @@ int main(int argc, char** argv) {
   auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
     children[name] = Child{name, spawn(argv, own_log ? (fs::path(out_dir) / (name + ".log")).string() : ""), -1, false};
   };
+  // RouDi goes last of the shared-memory processes: it must outlive every application registered with it.
   auto stop_all = [&] {
-    for (const char* n : {"plant", "controller", "refgen"})
+    for (const char* n : {"plant", "controller", "refgen", "bridge"})
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
+    if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("monitor")) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
   };
@@ -204,6 +224,10 @@ int main(int argc, char** argv) {
     std::vector<std::string> rt_flags;
     if (lockstep) rt_flags.push_back("--lockstep");
     if (no_rt || lockstep) rt_flags.push_back("--no-rt");
+    const bool over_shm = spec.realtime.transport == "shm";
+    std::vector<std::string> hot_flags{"--transport", spec.realtime.transport, "--spin-us", std::to_string(spec.realtime.spin_us),
+                                       "--time-scale", std::to_string(spec.realtime.time_scale)};
+    rt_flags.insert(rt_flags.end(), hot_flags.begin(), hot_flags.end());
     auto with = [](std::vector<std::string> a, const std::vector<std::string>& extra) {
       a.insert(a.end(), extra.begin(), extra.end());
       return a;
@@ -215,8 +239,23 @@ int main(int argc, char** argv) {
     if (no_rt || lockstep) mon.push_back("--no-rt");
     if (plots) mon.push_back("--plots");
     if (duration) mon.insert(mon.end(), {"--duration", std::to_string(*duration)});
+    if (over_shm) mon.insert(mon.end(), {"--end-on", "bridge"});  // the bridge's stream lags the plant's
+    mon.insert(mon.end(), hot_flags.begin(), hot_flags.end());
     start("monitor", mon, false);
     if (!wait_for("monitor", "ready", 10.0)) return fail("the monitor did not start");
+    if (over_shm) {
+      // The launch's own RouDi, in its own IPC and mount namespaces (transport/roudi_launch.hpp); every
+      // loop process joins them, and the bridge puts the hot channels on LCM for the monitor and the log.
+      const RoudiNamespace roudi = start_roudi(out_dir);
+      children["roudi"] = Child{"roudi", roudi.pid, -1, false};
+      if (!wait_roudi_ready(roudi, 10.0, [&] { return reap(children["roudi"], false); }))
+        return fail("iceoryx RouDi did not start (see " + (fs::path(out_dir) / "roudi.log").string() + ")");
+      setenv(transport::kShmNamespaceEnv, std::to_string(roudi.pid).c_str(), 1);
+      std::vector<std::string> bridge = with({bin_dir + "/hddservo_bridge", scenario_abs}, hot_flags);
+      if (no_rt || lockstep) bridge.push_back("--no-rt");
+      start("bridge", bridge);
+      if (!wait_for("bridge", "ready", 10.0)) return fail("the bridge did not start");
+    }
     std::vector<std::string> ctl = with({bin_dir + "/hddservo_controller", scenario_abs}, rt_flags);
     if (inject_every > 0)
       ctl.insert(ctl.end(), {"--inject-delay-every", std::to_string(inject_every), "--inject-delay-us", std::to_string(inject_us)});
@@ -259,6 +298,7 @@ int main(int argc, char** argv) {
     }
     if (duration) pl.insert(pl.end(), {"--duration", std::to_string(*duration)});
     start("plant", pl);
+    const int64_t plant_started_ns = monotonic_ns();
     const double run_s = spec.duration_s * spec.realtime.time_scale;
     if (!quiet) std::cerr << "launch: running " << spec.name << " for " << run_s << " s (" << spec.samples() << " samples"
                           << (lockstep ? ", lockstep" : "") << "); logs in " << out_dir << "\n";
@@ -270,17 +310,22 @@ int main(int argc, char** argv) {
         return 130;
       }
       if (monotonic_ns() > give_up) return fail("the plant did not finish in time");
-      for (const char* n : {"controller", "refgen", "monitor"})
-        if (reap(children[n], false)) return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
+      for (const char* n : {"controller", "refgen", "monitor", "bridge", "roudi"})
+        if (children.count(n) && reap(children[n], false)) return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
       bus.handle_timeout(50);
     }
-    // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
-    for (const char* n : {"controller", "refgen"}) stop_child(children[n], SIGTERM, 3.0);
+    const double run_wall_s = static_cast<double>(monotonic_ns() - plant_started_ns) * 1e-9;
+    // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event
+    // (over shm: on the bridge's, once it has forwarded the tail of the stream).
+    for (const char* n : {"controller", "refgen", "bridge"})
+      if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
+    if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (!wait_exit(children["monitor"], 10.0)) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
 
     std::vector<std::string> problems;
-    for (const char* n : {"plant", "controller", "refgen", "monitor"}) {
+    for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge"}) {
+      if (!children.count(n)) continue;
       const Child& c = children[n];
       if (!(c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) problems.push_back(std::string(n) + ": " + describe_exit(c));
     }
@@ -293,6 +338,15 @@ int main(int argc, char** argv) {
       problems.push_back("no readable " + summary_path.string() + ": " + e.what());
     }
     if (!summary.is_null()) {
+      // CPU use per process over the run (from the kernel's accounting when each one was reaped): share
+      // is CPU time over the run's wall time, so 0.5 is half a core.
+      nlohmann::json cpu = nlohmann::json::object();
+      for (const auto& [name, c] : children)
+        if (c.exited && name != "stress")
+          cpu[name] = {{"cpu_s", c.cpu_s}, {"share", run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0}};
+      summary["cpu"] = cpu;
+      summary["cpu_wall_s"] = run_wall_s;
+      monitor::write_json(summary_path.string(), summary);
       for (const auto& f : summary["failures"]) problems.push_back(f.get<std::string>());
       std::cout << "scenario " << spec.name << ": " << summary["samples"] << " samples, rt=" << summary["rt"]
                 << ", PES 3-sigma " << summary["pes"]["total_3sigma"] << " " << summary["plant"]["output_unit"] << "\n";

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/loop_signals.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace hddservo {
 
@@ -83,6 +84,7 @@ template <typename Msg, typename Handler>
 class TypedSubscription {
  public:
   TypedSubscription(LcmBus& bus, const char* channel_name, Handler handler) : handler_(std::move(handler)) {
+    transport::reserve_arrays(msg_);
     sub_ = lcm_subscribe(bus.raw(), channel_name, &TypedSubscription::dispatch, this);
     lcm_subscription_set_queue_capacity(sub_, kSubscriptionQueue);
   }
@@ -95,7 +97,9 @@ class TypedSubscription {
  private:
   static void dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* self_ptr) {
     auto* self = static_cast<TypedSubscription*>(self_ptr);
-    if (self->msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    const auto* bytes = static_cast<const uint8_t*>(rbuf->data);
+    const int size = static_cast<int>(rbuf->data_size);
+    if (!transport::wire_sizes_ok<Msg>(bytes, size) || self->msg_.decode(bytes, 0, size) < 0) {
       ++self->decode_errors_;
       self->handler_(nullptr, channel, rbuf->recv_utime);
       return;

@@ -29,9 +29,16 @@ void to_message(const ControlAnswer& s, hddservo::control_t& m) noexcept {
   m.t_mono_ns = s.t_sent_ns;
   m.n_u = static_cast<int8_t>(o.n_u);
   for (int i = 0; i < kMaxSubsteps; ++i) m.u[i] = i < o.n_u ? o.u[i] : 0.0;
-  m.n_ahead = static_cast<int8_t>(o.n_ahead);
-  for (int h = 0; h < kMaxAhead; ++h)
-    for (int i = 0; i < kMaxSubsteps; ++i) m.u_ahead[h][i] = h < o.n_ahead && i < o.n_u ? o.u_ahead[h][i] : 0.0;
+  // Only the predictions the law made go out (lean on the hot path); a size outside the protocol's is
+  // sent as none, so nothing is read outside o.u_ahead. m.u_ahead has kMaxAheadValues reserved
+  // (reserve_arrays), so the resize does not allocate.
+  const bool sizes_ok = o.n_u >= 1 && o.n_u <= kMaxSubsteps && o.n_ahead >= 0 && o.n_ahead <= kMaxAhead;
+  const int n_ahead = sizes_ok ? o.n_ahead : 0;
+  m.n_ahead = static_cast<int8_t>(n_ahead);
+  m.n_ahead_values = static_cast<int16_t>(n_ahead * o.n_u);
+  m.u_ahead.resize(static_cast<size_t>(m.n_ahead_values));
+  for (int h = 0; h < n_ahead; ++h)
+    for (int i = 0; i < o.n_u; ++i) m.u_ahead[static_cast<size_t>(h * o.n_u + i)] = o.u_ahead[h][i];
   m.reference = s.reference;
   m.error = s.error;
   m.mode = static_cast<int8_t>(o.mode);
@@ -46,8 +53,15 @@ void from_message(const hddservo::control_t& m, ControlAnswer& s) noexcept {
   s.t_sent_ns = m.t_mono_ns;
   o.n_u = m.n_u;
   std::copy(std::begin(m.u), std::end(m.u), o.u);
-  o.n_ahead = m.n_ahead;
-  for (int h = 0; h < kMaxAhead; ++h) std::copy(std::begin(m.u_ahead[h]), std::end(m.u_ahead[h]), o.u_ahead[h]);
+  // u_ahead holds n_ahead predictions of n_u sub-samples each. Sizes that disagree are passed on as an
+  // n_ahead the node refuses (bad_size), and nothing is read outside either array.
+  const bool sizes_ok = m.n_u >= 1 && m.n_u <= kMaxSubsteps && m.n_ahead >= 0 && m.n_ahead <= kMaxAhead &&
+                        m.n_ahead_values == m.n_ahead * m.n_u &&
+                        m.u_ahead.size() == static_cast<size_t>(m.n_ahead_values);
+  o.n_ahead = sizes_ok ? m.n_ahead : (m.n_ahead >= 0 && m.n_ahead <= kMaxAhead ? -1 : m.n_ahead);
+  for (int h = 0; h < kMaxAhead; ++h)
+    for (int i = 0; i < kMaxSubsteps; ++i)
+      o.u_ahead[h][i] = sizes_ok && h < m.n_ahead && i < m.n_u ? m.u_ahead[static_cast<size_t>(h * m.n_u + i)] : 0.0;
   o.mode = static_cast<LawMode>(m.mode);
   o.saturated = m.saturated != 0;
   s.reference = m.reference;

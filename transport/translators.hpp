@@ -16,6 +16,7 @@
 #include "hddservo/seek_command_t.hpp"
 #include "plant/emulator.hpp"
 #include "transport/lcm_bus.hpp"
+#include "transport/loop_transport.hpp"
 
 namespace hddservo::transport {
 
@@ -52,6 +53,34 @@ class SignalSubscription {
   std::function<void(const Signal&)> on_signal_;
   Signal signal_{};
   TypedSubscription<Msg, std::function<void(const Msg*, const char*, int64_t)>> sub_;
+};
+
+// A typed subscription on a hot channel: decodes into a preallocated message (its arrays reserved),
+// translates into the node's signal (transport/translators.hpp's from_message) and hands it on; bytes that
+// are not a Msg count in `wrong_type`.
+template <typename Msg, typename Signal>
+class HotSubscription {
+ public:
+  HotSubscription(LoopTransport& transport, HotChannel channel, std::atomic<int64_t>& wrong_type,
+                  std::function<void(const Signal&)> on_signal)
+      : wrong_type_(wrong_type), on_signal_(std::move(on_signal)) {
+    reserve_arrays(msg_);
+    transport.subscribe(channel, [this](const uint8_t* data, int size) {
+      if (!wire_sizes_ok<Msg>(data, size) || msg_.decode(data, 0, size) < 0)
+        return void(wrong_type_.fetch_add(1, std::memory_order_relaxed));
+      from_message(msg_, signal_);
+      on_signal_(signal_);
+    });
+  }
+  // Registered by address with the transport: never copied or moved.
+  HotSubscription(const HotSubscription&) = delete;
+  HotSubscription& operator=(const HotSubscription&) = delete;
+
+ private:
+  std::atomic<int64_t>& wrong_type_;
+  std::function<void(const Signal&)> on_signal_;
+  Msg msg_{};
+  Signal signal_{};
 };
 
 // The plant's truth goes out in batches of consecutive samples (plant_truth_t holds 25): nothing in the

@@ -167,5 +167,75 @@ TEST(Translators, TruthBatchesHoldConsecutiveSamplesAndSplitAtAGap) {
   EXPECT_EQ(first_seqs[1], 25);
 }
 
+
+// Lean on the hot path: a control carries only the predictions the law made, n_ahead x n_u doubles after
+// the 86-byte fixed part (LCM encoding: 8-byte fingerprint + the fields), not a fixed 8 x 4 block.
+TEST(Translators, AControlCarriesOnlyThePredictionsTheLawMade) {
+  ControlAnswer in;
+  in.seq = 3;
+  in.sender_id = kController;
+  in.out.n_u = 2;
+  in.out.u[0] = 0.5;
+  in.out.u[1] = 0.25;
+  hddservo::control_t m{};
+  reserve_arrays(m);
+  to_message(in, m);
+  EXPECT_EQ(m.getEncodedSize(), 86);  // no prediction: nothing but the fixed fields
+  in.out.n_ahead = 3;
+  for (int h = 0; h < 3; ++h)
+    for (int i = 0; i < 2; ++i) in.out.u_ahead[h][i] = 10.0 * h + i + 0.5;
+  to_message(in, m);
+  EXPECT_EQ(m.getEncodedSize(), 86 + 8 * 3 * 2);
+  EXPECT_EQ(m.n_ahead_values, 6);
+  EXPECT_EQ(m.u_ahead[2 * 2 + 1], 21.5);  // u_ahead[h n_u + i], h = 2, i = 1
+  ControlAnswer out;
+  from_message(through_bytes(m), out);
+  EXPECT_EQ(out.out.n_ahead, 3);
+  EXPECT_EQ(out.out.u_ahead[2][1], 21.5);
+  EXPECT_EQ(out.out.u_ahead[3][0], 0.0);
+}
+
+// The bytes of a received control are checked before LCM decodes them: a declared prediction count over
+// the protocol's 32 (which would make the decoder allocate) or a length that disagrees with it is refused.
+TEST(Translators, AControlWhoseDeclaredSizesExceedTheProtocolIsRefusedBeforeDecoding) {
+  hddservo::control_t m{};
+  m.n_u = 4;
+  m.n_ahead = 8;
+  m.n_ahead_values = 32;
+  m.u_ahead.assign(32, 1.0);
+  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  EXPECT_TRUE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));  // 32: the limit
+  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size()) - 8));  // truncated
+  m.n_ahead_values = 33;
+  m.u_ahead.assign(33, 1.0);
+  buf.resize(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));  // just past it
+  buf[84] = 0x80;  // a negative count
+  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));
+  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), 10));
+}
+
+// A control whose prediction count disagrees with n_ahead x n_u reaches the plant node as a size it refuses.
+TEST(Translators, APredictionCountThatDisagreesWithNAheadTimesNuIsRefusedByThePlant) {
+  hddservo::control_t m{};
+  m.sender_id = kController;
+  m.n_u = 2;
+  m.n_ahead = 2;
+  m.n_ahead_values = 3;  // should be 4
+  m.u_ahead.assign(3, 0.0);
+  ControlAnswer out;
+  from_message(through_bytes(m), out);
+  EXPECT_EQ(out.out.n_ahead, -1);
+  const Config cfg = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
+  auto model = plant::make_plant_model(cfg);
+  const PlantInfo info = model->info();
+  plant::PlantEmulator emulator(std::move(model), plant::make_disturbances(std::nullopt, info, 1));
+  plant::PlantNode node(emulator, {.samples = 10});
+  node.on_tick(0);
+  EXPECT_EQ(node.on_control(out), plant::ControlVerdict::bad_size);
+}
+
 }  // namespace
 }  // namespace hddservo::transport

@@ -1,0 +1,111 @@
+// hddservo_bridge: the observation bridge of a shared-memory launch. It takes every message of the hot
+// channels (position, control, reference, truth) from shared memory and republishes the same bytes, on the
+// same channel names, onto LCM udpm, so that the monitor, run.lcmlog, lcm-spy and `servo replay` see the
+// full stream as when the loop itself ran over LCM. It is not real-time and nothing waits for it: when it
+// falls more than a subscriber queue behind (256 messages, 9.7 ms of positions at 26.4 kHz), iceoryx drops
+// its oldest messages and the bridge counts them (its loop_timing_t, process "bridge": cycles = messages
+// forwarded, missing_inputs = messages lost, refused_inputs = LCM sends that failed, skipped_inputs =
+// queue overflows; in summary.json under timing.bridge).
+#include <CLI/CLI.hpp>
+
+#include <array>
+
+#include "processes/hot_channels.hpp"
+#include "transport/process.hpp"
+#include "transport/timing_reporter.hpp"
+
+using namespace hddservo;
+
+namespace {
+
+// Every hot message starts with its int64 seq, big-endian, after the 8-byte fingerprint.
+int64_t seq_of(const uint8_t* data, int size) {
+  if (size < 16) return -1;
+  uint64_t v = 0;
+  for (int i = 8; i < 16; ++i) v = (v << 8) | data[i];
+  return static_cast<int64_t>(v);
+}
+
+// Per channel: what was forwarded, and the seq gap across each queue overflow (exact for the channels
+// whose seqs are consecutive, position and control; a reference run or a truth batch counts as one).
+struct ChannelCount {
+  int64_t forwarded = 0, lost = 0, overflows = 0, last_seq = -1;
+  bool gap_pending = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hddservo bridge: hot channels from shared memory onto LCM"};
+  std::string scenario_path;
+  HotChannelOptions hot_options;
+  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  hot_options.add_to(app);
+  bool no_rt = false;
+  app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the bridge");
+  CLI11_PARSE(app, argc, argv);
+  return run_process("bridge", [&] {
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    if (hot_transport_kind(spec) != transport::TransportKind::shm)
+      throw TransportError("bridge: the scenario's hot channels are on " + spec.realtime.transport + ", not shm: nothing to bridge");
+    transport::prepare_process_transport(transport::TransportKind::shm, "bridge");
+    LcmBus aux("bridge", LcmBus::Use::send_only);  // timing reports and events
+    LcmBus out("bridge", LcmBus::Use::send_only);  // the republished stream
+    // realtime.bridge: by default the lowest FIFO priority (scenario.hpp says why); memory not locked.
+    RtStatus rt;
+    if (spec.realtime.bridge.priority > 0 && !no_rt)
+      rt = enter_realtime({.priority = spec.realtime.bridge.priority, .cpu = spec.realtime.bridge.cpu, .lock_memory = false});
+    const auto shm = transport::make_loop_transport(transport::TransportKind::shm, "bridge");
+    TimingReporter reporter("bridge", kBridge, 0, rt.fifo);
+    LoopCounters& count = reporter.counters;
+    std::array<ChannelCount, transport::kHotChannelCount> channels{};
+    int64_t send_failures = 0;
+    for (int i = 0; i < transport::kHotChannelCount; ++i) {
+      const auto ch = static_cast<transport::HotChannel>(i);
+      shm->subscribe(ch, [&, ch, i](const uint8_t* data, int size) {
+        ChannelCount& c = channels[static_cast<size_t>(i)];
+        const int64_t seq = seq_of(data, size);
+        if (c.gap_pending && c.last_seq >= 0 && seq > c.last_seq + 1)
+          c.lost += ch == transport::HotChannel::position || ch == transport::HotChannel::control ? seq - c.last_seq - 1 : 1;
+        c.gap_pending = false;
+        c.last_seq = seq;
+        ++c.forwarded;
+        if (lcm_publish(out.raw(), transport::lcm_channel_name(ch), data, static_cast<unsigned>(size)) != 0) ++send_failures;
+      });
+    }
+    publish_event(aux, kBridge, "bridge", "ready", "shm -> LCM udpm for position, control, reference and truth");
+    reporter.start(aux);
+    while (!g_stop_requested) {
+      for (int i = 0; i < transport::kHotChannelCount; ++i)
+        if (shm->lost_messages_since_last_call(static_cast<transport::HotChannel>(i))) {
+          ++channels[static_cast<size_t>(i)].overflows;
+          channels[static_cast<size_t>(i)].gap_pending = true;
+        }
+      // Exec time: one drain of what was there (the wait for the next message is not work).
+      const int64_t drain_start = monotonic_ns();
+      if (shm->dispatch(0) > 0)
+        reporter.push({channels[0].last_seq, 0, monotonic_ns() - drain_start});
+      else
+        shm->dispatch(20'000'000);
+      int64_t forwarded = 0, lost = 0, overflows = 0;
+      for (const auto& c : channels) forwarded += c.forwarded, lost += c.lost, overflows += c.overflows;
+      count.store({.cycles = forwarded, .missing_inputs = lost, .last_seq = channels[0].last_seq,
+                   .refused_inputs = send_failures, .skipped_inputs = overflows});
+    }
+    while (shm->dispatch(0) > 0) {  // the tail of the run: the plant has stopped before the bridge is told to
+    }
+    int64_t forwarded = 0, lost = 0, overflows = 0;
+    for (const auto& c : channels) forwarded += c.forwarded, lost += c.lost, overflows += c.overflows;
+    count.store({.cycles = forwarded, .missing_inputs = lost, .last_seq = channels[0].last_seq,
+                 .refused_inputs = send_failures, .skipped_inputs = overflows});
+    reporter.stop();
+    std::string text;
+    for (int i = 0; i < transport::kHotChannelCount; ++i) {
+      const ChannelCount& c = channels[static_cast<size_t>(i)];
+      text += std::string(i ? ", " : "") + transport::lcm_channel_name(static_cast<transport::HotChannel>(i)) + " " +
+              std::to_string(c.forwarded) + " forwarded / " + std::to_string(c.lost) + " lost";
+    }
+    publish_event(aux, kBridge, "bridge", "stopped", text + ", LCM send failures " + std::to_string(send_failures));
+    return 0;
+  });
+}

@@ -1,0 +1,41 @@
+#pragma once
+// What the three loop processes share about their hot channels: the command-line overrides of the
+// scenario's realtime.transport, spin_us and time_scale (the launcher passes its own on), and the
+// transport set-up from the loaded scenario.
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "scenario/scenario.hpp"
+#include "transport/loop_transport.hpp"
+
+namespace hddservo {
+
+struct HotChannelOptions {
+  std::optional<std::string> transport;
+  std::optional<double> spin_us;
+  std::optional<double> time_scale;
+
+  void add_to(CLI::App& app) {
+    app.add_option("--transport", transport, "hot channels over shm or lcm (overrides realtime.transport)");
+    app.add_option("--spin-us", spin_us, "poll this long before blocking [us] (overrides realtime.spin_us)");
+    app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
+  }
+  scenario::Overrides overrides(scenario::Overrides o = {}) const {
+    o.transport = transport;
+    o.spin_us = spin_us;
+    o.time_scale = time_scale;
+    return o;
+  }
+};
+
+inline transport::TransportKind hot_transport_kind(const scenario::ScenarioSpec& spec) {
+  return transport::transport_kind(spec.realtime.transport);
+}
+inline transport::WaitPolicy hot_wait_policy(const scenario::ScenarioSpec& spec) {
+  return {.spin_ns = static_cast<int64_t>(std::llround(spec.realtime.spin_us * 1e3))};
+}
+
+}  // namespace hddservo

@@ -1,0 +1,153 @@
+// The hot-channel transports (transport/loop_transport.hpp) hold the same contract: the bytes published
+// on a channel arrive unchanged, in order, at that channel's subscribers only; a message of the wrong type
+// is counted, not handed on; and over shared memory a subscriber that falls more than its queue behind loses
+// the oldest messages, and says so, while the publisher never waits.
+//
+// The shm tests start a RouDi of their own in private IPC and mount namespaces (as `servo launch` does) and
+// join them: they need root, as the integration tests do. Each test runs in its own process (ctest).
+#include "transport/loop_transport.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <vector>
+
+#include "common/rt_loop.hpp"
+#include "transport/roudi_launch.hpp"
+#include "transport/shm_transport.hpp"
+#include "transport/translators.hpp"
+
+namespace hddservo::transport {
+namespace {
+
+std::vector<uint8_t> encoded(const hddservo::position_t& m) {
+  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+
+hddservo::position_t position(int64_t seq) {
+  hddservo::position_t m{};
+  m.seq = seq;
+  m.sender_id = kPlant;
+  m.position = 1000.0 + 0.125 * static_cast<double>(seq);
+  return m;
+}
+
+// One RouDi per test process, in namespaces of its own; it dies with the process (PDEATHSIG).
+class ShmTransportTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const std::string dir = std::filesystem::temp_directory_path() / ("hdd_shm_test_" + std::to_string(getpid()));
+    std::filesystem::create_directories(dir);
+    const RoudiNamespace roudi = start_roudi(dir);
+    ASSERT_TRUE(wait_roudi_ready(roudi, 10.0, [&] { return waitpid(roudi.pid, nullptr, WNOHANG) == roudi.pid; }))
+        << "RouDi did not start: " << dir << "/roudi.log";
+    setenv(kShmNamespaceEnv, std::to_string(roudi.pid).c_str(), 1);
+    prepare_process_transport(TransportKind::shm, "transport_test_" + std::to_string(getpid()));
+  }
+};
+
+TEST_F(ShmTransportTest, BytesArriveUnchangedInOrderOnTheirChannelOnly) {
+  const auto pub = make_loop_transport(TransportKind::shm, "pub");
+  const auto sub = make_loop_transport(TransportKind::shm, "sub");
+  std::vector<std::vector<uint8_t>> got_position, got_control;
+  sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) { got_position.emplace_back(d, d + n); });
+  sub->subscribe(HotChannel::control, [&](const uint8_t* d, int n) { got_control.emplace_back(d, d + n); });
+  pub->advertise(HotChannel::position);
+  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+  pub->advertise(HotChannel::reference);
+  EXPECT_FALSE(pub->wait_for_subscribers(0.2)) << "nobody subscribes to references";
+  EXPECT_TRUE(sub->wait_for_subscriptions(5.0)) << "acknowledged, with or without a publisher";
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+  ASSERT_TRUE(pub->publish(HotChannel::reference, position(99)));
+  int handled = 0;
+  for (int tries = 0; tries < 100 && handled < 5; ++tries) handled += sub->dispatch(10'000'000);
+  ASSERT_EQ(got_position.size(), 5u);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(got_position[static_cast<size_t>(k)], encoded(position(k))) << k;
+  EXPECT_TRUE(got_control.empty());
+  EXPECT_EQ(sub->dispatch(0), 0) << "the reference went to nobody";
+}
+
+TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSaysSo) {
+  const auto pub = make_loop_transport(TransportKind::shm, "pub");
+  const auto sub = make_loop_transport(TransportKind::shm, "sub");
+  std::vector<int64_t> seqs;
+  hddservo::position_t m{};
+  sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
+    ASSERT_GE(m.decode(d, 0, n), 0);
+    seqs.push_back(m.seq);
+  });
+  pub->advertise(HotChannel::position);
+  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+  EXPECT_FALSE(sub->lost_messages_since_last_call(HotChannel::position));
+  for (int k = 0; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k))) << "the publisher never waits";
+  EXPECT_TRUE(sub->lost_messages_since_last_call(HotChannel::position));
+  EXPECT_FALSE(sub->lost_messages_since_last_call(HotChannel::position)) << "the flag is cleared by the call";
+  EXPECT_EQ(sub->dispatch(0), 256);  // iceoryx's queue: the newest 256 of 300
+  ASSERT_EQ(seqs.size(), 256u);
+  EXPECT_EQ(seqs.front(), 300 - 256);
+  EXPECT_EQ(seqs.back(), 299);
+}
+
+TEST_F(ShmTransportTest, DispatchWaitsForItsTimeoutWhenNothingComes) {
+  const auto sub = make_loop_transport(TransportKind::shm, "sub");
+  sub->subscribe(HotChannel::control, [](const uint8_t*, int) {});
+  const int64_t t0 = monotonic_ns();
+  EXPECT_EQ(sub->dispatch(30'000'000), 0);
+  EXPECT_GE(monotonic_ns() - t0, 30'000'000);
+}
+
+// The typed subscription the nodes use: a message of another type is counted and not handed on.
+void expect_wrong_type_is_counted(LoopTransport* pub, LoopTransport* sub) {
+  std::atomic<int64_t> wrong_type{0};
+  int controls = 0;
+  HotSubscription<hddservo::control_t, ControlAnswer> s(*sub, HotChannel::control, wrong_type,
+                                                        [&](const ControlAnswer&) { ++controls; });
+  pub->advertise(HotChannel::control);
+  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+  ASSERT_TRUE(pub->publish(HotChannel::control, position(1)));  // a position_t on the control channel
+  hddservo::control_t c{};
+  c.n_u = 1;
+  ASSERT_TRUE(pub->publish(HotChannel::control, c));
+  for (int tries = 0; tries < 100 && wrong_type + controls < 2; ++tries) sub->dispatch(10'000'000);
+  EXPECT_EQ(wrong_type.load(), 1);
+  EXPECT_EQ(controls, 1);
+}
+
+TEST_F(ShmTransportTest, AMessageOfTheWrongTypeIsCountedNotHandedOn) {
+  const auto pub = make_loop_transport(TransportKind::shm, "pub");
+  const auto sub = make_loop_transport(TransportKind::shm, "sub");
+  expect_wrong_type_is_counted(pub.get(), sub.get());
+}
+
+TEST(LcmTransport, AMessageOfTheWrongTypeIsCountedNotHandedOn) {
+  setenv("HDDSERVO_LCM_URL", "memq://", 1);  // in-process, one instance sends and receives: no network
+  const auto bus = make_loop_transport(TransportKind::lcm, "both");
+  expect_wrong_type_is_counted(bus.get(), bus.get());
+}
+
+TEST(LcmTransport, BytesArriveUnchangedInOrder) {
+  setenv("HDDSERVO_LCM_URL", "memq://", 1);
+  const auto bus = make_loop_transport(TransportKind::lcm, "both");  // memq: one instance sends and receives
+  std::vector<std::vector<uint8_t>> got;
+  bus->subscribe(HotChannel::position, [&](const uint8_t* d, int n) { got.emplace_back(d, d + n); });
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(bus->publish(HotChannel::position, position(k)));
+  EXPECT_EQ(bus->dispatch(10'000'000), 5);
+  ASSERT_EQ(got.size(), 5u);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(got[static_cast<size_t>(k)], encoded(position(k))) << k;
+}
+
+TEST(TransportKind, NamesMapBothWaysAndAnythingElseIsRefused) {
+  EXPECT_EQ(transport_kind("shm"), TransportKind::shm);
+  EXPECT_EQ(transport_kind("lcm"), TransportKind::lcm);
+  EXPECT_STREQ(to_string(TransportKind::shm), "shm");
+  EXPECT_THROW(transport_kind("udp"), TransportError);
+  EXPECT_STREQ(lcm_channel_name(HotChannel::truth), "HDD_TRUTH");
+}
+
+}  // namespace
+}  // namespace hddservo::transport

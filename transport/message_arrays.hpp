@@ -1,0 +1,36 @@
+#pragma once
+// The one loop message with a variable-length array, control_t (its control-ahead predictions), decoded
+// and encoded without allocating: LCM's generated code resizes a std::vector, which allocates only when
+// the size exceeds the capacity. So a control_t that the real-time side fills or decodes into is given
+// the protocol's maximum capacity at start-up (reserve_arrays), and the bytes of a received control are
+// checked against that maximum before decoding (wire_sizes_ok): a hostile n_ahead_values of 30000 is
+// refused as malformed instead of making the loop allocate 240 kB.
+#include <cstdint>
+
+#include "common/loop_signals.hpp"
+#include "hddservo/control_t.hpp"
+
+namespace hddservo::transport {
+
+inline constexpr int kMaxAheadValues = kMaxAhead * kMaxSubsteps;  // control_t.n_ahead_values at most
+
+template <typename Msg>
+void reserve_arrays(Msg&) noexcept {}
+inline void reserve_arrays(hddservo::control_t& m) { m.u_ahead.reserve(kMaxAheadValues); }
+
+// Byte layout of control_t (LCM encoding: 8-byte fingerprint, then big-endian fields in order): the
+// fixed part ends with n_ahead_values (int16) at bytes 84..85, and u_ahead's doubles follow.
+inline constexpr int kControlFixedBytes = 86;
+
+template <typename Msg>
+bool wire_sizes_ok(const uint8_t*, int) noexcept {
+  return true;
+}
+template <>
+inline bool wire_sizes_ok<hddservo::control_t>(const uint8_t* data, int size) noexcept {
+  if (size < kControlFixedBytes) return false;
+  const int n = static_cast<int16_t>((data[kControlFixedBytes - 2] << 8) | data[kControlFixedBytes - 1]);
+  return n >= 0 && n <= kMaxAheadValues && size == kControlFixedBytes + 8 * n;
+}
+
+}  // namespace hddservo::transport
