@@ -128,30 +128,65 @@ TEST_F(LaunchedDemo, LogReplaysToTheSameSummary) {
   EXPECT_EQ(r["timing"], summary_["timing"]);
 }
 
-// Lockstep over LCM (the plant waits for each control) equals `servo sim` bit for bit: the demo (PD/lead,
-// step reference), and both shim-profile scenarios, whose references, feed-forward and control-ahead
-// fields travel through the refgen and controller processes.
-void expect_lockstep_equals_sim(const std::string& name, const std::string& duration_arg) {
-  const std::string ldir = out_dir("lockstep_" + name), sdir = out_dir("lockstep_sim_" + name);
+// Lockstep (the plant waits for each control) equals `servo sim` bit for bit, over either transport: the
+// demo (PD/lead, step reference), and both shim-profile scenarios, whose references, feed-forward and
+// control-ahead fields travel through the refgen and controller processes. Over shm the monitor sees the
+// stream through the bridge, so these also check that the bridge forwards every message.
+nlohmann::json lockstep_launch(const std::string& name, const std::string& transport, const std::string& duration_arg,
+                               const std::string& tag = "") {
+  const std::string ldir = out_dir("lockstep_" + transport + "_" + name + tag);
   const std::string scenario = kSrc + "/config/scenarios/" + name + ".yaml";
-  ASSERT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario + " --lockstep --quiet " + duration_arg +
-                    " --out " + ldir,
+  EXPECT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario + " --lockstep --quiet --no-report " +
+                    duration_arg + " --transport " + transport + " --out " + ldir,
                 ldir + "/launch.txt"),
             0)
       << slurp(ldir + "/launch.txt");
-  ASSERT_EQ(run(kBin + "/hddservo_sim " + scenario + " " + duration_arg + " --out " + sdir, sdir + "/sim.txt"), 0)
-      << slurp(sdir + "/sim.txt");
-  const nlohmann::json l = read_json(ldir + "/summary.json"), s = read_json(sdir + "/summary.json");
-  EXPECT_EQ(l["samples"], s["samples"]);
-  EXPECT_EQ(l["control_misses"], 0);
-  EXPECT_EQ(l["digest"], s["digest"]) << "measured positions and controls differ between lockstep LCM and sim";
-  EXPECT_EQ(l["pes"], s["pes"]);
-  EXPECT_EQ(l["seeks"], s["seeks"]);
+  return read_json(ldir + "/summary.json");
 }
 
-TEST(Lockstep, OverLcmEqualsServoSimBitForBit) { expect_lockstep_equals_sim("demo", "--duration 1"); }
-TEST(Lockstep, ShimSeeksOnVcmEmfOverLcmEqualServoSim) { expect_lockstep_equals_sim("shim_seek", ""); }
-TEST(Lockstep, ShimSeeksOnIeejV1OverLcmEqualServoSim) { expect_lockstep_equals_sim("shim_seek_ieej", ""); }
+nlohmann::json sim_summary(const std::string& name, const std::string& duration_arg) {
+  const std::string sdir = out_dir("lockstep_sim_" + name);
+  const std::string scenario = kSrc + "/config/scenarios/" + name + ".yaml";
+  EXPECT_EQ(run(kBin + "/hddservo_sim " + scenario + " " + duration_arg + " --out " + sdir, sdir + "/sim.txt"), 0)
+      << slurp(sdir + "/sim.txt");
+  return read_json(sdir + "/summary.json");
+}
+
+void expect_equal_runs(const nlohmann::json& l, const nlohmann::json& s, const std::string& what) {
+  ASSERT_TRUE(l.is_object() && s.is_object()) << what;
+  EXPECT_EQ(l["samples"], s["samples"]) << what;
+  EXPECT_EQ(l["control_misses"], 0) << what;
+  EXPECT_EQ(l["digest"], s["digest"]) << what << ": measured positions and controls differ from sim";
+  EXPECT_EQ(l["pes"], s["pes"]) << what;
+  EXPECT_EQ(l["seeks"], s["seeks"]) << what;
+  EXPECT_EQ(l["messages"]["duplicates"], 0) << what;
+}
+
+void expect_lockstep_equals_sim(const std::string& name, const std::string& transport, const std::string& duration_arg) {
+  expect_equal_runs(lockstep_launch(name, transport, duration_arg), sim_summary(name, duration_arg), transport + " " + name);
+}
+
+TEST(Lockstep, OverShmEqualsServoSimBitForBit) { expect_lockstep_equals_sim("demo", "shm", "--duration 1"); }
+TEST(Lockstep, OverLcmEqualsServoSimBitForBit) { expect_lockstep_equals_sim("demo", "lcm", "--duration 1"); }
+TEST(Lockstep, ShimSeeksOnVcmEmfOverShmEqualServoSim) { expect_lockstep_equals_sim("shim_seek", "shm", ""); }
+TEST(Lockstep, ShimSeeksOnIeejV1OverShmEqualServoSim) { expect_lockstep_equals_sim("shim_seek_ieej", "shm", ""); }
+
+// Two shared-memory launches at once, each through its own `tools/netns_run` as `servo launch` does (so a
+// private network namespace each, even when the suite itself runs inside one): each has its own RouDi in
+// its own IPC and mount namespaces, so neither sees the other's hot channels; both equal `servo sim`.
+TEST(Lockstep, TwoShmLaunchesAtOnceDoNotInterfere) {
+  const std::string a = out_dir("twice_a"), b = out_dir("twice_b");
+  const std::string scenario = kSrc + "/config/scenarios/demo.yaml";
+  auto launch = [&](const std::string& dir) {
+    return "env -u HDDSERVO_IN_NETNS " + kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario +
+           " --lockstep --quiet --no-report --duration 1 --transport shm --out " + dir + " >" + dir + "/launch.txt 2>&1";
+  };
+  EXPECT_EQ(run("bash -c '" + launch(a) + " & p=$!; " + launch(b) + " & q=$!; wait $p && wait $q'", a + "/both.txt"), 0)
+      << slurp(a + "/launch.txt") << slurp(b + "/launch.txt");
+  const nlohmann::json sim = sim_summary("demo", "--duration 1");
+  expect_equal_runs(read_json(a + "/summary.json"), sim, "first of two");
+  expect_equal_runs(read_json(b + "/summary.json"), sim, "second of two");
+}
 
 // A seek command beyond the stroke is refused by the refgen with a reason, and the launch reports it.
 TEST(Launch, BadScenarioIsRefusedBeforeAnythingStarts) {

@@ -30,7 +30,8 @@ TEST(RefgenProcess, RefusesBadSeekCommandsWithAReasonAndKeepsRunning) {
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    execl(refgen.c_str(), refgen.c_str(), scenario.c_str(), "--no-rt", static_cast<char*>(nullptr));
+    // Alone, without a launch's RouDi: its hot channels on LCM (the seek commands are LCM either way).
+    execl(refgen.c_str(), refgen.c_str(), scenario.c_str(), "--no-rt", "--transport", "lcm", static_cast<char*>(nullptr));
     _exit(127);
   }
   LcmBus bus("test");
