@@ -1,7 +1,9 @@
 // hddservo_bridge: the observation bridge of a shared-memory launch. It takes every message of the hot
 // channels (position, control, reference, truth) from shared memory and republishes the same bytes, on the
-// same channel names, onto LCM udpm, so that the monitor, run.lcmlog, lcm-spy and `servo replay` see the
-// full stream as when the loop itself ran over LCM. It is not real-time and nothing waits for it: when it
+// same channel names, onto the observation bus (LCM udpm, its own port: transport/lcm_bus.hpp), with
+// everything on the control bus (events, timing, seek commands, the PES spectrum), so that lcm-spy and any
+// LCM tool see the whole run as when the loop itself ran over LCM. (The monitor and run.lcmlog take the hot
+// channels from shared memory themselves: README, "Transports".) It is not real-time and nothing waits for it: when it
 // falls more than a subscriber queue behind (256 messages, 9.7 ms of positions at 26.4 kHz), iceoryx drops
 // its oldest messages and the bridge counts them (its loop_timing_t, process "bridge": cycles = messages
 // forwarded, missing_inputs = messages lost, refused_inputs = LCM sends that failed, skipped_inputs =
@@ -50,7 +52,15 @@ int main(int argc, char** argv) {
       throw TransportError("bridge: the scenario's hot channels are on " + spec.realtime.transport + ", not shm: nothing to bridge");
     transport::prepare_process_transport(transport::TransportKind::shm, "bridge");
     LcmBus aux("bridge", LcmBus::Use::send_only);  // timing reports and events
-    LcmBus out("bridge", LcmBus::Use::send_only);  // the republished stream
+    LcmBus out("bridge", observation_url(), LcmBus::Use::send_only);  // the republished stream
+    LcmBus control("bridge", lcm_url());  // the control bus, forwarded as it is
+    lcm_subscription_t* forward = lcm_subscribe(
+        control.raw(), ".*",
+        [](const lcm_recv_buf_t* rbuf, const char* ch, void* o) {
+          lcm_publish(static_cast<LcmBus*>(o)->raw(), ch, rbuf->data, rbuf->data_size);
+        },
+        &out);
+    lcm_subscription_set_queue_capacity(forward, kSubscriptionQueue);
     // realtime.bridge: by default the lowest FIFO priority (scenario.hpp says why); memory not locked.
     RtStatus rt;
     if (spec.realtime.bridge.priority > 0 && !no_rt)
@@ -86,7 +96,9 @@ int main(int argc, char** argv) {
       if (shm->dispatch(0) > 0)
         reporter.push({channels[0].last_seq, 0, monotonic_ns() - drain_start});
       else
-        shm->dispatch(20'000'000);
+        shm->dispatch(2'000'000);
+      while (control.handle_timeout(0) > 0) {
+      }
       int64_t forwarded = 0, lost = 0, overflows = 0;
       for (const auto& c : channels) forwarded += c.forwarded, lost += c.lost, overflows += c.overflows;
       count.store({.cycles = forwarded, .missing_inputs = lost, .last_seq = channels[0].last_seq,

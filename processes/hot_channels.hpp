@@ -1,7 +1,7 @@
 #pragma once
-// What the three loop processes share about their hot channels: the command-line overrides of the
-// scenario's realtime.transport, spin_us and time_scale (the launcher passes its own on), and the
-// transport set-up from the loaded scenario.
+// What the processes of a launch share: the command-line overrides of the scenario that the launcher
+// passes on to every one of them (duration_s, realtime.transport, spin_us and time_scale, so that all of
+// them run the same run), and the hot-channel transport set-up from the loaded scenario.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -14,16 +14,19 @@
 namespace hddservo {
 
 struct HotChannelOptions {
+  std::optional<double> duration_s;
   std::optional<std::string> transport;
   std::optional<double> spin_us;
   std::optional<double> time_scale;
 
   void add_to(CLI::App& app) {
+    app.add_option("--duration", duration_s, "override duration_s [s]")->check(CLI::PositiveNumber);
     app.add_option("--transport", transport, "hot channels over shm or lcm (overrides realtime.transport)");
     app.add_option("--spin-us", spin_us, "poll this long before blocking [us] (overrides realtime.spin_us)");
     app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
   }
   scenario::Overrides overrides(scenario::Overrides o = {}) const {
+    o.duration_s = duration_s;
     o.transport = transport;
     o.spin_us = spin_us;
     o.time_scale = time_scale;

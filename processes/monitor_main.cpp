@@ -11,6 +11,7 @@
 
 #include "processes/hot_channels.hpp"
 #include "transport/monitor_ingest.hpp"
+#include "transport/shm_transport.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/process.hpp"
@@ -25,7 +26,6 @@ int main(int argc, char** argv) {
   bool quiet = false, no_rt = false;
   std::string log_path;
   bool plots = false;
-  std::optional<double> duration;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "folder for summary.json")->required();
   app.add_option("--mode", mode, "run mode recorded in the summary (launch | lockstep)");
@@ -34,19 +34,27 @@ int main(int argc, char** argv) {
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the monitor");
   app.add_option("--log", log_path, "write every message to this LCM log file");
   app.add_flag("--plots", plots, "write SVG plots (trace, PES trace and spectrum, plant Bode) at the end");
-  app.add_option("--duration", duration, "override duration_s [s]");
-  std::string end_on = "plant";
-  app.add_option("--end-on", end_on, "end at this process's \"stopped\" event (plant, or bridge over shm)")
-      ->check(CLI::IsMember({"plant", "bridge"}));
   HotChannelOptions hot_options;  // the launcher's overrides, so that run_info records what really ran
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   return run_process("monitor", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides({.duration_s = duration}));
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     // The plant model, for the plant's facts and its Bode plot; the monitor builds nothing else.
     const std::unique_ptr<plant::PlantModel> plant_model = plant::make_plant_model(spec.plant_config);
     monitor::RunInfo info = scenario::run_info(spec, plant_model->info(), scenario::law_name(spec), mode);
     std::filesystem::create_directories(out_dir);
+    // Over shm the hot channels come from shared memory, not through the bridge's LCM copies: at 26.4 kHz
+    // the loopback multicast of every position and control costs more than a core (README, "Transports").
+    // Joining the launch's namespaces hides /tmp, so the output folder is pinned first.
+    const bool hot_from_shm = hot_transport_kind(spec) == transport::TransportKind::shm;
+    if (hot_from_shm) {
+      const std::filesystem::path log = log_path;
+      const bool log_in_out = !log_path.empty() && std::filesystem::equivalent(log.parent_path(), out_dir);
+      if (!log_path.empty() && !log_in_out) log_path = transport::pin_directory(log.parent_path().string()) + "/" + log.filename().string();
+      out_dir = transport::pin_directory(out_dir);
+      if (log_in_out) log_path = out_dir + "/" + log.filename().string();
+      transport::prepare_process_transport(transport::TransportKind::shm, "monitor");
+    }
     // Not a real-time loop: a low SCHED_FIFO priority only keeps it from being starved into dropping
     // packets by compilers or stress load (it blocks in poll() between messages).
     if (spec.realtime.monitor.priority > 0 && !no_rt) {
@@ -58,23 +66,38 @@ int main(int argc, char** argv) {
     }
     LcmBus bus("monitor");
     monitor::TraceBuilder builder(spec.sample_time_s, spec.samples());
-    bool plant_stopped = false, end_seen = false;
+    bool plant_stopped = false;
     std::vector<monitor::EventRecord> events;
     monitor::LiveIngest ingest(bus, builder, [&](const monitor::EventRecord& e) {
       events.push_back(e);
       if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
-      if (e.process == end_on && e.kind == "stopped") end_seen = true;
       if (e.kind == "seek_rejected" || e.kind == "fault") std::fprintf(stderr, "monitor: %s: %s\n", e.process.c_str(), e.text.c_str());
-    }, log_path);
+    }, log_path, hot_from_shm ? monitor::kNonHotChannels : ".*");
+    std::unique_ptr<transport::LoopTransport> hot;
+    if (hot_from_shm) {
+      hot = transport::make_loop_transport(transport::TransportKind::shm, "monitor");
+      for (int i = 0; i < transport::kHotChannelCount; ++i) {
+        const char* name = transport::lcm_channel_name(static_cast<transport::HotChannel>(i));
+        hot->subscribe(static_cast<transport::HotChannel>(i), [&ingest, name](const uint8_t* data, int size) {
+          ingest.on_message(name, data, size, monotonic_ns() / 1000);
+        });
+      }
+    }
     publish_event(bus, kMonitor, "monitor", "run_info", run_info_to_json(info, spec.sample_time_s, spec.samples()).dump());
     publish_event(bus, kMonitor, "monitor", "ready", "writing to " + out_dir);
     const int64_t t_start = monotonic_ns();
     int64_t next_status = t_start + 1'000'000'000, stop_at = 0;
     int64_t last_seq_status = -1;
     while (true) {
-      bus.handle_timeout(50);
+      if (hot) {  // the hot channels' queues hold 256 messages (9.7 ms at 26.4 kHz): never wait long on LCM
+        hot->dispatch(2'000'000);
+        while (bus.handle_timeout(0) > 0) {
+        }
+      } else {
+        bus.handle_timeout(50);
+      }
       const int64_t now = monotonic_ns();
-      if ((end_seen || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
+      if ((plant_stopped || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
       if (stop_at != 0 && now >= stop_at) break;
       if (now - t_start > static_cast<int64_t>(max_wait_s * 1e9)) break;
       if (now >= next_status) {

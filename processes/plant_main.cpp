@@ -19,18 +19,16 @@ int main(int argc, char** argv) {
   CLI::App app{"hddservo plant emulator (the sample clock)"};
   std::string scenario_path;
   bool lockstep = false, no_rt = false;
-  std::optional<double> duration;
   double start_delay_s = 0.2;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_flag("--lockstep", lockstep, "wait for each control instead of the clock");
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
-  app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
   app.add_option("--start-delay", start_delay_s, "seconds between start-up and sample 0");
   HotChannelOptions hot_options;
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   return run_process("plant", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides({.duration_s = duration}));
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     transport::prepare_process_transport(hot_transport_kind(spec), "plant");
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
     plant::PlantNode node(*emulator, scenario::plant_node_config(spec));

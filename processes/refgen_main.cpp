@@ -69,9 +69,21 @@ int main(int argc, char** argv) {
         while (!go.load() && !g_stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(1));
         node.start_streaming(emit);
         streaming = true;
+        // Clocked runs poll every lead/8 periods instead of waking for every position: the window refills at
+        // lead/2, so the controller still holds at least 3/8 of the lead in hand, and at 26.4 kHz the refgen's
+        // CPU drops from a quarter of a core (a futex wake per sample) to a few percent. Lockstep has no
+        // clock: it waits for each position.
+        const int64_t poll_ns = lockstep ? 0 : scenario::wall_period_ns(spec) * std::max(1, spec.realtime.lead_samples / 8);
+        PeriodicClock poll(std::max<int64_t>(poll_ns, 1), monotonic_ns());
         alloc_counter::arm_this_thread();
         while (!g_stop_requested) {
-          if (bus->dispatch(50'000'000) <= 0 || !have_position) continue;
+          if (poll_ns > 0) {
+            poll.wait_next();
+            bus->dispatch(0);
+          } else if (bus->dispatch(50'000'000) <= 0) {
+            continue;
+          }
+          if (!have_position) continue;
           have_position = false;
           reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
           const refgen::RefgenNodeCounts& c = node.counts();

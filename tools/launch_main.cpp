@@ -106,6 +106,13 @@ void stop_child(Child& c, int sig, double grace_s) {
   }
 }
 
+// A double as text that parses back to the same double (std::to_string keeps 6 decimals).
+std::string exact(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
 std::string describe_exit(const Child& c) {
   if (!c.exited) return "still running";
   if (WIFEXITED(c.status)) return "exit status " + std::to_string(WEXITSTATUS(c.status));
@@ -180,12 +187,12 @@ int main(int argc, char** argv) {
   auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
     children[name] = Child{name, spawn(argv, own_log ? (fs::path(out_dir) / (name + ".log")).string() : ""), -1, false};
   };
-  // RouDi goes last of the shared-memory processes: it must outlive every application registered with it.
+  // RouDi goes last: it must outlive every application registered with it (the monitor included).
   auto stop_all = [&] {
     for (const char* n : {"plant", "controller", "refgen", "bridge"})
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
-    if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("monitor")) stop_child(children["monitor"], SIGTERM, 5.0);
+    if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
   };
   auto fail = [&](const std::string& why) {
@@ -225,32 +232,35 @@ int main(int argc, char** argv) {
     if (lockstep) rt_flags.push_back("--lockstep");
     if (no_rt || lockstep) rt_flags.push_back("--no-rt");
     const bool over_shm = spec.realtime.transport == "shm";
-    std::vector<std::string> hot_flags{"--transport", spec.realtime.transport, "--spin-us", std::to_string(spec.realtime.spin_us),
-                                       "--time-scale", std::to_string(spec.realtime.time_scale)};
+    // Every process gets the launch's overrides, so that all of them run the same run (the same samples).
+    std::vector<std::string> hot_flags{"--transport", spec.realtime.transport, "--spin-us", exact(spec.realtime.spin_us),
+                                       "--time-scale", exact(spec.realtime.time_scale)};
+    if (duration) hot_flags.insert(hot_flags.end(), {"--duration", exact(*duration)});
     rt_flags.insert(rt_flags.end(), hot_flags.begin(), hot_flags.end());
     auto with = [](std::vector<std::string> a, const std::vector<std::string>& extra) {
       a.insert(a.end(), extra.begin(), extra.end());
       return a;
     };
+    if (over_shm) {
+      // The launch's own RouDi, in its own IPC and mount namespaces (transport/roudi_launch.hpp): every
+      // shared-memory process (the trio, the monitor, the bridge) joins them.
+      const RoudiNamespace roudi = start_roudi(out_dir);
+      children["roudi"] = Child{"roudi", roudi.pid, -1, false};
+      if (!wait_roudi_ready(roudi, 10.0, [&] { return reap(children["roudi"], false); }))
+        return fail("iceoryx RouDi did not start (see " + (fs::path(out_dir) / "roudi.log").string() + ")");
+      setenv(transport::kShmNamespaceEnv, std::to_string(roudi.pid).c_str(), 1);
+    }
     // The monitor also writes run.lcmlog (transport/monitor_ingest.hpp says why it, not lcm-logger, does).
     std::vector<std::string> mon{bin_dir + "/hddservo_monitor", scenario_abs, "--out", out_dir, "--mode",
                                  lockstep ? "lockstep" : "launch", "--log", (fs::path(out_dir) / "run.lcmlog").string()};
     if (quiet) mon.push_back("--quiet");
     if (no_rt || lockstep) mon.push_back("--no-rt");
     if (plots) mon.push_back("--plots");
-    if (duration) mon.insert(mon.end(), {"--duration", std::to_string(*duration)});
-    if (over_shm) mon.insert(mon.end(), {"--end-on", "bridge"});  // the bridge's stream lags the plant's
     mon.insert(mon.end(), hot_flags.begin(), hot_flags.end());
     start("monitor", mon, false);
     if (!wait_for("monitor", "ready", 10.0)) return fail("the monitor did not start");
     if (over_shm) {
-      // The launch's own RouDi, in its own IPC and mount namespaces (transport/roudi_launch.hpp); every
-      // loop process joins them, and the bridge puts the hot channels on LCM for the monitor and the log.
-      const RoudiNamespace roudi = start_roudi(out_dir);
-      children["roudi"] = Child{"roudi", roudi.pid, -1, false};
-      if (!wait_roudi_ready(roudi, 10.0, [&] { return reap(children["roudi"], false); }))
-        return fail("iceoryx RouDi did not start (see " + (fs::path(out_dir) / "roudi.log").string() + ")");
-      setenv(transport::kShmNamespaceEnv, std::to_string(roudi.pid).c_str(), 1);
+      // The bridge puts the hot channels (and the control bus) on the observation bus, for lcm-spy.
       std::vector<std::string> bridge = with({bin_dir + "/hddservo_bridge", scenario_abs}, hot_flags);
       if (no_rt || lockstep) bridge.push_back("--no-rt");
       start("bridge", bridge);
@@ -296,7 +306,6 @@ int main(int argc, char** argv) {
       for (std::string x; words >> x;) w.push_back(x);
       pl.insert(pl.begin(), w.begin(), w.end());
     }
-    if (duration) pl.insert(pl.end(), {"--duration", std::to_string(*duration)});
     start("plant", pl);
     const int64_t plant_started_ns = monotonic_ns();
     const double run_s = spec.duration_s * spec.realtime.time_scale;
@@ -315,12 +324,11 @@ int main(int argc, char** argv) {
       bus.handle_timeout(50);
     }
     const double run_wall_s = static_cast<double>(monotonic_ns() - plant_started_ns) * 1e-9;
-    // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event
-    // (over shm: on the bridge's, once it has forwarded the tail of the stream).
+    // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
     for (const char* n : {"controller", "refgen", "bridge"})
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
-    if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (!wait_exit(children["monitor"], 10.0)) stop_child(children["monitor"], SIGTERM, 5.0);
+    if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
 
     std::vector<std::string> problems;

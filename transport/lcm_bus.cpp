@@ -9,14 +9,19 @@
 
 namespace hddservo {
 
-std::string lcm_url() {
-  const char* env = std::getenv("HDDSERVO_LCM_URL");
-  std::string url = env != nullptr && *env != '\0' ? env : kDefaultLcmUrl;
+namespace {
+std::string url_from(const char* variable, const char* fallback) {
+  const char* env = std::getenv(variable);
+  std::string url = env != nullptr && *env != '\0' ? env : fallback;
   if (url.rfind("udpm://", 0) == 0 && url.find("ttl=0") == std::string::npos)
-    throw TransportError("LCM URL \"" + url + "\" (HDDSERVO_LCM_URL) must carry ttl=0: this project never sends multicast "
+    throw TransportError("LCM URL \"" + url + "\" (" + variable + ") must carry ttl=0: this project never sends multicast "
                          "beyond the machine");
   return url;
 }
+}  // namespace
+
+std::string lcm_url() { return url_from("HDDSERVO_LCM_URL", kDefaultLcmUrl); }
+std::string observation_url() { return url_from("HDDSERVO_OBSERVE_URL", kDefaultObservationUrl); }
 
 LcmBus::LcmBus(const std::string& process, const std::string& url, Use use) : url_(url), lcm_(url), buffer_(64 * 1024) {
   if (!lcm_.good())

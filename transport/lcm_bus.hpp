@@ -40,6 +40,13 @@ inline constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0&r
 // HDDSERVO_LCM_URL if set, else the default (ttl=0). Refuses a udpm URL with a ttl other than 0.
 std::string lcm_url();
 
+// The observation bus of a shared-memory launch: the bridge republishes the hot channels and the control
+// bus there, for lcm-spy and any LCM tool. A port of its own, so that the full-rate stream does not reach
+// the sockets of the monitor, the launcher and the processes on the control bus (every socket in a
+// multicast group receives every packet). HDDSERVO_OBSERVE_URL overrides it (ttl=0 required).
+inline constexpr const char* kDefaultObservationUrl = "udpm://239.255.76.67:7668?ttl=0&recv_buf_size=2097152";
+std::string observation_url();
+
 class TransportError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

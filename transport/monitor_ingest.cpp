@@ -78,13 +78,13 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
 }
 
 LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
-                       const std::string& log_path)
+                       const std::string& log_path, const std::string& lcm_channels)
     : bus_(bus), builder_(builder), on_event_(std::move(on_event)) {
   if (!log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(log_path, "w");
     if (!log_->good()) throw std::runtime_error(log_path + ": cannot write the LCM log (" + std::strerror(errno) + ")");
   }
-  sub_ = lcm_subscribe(bus_.raw(), ".*", &LiveIngest::dispatch, this);
+  sub_ = lcm_subscribe(bus_.raw(), lcm_channels.c_str(), &LiveIngest::dispatch, this);
   lcm_subscription_set_queue_capacity(sub_, kSubscriptionQueue);
 }
 
@@ -94,18 +94,20 @@ LiveIngest::~LiveIngest() {
 }
 
 void LiveIngest::dispatch(const lcm_recv_buf_t* rbuf, const char* ch, void* self_ptr) {
-  auto* self = static_cast<LiveIngest*>(self_ptr);
-  if (self->log_) {
+  static_cast<LiveIngest*>(self_ptr)->on_message(ch, rbuf->data, static_cast<int>(rbuf->data_size), rbuf->recv_utime);
+}
+
+void LiveIngest::on_message(const char* ch, const void* data, int size, int64_t recv_utime) {
+  if (log_) {
     lcm::LogEvent e;
-    e.eventnum = self->logged_++;
-    e.timestamp = rbuf->recv_utime;
+    e.eventnum = logged_++;
+    e.timestamp = recv_utime;
     e.channel = ch;
-    e.datalen = static_cast<int32_t>(rbuf->data_size);
-    e.data = rbuf->data;
-    self->log_->writeEvent(&e);
+    e.datalen = static_cast<int32_t>(size);
+    e.data = const_cast<void*>(data);
+    log_->writeEvent(&e);
   }
-  if (std::strncmp(ch, "HDD_", 4) == 0)
-    ingest(self->builder_, ch, rbuf->data, static_cast<int>(rbuf->data_size), self->on_event_);
+  if (std::strncmp(ch, "HDD_", 4) == 0) ingest(builder_, ch, data, size, on_event_);
 }
 
 std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, double T, int64_t seq,

@@ -22,14 +22,21 @@ struct EventRecord {
 bool ingest(TraceBuilder& builder, const std::string& channel_name, const void* data, int size,
             const std::function<void(const EventRecord&)>& on_event);
 
+// The LCM channels other than the hot ones (for LiveIngest's lcm_channels).
+inline constexpr const char* kNonHotChannels = "(?!HDD_(POSITION|CONTROL|REFERENCE|TRUTH)$).*";
+
 // Subscribes to every channel on `bus`, feeding `builder` with the project's and, when `log_path` is not
 // empty, writing every message to an LCM log file there (the run's run.lcmlog). The monitor writes the
 // log rather than lcm-logger, whose fixed 30-message subscription queue drops messages whenever it is
 // preempted for more than about 2 ms (measured on this VM: 2-10 messages lost per 15,000-sample run).
 class LiveIngest {
  public:
+  // `lcm_channels`: the LCM channels to take (a regex; LCM anchors it). A shared-memory launch's monitor
+  // takes the hot channels from shared memory instead (on_message) and everything else from LCM.
   LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
-             const std::string& log_path = "");
+             const std::string& log_path = "", const std::string& lcm_channels = ".*");
+  // One message from any source: logged (with this receive time [us]) and ingested.
+  void on_message(const char* channel, const void* data, int size, int64_t recv_utime);
   int64_t logged() const { return logged_; }
   ~LiveIngest();
   LiveIngest(const LiveIngest&) = delete;

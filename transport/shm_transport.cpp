@@ -179,4 +179,10 @@ void prepare_shm_process(const std::string& process) {
 
 std::unique_ptr<LoopTransport> make_shm_transport(WaitPolicy wait) { return std::make_unique<ShmLoopTransport>(wait); }
 
+std::string pin_directory(const std::string& dir) {
+  const int fd = ::open(dir.c_str(), O_PATH | O_DIRECTORY);  // never closed: the path lives as long as we do
+  if (fd < 0) throw TransportError(dir + ": cannot open the folder: " + std::strerror(errno));
+  return "/proc/self/fd/" + std::to_string(fd);
+}
+
 }  // namespace hddservo::transport

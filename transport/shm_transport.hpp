@@ -20,4 +20,10 @@ void prepare_shm_process(const std::string& process);
 
 std::unique_ptr<LoopTransport> make_shm_transport(WaitPolicy wait);
 
+// A path to `dir` that still reaches it after the process has joined the launch's mount namespace, whose
+// private /tmp hides whatever was under /tmp: "/proc/self/fd/N" of a descriptor opened now (kept open for
+// the life of the process). For a process that writes files after joining (the monitor). Throws
+// TransportError when the folder cannot be opened.
+std::string pin_directory(const std::string& dir);
+
 }  // namespace hddservo::transport
