@@ -72,10 +72,10 @@ FollowResult run_follow(const Config& plant_config, const Config& law_config,
 }
 
 PeakSensitivity measure_peak_sensitivity(const Config& plant_config, const Config& law_config,
-                                         uint64_t seed) {
+                                         uint64_t seed, double duration_s) {
   FollowOptions o;
   o.vibration = 0;
-  o.duration_s = 2.0;
+  o.duration_s = duration_s;
   o.drop_s = 0.05;
   o.sensor_noise_sigma = 0.05;
   o.force_noise_sigma = 0.0;
@@ -179,6 +179,7 @@ struct FssmcConfigs {
   Config smc;       // smc.yaml: eqs. (2), (8)-(9) with Q_f = 1
   Config fssmc;     // fssmc.yaml: the frequency-shaped surface (19)-(20) with our peak design
   Config adaptive;  // fssmc_adaptive.yaml: peaks identified online from the PES
+  FssmcExperimentOptions run;  // run lengths, scan grid, variation cases
 };
 
 // The peak filter of fssmc.yaml: a, b of eq. (20) and the phase rotation [deg] of our design.
@@ -204,10 +205,9 @@ struct SetComparison {
   std::vector<double> picked = std::vector<double>(3, 0.0);
 };
 
-void print_comparison_header(const PeakDesign& d, std::ostream& log) {
+void print_comparison_header(const FssmcConfigs& c, const PeakDesign& d, std::ostream& log) {
   log << "FSSMC vs SMC on ieej_v1 (nominal), T = 3.7879e-5 s, control at T/2 through 4 notches; "
-         "2.0 s per "
-         "run,\n"
+      << c.run.comparison_s << " s per run,\n"
          "first 0.05 s dropped; disturbances: audio vibration set + sensor noise 0.015 track + "
          "force noise "
          "1e-4 A\n"
@@ -253,7 +253,8 @@ void compare_set(const FssmcConfigs& c, const PeakDesign& d, int v, const std::s
                  SetComparison& cmp, std::ostream& log) {
   FollowOptions o;
   o.vibration = v;
-  o.duration_s = 2.0;  // ~300 correlation times of the narrow-band vibration: 3-sigma to a few %
+  o.duration_s = c.run.comparison_s;  // 2 s: ~300 correlation times of the narrow-band vibration,
+                                      // 3-sigma to a few %
   FollowResult a = run_follow(c.plant, c.smc, o);
   const double f0 = vibration_main_peak_hz(v);
   const auto sa = monitor::welch_spectrum(a.pes, a.trace.sample_time_s, kSegment);
@@ -299,7 +300,7 @@ void compare_set(const FssmcConfigs& c, const PeakDesign& d, int v, const std::s
 // 5).
 SetComparison compare_sets(const FssmcConfigs& c, const PeakDesign& d, const std::string& out_dir,
                            std::ostream& log) {
-  print_comparison_header(d, log);
+  print_comparison_header(c, d, log);
   SetComparison cmp;
   for (int v = 1; v <= 3; ++v) compare_set(c, d, v, out_dir, cmp, log);
   log << "  FSSMC peak (picked from each SMC PES spectrum) [Hz]: " << fmt(cmp.picked[0], 1) << ", "
@@ -332,6 +333,7 @@ json paper_three_peak_filter(const FssmcConfigs& c, std::ostream& log) {
   for (int v = 1; v <= 3; ++v) {
     FollowOptions o;
     o.vibration = v;
+    o.duration_s = c.run.three_peak_s;
     const FollowResult r = run_follow(c.plant, b03, o);
     log << " " << (r.finite ? fmt(r.total_3sigma, 4) : std::string("diverged"));
     r3.push_back(r.finite ? json(r.total_3sigma) : json("diverged"));
@@ -344,10 +346,10 @@ json paper_three_peak_filter(const FssmcConfigs& c, std::ostream& log) {
 constexpr uint64_t kTuningSeed = 7;
 constexpr double kSurfaceRootLimit = 0.98;  // a surface time constant under ~50 samples (1.9 ms)
 
-FollowOptions tuning_options(int v) {
+FollowOptions tuning_options(const FssmcConfigs& c, int v) {
   FollowOptions o;
   o.vibration = v;
-  o.duration_s = 1.0;
+  o.duration_s = c.run.tuning_s;
   o.seed = kTuningSeed;
   return o;
 }
@@ -378,13 +380,13 @@ ScanDesign scan_design(const FssmcConfigs& c, const PeakDesign& d,
         std::max(s.worst_root, controller::sliding_surface_roots_reference(filter, h2).worst);
     const Config cand = with_filter(c.fssmc, d.a, b, phase, {picked[v - 1]}, "design scan");
     try {
-      const FollowResult r = run_follow(c.plant, cand, tuning_options(v));
+      const FollowResult r = run_follow(c.plant, cand, tuning_options(c, v));
       const double x = r.finite ? reduction_pct(smc_tuning[v - 1], r.total_3sigma) : std::nan("");
       line << " " << std::setw(6) << (r.finite ? fmt(x, 1) : std::string("diverg"));
       s.reduction.push_back(r.finite ? json(x) : json("diverged"));
       s.worst_reduction =
           std::min(s.worst_reduction, r.finite ? x : -std::numeric_limits<double>::infinity());
-      s.worst_db = std::max(s.worst_db, measure_peak_sensitivity(c.plant, cand).db());
+      s.worst_db = std::max(s.worst_db, measure_peak_sensitivity(c.plant, cand, 11, c.run.sensitivity_s).db());
     } catch (const ConfigError&) {
       line << " " << std::setw(6) << "refuse";
       s.reduction.push_back("refused");
@@ -402,13 +404,13 @@ ScanDesign scan_design(const FssmcConfigs& c, const PeakDesign& d,
 // scan and its pick as JSON.
 json design_scan(const FssmcConfigs& c, const PeakDesign& d, const std::vector<double>& picked,
                  std::ostream& log) {
-  log << "\ndesign scan (seed " << kTuningSeed << ", 1.0 s runs, a = " << d.a
+  log << "\ndesign scan (seed " << kTuningSeed << ", " << c.run.tuning_s << " s runs, a = " << d.a
       << "): PES reduction vs SMC [%] per set, the worst measured peak sensitivity max|S| [dB] "
          "over the "
          "three\n"
          "  peaks, and the largest root magnitude of the sliding-surface polynomial (32) (refused "
          "at 1)\n";
-  const PeakSensitivity smc_ms = measure_peak_sensitivity(c.plant, c.smc);
+  const PeakSensitivity smc_ms = measure_peak_sensitivity(c.plant, c.smc, 11, c.run.sensitivity_s);
   log << "  SMC max|S| = " << fmt(smc_ms.db(), 1) << " dB at " << fmt(smc_ms.frequency_hz, 0)
       << " Hz\n";
   log << "     b | phase [deg] |  vib1   vib2   vib3 | max|S| [dB] | max |z| of (32)\n";
@@ -416,9 +418,9 @@ json design_scan(const FssmcConfigs& c, const PeakDesign& d, const std::vector<d
   double best_reduction = -std::numeric_limits<double>::infinity(), best_b = 0.0, best_phase = 0.0;
   double smc_tuning[3];
   for (int v = 1; v <= 3; ++v)
-    smc_tuning[v - 1] = run_follow(c.plant, c.smc, tuning_options(v)).total_3sigma;
-  for (double b : {0.2, 0.3, 0.4, 0.5, 0.6, 0.8}) {
-    for (double phase : {0.0, 60.0, 90.0, 105.0, 120.0, 135.0, 150.0}) {
+    smc_tuning[v - 1] = run_follow(c.plant, c.smc, tuning_options(c, v)).total_3sigma;
+  for (double b : c.run.scan_b) {
+    for (double phase : c.run.scan_phase_deg) {
       const ScanDesign s = scan_design(c, d, picked, smc_tuning, b, phase);
       const bool chosen = b == d.b && phase == d.phase_deg;
       log << "  " << std::setw(4) << fmt(b, 2) << " | " << std::setw(11) << fmt(phase, 0) << " |"
@@ -510,8 +512,8 @@ json adaptive_set(const FssmcConfigs& c, const std::vector<double>& picked, int 
       {1200}, {900}, {2500}};  // the presets' main peaks
   FollowOptions o;
   o.vibration = v;
-  o.duration_s = 2.0;
-  o.drop_s = 0.5;
+  o.duration_s = c.run.adaptive_s;
+  o.drop_s = c.run.adaptive_drop_s;
   const FollowResult a = run_follow(c.plant, c.smc, o);
   const FollowResult b =
       run_follow(c.plant, with_peaks(c.fssmc, {picked[v - 1]}, "picked peak"), o);
@@ -550,9 +552,8 @@ json adaptive_set(const FssmcConfigs& c, const std::vector<double>& picked, int 
 // Beyond the paper: the adaptive FSSMC (peaks identified online) against fixed, known peaks.
 json adaptive_comparison(const FssmcConfigs& c, const std::vector<double>& picked,
                          std::ostream& log) {
-  log << "\nadaptive FSSMC (peaks identified online from the PES, 2.0 s run, metrics over the last "
-         "1.5 "
-         "s)\n";
+  log << "\nadaptive FSSMC (peaks identified online from the PES, " << c.run.adaptive_s
+      << " s run, metrics over the last " << c.run.adaptive_s - c.run.adaptive_drop_s << " s)\n";
   log << " vib | SMC 3sig | FSSMC picked peak | FSSMC known peak  | adaptive | identified peaks "
          "[Hz] | "
          "retunes (refused)\n";
@@ -576,7 +577,7 @@ json variation_case(const FssmcConfigs& c, const std::vector<double>& picked, in
   for (int v = 1; v <= 3; ++v) {
     FollowOptions o;
     o.vibration = v;
-    o.duration_s = 0.5;
+    o.duration_s = c.run.variation_s;
     const FollowResult a = run_follow(pc, c.smc, o);
     const FollowResult b = run_follow(pc, with_peaks(c.fssmc, {picked[v - 1]}, "picked peak"), o);
     row["vib" + std::to_string(v)] = {
@@ -598,12 +599,13 @@ json variation_case(const FssmcConfigs& c, const std::vector<double>& picked, in
 // Beyond the paper: both laws over the benchmark's 30 plant variations (ieej_v1 variation_case
 // 1..30) and each vibration set; how often FSSMC's PES is lower, and how many loops diverge.
 json variations_check(const FssmcConfigs& c, const std::vector<double>& picked, std::ostream& log) {
-  log << "\n30 plant variations (ieej_v1 variation_case 1..30), 0.5 s per run: total PES 3-sigma "
-         "[track]\n";
+  log << "\n" << c.run.variation_cases << " plant variations (ieej_v1 variation_case 1.."
+      << c.run.variation_cases << "), " << c.run.variation_s
+      << " s per run: total PES 3-sigma [track]\n";
   log << " case | vib1 SMC  FSSMC | vib2 SMC  FSSMC | vib3 SMC  FSSMC\n";
   json rows = json::array();
   VariationCount n;
-  for (int k = 1; k <= 30; ++k) rows.push_back(variation_case(c, picked, k, n, log));
+  for (int k = 1; k <= c.run.variation_cases; ++k) rows.push_back(variation_case(c, picked, k, n, log));
   log << "  FSSMC lower than SMC in " << n.fssmc_better << " of " << n.pairs
       << " stable (case, vibration) pairs; diverged: SMC " << n.unstable_smc << ", FSSMC "
       << n.unstable_fssmc << "\n";
@@ -624,12 +626,13 @@ void write_fssmc_json(const std::string& out_dir, const json& out, std::ostream&
 
 }  // namespace
 
-json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, std::ostream& log) {
+json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, std::ostream& log,
+                          const FssmcExperimentOptions& options) {
   std::filesystem::create_directories(out_dir);
   const FssmcConfigs c{Config::load_file(repo + "/config/plants/ieej_v1.yaml"),
                        Config::load_file(repo + "/config/controllers/smc.yaml"),
                        Config::load_file(repo + "/config/controllers/fssmc.yaml"),
-                       Config::load_file(repo + "/config/controllers/fssmc_adaptive.yaml")};
+                       Config::load_file(repo + "/config/controllers/fssmc_adaptive.yaml"), options};
   const Config& pf = c.fssmc.at("peak_filter");
   const PeakDesign d{pf.number("a"), pf.number("b"), pf.number("phase_deg", 0.0, Range{})};
   const SetComparison cmp = compare_sets(c, d, out_dir, log);

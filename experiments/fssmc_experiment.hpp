@@ -56,15 +56,31 @@ struct PeakSensitivity {
   double db() const { return 20.0 * std::log10(max_gain); }
 };
 PeakSensitivity measure_peak_sensitivity(const Config& plant_config, const Config& law_config,
-                                         uint64_t seed = 11);
+                                         uint64_t seed = 11, double duration_s = 2.0);
 
 // The main peak of each audio-vibration preset [Hz] (plant/disturbance_sources.cpp: 1200, 900,
 // 2500).
 double vibration_main_peak_hz(int preset);
 
+// How much of the experiment runs. The defaults are `servo reproduce fssmc`'s; a test runs the same
+// code with shorter runs, a smaller design scan and fewer plant variations (at -O0 the full
+// experiment takes more than 15 minutes).
+struct FssmcExperimentOptions {
+  double comparison_s = 2.0;   // each run of the per-set comparison (Figs. 6-8, Fig. 9) [s]
+  double three_peak_s = 0.5;   // each run of the paper's three-peak filter with b = 0.3 [s]
+  double tuning_s = 1.0;       // each run of the design scan [s]
+  double sensitivity_s = 2.0;  // each peak-sensitivity measurement of the scan [s]
+  std::vector<double> scan_b = {0.2, 0.3, 0.4, 0.5, 0.6, 0.8};                    // peak_filter b
+  std::vector<double> scan_phase_deg = {0.0, 60.0, 90.0, 105.0, 120.0, 135.0, 150.0};  // [deg]
+  double adaptive_s = 2.0;       // each run of the adaptive comparison [s]
+  double adaptive_drop_s = 0.5;  // its transient left out of the metrics [s]
+  int variation_cases = 30;      // ieej_v1 variation_case 1 .. this
+  double variation_s = 0.5;      // each run of the variations check [s]
+};
+
 // Runs everything; `repo_dir` holds config/; writes DIR/reproduce_fssmc.json and SVGs; returns the
 // JSON.
 nlohmann::json run_fssmc_experiment(const std::string& repo_dir, const std::string& out_dir,
-                                    std::ostream& log);
+                                    std::ostream& log, const FssmcExperimentOptions& options = {});
 
 }  // namespace hddservo::experiments
