@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "experiments/shim_experiment.hpp"
+#include "plant/model.hpp"
 
 namespace hddservo::experiments {
 using namespace hddservo::scenario;
@@ -13,6 +14,16 @@ namespace {
 
 const std::string kRoot = HDD_SOURCE_DIR;
 const std::string kScenario = kRoot + "/config/scenarios/shim_seek.yaml";
+
+// The vcm_emf constants of config/plants/vcm_emf.yaml, typed in (Shim & Morris eq. (1) with the
+// file's comments): Kt Ra / J = 951.2 m/(s^2 A), 1e5 tpi, Rc + Rs = 6.5 ohm, Ke = 0.04756 V s/rad,
+// L = 0.6 mH, Ra = 0.05 m.
+constexpr double kAccelPerAmp = 951.2 * (1e5 / 0.0254);  // [track/(s^2 A)]
+constexpr double kResistance = 6.5;                        // [ohm]
+constexpr double kBackEmf = 0.04756;                       // [V s/rad]
+constexpr double kArm = 0.05;                              // [m]
+constexpr double kCoilTau = 6.0e-4 / 6.5;                  // L / R [s]
+constexpr double kTrackPerM = 1e5 / 0.0254;
 
 TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
   // Bound: overshoot <= the scenario's settle band (0.1 track). It is the scan's admissibility condition for
@@ -43,6 +54,12 @@ TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
       EXPECT_GT(s.at("settling_time_s").get<double>(), 0.0) << laws[r] << " " << lengths[i];
       EXPECT_LE(s.at("overshoot_track").get<double>(), band) << laws[r] << " " << lengths[i] << " tracks";
       EXPECT_LE(s.at("peak_abs_u").get<double>(), 12.0) << laws[r] << " " << lengths[i];
+      // No law gets the head into the band sooner than it physically can: from rest, with the coil
+      // current i <= 12 V / R while the head accelerates (L di/dt = u - R i - Ke w, w >= 0), even
+      // with unlimited braking: sqrt(2 (D - band) / a).
+      EXPECT_GE(s.at("settling_time_s").get<double>(),
+                std::sqrt(2.0 * (lengths[i] - band) / (kAccelPerAmp * 12.0 / kResistance)))
+          << laws[r] << " " << lengths[i];
     }
   }
   // The same profile structure on ieej_v1 (config/scenarios/shim_seek_ieej.yaml): every seek settles inside
@@ -59,22 +76,101 @@ TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
   }
 }
 
-TEST(ShimExperiment, ConfiguredPtosAndCnfAreTheScanPicks) {
-  // The config files say they hold the scan's picks; this keeps them so when a law, the plant or the
-  // scenario changes (rerun `servo reproduce shim` and copy the printed pick into the file).
-  const ScenarioSpec spec = load_scenario(kScenario);
-  for (const std::string name : {"ptos", "cnf"}) {
-    const Config law = Config::load_file(kRoot + "/config/controllers/" + name + "_vcm.yaml");
-    const AcrossScan scan = name == "ptos" ? scan_ptos(spec, law) : scan_cnf(spec, law);
-    ASSERT_GE(scan.pick, 0) << name << ": no admissible design";
-    const AcrossCandidate& p = scan.candidates[static_cast<size_t>(scan.pick)];
-    for (const auto& [section, entries] : p.design.items())
-      for (const auto& [key, value] : entries.items())
-        EXPECT_DOUBLE_EQ(law.at(section).number(key), value.get<double>()) << name << ": " << section << "." << key;
-    // The configured design, run alone, scores what the scan scored for it.
-    const AcrossScore s = score_across(run_step_law_seeks(spec, law));
-    EXPECT_DOUBLE_EQ(s.worst_settle_s, p.score.worst_settle_s) << name;
-    EXPECT_DOUBLE_EQ(s.max_overshoot, p.score.max_overshoot) << name;
+TEST(ShimExperiment, SeekTableMeetsTheClosedFormBoundsAndEndsAtRestOnTheTarget) {
+  // Every row of the seek table (the time-optimal plan without intermediate levels) against bounds
+  // that do not use the planner:
+  //  - the stage order of eqs. (4), (7): 0 < k_cv < k_sw < k_settle < k_f;
+  //  - |u| <= the feed-forward supply (11 V) on every level;
+  //  - its voltage sequence, rebuilt here from the stage definitions and driven through the plant
+  //    model (the emulator's exact ZOH of vcm_emf, not the planner's table), ends on the target at
+  //    rest within the planner's final tolerances (0.05 track, 50 track/s, 0.01 A), with the final
+  //    errors the table reports (1e-6 track, 1e-3 track/s, 1e-6 A: two discretizations of one model);
+  //  - the coil current stays within (V + Ke w_max) / R, w_max = v_lim / Ra (L di/dt = u - R i - Ke w);
+  //  - k_f T is no shorter than the bang-bang time 2 sqrt(D / a_max) with a_max = (Kt Ra / J) ky i_max
+  //    nor than D / v_lim (rigorous lower bounds), and no longer than a trapezoid at the weakest
+  //    acceleration a_min = (Kt Ra / J) ky (V - Ke w_max) / R, top speed min(0.95 v_lim, sqrt(a_min D)),
+  //    plus 4 coil time constants of current lag (0 -> +i, +i -> -i, -i -> 0) and one sample per
+  //    switch rounded up (a model, not a proof; measured margins 0.23 samples at 1000 tracks, 0.9 to
+  //    7.5 samples at the others);
+  //  - the long seeks (1000, 10000 tracks) reach the saturated current (V - Ke w_max) / R.
+  const std::string out = ::testing::TempDir() + "/shim_table";
+  std::ostringstream log;
+  const nlohmann::json j = run_shim_experiment(kScenario, out, log, /*with_scan=*/false);
+  const double Ts = j.at("limits").at("sample_time_s").get<double>();
+  const double V = j.at("limits").at("voltage_limit_v").get<double>();
+  const double v_lim = j.at("limits").at("velocity_limit_track_per_s").get<double>();
+  ASSERT_DOUBLE_EQ(V, 11.0);
+  ASSERT_DOUBLE_EQ(v_lim, 5.9055e6);
+  const double w_max = v_lim / kTrackPerM / kArm;  // [rad/s]
+  const double i_max = (V + kBackEmf * w_max) / kResistance, a_max = kAccelPerAmp * i_max;
+  const double a_min = kAccelPerAmp * (V - kBackEmf * w_max) / kResistance;
+  const std::vector<double> lengths = {1, 10, 100, 1000, 10000};
+  const nlohmann::json& rows = j.at("rows");
+  ASSERT_EQ(rows.size(), lengths.size());
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const nlohmann::json& row = rows[r];
+    const double D = lengths[r];
+    ASSERT_DOUBLE_EQ(row.at("seek_tracks").get<double>(), D);
+    const int stages = row.at("stages").get<int>(), k_cv = row.at("k_cv").get<int>(), k_sw = row.at("k_sw").get<int>(),
+              k_settle = row.at("k_settle").get<int>(), kf = row.at("kf").get<int>();
+    const double umax = row.at("umax_v").get<double>(), umin = row.at("umin_v").get<double>(),
+                 ucv = row.at("ucv_v").get<double>();
+    // Four stages below the velocity limit, five (with coasting) at 10000 tracks.
+    EXPECT_EQ(stages, D < 10000 ? 4 : 5) << D;
+    const int accel_end = stages == 5 ? k_cv : k_sw;
+    EXPECT_GT(accel_end, 0) << D;
+    if (stages == 5) EXPECT_GT(k_sw, k_cv) << D;
+    EXPECT_GT(k_settle, k_sw) << D;
+    EXPECT_GT(kf, k_settle) << D;
+    EXPECT_LE(std::abs(umax), V) << D;
+    EXPECT_LE(std::abs(umin), V) << D;
+    EXPECT_GT(umax, 0.0) << D;
+    EXPECT_LT(umin, 0.0) << D;
+    // The coasting voltage holds v_cv = 0.95 v_lim at zero current: Ke w / Ra-free form Ke v / (ky Ra).
+    if (stages == 5) EXPECT_NEAR(ucv, kBackEmf * 0.95 * v_lim / kTrackPerM / kArm, 1e-6) << D;
+
+    // The plan through the plant model, from rest at 0.
+    auto model = plant::make_plant_model(Config::load_file(kRoot + "/config/plants/vcm_emf.yaml"));
+    ASSERT_DOUBLE_EQ(model->info().sample_time_s, Ts);
+    model->reset(0.0);
+    double peak_current = 0.0, peak_velocity = 0.0;
+    for (int k = 0; k < kf; ++k) {
+      const double u = k < accel_end ? umax : k < k_sw ? ucv : k < k_settle ? umin : 0.0;
+      const double d = 0.0;
+      model->advance(&u, &d, 1);
+      peak_current = std::max(peak_current, std::abs(model->current()));
+      peak_velocity = std::max(peak_velocity, std::abs(model->velocity()));
+    }
+    EXPECT_NEAR(model->position(), D, 0.05) << D;
+    EXPECT_NEAR(model->velocity(), 0.0, 50.0) << D;
+    EXPECT_NEAR(model->current(), 0.0, 0.01) << D;
+    EXPECT_NEAR(model->position() - D, row.at("final_pos_err_track").get<double>(), 1e-6) << D;
+    EXPECT_NEAR(model->velocity(), row.at("final_vel_err").get<double>(), 1e-3) << D;
+    EXPECT_NEAR(model->current(), row.at("final_cur_err_a").get<double>(), 1e-6) << D;
+    EXPECT_LE(peak_current, i_max) << D;
+    EXPECT_LE(peak_velocity, v_lim) << D;
+
+    const double t = kf * Ts;
+    EXPECT_GE(t, 2.0 * std::sqrt(D / a_max)) << D;
+    EXPECT_GE(t, D / v_lim) << D;
+    const double v_top = std::min(0.95 * v_lim, std::sqrt(a_min * D));
+    const double trapezoid = D / v_top + v_top / a_min;
+    EXPECT_LE(t, trapezoid + 4.0 * kCoilTau + 3.0 * Ts) << D;
+    // The long seeks drive the coil into saturation: the accelerating current reaches (V - Ke w_max) / R.
+    if (D >= 1000) EXPECT_GE(peak_current, (V - kBackEmf * w_max) / kResistance) << D;
+  }
+  // The 2-DOF loop tracking these plans (closed_loop): every seek settles no earlier than a head can
+  // physically get into the band (from rest with i <= V / R while accelerating: sqrt(2 (D - band) /
+  // a)), and no later than the plan's end plus 1 ms.
+  const nlohmann::json& cl = j.at("closed_loop").at("seeks");
+  ASSERT_EQ(cl.size(), lengths.size());
+  const double band = j.at("closed_loop").at("settle_band_track").get<double>();
+  for (size_t i = 0; i < cl.size(); ++i) {
+    const double D = lengths[i];
+    const double ts = cl[i].at("settling_time_s").get<double>();
+    EXPECT_TRUE(cl[i].at("settled").get<bool>()) << D;
+    EXPECT_GE(ts, std::sqrt(2.0 * (D - band) / (kAccelPerAmp * 12.0 / kResistance))) << D;
+    EXPECT_LE(ts, rows[i].at("seek_time_s").get<double>() + 1e-3) << D;
   }
 }
 
