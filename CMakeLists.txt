@@ -73,6 +73,7 @@ endif()
 #   common                      shared code: config, discretization, linear algebra, loop signals, RT loop
 #   plant, controller, refgen,  the process libraries: pure logic, each topped by its node; they link common
 #   monitor                     and nothing of each other (a law never sees the plant, the plant no law)
+#   report                      the run report page, from a run directory's files (monitor, common)
 #   transport                   LCM: message <-> signal translators, the bus, timing reports, monitor ingest
 #   scenario                    the composition root: loads a scenario, builds its parts, lockstep sim
 #   experiments                 the papers' reproductions (they tie plant, refgen and controller together)
@@ -99,15 +100,19 @@ target_link_libraries(hdd_refgen PUBLIC hdd_common)
 
 hdd_library(hdd_controller
   controller/cnf.cpp controller/controller_node.cpp controller/fssmc.cpp controller/ieej_baseline.cpp
-  controller/law_factory.cpp controller/notch.cpp controller/pd_lead.cpp controller/peak_filter.cpp
+  controller/law_factory.cpp controller/loop_model.cpp controller/notch.cpp controller/pd_lead.cpp controller/peak_filter.cpp
   controller/peak_identifier.cpp controller/ptos.cpp controller/sliding_surface_check.cpp controller/smc.cpp
   controller/two_dof.cpp controller/velocity_estimator.cpp)
 target_link_libraries(hdd_controller PUBLIC hdd_common)
 
 hdd_library(hdd_monitor
-  monitor/bode.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/report.cpp monitor/seek_metrics.cpp monitor/spectrum.cpp
+  monitor/bode.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/seek_metrics.cpp monitor/spectrum.cpp
   monitor/summary.cpp monitor/trace_builder.cpp)
 target_link_libraries(hdd_monitor PUBLIC hdd_common)
+
+# The run report (HTML page from a run directory): reads files, so it is not part of the monitor's statistics.
+hdd_library(hdd_report report/report.cpp)
+target_link_libraries(hdd_report PUBLIC hdd_monitor hdd_common)
 
 # LCM-facing code: the only library that includes LCM.
 hdd_library(hdd_transport
@@ -116,8 +121,8 @@ hdd_library(hdd_transport
 target_link_libraries(hdd_transport PUBLIC hdd_common hdd_plant hdd_monitor hdd_lcmtypes spdlog::spdlog)
 
 # The composition root: one scenario file -> plant, refgen, controller and pass criteria; `servo sim`.
-hdd_library(hdd_scenario scenario/lockstep.cpp scenario/run.cpp scenario/scenario.cpp)
-target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor)
+hdd_library(hdd_scenario scenario/lockstep.cpp scenario/loop.cpp scenario/run.cpp scenario/scenario.cpp)
+target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor hdd_report)
 
 hdd_library(hdd_experiments
   experiments/across_papers.cpp experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp

@@ -32,6 +32,7 @@ class PdLeadLaw final : public ControlLaw {
   std::string name() const override { return "pd_lead"; }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
+  const PdLeadParams& params() const { return p_; }
 
  private:
   PdLeadParams p_;

@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 
+#include "common/progress.hpp"
 #include "controller/law.hpp"
 #include "experiments/shim_experiment.hpp"
 #include "experiments/shim_steps.hpp"
@@ -102,6 +103,8 @@ Config patched(const Config& base, const nlohmann::json& patch) {
 AcrossScan run_scan(const ScenarioSpec& spec, const Config& base,
                     const std::vector<nlohmann::json>& grid) {
   AcrossScan scan;
+  // A scan is hundreds of closed-loop seek runs (minutes): show it working, with its ETA.
+  Progress progress(base.string("law", "law") + " design scan", static_cast<int64_t>(grid.size()));
   for (const auto& patch : grid) {
     AcrossCandidate c;
     c.design = patch;
@@ -112,7 +115,9 @@ AcrossScan run_scan(const ScenarioSpec& spec, const Config& base,
     if (c.admissible && (scan.pick < 0 || across_better(c.score, scan.candidates[scan.pick].score,
                                                         spec.sample_time_s)))
       scan.pick = i;
+    progress.update(i + 1);
   }
+  progress.finish();
   return scan;
 }
 

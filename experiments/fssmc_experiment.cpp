@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "common/plot.hpp"
+#include "common/progress.hpp"
 #include "controller/fssmc.hpp"
 #include "monitor/pes_metrics.hpp"
 #include "plant/disturbance.hpp"
@@ -417,9 +418,14 @@ json design_scan(const FssmcConfigs& c, const PeakDesign& d, const std::vector<d
   double smc_tuning[3];
   for (int v = 1; v <= 3; ++v)
     smc_tuning[v - 1] = run_follow(c.plant, c.smc, tuning_options(v)).total_3sigma;
-  for (double b : {0.2, 0.3, 0.4, 0.5, 0.6, 0.8}) {
-    for (double phase : {0.0, 60.0, 90.0, 105.0, 120.0, 135.0, 150.0}) {
+  const std::vector<double> bs = {0.2, 0.3, 0.4, 0.5, 0.6, 0.8};
+  const std::vector<double> phases = {0.0, 60.0, 90.0, 105.0, 120.0, 135.0, 150.0};
+  Progress progress("FSSMC design scan", static_cast<int64_t>(bs.size() * phases.size()));
+  int64_t scanned = 0;
+  for (double b : bs) {
+    for (double phase : phases) {
       const ScanDesign s = scan_design(c, d, picked, smc_tuning, b, phase);
+      progress.update(++scanned, "b " + fmt(b, 2) + ", phase " + fmt(phase, 0) + " deg");
       const bool chosen = b == d.b && phase == d.phase_deg;
       log << "  " << std::setw(4) << fmt(b, 2) << " | " << std::setw(11) << fmt(phase, 0) << " |"
           << s.cells << " | " << std::setw(8)
@@ -443,6 +449,7 @@ json design_scan(const FssmcConfigs& c, const PeakDesign& d, const std::vector<d
            {"peak_sensitivity_db", std::isfinite(s.worst_db) ? json(s.worst_db) : json()}});
     }
   }
+  progress.finish();
   log << "  scan's pick (largest worst-set reduction with max|S| <= SMC's and max |z| <= "
       << kSurfaceRootLimit << "): b = " << fmt(best_b, 2) << ", phase " << fmt(best_phase, 0)
       << " deg"
@@ -603,7 +610,12 @@ json variations_check(const FssmcConfigs& c, const std::vector<double>& picked, 
   log << " case | vib1 SMC  FSSMC | vib2 SMC  FSSMC | vib3 SMC  FSSMC\n";
   json rows = json::array();
   VariationCount n;
-  for (int k = 1; k <= 30; ++k) rows.push_back(variation_case(c, picked, k, n, log));
+  Progress progress("FSSMC plant variations", 30);
+  for (int k = 1; k <= 30; ++k) {
+    rows.push_back(variation_case(c, picked, k, n, log));
+    progress.update(k, "case " + std::to_string(k));
+  }
+  progress.finish();
   log << "  FSSMC lower than SMC in " << n.fssmc_better << " of " << n.pairs
       << " stable (case, vibration) pairs; diverged: SMC " << n.unstable_smc << ", FSSMC "
       << n.unstable_fssmc << "\n";

@@ -7,10 +7,12 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <iterator>
 #include <numbers>
 #include <stdexcept>
 
 #include "common/plot.hpp"
+#include "common/progress.hpp"
 #include "common/rng.hpp"
 #include "monitor/pes_metrics.hpp"
 #include "monitor/pes_plots.hpp"
@@ -114,6 +116,10 @@ std::vector<IeejLawScores> score_table(const std::string& repo, const std::strin
                                        nlohmann::json& rows_out, std::vector<double>* example_pes,
                                        std::vector<double>* tustin_pes) {
   std::vector<IeejLawScores> laws;
+  const int n_cases = plant::ieej_variation_count(version);
+  Progress progress("IEEJ ieej_v" + std::to_string(version) + " laws x cases",
+                    static_cast<int64_t>(std::size(kControllers)) * n_cases);
+  int64_t scored = 0;
   for (const ControllerEntry& e : kControllers) {
     const std::string path = repo + "/config/controllers/" + e.file + ".yaml";
     Config controller = Config::load_file(path);
@@ -131,6 +137,7 @@ std::vector<IeejLawScores> score_table(const std::string& repo, const std::strin
       if (c == 1 && std::string(e.file) == "ieej_baseline") pes = example_pes;
       if (c == 1 && std::string(e.file) == "ieej_baseline_tustin") pes = tustin_pes;
       s.cases.push_back(score_ieej_case(scenario, controller, c, o, pes));
+      progress.update(++scored, std::string(e.file) + " case " + std::to_string(c));
     }
     summarize_ieej_cases(s);
     if (std::string(e.file) == "ieej_baseline") {
@@ -147,9 +154,9 @@ std::vector<IeejLawScores> score_table(const std::string& repo, const std::strin
         }
       log << "\n";
     }
-    std::cerr << "scored " << e.file << " on ieej_v" << version << "\n";
     laws.push_back(s);
   }
+  progress.finish();
 
   // The score table (README's IEEJ section is this output).
   log << "ieej_v" << version << " (" << plant::ieej_variation_count(version) << " cases):\n\n| controller | NRPE 3σ mean | NRPE 3σ worst | RPEpp mean | RPEpp worst | total 3σ mean | total 3σ worst |\n"

@@ -11,8 +11,9 @@
 #include "common/plot.hpp"
 #include "monitor/bode.hpp"
 #include "monitor/pes_plots.hpp"
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 #include "plant/linear_model.hpp"
+#include "scenario/loop.hpp"
 
 namespace hddservo::scenario {
 
@@ -130,7 +131,16 @@ void write_resolved_scenario(const std::string& path, const ScenarioSpec& spec) 
 void write_run_record(const std::string& dir, const ScenarioSpec& spec) {
   std::filesystem::create_directories(dir);
   write_resolved_scenario(dir + "/scenario.yaml", spec);
-  monitor::write_json(dir + "/machine.json", monitor::machine_info());
+  monitor::write_json(dir + "/machine.json", report::machine_info());
+  // The loop's frequency response (scenario/loop.hpp) for the report; a law without a linear model, or a
+  // model the analysis refuses, is recorded as such rather than stopping the run.
+  nlohmann::json loop;
+  try {
+    loop = loop_json(analyze_scenario_loop(spec));
+  } catch (const std::exception& e) {
+    loop = {{"scenario", spec.name}, {"linear", false}, {"why_not", std::string("loop analysis failed: ") + e.what()}};
+  }
+  monitor::write_json(dir + "/loop.json", loop);
 }
 
 void write_trace_csv(const std::string& path, const Trace& t) {

@@ -29,7 +29,7 @@ std::string resolved_scenario_yaml(const ScenarioSpec& spec);
 void write_resolved_scenario(const std::string& path, const ScenarioSpec& spec);
 
 // What a run directory records beside summary.json for the report: DIR/scenario.yaml (the resolved
-// scenario) and DIR/machine.json (monitor::machine_info()). The mains call it once, before the run.
+// scenario), DIR/machine.json (report::machine_info()) and DIR/loop.json (scenario/loop.hpp). The mains call it once, before the run.
 void write_run_record(const std::string& dir, const ScenarioSpec& spec);
 
 // Trace as CSV (one row per sample), for plotting elsewhere and for golden comparisons.

@@ -29,7 +29,7 @@
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
 #include "common/log.hpp"
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -308,7 +308,7 @@ int main(int argc, char** argv) {
     }
     std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
     if (report && !summary.is_null()) try {
-        std::cout << "report:  " << monitor::write_report(out_dir) << "\n";
+        std::cout << "report:  " << report::write_report(out_dir) << "\n";
       } catch (const std::exception& e) {  // the run's verdict stands without its page
         spdlog::warn("no report: {}", e.what());
       }

@@ -6,7 +6,7 @@
 
 #include "transport/monitor_ingest.hpp"
 #include "common/log.hpp"
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
         std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
     }
     spdlog::info("wrote {}/summary.json", out_dir);
-    if (report) spdlog::info("wrote {}", monitor::write_report(out_dir));
+    if (report) spdlog::info("wrote {}", report::write_report(out_dir));
     return 0;
   } catch (const std::exception& e) {
     spdlog::error("servo replay: {}", e.what());

@@ -1,11 +1,11 @@
 // hddservo_report: `servo report DIR` -- writes DIR/report.html, one self-contained page (inline SVG and
 // CSS, nothing fetched) from what the run directory holds: summary.json (required), trace.csv,
-// scenario.yaml, machine.json (monitor/report.hpp). Works on the output of launch, sim and replay.
+// scenario.yaml, machine.json (report/report.hpp). Works on the output of launch, sim and replay.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
 #include "common/log.hpp"
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Write the run report (DIR/report.html) of a launch, sim or replay directory"};
@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   hddservo::log::setup("report", log_level);
   try {
-    spdlog::info("wrote {}", hddservo::monitor::write_report(dir));
+    spdlog::info("wrote {}", hddservo::report::write_report(dir));
     return 0;
   } catch (const std::exception& e) {
     spdlog::error("servo report: {}", e.what());

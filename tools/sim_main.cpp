@@ -9,7 +9,7 @@
 #include "plant/ieej_model.hpp"
 #include "common/log.hpp"
 #include "common/progress.hpp"
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 #include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
     monitor::write_json(out_dir + "/summary.json", r.summary);
     std::cout << r.summary.dump(2) << "\n";
     spdlog::info("wrote {}/summary.json", out_dir);
-    if (report) spdlog::info("wrote {}", monitor::write_report(out_dir));
+    if (report) spdlog::info("wrote {}", report::write_report(out_dir));
     return r.summary["passed"].get<bool>() ? 0 : 3;
   } catch (const std::exception& e) {
     spdlog::error("servo sim: {}", e.what());

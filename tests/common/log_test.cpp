@@ -1,9 +1,11 @@
 // common/log: one format (timestamp to the ms, process, level, text) and --log-level filtering.
 #include "common/log.hpp"
+#include "common/log_cli.hpp"
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <algorithm>
 #include <regex>
 #include <sstream>
 
@@ -50,6 +52,30 @@ TEST(Log, BadLevelNamesTheOptionAndTheChoices) {
   }
   EXPECT_EQ(log::parse_level("warn"), spdlog::level::warn);
   EXPECT_EQ(log::parse_level("off"), spdlog::level::off);
+}
+
+// The one-line --log-level option of the mains (common/log_cli.hpp): parsed into the string setup() takes,
+// default kept when absent, an unknown level refused by the parser naming the option.
+TEST(Log, LevelOptionParsesAndRefuses) {
+  auto parse = [](std::vector<std::string> args, std::string& level) {
+    CLI::App app{"test"};
+    log::add_level_option(app, level);
+    std::reverse(args.begin(), args.end());  // CLI11 takes the arguments in reverse order
+    app.parse(args);
+  };
+  std::string level = "info";
+  parse({}, level);
+  EXPECT_EQ(level, "info");
+  parse({"--log-level", "debug"}, level);
+  EXPECT_EQ(level, "debug");
+  EXPECT_EQ(log::parse_level(level), spdlog::level::debug);
+  std::string bad = "info";
+  try {
+    parse({"--log-level", "loud"}, bad);
+    FAIL() << "an unknown level must be refused";
+  } catch (const CLI::ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find("--log-level"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -16,7 +16,7 @@
 #include <sstream>
 #include <string>
 
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 
 namespace {
 
@@ -133,7 +133,7 @@ TEST(ReportBrowser, SimReportRendersInChromium) {
 
   // Every section rendered, with its figures.
   const std::string dom = slurp(dir + "/chromium_dom.out");
-  for (const char* id : hddservo::monitor::kReportSections)
+  for (const char* id : hddservo::report::kReportSections)
     EXPECT_NE(dom.find(std::string("<section id=\"") + id + "\">"), std::string::npos)
         << "section " << id << " missing";
   size_t svgs = 0;

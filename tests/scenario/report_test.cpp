@@ -1,7 +1,7 @@
-// The run report (monitor/report.hpp) and the run record it reads (scenario/run.hpp): every number on
+// The run report (report/report.hpp) and the run record it reads (scenario/run.hpp): every number on
 // the page equals summary.json, the resolved scenario reruns to the same digest, the trace CSV reads back
 // exactly, the histogram bins in the summary are the recorded ones.
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -91,7 +91,7 @@ std::vector<PageNumber> page_numbers(const std::string& html) {
 
 TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
   const std::string dir = demo_run_directory("numbers");
-  const std::string html = monitor::render_report(monitor::read_run_directory(dir));
+  const std::string html = report::render_report(report::read_run_directory(dir));
   std::ifstream in(dir + "/summary.json");
   const json summary = json::parse(in);
   const std::vector<PageNumber> numbers = page_numbers(html);
@@ -156,12 +156,12 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
 
 TEST(Report, PageIsSelfContainedAndHasEverySection) {
   const std::string dir = demo_run_directory("sections");
-  const std::string path = monitor::write_report(dir);
+  const std::string path = report::write_report(dir);
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string html = ss.str();
-  for (const char* id : monitor::kReportSections)
+  for (const char* id : report::kReportSections)
     EXPECT_NE(html.find(std::string("<section id='") + id + "'>"), std::string::npos) << id;
   EXPECT_EQ(html.find("://"), std::string::npos) << "no URL of any scheme";
   EXPECT_EQ(html.find("<script"), std::string::npos);
@@ -175,19 +175,19 @@ TEST(Report, PageIsSelfContainedAndHasEverySection) {
   EXPECT_NE(html.find("beyond &amp; out"), std::string::npos);
   size_t svgs = 0;
   for (size_t at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) ++svgs;
-  EXPECT_EQ(svgs, 7u);
+  EXPECT_EQ(svgs, 8u);  // and the loop section
   EXPECT_NE(html.find("name: demo"), std::string::npos) << "the resolved scenario is shown";
 }
 
 TEST(Report, MissingTraceLeavesTheNumbersAndSaysSo) {
   const std::string dir = demo_run_directory("no_trace");
   fs::remove(dir + "/trace.csv");
-  const std::string html = monitor::render_report(monitor::read_run_directory(dir));
+  const std::string html = report::render_report(report::read_run_directory(dir));
   EXPECT_NE(html.find("trace.csv not found: no timeline"), std::string::npos);
   EXPECT_NE(html.find("data-key='/pes/total_3sigma'"), std::string::npos);
   fs::remove(dir + "/summary.json");
   try {
-    monitor::read_run_directory(dir);
+    report::read_run_directory(dir);
     FAIL() << "a directory without summary.json must be refused";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("summary.json"), std::string::npos) << e.what();
@@ -233,7 +233,7 @@ TEST(Report, TraceCsvReadsBackExactly) {
   const SimResult r = simulate(load_scenario(kScenarios + "demo.yaml", o));
   const std::string dir = temp_dir("csv");
   write_trace_csv(dir + "/trace.csv", r.trace);
-  const Trace t = monitor::read_trace_csv(dir + "/trace.csv", r.trace.sample_time_s);
+  const Trace t = report::read_trace_csv(dir + "/trace.csv", r.trace.sample_time_s);
   ASSERT_EQ(t.size(), r.trace.size());
   EXPECT_EQ(t.measured, r.trace.measured);
   EXPECT_EQ(t.true_position, r.trace.true_position);

@@ -1,4 +1,4 @@
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 
 #include <sys/utsname.h>
 #include <unistd.h>
@@ -20,7 +20,10 @@
 #include "monitor/pes_plots.hpp"
 #include "monitor/summary.hpp"
 
-namespace hddservo::monitor {
+namespace hddservo::report {
+// The report reads what the monitor's statistics produce (trace, seeks, PES metrics, summary schema).
+using namespace hddservo::monitor;
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -504,7 +507,74 @@ void machine_section(std::ostream& os, const RunDirectory& run) {
   os << "</table></section>\n";
 }
 
+
+// A number from loop.json at JSON pointer `key` (relative to the file), marked like num() but with
+// class 'nl' so the test checks it against loop.json and `servo loop` (tests/scenario/loop_test.cpp).
+std::string loop_num(const json& loop, const std::string& key) {
+  const json::json_pointer ptr(key);
+  const std::string attrs = "class='nl' data-key='" + key + "'";
+  if (!loop.contains(ptr) || loop.at(ptr).is_null()) return "<span " + attrs + " data-null='1'>&mdash;</span>";
+  const json& v = loop.at(ptr);
+  if (v.is_boolean()) return "<span " + attrs + ">" + (v.get<bool>() ? "yes" : "no") + "</span>";
+  if (v.is_number_integer()) return "<span " + attrs + ">" + std::to_string(v.get<int64_t>()) + "</span>";
+  return "<span " + attrs + ">" + fmt(v.get<double>()) + "</span>";
+}
+
+void loop_section(std::ostream& os, const std::optional<json>& loop) {
+  os << "<section id='loop'><h2>Loop frequency response</h2>\n";
+  if (!loop) {
+    os << "<p class='note'>loop.json not found (a replay knows no plant model): no loop analysis. "
+          "<code>servo loop SCENARIO.yaml</code> computes it.</p></section>\n";
+    return;
+  }
+  const json& j = *loop;
+  if (!j.value("linear", false)) {
+    os << "<p class='note'>No loop analysis: " << escape(j.value("why_not", std::string())) << ".</p></section>\n";
+    return;
+  }
+  os << "<p>Law <b>" << escape(j.value("law", std::string())) << "</b> on plant <b>"
+     << escape(j.value("plant", std::string())) << "</b>, loop broken at the measurement, at the sample rate ("
+     << loop_num(j, "/substeps") << " plant input update(s) per sample, the input delay included). Linear model "
+     << escape(j.value("validity", std::string())) << ". L is the open loop, S = 1/(1+L) the sensitivity "
+     << "(output disturbance to PES), T = L/(1+L) the complementary sensitivity (sensor noise to position).</p>\n";
+  os << "<table><tr><th>closed loop stable</th><th>spectral radius</th><th>crossover [Hz]</th>"
+        "<th>phase margin [deg]</th><th>at [Hz]</th><th>gain margin [dB]</th><th>at [Hz]</th>"
+        "<th>lower gain margin [dB]</th><th>at [Hz]</th><th>max |S| [dB]</th><th>at [Hz]</th>"
+        "<th>max |T| [dB]</th><th>at [Hz]</th></tr><tr>";
+  for (const char* k : {"stable", "spectral_radius", "crossover_hz", "gain_crossovers", "phase_margin_deg", "phase_margin_hz",
+                        "gain_margin_db", "gain_margin_hz", "lower_gain_margin_db", "lower_gain_margin_hz",
+                        "peak_sensitivity_db", "peak_sensitivity_hz", "peak_complementary_db", "peak_complementary_hz"})
+    os << "<td>" << loop_num(j, std::string("/margins/") + k) << "</td>";
+  os << "</tr></table>\n";
+  const std::vector<PlotSpec> panels = loop_panels(j);
+  os << inline_svg("", panels, {1200.0, 240.0, 170.0});
+  os << "<p class='note'>Read it: the crossover is where |L| falls through 0 dB; the phase margin is arg L + 180 deg "
+        "there; the gain margin is how much the loop gain may grow where arg L = -180 deg (the lower one, how much it "
+        "may shrink). max |S| is the worst amplification of a disturbance (6 dB or less is the usual aim); below the "
+        "crossover |S| &lt; 0 dB says how much the loop rejects.</p></section>\n";
+}
+
 }  // namespace
+
+std::vector<PlotSpec> loop_panels(const json& j) {
+  const json& c = j.at("curves");
+  const auto f = c.at("frequency_hz").get<std::vector<double>>();
+  PlotSpec gain{"open loop |L|", "frequency [Hz]", "dB", true, false,
+                {{"|L|", f, c.at("open_loop_db").get<std::vector<double>>()},
+                 {"0 dB", {f.front(), f.back()}, {0.0, 0.0}, SeriesStyle::dashed}}};
+  PlotSpec phase{"open loop arg L", "frequency [Hz]", "deg", true, false,
+                 {{"arg L", f, c.at("open_loop_deg").get<std::vector<double>>()}}};
+  // -180 deg, shifted by the turns the unwrapped phase has made at its crossover (a line to read PM on).
+  if (!phase.series[0].y.empty()) {
+    const double turns = std::round((phase.series[0].y.front() + 180.0) / 360.0);
+    phase.series.push_back({"-180 deg", {f.front(), f.back()}, {-180.0 + 360.0 * turns, -180.0 + 360.0 * turns},
+                            SeriesStyle::dashed});
+  }
+  PlotSpec sens{"sensitivity |S| and complementary |T|", "frequency [Hz]", "dB", true, false,
+                {{"|S|", f, c.at("sensitivity_db").get<std::vector<double>>()},
+                 {"|T|", f, c.at("complementary_db").get<std::vector<double>>(), SeriesStyle::dashed}}};
+  return {gain, phase, sens};
+}
 
 Trace read_trace_csv(const std::string& path, double sample_time_s) {
   std::ifstream in(path);
@@ -584,6 +654,15 @@ RunDirectory read_run_directory(const std::string& dir) {
       throw std::runtime_error((base / "machine.json").string() + ": not valid JSON: " + e.what());
     }
   }
+  if (const auto l = read_text(base / "loop.json")) {
+    try {
+      r.loop = json::parse(*l);
+    } catch (const std::exception& e) {
+      throw std::runtime_error((base / "loop.json").string() + ": not valid JSON: " + e.what());
+    }
+    if (r.loop->value("linear", false) && !(r.loop->contains("curves") && r.loop->contains("margins")))
+      throw std::runtime_error((base / "loop.json").string() + ": curves, margins: expected both for a linear law");
+  }
   return r;
 }
 
@@ -615,10 +694,11 @@ std::string render_report(const RunDirectory& run) {
   events_section(os, s, s.value("sample_time_s", 0.0));
   cases_section(os, s);
   scenario_section(os, run);
+  loop_section(os, run.loop);
   machine_section(os, run);
   os << "<footer class='note'><p>Written by <code>servo report</code> from " << escape(run.dir) << " (summary.json"
      << (run.trace ? ", trace.csv" : "") << (run.scenario_yaml ? ", scenario.yaml" : "")
-     << (run.machine ? ", machine.json" : "") << ").</p></footer>\n</body></html>\n";
+     << (run.machine ? ", machine.json" : "") << (run.loop ? ", loop.json" : "") << ").</p></footer>\n</body></html>\n";
   return os.str();
 }
 
@@ -661,4 +741,4 @@ json machine_info() {
   return m;
 }
 
-}  // namespace hddservo::monitor
+}  // namespace hddservo::report

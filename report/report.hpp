@@ -6,36 +6,45 @@
 //   trace.csv      optional: the timeline, seek traces, PES spectrum and RPE (sections say when absent)
 //   scenario.yaml  optional: the scenario as run (scenario::write_run_record writes it)
 //   machine.json   optional: kernel, CPUs, RT settings of the machine that ran it (machine_info())
+//   loop.json      optional: the loop's frequency response and margins (scenario/loop.hpp, `servo loop`);
+//                  its numbers are marked <span class="nl" data-key="JSON pointer into loop.json">
 // Every number on the page that comes from summary.json is marked
 //   <span class="n" data-key="JSON pointer" data-scale="s">value * s</span>
-// so a test can check each against the summary (tests/monitor/report_test.cpp). Offline; allocates.
+// so a test can check each against the summary (tests/scenario/report_test.cpp). Offline; allocates.
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "common/plot.hpp"
 #include "monitor/trace.hpp"
 
-namespace hddservo::monitor {
+namespace hddservo::report {
 
 // The section ids, in page order (the browser test checks each is rendered).
-inline constexpr const char* kReportSections[] = {"verdict", "timing", "timeline", "seeks",  "pes",
-                                                  "events",  "cases",  "scenario", "machine"};
+inline constexpr const char* kReportSections[] = {"verdict", "timing",   "timeline", "seeks",  "pes",
+                                                  "events",  "cases",    "scenario", "loop",   "machine"};
 
 struct RunDirectory {
   std::string dir;
   nlohmann::json summary;      // summary.json
-  std::optional<Trace> trace;  // trace.csv (sample time from the summary)
+  std::optional<monitor::Trace> trace;  // trace.csv (sample time from the summary)
   std::optional<std::string> scenario_yaml;
   std::optional<nlohmann::json> machine;
+  std::optional<nlohmann::json> loop;  // loop.json (scenario/loop.hpp): the loop's frequency response
 };
 
 // Reads DIR; throws std::runtime_error naming the file and what is wrong with it.
 RunDirectory read_run_directory(const std::string& dir);
 
 // Parses trace.csv as scenario::write_trace_csv writes it (columns found by their header names).
-Trace read_trace_csv(const std::string& path, double sample_time_s);
+monitor::Trace read_trace_csv(const std::string& path, double sample_time_s);
 
 std::string render_report(const RunDirectory& run);
+
+// The loop section's three panels from loop.json: |L| [dB], arg L [deg] (unwrapped), |S| and |T| [dB], all
+// against frequency [Hz] on a log axis. `servo loop` writes the same panels as SVG files.
+std::vector<PlotSpec> loop_panels(const nlohmann::json& loop);
 
 // Writes DIR/report.html and returns its path.
 std::string write_report(const std::string& dir);
@@ -44,4 +53,4 @@ std::string write_report(const std::string& dir);
 // (sched_rt_runtime_us / sched_rt_period_us), the UTC time of writing.
 nlohmann::json machine_info();
 
-}  // namespace hddservo::monitor
+}  // namespace hddservo::report
