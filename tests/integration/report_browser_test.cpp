@@ -138,7 +138,7 @@ TEST(ReportBrowser, SimReportRendersInChromium) {
         << "section " << id << " missing";
   size_t svgs = 0;
   for (size_t at = dom.find("<svg"); at != std::string::npos; at = dom.find("<svg", at + 1)) ++svgs;
-  EXPECT_EQ(svgs, 3u) << "a sim has the timeline, the seek traces and the PES spectrum (no timing histograms)";
+  EXPECT_EQ(svgs, 4u) << "a sim has the timeline, the seek traces, the PES spectrum and the loop (no timing histograms)";
 
   EXPECT_EQ(console_messages(dir + "/chromium_shot.err") + console_messages(dir + "/chromium_dom.err"), "");
   for (const char* tag : {"shot", "dom"}) {
