@@ -4,8 +4,10 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <vector>
 
 #include "common/rt_loop.hpp"
+#include "hddservo/event_t.hpp"
 
 namespace hddservo {
 
@@ -32,10 +34,20 @@ LcmBus::LcmBus(const std::string& process, const std::string& url, Use use) : ur
       &received);
   const int64_t deadline = monotonic_ns() + 2'000'000'000;
   int64_t next_send = 0;
-  const uint8_t probe = 1;
+  // The probe is a typed message (an event_t of kind "probe"), so lcm-spy and lcm-logplayer decode every
+  // channel of a run, this one too.
+  hddservo::event_t probe{};
+  probe.seq = -1;
+  probe.process = process;
+  probe.kind = "probe";
+  probe.text = "receive check of the LCM bus at start-up";
+  std::vector<uint8_t> probe_bytes(static_cast<size_t>(probe.getEncodedSize()));
+  probe.encode(probe_bytes.data(), 0, static_cast<int>(probe_bytes.size()));
   while (!received && monotonic_ns() < deadline) {
     if (monotonic_ns() >= next_send) {
-      lcm_publish(raw(), probe_channel.c_str(), &probe, 1);
+      probe.t_mono_ns = monotonic_ns();
+      probe.encode(probe_bytes.data(), 0, static_cast<int>(probe_bytes.size()));
+      lcm_publish(raw(), probe_channel.c_str(), probe_bytes.data(), static_cast<unsigned>(probe_bytes.size()));
       next_send = monotonic_ns() + 100'000'000;
     }
     lcm_.handleTimeout(50);
