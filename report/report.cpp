@@ -573,6 +573,10 @@ std::vector<PlotSpec> loop_panels(const json& j) {
   PlotSpec sens{"sensitivity |S| and complementary |T|", "frequency [Hz]", "dB", true, false,
                 {{"|S|", f, c.at("sensitivity_db").get<std::vector<double>>()},
                  {"|T|", f, c.at("complementary_db").get<std::vector<double>>(), SeriesStyle::dashed}}};
+  for (PlotSpec* p : {&gain, &phase, &sens}) {  // the analysed band, f_lo .. Nyquist, not the next decade
+    p->x_min = f.front();
+    p->x_max = f.back();
+  }
   return {gain, phase, sens};
 }
 
