@@ -16,7 +16,7 @@
 #include <sstream>
 #include <string>
 
-#include "monitor/report.hpp"
+#include "report/report.hpp"
 
 namespace {
 
@@ -133,12 +133,12 @@ TEST(ReportBrowser, SimReportRendersInChromium) {
 
   // Every section rendered, with its figures.
   const std::string dom = slurp(dir + "/chromium_dom.out");
-  for (const char* id : hddservo::monitor::kReportSections)
+  for (const char* id : hddservo::report::kReportSections)
     EXPECT_NE(dom.find(std::string("<section id=\"") + id + "\">"), std::string::npos)
         << "section " << id << " missing";
   size_t svgs = 0;
   for (size_t at = dom.find("<svg"); at != std::string::npos; at = dom.find("<svg", at + 1)) ++svgs;
-  EXPECT_EQ(svgs, 3u) << "a sim has the timeline, the seek traces and the PES spectrum (no timing histograms)";
+  EXPECT_EQ(svgs, 4u) << "a sim has the timeline, the seek traces, the PES spectrum and the loop (no timing histograms)";
 
   EXPECT_EQ(console_messages(dir + "/chromium_shot.err") + console_messages(dir + "/chromium_dom.err"), "");
   for (const char* tag : {"shot", "dom"}) {
