@@ -84,7 +84,12 @@ endfunction()
 
 hdd_library(hdd_common
   common/config.cpp common/discretize.cpp common/log.cpp common/plant_design.cpp common/plot.cpp common/progress.cpp
-  common/rt_loop.cpp)
+  common/rng.cpp common/rt_loop.cpp)
+# The bulk Gaussian draw vectorises its square roots only without errno (their argument is always > 0).
+# Files with run-time dispatched clones (target_clones) for AVX-512 must not contract a * b + c into FMA
+# (g++ does by default in C++ once the target has FMA, as avx512f implies): their clones must give the
+# bits of the scalar, emulator path.
+set_source_files_properties(common/rng.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 target_link_libraries(hdd_common PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)
 
 hdd_library(hdd_plant
@@ -92,6 +97,7 @@ hdd_library(hdd_plant
   plant/ieej_model.cpp plant/ieej_rro_sequence.cpp plant/linear_model.cpp plant/models.cpp plant/plant_node.cpp
   plant/vcm_emf_model.cpp)
 target_link_libraries(hdd_plant PUBLIC hdd_common)
+set_source_files_properties(plant/disturbance_sources.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 hdd_library(hdd_refgen
   refgen/planners.cpp refgen/refgen_node.cpp refgen/shim_morris.cpp refgen/streamer.cpp)
@@ -124,6 +130,7 @@ hdd_library(hdd_experiments
   experiments/ieej_batch.cpp experiments/ieej_experiment.cpp experiments/shim_experiment.cpp
   experiments/shim_profile_tables.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
+set_source_files_properties(experiments/ieej_batch.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # The process executables: processes/<name>_main.cpp wires config, transport, translators and the node;
 # the wiring lives outside the process libraries so that none of them includes the scenario loader or LCM.

@@ -3,7 +3,8 @@
 // (26,400 samples) per case. items_per_second: samples (one case) or case-samples (the 30-case batch).
 // `ratio_vs_today`: this benchmark's samples per second over today's path's, both measured in this run
 // (today's path: the fastest of 3 rounds of one case, so load on the machine does not inflate the ratio).
-// Targets for design studies: >= 4 M samples/s for one case, >= 40 M case-samples/s for the batch.
+// Targets for design studies, with the disturbances drawn in each run (a new seed each time): >= 4 M
+// samples/s for one case, >= 40 M case-samples/s for the batch; `of_target` is the rate over the target.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -60,13 +61,18 @@ double today_samples_per_s() {
 
 // items/s for Google Benchmark, and the ratio to today's path from the same clock (this thread's CPU
 // time around the loop, as today_samples_per_s measures).
-void report(benchmark::State& state, int64_t items_per_iteration, double t0) {
+// `target_per_s` > 0: also `of_target`, the rate over the target (>= 1: met).
+void report(benchmark::State& state, int64_t items_per_iteration, double t0, double target_per_s = 0.0) {
   const double wall = thread_cpu_s() - t0;
   state.SetItemsProcessed(state.iterations() * items_per_iteration);
   const double rate = static_cast<double>(state.iterations()) * static_cast<double>(items_per_iteration) / wall;
   state.counters["Msamples_per_s"] = rate / 1e6;
   state.counters["ratio_vs_today"] = rate / today_samples_per_s();
+  if (target_per_s > 0.0) state.counters["of_target"] = rate / target_per_s;
 }
+
+constexpr double kOneCaseTarget = 4e6;  // samples/s, disturbances drawn each run
+constexpr double kBatchTarget = 40e6;   // case-samples/s, the 30 cases, disturbances drawn each run
 
 void BM_IeejToday_OneCase(benchmark::State& state) {
   const ScenarioSpec s = spec(1);
@@ -87,6 +93,14 @@ void BM_IeejFast_OneCase_WithDisturbances(benchmark::State& state) {
     const DisturbanceRecord d = b.record();
     benchmark::DoNotOptimize(b.run(d).metrics[0].nrpe_3sigma);
   }
+  report(state, b.samples(), t0, kOneCaseTarget);
+}
+
+// The disturbance record alone (what "disturbances drawn each run" adds to a run): samples per second.
+void BM_IeejFast_DisturbanceRecord(benchmark::State& state) {
+  const IeejBatch b(spec(), {1});
+  const double t0 = thread_cpu_s();
+  for (auto _ : state) benchmark::DoNotOptimize(b.record().output.back());
   report(state, b.samples(), t0);
 }
 
@@ -107,7 +121,7 @@ void BM_IeejFast_Batch30_WithDisturbances(benchmark::State& state) {
     const DisturbanceRecord d = b.record();
     benchmark::DoNotOptimize(b.run(d).metrics[29].nrpe_3sigma);
   }
-  report(state, 30 * b.samples(), t0);
+  report(state, 30 * b.samples(), t0, kBatchTarget);
 }
 
 void BM_IeejFast_Batch30(benchmark::State& state) {
@@ -123,5 +137,6 @@ void BM_IeejFast_Batch30(benchmark::State& state) {
 BENCHMARK(BM_IeejToday_OneCase)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IeejFast_OneCase_WithDisturbances)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IeejFast_OneCase)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IeejFast_DisturbanceRecord)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IeejFast_Batch30_WithDisturbances)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IeejFast_Batch30)->Unit(benchmark::kMillisecond);

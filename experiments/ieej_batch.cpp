@@ -174,7 +174,7 @@ template <int L>
 
 // Two entry points, the batch one cloned for AVX2 (run-time dispatch; the same IEEE operations, no FMA,
 // so both clones give the same bits).
-__attribute__((target_clones("avx2", "default"))) void run_batch_lanes(
+__attribute__((target_clones("avx512f", "avx2", "default"))) void run_batch_lanes(
     const ModalPlant* const* plants, const LinearLaw& law, int n_u, const DisturbanceRecord& d, int64_t n, int sectors,
     int64_t start, int64_t revs, Accumulators<kBatchLanes>& acc, double* const* trace) {
   loop_kernel<kBatchLanes>(plants, law, n_u, d, n, sectors, start, revs, acc, trace);
@@ -223,10 +223,10 @@ DisturbanceRecord record_disturbances(plant::DisturbanceSet& set, int64_t n, int
   r.input.resize(static_cast<size_t>((n - 1) * n_u));
   // The emulator draws, per sample k: (k > 0) the n_u input values of the step into k, then output, then
   // sensor sources; every source has its own generator, so drawing source by source gives the same numbers.
+  // Each source adds its values in blocks (Disturbance::add_to: the numbers of next(), bit for bit).
   auto sum_into = [](std::vector<std::unique_ptr<plant::Disturbance>>& group, std::vector<double>& dst) {
     std::fill(dst.begin(), dst.end(), 0.0);
-    for (auto& src : group)
-      for (double& v : dst) v += src->next();
+    for (auto& src : group) src->add_to(dst.data(), dst.size());
   };
   sum_into(set.output, r.output);
   sum_into(set.sensor, r.sensor);

@@ -1,5 +1,6 @@
 #include "plant/disturbance.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -11,6 +12,16 @@ namespace hddservo::plant {
 
 WhiteNoise::WhiteNoise(std::string name, double sigma, uint64_t seed)
     : name_(std::move(name)), sigma_(sigma), seed_(seed), rng_(seed) {}
+
+void WhiteNoise::add_to(double* dst, size_t n) {
+  constexpr size_t kBlock = 1024;
+  double g[kBlock];
+  for (size_t i = 0; i < n; i += kBlock) {
+    const size_t len = std::min(kBlock, n - i);
+    rng_.fill_gaussian(g, len);
+    for (size_t j = 0; j < len; ++j) dst[i + j] += sigma_ * g[j];  // next()'s sigma * gaussian(), added
+  }
+}
 
 uint64_t source_seed(uint64_t scenario_seed, const std::string& source_name) {
   // FNV-1a over the name, then one splitmix64 round with the scenario seed.

@@ -67,6 +67,12 @@ class Disturbance {
   virtual double next() noexcept = 0;
   // Back to the first sample, same sequence.
   virtual void restart() = 0;
+  // dst[i] += the next n values, i = 0..n-1: the same numbers, bit for bit, as n calls of next(), and the
+  // source left where those calls leave it. For drawing a record ahead of an offline run (sources override
+  // it to draw in blocks; it may allocate, so it is not for the real-time loop).
+  virtual void add_to(double* dst, size_t n) {
+    for (size_t i = 0; i < n; ++i) dst[i] += next();
+  }
 };
 
 // White Gaussian noise, sigma in the unit of where it enters.
@@ -76,6 +82,7 @@ class WhiteNoise final : public Disturbance {
   std::string name() const override { return name_; }
   double next() noexcept override { return sigma_ * rng_.gaussian(); }
   void restart() override { rng_.reseed(seed_); }
+  void add_to(double* dst, size_t n) override;
 
  private:
   std::string name_;

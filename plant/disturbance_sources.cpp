@@ -2,6 +2,7 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -100,6 +101,73 @@ double ResonantNoise::next() noexcept {
   return y;
 }
 
+namespace {
+
+// Up to twelve modes side by side (three AVX2 vectors, so the recurrences' latency chains overlap; the
+// benchmark's flutter has nine modes); unused lanes are all zero.
+constexpr size_t kModeLanes = 12;
+struct ModeLanes {
+  alignas(32) double a00[kModeLanes] = {}, a01[kModeLanes] = {}, a10[kModeLanes] = {}, a11[kModeLanes] = {};
+  alignas(32) double l00[kModeLanes] = {}, l01[kModeLanes] = {}, l10[kModeLanes] = {}, l11[kModeLanes] = {};
+  alignas(32) double x0[kModeLanes] = {}, x1[kModeLanes] = {};
+};
+
+// For k < len: position[k][lane] = x_0 at sample k, then x <- Ad x + L n_k with n_k = (noise[2k][lane],
+// noise[2k + 1][lane]): next()'s m.x = m.Ad * m.x + m.L * n, each product row a_0 x_0 + a_1 x_1 and then
+// the two products summed, the same IEEE operations in the same order (no FMA: none is formed without
+// -ffp-contract, and AVX2 does not enable FMA). Cloned for AVX2 (run-time dispatch).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void step_mode_lanes(ModeLanes& g, const double* noise,
+                                                                        double* position, size_t len) {
+  for (size_t k = 0; k < len; ++k) {
+    const double* n0 = noise + 2 * k * kModeLanes;
+    const double* n1 = n0 + kModeLanes;
+    for (size_t l = 0; l < kModeLanes; ++l) {
+      position[k * kModeLanes + l] = g.x0[l];
+      const double t0 = (g.a00[l] * g.x0[l] + g.a01[l] * g.x1[l]) + (g.l00[l] * n0[l] + g.l01[l] * n1[l]);
+      const double t1 = (g.a10[l] * g.x0[l] + g.a11[l] * g.x1[l]) + (g.l10[l] * n0[l] + g.l11[l] * n1[l]);
+      g.x0[l] = t0, g.x1[l] = t1;
+    }
+  }
+}
+
+}  // namespace
+
+void ResonantNoise::add_to(double* dst, size_t n) {
+  const size_t modes = modes_.size();
+  if (modes == 0 || n == 0) return;
+  const size_t groups = (modes + kModeLanes - 1) / kModeLanes;
+  constexpr size_t kBlock = 512;  // samples per block: a group's noise and positions (144 KiB) fit in L2
+  std::vector<ModeLanes> lanes(groups);
+  for (size_t i = 0; i < modes; ++i) {
+    ModeLanes& g = lanes[i / kModeLanes];
+    const size_t l = i % kModeLanes;
+    const Mode& m = modes_[i];
+    g.a00[l] = m.Ad(0, 0), g.a01[l] = m.Ad(0, 1), g.a10[l] = m.Ad(1, 0), g.a11[l] = m.Ad(1, 1);
+    g.l00[l] = m.L(0, 0), g.l01[l] = m.L(0, 1), g.l10[l] = m.L(1, 0), g.l11[l] = m.L(1, 1);
+    g.x0[l] = m.x(0), g.x1[l] = m.x(1);
+  }
+  // noise[group][2 k + j][lane], position[group][k][lane]; unused lanes stay 0.
+  std::vector<double> noise(groups * 2 * kBlock * kModeLanes, 0.0), position(groups * kBlock * kModeLanes, 0.0);
+  for (size_t start = 0; start < n; start += kBlock) {
+    const size_t len = std::min(kBlock, n - start);
+    for (size_t i = 0; i < modes; ++i)
+      modes_[i].rng.fill_gaussian(&noise[(i / kModeLanes) * 2 * kBlock * kModeLanes + i % kModeLanes], 2 * len,
+                                  kModeLanes);
+    for (size_t g = 0; g < groups; ++g)
+      step_mode_lanes(lanes[g], &noise[g * 2 * kBlock * kModeLanes], &position[g * kBlock * kModeLanes], len);
+    // next()'s y = sum of the modes' x_0 in mode order, from 0.
+    for (size_t k = 0; k < len; ++k) {
+      double y = 0.0;
+      for (size_t i = 0; i < modes; ++i) y += position[((i / kModeLanes) * kBlock + k) * kModeLanes + i % kModeLanes];
+      dst[start + k] += y;
+    }
+  }
+  for (size_t i = 0; i < modes; ++i) {
+    const ModeLanes& g = lanes[i / kModeLanes];
+    modes_[i].x = Eigen::Vector2d(g.x0[i % kModeLanes], g.x1[i % kModeLanes]);
+  }
+}
+
 double ResonantNoise::variance() const {
   double v = 0.0;
   for (const auto& m : spec_) v += m.rms * m.rms;
@@ -123,6 +191,13 @@ std::vector<double> rro_revolution(int sectors, const std::vector<double>& harmo
     table[n] = written_in.empty() ? v : v + written_in[n];
   }
   return table;
+}
+
+void RepeatingTable::add_to(double* dst, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    dst[i] += table_[index_];
+    if (++index_ == table_.size()) index_ = 0;
+  }
 }
 
 RepeatingTable::RepeatingTable(std::string name, std::vector<double> one_period)

@@ -58,6 +58,9 @@ class ResonantNoise final : public Disturbance {
   std::string name() const override { return name_; }
   double next() noexcept override;
   void restart() override;
+  // Blocks of samples (the same numbers as next()): each mode's Gaussians drawn in bulk, then the modes'
+  // recurrences stepped side by side, up to twelve modes in the lanes of three vectors.
+  void add_to(double* dst, size_t n) override;
 
   // Analytic stationary variance of the sum: sum of rms_i^2 [unit^2].
   double variance() const;
@@ -114,6 +117,7 @@ class RepeatingTable final : public Disturbance {
     return v;
   }
   void restart() override { index_ = 0; }
+  void add_to(double* dst, size_t n) override;
   const std::vector<double>& table() const { return table_; }
 
  private:

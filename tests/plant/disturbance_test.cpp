@@ -422,6 +422,33 @@ TEST(Determinism, AddingASourceDoesNotChangeAnother) {
   EXPECT_EQ(draw(*a.output[0], 1000), draw(*b.output[0], 1000));
 }
 
+// Drawing in blocks (Disturbance::add_to, what the fast simulator's record uses) gives the numbers of
+// next() bit for bit, and leaves each source where next() would: blocks of uneven sizes (odd ones split a
+// Gaussian pair, long ones cross the sources' internal blocks), with next() calls between them.
+TEST(Determinism, BlockDrawsEqualCallByCallDraws) {
+  const std::string sets[] = {kFullSet, "{ rro: { preset: ieej_v1 }, audio_vibration: { preset: 1 } }",
+                              "{ flutter: { modes: [ { frequency_hz: 900, zeta: 0.01, amplitude: 0.2 } ] } }"};
+  const size_t blocks[] = {1, 7, 2, 511, 513, 1, 1300, 3};
+  for (const std::string& yaml : sets) {
+    auto by_call = make_disturbances(disturbances(yaml), ieej_info(), 7);
+    auto by_block = make_disturbances(disturbances(yaml), ieej_info(), 7);
+    using Group = std::vector<std::unique_ptr<Disturbance>> DisturbanceSet::*;
+    for (Group group : {&DisturbanceSet::sensor, &DisturbanceSet::output, &DisturbanceSet::input}) {
+      for (size_t s = 0; s < (by_call.*group).size(); ++s) {
+        Disturbance& a = *(by_call.*group)[s];
+        Disturbance& b = *(by_block.*group)[s];
+        for (size_t len : blocks) {
+          const std::vector<double> expected = draw(a, len);
+          std::vector<double> got(len, 0.25);  // add_to adds: start from a non-zero value
+          b.add_to(got.data(), len);
+          for (size_t i = 0; i < len; ++i) ASSERT_EQ(got[i], 0.25 + expected[i]) << yaml << " " << a.name() << " at " << i;
+          ASSERT_EQ(a.next(), b.next()) << yaml << " " << a.name() << ": the state after a block of " << len;
+        }
+      }
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 std::string config_error(const std::string& yaml, const PlantInfo& info = ieej_info()) {
   try {
