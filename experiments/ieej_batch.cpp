@@ -5,9 +5,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "controller/controller_node.hpp"
 #include "controller/ieej_baseline.hpp"
 #include "plant/linear_model.hpp"
 #include "plant/model.hpp"
+#include "refgen/refgen_node.hpp"
 
 namespace hddservo::experiments {
 using namespace hddservo::scenario;
@@ -68,6 +70,11 @@ struct LinearLaw {
 struct IeejBatch::Impl {
   std::vector<int> cases;
   std::vector<ModalPlant> plants;  // per case
+  // ieej_baseline: the law's matrices, run in the batched kernel. Any other law: run one case at a time
+  // through the controller and refgen nodes (run_any_law), its parts built anew from the case's spec.
+  bool linear_law = true;
+  std::vector<ScenarioSpec> case_specs;
+  int64_t lead_samples = 64;
   LinearLaw law;
   int substeps = 1;
   int sectors = 220;
@@ -172,6 +179,60 @@ template <int L>
   }
 }
 
+// Any law, one case: the plant and the disturbances of loop_kernel (the same statements for L = 1), the law
+// driven by the controller and refgen nodes exactly as run_lockstep drives them (lockstep.cpp: y_k to the
+// refgen, then to the controller, its answer applied for the period k -> k+1), and the emulator's handling
+// of the answer (emulator.cpp step(): u_i = u[min(i, n - 1)], a non-finite value as 0, the amplifier's
+// limit), so the numbers are those of `servo sim` up to the plant's summation order.
+void run_any_law(const ModalPlant& p, controller::ControlLaw& law, const refgen::SeekPlanner& planner,
+                 const plant::PlantInfo& info, int64_t lead, const DisturbanceRecord& d, int64_t n, int sectors,
+                 int64_t start, int64_t revs, Accumulators<1>& acc, double* trace) {
+  const int M = p.modes, n_u = info.control_substeps;
+  double x1[kMaxModes] = {}, x2[kMaxModes] = {}, u_prev = 0.0;
+  controller::ControllerNode controller_node(law, {.samples = n, .initial_position = 0.0});
+  refgen::RefgenNode refgen_node(planner, info, {.samples = n, .initial_position = 0.0, .lead = lead});
+  auto to_controller = [&](const ReferenceRun& run) { controller_node.on_reference(run); };
+  refgen_node.start_streaming(to_controller);
+  MeasuredPosition msg;
+  msg.sender_id = kPlant;
+  int sector = 0;
+  int64_t kept_in_revs = revs * sectors;
+  for (int64_t k = 0; k < n; ++k) {
+    const double out = d.output[static_cast<size_t>(k)], noise = d.sensor[static_cast<size_t>(k)];
+    double y = 0.0;
+    for (int m = 0; m < M; ++m) y += p.c[m][0] * x1[m] + p.c[m][1] * x2[m];
+    y = (y + out) + noise;
+    if (trace != nullptr) trace[k] = y;
+    if (k >= start) {
+      acc.total_sum[0] += y, acc.total_sq[0] += y * y;
+      if (kept_in_revs > 0) {
+        acc.sector_sum[static_cast<size_t>(sector)] += y, acc.sector_sq[static_cast<size_t>(sector)] += y * y;
+        --kept_in_revs;
+        if (++sector == sectors) sector = 0;
+      }
+    }
+    msg.seq = k;
+    msg.position = y;
+    refgen_node.on_position(msg, 0, to_controller);
+    controller_node.on_position(msg, 0, nullptr);
+    const ControlOutput& a = controller_node.answer().out;
+    if (k == n - 1) break;
+    const int n_in = std::max(a.n_u, 1);
+    for (int sub = 0; sub < n_u; ++sub) {
+      double v = a.u[std::min(sub, n_in - 1)];
+      if (!std::isfinite(v)) v = 0.0;
+      if (info.input_limit > 0.0) v = std::clamp(v, -info.input_limit, info.input_limit);
+      v = v + d.input[static_cast<size_t>(k * n_u + sub)];
+      for (int m = 0; m < M; ++m) {
+        const double t1 = ((p.a[m][0] * x1[m] + p.a[m][1] * x2[m]) + p.b1[m][0] * u_prev) + p.b0[m][0] * v;
+        const double t2 = ((p.a[m][2] * x1[m] + p.a[m][3] * x2[m]) + p.b1[m][1] * u_prev) + p.b0[m][1] * v;
+        x1[m] = t1, x2[m] = t2;
+      }
+      u_prev = v;
+    }
+  }
+}
+
 // Two entry points, the batch one cloned for AVX2 (run-time dispatch; the same IEEE operations, no FMA,
 // so both clones give the same bits).
 __attribute__((target_clones("avx512f", "avx2", "default"))) void run_batch_lanes(
@@ -239,10 +300,10 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
     if (cases.empty()) throw std::invalid_argument("ieej batch: no cases");
     if (!spec.seeks.empty()) throw std::invalid_argument("ieej batch: track following only (the scenario has seeks)");
     if (spec.initial_position != 0.0) throw std::invalid_argument("ieej batch: initial_position must be 0");
-    if (spec.controller_config.string("law") != "ieej_baseline")
-      throw std::invalid_argument("ieej batch: the law must be ieej_baseline, got " + spec.controller_config.string("law"));
+    impl_->linear_law = spec.controller_config.string("law") == "ieej_baseline";
     samples_ = spec.samples();
     impl_->cases = cases;
+    impl_->lead_samples = spec.realtime.lead_samples;
     for (int c : cases) {
       ScenarioSpec sc = spec;
       YAML::Node node = YAML::Clone(spec.plant_config.node());
@@ -251,6 +312,7 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
       const ScenarioParts parts = build_parts(sc);
       const auto& model = parts.plant->model();
       impl_->plants.push_back(modal_plant(model.linear_model()));
+      impl_->case_specs.push_back(sc);
       if (impl_->plants.size() == 1) {
         const plant::PlantInfo& info = model.info();
         impl_->info = info;
@@ -258,6 +320,10 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
         impl_->sample_time_s = info.sample_time_s;
         impl_->track_pitch = 1.0;  // ieej_v1's output unit is the track
         if (info.output_unit != "track") throw std::invalid_argument("ieej batch: the plant's output unit must be track");
+        impl_->sectors = run_info(sc, parts.plant->info(), parts.law->name(), "sim").sectors_per_revolution;
+        if (impl_->sectors < 1) throw std::invalid_argument("ieej batch: the plant has no servo_sectors");
+        impl_->law.input_limit = info.input_limit;
+        if (!impl_->linear_law) continue;
         const auto* law = dynamic_cast<const controller::IeejBaselineLaw*>(parts.law.get());
         if (law == nullptr) throw std::invalid_argument("ieej batch: expected the ieej_baseline law");
         LinearLaw& L = impl_->law;
@@ -281,9 +347,6 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
           L.sc[j][0] = s.C(0), L.sc[j][1] = s.C(1);
           L.sd[j] = s.D;
         }
-        L.input_limit = info.input_limit;
-        impl_->sectors = run_info(sc, parts.plant->info(), parts.law->name(), "sim").sectors_per_revolution;
-        if (impl_->sectors < 1) throw std::invalid_argument("ieej batch: the plant has no servo_sectors");
       } else if (impl_->plants.back().modes != impl_->plants.front().modes) {
         throw std::invalid_argument("ieej batch: the cases differ in their number of modes");
       }
@@ -296,7 +359,7 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
 
 IeejBatch::~IeejBatch() { delete impl_; }
 
-size_t IeejBatch::lanes() const { return impl_->cases.size() == 1 ? 1 : kBatchLanes; }
+size_t IeejBatch::lanes() const { return impl_->cases.size() == 1 || !impl_->linear_law ? 1 : kBatchLanes; }
 
 DisturbanceRecord IeejBatch::record() const {
   plant::DisturbanceSet set = plant::make_disturbances(spec_.disturbances, impl_->info, spec_.seed);
@@ -314,6 +377,18 @@ BatchResult IeejBatch::run(const DisturbanceRecord& d, const BatchOptions& o) co
   r.cases = p.cases;
   if (o.keep_measured) r.measured.assign(p.cases.size(), std::vector<double>(static_cast<size_t>(samples_)));
   const size_t n_cases = p.cases.size();
+  if (!p.linear_law) {
+    for (size_t i = 0; i < n_cases; ++i) {
+      Accumulators<1> acc;
+      acc.sector_sum.assign(static_cast<size_t>(p.sectors), 0.0);
+      acc.sector_sq.assign(static_cast<size_t>(p.sectors), 0.0);
+      ScenarioParts parts = build_parts(p.case_specs[i]);  // a law at rest, as servo sim builds it
+      run_any_law(p.plants[i], *parts.law, *parts.planner, parts.plant->info(), p.lead_samples, d, samples_, p.sectors,
+                  start, revs, acc, o.keep_measured ? r.measured[i].data() : nullptr);
+      r.metrics.push_back(finish(acc, 0, p.sectors, kept, revs, p.track_pitch));
+    }
+    return r;
+  }
   if (n_cases == 1) {
     Accumulators<1> acc;
     acc.sector_sum.assign(static_cast<size_t>(p.sectors), 0.0);

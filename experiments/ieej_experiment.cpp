@@ -12,6 +12,7 @@
 
 #include "common/plot.hpp"
 #include "common/rng.hpp"
+#include "experiments/ieej_batch.hpp"
 #include "monitor/pes_metrics.hpp"
 #include "monitor/pes_plots.hpp"
 #include "plant/ieej_model.hpp"
@@ -126,11 +127,19 @@ std::vector<IeejLawScores> score_table(const std::string& repo, const std::strin
     s.controller = e.file;
     s.law = controller.string("law");
     s.version = version;
-    for (int c = 1; c <= plant::ieej_variation_count(version); ++c) {
-      std::vector<double>* pes = nullptr;
-      if (c == 1 && std::string(e.file) == "ieej_baseline") pes = example_pes;
-      if (c == 1 && std::string(e.file) == "ieej_baseline_tustin") pes = tustin_pes;
-      s.cases.push_back(score_ieej_case(scenario, controller, c, o, pes));
+    // Every case on the fast path (experiments/ieej_batch.hpp): the 30 (54) cases of an ieej_baseline-law
+    // controller as one batch, any other law case by case through its nodes; case 1's PES kept for the plots.
+    std::vector<int> all;
+    for (int c = 1; c <= plant::ieej_variation_count(version); ++c) all.push_back(c);
+    std::vector<double>* pes = nullptr;
+    if (std::string(e.file) == "ieej_baseline") pes = example_pes;
+    if (std::string(e.file) == "ieej_baseline_tustin") pes = tustin_pes;
+    if (pes != nullptr) {
+      s.cases = score_ieej_cases_fast(scenario, controller, {1}, o, pes);  // one lane, its trace kept
+      const std::vector<IeejScore> rest = score_ieej_cases_fast(scenario, controller, std::vector<int>(all.begin() + 1, all.end()), o);
+      s.cases.insert(s.cases.end(), rest.begin(), rest.end());
+    } else {
+      s.cases = score_ieej_cases_fast(scenario, controller, all, o);
     }
     summarize_ieej_cases(s);
     if (std::string(e.file) == "ieej_baseline") {
@@ -224,6 +233,27 @@ IeejScore score_ieej_case(const std::string& scenario_path, const Config& contro
   return s;
 }
 
+std::vector<IeejScore> score_ieej_cases_fast(const std::string& scenario_path, const Config& controller,
+                                             const std::vector<int>& cases, const IeejRunOptions& o,
+                                             std::vector<double>* pes) {
+  const ScenarioSpec spec = case_spec(scenario_path, controller, 0, o);
+  const IeejBatch batch(spec, cases);
+  const DisturbanceRecord d = batch.record();  // one record for every case, as the benchmark runs them
+  const BatchResult r = batch.run(d, {.keep_measured = pes != nullptr});
+  std::vector<IeejScore> scores;
+  for (const monitor::PesMetrics& m : r.metrics) {
+    IeejScore s;
+    s.nrpe_3sigma = m.nrpe_3sigma_pct_tp;
+    s.rpe_pp = m.rpe_pp_pct_tp;
+    s.total_3sigma = m.total_3sigma_pct_tp;
+    s.finite = std::isfinite(s.nrpe_3sigma) && std::isfinite(s.rpe_pp) && std::isfinite(s.total_3sigma) &&
+               s.total_3sigma <= kOffTrackPct;
+    scores.push_back(s);
+  }
+  if (pes != nullptr) *pes = r.measured.front();  // PES = y - 0 from sample 0 (score_ieej_case's window)
+  return scores;
+}
+
 void summarize_ieej_cases(IeejLawScores& s) {
   s.diverged = 0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -310,7 +340,7 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
       IeejRunOptions po = o;
       po.rro_phases = std::vector<double>{2 * std::numbers::pi * rng.uniform(), 2 * std::numbers::pi * rng.uniform(),
                                           2 * std::numbers::pi * rng.uniform()};
-      const IeejScore x = score_ieej_case(scenario, example, 1, po);
+      const IeejScore x = score_ieej_cases_fast(scenario, example, {1}, po).front();
       rpe.push_back(x.rpe_pp);
       nrpe.push_back(x.nrpe_3sigma);
       sets.push_back({{"phases_rad", *po.rro_phases}, {"score", score_json(x)}});

@@ -14,7 +14,9 @@
 // score over other RRO harmonic phases (the benchmark draws them at random, SetRRO.m; our preset fixes 0).
 // Then the same controllers on the benchmark's Ver.2 plant (hdd_plantparam_v2.m, config/plants/ieej_v2.yaml,
 // the same disturbances, hdd_distparam_v2.m) over its 54 cases (model m = 1..18 x the three loop gains).
-// Every run goes through scenario::simulate (the same math as `servo sim` and the real-time trio).
+// The table's runs go through the fast simulator (experiments/ieej_batch.hpp: the same loop as `servo sim`
+// and the real-time trio, summed in another order, scores equal to 1e-9 relative); score_ieej_case is the
+// `servo sim` path, kept for single cases and for the tests that hold the two together.
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -49,6 +51,14 @@ struct IeejRunOptions {
 // controller. `pes` (optional) receives the track-following PES (measured - target) [track].
 IeejScore score_ieej_case(const std::string& scenario_path, const Config& controller, int c,
                           const IeejRunOptions& options, std::vector<double>* pes = nullptr);
+
+// The same scores on the fast path (experiments/ieej_batch.hpp) for a list of cases: one disturbance record
+// for all (the scenario's seed), the cases of an ieej_baseline-law controller as one batch, any other law
+// case by case through the controller and refgen nodes. Equal to score_ieej_case to 1e-9 relative (the
+// plant's sums ordered differently; tests/experiments). `pes`: the first case's PES from sample 0 [track].
+std::vector<IeejScore> score_ieej_cases_fast(const std::string& scenario_path, const Config& controller,
+                                             const std::vector<int>& cases, const IeejRunOptions& options,
+                                             std::vector<double>* pes = nullptr);
 
 struct IeejLawScores {
   std::string controller;          // controller file stem, e.g. "ieej_baseline"

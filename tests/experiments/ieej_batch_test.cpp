@@ -1,7 +1,8 @@
 // The fast IEEJ simulator (experiments/ieej_batch.hpp): the 30-case batch equals one case at a time bit for
 // bit; against `servo sim` (the unbatched path: emulator + law, same disturbance numbers) the measured
 // positions agree to 1e-12 track and the benchmark metrics to 1e-9 relative; its on-the-fly metrics equal
-// monitor::pes_metrics on its own trace to 1e-9 relative (RPE sums exactly); other laws are refused.
+// monitor::pes_metrics on its own trace to 1e-9 relative (RPE sums exactly); other laws, run through the
+// nodes one case at a time, agree with `servo sim` to the same tolerances.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -76,14 +77,32 @@ TEST(IeejBatch, AgreesWithServoSim) {
   }
 }
 
-TEST(IeejBatch, RefusesOtherLaws) {
-  ScenarioSpec spec = short_spec(0.1);
-  spec.controller_config = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/smc.yaml");
-  try {
-    IeejBatch b(spec, {1});
-    FAIL() << "no error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("the law must be ieej_baseline, got smc"), std::string::npos) << e.what();
+// Laws other than ieej_baseline run one case at a time through the controller and refgen nodes on the fast
+// plant and disturbance record: against `servo sim` with the same controller, the same tolerances as above
+// (the plant's sums are ordered differently; the laws' own arithmetic is the same code).
+TEST(IeejBatch, AnyLawAgreesWithServoSim) {
+  for (const char* file : {"smc", "fssmc", "fssmc_adaptive"}) {
+    Overrides o;
+    o.duration_s = 0.1;
+    o.variation_case = 14;
+    ScenarioSpec spec = load_scenario(kScenario, o);
+    spec.controller_config = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/" + file + ".yaml");
+    const SimResult sim = simulate(spec);
+    ScenarioSpec fast_spec = short_spec(0.1);
+    fast_spec.controller_config = spec.controller_config;
+    const IeejBatch fast(fast_spec, {1, 14});
+    EXPECT_EQ(fast.lanes(), 1u);
+    const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
+    ASSERT_EQ(r.measured[1].size(), sim.trace.measured.size());
+    double worst = 0.0;
+    for (size_t k = 0; k < r.measured[1].size(); ++k) worst = std::max(worst, std::abs(r.measured[1][k] - sim.trace.measured[k]));
+    EXPECT_LT(worst, 1e-12) << file;
+    std::printf("%s, case 14: max |y_fast - y_sim| = %.3g track\n", file, worst);
+    const nlohmann::json& pes = sim.summary["pes"];
+    EXPECT_NEAR(r.metrics[1].nrpe_3sigma_pct_tp, pes["nrpe_3sigma_pct_tp"].get<double>(), 1e-9 * pes["nrpe_3sigma_pct_tp"].get<double>()) << file;
+    EXPECT_NEAR(r.metrics[1].rpe_pp_pct_tp, pes["rpe_pp_pct_tp"].get<double>(), 1e-9 * pes["rpe_pp_pct_tp"].get<double>()) << file;
+    EXPECT_NEAR(r.metrics[1].total_3sigma_pct_tp, pes["total_3sigma_pct_tp"].get<double>(), 1e-9 * pes["total_3sigma_pct_tp"].get<double>()) << file;
+    EXPECT_NE(r.measured[0], r.measured[1]);  // each case its own plant
   }
 }
 

@@ -72,5 +72,39 @@ TEST(IeejExperiment, ScoredCaseIsServoSimOfThatVariation) {
   EXPECT_NE(x.nrpe_3sigma, nominal["nrpe_3sigma_pct_tp"].get<double>());
 }
 
+// The table's fast path (score_ieej_cases_fast) against the `servo sim` path (score_ieej_case), case by
+// case, for a batched law (the example, on both plants) and a law run through its nodes (SMC), with RRO
+// phases other than the preset's: scores equal to 1e-9 relative (the plant's sums are ordered differently,
+// so rounding differs at 1e-15 track), the same cases diverging (the Tustin notches on ieej_v2).
+TEST(IeejExperiment, FastScoresEqualServoSimScores) {
+  IeejRunOptions o;
+  o.duration_s = 0.1;
+  o.rro_phases = std::vector<double>{0.5, 1.5, 2.5};
+  struct Run {
+    const char* scenario;
+    const char* controller;
+    std::vector<int> cases;
+  };
+  const Run runs[] = {{"ieej_follow", "ieej_baseline", {1, 14, 27, 30}},
+                      {"ieej_v2_follow", "ieej_baseline", {1, 47, 54}},
+                      {"ieej_v2_follow", "ieej_baseline_tustin", {1, 2}},
+                      {"ieej_follow", "smc", {1, 17}}};
+  for (const Run& run : runs) {
+    const std::string scenario = kRoot + "/config/scenarios/" + run.scenario + ".yaml";
+    const Config controller = Config::load_file(kRoot + "/config/controllers/" + run.controller + ".yaml");
+    const std::vector<IeejScore> fast = score_ieej_cases_fast(scenario, controller, run.cases, o);
+    ASSERT_EQ(fast.size(), run.cases.size());
+    for (size_t i = 0; i < run.cases.size(); ++i) {
+      const IeejScore slow = score_ieej_case(scenario, controller, run.cases[i], o);
+      const std::string where = std::string(run.scenario) + " " + run.controller + " case " + std::to_string(run.cases[i]);
+      EXPECT_EQ(fast[i].finite, slow.finite) << where;
+      if (!slow.finite) continue;
+      EXPECT_NEAR(fast[i].nrpe_3sigma, slow.nrpe_3sigma, 1e-9 * slow.nrpe_3sigma) << where;
+      EXPECT_NEAR(fast[i].rpe_pp, slow.rpe_pp, 1e-9 * slow.rpe_pp) << where;
+      EXPECT_NEAR(fast[i].total_3sigma, slow.total_3sigma, 1e-9 * slow.total_3sigma) << where;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::experiments
