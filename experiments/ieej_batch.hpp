@@ -5,6 +5,9 @@
 //  - Disturbances are drawn once, in blocks, by the scenario's own sources (plant/disturbance.hpp) in the
 //    order the emulator draws them (DisturbanceRecord): the same numbers bit for bit, shared by every case
 //    of a batch (the benchmark runs all 30 variations under one disturbance record) and reusable across runs.
+//    Each source draws its block at once (Disturbance::add_to): the Gaussians by Rng::fill_gaussian (the
+//    polar method's candidates without branches, its divisions and square roots vectorised), the nine
+//    flutter modes' recurrences side by side in vector lanes; tested equal to next() call by call.
 //  - The plant is the emulator's own sampled model (ZOH at Tu = Ts / n_u, input delay folded: one state
 //    holding the previous sub-sample's input, plant/linear_model.hpp) taken apart into its 2x2 modal blocks:
 //      x_i <- A_i x_i + B0_i u_k + B1_i u_{k-1},   position = sum_i C_i x_i         (per sub-sample)
@@ -12,8 +15,12 @@
 //  - The law is ieej_baseline (controller/ieej_baseline.hpp): the compensator's state space at Ts and the
 //    filter chain as its 2nd-order sections at Tu, cascaded (v_j = c_j x_j + d_j v_{j-1}).
 //  - The cases run as one batch, struct of arrays over lanes (case c in lane c), so every operation is a loop
-//    over lanes the compiler vectorises; a single case is the same code with one lane. No trace is kept unless
-//    asked; the benchmark metrics are accumulated per sector on the fly.
+//    over lanes the compiler vectorises (clones for AVX-512 and AVX2 picked at run time, compiled without
+//    FMA contraction so every clone gives the same bits); a single case is the same code with one lane. No
+//    trace is kept unless asked; the benchmark metrics are accumulated per sector on the fly.
+//  - Any other law (smc, fssmc, two_dof, ...) runs one case at a time: the same plant and disturbance record,
+//    the law driven through the controller and refgen nodes as run_lockstep drives them (its own code, so
+//    its arithmetic is `servo sim`'s); only the plant and the disturbances are fast.
 //
 // Agreement (tests/scenario/ieej_batch_test.cpp):
 //  - batch vs one case at a time: bit for bit (each lane performs exactly the single-lane operations, in the
@@ -21,7 +28,9 @@
 //  - fast vs `servo sim` (the unbatched path): the same disturbance numbers and the same matrices, summed in
 //    another order (2x2 blocks instead of Eigen's dense product; the notch sections cascaded instead of their
 //    stacked 8-state model), so rounding differs: measured positions agree to 1e-12 track and the metrics to
-//    1e-9 relative, in the test on the nominal case and on the worst-conditioned case.
+//    1e-9 relative, in the test on the nominal case and on the worst-conditioned case, and for the laws run
+//    through their nodes (smc, fssmc, fssmc_adaptive). Measured over the full 1001 revolutions against
+//    `servo sim --cases all`: 2.2e-14 relative at most (README, "A fast simulator").
 //  - on-the-fly metrics vs monitor::pes_metrics on the same PES: RPE per sector is summed in the same order
 //    (equal); the per-sector variance uses sums of squares instead of pes_metrics' two passes, so NRPE and
 //    total 3-sigma agree to 1e-9 relative.
@@ -61,9 +70,10 @@ struct BatchResult {
   std::vector<std::vector<double>> measured;    // per case, if kept
 };
 
-// The loop of an IEEJ track-following scenario (refgen step, no seeks, initial position 0, law
-// ieej_baseline) for a list of variation cases. Throws std::invalid_argument when the scenario is not of
-// that kind or the sampled plant is not 2x2 block diagonal with one delay state.
+// The loop of an IEEJ track-following scenario (refgen step, no seeks, initial position 0) for a list of
+// variation cases: batched for the ieej_baseline law, case by case for any other. Throws
+// std::invalid_argument when the scenario is not of that kind or the sampled plant is not 2x2 block
+// diagonal with one delay state.
 class IeejBatch {
  public:
   IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases);
