@@ -1,9 +1,13 @@
 #include "experiments/ieej_batch.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "controller/controller_node.hpp"
 #include "controller/ieej_baseline.hpp"
@@ -378,15 +382,39 @@ BatchResult IeejBatch::run(const DisturbanceRecord& d, const BatchOptions& o) co
   if (o.keep_measured) r.measured.assign(p.cases.size(), std::vector<double>(static_cast<size_t>(samples_)));
   const size_t n_cases = p.cases.size();
   if (!p.linear_law) {
-    for (size_t i = 0; i < n_cases; ++i) {
+    r.metrics.resize(n_cases);
+    auto one_case = [&](size_t i) {
       Accumulators<1> acc;
       acc.sector_sum.assign(static_cast<size_t>(p.sectors), 0.0);
       acc.sector_sq.assign(static_cast<size_t>(p.sectors), 0.0);
       ScenarioParts parts = build_parts(p.case_specs[i]);  // a law at rest, as servo sim builds it
       run_any_law(p.plants[i], *parts.law, *parts.planner, parts.plant->info(), p.lead_samples, d, samples_, p.sectors,
                   start, revs, acc, o.keep_measured ? r.measured[i].data() : nullptr);
-      r.metrics.push_back(finish(acc, 0, p.sectors, kept, revs, p.track_pitch));
+      r.metrics[i] = finish(acc, 0, p.sectors, kept, revs, p.track_pitch);
+    };
+    const size_t workers = std::min(n_cases, static_cast<size_t>(std::max(o.threads, 1)));
+    if (workers <= 1) {
+      for (size_t i = 0; i < n_cases; ++i) one_case(i);
+      return r;
     }
+    // Each worker takes the next case; a failure is rethrown here (the first one seen).
+    std::atomic<size_t> next{0};
+    std::exception_ptr failure;
+    std::mutex failure_mutex;
+    std::vector<std::thread> pool;
+    for (size_t w = 0; w < workers; ++w)
+      pool.emplace_back([&] {
+        for (size_t i = next++; i < n_cases; i = next++) {
+          try {
+            one_case(i);
+          } catch (...) {
+            const std::lock_guard<std::mutex> lock(failure_mutex);
+            if (!failure) failure = std::current_exception();
+          }
+        }
+      });
+    for (auto& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
     return r;
   }
   if (n_cases == 1) {

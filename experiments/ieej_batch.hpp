@@ -62,6 +62,10 @@ DisturbanceRecord record_disturbances(plant::DisturbanceSet& set, int64_t sample
 struct BatchOptions {
   bool keep_measured = false;  // keep y_k of every case (samples x cases doubles)
   double drop_s = 0.01;        // the benchmark's 10 ms, then whole revolutions (monitor/pes_metrics.hpp)
+  // Threads for the cases of a law run case by case (not the batched ieej_baseline kernel, which is one
+  // pass over its lanes). The cases are independent and each is computed by one thread start to end, so
+  // the results do not depend on the count.
+  int threads = 1;
 };
 
 struct BatchResult {

@@ -239,7 +239,7 @@ std::vector<IeejScore> score_ieej_cases_fast(const std::string& scenario_path, c
   const ScenarioSpec spec = case_spec(scenario_path, controller, 0, o);
   const IeejBatch batch(spec, cases);
   const DisturbanceRecord d = batch.record();  // one record for every case, as the benchmark runs them
-  const BatchResult r = batch.run(d, {.keep_measured = pes != nullptr});
+  const BatchResult r = batch.run(d, {.keep_measured = pes != nullptr, .threads = o.threads});
   std::vector<IeejScore> scores;
   for (const monitor::PesMetrics& m : r.metrics) {
     IeejScore s;
@@ -300,6 +300,7 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
   const std::string scenario = repo + "/config/scenarios/ieej_follow.yaml";
   IeejRunOptions o;
   o.duration_s = options.duration_s;
+  o.threads = options.threads;
   const ScenarioSpec nominal = load_scenario(scenario, Overrides{options.duration_s, std::nullopt, std::nullopt});
   const double ts = nominal.sample_time_s;
   nlohmann::json j;

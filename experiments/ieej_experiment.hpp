@@ -45,6 +45,7 @@ struct IeejRunOptions {
   std::optional<double> duration_s;              // default: the scenario's (1001 revolutions)
   std::optional<std::vector<double>> rro_phases;  // override the RRO preset's harmonic phases [rad]
   uint64_t seed = 1;
+  int threads = 1;  // for the laws run case by case on the fast path (BatchOptions::threads)
 };
 
 // One case c (0: nominal, 1..30) of `scenario_path` run with `controller` in place of the scenario's
@@ -81,6 +82,7 @@ struct IeejExperimentOptions {
   std::optional<double> duration_s;  // shorter runs for a quick look (default: the scenario's)
   int phase_sets = 16;               // random RRO phase sets for the spread (nominal case, example only)
   bool plant_v2 = true;              // also score every controller on ieej_v2 (config/scenarios/ieej_v2_follow.yaml)
+  int threads = 1;                   // threads for the cases of the laws run case by case (same numbers)
 };
 
 // Runs everything; `repo_dir` holds config/; writes DIR/reproduce_ieej.json and SVGs; prints the tables.

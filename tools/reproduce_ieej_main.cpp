@@ -1,4 +1,4 @@
-// hddservo_reproduce_ieej --out DIR [--repo DIR] [--duration S] [--phase-sets N]: the IEEJ NSS HDD benchmark
+// hddservo_reproduce_ieej --out DIR [--repo DIR] [--duration S] [--phase-sets N] [--jobs N] [--no-v2]: the IEEJ NSS HDD benchmark
 // scored as its authors score it (example1/evperf.m): NRPE 3-sigma, RPEpp and total 3-sigma over the 30
 // plant variations for the benchmark's example controller and every law that tracks on ieej_v1.
 #include <CLI/CLI.hpp>
@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--phase-sets", options.phase_sets, "random RRO phase sets for the spread (0: skip)")
       ->check(CLI::Range(0, 1000));
+  app.add_option("--jobs", options.threads,
+                 "threads for the cases of the laws run case by case (SMC, FSSMC, 2-DOF); the numbers do not change")
+      ->check(CLI::Range(1, 64));
   bool no_v2 = false;
   app.add_flag("--no-v2", no_v2, "score on ieej_v1 only (skip the Ver.2 plant's 54 cases)");
   CLI11_PARSE(app, argc, argv);

@@ -106,5 +106,22 @@ TEST(IeejBatch, AnyLawAgreesWithServoSim) {
   }
 }
 
+// Threads for the laws run case by case change nothing: each case is one thread's, start to end.
+TEST(IeejBatch, ThreadsGiveTheSameNumbers) {
+  ScenarioSpec spec = short_spec(0.05);
+  spec.controller_config = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/smc.yaml");
+  const IeejBatch fast(spec, {1, 2, 3, 14, 30});
+  const DisturbanceRecord d = fast.record();
+  const BatchResult one = fast.run(d, {.keep_measured = true, .threads = 1});
+  const BatchResult three = fast.run(d, {.keep_measured = true, .threads = 3});
+  ASSERT_EQ(three.metrics.size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(one.measured[i], three.measured[i]) << "case index " << i;
+    EXPECT_EQ(one.metrics[i].nrpe_3sigma, three.metrics[i].nrpe_3sigma) << "case index " << i;
+    EXPECT_EQ(one.metrics[i].rpe_pp, three.metrics[i].rpe_pp) << "case index " << i;
+  }
+  EXPECT_NE(one.measured[0], one.measured[4]);  // the cases kept their own order and plants
+}
+
 }  // namespace
 }  // namespace hddservo::experiments
