@@ -88,6 +88,7 @@ const ControlAnswer& ControllerNode::answer() noexcept {
   in.measured = pending_.position;
   in.skipped = last_answered_ >= 0 ? k - last_answered_ - 1 : 0;
   in.state = pending_has_state_ ? &pending_state_ : nullptr;
+  in.predictions_wanted = config_.send_predictions;
   if (const ReferenceSlot& s = slot(k); s.seq == k) {
     held_ = s.ref;
   } else {

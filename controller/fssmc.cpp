@@ -165,7 +165,7 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
   }
   out.saturated = saturated;
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
-  if (std::isfinite(u)) predict_ahead(in, out);
+  if (std::isfinite(u) && in.predictions_wanted) predict_ahead(in, out);
   if (p_.adaptive) {
     ident_.update(e1);
     if (++since_retune_ >= retune_every_) {

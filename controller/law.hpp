@@ -50,6 +50,10 @@ struct ControlInput {
   int64_t skipped = 0;
   // Optional full-state measurement (nullptr: none); laws configured for full-state feedback use it.
   const StateMeasurement* state = nullptr;
+  // false: nobody reads this answer's control-ahead predictions (the controller node sends none,
+  // ControllerNodeConfig::send_predictions), so a law may skip computing them. They are made on copies of
+  // the law's state, so u_k is the same either way.
+  bool predictions_wanted = true;
 };
 
 inline constexpr int64_t kMaxCatchUp = 256;  // samples an estimator is propagated through a gap, at most

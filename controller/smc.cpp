@@ -99,7 +99,7 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
   out.saturated = saturated;
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
   if (!std::isfinite(u)) return UpdateStatus::diverged;
-  predict_ahead(in, out);
+  if (in.predictions_wanted) predict_ahead(in, out);
   return UpdateStatus::ok;
 }
 

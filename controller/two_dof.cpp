@@ -172,7 +172,7 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
     out.saturated = out.saturated || applied != u;
   }
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
-  predict_ahead(in, out);
+  if (in.predictions_wanted) predict_ahead(in, out);
   return UpdateStatus::ok;
 }
 

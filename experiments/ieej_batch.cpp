@@ -193,7 +193,8 @@ void run_any_law(const ModalPlant& p, controller::ControlLaw& law, const refgen:
                  int64_t start, int64_t revs, Accumulators<1>& acc, double* trace) {
   const int M = p.modes, n_u = info.control_substeps;
   double x1[kMaxModes] = {}, x2[kMaxModes] = {}, u_prev = 0.0;
-  controller::ControllerNode controller_node(law, {.samples = n, .initial_position = 0.0});
+  // No misses in lockstep, so the plant never applies a prediction: the law need not compute them.
+  controller::ControllerNode controller_node(law, {.samples = n, .initial_position = 0.0, .send_predictions = false});
   refgen::RefgenNode refgen_node(planner, info, {.samples = n, .initial_position = 0.0, .lead = lead});
   auto to_controller = [&](const ReferenceRun& run) { controller_node.on_reference(run); };
   refgen_node.start_streaming(to_controller);
