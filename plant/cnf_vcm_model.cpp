@@ -2,11 +2,13 @@
 
 #include "plant/linear_model.hpp"
 
+#include "plant/safety.hpp"
+
 namespace hddservo::plant {
 
 std::unique_ptr<PlantModel> make_cnf_st31276a(const Config& c) {
-  c.expect_only({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track",
-                 "acceleration_constant", "resonance", "rigid_body_only", "input_delay_s", "source"});
+  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track",
+                 "acceleration_constant", "resonance", "rigid_body_only", "input_delay_s", "source"}));
   LinearPlantSpec s;
   s.info.input_unit = std::string("V");
   s.info.output_unit = std::string("um");

@@ -6,6 +6,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "plant/safety.hpp"
+
 namespace hddservo::plant {
 namespace {
 
@@ -123,9 +125,9 @@ IeejParams apply_ieej_variation(const IeejParams& nominal, int c) {
 }
 
 IeejParams load_ieej_v1(const Config& c) {
-  c.expect_only({"model", "name", "source", "sample_time_s", "spindle_rpm", "servo_sectors", "control_substeps",
+  c.expect_only(with_safety_keys({"model", "name", "source", "sample_time_s", "spindle_rpm", "servo_sectors", "control_substeps",
                  "input_limit", "last_track", "force_constant_n_per_a", "mass_kg", "track_pitch_m", "loop_gain",
-                 "modes", "input_delay_s", "seek_mode", "variation_case"});
+                 "modes", "input_delay_s", "seek_mode", "variation_case"}));
   IeejParams p;
   // ieej_v1: hdd_plantparam_v1.m and its 30 cases; ieej_v2: hdd_plantparam_v2.m and its 54.
   p.benchmark_version = c.string("model") == "ieej_v2" ? 2 : 1;

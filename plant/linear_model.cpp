@@ -1,5 +1,6 @@
 #include "plant/linear_model.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "common/discretize.hpp"
@@ -18,7 +19,27 @@ LinearPlantModel::LinearPlantModel(LinearPlantSpec spec) : spec_(std::move(spec)
   if (spec_.current_row.size() == n) current_row_.head(n) = spec_.current_row;
   x_ = Vec::Zero(n_aug);
   scratch_ = Vec::Zero(n_aug);
+  position_direction_ = Vec::Zero(n_aug);
+  velocity_direction_ = Vec::Zero(n_aug);
+  // d = M^T (M M^T)^-1 e: the least-norm state change that moves only what e names.
+  Eigen::MatrixXd M(2, n_aug);
+  M.row(0) = discrete_.C;
+  M.row(1) = velocity_row_;
+  const Eigen::Matrix2d MMt = M * M.transpose();
+  if (std::abs(MMt.determinant()) > 1e-12 * MMt.squaredNorm()) {
+    const Eigen::Matrix2d inv = MMt.inverse();
+    position_direction_ = M.transpose() * inv.col(0);
+    velocity_direction_ = M.transpose() * inv.col(1);
+  } else if (discrete_.C.squaredNorm() > 0.0) {
+    position_direction_ = discrete_.C.transpose() / discrete_.C.squaredNorm();
+  }
   reset(0.0);
+}
+
+void LinearPlantModel::strike(double position, double restitution) noexcept {
+  const double v = velocity();
+  x_ += position_direction_ * (position - this->position());
+  x_ += velocity_direction_ * (-(1.0 + restitution) * v);
 }
 
 void LinearPlantModel::reset(double position) {

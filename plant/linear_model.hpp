@@ -25,6 +25,7 @@ class LinearPlantModel final : public PlantModel {
   double position() const noexcept override { return discrete_.C.dot(x_); }
   double velocity() const noexcept override { return velocity_row_.dot(x_); }
   double current() const noexcept override { return current_row_.dot(x_) + spec_.current_feedthrough * last_u_; }
+  void strike(double position, double restitution) noexcept override;
   DiscreteStateSpace linear_model() const override { return discrete_; }
   PlantDesignModel design_model() const override { return {spec_.info, discrete_, ContinuousPlantDesign(spec_)}; }
 
@@ -35,6 +36,9 @@ class LinearPlantModel final : public PlantModel {
   DiscreteStateSpace discrete_;  // one sub-sample, T / n_u
   RowVec velocity_row_;          // on the discrete (delay-augmented) state
   RowVec current_row_;
+  // State directions that change position alone and velocity alone (the least-norm solutions of
+  // [C; velocity_row] d = [1; 0] and [0; 1]), for strike(); zero when the model has no velocity row.
+  Vec position_direction_, velocity_direction_;
   Vec x_;
   Vec scratch_;
   double last_u_ = 0.0;

@@ -33,6 +33,11 @@ class PlantModel {
   // Coil current at the current sample [A]; equals the input for current-driven models.
   virtual double current() const noexcept = 0;
 
+  // A crash stop's impact: the head's position becomes `position` [output unit] and its velocity
+  // -restitution times what it was; every other state (currents, flexible modes, the delay line) is
+  // left as it is. Real-time safe.
+  virtual void strike(double position, double restitution) noexcept = 0;
+
   // Linear discrete model of one sub-sample (T / n_u) from input to true position, for analysis
   // (frequency responses, closed-loop eigenvalues). Saturation is not part of it.
   virtual DiscreteStateSpace linear_model() const = 0;

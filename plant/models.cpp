@@ -11,6 +11,8 @@
 #include "plant/linear_model.hpp"
 #include "plant/vcm_emf_model.hpp"
 
+#include "plant/safety.hpp"
+
 namespace hddservo::plant {
 namespace {
 
@@ -28,8 +30,8 @@ PlantInfo read_common_info(const Config& c, const std::string& model) {
 // The FSSMC paper's nominal model, its eqs. (1)-(2): y'' = kv ky u, with u the coil current [A],
 // kv the acceleration constant [m/(s^2 A)] and ky the position-sensing gain [track/m].
 std::unique_ptr<PlantModel> make_double_integrator(const Config& c) {
-  c.expect_only({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track", "kv", "ky",
-                 "input_delay_s", "source"});
+  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track", "kv", "ky",
+                 "input_delay_s", "source"}));
   LinearPlantSpec s;
   s.info = read_common_info(c, "double_integrator");
   s.info.input_unit = "A";

@@ -28,11 +28,20 @@ PlantNode::PlantNode(PlantEmulator& emulator, const PlantNodeConfig& config) : e
   held_.seq = -1;
 }
 
+const char* to_string(RetractCause c) noexcept {
+  switch (c) {
+    case RetractCause::watchdog: return "watchdog";
+    case RetractCause::none: break;
+  }
+  return "none";
+}
+
 ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
   auto refuse = [](int64_t& count, ControlVerdict v) {
     ++count;
     return v;
   };
+  if (retracting_) return refuse(safety_.ignored_controls, ControlVerdict::retracting);
   if (c.sender_id != config_.controller_id) return refuse(counts_.wrong_sender, ControlVerdict::wrong_sender);
   if (c.out.n_u < 1 || c.out.n_u > kMaxSubsteps || c.out.n_ahead < 0 || c.out.n_ahead > kMaxAhead)
     return refuse(counts_.bad_size, ControlVerdict::bad_size);
@@ -54,14 +63,28 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
     // The model starts on the first tick, whatever its index.
     s = &emulator_.start(config_.initial_position);
     counts_.skipped += k;
+    safety_.position_at_last_good = s->true_position;  // at rest where the run starts
   } else {
     counts_.skipped += k - last_published_ - 1;
-    if (held_.seq == last_published_) {
+    const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
+    const bool covered = held_.seq == last_published_ || (held_.seq >= 0 && h < held_.out.n_ahead);
+    if (!retracting_ && !covered && config_.watchdog_samples > 0 && consecutive_held_ >= config_.watchdog_samples) {
+      // No valid control for watchdog_samples periods past the horizon: latch RETRACT for this period on.
+      retracting_ = true;
+      ++safety_.retracts;
+      safety_.cause = RetractCause::watchdog;
+      safety_.latched_seq = k;
+      safety_.position_at_latch = emulator_.last().true_position;
+      safety_.parked_seq = -1;
+    }
+    if (retracting_) {
+      s = &emulator_.step_retract();
+      if (s->parked && safety_.parked_seq < 0) safety_.parked_seq = k;
+    } else if (held_.seq == last_published_) {
       s = &emulator_.step(held_.out.u, held_.out.n_u, AppliedInput::control);
     } else {
       ++counts_.deadline_misses;
-      const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
-      if (held_.seq >= 0 && h < held_.out.n_ahead) {
+      if (covered) {
         ++counts_.predicted;
         s = &emulator_.step(held_.out.u_ahead[h], held_.out.n_u, AppliedInput::prediction);
       } else {
@@ -69,10 +92,26 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
         s = &emulator_.step(nullptr, 0, AppliedInput::held);
       }
     }
+    if (!retracting_) {
+      consecutive_held_ = covered ? 0 : consecutive_held_ + 1;
+      if (covered) {
+        safety_.last_good_seq = k;
+        safety_.position_at_last_good = s->true_position;
+      }
+    }
   }
   last_published_ = k;
   ++counts_.ticks;
   return s;
+}
+
+bool PlantNode::reset_retract() noexcept {
+  if (!retracting_) return false;
+  retracting_ = false;
+  consecutive_held_ = 0;
+  ++safety_.resets;
+  emulator_.leave_ramp();
+  return true;
 }
 
 }  // namespace hddservo::plant

@@ -21,7 +21,15 @@
 // the next period and that is newer than the control already held. Everything else is counted by cause
 // and ignored: a far-future seq can never shadow the real controls that follow it.
 //
-// Real-time safety: on_control() and on_tick() never allocate, lock, log or throw.
+// The watchdog and the latched retract (plant/safety.hpp): a tick whose period no valid control covers
+// (the input would be held: past the answer to the previous sample and past its control-ahead horizon)
+// counts as a held period; after watchdog_samples consecutive held periods the next one latches RETRACT.
+// From then on every tick is one period of the emulator's retract loop (PlantEmulator::step_retract),
+// every control is ignored (counted), until reset_retract(). The plant's own late wake-ups do not count
+// towards the watchdog: a skipped index is not a period in which the controller failed. In lockstep a
+// control answers every sample, so the watchdog never fires.
+//
+// Real-time safety: on_control(), on_tick() and reset_retract() never allocate, lock, log or throw.
 #include <cstdint>
 #include <string>
 
@@ -34,6 +42,25 @@ struct PlantNodeConfig {
   int64_t samples = 0;             // the run's length: ticks 0 .. samples-1
   double initial_position = 0.0;   // [output unit]
   int32_t controller_id = kController;
+  int64_t watchdog_samples = 0;    // held periods tolerated before RETRACT latches (0: no watchdog)
+};
+
+enum class RetractCause : int8_t { none = 0, watchdog = 1 };
+const char* to_string(RetractCause c) noexcept;
+
+// What the safety logic did, for the plant's events and summary.json's `safety` section.
+struct SafetyCounts {
+  int64_t retracts = 0;          // latches so far
+  RetractCause cause = RetractCause::none;  // of the last latch
+  int64_t latched_seq = -1;      // the sample whose period was the first retract period
+  int64_t last_good_seq = -1;    // the last sample whose period a valid control (answer or prediction) covered
+  double position_at_last_good = 0.0;  // true head position at that sample [output unit]
+  double position_at_latch = 0.0;      // ... at the sample before the first retract period
+  int64_t parked_seq = -1;       // the first sample with the head on the ramp (-1: not parked)
+  int64_t ignored_controls = 0;  // controls that arrived while RETRACT was latched
+  int64_t resets = 0;            // reset_retract() calls that released a latch
+  // Tracks the head moved between the last good control and the latch [output unit].
+  double moved_before_latch() const { return position_at_latch - position_at_last_good; }
 };
 
 // Why a control was not taken (ControlVerdict::accepted: it was).
@@ -45,6 +72,7 @@ enum class ControlVerdict : int8_t {
   stale,         // answers an older sample than the last published one, and its predictions do not reach
                  // the next period (or a newer control is already held)
   future,        // answers a sample not yet published (no honest controller can)
+  retracting,    // RETRACT is latched: controls are ignored until reset_retract()
 };
 
 struct PlantNodeCounts {
@@ -72,6 +100,12 @@ class PlantNode {
   // publish it under k), or nullptr when k is past the run's end or not after the last tick.
   const PlantSample* on_tick(int64_t k) noexcept;
 
+  // The explicit reset that releases a latched RETRACT: the head leaves the ramp under the controls that
+  // follow (answering the last published sample or later). Returns false when nothing was latched.
+  bool reset_retract() noexcept;
+  bool retracting() const { return retracting_; }
+  const SafetyCounts& safety() const { return safety_; }
+
   bool started() const { return last_published_ >= 0; }
   int64_t last_published() const { return last_published_; }  // -1 before the first tick
   // Lockstep: the control answering the last published sample has arrived.
@@ -85,7 +119,10 @@ class PlantNode {
   PlantNodeConfig config_;
   ControlAnswer held_;  // the newest accepted control (seq -1: none)
   int64_t last_published_ = -1;
+  int64_t consecutive_held_ = 0;
+  bool retracting_ = false;
   PlantNodeCounts counts_;
+  SafetyCounts safety_;
 };
 
 }  // namespace hddservo::plant

@@ -1,5 +1,7 @@
 #include "plant/vcm_emf_model.hpp"
 
+#include "plant/safety.hpp"
+
 namespace hddservo::plant {
 
 ContinuousStateSpace vcm_emf_continuous(const VcmEmfParams& p) {
@@ -19,9 +21,9 @@ ContinuousStateSpace vcm_emf_continuous(const VcmEmfParams& p) {
 }
 
 std::unique_ptr<PlantModel> make_vcm_emf(const Config& c) {
-  c.expect_only({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track", "inertia_kg_m2",
+  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track", "inertia_kg_m2",
                  "torque_constant_nm_per_a", "back_emf_v_s_per_rad", "inductance_h", "coil_resistance_ohm",
-                 "sense_resistance_ohm", "arm_length_m", "tpi", "input_delay_s", "source"});
+                 "sense_resistance_ohm", "arm_length_m", "tpi", "input_delay_s", "source"}));
   LinearPlantSpec s;
   s.info.name = c.string("name", "vcm_emf");
   s.info.sample_time_s = c.number("sample_time_s", Range{1e-7, 1.0});

@@ -102,7 +102,8 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
 std::unique_ptr<plant::PlantEmulator> build_plant(const ScenarioSpec& s) {
   auto model = plant::make_plant_model(s.plant_config);
   auto disturbances = plant::make_disturbances(s.disturbances, model->info(), s.seed);
-  return std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances));
+  const plant::SafetyConfig safety = plant::read_safety_config(s.plant_config, model->info());
+  return std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances), safety);
 }
 
 PlantDesignModel build_design_model(const ScenarioSpec& s) { return plant::make_plant_model(s.plant_config)->design_model(); }
@@ -132,6 +133,8 @@ plant::PlantNodeConfig plant_node_config(const ScenarioSpec& s) {
   plant::PlantNodeConfig c;
   c.samples = s.samples();
   c.initial_position = s.initial_position;
+  // The watchdog is the real-time plant's (lockstep's run_lockstep builds its node without it).
+  c.watchdog_samples = plant::read_safety_config(s.plant_config, plant::make_plant_model(s.plant_config)->info()).watchdog_samples;
   return c;
 }
 

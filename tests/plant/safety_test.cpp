@@ -1,0 +1,245 @@
+// Drive safety in the plant (plant/safety.hpp): the watchdog that latches RETRACT, the retract's back-EMF
+// velocity loop to the ramp, the crash stops, and the plant YAML keys. The plant is a double integrator
+// y'' = K u without disturbances (K = kv ky), so every expectation is an exact recurrence computed here
+// independently: position p_{k+1} = p_k + v_k T + K u T^2 / 2, velocity v_{k+1} = v_k + K u T.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "plant/disturbance.hpp"
+#include "plant/plant_node.hpp"
+#include "plant/safety.hpp"
+
+namespace hddservo::plant {
+namespace {
+
+constexpr double kT = 2.0e-4, kK = 951.2 * 3.937e6;  // [s], [track/s^2 per A]
+const std::string kPlant =
+    "{model: double_integrator, sample_time_s: 2.0e-4, kv: 951.2, ky: 3.937e6, input_limit: 0.5, last_track: 100000";
+
+PlantEmulator make(const std::string& safety_keys) {
+  const Config c = Config::parse(kPlant + (safety_keys.empty() ? "" : ", " + safety_keys) + "}", "safety_plant.yaml");
+  auto model = make_plant_model(c);
+  const PlantInfo info = model->info();
+  const SafetyConfig safety = read_safety_config(c, info);
+  return PlantEmulator(std::move(model), make_disturbances(std::nullopt, info, 1), safety);
+}
+
+ControlAnswer control(int64_t seq, double u, std::initializer_list<double> ahead = {}) {
+  ControlAnswer a;
+  a.seq = seq;
+  a.sender_id = kController;
+  a.out.n_u = 1;
+  a.out.u[0] = u;
+  for (double v : ahead) a.out.u_ahead[a.out.n_ahead++][0] = v;
+  return a;
+}
+
+TEST(SafetyConfig, DefaultsFollowTheStrokeAndTheAmplifier) {
+  const Config c = Config::parse(kPlant + "}", "safety_plant.yaml");
+  const SafetyConfig s = read_safety_config(c, make_plant_model(c)->info());
+  EXPECT_DOUBLE_EQ(s.watchdog_timeout_s, 0.5e-3);
+  EXPECT_EQ(s.watchdog_samples, 3);  // ceil(0.5 ms / 0.2 ms)
+  EXPECT_DOUBLE_EQ(s.inner_crash_stop, -1000.0);
+  EXPECT_DOUBLE_EQ(s.outer_crash_stop, 101000.0);
+  EXPECT_DOUBLE_EQ(s.park_position, 100500.0);
+  EXPECT_DOUBLE_EQ(s.retract_velocity, 5.0e5);
+  EXPECT_DOUBLE_EQ(s.retract_input_limit, 0.125);
+  EXPECT_DOUBLE_EQ(s.crash_stop_restitution, 0.3);
+}
+
+TEST(SafetyConfig, BadKeysNameTheFileTheKeyAndTheExpectation) {
+  auto error_of = [](const std::string& keys) -> std::string {
+    try {
+      const Config c = Config::parse(kPlant + ", " + keys + "}", "safety_plant.yaml");
+      read_safety_config(c, make_plant_model(c)->info());
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  for (const std::string& keys : {"watchdog_timeout_s: -1", "park_position: 500", "inner_crash_stop: 10",
+                                  "crash_stop_restitution: 1.5", "retract_input_limit: 0.9", "retract_velocity: 0"}) {
+    const std::string e = error_of(keys);
+    const std::string key = keys.substr(0, keys.find(':'));
+    EXPECT_NE(e.find("safety_plant.yaml"), std::string::npos) << keys << ": " << e;
+    EXPECT_NE(e.find(key), std::string::npos) << keys << ": " << e;
+    EXPECT_NE(e.find("expected"), std::string::npos) << keys << ": " << e;
+  }
+  // A misspelt safety key is refused by the model builder like any other.
+  EXPECT_THROW(make_plant_model(Config::parse(kPlant + ", watchdog_timout_s: 1e-3}", "safety_plant.yaml")), ConfigError);
+}
+
+TEST(Watchdog, LatchesRetractAfterTheConfiguredHeldPeriodsPastTheControlAheadHorizon) {
+  PlantEmulator emulator = make("watchdog_timeout_s: 6.0e-4");  // 3 periods
+  PlantNode node(emulator, {.samples = 1000, .initial_position = 1000.0, .watchdog_samples = 3});
+  node.on_tick(0);
+  node.on_control(control(0, 0.01, {0.02, 0.03}));  // two predictions: periods 2 and 3 are covered
+  node.on_tick(1);
+  for (int64_t k = 2; k <= 6; ++k) {  // 2, 3: predictions; 4, 5, 6: held (three periods)
+    const PlantSample* s = node.on_tick(k);
+    EXPECT_FALSE(node.retracting()) << k;
+    EXPECT_FALSE(s->retracting) << k;
+  }
+  const PlantSample* s = node.on_tick(7);
+  EXPECT_TRUE(node.retracting());
+  EXPECT_TRUE(s->retracting);
+  const SafetyCounts& c = node.safety();
+  EXPECT_EQ(c.retracts, 1);
+  EXPECT_EQ(c.cause, RetractCause::watchdog);
+  EXPECT_EQ(c.latched_seq, 7);
+  EXPECT_EQ(c.last_good_seq, 3);
+  // Independent: inputs 0.01 (period 1), 0.02, 0.03 (2, 3), then 0.03 held for 4, 5, 6.
+  double p = 1000.0, v = 0.0, p_good = 0.0;
+  const double u[] = {0.01, 0.02, 0.03, 0.03, 0.03, 0.03};
+  for (int i = 0; i < 6; ++i) {
+    p += v * kT + kK * u[i] * kT * kT / 2.0;
+    v += kK * u[i] * kT;
+    if (i == 2) p_good = p;
+  }
+  EXPECT_NEAR(c.position_at_last_good, p_good, 1e-9 * p_good);
+  EXPECT_NEAR(c.position_at_latch, p, 1e-9 * p);
+  EXPECT_NEAR(c.moved_before_latch(), p - p_good, 1e-6);
+  EXPECT_EQ(node.counts().held, 3);
+}
+
+TEST(Watchdog, IgnoresControlsUntilAnExplicitReset) {
+  PlantEmulator emulator = make("");
+  PlantNode node(emulator, {.samples = 1000, .initial_position = 1000.0, .watchdog_samples = 3});
+  node.on_tick(0);
+  for (int64_t k = 1; k <= 4; ++k) node.on_tick(k);  // no control ever: 1, 2, 3 held, 4 retracts
+  ASSERT_TRUE(node.retracting());
+  EXPECT_EQ(node.on_control(control(4, 0.2)), ControlVerdict::retracting);
+  node.on_tick(5);
+  EXPECT_TRUE(node.retracting());
+  EXPECT_EQ(node.safety().ignored_controls, 1);
+  EXPECT_EQ(node.counts().accepted, 0);
+  EXPECT_TRUE(node.reset_retract());
+  EXPECT_FALSE(node.reset_retract());  // nothing latched any more
+  EXPECT_EQ(node.on_control(control(5, 0.2)), ControlVerdict::accepted);
+  const PlantSample* s = node.on_tick(6);
+  EXPECT_FALSE(s->retracting);
+  EXPECT_DOUBLE_EQ(s->applied_u, 0.2);
+}
+
+TEST(Watchdog, NeverFiresWhileEveryControlArrives) {
+  PlantEmulator emulator = make("");
+  PlantNode node(emulator, {.samples = 5000, .initial_position = 1000.0, .watchdog_samples = 1});
+  for (int64_t k = 0; k < 5000; ++k) {
+    node.on_tick(k);
+    node.on_control(control(k, k % 2 == 0 ? 1e-4 : -1e-4));
+  }
+  EXPECT_EQ(node.safety().retracts, 0);
+  EXPECT_EQ(node.counts().deadline_misses, 0);
+}
+
+TEST(Retract, BackEmfVelocityLoopDrivesTheHeadToTheRampWithinTheCurrentLimitAndParks) {
+  PlantEmulator emulator = make("crash_stop_restitution: 0.5");
+  EXPECT_NEAR(emulator.retract_gain(), 2.0 / (4.0 * kK * kT), 1e-9 * emulator.retract_gain());  // K_r = 1 / (2 K T)
+  EXPECT_DOUBLE_EQ(emulator.retract_input_limit(), 0.125);
+  PlantNode node(emulator, {.samples = 100000, .initial_position = 50000.0, .watchdog_samples = 2});
+  node.on_tick(0);
+  node.on_control(control(0, -0.5));  // full current towards the inner stop, then the controller dies
+  // Independent recurrence of the same periods: -0.5 A for periods 1..3 (answer, then 2 held), then
+  // u = clamp(K_r (v_r - v), +-0.125) until p >= 100500, where the ramp holds the head at rest.
+  const double Kr = 1.0 / (2.0 * kK * kT), vr = 5.0e5, ur = 0.125, park = 100500.0;
+  double p = 50000.0, v = 0.0;
+  int64_t parked_at = -1;
+  for (int64_t k = 1; k < 100000 && parked_at < 0; ++k) {
+    const PlantSample* s = node.on_tick(k);
+    const bool retract = k >= 4;
+    ASSERT_EQ(s->retracting, retract) << k;
+    const double u = retract ? std::clamp(Kr * (vr - v), -ur, ur) : -0.5;
+    p += v * kT + kK * u * kT * kT / 2.0;
+    v += kK * u * kT;
+    if (retract && p >= park) {
+      parked_at = k;
+      p = park;
+      v = 0.0;
+    }
+    ASSERT_NEAR(s->applied_u, u, 1e-12) << k;
+    ASSERT_LE(std::abs(s->applied_u), retract ? ur : 0.5) << k;
+    ASSERT_NEAR(s->true_position, p, 1e-7 * std::abs(p)) << k;
+    ASSERT_LE(s->velocity, vr * (1.0 + 1e-9)) << k;  // the loop approaches v_r from below
+  }
+  ASSERT_GT(parked_at, 0);
+  EXPECT_EQ(node.safety().parked_seq, parked_at);
+  EXPECT_EQ(node.safety().latched_seq, 4);
+  // Parked: held at the ramp, at rest, whatever follows.
+  for (int64_t k = parked_at + 1; k < parked_at + 50; ++k) {
+    const PlantSample* s = node.on_tick(k);
+    EXPECT_DOUBLE_EQ(s->true_position, park);
+    EXPECT_DOUBLE_EQ(s->velocity, 0.0);
+    EXPECT_TRUE(s->parked);
+  }
+  // About 50,500 tracks at 5e5 track/s plus the stop of the -0.5 A swing: a tenth of a second or so.
+  EXPECT_GT((parked_at - 4) * kT, 0.1);
+  EXPECT_LT((parked_at - 4) * kT, 0.2);
+}
+
+TEST(CrashStops, TheHeadBouncesOffTheInnerStopWithTheStatedRestitutionAndNeverLeavesTheStroke) {
+  PlantEmulator emulator = make("crash_stop_restitution: 0.5");
+  emulator.start(0.0);
+  ControlOutput push;
+  push.u[0] = -0.5;
+  double p = 0.0, v = 0.0;
+  int64_t first_hit = -1;
+  for (int k = 1; k <= 20000; ++k) {
+    const PlantSample& s = emulator.step(&push);
+    ASSERT_GE(s.true_position, -1000.0) << k;
+    if (first_hit < 0) {
+      p += v * kT - kK * 0.5 * kT * kT / 2.0;
+      v -= kK * 0.5 * kT;
+      if (p < -1000.0) {
+        first_hit = k;
+        EXPECT_TRUE(s.at_crash_stop);
+        EXPECT_DOUBLE_EQ(s.true_position, -1000.0);
+        EXPECT_NEAR(s.velocity, -0.5 * v, 1e-9 * std::abs(v));
+      } else {
+        ASSERT_NEAR(s.true_position, p, 1e-9 * std::max(1.0, std::abs(p))) << k;
+        ASSERT_FALSE(s.at_crash_stop) << k;
+      }
+    }
+  }
+  // sqrt(2 * 1000 / (K * 0.5)) = 1.03 ms: the sixth period.
+  EXPECT_EQ(first_hit, 6);
+  // Under a constant push (a T per period) each impact returns at the speed it left: impacts at about
+  // 6 a T, 3 a T, 1.5 a T; the third rebound (0.75 a T) is slower than one period's push, so the head
+  // rests on the stop from then on: three hits, then one resting contact.
+  EXPECT_EQ(emulator.crash_stop_hits(), 3);
+  EXPECT_DOUBLE_EQ(emulator.last().true_position, -1000.0);
+  EXPECT_DOUBLE_EQ(emulator.last().velocity, 0.0);
+}
+
+TEST(CrashStops, TheOuterStopBoundsAHeldFullCurrentAndAStrikeKeepsTheCoilCurrent) {
+  // A voltage-driven VCM with back-EMF and inductance (three states): the strike resets position and
+  // velocity only.
+  const Config c = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf.yaml");
+  auto model = make_plant_model(c);
+  const PlantInfo info = model->info();
+  PlantModel* raw = model.get();
+  PlantEmulator emulator(std::move(model), make_disturbances(std::nullopt, info, 1), read_safety_config(c, info));
+  emulator.start(99000.0);
+  ControlOutput push;
+  push.u[0] = 12.0;
+  for (int k = 0; k < 20; ++k) emulator.step(&push);
+  const double i_before = raw->current(), v_before = raw->velocity();
+  ASSERT_GT(i_before, 0.0);
+  ASSERT_GT(v_before, 0.0);
+  raw->strike(99500.0, 0.3);
+  EXPECT_NEAR(raw->position(), 99500.0, 1e-9);
+  EXPECT_NEAR(raw->velocity(), -0.3 * v_before, 1e-9 * v_before);
+  EXPECT_NEAR(raw->current(), i_before, 1e-12);
+  double max_position = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    const PlantSample& s = emulator.step(&push);
+    max_position = std::max(max_position, s.true_position);
+    if (s.at_crash_stop) EXPECT_DOUBLE_EQ(s.true_position, 101000.0);
+  }
+  EXPECT_LE(max_position, 101000.0);
+  EXPECT_GE(emulator.crash_stop_hits(), 1);
+}
+
+}  // namespace
+}  // namespace hddservo::plant
