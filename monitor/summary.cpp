@@ -9,6 +9,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "common/write_gate.hpp"
 #include "monitor/pes_metrics.hpp"
 #include "monitor/seek_metrics.hpp"
 
@@ -75,6 +76,25 @@ std::vector<double> following_pes(const Trace& t, const std::vector<SeekRecord>&
   for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window))
     for (int64_t k = w.begin; k < w.end; ++k) pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
   return pes;
+}
+
+nlohmann::json write_gate_summary(const Trace& t, const std::vector<SeekRecord>& seeks, const RunInfo& info) {
+  if (!(info.write_fault_threshold > 0.0)) return nullptr;
+  // Reported from the trace here; a drive gates on the same rule at the sample the PES is demodulated
+  // (controller side: it holds e_k first). The rule depends only on the PES sequence, so this count is
+  // the one the drive's gate would make on the same samples.
+  WriteGate gate(info.write_fault_threshold, info.write_reenable_samples);
+  const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+  for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window)) {
+    gate.restart();
+    for (int64_t k = w.begin; k < w.end; ++k)
+      gate.on_sample(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
+  }
+  const WriteGateCounts& c = gate.counts();
+  return {{"threshold", info.write_fault_threshold}, {"reenable_samples", info.write_reenable_samples},
+          {"samples", c.samples},                    {"inhibited", c.inhibited},
+          {"inhibit_ratio", c.inhibit_ratio()},      {"over_threshold", c.over_threshold},
+          {"writes_over_threshold", c.writes_over_threshold}};
 }
 
 std::string trace_digest(const Trace& t) {
@@ -148,6 +168,7 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   for (double e : pes) rms += e * e;
   rms = pes.empty() ? 0.0 : std::sqrt(rms / static_cast<double>(pes.size()));
   j["pes"] = {{"samples", pes.size()}, {"mean", mean}, {"rms", rms}, {"total_3sigma", 3.0 * sigma}};
+  j["write_gate"] = write_gate_summary(t, seeks, info);
   // The IEEJ benchmark's metrics (monitor/pes_metrics.hpp) on the longest following window, cut to
   // whole servo sectors from a sector-0 boundary, when the plant is a rotating disk.
   const int S = info.sectors_per_revolution;
@@ -255,6 +276,7 @@ nlohmann::json run_info_to_json(const RunInfo& r, double sample_time_s, int64_t 
           {"settle_band", r.settle_band}, {"settle_window_s", r.settle_window_s}, {"initial_position", r.initial_position},
           {"time_scale", r.time_scale},   {"criteria", c},
           {"sectors_per_revolution", r.sectors_per_revolution}, {"track_pitch", r.track_pitch},
+          {"write_fault_threshold", r.write_fault_threshold}, {"write_reenable_samples", r.write_reenable_samples},
           {"sample_time_s", sample_time_s}, {"expected_samples", expected_samples}};
 }
 
@@ -272,11 +294,32 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
   r.time_scale = j.at("time_scale");
   r.sectors_per_revolution = j.value("sectors_per_revolution", 0);
   r.track_pitch = j.value("track_pitch", 1.0);
+  r.write_fault_threshold = j.value("write_fault_threshold", 0.0);
+  r.write_reenable_samples = j.value("write_reenable_samples", int64_t{5});
   const auto& c = j.at("criteria");
   if (c.contains("settle_time_max_s")) r.criteria.settle_time_max_s = c["settle_time_max_s"].get<double>();
   if (c.contains("pes_3sigma_max")) r.criteria.pes_3sigma_max = c["pes_3sigma_max"].get<double>();
   if (c.contains("deadline_misses_max")) r.criteria.deadline_misses_max = c["deadline_misses_max"].get<int64_t>();
   return r;
+}
+
+void add_safety(nlohmann::json& summary, const nlohmann::json& safety) {
+  summary["safety"] = safety;
+  auto fail = [&summary](const std::string& why) {
+    summary["passed"] = false;
+    summary["failures"].push_back(why);
+  };
+  if (!safety.is_object()) return fail("the plant sent no safety report");
+  if (safety.value("retracts", int64_t{0}) > 0) {
+    const auto seq = [&](const char* key) {
+      return safety[key].is_null() ? std::string("none") : std::to_string(safety[key].get<int64_t>());
+    };
+    fail("plant: emergency retract (" + safety.value("cause", std::string("?")) + ") latched at sample " + seq("latched_seq") +
+         ", no valid control since sample " + seq("last_good_seq") +
+         (safety.value("parked", false) ? ", parked at sample " + seq("parked_seq") : std::string(", not parked")));
+  }
+  if (safety.value("crash_stop_hits", int64_t{0}) > 0)
+    fail("plant: the head struck a crash stop " + std::to_string(safety["crash_stop_hits"].get<int64_t>()) + " times");
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

@@ -48,7 +48,17 @@ struct RunInfo {
   Criteria criteria;
   int sectors_per_revolution = 0;  // 0: not a rotating-media plant (no RPE/NRPE split)
   double track_pitch = 1.0;        // one track in output units
+  // The write gate of track following (common/write_gate.hpp; plant YAML keys): inhibit above this |PES|
+  // [output unit] (0: no gate), re-enable after this many good samples.
+  double write_fault_threshold = 0.0;
+  int64_t write_reenable_samples = 5;
 };
+
+// The `write_gate` section of summary.json: the gate run over each track-following window's PES
+// (measured - target), each window starting inhibited: samples, inhibited, inhibit_ratio,
+// over_threshold, writes_over_threshold (|PES| over the threshold while write was still enabled: the
+// gate's one-sample latency). Null when the run has no gate.
+nlohmann::json write_gate_summary(const Trace& trace, const std::vector<SeekRecord>& seeks, const RunInfo& info);
 
 // RunInfo travels in the log (the monitor's run_info event) so that a replay needs nothing but the log.
 nlohmann::json run_info_to_json(const RunInfo& info, double sample_time_s, int64_t expected_samples);
@@ -71,6 +81,11 @@ std::string trace_digest(const Trace& trace);
 
 nlohmann::json summarize(const Trace& trace, const std::vector<SeekRecord>& seeks,
                          const std::vector<LoopTimingStats>& timing, const RunInfo& info);
+
+// Puts the plant's safety report (plant::safety_report_json, carried by its "safety" event) in
+// summary.json's `safety` section; a latched retract or a crash-stop hit fails the run, naming the cause
+// and the sample. A null report (no "safety" event arrived) is recorded as such and fails too.
+void add_safety(nlohmann::json& summary, const nlohmann::json& safety);
 
 // Writes JSON with a trailing newline; throws std::runtime_error naming the file.
 void write_json(const std::string& path, const nlohmann::json& j);

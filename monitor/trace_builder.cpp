@@ -104,8 +104,11 @@ void TraceBuilder::on_timing(const LoopTimingStats& s) {
 Trace TraceBuilder::finish() const {
   Trace t = t_;
   t.resize(static_cast<size_t>(last_position_ + 1));
-  // Samples the plant never published (its own overruns: the model paused through them) hold the
-  // last known values; they are counted as skipped, not as control misses.
+  // A gap is never read as a value: samples the plant never published (its own overruns: the model
+  // paused through them) or whose position was lost hold the last known values; a sample whose truth
+  // was lost takes its measured position as the head's position (the best estimate the log holds; a
+  // lost truth batch once read as position 0, a 1000-track overshoot), with velocity and input held.
+  // The gaps themselves are listed by channel in summary.json (gaps()).
   for (size_t k = 0; k < t.size(); ++k) {
     if (!have_position_[k] && k > 0) {
       t.measured[k] = t.measured[k - 1];
@@ -113,6 +116,13 @@ Trace TraceBuilder::finish() const {
       t.u[k] = t.u[k - 1];
       t.applied_u[k] = t.applied_u[k - 1];
       t.reference[k] = t.reference[k - 1];
+    } else if (have_position_[k] && !have_truth_[k]) {
+      t.true_position[k] = t.measured[k];
+      if (k > 0) {
+        t.velocity[k] = t.velocity[k - 1];
+        t.applied_u[k] = t.applied_u[k - 1];
+        t.output_disturbance[k] = t.output_disturbance[k - 1];
+      }
     }
     if (!have_reference_[k] && k > 0) {
       t.target[k] = t.target[k - 1];
@@ -158,14 +168,85 @@ int64_t TraceBuilder::skipped_samples() const {
   return n;
 }
 
+int64_t TraceBuilder::positions_seen() const {
+  int64_t n = 0;
+  for (int64_t k = 0; k <= last_position_; ++k) n += have_position_[static_cast<size_t>(k)];
+  return n;
+}
+
+int64_t TraceBuilder::truth_lost() const {
+  int64_t n = 0;
+  for (int64_t k = 0; k <= last_position_; ++k) {
+    const auto i = static_cast<size_t>(k);
+    n += have_position_[i] && !have_truth_[i] ? 1 : 0;
+  }
+  return n;
+}
+
+int64_t TraceBuilder::plant_overruns() const {
+  const auto it = timing_.find("plant");
+  return it == timing_.end() ? -1 : it->second.overruns;
+}
+
+nlohmann::json TraceBuilder::gaps() const {
+  auto runs = [this](const std::vector<int8_t>& have) {
+    nlohmann::json r = nlohmann::json::array();
+    for (int64_t k = 0; k <= last_position_ && r.size() < 1000; ++k) {
+      if (have[static_cast<size_t>(k)]) continue;
+      int64_t end = k;
+      while (end <= last_position_ && !have[static_cast<size_t>(end)]) ++end;
+      r.push_back({k, end - k});
+      k = end;
+    }
+    return r;
+  };
+  return {{"position", runs(have_position_)},
+          {"truth", runs(have_truth_)},
+          {"control", runs(have_control_)},
+          {"reference", runs(have_reference_)}};
+}
+
+void add_completeness(nlohmann::json& summary, const TraceBuilder& b, const RunEnd& end) {
+  const int64_t expected = b.expected_samples();
+  const int64_t seen = b.positions_seen();
+  const bool reached_end = expected > 0 && b.last_position_seq() == expected - 1;
+  const bool completed = reached_end && end.plant_stopped;
+  const int64_t missing = b.skipped_samples();
+  const int64_t plant_skipped = b.plant_overruns();
+  const int64_t lost_positions = plant_skipped < 0 ? missing : std::max<int64_t>(0, missing - plant_skipped);
+  const int64_t lost_truth = b.truth_lost();
+  const bool whole = lost_positions == 0 && lost_truth == 0;
+  summary["completed"] = completed;
+  summary["ended_early"] = false;  // the launcher sets it when a process ended before the run did
+  summary["samples_expected"] = expected;
+  summary["samples_seen"] = seen;
+  summary["log_complete"] = whole;
+  auto fail = [&summary](const std::string& why) {
+    summary["passed"] = false;
+    summary["failures"].push_back(why);
+  };
+  if (!reached_end)
+    fail(end.source + " ends at sample " + std::to_string(b.last_position_seq()) + " of " + std::to_string(expected) +
+         " (samples 0.." + std::to_string(expected - 1) + "): it did not reach its last sample");
+  if (!end.plant_stopped) fail("the plant did not report a clean stop in " + end.source);
+  if (!whole)
+    fail(end.source + " is incomplete: " + std::to_string(lost_positions) + " position samples lost (beyond the plant's " +
+         std::to_string(std::max<int64_t>(0, plant_skipped)) + " own skipped samples), " + std::to_string(lost_truth) +
+         " truth samples lost (gaps by channel and seq in `gaps`)");
+}
+
 void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
   const MessageCounts& c = builder.counts();
   summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
                          {"references", c.references}, {"timing_reports", c.timing_reports},
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
                          {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run}};
-  summary["skipped_samples"] = builder.skipped_samples();
+  const int64_t plant_skipped = builder.plant_overruns();
+  const int64_t missing = builder.skipped_samples();
+  summary["skipped_samples"] = plant_skipped < 0 ? nlohmann::json(nullptr) : nlohmann::json(plant_skipped);
+  summary["monitor_lost_samples"] = plant_skipped < 0 ? missing : std::max<int64_t>(0, missing - plant_skipped);
   summary["skipped_runs"] = builder.skipped_runs();
+  summary["gaps"] = builder.gaps();
 }
 
 nlohmann::json TraceBuilder::skipped_runs() const {

@@ -23,8 +23,21 @@ struct MessageCounts {
 };
 
 class TraceBuilder;
-// The `messages` and `skipped_samples` keys of summary.json, from what a builder received.
+// The `messages`, `skipped_samples`, `monitor_lost_samples`, `skipped_runs` and `gaps` keys of
+// summary.json, from what a builder received. skipped_samples is the plant's own count (its timing
+// report's overruns; null when no plant report arrived); monitor_lost_samples counts the samples with no
+// position at the monitor beyond those (messages lost on the way or by the monitor itself), never mixed in.
 void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder);
+
+// How far a run got, and whether what the monitor holds of it is whole (summary.json's `completed`,
+// `samples_expected`, `samples_seen`, `log_complete`). Sets `passed` false with a failure naming why
+// whenever the run did not reach its last sample, the plant did not report its stop, or samples were
+// lost (positions beyond the plant's own overruns, or truth of published samples).
+struct RunEnd {
+  bool plant_stopped = false;  // the plant's "stopped" event arrived
+  std::string source;          // "the run" (live) or "the log FILE" (replay), for the failure texts
+};
+void add_completeness(nlohmann::json& summary, const TraceBuilder& builder, const RunEnd& end);
 
 class TraceBuilder {
  public:
@@ -47,8 +60,18 @@ class TraceBuilder {
   std::vector<LoopTimingStats> timing() const;
   const MessageCounts& counts() const { return counts_; }
   int64_t last_position_seq() const { return last_position_; }
+  int64_t expected_samples() const { return expected_; }
+  // Samples up to the last position with no position message (the plant's overruns and losses alike).
   int64_t skipped_samples() const;
   nlohmann::json skipped_runs() const;  // [[first sample, length], ...] of the runs skipped_samples counts
+  int64_t positions_seen() const;       // distinct samples with a position
+  // Samples up to the last position that have a position but no truth (a lost truth batch).
+  int64_t truth_lost() const;
+  // The plant's own skipped samples, from its latest timing report (-1: no report arrived).
+  int64_t plant_overruns() const;
+  // {"position": [[first seq, length], ...], "truth": ..., "control": ..., "reference": ...}: runs of
+  // samples in [0, last position] with no message on that channel (at most 1,000 runs per channel).
+  nlohmann::json gaps() const;
   // 3 x std of measured - target over the last `window` samples that were not seeking (live status).
   double recent_following_3sigma(int64_t window) const;
   // The PES (measured - target) of the track-following samples among the last `window`, oldest first.

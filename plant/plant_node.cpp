@@ -1,6 +1,8 @@
 #include "plant/plant_node.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace hddservo::plant {
 namespace {
@@ -26,6 +28,63 @@ std::string describe(const PlantNodeCounts& c) {
 
 PlantNode::PlantNode(PlantEmulator& emulator, const PlantNodeConfig& config) : emulator_(emulator), config_(config) {
   held_.seq = -1;
+}
+
+namespace {
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string safety_report_json(const PlantNode& node, const PlantEmulator& emulator) {
+  const SafetyCounts& c = node.safety();
+  const SafetyConfig& cfg = emulator.safety();
+  const double T = emulator.info().sample_time_s;
+  const bool latched = c.latched_seq >= 0;
+  auto i = [](int64_t v) { return std::to_string(v); };
+  auto seq_or_null = [](int64_t v) { return v >= 0 ? std::to_string(v) : std::string("null"); };
+  std::string j = "{";
+  j += "\"retracts\": " + i(c.retracts);
+  j += ", \"cause\": " + (latched ? "\"" + std::string(to_string(c.cause)) + "\"" : std::string("null"));
+  j += ", \"latched_seq\": " + seq_or_null(c.latched_seq);
+  j += ", \"last_good_seq\": " + seq_or_null(c.last_good_seq);
+  j += ", \"tracks_moved_before_latch\": " + (latched ? json_number(c.moved_before_latch()) : std::string("null"));
+  j += ", \"parked\": " + std::string(c.parked_seq >= 0 ? "true" : "false");
+  j += ", \"parked_seq\": " + seq_or_null(c.parked_seq);
+  j += ", \"time_to_park_s\": " +
+       (c.parked_seq >= 0 && latched ? json_number(static_cast<double>(c.parked_seq - c.latched_seq + 1) * T)
+                                     : std::string("null"));
+  j += ", \"ignored_controls\": " + i(c.ignored_controls);
+  j += ", \"resets\": " + i(c.resets);
+  j += ", \"crash_stop_hits\": " + i(emulator.crash_stop_hits());
+  j += ", \"min_position\": " + json_number(c.min_position);
+  j += ", \"max_position\": " + json_number(c.max_position);
+  j += ", \"watchdog_samples\": " + i(node.config().watchdog_samples);
+  j += ", \"watchdog_timeout_s\": " + json_number(static_cast<double>(node.config().watchdog_samples) * T);
+  j += ", \"inner_crash_stop\": " + json_number(cfg.inner_crash_stop);
+  j += ", \"outer_crash_stop\": " + json_number(cfg.outer_crash_stop);
+  j += ", \"crash_stop_restitution\": " + json_number(cfg.crash_stop_restitution);
+  j += ", \"park_position\": " + json_number(cfg.park_position);
+  j += ", \"retract_velocity\": " + json_number(cfg.retract_velocity);
+  j += ", \"retract_input_limit\": " + json_number(emulator.retract_input_limit());
+  j += ", \"retract_gain\": " + json_number(emulator.retract_gain());
+  return j + "}";
+}
+
+std::string describe_retract(const PlantNode& node, const PlantEmulator& emulator) {
+  const SafetyCounts& c = node.safety();
+  const double T = emulator.info().sample_time_s;
+  return "RETRACT latched at sample " + std::to_string(c.latched_seq) + ", cause " + to_string(c.cause) +
+         ": no valid control since sample " + std::to_string(c.last_good_seq) + " (" +
+         std::to_string(node.config().watchdog_samples) + " held periods = " +
+         std::to_string(static_cast<double>(node.config().watchdog_samples) * T * 1e3) +
+         " ms past the control-ahead horizon); the head moved " + std::to_string(c.moved_before_latch()) + " " +
+         emulator.info().output_unit + " since; retracting to the ramp at " + std::to_string(emulator.safety().park_position);
 }
 
 const char* to_string(RetractCause c) noexcept {
@@ -64,6 +123,7 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
     s = &emulator_.start(config_.initial_position);
     counts_.skipped += k;
     safety_.position_at_last_good = s->true_position;  // at rest where the run starts
+    safety_.min_position = safety_.max_position = s->true_position;
   } else {
     counts_.skipped += k - last_published_ - 1;
     const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
@@ -100,6 +160,8 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
       }
     }
   }
+  safety_.min_position = std::min(safety_.min_position, s->true_position);
+  safety_.max_position = std::max(safety_.max_position, s->true_position);
   last_published_ = k;
   ++counts_.ticks;
   return s;

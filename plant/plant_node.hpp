@@ -59,6 +59,7 @@ struct SafetyCounts {
   int64_t parked_seq = -1;       // the first sample with the head on the ramp (-1: not parked)
   int64_t ignored_controls = 0;  // controls that arrived while RETRACT was latched
   int64_t resets = 0;            // reset_retract() calls that released a latch
+  double min_position = 0.0, max_position = 0.0;  // extremes of the true head position over the run
   // Tracks the head moved between the last good control and the latch [output unit].
   double moved_before_latch() const { return position_at_latch - position_at_last_good; }
 };
@@ -88,6 +89,16 @@ struct PlantNodeCounts {
 
 // The counts in words, for the plant's "stopped" event (not real-time: it allocates).
 std::string describe(const PlantNodeCounts& c);
+
+class PlantNode;
+// summary.json's `safety` section as JSON text (the plant's "safety" event carries it to the monitor):
+// retracts, cause, latched_seq, last_good_seq, tracks_moved_before_latch, parked, parked_seq,
+// time_to_park_s (from the latch to the head on the ramp), ignored_controls, resets, crash_stop_hits,
+// min_position, max_position and the configuration (watchdog, stops, ramp, retract profile). Not
+// real-time: it allocates.
+std::string safety_report_json(const PlantNode& node, const PlantEmulator& emulator);
+// The fault event's text for a latch, naming the cause and the sample.
+std::string describe_retract(const PlantNode& node, const PlantEmulator& emulator);
 
 class PlantNode {
  public:

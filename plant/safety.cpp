@@ -10,7 +10,8 @@ namespace hddservo::plant {
 const std::vector<std::string>& safety_keys() {
   static const std::vector<std::string> keys{"watchdog_timeout_s",   "inner_crash_stop", "outer_crash_stop",
                                              "crash_stop_restitution", "park_position",  "retract_velocity",
-                                             "retract_input_limit"};
+                                             "retract_input_limit", "write_fault_threshold",
+                                             "write_reenable_samples"};
   return keys;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/write_gate.hpp"
 #include "transport/monitor_ingest.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
@@ -52,10 +53,12 @@ int main(int argc, char** argv) {
     LcmBus bus("monitor");
     monitor::TraceBuilder builder(spec.sample_time_s, spec.samples());
     bool plant_stopped = false;
+    nlohmann::json safety = nullptr;  // the plant's safety report (its "safety" event)
     std::vector<monitor::EventRecord> events;
     monitor::LiveIngest ingest(bus, builder, [&](const monitor::EventRecord& e) {
       events.push_back(e);
       if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
+      if (e.sender_id == kPlant && e.kind == "safety") safety = nlohmann::json::parse(e.text, nullptr, false);
       if (e.kind == "seek_rejected" || e.kind == "fault") std::fprintf(stderr, "monitor: %s: %s\n", e.process.c_str(), e.text.c_str());
     }, log_path);
     publish_event(bus, kMonitor, "monitor", "run_info", run_info_to_json(info, spec.sample_time_s, spec.samples()).dump());
@@ -81,6 +84,13 @@ int main(int argc, char** argv) {
         if (quiet) continue;
         const auto& c = builder.counts();
         std::string timing;
+        if (info.write_fault_threshold > 0.0) {  // the write gate over the last second's following samples
+          WriteGate gate(info.write_fault_threshold, info.write_reenable_samples);
+          gate.restart();
+          for (double e : builder.recent_following_pes(window)) gate.on_sample(e);
+          timing += " | write inhibit " + std::to_string(gate.counts().inhibit_ratio() * 100.0).substr(0, 5) + " %, " +
+                    std::to_string(gate.counts().writes_over_threshold) + " over threshold while enabled";
+        }
         for (const auto& s : builder.timing())
           timing += " | " + s.process + " wake p99 " + std::to_string(s.wake.quantile_ns(0.99) / 1000) + " us, miss " +
                     std::to_string(s.deadline_misses);
@@ -101,10 +111,8 @@ int main(int argc, char** argv) {
     for (const auto& e : events)
       if (e.kind != "run_info") ev.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
     summary["events"] = ev;
-    if (!plant_stopped) {
-      summary["passed"] = false;
-      summary["failures"].push_back("the plant did not report a clean stop");
-    }
+    monitor::add_safety(summary, safety);
+    monitor::add_completeness(summary, builder, {.plant_stopped = plant_stopped, .source = "the run"});
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (write_plots)

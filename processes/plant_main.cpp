@@ -4,7 +4,10 @@
 // HDD_POSITION and the truth on HDD_TRUTH. --lockstep replaces the clock by the controller: the plant
 // waits for the control answering the last sample before it ticks, so a run over LCM equals `servo sim`.
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
 #include <functional>
+#include <thread>
 
 #include "plant/plant_node.hpp"
 #include "scenario/scenario.hpp"
@@ -29,16 +32,37 @@ int main(int argc, char** argv) {
   return run_process("plant", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, {.duration_s = duration});
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
-    plant::PlantNode node(*emulator, scenario::plant_node_config(spec));
+    plant::PlantNodeConfig node_config = scenario::plant_node_config(spec);
+    if (lockstep) node_config.watchdog_samples = 0;  // the plant waits for every control: no watchdog
+    plant::PlantNode node(*emulator, node_config);
     const int64_t period_ns = scenario::wall_period_ns(spec);
 
     LcmBus aux("plant", LcmBus::Use::send_only);  // non-real-time side: timing reports and events
-    const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
+    // Safety events (the retract's latch and park) leave from this non-real-time thread, created before
+    // SCHED_FIFO so it stays SCHED_OTHER; the loop only stores the samples in atomics. The node's latch
+    // fields it reads are written before the release store of latched_seq and stay fixed until a reset.
+    std::atomic<int64_t> latched_seq{-1}, parked_seq{-1};
+    std::atomic<bool> loop_done{false};
+    std::thread safety_events([&] {
+      int64_t told_latch = -1, told_park = -1;
+      while (!loop_done.load(std::memory_order_acquire)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        if (const int64_t k = latched_seq.load(std::memory_order_acquire); k != told_latch && k >= 0)
+          publish_event(aux, kPlant, "plant", "fault", plant::describe_retract(node, *emulator), told_latch = k);
+        if (const int64_t k = parked_seq.load(std::memory_order_acquire); k != told_park && k >= 0)
+          publish_event(aux, kPlant, "plant", "parked", "the head is on the ramp at sample " + std::to_string(k), told_park = k);
+      }
+    });    const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
     LcmBus bus("plant");  // real-time side (created after SCHED_FIFO: LCM's receive thread inherits it)
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
     transport::SignalSubscription<hddservo::control_t, ControlAnswer> controls(
         bus, channel::control, count.wrong_type, [&](const ControlAnswer& c) { node.on_control(c); });
+    // The explicit reset that releases a latched retract (from the launcher's or an operator's sender id).
+    transport::SignalSubscription<hddservo::seek_command_t, SeekRequest> resets(
+        bus, channel::plant_reset, count.wrong_type, [&](const SeekRequest& r) {
+          if (r.sender_id == kLauncher) node.reset_retract();
+        });
     hddservo::position_t pos{};
     transport::TruthBatcher truth(kPlant);
     auto publish_truth = [&](hddservo::plant_truth_t* batch) {
@@ -84,12 +108,17 @@ int main(int argc, char** argv) {
       const plant::PlantNodeCounts& c = node.counts();
       count.store({.cycles = c.ticks, .overruns = c.skipped, .deadline_misses = c.deadline_misses,
                    .missing_inputs = c.deadline_misses, .last_seq = tick.index, .refused_inputs = c.refused()});
+      latched_seq.store(node.retracting() ? node.safety().latched_seq : -1, std::memory_order_release);
+      parked_seq.store(node.safety().parked_seq, std::memory_order_release);
     }
     publish_truth(truth.flush());
     // Skipped samples: indices of this run that never ticked (a stop before the end is not an overrun).
     if (!lockstep && !g_stop_requested) count.overruns.store(spec.samples() - node.counts().ticks, std::memory_order_relaxed);
     alloc_counter::disarm_this_thread();
+    loop_done.store(true, std::memory_order_release);
+    safety_events.join();
     reporter.stop();
+    publish_event(aux, kPlant, "plant", "safety", plant::safety_report_json(node, *emulator), node.last_published());
     publish_event(aux, kPlant, "plant", "stopped",
                   "last sample " + std::to_string(node.last_published()) + ", " + plant::describe(node.counts()) +
                       ", wrong-type messages " + std::to_string(count.wrong_type.load()),

@@ -59,6 +59,7 @@ Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, con
     t.status.push_back(static_cast<int8_t>(controller_node.last_status()));
     plant_node.on_control(a);
   }
+  if (options.safety_json != nullptr) *options.safety_json = plant::safety_report_json(plant_node, plant);
   return t;
 }
 

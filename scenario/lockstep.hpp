@@ -11,6 +11,7 @@
 // The refgen streams its first window before y_0, and every seek is submitted before the run starts,
 // as the launcher does.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "controller/law.hpp"
@@ -32,6 +33,9 @@ struct LockstepOptions {
   // Give the law a full-state measurement (the plant's true position and velocity) with each sample,
   // for laws configured for full-state feedback (the CNF paper's ideal-velocity comparison).
   bool full_state_measurement = false;
+  // When set, receives the plant's safety report at the end (plant::safety_report_json: retracts, crash
+  // stop hits, position extremes; the watchdog is off in lockstep, where every control arrives).
+  std::string* safety_json = nullptr;
 };
 
 // `applied_u[k]` is the saturated input the plant applied over [k-1, k] (0 at k = 0); `u[k]` the law's

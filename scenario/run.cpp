@@ -16,13 +16,33 @@
 
 namespace hddservo::scenario {
 
+void mark_run_failed(const std::string& path, const std::string& why) {
+  std::ifstream in(path);
+  if (!in) return;
+  nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  in.close();
+  if (!s.is_object()) return;
+  s["passed"] = false;
+  s["ended_early"] = true;
+  s["failures"].push_back(why);
+  monitor::write_json(path, s);
+}
+
 SimResult simulate(const ScenarioSpec& spec) {
   ScenarioParts parts = build_parts(spec);
   SimResult r;
+  std::string safety;
   r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples(),
-                         {.lead_samples = spec.realtime.lead_samples});
+                         {.lead_samples = spec.realtime.lead_samples, .safety_json = &safety});
   r.seeks = monitor::seeks_from_trace(r.trace, spec.initial_position);
   r.summary = monitor::summarize(r.trace, r.seeks, {}, run_info(spec, parts.plant->info(), parts.law->name(), "sim"));
+  // Lockstep runs every sample in one process: complete by construction.
+  const auto n = static_cast<int64_t>(r.trace.size());
+  r.summary["completed"] = n == spec.samples();
+  r.summary["samples_expected"] = spec.samples();
+  r.summary["samples_seen"] = n;
+  r.summary["log_complete"] = true;
+  r.summary["safety"] = nlohmann::json::parse(safety);
   return r;
 }
 

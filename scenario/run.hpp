@@ -32,6 +32,10 @@ void write_resolved_scenario(const std::string& path, const ScenarioSpec& spec);
 // scenario) and DIR/machine.json (monitor::machine_info()). The mains call it once, before the run.
 void write_run_record(const std::string& dir, const ScenarioSpec& spec);
 
+// A run the launcher cut short (a process ended early, a start-up failed): summary.json at `path`, when
+// the monitor wrote one, gets passed false and `why` among its failures (and `ended_early` true).
+void mark_run_failed(const std::string& path, const std::string& why);
+
 // Trace as CSV (one row per sample), for plotting elsewhere and for golden comparisons.
 void write_trace_csv(const std::string& path, const Trace& trace);
 

@@ -179,6 +179,10 @@ monitor::RunInfo run_info(const ScenarioSpec& s, const PlantInfo& plant, const s
   r.sectors_per_revolution = static_cast<int>(s.plant_config.integer("servo_sectors", 0, 0, 100000));
   r.track_pitch = plant.output_unit == "track" ? 1.0 : 0.0;
   if (r.track_pitch == 0.0) r.sectors_per_revolution = 0;
+  // The write gate (plant YAML, plant/safety.hpp): 15 % of the track pitch by default, the usual practice;
+  // a plant in um has no track pitch here, so its gate needs the key.
+  r.write_fault_threshold = s.plant_config.number("write_fault_threshold", 0.15 * r.track_pitch, Range::non_negative());
+  r.write_reenable_samples = s.plant_config.integer("write_reenable_samples", 5, 1, 10000);
   r.criteria = s.criteria;
   return r;
 }

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -171,6 +172,8 @@ int main(int argc, char** argv) {
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
     stop_all();
+    // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
+    scenario::mark_run_failed(fs::path(out_dir) / "summary.json", why);
     return 1;
   };
 
@@ -271,7 +274,16 @@ int main(int argc, char** argv) {
       }
       if (monotonic_ns() > give_up) return fail("the plant did not finish in time");
       for (const char* n : {"controller", "refgen", "monitor"})
-        if (reap(children[n], false)) return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
+        if (reap(children[n], false)) {
+          // Without its controller the plant's watchdog retracts the head: let it reach the ramp (up to 2 s)
+          // before everything stops, so the run's safety section has the park.
+          const int64_t until = monotonic_ns() + (std::string(n) == "controller" ? 2'000'000'000 : 0);
+          auto parked = [&] {
+            return std::any_of(events.begin(), events.end(), [](const auto& e) { return e.process == "plant" && e.kind == "parked"; });
+          };
+          while (monotonic_ns() < until && !parked() && !reap(children["plant"], false)) bus.handle_timeout(20);
+          return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
+        }
       bus.handle_timeout(50);
     }
     // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.

@@ -38,6 +38,16 @@ int main(int argc, char** argv) {
       if (e.kind != "run_info") events.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
     summary["events"] = events;
     summary["log"] = {{"path", log_path}, {"events", r.events_read}, {"other_channels", r.other_channels}};
+    // A gap is reported (summary.json `gaps`, by channel and seq), never filled with zeros; a log cut short
+    // (no plant stop, or short of the last sample) says so and fails.
+    bool plant_stopped = false;
+    nlohmann::json safety = nullptr;
+    for (const auto& e : r.events) {
+      if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
+      if (e.sender_id == kPlant && e.kind == "safety") safety = nlohmann::json::parse(e.text, nullptr, false);
+    }
+    monitor::add_safety(summary, safety);
+    monitor::add_completeness(summary, builder, {.plant_stopped = plant_stopped, .source = "the log " + log_path});
     std::filesystem::create_directories(out_dir);
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
@@ -52,6 +62,10 @@ int main(int argc, char** argv) {
     }
     spdlog::info("wrote {}/summary.json", out_dir);
     if (report) spdlog::info("wrote {}", monitor::write_report(out_dir));
+    if (!summary["passed"].get<bool>()) {
+      for (const auto& f : summary["failures"]) spdlog::error("servo replay: {}", f.get<std::string>());
+      return 1;
+    }
     return 0;
   } catch (const std::exception& e) {
     spdlog::error("servo replay: {}", e.what());

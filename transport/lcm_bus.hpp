@@ -23,6 +23,7 @@ inline constexpr const char* seek_command = "HDD_SEEK_CMD";
 inline constexpr const char* timing = "HDD_TIMING";
 inline constexpr const char* truth = "HDD_TRUTH";
 inline constexpr const char* event = "HDD_EVENT";
+inline constexpr const char* plant_reset = "HDD_PLANT_RESET";  // seek_command_t from kLauncher: release a retract
 inline constexpr const char* pes_spectrum = "HDD_PES_SPECTRUM";  // monitor output (pes_spectrum_t); not ingested
 }  // namespace channel
 

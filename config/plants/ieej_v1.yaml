@@ -33,3 +33,7 @@ seek_mode: false
 # 0: nominal; 1..30: the benchmark's variation cases (frequency set x gain set x loop gain; the order is
 # documented in plant/ieej_model.hpp).
 variation_case: 0
+# Drive safety (README, "Drive safety"; plant/safety.hpp), defaults with last_track 1e9 (no stroke given):
+# watchdog_timeout_s 0.5e-3 [s], crash stops at -1e7 and 1.01e9 [track], crash_stop_restitution 0.3,
+# park_position 1.005e9 [track], retract_velocity 5e9 [track/s], retract_input_limit: the current that
+# reaches it in 1 ms (no input_limit), write_fault_threshold 0.15 [track], write_reenable_samples 5.

@@ -8,3 +8,13 @@ kv: 951.2                 # acceleration constant Kf/m [m/(s^2 A)]
 ky: 3.937e6               # position gain 1/Tp [track/m]
 input_limit: 0.5          # amplifier current limit [A]
 last_track: 100000        # stroke [track]
+# Drive safety (README, "Drive safety"; plant/safety.hpp). The values are the defaults, stated here.
+watchdog_timeout_s: 0.5e-3    # held periods tolerated past the control-ahead horizon (3 at 5 kHz) [s]
+inner_crash_stop: -1000       # [track]
+outer_crash_stop: 101000      # [track]
+crash_stop_restitution: 0.3   # coefficient of restitution of the stops
+park_position: 100500         # the ramp, past the data band at the outer diameter [track]
+retract_velocity: 5.0e5       # back-EMF retract velocity [track/s] (5 in/s at 1e5 TPI)
+retract_input_limit: 0.125    # retract current limit [A] (input_limit / 4)
+write_fault_threshold: 0.15   # write inhibited above this |PES| [track] (15 % of the track pitch)
+write_reenable_samples: 5     # good samples before write is enabled again

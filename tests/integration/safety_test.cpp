@@ -1,0 +1,201 @@
+// Faults in a real launch (issue 12's table): SIGKILL and SIGSTOP of the controller make the plant's
+// watchdog latch RETRACT and park the head on the ramp within the configured time, the head never leaves
+// the stroke, and the run fails naming the cause, with the numbers in summary.json's `safety` section;
+// SIGKILL of the refgen gives passed false and completed false; the log of a run cut in half replays to
+// a failure that says it is truncated. Launched like launch_test.cpp (tools/netns_run, serial).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSrc = HDD_SOURCE_DIR;
+const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
+constexpr double kT = 2.0e-4;  // the demo plant's sample time [s]
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string out_dir(const std::string& name) {
+  const std::string d = std::string(HDD_BINARY_DIR) + "/test_out/" + name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// The pid of the launcher's child whose command name starts with `comm` (15 characters at most), or -1.
+pid_t child_of(pid_t parent, const std::string& comm) {
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(entry.path() / "stat");
+    std::string stat((std::istreambuf_iterator<char>(in)), {});
+    const auto open = stat.find('('), close = stat.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    const std::string c = stat.substr(open + 1, close - open - 1);
+    int ppid = 0;
+    char state = 0;
+    if (std::sscanf(stat.c_str() + close + 1, " %c %d", &state, &ppid) != 2) continue;
+    if (ppid == parent && comm.compare(0, c.size(), c) == 0) return static_cast<pid_t>(std::stoi(name));
+  }
+  return -1;
+}
+
+struct FaultRun {
+  int status = -1;
+  nlohmann::json summary;
+  std::string dir, output;
+};
+
+// Launches the demo for `duration_s`; `fault` runs once the plant has been running for about 1 s, given
+// the launcher's pid.
+template <typename Fault>
+FaultRun launch_with_fault(const std::string& name, double duration_s, Fault fault) {
+  FaultRun r;
+  r.dir = out_dir(name);
+  const std::string cmd = kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
+                          "/config/scenarios/demo.yaml --quiet --no-report --duration " + std::to_string(duration_s) +
+                          " --out " + r.dir + " >" + r.dir + "/launch.txt 2>&1";
+  const pid_t sh = fork();
+  if (sh == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  pid_t launcher = -1, plant = -1;
+  for (int i = 0; i < 3000 && plant < 0; ++i) {  // up to 30 s for start-up
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (launcher < 0) {
+      std::ifstream in(r.dir + "/launcher.pid");
+      if (!(in >> launcher)) launcher = -1;
+    }
+    if (launcher > 0) plant = child_of(launcher, "hddservo_plant");
+  }
+  if (plant > 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // 0.2 s start delay + 1 s of the run
+    fault(launcher);
+  }
+  int st = 0;
+  waitpid(sh, &st, 0);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.summary = read_json(r.dir + "/summary.json");
+  r.output = slurp(r.dir + "/launch.txt");
+  return r;
+}
+
+// The safety section's numbers, checked against the demo plant's defaults (config/plants/
+// skeleton_double_integrator.yaml: stroke 1e5 tracks, stops at -1000 and 101000, ramp at 100500,
+// watchdog 0.5 ms = 3 periods).
+void expect_retracted_and_parked(const nlohmann::json& s, const std::string& output) {
+  ASSERT_TRUE(s.is_object()) << output;
+  const auto& safety = s["safety"];
+  ASSERT_TRUE(safety.is_object()) << s.dump(2);
+  EXPECT_EQ(safety["retracts"], 1) << safety.dump();
+  EXPECT_EQ(safety["cause"], "watchdog");
+  const int64_t latched = safety["latched_seq"], last_good = safety["last_good_seq"];
+  const int64_t watchdog = safety["watchdog_samples"];
+  EXPECT_EQ(watchdog, 3);
+  // Retracted within the configured time of the last good control: exactly watchdog_samples held periods,
+  // plus any indices the plant itself skipped in that time (its own overruns).
+  const int64_t plant_skipped = s["timing"]["plant"].value("overruns", int64_t{0});
+  EXPECT_GE(latched - last_good - 1, watchdog) << safety.dump();
+  EXPECT_LE(static_cast<double>(latched - last_good - 1) * kT, 0.5e-3 + static_cast<double>(plant_skipped) * kT + 1e-9)
+      << safety.dump();
+  EXPECT_TRUE(safety["parked"].get<bool>()) << safety.dump();
+  ASSERT_TRUE(safety["time_to_park_s"].is_number()) << safety.dump();
+  EXPECT_GT(safety["time_to_park_s"].get<double>(), 0.0);
+  EXPECT_LT(safety["time_to_park_s"].get<double>(), 1.0);
+  EXPECT_TRUE(safety["tracks_moved_before_latch"].is_number());
+  // Never outside the stroke.
+  EXPECT_GE(safety["min_position"].get<double>(), -1000.0);
+  EXPECT_LE(safety["max_position"].get<double>(), 101000.0);
+  EXPECT_DOUBLE_EQ(safety["max_position"].get<double>(), 100500.0) << "parked on the ramp";
+  EXPECT_FALSE(s["passed"].get<bool>());
+  EXPECT_NE(s["failures"].dump().find("emergency retract (watchdog) latched at sample " + std::to_string(latched)),
+            std::string::npos)
+      << s["failures"].dump();
+}
+
+TEST(Faults, SigkillOfTheControllerRetractsTheHeadToTheRampAndTheRunFailsNamingTheCause) {
+  const FaultRun r = launch_with_fault("fault_kill_controller", 3.0, [](pid_t launcher) {
+    const pid_t c = child_of(launcher, "hddservo_controller");
+    ASSERT_GT(c, 0);
+    kill(c, SIGKILL);
+  });
+  EXPECT_NE(r.status, 0) << r.output;
+  expect_retracted_and_parked(r.summary, r.output);
+  if (!r.summary.is_object()) return;
+  EXPECT_FALSE(r.summary["completed"].get<bool>());
+  EXPECT_TRUE(r.summary["ended_early"].get<bool>());
+  EXPECT_NE(r.summary["failures"].dump().find("the controller stopped during the run"), std::string::npos);
+}
+
+TEST(Faults, SigstopOfTheControllerRetractsIgnoresItsLateControlsAndNeverLeavesTheStroke) {
+  const FaultRun r = launch_with_fault("fault_stop_controller", 3.0, [](pid_t launcher) {
+    const pid_t c = child_of(launcher, "hddservo_controller");
+    ASSERT_GT(c, 0);
+    kill(c, SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    kill(c, SIGCONT);
+  });
+  EXPECT_NE(r.status, 0) << r.output;
+  expect_retracted_and_parked(r.summary, r.output);
+  if (!r.summary.is_object()) return;
+  EXPECT_GT(r.summary["safety"]["ignored_controls"].get<int64_t>(), 0) << "the resumed controller's answers";
+  EXPECT_TRUE(r.summary["completed"].get<bool>()) << "the plant ran to the end on the ramp";
+
+  // The same run's log cut in half: replay says so and fails.
+  const std::string log = r.dir + "/run.lcmlog", half = r.dir + "/half.lcmlog";
+  const auto size = fs::file_size(log);
+  {
+    std::ifstream in(log, std::ios::binary);
+    std::string bytes(size / 2, '\0');
+    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    std::ofstream(half, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  const std::string rdir = out_dir("fault_stop_controller_replay_half");
+  const int rc = std::system((kBin + "/hddservo_replay " + half + " --no-report --out " + rdir + " >" + rdir +
+                              "/replay.txt 2>&1").c_str());
+  EXPECT_NE(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 0) << slurp(rdir + "/replay.txt");
+  const nlohmann::json s = read_json(rdir + "/summary.json");
+  ASSERT_TRUE(s.is_object()) << slurp(rdir + "/replay.txt");
+  EXPECT_FALSE(s["passed"].get<bool>());
+  EXPECT_FALSE(s["completed"].get<bool>());
+  EXPECT_LT(s["samples_seen"].get<int64_t>(), s["samples_expected"].get<int64_t>());
+  EXPECT_NE(s["failures"].dump().find("did not reach its last sample"), std::string::npos) << s["failures"].dump();
+}
+
+TEST(Faults, SigkillOfTheRefgenGivesPassedFalseAndCompletedFalse) {
+  const FaultRun r = launch_with_fault("fault_kill_refgen", 3.0, [](pid_t launcher) {
+    const pid_t g = child_of(launcher, "hddservo_refgen");
+    ASSERT_GT(g, 0);
+    kill(g, SIGKILL);
+  });
+  EXPECT_NE(r.status, 0) << r.output;
+  ASSERT_TRUE(r.summary.is_object()) << r.output;
+  EXPECT_FALSE(r.summary["passed"].get<bool>());
+  EXPECT_FALSE(r.summary["completed"].get<bool>());
+  EXPECT_LT(r.summary["samples_seen"].get<int64_t>(), r.summary["samples_expected"].get<int64_t>());
+  EXPECT_NE(r.summary["failures"].dump().find("the refgen stopped during the run"), std::string::npos)
+      << r.summary["failures"].dump();
+}
+
+}  // namespace

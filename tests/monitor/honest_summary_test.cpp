@@ -1,0 +1,132 @@
+// An honest summary (monitor/trace_builder.hpp, monitor/summary.hpp): a lost truth batch never reads as
+// position 0, gaps are listed by channel and seq, the monitor's own losses are their own key (never the
+// plant's skipped_samples), a run that did not reach its last sample or whose plant never reported its
+// stop does not pass, a safety report with a retract fails the run, and the write gate counts exactly.
+#include <gtest/gtest.h>
+
+#include "common/write_gate.hpp"
+#include "monitor/summary.hpp"
+#include "monitor/trace_builder.hpp"
+
+namespace hddservo::monitor {
+namespace {
+
+// A run of n samples at 1000 tracks: position, truth and control for every sample except those listed.
+TraceBuilder run(int64_t n, int64_t received, const std::vector<int64_t>& no_truth, const std::vector<int64_t>& no_position,
+                 int64_t plant_overruns) {
+  TraceBuilder b(1e-4, n);
+  auto in = [](const std::vector<int64_t>& v, int64_t k) { return std::find(v.begin(), v.end(), k) != v.end(); };
+  for (int64_t k = 0; k < received; ++k) {
+    if (!in(no_position, k)) b.on_position(k, 1000.0 + 1e-3 * static_cast<double>(k));
+    if (!in(no_truth, k) && !in(no_position, k)) b.on_truth(k, 1000.0, 0.0, 0.0, 0.0, false);
+    b.on_control(k, 0.0, 1000.0, 0, false);
+    b.on_reference(k, 1000.0, 1000.0, 0.0, false, 0);
+  }
+  LoopTimingStats plant;
+  plant.process = "plant";
+  plant.overruns = plant_overruns;
+  b.on_timing(plant);
+  return b;
+}
+
+TEST(HonestSummary, ALostTruthBatchIsAGapNotPositionZero) {
+  std::vector<int64_t> batch;
+  for (int64_t k = 25; k < 50; ++k) batch.push_back(k);  // one plant_truth_t of 25 samples lost
+  const TraceBuilder b = run(100, 100, batch, {}, 0);
+  const Trace t = b.finish();
+  for (int64_t k = 25; k < 50; ++k) EXPECT_NEAR(t.true_position[static_cast<size_t>(k)], 1000.0, 0.1) << k;
+  EXPECT_EQ(b.truth_lost(), 25);
+  EXPECT_EQ(b.gaps()["truth"], nlohmann::json::parse("[[25, 25]]"));
+  EXPECT_EQ(b.gaps()["position"], nlohmann::json::array());
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_completeness(s, b, {.plant_stopped = true, .source = "the log x.lcmlog"});
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_FALSE(s["log_complete"].get<bool>());
+  EXPECT_FALSE(s["passed"].get<bool>());
+  EXPECT_NE(s["failures"][0].get<std::string>().find("25 truth samples lost"), std::string::npos) << s.dump();
+}
+
+TEST(HonestSummary, TheMonitorsLossesAreTheirOwnKeyNotThePlantsSkippedSamples) {
+  // The plant skipped 2 samples (its timing report says so); the monitor has 6 samples with no position.
+  const TraceBuilder b = run(100, 100, {}, {10, 11, 40, 41, 42, 43}, 2);
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_message_counts(s, b);
+  EXPECT_EQ(s["skipped_samples"], 2);
+  EXPECT_EQ(s["monitor_lost_samples"], 4);
+  EXPECT_EQ(s["gaps"]["position"], nlohmann::json::parse("[[10, 2], [40, 4]]"));
+  add_completeness(s, b, {.plant_stopped = true, .source = "the run"});
+  EXPECT_FALSE(s["passed"].get<bool>()) << "4 positions lost: the run's record is incomplete";
+  EXPECT_EQ(s["samples_seen"], 94);
+}
+
+TEST(HonestSummary, ARunCutShortIsNotCompletedAndDoesNotPass) {
+  const TraceBuilder b = run(75000, 19891, {}, {}, 0);
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_completeness(s, b, {.plant_stopped = false, .source = "the log half.lcmlog"});
+  EXPECT_FALSE(s["completed"].get<bool>());
+  EXPECT_FALSE(s["passed"].get<bool>());
+  EXPECT_EQ(s["samples_expected"], 75000);
+  EXPECT_EQ(s["samples_seen"], 19891);
+  const std::string f = s["failures"].dump();
+  EXPECT_NE(f.find("ends at sample 19890 of 75000"), std::string::npos) << f;
+  EXPECT_NE(f.find("did not report a clean stop"), std::string::npos) << f;
+  // A whole run passes this check.
+  const TraceBuilder whole = run(500, 500, {}, {}, 0);
+  nlohmann::json w = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_completeness(w, whole, {.plant_stopped = true, .source = "the run"});
+  EXPECT_TRUE(w["passed"].get<bool>()) << w.dump();
+  EXPECT_TRUE(w["completed"].get<bool>());
+}
+
+TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_safety(s, nlohmann::json::parse(R"({"retracts": 1, "cause": "watchdog", "latched_seq": 4242,
+      "last_good_seq": 4231, "parked": true, "parked_seq": 5300, "crash_stop_hits": 0})"));
+  EXPECT_FALSE(s["passed"].get<bool>());
+  const std::string f = s["failures"][0];
+  EXPECT_NE(f.find("watchdog"), std::string::npos) << f;
+  EXPECT_NE(f.find("4242"), std::string::npos) << f;
+  EXPECT_EQ(s["safety"]["parked_seq"], 5300);
+  nlohmann::json quiet = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_safety(quiet, nlohmann::json::parse(R"({"retracts": 0, "crash_stop_hits": 0})"));
+  EXPECT_TRUE(quiet["passed"].get<bool>());
+}
+
+TEST(WriteGate, InhibitsAboveTheThresholdAndReenablesAfterTheStatedGoodSamples) {
+  WriteGate gate(0.15, 3);
+  gate.restart();
+  // PES:      good x3 (window start: inhibited until 3 good), good, 0.2 (written: the one-sample latency),
+  //           good x2 (still inhibited), good (re-enabled after it), good, -0.16 (written), NaN (inhibited).
+  const double pes[] = {0.0, 0.1, -0.1, 0.05, 0.2, 0.0, 0.0, 0.0, 0.1, -0.16, std::nan("")};
+  const bool written[] = {false, false, false, true, true, false, false, false, true, true, false};
+  for (size_t k = 0; k < std::size(pes); ++k) EXPECT_EQ(gate.on_sample(pes[k]), written[k]) << k;
+  const WriteGateCounts& c = gate.counts();
+  EXPECT_EQ(c.samples, 11);
+  EXPECT_EQ(c.inhibited, 7);
+  EXPECT_EQ(c.over_threshold, 3);
+  EXPECT_EQ(c.writes_over_threshold, 2);
+  EXPECT_DOUBLE_EQ(c.inhibit_ratio(), 7.0 / 11.0);
+}
+
+TEST(WriteGate, TheSummaryRunsTheGateOverTheFollowingWindows) {
+  // 200 following samples (no seek) with PES 0 except a 0.3-track spike at sample 100.
+  Trace t;
+  t.sample_time_s = 1e-4;
+  t.resize(200);
+  for (size_t k = 0; k < 200; ++k) t.measured[k] = t.true_position[k] = k == 100 ? 0.3 : 0.0;
+  RunInfo info;
+  info.write_fault_threshold = 0.15;
+  info.write_reenable_samples = 5;
+  const nlohmann::json g = write_gate_summary(t, {}, info);
+  // Inhibited: the first 5 (window start) and the 5 good ones after the spike; the spike was written.
+  EXPECT_EQ(g["samples"], 200);
+  EXPECT_EQ(g["inhibited"], 10);
+  EXPECT_EQ(g["over_threshold"], 1);
+  EXPECT_EQ(g["writes_over_threshold"], 1);
+  EXPECT_DOUBLE_EQ(g["inhibit_ratio"].get<double>(), 10.0 / 200.0);
+  info.write_fault_threshold = 0.0;
+  EXPECT_TRUE(write_gate_summary(t, {}, info).is_null());
+}
+
+}  // namespace
+}  // namespace hddservo::monitor
