@@ -128,7 +128,11 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
     counts_.skipped += k - last_published_ - 1;
     const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
     const bool covered = held_.seq == last_published_ || (held_.seq >= 0 && h < held_.out.n_ahead);
-    if (!retracting_ && !covered && config_.watchdog_samples > 0 && consecutive_held_ >= config_.watchdog_samples) {
+    // Armed once the first control has been accepted (a drive's watchdog arms when the servo locks): the
+    // first answers of a freshly started controller may take longer than the watchdog, and until one
+    // arrives the head rests where it started with no input.
+    const bool armed = config_.watchdog_samples > 0 && counts_.accepted > 0;
+    if (!retracting_ && !covered && armed && consecutive_held_ >= config_.watchdog_samples) {
       // No valid control for watchdog_samples periods past the horizon: latch RETRACT for this period on.
       retracting_ = true;
       ++safety_.retracts;

@@ -25,7 +25,8 @@
 // (the input would be held: past the answer to the previous sample and past its control-ahead horizon)
 // counts as a held period; after watchdog_samples consecutive held periods the next one latches RETRACT.
 // From then on every tick is one period of the emulator's retract loop (PlantEmulator::step_retract),
-// every control is ignored (counted), until reset_retract(). The plant's own late wake-ups do not count
+// every control is ignored (counted), until reset_retract(). The watchdog arms with the first accepted
+// control (before it the head rests where it started). The plant's own late wake-ups do not count
 // towards the watchdog: a skipped index is not a period in which the controller failed. In lockstep a
 // control answers every sample, so the watchdog never fires.
 //

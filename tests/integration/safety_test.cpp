@@ -103,7 +103,7 @@ FaultRun launch_with_fault(const std::string& name, double duration_s, Fault fau
 
 // The safety section's numbers, checked against the demo plant's defaults (config/plants/
 // skeleton_double_integrator.yaml: stroke 1e5 tracks, stops at -1000 and 101000, ramp at 100500,
-// watchdog 0.5 ms = 3 periods).
+// watchdog 5 ms = 25 periods).
 void expect_retracted_and_parked(const nlohmann::json& s, const std::string& output) {
   ASSERT_TRUE(s.is_object()) << output;
   const auto& safety = s["safety"];
@@ -112,12 +112,12 @@ void expect_retracted_and_parked(const nlohmann::json& s, const std::string& out
   EXPECT_EQ(safety["cause"], "watchdog");
   const int64_t latched = safety["latched_seq"], last_good = safety["last_good_seq"];
   const int64_t watchdog = safety["watchdog_samples"];
-  EXPECT_EQ(watchdog, 3);
+  EXPECT_EQ(watchdog, 25);
   // Retracted within the configured time of the last good control: exactly watchdog_samples held periods,
   // plus any indices the plant itself skipped in that time (its own overruns).
   const int64_t plant_skipped = s["timing"]["plant"].value("overruns", int64_t{0});
   EXPECT_GE(latched - last_good - 1, watchdog) << safety.dump();
-  EXPECT_LE(static_cast<double>(latched - last_good - 1) * kT, 0.5e-3 + static_cast<double>(plant_skipped) * kT + 1e-9)
+  EXPECT_LE(static_cast<double>(latched - last_good - 1) * kT, 5e-3 + static_cast<double>(plant_skipped) * kT + 1e-9)
       << safety.dump();
   EXPECT_TRUE(safety["parked"].get<bool>()) << safety.dump();
   ASSERT_TRUE(safety["time_to_park_s"].is_number()) << safety.dump();

@@ -108,17 +108,23 @@ TEST(Watchdog, IgnoresControlsUntilAnExplicitReset) {
   PlantEmulator emulator = make("");
   PlantNode node(emulator, {.samples = 1000, .initial_position = 1000.0, .watchdog_samples = 3});
   node.on_tick(0);
-  for (int64_t k = 1; k <= 4; ++k) node.on_tick(k);  // no control ever: 1, 2, 3 held, 4 retracts
+  for (int64_t k = 1; k <= 10; ++k) node.on_tick(k);  // no control yet: the watchdog is not armed
+  EXPECT_FALSE(node.retracting());
+  EXPECT_EQ(node.on_control(control(10, 0.0)), ControlVerdict::accepted);
+  for (int64_t k = 11; k <= 14; ++k) node.on_tick(k);  // 11: the answer; 12, 13, 14 held; ...
+  EXPECT_FALSE(node.retracting());
+  node.on_tick(15);  // ... 15 retracts
   ASSERT_TRUE(node.retracting());
-  EXPECT_EQ(node.on_control(control(4, 0.2)), ControlVerdict::retracting);
-  node.on_tick(5);
+  EXPECT_EQ(node.safety().latched_seq, 15);
+  EXPECT_EQ(node.on_control(control(15, 0.2)), ControlVerdict::retracting);
+  node.on_tick(16);
   EXPECT_TRUE(node.retracting());
   EXPECT_EQ(node.safety().ignored_controls, 1);
-  EXPECT_EQ(node.counts().accepted, 0);
+  EXPECT_EQ(node.counts().accepted, 1);
   EXPECT_TRUE(node.reset_retract());
   EXPECT_FALSE(node.reset_retract());  // nothing latched any more
-  EXPECT_EQ(node.on_control(control(5, 0.2)), ControlVerdict::accepted);
-  const PlantSample* s = node.on_tick(6);
+  EXPECT_EQ(node.on_control(control(16, 0.2)), ControlVerdict::accepted);
+  const PlantSample* s = node.on_tick(17);
   EXPECT_FALSE(s->retracting);
   EXPECT_DOUBLE_EQ(s->applied_u, 0.2);
 }
