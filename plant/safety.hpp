@@ -43,7 +43,10 @@ struct SafetyConfig {
   double retract_input_limit = 0.0;  // u_r [input unit]
 };
 
-// The plant YAML keys read by read_safety_config (each model builder accepts them).
+// The plant YAML keys of drive safety (each model builder accepts them): those read_safety_config reads,
+// plus the write gate's write_fault_threshold [output unit; default 0.15 track pitch] and
+// write_reenable_samples [default 5], which the monitor's RunInfo reads (scenario::run_info; the gate
+// itself is common/write_gate.hpp).
 const std::vector<std::string>& safety_keys();
 // A model builder's own keys plus the safety keys, for Config::expect_only.
 std::vector<std::string> with_safety_keys(std::vector<std::string> model_keys);
