@@ -1,6 +1,8 @@
 #include "plant/plant_node.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace hddservo::plant {
 namespace {
@@ -28,11 +30,77 @@ PlantNode::PlantNode(PlantEmulator& emulator, const PlantNodeConfig& config) : e
   held_.seq = -1;
 }
 
+namespace {
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string safety_report_json(const PlantNode& node, const PlantEmulator& emulator) {
+  const SafetyCounts& c = node.safety();
+  const SafetyConfig& cfg = emulator.safety();
+  const double T = emulator.info().sample_time_s;
+  const bool latched = c.latched_seq >= 0;
+  auto i = [](int64_t v) { return std::to_string(v); };
+  auto seq_or_null = [](int64_t v) { return v >= 0 ? std::to_string(v) : std::string("null"); };
+  std::string j = "{";
+  j += "\"retracts\": " + i(c.retracts);
+  j += ", \"cause\": " + (latched ? "\"" + std::string(to_string(c.cause)) + "\"" : std::string("null"));
+  j += ", \"latched_seq\": " + seq_or_null(c.latched_seq);
+  j += ", \"last_good_seq\": " + seq_or_null(c.last_good_seq);
+  j += ", \"tracks_moved_before_latch\": " + (latched ? json_number(c.moved_before_latch()) : std::string("null"));
+  j += ", \"parked\": " + std::string(c.parked_seq >= 0 ? "true" : "false");
+  j += ", \"parked_seq\": " + seq_or_null(c.parked_seq);
+  j += ", \"time_to_park_s\": " +
+       (c.parked_seq >= 0 && latched ? json_number(static_cast<double>(c.parked_seq - c.latched_seq + 1) * T)
+                                     : std::string("null"));
+  j += ", \"ignored_controls\": " + i(c.ignored_controls);
+  j += ", \"resets\": " + i(c.resets);
+  j += ", \"crash_stop_hits\": " + i(emulator.crash_stop_hits());
+  j += ", \"min_position\": " + json_number(c.min_position);
+  j += ", \"max_position\": " + json_number(c.max_position);
+  j += ", \"watchdog_samples\": " + i(node.config().watchdog_samples);
+  j += ", \"watchdog_timeout_s\": " + json_number(static_cast<double>(node.config().watchdog_samples) * T);
+  j += ", \"inner_crash_stop\": " + json_number(cfg.inner_crash_stop);
+  j += ", \"outer_crash_stop\": " + json_number(cfg.outer_crash_stop);
+  j += ", \"crash_stop_restitution\": " + json_number(cfg.crash_stop_restitution);
+  j += ", \"park_position\": " + json_number(cfg.park_position);
+  j += ", \"retract_velocity\": " + json_number(cfg.retract_velocity);
+  j += ", \"retract_input_limit\": " + json_number(emulator.retract_input_limit());
+  j += ", \"retract_gain\": " + json_number(emulator.retract_gain());
+  return j + "}";
+}
+
+std::string describe_retract(const PlantNode& node, const PlantEmulator& emulator) {
+  const SafetyCounts& c = node.safety();
+  const double T = emulator.info().sample_time_s;
+  return "RETRACT latched at sample " + std::to_string(c.latched_seq) + ", cause " + to_string(c.cause) +
+         ": no valid control since sample " + std::to_string(c.last_good_seq) + " (" +
+         std::to_string(node.config().watchdog_samples) + " held periods = " +
+         std::to_string(static_cast<double>(node.config().watchdog_samples) * T * 1e3) +
+         " ms past the control-ahead horizon); the head moved " + std::to_string(c.moved_before_latch()) + " " +
+         emulator.info().output_unit + " since; retracting to the ramp at " + std::to_string(emulator.safety().park_position);
+}
+
+const char* to_string(RetractCause c) noexcept {
+  switch (c) {
+    case RetractCause::watchdog: return "watchdog";
+    case RetractCause::none: break;
+  }
+  return "none";
+}
+
 ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
   auto refuse = [](int64_t& count, ControlVerdict v) {
     ++count;
     return v;
   };
+  if (retracting_) return refuse(safety_.ignored_controls, ControlVerdict::retracting);
   if (c.sender_id != config_.controller_id) return refuse(counts_.wrong_sender, ControlVerdict::wrong_sender);
   if (c.out.n_u < 1 || c.out.n_u > kMaxSubsteps || c.out.n_ahead < 0 || c.out.n_ahead > kMaxAhead)
     return refuse(counts_.bad_size, ControlVerdict::bad_size);
@@ -54,14 +122,33 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
     // The model starts on the first tick, whatever its index.
     s = &emulator_.start(config_.initial_position);
     counts_.skipped += k;
+    safety_.position_at_last_good = s->true_position;  // at rest where the run starts
+    safety_.min_position = safety_.max_position = s->true_position;
   } else {
     counts_.skipped += k - last_published_ - 1;
-    if (held_.seq == last_published_) {
+    const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
+    const bool covered = held_.seq == last_published_ || (held_.seq >= 0 && h < held_.out.n_ahead);
+    // Armed once the first control has been accepted (a drive's watchdog arms when the servo locks): the
+    // first answers of a freshly started controller may take longer than the watchdog, and until one
+    // arrives the head rests where it started with no input.
+    const bool armed = config_.watchdog_samples > 0 && counts_.accepted > 0;
+    if (!retracting_ && !covered && armed && consecutive_held_ >= config_.watchdog_samples) {
+      // No valid control for watchdog_samples periods past the horizon: latch RETRACT for this period on.
+      retracting_ = true;
+      ++safety_.retracts;
+      safety_.cause = RetractCause::watchdog;
+      safety_.latched_seq = k;
+      safety_.position_at_latch = emulator_.last().true_position;
+      safety_.parked_seq = -1;
+    }
+    if (retracting_) {
+      s = &emulator_.step_retract();
+      if (s->parked && safety_.parked_seq < 0) safety_.parked_seq = k;
+    } else if (held_.seq == last_published_) {
       s = &emulator_.step(held_.out.u, held_.out.n_u, AppliedInput::control);
     } else {
       ++counts_.deadline_misses;
-      const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
-      if (held_.seq >= 0 && h < held_.out.n_ahead) {
+      if (covered) {
         ++counts_.predicted;
         s = &emulator_.step(held_.out.u_ahead[h], held_.out.n_u, AppliedInput::prediction);
       } else {
@@ -69,10 +156,28 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
         s = &emulator_.step(nullptr, 0, AppliedInput::held);
       }
     }
+    if (!retracting_) {
+      consecutive_held_ = covered ? 0 : consecutive_held_ + 1;
+      if (covered) {
+        safety_.last_good_seq = k;
+        safety_.position_at_last_good = s->true_position;
+      }
+    }
   }
+  safety_.min_position = std::min(safety_.min_position, s->true_position);
+  safety_.max_position = std::max(safety_.max_position, s->true_position);
   last_published_ = k;
   ++counts_.ticks;
   return s;
+}
+
+bool PlantNode::reset_retract() noexcept {
+  if (!retracting_) return false;
+  retracting_ = false;
+  consecutive_held_ = 0;
+  ++safety_.resets;
+  emulator_.leave_ramp();
+  return true;
 }
 
 }  // namespace hddservo::plant

@@ -4,7 +4,10 @@
 // HDD_POSITION and the truth on HDD_TRUTH, over the scenario's hot-channel transport (shm or lcm). --lockstep replaces the clock by the controller: the plant
 // waits for the control answering the last sample before it ticks, so a run over LCM equals `servo sim`.
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
 #include <functional>
+#include <thread>
 
 #include "plant/plant_node.hpp"
 #include "processes/hot_channels.hpp"
@@ -31,10 +34,33 @@ int main(int argc, char** argv) {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     transport::prepare_process_transport(hot_transport_kind(spec), "plant");
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
-    plant::PlantNode node(*emulator, scenario::plant_node_config(spec));
+    plant::PlantNodeConfig node_config = scenario::plant_node_config(spec);
+    if (lockstep) node_config.watchdog_samples = 0;  // the plant waits for every control: no watchdog
+    plant::PlantNode node(*emulator, node_config);
     const int64_t period_ns = scenario::wall_period_ns(spec);
 
-    LcmBus aux("plant", LcmBus::Use::send_only);  // non-real-time side: timing reports and events
+    LcmBus aux("plant");  // non-real-time side: timing reports, events and the reset command
+    // Safety events (the retract's latch and park) leave from this non-real-time thread, created before
+    // SCHED_FIFO so it stays SCHED_OTHER; the loop only stores the samples in atomics. The node's latch
+    // fields it reads are written before the release store of latched_seq and stay fixed until a reset.
+    // The thread also takes the explicit reset that releases a latched retract (HDD_PLANT_RESET, from the
+    // launcher's sender id) and hands it to the loop, which applies it at its next tick.
+    std::atomic<int64_t> latched_seq{-1}, parked_seq{-1};
+    std::atomic<bool> loop_done{false}, reset_requested{false};
+    TypedSubscription<hddservo::seek_command_t, std::function<void(const hddservo::seek_command_t*, const char*, int64_t)>>
+        resets(aux, channel::plant_reset, [&](const hddservo::seek_command_t* m, const char*, int64_t) {
+          if (m != nullptr && m->sender_id == kLauncher) reset_requested.store(true, std::memory_order_release);
+        });
+    std::thread safety_events([&] {
+      int64_t told_latch = -1, told_park = -1;
+      while (!loop_done.load(std::memory_order_acquire)) {
+        aux.handle_timeout(2);
+        if (const int64_t k = latched_seq.load(std::memory_order_acquire); k != told_latch && k >= 0)
+          publish_event(aux, kPlant, "plant", "fault", plant::describe_retract(node, *emulator), told_latch = k);
+        if (const int64_t k = parked_seq.load(std::memory_order_acquire); k != told_park && k >= 0)
+          publish_event(aux, kPlant, "plant", "parked", "the head is on the ramp at sample " + std::to_string(k), told_park = k);
+      }
+    });
     const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
     // Real-time side (created after SCHED_FIFO: an LCM receive thread inherits it).
     const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec));
@@ -80,6 +106,7 @@ int main(int argc, char** argv) {
         tick = clock.wait_next();
         bus->dispatch(0);  // every control that has come
       }
+      if (reset_requested.exchange(false, std::memory_order_acq_rel)) node.reset_retract();
       const plant::PlantSample* s = node.on_tick(tick.index);
       if (s == nullptr) break;
       transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, s->measured,
@@ -91,12 +118,17 @@ int main(int argc, char** argv) {
       const plant::PlantNodeCounts& c = node.counts();
       count.store({.cycles = c.ticks, .overruns = c.skipped, .deadline_misses = c.deadline_misses,
                    .missing_inputs = c.deadline_misses, .last_seq = tick.index, .refused_inputs = c.refused()});
+      latched_seq.store(node.retracting() ? node.safety().latched_seq : -1, std::memory_order_release);
+      parked_seq.store(node.safety().parked_seq, std::memory_order_release);
     }
     publish_truth(truth.flush());
     // Skipped samples: indices of this run that never ticked (a stop before the end is not an overrun).
     if (!lockstep && !g_stop_requested) count.overruns.store(spec.samples() - node.counts().ticks, std::memory_order_relaxed);
     alloc_counter::disarm_this_thread();
+    loop_done.store(true, std::memory_order_release);
+    safety_events.join();
     reporter.stop();
+    publish_event(aux, kPlant, "plant", "safety", plant::safety_report_json(node, *emulator), node.last_published());
     publish_event(aux, kPlant, "plant", "stopped",
                   "last sample " + std::to_string(node.last_published()) + ", " + plant::describe(node.counts()) +
                       ", wrong-type messages " + std::to_string(count.wrong_type.load()),

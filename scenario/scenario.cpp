@@ -120,7 +120,8 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
 std::unique_ptr<plant::PlantEmulator> build_plant(const ScenarioSpec& s) {
   auto model = plant::make_plant_model(s.plant_config);
   auto disturbances = plant::make_disturbances(s.disturbances, model->info(), s.seed);
-  return std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances));
+  const plant::SafetyConfig safety = plant::read_safety_config(s.plant_config, model->info());
+  return std::make_unique<plant::PlantEmulator>(std::move(model), std::move(disturbances), safety);
 }
 
 PlantDesignModel build_design_model(const ScenarioSpec& s) { return plant::make_plant_model(s.plant_config)->design_model(); }
@@ -150,6 +151,8 @@ plant::PlantNodeConfig plant_node_config(const ScenarioSpec& s) {
   plant::PlantNodeConfig c;
   c.samples = s.samples();
   c.initial_position = s.initial_position;
+  // The watchdog is the real-time plant's (lockstep's run_lockstep builds its node without it).
+  c.watchdog_samples = plant::read_safety_config(s.plant_config, plant::make_plant_model(s.plant_config)->info()).watchdog_samples;
   return c;
 }
 
@@ -194,6 +197,10 @@ monitor::RunInfo run_info(const ScenarioSpec& s, const PlantInfo& plant, const s
   r.sectors_per_revolution = static_cast<int>(s.plant_config.integer("servo_sectors", 0, 0, 100000));
   r.track_pitch = plant.output_unit == "track" ? 1.0 : 0.0;
   if (r.track_pitch == 0.0) r.sectors_per_revolution = 0;
+  // The write gate (plant YAML, plant/safety.hpp): 15 % of the track pitch by default, the usual practice;
+  // a plant in um has no track pitch here, so its gate needs the key.
+  r.write_fault_threshold = s.plant_config.number("write_fault_threshold", 0.15 * r.track_pitch, Range::non_negative());
+  r.write_reenable_samples = s.plant_config.integer("write_reenable_samples", 5, 1, 10000);
   r.criteria = s.criteria;
   return r;
 }
