@@ -21,8 +21,12 @@ Config section(const Config& scenario, const std::string& key) {
   }
 }
 
+// The plant section with the scenario's plant_overrides applied. The section's own tree is changed in
+// place, not a YAML::Clone of it: a clone carries no marks, and every error in the plant file then named
+// line 1 instead of the key's line. The tree is this scenario's own (loaded for it by section() or inline
+// in its file), so nothing else sees the change; an overriding key keeps the scenario file's mark.
 Config merged(const Config& base, const std::optional<Config>& overrides, const Overrides& o) {
-  YAML::Node node = YAML::Clone(base.node());
+  YAML::Node node = base.node();
   if (overrides)
     for (const auto& kv : overrides->node()) node[kv.first.as<std::string>()] = kv.second;
   if (o.variation_case) node["variation_case"] = *o.variation_case;

@@ -148,5 +148,93 @@ TEST(Scenario, BadLawParameterFailsAtBuildWithTheControllerFile) {
   EXPECT_THAT(error_of([&] { build_parts(s); }), HasSubstr("controller.kp: expected a number >= 0, got -1"));
 }
 
+// Every error names the line of the key in the file that holds it, at each level of inclusion: the scenario
+// itself, the plant, controller and refgen files it names (relative paths), an inline plant section, and a
+// plant file under plant_overrides. (A YAML::Clone of the plant section once made every plant error line 1.)
+class IncludedFileLines : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hdd_lines_" + std::to_string(::getpid()));
+    fs::create_directories(dir_ / "plants");
+    fs::create_directories(dir_ / "scenarios");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string write(const std::string& rel, const std::string& text) {
+    const fs::path p = dir_ / rel;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  // The skeleton plant with `line6` as its sixth line (sample_time_s there in the real file).
+  std::string plant(const std::string& line6, const std::string& extra = "") {
+    return write("plants/p.yaml", "# a plant\nmodel: double_integrator\nname: p\n\n# the period:\n" + line6 +
+                                      "\nkv: 951.2\nky: 3.937e6\ninput_limit: 0.5\nlast_track: 100000\n" + extra);
+  }
+  std::string scenario(const std::string& plant_entry, const std::string& extra = "") {
+    return write("scenarios/s.yaml", "name: s\nplant: " + plant_entry + "\ncontroller: " + kSrc +
+                                         "/config/controllers/pd_lead_skeleton.yaml\n"
+                                         "refgen: { profile: min_jerk, max_acceleration: 5.0e7, "
+                                         "acceleration_constant: 3.7449e9 }\nduration_s: 0.2\n" + extra);
+  }
+  const std::string kSrc = HDD_SOURCE_DIR;
+  fs::path dir_;
+};
+
+TEST_F(IncludedFileLines, KeyInTheScenarioItself) {
+  plant("sample_time_s: 2.0e-4");
+  const std::string s = scenario("../plants/p.yaml", "\nsettle_band: -3\n");  // line 7
+  EXPECT_THAT(error_of([&] { load_scenario(s); }), HasSubstr(s + ":7: settle_band: expected a number > 0, got -3"));
+}
+
+TEST_F(IncludedFileLines, KeyInAnIncludedPlantFileAtLoad) {
+  const std::string p = plant("sample_time_s: 5.0");
+  const std::string s = scenario("../plants/p.yaml");
+  const std::string msg = error_of([&] { load_scenario(s); });
+  EXPECT_THAT(msg, HasSubstr(fs::path(p).lexically_normal().string() + ":6: sample_time_s: expected a number in"))
+      << msg;
+}
+
+TEST_F(IncludedFileLines, KeyInAnIncludedPlantFileAtBuild) {
+  // Line 12: the sixth line is fine, the error is further down.
+  const std::string p = plant("sample_time_s: 2.0e-4", "\ninput_delay_s: 7\n");
+  const std::string s = scenario("../plants/p.yaml");
+  const ScenarioSpec spec = load_scenario(s);
+  const std::string msg = error_of([&] { build_parts(spec); });
+  EXPECT_THAT(msg, HasSubstr(fs::path(p).lexically_normal().string() + ":12: input_delay_s: expected a number in [0, "))
+      << msg;
+}
+
+TEST_F(IncludedFileLines, KeyInAnIncludedControllerFile) {
+  plant("sample_time_s: 2.0e-4");
+  const std::string c = write("c.yaml", "law: pd_lead\n\nkp: 1\n# derivative\nkd: -2\n");
+  const std::string s = scenario("../plants/p.yaml");
+  std::string text = std::string(std::istreambuf_iterator<char>(std::ifstream(s).rdbuf()), {});
+  const std::string from = kSrc + "/config/controllers/pd_lead_skeleton.yaml";
+  text.replace(text.find(from), from.size(), "../c.yaml");
+  write("scenarios/s.yaml", text);
+  const ScenarioSpec spec = load_scenario(s);
+  const std::string msg = error_of([&] { build_parts(spec); });
+  EXPECT_THAT(msg, HasSubstr(fs::path(c).lexically_normal().string() + ":5: kd: expected a number >= 0, got -2"))
+      << msg;
+}
+
+TEST_F(IncludedFileLines, KeyInAnInlinePlantSection) {
+  const std::string s = write("scenarios/s.yaml",
+                              "name: s\nplant:\n  model: double_integrator\n  sample_time_s: 2.0e-4\n  kv: 951.2\n"
+                              "  ky: -1\ncontroller: " + kSrc + "/config/controllers/pd_lead_skeleton.yaml\n"
+                              "refgen: { profile: step }\nduration_s: 0.2\n");
+  const ScenarioSpec spec = load_scenario(s);
+  const std::string msg = error_of([&] { build_parts(spec); });
+  EXPECT_THAT(msg, HasSubstr(s + ":6: plant.ky: expected a number > 0, got -1")) << msg;
+}
+
+TEST_F(IncludedFileLines, KeyInAPlantFileUnderPlantOverrides) {
+  const std::string p = plant("sample_time_s: 2.0e-4", "\ninput_delay_s: 7\n");
+  const std::string s = scenario("../plants/p.yaml", "plant_overrides: { input_limit: 0.4 }\n");
+  const ScenarioSpec spec = load_scenario(s);
+  const std::string msg = error_of([&] { build_parts(spec); });
+  EXPECT_THAT(msg, HasSubstr(":12: input_delay_s: expected a number in [0, ")) << msg;
+  EXPECT_THAT(msg, HasSubstr(fs::path(p).lexically_normal().string())) << msg;
+}
+
 }  // namespace
 }  // namespace hddservo::scenario
