@@ -7,6 +7,7 @@ endfunction()
 hdd_tool(sim hdd_scenario)
 hdd_tool(replay hdd_scenario hdd_transport)
 hdd_tool(launch hdd_scenario hdd_transport)
+target_sources(hddservo_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/launch_lock.cpp)  # one launch per RT CPU
 hdd_tool(reproduce_cnf hdd_experiments)
 hdd_tool(reproduce_fssmc hdd_experiments)
 hdd_tool(reproduce_shim hdd_experiments)

@@ -32,6 +32,7 @@
 #include "monitor/report.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
+#include "tools/launch_lock.hpp"
 
 using namespace hddservo;
 namespace fs = std::filesystem;
@@ -153,6 +154,8 @@ int main(int argc, char** argv) {
   }
   if (bin_dir.empty()) bin_dir = fs::canonical("/proc/self/exe").parent_path().parent_path().string();
   const std::string scenario_abs = fs::absolute(scenario_path).string();
+  // Before anything is created: refused (exit 3) while another launch holds these CPUs or this folder.
+  const launch::LaunchLocks locks = launch::launch_locks_or_exit(spec, out_dir, scenario_abs, !(no_rt || lockstep));
   fs::create_directories(out_dir);
   for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
   { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace

@@ -25,7 +25,7 @@ LcmBus::LcmBus(const std::string& process, const std::string& url, Use use) : ur
                          "or add the route yourself: ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo");
   if (use == Use::send_only) return;
   // Receive check: publish on a private channel and wait for our own message to come back.
-  const std::string probe_channel = "HDD_PROBE_" + std::to_string(::getpid());
+  const std::string probe_channel = channel::probe_prefix + std::to_string(::getpid());
   bool received = false;
   auto* sub = lcm_subscribe(
       raw(), probe_channel.c_str(), [](const lcm_recv_buf_t*, const char*, void* flag) { *static_cast<bool*>(flag) = true; },

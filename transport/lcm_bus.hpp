@@ -7,6 +7,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,6 +25,12 @@ inline constexpr const char* timing = "HDD_TIMING";
 inline constexpr const char* truth = "HDD_TRUTH";
 inline constexpr const char* event = "HDD_EVENT";
 inline constexpr const char* pes_spectrum = "HDD_PES_SPECTRUM";  // monitor output (pes_spectrum_t); not ingested
+// LcmBus's start-up receive check publishes 1-byte probes on probe_prefix + pid: no project type, so the
+// monitor leaves them out of run.lcmlog (lcm tools could not decode them).
+inline constexpr const char* probe_prefix = "HDD_PROBE_";
+inline bool is_probe(const char* channel_name) {
+  return std::strncmp(channel_name, probe_prefix, std::strlen(probe_prefix)) == 0;
+}
 }  // namespace channel
 
 // Sender ids: common/loop_signals.hpp (SenderId).

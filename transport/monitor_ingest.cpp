@@ -95,6 +95,7 @@ LiveIngest::~LiveIngest() {
 
 void LiveIngest::dispatch(const lcm_recv_buf_t* rbuf, const char* ch, void* self_ptr) {
   auto* self = static_cast<LiveIngest*>(self_ptr);
+  if (channel::is_probe(ch)) return;  // start-up probes: not the run's traffic, and no decodable type
   if (self->log_) {
     lcm::LogEvent e;
     e.eventnum = self->logged_++;

@@ -9,7 +9,18 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <lcm/lcm-cpp.hpp>
+#include <map>
 #include <string>
+
+#include "hddservo/control_t.hpp"
+#include "hddservo/event_t.hpp"
+#include "hddservo/loop_timing_t.hpp"
+#include "hddservo/pes_spectrum_t.hpp"
+#include "hddservo/plant_truth_t.hpp"
+#include "hddservo/position_t.hpp"
+#include "hddservo/reference_t.hpp"
+#include "hddservo/seek_command_t.hpp"
 
 namespace {
 
@@ -126,6 +137,47 @@ TEST_F(LaunchedDemo, LogReplaysToTheSameSummary) {
   EXPECT_EQ(r["seeks"], summary_["seeks"]);
   EXPECT_EQ(r["control_misses"], summary_["control_misses"]);
   EXPECT_EQ(r["timing"], summary_["timing"]);
+}
+
+// Every event of the run's log is a project message that decodes as its channel's type (what lcm-spy and
+// lcm-logplayer users rely on), apart from LCM's own LCM_SELF_TEST (README, "The run's log"). The
+// channel -> type table is written out here, independently of the monitor's ingest.
+template <typename Msg>
+bool decodes(const lcm::LogEvent& e) {
+  Msg m{};
+  return m.decode(e.data, 0, e.datalen) == e.datalen;
+}
+
+TEST_F(LaunchedDemo, LogHoldsOnlyDecodableEvents) {
+  ASSERT_FALSE(summary_.is_null());
+  const std::map<std::string, bool (*)(const lcm::LogEvent&)> types{
+      {"HDD_POSITION", decodes<hddservo::position_t>},       {"HDD_CONTROL", decodes<hddservo::control_t>},
+      {"HDD_REFERENCE", decodes<hddservo::reference_t>},     {"HDD_SEEK_CMD", decodes<hddservo::seek_command_t>},
+      {"HDD_TIMING", decodes<hddservo::loop_timing_t>},      {"HDD_TRUTH", decodes<hddservo::plant_truth_t>},
+      {"HDD_EVENT", decodes<hddservo::event_t>},             {"HDD_PES_SPECTRUM", decodes<hddservo::pes_spectrum_t>}};
+  lcm::LogFile log(dir_ + "/run.lcmlog", "r");
+  ASSERT_TRUE(log.good());
+  int64_t events = 0, self_tests = 0;
+  std::map<std::string, int64_t> undecodable;
+  std::map<std::string, int64_t> per_channel;
+  while (const lcm::LogEvent* e = log.readNextEvent()) {
+    ++events;
+    ++per_channel[e->channel];
+    if (e->channel == "LCM_SELF_TEST") {
+      ++self_tests;
+      continue;
+    }
+    const auto t = types.find(e->channel);
+    if (t == types.end() || !t->second(*e)) ++undecodable[e->channel];
+  }
+  // The log holds what the monitor counted (a starved monitor loses messages, but logs what it gets).
+  EXPECT_EQ(per_channel["HDD_POSITION"], summary_["messages"]["positions"].get<int64_t>());
+  EXPECT_EQ(per_channel["HDD_CONTROL"], summary_["messages"]["controls"].get<int64_t>());
+  EXPECT_GT(events, 1000);
+  EXPECT_LE(self_tests, 8) << "one per LCM instance";
+  std::string list;
+  for (const auto& [ch, n] : undecodable) list += " " + ch + " x" + std::to_string(n);
+  EXPECT_TRUE(undecodable.empty()) << "events that no project type decodes:" << list;
 }
 
 // Lockstep over LCM (the plant waits for each control) equals `servo sim` bit for bit: the demo (PD/lead,
