@@ -20,6 +20,13 @@ std::string scalar_text(const YAML::Node& n) {
   return "a mapping";
 }
 
+// A mapping key as text. YAML allows a list or a mapping as a key ("? [a, b]: 1"); as<std::string>()
+// would throw YAML::TypedBadConversion past every ConfigError handler.
+std::string key_text(const YAML::Node& key, const std::string& file, const std::string& path) {
+  if (!key.IsScalar()) Config(key, file, path).fail("expected a key (a string), got " + scalar_text(key));
+  return key.Scalar();
+}
+
 }  // namespace
 
 std::string Range::describe() const {
@@ -97,7 +104,7 @@ size_t Config::size() const { return node_.IsSequence() ? node_.size() : 0; }
 std::vector<std::string> Config::keys() const {
   std::vector<std::string> k;
   if (node_.IsMap())
-    for (const auto& kv : node_) k.push_back(kv.first.as<std::string>());
+    for (const auto& kv : node_) k.push_back(key_text(kv.first, file_, path_));
   return k;
 }
 
@@ -189,7 +196,7 @@ std::vector<double> Config::numbers(const std::string& key, Range range) const {
 void Config::expect_only(const std::vector<std::string>& known) const {
   if (!node_.IsMap()) return;
   for (const auto& kv : node_) {
-    const std::string k = kv.first.as<std::string>();
+    const std::string k = key_text(kv.first, file_, path_);
     if (std::find(known.begin(), known.end(), k) == known.end()) {
       std::string list;
       for (const auto& a : known) list += (list.empty() ? "" : ", ") + a;

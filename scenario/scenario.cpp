@@ -28,7 +28,7 @@ Config section(const Config& scenario, const std::string& key) {
 Config merged(const Config& base, const std::optional<Config>& overrides, const Overrides& o) {
   YAML::Node node = base.node();
   if (overrides)
-    for (const auto& kv : overrides->node()) node[kv.first.as<std::string>()] = kv.second;
+    for (const std::string& key : overrides->keys()) node[key] = overrides->node()[key];
   if (o.variation_case) node["variation_case"] = *o.variation_case;
   const bool changed = (overrides && overrides->node().size() > 0) || o.variation_case;
   return Config(node, changed ? base.file() + " (with the scenario's plant_overrides)" : base.file(), base.path());

@@ -236,5 +236,22 @@ TEST_F(IncludedFileLines, KeyInAPlantFileUnderPlantOverrides) {
   EXPECT_THAT(msg, HasSubstr(fs::path(p).lexically_normal().string())) << msg;
 }
 
+// Inputs the scenario fuzz target (tests/fuzz/scenario_fuzz.cpp) is about: whatever the YAML, the loader
+// refuses it with a ConfigError naming file and line, and never with another exception.
+TEST(ScenarioOddYaml, ANonScalarKeyIsAConfigError) {
+  for (const char* text : {"{[1, 2]: 3}\n", "? [a, b]\n: 1\nduration_s: 1\n", "? {a: 1}\n: 2\n"}) {
+    TempScenario t(text, "odd_key");
+    try {
+      load_scenario(t.path);
+      ADD_FAILURE() << "loaded: " << text;
+    } catch (const ConfigError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(t.path + ":1")) << text;
+      EXPECT_THAT(e.what(), HasSubstr("expected a key")) << text;
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not a ConfigError for " << text << ": " << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::scenario
