@@ -75,7 +75,10 @@ void TraceBuilder::on_reference_run(int64_t seq, int64_t last_seq, double positi
                                     bool seeking, int64_t seek_id) {
   // The refgen streams up to its lead past the run's end: those samples are not the run's.
   const int64_t last = expected_ > 0 ? std::min(last_seq, expected_ - 1) : last_seq;
-  if (last_seq < seq) {
+  // A run that goes backwards, or starts before sample 0 (no sender makes one: a rogue or corrupt message),
+  // is one bad value. Walking one from seq = -9.2e18 up to the run hung the monitor (found by
+  // tests/fuzz/monitor_ingest_fuzz.cpp).
+  if (last_seq < seq || seq < 0) {
     ++counts_.references;
     ++counts_.bad_values;
     return;

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace hddservo::monitor {
 namespace {
 
@@ -52,6 +54,19 @@ TEST(TraceBuilder, AReferenceRunIsClippedToTheRunAndABackwardRunIsABadValue) {
   EXPECT_EQ(b.counts().bad_values, 1);
   EXPECT_EQ(t.target[9], 7.0);
   EXPECT_EQ(t.target[4], 0.0);
+}
+
+// Found by the monitor_ingest fuzz target: a reference run from seq -2^63 into the run was walked sample
+// by sample from -2^63 (the monitor hung). A run that starts before sample 0 is one bad value.
+TEST(TraceBuilder, AReferenceRunStartingBeforeTheRunIsABadValueAndReturnsAtOnce) {
+  TraceBuilder b(1e-4, 10);
+  b.on_reference_run(std::numeric_limits<int64_t>::min(), 5, 7.0, 7.0, 0.0, false, 1);
+  b.on_reference_run(-1, 3, 6.0, 6.0, 0.0, false, 1);
+  b.on_position(9, 7.0);
+  const Trace t = b.finish();
+  EXPECT_EQ(b.counts().references, 2);
+  EXPECT_EQ(b.counts().bad_values, 2);
+  for (size_t k = 0; k < 10; ++k) EXPECT_EQ(t.target[k], 0.0) << k;
 }
 
 }  // namespace
