@@ -14,6 +14,13 @@ endif()
 # No -ffast-math: bit-for-bit determinism between `servo sim` and a lockstep LCM run depends on
 # strict IEEE evaluation order, and both paths are compiled with the same flags.
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-psabi)
+# `servo fuzz` (tests/fuzz): a clang build of the libraries with libFuzzer's coverage hooks, AddressSanitizer
+# and UndefinedBehaviorSanitizer, in its own build directory; only the fuzz targets are configured in it.
+option(HDD_FUZZ "build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(HDD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
@@ -124,6 +131,11 @@ hdd_library(hdd_experiments
   experiments/ieej_batch.cpp experiments/ieej_experiment.cpp experiments/shim_experiment.cpp
   experiments/shim_profile_tables.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
+
+if(HDD_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 # The process executables: processes/<name>_main.cpp wires config, transport, translators and the node;
 # the wiring lives outside the process libraries so that none of them includes the scenario loader or LCM.

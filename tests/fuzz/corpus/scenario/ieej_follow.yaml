@@ -1,0 +1,22 @@
+# Track following on the IEEJ benchmark plant (Ver.1) with every benchmark disturbance, for 1000
+# revolutions at 7200 rpm (8.333 s, 220,000 samples at 26.4 kHz), with the benchmark's example
+# controller exactly as followdemo.m gives it (its four notches at Tc = Ts / 2). `servo sim ... --cases all` runs the
+# 30 plant variations.
+name: ieej_follow
+plant: ../plants/ieej_v1.yaml
+controller: ../controllers/ieej_baseline.yaml
+refgen: { profile: step }
+disturbances:
+  sensor_noise_sigma: 0.015       # [track]
+  force_noise_sigma: 1.0e-4       # [A], 1 sigma at Ts as the benchmark defines it
+  force_noise_sigma_at: sample
+  flutter: { preset: ieej_v1 }    # nine resonant NRRO modes, 750 .. 5000 Hz
+  rro: { preset: ieej_v1 }        # SetRRO.m: 120 / 240 / 360 Hz at fixed phases + the written-in sequence
+seed: 1
+initial_position: 0.0
+duration_s: 8.3433333             # 1001 revolutions: the first 10 ms are dropped
+settle_band: 0.1
+criteria:
+  pes_3sigma_max: 0.2             # [track]
+realtime:
+  time_scale: 10.0                # 2.64 kHz wall clock: this VM cannot wake a process every 38 us
