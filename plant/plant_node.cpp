@@ -38,10 +38,12 @@ ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
     return refuse(counts_.bad_size, ControlVerdict::bad_size);
   if (!all_finite(c.out)) return refuse(counts_.not_finite, ControlVerdict::not_finite);
   if (c.seq > last_published_) return refuse(counts_.future, ControlVerdict::future);
+  // Not newer than the control already held (held_.seq >= -1, so this also refuses every negative seq,
+  // before the subtraction below: with seq = -2^63 it overflowed, found by tests/fuzz/plant_control_fuzz.cpp).
+  if (c.seq <= held_.seq) return refuse(counts_.stale, ControlVerdict::stale);
   // It answers the last published sample, or an older one whose predictions reach the period after it.
   const bool reaches_next_period = last_published_ - c.seq - 1 < c.out.n_ahead;
-  if (c.seq <= held_.seq || (c.seq < last_published_ && !reaches_next_period))
-    return refuse(counts_.stale, ControlVerdict::stale);
+  if (c.seq < last_published_ && !reaches_next_period) return refuse(counts_.stale, ControlVerdict::stale);
   held_ = c;
   ++counts_.accepted;
   return ControlVerdict::accepted;

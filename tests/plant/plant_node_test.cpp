@@ -178,5 +178,21 @@ TEST(PlantNode, FewerSubSamplesThanThePlantRateRepeatTheLastOne) {
   EXPECT_DOUBLE_EQ(node.on_tick(2)->applied_u, 0.4);  // the mean of (0.2, 0.6)
 }
 
+// Found by the plant_control fuzz target (UndefinedBehaviorSanitizer): a control with seq -2^63 made
+// last_published - seq - 1 overflow. Every negative seq is stale (older than any control the node can
+// hold), with full predictions too, and the held control still drives the model.
+TEST(PlantNode, ControlsWithNegativeSeqsAreStaleWhateverTheirPredictions) {
+  Fixture f;
+  f.node.on_tick(0);
+  EXPECT_EQ(f.node.on_control(control(0, 0.2)), ControlVerdict::accepted);
+  f.node.on_tick(1);
+  for (int64_t seq : {std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::min() + 1, int64_t{-2},
+                      int64_t{-1}})
+    EXPECT_EQ(f.node.on_control(control(seq, 0.4, {0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4})), ControlVerdict::stale)
+        << seq;
+  EXPECT_EQ(f.node.counts().stale, 4);
+  EXPECT_DOUBLE_EQ(f.node.on_tick(2)->applied_u, 0.2);  // the held control of sample 0 (a miss: held)
+}
+
 }  // namespace
 }  // namespace hddservo::plant
