@@ -180,15 +180,10 @@ TEST_F(LaunchedDemo, LogHoldsOnlyDecodableEvents) {
   EXPECT_TRUE(undecodable.empty()) << "events that no project type decodes:" << list;
 }
 
-// Lockstep over LCM (the plant waits for each control) equals `servo sim` bit for bit: the demo (PD/lead,
-// step reference), and both shim-profile scenarios, whose references, feed-forward and control-ahead
-// fields travel through the refgen and controller processes.
-void expect_lockstep_equals_sim(const std::string& name, const std::string& duration_arg) {
-  const std::string ldir = out_dir("lockstep_" + name), sdir = out_dir("lockstep_sim_" + name);
 // Lockstep (the plant waits for each control) equals `servo sim` bit for bit, over either transport: the
 // demo (PD/lead, step reference), and both shim-profile scenarios, whose references, feed-forward and
-// control-ahead fields travel through the refgen and controller processes. Over shm the monitor sees the
-// stream through the bridge, so these also check that the bridge forwards every message.
+// control-ahead fields travel through the refgen and controller processes. Over shm the monitor takes the
+// hot channels from shared memory, so these also check that it loses nothing there.
 nlohmann::json lockstep_launch(const std::string& name, const std::string& transport, const std::string& duration_arg,
                                const std::string& tag = "") {
   const std::string ldir = out_dir("lockstep_" + transport + "_" + name + tag);
