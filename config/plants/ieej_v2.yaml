@@ -27,7 +27,17 @@ modes:
   - {frequency_hz: 16400, damping: 0.005, gain: -1.0}
 seek_mode: false
 variation_case: 0
-# Drive safety (README, "Drive safety"; plant/safety.hpp), defaults with last_track 1e9 (no stroke given):
-# watchdog_timeout_s 0.5e-3 [s], crash stops at -1e7 and 1.01e9 [track], crash_stop_restitution 0.3,
-# park_position 1.005e9 [track], retract_velocity 5e9 [track/s], retract_input_limit: the current that
-# reaches it in 1 ms (no input_limit), write_fault_threshold 0.15 [track], write_reenable_samples 5.
+# Drive safety (README, "Drive safety"; plant/safety.hpp). The benchmark has no stroke; ours is a 1-inch
+# data band at its 100 ktpi, with the ramp past the outer diameter. The watchdog allows 5 ms of held
+# periods past the control-ahead horizon: this VM stalls a process for milliseconds at times, and at the
+# 0.5 ms default a stall of 11 ms (measured in a 26.4 kHz launch) latched a retract in a healthy run.
+last_track: 100000            # stroke [track]
+watchdog_timeout_s: 5.0e-3    # [s]
+inner_crash_stop: -1000       # [track]
+outer_crash_stop: 101000      # [track]
+crash_stop_restitution: 0.3
+park_position: 100500         # the ramp [track]
+retract_velocity: 5.0e5       # back-EMF retract velocity [track/s] (5 in/s at 100 ktpi)
+retract_input_limit: 0.05     # [A]: 1.9e8 track/s^2 with Kf/(m Tp) = 3.7e9 track/s^2/A
+write_fault_threshold: 0.15   # [track]
+write_reenable_samples: 5
