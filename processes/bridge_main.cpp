@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   bool no_rt = false;
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the bridge");
   CLI11_PARSE(app, argc, argv);
+  log::setup("bridge", hot_options.log_level);
   return run_process("bridge", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     if (hot_transport_kind(spec) != transport::TransportKind::shm)

@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   HotChannelOptions hot_options;
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
+  log::setup("controller", hot_options.log_level);
   return run_process("controller", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     transport::prepare_process_transport(hot_transport_kind(spec), "controller");

@@ -1,13 +1,14 @@
 #pragma once
 // What the processes of a launch share: the command-line overrides of the scenario that the launcher
 // passes on to every one of them (duration_s, realtime.transport, spin_us and time_scale, so that all of
-// them run the same run), and the hot-channel transport set-up from the loaded scenario.
+// them run the same run) and --log-level, and the hot-channel transport set-up from the loaded scenario.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <optional>
 #include <string>
 
+#include "common/log_cli.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/loop_transport.hpp"
 
@@ -18,8 +19,10 @@ struct HotChannelOptions {
   std::optional<std::string> transport;
   std::optional<double> spin_us;
   std::optional<double> time_scale;
+  std::string log_level = "info";  // the non-real-time side's spdlog level (common/log.hpp); a loop never logs
 
   void add_to(CLI::App& app) {
+    log::add_level_option(app, log_level);
     app.add_option("--duration", duration_s, "override duration_s [s]")->check(CLI::PositiveNumber);
     app.add_option("--transport", transport, "hot channels over shm or lcm (overrides realtime.transport)");
     app.add_option("--spin-us", spin_us, "poll this long before blocking [us] (overrides realtime.spin_us)");

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   HotChannelOptions hot_options;  // the launcher's overrides, so that run_info records what really ran
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
+  log::setup("monitor", hot_options.log_level);
   return run_process("monitor", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     // The plant model, for the plant's facts and its Bode plot; the monitor builds nothing else.
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
       events.push_back(e);
       if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
       if (e.sender_id == kPlant && e.kind == "safety") safety = nlohmann::json::parse(e.text, nullptr, false);
-      if (e.kind == "seek_rejected" || e.kind == "fault") std::fprintf(stderr, "monitor: %s: %s\n", e.process.c_str(), e.text.c_str());
+      if (e.kind == "seek_rejected" || e.kind == "fault") spdlog::warn("{}: {}", e.process, e.text);
     }, log_path, hot_from_shm ? monitor::kNonHotChannels : ".*");
     std::unique_ptr<transport::LoopTransport> hot;
     if (hot_from_shm) {
@@ -125,11 +126,11 @@ int main(int argc, char** argv) {
         for (const auto& s : builder.timing())
           timing += " | " + s.process + " wake p99 " + std::to_string(s.wake.quantile_ns(0.99) / 1000) + " us, miss " +
                     std::to_string(s.deadline_misses);
-        std::fprintf(stderr, "monitor: t=%.1f s sample %lld (+%lld/s) PES 3-sigma (last 1 s following) %.4g %s%s | pos %lld ctl %lld ref %lld%s\n",
-                     static_cast<double>(seq + 1) * spec.sample_time_s, static_cast<long long>(seq),
-                     static_cast<long long>(seq - last_seq_status), pes3, info.output_unit.c_str(), peaks.c_str(),
-                     static_cast<long long>(c.positions), static_cast<long long>(c.controls),
-                     static_cast<long long>(c.references), timing.c_str());
+        char line[256];
+        std::snprintf(line, sizeof line, "t=%.1f s sample %lld (+%lld/s) PES 3-sigma (last 1 s following) %.4g %s",
+                      static_cast<double>(seq + 1) * spec.sample_time_s, static_cast<long long>(seq),
+                      static_cast<long long>(seq - last_seq_status), pes3, info.output_unit.c_str());
+        spdlog::info("{}{} | pos {} ctl {} ref {}{}", line, peaks, c.positions, c.controls, c.references, timing);
         last_seq_status = seq;
       }
     }
@@ -148,8 +149,8 @@ int main(int argc, char** argv) {
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (write_plots)
       for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, plant_model.get()))
-        if (!quiet) std::fprintf(stderr, "monitor: wrote %s\n", f.c_str());
-    if (!quiet) std::fprintf(stderr, "monitor: wrote %s/summary.json\n", out_dir.c_str());
+        if (!quiet) spdlog::info("wrote {}", f);
+    if (!quiet) spdlog::info("wrote {}/summary.json", out_dir);
     return 0;
   });
 }

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   HotChannelOptions hot_options;
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
+  log::setup("plant", hot_options.log_level);
   return run_process("plant", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     transport::prepare_process_transport(hot_transport_kind(spec), "plant");
@@ -134,8 +135,7 @@ int main(int argc, char** argv) {
                       ", wrong-type messages " + std::to_string(count.wrong_type.load()),
                   node.last_published());
     if (lockstep_timeout) {
-      std::fprintf(stderr, "plant: lockstep: no control answering sample %lld within 5 s; stopping\n",
-                   static_cast<long long>(node.last_published()));
+      spdlog::error("lockstep: no control answering sample {} within 5 s; stopping", node.last_published());
       return 4;
     }
     return 0;

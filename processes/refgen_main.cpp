@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   HotChannelOptions hot_options;
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
+  log::setup("refgen", hot_options.log_level);
   return run_process("refgen", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
     transport::prepare_process_transport(hot_transport_kind(spec), "refgen");  // before any thread

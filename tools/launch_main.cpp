@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
     const bool over_shm = spec.realtime.transport == "shm";
     // Every process gets the launch's overrides, so that all of them run the same run (the same samples).
     std::vector<std::string> hot_flags{"--transport", spec.realtime.transport, "--spin-us", exact(spec.realtime.spin_us),
-                                       "--time-scale", exact(spec.realtime.time_scale)};
+                                       "--time-scale", exact(spec.realtime.time_scale), "--log-level", log_level};
     if (duration) hot_flags.insert(hot_flags.end(), {"--duration", exact(*duration)});
     rt_flags.insert(rt_flags.end(), hot_flags.begin(), hot_flags.end());
     auto with = [](std::vector<std::string> a, const std::vector<std::string>& extra) {

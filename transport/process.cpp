@@ -3,6 +3,8 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 
 #include "hddservo/event_t.hpp"
@@ -47,7 +49,7 @@ int run_process(const char* process, const std::function<int()>& body) {
   try {
     return body();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", process, e.what());
+    spdlog::error("{}: {}", process, e.what());
     return 2;
   }
 }
@@ -58,7 +60,7 @@ RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cp
   r.cpu = cpu;
   r.lock_memory = allow_rt;
   const RtStatus s = enter_realtime(r);
-  if (!s.realtime()) std::fprintf(stderr, "%s\n", s.banner(process).c_str());
+  if (!s.realtime()) spdlog::warn("{}", s.banner(process));
   return s;
 }
 
