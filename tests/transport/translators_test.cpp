@@ -27,6 +27,17 @@ Msg through_bytes(const Msg& m) {
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
+// A plant node on the double integrator that has published sample 0: the receiver that judges a
+// translated control.
+struct PlantAtSampleZero {
+  PlantAtSampleZero() { node.on_tick(0); }
+  std::unique_ptr<plant::PlantModel> model =
+      plant::make_plant_model(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"));
+  PlantInfo info = model->info();
+  plant::PlantEmulator emulator{std::move(model), plant::make_disturbances(std::nullopt, info, 1)};
+  plant::PlantNode node{emulator, {.samples = 10}};
+};
+
 TEST(Translators, PositionRoundTripsBitForBit) {
   const MeasuredPosition in{.seq = 123456789012, .sender_id = kPlant, .t_sent_ns = 77, .t_sample_ns = 55,
                             .position = 1000.0 + 1.0 / 3.0, .misses = 4};
@@ -131,12 +142,8 @@ TEST(Translators, NaNAndOutOfRangeSizesPassThroughForTheNodeToRefuse) {
   EXPECT_EQ(out.out.n_ahead, -3);
   EXPECT_TRUE(std::isnan(out.out.u[0]));
   // The plant node then refuses it by its size, before it looks at the values.
-  const Config cfg = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
-  auto model = plant::make_plant_model(cfg);
-  const PlantInfo info = model->info();
-  plant::PlantEmulator emulator(std::move(model), plant::make_disturbances(std::nullopt, info, 1));
-  plant::PlantNode node(emulator, {.samples = 10});
-  node.on_tick(0);
+  PlantAtSampleZero plant;
+  plant::PlantNode& node = plant.node;
   EXPECT_EQ(node.on_control(out), plant::ControlVerdict::bad_size);
   out.out.n_u = 1;
   out.out.n_ahead = 0;
@@ -228,12 +235,8 @@ TEST(Translators, APredictionCountThatDisagreesWithNAheadTimesNuIsRefusedByThePl
   ControlAnswer out;
   from_message(through_bytes(m), out);
   EXPECT_EQ(out.out.n_ahead, -1);
-  const Config cfg = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
-  auto model = plant::make_plant_model(cfg);
-  const PlantInfo info = model->info();
-  plant::PlantEmulator emulator(std::move(model), plant::make_disturbances(std::nullopt, info, 1));
-  plant::PlantNode node(emulator, {.samples = 10});
-  node.on_tick(0);
+  PlantAtSampleZero plant;
+  plant::PlantNode& node = plant.node;
   EXPECT_EQ(node.on_control(out), plant::ControlVerdict::bad_size);
 }
 
