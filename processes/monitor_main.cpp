@@ -5,6 +5,7 @@
 // TraceBuilder (monitor/trace_builder.hpp: join by seq, duplicates, out-of-run seqs), fed through the
 // transport's translators (transport/monitor_ingest.hpp), the same path `servo replay` takes.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -82,8 +83,11 @@ int main(int argc, char** argv) {
       hot = transport::make_loop_transport(transport::TransportKind::shm, "monitor");
       for (int i = 0; i < transport::kHotChannelCount; ++i) {
         const char* name = transport::lcm_channel_name(static_cast<transport::HotChannel>(i));
+        // The log's timestamp on LCM's clock (wall time [us], as lcm_recv_buf_t.recv_utime), so that the
+        // shared-memory and LCM events of one run.lcmlog interleave in time for lcm-logplayer.
         hot->subscribe(static_cast<transport::HotChannel>(i), [&ingest, name](const uint8_t* data, int size) {
-          ingest.on_message(name, data, size, monotonic_ns() / 1000);
+          const auto now = std::chrono::system_clock::now().time_since_epoch();
+          ingest.on_message(name, data, size, std::chrono::duration_cast<std::chrono::microseconds>(now).count());
         });
       }
     }
