@@ -23,7 +23,27 @@ std::string describe(const PlantNodeCounts& c) {
   return "deadline misses " + n(c.deadline_misses) + " (" + n(c.predicted) + " bridged by predictions, " + n(c.held) +
          " held), skipped samples " + n(c.skipped) + ", controls accepted " + n(c.accepted) + ", refused: stale " +
          n(c.stale) + ", future " + n(c.future) + ", non-finite " + n(c.not_finite) + ", wrong sender " +
-         n(c.wrong_sender) + ", bad size " + n(c.bad_size);
+         n(c.wrong_sender) + ", bad size " + n(c.bad_size) + ", duplicates " + n(c.duplicates) + ", out of order " +
+         n(c.out_of_order);
+}
+
+std::string counts_json(const PlantNodeCounts& c) {
+  std::string s = "{";
+  auto add = [&](const char* key, int64_t v) {
+    s += std::string(s.size() > 1 ? ", " : "") + "\"" + key + "\": " + std::to_string(v);
+  };
+  add("ticks", c.ticks);
+  add("skipped", c.skipped);
+  add("deadline_misses", c.deadline_misses);
+  add("accepted", c.accepted);
+  add("wrong_sender", c.wrong_sender);
+  add("bad_size", c.bad_size);
+  add("not_finite", c.not_finite);
+  add("stale", c.stale);
+  add("future", c.future);
+  add("duplicates", c.duplicates);
+  add("out_of_order", c.out_of_order);
+  return s + "}";
 }
 
 PlantNode::PlantNode(PlantEmulator& emulator, const PlantNodeConfig& config) : emulator_(emulator), config_(config) {
@@ -106,6 +126,12 @@ ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
     return refuse(counts_.bad_size, ControlVerdict::bad_size);
   if (!all_finite(c.out)) return refuse(counts_.not_finite, ControlVerdict::not_finite);
   if (c.seq > last_published_) return refuse(counts_.future, ControlVerdict::future);
+  // Arrival order (a negative seq is never the controller's: it is stale below, and leaves the order alone).
+  if (c.seq >= 0 && last_received_seq_ >= 0) {
+    if (c.seq == last_received_seq_) return refuse(counts_.duplicates, ControlVerdict::duplicate);
+    if (c.seq < last_received_seq_) return refuse(counts_.out_of_order, ControlVerdict::out_of_order);
+  }
+  if (c.seq >= 0) last_received_seq_ = c.seq;
   // Not newer than the control already held (held_.seq >= -1, so this also refuses every negative seq,
   // before the subtraction below: with seq = -2^63 it overflowed, found by tests/fuzz/plant_control_fuzz.cpp).
   if (c.seq <= held_.seq) return refuse(counts_.stale, ControlVerdict::stale);

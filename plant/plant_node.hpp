@@ -19,7 +19,11 @@
 // sender id, has 1..kMaxSubsteps sub-samples and 0..kMaxAhead predictions, every value it carries is
 // finite, and its seq answers the last published sample, or an earlier one whose predictions still reach
 // the next period and that is newer than the control already held. Everything else is counted by cause
-// and ignored: a far-future seq can never shadow the real controls that follow it.
+// and ignored: a far-future seq can never shadow the real controls that follow it. Arrival order is judged
+// against the previous control from the controller (valid sizes and values, not future): the same seq
+// again is a duplicate, a lower one arrived out of order (the one publisher sends its seqs in increasing
+// order, so either is a fault of the way, never of timing); only an in-order control that came too late
+// is stale.
 //
 // The watchdog and the latched retract (plant/safety.hpp): a tick whose period no valid control covers
 // (the input would be held: past the answer to the previous sample and past its control-ahead horizon)
@@ -73,6 +77,8 @@ enum class ControlVerdict : int8_t {
   not_finite,    // a NaN or infinite u or prediction
   stale,         // answers an older sample than the last published one, and its predictions do not reach
                  // the next period (or a newer control is already held)
+  duplicate,     // the same seq as the previous control from the controller
+  out_of_order,  // a lower seq than the previous control from the controller
   future,        // answers a sample not yet published (no honest controller can)
   retracting,    // RETRACT is latched: controls are ignored until reset_retract()
 };
@@ -84,12 +90,16 @@ struct PlantNodeCounts {
   int64_t predicted = 0;        // ... of which bridged by a control-ahead prediction
   int64_t held = 0;             // ... of which the last input was held
   int64_t accepted = 0;         // controls accepted
-  int64_t wrong_sender = 0, bad_size = 0, not_finite = 0, stale = 0, future = 0;  // controls refused, by cause
-  int64_t refused() const { return wrong_sender + bad_size + not_finite + stale + future; }
+  // Controls refused, by cause.
+  int64_t wrong_sender = 0, bad_size = 0, not_finite = 0, stale = 0, future = 0, duplicates = 0, out_of_order = 0;
+  int64_t refused() const { return wrong_sender + bad_size + not_finite + stale + future + duplicates + out_of_order; }
 };
 
 // The counts in words, for the plant's "stopped" event (not real-time: it allocates).
 std::string describe(const PlantNodeCounts& c);
+// The counts as JSON text, for the plant's "counts" event (summary.json's faults.observed.plant): ticks,
+// skipped, deadline_misses, accepted and every refusal cause under its field name. Not real-time.
+std::string counts_json(const PlantNodeCounts& c);
 
 class PlantNode;
 // summary.json's `safety` section as JSON text (the plant's "safety" event carries it to the monitor):
@@ -130,6 +140,7 @@ class PlantNode {
   PlantEmulator& emulator_;
   PlantNodeConfig config_;
   ControlAnswer held_;  // the newest accepted control (seq -1: none)
+  int64_t last_received_seq_ = -1;  // the previous control from the controller, for arrival order
   int64_t last_published_ = -1;
   int64_t consecutive_held_ = 0;
   bool retracting_ = false;

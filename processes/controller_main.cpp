@@ -5,11 +5,16 @@
 // every message that is there to the node (a backlog after a stall included), then answers the newest
 // sample; --lockstep waits for r_k before answering instead of holding the last reference.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <functional>
+#include <limits>
+#include <nlohmann/json.hpp>
 
 #include "controller/controller_node.hpp"
+#include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
 #include "scenario/scenario.hpp"
+#include "transport/fault_stage.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
 #include "transport/translators.hpp"
@@ -41,6 +46,8 @@ int main(int argc, char** argv) {
   app.add_flag("--hold-on-miss", hold_on_miss, "send no control-ahead prediction: the plant holds u_k on a miss (A/B runs)");
   HotChannelOptions hot_options;
   hot_options.add_to(app);
+  LoopFaultOptions fault_options;  // control drop/dup/reorder, NaN and far-future controls
+  fault_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   log::setup("controller", hot_options.log_level);
   return run_process("controller", [&] {
@@ -49,11 +56,21 @@ int main(int argc, char** argv) {
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<controller::ControlLaw> law = scenario::build_law(spec, design);
     controller::ControllerNode node(*law, scenario::controller_node_config(spec, lockstep, !hold_on_miss));
+    const std::vector<transport::FaultSpec> faults = fault_options.parse("controller");
+    int64_t nan_every = 0, future_every = 0, nan_sent = 0, future_sent = 0;
+    for (const auto& f : faults) {
+      if (f.kind == transport::FaultKind::nan_control) nan_every = f.every;
+      if (f.kind == transport::FaultKind::future_control) future_every = f.every;
+    }
+    const int64_t max_faulted = last_faulted_seq(spec);
 
     LcmBus aux("controller", LcmBus::Use::send_only);
     const RtStatus rt =
         enter_realtime_or_warn("controller", spec.realtime.controller.priority, spec.realtime.controller.cpu, !no_rt);
-    const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "controller", hot_wait_policy(spec));
+    transport::FaultStage* control_faults = nullptr;
+    const auto bus = transport::with_channel_faults(
+        transport::make_loop_transport(hot_transport_kind(spec), "controller", hot_wait_policy(spec)), faults,
+        transport::HotChannel::control, spec.seed, last_faulted_seq(spec), control_faults);
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;
     int64_t recv_ns = 0;
@@ -87,6 +104,16 @@ int main(int argc, char** argv) {
       const int64_t sent_ns = monotonic_ns();
       node.sent(sent_ns);
       transport::to_message(answer, msg);
+      // Injected corruption of the answer to every N-th sample k (k > 0; a NaN wins when both fall on k).
+      if ((nan_every | future_every) != 0 && answer.seq > 0 && answer.seq <= max_faulted) {
+        if (nan_every > 0 && answer.seq % nan_every == 0) {
+          msg.u[0] = std::numeric_limits<double>::quiet_NaN();
+          ++nan_sent;
+        } else if (future_every > 0 && answer.seq % future_every == 0) {
+          msg.seq += transport::kFutureSeqOffset;
+          ++future_sent;
+        }
+      }
       bus->publish(transport::HotChannel::control, msg);
       reporter.push({answer.seq, recv_ns - y.t_sent_ns, sent_ns - recv_ns});
       const controller::ControllerNodeCounts& c = node.counts();
@@ -96,6 +123,31 @@ int main(int argc, char** argv) {
     }
     alloc_counter::disarm_this_thread();
     reporter.stop();
+    {  // the node's counts by cause, for summary.json's faults.observed.controller (servo stress --fault)
+      const controller::ControllerNodeCounts& c = node.counts();
+      publish_event(aux, kController, "controller", "counts",
+                    nlohmann::json{{"answered", c.answered}, {"superseded", c.superseded},
+                                   {"missing_references", c.missing_references}, {"late", c.late},
+                                   {"position_wrong_sender", c.position_wrong_sender},
+                                   {"position_not_finite", c.position_not_finite},
+                                   {"position_out_of_run", c.position_out_of_run}, {"position_old", c.position_old},
+                                   {"position_future", c.position_future},
+                                   {"reference_wrong_sender", c.reference_wrong_sender},
+                                   {"reference_not_finite", c.reference_not_finite},
+                                   {"reference_out_of_run", c.reference_out_of_run},
+                                   {"reference_bad_range", c.reference_bad_range},
+                                   {"wrong_type", count.wrong_type.load()}}
+                        .dump(),
+                    node.last_answered());
+    }
+    if (control_faults != nullptr)
+      publish_event(aux, kController, "controller", "fault_counts", transport::fault_counts_json("controller", *control_faults));
+    if (nan_every > 0 || future_every > 0)
+      publish_event(aux, kController, "controller", "fault_counts",
+                    nlohmann::json{{"injector", "controller"}, {"nan_every", nan_every}, {"nan_controls", nan_sent},
+                                   {"future_every", future_every}, {"future_controls", future_sent},
+                                   {"future_offset", transport::kFutureSeqOffset}, {"max_seq", max_faulted}}
+                        .dump());
     publish_event(aux, kController, "controller", "stopped",
                   controller::describe(node.counts()) + ", wrong-type messages " + std::to_string(count.wrong_type.load()),
                   node.last_answered());

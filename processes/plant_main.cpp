@@ -7,11 +7,15 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "plant/plant_node.hpp"
+#include "plant/sensor_fault.hpp"
+#include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
 #include "scenario/scenario.hpp"
+#include "transport/fault_stage.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
 #include "transport/translators.hpp"
@@ -29,6 +33,8 @@ int main(int argc, char** argv) {
   app.add_option("--start-delay", start_delay_s, "seconds between start-up and sample 0");
   HotChannelOptions hot_options;
   hot_options.add_to(app);
+  LoopFaultOptions fault_options;  // position drop/dup/reorder, stuck sensor, glitch
+  fault_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   log::setup("plant", hot_options.log_level);
   return run_process("plant", [&] {
@@ -38,6 +44,18 @@ int main(int argc, char** argv) {
     plant::PlantNodeConfig node_config = scenario::plant_node_config(spec);
     if (lockstep) node_config.watchdog_samples = 0;  // the plant waits for every control: no watchdog
     plant::PlantNode node(*emulator, node_config);
+    const std::vector<transport::FaultSpec> faults = fault_options.parse("plant");
+    plant::SensorFaultConfig sensor_config;
+    for (const auto& f : faults) {
+      if (f.kind == transport::FaultKind::stuck_sensor) {
+        sensor_config.stuck_from = fault_sample(spec, f.at_s);
+        sensor_config.stuck_samples = std::max<int64_t>(1, fault_sample(spec, f.duration_s));
+      } else if (f.kind == transport::FaultKind::glitch) {
+        sensor_config.glitch_at = fault_sample(spec, f.at_s);
+        sensor_config.glitch_offset = f.offset;
+      }
+    }
+    plant::SensorFault sensor(sensor_config);
     const int64_t period_ns = scenario::wall_period_ns(spec);
 
     LcmBus aux("plant");  // non-real-time side: timing reports, events and the reset command
@@ -64,7 +82,10 @@ int main(int argc, char** argv) {
     });
     const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
     // Real-time side (created after SCHED_FIFO: an LCM receive thread inherits it).
-    const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec));
+    transport::FaultStage* position_faults = nullptr;
+    const auto bus = transport::with_channel_faults(
+        transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec)), faults,
+        transport::HotChannel::position, spec.seed, last_faulted_seq(spec), position_faults);
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
     transport::HotSubscription<hddservo::control_t, ControlAnswer> controls(
@@ -110,7 +131,7 @@ int main(int argc, char** argv) {
       if (reset_requested.exchange(false, std::memory_order_acq_rel)) node.reset_retract();
       const plant::PlantSample* s = node.on_tick(tick.index);
       if (s == nullptr) break;
-      transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, s->measured,
+      transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, sensor.apply(tick.index, s->measured),
                              static_cast<int32_t>(node.counts().deadline_misses)},
                             pos);
       bus->publish(transport::HotChannel::position, pos);
@@ -130,6 +151,22 @@ int main(int argc, char** argv) {
     safety_events.join();
     reporter.stop();
     publish_event(aux, kPlant, "plant", "safety", plant::safety_report_json(node, *emulator), node.last_published());
+    {  // the node's counts by cause, for summary.json's faults.observed.plant (servo stress --fault)
+      nlohmann::json counts = nlohmann::json::parse(plant::counts_json(node.counts()));
+      counts["wrong_type"] = count.wrong_type.load();
+      publish_event(aux, kPlant, "plant", "counts", counts.dump(), node.last_published());
+    }
+    if (position_faults != nullptr)
+      publish_event(aux, kPlant, "plant", "fault_counts", transport::fault_counts_json("plant", *position_faults));
+    if (sensor_config.stuck_from >= 0 || sensor_config.glitch_at >= 0) {
+      const plant::SensorFaultCounts& c = sensor.counts();
+      publish_event(aux, kPlant, "plant", "fault_counts",
+                    nlohmann::json{{"injector", "plant"}, {"sensor", true}, {"stuck_from", sensor_config.stuck_from},
+                                   {"stuck_samples", c.stuck}, {"frozen_value", c.frozen_value},
+                                   {"glitch_at", sensor_config.glitch_at}, {"glitch_offset", sensor_config.glitch_offset},
+                                   {"glitched", c.glitched}}
+                        .dump());
+    }
     publish_event(aux, kPlant, "plant", "stopped",
                   "last sample " + std::to_string(node.last_published()) + ", " + plant::describe(node.counts()) +
                       ", wrong-type messages " + std::to_string(count.wrong_type.load()),

@@ -6,9 +6,11 @@
 #include <functional>
 #include <thread>
 
+#include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
 #include "refgen/refgen_node.hpp"
 #include "scenario/scenario.hpp"
+#include "transport/fault_stage.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
 #include "hddservo/event_t.hpp"
@@ -25,6 +27,8 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", lockstep, "no wall clock: the position window follows the samples only");
   HotChannelOptions hot_options;
   hot_options.add_to(app);
+  LoopFaultOptions fault_options;  // reference drop/dup/reorder
+  fault_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
   log::setup("refgen", hot_options.log_level);
   return run_process("refgen", [&] {
@@ -33,6 +37,8 @@ int main(int argc, char** argv) {
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<refgen::SeekPlanner> planner = scenario::build_planner(spec, design);
     refgen::RefgenNode node(*planner, design.info, scenario::refgen_node_config(spec, lockstep));
+    const std::vector<transport::FaultSpec> faults = fault_options.parse("refgen");
+    std::string reference_fault_counts;  // the fault stage's report, made once the loop is over
     LcmBus aux("refgen");
     TimingReporter reporter("refgen", kRefgen, 0, false);
     LoopCounters& count = reporter.counters;
@@ -44,7 +50,10 @@ int main(int argc, char** argv) {
       try {
         const RtStatus rt =
             enter_realtime_or_warn("refgen", spec.realtime.refgen.priority, spec.realtime.refgen.cpu, !no_rt);
-        const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "refgen", hot_wait_policy(spec));
+        transport::FaultStage* reference_faults = nullptr;
+        const auto bus = transport::with_channel_faults(
+            transport::make_loop_transport(hot_transport_kind(spec), "refgen", hot_wait_policy(spec)), faults,
+            transport::HotChannel::reference, spec.seed, last_faulted_seq(spec), reference_faults);
         hddservo::reference_t msg{};
         auto emit = [&](const ReferenceRun& run) {
           transport::to_message(run, msg);
@@ -92,6 +101,7 @@ int main(int argc, char** argv) {
                        .skipped_inputs = c.resumed_after_stall});
         }
         alloc_counter::disarm_this_thread();
+        if (reference_faults != nullptr) reference_fault_counts = transport::fault_counts_json("refgen", *reference_faults);
       } catch (const std::exception& e) {
         rt_error = e.what();
         rt_ok = false;
@@ -136,6 +146,7 @@ int main(int argc, char** argv) {
     }
     rt_thread.join();
     reporter.stop();
+    if (!reference_fault_counts.empty()) publish_event(aux, kRefgen, "refgen", "fault_counts", reference_fault_counts);
     publish_event(aux, kRefgen, "refgen", "stopped", refgen::describe(node.counts()));
     return 0;
   });

@@ -21,11 +21,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <thread>
 
+#include "transport/fault_spec.hpp"
 #include "transport/process.hpp"
 #include "transport/roudi_launch.hpp"
 #include "transport/shm_transport.hpp"
@@ -37,6 +40,7 @@
 #include "report/report.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
+#include "tools/launch_faults.hpp"
 #include "tools/launch_lock.hpp"
 
 using namespace hddservo;
@@ -154,6 +158,8 @@ int main(int argc, char** argv) {
   app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
+  std::vector<std::string> fault_texts;
+  app.add_option("--fault", fault_texts, "inject a fault (servo stress --fault; README, \"Fault injection\"); repeatable");
   CLI11_PARSE(app, argc, argv);
   log::setup("launch", log_level);
   install_stop_handlers();
@@ -173,6 +179,17 @@ int main(int argc, char** argv) {
       std::exit(2);
     }
   }();
+  // Every fault spec is checked before anything starts (exit 2 naming the spec and what was expected).
+  std::vector<transport::FaultSpec> faults;
+  try {
+    faults = transport::parse_faults(fault_texts);
+    transport::check_faults(faults, spec.duration_s, spec.realtime.transport == "shm");
+    if (!faults.empty() && lockstep) throw transport::FaultSpecError("--fault: expected a clocked launch, not --lockstep");
+  } catch (const transport::FaultSpecError& e) {
+    std::cerr << "servo launch: " << e.what() << "\n";
+    return 2;
+  }
+  launch::FaultSchedule schedule(faults, spec.sample_time_s * spec.realtime.time_scale);
   if (spec.seeks.size() >= refgen::ReferenceStreamer::kPoolSize) {
     std::cerr << "servo launch: " << scenario_path << ": seeks: " << spec.seeks.size() << " seeks, at most "
               << refgen::ReferenceStreamer::kPoolSize - 1 << " per run\n";
@@ -193,23 +210,49 @@ int main(int argc, char** argv) {
   };
   // RouDi goes last: it must outlive every application registered with it (the monitor included).
   auto stop_all = [&] {
-    for (const char* n : {"plant", "controller", "refgen", "bridge"})
+    schedule.resume_all(monotonic_ns());  // a stopped process takes SIGTERM only once it runs again
+    for (const char* n : {"plant", "controller", "refgen", "bridge", "rogue"})
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
     if (children.count("monitor")) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
+  };
+  std::vector<hddservo::event_t> events;  // every event of the run, as the launcher received them
+  std::function<void()> pump_events = [] {};
+  // summary.json's faults section (tools/launch_faults.hpp); with no summary from the monitor (it was
+  // killed), a summary of the launcher's own that says so.
+  auto record_faults = [&] {
+    if (faults.empty()) return;
+    pump_events();
+    for (const auto& [name, c] : children)
+      if (c.exited) schedule.set_outcome(name, describe_exit(c));
+    const fs::path path = fs::path(out_dir) / "summary.json";
+    nlohmann::json s;
+    if (std::ifstream in(path); in) s = nlohmann::json::parse(in, nullptr, false);
+    if (!s.is_object())
+      s = {{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", spec.samples()},
+           {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}};
+    s["faults"] = schedule.section(events, s);
+    for (const auto& f : schedule.failures()) {
+      s["passed"] = false;
+      s["failures"].push_back(f);
+    }
+    monitor::write_json(path.string(), s);
   };
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
     stop_all();
     // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
     scenario::mark_run_failed(fs::path(out_dir) / "summary.json", why);
+    record_faults();
     return 1;
   };
 
   try {
     LcmBus bus("launch");
-    std::vector<hddservo::event_t> events;
+    pump_events = [&] {
+      for (int i = 0; i < 10; ++i) bus.handle_timeout(20);
+    };
     TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>> sub(
         bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
           if (e != nullptr) events.push_back(*e);
@@ -276,9 +319,14 @@ int main(int argc, char** argv) {
     if (inject_every > 0)
       ctl.insert(ctl.end(), {"--inject-delay-every", std::to_string(inject_every), "--inject-delay-us", std::to_string(inject_us)});
     if (hold_on_miss) ctl.push_back("--hold-on-miss");
+    auto with_faults = [&](std::vector<std::string> a, const std::string& process) {
+      for (const auto& f : transport::faults_for(faults, process)) a.insert(a.end(), {"--fault", f});
+      return a;
+    };
+    ctl = with_faults(ctl, "controller");
     start("controller", ctl);
     if (!wait_for("controller", "ready", 10.0)) return fail("the controller did not start");
-    start("refgen", with({bin_dir + "/hddservo_refgen", scenario_abs}, rt_flags));
+    start("refgen", with_faults(with({bin_dir + "/hddservo_refgen", scenario_abs}, rt_flags), "refgen"));
     if (!wait_for("refgen", "ready", 10.0)) return fail("the reference generator did not start");
 
     hddservo::seek_command_t cmd{};
@@ -304,7 +352,7 @@ int main(int argc, char** argv) {
     publish_event(bus, kLauncher, "launch", "go", "start streaming");
     if (!wait_for("refgen", "streaming", 10.0)) return fail("the reference generator did not start streaming");
 
-    std::vector<std::string> pl = with({bin_dir + "/hddservo_plant", scenario_abs}, rt_flags);
+    std::vector<std::string> pl = with_faults(with({bin_dir + "/hddservo_plant", scenario_abs}, rt_flags), "plant");
     // HDDSERVO_PLANT_WRAPPER (e.g. "heaptrack -o /tmp/plant") runs the plant under a measuring tool.
     if (const char* wrap = std::getenv("HDDSERVO_PLANT_WRAPPER"); wrap != nullptr && *wrap != '\0') {
       std::istringstream words(wrap);
@@ -318,7 +366,21 @@ int main(int argc, char** argv) {
     if (!quiet) std::cerr << "launch: running " << spec.name << " for " << run_s << " s (" << spec.samples() << " samples"
                           << (lockstep ? ", lockstep" : "") << "); logs in " << out_dir << "\n";
     const int64_t give_up = monotonic_ns() + static_cast<int64_t>((lockstep ? 20.0 * run_s + 60.0 : run_s + 30.0) * 1e9);
+    // Fault times count from sample 0: the plant's "started" event plus its start delay (0.2 s).
+    int64_t t0_ns = -1, next_fault_ns = std::numeric_limits<int64_t>::max();
+    auto pid_of = [&](const std::string& name) {
+      return children.count(name) && !children[name].exited ? children[name].pid : pid_t{-1};
+    };
+    auto start_rogue = [&](const transport::FaultSpec& f) {
+      start("rogue", with({bin_dir + "/hddservo_rogue", scenario_abs, "--count", std::to_string(f.count)}, hot_flags));
+    };
     while (!reap(children["plant"], false)) {
+      if (!faults.empty()) {
+        if (t0_ns < 0)
+          for (const auto& e : events)
+            if (e.process == "plant" && e.kind == "started") t0_ns = e.t_mono_ns + 200'000'000;
+        if (t0_ns >= 0) next_fault_ns = schedule.poll(monotonic_ns(), t0_ns, pid_of, start_rogue);
+      }
       if (g_stop_requested) {
         std::cerr << "launch: interrupted; stopping every process\n";
         stop_all();
@@ -336,15 +398,21 @@ int main(int argc, char** argv) {
           while (monotonic_ns() < until && !parked() && !reap(children["plant"], false)) bus.handle_timeout(20);
           return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
         }
-      bus.handle_timeout(50);
+      const int64_t to_next_fault_ms = (next_fault_ns - monotonic_ns()) / 1'000'000;
+      bus.handle_timeout(static_cast<int>(std::clamp<int64_t>(to_next_fault_ms, 1, 50)));
     }
     const double run_wall_s = static_cast<double>(monotonic_ns() - plant_started_ns) * 1e-9;
     // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
-    for (const char* n : {"controller", "refgen", "bridge"})
+    schedule.resume_all(monotonic_ns());
+    for (const char* n : {"controller", "refgen", "bridge", "rogue"})
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
-    if (!wait_exit(children["monitor"], 10.0)) stop_child(children["monitor"], SIGTERM, 5.0);
+    // A plant that did not exit by itself (killed) sent no "stopped" event: the monitor is told at once.
+    const Child& plant = children["plant"];
+    const bool plant_exited = WIFEXITED(plant.status);
+    if (!wait_exit(children["monitor"], plant_exited ? 10.0 : 0.0)) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
+    record_faults();
 
     std::vector<std::string> problems;
     for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge"}) {
@@ -382,6 +450,11 @@ int main(int argc, char** argv) {
                   << t["overruns"] << ", wake latency p50/p99/max " << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
                   << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
                   << " us, allocations " << t["allocations"] << "\n";
+      if (summary.contains("faults")) {
+        for (const auto& f : summary["faults"]["injected"]) std::cout << "  injected: " << f.dump() << "\n";
+        for (const auto& [p, o] : summary["faults"]["observed"].items())
+          if (p != "monitor") std::cout << "  observed by the " << p << ": " << o.dump() << "\n";
+      }
     }
     std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
     if (report && !summary.is_null()) try {

@@ -83,8 +83,9 @@ TEST(PlantNode, ALateControlWhosePredictionsStillReachTheNextPeriodIsUsed) {
   const PlantSample* s = f.node.on_tick(3);
   EXPECT_TRUE(s->control_predicted);
   EXPECT_DOUBLE_EQ(s->applied_u, 0.7);
-  // Without predictions that reach the next period, the same late control is stale.
-  EXPECT_EQ(f.node.on_control(control(1, 0.5)), ControlVerdict::stale);
+  // Without predictions that reach the next period, a late control is stale: 2 arrives in order after 1,
+  // but 3 has been published and the answer to 2 carries nothing for the period after it.
+  EXPECT_EQ(f.node.on_control(control(2, 0.5)), ControlVerdict::stale);
 }
 
 TEST(PlantNode, RefusesFarFutureControlsAndKeepsAcceptingTheRealOnes) {
@@ -107,7 +108,7 @@ TEST(PlantNode, RefusesStaleDuplicateNonFiniteWrongSenderAndBadSizeControls) {
   f.node.on_tick(0);
   f.node.on_control(control(0, 0.1));
   f.node.on_tick(1);
-  EXPECT_EQ(f.node.on_control(control(0, 0.4)), ControlVerdict::stale);  // answers an older sample
+  EXPECT_EQ(f.node.on_control(control(0, 0.4)), ControlVerdict::duplicate);  // the seq of the previous control
   ControlAnswer nan = control(1, std::numeric_limits<double>::quiet_NaN());
   EXPECT_EQ(f.node.on_control(nan), ControlVerdict::not_finite);
   ControlAnswer inf_prediction = control(1, 0.1, {std::numeric_limits<double>::infinity()});
@@ -124,15 +125,42 @@ TEST(PlantNode, RefusesStaleDuplicateNonFiniteWrongSenderAndBadSizeControls) {
   bad_ahead.out.n_ahead = kMaxAhead + 1;
   EXPECT_EQ(f.node.on_control(bad_ahead), ControlVerdict::bad_size);
   EXPECT_EQ(f.node.on_control(control(1, 0.3)), ControlVerdict::accepted);
-  EXPECT_EQ(f.node.on_control(control(1, 0.6)), ControlVerdict::stale);  // a duplicate: the first one stands
+  EXPECT_EQ(f.node.on_control(control(1, 0.6)), ControlVerdict::duplicate);  // the first one stands
   // Nothing refused reached the model: the NaN is not applied as 0, the first valid control is.
   EXPECT_DOUBLE_EQ(f.node.on_tick(2)->applied_u, 0.3);
   const PlantNodeCounts& c = f.node.counts();
-  EXPECT_EQ(c.stale, 2);
+  EXPECT_EQ(c.stale, 0);
+  EXPECT_EQ(c.duplicates, 2);
   EXPECT_EQ(c.not_finite, 2);
   EXPECT_EQ(c.wrong_sender, 1);
   EXPECT_EQ(c.bad_size, 3);
   EXPECT_EQ(c.refused(), 8);
+}
+
+// Arrival order against the previous control from the controller (the fault stage's dup and reorder,
+// transport/fault_stage.hpp): the same seq again is a duplicate, a lower one out of order, and neither
+// disturbs what is held; refused and future controls (a NaN, a rogue sender, seq 10^9) leave the order
+// alone, so the real controls after them are judged as before.
+TEST(PlantNode, CountsDuplicateAndOutOfOrderControlsApartFromStaleOnes) {
+  Fixture f;
+  f.node.on_tick(0);
+  EXPECT_EQ(f.node.on_control(control(0, 0.1)), ControlVerdict::accepted);
+  f.node.on_tick(1);
+  f.node.on_tick(2);  // the answer to 1 is held back (a reorder): 2 was published without it
+  EXPECT_EQ(f.node.on_control(control(2, 0.3)), ControlVerdict::accepted);
+  EXPECT_EQ(f.node.on_control(control(1, 0.2, {0.2, 0.2})), ControlVerdict::out_of_order);
+  EXPECT_EQ(f.node.on_control(control(2, 0.3)), ControlVerdict::duplicate);
+  EXPECT_EQ(f.node.on_control(control(1'000'000'002, 0.3)), ControlVerdict::future);
+  EXPECT_EQ(f.node.on_control(control(2, std::numeric_limits<double>::quiet_NaN())), ControlVerdict::not_finite);
+  EXPECT_DOUBLE_EQ(f.node.on_tick(3)->applied_u, 0.3);
+  EXPECT_EQ(f.node.on_control(control(3, 0.4)), ControlVerdict::accepted);  // the order is still 2 -> 3
+  const PlantNodeCounts& c = f.node.counts();
+  EXPECT_EQ(c.out_of_order, 1);
+  EXPECT_EQ(c.duplicates, 1);
+  EXPECT_EQ(c.stale, 0);
+  EXPECT_EQ(c.future, 1);
+  EXPECT_EQ(c.not_finite, 1);
+  EXPECT_EQ(c.refused(), 4);
 }
 
 TEST(PlantNode, AnOverrunSkipsSampleIndicesButAdvancesTheModelOnePeriod) {

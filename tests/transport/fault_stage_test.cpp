@@ -1,0 +1,177 @@
+// The fault stage (transport/fault_stage.hpp) and the fault specs (transport/fault_spec.hpp): each fault
+// is decided per seq from the seed alone, what leaves is the input with exactly the counted drops,
+// duplicates and swaps, the rates come out as asked, and a malformed spec names itself and what was
+// expected.
+#include "transport/fault_stage.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+namespace hddservo::transport {
+namespace {
+
+// Records every published message's seq.
+class Recorder final : public LoopTransport {
+ public:
+  explicit Recorder(std::vector<int64_t>& out) : out_(out) {}
+  TransportKind kind() const noexcept override { return TransportKind::lcm; }
+  void subscribe(HotChannel, RawHandler) override {}
+  void advertise(HotChannel) override {}
+  bool wait_for_subscribers(double) override { return true; }
+  bool wait_for_subscriptions(double) override { return true; }
+  bool publish_bytes(HotChannel, const uint8_t* data, int size) noexcept override {
+    int64_t seq = 0;
+    for (int i = 8; i < 16 && i < size; ++i) seq = (seq << 8) | data[i];
+    out_.push_back(seq);
+    return true;
+  }
+  int dispatch(int64_t) noexcept override { return 0; }
+
+ private:
+  std::vector<int64_t>& out_;
+};
+
+std::array<uint8_t, 24> message(int64_t seq) {
+  std::array<uint8_t, 24> m{};
+  for (int i = 0; i < 8; ++i) m[static_cast<size_t>(15 - i)] = static_cast<uint8_t>(seq >> (8 * i));
+  return m;
+}
+
+struct StageRun {
+  std::vector<int64_t> out;
+  ChannelFaultCounts counts;
+};
+
+StageRun run(const ChannelFaultRates& rates, int64_t n) {
+  StageRun r;
+  FaultStage stage(std::make_unique<Recorder>(r.out), HotChannel::control, rates);
+  for (int64_t k = 0; k < n; ++k) {
+    const auto m = message(k);
+    stage.publish_bytes(HotChannel::control, m.data(), static_cast<int>(m.size()));
+  }
+  r.counts = stage.counts();
+  return r;
+}
+
+TEST(FaultStage, WhatLeavesIsTheInputWithExactlyTheCountedDropsDuplicatesAndSwaps) {
+  const ChannelFaultRates rates{.drop = 0.05, .duplicate = 0.05, .reorder = 0.05, .seed = 7, .max_seq = 19'990};
+  const StageRun r = run(rates, 20'000);
+  // An independent replay of the rule from fault_decision alone.
+  std::vector<int64_t> expected;
+  int64_t drops = 0, dups = 0, swaps = 0, held = -1;
+  for (int64_t k = 0; k < 20'000; ++k) {
+    if (held >= 0) {
+      expected.push_back(k);
+      expected.push_back(held);
+      held = -1;
+      ++swaps;
+      continue;
+    }
+    switch (fault_decision(rates, k)) {
+      case 1: ++drops; break;
+      case 2: expected.push_back(k), expected.push_back(k), ++dups; break;
+      case 3: held = k; break;
+      default: expected.push_back(k);
+    }
+  }
+  EXPECT_EQ(r.out, expected);
+  EXPECT_EQ(r.counts.dropped, drops);
+  EXPECT_EQ(r.counts.duplicated, dups);
+  EXPECT_EQ(r.counts.reordered, swaps);
+  EXPECT_EQ(r.counts.published, static_cast<int64_t>(r.out.size()));
+  EXPECT_EQ(r.counts.messages, 20'000);
+  EXPECT_EQ(r.counts.published, 20'000 - drops + dups);
+  // Each rate comes out as asked: binomial, sigma = sqrt(n p (1 - p)) = 31 of about 20,000 x 0.05 = 1,000
+  // (the swap partners are not drawn, so reorders count over fewer draws); 5 sigma.
+  for (int64_t c : {drops, dups, swaps}) EXPECT_NEAR(static_cast<double>(c), 1000.0, 160.0);
+  // Nothing past max_seq is faulted.
+  for (int64_t k = 19'991; k < 20'000; ++k) EXPECT_EQ(std::count(r.out.begin(), r.out.end(), k), 1) << k;
+}
+
+TEST(FaultStage, TheFaultedSamplesDependOnTheSeedAloneNotOnWhichMessagesCame) {
+  const ChannelFaultRates rates{.drop = 0.1, .seed = 42};
+  std::vector<int64_t> a, b;
+  for (int64_t k = 0; k < 5000; ++k)
+    if (fault_decision(rates, k) == 1) a.push_back(k);
+  // The same seqs offered in another order, with gaps, decide the same.
+  for (int64_t k = 4999; k >= 0; k -= 1)
+    if (k % 3 != 0 && fault_decision(rates, k) == 1) b.push_back(k);
+  std::vector<int64_t> a_without;
+  for (int64_t k : a)
+    if (k % 3 != 0) a_without.push_back(k);
+  std::reverse(b.begin(), b.end());
+  EXPECT_EQ(a_without, b);
+  const ChannelFaultRates other{.drop = 0.1, .seed = 43};
+  int64_t same = 0;
+  for (int64_t k = 0; k < 5000; ++k) same += (fault_decision(other, k) == 1) && (fault_decision(rates, k) == 1);
+  EXPECT_LT(same, 100) << "another seed faults other samples (about 5000 x 0.01 = 50 in common)";
+}
+
+TEST(FaultStage, WithoutAChannelFaultThereIsNoStage) {
+  std::vector<int64_t> out;
+  FaultStage* stage = nullptr;
+  auto inner = std::make_unique<Recorder>(out);
+  LoopTransport* raw = inner.get();
+  const auto t = with_channel_faults(std::move(inner), parse_faults({"nan-control:every=5", "drop:position:0.5"}),
+                                     HotChannel::control, 1, 100, stage);
+  EXPECT_EQ(t.get(), raw);
+  EXPECT_EQ(stage, nullptr);
+}
+
+TEST(FaultSpec, ParsesEveryKindWithItsFields) {
+  const auto f = parse_faults({"kill:controller@1.5", "stop:refgen@1.0+0.5", "drop:position:0.01:seed=9",
+                               "dup:control:0.02", "reorder:reference:0.03", "nan-control:every=500",
+                               "future-control:every=700", "rogue:control:count=100@0.8", "stuck-sensor@1.0+0.01",
+                               "glitch@1.2:tracks=-5"});
+  ASSERT_EQ(f.size(), 10u);
+  EXPECT_EQ(f[0].kind, FaultKind::kill);
+  EXPECT_EQ(f[0].process, "controller");
+  EXPECT_DOUBLE_EQ(f[0].at_s, 1.5);
+  EXPECT_EQ(f[1].kind, FaultKind::stop);
+  EXPECT_DOUBLE_EQ(f[1].duration_s, 0.5);
+  EXPECT_EQ(f[2].channel, HotChannel::position);
+  EXPECT_EQ(f[2].process, "plant");
+  EXPECT_TRUE(f[2].has_seed);
+  EXPECT_EQ(f[2].seed, 9u);
+  EXPECT_EQ(f[3].process, "controller");
+  EXPECT_DOUBLE_EQ(f[3].rate, 0.02);
+  EXPECT_EQ(f[4].process, "refgen");
+  EXPECT_EQ(f[5].every, 500);
+  EXPECT_EQ(f[6].kind, FaultKind::future_control);
+  EXPECT_EQ(f[7].count, 100);
+  EXPECT_DOUBLE_EQ(f[7].at_s, 0.8);
+  EXPECT_DOUBLE_EQ(f[8].duration_s, 0.01);
+  EXPECT_DOUBLE_EQ(f[9].offset, -5.0);
+  EXPECT_EQ(faults_for(f, "controller"), (std::vector<std::string>{"dup:control:0.02", "nan-control:every=500",
+                                                                   "future-control:every=700"}));
+}
+
+TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
+  auto message = [](const std::string& text) {
+    try {
+      parse_fault(text);
+    } catch (const FaultSpecError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("kill:ctrl@1"),
+            "--fault 'kill:ctrl@1': expected a process among plant, controller, refgen, monitor and bridge, got 'ctrl'");
+  EXPECT_EQ(message("stop:plant@1"), "--fault 'stop:plant@1': expected @T+D (a time and a duration in seconds), got '@1'");
+  EXPECT_EQ(message("drop:control:1.5"), "--fault 'drop:control:1.5': expected a rate in (0, 1], got 1.5");
+  EXPECT_EQ(message("drop:truth:0.1"),
+            "--fault 'drop:truth:0.1': expected a channel among position, control and reference, got 'truth'");
+  EXPECT_EQ(message("nan-control:every=0"), "--fault 'nan-control:every=0': expected a positive integer for every, got '0'");
+  EXPECT_EQ(message("glitch@1.2:tracks=abc"),
+            "--fault 'glitch@1.2:tracks=abc': expected a number of output units for tracks, got 'abc'");
+  EXPECT_NE(message("explode").find("expected one of kill:PROC@T"), std::string::npos);
+  EXPECT_THROW(check_faults(parse_faults({"kill:plant@3"}), 2.0, true), FaultSpecError);
+  EXPECT_THROW(check_faults(parse_faults({"kill:bridge@1"}), 2.0, false), FaultSpecError);
+  EXPECT_THROW(check_faults(parse_faults({"drop:control:0.6", "dup:control:0.5"}), 2.0, true), FaultSpecError);
+  EXPECT_NO_THROW(check_faults(parse_faults({"drop:control:0.5", "dup:position:0.6"}), 2.0, true));
+}
+
+}  // namespace
+}  // namespace hddservo::transport
