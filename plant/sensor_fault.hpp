@@ -3,7 +3,9 @@
 // README "Fault injection"): what the plant publishes as y_k, after the model, with the model itself
 // untouched (the truth stays true):
 //   stuck:  y_k = y_{k0 - 1} for k0 <= k < k0 + n  (the demodulator repeats its last good burst)
-//   glitch: y_k = y_k + offset for k = k_g          (one misread servo burst, offset in output units)
+//   glitch: y_k = y_k + offset for the first published k >= k_g  (one misread servo burst, offset in
+//           output units; the first published one, so that a late wake-up that skips k_g moves it, not
+//           loses it)
 // Real-time safe: apply() is arithmetic on members.
 #include <cstdint>
 
@@ -19,6 +21,7 @@ struct SensorFaultConfig {
 struct SensorFaultCounts {
   int64_t stuck = 0;       // samples published with the frozen value
   int64_t glitched = 0;    // samples published with the offset
+  int64_t glitched_seq = -1;  // the one that was
   double frozen_value = 0.0;  // the value repeated [output unit]
 };
 
@@ -38,9 +41,10 @@ class SensorFault {
       y = counts_.frozen_value;
       ++counts_.stuck;
     }
-    if (k == config_.glitch_at) {
+    if (config_.glitch_at >= 0 && k >= config_.glitch_at && counts_.glitched == 0) {
       y += config_.glitch_offset;
       ++counts_.glitched;
+      counts_.glitched_seq = k;
     }
     last_ = measured;
     have_last_ = true;

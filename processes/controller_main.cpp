@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
     transport::FaultStage* control_faults = nullptr;
     const auto bus = transport::with_channel_faults(
         transport::make_loop_transport(hot_transport_kind(spec), "controller", hot_wait_policy(spec)), faults,
-        transport::HotChannel::control, spec.seed, last_faulted_seq(spec), control_faults);
+        transport::HotChannel::control, spec.seed, last_faulted_seq(spec), spec.samples(), control_faults);
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;
     int64_t recv_ns = 0;

@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
     transport::FaultStage* position_faults = nullptr;
     const auto bus = transport::with_channel_faults(
         transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec)), faults,
-        transport::HotChannel::position, spec.seed, last_faulted_seq(spec), position_faults);
+        transport::HotChannel::position, spec.seed, last_faulted_seq(spec), spec.samples(), position_faults);
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
     transport::HotSubscription<hddservo::control_t, ControlAnswer> controls(
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
                     nlohmann::json{{"injector", "plant"}, {"sensor", true}, {"stuck_from", sensor_config.stuck_from},
                                    {"stuck_samples", c.stuck}, {"frozen_value", c.frozen_value},
                                    {"glitch_at", sensor_config.glitch_at}, {"glitch_offset", sensor_config.glitch_offset},
-                                   {"glitched", c.glitched}}
+                                   {"glitched", c.glitched}, {"glitched_seq", c.glitched_seq}}
                         .dump());
     }
     publish_event(aux, kPlant, "plant", "stopped",

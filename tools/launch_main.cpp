@@ -372,7 +372,8 @@ int main(int argc, char** argv) {
       return children.count(name) && !children[name].exited ? children[name].pid : pid_t{-1};
     };
     auto start_rogue = [&](const transport::FaultSpec& f) {
-      start("rogue", with({bin_dir + "/hddservo_rogue", scenario_abs, "--count", std::to_string(f.count)}, hot_flags));
+      const std::string rogue = (fs::canonical("/proc/self/exe").parent_path() / "hddservo_rogue").string();  // a tool, beside this one
+      start("rogue", with({rogue, scenario_abs, "--count", std::to_string(f.count)}, hot_flags));
     };
     while (!reap(children["plant"], false)) {
       if (!faults.empty()) {

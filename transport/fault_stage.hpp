@@ -2,8 +2,8 @@
 // The fault stage of `--fault drop|dup|reorder:CHANNEL:RATE` (transport/fault_spec.hpp): a LoopTransport
 // decorator on the publishing side of one hot channel. Each message of that channel whose seq (the int64
 // after the 8-byte fingerprint of every hot message) is at most max_seq draws one uniform number u from
-// an Rng seeded with seed and the seq (common/rng.hpp), so which samples are faulted depends on the seed
-// alone, never on timing:
+// an Rng seeded with the seed, the channel and the seq (common/rng.hpp), so which samples are faulted
+// depends on the seed alone, never on timing, and two channels fault unrelated samples:
 //   u < p_drop                        dropped (not published)
 //   p_drop <= u < p_drop + p_dup      published twice, back to back
 //   ... < p_drop + p_dup + p_reorder  held and published right after the next message (a swap)
@@ -28,6 +28,7 @@ struct ChannelFaultRates {
   double drop = 0.0, duplicate = 0.0, reorder = 0.0;  // probabilities per message
   uint64_t seed = 1;
   int64_t max_seq = std::numeric_limits<int64_t>::max();  // messages past it pass untouched
+  int64_t run_samples = std::numeric_limits<int64_t>::max();  // a reference run's span is clipped to the run
 };
 
 struct ChannelFaultCounts {
@@ -35,10 +36,13 @@ struct ChannelFaultCounts {
   int64_t eligible = 0;    // ... with seq <= max_seq and not a swap partner
   int64_t dropped = 0, duplicated = 0, reordered = 0;
   int64_t published = 0;   // messages that left (dropped ones not, duplicates twice)
+  // The same in samples: a reference_t covers seq .. last_seq (the samples a receiver that joins by
+  // sample index, like the monitor, finds missing, twice or out of order), any other message one sample.
+  int64_t dropped_samples = 0, duplicated_samples = 0, reordered_samples = 0;
 };
 
 // The fault decision of one seq (exposed for the unit test): 0 none, 1 drop, 2 duplicate, 3 reorder.
-int fault_decision(const ChannelFaultRates& rates, int64_t seq) noexcept;
+int fault_decision(const ChannelFaultRates& rates, HotChannel channel, int64_t seq) noexcept;
 
 class FaultStage final : public LoopTransport {
  public:
@@ -67,11 +71,13 @@ class FaultStage final : public LoopTransport {
   ChannelFaultCounts counts_;
   std::array<uint8_t, 4096> held_{};  // the largest hot message is 1,264 bytes (loop_transport.hpp)
   int held_size_ = 0;                 // 0: nothing held
+  int64_t held_span_ = 0;             // its samples
 };
 
 // The injector's report, the text of the process's "fault_counts" event (JSON):
 // {"injector": PROCESS, "channel": "position", "drop": p, "dup": p, "reorder": p, "seed": s, "max_seq": m,
-//  "messages": .., "eligible": .., "dropped": .., "duplicated": .., "reordered": .., "published": ..}.
+//  "messages": .., "eligible": .., "dropped": .., "duplicated": .., "reordered": .., "published": ..,
+//  "dropped_samples": .., "duplicated_samples": .., "reordered_samples": ..}.
 std::string fault_counts_json(const std::string& process, const FaultStage& stage);
 
 // Wraps `inner` in a FaultStage when `faults` has a drop, dup or reorder on `channel` (their rates
@@ -79,6 +85,7 @@ std::string fault_counts_json(const std::string& process, const FaultStage& stag
 // `stage` points at the stage (nullptr: none). Start-up only.
 std::unique_ptr<LoopTransport> with_channel_faults(std::unique_ptr<LoopTransport> inner,
                                                    const std::vector<FaultSpec>& faults, HotChannel channel,
-                                                   uint64_t default_seed, int64_t max_seq, FaultStage*& stage);
+                                                   uint64_t default_seed, int64_t max_seq, int64_t run_samples,
+                                                   FaultStage*& stage);
 
 }  // namespace hddservo::transport

@@ -29,7 +29,15 @@ TEST(SensorFault, AGlitchOffsetsOneSampleByTheGivenTracks) {
     EXPECT_EQ(f.apply(k, measured), k == 5 ? measured - 5.0 : measured) << k;
   }
   EXPECT_EQ(f.counts().glitched, 1);
+  EXPECT_EQ(f.counts().glitched_seq, 5);
   EXPECT_EQ(f.counts().stuck, 0);
+}
+
+TEST(SensorFault, AGlitchWhoseSampleWasSkippedFallsOnTheNextPublishedOne) {
+  SensorFault f({.glitch_at = 5, .glitch_offset = 3.0});
+  for (int64_t k : {3, 4, 7, 8}) EXPECT_EQ(f.apply(k, 1.0), k == 7 ? 4.0 : 1.0) << k;  // 5 and 6 skipped
+  EXPECT_EQ(f.counts().glitched, 1);
+  EXPECT_EQ(f.counts().glitched_seq, 7);
 }
 
 TEST(SensorFault, AStuckSensorFromTheFirstSampleHoldsThatSample) {

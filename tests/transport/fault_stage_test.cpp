@@ -69,7 +69,7 @@ TEST(FaultStage, WhatLeavesIsTheInputWithExactlyTheCountedDropsDuplicatesAndSwap
       ++swaps;
       continue;
     }
-    switch (fault_decision(rates, k)) {
+    switch (fault_decision(rates, HotChannel::control, k)) {
       case 1: ++drops; break;
       case 2: expected.push_back(k), expected.push_back(k), ++dups; break;
       case 3: held = k; break;
@@ -94,10 +94,10 @@ TEST(FaultStage, TheFaultedSamplesDependOnTheSeedAloneNotOnWhichMessagesCame) {
   const ChannelFaultRates rates{.drop = 0.1, .seed = 42};
   std::vector<int64_t> a, b;
   for (int64_t k = 0; k < 5000; ++k)
-    if (fault_decision(rates, k) == 1) a.push_back(k);
+    if (fault_decision(rates, HotChannel::control, k) == 1) a.push_back(k);
   // The same seqs offered in another order, with gaps, decide the same.
   for (int64_t k = 4999; k >= 0; k -= 1)
-    if (k % 3 != 0 && fault_decision(rates, k) == 1) b.push_back(k);
+    if (k % 3 != 0 && fault_decision(rates, HotChannel::control, k) == 1) b.push_back(k);
   std::vector<int64_t> a_without;
   for (int64_t k : a)
     if (k % 3 != 0) a_without.push_back(k);
@@ -105,8 +105,36 @@ TEST(FaultStage, TheFaultedSamplesDependOnTheSeedAloneNotOnWhichMessagesCame) {
   EXPECT_EQ(a_without, b);
   const ChannelFaultRates other{.drop = 0.1, .seed = 43};
   int64_t same = 0;
-  for (int64_t k = 0; k < 5000; ++k) same += (fault_decision(other, k) == 1) && (fault_decision(rates, k) == 1);
+  for (int64_t k = 0; k < 5000; ++k) same += (fault_decision(other, HotChannel::control, k) == 1) && (fault_decision(rates, HotChannel::control, k) == 1);
   EXPECT_LT(same, 100) << "another seed faults other samples (about 5000 x 0.01 = 50 in common)";
+  int64_t same_channel = 0;
+  for (int64_t k = 0; k < 5000; ++k)
+    same_channel += (fault_decision(rates, HotChannel::position, k) == 1) && (fault_decision(rates, HotChannel::control, k) == 1);
+  // A reordered position means no control for that sample: with one draw for both channels a control
+  // reorder could never fall on a sample that exists (found in a launch: 64 position swaps, 0 control).
+  EXPECT_LT(same_channel, 100) << "another channel faults other samples";
+}
+
+// A reference_t covers seq .. last_seq: the stage counts its samples too, clipped to the run, as the
+// monitor counts what it finds missing or twice by sample.
+TEST(FaultStage, CountsTheSamplesOfTheReferenceRunsItFaults) {
+  std::vector<int64_t> out;
+  const ChannelFaultRates rates{.drop = 0.3, .duplicate = 0.3, .seed = 3, .max_seq = 1000, .run_samples = 1000};
+  FaultStage stage(std::make_unique<Recorder>(out), HotChannel::reference, rates);
+  int64_t dropped = 0, duplicated = 0;
+  for (int64_t seq = 0; seq < 1000; seq += 10) {  // runs of 10 samples, the last one reaching past the run
+    std::array<uint8_t, 24> m = message(seq);
+    const int64_t last = seq + 9 + (seq == 990 ? 5 : 0);
+    for (int i = 0; i < 8; ++i) m[static_cast<size_t>(23 - i)] = static_cast<uint8_t>(last >> (8 * i));
+    stage.publish_bytes(HotChannel::reference, m.data(), static_cast<int>(m.size()));
+    const int d = fault_decision(rates, HotChannel::reference, seq);
+    if (d == 1) dropped += 10;  // clipped: 990 .. 999 is 10 samples
+    if (d == 2) duplicated += 10;
+  }
+  EXPECT_EQ(stage.counts().dropped_samples, dropped);
+  EXPECT_EQ(stage.counts().duplicated_samples, duplicated);
+  EXPECT_EQ(stage.counts().dropped_samples, 10 * stage.counts().dropped);
+  EXPECT_GT(stage.counts().dropped, 10);
 }
 
 TEST(FaultStage, WithoutAChannelFaultThereIsNoStage) {
@@ -115,7 +143,7 @@ TEST(FaultStage, WithoutAChannelFaultThereIsNoStage) {
   auto inner = std::make_unique<Recorder>(out);
   LoopTransport* raw = inner.get();
   const auto t = with_channel_faults(std::move(inner), parse_faults({"nan-control:every=5", "drop:position:0.5"}),
-                                     HotChannel::control, 1, 100, stage);
+                                     HotChannel::control, 1, 100, 103, stage);
   EXPECT_EQ(t.get(), raw);
   EXPECT_EQ(stage, nullptr);
 }

@@ -1,0 +1,353 @@
+// `servo stress --fault` in real launches (issue 12 item 6; README, "Fault injection"): each fault's
+// injected counts (summary.json's faults.injected, from the injector itself) equal what the receivers
+// counted by cause (faults.observed: the plant's and the controller's nodes, the monitor's messages),
+// exactly; the run's log holds everything the monitor received (a replay of run.lcmlog counts the same
+// messages); process faults are named in the verdict. Only quantities that do not depend on timing are
+// compared exactly (which samples are faulted is decided per seq from the seed); deadline misses and
+// the VM's own skipped samples are never asserted. Launched like safety_test.cpp: the demo scenario for
+// 1.5 s, under tools/netns_run, one at a time (RUN_SERIAL).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/write_gate.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+const std::string kSrc = HDD_SOURCE_DIR;
+const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
+
+
+json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  return json::parse(in, nullptr, false);
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+struct Launch {
+  int status = -1;
+  json summary;
+  std::string dir, output;
+};
+
+Launch launch(const std::string& name, const std::vector<std::string>& faults, const std::string& extra = "") {
+  Launch r;
+  r.dir = std::string(HDD_BINARY_DIR) + "/test_out/" + name;
+  fs::remove_all(r.dir);
+  fs::create_directories(r.dir);
+  std::string cmd = kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
+                    "/config/scenarios/demo.yaml --quiet --no-report --duration 1.5 --out " + r.dir + " " + extra;
+  for (const auto& f : faults) cmd += " --fault " + f;
+  const int rc = std::system((cmd + " >" + r.dir + "/launch.txt 2>&1").c_str());
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  r.summary = read_json(r.dir + "/summary.json");
+  r.output = slurp(r.dir + "/launch.txt");
+  return r;
+}
+
+// The injector's report in faults.injected: `injector` with `key` equal to `value` (e.g. channel).
+json injected(const json& s, const std::string& injector, const std::string& key = "", const std::string& value = "") {
+  for (const auto& j : s["faults"]["injected"])
+    if (j["injector"] == injector && (key.empty() || (j.contains(key) && j[key] == value))) return j;
+  return nullptr;
+}
+
+int64_t n(const json& j, const char* key) { return j.at(key).get<int64_t>(); }
+
+// Nothing the monitor received is missing from run.lcmlog: `servo replay` of the log counts the same
+// messages on every channel, by kind (duplicates, out of order, bad values, out of run, undecodable).
+void expect_log_holds_every_message(const Launch& r) {
+  const std::string rdir = r.dir + "/replay";
+  const int rc = std::system((kBin + "/hddservo_replay " + r.dir + "/run.lcmlog --no-report --out " + rdir + " >" +
+                              r.dir + "/replay.txt 2>&1").c_str());
+  (void)rc;  // a failed run replays to a failed verdict: the counts are what is compared
+  const json replayed = read_json(rdir + "/summary.json");
+  ASSERT_TRUE(replayed.is_object()) << slurp(r.dir + "/replay.txt");
+  for (const char* key : {"positions", "controls", "references", "truths", "duplicates", "out_of_order", "bad_values",
+                          "out_of_run", "unknown"})
+    EXPECT_EQ(replayed["messages"][key], r.summary["messages"][key]) << key;
+}
+
+void expect_head_on_the_stroke(const json& s) {
+  // The demo plant: data band [0, 100000] tracks, crash stops at -1000 and 101000; the demo seeks 1000 -> 1200.
+  ASSERT_TRUE(s["safety"].is_object()) << s.dump();
+  EXPECT_EQ(s["safety"]["retracts"], 0);
+  EXPECT_GE(s["safety"]["min_position"].get<double>(), 0.0);
+  EXPECT_LE(s["safety"]["max_position"].get<double>(), 100000.0);
+}
+
+TEST(FaultInjection, DuplicatesOnEachChannelAreCountedOnceEachByTheirReceivers) {
+  const Launch r = launch("fault_dup", {"dup:position:0.01", "dup:control:0.01", "dup:reference:0.05"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json pos = injected(r.summary, "plant", "channel", "position");
+  const json ctl = injected(r.summary, "controller", "channel", "control");
+  const json ref = injected(r.summary, "refgen", "channel", "reference");
+  ASSERT_FALSE(pos.is_null() || ctl.is_null() || ref.is_null()) << r.summary["faults"].dump();
+  const json& obs = r.summary["faults"]["observed"];
+  // About 1 % of 7,500 samples: a run that faulted nothing would prove nothing.
+  EXPECT_GT(n(pos, "duplicated"), 20);
+  EXPECT_GT(n(ctl, "duplicated"), 20);
+  EXPECT_GT(n(ref, "duplicated_samples"), 0);
+  EXPECT_EQ(n(obs["plant"], "duplicates"), n(ctl, "duplicated"));
+  EXPECT_EQ(n(obs["plant"], "out_of_order"), 0);
+  EXPECT_EQ(n(obs["controller"], "position_old"), n(pos, "duplicated"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "duplicates"),
+            n(pos, "duplicated") + n(ctl, "duplicated") + n(ref, "duplicated_samples"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "positions"), n(obs["plant"], "ticks") + n(pos, "duplicated"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "controls"), n(obs["controller"], "answered") + n(ctl, "duplicated"));
+  EXPECT_EQ(n(pos, "published"), n(pos, "messages") + n(pos, "duplicated"));
+  EXPECT_EQ(n(r.summary, "monitor_lost_samples"), 0);
+  expect_log_holds_every_message(r);
+}
+
+TEST(FaultInjection, ReorderedMessagesAreCountedOutOfOrderByTheirReceivers) {
+  const Launch r = launch("fault_reorder", {"reorder:position:0.01", "reorder:control:0.01", "reorder:reference:0.05"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json pos = injected(r.summary, "plant", "channel", "position");
+  const json ctl = injected(r.summary, "controller", "channel", "control");
+  const json ref = injected(r.summary, "refgen", "channel", "reference");
+  ASSERT_FALSE(pos.is_null() || ctl.is_null() || ref.is_null()) << r.summary["faults"].dump();
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_GT(n(pos, "reordered"), 20);
+  EXPECT_GT(n(ctl, "reordered"), 20);
+  EXPECT_GT(n(ref, "reordered_samples"), 0);
+  // A swapped control arrives after a newer one: out of order at the plant, never a duplicate.
+  EXPECT_EQ(n(obs["plant"], "out_of_order"), n(ctl, "reordered"));
+  EXPECT_EQ(n(obs["plant"], "duplicates"), 0);
+  // A swapped position y_k reaches the controller after y_{k+1}: an old position, refused.
+  EXPECT_EQ(n(obs["controller"], "position_old"), n(pos, "reordered"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_order"),
+            n(pos, "reordered") + n(ctl, "reordered") + n(ref, "reordered_samples"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "duplicates"), 0);
+  EXPECT_EQ(n(r.summary, "monitor_lost_samples"), 0);
+  expect_head_on_the_stroke(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+TEST(FaultInjection, DroppedMessagesAreTheMonitorsLostSamplesAndTheRunSaysSo) {
+  const Launch r = launch("fault_drop", {"drop:position:0.01", "drop:control:0.01", "drop:reference:0.05"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json pos = injected(r.summary, "plant", "channel", "position");
+  const json ctl = injected(r.summary, "controller", "channel", "control");
+  const json ref = injected(r.summary, "refgen", "channel", "reference");
+  ASSERT_FALSE(pos.is_null() || ctl.is_null() || ref.is_null()) << r.summary["faults"].dump();
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_GT(n(pos, "dropped"), 20);
+  EXPECT_GT(n(ctl, "dropped"), 20);
+  EXPECT_GT(n(ref, "dropped_samples"), 0);
+  // The monitor's loss beyond the plant's own skipped samples is exactly the dropped positions.
+  EXPECT_EQ(n(r.summary, "monitor_lost_samples"), n(pos, "dropped"));
+  EXPECT_EQ(n(obs["monitor"]["gap_samples"], "position"), n(pos, "dropped") + n(r.summary, "skipped_samples"));
+  EXPECT_EQ(n(obs["monitor"]["gap_samples"], "reference"), n(ref, "dropped_samples"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "positions"), n(obs["plant"], "ticks") - n(pos, "dropped"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "controls"), n(obs["controller"], "answered") - n(ctl, "dropped"));
+  EXPECT_FALSE(r.summary["passed"].get<bool>());
+  EXPECT_NE(r.summary["failures"].dump().find(std::to_string(n(pos, "dropped")) + " position samples lost"),
+            std::string::npos)
+      << r.summary["failures"].dump();
+  expect_head_on_the_stroke(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+TEST(FaultInjection, NanAndFarFutureControlsAreRefusedByThePlantOneForOne) {
+  const Launch r = launch("fault_nan_future", {"nan-control:every=500", "future-control:every=700"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  json inj = nullptr;
+  for (const auto& j : r.summary["faults"]["injected"])
+    if (j.contains("nan_controls")) inj = j;
+  ASSERT_FALSE(inj.is_null()) << r.summary["faults"].dump();
+  const json& obs = r.summary["faults"]["observed"];
+  // Multiples of 500 in 1 .. 7497: 14, of 700: 10, of both (3500, 7000): 2, NaN wins there; a multiple
+  // whose position was superseded after a stall is never answered, so at most these.
+  EXPECT_LE(n(inj, "nan_controls"), 14);
+  EXPECT_GE(n(inj, "nan_controls"), 10);
+  EXPECT_LE(n(inj, "future_controls"), 8);
+  EXPECT_GE(n(inj, "future_controls"), 5);
+  EXPECT_EQ(n(obs["plant"], "not_finite"), n(inj, "nan_controls"));
+  EXPECT_EQ(n(obs["plant"], "future"), n(inj, "future_controls"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "bad_values"), n(inj, "nan_controls"));
+  EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), n(inj, "future_controls"));
+  expect_head_on_the_stroke(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+TEST(FaultInjection, ARoguePublisherInTheLaunchIsRefusedByThePlantMessageForMessage) {
+  const Launch r = launch("fault_rogue", {"rogue:control:count=99@0.6"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json rogue = injected(r.summary, "rogue");
+  ASSERT_FALSE(rogue.is_null()) << r.summary["faults"].dump() << slurp(r.dir + "/rogue.log");
+  EXPECT_EQ(n(rogue, "sent"), 99);
+  EXPECT_EQ(n(rogue, "failed"), 0);
+  EXPECT_EQ(n(rogue, "wrong_sender"), 33);
+  EXPECT_EQ(n(rogue, "bad_size"), 33);
+  EXPECT_EQ(n(rogue, "garbage"), 33);
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_EQ(n(obs["plant"], "wrong_sender"), 33);
+  EXPECT_EQ(n(obs["plant"], "bad_size"), 33);
+  EXPECT_EQ(n(obs["plant"], "wrong_type"), 33);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "unknown"), 33);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), 66) << "the rogue's controls carry seqs past the run";
+  expect_head_on_the_stroke(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+// The trace the monitor wrote (trace.csv: seq, t_s, measured, true_position, reference, target, ...).
+struct TraceRow {
+  double measured, truth, target;
+};
+std::vector<TraceRow> read_trace(const std::string& path) {
+  std::vector<TraceRow> rows;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() < 6) continue;
+    rows.push_back({std::stod(f[2]), std::stod(f[3]), std::stod(f[5])});
+  }
+  return rows;
+}
+
+TEST(FaultInjection, AStuckSensorRepeatsOneValueAndAGlitchIsOnePesSampleOffByNTracks) {
+  const Launch r = launch("fault_sensor", {"stuck-sensor@0.9+0.01", "glitch@1.2:tracks=5"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  json inj = nullptr;
+  for (const auto& j : r.summary["faults"]["injected"])
+    if (j.contains("sensor")) inj = j;
+  ASSERT_FALSE(inj.is_null()) << r.summary["faults"].dump();
+  const int64_t k0 = n(inj, "stuck_from"), kg = n(inj, "glitched_seq");
+  EXPECT_EQ(k0, 4500);
+  EXPECT_GE(kg, 6000);
+  EXPECT_LT(kg, 6010) << "the first published sample at or after 1.2 s";
+  EXPECT_EQ(n(inj, "glitched"), 1);
+  const std::vector<TraceRow> t = read_trace(r.dir + "/trace.csv");
+  ASSERT_GT(t.size(), static_cast<size_t>(kg + 10));
+  // The samples the plant published in the stuck window (those with no position are its own skips).
+  std::vector<int8_t> missing(t.size(), 0);
+  for (const auto& run : r.summary["gaps"]["position"])
+    for (int64_t k = run[0].get<int64_t>(); k < run[0].get<int64_t>() + run[1].get<int64_t>(); ++k)
+      if (k < static_cast<int64_t>(missing.size())) missing[static_cast<size_t>(k)] = 1;
+  int64_t stuck_seen = 0;
+  const double frozen = inj["frozen_value"].get<double>();
+  for (int64_t k = k0; k < k0 + 50; ++k)
+    if (!missing[static_cast<size_t>(k)]) {
+      EXPECT_EQ(t[static_cast<size_t>(k)].measured, frozen) << k;  // bit for bit
+      ++stuck_seen;
+    }
+  EXPECT_EQ(stuck_seen, n(inj, "stuck_samples"));
+  EXPECT_NE(t[static_cast<size_t>(k0 + 50)].measured, frozen);
+  // Everywhere else the measurement is the truth plus the demo's sensor noise (sigma 0.015 track: 0.1 is
+  // 6.7 sigma); at the glitch it is 5 tracks off, so the PES of that one sample is off by 5.
+  for (size_t k = 0; k < t.size(); ++k) {
+    if (static_cast<int64_t>(k) >= k0 && static_cast<int64_t>(k) < k0 + 50) continue;
+    const double e = t[k].measured - t[k].truth;
+    if (static_cast<int64_t>(k) == kg)
+      EXPECT_NEAR(e, 5.0, 0.1);
+    else
+      EXPECT_LT(std::abs(e), 0.1) << k;
+  }
+  // The write gate (common/write_gate.hpp, the demo plant's 0.15-track threshold, 5 good samples to
+  // re-enable) over the PES of the following around the glitch: inhibited for at least 5 samples after.
+  hddservo::WriteGate gate(0.15, 5);
+  gate.restart();
+  std::vector<bool> written;
+  for (int64_t k = kg - 200; k <= kg + 10; ++k) written.push_back(gate.on_sample(t[static_cast<size_t>(k)].measured -
+                                                                                 t[static_cast<size_t>(k)].target));
+  for (int64_t k = kg + 1; k <= kg + 5; ++k) EXPECT_FALSE(written[static_cast<size_t>(k - kg + 200)]) << k;
+  EXPECT_GE(gate.counts().over_threshold, 1);
+  expect_head_on_the_stroke(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+// kill / stop of each process: the verdict names the process, the signal and the time, passed is false.
+struct ProcessFault {
+  const char* spec;
+  const char* process;
+  bool kill;
+  bool completes;  // the plant still reaches the run's last sample
+};
+void PrintTo(const ProcessFault& p, std::ostream* os) { *os << p.spec; }
+class ProcessFaults : public testing::TestWithParam<ProcessFault> {};
+
+TEST_P(ProcessFaults, TheVerdictSaysWhichProcessWhenAndThatTheRunFailed) {
+  const ProcessFault p = GetParam();
+  const Launch r = launch(std::string("fault_") + (p.kill ? "kill_" : "stop_") + p.process, {p.spec});
+  EXPECT_NE(r.status, 0) << r.output;
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json& s = r.summary;
+  EXPECT_FALSE(s["passed"].get<bool>());
+  ASSERT_EQ(s["faults"]["process"].size(), 1u) << s["faults"].dump();
+  const json& f = s["faults"]["process"][0];
+  EXPECT_EQ(f["process"], p.process);
+  EXPECT_EQ(f["signal"], p.kill ? "SIGKILL" : "SIGSTOP");
+  EXPECT_TRUE(f["done"].get<bool>());
+  EXPECT_GT(n(f, "pid"), 0);
+  const double at = f["at_s"].get<double>(), done = f["done_at_s"].get<double>();
+  EXPECT_GE(done, at);
+  EXPECT_LT(done, at + 0.1) << "the launcher polls at least every 50 ms";
+  if (p.kill) {
+    EXPECT_EQ(f["outcome"], "killed by signal Killed");
+  } else {
+    EXPECT_TRUE(f["resumed"].get<bool>());
+    EXPECT_NEAR(f["resumed_at_s"].get<double>() - done, f["duration_s"].get<double>(), 0.1);
+  }
+  EXPECT_NE(s["failures"].dump().find(std::string("fault injected (") + p.spec + "): " +
+                                      (p.kill ? "SIGKILL" : "SIGSTOP") + " to the " + p.process),
+            std::string::npos)
+      << s["failures"].dump();
+  EXPECT_EQ(s["completed"].get<bool>(), p.completes) << s.dump();
+  if (std::string(p.process) == "controller") {  // the plant's watchdog retracts the head
+    ASSERT_TRUE(s["safety"].is_object());
+    EXPECT_EQ(s["safety"]["retracts"], 1);
+    EXPECT_EQ(s["safety"]["cause"], "watchdog");
+  }
+  if (std::string(p.process) != "monitor") expect_log_holds_every_message(r);
+  if (std::string(p.process) == "monitor" && p.kill) {
+    EXPECT_NE(s["failures"].dump().find("no summary from the monitor"), std::string::npos);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryProcess, ProcessFaults,
+    testing::Values(ProcessFault{"kill:plant@0.8", "plant", true, false},
+                    ProcessFault{"kill:controller@0.8", "controller", true, false},
+                    ProcessFault{"kill:monitor@0.8", "monitor", true, false},
+                    ProcessFault{"kill:bridge@0.8", "bridge", true, false},
+                    ProcessFault{"stop:refgen@0.8+0.3", "refgen", false, true},
+                    ProcessFault{"stop:bridge@0.8+0.3", "bridge", false, true},
+                    ProcessFault{"stop:plant@0.8+0.3", "plant", false, true}),
+    [](const testing::TestParamInfo<ProcessFault>& i) {
+      return std::string(i.param.kill ? "Kill" : "Stop") + char(std::toupper(i.param.process[0])) + (i.param.process + 1);
+    });
+
+// A malformed spec is refused before anything starts: exit 2, a message naming it, no output folder.
+TEST(FaultInjection, AMalformedSpecIsRefusedBeforeAnythingStarts) {
+  const std::string dir = std::string(HDD_BINARY_DIR) + "/test_out/fault_malformed";
+  fs::remove_all(dir);
+  const std::string log = std::string(HDD_BINARY_DIR) + "/test_out/fault_malformed.txt";
+  const int rc = std::system((kBin + "/hddservo_launch " + kSrc + "/config/scenarios/demo.yaml --out " + dir +
+                              " --fault kill:plant@0.5 --fault drop:control:1.5 >" + log + " 2>&1").c_str());
+  EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 2);
+  EXPECT_NE(slurp(log).find("--fault 'drop:control:1.5': expected a rate in (0, 1], got 1.5"), std::string::npos)
+      << slurp(log);
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+}  // namespace
