@@ -313,7 +313,18 @@ TEST_P(ProcessFaults, TheVerdictSaysWhichProcessWhenAndThatTheRunFailed) {
             std::string::npos)
       << s["failures"].dump();
   EXPECT_EQ(s["completed"].get<bool>(), p.completes) << s.dump();
-  if (std::string(p.process) == "controller") {  // the plant's watchdog retracts the head
+  // What the stop did, seen by the others (0.3 s stopped): the plant skipped about 1,500 samples; the
+  // controller ran out of references (the refgen's lead is far shorter); the bridge's shm queues (256
+  // messages, 51 ms of positions) overflowed and it counted messages lost.
+  const std::string who = p.process;
+  if (!p.kill && who == "plant") {
+    EXPECT_GE(n(s, "skipped_samples"), 1250);
+  } else if (!p.kill && who == "refgen") {
+    EXPECT_GT(n(s["faults"]["observed"]["controller"], "missing_references"), 0);
+  } else if (!p.kill && who == "bridge") {
+    EXPECT_GT(n(s["timing"]["bridge"], "missing_inputs"), 0) << s["timing"]["bridge"].dump();
+  }
+  if (who == "controller") {  // the plant's watchdog retracts the head
     ASSERT_TRUE(s["safety"].is_object());
     EXPECT_EQ(s["safety"]["retracts"], 1);
     EXPECT_EQ(s["safety"]["cause"], "watchdog");
