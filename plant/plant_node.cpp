@@ -120,7 +120,6 @@ ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
     ++count;
     return v;
   };
-  if (retracting_) return refuse(safety_.ignored_controls, ControlVerdict::retracting);
   if (c.sender_id != config_.controller_id) return refuse(counts_.wrong_sender, ControlVerdict::wrong_sender);
   if (c.out.n_u < 1 || c.out.n_u > kMaxSubsteps || c.out.n_ahead < 0 || c.out.n_ahead > kMaxAhead)
     return refuse(counts_.bad_size, ControlVerdict::bad_size);
@@ -132,6 +131,10 @@ ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
     if (c.seq < last_received_seq_) return refuse(counts_.out_of_order, ControlVerdict::out_of_order);
   }
   if (c.seq >= 0) last_received_seq_ = c.seq;
+  // A well-formed control in order: while RETRACT is latched it is ignored (the malformed and misordered
+  // ones above are counted by their cause whatever the latch, so that a fault's count never depends on
+  // whether a stall latched a retract meanwhile).
+  if (retracting_) return refuse(safety_.ignored_controls, ControlVerdict::retracting);
   // Not newer than the control already held (held_.seq >= -1, so this also refuses every negative seq,
   // before the subtraction below: with seq = -2^63 it overflowed, found by tests/fuzz/plant_control_fuzz.cpp).
   if (c.seq <= held_.seq) return refuse(counts_.stale, ControlVerdict::stale);

@@ -29,7 +29,8 @@
 // (the input would be held: past the answer to the previous sample and past its control-ahead horizon)
 // counts as a held period; after watchdog_samples consecutive held periods the next one latches RETRACT.
 // From then on every tick is one period of the emulator's retract loop (PlantEmulator::step_retract),
-// every control is ignored (counted), until reset_retract(). The watchdog arms with the first accepted
+// every well-formed control is ignored (counted in ignored_controls; a malformed or misordered one is
+// still counted by its cause), until reset_retract(). The watchdog arms with the first accepted
 // control (before it the head rests where it started). The plant's own late wake-ups do not count
 // towards the watchdog: a skipped index is not a period in which the controller failed. In lockstep a
 // control answers every sample, so the watchdog never fires.
@@ -62,7 +63,7 @@ struct SafetyCounts {
   double position_at_last_good = 0.0;  // true head position at that sample [output unit]
   double position_at_latch = 0.0;      // ... at the sample before the first retract period
   int64_t parked_seq = -1;       // the first sample with the head on the ramp (-1: not parked)
-  int64_t ignored_controls = 0;  // controls that arrived while RETRACT was latched
+  int64_t ignored_controls = 0;  // well-formed, in-order controls that arrived while RETRACT was latched
   int64_t resets = 0;            // reset_retract() calls that released a latch
   double min_position = 0.0, max_position = 0.0;  // extremes of the true head position over the run
   // Tracks the head moved between the last good control and the latch [output unit].

@@ -4,6 +4,8 @@
 // independently: position p_{k+1} = p_k + v_k T + K u T^2 / 2, velocity v_{k+1} = v_k + K u T.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <algorithm>
 #include <cmath>
 
@@ -117,9 +119,15 @@ TEST(Watchdog, IgnoresControlsUntilAnExplicitReset) {
   ASSERT_TRUE(node.retracting());
   EXPECT_EQ(node.safety().latched_seq, 15);
   EXPECT_EQ(node.on_control(control(15, 0.2)), ControlVerdict::retracting);
+  // Malformed and misordered controls keep their own causes while latched (servo stress --fault counts
+  // them one for one whether or not a stall latched a retract meanwhile).
+  EXPECT_EQ(node.on_control(control(15, 0.2)), ControlVerdict::duplicate);
+  EXPECT_EQ(node.on_control(control(14, 0.2)), ControlVerdict::out_of_order);
+  EXPECT_EQ(node.on_control(control(15, std::numeric_limits<double>::quiet_NaN())), ControlVerdict::not_finite);
   node.on_tick(16);
   EXPECT_TRUE(node.retracting());
   EXPECT_EQ(node.safety().ignored_controls, 1);
+  EXPECT_EQ(node.counts().duplicates + node.counts().out_of_order + node.counts().not_finite, 3);
   EXPECT_EQ(node.counts().accepted, 1);
   EXPECT_TRUE(node.reset_retract());
   EXPECT_FALSE(node.reset_retract());  // nothing latched any more
