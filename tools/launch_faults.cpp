@@ -23,8 +23,7 @@ std::string fixed(double v, int digits) {
 FaultSchedule::FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s)
     : faults_(std::move(faults)), T_(sample_time_s) {
   for (const auto& f : faults_)
-    if (f.kind == transport::FaultKind::kill || f.kind == transport::FaultKind::stop ||
-        f.kind == transport::FaultKind::rogue)
+    if (f.kind == transport::FaultKind::kill || f.kind == transport::FaultKind::stop)
       actions_.push_back(Action{.spec = f, .outcome = {}});
 }
 
@@ -34,8 +33,7 @@ bool FaultSchedule::has_process_faults() const {
   return false;
 }
 
-int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<pid_t(const std::string&)>& pid_of,
-                            const std::function<void(const transport::FaultSpec&)>& start_rogue) {
+int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<pid_t(const std::string&)>& pid_of) {
   t0_ns_ = t0_ns;
   int64_t next = std::numeric_limits<int64_t>::max();
   for (Action& a : actions_) {
@@ -47,10 +45,6 @@ int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<p
       }
       a.done = true;
       a.done_at_s = seconds_since(now_ns, t0_ns);
-      if (a.spec.kind == transport::FaultKind::rogue) {
-        start_rogue(a.spec);
-        continue;
-      }
       a.pid = pid_of(a.spec.process);
       if (a.pid <= 0) {
         a.outcome = "not running at the fault's time";
@@ -134,8 +128,6 @@ nlohmann::json FaultSchedule::section(const std::vector<hddservo::event_t>& even
     nlohmann::json j = nlohmann::json::parse(e.text, nullptr, false);
     if (!j.is_object()) continue;
     if (e.kind == "fault_counts") {
-      for (const Action& a : actions_)
-        if (a.spec.kind == transport::FaultKind::rogue && e.process == "rogue") j["started_at_s"] = a.done_at_s;
       injected.push_back(j);
     } else {
       observed[e.process] = j;  // the latest report of each process wins

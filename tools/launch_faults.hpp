@@ -1,7 +1,7 @@
 #pragma once
 // The launcher's side of `servo stress --fault` (transport/fault_spec.hpp, README "Fault injection"): it
-// carries out the process faults (SIGKILL, SIGSTOP + SIGCONT) and starts the rogue publisher at their
-// times, records what really happened, and after the run writes summary.json's `faults` section from
+// carries out the process faults (SIGKILL, SIGSTOP + SIGCONT) at their times (the rogue publisher it
+// starts with the launch: it waits for its sample itself), records what really happened, and after the run writes summary.json's `faults` section from
 // that record and from the processes' reports (their "counts" and "fault_counts" events):
 //   faults.specs       the specs as given
 //   faults.process     per kill / stop: process, pid, signal, at_s asked, done_at_s (after sample 0, the
@@ -30,10 +30,8 @@ class FaultSchedule {
   explicit FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s);
 
   // Does what is due at `now_ns`, sample 0 being at t0_ns. pid_of(name) gives a running child's pid (or
-  // -1); start_rogue(spec) starts the rogue publisher. Returns the time [ns] of the next action (or
-  // INT64_MAX when nothing is left).
-  int64_t poll(int64_t now_ns, int64_t t0_ns, const std::function<pid_t(const std::string&)>& pid_of,
-               const std::function<void(const transport::FaultSpec&)>& start_rogue);
+  // -1). Returns the time [ns] of the next action (or INT64_MAX when nothing is left).
+  int64_t poll(int64_t now_ns, int64_t t0_ns, const std::function<pid_t(const std::string&)>& pid_of);
   // SIGCONT to every process still stopped (the run is ending).
   void resume_all(int64_t now_ns);
   // Once the processes are reaped: how each targeted one ended.

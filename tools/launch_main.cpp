@@ -349,6 +349,15 @@ int main(int argc, char** argv) {
       }
       if (!answered) return fail("no answer from the reference generator to seek " + std::to_string(cmd.seq));
     }
+    // The rogue publisher of --fault rogue:... (a tool beside this one): ready before the plant starts, it
+    // begins at its sample by itself.
+    for (const auto& f : faults) {
+      if (f.kind != transport::FaultKind::rogue) continue;
+      const std::string rogue = (fs::canonical("/proc/self/exe").parent_path() / "hddservo_rogue").string();
+      start("rogue", with({rogue, scenario_abs, "--count", std::to_string(f.count), "--from-sample",
+                           std::to_string(std::llround(f.at_s / spec.sample_time_s))}, hot_flags));
+      if (!wait_for("rogue", "ready", 10.0)) return fail("the rogue publisher did not start");
+    }
     publish_event(bus, kLauncher, "launch", "go", "start streaming");
     if (!wait_for("refgen", "streaming", 10.0)) return fail("the reference generator did not start streaming");
 
@@ -371,16 +380,12 @@ int main(int argc, char** argv) {
     auto pid_of = [&](const std::string& name) {
       return children.count(name) && !children[name].exited ? children[name].pid : pid_t{-1};
     };
-    auto start_rogue = [&](const transport::FaultSpec& f) {
-      const std::string rogue = (fs::canonical("/proc/self/exe").parent_path() / "hddservo_rogue").string();  // a tool, beside this one
-      start("rogue", with({rogue, scenario_abs, "--count", std::to_string(f.count)}, hot_flags));
-    };
     while (!reap(children["plant"], false)) {
       if (!faults.empty()) {
         if (t0_ns < 0)
           for (const auto& e : events)
             if (e.process == "plant" && e.kind == "started") t0_ns = e.t_mono_ns + 200'000'000;
-        if (t0_ns >= 0) next_fault_ns = schedule.poll(monotonic_ns(), t0_ns, pid_of, start_rogue);
+        if (t0_ns >= 0) next_fault_ns = schedule.poll(monotonic_ns(), t0_ns, pid_of);
       }
       if (g_stop_requested) {
         std::cerr << "launch: interrupted; stopping every process\n";

@@ -1,7 +1,9 @@
 // hddservo_rogue: the rogue publisher of `servo stress --fault rogue:control:count=N` (README, "Fault
-// injection"). Started by the launcher inside a running launch (over shm it joins that launch's RouDi
-// through HDDSERVO_SHM_NAMESPACE_PID, which the launcher sets; over LCM it publishes in the launch's
-// network namespace), it puts N messages on HDD_CONTROL, one every --interval-us, cycling three kinds:
+// injection"). Started by the launcher with the launch's other processes, before the plant (over shm it
+// joins that launch's RouDi through HDDSERVO_SHM_NAMESPACE_PID, which the launcher sets; over LCM it
+// publishes in the launch's network namespace), it announces "ready", watches HDD_POSITION and, from the
+// first position with seq >= --from-sample, puts N messages on HDD_CONTROL, one every --interval-us,
+// cycling three kinds:
 //   i mod 3 = 0  a well-formed control_t from a foreign sender id (99): the plant counts wrong_sender
 //   i mod 3 = 1  a control_t with the controller's sender id and n_u = 0: the plant counts bad_size
 //   i mod 3 = 2  40 bytes of garbage (common/rng.hpp): no control_t, the plant counts wrong_type
@@ -9,6 +11,7 @@
 // and none of them lands in the run's trace. At the end it reports what it sent as a "fault_counts" event.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -33,6 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("scenario", scenario_path, "scenario YAML of the running launch")->required()->check(CLI::ExistingFile);
   app.add_option("--count", count, "messages to send")->required()->check(CLI::PositiveNumber);
   app.add_option("--interval-us", interval_us, "time between two messages [us]")->check(CLI::Range(1, 1000000));
+  int64_t from_sample = 0;
+  app.add_option("--from-sample", from_sample, "start once the plant has published this sample")->check(CLI::NonNegativeNumber);
   HotChannelOptions hot_options;
   hot_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
@@ -43,7 +48,18 @@ int main(int argc, char** argv) {
     LcmBus aux("rogue", LcmBus::Use::send_only);
     const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "rogue");
     bus->advertise(transport::HotChannel::control);
+    int64_t newest_position = -1;  // the seq of the newest position seen (its int64 after the fingerprint)
+    bus->subscribe(transport::HotChannel::position, [&](const uint8_t* data, int size) {
+      if (size < 16) return;
+      uint64_t v = 0;
+      for (int i = 8; i < 16; ++i) v = (v << 8) | data[i];
+      newest_position = std::max(newest_position, static_cast<int64_t>(v));
+    });
     if (!bus->wait_for_subscribers(5.0)) throw TransportError("rogue: no subscriber on HDD_CONTROL within 5 s");
+    if (!bus->wait_for_subscriptions(5.0)) throw TransportError("rogue: HDD_POSITION not connected within 5 s");
+    publish_event(aux, 99, "rogue", "ready", "from sample " + std::to_string(from_sample) + ", " + std::to_string(count) + " messages");
+    while (newest_position < from_sample && !g_stop_requested) bus->dispatch(10'000'000);
+    const int64_t started_at = newest_position;
     hddservo::control_t msg{};
     transport::reserve_arrays(msg);
     Rng rng(spec.seed);
@@ -78,7 +94,8 @@ int main(int argc, char** argv) {
     publish_event(aux, 99, "rogue", "fault_counts",
                   nlohmann::json{{"injector", "rogue"}, {"channel", "control"}, {"wrong_sender", wrong_sender},
                                  {"bad_size", bad_size}, {"garbage", garbage_sent}, {"failed", failed},
-                                 {"sent", wrong_sender + bad_size + garbage_sent}}
+                                 {"sent", wrong_sender + bad_size + garbage_sent}, {"from_sample", from_sample},
+                                 {"started_at_sample", started_at}}
                       .dump());
     return 0;
   });

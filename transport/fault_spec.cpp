@@ -188,6 +188,9 @@ void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool 
     if (timed && f.at_s >= duration_s)
       throw FaultSpecError("--fault '" + f.text + "': expected a time before the run's end (" +
                            std::to_string(duration_s) + " s), got " + std::to_string(f.at_s) + " s");
+    if (f.kind == FaultKind::rogue && f.at_s + 1e-3 * static_cast<double>(f.count) + 0.2 > duration_s)
+      throw FaultSpecError("--fault '" + f.text + "': expected the rogue's messages (one per ms from T) to end 0.2 s "
+                           "before the run does (" + std::to_string(duration_s) + " s)");
     if (f.process == "bridge" && !has_bridge)
       throw FaultSpecError("--fault '" + f.text + "': expected a process of this launch: the bridge runs only "
                            "when the hot channels are on shm");

@@ -47,7 +47,7 @@ struct Launch {
 
 Launch launch(const std::string& name, const std::vector<std::string>& faults, const std::string& extra = "") {
   Launch r;
-  r.dir = std::string(HDD_BINARY_DIR) + "/test_out/" + name;
+  r.dir = std::string(HDD_BINARY_DIR) + "/test_out/inject_" + name;
   fs::remove_all(r.dir);
   fs::create_directories(r.dir);
   std::string cmd = kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
@@ -83,6 +83,11 @@ void expect_log_holds_every_message(const Launch& r) {
     EXPECT_EQ(replayed["messages"][key], r.summary["messages"][key]) << key;
 }
 
+// The fault stage and the injectors allocate nothing in the loops (alloc_counter, per loop thread).
+void expect_loops_allocate_nothing(const json& s) {
+  for (const char* p : {"plant", "controller", "refgen"}) EXPECT_EQ(s["timing"][p]["allocations"], 0) << p;
+}
+
 // The head never leaves the stroke (the demo plant's crash stops at -1000 and 101000 tracks). Whether
 // the watchdog latched a retract is not asserted: a VM stall of the control path past its 5 ms does
 // that whatever fault is injected (it is a deadline miss), and the counts above stay exact either way.
@@ -113,6 +118,7 @@ TEST(FaultInjection, DuplicatesOnEachChannelAreCountedOnceEachByTheirReceivers) 
   EXPECT_EQ(n(obs["monitor"]["messages"], "controls"), n(obs["controller"], "answered") + n(ctl, "duplicated"));
   EXPECT_EQ(n(pos, "published"), n(pos, "messages") + n(pos, "duplicated"));
   EXPECT_EQ(n(r.summary, "monitor_lost_samples"), 0);
+  expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
 }
 
@@ -137,6 +143,7 @@ TEST(FaultInjection, ReorderedMessagesAreCountedOutOfOrderByTheirReceivers) {
   EXPECT_EQ(n(obs["monitor"]["messages"], "duplicates"), 0);
   EXPECT_EQ(n(r.summary, "monitor_lost_samples"), 0);
   expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
 }
 
@@ -162,6 +169,7 @@ TEST(FaultInjection, DroppedMessagesAreTheMonitorsLostSamplesAndTheRunSaysSo) {
             std::string::npos)
       << r.summary["failures"].dump();
   expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
 }
 
@@ -184,6 +192,7 @@ TEST(FaultInjection, NanAndFarFutureControlsAreRefusedByThePlantOneForOne) {
   EXPECT_EQ(n(obs["monitor"]["messages"], "bad_values"), n(inj, "nan_controls"));
   EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), n(inj, "future_controls"));
   expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
 }
 
@@ -197,6 +206,8 @@ TEST(FaultInjection, ARoguePublisherInTheLaunchIsRefusedByThePlantMessageForMess
   EXPECT_EQ(n(rogue, "wrong_sender"), 33);
   EXPECT_EQ(n(rogue, "bad_size"), 33);
   EXPECT_EQ(n(rogue, "garbage"), 33);
+  EXPECT_GE(n(rogue, "started_at_sample"), 3000);
+  EXPECT_LT(n(rogue, "started_at_sample"), 3100) << "it starts at the first position it sees from 0.6 s on";
   const json& obs = r.summary["faults"]["observed"];
   EXPECT_EQ(n(obs["plant"], "wrong_sender"), 33);
   EXPECT_EQ(n(obs["plant"], "bad_size"), 33);
@@ -204,6 +215,35 @@ TEST(FaultInjection, ARoguePublisherInTheLaunchIsRefusedByThePlantMessageForMess
   EXPECT_EQ(n(obs["monitor"]["messages"], "unknown"), 33);
   EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), 66) << "the rogue's controls carry seqs past the run";
   expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+// Over LCM (realtime.transport lcm): the rogue publishes into the launch's network namespace, and the
+// fault stage sits on the LCM transport the same way.
+TEST(FaultInjection, OverLcmTheRogueAndTheFaultStageAreCountedTheSame) {
+  const Launch r = launch("fault_lcm", {"rogue:control:count=99@0.6", "dup:control:0.01", "reorder:position:0.01"},
+                          "--transport lcm");
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json rogue = injected(r.summary, "rogue");
+  const json pos = injected(r.summary, "plant", "channel", "position");
+  const json ctl = injected(r.summary, "controller", "channel", "control");
+  ASSERT_FALSE(rogue.is_null() || pos.is_null() || ctl.is_null()) << r.summary["faults"].dump();
+  EXPECT_EQ(n(rogue, "sent"), 99);
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_EQ(n(obs["plant"], "wrong_sender"), n(rogue, "wrong_sender"));
+  EXPECT_EQ(n(obs["plant"], "bad_size"), n(rogue, "bad_size"));
+  EXPECT_EQ(n(obs["plant"], "wrong_type"), n(rogue, "garbage"));
+  EXPECT_GE(n(rogue, "started_at_sample"), 3000);
+  EXPECT_LT(n(rogue, "started_at_sample"), 3100) << "the first position it sees from 0.6 s on";
+  EXPECT_GT(n(ctl, "duplicated"), 20);
+  EXPECT_GT(n(pos, "reordered"), 20);
+  EXPECT_EQ(n(obs["plant"], "duplicates"), n(ctl, "duplicated"));
+  EXPECT_EQ(n(obs["controller"], "position_old"), n(pos, "reordered"));
+  // The monitor is not compared here: over LCM it is a UDP receiver at low priority, and what a loaded
+  // machine makes it lose (monitor_lost_samples) is timing; the log still holds all it received.
+  expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
 }
 
@@ -274,6 +314,7 @@ TEST(FaultInjection, AStuckSensorRepeatsOneValueAndAGlitchIsOnePesSampleOffByNTr
   for (int64_t k = kg + 1; k <= kg + 5; ++k) EXPECT_FALSE(written[static_cast<size_t>(k - kg + 200)]) << k;
   EXPECT_GE(gate.counts().over_threshold, 1);
   expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
 }
 

@@ -2,20 +2,17 @@
 // watchdog latch RETRACT and park the head on the ramp within the configured time, the head never leaves
 // the stroke, and the run fails naming the cause, with the numbers in summary.json's `safety` section;
 // SIGKILL of the refgen gives passed false and completed false; the log of a run cut in half replays to
-// a failure that says it is truncated. Launched like launch_test.cpp (tools/netns_run, serial).
+// a failure that says it is truncated. Launched like launch_test.cpp (tools/netns_run, serial); each
+// fault is the launcher's own `--fault` (README, "Fault injection"), at 1 s after sample 0.
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <thread>
 
 namespace {
 
@@ -42,59 +39,20 @@ std::string out_dir(const std::string& name) {
   return d;
 }
 
-// The pid of the launcher's child whose command name starts with `comm` (15 characters at most), or -1.
-pid_t child_of(pid_t parent, const std::string& comm) {
-  for (const auto& entry : fs::directory_iterator("/proc")) {
-    const std::string name = entry.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream in(entry.path() / "stat");
-    std::string stat((std::istreambuf_iterator<char>(in)), {});
-    const auto open = stat.find('('), close = stat.rfind(')');
-    if (open == std::string::npos || close == std::string::npos) continue;
-    const std::string c = stat.substr(open + 1, close - open - 1);
-    int ppid = 0;
-    char state = 0;
-    if (std::sscanf(stat.c_str() + close + 1, " %c %d", &state, &ppid) != 2) continue;
-    if (ppid == parent && comm.compare(0, c.size(), c) == 0) return static_cast<pid_t>(std::stoi(name));
-  }
-  return -1;
-}
-
 struct FaultRun {
   int status = -1;
   nlohmann::json summary;
   std::string dir, output;
 };
 
-// Launches the demo for `duration_s`; `fault` runs once the plant has been running for about 1 s, given
-// the launcher's pid.
-template <typename Fault>
-FaultRun launch_with_fault(const std::string& name, double duration_s, Fault fault) {
+// Launches the demo for `duration_s` with the launcher's `--fault SPEC`.
+FaultRun launch_with_fault(const std::string& name, double duration_s, const std::string& fault) {
   FaultRun r;
   r.dir = out_dir(name);
   const std::string cmd = kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
                           "/config/scenarios/demo.yaml --quiet --no-report --duration " + std::to_string(duration_s) +
-                          " --out " + r.dir + " >" + r.dir + "/launch.txt 2>&1";
-  const pid_t sh = fork();
-  if (sh == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  pid_t launcher = -1, plant = -1;
-  for (int i = 0; i < 3000 && plant < 0; ++i) {  // up to 30 s for start-up
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    if (launcher < 0) {
-      std::ifstream in(r.dir + "/launcher.pid");
-      if (!(in >> launcher)) launcher = -1;
-    }
-    if (launcher > 0) plant = child_of(launcher, "hddservo_plant");
-  }
-  if (plant > 0) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // 0.2 s start delay + 1 s of the run
-    fault(launcher);
-  }
-  int st = 0;
-  waitpid(sh, &st, 0);
+                          " --out " + r.dir + " --fault " + fault + " >" + r.dir + "/launch.txt 2>&1";
+  const int st = std::system(cmd.c_str());
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   r.summary = read_json(r.dir + "/summary.json");
   r.output = slurp(r.dir + "/launch.txt");
@@ -135,11 +93,7 @@ void expect_retracted_and_parked(const nlohmann::json& s, const std::string& out
 }
 
 TEST(Faults, SigkillOfTheControllerRetractsTheHeadToTheRampAndTheRunFailsNamingTheCause) {
-  const FaultRun r = launch_with_fault("fault_kill_controller", 3.0, [](pid_t launcher) {
-    const pid_t c = child_of(launcher, "hddservo_controller");
-    ASSERT_GT(c, 0);
-    kill(c, SIGKILL);
-  });
+  const FaultRun r = launch_with_fault("fault_kill_controller", 3.0, "kill:controller@1.0");
   EXPECT_NE(r.status, 0) << r.output;
   expect_retracted_and_parked(r.summary, r.output);
   if (!r.summary.is_object()) return;
@@ -149,13 +103,7 @@ TEST(Faults, SigkillOfTheControllerRetractsTheHeadToTheRampAndTheRunFailsNamingT
 }
 
 TEST(Faults, SigstopOfTheControllerRetractsIgnoresItsLateControlsAndNeverLeavesTheStroke) {
-  const FaultRun r = launch_with_fault("fault_stop_controller", 3.0, [](pid_t launcher) {
-    const pid_t c = child_of(launcher, "hddservo_controller");
-    ASSERT_GT(c, 0);
-    kill(c, SIGSTOP);
-    std::this_thread::sleep_for(std::chrono::seconds(1));
-    kill(c, SIGCONT);
-  });
+  const FaultRun r = launch_with_fault("fault_stop_controller", 3.0, "stop:controller@1.0+1.0");
   EXPECT_NE(r.status, 0) << r.output;
   expect_retracted_and_parked(r.summary, r.output);
   if (!r.summary.is_object()) return;
@@ -184,11 +132,7 @@ TEST(Faults, SigstopOfTheControllerRetractsIgnoresItsLateControlsAndNeverLeavesT
 }
 
 TEST(Faults, SigkillOfTheRefgenGivesPassedFalseAndCompletedFalse) {
-  const FaultRun r = launch_with_fault("fault_kill_refgen", 3.0, [](pid_t launcher) {
-    const pid_t g = child_of(launcher, "hddservo_refgen");
-    ASSERT_GT(g, 0);
-    kill(g, SIGKILL);
-  });
+  const FaultRun r = launch_with_fault("fault_kill_refgen", 3.0, "kill:refgen@1.0");
   EXPECT_NE(r.status, 0) << r.output;
   ASSERT_TRUE(r.summary.is_object()) << r.output;
   EXPECT_FALSE(r.summary["passed"].get<bool>());
