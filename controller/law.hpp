@@ -41,7 +41,8 @@ struct ControlInput {
   // Samples skipped since the previous update (a stalled controller answers the newest sample): the law
   // keeps its state coherent across them. 0 in normal operation. How, per law:
   //   pd_lead, ieej_baseline: their state is a filter on the error; it continues from the last answered
-  //     sample, as a drive's compensator does over a missed servo sector;
+  //     sample, as a drive's compensator does over a missed servo sector (pd_lead's prediction estimator
+  //     is run on through the gap with the inputs the plant applied: pd_lead.hpp);
   //   ptos, cnf (velocity estimator (47)): the position change over the gap is spread over its n + 1
   //     periods, so the velocity estimate sees the mean per-period change, not an n + 1 times larger step;
   //   smc, fssmc (estimator on model (2)) and two_dof (Kalman predictor): the estimator is propagated

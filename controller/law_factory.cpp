@@ -12,7 +12,7 @@ namespace hddservo::controller {
 
 std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof"});
-  if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx.plant));
+  if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx));
   if (law == "two_dof") return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
   if (law == "ieej_baseline") return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model.discrete);
   if (law == "smc") return make_smc(c, ctx);

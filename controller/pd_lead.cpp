@@ -1,12 +1,15 @@
 #include "controller/pd_lead.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace hddservo::controller {
 
-PdLeadParams load_pd_lead(const Config& c, const PlantInfo& plant) {
-  c.expect_only({"law", "kp", "kd", "ki", "derivative_filter_hz", "design", "source"});
+PdLeadParams load_pd_lead(const Config& c, const LawContext& ctx) {
+  const PlantInfo& plant = ctx.plant;
+  c.expect_only({"law", "kp", "kd", "ki", "derivative_filter_hz", "design", "observer_pole", "source"});
   PdLeadParams p;
   p.sample_time_s = plant.sample_time_s;
   p.substeps = plant.control_substeps;
@@ -25,17 +28,36 @@ PdLeadParams load_pd_lead(const Config& c, const PlantInfo& plant) {
   }
   p.ki = c.number("ki", 0.0, Range::non_negative());
   p.derivative_filter_hz = c.number("derivative_filter_hz", 0.0, Range::closed(0.0, nyquist));
+  p.observer_pole = c.number("observer_pole", p.observer_pole, Range{0.0, 1.0, false});
+  try {
+    p.prediction_acceleration_constant = measured_acceleration_constant(ctx.model);
+  } catch (const std::invalid_argument&) {
+    p.prediction_acceleration_constant = 0.0;  // not a rigid body at low frequency: no predictions
+  }
   return p;
 }
 
 PdLeadLaw::PdLeadLaw(const PdLeadParams& p) : p_(p) {
   alpha_ = p_.derivative_filter_hz > 0.0 ? std::exp(-2.0 * std::numbers::pi * p_.derivative_filter_hz * p_.sample_time_s)
                                          : 0.0;
+  if (p_.prediction_acceleration_constant > 0.0)
+    predictor_.emplace(NominalErrorModel(p_.sample_time_s, p_.prediction_acceleration_constant, p_.observer_pole));
 }
 
-void PdLeadLaw::reset(double) {
-  prev_error_ = derivative_ = integral_ = 0.0;
-  first_ = true;
+void PdLeadLaw::reset(double position) {
+  filter_ = FilterState{};
+  if (predictor_) predictor_->reset(position);
+  last_u_ = 0.0;
+  n_sent_ahead_ = 0;
+}
+
+double PdLeadLaw::step(FilterState& s, double e) const noexcept {
+  const double diff = s.first ? 0.0 : (e - s.prev_error) / p_.sample_time_s;
+  s.first = false;
+  s.derivative = alpha_ * s.derivative + (1.0 - alpha_) * diff;
+  s.integral += p_.sample_time_s * e;
+  s.prev_error = e;
+  return p_.kp * e + p_.kd * s.derivative + p_.ki * s.integral;
 }
 
 UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexcept {
@@ -44,17 +66,38 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  const double e = in.reference.position - in.measured;
-  const double diff = first_ ? 0.0 : (e - prev_error_) / p_.sample_time_s;
-  first_ = false;
-  derivative_ = alpha_ * derivative_ + (1.0 - alpha_) * diff;
-  integral_ += p_.sample_time_s * e;
-  prev_error_ = e;
-  const double u = in.reference.feedforward + p_.kp * e + p_.kd * derivative_ + p_.ki * integral_;
+  const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured);
   for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
   out.saturated = p_.input_limit > 0.0 && std::abs(u) > p_.input_limit;
+  out.n_ahead = 0;
+  if (!std::isfinite(u)) return UpdateStatus::diverged;
+  if (predictor_) {
+    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held.
+    for (int64_t j = 0; j < std::min(in.skipped, kMaxCatchUp); ++j)
+      predictor_->predict(n_sent_ahead_ == 0 ? last_u_ : sent_ahead_[std::min<int64_t>(j, n_sent_ahead_ - 1)]);
+    predictor_->correct(in.measured);
+    predictor_->predict(u);
+    if (in.predictions_wanted) predict_ahead(in, out);
+    last_u_ = u;
+    n_sent_ahead_ = out.n_ahead;
+    for (int h = 0; h < out.n_ahead; ++h) sent_ahead_[h] = out.u_ahead[h][0];
+  }
   return UpdateStatus::ok;
+}
+
+void PdLeadLaw::predict_ahead(const ControlInput& in, ControlOutput& out) const noexcept {
+  SmcVelocityEstimator est = *predictor_;  // at k+1 already
+  FilterState s = filter_;
+  const Reference* r = &in.reference;
+  for (int h = 0; h < kMaxAhead; ++h) {
+    if (h < in.ahead_count) r = &in.ahead[h];
+    const double u = r->feedforward + step(s, r->position - est.position());
+    if (!std::isfinite(u)) return;
+    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = u;
+    out.n_ahead = h + 1;
+    est.predict(u);
+  }
 }
 
 }  // namespace hddservo::controller

@@ -10,7 +10,20 @@
 // Gains come from YAML directly or from a bandwidth design on the plant's acceleration constant
 // K [output unit / s^2 per input unit]: kp = w_c^2 / K, kd = 2 zeta w_c / K (a double integrator
 // closed with these has the characteristic polynomial s^2 + 2 zeta w_c s + w_c^2).
+//
+// Control-ahead (law.hpp): the law itself needs no state estimate, but its predictions u_{k+1..k+H} need the
+// measurements y_{k+1..k+H} it would see. A current estimator on the plant's rigid body (smc.hpp's
+// NominalErrorModel, acceleration constant measured on the plant's design model, double pole at
+// `observer_pole`) follows the loop: corrected with y_k, predicted with u_k. The predictions run the PD
+// recursion above on copies of its state with y_{k+h} = the estimator's position, open loop, and the
+// references streamed ahead (the last held). A drive's compensator bridges a missed servo sector the same
+// way; the plant applies them when a control is late (plant_node.hpp), instead of holding u_k. Over a gap
+// of s skipped samples the estimator is run on with what the plant applied: the predictions sent with the
+// last answer, the last of them held past their horizon (u_k held if none were sent).
+#include <optional>
+
 #include "controller/law.hpp"
+#include "controller/smc.hpp"
 
 namespace hddservo::controller {
 
@@ -22,9 +35,15 @@ struct PdLeadParams {
   double input_limit = 0.0;            // for the `saturated` flag only [input unit]
   double sample_time_s = 0.0;
   int substeps = 1;
+  // The predictor's rigid body [output unit / (s^2 input unit)]; 0: no control-ahead predictions (the plant
+  // is not a double integrator at low frequency).
+  double prediction_acceleration_constant = 0.0;
+  double observer_pole = 0.5;  // the predictor's estimator double pole, z in [0, 1)
 };
 
-PdLeadParams load_pd_lead(const Config& c, const PlantInfo& plant);
+// Keys: law, kp, kd (or design: {bandwidth_hz, damping, acceleration_constant}), ki, derivative_filter_hz,
+// observer_pole, source.
+PdLeadParams load_pd_lead(const Config& c, const LawContext& ctx);
 
 class PdLeadLaw final : public ControlLaw {
  public:
@@ -35,10 +54,23 @@ class PdLeadLaw final : public ControlLaw {
   const PdLeadParams& params() const { return p_; }
 
  private:
+  // The PD recursion's state: e_{k-1}, d_k, i_k.
+  struct FilterState {
+    double prev_error = 0.0, derivative = 0.0, integral = 0.0;
+    bool first = true;
+  };
+  // One step of the recursion for error e_k = r_k - y_k; returns u_k without the feed-forward.
+  double step(FilterState& s, double error) const noexcept;
+  // Fills out.u_ahead / n_ahead after update() has computed u_k (and predicted the estimator to k+1).
+  void predict_ahead(const ControlInput& in, ControlOutput& out) const noexcept;
+
   PdLeadParams p_;
   double alpha_ = 0.0;
-  double prev_error_ = 0.0, derivative_ = 0.0, integral_ = 0.0;
-  bool first_ = true;
+  FilterState filter_;
+  std::optional<SmcVelocityEstimator> predictor_;  // present when predictions are made
+  double last_u_ = 0.0;                             // u_k of the last answer [input unit]
+  double sent_ahead_[kMaxAhead] = {};               // the predictions sent with it (first sub-sample)
+  int n_sent_ahead_ = 0;
 };
 
 }  // namespace hddservo::controller

@@ -31,13 +31,15 @@ SmcParams load_smc_params(const Config& c, const PlantInfo& plant, const std::ve
   return p;
 }
 
-NominalErrorModel::NominalErrorModel(const SmcParams& p) {
-  T = p.sample_time_s;
-  const double k = p.ky * p.kv;  // [track / (s^2 A)]
-  B1 = T * T * k / 2.0;
-  B2 = T * k;
+NominalErrorModel::NominalErrorModel(const SmcParams& p)
+    : NominalErrorModel(p.sample_time_s, p.ky * p.kv /* [track / (s^2 A)] */, p.observer_pole) {}
+
+NominalErrorModel::NominalErrorModel(double sample_time_s, double accel, double observer_pole) {
+  T = sample_time_s;
+  B1 = T * T * accel / 2.0;
+  B2 = T * accel;
   // Current estimator with a double pole at p: char. polynomial of A - L C A is z^2 - (2 - l1 - l2 T) z + (1 - l1).
-  const double z = p.observer_pole;
+  const double z = observer_pole;
   l1 = 1.0 - z * z;
   l2 = (1.0 - z) * (1.0 - z) / T;
 }

@@ -57,6 +57,9 @@ struct NominalErrorModel {
   double T = 0.0, B1 = 0.0, B2 = 0.0;  // A = [[1, T], [0, 1]], B = [B1, B2]
   double l1 = 0.0, l2 = 0.0;           // estimator gain
   explicit NominalErrorModel(const SmcParams& p = {});
+  // The same model for a rigid body of acceleration constant `accel` [output unit / (s^2 input unit)] at
+  // sample time T [s], estimator double pole at z = observer_pole.
+  NominalErrorModel(double T, double accel, double observer_pole);
 };
 
 class SmcVelocityEstimator {

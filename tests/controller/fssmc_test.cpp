@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/rng.hpp"
+#include "control_ahead_check.hpp"
 #include "controller/fssmc.hpp"
 #include "controller/peak_identifier.hpp"
 #include "controller/sliding_surface_check.hpp"
@@ -87,8 +88,7 @@ TEST(Fssmc, WithoutPeaksItIsSmc) {
 // measurement equals the estimator's prediction, so the predictions u_ahead[h] sent with u_k are the
 // controls u_{k+1+h} the law then computes (to 1e-12 A), given the references ahead. The reference steps
 // by 2 tracks (inside neither law's boundary layer: the saturated reaching law is exercised too).
-template <class Law>
-void expect_predictions_are_the_next_controls(Law& law, const SmcParams& p) {
+void expect_predictions_are_the_next_controls(ControlLaw& law, const SmcParams& p) {
   const NominalErrorModel m(p);
   law.reset(0.0);
   auto ref = [](int k) {
@@ -96,33 +96,15 @@ void expect_predictions_are_the_next_controls(Law& law, const SmcParams& p) {
     r.position = k < 10 ? 0.0 : 2.0;
     return r;
   };
-  double y = 0.0, v = 0.0, largest_u = 0.0, worst = 0.0;
-  std::vector<std::array<double, kMaxAhead>> predictions;
-  std::vector<double> controls;
-  ControlOutput out;
-  for (int k = 0; k < 400; ++k) {
-    Reference ahead[kMaxAhead];
-    for (int h = 0; h < kMaxAhead; ++h) ahead[h] = ref(k + 1 + h);
-    ControlInput in;
-    in.seq = k;
-    in.measured = y;
-    in.reference = ref(k);
-    in.ahead = ahead;
-    in.ahead_count = kMaxAhead;
-    ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
-    ASSERT_EQ(out.n_ahead, kMaxAhead);
-    std::array<double, kMaxAhead> pr{};
-    for (int h = 0; h < kMaxAhead; ++h) pr[h] = out.u_ahead[h][0];
-    predictions.push_back(pr);
-    controls.push_back(out.u[0]);
-    largest_u = std::max(largest_u, std::abs(out.u[0]));
-    y += m.T * v + m.B1 * out.u[0];
-    v += m.B2 * out.u[0];
-  }
-  for (size_t k = 0; k + kMaxAhead < controls.size(); ++k)
-    for (int h = 0; h < kMaxAhead; ++h) worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
-  EXPECT_GT(largest_u, 1e-3);
-  EXPECT_LT(worst, 1e-12 * std::max(1.0, largest_u));
+  double y = 0.0, v = 0.0;
+  const ControlAheadRecord rec = record_control_ahead(
+      law, 400, ref, [&] { return y; },
+      [&](double u) {
+        y += m.T * v + m.B1 * u;
+        v += m.B2 * u;
+      });
+  EXPECT_GT(rec.largest_u, 1e-3);
+  EXPECT_LT(rec.worst_mismatch(), 1e-12 * std::max(1.0, rec.largest_u));
   EXPECT_NEAR(y, 2.0, 0.05);  // and the loop did follow the step
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <vector>
 
+#include "control_ahead_check.hpp"
 #include "plant/linear_model.hpp"
 #include "plant/vcm_emf_model.hpp"
 
@@ -75,7 +76,6 @@ TEST(TwoDof, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredi
   auto law = make(*m);
   m->reset(500.0);
   law->reset(500.0);
-  ControlOutput out;
   const double d[1] = {0.0};
   auto ref = [](int k) {
     Reference r;
@@ -83,33 +83,14 @@ TEST(TwoDof, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredi
     r.feedforward = k == 10 ? 1.0 : 0.0;
     return r;
   };
-  std::vector<std::array<double, kMaxAhead>> predictions;
-  std::vector<double> controls;
-  double largest_u = 0.0;
-  for (int k = 0; k < 300; ++k) {
-    Reference ahead[kMaxAhead];
-    for (int h = 0; h < kMaxAhead; ++h) ahead[h] = ref(k + 1 + h);
-    ControlInput in;
-    in.seq = k;
-    in.measured = m->position();
-    in.reference = ref(k);
-    in.ahead = ahead;
-    in.ahead_count = kMaxAhead;
-    ASSERT_EQ(law->update(in, out), UpdateStatus::ok);
-    ASSERT_EQ(out.n_ahead, kMaxAhead);
-    std::array<double, kMaxAhead> p{};
-    for (int h = 0; h < kMaxAhead; ++h) p[h] = out.u_ahead[h][0];
-    predictions.push_back(p);
-    controls.push_back(out.u[0]);
-    largest_u = std::max(largest_u, std::abs(out.u[0]));
-    const double u[1] = {std::clamp(out.u[0], -12.0, 12.0)};
-    m->advance(u, d, 1);
-  }
-  double worst = 0.0;
-  for (size_t k = 0; k + kMaxAhead < controls.size(); ++k)
-    for (int h = 0; h < kMaxAhead; ++h) worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
-  EXPECT_GT(largest_u, 0.5);
-  EXPECT_LT(worst, 1e-9);
+  const ControlAheadRecord rec = record_control_ahead(
+      *law, 300, ref, [&] { return m->position(); },
+      [&](double u) {
+        const double uu[1] = {std::clamp(u, -12.0, 12.0)};
+        m->advance(uu, d, 1);
+      });
+  EXPECT_GT(rec.largest_u, 0.5);
+  EXPECT_LT(rec.worst_mismatch(), 1e-9);
 }
 
 // With the plant's inertia 20 % above the design (the feed-forward then under-accelerates), the feedback
