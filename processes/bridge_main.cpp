@@ -20,6 +20,8 @@ using namespace hddservo;
 
 namespace {
 
+constexpr int64_t kPollPeriodNs = 1'000'000;  // [ns]: the bridge drains the shared-memory queues this often
+
 // Every hot message starts with its int64 seq, big-endian, after the 8-byte fingerprint.
 int64_t seq_of(const uint8_t* data, int size) {
   if (size < 16) return -1;
@@ -86,18 +88,20 @@ int main(int argc, char** argv) {
     }
     publish_event(aux, kBridge, "bridge", "ready", "shm -> LCM udpm for position, control, reference and truth");
     reporter.start(aux);
+    // Polled every millisecond, not woken per message: at 10 kHz a wake per message was 40,000 context
+    // switches a second on the loop's CPUs (a switch costs tens of microseconds on this VM). The queues
+    // hold 256 messages, 6.4 ms of the four hot channels at 10 kHz, 2.4 ms at 26.4 kHz.
+    PeriodicClock poll(kPollPeriodNs, monotonic_ns());
     while (!g_stop_requested) {
       for (int i = 0; i < transport::kHotChannelCount; ++i)
         if (shm->lost_messages_since_last_call(static_cast<transport::HotChannel>(i))) {
           ++channels[static_cast<size_t>(i)].overflows;
           channels[static_cast<size_t>(i)].gap_pending = true;
         }
-      // Exec time: one drain of what was there (the wait for the next message is not work).
+      // Exec time: one drain of what was there (the wait for the next poll is not work).
       const int64_t drain_start = monotonic_ns();
-      if (shm->dispatch(0) > 0)
-        reporter.push({channels[0].last_seq, 0, monotonic_ns() - drain_start});
-      else
-        shm->dispatch(2'000'000);
+      if (shm->dispatch(0) > 0) reporter.push({channels[0].last_seq, 0, monotonic_ns() - drain_start});
+      (void)poll.wait_next();
       while (control.handle_timeout(0) > 0) {
       }
       int64_t forwarded = 0, lost = 0, overflows = 0;

@@ -13,6 +13,7 @@
 #include "common/write_gate.hpp"
 #include "processes/hot_channels.hpp"
 #include "transport/monitor_ingest.hpp"
+#include "transport/hot_channel_intake.hpp"
 #include "transport/shm_transport.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
@@ -79,28 +80,28 @@ int main(int argc, char** argv) {
       if (e.kind == "seek_rejected" || e.kind == "fault") spdlog::warn("{}: {}", e.process, e.text);
     }, log_path, hot_from_shm ? monitor::kNonHotChannels : ".*");
     std::unique_ptr<transport::LoopTransport> hot;
+    std::unique_ptr<transport::HotChannelIntake> intake;  // over shm: the hot channels' own thread and ring
     if (hot_from_shm) {
       hot = transport::make_loop_transport(transport::TransportKind::shm, "monitor");
-      for (int i = 0; i < transport::kHotChannelCount; ++i) {
-        const char* name = transport::lcm_channel_name(static_cast<transport::HotChannel>(i));
-        // The log's timestamp on LCM's clock (wall time [us], as lcm_recv_buf_t.recv_utime), so that the
-        // shared-memory and LCM events of one run.lcmlog interleave in time for lcm-logplayer.
-        hot->subscribe(static_cast<transport::HotChannel>(i), [&ingest, name](const uint8_t* data, int size) {
-          const auto now = std::chrono::system_clock::now().time_since_epoch();
-          ingest.on_message(name, data, size, std::chrono::duration_cast<std::chrono::microseconds>(now).count());
-        });
-      }
+      intake = std::make_unique<transport::HotChannelIntake>(*hot);
+      intake->start();
     }
+    const auto drain_intake = [&] {
+      return intake->drain([&](transport::HotChannel ch, const uint8_t* data, int size, int64_t utime) {
+        ingest.on_message(transport::lcm_channel_name(ch), data, size, utime);
+      });
+    };
     publish_event(bus, kMonitor, "monitor", "run_info", run_info_to_json(info, spec.sample_time_s, spec.samples()).dump());
     publish_event(bus, kMonitor, "monitor", "ready", "writing to " + out_dir);
     const int64_t t_start = monotonic_ns();
     int64_t next_status = t_start + 1'000'000'000, stop_at = 0;
     int64_t last_seq_status = -1;
     while (true) {
-      if (hot) {  // the hot channels' queues hold 256 messages (9.7 ms at 26.4 kHz): never wait long on LCM
-        hot->dispatch(2'000'000);
+      if (intake) {  // the intake thread fills its ring every millisecond; LCM brings events and timing
+        const int handled = drain_intake();
         while (bus.handle_timeout(0) > 0) {
         }
+        if (handled == 0) bus.handle_timeout(1);
       } else {
         bus.handle_timeout(50);
       }
@@ -138,6 +139,14 @@ int main(int argc, char** argv) {
         last_seq_status = seq;
       }
     }
+    nlohmann::json intake_json = nullptr;
+    if (intake) {
+      intake->stop();
+      drain_intake();
+      const transport::IntakeCounts c = intake->counts();
+      intake_json = {{"records", c.records}, {"ring_full", c.ring_full}, {"queue_overflows", c.queue_overflows},
+                     {"peak_bytes", c.peak_bytes}, {"capacity_bytes", c.capacity_bytes}, {"realtime", intake->realtime()}};
+    }
     const monitor::Trace trace = builder.finish();
     const bool write_plots = plots;
     const auto seeks = monitor::seeks_from_trace(trace, spec.initial_position);
@@ -149,6 +158,7 @@ int main(int argc, char** argv) {
     summary["events"] = ev;
     monitor::add_safety(summary, safety);
     monitor::add_completeness(summary, builder, {.plant_stopped = plant_stopped, .source = "the run"});
+    if (!intake_json.is_null()) summary["monitor_intake"] = intake_json;
     monitor::write_json(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (write_plots)

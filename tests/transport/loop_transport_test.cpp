@@ -11,11 +11,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <vector>
 
 #include "common/rt_loop.hpp"
+#include "transport/hot_channel_intake.hpp"
 #include "transport/roudi_launch.hpp"
 #include "transport/shm_transport.hpp"
 #include "transport/translators.hpp"
@@ -147,6 +149,51 @@ TEST(TransportKind, NamesMapBothWaysAndAnythingElseIsRefused) {
   EXPECT_STREQ(to_string(TransportKind::shm), "shm");
   EXPECT_THROW(transport_kind("udp"), TransportError);
   EXPECT_STREQ(lcm_channel_name(HotChannel::truth), "HDD_TRUTH");
+}
+
+// The monitor's intake (transport/hot_channel_intake.hpp): 6,000 positions published at 20 kHz while
+// nobody drains the intake for the whole 0.3 s (a monitor main thread stalled 47 times longer than the
+// shared-memory queue of 256 holds): every one arrives, in order and unchanged, and the counts say so.
+// Through a ring too small for them (8 kB: about 100 positions) the rest are counted as ring_full,
+// exactly: records + ring_full == published, and what arrives is the records.
+TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsReaderAndCountsWhatItCannot) {
+  for (const size_t ring_bytes : {size_t{1} << 20, size_t{8} << 10}) {
+    const auto pub = make_loop_transport(TransportKind::shm, "pub");
+    const auto hot = make_loop_transport(TransportKind::shm, "intake");
+    HotChannelIntake intake(*hot, ring_bytes);
+    pub->advertise(HotChannel::position);
+    ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+    intake.start();
+    constexpr int kPublished = 6000;
+    PeriodicClock clock(50'000, monotonic_ns());
+    for (int k = 0; k < kPublished; ++k) {
+      ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+      (void)clock.wait_next();
+    }
+    intake.stop();
+    std::vector<int64_t> seqs;
+    bool intact = true;
+    intake.drain([&](HotChannel ch, const uint8_t* d, int n, int64_t) {
+      EXPECT_EQ(ch, HotChannel::position);
+      hddservo::position_t m{};
+      ASSERT_EQ(m.decode(d, 0, n), n);
+      intact = intact && std::vector<uint8_t>(d, d + n) == encoded(position(m.seq));
+      seqs.push_back(m.seq);
+    });
+    const IntakeCounts c = intake.counts();
+    EXPECT_TRUE(intact);
+    EXPECT_EQ(c.queue_overflows, 0) << "the intake polls every 1 ms; 256 queued positions are 12.8 ms here";
+    EXPECT_EQ(c.records + c.ring_full, kPublished) << "ring " << ring_bytes;
+    EXPECT_EQ(static_cast<int64_t>(seqs.size()), c.records);
+    EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
+    if (ring_bytes == (size_t{1} << 20)) {
+      EXPECT_EQ(c.records, kPublished);
+      for (int k = 0; k < kPublished && k < static_cast<int>(seqs.size()); ++k) ASSERT_EQ(seqs[static_cast<size_t>(k)], k);
+    } else {
+      EXPECT_GT(c.ring_full, kPublished / 2);
+      EXPECT_LE(c.peak_bytes, ring_bytes);
+    }
+  }
 }
 
 }  // namespace
