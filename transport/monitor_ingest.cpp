@@ -1,5 +1,7 @@
 #include "transport/monitor_ingest.hpp"
 
+#include <fcntl.h>
+
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
@@ -132,8 +134,30 @@ void LiveIngest::on_message(const char* ch, const void* data, int size, int64_t 
     e.datalen = static_cast<int32_t>(size);
     e.data = const_cast<void*>(data);
     log_->writeEvent(&e);
+    pace_writeback();
   }
   if (std::strncmp(ch, "HDD_", 4) == 0) ingest(builder_, ch, data, size, on_event_);
+}
+
+void LiveIngest::pace_writeback() noexcept {
+  // Written back in 4 MB pieces as the log grows, not in the kernel's own bursts: left to itself, the kernel
+  // wrote a 10 kHz run's dirty pages out every 30 s (dirty_expire), 100 MB at a time, and each burst stalled
+  // the refgen for 5 to 67 ms (a 10-minute soak, 2026-12-15: reference gaps every 30.7 s). The piece before
+  // the last is waited for and dropped from the page cache, so a long run does not fill memory either.
+  constexpr off_t kPiece = off_t{4} << 20;
+  FILE* f = log_->getFilePtr();
+  const off_t written = ftello(f);
+  if (written < synced_ + kPiece) return;
+  std::fflush(f);
+  const int fd = fileno(f);
+  (void)sync_file_range(fd, synced_, written - synced_, SYNC_FILE_RANGE_WRITE);
+  if (synced_ > 0) {
+    (void)sync_file_range(fd, dropped_, synced_ - dropped_,
+                          SYNC_FILE_RANGE_WAIT_BEFORE | SYNC_FILE_RANGE_WRITE | SYNC_FILE_RANGE_WAIT_AFTER);
+    (void)posix_fadvise(fd, dropped_, synced_ - dropped_, POSIX_FADV_DONTNEED);
+    dropped_ = synced_;
+  }
+  synced_ = written;
 }
 
 std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, double T, int64_t seq,

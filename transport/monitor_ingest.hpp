@@ -5,6 +5,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <sys/types.h>
 
 #include "transport/lcm_bus.hpp"
 #include "monitor/trace_builder.hpp"
@@ -44,12 +45,14 @@ class LiveIngest {
 
  private:
   static void dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
+  void pace_writeback() noexcept;
   LcmBus& bus_;
   TraceBuilder& builder_;
   std::function<void(const EventRecord&)> on_event_;
   lcm_subscription_t* sub_ = nullptr;
   std::unique_ptr<lcm::LogFile> log_;
   int64_t logged_ = 0;
+  off_t synced_ = 0, dropped_ = 0;  // log bytes whose writeback was started / waited for and dropped
 };
 
 // The monitor's live spectrum: the Welch spectrum (1024-sample Hann segments) of the last window's

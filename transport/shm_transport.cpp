@@ -171,8 +171,9 @@ void prepare_shm_process(const std::string& process) {
                            "realtime.transport: lcm");
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  // iceoryx logs its registration at debug level to stdout: keep the process logs to what matters.
-  iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn);
+  // iceoryx logs its registration at debug level to stdout: keep the process logs to what matters (and
+  // without its "Log level set to" line, which kDisplayLogLevel printed at the top of every process log).
+  iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn, iox::log::LogLevelOutput::kHideLogLevel);
   const std::string name = "hdd_" + process;
   iox::runtime::PoshRuntime::initRuntime(iox::RuntimeName_t(iox::cxx::TruncateToCapacity, name.c_str()));
 }

@@ -23,7 +23,7 @@ TEST(Soak, ShortSoakAtTenKilohertzLosesNothingAndItsChecksCatchATruncatedLog) {
   std::set<std::string> names;
   for (const auto& c : soak["checks"]) {
     names.insert(c["check"].get<std::string>());
-    EXPECT_TRUE(c["holds"].get<bool>()) << c["check"] << ": " << c["detail"];
+    EXPECT_EQ(c["holds"], true) << c["check"] << ": " << c["detail"];
   }
   for (const char* must : {"positions logged = plant cycles", "controls logged = controller cycles",
                            "control misses = the plant's deadline misses", "the monitor's intake lost nothing",
@@ -42,7 +42,7 @@ TEST(Soak, ShortSoakAtTenKilohertzLosesNothingAndItsChecksCatchATruncatedLog) {
   EXPECT_FALSE(again["passed"].get<bool>());
   bool samples_check_failed = false;
   for (const auto& c : again["checks"])
-    if (c["check"] == "replay gives the run's samples") samples_check_failed = !c["holds"].get<bool>();
+    if (c["check"] == "replay gives the run's samples") samples_check_failed = c["holds"] == false;
   EXPECT_TRUE(samples_check_failed) << slurp(cut + "/soak.md");
 }
 
