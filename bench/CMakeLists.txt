@@ -3,6 +3,6 @@
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 if(bench_sources)
   add_executable(hddservo_bench ${bench_sources})
-  target_link_libraries(hddservo_bench PRIVATE hdd_experiments benchmark::benchmark benchmark::benchmark_main)
+  target_link_libraries(hddservo_bench PRIVATE hdd_experiments hdd_transport benchmark::benchmark benchmark::benchmark_main)
   target_compile_definitions(hddservo_bench PRIVATE HDD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()

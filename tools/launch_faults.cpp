@@ -10,6 +10,7 @@ namespace hddservo::launch {
 
 namespace {
 
+// Wall seconds since sample 0.
 double seconds_since(int64_t now_ns, int64_t t0_ns) { return static_cast<double>(now_ns - t0_ns) * 1e-9; }
 
 std::string fixed(double v, int digits) {
@@ -20,8 +21,8 @@ std::string fixed(double v, int digits) {
 
 }  // namespace
 
-FaultSchedule::FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s)
-    : faults_(std::move(faults)), T_(sample_time_s) {
+FaultSchedule::FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s, double time_scale)
+    : faults_(std::move(faults)), T_(sample_time_s), scale_(time_scale) {
   for (const auto& f : faults_)
     if (f.kind == transport::FaultKind::kill || f.kind == transport::FaultKind::stop)
       actions_.push_back(Action{.spec = f, .outcome = {}});
@@ -37,14 +38,14 @@ int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<p
   t0_ns_ = t0_ns;
   int64_t next = std::numeric_limits<int64_t>::max();
   for (Action& a : actions_) {
-    const int64_t at = t0_ns + static_cast<int64_t>(std::llround(a.spec.at_s * 1e9));
+    const int64_t at = t0_ns + static_cast<int64_t>(std::llround(a.spec.at_s * scale_ * 1e9));
     if (!a.done) {
       if (now_ns < at) {
         next = std::min(next, at);
         continue;
       }
       a.done = true;
-      a.done_at_s = seconds_since(now_ns, t0_ns);
+      a.done_at_s = seconds_since(now_ns, t0_ns) / scale_;
       a.pid = pid_of(a.spec.process);
       if (a.pid <= 0) {
         a.outcome = "not running at the fault's time";
@@ -53,14 +54,14 @@ int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<p
       kill(a.pid, a.spec.kind == transport::FaultKind::kill ? SIGKILL : SIGSTOP);
     }
     if (a.spec.kind == transport::FaultKind::stop && !a.resumed && a.pid > 0) {
-      const int64_t until = at + static_cast<int64_t>(std::llround(a.spec.duration_s * 1e9));
+      const int64_t until = at + static_cast<int64_t>(std::llround(a.spec.duration_s * scale_ * 1e9));
       if (now_ns < until) {
         next = std::min(next, until);
         continue;
       }
       kill(a.pid, SIGCONT);
       a.resumed = true;
-      a.resumed_at_s = seconds_since(now_ns, t0_ns);
+      a.resumed_at_s = seconds_since(now_ns, t0_ns) / scale_;
     }
   }
   return next;
@@ -72,7 +73,7 @@ void FaultSchedule::resume_all(int64_t now_ns) {
     if (a.spec.kind == transport::FaultKind::stop && a.done && !a.resumed && a.pid > 0) {
       kill(a.pid, SIGCONT);
       a.resumed = true;
-      a.resumed_at_s = seconds_since(now_ns, t0_ns);
+      a.resumed_at_s = seconds_since(now_ns, t0_ns) / scale_;
     }
 }
 

@@ -4,8 +4,9 @@
 // starts with the launch: it waits for its sample itself), records what really happened, and after the run writes summary.json's `faults` section from
 // that record and from the processes' reports (their "counts" and "fault_counts" events):
 //   faults.specs       the specs as given
-//   faults.process     per kill / stop: process, pid, signal, at_s asked, done_at_s (after sample 0, the
-//                      launcher's clock), about_sample, resumed_at_s (stop), outcome (how it ended)
+//   faults.process     per kill / stop: process, pid, signal, at_s asked, done_at_s (run seconds after
+//                      sample 0, by the launcher's clock), about_sample, resumed_at_s (stop), outcome (how
+//                      it ended)
 //   faults.injected    what each injector reports it did (the fault stage's counts, NaN / future controls,
 //                      the sensor faults, the rogue's messages)
 //   faults.observed    what the receivers counted: plant and controller by cause (their "counts"
@@ -27,7 +28,9 @@ namespace hddservo::launch {
 
 class FaultSchedule {
  public:
-  explicit FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s);
+  // Fault times are run time [s after sample 0]; a run at realtime.time_scale s lasts s times longer on
+  // the wall, so the launcher acts at t0 + s * T_fault (and `about_sample` divides by s * T).
+  FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s, double time_scale);
 
   // Does what is due at `now_ns`, sample 0 being at t0_ns. pid_of(name) gives a running child's pid (or
   // -1). Returns the time [ns] of the next action (or INT64_MAX when nothing is left).
@@ -54,7 +57,8 @@ class FaultSchedule {
   };
   std::vector<transport::FaultSpec> faults_;
   std::vector<Action> actions_;
-  double T_;
+  double T_;      // sample time [s of run time]
+  double scale_;  // wall seconds per run second
   int64_t t0_ns_ = 0;  // sample 0, as the last poll() had it
 };
 

@@ -189,7 +189,7 @@ int main(int argc, char** argv) {
     std::cerr << "servo launch: " << e.what() << "\n";
     return 2;
   }
-  launch::FaultSchedule schedule(faults, spec.sample_time_s * spec.realtime.time_scale);
+  launch::FaultSchedule schedule(faults, spec.sample_time_s, spec.realtime.time_scale);
   if (spec.seeks.size() >= refgen::ReferenceStreamer::kPoolSize) {
     std::cerr << "servo launch: " << scenario_path << ": seeks: " << spec.seeks.size() << " seeks, at most "
               << refgen::ReferenceStreamer::kPoolSize - 1 << " per run\n";
