@@ -357,12 +357,16 @@ TEST_P(ProcessFaults, TheVerdictSaysWhichProcessWhenAndThatTheRunFailed) {
   EXPECT_EQ(s["completed"].get<bool>(), p.completes) << s.dump();
   // What the stop did, seen by the others (0.3 s stopped): the plant skipped about 1,500 samples; the
   // controller ran out of references (the refgen's lead is far shorter); the bridge's shm queues (256
-  // messages, 51 ms of positions) overflowed (it counts the overflows in skipped_inputs).
+  // messages, 51 ms of positions) overflowed (it counts the overflows in skipped_inputs); so did the
+  // monitor's, which then reports the samples it lost.
   const std::string who = p.process;
   if (!p.kill && who == "plant") {
     EXPECT_GE(n(s, "skipped_samples"), 1250);
   } else if (!p.kill && who == "refgen") {
     EXPECT_GT(n(s["faults"]["observed"]["controller"], "missing_references"), 0);
+  } else if (!p.kill && who == "monitor") {  // its shm queues overflowed: the run's record is incomplete
+    EXPECT_GT(n(s, "monitor_lost_samples"), 0);
+    EXPECT_FALSE(s["log_complete"].get<bool>());
   } else if (!p.kill && who == "bridge") {
     EXPECT_GT(n(s["timing"]["bridge"], "skipped_inputs"), 0) << "its queues overflowed: " << s["timing"]["bridge"].dump();
   }
@@ -371,7 +375,7 @@ TEST_P(ProcessFaults, TheVerdictSaysWhichProcessWhenAndThatTheRunFailed) {
     EXPECT_EQ(s["safety"]["retracts"], 1);
     EXPECT_EQ(s["safety"]["cause"], "watchdog");
   }
-  if (std::string(p.process) != "monitor") expect_log_holds_every_message(r);
+  if (!(who == "monitor" && p.kill)) expect_log_holds_every_message(r);
   if (std::string(p.process) == "monitor" && p.kill) {
     EXPECT_NE(s["failures"].dump().find("no summary from the monitor"), std::string::npos);
   }
@@ -385,6 +389,7 @@ INSTANTIATE_TEST_SUITE_P(
                     ProcessFault{"kill:bridge@0.8", "bridge", true, false},
                     ProcessFault{"stop:refgen@0.8+0.3", "refgen", false, true},
                     ProcessFault{"stop:bridge@0.8+0.3", "bridge", false, true},
+                    ProcessFault{"stop:monitor@0.8+0.3", "monitor", false, true},
                     ProcessFault{"stop:plant@0.8+0.3", "plant", false, true}),
     [](const testing::TestParamInfo<ProcessFault>& i) {
       return std::string(i.param.kill ? "Kill" : "Stop") + char(std::toupper(i.param.process[0])) + (i.param.process + 1);
