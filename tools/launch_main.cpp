@@ -410,11 +410,13 @@ int main(int argc, char** argv) {
     const double run_wall_s = static_cast<double>(monotonic_ns() - plant_started_ns) * 1e-9;
     // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
     schedule.resume_all(monotonic_ns());
-    for (const char* n : {"controller", "refgen", "bridge", "rogue"})
-      if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
     // A plant that did not exit by itself (killed) sent no "stopped" event: the monitor is told at once.
+    // And its shm peers may then hang in their iceoryx teardown after their last report (seen in 2 of 4
+    // `--fault kill:plant` runs: SIGTERM ignored until SIGKILL), so they get 1 s, not 3.
     const Child& plant = children["plant"];
     const bool plant_exited = WIFEXITED(plant.status);
+    for (const char* n : {"controller", "refgen", "bridge", "rogue"})
+      if (children.count(n)) stop_child(children[n], SIGTERM, plant_exited ? 3.0 : 1.0);
     if (!wait_exit(children["monitor"], plant_exited ? 10.0 : 0.0)) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
