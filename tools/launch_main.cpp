@@ -238,6 +238,9 @@ int main(int argc, char** argv) {
       s["failures"].push_back(f);
     }
     monitor::write_json(path.string(), s);
+    for (const auto& f : s["faults"]["process"]) std::cout << "fault " << f.dump() << "\n";
+    for (const auto& f : s["faults"]["injected"]) std::cout << "injected: " << f.dump() << "\n";
+    for (const auto& [p, o] : s["faults"]["observed"].items()) std::cout << "observed by the " << p << ": " << o.dump() << "\n";
   };
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
@@ -458,11 +461,6 @@ int main(int argc, char** argv) {
                   << t["overruns"] << ", wake latency p50/p99/max " << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
                   << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
                   << " us, allocations " << t["allocations"] << "\n";
-      if (summary.contains("faults")) {
-        for (const auto& f : summary["faults"]["injected"]) std::cout << "  injected: " << f.dump() << "\n";
-        for (const auto& [p, o] : summary["faults"]["observed"].items())
-          if (p != "monitor") std::cout << "  observed by the " << p << ": " << o.dump() << "\n";
-      }
     }
     std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
     if (report && !summary.is_null()) try {
