@@ -4,6 +4,7 @@
 // (no fault stage, no branch taken in the loop beyond a disabled check).
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <string>
 #include <vector>
 

@@ -15,6 +15,7 @@
 // at construction). A process without a channel fault has no stage at all: zero cost.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
