@@ -19,25 +19,15 @@
 #include <vector>
 
 #include "common/write_gate.hpp"
+#include "run_support.hpp"
 
 namespace {
 
+using namespace hddservo::integration;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
-const std::string kSrc = HDD_SOURCE_DIR;
-const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
 
-
-json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return nullptr;
-  return json::parse(in, nullptr, false);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 struct Launch {
   int status = -1;

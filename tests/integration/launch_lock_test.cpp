@@ -16,22 +16,14 @@
 #include <string>
 #include <thread>
 
+#include "run_support.hpp"
+
 namespace {
 
+using namespace hddservo::integration;
+
 namespace fs = std::filesystem;
-const std::string kSrc = HDD_SOURCE_DIR;
-const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
 const std::string kDemo = kSrc + "/config/scenarios/demo.yaml";
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-int run(const std::string& cmd, const std::string& log) {
-  const int rc = std::system((cmd + " >" + log + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
 
 // Starts `cmd` in the background; netns_run, unshare and bash all exec, so the pid is the launcher's.
 pid_t start(const std::string& cmd, const std::string& log) {

@@ -21,35 +21,13 @@
 #include "hddservo/position_t.hpp"
 #include "hddservo/reference_t.hpp"
 #include "hddservo/seek_command_t.hpp"
+#include "run_support.hpp"
 
 namespace {
 
+using namespace hddservo::integration;
+
 namespace fs = std::filesystem;
-const std::string kSrc = HDD_SOURCE_DIR;
-const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
-
-int run(const std::string& cmd, const std::string& log) {
-  const int rc = std::system((cmd + " >" + log + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return nullptr;
-  return nlohmann::json::parse(in);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-std::string out_dir(const std::string& name) {
-  const std::string d = std::string(HDD_BINARY_DIR) + "/test_out/" + name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 // The longest wake-up latency of any real-time loop in a run's summary [ns].
 int64_t worst_wake_ns(const nlohmann::json& summary) {

@@ -14,30 +14,14 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "run_support.hpp"
+
 namespace {
 
+using namespace hddservo::integration;
+
 namespace fs = std::filesystem;
-const std::string kSrc = HDD_SOURCE_DIR;
-const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
 constexpr double kT = 2.0e-4;  // the demo plant's sample time [s]
-
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return nullptr;
-  return nlohmann::json::parse(in, nullptr, false);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-std::string out_dir(const std::string& name) {
-  const std::string d = std::string(HDD_BINARY_DIR) + "/test_out/" + name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 struct FaultRun {
   int status = -1;
