@@ -283,11 +283,18 @@ TEST(FaultInjection, AStuckSensorRepeatsOneValueAndAGlitchIsOnePesSampleOffByNTr
       ++stuck_seen;
     }
   EXPECT_EQ(stuck_seen, n(inj, "stuck_samples"));
-  EXPECT_NE(t[static_cast<size_t>(k0 + 50)].measured, frozen);
+  // The first sample published after the window is a live measurement again. (A sample the plant skipped
+  // has no message: its trace row holds the last one, so it is left out here and below; CI once skipped
+  // sample 4550, whose row held the frozen value and a truth 8.9 tracks on.)
+  int64_t after = k0 + 50;
+  while (after < static_cast<int64_t>(t.size()) && missing[static_cast<size_t>(after)]) ++after;
+  ASSERT_LT(after, static_cast<int64_t>(t.size()));
+  EXPECT_NE(t[static_cast<size_t>(after)].measured, frozen) << after;
   // Everywhere else the measurement is the truth plus the demo's sensor noise (sigma 0.015 track: 0.1 is
   // 6.7 sigma); at the glitch it is 5 tracks off, so the PES of that one sample is off by 5.
   for (size_t k = 0; k < t.size(); ++k) {
     if (static_cast<int64_t>(k) >= k0 && static_cast<int64_t>(k) < k0 + 50) continue;
+    if (missing[k]) continue;
     const double e = t[k].measured - t[k].truth;
     if (static_cast<int64_t>(k) == kg)
       EXPECT_NEAR(e, 5.0, 0.1);
