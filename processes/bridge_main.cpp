@@ -10,7 +10,11 @@
 // queue overflows; in summary.json under timing.bridge).
 #include <CLI/CLI.hpp>
 
+#include <sys/resource.h>
+
 #include <array>
+#include <cerrno>
+#include <cstring>
 
 #include "processes/hot_channels.hpp"
 #include "transport/process.hpp"
@@ -21,6 +25,7 @@ using namespace hddservo;
 namespace {
 
 constexpr int64_t kPollPeriodNs = 1'000'000;  // [ns]: the bridge drains the shared-memory queues this often
+constexpr int kBridgeNice = -10;              // its CFS niceness when not real-time
 
 // Every hot message starts with its int64 seq, big-endian, after the 8-byte fingerprint.
 int64_t seq_of(const uint8_t* data, int size) {
@@ -64,10 +69,14 @@ int main(int argc, char** argv) {
         },
         &out);
     lcm_subscription_set_queue_capacity(forward, kSubscriptionQueue);
-    // realtime.bridge: by default the lowest FIFO priority (scenario.hpp says why); memory not locked.
+    // realtime.bridge: by default not real-time (scenario.hpp says why) but at nice -10, ahead of the
+    // monitor's main thread and any build: at nice 0 a 6 s soak at 10 kHz on a quiet machine lost 34
+    // messages in one queue overflow (the queue holds 25 ms). A priority > 0 makes it SCHED_FIFO.
     RtStatus rt;
     if (spec.realtime.bridge.priority > 0 && !no_rt)
       rt = enter_realtime({.priority = spec.realtime.bridge.priority, .cpu = spec.realtime.bridge.cpu, .lock_memory = false});
+    else if (!no_rt && setpriority(PRIO_PROCESS, 0, kBridgeNice) != 0)
+      spdlog::warn("bridge: could not set nice {} ({}); it may drop messages under load", kBridgeNice, std::strerror(errno));
     const auto shm = transport::make_loop_transport(transport::TransportKind::shm, "bridge");
     TimingReporter reporter("bridge", kBridge, 0, rt.fifo);
     LoopCounters& count = reporter.counters;

@@ -31,9 +31,12 @@ struct RealtimeSpec {
   // 0: SCHED_OTHER, any CPU): its 10,000-message subscription queue absorbs delays, and at SCHED_FIFO it
   // took a quarter of CPU 0's real-time budget, which brought RT throttling within reach.
   ProcessRt plant{80, 1}, controller{79, 0}, refgen{70, 0}, monitor{0, -1};
-  // The shm launch's bridge (shm -> LCM for the monitor and the log): the lowest SCHED_FIFO priority, any
-  // CPU, so that compilers or stress load cannot starve it into dropping, while every loop preempts it.
-  ProcessRt bridge{1, -1};
+  // The shm launch's observation bridge (shm -> LCM for lcm-spy; the monitor reads shm itself): not
+  // real-time (SCHED_OTHER, any CPU). At SCHED_FIFO 1 its 0.29 of a core at 10 kHz counted against the
+  // real-time budget with the loops'; a 10-minute soak then met stalls of 18 to 60 ms in every process and a
+  // watchdog retract, and a 3-minute soak with the bridge at SCHED_OTHER none (2026-12-15, README "Soak").
+  // Under a load that starves it, it drops and counts (timing.bridge), which costs only the live view.
+  ProcessRt bridge{0, -1};
   int lead_samples = 64;    // how far ahead of the plant the reference generator streams
   // The hot channels' middleware (README, "Transports"): "shm" (iceoryx shared memory, one host) or "lcm"
   // (UDP multicast: multi-host, and the comparison runs). Events, timing and the monitor stay on LCM.
