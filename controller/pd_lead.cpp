@@ -71,7 +71,17 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
   out.saturated = p_.input_limit > 0.0 && std::abs(u) > p_.input_limit;
   out.n_ahead = 0;
-  if (!std::isfinite(u)) return UpdateStatus::diverged;
+  if (!std::isfinite(u)) {
+    // e.g. a reference and a measurement 1e308 apart: never hand the plant a non-finite input. The filter
+    // starts again from this sample (its state holds the overflow), the predictor from this measurement.
+    for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
+    out.saturated = false;
+    filter_ = FilterState{};
+    if (predictor_) predictor_->reset(in.measured);
+    n_sent_ahead_ = 0;
+    last_u_ = 0.0;
+    return UpdateStatus::diverged;
+  }
   if (predictor_) {
     // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held.
     for (int64_t j = 0; j < std::min(in.skipped, kMaxCatchUp); ++j)

@@ -142,5 +142,29 @@ TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
   EXPECT_LT(bridged.prediction_error_after, 1e-8);
 }
 
+// Found by the controller fuzz target (CI, 2026-12-15): a reference and a measurement 1e308 apart overflow
+// the error. The law must not hand on a non-finite input: u = 0, no predictions, `diverged`; and its state
+// must not keep the overflow: the next ordinary sample gives the recursion's answer from a fresh start.
+TEST(PdLead, AnOverflowingErrorGivesZeroAndDivergedAndTheLawRecovers) {
+  auto m = plant::make_plant_model(Config::load_file(kPlant));
+  auto law = make(*m);
+  const auto p = law->params();
+  law->reset(0.0);
+  ControlOutput out;
+  ControlInput in;
+  in.seq = 0;
+  in.measured = -1e308;
+  in.reference.position = 1e308;
+  EXPECT_EQ(law->update(in, out), UpdateStatus::diverged);
+  EXPECT_EQ(out.u[0], 0.0);
+  EXPECT_EQ(out.n_ahead, 0);
+  in.seq = 1;
+  in.measured = 500.0;
+  in.reference.position = 501.0;
+  ASSERT_EQ(law->update(in, out), UpdateStatus::ok);
+  EXPECT_NEAR(out.u[0], p.kp * 1.0, 1e-15) << "a first sample: no derivative yet";
+  for (int h = 0; h < out.n_ahead; ++h) EXPECT_TRUE(std::isfinite(out.u_ahead[h][0])) << h;
+}
+
 }  // namespace
 }  // namespace hddservo::controller
