@@ -68,13 +68,19 @@ RtStatus enter_realtime(const RtRequest& r) {
   return s;
 }
 
-PeriodicClock::Tick PeriodicClock::wait_next() noexcept {
-  Tick t;
-  int64_t target = start_ns_ + next_index_ * period_ns_;
-  timespec ts{static_cast<time_t>(target / 1'000'000'000), static_cast<long>(target % 1'000'000'000)};
+void sleep_until_ns(int64_t t_ns) noexcept {
+  const timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
+}
+
+PeriodicClock::Tick PeriodicClock::wait_next() noexcept {
+  Tick t;
+  const int64_t target = start_ns_ + next_index_ * period_ns_;
+  sleep_until_ns(target - early_wake_ns_);
   t.woke_ns = monotonic_ns();
+  // The early wake's poll: at most early_wake_ns_, since the sleep ended at or after target - early_wake_ns_.
+  while (t.woke_ns < target) t.woke_ns = monotonic_ns();
   t.late_ns = t.woke_ns - target;
   // Skip every period whose deadline (its successor's start) has already passed.
   while (t.woke_ns >= start_ns_ + (next_index_ + 1) * period_ns_) {

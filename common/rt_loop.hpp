@@ -4,7 +4,9 @@
 //    and CPU affinity, each checked to have taken effect (a caller prints a "NOT REAL-TIME" banner and
 //    reports "rt": false when any did not);
 //  - PeriodicClock: clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) on t_0 + k T with next += T; a loop
-//    that wakes after later deadlines skips those periods and counts them as overruns.
+//    that wakes after later deadlines skips those periods and counts them as overruns. With an early
+//    wake E > 0 it sleeps until t_k - E and polls the clock for the rest (at most E per period): on a VM
+//    whose timer wake-ups come tens of microseconds late, that is what lets a 38 us period keep time.
 // Nothing here allocates after construction.
 #include <cstdint>
 #include <ctime>
@@ -46,7 +48,11 @@ class PeriodicClock {
                                // the honest wake-up latency, even when it spans several periods
   };
 
-  PeriodicClock(int64_t period_ns, int64_t start_ns) : period_ns_(period_ns), start_ns_(start_ns) {}
+  // early_wake_ns: sleep until t_k - early_wake_ns, then poll the clock until t_k (0: sleep until t_k).
+  // The poll is bounded by early_wake_ns per period, so the loop's share of its CPU stays at most
+  // (exec + early_wake_ns) / T: keep that under the kernel's real-time budget (950 ms per second).
+  PeriodicClock(int64_t period_ns, int64_t start_ns, int64_t early_wake_ns = 0)
+      : period_ns_(period_ns), start_ns_(start_ns), early_wake_ns_(early_wake_ns) {}
 
   // Sleeps until the next period and returns it. If the thread woke after the deadline of one or more
   // later periods, those are skipped (index jumps) and counted.
@@ -58,9 +64,13 @@ class PeriodicClock {
  private:
   int64_t period_ns_;
   int64_t start_ns_;
+  int64_t early_wake_ns_;
   int64_t next_index_ = 0;
   int64_t overruns_ = 0;
 };
+
+// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) until t_ns (at once if it has passed), through EINTR.
+void sleep_until_ns(int64_t t_ns) noexcept;
 
 // Counts heap allocations (operator new) made by threads that opted in: the measurement behind "the
 // real-time loop never allocates after start-up". Every process links it; it counts only while armed.

@@ -81,10 +81,18 @@ class SmcVelocityEstimator {
     vel_ += m_.B2 * u;
     last_u_ = u;
   }
-  // `samples` were skipped since the last correction: predict through them with the last output held
-  // (law.hpp, ControlInput::skipped), at most kMaxCatchUp of them.
+  // `samples` were skipped since the last correction: predict through them with the inputs the plant
+  // applied (law.hpp, ControlInput::skipped), at most kMaxCatchUp of them: the control-ahead predictions
+  // sent with the last answer, in order, then the last of them held (the plant holds its last input once
+  // they run out); with none sent, the last output held. The plan is used once.
   void catch_up(int64_t samples) noexcept {
-    for (int64_t i = 0; i < std::min(samples, kMaxCatchUp); ++i) predict(last_u_);
+    for (int64_t i = 0; i < std::min(samples, kMaxCatchUp); ++i)
+      predict(n_planned_ == 0 ? last_u_ : planned_[std::min<int64_t>(i, n_planned_ - 1)]);
+    n_planned_ = 0;
+  }
+  // The predictions sent with this answer, before the notches (the input of model (2)), in order.
+  void plan(double u) noexcept {
+    if (n_planned_ < kMaxAhead) planned_[n_planned_++] = u;
   }
   double position() const { return pos_; }
   double velocity() const { return vel_; }
@@ -92,16 +100,21 @@ class SmcVelocityEstimator {
  private:
   NominalErrorModel m_;
   double pos_ = 0.0, vel_ = 0.0, last_u_ = 0.0;
+  double planned_[kMaxAhead] = {};
+  int n_planned_ = 0;
 };
 
 // Control-ahead for the SMC family (law.hpp): u_{k+h}, h = 1..kMaxAhead, as update() would compute them if
-// every measurement from y_{k+1} on equalled the estimator's prediction (zero innovation). `est` is a copy
-// of the law's estimator, run on with its own predicted position; `control(e1, e2)` is the law's output
-// without the feed-forward, and `advance(e1)` moves any further state of the law's copy on (FSSMC's peak
-// filter); r_{k+h} from the stream, the last one streamed held beyond it; `notch` is previewed, not stepped.
+// every measurement from y_{k+1} on equalled the estimator's prediction (zero innovation). A copy of the
+// law's estimator is run on with its own predicted position; the law's own records each u (before the
+// notches) as its plan for a gap (catch_up), since that is what the plant applies if the next answers
+// are late. `control(e1, e2)` is the law's output without the feed-forward, and `advance(e1)` moves any
+// further state of the law's copy on (FSSMC's peak filter); r_{k+h} from the stream, the last one
+// streamed held beyond it; `notch` is previewed, not stepped.
 template <class Control, class Advance>
-void predict_ahead_smc(SmcVelocityEstimator est, NotchChain& notch, const ControlInput& in, ControlOutput& out,
+void predict_ahead_smc(SmcVelocityEstimator& law_estimator, NotchChain& notch, const ControlInput& in, ControlOutput& out,
                        Control&& control, Advance&& advance) noexcept {
+  SmcVelocityEstimator est = law_estimator;  // run on with its own prediction; the law's keeps the plan
   notch.preview_begin();
   const Reference* r = &in.reference;
   out.n_ahead = 0;
@@ -112,6 +125,7 @@ void predict_ahead_smc(SmcVelocityEstimator est, NotchChain& notch, const Contro
     if (!std::isfinite(u)) return;
     advance(e1);
     est.predict(u);
+    law_estimator.plan(u);
     for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = notch.preview_step(u);
     out.n_ahead = h + 1;
   }

@@ -309,7 +309,7 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
   IeejRunOptions o;
   o.duration_s = options.duration_s;
   o.threads = options.threads;
-  const ScenarioSpec nominal = load_scenario(scenario, Overrides{options.duration_s, std::nullopt, std::nullopt});
+  const ScenarioSpec nominal = load_scenario(scenario, Overrides{.duration_s = options.duration_s});
   const double ts = nominal.sample_time_s;
   nlohmann::json j;
   j["benchmark"] = "IEEJ NSS HDD benchmark Ver.1 (example1/evperf.m scoring)";
@@ -388,7 +388,7 @@ nlohmann::json run_ieej_experiment(const std::string& repo, const std::string& o
   if (options.plant_v2) {
     log << "\n";
     const std::string scenario_v2 = repo + "/config/scenarios/ieej_v2_follow.yaml";
-    const ScenarioSpec nominal_v2 = load_scenario(scenario_v2, Overrides{options.duration_s, std::nullopt, std::nullopt});
+    const ScenarioSpec nominal_v2 = load_scenario(scenario_v2, Overrides{.duration_s = options.duration_s});
     const std::vector<IeejLawScores> v2 =
         score_table(repo, out, scenario_v2, 2, o, nominal_v2, log, j["ieej_v2"]["controllers"], nullptr, nullptr);
     for (const IeejLawScores& s : v2) figures.push_back(out + "/ieej_v2_cases_" + s.controller + ".svg");

@@ -34,6 +34,7 @@ std::string counts_json(const PlantNodeCounts& c) {
   };
   add("ticks", c.ticks);
   add("skipped", c.skipped);
+  add("skipped_run", c.skipped_run);
   add("deadline_misses", c.deadline_misses);
   add("accepted", c.accepted);
   add("wrong_sender", c.wrong_sender);
@@ -175,16 +176,23 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
     if (retracting_) {
       s = &emulator_.step_retract();
       if (s->parked && safety_.parked_seq < 0) safety_.parked_seq = k;
-    } else if (held_.seq == last_published_) {
-      s = &emulator_.step(held_.out.u, held_.out.n_u, AppliedInput::control);
     } else {
-      ++counts_.deadline_misses;
-      if (covered) {
-        ++counts_.predicted;
-        s = &emulator_.step(held_.out.u_ahead[h], held_.out.n_u, AppliedInput::prediction);
-      } else {
-        ++counts_.held;
-        s = &emulator_.step(nullptr, 0, AppliedInput::held);
+      if (held_.seq != last_published_) {
+        ++counts_.deadline_misses;
+        ++(covered ? counts_.predicted : counts_.held);
+      }
+      // The period after sample p = last_published_: the answer to p, else its newest prediction, else held.
+      s = &step_period_after(last_published_);
+      // The periods of skipped indices that the answer and its predictions cover run in wall time, with
+      // the inputs the controller chose for them (u_ahead[0], u_ahead[1], ...: what a law's catch-up over
+      // a gap assumes); the rest of a longer gap is a pause, since the emulator is not run on with an input
+      // nobody chose. None of them is a deadline miss or a held period: no control could answer an
+      // unpublished sample.
+      for (int64_t from = last_published_ + 1; from < k && held_.seq >= 0 && from - held_.seq <= held_.out.n_ahead; ++from) {
+        safety_.min_position = std::min(safety_.min_position, s->true_position);
+        safety_.max_position = std::max(safety_.max_position, s->true_position);
+        s = &step_period_after(from);
+        ++counts_.skipped_run;
       }
     }
     if (!retracting_) {
@@ -200,6 +208,16 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
   last_published_ = k;
   ++counts_.ticks;
   return s;
+}
+
+const PlantSample& PlantNode::step_period_after(int64_t from) noexcept {
+  const int64_t d = held_.seq < 0 ? -1 : from - held_.seq;  // 0: the answer to `from`; d >= 1: prediction d - 1
+  if (d == 0) return emulator_.step(held_.out.u, held_.out.n_u, AppliedInput::control);
+  // After an unpublished sample the prediction is the controller's own choice for the period, not a stand-in
+  // for a late answer: applied as a control (no miss in the truth's flags, as in the node's counts).
+  const AppliedInput source = from > last_published_ ? AppliedInput::control : AppliedInput::prediction;
+  if (d >= 1 && d <= held_.out.n_ahead) return emulator_.step(held_.out.u_ahead[d - 1], held_.out.n_u, source);
+  return emulator_.step(nullptr, 0, AppliedInput::held);
 }
 
 bool PlantNode::reset_retract() noexcept {

@@ -10,9 +10,11 @@
 //     otherwise it is a deadline miss: the newest accepted control j < p still covers this period with
 //     its prediction u_ahead[p - j - 1] when p - j - 1 < its n_ahead (control-ahead), else the last
 //     input is held; then the model advances one period and y_k is published;
-//   - indices skipped by the emulator's own late wake-up (k > p + 1) are counted as skipped samples; the
-//     model still advances one period (running it on through a stall with an input nobody chose once
-//     threw the head 150 tracks);
+//   - indices skipped by the emulator's own late wake-up (k > p + 1) are counted as skipped samples. The
+//     periods after them that the controller's answer and predictions cover run too, with those inputs
+//     (counted in skipped_run), so a short overrun keeps the model in wall time, as the laws' catch-up over
+//     a gap assumes; the rest of a longer gap is a pause (running the model on through a stall with an
+//     input nobody chose once threw the head 150 tracks);
 //   - ticks at or past the run's last sample are refused (the run is over).
 //
 // Control validation, in on_control(): a control is accepted only if it comes from the controller's
@@ -87,6 +89,7 @@ enum class ControlVerdict : int8_t {
 struct PlantNodeCounts {
   int64_t ticks = 0;            // samples published
   int64_t skipped = 0;          // sample indices skipped by the plant's own late wake-ups (overruns)
+  int64_t skipped_run = 0;      // of them, periods the model ran with the controller's predictions
   int64_t deadline_misses = 0;  // ticks at which the control answering the last sample had not arrived
   int64_t predicted = 0;        // ... of which bridged by a control-ahead prediction
   int64_t held = 0;             // ... of which the last input was held
@@ -138,6 +141,10 @@ class PlantNode {
   const PlantNodeConfig& config() const { return config_; }
 
  private:
+  // One model period after sample `from`, with the input the controller chose for it: the answer to
+  // `from`, else the held control's prediction u_ahead[from - seq - 1] while it reaches, else held.
+  const PlantSample& step_period_after(int64_t from) noexcept;
+
   PlantEmulator& emulator_;
   PlantNodeConfig config_;
   ControlAnswer held_;  // the newest accepted control (seq -1: none)

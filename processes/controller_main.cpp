@@ -22,6 +22,9 @@
 using namespace hddservo;
 
 namespace {
+// How long after t_{k+1} a clocked controller polls for y_{k+1} before it blocks: the plant, waking
+// early, has it out 2 to 5 us after t_{k+1} (exec p50, 26.4 kHz).
+constexpr int64_t kClockedPollAfterNs = 10'000;
 
 // Busy-waits for `ns` on the calling thread: the stress tests' injected execution-time overrun.
 void burn(int64_t ns) {
@@ -89,10 +92,20 @@ int main(int argc, char** argv) {
                   law->name() + " on " + design.info.name + (lockstep ? ", lockstep" : "") +
                       ", rt=" + (rt.realtime() ? "yes" : "no"));
     reporter.start(aux);
+    // Clocked wait (realtime.controller_wake_us set; README "Wake-up strategy"): after answering y_k, sleep
+    // until t_{k+1} + W, poll for y_{k+1} until t_{k+1} + kClockedPollAfterNs, then fall back on the
+    // transport's blocking wait. The answer to y_{k+1} is due by t_{k+2}, a whole period later, so the
+    // controller need not be woken by the plant's publish: that cross-CPU wake-up (20 to 60 us on this VM,
+    // and a futex syscall in the plant's tick) is what missed 37 % of the samples at 26.4 kHz. The poll is
+    // bounded by kClockedPollAfterNs - W per period.
+    const bool clocked_wait = !lockstep && spec.realtime.controller_wake_us.has_value();
+    const int64_t controller_wake_ns = std::llround(spec.realtime.controller_wake_us.value_or(0.0) * 1e3);
+    const int64_t period_ns = scenario::wall_period_ns(spec);
     alloc_counter::arm_this_thread();
     while (!g_stop_requested) {  // until SIGTERM from the launcher (after the plant has stopped)
       // Everything that has come, a backlog included: the node keeps the newest position.
-      if (bus->dispatch(50'000'000) <= 0 || !node.has_pending()) continue;
+      bus->dispatch(node.has_pending() ? 0 : 50'000'000);
+      if (!node.has_pending()) continue;
       if (lockstep) {
         // Lockstep: r_k must come (the refgen streams ahead); wait for it.
         const int64_t give_up = monotonic_ns() + 5'000'000'000;
@@ -120,6 +133,12 @@ int main(int argc, char** argv) {
       count.store({.cycles = c.answered, .deadline_misses = c.late, .missing_inputs = c.missing_references,
                    .last_seq = answer.seq, .bad_inputs = c.bad_inputs,
                    .refused_inputs = c.refused_positions() + c.refused_references(), .skipped_inputs = c.superseded});
+      if (clocked_wait) {
+        const int64_t next_sample_ns = y.t_sample_ns + period_ns;
+        sleep_until_ns(next_sample_ns + controller_wake_ns);
+        const int64_t poll_until = next_sample_ns + kClockedPollAfterNs;
+        while (!node.has_pending() && !g_stop_requested && monotonic_ns() < poll_until) bus->dispatch(0);
+      }
     }
     alloc_counter::disarm_this_thread();
     reporter.stop();

@@ -1,6 +1,6 @@
 #pragma once
 // What the processes of a launch share: the command-line overrides of the scenario that the launcher
-// passes on to every one of them (duration_s, realtime.transport, spin_us and time_scale, so that all of
+// passes on to every one of them (duration_s, realtime.transport, spin_us, early_wake_us and time_scale, so that all of
 // them run the same run) and --log-level, and the hot-channel transport set-up from the loaded scenario.
 #include <CLI/CLI.hpp>
 
@@ -18,6 +18,7 @@ struct HotChannelOptions {
   std::optional<double> duration_s;
   std::optional<std::string> transport;
   std::optional<double> spin_us;
+  std::optional<double> early_wake_us;
   std::optional<double> time_scale;
   std::string log_level = "info";  // the non-real-time side's spdlog level (common/log.hpp); a loop never logs
 
@@ -26,12 +27,14 @@ struct HotChannelOptions {
     app.add_option("--duration", duration_s, "override duration_s [s]")->check(CLI::PositiveNumber);
     app.add_option("--transport", transport, "hot channels over shm or lcm (overrides realtime.transport)");
     app.add_option("--spin-us", spin_us, "poll this long before blocking [us] (overrides realtime.spin_us)");
+    app.add_option("--early-wake-us", early_wake_us, "the plant's clock wakes this early and polls [us] (overrides realtime.early_wake_us)");
     app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
   }
   scenario::Overrides overrides(scenario::Overrides o = {}) const {
     o.duration_s = duration_s;
     o.transport = transport;
     o.spin_us = spin_us;
+    o.early_wake_us = early_wake_us;
     o.time_scale = time_scale;
     return o;
   }

@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
 
     // Start-up is over: from here the loop must not allocate (counted) or log.
     const int64_t t0 = monotonic_ns() + static_cast<int64_t>(start_delay_s * 1e9);
-    PeriodicClock clock(lockstep ? 1 : period_ns, t0);
+    PeriodicClock clock(lockstep ? 1 : period_ns, t0,
+                        lockstep ? 0 : std::llround(spec.realtime.early_wake_us * 1e3));
     alloc_counter::arm_this_thread();
     bool lockstep_timeout = false;
     while (!g_stop_requested && !node.finished()) {

@@ -133,6 +133,12 @@ std::string resolved_scenario_yaml(const ScenarioSpec& s) {
   rt["controller"] = process_rt_node(s.realtime.controller);
   rt["refgen"] = process_rt_node(s.realtime.refgen);
   rt["monitor"] = process_rt_node(s.realtime.monitor);
+  rt["bridge"] = process_rt_node(s.realtime.bridge);
+  rt["transport"] = s.realtime.transport;
+  rt["spin_us"] = s.realtime.spin_us;
+  rt["early_wake_us"] = s.realtime.early_wake_us;
+  rt["reserve_plant_cpu"] = s.realtime.reserve_plant_cpu;
+  if (s.realtime.controller_wake_us) rt["controller_wake_us"] = *s.realtime.controller_wake_us;
   root["realtime"] = rt;
   YAML::Emitter out;
   out.SetDoublePrecision(17);  // every number reads back to the same double

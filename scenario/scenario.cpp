@@ -92,11 +92,16 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   }
   const auto rt = c.find("realtime");
   if (rt) {
-    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "transport", "spin_us"});
+    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "transport", "spin_us", "early_wake_us",
+                     "controller_wake_us", "reserve_plant_cpu"});
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
     s.realtime.transport = rt->choice("transport", "shm", {"shm", "lcm"});
     s.realtime.spin_us = rt->number("spin_us", 0.0, Range::closed(0.0, 1000.0));
+    s.realtime.early_wake_us = rt->number("early_wake_us", s.realtime.early_wake_us, Range::closed(0.0, 1000.0));
+    s.realtime.reserve_plant_cpu = rt->boolean("reserve_plant_cpu", false);
+    if (rt->has("controller_wake_us"))
+      s.realtime.controller_wake_us = rt->number("controller_wake_us", 0.0, Range::closed(-1000.0, 1000.0));
   }
   s.realtime.plant = process_rt(rt, "plant", s.realtime.plant);
   s.realtime.controller = process_rt(rt, "controller", s.realtime.controller);
@@ -117,6 +122,11 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
     if (!(*o.spin_us >= 0.0 && *o.spin_us <= 1000.0))
       throw ConfigError(path + ": --spin-us: expected 0 .. 1000 us, got " + std::to_string(*o.spin_us));
     s.realtime.spin_us = *o.spin_us;
+  }
+  if (o.early_wake_us) {
+    if (!(*o.early_wake_us >= 0.0 && *o.early_wake_us <= 1000.0))
+      throw ConfigError(path + ": --early-wake-us: expected 0 .. 1000 us, got " + std::to_string(*o.early_wake_us));
+    s.realtime.early_wake_us = *o.early_wake_us;
   }
   return s;
 }

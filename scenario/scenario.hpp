@@ -44,6 +44,18 @@ struct RealtimeSpec {
   // How a real-time loop waits for its input (README, "Wake-up strategy"): block at once (0, a futex
   // wake) or poll for up to spin_us first.
   double spin_us = 0.0;
+  // The plant's clock wakes this long before each sample and polls the clock for the rest (common/
+  // rt_loop.hpp): the VM's timer wake-ups come 20 us late at the median (README, "Wake-up strategy").
+  double early_wake_us = 0.0;
+  // The controller's wait for y_{k+1}: unset, block on the transport at once (a futex wake by the plant's
+  // publish); set, a clocked wait: sleep until t_{k+1} + controller_wake_us (negative: before t_{k+1}),
+  // poll until t_{k+1} + kClockedPollAfterNs, then block (README, "Wake-up strategy").
+  std::optional<double> controller_wake_us;
+  // Keep the plant's CPU for the loop: the launcher moves itself, and so every process it starts (the
+  // monitor, the bridge, RouDi), off the plant's CPU; only a process configured onto it runs there. On this
+  // VM a timer wake-up that has to switch from another process costs more than one from idle, and a
+  // SCHED_OTHER task left on a CPU that SCHED_FIFO keeps busy is what the kernel's RT throttling serves.
+  bool reserve_plant_cpu = false;
 };
 
 struct ScenarioSpec {
@@ -69,6 +81,7 @@ struct Overrides {
   std::optional<double> duration_s;
   std::optional<std::string> transport;  // realtime.transport
   std::optional<double> spin_us;         // realtime.spin_us
+  std::optional<double> early_wake_us;   // realtime.early_wake_us
   std::optional<double> time_scale;      // realtime.time_scale
   std::optional<uint64_t> seed;
   std::optional<int> variation_case;  // plant_overrides.variation_case

@@ -9,6 +9,7 @@
 // event and closes the log. Ctrl-C or SIGTERM to the launcher stops everything the same way.
 // Exit status: 0 only if every process ran to the end and the scenario's criteria held.
 #include <CLI/CLI.hpp>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -154,6 +155,8 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "hot channels over shm (iceoryx) or lcm (overrides realtime.transport)")
       ->check(CLI::IsMember({"shm", "lcm"}));
   app.add_option("--spin-us", spin_us, "loops poll this long before blocking [us] (overrides realtime.spin_us)");
+  std::optional<double> early_wake_us;
+  app.add_option("--early-wake-us", early_wake_us, "the plant's clock wakes this early and polls [us] (overrides realtime.early_wake_us)");
   std::optional<double> time_scale;
   app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
   std::string log_level = "info";
@@ -168,6 +171,7 @@ int main(int argc, char** argv) {
   o.duration_s = duration;
   o.transport = transport;
   o.spin_us = spin_us;
+  o.early_wake_us = early_wake_us;
   o.time_scale = time_scale;
   scenario::ScenarioSpec spec = [&] {
     try {
@@ -199,6 +203,23 @@ int main(int argc, char** argv) {
   const std::string scenario_abs = fs::absolute(scenario_path).string();
   // Before anything is created: refused (exit 3) while another launch holds these CPUs or this folder.
   const launch::LaunchLocks locks = launch::launch_locks_or_exit(spec, out_dir, scenario_abs, !(no_rt || lockstep));
+  if (spec.realtime.reserve_plant_cpu && spec.realtime.plant.cpu >= 0 && !(no_rt || lockstep)) {
+    // realtime.reserve_plant_cpu: this thread, and so every process forked from it, leaves the plant's CPU
+    // to the loop; the plant (and a controller configured onto that CPU) pins itself there.
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    const int plant_cpu = spec.realtime.plant.cpu;
+    if (sched_getaffinity(0, sizeof set, &set) != 0 || !CPU_ISSET(plant_cpu, &set) || CPU_COUNT(&set) < 2) {
+      std::cerr << "servo launch: " << scenario_path << ": realtime.reserve_plant_cpu: expected CPU " << plant_cpu
+                << " and at least one other CPU available to this launch\n";
+      return 2;
+    }
+    CPU_CLR(plant_cpu, &set);
+    if (sched_setaffinity(0, sizeof set, &set) != 0) {
+      std::cerr << "servo launch: realtime.reserve_plant_cpu: sched_setaffinity failed: " << std::strerror(errno) << "\n";
+      return 2;
+    }
+  }
   fs::create_directories(out_dir);
   for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
   { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace
@@ -286,6 +307,7 @@ int main(int argc, char** argv) {
     const bool over_shm = spec.realtime.transport == "shm";
     // Every process gets the launch's overrides, so that all of them run the same run (the same samples).
     std::vector<std::string> hot_flags{"--transport", spec.realtime.transport, "--spin-us", exact(spec.realtime.spin_us),
+                                       "--early-wake-us", exact(spec.realtime.early_wake_us),
                                        "--time-scale", exact(spec.realtime.time_scale), "--log-level", log_level};
     if (duration) hot_flags.insert(hot_flags.end(), {"--duration", exact(*duration)});
     rt_flags.insert(rt_flags.end(), hot_flags.begin(), hot_flags.end());
@@ -383,7 +405,20 @@ int main(int argc, char** argv) {
     auto pid_of = [&](const std::string& name) {
       return children.count(name) && !children[name].exited ? children[name].pid : pid_t{-1};
     };
+    // Where each process may run once the plant has started (every loop has pinned itself by then): the
+    // main thread's Cpus_allowed_list, for summary.json's cpu section (realtime.reserve_plant_cpu).
+    std::map<std::string, std::string> cpus_allowed;
+    auto record_cpus_allowed = [&] {
+      for (const auto& [name, c] : children) {
+        std::ifstream status("/proc/" + std::to_string(c.pid) + "/status");
+        for (std::string line; !c.exited && std::getline(status, line);)
+          if (line.rfind("Cpus_allowed_list:", 0) == 0) cpus_allowed[name] = line.substr(line.find_first_not_of(" \t", 18));
+      }
+    };
     while (!reap(children["plant"], false)) {
+      if (cpus_allowed.empty() &&
+          std::any_of(events.begin(), events.end(), [](const auto& e) { return e.process == "plant" && e.kind == "started"; }))
+        record_cpus_allowed();
       if (!faults.empty()) {
         if (t0_ns < 0)
           for (const auto& e : events)
@@ -445,7 +480,8 @@ int main(int argc, char** argv) {
       nlohmann::json cpu = nlohmann::json::object();
       for (const auto& [name, c] : children)
         if (c.exited && name != "stress")
-          cpu[name] = {{"cpu_s", c.cpu_s}, {"share", run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0}};
+          cpu[name] = {{"cpu_s", c.cpu_s}, {"share", run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0},
+                       {"cpus_allowed", cpus_allowed.count(name) ? cpus_allowed[name] : ""}};
       summary["cpu"] = cpu;
       summary["cpu_wall_s"] = run_wall_s;
       monitor::write_json(summary_path.string(), summary);

@@ -15,6 +15,34 @@ namespace {
 // A step that starts at t_2 and takes 3.5 periods ends at t_5.5: the deadlines of periods 3 (t_4) and
 // 4 (t_5) have passed, so both are skipped and counted; period 5 runs late (its deadline t_6 is still
 // ahead) and later periods run on the original grid.
+// The early wake (realtime.early_wake_us): it sleeps to t_k - E and polls the clock up to t_k, so the
+// thread spends CPU time in the poll (about E per period, less the wake-up latency), yet never returns
+// before t_k. Without it the same loop uses almost none. CPU time, not wall time: a loaded VM may preempt
+// the poll, so the bound asks for a quarter of E per period only.
+TEST(PeriodicClock, AnEarlyWakePollsUpToTheDeadlineAndNeverReturnsBeforeIt) {
+  auto cpu_ns = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  };
+  const int64_t period = 4'000'000, early = 2'000'000;  // 4 ms, 2 ms
+  const int n = 25;
+  auto run = [&](int64_t early_wake) {
+    PeriodicClock clock(period, monotonic_ns() + period, early_wake);
+    const int64_t cpu0 = cpu_ns();
+    for (int i = 0; i < n; ++i) {
+      const PeriodicClock::Tick t = clock.wait_next();
+      EXPECT_GE(t.woke_ns, t.intended_ns);
+      EXPECT_GE(t.late_ns, 0);
+    }
+    return cpu_ns() - cpu0;
+  };
+  const int64_t polled = run(early), slept = run(0);
+  EXPECT_GE(polled, n * early / 4) << "the early wake polls";
+  EXPECT_LE(polled, n * (early + period / 4)) << "at most E per period, and the bookkeeping";
+  EXPECT_LT(slept, polled / 4);
+}
+
 TEST(PeriodicClock, InjectedSlowStepSkipsAndCountsTheMissedPeriods) {
   const int64_t period = 20'000'000;  // 20 ms: coarse enough for a loaded VM's timer noise
   PeriodicClock clock(period, monotonic_ns() + period);

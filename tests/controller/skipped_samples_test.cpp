@@ -64,5 +64,38 @@ TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithTheHeldInput) {
   EXPECT_GT(std::abs(naive.velocity() - vel), 0.05 * std::abs(vel));
 }
 
+// After an answer with control-ahead predictions, the plant applies them through a gap (plant_node.hpp):
+// catching up with the plan is exact; with the last output held instead, the estimate is off.
+TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithThePredictionsSent) {
+  SmcParams params;
+  const NominalErrorModel m(params);
+  double pos = 10.0, vel = 0.0;
+  auto plant_step = [&](double u) {
+    pos += m.T * vel + m.B1 * u;
+    vel += m.B2 * u;
+  };
+  SmcVelocityEstimator est(m);
+  est.reset(pos);
+  est.correct(pos);
+  est.predict(0.02);  // u_k [A]
+  plant_step(0.02);
+  const double plan[] = {0.03, -0.01, 0.04};  // u_{k+1..k+3}, as predict_ahead_smc records them
+  for (double u : plan) est.plan(u);
+  SmcVelocityEstimator held = est;
+  held.catch_up(0);  // drops the plan: the held output only
+  const int gap = 5;  // the plant applies the three predictions, then holds the last
+  for (int i = 0; i < gap; ++i) plant_step(plan[std::min(i, 2)]);
+  est.catch_up(gap);
+  held.catch_up(gap);
+  EXPECT_NEAR(est.position(), pos, 1e-12 * std::abs(pos));
+  EXPECT_NEAR(est.velocity(), vel, 1e-9 * std::abs(vel));
+  EXPECT_GT(std::abs(held.velocity() - vel), 0.1 * std::abs(vel));
+  // The plan is used once: a later gap holds the last output again.
+  SmcVelocityEstimator again = est;
+  again.catch_up(1);
+  est.predict(0.04);  // the last output: the last prediction
+  EXPECT_EQ(again.position(), est.position());
+}
+
 }  // namespace
 }  // namespace hddservo::controller

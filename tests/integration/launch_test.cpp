@@ -218,6 +218,29 @@ TEST(Lockstep, TwoShmLaunchesAtOnceDoNotInterfere) {
   expect_equal_runs(read_json(b + "/summary.json"), sim, "second of two");
 }
 
+// realtime.reserve_plant_cpu with the 26.4 kHz scenarios' placement (the controller above the plant on its
+// CPU), on the demo: the plant and the controller run on the plant's CPU, every other process elsewhere,
+// as each one's Cpus_allowed_list in summary.json's cpu section says; and the run still runs to its end.
+TEST(Launch, ReservePlantCpuKeepsEveryOtherProcessOffThePlantsCpu) {
+  const std::string dir = out_dir("reserve_plant_cpu");
+  std::string text = slurp(kSrc + "/config/scenarios/demo.yaml");
+  text = text.substr(0, text.find("\nrealtime:") + 1) +
+         "realtime: { time_scale: 1.0, reserve_plant_cpu: true, early_wake_us: 10, plant: { priority: 80, cpu: 1 }, "
+         "controller: { priority: 81, cpu: 1 } }\n";
+  const std::string scenario = kSrc + "/config/scenarios/.reserve_" + std::to_string(::getpid()) + ".yaml";
+  { std::ofstream(scenario) << text; }
+  const int status = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario +
+                             " --quiet --no-report --duration 1 --out " + dir, dir + "/launch.txt");
+  fs::remove(scenario);
+  const nlohmann::json s = read_json(dir + "/summary.json");
+  ASSERT_TRUE(s.is_object()) << slurp(dir + "/launch.txt");
+  EXPECT_TRUE(s["completed"].get<bool>()) << slurp(dir + "/launch.txt") << " (exit " << status << ")";
+  EXPECT_EQ(s["cpu"]["plant"]["cpus_allowed"], "1");
+  EXPECT_EQ(s["cpu"]["controller"]["cpus_allowed"], "1");
+  for (const char* p : {"monitor", "refgen", "bridge", "roudi"})
+    EXPECT_EQ(s["cpu"][p]["cpus_allowed"], "0") << p << " may run on the plant's CPU";
+}
+
 // A seek command beyond the stroke is refused by the refgen with a reason, and the launch reports it.
 TEST(Launch, BadScenarioIsRefusedBeforeAnythingStarts) {
   const std::string dir = out_dir("bad_scenario");

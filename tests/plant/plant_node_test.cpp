@@ -178,6 +178,34 @@ TEST(PlantNode, AnOverrunSkipsSampleIndicesButAdvancesTheModelOnePeriod) {
   EXPECT_EQ(f.node.on_control(control(4, 0.5)), ControlVerdict::accepted);
 }
 
+// An overrun inside the control-ahead horizon: the periods after the skipped samples 1 and 2 run with
+// the predictions the controller sent for them, so the model stays in wall time; the gap's period after
+// 3 is past the two predictions and is paused. Compared with an emulator stepped by hand.
+TEST(PlantNode, AnOverrunInsideTheHorizonRunsTheSkippedPeriodsWithThePredictions) {
+  Fixture f;
+  f.node.on_tick(0);
+  ASSERT_EQ(f.node.on_control(control(0, 1.0, {2.0, 3.0})), ControlVerdict::accepted);
+  const PlantSample* s = f.node.on_tick(4);  // 1, 2 and 3 skipped
+  ASSERT_NE(s, nullptr);
+  EXPECT_EQ(f.node.counts().skipped, 3);
+  EXPECT_EQ(f.node.counts().skipped_run, 2);
+  EXPECT_EQ(f.node.counts().deadline_misses, 0) << "no control could answer an unpublished sample";
+  EXPECT_EQ(s->seq, 3) << "three model periods: after 0, 1 and 2";
+  EXPECT_DOUBLE_EQ(s->applied_u, 3.0);
+  EXPECT_FALSE(s->control_missed) << "the truth's flag agrees with the node's count";
+  PlantEmulator by_hand = make_emulator();
+  by_hand.start(1000.0);
+  for (double u : {1.0, 2.0, 3.0}) by_hand.step(&u, 1, AppliedInput::control);
+  EXPECT_EQ(s->true_position, by_hand.last().true_position);
+  // A gap past the horizon: the period after 4 has the answer (0.5), the one after 5 nothing chosen.
+  ASSERT_EQ(f.node.on_control(control(4, 0.5)), ControlVerdict::accepted);
+  s = f.node.on_tick(7);
+  EXPECT_EQ(s->seq, 4);
+  EXPECT_DOUBLE_EQ(s->applied_u, 0.5);
+  EXPECT_EQ(f.node.counts().skipped, 5);
+  EXPECT_EQ(f.node.counts().skipped_run, 2);
+}
+
 TEST(PlantNode, TicksAtOrPastTheEndOrNotAfterTheLastAreRefused) {
   Fixture f;
   EXPECT_EQ(f.node.on_tick(-1), nullptr);

@@ -134,6 +134,47 @@ TEST(Scenario, MisspeltKeyIsRefused) {
   EXPECT_THAT(error_of([&] { load_scenario(t.path); }), HasSubstr("sedd: unknown key"));
 }
 
+// The wake-up keys (README, "Wake-up strategy"): read as given, defaults when absent, and a value out of
+// range names the file, the line and the key.
+TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
+  {
+    const ScenarioSpec d = load_scenario(kDemo);
+    EXPECT_EQ(d.realtime.early_wake_us, 0.0);
+    EXPECT_FALSE(d.realtime.controller_wake_us.has_value()) << "a futex wake unless asked";
+    EXPECT_FALSE(d.realtime.reserve_plant_cpu);
+  }
+  {
+    TempScenario t(base_text() + "realtime: { early_wake_us: 12.5, controller_wake_us: -4, reserve_plant_cpu: true }\n");
+    const ScenarioSpec s = load_scenario(t.path);
+    EXPECT_EQ(s.realtime.early_wake_us, 12.5);
+    ASSERT_TRUE(s.realtime.controller_wake_us.has_value());
+    EXPECT_EQ(*s.realtime.controller_wake_us, -4.0);
+    EXPECT_TRUE(s.realtime.reserve_plant_cpu);
+    Overrides o;
+    o.early_wake_us = 3.0;
+    EXPECT_EQ(load_scenario(t.path, o).realtime.early_wake_us, 3.0) << "--early-wake-us wins";
+    o.early_wake_us = -1.0;
+    EXPECT_THAT(error_of([&] { load_scenario(t.path, o); }), HasSubstr("--early-wake-us: expected 0 .. 1000 us"));
+  }
+  {
+    TempScenario t(base_text() + "realtime:\n  early_wake_us: -1\n");
+    EXPECT_THAT(error_of([&] { load_scenario(t.path); }), HasSubstr(t.path + ":7: realtime.early_wake_us"));
+  }
+  {
+    TempScenario t(base_text() + "realtime:\n  reserve_plant_cpu: 3\n");
+    EXPECT_THAT(error_of([&] { load_scenario(t.path); }), HasSubstr(":7: realtime.reserve_plant_cpu"));
+  }
+  // Every 26.4 kHz scenario runs at its real rate, with the measured placement.
+  for (const char* name : {"ieej_follow", "ieej_v2_follow", "fssmc_follow", "shim_seek_ieej", "shim_seek"}) {
+    const ScenarioSpec s = load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml");
+    EXPECT_EQ(s.realtime.time_scale, 1.0) << name;
+    EXPECT_NEAR(1.0 / s.sample_time_s, 26400.0, 1e-6) << name;
+    EXPECT_EQ(s.realtime.controller.cpu, s.realtime.plant.cpu) << name;
+    EXPECT_GT(s.realtime.controller.priority, s.realtime.plant.priority) << name;
+    EXPECT_TRUE(s.realtime.reserve_plant_cpu) << name;
+  }
+}
+
 TEST(Scenario, MissingPlantFileIsNamed) {
   TempScenario t("plant: ../plants/nope.yaml\ncontroller: ../controllers/pd_lead_skeleton.yaml\nrefgen: { profile: step }\nduration_s: 1\n");
   const std::string msg = error_of([&] { load_scenario(t.path); });
