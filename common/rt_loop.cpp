@@ -3,6 +3,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
@@ -66,6 +67,22 @@ RtStatus enter_realtime(const RtRequest& r) {
     s.problems += "no SCHED_FIFO priority configured; ";
   }
   return s;
+}
+
+bool leave_loop_cpu_and_priority() noexcept {
+  sched_param p{};
+  bool ok = sched_setscheduler(0, SCHED_OTHER, &p) == 0;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  const long online = sysconf(_SC_NPROCESSORS_ONLN);
+  if (sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) == 1 && online > 1) {
+    cpu_set_t others;
+    CPU_ZERO(&others);
+    for (int c = 0; c < online && c < CPU_SETSIZE; ++c)
+      if (!CPU_ISSET(c, &set)) CPU_SET(c, &others);
+    ok = sched_setaffinity(0, sizeof others, &others) == 0 && ok;
+  }
+  return ok;
 }
 
 void sleep_until_ns(int64_t t_ns) noexcept {

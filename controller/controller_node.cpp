@@ -70,7 +70,10 @@ InputVerdict ControllerNode::on_position(const MeasuredPosition& y, int64_t now_
     case SeqWindow::Fit::ok: break;
   }
   window_.accept(y.seq, now_ns);
-  if (has_pending_) ++counts_.superseded;
+  if (has_pending_) {
+    ++counts_.superseded;
+    ++superseded_since_answer_;
+  }
   pending_ = y;
   has_pending_ = true;
   pending_has_state_ = state != nullptr;
@@ -87,6 +90,8 @@ const ControlAnswer& ControllerNode::answer() noexcept {
   in.seq = k;
   in.measured = pending_.position;
   in.skipped = last_answered_ >= 0 ? k - last_answered_ - 1 : 0;
+  in.unseen = std::max<int64_t>(0, in.skipped - superseded_since_answer_);
+  superseded_since_answer_ = 0;
   in.state = pending_has_state_ ? &pending_state_ : nullptr;
   in.predictions_wanted = config_.send_predictions;
   if (const ReferenceSlot& s = slot(k); s.seq == k) {

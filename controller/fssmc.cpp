@@ -99,6 +99,7 @@ void FssmcLaw::reset(double position) {
   est_.reset(position);
   notch_.reset();
   ew_.setZero();
+  n_planned_e1_ = 0;
   if (p_.adaptive) {
     ident_.reset();
     PeakFilter f;
@@ -151,7 +152,13 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  est_.catch_up(in.skipped);
+  // Through a gap (law.hpp, ControlInput::skipped) the peak filter is a resonator that must not lose a
+  // step per sample the plant ran (at 1.2 kHz and T = 37.9 us, 16 deg of phase each): it is stepped with
+  // the e_1 predicted for each, as the predictions the plant applied meanwhile assumed, and with 0 beyond
+  // them (a resonator stepped with no input keeps its phase).
+  const int64_t ran = est_.catch_up(in.skipped, in.unseen);  // the samples the plant ran (law.hpp)
+  for (int64_t j = 0; j < ran; ++j) advance_filter(ew_, j < n_planned_e1_ ? planned_e1_[j] : 0.0);
+  n_planned_e1_ = 0;
   est_.correct(in.measured);
   const double e1 = in.measured - in.reference.position;
   const double e2 = est_.velocity() - in.reference.velocity;
@@ -181,7 +188,10 @@ void FssmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcep
   ew_ahead_ = ew_;
   predict_ahead_smc(
       est_, notch_, in, out, [this](double e1, double e2) { return control(ew_ahead_, e1, e2); },
-      [this](double e1) { advance_filter(ew_ahead_, e1); });
+      [this](double e1) {
+        if (n_planned_e1_ < kMaxAhead) planned_e1_[n_planned_e1_++] = e1;
+        advance_filter(ew_ahead_, e1);
+      });
 }
 
 Eigen::VectorXcd FssmcLaw::nominal_closed_loop_poles() const {

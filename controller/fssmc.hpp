@@ -103,6 +103,10 @@ class FssmcLaw final : public ControlLaw {
   NotchChain notch_;
   PeakFilter filter_, candidate_;
   Vec ew_, ew_ahead_;
+  // The predicted e_1 of the samples after the last answer (predict_ahead), for a gap: the peak filter is
+  // stepped once per sample, with these, so it keeps its phase through an overrun (update()).
+  double planned_e1_[kMaxAhead] = {};
+  int n_planned_e1_ = 0;
   double hb_ = 0.0, beta_ = 0.0;
   // adaptive
   PeakIdentifier ident_;

@@ -49,6 +49,11 @@ struct ControlInput {
   //     open loop through the gap with the last law output held (what the plant applies once the
   //     control-ahead predictions run out), at most kMaxCatchUp samples; the measurement corrects the rest.
   int64_t skipped = 0;
+  // Of the skipped samples, those no position arrived for. When that is all of them, the plant itself
+  // overran (or the transport lost them): it ran only the periods the last answer's predictions covered and
+  // paused for the rest (plant_node.hpp), so smc and fssmc catch up through the predictions only. Otherwise
+  // the controller was late and the plant held on past the predictions, as above.
+  int64_t unseen = 0;
   // Optional full-state measurement (nullptr: none); laws configured for full-state feedback use it.
   const StateMeasurement* state = nullptr;
   // false: nobody reads this answer's control-ahead predictions (the controller node sends none,

@@ -86,7 +86,7 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  est_.catch_up(in.skipped);
+  est_.catch_up(in.skipped, in.unseen);
   est_.correct(in.measured);
   const double e1 = in.measured - in.reference.position;  // paper: e_1 = y - y_r
   const double e2 = est_.velocity() - in.reference.velocity;

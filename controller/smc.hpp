@@ -85,10 +85,13 @@ class SmcVelocityEstimator {
   // applied (law.hpp, ControlInput::skipped), at most kMaxCatchUp of them: the control-ahead predictions
   // sent with the last answer, in order, then the last of them held (the plant holds its last input once
   // they run out); with none sent, the last output held. The plan is used once.
-  void catch_up(int64_t samples) noexcept {
-    for (int64_t i = 0; i < std::min(samples, kMaxCatchUp); ++i)
-      predict(n_planned_ == 0 ? last_u_ : planned_[std::min<int64_t>(i, n_planned_ - 1)]);
+  // `unseen` (ControlInput::unseen) = samples: the plant overran and paused after the predictions, so
+  // only they are run. Returns the number of samples predicted through.
+  int64_t catch_up(int64_t samples, int64_t unseen = 0) noexcept {
+    const int64_t n = std::min(unseen >= samples ? std::min<int64_t>(samples, n_planned_) : samples, kMaxCatchUp);
+    for (int64_t i = 0; i < n; ++i) predict(n_planned_ == 0 ? last_u_ : planned_[std::min<int64_t>(i, n_planned_ - 1)]);
     n_planned_ = 0;
+    return n;
   }
   // The predictions sent with this answer, before the notches (the input of model (2)), in order.
   void plan(double u) noexcept {

@@ -68,6 +68,7 @@ void TimingReporter::start(LcmBus& bus, int interval_ms) {
   bus_ = &bus;
   running_ = true;
   thread_ = std::thread([this, interval_ms] {
+    (void)leave_loop_cpu_and_priority();  // not part of the loop (common/rt_loop.hpp says why)
     while (running_.load()) {
       for (int i = 0; i < interval_ms / 10 && running_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
       publish_report(*bus_);

@@ -1,6 +1,8 @@
 #include "common/rt_loop.hpp"
 
 #include <gtest/gtest.h>
+#include <sched.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <thread>
@@ -41,6 +43,34 @@ TEST(PeriodicClock, AnEarlyWakePollsUpToTheDeadlineAndNeverReturnsBeforeIt) {
   EXPECT_GE(polled, n * early / 4) << "the early wake polls";
   EXPECT_LE(polled, n * (early + period / 4)) << "at most E per period, and the bookkeeping";
   EXPECT_LT(slept, polled / 4);
+}
+
+// A loop's helper thread leaves the loop's CPU and priority: made SCHED_FIFO on CPU 1 as a loop would be,
+// it is SCHED_OTHER on every other CPU afterwards.
+TEST(LeaveLoopCpu, AHelperCreatedByAPinnedFifoLoopLeavesItsCpuAndPriority) {
+  if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "one CPU";
+  int policy_after = -1;
+  bool on_cpu1_after = true, fifo_before = false;
+  std::thread t([&] {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(1, &one);
+    sched_param p{};
+    p.sched_priority = 10;
+    fifo_before = sched_setaffinity(0, sizeof one, &one) == 0 && sched_setscheduler(0, SCHED_FIFO, &p) == 0;
+    if (!fifo_before) return;
+    EXPECT_TRUE(leave_loop_cpu_and_priority());
+    policy_after = sched_getscheduler(0);
+    cpu_set_t now;
+    CPU_ZERO(&now);
+    sched_getaffinity(0, sizeof now, &now);
+    on_cpu1_after = CPU_ISSET(1, &now);
+    EXPECT_TRUE(CPU_ISSET(0, &now));
+  });
+  t.join();
+  if (!fifo_before) GTEST_SKIP() << "SCHED_FIFO or CPU 1 refused here";
+  EXPECT_EQ(policy_after, SCHED_OTHER);
+  EXPECT_FALSE(on_cpu1_after);
 }
 
 TEST(PeriodicClock, InjectedSlowStepSkipsAndCountsTheMissedPeriods) {

@@ -18,6 +18,7 @@ struct Seen {
   bool reference_missing;
   int64_t skipped;
   int ahead_count;
+  int64_t unseen;
 };
 
 class RecordingLaw final : public ControlLaw {
@@ -25,7 +26,7 @@ class RecordingLaw final : public ControlLaw {
   std::string name() const override { return "recorder"; }
   void reset(double position) override { reset_at = position; }
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override {
-    seen.push_back({in.seq, in.measured, in.reference.position, in.reference_missing, in.skipped, in.ahead_count});
+    seen.push_back({in.seq, in.measured, in.reference.position, in.reference_missing, in.skipped, in.ahead_count, in.unseen});
     out.n_u = 1;
     out.u[0] = in.reference.position - in.measured;
     out.n_ahead = 2;
@@ -104,8 +105,26 @@ TEST(ControllerNode, AfterAStallItAnswersTheNewestSampleAndCountsTheSupersededOn
   EXPECT_EQ(a.seq, 999);
   EXPECT_EQ(f.law.seen.size(), 2u);
   EXPECT_EQ(f.law.seen[1].skipped, 998);
+  EXPECT_EQ(f.law.seen[1].unseen, 0) << "every position of the gap came: the controller was late";
   EXPECT_EQ(f.node.counts().superseded, 998);
   EXPECT_FALSE(f.node.has_pending());
+}
+
+// A gap no position arrived for (the plant overran: law.hpp, ControlInput::unseen), and a gap with both.
+TEST(ControllerNode, SamplesOfAGapThatNeverArrivedAreToldApartFromSupersededOnes) {
+  Fixture f;
+  f.node.on_reference(r(0, 999, 0.0));
+  f.node.on_position(y(0, 0.0), 0);
+  f.node.answer();
+  f.node.on_position(y(4, 0.0), 4 * kPeriod);  // 1, 2, 3 never published
+  f.node.answer();
+  EXPECT_EQ(f.law.seen[1].skipped, 3);
+  EXPECT_EQ(f.law.seen[1].unseen, 3);
+  f.node.on_position(y(6, 0.0), 7 * kPeriod);  // 5 never published, 6 superseded by 7
+  f.node.on_position(y(7, 0.0), 7 * kPeriod);
+  f.node.answer();
+  EXPECT_EQ(f.law.seen[2].skipped, 2);
+  EXPECT_EQ(f.law.seen[2].unseen, 1);
 }
 
 TEST(ControllerNode, RefusesFarFuturePositionsSoTheRealOnesKeepBeingAnswered) {

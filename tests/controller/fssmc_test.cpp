@@ -124,6 +124,74 @@ TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
   expect_predictions_are_the_next_controls(fssmc, p);
 }
 
+// Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp): the plant applies the
+// predictions through the gap, and the law told `skipped` catches up with the same inputs and, for FSSMC,
+// steps its peak filter once per skipped sample with the predicted e_1. On the nominal model every answer
+// after a gap then equals the answer of the loop that never skipped (to 1e-12 A): compared sample by sample.
+void expect_gaps_with_predictions_leave_the_controls_unchanged(ControlLaw& law, const SmcParams& p) {
+  const NominalErrorModel m(p);
+  auto ref = [](int k) {
+    Reference r;
+    r.position = k < 10 ? 0.0 : 2.0;
+    return r;
+  };
+  auto loop = [&](const std::vector<int>& skipped_at, const std::vector<int>& lengths) {
+    law.reset(0.0);
+    std::vector<double> controls(400, std::nan(""));
+    double y = 0.0, v = 0.0;
+    ControlOutput out;
+    int64_t skipped = 0;
+    for (int k = 0; k < 400; ++k) {
+      Reference ahead[kMaxAhead];
+      ControlInput in = input_with_references_ahead(k, y, ref, ahead);
+      in.skipped = skipped;
+      in.unseen = skipped;  // the plant overran: no position of the gap was published
+      EXPECT_EQ(law.update(in, out), UpdateStatus::ok);
+      controls[k] = out.u[0];
+      const auto gap = std::find(skipped_at.begin(), skipped_at.end(), k);
+      const int n = gap == skipped_at.end() ? 0 : lengths[gap - skipped_at.begin()];
+      // The period after k with u_k, then one per skipped sample with the predictions, in order.
+      for (int j = 0; j <= n; ++j) {
+        const double u = j == 0 ? out.u[0] : out.u_ahead[j - 1][0];
+        y += m.T * v + m.B1 * u;
+        v += m.B2 * u;
+      }
+      skipped = n;
+      k += n;
+    }
+    return controls;
+  };
+  const std::vector<double> straight = loop({}, {});
+  const std::vector<double> gapped = loop({40, 90, 150}, {1, 3, kMaxAhead});
+  double worst = 0.0, largest = 0.0;
+  int compared = 0;
+  for (size_t k = 0; k < straight.size(); ++k) {
+    largest = std::max(largest, std::abs(straight[k]));
+    if (std::isnan(gapped[k])) continue;  // a skipped sample: no answer
+    worst = std::max(worst, std::abs(gapped[k] - straight[k]));
+    ++compared;
+  }
+  EXPECT_EQ(compared, 400 - 1 - 3 - kMaxAhead);
+  EXPECT_GT(largest, 1e-3);
+  EXPECT_LT(worst, 1e-12 * std::max(1.0, largest));
+}
+
+TEST(Fssmc, GapsInsideTheHorizonWithThePredictionsAppliedLeaveTheControlsUnchanged) {
+  SmcParams p = base_params(2e-4);
+  p.kv = 951.2;
+  p.ky = 3.937e6;
+  SmcLaw smc(p);
+  expect_gaps_with_predictions_leave_the_controls_unchanged(smc, p);
+  FssmcParams fp;
+  fp.smc = p;
+  fp.a = 0.1;
+  fp.b = 0.6;
+  fp.phase_deg = 120.0;
+  fp.peaks = {PeakSpec{1200.0, 0.1, 0.6, 120.0}};
+  FssmcLaw fssmc(fp);
+  expect_gaps_with_predictions_leave_the_controls_unchanged(fssmc, p);
+}
+
 TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {
   // Augmented dynamics (5)-(7) simulated here from the filter realization and eq. (2): with d = v_a = 0 and
   // the sat in its linear region, s(k+1) = (1 - qT - (eps T + beta)/phi) s(k) exactly.

@@ -90,6 +90,18 @@ TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithThePredictionsSent
   EXPECT_NEAR(est.position(), pos, 1e-12 * std::abs(pos));
   EXPECT_NEAR(est.velocity(), vel, 1e-9 * std::abs(vel));
   EXPECT_GT(std::abs(held.velocity() - vel), 0.1 * std::abs(vel));
+  // A plant overrun longer than the plan (ControlInput::unseen = skipped): the plant ran the three
+  // predictions and paused, and so does the estimator.
+  {
+    SmcVelocityEstimator with_plan(m);
+    with_plan.reset(10.0);
+    for (double u : plan) with_plan.plan(u);
+    SmcVelocityEstimator by_hand = with_plan;
+    EXPECT_EQ(with_plan.catch_up(7, 7), 3) << "only the planned periods ran";
+    for (double u : plan) by_hand.predict(u);
+    EXPECT_EQ(with_plan.position(), by_hand.position());
+    EXPECT_EQ(with_plan.velocity(), by_hand.velocity());
+  }
   // The plan is used once: a later gap holds the last output again.
   SmcVelocityEstimator again = est;
   again.catch_up(1);
