@@ -108,12 +108,14 @@ void expect_predictions_are_the_next_controls(ControlLaw& law, const SmcParams& 
   EXPECT_NEAR(y, 2.0, 0.05);  // and the loop did follow the step
 }
 
-TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
+// An SMC and an FSSMC (one 1200 Hz peak) on the same parameters, for the control-ahead checks.
+template <class Check>
+void for_smc_and_fssmc(Check&& check) {
   SmcParams p = base_params(2e-4);
   p.kv = 951.2;
   p.ky = 3.937e6;
   SmcLaw smc(p);
-  expect_predictions_are_the_next_controls(smc, p);
+  check(smc, p);
   FssmcParams fp;
   fp.smc = p;
   fp.a = 0.1;
@@ -121,7 +123,11 @@ TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
   fp.phase_deg = 120.0;
   fp.peaks = {PeakSpec{1200.0, 0.1, 0.6, 120.0}};
   FssmcLaw fssmc(fp);
-  expect_predictions_are_the_next_controls(fssmc, p);
+  check(fssmc, p);
+}
+
+TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
+  for_smc_and_fssmc(expect_predictions_are_the_next_controls);
 }
 
 // Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp): the plant applies the
@@ -177,19 +183,7 @@ void expect_gaps_with_predictions_leave_the_controls_unchanged(ControlLaw& law, 
 }
 
 TEST(Fssmc, GapsInsideTheHorizonWithThePredictionsAppliedLeaveTheControlsUnchanged) {
-  SmcParams p = base_params(2e-4);
-  p.kv = 951.2;
-  p.ky = 3.937e6;
-  SmcLaw smc(p);
-  expect_gaps_with_predictions_leave_the_controls_unchanged(smc, p);
-  FssmcParams fp;
-  fp.smc = p;
-  fp.a = 0.1;
-  fp.b = 0.6;
-  fp.phase_deg = 120.0;
-  fp.peaks = {PeakSpec{1200.0, 0.1, 0.6, 120.0}};
-  FssmcLaw fssmc(fp);
-  expect_gaps_with_predictions_leave_the_controls_unchanged(fssmc, p);
+  for_smc_and_fssmc(expect_gaps_with_predictions_leave_the_controls_unchanged);
 }
 
 TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {
