@@ -72,7 +72,7 @@ class PeriodicClock {
 // For a helper thread that a real-time loop created (and so inherited its SCHED_FIFO priority and its one
 // CPU): back to SCHED_OTHER, and onto every other online CPU when it was pinned to one. Returns false if
 // either call was refused. At the loop's own priority a helper is never preempted by the loop: the timing
-// reporter folding a second of samples once held the 26.4 kHz plant off its CPU for a millisecond.
+// reporter folds a second's 26,400 samples into its histograms while the 26.4 kHz plant would wait.
 bool leave_loop_cpu_and_priority() noexcept;
 
 // clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) until t_ns (at once if it has passed), through EINTR.

@@ -177,12 +177,13 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
       s = &emulator_.step_retract();
       if (s->parked && safety_.parked_seq < 0) safety_.parked_seq = k;
     } else {
-      if (held_.seq != last_published_) {
+      const bool missed = held_.seq != last_published_;
+      if (missed) {
         ++counts_.deadline_misses;
         ++(covered ? counts_.predicted : counts_.held);
       }
       // The period after sample p = last_published_: the answer to p, else its newest prediction, else held.
-      s = &step_period_after(last_published_);
+      s = &step_period_after(last_published_, missed);
       // The periods of skipped indices that the answer and its predictions cover run in wall time, with
       // the inputs the controller chose for them (u_ahead[0], u_ahead[1], ...: what a law's catch-up over
       // a gap assumes); the rest of a longer gap is a pause, since the emulator is not run on with an input
@@ -191,7 +192,7 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
       for (int64_t from = last_published_ + 1; from < k && held_.seq >= 0 && from - held_.seq <= held_.out.n_ahead; ++from) {
         safety_.min_position = std::min(safety_.min_position, s->true_position);
         safety_.max_position = std::max(safety_.max_position, s->true_position);
-        s = &step_period_after(from);
+        s = &step_period_after(from, missed);
         ++counts_.skipped_run;
       }
     }
@@ -210,12 +211,13 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
   return s;
 }
 
-const PlantSample& PlantNode::step_period_after(int64_t from) noexcept {
+const PlantSample& PlantNode::step_period_after(int64_t from, bool tick_missed) noexcept {
   const int64_t d = held_.seq < 0 ? -1 : from - held_.seq;  // 0: the answer to `from`; d >= 1: prediction d - 1
   if (d == 0) return emulator_.step(held_.out.u, held_.out.n_u, AppliedInput::control);
   // After an unpublished sample the prediction is the controller's own choice for the period, not a stand-in
-  // for a late answer: applied as a control (no miss in the truth's flags, as in the node's counts).
-  const AppliedInput source = from > last_published_ ? AppliedInput::control : AppliedInput::prediction;
+  // for a late answer: applied as a control, unless this tick's answer was late. The published sample's
+  // flags then say what the node counted for the tick (a miss or none), whatever the overrun ran.
+  const AppliedInput source = from > last_published_ && !tick_missed ? AppliedInput::control : AppliedInput::prediction;
   if (d >= 1 && d <= held_.out.n_ahead) return emulator_.step(held_.out.u_ahead[d - 1], held_.out.n_u, source);
   return emulator_.step(nullptr, 0, AppliedInput::held);
 }

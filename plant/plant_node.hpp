@@ -143,7 +143,7 @@ class PlantNode {
  private:
   // One model period after sample `from`, with the input the controller chose for it: the answer to
   // `from`, else the held control's prediction u_ahead[from - seq - 1] while it reaches, else held.
-  const PlantSample& step_period_after(int64_t from) noexcept;
+  const PlantSample& step_period_after(int64_t from, bool tick_missed) noexcept;
 
   PlantEmulator& emulator_;
   PlantNodeConfig config_;

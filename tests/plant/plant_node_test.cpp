@@ -204,6 +204,15 @@ TEST(PlantNode, AnOverrunInsideTheHorizonRunsTheSkippedPeriodsWithThePredictions
   EXPECT_DOUBLE_EQ(s->applied_u, 0.5);
   EXPECT_EQ(f.node.counts().skipped, 5);
   EXPECT_EQ(f.node.counts().skipped_run, 2);
+  // A late answer and an overrun at once: the tick counts one miss, and the published sample says so
+  // (the monitor counts misses from these flags).
+  ASSERT_EQ(f.node.on_control(control(7, 0.1, {0.2, 0.3})), ControlVerdict::accepted);
+  f.node.on_tick(8);
+  s = f.node.on_tick(10);  // the answer to 8 never came; 9 skipped, its period run with 0.3
+  EXPECT_EQ(f.node.counts().deadline_misses, 1);
+  EXPECT_EQ(f.node.counts().skipped_run, 3);
+  EXPECT_DOUBLE_EQ(s->applied_u, 0.3);
+  EXPECT_TRUE(s->control_missed) << "the truth's flag agrees with the node's count";
 }
 
 TEST(PlantNode, TicksAtOrPastTheEndOrNotAfterTheLastAreRefused) {
