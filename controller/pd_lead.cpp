@@ -47,8 +47,6 @@ PdLeadLaw::PdLeadLaw(const PdLeadParams& p) : p_(p) {
 void PdLeadLaw::reset(double position) {
   filter_ = FilterState{};
   if (predictor_) predictor_->reset(position);
-  last_u_ = 0.0;
-  n_sent_ahead_ = 0;
 }
 
 double PdLeadLaw::step(FilterState& s, double e) const noexcept {
@@ -78,20 +76,15 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     out.saturated = false;
     filter_ = FilterState{};
     if (predictor_) predictor_->reset(in.measured);
-    n_sent_ahead_ = 0;
-    last_u_ = 0.0;
     return UpdateStatus::diverged;
   }
   if (predictor_) {
     // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held.
-    for (int64_t j = 0; j < std::min(in.skipped, kMaxCatchUp); ++j)
-      predictor_->predict(n_sent_ahead_ == 0 ? last_u_ : sent_ahead_[std::min<int64_t>(j, n_sent_ahead_ - 1)]);
+    predictor_->catch_up(in.skipped);
     predictor_->correct(in.measured);
     predictor_->predict(u);
     if (in.predictions_wanted) predict_ahead(in, out);
-    last_u_ = u;
-    n_sent_ahead_ = out.n_ahead;
-    for (int h = 0; h < out.n_ahead; ++h) sent_ahead_[h] = out.u_ahead[h][0];
+    for (int h = 0; h < out.n_ahead; ++h) predictor_->plan(out.u_ahead[h][0]);
   }
   return UpdateStatus::ok;
 }

@@ -67,10 +67,8 @@ class PdLeadLaw final : public ControlLaw {
   PdLeadParams p_;
   double alpha_ = 0.0;
   FilterState filter_;
-  std::optional<SmcVelocityEstimator> predictor_;  // present when predictions are made
-  double last_u_ = 0.0;                             // u_k of the last answer [input unit]
-  double sent_ahead_[kMaxAhead] = {};               // the predictions sent with it (first sub-sample)
-  int n_sent_ahead_ = 0;
+  // Present when predictions are made; it keeps u_k and the predictions sent with it as its plan for a gap.
+  std::optional<SmcVelocityEstimator> predictor_;
 };
 
 }  // namespace hddservo::controller

@@ -68,6 +68,7 @@ class SmcVelocityEstimator {
   void reset(double position) {
     pos_ = position;
     vel_ = last_u_ = 0.0;
+    n_planned_ = 0;  // a plan made before the reset is no one's input
   }
   // Correct with y(k); afterwards velocity() is xhat_2(k) [track/s].
   void correct(double measured) noexcept {
