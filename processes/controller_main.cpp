@@ -23,7 +23,7 @@ using namespace hddservo;
 
 namespace {
 // How long after t_{k+1} a clocked controller polls for y_{k+1} before it blocks: the plant, waking
-// early, has it out 2 to 5 us after t_{k+1} (exec p50, 26.4 kHz).
+// early, had it out 4 to 9 us after t_{k+1} (its exec p50 in the clocked 26.4 kHz launches of 2026-12-16).
 constexpr int64_t kClockedPollAfterNs = 10'000;
 
 // Busy-waits for `ns` on the calling thread: the stress tests' injected execution-time overrun.
