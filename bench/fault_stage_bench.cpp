@@ -20,7 +20,8 @@ using namespace hddservo;
 class Sink final : public transport::LoopTransport {
  public:
   transport::TransportKind kind() const noexcept override { return transport::TransportKind::shm; }
-  void subscribe(transport::HotChannel, transport::RawHandler) override {}
+  using LoopTransport::subscribe;
+  void subscribe(transport::HotChannel, transport::RawHandler, transport::Wake) override {}
   void advertise(transport::HotChannel) override {}
   bool wait_for_subscribers(double) override { return true; }
   bool wait_for_subscriptions(double) override { return true; }

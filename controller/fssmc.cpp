@@ -156,7 +156,10 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
   // step per sample the plant ran (at 1.2 kHz and T = 37.9 us, 16 deg of phase each): it is stepped with
   // the e_1 predicted for each, as the predictions the plant applied meanwhile assumed, and with 0 beyond
   // them (a resonator stepped with no input keeps its phase).
-  const int64_t ran = est_.catch_up(in.skipped, in.unseen);  // the samples the plant ran (law.hpp)
+  // The output notches take the same planned inputs, n_u steps per sample, as SmcLaw::update's.
+  const int64_t ran = est_.catch_up(in.skipped, in.unseen, [this](double u) {  // the samples the plant ran (law.hpp)
+    for (int i = 0; i < p_.smc.substeps; ++i) (void)notch_.step(u);
+  });
   for (int64_t j = 0; j < ran; ++j) advance_filter(ew_, j < n_planned_e1_ ? planned_e1_[j] : 0.0);
   n_planned_e1_ = 0;
   est_.correct(in.measured);

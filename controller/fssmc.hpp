@@ -93,6 +93,9 @@ class FssmcLaw final : public ControlLaw {
   int retune_log_size() const { return std::min(log_n_, kMaxRetuneLog); }
   const RetuneEvent& retune_log(int i) const { return log_[i]; }
 
+  // The estimator: after update(), position() is x̂_1(k+1), the position it expects next [track].
+  const SmcVelocityEstimator& estimator() const { return est_; }
+
  private:
   void set_filter(const PeakFilter& f) noexcept;
   void try_retune(int64_t seq) noexcept;

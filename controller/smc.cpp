@@ -86,7 +86,11 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  est_.catch_up(in.skipped, in.unseen);
+  // Through a gap the plant applied the planned inputs through the notches (their preview): the notches
+  // take the same steps, n_u per sample, so that the next output continues the filtered input the plant had.
+  est_.catch_up(in.skipped, in.unseen, [this](double u) {
+    for (int i = 0; i < p_.substeps; ++i) (void)notch_.step(u);
+  });
   est_.correct(in.measured);
   const double e1 = in.measured - in.reference.position;  // paper: e_1 = y - y_r
   const double e2 = est_.velocity() - in.reference.velocity;

@@ -87,12 +87,21 @@ class SmcVelocityEstimator {
   // sent with the last answer, in order, then the last of them held (the plant holds its last input once
   // they run out); with none sent, the last output held. The plan is used once.
   // `unseen` (ControlInput::unseen) = samples: the plant overran and paused after the predictions, so
-  // only they are run. Returns the number of samples predicted through.
-  int64_t catch_up(int64_t samples, int64_t unseen = 0) noexcept {
+  // only they are run. Returns the number of samples predicted through; `each_input(u)` is told every input
+  // used, in order, so that the law's other state (its notches) goes through the gap with the same inputs.
+  template <class EachInput>
+  int64_t catch_up(int64_t samples, int64_t unseen, EachInput&& each_input) noexcept {
     const int64_t n = std::min(unseen >= samples ? std::min<int64_t>(samples, n_planned_) : samples, kMaxCatchUp);
-    for (int64_t i = 0; i < n; ++i) predict(n_planned_ == 0 ? last_u_ : planned_[std::min<int64_t>(i, n_planned_ - 1)]);
+    for (int64_t i = 0; i < n; ++i) {
+      const double u = n_planned_ == 0 ? last_u_ : planned_[std::min<int64_t>(i, n_planned_ - 1)];
+      predict(u);
+      each_input(u);
+    }
     n_planned_ = 0;
     return n;
+  }
+  int64_t catch_up(int64_t samples, int64_t unseen = 0) noexcept {
+    return catch_up(samples, unseen, [](double) {});
   }
   // The predictions sent with this answer, before the notches (the input of model (2)), in order.
   void plan(double u) noexcept {
@@ -160,6 +169,8 @@ class SmcLaw final : public ControlLaw {
   double band() const;
   const SmcParams& params() const { return p_; }
   double last_surface() const { return last_s_; }
+  // The estimator: after update(), position() is x̂_1(k+1), the position it expects next [track].
+  const SmcVelocityEstimator& estimator() const { return est_; }
 
  private:
   SmcParams p_;

@@ -137,6 +137,7 @@ void TwoDofLaw::reset(double position) {
   ref_position_notch_.reset_to_constant(position);
   ref_velocity_notch_.reset();
   first_ = true;
+  n_planned_ = 0;  // a plan made before the reset is no one's input
 }
 
 UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexcept {
@@ -146,11 +147,29 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
     return UpdateStatus::bad_input;
   }
   if (!first_) {
-    // Prediction, through any skipped samples too (law.hpp, ControlInput::skipped): the last input held.
-    const int64_t periods = 1 + std::min(in.skipped, kMaxCatchUp);
-    for (int64_t j = 0; j < periods; ++j)
+    // Prediction over the period after the last answer, with the input it applied.
+    for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);
+    // Through a gap (law.hpp, ControlInput::skipped) the plant applied the plan sent with the last answer,
+    // sample by sample: the estimate is predicted with it and the notches (input and references) take the
+    // steps they would have taken had the law been asked at each of those samples and measured what it
+    // predicted. So the answer after the gap continues the filtered signals the plant had. Beyond the plan
+    // the plant holds its last input (and so does the estimate); when no position of the gap was published
+    // (`unseen`) the plant paused after the plan, and only the plan is run (as SmcVelocityEstimator::catch_up).
+    const int64_t ran = std::min(in.unseen >= in.skipped ? std::min<int64_t>(in.skipped, n_planned_) : in.skipped, kMaxCatchUp);
+    for (int64_t j = 0; j < ran; ++j) {
+      if (j < n_planned_) {
+        const PlannedSample& s = plan_[j];
+        (void)ref_position_notch_.step(s.ref_position);
+        (void)ref_velocity_notch_.step(s.ref_velocity);
+        for (int i = 0; i < p_.substeps; ++i) {
+          (void)notch_.step(s.notch_input);
+          last_u_[i] = s.applied[i];
+        }
+      }
       for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);
+    }
   }
+  n_planned_ = 0;  // used once
   first_ = false;
   const double innovation = in.measured - p_.plant.C.dot(xhat_);
   xhat_ += p_.L * innovation;  // measurement update
@@ -196,14 +215,20 @@ void TwoDofLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexce
     scratch_.noalias() = p_.M * r3_;
     scratch_ -= xpred_;
     const double feedback = p_.K.dot(scratch_);
+    PlannedSample& planned = plan_[h];
+    planned.notch_input = r->feedforward + feedback;
+    planned.ref_position = r->position;
+    planned.ref_velocity = r->velocity;
     for (int i = 0; i < out.n_u; ++i) {
-      const double u = notch_.preview_step(r->feedforward + feedback);
+      const double u = notch_.preview_step(planned.notch_input);
       out.u_ahead[h][i] = u;
       predicted_applied[i] = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+      planned.applied[i] = predicted_applied[i];
     }
     if (!std::isfinite(out.u_ahead[h][0])) return;  // keep the finite ones
     applied = predicted_applied;
     out.n_ahead = h + 1;
+    n_planned_ = h + 1;
   }
 }
 

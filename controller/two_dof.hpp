@@ -66,6 +66,15 @@ class TwoDofLaw final : public ControlLaw {
   Vec xhat_, xref_, scratch_, r3_, xpred_;
   double last_u_[kMaxSubsteps] = {};
   bool first_ = true;
+  // The plan sent with the last answer (predict_ahead), for a gap (update): per sample ahead, what the
+  // plant applies and what the law would have fed its notches with zero innovation.
+  struct PlannedSample {
+    double applied[kMaxSubsteps] = {};   // the plant's input per sub-sample, after the amplifier limit
+    double notch_input = 0.0;            // u_ff + feedback, into the input notches (n_u steps)
+    double ref_position = 0.0, ref_velocity = 0.0;  // into the reference notches (one step)
+  };
+  PlannedSample plan_[kMaxAhead] = {};
+  int n_planned_ = 0;
 };
 
 }  // namespace hddservo::controller

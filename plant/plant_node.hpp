@@ -125,6 +125,12 @@ class PlantNode {
   // The clock ticked for sample k. Returns the sample to publish (its seq is the emulator's step count;
   // publish it under k), or nullptr when k is past the run's end or not after the last tick.
   const PlantSample* on_tick(int64_t k) noexcept;
+  // The sample a clock tick k stands for: k itself, except that a late wake-up that jumped past the run's
+  // last sample before it was published stands for that last sample (published late, the periods before
+  // it skipped as after any overrun), so that a run always reaches its last sample.
+  int64_t sample_for_tick(int64_t k) const noexcept {
+    return k >= config_.samples && last_published_ < config_.samples - 1 ? config_.samples - 1 : k;
+  }
 
   // The explicit reset that releases a latched RETRACT: the head leaves the ramp under the controls that
   // follow (answering the last published sample or later). Returns false when nothing was latched.

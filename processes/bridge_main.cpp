@@ -3,9 +3,10 @@
 // same channel names, onto the observation bus (LCM udpm, its own port: transport/lcm_bus.hpp), with
 // everything on the control bus (events, timing, seek commands, the PES spectrum), so that lcm-spy and any
 // LCM tool see the whole run as when the loop itself ran over LCM. (The monitor and run.lcmlog take the hot
-// channels from shared memory themselves: README, "Transports".) It is not real-time and nothing waits for it: when it
-// falls more than a subscriber queue behind (256 messages, 9.7 ms of positions at 26.4 kHz), iceoryx drops
-// its oldest messages and the bridge counts them (its loop_timing_t, process "bridge": cycles = messages
+// channels from shared memory themselves: README, "Transports".) Its intake thread empties the subscriber
+// queues into a 64 MB ring; the LCM sends are not real-time and nothing waits for them. When the intake
+// falls more than a queue behind (256 messages, 9.7 ms of positions at 26.4 kHz), iceoryx drops the
+// oldest messages and the bridge counts them (its loop_timing_t, process "bridge": cycles = messages
 // forwarded, missing_inputs = messages lost, refused_inputs = LCM sends that failed, skipped_inputs =
 // queue overflows; in summary.json under timing.bridge).
 #include <CLI/CLI.hpp>
@@ -17,6 +18,7 @@
 #include <cstring>
 
 #include "processes/hot_channels.hpp"
+#include "transport/hot_channel_intake.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
 
@@ -72,58 +74,69 @@ int main(int argc, char** argv) {
     // realtime.bridge: by default not real-time (scenario.hpp says why) but at nice -10, ahead of the
     // monitor's main thread and any build: at nice 0 a 6 s soak at 10 kHz on a quiet machine lost 34
     // messages in one queue overflow (the queue holds 25 ms). A priority > 0 makes it SCHED_FIFO.
+    // A cpu >= 0 pins it either way (the soak's one-CPU placement runs it beside the loops, in their idle time).
     RtStatus rt;
-    if (spec.realtime.bridge.priority > 0 && !no_rt)
+    if (spec.realtime.bridge.priority > 0 && !no_rt) {
       rt = enter_realtime({.priority = spec.realtime.bridge.priority, .cpu = spec.realtime.bridge.cpu, .lock_memory = false});
-    else if (!no_rt && setpriority(PRIO_PROCESS, 0, kBridgeNice) != 0)
-      spdlog::warn("bridge: could not set nice {} ({}); it may drop messages under load", kBridgeNice, std::strerror(errno));
+    } else if (!no_rt) {
+      if (setpriority(PRIO_PROCESS, 0, kBridgeNice) != 0)
+        spdlog::warn("bridge: could not set nice {} ({}); it may drop messages under load", kBridgeNice, std::strerror(errno));
+      if (spec.realtime.bridge.cpu >= 0 &&
+          !enter_realtime({.priority = 0, .cpu = spec.realtime.bridge.cpu, .lock_memory = false}).pinned)
+        spdlog::warn("bridge: could not pin to CPU {} ({})", spec.realtime.bridge.cpu, std::strerror(errno));
+    }
     const auto shm = transport::make_loop_transport(transport::TransportKind::shm, "bridge");
     TimingReporter reporter("bridge", kBridge, 0, rt.fifo);
     LoopCounters& count = reporter.counters;
     std::array<ChannelCount, transport::kHotChannelCount> channels{};
     int64_t send_failures = 0;
-    for (int i = 0; i < transport::kHotChannelCount; ++i) {
-      const auto ch = static_cast<transport::HotChannel>(i);
-      shm->subscribe(ch, [&, ch, i](const uint8_t* data, int size) {
-        ChannelCount& c = channels[static_cast<size_t>(i)];
-        const int64_t seq = seq_of(data, size);
-        if (c.gap_pending && c.last_seq >= 0 && seq > c.last_seq + 1)
-          c.lost += ch == transport::HotChannel::position || ch == transport::HotChannel::control ? seq - c.last_seq - 1 : 1;
-        c.gap_pending = false;
-        c.last_seq = seq;
-        ++c.forwarded;
-        if (lcm_publish(out.raw(), transport::lcm_channel_name(ch), data, static_cast<unsigned>(size)) != 0) ++send_failures;
-      });
-    }
+    // The shared-memory queues are emptied by an intake thread of their own into a 64 MB ring, as the
+    // monitor's are (transport/hot_channel_intake.hpp): SCHED_FIFO at realtime.intake, where the scenario
+    // places it. The LCM sends run here, on the bridge's own (not real-time) thread, from the ring. Why: a
+    // queue holds 25.6 ms of positions at 10 kHz, and the bridge draining them itself from CPU 0 lost 101 to
+    // 2,157 messages in every 10-minute soak (2026-12-15/16), where CPU 0 stalled for up to 130 ms.
+    transport::HotChannelIntake intake(*shm, size_t{64} << 20, kPollPeriodNs, no_rt ? 0 : spec.realtime.intake.priority,
+                                       spec.realtime.intake.cpu);
+    const auto forward_message = [&](transport::HotChannel ch, const uint8_t* data, int size, int64_t) {
+      ChannelCount& c = channels[static_cast<size_t>(ch)];
+      const int64_t seq = seq_of(data, size);
+      if (c.gap_pending && c.last_seq >= 0 && seq > c.last_seq + 1)
+        c.lost += ch == transport::HotChannel::position || ch == transport::HotChannel::control ? seq - c.last_seq - 1 : 1;
+      c.gap_pending = false;
+      c.last_seq = seq;
+      ++c.forwarded;
+      if (lcm_publish(out.raw(), transport::lcm_channel_name(ch), data, static_cast<unsigned>(size)) != 0) ++send_failures;
+    };
+    const auto overflowed = [&](transport::HotChannel ch) {
+      ChannelCount& c = channels[static_cast<size_t>(ch)];
+      ++c.overflows;
+      c.gap_pending = true;
+    };
+    const auto store_counts = [&] {
+      int64_t forwarded = 0, lost = 0, overflows = 0;
+      for (const auto& c : channels) forwarded += c.forwarded, lost += c.lost, overflows += c.overflows;
+      const transport::IntakeCounts ic = intake.counts();
+      count.store({.cycles = forwarded, .missing_inputs = lost + ic.ring_full, .last_seq = channels[0].last_seq,
+                   .refused_inputs = send_failures, .skipped_inputs = overflows});
+    };
+    intake.start();
     publish_event(aux, kBridge, "bridge", "ready", "shm -> LCM udpm for position, control, reference and truth");
     reporter.start(aux);
-    // Polled every millisecond, not woken per message: at 10 kHz a wake per message was 40,000 context
-    // switches a second on the loop's CPUs (a switch costs tens of microseconds on this VM). The queues
-    // hold 256 messages, 6.4 ms of the four hot channels at 10 kHz, 2.4 ms at 26.4 kHz.
+    // The ring is emptied every millisecond (a wake per message was 40,000 context switches a second at
+    // 10 kHz, and a switch costs tens of microseconds on this VM).
     PeriodicClock poll(kPollPeriodNs, monotonic_ns());
     while (!g_stop_requested) {
-      for (int i = 0; i < transport::kHotChannelCount; ++i)
-        if (shm->lost_messages_since_last_call(static_cast<transport::HotChannel>(i))) {
-          ++channels[static_cast<size_t>(i)].overflows;
-          channels[static_cast<size_t>(i)].gap_pending = true;
-        }
       // Exec time: one drain of what was there (the wait for the next poll is not work).
       const int64_t drain_start = monotonic_ns();
-      if (shm->dispatch(0) > 0) reporter.push({channels[0].last_seq, 0, monotonic_ns() - drain_start});
+      if (intake.drain(forward_message, overflowed) > 0) reporter.push({channels[0].last_seq, 0, monotonic_ns() - drain_start});
       (void)poll.wait_next();
       while (control.handle_timeout(0) > 0) {
       }
-      int64_t forwarded = 0, lost = 0, overflows = 0;
-      for (const auto& c : channels) forwarded += c.forwarded, lost += c.lost, overflows += c.overflows;
-      count.store({.cycles = forwarded, .missing_inputs = lost, .last_seq = channels[0].last_seq,
-                   .refused_inputs = send_failures, .skipped_inputs = overflows});
+      store_counts();
     }
-    while (shm->dispatch(0) > 0) {  // the tail of the run: the plant has stopped before the bridge is told to
-    }
-    int64_t forwarded = 0, lost = 0, overflows = 0;
-    for (const auto& c : channels) forwarded += c.forwarded, lost += c.lost, overflows += c.overflows;
-    count.store({.cycles = forwarded, .missing_inputs = lost, .last_seq = channels[0].last_seq,
-                 .refused_inputs = send_failures, .skipped_inputs = overflows});
+    intake.stop();  // after one last poll: the tail of the run (the plant has stopped before the bridge is told to)
+    (void)intake.drain(forward_message, overflowed);
+    store_counts();
     reporter.stop();
     std::string text;
     for (int i = 0; i < transport::kHotChannelCount; ++i) {

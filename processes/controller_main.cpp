@@ -77,9 +77,14 @@ int main(int argc, char** argv) {
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;
     int64_t recv_ns = 0;
-    // References first: a dispatch hands the node r_k (streamed ahead) before y_k.
+    // References first: a dispatch hands the node r_k (streamed ahead) before y_k. Clocked, they do not
+    // wake the controller: the refgen streams them lead_samples ahead, so r_k is there when y_k wakes it.
+    // Measured at 26.4 kHz (2026-12-16): 30,500 wake-ups a second for 25,700 positions before, 22,800 for
+    // 22,000 after; the controller's CPU share stayed 0.27 to 0.32 of a core, within the runs' spread.
+    // Lockstep waits for r_k: there it wakes.
     transport::HotSubscription<hddservo::reference_t, ReferenceRun> references(
-        *bus, transport::HotChannel::reference, count.wrong_type, [&](const ReferenceRun& r) { node.on_reference(r); });
+        *bus, transport::HotChannel::reference, count.wrong_type, [&](const ReferenceRun& r) { node.on_reference(r); },
+        lockstep ? transport::Wake::on_message : transport::Wake::never);
     transport::HotSubscription<hddservo::position_t, MeasuredPosition> positions(
         *bus, transport::HotChannel::position, count.wrong_type, [&](const MeasuredPosition& y) {
           recv_ns = monotonic_ns();

@@ -83,7 +83,8 @@ int main(int argc, char** argv) {
     std::unique_ptr<transport::HotChannelIntake> intake;  // over shm: the hot channels' own thread and ring
     if (hot_from_shm) {
       hot = transport::make_loop_transport(transport::TransportKind::shm, "monitor");
-      intake = std::make_unique<transport::HotChannelIntake>(*hot);
+      intake = std::make_unique<transport::HotChannelIntake>(*hot, size_t{64} << 20, 1'000'000,
+                                                             no_rt ? 0 : spec.realtime.intake.priority, spec.realtime.intake.cpu);
       intake->start();
     }
     const auto drain_intake = [&] {
@@ -145,8 +146,19 @@ int main(int argc, char** argv) {
       drain_intake();
       const transport::IntakeCounts c = intake->counts();
       intake_json = {{"records", c.records}, {"ring_full", c.ring_full}, {"queue_overflows", c.queue_overflows},
-                     {"peak_bytes", c.peak_bytes}, {"capacity_bytes", c.capacity_bytes}, {"realtime", intake->realtime()}};
+                     {"peak_bytes", c.peak_bytes}, {"capacity_bytes", c.capacity_bytes}, {"realtime", intake->realtime()},
+                     {"max_poll_gap_ms", static_cast<double>(intake->max_gap_ns()) * 1e-6}, {"stall_count", intake->stall_count()}};
+      nlohmann::json stalls = nlohmann::json::array();
+      for (int i = 0; i < std::min(intake->stall_count(), transport::HotChannelIntake::kMaxStalls); ++i) {
+        const transport::IntakeStall& st = intake->stall(i);
+        stalls.push_back({{"at_s", static_cast<double>(st.at_ns) * 1e-9}, {"gap_ms", static_cast<double>(st.gap_ns) * 1e-6},
+                          {"run_delay_ms", static_cast<double>(st.run_delay_ns) * 1e-6}, {"minor_faults", st.minor_faults},
+                          {"major_faults", st.major_faults}, {"voluntary_switches", st.voluntary_switches},
+                          {"involuntary_switches", st.involuntary_switches}});
+      }
+      intake_json["stalls"] = stalls;
     }
+    ingest.close_log();  // the log is complete before the summary's work starts (launch waits, then kills)
     const monitor::Trace trace = builder.finish();
     const bool write_plots = plots;
     const auto seeks = monitor::seeks_from_trace(trace, spec.initial_position);

@@ -127,6 +127,9 @@ int main(int argc, char** argv) {
         tick.woke_ns = tick.intended_ns = monotonic_ns();
       } else {
         tick = clock.wait_next();
+        const int64_t k = node.sample_for_tick(tick.index);  // an overrun past the end: the last sample, late
+        tick.intended_ns -= (tick.index - k) * period_ns;
+        tick.index = k;
         bus->dispatch(0);  // every control that has come
       }
       if (reset_requested.exchange(false, std::memory_order_acq_rel)) node.reset_retract();

@@ -37,6 +37,13 @@ struct RealtimeSpec {
   // watchdog retract, and a 3-minute soak with the bridge at SCHED_OTHER none (2026-12-15, README "Soak").
   // Under a load that starves it, it drops and counts (timing.bridge), which costs only the live view.
   ProcessRt bridge{0, -1};
+  // The monitor's shared-memory intake thread (transport/hot_channel_intake.hpp: it empties the subscriber
+  // queues, 256 messages each, into the monitor's 64 MB ring every millisecond): SCHED_FIFO 1, on the
+  // monitor's CPUs unless placed. Measured in soaks at 10 kHz (2026-12-16, README "Soak"): on CPU 0 its
+  // polls came 5 to 130 ms late 53 times in 10 minutes, with no time waiting for the CPU (its own
+  // schedstat), at priority 60 too, and three of them overflowed a queue; on the loop's CPU, under the
+  // loops, at most 8 ms late. The soak's one-CPU placement puts it there.
+  ProcessRt intake{1, -1};
   int lead_samples = 64;    // how far ahead of the plant the reference generator streams
   // The hot channels' middleware (README, "Transports"): "shm" (iceoryx shared memory, one host) or "lcm"
   // (UDP multicast: multi-host, and the comparison runs). Events, timing and the monitor stay on LCM.

@@ -50,7 +50,10 @@ class FaultStage final : public LoopTransport {
   FaultStage(std::unique_ptr<LoopTransport> inner, HotChannel channel, const ChannelFaultRates& rates);
 
   TransportKind kind() const noexcept override { return inner_->kind(); }
-  void subscribe(HotChannel channel, RawHandler handler) override { inner_->subscribe(channel, std::move(handler)); }
+  using LoopTransport::subscribe;
+  void subscribe(HotChannel channel, RawHandler handler, Wake wake) override {
+    inner_->subscribe(channel, std::move(handler), wake);
+  }
   void advertise(HotChannel channel) override { inner_->advertise(channel); }
   bool wait_for_subscribers(double timeout_s) override { return inner_->wait_for_subscribers(timeout_s); }
   bool wait_for_subscriptions(double timeout_s) override { return inner_->wait_for_subscriptions(timeout_s); }

@@ -1,14 +1,22 @@
 #include "transport/hot_channel_intake.hpp"
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 
 #include "common/rt_loop.hpp"
 
 namespace hddservo::transport {
 
-HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_t poll_period_ns, int fifo_priority)
-    : hot_(hot), ring_(ring_bytes), poll_period_ns_(poll_period_ns), fifo_priority_(fifo_priority) {
+HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_t poll_period_ns, int fifo_priority,
+                                   int cpu)
+    : hot_(hot), ring_(ring_bytes), poll_period_ns_(poll_period_ns), fifo_priority_(fifo_priority), cpu_(cpu) {
   for (int i = 0; i < kHotChannelCount; ++i)
+    // Wake::never: the thread polls; a message need not post anyone.
     hot_.subscribe(static_cast<HotChannel>(i), [this, i](const uint8_t* data, int size) {
       // The log's timestamp on LCM's clock (wall time [us], as lcm_recv_buf_t.recv_utime), so that the
       // shared-memory and LCM events of one run.lcmlog interleave in time for lcm-logplayer.
@@ -18,7 +26,7 @@ HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_
         records_.fetch_add(1, std::memory_order_relaxed);
       else
         ring_full_.fetch_add(1, std::memory_order_relaxed);
-    });
+    }, Wake::never);
 }
 
 HotChannelIntake::~HotChannelIntake() { stop(); }
@@ -32,30 +40,85 @@ void HotChannelIntake::stop() {
 }
 
 void HotChannelIntake::poll_once() noexcept {
+  // An overflow goes into the ring too, as an empty record tagged kOverflowTag + channel, before the
+  // messages taken after it: a reader that must know where the loss was (the bridge's count of lost seqs)
+  // sees it in order.
   for (int i = 0; i < kHotChannelCount; ++i)
-    if (hot_.lost_messages_since_last_call(static_cast<HotChannel>(i))) queue_overflows_.fetch_add(1, std::memory_order_relaxed);
+    if (hot_.lost_messages_since_last_call(static_cast<HotChannel>(i))) {
+      queue_overflows_.fetch_add(1, std::memory_order_relaxed);
+      (void)ring_.try_push(kOverflowTag + static_cast<uint32_t>(i), 0, nullptr, 0);  // full: ring_full counts what follows
+    }
   (void)hot_.dispatch(0);
   const size_t used = ring_.used();
   if (used > peak_bytes_.load(std::memory_order_relaxed)) peak_bytes_.store(used, std::memory_order_relaxed);
 }
 
+HotChannelIntake::ThreadUsage HotChannelIntake::usage_now() const noexcept {
+  ThreadUsage u;
+  u.at_ns = monotonic_ns();
+  rusage r{};
+  if (getrusage(RUSAGE_THREAD, &r) == 0) {
+    u.minor_faults = r.ru_minflt;
+    u.major_faults = r.ru_majflt;
+    u.voluntary = r.ru_nvcsw;
+    u.involuntary = r.ru_nivcsw;
+  }
+  // schedstat: "<ns on the CPU> <ns runnable, waiting for it> <timeslices>".
+  char text[96];
+  if (schedstat_fd_ >= 0) {
+    const ssize_t n = ::pread(schedstat_fd_, text, sizeof text - 1, 0);
+    if (n > 0) {
+      text[n] = '\0';
+      char* end = nullptr;
+      (void)std::strtoll(text, &end, 10);
+      u.run_delay_ns = std::strtoll(end, nullptr, 10);
+    }
+  }
+  return u;
+}
+
+void HotChannelIntake::note_poll(const ThreadUsage& now) noexcept {
+  const int64_t gap = now.at_ns - last_.at_ns;
+  max_gap_ns_ = std::max(max_gap_ns_, gap);
+  if (gap >= kStallPolls * poll_period_ns_) {
+    if (stall_count_ < kMaxStalls)
+      stalls_[static_cast<size_t>(stall_count_)] = {
+          .at_ns = now.at_ns - started_ns_, .gap_ns = gap, .run_delay_ns = now.run_delay_ns - last_.run_delay_ns,
+          .minor_faults = now.minor_faults - last_.minor_faults, .major_faults = now.major_faults - last_.major_faults,
+          .voluntary_switches = now.voluntary - last_.voluntary, .involuntary_switches = now.involuntary - last_.involuntary};
+    ++stall_count_;
+  }
+  last_ = now;
+}
+
 void HotChannelIntake::run() {
   if (fifo_priority_ > 0)
-    realtime_.store(enter_realtime({.priority = fifo_priority_, .cpu = -1, .lock_memory = false}).fifo);
+    realtime_.store(enter_realtime({.priority = fifo_priority_, .cpu = cpu_, .lock_memory = false}).fifo);
+  schedstat_fd_ = ::open("/proc/thread-self/schedstat", O_RDONLY | O_CLOEXEC);  // -1: run_delay stays 0
+  last_ = usage_now();
+  started_ns_ = last_.at_ns;
   PeriodicClock clock(poll_period_ns_, monotonic_ns());
   while (!stop_.load(std::memory_order_relaxed)) {
     poll_once();
     (void)clock.wait_next();
+    note_poll(usage_now());
   }
   poll_once();
+  if (schedstat_fd_ >= 0) ::close(schedstat_fd_);
 }
 
-int HotChannelIntake::drain(const std::function<void(HotChannel, const uint8_t*, int, int64_t)>& on_message) {
+int HotChannelIntake::drain(const std::function<void(HotChannel, const uint8_t*, int, int64_t)>& on_message,
+                            const std::function<void(HotChannel)>& on_overflow) {
   int n = 0;
   while (ring_.try_pop([&](const SpscByteRing::Record& r) {
+    if (r.tag >= kOverflowTag) {
+      if (on_overflow) on_overflow(static_cast<HotChannel>(r.tag - kOverflowTag));
+      return;
+    }
     on_message(static_cast<HotChannel>(r.tag), r.data, static_cast<int>(r.size), r.stamp);
-  }))
     ++n;
+  })) {
+  }
   return n;
 }
 

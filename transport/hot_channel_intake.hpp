@@ -4,13 +4,14 @@
 // thread (decoding, the trace, writing run.lcmlog, the status line) may fall behind for seconds without a
 // message being lost.
 //
-// Why: a shared-memory subscriber queue holds 256 messages, 6.4 ms of a 10 kHz loop's four hot channels.
+// Why: a shared-memory subscriber queue holds 256 messages of its channel, 25.6 ms of positions at 10 kHz.
 // A 60 s soak at 10 kHz with the monitor draining them itself lost 8,331 positions while a build ran on the
 // other core (2026-12-15): the monitor is not real-time and was preempted longer than that. The intake
 // thread is (SCHED_FIFO at `fifo_priority`, any CPU), and cheap: it wakes once per poll period, not once
 // per message, and only copies bytes; the ring (64 MB by default) holds 19 s of the 10 kHz loop.
 // What it cannot keep (the ring full, or a queue that overflowed before a poll) is counted, never hidden:
 // the monitor's trace shows the gaps by channel and seq, and counts() says where they were lost.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -29,11 +30,23 @@ struct IntakeCounts {
   size_t capacity_bytes = 0;
 };
 
+// One poll that came much later than its period (a stall of the intake thread), with what the kernel says
+// the thread did meanwhile, so that a queue overflow can be put down to its cause: run_delay (woken but
+// waiting for the CPU: a higher priority or throttling), faults (memory), voluntary switches beyond the
+// poll's own sleep (blocked on a lock or I/O), involuntary switches (preempted while running).
+struct IntakeStall {
+  int64_t at_ns = 0;         // when the late poll ran [ns since the intake started]
+  int64_t gap_ns = 0;        // since the poll before it [ns]
+  int64_t run_delay_ns = 0;  // time runnable but not running over the gap (/proc/thread-self/schedstat) [ns]
+  int64_t minor_faults = 0, major_faults = 0, voluntary_switches = 0, involuntary_switches = 0;
+};
+
 class HotChannelIntake {
  public:
   // Subscribes to every hot channel on `hot` (which must not be dispatched by anyone else from now on).
+  // fifo_priority 0: the thread stays SCHED_OTHER; cpu -1: on the process's CPUs.
   HotChannelIntake(LoopTransport& hot, size_t ring_bytes = size_t{64} << 20, int64_t poll_period_ns = 1'000'000,
-                   int fifo_priority = 1);
+                   int fifo_priority = 1, int cpu = -1);
   ~HotChannelIntake();
   HotChannelIntake(const HotChannelIntake&) = delete;
   HotChannelIntake& operator=(const HotChannelIntake&) = delete;
@@ -42,24 +55,45 @@ class HotChannelIntake {
   // Stops the thread after one last poll (so nothing already queued is left behind).
   void stop();
   // Hands every message in the ring to on_message(channel, data, size, recv_utime [us, wall clock]) on the
-  // calling thread; returns how many.
-  int drain(const std::function<void(HotChannel, const uint8_t*, int, int64_t)>& on_message);
+  // calling thread, and each queue overflow, where it happened in the stream, to on_overflow(channel) if
+  // given; returns how many messages.
+  int drain(const std::function<void(HotChannel, const uint8_t*, int, int64_t)>& on_message,
+            const std::function<void(HotChannel)>& on_overflow = nullptr);
   // Safe to read at any time (the thread's own counters, published after each poll).
   IntakeCounts counts() const;
   bool realtime() const { return realtime_.load(); }
+  // The polls that came at least kStallPolls periods late (the first kMaxStalls of them), and how many in
+  // all. Read after stop().
+  static constexpr int kStallPolls = 5, kMaxStalls = 16;
+  int stall_count() const { return stall_count_; }
+  const IntakeStall& stall(int i) const { return stalls_[static_cast<size_t>(i)]; }
+  int64_t max_gap_ns() const { return max_gap_ns_; }
 
  private:
   void run();
   void poll_once() noexcept;
+  static constexpr uint32_t kOverflowTag = 1000;  // ring tag of an overflow marker: kOverflowTag + channel
 
   LoopTransport& hot_;
   SpscByteRing ring_;
   int64_t poll_period_ns_;
-  int fifo_priority_;
+  int fifo_priority_, cpu_;
   std::thread thread_;
   std::atomic<bool> stop_{false}, realtime_{false};
   std::atomic<int64_t> records_{0}, ring_full_{0}, queue_overflows_{0};
   std::atomic<size_t> peak_bytes_{0};
+
+  // The thread's own bookkeeping for IntakeStall (written by the intake thread only; read after stop()).
+  struct ThreadUsage {
+    int64_t at_ns = 0, run_delay_ns = 0, minor_faults = 0, major_faults = 0, voluntary = 0, involuntary = 0;
+  };
+  ThreadUsage usage_now() const noexcept;
+  void note_poll(const ThreadUsage& now) noexcept;
+  int schedstat_fd_ = -1;
+  int64_t started_ns_ = 0, max_gap_ns_ = 0;
+  ThreadUsage last_{};
+  std::array<IntakeStall, kMaxStalls> stalls_{};
+  int stall_count_ = 0;
 };
 
 }  // namespace hddservo::transport

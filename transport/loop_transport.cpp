@@ -35,7 +35,8 @@ class LcmLoopTransport final : public LoopTransport {
   LcmLoopTransport(const std::string& process, WaitPolicy wait) : bus_(process), wait_(wait) {}
   TransportKind kind() const noexcept override { return TransportKind::lcm; }
 
-  void subscribe(HotChannel channel, RawHandler handler) override {
+  using LoopTransport::subscribe;
+  void subscribe(HotChannel channel, RawHandler handler, Wake /*every message wakes an LCM reader*/) override {
     handlers_.push_back(std::make_unique<RawHandler>(std::move(handler)));
     lcm_subscription_t* sub = lcm_subscribe(
         bus_.raw(), lcm_channel_name(channel),

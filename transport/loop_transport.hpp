@@ -35,13 +35,20 @@ struct WaitPolicy {
 // The bytes of one message, valid only during the call.
 using RawHandler = std::function<void(const uint8_t* data, int size)>;
 
+// Whether a message on a subscribed channel ends a blocking dispatch (wakes the subscriber). `never`: the
+// subscriber drains the channel on its own schedule (a poller, or a stream read when another channel's
+// message comes), so the publisher's message costs it no wake-up. On shared memory that is what it says; on
+// LCM every message arrives on the one socket and wakes the reader.
+enum class Wake { on_message, never };
+
 class LoopTransport {
  public:
   virtual ~LoopTransport() = default;
   virtual TransportKind kind() const noexcept = 0;
 
   // Start-up only (these allocate).
-  virtual void subscribe(HotChannel channel, RawHandler handler) = 0;
+  virtual void subscribe(HotChannel channel, RawHandler handler, Wake wake) = 0;
+  void subscribe(HotChannel channel, RawHandler handler) { subscribe(channel, std::move(handler), Wake::on_message); }
   virtual void advertise(HotChannel channel) = 0;
   // Wait until every advertised channel has a subscriber (every subscription is acknowledged), or the
   // timeout passes; return whether they all connected. RouDi matches an offer, or a subscription, with

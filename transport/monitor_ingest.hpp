@@ -38,6 +38,10 @@ class LiveIngest {
              const std::string& log_path = "", const std::string& lcm_channels = ".*");
   // One message from any source: logged (with this receive time [us]) and ingested.
   void on_message(const char* channel, const void* data, int size, int64_t recv_utime);
+  // Flushes and closes the log: every message handled so far is on disk, and later ones are not logged.
+  // Called when the run's traffic is over, before the (long) summary, so that a monitor killed during it
+  // leaves a complete log.
+  void close_log() { log_.reset(); }
   int64_t logged() const { return logged_; }
   ~LiveIngest();
   LiveIngest(const LiveIngest&) = delete;

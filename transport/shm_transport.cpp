@@ -48,16 +48,20 @@ class ShmLoopTransport final : public LoopTransport {
   explicit ShmLoopTransport(WaitPolicy wait) : wait_(wait) {}
   TransportKind kind() const noexcept override { return TransportKind::shm; }
 
-  void subscribe(HotChannel channel, RawHandler handler) override {
+  using LoopTransport::subscribe;
+  void subscribe(HotChannel channel, RawHandler handler, Wake wake) override {
     iox::popo::SubscriberOptions options;
     options.queueCapacity = kQueueCapacity;
     options.historyRequest = 0;
     options.queueFullPolicy = iox::popo::QueueFullPolicy::DISCARD_OLDEST_DATA;
     auto& sub = subscribers_.emplace_back(
         Subscription{std::make_unique<iox::popo::UntypedSubscriber>(service(channel), options), std::move(handler), channel});
-    waitset_.attachState(*sub.subscriber, iox::popo::SubscriberState::HAS_DATA).or_else([&](auto) {
-      throw TransportError(std::string("shm transport: cannot wait on ") + lcm_channel_name(channel));
-    });
+    // Only a waking channel's subscriber is attached to the wait set: a message on any other is posted to
+    // no one (iceoryx notifies only attached subscribers) and is taken at the next drain.
+    if (wake == Wake::on_message)
+      waitset_.attachState(*sub.subscriber, iox::popo::SubscriberState::HAS_DATA).or_else([&](auto) {
+        throw TransportError(std::string("shm transport: cannot wait on ") + lcm_channel_name(channel));
+      });
   }
 
   void advertise(HotChannel channel) override {

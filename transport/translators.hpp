@@ -62,15 +62,18 @@ template <typename Msg, typename Signal>
 class HotSubscription {
  public:
   HotSubscription(LoopTransport& transport, HotChannel channel, std::atomic<int64_t>& wrong_type,
-                  std::function<void(const Signal&)> on_signal)
+                  std::function<void(const Signal&)> on_signal, Wake wake = Wake::on_message)
       : wrong_type_(wrong_type), on_signal_(std::move(on_signal)) {
     reserve_arrays(msg_);
-    transport.subscribe(channel, [this](const uint8_t* data, int size) {
-      if (!wire_sizes_ok<Msg>(data, size) || msg_.decode(data, 0, size) < 0)
-        return void(wrong_type_.fetch_add(1, std::memory_order_relaxed));
-      from_message(msg_, signal_);
-      on_signal_(signal_);
-    });
+    transport.subscribe(
+        channel,
+        [this](const uint8_t* data, int size) {
+          if (!wire_sizes_ok<Msg>(data, size) || msg_.decode(data, 0, size) < 0)
+            return void(wrong_type_.fetch_add(1, std::memory_order_relaxed));
+          from_message(msg_, signal_);
+          on_signal_(signal_);
+        },
+        wake);
   }
   // Registered by address with the transport: never copied or moved.
   HotSubscription(const HotSubscription&) = delete;

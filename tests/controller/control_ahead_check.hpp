@@ -61,4 +61,73 @@ ControlAheadRecord record_control_ahead(ControlLaw& law, int samples, Ref&& ref,
   return rec;
 }
 
+
+// Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp), against an independent loop.
+// The law is run twice in closed loop for `samples` samples; a gap of gap_length[i] samples follows
+// sample gap_after[i], and through it the plant applies what the answer before it sent: u_ahead[j].
+//  - told: the law is also told every sample of the gap, each with the measurement it expects
+//    (`expected()`: its estimator's prediction, zero innovation). It then computes the very inputs it
+//    had planned and steps all of its state (notches, filters, estimator) with them.
+//  - gapped: the law is not told; its next input says `skipped` = `unseen` = the gap's length (no position
+//    of the gap was published), and it must catch up on its own.
+// After each gap both must answer the same. The plant here may be any model: the comparison does not need
+// the predictions to be right, only the law to go through the gap as it would have.
+// reset_plant() restarts the plant; measure() gives y_k; apply(u, n_u) runs it one sample with the sub-sample
+// inputs u[0..n_u).
+struct GapComparison {
+  double worst = 0.0, largest = 0.0;  // max |u_gapped - u_told| and max |u_told| over the compared answers [A]
+  int compared = 0;                   // answers compared (every one outside the gaps)
+};
+template <class Ref, class ResetPlant, class Measure, class Apply, class Expected>
+GapComparison compare_gaps_with_the_law_told_every_sample(ControlLaw& law, double start, int samples, Ref&& ref,
+                                                           const std::vector<int>& gap_after,
+                                                           const std::vector<int>& gap_length, ResetPlant&& reset_plant,
+                                                           Measure&& measure, Apply&& apply, Expected&& expected) {
+  auto loop = [&](bool told) {
+    law.reset(start);
+    reset_plant();
+    std::vector<double> controls(static_cast<size_t>(samples), std::nan(""));
+    ControlOutput out;
+    for (int k = 0; k < samples; ++k) {
+      Reference ahead[kMaxAhead];
+      EXPECT_EQ(law.update(input_with_references_ahead(k, measure(), ref, ahead), out), UpdateStatus::ok) << k;
+      controls[static_cast<size_t>(k)] = out.u[0];
+      apply(out.u, out.n_u);
+      const auto gap = std::find(gap_after.begin(), gap_after.end(), k);
+      if (gap == gap_after.end()) continue;
+      const int n = gap_length[static_cast<size_t>(gap - gap_after.begin())];
+      if (told) {
+        for (int j = 1; j <= n; ++j) {
+          Reference ahead_j[kMaxAhead];
+          EXPECT_EQ(law.update(input_with_references_ahead(k + j, expected(), ref, ahead_j), out), UpdateStatus::ok);
+          apply(out.u, out.n_u);
+        }
+        k += n;
+        continue;
+      }
+      const ControlOutput sent = out;
+      EXPECT_GE(sent.n_ahead, n) << "the gap must lie inside the horizon";
+      for (int j = 0; j < n; ++j) apply(sent.u_ahead[j], sent.n_u);
+      Reference ahead_next[kMaxAhead];
+      ControlInput next = input_with_references_ahead(k + n + 1, measure(), ref, ahead_next);
+      next.skipped = n;
+      next.unseen = n;
+      EXPECT_EQ(law.update(next, out), UpdateStatus::ok);
+      controls[static_cast<size_t>(k + n + 1)] = out.u[0];
+      apply(out.u, out.n_u);
+      k += n + 1;
+    }
+    return controls;
+  };
+  const std::vector<double> told = loop(true), gapped = loop(false);
+  GapComparison c;
+  for (size_t k = 0; k < told.size(); ++k) {
+    if (std::isnan(gapped[k]) || std::isnan(told[k])) continue;
+    c.largest = std::max(c.largest, std::abs(told[k]));
+    c.worst = std::max(c.worst, std::abs(gapped[k] - told[k]));
+    ++c.compared;
+  }
+  return c;
+}
+
 }  // namespace hddservo::controller

@@ -108,12 +108,18 @@ void expect_predictions_are_the_next_controls(ControlLaw& law, const SmcParams& 
   EXPECT_NEAR(y, 2.0, 0.05);  // and the loop did follow the step
 }
 
-// An SMC and an FSSMC (one 1200 Hz peak) on the same parameters, for the control-ahead checks.
+// An SMC and an FSSMC (one 1200 Hz peak) on the same parameters, for the control-ahead checks;
+// `with_notches`: and fssmc.yaml's first and third output notches, run at T/2 (n_u = 2).
 template <class Check>
-void for_smc_and_fssmc(Check&& check) {
+void for_smc_and_fssmc(Check&& check, bool with_notches = false) {
   SmcParams p = base_params(2e-4);
   p.kv = 951.2;
   p.ky = 3.937e6;
+  if (with_notches) {
+    p.substeps = 2;
+    p.notches = {NotchSpec{.frequency_hz = 4100.0, .depth_db = 18.0, .width_hz = 6000.0},
+                 NotchSpec{.frequency_hz = 8200.0, .depth_db = 12.0, .width_hz = 4000.0}};
+  }
   SmcLaw smc(p);
   check(smc, p);
   FssmcParams fp;
@@ -184,6 +190,40 @@ void expect_gaps_with_predictions_leave_the_controls_unchanged(ControlLaw& law, 
 
 TEST(Fssmc, GapsInsideTheHorizonWithThePredictionsAppliedLeaveTheControlsUnchanged) {
   for_smc_and_fssmc(expect_gaps_with_predictions_leave_the_controls_unchanged);
+}
+
+// The output notches through a gap (control_ahead_check.hpp, compare_gaps_with_the_law_told_every_sample).
+// The plant is the nominal model driven by the notched output, so the estimator's predictions miss and
+// the comparison above with the loop that never skipped does not apply; the law told every sample of the
+// gap with the measurement it expects is the reference instead. After each gap the law told `skipped` must
+// answer as that one does (to 1e-12 A). With the notches left as they were through the gap, it is off by
+// 9.5e-6 A (SMC) and 3.1e-5 A (FSSMC) (measured 2026-12-16).
+template <class Law>
+void expect_gaps_step_the_notches_as_the_planned_inputs_would(Law& law, const SmcParams& p) {
+  ASSERT_FALSE(p.notches.empty());
+  const NominalErrorModel m(p);
+  double y = 0.0, v = 0.0;
+  const GapComparison c = compare_gaps_with_the_law_told_every_sample(
+      law, 0.0, 400,
+      [](int k) {
+        Reference r;
+        r.position = k < 10 ? 0.0 : 2.0;
+        return r;
+      },
+      {40, 90, 150}, {1, 3, kMaxAhead}, [&] { y = v = 0.0; }, [&] { return y; },
+      [&](const double* u, int) {
+        y += m.T * v + m.B1 * u[0];
+        v += m.B2 * u[0];
+      },
+      [&] { return law.estimator().position(); });
+  EXPECT_EQ(c.compared, 400 - 1 - 3 - kMaxAhead);
+  EXPECT_GT(c.largest, 1e-3);
+  EXPECT_LT(c.worst, 1e-12 * std::max(1.0, c.largest));
+}
+
+TEST(Fssmc, GapsStepTheOutputNotchesWithThePlannedInputs) {
+  for_smc_and_fssmc([](auto& law, const SmcParams& p) { expect_gaps_step_the_notches_as_the_planned_inputs_would(law, p); },
+                    /*with_notches=*/true);
 }
 
 TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {

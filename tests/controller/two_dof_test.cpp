@@ -204,6 +204,56 @@ TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
   EXPECT_LT(prediction_error, 1e-9 * std::max(1.0, early_u));  // ... and the prediction held
 }
 
+// Gaps inside the control-ahead horizon (control_ahead_check.hpp): on the IEEJ seek design (four input
+// notches at T/2, the references through the same notches), during a ramp of the reference and after it,
+// the law told `skipped` answers after each gap as the law told every sample of it with the measurement it
+// expected (to 1e-9 of the largest output, 0.032 A): its estimate, its input notches and its reference
+// notches went through the gap with the plan it sent. Holding the last input through the gap with the
+// notches left as they were (the law before 2026-12-16) is off by 1.6e-3 A, 5 % of it (measured).
+TEST(TwoDofRigidBody, GapsRunThePlanThroughTheEstimateAndEveryNotch) {
+  YAML::Node pn = YAML::Clone(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml").node());
+  pn["seek_mode"] = true;
+  auto m = plant::make_plant_model(Config(pn, "ieej_v1 seek", ""));
+  const TwoDofParams p = load_two_dof(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml"),
+                                      LawContext(m->design_model()));
+  ASSERT_FALSE(p.notches.empty());
+  ASSERT_EQ(p.substeps, 2);
+  TwoDofLaw law(p);
+  const double rate = 1.0 / (p.plant.sample_time_s * p.substeps);  // [1/s]
+  auto ref = [rate](int k) {  // 0.05 track per sample from k = 10 to 50: 2 tracks
+    Reference r;
+    const int ramp = std::clamp(k - 10, 0, 40);
+    r.position = 100.0 + 0.05 * ramp;
+    r.velocity = k >= 10 && k < 50 ? 0.05 * rate : 0.0;
+    r.feedforward = k == 10 ? 0.05 : (k == 49 ? -0.05 : 0.0);
+    return r;
+  };
+  const auto limit = [&](double u) { return p.input_limit > 0.0 ? std::clamp(u, -p.input_limit, p.input_limit) : u; };
+  Vec x = Vec::Zero(3), next = Vec::Zero(3);
+  double last_applied[kMaxSubsteps] = {};
+  const GapComparison c = compare_gaps_with_the_law_told_every_sample(
+      law, 100.0, 400, ref, {20, 35, 150}, {2, 5, kMaxAhead},
+      [&] {
+        x = Vec::Zero(3);
+        x(0) = 100.0;
+      },
+      [&] { return p.plant.C.dot(x); },
+      [&](const double* u, int n_u) {
+        for (int i = 0; i < n_u; ++i) {
+          last_applied[i] = limit(u[i]);
+          p.plant.step(x, last_applied[i], next);
+        }
+      },
+      [&] {  // the law's prior for the next sample: its estimate predicted with what it applied
+        Vec e = law.estimate();
+        for (int i = 0; i < p.substeps; ++i) p.plant.step(e, last_applied[i], next);
+        return p.plant.C.dot(e);
+      });
+  EXPECT_EQ(c.compared, 400 - 2 - 5 - kMaxAhead);
+  EXPECT_GT(c.largest, 1e-3);
+  EXPECT_LT(c.worst, 1e-9 * c.largest);
+}
+
 TEST(TwoDofRigidBody, KeysOfTheOtherDesignModelAreRefused) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   const std::string text = "law: two_dof\nlqr: {q_position: 1, r_input: 1}\nobserver: {process_noise: 1, measurement_noise: 1}\n";

@@ -226,6 +226,24 @@ TEST(PlantNode, TicksAtOrPastTheEndOrNotAfterTheLastAreRefused) {
   EXPECT_EQ(f.node.counts().ticks, 2);
 }
 
+// A wake-up late enough to jump past the run's last sample (an overrun at the end, seen in 2 of 3 live
+// fssmc_follow runs at 26.4 kHz on 2026-12-16: "the run ends at sample 52798 of 52800") stands for the last
+// sample: it is published, late, and the periods between are skipped as after any overrun.
+TEST(PlantNode, AnOverrunPastTheEndStillPublishesTheLastSample) {
+  Fixture f;  // 100 samples
+  for (int64_t k = 0; k <= 97; ++k) ASSERT_NE(f.node.on_tick(k), nullptr);
+  EXPECT_EQ(f.node.sample_for_tick(98), 98) << "a tick inside the run is itself";
+  EXPECT_EQ(f.node.sample_for_tick(101), 99);
+  const PlantSample* s = f.node.on_tick(f.node.sample_for_tick(101));
+  ASSERT_NE(s, nullptr);
+  EXPECT_TRUE(f.node.finished());
+  EXPECT_EQ(f.node.last_published(), 99);
+  EXPECT_EQ(f.node.counts().skipped, 1) << "sample 98 never ticked";
+  EXPECT_EQ(f.node.counts().ticks, 99);
+  EXPECT_EQ(f.node.sample_for_tick(105), 105) << "after the last sample nothing stands for it: refused";
+  EXPECT_EQ(f.node.on_tick(105), nullptr);
+}
+
 TEST(PlantNode, FewerSubSamplesThanThePlantRateRepeatTheLastOne) {
   const Config c = Config::parse("{model: double_integrator, sample_time_s: 1e-4, control_substeps: 2, kv: 1.0, ky: 1.0}",
                                  "two_rate.yaml");

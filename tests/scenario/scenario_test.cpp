@@ -164,6 +164,18 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     TempScenario t(base_text() + "realtime:\n  reserve_plant_cpu: 3\n");
     EXPECT_THAT(error_of([&] { load_scenario(t.path); }), HasSubstr(":7: realtime.reserve_plant_cpu"));
   }
+  // The monitor's intake thread: SCHED_FIFO 1 on the monitor's CPUs unless placed; placed, as given.
+  {
+    const ScenarioSpec d = load_scenario(kDemo);
+    EXPECT_EQ(d.realtime.intake.priority, 1);
+    EXPECT_EQ(d.realtime.intake.cpu, -1);
+    TempScenario t(base_text() + "realtime:\n  intake: { priority: 2, cpu: 1 }\n");
+    const ScenarioSpec s = load_scenario(t.path);
+    EXPECT_EQ(s.realtime.intake.priority, 2);
+    EXPECT_EQ(s.realtime.intake.cpu, 1);
+    TempScenario bad(base_text() + "realtime:\n  intake: { priority: 2, cpux: 1 }\n");
+    EXPECT_THAT(error_of([&] { load_scenario(bad.path); }), HasSubstr(":7: realtime.intake.cpux: unknown key"));
+  }
   // Every 26.4 kHz scenario runs at its real rate, with the measured placement.
   for (const char* name : {"ieej_follow", "ieej_v2_follow", "fssmc_follow", "shim_seek_ieej", "shim_seek"}) {
     const ScenarioSpec s = load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml");

@@ -17,7 +17,8 @@ class Recorder final : public LoopTransport {
  public:
   explicit Recorder(std::vector<int64_t>& out) : out_(out) {}
   TransportKind kind() const noexcept override { return TransportKind::lcm; }
-  void subscribe(HotChannel, RawHandler) override {}
+  using LoopTransport::subscribe;
+  void subscribe(HotChannel, RawHandler, Wake) override {}
   void advertise(HotChannel) override {}
   bool wait_for_subscribers(double) override { return true; }
   bool wait_for_subscriptions(double) override { return true; }

@@ -12,6 +12,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <string>
+#include <thread>
 #include <cstdlib>
 #include <filesystem>
 #include <vector>
@@ -194,6 +198,60 @@ TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsRead
       EXPECT_LE(c.peak_bytes, ring_bytes);
     }
   }
+}
+
+
+// A queue overflow reaches the intake's reader where it happened in the stream (the bridge counts the seqs
+// lost across it from the next message): polls 1 and 3 of a scripted transport deliver positions 0, 1 and
+// 5, 6; poll 3 also reports that the position queue overflowed. drain() then hands on 0, 1, the overflow,
+// 5, 6, in that order; a reader without on_overflow sees only the messages.
+class ScriptedTransport final : public LoopTransport {
+ public:
+  TransportKind kind() const noexcept override { return TransportKind::shm; }
+  using LoopTransport::subscribe;
+  void subscribe(HotChannel channel, RawHandler handler, Wake) override {
+    if (channel == HotChannel::position) handler_ = std::move(handler);
+  }
+  void advertise(HotChannel) override {}
+  bool wait_for_subscribers(double) override { return true; }
+  bool wait_for_subscriptions(double) override { return true; }
+  bool publish_bytes(HotChannel, const uint8_t*, int) noexcept override { return false; }
+  int dispatch(int64_t) noexcept override {
+    const int poll = ++polls_;
+    const std::vector<int64_t> seqs = poll == 1 ? std::vector<int64_t>{0, 1} : poll == 3 ? std::vector<int64_t>{5, 6} : std::vector<int64_t>{};
+    for (int64_t k : seqs) {
+      const std::vector<uint8_t> b = encoded(position(k));
+      handler_(b.data(), static_cast<int>(b.size()));
+    }
+    return static_cast<int>(seqs.size());
+  }
+  std::atomic<int> polls_{0};
+
+ private:
+  bool lost_messages_since_last_call(HotChannel channel) noexcept override {
+    return channel == HotChannel::position && polls_.load() == 2;  // asked before poll 3's dispatch
+  }
+  RawHandler handler_;
+};
+
+TEST(HotChannelIntake, AQueueOverflowIsHandedOnWhereItHappenedInTheStream) {
+  ScriptedTransport hot;
+  HotChannelIntake intake(hot, size_t{1} << 16);
+  intake.start();
+  while (hot.polls_.load() < 4) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  intake.stop();
+  std::vector<std::string> seen;
+  const int messages = intake.drain(
+      [&](HotChannel, const uint8_t* d, int n, int64_t) {
+        hddservo::position_t m{};
+        ASSERT_EQ(m.decode(d, 0, n), n);
+        seen.push_back(std::to_string(m.seq));
+      },
+      [&](HotChannel ch) { seen.push_back(std::string("overflow ") + lcm_channel_name(ch)); });
+  EXPECT_EQ(messages, 4);
+  EXPECT_EQ(seen, (std::vector<std::string>{"0", "1", "overflow HDD_POSITION", "5", "6"}));
+  EXPECT_EQ(intake.counts().queue_overflows, 1);
+  EXPECT_EQ(intake.counts().records, 4);
 }
 
 }  // namespace

@@ -4,8 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstring>
+#include <filesystem>
 #include <vector>
+
+#include "transport/lcm_bus.hpp"
 
 #include "hddservo/loop_timing_t.hpp"
 
@@ -65,6 +70,30 @@ TEST(MonitorIngest, ATimingReportWhoseBinCountTheBytesCannotHoldIsRefusedWithout
     EXPECT_EQ(b.counts().unknown, 1) << n;
     EXPECT_TRUE(b.timing().empty()) << n;
   }
+}
+
+
+// The log is closed before the monitor's summary work (a 10-minute soak's took 12.8 s, and a launch that
+// killed the monitor during it lost the log's last buffered events: replay counted 74 events, the run 75).
+// After close_log() every message handled before it is on disk, whatever happens to the process, and none
+// after it is logged.
+TEST(MonitorIngest, CloseLogPutsEveryMessageHandledSoFarOnDiskAndLogsNoMore) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("hddservo_ingest_" + std::to_string(::getpid()) + ".lcmlog")).string();
+  LcmBus bus("test", "memq://");
+  TraceBuilder live(2e-4, 100);
+  LiveIngest ingest(bus, live, nullptr, path, "HDD_NONE_.*");
+  const std::vector<uint8_t> bytes = timing_bytes(4);
+  ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), 1);
+  ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), 2);
+  ingest.close_log();
+  {  // read while the ingest (and its process) still lives: nothing may wait in a buffer
+    TraceBuilder replayed(2e-4, 100);
+    EXPECT_EQ(replay_log(path, replayed).events_read, 2);
+  }
+  ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), 3);
+  TraceBuilder replayed(2e-4, 100);
+  EXPECT_EQ(replay_log(path, replayed).events_read, 2) << "not logged after close_log";
+  std::filesystem::remove(path);
 }
 
 }  // namespace
