@@ -1,16 +1,17 @@
 #pragma once
-// The monitor's intake of the hot channels over shared memory: a thread of its own that empties the
-// transport's subscriber queues every `poll_period_ns` into a large byte ring, so that the monitor's main
-// thread (decoding, the trace, writing run.lcmlog, the status line) may fall behind for seconds without a
-// message being lost.
+// An observer's intake of the hot channels over shared memory (the monitor's and the bridge's): a thread of
+// its own that empties the transport's subscriber queues every `poll_period_ns` into a large byte ring, so
+// that the observer's main thread (the monitor's decoding, trace, run.lcmlog and status line; the bridge's
+// LCM sends) may fall behind for seconds without a message being lost.
 //
 // Why: a shared-memory subscriber queue holds 256 messages of its channel, 25.6 ms of positions at 10 kHz.
 // A 60 s soak at 10 kHz with the monitor draining them itself lost 8,331 positions while a build ran on the
 // other core (2026-12-15): the monitor is not real-time and was preempted longer than that. The intake
-// thread is (SCHED_FIFO at `fifo_priority`, any CPU), and cheap: it wakes once per poll period, not once
-// per message, and only copies bytes; the ring (64 MB by default) holds 19 s of the 10 kHz loop.
+// thread is (SCHED_FIFO at `fifo_priority`, on `cpu`: the soak puts it on the loop's CPU, where CPU 0's
+// stalls of up to 130 ms do not reach it, scenario.hpp `intake`), and cheap: it wakes once per poll period,
+// not once per message, and only copies bytes; the ring (64 MB by default) holds 19 s of the 10 kHz loop.
 // What it cannot keep (the ring full, or a queue that overflowed before a poll) is counted, never hidden:
-// the monitor's trace shows the gaps by channel and seq, and counts() says where they were lost.
+// an overflow is handed on in stream order (drain's on_overflow), and counts() says where messages were lost.
 #include <array>
 #include <atomic>
 #include <cstdint>
