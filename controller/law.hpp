@@ -5,6 +5,7 @@
 //   update     - one sample, real-time safe: no allocation, no lock, no log, no throw; returns a status.
 // A law sees the plant only as the configuration-time design model (common/plant_design.hpp) and, at
 // run time, through its input: the measurement y_k (and, for full-state studies, a state measurement).
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -63,6 +64,14 @@ struct ControlInput {
 };
 
 inline constexpr int64_t kMaxCatchUp = 256;  // samples an estimator is propagated through a gap, at most
+
+// How many periods of a gap of `skipped` samples the plant ran (plant_node.hpp), for a law catching up with
+// the `planned` predictions it sent: all of them when the controller was late (the plant held on past the
+// predictions), only the planned ones when none of the gap's positions was published (`unseen` >= skipped:
+// the plant overran and paused after the predictions); at most kMaxCatchUp.
+inline int64_t periods_the_plant_ran(int64_t skipped, int64_t unseen, int64_t planned) noexcept {
+  return std::min(unseen >= skipped ? std::min(skipped, planned) : skipped, kMaxCatchUp);
+}
 
 enum class UpdateStatus : int8_t { ok = 0, bad_input = 1, diverged = 2 };
 

@@ -91,7 +91,7 @@ class SmcVelocityEstimator {
   // used, in order, so that the law's other state (its notches) goes through the gap with the same inputs.
   template <class EachInput>
   int64_t catch_up(int64_t samples, int64_t unseen, EachInput&& each_input) noexcept {
-    const int64_t n = std::min(unseen >= samples ? std::min<int64_t>(samples, n_planned_) : samples, kMaxCatchUp);
+    const int64_t n = periods_the_plant_ran(samples, unseen, n_planned_);
     for (int64_t i = 0; i < n; ++i) {
       const double u = n_planned_ == 0 ? last_u_ : planned_[std::min<int64_t>(i, n_planned_ - 1)];
       predict(u);

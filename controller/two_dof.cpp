@@ -155,7 +155,7 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
     // predicted. So the answer after the gap continues the filtered signals the plant had. Beyond the plan
     // the plant holds its last input (and so does the estimate); when no position of the gap was published
     // (`unseen`) the plant paused after the plan, and only the plan is run (as SmcVelocityEstimator::catch_up).
-    const int64_t ran = std::min(in.unseen >= in.skipped ? std::min<int64_t>(in.skipped, n_planned_) : in.skipped, kMaxCatchUp);
+    const int64_t ran = periods_the_plant_ran(in.skipped, in.unseen, n_planned_);
     for (int64_t j = 0; j < ran; ++j) {
       if (j < n_planned_) {
         const PlannedSample& s = plan_[j];
