@@ -38,6 +38,13 @@ void DisturbanceSet::restart() {
     for (auto& d : *group) d->restart();
 }
 
+void DisturbanceSet::let_time_pass(int64_t samples, int substeps) noexcept {
+  if (samples <= 0) return;
+  for (auto* group : {&sensor, &output})
+    for (auto& d : *group) d->let_time_pass(samples);
+  for (auto& d : input) d->let_time_pass(samples * substeps);
+}
+
 namespace {
 
 // A child that must be a mapping (so expect_only can check its keys).

@@ -67,6 +67,13 @@ class Disturbance {
   virtual double next() noexcept = 0;
   // Back to the first sample, same sequence.
   virtual void restart() = 0;
+  // `calls` calls' worth of time went by without a call: the plant paused its model through the rest of
+  // a long overrun (plant/plant_node.hpp) while the disk turned on. A source locked to the disk's rotation
+  // or to a recorded time base moves on by them, so that its next value is the one of its true time (the
+  // RRO of sample k stays the RRO of sector k mod N, as the benchmark's per-sector scores assume). A
+  // stationary random source ignores it: which of its draws comes next does not change its statistics.
+  // Real-time safe.
+  virtual void let_time_pass(int64_t calls) noexcept { (void)calls; }
   // dst[i] += the next n values, i = 0..n-1: the same numbers, bit for bit, as n calls of next(), and the
   // source left where those calls leave it. For drawing a record ahead of an offline run (sources override
   // it to draw in blocks; it may allocate, so it is not for the real-time loop).
@@ -99,6 +106,9 @@ struct DisturbanceSet {
   std::vector<std::unique_ptr<Disturbance>> output;  // added to the head position seen by the sensor, once per sample [output unit]
   std::vector<std::unique_ptr<Disturbance>> input;   // added to the plant input, once per sub-sample [input unit]
   void restart();
+  // `samples` plant periods went by unstepped (Disturbance::let_time_pass): sensor and output sources
+  // move on by that many calls, input sources by samples x substeps. Real-time safe.
+  void let_time_pass(int64_t samples, int substeps) noexcept;
 };
 
 // Builds the set that a scenario's `disturbances:` mapping describes (keys above); an absent mapping

@@ -311,6 +311,20 @@ void CsvReplay::restart() {
   cursor_ = 0;
 }
 
+void CsvReplay::let_time_pass(int64_t calls) noexcept {
+  if (calls <= 0) return;
+  k_ += calls;
+  double p = static_cast<double>(k_) - base_;
+  // Wrapped one repetition at a time, as next() does, so that base_ is the same double bit for bit.
+  while (after_end_ == AfterEnd::repeat && p >= period_) {
+    base_ += period_;
+    p = static_cast<double>(k_) - base_;
+  }
+  // The row at or before p (next() scans on from there): a binary search, since a pause may jump far.
+  const auto after = std::upper_bound(at_.begin(), at_.end(), p);
+  cursor_ = after == at_.begin() ? 0 : static_cast<size_t>(after - at_.begin()) - 1;
+}
+
 double CsvReplay::next() noexcept {
   const size_t n = at_.size();
   double p = static_cast<double>(k_) - base_;

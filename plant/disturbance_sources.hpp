@@ -117,6 +117,10 @@ class RepeatingTable final : public Disturbance {
     return v;
   }
   void restart() override { index_ = 0; }
+  // One revolution repeats: `calls` later is (index + calls) mod N.
+  void let_time_pass(int64_t calls) noexcept override {
+    if (calls > 0) index_ = (index_ + static_cast<size_t>(calls % static_cast<int64_t>(table_.size()))) % table_.size();
+  }
   void add_to(double* dst, size_t n) override;
   const std::vector<double>& table() const { return table_; }
 
@@ -152,6 +156,8 @@ class CsvReplay final : public Disturbance {
   std::string name() const override { return name_; }
   double next() noexcept override;
   void restart() override;
+  // The record runs in time: the next value is the one of call k + calls (repeats wrapped).
+  void let_time_pass(int64_t calls) noexcept override;
 
  private:
   std::string name_;

@@ -26,11 +26,12 @@ PlantEmulator::PlantEmulator(std::unique_ptr<PlantModel> model, DisturbanceSet d
   if (info.input_limit > 0.0) retract_limit_ = std::min(retract_limit_, info.input_limit);
 }
 
-const PlantSample& PlantEmulator::start(double position) {
+const PlantSample& PlantEmulator::start(double position, int64_t at_sample) {
   model_->reset(position);
   crash_stop_hits_ = 0;
   at_stop_ = parked_ = false;
   disturbances_.restart();
+  let_time_pass(at_sample);
   std::fill(std::begin(held_u_), std::end(held_u_), 0.0);
   sample_ = PlantSample{};
   sample_.at_crash_stop = apply_crash_stops();

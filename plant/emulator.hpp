@@ -46,8 +46,13 @@ class PlantEmulator {
   // ramp. Measures the retract loop's gain on the model (allocation allowed: configure time).
   PlantEmulator(std::unique_ptr<PlantModel> model, DisturbanceSet disturbances, SafetyConfig safety = {});
 
-  // Head at rest at `position`; disturbances restart; returns the measurement for sample 0.
-  const PlantSample& start(double position);
+  // Head at rest at `position`; disturbances restart, moved on to sample `at_sample` (a late first
+  // wake-up: the disk turned meanwhile); returns the measurement for that sample.
+  const PlantSample& start(double position, int64_t at_sample = 0);
+  // The model pauses for `samples` periods while the disk turns on (plant/plant_node.hpp, a long
+  // overrun): the head and the model's state stay, the disturbances move on to their true time
+  // (Disturbance::let_time_pass). Real-time safe.
+  void let_time_pass(int64_t samples) noexcept { disturbances_.let_time_pass(samples, model_->info().control_substeps); }
   // Advance one period T with the sub-sample inputs u[0 .. n_u-1] (a law that sends fewer sub-samples
   // than the plant's control_substeps has its last one repeated), saturated at the amplifier:
   //   u_applied,i = clamp(u_i, -input_limit, input_limit),  x <- model(x, u_applied + d_input),

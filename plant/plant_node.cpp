@@ -152,12 +152,13 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
   const PlantSample* s = nullptr;
   if (!started()) {
     // The model starts on the first tick, whatever its index.
-    s = &emulator_.start(config_.initial_position);
+    s = &emulator_.start(config_.initial_position, k);
     counts_.skipped += k;
     safety_.position_at_last_good = s->true_position;  // at rest where the run starts
     safety_.min_position = safety_.max_position = s->true_position;
   } else {
-    counts_.skipped += k - last_published_ - 1;
+    const int64_t unpublished = k - last_published_ - 1;
+    counts_.skipped += unpublished;
     const int64_t h = held_.seq < 0 ? kMaxAhead : last_published_ - held_.seq - 1;
     const bool covered = held_.seq == last_published_ || (held_.seq >= 0 && h < held_.out.n_ahead);
     // Armed once the first control has been accepted (a drive's watchdog arms when the servo locks): the
@@ -173,6 +174,11 @@ const PlantSample* PlantNode::on_tick(int64_t k) noexcept {
       safety_.position_at_latch = emulator_.last().true_position;
       safety_.parked_seq = -1;
     }
+    // Of the unpublished periods, those the held answer's plan covers run below (skipped_run); the rest
+    // are a pause of the model, but not of the disk: it turned on, so the disturbances move on first and
+    // y_k carries sector k's run-out, as it would have without the overrun.
+    const int64_t planned = held_.seq < 0 || retracting_ ? 0 : std::clamp<int64_t>(held_.seq + held_.out.n_ahead - last_published_, 0, unpublished);
+    emulator_.let_time_pass(unpublished - planned);
     if (retracting_) {
       s = &emulator_.step_retract();
       if (s->parked && safety_.parked_seq < 0) safety_.parked_seq = k;

@@ -1,5 +1,7 @@
-# The default scenario of `servo demo`: a 200-track seek, then track following under sensor noise and
-# a force disturbance, then a seek back. Plant, law and profile are the skeleton's simple ones.
+# The skeleton scenario that the integration tests, `servo stress` and the fault runs launch (until
+# 2026-12-16 also `servo demo`'s, which now runs the IEEJ plant at its real rate): a 200-track seek, then
+# track following under sensor noise and a force disturbance, then a seek back, at 5 kHz. Plant, law and
+# profile are the skeleton's simple ones.
 name: demo
 plant: ../plants/skeleton_double_integrator.yaml
 controller: ../controllers/pd_lead_skeleton.yaml

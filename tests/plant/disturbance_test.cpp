@@ -364,6 +364,33 @@ TEST_F(CsvTest, RepeatWrapsWithThePeriodOfTheRecord) {
   EXPECT_EQ(draw(r, 7), expected);
 }
 
+// A pause of the plant's model (plant/plant_node.hpp): the disk turns on, so a rotation-locked or
+// recorded source moves on by the calls it missed, to the same values, bit for bit, as a twin called
+// through them; a stationary random source is left where it was.
+TEST_F(CsvTest, LettingTimePassMovesRecordsAndTheRroOnAndLeavesNoiseWhereItWas) {
+  const auto path = write("p.csv", "sample,v\n0,1\n1,2.5\n3,-4\n7,8\n");
+  for (AfterEnd end : {AfterEnd::zero, AfterEnd::hold, AfterEnd::repeat})
+    for (int64_t pause : {1, 2, 5, 8, 17, 1000}) {  // inside a row gap, onto a row, past the end, many repeats
+      CsvReplay paused("r", read_csv_series(path), kTs, end, 1.0), twin("r", read_csv_series(path), kTs, end, 1.0);
+      (void)draw(paused, 3);
+      (void)draw(twin, 3 + static_cast<size_t>(pause));
+      paused.let_time_pass(pause);
+      EXPECT_EQ(draw(paused, 30), draw(twin, 30)) << "after_end " << static_cast<int>(end) << ", pause " << pause;
+    }
+  auto rro = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 4);
+  auto rro_twin = make_disturbances(disturbances("{ rro: { preset: ieej_v1 } }"), ieej_info(), 4);
+  (void)draw(*rro.output[0], 100);
+  (void)draw(*rro_twin.output[0], 100 + 3 * 220 + 37);
+  rro.let_time_pass(3 * 220 + 37, 2);  // three revolutions and 37 sectors
+  EXPECT_EQ(draw(*rro.output[0], 500), draw(*rro_twin.output[0], 500));
+  // Noise: the next draws are the ones it would have given without the pause.
+  auto noise = make_disturbances(disturbances("{ sensor_noise_sigma: 0.015, force_noise_sigma: 1.0e-4 }"), ieej_info(), 4);
+  auto noise_twin = make_disturbances(disturbances("{ sensor_noise_sigma: 0.015, force_noise_sigma: 1.0e-4 }"), ieej_info(), 4);
+  noise.let_time_pass(50, 2);
+  EXPECT_EQ(draw(*noise.sensor[0], 20), draw(*noise_twin.sensor[0], 20));
+  EXPECT_EQ(draw(*noise.input[0], 20), draw(*noise_twin.input[0], 20));
+}
+
 TEST_F(CsvTest, ErrorsNameFileAndLine) {
   const auto bad_number = write("bad_number.csv", "sample,v\n0,1\n1,abc\n");
   EXPECT_NE(error_of(bad_number).find(bad_number + ":3: column 'v': expected a number, got \"abc\""), std::string::npos)

@@ -215,6 +215,48 @@ TEST(PlantNode, AnOverrunInsideTheHorizonRunsTheSkippedPeriodsWithThePredictions
   EXPECT_TRUE(s->control_missed) << "the truth's flag agrees with the node's count";
 }
 
+// The disk does not pause with the model: through an overrun's pause (and a late first wake-up) the
+// run-out moves on, so every published y_k carries sector k's RRO, as in a run without gaps. A 10-sector
+// RRO (one harmonic, phase 0.3 rad, so no two sectors k and k + 5 agree) on the double integrator; the
+// twin ticks every index. Without the rule, sample 15 after a 5-period pause read sector 10's run-out.
+TEST(PlantNode, ThroughAPauseTheDiskTurnsOnSoEverySampleCarriesItsSectorsRunOut) {
+  auto with_rro = [] {
+    const Config c = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
+    auto model = make_plant_model(c);
+    const PlantInfo info = model->info();
+    const Config d = Config::parse("rro: { sectors_per_revolution: 10, harmonics: [1], amplitudes: [1.0], phases_rad: [0.3] }",
+                                   "test.yaml");
+    return PlantEmulator(std::move(model), make_disturbances(d, info, 1));
+  };
+  PlantEmulator emulator = with_rro(), twin_emulator = with_rro();
+  PlantNode node{emulator, {.samples = 100, .initial_position = 1000.0}};
+  PlantNode twin{twin_emulator, {.samples = 100, .initial_position = 1000.0}};
+  std::vector<double> run_out(40);  // the twin's, per index
+  for (int64_t k = 0; k < 40; ++k) {
+    run_out[static_cast<size_t>(k)] = twin.on_tick(k)->output_disturbance;
+    twin.on_control(control(k, 0.0));
+  }
+  EXPECT_NE(run_out[15], run_out[10]);
+  const PlantSample* s = node.on_tick(3);  // a late first wake-up: 0..2 never published
+  EXPECT_EQ(s->output_disturbance, run_out[3]);
+  for (int64_t k = 4; k < 10; ++k) {
+    node.on_control(control(k - 1, 0.0));
+    EXPECT_EQ(node.on_tick(k)->output_disturbance, run_out[static_cast<size_t>(k)]) << k;
+  }
+  node.on_control(control(9, 0.0));
+  s = node.on_tick(15);  // 10..14 skipped with no plan: the model steps once, then pauses
+  EXPECT_EQ(node.counts().skipped_run, 0);
+  EXPECT_EQ(s->output_disturbance, run_out[15]);
+  node.on_control(control(15, 0.0, {0.0, 0.0}));
+  s = node.on_tick(22);  // 16..21 skipped: two periods run with the plan, four paused
+  EXPECT_EQ(node.counts().skipped_run, 2);
+  EXPECT_EQ(s->output_disturbance, run_out[22]);
+  for (int64_t k = 23; k < 40; ++k) {
+    node.on_control(control(k - 1, 0.0));
+    EXPECT_EQ(node.on_tick(k)->output_disturbance, run_out[static_cast<size_t>(k)]) << k;
+  }
+}
+
 TEST(PlantNode, TicksAtOrPastTheEndOrNotAfterTheLastAreRefused) {
   Fixture f;
   EXPECT_EQ(f.node.on_tick(-1), nullptr);
