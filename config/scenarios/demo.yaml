@@ -1,6 +1,6 @@
-# The skeleton scenario that the integration tests, `servo stress` and the fault runs launch (until
-# 2026-12-16 also `servo demo`'s, which now runs the IEEJ plant at its real rate): a 200-track seek, then
-# track following under sensor noise and a force disturbance, then a seek back, at 5 kHz. Plant, law and
+# The default scenario of `servo demo` (and of the integration tests, `servo stress` and the fault runs;
+# `servo demo --real-rate` runs the IEEJ plant at 26.4 kHz instead): a 200-track seek, then track
+# following under sensor noise and a force disturbance, then a seek back, at 5 kHz. Plant, law and
 # profile are the skeleton's simple ones.
 name: demo
 plant: ../plants/skeleton_double_integrator.yaml
