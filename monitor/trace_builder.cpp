@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace hddservo::monitor {
 
@@ -191,22 +192,37 @@ int64_t TraceBuilder::plant_overruns() const {
   return it == timing_.end() ? -1 : it->second.overruns;
 }
 
+namespace {
+// Runs of samples in [0, last] with no message: [first seq, length] of the first `listed_max`, and how many
+// runs there are in all.
+std::pair<nlohmann::json, int64_t> missing_runs(const std::vector<int8_t>& have, int64_t last, size_t listed_max) {
+  nlohmann::json listed = nlohmann::json::array();
+  int64_t total = 0;
+  for (int64_t k = 0; k <= last; ++k) {
+    if (have[static_cast<size_t>(k)]) continue;
+    int64_t end = k;
+    while (end <= last && !have[static_cast<size_t>(end)]) ++end;
+    if (listed.size() < listed_max) listed.push_back({k, end - k});
+    ++total;
+    k = end;
+  }
+  return {std::move(listed), total};
+}
+constexpr size_t kGapRunsListed = 1000;
+}  // namespace
+
 nlohmann::json TraceBuilder::gaps() const {
-  auto runs = [this](const std::vector<int8_t>& have) {
-    nlohmann::json r = nlohmann::json::array();
-    for (int64_t k = 0; k <= last_position_ && r.size() < 1000; ++k) {
-      if (have[static_cast<size_t>(k)]) continue;
-      int64_t end = k;
-      while (end <= last_position_ && !have[static_cast<size_t>(end)]) ++end;
-      r.push_back({k, end - k});
-      k = end;
-    }
-    return r;
-  };
-  return {{"position", runs(have_position_)},
-          {"truth", runs(have_truth_)},
-          {"control", runs(have_control_)},
-          {"reference", runs(have_reference_)}};
+  return {{"position", missing_runs(have_position_, last_position_, kGapRunsListed).first},
+          {"truth", missing_runs(have_truth_, last_position_, kGapRunsListed).first},
+          {"control", missing_runs(have_control_, last_position_, kGapRunsListed).first},
+          {"reference", missing_runs(have_reference_, last_position_, kGapRunsListed).first}};
+}
+
+nlohmann::json TraceBuilder::gap_runs() const {
+  return {{"position", missing_runs(have_position_, last_position_, 0).second},
+          {"truth", missing_runs(have_truth_, last_position_, 0).second},
+          {"control", missing_runs(have_control_, last_position_, 0).second},
+          {"reference", missing_runs(have_reference_, last_position_, 0).second}};
 }
 
 void add_completeness(nlohmann::json& summary, const TraceBuilder& b, const RunEnd& end) {
@@ -250,6 +266,7 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
   summary["monitor_lost_samples"] = plant_skipped < 0 ? missing : std::max<int64_t>(0, missing - plant_skipped);
   summary["skipped_runs"] = builder.skipped_runs();
   summary["gaps"] = builder.gaps();
+  summary["gap_runs"] = builder.gap_runs();
 }
 
 nlohmann::json TraceBuilder::skipped_runs() const {

@@ -72,6 +72,9 @@ class TraceBuilder {
   // {"position": [[first seq, length], ...], "truth": ..., "control": ..., "reference": ...}: runs of
   // samples in [0, last position] with no message on that channel (at most 1,000 runs per channel).
   nlohmann::json gaps() const;
+  // {"position": runs, ...}: how many such runs there are in all, so that a reader knows when gaps() lists
+  // only the first 1,000.
+  nlohmann::json gap_runs() const;
   // 3 x std of measured - target over the last `window` samples that were not seeking (live status).
   double recent_following_3sigma(int64_t window) const;
   // The PES (measured - target) of the track-following samples among the last `window`, oldest first.

@@ -46,6 +46,19 @@ TEST(HonestSummary, ALostTruthBatchIsAGapNotPositionZero) {
   EXPECT_NE(s["failures"][0].get<std::string>().find("25 truth samples lost"), std::string::npos) << s.dump();
 }
 
+// A run with more gaps than summary.json lists: gaps has the first 1,000 runs, gap_runs counts them all.
+TEST(HonestSummary, GapRunsCountEveryRunWhereGapsListTheFirstThousand) {
+  std::vector<int64_t> every_third;
+  for (int64_t k = 1; k < 4500; k += 3) every_third.push_back(k);  // 1,500 one-sample runs
+  const TraceBuilder b = run(4500, 4500, {}, every_third, 0);
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_message_counts(s, b);
+  ASSERT_EQ(s["gaps"]["position"].size(), 1000u);
+  EXPECT_EQ(s["gaps"]["position"][999], nlohmann::json::parse("[2998, 1]"));
+  EXPECT_EQ(s["gap_runs"]["position"], 1500);
+  EXPECT_EQ(s["gap_runs"]["reference"], 0);
+}
+
 TEST(HonestSummary, TheMonitorsLossesAreTheirOwnKeyNotThePlantsSkippedSamples) {
   // The plant skipped 2 samples (its timing report says so); the monitor has 6 samples with no position.
   const TraceBuilder b = run(100, 100, {}, {10, 11, 40, 41, 42, 43}, 2);
@@ -54,6 +67,9 @@ TEST(HonestSummary, TheMonitorsLossesAreTheirOwnKeyNotThePlantsSkippedSamples) {
   EXPECT_EQ(s["skipped_samples"], 2);
   EXPECT_EQ(s["monitor_lost_samples"], 4);
   EXPECT_EQ(s["gaps"]["position"], nlohmann::json::parse("[[10, 2], [40, 4]]"));
+  EXPECT_EQ(s["gap_runs"]["position"], 2);
+  EXPECT_EQ(s["gap_runs"]["truth"], 2) << "no truth without a position either";
+  EXPECT_EQ(s["gap_runs"]["control"], 0);
   add_completeness(s, b, {.plant_stopped = true, .source = "the run"});
   EXPECT_FALSE(s["passed"].get<bool>()) << "4 positions lost: the run's record is incomplete";
   EXPECT_EQ(s["samples_seen"], 94);
