@@ -35,6 +35,14 @@ struct Trace {
     seek_id.resize(n, 0);
   }
   size_t size() const { return measured.size(); }
+  // Appends a copy of the last sample (a sample nobody heard of holds the last known values); needs one.
+  void hold_last_sample() {
+    for (auto* v : {&measured, &true_position, &reference, &target, &velocity, &u, &applied_u, &feedforward,
+                    &output_disturbance})
+      v->push_back(v->back());
+    for (auto* v : {&seeking, &mode, &saturated, &control_missed, &status}) v->push_back(v->back());
+    seek_id.push_back(seek_id.back());
+  }
 };
 
 }  // namespace hddservo::monitor

@@ -12,6 +12,7 @@
 // as the launcher does.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "controller/law.hpp"
@@ -36,6 +37,12 @@ struct LockstepOptions {
   // When set, receives the plant's safety report at the end (plant::safety_report_json: retracts, crash
   // stop hits, position extremes; the watchdog is off in lockstep, where every control arrives).
   std::string* safety_json = nullptr;
+  // Runs [first seq, length] of sample indices the plant's clock skipped (a launch's summary.json
+  // `skipped_runs`), replayed offline: for them the plant is not ticked and the refgen and the controller
+  // hear nothing, as in the launch, so the plant node and the law meet the same gaps (the plan run, the
+  // pause, the catch-up). The trace holds the last values there, as the monitor's does for a sample the
+  // plant never published. Sorted, not overlapping; nullptr or empty: every sample is ticked.
+  const std::vector<std::pair<int64_t, int64_t>>* plant_skips = nullptr;
 };
 
 // `applied_u[k]` is the saturated input the plant applied over [k-1, k] (0 at k = 0); `u[k]` the law's

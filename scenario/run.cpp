@@ -29,12 +29,12 @@ void mark_run_failed(const std::string& path, const std::string& why) {
   monitor::write_json(path, s);
 }
 
-SimResult simulate(const ScenarioSpec& spec) {
+SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t, int64_t>>* plant_skips) {
   ScenarioParts parts = build_parts(spec);
   SimResult r;
   std::string safety;
   r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples(),
-                         {.lead_samples = spec.realtime.lead_samples, .safety_json = &safety});
+                         {.lead_samples = spec.realtime.lead_samples, .safety_json = &safety, .plant_skips = plant_skips});
   r.seeks = monitor::seeks_from_trace(r.trace, spec.initial_position);
   r.summary = monitor::summarize(r.trace, r.seeks, {}, run_info(spec, parts.plant->info(), parts.law->name(), "sim"));
   // Lockstep runs every sample in one process: complete by construction.
@@ -44,7 +44,41 @@ SimResult simulate(const ScenarioSpec& spec) {
   r.summary["samples_seen"] = n;
   r.summary["log_complete"] = true;
   r.summary["safety"] = nlohmann::json::parse(safety);
+  if (plant_skips != nullptr) {
+    int64_t skipped = 0;
+    for (const auto& run : *plant_skips) skipped += run.second;
+    r.summary["plant_skips_replayed"] = {{"runs", plant_skips->size()}, {"samples", skipped}};
+  }
   return r;
+}
+
+std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& path, const ScenarioSpec& spec) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read (" + std::strerror(errno) + ")");
+  const nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  if (s.is_discarded() || !s.is_object()) throw std::runtime_error(path + ": expected a summary.json (a JSON object)");
+  if (!s.contains("samples_expected") || !s["samples_expected"].is_number_integer() || s["samples_expected"].get<int64_t>() != spec.samples())
+    throw std::runtime_error(path + ": samples_expected: expected " + std::to_string(spec.samples()) + " (the scenario's samples), got " +
+                             (s.contains("samples_expected") ? s["samples_expected"].dump() : std::string("none")));
+  if (!s.contains("skipped_runs") || !s["skipped_runs"].is_array())
+    throw std::runtime_error(path + ": skipped_runs: expected a list of [first seq, length] (a launch's summary)");
+  const auto& list = s["skipped_runs"];
+  constexpr size_t kListedMax = 10000;  // monitor/trace_builder.cpp: skipped_runs lists at most this many
+  if (list.size() >= kListedMax)
+    throw std::runtime_error(path + ": skipped_runs: " + std::to_string(list.size()) + " runs, the most a summary lists: the launch may have "
+                             "skipped more, so its gaps cannot be replayed exactly");
+  std::vector<std::pair<int64_t, int64_t>> runs;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const auto& e = list[i];
+    const bool pair = e.is_array() && e.size() == 2 && e[0].is_number_integer() && e[1].is_number_integer();
+    const int64_t first = pair ? e[0].get<int64_t>() : -1, length = pair ? e[1].get<int64_t>() : 0;
+    const int64_t previous_end = runs.empty() ? 0 : runs.back().first + runs.back().second;
+    if (!pair || length < 1 || first < previous_end || first + length > spec.samples())
+      throw std::runtime_error(path + ": skipped_runs[" + std::to_string(i) + "]: expected [first seq, length >= 1], sorted, apart, inside the " +
+                               std::to_string(spec.samples()) + " samples; got " + e.dump());
+    runs.emplace_back(first, length);
+  }
+  return runs;
 }
 
 std::vector<std::string> write_run_plots(const std::string& dir, const Trace& trace, const std::vector<monitor::SeekRecord>& seeks,

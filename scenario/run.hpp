@@ -13,7 +13,13 @@ struct SimResult {
   nlohmann::json summary;
 };
 
-SimResult simulate(const ScenarioSpec& spec);
+// `plant_skips`: replay a launch's skipped samples offline (LockstepOptions::plant_skips); the summary then
+// says so (`plant_skips_replayed`: runs and samples).
+SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t, int64_t>>* plant_skips = nullptr);
+// A launch's summary.json `skipped_runs`, checked for a replay of `spec`: the same number of samples, runs
+// inside the run, sorted and apart, and fewer than the 10,000 a summary lists (more could have been cut).
+// Throws std::runtime_error naming the file, the key and what was expected.
+std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& summary_path, const ScenarioSpec& spec);
 
 // --plots: the position/input trace, the track-following PES trace and spectrum with its cumulative
 // 3-sigma, and (when the plant model is known, i.e. not in a replay) Bode plots of the plant,

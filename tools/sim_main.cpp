@@ -1,6 +1,7 @@
-// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots]` -- the scenario offline, in
-// lockstep, as fast as the machine allows; writes DIR/summary.json (the schema of a real-time run) and
-// DIR/trace.csv. With --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case)
+// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots] [--plant-skips-from SUMMARY]` --
+// the scenario offline, in lockstep, as fast as the machine allows; writes DIR/summary.json (the schema of a
+// real-time run) and DIR/trace.csv. --plant-skips-from replays a launch's skipped samples (its plant's
+// overruns), so a live run's difference from sim can be told apart: the gaps' own, or the machine's. With --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case)
 // and adds `cases` (one row each), `cases_mean` and `cases_worst` to the summary.
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -25,6 +26,10 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "override the scenario seed");
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   app.add_flag("--plots", plots, "write SVG plots of the run");
+  std::string skips_from;
+  app.add_option("--plant-skips-from", skips_from,
+                 "a launch's summary.json: replay the samples its plant skipped (skipped_runs), so the loop meets the same gaps offline")
+      ->check(CLI::ExistingFile);
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
   app.add_flag("!--no-report", report, "do not write report.html");
   std::string log_level = "info";
@@ -38,7 +43,10 @@ int main(int argc, char** argv) {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
     std::filesystem::create_directories(out_dir);
     scenario::write_run_record(out_dir, spec);
-    scenario::SimResult r = scenario::simulate(spec);
+    if (!skips_from.empty() && !cases.empty()) throw std::invalid_argument("--plant-skips-from: expected no --cases (a launch ran one plant)");
+    std::vector<std::pair<int64_t, int64_t>> skips;
+    if (!skips_from.empty()) skips = scenario::read_plant_skips(skips_from, spec);
+    scenario::SimResult r = scenario::simulate(spec, skips_from.empty() ? nullptr : &skips);
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
       const std::unique_ptr<plant::PlantModel> model = plant::make_plant_model(spec.plant_config);

@@ -1,0 +1,95 @@
+// `servo sim --plant-skips-from SUMMARY` (scenario/lockstep.hpp LockstepOptions::plant_skips): a launch's
+// skipped samples replayed offline. The loop must meet them as it does live: a gap longer than the seq
+// window's slack (64) is answered, not refused as far-future; the plant runs the controller's plan through
+// what it covers and pauses for the rest; the trace holds the last values through a gap; no gaps gives sim.
+// And a summary that cannot be replayed exactly is refused, naming the file and the key.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "scenario/run.hpp"
+#include "scenario/scenario.hpp"
+
+namespace hddservo::scenario {
+namespace {
+
+const std::string kRoot = HDD_SOURCE_DIR;
+
+ScenarioSpec short_follow() {
+  Overrides o;
+  o.duration_s = 0.1;  // 2,640 samples of ieej_follow
+  return load_scenario(kRoot + "/config/scenarios/ieej_follow.yaml", o);
+}
+
+TEST(PlantSkips, NoSkipsIsServoSimBitForBit) {
+  const ScenarioSpec spec = short_follow();
+  const std::vector<std::pair<int64_t, int64_t>> none;
+  EXPECT_EQ(simulate(spec, &none).summary["digest"], simulate(spec).summary["digest"]);
+}
+
+TEST(PlantSkips, AGapLongerThanTheSeqWindowIsAnsweredAndTheTraceHoldsThroughIt) {
+  const ScenarioSpec spec = short_follow();
+  // 100 samples (3.8 ms, longer than the window's 64-sample slack), then one sample, then 5.
+  const std::vector<std::pair<int64_t, int64_t>> skips = {{1000, 100}, {1500, 1}, {2000, 5}};
+  const SimResult r = simulate(spec, &skips);
+  EXPECT_EQ(r.summary["plant_skips_replayed"]["runs"], 3);
+  EXPECT_EQ(r.summary["plant_skips_replayed"]["samples"], 106);
+  // Every published sample was answered in time: a position refused as far-future would leave the plant
+  // without the answer to it (a miss on the next tick).
+  EXPECT_EQ(r.summary["control_misses"], 0) << r.summary.dump().substr(0, 400);
+  EXPECT_TRUE(r.summary["passed"].get<bool>()) << r.summary["failures"].dump();
+  for (int64_t k = 1000; k < 1100; ++k) {
+    ASSERT_EQ(r.trace.measured[static_cast<size_t>(k)], r.trace.measured[999]) << k;
+    ASSERT_EQ(r.trace.true_position[static_cast<size_t>(k)], r.trace.true_position[999]) << k;
+  }
+  EXPECT_NE(r.trace.measured[1100], r.trace.measured[999]) << "the run goes on after the gap";
+  // The gaps change the run (the plant paused and ran plans), and only after the first of them.
+  const SimResult plain = simulate(spec);
+  for (int64_t k = 0; k < 1000; ++k) ASSERT_EQ(r.trace.measured[static_cast<size_t>(k)], plain.trace.measured[static_cast<size_t>(k)]) << k;
+  EXPECT_NE(r.summary["digest"], plain.summary["digest"]);
+}
+
+class PlantSkipsFile : public ::testing::Test {
+ protected:
+  std::string write(const std::string& text) {
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "hddservo_plant_skips_test";
+    std::filesystem::create_directories(dir);
+    const std::string path = (dir / "summary.json").string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  std::string error_of(const std::string& text) {
+    const std::string path = write(text);
+    try {
+      (void)read_plant_skips(path, short_follow());
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;  // the file first
+      return what;
+    }
+    return "no error";
+  }
+};
+
+TEST_F(PlantSkipsFile, ReadsTheRunsOfALaunchOfTheSameLength) {
+  const auto runs = read_plant_skips(write(R"({"samples_expected": 2640, "skipped_runs": [[0, 3], [10, 1], [2630, 10]]})"), short_follow());
+  ASSERT_EQ(runs.size(), 3u);
+  EXPECT_EQ(runs[2], (std::pair<int64_t, int64_t>{2630, 10}));
+}
+
+TEST_F(PlantSkipsFile, RefusesWhatCannotBeReplayedExactlyNamingTheKey) {
+  EXPECT_NE(error_of("not json").find("expected a summary.json"), std::string::npos);
+  EXPECT_NE(error_of(R"({"samples_expected": 2000, "skipped_runs": []})").find("samples_expected: expected 2640"), std::string::npos);
+  EXPECT_NE(error_of(R"({"samples_expected": 2640})").find("skipped_runs: expected a list"), std::string::npos);
+  EXPECT_NE(error_of(R"({"samples_expected": 2640, "skipped_runs": [[10, 2], [5, 1]]})").find("skipped_runs[1]: expected"), std::string::npos);
+  EXPECT_NE(error_of(R"({"samples_expected": 2640, "skipped_runs": [[10, 0]]})").find("skipped_runs[0]"), std::string::npos);
+  EXPECT_NE(error_of(R"({"samples_expected": 2640, "skipped_runs": [[2635, 10]]})").find("inside the 2640 samples"), std::string::npos);
+  EXPECT_NE(error_of(R"({"samples_expected": 2640, "skipped_runs": [[1, "x"]]})").find("skipped_runs[0]"), std::string::npos);
+  std::string capped = R"({"samples_expected": 2640, "skipped_runs": [)";
+  for (int i = 0; i < 10000; ++i) capped += (i ? "," : "") + std::string("[0, 1]");
+  EXPECT_NE(error_of(capped + "]}").find("10000 runs, the most a summary lists"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hddservo::scenario
