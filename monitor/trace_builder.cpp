@@ -270,16 +270,8 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
 }
 
 nlohmann::json TraceBuilder::skipped_runs() const {
-  // [first skipped sample, run length] per run of samples the plant never published; at most 10,000 runs.
-  nlohmann::json runs = nlohmann::json::array();
-  for (int64_t k = 0; k <= last_position_ && runs.size() < 10000; ++k) {
-    if (have_position_[static_cast<size_t>(k)]) continue;
-    int64_t end = k;
-    while (end <= last_position_ && !have_position_[static_cast<size_t>(end)]) ++end;
-    runs.push_back({k, end - k});
-    k = end;
-  }
-  return runs;
+  // [first skipped sample, run length] per run of samples the plant never published.
+  return missing_runs(have_position_, last_position_, kSkippedRunsListed).first;
 }
 
 std::vector<LoopTimingStats> TraceBuilder::timing() const {

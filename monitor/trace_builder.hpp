@@ -39,6 +39,10 @@ struct RunEnd {
 };
 void add_completeness(nlohmann::json& summary, const TraceBuilder& builder, const RunEnd& end);
 
+// The most runs skipped_runs() lists (a reader that must have them all, such as a replay of a launch's
+// gaps, checks the count against it).
+inline constexpr size_t kSkippedRunsListed = 10000;
+
 class TraceBuilder {
  public:
   TraceBuilder(double sample_time_s, int64_t expected_samples);
@@ -63,7 +67,7 @@ class TraceBuilder {
   int64_t expected_samples() const { return expected_; }
   // Samples up to the last position with no position message (the plant's overruns and losses alike).
   int64_t skipped_samples() const;
-  nlohmann::json skipped_runs() const;  // [[first sample, length], ...] of the runs skipped_samples counts
+  nlohmann::json skipped_runs() const;  // at most kSkippedRunsListed runs  // [[first sample, length], ...] of the runs skipped_samples counts
   int64_t positions_seen() const;       // distinct samples with a position
   // Samples up to the last position that have a position but no truth (a lost truth batch).
   int64_t truth_lost() const;

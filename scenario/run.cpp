@@ -11,6 +11,7 @@
 #include "common/plot.hpp"
 #include "monitor/bode.hpp"
 #include "monitor/pes_plots.hpp"
+#include "monitor/trace_builder.hpp"
 #include "report/report.hpp"
 #include "plant/linear_model.hpp"
 #include "scenario/loop.hpp"
@@ -63,8 +64,7 @@ std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& pat
   if (!s.contains("skipped_runs") || !s["skipped_runs"].is_array())
     throw std::runtime_error(path + ": skipped_runs: expected a list of [first seq, length] (a launch's summary)");
   const auto& list = s["skipped_runs"];
-  constexpr size_t kListedMax = 10000;  // monitor/trace_builder.cpp: skipped_runs lists at most this many
-  if (list.size() >= kListedMax)
+  if (list.size() >= monitor::kSkippedRunsListed)
     throw std::runtime_error(path + ": skipped_runs: " + std::to_string(list.size()) + " runs, the most a summary lists: the launch may have "
                              "skipped more, so its gaps cannot be replayed exactly");
   std::vector<std::pair<int64_t, int64_t>> runs;

@@ -1,8 +1,9 @@
 // hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots] [--plant-skips-from SUMMARY]` --
 // the scenario offline, in lockstep, as fast as the machine allows; writes DIR/summary.json (the schema of a
 // real-time run) and DIR/trace.csv. --plant-skips-from replays a launch's skipped samples (its plant's
-// overruns), so a live run's difference from sim can be told apart: the gaps' own, or the machine's. With --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case)
-// and adds `cases` (one row each), `cases_mean` and `cases_worst` to the summary.
+// overruns), so a live run's difference from sim can be told apart: the gaps' own, or the machine's. With
+// --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case) and adds `cases`
+// (one row each), `cases_mean` and `cases_worst` to the summary.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
