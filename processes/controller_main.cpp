@@ -72,7 +72,8 @@ int main(int argc, char** argv) {
         enter_realtime_or_warn("controller", spec.realtime.controller.priority, spec.realtime.controller.cpu, !no_rt);
     transport::FaultStage* control_faults = nullptr;
     const auto bus = transport::with_channel_faults(
-        transport::make_loop_transport(hot_transport_kind(spec), "controller", hot_wait_policy(spec)), faults,
+        transport::make_loop_transport(hot_transport_kind(spec), "controller", hot_wait_policy(spec),
+                                      hot_delivery(lockstep)), faults,
         transport::HotChannel::control, spec.seed, last_faulted_seq(spec), spec.samples(), control_faults);
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;

@@ -43,6 +43,10 @@ struct HotChannelOptions {
 inline transport::TransportKind hot_transport_kind(const scenario::ScenarioSpec& spec) {
   return transport::transport_kind(spec.realtime.transport);
 }
+// A lockstep loop's publishers wait for the monitor (transport::Delivery says why); a clocked one never waits.
+inline transport::Delivery hot_delivery(bool lockstep) {
+  return lockstep ? transport::Delivery::wait_for_lossless : transport::Delivery::drop_oldest;
+}
 inline transport::WaitPolicy hot_wait_policy(const scenario::ScenarioSpec& spec) {
   return {.spin_ns = static_cast<int64_t>(std::llround(spec.realtime.spin_us * 1e3))};
 }

@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
   bool plots = false;
   app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "folder for summary.json")->required();
-  app.add_option("--mode", mode, "run mode recorded in the summary (launch | lockstep)");
+  app.add_option("--mode", mode, "run mode recorded in the summary (launch | lockstep: lossless hot channels)")
+      ->check(CLI::IsMember({"launch", "lockstep"}));
   app.add_option("--max-wait", max_wait_s, "give up after this many seconds [s]");
   app.add_flag("--quiet", quiet, "no live status line");
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the monitor");
@@ -82,7 +83,9 @@ int main(int argc, char** argv) {
     std::unique_ptr<transport::LoopTransport> hot;
     std::unique_ptr<transport::HotChannelIntake> intake;  // over shm: the hot channels' own thread and ring
     if (hot_from_shm) {
-      hot = transport::make_loop_transport(transport::TransportKind::shm, "monitor");
+      // In lockstep its queues are lossless: the loop waits for it rather than run past it.
+      hot = transport::make_loop_transport(transport::TransportKind::shm, "monitor", {},
+                                           mode == "lockstep" ? transport::Delivery::lossless : transport::Delivery::drop_oldest);
       intake = std::make_unique<transport::HotChannelIntake>(*hot, size_t{64} << 20, 1'000'000,
                                                              no_rt ? 0 : spec.realtime.intake.priority, spec.realtime.intake.cpu);
       intake->start();

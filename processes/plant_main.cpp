@@ -84,7 +84,8 @@ int main(int argc, char** argv) {
     // Real-time side (created after SCHED_FIFO: an LCM receive thread inherits it).
     transport::FaultStage* position_faults = nullptr;
     const auto bus = transport::with_channel_faults(
-        transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec)), faults,
+        transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec),
+                                      hot_delivery(lockstep)), faults,
         transport::HotChannel::position, spec.seed, last_faulted_seq(spec), spec.samples(), position_faults);
     TimingReporter reporter("plant", kPlant, lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;

@@ -240,19 +240,25 @@ int main(int argc, char** argv) {
   };
   std::vector<hddservo::event_t> events;  // every event of the run, as the launcher received them
   std::function<void()> pump_events = [] {};
-  // summary.json's faults section (tools/launch_faults.hpp); with no summary from the monitor (it was
-  // killed), a summary of the launcher's own that says so.
+  // The run's summary.json as the monitor wrote it, or, with none from the monitor (it was killed), a
+  // summary of the launcher's own that says so: a run always leaves a verdict.
+  const fs::path summary_path = fs::path(out_dir) / "summary.json";
+  auto summary_or_launchers_own = [&] {
+    nlohmann::json s;
+    if (std::ifstream in(summary_path); in) s = nlohmann::json::parse(in, nullptr, false);
+    if (!s.is_object())
+      s = {{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", spec.samples()},
+           {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}};
+    return s;
+  };
+  // summary.json's faults section (tools/launch_faults.hpp).
   auto record_faults = [&] {
     if (faults.empty()) return;
     pump_events();
     for (const auto& [name, c] : children)
       if (c.exited) schedule.set_outcome(name, describe_exit(c));
-    const fs::path path = fs::path(out_dir) / "summary.json";
-    nlohmann::json s;
-    if (std::ifstream in(path); in) s = nlohmann::json::parse(in, nullptr, false);
-    if (!s.is_object())
-      s = {{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", spec.samples()},
-           {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}};
+    const fs::path& path = summary_path;
+    nlohmann::json s = summary_or_launchers_own();
     s["faults"] = schedule.section(events, s);
     for (const auto& f : schedule.failures()) {
       s["passed"] = false;
@@ -267,7 +273,13 @@ int main(int argc, char** argv) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
     stop_all();
     // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
-    scenario::mark_run_failed(fs::path(out_dir) / "summary.json", why);
+    if (fs::exists(summary_path)) {
+      scenario::mark_run_failed(summary_path.string(), why);
+    } else {
+      nlohmann::json s = summary_or_launchers_own();
+      s["failures"].push_back(why);
+      monitor::write_json(summary_path.string(), s);
+    }
     record_faults();
     return 1;
   };
@@ -470,7 +482,6 @@ int main(int argc, char** argv) {
       const Child& c = children[n];
       if (!(c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) problems.push_back(std::string(n) + ": " + describe_exit(c));
     }
-    const fs::path summary_path = fs::path(out_dir) / "summary.json";
     nlohmann::json summary;
     try {
       std::ifstream in(summary_path);

@@ -82,8 +82,9 @@ void prepare_process_transport(TransportKind kind, const std::string& process) {
   if (kind == TransportKind::shm) prepare_shm_process(process);
 }
 
-std::unique_ptr<LoopTransport> make_loop_transport(TransportKind kind, const std::string& process, WaitPolicy wait) {
-  if (kind == TransportKind::shm) return make_shm_transport(wait);
+std::unique_ptr<LoopTransport> make_loop_transport(TransportKind kind, const std::string& process, WaitPolicy wait,
+                                                   Delivery delivery) {
+  if (kind == TransportKind::shm) return make_shm_transport(wait, delivery);
   return std::make_unique<LcmLoopTransport>(process, wait);
 }
 

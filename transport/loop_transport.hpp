@@ -41,6 +41,19 @@ using RawHandler = std::function<void(const uint8_t* data, int size)>;
 // LCM every message arrives on the one socket and wakes the reader.
 enum class Wake { on_message, never };
 
+// What a subscriber that falls a whole queue behind costs its publishers. Real time: nothing, it loses its
+// oldest messages (counted), so that no observer can ever hold up the loop. Lockstep has no deadline, and its
+// promise is a run equal to `servo sim` that the monitor saw completely: there the monitor's queues are
+// lossless and the loop's publishers wait while one of them is full. Only the monitor asks for lossless, and
+// it never publishes on a hot channel, so no two processes can wait on each other. (Over shm a waiting
+// publisher yields in a loop inside iceoryx until the queue has room; LCM has no back-pressure at all: there
+// every subscription is `drop_oldest`, whatever is asked.)
+enum class Delivery {
+  drop_oldest,          // real time: publishers never wait, subscriptions lose their oldest messages
+  wait_for_lossless,    // a lockstep loop: its publishers wait for lossless subscriptions; its own drop
+  lossless,             // the lockstep monitor: its subscriptions are never overrun
+};
+
 class LoopTransport {
  public:
   virtual ~LoopTransport() = default;
@@ -58,7 +71,8 @@ class LoopTransport {
   virtual bool wait_for_subscriptions(double timeout_s) = 0;
 
   // Real-time: publishes the bytes on an advertised channel; never blocks (a subscriber that falls
-  // behind loses its oldest messages). Returns false when the message could not be sent.
+  // behind loses its oldest messages), unless the transport was made with Delivery::wait_for_lossless
+  // for a lockstep run. Returns false when the message could not be sent.
   virtual bool publish_bytes(HotChannel channel, const uint8_t* data, int size) noexcept = 0;
   // Real-time: hands every message that is there to its handler, in subscription order per call (so
   // subscribe the channel whose messages should be seen first first); when none is there, waits up to
@@ -90,6 +104,6 @@ void prepare_process_transport(TransportKind kind, const std::string& process);
 // The hot-channel transport of one loop thread. Create it after entering real time (LCM's receive
 // thread inherits the creator's scheduling).
 std::unique_ptr<LoopTransport> make_loop_transport(TransportKind kind, const std::string& process,
-                                                   WaitPolicy wait = {});
+                                                   WaitPolicy wait = {}, Delivery delivery = Delivery::drop_oldest);
 
 }  // namespace hddservo::transport

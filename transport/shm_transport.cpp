@@ -24,7 +24,8 @@ namespace hddservo::transport {
 namespace {
 
 // Every subscriber queue holds 256 messages (iceoryx's build-time maximum): 9.7 ms of positions at
-// 26.4 kHz. A subscriber further behind loses its oldest messages; the publisher never waits.
+// 26.4 kHz. A subscriber further behind loses its oldest messages and the publisher never waits, except
+// in lockstep (Delivery): there the monitor's queues block the loop's publishers instead.
 constexpr uint64_t kQueueCapacity = 256;
 
 iox::capro::ServiceDescription service(HotChannel channel) {
@@ -45,7 +46,7 @@ void join_namespace(const std::string& pid, const char* which, int nstype) {
 
 class ShmLoopTransport final : public LoopTransport {
  public:
-  explicit ShmLoopTransport(WaitPolicy wait) : wait_(wait) {}
+  ShmLoopTransport(WaitPolicy wait, Delivery delivery) : wait_(wait), delivery_(delivery) {}
   TransportKind kind() const noexcept override { return TransportKind::shm; }
 
   using LoopTransport::subscribe;
@@ -53,7 +54,8 @@ class ShmLoopTransport final : public LoopTransport {
     iox::popo::SubscriberOptions options;
     options.queueCapacity = kQueueCapacity;
     options.historyRequest = 0;
-    options.queueFullPolicy = iox::popo::QueueFullPolicy::DISCARD_OLDEST_DATA;
+    options.queueFullPolicy = delivery_ == Delivery::lossless ? iox::popo::QueueFullPolicy::BLOCK_PRODUCER
+                                                              : iox::popo::QueueFullPolicy::DISCARD_OLDEST_DATA;
     auto& sub = subscribers_.emplace_back(
         Subscription{std::make_unique<iox::popo::UntypedSubscriber>(service(channel), options), std::move(handler), channel});
     // Only a waking channel's subscriber is attached to the wait set: a message on any other is posted to
@@ -67,7 +69,10 @@ class ShmLoopTransport final : public LoopTransport {
   void advertise(HotChannel channel) override {
     iox::popo::PublisherOptions options;
     options.historyCapacity = 0;
-    options.subscriberTooSlowPolicy = iox::popo::ConsumerTooSlowPolicy::DISCARD_OLDEST_DATA;
+    // A blocking subscriber holds up a publisher only if both ask for it: in real time none does.
+    options.subscriberTooSlowPolicy = delivery_ == Delivery::wait_for_lossless
+                                          ? iox::popo::ConsumerTooSlowPolicy::WAIT_FOR_CONSUMER
+                                          : iox::popo::ConsumerTooSlowPolicy::DISCARD_OLDEST_DATA;
     publishers_[static_cast<int>(channel)] = std::make_unique<iox::popo::UntypedPublisher>(service(channel), options);
   }
 
@@ -152,6 +157,7 @@ class ShmLoopTransport final : public LoopTransport {
   }
 
   WaitPolicy wait_;
+  Delivery delivery_;
   std::vector<Subscription> subscribers_;
   std::array<std::unique_ptr<iox::popo::UntypedPublisher>, kHotChannelCount> publishers_{};
   iox::popo::WaitSet<> waitset_;
@@ -182,7 +188,9 @@ void prepare_shm_process(const std::string& process) {
   iox::runtime::PoshRuntime::initRuntime(iox::RuntimeName_t(iox::cxx::TruncateToCapacity, name.c_str()));
 }
 
-std::unique_ptr<LoopTransport> make_shm_transport(WaitPolicy wait) { return std::make_unique<ShmLoopTransport>(wait); }
+std::unique_ptr<LoopTransport> make_shm_transport(WaitPolicy wait, Delivery delivery) {
+  return std::make_unique<ShmLoopTransport>(wait, delivery);
+}
 
 std::string pin_directory(const std::string& dir) {
   const int fd = ::open(dir.c_str(), O_PATH | O_DIRECTORY);  // never closed: the path lives as long as we do

@@ -18,7 +18,7 @@ inline constexpr const char* kShmNamespaceEnv = "HDDSERVO_SHM_NAMESPACE_PID";
 // Throws TransportError when RouDi is not there (instead of iceoryx's wait of a minute).
 void prepare_shm_process(const std::string& process);
 
-std::unique_ptr<LoopTransport> make_shm_transport(WaitPolicy wait);
+std::unique_ptr<LoopTransport> make_shm_transport(WaitPolicy wait, Delivery delivery = Delivery::drop_oldest);
 
 // A path to `dir` that still reaches it after the process has joined the launch's mount namespace, whose
 // private /tmp hides whatever was under /tmp: "/proc/self/fd/N" of a descriptor opened now (kept open for

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -216,6 +217,63 @@ TEST(Lockstep, TwoShmLaunchesAtOnceDoNotInterfere) {
   const nlohmann::json sim = sim_summary("demo", "--duration 1");
   expect_equal_runs(read_json(a + "/summary.json"), sim, "first of two");
   expect_equal_runs(read_json(b + "/summary.json"), sim, "second of two");
+}
+
+// A lockstep launch over shm whose monitor gets `signal` mid-run (once run.lcmlog holds 200 kB of the
+// 6.9 MB a 4 s demo writes), SIGCONT `resume_after_s` later if nonzero; returns the launcher's exit status.
+int lockstep_launch_with_monitor_signal(const std::string& dir, const std::string& signal, double resume_after_s) {
+  const std::string script = dir + "/signal_monitor.sh";
+  std::ofstream(script) << kSrc << "/tools/netns_run " << kBin << "/hddservo_launch " << kSrc
+                        << "/config/scenarios/demo.yaml --lockstep --quiet --no-report --duration 4 --transport shm --out "
+                        << dir << " >" << dir << "/launch.txt 2>&1 &\n"
+                        << "launch=$!\n"
+                        << "for i in $(seq 1 1000); do\n"
+                        << "  [ \"$(stat -c %s " << dir << "/run.lcmlog 2>/dev/null || echo 0)\" -gt 200000 ] && break; sleep 0.01\n"
+                        << "done\n"
+                        << "monitor=$(pgrep -f 'hddservo_monitor .*--out " << dir << " --mode lockstep' | head -1)\n"
+                        << "echo \"monitor $monitor\"; kill -" << signal << " \"$monitor\"\n"
+                        << (resume_after_s > 0 ? "sleep " + std::to_string(resume_after_s) + "; kill -CONT \"$monitor\"\n" : "")
+                        << "wait $launch\n";
+  return run("bash " + script, dir + "/signal_monitor.txt");
+}
+
+// Lockstep promises a run equal to `servo sim` that the monitor saw completely, on any machine: its
+// shared-memory queues are lossless there and the loop waits for it (transport::Delivery). A monitor
+// stopped for 0.4 s mid-run, some 80 times what its 256-message queues hold at the lockstep's pace, holds
+// the loop up instead of losing samples (a clocked launch would lose them and say so). Without the
+// lossless queues this run lost 4,068 positions (checked). CI once lost 22 in the demo's lockstep launch
+// with no signal at all, the monitor being only crowded off the two CPUs.
+TEST(Lockstep, OverShmTheLoopWaitsForAStoppedMonitorSoItMissesNothing) {
+  const std::string dir = out_dir("lockstep_monitor_stopped");
+  EXPECT_EQ(lockstep_launch_with_monitor_signal(dir, "STOP", 0.4), 0) << slurp(dir + "/launch.txt");
+  const nlohmann::json l = read_json(dir + "/summary.json");
+  expect_equal_runs(l, sim_summary("demo", "--duration 4"), "a lockstep run with its monitor stopped");
+  ASSERT_TRUE(l.is_object());
+  EXPECT_EQ(l["monitor_lost_samples"], 0);
+  EXPECT_EQ(l["monitor_intake"]["queue_overflows"], 0);
+  // The stop did fall inside the run: the intake thread saw it, and a loop process waited through it.
+  EXPECT_GE(l["monitor_intake"]["max_poll_gap_ms"].get<double>(), 350.0) << l["monitor_intake"].dump();
+  double longest_step_s = 0.0;
+  for (const char* p : {"plant", "controller", "refgen"})
+    longest_step_s = std::max(longest_step_s, l["timing"][p]["exec_time_ns"]["max"].get<double>() * 1e-9);
+  EXPECT_GE(longest_step_s, 0.2) << "no loop process waited for the stopped monitor";
+}
+
+// The other side of a loop that waits for its monitor: the monitor killed mid-run cannot leave the loop
+// waiting for ever. The launcher ends the run at once, failed, and summary.json (the launcher's own, the
+// monitor having written none) says why.
+TEST(Lockstep, AMonitorKilledMidRunEndsTheRunFailedAndTheSummarySaysWhy) {
+  const std::string dir = out_dir("lockstep_monitor_killed");
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(lockstep_launch_with_monitor_signal(dir, "KILL", 0.0), 1) << slurp(dir + "/launch.txt");
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30)) << "the launch hung on its dead monitor";
+  EXPECT_NE(slurp(dir + "/launch.txt").find("the monitor stopped during the run: killed by signal"), std::string::npos)
+      << slurp(dir + "/launch.txt");
+  const nlohmann::json s = read_json(dir + "/summary.json");
+  ASSERT_TRUE(s.is_object()) << "no summary.json";
+  EXPECT_EQ(s["passed"], false);
+  EXPECT_EQ(s["completed"], false);
+  EXPECT_NE(s["failures"].dump().find("the monitor stopped during the run"), std::string::npos) << s.dump();
 }
 
 // realtime.reserve_plant_cpu with the 26.4 kHz scenarios' placement (the controller above the plant on its
