@@ -59,8 +59,8 @@ class FaultStage final : public LoopTransport {
   bool wait_for_subscriptions(double timeout_s) override { return inner_->wait_for_subscriptions(timeout_s); }
   bool publish_bytes(HotChannel channel, const uint8_t* data, int size) noexcept override;
   int dispatch(int64_t timeout_ns) noexcept override { return inner_->dispatch(timeout_ns); }
-  bool lost_messages_since_last_call(HotChannel channel) noexcept override {
-    return inner_->lost_messages_since_last_call(channel);
+  void report_losses(HotChannel channel, std::function<void()> on_loss) override {
+    inner_->report_losses(channel, std::move(on_loss));
   }
 
   HotChannel channel() const { return channel_; }

@@ -27,6 +27,14 @@ HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_
       else
         ring_full_.fetch_add(1, std::memory_order_relaxed);
     }, Wake::never);
+  // An overflow goes into the ring too, as an empty record tagged kOverflowTag + channel, in the stream
+  // where the transport reports it (just before the first message after the loss): a reader that must know
+  // where the loss was (the bridge's count of lost seqs) sees it in order.
+  for (int i = 0; i < kHotChannelCount; ++i)
+    hot_.report_losses(static_cast<HotChannel>(i), [this, i] {
+      queue_overflows_.fetch_add(1, std::memory_order_relaxed);
+      (void)ring_.try_push(kOverflowTag + static_cast<uint32_t>(i), 0, nullptr, 0);  // full: ring_full counts what follows
+    });
 }
 
 HotChannelIntake::~HotChannelIntake() { stop(); }
@@ -40,14 +48,6 @@ void HotChannelIntake::stop() {
 }
 
 void HotChannelIntake::poll_once() noexcept {
-  // An overflow goes into the ring too, as an empty record tagged kOverflowTag + channel, before the
-  // messages taken after it: a reader that must know where the loss was (the bridge's count of lost seqs)
-  // sees it in order.
-  for (int i = 0; i < kHotChannelCount; ++i)
-    if (hot_.lost_messages_since_last_call(static_cast<HotChannel>(i))) {
-      queue_overflows_.fetch_add(1, std::memory_order_relaxed);
-      (void)ring_.try_push(kOverflowTag + static_cast<uint32_t>(i), 0, nullptr, 0);  // full: ring_full counts what follows
-    }
   (void)hot_.dispatch(0);
   const size_t used = ring_.used();
   if (used > peak_bytes_.load(std::memory_order_relaxed)) peak_bytes_.store(used, std::memory_order_relaxed);

@@ -80,9 +80,13 @@ class LoopTransport {
   // a transport error.
   virtual int dispatch(int64_t timeout_ns) noexcept = 0;
 
-  // Whether this subscriber lost messages on `channel` (its queue overflowed) since the last call; for a
-  // non-real-time reader that must count what it could not keep up with (the bridge).
-  virtual bool lost_messages_since_last_call(HotChannel) noexcept { return false; }
+  // Start-up only, after subscribe(channel): from now on dispatch() calls on_loss() in the stream, just
+  // before the first message it takes after `channel`'s queue overflowed (lost its oldest messages), so a
+  // reader that counts seq gaps across a loss (the bridge) finds the gap right after it. The queue's
+  // missed-data flag is read before every take: a loss lies between the message taken before the read and
+  // the one taken after it, so the report is in place unless the overflow falls in the instant between a
+  // read and its take. LCM reports nothing (a full socket buffer drops unseen).
+  virtual void report_losses(HotChannel /*channel*/, std::function<void()> /*on_loss*/) {}
 
   // Encodes into a buffer sized at construction (no allocation) and publishes.
   template <typename Msg>

@@ -57,7 +57,7 @@ class ShmLoopTransport final : public LoopTransport {
     options.queueFullPolicy = delivery_ == Delivery::lossless ? iox::popo::QueueFullPolicy::BLOCK_PRODUCER
                                                               : iox::popo::QueueFullPolicy::DISCARD_OLDEST_DATA;
     auto& sub = subscribers_.emplace_back(
-        Subscription{std::make_unique<iox::popo::UntypedSubscriber>(service(channel), options), std::move(handler), channel});
+        Subscription{std::make_unique<iox::popo::UntypedSubscriber>(service(channel), options), std::move(handler), channel, nullptr});
     // Only a waking channel's subscriber is attached to the wait set: a message on any other is posted to
     // no one (iceoryx notifies only attached subscribers) and is taken at the next drain.
     if (wake == Wake::on_message)
@@ -118,16 +118,16 @@ class ShmLoopTransport final : public LoopTransport {
   }
 
  private:
-  bool lost_messages_since_last_call(HotChannel channel) noexcept override {
+  void report_losses(HotChannel channel, std::function<void()> on_loss) override {
     for (auto& s : subscribers_)
-      if (s.channel == channel) return s.subscriber->hasMissedData();
-    return false;
+      if (s.channel == channel) s.on_loss = on_loss;
   }
 
   struct Subscription {
     std::unique_ptr<iox::popo::UntypedSubscriber> subscriber;
     RawHandler handler;
     HotChannel channel;
+    std::function<void()> on_loss;  // report_losses: called in the stream where the queue lost messages
   };
 
   template <typename Done>
@@ -144,6 +144,7 @@ class ShmLoopTransport final : public LoopTransport {
     int handled = 0;
     for (auto& s : subscribers_) {
       for (;;) {
+        if (s.on_loss && s.subscriber->hasMissedData()) s.on_loss();  // before every take: in place
         auto taken = s.subscriber->take();
         if (taken.has_error()) break;
         const void* payload = taken.value();

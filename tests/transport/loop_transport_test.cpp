@@ -81,22 +81,54 @@ TEST_F(ShmTransportTest, BytesArriveUnchangedInOrderOnTheirChannelOnly) {
 TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSaysSo) {
   const auto pub = make_loop_transport(TransportKind::shm, "pub");
   const auto sub = make_loop_transport(TransportKind::shm, "sub");
-  std::vector<int64_t> seqs;
+  std::vector<int64_t> seqs;  // -1: the loss report, in the stream
   hddservo::position_t m{};
   sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
     ASSERT_GE(m.decode(d, 0, n), 0);
     seqs.push_back(m.seq);
   });
+  sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
   pub->advertise(HotChannel::position);
   ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-  EXPECT_FALSE(sub->lost_messages_since_last_call(HotChannel::position));
+  EXPECT_EQ(sub->dispatch(0), 0);
+  EXPECT_TRUE(seqs.empty()) << "no loss reported before one happened";
   for (int k = 0; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k))) << "the publisher never waits";
-  EXPECT_TRUE(sub->lost_messages_since_last_call(HotChannel::position));
-  EXPECT_FALSE(sub->lost_messages_since_last_call(HotChannel::position)) << "the flag is cleared by the call";
   EXPECT_EQ(sub->dispatch(0), 256);  // iceoryx's queue: the newest 256 of 300
-  ASSERT_EQ(seqs.size(), 256u);
-  EXPECT_EQ(seqs.front(), 300 - 256);
+  ASSERT_EQ(seqs.size(), 257u);
+  EXPECT_EQ(seqs.front(), -1) << "the loss comes first: seqs 0 to 43 went before 44";
+  EXPECT_EQ(seqs[1], 300 - 256);
   EXPECT_EQ(seqs.back(), 299);
+  for (int k = 300; k < 302; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+  EXPECT_EQ(sub->dispatch(0), 2);
+  EXPECT_EQ(seqs.back(), 301);
+  EXPECT_EQ(std::count(seqs.begin(), seqs.end(), -1), 1) << "the report is cleared once made";
+}
+
+// A queue that overflows while it is being drained (the reader is slow, the publisher fast) is reported where
+// the loss is, not at the next drain: here handling seq 0 of a full queue publishes 44 more, of which 43
+// push out seqs 1 to 43, the oldest still queued. The stream is then 0, the loss, 44, ..., 299, so a reader
+// counting the seq gap after a loss finds all 43. (Read before the drain only, the flag put the report
+// after 299, where the gap was already passed.)
+TEST_F(ShmTransportTest, AnOverflowDuringADrainIsReportedWhereTheMessagesWereLost) {
+  const auto pub = make_loop_transport(TransportKind::shm, "pub");
+  const auto sub = make_loop_transport(TransportKind::shm, "sub");
+  std::vector<int64_t> seqs;
+  hddservo::position_t m{};
+  sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
+    ASSERT_GE(m.decode(d, 0, n), 0);
+    seqs.push_back(m.seq);
+    if (m.seq == 0) {
+      for (int k = 256; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+    }
+  });
+  sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
+  pub->advertise(HotChannel::position);
+  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+  for (int k = 0; k < 256; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));  // the queue, full
+  EXPECT_EQ(sub->dispatch(0), 1 + 256);
+  std::vector<int64_t> expected{0, -1};
+  for (int64_t k = 44; k < 300; ++k) expected.push_back(k);
+  EXPECT_EQ(seqs, expected);
 }
 
 TEST_F(ShmTransportTest, DispatchWaitsForItsTimeoutWhenNothingComes) {
@@ -203,7 +235,7 @@ TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsRead
 
 // A queue overflow reaches the intake's reader where it happened in the stream (the bridge counts the seqs
 // lost across it from the next message): polls 1 and 3 of a scripted transport deliver positions 0, 1 and
-// 5, 6; poll 3 also reports that the position queue overflowed. drain() then hands on 0, 1, the overflow,
+// 5, 6; poll 3 reports, before 5, that the position queue overflowed. drain() then hands on 0, 1, the overflow,
 // 5, 6, in that order; a reader without on_overflow sees only the messages.
 class ScriptedTransport final : public LoopTransport {
  public:
@@ -220,18 +252,20 @@ class ScriptedTransport final : public LoopTransport {
     const int poll = ++polls_;
     const std::vector<int64_t> seqs = poll == 1 ? std::vector<int64_t>{0, 1} : poll == 3 ? std::vector<int64_t>{5, 6} : std::vector<int64_t>{};
     for (int64_t k : seqs) {
+      if (k == 5 && on_loss_) on_loss_();  // 2, 3 and 4 were lost before 5
       const std::vector<uint8_t> b = encoded(position(k));
       handler_(b.data(), static_cast<int>(b.size()));
     }
     return static_cast<int>(seqs.size());
   }
+  void report_losses(HotChannel channel, std::function<void()> on_loss) override {
+    if (channel == HotChannel::position) on_loss_ = std::move(on_loss);
+  }
   std::atomic<int> polls_{0};
 
  private:
-  bool lost_messages_since_last_call(HotChannel channel) noexcept override {
-    return channel == HotChannel::position && polls_.load() == 2;  // asked before poll 3's dispatch
-  }
   RawHandler handler_;
+  std::function<void()> on_loss_;
 };
 
 TEST(HotChannelIntake, AQueueOverflowIsHandedOnWhereItHappenedInTheStream) {
