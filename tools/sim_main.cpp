@@ -3,7 +3,9 @@
 // real-time run) and DIR/trace.csv. --plant-skips-from replays a launch's skipped samples (its plant's
 // overruns), so a live run's difference from sim can be told apart: the gaps' own, or the machine's. With
 // --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case) and adds `cases`
-// (one row each), `cases_mean` and `cases_worst` to the summary.
+// (one row each), `cases_mean` and `cases_worst` to the summary. --controller runs the scenario with another
+// law file in place of the one it names (a design study: the same plant, profile, disturbances, seed and
+// gaps under two laws; `servo gaps` compares them so).
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
@@ -27,6 +29,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "override the scenario seed");
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   app.add_flag("--plots", plots, "write SVG plots of the run");
+  std::string controller_path;
+  app.add_option("--controller", controller_path, "a controller YAML to run in place of the scenario's")
+      ->check(CLI::ExistingFile);
   std::string skips_from;
   app.add_option("--plant-skips-from", skips_from,
                  "a launch's summary.json: replay the samples its plant skipped (skipped_runs), so the loop meets the same gaps offline")
@@ -41,7 +46,8 @@ int main(int argc, char** argv) {
     scenario::Overrides o;
     o.duration_s = duration;
     o.seed = seed;
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
+    scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
+    if (!controller_path.empty()) spec.controller_config = Config::load_file(controller_path);
     std::filesystem::create_directories(out_dir);
     scenario::write_run_record(out_dir, spec);
     if (!skips_from.empty() && !cases.empty()) throw std::invalid_argument("--plant-skips-from: expected no --cases (a launch ran one plant)");
@@ -77,7 +83,9 @@ int main(int argc, char** argv) {
       for (int c : which) {
         scenario::Overrides oc = o;
         oc.variation_case = c;
-        const scenario::SimResult rc = scenario::simulate(scenario::load_scenario(scenario_path, oc));
+        scenario::ScenarioSpec case_spec = scenario::load_scenario(scenario_path, oc);
+        case_spec.controller_config = spec.controller_config;  // --controller's, if given
+        const scenario::SimResult rc = scenario::simulate(case_spec);
         nlohmann::json row = {{"case", c}, {"label", plant::ieej_variation_label(c, version)},
                               {"benchmark_label", c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal")}, {"passed", rc.summary["passed"]},
                               {"law_errors", rc.summary["law_errors"]}};

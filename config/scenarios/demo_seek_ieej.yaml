@@ -5,7 +5,7 @@
 name: demo_seek_ieej
 plant: ../plants/ieej_v1.yaml
 plant_overrides: { seek_mode: true, input_limit: 1.0 }   # VCM current limit [A] (ours: the benchmark states none here)
-controller: ../controllers/two_dof_ieej.yaml
+controller: ../controllers/two_dof_ieej_live.yaml   # two_dof_ieej.yaml with an estimator for a loop that loses samples (its header)
 refgen:
   profile: shim
   current_limit_a: 0.9                   # the feed-forward uses 0.9 A of the 1 A: headroom for feedback

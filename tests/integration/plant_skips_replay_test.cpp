@@ -6,6 +6,7 @@
 // (that is the VM, not the claim).
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 
 #include "run_support.hpp"
@@ -43,6 +44,42 @@ TEST(PlantSkipsReplay, ALaunchAtTheRealRateIsServoSimWithItsSkipsReplayedBitForB
     EXPECT_EQ(offline["seeks"][i]["overshoot"].get<double>(), live["seeks"][i]["overshoot"].get<double>()) << "seek " << i + 1;
   }
   EXPECT_EQ(offline["passed"], live["passed"]) << live["failures"].dump();
+}
+
+
+// `servo sim --controller FILE` runs the scenario with that law in place of the one it names: run 3 of the
+// recorded demo seeks (data/live_skips/), which had two_dof_ieej.yaml, replays with it to the PES 3-sigma the
+// live run measured, bit for bit, and fails as that run did; the scenario's own law (two_dof_ieej_live.yaml)
+// passes through the same gaps. A law file with a bad key is refused naming its file, line and key.
+TEST(SimController, AnotherLawFileRunsInPlaceOfTheScenariosOwn) {
+  const std::string scenario = kSrc + "/config/scenarios/demo_seek_ieej.yaml";
+  const std::string skips = kSrc + "/data/live_skips/demo_seek_ieej_2026-12-16_run3.json";
+  const nlohmann::json recorded = read_json(skips);
+  ASSERT_TRUE(recorded.is_object());
+  const std::string with_old = out_dir("sim_controller_old"), with_own = out_dir("sim_controller_own");
+  EXPECT_EQ(run(kBin + "/hddservo_sim " + scenario + " --plant-skips-from " + skips + " --controller " + kSrc +
+                    "/config/controllers/two_dof_ieej.yaml --no-csv --no-report --out " + with_old,
+                with_old + "/sim.txt"),
+            3)  // the run failed its verdict, as live
+      << slurp(with_old + "/sim.txt");
+  const nlohmann::json old_law = read_json(with_old + "/summary.json");
+  ASSERT_TRUE(old_law.is_object());
+  EXPECT_EQ(old_law["pes"]["total_3sigma"].get<double>(), recorded["live"]["pes_total_3sigma"].get<double>());
+  EXPECT_EQ(old_law["passed"], false);
+  EXPECT_EQ(old_law["law"], "two_dof");
+  EXPECT_EQ(run(kBin + "/hddservo_sim " + scenario + " --plant-skips-from " + skips + " --no-csv --no-report --out " + with_own,
+                with_own + "/sim.txt"),
+            0);
+  const nlohmann::json own_law = read_json(with_own + "/summary.json");
+  ASSERT_TRUE(own_law.is_object());
+  EXPECT_EQ(own_law["passed"], true) << own_law["failures"].dump();
+  EXPECT_NE(own_law["pes"]["total_3sigma"], old_law["pes"]["total_3sigma"]);
+
+  const std::string bad_dir = out_dir("sim_controller_bad");
+  { std::ofstream(bad_dir + "/law.yaml") << "law: two_dof\nlqr: {q_position: -1}\n"; }
+  EXPECT_EQ(run(kBin + "/hddservo_sim " + scenario + " --controller " + bad_dir + "/law.yaml --out " + bad_dir, bad_dir + "/sim.txt"), 2);
+  EXPECT_NE(slurp(bad_dir + "/sim.txt").find(bad_dir + "/law.yaml:2: lqr.q_position: expected a number > 0, got -1"), std::string::npos)
+      << slurp(bad_dir + "/sim.txt");
 }
 
 }  // namespace

@@ -93,3 +93,38 @@ TEST_F(PlantSkipsFile, RefusesWhatCannotBeReplayedExactlyNamingTheKey) {
 
 }  // namespace
 }  // namespace hddservo::scenario
+
+namespace hddservo::scenario {
+namespace {
+
+// The demo's seek law against the gaps its live runs really had (data/live_skips/: the plant's skipped
+// samples of three 26.4 kHz `servo demo --real-rate` seek launches). Through a gap the plant runs the law's
+// plan open loop, and the head coasts on its own velocity; two_dof_ieej_live.yaml's slower estimator leaves
+// the head less of it (its header). With it every seek of all three recordings settles inside the 7 ms bound;
+// with two_dof_ieej.yaml, which the live runs had, runs 1 and 3 fail as they did live (seek 6: 12.61 ms,
+// seek 4: 10.45 ms), so the recordings still tell the two laws apart.
+SimResult demo_seek_through(int run, const std::string& law_file) {
+  ScenarioSpec spec = load_scenario(kRoot + "/config/scenarios/demo_seek_ieej.yaml");
+  if (!law_file.empty()) spec.controller_config = Config::load_file(kRoot + "/config/controllers/" + law_file);
+  const auto skips = read_plant_skips(
+      kRoot + "/data/live_skips/demo_seek_ieej_2026-12-16_run" + std::to_string(run) + ".json", spec);
+  return simulate(spec, &skips);
+}
+
+TEST(LiveGaps, TheDemosSeekLawSettlesEverySeekThroughTheRecordedGapsWhereTheFollowingLawDidNot) {
+  for (int run = 1; run <= 3; ++run) {
+    const SimResult r = demo_seek_through(run, "");
+    EXPECT_TRUE(r.summary["passed"].get<bool>()) << "run " << run << ": " << r.summary["failures"].dump();
+    for (const auto& s : r.summary["seeks"])
+      EXPECT_LT(s["settling_time_s"].get<double>(), 0.007) << "run " << run << ": " << s.dump();
+  }
+  const SimResult run1 = demo_seek_through(1, "two_dof_ieej.yaml");
+  const SimResult run3 = demo_seek_through(3, "two_dof_ieej.yaml");
+  EXPECT_FALSE(run1.summary["passed"].get<bool>());
+  EXPECT_FALSE(run3.summary["passed"].get<bool>());
+  EXPECT_NEAR(run1.summary["seeks"][5]["settling_time_s"].get<double>(), 0.01261, 5e-5) << "seek 6, as live";
+  EXPECT_NEAR(run3.summary["seeks"][3]["settling_time_s"].get<double>(), 0.01045, 5e-5) << "seek 4, as live";
+}
+
+}  // namespace
+}  // namespace hddservo::scenario
