@@ -88,6 +88,12 @@ class ControllerNode {
 
   int64_t last_answered() const { return last_answered_; }
   const Reference& reference_used() const { return held_; }  // r_k of the last answer (held if missing)
+  // r_seq as streamed by the refgen, if it is in the table (nullptr otherwise); for an observer of a sample
+  // no position came for (lockstep's replay of a plant's skips: scenario/lockstep.cpp).
+  const Reference* streamed_reference(int64_t seq) const noexcept {
+    const ReferenceSlot& s = slot(seq);
+    return seq >= 0 && s.seq == seq ? &s.ref : nullptr;
+  }
   UpdateStatus last_status() const { return last_status_; }
   const ControllerNodeCounts& counts() const { return counts_; }
 

@@ -53,6 +53,14 @@ Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, con
         } else {
           t.hold_last_sample();
         }
+        // But the refgen streamed r_k all the same (ahead of need, as live), and the monitor files its seek
+        // fields under k: a seek that starts at a skipped sample starts there (monitor/trace_builder.cpp).
+        if (const Reference* r = controller_node.streamed_reference(k)) {
+          t.target.back() = r->target;
+          t.feedforward.back() = r->feedforward;
+          t.seeking.back() = r->seeking ? 1 : 0;
+          t.seek_id.back() = r->seek_id;
+        }
         continue;
       }
     }

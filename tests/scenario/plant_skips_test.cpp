@@ -50,6 +50,46 @@ TEST(PlantSkips, AGapLongerThanTheSeqWindowIsAnsweredAndTheTraceHoldsThroughIt) 
   EXPECT_NE(r.summary["digest"], plain.summary["digest"]);
 }
 
+// A seek whose first sample the plant skipped starts there all the same: the refgen streamed r_k ahead of
+// need, and the monitor files a reference's seek fields under its own k whether or not a position came
+// (monitor/trace_builder.cpp), so a live run has the seek start at k. The replay must too, or the seek's
+// settling and the following PES are counted from k + 1 (CI, 2026-12-16: a live run skipped the seek-start
+// sample 7920, and its replay started the seek at 7921: settling 1.515 against 1.553 ms live). The plant's
+// fields hold the last published sample's; the seek fields are r_k's.
+TEST(PlantSkips, ASeekWhoseFirstSampleWasSkippedStartsThereAsTheMonitorHasIt) {
+  Overrides o;
+  o.duration_s = 0.1;  // 2,640 samples: seek 1 (to 1001) starts at 0.05 s, sample 1320
+  const ScenarioSpec spec = load_scenario(kRoot + "/config/scenarios/demo_seek_ieej.yaml", o);
+  const std::vector<std::pair<int64_t, int64_t>> skips = {{1320, 1}};
+  const SimResult r = simulate(spec, &skips);
+  ASSERT_FALSE(r.summary["seeks"].empty());
+  EXPECT_EQ(r.summary["seeks"][0]["start_seq"], 1320);
+  EXPECT_EQ(r.trace.target[1320], 1001.0);
+  EXPECT_EQ(r.trace.seeking[1320], 1);
+  EXPECT_EQ(r.trace.seek_id[1320], 1);
+  EXPECT_EQ(r.trace.measured[1320], r.trace.measured[1319]) << "the plant's fields hold";
+  EXPECT_EQ(r.trace.reference[1320], r.trace.reference[1319]) << "as does the reference the law used";
+  EXPECT_EQ(r.trace.target[1319], 1000.0);
+}
+
+// The live run that found it (tests/scenario/live_skips_seek_start_2026-12-16.json: its 154 skipped runs and
+// what it measured) replays to its PES 3-sigma and every seek's start, settling and overshoot, bit for bit.
+TEST(PlantSkips, TheLiveRunWhoseSeekStartWasSkippedReplaysBitForBit) {
+  const std::string file = kRoot + "/tests/scenario/live_skips_seek_start_2026-12-16.json";
+  Overrides o;
+  o.duration_s = 0.4;
+  const ScenarioSpec spec = load_scenario(kRoot + "/config/scenarios/demo_seek_ieej.yaml", o);
+  const auto skips = read_plant_skips(file, spec);
+  const SimResult r = simulate(spec, &skips);
+  const nlohmann::json live = nlohmann::json::parse(std::ifstream(file))["live"];
+  EXPECT_EQ(r.summary["pes"]["total_3sigma"].get<double>(), live["pes_total_3sigma"].get<double>());
+  EXPECT_EQ(r.summary["passed"], live["passed"]);
+  ASSERT_EQ(r.summary["seeks"].size(), live["seeks"].size());
+  for (size_t i = 0; i < live["seeks"].size(); ++i)
+    for (const char* key : {"start_seq", "target", "settling_time_s", "overshoot"})
+      EXPECT_EQ(r.summary["seeks"][i][key], live["seeks"][i][key]) << "seek " << i + 1 << " " << key;
+}
+
 class PlantSkipsFile : public ::testing::Test {
  protected:
   std::string write(const std::string& text) {
