@@ -82,5 +82,45 @@ TEST(SimController, AnotherLawFileRunsInPlaceOfTheScenariosOwn) {
       << slurp(bad_dir + "/sim.txt");
 }
 
+
+// `servo gaps` (tools/gap_study): every recording of the scenario and N shuffles of each, under the scenario's
+// law and each --controller. Its recordings column is the laws' verdicts on data/live_skips/ (LiveGaps.* in
+// the scenario tests check those runs one by one); every shuffle it writes is a pattern the replay accepts
+// (sorted, disjoint runs inside the run: the sim refuses anything else, and the tool stops with its error).
+TEST(GapStudy, CountsEachLawsVerdictsOnTheRecordingsAndOnReplayableShuffles) {
+  const std::string dir = out_dir("gap_study");
+  const std::string cmd = kSrc + "/tools/gap_study " + kBuild + " " + kSrc + "/config/scenarios/demo_seek_ieej.yaml --controller " +
+                          kSrc + "/config/controllers/two_dof_ieej.yaml --patterns 1 --out " + dir;
+  ASSERT_EQ(run(cmd, dir + "/gaps.txt"), 0) << slurp(dir + "/gaps.txt");
+  const nlohmann::json g = read_json(dir + "/gaps.json");
+  ASSERT_TRUE(g.is_object()) << slurp(dir + "/gaps.txt");
+  ASSERT_EQ(g["laws"].size(), 2u);
+  for (const auto& law : g["laws"]) {
+    ASSERT_EQ(law["runs"].size(), 12u) << "6 recordings and 1 shuffle of each";
+    for (const auto& r : law["runs"]) {
+      const nlohmann::json pattern = read_json(r["file"].get<std::string>());
+      ASSERT_TRUE(pattern.is_object());
+      int64_t samples = 0;
+      for (const auto& run : pattern["skipped_runs"]) samples += run[1].get<int64_t>();
+      EXPECT_EQ(pattern["skipped_samples"], samples) << r["file"];
+    }
+  }
+  auto recordings_passed = [&](size_t law) {
+    int n = 0;
+    for (size_t i = 0; i < 6; ++i) n += g["laws"][law]["runs"][i]["passed"].get<bool>() ? 1 : 0;
+    return n;
+  };
+  EXPECT_EQ(recordings_passed(0), 6) << "the demo's own seek law";
+  EXPECT_EQ(recordings_passed(1), 3) << "two_dof_ieej.yaml: runs 1, 3 and 4 fail";
+  EXPECT_NE(slurp(dir + "/gaps.txt").find("| the scenario's own law | 6 of 6 |"), std::string::npos) << slurp(dir + "/gaps.txt");
+
+  EXPECT_EQ(run(kSrc + "/tools/gap_study " + kBuild + " " + kSrc + "/config/scenarios/demo.yaml --out " + dir, dir + "/bad.txt"), 2);
+  EXPECT_NE(slurp(dir + "/bad.txt").find("holds no recording of scenario 'demo'"), std::string::npos) << slurp(dir + "/bad.txt");
+  EXPECT_EQ(run(kSrc + "/tools/gap_study " + kBuild + " " + kSrc + "/config/scenarios/demo_seek_ieej.yaml --controller /no/such.yaml --out " + dir,
+                dir + "/bad.txt"),
+            2);
+  EXPECT_NE(slurp(dir + "/bad.txt").find("--controller /no/such.yaml: no such file"), std::string::npos) << slurp(dir + "/bad.txt");
+}
+
 }  // namespace
 }  // namespace hddservo::integration

@@ -166,5 +166,21 @@ TEST(LiveGaps, TheDemosSeekLawSettlesEverySeekThroughTheRecordedGapsWhereTheFoll
   EXPECT_NEAR(run3.summary["seeks"][3]["settling_time_s"].get<double>(), 0.01045, 5e-5) << "seek 4, as live";
 }
 
+// Runs 4 to 6 of data/live_skips/ had the demo's present seek law live (three `servo demo --real-rate` runs,
+// all passed): each replays to the PES 3-sigma and every seek's settling its live run measured, bit for bit.
+// So the recordings stay what the law really did, and a change to the law or the replay shows here.
+TEST(LiveGaps, TheRunsRecordedWithTheDemosSeekLawReplayToWhatTheyMeasuredLive) {
+  for (int run = 4; run <= 6; ++run) {
+    const std::string file = kRoot + "/data/live_skips/demo_seek_ieej_2026-12-16_run" + std::to_string(run) + ".json";
+    const nlohmann::json live = nlohmann::json::parse(std::ifstream(file))["live"];
+    const SimResult r = demo_seek_through(run, "");
+    EXPECT_EQ(r.summary["pes"]["total_3sigma"].get<double>(), live["pes_total_3sigma"].get<double>()) << "run " << run;
+    EXPECT_EQ(r.summary["passed"], live["passed"]) << "run " << run;
+    ASSERT_EQ(r.summary["seeks"].size(), live["seeks"].size()) << "run " << run;
+    for (size_t i = 0; i < live["seeks"].size(); ++i)
+      EXPECT_EQ(r.summary["seeks"][i]["settling_time_s"], live["seeks"][i]["settling_time_s"]) << "run " << run << " seek " << i + 1;
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::scenario
