@@ -67,7 +67,8 @@ class TraceBuilder {
   int64_t expected_samples() const { return expected_; }
   // Samples up to the last position with no position message (the plant's overruns and losses alike).
   int64_t skipped_samples() const;
-  nlohmann::json skipped_runs() const;  // at most kSkippedRunsListed runs  // [[first sample, length], ...] of the runs skipped_samples counts
+  // [[first sample, length], ...] of the runs skipped_samples counts, at most kSkippedRunsListed of them.
+  nlohmann::json skipped_runs() const;
   int64_t positions_seen() const;       // distinct samples with a position
   // Samples up to the last position that have a position but no truth (a lost truth batch).
   int64_t truth_lost() const;

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
         transport::FaultStage* reference_faults = nullptr;
         const auto bus = transport::with_channel_faults(
             transport::make_loop_transport(hot_transport_kind(spec), "refgen", hot_wait_policy(spec),
-                                      hot_delivery(lockstep)), faults,
+                                          hot_delivery(lockstep)), faults,
             transport::HotChannel::reference, spec.seed, last_faulted_seq(spec), spec.samples(), reference_faults);
         hddservo::reference_t msg{};
         auto emit = [&](const ReferenceRun& run) {

@@ -257,14 +257,13 @@ int main(int argc, char** argv) {
     pump_events();
     for (const auto& [name, c] : children)
       if (c.exited) schedule.set_outcome(name, describe_exit(c));
-    const fs::path& path = summary_path;
     nlohmann::json s = summary_or_launchers_own();
     s["faults"] = schedule.section(events, s);
     for (const auto& f : schedule.failures()) {
       s["passed"] = false;
       s["failures"].push_back(f);
     }
-    monitor::write_json(path.string(), s);
+    monitor::write_json(summary_path.string(), s);
     for (const auto& f : s["faults"]["process"]) std::cout << "fault " << f.dump() << "\n";
     for (const auto& f : s["faults"]["injected"]) std::cout << "injected: " << f.dump() << "\n";
     for (const auto& [p, o] : s["faults"]["observed"].items()) std::cout << "observed by the " << p << ": " << o.dump() << "\n";
