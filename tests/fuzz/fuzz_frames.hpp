@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "scenario/scenario.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace hddservo::fuzz {
 
@@ -62,11 +63,13 @@ inline std::string raw_frame(uint8_t kind, const std::string& bytes) {
   return out + bytes;
 }
 
-// Decodes exactly `f` into `msg`; false when the bytes are not a Msg (what the subscriptions count as
-// a wrong type and drop).
+// Decodes exactly `f` into `msg` as a subscription does (transport/translators.hpp, transport/lcm_bus.hpp):
+// declared array sizes checked against the protocol before decoding (wire_sizes_ok: LCM's own decode sizes
+// a vector by them, and a hostile n_ahead_values threw std::length_error here), then decoded; false when the
+// bytes are not a Msg (what the subscriptions count as a wrong type and drop).
 template <typename Msg>
 bool decode(const Frame& f, Msg& msg) {
-  return msg.decode(f.data, 0, f.size) >= 0;
+  return transport::wire_sizes_ok<Msg>(f.data, static_cast<int>(f.size)) && msg.decode(f.data, 0, static_cast<int>(f.size)) >= 0;
 }
 
 // Aborts with a message: a violated invariant is a finding, as a crash is.
