@@ -54,7 +54,22 @@ RtStatus enter_realtime(const RtRequest& r) {
   } else {
     s.pinned = true;
   }
-  if (r.priority > 0) {
+  if (r.spinner) {
+    // SCHED_OTHER at the highest nice (rt_loop.hpp says why a poll must not be SCHED_FIFO). Only a
+    // pinned spinner is real-time: one that shares its CPU would take it from whatever else runs there.
+    sched_param p{};
+    errno = 0;
+    if (sched_setscheduler(0, SCHED_OTHER, &p) == 0 && setpriority(PRIO_PROCESS, 0, kSpinnerNice) == 0 &&
+        getpriority(PRIO_PROCESS, 0) == kSpinnerNice && errno == 0)
+      s.spinner = true;
+    else
+      s.problems += std::string("nice ") + std::to_string(kSpinnerNice) + " for a spinning loop refused (" +
+                    std::strerror(errno) + "; needs root or CAP_SYS_NICE); ";
+    if (r.cpu < 0) {
+      s.pinned = false;
+      s.problems += "a spinning loop needs a CPU of its own, and none was configured; ";
+    }
+  } else if (r.priority > 0) {
     sched_param p{};
     p.sched_priority = r.priority;
     if (sched_setscheduler(0, SCHED_FIFO, &p) == 0 && sched_getscheduler(0) == SCHED_FIFO) {
@@ -72,6 +87,7 @@ RtStatus enter_realtime(const RtRequest& r) {
 bool leave_loop_cpu_and_priority() noexcept {
   sched_param p{};
   bool ok = sched_setscheduler(0, SCHED_OTHER, &p) == 0;
+  ok = setpriority(PRIO_PROCESS, 0, 0) == 0 && ok;  // a spinner's helper: back from nice -20 (per thread on Linux)
   cpu_set_t set;
   CPU_ZERO(&set);
   const long online = sysconf(_SC_NPROCESSORS_ONLN);
@@ -94,9 +110,10 @@ void sleep_until_ns(int64_t t_ns) noexcept {
 PeriodicClock::Tick PeriodicClock::wait_next() noexcept {
   Tick t;
   const int64_t target = start_ns_ + next_index_ * period_ns_;
-  sleep_until_ns(target - early_wake_ns_);
+  if (wait_ == Wait::sleep) sleep_until_ns(target - early_wake_ns_);
   t.woke_ns = monotonic_ns();
-  // The early wake's poll: at most early_wake_ns_, since the sleep ended at or after target - early_wake_ns_.
+  // The poll: the early wake's (at most early_wake_ns_, since the sleep ended at or after
+  // target - early_wake_ns_), or a spinner's whole wait (vDSO clock reads, no system call).
   while (t.woke_ns < target) t.woke_ns = monotonic_ns();
   t.late_ns = t.woke_ns - target;
   // Skip every period whose deadline (its successor's start) has already passed.

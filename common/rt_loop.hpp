@@ -7,6 +7,12 @@
 //    that wakes after later deadlines skips those periods and counts them as overruns. With an early
 //    wake E > 0 it sleeps until t_k - E and polls the clock for the rest (at most E per period): on a VM
 //    whose timer wake-ups come tens of microseconds late, that is what lets a 38 us period keep time.
+//  - A spinning loop (RtRequest::spinner, PeriodicClock::Wait::spin), as a loop on an isolated core
+//    polls in place of an interrupt: it never sleeps, so it pays no timer wake-up, and it runs at
+//    SCHED_OTHER, nice -20, on a CPU that nothing else is placed on. A poll at SCHED_FIFO would count every
+//    microsecond against the kernel's real-time budget (950 ms per second) and be throttled; at
+//    SCHED_OTHER only the processes above it (a SCHED_FIFO controller on the same CPU) count. README,
+//    "Wake-up strategy", has the measurements that chose it for the 26.4 kHz plant.
 // Nothing here allocates after construction.
 #include <cstdint>
 #include <ctime>
@@ -20,17 +26,24 @@ inline int64_t monotonic_ns() noexcept {
   return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+// The nice level of a spinning loop: the highest, so that the load balancer sees its CPU as full (weight
+// 88,761 against 1,024 for a nice-0 task) and a task that does land there gets about 1 % of it.
+inline constexpr int kSpinnerNice = -20;
+
 struct RtRequest {
   int priority = 0;            // SCHED_FIFO 1..98; 0 leaves the scheduler as it is
   int cpu = -1;                // pin the calling thread to this CPU; -1: any
   bool lock_memory = true;     // mlockall
   size_t prefault_stack_bytes = 512 * 1024;
+  bool spinner = false;        // instead of SCHED_FIFO: SCHED_OTHER at kSpinnerNice (needs cpu >= 0)
 };
 
 struct RtStatus {
   bool fifo = false, memory_locked = false, pinned = false;
+  bool spinner = false;  // SCHED_OTHER at kSpinnerNice, pinned to its one CPU (RtRequest::spinner)
   std::string problems;  // what did not take effect and how to fix it
-  bool realtime() const { return fifo && memory_locked; }
+  // Real-time: memory locked, and either SCHED_FIFO or a spinner that has a CPU of its own.
+  bool realtime() const { return memory_locked && (fifo || (spinner && pinned)); }
   std::string banner(const std::string& process) const;  // "" when real-time
 };
 
@@ -48,11 +61,16 @@ class PeriodicClock {
                                // the honest wake-up latency, even when it spans several periods
   };
 
+  // How the loop waits for t_k: sleep (clock_nanosleep, then the early wake's poll) or spin (poll the
+  // clock the whole way, no system call: for a spinner, RtRequest::spinner, on a CPU of its own).
+  enum class Wait { sleep, spin };
+
   // early_wake_ns: sleep until t_k - early_wake_ns, then poll the clock until t_k (0: sleep until t_k).
   // The poll is bounded by early_wake_ns per period, so the loop's share of its CPU stays at most
   // (exec + early_wake_ns) / T: keep that under the kernel's real-time budget (950 ms per second).
-  PeriodicClock(int64_t period_ns, int64_t start_ns, int64_t early_wake_ns = 0)
-      : period_ns_(period_ns), start_ns_(start_ns), early_wake_ns_(early_wake_ns) {}
+  // Wait::spin ignores early_wake_ns.
+  PeriodicClock(int64_t period_ns, int64_t start_ns, int64_t early_wake_ns = 0, Wait wait = Wait::sleep)
+      : period_ns_(period_ns), start_ns_(start_ns), early_wake_ns_(early_wake_ns), wait_(wait) {}
 
   // Sleeps until the next period and returns it. If the thread woke after the deadline of one or more
   // later periods, those are skipped (index jumps) and counted.
@@ -65,13 +83,14 @@ class PeriodicClock {
   int64_t period_ns_;
   int64_t start_ns_;
   int64_t early_wake_ns_;
+  Wait wait_;
   int64_t next_index_ = 0;
   int64_t overruns_ = 0;
 };
 
-// For a helper thread that a real-time loop created (and so inherited its SCHED_FIFO priority and its one
-// CPU): back to SCHED_OTHER, and onto every other online CPU when it was pinned to one. Returns false if
-// either call was refused. At the loop's own priority a helper is never preempted by the loop: the timing
+// For a helper thread that a real-time loop created (and so inherited its SCHED_FIFO priority or a
+// spinner's nice, and its one CPU): back to SCHED_OTHER at nice 0, and onto every other online CPU when it
+// was pinned to one. Returns false if any call was refused. At the loop's own priority a helper is never preempted by the loop: the timing
 // reporter folds a second's 26,400 samples into its histograms while the 26.4 kHz plant would wait.
 bool leave_loop_cpu_and_priority() noexcept;
 

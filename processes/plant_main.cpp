@@ -80,7 +80,10 @@ int main(int argc, char** argv) {
           publish_event(aux, kPlant, "plant", "parked", "the head is on the ramp at sample " + std::to_string(k), told_park = k);
       }
     });
-    const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt);
+    // realtime.plant_clock: spin polls the clock on the plant's reserved CPU at SCHED_OTHER, nice -20
+    // (common/rt_loop.hpp). A lockstep or --no-rt run has no CPU of its own, so it sleeps.
+    const bool spin = spec.realtime.plant_clock == "spin" && !no_rt && !lockstep;
+    const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !no_rt, spin);
     // Real-time side (created after SCHED_FIFO: an LCM receive thread inherits it).
     transport::FaultStage* position_faults = nullptr;
     const auto bus = transport::with_channel_faults(
@@ -104,13 +107,14 @@ int main(int argc, char** argv) {
     };
     publish_event(aux, kPlant, "plant", "started",
                   std::string(lockstep ? "lockstep" : "clocked") + ", " + std::to_string(spec.samples()) +
-                      " samples, period " + std::to_string(period_ns) + " ns, rt=" + (rt.realtime() ? "yes" : "no"));
+                      " samples, period " + std::to_string(period_ns) + " ns, rt=" + (rt.realtime() ? "yes" : "no") +
+                      (spin ? ", spinning" : ""));
     reporter.start(aux);
 
     // Start-up is over: from here the loop must not allocate (counted) or log.
     const int64_t t0 = monotonic_ns() + static_cast<int64_t>(start_delay_s * 1e9);
-    PeriodicClock clock(lockstep ? 1 : period_ns, t0,
-                        lockstep ? 0 : std::llround(spec.realtime.early_wake_us * 1e3));
+    PeriodicClock clock(lockstep ? 1 : period_ns, t0, lockstep ? 0 : std::llround(spec.realtime.early_wake_us * 1e3),
+                        spin ? PeriodicClock::Wait::spin : PeriodicClock::Wait::sleep);
     alloc_counter::arm_this_thread();
     bool lockstep_timeout = false;
     while (!g_stop_requested && !node.finished()) {

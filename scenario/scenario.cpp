@@ -93,13 +93,14 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   const auto rt = c.find("realtime");
   if (rt) {
     rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "intake", "transport", "spin_us", "early_wake_us",
-                     "controller_wake_us", "reserve_plant_cpu"});
+                     "controller_wake_us", "reserve_plant_cpu", "plant_clock"});
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
     s.realtime.transport = rt->choice("transport", "shm", {"shm", "lcm"});
     s.realtime.spin_us = rt->number("spin_us", 0.0, Range::closed(0.0, 1000.0));
     s.realtime.early_wake_us = rt->number("early_wake_us", s.realtime.early_wake_us, Range::closed(0.0, 1000.0));
     s.realtime.reserve_plant_cpu = rt->boolean("reserve_plant_cpu", false);
+    s.realtime.plant_clock = rt->choice("plant_clock", "sleep", {"sleep", "spin"});
     if (rt->has("controller_wake_us"))
       s.realtime.controller_wake_us = rt->number("controller_wake_us", 0.0, Range::closed(-1000.0, 1000.0));
   }
@@ -128,6 +129,15 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
     if (!(*o.early_wake_us >= 0.0 && *o.early_wake_us <= 1000.0))
       throw ConfigError(path + ": --early-wake-us: expected 0 .. 1000 us, got " + std::to_string(*o.early_wake_us));
     s.realtime.early_wake_us = *o.early_wake_us;
+  }
+  if (s.realtime.plant_clock == "spin") {
+    // A spinner takes its whole CPU: only on a CPU the launch keeps for it, and with nothing to wake early from.
+    const std::string at = rt->at("plant_clock").where() + ": spin ";
+    if (!s.realtime.reserve_plant_cpu || s.realtime.plant.cpu < 0)
+      throw ConfigError(at + "needs reserve_plant_cpu: true and a plant.cpu (a spinning plant takes its whole CPU)");
+    if (s.realtime.early_wake_us != 0.0)  // from the file or --early-wake-us
+      throw ConfigError(at + "polls the clock the whole period, so early_wake_us must be 0 (got " +
+                        std::to_string(s.realtime.early_wake_us) + ")");
   }
   return s;
 }

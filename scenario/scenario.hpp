@@ -63,6 +63,12 @@ struct RealtimeSpec {
   // VM a timer wake-up that has to switch from another process costs more than one from idle, and a
   // SCHED_OTHER task left on a CPU that SCHED_FIFO keeps busy is what the kernel's RT throttling serves.
   bool reserve_plant_cpu = false;
+  // How the plant's clock waits for each sample (common/rt_loop.hpp; README, "Wake-up strategy"):
+  // "sleep" (SCHED_FIFO at plant.priority, clock_nanosleep, then the early wake's poll) or "spin" (poll
+  // the clock at SCHED_OTHER, nice -20: no timer wake-up, and none of the wait counted against the
+  // kernel's real-time budget). spin needs reserve_plant_cpu and a plant.cpu, and takes no early_wake_us.
+  // A lockstep or --no-rt run always sleeps: it has no CPU of its own to spin on.
+  std::string plant_clock = "sleep";
 };
 
 struct ScenarioSpec {

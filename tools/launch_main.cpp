@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -125,6 +126,39 @@ std::string describe_exit(const Child& c) {
   if (WIFEXITED(c.status)) return "exit status " + std::to_string(WEXITSTATUS(c.status));
   if (WIFSIGNALED(c.status)) return std::string("killed by signal ") + strsignal(WTERMSIG(c.status));
   return "ended";
+}
+
+// How the kernel schedules a process's threads, from /proc/PID/task/TID/stat (fields 19 nice, 40
+// rt_priority and 41 policy, counted from the first field after the command's closing parenthesis,
+// which is field 3): each distinct kind with its thread count, the most urgent first, for example
+// "SCHED_FIFO 81 x1, SCHED_OTHER nice 0 x3", or "SCHED_OTHER nice -20 x1, .." for a spinning plant
+// (realtime.plant_clock). "" if the process is gone.
+std::string describe_scheduling(pid_t pid) {
+  std::map<std::pair<int, int>, int> kinds;  // (-rt_priority or nice + 100, policy) -> threads
+  std::error_code ec;
+  for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
+    std::ifstream in(task.path() / "stat");
+    const std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 1));
+    std::vector<std::string> field(3);  // field[3] is the state
+    for (std::string f; rest >> f;) field.push_back(f);
+    if (field.size() <= 41) continue;
+    const int policy = std::stoi(field[41]);
+    const bool rt = policy == SCHED_FIFO || policy == SCHED_RR;
+    ++kinds[{rt ? -std::stoi(field[40]) : 100 + std::stoi(field[19]), policy}];
+  }
+  std::string text;
+  for (const auto& [key, threads] : kinds) {
+    const auto [order, policy] = key;
+    const std::string kind = policy == SCHED_FIFO  ? "SCHED_FIFO " + std::to_string(-order)
+                             : policy == SCHED_RR  ? "SCHED_RR " + std::to_string(-order)
+                             : policy == SCHED_OTHER ? "SCHED_OTHER nice " + std::to_string(order - 100)
+                                                     : "policy " + std::to_string(policy) + " nice " + std::to_string(order - 100);
+    text += (text.empty() ? "" : ", ") + kind + " x" + std::to_string(threads);
+  }
+  return text;
 }
 
 }  // namespace
@@ -416,19 +450,23 @@ int main(int argc, char** argv) {
     auto pid_of = [&](const std::string& name) {
       return children.count(name) && !children[name].exited ? children[name].pid : pid_t{-1};
     };
-    // Where each process may run once the plant has started (every loop has pinned itself by then): the
+    // Where each process may run once the plant's loop runs (every loop has pinned itself by then): the
     // main thread's Cpus_allowed_list, for summary.json's cpu section (realtime.reserve_plant_cpu).
-    std::map<std::string, std::string> cpus_allowed;
+    // With it, how the kernel schedules each process's threads (describe_scheduling).
+    std::map<std::string, std::string> cpus_allowed, scheduling;
     auto record_cpus_allowed = [&] {
       for (const auto& [name, c] : children) {
         std::ifstream status("/proc/" + std::to_string(c.pid) + "/status");
         for (std::string line; !c.exited && std::getline(status, line);)
           if (line.rfind("Cpus_allowed_list:", 0) == 0) cpus_allowed[name] = line.substr(line.find_first_not_of(" \t", 18));
+        if (!c.exited) scheduling[name] = describe_scheduling(c.pid);
       }
     };
     while (!reap(children["plant"], false)) {
-      if (cpus_allowed.empty() &&
-          std::any_of(events.begin(), events.end(), [](const auto& e) { return e.process == "plant" && e.kind == "started"; }))
+      // Half a second into the loop: every helper thread a loop created has left its CPU and priority by then.
+      if (cpus_allowed.empty() && std::any_of(events.begin(), events.end(), [](const auto& e) {
+            return e.process == "plant" && e.kind == "started" && monotonic_ns() > e.t_mono_ns + 700'000'000;
+          }))
         record_cpus_allowed();
       if (!faults.empty()) {
         if (t0_ns < 0)
@@ -495,7 +533,8 @@ int main(int argc, char** argv) {
       for (const auto& [name, c] : children)
         if (c.exited && name != "stress")
           cpu[name] = {{"cpu_s", c.cpu_s}, {"share", run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0},
-                       {"cpus_allowed", cpus_allowed.count(name) ? cpus_allowed[name] : ""}};
+                       {"cpus_allowed", cpus_allowed.count(name) ? cpus_allowed[name] : ""},
+                       {"scheduling", scheduling.count(name) ? scheduling[name] : ""}};
       summary["cpu"] = cpu;
       summary["cpu_wall_s"] = run_wall_s;
       monitor::write_json(summary_path.string(), summary);

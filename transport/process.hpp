@@ -25,7 +25,8 @@ void publish_event(LcmBus& bus, int32_t sender, const std::string& process, cons
 // `body` and returns its exit code; an exception is printed as "process: what" and exits 2.
 int run_process(const char* process, const std::function<int()>& body);
 
-// Enters real time as configured and prints the banner to stderr when it did not take effect.
-RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt);
+// Enters real time as configured and prints the banner to stderr when it did not take effect. spinner:
+// a loop that polls its clock (RtRequest::spinner: SCHED_OTHER at nice -20 on `cpu`, priority unused).
+RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt, bool spinner = false);
 
 }  // namespace hddservo

@@ -32,9 +32,9 @@ settle_band: 0.1
 criteria: { settle_time_max_s: 0.007, pes_3sigma_max: 0.5 }
 realtime:
   # shim_seek_ieej.yaml's placement, chosen by `servo bench rt` (README, "Transports"): plant and controller
-  # share CPU 1, the controller above the plant; nothing else runs on CPU 1.
+  # share CPU 1, the controller above the plant; nothing else runs on CPU 1; the plant's clock spins.
   time_scale: 1.0
-  early_wake_us: 10
+  plant_clock: spin
   reserve_plant_cpu: true
   controller: { priority: 81, cpu: 1 }
   lead_samples: 512               # 19 ms of reference ahead: the refgen shares CPU 0 with the monitor and the bridge

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 #include <sched.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <thread>
 #include <vector>
 
@@ -43,6 +45,67 @@ TEST(PeriodicClock, AnEarlyWakePollsUpToTheDeadlineAndNeverReturnsBeforeIt) {
   EXPECT_GE(polled, n * early / 4) << "the early wake polls";
   EXPECT_LE(polled, n * (early + period / 4)) << "at most E per period, and the bookkeeping";
   EXPECT_LT(slept, polled / 4);
+}
+
+// A spinning clock (realtime.plant_clock: spin) never sleeps: over 20 periods of 2 ms the thread gives up
+// its CPU no time of its own accord (voluntary context switches, getrusage RUSAGE_THREAD), where the
+// sleeping clock does once per period; and it keeps the same grid, never returning before t_k. A preempted
+// spinner is an involuntary switch, so a loaded machine cannot fail the first bound.
+TEST(PeriodicClock, ASpinningClockKeepsTheGridWithoutEverSleeping) {
+  auto voluntary_switches = [] {
+    rusage u{};
+    getrusage(RUSAGE_THREAD, &u);
+    return u.ru_nvcsw;
+  };
+  const int64_t period = 2'000'000;
+  const int n = 20;
+  auto run = [&](PeriodicClock::Wait wait) {
+    const int64_t start = monotonic_ns() + period;
+    PeriodicClock clock(period, start, 0, wait);
+    const long before = voluntary_switches();
+    for (int i = 0; i < n; ++i) {
+      const PeriodicClock::Tick t = clock.wait_next();
+      EXPECT_GE(t.woke_ns, t.intended_ns);
+      EXPECT_EQ(t.intended_ns, start + t.index * period);
+    }
+    return voluntary_switches() - before;
+  };
+  EXPECT_EQ(run(PeriodicClock::Wait::spin), 0) << "a spinner polls the clock; it never sleeps";
+  EXPECT_GE(run(PeriodicClock::Wait::sleep), n / 2) << "the sleeping clock gives the CPU up every period";
+}
+
+// enter_realtime's spinner: SCHED_OTHER at nice -20 on its one CPU, real-time only when pinned; and a
+// helper it creates goes back to nice 0 (nice is per thread on Linux) with leave_loop_cpu_and_priority.
+TEST(EnterRealtime, ASpinnerIsSchedOtherAtNiceMinus20PinnedAndItsHelperGoesBackToNice0) {
+  if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "one CPU";
+  RtStatus pinned, unpinned;
+  int policy = -1, nice = 0, helper_nice = -20;
+  std::thread t([&] {
+    unpinned = enter_realtime({.priority = 50, .cpu = -1, .lock_memory = false, .spinner = true});
+    pinned = enter_realtime({.priority = 50, .cpu = 1, .lock_memory = false, .spinner = true});
+    policy = sched_getscheduler(0);
+    errno = 0;
+    nice = getpriority(PRIO_PROCESS, 0);
+    std::thread helper([&] {
+      leave_loop_cpu_and_priority();
+      helper_nice = getpriority(PRIO_PROCESS, 0);
+    });
+    helper.join();
+  });
+  t.join();
+  if (!pinned.spinner) GTEST_SKIP() << "nice -20 refused here: " << pinned.problems;
+  EXPECT_EQ(policy, SCHED_OTHER) << "the priority is unused: a spinner must not poll at SCHED_FIFO";
+  EXPECT_EQ(nice, kSpinnerNice);
+  EXPECT_TRUE(pinned.pinned);
+  EXPECT_FALSE(pinned.fifo);
+  EXPECT_NE(unpinned.problems.find("a spinning loop needs a CPU of its own"), std::string::npos) << unpinned.problems;
+  EXPECT_EQ(helper_nice, 0);
+  // Memory was not locked here (lock_memory false), so neither reports real time; the rule itself:
+  RtStatus s;
+  s.memory_locked = s.spinner = true;
+  EXPECT_FALSE(s.realtime()) << "an unpinned spinner is not real-time";
+  s.pinned = true;
+  EXPECT_TRUE(s.realtime());
 }
 
 // A loop's helper thread leaves the loop's CPU and priority: made SCHED_FIFO on CPU 1 as a loop would be,

@@ -299,6 +299,36 @@ TEST(Launch, ReservePlantCpuKeepsEveryOtherProcessOffThePlantsCpu) {
     EXPECT_EQ(s["cpu"][p]["cpus_allowed"], "0") << p << " may run on the plant's CPU";
 }
 
+// realtime.plant_clock: spin, in the 26.4 kHz scenarios' placement, on the demo: the plant's loop runs at
+// SCHED_OTHER nice -20 on its reserved CPU and its helpers at nice 0 elsewhere, the controller above it
+// at SCHED_FIFO 81, as summary.json's cpu.<process>.scheduling reports from /proc; and the run reaches its
+// end with every sample answered. The same scenario with the sleeping clock has the plant at SCHED_FIFO 80.
+TEST(Launch, ASpinningPlantRunsAtNiceMinus20OnItsReservedCpuUnderTheFifoController) {
+  for (const std::string clock : {"spin", "sleep"}) {
+    const std::string dir = out_dir("plant_clock_" + clock);
+    std::string text = slurp(kSrc + "/config/scenarios/demo.yaml");
+    text = text.substr(0, text.find("\nrealtime:") + 1) + "realtime: { time_scale: 1.0, reserve_plant_cpu: true, plant_clock: " + clock +
+           ", plant: { priority: 80, cpu: 1 }, controller: { priority: 81, cpu: 1 } }\n";
+    const std::string scenario = kSrc + "/config/scenarios/.plant_clock_" + std::to_string(::getpid()) + ".yaml";
+    { std::ofstream(scenario) << text; }
+    const int status = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario +
+                               " --quiet --no-report --duration 1.5 --out " + dir, dir + "/launch.txt");
+    fs::remove(scenario);
+    const nlohmann::json s = read_json(dir + "/summary.json");
+    ASSERT_TRUE(s.is_object()) << slurp(dir + "/launch.txt");
+    EXPECT_TRUE(s["completed"].get<bool>()) << slurp(dir + "/launch.txt") << " (exit " << status << ")";
+    const std::string plant = s["cpu"]["plant"]["scheduling"], controller = s["cpu"]["controller"]["scheduling"];
+    EXPECT_EQ(controller.rfind("SCHED_FIFO 81 x1", 0), 0u) << controller;
+    if (clock == "spin") {
+      EXPECT_EQ(plant.rfind("SCHED_OTHER nice -20 x1, SCHED_OTHER nice 0 x", 0), 0u) << plant;
+      EXPECT_EQ(s["timing"]["plant"]["realtime"], true) << "a pinned spinner with its memory locked is real-time";
+    } else {
+      EXPECT_EQ(plant.rfind("SCHED_FIFO 80 x1, SCHED_OTHER nice 0 x", 0), 0u) << plant;
+    }
+    EXPECT_EQ(s["cpu"]["plant"]["cpus_allowed"], "1");
+  }
+}
+
 // A seek command beyond the stroke is refused by the refgen with a reason, and the launch reports it.
 TEST(Launch, BadScenarioIsRefusedBeforeAnythingStarts) {
   const std::string dir = out_dir("bad_scenario");

@@ -164,6 +164,27 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     TempScenario t(base_text() + "realtime:\n  reserve_plant_cpu: 3\n");
     EXPECT_THAT(error_of([&] { load_scenario(t.path); }), HasSubstr(":7: realtime.reserve_plant_cpu"));
   }
+  // realtime.plant_clock: sleep unless asked; spin only on a reserved, configured CPU and with no early
+  // wake, from the file or --early-wake-us; each refusal names the file, the line and the key.
+  {
+    EXPECT_EQ(load_scenario(kDemo).realtime.plant_clock, "sleep");
+    EXPECT_EQ(load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml").realtime.plant_clock, "spin");
+    TempScenario ok(base_text() + "realtime:\n  plant_clock: spin\n  reserve_plant_cpu: true\n");
+    EXPECT_EQ(load_scenario(ok.path).realtime.plant_clock, "spin");
+    Overrides o;
+    o.early_wake_us = 10.0;
+    EXPECT_THAT(error_of([&] { load_scenario(ok.path, o); }),
+                HasSubstr(ok.path + ":7: realtime.plant_clock: spin polls the clock the whole period, so early_wake_us must be 0"));
+    TempScenario unreserved(base_text() + "realtime:\n  plant_clock: spin\n");
+    EXPECT_THAT(error_of([&] { load_scenario(unreserved.path); }),
+                HasSubstr(unreserved.path + ":7: realtime.plant_clock: spin needs reserve_plant_cpu: true and a plant.cpu"));
+    TempScenario anywhere(base_text() + "realtime:\n  plant_clock: spin\n  reserve_plant_cpu: true\n  plant: { priority: 80, cpu: -1 }\n");
+    EXPECT_THAT(error_of([&] { load_scenario(anywhere.path); }), HasSubstr("needs reserve_plant_cpu: true and a plant.cpu"));
+    TempScenario woken(base_text() + "realtime:\n  plant_clock: spin\n  reserve_plant_cpu: true\n  early_wake_us: 10\n");
+    EXPECT_THAT(error_of([&] { load_scenario(woken.path); }), HasSubstr("early_wake_us must be 0 (got 10"));
+    TempScenario misspelt(base_text() + "realtime:\n  plant_clock: spinning\n");
+    EXPECT_THAT(error_of([&] { load_scenario(misspelt.path); }), HasSubstr(":7: realtime.plant_clock"));
+  }
   // The monitor's intake thread: SCHED_FIFO 1 on the monitor's CPUs unless placed; placed, as given.
   {
     const ScenarioSpec d = load_scenario(kDemo);
