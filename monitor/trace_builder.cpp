@@ -17,7 +17,8 @@ void TraceBuilder::ensure(int64_t seq) {
   if (need <= t_.size()) return;
   const size_t n = std::max(need, t_.size() * 2);
   t_.resize(n);
-  for (auto* v : {&have_position_, &have_truth_, &have_control_, &have_reference_}) v->resize(n, 0);
+  for (auto* v : {&have_position_, &have_truth_, &have_control_, &have_reference_, &position_from_truth_, &control_from_truth_})
+    v->resize(n, 0);
 }
 
 bool TraceBuilder::accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_seen) {
@@ -45,15 +46,35 @@ bool TraceBuilder::accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_
 void TraceBuilder::on_position(int64_t seq, double measured) {
   ++counts_.positions;
   if (!std::isfinite(measured)) ++counts_.bad_values;
+  // The truth batch stood in for this message, which came after all (the intake drained the truth queue
+  // first): the sample was not lost after all, and this is no duplicate. The message's value wins.
+  if (seq >= 0 && seq < static_cast<int64_t>(position_from_truth_.size()) && position_from_truth_[static_cast<size_t>(seq)]) {
+    position_from_truth_[static_cast<size_t>(seq)] = 0;
+    --counts_.positions_from_truth;
+    t_.measured[static_cast<size_t>(seq)] = measured;
+    return;
+  }
   if (!accept(seq, have_position_, last_position_)) return;
   t_.measured[static_cast<size_t>(seq)] = measured;
 }
 
 void TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, double applied_u,
-                            double output_disturbance, bool control_missed) {
+                            double output_disturbance, bool control_missed, std::optional<double> measured_position) {
   ++counts_.truths;
   if (!accept(seq, have_truth_, last_truth_)) return;
   const auto k = static_cast<size_t>(seq);
+  if (measured_position && !have_position_[k]) {
+    // The position message for k is missing: the plant published k (its truth says so), and the batch
+    // carries what went out. A non-finite value is a bad value, not a position.
+    if (std::isfinite(*measured_position)) {
+      have_position_[k] = position_from_truth_[k] = 1;
+      last_position_ = std::max(last_position_, seq);
+      t_.measured[k] = *measured_position;
+      ++counts_.positions_from_truth;
+    } else {
+      ++counts_.bad_values;
+    }
+  }
   t_.true_position[k] = true_position;
   t_.velocity[k] = velocity;
   t_.applied_u[k] = applied_u;
@@ -64,8 +85,32 @@ void TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, 
 void TraceBuilder::on_control(int64_t seq, double u0, double reference, int mode, bool saturated) {
   ++counts_.controls;
   if (!std::isfinite(u0)) ++counts_.bad_values;
-  if (!accept(seq, have_control_, last_control_)) return;
+  // As for positions: a truth batch stood in for this message, which came after all.
+  const bool stood_in = seq >= 0 && seq < static_cast<int64_t>(control_from_truth_.size()) && control_from_truth_[static_cast<size_t>(seq)];
+  if (stood_in) {
+    control_from_truth_[static_cast<size_t>(seq)] = 0;
+    --counts_.controls_from_truth;
+  } else if (!accept(seq, have_control_, last_control_)) {
+    return;
+  }
   const auto k = static_cast<size_t>(seq);
+  t_.u[k] = u0;
+  t_.reference[k] = reference;
+  t_.mode[k] = static_cast<int8_t>(mode);
+  t_.saturated[k] = saturated ? 1 : 0;
+}
+
+void TraceBuilder::on_control_from_truth(int64_t seq, double u0, double reference, int mode, bool saturated) {
+  if (seq < 0 || (expected_ > 0 && seq >= expected_) || !std::isfinite(u0) || !std::isfinite(reference)) {
+    ++counts_.bad_values;
+    return;
+  }
+  ensure(seq);
+  const auto k = static_cast<size_t>(seq);
+  if (have_control_[k]) return;  // the message came: it is the record
+  have_control_[k] = control_from_truth_[k] = 1;
+  last_control_ = std::max(last_control_, seq);
+  ++counts_.controls_from_truth;
   t_.u[k] = u0;
   t_.reference[k] = reference;
   t_.mode[k] = static_cast<int8_t>(mode);
@@ -259,7 +304,8 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
   summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
                          {"references", c.references}, {"timing_reports", c.timing_reports},
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
-                         {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run}};
+                         {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run},
+                         {"positions_from_truth", c.positions_from_truth}, {"controls_from_truth", c.controls_from_truth}};
   const int64_t plant_skipped = builder.plant_overruns();
   const int64_t missing = builder.skipped_samples();
   summary["skipped_samples"] = plant_skipped < 0 ? nlohmann::json(nullptr) : nlohmann::json(plant_skipped);

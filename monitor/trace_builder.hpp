@@ -4,6 +4,7 @@
 // Plain values in, no LCM types: the translation from messages lives in the mains.
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -20,6 +21,10 @@ struct MessageCounts {
   int64_t bad_values = 0;     // NaN or infinite fields
   int64_t unknown = 0;        // messages that did not decode as the channel's type
   int64_t out_of_run = 0;     // a sample index at or past the run's last sample (a rogue or corrupt seq)
+  // Samples whose position message was lost (the monitor's queue overflowed) and whose measured position
+  // came instead with the plant's truth batch (plant_truth_t.measured_position): not lost, and counted.
+  int64_t positions_from_truth = 0;
+  int64_t controls_from_truth = 0;  // the same for controls (plant_truth_t.answered and answer_*)
 };
 
 class TraceBuilder;
@@ -48,9 +53,16 @@ class TraceBuilder {
   TraceBuilder(double sample_time_s, int64_t expected_samples);
 
   void on_position(int64_t seq, double measured);
+  // measured_position: the position that went out for the sample (plant_truth_t.measured_position). When
+  // the position message for seq has not come, it stands in for it: the sample is not lost
+  // (counts().positions_from_truth), and a position message that comes after it is taken quietly.
   void on_truth(int64_t seq, double true_position, double velocity, double applied_u, double output_disturbance,
-                bool control_missed);
+                bool control_missed, std::optional<double> measured_position = std::nullopt);
   void on_control(int64_t seq, double u0, double reference, int mode, bool saturated);
+  // The control answering seq as the plant received it, from its truth batch (plant_truth_t.answer_*):
+  // it stands in for a control message that has not come (counts().controls_from_truth), as on_truth's
+  // measured position does for a position.
+  void on_control_from_truth(int64_t seq, double u0, double reference, int mode, bool saturated);
   void on_reference(int64_t seq, double position, double target, double feedforward, bool seeking, int64_t seek_id);
   // A reference run seq .. last_seq (reference_t), clipped to the run.
   void on_reference_run(int64_t seq, int64_t last_seq, double position, double target, double feedforward,
@@ -92,6 +104,8 @@ class TraceBuilder {
   int64_t expected_;
   Trace t_;
   std::vector<int8_t> have_position_, have_truth_, have_control_, have_reference_;
+  std::vector<int8_t> position_from_truth_;  // have_position_ set by on_truth, no position message (yet)
+  std::vector<int8_t> control_from_truth_;   // have_control_ set by on_control_from_truth, likewise
   int64_t last_position_ = -1, last_truth_ = -1, last_control_ = -1, last_reference_ = -1;
   std::map<std::string, LoopTimingStats> timing_;
   MessageCounts counts_;

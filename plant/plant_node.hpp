@@ -146,6 +146,7 @@ class PlantNode {
   int64_t last_published() const { return last_published_; }  // -1 before the first tick
   // Lockstep: the control answering the last published sample has arrived.
   bool answered() const { return started() && held_.seq == last_published_; }
+  const ControlAnswer& held() const { return held_; }  // the newest accepted control (seq -1: none)
   bool finished() const { return last_published_ >= config_.samples - 1; }
   const PlantNodeCounts& counts() const { return counts_; }
   const PlantNodeConfig& config() const { return config_; }

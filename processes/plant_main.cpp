@@ -138,13 +138,17 @@ int main(int argc, char** argv) {
         bus->dispatch(0);  // every control that has come
       }
       if (reset_requested.exchange(false, std::memory_order_acq_rel)) node.reset_retract();
+      // For the truth batch: the sample before this one and the control answering it, if it came in time.
+      const int64_t previous = node.last_published();
+      const bool answered = node.answered();
       const plant::PlantSample* s = node.on_tick(tick.index);
       if (s == nullptr) break;
-      transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, sensor.apply(tick.index, s->measured),
+      const double measured = sensor.apply(tick.index, s->measured);
+      transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, measured,
                              static_cast<int32_t>(node.counts().deadline_misses)},
                             pos);
       bus->publish(transport::HotChannel::position, pos);
-      publish_truth(truth.add(tick.index, *s));
+      publish_truth(truth.add(tick.index, *s, measured, previous, answered ? &node.held() : nullptr));
       reporter.push({tick.index, tick.late_ns, monotonic_ns() - tick.woke_ns});
       const plant::PlantNodeCounts& c = node.counts();
       count.store({.cycles = c.ticks, .overruns = c.skipped, .deadline_misses = c.deadline_misses,

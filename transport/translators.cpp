@@ -111,10 +111,14 @@ void from_message(const hddservo::seek_command_t& m, SeekRequest& s) noexcept {
   s.target = m.target;
 }
 
-hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& s) noexcept {
+hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& s, double measured_position,
+                                           int64_t previous_seq, const ControlAnswer* answer) noexcept {
   hddservo::plant_truth_t* done = nullptr;
   if (msg_.n > 0 && (msg_.n == kBatch || msg_.seq + msg_.n != k)) done = flush();
-  if (msg_.n == 0) msg_.seq = k;
+  if (msg_.n == 0) {
+    msg_.seq = k;
+    msg_.previous_seq = previous_seq;
+  }
   const int i = msg_.n++;
   msg_.true_position[i] = s.true_position;
   msg_.velocity[i] = s.velocity;
@@ -123,6 +127,12 @@ hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& 
   msg_.output_disturbance[i] = s.output_disturbance;
   msg_.input_disturbance[i] = s.input_disturbance;
   msg_.control_missed[i] = s.control_missed ? 1 : 0;
+  msg_.measured_position[i] = measured_position;
+  msg_.answered[i] = answer != nullptr ? 1 : 0;
+  msg_.answer_u0[i] = answer != nullptr ? answer->out.u[0] : 0.0;
+  msg_.answer_reference[i] = answer != nullptr ? answer->reference : 0.0;
+  msg_.answer_mode[i] = static_cast<int8_t>(answer != nullptr ? static_cast<int>(answer->out.mode) : 0);
+  msg_.answer_saturated[i] = answer != nullptr && answer->out.saturated ? 1 : 0;
   return done;
 }
 

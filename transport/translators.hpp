@@ -92,9 +92,12 @@ class TruthBatcher {
  public:
   static constexpr int kBatch = 25;
   explicit TruthBatcher(int32_t sender_id) { msg_.sender_id = sender_id; }
-  // Adds sample k. When the batch was full, or k does not follow it (a skipped sample starts a new
-  // batch), the finished batch is returned first to be published; else nullptr.
-  hddservo::plant_truth_t* add(int64_t k, const plant::PlantSample& s) noexcept;
+  // Adds sample k, with the measured position that went out for it in position_t (after the sensor's
+  // fault stage), the sample published before it (-1: none) and the control answering that one if it had
+  // come by k's tick (nullptr: a deadline miss). When the batch was full, or k does not follow it (a
+  // skipped sample starts a new batch), the finished batch is returned first to be published; else nullptr.
+  hddservo::plant_truth_t* add(int64_t k, const plant::PlantSample& s, double measured_position, int64_t previous_seq,
+                               const ControlAnswer* answer) noexcept;
   // The partial batch at the end of a run (nullptr when empty); publish it, then it is empty.
   hddservo::plant_truth_t* flush() noexcept;
   hddservo::plant_truth_t& message() noexcept { return msg_; }

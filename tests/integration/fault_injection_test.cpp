@@ -137,7 +137,11 @@ TEST(FaultInjection, ReorderedMessagesAreCountedOutOfOrderByTheirReceivers) {
   expect_log_holds_every_message(r);
 }
 
-TEST(FaultInjection, DroppedMessagesAreTheMonitorsLostSamplesAndTheRunSaysSo) {
+// A dropped position never reached the controller, but the plant's truth batch carries what it measured
+// (plant_truth_t.measured_position): the monitor takes each one from there and counts it, so the record is
+// whole; a dropped control never reached the plant either, so no truth batch has it: it is a gap in the
+// controls and the plant's deadline miss.
+TEST(FaultInjection, DroppedPositionsComeFromTheTruthBatchesAndEachOneIsCounted) {
   const Launch r = launch("fault_drop", {"drop:position:0.01", "drop:control:0.01", "drop:reference:0.05"});
   ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
   const json pos = injected(r.summary, "plant", "channel", "position");
@@ -148,16 +152,17 @@ TEST(FaultInjection, DroppedMessagesAreTheMonitorsLostSamplesAndTheRunSaysSo) {
   EXPECT_GT(n(pos, "dropped"), 20);
   EXPECT_GT(n(ctl, "dropped"), 20);
   EXPECT_GT(n(ref, "dropped_samples"), 0);
-  // The monitor's loss beyond the plant's own skipped samples is exactly the dropped positions.
-  EXPECT_EQ(n(r.summary, "monitor_lost_samples"), n(pos, "dropped"));
-  EXPECT_EQ(n(obs["monitor"]["gap_samples"], "position"), n(pos, "dropped") + n(r.summary, "skipped_samples"));
+  // Exactly the dropped positions came from the truth batches; the monitor lost none, and its only
+  // position gaps are the plant's own skipped samples.
+  EXPECT_EQ(n(r.summary["messages"], "positions_from_truth"), n(pos, "dropped"));
+  EXPECT_EQ(n(r.summary, "monitor_lost_samples"), 0);
+  EXPECT_EQ(n(obs["monitor"]["gap_samples"], "position"), n(r.summary, "skipped_samples"));
   EXPECT_EQ(n(obs["monitor"]["gap_samples"], "reference"), n(ref, "dropped_samples"));
   EXPECT_EQ(n(obs["monitor"]["messages"], "positions"), n(obs["plant"], "ticks") - n(pos, "dropped"));
   EXPECT_EQ(n(obs["monitor"]["messages"], "controls"), n(obs["controller"], "answered") - n(ctl, "dropped"));
-  EXPECT_FALSE(r.summary["passed"].get<bool>());
-  EXPECT_NE(r.summary["failures"].dump().find(std::to_string(n(pos, "dropped")) + " position samples lost"),
-            std::string::npos)
-      << r.summary["failures"].dump();
+  EXPECT_EQ(n(r.summary["messages"], "controls_from_truth"), 0) << "no dropped control reached the plant";
+  EXPECT_TRUE(r.summary["log_complete"].get<bool>()) << r.summary["failures"].dump();
+  EXPECT_EQ(r.summary["failures"].dump().find("samples lost"), std::string::npos) << r.summary["failures"].dump();
   expect_head_on_the_stroke(r.summary);
   expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
@@ -355,15 +360,21 @@ TEST_P(ProcessFaults, TheVerdictSaysWhichProcessWhenAndThatTheRunFailed) {
   // What the stop did, seen by the others (0.3 s stopped): the plant skipped about 1,500 samples; the
   // controller ran out of references (the refgen's lead is far shorter); the bridge's shm queues (256
   // messages, 51 ms of positions) overflowed (it counts the overflows in skipped_inputs); so did the
-  // monitor's, which then reports the samples it lost.
+  // monitor's, but its truth queue (256 batches of 25 samples, 1.3 s) did not: every position and every
+  // control the plant had came from there, counted, and the monitor lost nothing.
   const std::string who = p.process;
   if (!p.kill && who == "plant") {
     EXPECT_GE(n(s, "skipped_samples"), 1250);
   } else if (!p.kill && who == "refgen") {
     EXPECT_GT(n(s["faults"]["observed"]["controller"], "missing_references"), 0);
-  } else if (!p.kill && who == "monitor") {  // its shm queues overflowed: the run's record is incomplete
-    EXPECT_GT(n(s, "monitor_lost_samples"), 0);
-    EXPECT_FALSE(s["log_complete"].get<bool>());
+  } else if (!p.kill && who == "monitor") {  // its position and control queues overflowed
+    EXPECT_GT(n(s["monitor_intake"], "queue_overflows"), 0);
+    EXPECT_GT(n(s["messages"], "positions_from_truth"), 1000);
+    EXPECT_GT(n(s["messages"], "controls_from_truth"), 1000);
+    EXPECT_EQ(n(s["messages"], "positions") + n(s["messages"], "positions_from_truth"),
+              n(s["faults"]["observed"]["plant"], "ticks"));
+    EXPECT_EQ(n(s, "monitor_lost_samples"), 0);
+    EXPECT_TRUE(s["log_complete"].get<bool>());
   } else if (!p.kill && who == "bridge") {
     EXPECT_GT(n(s["timing"]["bridge"], "skipped_inputs"), 0) << "its queues overflowed: " << s["timing"]["bridge"].dump();
   }

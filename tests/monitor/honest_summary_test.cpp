@@ -4,6 +4,8 @@
 // stop does not pass, a safety report with a retract fails the run, and the write gate counts exactly.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "common/write_gate.hpp"
 #include "monitor/summary.hpp"
 #include "monitor/trace_builder.hpp"
@@ -44,6 +46,81 @@ TEST(HonestSummary, ALostTruthBatchIsAGapNotPositionZero) {
   EXPECT_FALSE(s["log_complete"].get<bool>());
   EXPECT_FALSE(s["passed"].get<bool>());
   EXPECT_NE(s["failures"][0].get<std::string>().find("25 truth samples lost"), std::string::npos) << s.dump();
+}
+
+// Position messages lost at the monitor (its queue overflowed) whose samples came in the plant's truth
+// batch: the batch's measured position stands in for each (plant_truth_t.measured_position), so nothing is
+// lost and the run is whole, and the summary counts them (messages.positions_from_truth). A position
+// message that comes after its truth (the intake drained the truth queue first) is no duplicate and no
+// longer counted as taken from the truth; a NaN in the batch is a bad value and the sample stays lost.
+TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted) {
+  TraceBuilder b(1e-4, 100);
+  auto measured = [](int64_t k) { return 1000.0 + 1e-3 * static_cast<double>(k); };
+  for (int64_t k = 0; k < 100; ++k) {
+    if (k < 30 || k >= 40) b.on_position(k, measured(k));  // 30 .. 39 lost
+    b.on_control(k, 0.0, 1000.0, 0, false);
+    b.on_reference(k, 1000.0, 1000.0, 0.0, false, 0);
+  }
+  for (int64_t k = 0; k < 100; ++k) {
+    const double y = k == 37 ? std::numeric_limits<double>::quiet_NaN() : measured(k);
+    b.on_truth(k, 1000.0, 0.0, 0.0, 0.0, false, y);
+  }
+  b.on_position(35, measured(35));  // late, after its truth
+  LoopTimingStats plant;
+  plant.process = "plant";
+  b.on_timing(plant);
+  EXPECT_EQ(b.counts().positions_from_truth, 8) << "30 .. 39 but the late 35 and the NaN 37";
+  EXPECT_EQ(b.counts().duplicates, 0);
+  EXPECT_EQ(b.counts().bad_values, 1);
+  const Trace t = b.finish();
+  for (int64_t k : {30, 35, 36, 38, 39}) EXPECT_EQ(t.measured[static_cast<size_t>(k)], measured(k)) << k;
+  EXPECT_EQ(t.measured[37], measured(36)) << "the lost sample holds the last value";
+  EXPECT_EQ(b.gaps()["position"], nlohmann::json::parse("[[37, 1]]"));
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_message_counts(s, b);
+  EXPECT_EQ(s["messages"]["positions_from_truth"], 8);
+  EXPECT_EQ(s["monitor_lost_samples"], 1);
+  add_completeness(s, b, {.plant_stopped = true, .source = "the run"});
+  EXPECT_FALSE(s["passed"].get<bool>()) << "37 is lost: its truth carried no position";
+  EXPECT_NE(s["failures"][0].get<std::string>().find("1 position samples lost"), std::string::npos) << s.dump();
+
+  // Controls too (plant_truth_t.answered): one lost at the monitor is taken from the batch, with every
+  // field the trace keeps; one whose message comes after its truth is the message's, and no duplicate.
+  TraceBuilder c(1e-4, 20);
+  for (int64_t k = 0; k < 20; ++k) {
+    c.on_position(k, measured(k));
+    if (k != 7 && k != 9) c.on_control(k, 0.1 * static_cast<double>(k), 500.0, 1, false);
+    c.on_reference(k, 500.0, 500.0, 0.0, false, 0);
+  }
+  c.on_control_from_truth(7, 0.7, 500.0, 1, true);
+  c.on_control_from_truth(9, 0.9, 500.0, 1, false);
+  c.on_control_from_truth(8, 123.0, 0.0, 0, false);  // the message came: it stays the record
+  c.on_control(9, 0.9, 500.0, 1, false);              // late, after its truth
+  c.on_control_from_truth(std::numeric_limits<int64_t>::max(), 1.0, 0.0, 0, false);  // a rogue seq
+  const Trace ct = c.finish();
+  EXPECT_EQ(c.counts().controls_from_truth, 1);
+  EXPECT_EQ(c.counts().duplicates, 0);
+  EXPECT_EQ(c.counts().bad_values, 1);
+  EXPECT_EQ(ct.u[7], 0.7);
+  EXPECT_EQ(ct.saturated[7], 1);
+  EXPECT_EQ(ct.mode[7], 1);
+  EXPECT_EQ(ct.u[8], 0.8);
+  EXPECT_EQ(c.gaps()["control"], nlohmann::json::array());
+
+  // Every lost position in the batch: the run is whole and passes.
+  TraceBuilder whole(1e-4, 50);
+  for (int64_t k = 0; k < 50; ++k) {
+    if (k % 7 != 3) whole.on_position(k, measured(k));
+    whole.on_truth(k, 1000.0, 0.0, 0.0, 0.0, false, measured(k));
+    whole.on_control(k, 0.0, 1000.0, 0, false);
+    whole.on_reference(k, 1000.0, 1000.0, 0.0, false, 0);
+  }
+  whole.on_timing(plant);
+  nlohmann::json w = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_completeness(w, whole, {.plant_stopped = true, .source = "the run"});
+  EXPECT_TRUE(w["passed"].get<bool>()) << w.dump();
+  EXPECT_TRUE(w["log_complete"].get<bool>());
+  EXPECT_EQ(whole.counts().positions_from_truth, 7);
 }
 
 // A run with more gaps than summary.json lists: gaps has the first 1,000 runs, gap_runs counts them all.

@@ -158,17 +158,38 @@ TEST(Translators, TruthBatchesHoldConsecutiveSamplesAndSplitAtAGap) {
   auto take = [&](hddservo::plant_truth_t* m) {
     if (m != nullptr) first_seqs[published++] = m->seq;
   };
+  hddservo::plant_truth_t first{};
   for (int64_t k = 0; k < 30; ++k) {
     s.true_position = static_cast<double>(k);
-    take(b.add(k, s));
+    s.measured = -1.0;  // what the sensor's fault stage replaced: the batch carries what went out
+    ControlAnswer answer;  // the control answering k - 1, as the plant had it at k's tick
+    answer.seq = k - 1;
+    answer.out.u[0] = 0.01 * static_cast<double>(k);
+    answer.reference = 7.0;
+    answer.out.mode = LawMode::seek;
+    answer.out.saturated = k == 5;
+    if (hddservo::plant_truth_t* m = b.add(k, s, 0.5 * static_cast<double>(k), k - 1, k % 4 == 2 ? nullptr : &answer)) {
+      first = *m;
+      take(m);
+    }
   }
   EXPECT_EQ(published, 1);  // 0 .. 24 went out when 25 came
-  take(b.add(40, s));       // a gap (30 .. 39 skipped) closes 25 .. 29
+  for (int i = 0; i < 25; ++i) {
+    EXPECT_EQ(first.measured_position[i], 0.5 * i) << i;
+    EXPECT_EQ(first.answered[i], i % 4 == 2 ? 0 : 1) << "a deadline miss carries no answer: " << i;
+    EXPECT_EQ(first.answer_u0[i], i % 4 == 2 ? 0.0 : 0.01 * i) << i;
+    EXPECT_EQ(first.answer_reference[i], i % 4 == 2 ? 0.0 : 7.0) << i;
+    EXPECT_EQ(first.answer_mode[i], i % 4 == 2 ? 0 : static_cast<int>(LawMode::seek)) << i;
+    EXPECT_EQ(first.answer_saturated[i], i == 5 ? 1 : 0) << i;
+  }
+  EXPECT_EQ(first.previous_seq, -1) << "sample 0 follows none";
+  take(b.add(40, s, 20.0, 29, nullptr));  // a gap (30 .. 39 skipped) closes 25 .. 29
   EXPECT_EQ(published, 2);
   hddservo::plant_truth_t* last = b.flush();
   ASSERT_NE(last, nullptr);
   EXPECT_EQ(last->seq, 40);
   EXPECT_EQ(last->n, 1);
+  EXPECT_EQ(last->previous_seq, 29) << "after the gap, entry 0 answers the last sample published";
   EXPECT_EQ(b.flush(), nullptr);
   EXPECT_EQ(first_seqs[0], 0);
   EXPECT_EQ(first_seqs[1], 25);
