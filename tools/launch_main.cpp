@@ -454,6 +454,7 @@ int main(int argc, char** argv) {
     // main thread's Cpus_allowed_list, for summary.json's cpu section (realtime.reserve_plant_cpu).
     // With it, how the kernel schedules each process's threads (describe_scheduling).
     std::map<std::string, std::string> cpus_allowed, scheduling;
+    int recorded_cpus = 0;
     auto record_cpus_allowed = [&] {
       for (const auto& [name, c] : children) {
         std::ifstream status("/proc/" + std::to_string(c.pid) + "/status");
@@ -463,11 +464,16 @@ int main(int argc, char** argv) {
       }
     };
     while (!reap(children["plant"], false)) {
-      // Half a second into the loop: every helper thread a loop created has left its CPU and priority by then.
-      if (cpus_allowed.empty() && std::any_of(events.begin(), events.end(), [](const auto& e) {
-            return e.process == "plant" && e.kind == "started" && monotonic_ns() > e.t_mono_ns + 700'000'000;
-          }))
-        record_cpus_allowed();
+      // Once when the plant starts, and again half a second into its loop, when every helper thread a
+      // loop created has left its CPU and priority (a run shorter than that keeps the first record).
+      if (recorded_cpus < 2)
+        for (const auto& e : events)
+          if (e.process == "plant" && e.kind == "started" &&
+              (recorded_cpus == 0 || monotonic_ns() > e.t_mono_ns + 700'000'000)) {
+            record_cpus_allowed();
+            ++recorded_cpus;
+            break;
+          }
       if (!faults.empty()) {
         if (t0_ns < 0)
           for (const auto& e : events)
