@@ -58,10 +58,10 @@ void TraceBuilder::on_position(int64_t seq, double measured) {
   t_.measured[static_cast<size_t>(seq)] = measured;
 }
 
-void TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, double applied_u,
+bool TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, double applied_u,
                             double output_disturbance, bool control_missed, std::optional<double> measured_position) {
   ++counts_.truths;
-  if (!accept(seq, have_truth_, last_truth_)) return;
+  if (!accept(seq, have_truth_, last_truth_)) return false;
   const auto k = static_cast<size_t>(seq);
   if (measured_position && !have_position_[k]) {
     // The position message for k is missing: the plant published k (its truth says so), and the batch
@@ -80,6 +80,7 @@ void TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, 
   t_.applied_u[k] = applied_u;
   t_.output_disturbance[k] = output_disturbance;
   t_.control_missed[k] = control_missed ? 1 : 0;
+  return true;
 }
 
 void TraceBuilder::on_control(int64_t seq, double u0, double reference, int mode, bool saturated) {

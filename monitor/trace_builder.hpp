@@ -56,12 +56,14 @@ class TraceBuilder {
   // measured_position: the position that went out for the sample (plant_truth_t.measured_position). When
   // the position message for seq has not come, it stands in for it: the sample is not lost
   // (counts().positions_from_truth), and a position message that comes after it is taken quietly.
-  void on_truth(int64_t seq, double true_position, double velocity, double applied_u, double output_disturbance,
+  // Returns whether the entry was taken (false: a duplicate, out of the run, or a bad seq).
+  bool on_truth(int64_t seq, double true_position, double velocity, double applied_u, double output_disturbance,
                 bool control_missed, std::optional<double> measured_position = std::nullopt);
   void on_control(int64_t seq, double u0, double reference, int mode, bool saturated);
   // The control answering seq as the plant received it, from its truth batch (plant_truth_t.answer_*):
   // it stands in for a control message that has not come (counts().controls_from_truth), as on_truth's
-  // measured position does for a position.
+  // measured position does for a position. Only for an entry on_truth took: a second copy of a batch (a
+  // duplicate or a rogue one) must not write a control.
   void on_control_from_truth(int64_t seq, double u0, double reference, int mode, bool saturated);
   void on_reference(int64_t seq, double position, double target, double feedforward, bool seeking, int64_t seek_id);
   // A reference run seq .. last_seq (reference_t), clipped to the run.

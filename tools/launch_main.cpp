@@ -302,6 +302,23 @@ int main(int argc, char** argv) {
     for (const auto& f : s["faults"]["injected"]) std::cout << "injected: " << f.dump() << "\n";
     for (const auto& [p, o] : s["faults"]["observed"].items()) std::cout << "observed by the " << p << ": " << o.dump() << "\n";
   };
+  // summary.json's cpu section: each reaped process's CPU time over the run's wall time (share 0.5 is half a
+  // core, from the kernel's accounting when it was reaped), where it could run and how it was scheduled
+  // (recorded while the run went on). A run cut short has one too: what ran is part of its verdict.
+  std::map<std::string, std::string> cpus_allowed, scheduling;
+  int64_t plant_started_ns = -1, plant_done_ns = -1;  // the run's wall time: the plant's start to its end (or now)
+  auto add_cpu_section = [&](nlohmann::json& summary) {
+    const int64_t end_ns = plant_done_ns >= 0 ? plant_done_ns : monotonic_ns();
+    const double run_wall_s = plant_started_ns < 0 ? 0.0 : static_cast<double>(end_ns - plant_started_ns) * 1e-9;
+    nlohmann::json cpu = nlohmann::json::object();
+    for (const auto& [name, c] : children)
+      if (c.exited && name != "stress")
+        cpu[name] = {{"cpu_s", c.cpu_s}, {"share", run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0},
+                     {"cpus_allowed", cpus_allowed.count(name) ? cpus_allowed[name] : ""},
+                     {"scheduling", scheduling.count(name) ? scheduling[name] : ""}};
+    summary["cpu"] = cpu;
+    summary["cpu_wall_s"] = run_wall_s;
+  };
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
     stop_all();
@@ -313,6 +330,9 @@ int main(int argc, char** argv) {
       s["failures"].push_back(why);
       monitor::write_json(summary_path.string(), s);
     }
+    nlohmann::json s = summary_or_launchers_own();
+    add_cpu_section(s);
+    monitor::write_json(summary_path.string(), s);
     record_faults();
     return 1;
   };
@@ -440,7 +460,7 @@ int main(int argc, char** argv) {
       pl.insert(pl.begin(), w.begin(), w.end());
     }
     start("plant", pl);
-    const int64_t plant_started_ns = monotonic_ns();
+    plant_started_ns = monotonic_ns();
     const double run_s = spec.duration_s * spec.realtime.time_scale;
     if (!quiet) std::cerr << "launch: running " << spec.name << " for " << run_s << " s (" << spec.samples() << " samples"
                           << (lockstep ? ", lockstep" : "") << "); logs in " << out_dir << "\n";
@@ -453,7 +473,6 @@ int main(int argc, char** argv) {
     // Where each process may run once the plant's loop runs (every loop has pinned itself by then): the
     // main thread's Cpus_allowed_list, for summary.json's cpu section (realtime.reserve_plant_cpu).
     // With it, how the kernel schedules each process's threads (describe_scheduling).
-    std::map<std::string, std::string> cpus_allowed, scheduling;
     int recorded_cpus = 0;
     auto record_cpus_allowed = [&] {
       for (const auto& [name, c] : children) {
@@ -500,7 +519,7 @@ int main(int argc, char** argv) {
       const int64_t to_next_fault_ms = (next_fault_ns - monotonic_ns()) / 1'000'000;
       bus.handle_timeout(static_cast<int>(std::clamp<int64_t>(to_next_fault_ms, 1, 50)));
     }
-    const double run_wall_s = static_cast<double>(monotonic_ns() - plant_started_ns) * 1e-9;
+    plant_done_ns = monotonic_ns();
     // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
     schedule.resume_all(monotonic_ns());
     // A plant that did not exit by itself (killed) sent no "stopped" event: the monitor is told at once.
@@ -533,16 +552,7 @@ int main(int argc, char** argv) {
       problems.push_back("no readable " + summary_path.string() + ": " + e.what());
     }
     if (!summary.is_null()) {
-      // CPU use per process over the run (from the kernel's accounting when each one was reaped): share
-      // is CPU time over the run's wall time, so 0.5 is half a core.
-      nlohmann::json cpu = nlohmann::json::object();
-      for (const auto& [name, c] : children)
-        if (c.exited && name != "stress")
-          cpu[name] = {{"cpu_s", c.cpu_s}, {"share", run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0},
-                       {"cpus_allowed", cpus_allowed.count(name) ? cpus_allowed[name] : ""},
-                       {"scheduling", scheduling.count(name) ? scheduling[name] : ""}};
-      summary["cpu"] = cpu;
-      summary["cpu_wall_s"] = run_wall_s;
+      add_cpu_section(summary);
       monitor::write_json(summary_path.string(), summary);
       for (const auto& f : summary["failures"]) problems.push_back(f.get<std::string>());
       std::cout << "scenario " << spec.name << ": " << summary["samples"] << " samples, rt=" << summary["rt"]

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "hddservo/control_t.hpp"
@@ -59,12 +60,17 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   } else if (ch == channel::truth) {
     hddservo::plant_truth_t m{};
     if (!decode(m)) return b.on_unknown(), false;
+    // A batch whose seq + 25 would overflow (no sender makes one) is one bad value: seq + i below must not.
+    if (m.seq < 0 || m.seq > std::numeric_limits<int64_t>::max() - 25) {
+      b.on_truth(-1, 0.0, 0.0, 0.0, 0.0, false);
+      return true;
+    }
     for (int i = 0; i < std::clamp<int>(m.n, 0, 25); ++i) {
-      b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i], m.output_disturbance[i], m.control_missed[i] != 0,
-                 m.measured_position[i]);
+      const bool taken = b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i], m.output_disturbance[i],
+                                    m.control_missed[i] != 0, m.measured_position[i]);
       // The control answering the sample before this one, as the plant had it (plant_truth_t.answered).
       const int64_t answered_seq = i == 0 ? m.previous_seq : m.seq + i - 1;
-      if (m.answered[i] != 0 && answered_seq >= 0 && answered_seq < m.seq + i)
+      if (taken && m.answered[i] != 0 && answered_seq >= 0 && answered_seq < m.seq + i)
         b.on_control_from_truth(answered_seq, m.answer_u0[i], m.answer_reference[i], m.answer_mode[i], m.answer_saturated[i] != 0);
     }
   } else if (ch == channel::control) {

@@ -346,6 +346,10 @@ TEST_P(ProcessFaults, TheVerdictSaysWhichProcessWhenAndThatTheRunFailed) {
   const double at = f["at_s"].get<double>(), done = f["done_at_s"].get<double>();
   EXPECT_GE(done, at);
   EXPECT_LT(done, at + 0.1) << "the launcher polls at least every 50 ms";
+  // What ran is part of the verdict of a run cut short too: every process's CPU time and scheduling.
+  ASSERT_TRUE(s.contains("cpu") && s["cpu"].contains("plant")) << "no cpu section: " << s.dump().substr(0, 400);
+  EXPECT_GT(s["cpu"]["plant"]["cpu_s"].get<double>(), 0.0);
+  EXPECT_EQ(s["cpu"]["plant"]["scheduling"].get<std::string>().rfind("SCHED_FIFO 80 x1", 0), 0u) << s["cpu"]["plant"].dump();
   if (p.kill) {
     EXPECT_EQ(f["outcome"], "killed by signal Killed");
   } else {

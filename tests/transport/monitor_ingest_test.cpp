@@ -8,11 +8,13 @@
 
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 #include "transport/lcm_bus.hpp"
 
 #include "hddservo/loop_timing_t.hpp"
+#include "hddservo/plant_truth_t.hpp"
 
 namespace hddservo::monitor {
 namespace {
@@ -41,6 +43,65 @@ void set_n_bins(std::vector<uint8_t>& b, int32_t n) {
   const uint8_t be[4] = {static_cast<uint8_t>(u >> 24), static_cast<uint8_t>(u >> 16), static_cast<uint8_t>(u >> 8),
                          static_cast<uint8_t>(u)};
   std::memcpy(b.data() + kNBinsOffset, be, 4);
+}
+
+// A truth batch's control answers fill only controls that are missing, and only from an entry the
+// builder took: a second copy of the batch (a duplicate, or a rogue one with other answers) writes none,
+// and an answer whose seq is not before its sample (a forged previous_seq) is ignored.
+TEST(MonitorIngest, OnlyATakenTruthEntryStandsInForAMissingControl) {
+  auto encode = [](const hddservo::plant_truth_t& m) {
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return b;
+  };
+  hddservo::plant_truth_t m{};
+  m.seq = 10;
+  m.n = 3;
+  m.previous_seq = 9;
+  for (int i = 0; i < 3; ++i) {
+    m.measured_position[i] = 100.0 + i;
+    m.answered[i] = 1;
+    m.answer_u0[i] = 0.5 + i;
+    m.answer_reference[i] = 7.0;
+  }
+  TraceBuilder b(2e-4, 100);
+  for (int64_t k = 0; k < 13; ++k) {
+    b.on_position(k, 100.0);
+    if (k != 5 && k != 9 && k != 11) b.on_control(k, 0.0, 7.0, 0, false);  // controls 5, 9 and 11 lost
+  }
+  const std::vector<uint8_t> first = encode(m);
+  EXPECT_TRUE(ingest(b, channel::truth, first.data(), static_cast<int>(first.size()), nullptr));
+  EXPECT_EQ(b.counts().controls_from_truth, 2) << "entry 0 answers 9 (previous_seq), entry 2 answers 11";
+  hddservo::plant_truth_t rogue = m;
+  rogue.previous_seq = 5;  // its entry 0 would answer the still missing control 5
+  rogue.answer_u0[0] = rogue.answer_u0[2] = -99.0;
+  const std::vector<uint8_t> again = encode(rogue);
+  EXPECT_TRUE(ingest(b, channel::truth, again.data(), static_cast<int>(again.size()), nullptr));
+  EXPECT_EQ(b.counts().duplicates, 3);
+  const Trace t = b.finish();
+  EXPECT_EQ(t.u[9], 0.5);
+  EXPECT_EQ(t.u[11], 2.5);
+  EXPECT_EQ(b.counts().controls_from_truth, 2) << "the copy wrote no control";
+  EXPECT_EQ(b.gaps()["control"], nlohmann::json::parse("[[5, 1]]"));
+  // A forged previous_seq at or past the batch's own first sample answers nothing.
+  hddservo::plant_truth_t forged{};
+  forged.seq = 20;
+  forged.n = 1;
+  forged.previous_seq = 20;
+  forged.answered[0] = 1;
+  forged.answer_u0[0] = 1.0;
+  TraceBuilder f(2e-4, 100);
+  const std::vector<uint8_t> bytes = encode(forged);
+  EXPECT_TRUE(ingest(f, channel::truth, bytes.data(), static_cast<int>(bytes.size()), nullptr));
+  EXPECT_EQ(f.counts().controls_from_truth, 0);
+  // A batch at the end of int64 (seq + i would overflow) is one bad value and nothing else.
+  hddservo::plant_truth_t edge = m;
+  edge.seq = std::numeric_limits<int64_t>::max() - 3;
+  const std::vector<uint8_t> edge_bytes = encode(edge);
+  TraceBuilder e(2e-4, 100);
+  EXPECT_TRUE(ingest(e, channel::truth, edge_bytes.data(), static_cast<int>(edge_bytes.size()), nullptr));
+  EXPECT_EQ(e.counts().bad_values, 1);
+  EXPECT_EQ(e.counts().positions_from_truth + e.counts().controls_from_truth, 0);
 }
 
 TEST(MonitorIngest, ATimingReportDecodesWithItsBins) {
