@@ -90,8 +90,9 @@ class PeriodicClock {
 
 // For a helper thread that a real-time loop created (and so inherited its SCHED_FIFO priority or a
 // spinner's nice, and its one CPU): back to SCHED_OTHER at nice 0, and onto every other online CPU when it
-// was pinned to one. Returns false if any call was refused. At the loop's own priority a helper is never preempted by the loop: the timing
-// reporter folds a second's 26,400 samples into its histograms while the 26.4 kHz plant would wait.
+// was pinned to one. Returns false if any call was refused. At the loop's own priority a helper is never
+// preempted by the loop: the timing reporter folds a second's 26,400 samples into its histograms while
+// the 26.4 kHz plant would wait.
 bool leave_loop_cpu_and_priority() noexcept;
 
 // clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) until t_ns (at once if it has passed), through EINTR.

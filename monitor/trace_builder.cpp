@@ -43,18 +43,21 @@ bool TraceBuilder::accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_
   return true;
 }
 
+bool TraceBuilder::came_after_its_stand_in(std::vector<int8_t>& stood_in, int64_t seq, int64_t& count) {
+  if (seq < 0 || seq >= static_cast<int64_t>(stood_in.size()) || !stood_in[static_cast<size_t>(seq)]) return false;
+  stood_in[static_cast<size_t>(seq)] = 0;
+  --count;
+  return true;
+}
+
 void TraceBuilder::on_position(int64_t seq, double measured) {
   ++counts_.positions;
   if (!std::isfinite(measured)) ++counts_.bad_values;
-  // The truth batch stood in for this message, which came after all (the intake drained the truth queue
-  // first): the sample was not lost after all, and this is no duplicate. The message's value wins.
-  if (seq >= 0 && seq < static_cast<int64_t>(position_from_truth_.size()) && position_from_truth_[static_cast<size_t>(seq)]) {
-    position_from_truth_[static_cast<size_t>(seq)] = 0;
-    --counts_.positions_from_truth;
-    t_.measured[static_cast<size_t>(seq)] = measured;
+  // A truth batch stood in for this message, which came after all (the intake drained the truth queue
+  // first): the sample was not lost, and this is no duplicate. The message's value wins.
+  if (!came_after_its_stand_in(position_from_truth_, seq, counts_.positions_from_truth) &&
+      !accept(seq, have_position_, last_position_))
     return;
-  }
-  if (!accept(seq, have_position_, last_position_)) return;
   t_.measured[static_cast<size_t>(seq)] = measured;
 }
 
@@ -87,14 +90,13 @@ void TraceBuilder::on_control(int64_t seq, double u0, double reference, int mode
   ++counts_.controls;
   if (!std::isfinite(u0)) ++counts_.bad_values;
   // As for positions: a truth batch stood in for this message, which came after all.
-  const bool stood_in = seq >= 0 && seq < static_cast<int64_t>(control_from_truth_.size()) && control_from_truth_[static_cast<size_t>(seq)];
-  if (stood_in) {
-    control_from_truth_[static_cast<size_t>(seq)] = 0;
-    --counts_.controls_from_truth;
-  } else if (!accept(seq, have_control_, last_control_)) {
+  if (!came_after_its_stand_in(control_from_truth_, seq, counts_.controls_from_truth) &&
+      !accept(seq, have_control_, last_control_))
     return;
-  }
-  const auto k = static_cast<size_t>(seq);
+  store_control(static_cast<size_t>(seq), u0, reference, mode, saturated);
+}
+
+void TraceBuilder::store_control(size_t k, double u0, double reference, int mode, bool saturated) {
   t_.u[k] = u0;
   t_.reference[k] = reference;
   t_.mode[k] = static_cast<int8_t>(mode);
@@ -112,10 +114,7 @@ void TraceBuilder::on_control_from_truth(int64_t seq, double u0, double referenc
   have_control_[k] = control_from_truth_[k] = 1;
   last_control_ = std::max(last_control_, seq);
   ++counts_.controls_from_truth;
-  t_.u[k] = u0;
-  t_.reference[k] = reference;
-  t_.mode[k] = static_cast<int8_t>(mode);
-  t_.saturated[k] = saturated ? 1 : 0;
+  store_control(k, u0, reference, mode, saturated);
 }
 
 void TraceBuilder::on_reference_run(int64_t seq, int64_t last_seq, double position, double target, double feedforward,

@@ -101,6 +101,10 @@ class TraceBuilder {
 
  private:
   void ensure(int64_t seq);
+  // A message for seq whose value a truth batch had stood in for (`stood_in` set): clears the mark and
+  // the count, and says so; the message is then taken as no duplicate.
+  static bool came_after_its_stand_in(std::vector<int8_t>& stood_in, int64_t seq, int64_t& count);
+  void store_control(size_t k, double u0, double reference, int mode, bool saturated);
   bool accept(int64_t seq, std::vector<int8_t>& seen, int64_t& last_seen);
   double T_;
   int64_t expected_;

@@ -276,21 +276,31 @@ TEST(Lockstep, AMonitorKilledMidRunEndsTheRunFailedAndTheSummarySaysWhy) {
   EXPECT_NE(s["failures"].dump().find("the monitor stopped during the run"), std::string::npos) << s.dump();
 }
 
+// The demo with its realtime section replaced by `realtime` (a flow mapping), launched for `duration` s into
+// out_dir(name); returns the run's summary.json (null if none) and its exit status.
+std::pair<nlohmann::json, int> launch_demo_with_realtime(const std::string& name, const std::string& realtime,
+                                                         const std::string& duration, std::string& dir) {
+  dir = out_dir(name);
+  std::string text = slurp(kSrc + "/config/scenarios/demo.yaml");
+  text = text.substr(0, text.find("\nrealtime:") + 1) + "realtime: " + realtime + "\n";
+  const std::string scenario = kSrc + "/config/scenarios/." + name + "_" + std::to_string(::getpid()) + ".yaml";
+  { std::ofstream(scenario) << text; }
+  const int status = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario +
+                             " --quiet --no-report --duration " + duration + " --out " + dir, dir + "/launch.txt");
+  fs::remove(scenario);
+  return {read_json(dir + "/summary.json"), status};
+}
+
 // realtime.reserve_plant_cpu with the 26.4 kHz scenarios' placement (the controller above the plant on its
 // CPU), on the demo: the plant and the controller run on the plant's CPU, every other process elsewhere,
 // as each one's Cpus_allowed_list in summary.json's cpu section says; and the run still runs to its end.
 TEST(Launch, ReservePlantCpuKeepsEveryOtherProcessOffThePlantsCpu) {
-  const std::string dir = out_dir("reserve_plant_cpu");
-  std::string text = slurp(kSrc + "/config/scenarios/demo.yaml");
-  text = text.substr(0, text.find("\nrealtime:") + 1) +
-         "realtime: { time_scale: 1.0, reserve_plant_cpu: true, early_wake_us: 10, plant: { priority: 80, cpu: 1 }, "
-         "controller: { priority: 81, cpu: 1 } }\n";
-  const std::string scenario = kSrc + "/config/scenarios/.reserve_" + std::to_string(::getpid()) + ".yaml";
-  { std::ofstream(scenario) << text; }
-  const int status = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario +
-                             " --quiet --no-report --duration 1 --out " + dir, dir + "/launch.txt");
-  fs::remove(scenario);
-  const nlohmann::json s = read_json(dir + "/summary.json");
+  std::string dir;
+  const auto [s, status] = launch_demo_with_realtime(
+      "reserve_plant_cpu",
+      "{ time_scale: 1.0, reserve_plant_cpu: true, early_wake_us: 10, plant: { priority: 80, cpu: 1 }, "
+      "controller: { priority: 81, cpu: 1 } }",
+      "1", dir);
   ASSERT_TRUE(s.is_object()) << slurp(dir + "/launch.txt");
   EXPECT_TRUE(s["completed"].get<bool>()) << slurp(dir + "/launch.txt") << " (exit " << status << ")";
   EXPECT_EQ(s["cpu"]["plant"]["cpus_allowed"], "1");
@@ -305,16 +315,12 @@ TEST(Launch, ReservePlantCpuKeepsEveryOtherProcessOffThePlantsCpu) {
 // end with every sample answered. The same scenario with the sleeping clock has the plant at SCHED_FIFO 80.
 TEST(Launch, ASpinningPlantRunsAtNiceMinus20OnItsReservedCpuUnderTheFifoController) {
   for (const std::string clock : {"spin", "sleep"}) {
-    const std::string dir = out_dir("plant_clock_" + clock);
-    std::string text = slurp(kSrc + "/config/scenarios/demo.yaml");
-    text = text.substr(0, text.find("\nrealtime:") + 1) + "realtime: { time_scale: 1.0, reserve_plant_cpu: true, plant_clock: " + clock +
-           ", plant: { priority: 80, cpu: 1 }, controller: { priority: 81, cpu: 1 } }\n";
-    const std::string scenario = kSrc + "/config/scenarios/.plant_clock_" + std::to_string(::getpid()) + ".yaml";
-    { std::ofstream(scenario) << text; }
-    const int status = run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + scenario +
-                               " --quiet --no-report --duration 1.5 --out " + dir, dir + "/launch.txt");
-    fs::remove(scenario);
-    const nlohmann::json s = read_json(dir + "/summary.json");
+    std::string dir;
+    const auto [s, status] = launch_demo_with_realtime(
+        "plant_clock_" + clock,
+        "{ time_scale: 1.0, reserve_plant_cpu: true, plant_clock: " + clock +
+            ", plant: { priority: 80, cpu: 1 }, controller: { priority: 81, cpu: 1 } }",
+        "1.5", dir);
     ASSERT_TRUE(s.is_object()) << slurp(dir + "/launch.txt");
     EXPECT_TRUE(s["completed"].get<bool>()) << slurp(dir + "/launch.txt") << " (exit " << status << ")";
     const std::string plant = s["cpu"]["plant"]["scheduling"], controller = s["cpu"]["controller"]["scheduling"];
