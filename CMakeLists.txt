@@ -132,7 +132,8 @@ target_link_libraries(hdd_report PUBLIC hdd_monitor hdd_common)
 # LCM-facing code: the only library that includes LCM.
 hdd_library(hdd_transport
   transport/lcm_bus.cpp transport/loop_transport.cpp transport/monitor_ingest.cpp transport/process.cpp
-  transport/fault_spec.cpp transport/fault_stage.cpp transport/hot_channel_intake.cpp transport/roudi_launch.cpp
+  transport/bus_relay.cpp transport/fault_spec.cpp transport/fault_stage.cpp transport/hot_channel_intake.cpp
+  transport/network_namespace.cpp transport/roudi_launch.cpp
   transport/shm_transport.cpp transport/timing_reporter.cpp transport/translators.cpp)
 target_link_libraries(hdd_transport PUBLIC hdd_common hdd_plant hdd_monitor hdd_lcmtypes spdlog::spdlog
   PRIVATE iceoryx_posh::iceoryx_posh)
@@ -164,6 +165,7 @@ hdd_process(refgen hdd_refgen)
 hdd_process(controller hdd_controller)
 hdd_process(monitor hdd_monitor)
 hdd_process(bridge hdd_transport)
+hdd_process(relay hdd_transport)
 
 add_subdirectory(tools)
 add_subdirectory(tests)

@@ -13,7 +13,7 @@
 namespace hddservo {
 
 // Sender ids (the messages' `sender_id` field): one per process role.
-enum SenderId : int32_t { kPlant = 1, kController = 2, kRefgen = 3, kMonitor = 4, kLauncher = 5, kBridge = 6 };
+enum SenderId : int32_t { kPlant = 1, kController = 2, kRefgen = 3, kMonitor = 4, kLauncher = 5, kBridge = 6, kRelay = 7 };
 
 inline constexpr int kMaxSubsteps = 4;  // control updates per sample at most (control_t.u)
 inline constexpr int kMaxAhead = 8;     // control-ahead horizon [samples] (control_t.u_ahead)

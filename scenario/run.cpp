@@ -169,6 +169,7 @@ std::string resolved_scenario_yaml(const ScenarioSpec& s) {
   rt["monitor"] = process_rt_node(s.realtime.monitor);
   rt["bridge"] = process_rt_node(s.realtime.bridge);
   rt["intake"] = process_rt_node(s.realtime.intake);
+  rt["relay"] = process_rt_node(s.realtime.relay);
   rt["transport"] = s.realtime.transport;
   rt["spin_us"] = s.realtime.spin_us;
   rt["early_wake_us"] = s.realtime.early_wake_us;

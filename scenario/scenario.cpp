@@ -92,7 +92,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   }
   const auto rt = c.find("realtime");
   if (rt) {
-    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "intake", "transport", "spin_us", "early_wake_us",
+    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "intake", "relay", "transport", "spin_us", "early_wake_us",
                      "controller_wake_us", "reserve_plant_cpu", "plant_clock"});
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
@@ -110,6 +110,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.realtime.monitor = process_rt(rt, "monitor", s.realtime.monitor);
   s.realtime.bridge = process_rt(rt, "bridge", s.realtime.bridge);
   s.realtime.intake = process_rt(rt, "intake", s.realtime.intake);
+  s.realtime.relay = process_rt(rt, "relay", s.realtime.relay);
   if (o.transport) {
     if (*o.transport != "shm" && *o.transport != "lcm")
       throw ConfigError(path + ": --transport: expected shm or lcm, got \"" + *o.transport + "\"");

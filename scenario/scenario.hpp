@@ -44,6 +44,13 @@ struct RealtimeSpec {
   // schedstat), at priority 60 too, and three of them overflowed a queue; on the loop's CPU, under the
   // loops, at most 8 ms late. The soak's one-CPU placement puts it there.
   ProcessRt intake{1, -1};
+  // The relay of a split launch (`servo launch --split`: processes/relay_main.cpp), which carries every
+  // position to the controller and every control back: SCHED_FIFO 82 on the controller's CPU, above it,
+  // so that a datagram never waits for the law. Measured on ieej_follow at 5 kHz in LCM's placement
+  // (`servo bench rt`'s, 5 s each, 2026-12-16): at 82 on CPU 0, 5.1 to 7.3 % plant misses in 3 runs; at 78
+  // (under the controller), 1.7 to 18.6 %; at 81 on the plant's CPU 1, 35 %; at SCHED_OTHER on CPU 0, 39 %
+  // and the head lost.
+  ProcessRt relay{82, 0};
   int lead_samples = 64;    // how far ahead of the plant the reference generator streams
   // The hot channels' middleware (README, "Transports"): "shm" (iceoryx shared memory, one host) or "lcm"
   // (UDP multicast: multi-host, and the comparison runs). Events, timing and the monitor stay on LCM.

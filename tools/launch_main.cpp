@@ -7,6 +7,10 @@
 // its first window), then the plant, which is the sample clock and ends the run after duration_s.
 // Stop: SIGTERM to controller and refgen, the monitor writes summary.json on the plant's "stopped"
 // event and closes the log. Ctrl-C or SIGTERM to the launcher stops everything the same way.
+// --split (README, "Split launch"): the plant, the "drive", runs in a network namespace of its own and
+// the rest, the "host", in the launch's; the relay (processes/relay_main.cpp) creates the drive's namespace,
+// starts after the monitor and is the only link between the two LCM buses. The launcher watches the
+// drive's bus too, so that a dead relay does not hide what the plant did after it.
 // Exit status: 0 only if every process ran to the end and the scenario's criteria held.
 #include <CLI/CLI.hpp>
 #include <sched.h>
@@ -27,10 +31,12 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
 #include "transport/fault_spec.hpp"
+#include "transport/network_namespace.hpp"
 #include "transport/process.hpp"
 #include "transport/roudi_launch.hpp"
 #include "transport/shm_transport.hpp"
@@ -58,7 +64,8 @@ struct Child {
   double cpu_s = 0.0;  // user + system CPU time of the process (and its waited-for children) [s]
 };
 
-pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path) {
+// network_namespace >= 0: the child enters that network namespace (setns) before it execs.
+pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path, int network_namespace = -1) {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (pid == 0) {
@@ -69,6 +76,10 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path) {
         dup2(fileno(f), STDOUT_FILENO);
         dup2(fileno(f), STDERR_FILENO);
       }
+    }
+    if (network_namespace >= 0 && setns(network_namespace, CLONE_NEWNET) != 0) {
+      std::fprintf(stderr, "cannot enter the drive's network namespace: %s\n", std::strerror(errno));
+      _exit(127);
     }
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
@@ -195,12 +206,22 @@ int main(int argc, char** argv) {
   app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(log::level_names()));
+  bool split = false;
+  app.add_flag("--split", split,
+               "the plant (the drive) in a network namespace of its own, linked to the host's over LCM udpm by the relay "
+               "(hot channels on lcm)");
   std::vector<std::string> fault_texts;
   app.add_option("--fault", fault_texts, "inject a fault (servo stress --fault; README, \"Fault injection\"); repeatable");
   CLI11_PARSE(app, argc, argv);
   log::setup("launch", log_level);
   install_stop_handlers();
 
+  if (split && transport && *transport != "lcm") {
+    std::cerr << "servo launch: --split: the link between the drive and the host is LCM udpm; expected --transport lcm "
+                 "or none, got --transport " << *transport << "\n";
+    return 2;
+  }
+  if (split) transport = "lcm";  // a split launch's hot channels cross the relay, which is LCM on both sides
   scenario::Overrides o;
   o.duration_s = duration;
   o.transport = transport;
@@ -221,7 +242,7 @@ int main(int argc, char** argv) {
   std::vector<transport::FaultSpec> faults;
   try {
     faults = transport::parse_faults(fault_texts);
-    transport::check_faults(faults, spec.duration_s, spec.realtime.transport == "shm");
+    transport::check_faults(faults, spec.duration_s, spec.realtime.transport == "shm", split);
     if (!faults.empty() && lockstep) throw transport::FaultSpecError("--fault: expected a clocked launch, not --lockstep");
   } catch (const transport::FaultSpecError& e) {
     std::cerr << "servo launch: " << e.what() << "\n";
@@ -260,13 +281,17 @@ int main(int argc, char** argv) {
   scenario::write_run_record(out_dir, spec);  // scenario.yaml and machine.json, for the report
 
   std::map<std::string, Child> children;
+  int drive_namespace = -1;  // --split: the relay's network namespace, which the plant joins
   auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
-    children[name] = Child{name, spawn(argv, own_log ? (fs::path(out_dir) / (name + ".log")).string() : ""), -1, false};
+    children[name] = Child{name,
+                           spawn(argv, own_log ? (fs::path(out_dir) / (name + ".log")).string() : "",
+                                 name == "plant" ? drive_namespace : -1),
+                           -1, false};
   };
   // RouDi goes last: it must outlive every application registered with it (the monitor included).
   auto stop_all = [&] {
     schedule.resume_all(monotonic_ns());  // a stopped process takes SIGTERM only once it runs again
-    for (const char* n : {"plant", "controller", "refgen", "bridge", "rogue"})
+    for (const char* n : {"plant", "controller", "refgen", "bridge", "rogue", "relay"})
       if (children.count(n)) stop_child(children[n], SIGTERM, 3.0);
     if (children.count("monitor")) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
@@ -319,6 +344,42 @@ int main(int argc, char** argv) {
     summary["cpu"] = cpu;
     summary["cpu_wall_s"] = run_wall_s;
   };
+  // summary.json's split section (--split): which network namespace each process ran in and the interfaces
+  // the plant's had, the relay's counts and hop ages, and every plant event the launcher saw on the drive's
+  // bus that never crossed the relay (after a dead or stopped relay: what the host, the monitor too, missed).
+  std::map<std::string, std::string> namespaces;
+  std::vector<std::string> plant_interfaces;
+  std::set<std::pair<int64_t, std::string>> relayed_plant_events;  // (t_mono_ns, kind) as they came over the relay
+  auto add_split_section = [&](nlohmann::json& summary) {
+    if (!split) return;
+    nlohmann::json section = {{"namespaces", namespaces}, {"plant_interfaces", plant_interfaces}};
+    section["host_namespace"] = transport::network_namespace_of(getpid());
+    section["relay"] = nullptr;
+    for (const auto& e : events)
+      if (e.process == "relay" && e.kind == "counts") section["relay"] = nlohmann::json::parse(e.text, nullptr, false);
+    if (children.count("relay")) section["relay_outcome"] = describe_exit(children["relay"]);
+    nlohmann::json missed = nlohmann::json::array();
+    for (const auto& e : events)
+      if (e.process == "plant" && !relayed_plant_events.count({e.t_mono_ns, e.kind}))
+        missed.push_back(e.kind + " (sample " + std::to_string(e.seq) + "): " + e.text.substr(0, 300));
+    section["plant_events_not_relayed"] = missed;
+    // With the relay gone before the plant's end, the monitor never got the plant's safety report; the
+    // drive's bus had it, and it is the record of what the head did.
+    section["safety_from_the_drive"] = false;
+    if (!summary["safety"].is_object())
+      for (const auto& e : events)
+        if (e.process == "plant" && e.kind == "safety" && !relayed_plant_events.count({e.t_mono_ns, e.kind})) {
+          const nlohmann::json safety = nlohmann::json::parse(e.text, nullptr, false);
+          if (!safety.is_object()) continue;
+          nlohmann::json kept = nlohmann::json::array();
+          for (const auto& f : summary["failures"])
+            if (f != "the plant sent no safety report") kept.push_back(f);
+          summary["failures"] = kept;
+          monitor::add_safety(summary, safety);
+          section["safety_from_the_drive"] = true;
+        }
+    summary["split"] = section;
+  };
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
     stop_all();
@@ -330,22 +391,36 @@ int main(int argc, char** argv) {
       s["failures"].push_back(why);
       monitor::write_json(summary_path.string(), s);
     }
+    pump_events();
     nlohmann::json s = summary_or_launchers_own();
     add_cpu_section(s);
+    add_split_section(s);
     monitor::write_json(summary_path.string(), s);
     record_faults();
     return 1;
   };
 
   try {
+    using EventSubscription = TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>>;
     LcmBus bus("launch");
-    pump_events = [&] {
-      for (int i = 0; i < 10; ++i) bus.handle_timeout(20);
+    // --split: the launcher's own window on the drive's bus, opened in the relay's namespace (below). The
+    // plant's events are taken from there; over the relay they are only marked as relayed.
+    std::unique_ptr<LcmBus> drive_bus;
+    std::unique_ptr<EventSubscription> drive_events;
+    auto handle_buses = [&](int timeout_ms) {
+      bus.handle_timeout(timeout_ms);
+      if (drive_bus)
+        while (drive_bus->handle_timeout(0) > 0) {
+        }
     };
-    TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>> sub(
-        bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
-          if (e != nullptr) events.push_back(*e);
-        });
+    pump_events = [&] {
+      for (int i = 0; i < 10; ++i) handle_buses(20);
+    };
+    EventSubscription sub(bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
+      if (e == nullptr) return;
+      if (split && e->process == "plant") relayed_plant_events.insert({e->t_mono_ns, e->kind});
+      else events.push_back(*e);
+    });
     auto wait_for = [&](const std::string& process, const std::string& kind, double seconds, int64_t ref_id = -1) {
       const int64_t until = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
       while (monotonic_ns() < until && !g_stop_requested) {
@@ -353,7 +428,7 @@ int main(int argc, char** argv) {
           if (e.process == process && e.kind == kind && (ref_id < 0 || e.ref_id == ref_id)) return true;
         for (auto& [name, c] : children)
           if (name != "stress" && reap(c, false)) return false;  // a process died during start-up
-        bus.handle_timeout(20);
+        handle_buses(20);
       }
       return false;
     };
@@ -398,6 +473,24 @@ int main(int argc, char** argv) {
     mon.insert(mon.end(), hot_flags.begin(), hot_flags.end());
     start("monitor", mon, false);
     if (!wait_for("monitor", "ready", 10.0)) return fail("the monitor did not start");
+    if (split) {
+      // The relay creates the drive's namespace and links its bus to the host's (processes/relay_main.cpp).
+      std::vector<std::string> relay = with({bin_dir + "/hddservo_relay", scenario_abs}, hot_flags);
+      if (no_rt || lockstep) relay.push_back("--no-rt");
+      start("relay", relay);
+      if (!wait_for("relay", "ready", 10.0)) return fail("the relay did not start");
+      drive_namespace = transport::open_network_namespace(children["relay"].pid);
+      // This thread visits the drive's namespace only to open a bus there: the sockets stay in it.
+      const int host_namespace = transport::open_network_namespace(getpid());
+      if (setns(drive_namespace, CLONE_NEWNET) != 0) return fail(std::string("cannot enter the drive's network namespace: ") + std::strerror(errno));
+      drive_bus = std::make_unique<LcmBus>("launch");
+      drive_events = std::make_unique<EventSubscription>(*drive_bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
+        if (e != nullptr && e->process == "plant") events.push_back(*e);
+      });
+      const bool back = setns(host_namespace, CLONE_NEWNET) == 0;
+      close(host_namespace);
+      if (!back) return fail(std::string("cannot return to the host's network namespace: ") + std::strerror(errno));
+    }
     if (over_shm) {
       // The bridge puts the hot channels (and the control bus) on the observation bus, for lcm-spy.
       std::vector<std::string> bridge = with({bin_dir + "/hddservo_bridge", scenario_abs}, hot_flags);
@@ -430,7 +523,7 @@ int main(int argc, char** argv) {
       const int64_t until = monotonic_ns() + 5'000'000'000;
       bool answered = false;
       while (!answered && monotonic_ns() < until && !g_stop_requested) {
-        bus.handle_timeout(20);
+        handle_buses(20);
         for (const auto& e : events)
           if (e.process == "refgen" && e.ref_id == cmd.seq && (e.kind == "seek_accepted" || e.kind == "seek_rejected")) {
             answered = true;
@@ -480,7 +573,9 @@ int main(int argc, char** argv) {
         for (std::string line; !c.exited && std::getline(status, line);)
           if (line.rfind("Cpus_allowed_list:", 0) == 0) cpus_allowed[name] = line.substr(line.find_first_not_of(" \t", 18));
         if (!c.exited) scheduling[name] = describe_scheduling(c.pid);
+        if (split && !c.exited) namespaces[name] = transport::network_namespace_of(c.pid);
       }
+      if (split && !children["plant"].exited) plant_interfaces = transport::interfaces_of(children["plant"].pid);
     };
     while (!reap(children["plant"], false)) {
       // Once when the plant starts, and again half a second into its loop, when every helper thread a
@@ -505,19 +600,21 @@ int main(int argc, char** argv) {
         return 130;
       }
       if (monotonic_ns() > give_up) return fail("the plant did not finish in time");
-      for (const char* n : {"controller", "refgen", "monitor", "bridge", "roudi"})
+      for (const char* n : {"controller", "refgen", "monitor", "bridge", "roudi", "relay"})
         if (children.count(n) && reap(children[n], false)) {
-          // Without its controller the plant's watchdog retracts the head: let it reach the ramp (up to 2 s)
-          // before everything stops, so the run's safety section has the park.
-          const int64_t until = monotonic_ns() + (std::string(n) == "controller" ? 2'000'000'000 : 0);
+          // Without its controller (or, split, the relay to it) the plant's watchdog retracts the head: let
+          // it reach the ramp (up to 2 s) before everything stops, so the run's record has the park (the
+          // drive's bus has it when the relay is gone: split.plant_events_not_relayed).
+          const bool loop_cut = std::string(n) == "controller" || std::string(n) == "relay";
+          const int64_t until = monotonic_ns() + (loop_cut ? 2'000'000'000 : 0);
           auto parked = [&] {
             return std::any_of(events.begin(), events.end(), [](const auto& e) { return e.process == "plant" && e.kind == "parked"; });
           };
-          while (monotonic_ns() < until && !parked() && !reap(children["plant"], false)) bus.handle_timeout(20);
+          while (monotonic_ns() < until && !parked() && !reap(children["plant"], false)) handle_buses(20);
           return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(children[n]));
         }
       const int64_t to_next_fault_ms = (next_fault_ns - monotonic_ns()) / 1'000'000;
-      bus.handle_timeout(static_cast<int>(std::clamp<int64_t>(to_next_fault_ms, 1, 50)));
+      handle_buses(static_cast<int>(std::clamp<int64_t>(to_next_fault_ms, 1, 50)));
     }
     plant_done_ns = monotonic_ns();
     // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
@@ -527,7 +624,8 @@ int main(int argc, char** argv) {
     // `--fault kill:plant` runs: SIGTERM ignored until SIGKILL), so they get 1 s, not 3.
     const Child& plant = children["plant"];
     const bool plant_exited = WIFEXITED(plant.status);
-    for (const char* n : {"controller", "refgen", "bridge", "rogue"})
+    // The relay goes after the others: it still carries the plant's last truth batch and "stopped" event.
+    for (const char* n : {"controller", "refgen", "bridge", "rogue", "relay"})
       if (children.count(n)) stop_child(children[n], SIGTERM, plant_exited ? 3.0 : 1.0);
     // The monitor's summary of a long run takes a while: 12.8 s for a 10-minute soak's 6,000,000 samples
     // (2026-12-16), and a 15 s wait once killed it mid-way. Its log is closed before that work starts
@@ -539,7 +637,7 @@ int main(int argc, char** argv) {
     record_faults();
 
     std::vector<std::string> problems;
-    for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge"}) {
+    for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge", "relay"}) {
       if (!children.count(n)) continue;
       const Child& c = children[n];
       if (!(c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) problems.push_back(std::string(n) + ": " + describe_exit(c));
@@ -552,7 +650,9 @@ int main(int argc, char** argv) {
       problems.push_back("no readable " + summary_path.string() + ": " + e.what());
     }
     if (!summary.is_null()) {
+      pump_events();  // the relay's counts
       add_cpu_section(summary);
+      add_split_section(summary);
       monitor::write_json(summary_path.string(), summary);
       for (const auto& f : summary["failures"]) problems.push_back(f.get<std::string>());
       std::cout << "scenario " << spec.name << ": " << summary["samples"] << " samples, rt=" << summary["rt"]
@@ -581,6 +681,7 @@ int main(int argc, char** argv) {
     std::cout << "passed\n";
     return 0;
   } catch (const std::exception& e) {
+    pump_events = [] {};  // its buses are gone with the block
     return fail(e.what());
   }
 }

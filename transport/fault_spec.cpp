@@ -108,8 +108,8 @@ FaultSpec parse_fault(const std::string& text) {
       fail(text, head + ":PROCESS@T" + (head == "stop" ? "+D" : std::string()));
     f.process = rest.substr(0, at);
     if (f.process != "plant" && f.process != "controller" && f.process != "refgen" && f.process != "monitor" &&
-        f.process != "bridge")
-      fail(text, "a process among plant, controller, refgen, monitor and bridge, got '" + f.process + "'");
+        f.process != "bridge" && f.process != "relay")
+      fail(text, "a process among plant, controller, refgen, monitor, bridge and relay, got '" + f.process + "'");
     when(text, rest.substr(at + 1), f.kind == FaultKind::stop, f);
     return f;
   }
@@ -180,7 +180,7 @@ std::vector<FaultSpec> parse_faults(const std::vector<std::string>& texts) {
   return v;
 }
 
-void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool has_bridge) {
+void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool has_bridge, bool has_relay) {
   double rates[kHotChannelCount] = {};
   for (const FaultSpec& f : faults) {
     const bool timed = f.kind == FaultKind::kill || f.kind == FaultKind::stop || f.kind == FaultKind::rogue ||
@@ -194,6 +194,9 @@ void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool 
     if (f.process == "bridge" && !has_bridge)
       throw FaultSpecError("--fault '" + f.text + "': expected a process of this launch: the bridge runs only "
                            "when the hot channels are on shm");
+    if (f.process == "relay" && !has_relay)
+      throw FaultSpecError("--fault '" + f.text + "': expected a process of this launch: the relay runs only in a "
+                           "split launch (--split)");
     if (f.kind == FaultKind::drop || f.kind == FaultKind::duplicate || f.kind == FaultKind::reorder) {
       double& sum = rates[static_cast<int>(f.channel)];
       sum += f.rate;

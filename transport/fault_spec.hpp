@@ -6,7 +6,8 @@
 //
 //   kill:PROC@T                  SIGKILL to PROC at T s after sample 0
 //   stop:PROC@T+D                SIGSTOP to PROC at T, SIGCONT at T + D [s]
-//     PROC: plant, controller, refgen, monitor, bridge (the bridge only over shm)
+//     PROC: plant, controller, refgen, monitor, bridge (the bridge only over shm), relay (only --split:
+//           the link between the drive and the host)
 //   drop:CHAN:RATE[:seed=N]      on the publishing side of CHAN (position: plant, control: controller,
 //   dup:CHAN:RATE[:seed=N]       reference: refgen) each message is dropped / sent twice / swapped with
 //   reorder:CHAN:RATE[:seed=N]   the next one with probability RATE in (0, 1], decided per seq from the
@@ -58,9 +59,9 @@ struct FaultSpecError : std::runtime_error {
 FaultSpec parse_fault(const std::string& text);
 std::vector<FaultSpec> parse_faults(const std::vector<std::string>& texts);
 
-// Checks the specs against the run (duration [s], whether the bridge exists) and against each other
-// (per channel the three rates sum to at most 1); throws FaultSpecError naming the spec.
-void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool has_bridge);
+// Checks the specs against the run (duration [s], whether the bridge and the relay exist) and against
+// each other (per channel the three rates sum to at most 1); throws FaultSpecError naming the spec.
+void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool has_bridge, bool has_relay = false);
 
 // The specs among `faults` that process `process` injects itself (loop faults), as given.
 std::vector<std::string> faults_for(const std::vector<FaultSpec>& faults, const std::string& process);

@@ -187,7 +187,7 @@ TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
     return std::string("accepted");
   };
   EXPECT_EQ(message("kill:ctrl@1"),
-            "--fault 'kill:ctrl@1': expected a process among plant, controller, refgen, monitor and bridge, got 'ctrl'");
+            "--fault 'kill:ctrl@1': expected a process among plant, controller, refgen, monitor, bridge and relay, got 'ctrl'");
   EXPECT_EQ(message("stop:plant@1"), "--fault 'stop:plant@1': expected @T+D (a time and a duration in seconds), got '@1'");
   EXPECT_EQ(message("drop:control:1.5"), "--fault 'drop:control:1.5': expected a rate in (0, 1], got 1.5");
   EXPECT_EQ(message("drop:truth:0.1"),
@@ -198,6 +198,8 @@ TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
   EXPECT_NE(message("explode").find("expected one of kill:PROC@T"), std::string::npos);
   EXPECT_THROW(check_faults(parse_faults({"kill:plant@3"}), 2.0, true), FaultSpecError);
   EXPECT_THROW(check_faults(parse_faults({"kill:bridge@1"}), 2.0, false), FaultSpecError);
+  EXPECT_THROW(check_faults(parse_faults({"kill:relay@1"}), 2.0, false, false), FaultSpecError);  // no --split
+  EXPECT_NO_THROW(check_faults(parse_faults({"stop:relay@1+0.2"}), 2.0, false, true));
   EXPECT_THROW(check_faults(parse_faults({"drop:control:0.6", "dup:control:0.5"}), 2.0, true), FaultSpecError);
   EXPECT_NO_THROW(check_faults(parse_faults({"drop:control:0.5", "dup:position:0.6"}), 2.0, true));
 }

@@ -1,0 +1,54 @@
+// hddservo_relay: the link of a split launch (`servo launch --split`; README, "Split launch"). It opens
+// its host side (an LCM group socket) in the launch's network namespace, then moves itself into a new one,
+// the drive's, with nothing but a loopback (transport/network_namespace.hpp), opens its drive side there
+// and forwards each loop channel one way, datagram for datagram (transport/bus_relay.hpp). The launcher starts the plant in the relay's
+// namespace (/proc/RELAY/ns/net), so the plant's multicast never meets the host's: every sample crosses
+// the relay, as it would cross a wire to another machine, and nothing leaves a loopback.
+//
+// Events ("ready", "stopped", "counts") and the relay's counts go on the host's bus. On SIGTERM it keeps
+// forwarding until both buses have been quiet for 50 ms (at most 1 s): the plant's last truth batch and
+// "stopped" event are the monitor's end of the run.
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include "processes/hot_channels.hpp"
+#include "transport/bus_relay.hpp"
+#include "transport/network_namespace.hpp"
+#include "transport/process.hpp"
+
+using namespace hddservo;
+
+int main(int argc, char** argv) {
+  CLI::App app{"hddservo relay: the drive's LCM bus (the plant's network namespace) to the host's and back"};
+  std::string scenario_path;
+  HotChannelOptions hot_options;
+  bool no_rt = false;
+  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  hot_options.add_to(app);
+  app.add_flag("--no-rt", no_rt, "no SCHED_FIFO / mlockall for the relay");
+  CLI11_PARSE(app, argc, argv);
+  log::setup("relay", hot_options.log_level);
+  return run_process("relay", [&] {
+    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    if (hot_transport_kind(spec) != transport::TransportKind::lcm)
+      throw TransportError("relay: a split launch's hot channels are on LCM udpm, the scenario's on " + spec.realtime.transport);
+    // realtime.relay (scenario.hpp: placed by measurement): every sample and every control crosses it.
+    const RtStatus rt = enter_realtime_or_warn("relay", spec.realtime.relay.priority, spec.realtime.relay.cpu, !no_rt);
+    const std::string host_namespace = transport::network_namespace_of(getpid());
+    using Direction = transport::BusRelay::Direction;
+    LcmBus host("relay", LcmBus::Use::send_only);  // the relay's events; its sockets stay in the launch's namespace
+    transport::RelayPort host_port(lcm_url(), transport::BusRelay::channels_from(Direction::host_to_drive));
+    transport::enter_private_loopback_namespace();
+    { LcmBus receive_check("relay"); }  // proves the new namespace's multicast route, as every process does
+    transport::RelayPort drive_port(lcm_url(), transport::BusRelay::channels_from(Direction::drive_to_host));
+    const std::string drive_namespace = transport::network_namespace_of(getpid());
+    transport::BusRelay relay(host_port, drive_port);
+    publish_event(host, kRelay, "relay", "ready",
+                  "drive " + drive_namespace + " <-> host " + host_namespace + ", rt=" + (rt.realtime() ? "yes" : "no"));
+    while (!g_stop_requested) (void)relay.pump(10);
+    relay.drain(50, 1000);
+    publish_event(host, kRelay, "relay", "counts", relay.counts_json());
+    publish_event(host, kRelay, "relay", "stopped", "drive " + drive_namespace + " <-> host " + host_namespace);
+    return 0;
+  });
+}
