@@ -63,12 +63,14 @@ std::string default_lock_dir() {
   return (fs::temp_directory_path() / "hddservo-locks").string();
 }
 
-std::vector<RtClaim> rt_claims(const scenario::ScenarioSpec& spec) {
+std::vector<RtClaim> rt_claims(const scenario::ScenarioSpec& spec, bool split) {
   const auto& r = spec.realtime;
-  return {{"plant", r.plant.cpu, r.plant.priority},
-          {"controller", r.controller.cpu, r.controller.priority},
-          {"refgen", r.refgen.cpu, r.refgen.priority},
-          {"monitor", r.monitor.cpu, r.monitor.priority}};
+  std::vector<RtClaim> claims{{"plant", r.plant.cpu, r.plant.priority},
+                              {"controller", r.controller.cpu, r.controller.priority},
+                              {"refgen", r.refgen.cpu, r.refgen.priority},
+                              {"monitor", r.monitor.cpu, r.monitor.priority}};
+  if (split) claims.push_back({"relay", r.relay.cpu, r.relay.priority});
+  return claims;
 }
 
 LaunchLocks::LaunchLocks(const std::vector<RtClaim>& claims, const std::string& out_dir, const std::string& scenario,
@@ -133,9 +135,9 @@ void LaunchLocks::release() noexcept {
 LaunchLocks::~LaunchLocks() { release(); }
 
 LaunchLocks launch_locks_or_exit(const scenario::ScenarioSpec& spec, const std::string& out_dir,
-                                 const std::string& scenario_path, bool realtime) {
+                                 const std::string& scenario_path, bool realtime, bool split) {
   try {
-    return LaunchLocks(realtime ? rt_claims(spec) : std::vector<RtClaim>{}, out_dir, scenario_path);
+    return LaunchLocks(realtime ? rt_claims(spec, split) : std::vector<RtClaim>{}, out_dir, scenario_path);
   } catch (const LaunchBusy& e) {
     std::cerr << "servo launch: refused: " << e.what() << "\n";
     std::exit(3);

@@ -36,8 +36,9 @@ class LaunchBusy : public std::runtime_error {
 
 std::string default_lock_dir();
 
-// The real-time processes of `spec` (plant, controller, refgen, monitor) with their CPU and priority.
-std::vector<RtClaim> rt_claims(const scenario::ScenarioSpec& spec);
+// The real-time processes of `spec` (plant, controller, refgen, monitor, and the relay of a --split
+// launch) with their CPU and priority.
+std::vector<RtClaim> rt_claims(const scenario::ScenarioSpec& spec, bool split = false);
 
 // Holds the locks; movable, released on destruction (or when the process ends, however it ends).
 class LaunchLocks {
@@ -61,6 +62,6 @@ class LaunchLocks {
 // For the launcher's main: the locks for `spec` (CPUs only when `realtime`), or, when another launch
 // holds one, the refusal on stderr and exit status 3 before anything was created.
 LaunchLocks launch_locks_or_exit(const scenario::ScenarioSpec& spec, const std::string& out_dir,
-                                 const std::string& scenario_path, bool realtime);
+                                 const std::string& scenario_path, bool realtime, bool split = false);
 
 }  // namespace hddservo::launch

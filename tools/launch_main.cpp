@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
   if (bin_dir.empty()) bin_dir = fs::canonical("/proc/self/exe").parent_path().parent_path().string();
   const std::string scenario_abs = fs::absolute(scenario_path).string();
   // Before anything is created: refused (exit 3) while another launch holds these CPUs or this folder.
-  const launch::LaunchLocks locks = launch::launch_locks_or_exit(spec, out_dir, scenario_abs, !(no_rt || lockstep));
+  const launch::LaunchLocks locks = launch::launch_locks_or_exit(spec, out_dir, scenario_abs, !(no_rt || lockstep), split);
   if (spec.realtime.reserve_plant_cpu && spec.realtime.plant.cpu >= 0 && !(no_rt || lockstep)) {
     // realtime.reserve_plant_cpu: this thread, and so every process forked from it, leaves the plant's CPU
     // to the loop; the plant (and a controller configured onto that CPU) pins itself there.

@@ -150,4 +150,22 @@ TEST_F(LaunchLock, RefusalNamesTheHolderFromItsLockFile) {
   EXPECT_TRUE(all_free(root_ + "/locks"));
 }
 
+// A split launch's relay runs at SCHED_FIFO on CPU 0 beside the controller (realtime.relay): its CPU is
+// claimed with theirs, so a launch that holds CPU 0 refuses it, naming the relay.
+TEST_F(LaunchLock, ASplitLaunchClaimsTheRelaysCpuWithTheControllers) {
+  const std::string lock = root_ + "/locks/cpu0.lock";
+  const int fd = open(lock.c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string out = root_ + "/split_refused";
+  EXPECT_EQ(run(launch(out, "--split"), root_ + "/split_refused.txt"), 3);
+  const std::string text = slurp(root_ + "/split_refused.txt");
+  EXPECT_NE(text.find("CPU 0 is taken by another launch"), std::string::npos) << text;
+  EXPECT_NE(text.find("controller at SCHED_FIFO 79, refgen at SCHED_FIFO 70, relay at SCHED_FIFO 82"), std::string::npos)
+      << text;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(processes_mentioning(out), 0);
+  close(fd);
+}
+
 }  // namespace
