@@ -47,7 +47,7 @@ struct RealtimeSpec {
   // The relay of a split launch (`servo launch --split`: processes/relay_main.cpp), which carries every
   // position to the controller and every control back: SCHED_FIFO 82 on the controller's CPU, above it,
   // so that a datagram never waits for the law. Measured on ieej_follow at 5 kHz in LCM's placement
-  // (`servo bench rt`'s, 5 s each, 2026-12-16): at 82 on CPU 0, 5.1 to 7.3 % plant misses in 3 runs; at 78
+  // (`servo bench rt`'s, 5 s each, 2026-12-16): at 82 on CPU 0, 4.5 to 7.3 % plant misses in 4 runs; at 78
   // (under the controller), 1.7 to 18.6 %; at 81 on the plant's CPU 1, 35 %; at SCHED_OTHER on CPU 0, 39 %
   // and the head lost.
   ProcessRt relay{82, 0};
