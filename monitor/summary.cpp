@@ -310,7 +310,7 @@ void add_safety(nlohmann::json& summary, const nlohmann::json& safety) {
     summary["passed"] = false;
     summary["failures"].push_back(why);
   };
-  if (!safety.is_object()) return fail("the plant sent no safety report");
+  if (!safety.is_object()) return fail(kNoSafetyReport);
   if (safety.value("retracts", int64_t{0}) > 0) {
     const auto seq = [&](const char* key) {
       return safety[key].is_null() ? std::string("none") : std::to_string(safety[key].get<int64_t>());

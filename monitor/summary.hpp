@@ -82,6 +82,10 @@ std::string trace_digest(const Trace& trace);
 nlohmann::json summarize(const Trace& trace, const std::vector<SeekRecord>& seeks,
                          const std::vector<LoopTimingStats>& timing, const RunInfo& info);
 
+// The failure add_safety records when the plant sent no safety report (a launcher that finds the report
+// elsewhere, on a split launch's drive bus, takes it back out).
+inline constexpr const char* kNoSafetyReport = "the plant sent no safety report";
+
 // Puts the plant's safety report (plant::safety_report_json, carried by its "safety" event) in
 // summary.json's `safety` section; a latched retract or a crash-stop hit fails the run, naming the cause
 // and the sample. A null report (no "safety" event arrived) is recorded as such and fails too.

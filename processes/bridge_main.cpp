@@ -19,6 +19,7 @@
 
 #include "processes/hot_channels.hpp"
 #include "transport/hot_channel_intake.hpp"
+#include "transport/message_arrays.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
 
@@ -28,14 +29,6 @@ namespace {
 
 constexpr int64_t kPollPeriodNs = 1'000'000;  // [ns]: the bridge drains the shared-memory queues this often
 constexpr int kBridgeNice = -10;              // its CFS niceness when not real-time
-
-// Every hot message starts with its int64 seq, big-endian, after the 8-byte fingerprint.
-int64_t seq_of(const uint8_t* data, int size) {
-  if (size < 16) return -1;
-  uint64_t v = 0;
-  for (int i = 8; i < 16; ++i) v = (v << 8) | data[i];
-  return static_cast<int64_t>(v);
-}
 
 // Per channel: what was forwarded, and the seq gap across each queue overflow (exact for the channels
 // whose seqs are consecutive, position and control; a reference run or a truth batch counts as one).
@@ -99,7 +92,7 @@ int main(int argc, char** argv) {
                                        spec.realtime.intake.cpu);
     const auto forward_message = [&](transport::HotChannel ch, const uint8_t* data, int size, int64_t) {
       ChannelCount& c = channels[static_cast<size_t>(ch)];
-      const int64_t seq = seq_of(data, size);
+      const int64_t seq = transport::wire_seq(data, size);
       if (c.gap_pending && c.last_seq >= 0 && seq > c.last_seq + 1)
         c.lost += ch == transport::HotChannel::position || ch == transport::HotChannel::control ? seq - c.last_seq - 1 : 1;
       c.gap_pending = false;

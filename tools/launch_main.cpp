@@ -373,7 +373,7 @@ int main(int argc, char** argv) {
           if (!safety.is_object()) continue;
           nlohmann::json kept = nlohmann::json::array();
           for (const auto& f : summary["failures"])
-            if (f != "the plant sent no safety report") kept.push_back(f);
+            if (f != monitor::kNoSafetyReport) kept.push_back(f);
           summary["failures"] = kept;
           monitor::add_safety(summary, safety);
           section["safety_from_the_drive"] = true;
@@ -481,15 +481,12 @@ int main(int argc, char** argv) {
       if (!wait_for("relay", "ready", 10.0)) return fail("the relay did not start");
       drive_namespace = transport::open_network_namespace(children["relay"].pid);
       // This thread visits the drive's namespace only to open a bus there: the sockets stay in it.
-      const int host_namespace = transport::open_network_namespace(getpid());
-      if (setns(drive_namespace, CLONE_NEWNET) != 0) return fail(std::string("cannot enter the drive's network namespace: ") + std::strerror(errno));
-      drive_bus = std::make_unique<LcmBus>("launch");
-      drive_events = std::make_unique<EventSubscription>(*drive_bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
-        if (e != nullptr && e->process == "plant") events.push_back(*e);
+      transport::in_network_namespace(drive_namespace, [&] {
+        drive_bus = std::make_unique<LcmBus>("launch");
+        drive_events = std::make_unique<EventSubscription>(*drive_bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
+          if (e != nullptr && e->process == "plant") events.push_back(*e);
+        });
       });
-      const bool back = setns(host_namespace, CLONE_NEWNET) == 0;
-      close(host_namespace);
-      if (!back) return fail(std::string("cannot return to the host's network namespace: ") + std::strerror(errno));
     }
     if (over_shm) {
       // The bridge puts the hot channels (and the control bus) on the observation bus, for lcm-spy.

@@ -50,10 +50,7 @@ int main(int argc, char** argv) {
     bus->advertise(transport::HotChannel::control);
     int64_t newest_position = -1;  // the seq of the newest position seen (its int64 after the fingerprint)
     bus->subscribe(transport::HotChannel::position, [&](const uint8_t* data, int size) {
-      if (size < 16) return;
-      uint64_t v = 0;
-      for (int i = 8; i < 16; ++i) v = (v << 8) | data[i];
-      newest_position = std::max(newest_position, static_cast<int64_t>(v));
+      newest_position = std::max(newest_position, transport::wire_seq(data, size));
     });
     if (!bus->wait_for_subscribers(5.0)) throw TransportError("rogue: no subscriber on HDD_CONTROL within 5 s");
     if (!bus->wait_for_subscriptions(5.0)) throw TransportError("rogue: HDD_POSITION not connected within 5 s");

@@ -12,6 +12,7 @@
 #include "common/rt_loop.hpp"
 #include "hddservo/control_t.hpp"
 #include "hddservo/position_t.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace hddservo::transport {
 
@@ -21,15 +22,15 @@ constexpr uint32_t kShortMagic = 0x4c433032;  // "LC02": an LCM datagram holding
 constexpr uint32_t kUdpHeaderBytes = 8;        // a UDP socket's filter sees the datagram from its UDP header
 constexpr uint32_t kChannelOffset = 8;         // after the magic and the sequence number
 
-uint64_t big_endian(const uint8_t* p, int bytes) {
-  uint64_t v = 0;
+// A 4-, 2- or 1-byte big-endian value: a BPF load's width.
+uint32_t big_endian(const uint8_t* p, int bytes) {
+  uint32_t v = 0;
   for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
   return v;
 }
 
-// position_t and control_t both begin, after the 8-byte fingerprint, with int64 seq, int32 sender_id and
-// int64 t_mono_ns (lcmtypes/): the sender's publication time is at bytes 20..27 of the message.
-constexpr size_t kSeqOffset = 8, kSentOffset = 20, kStampedBytes = 28;
+// A stamped message holds its seq and its sender's publication time (message_arrays.hpp: wire_seq).
+constexpr size_t kStampedBytes = kWireSentOffset + 8;
 
 nlohmann::json age_json(const LatencyHistogram& h) {
   return {{"count", h.count()}, {"p50", h.quantile_ns(0.5)}, {"p99", h.quantile_ns(0.99)}, {"max", h.max_ns()},
@@ -69,7 +70,7 @@ std::vector<sock_filter> lcm_channel_filter(const std::vector<std::string>& chan
       const size_t left = bytes.size() - at;
       const int width = left >= 4 ? 4 : left >= 2 ? 2 : 1;
       const uint16_t size = width == 4 ? BPF_W : width == 2 ? BPF_H : BPF_B;
-      const auto k = static_cast<uint32_t>(big_endian(reinterpret_cast<const uint8_t*>(bytes.data()) + at, width));
+      const uint32_t k = big_endian(reinterpret_cast<const uint8_t*>(bytes.data()) + at, width);
       block.push_back(BPF_STMT(BPF_LD | size | BPF_ABS, kUdpHeaderBytes + kChannelOffset + static_cast<uint32_t>(at)));
       block.push_back(BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, k, 0, 0));  // jf filled below
       at += static_cast<size_t>(width);
@@ -143,11 +144,10 @@ void BusRelay::forward(const uint8_t* datagram, size_t size, RelayPort& to, Dire
   const size_t name_room = size > kChannelOffset ? size - kChannelOffset : 0;
   const size_t name_length = strnlen(name, name_room);
   size_t route = kRoutes.size();
-  for (size_t i = 0; i < kRoutes.size(); ++i)
-    if (kRoutes[i].direction == direction && std::strncmp(kRoutes[i].channel, name, name_room) == 0 &&
-        std::strlen(kRoutes[i].channel) == name_length)
-      route = i;
-  if (route == kRoutes.size() || name_length == name_room) {
+  if (name_length < name_room)  // a name with its NUL inside the datagram
+    for (size_t i = 0; i < kRoutes.size(); ++i)
+      if (kRoutes[i].direction == direction && std::strcmp(kRoutes[i].channel, name) == 0) route = i;
+  if (route == kRoutes.size()) {
     ++unforwarded_;
     return;
   }
@@ -158,13 +158,13 @@ void BusRelay::forward(const uint8_t* datagram, size_t size, RelayPort& to, Dire
   const uint8_t* message = datagram + kChannelOffset + name_length + 1;
   const size_t message_size = size - (kChannelOffset + name_length + 1);
   if (message_size < kStampedBytes) return;
-  const uint64_t fingerprint = big_endian(message, 8);
+  const uint64_t fingerprint = wire_u64(message);
   LatencyHistogram* age = fingerprint == static_cast<uint64_t>(hddservo::position_t::getHash())  ? &position_age_
                           : fingerprint == static_cast<uint64_t>(hddservo::control_t::getHash()) ? &control_age_
                                                                                                   : nullptr;
   if (age != nullptr)
-    age->record(now_ns - static_cast<int64_t>(big_endian(message + kSentOffset, 8)),
-                static_cast<int64_t>(big_endian(message + kSeqOffset, 8)));
+    age->record(now_ns - static_cast<int64_t>(wire_u64(message + kWireSentOffset)),
+                wire_seq(message, static_cast<int>(message_size)));
 }
 
 int BusRelay::forward_all(RelayPort& from, RelayPort& to, Direction direction, int64_t now_ns) {

@@ -5,25 +5,16 @@
 #include <nlohmann/json.hpp>
 
 #include "common/rng.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace hddservo::transport {
 
 namespace {
 
-// Every hot message starts with its int64 seq, big-endian, after the 8-byte fingerprint (LCM encoding).
-int64_t seq_of(const uint8_t* data, int size) noexcept {
-  if (size < 16) return -1;
-  uint64_t v = 0;
-  for (int i = 8; i < 16; ++i) v = (v << 8) | data[i];
-  return static_cast<int64_t>(v);
-}
-
 // The samples a message covers: reference_t's last_seq (bytes 16..23) - seq + 1, clipped to the run.
 int64_t span_of(HotChannel channel, const uint8_t* data, int size, int64_t seq, int64_t run_samples) noexcept {
   if (channel != HotChannel::reference || size < 24 || seq < 0) return 1;
-  uint64_t v = 0;
-  for (int i = 16; i < 24; ++i) v = (v << 8) | data[i];
-  const int64_t last = std::min(static_cast<int64_t>(v), run_samples - 1);
+  const int64_t last = std::min(static_cast<int64_t>(wire_u64(data + 16)), run_samples - 1);
   return last >= seq ? last - seq + 1 : 0;
 }
 
@@ -62,7 +53,7 @@ bool FaultStage::publish_bytes(HotChannel channel, const uint8_t* data, int size
     counts_.reordered_samples += held_span_;
     return ok;
   }
-  const int64_t seq = seq_of(data, size);
+  const int64_t seq = wire_seq(data, size);
   if (seq >= 0 && seq <= rates_.max_seq) ++counts_.eligible;
   switch (fault_decision(rates_, channel_, seq)) {
     case 1:

@@ -88,4 +88,20 @@ int open_network_namespace(pid_t pid) {
   return fd;
 }
 
+void in_network_namespace(int namespace_fd, const std::function<void()>& make) {
+  const int home = open_network_namespace(getpid());
+  struct Closer {
+    int fd;
+    ~Closer() { close(fd); }
+  } closer{home};
+  if (setns(namespace_fd, CLONE_NEWNET) != 0) fail("entering the namespace (setns)");
+  try {
+    make();
+  } catch (...) {
+    (void)setns(home, CLONE_NEWNET);  // the first error is the one to report
+    throw;
+  }
+  if (setns(home, CLONE_NEWNET) != 0) fail("returning to the namespace (setns)");
+}
+
 }  // namespace hddservo::transport

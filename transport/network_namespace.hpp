@@ -6,6 +6,7 @@
 // but a loopback (DESIGN.md, the network rule), and the two buses meet only in the relay.
 #include <sys/types.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,5 +27,11 @@ std::vector<std::string> interfaces_of(pid_t pid);
 // An O_CLOEXEC descriptor of a process's network namespace, for setns(fd, CLONE_NEWNET) in a child
 // between fork and exec. While it is open the namespace outlives its processes. Throws TransportError.
 int open_network_namespace(pid_t pid);
+
+// Runs `make` with the calling thread in the network namespace `namespace_fd` (an open_network_namespace
+// descriptor), then brings the thread back to the namespace it was in, also when `make` throws. What
+// `make` opens (a socket, an LCM instance) stays in the visited namespace. Throws TransportError when the
+// thread cannot enter or return.
+void in_network_namespace(int namespace_fd, const std::function<void()>& make);
 
 }  // namespace hddservo::transport
