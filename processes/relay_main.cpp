@@ -45,9 +45,13 @@ int main(int argc, char** argv) {
     transport::BusRelay relay(host_port, drive_port);
     publish_event(host, kRelay, "relay", "ready",
                   "drive " + drive_namespace + " <-> host " + host_namespace + ", rt=" + (rt.realtime() ? "yes" : "no"));
+    // Start-up is over: from here the loop must not allocate (counted) or log.
+    alloc_counter::arm_this_thread();
     while (!g_stop_requested) (void)relay.pump(10);
     relay.drain(50, 1000);
-    publish_event(host, kRelay, "relay", "counts", relay.counts_json());
+    const int64_t allocations = alloc_counter::this_thread_count();
+    alloc_counter::disarm_this_thread();
+    publish_event(host, kRelay, "relay", "counts", relay.counts_json(allocations));
     publish_event(host, kRelay, "relay", "stopped", "drive " + drive_namespace + " <-> host " + host_namespace);
     return 0;
   });

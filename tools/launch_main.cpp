@@ -358,6 +358,11 @@ int main(int argc, char** argv) {
     for (const auto& e : events)
       if (e.process == "relay" && e.kind == "counts") section["relay"] = nlohmann::json::parse(e.text, nullptr, false);
     if (children.count("relay")) section["relay_outcome"] = describe_exit(children["relay"]);
+    if (section["relay"].is_object() && section["relay"].value("allocations", int64_t{0}) > 0) {
+      summary["passed"] = false;  // the rule of every real-time loop (monitor/summary.cpp)
+      summary["failures"].push_back("relay: " + std::to_string(section["relay"]["allocations"].get<int64_t>()) +
+                                    " heap allocations in the real-time loop");
+    }
     nlohmann::json missed = nlohmann::json::array();
     for (const auto& e : events)
       if (e.process == "plant" && !relayed_plant_events.count({e.t_mono_ns, e.kind}))

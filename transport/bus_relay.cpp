@@ -210,7 +210,7 @@ void BusRelay::drain(int quiet_ms, int max_ms) {
     if (pump(1) > 0) quiet_since = monotonic_ns();
 }
 
-std::string BusRelay::counts_json() const {
+std::string BusRelay::counts_json(int64_t loop_allocations) const {
   nlohmann::json routes = nlohmann::json::object();
   int64_t failures = 0;
   for (size_t i = 0; i < kRoutes.size(); ++i) {
@@ -220,6 +220,7 @@ std::string BusRelay::counts_json() const {
   }
   routes["send_failures"] = failures;
   routes["unforwarded"] = unforwarded_;
+  routes["allocations"] = loop_allocations;
   routes["position_age_ns"] = age_json(position_age_);
   routes["control_age_ns"] = age_json(control_age_);
   return routes.dump();

@@ -94,8 +94,9 @@ class BusRelay {
   // sender's publication [ns], 1 us bins.
   const LatencyHistogram& position_age() const { return position_age_; }
   const LatencyHistogram& control_age() const { return control_age_; }
-  // Everything above as JSON text, for the relay's "counts" event and summary.json's split section.
-  std::string counts_json() const;
+  // Everything above as JSON text, for the relay's "counts" event and summary.json's split section, with
+  // the heap allocations its loop made (alloc_counter, counted by the caller: 0 is the rule).
+  std::string counts_json(int64_t loop_allocations = 0) const;
 
  private:
   static constexpr int kBatch = 32;

@@ -87,6 +87,7 @@ TEST(SplitLaunch, ClockedAt5kHzTheRunReachesItsEndAndEveryMessageCrossesTheRelay
   EXPECT_EQ(relay["drive_to_host"]["HDD_POSITION"], l.summary["timing"]["plant"]["cycles"]);
   EXPECT_EQ(relay["host_to_drive"]["HDD_CONTROL"], l.summary["timing"]["controller"]["cycles"]);
   EXPECT_GT(relay["position_age_ns"]["p50"].get<int64_t>(), 0);
+  EXPECT_EQ(relay["allocations"], 0) << "the relay's real-time loop allocated";
   EXPECT_EQ(l.summary["cpu"]["relay"]["scheduling"].get<std::string>().rfind("SCHED_FIFO 82", 0), 0u)
       << l.summary["cpu"]["relay"].dump();
 }
