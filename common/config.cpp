@@ -2,13 +2,20 @@
 
 #include "common/format.hpp"
 
+#include <yaml-cpp/eventhandler.h>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
+#include <unordered_map>
 
 namespace hddservo {
 namespace {
@@ -27,7 +34,151 @@ std::string key_text(const YAML::Node& key, const std::string& file, const std::
   return key.Scalar();
 }
 
+// What a path that is not a regular file is, for the refusal.
+std::string file_kind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
+std::string size_limit_text(std::size_t max_bytes) {
+  return "the limit of a configuration file is " + std::to_string(max_bytes) + " bytes";
+}
+
+// Walks a document's parse events, before any tree is built, for what the tree would hide or cost too
+// much to build: a key given twice in one mapping (yaml-cpp's tree keeps one of them, silently) and a
+// list past its limit (refused at the entry that goes over). An alias is one event, never expanded, so
+// neither a self-referring anchor nor a billion laughs makes the walk loop or grow.
+class StructureScan : public YAML::EventHandler {
+ public:
+  StructureScan(const std::string& origin, const std::vector<ListLimit>& limits) : origin_(origin), limits_(limits) {}
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { leaf(mark, nullptr); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { leaf(mark, nullptr); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
+    leaf(mark, &value);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    open(mark, false);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    open(mark, true);
+  }
+  void OnMapEnd() override { close(); }
+
+ private:
+  struct Frame {
+    bool is_map = false;
+    bool is_key = false;    // this node is a key of its parent mapping (a list or a mapping as a key)
+    std::string path;       // key path, as Config names it: "seeks[3].target"
+    const ListLimit* limit = nullptr;
+    std::size_t entries = 0;  // list: entries so far
+    bool at_key = true;       // mapping: the next node is a key
+    std::string key;          // mapping: the key of the value to come
+    std::unordered_map<std::string, int> key_lines;  // mapping: each scalar key and its line (1-based)
+  };
+
+  // Places the node that starts at `mark` in its parent; returns its key path and whether it is a key.
+  // `scalar`: the node's text when it is a plain scalar (a key can then be checked for a repeat).
+  std::pair<std::string, bool> place(const YAML::Mark& mark, const std::string* scalar) {
+    if (stack_.empty()) return {"", false};
+    Frame& parent = stack_.back();
+    if (!parent.is_map) {
+      const std::size_t index = parent.entries++;
+      const std::string path = parent.path + "[" + std::to_string(index) + "]";
+      if (parent.limit && parent.entries > parent.limit->max_entries) {
+        const std::string noun = parent.path.substr(parent.path.find_last_of('.') + 1);
+        throw ConfigError(origin_ + ":" + std::to_string(mark.line + 1) + ": " + path + ": more than " +
+                          std::to_string(parent.limit->max_entries) + " entries; expected at most " +
+                          std::to_string(parent.limit->max_entries) + " " + noun + " " + parent.limit->per_what);
+      }
+      return {path, false};
+    }
+    if (parent.at_key) {
+      parent.at_key = false;
+      parent.key = scalar ? *scalar : "?";
+      const std::string path = parent.path.empty() ? parent.key : parent.path + "." + parent.key;
+      if (scalar) {
+        const int line = mark.line + 1;
+        const auto [it, first] = parent.key_lines.emplace(*scalar, line);
+        if (!first)
+          throw ConfigError(origin_ + ":" + std::to_string(line) + ": " + path + ": the key '" + *scalar +
+                            "' is given twice in one mapping, at lines " + std::to_string(it->second) + " and " +
+                            std::to_string(line) + "; expected each key once");
+      }
+      return {path, true};
+    }
+    return {parent.path.empty() ? parent.key : parent.path + "." + parent.key, false};
+  }
+
+  // A value ends: its mapping waits for the next key.
+  void value_done() {
+    if (!stack_.empty() && stack_.back().is_map) stack_.back().at_key = true;
+  }
+
+  void leaf(const YAML::Mark& mark, const std::string* scalar) {
+    if (!place(mark, scalar).second) value_done();
+  }
+
+  void open(const YAML::Mark& mark, bool is_map) {
+    auto [path, is_key] = place(mark, nullptr);
+    Frame f;
+    f.is_map = is_map;
+    f.is_key = is_key;
+    f.path = std::move(path);
+    if (!is_map)
+      for (const ListLimit& l : limits_)
+        if (l.path == f.path) f.limit = &l;
+    stack_.push_back(std::move(f));
+  }
+
+  void close() {
+    const bool was_key = stack_.back().is_key;
+    stack_.pop_back();
+    if (!was_key) value_done();
+  }
+
+  const std::string& origin_;
+  const std::vector<ListLimit>& limits_;
+  std::vector<Frame> stack_;
+};
+
 }  // namespace
+
+std::string read_config_text(const std::string& path, std::size_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer (forever). The type is taken
+  // from the open descriptor, so what is checked is what is read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw ConfigError(path + ": cannot open the file (" + std::strerror(errno) + ")");
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw ConfigError(path + ": cannot read the file (" + std::strerror(errno) + ")");
+  if (!S_ISREG(st.st_mode)) throw ConfigError(path + ": " + file_kind(st.st_mode) + ", expected a regular YAML file");
+  if (static_cast<std::uintmax_t>(st.st_size) > max_bytes)
+    throw ConfigError(path + ": " + std::to_string(st.st_size) + " bytes, too large: " + size_limit_text(max_bytes));
+  // Read at most one byte past the limit: a file that grew since fstat is refused all the same.
+  std::string text;
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw ConfigError(path + ": cannot read the file (" + std::strerror(errno) + ")");
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes)
+      throw ConfigError(path + ": more than " + std::to_string(max_bytes) + " bytes, too large: " + size_limit_text(max_bytes));
+  }
+  return text;
+}
 
 std::string Range::describe() const {
   const bool lo_inf = std::isinf(lo), hi_inf = std::isinf(hi);
@@ -40,16 +191,18 @@ std::string Range::describe() const {
 Config::Config(YAML::Node node, std::string file, std::string path)
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
 
-Config Config::load_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open the file (" + std::strerror(errno) + ")");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse(text.str(), path);
+Config Config::load_file(const std::string& path, const std::vector<ListLimit>& limits) {
+  return parse(read_config_text(path), path, limits);
 }
 
-Config Config::parse(const std::string& text, const std::string& origin) {
+Config Config::parse(const std::string& text, const std::string& origin, const std::vector<ListLimit>& limits) {
   try {
+    {
+      std::istringstream in(text);
+      YAML::Parser events(in);
+      StructureScan scan(origin, limits);
+      events.HandleNextDocument(scan);  // the first document, the one YAML::Load reads
+    }
     YAML::Node root = YAML::Load(text);
     if (!root.IsMap()) throw ConfigError(origin + ": expected a YAML mapping at the top level");
     return Config(root, origin, "");
@@ -74,11 +227,35 @@ std::string Config::directory() const {
 void Config::fail(const std::string& what) const { throw ConfigError(where() + ": " + what); }
 
 void Config::fail(const std::string& key, const std::string& what) const {
-  const YAML::Node child = node_.IsMap() ? node_[key] : YAML::Node();
-  std::string w = file_;
-  const YAML::Mark mark = (child.IsDefined() && child.Mark().line >= 0) ? child.Mark() : node_.Mark();
-  if (mark.line >= 0) w += ":" + std::to_string(mark.line + 1);
-  throw ConfigError(w + ": " + child_path(key) + ": " + what);
+  const Config child = entry(key);
+  if (child.node_.IsDefined() && child.node_.Mark().line >= 0) child.fail(what);
+  // No line of its own (an absent key, or a value set from the command line): the mapping's line, when
+  // the entry belongs to the mapping's file.
+  std::string w = child.file_;
+  if (child.file_ == file_ && node_.Mark().line >= 0) w += ":" + std::to_string(node_.Mark().line + 1);
+  throw ConfigError(w + ": " + child.path_ + ": " + what);
+}
+
+Config Config::entry(const std::string& key) const {
+  if (!node_.IsMap()) return Config(YAML::Node(YAML::NodeType::Undefined), file_, child_path(key));
+  const YAML::Node child = node_[key];
+  Config c(child, file_, child_path(key));
+  c.grafts_ = grafts_;
+  if (grafts_ && child.IsDefined())
+    for (const Graft& g : *grafts_)
+      if (g.node.is(child)) {
+        c.file_ = g.file;
+        c.path_ = g.path;
+      }
+  return c;
+}
+
+void Config::graft(const std::string& key, const Config& value) {
+  if (!node_.IsMap()) fail("expected a mapping to set '" + key + "' in, got " + scalar_text(node_));
+  node_[key] = value.node_;
+  auto grafts = grafts_ ? std::make_shared<std::vector<Graft>>(*grafts_) : std::make_shared<std::vector<Graft>>();
+  grafts->push_back({value.node_, value.file_, value.path_});
+  grafts_ = std::move(grafts);
 }
 
 bool Config::has(const std::string& key) const { return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull(); }
@@ -86,17 +263,19 @@ bool Config::has(const std::string& key) const { return node_.IsMap() && node_[k
 Config Config::at(const std::string& key) const {
   if (!node_.IsMap()) fail("expected a mapping with key '" + key + "', got " + scalar_text(node_));
   if (!has(key)) fail("missing required key '" + key + "'");
-  return Config(node_[key], file_, child_path(key));
+  return entry(key);
 }
 
 std::optional<Config> Config::find(const std::string& key) const {
   if (!has(key)) return std::nullopt;
-  return Config(node_[key], file_, child_path(key));
+  return entry(key);
 }
 
 Config Config::at(size_t index) const {
   if (!node_.IsSequence() || index >= node_.size()) fail("expected a list with at least " + std::to_string(index + 1) + " entries");
-  return Config(node_[index], file_, path_ + "[" + std::to_string(index) + "]");
+  Config c(node_[index], file_, path_ + "[" + std::to_string(index) + "]");
+  c.grafts_ = grafts_;
+  return c;
 }
 
 size_t Config::size() const { return node_.IsSequence() ? node_.size() : 0; }

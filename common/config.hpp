@@ -7,7 +7,9 @@
 // Nothing here is used after start-up; a bad file is refused before any process starts its loop.
 #include <yaml-cpp/yaml.h>
 
+#include <cstddef>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -31,14 +33,38 @@ struct Range {
   std::string describe() const;
 };
 
+// The largest configuration file read. The largest in config/ is 3.2 kB; yaml-cpp's tree takes about
+// 70 bytes of memory per byte of text (a 12 MB list of seeks took 821 MB), so 1 MiB bounds a load near 70 MB.
+inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{1} << 20;
+
+// The text of a configuration file, checked before it is read: a regular file (a FIFO, a device, a socket
+// or a directory is refused at once, naming what it is, and never opened for a blocking read) of at most
+// `max_bytes`. Every refusal is a ConfigError naming the path.
+std::string read_config_text(const std::string& path, std::size_t max_bytes = kMaxConfigFileBytes);
+
+// A list at key path `path` ("seeks", "plant.modes") that holds at most `max_entries` entries. The parse
+// refuses the entry past the limit at its own line, while scanning, before any tree is built.
+struct ListLimit {
+  std::string path;
+  std::size_t max_entries = 0;
+  std::string per_what;  // "per scenario": completes "at most N seeks per scenario"
+};
+
 class Config {
  public:
-  // Loads a file; a missing file or a YAML syntax error is a ConfigError naming file and line.
-  static Config load_file(const std::string& path);
+  // Loads a file (read_config_text) and parses it. A missing file, one that is not a regular file or too
+  // large, a YAML syntax error, a key given twice in one mapping or a list past its limit is a ConfigError
+  // naming the file and the line.
+  static Config load_file(const std::string& path, const std::vector<ListLimit>& limits = {});
   // Parses text (for tests and for scenarios embedded in messages); `origin` stands in for the file.
-  static Config parse(const std::string& text, const std::string& origin);
+  static Config parse(const std::string& text, const std::string& origin, const std::vector<ListLimit>& limits = {});
 
   Config(YAML::Node node, std::string file, std::string path);
+
+  // Sets `key` of this mapping to `value`, a node of another file (the scenario's plant_overrides on a
+  // plant file). The mapping's tree is changed in place; the entry keeps the file, key path and line it
+  // was written at, so an error in it names that file and line, not this mapping's file.
+  void graft(const std::string& key, const Config& value);
 
   bool has(const std::string& key) const;
   Config at(const std::string& key) const;         // required mapping entry
@@ -76,9 +102,17 @@ class Config {
 
  private:
   std::string child_path(const std::string& key) const;
+  // The entry `key` of this mapping, with the file and key path it was written at (grafted or this file's).
+  Config entry(const std::string& key) const;
   YAML::Node node_;
   std::string file_;
   std::string path_;
+  // Entries grafted from other files into this tree: the node, its file and its key path there.
+  struct Graft {
+    YAML::Node node;
+    std::string file, path;
+  };
+  std::shared_ptr<const std::vector<Graft>> grafts_;
 };
 
 }  // namespace hddservo

@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
   CLI::App app{"hddservo bridge: hot channels from shared memory onto LCM"};
   std::string scenario_path;
   HotChannelOptions hot_options;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   hot_options.add_to(app);
   bool no_rt = false;
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the bridge");

@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   std::string scenario_path;
   bool lockstep = false, no_rt = false, hold_on_miss = false;
   int64_t inject_every = 0, inject_us = 0;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_flag("--lockstep", lockstep, "wait for the reference of each sample instead of holding the last one");
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   app.add_option("--inject-delay-every", inject_every, "stress: every N samples, spend extra time in the loop")

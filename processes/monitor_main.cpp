@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   bool quiet = false, no_rt = false;
   std::string log_path;
   bool plots = false;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_option("--out", out_dir, "folder for summary.json")->required();
   app.add_option("--mode", mode, "run mode recorded in the summary (launch | lockstep: lossless hot channels)")
       ->check(CLI::IsMember({"launch", "lockstep"}));

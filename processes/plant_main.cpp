@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   std::string scenario_path;
   bool lockstep = false, no_rt = false;
   double start_delay_s = 0.2;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_flag("--lockstep", lockstep, "wait for each control instead of the clock");
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   app.add_option("--start-delay", start_delay_s, "seconds between start-up and sample 0");

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   CLI::App app{"hddservo reference generator"};
   std::string scenario_path;
   bool no_rt = false, lockstep = false;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   app.add_flag("--lockstep", lockstep, "no wall clock: the position window follows the samples only");
   HotChannelOptions hot_options;

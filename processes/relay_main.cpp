@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   std::string scenario_path;
   HotChannelOptions hot_options;
   bool no_rt = false;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   hot_options.add_to(app);
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO / mlockall for the relay");
   CLI11_PARSE(app, argc, argv);

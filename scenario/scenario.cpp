@@ -24,14 +24,17 @@ Config section(const Config& scenario, const std::string& key) {
 // The plant section with the scenario's plant_overrides applied. The section's own tree is changed in
 // place, not a YAML::Clone of it: a clone carries no marks, and every error in the plant file then named
 // line 1 instead of the key's line. The tree is this scenario's own (loaded for it by section() or inline
-// in its file), so nothing else sees the change; an overriding key keeps the scenario file's mark.
-Config merged(const Config& base, const std::optional<Config>& overrides, const Overrides& o) {
-  YAML::Node node = base.node();
-  if (overrides)
-    for (const std::string& key : overrides->keys()) node[key] = overrides->node()[key];
-  if (o.variation_case) node["variation_case"] = *o.variation_case;
-  const bool changed = (overrides && overrides->node().size() > 0) || o.variation_case;
-  return Config(node, changed ? base.file() + " (with the scenario's plant_overrides)" : base.file(), base.path());
+// in its file), so nothing else sees the change. An overriding entry is grafted: an error in it names the
+// scenario file, its line and plant_overrides.KEY; an error in the plant's own keys names the plant file.
+Config merged(Config base, const std::optional<Config>& overrides, const Overrides& o) {
+  if (overrides) {
+    if (!overrides->is_map()) overrides->fail("expected a mapping of plant keys to override");
+    for (const std::string& key : overrides->keys())  // a null value too: it unsets the plant's key
+      base.graft(key, Config(overrides->node()[key], overrides->file(), overrides->path() + "." + key));
+  }
+  if (o.variation_case)
+    base.graft("variation_case", Config(YAML::Node(*o.variation_case), "the command line (--cases)", "variation_case"));
+  return base;
 }
 
 ProcessRt process_rt(const std::optional<Config>& rt, const std::string& key, ProcessRt fallback) {
@@ -50,7 +53,9 @@ int64_t ScenarioSpec::samples() const { return static_cast<int64_t>(std::llround
 
 
 ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
-  const Config c = Config::load_file(path);
+  // The seeks list is bounded while it is scanned: a longer one is refused at the entry that goes over,
+  // before a tree of it is built.
+  const Config c = Config::load_file(path, {{"seeks", kMaxSeeks, "per scenario (the reference generator's pool)"}});
   c.expect_only({"name", "description", "plant", "plant_overrides", "controller", "refgen", "disturbances", "seed",
                  "initial_position", "duration_s", "seeks", "settle_band", "settle_window_s", "criteria", "realtime"});
   ScenarioSpec s{.file = path,
@@ -59,6 +64,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
                  .controller_config = section(c, "controller"),
                  .refgen_config = section(c, "refgen"),
                  .disturbances = c.find("disturbances")};
+  s.description = c.string("description", "");  // text for people: a string, never a structure
   s.seed = o.seed ? *o.seed : static_cast<uint64_t>(c.integer("seed", 1, 0, std::numeric_limits<long>::max()));
   s.initial_position = c.number("initial_position", 0.0, Range{});
   const double file_duration_s = c.number("duration_s", Range{0.0, 3600.0, true});
@@ -67,6 +73,9 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.settle_window_s = c.number("settle_window_s", 0.02, Range::positive());
   s.sample_time_s = s.plant_config.number("sample_time_s", Range{1e-7, 1.0});
   const double last_track = s.plant_config.number("last_track", 1e9, Range::positive());
+  // The file that gives last_track (the plant file, or the scenario under plant_overrides).
+  const std::string last_track_file =
+      s.plant_config.has("last_track") ? s.plant_config.at("last_track").file() : s.plant_config.file();
   if (s.initial_position < 0.0 || s.initial_position > last_track)
     c.fail("initial_position", "expected a position in [0, " + format_exact(last_track) + "] (the plant's last_track)");
   if (auto seeks = c.find("seeks")) {
@@ -78,7 +87,7 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
       const double target = e.number("target", Range{});
       if (target < 0.0 || target > last_track)
         e.fail("target", "seek beyond the plant's stroke: expected a target in [0, " + format_exact(last_track) +
-                             "] (last_track of " + s.plant_config.file() + "), got " + format_exact(target));
+                             "] (last_track of " + last_track_file + "), got " + format_exact(target));
       // A shorter run (--duration) keeps the seeks that start inside it.
       if (at < s.duration_s) s.seeks.push_back({static_cast<int64_t>(std::llround(at / s.sample_time_s)), target});
     }

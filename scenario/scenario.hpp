@@ -78,9 +78,15 @@ struct RealtimeSpec {
   std::string plant_clock = "sleep";
 };
 
+// The most seeks a scenario lists: the reference generator plans every seek into its fixed pool of 64
+// before the plant starts (refgen/streamer.hpp), and `servo launch` takes at most 63 per run (one fewer
+// than the pool), so a scenario that loads runs both in `servo sim` and live.
+inline constexpr std::size_t kMaxSeeks = refgen::ReferenceStreamer::kPoolSize - 1;
+
 struct ScenarioSpec {
   std::string file;
   std::string name;
+  std::string description;
   Config plant_config;
   Config controller_config;
   Config refgen_config;

@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
   std::optional<double> duration;
   bool lockstep = false, no_rt = false, quiet = false, plots = false, report = true;
   int64_t inject_every = 0, inject_us = 0;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_option("--out", out_dir, "output folder: summary.json, run.lcmlog, process logs");
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
   app.add_flag("--lockstep", lockstep, "the plant waits for each control instead of the clock (equals servo sim)");

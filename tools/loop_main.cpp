@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Loop analysis of a scenario: open loop, sensitivity, margins (no run)"};
   std::string scenario_path, out_dir = "out/loop";
   std::optional<int> variation_case;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_option("--out", out_dir, "output folder");
   app.add_option("--case", variation_case, "IEEJ plant variation (plant_overrides.variation_case)");
   std::string log_level = "info";

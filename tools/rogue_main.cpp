@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   CLI::App app{"hddservo rogue publisher: wrong-sender, bad-size and garbage messages on HDD_CONTROL"};
   std::string scenario_path;
   int64_t count = 0, interval_us = 1000;
-  app.add_option("scenario", scenario_path, "scenario YAML of the running launch")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML of the running launch")->required();
   app.add_option("--count", count, "messages to send")->required()->check(CLI::PositiveNumber);
   app.add_option("--interval-us", interval_us, "time between two messages [us]")->check(CLI::Range(1, 1000000));
   int64_t from_sample = 0;

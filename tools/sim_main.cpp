@@ -23,15 +23,14 @@ int main(int argc, char** argv) {
   std::optional<double> duration;
   std::optional<uint64_t> seed;
   bool plots = false, csv = true, report = true;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_option("--out", out_dir, "output folder");
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "override the scenario seed");
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   app.add_flag("--plots", plots, "write SVG plots of the run");
   std::string controller_path;
-  app.add_option("--controller", controller_path, "a controller YAML to run in place of the scenario's")
-      ->check(CLI::ExistingFile);
+  app.add_option("--controller", controller_path, "a controller YAML to run in place of the scenario's");
   std::string skips_from;
   app.add_option("--plant-skips-from", skips_from,
                  "a launch's summary.json: replay the samples its plant skipped (skipped_runs), so the loop meets the same gaps offline")

@@ -4,8 +4,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+#include <fcntl.h>
+
+#include <chrono>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <thread>
 
 namespace hddservo {
 namespace {
@@ -127,6 +135,150 @@ TEST(FormatExact, ShortestFormThatGivesTheNumberBack) {
   EXPECT_EQ(format_number(100000.001), "100000");  // measured values keep six digits
   const Config c = Config::parse("x: 1.0000001\n", "r.yaml");
   EXPECT_EQ(error_of([&] { c.number("x", Range::closed(0.0, 1.0)); }), "r.yaml:1: x: expected a number in [0, 1], got 1.0000001");
+}
+
+// yaml-cpp's tree keeps one of two equal keys; the loader refuses the mapping, naming both lines and the key,
+// at any depth, in a file on disk as in text.
+TEST(Config, DuplicateKeyNamesTheFileBothLinesAndTheKey) {
+  EXPECT_EQ(error_of([] { Config::parse("a: 1\nduration_s: 2\nb: 3\nduration_s: 4\n", "s.yaml"); }),
+            "s.yaml:4: duration_s: the key 'duration_s' is given twice in one mapping, at lines 2 and 4; expected each key once");
+  EXPECT_EQ(error_of([] { Config::parse("plant:\n  modes:\n    - { zeta: 0.5 }\n    - { zeta: 0.5, zeta: 0.6 }\n", "p.yaml"); }),
+            "p.yaml:4: plant.modes[1].zeta: the key 'zeta' is given twice in one mapping, at lines 4 and 4; expected each key once");
+  EXPECT_EQ(error_of([] { Config::parse("rt:\n  plant:\n    cpu: 1\n  plant: { cpu: 2 }\n", "r.yaml"); }),
+            "r.yaml:4: rt.plant: the key 'plant' is given twice in one mapping, at lines 2 and 4; expected each key once");
+  // The same key in two mappings, or in two entries of a list, is no repeat.
+  EXPECT_EQ(error_of([] { Config::parse("a: { x: 1 }\nb: { x: 2 }\nl:\n  - { x: 1 }\n  - { x: 2 }\n", "ok.yaml"); }), "(no error)");
+  // The values are read as written (the scan does not disturb the tree).
+  const Config ok = Config::parse("a: { x: 1 }\nb: { x: 2.5 }\n", "ok.yaml");
+  EXPECT_EQ(ok.at("b").number("x"), 2.5);
+  const std::string path = (std::filesystem::temp_directory_path() / ("dup_" + std::to_string(::getpid()) + ".yaml")).string();
+  std::ofstream(path) << "kp: 1\n# the gain again\nkp: 2\n";
+  EXPECT_EQ(error_of([&] { Config::load_file(path); }),
+            path + ":3: kp: the key 'kp' is given twice in one mapping, at lines 1 and 3; expected each key once");
+  std::filesystem::remove(path);
+}
+
+// Aliases are not expanded by the scan: a self-referring anchor and a billion laughs load at once.
+TEST(Config, AliasesDoNotMultiplyTheScan) {
+  std::string laughs = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 12; ++i) {
+    laughs += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int j = 0; j < 10; ++j) laughs += std::string(j ? ", " : "") + "*a" + std::to_string(i - 1);
+    laughs += "]\n";
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const Config c = Config::parse(laughs, "laughs.yaml");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
+  EXPECT_EQ(c.at("a11").size(), 10u);
+}
+
+// Every file is checked before it is read: only a regular file, of at most kMaxConfigFileBytes.
+class ConfigFileChecks : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("hdd_cfgfile_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(ConfigFileChecks, ADirectoryIsRefusedNamingWhatItIs) {
+  EXPECT_EQ(error_of([&] { Config::load_file(dir_.string()); }), dir_.string() + ": a directory, expected a regular YAML file");
+}
+
+TEST_F(ConfigFileChecks, ADeviceIsRefusedNamingWhatItIs) {
+  EXPECT_EQ(error_of([] { Config::load_file("/dev/null"); }), "/dev/null: a character device, expected a regular YAML file");
+}
+
+TEST_F(ConfigFileChecks, AMissingFileNamesThePath) {
+  const std::string path = (dir_ / "none.yaml").string();
+  EXPECT_EQ(error_of([&] { Config::load_file(path); }), path + ": cannot open the file (No such file or directory)");
+}
+
+// A FIFO is refused at once, never opened for a blocking read. (Were it opened so, the writer below would
+// let the read end after 3 s, and the message would not be this one.)
+TEST_F(ConfigFileChecks, AFifoIsRefusedAtOnce) {
+  const std::string fifo = (dir_ / "plant.yaml").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread writer([&] {
+    std::unique_lock<std::mutex> lock(m);
+    if (cv.wait_for(lock, std::chrono::seconds(3), [&] { return done; })) return;
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+  });
+  const auto start = std::chrono::steady_clock::now();
+  const std::string msg = error_of([&] { Config::load_file(fifo); });
+  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  {
+    std::lock_guard<std::mutex> lock(m);
+    done = true;
+  }
+  cv.notify_all();
+  writer.join();
+  EXPECT_EQ(msg, fifo + ": a FIFO (named pipe), expected a regular YAML file");
+  EXPECT_LT(elapsed_s, 1.0);
+}
+
+// On the limit (1 MiB = 1048576 bytes) a file loads; one byte past it, it is refused with its size and
+// the limit, before it is read.
+TEST_F(ConfigFileChecks, SizeLimitOnJustInsideAndJustPast) {
+  const size_t limit = size_t{1} << 20;
+  auto write_of_size = [&](size_t bytes) {
+    const std::string head = "kp: 1.5\n#";
+    std::string text = head + std::string(bytes - head.size() - 1, 'x') + "\n";
+    const std::string path = (dir_ / ("f" + std::to_string(bytes) + ".yaml")).string();
+    std::ofstream(path, std::ios::binary) << text;
+    EXPECT_EQ(std::filesystem::file_size(path), bytes);
+    return path;
+  };
+  for (size_t bytes : {limit - 1, limit}) {
+    const std::string path = write_of_size(bytes);
+    EXPECT_EQ(error_of([&] { EXPECT_EQ(Config::load_file(path).number("kp"), 1.5); }), "(no error)") << bytes;
+  }
+  const std::string past = write_of_size(limit + 1);
+  EXPECT_EQ(error_of([&] { Config::load_file(past); }),
+            past + ": 1048577 bytes, too large: the limit of a configuration file is 1048576 bytes");
+}
+
+// A list with a stated maximum: on the limit it loads; the entry past it is refused at its own line,
+// while scanning (the malformed text after it is never reached).
+TEST(Config, ListLimitRefusesTheEntryPastItAtItsLine) {
+  auto list_of = [](int n, const std::string& tail = "") {
+    std::string t = "name: x\nseeks:\n";
+    for (int i = 0; i < n; ++i) t += "  - { at_s: " + std::to_string(i) + ", target: 1 }\n";
+    return t + tail;
+  };
+  const std::vector<ListLimit> limits = {{"seeks", 3, "per scenario"}};
+  EXPECT_EQ(Config::parse(list_of(3), "s.yaml", limits).at("seeks").size(), 3u);
+  EXPECT_EQ(error_of([&] { Config::parse(list_of(4), "s.yaml", limits); }),
+            "s.yaml:6: seeks[3]: more than 3 entries; expected at most 3 seeks per scenario");
+  EXPECT_EQ(error_of([&] { Config::parse(list_of(5, "  - { at_s: [\n"), "s.yaml", limits); }),
+            "s.yaml:6: seeks[3]: more than 3 entries; expected at most 3 seeks per scenario");
+  // Only the list at that key path: another list, or "seeks" under another key, is not bounded by it.
+  EXPECT_EQ(Config::parse("other:\n  seeks: [1, 2, 3, 4, 5]\n", "s.yaml", limits).at("other").at("seeks").size(), 5u);
+  // A flow list goes over on its own line too.
+  EXPECT_EQ(error_of([&] { Config::parse("a: 1\nseeks: [1, 2, 3, 4]\n", "s.yaml", limits); }),
+            "s.yaml:2: seeks[3]: more than 3 entries; expected at most 3 seeks per scenario");
+}
+
+// A grafted entry (plant_overrides onto a plant file) names the file, key path and line it was written
+// at; the mapping's own entries keep theirs.
+TEST(Config, GraftedEntryNamesItsOwnFileAndLine) {
+  Config plant = Config::parse("model: m\nkv: 1\nky: 2\n", "plant.yaml");
+  const Config scenario = Config::parse("name: s\nplant_overrides:\n  ky: -3\n  bogus: 1\n", "scenario.yaml");
+  const Config overrides = scenario.at("plant_overrides");
+  for (const std::string& key : overrides.keys()) plant.graft(key, overrides.at(key));
+  EXPECT_EQ(plant.number("ky", Range{}), -3.0) << "the override's value wins";
+  EXPECT_EQ(error_of([&] { plant.number("ky", Range::positive()); }),
+            "scenario.yaml:3: plant_overrides.ky: expected a number > 0, got -3");
+  EXPECT_EQ(error_of([&] { plant.expect_only({"model", "kv", "ky"}); }),
+            "scenario.yaml:4: plant_overrides.bogus: unknown key; expected one of: model, kv, ky");
+  EXPECT_EQ(error_of([&] { plant.number("kv", Range::closed(5, 6)); }), "plant.yaml:2: kv: expected a number in [5, 6], got 1");
+  EXPECT_EQ(error_of([&] { plant.number("missing"); }), "plant.yaml:1: missing required key 'missing'");
 }
 
 TEST(Config, FallbacksApplyOnlyWhenAbsent) {

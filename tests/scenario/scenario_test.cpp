@@ -3,10 +3,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <fstream>
+#include <mutex>
+#include <thread>
 
 #include "scenario/run.hpp"
 
@@ -126,6 +136,188 @@ TEST(Scenario, SeekTargetsAndInitialPositionAtTheEdgesOfTheStroke) {
     EXPECT_THAT(msg, HasSubstr(path + ":7: seeks[0].target: expected a number, got \"" + bad + "\"")) << bad;
     const auto [ipath, imsg] = load_with(std::string("initial_position: ") + bad + "\n");
     EXPECT_THAT(imsg, HasSubstr(ipath + ":6: initial_position: expected a number, got \"" + bad + "\"")) << bad;
+  }
+}
+
+// yaml-cpp would keep one of two duration_s silently; the loader names the file, both lines and the key.
+TEST(Scenario, KeyGivenTwiceIsRefusedWithBothLines) {
+  TempScenario t(base_text() + "settle_band: 0.2\nduration_s: 0.3\n");
+  EXPECT_EQ(error_of([&] { load_scenario(t.path); }),
+            t.path + ":7: duration_s: the key 'duration_s' is given twice in one mapping, at lines 5 and 7; expected each key once");
+  TempScenario nested(base_text() + "seeks:\n  - { at_s: 0.05, target: 10, target: 20 }\n");
+  EXPECT_EQ(error_of([&] { load_scenario(nested.path); }),
+            nested.path + ":7: seeks[0].target: the key 'target' is given twice in one mapping, at lines 7 and 7; expected each key once");
+  TempScenario rt(base_text() + "realtime:\n  plant: { cpu: 1 }\n  spin_us: 3\n  plant: { cpu: 0 }\n");
+  EXPECT_EQ(error_of([&] { load_scenario(rt.path); }),
+            rt.path + ":9: realtime.plant: the key 'plant' is given twice in one mapping, at lines 7 and 9; expected each key once");
+}
+
+// description is text for people: a string (any scalar), read back as written; a list or a mapping is refused at its line.
+TEST(Scenario, DescriptionMustBeAString) {
+  TempScenario ok(base_text() + "description: a short seek on the skeleton plant\n");
+  EXPECT_EQ(load_scenario(ok.path).description, "a short seek on the skeleton plant");
+  TempScenario map(base_text() + "description: { a: 1 }\n");
+  EXPECT_EQ(error_of([&] { load_scenario(map.path); }), map.path + ":6: description: expected a string, got a mapping");
+  TempScenario list(base_text() + "description: [one, two]\n");
+  EXPECT_EQ(error_of([&] { load_scenario(list.path); }), list.path + ":6: description: expected a string, got a list");
+  TempScenario block(base_text() + "description:\n  - one\n");
+  EXPECT_EQ(error_of([&] { load_scenario(block.path); }), block.path + ":7: description: expected a string, got a list");
+}
+
+std::string seeks_text(int n, const std::string& tail = "") {
+  std::string t = "seeks:\n";
+  for (int i = 0; i < n; ++i)
+    t += "  - { at_s: " + std::to_string(0.001 * (i + 1)) + ", target: " + std::to_string(100 * (i + 1)) + " }\n";
+  return t + tail;
+}
+
+// At most 63 seeks (kMaxSeeks): 63 load and are read back; the 64th is refused at its line (line 6 holds
+// "seeks:", entry i is on line 7 + i), while scanning: the malformed text after it is never reached.
+TEST(Scenario, SeekListOnAndPastItsMaximum) {
+  TempScenario on(base_text() + seeks_text(63));
+  const ScenarioSpec s = load_scenario(on.path);
+  ASSERT_EQ(s.seeks.size(), 63u);
+  for (size_t i = 0; i < s.seeks.size(); ++i) {
+    EXPECT_EQ(s.seeks[i].start_seq, std::llround(0.001 * static_cast<double>(i + 1) / 2e-4)) << i;
+    EXPECT_EQ(s.seeks[i].target, 100.0 * static_cast<double>(i + 1)) << i;
+  }
+  const std::string over = ":70: seeks[63]: more than 63 entries; expected at most 63 seeks per scenario (the reference generator's pool)";
+  TempScenario past(base_text() + seeks_text(64));
+  EXPECT_EQ(error_of([&] { load_scenario(past.path); }), past.path + over);
+  TempScenario broken(base_text() + seeks_text(100, "  - { at_s: [\n"));
+  EXPECT_EQ(error_of([&] { load_scenario(broken.path); }), broken.path + over);
+}
+
+// A scenario of more than 1 MiB (kMaxConfigFileBytes) is refused with its size and the limit, before it is read.
+TEST(Scenario, OversizedScenarioIsRefusedBeforeItIsRead) {
+  std::string text = base_text() + "#";
+  text += std::string((size_t{1} << 20) + 1 - text.size() - 1, 'x') + "\n";
+  TempScenario big(text);
+  ASSERT_EQ(fs::file_size(big.path), (size_t{1} << 20) + 1);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(error_of([&] { load_scenario(big.path); }),
+            big.path + ": 1048577 bytes, too large: the limit of a configuration file is 1048576 bytes");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.5);
+}
+
+TEST(Scenario, MissingOrDirectoryScenarioNamesThePath) {
+  const std::string missing = std::string(HDD_SOURCE_DIR) + "/config/scenarios/no_such_scenario.yaml";
+  EXPECT_EQ(error_of([&] { load_scenario(missing); }), missing + ": cannot open the file (No such file or directory)");
+  const std::string dir = std::string(HDD_SOURCE_DIR) + "/config/scenarios";
+  EXPECT_EQ(error_of([&] { load_scenario(dir); }), dir + ": a directory, expected a regular YAML file");
+}
+
+// Exit status and stderr of a command.
+std::pair<int, std::string> run_command(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (p == nullptr) return {-1, "popen failed"};
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+// Every tool that takes a scenario refuses a missing one, or a directory, with its path and exit 2 (a
+// config error), as it refuses a bad key; none starts a process first.
+TEST(Scenario, ToolsExitTwoNamingAMissingScenario) {
+  const std::string missing = std::string(HDD_BINARY_DIR) + "/no_such_scenario.yaml";
+  const std::string dir = std::string(HDD_SOURCE_DIR) + "/config";
+  int tried = 0;
+  for (const char* tool : {"tools/hddservo_sim", "tools/hddservo_loop", "tools/hddservo_launch"}) {
+    const std::string bin = std::string(HDD_BINARY_DIR) + "/" + tool;
+    if (!fs::exists(bin)) continue;  // not built in this tree: the tools are built with `servo test`
+    ++tried;
+    const auto [status, text] = run_command(bin + " " + missing + " --out " + HDD_BINARY_DIR + "/missing_scenario_out");
+    EXPECT_EQ(status, 2) << tool << ": " << text;
+    EXPECT_THAT(text, HasSubstr(missing + ": cannot open the file (No such file or directory)")) << tool;
+    const auto [dstatus, dtext] = run_command(bin + " " + dir + " --out " + HDD_BINARY_DIR + "/missing_scenario_out");
+    EXPECT_EQ(dstatus, 2) << tool << ": " << dtext;
+    EXPECT_THAT(dtext, HasSubstr(dir + ": a directory, expected a regular YAML file")) << tool;
+  }
+  // The scripts behind `servo stress` and `servo gaps` refuse it before any load, baseline or run.
+  const std::string src = HDD_SOURCE_DIR;
+  for (const std::string& script : {src + "/tools/stress " + HDD_BINARY_DIR + " --no-load --scenario " + missing,
+                                    src + "/tools/gap_study " + HDD_BINARY_DIR + " " + missing}) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto [status, text] = run_command(script);
+    EXPECT_EQ(status, 2) << script << ": " << text;
+    EXPECT_THAT(text, HasSubstr(missing)) << script;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0) << script;
+  }
+  if (tried == 0) GTEST_SKIP() << "no tool built under " << HDD_BINARY_DIR << "/tools";
+}
+
+// Each scenario key's range (scenario/scenario.cpp, common/config.hpp Range): a value on each limit and
+// one just inside are loaded and read back from the struct; one just outside is refused with the file,
+// the line, the key path and the range. Open bounds (duration_s > 0, settle_band > 0 ...) refuse the limit.
+struct KeyCase {
+  std::string key_path;  // as the error names it
+  std::string yaml;      // the line, with {} for the value
+  std::vector<std::string> accepted;
+  std::vector<std::string> refused;
+  std::string expected;  // the range as the error states it
+  std::function<double(const ScenarioSpec&)> read_back;
+};
+
+std::string with_value(std::string line, const std::string& v) { return line.replace(line.find("{}"), 2, v); }
+
+TEST(ScenarioKeyRanges, OnInsideAndOutsideEachLimitAndReadBack) {
+  const std::string head = "plant: ../plants/skeleton_double_integrator.yaml\n"
+                           "controller: ../controllers/pd_lead_skeleton.yaml\n"
+                           "refgen: { profile: step }\n";  // lines 1-3; the key under test on line 4
+  const std::string dur = "duration_s: 0.2\n";
+  const std::vector<KeyCase> cases = {
+      {"duration_s", "duration_s: {}\n", {"3600", "3599.999", "0.0002", "1e-300"}, {"0", "-0.001", "3600.001"},
+       "a number in (0, 3600]", [](const ScenarioSpec& s) { return s.duration_s; }},
+      {"settle_band", "settle_band: {}\n" + dur, {"1e-300", "0.3"}, {"0", "-1e-300"}, "a number > 0",
+       [](const ScenarioSpec& s) { return s.settle_band; }},
+      {"settle_window_s", "settle_window_s: {}\n" + dur, {"1e-300", "0.05"}, {"0", "-0.001"}, "a number > 0",
+       [](const ScenarioSpec& s) { return s.settle_window_s; }},
+      {"seed", "seed: {}\n" + dur, {"0", "1", "9223372036854775807"}, {"-1"}, "a whole number in [0, 9223372036854775807]",
+       [](const ScenarioSpec& s) { return static_cast<double>(s.seed); }},
+      {"criteria.settle_time_max_s", "criteria: { settle_time_max_s: {} }\n" + dur, {"1e-300", "0.02"}, {"0"}, "a number > 0",
+       [](const ScenarioSpec& s) { return s.criteria.settle_time_max_s.value(); }},
+      {"criteria.pes_3sigma_max", "criteria: { pes_3sigma_max: {} }\n" + dur, {"1e-300", "0.25"}, {"0", "-0.25"}, "a number > 0",
+       [](const ScenarioSpec& s) { return s.criteria.pes_3sigma_max.value(); }},
+      {"criteria.deadline_misses_max", "criteria: { deadline_misses_max: {} }\n" + dur, {"0", "1", "100"}, {"-1"},
+       "a whole number in [0, 9223372036854775807]",
+       [](const ScenarioSpec& s) { return static_cast<double>(s.criteria.deadline_misses_max.value()); }},
+      {"realtime.time_scale", "realtime: { time_scale: {} }\n" + dur, {"1", "1.000001", "999.999", "1000"},
+       {"0.999999", "1000.001"}, "a number in [1, 1000]", [](const ScenarioSpec& s) { return s.realtime.time_scale; }},
+      {"realtime.lead_samples", "realtime: { lead_samples: {} }\n" + dur, {"1", "2", "4095", "4096"}, {"0", "4097"},
+       "a whole number in [1, 4096]", [](const ScenarioSpec& s) { return static_cast<double>(s.realtime.lead_samples); }},
+      {"realtime.spin_us", "realtime: { spin_us: {} }\n" + dur, {"0", "0.001", "1000"}, {"-0.001", "1000.001"},
+       "a number in [0, 1000]", [](const ScenarioSpec& s) { return s.realtime.spin_us; }},
+      {"realtime.early_wake_us", "realtime: { early_wake_us: {} }\n" + dur, {"0", "999.999", "1000"}, {"-0.001", "1000.001"},
+       "a number in [0, 1000]", [](const ScenarioSpec& s) { return s.realtime.early_wake_us; }},
+      {"realtime.controller_wake_us", "realtime: { controller_wake_us: {} }\n" + dur, {"-1000", "-999.999", "0", "1000"},
+       {"-1000.001", "1000.001"}, "a number in [-1000, 1000]",
+       [](const ScenarioSpec& s) { return s.realtime.controller_wake_us.value(); }},
+      {"realtime.plant.priority", "realtime: { plant: { priority: {} } }\n" + dur, {"0", "1", "98"}, {"-1", "99"},
+       "a whole number in [0, 98]", [](const ScenarioSpec& s) { return static_cast<double>(s.realtime.plant.priority); }},
+      {"realtime.relay.cpu", "realtime: { relay: { cpu: {} } }\n" + dur, {"-1", "0", "1023"}, {"-2", "1024"},
+       "a whole number in [-1, 1023]", [](const ScenarioSpec& s) { return static_cast<double>(s.realtime.relay.cpu); }},
+      {"seeks[0].at_s", "seeks: [ { at_s: {}, target: 10 } ]\n" + dur, {"0", "0.1998"}, {"-0.001", "0.2001"},
+       "a number in [0, 0.2]", [](const ScenarioSpec& s) { return static_cast<double>(s.seeks.at(0).start_seq) * s.sample_time_s; }},
+  };
+  for (const KeyCase& k : cases) {
+    for (const std::string& v : k.accepted) {
+      TempScenario t(head + with_value(k.yaml, v), "range");
+      std::optional<ScenarioSpec> spec;
+      const std::string msg = error_of([&] { spec.emplace(load_scenario(t.path)); });
+      ASSERT_EQ(msg, "(no error)") << k.key_path << " = " << v;
+      const double want = std::stod(v);
+      if (k.key_path == "seeks[0].at_s")  // at_s is kept in samples: the nearest sample time
+        EXPECT_NEAR(k.read_back(*spec), want, spec->sample_time_s / 2) << k.key_path << " = " << v;
+      else
+        EXPECT_EQ(k.read_back(*spec), want) << k.key_path << " = " << v;
+    }
+    for (const std::string& v : k.refused) {
+      TempScenario t(head + with_value(k.yaml, v), "range");
+      EXPECT_EQ(error_of([&] { load_scenario(t.path); }), t.path + ":4: " + k.key_path + ": expected " + k.expected + ", got " + v)
+          << k.key_path << " = " << v;
+    }
   }
 }
 
@@ -306,8 +498,98 @@ TEST_F(IncludedFileLines, KeyInAPlantFileUnderPlantOverrides) {
   const std::string s = scenario("../plants/p.yaml", "plant_overrides: { input_limit: 0.4 }\n");
   const ScenarioSpec spec = load_scenario(s);
   const std::string msg = error_of([&] { build_parts(spec); });
-  EXPECT_THAT(msg, HasSubstr(":12: input_delay_s: expected a number in [0, ")) << msg;
-  EXPECT_THAT(msg, HasSubstr(fs::path(p).lexically_normal().string())) << msg;
+  EXPECT_THAT(msg, HasSubstr(fs::path(p).lexically_normal().string() + ":12: input_delay_s: expected a number in [0, ")) << msg;
+}
+
+// A key under plant_overrides is the scenario's: its error names the scenario file, its line there and
+// plant_overrides.KEY, not the plant file's name; the plant's own keys keep the plant file and line.
+TEST_F(IncludedFileLines, KeyUnderPlantOverridesNamesTheScenarioFile) {
+  const std::string p = plant("sample_time_s: 2.0e-4");
+  {
+    const std::string s = scenario("../plants/p.yaml", "plant_overrides:\n  input_limit: 0.4\n  bogus_key: 1\n");
+    const ScenarioSpec spec = load_scenario(s);
+    EXPECT_EQ(spec.plant_config.number("input_limit", Range{}), 0.4) << "the override's value";
+    const std::string msg = error_of([&] { build_parts(spec); });
+    EXPECT_THAT(msg, HasSubstr(s + ":8: plant_overrides.bogus_key: unknown key; expected one of: ")) << msg;
+  }
+  {
+    const std::string s = scenario("../plants/p.yaml", "plant_overrides:\n  ky: -2\n");
+    const std::string msg = error_of([&] { build_parts(load_scenario(s)); });
+    EXPECT_THAT(msg, HasSubstr(s + ":7: plant_overrides.ky: expected a number > 0, got -2")) << msg;
+  }
+  {
+    // sample_time_s is read at load: [1e-7, 1] closed, on, inside and past both ends, from the override.
+    for (const char* ok : {"1.0e-7", "1.0000001e-7", "1", "0.9999999"}) {
+      const std::string s = scenario("../plants/p.yaml", std::string("plant_overrides: { sample_time_s: ") + ok + " }\n");
+      EXPECT_EQ(load_scenario(s).sample_time_s, std::stod(ok)) << ok;
+    }
+    for (const char* bad : {"9.999999e-08", "1.0000001"}) {
+      const std::string s = scenario("../plants/p.yaml", std::string("plant_overrides: { sample_time_s: ") + bad + " }\n");
+      EXPECT_EQ(error_of([&] { load_scenario(s); }),
+                s + ":6: plant_overrides.sample_time_s: expected a number in [1e-07, 1], got " + bad) << bad;
+    }
+  }
+  {
+    // A seek past an overridden last_track names the scenario as the file that gives last_track.
+    const std::string s = scenario("../plants/p.yaml", "plant_overrides: { last_track: 500 }\nseeks:\n  - { at_s: 0.05, target: 600 }\n");
+    EXPECT_THAT(error_of([&] { load_scenario(s); }),
+                HasSubstr(s + ":8: seeks[0].target: seek beyond the plant's stroke: expected a target in [0, 500] (last_track of " + s + "), got 600"));
+  }
+  {
+    // The variation case from the command line (--cases) is named so.
+    const std::string s = scenario("../plants/p.yaml");
+    Overrides o;
+    o.variation_case = 3;
+    const std::string msg = error_of([&] { build_parts(load_scenario(s, o)); });
+    EXPECT_THAT(msg, HasSubstr("the command line (--cases): variation_case: unknown key")) << msg;
+  }
+}
+
+// A key given twice in a file the scenario names is refused in that file, at both lines.
+TEST_F(IncludedFileLines, DuplicateKeyInAnIncludedPlantFile) {
+  const std::string p = plant("sample_time_s: 2.0e-4", "\nkv: 900\n");  // kv first on line 7
+  const std::string s = scenario("../plants/p.yaml");
+  EXPECT_THAT(error_of([&] { load_scenario(s); }),
+              HasSubstr(s + ":2: plant: cannot load the file it names: " + fs::path(p).lexically_normal().string() +
+                        ":12: kv: the key 'kv' is given twice in one mapping, at lines 7 and 12; expected each key once"));
+}
+
+TEST_F(IncludedFileLines, DuplicateKeyInAnIncludedControllerFile) {
+  plant("sample_time_s: 2.0e-4");
+  const std::string c = write("c.yaml", "law: pd_lead\nkp: 1\nkd: 2\nlaw: pd_lead\n");
+  const std::string s = write("scenarios/s.yaml", "plant: ../plants/p.yaml\ncontroller: ../c.yaml\nrefgen: { profile: step }\nduration_s: 0.2\n");
+  EXPECT_THAT(error_of([&] { load_scenario(s); }),
+              HasSubstr(fs::path(c).lexically_normal().string() +
+                        ":4: law: the key 'law' is given twice in one mapping, at lines 1 and 4; expected each key once"));
+}
+
+// A FIFO named as the plant file is refused at once (never opened for a blocking read; were it, the
+// writer below would end the read after 3 s with another message).
+TEST_F(IncludedFileLines, AFifoAsThePlantFileIsRefusedAtOnce) {
+  const std::string fifo = (dir_ / "plants" / "p.yaml").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string s = scenario("../plants/p.yaml");
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread writer([&] {
+    std::unique_lock<std::mutex> lock(m);
+    if (cv.wait_for(lock, std::chrono::seconds(3), [&] { return done; })) return;
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+  });
+  const auto start = std::chrono::steady_clock::now();
+  const std::string msg = error_of([&] { load_scenario(s); });
+  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  {
+    std::lock_guard<std::mutex> lock(m);
+    done = true;
+  }
+  cv.notify_all();
+  writer.join();
+  EXPECT_EQ(msg, s + ":2: plant: cannot load the file it names: " + fs::path(fifo).lexically_normal().string() +
+                     ": a FIFO (named pipe), expected a regular YAML file");
+  EXPECT_LT(elapsed_s, 1.0);
 }
 
 // Inputs the scenario fuzz target (tests/fuzz/scenario_fuzz.cpp) is about: whatever the YAML, the loader
