@@ -536,6 +536,13 @@ TEST_F(IncludedFileLines, KeyUnderPlantOverridesNamesTheScenarioFile) {
                 HasSubstr(s + ":8: seeks[0].target: seek beyond the plant's stroke: expected a target in [0, 500] (last_track of " + s + "), got 600"));
   }
   {
+    // plant_overrides itself must be a mapping (a list or a number was once ignored).
+    for (const char* bad : {"[input_limit, 0.4]", "0.4"}) {
+      const std::string s = scenario("../plants/p.yaml", std::string("plant_overrides: ") + bad + "\n");
+      EXPECT_EQ(error_of([&] { load_scenario(s); }), s + ":6: plant_overrides: expected a mapping of plant keys to override") << bad;
+    }
+  }
+  {
     // The variation case from the command line (--cases) is named so.
     const std::string s = scenario("../plants/p.yaml");
     Overrides o;
