@@ -33,7 +33,7 @@ Config merged(Config base, const std::optional<Config>& overrides, const Overrid
       base.graft(key, Config(overrides->node()[key], overrides->file(), overrides->path() + "." + key));
   }
   if (o.variation_case)
-    base.graft("variation_case", Config(YAML::Node(*o.variation_case), "the command line (--cases)", "variation_case"));
+    base.graft("variation_case", Config(YAML::Node(*o.variation_case), "the command line (--cases or --case)", "variation_case"));
   return base;
 }
 

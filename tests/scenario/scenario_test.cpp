@@ -543,12 +543,12 @@ TEST_F(IncludedFileLines, KeyUnderPlantOverridesNamesTheScenarioFile) {
     }
   }
   {
-    // The variation case from the command line (--cases) is named so.
+    // The variation case from the command line (sim --cases, loop --case) is named so.
     const std::string s = scenario("../plants/p.yaml");
     Overrides o;
     o.variation_case = 3;
     const std::string msg = error_of([&] { build_parts(load_scenario(s, o)); });
-    EXPECT_THAT(msg, HasSubstr("the command line (--cases): variation_case: unknown key")) << msg;
+    EXPECT_THAT(msg, HasSubstr("the command line (--cases or --case): variation_case: unknown key")) << msg;
   }
 }
 
