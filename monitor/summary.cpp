@@ -1,5 +1,8 @@
 #include "monitor/summary.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
 
@@ -324,10 +327,34 @@ void add_safety(nlohmann::json& summary, const nlohmann::json& safety) {
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
-  out << j.dump(2) << "\n";
-  if (!out) throw std::runtime_error(path + ": write failed");
+  // Atomic: the whole text goes to a temporary file in the same folder (so rename(2) cannot cross a file
+  // system), is fsync'ed, then renamed over `path`. A reader sees the old file or the new one, never a
+  // truncated one, and a full disk leaves the old file (or none) and an error naming the file and errno.
+  const std::string text = j.dump(2) + "\n";
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  auto fail = [&](const std::string& what, int err) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": cannot write (" + what + ": " + std::strerror(err) + ")");
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("open " + tmp, errno);
+  for (size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : EIO;
+      ::close(fd);
+      fail("write " + tmp, err);
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    fail("fsync " + tmp, err);
+  }
+  if (::close(fd) != 0) fail("close " + tmp, errno);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("rename " + tmp, errno);
 }
 
 }  // namespace hddservo::monitor

@@ -91,7 +91,8 @@ inline constexpr const char* kNoSafetyReport = "the plant sent no safety report"
 // and the sample. A null report (no "safety" event arrived) is recorded as such and fails too.
 void add_safety(nlohmann::json& summary, const nlohmann::json& safety);
 
-// Writes JSON with a trailing newline; throws std::runtime_error naming the file.
+// Writes JSON with a trailing newline, atomically (a temporary file in the same folder, fsync, rename);
+// throws std::runtime_error naming the file and the system's error (strerror), leaving no partial file.
 void write_json(const std::string& path, const nlohmann::json& j);
 
 }  // namespace hddservo::monitor

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <map>
 
 #include "common/write_gate.hpp"
 #include "processes/hot_channels.hpp"
@@ -52,11 +54,16 @@ int main(int argc, char** argv) {
     // the loopback multicast of every position and control costs more than a core (README, "Transports").
     // Joining the launch's namespaces hides /tmp, so the output folder is pinned first.
     const bool hot_from_shm = hot_transport_kind(spec) == transport::TransportKind::shm;
+    // The folder as the user named it, for messages about its files (the pinned path is /proc/self/fd/N).
+    std::map<std::string, std::string> shown_as;
     if (hot_from_shm) {
       const std::filesystem::path log = log_path;
       const bool log_in_out = !log_path.empty() && std::filesystem::equivalent(log.parent_path(), out_dir);
       if (!log_path.empty() && !log_in_out) log_path = transport::pin_directory(log.parent_path().string()) + "/" + log.filename().string();
+      const std::string user_out_dir = out_dir;
       out_dir = transport::pin_directory(out_dir);
+      shown_as[out_dir] = user_out_dir;
+      if (!log_path.empty() && !log_in_out) shown_as[log_path.substr(0, log_path.rfind('/'))] = log.parent_path().string();
       if (log_in_out) log_path = out_dir + "/" + log.filename().string();
       transport::prepare_process_transport(transport::TransportKind::shm, "monitor");
     }
@@ -100,6 +107,17 @@ int main(int argc, char** argv) {
     const int64_t t_start = monotonic_ns();
     int64_t next_status = t_start + 1'000'000'000, stop_at = 0;
     int64_t last_seq_status = -1;
+    // A file the monitor cannot write (a full disk) is said at once, to the launcher too (a "write_failed"
+    // event): the run goes on, and its verdict names the file and the error.
+    std::vector<std::string> write_failures;
+    auto write_failed = [&](std::string why) {
+      for (const auto& [pinned, shown] : shown_as)
+        for (size_t at = why.find(pinned + "/"); at != std::string::npos; at = why.find(pinned + "/", at + shown.size()))
+          why.replace(at, pinned.size(), shown);
+      spdlog::error("{}", why);
+      write_failures.push_back(why);
+      publish_event(bus, kMonitor, "monitor", "write_failed", why);
+    };
     while (true) {
       if (intake) {  // the intake thread fills its ring every millisecond; LCM brings events and timing
         const int handled = drain_intake();
@@ -111,6 +129,7 @@ int main(int argc, char** argv) {
       }
       const int64_t now = monotonic_ns();
       if ((plant_stopped || g_stop_requested) && stop_at == 0) stop_at = now + 500'000'000;  // stragglers
+      if (write_failures.empty() && !ingest.log_error().empty()) write_failed(ingest.log_error());
       if (stop_at != 0 && now >= stop_at) break;
       if (now - t_start > static_cast<int64_t>(max_wait_s * 1e9)) break;
       if (now >= next_status) {
@@ -162,6 +181,7 @@ int main(int argc, char** argv) {
       intake_json["stalls"] = stalls;
     }
     ingest.close_log();  // the log is complete before the summary's work starts (launch waits, then kills)
+    if (write_failures.empty() && !ingest.log_error().empty()) write_failed(ingest.log_error());
     const monitor::Trace trace = builder.finish();
     const bool write_plots = plots;
     const auto seeks = monitor::seeks_from_trace(trace, spec.initial_position);
@@ -174,11 +194,29 @@ int main(int argc, char** argv) {
     monitor::add_safety(summary, safety);
     monitor::add_completeness(summary, builder, {.plant_stopped = plant_stopped, .source = "the run"});
     if (!intake_json.is_null()) summary["monitor_intake"] = intake_json;
-    monitor::write_json(out_dir + "/summary.json", summary);
-    scenario::write_trace_csv(out_dir + "/trace.csv", trace);
+    // An incomplete log fails the run by name; the trace and the summary are written after it, so their
+    // own failures reach the launcher as events only.
+    summary["log_write_error"] = nullptr;
+    if (!ingest.log_error().empty()) {
+      summary["log_write_error"] = write_failures.front();  // the log's, with the folder as the user named it
+      summary["passed"] = false;
+      summary["failures"].push_back(write_failures.front());
+    }
+    const auto attempt = [&](const std::function<void()>& write) {
+      try {
+        write();
+      } catch (const std::exception& e) {
+        write_failed(e.what());
+      }
+    };
+    attempt([&] { monitor::write_json(out_dir + "/summary.json", summary); });
+    attempt([&] { scenario::write_trace_csv(out_dir + "/trace.csv", trace); });
     if (write_plots)
-      for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, plant_model.get()))
-        if (!quiet) spdlog::info("wrote {}", f);
+      attempt([&] {
+        for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, plant_model.get()))
+          if (!quiet) spdlog::info("wrote {}", f);
+      });
+    if (!write_failures.empty()) return 1;
     if (!quiet) spdlog::info("wrote {}/summary.json", out_dir);
     return 0;
   });

@@ -711,8 +711,9 @@ std::string write_report(const std::string& dir) {
   const std::string path = (fs::path(dir) / "report.html").string();
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
-  out << html;
-  if (!out) throw std::runtime_error(path + ": write failed");
+  errno = 0;
+  out << html << std::flush;
+  if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno != 0 ? errno : EIO) + ")");
   return path;
 }
 

@@ -18,18 +18,6 @@
 
 namespace hddservo::scenario {
 
-void mark_run_failed(const std::string& path, const std::string& why) {
-  std::ifstream in(path);
-  if (!in) return;
-  nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
-  in.close();
-  if (!s.is_object()) return;
-  s["passed"] = false;
-  s["ended_early"] = true;
-  s["failures"].push_back(why);
-  monitor::write_json(path, s);
-}
-
 SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t, int64_t>>* plant_skips) {
   ScenarioParts parts = build_parts(spec);
   SimResult r;
@@ -213,7 +201,15 @@ void write_trace_csv(const std::string& path, const Trace& t) {
     std::fprintf(f, "%zu,%.9g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d\n", k, static_cast<double>(k) * t.sample_time_s,
                  t.measured[k], t.true_position[k], t.reference[k], t.target[k], t.u[k], t.applied_u[k], t.feedforward[k],
                  t.seeking[k], t.control_missed[k]);
-  std::fclose(f);
+  // A full disk shows in the stream's error flag (a buffered fprintf's failure) or in the last flush.
+  // A failed write leaves its errno (every later one fails alike).
+  int err = std::ferror(f) ? (errno != 0 ? errno : EIO) : 0;
+  if (std::fflush(f) != 0) err = errno;
+  if (std::fclose(f) != 0 && err == 0) err = errno;
+  if (err != 0) {
+    std::remove(path.c_str());  // a truncated trace is not left to be read as the run's
+    throw std::runtime_error(path + ": cannot write (" + std::strerror(err) + ")");
+  }
 }
 
 }  // namespace hddservo::scenario

@@ -38,10 +38,6 @@ void write_resolved_scenario(const std::string& path, const ScenarioSpec& spec);
 // scenario), DIR/machine.json (report::machine_info()) and DIR/loop.json (scenario/loop.hpp). The mains call it once, before the run.
 void write_run_record(const std::string& dir, const ScenarioSpec& spec);
 
-// A run the launcher cut short (a process ended early, a start-up failed): summary.json at `path`, when
-// the monitor wrote one, gets passed false and `why` among its failures (and `ended_early` true).
-void mark_run_failed(const std::string& path, const std::string& why);
-
 // Trace as CSV (one row per sample), for plotting elsewhere and for golden comparisons.
 void write_trace_csv(const std::string& path, const Trace& trace);
 

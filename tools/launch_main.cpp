@@ -62,6 +62,8 @@ struct Child {
   int status = -1;
   bool exited = false;
   double cpu_s = 0.0;  // user + system CPU time of the process (and its waited-for children) [s]
+  int64_t ended_ns = -1;    // monotonic time at which the launcher reaped it
+  bool stop_sent = false;   // the launcher asked it to stop (stop_child) before it ended
 };
 
 // network_namespace >= 0: the child enters that network namespace (setns) before it execs.
@@ -99,6 +101,7 @@ bool reap(Child& c, bool block) {
   if (r == c.pid) {
     c.exited = true;
     c.status = st;
+    c.ended_ns = monotonic_ns();
     c.cpu_s = static_cast<double>(use.ru_utime.tv_sec + use.ru_stime.tv_sec) +
               static_cast<double>(use.ru_utime.tv_usec + use.ru_stime.tv_usec) * 1e-6;
     return true;
@@ -117,6 +120,7 @@ bool wait_exit(Child& c, double seconds) {
 
 void stop_child(Child& c, int sig, double grace_s) {
   if (c.pid <= 0 || reap(c, false)) return;
+  c.stop_sent = true;
   kill(c.pid, sig);
   if (!wait_exit(c, grace_s)) {
     std::cerr << "launch: " << c.name << " did not stop within " << grace_s << " s; killing it\n";
@@ -137,6 +141,12 @@ std::string describe_exit(const Child& c) {
   if (WIFEXITED(c.status)) return "exit status " + std::to_string(WEXITSTATUS(c.status));
   if (WIFSIGNALED(c.status)) return std::string("killed by signal ") + strsignal(WTERMSIG(c.status));
   return "ended";
+}
+
+// "SIGKILL" for 9: the name a user looks up (strsignal's "Killed" is the description).
+std::string signal_name(int sig) {
+  const char* abbrev = sigabbrev_np(sig);
+  return abbrev != nullptr ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
 }
 
 // How the kernel schedules a process's threads, from /proc/PID/task/TID/stat (fields 19 nice, 40
@@ -311,18 +321,15 @@ int main(int argc, char** argv) {
     return s;
   };
   // summary.json's faults section (tools/launch_faults.hpp).
-  auto record_faults = [&] {
+  auto record_faults = [&](nlohmann::json& s) {
     if (faults.empty()) return;
-    pump_events();
     for (const auto& [name, c] : children)
       if (c.exited) schedule.set_outcome(name, describe_exit(c));
-    nlohmann::json s = summary_or_launchers_own();
     s["faults"] = schedule.section(events, s);
     for (const auto& f : schedule.failures()) {
       s["passed"] = false;
       s["failures"].push_back(f);
     }
-    monitor::write_json(summary_path.string(), s);
     for (const auto& f : s["faults"]["process"]) std::cout << "fault " << f.dump() << "\n";
     for (const auto& f : s["faults"]["injected"]) std::cout << "injected: " << f.dump() << "\n";
     for (const auto& [p, o] : s["faults"]["observed"].items()) std::cout << "observed by the " << p << ": " << o.dump() << "\n";
@@ -369,39 +376,157 @@ int main(int argc, char** argv) {
         missed.push_back(e.kind + " (sample " + std::to_string(e.seq) + "): " + e.text.substr(0, 300));
     section["plant_events_not_relayed"] = missed;
     // With the relay gone before the plant's end, the monitor never got the plant's safety report; the
-    // drive's bus had it, and it is the record of what the head did.
-    section["safety_from_the_drive"] = false;
-    if (!summary["safety"].is_object())
-      for (const auto& e : events)
-        if (e.process == "plant" && e.kind == "safety" && !relayed_plant_events.count({e.t_mono_ns, e.kind})) {
-          const nlohmann::json safety = nlohmann::json::parse(e.text, nullptr, false);
-          if (!safety.is_object()) continue;
-          nlohmann::json kept = nlohmann::json::array();
-          for (const auto& f : summary["failures"])
-            if (f != monitor::kNoSafetyReport) kept.push_back(f);
-          summary["failures"] = kept;
-          monitor::add_safety(summary, safety);
-          section["safety_from_the_drive"] = true;
-        }
+    // drive's bus had it (add_safety_from_the_plant), and it is the record of what the head did.
+    section["safety_from_the_drive"] = summary.value("safety_source", std::string()) == "launcher";
     summary["split"] = section;
+  };
+  // The plant's safety report as the launcher received it (its "safety" event; a split launch's from the
+  // drive's bus): summary.json's `safety` when the monitor's summary has none (the monitor died, could not
+  // write, or, split, the relay was gone). `safety_source` says whose it is: "monitor", "launcher" or null.
+  auto add_safety_from_the_plant = [&](nlohmann::json& summary) {
+    if (summary["safety"].is_object()) {
+      summary["safety_source"] = "monitor";
+      return;
+    }
+    summary["safety_source"] = nullptr;
+    for (const auto& e : events) {
+      if (e.process != "plant" || e.kind != "safety") continue;
+      const nlohmann::json safety = nlohmann::json::parse(e.text, nullptr, false);
+      if (!safety.is_object()) continue;
+      nlohmann::json kept = nlohmann::json::array();
+      for (const auto& f : summary["failures"])
+        if (f != monitor::kNoSafetyReport) kept.push_back(f);
+      summary["failures"] = kept;
+      monitor::add_safety(summary, safety);
+      summary["safety_source"] = "launcher";
+      return;
+    }
+    if (!summary.contains("safety")) monitor::add_safety(summary, nullptr);  // the launcher's own summary
+  };
+  // summary.json's processes section: how each process ended and when, the same way for every one;
+  // `ended_early` is true when the run did not reach its planned end: `cut_short` (the launcher stopped it),
+  // a plant that did not exit 0 by itself, or any process that ended before the plant without being told.
+  const int64_t launch_started_ns = monotonic_ns();
+  auto add_processes_section = [&](nlohmann::json& summary, bool cut_short) {
+    auto at_s = [&](int64_t ns) { return static_cast<double>(ns - launch_started_ns) * 1e-9; };
+    nlohmann::json section = nlohmann::json::object();
+    bool early = cut_short;
+    for (const auto& [name, c] : children) {
+      nlohmann::json p = {{"pid", c.pid}, {"outcome", describe_exit(c)}, {"exit_code", nullptr}, {"signal", nullptr},
+                          {"ended_at_s", c.exited ? nlohmann::json(at_s(c.ended_ns)) : nlohmann::json(nullptr)},
+                          {"stopped_by_launcher", c.stop_sent}};
+      if (c.exited && WIFEXITED(c.status)) p["exit_code"] = WEXITSTATUS(c.status);
+      if (c.exited && WIFSIGNALED(c.status)) p["signal"] = signal_name(WTERMSIG(c.status));
+      const bool plant = name == "plant";
+      const bool ended_early = plant ? !(c.exited && !c.stop_sent && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)
+                                     : c.exited && !c.stop_sent && (plant_done_ns < 0 || c.ended_ns < plant_done_ns);
+      p["ended_early"] = ended_early && name != "stress" && name != "rogue";  // load and fault tools end when done
+      early = early || p["ended_early"].get<bool>();
+      section[name] = p;
+    }
+    summary["processes"] = section;
+    summary["plant_started_at_s"] = plant_started_ns < 0 ? nlohmann::json(nullptr) : nlohmann::json(at_s(plant_started_ns));
+    summary["ended_early"] = early;
+    if (early) summary["passed"] = false;
+    auto has = [&](const std::string& text) {
+      return std::any_of(summary["failures"].begin(), summary["failures"].end(), [&](const auto& f) { return f == text; });
+    };
+    for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge", "relay"}) {
+      if (!children.count(n)) continue;
+      const Child& c = children[n];
+      if (c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) continue;
+      std::string why = std::string(n) + ": " + describe_exit(c);
+      if (c.exited && WIFSIGNALED(c.status)) why += " (" + signal_name(WTERMSIG(c.status)) + ")";
+      if (c.exited) {
+        char when[32];
+        std::snprintf(when, sizeof when, " at %.2f s", at_s(c.ended_ns));
+        why += when;
+      }
+      if (!has(why)) summary["failures"].push_back(why);
+      summary["passed"] = false;
+    }
+    // What the monitor could not write (run.lcmlog, summary.json, trace.csv): its "write_failed" events.
+    for (const auto& e : events)
+      if (e.process == "monitor" && e.kind == "write_failed" && !has(e.text)) {
+        summary["passed"] = false;
+        summary["failures"].push_back(e.text);
+      }
+  };
+  // Every section the launcher adds, in memory; then one atomic write. A file it cannot write is named
+  // with the system's error on stderr and in the verdict (the run then fails, whatever it measured).
+  std::vector<std::string> write_errors;
+  auto finish_summary = [&](nlohmann::json& summary, bool cut_short) {
+    record_faults(summary);
+    add_processes_section(summary, cut_short);
+    add_safety_from_the_plant(summary);
+    add_cpu_section(summary);
+    add_split_section(summary);
+  };
+  auto write_summary = [&](const nlohmann::json& summary) {
+    try {
+      monitor::write_json(summary_path.string(), summary);
+      return true;
+    } catch (const std::exception& e) {
+      std::cerr << "servo launch: " << e.what() << "\n";
+      write_errors.push_back(e.what());
+      return false;
+    }
+  };
+  // The verdict on stdout, from the summary in memory (so it is printed even when it could not be
+  // written); the launcher's exit status: 0 only when nothing failed.
+  auto print_verdict = [&](nlohmann::json summary, bool written, bool with_report) {
+    const auto number = [](const nlohmann::json& v) { return v.is_null() ? std::string("?") : v.dump(); };
+    std::cout << "scenario " << spec.name << ": " << number(summary["samples"]) << " samples, rt=" << number(summary["rt"])
+              << ", PES 3-sigma " << number(summary["pes"]["total_3sigma"]) << " "
+              << (summary["plant"].is_object() ? summary["plant"].value("output_unit", "") : "")
+              << "\n";
+    for (const auto& s : summary["seeks"])
+      std::cout << "  seek " << s["id"] << " " << s["from"] << " -> " << s["target"] << ": settling "
+                << (s["settled"].get<bool>() ? std::to_string(s["settling_time_s"].get<double>() * 1e3) + " ms" : "never")
+                << ", overshoot " << s["overshoot"] << "\n";
+    for (const auto& [p, t] : summary["timing"].items())
+      std::cout << "  " << p << ": cycles " << t["cycles"] << ", deadline misses " << t["deadline_misses"] << ", overruns "
+                << t["overruns"] << ", wake latency p50/p99/max " << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
+                << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
+                << " us, allocations " << t["allocations"] << "\n";
+    if (const nlohmann::json& sf = summary["safety"]; sf.is_object())
+      std::cout << "  safety (the plant's report, via the " << summary["safety_source"].get<std::string>() << "): retracts "
+                << number(sf["retracts"]) << (sf["cause"].is_string() ? " (" + sf["cause"].get<std::string>() + ")" : "")
+                << ", head within [" << number(sf["min_position"]) << ", " << number(sf["max_position"]) << "]"
+                << (sf.value("parked", false) ? ", parked at sample " + number(sf["parked_seq"]) : "")
+                << ", crash-stop hits " << number(sf["crash_stop_hits"]) << "\n";
+    if (const nlohmann::json& wg = summary["write_gate"]; wg.is_object())
+      std::cout << "  write gate: inhibited " << number(wg["inhibited"]) << " of " << number(wg["samples"])
+                << " samples, writes over threshold " << number(wg["writes_over_threshold"]) << "\n";
+    std::cout << "summary: " << summary_path.string() << (written ? "" : " (NOT WRITTEN)") << "\nlog:     "
+              << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
+    std::vector<std::string> problems;
+    if (with_report && written) try {
+        std::cout << "report:  " << report::write_report(out_dir) << "\n";
+      } catch (const std::exception& e) {  // the run's verdict stands without its page
+        spdlog::warn("no report: {}", e.what());
+      }
+    for (const auto& f : summary["failures"]) problems.push_back(f.get<std::string>());
+    problems.insert(problems.end(), write_errors.begin(), write_errors.end());
+    if (!problems.empty()) {
+      std::cout << "FAILED:\n";
+      for (const auto& p : problems) std::cout << "  - " << p << "\n";
+      return 1;
+    }
+    std::cout << "passed\n";
+    return 0;
   };
   auto fail = [&](const std::string& why) {
     std::cerr << "servo launch: " << why << " (process logs in " << out_dir << ")\n";
     stop_all();
-    // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
-    if (fs::exists(summary_path)) {
-      scenario::mark_run_failed(summary_path.string(), why);
-    } else {
-      nlohmann::json s = summary_or_launchers_own();
-      s["failures"].push_back(why);
-      monitor::write_json(summary_path.string(), s);
-    }
     pump_events();
+    // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
     nlohmann::json s = summary_or_launchers_own();
-    add_cpu_section(s);
-    add_split_section(s);
-    monitor::write_json(summary_path.string(), s);
-    record_faults();
+    s["passed"] = false;
+    s["failures"].push_back(why);
+    finish_summary(s, true);
+    const bool written = write_summary(s);
+    print_verdict(s, written, false);
     return 1;
   };
 
@@ -636,52 +761,15 @@ int main(int argc, char** argv) {
     if (!wait_exit(children["monitor"], plant_exited ? monitor_finish_s : 0.0)) stop_child(children["monitor"], SIGTERM, 5.0);
     if (children.count("roudi")) stop_child(children["roudi"], SIGTERM, 5.0);
     if (children.count("stress")) stop_child(children["stress"], SIGTERM, 3.0);
-    record_faults();
 
-    std::vector<std::string> problems;
-    for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge", "relay"}) {
-      if (!children.count(n)) continue;
-      const Child& c = children[n];
-      if (!(c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) problems.push_back(std::string(n) + ": " + describe_exit(c));
-    }
-    nlohmann::json summary;
-    try {
-      std::ifstream in(summary_path);
-      summary = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      problems.push_back("no readable " + summary_path.string() + ": " + e.what());
-    }
-    if (!summary.is_null()) {
-      pump_events();  // the relay's counts
-      add_cpu_section(summary);
-      add_split_section(summary);
-      monitor::write_json(summary_path.string(), summary);
-      for (const auto& f : summary["failures"]) problems.push_back(f.get<std::string>());
-      std::cout << "scenario " << spec.name << ": " << summary["samples"] << " samples, rt=" << summary["rt"]
-                << ", PES 3-sigma " << summary["pes"]["total_3sigma"] << " " << summary["plant"]["output_unit"] << "\n";
-      for (const auto& s : summary["seeks"])
-        std::cout << "  seek " << s["id"] << " " << s["from"] << " -> " << s["target"] << ": settling "
-                  << (s["settled"].get<bool>() ? std::to_string(s["settling_time_s"].get<double>() * 1e3) + " ms" : "never")
-                  << ", overshoot " << s["overshoot"] << "\n";
-      for (const auto& [p, t] : summary["timing"].items())
-        std::cout << "  " << p << ": cycles " << t["cycles"] << ", deadline misses " << t["deadline_misses"] << ", overruns "
-                  << t["overruns"] << ", wake latency p50/p99/max " << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
-                  << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
-                  << " us, allocations " << t["allocations"] << "\n";
-    }
-    std::cout << "summary: " << summary_path.string() << "\nlog:     " << (fs::path(out_dir) / "run.lcmlog").string() << "\n";
-    if (report && !summary.is_null()) try {
-        std::cout << "report:  " << report::write_report(out_dir) << "\n";
-      } catch (const std::exception& e) {  // the run's verdict stands without its page
-        spdlog::warn("no report: {}", e.what());
-      }
-    if (!problems.empty()) {
-      std::cout << "FAILED:\n";
-      for (const auto& p : problems) std::cout << "  - " << p << "\n";
-      return 1;
-    }
-    std::cout << "passed\n";
-    return 0;
+    // The verdict: the monitor's summary (or the launcher's own, when there is none) with the launcher's
+    // sections, written once; printed on stdout whether or not it could be written.
+    pump_events();  // the relay's counts, the monitor's last events
+    nlohmann::json summary = summary_or_launchers_own();
+    finish_summary(summary, false);
+    const bool written = write_summary(summary);
+    return print_verdict(summary, written, report);
+
   } catch (const std::exception& e) {
     pump_events = [] {};  // its buses are gone with the block
     return fail(e.what());

@@ -1,6 +1,7 @@
 #include "transport/monitor_ingest.hpp"
 
 #include <fcntl.h>
+#include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -118,7 +119,7 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
 
 LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
                        const std::string& log_path, const std::string& lcm_channels)
-    : bus_(bus), builder_(builder), on_event_(std::move(on_event)) {
+    : bus_(bus), builder_(builder), on_event_(std::move(on_event)), log_path_(log_path) {
   if (!log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(log_path, "w");
     if (!log_->good()) throw std::runtime_error(log_path + ": cannot write the LCM log (" + std::strerror(errno) + ")");
@@ -145,13 +146,36 @@ void LiveIngest::on_message(const char* ch, const void* data, int size, int64_t 
     e.channel = ch;
     e.datalen = static_cast<int32_t>(size);
     e.data = const_cast<void*>(data);
-    log_->writeEvent(&e);
-    pace_writeback();
+    errno = 0;
+    if (log_->writeEvent(&e) != 0 || std::ferror(log_->getFilePtr())) {
+      --logged_;
+      log_failed("write", errno);
+    } else {
+      pace_writeback();
+    }
   }
   if (std::strncmp(ch, "HDD_", 4) == 0) ingest(builder_, ch, data, size, on_event_);
 }
 
-void LiveIngest::pace_writeback() noexcept {
+void LiveIngest::log_failed(const char* what, int err) {
+  // What reached the file: the stream's position less what is still in its buffer is not known to the
+  // byte, so the count is of whole messages handed to it before the failure.
+  log_error_ = log_path_ + ": cannot " + what + " (" + std::strerror(err != 0 ? err : EIO) + ") after " +
+               std::to_string(logged_) + " messages: the log is incomplete";
+  log_.reset();
+}
+
+void LiveIngest::close_log() {
+  if (!log_) return;
+  // Flushed and fsync'ed here, so that a full disk shows now and not as a silent loss in fclose.
+  FILE* f = log_->getFilePtr();
+  errno = 0;
+  if (std::fflush(f) != 0 || std::ferror(f)) return log_failed("write", errno);
+  if (::fsync(fileno(f)) != 0) return log_failed("fsync", errno);
+  log_.reset();
+}
+
+void LiveIngest::pace_writeback() {
   // Written back in 4 MB pieces as the log grows, not in the kernel's own bursts: left to itself, the kernel
   // wrote a 10 kHz run's dirty pages out every 30 s (dirty_expire), 100 MB at a time, and each burst stalled
   // the refgen for 5 to 67 ms (a 10-minute soak, 2026-12-15: reference gaps every 30.7 s). The piece before
@@ -160,7 +184,7 @@ void LiveIngest::pace_writeback() noexcept {
   FILE* f = log_->getFilePtr();
   const off_t written = ftello(f);
   if (written < synced_ + kPiece) return;
-  std::fflush(f);
+  if (std::fflush(f) != 0) return log_failed("write", errno);
   const int fd = fileno(f);
   (void)sync_file_range(fd, synced_, written - synced_, SYNC_FILE_RANGE_WRITE);
   if (synced_ > 0) {

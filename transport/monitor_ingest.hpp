@@ -41,21 +41,26 @@ class LiveIngest {
   // Flushes and closes the log: every message handled so far is on disk, and later ones are not logged.
   // Called when the run's traffic is over, before the (long) summary, so that a monitor killed during it
   // leaves a complete log.
-  void close_log() { log_.reset(); }
+  // A write that fails (a full disk) ends the log there: log_error() then names the file, the system's
+  // error and how much the log holds; later messages are still ingested, not logged.
+  void close_log();
   int64_t logged() const { return logged_; }
+  const std::string& log_error() const { return log_error_; }
   ~LiveIngest();
   LiveIngest(const LiveIngest&) = delete;
   LiveIngest& operator=(const LiveIngest&) = delete;
 
  private:
   static void dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
-  void pace_writeback() noexcept;
+  void pace_writeback();
+  void log_failed(const char* what, int err);
   LcmBus& bus_;
   TraceBuilder& builder_;
   std::function<void(const EventRecord&)> on_event_;
   lcm_subscription_t* sub_ = nullptr;
   std::unique_ptr<lcm::LogFile> log_;
   int64_t logged_ = 0;
+  std::string log_path_, log_error_;
   off_t synced_ = 0, dropped_ = 0;  // log bytes whose writeback was started / waited for and dropped
 };
 

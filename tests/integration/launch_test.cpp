@@ -335,6 +335,34 @@ TEST(Launch, ASpinningPlantRunsAtNiceMinus20OnItsReservedCpuUnderTheFifoControll
   }
 }
 
+// A full disk: --out on a 2 MB tmpfs (mounted in a mount namespace of the test's own, so nothing is left
+// on the machine), which the demo's log (about 1.7 MB/s) fills within the 2 s run. The run goes on; the
+// verdict on stdout names each file that could not be written with the system's error, the log as
+// incomplete, and carries the plant's own safety report (the launcher's copy); summary.json is either a
+// whole JSON document or absent, never a truncated one, and no temporary file is left.
+TEST(Launch, AFullDiskIsNamedInTheVerdictWithTheFileAndTheErrorAndTheRunFails) {
+  const std::string dir = out_dir("disk_full"), full = dir + "/full";
+  fs::create_directories(full);
+  const std::string script = "set -e; mount -t tmpfs -o size=2m tmpfs " + full + "; rc=0; " + kSrc + "/tools/netns_run " +
+                             kBin + "/hddservo_launch " + kSrc + "/config/scenarios/demo.yaml --quiet --duration 2 --out " +
+                             full + " >" + dir + "/launch.txt 2>&1 || rc=$?; ls -a " + full + " >" + dir +
+                             "/files.txt; if [ -e " + full + "/summary.json ]; then cp " + full + "/summary.json " + dir +
+                             "/; fi; exit $rc";
+  const int status = run("unshare -m --propagation private sh -c '" + script + "'", dir + "/unshare.txt");
+  const std::string out = slurp(dir + "/launch.txt");
+  EXPECT_EQ(status, 1) << slurp(dir + "/unshare.txt") << out;
+  EXPECT_NE(out.find("FAILED:"), std::string::npos) << out;
+  EXPECT_NE(out.find("/run.lcmlog: cannot write (No space left on device) after "), std::string::npos) << out;
+  EXPECT_NE(out.find("messages: the log is incomplete"), std::string::npos) << out;
+  EXPECT_NE(out.find("/summary.json: cannot write (write "), std::string::npos) << out;
+  EXPECT_NE(out.find("safety (the plant's report, via the launcher): retracts 0"), std::string::npos) << out;
+  const std::string files = slurp(dir + "/files.txt");
+  EXPECT_EQ(files.find(".tmp."), std::string::npos) << files;
+  EXPECT_NE(files.find("run.lcmlog"), std::string::npos) << files;
+  if (files.find("summary.json") != std::string::npos)
+    EXPECT_TRUE(read_json(dir + "/summary.json").is_object()) << "a truncated summary.json: " << slurp(dir + "/summary.json");
+}
+
 // A seek command beyond the stroke is refused by the refgen with a reason, and the launch reports it.
 TEST(Launch, BadScenarioIsRefusedBeforeAnythingStarts) {
   const std::string dir = out_dir("bad_scenario");

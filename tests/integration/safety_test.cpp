@@ -2,7 +2,9 @@
 // watchdog latch RETRACT and park the head on the ramp within the configured time, the head never leaves
 // the stroke, and the run fails naming the cause, with the numbers in summary.json's `safety` section;
 // SIGKILL of the refgen gives passed false and completed false; the log of a run cut in half replays to
-// a failure that says it is truncated. Launched like launch_test.cpp (tools/netns_run, serial); each
+// a failure that says it is truncated; every process's death is named in summary.json's `processes`
+// (signal or exit code, and when), and a dead monitor leaves the plant's own safety report in the
+// summary (the launcher's copy); a full disk is named in the verdict. Launched like launch_test.cpp (tools/netns_run, serial); each
 // fault is the launcher's own `--fault` (README, "Fault injection"), at 1 s after sample 0.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -124,6 +126,61 @@ TEST(Faults, SigkillOfTheRefgenGivesPassedFalseAndCompletedFalse) {
   EXPECT_LT(r.summary["samples_seen"].get<int64_t>(), r.summary["samples_expected"].get<int64_t>());
   EXPECT_NE(r.summary["failures"].dump().find("the refgen stopped during the run"), std::string::npos)
       << r.summary["failures"].dump();
+}
+
+// SIGKILL of a process is named in summary.json the same way for each (processes.<name>: signal, exit
+// code, when), and the run ended early. When: the launcher reaps the process within its 50 ms poll of
+// the kill, which it records (faults.process[].done_at_s, counted from sample 0, the plant's "started"
+// event + 0.2 s); so ended_at_s - plant_started_at_s - done_at_s is 0.2 s plus the plant's start-up
+// (its spawn to its "started" event, under 0.5 s) plus the reap (under 0.1 s).
+void expect_killed_and_named(const FaultRun& r, const std::string& process) {
+  ASSERT_TRUE(r.summary.is_object()) << r.output;
+  const nlohmann::json& s = r.summary;
+  ASSERT_TRUE(s.contains("processes")) << s.dump().substr(0, 600);
+  const nlohmann::json& p = s["processes"][process];
+  EXPECT_EQ(p["signal"], "SIGKILL") << p.dump();
+  EXPECT_TRUE(p["exit_code"].is_null()) << p.dump();
+  EXPECT_TRUE(p["ended_early"].get<bool>()) << p.dump();
+  EXPECT_FALSE(p["stopped_by_launcher"].get<bool>()) << p.dump();
+  EXPECT_TRUE(s["ended_early"].get<bool>());
+  EXPECT_FALSE(s["passed"].get<bool>());
+  ASSERT_EQ(s["faults"]["process"].size(), 1u);
+  const double after = p["ended_at_s"].get<double>() - s["plant_started_at_s"].get<double>() -
+                       s["faults"]["process"][0]["done_at_s"].get<double>();
+  EXPECT_GE(after, 0.2) << p.dump();
+  EXPECT_LE(after, 0.2 + 0.5 + 0.1) << p.dump();
+  EXPECT_NE(s["failures"].dump().find(process + ": killed by signal Killed (SIGKILL) at "), std::string::npos)
+      << s["failures"].dump();
+}
+
+TEST(Faults, SigkillOfThePlantIsNamedInTheSummaryAndTheRunEndedEarly) {
+  const FaultRun r = launch_with_fault("fault_kill_plant_named", 1.5, "kill:plant@0.8");
+  EXPECT_NE(r.status, 0) << r.output;
+  expect_killed_and_named(r, "plant");
+}
+
+// The monitor killed mid-run: the summary is the launcher's own, and its safety section is the plant's
+// report as the launcher received it. The demo seeks from 1000 to 1200 tracks at 0.5 s and settles
+// within the 0.3-track band: the head's range over the run is [1000, 1200] within the band, plus the
+// seek's overshoot (under 2 %, 4 tracks) and the noise.
+TEST(Faults, AMonitorKilledMidRunLeavesThePlantsOwnSafetyReportInTheSummary) {
+  const FaultRun r = launch_with_fault("fault_kill_monitor_safety", 1.5, "kill:monitor@0.8");
+  EXPECT_NE(r.status, 0) << r.output;
+  expect_killed_and_named(r, "monitor");
+  if (!r.summary.is_object()) return;
+  EXPECT_TRUE(r.summary["processes"]["plant"]["stopped_by_launcher"].get<bool>()) << "the launcher cut the run short";
+  EXPECT_TRUE(r.summary["processes"]["plant"]["ended_early"].get<bool>());
+  const nlohmann::json& safety = r.summary["safety"];
+  ASSERT_TRUE(safety.is_object()) << r.summary.dump(1);
+  EXPECT_EQ(r.summary["safety_source"], "launcher");
+  EXPECT_EQ(safety["retracts"], 0);
+  EXPECT_EQ(safety["crash_stop_hits"], 0);
+  EXPECT_NEAR(safety["min_position"].get<double>(), 1000.0, 0.3 + 0.1) << safety.dump();
+  EXPECT_GE(safety["max_position"].get<double>(), 1200.0 - 0.3) << safety.dump();
+  EXPECT_LE(safety["max_position"].get<double>(), 1204.0) << safety.dump();
+  EXPECT_EQ(r.summary["failures"].dump().find("the plant sent no safety report"), std::string::npos)
+      << r.summary["failures"].dump();
+  EXPECT_NE(r.output.find("safety (the plant's report, via the launcher): retracts 0"), std::string::npos) << r.output;
 }
 
 }  // namespace
