@@ -377,7 +377,7 @@ int main(int argc, char** argv) {
     section["plant_events_not_relayed"] = missed;
     // With the relay gone before the plant's end, the monitor never got the plant's safety report; the
     // drive's bus had it (add_safety_from_the_plant), and it is the record of what the head did.
-    section["safety_from_the_drive"] = summary.value("safety_source", std::string()) == "launcher";
+    section["safety_from_the_drive"] = summary["safety_source"] == "launcher";
     summary["split"] = section;
   };
   // The plant's safety report as the launcher received it (its "safety" event; a split launch's from the
@@ -490,7 +490,8 @@ int main(int argc, char** argv) {
                 << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
                 << " us, allocations " << t["allocations"] << "\n";
     if (const nlohmann::json& sf = summary["safety"]; sf.is_object())
-      std::cout << "  safety (the plant's report, via the " << summary["safety_source"].get<std::string>() << "): retracts "
+      std::cout << "  safety (the plant's report, via the "
+                << (summary["safety_source"].is_string() ? summary["safety_source"].get<std::string>() : "?") << "): retracts "
                 << number(sf["retracts"]) << (sf["cause"].is_string() ? " (" + sf["cause"].get<std::string>() + ")" : "")
                 << ", head within [" << number(sf["min_position"]) << ", " << number(sf["max_position"]) << "]"
                 << (sf.value("parked", false) ? ", parked at sample " + number(sf["parked_seq"]) : "")
@@ -524,7 +525,11 @@ int main(int argc, char** argv) {
     nlohmann::json s = summary_or_launchers_own();
     s["passed"] = false;
     s["failures"].push_back(why);
-    finish_summary(s, true);
+    try {
+      finish_summary(s, true);
+    } catch (const std::exception& e) {  // a summary the launcher cannot complete still leaves its verdict
+      s["failures"].push_back(std::string("the launcher could not complete the summary: ") + e.what());
+    }
     const bool written = write_summary(s);
     print_verdict(s, written, false);
     return 1;

@@ -132,7 +132,8 @@ TEST(Faults, SigkillOfTheRefgenGivesPassedFalseAndCompletedFalse) {
 // code, when), and the run ended early. When: the launcher reaps the process within its 50 ms poll of
 // the kill, which it records (faults.process[].done_at_s, counted from sample 0, the plant's "started"
 // event + 0.2 s); so ended_at_s - plant_started_at_s - done_at_s is 0.2 s plus the plant's start-up
-// (its spawn to its "started" event, under 0.5 s) plus the reap (under 0.1 s).
+// (its spawn to its "started" event, with the reap: 0.32 and 0.69 s seen on this 2-core VM at a load of 16; 1.5 s
+// allowed) plus the reap (under 0.1 s).
 void expect_killed_and_named(const FaultRun& r, const std::string& process) {
   ASSERT_TRUE(r.summary.is_object()) << r.output;
   const nlohmann::json& s = r.summary;
@@ -148,7 +149,7 @@ void expect_killed_and_named(const FaultRun& r, const std::string& process) {
   const double after = p["ended_at_s"].get<double>() - s["plant_started_at_s"].get<double>() -
                        s["faults"]["process"][0]["done_at_s"].get<double>();
   EXPECT_GE(after, 0.2) << p.dump();
-  EXPECT_LE(after, 0.2 + 0.5 + 0.1) << p.dump();
+  EXPECT_LE(after, 0.2 + 1.5 + 0.1) << p.dump();
   EXPECT_NE(s["failures"].dump().find(process + ": killed by signal Killed (SIGKILL) at "), std::string::npos)
       << s["failures"].dump();
 }
