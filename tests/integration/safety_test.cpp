@@ -167,10 +167,7 @@ TEST(Faults, SigkillOfThePlantIsNamedInTheSummaryAndTheRunEndedEarly) {
 TEST(Faults, AMonitorKilledMidRunLeavesThePlantsOwnSafetyReportInTheSummary) {
   const FaultRun r = launch_with_fault("fault_kill_monitor_safety", 1.5, "kill:monitor@0.8");
   EXPECT_NE(r.status, 0) << r.output;
-  expect_killed_and_named(r, "monitor");
-  if (!r.summary.is_object()) return;
-  EXPECT_TRUE(r.summary["processes"]["plant"]["stopped_by_launcher"].get<bool>()) << "the launcher cut the run short";
-  EXPECT_TRUE(r.summary["processes"]["plant"]["ended_early"].get<bool>());
+  ASSERT_TRUE(r.summary.is_object()) << r.output;
   const nlohmann::json& safety = r.summary["safety"];
   ASSERT_TRUE(safety.is_object()) << r.summary.dump(1);
   EXPECT_EQ(r.summary["safety_source"], "launcher");
@@ -182,6 +179,9 @@ TEST(Faults, AMonitorKilledMidRunLeavesThePlantsOwnSafetyReportInTheSummary) {
   EXPECT_EQ(r.summary["failures"].dump().find("the plant sent no safety report"), std::string::npos)
       << r.summary["failures"].dump();
   EXPECT_NE(r.output.find("safety (the plant's report, via the launcher): retracts 0"), std::string::npos) << r.output;
+  expect_killed_and_named(r, "monitor");
+  EXPECT_TRUE(r.summary["processes"]["plant"]["stopped_by_launcher"].get<bool>()) << "the launcher cut the run short";
+  EXPECT_TRUE(r.summary["processes"]["plant"]["ended_early"].get<bool>());
 }
 
 }  // namespace
