@@ -157,5 +157,22 @@ TEST(MonitorIngest, CloseLogPutsEveryMessageHandledSoFarOnDiskAndLogsNoMore) {
   std::filesystem::remove(path);
 }
 
+// A log that cannot be written (/dev/full: every write fails with ENOSPC) is not lost silently: the first
+// failure names the file and the system's error and says the log is incomplete, and the messages still
+// reach the builder.
+TEST(MonitorIngest, ALogOnAFullDiskNamesTheFileAndTheErrorAndIngestGoesOn) {
+  LcmBus bus("test", "memq://");
+  TraceBuilder live(2e-4, 100);
+  LiveIngest ingest(bus, live, nullptr, "/dev/full", "HDD_NONE_.*");
+  const std::vector<uint8_t> bytes = timing_bytes(4);
+  for (int i = 0; i < 3; ++i) ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), i);
+  ingest.close_log();  // the buffered messages meet the full disk here at the latest
+  EXPECT_EQ(ingest.log_error().rfind(std::string("/dev/full: cannot write (") + std::strerror(ENOSPC) + ") after ", 0), 0u)
+      << ingest.log_error();
+  EXPECT_NE(ingest.log_error().find("the log is incomplete"), std::string::npos) << ingest.log_error();
+  ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), 4);
+  EXPECT_EQ(live.timing().size(), 1u) << "the timing reports were ingested";
+}
+
 }  // namespace
 }  // namespace hddservo::monitor
