@@ -210,6 +210,15 @@ int main(int argc, char** argv) {
       }
     };
     attempt([&] { monitor::write_json(out_dir + "/summary.json", summary); });
+    if (!write_failures.empty() && write_failures.back().find("/summary.json: ") != std::string::npos) {
+      // The verdict's core goes to the launcher instead (a "summary_unwritten" event), so that the run's
+      // verdict still has its measurements, the write gate and the plant's safety report.
+      nlohmann::json core = nlohmann::json::object();
+      for (const char* key : {"passed", "failures", "completed", "samples", "samples_expected", "samples_seen", "rt", "pes",
+                              "seeks", "write_gate", "safety", "log_complete", "log_write_error", "plant"})
+        if (summary.contains(key)) core[key] = summary[key];
+      publish_event(bus, kMonitor, "monitor", "summary_unwritten", core.dump());
+    }
     attempt([&] { scenario::write_trace_csv(out_dir + "/trace.csv", trace); });
     if (write_plots)
       attempt([&] {

@@ -315,9 +315,18 @@ int main(int argc, char** argv) {
   auto summary_or_launchers_own = [&] {
     nlohmann::json s;
     if (std::ifstream in(summary_path); in) s = nlohmann::json::parse(in, nullptr, false);
-    if (!s.is_object())
-      s = {{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", spec.samples()},
-           {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}};
+    if (s.is_object()) return s;
+    s = {{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", spec.samples()},
+         {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}};
+    // A monitor that could not write its summary sent its core (processes/monitor_main.cpp).
+    for (const auto& e : events)
+      if (e.process == "monitor" && e.kind == "summary_unwritten") {
+        const nlohmann::json core = nlohmann::json::parse(e.text, nullptr, false);
+        if (!core.is_object()) continue;
+        s.update(core);
+        s["passed"] = false;
+        s["failures"].push_back("summary.json: the monitor could not write it; this summary holds its core (the launcher's copy)");
+      }
     return s;
   };
   // summary.json's faults section (tools/launch_faults.hpp).

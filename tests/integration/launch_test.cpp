@@ -338,7 +338,7 @@ TEST(Launch, ASpinningPlantRunsAtNiceMinus20OnItsReservedCpuUnderTheFifoControll
 // A full disk: --out on a 2 MB tmpfs (mounted in a mount namespace of the test's own, so nothing is left
 // on the machine), which the demo's log (about 1.7 MB/s) fills within the 2 s run. The run goes on; the
 // verdict on stdout names each file that could not be written with the system's error, the log as
-// incomplete, and carries the plant's own safety report (the launcher's copy); summary.json is either a
+// incomplete, and carries the plant's own safety report and the write gate; summary.json is either a
 // whole JSON document or absent, never a truncated one, and no temporary file is left.
 TEST(Launch, AFullDiskIsNamedInTheVerdictWithTheFileAndTheErrorAndTheRunFails) {
   const std::string dir = out_dir("disk_full"), full = dir + "/full";
@@ -355,7 +355,10 @@ TEST(Launch, AFullDiskIsNamedInTheVerdictWithTheFileAndTheErrorAndTheRunFails) {
   EXPECT_NE(out.find("/run.lcmlog: cannot write (No space left on device) after "), std::string::npos) << out;
   EXPECT_NE(out.find("messages: the log is incomplete"), std::string::npos) << out;
   EXPECT_NE(out.find("/summary.json: cannot write (write "), std::string::npos) << out;
-  EXPECT_NE(out.find("safety (the plant's report, via the launcher): retracts 0"), std::string::npos) << out;
+  // The monitor's verdict reached the launcher without a file (its summary_unwritten event): the plant's
+  // safety report and the write gate are in the verdict.
+  EXPECT_NE(out.find("safety (the plant's report, via the monitor): retracts 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("  write gate: inhibited "), std::string::npos) << out;
   const std::string files = slurp(dir + "/files.txt");
   EXPECT_EQ(files.find(".tmp."), std::string::npos) << files;
   EXPECT_NE(files.find("run.lcmlog"), std::string::npos) << files;
