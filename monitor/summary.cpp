@@ -247,7 +247,7 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   if (info.criteria.pes_3sigma_max)
     criteria.push_back({{"name", "pes_3sigma_max"},
                         {"bound", *info.criteria.pes_3sigma_max},
-                        {"measured", pes.empty() ? nlohmann::json(nullptr) : nlohmann::json(3.0 * sigma)},
+                        {"measured", pes.empty() || !std::isfinite(sigma) ? nlohmann::json(nullptr) : nlohmann::json(3.0 * sigma)},
                         {"passed", !pes.empty() && 3.0 * sigma <= *info.criteria.pes_3sigma_max}});
   if (info.criteria.deadline_misses_max) {
     int64_t worst = 0;
@@ -259,6 +259,23 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
     int64_t allocations = 0;
     for (const LoopTimingStats& s : timing) allocations += s.allocations;
     criteria.push_back({{"name", "rt_loop_allocations"}, {"bound", 0}, {"measured", allocations}, {"passed", allocations == 0}});
+  }
+  // A criterion that cannot be evaluated fails the run, by name: its measured value null (nothing to
+  // judge, or a seek that never settled), not finite or absent. A NaN PES once made 3 sigma NaN, and
+  // NaN > bound is false: the criterion said passed false, `failures` was empty and the run passed.
+  // Any criterion judged false fails the run too, whatever the checks above said.
+  for (nlohmann::json& c : criteria) {
+    const std::string name = c["name"].get<std::string>();
+    const nlohmann::json measured = c.contains("measured") ? c["measured"] : nlohmann::json();
+    const bool absent = !c.contains("measured");
+    if (absent || !measured.is_number() || !std::isfinite(measured.get<double>())) {
+      c["passed"] = false;
+      c["measured"] = nullptr;
+      failures.push_back("criterion " + name + " cannot be evaluated: its measured value is " +
+                         (absent ? "absent" : measured.is_null() ? "null" : "not finite") + ", so the run does not pass");
+    } else if (!c["passed"].get<bool>() && failures.empty()) {
+      failures.push_back("criterion " + name + " failed: measured " + measured.dump() + ", bound " + c["bound"].dump());
+    }
   }
   j["criteria"] = criteria;
   j["passed"] = failures.empty();

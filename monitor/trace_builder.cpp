@@ -52,7 +52,11 @@ bool TraceBuilder::came_after_its_stand_in(std::vector<int8_t>& stood_in, int64_
 
 void TraceBuilder::on_position(int64_t seq, double measured) {
   ++counts_.positions;
-  if (!std::isfinite(measured)) ++counts_.bad_values;
+  if (!std::isfinite(measured)) {  // kept out of the trace: a NaN PES made the summary's 3-sigma NaN
+    ++counts_.bad_values;
+    ++counts_.non_finite_positions;
+    return;
+  }
   // A truth batch stood in for this message, which came after all (the intake drained the truth queue
   // first): the sample was not lost, and this is no duplicate. The message's value wins.
   if (!came_after_its_stand_in(position_from_truth_, seq, counts_.positions_from_truth) &&
@@ -64,6 +68,11 @@ void TraceBuilder::on_position(int64_t seq, double measured) {
 bool TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, double applied_u,
                             double output_disturbance, bool control_missed, std::optional<double> measured_position) {
   ++counts_.truths;
+  if (!std::isfinite(true_position)) {  // not a head position: the entry is not taken
+    ++counts_.bad_values;
+    ++counts_.non_finite_truths;
+    return false;
+  }
   if (!accept(seq, have_truth_, last_truth_)) return false;
   const auto k = static_cast<size_t>(seq);
   if (measured_position && !have_position_[k]) {
@@ -76,6 +85,7 @@ bool TraceBuilder::on_truth(int64_t seq, double true_position, double velocity, 
       ++counts_.positions_from_truth;
     } else {
       ++counts_.bad_values;
+      ++counts_.non_finite_truths;
     }
   }
   t_.true_position[k] = true_position;
@@ -304,7 +314,8 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
   summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
                          {"references", c.references}, {"timing_reports", c.timing_reports},
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
-                         {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run},
+                         {"bad_values", c.bad_values}, {"non_finite_positions", c.non_finite_positions},
+                         {"non_finite_truths", c.non_finite_truths}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run},
                          {"positions_from_truth", c.positions_from_truth}, {"controls_from_truth", c.controls_from_truth}};
   const int64_t plant_skipped = builder.plant_overruns();
   const int64_t missing = builder.skipped_samples();

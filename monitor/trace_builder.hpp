@@ -18,7 +18,11 @@ struct MessageCounts {
   int64_t positions = 0, truths = 0, controls = 0, references = 0, timing_reports = 0, events = 0;
   int64_t duplicates = 0;     // a second message for the same sample and channel
   int64_t out_of_order = 0;   // arrived with a lower sample index than one already seen on its channel
-  int64_t bad_values = 0;     // NaN or infinite fields
+  int64_t bad_values = 0;     // NaN or infinite fields (and other impossible values), every cause
+  // By cause, within bad_values: position messages whose position is NaN or infinite, and truth entries
+  // whose true or measured position is. Neither enters the trace: the sample stays open for its real
+  // message (a rogue NaN that came first once took the sample, and the honest one was a duplicate).
+  int64_t non_finite_positions = 0, non_finite_truths = 0;
   int64_t unknown = 0;        // messages that did not decode as the channel's type
   int64_t out_of_run = 0;     // a sample index at or past the run's last sample (a rogue or corrupt seq)
   // Samples whose position message was lost (the monitor's queue overflowed) and whose measured position

@@ -21,6 +21,7 @@
 #include "hddservo/control_t.hpp"
 #include "hddservo/position_t.hpp"
 #include "transport/loop_transport.hpp"
+#include "transport/message_arrays.hpp"
 #include "transport/roudi_launch.hpp"
 #include "transport/shm_transport.hpp"
 
@@ -43,7 +44,7 @@ int run_peer(transport::TransportKind kind, int cpu, int priority, transport::Wa
   u.n_u = 1;
   int64_t pending = -1;
   bus->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
-    if (y.decode(d, 0, n) >= 0) pending = y.seq;
+    if (transport::decode_checked(y, d, n)) pending = y.seq;
   });
   bus->advertise(HotChannel::control);
   while (!g_stop) {
@@ -104,7 +105,7 @@ int main(int argc, char** argv) {
   transport::reserve_arrays(u);
   int64_t last_answer = -1;
   bus->subscribe(HotChannel::control, [&](const uint8_t* d, int n) {
-    if (transport::wire_sizes_ok<hddservo::control_t>(d, n) && u.decode(d, 0, n) >= 0) last_answer = std::max(last_answer, u.seq);
+    if (transport::decode_checked(u, d, n)) last_answer = std::max(last_answer, u.seq);
   });
   bus->advertise(HotChannel::position);
   const bool connected = bus->wait_for_subscribers(10.0) && bus->wait_for_subscriptions(10.0);

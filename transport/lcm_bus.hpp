@@ -114,7 +114,7 @@ class TypedSubscription {
     auto* self = static_cast<TypedSubscription*>(self_ptr);
     const auto* bytes = static_cast<const uint8_t*>(rbuf->data);
     const int size = static_cast<int>(rbuf->data_size);
-    if (!transport::wire_sizes_ok<Msg>(bytes, size) || self->msg_.decode(bytes, 0, size) < 0) {
+    if (!transport::decode_checked(self->msg_, bytes, size)) {
       ++self->decode_errors_;
       self->handler_(nullptr, channel, rbuf->recv_utime);
       return;

@@ -22,35 +22,15 @@
 #include "hddservo/reference_t.hpp"
 
 namespace hddservo::monitor {
+
 namespace {
 
-// True when the bytes of a loop_timing_t can hold the n_bins they declare. lcm-gen's decoder resizes the
-// two bin arrays to n_bins before it checks the length, so a negative n_bins throws std::length_error out
-// of the decoder and a large one allocates n_bins * 16 bytes for a message of a few hundred (found by
-// tests/fuzz/monitor_ingest_fuzz.cpp). Reads the fixed prefix of lcmtypes/loop_timing_t.lcm (big-endian):
-// hash 8, seq 8, sender_id 4, t_mono_ns 8, process (int32 length incl. NUL, bytes), realtime 1, nine
-// int64 72, bin_ns 4, then n_bins; each bin costs 2 x 8 bytes.
-bool timing_bins_fit(const void* data, int size) {
-  const auto* b = static_cast<const uint8_t*>(data);
-  auto int32_at = [&](int at) {
-    return static_cast<int32_t>((uint32_t{b[at]} << 24) | (uint32_t{b[at + 1]} << 16) | (uint32_t{b[at + 2]} << 8) |
-                                uint32_t{b[at + 3]});
-  };
-  constexpr int kStringAt = 8 + 8 + 4 + 8;
-  if (size < kStringAt + 4) return false;
-  const int32_t name_len = int32_at(kStringAt);
-  if (name_len < 0 || name_len > size) return false;
-  const int64_t n_bins_at = int64_t{kStringAt} + 4 + name_len + 1 + 72 + 4;
-  if (n_bins_at + 4 > size) return false;
-  const int32_t n_bins = int32_at(static_cast<int>(n_bins_at));
-  return n_bins >= 0 && n_bins_at + 4 + int64_t{16} * n_bins <= size;
-}
-
-}  // namespace
-
-bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
-            const std::function<void(const EventRecord&)>& on_event) {
-  auto decode = [&](auto& msg) { return msg.decode(data, 0, size) >= 0; };
+// One message into the builder. Each is decoded into a fresh message (transport::decode_checked: its
+// counts and string lengths walked before LCM's decoder sees them), so its classification depends on it
+// alone.
+bool ingest_one(TraceBuilder& b, const std::string& ch, const void* data, int size,
+                const std::function<void(const EventRecord&)>& on_event) {
+  auto decode = [&](auto& msg) { return transport::decode_checked(msg, data, size); };
   if (ch == channel::position) {
     hddservo::position_t m{};
     if (!decode(m)) return b.on_unknown(), false;
@@ -87,7 +67,7 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
     b.on_reference_run(r.seq, r.last_seq, r.ref.position, r.ref.target, r.ref.feedforward, r.ref.seeking, r.ref.seek_id);
   } else if (ch == channel::timing) {
     hddservo::loop_timing_t m{};
-    if (!timing_bins_fit(data, size) || !decode(m)) return b.on_unknown(), false;
+    if (!decode(m)) return b.on_unknown(), false;
     LoopTimingStats s;
     s.process = m.process;
     s.realtime = m.realtime != 0;
@@ -114,6 +94,20 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
     return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
+            const std::function<void(const EventRecord&)>& on_event) {
+  // Whatever a message holds, it is one counted bad message: an exception out of here once ended the
+  // monitor (and over LCM unwound through liblcm's dispatch) with no summary.
+  try {
+    return ingest_one(b, ch, data, size, on_event);
+  } catch (const std::exception&) {
+    b.on_unknown();
+    return false;
+  }
 }
 
 LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
@@ -223,7 +217,7 @@ nlohmann::json find_run_info(const std::string& path) {
   while (const lcm::LogEvent* e = log.readNextEvent()) {
     if (e->channel != channel::event) continue;
     hddservo::event_t m{};
-    if (m.decode(e->data, 0, e->datalen) < 0) continue;
+    if (!transport::decode_checked(m, e->data, e->datalen)) continue;
     if (m.kind == "run_info") {
       try {
         return nlohmann::json::parse(m.text);

@@ -68,7 +68,7 @@ class HotSubscription {
     transport.subscribe(
         channel,
         [this](const uint8_t* data, int size) {
-          if (!wire_sizes_ok<Msg>(data, size) || msg_.decode(data, 0, size) < 0)
+          if (!decode_checked(msg_, data, size))
             return void(wrong_type_.fetch_add(1, std::memory_order_relaxed));
           from_message(msg_, signal_);
           on_signal_(signal_);

@@ -69,7 +69,7 @@ inline std::string raw_frame(uint8_t kind, const std::string& bytes) {
 // bytes are not a Msg (what the subscriptions count as a wrong type and drop).
 template <typename Msg>
 bool decode(const Frame& f, Msg& msg) {
-  return transport::wire_sizes_ok<Msg>(f.data, static_cast<int>(f.size)) && msg.decode(f.data, 0, static_cast<int>(f.size)) >= 0;
+  return transport::decode_checked(msg, f.data, f.size);
 }
 
 // Aborts with a message: a violated invariant is a finding, as a crash is.

@@ -23,6 +23,7 @@
 #include "hddservo/reference_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "run_support.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace {
 
@@ -124,7 +125,7 @@ TEST_F(LaunchedDemo, LogReplaysToTheSameSummary) {
 template <typename Msg>
 bool decodes(const lcm::LogEvent& e) {
   Msg m{};
-  return m.decode(e.data, 0, e.datalen) == e.datalen;
+  return hddservo::transport::decode_checked(m, e.data, e.datalen);  // the whole event, sizes checked
 }
 
 TEST_F(LaunchedDemo, LogHoldsOnlyDecodableEvents) {

@@ -221,5 +221,73 @@ TEST(WriteGate, TheSummaryRunsTheGateOverTheFollowingWindows) {
   EXPECT_TRUE(write_gate_summary(t, {}, info).is_null());
 }
 
+
+// A trace whose PES cannot be judged (a NaN in a following window: 3 sigma is NaN, and NaN > bound is
+// false) once gave `criteria[pes_3sigma_max].passed` false with `failures` empty and `passed` true. Every
+// criterion whose measured value is null, NaN or absent now fails the run with its name in `failures`.
+TEST(HonestSummary, ACriterionThatCannotBeEvaluatedFailsTheRunByName) {
+  Trace t;
+  t.sample_time_s = 1e-4;
+  t.resize(200);
+  for (size_t k = 0; k < t.size(); ++k) {
+    t.true_position[k] = t.measured[k] = 1000.0 + (k % 2 == 0 ? 1e-3 : -1e-3);
+    t.target[k] = t.reference[k] = 1000.0;
+  }
+  RunInfo info;
+  info.initial_position = 1000.0;
+  info.criteria.pes_3sigma_max = 0.1;
+  const nlohmann::json clean = summarize(t, seeks_from_trace(t, 1000.0), {}, info);
+  ASSERT_TRUE(clean["passed"].get<bool>()) << clean["failures"].dump();
+  ASSERT_GT(clean["pes"]["samples"].get<int64_t>(), 100) << "the trace is track following";
+  t.measured[150] = std::numeric_limits<double>::quiet_NaN();
+  const nlohmann::json s = summarize(t, seeks_from_trace(t, 1000.0), {}, info);
+  EXPECT_FALSE(s["passed"].get<bool>());
+  const nlohmann::json& c = s["criteria"][0];
+  EXPECT_EQ(c["name"], "pes_3sigma_max");
+  EXPECT_TRUE(c["measured"].is_null());
+  EXPECT_FALSE(c["passed"].get<bool>());
+  ASSERT_EQ(s["failures"].size(), 1u) << s["failures"].dump();
+  EXPECT_NE(s["failures"][0].get<std::string>().find("pes_3sigma_max"), std::string::npos) << s["failures"].dump();
+  // A seek that never settles leaves settle_time_max_s with nothing to measure: it fails by name too.
+  Trace seek = t;
+  seek.measured[150] = 1000.0;
+  for (size_t k = 100; k < seek.size(); ++k) {
+    seek.target[k] = 1010.0;
+    seek.seek_id[k] = 1;
+  }
+  RunInfo settle = info;
+  settle.criteria.pes_3sigma_max.reset();
+  settle.criteria.settle_time_max_s = 1e-3;
+  const nlohmann::json u = summarize(seek, seeks_from_trace(seek, 1000.0), {}, settle);
+  EXPECT_FALSE(u["passed"].get<bool>());
+  EXPECT_NE(u["failures"].dump().find("settle_time_max_s cannot be evaluated"), std::string::npos) << u["failures"].dump();
+}
+
+// NaN positions never enter the trace: a rogue NaN for sample k that comes before the plant's own
+// position took the sample, and the real one was dropped as a duplicate (the audit's run: PES 3 sigma
+// null). It is now counted by cause (non_finite_positions, within bad_values) and the sample stays open.
+TEST(HonestSummary, ANonFinitePositionIsCountedAndKeptOutOfTheTrace) {
+  TraceBuilder b(1e-4, 10);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  b.on_position(3, nan);
+  b.on_position(4, -inf);
+  for (int64_t k = 0; k < 10; ++k) b.on_position(k, 1000.0 + static_cast<double>(k));
+  b.on_truth(5, nan, 0.0, 0.0, 0.0, false);
+  b.on_truth(5, 1000.0, 0.0, 0.0, 0.0, false);
+  const Trace t = b.finish();
+  EXPECT_EQ(t.measured[3], 1003.0);
+  EXPECT_EQ(t.measured[4], 1004.0);
+  EXPECT_EQ(t.true_position[5], 1000.0);
+  EXPECT_EQ(b.counts().duplicates, 0);
+  EXPECT_EQ(b.counts().non_finite_positions, 2);
+  EXPECT_EQ(b.counts().non_finite_truths, 1);
+  EXPECT_EQ(b.counts().bad_values, 3);
+  EXPECT_EQ(b.counts().positions, 12);
+  nlohmann::json s;
+  add_message_counts(s, b);
+  EXPECT_EQ(s["messages"]["non_finite_positions"], 2);
+  EXPECT_EQ(s["messages"]["non_finite_truths"], 1);
+}
+
 }  // namespace
 }  // namespace hddservo::monitor

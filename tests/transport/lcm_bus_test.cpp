@@ -63,7 +63,7 @@ TEST(LcmTypes, DecodeIntoValueInitialisedMessageSeesTheValues) {
   std::vector<uint8_t> buf(static_cast<size_t>(sent.getEncodedSize()));
   ASSERT_GT(sent.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
   hddservo::position_t got{};
-  ASSERT_GE(got.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  ASSERT_TRUE(transport::decode_checked(got, buf.data(), static_cast<int>(buf.size())));
   EXPECT_EQ(got.seq, 7);
   EXPECT_EQ(got.position, 999.9923969836909);
 }

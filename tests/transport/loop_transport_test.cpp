@@ -84,7 +84,7 @@ TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSa
   std::vector<int64_t> seqs;  // -1: the loss report, in the stream
   hddservo::position_t m{};
   sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
-    ASSERT_GE(m.decode(d, 0, n), 0);
+    ASSERT_TRUE(decode_checked(m, d, n));
     seqs.push_back(m.seq);
   });
   sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
@@ -115,7 +115,7 @@ TEST_F(ShmTransportTest, AnOverflowDuringADrainIsReportedWhereTheMessagesWereLos
   std::vector<int64_t> seqs;
   hddservo::position_t m{};
   sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
-    ASSERT_GE(m.decode(d, 0, n), 0);
+    ASSERT_TRUE(decode_checked(m, d, n));
     seqs.push_back(m.seq);
     if (m.seq == 0) {
       for (int k = 256; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
@@ -212,7 +212,7 @@ TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsRead
     intake.drain([&](HotChannel ch, const uint8_t* d, int n, int64_t) {
       EXPECT_EQ(ch, HotChannel::position);
       hddservo::position_t m{};
-      ASSERT_EQ(m.decode(d, 0, n), n);
+      ASSERT_TRUE(decode_checked(m, d, n));
       intact = intact && std::vector<uint8_t>(d, d + n) == encoded(position(m.seq));
       seqs.push_back(m.seq);
     });
@@ -278,7 +278,7 @@ TEST(HotChannelIntake, AQueueOverflowIsHandedOnWhereItHappenedInTheStream) {
   const int messages = intake.drain(
       [&](HotChannel, const uint8_t* d, int n, int64_t) {
         hddservo::position_t m{};
-        ASSERT_EQ(m.decode(d, 0, n), n);
+        ASSERT_TRUE(decode_checked(m, d, n));
         seen.push_back(std::to_string(m.seq));
       },
       [&](HotChannel ch) { seen.push_back(std::string("overflow ") + lcm_channel_name(ch)); });

@@ -13,8 +13,12 @@
 
 #include "transport/lcm_bus.hpp"
 
+#include "hddservo/control_t.hpp"
+#include "hddservo/event_t.hpp"
 #include "hddservo/loop_timing_t.hpp"
+#include "hddservo/pes_spectrum_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace hddservo::monitor {
 namespace {
@@ -133,6 +137,122 @@ TEST(MonitorIngest, ATimingReportWhoseBinCountTheBytesCannotHoldIsRefusedWithout
   }
 }
 
+
+template <typename Msg>
+std::vector<uint8_t> encoded(const Msg& m) {
+  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+void put_be(std::vector<uint8_t>& b, size_t at, int64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) b[at + static_cast<size_t>(i)] = static_cast<uint8_t>(static_cast<uint64_t>(v) >> (8 * (bytes - 1 - i)));
+}
+
+// The hostile control of the audit: 86 bytes (the fixed part alone) declaring n_ahead_values = -1. LCM's
+// decoder resized u_ahead to 2^64 - 1 and threw std::length_error out of the monitor's receive callback
+// (over shm: vector::_M_default_append; over LCM, through liblcm's dispatch, its ringbuffer assertion):
+// the monitor died with no summary. Now it is one unknown message, as are the other counts the bytes
+// cannot hold, and the monitor goes on.
+TEST(MonitorIngest, AControlWithANegativeOrHugePredictionCountIsOneUnknownMessage) {
+  hddservo::control_t c{};
+  c.seq = 3;
+  c.sender_id = kController;
+  c.n_u = 1;
+  std::vector<uint8_t> bytes = encoded(c);
+  ASSERT_EQ(bytes.size(), 86u);
+  for (int16_t n : {int16_t{-1}, int16_t{-32768}, int16_t{30000}, int16_t{1}}) {
+    put_be(bytes, 84, n, 2);
+    TraceBuilder b(2e-4, 100);
+    bool ok = true;
+    EXPECT_NO_THROW(ok = ingest(b, channel::control, bytes.data(), static_cast<int>(bytes.size()), nullptr)) << n;
+    EXPECT_FALSE(ok) << n;
+    EXPECT_EQ(b.counts().unknown, 1) << n;
+    EXPECT_EQ(b.counts().controls, 0) << n;
+  }
+  // The monitor goes on: the next, valid control is taken.
+  TraceBuilder b(2e-4, 100);
+  put_be(bytes, 84, -1, 2);
+  EXPECT_FALSE(ingest(b, channel::control, bytes.data(), static_cast<int>(bytes.size()), nullptr));
+  const std::vector<uint8_t> good = encoded(c);
+  EXPECT_TRUE(ingest(b, channel::control, good.data(), static_cast<int>(good.size()), nullptr));
+  EXPECT_EQ(b.counts().controls, 1);
+  EXPECT_EQ(b.counts().unknown, 1);
+}
+
+// A string's declared length counts its NUL, so it is at least 1: LCM's decoder assigned length - 1
+// characters, and a length of 0 or less threw std::length_error (an event or a timing report whose
+// process name declares 0 bytes). One unknown message each.
+TEST(MonitorIngest, AStringWhoseDeclaredLengthIsBelowOneIsOneUnknownMessage) {
+  hddservo::event_t e{};
+  e.process = "refgen";
+  e.kind = "seek_accepted";
+  e.text = "seek 1";
+  constexpr size_t kProcessLengthAt = 8 + 8 + 4 + 8;  // hash, seq, sender_id, t_mono_ns
+  for (int32_t n : {0, -1, -2147483647 - 1}) {
+    std::vector<uint8_t> ev = encoded(e);
+    put_be(ev, kProcessLengthAt, n, 4);
+    std::vector<uint8_t> timing = timing_bytes(4);
+    put_be(timing, kProcessLengthAt, n, 4);
+    TraceBuilder b(2e-4, 100);
+    int events = 0;
+    EXPECT_NO_THROW(EXPECT_FALSE(ingest(b, channel::event, ev.data(), static_cast<int>(ev.size()), [&](const EventRecord&) { ++events; }))) << n;
+    EXPECT_NO_THROW(EXPECT_FALSE(ingest(b, channel::timing, timing.data(), static_cast<int>(timing.size()), nullptr))) << n;
+    EXPECT_EQ(b.counts().unknown, 2) << n;
+    EXPECT_EQ(events, 0) << n;
+    EXPECT_TRUE(b.timing().empty()) << n;
+  }
+}
+
+// wire_sizes_ok walks every type with a variable-length part (control_t, loop_timing_t, event_t,
+// pes_spectrum_t): a valid message passes; each negative count, a count past what the bytes hold, one
+// byte more or one less does not; and decode_checked never throws on them.
+TEST(DecodeChecked, EveryVariableLengthTypeRefusesNegativeCountsAndWrongLengths) {
+  using transport::decode_checked;
+  using transport::wire_sizes_ok;
+  hddservo::pes_spectrum_t s{};
+  s.n = 3;
+  s.frequency_hz = {1, 2, 3};
+  s.asd = {4, 5, 6};
+  s.cumulative_3sigma = {7, 8, 9};
+  s.n_peaks = 2;
+  s.peak_hz = {1, 2};
+  s.peak_3sigma = {3, 4};
+  constexpr size_t kSpectrumNAt = 8 + 8 + 4 + 8 + 4 + 8 + 8;
+  const size_t peaks_at = kSpectrumNAt + 4 + 3 * 3 * 8;
+  const std::vector<uint8_t> spectrum = encoded(s);
+  ASSERT_TRUE(wire_sizes_ok<hddservo::pes_spectrum_t>(spectrum.data(), static_cast<int>(spectrum.size())));
+  hddservo::pes_spectrum_t back{};
+  ASSERT_TRUE(decode_checked(back, spectrum.data(), static_cast<int>(spectrum.size())));
+  EXPECT_EQ(back.peak_3sigma, s.peak_3sigma);
+  struct Case {
+    size_t at;
+    int bytes;
+    int64_t value;
+  };
+  for (const Case& c : {Case{kSpectrumNAt, 4, -1}, Case{kSpectrumNAt, 4, 4}, Case{kSpectrumNAt, 4, 1 << 28},
+                        Case{peaks_at, 1, -1}, Case{peaks_at, 1, 3}, Case{peaks_at, 1, -128}}) {
+    std::vector<uint8_t> b = spectrum;
+    put_be(b, c.at, c.value, c.bytes);
+    EXPECT_FALSE(wire_sizes_ok<hddservo::pes_spectrum_t>(b.data(), static_cast<int>(b.size()))) << c.at << " " << c.value;
+    EXPECT_FALSE(decode_checked(back, b.data(), static_cast<int>(b.size()))) << c.at << " " << c.value;
+  }
+  std::vector<uint8_t> timing = timing_bytes(4);
+  for (int delta : {-1, 1}) {
+    std::vector<uint8_t> b = spectrum, t = timing;
+    b.resize(static_cast<size_t>(static_cast<int>(b.size()) + delta));
+    t.resize(static_cast<size_t>(static_cast<int>(t.size()) + delta));
+    EXPECT_FALSE(wire_sizes_ok<hddservo::pes_spectrum_t>(b.data(), static_cast<int>(b.size()))) << delta;
+    EXPECT_FALSE(wire_sizes_ok<hddservo::loop_timing_t>(t.data(), static_cast<int>(t.size()))) << delta;
+  }
+  EXPECT_TRUE(wire_sizes_ok<hddservo::loop_timing_t>(timing.data(), static_cast<int>(timing.size())));
+  hddservo::event_t e{};
+  e.process = "p";
+  const std::vector<uint8_t> ev = encoded(e);
+  EXPECT_TRUE(wire_sizes_ok<hddservo::event_t>(ev.data(), static_cast<int>(ev.size())));
+  EXPECT_FALSE(wire_sizes_ok<hddservo::event_t>(ev.data(), static_cast<int>(ev.size()) - 1));
+  EXPECT_FALSE(decode_checked(e, nullptr, 0));
+  EXPECT_FALSE(decode_checked(e, ev.data(), -5));
+}
 
 // The log is closed before the monitor's summary work (a 10-minute soak's took 12.8 s, and a launch that
 // killed the monitor during it lost the log's last buffered events: replay counted 74 events, the run 75).

@@ -21,7 +21,7 @@ Msg through_bytes(const Msg& m) {
   std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
   EXPECT_EQ(m.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
   Msg out{};
-  EXPECT_EQ(out.decode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  EXPECT_TRUE(decode_checked(out, buf.data(), static_cast<int>(buf.size())));
   return out;
 }
 
@@ -126,7 +126,7 @@ TEST(Translators, AMessageOfAnotherTypeDoesNotDecode) {
   std::vector<uint8_t> buf(static_cast<size_t>(p.getEncodedSize()));
   p.encode(buf.data(), 0, static_cast<int>(buf.size()));
   hddservo::control_t c{};
-  EXPECT_LT(c.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);  // fingerprint mismatch
+  EXPECT_FALSE(decode_checked(c, buf.data(), static_cast<int>(buf.size())));  // fingerprint mismatch
 }
 
 TEST(Translators, NaNAndOutOfRangeSizesPassThroughForTheNodeToRefuse) {
@@ -259,6 +259,61 @@ TEST(Translators, APredictionCountThatDisagreesWithNAheadTimesNuIsRefusedByThePl
   PlantAtSampleZero plant;
   plant::PlantNode& node = plant.node;
   EXPECT_EQ(node.on_control(out), plant::ControlVerdict::bad_size);
+}
+
+
+// LCM 1.3.1's decoder leaves an array alone when its count is 0, so a control with no predictions decoded
+// into the message that held one with 8 kept those 8: its sizes disagreed, and the plant counted a
+// far-future control with no predictions as bad_size instead of future. A subscription decodes into a
+// reused message (no allocation in the loop); decode_checked clears its arrays first, so the second
+// control reads exactly as it does decoded alone.
+TEST(Translators, AControlDecodedIntoAReusedMessageDependsOnThatControlAlone) {
+  ControlAnswer ahead;
+  ahead.seq = 5;
+  ahead.sender_id = kController;
+  ahead.out.n_u = 1;
+  ahead.out.n_ahead = 8;
+  for (int h = 0; h < 8; ++h) ahead.out.u_ahead[h][0] = 0.1 * (h + 1);
+  ControlAnswer far = ahead;
+  far.seq = 5 + 1'000'000'000;
+  far.out.n_ahead = 0;
+  auto bytes = [](const ControlAnswer& a) {
+    hddservo::control_t m{};
+    to_message(a, m);
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return b;
+  };
+  const std::vector<uint8_t> first = bytes(ahead), second = bytes(far);
+  hddservo::control_t reused{};
+  reserve_arrays(reused);
+  ASSERT_TRUE(decode_checked(reused, first.data(), static_cast<int>(first.size())));
+  ASSERT_TRUE(decode_checked(reused, second.data(), static_cast<int>(second.size())));
+  EXPECT_TRUE(reused.u_ahead.empty());
+  ControlAnswer out;
+  from_message(reused, out);
+  EXPECT_EQ(out.out.n_ahead, 0) << "-1 is the size the plant refuses as bad_size";
+  EXPECT_EQ(out.seq, far.seq);
+  // The same through a hot subscription, as the plant receives it.
+  struct OneShot final : LoopTransport {
+    TransportKind kind() const noexcept override { return TransportKind::shm; }
+    using LoopTransport::subscribe;
+    void subscribe(HotChannel, RawHandler h, Wake) override { handler = std::move(h); }
+    void advertise(HotChannel) override {}
+    bool wait_for_subscribers(double) override { return true; }
+    bool wait_for_subscriptions(double) override { return true; }
+    bool publish_bytes(HotChannel, const uint8_t*, int) noexcept override { return false; }
+    int dispatch(int64_t) noexcept override { return 0; }
+    RawHandler handler;
+  } transport;
+  std::atomic<int64_t> wrong_type{0};
+  std::vector<int> n_ahead_seen;
+  HotSubscription<hddservo::control_t, ControlAnswer> sub(transport, HotChannel::control, wrong_type,
+                                                          [&](const ControlAnswer& a) { n_ahead_seen.push_back(a.out.n_ahead); });
+  transport.handler(first.data(), static_cast<int>(first.size()));
+  transport.handler(second.data(), static_cast<int>(second.size()));
+  EXPECT_EQ(n_ahead_seen, (std::vector<int>{8, 0}));
+  EXPECT_EQ(wrong_type.load(), 0);
 }
 
 }  // namespace
