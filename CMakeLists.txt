@@ -131,7 +131,7 @@ target_link_libraries(hdd_report PUBLIC hdd_monitor hdd_common)
 
 # LCM-facing code: the only library that includes LCM.
 hdd_library(hdd_transport
-  transport/lcm_bus.cpp transport/loop_transport.cpp transport/monitor_ingest.cpp transport/process.cpp
+  transport/lcm_bus.cpp transport/lcm_log_reader.cpp transport/loop_transport.cpp transport/monitor_ingest.cpp transport/process.cpp
   transport/bus_relay.cpp transport/fault_spec.cpp transport/fault_stage.cpp transport/hot_channel_intake.cpp
   transport/network_namespace.cpp transport/roudi_launch.cpp
   transport/shm_transport.cpp transport/timing_reporter.cpp transport/translators.cpp)

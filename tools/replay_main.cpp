@@ -37,7 +37,13 @@ int main(int argc, char** argv) {
     for (const auto& e : r.events)
       if (e.kind != "run_info") events.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
     summary["events"] = events;
-    summary["log"] = {{"path", log_path}, {"events", r.events_read}, {"other_channels", r.other_channels}};
+    // corrupt_bytes: bytes the reader skipped to resynchronise on the next whole event (at corrupt_runs
+    // places); truncated_bytes: a last event cut off by the end of the file (the log is then cut there).
+    summary["log"] = {{"path", log_path},           {"events", r.events_read},         {"other_channels", r.other_channels},
+                      {"corrupt_bytes", r.corrupt_bytes}, {"corrupt_runs", r.corrupt_runs}, {"truncated_bytes", r.truncated_bytes}};
+    if (r.corrupt_bytes > 0)
+      spdlog::warn("servo replay: {}: {} corrupt bytes skipped at {} places (resynchronised on the next event)", log_path,
+                   r.corrupt_bytes, r.corrupt_runs);
     // A gap is reported (summary.json `gaps`, by channel and seq), never filled with zeros; a log cut short
     // (no plant stop, or short of the last sample) says so and fails.
     bool plant_stopped = false;

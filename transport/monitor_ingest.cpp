@@ -13,6 +13,7 @@
 #include "hddservo/control_t.hpp"
 #include "hddservo/pes_spectrum_t.hpp"
 #include "monitor/spectrum.hpp"
+#include "transport/lcm_log_reader.hpp"
 #include "transport/process.hpp"
 #include "transport/translators.hpp"
 #include "hddservo/event_t.hpp"
@@ -197,27 +198,36 @@ std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, do
 }
 
 LogReplay replay_log(const std::string& path, TraceBuilder& builder) {
-  lcm::LogFile log(path, "r");
-  if (!log.good()) throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
+  transport::LcmLogReader log(path);
+  return replay_log(log, builder);
+}
+
+LogReplay replay_log(transport::LcmLogReader& log, TraceBuilder& builder) {
   LogReplay r;
-  while (const lcm::LogEvent* e = log.readNextEvent()) {
+  transport::LogEventView e;
+  std::string channel_name;
+  while (log.next(e)) {
     ++r.events_read;
-    if (e->channel.rfind("HDD_", 0) != 0) {
+    if (e.channel.rfind("HDD_", 0) != 0) {
       ++r.other_channels;
       continue;
     }
-    ingest(builder, e->channel, e->data, e->datalen, [&](const EventRecord& ev) { r.events.push_back(ev); });
+    channel_name.assign(e.channel);
+    ingest(builder, channel_name, e.data, e.size, [&](const EventRecord& ev) { r.events.push_back(ev); });
   }
+  r.corrupt_bytes = log.corrupt_bytes();
+  r.corrupt_runs = log.corrupt_runs();
+  r.truncated_bytes = log.truncated_bytes();
   return r;
 }
 
 nlohmann::json find_run_info(const std::string& path) {
-  lcm::LogFile log(path, "r");
-  if (!log.good()) throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
-  while (const lcm::LogEvent* e = log.readNextEvent()) {
-    if (e->channel != channel::event) continue;
+  transport::LcmLogReader log(path);
+  transport::LogEventView e;
+  while (log.next(e)) {
+    if (e.channel != channel::event) continue;
     hddservo::event_t m{};
-    if (!transport::decode_checked(m, e->data, e->datalen)) continue;
+    if (!transport::decode_checked(m, e.data, e.size)) continue;
     if (m.kind == "run_info") {
       try {
         return nlohmann::json::parse(m.text);

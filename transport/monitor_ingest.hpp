@@ -8,6 +8,7 @@
 #include <sys/types.h>
 
 #include "transport/lcm_bus.hpp"
+#include "transport/lcm_log_reader.hpp"
 #include "monitor/trace_builder.hpp"
 
 namespace hddservo::monitor {
@@ -69,10 +70,15 @@ std::string publish_pes_spectrum(LcmBus& bus, const std::vector<double>& pes, do
 struct LogReplay {
   int64_t events_read = 0;
   int64_t other_channels = 0;  // e.g. LCM_SELF_TEST
+  // The log reader's (transport/lcm_log_reader.hpp): bytes skipped between events, at how many places,
+  // and the bytes of a last event cut off by the end of the file.
+  int64_t corrupt_bytes = 0, corrupt_runs = 0, truncated_bytes = 0;
   std::vector<EventRecord> events;
 };
-// Reads an LCM log file; throws std::runtime_error naming the file when it cannot be read.
+// Reads an LCM log file, resynchronising past corrupt events; throws std::runtime_error naming the file
+// when it cannot be read.
 LogReplay replay_log(const std::string& path, TraceBuilder& builder);
+LogReplay replay_log(transport::LcmLogReader& log, TraceBuilder& builder);
 // The run_info event the monitor writes at start; throws naming the file if the log has none.
 nlohmann::json find_run_info(const std::string& path);
 

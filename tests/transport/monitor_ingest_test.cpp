@@ -6,7 +6,10 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <lcm/lcm-cpp.hpp>
 #include <filesystem>
 #include <limits>
 #include <vector>
@@ -18,6 +21,7 @@
 #include "hddservo/loop_timing_t.hpp"
 #include "hddservo/pes_spectrum_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
+#include "hddservo/position_t.hpp"
 #include "transport/message_arrays.hpp"
 
 namespace hddservo::monitor {
@@ -252,6 +256,131 @@ TEST(DecodeChecked, EveryVariableLengthTypeRefusesNegativeCountsAndWrongLengths)
   EXPECT_FALSE(wire_sizes_ok<hddservo::event_t>(ev.data(), static_cast<int>(ev.size()) - 1));
   EXPECT_FALSE(decode_checked(e, nullptr, 0));
   EXPECT_FALSE(decode_checked(e, ev.data(), -5));
+}
+
+// A log of `n` position messages (seq 0 .. n-1) on HDD_POSITION, as the monitor writes it; returns each
+// event's byte offset in the file and the file's size last.
+std::vector<size_t> write_position_log(const std::string& path, int n) {
+  lcm::LogFile log(path, "w");
+  std::vector<size_t> at;
+  for (int k = 0; k < n; ++k) {
+    hddservo::position_t m{};
+    m.seq = k;
+    m.sender_id = kPlant;
+    m.position = 1000.0 + k;
+    const std::vector<uint8_t> bytes = encoded(m);
+    at.push_back(static_cast<size_t>(ftello(log.getFilePtr())));
+    lcm::LogEvent e;
+    e.eventnum = k;
+    e.timestamp = 1000 * k;
+    e.channel = channel::position;
+    e.datalen = static_cast<int32_t>(bytes.size());
+    e.data = const_cast<uint8_t*>(bytes.data());
+    log.writeEvent(&e);
+  }
+  std::fflush(log.getFilePtr());
+  at.push_back(static_cast<size_t>(ftello(log.getFilePtr())));
+  return at;
+}
+std::vector<uint8_t> read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+void write_file(const std::string& path, const std::vector<uint8_t>& b) {
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+// One corrupt event in the middle of a log: liblcm's reader ended the log there (a channel length outside
+// 1..999 or a negative data length), so `servo replay` dropped the rest and reported the log as cut. The
+// reader now resynchronises on the next whole event: every other event is read, the corrupt event's bytes
+// are counted exactly, and the sample it held is a gap. A corrupt length that still looks valid (data
+// length too large or too small) is caught by the sync word that must follow the event.
+TEST(LogReplay, ACorruptEventInTheMiddleIsSkippedAndCountedAndTheRestIsRead) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("hddservo_corrupt_" + std::to_string(::getpid()) + ".lcmlog")).string();
+  constexpr int kEvents = 50, kCorrupt = 20;
+  const std::vector<size_t> at = write_position_log(path, kEvents);
+  const std::vector<uint8_t> clean = read_file(path);
+  ASSERT_EQ(clean.size(), at.back());
+  const size_t frame = at[kCorrupt + 1] - at[kCorrupt];
+  const size_t data = frame - 28 - std::strlen(channel::position);
+  struct Corruption {
+    size_t offset;  // in the event's 28-byte header: 0 sync word, 20 channel length, 24 data length
+    int64_t value;
+    int64_t corrupt_bytes;
+    int events_read, unknown;
+  };
+  // A data length of 3 leaves an event of 3 bytes (no position: unknown) followed by the rest of its data.
+  for (const Corruption c : {Corruption{20, 5000, static_cast<int64_t>(frame), kEvents - 1, 0},
+                             Corruption{20, 0, static_cast<int64_t>(frame), kEvents - 1, 0},
+                             Corruption{24, -1, static_cast<int64_t>(frame), kEvents - 1, 0},
+                             Corruption{24, 100000, static_cast<int64_t>(frame), kEvents - 1, 0},
+                             Corruption{24, static_cast<int64_t>(data + 200), static_cast<int64_t>(frame), kEvents - 1, 0},
+                             Corruption{24, 3, static_cast<int64_t>(data - 3), kEvents, 1},
+                             Corruption{0, 0x12345678, static_cast<int64_t>(frame), kEvents - 1, 0}}) {
+    std::vector<uint8_t> b = clean;
+    put_be(b, at[kCorrupt] + c.offset, c.value, 4);
+    write_file(path, b);
+    TraceBuilder builder(2e-4, kEvents);
+    const LogReplay r = replay_log(path, builder);
+    EXPECT_EQ(r.events_read, c.events_read) << c.offset << " " << c.value;
+    EXPECT_EQ(r.corrupt_bytes, c.corrupt_bytes) << c.offset << " " << c.value;
+    EXPECT_EQ(r.corrupt_runs, 1);
+    EXPECT_EQ(r.truncated_bytes, 0);
+    EXPECT_EQ(builder.counts().unknown, c.unknown);
+    EXPECT_EQ(builder.counts().positions, kEvents - 1);
+    EXPECT_EQ(builder.last_position_seq(), kEvents - 1);
+    EXPECT_EQ(builder.gaps()["position"], nlohmann::json::parse("[[20, 1]]")) << c.offset << " " << c.value;
+  }
+  // A log cut in its last event is read to the event before, and is still cut (short of its last sample).
+  std::vector<uint8_t> cut(clean.begin(), clean.begin() + static_cast<std::ptrdiff_t>(at[kEvents - 1] + 40));
+  write_file(path, cut);
+  TraceBuilder builder(2e-4, kEvents);
+  const LogReplay r = replay_log(path, builder);
+  EXPECT_EQ(r.events_read, kEvents - 1);
+  EXPECT_EQ(r.corrupt_bytes, 0);
+  EXPECT_EQ(r.truncated_bytes, 40);
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_completeness(s, builder, {.plant_stopped = true, .source = "the log"});
+  EXPECT_FALSE(s["passed"].get<bool>());
+  EXPECT_NE(s["failures"].dump().find("ends at sample 48 of 50"), std::string::npos) << s["failures"].dump();
+  std::filesystem::remove(path);
+}
+
+// The audit's hostile control (n_ahead_values = -1) in a log: `servo replay` died in LCM's decoder as the
+// monitor did. It is one unknown message, and the events after it are read.
+TEST(LogReplay, AHostileControlInTheLogIsOneUnknownMessage) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("hddservo_hostile_" + std::to_string(::getpid()) + ".lcmlog")).string();
+  {
+    lcm::LogFile log(path, "w");
+    hddservo::control_t c{};
+    c.seq = 1;
+    c.sender_id = kController;
+    c.n_u = 1;
+    std::vector<uint8_t> bytes = encoded(c);
+    put_be(bytes, 84, -1, 2);
+    hddservo::position_t p{};
+    p.seq = 2;
+    p.sender_id = kPlant;
+    const std::vector<uint8_t> position = encoded(p);
+    lcm::LogEvent e;
+    e.eventnum = 0;
+    e.timestamp = 0;
+    e.channel = channel::control;
+    e.datalen = static_cast<int32_t>(bytes.size());
+    e.data = bytes.data();
+    log.writeEvent(&e);
+    e.channel = channel::position;
+    e.datalen = static_cast<int32_t>(position.size());
+    e.data = const_cast<uint8_t*>(position.data());
+    log.writeEvent(&e);
+  }
+  TraceBuilder builder(2e-4, 10);
+  LogReplay r;
+  EXPECT_NO_THROW(r = replay_log(path, builder));
+  EXPECT_EQ(r.events_read, 2);
+  EXPECT_EQ(builder.counts().unknown, 1);
+  EXPECT_EQ(builder.counts().positions, 1);
+  std::filesystem::remove(path);
 }
 
 // The log is closed before the monitor's summary work (a 10-minute soak's took 12.8 s, and a launch that
