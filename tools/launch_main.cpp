@@ -539,7 +539,7 @@ int main(int argc, char** argv) {
     for (const auto& f : faults) {
       if (f.kind != transport::FaultKind::rogue) continue;
       const std::string rogue = (fs::canonical("/proc/self/exe").parent_path() / "hddservo_rogue").string();
-      start("rogue", with({rogue, scenario_abs, "--count", std::to_string(f.count), "--from-sample",
+      start("rogue", with({rogue, scenario_abs, "--count", std::to_string(f.count), "--kind", f.rogue_kind, "--from-sample",
                            std::to_string(std::llround(f.at_s / spec.sample_time_s))}, hot_flags));
       if (!wait_for("rogue", "ready", 10.0)) return fail("the rogue publisher did not start");
     }

@@ -11,7 +11,8 @@ namespace {
 
 const char* const kGrammar =
     "kill:PROC@T, stop:PROC@T+D, drop|dup|reorder:CHANNEL:RATE[:seed=N], nan-control:every=N, "
-    "future-control:every=N, rogue:control:count=N[@T], stuck-sensor@T+D or glitch@T:tracks=N";
+    "future-control:every=N, rogue:control:count=N[:kind=K][@T], rogue:position:count=N[@T], stuck-sensor@T+D or "
+    "glitch@T:tracks=N";
 
 [[noreturn]] void fail(const std::string& text, const std::string& what) {
   throw FaultSpecError("--fault '" + text + "': expected " + what);
@@ -147,10 +148,19 @@ FaultSpec parse_fault(const std::string& text) {
     f.at_s = 0.5;
     const auto at = rest.find('@');
     const std::vector<std::string> parts = split(rest.substr(0, at), ':');
-    if (sep != ':' || parts.size() != 2) fail(text, "rogue:control:count=N[@T]");
-    if (parts[0] != "control") fail(text, "the channel control (the plant's input), got '" + parts[0] + "'");
-    f.channel = HotChannel::control;
+    if (sep != ':' || parts.size() < 2 || parts.size() > 3)
+      fail(text, "rogue:control:count=N[:kind=K][@T] or rogue:position:count=N[@T]");
+    if (parts[0] != "control" && parts[0] != "position")
+      fail(text, "the channel control (the plant's input) or position (the controller's), got '" + parts[0] + "'");
+    f.channel = parts[0] == "control" ? HotChannel::control : HotChannel::position;
     f.count = positive_integer(text, "count", keyed(text, parts[1], "count"));
+    f.rogue_kind = f.channel == HotChannel::control ? "mixed" : "nan-position";
+    if (parts.size() == 3) {
+      if (f.channel != HotChannel::control) fail(text, "rogue:position:count=N[@T] (no kind: its positions are NaN)");
+      f.rogue_kind = keyed(text, parts[2], "kind");
+      if (f.rogue_kind != "mixed" && f.rogue_kind != "negative-count" && f.rogue_kind != "future-no-ahead")
+        fail(text, "kind mixed, negative-count or future-no-ahead, got '" + f.rogue_kind + "'");
+    }
     if (at != std::string::npos) when(text, rest.substr(at + 1), false, f);
     return f;
   }

@@ -14,8 +14,13 @@
 //                                seed (default: the scenario's seed) by common/rng.hpp
 //   nan-control:every=N          the controller's answer to every sample k with k mod N = 0 carries u = NaN
 //   future-control:every=N       ... carries seq k + 10^9 (a far-future seq)
-//   rogue:control:count=N[@T]    a separate process publishes N messages on HDD_CONTROL from T (default
-//                                0.5 s), cycling wrong sender, bad size (n_u = 0) and garbage bytes
+//   rogue:control:count=N[:kind=K][@T]  a separate process publishes N messages on HDD_CONTROL from T
+//                                (default 0.5 s); K: mixed (default: wrong sender, bad size n_u = 0 and
+//                                garbage bytes in turn), negative-count (86-byte controls declaring
+//                                n_ahead_values = -1), future-no-ahead (well-formed, no predictions, seq
+//                                10^9 past the newest position)
+//   rogue:position:count=N[@T]   ... N positions on HDD_POSITION from the plant's sender id, position NaN,
+//                                each for the sample after the newest one (ahead of the plant's own)
 //   stuck-sensor@T+D             the plant's measured position is frozen at its value before T for D s
 //   glitch@T:tracks=N            the measured position of the sample at T is off by N output units
 #include <cstdint>
@@ -43,6 +48,7 @@ struct FaultSpec {
   double rate = 0.0;        // drop, dup, reorder: probability per message
   int64_t every = 0;        // nan-control, future-control
   int64_t count = 0;        // rogue
+  std::string rogue_kind;   // rogue: mixed, negative-count, future-no-ahead (control); nan-position (position)
   double offset = 0.0;      // glitch [output unit]
   bool has_seed = false;
   uint64_t seed = 0;

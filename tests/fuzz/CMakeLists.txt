@@ -15,6 +15,8 @@ hdd_fuzz_target(plant_control)
 hdd_fuzz_target(controller)
 hdd_fuzz_target(refgen)
 hdd_fuzz_target(monitor_ingest)
+hdd_fuzz_target(replay_log)
+hdd_fuzz_target(decode)
 hdd_fuzz_target(scenario)
 # Writes the seed corpus (tests/fuzz/corpus/<target>/) from valid messages and the repository's scenarios.
 add_executable(fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds.cpp)

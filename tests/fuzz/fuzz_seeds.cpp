@@ -9,6 +9,7 @@
 #include "hddservo/control_t.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/loop_timing_t.hpp"
+#include "hddservo/pes_spectrum_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
 #include "hddservo/position_t.hpp"
 #include "hddservo/reference_t.hpp"
@@ -75,6 +76,29 @@ hddservo::seek_command_t seek(int64_t id, int64_t start, double target) {
   hddservo::seek_command_t m{};
   transport::to_message(s, m);
   return m;
+}
+
+template <typename Msg>
+std::string encoded(const Msg& m) {
+  std::string b(static_cast<size_t>(m.getEncodedSize()), '\0');
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+// `bytes` with the big-endian integer of `width` bytes at `at` set to `value` (a hostile count).
+std::string patched(std::string bytes, size_t at, int64_t value, int width) {
+  for (int i = 0; i < width; ++i) bytes[at + static_cast<size_t>(i)] = static_cast<char>(static_cast<uint64_t>(value) >> (8 * (width - 1 - i)));
+  return bytes;
+}
+// One LCM log event (lcm/eventlog.c, big-endian): sync word, event number, timestamp, channel length,
+// data length, channel, data.
+std::string log_event(int64_t number, const std::string& channel_name, const std::string& data) {
+  std::string e(28, '\0');
+  e = patched(e, 0, 0xEDA1DA01, 4);
+  e = patched(e, 4, number, 8);
+  e = patched(e, 12, 1000 * number, 8);
+  e = patched(e, 20, static_cast<int64_t>(channel_name.size()), 4);
+  e = patched(e, 24, static_cast<int64_t>(data.size()), 4);
+  return e + channel_name + data;
 }
 
 }  // namespace
@@ -164,6 +188,69 @@ int main(int argc, char** argv) {
     e.text = "seek 1 to 1200 track";
     s += fuzz::frame(5, e);
     write(out / "monitor_ingest", "short_run", s);
+
+    // Hostile counts: what no honest sender makes, each once. control_t's n_ahead_values (int16 at bytes
+    // 84..85 of its 86-byte fixed part) negative and huge; loop_timing_t's n_bins (int32 after the process
+    // name "plant": byte 115) negative and huge; a string length of 0 and -1 (event_t's and loop_timing_t's
+    // process length at byte 28).
+    const std::string control_bytes = encoded(control(3, 0.01, 0));
+    const std::string timing_bytes = encoded(timing), event_bytes = encoded(e);
+    std::string hostile;
+    for (int64_t n : {-1, -32768, 30000, 32767}) hostile += fuzz::raw_frame(2, patched(control_bytes, static_cast<size_t>(transport::control_fixed_bytes() - 2), n, 2));
+    for (int64_t n : {int64_t{-1}, int64_t{-2147483647} - 1, int64_t{1} << 30}) hostile += fuzz::raw_frame(4, patched(timing_bytes, 115, n, 4));
+    for (int64_t n : {0, -1}) {
+      hostile += fuzz::raw_frame(5, patched(event_bytes, 28, n, 4));
+      hostile += fuzz::raw_frame(4, patched(timing_bytes, 28, n, 4));
+    }
+    write(out / "monitor_ingest", "hostile_counts", s + hostile);
+
+    // decode: one valid message of every type (kinds of tests/fuzz/decode_fuzz.cpp), then the hostile ones.
+    hddservo::pes_spectrum_t spectrum{};
+    spectrum.n = 2;
+    spectrum.frequency_hz = {10.0, 20.0};
+    spectrum.asd = {1e-3, 2e-3};
+    spectrum.cumulative_3sigma = {0.01, 0.02};
+    spectrum.n_peaks = 1;
+    spectrum.peak_hz = {20.0};
+    spectrum.peak_3sigma = {0.02};
+    const std::string spectrum_bytes = encoded(spectrum);
+    constexpr size_t kSpectrumNAt = 8 + 8 + 4 + 8 + 4 + 8 + 8;
+    std::string every = fuzz::frame(0, control(4, 0.02, 8)) + fuzz::frame(1, timing) + fuzz::frame(2, spectrum) +
+                        fuzz::frame(3, e) + fuzz::frame(4, position(4, 1000.0)) + fuzz::frame(5, t) +
+                        fuzz::frame(6, reference(4, 9, 1000.0, false)) + fuzz::frame(7, seek(1, 5, 1200.0));
+    write(out / "decode", "every_type", every);
+    std::string hostile_decode = fuzz::frame(0, control(4, 0.02, 8));
+    for (int64_t n : {-1, -32768, 30000}) hostile_decode += fuzz::raw_frame(0, patched(control_bytes, static_cast<size_t>(transport::control_fixed_bytes() - 2), n, 2));
+    hostile_decode += fuzz::frame(0, control(5, 0.02, 0));  // no predictions, into the message that held 8
+    for (int64_t n : {int64_t{-1}, int64_t{1} << 30}) {
+      hostile_decode += fuzz::raw_frame(1, patched(timing_bytes, 115, n, 4));
+      hostile_decode += fuzz::raw_frame(2, patched(spectrum_bytes, kSpectrumNAt, n, 4));
+    }
+    hostile_decode += fuzz::raw_frame(2, patched(spectrum_bytes, kSpectrumNAt + 4 + 2 * 3 * 8, -1, 1));  // n_peaks
+    for (int64_t n : {0, -1}) hostile_decode += fuzz::raw_frame(3, patched(event_bytes, 28, n, 4));
+    write(out / "decode", "hostile_counts", hostile_decode);
+
+    // replay_log: the short run as an LCM log; the same with a corrupt event in the middle (its channel
+    // length, then its data length) and cut in its last event; and a log holding the hostile messages.
+    const char* const channels[] = {channel::position, channel::truth, channel::control, channel::reference,
+                                    channel::timing, channel::event};
+    std::string log;
+    std::vector<size_t> starts;
+    int64_t number = 0;
+    fuzz::for_each_frame(reinterpret_cast<const uint8_t*>(s.data()), s.size(), [&](const fuzz::Frame& f) {
+      starts.push_back(log.size());
+      log += log_event(number++, channels[f.kind % 6], std::string(reinterpret_cast<const char*>(f.data), static_cast<size_t>(f.size)));
+    });
+    write(out / "replay_log", "short_run", log);
+    const size_t middle = starts[starts.size() / 2];
+    write(out / "replay_log", "corrupt_channel_length", patched(log, middle + 20, 5000, 4));
+    write(out / "replay_log", "corrupt_data_length", patched(log, middle + 24, -1, 4));
+    write(out / "replay_log", "cut_in_last_event", log.substr(0, starts.back() + 30));
+    std::string hostile_log;
+    fuzz::for_each_frame(reinterpret_cast<const uint8_t*>(hostile.data()), hostile.size(), [&](const fuzz::Frame& f) {
+      hostile_log += log_event(number++, channels[f.kind % 6], std::string(reinterpret_cast<const char*>(f.data), static_cast<size_t>(f.size)));
+    });
+    write(out / "replay_log", "hostile_counts", log + hostile_log);
   }
 
   // Scenario loader: the repository's scenarios.

@@ -69,7 +69,7 @@ void expect_log_holds_every_message(const Launch& r) {
   const json replayed = read_json(rdir + "/summary.json");
   ASSERT_TRUE(replayed.is_object()) << slurp(r.dir + "/replay.txt");
   for (const char* key : {"positions", "controls", "references", "truths", "duplicates", "out_of_order", "bad_values",
-                          "out_of_run", "unknown"})
+                          "non_finite_positions", "non_finite_truths", "out_of_run", "unknown"})
     EXPECT_EQ(replayed["messages"][key], r.summary["messages"][key]) << key;
 }
 
@@ -237,6 +237,82 @@ TEST(FaultInjection, OverLcmTheRogueAndTheFaultStageAreCountedTheSame) {
   EXPECT_EQ(n(obs["controller"], "position_old"), n(pos, "reordered"));
   // The monitor is not compared here: over LCM it is a UDP receiver at low priority, and what a loaded
   // machine makes it lose (monitor_lost_samples) is timing; the log still holds all it received.
+  expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+// Hostile publishers of the decode audit (README, "Fault injection"), 50 messages each from 0.6 s.
+// A rogue NaN position for the sample after the newest, ahead of the plant's own: the controller refuses
+// each as non-finite, the monitor counts each by cause and keeps it out of the trace, so the plant's own
+// position for that sample is taken (no duplicate) and the PES stays a number. Before, the NaN took the
+// sample: PES 3 sigma null, `criteria[pes_3sigma_max].passed` false, and yet `passed` true.
+TEST(FaultInjection, RogueNanPositionsAreCountedByCauseAndKeptOutOfTheTrace) {
+  const Launch r = launch("fault_rogue_nan_position", {"rogue:position:count=50@0.6"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json rogue = injected(r.summary, "rogue");
+  ASSERT_FALSE(rogue.is_null()) << r.summary["faults"].dump() << slurp(r.dir + "/rogue.log");
+  EXPECT_EQ(rogue["kind"], "nan-position");
+  EXPECT_EQ(n(rogue, "sent"), 50);
+  EXPECT_EQ(n(rogue, "failed"), 0);
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_EQ(n(obs["controller"], "position_not_finite"), 50);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "non_finite_positions"), 50);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "bad_values"), 50);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "duplicates"), 0) << "the plant's own position is no duplicate of a NaN";
+  EXPECT_EQ(n(obs["monitor"]["messages"], "positions"), n(obs["plant"], "ticks") + 50);
+  for (const auto& c : r.summary["criteria"])
+    EXPECT_TRUE(c["measured"].is_number()) << c.dump() << " " << r.summary["failures"].dump();
+  EXPECT_TRUE(r.summary["pes"]["total_3sigma"].is_number()) << r.summary["pes"].dump();  // a NaN is written as null
+  expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
+  expect_log_holds_every_message(r);
+}
+
+// The 86-byte control declaring n_ahead_values = -1 killed the monitor (over shm in
+// vector::_M_default_append, over LCM by liblcm's ringbuffer assertion): no summary, no safety record, and
+// `servo replay` of the log died too. Each is now a message of no type: the plant counts wrong_type, the
+// monitor unknown, and the replay the same.
+void expect_negative_counts_refused(const Launch& r, bool monitor_exact) {
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  EXPECT_EQ(r.summary["failures"].dump().find("no summary from the monitor"), std::string::npos) << r.summary["failures"].dump();
+  EXPECT_TRUE(r.summary["safety"].is_object()) << r.summary.dump();
+  const json rogue = injected(r.summary, "rogue");
+  ASSERT_FALSE(rogue.is_null()) << r.summary["faults"].dump() << slurp(r.dir + "/rogue.log");
+  EXPECT_EQ(rogue["kind"], "negative-count");
+  EXPECT_EQ(n(rogue, "sent"), 50);
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_EQ(n(obs["plant"], "wrong_type"), 50);
+  EXPECT_EQ(n(obs["plant"], "bad_size"), 0);
+  if (monitor_exact) EXPECT_EQ(n(obs["monitor"]["messages"], "unknown"), 50);
+  expect_head_on_the_stroke(r.summary);
+  expect_loops_allocate_nothing(r.summary);
+  expect_log_holds_every_message(r);
+}
+TEST(FaultInjection, ControlsDeclaringANegativePredictionCountAreMessagesOfNoType) {
+  expect_negative_counts_refused(launch("fault_rogue_negative", {"rogue:control:count=50:kind=negative-count@0.6"}), true);
+}
+// Over LCM the monitor is a UDP receiver at low priority (what it loses is timing, as in the LCM test
+// above): its count is not compared, its survival and the log's agreement with it are.
+TEST(FaultInjection, OverLcmControlsDeclaringANegativePredictionCountLeaveTheMonitorRunning) {
+  expect_negative_counts_refused(
+      launch("fault_rogue_negative_lcm", {"rogue:control:count=50:kind=negative-count@0.6"}, "--transport lcm"), false);
+}
+
+// A far-future control with no predictions, from the controller's sender id: the plant decodes into the
+// message that held the last honest control (8 predictions), and LCM's decoder keeps an array whose count
+// is 0, so it was counted bad_size. Decoded into cleared arrays, it is what it is: future.
+TEST(FaultInjection, AFarFutureControlWithNoPredictionsIsCountedFuture) {
+  const Launch r = launch("fault_rogue_future", {"rogue:control:count=50:kind=future-no-ahead@0.6"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json rogue = injected(r.summary, "rogue");
+  ASSERT_FALSE(rogue.is_null()) << r.summary["faults"].dump() << slurp(r.dir + "/rogue.log");
+  EXPECT_EQ(rogue["kind"], "future-no-ahead");
+  EXPECT_EQ(n(rogue, "sent"), 50);
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_EQ(n(obs["plant"], "future"), 50);
+  EXPECT_EQ(n(obs["plant"], "bad_size"), 0);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), 50);
   expect_head_on_the_stroke(r.summary);
   expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);

@@ -177,6 +177,36 @@ TEST(FaultSpec, ParsesEveryKindWithItsFields) {
                                                                    "future-control:every=700"}));
 }
 
+// The rogue's hostile kinds (tools/rogue_main.cpp): on HDD_CONTROL mixed (the default), negative-count or
+// future-no-ahead; on HDD_POSITION NaN positions, no kind. Anything else is refused naming what was expected.
+TEST(FaultSpec, TheRoguesKindsAndChannels) {
+  const auto f = parse_faults({"rogue:control:count=9", "rogue:control:count=9:kind=negative-count@0.7",
+                               "rogue:control:count=9:kind=future-no-ahead", "rogue:position:count=4@0.6"});
+  EXPECT_EQ(f[0].rogue_kind, "mixed");
+  EXPECT_EQ(f[1].rogue_kind, "negative-count");
+  EXPECT_DOUBLE_EQ(f[1].at_s, 0.7);
+  EXPECT_EQ(f[1].count, 9);
+  EXPECT_EQ(f[2].rogue_kind, "future-no-ahead");
+  EXPECT_EQ(f[3].rogue_kind, "nan-position");
+  EXPECT_EQ(f[3].channel, HotChannel::position);
+  EXPECT_DOUBLE_EQ(f[3].at_s, 0.6);
+  auto message = [](const std::string& text) {
+    try {
+      parse_fault(text);
+    } catch (const FaultSpecError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("rogue:control:count=9:kind=loud"),
+            "--fault 'rogue:control:count=9:kind=loud': expected kind mixed, negative-count or future-no-ahead, got 'loud'");
+  EXPECT_EQ(message("rogue:position:count=9:kind=mixed"),
+            "--fault 'rogue:position:count=9:kind=mixed': expected rogue:position:count=N[@T] (no kind: its positions are NaN)");
+  EXPECT_EQ(message("rogue:reference:count=9"),
+            "--fault 'rogue:reference:count=9': expected the channel control (the plant's input) or position (the "
+            "controller's), got 'reference'");
+}
+
 TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
   auto message = [](const std::string& text) {
     try {
