@@ -58,6 +58,64 @@ TEST(SpscByteRing, RecordsComeOutInOrderAndIntactAcrossWraps) {
   EXPECT_EQ(ring.used(), 0u);
 }
 
+// Random sizes against an independent model of the buffer: a map of which bytes hold an unread record (or
+// a wrap gap before one). A push must be accepted exactly when the bytes it needs are free: its header and
+// padded payload from the write position, or, when they would run past the end, the rest of the buffer
+// (the wrap gap) and then as many bytes from offset 0. Both what fits and what does not are checked.
+TEST(SpscByteRing, APushIsAcceptedExactlyWhenTheBytesItNeedsAreFree) {
+  constexpr size_t kCapacity = 512;
+  SpscByteRing ring(kCapacity);
+  std::mt19937 rng(11);
+  std::vector<bool> taken(kCapacity, false);
+  struct Claim {
+    size_t begin, length;  // absolute byte offsets: gap and record together
+  };
+  std::deque<Claim> claims;
+  size_t head = 0;  // absolute write position of the model
+  auto mark = [&](size_t begin, size_t length, bool value) {
+    for (size_t i = 0; i < length; ++i) taken[(begin + i) % kCapacity] = value;
+  };
+  auto all_free = [&](size_t begin, size_t length) {
+    for (size_t i = 0; i < length; ++i)
+      if (taken[(begin + i) % kCapacity]) return false;
+    return true;
+  };
+  int64_t accepted = 0, refused = 0;
+  for (int step = 0; step < 20000; ++step) {
+    if (rng() % 3 != 0) {
+      const uint32_t size = static_cast<uint32_t>(rng() % 260);  // past max_payload (240) at times
+      const size_t need = 16 + (size + 15) / 16 * 16;
+      const size_t offset = head % kCapacity, to_end = kCapacity - offset;
+      const size_t claim = need > to_end ? to_end + need : need;
+      // The gap and the record must not overlap each other either (claim <= capacity).
+      const bool fits = size <= kCapacity / 2 - 16 && claim <= kCapacity && all_free(head, claim);
+      uint8_t payload[260] = {};
+      EXPECT_EQ(ring.try_push(static_cast<uint32_t>(step), 0, payload, size), fits)
+          << "step " << step << ": size " << size << ", offset " << offset << ", used " << ring.used();
+      if (fits) {
+        mark(head, claim, true);
+        claims.push_back({head, claim});
+        head += claim;
+        ++accepted;
+      } else {
+        ++refused;
+      }
+    } else {
+      const bool got = ring.try_pop([](const SpscByteRing::Record&) {});
+      EXPECT_EQ(got, !claims.empty()) << step;
+      if (got && !claims.empty()) {
+        mark(claims.front().begin, claims.front().length, false);
+        claims.pop_front();
+      }
+    }
+    size_t in_use = 0;
+    for (const Claim& c : claims) in_use += c.length;
+    ASSERT_EQ(ring.used(), in_use) << step;
+  }
+  EXPECT_GT(accepted, 5000) << "the test should fill and drain the ring";
+  EXPECT_GT(refused, 1000);
+}
+
 // Capacity: a record costs a 16-byte header plus its payload padded to 16 bytes, so a 256-byte ring takes
 // exactly four 48-byte records; the fifth is refused and never appears; after one pop one more fits (at
 // offset 0, no wrap gap). A payload over half the ring is refused outright.
