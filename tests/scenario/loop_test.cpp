@@ -249,5 +249,58 @@ TEST(Loop, NonlinearLawIsRecordedWithTheReason) {
   EXPECT_EQ(json::parse(in)["linear"], false);
 }
 
+// loop.json and `servo loop`'s lines on a loop with two gain crossovers, against the hand-computed margins
+// (the loop of tests/controller/loop_model_test.cpp: P = 1/z, K = -g (1 + beta z^-2), g = 0.8, beta = -0.5,
+// T = 1e-4 s): |L| rises through 1 at theta_1 and falls through it at theta_2 = pi - theta_1,
+// cos 2 theta_1 = (1/g^2 - 1 - beta^2) / (2 beta); the phase margin is arg(-L) at theta_2 (31.77 deg), the
+// gain margin -20 log10(0.4 sqrt 3) = 3.19 dB at 5 pi / 6; no lower gain margin.
+TEST(Loop, TwoGainCrossoversReachLoopJsonAndTheTextWithTheHandComputedMargins) {
+  constexpr double T = 1e-4, g = 0.8, beta = -0.5, pi = std::numbers::pi;
+  controller::LiftedPlant p;
+  p.A = Eigen::MatrixXd::Zero(1, 1);
+  p.B = Eigen::MatrixXd::Ones(1, 1);
+  p.C = Eigen::RowVectorXd::Ones(1);
+  p.sample_time_s = T;
+  controller::LinearLawModel k;
+  k.A = Eigen::MatrixXd::Zero(2, 2);
+  k.A(1, 0) = 1.0;
+  k.B = Eigen::VectorXd::Zero(2);
+  k.B(0) = 1.0;
+  k.C = Eigen::MatrixXd::Zero(1, 2);
+  k.C(0, 1) = -g * beta;
+  k.D = Eigen::VectorXd::Constant(1, -g);
+  k.sample_time_s = T;
+  ScenarioLoop loop;
+  loop.scenario = "two_crossovers";
+  loop.plant_model = "delay";
+  loop.law = "two_tap";
+  loop.linear = true;
+  loop.validity = "everywhere";
+  loop.analysis = controller::analyze_loop(p, k);
+  const nlohmann::json j = loop_json(loop);
+  const auto hand_loop = [&](double theta) {
+    const std::complex<double> z1 = std::exp(std::complex<double>(0.0, -theta));
+    return g * z1 * (1.0 + beta * z1 * z1);
+  };
+  const double theta2 = pi - std::acos((1.0 / (g * g) - 1.0 - beta * beta) / (2.0 * beta)) / 2.0;
+  const double f2 = theta2 / (2.0 * pi * T), pm = std::arg(-hand_loop(theta2)) * 180.0 / pi;
+  const double gm = -20.0 * std::log10(0.4 * std::sqrt(3.0)), f_gm = (5.0 / 12.0) / T;
+  const nlohmann::json& m = j["margins"];
+  EXPECT_EQ(m["gain_crossovers"], 2);
+  EXPECT_NEAR(m["crossover_hz"].get<double>(), f2, 1e-3);
+  EXPECT_NEAR(m["phase_margin_deg"].get<double>(), pm, 1e-3);
+  EXPECT_NEAR(m["phase_margin_hz"].get<double>(), f2, 1e-3);
+  EXPECT_NEAR(m["gain_margin_db"].get<double>(), gm, 1e-4);
+  EXPECT_NEAR(m["gain_margin_hz"].get<double>(), f_gm, 1e-2);
+  EXPECT_TRUE(m["lower_gain_margin_db"].is_null());
+  EXPECT_TRUE(m["stable"].get<bool>());
+  const std::string text = loop_text(j);
+  char expected[200];
+  std::snprintf(expected, sizeof expected, "%.6g deg at %.6g Hz", m["phase_margin_deg"].get<double>(), m["phase_margin_hz"].get<double>());
+  EXPECT_NE(text.find(expected), std::string::npos) << text;
+  EXPECT_NE(text.find("lower gain margin          none"), std::string::npos) << text;
+  EXPECT_NEAR(std::stod(text.substr(text.find("phase margin") + 27)), pm, 1e-3) << text;
+}
+
 }  // namespace
 }  // namespace hddservo::scenario
