@@ -157,5 +157,48 @@ TEST(Notch, LoadNotchNamesFileAndKey) {
   EXPECT_EQ(s.width_hz, 6000.0);
 }
 
+// Amplitude gain of a sampled system at f [Hz], measured in the time domain: a unit sinusoid
+// sin(2 pi f k T) stepped through `step` for 2 n samples, the output projected on sin and cos over the
+// second n (after the transient). Leakage of the projection over a non-integer number of cycles: below
+// 1 / (pi cycles) of the output amplitude (n = 40000 at 52.8 kHz: >= 3000 cycles above 4 kHz, < 1e-4).
+template <typename Step>
+double measured_gain(Step&& step, double f_hz, double T, int n = 40000) {
+  const double w = 2.0 * kPi * f_hz * T;
+  double ps = 0.0, pc = 0.0;
+  for (int k = 0; k < 2 * n; ++k) {
+    const double y = step(std::sin(w * k));
+    if (k >= n) {
+      ps += y * std::sin(w * k);
+      pc += y * std::cos(w * k);
+    }
+  }
+  return 2.0 / n * std::hypot(ps, pc);
+}
+
+// Hz, not rad/s, from the YAML key to the running filter: a notch loaded from `frequency_hz`, stepped as
+// the law steps it, is deepest at that frequency in Hz (its depth there, measured in the time domain)
+// and shallower 3 % either side; at f / (2 pi) and 2 pi f it passes nearly unity. NotchChain::response
+// takes rad/s: at w = 2 pi f it equals the measured gain.
+TEST(Notch, TheCentreMeasuredFromTheSteppedFilterIsTheConfiguredFrequencyInHz) {
+  for (const char* yaml : {"frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 1000\n", "frequency_hz: 12300\ndepth_db: 30\nwidth_hz: 600\n"}) {
+    const NotchSpec spec = load_notch(Config::parse(yaml, "notch.yaml"), kTu);
+    NotchChain chain({spec}, kTu);
+    auto gain = [&](double f) {
+      chain.reset();
+      return measured_gain([&](double u) { return chain.step(u); }, f, kTu);
+    };
+    const double f0 = spec.frequency_hz, depth = std::pow(10.0, -spec.depth_db / 20.0);
+    const double at = gain(f0);
+    EXPECT_NEAR(at, depth, 2e-3 * depth + 1e-4) << f0;
+    EXPECT_NEAR(std::abs(chain.response(2.0 * kPi * f0)), at, 2e-3 * depth + 1e-4) << f0;
+    EXPECT_GT(gain(0.97 * f0), 1.2 * at) << f0;
+    EXPECT_GT(gain(1.03 * f0), 1.2 * at) << f0;
+    EXPECT_GT(gain(f0 / (2.0 * kPi)), 0.99) << f0;
+    if (2.0 * kPi * f0 < 0.5 / kTu) EXPECT_GT(gain(2.0 * kPi * f0), 0.99) << f0;
+    for (const double f : {0.5 * f0, 0.9 * f0, 1.1 * f0, 1.6 * f0})
+      EXPECT_NEAR(std::abs(chain.response(2.0 * kPi * f)), gain(f), 1e-3) << f0 << " at " << f;
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::controller

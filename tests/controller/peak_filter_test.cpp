@@ -208,5 +208,39 @@ TEST(PeakFilter, NoPeaksIsTheIdentity) {
   EXPECT_DOUBLE_EQ(std::abs(f.response(1000.0)), 1.0);
 }
 
+// Hz, not rad/s: a prewarped peak designed at frequency_hz, stepped through its realization (4), has its
+// largest time-domain gain at that frequency in Hz: b / a there, less 3 % either side, and nearly unity at
+// f / (2 pi); PeakFilter::response takes rad/s and equals the measured gain at w = 2 pi f.
+TEST(PeakFilter, TheCentreMeasuredFromTheSteppedFilterIsTheConfiguredFrequencyInHz) {
+  for (const double f0 : {700.0, 2500.0}) {
+    const PeakSpec pk{f0, 0.03, 3.0};
+    PeakFilter f;
+    f.design(&pk, 1, kT, true);
+    const auto& ss = f.realization();
+    auto gain = [&](double hz) {
+      Vec x = Vec::Zero(2), scratch = Vec::Zero(2);
+      const double w = 2.0 * kPi * hz * kT;
+      const int n = 60000;
+      double ps = 0.0, pc = 0.0;
+      for (int k = 0; k < 2 * n; ++k) {
+        const double u = std::sin(w * k);
+        const double y = ss.output(x, u);
+        ss.step(x, u, scratch);
+        if (k >= n) {
+          ps += y * std::sin(w * k);
+          pc += y * std::cos(w * k);
+        }
+      }
+      return 2.0 / n * std::hypot(ps, pc);
+    };
+    const double at = gain(f0);
+    EXPECT_NEAR(at, pk.b / pk.a, 2e-3 * pk.b / pk.a) << f0;
+    EXPECT_NEAR(std::abs(f.response(2.0 * kPi * f0)), at, 2e-3 * at) << f0;
+    EXPECT_LT(gain(0.97 * f0), 0.8 * at) << f0;
+    EXPECT_LT(gain(1.03 * f0), 0.8 * at) << f0;
+    EXPECT_LT(gain(f0 / (2.0 * kPi)), 1.5) << f0;
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::controller
