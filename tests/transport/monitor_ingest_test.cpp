@@ -104,6 +104,61 @@ TEST(MonitorIngest, OnlyATakenTruthEntryStandsInForAMissingControl) {
   EXPECT_EQ(e.counts().positions_from_truth + e.counts().controls_from_truth, 0);
 }
 
+// Every field the monitor takes from a truth batch lands in the trace at its own sample: true position,
+// velocity, applied input, output disturbance, the miss flag, the measured position (for a position
+// message that never came) and the answering control (u0, reference, mode, saturation, for a control
+// message that never came). Each entry's values are distinct; none is a default.
+TEST(MonitorIngest, EveryFieldOfATruthBatchLandsInTheTraceAtItsSample) {
+  hddservo::plant_truth_t m{};
+  m.seq = 40;
+  m.n = 25;
+  m.previous_seq = 39;
+  for (int i = 0; i < 25; ++i) {
+    const double x = static_cast<double>(i);
+    m.true_position[i] = 700.0 + 0.25 * x;
+    m.velocity[i] = 1.0e4 - 11.0 * x;
+    m.applied_u[i] = -0.05 + 0.002 * x;
+    m.sensor_noise[i] = 3e-3 * x;
+    m.output_disturbance[i] = 0.01 - 1e-3 * x;
+    m.input_disturbance[i] = 2e-4 * x;
+    m.control_missed[i] = i % 3 == 0 ? 1 : 0;
+    m.measured_position[i] = 700.5 + 0.25 * x;
+    m.answered[i] = 1;
+    m.answer_u0[i] = 0.3 - 0.01 * x;
+    m.answer_reference[i] = 690.0 + x;
+    m.answer_mode[i] = static_cast<int8_t>(i % 2 == 0 ? LawMode::seek : LawMode::follow);
+    m.answer_saturated[i] = i % 4 == 1 ? 1 : 0;
+  }
+  std::vector<uint8_t> bytes(static_cast<size_t>(m.getEncodedSize()));
+  ASSERT_EQ(m.encode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()));
+  TraceBuilder b(2e-4, 100);
+  for (int64_t k = 0; k < 40; ++k) {
+    b.on_position(k, 700.0);
+    b.on_control(k, 0.0, 700.0, 0, false);
+  }
+  ASSERT_TRUE(ingest(b, channel::truth, bytes.data(), static_cast<int>(bytes.size()), nullptr));
+  EXPECT_EQ(b.counts().positions_from_truth, 25);
+  EXPECT_EQ(b.counts().controls_from_truth, 24) << "entry 0 answers 39, whose message came";
+  const Trace t = b.finish();
+  for (int i = 0; i < 25; ++i) {
+    const auto k = static_cast<size_t>(40 + i);
+    EXPECT_EQ(t.true_position[k], m.true_position[i]) << i;
+    EXPECT_EQ(t.velocity[k], m.velocity[i]) << i;
+    EXPECT_EQ(t.applied_u[k], m.applied_u[i]) << i;
+    EXPECT_EQ(t.output_disturbance[k], m.output_disturbance[i]) << i;
+    EXPECT_EQ(t.control_missed[k], m.control_missed[i]) << i;
+    EXPECT_EQ(t.measured[k], m.measured_position[i]) << i;
+    if (i == 0) continue;
+    // Entry i answers sample 40 + i - 1.
+    const size_t answered = k - 1;
+    EXPECT_EQ(t.u[answered], m.answer_u0[i]) << i;
+    EXPECT_EQ(t.reference[answered], m.answer_reference[i]) << i;
+    EXPECT_EQ(t.mode[answered], m.answer_mode[i]) << i;
+    EXPECT_EQ(t.saturated[answered], m.answer_saturated[i]) << i;
+  }
+  EXPECT_EQ(t.u[39], 0.0) << "39's own message is the record";
+}
+
 TEST(MonitorIngest, ATimingReportDecodesWithItsBins) {
   TraceBuilder b(2e-4, 100);
   const std::vector<uint8_t> bytes = timing_bytes(4);

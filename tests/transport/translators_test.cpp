@@ -196,6 +196,72 @@ TEST(Translators, TruthBatchesHoldConsecutiveSamplesAndSplitAtAGap) {
 }
 
 
+// Every field of the truth batch, every entry, through TruthBatcher and the LCM encoding: each sample's
+// values are distinct and none is a default, so a field copied from the wrong source, entry or sample, or
+// not at all, differs. Samples 100 .. 124 (one full batch); sample k's answer is absent when k % 5 == 3.
+plant::PlantSample truth_sample(int64_t k) {
+  plant::PlantSample s;
+  const double x = static_cast<double>(k);
+  s.seq = k;
+  s.measured = -7.0;  // what went out is passed separately (after the sensor's fault stage)
+  s.true_position = 1000.0 + 0.125 * x;
+  s.velocity = -3.0e4 + 17.0 * x;
+  s.applied_u = 0.01 * x - 0.3;
+  s.sensor_noise = 1e-3 * x;
+  s.output_disturbance = -2e-3 * x;
+  s.input_disturbance = 5e-4 * x + 1e-5;
+  s.control_missed = k % 3 == 1;
+  return s;
+}
+
+ControlAnswer truth_answer(int64_t k) {
+  ControlAnswer a;
+  a.seq = k - 1;
+  a.out.u[0] = 0.2 - 0.003 * static_cast<double>(k);
+  a.out.u[1] = 99.0;  // only u[0] rides in the batch
+  a.reference = 2000.0 + static_cast<double>(k);
+  a.out.mode = k % 2 == 0 ? LawMode::seek : LawMode::follow;
+  a.out.saturated = k % 4 == 0;
+  return a;
+}
+
+TEST(Translators, TheTruthBatchCarriesEveryFieldOfEveryEntryThroughTheEncoding) {
+  TruthBatcher b(kPlant);
+  for (int64_t k = 100; k < 125; ++k) {
+    const ControlAnswer answer = truth_answer(k);
+    ASSERT_EQ(b.add(k, truth_sample(k), 5000.0 + 0.5 * static_cast<double>(k), k - 1, k % 5 == 3 ? nullptr : &answer),
+              nullptr);
+  }
+  hddservo::plant_truth_t* done = b.flush();
+  ASSERT_NE(done, nullptr);
+  done->t_mono_ns = 123456789;
+  const hddservo::plant_truth_t m = through_bytes(*done);
+  EXPECT_EQ(m.seq, 100);
+  EXPECT_EQ(m.sender_id, kPlant);
+  EXPECT_EQ(m.t_mono_ns, 123456789);
+  EXPECT_EQ(m.n, 25);
+  EXPECT_EQ(m.previous_seq, 99);
+  for (int i = 0; i < 25; ++i) {
+    const int64_t k = 100 + i;
+    const plant::PlantSample s = truth_sample(k);
+    const ControlAnswer a = truth_answer(k);
+    const bool answered = k % 5 != 3;
+    EXPECT_TRUE(same_bits(m.true_position[i], s.true_position)) << i;
+    EXPECT_TRUE(same_bits(m.velocity[i], s.velocity)) << i;
+    EXPECT_TRUE(same_bits(m.applied_u[i], s.applied_u)) << i;
+    EXPECT_TRUE(same_bits(m.sensor_noise[i], s.sensor_noise)) << i;
+    EXPECT_TRUE(same_bits(m.output_disturbance[i], s.output_disturbance)) << i;
+    EXPECT_TRUE(same_bits(m.input_disturbance[i], s.input_disturbance)) << i;
+    EXPECT_EQ(m.control_missed[i], s.control_missed ? 1 : 0) << i;
+    EXPECT_TRUE(same_bits(m.measured_position[i], 5000.0 + 0.5 * static_cast<double>(k))) << i;
+    EXPECT_EQ(m.answered[i], answered ? 1 : 0) << i;
+    EXPECT_TRUE(same_bits(m.answer_u0[i], answered ? a.out.u[0] : 0.0)) << i;
+    EXPECT_TRUE(same_bits(m.answer_reference[i], answered ? a.reference : 0.0)) << i;
+    EXPECT_EQ(m.answer_mode[i], answered ? static_cast<int>(a.out.mode) : 0) << i;
+    EXPECT_EQ(m.answer_saturated[i], answered && a.out.saturated ? 1 : 0) << i;
+  }
+}
+
 // Lean on the hot path: a control carries only the predictions the law made, n_ahead x n_u doubles after
 // the 86-byte fixed part (LCM encoding: 8-byte fingerprint + the fields), not a fixed 8 x 4 block.
 TEST(Translators, AControlCarriesOnlyThePredictionsTheLawMade) {
