@@ -265,5 +265,28 @@ TEST(SummaryCriteria, TheWriteGateUsesTheConfiguredThresholdAndJudgesItsLimitAsO
   EXPECT_TRUE(summarize(t, {}, {}, RunInfo{})["write_gate"].is_null());
 }
 
+// The safety report's two verdicts on their limits: 0 retracts and 0 crash-stop hits pass, 1 of either
+// fails with its text (cause, the samples, parked or not; the number of hits).
+TEST(SummaryCriteria, OneRetractOrOneCrashStopHitFailsAndNoneDoesNot) {
+  auto with = [](const std::string& report) {
+    nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+    add_safety(s, nlohmann::json::parse(report));
+    return s;
+  };
+  const nlohmann::json none = with(R"({"retracts": 0, "crash_stop_hits": 0})");
+  EXPECT_TRUE(none["passed"].get<bool>());
+  EXPECT_TRUE(none["failures"].empty());
+  const nlohmann::json hit = with(R"({"retracts": 0, "crash_stop_hits": 1})");
+  EXPECT_FALSE(hit["passed"].get<bool>());
+  ASSERT_EQ(hit["failures"].size(), 1u);
+  EXPECT_EQ(hit["failures"][0], "plant: the head struck a crash stop 1 times");
+  const nlohmann::json retract = with(R"({"retracts": 1, "cause": "watchdog", "latched_seq": 77, "last_good_seq": 70,
+      "parked": false, "parked_seq": null, "crash_stop_hits": 0})");
+  EXPECT_FALSE(retract["passed"].get<bool>());
+  ASSERT_EQ(retract["failures"].size(), 1u);
+  EXPECT_EQ(retract["failures"][0],
+            "plant: emergency retract (watchdog) latched at sample 77, no valid control since sample 70, not parked");
+}
+
 }  // namespace
 }  // namespace hddservo::monitor
