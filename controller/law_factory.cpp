@@ -7,11 +7,12 @@
 #include "controller/two_dof.hpp"
 #include "controller/fssmc.hpp"
 #include "controller/smc.hpp"
+#include "controller/state_space.hpp"
 
 namespace hddservo::controller {
 
 std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
-  const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof"});
+  const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof", "state_space"});
   if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx));
   if (law == "two_dof") return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
   if (law == "ieej_baseline") return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model.discrete);
@@ -19,6 +20,7 @@ std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   if (law == "fssmc") return make_fssmc(c, ctx);
   if (law == "ptos") return std::make_unique<PtosLaw>(load_ptos(c, ctx));
   if (law == "cnf") return std::make_unique<CnfLaw>(load_cnf(c, ctx));
+  if (law == "state_space") return std::make_unique<StateSpaceLaw>(load_state_space(c, ctx));
   c.fail("law", "no builder for \"" + law + "\"");
 }
 

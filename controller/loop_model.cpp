@@ -9,6 +9,7 @@
 #include "controller/notch.hpp"
 #include "controller/pd_lead.hpp"
 #include "controller/smc.hpp"
+#include "controller/state_space.hpp"
 #include "controller/two_dof.hpp"
 
 namespace hddservo::controller {
@@ -185,6 +186,58 @@ LinearLawModel two_dof_model(const TwoDofLaw& law) {
   return m;
 }
 
+// state_space.hpp with r = 0 and no feed-forward: its inputs are error = -y, reference = 0,
+// measurement = y, feedforward = 0, so B_y = B s and D_y = D s with s_j = -1, 0, 1, 0. One output: held and
+// notched like ieej_baseline (lift_with_chain). One output per sub-sample, state [x; w] (w the notch
+// chain's state at Tu), sub-sample i: v_i = C_i x + D_{y,i} y, u_i = C_n w_i + D_n v_i,
+// w_{i+1} = A_n w_i + B_n v_i, w' = w_{n_u}, x' = A x + B_y y.
+LinearLawModel state_space_model(const StateSpaceLaw& law) {
+  const StateSpaceParams& p = law.params();
+  VectorXd s = VectorXd::Zero(static_cast<long>(p.inputs.size()));
+  for (size_t j = 0; j < p.inputs.size(); ++j)
+    s(static_cast<long>(j)) = p.inputs[j] == StateSpaceSignal::error ? -1.0 : p.inputs[j] == StateSpaceSignal::measurement ? 1.0 : 0.0;
+  const MatrixXd A = p.A;
+  const VectorXd By = MatrixXd(p.B) * s;
+  const MatrixXd C = p.C;
+  const VectorXd Dy = MatrixXd(p.D) * s;
+  const DiscreteStateSpace& chain = law.notches().state_space();
+  LinearLawModel m;
+  if (p.outputs() == 1) {
+    m = lift_with_chain(A, By, C.row(0), Dy(0), chain, p.substeps, p.sample_time_s);
+  } else {
+    const int nx = p.order(), nn = chain.order(), n = nx + nn, n_u = p.substeps;
+    const MatrixXd An = chain.A;
+    const VectorXd Bn = chain.B;
+    const RowVectorXd Cn = chain.C;
+    m.A = MatrixXd::Zero(n, n);
+    m.B = VectorXd::Zero(n);
+    m.C = MatrixXd::Zero(n_u, n);
+    m.D = VectorXd::Zero(n_u);
+    MatrixXd W = MatrixXd::Zero(nn, n);  // w_i = W [x; w] + w_y y
+    W.rightCols(nn) = MatrixXd::Identity(nn, nn);
+    VectorXd w_y = VectorXd::Zero(nn);
+    for (int i = 0; i < n_u; ++i) {
+      RowVectorXd V = RowVectorXd::Zero(n);  // v_i = V [x; w] + v_y y
+      V.head(nx) = C.row(i);
+      const double v_y = Dy(i);
+      m.C.row(i) = (nn > 0 ? RowVectorXd(Cn * W) : RowVectorXd::Zero(n)) + chain.D * V;
+      m.D(i) = (nn > 0 ? Cn.dot(w_y) : 0.0) + chain.D * v_y;
+      if (nn > 0) {
+        W = An * W + Bn * V;
+        w_y = An * w_y + Bn * v_y;
+      }
+    }
+    m.A.topLeftCorner(nx, nx) = A;
+    m.B.head(nx) = By;
+    m.A.bottomRows(nn) = W;
+    m.B.tail(nn) = w_y;
+    m.sample_time_s = p.sample_time_s;
+  }
+  m.law = law.name();
+  m.validity = "no saturation (reference and feed-forward at 0)";
+  return m;
+}
+
 }  // namespace
 
 LinearLawModel lift_with_chain(const MatrixXd& A, const VectorXd& B, const RowVectorXd& C, double D,
@@ -220,6 +273,7 @@ std::optional<LinearLawModel> linear_law_model(const ControlLaw& law, std::strin
     return m;
   }
   if (const auto* l = dynamic_cast<const TwoDofLaw*>(&law)) return two_dof_model(*l);
+  if (const auto* l = dynamic_cast<const StateSpaceLaw*>(&law)) return state_space_model(*l);
   if (why_not != nullptr) *why_not = "law '" + law.name() + "' is nonlinear in track following (no linear loop model)";
   return std::nullopt;
 }
