@@ -24,6 +24,7 @@ endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)  # servo import-law: MATLAB .mat files (v5, v7.3)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)

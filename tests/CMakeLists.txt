@@ -22,8 +22,11 @@ hdd_unit_tests(refgen "hdd_refgen;hdd_plant")
 hdd_unit_tests(monitor hdd_monitor)
 hdd_unit_tests(scenario "hdd_scenario")
 hdd_unit_tests(experiments "hdd_experiments")
+# servo import-law (tools/import_law.*): its tests write .mat files with matio and load the law they import.
+hdd_unit_tests(tools "hdd_import_law;hdd_controller;hdd_plant;PkgConfig::MATIO")
 hdd_unit_tests(transport "hdd_transport;hdd_scenario")
 hdd_unit_tests(integration "hdd_scenario;hdd_transport" TIMEOUT 240 RUN_SERIAL TRUE)
 # The report's browser test decodes Chromium's screenshot (libpng).
 find_package(PNG REQUIRED)
 target_link_libraries(test_integration PRIVATE PNG::PNG)
+add_dependencies(test_tools hddservo_import_law)  # TheCommandExitsTwoOnEveryRefusal runs it
