@@ -116,10 +116,10 @@ target_link_libraries(hdd_refgen PUBLIC hdd_common)
 
 hdd_library(hdd_controller
   controller/cnf.cpp controller/controller_node.cpp controller/fssmc.cpp controller/ieej_baseline.cpp
-  controller/law_factory.cpp controller/loop_model.cpp controller/notch.cpp controller/pd_lead.cpp controller/peak_filter.cpp
+  controller/law_factory.cpp controller/law_plugin.cpp controller/loop_model.cpp controller/notch.cpp controller/pd_lead.cpp controller/peak_filter.cpp
   controller/peak_identifier.cpp controller/ptos.cpp controller/sliding_surface_check.cpp controller/smc.cpp controller/state_space.cpp
   controller/two_dof.cpp controller/velocity_estimator.cpp)
-target_link_libraries(hdd_controller PUBLIC hdd_common)
+target_link_libraries(hdd_controller PUBLIC hdd_common ${CMAKE_DL_LIBS})  # dl: law plugins (law_plugin.cpp)
 
 hdd_library(hdd_monitor
   monitor/bode.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/seek_metrics.cpp monitor/spectrum.cpp
@@ -169,5 +169,7 @@ hdd_process(bridge hdd_transport)
 hdd_process(relay hdd_transport)
 
 add_subdirectory(tools)
+# Example law plugins (controller/law_plugin_api.hpp): each a folder of its own, built like a user's plugin.
+add_subdirectory(examples/pd_lead_plugin)
 add_subdirectory(tests)
 add_subdirectory(bench)

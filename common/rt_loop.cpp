@@ -139,6 +139,7 @@ void arm_this_thread() noexcept {
 }
 void disarm_this_thread() noexcept { armed = false; }
 int64_t this_thread_count() noexcept { return count; }
+bool armed_this_thread() noexcept { return armed; }
 void note_allocation() noexcept {
   if (armed) ++count;
 }

@@ -104,6 +104,7 @@ namespace alloc_counter {
 void arm_this_thread() noexcept;     // start counting allocations of the calling thread
 void disarm_this_thread() noexcept;
 int64_t this_thread_count() noexcept;
+bool armed_this_thread() noexcept;  // counting now (a law plugin's adapter counts its calls only if not)
 void note_allocation() noexcept;  // called by the global operator new
 }  // namespace alloc_counter
 

@@ -2,6 +2,7 @@
 #include "controller/ieej_baseline.hpp"
 #include "controller/cnf.hpp"
 #include "controller/law.hpp"
+#include "controller/law_plugin.hpp"
 #include "controller/ptos.hpp"
 #include "controller/pd_lead.hpp"
 #include "controller/two_dof.hpp"
@@ -12,7 +13,7 @@
 namespace hddservo::controller {
 
 std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
-  const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof", "state_space"});
+  const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof", "state_space", "plugin"});
   if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx));
   if (law == "two_dof") return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
   if (law == "ieej_baseline") return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model.discrete);
@@ -21,6 +22,7 @@ std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   if (law == "ptos") return std::make_unique<PtosLaw>(load_ptos(c, ctx));
   if (law == "cnf") return std::make_unique<CnfLaw>(load_cnf(c, ctx));
   if (law == "state_space") return std::make_unique<StateSpaceLaw>(load_state_space(c, ctx));
+  if (law == "plugin") return make_plugin_law(c, ctx);
   c.fail("law", "no builder for \"" + law + "\"");
 }
 

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "controller/controller_node.hpp"
+#include "controller/law_plugin.hpp"
 #include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
 #include "scenario/scenario.hpp"
@@ -148,6 +149,8 @@ int main(int argc, char** argv) {
     }
     alloc_counter::disarm_this_thread();
     reporter.stop();
+    // The loop's count fails the run (summary.json); this names the plugin that made the allocations.
+    if (const std::string why = controller::plugin_allocation_failure(*law); !why.empty()) spdlog::error("{}", why);
     {  // the node's counts by cause, for summary.json's faults.observed.controller (servo stress --fault)
       const controller::ControllerNodeCounts& c = node.counts();
       publish_event(aux, kController, "controller", "counts",

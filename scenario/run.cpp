@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/plot.hpp"
+#include "controller/law_plugin.hpp"
 #include "monitor/bode.hpp"
 #include "monitor/pes_plots.hpp"
 #include "monitor/trace_builder.hpp"
@@ -45,6 +46,11 @@ SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t
   r.summary["samples_seen"] = n;
   r.summary["log_complete"] = true;
   r.summary["safety"] = nlohmann::json::parse(safety);
+  // A law plugin that allocated in update() breaks the real-time rule the loop's counter enforces live.
+  if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty()) {
+    r.summary["passed"] = false;
+    r.summary["failures"].push_back(why);
+  }
   if (plant_skips != nullptr) {
     int64_t skipped = 0;
     for (const auto& run : *plant_skips) skipped += run.second;

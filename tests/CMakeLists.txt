@@ -30,3 +30,14 @@ hdd_unit_tests(integration "hdd_scenario;hdd_transport" TIMEOUT 240 RUN_SERIAL T
 find_package(PNG REQUIRED)
 target_link_libraries(test_integration PRIVATE PNG::PNG)
 add_dependencies(test_tools hddservo_import_law)  # TheCommandExitsTwoOnEveryRefusal runs it
+# Law plugins that must be refused or caught (tests/plugins), beside the example plugin (examples/).
+foreach(p allocating_plugin other_version_plugin no_entry_plugin)
+  add_library(test_${p} MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugins/${p}.cpp)
+  target_include_directories(test_${p} PRIVATE ${CMAKE_SOURCE_DIR})
+  set_target_properties(test_${p} PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  add_dependencies(test_controller test_${p})
+  add_dependencies(test_scenario test_${p})
+endforeach()
+add_dependencies(test_controller pd_lead_plugin)
+add_dependencies(test_scenario pd_lead_plugin)
+add_dependencies(test_scenario hddservo_sim)  # law_plugin_test runs servo sim

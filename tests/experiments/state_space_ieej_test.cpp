@@ -27,7 +27,8 @@ TEST(StateSpaceIeej, TheExampleAsOneRealizationScoresAsIeejBaselineOnAll30Cases)
   const DisturbanceRecord record = baseline.record();
   const BatchResult b = baseline.run(record);
 
-  ScenarioSpec ss_spec = spec;
+  // A scenario of its own: a Config copy shares its YAML node, and assigning one writes through it.
+  ScenarioSpec ss_spec = load_scenario(kScenario, Overrides{});
   const double Ts = 60.0 / 7200.0 / 220.0;
   ss_spec.controller_config = Config::parse(
       test::ieej_example_state_space_yaml(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/ieej_baseline.yaml"), Ts),

@@ -1,0 +1,89 @@
+// law: plugin in `servo sim`: the example plugin (examples/pd_lead_plugin) runs the skeleton demo bit for bit
+// as pd_lead does (trace digests), also through plant overruns where the plant applies the laws'
+// control-ahead predictions; a plugin that allocates in update() fails the run naming it; a plugin built
+// against another interface version stops `servo sim` before it starts, exit 2, naming the file and the
+// version expected.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "controller/law_plugin_api.hpp"
+#include "monitor/summary.hpp"
+#include "scenario/run.hpp"
+
+namespace hddservo::scenario {
+namespace {
+
+const std::string kBin = HDD_BINARY_DIR;
+const std::string kSrc = HDD_SOURCE_DIR;
+const std::string kDemo = kSrc + "/examples/pd_lead_plugin/pd_lead_plugin_demo.yaml";
+
+// The scenario's law file with its library taken from this build (the example names ../../build/...).
+ScenarioSpec with_library(ScenarioSpec spec, const std::string& library) {
+  YAML::Node node = YAML::Clone(spec.controller_config.node());
+  node["library"] = library;
+  spec.controller_config = Config(node, spec.controller_config.file(), "");
+  return spec;
+}
+
+TEST(LawPluginSim, TheExamplePluginRunsTheDemoAsPdLeadBitForBit) {
+  const ScenarioSpec plugin = with_library(load_scenario(kDemo), kBin + "/examples/pd_lead_plugin/libpd_lead_plugin.so");
+  // A scenario of its own: a Config copy shares its YAML node, and assigning one writes through it.
+  ScenarioSpec builtin = load_scenario(kDemo);
+  builtin.controller_config = Config::load_file(kSrc + "/config/controllers/pd_lead_skeleton.yaml");
+  const SimResult a = simulate(builtin), b = simulate(plugin);
+  EXPECT_EQ(a.summary["law"], "pd_lead");
+  EXPECT_EQ(b.summary["law"], "plugin:pd_lead_plugin");
+  EXPECT_EQ(monitor::trace_digest(a.trace), monitor::trace_digest(b.trace));
+  EXPECT_TRUE(b.summary["passed"].get<bool>()) << b.summary["failures"].dump();
+  // Plant overruns of 3 and 7 samples in following and one in the seek: the plant runs the predictions.
+  const std::vector<std::pair<int64_t, int64_t>> skips = {{2550, 3}, {4000, 7}, {6100, 2}};
+  const SimResult c = simulate(builtin, &skips), d = simulate(plugin, &skips);
+  EXPECT_EQ(monitor::trace_digest(c.trace), monitor::trace_digest(d.trace));
+  EXPECT_NE(monitor::trace_digest(a.trace), monitor::trace_digest(c.trace));  // the skips changed the run
+}
+
+TEST(LawPluginSim, APluginThatAllocatesFailsTheRunByName) {
+  Overrides short_run;
+  short_run.duration_s = 0.2;
+  const ScenarioSpec spec = with_library(load_scenario(kDemo, short_run), kBin + "/tests/libtest_allocating_plugin.so");
+  YAML::Node node = YAML::Clone(spec.controller_config.node());
+  node.remove("params");
+  ScenarioSpec bare = spec;
+  bare.controller_config = Config(node, "allocating.yaml", "");
+  const SimResult r = simulate(bare);
+  EXPECT_FALSE(r.summary["passed"].get<bool>());
+  const std::string failures = r.summary["failures"].dump();
+  EXPECT_NE(failures.find("plugin:allocating_plugin"), std::string::npos) << failures;
+  EXPECT_NE(failures.find("heap allocations in update()"), std::string::npos) << failures;
+}
+
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(LawPluginSim, AnotherInterfaceVersionStopsServoSimWithExitTwo) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("hddservo_plugin_sim_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string lib = kBin + "/tests/libtest_other_version_plugin.so";
+  std::ofstream(dir / "other.yaml") << "law: plugin\nlibrary: " << lib << "\n";
+  const std::string log = (dir / "err.txt").string();
+  EXPECT_EQ(run(kBin + "/tools/hddservo_sim " + kDemo + " --controller " + (dir / "other.yaml").string() + " --out " +
+                (dir / "out").string() + " --no-report 2>" + log + " >/dev/null"),
+            2);
+  std::ifstream in(log);
+  const std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(err.find(lib), std::string::npos) << err;
+  EXPECT_NE(err.find("expected version " + std::to_string(HDDSERVO_LAW_PLUGIN_API_VERSION)), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));  // nothing started
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hddservo::scenario
