@@ -60,6 +60,7 @@ TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySamp
   ss->reset(0.0);
   Stimulus stim;
   double worst = 0.0, largest = 0.0;
+  int predictions = 0;
   for (int k = 0; k < 20000; ++k) {
     const ControlInput in = stim.next(k);
     ControlOutput a, b;
@@ -67,6 +68,7 @@ TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySamp
     ASSERT_EQ(ss->update(in, b), UpdateStatus::ok);
     ASSERT_EQ(a.n_u, 2);
     ASSERT_EQ(b.n_u, 2);
+    predictions += b.n_ahead;
     for (int i = 0; i < 2; ++i) {
       worst = std::max(worst, std::abs(a.u[i] - b.u[i]));
       largest = std::max(largest, std::abs(a.u[i]));
@@ -74,6 +76,9 @@ TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySamp
   }
   EXPECT_GT(largest, 0.01);
   EXPECT_LE(worst, 1e-12 * largest) << "worst " << worst << " A of " << largest << " A";
+  // ieej_v1's track-following model has a 90 Hz spring, not a rigid body at low frequency: no predictions
+  // (the plant holds over a missed deadline), as for pd_lead.
+  EXPECT_EQ(predictions, 0);
 }
 
 // Its loop model (controller/loop_model) has ieej_baseline's frequency response: L(e^{jwT}) on the nominal
