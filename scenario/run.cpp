@@ -111,14 +111,14 @@ std::vector<std::string> write_run_plots(const std::string& dir, const Trace& tr
 
 namespace {
 
-// A relative `file:` inside a disturbance section names a file next to the scenario; written elsewhere,
-// the resolved scenario must name it absolutely.
+// A relative `file:` inside a disturbance section names a file next to the scenario, and a law plugin's
+// `library:` one next to its law file; written elsewhere, the resolved scenario must name them absolutely.
 YAML::Node absolute_files(const YAML::Node& node, const std::string& directory) {
   YAML::Node out = YAML::Clone(node);
   if (out.IsMap()) {
     for (auto kv : out) {
       const std::string key = kv.first.as<std::string>();
-      if (key == "file" && kv.second.IsScalar() && !directory.empty()) {
+      if ((key == "file" || key == "library") && kv.second.IsScalar() && !directory.empty()) {
         const std::filesystem::path p(kv.second.as<std::string>());
         if (p.is_relative()) out[key] = std::filesystem::absolute(std::filesystem::path(directory) / p).lexically_normal().string();
       } else {

@@ -62,6 +62,22 @@ TEST(LawPluginSim, APluginThatAllocatesFailsTheRunByName) {
   EXPECT_NE(failures.find("heap allocations in update()"), std::string::npos) << failures;
 }
 
+// The scenario as run (DIR/scenario.yaml of a launch, which the processes load) names the library
+// absolutely, so a law file's relative `library:` still finds it from the run's folder.
+TEST(LawPluginSim, TheResolvedScenarioNamesTheLibraryAbsolutely) {
+  namespace fs = std::filesystem;
+  const ScenarioSpec spec = load_scenario(kDemo);
+  ASSERT_EQ(spec.controller_config.string("library"), "../../build/examples/pd_lead_plugin/libpd_lead_plugin.so");
+  const fs::path dir = fs::temp_directory_path() / ("hddservo_plugin_resolved_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "scenario.yaml") << resolved_scenario_yaml(spec);
+  const ScenarioSpec back = load_scenario((dir / "scenario.yaml").string());
+  const std::string library = back.controller_config.string("library");
+  EXPECT_TRUE(fs::path(library).is_absolute()) << library;
+  EXPECT_EQ(fs::path(library), (fs::path(kSrc) / "build/examples/pd_lead_plugin/libpd_lead_plugin.so").lexically_normal());
+  fs::remove_all(dir);
+}
+
 int run(const std::string& command) {
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
