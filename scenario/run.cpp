@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/plot.hpp"
+#include "controller/law_plugin.hpp"
 #include "monitor/bode.hpp"
 #include "monitor/pes_plots.hpp"
 #include "monitor/trace_builder.hpp"
@@ -33,6 +34,11 @@ SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t
   r.summary["samples_seen"] = n;
   r.summary["log_complete"] = true;
   r.summary["safety"] = nlohmann::json::parse(safety);
+  // A law plugin that allocated in update() breaks the real-time rule the loop's counter enforces live.
+  if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty()) {
+    r.summary["passed"] = false;
+    r.summary["failures"].push_back(why);
+  }
   if (plant_skips != nullptr) {
     int64_t skipped = 0;
     for (const auto& run : *plant_skips) skipped += run.second;
@@ -93,14 +99,14 @@ std::vector<std::string> write_run_plots(const std::string& dir, const Trace& tr
 
 namespace {
 
-// A relative `file:` inside a disturbance section names a file next to the scenario; written elsewhere,
-// the resolved scenario must name it absolutely.
+// A relative `file:` inside a disturbance section names a file next to the scenario, and a law plugin's
+// `library:` one next to its law file; written elsewhere, the resolved scenario must name them absolutely.
 YAML::Node absolute_files(const YAML::Node& node, const std::string& directory) {
   YAML::Node out = YAML::Clone(node);
   if (out.IsMap()) {
     for (auto kv : out) {
       const std::string key = kv.first.as<std::string>();
-      if (key == "file" && kv.second.IsScalar() && !directory.empty()) {
+      if ((key == "file" || key == "library") && kv.second.IsScalar() && !directory.empty()) {
         const std::filesystem::path p(kv.second.as<std::string>());
         if (p.is_relative()) out[key] = std::filesystem::absolute(std::filesystem::path(directory) / p).lexically_normal().string();
       } else {

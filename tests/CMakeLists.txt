@@ -22,8 +22,23 @@ hdd_unit_tests(refgen "hdd_refgen;hdd_plant")
 hdd_unit_tests(monitor hdd_monitor)
 hdd_unit_tests(scenario "hdd_scenario")
 hdd_unit_tests(experiments "hdd_experiments")
+# servo import-law (tools/import_law.*): its tests write .mat files with matio and load the law they import.
+hdd_unit_tests(tools "hdd_import_law;hdd_controller;hdd_plant;PkgConfig::MATIO")
 hdd_unit_tests(transport "hdd_transport;hdd_scenario")
 hdd_unit_tests(integration "hdd_scenario;hdd_transport" TIMEOUT 240 RUN_SERIAL TRUE)
 # The report's browser test decodes Chromium's screenshot (libpng).
 find_package(PNG REQUIRED)
 target_link_libraries(test_integration PRIVATE PNG::PNG)
+add_dependencies(test_tools hddservo_import_law)  # TheCommandExitsTwoOnEveryRefusal runs it
+# Law plugins that must be refused or caught (tests/plugins), beside the example plugin (examples/).
+foreach(p allocating_plugin other_version_plugin no_entry_plugin)
+  add_library(test_${p} MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugins/${p}.cpp)
+  target_include_directories(test_${p} PRIVATE ${CMAKE_SOURCE_DIR})
+  set_target_properties(test_${p} PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  add_dependencies(test_controller test_${p})
+  add_dependencies(test_scenario test_${p})
+endforeach()
+add_dependencies(test_controller pd_lead_plugin)
+add_dependencies(test_scenario pd_lead_plugin)
+add_dependencies(test_scenario hddservo_sim)  # law_plugin_test runs servo sim
+add_dependencies(test_tools hddservo_sim hddservo_loop)  # the tutorial test (docs/your_own_law.md) runs them
