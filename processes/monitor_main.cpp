@@ -205,12 +205,13 @@ int main(int argc, char** argv) {
     const auto attempt = [&](const std::function<void()>& write) {
       try {
         write();
+        return true;
       } catch (const std::exception& e) {
         write_failed(e.what());
+        return false;
       }
     };
-    attempt([&] { monitor::write_json(out_dir + "/summary.json", summary); });
-    if (!write_failures.empty() && write_failures.back().find("/summary.json: ") != std::string::npos) {
+    if (!attempt([&] { monitor::write_json(out_dir + "/summary.json", summary); })) {
       // The verdict's core goes to the launcher instead (a "summary_unwritten" event), so that the run's
       // verdict still has its measurements, the write gate and the plant's safety report.
       nlohmann::json core = nlohmann::json::object();
