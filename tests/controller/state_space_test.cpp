@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <complex>
 #include <random>
 
@@ -49,7 +50,7 @@ struct Stimulus {
 
 // ieej_baseline and the same law as one 10-state lifted realization (tests/controller/ieej_as_state_space.hpp)
 // give the same sub-sample currents for 20,000 samples of random measurements and reference steps, to
-// 1e-12 of the largest current (the realizations differ, so rounding does: measured 3e-15 relative).
+// 1e-12 of the largest current (the realizations differ, so rounding does: measured 6.3e-13 A of 2.03 A).
 TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySample) {
   auto model = ieej_plant();
   const LawContext ctx(model->design_model());
@@ -76,6 +77,7 @@ TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySamp
   }
   EXPECT_GT(largest, 0.01);
   EXPECT_LE(worst, 1e-12 * largest) << "worst " << worst << " A of " << largest << " A";
+  std::printf("state_space vs ieej_baseline: worst |u difference| %.3g A of %.3g A\n", worst, largest);
   // ieej_v1's track-following model has a 90 Hz spring, not a rigid body at low frequency: no predictions
   // (the plant holds over a missed deadline), as for pd_lead.
   EXPECT_EQ(predictions, 0);
