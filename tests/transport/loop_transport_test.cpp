@@ -3,12 +3,20 @@
 // is counted, not handed on; and over shared memory a subscriber that falls more than its queue behind loses
 // the oldest messages, and says so, while the publisher never waits.
 //
-// The shm tests start a RouDi of their own in private IPC and mount namespaces (as `servo launch` does) and
-// join them: they need root, as the integration tests do. Each test runs in its own process (ctest).
+// The shm tests start a RouDi of their own in private IPC and mount namespaces (as `servo launch` does); each
+// test's body runs in a child process that joins them (they need root, as the integration tests do). The
+// test process itself never joins: a joined process sees RouDi's private /tmp in place of its own, and a
+// multithreaded one (iceoryx's runtime starts threads) cannot setns back, so every later test of the binary
+// run as one process would find /tmp empty.
 #include "transport/loop_transport.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <unistd.h>
 
 #include <algorithm>
@@ -43,65 +51,130 @@ hddservo::position_t position(int64_t seq) {
   return m;
 }
 
-// One RouDi per test process, in namespaces of its own; it dies with the process (PDEATHSIG).
+// The test process's mount namespace as it was before any test ran (static initialisation), for the check
+// that the shm tests leave it so.
+ino_t mount_namespace_inode() {
+  struct stat st {};
+  return ::stat("/proc/self/ns/mnt", &st) == 0 ? st.st_ino : 0;
+}
+const ino_t kMountNamespaceAtStart = mount_namespace_inode();
+
+// One RouDi per test suite, in namespaces of its own, stopped when the suite ends (and with the process:
+// PDEATHSIG). Each test's body runs in_launch_namespaces().
 class ShmTransportTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const std::string dir = std::filesystem::temp_directory_path() / ("hdd_shm_test_" + std::to_string(getpid()));
-    std::filesystem::create_directories(dir);
-    const RoudiNamespace roudi = start_roudi(dir);
-    ASSERT_TRUE(wait_roudi_ready(roudi, 10.0, [&] { return waitpid(roudi.pid, nullptr, WNOHANG) == roudi.pid; }))
-        << "RouDi did not start: " << dir << "/roudi.log";
-    setenv(kShmNamespaceEnv, std::to_string(roudi.pid).c_str(), 1);
-    prepare_process_transport(TransportKind::shm, "transport_test_" + std::to_string(getpid()));
+    dir_ = std::filesystem::temp_directory_path() / ("hdd_shm_test_" + std::to_string(getpid()));
+    std::filesystem::create_directories(dir_);
+    roudi_ = start_roudi(dir_);
+    ASSERT_TRUE(wait_roudi_ready(roudi_, 10.0, [&] { return waitpid(roudi_.pid, nullptr, WNOHANG) == roudi_.pid; }))
+        << "RouDi did not start: " << dir_ << "/roudi.log";
   }
+  static void TearDownTestSuite() {
+    if (roudi_.pid > 0) {
+      ::kill(roudi_.pid, SIGTERM);
+      ::waitpid(roudi_.pid, nullptr, 0);
+      roudi_.pid = -1;
+    }
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  // Runs `body` in a child process that joins RouDi's namespaces and registers with it, as a launch's loop
+  // process does. The child's own gtest prints its failures; any makes it exit non-zero, which fails the test
+  // here.
+  template <class Body>
+  static void in_launch_namespaces(Body&& body) {
+    std::fflush(nullptr);  // nothing buffered may be written twice
+    const pid_t child = fork();
+    ASSERT_GE(child, 0) << std::strerror(errno);
+    if (child == 0) {
+      int rc = 0;
+      try {
+        setenv(kShmNamespaceEnv, std::to_string(roudi_.pid).c_str(), 1);
+        prepare_process_transport(TransportKind::shm, "transport_test_" + std::to_string(getpid()));
+        body();
+        rc = ::testing::Test::HasFailure() ? 1 : 0;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "the test's child process threw: %s\n", e.what());
+        rc = 2;
+      }
+      std::fflush(nullptr);
+      std::exit(rc);  // exit, not _exit: iceoryx's runtime deregisters from RouDi
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        << "the test's body failed in its child process (its failures are printed above), status " << status;
+  }
+  static inline std::string dir_;
+  static inline RoudiNamespace roudi_;
 };
 
+// The shm tests leave the test process in the mount namespace it started in, with its own /tmp: a file made
+// there before a shm test is still there after it (a binary run as one process runs later tests on it).
+TEST_F(ShmTransportTest, TheTestProcessKeepsItsOwnMountNamespaceAndTmp) {
+  const std::filesystem::path marker = std::filesystem::temp_directory_path() / ("hdd_shm_marker_" + std::to_string(getpid()));
+  { std::ofstream(marker) << "here"; }
+  in_launch_namespaces([&] {
+    EXPECT_FALSE(std::filesystem::exists(marker)) << "the child sees RouDi's private /tmp";
+    const auto sub = make_loop_transport(TransportKind::shm, "sub");
+  });
+  EXPECT_NE(kMountNamespaceAtStart, 0u);
+  EXPECT_EQ(mount_namespace_inode(), kMountNamespaceAtStart) << "the test process left its mount namespace";
+  EXPECT_TRUE(std::filesystem::exists(marker)) << marker << " hidden after a shm test";
+  std::error_code ignored;
+  std::filesystem::remove(marker, ignored);
+}
+
 TEST_F(ShmTransportTest, BytesArriveUnchangedInOrderOnTheirChannelOnly) {
-  const auto pub = make_loop_transport(TransportKind::shm, "pub");
-  const auto sub = make_loop_transport(TransportKind::shm, "sub");
-  std::vector<std::vector<uint8_t>> got_position, got_control;
-  sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) { got_position.emplace_back(d, d + n); });
-  sub->subscribe(HotChannel::control, [&](const uint8_t* d, int n) { got_control.emplace_back(d, d + n); });
-  pub->advertise(HotChannel::position);
-  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-  pub->advertise(HotChannel::reference);
-  EXPECT_FALSE(pub->wait_for_subscribers(0.2)) << "nobody subscribes to references";
-  EXPECT_TRUE(sub->wait_for_subscriptions(5.0)) << "acknowledged, with or without a publisher";
-  for (int k = 0; k < 5; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
-  ASSERT_TRUE(pub->publish(HotChannel::reference, position(99)));
-  int handled = 0;
-  for (int tries = 0; tries < 100 && handled < 5; ++tries) handled += sub->dispatch(10'000'000);
-  ASSERT_EQ(got_position.size(), 5u);
-  for (int k = 0; k < 5; ++k) EXPECT_EQ(got_position[static_cast<size_t>(k)], encoded(position(k))) << k;
-  EXPECT_TRUE(got_control.empty());
-  EXPECT_EQ(sub->dispatch(0), 0) << "the reference went to nobody";
+  in_launch_namespaces([&] {
+    const auto pub = make_loop_transport(TransportKind::shm, "pub");
+    const auto sub = make_loop_transport(TransportKind::shm, "sub");
+    std::vector<std::vector<uint8_t>> got_position, got_control;
+    sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) { got_position.emplace_back(d, d + n); });
+    sub->subscribe(HotChannel::control, [&](const uint8_t* d, int n) { got_control.emplace_back(d, d + n); });
+    pub->advertise(HotChannel::position);
+    ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+    pub->advertise(HotChannel::reference);
+    EXPECT_FALSE(pub->wait_for_subscribers(0.2)) << "nobody subscribes to references";
+    EXPECT_TRUE(sub->wait_for_subscriptions(5.0)) << "acknowledged, with or without a publisher";
+    for (int k = 0; k < 5; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+    ASSERT_TRUE(pub->publish(HotChannel::reference, position(99)));
+    int handled = 0;
+    for (int tries = 0; tries < 100 && handled < 5; ++tries) handled += sub->dispatch(10'000'000);
+    ASSERT_EQ(got_position.size(), 5u);
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(got_position[static_cast<size_t>(k)], encoded(position(k))) << k;
+    EXPECT_TRUE(got_control.empty());
+    EXPECT_EQ(sub->dispatch(0), 0) << "the reference went to nobody";
+  });
 }
 
 TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSaysSo) {
-  const auto pub = make_loop_transport(TransportKind::shm, "pub");
-  const auto sub = make_loop_transport(TransportKind::shm, "sub");
-  std::vector<int64_t> seqs;  // -1: the loss report, in the stream
-  hddservo::position_t m{};
-  sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
-    ASSERT_GE(m.decode(d, 0, n), 0);
-    seqs.push_back(m.seq);
+  in_launch_namespaces([&] {
+    const auto pub = make_loop_transport(TransportKind::shm, "pub");
+    const auto sub = make_loop_transport(TransportKind::shm, "sub");
+    std::vector<int64_t> seqs;  // -1: the loss report, in the stream
+    hddservo::position_t m{};
+    sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
+      ASSERT_GE(m.decode(d, 0, n), 0);
+      seqs.push_back(m.seq);
+    });
+    sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
+    pub->advertise(HotChannel::position);
+    ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+    EXPECT_EQ(sub->dispatch(0), 0);
+    EXPECT_TRUE(seqs.empty()) << "no loss reported before one happened";
+    for (int k = 0; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k))) << "the publisher never waits";
+    EXPECT_EQ(sub->dispatch(0), 256);  // iceoryx's queue: the newest 256 of 300
+    ASSERT_EQ(seqs.size(), 257u);
+    EXPECT_EQ(seqs.front(), -1) << "the loss comes first: seqs 0 to 43 went before 44";
+    EXPECT_EQ(seqs[1], 300 - 256);
+    EXPECT_EQ(seqs.back(), 299);
+    for (int k = 300; k < 302; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+    EXPECT_EQ(sub->dispatch(0), 2);
+    EXPECT_EQ(seqs.back(), 301);
+    EXPECT_EQ(std::count(seqs.begin(), seqs.end(), -1), 1) << "the report is cleared once made";
   });
-  sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
-  pub->advertise(HotChannel::position);
-  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-  EXPECT_EQ(sub->dispatch(0), 0);
-  EXPECT_TRUE(seqs.empty()) << "no loss reported before one happened";
-  for (int k = 0; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k))) << "the publisher never waits";
-  EXPECT_EQ(sub->dispatch(0), 256);  // iceoryx's queue: the newest 256 of 300
-  ASSERT_EQ(seqs.size(), 257u);
-  EXPECT_EQ(seqs.front(), -1) << "the loss comes first: seqs 0 to 43 went before 44";
-  EXPECT_EQ(seqs[1], 300 - 256);
-  EXPECT_EQ(seqs.back(), 299);
-  for (int k = 300; k < 302; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
-  EXPECT_EQ(sub->dispatch(0), 2);
-  EXPECT_EQ(seqs.back(), 301);
-  EXPECT_EQ(std::count(seqs.begin(), seqs.end(), -1), 1) << "the report is cleared once made";
 }
 
 // A queue that overflows while it is being drained (the reader is slow, the publisher fast) is reported where
@@ -110,33 +183,37 @@ TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSa
 // counting the seq gap after a loss finds all 43. (Read before the drain only, the flag put the report
 // after 299, where the gap was already passed.)
 TEST_F(ShmTransportTest, AnOverflowDuringADrainIsReportedWhereTheMessagesWereLost) {
-  const auto pub = make_loop_transport(TransportKind::shm, "pub");
-  const auto sub = make_loop_transport(TransportKind::shm, "sub");
-  std::vector<int64_t> seqs;
-  hddservo::position_t m{};
-  sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
-    ASSERT_GE(m.decode(d, 0, n), 0);
-    seqs.push_back(m.seq);
-    if (m.seq == 0) {
-      for (int k = 256; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
-    }
+  in_launch_namespaces([&] {
+    const auto pub = make_loop_transport(TransportKind::shm, "pub");
+    const auto sub = make_loop_transport(TransportKind::shm, "sub");
+    std::vector<int64_t> seqs;
+    hddservo::position_t m{};
+    sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) {
+      ASSERT_GE(m.decode(d, 0, n), 0);
+      seqs.push_back(m.seq);
+      if (m.seq == 0) {
+        for (int k = 256; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+      }
+    });
+    sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
+    pub->advertise(HotChannel::position);
+    ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+    for (int k = 0; k < 256; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));  // the queue, full
+    EXPECT_EQ(sub->dispatch(0), 1 + 256);
+    std::vector<int64_t> expected{0, -1};
+    for (int64_t k = 44; k < 300; ++k) expected.push_back(k);
+    EXPECT_EQ(seqs, expected);
   });
-  sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
-  pub->advertise(HotChannel::position);
-  ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-  for (int k = 0; k < 256; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));  // the queue, full
-  EXPECT_EQ(sub->dispatch(0), 1 + 256);
-  std::vector<int64_t> expected{0, -1};
-  for (int64_t k = 44; k < 300; ++k) expected.push_back(k);
-  EXPECT_EQ(seqs, expected);
 }
 
 TEST_F(ShmTransportTest, DispatchWaitsForItsTimeoutWhenNothingComes) {
-  const auto sub = make_loop_transport(TransportKind::shm, "sub");
-  sub->subscribe(HotChannel::control, [](const uint8_t*, int) {});
-  const int64_t t0 = monotonic_ns();
-  EXPECT_EQ(sub->dispatch(30'000'000), 0);
-  EXPECT_GE(monotonic_ns() - t0, 30'000'000);
+  in_launch_namespaces([&] {
+    const auto sub = make_loop_transport(TransportKind::shm, "sub");
+    sub->subscribe(HotChannel::control, [](const uint8_t*, int) {});
+    const int64_t t0 = monotonic_ns();
+    EXPECT_EQ(sub->dispatch(30'000'000), 0);
+    EXPECT_GE(monotonic_ns() - t0, 30'000'000);
+  });
 }
 
 // The typed subscription the nodes use: a message of another type is counted and not handed on.
@@ -157,9 +234,11 @@ void expect_wrong_type_is_counted(LoopTransport* pub, LoopTransport* sub) {
 }
 
 TEST_F(ShmTransportTest, AMessageOfTheWrongTypeIsCountedNotHandedOn) {
-  const auto pub = make_loop_transport(TransportKind::shm, "pub");
-  const auto sub = make_loop_transport(TransportKind::shm, "sub");
-  expect_wrong_type_is_counted(pub.get(), sub.get());
+  in_launch_namespaces([&] {
+    const auto pub = make_loop_transport(TransportKind::shm, "pub");
+    const auto sub = make_loop_transport(TransportKind::shm, "sub");
+    expect_wrong_type_is_counted(pub.get(), sub.get());
+  });
 }
 
 TEST(LcmTransport, AMessageOfTheWrongTypeIsCountedNotHandedOn) {
@@ -193,43 +272,45 @@ TEST(TransportKind, NamesMapBothWaysAndAnythingElseIsRefused) {
 // Through a ring too small for them (8 kB: about 100 positions) the rest are counted as ring_full,
 // exactly: records + ring_full == published, and what arrives is the records.
 TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsReaderAndCountsWhatItCannot) {
-  for (const size_t ring_bytes : {size_t{1} << 20, size_t{8} << 10}) {
-    const auto pub = make_loop_transport(TransportKind::shm, "pub");
-    const auto hot = make_loop_transport(TransportKind::shm, "intake");
-    HotChannelIntake intake(*hot, ring_bytes);
-    pub->advertise(HotChannel::position);
-    ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-    intake.start();
-    constexpr int kPublished = 6000;
-    PeriodicClock clock(50'000, monotonic_ns());
-    for (int k = 0; k < kPublished; ++k) {
-      ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
-      (void)clock.wait_next();
+  in_launch_namespaces([&] {
+    for (const size_t ring_bytes : {size_t{1} << 20, size_t{8} << 10}) {
+      const auto pub = make_loop_transport(TransportKind::shm, "pub");
+      const auto hot = make_loop_transport(TransportKind::shm, "intake");
+      HotChannelIntake intake(*hot, ring_bytes);
+      pub->advertise(HotChannel::position);
+      ASSERT_TRUE(pub->wait_for_subscribers(5.0));
+      intake.start();
+      constexpr int kPublished = 6000;
+      PeriodicClock clock(50'000, monotonic_ns());
+      for (int k = 0; k < kPublished; ++k) {
+        ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+        (void)clock.wait_next();
+      }
+      intake.stop();
+      std::vector<int64_t> seqs;
+      bool intact = true;
+      intake.drain([&](HotChannel ch, const uint8_t* d, int n, int64_t) {
+        EXPECT_EQ(ch, HotChannel::position);
+        hddservo::position_t m{};
+        ASSERT_EQ(m.decode(d, 0, n), n);
+        intact = intact && std::vector<uint8_t>(d, d + n) == encoded(position(m.seq));
+        seqs.push_back(m.seq);
+      });
+      const IntakeCounts c = intake.counts();
+      EXPECT_TRUE(intact);
+      EXPECT_EQ(c.queue_overflows, 0) << "the intake polls every 1 ms; 256 queued positions are 12.8 ms here";
+      EXPECT_EQ(c.records + c.ring_full, kPublished) << "ring " << ring_bytes;
+      EXPECT_EQ(static_cast<int64_t>(seqs.size()), c.records);
+      EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
+      if (ring_bytes == (size_t{1} << 20)) {
+        EXPECT_EQ(c.records, kPublished);
+        for (int k = 0; k < kPublished && k < static_cast<int>(seqs.size()); ++k) ASSERT_EQ(seqs[static_cast<size_t>(k)], k);
+      } else {
+        EXPECT_GT(c.ring_full, kPublished / 2);
+        EXPECT_LE(c.peak_bytes, ring_bytes);
+      }
     }
-    intake.stop();
-    std::vector<int64_t> seqs;
-    bool intact = true;
-    intake.drain([&](HotChannel ch, const uint8_t* d, int n, int64_t) {
-      EXPECT_EQ(ch, HotChannel::position);
-      hddservo::position_t m{};
-      ASSERT_EQ(m.decode(d, 0, n), n);
-      intact = intact && std::vector<uint8_t>(d, d + n) == encoded(position(m.seq));
-      seqs.push_back(m.seq);
-    });
-    const IntakeCounts c = intake.counts();
-    EXPECT_TRUE(intact);
-    EXPECT_EQ(c.queue_overflows, 0) << "the intake polls every 1 ms; 256 queued positions are 12.8 ms here";
-    EXPECT_EQ(c.records + c.ring_full, kPublished) << "ring " << ring_bytes;
-    EXPECT_EQ(static_cast<int64_t>(seqs.size()), c.records);
-    EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
-    if (ring_bytes == (size_t{1} << 20)) {
-      EXPECT_EQ(c.records, kPublished);
-      for (int k = 0; k < kPublished && k < static_cast<int>(seqs.size()); ++k) ASSERT_EQ(seqs[static_cast<size_t>(k)], k);
-    } else {
-      EXPECT_GT(c.ring_full, kPublished / 2);
-      EXPECT_LE(c.peak_bytes, ring_bytes);
-    }
-  }
+  });
 }
 
 
