@@ -190,7 +190,7 @@ void FssmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcep
   // As SmcLaw's, with a copy of the peak-filter state e_w advanced by the predicted e_1.
   ew_ahead_ = ew_;
   predict_ahead_smc(
-      est_, notch_, in, out, [this](double e1, double e2) { return control(ew_ahead_, e1, e2); },
+      est_, notch_, in, out, p_.smc.input_limit, [this](double e1, double e2) { return control(ew_ahead_, e1, e2); },
       [this](double e1) {
         if (n_planned_e1_ < kMaxAhead) planned_e1_[n_planned_e1_++] = e1;
         advance_filter(ew_ahead_, e1);

@@ -46,11 +46,16 @@ PdLeadLaw::PdLeadLaw(const PdLeadParams& p) : p_(p) {
 
 void PdLeadLaw::reset(double position) {
   filter_ = FilterState{};
+  planned_ = 0;
   if (predictor_) predictor_->reset(position);
 }
 
-double PdLeadLaw::step(FilterState& s, double e) const noexcept {
-  const double diff = s.first ? 0.0 : (e - s.prev_error) / p_.sample_time_s;
+double PdLeadLaw::applied(double u) const noexcept {
+  return p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+}
+
+double PdLeadLaw::step(FilterState& s, double e, int64_t periods) const noexcept {
+  const double diff = s.first ? 0.0 : (e - s.prev_error) / (p_.sample_time_s * static_cast<double>(periods));
   s.first = false;
   s.derivative = alpha_ * s.derivative + (1.0 - alpha_) * diff;
   s.integral += p_.sample_time_s * e;
@@ -64,7 +69,11 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured);
+  // Over a gap the error changed across the periods the plant ran, one more than it ran through the gap
+  // (law.hpp, periods_the_plant_ran): the derivative is the mean change per period over them, as the
+  // velocity estimators of ptos and cnf spread it, not an n + 1 times larger step.
+  const int64_t gap_ran = in.skipped > 0 ? periods_the_plant_ran(in.skipped, in.unseen, predictor_ ? planned_ : 0) : 0;
+  const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
   for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
   out.saturated = p_.input_limit > 0.0 && std::abs(u) > p_.input_limit;
@@ -75,16 +84,20 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     out.saturated = false;
     filter_ = FilterState{};
+    planned_ = 0;
     if (predictor_) predictor_->reset(in.measured);
     return UpdateStatus::diverged;
   }
   if (predictor_) {
-    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held.
-    predictor_->catch_up(in.skipped);
+    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held, for the
+    // periods it ran; when it paused (unseen = skipped: no position of the gap came) only for the ones the
+    // predictions covered. The estimator models the plant, so it is driven with what the amplifier passes.
+    predictor_->catch_up(in.skipped, in.unseen);
     predictor_->correct(in.measured);
-    predictor_->predict(u);
+    predictor_->predict(applied(u));
     if (in.predictions_wanted) predict_ahead(in, out);
     for (int h = 0; h < out.n_ahead; ++h) predictor_->plan(out.u_ahead[h][0]);
+    planned_ = out.n_ahead;
   }
   return UpdateStatus::ok;
 }
@@ -95,11 +108,13 @@ void PdLeadLaw::predict_ahead(const ControlInput& in, ControlOutput& out) const 
   const Reference* r = &in.reference;
   for (int h = 0; h < kMaxAhead; ++h) {
     if (h < in.ahead_count) r = &in.ahead[h];
-    const double u = r->feedforward + step(s, r->position - est.position());
+    const double u = r->feedforward + step(s, r->position - est.position(), 1);
     if (!std::isfinite(u)) return;
-    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = u;
+    // What the plant would apply: the amplifier's limit bounds every prediction whatever the error.
+    const double u_applied = applied(u);
+    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = u_applied;
     out.n_ahead = h + 1;
-    est.predict(u);
+    est.predict(u_applied);
   }
 }
 

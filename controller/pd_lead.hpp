@@ -17,9 +17,13 @@
 // `observer_pole`) follows the loop: corrected with y_k, predicted with u_k. The predictions run the PD
 // recursion above on copies of its state with y_{k+h} = the estimator's position, open loop, and the
 // references streamed ahead (the last held). A drive's compensator bridges a missed servo sector the same
-// way; the plant applies them when a control is late (plant_node.hpp), instead of holding u_k. Over a gap
-// of s skipped samples the estimator is run on with what the plant applied: the predictions sent with the
-// last answer, the last of them held past their horizon (u_k held if none were sent).
+// way; the plant applies them when a control is late (plant_node.hpp), instead of holding u_k. The
+// predictions and the estimator's inputs are clamped to the amplifier's limit (+-input_limit): what the
+// plant applies, so a prediction never exceeds what the actuator can do. Over a gap of s skipped samples
+// the estimator is run on with what the plant applied, for the periods it ran (law.hpp,
+// periods_the_plant_ran): the predictions sent with the last answer, the last of them held past their
+// horizon (u_k held if none were sent); after a pause of the plant (no position of the gap came) only the
+// predictions. The derivative over the gap is the error's mean change per period the plant ran.
 #include <optional>
 
 #include "controller/law.hpp"
@@ -59,8 +63,11 @@ class PdLeadLaw final : public ControlLaw {
     double prev_error = 0.0, derivative = 0.0, integral = 0.0;
     bool first = true;
   };
-  // One step of the recursion for error e_k = r_k - y_k; returns u_k without the feed-forward.
-  double step(FilterState& s, double error) const noexcept;
+  // One step of the recursion for error e_k = r_k - y_k, `periods` sample periods after e_{k-1} (1 but
+  // across a gap); returns u_k without the feed-forward.
+  double step(FilterState& s, double error, int64_t periods) const noexcept;
+  // u as the plant applies it: clamped to +-input_limit (the amplifier; no limit when 0) [input unit].
+  double applied(double u) const noexcept;
   // Fills out.u_ahead / n_ahead after update() has computed u_k (and predicted the estimator to k+1).
   void predict_ahead(const ControlInput& in, ControlOutput& out) const noexcept;
 
@@ -69,6 +76,7 @@ class PdLeadLaw final : public ControlLaw {
   FilterState filter_;
   // Present when predictions are made; it keeps u_k and the predictions sent with it as its plan for a gap.
   std::optional<SmcVelocityEstimator> predictor_;
+  int planned_ = 0;  // predictions sent with the last answer (the periods a plant overrun runs on them)
 };
 
 }  // namespace hddservo::controller

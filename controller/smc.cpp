@@ -110,7 +110,7 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
 }
 
 void SmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
-  predict_ahead_smc(est_, notch_, in, out, [this](double e1, double e2) { return control(e1, e2); }, [](double) {});
+  predict_ahead_smc(est_, notch_, in, out, p_.input_limit, [this](double e1, double e2) { return control(e1, e2); }, [](double) {});
 }
 
 std::unique_ptr<SmcLaw> make_smc(const Config& c, const LawContext& ctx) {

@@ -123,10 +123,11 @@ class SmcVelocityEstimator {
 // notches) as its plan for a gap (catch_up), since that is what the plant applies if the next answers
 // are late. `control(e1, e2)` is the law's output without the feed-forward, and `advance(e1)` moves any
 // further state of the law's copy on (FSSMC's peak filter); r_{k+h} from the stream, the last one
-// streamed held beyond it; `notch` is previewed, not stepped.
+// streamed held beyond it; `notch` is previewed, not stepped. The predictions sent are clamped to
+// +-input_limit (0: no limit), what the amplifier passes: none exceeds what the actuator can do.
 template <class Control, class Advance>
 void predict_ahead_smc(SmcVelocityEstimator& law_estimator, NotchChain& notch, const ControlInput& in, ControlOutput& out,
-                       Control&& control, Advance&& advance) noexcept {
+                       double input_limit, Control&& control, Advance&& advance) noexcept {
   SmcVelocityEstimator est = law_estimator;  // run on with its own prediction; the law's keeps the plan
   notch.preview_begin();
   const Reference* r = &in.reference;
@@ -139,7 +140,10 @@ void predict_ahead_smc(SmcVelocityEstimator& law_estimator, NotchChain& notch, c
     advance(e1);
     est.predict(u);
     law_estimator.plan(u);
-    for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = notch.preview_step(u);
+    for (int i = 0; i < out.n_u; ++i) {
+      const double v = notch.preview_step(u);
+      out.u_ahead[h][i] = input_limit > 0.0 ? std::clamp(v, -input_limit, input_limit) : v;
+    }
     out.n_ahead = h + 1;
   }
 }

@@ -219,13 +219,16 @@ void TwoDofLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexce
     planned.notch_input = r->feedforward + feedback;
     planned.ref_position = r->position;
     planned.ref_velocity = r->velocity;
+    bool finite = true;
     for (int i = 0; i < out.n_u; ++i) {
       const double u = notch_.preview_step(planned.notch_input);
-      out.u_ahead[h][i] = u;
+      finite = finite && std::isfinite(u);
       predicted_applied[i] = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+      // What the plant would apply: the amplifier's limit bounds every prediction whatever the state.
+      out.u_ahead[h][i] = predicted_applied[i];
       planned.applied[i] = predicted_applied[i];
     }
-    if (!std::isfinite(out.u_ahead[h][0])) return;  // keep the finite ones
+    if (!finite) return;  // keep the finite ones
     applied = predicted_applied;
     out.n_ahead = h + 1;
     n_planned_ = h + 1;

@@ -256,6 +256,23 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
                         {"passed", worst <= *info.criteria.deadline_misses_max}});
   }
   {
+    // The plant's skipped samples: its timing report's overruns (indices its clock never ticked); a run with
+    // no plant report is a stepped model's, which skips only what a replay tells it to.
+    int64_t skipped = info.replayed_skipped_samples;
+    for (const LoopTimingStats& s : timing)
+      if (s.process == "plant") skipped = s.overruns;
+    const double fraction = n > 0 ? static_cast<double>(skipped) / static_cast<double>(n) : 0.0;
+    const bool ok = fraction <= info.criteria.skipped_samples_fraction_max;
+    if (!ok)
+      failures.push_back("skipped_samples_fraction_max: the plant skipped " + std::to_string(skipped) + " of " +
+                         std::to_string(n) + " samples (" + format_number(100.0 * fraction) + " %), more than " +
+                         format_number(100.0 * info.criteria.skipped_samples_fraction_max) + " %");
+    criteria.push_back({{"name", "skipped_samples_fraction_max"},
+                        {"bound", info.criteria.skipped_samples_fraction_max},
+                        {"measured", fraction},
+                        {"passed", ok}});
+  }
+  {
     int64_t allocations = 0;
     for (const LoopTimingStats& s : timing) allocations += s.allocations;
     criteria.push_back({{"name", "rt_loop_allocations"}, {"bound", 0}, {"measured", allocations}, {"passed", allocations == 0}});
@@ -271,6 +288,7 @@ nlohmann::json run_info_to_json(const RunInfo& r, double sample_time_s, int64_t 
   if (r.criteria.settle_time_max_s) c["settle_time_max_s"] = *r.criteria.settle_time_max_s;
   if (r.criteria.pes_3sigma_max) c["pes_3sigma_max"] = *r.criteria.pes_3sigma_max;
   if (r.criteria.deadline_misses_max) c["deadline_misses_max"] = *r.criteria.deadline_misses_max;
+  c["skipped_samples_fraction_max"] = r.criteria.skipped_samples_fraction_max;
   return {{"scenario", r.scenario},       {"mode", r.mode},
           {"plant", r.plant},             {"law", r.law},
           {"output_unit", r.output_unit}, {"input_unit", r.input_unit},
@@ -301,6 +319,8 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
   if (c.contains("settle_time_max_s")) r.criteria.settle_time_max_s = c["settle_time_max_s"].get<double>();
   if (c.contains("pes_3sigma_max")) r.criteria.pes_3sigma_max = c["pes_3sigma_max"].get<double>();
   if (c.contains("deadline_misses_max")) r.criteria.deadline_misses_max = c["deadline_misses_max"].get<int64_t>();
+  r.criteria.skipped_samples_fraction_max =
+      c.value("skipped_samples_fraction_max", Criteria::kSkippedSamplesFractionMax);
   return r;
 }
 

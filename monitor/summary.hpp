@@ -36,6 +36,12 @@ struct Criteria {
   std::optional<double> settle_time_max_s;  // every seek settles within this [s]
   std::optional<double> pes_3sigma_max;     // track-following PES 3-sigma bound [output unit]
   std::optional<int64_t> deadline_misses_max;
+  // The fraction of the run's samples the plant skipped (its own overruns: a stalled or stopped plant
+  // process), at most; every run is judged on it (scenario key criteria.skipped_samples_fraction_max).
+  double skipped_samples_fraction_max = kSkippedSamplesFractionMax;
+  // The default, 5 % of the samples: this 2-core VM's loaded launches skip about 1 % (1.17 % of a 1.5 s demo
+  // launch at load average 17), a second's stop of the plant 17 %.
+  static constexpr double kSkippedSamplesFractionMax = 0.05;
 };
 
 struct RunInfo {
@@ -52,6 +58,9 @@ struct RunInfo {
   // [output unit] (0: no gate), re-enable after this many good samples.
   double write_fault_threshold = 0.0;
   int64_t write_reenable_samples = 5;
+  // The samples the plant skipped, for a run with no plant timing report: `servo sim` with a live run's skips
+  // replayed (--plant-skips-from) sets it; 0 otherwise (a stepped model skips nothing).
+  int64_t replayed_skipped_samples = 0;
 };
 
 // The `write_gate` section of summary.json: the gate run over each track-following window's PES

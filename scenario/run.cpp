@@ -37,7 +37,10 @@ SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t
   r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples(),
                          {.lead_samples = spec.realtime.lead_samples, .safety_json = &safety, .plant_skips = plant_skips});
   r.seeks = monitor::seeks_from_trace(r.trace, spec.initial_position);
-  r.summary = monitor::summarize(r.trace, r.seeks, {}, run_info(spec, parts.plant->info(), parts.law->name(), "sim"));
+  monitor::RunInfo info = run_info(spec, parts.plant->info(), parts.law->name(), "sim");
+  if (plant_skips != nullptr)
+    for (const auto& run : *plant_skips) info.replayed_skipped_samples += run.second;
+  r.summary = monitor::summarize(r.trace, r.seeks, {}, info);
   // Lockstep runs every sample in one process: complete by construction.
   const auto n = static_cast<int64_t>(r.trace.size());
   r.summary["completed"] = n == spec.samples();
@@ -159,6 +162,7 @@ std::string resolved_scenario_yaml(const ScenarioSpec& s) {
   if (s.criteria.settle_time_max_s) criteria["settle_time_max_s"] = *s.criteria.settle_time_max_s;
   if (s.criteria.pes_3sigma_max) criteria["pes_3sigma_max"] = *s.criteria.pes_3sigma_max;
   if (s.criteria.deadline_misses_max) criteria["deadline_misses_max"] = *s.criteria.deadline_misses_max;
+  criteria["skipped_samples_fraction_max"] = s.criteria.skipped_samples_fraction_max;
   root["criteria"] = criteria;
   YAML::Node rt;
   rt["time_scale"] = s.realtime.time_scale;

@@ -37,6 +37,18 @@ struct ControlAheadRecord {
       for (int h = 0; h < kMaxAhead; ++h) worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
     return worst;
   }
+  // The same against what the plant applies: each control clamped to +-input_limit [input unit] (the
+  // amplifier's saturation, plant/emulator.cpp), and every prediction must lie within the limit too.
+  double worst_mismatch_with_the_applied(double input_limit) const {
+    double worst = 0.0;
+    for (size_t k = 0; k < controls.size(); ++k)
+      for (int h = 0; h < kMaxAhead; ++h) {
+        if (std::abs(predictions[k][h]) > input_limit) worst = std::max(worst, std::abs(predictions[k][h]));
+        if (k + 1 + h < controls.size())
+          worst = std::max(worst, std::abs(predictions[k][h] - std::clamp(controls[k + 1 + h], -input_limit, input_limit)));
+      }
+    return worst;
+  }
 };
 
 // Runs `law` in closed loop for `samples` samples: measure() gives y_k, advance(u_k) moves the plant one
@@ -61,6 +73,41 @@ ControlAheadRecord record_control_ahead(ControlLaw& law, int samples, Ref&& ref,
   return rec;
 }
 
+// A plant stopped for `pause` samples (a SIGSTOP of the plant process) after it published sample
+// `pause_after`: it runs the periods the answer to that sample covers, u_k and then its predictions, and
+// pauses the model for the rest (plant_node.hpp); the next position it publishes is sample
+// pause_after + 1 + pause, and the law is told skipped = unseen = pause (no position of the gap came). The
+// loop then runs on without gaps for `after` answers. Returns those answers, from the first after the pause:
+// their controls and predictions, to compare the predictions with the controls the law then computed on the
+// plant (ControlAheadRecord::worst_mismatch_with_the_applied). `apply(u, n_u)` runs the plant one sample.
+template <class Ref, class Measure, class Apply>
+ControlAheadRecord record_control_ahead_across_a_pause(ControlLaw& law, int pause_after, int64_t pause, int after, Ref&& ref,
+                                                        Measure&& measure, Apply&& apply) {
+  ControlAheadRecord rec;
+  ControlOutput out;
+  int64_t k = 0;
+  for (; k <= pause_after; ++k) {
+    Reference ahead[kMaxAhead];
+    EXPECT_EQ(law.update(input_with_references_ahead(static_cast<int>(k), measure(), ref, ahead), out), UpdateStatus::ok);
+    apply(out.u, out.n_u);
+  }
+  for (int h = 0; h < out.n_ahead; ++h) apply(out.u_ahead[h], out.n_u);  // the periods the plan covers, then the pause
+  k += pause;
+  for (int j = 0; j < after; ++j, ++k) {
+    Reference ahead[kMaxAhead];
+    ControlInput in = input_with_references_ahead(static_cast<int>(k), measure(), ref, ahead);
+    if (j == 0) in.skipped = in.unseen = pause;
+    EXPECT_EQ(law.update(in, out), UpdateStatus::ok) << "k = " << k;
+    EXPECT_EQ(out.n_ahead, kMaxAhead) << "k = " << k;
+    std::array<double, kMaxAhead> p{};
+    for (int h = 0; h < kMaxAhead; ++h) p[h] = out.u_ahead[h][0];
+    rec.predictions.push_back(p);
+    rec.controls.push_back(out.u[0]);
+    rec.largest_u = std::max(rec.largest_u, std::abs(out.u[0]));
+    apply(out.u, out.n_u);
+  }
+  return rec;
+}
 
 // Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp), against an independent loop.
 // The law is run twice in closed loop for `samples` samples; a gap of gap_length[i] samples follows

@@ -185,6 +185,42 @@ TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
   EXPECT_TRUE(quiet["passed"].get<bool>());
 }
 
+// The skipped-samples criterion (Criteria::skipped_samples_fraction_max, default 5 %): a run of 1,000 samples
+// whose plant skipped 170 of them (17 %, a second's SIGSTOP of the plant) fails by the criterion's name with
+// the count; 50 skipped (5 %) is at the bound and passes; the scenario's bound, when set, is the one judged.
+TEST(HonestSummary, ARunWhosePlantSkippedMoreThanTheBoundFailsByName) {
+  Trace t;
+  t.sample_time_s = 1e-4;
+  t.resize(1000);
+  auto judged = [&](int64_t overruns, const RunInfo& info) {
+    LoopTimingStats plant;
+    plant.process = "plant";
+    plant.overruns = overruns;
+    const nlohmann::json s = summarize(t, {}, {plant}, info);
+    for (const auto& c : s["criteria"])
+      if (c["name"] == "skipped_samples_fraction_max") return std::make_pair(s, c);
+    ADD_FAILURE() << "no skipped_samples_fraction_max criterion: " << s["criteria"].dump();
+    return std::make_pair(s, nlohmann::json());
+  };
+  RunInfo info;
+  info.mode = "launch";
+  EXPECT_EQ(Criteria::kSkippedSamplesFractionMax, 0.05);
+  const auto [stopped, criterion] = judged(170, info);
+  EXPECT_FALSE(stopped["passed"].get<bool>());
+  EXPECT_EQ(criterion["measured"].get<double>(), 0.17);
+  EXPECT_EQ(criterion["bound"].get<double>(), 0.05);
+  EXPECT_FALSE(criterion["passed"].get<bool>());
+  const std::string f = stopped["failures"].dump();
+  EXPECT_NE(f.find("skipped_samples_fraction_max: the plant skipped 170 of 1000 samples"), std::string::npos) << f;
+  const auto [at_bound, at_bound_criterion] = judged(50, info);
+  EXPECT_TRUE(at_bound["passed"].get<bool>()) << at_bound["failures"].dump();
+  EXPECT_TRUE(at_bound_criterion["passed"].get<bool>());
+  info.criteria.skipped_samples_fraction_max = 0.2;
+  EXPECT_TRUE(judged(170, info).first["passed"].get<bool>());
+  // The bound travels with the run's info (a replay judges by the launch's scenario).
+  EXPECT_EQ(run_info_from_json(run_info_to_json(info, 1e-4, 1000)).criteria.skipped_samples_fraction_max, 0.2);
+}
+
 TEST(WriteGate, InhibitsAboveTheThresholdAndReenablesAfterTheStatedGoodSamples) {
   WriteGate gate(0.15, 3);
   gate.restart();
