@@ -94,7 +94,7 @@ endfunction()
 
 hdd_library(hdd_common
   common/config.cpp common/discretize.cpp common/log.cpp common/plant_design.cpp common/plot.cpp common/progress.cpp
-  common/rng.cpp common/rt_loop.cpp)
+  common/rng.cpp common/rt_loop.cpp common/launch_key.cpp)
 # The bulk Gaussian draw vectorises its square roots only without errno (their argument is always > 0).
 # Files with run-time dispatched clones (target_clones) for AVX-512 must not contract a * b + c into FMA
 # (g++ does by default in C++ once the target has FMA, as avx512f implies): their clones must give the

@@ -28,6 +28,7 @@ struct MeasuredPosition {
   int64_t t_sample_ns = 0;  // intended sample instant t_0 + k T' [ns]
   double position = 0.0;    // y_k with sensor noise [output unit]
   int32_t misses = 0;       // the plant's deadline misses so far
+  uint64_t launch_key = 0;  // the launch's key (common/launch_key.hpp); a node refuses another
 };
 
 // u_k as a law computes it.
@@ -53,6 +54,7 @@ struct ControlAnswer {
   double reference = 0.0;    // r_k the law tracked [output unit]
   double error = 0.0;        // r_k - y_k [output unit]
   int32_t missing_refs = 0;  // samples so far with no reference (the last one was held)
+  uint64_t launch_key = 0;   // the launch's key (common/launch_key.hpp)
 };
 
 // One reference covering samples seq .. last_seq (a moving profile: one sample; a held target: a run).
@@ -62,6 +64,7 @@ struct ReferenceRun {
   int32_t sender_id = 0;
   int64_t t_sent_ns = 0;
   Reference ref;
+  uint64_t launch_key = 0;  // the launch's key (common/launch_key.hpp)
 };
 
 // A user's or the launcher's request to move the head.

@@ -18,6 +18,10 @@ int64_t first_seq_max(const ControllerNodeConfig& c) {
   return std::min(c.samples - 1, std::max(c.window_slack, per_second));
 }
 
+// The plausibility estimator's double pole: converges in a few samples, so the estimate follows the head
+// through a seek's accelerations.
+constexpr double kReachObserverPole = 0.5;
+
 }  // namespace
 
 std::string describe(const ControllerNodeCounts& c) {
@@ -26,14 +30,27 @@ std::string describe(const ControllerNodeCounts& c) {
          n(c.superseded) + ", missing references " + n(c.missing_references) + ", bad inputs " + n(c.bad_inputs) +
          ", positions refused " + n(c.refused_positions()) + " (future " + n(c.position_future) + ", old " +
          n(c.position_old) + ", non-finite " + n(c.position_not_finite) + ", out of run " + n(c.position_out_of_run) +
-         ", wrong sender " + n(c.position_wrong_sender) + "), references refused " + n(c.refused_references());
+         ", wrong sender " + n(c.position_wrong_sender) + ", implausible " + n(c.position_implausible) + ", bad key " +
+         n(c.position_bad_key) +
+         "), references refused " + n(c.refused_references());
 }
 
 ControllerNode::ControllerNode(ControlLaw& law, const ControllerNodeConfig& config)
     : law_(law), config_(config), refs_(kReferenceTable), window_(config.period_ns, config.window_slack, first_seq_max(config)) {
   held_.position = held_.target = config.initial_position;
   answer_.sender_id = config.sender_id;
+  answer_.launch_key = config.launch_key;
   law_.reset(config.initial_position);
+  if (config.reach_acceleration > 0.0 && config.reach_input_limit > 0.0 && config.sample_time_s > 0.0)
+    head_.emplace(NominalErrorModel(config.sample_time_s, config.reach_acceleration, kReachObserverPole));
+}
+
+bool ControllerNode::reach(int64_t seq, double& centre, double& half_width) const noexcept {
+  if (!head_ || head_seq_ < 0 || seq <= head_seq_) return false;
+  const double t = static_cast<double>(seq - head_seq_) * config_.sample_time_s;  // n T [s]
+  centre = head_position_ + head_velocity_ * t;
+  half_width = 0.5 * config_.reach_acceleration * config_.reach_input_limit * t * t + config_.reach_margin;
+  return true;
 }
 
 InputVerdict ControllerNode::on_reference(const ReferenceRun& m) noexcept {
@@ -42,6 +59,7 @@ InputVerdict ControllerNode::on_reference(const ReferenceRun& m) noexcept {
     return v;
   };
   if (m.sender_id != config_.refgen_id) return refuse(counts_.reference_wrong_sender, InputVerdict::wrong_sender);
+  if (m.launch_key != config_.launch_key) return refuse(counts_.reference_bad_key, InputVerdict::bad_key);
   if (!finite_reference(m.ref)) return refuse(counts_.reference_not_finite, InputVerdict::not_finite);
   if (m.seq < 0 || m.last_seq < m.seq) return refuse(counts_.reference_bad_range, InputVerdict::bad_range);
   // The refgen streams up to its lead past the last sample; nothing honest starts a table length beyond.
@@ -62,6 +80,7 @@ InputVerdict ControllerNode::on_position(const MeasuredPosition& y, int64_t now_
     return v;
   };
   if (y.sender_id != config_.plant_id) return refuse(counts_.position_wrong_sender, InputVerdict::wrong_sender);
+  if (y.launch_key != config_.launch_key) return refuse(counts_.position_bad_key, InputVerdict::bad_key);
   if (!std::isfinite(y.position)) return refuse(counts_.position_not_finite, InputVerdict::not_finite);
   if (y.seq < 0 || y.seq >= config_.samples) return refuse(counts_.position_out_of_run, InputVerdict::out_of_run);
   switch (window_.check(y.seq, now_ns)) {
@@ -69,6 +88,8 @@ InputVerdict ControllerNode::on_position(const MeasuredPosition& y, int64_t now_
     case SeqWindow::Fit::future: return refuse(counts_.position_future, InputVerdict::future);
     case SeqWindow::Fit::ok: break;
   }
+  if (double centre = 0.0, half_width = 0.0; reach(y.seq, centre, half_width) && !(std::abs(y.position - centre) <= half_width))
+    return refuse(counts_.position_implausible, InputVerdict::implausible);
   window_.accept(y.seq, now_ns);
   if (has_pending_) {
     ++counts_.superseded;
@@ -119,6 +140,24 @@ const ControlAnswer& ControllerNode::answer() noexcept {
   answer_.reference = in.reference.position;
   answer_.error = in.reference.position - in.measured;
   answer_.missing_refs = static_cast<int32_t>(counts_.missing_references);
+  if (head_) {
+    // The head's estimate (header, (R)): through the gap with what the plant applied, corrected with y_k,
+    // predicted with u_k and planned with the predictions sent, each as the amplifier passes it.
+    const double U = config_.reach_input_limit;
+    auto applied = [&](const double* u) {
+      double mean = 0.0;
+      for (int i = 0; i < out.n_u; ++i) mean += std::clamp(u[i], -U, U);
+      return out.n_u > 0 ? mean / out.n_u : 0.0;
+    };
+    if (head_seq_ < 0) head_->reset(in.measured);
+    else head_->catch_up(in.skipped, in.unseen);
+    head_->correct(in.measured);
+    head_seq_ = k;
+    head_position_ = head_->position();
+    head_velocity_ = head_->velocity();
+    head_->predict(last_status_ == UpdateStatus::ok ? applied(out.u) : 0.0);
+    for (int h = 0; h < out.n_ahead; ++h) head_->plan(applied(out.u_ahead[h]));
+  }
   last_answered_ = k;
   ++counts_.answered;
   return answer_;

@@ -17,18 +17,35 @@
 // Validation: a position is accepted only from the plant's sender id, with a finite value and a seq in
 // the run ([0, samples)) that fits the sample clock's window (common/seq_window.hpp: newer than the last
 // one, not further ahead than the time passed allows); a reference only from the refgen's sender id,
-// with finite values and seq <= last_seq inside the run. Everything else is counted by cause and ignored.
+// with finite values and seq <= last_seq inside the run, each with the launch's key (bad_key: a message from
+// outside the launch, common/launch_key.hpp). Everything else is counted by cause and ignored.
+//
+// Plausibility (`implausible`), as a drive checks its servo sectors: a position no head can have reached is
+// refused, judged from the controller's own estimate of the head. A rigid-body estimator on the design
+// model (SmcVelocityEstimator: acceleration constant K [output unit / (s^2 input unit)], corrected with
+// every answered y_j, predicted with the controls sent, clamped to the amplifier's +-U, and through a gap
+// with the predictions the plant applied) gives x̂_j = (p_j, v_j) at the last answered sample j. Over
+// n = k - j periods of T, y_k = p + v n T + sum_i K T^2 (n - i - 1/2) u_i with every input |u_i| <= U
+// (the weights, sum ½ n^2, are all positive), so whatever inputs the plant applied
+//   |y_k - (p_j + v_j n T)| <= ½ K U (n T)^2 + m                                                     (R)
+// where m [output unit] covers what the rigid body leaves out: sensor noise, run-out, resonances and the
+// estimate's error (ControllerNodeConfig::reach_margin). The prediction with the controls sent lies inside
+// (R); a position outside it is refused. The bound widens with n, so a refusal can never lock the loop out:
+// a real head the estimate lost is accepted again once the reach covers it. Off when K or U is 0 (no rigid
+// body at low frequency, or no amplifier limit).
 //
 // Deadline: the answer to k is late when it is sent after t_sample(k) + T' (sent(), counted).
 //
 // Real-time safety: every call after construction is allocation-, lock- and log-free and never throws.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "common/loop_signals.hpp"
 #include "common/seq_window.hpp"
 #include "controller/law.hpp"
+#include "controller/smc.hpp"
 
 namespace hddservo::controller {
 
@@ -39,9 +56,15 @@ struct ControllerNodeConfig {
   bool send_predictions = true;   // false: control-ahead off (the plant holds u_k on a miss; A/B runs)
   int32_t plant_id = kPlant, refgen_id = kRefgen, sender_id = kController;
   int64_t window_slack = 64;      // SeqWindow slack [samples]
+  // The plausibility check (R) (header); off when reach_acceleration or reach_input_limit is 0.
+  double reach_acceleration = 0.0;  // K: the design model's rigid body [output unit / (s^2 input unit)]
+  double reach_input_limit = 0.0;   // U: the amplifier's limit [input unit]
+  double sample_time_s = 0.0;       // T [s]
+  double reach_margin = 2.0;        // m [output unit]
+  uint64_t launch_key = 0;  // the launch's key (common/launch_key.hpp): stamped on answers, checked on inputs
 };
 
-enum class InputVerdict : int8_t { accepted = 0, wrong_sender, not_finite, out_of_run, old, future, bad_range };
+enum class InputVerdict : int8_t { accepted = 0, wrong_sender, not_finite, out_of_run, old, future, bad_range, implausible, bad_key };
 
 struct ControllerNodeCounts {
   int64_t answered = 0;
@@ -52,13 +75,16 @@ struct ControllerNodeCounts {
   // Positions refused, by cause.
   int64_t position_wrong_sender = 0, position_not_finite = 0, position_out_of_run = 0, position_old = 0,
           position_future = 0;
+  int64_t position_implausible = 0;  // beyond the head's reach from the last answered sample (header, (R))
+  int64_t position_bad_key = 0, reference_bad_key = 0;  // not the launch's key (common/launch_key.hpp)
   // References refused, by cause (bad_range: last_seq < seq).
   int64_t reference_wrong_sender = 0, reference_not_finite = 0, reference_out_of_run = 0, reference_bad_range = 0;
   int64_t refused_positions() const {
-    return position_wrong_sender + position_not_finite + position_out_of_run + position_old + position_future;
+    return position_wrong_sender + position_not_finite + position_out_of_run + position_old + position_future +
+           position_implausible + position_bad_key;
   }
   int64_t refused_references() const {
-    return reference_wrong_sender + reference_not_finite + reference_out_of_run + reference_bad_range;
+    return reference_wrong_sender + reference_not_finite + reference_out_of_run + reference_bad_range + reference_bad_key;
   }
 };
 
@@ -96,6 +122,9 @@ class ControllerNode {
   }
   UpdateStatus last_status() const { return last_status_; }
   const ControllerNodeCounts& counts() const { return counts_; }
+  // The head's reach (R) for sample `seq`: the centre p_j + v_j n T and the half-width ½ K U (n T)^2 + m
+  // [output unit]; false when the check is off or nothing was answered yet.
+  bool reach(int64_t seq, double& centre, double& half_width) const noexcept;
 
  private:
   struct ReferenceSlot {
@@ -121,6 +150,11 @@ class ControllerNode {
   ControlAnswer answer_;
   UpdateStatus last_status_ = UpdateStatus::ok;
   ControllerNodeCounts counts_;
+  // The plausibility check's estimate of the head (present when the check is on), and its corrected state
+  // at the last answered sample.
+  std::optional<SmcVelocityEstimator> head_;
+  int64_t head_seq_ = -1;
+  double head_position_ = 0.0, head_velocity_ = 0.0;
 };
 
 }  // namespace hddservo::controller

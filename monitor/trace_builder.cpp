@@ -304,7 +304,7 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
   summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
                          {"references", c.references}, {"timing_reports", c.timing_reports},
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
-                         {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run},
+                         {"bad_values", c.bad_values}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run}, {"bad_key", c.bad_key},
                          {"positions_from_truth", c.positions_from_truth}, {"controls_from_truth", c.controls_from_truth}};
   const int64_t plant_skipped = builder.plant_overruns();
   const int64_t missing = builder.skipped_samples();

@@ -20,6 +20,7 @@ struct MessageCounts {
   int64_t out_of_order = 0;   // arrived with a lower sample index than one already seen on its channel
   int64_t bad_values = 0;     // NaN or infinite fields
   int64_t unknown = 0;        // messages that did not decode as the channel's type
+  int64_t bad_key = 0;        // hot messages with another key than the launch's (common/launch_key.hpp): not taken
   int64_t out_of_run = 0;     // a sample index at or past the run's last sample (a rogue or corrupt seq)
   // Samples whose position message was lost (the monitor's queue overflowed) and whose measured position
   // came instead with the plant's truth batch (plant_truth_t.measured_position): not lost, and counted.
@@ -71,6 +72,19 @@ class TraceBuilder {
                         bool seeking, int64_t seek_id);
   void on_timing(const LoopTimingStats& stats);  // the latest report per process wins
   void on_unknown() { ++counts_.unknown; }
+  // The launch's key (common/launch_key.hpp): a hot message with another is counted in bad_key and not taken.
+  void expect_launch_key(uint64_t key) {
+    launch_key_ = key;
+    launch_key_known_ = true;
+  }
+  // Whether a hot message's key is the launch's (counted in bad_key when not). A builder told no key takes
+  // the first hot message's: a replay of a log whose launch.key is not beside it.
+  bool launch_key_ok(uint64_t key) {
+    if (!launch_key_known_) expect_launch_key(key);
+    if (key == launch_key_) return true;
+    ++counts_.bad_key;
+    return false;
+  }
   void on_event() { ++counts_.events; }
 
   // The trace up to the last sample that has a position; samples with no control are marked missed.
@@ -115,6 +129,8 @@ class TraceBuilder {
   int64_t last_position_ = -1, last_truth_ = -1, last_control_ = -1, last_reference_ = -1;
   std::map<std::string, LoopTimingStats> timing_;
   MessageCounts counts_;
+  uint64_t launch_key_ = 0;
+  bool launch_key_known_ = false;
 };
 
 }  // namespace hddservo::monitor

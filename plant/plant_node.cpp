@@ -24,7 +24,7 @@ std::string describe(const PlantNodeCounts& c) {
          " held), skipped samples " + n(c.skipped) + ", controls accepted " + n(c.accepted) + ", refused: stale " +
          n(c.stale) + ", future " + n(c.future) + ", non-finite " + n(c.not_finite) + ", wrong sender " +
          n(c.wrong_sender) + ", bad size " + n(c.bad_size) + ", duplicates " + n(c.duplicates) + ", out of order " +
-         n(c.out_of_order);
+         n(c.out_of_order) + ", bad key " + n(c.bad_key);
 }
 
 std::string counts_json(const PlantNodeCounts& c) {
@@ -38,6 +38,7 @@ std::string counts_json(const PlantNodeCounts& c) {
   add("deadline_misses", c.deadline_misses);
   add("accepted", c.accepted);
   add("wrong_sender", c.wrong_sender);
+  add("bad_key", c.bad_key);
   add("bad_size", c.bad_size);
   add("not_finite", c.not_finite);
   add("stale", c.stale);
@@ -125,6 +126,8 @@ ControlVerdict PlantNode::on_control(const ControlAnswer& c) noexcept {
   if (c.out.n_u < 1 || c.out.n_u > kMaxSubsteps || c.out.n_ahead < 0 || c.out.n_ahead > kMaxAhead)
     return refuse(counts_.bad_size, ControlVerdict::bad_size);
   if (!all_finite(c.out)) return refuse(counts_.not_finite, ControlVerdict::not_finite);
+  // After the form checks, so that a malformed message is counted by what is wrong with its form.
+  if (c.launch_key != config_.launch_key) return refuse(counts_.bad_key, ControlVerdict::bad_key);
   if (c.seq > last_published_) return refuse(counts_.future, ControlVerdict::future);
   // Arrival order (a negative seq is never the controller's: it is stale below, and leaves the order alone).
   if (c.seq >= 0 && last_received_seq_ >= 0) {

@@ -55,6 +55,7 @@ struct PlantNodeConfig {
   double initial_position = 0.0;   // [output unit]
   int32_t controller_id = kController;
   int64_t watchdog_samples = 0;    // held periods tolerated before RETRACT latches (0: no watchdog)
+  uint64_t launch_key = 0;         // the launch's key (common/launch_key.hpp): a control with another is refused
 };
 
 enum class RetractCause : int8_t { none = 0, watchdog = 1 };
@@ -80,6 +81,7 @@ struct SafetyCounts {
 enum class ControlVerdict : int8_t {
   accepted = 0,
   wrong_sender,  // not from the controller's sender id
+  bad_key,       // well-formed, but not the launch's key (common/launch_key.hpp): not from this launch
   bad_size,      // n_u outside 1..kMaxSubsteps or n_ahead outside 0..kMaxAhead
   not_finite,    // a NaN or infinite u or prediction
   stale,         // answers an older sample than the last published one, and its predictions do not reach
@@ -100,7 +102,10 @@ struct PlantNodeCounts {
   int64_t accepted = 0;         // controls accepted
   // Controls refused, by cause.
   int64_t wrong_sender = 0, bad_size = 0, not_finite = 0, stale = 0, future = 0, duplicates = 0, out_of_order = 0;
-  int64_t refused() const { return wrong_sender + bad_size + not_finite + stale + future + duplicates + out_of_order; }
+  int64_t bad_key = 0;
+  int64_t refused() const {
+    return wrong_sender + bad_size + not_finite + stale + future + duplicates + out_of_order + bad_key;
+  }
 };
 
 // The counts in words, for the plant's "stopped" event (not real-time: it allocates).

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/launch_key.hpp"
 #include "common/write_gate.hpp"
 #include "processes/hot_channels.hpp"
 #include "transport/monitor_ingest.hpp"
@@ -71,6 +72,7 @@ int main(int argc, char** argv) {
     }
     LcmBus bus("monitor");
     monitor::TraceBuilder builder(spec.sample_time_s, spec.samples());
+    builder.expect_launch_key(launch_key_from_environment());  // common/launch_key.hpp
     bool plant_stopped = false;
     nlohmann::json safety = nullptr;  // the plant's safety report (its "safety" event)
     std::vector<monitor::EventRecord> events;

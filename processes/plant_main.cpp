@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     if (!bus->wait_for_subscribers(5.0) || !bus->wait_for_subscriptions(5.0))
       throw TransportError("plant: no controller on the hot channels within 5 s");
     hddservo::position_t pos{};
-    transport::TruthBatcher truth(kPlant);
+    transport::TruthBatcher truth(kPlant, node_config.launch_key);
     auto publish_truth = [&](hddservo::plant_truth_t* batch) {
       if (batch == nullptr) return;
       batch->t_mono_ns = monotonic_ns();
@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
       if (s == nullptr) break;
       const double measured = sensor.apply(tick.index, s->measured);
       transport::to_message({tick.index, kPlant, monotonic_ns(), tick.intended_ns, measured,
-                             static_cast<int32_t>(node.counts().deadline_misses)},
+                             static_cast<int32_t>(node.counts().deadline_misses), node_config.launch_key},
                             pos);
       bus->publish(transport::HotChannel::position, pos);
       publish_truth(truth.add(tick.index, *s, measured, previous, answered ? &node.held() : nullptr));

@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
           have_position = false;
           reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
           const refgen::RefgenNodeCounts& c = node.counts();
-          count.store({.cycles = c.positions, .last_seq = y.seq, .refused_inputs = c.wrong_sender + c.old + c.future,
+          count.store({.cycles = c.positions, .last_seq = y.seq, .refused_inputs = c.wrong_sender + c.old + c.future + c.bad_key,
                        .skipped_inputs = c.resumed_after_stall});
         }
         alloc_counter::disarm_this_thread();

@@ -27,8 +27,9 @@ std::string check_seek_target(const PlantInfo& plant, double target) {
 std::string describe(const RefgenNodeCounts& c) {
   auto n = [](int64_t v) { return std::to_string(v); };
   return "accepted " + n(c.seeks_accepted) + " seeks, rejected " + n(c.seeks_refused) + ", positions refused " +
-         n(c.wrong_sender + c.old + c.future) + " (future " + n(c.future) + ", old " + n(c.old) + ", wrong sender " +
-         n(c.wrong_sender) + "), samples passed during a stall " + n(c.resumed_after_stall);
+         n(c.wrong_sender + c.old + c.future + c.bad_key) + " (future " + n(c.future) + ", old " + n(c.old) +
+         ", wrong sender " + n(c.wrong_sender) + ", bad key " + n(c.bad_key) + "), samples passed during a stall " +
+         n(c.resumed_after_stall);
 }
 
 RefgenNode::RefgenNode(const SeekPlanner& planner, const PlantInfo& plant, const RefgenNodeConfig& config)

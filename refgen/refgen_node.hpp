@@ -33,6 +33,7 @@ struct RefgenNodeConfig {
   int64_t period_ns = 0;          // T' (0: lockstep)
   int32_t plant_id = kPlant, sender_id = kRefgen;
   int64_t window_slack = 64;
+  uint64_t launch_key = 0;  // the launch's key (common/launch_key.hpp): stamped on every run, checked on positions
 };
 
 struct SeekDecision {
@@ -45,7 +46,7 @@ struct SeekDecision {
 
 struct RefgenNodeCounts {
   std::atomic<int64_t> positions{0};        // positions accepted
-  std::atomic<int64_t> wrong_sender{0}, old{0}, future{0};  // positions refused, by cause
+  std::atomic<int64_t> wrong_sender{0}, old{0}, future{0}, bad_key{0};  // positions refused, by cause
   std::atomic<int64_t> resumed_after_stall{0};  // samples not streamed because they had already passed
   std::atomic<int64_t> runs_sent{0};
   std::atomic<int64_t> seeks_accepted{0}, seeks_refused{0};
@@ -72,6 +73,7 @@ class RefgenNode {
   template <typename Emit>
   bool on_position(const MeasuredPosition& y, int64_t now_ns, Emit&& emit) noexcept {
     if (y.sender_id != config_.plant_id) return refuse(counts_.wrong_sender);
+    if (y.launch_key != config_.launch_key) return refuse(counts_.bad_key);
     switch (window_.check(y.seq, now_ns)) {
       case SeqWindow::Fit::old: return refuse(counts_.old);
       case SeqWindow::Fit::future: return refuse(counts_.future);
@@ -105,6 +107,7 @@ class RefgenNode {
       run_.seq = next_;
       run_.last_seq = next_;
       run_.ref = streamer_.reference(next_);
+      run_.launch_key = config_.launch_key;
       ++next_;
       if (!run_.ref.seeking) {
         while (next_ <= last) {

@@ -1,8 +1,10 @@
 #include "scenario/scenario.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "common/format.hpp"
+#include "common/launch_key.hpp"
 #include <filesystem>
 
 namespace hddservo::scenario {
@@ -84,7 +86,9 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
     }
   }
   if (auto cr = c.find("criteria")) {
-    cr->expect_only({"settle_time_max_s", "pes_3sigma_max", "deadline_misses_max"});
+    cr->expect_only({"settle_time_max_s", "pes_3sigma_max", "deadline_misses_max", "skipped_samples_fraction_max"});
+    s.criteria.skipped_samples_fraction_max = cr->number(
+        "skipped_samples_fraction_max", monitor::Criteria::kSkippedSamplesFractionMax, Range::closed(0.0, 1.0));
     if (cr->has("settle_time_max_s")) s.criteria.settle_time_max_s = cr->number("settle_time_max_s", Range::positive());
     if (cr->has("pes_3sigma_max")) s.criteria.pes_3sigma_max = cr->number("pes_3sigma_max", Range::positive());
     if (cr->has("deadline_misses_max"))
@@ -179,6 +183,7 @@ plant::PlantNodeConfig plant_node_config(const ScenarioSpec& s) {
   c.initial_position = s.initial_position;
   // The watchdog is the real-time plant's (lockstep's run_lockstep builds its node without it).
   c.watchdog_samples = plant::read_safety_config(s.plant_config, plant::make_plant_model(s.plant_config)->info()).watchdog_samples;
+  c.launch_key = launch_key_from_environment();
   return c;
 }
 
@@ -188,6 +193,17 @@ controller::ControllerNodeConfig controller_node_config(const ScenarioSpec& s, b
   c.initial_position = s.initial_position;
   c.period_ns = lockstep ? 0 : wall_period_ns(s);
   c.send_predictions = send_predictions;
+  c.launch_key = launch_key_from_environment();
+  // The plausibility check's reach (controller_node.hpp, (R)): the design model's rigid body and the
+  // amplifier's limit; off for a plant that is not a rigid body at low frequency.
+  const PlantDesignModel design = build_design_model(s);
+  c.sample_time_s = design.info.sample_time_s;
+  c.reach_input_limit = design.info.input_limit;
+  try {
+    c.reach_acceleration = measured_acceleration_constant(design);
+  } catch (const std::invalid_argument&) {
+    c.reach_acceleration = 0.0;
+  }
   return c;
 }
 
@@ -196,6 +212,7 @@ refgen::RefgenNodeConfig refgen_node_config(const ScenarioSpec& s, bool lockstep
   c.samples = s.samples();
   c.initial_position = s.initial_position;
   c.lead = s.realtime.lead_samples;
+  c.launch_key = launch_key_from_environment();
   c.period_ns = lockstep ? 0 : wall_period_ns(s);
   return c;
 }

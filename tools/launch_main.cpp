@@ -43,6 +43,7 @@
 #include "hddservo/event_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "refgen/streamer.hpp"
+#include "common/launch_key.hpp"
 #include "common/log.hpp"
 #include "monitor/summary.hpp"
 #include "report/report.hpp"
@@ -65,7 +66,10 @@ struct Child {
 };
 
 // network_namespace >= 0: the child enters that network namespace (setns) before it execs.
-pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path, int network_namespace = -1) {
+// outside_the_launch: the child starts without the launch key (common/launch_key.hpp), as a process
+// outside the launch would (the rogue publisher).
+pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path, int network_namespace = -1,
+            bool outside_the_launch = false) {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (pid == 0) {
@@ -81,6 +85,7 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path, i
       std::fprintf(stderr, "cannot enter the drive's network namespace: %s\n", std::strerror(errno));
       _exit(127);
     }
+    if (outside_the_launch) unsetenv(kLaunchKeyEnv);
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
@@ -279,13 +284,18 @@ int main(int argc, char** argv) {
   for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
   { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace
   scenario::write_run_record(out_dir, spec);  // scenario.yaml and machine.json, for the report
+  {  // This launch's key (common/launch_key.hpp): every child inherits it; launch.key (0600) is for replays.
+    const uint64_t launch_key = draw_launch_key();
+    setenv(kLaunchKeyEnv, format_launch_key(launch_key).c_str(), 1);
+    write_launch_key_file(out_dir, launch_key);
+  }
 
   std::map<std::string, Child> children;
   int drive_namespace = -1;  // --split: the relay's network namespace, which the plant joins
   auto start = [&](const std::string& name, std::vector<std::string> argv, bool own_log = true) {
     children[name] = Child{name,
                            spawn(argv, own_log ? (fs::path(out_dir) / (name + ".log")).string() : "",
-                                 name == "plant" ? drive_namespace : -1),
+                                 name == "plant" ? drive_namespace : -1, name == "rogue"),
                            -1, false};
   };
   // RouDi goes last: it must outlive every application registered with it (the monitor included).
@@ -539,7 +549,8 @@ int main(int argc, char** argv) {
     for (const auto& f : faults) {
       if (f.kind != transport::FaultKind::rogue) continue;
       const std::string rogue = (fs::canonical("/proc/self/exe").parent_path() / "hddservo_rogue").string();
-      start("rogue", with({rogue, scenario_abs, "--count", std::to_string(f.count), "--from-sample",
+      start("rogue", with({rogue, scenario_abs, "--channel", f.channel == transport::HotChannel::position ? "position" : "control",
+                           "--count", std::to_string(f.count), "--from-sample",
                            std::to_string(std::llround(f.at_s / spec.sample_time_s))}, hot_flags));
       if (!wait_for("rogue", "ready", 10.0)) return fail("the rogue publisher did not start");
     }

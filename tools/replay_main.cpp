@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "transport/monitor_ingest.hpp"
+#include "common/launch_key.hpp"
 #include "common/log.hpp"
 #include "report/report.hpp"
 #include "scenario/run.hpp"
@@ -27,6 +28,11 @@ int main(int argc, char** argv) {
     monitor::RunInfo info = monitor::run_info_from_json(info_json);
     info.mode = "replay";
     monitor::TraceBuilder builder(info_json.at("sample_time_s").get<double>(), info_json.at("expected_samples").get<int64_t>());
+    // The run's key (common/launch_key.hpp) from launch.key beside the log; without it the first hot
+    // message's key is the run's.
+    bool key_file = false;
+    const uint64_t key = read_launch_key_file(std::filesystem::path(log_path).parent_path().string(), key_file);
+    if (key_file) builder.expect_launch_key(key);
     const monitor::LogReplay r = monitor::replay_log(log_path, builder);
     const monitor::Trace trace = builder.finish();
     if (trace.size() == 0) throw std::runtime_error(log_path + ": the log holds no position samples");

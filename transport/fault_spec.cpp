@@ -11,7 +11,7 @@ namespace {
 
 const char* const kGrammar =
     "kill:PROC@T, stop:PROC@T+D, drop|dup|reorder:CHANNEL:RATE[:seed=N], nan-control:every=N, "
-    "future-control:every=N, rogue:control:count=N[@T], stuck-sensor@T+D or glitch@T:tracks=N";
+    "future-control:every=N, rogue:control|position:count=N[@T], stuck-sensor@T+D or glitch@T:tracks=N";
 
 [[noreturn]] void fail(const std::string& text, const std::string& what) {
   throw FaultSpecError("--fault '" + text + "': expected " + what);
@@ -147,9 +147,10 @@ FaultSpec parse_fault(const std::string& text) {
     f.at_s = 0.5;
     const auto at = rest.find('@');
     const std::vector<std::string> parts = split(rest.substr(0, at), ':');
-    if (sep != ':' || parts.size() != 2) fail(text, "rogue:control:count=N[@T]");
-    if (parts[0] != "control") fail(text, "the channel control (the plant's input), got '" + parts[0] + "'");
-    f.channel = HotChannel::control;
+    if (sep != ':' || parts.size() != 2) fail(text, "rogue:control|position:count=N[@T]");
+    if (parts[0] != "control" && parts[0] != "position")
+      fail(text, "the channel control (the plant's input) or position (the controller's), got '" + parts[0] + "'");
+    f.channel = parts[0] == "position" ? HotChannel::position : HotChannel::control;
     f.count = positive_integer(text, "count", keyed(text, parts[1], "count"));
     if (at != std::string::npos) when(text, rest.substr(at + 1), false, f);
     return f;

@@ -73,7 +73,7 @@ class FaultStage final : public LoopTransport {
   HotChannel channel_;
   ChannelFaultRates rates_;
   ChannelFaultCounts counts_;
-  std::array<uint8_t, 4096> held_{};  // the largest hot message is 1,264 bytes (loop_transport.hpp)
+  std::array<uint8_t, 4096> held_{};  // the largest hot message is 1,272 bytes (loop_transport.hpp)
   int held_size_ = 0;                 // 0: nothing held
   int64_t held_span_ = 0;             // its samples
 };

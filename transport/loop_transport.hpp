@@ -96,7 +96,7 @@ class LoopTransport {
   }
 
  private:
-  std::array<uint8_t, 4096> buffer_{};  // the largest hot message, plant_truth_t, is 1,264 bytes
+  std::array<uint8_t, 4096> buffer_{};  // the largest hot message, plant_truth_t, is 1,272 bytes
 };
 
 // The process-wide part of a transport, done once per process while it is still single-threaded, before

@@ -19,22 +19,24 @@ void reserve_arrays(Msg&) noexcept {}
 inline void reserve_arrays(hddservo::control_t& m) { m.u_ahead.reserve(kMaxAheadValues); }
 
 // An LCM-encoded message's fields are big-endian after its 8-byte fingerprint. Every hot message
-// (lcmtypes/: position_t, control_t, reference_t, plant_truth_t) begins with int64 seq, int32 sender_id
-// and int64 t_mono_ns, so its seq is at bytes 8..15 and its publication time at bytes 20..27.
+// (lcmtypes/: position_t, control_t, reference_t, plant_truth_t) begins with int64 seq, so its seq is at
+// bytes 8..15; position_t, control_t and plant_truth_t go on with int32 sender_id, int64 t_mono_ns and int64
+// launch_key, so their publication time is at bytes 20..27 and their launch key at bytes 28..35
+// (reference_t has int64 last_seq before them: 8 bytes later).
 inline uint64_t wire_u64(const uint8_t* p) noexcept {
   uint64_t v = 0;
   for (int i = 0; i < 8; ++i) v = (v << 8) | p[i];
   return v;
 }
-inline constexpr int kWireSeqOffset = 8, kWireSentOffset = 20;
+inline constexpr int kWireSeqOffset = 8, kWireSentOffset = 20, kWireKeyOffset = 28;
 // The seq of a hot message's bytes, -1 when they are too short to hold one.
 inline int64_t wire_seq(const uint8_t* data, int size) noexcept {
   return size < kWireSeqOffset + 8 ? -1 : static_cast<int64_t>(wire_u64(data + kWireSeqOffset));
 }
 
 // Byte layout of control_t (LCM encoding: 8-byte fingerprint, then big-endian fields in order): the
-// fixed part ends with n_ahead_values (int16) at bytes 84..85, and u_ahead's doubles follow.
-inline constexpr int kControlFixedBytes = 86;
+// fixed part ends with n_ahead_values (int16) at bytes 92..93, and u_ahead's doubles follow.
+inline constexpr int kControlFixedBytes = 94;
 
 template <typename Msg>
 bool wire_sizes_ok(const uint8_t*, int) noexcept {

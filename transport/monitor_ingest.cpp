@@ -54,12 +54,14 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   if (ch == channel::position) {
     hddservo::position_t m{};
     if (!decode(m)) return b.on_unknown(), false;
+    if (!b.launch_key_ok(static_cast<uint64_t>(m.launch_key))) return true;
     MeasuredPosition y;
     transport::from_message(m, y);
     b.on_position(y.seq, y.position);
   } else if (ch == channel::truth) {
     hddservo::plant_truth_t m{};
     if (!decode(m)) return b.on_unknown(), false;
+    if (!b.launch_key_ok(static_cast<uint64_t>(m.launch_key))) return true;
     // A batch whose seq + 25 would overflow (no sender makes one) is one bad value: seq + i below must not.
     if (m.seq < 0 || m.seq > std::numeric_limits<int64_t>::max() - 25) {
       b.on_truth(-1, 0.0, 0.0, 0.0, 0.0, false);
@@ -76,12 +78,14 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   } else if (ch == channel::control) {
     hddservo::control_t m{};
     if (!decode(m)) return b.on_unknown(), false;
+    if (!b.launch_key_ok(static_cast<uint64_t>(m.launch_key))) return true;
     ControlAnswer a;
     transport::from_message(m, a);
     b.on_control(a.seq, a.out.u[0], a.reference, static_cast<int>(a.out.mode), a.out.saturated);
   } else if (ch == channel::reference) {
     hddservo::reference_t m{};
     if (!decode(m)) return b.on_unknown(), false;
+    if (!b.launch_key_ok(static_cast<uint64_t>(m.launch_key))) return true;
     ReferenceRun r;
     transport::from_message(m, r);
     b.on_reference_run(r.seq, r.last_seq, r.ref.position, r.ref.target, r.ref.feedforward, r.ref.seeking, r.ref.seek_id);

@@ -18,7 +18,7 @@ struct RoudiNamespace {
 };
 
 // The memory pools (chunk sizes include iceoryx's chunk header): positions and references (under 128
-// bytes) in 256-byte chunks, controls (86 + 8 n_ahead n_u bytes) in 512, truth batches (1,264) in 2048;
+// bytes) in 256-byte chunks, controls (94 + 8 n_ahead n_u bytes) in 512, truth batches (1,272) in 2048;
 // enough chunks for every subscriber queue (256) of every channel to be full at once.
 std::string roudi_config_toml();
 

@@ -11,6 +11,7 @@ void to_message(const MeasuredPosition& s, hddservo::position_t& m) noexcept {
   m.t_sample_ns = s.t_sample_ns;
   m.position = s.position;
   m.misses = s.misses;
+  m.launch_key = static_cast<int64_t>(s.launch_key);
 }
 
 void from_message(const hddservo::position_t& m, MeasuredPosition& s) noexcept {
@@ -20,6 +21,7 @@ void from_message(const hddservo::position_t& m, MeasuredPosition& s) noexcept {
   s.t_sample_ns = m.t_sample_ns;
   s.position = m.position;
   s.misses = m.misses;
+  s.launch_key = static_cast<uint64_t>(m.launch_key);
 }
 
 void to_message(const ControlAnswer& s, hddservo::control_t& m) noexcept {
@@ -27,6 +29,7 @@ void to_message(const ControlAnswer& s, hddservo::control_t& m) noexcept {
   m.seq = s.seq;
   m.sender_id = s.sender_id;
   m.t_mono_ns = s.t_sent_ns;
+  m.launch_key = static_cast<int64_t>(s.launch_key);
   m.n_u = static_cast<int8_t>(o.n_u);
   for (int i = 0; i < kMaxSubsteps; ++i) m.u[i] = i < o.n_u ? o.u[i] : 0.0;
   // Only the predictions the law made go out (lean on the hot path); a size outside the protocol's is
@@ -51,6 +54,7 @@ void from_message(const hddservo::control_t& m, ControlAnswer& s) noexcept {
   s.seq = m.seq;
   s.sender_id = m.sender_id;
   s.t_sent_ns = m.t_mono_ns;
+  s.launch_key = static_cast<uint64_t>(m.launch_key);
   o.n_u = m.n_u;
   std::copy(std::begin(m.u), std::end(m.u), o.u);
   // u_ahead holds n_ahead predictions of n_u sub-samples each. Sizes that disagree are passed on as an
@@ -74,6 +78,7 @@ void to_message(const ReferenceRun& s, hddservo::reference_t& m) noexcept {
   m.last_seq = s.last_seq;
   m.sender_id = s.sender_id;
   m.t_mono_ns = s.t_sent_ns;
+  m.launch_key = static_cast<int64_t>(s.launch_key);
   m.seek_id = s.ref.seek_id;
   m.position = s.ref.position;
   m.velocity = s.ref.velocity;
@@ -88,6 +93,7 @@ void from_message(const hddservo::reference_t& m, ReferenceRun& s) noexcept {
   s.last_seq = m.last_seq;
   s.sender_id = m.sender_id;
   s.t_sent_ns = m.t_mono_ns;
+  s.launch_key = static_cast<uint64_t>(m.launch_key);
   s.ref.seek_id = m.seek_id;
   s.ref.position = m.position;
   s.ref.velocity = m.velocity;

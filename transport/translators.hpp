@@ -91,7 +91,10 @@ class HotSubscription {
 class TruthBatcher {
  public:
   static constexpr int kBatch = 25;
-  explicit TruthBatcher(int32_t sender_id) { msg_.sender_id = sender_id; }
+  explicit TruthBatcher(int32_t sender_id, uint64_t launch_key = 0) {
+    msg_.sender_id = sender_id;
+    msg_.launch_key = static_cast<int64_t>(launch_key);
+  }
   // Adds sample k, with the measured position that went out for it in position_t (after the sensor's
   // fault stage), the sample published before it (-1: none) and the control answering that one if it had
   // come by k's tick (nullptr: a deadline miss). When the batch was full, or k does not follow it (a

@@ -6,8 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <vector>
+
+#include "common/config.hpp"
+#include "controller/pd_lead.hpp"
+#include "plant/model.hpp"
 
 namespace hddservo::controller {
 namespace {
@@ -217,6 +222,88 @@ TEST(ControllerNode, PredictionsAreDroppedWhenControlAheadIsOff) {
   ControllerNode node(law, {.samples = 10, .send_predictions = false});
   node.on_position(y(0, 0.0), 0);
   EXPECT_EQ(node.answer().out.n_ahead, 0);
+}
+
+
+// A position or a reference with another key than the launch's (common/launch_key.hpp) is refused as
+// bad_key, whatever its sender and seq; the answer carries the launch's key.
+TEST(ControllerNode, InputsWithAnotherLaunchKeyAreRefusedAndTheAnswerCarriesTheLaunchs) {
+  RecordingLaw law;
+  ControllerNode node{law, {.samples = 1000, .initial_position = 5.0, .period_ns = kPeriod, .launch_key = 0xabc}};
+  ReferenceRun ref = r(0, 9, 10.0);
+  EXPECT_EQ(node.on_reference(ref), InputVerdict::bad_key);
+  ref.launch_key = 0xabc;
+  EXPECT_EQ(node.on_reference(ref), InputVerdict::accepted);
+  MeasuredPosition spoof = y(0, 54.0);
+  EXPECT_EQ(node.on_position(spoof, 0), InputVerdict::bad_key);
+  MeasuredPosition real = y(0, 4.0);
+  real.launch_key = 0xabc;
+  EXPECT_EQ(node.on_position(real, 0), InputVerdict::accepted);
+  const ControlAnswer& a = node.answer();
+  EXPECT_DOUBLE_EQ(a.out.u[0], 6.0);
+  EXPECT_EQ(a.launch_key, 0xabcu);
+  EXPECT_EQ(node.counts().position_bad_key, 1);
+  EXPECT_EQ(node.counts().reference_bad_key, 1);
+  EXPECT_EQ(node.counts().refused_positions(), 1);
+  EXPECT_EQ(node.counts().refused_references(), 1);
+}
+
+// Plausibility (controller_node.hpp, (R)): the skeleton plant (5 kHz, K = kv ky = 3.7449e9 track/(s^2 A),
+// amplifier limit 0.5 A) closed by pd_lead through the node. A 1,000-track seek at full current is accepted
+// sample by sample (no real position is ever implausible); settled at 1,500 the head's reach one period on is
+// 1,500 +- (½ K U T^2 + m) = 37.45 + 2 tracks, computed here from the plant's parameters; a spoofed position
+// with the plant's sender and the next seq, 50 tracks off, arriving before the real one, is refused and
+// counted as implausible, the real one is answered, and the head stays on its track.
+TEST(ControllerNode, APositionBeyondTheHeadsReachIsRefusedAndTheRealOneAnswered) {
+  const std::string root = HDD_SOURCE_DIR;
+  auto plant = plant::make_plant_model(Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml"));
+  LawContext ctx(plant->design_model());
+  PdLeadLaw law(load_pd_lead(Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml"), ctx));
+  constexpr double kK = 951.2 * 3.937e6, kU = 0.5, kT = 2e-4, kMargin = 2.0;
+  ControllerNodeConfig config{.samples = 10000, .initial_position = 500.0, .period_ns = kPeriod};
+  config.reach_acceleration = measured_acceleration_constant(ctx.model);
+  config.reach_input_limit = plant->info().input_limit;
+  config.sample_time_s = plant->info().sample_time_s;
+  ASSERT_NEAR(config.reach_acceleration, kK, 1e-6 * kK);
+  ASSERT_EQ(config.reach_input_limit, kU);
+  ASSERT_EQ(config.reach_margin, kMargin);
+  ControllerNode node(law, config);
+  node.on_reference(r(0, 9, 500.0));
+  node.on_reference(r(10, 9999, 1500.0));
+  plant->reset(500.0);
+  const double d[1] = {0.0};
+  double largest_u = 0.0;
+  auto run = [&](int64_t k) {
+    const ControlAnswer& a = node.answer();
+    EXPECT_EQ(a.seq, k);
+    largest_u = std::max(largest_u, std::abs(a.out.u[0]));
+    const double u[1] = {std::clamp(a.out.u[0], -kU, kU)};
+    plant->advance(u, d, 1);
+  };
+  int64_t k = 0;
+  for (; k < 400; ++k) {
+    ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted) << "k = " << k;
+    run(k);
+  }
+  EXPECT_GT(largest_u, kU) << "the seek saturated the amplifier";
+  EXPECT_EQ(node.counts().position_implausible, 0);
+  ASSERT_NEAR(plant->position(), 1500.0, 0.01) << "settled";
+  double centre = 0.0, half_width = 0.0;
+  ASSERT_TRUE(node.reach(k, centre, half_width));
+  EXPECT_NEAR(centre, plant->position(), 0.01);
+  // K is measured on the plant's response (plant_design.hpp), 5e-8 off kv ky: 2e-6 track here.
+  EXPECT_NEAR(half_width, 0.5 * kK * kU * kT * kT + kMargin, 1e-5);
+  EXPECT_EQ(node.on_position(y(k, plant->position() + 50.0), k * kPeriod), InputVerdict::implausible);
+  EXPECT_EQ(node.on_position(y(k, centre + half_width + 0.01), k * kPeriod), InputVerdict::implausible);
+  EXPECT_EQ(node.counts().position_implausible, 2);
+  EXPECT_FALSE(node.has_pending());
+  ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted);
+  for (; k < 450; ++k) {
+    if (k > 400) ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted);
+    run(k);
+  }
+  EXPECT_NEAR(plant->position(), 1500.0, 0.01) << "the head stayed on its track";
+  EXPECT_EQ(node.counts().refused_positions(), 2);
 }
 
 }  // namespace

@@ -208,7 +208,10 @@ TEST(FaultInjection, ARoguePublisherInTheLaunchIsRefusedByThePlantMessageForMess
   EXPECT_EQ(n(obs["plant"], "bad_size"), 33);
   EXPECT_EQ(n(obs["plant"], "wrong_type"), 33);
   EXPECT_EQ(n(obs["monitor"]["messages"], "unknown"), 33);
-  EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), 66) << "the rogue's controls carry seqs past the run";
+  // The rogue runs outside the launch's key (common/launch_key.hpp): the monitor refuses its 66 well-formed
+  // controls by key, before their seqs past the run could count.
+  EXPECT_EQ(n(obs["monitor"]["messages"], "bad_key"), 66);
+  EXPECT_EQ(n(obs["monitor"]["messages"], "out_of_run"), 0);
   expect_head_on_the_stroke(r.summary);
   expect_loops_allocate_nothing(r.summary);
   expect_log_holds_every_message(r);
@@ -259,6 +262,34 @@ std::vector<TraceRow> read_trace(const std::string& path) {
     rows.push_back({std::stod(f[2]), std::stod(f[3]), std::stod(f[5])});
   }
   return rows;
+}
+
+// A rogue on the position channel (`rogue:position:count=50@0.6`): well-formed positions with the plant's
+// sender id and the next seq, 50 tracks off, each put out as soon as the real position before it arrives,
+// racing the real one (the spoof that once took the head to 1241). The rogue does not have the launch's key
+// (common/launch_key.hpp), so the controller, the refgen and the monitor refuse every one as bad_key; the
+// head stays on its track: the monitor's true position never leaves the target by more than a track while
+// following after the rogue starts, and no retract latched.
+TEST(FaultInjection, SpoofedPositionsWithTheRightSenderAndSeqAreRefusedByTheLaunchKey) {
+  const Launch r = launch("fault_rogue_position", {"rogue:position:count=50@0.6"});
+  ASSERT_TRUE(r.summary.is_object() && r.summary.contains("faults")) << r.output;
+  const json rogue = injected(r.summary, "rogue");
+  ASSERT_FALSE(rogue.is_null()) << r.summary["faults"].dump() << slurp(r.dir + "/rogue.log");
+  EXPECT_EQ(n(rogue, "spoofed_positions"), 50);
+  EXPECT_EQ(n(rogue, "failed"), 0);
+  const json& obs = r.summary["faults"]["observed"];
+  EXPECT_EQ(n(obs["controller"], "position_bad_key"), 50);
+  EXPECT_EQ(n(obs["controller"], "position_implausible"), 0) << "refused by key before any other check";
+  EXPECT_EQ(n(obs["monitor"]["messages"], "bad_key"), 50);
+  EXPECT_EQ(n(r.summary["safety"], "retracts"), 0);
+  const std::vector<TraceRow> rows = read_trace(r.dir + "/trace.csv");
+  ASSERT_GT(rows.size(), 3500u);
+  double worst = 0.0;
+  for (size_t k = static_cast<size_t>(n(rogue, "started_at_sample")); k < rows.size(); ++k)
+    worst = std::max(worst, std::abs(rows[k].truth - rows[k].target));
+  EXPECT_LT(worst, 1.0) << "the head left its track";
+  expect_head_on_the_stroke(r.summary);
+  expect_log_holds_every_message(r);
 }
 
 TEST(FaultInjection, AStuckSensorRepeatsOneValueAndAGlitchIsOnePesSampleOffByNTracks) {

@@ -141,6 +141,23 @@ TEST(PlantNode, RefusesStaleDuplicateNonFiniteWrongSenderAndBadSizeControls) {
 // transport/fault_stage.hpp): the same seq again is a duplicate, a lower one out of order, and neither
 // disturbs what is held; refused and future controls (a NaN, a rogue sender, seq 10^9) leave the order
 // alone, so the real controls after them are judged as before.
+// A well-formed control in order but with another key than the launch's (common/launch_key.hpp) is refused
+// as bad_key and never applied; the launch's own is taken.
+TEST(PlantNode, AControlWithAnotherLaunchKeyIsRefusedAsBadKey) {
+  PlantEmulator emulator = make_emulator();
+  PlantNode node{emulator, {.samples = 100, .initial_position = 1000.0, .launch_key = 0x1234}};
+  ASSERT_NE(node.on_tick(0), nullptr);
+  ControlAnswer rogue = control(0, 0.5);
+  rogue.launch_key = 0x4321;
+  EXPECT_EQ(node.on_control(rogue), ControlVerdict::bad_key);
+  EXPECT_EQ(node.counts().bad_key, 1);
+  EXPECT_EQ(node.counts().refused(), 1);
+  ControlAnswer real = control(0, 0.25);
+  real.launch_key = 0x1234;
+  EXPECT_EQ(node.on_control(real), ControlVerdict::accepted);
+  EXPECT_EQ(node.held().out.u[0], 0.25);
+}
+
 TEST(PlantNode, CountsDuplicateAndOutOfOrderControlsApartFromStaleOnes) {
   Fixture f;
   f.node.on_tick(0);

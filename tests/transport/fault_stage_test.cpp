@@ -177,6 +177,22 @@ TEST(FaultSpec, ParsesEveryKindWithItsFields) {
                                                                    "future-control:every=700"}));
 }
 
+// The rogue publishes on control (bad controls to the plant) or position (spoofed positions to the
+// controller); any other channel is refused naming both.
+TEST(FaultSpec, TheRoguesChannelIsControlOrPosition) {
+  EXPECT_EQ(parse_fault("rogue:position:count=50@0.6").channel, HotChannel::position);
+  EXPECT_EQ(parse_fault("rogue:position:count=50@0.6").count, 50);
+  EXPECT_EQ(parse_fault("rogue:control:count=5").channel, HotChannel::control);
+  try {
+    parse_fault("rogue:reference:count=5");
+    ADD_FAILURE() << "accepted";
+  } catch (const FaultSpecError& e) {
+    EXPECT_NE(std::string(e.what()).find("the channel control (the plant's input) or position (the controller's), got 'reference'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
   auto message = [](const std::string& text) {
     try {

@@ -15,6 +15,7 @@
 
 #include "hddservo/loop_timing_t.hpp"
 #include "hddservo/plant_truth_t.hpp"
+#include "hddservo/position_t.hpp"
 
 namespace hddservo::monitor {
 namespace {
@@ -48,6 +49,36 @@ void set_n_bins(std::vector<uint8_t>& b, int32_t n) {
 // A truth batch's control answers fill only controls that are missing, and only from an entry the
 // builder took: a second copy of the batch (a duplicate, or a rogue one with other answers) writes none,
 // and an answer whose seq is not before its sample (a forged previous_seq) is ignored.
+// The monitor takes only the launch's key (common/launch_key.hpp): a position with another is counted in
+// bad_key and not taken, so the real one for that sample is not a duplicate; a builder told no key (a replay
+// with no launch.key) takes the first hot message's.
+TEST(MonitorIngest, AHotMessageWithAnotherLaunchKeyIsCountedAndNotTaken) {
+  auto encoded = [](int64_t seq, double position, uint64_t key) {
+    hddservo::position_t m{};
+    m.seq = seq;
+    m.sender_id = kPlant;
+    m.position = position;
+    m.launch_key = static_cast<int64_t>(key);
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return b;
+  };
+  TraceBuilder b(2e-4, 100);
+  b.expect_launch_key(7);
+  const auto spoof = encoded(0, 150.0, 0), real = encoded(0, 100.0, 7);
+  EXPECT_TRUE(ingest(b, "HDD_POSITION", spoof.data(), static_cast<int>(spoof.size()), nullptr));
+  EXPECT_TRUE(ingest(b, "HDD_POSITION", real.data(), static_cast<int>(real.size()), nullptr));
+  EXPECT_EQ(b.counts().bad_key, 1);
+  EXPECT_EQ(b.counts().positions, 1);
+  EXPECT_EQ(b.counts().duplicates, 0);
+  ASSERT_GE(b.finish().size(), 1u);
+  EXPECT_EQ(b.finish().measured[0], 100.0);
+  TraceBuilder learner(2e-4, 100);
+  EXPECT_TRUE(ingest(learner, "HDD_POSITION", real.data(), static_cast<int>(real.size()), nullptr));
+  EXPECT_TRUE(ingest(learner, "HDD_POSITION", spoof.data(), static_cast<int>(spoof.size()), nullptr));
+  EXPECT_EQ(learner.counts().bad_key, 1);
+}
+
 TEST(MonitorIngest, OnlyATakenTruthEntryStandsInForAMissingControl) {
   auto encode = [](const hddservo::plant_truth_t& m) {
     std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));

@@ -53,6 +53,45 @@ TEST(Translators, PositionRoundTripsBitForBit) {
   EXPECT_EQ(out.misses, in.misses);
 }
 
+// The launch key (common/launch_key.hpp) crosses every hot message unchanged, all 64 bits, at the byte
+// offset message_arrays.hpp states (bytes 28..35, big-endian; reference_t 8 later, after last_seq), and into
+// the truth batch.
+TEST(Translators, TheLaunchKeyCrossesEveryHotMessageAtItsWireOffset) {
+  const uint64_t key = 0xfedcba9876543210ull;
+  auto wire_key = [](const auto& m, int after = 0) {
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return wire_u64(b.data() + kWireKeyOffset + after);
+  };
+  MeasuredPosition y;
+  y.launch_key = key;
+  hddservo::position_t pm{};
+  to_message(y, pm);
+  EXPECT_EQ(wire_key(pm), key);
+  MeasuredPosition y2;
+  from_message(through_bytes(pm), y2);
+  EXPECT_EQ(y2.launch_key, key);
+  ControlAnswer a;
+  a.launch_key = key;
+  hddservo::control_t cm{};
+  transport::reserve_arrays(cm);
+  to_message(a, cm);
+  EXPECT_EQ(wire_key(cm), key);
+  ControlAnswer a2;
+  from_message(through_bytes(cm), a2);
+  EXPECT_EQ(a2.launch_key, key);
+  ReferenceRun r;
+  r.launch_key = key;
+  hddservo::reference_t rm{};
+  to_message(r, rm);
+  EXPECT_EQ(wire_key(rm, 8), key);
+  ReferenceRun r2;
+  from_message(through_bytes(rm), r2);
+  EXPECT_EQ(r2.launch_key, key);
+  TruthBatcher truth(kPlant, key);
+  EXPECT_EQ(wire_key(truth.message()), key);
+}
+
 TEST(Translators, ControlRoundTripsWithItsPredictionsAndZeroesWhatIsNotValid) {
   ControlAnswer in;
   in.seq = 9;
@@ -208,12 +247,12 @@ TEST(Translators, AControlCarriesOnlyThePredictionsTheLawMade) {
   hddservo::control_t m{};
   reserve_arrays(m);
   to_message(in, m);
-  EXPECT_EQ(m.getEncodedSize(), 86);  // no prediction: nothing but the fixed fields
+  EXPECT_EQ(m.getEncodedSize(), kControlFixedBytes);  // no prediction: nothing but the fixed fields
   in.out.n_ahead = 3;
   for (int h = 0; h < 3; ++h)
     for (int i = 0; i < 2; ++i) in.out.u_ahead[h][i] = 10.0 * h + i + 0.5;
   to_message(in, m);
-  EXPECT_EQ(m.getEncodedSize(), 86 + 8 * 3 * 2);
+  EXPECT_EQ(m.getEncodedSize(), kControlFixedBytes + 8 * 3 * 2);
   EXPECT_EQ(m.n_ahead_values, 6);
   EXPECT_EQ(m.u_ahead[2 * 2 + 1], 21.5);  // u_ahead[h n_u + i], h = 2, i = 1
   ControlAnswer out;
@@ -240,7 +279,7 @@ TEST(Translators, AControlWhoseDeclaredSizesExceedTheProtocolIsRefusedBeforeDeco
   buf.resize(static_cast<size_t>(m.getEncodedSize()));
   m.encode(buf.data(), 0, static_cast<int>(buf.size()));
   EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));  // just past it
-  buf[84] = 0x80;  // a negative count
+  buf[kControlFixedBytes - 2] = 0x80;  // a negative count
   EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));
   EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), 10));
 }
