@@ -146,6 +146,7 @@ void verdict_section(std::ostream& os, const json& s) {
       {"pes_3sigma_max",
        {"track-following PES 3&sigma; [" + str(s.value("plant", json::object()), "output_unit", "unit") + "]", 1.0}},
       {"deadline_misses_max", {"deadline misses, worst process", 1.0}},
+      {"skipped_samples_fraction_max", {"fraction of the samples the plant skipped", 1.0}},
       {"rt_loop_allocations", {"heap allocations in real-time loops", 1.0}}};
   for (size_t i = 0; i < crit.size(); ++i) {
     const std::string name = crit[i].value("name", "");

@@ -147,7 +147,7 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
   }
   for (const std::string& k : required) EXPECT_TRUE(keys.count(k)) << k << " is not on the page";
   EXPECT_EQ(summary["seeks"].size(), 2u);
-  EXPECT_EQ(summary["criteria"].size(), 3u);  // demo.yaml's two criteria and the allocation rule
+  EXPECT_EQ(summary["criteria"].size(), 4u);  // demo.yaml's two criteria, the skipped samples and the allocation rule
   EXPECT_GT(numbers.size(), 60u);
   // The verdict badge says what the summary says.
   const bool passed = summary["passed"].get<bool>();
