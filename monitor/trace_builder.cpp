@@ -316,6 +316,7 @@ void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
                          {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
                          {"bad_values", c.bad_values}, {"non_finite_positions", c.non_finite_positions},
                          {"non_finite_truths", c.non_finite_truths}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run},
+                         {"bad_key", c.bad_key},
                          {"positions_from_truth", c.positions_from_truth}, {"controls_from_truth", c.controls_from_truth}};
   const int64_t plant_skipped = builder.plant_overruns();
   const int64_t missing = builder.skipped_samples();

@@ -48,7 +48,7 @@ struct FaultSpec {
   double rate = 0.0;        // drop, dup, reorder: probability per message
   int64_t every = 0;        // nan-control, future-control
   int64_t count = 0;        // rogue
-  std::string rogue_kind;   // rogue: mixed, negative-count, future-no-ahead (control); nan-position (position)
+  std::string rogue_kind;   // rogue: mixed, negative-count, future-no-ahead (control); spoof-position, nan-position
   double offset = 0.0;      // glitch [output unit]
   bool has_seed = false;
   uint64_t seed = 0;

@@ -178,10 +178,11 @@ TEST(FaultSpec, ParsesEveryKindWithItsFields) {
 }
 
 // The rogue's hostile kinds (tools/rogue_main.cpp): on HDD_CONTROL mixed (the default), negative-count or
-// future-no-ahead; on HDD_POSITION NaN positions, no kind. Anything else is refused naming what was expected.
+// future-no-ahead; on HDD_POSITION spoof (the default) or nan. Anything else is refused naming what was expected.
 TEST(FaultSpec, TheRoguesKindsAndChannels) {
   const auto f = parse_faults({"rogue:control:count=9", "rogue:control:count=9:kind=negative-count@0.7",
-                               "rogue:control:count=9:kind=future-no-ahead", "rogue:position:count=4@0.6"});
+                               "rogue:control:count=9:kind=future-no-ahead", "rogue:position:count=4:kind=nan@0.6",
+                               "rogue:position:count=4"});
   EXPECT_EQ(f[0].rogue_kind, "mixed");
   EXPECT_EQ(f[1].rogue_kind, "negative-count");
   EXPECT_DOUBLE_EQ(f[1].at_s, 0.7);
@@ -190,6 +191,8 @@ TEST(FaultSpec, TheRoguesKindsAndChannels) {
   EXPECT_EQ(f[3].rogue_kind, "nan-position");
   EXPECT_EQ(f[3].channel, HotChannel::position);
   EXPECT_DOUBLE_EQ(f[3].at_s, 0.6);
+  EXPECT_EQ(f[4].rogue_kind, "spoof-position");
+  EXPECT_EQ(f[4].channel, HotChannel::position);
   auto message = [](const std::string& text) {
     try {
       parse_fault(text);
@@ -201,10 +204,26 @@ TEST(FaultSpec, TheRoguesKindsAndChannels) {
   EXPECT_EQ(message("rogue:control:count=9:kind=loud"),
             "--fault 'rogue:control:count=9:kind=loud': expected kind mixed, negative-count or future-no-ahead, got 'loud'");
   EXPECT_EQ(message("rogue:position:count=9:kind=mixed"),
-            "--fault 'rogue:position:count=9:kind=mixed': expected rogue:position:count=N[@T] (no kind: its positions are NaN)");
+            "--fault 'rogue:position:count=9:kind=mixed': expected kind spoof or nan on position, got 'mixed'");
   EXPECT_EQ(message("rogue:reference:count=9"),
             "--fault 'rogue:reference:count=9': expected the channel control (the plant's input) or position (the "
             "controller's), got 'reference'");
+}
+
+// The rogue publishes on control (bad controls to the plant) or position (spoofed positions to the
+// controller); any other channel is refused naming both.
+TEST(FaultSpec, TheRoguesChannelIsControlOrPosition) {
+  EXPECT_EQ(parse_fault("rogue:position:count=50@0.6").channel, HotChannel::position);
+  EXPECT_EQ(parse_fault("rogue:position:count=50@0.6").count, 50);
+  EXPECT_EQ(parse_fault("rogue:control:count=5").channel, HotChannel::control);
+  try {
+    parse_fault("rogue:reference:count=5");
+    ADD_FAILURE() << "accepted";
+  } catch (const FaultSpecError& e) {
+    EXPECT_NE(std::string(e.what()).find("the channel control (the plant's input) or position (the controller's), got 'reference'"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
