@@ -230,8 +230,12 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
     if (info.criteria.deadline_misses_max && s.deadline_misses > *info.criteria.deadline_misses_max)
       failures.push_back(s.process + ": " + std::to_string(s.deadline_misses) + " deadline misses, more than " +
                          std::to_string(*info.criteria.deadline_misses_max));
-    if (s.allocations > 0)
-      failures.push_back(s.process + ": " + std::to_string(s.allocations) + " heap allocations in the real-time loop");
+    if (s.allocations > 0) {
+      // A law from a plugin runs in the controller's loop: name it, since its allocations are its own.
+      const bool plugin_law = s.process == "controller" && info.law.rfind("plugin:", 0) == 0;
+      failures.push_back(s.process + ": " + std::to_string(s.allocations) + " heap allocations in the real-time loop" +
+                         (plugin_law ? " (law " + info.law + ")" : ""));
+    }
   }
   j["rt"] = all_rt;
   j["timing"] = tj;

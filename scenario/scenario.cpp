@@ -228,6 +228,9 @@ refgen::RefgenNodeConfig refgen_node_config(const ScenarioSpec& s, bool lockstep
 
 std::string law_name(const ScenarioSpec& s) {
   const std::string law = s.controller_config.string("law");
+  // A plugin's own name is known only once it is loaded (the controller does, the monitor does not):
+  // its library's file names it here.
+  if (law == "plugin") return "plugin:" + std::filesystem::path(s.controller_config.string("library")).filename().string();
   return law == "fssmc" && s.controller_config.has("adaptive") ? "fssmc_adaptive" : law;
 }
 

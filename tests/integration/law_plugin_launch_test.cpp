@@ -59,7 +59,9 @@ TEST(LawPluginLaunch, APluginThatAllocatesFailsTheLaunchAndIsNamed) {
   EXPECT_FALSE(summary["passed"].get<bool>());
   const std::string failures = summary["failures"].dump();
   EXPECT_NE(failures.find("controller: "), std::string::npos) << failures;
-  EXPECT_NE(failures.find("heap allocations in the real-time loop"), std::string::npos) << failures;
+  EXPECT_NE(failures.find("heap allocations in the real-time loop (law plugin:libtest_allocating_plugin.so)"),
+            std::string::npos)
+      << failures;
   const std::string log = slurp(dir + "/launch/controller.log");
   EXPECT_NE(log.find("law plugin:allocating_plugin (" + lib + ")"), std::string::npos) << log;
 }

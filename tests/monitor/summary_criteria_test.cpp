@@ -189,6 +189,15 @@ TEST(SummaryCriteria, AllocationsZeroPassAndOneFailsWithTheProcessNamed) {
   const nlohmann::json both = summarize(t, {}, {process("plant", 0, 2), process("controller", 0, 3)}, RunInfo{});
   EXPECT_EQ((*criterion(both, "rt_loop_allocations"))["measured"], 5);
   EXPECT_EQ(both["failures"].size(), 2u);
+  // A plugin law's allocations are the plugin's: the controller's failure names the law; a built-in law
+  // and another process are named as before.
+  RunInfo plugin;
+  plugin.law = "plugin:libmine.so";
+  const nlohmann::json named = summarize(t, {}, {process("plant", 0, 2), process("controller", 0, 3)}, plugin);
+  EXPECT_EQ(failures_containing(named, "controller: 3 heap allocations in the real-time loop (law plugin:libmine.so)"), 1)
+      << named["failures"].dump();
+  EXPECT_EQ(failures_containing(named, "plant: 2 heap allocations in the real-time loop"), 1);
+  EXPECT_EQ(failures_containing(named, "plant: 2 heap allocations in the real-time loop (law"), 0);
 }
 
 // Every field of RunInfo, none at its default, comes back from the run_info event a replay reads.
