@@ -1,6 +1,8 @@
 #include "common/rt_loop.hpp"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -170,6 +172,36 @@ TEST(LatencyHistogram, QuantilesOverflowAndOutlier) {
   EXPECT_EQ(h.quantile_ns(0.5), 6000);    // bins 0..4 hold 500 values: the 501st lies in bin 5, [5000, 6000)
   EXPECT_EQ(h.quantile_ns(0.99), 10000);  // bin 9
   EXPECT_EQ(h.quantile_ns(1.0), 5'000'000);
+}
+
+// The quantile is the rank-th smallest value, rank = floor(q (n - 1)) + 1, resolved to the upper edge of
+// its bin: checked against the sorted values themselves for every q on a fine grid, with bins that end
+// exactly on a rank (two values per bin), where the next bin would be one rank too far.
+TEST(LatencyHistogram, TheQuantileIsTheBinOfTheRankthSmallestValue) {
+  LatencyHistogram h(1000);
+  std::vector<int64_t> values;
+  for (int i = 0; i < 20; ++i) values.push_back(1000 * (i / 2) + 100 + 37 * (i % 2));  // 2 per bin, bins 0..9
+  for (size_t i = 0; i < values.size(); ++i) h.record(values[i], static_cast<int64_t>(i));
+  std::vector<int64_t> sorted = values;
+  std::sort(sorted.begin(), sorted.end());
+  for (int j = 0; j <= 100; ++j) {
+    const double q = j / 100.0;
+    const auto rank = static_cast<int64_t>(q * static_cast<double>(sorted.size() - 1)) + 1;
+    const int64_t v = sorted[static_cast<size_t>(rank - 1)];
+    EXPECT_EQ(h.quantile_ns(q), std::min<int64_t>((v / 1000 + 1) * 1000, h.max_ns())) << q;
+  }
+}
+
+// An early wake-up (a negative latency) counts as zero latency: bin 0, never the bin of its magnitude.
+TEST(LatencyHistogram, AnEarlyWakeCountsAsZeroLatency) {
+  LatencyHistogram h(1000);
+  h.record(-2500, 0);
+  h.record(3500, 1);
+  EXPECT_EQ(h.bins()[0], 1);
+  EXPECT_EQ(h.bins()[2], 0);
+  EXPECT_EQ(h.bins()[3], 1);
+  EXPECT_EQ(h.count(), 2);
+  EXPECT_EQ(h.quantile_ns(0.0), 1000);
 }
 
 TEST(SpscRing, PreservesOrderAcrossThreadsAndRefusesWhenFull) {

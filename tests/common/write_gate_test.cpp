@@ -56,6 +56,10 @@ TEST(WriteGateLimits, ReenablesAfterExactlyTheConfiguredGoodSamples) {
     EXPECT_TRUE(gate.enabled()) << n;
     EXPECT_EQ(gate.counts().samples, n + 1 + 1 + (n - 1) + 1 + n);
     EXPECT_EQ(gate.counts().inhibited, n + (n - 1) + 1 + n);
+    // Two samples over the threshold: 0.2 while write was enabled (an off-track write), -0.3 while it
+    // was already inhibited (no write).
+    EXPECT_EQ(gate.counts().over_threshold, 2);
+    EXPECT_EQ(gate.counts().writes_over_threshold, 1);
   }
   WriteGate always(0.1, 0);
   always.restart();

@@ -288,5 +288,58 @@ TEST(SummaryCriteria, OneRetractOrOneCrashStopHitFailsAndNoneDoesNot) {
             "plant: emergency retract (watchdog) latched at sample 77, no valid control since sample 70, not parked");
 }
 
+// Seeks as the reference stream shows them: each starts where the previous one was going (its target),
+// the first at the run's initial position.
+TEST(SummaryCriteria, EachSeekStartsFromThePreviousSeeksTarget) {
+  Trace t = rest_trace(100, 5.0);
+  for (size_t k = 10; k < 100; ++k) {
+    t.seek_id[k] = k < 50 ? 1 : 2;
+    t.target[k] = k < 50 ? 100.0 : 40.0;
+  }
+  const std::vector<SeekRecord> seeks = seeks_from_trace(t, 5.0);
+  ASSERT_EQ(seeks.size(), 2u);
+  EXPECT_EQ(seeks[0].id, 1);
+  EXPECT_EQ(seeks[0].start_seq, 10);
+  EXPECT_EQ(seeks[0].from, 5.0);
+  EXPECT_EQ(seeks[0].target, 100.0);
+  EXPECT_EQ(seeks[1].id, 2);
+  EXPECT_EQ(seeks[1].start_seq, 50);
+  EXPECT_EQ(seeks[1].from, 100.0);
+  EXPECT_EQ(seeks[1].target, 40.0);
+}
+
+// Track following starts where a seek settled, judged within the settle window: a seek that leaves the
+// band last at sample 14 (window 20 samples) follows from 15 to the end (85 samples of PES); one still
+// outside it at sample 29 has not settled within its window and gives no following samples at all.
+TEST(SummaryCriteria, OnlyASeekSettledWithinItsWindowStartsTrackFollowing) {
+  for (const int64_t last_outside : {14, 29}) {
+    Trace t = rest_trace(100, 100.0);
+    for (int64_t k = 0; k <= last_outside; ++k) t.true_position[static_cast<size_t>(k)] = t.measured[static_cast<size_t>(k)] = 90.0;
+    RunInfo info;
+    info.settle_band = 0.5;
+    info.settle_window_s = 20.0 * kT;
+    const std::vector<SeekRecord> seeks{{1, 0, 0.0, 100.0}};
+    const std::vector<double> pes = following_pes(t, seeks, info);
+    const size_t expected = last_outside < 20 ? static_cast<size_t>(100 - last_outside - 1) : 0u;
+    EXPECT_EQ(pes.size(), expected) << last_outside;
+    EXPECT_EQ(summarize(t, seeks, {}, info)["pes"]["samples"], expected) << last_outside;
+  }
+}
+
+// The benchmark's PES metrics start on a whole servo sector at or after the settling sample: settled at
+// sample 13 with 8 sectors per revolution, the first sample is 16 (not 8, before the head settled).
+TEST(SummaryCriteria, TheBenchmarkWindowStartsOnTheFirstSectorBoundaryAfterSettling) {
+  Trace t = rest_trace(300, 100.0);
+  for (size_t k = 0; k < 13; ++k) t.true_position[k] = t.measured[k] = 90.0;
+  RunInfo info;
+  info.settle_band = 0.5;
+  info.settle_window_s = 0.25;
+  info.sectors_per_revolution = 8;
+  const nlohmann::json s = summarize(t, {{1, 0, 0.0, 100.0}}, {}, info);
+  ASSERT_TRUE(s["pes"].contains("benchmark")) << s["pes"].dump();
+  EXPECT_EQ(s["pes"]["benchmark"]["first_sample"], 16);
+  EXPECT_EQ(s["pes"]["benchmark"]["end_sample"], 300);
+}
+
 }  // namespace
 }  // namespace hddservo::monitor

@@ -319,5 +319,27 @@ TEST(PlantNode, ControlsWithNegativeSeqsAreStaleWhateverTheirPredictions) {
   EXPECT_DOUBLE_EQ(f.node.on_tick(2)->applied_u, 0.2);  // the held control of sample 0 (a miss: held)
 }
 
+// The boundary of a late control's reach: the answer to s with n predictions covers the periods after
+// s + 1 .. s + n, so it is used when the last published sample is s + n (its last prediction is the input
+// for the next period) and stale one sample later.
+TEST(PlantNode, ALateControlIsUsedWhenItsLastPredictionReachesTheNextPeriodAndStaleOneSampleLater) {
+  for (const int n : {1, 3}) {
+    for (const int late : {0, 1}) {
+      Fixture f;
+      f.node.on_tick(0);
+      f.node.on_control(control(0, 0.1));
+      for (int64_t k = 1; k <= 1 + n + late; ++k) f.node.on_tick(k);  // published up to 1 + n + late
+      std::initializer_list<double> three{0.2, 0.3, 0.4}, one{0.4};
+      const ControlVerdict v = f.node.on_control(control(1, 0.5, n == 1 ? one : three));
+      if (late == 0) {
+        EXPECT_EQ(v, ControlVerdict::accepted) << n;
+        EXPECT_DOUBLE_EQ(f.node.on_tick(2 + n)->applied_u, 0.4) << n;
+      } else {
+        EXPECT_EQ(v, ControlVerdict::stale) << n;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::plant

@@ -416,6 +416,12 @@ TEST(Retract, AHeadPastTheRampIsDrivenBackDownToItAndParks) {
   }
   ASSERT_GT(parked_at, 4);
   EXPECT_EQ(node.safety().parked_seq, parked_at);
+  // The report: retract periods 4 .. parked_at, i.e. parked_at - 4 + 1 periods of T from latch to ramp.
+  const nlohmann::json report = nlohmann::json::parse(safety_report_json(node, emulator));
+  EXPECT_EQ(report["latched_seq"], 4);
+  EXPECT_EQ(report["parked_seq"], parked_at);
+  EXPECT_TRUE(report["parked"].get<bool>());
+  EXPECT_NEAR(report["time_to_park_s"].get<double>(), static_cast<double>(parked_at - 4 + 1) * kT, 1e-15);
   EXPECT_EQ(node.on_tick(parked_at + 1)->applied_u, 0.0) << "parked: no input";
   EXPECT_DOUBLE_EQ(node.on_tick(parked_at + 2)->true_position, park);
   EXPECT_EQ(emulator.crash_stop_hits(), 0);
@@ -482,6 +488,27 @@ TEST(CrashStops, EitherStopTurnsTheHeadBackWithTheStatedRestitutionAtTheSameSamp
     EXPECT_EQ(emulator.last().true_position, stop);
     EXPECT_EQ(emulator.last().velocity, 0.0);
   }
+}
+
+// A reset releases the latch and restarts the watchdog's count: with no control after it, the plant
+// holds watchdog_samples periods again before it latches anew (not at the first uncovered period).
+TEST(Watchdog, AResetRestartsTheHeldPeriodCount) {
+  PlantEmulator emulator = make("");
+  PlantNode node(emulator, {.samples = 1000, .initial_position = 1000.0, .watchdog_samples = 3});
+  node.on_tick(0);
+  node.on_control(control(0, 0.0));
+  for (int64_t k = 1; k <= 5; ++k) node.on_tick(k);  // 1: the answer; 2, 3, 4 held; 5 latches
+  ASSERT_TRUE(node.retracting());
+  ASSERT_EQ(node.safety().latched_seq, 5);
+  ASSERT_TRUE(node.reset_retract());
+  for (int64_t k = 6; k <= 8; ++k) {
+    node.on_tick(k);
+    EXPECT_FALSE(node.retracting()) << k;
+  }
+  node.on_tick(9);
+  EXPECT_TRUE(node.retracting());
+  EXPECT_EQ(node.safety().latched_seq, 9);
+  EXPECT_EQ(node.safety().retracts, 2);
 }
 
 }  // namespace
