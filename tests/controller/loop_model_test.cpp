@@ -10,11 +10,17 @@
 //   Closed loop 1 + L = 0: z^3 + g z^2 + g beta = 0, spectral radius 0.856 (stable).
 #include "controller/loop_model.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <optional>
+
+#include "controller/pd_lead.hpp"
+#include "plant/model.hpp"
 
 namespace hddservo::controller {
 namespace {
@@ -94,6 +100,134 @@ TEST(LoopMargins, ALoopWithTwoGainCrossoversHasTheHandComputedMargins) {
   EXPECT_NEAR(m.peak_sensitivity_db, 20.0 * std::log10(s_peak), 1e-4);
   EXPECT_NEAR(m.peak_sensitivity_hz, s_at, 1.0);
   EXPECT_NEAR(m.peak_complementary_db, 20.0 * std::log10(t_peak), 1e-4);
+}
+
+// FIR loops L(z) = sum_i c_i z^-i on the delay plant: the law K(z) = -sum_i c_i z^-(i-1) on the state of
+// its past inputs [y_{k-1} .. y_{k-n+1}].
+LinearLawModel fir_law(const std::vector<double>& c) {  // c[0] multiplies z^-1, c[1] z^-2, ...
+  const int n = static_cast<int>(c.size()) - 1;
+  LinearLawModel k;
+  k.A = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 1; i < n; ++i) k.A(i, i - 1) = 1.0;
+  k.B = Eigen::VectorXd::Zero(n);
+  if (n > 0) k.B(0) = 1.0;
+  k.C = Eigen::MatrixXd::Zero(1, n);
+  for (int i = 0; i < n; ++i) k.C(0, i) = -c[static_cast<size_t>(i + 1)];
+  k.D = Eigen::VectorXd::Constant(1, -c[0]);
+  k.sample_time_s = kT;
+  k.law = "fir";
+  return k;
+}
+
+std::complex<double> fir_loop(const std::vector<double>& c, double theta) {
+  std::complex<double> l = 0.0;
+  for (size_t i = 0; i < c.size(); ++i) l += c[i] * std::exp(std::complex<double>(0.0, -theta * static_cast<double>(i + 1)));
+  return l;
+}
+
+// The pure delay L = 0.5 z^-1: |L| = 0.5 everywhere (no gain crossover, no phase margin) and L real
+// negative only at Nyquist, L(-1) = -0.5: the gain margin is 20 log10 2 = 6.02 dB at 1 / (2 T).
+TEST(LoopMargins, AGainMarginAtNyquistOnlyIsFound) {
+  const LoopAnalysis a = analyze_loop(delay_plant(), fir_law({0.5}));
+  const LoopMargins& m = a.margins;
+  EXPECT_EQ(m.gain_crossovers, 0);
+  EXPECT_TRUE(std::isnan(m.crossover_hz));
+  EXPECT_TRUE(std::isnan(m.phase_margin_deg));
+  EXPECT_NEAR(m.gain_margin_db, 20.0 * std::log10(2.0), 1e-9);
+  EXPECT_NEAR(m.gain_margin_hz, 0.5 / kT, 1e-6);
+  EXPECT_TRUE(std::isnan(m.lower_gain_margin_db));
+  EXPECT_NEAR(m.spectral_radius, 0.5, 1e-12);  // 1 + L = 0: z = -0.5
+  EXPECT_TRUE(m.stable);
+}
+
+// L = g z^-1 (1 + beta z^-4), g = 0.8, beta = 0.5: |L|^2 = g^2 (1 + beta^2 + 2 beta cos 4 theta) = 1 where
+// cos 4 theta = x0 = (1/g^2 - 1 - beta^2) / (2 beta) = 0.3125: four gain crossovers, falling at
+// theta = acos(x0) / 4 and (2 pi + acos(x0)) / 4, rising between; the first falling one is the crossover.
+// The phase margin is the smallest |arg(-L)| of the four; phase crossovers found independently by a fine
+// sweep of Im L on the formula (bisected), plus Nyquist, where L = -g (1 + beta) = -1.2: a lower gain
+// margin of -1.58 dB unless another crossover with |L| > 1 is closer to 0 dB.
+TEST(LoopMargins, FourGainCrossoversAndSeveralPhaseCrossoversAgainstTheFormula) {
+  const std::vector<double> c{0.8, 0.0, 0.0, 0.0, 0.4};
+  const LoopAnalysis a = analyze_loop(delay_plant(), fir_law(c));
+  const LoopMargins& m = a.margins;
+  const double x0 = (1.0 / 0.64 - 1.0 - 0.25) / (2.0 * 0.5), ac = std::acos(x0);
+  const double thetas[] = {ac / 4.0, (2.0 * kPi - ac) / 4.0, (2.0 * kPi + ac) / 4.0, (4.0 * kPi - ac) / 4.0};
+  EXPECT_EQ(m.gain_crossovers, 4);
+  EXPECT_NEAR(m.crossover_hz, hz(thetas[0]), 1e-3);
+  double pm = INFINITY, pm_theta = 0.0;
+  for (const double th : thetas) {
+    EXPECT_NEAR(std::abs(fir_loop(c, th)), 1.0, 1e-12);
+    const double p = std::arg(-fir_loop(c, th)) * 180.0 / kPi;
+    if (std::abs(p) < std::abs(pm)) pm = p, pm_theta = th;
+  }
+  EXPECT_NEAR(m.phase_margin_deg, pm, 1e-3);
+  EXPECT_NEAR(m.phase_margin_hz, hz(pm_theta), 1e-3);
+  // Phase crossovers by a sweep of the formula above 10 Hz (the analysis' lower end).
+  double gm = NAN, lower = NAN;
+  auto consider = [&](double th) {
+    const std::complex<double> l = fir_loop(c, th);
+    if (!(l.real() < 0.0)) return;
+    const double g = -20.0 * std::log10(std::abs(l));
+    if (g > 0.0 && (std::isnan(gm) || g < gm)) gm = g;
+    if (g < 0.0 && (std::isnan(lower) || g > lower)) lower = g;
+  };
+  const int n = 400000;
+  const double th_lo = 2.0 * kPi * 10.0 * kT;
+  for (int i = 0; i < n; ++i) {
+    double a0 = th_lo + (kPi - th_lo) * i / n, b0 = th_lo + (kPi - th_lo) * (i + 1) / n;
+    if ((fir_loop(c, a0).imag() < 0.0) == (fir_loop(c, b0).imag() < 0.0) || i + 1 == n) continue;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (a0 + b0);
+      ((fir_loop(c, a0).imag() < 0.0) == (fir_loop(c, mid).imag() < 0.0) ? a0 : b0) = mid;
+    }
+    consider(0.5 * (a0 + b0));
+  }
+  consider(kPi);
+  ASSERT_FALSE(std::isnan(lower));
+  EXPECT_NEAR(m.lower_gain_margin_db, lower, 1e-6) << "nyquist alone: " << -20.0 * std::log10(1.2);
+  if (std::isnan(gm)) EXPECT_TRUE(std::isnan(m.gain_margin_db));
+  else EXPECT_NEAR(m.gain_margin_db, gm, 1e-6);
+}
+
+// The closed loop with the law's input scaled by a gain k (closed_loop_matrix, as a gain margin is checked
+// on): for the two-tap loop, 1 + k L = 0 is z^3 + k g z^2 + k g beta = 0. Its real root r (Newton) and the
+// complex pair of magnitude sqrt(|k g beta / r|) give the spectral radius; at k = 1.25 and k = 0.5.
+TEST(LoopMargins, TheClosedLoopWithAScaledLawHasTheRootsOfOnePlusKL) {
+  for (const double gain : {0.5, 1.25}) {
+    const Eigen::MatrixXcd phi = closed_loop_matrix(delay_plant(), two_tap_law(), gain);
+    const double a = gain * kG, c0 = gain * kG * kBeta;
+    double r = 1.0;
+    for (int i = 0; i < 200; ++i) r -= (r * r * r + a * r * r + c0) / (3.0 * r * r + 2.0 * a * r);
+    ASSERT_NEAR(r * r * r + a * r * r + c0, 0.0, 1e-12);
+    // Quotient z^2 + (a + r) z + r (a + r): complex roots when its discriminant is negative.
+    const double q1 = a + r, q0 = r * q1, disc = q1 * q1 - 4.0 * q0;
+    const double pair = disc < 0.0 ? std::sqrt(q0) : std::max(std::abs((-q1 + std::sqrt(disc)) / 2.0), std::abs((-q1 - std::sqrt(disc)) / 2.0));
+    EXPECT_NEAR(phi.eigenvalues().cwiseAbs().maxCoeff(), std::max(std::abs(r), pair), 1e-9) << gain;
+  }
+}
+
+// pd_lead's linear model against the law's recursion written out as a transfer function, with the
+// derivative filter's corner taken in Hz from the YAML (derivative_filter_hz: 1500):
+//   K(z) = -(kp + kd (1 - a)(1 - z^-1) / (T (1 - a z^-1))),  a = exp(-2 pi f_d T)   (e = -y, ki = 0).
+TEST(LoopMargins, PdLeadsLinearModelIsItsRecursionWithTheFilterCornerInHz) {
+  const std::string root = HDD_SOURCE_DIR;
+  auto model = plant::make_plant_model(Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml"));
+  const LawContext ctx(model->design_model());
+  const Config lc = Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml");
+  const PdLeadLaw law(load_pd_lead(lc, ctx));
+  const PdLeadParams& p = law.params();
+  ASSERT_EQ(p.ki, 0.0);
+  const double T = p.sample_time_s, fd = YAML::LoadFile(root + "/config/controllers/pd_lead_skeleton.yaml")["derivative_filter_hz"].as<double>();
+  const double a = std::exp(-2.0 * kPi * fd * T);
+  const std::optional<LinearLawModel> m = linear_law_model(law);
+  ASSERT_TRUE(m.has_value());
+  for (const double f : {30.0, 300.0, 1500.0, 6000.0}) {
+    const std::complex<double> z = std::exp(std::complex<double>(0.0, 2.0 * kPi * f * T)), zi = 1.0 / z;
+    const std::complex<double> expected = -(p.kp + p.kd * (1.0 - a) * (1.0 - zi) / (T * (1.0 - a * zi)));
+    const Eigen::MatrixXcd zI_A = z * Eigen::MatrixXcd::Identity(m->A.rows(), m->A.cols()) - m->A.cast<std::complex<double>>();
+    const std::complex<double> k = (m->C.row(0).cast<std::complex<double>>() * zI_A.inverse() * m->B.cast<std::complex<double>>())(0) + m->D(0);
+    EXPECT_NEAR(std::abs(k - expected) / std::abs(expected), 0.0, 1e-9) << f;
+  }
 }
 
 }  // namespace

@@ -166,5 +166,28 @@ TEST(PdLead, AnOverflowingErrorGivesZeroAndDivergedAndTheLawRecovers) {
   for (int h = 0; h < out.n_ahead; ++h) EXPECT_TRUE(std::isfinite(out.u_ahead[h][0])) << h;
 }
 
+// The saturation flag says |u| > the amplifier's limit: on the skeleton plant (0.5 A) exactly when |u|
+// exceeds 0.5, on the double integrator without an input_limit never, however large u is.
+TEST(PdLead, SaturatedMeansBeyondTheAmplifiersLimitAndNeverWithoutOne) {
+  for (const std::string plant_file : {kPlant, std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"}) {
+    auto m = plant::make_plant_model(Config::load_file(plant_file));
+    const double limit = m->info().input_limit;
+    auto law = make(*m);
+    law->reset(0.0);
+    int saturated = 0;
+    for (int k = 0; k < 40; ++k) {
+      ControlInput in;
+      in.seq = k;
+      in.measured = 0.0;
+      in.reference.position = k < 20 ? 0.05 * k : -2000.0;  // from small errors to one past the limit (kp 9.5e-4 A/track)
+      ControlOutput out;
+      ASSERT_EQ(law->update(in, out), UpdateStatus::ok);
+      EXPECT_EQ(out.saturated, limit > 0.0 && std::abs(out.u[0]) > limit) << plant_file << " k " << k << " u " << out.u[0];
+      saturated += out.saturated ? 1 : 0;
+    }
+    if (limit > 0.0) EXPECT_GT(saturated, 0) << "the run must reach the limit";
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::controller
