@@ -185,6 +185,26 @@ TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
   EXPECT_TRUE(quiet["passed"].get<bool>());
 }
 
+// Without the plant's timing report nobody vouches for skipped samples: every missing position is the
+// monitor's loss, and the run does not pass.
+TEST(HonestSummary, WithoutThePlantsReportEveryMissingPositionIsLost) {
+  TraceBuilder b(1e-4, 50);
+  for (int64_t k = 0; k < 50; ++k) {
+    if (k != 10 && k != 11 && k != 30) b.on_position(k, 1000.0);
+    b.on_truth(k, 1000.0, 0.0, 0.0, 0.0, false);
+    b.on_control(k, 0.0, 1000.0, 0, false);
+    b.on_reference(k, 1000.0, 1000.0, 0.0, false, 0);
+  }
+  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  add_message_counts(s, b);
+  EXPECT_TRUE(s["skipped_samples"].is_null());
+  EXPECT_EQ(s["monitor_lost_samples"], 3);
+  add_completeness(s, b, {.plant_stopped = true, .source = "the run"});
+  EXPECT_FALSE(s["log_complete"].get<bool>());
+  EXPECT_FALSE(s["passed"].get<bool>());
+  EXPECT_NE(s["failures"].dump().find("3 position samples lost"), std::string::npos) << s.dump();
+}
+
 TEST(WriteGate, InhibitsAboveTheThresholdAndReenablesAfterTheStatedGoodSamples) {
   WriteGate gate(0.15, 3);
   gate.restart();

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <limits>
 
 namespace hddservo::monitor {
@@ -67,6 +69,34 @@ TEST(TraceBuilder, AReferenceRunStartingBeforeTheRunIsABadValueAndReturnsAtOnce)
   EXPECT_EQ(b.counts().references, 2);
   EXPECT_EQ(b.counts().bad_values, 2);
   for (size_t k = 0; k < 10; ++k) EXPECT_EQ(t.target[k], 0.0) << k;
+}
+
+// The live PES statistic covers exactly the last `window` samples: an outlier one sample before them is
+// left out. Samples 90 .. 99 alternate PES +1, -1 (mean 0, sample variance 10 / 9): 3 sigma = 3 sqrt(10/9);
+// sample 89 has PES 100.
+TEST(TraceBuilderWindow, TheRecentStatisticCoversExactlyTheLastWindowSamples) {
+  TraceBuilder b(1e-4, 100);
+  for (int64_t k = 0; k < 100; ++k) {
+    const double pes = k == 89 ? 100.0 : (k >= 90 ? (k % 2 == 0 ? 1.0 : -1.0) : 0.0);
+    b.on_position(k, 500.0 + pes);
+    b.on_reference(k, 500.0, 500.0, 0.0, false, 0);
+  }
+  EXPECT_NEAR(b.recent_following_3sigma(10), 3.0 * std::sqrt(10.0 / 9.0), 1e-12);
+  EXPECT_EQ(b.recent_following_pes(10).size(), 10u);
+}
+
+// A position taken from the truth batch (its message lost) counts as heard: a run whose last positions
+// came only that way still ends at its last sample.
+TEST(TraceBuilderWindow, PositionsFromTheTruthBatchExtendTheRunToItsLastSample) {
+  TraceBuilder b(1e-4, 100);
+  for (int64_t k = 0; k < 100; ++k) {
+    if (k < 95) b.on_position(k, 500.0);
+    b.on_truth(k, 500.0, 0.0, 0.0, 0.0, false, 500.0 + 0.01 * static_cast<double>(k));
+  }
+  EXPECT_EQ(b.last_position_seq(), 99);
+  const Trace t = b.finish();
+  ASSERT_EQ(t.size(), 100u);
+  EXPECT_EQ(t.measured[99], 500.0 + 0.01 * 99.0);
 }
 
 }  // namespace
