@@ -230,5 +230,30 @@ TEST(LoopMargins, PdLeadsLinearModelIsItsRecursionWithTheFilterCornerInHz) {
   }
 }
 
+// The plant lifted over n_u = 2 sub-steps (L2): A_p^2 and the input columns A_p^{n_u-1-i} B_p in
+// sub-step order, column 0 (the input applied first) propagated over the second sub-step. A double
+// integrator at Tu: A_p = [[1, Tu], [0, 1]], B_p = [Tu^2 / 2, Tu]: column 0 = A_p B_p = [3 Tu^2 / 2, Tu],
+// column 1 = B_p.
+TEST(LoopMargins, TheLiftedPlantsInputColumnsAreInSubStepOrder) {
+  constexpr double Tu = 1e-5;
+  DiscreteStateSpace p;
+  p.A = Mat::Zero(2, 2);
+  p.A << 1.0, Tu, 0.0, 1.0;
+  p.B = Vec::Zero(2);
+  p.B << Tu * Tu / 2.0, Tu;
+  p.C = RowVec::Zero(2);
+  p.C << 1.0, 0.0;
+  p.D = 0.0;
+  p.sample_time_s = Tu;
+  const LiftedPlant l = lift_plant(p, 2);
+  ASSERT_EQ(l.B.cols(), 2);
+  EXPECT_NEAR(l.B(0, 0), 1.5 * Tu * Tu, 1e-24);
+  EXPECT_NEAR(l.B(1, 0), Tu, 1e-20);
+  EXPECT_NEAR(l.B(0, 1), 0.5 * Tu * Tu, 1e-24);
+  EXPECT_NEAR(l.B(1, 1), Tu, 1e-20);
+  EXPECT_NEAR(l.A(0, 1), 2.0 * Tu, 1e-20);
+  EXPECT_NEAR(l.sample_time_s, 2.0 * Tu, 1e-20);
+}
+
 }  // namespace
 }  // namespace hddservo::controller

@@ -325,6 +325,19 @@ TEST(Translators, APredictionCountThatDisagreesWithNAheadTimesNuIsRefusedByThePl
   PlantAtSampleZero plant;
   plant::PlantNode& node = plant.node;
   EXPECT_EQ(node.on_control(out), plant::ControlVerdict::bad_size);
+  // One value too many disagrees as much as one too few; exactly n_ahead x n_u is taken.
+  m.n_ahead_values = 5;
+  m.u_ahead.assign(5, 0.0);
+  ControlAnswer more;
+  from_message(through_bytes(m), more);
+  EXPECT_EQ(more.out.n_ahead, -1);
+  EXPECT_EQ(node.on_control(more), plant::ControlVerdict::bad_size);
+  m.n_ahead_values = 4;
+  m.u_ahead.assign(4, 0.25);
+  ControlAnswer exact;
+  from_message(through_bytes(m), exact);
+  EXPECT_EQ(exact.out.n_ahead, 2);
+  EXPECT_EQ(exact.out.u_ahead[1][1], 0.25);
 }
 
 }  // namespace
