@@ -175,6 +175,61 @@ TEST(MonitorIngest, ATimingReportDecodesWithItsBins) {
 // checks that the bytes hold them, so n_bins = -1 threw std::length_error out of the monitor's receive
 // callback (the monitor died), and a large n_bins in a 200-byte message made it allocate n_bins * 16
 // bytes. Such a message is now refused as not a timing report, and counted.
+// Every field of a timing report reaches the monitor's LoopTimingStats: each a distinct value, none a
+// default.
+TEST(MonitorIngest, EveryFieldOfATimingReportIsTaken) {
+  hddservo::loop_timing_t m{};
+  m.process = "controller";
+  m.sender_id = kController;
+  m.realtime = 1;
+  m.period_ns = 37879;
+  m.cycles = 1001;
+  m.overruns = 3;
+  m.deadline_misses = 5;
+  m.missing_inputs = 7;
+  m.allocations = 11;
+  m.last_seq = 999;
+  m.refused_inputs = 13;
+  m.skipped_inputs = 17;
+  m.bin_ns = 500;
+  m.n_bins = 3;
+  m.wake_latency = {1, 2, 3};
+  m.wake_overflow = 19;
+  m.wake_max_ns = 123456;
+  m.wake_max_seq = 77;
+  m.exec_time = {4, 5, 6};
+  m.exec_overflow = 23;
+  m.exec_max_ns = 654321;
+  m.exec_max_seq = 88;
+  std::vector<uint8_t> bytes(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  TraceBuilder b(2e-4, 100);
+  ASSERT_TRUE(ingest(b, channel::timing, bytes.data(), static_cast<int>(bytes.size()), nullptr));
+  ASSERT_EQ(b.timing().size(), 1u);
+  const LoopTimingStats& t = b.timing()[0];
+  EXPECT_EQ(t.process, "controller");
+  EXPECT_TRUE(t.realtime);
+  EXPECT_EQ(t.period_ns, 37879);
+  EXPECT_EQ(t.cycles, 1001);
+  EXPECT_EQ(t.overruns, 3);
+  EXPECT_EQ(t.deadline_misses, 5);
+  EXPECT_EQ(t.missing_inputs, 7);
+  EXPECT_EQ(t.allocations, 11);
+  EXPECT_EQ(t.last_seq, 999);
+  EXPECT_EQ(t.refused_inputs, 13);
+  EXPECT_EQ(t.skipped_inputs, 17);
+  EXPECT_EQ(t.wake.bin_ns(), 500);
+  EXPECT_EQ(t.wake.bins()[2], 3);
+  EXPECT_EQ(t.wake.overflow(), 19);
+  EXPECT_EQ(t.wake.count(), 1 + 2 + 3 + 19);
+  EXPECT_EQ(t.wake.max_ns(), 123456);
+  EXPECT_EQ(t.wake.max_seq(), 77);
+  EXPECT_EQ(t.exec.bins()[0], 4);
+  EXPECT_EQ(t.exec.overflow(), 23);
+  EXPECT_EQ(t.exec.max_ns(), 654321);
+  EXPECT_EQ(t.exec.max_seq(), 88);
+}
+
 TEST(MonitorIngest, ATimingReportWhoseBinCountTheBytesCannotHoldIsRefusedWithoutAllocating) {
   for (int32_t n : {-1, -2147483647 - 1, 5, 1 << 24}) {
     TraceBuilder b(2e-4, 100);
