@@ -72,7 +72,11 @@ class PdLeadPlugin final : public LawPlugin {
       for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
       return Status::bad_input;
     }
-    const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured);
+    // Over a gap the error changed across the periods the plant ran, one more than it ran through the
+    // gap: the derivative is the mean change per period over them (as controller/law.hpp's
+    // periods_the_plant_ran counts them).
+    const int64_t gap_ran = in.skipped > 0 ? periods_ran(in.skipped, in.unseen, predict_ ? n_planned_ : 0) : 0;
+    const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
     for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
     out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
     out.saturated = limit_ > 0.0 && std::abs(u) > limit_;
@@ -85,9 +89,9 @@ class PdLeadPlugin final : public LawPlugin {
       return Status::diverged;
     }
     if (predict_) {
-      catch_up(in.skipped);
+      catch_up(in.skipped, in.unseen);
       correct(est_, in.measured);
-      predict(est_, u);
+      predict(est_, applied(u));
       if (in.predictions_wanted) predict_ahead(in, out);
       for (int h = 0; h < out.n_ahead; ++h)
         if (n_planned_ < kMaxAhead) planned_[n_planned_++] = out.u_ahead[h][0];
@@ -104,8 +108,9 @@ class PdLeadPlugin final : public LawPlugin {
     double pos = 0.0, vel = 0.0, last_u = 0.0;
   };
 
-  double step(Filter& s, double e) const noexcept {
-    const double diff = s.first ? 0.0 : (e - s.prev_error) / T_;
+  // e_k `periods` sample periods after e_{k-1} (1 but across a gap).
+  double step(Filter& s, double e, int64_t periods) const noexcept {
+    const double diff = s.first ? 0.0 : (e - s.prev_error) / (T_ * static_cast<double>(periods));
     s.first = false;
     s.derivative = alpha_ * s.derivative + (1.0 - alpha_) * diff;
     s.integral += T_ * e;
@@ -126,9 +131,18 @@ class PdLeadPlugin final : public LawPlugin {
     est_ = Estimator{position, 0.0, 0.0};
     n_planned_ = 0;
   }
-  // Through a gap: the predictions sent, then the last of them held (u_k held if none), at most 256 samples.
-  void catch_up(int64_t skipped) noexcept {
-    const int64_t n = skipped < 256 ? skipped : 256;
+  // u as the plant applies it: clamped to the amplifier's limit (none when 0) [input unit].
+  double applied(double u) const noexcept { return limit_ > 0.0 ? (u < -limit_ ? -limit_ : u > limit_ ? limit_ : u) : u; }
+  // The periods the plant ran through a gap of `skipped` samples: all of them (at most 256) when positions
+  // of the gap came; when none came (unseen = skipped: the plant paused) only the `planned` predictions.
+  static int64_t periods_ran(int64_t skipped, int64_t unseen, int64_t planned) noexcept {
+    const int64_t n = unseen >= skipped ? (skipped < planned ? skipped : planned) : skipped;
+    return n < 256 ? n : 256;
+  }
+  // Through a gap: the predictions sent, then the last of them held (u_k held if none), for the periods
+  // the plant ran.
+  void catch_up(int64_t skipped, int64_t unseen) noexcept {
+    const int64_t n = periods_ran(skipped, unseen, n_planned_);
     for (int64_t i = 0; i < n; ++i) {
       const double u = n_planned_ == 0 ? est_.last_u : planned_[i < n_planned_ ? i : n_planned_ - 1];
       predict(est_, u);
@@ -141,11 +155,13 @@ class PdLeadPlugin final : public LawPlugin {
     const hddservo::Reference* r = &in.reference;
     for (int h = 0; h < kMaxAhead; ++h) {
       if (h < in.ahead_count) r = &in.ahead[h];
-      const double u = r->feedforward + step(s, r->position - est.pos);
+      const double u = r->feedforward + step(s, r->position - est.pos, 1);
       if (!std::isfinite(u)) return;
-      for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = u;
+      // What the plant would apply: the amplifier's limit bounds every prediction.
+      const double u_applied = applied(u);
+      for (int i = 0; i < out.n_u; ++i) out.u_ahead[h][i] = u_applied;
       out.n_ahead = h + 1;
-      predict(est, u);
+      predict(est, u_applied);
     }
   }
 

@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
     write(out / "monitor_ingest", "short_run", s);
 
     // Hostile counts: what no honest sender makes, each once. control_t's n_ahead_values (int16 at bytes
-    // 84..85 of its 86-byte fixed part) negative and huge; loop_timing_t's n_bins (int32 after the process
+    // the last two of its fixed part, control_fixed_bytes()) negative and huge; loop_timing_t's n_bins (int32 after the process
     // name "plant": byte 115) negative and huge; a string length of 0 and -1 (event_t's and loop_timing_t's
     // process length at byte 28).
     const std::string control_bytes = encoded(control(3, 0.01, 0));

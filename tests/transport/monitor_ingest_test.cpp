@@ -292,7 +292,7 @@ void put_be(std::vector<uint8_t>& b, size_t at, int64_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) b[at + static_cast<size_t>(i)] = static_cast<uint8_t>(static_cast<uint64_t>(v) >> (8 * (bytes - 1 - i)));
 }
 
-// The hostile control of the audit: 86 bytes (the fixed part alone) declaring n_ahead_values = -1. LCM's
+// The hostile control of the audit: the fixed part alone (86 bytes then, 94 with the launch key) declaring n_ahead_values = -1. LCM's
 // decoder resized u_ahead to 2^64 - 1 and threw std::length_error out of the monitor's receive callback
 // (over shm: vector::_M_default_append; over LCM, through liblcm's dispatch, its ringbuffer assertion):
 // the monitor died with no summary. Now it is one unknown message, as are the other counts the bytes
@@ -303,9 +303,9 @@ TEST(MonitorIngest, AControlWithANegativeOrHugePredictionCountIsOneUnknownMessag
   c.sender_id = kController;
   c.n_u = 1;
   std::vector<uint8_t> bytes = encoded(c);
-  ASSERT_EQ(bytes.size(), 86u);
+  ASSERT_EQ(bytes.size(), static_cast<size_t>(transport::kControlFixedBytes));
   for (int16_t n : {int16_t{-1}, int16_t{-32768}, int16_t{30000}, int16_t{1}}) {
-    put_be(bytes, 84, n, 2);
+    put_be(bytes, transport::kControlFixedBytes - 2, n, 2);
     TraceBuilder b(2e-4, 100);
     bool ok = true;
     EXPECT_NO_THROW(ok = ingest(b, channel::control, bytes.data(), static_cast<int>(bytes.size()), nullptr)) << n;
@@ -315,7 +315,7 @@ TEST(MonitorIngest, AControlWithANegativeOrHugePredictionCountIsOneUnknownMessag
   }
   // The monitor goes on: the next, valid control is taken.
   TraceBuilder b(2e-4, 100);
-  put_be(bytes, 84, -1, 2);
+  put_be(bytes, transport::kControlFixedBytes - 2, -1, 2);
   EXPECT_FALSE(ingest(b, channel::control, bytes.data(), static_cast<int>(bytes.size()), nullptr));
   const std::vector<uint8_t> good = encoded(c);
   EXPECT_TRUE(ingest(b, channel::control, good.data(), static_cast<int>(good.size()), nullptr));
@@ -497,7 +497,7 @@ TEST(LogReplay, AHostileControlInTheLogIsOneUnknownMessage) {
     c.sender_id = kController;
     c.n_u = 1;
     std::vector<uint8_t> bytes = encoded(c);
-    put_be(bytes, 84, -1, 2);
+    put_be(bytes, transport::kControlFixedBytes - 2, -1, 2);
     hddservo::position_t p{};
     p.seq = 2;
     p.sender_id = kPlant;
