@@ -244,7 +244,8 @@ TEST(MonitorIngest, EveryFieldOfATimingReportIsTaken) {
   TraceBuilder b(2e-4, 100);
   ASSERT_TRUE(ingest(b, channel::timing, bytes.data(), static_cast<int>(bytes.size()), nullptr));
   ASSERT_EQ(b.timing().size(), 1u);
-  const LoopTimingStats& t = b.timing()[0];
+  const std::vector<LoopTimingStats> timings = b.timing();  // by value: hold it, not a reference into a temporary
+  const LoopTimingStats& t = timings[0];
   EXPECT_EQ(t.process, "controller");
   EXPECT_TRUE(t.realtime);
   EXPECT_EQ(t.period_ns, 37879);
