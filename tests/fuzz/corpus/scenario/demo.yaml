@@ -1,5 +1,7 @@
-# The default scenario of `servo demo`: a 200-track seek, then track following under sensor noise and
-# a force disturbance, then a seek back. Plant, law and profile are the skeleton's simple ones.
+# The default scenario of `servo demo` (and of the integration tests, `servo stress` and the fault runs;
+# `servo demo --real-rate` runs the IEEJ plant at 26.4 kHz instead): a 200-track seek, then track
+# following under sensor noise and a force disturbance, then a seek back, at 5 kHz. Plant, law and
+# profile are the skeleton's simple ones.
 name: demo
 plant: ../plants/skeleton_double_integrator.yaml
 controller: ../controllers/pd_lead_skeleton.yaml
@@ -19,6 +21,6 @@ seeks:
 settle_band: 0.3                # [track]: about 5 x the true-position sigma under this noise
 criteria:
   settle_time_max_s: 0.02
-  pes_3sigma_max: 0.25           # [track]: sim gives 0.143; this VM's stalls (up to 13 ms in launches) cost misses
+  pes_3sigma_max: 0.25           # [track]: sim gives 0.143, launches 0.146 to 0.158 (README, Timing semantics); this VM's stalls cost misses
 realtime:
   time_scale: 1.0
