@@ -56,9 +56,11 @@ int main(int argc, char** argv) {
   log::setup("controller", hot_options.log_level);
   return run_process("controller", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
-    transport::prepare_process_transport(hot_transport_kind(spec), "controller");
+    // The law before the transport: a law plugin's library is opened from the host's file system, which
+    // the shm transport's private mount namespace (its own /tmp) would hide.
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<controller::ControlLaw> law = scenario::build_law(spec, design);
+    transport::prepare_process_transport(hot_transport_kind(spec), "controller");
     controller::ControllerNode node(*law, scenario::controller_node_config(spec, lockstep, !hold_on_miss));
     const std::vector<transport::FaultSpec> faults = fault_options.parse("controller");
     int64_t nan_every = 0, future_every = 0, nan_sent = 0, future_sent = 0;
