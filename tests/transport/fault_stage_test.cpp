@@ -177,6 +177,16 @@ TEST(FaultSpec, ParsesEveryKindWithItsFields) {
                                                                    "future-control:every=700"}));
 }
 
+// What parse_fault says of `text`: its error's text, or "accepted".
+std::string message(const std::string& text) {
+  try {
+    parse_fault(text);
+  } catch (const FaultSpecError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
 // The rogue's hostile kinds (tools/rogue_main.cpp): on HDD_CONTROL mixed (the default), negative-count or
 // future-no-ahead; on HDD_POSITION spoof (the default) or nan. Anything else is refused naming what was expected.
 TEST(FaultSpec, TheRoguesKindsAndChannels) {
@@ -193,14 +203,6 @@ TEST(FaultSpec, TheRoguesKindsAndChannels) {
   EXPECT_DOUBLE_EQ(f[3].at_s, 0.6);
   EXPECT_EQ(f[4].rogue_kind, "spoof-position");
   EXPECT_EQ(f[4].channel, HotChannel::position);
-  auto message = [](const std::string& text) {
-    try {
-      parse_fault(text);
-    } catch (const FaultSpecError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   EXPECT_EQ(message("rogue:control:count=9:kind=loud"),
             "--fault 'rogue:control:count=9:kind=loud': expected kind mixed, negative-count or future-no-ahead, got 'loud'");
   EXPECT_EQ(message("rogue:position:count=9:kind=mixed"),
@@ -227,14 +229,6 @@ TEST(FaultSpec, TheRoguesChannelIsControlOrPosition) {
 }
 
 TEST(FaultSpec, AMalformedSpecNamesItselfAndWhatWasExpected) {
-  auto message = [](const std::string& text) {
-    try {
-      parse_fault(text);
-    } catch (const FaultSpecError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   EXPECT_EQ(message("kill:ctrl@1"),
             "--fault 'kill:ctrl@1': expected a process among plant, controller, refgen, monitor, bridge and relay, got 'ctrl'");
   EXPECT_EQ(message("stop:plant@1"), "--fault 'stop:plant@1': expected @T+D (a time and a duration in seconds), got '@1'");
