@@ -81,6 +81,20 @@ class Generated(unittest.TestCase):
         self.assertIn("RT throttling: on CPU 1;", p)
         self.assertIn("- failure: criterion pes_3sigma_max: 0.31 > 0.25", p)
 
+    def test_demo_series_is_a_row_per_run_and_part_bad_runs_included_then_the_ranges(self):
+        p = self.page["demo.md"]
+        self.assertIn("### 2026-12-21T09:00:00 · testbox (2 CPUs, x86_64), kernel 6.18.44-test, load average 0.50 at the start", p)
+        self.assertIn("- command: `./servo demo --repeat 2` (commit def5678)", p)
+        # 0.0550 / 0.0500 = 1.100; the worst of 0.40 and 6.50 ms live, of 0.38 and 6.06 in sim; 4.2 ms of stalls
+        self.assertIn("| 1 | seek | passed | 0.0550 / 0.0500 (1.100) | - | 6.50 (6.06) | 12 | 3 (4.2 ms) |", p)
+        self.assertIn("| 1 | follow | passed | 0.1000 / 0.1000 (1.000) | 8.25 (8.17) | - | 0 | 0 (0.0 ms) |", p)
+        self.assertIn("| 2 | seek | FAILED: seek 2 settled in 13.6 ms, more than the 7 ms allowed | 0.0600 / 0.0500 (1.200) | - | "
+                      "not settled (6.06) | 40 | 7 (12.5 ms) |", p)
+        self.assertIn("| 3 | - | no summary: a launch wrote no summary |", p)
+        # run 1 passed both parts; run 2 failed one; run 3 has none: 1 of 3, ratios 1.000 .. 1.200
+        self.assertIn("1 of 3 runs passed; PES 3σ live / sim from 1.000 to 1.200.", p)
+        self.assertLess(p.index("## Repeated runs"), p.index("## Single runs"))
+
     def test_mutation_page_totals_then_survivors_by_id(self):
         p = self.page["mutation.md"]
         self.assertIn("### 2026-12-21 · testbox (2 CPUs, x86_64)", p)
