@@ -323,6 +323,18 @@ TEST(Loop, TwoGainCrossoversReachLoopJsonAndTheTextWithTheHandComputedMargins) {
   EXPECT_NE(text.find(expected), std::string::npos) << text;
   EXPECT_NE(text.find("lower gain margin          none"), std::string::npos) << text;
   EXPECT_NEAR(std::stod(text.substr(text.find("phase margin") + 27)), pm, 1e-3) << text;
+  // The curves loop.json plots, at every frequency of the grid, against the hand loop L = g z^-1 (1 + beta z^-2):
+  // |L|, the sensitivity |1 / (1 + L)| and the complementary sensitivity |L / (1 + L)| in dB.
+  const auto& curves = j["curves"];
+  const auto& f_hz = curves["frequency_hz"];
+  ASSERT_GT(f_hz.size(), 10u);
+  for (size_t i = 0; i < f_hz.size(); ++i) {
+    const std::complex<double> l = hand_loop(2.0 * pi * f_hz[i].get<double>() * T);
+    SCOPED_TRACE("f = " + std::to_string(f_hz[i].get<double>()) + " Hz");
+    EXPECT_NEAR(curves["open_loop_db"][i].get<double>(), 20.0 * std::log10(std::abs(l)), 1e-9);
+    EXPECT_NEAR(curves["sensitivity_db"][i].get<double>(), 20.0 * std::log10(std::abs(1.0 / (1.0 + l))), 1e-9);
+    EXPECT_NEAR(curves["complementary_db"][i].get<double>(), 20.0 * std::log10(std::abs(l / (1.0 + l))), 1e-9);
+  }
 }
 
 }  // namespace

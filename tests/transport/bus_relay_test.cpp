@@ -5,8 +5,13 @@
 // tools/netns_run, as the whole suite does (multicast on lo); each test has ports of its own.
 #include "transport/bus_relay.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstring>
 
 #include <nlohmann/json.hpp>
 
@@ -71,6 +76,36 @@ TEST(BusRelay, TheKernelFilterPassesExactlyTheNamedChannels) {
   for (const char* ch : {"HDD_CONTROL", "HDD_CONTROLX", "HDD_CONTRO", "HDD_REFERENCE", "HDD_PLANT_RESET", "XDD_CONTROL"})
     publish(node, ch, payload);
   EXPECT_EQ(queued_channels(port), (std::vector<std::string>{"HDD_CONTROL", "HDD_PLANT_RESET"}));
+}
+
+// A datagram that is not a whole LCM message (not "LC02": a fragment "LC03", or anything else) is dropped by
+// the filter even when a named channel sits where a short message's name would: only the first sent, a
+// short message on a named channel, is queued. Sent raw to the group (ttl 0, loopback of this namespace).
+TEST(BusRelay, TheKernelFilterDropsWhatIsNotAShortLcmMessageWhateverItCarries) {
+  const RelayPort port(url(7787), {channel::control});
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  const unsigned char ttl = 0, loop = 1;
+  ASSERT_EQ(setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl), 0);
+  ASSERT_EQ(setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop), 0);
+  sockaddr_in group{};
+  group.sin_family = AF_INET;
+  group.sin_port = htons(7787);
+  ASSERT_EQ(inet_pton(AF_INET, "239.255.76.67", &group.sin_addr), 1);
+  auto datagram = [](const char magic[4], const char* name) {
+    std::vector<uint8_t> d(8 + std::strlen(name) + 1 + 16, 0x5A);
+    std::memcpy(d.data(), magic, 4);
+    std::memset(d.data() + 4, 0, 4);  // sequence number
+    std::memcpy(d.data() + 8, name, std::strlen(name) + 1);
+    return d;
+  };
+  for (const auto& d : {datagram("LC02", "HDD_CONTROL"), datagram("LC03", "HDD_CONTROL"), datagram("XXXX", "HDD_CONTROL"),
+                        datagram("LC02", "HDD_CONTROLS")}) {
+    ASSERT_EQ(sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&group), sizeof group),
+              static_cast<ssize_t>(d.size()));
+  }
+  close(fd);
+  EXPECT_EQ(queued_channels(port), (std::vector<std::string>{"HDD_CONTROL"}));
 }
 
 TEST(BusRelay, EachLoopChannelCrossesOneWayByteForByteAndNothingComesBack) {
