@@ -65,3 +65,6 @@ add_test(NAME Measurements.CommittedPagesAreWhatTheirJsonGives
          COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/tools/measurements --check)
 set_tests_properties(Measurements.GeneratorOnTheToolsFormats Measurements.CommittedPagesAreWhatTheirJsonGives
                      PROPERTIES LABELS docs)
+# tools/mutate --refit: fragments re-anchored after a reformatting.
+add_test(NAME Mutate.RefitReanchorsFragmentsThatMovedByWhitespace
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/mutate_refit_test.py)
