@@ -30,6 +30,13 @@ class LiveRunEnd {
   int64_t start_ns_, max_wait_ns_, stop_at_ns_ = 0;
 };
 
+// When the status line after one due at `due_ns` is due [ns]: a period on, or, when the loop came back later
+// than that (a busy CPU held it, a long drain), a period after `now_ns`: lines missed are skipped, never
+// printed in a burst once the loop catches up.
+constexpr int64_t next_status_due(int64_t due_ns, int64_t now_ns, int64_t period_ns) noexcept {
+  return due_ns + period_ns > now_ns ? due_ns + period_ns : now_ns + period_ns;
+}
+
 // The samples of the status line's window: the last second, round(1 / T).
 int64_t status_window_samples(double sample_time_s);
 

@@ -106,7 +106,7 @@ void LiveMonitor::run() {
     if (write_failures_.empty() && !ingest_.log_error().empty()) write_failed(ingest_.log_error());
     if (end.over(now, end_seen)) break;
     if (now < next_status) continue;
-    next_status += 1'000'000'000;
+    next_status = monitor::next_status_due(next_status, now, 1'000'000'000);
     // The spectrum of the last second of following: published for lcm-spy and any live view, and its
     // largest peaks on the status line.
     const int64_t window = monitor::status_window_samples(spec_.sample_time_s);

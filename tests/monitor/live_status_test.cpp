@@ -22,6 +22,16 @@ TEST(LiveRunEnd, WithoutAnEndTheRunIsOverAfterTheLongestWait) {
   EXPECT_TRUE(end.over(3'000'000'001, false));
 }
 
+// On time the lines keep their 1 s grid (no drift from when the loop got round to them); a loop that comes
+// back 3.5 s late prints one line and the next a second later, not three more at once.
+TEST(StatusLine, IsDueEverySecondOnItsGridAndSkipsTheLinesALateLoopMissed) {
+  constexpr int64_t s = 1'000'000'000;
+  EXPECT_EQ(next_status_due(5 * s, 5 * s + 2'000'000, s), 6 * s);
+  EXPECT_EQ(next_status_due(5 * s, 6 * s - 1, s), 6 * s);
+  EXPECT_EQ(next_status_due(5 * s, 8 * s + s / 2, s), 9 * s + s / 2);
+  EXPECT_EQ(next_status_due(5 * s, 6 * s, s), 7 * s);
+}
+
 TEST(StatusLine, SaysTheSampleTheRateSinceTheLastLineAndTheMessageCounts) {
   TraceBuilder b(1e-3, 5000);
   for (int64_t k = 0; k < 1500; ++k) b.on_position(k, 0.0);
