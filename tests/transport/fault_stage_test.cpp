@@ -9,36 +9,10 @@
 #include <algorithm>
 #include <vector>
 
+#include "seq_recorder.hpp"
+
 namespace hddservo::transport {
 namespace {
-
-// Records every published message's seq.
-class Recorder final : public LoopTransport {
- public:
-  explicit Recorder(std::vector<int64_t>& out) : out_(out) {}
-  TransportKind kind() const noexcept override { return TransportKind::lcm; }
-  using LoopTransport::subscribe;
-  void subscribe(HotChannel, RawHandler, Wake) override {}
-  void advertise(HotChannel) override {}
-  bool wait_for_subscribers(double) override { return true; }
-  bool wait_for_subscriptions(double) override { return true; }
-  bool publish_bytes(HotChannel, const uint8_t* data, int size) noexcept override {
-    int64_t seq = 0;
-    for (int i = 8; i < 16 && i < size; ++i) seq = (seq << 8) | data[i];
-    out_.push_back(seq);
-    return true;
-  }
-  int dispatch(int64_t) noexcept override { return 0; }
-
- private:
-  std::vector<int64_t>& out_;
-};
-
-std::array<uint8_t, 24> message(int64_t seq) {
-  std::array<uint8_t, 24> m{};
-  for (int i = 0; i < 8; ++i) m[static_cast<size_t>(15 - i)] = static_cast<uint8_t>(seq >> (8 * i));
-  return m;
-}
 
 struct StageRun {
   std::vector<int64_t> out;
@@ -47,9 +21,9 @@ struct StageRun {
 
 StageRun run(const ChannelFaultRates& rates, int64_t n) {
   StageRun r;
-  FaultStage stage(std::make_unique<Recorder>(r.out), HotChannel::control, rates);
+  FaultStage stage(std::make_unique<SeqRecorder>(r.out), HotChannel::control, rates);
   for (int64_t k = 0; k < n; ++k) {
-    const auto m = message(k);
+    const auto m = seq_message(k);
     stage.publish_bytes(HotChannel::control, m.data(), static_cast<int>(m.size()));
   }
   r.counts = stage.counts();
@@ -121,10 +95,10 @@ TEST(FaultStage, TheFaultedSamplesDependOnTheSeedAloneNotOnWhichMessagesCame) {
 TEST(FaultStage, CountsTheSamplesOfTheReferenceRunsItFaults) {
   std::vector<int64_t> out;
   const ChannelFaultRates rates{.drop = 0.3, .duplicate = 0.3, .seed = 3, .max_seq = 1000, .run_samples = 1000};
-  FaultStage stage(std::make_unique<Recorder>(out), HotChannel::reference, rates);
+  FaultStage stage(std::make_unique<SeqRecorder>(out), HotChannel::reference, rates);
   int64_t dropped = 0, duplicated = 0;
   for (int64_t seq = 0; seq < 1000; seq += 10) {  // runs of 10 samples, the last one reaching past the run
-    std::array<uint8_t, 24> m = message(seq);
+    std::array<uint8_t, 24> m = seq_message(seq);
     const int64_t last = seq + 9 + (seq == 990 ? 5 : 0);
     for (int i = 0; i < 8; ++i) m[static_cast<size_t>(23 - i)] = static_cast<uint8_t>(last >> (8 * i));
     stage.publish_bytes(HotChannel::reference, m.data(), static_cast<int>(m.size()));
@@ -141,7 +115,7 @@ TEST(FaultStage, CountsTheSamplesOfTheReferenceRunsItFaults) {
 TEST(FaultStage, WithoutAChannelFaultThereIsNoStage) {
   std::vector<int64_t> out;
   FaultStage* stage = nullptr;
-  auto inner = std::make_unique<Recorder>(out);
+  auto inner = std::make_unique<SeqRecorder>(out);
   LoopTransport* raw = inner.get();
   const auto t = with_channel_faults(std::move(inner), parse_faults({"nan-control:every=5", "drop:position:0.5"}),
                                      HotChannel::control, 1, 100, 103, stage);
@@ -169,7 +143,7 @@ TEST(FaultStage, TheFirstSeedGivenOnAChannelIsTheStagesSeed) {
   auto seed_of = [](const std::vector<std::string>& specs) {
     std::vector<int64_t> out;
     FaultStage* stage = nullptr;
-    const auto t = with_channel_faults(std::make_unique<Recorder>(out), parse_faults(specs), HotChannel::control, 1234,
+    const auto t = with_channel_faults(std::make_unique<SeqRecorder>(out), parse_faults(specs), HotChannel::control, 1234,
                                        100, 103, stage);
     EXPECT_NE(stage, nullptr);
     return stage != nullptr ? stage->rates().seed : 0;

@@ -8,33 +8,14 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "seq_recorder.hpp"
+
 namespace hddservo::transport {
 namespace {
 
-// Records every published message's seq (the int64 after the 8-byte fingerprint, big-endian).
-class Recorder final : public LoopTransport {
- public:
-  explicit Recorder(std::vector<int64_t>& out) : out_(out) {}
-  TransportKind kind() const noexcept override { return TransportKind::lcm; }
-  using LoopTransport::subscribe;
-  void subscribe(HotChannel, RawHandler, Wake) override {}
-  void advertise(HotChannel) override {}
-  bool wait_for_subscribers(double) override { return true; }
-  bool wait_for_subscriptions(double) override { return true; }
-  bool publish_bytes(HotChannel, const uint8_t* data, int size) noexcept override {
-    out_.push_back(wire_seq(data, size));
-    return true;
-  }
-  int dispatch(int64_t) noexcept override { return 0; }
-
- private:
-  std::vector<int64_t>& out_;
-};
-
 void publish_seqs(LoopTransport& bus, HotChannel channel, int64_t n) {
   for (int64_t k = 0; k < n; ++k) {
-    std::array<uint8_t, 24> m{};
-    for (int i = 0; i < 8; ++i) m[static_cast<size_t>(15 - i)] = static_cast<uint8_t>(k >> (8 * i));
+    const auto m = seq_message(k);
     bus.publish_bytes(channel, m.data(), static_cast<int>(m.size()));
   }
 }
@@ -46,7 +27,7 @@ HotBusSpec control_bus(std::vector<std::string> faults) {
 
 TEST(HotBus, ADropOfEveryMessageOnItsChannelDropsExactlyTheSamplesUpToTheLastFaultedOne) {
   std::vector<int64_t> out;
-  const HotBus bus = make_hot_bus(std::make_unique<Recorder>(out), control_bus({"drop:control:1.0"}));
+  const HotBus bus = make_hot_bus(std::make_unique<SeqRecorder>(out), control_bus({"drop:control:1.0"}));
   ASSERT_NE(bus.fault_stage(), nullptr);
   publish_seqs(*bus, HotChannel::control, 15);
   EXPECT_EQ(out, (std::vector<int64_t>{10, 11, 12, 13, 14}));  // 0 .. 9 dropped, 10 .. 14 past max_faulted_seq
@@ -62,7 +43,7 @@ TEST(HotBus, ADropOfEveryMessageOnItsChannelDropsExactlyTheSamplesUpToTheLastFau
 
 TEST(HotBus, ASpecsOwnSeedWinsAndDecidesTheSameSamplesAsTheStageAlone) {
   std::vector<int64_t> out;
-  const HotBus bus = make_hot_bus(std::make_unique<Recorder>(out), control_bus({"drop:control:0.5:seed=9"}));
+  const HotBus bus = make_hot_bus(std::make_unique<SeqRecorder>(out), control_bus({"drop:control:0.5:seed=9"}));
   publish_seqs(*bus, HotChannel::control, 10);
   std::vector<int64_t> expected;
   const ChannelFaultRates rates{.drop = 0.5, .seed = 9, .max_seq = 9, .run_samples = 20};
@@ -75,7 +56,7 @@ TEST(HotBus, ASpecsOwnSeedWinsAndDecidesTheSameSamplesAsTheStageAlone) {
 
 TEST(HotBus, AFaultOnAnotherChannelMakesNoStageAndTheTransportIsUsedAsItIs) {
   std::vector<int64_t> out;
-  auto inner = std::make_unique<Recorder>(out);
+  auto inner = std::make_unique<SeqRecorder>(out);
   const LoopTransport* raw = inner.get();
   const HotBus bus = make_hot_bus(std::move(inner), control_bus({"drop:position:1.0", "nan-control:every=5"}));
   EXPECT_EQ(bus.fault_stage(), nullptr);
