@@ -130,7 +130,7 @@ target_link_libraries(hdd_controller PUBLIC hdd_common ${CMAKE_DL_LIBS})  # dl: 
 
 hdd_library(hdd_monitor
   monitor/bode.cpp monitor/live_status.cpp monitor/pes_metrics.cpp monitor/pes_plots.cpp monitor/seek_metrics.cpp
-  monitor/spectrum.cpp monitor/summary.cpp monitor/trace_builder.cpp)
+  monitor/spectrum.cpp monitor/summary.cpp monitor/summary_record.cpp monitor/trace_builder.cpp)
 target_link_libraries(hdd_monitor PUBLIC hdd_common)
 
 # The run report (HTML page from a run directory): reads files, so it is not part of the monitor's statistics.

@@ -225,7 +225,7 @@ IeejScore score_ieej_case(const std::string& scenario_path, const Config& contro
                           std::vector<double>* pes) {
   const ScenarioSpec spec = case_spec(scenario_path, controller, c, o);
   const SimResult r = simulate(spec);
-  const nlohmann::json& p = r.summary["pes"];
+  const nlohmann::json p = r.summary.pes.value();
   IeejScore s;
   s.nrpe_3sigma = pct(p, "nrpe_3sigma_pct_tp");
   s.rpe_pp = pct(p, "rpe_pp_pct_tp");

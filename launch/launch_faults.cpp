@@ -99,55 +99,62 @@ std::vector<std::string> FaultSchedule::failures() const {
   return v;
 }
 
-nlohmann::json FaultSchedule::section(const std::vector<hddservo::event_t>& events, const nlohmann::json& summary) const {
-  nlohmann::json specs = nlohmann::json::array(), process = nlohmann::json::array(),
-                 injected = nlohmann::json::array(), observed = nlohmann::json::object();
-  for (const auto& f : faults_) specs.push_back(f.text);
+monitor::FaultsSection FaultSchedule::section(const std::vector<hddservo::event_t>& events,
+                                              const monitor::Summary& summary) const {
+  monitor::FaultsSection section;
+  for (const auto& f : faults_) section.specs.push_back(f.text);
   for (const Action& a : actions_) {
     if (a.spec.kind == transport::FaultKind::rogue) continue;
-    nlohmann::json p{{"spec", a.spec.text},
-                     {"kind", transport::to_string(a.spec.kind)},
-                     {"process", a.spec.process},
-                     {"signal", a.spec.kind == transport::FaultKind::kill ? "SIGKILL" : "SIGSTOP"},
-                     {"at_s", a.spec.at_s},
-                     {"done", a.done},
-                     {"pid", a.pid},
-                     {"outcome", a.outcome}};
+    monitor::FaultProcessRow p{.spec = a.spec.text,
+                               .kind = transport::to_string(a.spec.kind),
+                               .process = a.spec.process,
+                               .signal = a.spec.kind == transport::FaultKind::kill ? "SIGKILL" : "SIGSTOP",
+                               .at_s = a.spec.at_s,
+                               .done = a.done,
+                               .pid = a.pid,
+                               .outcome = a.outcome,
+                               .done_at_s = {},
+                               .about_sample = {},
+                               .duration_s = {},
+                               .resumed = {},
+                               .resumed_at_s = {}};
     if (a.done) {
-      p["done_at_s"] = a.done_at_s;
-      p["about_sample"] = std::llround(a.done_at_s / T_);
+      p.done_at_s = a.done_at_s;
+      p.about_sample = std::llround(a.done_at_s / T_);
     }
     if (a.spec.kind == transport::FaultKind::stop) {
-      p["duration_s"] = a.spec.duration_s;
-      p["resumed"] = a.resumed;
-      if (a.resumed) p["resumed_at_s"] = a.resumed_at_s;
+      p.duration_s = a.spec.duration_s;
+      p.resumed = a.resumed;
+      if (a.resumed) p.resumed_at_s = a.resumed_at_s;
     }
-    process.push_back(p);
+    section.process.push_back(p);
   }
   for (const auto& e : events) {
     if (e.kind != "fault_counts" && e.kind != "counts") continue;
     nlohmann::json j = nlohmann::json::parse(e.text, nullptr, false);
     if (!j.is_object()) continue;
     if (e.kind == "fault_counts") {
-      injected.push_back(j);
+      section.injected.push_back(j);
     } else {
-      observed[e.process] = j;  // the latest report of each process wins
+      section.observed[e.process] = j;  // the latest report of each process wins
     }
   }
-  if (summary.is_object() && summary.contains("messages")) {
-    nlohmann::json gaps = nlohmann::json::object();
-    if (summary.contains("gaps") && summary["gaps"].is_object())
-      for (const auto& [channel, runs] : summary["gaps"].items()) {
+  if (summary.messages) {
+    monitor::FaultsObservedByMonitor m{.messages = *summary.messages,
+                                       .monitor_lost_samples = {},
+                                       .skipped_samples = summary.skipped_samples.value_or(monitor::Nullable<int64_t>()),
+                                       .gap_samples = {}};
+    if (summary.monitor_lost_samples) m.monitor_lost_samples = *summary.monitor_lost_samples;
+    if (summary.gaps) {
+      monitor::PerChannel<std::vector<monitor::SampleRun>>::fields(*summary.gaps, [&](const char* channel, const auto& runs) {
         int64_t n = 0;
-        for (const auto& r : runs) n += r[1].get<int64_t>();
-        gaps[channel] = n;
-      }
-    observed["monitor"] = {{"messages", summary["messages"]},
-                           {"monitor_lost_samples", summary.value("monitor_lost_samples", nlohmann::json(nullptr))},
-                           {"skipped_samples", summary.value("skipped_samples", nlohmann::json(nullptr))},
-                           {"gap_samples", gaps}};
+        for (const auto& r : runs) n += r[1];
+        m.gap_samples[channel] = n;
+      });
+    }
+    section.observed["monitor"] = m;
   }
-  return {{"specs", specs}, {"process", process}, {"injected", injected}, {"observed", observed}};
+  return section;
 }
 
 }  // namespace hddservo::launch

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "hddservo/event_t.hpp"
+#include "monitor/summary_record.hpp"
 #include "transport/fault_spec.hpp"
 
 namespace hddservo::launch {
@@ -43,7 +44,7 @@ class FaultSchedule {
   bool has_process_faults() const;
   const std::vector<transport::FaultSpec>& faults() const { return faults_; }
   // summary.json's faults section from the record and the events the launcher collected.
-  nlohmann::json section(const std::vector<hddservo::event_t>& events, const nlohmann::json& summary) const;
+  monitor::FaultsSection section(const std::vector<hddservo::event_t>& events, const monitor::Summary& summary) const;
   // One failure text per process fault carried out ("fault injected: SIGKILL to the controller ...").
   std::vector<std::string> failures() const;
 

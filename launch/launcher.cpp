@@ -101,7 +101,7 @@ class Launch final : public StartupHost {
       // The verdict: the monitor's summary (or the launcher's own, when there is none) with the launcher's
       // sections, written once; printed on stdout whether or not it could be written.
       pump_events();  // the relay's counts, the monitor's last events
-      nlohmann::json summary = summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
+      monitor::Summary summary = summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
       finish_summary(summary, record(), schedule_, false, std::cout);
       const bool written = write_summary(summary);
       return verdict(summary, written, hooks_.write_report);
@@ -340,9 +340,9 @@ class Launch final : public StartupHost {
 
   // One atomic write; a file it cannot write is named with the system's error on stderr and in the
   // verdict (the run then fails, whatever it measured).
-  bool write_summary(const nlohmann::json& summary) {
+  bool write_summary(const monitor::Summary& summary) {
     try {
-      monitor::write_json(summary_path_.string(), summary);
+      monitor::write_summary(summary_path_.string(), summary);
       return true;
     } catch (const std::exception& e) {
       std::cerr << "servo launch: " << e.what() << "\n";
@@ -351,7 +351,7 @@ class Launch final : public StartupHost {
     }
   }
 
-  int verdict(const nlohmann::json& summary, bool written, const std::function<std::optional<std::string>()>& report) {
+  int verdict(const monitor::Summary& summary, bool written, const std::function<std::optional<std::string>()>& report) {
     return print_verdict(std::cout, summary, spec_.name, {summary_path_.string(), (fs::path(o_.out_dir) / "run.lcmlog").string()},
                          written, write_errors_, report);
   }
@@ -361,13 +361,12 @@ class Launch final : public StartupHost {
     stop_all();
     pump_events();
     // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
-    nlohmann::json s = summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
-    s["passed"] = false;
-    s["failures"].push_back(why);
+    monitor::Summary s = summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
+    s.fail(why);
     try {
       finish_summary(s, record(), schedule_, true, std::cout);
     } catch (const std::exception& e) {  // a summary the launcher cannot complete still leaves its verdict
-      s["failures"].push_back(std::string("the launcher could not complete the summary: ") + e.what());
+      s.fail(std::string("the launcher could not complete the summary: ") + e.what());
     }
     const bool written = write_summary(s);
     verdict(s, written, {});

@@ -19,6 +19,7 @@
 #include "launch/cpu_shield.hpp"
 #include "launch/launch_faults.hpp"
 #include "launch/supervisor.hpp"
+#include "monitor/summary_record.hpp"
 
 namespace hddservo::launch {
 
@@ -47,41 +48,43 @@ struct RunFacts {
 // The run's summary as the monitor wrote it (`monitors`, the parsed file: a non-object when there was
 // none), or, with none from the monitor (it was killed), a summary of the launcher's own that says so: a
 // run always leaves a verdict. A monitor that could not write its summary sent its core in a
-// "summary_unwritten" event, which this one then holds.
-nlohmann::json summary_or_launchers_own(nlohmann::json monitors, const std::vector<hddservo::event_t>& events,
-                                        int64_t samples_expected);
+// "summary_unwritten" event, which this one then holds. The monitor's summary is read through the record
+// (monitor/summary_record.hpp); one that does not match it is refused by name, in a summary of the
+// launcher's own.
+monitor::Summary summary_or_launchers_own(const nlohmann::json& monitors, const std::vector<hddservo::event_t>& events,
+                                          int64_t samples_expected);
 
 // `processes`: how each process ended and when (pid, outcome, exit_code, signal, ended_at_s,
 // stopped_by_launcher, ended_early), `plant_started_at_s` and `ended_early`: true when the run did not reach
 // its planned end: `cut_short` (the launcher stopped it), a plant that did not exit 0 by itself, or any
 // process that ended before the plant without being told (stress and rogue end when they are done). A
 // loop process that did not exit 0 is a failure naming it; so is each of the monitor's "write_failed".
-void add_processes_section(nlohmann::json& summary, const RunFacts& facts, bool cut_short);
+void add_processes_section(monitor::Summary& summary, const RunFacts& facts, bool cut_short);
 
 // `safety` from the plant's "safety" event as the launcher received it (a split launch's from the drive's
 // bus) when the monitor's summary has none (the monitor died, could not write, or, split, the relay was
 // gone); `safety_source` says whose it is: "monitor", "launcher" or null.
-void add_safety_from_the_plant(nlohmann::json& summary, const std::vector<hddservo::event_t>& events);
+void add_safety_from_the_plant(monitor::Summary& summary, const std::vector<hddservo::event_t>& events);
 
 // `cpu`: each reaped process's CPU time over the run's wall time (share 0.5 is half a core), where it could
 // run and how it was scheduled; `cpu_wall_s`. A run cut short has one too: what ran is part of its verdict.
-void add_cpu_section(nlohmann::json& summary, const RunFacts& facts);
+void add_cpu_section(monitor::Summary& summary, const RunFacts& facts);
 
 // `split` (a split launch only): namespaces, plant_interfaces, host_namespace, the relay's counts and
 // outcome, plant_events_not_relayed (what the host, the monitor too, missed), safety_from_the_drive. The
 // relay is a real-time loop: its allocations are judged by the monitor's rule.
-void add_split_section(nlohmann::json& summary, const RunFacts& facts);
+void add_split_section(monitor::Summary& summary, const RunFacts& facts);
 
 // `shield`: null when the launch asked for no CPU shield; else the shield's report (ShieldReport::to_json:
 // cpu, applied, what moved and what could not, restored, problems) with loop_threads.
-void add_shield_section(nlohmann::json& summary, const RunFacts& facts);
+void add_shield_section(monitor::Summary& summary, const RunFacts& facts);
 
 // `faults` (launch/launch_faults.hpp) with each targeted process's outcome, the failures of the process
 // faults, and one line per fault record on `out`.
-void add_faults_section(nlohmann::json& summary, FaultSchedule& schedule, const RunFacts& facts, std::ostream& out);
+void add_faults_section(monitor::Summary& summary, FaultSchedule& schedule, const RunFacts& facts, std::ostream& out);
 
 // Every section above, in that order (faults only when there are faults).
-void finish_summary(nlohmann::json& summary, const RunFacts& facts, FaultSchedule& schedule, bool cut_short,
+void finish_summary(monitor::Summary& summary, const RunFacts& facts, FaultSchedule& schedule, bool cut_short,
                     std::ostream& out);
 
 // The verdict on `out` from the summary in memory (so it is printed even when it could not be written):
@@ -91,7 +94,7 @@ void finish_summary(nlohmann::json& summary, const RunFacts& facts, FaultSchedul
 struct VerdictPaths {
   std::string summary, log;
 };
-int print_verdict(std::ostream& out, const nlohmann::json& summary, const std::string& scenario_name,
+int print_verdict(std::ostream& out, const monitor::Summary& summary, const std::string& scenario_name,
                   const VerdictPaths& paths, bool written, const std::vector<std::string>& write_errors,
                   const std::function<std::optional<std::string>()>& write_report);
 

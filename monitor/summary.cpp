@@ -21,19 +21,19 @@ namespace {
 
 // The histogram itself rides along, sparse ([bin index, count] for the non-empty bins only: a loop's
 // latencies fill tens of the 1000 bins), so a report can draw it without the log.
-nlohmann::json latency_json(const LatencyHistogram& h) {
-  nlohmann::json bins = nlohmann::json::array();
+LatencySection latency_section(const LatencyHistogram& h) {
+  LatencySection l{.count = h.count(),
+                   .p50 = h.quantile_ns(0.50),
+                   .p99 = h.quantile_ns(0.99),
+                   .p999 = h.quantile_ns(0.999),
+                   .max = h.max_ns(),
+                   .max_seq = h.max_seq(),
+                   .overflow = h.overflow(),
+                   .bin_ns = h.bin_ns(),
+                   .bins = {}};
   for (int i = 0; i < LatencyHistogram::kBins; ++i)
-    if (const int64_t c = h.bins()[static_cast<size_t>(i)]; c > 0) bins.push_back({i, c});
-  return {{"count", h.count()},
-          {"p50", h.quantile_ns(0.50)},
-          {"p99", h.quantile_ns(0.99)},
-          {"p999", h.quantile_ns(0.999)},
-          {"max", h.max_ns()},
-          {"max_seq", h.max_seq()},
-          {"overflow", h.overflow()},
-          {"bin_ns", h.bin_ns()},
-          {"bins", bins}};
+    if (const int64_t c = h.bins()[static_cast<size_t>(i)]; c > 0) l.bins.push_back({i, c});
+  return l;
 }
 
 }  // namespace
@@ -81,8 +81,9 @@ std::vector<double> following_pes(const Trace& t, const std::vector<SeekRecord>&
   return pes;
 }
 
-nlohmann::json write_gate_summary(const Trace& t, const std::vector<SeekRecord>& seeks, const RunInfo& info) {
-  if (!(info.write_fault_threshold > 0.0)) return nullptr;
+Nullable<WriteGateSection> write_gate_summary(const Trace& t, const std::vector<SeekRecord>& seeks,
+                                              const RunInfo& info) {
+  if (!(info.write_fault_threshold > 0.0)) return std::nullopt;
   // Reported from the trace here; a drive gates on the same rule at the sample the PES is demodulated
   // (controller side: it holds e_k first). The rule depends only on the PES sequence, so this count is
   // the one the drive's gate would make on the same samples.
@@ -94,10 +95,13 @@ nlohmann::json write_gate_summary(const Trace& t, const std::vector<SeekRecord>&
       gate.on_sample(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
   }
   const WriteGateCounts& c = gate.counts();
-  return {{"threshold", info.write_fault_threshold}, {"reenable_samples", info.write_reenable_samples},
-          {"samples", c.samples},                    {"inhibited", c.inhibited},
-          {"inhibit_ratio", c.inhibit_ratio()},      {"over_threshold", c.over_threshold},
-          {"writes_over_threshold", c.writes_over_threshold}};
+  return WriteGateSection{.threshold = info.write_fault_threshold,
+                          .reenable_samples = info.write_reenable_samples,
+                          .samples = c.samples,
+                          .inhibited = c.inhibited,
+                          .inhibit_ratio = c.inhibit_ratio(),
+                          .over_threshold = c.over_threshold,
+                          .writes_over_threshold = c.writes_over_threshold};
 }
 
 std::string trace_digest(const Trace& t) {
@@ -113,23 +117,26 @@ std::string trace_digest(const Trace& t) {
   return buf;
 }
 
-nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
-                         const std::vector<LoopTimingStats>& timing, const RunInfo& info) {
-  nlohmann::json j;
+Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const std::vector<LoopTimingStats>& timing,
+                  const RunInfo& info) {
+  Summary j;
   const auto n = static_cast<int64_t>(t.size());
-  j["scenario"] = info.scenario;
-  j["mode"] = info.mode;
-  j["plant"] = {{"name", info.plant}, {"output_unit", info.output_unit}, {"input_unit", info.input_unit}};
-  j["law"] = info.law;
-  if (!info.law_library.empty()) j["law_library"] = info.law_library;
-  j["sample_time_s"] = t.sample_time_s;
-  j["samples"] = n;
-  j["duration_s"] = static_cast<double>(n) * t.sample_time_s;
-  j["time_scale"] = info.time_scale;
-  j["digest"] = trace_digest(t);
+  j.scenario = info.scenario;
+  j.mode = info.mode;
+  PlantSection& plant = j.plant.emplace();
+  plant.name = info.plant;
+  plant.output_unit = info.output_unit;
+  plant.input_unit = info.input_unit;
+  j.law = info.law;
+  if (!info.law_library.empty()) j.law_library = info.law_library;
+  j.sample_time_s = t.sample_time_s;
+  j.samples = n;
+  j.duration_s = static_cast<double>(n) * t.sample_time_s;
+  j.time_scale = info.time_scale;
+  j.digest = trace_digest(t);
 
-  std::vector<std::string> failures;
-  nlohmann::json seek_rows = nlohmann::json::array();
+  std::vector<std::string>& failures = j.failures;
+  std::vector<SeekRow> seek_rows;
   for (size_t i = 0; i < seeks.size(); ++i) {
     const SeekRecord& s = seeks[i];
     const int64_t window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
@@ -137,15 +144,15 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
     if (s.start_seq >= end) continue;
     const SeekMetrics m =
         seek_metrics(t.true_position, t.applied_u, s.start_seq, end, s.from, s.target, info.settle_band, t.sample_time_s);
-    seek_rows.push_back({{"id", s.id},
-                         {"start_seq", s.start_seq},
-                         {"from", s.from},
-                         {"target", s.target},
-                         {"length", std::abs(s.target - s.from)},
-                         {"settled", m.settled},
-                         {"settling_time_s", m.settled ? nlohmann::json(m.settling_time_s) : nlohmann::json(nullptr)},
-                         {"overshoot", m.overshoot},
-                         {"peak_abs_u", m.peak_abs_u}});
+    seek_rows.push_back({.id = s.id,
+                         .start_seq = s.start_seq,
+                         .from = s.from,
+                         .target = s.target,
+                         .length = std::abs(s.target - s.from),
+                         .settled = m.settled,
+                         .settling_time_s = m.settled ? Nullable<double>(m.settling_time_s) : Nullable<double>(),
+                         .overshoot = m.overshoot,
+                         .peak_abs_u = m.peak_abs_u});
     if (info.criteria.settle_time_max_s) {
       if (!m.settled)
         failures.push_back("seek " + std::to_string(s.id) + " to " + format_number(s.target) + " never settled within " +
@@ -155,9 +162,9 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
                            " ms, more than the " + format_exact(*info.criteria.settle_time_max_s * 1e3) + " ms allowed");
     }
   }
-  j["settle_band"] = info.settle_band;
-  j["settle_window_s"] = info.settle_window_s;
-  j["seeks"] = seek_rows;
+  j.settle_band = info.settle_band;
+  j.settle_window_s = info.settle_window_s;
+  j.seeks = seek_rows;
 
   // Track-following PES: measured position minus the target, inside the windows.
   const std::vector<double> pes = following_pes(t, seeks, info);
@@ -171,8 +178,12 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   double rms = 0.0;
   for (double e : pes) rms += e * e;
   rms = pes.empty() ? 0.0 : std::sqrt(rms / static_cast<double>(pes.size()));
-  j["pes"] = {{"samples", pes.size()}, {"mean", mean}, {"rms", rms}, {"total_3sigma", 3.0 * sigma}};
-  j["write_gate"] = write_gate_summary(t, seeks, info);
+  PesSection& pes_section = j.pes.emplace();
+  pes_section.samples = static_cast<int64_t>(pes.size());
+  pes_section.mean = mean;
+  pes_section.rms = rms;
+  pes_section.total_3sigma = 3.0 * sigma;
+  j.write_gate = write_gate_summary(t, seeks, info);
   // The IEEJ benchmark's metrics (monitor/pes_metrics.hpp) on the longest following window, cut to
   // whole servo sectors from a sector-0 boundary, when the plant is a rotating disk.
   const int S = info.sectors_per_revolution;
@@ -187,17 +198,17 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
       std::vector<double> e;
       for (int64_t k = begin; k < longest->end; ++k) e.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
       const PesMetrics m = pes_metrics(e, t.sample_time_s, S, drop_s, info.track_pitch);
-      j["pes"]["benchmark"] = {{"first_sample", begin},
-                               {"end_sample", longest->end},
-                               {"sectors_per_revolution", S},
-                               {"drop_s", drop_s},
-                               {"revolutions", m.revolutions},
-                               {"total_3sigma", m.total_3sigma},
-                               {"rpe_pp", m.rpe_pp},
-                               {"nrpe_3sigma", m.nrpe_3sigma}};
-      j["pes"]["total_3sigma_pct_tp"] = m.total_3sigma_pct_tp;
-      j["pes"]["rpe_pp_pct_tp"] = m.rpe_pp_pct_tp;
-      j["pes"]["nrpe_3sigma_pct_tp"] = m.nrpe_3sigma_pct_tp;
+      pes_section.benchmark = PesBenchmark{.first_sample = begin,
+                                           .end_sample = longest->end,
+                                           .sectors_per_revolution = S,
+                                           .drop_s = drop_s,
+                                           .revolutions = m.revolutions,
+                                           .total_3sigma = m.total_3sigma,
+                                           .rpe_pp = m.rpe_pp,
+                                           .nrpe_3sigma = m.nrpe_3sigma};
+      pes_section.total_3sigma_pct_tp = m.total_3sigma_pct_tp;
+      pes_section.rpe_pp_pct_tp = m.rpe_pp_pct_tp;
+      pes_section.nrpe_3sigma_pct_tp = m.nrpe_3sigma_pct_tp;
     }
   }
   if (info.criteria.pes_3sigma_max) {
@@ -213,50 +224,61 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
     saturated += t.saturated[k];
     bad_status += t.status[k] != 0 ? 1 : 0;
   }
-  j["control_misses"] = misses;
-  j["saturated_samples"] = saturated;
-  j["law_errors"] = bad_status;
+  j.control_misses = misses;
+  j.saturated_samples = saturated;
+  j.law_errors = bad_status;
 
   bool all_rt = !timing.empty();
-  nlohmann::json tj = nlohmann::json::object();
+  std::map<std::string, LoopTimingSection>& tj = j.timing.emplace();
   for (const LoopTimingStats& s : timing) {
     // "rt" is about the loop: the bridge of a shared-memory launch is an observer, real-time or not.
     if (s.process != "bridge") all_rt = all_rt && s.realtime;
-    tj[s.process] = {{"realtime", s.realtime},           {"period_ns", s.period_ns},
-                     {"cycles", s.cycles},               {"overruns", s.overruns},
-                     {"deadline_misses", s.deadline_misses}, {"missing_inputs", s.missing_inputs},
-                     {"refused_inputs", s.refused_inputs}, {"skipped_inputs", s.skipped_inputs},
-                     {"allocations", s.allocations},     {"last_seq", s.last_seq},
-                     {"wake_latency_ns", latency_json(s.wake)}, {"exec_time_ns", latency_json(s.exec)}};
+    tj[s.process] = {.realtime = s.realtime,
+                     .period_ns = s.period_ns,
+                     .cycles = s.cycles,
+                     .overruns = s.overruns,
+                     .deadline_misses = s.deadline_misses,
+                     .missing_inputs = s.missing_inputs,
+                     .refused_inputs = s.refused_inputs,
+                     .skipped_inputs = s.skipped_inputs,
+                     .allocations = s.allocations,
+                     .last_seq = s.last_seq,
+                     .wake_latency_ns = latency_section(s.wake),
+                     .exec_time_ns = latency_section(s.exec)};
     if (info.criteria.deadline_misses_max && s.deadline_misses > *info.criteria.deadline_misses_max)
       failures.push_back(s.process + ": " + std::to_string(s.deadline_misses) + " deadline misses, more than " +
                          std::to_string(*info.criteria.deadline_misses_max));
     if (auto why = loop_allocations_failure(s.process, s.allocations, info.law)) failures.push_back(*why);
   }
-  j["rt"] = all_rt;
-  j["timing"] = tj;
+  j.rt = all_rt;
 
   // Each scenario criterion with its bound and the measured value it was judged on (the report's verdict
   // table). settle_time: the slowest seek (null when one never settled); deadline_misses: the worst process.
-  nlohmann::json criteria = nlohmann::json::array();
+  std::vector<CriterionRow>& criteria = j.criteria.emplace();
   if (info.criteria.settle_time_max_s) {
-    nlohmann::json worst = 0.0;
-    for (const auto& row : seek_rows)
-      if (!row["settled"].get<bool>()) worst = nullptr;
-      else if (!worst.is_null()) worst = std::max(worst.get<double>(), row["settling_time_s"].get<double>());
-    const bool ok = !worst.is_null() && worst.get<double>() <= *info.criteria.settle_time_max_s;
-    criteria.push_back({{"name", "settle_time_max_s"}, {"bound", *info.criteria.settle_time_max_s}, {"measured", worst}, {"passed", ok}});
+    bool all_settled = true;
+    double worst = 0.0;
+    for (const SeekRow& row : seek_rows)
+      if (!row.settled) all_settled = false;
+      else if (all_settled) worst = std::max(worst, row.settling_time_s.value_or(0.0));
+    const bool ok = all_settled && worst <= *info.criteria.settle_time_max_s;
+    criteria.push_back({.name = "settle_time_max_s",
+                        .bound = *info.criteria.settle_time_max_s,
+                        .measured = all_settled ? Nullable<Number>(worst) : Nullable<Number>(),
+                        .passed = ok});
   }
   if (info.criteria.pes_3sigma_max)
-    criteria.push_back({{"name", "pes_3sigma_max"},
-                        {"bound", *info.criteria.pes_3sigma_max},
-                        {"measured", pes.empty() || !std::isfinite(sigma) ? nlohmann::json(nullptr) : nlohmann::json(3.0 * sigma)},
-                        {"passed", !pes.empty() && 3.0 * sigma <= *info.criteria.pes_3sigma_max}});
+    criteria.push_back({.name = "pes_3sigma_max",
+                        .bound = *info.criteria.pes_3sigma_max,
+                        .measured = pes.empty() || !std::isfinite(sigma) ? Nullable<Number>() : Nullable<Number>(3.0 * sigma),
+                        .passed = !pes.empty() && 3.0 * sigma <= *info.criteria.pes_3sigma_max});
   if (info.criteria.deadline_misses_max) {
     int64_t worst = 0;
     for (const LoopTimingStats& s : timing) worst = std::max(worst, s.deadline_misses);
-    criteria.push_back({{"name", "deadline_misses_max"}, {"bound", *info.criteria.deadline_misses_max}, {"measured", worst},
-                        {"passed", worst <= *info.criteria.deadline_misses_max}});
+    criteria.push_back({.name = "deadline_misses_max",
+                        .bound = *info.criteria.deadline_misses_max,
+                        .measured = Number(worst),
+                        .passed = worst <= *info.criteria.deadline_misses_max});
   }
   {
     // The plant's skipped samples: its timing report's overruns (indices its clock never ticked); a run with
@@ -270,36 +292,33 @@ nlohmann::json summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
       failures.push_back("skipped_samples_fraction_max: the plant skipped " + std::to_string(skipped) + " of " +
                          std::to_string(n) + " samples (" + format_number(100.0 * fraction) + " %), more than " +
                          format_exact(100.0 * info.criteria.skipped_samples_fraction_max) + " %");
-    criteria.push_back({{"name", "skipped_samples_fraction_max"},
-                        {"bound", info.criteria.skipped_samples_fraction_max},
-                        {"measured", fraction},
-                        {"passed", ok}});
+    criteria.push_back({.name = "skipped_samples_fraction_max",
+                        .bound = info.criteria.skipped_samples_fraction_max,
+                        .measured = Number(fraction),
+                        .passed = ok});
   }
   {
     int64_t allocations = 0;
     for (const LoopTimingStats& s : timing) allocations += s.allocations;
-    criteria.push_back({{"name", "rt_loop_allocations"}, {"bound", 0}, {"measured", allocations}, {"passed", allocations == 0}});
+    criteria.push_back(
+        {.name = "rt_loop_allocations", .bound = 0, .measured = Number(allocations), .passed = allocations == 0});
   }
   // A criterion that cannot be evaluated fails the run, by name: its measured value null (nothing to
-  // judge, or a seek that never settled), not finite or absent. A NaN PES makes 3 sigma NaN, and
-  // NaN > bound is false: judged by the bound alone, the run would pass with `failures` empty.
+  // judge, or a seek that never settled) or not finite. A NaN PES makes 3 sigma NaN, and NaN > bound is
+  // false: judged by the bound alone, the run would pass with `failures` empty.
   // Any criterion judged false fails the run too, whatever the checks above said.
-  for (nlohmann::json& c : criteria) {
-    const std::string name = c["name"].get<std::string>();
-    const nlohmann::json measured = c.contains("measured") ? c["measured"] : nlohmann::json();
-    const bool absent = !c.contains("measured");
-    if (absent || !measured.is_number() || !std::isfinite(measured.get<double>())) {
-      c["passed"] = false;
-      c["measured"] = nullptr;
-      failures.push_back("criterion " + name + " cannot be evaluated: its measured value is " +
-                         (absent ? "absent" : measured.is_null() ? "null" : "not finite") + ", so the run does not pass");
-    } else if (!c["passed"].get<bool>() && failures.empty()) {
-      failures.push_back("criterion " + name + " failed: measured " + measured.dump() + ", bound " + c["bound"].dump());
+  for (CriterionRow& c : criteria) {
+    if (!c.measured || !std::isfinite(c.measured->as_double())) {
+      const bool null = !c.measured;
+      c.passed = false;
+      c.measured.reset();
+      failures.push_back("criterion " + c.name + " cannot be evaluated: its measured value is " +
+                         (null ? "null" : "not finite") + ", so the run does not pass");
+    } else if (!c.passed && failures.empty()) {
+      failures.push_back("criterion " + c.name + " failed: measured " + c.measured->value.dump() + ", bound " +
+                         c.bound.value.dump());
     }
   }
-  j["criteria"] = criteria;
-  j["passed"] = failures.empty();
-  j["failures"] = failures;
   return j;
 }
 
@@ -347,37 +366,33 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
   return r;
 }
 
-void add_safety(nlohmann::json& summary, const nlohmann::json& safety) {
-  summary["safety"] = safety;
+void add_safety(Summary& summary, const nlohmann::json& safety) {
+  summary.safety = safety;
   // The plant's report also carries its emulator's stalls (plant/sample_clock.hpp stall_report_json):
   // timing of the emulator, not safety, so they are filed under `plant`.
   if (safety.is_object() && safety.contains("emulator") && safety["emulator"].is_object()) {
-    if (!summary["plant"].is_object()) summary["plant"] = nlohmann::json::object();
-    for (const auto& [key, value] : safety["emulator"].items()) summary["plant"][key] = value;
-    summary["safety"].erase("emulator");
+    PlantSection& plant = summary.plant ? *summary.plant : summary.plant.emplace();
+    nlohmann::json merged = plant;
+    for (const auto& [key, value] : safety["emulator"].items()) merged[key] = value;
+    plant = summary_detail::read_as<PlantSection>(merged, "plant");
+    summary.safety->erase("emulator");
   }
-  auto fail = [&summary](const std::string& why) {
-    summary["passed"] = false;
-    summary["failures"].push_back(why);
-  };
-  if (!safety.is_object()) return fail(kNoSafetyReport);
+  if (!safety.is_object()) return summary.fail(kNoSafetyReport);
   if (safety.value("retracts", int64_t{0}) > 0) {
     const auto seq = [&](const char* key) {
       return safety[key].is_null() ? std::string("none") : std::to_string(safety[key].get<int64_t>());
     };
-    fail("plant: emergency retract (" + safety.value("cause", std::string("?")) + ") latched at sample " + seq("latched_seq") +
-         ", no valid control since sample " + seq("last_good_seq") +
-         (safety.value("parked", false) ? ", parked at sample " + seq("parked_seq") : std::string(", not parked")));
+    summary.fail("plant: emergency retract (" + safety.value("cause", std::string("?")) + ") latched at sample " +
+                 seq("latched_seq") + ", no valid control since sample " + seq("last_good_seq") +
+                 (safety.value("parked", false) ? ", parked at sample " + seq("parked_seq") : std::string(", not parked")));
   }
   if (safety.value("crash_stop_hits", int64_t{0}) > 0)
-    fail("plant: the head struck a crash stop " + std::to_string(safety["crash_stop_hits"].get<int64_t>()) + " times");
+    summary.fail("plant: the head struck a crash stop " + std::to_string(safety["crash_stop_hits"].get<int64_t>()) +
+                 " times");
 }
 
-void take_safety_report(nlohmann::json& summary, const nlohmann::json& safety) {
-  nlohmann::json kept = nlohmann::json::array();
-  for (const auto& f : summary["failures"])
-    if (f != kNoSafetyReport) kept.push_back(f);
-  summary["failures"] = kept;
+void take_safety_report(Summary& summary, const nlohmann::json& safety) {
+  std::erase(summary.failures, std::string(kNoSafetyReport));
   add_safety(summary, safety);
 }
 
@@ -389,11 +404,18 @@ std::optional<std::string> loop_allocations_failure(const std::string& process, 
          (plugin_law ? " (law " + law + ")" : "");
 }
 
-void judge_loop_allocations(nlohmann::json& summary, const std::string& process, int64_t allocations) {
-  if (auto why = loop_allocations_failure(process, allocations)) {
-    summary["passed"] = false;
-    summary["failures"].push_back(*why);
-  }
+void judge_loop_allocations(Summary& summary, const std::string& process, int64_t allocations) {
+  if (auto why = loop_allocations_failure(process, allocations)) summary.fail(*why);
+}
+
+void write_summary(const std::string& path, const Summary& summary) { write_json(path, summary); }
+
+Summary read_summary(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read (" + std::strerror(errno) + ")");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded()) throw std::runtime_error(path + ": not JSON (expected a summary.json)");
+  return summary_from_json(j, path);
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

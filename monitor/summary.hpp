@@ -1,5 +1,6 @@
 #pragma once
-// summary.json: the contract between runs, reports and tests (keys documented in the README).
+// summary.json: the contract between runs, reports and tests (its record: monitor/summary_record.hpp; its
+// keys: docs/summary_json.md).
 //
 // The same function summarises an offline lockstep run, a live real-time run and a replayed log; they
 // differ only in where the Trace and the timing reports come from.
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "common/histogram.hpp"
+#include "monitor/summary_record.hpp"
 #include "monitor/trace.hpp"
 
 namespace hddservo::monitor {
@@ -68,7 +70,8 @@ struct RunInfo {
 // (measured - target), each window starting inhibited: samples, inhibited, inhibit_ratio,
 // over_threshold, writes_over_threshold (|PES| over the threshold while write was still enabled: the
 // gate's one-sample latency). Null when the run has no gate.
-nlohmann::json write_gate_summary(const Trace& trace, const std::vector<SeekRecord>& seeks, const RunInfo& info);
+Nullable<WriteGateSection> write_gate_summary(const Trace& trace, const std::vector<SeekRecord>& seeks,
+                                              const RunInfo& info);
 
 // RunInfo travels in the log (the monitor's run_info event) so that a replay needs nothing but the log.
 nlohmann::json run_info_to_json(const RunInfo& info, double sample_time_s, int64_t expected_samples);
@@ -89,7 +92,7 @@ std::vector<double> following_pes(const Trace& trace, const std::vector<SeekReco
 // equal runs.
 std::string trace_digest(const Trace& trace);
 
-nlohmann::json summarize(const Trace& trace, const std::vector<SeekRecord>& seeks,
+Summary summarize(const Trace& trace, const std::vector<SeekRecord>& seeks,
                          const std::vector<LoopTimingStats>& timing, const RunInfo& info);
 
 // The failure add_safety records when the plant sent no safety report (a launcher that finds the report
@@ -101,12 +104,12 @@ inline constexpr const char* kNoSafetyReport = "the plant sent no safety report"
 // and the sample. A null report (no "safety" event arrived) is recorded as such and fails too. The report's
 // "emulator" object (the plant's stall record: emulator_stalls, emulator_stall_wall_s, ...) goes to
 // summary.json's `plant` section instead.
-void add_safety(nlohmann::json& summary, const nlohmann::json& safety);
+void add_safety(Summary& summary, const nlohmann::json& safety);
 
 // The plant's safety report found where the monitor's summary lacks it (the launcher's copy of the
 // "safety" event, from a split launch's drive bus): the kNoSafetyReport failure is withdrawn and the report
 // is judged as add_safety judges the monitor's.
-void take_safety_report(nlohmann::json& summary, const nlohmann::json& safety);
+void take_safety_report(Summary& summary, const nlohmann::json& safety);
 
 // The rule of every real-time loop: it never allocates after start-up. A loop that did fails the run; the
 // failure names the process, and the law when it is a plugin's ("plugin:..."), whose allocations are its
@@ -114,11 +117,16 @@ void take_safety_report(nlohmann::json& summary, const nlohmann::json& safety);
 std::optional<std::string> loop_allocations_failure(const std::string& process, int64_t allocations,
                                                     const std::string& law = "");
 // The same rule applied to a summary, for a loop whose timing report only the launcher receives (the
-// relay of a split launch): passed false and the failure appended when it allocated.
-void judge_loop_allocations(nlohmann::json& summary, const std::string& process, int64_t allocations);
+// relay of a split launch): the failure appended when it allocated.
+void judge_loop_allocations(Summary& summary, const std::string& process, int64_t allocations);
 
 // Writes JSON with a trailing newline, atomically (a temporary file in the same folder, fsync, rename);
 // throws std::runtime_error naming the file and the system's error (strerror), leaving no partial file.
 void write_json(const std::string& path, const nlohmann::json& j);
+// summary.json, the record as JSON (summary_record.hpp), written as write_json writes.
+void write_summary(const std::string& path, const Summary& summary);
+// A summary.json file read back through the record: throws std::runtime_error naming the file when it cannot
+// be read or parsed, SummaryKeyError (with the file and the key's path) when it does not match the record.
+Summary read_summary(const std::string& path);
 
 }  // namespace hddservo::monitor

@@ -284,7 +284,7 @@ nlohmann::json TraceBuilder::gap_runs() const {
           {"reference", missing_runs(have_reference_, last_position_, 0).second}};
 }
 
-void add_completeness(nlohmann::json& summary, const TraceBuilder& b, const RunEnd& end) {
+void add_completeness(Summary& summary, const TraceBuilder& b, const RunEnd& end) {
   const int64_t expected = b.expected_samples();
   const int64_t seen = b.positions_seen();
   const bool reached_end = expected > 0 && b.last_position_seq() == expected - 1;
@@ -294,15 +294,12 @@ void add_completeness(nlohmann::json& summary, const TraceBuilder& b, const RunE
   const int64_t lost_positions = plant_skipped < 0 ? missing : std::max<int64_t>(0, missing - plant_skipped);
   const int64_t lost_truth = b.truth_lost();
   const bool whole = lost_positions == 0 && lost_truth == 0;
-  summary["completed"] = completed;
-  summary["ended_early"] = false;  // the launcher sets it when a process ended before the run did
-  summary["samples_expected"] = expected;
-  summary["samples_seen"] = seen;
-  summary["log_complete"] = whole;
-  auto fail = [&summary](const std::string& why) {
-    summary["passed"] = false;
-    summary["failures"].push_back(why);
-  };
+  summary.completed = completed;
+  summary.ended_early = false;  // the launcher sets it when a process ended before the run did
+  summary.samples_expected = expected;
+  summary.samples_seen = seen;
+  summary.log_complete = whole;
+  auto fail = [&summary](const std::string& why) { summary.fail(why); };
   if (!reached_end)
     fail(end.source + " ends at sample " + std::to_string(b.last_position_seq()) + " of " + std::to_string(expected) +
          " (samples 0.." + std::to_string(expected - 1) + "): it did not reach its last sample");
@@ -313,22 +310,31 @@ void add_completeness(nlohmann::json& summary, const TraceBuilder& b, const RunE
          " truth samples lost (gaps by channel and seq in `gaps`)");
 }
 
-void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder) {
+void add_message_counts(Summary& summary, const TraceBuilder& builder) {
   const MessageCounts& c = builder.counts();
-  summary["messages"] = {{"positions", c.positions},   {"truths", c.truths},         {"controls", c.controls},
-                         {"references", c.references}, {"timing_reports", c.timing_reports},
-                         {"events", c.events},         {"duplicates", c.duplicates}, {"out_of_order", c.out_of_order},
-                         {"bad_values", c.bad_values}, {"non_finite_positions", c.non_finite_positions},
-                         {"non_finite_truths", c.non_finite_truths}, {"unknown", c.unknown},  {"out_of_run", c.out_of_run},
-                         {"bad_key", c.bad_key},
-                         {"positions_from_truth", c.positions_from_truth}, {"controls_from_truth", c.controls_from_truth}};
+  summary.messages = MessagesSection{.positions = c.positions,
+                                     .truths = c.truths,
+                                     .controls = c.controls,
+                                     .references = c.references,
+                                     .timing_reports = c.timing_reports,
+                                     .events = c.events,
+                                     .duplicates = c.duplicates,
+                                     .out_of_order = c.out_of_order,
+                                     .bad_values = c.bad_values,
+                                     .non_finite_positions = c.non_finite_positions,
+                                     .non_finite_truths = c.non_finite_truths,
+                                     .unknown = c.unknown,
+                                     .out_of_run = c.out_of_run,
+                                     .bad_key = c.bad_key,
+                                     .positions_from_truth = c.positions_from_truth,
+                                     .controls_from_truth = c.controls_from_truth};
   const int64_t plant_skipped = builder.plant_overruns();
   const int64_t missing = builder.skipped_samples();
-  summary["skipped_samples"] = plant_skipped < 0 ? nlohmann::json(nullptr) : nlohmann::json(plant_skipped);
-  summary["monitor_lost_samples"] = plant_skipped < 0 ? missing : std::max<int64_t>(0, missing - plant_skipped);
-  summary["skipped_runs"] = builder.skipped_runs();
-  summary["gaps"] = builder.gaps();
-  summary["gap_runs"] = builder.gap_runs();
+  summary.skipped_samples = plant_skipped < 0 ? Nullable<int64_t>() : Nullable<int64_t>(plant_skipped);
+  summary.monitor_lost_samples = plant_skipped < 0 ? missing : std::max<int64_t>(0, missing - plant_skipped);
+  summary.skipped_runs = builder.skipped_runs().get<std::vector<SampleRun>>();
+  summary.gaps = builder.gaps().get<PerChannel<std::vector<SampleRun>>>();
+  summary.gap_runs = builder.gap_runs().get<PerChannel<int64_t>>();
 }
 
 nlohmann::json TraceBuilder::skipped_runs() const {

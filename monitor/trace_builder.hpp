@@ -37,17 +37,17 @@ class TraceBuilder;
 // summary.json, from what a builder received. skipped_samples is the plant's own count (its timing
 // report's overruns; null when no plant report arrived); monitor_lost_samples counts the samples with no
 // position at the monitor beyond those (messages lost on the way or by the monitor itself), never mixed in.
-void add_message_counts(nlohmann::json& summary, const TraceBuilder& builder);
+void add_message_counts(Summary& summary, const TraceBuilder& builder);
 
 // How far a run got, and whether what the monitor holds of it is whole (summary.json's `completed`,
-// `samples_expected`, `samples_seen`, `log_complete`). Sets `passed` false with a failure naming why
+// `samples_expected`, `samples_seen`, `log_complete`). Adds a failure naming why
 // whenever the run did not reach its last sample, the plant did not report its stop, or samples were
 // lost (positions beyond the plant's own overruns, or truth of published samples).
 struct RunEnd {
   bool plant_stopped = false;  // the plant's "stopped" event arrived
   std::string source;          // "the run" (live) or "the log FILE" (replay), for the failure texts
 };
-void add_completeness(nlohmann::json& summary, const TraceBuilder& builder, const RunEnd& end);
+void add_completeness(Summary& summary, const TraceBuilder& builder, const RunEnd& end);
 
 // The most runs skipped_runs() lists (a reader that must have them all, such as a replay of a launch's
 // gaps, checks the count against it).

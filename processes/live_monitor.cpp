@@ -129,25 +129,24 @@ int LiveMonitor::finish(const plant::PlantModel* plant_model) {
   if (write_failures_.empty() && !ingest_.log_error().empty()) write_failed(ingest_.log_error());
   const monitor::Trace trace = builder_.finish();
   const auto seeks = monitor::seeks_from_trace(trace, spec_.initial_position);
-  nlohmann::json summary = monitor::summarize(trace, seeks, builder_.timing(), info_);
+  monitor::Summary summary = monitor::summarize(trace, seeks, builder_.timing(), info_);
   monitor::add_message_counts(summary, builder_);
-  summary["events"] = events_.to_json();
+  summary.events = events_.to_json();
   monitor::add_safety(summary, events_.safety);
   monitor::add_completeness(summary, builder_, {.plant_stopped = events_.plant_stopped, .source = "the run"});
-  if (!intake_json.is_null()) summary["monitor_intake"] = intake_json;
+  if (!intake_json.is_null()) summary.monitor_intake = intake_json;
   // An incomplete log fails the run by name; the trace and the summary are written after it, so their
   // own failures reach the launcher as events only.
-  summary["log_write_error"] = nullptr;
+  summary.log_write_error = monitor::Nullable<std::string>();
   if (!ingest_.log_error().empty()) {
-    summary["log_write_error"] = write_failures_.front();  // the log's, with the folder as the user named it
-    summary["passed"] = false;
-    summary["failures"].push_back(write_failures_.front());
+    summary.log_write_error = write_failures_.front();  // the log's, with the folder as the user named it
+    summary.fail(write_failures_.front());
   }
   const std::string& out_dir = outputs_.out_dir;
-  if (!attempt([&] { monitor::write_json(out_dir + "/summary.json", summary); }))
+  if (!attempt([&] { monitor::write_summary(out_dir + "/summary.json", summary); }))
     // The verdict's core goes to the launcher instead (a "summary_unwritten" event), so that the run's
     // verdict still has its measurements, the write gate and the plant's safety report.
-    publish_event(bus_, kMonitor, "monitor", "summary_unwritten", monitor::summary_core(summary).dump());
+    publish_event(bus_, kMonitor, "monitor", "summary_unwritten", monitor::summary_core(nlohmann::json(summary)).dump());
   attempt([&] { scenario::write_trace_csv(out_dir + "/trace.csv", trace); });
   if (options_.plots)
     attempt([&] {

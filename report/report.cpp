@@ -649,6 +649,9 @@ RunDirectory read_run_directory(const std::string& dir) {
   }
   if (!r.summary.is_object() || !r.summary.contains("sample_time_s") || !r.summary["sample_time_s"].is_number())
     throw std::runtime_error(summary_path.string() + ": sample_time_s: expected a number (not a summary.json?)");
+  // Every key the page reads is one of the record's (monitor/summary_record.hpp): a file that is not one
+  // is refused here, naming the key, rather than drawn with holes.
+  (void)monitor::summary_from_json(r.summary, summary_path.string());
   if (fs::exists(base / "trace.csv"))
     r.trace = read_trace_csv((base / "trace.csv").string(), r.summary["sample_time_s"].get<double>());
   r.scenario_yaml = read_text(base / "scenario.yaml");

@@ -32,20 +32,17 @@ SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t
   r.summary = monitor::summarize(r.trace, r.seeks, {}, info);
   // Lockstep runs every sample in one process: complete by construction.
   const auto n = static_cast<int64_t>(r.trace.size());
-  r.summary["completed"] = n == spec.samples();
-  r.summary["samples_expected"] = spec.samples();
-  r.summary["samples_seen"] = n;
-  r.summary["log_complete"] = true;
-  r.summary["safety"] = nlohmann::json::parse(safety);
+  r.summary.completed = n == spec.samples();
+  r.summary.samples_expected = spec.samples();
+  r.summary.samples_seen = n;
+  r.summary.log_complete = true;
+  r.summary.safety = nlohmann::json::parse(safety);
   // A law plugin that allocated in update() breaks the real-time rule the loop's counter enforces live.
-  if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty()) {
-    r.summary["passed"] = false;
-    r.summary["failures"].push_back(why);
-  }
+  if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty()) r.summary.fail(why);
   if (plant_skips != nullptr) {
     int64_t skipped = 0;
     for (const auto& run : *plant_skips) skipped += run.second;
-    r.summary["plant_skips_replayed"] = {{"runs", plant_skips->size()}, {"samples", skipped}};
+    r.summary.plant_skips_replayed = monitor::PlantSkipsReplayed{.runs = static_cast<int64_t>(plant_skips->size()), .samples = skipped};
   }
   return r;
 }

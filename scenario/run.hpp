@@ -10,7 +10,7 @@ namespace hddservo::scenario {
 struct SimResult {
   Trace trace;
   std::vector<monitor::SeekRecord> seeks;
-  nlohmann::json summary;
+  monitor::Summary summary;
 };
 
 // `plant_skips`: replay a launch's skipped samples offline (LockstepOptions::plant_skips); the summary then

@@ -14,6 +14,7 @@ hdd_tool(reproduce_cnf hdd_experiments)
 hdd_tool(reproduce_fssmc hdd_experiments)
 hdd_tool(reproduce_shim hdd_experiments)
 hdd_tool(report hdd_scenario)
+hdd_tool(summary_keys hdd_monitor)  # summary.json's key list for docs/summary_json.md
 hdd_tool(loop hdd_scenario)
 # servo import-law: a .mat file's discrete state-space controller as a law: state_space file (matio).
 add_library(hdd_import_law STATIC ${CMAKE_CURRENT_SOURCE_DIR}/import_law.cpp)

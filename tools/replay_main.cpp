@@ -37,16 +37,20 @@ int main(int argc, char** argv) {
     const monitor::Trace trace = builder.finish();
     if (trace.size() == 0) throw std::runtime_error(log_path + ": the log holds no position samples");
     const auto seeks = monitor::seeks_from_trace(trace, info.initial_position);
-    nlohmann::json summary = monitor::summarize(trace, seeks, builder.timing(), info);
+    monitor::Summary summary = monitor::summarize(trace, seeks, builder.timing(), info);
     monitor::add_message_counts(summary, builder);
     nlohmann::json events = nlohmann::json::array();  // as the live monitor lists them
     for (const auto& e : r.events)
       if (e.kind != "run_info") events.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
-    summary["events"] = events;
+    summary.events = events;
     // corrupt_bytes: bytes the reader skipped to resynchronise on the next whole event (at corrupt_runs
     // places); truncated_bytes: a last event cut off by the end of the file (the log is then cut there).
-    summary["log"] = {{"path", log_path},           {"events", r.events_read},         {"other_channels", r.other_channels},
-                      {"corrupt_bytes", r.corrupt_bytes}, {"corrupt_runs", r.corrupt_runs}, {"truncated_bytes", r.truncated_bytes}};
+    summary.log = monitor::LogSection{.path = log_path,
+                                      .events = r.events_read,
+                                      .other_channels = r.other_channels,
+                                      .corrupt_bytes = r.corrupt_bytes,
+                                      .corrupt_runs = r.corrupt_runs,
+                                      .truncated_bytes = r.truncated_bytes};
     if (r.corrupt_bytes > 0)
       spdlog::warn("servo replay: {}: {} corrupt bytes skipped at {} places (resynchronised on the next event)", log_path,
                    r.corrupt_bytes, r.corrupt_runs);
@@ -61,11 +65,11 @@ int main(int argc, char** argv) {
     monitor::add_safety(summary, safety);
     monitor::add_completeness(summary, builder, {.plant_stopped = plant_stopped, .source = "the log " + log_path});
     std::filesystem::create_directories(out_dir);
-    monitor::write_json(out_dir + "/summary.json", summary);
+    monitor::write_summary(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
     if (plots)
       for (const auto& f : scenario::write_run_plots(out_dir, trace, seeks, info, nullptr)) spdlog::info("wrote {}", f);
-    std::cout << summary.dump(2) << "\n";
+    std::cout << summary.as_json().dump(2) << "\n";
     // The run's scenario.yaml and machine.json, when they sit next to the log, travel with the replay.
     for (const char* f : {"scenario.yaml", "machine.json"}) {
       const auto from = std::filesystem::path(log_path).parent_path() / f, to = std::filesystem::path(out_dir) / f;
@@ -74,8 +78,8 @@ int main(int argc, char** argv) {
     }
     spdlog::info("wrote {}/summary.json", out_dir);
     if (report) spdlog::info("wrote {}", report::write_report(out_dir));
-    if (!summary["passed"].get<bool>()) {
-      for (const auto& f : summary["failures"]) spdlog::error("servo replay: {}", f.get<std::string>());
+    if (!summary.passed()) {
+      for (const auto& f : summary.failures) spdlog::error("servo replay: {}", f);
       return 1;
     }
     return 0;

@@ -74,9 +74,8 @@ int main(int argc, char** argv) {
           throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(n_cases) + ", got " + cases);
         which.push_back(c);
       }
-      nlohmann::json rows = nlohmann::json::array();
-      nlohmann::json mean = nlohmann::json::object(), worst = nlohmann::json::object();
-      const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp", "rpe_pp_pct_tp", "total_3sigma"};
+      std::vector<monitor::CaseRow> rows;
+      monitor::CaseScores mean, worst;
       Progress progress("IEEJ plant variations", static_cast<int64_t>(which.size()));
       int64_t finished = 0;
       for (int c : which) {
@@ -85,30 +84,37 @@ int main(int argc, char** argv) {
         scenario::ScenarioSpec case_spec = scenario::load_scenario(scenario_path, oc);
         case_spec.controller_config = spec.controller_config;  // --controller's, if given
         const scenario::SimResult rc = scenario::simulate(case_spec);
-        nlohmann::json row = {{"case", c}, {"label", plant::ieej_variation_label(c, version)},
-                              {"benchmark_label", c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal")}, {"passed", rc.summary["passed"]},
-                              {"law_errors", rc.summary["law_errors"]}};
-        for (const auto& k : keys)
-          if (rc.summary["pes"].contains(k)) {
-            const double v = rc.summary["pes"][k];
-            row[k] = v;
-            mean[k] = mean.value(k, 0.0) + v / static_cast<double>(which.size());
-            worst[k] = std::max(worst.value(k, -1e300), v);
-          }
-        progress.update(++finished, fmt::format("case {}: PES 3-sigma {:.2f} % TP", c,
-                                                rc.summary["pes"].value("total_3sigma_pct_tp", 0.0)));
+        monitor::CaseRow row{.case_number = c,
+                             .label = plant::ieej_variation_label(c, version),
+                             .benchmark_label = c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal"),
+                             .passed = rc.summary.passed(),
+                             .law_errors = rc.summary.law_errors.value_or(0),
+                             .scores = {}};
+        const monitor::PesSection& pes = rc.summary.pes.value();
+        // Each score the case has, with the running mean and the worst over the cases.
+        const auto score = [&](std::optional<double> monitor::CaseScores::*key, std::optional<double> v) {
+          if (!v) return;
+          row.scores.*key = *v;
+          mean.*key = (mean.*key).value_or(0.0) + *v / static_cast<double>(which.size());
+          worst.*key = std::max((worst.*key).value_or(-1e300), *v);
+        };
+        score(&monitor::CaseScores::total_3sigma_pct_tp, pes.total_3sigma_pct_tp);
+        score(&monitor::CaseScores::nrpe_3sigma_pct_tp, pes.nrpe_3sigma_pct_tp);
+        score(&monitor::CaseScores::rpe_pp_pct_tp, pes.rpe_pp_pct_tp);
+        score(&monitor::CaseScores::total_3sigma, pes.total_3sigma);
+        progress.update(++finished, fmt::format("case {}: PES 3-sigma {:.2f} % TP", c, pes.total_3sigma_pct_tp.value_or(0.0)));
         rows.push_back(row);
       }
       progress.finish();
-      r.summary["cases"] = rows;
-      r.summary["cases_mean"] = mean;
-      r.summary["cases_worst"] = worst;
+      r.summary.cases = rows;
+      r.summary.cases_mean = mean;
+      r.summary.cases_worst = worst;
     }
-    monitor::write_json(out_dir + "/summary.json", r.summary);
-    std::cout << r.summary.dump(2) << "\n";
+    monitor::write_summary(out_dir + "/summary.json", r.summary);
+    std::cout << r.summary.as_json().dump(2) << "\n";
     spdlog::info("wrote {}/summary.json", out_dir);
     if (report) spdlog::info("wrote {}", report::write_report(out_dir));
-    return r.summary["passed"].get<bool>() ? 0 : 3;
+    return r.summary.passed() ? 0 : 3;
   } catch (const std::exception& e) {
     spdlog::error("servo sim: {}", e.what());
     return 2;

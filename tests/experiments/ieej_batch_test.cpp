@@ -61,7 +61,7 @@ TEST(IeejBatch, AgreesWithServoSim) {
       for (size_t k = 0; k < r.measured[0].size(); ++k) worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
       EXPECT_LT(worst, 1e-12) << "case " << c;
       std::printf("case %d: max |y_fast - y_sim| = %.3g track over %zu samples\n", c, worst, r.measured[0].size());
-      const nlohmann::json& pes = sim.summary["pes"];
+      const nlohmann::json pes = sim.summary.as_json()["pes"];
       ASSERT_EQ(pes["benchmark"]["first_sample"].get<int>(), 0);
       EXPECT_NEAR(r.metrics[0].nrpe_3sigma_pct_tp, pes["nrpe_3sigma_pct_tp"].get<double>(), 1e-9 * pes["nrpe_3sigma_pct_tp"].get<double>());
       EXPECT_NEAR(r.metrics[0].rpe_pp_pct_tp, pes["rpe_pp_pct_tp"].get<double>(), 1e-9 * pes["rpe_pp_pct_tp"].get<double>());
@@ -98,7 +98,7 @@ TEST(IeejBatch, AnyLawAgreesWithServoSim) {
     for (size_t k = 0; k < r.measured[1].size(); ++k) worst = std::max(worst, std::abs(r.measured[1][k] - sim.trace.measured[k]));
     EXPECT_LT(worst, 1e-12) << file;
     std::printf("%s, case 14: max |y_fast - y_sim| = %.3g track\n", file, worst);
-    const nlohmann::json& pes = sim.summary["pes"];
+    const nlohmann::json pes = sim.summary.as_json()["pes"];
     EXPECT_NEAR(r.metrics[1].nrpe_3sigma_pct_tp, pes["nrpe_3sigma_pct_tp"].get<double>(), 1e-9 * pes["nrpe_3sigma_pct_tp"].get<double>()) << file;
     EXPECT_NEAR(r.metrics[1].rpe_pp_pct_tp, pes["rpe_pp_pct_tp"].get<double>(), 1e-9 * pes["rpe_pp_pct_tp"].get<double>()) << file;
     EXPECT_NEAR(r.metrics[1].total_3sigma_pct_tp, pes["total_3sigma_pct_tp"].get<double>(), 1e-9 * pes["total_3sigma_pct_tp"].get<double>()) << file;

@@ -60,7 +60,7 @@ TEST(IeejExperiment, ScoredCaseIsServoSimOfThatVariation) {
   ov.variation_case = 14;
   ScenarioSpec spec = load_scenario(scenario, ov);
   spec.controller_config = tustin;
-  const nlohmann::json pes = simulate(spec).summary["pes"];
+  const nlohmann::json pes = simulate(spec).summary.as_json()["pes"];
   EXPECT_EQ(x.nrpe_3sigma, pes["nrpe_3sigma_pct_tp"].get<double>());
   EXPECT_EQ(x.rpe_pp, pes["rpe_pp_pct_tp"].get<double>());
   EXPECT_EQ(x.total_3sigma, pes["total_3sigma_pct_tp"].get<double>());
@@ -68,7 +68,7 @@ TEST(IeejExperiment, ScoredCaseIsServoSimOfThatVariation) {
   ov.variation_case = 0;
   ScenarioSpec nominal_spec = load_scenario(scenario, ov);
   nominal_spec.controller_config = tustin;
-  const nlohmann::json nominal = simulate(nominal_spec).summary["pes"];
+  const nlohmann::json nominal = simulate(nominal_spec).summary.as_json()["pes"];
   EXPECT_NE(x.nrpe_3sigma, nominal["nrpe_3sigma_pct_tp"].get<double>());
 }
 

@@ -61,7 +61,7 @@ RunFacts sample_facts() {
 
 TEST(RunRecord, ProcessesSectionNamesHowEachEndedAndWhichEndedEarly) {
   const RunFacts f = sample_facts();
-  json summary = {{"passed", true}, {"failures", json::array()}};
+  monitor::Summary summary;
   RunFacts with_write_failure = f;
   with_write_failure.events.push_back(event("monitor", "write_failed", "run.lcmlog: cannot write (No space left on device)"));
   add_processes_section(summary, with_write_failure, false);
@@ -86,7 +86,7 @@ TEST(RunRecord, ProcessesSectionNamesHowEachEndedAndWhichEndedEarly) {
                     {"ended_at_s", at_s(3 * kSecond, t0)}, {"stopped_by_launcher", false}, {"ended_early", false}}}}},
       {"plant_started_at_s", at_s(f.plant_started_ns, t0)},
       {"ended_early", true}};
-  EXPECT_EQ(summary, expected) << summary.dump(2);
+  EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
 TEST(RunRecord, ARunWhereEveryProcessEndedWellAndNothingWasCutShortStaysPassed) {
@@ -96,7 +96,7 @@ TEST(RunRecord, ARunWhereEveryProcessEndedWellAndNothingWasCutShortStaysPassed) 
   f.plant_done_ns = 2 * kSecond;
   f.processes["plant"] = child("plant", 3, W_EXITCODE(0, 0), 2 * kSecond, false);
   f.processes["controller"] = child("controller", 4, W_EXITCODE(0, 0), 3 * kSecond, true);
-  json summary = {{"passed", true}, {"failures", json::array()}};
+  monitor::Summary summary;
   add_processes_section(summary, f, false);
   EXPECT_EQ(summary["passed"], true);
   EXPECT_EQ(summary["ended_early"], false);
@@ -111,7 +111,7 @@ TEST(RunRecord, ARunWhereEveryProcessEndedWellAndNothingWasCutShortStaysPassed) 
 TEST(RunRecord, APlantStoppedByTheLauncherEndedEarlyEvenWithExitStatusZero) {
   RunFacts f;
   f.processes["plant"] = child("plant", 3, W_EXITCODE(0, 0), 2 * kSecond, true);
-  json summary = {{"passed", true}, {"failures", json::array()}};
+  monitor::Summary summary;
   add_processes_section(summary, f, false);
   EXPECT_EQ(summary["processes"]["plant"]["ended_early"], true);
   EXPECT_EQ(summary["passed"], false);
@@ -122,7 +122,9 @@ const char* kRetract =
     R"({"retracts":1,"cause":"watchdog","latched_seq":100,"last_good_seq":99,"parked":true,"parked_seq":150,"crash_stop_hits":0})";
 
 TEST(RunRecord, TheDrivesSafetyReportReplacesTheMissingOneAndIsJudged) {
-  json summary = {{"passed", false}, {"safety", nullptr}, {"failures", {monitor::kNoSafetyReport, "seek 1 never settled"}}};
+  monitor::Summary summary;
+  summary.safety = nullptr;
+  summary.failures = {monitor::kNoSafetyReport, "seek 1 never settled"};
   add_safety_from_the_plant(summary, {event("plant", "stopped", "{}"), event("plant", "safety", kRetract)});
   const json expected = {
       {"passed", false},
@@ -131,28 +133,29 @@ TEST(RunRecord, TheDrivesSafetyReportReplacesTheMissingOneAndIsJudged) {
       {"failures",
        {"seek 1 never settled",
         "plant: emergency retract (watchdog) latched at sample 100, no valid control since sample 99, parked at sample 150"}}};
-  EXPECT_EQ(summary, expected) << summary.dump(2);
+  EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
 TEST(RunRecord, TheMonitorsSafetyReportStandsAndAReportThatIsNotJsonIsNone) {
-  json monitors = {{"passed", true}, {"safety", json::parse(kRetract)}, {"failures", json::array()}};
+  monitor::Summary monitors;
+  monitors.safety = json::parse(kRetract);
   const json before = monitors;
   add_safety_from_the_plant(monitors, {event("plant", "safety", R"({"retracts":0,"crash_stop_hits":0})")});
   json expected = before;
   expected["safety_source"] = "monitor";
-  EXPECT_EQ(monitors, expected);
+  EXPECT_EQ(monitors.as_json(), expected);
 
   // A report that is not JSON is no report: the summary says it has none, from no one.
-  json own = {{"passed", false}, {"failures", json::array()}};
+  monitor::Summary own;
   add_safety_from_the_plant(own, {event("plant", "safety", "not json")});
-  EXPECT_EQ(own, json({{"passed", false}, {"safety", nullptr}, {"safety_source", nullptr}, {"failures", json::array()}}));
+  EXPECT_EQ(own.as_json(), json({{"passed", true}, {"safety", nullptr}, {"safety_source", nullptr}, {"failures", json::array()}}));
 }
 
 TEST(RunRecord, CpuSectionIsEachReapedProcessesTimeOverTheRunsWallTime) {
   RunFacts f = sample_facts();
   f.cpus_allowed = {{"plant", "1"}, {"controller", "0"}};
   f.scheduling = {{"plant", "SCHED_FIFO 80 x1"}};
-  json summary = json::object();
+  monitor::Summary summary;
   add_cpu_section(summary, f);
   // The plant ran 10 s of wall time; stress-ng is load, not part of the run.
   const json expected = {{"cpu",
@@ -160,8 +163,10 @@ TEST(RunRecord, CpuSectionIsEachReapedProcessesTimeOverTheRunsWallTime) {
                            {"monitor", {{"cpu_s", 2.0}, {"share", 0.2}, {"cpus_allowed", ""}, {"scheduling", ""}}},
                            {"plant", {{"cpu_s", 9.5}, {"share", 0.95}, {"cpus_allowed", "1"}, {"scheduling", "SCHED_FIFO 80 x1"}}},
                            {"refgen", {{"cpu_s", 0.25}, {"share", 0.025}, {"cpus_allowed", ""}, {"scheduling", ""}}}}},
-                         {"cpu_wall_s", 10.0}};
-  EXPECT_EQ(summary, expected) << summary.dump(2);
+                         {"cpu_wall_s", 10.0},
+                         {"passed", true},
+                         {"failures", json::array()}};
+  EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
 TEST(RunRecord, SplitSectionJudgesTheRelaysAllocationsAndListsThePlantEventsThatNeverCrossed) {
@@ -174,7 +179,8 @@ TEST(RunRecord, SplitSectionJudgesTheRelaysAllocationsAndListsThePlantEventsThat
   f.events = {event("relay", "counts", R"({"allocations":0})"), event("relay", "counts", R"({"allocations":3,"forwarded":10})"),
               event("plant", "started", "clock", 0, 100), event("plant", "parked", "head on the ramp", 900, 300)};
   f.relayed_plant_events = {{100, "started"}};
-  json summary = {{"passed", true}, {"failures", json::array()}, {"safety_source", "launcher"}};
+  monitor::Summary summary;
+  summary.safety_source = "launcher";
   add_split_section(summary, f);
   const json expected = {
       {"passed", false},
@@ -188,12 +194,12 @@ TEST(RunRecord, SplitSectionJudgesTheRelaysAllocationsAndListsThePlantEventsThat
         {"relay_outcome", "killed by signal Killed"},
         {"plant_events_not_relayed", {"parked (sample 900): head on the ramp"}},
         {"safety_from_the_drive", true}}}};
-  EXPECT_EQ(summary, expected) << summary.dump(2);
+  EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
   // Not a split launch: no section, no judgement.
-  json plain = {{"passed", true}};
+  monitor::Summary plain;
   f.split = false;
   add_split_section(plain, f);
-  EXPECT_EQ(plain, json({{"passed", true}}));
+  EXPECT_EQ(plain.as_json(), json({{"passed", true}, {"failures", json::array()}}));
 }
 
 TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNoneWasAsked) {
@@ -209,9 +215,10 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
   r.restored = true;
   f.shield = r;
   f.loop_threads = {{"controller", 1}, {"plant", 1}};
-  json summary = {{"passed", true}};
+  monitor::Summary summary;
   add_shield_section(summary, f);
   const json expected = {{"passed", true},
+                         {"failures", json::array()},
                          {"shield",
                           {{"cpu", 1},
                            {"applied", true},
@@ -223,37 +230,39 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
                            {"restored", true},
                            {"problems", json::array()},
                            {"loop_threads", {{"controller", 1}, {"plant", 1}}}}}};
-  EXPECT_EQ(summary, expected) << summary.dump(2);
+  EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
   // Asked for but not applied: the reason, nothing moved, no loop threads; the run's verdict untouched.
   ShieldReport refused;
   refused.cpu = 1;
   refused.problems = {"no cgroup v1 cpuset at /sys/fs/cgroup/cpuset"};
   f.shield = refused;
   f.loop_threads.clear();
-  json not_applied = {{"passed", true}};
+  monitor::Summary not_applied;
   add_shield_section(not_applied, f);
-  EXPECT_EQ(not_applied, json::parse(R"({"passed":true,"shield":{"cpu":1,"applied":false,"tasks_moved":0,
+  EXPECT_EQ(not_applied.as_json(), json::parse(R"({"passed":true,"failures":[],"shield":{"cpu":1,"applied":false,"tasks_moved":0,
       "tasks_unmovable":[],"tasks_gone":0,"irqs_moved":0,"irqs_unmovable":[],"restored":false,
       "problems":["no cgroup v1 cpuset at /sys/fs/cgroup/cpuset"],"loop_threads":{}}})"))
       << not_applied.dump(2);
   // Not asked for (the default, --no-shield, --lockstep, --no-rt): null.
   f.shield.reset();
-  json none = {{"passed", true}};
+  monitor::Summary none;
   add_shield_section(none, f);
-  EXPECT_EQ(none, json({{"passed", true}, {"shield", nullptr}}));
+  EXPECT_EQ(none.as_json(), json({{"passed", true}, {"failures", json::array()}, {"shield", nullptr}}));
 }
 
 TEST(RunRecord, WithoutTheMonitorsSummaryTheLauncherWritesItsOwnWithTheCoreTheMonitorSent) {
-  const json own = summary_or_launchers_own(json(), {}, 5000);
+  const json own = summary_or_launchers_own(json(), {}, 5000).as_json();
   EXPECT_EQ(own, json({{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", 5000},
                        {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}}));
-  const json core = summary_or_launchers_own(json::parse("[1]"), {event("monitor", "summary_unwritten", R"({"samples":4999,"passed":true})")}, 5000);
+  const json core =
+      summary_or_launchers_own(json::parse("[1]"), {event("monitor", "summary_unwritten", R"({"samples":4999,"passed":true})")}, 5000)
+          .as_json();
   EXPECT_EQ(core, json({{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", 5000}, {"samples", 4999},
                         {"failures",
                          {"no summary from the monitor: it ended before writing one (the launcher wrote this one)",
                           "summary.json: the monitor could not write it; this summary holds its core (the launcher's copy)"}}}));
-  const json monitors = {{"passed", true}};
-  EXPECT_EQ(summary_or_launchers_own(monitors, {}, 5000), monitors);
+  const json monitors = {{"passed", true}, {"failures", json::array()}};
+  EXPECT_EQ(summary_or_launchers_own(monitors, {}, 5000).as_json(), monitors);
 }
 
 TEST(RunRecord, AProcessFaultCarriedOutFailsTheRunAndIsRecordedWithItsTime) {
@@ -262,7 +271,7 @@ TEST(RunRecord, AProcessFaultCarriedOutFailsTheRunAndIsRecordedWithItsTime) {
   FaultSchedule schedule(transport::parse_faults({"kill:controller@0.5"}), 2e-4, 1.0);
   EXPECT_EQ(schedule.poll(kSecond / 4, 0, [](const std::string&) { return pid_t{-1}; }), kSecond / 2);  // not due yet
   schedule.poll(kSecond / 2, 0, [](const std::string&) { return pid_t{-1}; });
-  json summary = {{"passed", true}, {"failures", json::array()}};
+  monitor::Summary summary;
   std::ostringstream out;
   add_faults_section(summary, schedule, RunFacts{}, out);
   const json process = {{"spec", "kill:controller@0.5"}, {"kind", "kill"}, {"process", "controller"}, {"signal", "SIGKILL"},
@@ -275,13 +284,17 @@ TEST(RunRecord, AProcessFaultCarriedOutFailsTheRunAndIsRecordedWithItsTime) {
         "fault's time"}},
       {"faults",
        {{"specs", {"kill:controller@0.5"}}, {"process", {process}}, {"injected", json::array()}, {"observed", json::object()}}}};
-  EXPECT_EQ(summary, expected) << summary.dump(2);
+  EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
   EXPECT_EQ(out.str(), "fault " + process.dump() + "\n");
 }
 
 TEST(RunRecord, TheVerdictListsEveryFailureAndWriteErrorAndExitsOne) {
-  const json summary = {{"samples", 5000}, {"rt", true}, {"pes", {{"total_3sigma", 0.125}}}, {"plant", {{"output_unit", "track"}}},
-                        {"failures", {"refgen: exit status 1"}}};
+  monitor::Summary summary;
+  summary.samples = 5000;
+  summary.rt = true;
+  summary.pes.emplace().total_3sigma = 0.125;
+  summary.plant.emplace().output_unit = "track";
+  summary.failures = {"refgen: exit status 1"};
   std::ostringstream out;
   bool report_asked = false;
   const int status = print_verdict(out, summary, "demo", {"/o/summary.json", "/o/run.lcmlog"}, false, {"/o/summary.json: cannot write"},
@@ -296,7 +309,9 @@ TEST(RunRecord, TheVerdictListsEveryFailureAndWriteErrorAndExitsOne) {
             "summary: /o/summary.json (NOT WRITTEN)\nlog:     /o/run.lcmlog\n"
             "FAILED:\n  - refgen: exit status 1\n  - /o/summary.json: cannot write\n");
   std::ostringstream ok;
-  const json passed = {{"samples", 10}, {"rt", false}, {"failures", json::array()}};
+  monitor::Summary passed;
+  passed.samples = 10;
+  passed.rt = false;
   EXPECT_EQ(print_verdict(ok, passed, "demo", {"/o/summary.json", "/o/run.lcmlog"}, true, {},
                           []() -> std::optional<std::string> { return "/o/report.html"; }),
             0);

@@ -40,7 +40,7 @@ TEST(HonestSummary, ALostTruthBatchIsAGapNotPositionZero) {
   EXPECT_EQ(b.truth_lost(), 25);
   EXPECT_EQ(b.gaps()["truth"], nlohmann::json::parse("[[25, 25]]"));
   EXPECT_EQ(b.gaps()["position"], nlohmann::json::array());
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_completeness(s, b, {.plant_stopped = true, .source = "the log x.lcmlog"});
   EXPECT_TRUE(s["completed"].get<bool>());
   EXPECT_FALSE(s["log_complete"].get<bool>());
@@ -76,7 +76,7 @@ TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted)
   for (int64_t k : {30, 35, 36, 38, 39}) EXPECT_EQ(t.measured[static_cast<size_t>(k)], measured(k)) << k;
   EXPECT_EQ(t.measured[37], measured(36)) << "the lost sample holds the last value";
   EXPECT_EQ(b.gaps()["position"], nlohmann::json::parse("[[37, 1]]"));
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_message_counts(s, b);
   EXPECT_EQ(s["messages"]["positions_from_truth"], 8);
   EXPECT_EQ(s["monitor_lost_samples"], 1);
@@ -116,7 +116,7 @@ TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted)
     whole.on_reference(k, 1000.0, 1000.0, 0.0, false, 0);
   }
   whole.on_timing(plant);
-  nlohmann::json w = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary w;
   add_completeness(w, whole, {.plant_stopped = true, .source = "the run"});
   EXPECT_TRUE(w["passed"].get<bool>()) << w.dump();
   EXPECT_TRUE(w["log_complete"].get<bool>());
@@ -128,7 +128,7 @@ TEST(HonestSummary, GapRunsCountEveryRunWhereGapsListTheFirstThousand) {
   std::vector<int64_t> every_third;
   for (int64_t k = 1; k < 4500; k += 3) every_third.push_back(k);  // 1,500 one-sample runs
   const TraceBuilder b = run(4500, 4500, {}, every_third, 0);
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_message_counts(s, b);
   ASSERT_EQ(s["gaps"]["position"].size(), 1000u);
   EXPECT_EQ(s["gaps"]["position"][999], nlohmann::json::parse("[2998, 1]"));
@@ -139,7 +139,7 @@ TEST(HonestSummary, GapRunsCountEveryRunWhereGapsListTheFirstThousand) {
 TEST(HonestSummary, TheMonitorsLossesAreTheirOwnKeyNotThePlantsSkippedSamples) {
   // The plant skipped 2 samples (its timing report says so); the monitor has 6 samples with no position.
   const TraceBuilder b = run(100, 100, {}, {10, 11, 40, 41, 42, 43}, 2);
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_message_counts(s, b);
   EXPECT_EQ(s["skipped_samples"], 2);
   EXPECT_EQ(s["monitor_lost_samples"], 4);
@@ -154,7 +154,7 @@ TEST(HonestSummary, TheMonitorsLossesAreTheirOwnKeyNotThePlantsSkippedSamples) {
 
 TEST(HonestSummary, ARunCutShortIsNotCompletedAndDoesNotPass) {
   const TraceBuilder b = run(75000, 19891, {}, {}, 0);
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_completeness(s, b, {.plant_stopped = false, .source = "the log half.lcmlog"});
   EXPECT_FALSE(s["completed"].get<bool>());
   EXPECT_FALSE(s["passed"].get<bool>());
@@ -165,14 +165,14 @@ TEST(HonestSummary, ARunCutShortIsNotCompletedAndDoesNotPass) {
   EXPECT_NE(f.find("did not report a clean stop"), std::string::npos) << f;
   // A whole run passes this check.
   const TraceBuilder whole = run(500, 500, {}, {}, 0);
-  nlohmann::json w = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary w;
   add_completeness(w, whole, {.plant_stopped = true, .source = "the run"});
   EXPECT_TRUE(w["passed"].get<bool>()) << w.dump();
   EXPECT_TRUE(w["completed"].get<bool>());
 }
 
 TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_safety(s, nlohmann::json::parse(R"({"retracts": 1, "cause": "watchdog", "latched_seq": 4242,
       "last_good_seq": 4231, "parked": true, "parked_seq": 5300, "crash_stop_hits": 0})"));
   EXPECT_FALSE(s["passed"].get<bool>());
@@ -180,7 +180,7 @@ TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
   EXPECT_NE(f.find("watchdog"), std::string::npos) << f;
   EXPECT_NE(f.find("4242"), std::string::npos) << f;
   EXPECT_EQ(s["safety"]["parked_seq"], 5300);
-  nlohmann::json quiet = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary quiet;
   add_safety(quiet, nlohmann::json::parse(R"({"retracts": 0, "crash_stop_hits": 0})"));
   EXPECT_TRUE(quiet["passed"].get<bool>());
 }
@@ -188,7 +188,8 @@ TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
 // The plant's report carries its emulator's stalls under "emulator" (plant/sample_clock.hpp): they are
 // filed in summary.json's `plant` section, beside the plant's name, and not left under `safety`.
 TEST(HonestSummary, TheEmulatorsStallsInThePlantsReportAreFiledUnderPlant) {
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}, {"plant", {{"name", "ieej_v1"}}}};
+  Summary s;
+  s.plant.emplace().name = "ieej_v1";
   add_safety(s, nlohmann::json::parse(R"({"retracts": 0, "crash_stop_hits": 0, "emulator": {"emulator_stalls": 2,
       "emulator_stall_wall_s": 0.051, "emulator_stall_max_s": 0.05, "emulator_stall_longest": [{"seq": 4000, "wall_s": 0.05},
       {"seq": 12, "wall_s": 0.001}]}})"));
@@ -248,7 +249,7 @@ TEST(HonestSummary, WithoutThePlantsReportEveryMissingPositionIsLost) {
     b.on_control(k, 0.0, 1000.0, 0, false);
     b.on_reference(k, 1000.0, 1000.0, 0.0, false, 0);
   }
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_message_counts(s, b);
   EXPECT_TRUE(s["skipped_samples"].is_null());
   EXPECT_EQ(s["monitor_lost_samples"], 3);
@@ -283,7 +284,7 @@ TEST(WriteGate, TheSummaryRunsTheGateOverTheFollowingWindows) {
   RunInfo info;
   info.write_fault_threshold = 0.15;
   info.write_reenable_samples = 5;
-  const nlohmann::json g = write_gate_summary(t, {}, info);
+  const nlohmann::json g = write_gate_summary(t, {}, info).value();
   // Inhibited: the first 5 (window start) and the 5 good ones after the spike; the spike was written.
   EXPECT_EQ(g["samples"], 200);
   EXPECT_EQ(g["inhibited"], 10);
@@ -291,7 +292,7 @@ TEST(WriteGate, TheSummaryRunsTheGateOverTheFollowingWindows) {
   EXPECT_EQ(g["writes_over_threshold"], 1);
   EXPECT_DOUBLE_EQ(g["inhibit_ratio"].get<double>(), 10.0 / 200.0);
   info.write_fault_threshold = 0.0;
-  EXPECT_TRUE(write_gate_summary(t, {}, info).is_null());
+  EXPECT_FALSE(write_gate_summary(t, {}, info).has_value());
 }
 
 
@@ -356,7 +357,7 @@ TEST(HonestSummary, ANonFinitePositionIsCountedAndKeptOutOfTheTrace) {
   EXPECT_EQ(b.counts().non_finite_truths, 1);
   EXPECT_EQ(b.counts().bad_values, 3);
   EXPECT_EQ(b.counts().positions, 12);
-  nlohmann::json s;
+  Summary s;
   add_message_counts(s, b);
   EXPECT_EQ(s["messages"]["non_finite_positions"], 2);
   EXPECT_EQ(s["messages"]["non_finite_truths"], 1);

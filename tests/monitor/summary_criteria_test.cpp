@@ -332,7 +332,7 @@ TEST(SummaryCriteria, TheWriteGateUsesTheConfiguredThresholdAndJudgesItsLimitAsO
 // fails with its text (cause, the samples, parked or not; the number of hits).
 TEST(SummaryCriteria, OneRetractOrOneCrashStopHitFailsAndNoneDoesNot) {
   auto with = [](const std::string& report) {
-    nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+    Summary s;
     add_safety(s, nlohmann::json::parse(report));
     return s;
   };

@@ -18,20 +18,24 @@ TEST(LoopAllocationsRule, AnyAllocationFailsAndNamesTheProcessAndAPluginLaw) {
 }
 
 TEST(LoopAllocationsRule, AppliedToASummaryItFailsTheRunOnlyWhenTheLoopAllocated) {
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   judge_loop_allocations(s, "relay", 0);
-  EXPECT_EQ(s, nlohmann::json({{"passed", true}, {"failures", nlohmann::json::array()}}));
+  EXPECT_EQ(s.as_json(), nlohmann::json({{"passed", true}, {"failures", nlohmann::json::array()}}));
   judge_loop_allocations(s, "relay", 4);
-  EXPECT_EQ(s, nlohmann::json({{"passed", false}, {"failures", {"relay: 4 heap allocations in the real-time loop"}}}));
+  EXPECT_EQ(s.as_json(), nlohmann::json({{"passed", false}, {"failures", {"relay: 4 heap allocations in the real-time loop"}}}));
 }
 
 TEST(TakeSafetyReport, TheMissingReportsFailureIsWithdrawnAndTheFoundReportJudged) {
-  nlohmann::json s = {{"passed", false}, {"failures", {"seek 2 never settled", kNoSafetyReport}}, {"safety", nullptr}};
+  Summary s;
+  s.failures = {"seek 2 never settled", kNoSafetyReport};
+  s.safety = nullptr;
   take_safety_report(s, {{"retracts", 0}, {"crash_stop_hits", 2}});
-  EXPECT_EQ(s, nlohmann::json({{"passed", false},
+  EXPECT_EQ(s.as_json(), nlohmann::json({{"passed", false},
                                {"failures", {"seek 2 never settled", "plant: the head struck a crash stop 2 times"}},
                                {"safety", {{"retracts", 0}, {"crash_stop_hits", 2}}}}));
-  nlohmann::json clean = {{"passed", false}, {"failures", {kNoSafetyReport}}, {"safety", nullptr}};
+  Summary clean;
+  clean.failures = {kNoSafetyReport};
+  clean.safety = nullptr;
   take_safety_report(clean, {{"retracts", 0}, {"crash_stop_hits", 0}});
   EXPECT_EQ(clean["failures"], nlohmann::json::array());
   EXPECT_EQ(clean["safety"], nlohmann::json({{"retracts", 0}, {"crash_stop_hits", 0}}));

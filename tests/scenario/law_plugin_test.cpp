@@ -37,10 +37,10 @@ TEST(LawPluginSim, TheExamplePluginRunsTheDemoAsPdLeadBitForBit) {
   ScenarioSpec builtin = load_scenario(kDemo);
   builtin.controller_config = Config::load_file(kSrc + "/config/controllers/pd_lead_skeleton.yaml");
   const SimResult a = simulate(builtin), b = simulate(plugin);
-  EXPECT_EQ(a.summary["law"], "pd_lead");
-  EXPECT_EQ(b.summary["law"], "plugin:pd_lead_plugin");
+  EXPECT_EQ(a.summary.as_json()["law"], "pd_lead");
+  EXPECT_EQ(b.summary.as_json()["law"], "plugin:pd_lead_plugin");
   EXPECT_EQ(monitor::trace_digest(a.trace), monitor::trace_digest(b.trace));
-  EXPECT_TRUE(b.summary["passed"].get<bool>()) << b.summary["failures"].dump();
+  EXPECT_TRUE(b.summary.as_json()["passed"].get<bool>()) << b.summary.as_json()["failures"].dump();
   // Plant overruns of 3 and 7 samples in following and one in the seek: the plant runs the predictions.
   const std::vector<std::pair<int64_t, int64_t>> skips = {{2550, 3}, {4000, 7}, {6100, 2}};
   const SimResult c = simulate(builtin, &skips), d = simulate(plugin, &skips);
@@ -60,12 +60,12 @@ TEST(LawPluginSim, TheExamplePluginRunsIeejFollowAsPdLeadBitForBit) {
   const ScenarioSpec builtin = load_scenario(kSrc + "/config/scenarios/ieej_follow_pd_lead.yaml", one_second);
   ASSERT_EQ(builtin.controller_config.string("law"), "pd_lead");
   const SimResult a = simulate(builtin), b = simulate(plugin);
-  EXPECT_EQ(a.summary["law"], "pd_lead");
-  EXPECT_EQ(b.summary["law"], "plugin:pd_lead_plugin");
-  EXPECT_EQ(a.summary["samples"], 26400);
+  EXPECT_EQ(a.summary.as_json()["law"], "pd_lead");
+  EXPECT_EQ(b.summary.as_json()["law"], "plugin:pd_lead_plugin");
+  EXPECT_EQ(a.summary.as_json()["samples"], 26400);
   EXPECT_EQ(monitor::trace_digest(a.trace), monitor::trace_digest(b.trace));
-  EXPECT_EQ(a.summary["pes"]["total_3sigma"], b.summary["pes"]["total_3sigma"]);
-  EXPECT_TRUE(a.summary["passed"].get<bool>()) << a.summary["failures"].dump();
+  EXPECT_EQ(a.summary.as_json()["pes"]["total_3sigma"], b.summary.as_json()["pes"]["total_3sigma"]);
+  EXPECT_TRUE(a.summary.as_json()["passed"].get<bool>()) << a.summary.as_json()["failures"].dump();
   const std::vector<std::pair<int64_t, int64_t>> skips = {{5000, 3}, {12000, 7}, {20000, 1}};
   const SimResult c = simulate(builtin, &skips), d = simulate(plugin, &skips);
   EXPECT_EQ(monitor::trace_digest(c.trace), monitor::trace_digest(d.trace));
@@ -88,11 +88,11 @@ TEST(LawPluginSim, SimAndMonitorNameThePluginAsTheControllerDoes) {
   EXPECT_EQ(law->name(), "plugin:pd_lead_plugin");   // the controller process's name
   EXPECT_EQ(law_name(built_here), law->name());       // the monitor's
   const SimResult r = simulate(built_here);
-  EXPECT_EQ(r.summary["law"], law->name());            // servo sim's
-  EXPECT_EQ(r.summary["law_library"], std::filesystem::path(library).lexically_normal().string());
+  EXPECT_EQ(r.summary.as_json()["law"], law->name());            // servo sim's
+  EXPECT_EQ(r.summary.as_json()["law_library"], std::filesystem::path(library).lexically_normal().string());
   const monitor::RunInfo info = run_info(built_here, model->info(), law_name(built_here), "launch");
   EXPECT_EQ(info.law, "plugin:pd_lead_plugin");
-  EXPECT_EQ(info.law_library, r.summary["law_library"]);
+  EXPECT_EQ(info.law_library, r.summary.as_json()["law_library"]);
   // Through the log's run_info event (what a replay reads) the library is kept.
   EXPECT_EQ(monitor::run_info_from_json(monitor::run_info_to_json(info, 2e-4, 10)).law_library, info.law_library);
   // The relative `library:` of the example's file resolves against the file's folder, absolutely.
@@ -102,7 +102,7 @@ TEST(LawPluginSim, SimAndMonitorNameThePluginAsTheControllerDoes) {
   ScenarioSpec builtin = load_scenario(kDemo, short_run);
   builtin.controller_config = Config::load_file(kSrc + "/config/controllers/pd_lead_skeleton.yaml");
   EXPECT_EQ(law_name(builtin), "pd_lead");
-  EXPECT_FALSE(simulate(builtin).summary.contains("law_library"));
+  EXPECT_FALSE(simulate(builtin).summary.as_json().contains("law_library"));
 }
 
 TEST(LawPluginSim, APluginThatAllocatesFailsTheRunByName) {
@@ -114,8 +114,8 @@ TEST(LawPluginSim, APluginThatAllocatesFailsTheRunByName) {
   ScenarioSpec bare = spec;
   bare.controller_config = Config(node, "allocating.yaml", "");
   const SimResult r = simulate(bare);
-  EXPECT_FALSE(r.summary["passed"].get<bool>());
-  const std::string failures = r.summary["failures"].dump();
+  EXPECT_FALSE(r.summary.as_json()["passed"].get<bool>());
+  const std::string failures = r.summary.as_json()["failures"].dump();
   EXPECT_NE(failures.find("plugin:allocating_plugin"), std::string::npos) << failures;
   EXPECT_NE(failures.find("heap allocations in update()"), std::string::npos) << failures;
 }

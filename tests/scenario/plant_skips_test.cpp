@@ -28,7 +28,7 @@ ScenarioSpec short_follow() {
 TEST(PlantSkips, NoSkipsIsServoSimBitForBit) {
   const ScenarioSpec spec = short_follow();
   const std::vector<std::pair<int64_t, int64_t>> none;
-  EXPECT_EQ(simulate(spec, &none).summary["digest"], simulate(spec).summary["digest"]);
+  EXPECT_EQ(simulate(spec, &none).summary.as_json()["digest"], simulate(spec).summary.as_json()["digest"]);
 }
 
 TEST(PlantSkips, AGapLongerThanTheSeqWindowIsAnsweredAndTheTraceHoldsThroughIt) {
@@ -36,12 +36,12 @@ TEST(PlantSkips, AGapLongerThanTheSeqWindowIsAnsweredAndTheTraceHoldsThroughIt) 
   // 100 samples (3.8 ms, longer than the window's 64-sample slack), then one sample, then 5.
   const std::vector<std::pair<int64_t, int64_t>> skips = {{1000, 100}, {1500, 1}, {2000, 5}};
   const SimResult r = simulate(spec, &skips);
-  EXPECT_EQ(r.summary["plant_skips_replayed"]["runs"], 3);
-  EXPECT_EQ(r.summary["plant_skips_replayed"]["samples"], 106);
+  EXPECT_EQ(r.summary.as_json()["plant_skips_replayed"]["runs"], 3);
+  EXPECT_EQ(r.summary.as_json()["plant_skips_replayed"]["samples"], 106);
   // Every published sample was answered in time: a position refused as far-future would leave the plant
   // without the answer to it (a miss on the next tick).
-  EXPECT_EQ(r.summary["control_misses"], 0) << r.summary.dump().substr(0, 400);
-  EXPECT_TRUE(r.summary["passed"].get<bool>()) << r.summary["failures"].dump();
+  EXPECT_EQ(r.summary.as_json()["control_misses"], 0) << r.summary.as_json().dump().substr(0, 400);
+  EXPECT_TRUE(r.summary.as_json()["passed"].get<bool>()) << r.summary.as_json()["failures"].dump();
   for (int64_t k = 1000; k < 1100; ++k) {
     ASSERT_EQ(r.trace.measured[static_cast<size_t>(k)], r.trace.measured[999]) << k;
     ASSERT_EQ(r.trace.true_position[static_cast<size_t>(k)], r.trace.true_position[999]) << k;
@@ -50,7 +50,7 @@ TEST(PlantSkips, AGapLongerThanTheSeqWindowIsAnsweredAndTheTraceHoldsThroughIt) 
   // The gaps change the run (the plant paused and ran plans), and only after the first of them.
   const SimResult plain = simulate(spec);
   for (int64_t k = 0; k < 1000; ++k) ASSERT_EQ(r.trace.measured[static_cast<size_t>(k)], plain.trace.measured[static_cast<size_t>(k)]) << k;
-  EXPECT_NE(r.summary["digest"], plain.summary["digest"]);
+  EXPECT_NE(r.summary.as_json()["digest"], plain.summary.as_json()["digest"]);
 }
 
 // A seek whose first sample the plant skipped starts there all the same: the refgen streamed r_k ahead of
@@ -65,8 +65,8 @@ TEST(PlantSkips, ASeekWhoseFirstSampleWasSkippedStartsThereAsTheMonitorHasIt) {
   const ScenarioSpec spec = load_scenario(kRoot + "/config/scenarios/demo_seek_ieej.yaml", o);
   const std::vector<std::pair<int64_t, int64_t>> skips = {{1320, 1}};
   const SimResult r = simulate(spec, &skips);
-  ASSERT_FALSE(r.summary["seeks"].empty());
-  EXPECT_EQ(r.summary["seeks"][0]["start_seq"], 1320);
+  ASSERT_FALSE(r.summary.as_json()["seeks"].empty());
+  EXPECT_EQ(r.summary.as_json()["seeks"][0]["start_seq"], 1320);
   EXPECT_EQ(r.trace.target[1320], 1001.0);
   EXPECT_EQ(r.trace.seeking[1320], 1);
   EXPECT_EQ(r.trace.seek_id[1320], 1);
@@ -85,12 +85,12 @@ TEST(PlantSkips, TheLiveRunWhoseSeekStartWasSkippedReplaysBitForBit) {
   const auto skips = read_plant_skips(file, spec);
   const SimResult r = simulate(spec, &skips);
   const nlohmann::json live = nlohmann::json::parse(std::ifstream(file))["live"];
-  EXPECT_EQ(r.summary["pes"]["total_3sigma"].get<double>(), live["pes_total_3sigma"].get<double>());
-  EXPECT_EQ(r.summary["passed"], live["passed"]);
-  ASSERT_EQ(r.summary["seeks"].size(), live["seeks"].size());
+  EXPECT_EQ(r.summary.as_json()["pes"]["total_3sigma"].get<double>(), live["pes_total_3sigma"].get<double>());
+  EXPECT_EQ(r.summary.as_json()["passed"], live["passed"]);
+  ASSERT_EQ(r.summary.as_json()["seeks"].size(), live["seeks"].size());
   for (size_t i = 0; i < live["seeks"].size(); ++i)
     for (const char* key : {"start_seq", "target", "settling_time_s", "overshoot"})
-      EXPECT_EQ(r.summary["seeks"][i][key], live["seeks"][i][key]) << "seek " << i + 1 << " " << key;
+      EXPECT_EQ(r.summary.as_json()["seeks"][i][key], live["seeks"][i][key]) << "seek " << i + 1 << " " << key;
 }
 
 class PlantSkipsFile : public ::testing::Test {
@@ -188,16 +188,16 @@ SimResult demo_seek_through(int run, const std::string& law_file) {
 TEST(LiveGaps, TheDemosSeekLawSettlesEverySeekThroughTheRecordedGapsWhereTheFollowingLawDidNot) {
   for (int run = 1; run <= 3; ++run) {
     const SimResult r = demo_seek_through(run, "");
-    EXPECT_TRUE(r.summary["passed"].get<bool>()) << "run " << run << ": " << r.summary["failures"].dump();
-    for (const auto& s : r.summary["seeks"])
+    EXPECT_TRUE(r.summary.as_json()["passed"].get<bool>()) << "run " << run << ": " << r.summary.as_json()["failures"].dump();
+    for (const auto& s : nlohmann::json(r.summary.as_json()["seeks"]))
       EXPECT_LT(s["settling_time_s"].get<double>(), 0.007) << "run " << run << ": " << s.dump();
   }
   const SimResult run1 = demo_seek_through(1, "two_dof_ieej.yaml");
   const SimResult run3 = demo_seek_through(3, "two_dof_ieej.yaml");
-  EXPECT_FALSE(run1.summary["passed"].get<bool>());
-  EXPECT_FALSE(run3.summary["passed"].get<bool>());
-  EXPECT_NEAR(run1.summary["seeks"][5]["settling_time_s"].get<double>(), 0.01261, 5e-5) << "seek 6, as live";
-  EXPECT_NEAR(run3.summary["seeks"][3]["settling_time_s"].get<double>(), 0.01045, 5e-5) << "seek 4, as live";
+  EXPECT_FALSE(run1.summary.as_json()["passed"].get<bool>());
+  EXPECT_FALSE(run3.summary.as_json()["passed"].get<bool>());
+  EXPECT_NEAR(run1.summary.as_json()["seeks"][5]["settling_time_s"].get<double>(), 0.01261, 5e-5) << "seek 6, as live";
+  EXPECT_NEAR(run3.summary.as_json()["seeks"][3]["settling_time_s"].get<double>(), 0.01045, 5e-5) << "seek 4, as live";
 }
 
 // Runs 4 to 6 of data/live_skips/ had the demo's present seek law live (three `servo demo --real-rate` runs,
@@ -208,11 +208,11 @@ TEST(LiveGaps, TheRunsRecordedWithTheDemosSeekLawReplayToWhatTheyMeasuredLive) {
     const std::string file = kRoot + "/data/live_skips/demo_seek_ieej_2026-12-16_run" + std::to_string(run) + ".json";
     const nlohmann::json live = nlohmann::json::parse(std::ifstream(file))["live"];
     const SimResult r = demo_seek_through(run, "");
-    EXPECT_EQ(r.summary["pes"]["total_3sigma"].get<double>(), live["pes_total_3sigma"].get<double>()) << "run " << run;
-    EXPECT_EQ(r.summary["passed"], live["passed"]) << "run " << run;
-    ASSERT_EQ(r.summary["seeks"].size(), live["seeks"].size()) << "run " << run;
+    EXPECT_EQ(r.summary.as_json()["pes"]["total_3sigma"].get<double>(), live["pes_total_3sigma"].get<double>()) << "run " << run;
+    EXPECT_EQ(r.summary.as_json()["passed"], live["passed"]) << "run " << run;
+    ASSERT_EQ(r.summary.as_json()["seeks"].size(), live["seeks"].size()) << "run " << run;
     for (size_t i = 0; i < live["seeks"].size(); ++i)
-      EXPECT_EQ(r.summary["seeks"][i]["settling_time_s"], live["seeks"][i]["settling_time_s"]) << "run " << run << " seek " << i + 1;
+      EXPECT_EQ(r.summary.as_json()["seeks"][i]["settling_time_s"], live["seeks"][i]["settling_time_s"]) << "run " << run << " seek " << i + 1;
   }
 }
 

@@ -221,7 +221,7 @@ TEST(Report, ResolvedScenarioRunsToTheSameDigest) {
     EXPECT_EQ(again.seed, 11u) << name;
     EXPECT_EQ(again.duration_s, 0.3) << name;
     EXPECT_EQ(again.seeks.size(), spec.seeks.size()) << name;
-    EXPECT_EQ(simulate(again).summary["digest"], simulate(spec).summary["digest"]) << name;
+    EXPECT_EQ(simulate(again).summary.as_json()["digest"], simulate(spec).summary.as_json()["digest"]) << name;
     const json m = json::parse(std::ifstream(dir + "/machine.json"));
     EXPECT_EQ(m["cpus_online"].get<long>(), sysconf(_SC_NPROCESSORS_ONLN));
   }

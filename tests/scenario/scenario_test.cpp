@@ -73,23 +73,23 @@ TEST(Scenario, SameSeedSameNumbersBitForBit) {
   const SimResult b = simulate(load_scenario(kDemo, o));
   EXPECT_EQ(a.trace.measured, b.trace.measured);  // exact equality of doubles
   EXPECT_EQ(a.trace.u, b.trace.u);
-  EXPECT_EQ(a.summary["digest"], b.summary["digest"]);
+  EXPECT_EQ(a.summary.as_json()["digest"], b.summary.as_json()["digest"]);
   o.seed = 8;
   const SimResult c = simulate(load_scenario(kDemo, o));
-  EXPECT_NE(a.summary["digest"], c.summary["digest"]) << "another seed must change the noise";
+  EXPECT_NE(a.summary.as_json()["digest"], c.summary.as_json()["digest"]) << "another seed must change the noise";
 }
 
 TEST(Scenario, DemoSeeksSettleWithFeedforward) {
   const SimResult r = simulate(load_scenario(kDemo));
-  ASSERT_EQ(r.summary["seeks"].size(), 2u);
-  for (const auto& s : r.summary["seeks"]) {
+  ASSERT_EQ(r.summary.as_json()["seeks"].size(), 2u);
+  for (const auto& s : nlohmann::json(r.summary.as_json()["seeks"])) {
     EXPECT_TRUE(s["settled"].get<bool>());
     // A 200-track min-jerk profile lasts 4.8 ms; with the velocity-exact feed-forward the head is within
     // the 0.3-track band by the profile's end plus a few samples.
     EXPECT_LT(s["settling_time_s"].get<double>(), 0.0060);
     EXPECT_LT(s["overshoot"].get<double>(), 0.3);
   }
-  EXPECT_TRUE(r.summary["passed"].get<bool>()) << r.summary["failures"].dump();
+  EXPECT_TRUE(r.summary.as_json()["passed"].get<bool>()) << r.summary.as_json()["failures"].dump();
 }
 
 TEST(Scenario, SeekBeyondTheLastTrackIsRefused) {

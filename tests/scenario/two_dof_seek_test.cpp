@@ -17,14 +17,14 @@ const std::string kRoot = HDD_SOURCE_DIR;
 // the scenario's 7 ms with overshoot inside the 0.1-track band, and never saturates the 1 A amplifier.
 TEST(TwoDofSeek, EverySeekOnIeejV1SettlesInsideTheBandWithoutSaturating) {
   const SimResult r = simulate(load_scenario(kRoot + "/config/scenarios/shim_seek_ieej.yaml"));
-  ASSERT_EQ(r.summary["seeks"].size(), 5u);
-  for (const auto& s : r.summary["seeks"]) {
+  ASSERT_EQ(r.summary.as_json()["seeks"].size(), 5u);
+  for (const auto& s : nlohmann::json(r.summary.as_json()["seeks"])) {
     ASSERT_TRUE(s["settled"].get<bool>()) << s.dump();
     EXPECT_LT(s["settling_time_s"].get<double>(), 0.007) << s.dump();
     EXPECT_LT(s["overshoot"].get<double>(), 0.1) << s.dump();
   }
-  EXPECT_EQ(r.summary["saturated_samples"].get<int64_t>(), 0);
-  EXPECT_TRUE(r.summary["passed"].get<bool>()) << r.summary["failures"].dump();
+  EXPECT_EQ(r.summary.as_json()["saturated_samples"].get<int64_t>(), 0);
+  EXPECT_TRUE(r.summary.as_json()["passed"].get<bool>()) << r.summary.as_json()["failures"].dump();
 }
 
 // The notches are what makes the rigid-body design usable: without them the feedback destabilises the
@@ -50,9 +50,9 @@ TEST(TwoDofSeek, WithoutTheNotchesTheFeedbackDestabilisesTheArmModes) {
   }
   std::filesystem::remove(law_path);
   std::filesystem::remove(scn_path);
-  EXPECT_FALSE(r.summary["passed"].get<bool>());
+  EXPECT_FALSE(r.summary.as_json()["passed"].get<bool>());
   double worst = 0.0;
-  for (const auto& seek : r.summary["seeks"]) worst = std::max(worst, seek["overshoot"].get<double>());
+  for (const auto& seek : nlohmann::json(r.summary.as_json()["seeks"])) worst = std::max(worst, seek["overshoot"].get<double>());
   EXPECT_GT(worst, 10.0);
 }
 
