@@ -40,6 +40,13 @@ int64_t SampleClock::last_due(int64_t k, int64_t woke_ns, int64_t answer_arrival
   return std::clamp(j, k, std::max(k, last_sample));
 }
 
+bool SampleClock::hold_over(int64_t k, int64_t woke_ns, int64_t held_ns) noexcept {
+  if (woke_ns - tick_ns(k) < period_ns_ || held_ns < period_ns_) return false;
+  start_ns_ += held_ns;  // the world stood still while the plant was held
+  stalls_.add({k, held_ns});
+  return true;
+}
+
 bool SampleClock::settle(int64_t m, int64_t published_ns, int64_t answer_arrival_ns) noexcept {
   const int64_t t_m = tick_ns(m);
   // When the plant could have published y_m: at t_m, or once a late answer had come (on a shared CPU the

@@ -16,6 +16,22 @@
 //     is recorded (EmulatorStallRecord), never counted as a controller's miss.
 // A lateness under one period is wake-up latency (measured in the plant's timing histograms), as before.
 //
+// The hold (hold_over()). A stall can freeze the controller with the plant (a host stopping the VM's CPUs,
+// a stopped process group): the plant comes back late, and the answer to its last sample, which the
+// controller could not make either, arrives late by the wall clock though nothing in the emulated world
+// was. So before the wake-up is judged, the plant measures how long it was held since its last sample
+// went out: the time it did not spend polling its clock (PlantWait, held_ns()). With the controller on
+// another CPU, nothing the controller does holds the plant: all of it counts (a preemption, a SIGSTOP, a
+// frozen CPU, its own work). With the controller on the plant's CPU above it, the plant is off its CPU
+// while the controller works, which is the controller's time: only the plant's own CPU time outside the
+// polls counts (the plant thread's CPU clock; this VM reports no steal time, so a frozen CPU is charged
+// to the task that was on it, and the plant is on its CPU whenever the controller is not). When the plant
+// woke a period or more late and the hold was a period or more, the world waited for it: t_0 += hold,
+// recorded as a stall at k, and the plant waits out the rest of the period (t_k + hold may be after the
+// wake-up: the controller gets what was left of its period when the world stopped). The answer is then
+// judged against the re-anchored t_k: a controller's miss only if it came after the plant needed it on
+// the dilated timeline.
+//
 // Placements. With the controller on another CPU, a plant stall (a preempted or stopped plant) does not
 // delay the controller: its answer carries the controller's own send time and is in time by it. With the
 // controller on the plant's CPU above it, the controller's lateness is what delays the plant's wake-up:
@@ -50,6 +66,27 @@ inline constexpr int64_t kNoDeadline = std::numeric_limits<int64_t>::max();
 // min(sent, taken): a send stamp after the take is not believed (another host's clock).
 inline int64_t control_arrival_ns(int64_t sent_ns, int64_t looked_ns, int64_t taken_ns) noexcept {
   return std::max(looked_ns, std::min(sent_ns, taken_ns));
+}
+
+// The plant's wait between publishing sample k-1 and waking for k, as the plant process measured it.
+struct PlantWait {
+  int64_t from_ns = 0;      // y_{k-1} went out [ns, CLOCK_MONOTONIC]
+  int64_t cpu_from_ns = 0;  // the plant thread's CPU clock then [ns]
+  int64_t woke_ns = 0;      // the wake-up for k
+  int64_t cpu_ns = 0;       // the plant thread's CPU time over [from, woke] [ns]
+  int64_t polled_ns = 0;    // time in polls of the clock each shorter than kPollGapNs: the plant going on
+  int64_t slept_ns = 0;     // a sleeping clock's planned sleep (until t_k minus the early wake)
+};
+// A gap between two polls of the clock this long or longer: the plant was not going on [ns] (a poll with
+// a control taken is a few us).
+inline constexpr int64_t kPollGapNs = 10'000;
+
+// How long the plant was held over the wait (header, "The hold") [ns]: with the controller on the
+// plant's CPU, its CPU time outside the polls; otherwise all its time outside the polls and the planned
+// sleep.
+inline int64_t held_ns(const PlantWait& w, bool controller_on_plant_cpu) noexcept {
+  const int64_t held = controller_on_plant_cpu ? w.cpu_ns - w.polled_ns : (w.woke_ns - w.from_ns) - w.polled_ns - w.slept_ns;
+  return std::max<int64_t>(held, 0);
 }
 
 struct EmulatorStall {
@@ -87,6 +124,12 @@ class SampleClock {
   // j with t_j before the arrival and at or before the wake-up, the controller's misses, at most
   // last_sample.
   int64_t last_due(int64_t k, int64_t woke_ns, int64_t answer_arrival_ns, int64_t last_sample) const noexcept;
+
+  // The plant woke at `woke_ns` for sample k after a hold of `held_ns` (held_ns()). If it woke a period
+  // or more after t_k and the hold was a period or more, the world waited: t_0 moves by the hold, the
+  // stall is recorded at k, and it returns true (the plant then waits for the re-anchored t_k, which may
+  // be after woke_ns, before it judges the answer). Otherwise nothing changes.
+  bool hold_over(int64_t k, int64_t woke_ns, int64_t held_ns) noexcept;
 
   // Sample m goes out at `published_ns`, the last of the ticks last_due() gave for an answer that arrived
   // at `answer_arrival_ns`. If that is a period or more after the plant could have published it (t_m, or

@@ -56,6 +56,8 @@ int main(int argc, char** argv) {
     // Start-up is over: from here the loop must not allocate (counted) or log.
     plant::SampleClock clock(o.lockstep ? 0 : period_ns, monotonic_ns() + static_cast<int64_t>(o.start_delay_s * 1e9));
     const int64_t early_wake_ns = o.lockstep ? 0 : std::llround(spec.realtime.early_wake_us * 1e3);
+    const bool shared_cpu = controller_on_plant_cpu(spec, rt);
+    plant::PlantWait since_sent = begin_wait(monotonic_ns());
     alloc_counter::arm_this_thread();
     bool lockstep_timeout = false;
     while (!g_stop_requested && !node.finished()) {
@@ -65,8 +67,15 @@ int main(int argc, char** argv) {
         if ((lockstep_timeout = !wait_for_answer(node, *bus) && !g_stop_requested) || g_stop_requested) break;
         woke_ns = monotonic_ns();
       } else {
-        woke_ns = wait_for_tick(clock.tick_ns(k), early_wake_ns, spin, [&] { ring.take(); });
+        woke_ns = wait_for_tick(clock.tick_ns(k), early_wake_ns, spin, [&] { ring.take(); }, since_sent);
         ring.take();  // every control that has come
+        // Held a period or more since y_{k-1} (a stall, the controller maybe frozen with it): the world
+        // waited; wait out the rest of the period on the re-anchored clock (sample_clock.hpp "The hold").
+        while (clock.hold_over(k, woke_ns, plant::held_ns(since_sent, shared_cpu)) && !g_stop_requested) {
+          since_sent = begin_wait(woke_ns);
+          woke_ns = wait_for_tick(clock.tick_ns(k), early_wake_ns, spin, [&] { ring.take(); }, since_sent);
+          ring.take();
+        }
         arrival = node.answer_arrival_ns();
         last = clock.last_due(k, woke_ns, arrival, spec.samples() - 1);
       }
@@ -77,7 +86,11 @@ int main(int argc, char** argv) {
         if (s == nullptr) break;
         // Stamped just before y_j goes out: after it, a controller above the plant on its CPU runs, and its
         // time is its own. A stall: the world waits, and y_j carries the re-anchored t_j.
-        if (!o.lockstep && j == last) clock.settle(j, monotonic_ns(), arrival);
+        if (!o.lockstep && j == last) {
+          const int64_t out_ns = monotonic_ns();
+          clock.settle(j, out_ns, arrival);
+          since_sent = begin_wait(out_ns);
+        }
         out.publish(j, o.lockstep ? t_j : clock.tick_ns(j), *s, sensor.apply(j, s->measured), node.counts().deadline_misses,
                     node.in_force().seq == j - 1 ? &node.in_force() : nullptr, j == last);
         reporter.push({j, woke_ns - t_j, monotonic_ns() - woke_ns});

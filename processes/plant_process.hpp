@@ -139,18 +139,53 @@ struct ControlRing {
   }
 };
 
+// The calling thread's CPU time [ns] (CLOCK_THREAD_CPUTIME_ID: it stops while the thread is off its CPU or
+// stopped; without steal-time accounting a frozen virtual CPU is charged to the thread that was on it).
+inline int64_t thread_cpu_ns() noexcept {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
 // Waits for t_k = tick_ns and returns the wake-up time. take() drains the control ring; it runs in every
 // poll of the wait (a spinning clock's whole wait, a sleeping one's early-wake poll), so that a control's
-// take-off time bounds its arrival there (plant/sample_clock.hpp control_arrival_ns). Real-time safe.
+// take-off time bounds its arrival there (plant/sample_clock.hpp control_arrival_ns). `wait` (begun when
+// the last sample went out) gets the polls' time, the planned sleep, the wake-up and the thread's CPU time
+// since (sample_clock.hpp held_ns). Real-time safe.
 template <typename Take>
-int64_t wait_for_tick(int64_t tick_ns, int64_t early_wake_ns, bool spin, Take&& take) noexcept {
-  if (!spin) sleep_until_ns(tick_ns - early_wake_ns);
+int64_t wait_for_tick(int64_t tick_ns, int64_t early_wake_ns, bool spin, Take&& take, plant::PlantWait& wait) noexcept {
   int64_t now = monotonic_ns();
+  if (!spin) {
+    const int64_t wake_at = tick_ns - early_wake_ns;
+    sleep_until_ns(wake_at);
+    const int64_t after = monotonic_ns();
+    wait.slept_ns += std::clamp<int64_t>(wake_at - now, 0, after - now);
+    now = after;
+  }
   while (now < tick_ns) {
     take();
-    now = monotonic_ns();
+    const int64_t next = monotonic_ns();
+    if (next - now < plant::kPollGapNs) wait.polled_ns += next - now;
+    now = next;
   }
+  wait.woke_ns = now;
+  wait.cpu_ns = thread_cpu_ns() - wait.cpu_from_ns;
   return now;
+}
+
+// The wait that starts as sample k-1 goes out at `from_ns`.
+inline plant::PlantWait begin_wait(int64_t from_ns) noexcept {
+  plant::PlantWait w;
+  w.from_ns = from_ns;
+  w.cpu_from_ns = thread_cpu_ns();
+  return w;
+}
+
+// Whether the controller shares the plant's CPU (sample_clock.hpp "The hold"): unless both are pinned to
+// different CPUs, it may, and only the plant's own CPU time counts as held.
+inline bool controller_on_plant_cpu(const scenario::ScenarioSpec& spec, const RtStatus& rt) {
+  const int plant_cpu = spec.realtime.plant.cpu, controller_cpu = spec.realtime.controller.cpu;
+  return !rt.realtime() || plant_cpu < 0 || controller_cpu < 0 || plant_cpu == controller_cpu;
 }
 
 // Lockstep: waits for the control answering the last published sample, up to 5 s (a stalled controller is

@@ -5,6 +5,8 @@
 //     emulator stall as long as the stop, skips no sample, and the controller misses nothing for it: the
 //     live trace equals `servo sim` of the scenario bit for bit (digest), as wherever the controller met
 //     its deadlines;
+//   - with the plant and the controller both stopped for 50 ms, one stall and no controller's miss;
+//     with the controller stopped alone, the controller's misses and no stall;
 //   - with the controller's answer to every 500th sample delayed by 1 ms (5 periods), the controller
 //     counts its late answers, the plant its misses, and none of them is an emulator stall.
 // Launched under tools/netns_run, one at a time (RUN_SERIAL). A loaded VM can add misses of its own; the
@@ -98,6 +100,47 @@ TEST(EmulatorStall, APlantStoppedFor50msIsOneStallOfThatLengthAndTheRunStillEqua
   ASSERT_TRUE(sim.is_object());
   EXPECT_EQ(s["digest"], sim["digest"]) << "measured positions and controls differ from sim";
   EXPECT_EQ(s["pes"], sim["pes"]);
+}
+
+// Both stopped (the controller first, then the plant, resumed in the same order within the launcher's one
+// poll: a host freezing the VM, or a stopped process group): nothing in the emulated world was late, so it
+// is one stall of about the stop and no controller's miss, whichever answer the stop caught half made.
+TEST(EmulatorStall, PlantAndControllerStoppedTogetherAreOneStallAndNoControllersMiss) {
+  const std::string dir = kBuild + "/test_out/stall_stop_both";
+  const json s = launch_demo("stall_stop_both", "--time-scale 5 --fault stop:controller@0.8+0.01 --fault stop:plant@0.8+0.01");
+  ASSERT_TRUE(s.is_object());
+  ASSERT_EQ(s["faults"]["process"].size(), 2u) << s["faults"].dump();
+  for (const json& f : s["faults"]["process"]) ASSERT_TRUE(f["done"].get<bool>() && f["resumed"].get<bool>()) << f.dump();
+  const json& plant_stop = s["faults"]["process"][1];
+  ASSERT_EQ(plant_stop["process"], "plant");
+  const double stopped_s = 5.0 * (plant_stop["resumed_at_s"].get<double>() - plant_stop["done_at_s"].get<double>());
+  const json& plant = s["plant"];
+  ASSERT_GE(plant["emulator_stall_longest"].size(), 1u) << plant.dump();
+  const json& longest = plant["emulator_stall_longest"][0];
+  EXPECT_NEAR(longest["wall_s"].get<double>(), stopped_s, 0.01) << plant.dump();
+  const int64_t at = longest["seq"].get<int64_t>();
+  EXPECT_NEAR(static_cast<double>(at), 4000.0, 60.0) << plant.dump();
+  EXPECT_EQ(s["skipped_samples"], 0);
+  EXPECT_EQ(misses_in(missed_by_seq(dir + "/trace.csv"), at - 5, at + 50), 0)
+      << "a stall that froze the controller with the plant is not the controller's miss: " << s["gaps"].dump();
+}
+
+// The controller stopped alone for 50 ms: the plant runs on and every period it had no answer for is the
+// controller's miss (50 periods at 1 ms), none of them an emulator stall.
+TEST(EmulatorStall, AControllerStoppedAloneIsTheControllersMisses) {
+  const std::string dir = kBuild + "/test_out/stall_stop_controller";
+  const json s = launch_demo("stall_stop_controller", "--time-scale 5 --fault stop:controller@0.8+0.01");
+  ASSERT_TRUE(s.is_object());
+  ASSERT_EQ(s["faults"]["process"].size(), 1u) << s["faults"].dump();
+  const json& f = s["faults"]["process"][0];
+  ASSERT_TRUE(f["done"].get<bool>() && f["resumed"].get<bool>()) << f.dump();
+  const double stopped_s = 5.0 * (f["resumed_at_s"].get<double>() - f["done_at_s"].get<double>());
+  const int64_t from = std::llround(f["done_at_s"].get<double>() / 2e-4);  // demo.yaml: T = 0.2 ms
+  // Within the launcher's scheduling (10 ms: 10 periods) of the stop's 50.
+  EXPECT_GE(misses_in(missed_by_seq(dir + "/trace.csv"), from - 20, from + 80), 40) << s["gaps"].dump();
+  for (const json& stall : s["plant"]["emulator_stall_longest"])
+    EXPECT_LT(stall["wall_s"].get<double>(), 0.5 * stopped_s) << "the controller's stop is no emulator stall: " << stall.dump();
+  EXPECT_EQ(s["skipped_samples"], 0);
 }
 
 TEST(EmulatorStall, AnInjectedControllerDelayIsCountedAsTheControllersMissesAndNeverAsAStall) {

@@ -72,6 +72,98 @@ TEST(SampleClock, ALateAnswerAndAStalledPlantCountTheMissesThenTheStall) {
   EXPECT_EQ(clock.tick_ns(7), 66'100);
 }
 
+// The run of 2026-12-22 (demo seek, plant and controller on CPU 1, the controller above): a stall at 5
+// re-anchors t_5 to y_5's send, 65,200; then the VM froze again 4,800 ns before the controller got to y_5,
+// with the plant on the CPU (spinning after its publish), so the controller's answer, 100 ns of its own
+// work, went out at 70,100 and the plant took it at 70,300. On the wall the answer came after t_6 ..
+// t_9 (four misses, as the run counted); on the dilated timeline nothing was late.
+PlantWait wait_of(int64_t from, int64_t woke, int64_t cpu, int64_t polled, int64_t slept = 0) {
+  PlantWait w;
+  w.from_ns = from;
+  w.woke_ns = woke;
+  w.cpu_ns = cpu;
+  w.polled_ns = polled;
+  w.slept_ns = slept;
+  return w;
+}
+
+TEST(SampleClock, AFreezeOfTheSharedCpuAfterAStallIsTheEmulatorsNotTheControllersMisses) {
+  SampleClock clock(T, t0);
+  EXPECT_EQ(clock.last_due(5, 65'000, 14'500, 99), 5);
+  ASSERT_TRUE(clock.settle(5, 65'200, 14'500));
+  ASSERT_EQ(clock.tick_ns(6), 66'200);
+  // The wait from y_5's send: woke at 70,300; the plant's CPU clock ran 5,000 ns (the 4,800 ns it was
+  // frozen on its CPU and 200 of its own work), 100 ns of it in polls.
+  const PlantWait w = wait_of(65'200, 70'300, 5'000, 100);
+  const int64_t arrival = control_arrival_ns(70'100, 65'250, 70'300);
+  ASSERT_EQ(arrival, 70'100);
+  EXPECT_EQ(held_ns(w, true), 4'900);
+  // The rule without the hold: ticks 6 .. 9 (t_9 = 69,200 < 70,100) would be the controller's misses.
+  SampleClock unheld = clock;
+  EXPECT_EQ(unheld.last_due(6, 70'300, arrival, 99), 9);
+  // The world waited the hold: t_6 = 66,200 + 4,900 = 71,100, after the wake-up; the plant waits for it,
+  // and the answer, there since 70,100, is in time: one tick, no miss.
+  ASSERT_TRUE(clock.hold_over(6, 70'300, held_ns(w, true)));
+  EXPECT_EQ(clock.tick_ns(6), 71'100);
+  EXPECT_EQ(clock.last_due(6, 71'100, arrival, 99), 6);
+  EXPECT_FALSE(clock.hold_over(6, 71'100, 0)) << "the wait for the re-anchored tick holds nothing";
+  EXPECT_FALSE(clock.settle(6, 71'150, arrival));
+  EXPECT_EQ(clock.stalls().count, 2);
+  EXPECT_EQ(clock.stalls().total_ns, 50'200 + 4'900);
+  EXPECT_EQ(clock.stalls().longest[1].seq, 6);
+}
+
+TEST(SampleClock, TheControllersOwnOverrunOnTheSharedCpuStaysItsMisses) {
+  SampleClock clock(T, t0);
+  ASSERT_TRUE(clock.settle(5, 65'200, 14'500));
+  // The same wall times, but the plant was off its CPU while the controller worked 4,800 ns: its CPU clock
+  // ran 300 ns (200 of work, 100 polling). Held 200 ns: not a stall, and ticks 6 .. 9 are misses.
+  const PlantWait w = wait_of(65'200, 70'300, 300, 100);
+  EXPECT_EQ(held_ns(w, true), 200);
+  EXPECT_FALSE(clock.hold_over(6, 70'300, held_ns(w, true)));
+  EXPECT_EQ(clock.tick_ns(6), 66'200);
+  EXPECT_EQ(clock.last_due(6, 70'300, 70'100, 99), 9);
+  EXPECT_FALSE(clock.settle(9, 70'400, 70'100));
+  EXPECT_EQ(clock.stalls().count, 1);
+}
+
+TEST(SampleClock, AStoppedPlantWithTheControllerOnAnotherCpuWaitsForTheAnswerItCouldNotHave) {
+  SampleClock clock(T, t0);
+  // y_4 out at 14,100; both processes stopped from 14,600 to 70,300 (the plant had polled 500 ns, its CPU
+  // clock stopped with it). The controller, stopped before it answered, sends at 70,400.
+  const PlantWait w = wait_of(14'100, 70'300, 700, 500);
+  EXPECT_EQ(held_ns(w, false), 70'300 - 14'100 - 500);
+  // Without the hold the plant would tick 5 .. 60 as misses (no answer at the wake-up).
+  SampleClock unheld = clock;
+  EXPECT_EQ(unheld.last_due(5, 70'300, kNoArrival, 99), 60);
+  // With it: t_5 = 15,000 + 55,700 = 70,700, the 400 ns left of the period when the world stopped at
+  // 14,600; the answer at 70,400 is in time.
+  ASSERT_TRUE(clock.hold_over(5, 70'300, held_ns(w, false)));
+  EXPECT_EQ(clock.tick_ns(5), 70'700);
+  EXPECT_EQ(clock.last_due(5, 70'700, 70'400, 99), 5);
+  EXPECT_EQ(clock.stalls().longest[0].wall_ns, 55'700);
+  EXPECT_EQ(clock.stalls().longest[0].seq, 5);
+}
+
+TEST(SampleClock, AStoppedControllerAloneIsMissesWhereverItRuns) {
+  SampleClock clock(T, t0);
+  // The plant polled the whole wait (14,100 .. 20,300, 6,150 ns of polls, its CPU clock with it): held
+  // 50 ns, under a period; no answer: t_5 .. t_10 are misses, on either placement.
+  const PlantWait w = wait_of(14'100, 20'300, 6'200, 6'150);
+  for (bool shared : {true, false}) {
+    EXPECT_LT(held_ns(w, shared), T);
+    EXPECT_FALSE(clock.hold_over(5, 20'300, held_ns(w, shared)));
+  }
+  EXPECT_EQ(clock.last_due(5, 20'300, kNoArrival, 99), 10);
+}
+
+TEST(SampleClock, ASleepingClocksPlannedSleepIsNotAHold) {
+  // Slept 600 ns as planned (until t_k minus the early wake), the rest of the wait outside the polls is held: 3,000 ns.
+  const PlantWait w = wait_of(14'100, 18'000, 200, 300, 600);
+  EXPECT_EQ(held_ns(w, false), 18'000 - 14'100 - 300 - 600);
+  EXPECT_EQ(held_ns(wait_of(0, 100, 50, 80), true), 0) << "never negative";
+}
+
 TEST(SampleClock, ALateFirstWakeUpIsAStallNotSkippedSamples) {
   SampleClock clock(T, t0);
   EXPECT_EQ(clock.last_due(0, 15'000, kAlwaysInTime, 99), 0);
