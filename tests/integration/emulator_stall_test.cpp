@@ -105,6 +105,8 @@ TEST(EmulatorStall, APlantStoppedFor50msIsOneStallOfThatLengthAndTheRunStillEqua
 // Both stopped (the controller first, then the plant, resumed in the same order within the launcher's one
 // poll: a host freezing the VM, or a stopped process group): nothing in the emulated world was late, so it
 // is one stall of about the stop and no controller's miss, whichever answer the stop caught half made.
+// At 1 ms a period the stop catches an answer half made (the case the hold decides) in few launches: the
+// rule itself, on that sequence, is tests/plant/sample_clock_test.cpp's.
 TEST(EmulatorStall, PlantAndControllerStoppedTogetherAreOneStallAndNoControllersMiss) {
   const std::string dir = kBuild + "/test_out/stall_stop_both";
   const json s = launch_demo("stall_stop_both", "--time-scale 5 --fault stop:controller@0.8+0.01 --fault stop:plant@0.8+0.01");
