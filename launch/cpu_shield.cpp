@@ -255,6 +255,7 @@ nlohmann::json ShieldReport::to_json() const {
           {"irqs_moved", irqs_moved},
           {"irqs_unmovable", irqs_unmovable},
           {"restored", restored},
+          {"restored_at_s", restored_at_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(restored_at_s)},
           {"problems", problems}};
 }
 

@@ -79,6 +79,7 @@ struct ShieldReport {
   int irqs_moved = 0;           // IRQs whose affinity had the loop CPU and now does not
   std::vector<std::string> irqs_unmovable;   // "irq name: why"
   bool restored = false;        // set by restore()
+  double restored_at_s = -1.0;  // when the launch restored it, on the launch's clock (processes.*.ended_at_s); -1: not
   std::vector<std::string> problems;         // what went wrong on the way (empty when all went)
   nlohmann::json to_json() const;
 };

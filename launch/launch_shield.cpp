@@ -46,15 +46,17 @@ void LaunchShield::before_step(const Step& step) {
 }
 
 void LaunchShield::after_stop() {
-  if (!shield_) return;
+  if (!shield_ || restored_ns_ >= 0) return;
   for (const char* env : {kShieldCpuEnv, kShieldLoopTasksEnv, kShieldSystemTasksEnv}) unsetenv(env);
   shield_->restore();
+  restored_ns_ = monotonic_ns();
 }
 
 void LaunchShield::add_facts(RunFacts& facts) const {
   if (!asked_) return;
   ShieldReport r = shield_ ? shield_->report() : ShieldReport{};
   r.cpu = loop_cpu_;
+  if (restored_ns_ >= 0) r.restored_at_s = static_cast<double>(restored_ns_ - facts.launch_started_ns) * 1e-9;
   for (const auto& p : problems_) r.problems.push_back(p);
   if (!tried_ && problems_.empty())
     r.problems.push_back("not applied: the launch stopped before its first process on CPU " + std::to_string(loop_cpu_));
@@ -63,6 +65,7 @@ void LaunchShield::add_facts(RunFacts& facts) const {
 
 void LaunchShield::hook_into(LaunchHooks& hooks) {
   hooks.before_step = [this](const Step& step) { before_step(step); };
+  hooks.loop_stopped = [this] { after_stop(); };
   hooks.after_stop = [this] { after_stop(); };
   hooks.add_facts = [this](RunFacts& facts) { add_facts(facts); };
 }

@@ -7,10 +7,15 @@
 //                configured onto it comes earlier): the processes started before it leave that CPU with
 //                every other task, and the ones after learn the cpusets from the environment
 //                (common/rt_loop.hpp, kShieldCpuEnv), so that each loop thread joins the loop's cpuset
-//   after_stop   restored once every process has stopped (a clean end, a failure, an interruption)
+//   loop_stopped restored as soon as the plant and the controller have exited, before the observers are
+//                stopped (a clean end, a failure, an interruption): with the shield still in place they
+//                would stop, and the monitor would write its summary, on the CPUs that hold the whole
+//                machine's load
+//   after_stop   restored at the latest once every process has stopped (a no-op when done already)
 //   add_facts    summary.json's `shield` (launch/run_record.hpp): the report, or nullopt when not asked
 // A shield that cannot be applied (not root, no cgroup v1 cpuset, another live launch's shield) is a
 // warning and shield.problems, not a failed launch.
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -39,6 +44,7 @@ class LaunchShield {
   bool asked_;
   std::filesystem::path shield_tool_;
   bool tried_ = false;  // apply was tried (once per launch)
+  int64_t restored_ns_ = -1;  // CLOCK_MONOTONIC when it was restored
   std::optional<CpuShield> shield_;
   std::vector<std::string> problems_;
 };

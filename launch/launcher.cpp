@@ -294,8 +294,10 @@ class Launch final : public StartupHost {
     // And its shm peers may then hang in their iceoryx teardown after their last report (seen in 2 of 4
     // `--fault kill:plant` runs: SIGTERM ignored until SIGKILL), so they get 1 s, not 3.
     const bool plant_exited = WIFEXITED(sup_["plant"].status);
+    if (sup_.has("controller")) sup_.stop("controller", SIGTERM, plant_exited ? 3.0 : 1.0);
+    loop_stopped();
     // The relay goes after the others: it still carries the plant's last truth batch and "stopped" event.
-    for (const char* n : {"controller", "refgen", "bridge", "rogue", "relay"})
+    for (const char* n : {"refgen", "bridge", "rogue", "relay"})
       if (sup_.has(n)) sup_.stop(n, SIGTERM, plant_exited ? 3.0 : 1.0);
     // The monitor's summary of a long run takes a while: 12.8 s for a 10-minute soak's 6,000,000 samples
     // (2026-12-16), and a 15 s wait once killed it mid-way. Its log is closed before that work starts
@@ -310,7 +312,10 @@ class Launch final : public StartupHost {
   // RouDi goes last: it must outlive every application registered with it (the monitor included).
   void stop_all() {
     schedule_.resume_all(monotonic_ns());  // a stopped process takes SIGTERM only once it runs again
-    for (const char* n : {"plant", "controller", "refgen", "bridge", "rogue", "relay"})
+    for (const char* n : {"plant", "controller"})
+      if (sup_.has(n)) sup_.stop(n, SIGTERM, 3.0);
+    loop_stopped();
+    for (const char* n : {"refgen", "bridge", "rogue", "relay"})
       if (sup_.has(n)) sup_.stop(n, SIGTERM, 3.0);
     if (sup_.has("monitor")) sup_.stop("monitor", SIGTERM, 5.0);
     if (sup_.has("roudi")) sup_.stop("roudi", SIGTERM, 5.0);
@@ -318,7 +323,15 @@ class Launch final : public StartupHost {
     after_stop();
   }
 
+  // The loop's CPU is given back (the shield) as soon as the loop is gone: the observers stop, and the
+  // monitor writes its summary, with every CPU, not on the one that held the whole machine's load for the run.
+  void loop_stopped() {
+    if (hooks_.loop_stopped && !loop_stopped_done_) hooks_.loop_stopped();
+    loop_stopped_done_ = true;
+  }
+
   void after_stop() {
+    loop_stopped();
     if (hooks_.after_stop && !after_stop_done_) hooks_.after_stop();
     after_stop_done_ = true;
   }
@@ -385,6 +398,7 @@ class Launch final : public StartupHost {
   std::unique_ptr<EventSubscription> sub_, drive_sub_;
   int drive_namespace_ = -1;  // --split: the relay's network namespace, which the plant joins
   bool buses_usable_ = true;
+  bool loop_stopped_done_ = false;
   bool after_stop_done_ = false;
   std::vector<std::string> write_errors_;
   const fs::path summary_path_;

@@ -19,10 +19,13 @@ namespace hddservo::launch {
 struct RunFacts;  // launch/run_record.hpp
 
 // Where the launch lets its caller in. A CPU shield goes here: before_step sees each step's placement
-// (the plant's CPU before the plant starts), after_stop runs once every process has been stopped, on every
-// path out of a launch that started (a clean end, a failure, an interruption).
+// (the plant's CPU before the plant starts), loop_stopped runs once the loop's processes (plant and
+// controller) have exited and before the observers (refgen, bridge, monitor, RouDi) are told to stop,
+// after_stop once every process has been stopped; both on every path out of a launch that started (a clean
+// end, a failure, an interruption), loop_stopped first.
 struct LaunchHooks {
   std::function<void(const Step&)> before_step;
+  std::function<void()> loop_stopped;
   std::function<void()> after_stop;
   // What the caller adds to the run's facts (the CPU shield's report) once after_stop has run, before
   // summary.json's sections are made from them.

@@ -154,6 +154,7 @@ void finish_summary(nlohmann::json& summary, const RunFacts& facts, FaultSchedul
   if (!schedule.faults().empty()) add_faults_section(summary, schedule, facts, out);
   add_processes_section(summary, facts, cut_short);
   add_safety_from_the_plant(summary, facts.events);
+  monitor::add_rate(summary);
   add_cpu_section(summary, facts);
   add_split_section(summary, facts);
   add_shield_section(summary, facts);

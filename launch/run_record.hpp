@@ -80,7 +80,8 @@ void add_shield_section(nlohmann::json& summary, const RunFacts& facts);
 // faults, and one line per fault record on `out`.
 void add_faults_section(nlohmann::json& summary, FaultSchedule& schedule, const RunFacts& facts, std::ostream& out);
 
-// Every section above, in that order (faults only when there are faults).
+// Every section above, in that order (faults only when there are faults), and `rate` (monitor/summary.hpp
+// add_rate) once the plant's report is in.
 void finish_summary(nlohmann::json& summary, const RunFacts& facts, FaultSchedule& schedule, bool cut_short,
                     std::ostream& out);
 

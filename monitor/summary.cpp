@@ -347,6 +347,32 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
   return r;
 }
 
+void add_rate(nlohmann::json& summary) {
+  const nlohmann::json& plant = summary.contains("plant") ? summary["plant"] : nlohmann::json();
+  const auto number = [](const nlohmann::json& j, const char* key) {
+    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key] : nlohmann::json();
+  };
+  const nlohmann::json T = number(summary, "sample_time_s"), scale = number(summary, "time_scale");
+  const nlohmann::json samples = number(plant, "loop_samples"), wall = number(plant, "loop_wall_s");
+  // Nominal: one sample per wall period T' = T * time_scale [Hz]. Effective: what the loop achieved,
+  // the plant's published samples over its loop's wall time [Hz]; every emulator stall lowers it (the
+  // world waited), a controller miss does not (the world ran on).
+  nlohmann::json nominal = nullptr, effective = nullptr, ratio = nullptr;
+  if (!T.is_null() && !scale.is_null() && T.get<double>() > 0 && scale.get<double>() > 0)
+    nominal = 1.0 / (T.get<double>() * scale.get<double>());
+  if (!samples.is_null() && !wall.is_null() && wall.get<double>() > 0)
+    effective = samples.get<double>() / wall.get<double>();
+  if (!nominal.is_null() && !effective.is_null()) ratio = effective.get<double>() / nominal.get<double>();
+  summary["rate"] = {{"nominal_hz", nominal},
+                     {"effective_hz", effective},
+                     {"effective_over_nominal", ratio},
+                     {"loop_samples", samples},
+                     {"loop_wall_s", wall},
+                     {"control_misses", number(summary, "control_misses")},
+                     {"emulator_stalls", number(plant, "emulator_stalls")},
+                     {"emulator_stall_wall_s", number(plant, "emulator_stall_wall_s")}};
+}
+
 void add_safety(nlohmann::json& summary, const nlohmann::json& safety) {
   summary["safety"] = safety;
   // The plant's report also carries its emulator's stalls (plant/sample_clock.hpp stall_report_json):

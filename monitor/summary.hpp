@@ -103,6 +103,14 @@ inline constexpr const char* kNoSafetyReport = "the plant sent no safety report"
 // summary.json's `plant` section instead.
 void add_safety(nlohmann::json& summary, const nlohmann::json& safety);
 
+// summary.json's `rate` of a live launch (the launcher adds it once the plant's report is filed: add_safety,
+// launch/run_record.hpp finish_summary): the loop's rate beside
+// what it lost. nominal_hz = 1 / (sample_time_s * time_scale); effective_hz = plant.loop_samples /
+// plant.loop_wall_s (the samples the plant published over its loop's wall time, emulator stalls
+// included); effective_over_nominal; and, side by side, control_misses, plant.emulator_stalls and
+// plant.emulator_stall_wall_s. A value the summary lacks is null (no plant report: the plant died).
+void add_rate(nlohmann::json& summary);
+
 // The plant's safety report found where the monitor's summary lacks it (the launcher's copy of the
 // "safety" event, from a split launch's drive bus): the kNoSafetyReport failure is withdrawn and the report
 // is judged as add_safety judges the monitor's.

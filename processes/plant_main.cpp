@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
     // Start-up is over: from here the loop must not allocate (counted) or log.
     plant::SampleClock clock(o.lockstep ? 0 : period_ns, monotonic_ns() + static_cast<int64_t>(o.start_delay_s * 1e9));
     const int64_t early_wake_ns = o.lockstep ? 0 : std::llround(spec.realtime.early_wake_us * 1e3);
+    const int64_t loop_start_ns = o.lockstep ? monotonic_ns() : clock.tick_ns(0);  // before a stall moves t_0
     alloc_counter::arm_this_thread();
     bool lockstep_timeout = false;
     while (!g_stop_requested && !node.finished()) {
@@ -88,12 +89,13 @@ int main(int argc, char** argv) {
       side.note(node);
     }
     out.flush();
+    const int64_t loop_wall_ns = monotonic_ns() - loop_start_ns;
     // Skipped samples: indices of this run that never ticked (a stop before the end is not an overrun).
     if (!o.lockstep && !g_stop_requested) count.overruns.store(spec.samples() - node.counts().ticks, std::memory_order_relaxed);
     alloc_counter::disarm_this_thread();
     side.stop();
     reporter.stop();
-    publish_end_of_run(aux, node, *emulator, clock, count, position_faults, sensor_config, sensor);
+    publish_end_of_run(aux, node, *emulator, clock, loop_wall_ns, count, position_faults, sensor_config, sensor);
     if (lockstep_timeout) spdlog::error("lockstep: no control answering sample {} within 5 s; stopping", node.last_published());
     return lockstep_timeout ? 4 : 0;
   });

@@ -5,6 +5,7 @@
 // (plant/plant_node.hpp) and SampleClock's (plant/sample_clock.hpp).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -168,15 +169,19 @@ inline void publish_started(LcmBus& aux, const scenario::ScenarioSpec& spec, boo
                     std::to_string(period_ns) + " ns, rt=" + (rt.realtime() ? "yes" : "no") + (spin ? ", spinning" : ""));
 }
 
-// The end-of-run events: the safety report (summary.json's `safety`, with the emulator's stalls under
-// "emulator", which the monitor files in summary.json's `plant`), the node's counts by cause (faults.observed
-// .plant), the fault injectors' counts and the "stopped" line.
+// The end-of-run events: the safety report (summary.json's `safety`, with the emulator's stalls and the
+// loop's wall time under "emulator", which the monitor files in summary.json's `plant`), the node's counts by
+// cause (faults.observed .plant), the fault injectors' counts and the "stopped" line. loop_wall_ns: from
+// sample 0's first scheduled time to the loop's end, the wall time the published samples took (a stall
+// re-anchors the clock, so it is in it; summary.json's `rate` divides the samples by it).
 inline void publish_end_of_run(LcmBus& aux, const plant::PlantNode& node, const plant::PlantEmulator& emulator,
-                               const plant::SampleClock& clock, const LoopCounters& count,
+                               const plant::SampleClock& clock, int64_t loop_wall_ns, const LoopCounters& count,
                                const transport::FaultStage* position_faults, const plant::SensorFaultConfig& sensor_config,
                                const plant::SensorFault& sensor) {
   nlohmann::json safety = nlohmann::json::parse(plant::safety_report_json(node, emulator));
   safety["emulator"] = nlohmann::json::parse(plant::stall_report_json(clock.stalls()));
+  safety["emulator"]["loop_samples"] = node.last_published() + 1;
+  safety["emulator"]["loop_wall_s"] = static_cast<double>(std::max<int64_t>(loop_wall_ns, 0)) * 1e-9;
   publish_event(aux, kPlant, "plant", "safety", safety.dump(), node.last_published());
   nlohmann::json counts = nlohmann::json::parse(plant::counts_json(node.counts()));
   counts["wrong_type"] = count.wrong_type.load();

@@ -200,6 +200,20 @@ std::string histogram_svg(const json& h, const std::string& what, double period_
   return inline_svg("", {p}, {600.0, 260.0, 150.0});
 }
 
+// summary.json's `rate`: the rate the loop achieved beside the two ways a sample can be late, which
+// count differently (docs/timing.md, "Controller misses and emulator stalls"): a controller miss leaves
+// the rate alone (the world ran on), an emulator stall lowers it (the world waited).
+void rate_table(std::ostream& os, const json& s) {
+  if (!s.contains("rate") || !s["rate"].is_object()) return;
+  os << "<table id='rate'><tr><th>nominal rate [Hz]</th><th>effective rate [Hz]</th><th>effective / nominal</th>"
+        "<th>samples</th><th>loop wall [s]</th><th>controller misses</th><th>emulator stalls</th>"
+        "<th>stall wall [s]</th></tr>\n<tr>";
+  for (const char* k : {"nominal_hz", "effective_hz", "effective_over_nominal", "loop_samples", "loop_wall_s",
+                        "control_misses", "emulator_stalls", "emulator_stall_wall_s"})
+    os << "<td>" << num(s, std::string("/rate/") + k) << "</td>";
+  os << "</tr></table>\n";
+}
+
 void timing_section(std::ostream& os, const json& s) {
   os << "<section id='timing'><h2>Real-time loops</h2>\n";
   const json timing = s.value("timing", json::object());
@@ -209,6 +223,7 @@ void timing_section(std::ostream& os, const json& s) {
           "runs show each process's cycles, misses and latency histograms here.</p></section>\n";
     return;
   }
+  rate_table(os, s);
   os << "<p class='note'>Wake latency: wake time minus the time the loop asked for (for the controller: reception "
         "minus the plant's publication). Exec: one iteration's work. Histograms: 1-bin bars on a log count axis; a "
         "bar at the maximum holds the overflow count. p-values in &micro;s.</p>\n";

@@ -89,6 +89,20 @@ TEST(EmulatorStall, APlantStoppedFor50msIsOneStallOfThatLengthAndTheRunStillEqua
   EXPECT_EQ(s["faults"]["observed"]["plant"]["skipped"], 0);
   EXPECT_EQ(misses_in(missed_by_seq(dir + "/trace.csv"), at - 5, at + 50), 0) << "the plant's stall is not the controller's miss";
   EXPECT_EQ(s["timing"]["plant"]["allocations"], 0);
+  // summary.json's `rate`: the plant's 7,500 samples over its loop's wall time. The clock waits out each
+  // stall (t_0 += the stall) and otherwise ticks every T' = 1 ms, so that wall time is 7,500 T' plus the
+  // stalls' total, within the last sample's lateness and the launcher's stop (20 ms); the 50 ms stop
+  // alone takes the effective rate at least 0.5 % under the nominal 1000 Hz.
+  const json& rate = s["rate"];
+  ASSERT_TRUE(rate.is_object() && rate["effective_hz"].is_number()) << s.dump().substr(0, 400);
+  EXPECT_NEAR(rate["nominal_hz"].get<double>(), 1000.0, 1e-9);
+  EXPECT_EQ(rate["loop_samples"], 7500);
+  const double stall_wall_s = plant["emulator_stall_wall_s"].get<double>();
+  EXPECT_NEAR(rate["loop_wall_s"].get<double>(), 7.5 + stall_wall_s, 0.02) << rate.dump();
+  EXPECT_NEAR(rate["effective_hz"].get<double>(), 7500.0 / (7.5 + stall_wall_s), 3.0) << rate.dump();
+  EXPECT_LT(rate["effective_over_nominal"].get<double>(), 1.0 - 0.04 / 7.55) << rate.dump();
+  EXPECT_EQ(rate["emulator_stalls"], plant["emulator_stalls"]);
+  EXPECT_EQ(rate["control_misses"], s["control_misses"]);
   // Where the controller met every deadline the live run is `servo sim` bit for bit, the stall included. A
   // run in which the VM made the controller late elsewhere cannot show that: reported and skipped, as in
   // plant_skips_replay_test.cpp (that is the VM, not the claim).

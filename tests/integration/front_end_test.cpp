@@ -1,6 +1,6 @@
 // The shell front ends over the launcher: `servo spy`'s LCM URL (tools/spy), `servo demo --skeleton`
-// with the user's --out (tools/demo), and `servo stress`'s exit status when its launch is refused
-// (tools/stress).
+// with the user's --out (tools/demo), and `servo stress`'s exit status when its launch is refused or
+// fails (tools/stress).
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <sys/file.h>
@@ -79,6 +79,40 @@ TEST(Stress, ExitsWithTheLaunchsStatusWhenTheLaunchIsRefused) {
     EXPECT_NE(slurp(log).find("refused"), std::string::npos) << slurp(log);
   }
   for (int fd : held) close(fd);
+}
+
+// A launch that fails its criteria (demo.yaml's plant and law, 0.4 s of track following judged against a
+// PES bound of 1e-9 track, which no noisy run meets): the stress run exits 1, and its stress.json row has
+// that launch's verdict, controller misses, emulator stalls and effective rate, as its summary.json says.
+TEST(Stress, ExitsOneWhenALaunchFailsItsCriteriaAndReportsItsRow) {
+  const std::string dir = out_dir("stress_failed");
+  const std::string scenario = dir + "/failing.yaml";
+  std::ofstream(scenario) << "name: failing\nplant: " << kSrc << "/config/plants/skeleton_double_integrator.yaml\n"
+                          << "controller: " << kSrc << "/config/controllers/pd_lead_skeleton.yaml\n"
+                          << "refgen: { profile: min_jerk, max_acceleration: 5.0e7, acceleration_constant: 3.7449e9 }\n"
+                          << "disturbances: { sensor_noise_sigma: 0.015 }\nseed: 7\ninitial_position: 1000\n"
+                          << "duration_s: 0.4\nsettle_band: 0.3\ncriteria: { pes_3sigma_max: 1.0e-9 }\n"
+                          << "realtime: { time_scale: 1.0 }\n";
+  const std::string log = dir + "/stress.txt";
+  const int status = run("HDDSERVO_LOCK_DIR=" + dir + "/locks " + kSrc + "/tools/netns_run " + kSrc + "/tools/stress " + kBuild +
+                             " --out " + dir + "/run --duration 0 --no-load --scenario " + scenario,
+                         log);
+  EXPECT_EQ(status, 1) << slurp(log);
+  const nlohmann::json report = read_json(dir + "/run/stress.json");
+  ASSERT_TRUE(report.is_object()) << slurp(log);
+  ASSERT_EQ(report["rows"].size(), 1u) << report.dump();
+  const nlohmann::json& row = report["rows"][0];
+  EXPECT_EQ(row["verdict"], "FAILED");
+  EXPECT_EQ(row["exit"], 1);
+  EXPECT_EQ(row["load"], "none");
+  const nlohmann::json summary = read_json(dir + "/run/failing/none/summary.json");
+  ASSERT_TRUE(summary.is_object()) << slurp(log);
+  EXPECT_EQ(row["samples"], 2000) << "0.4 s at 5 kHz";
+  EXPECT_EQ(row["control_misses"], summary["control_misses"]);
+  EXPECT_EQ(row["emulator_stalls"], summary["plant"]["emulator_stalls"]);
+  EXPECT_EQ(row["effective_rate_hz"], summary["rate"]["effective_hz"]);
+  EXPECT_NEAR(row["nominal_rate_hz"].get<double>(), 5000.0, 1e-6);
+  EXPECT_NE(slurp(log).find("| failing | none | FAILED |"), std::string::npos) << slurp(log);
 }
 
 }  // namespace

@@ -339,6 +339,15 @@ TEST(Launch, ReservePlantCpuWithTheShieldPutsOnlyTheLoopsThreadsInTheLoopsCpuset
     EXPECT_EQ(shield["loop_threads"], (nlohmann::json{{"controller", 1}, {"plant", 1}}));
     EXPECT_TRUE(shield["restored"].get<bool>()) << shield.dump();
     EXPECT_GT(shield["tasks_moved"].get<int>(), 0);
+    // Given back as soon as the loop is gone: after the plant and the controller ended, before the
+    // observers were told to stop (processes.*.ended_at_s and restored_at_s are on the launch's clock), so
+    // they stop, and the monitor writes its summary, with every CPU. The bridge and RouDi end only when
+    // told (the monitor may end by itself, on the plant's "stopped" event, before the controller has).
+    const double restored_at = shield["restored_at_s"].get<double>();
+    for (const char* loop : {"plant", "controller"})
+      EXPECT_GE(restored_at, s["processes"][loop]["ended_at_s"].get<double>()) << loop << ": " << s["processes"].dump();
+    for (const char* observer : {"bridge", "roudi"})
+      EXPECT_LT(restored_at, s["processes"][observer]["ended_at_s"].get<double>()) << observer << ": " << s["processes"].dump();
   } else {
     EXPECT_FALSE(shield["problems"].empty()) << shield.dump();
   }

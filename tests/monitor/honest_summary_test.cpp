@@ -202,6 +202,37 @@ TEST(HonestSummary, TheEmulatorsStallsInThePlantsReportAreFiledUnderPlant) {
   EXPECT_EQ(s["safety"]["retracts"], 0);
 }
 
+// summary.json's `rate`: a 26.4 kHz loop (T = 1/26400 s, time scale 1) whose plant published 52,800
+// samples in 2.05 s of wall time, 0.05 s of it two emulator stalls: effective 52800 / 2.05 = 25756.1 Hz,
+// 0.9756 of nominal (2 / 2.05), beside the controller misses and the stalls.
+TEST(HonestSummary, TheRateIsThePlantsSamplesOverItsLoopsWallTimeBesideMissesAndStalls) {
+  nlohmann::json s = {{"passed", true},        {"failures", nlohmann::json::array()}, {"plant", {{"name", "ieej_v1"}}},
+                      {"sample_time_s", 1.0 / 26400.0}, {"time_scale", 1.0},          {"control_misses", 7}};
+  add_safety(s, nlohmann::json::parse(R"({"retracts": 0, "crash_stop_hits": 0, "emulator": {"emulator_stalls": 2,
+      "emulator_stall_wall_s": 0.05, "emulator_stall_max_s": 0.04, "emulator_stall_longest": [],
+      "loop_samples": 52800, "loop_wall_s": 2.05}})"));
+  add_rate(s);
+  const nlohmann::json& r = s["rate"];
+  EXPECT_NEAR(r["nominal_hz"].get<double>(), 26400.0, 1e-6);
+  EXPECT_NEAR(r["effective_hz"].get<double>(), 52800.0 / 2.05, 1e-6);
+  EXPECT_NEAR(r["effective_over_nominal"].get<double>(), 2.0 / 2.05, 1e-12);
+  EXPECT_EQ(r["loop_samples"], 52800);
+  EXPECT_EQ(r["control_misses"], 7);
+  EXPECT_EQ(r["emulator_stalls"], 2);
+  EXPECT_DOUBLE_EQ(r["emulator_stall_wall_s"].get<double>(), 0.05);
+  // A time scale of 10 stretches the period: nominal 2640 Hz.
+  nlohmann::json slow = s;
+  slow["time_scale"] = 10.0;
+  add_rate(slow);
+  EXPECT_NEAR(slow["rate"]["nominal_hz"].get<double>(), 2640.0, 1e-9);
+  // No plant report (the plant died): the rate is unknown, not 0.
+  nlohmann::json none = {{"passed", true}, {"failures", nlohmann::json::array()}, {"sample_time_s", 1e-4}, {"time_scale", 1.0}};
+  add_safety(none, nullptr);
+  add_rate(none);
+  EXPECT_TRUE(none["rate"]["effective_hz"].is_null());
+  EXPECT_NEAR(none["rate"]["nominal_hz"].get<double>(), 1e4, 1e-9);
+}
+
 // The skipped-samples criterion (Criteria::skipped_samples_fraction_max, default 5 %): a run of 1,000 samples
 // whose plant skipped 170 of them (17 %, a second's SIGSTOP of the plant) fails by the criterion's name with
 // the count; 50 skipped (5 %) is at the bound and passes; the scenario's bound, when set, is the one judged.
