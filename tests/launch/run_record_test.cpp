@@ -207,6 +207,7 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
   r.irqs_moved = 9;
   r.irqs_unmovable = {"irq 24 virtio0-config: Input/output error"};
   r.restored = true;
+  r.restored_at_s = 7.25;  // given back 7.25 s into the launch (launch/launch_shield.hpp, loop_stopped)
   f.shield = r;
   f.loop_threads = {{"controller", 1}, {"plant", 1}};
   json summary = {{"passed", true}};
@@ -221,6 +222,7 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
                            {"irqs_moved", 9},
                            {"irqs_unmovable", {"irq 24 virtio0-config: Input/output error"}},
                            {"restored", true},
+                           {"restored_at_s", 7.25},
                            {"problems", json::array()},
                            {"loop_threads", {{"controller", 1}, {"plant", 1}}}}}};
   EXPECT_EQ(summary, expected) << summary.dump(2);
@@ -234,7 +236,7 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
   add_shield_section(not_applied, f);
   EXPECT_EQ(not_applied, json::parse(R"({"passed":true,"shield":{"cpu":1,"applied":false,"tasks_moved":0,
       "tasks_unmovable":[],"tasks_gone":0,"irqs_moved":0,"irqs_unmovable":[],"restored":false,
-      "problems":["no cgroup v1 cpuset at /sys/fs/cgroup/cpuset"],"loop_threads":{}}})"))
+      "restored_at_s":null,"problems":["no cgroup v1 cpuset at /sys/fs/cgroup/cpuset"],"loop_threads":{}}})"))
       << not_applied.dump(2);
   // Not asked for (the default, --no-shield, --lockstep, --no-rt): null.
   f.shield.reset();
