@@ -83,7 +83,8 @@ void add_shield_section(monitor::Summary& summary, const RunFacts& facts);
 // faults, and one line per fault record on `out`.
 void add_faults_section(monitor::Summary& summary, FaultSchedule& schedule, const RunFacts& facts, std::ostream& out);
 
-// Every section above, in that order (faults only when there are faults).
+// Every section above, in that order (faults only when there are faults), and `rate` (monitor/summary.hpp
+// add_rate) once the plant's report is in.
 void finish_summary(monitor::Summary& summary, const RunFacts& facts, FaultSchedule& schedule, bool cut_short,
                     std::ostream& out);
 

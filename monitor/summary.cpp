@@ -366,6 +366,27 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
   return r;
 }
 
+void add_rate(Summary& summary) {
+  RateSection rate;
+  const std::optional<PlantSection>& plant = summary.plant;
+  // Nominal: one sample per wall period T' = T * time_scale [Hz]. Effective: what the loop achieved,
+  // the plant's published samples over its loop's wall time [Hz]; every emulator stall lowers it (the
+  // world waited), a controller miss does not (the world ran on).
+  if (summary.sample_time_s && summary.time_scale && *summary.sample_time_s > 0 && *summary.time_scale > 0)
+    rate.nominal_hz = 1.0 / (*summary.sample_time_s * *summary.time_scale);
+  if (plant && plant->loop_samples && plant->loop_wall_s) {
+    rate.loop_samples = *plant->loop_samples;
+    rate.loop_wall_s = *plant->loop_wall_s;
+    if (plant->loop_wall_s->as_double() > 0)
+      rate.effective_hz = plant->loop_samples->as_double() / plant->loop_wall_s->as_double();
+  }
+  if (rate.nominal_hz && rate.effective_hz) rate.effective_over_nominal = *rate.effective_hz / *rate.nominal_hz;
+  if (summary.control_misses) rate.control_misses = Number(*summary.control_misses);
+  if (plant && plant->emulator_stalls) rate.emulator_stalls = *plant->emulator_stalls;
+  if (plant && plant->emulator_stall_wall_s) rate.emulator_stall_wall_s = *plant->emulator_stall_wall_s;
+  summary.rate = rate;
+}
+
 void add_safety(Summary& summary, const nlohmann::json& safety) {
   summary.safety = safety;
   // The plant's report also carries its emulator's stalls (plant/sample_clock.hpp stall_report_json):

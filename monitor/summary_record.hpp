@@ -87,6 +87,9 @@ struct PlantSection {
   std::optional<std::string> name, output_unit, input_unit;
   std::optional<Number> emulator_stalls, emulator_stall_wall_s, emulator_stall_max_s;
   std::optional<std::vector<EmulatorStall>> emulator_stall_longest;
+  // The plant's loop: samples published and its wall time from sample 0's first scheduled tick to the
+  // loop's end, stalls included [s] (what `rate` is computed from).
+  std::optional<Number> loop_samples, loop_wall_s;
   template <class S, class F>
   static void fields(S& s, F&& f) {
     f("name", s.name);
@@ -96,6 +99,27 @@ struct PlantSection {
     f("emulator_stall_wall_s", s.emulator_stall_wall_s);
     f("emulator_stall_max_s", s.emulator_stall_max_s);
     f("emulator_stall_longest", s.emulator_stall_longest);
+    f("loop_samples", s.loop_samples);
+    f("loop_wall_s", s.loop_wall_s);
+  }
+};
+
+// `rate` of a live launch (monitor/summary.hpp add_rate): the rate the loop was asked for and the one it
+// achieved, beside the two kinds of lateness, each null where the plant sent no report.
+struct RateSection {
+  using is_record = void;
+  Nullable<double> nominal_hz, effective_hz, effective_over_nominal;
+  Nullable<Number> loop_samples, loop_wall_s, control_misses, emulator_stalls, emulator_stall_wall_s;
+  template <class S, class F>
+  static void fields(S& s, F&& f) {
+    f("nominal_hz", s.nominal_hz);
+    f("effective_hz", s.effective_hz);
+    f("effective_over_nominal", s.effective_over_nominal);
+    f("loop_samples", s.loop_samples);
+    f("loop_wall_s", s.loop_wall_s);
+    f("control_misses", s.control_misses);
+    f("emulator_stalls", s.emulator_stalls);
+    f("emulator_stall_wall_s", s.emulator_stall_wall_s);
   }
 };
 
@@ -507,6 +531,7 @@ struct Summary {
   std::optional<SplitSection> split;
   std::optional<Nullable<nlohmann::json>> shield;  // launch/cpu_shield.hpp ShieldReport::to_json + loop_threads
   std::optional<FaultsSection> faults;
+  std::optional<RateSection> rate;
   // servo sim --cases.
   std::optional<std::vector<CaseRow>> cases;
   std::optional<CaseScores> cases_mean, cases_worst;
@@ -571,6 +596,7 @@ struct Summary {
     f("split", s.split);
     f("shield", s.shield);
     f("faults", s.faults);
+    f("rate", s.rate);
     f("cases", s.cases);
     f("cases_mean", s.cases_mean);
     f("cases_worst", s.cases_worst);
