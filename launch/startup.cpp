@@ -99,9 +99,11 @@ std::vector<Step> startup_plan(const scenario::ScenarioSpec& spec, const LaunchO
                                  realtime, "the relay did not start"));
     steps.back().hosts_the_drive = true;
   }
-  if (over_shm)  // the bridge puts the hot channels (and the control bus) on the observation bus, for lcm-spy
-    steps.push_back(process_step("bridge", with(with({bin + "/hddservo_bridge", o.scenario_abs}, hot_flags), no_rt), &rt.bridge,
-                                 realtime, "the bridge did not start"));
+  if (over_shm) {  // the bridge puts the hot channels (and the control bus) on the observation bus, for lcm-spy
+    std::vector<std::string> bridge = with(with({bin + "/hddservo_bridge", o.scenario_abs}, hot_flags), no_rt);
+    if (o.spy_every > 0) bridge.insert(bridge.end(), {"--spy-every", std::to_string(o.spy_every)});
+    steps.push_back(process_step("bridge", bridge, &rt.bridge, realtime, "the bridge did not start"));
+  }
   auto with_faults = [&](std::vector<std::string> a, const std::string& process) {
     for (const auto& f : transport::faults_for(faults, process)) a.insert(a.end(), {"--fault", f});
     return a;

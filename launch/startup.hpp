@@ -81,6 +81,7 @@ struct LaunchOptions {
   std::optional<double> duration_s;  // --duration, passed on to every process
   bool lockstep = false, no_rt = false, quiet = false, plots = false, split = false, hold_on_miss = false;
   int64_t inject_delay_every = 0, inject_delay_us = 0;
+  int64_t spy_every = 0;  // --spy-every / --spy-full: the bridge's live-view decimation (0: its default by rate)
   std::vector<std::string> plant_wrapper;  // HDDSERVO_PLANT_WRAPPER's words, put before the plant's argv
   // Lockstep is a correctness mode, not a timing run: the trio ping-pongs flat out, and at SCHED_FIFO it
   // would starve the monitor and the logger; so it runs without real-time priority.

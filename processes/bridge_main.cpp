@@ -2,12 +2,14 @@
 // channels (position, control, reference, truth) from shared memory and republishes the same bytes, on the
 // same channel names, onto the observation bus (LCM udpm, its own port: transport/lcm_bus.hpp), with
 // everything on the control bus (events, timing, seek commands, the PES spectrum), so that lcm-spy and any
-// LCM tool see the whole run as when the loop itself ran over LCM. (The monitor and run.lcmlog take the hot
+// LCM tool see the run as when the loop itself ran over LCM: by default a decimated live view of the hot
+// channels (--spy-every N: the messages of every Nth sample; 1, the launcher's --spy-full: all of them;
+// transport/observation_bridge.hpp LiveView says which and why). (The monitor and run.lcmlog take the hot
 // channels from shared memory themselves: README, "Transports".) Its intake thread empties the subscriber
 // queues into a 64 MB ring; the LCM sends are not real-time and nothing waits for them. When the intake
 // falls more than a queue behind (256 messages, 9.7 ms of positions at 26.4 kHz), iceoryx drops the
 // oldest messages and the bridge counts them (its loop_timing_t, process "bridge": cycles = messages
-// forwarded, missing_inputs = messages lost, refused_inputs = LCM sends that failed, skipped_inputs =
+// taken from shared memory, missing_inputs = messages lost, refused_inputs = LCM sends that failed, skipped_inputs =
 // queue overflows; in summary.json under timing.bridge).
 #include <CLI/CLI.hpp>
 
@@ -22,7 +24,11 @@ using namespace hddservo;
 
 namespace {
 
-constexpr int64_t kPollPeriodNs = 1'000'000;  // [ns]: the bridge drains the shared-memory queues this often
+constexpr int64_t kPollPeriodNs = 1'000'000;  // [ns]: the intake thread empties the shared-memory queues this often
+// [ns]: the bridge's own thread empties the intake's ring (and forwards the control bus) this often. It is
+// not in the loop and the ring holds seconds, so it wakes a tenth as often as the intake: on a 2-CPU VM
+// each wake-up costs tens of microseconds.
+constexpr int64_t kDrainPeriodNs = 10'000'000;
 
 }  // namespace
 
@@ -34,6 +40,11 @@ int main(int argc, char** argv) {
   hot_options.add_to(app);
   bool no_rt = false;
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the bridge");
+  int64_t spy_every = 0;
+  app.add_option("--spy-every", spy_every,
+                 "publish the position, control and truth of every Nth sample (1: all; default: the rate's, "
+                 "transport::default_live_view_every)")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   log::setup("bridge", hot_options.log_level);
   return run_process("bridge", [&] {
@@ -61,23 +72,30 @@ int main(int argc, char** argv) {
     // 2,157 messages in every 10-minute soak, where CPU 0 stalls for up to 130 ms.
     transport::HotChannelIntake intake(*shm, size_t{64} << 20, kPollPeriodNs, no_rt ? 0 : spec.realtime.intake.priority,
                                        spec.realtime.intake.cpu);
+    // The live view (transport::LiveView): every message is taken and counted, a decimated few are sent.
+    const transport::LiveView view(spy_every > 0 ? spy_every : transport::default_live_view_every(scenario::wall_period_ns(spec)));
     const auto forward_message = [&](transport::HotChannel ch, const uint8_t* data, int size, int64_t) {
-      counts.forwarded(ch, transport::wire_seq(data, size));
+      counts.taken(ch, transport::wire_seq(data, size));
+      if (!view.publishes(ch, data, size)) return;
+      counts.published(ch);
       if (lcm_publish(out.raw(), transport::lcm_channel_name(ch), data, static_cast<unsigned>(size)) != 0) counts.send_failed();
     };
     const auto overflowed = [&](transport::HotChannel ch) { counts.overflowed(ch); };
     const auto store_counts = [&] {
       const transport::BridgeCounts::Totals t = counts.totals();
-      count.store({.cycles = t.forwarded, .missing_inputs = t.lost + intake.counts().ring_full,
+      count.store({.cycles = t.taken, .missing_inputs = t.lost + intake.counts().ring_full,
                    .last_seq = counts.channel(transport::HotChannel::position).last_seq,
                    .refused_inputs = counts.send_failures(), .skipped_inputs = t.overflows});
     };
     intake.start();
-    publish_event(aux, kBridge, "bridge", "ready", "shm -> LCM udpm for position, control, reference and truth");
+    publish_event(aux, kBridge, "bridge", "ready",
+                  "shm -> LCM udpm for position, control, reference and truth; live view: " +
+                      (view.every() == 1 ? std::string("the full stream")
+                                         : "the samples k with k mod " + std::to_string(view.every()) + " = 0"));
     reporter.start(aux);
-    // The ring is emptied every millisecond (a wake per message would be 40,000 context switches a second at
+    // The ring is emptied every 10 ms (a wake per message would be 40,000 context switches a second at
     // 10 kHz, and a switch costs tens of microseconds on a VM).
-    PeriodicClock poll(kPollPeriodNs, monotonic_ns());
+    PeriodicClock poll(kDrainPeriodNs, monotonic_ns());
     while (!g_stop_requested) {
       // Exec time: one drain of what was there (the wait for the next poll is not work).
       const int64_t drain_start = monotonic_ns();

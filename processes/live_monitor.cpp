@@ -88,16 +88,23 @@ bool LiveMonitor::attempt(const std::function<void()>& write) {
   }
 }
 
+namespace {
+constexpr int kDrainPeriodMs = 10;  // [ms]
+}  // namespace
+
 void LiveMonitor::run() {
   const int64_t t_start = monotonic_ns();
   monitor::LiveRunEnd end(t_start, options_.max_wait_s);
   int64_t next_status = t_start + 1'000'000'000, last_seq_status = -1;
   while (true) {
     if (intake_) {  // the intake thread fills its ring every millisecond; LCM brings events and timing
-      const int handled = drain_intake();
+      // The ring holds seconds, so it is emptied every kDrainPeriodMs (or when an LCM message wakes the
+      // thread) in batches of ~260 messages at 26.4 kHz, not every millisecond: each wake-up costs tens of
+      // microseconds on a 2-CPU VM, and the monitor is not in the loop.
+      drain_intake();
       while (bus_.handle_timeout(0) > 0) {
       }
-      if (handled == 0) bus_.handle_timeout(1);
+      bus_.handle_timeout(kDrainPeriodMs);
     } else {
       bus_.handle_timeout(50);
     }

@@ -57,8 +57,17 @@ int main(int argc, char** argv) {
   bool shield = false, no_shield = false;  // realtime.shield's overrides (launch/launch_shield.hpp)
   auto* shield_flag = app.add_flag("--shield", shield, "CPU shield on the reserved plant CPU (realtime.shield: true)");
   app.add_flag("--no-shield", no_shield, "no CPU shield for this launch (realtime.shield: false)")->excludes(shield_flag);
+  // The bridge's live view on the observation bus (transport/observation_bridge.hpp LiveView); run.lcmlog
+  // is complete either way.
+  auto* spy_every = app.add_option("--spy-every", o.spy_every,
+                                   "lcm-spy's view: the position, control and truth of every Nth sample (default: "
+                                   "the smallest N that keeps it at 500 Hz or less; 26.4 kHz: 53)")
+                        ->check(CLI::PositiveNumber);
+  bool spy_full = false;
+  app.add_flag("--spy-full", spy_full, "lcm-spy's view: every sample (--spy-every 1)")->excludes(spy_every);
   app.add_option("--fault", fault_texts, "inject a fault (servo stress --fault; README, \"Fault injection\"); repeatable");
   CLI11_PARSE(app, argc, argv);
+  if (spy_full) o.spy_every = 1;
   log::setup("launch", hot.log_level);
   install_stop_handlers();
 

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
+#include <set>
 #include <string>
 
 #include "hddservo/control_t.hpp"
@@ -159,6 +160,80 @@ TEST_F(LaunchedDemo, LogHoldsOnlyDecodableEvents) {
   std::string list;
   for (const auto& [ch, n] : undecodable) list += " " + ch + " x" + std::to_string(n);
   EXPECT_TRUE(undecodable.empty()) << "events that no project type decodes:" << list;
+}
+
+// A decimated live view (`--spy-every 7`) leaves run.lcmlog complete: the monitor takes every message from
+// shared memory, so every sample is in the log (each position, or its copy in the truth; each control the
+// controller sent; a truth entry for every plant cycle; a reference for every sample) and the log replays to
+// the run's summary. The bridge took every position and control the log holds and published those of the
+// samples k with k mod 7 = 0 (counted here from the log's own seqs).
+TEST(Launch, ADecimatedLiveViewLeavesTheLogCompleteAndPublishesEveryNthSample) {
+  constexpr int64_t kEvery = 7;
+  const std::string dir = out_dir("launch_spy_every");
+  ASSERT_EQ(run(kSrc + "/tools/netns_run " + kBin + "/hddservo_launch " + kSrc +
+                    "/config/scenarios/demo.yaml --quiet --no-report --duration 1 --spy-every " + std::to_string(kEvery) +
+                    " --out " + dir,
+                dir + "/launch.txt"),
+            0)
+      << slurp(dir + "/launch.txt");
+  const nlohmann::json s = read_json(dir + "/summary.json");
+  ASSERT_TRUE(s.is_object());
+  const int64_t samples = s["samples"], plant_cycles = s["timing"]["plant"]["cycles"];
+  std::set<int64_t> positions, controls, truths, references;
+  lcm::LogFile log(dir + "/run.lcmlog", "r");
+  ASSERT_TRUE(log.good());
+  while (const lcm::LogEvent* e = log.readNextEvent()) {
+    if (e->channel == "HDD_POSITION") {
+      hddservo::position_t m{};
+      ASSERT_TRUE(hddservo::transport::decode_checked(m, e->data, e->datalen));
+      EXPECT_TRUE(positions.insert(m.seq).second) << "position " << m.seq << " twice";
+    } else if (e->channel == "HDD_CONTROL") {
+      hddservo::control_t m{};
+      ASSERT_TRUE(hddservo::transport::decode_checked(m, e->data, e->datalen));
+      EXPECT_TRUE(controls.insert(m.seq).second) << "control " << m.seq << " twice";
+    } else if (e->channel == "HDD_TRUTH") {
+      hddservo::plant_truth_t m{};
+      ASSERT_TRUE(hddservo::transport::decode_checked(m, e->data, e->datalen));
+      for (int64_t k = m.seq; k < m.seq + m.n; ++k) truths.insert(k);
+    } else if (e->channel == "HDD_REFERENCE") {
+      hddservo::reference_t m{};
+      ASSERT_TRUE(hddservo::transport::decode_checked(m, e->data, e->datalen));
+      for (int64_t k = m.seq; k <= std::min<int64_t>(m.last_seq, samples - 1); ++k) references.insert(k);
+    }
+  }
+  const int64_t overruns = s["timing"]["plant"]["overruns"];
+  EXPECT_EQ(static_cast<int64_t>(truths.size()), plant_cycles) << "a truth entry for every plant cycle";
+  EXPECT_EQ(plant_cycles + overruns, samples);
+  EXPECT_EQ(static_cast<int64_t>(positions.size()) + s["messages"]["positions_from_truth"].get<int64_t>(), plant_cycles);
+  EXPECT_EQ(static_cast<int64_t>(controls.size()), s["timing"]["controller"]["cycles"].get<int64_t>());
+  // The samples without a reference are the ones the refgen itself skipped (none lost on the way).
+  EXPECT_EQ(samples - static_cast<int64_t>(references.size()), s["timing"]["refgen"]["skipped_inputs"].get<int64_t>());
+  EXPECT_TRUE(s["log_complete"].get<bool>());
+
+  std::string stopped, ready;
+  for (const auto& e : s["events"]) {
+    if (e["process"] != "bridge") continue;
+    if (e["kind"] == "ready") ready = e["text"];
+    if (e["kind"] == "stopped") stopped = e["text"];
+  }
+  EXPECT_NE(ready.find("k mod 7 = 0"), std::string::npos) << ready;
+  const auto multiples = [&](const std::set<int64_t>& seqs) {
+    return std::count_if(seqs.begin(), seqs.end(), [&](int64_t k) { return k % kEvery == 0; });
+  };
+  const std::string expected_position = "HDD_POSITION " + std::to_string(positions.size()) + " taken, " +
+                                        std::to_string(multiples(positions)) + " published / 0 lost";
+  const std::string expected_control = "HDD_CONTROL " + std::to_string(controls.size()) + " taken, " +
+                                       std::to_string(multiples(controls)) + " published / 0 lost";
+  EXPECT_NE(stopped.find(expected_position), std::string::npos) << expected_position << " in: " << stopped;
+  EXPECT_NE(stopped.find(expected_control), std::string::npos) << expected_control << " in: " << stopped;
+  EXPECT_GT(multiples(positions), samples / kEvery - 2) << "a seventh of the samples, not none";
+
+  const std::string rdir = out_dir("launch_spy_every_replay");
+  ASSERT_EQ(run(kBin + "/hddservo_replay " + dir + "/run.lcmlog --out " + rdir, rdir + "/replay.txt"), 0)
+      << slurp(rdir + "/replay.txt");
+  const nlohmann::json r = read_json(rdir + "/summary.json");
+  for (const char* key : {"digest", "samples", "messages", "pes", "gaps", "control_misses", "timing"})
+    EXPECT_EQ(r[key], s[key]) << key;
 }
 
 // Lockstep (the plant waits for each control) equals `servo sim` bit for bit, over either transport: the

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <set>
 
 namespace hddservo::launch {
@@ -114,6 +116,23 @@ TEST(StartupPlan, OverShmRoudiStartsFirstAndTheBridgeAfterTheMonitor) {
   EXPECT_EQ(names(steps), (std::vector<std::string>{"roudi", "monitor", "bridge", "controller", "refgen", "seeks", "go", "plant"}));
   EXPECT_EQ(named(steps, "roudi").kind, StepKind::roudi);
   EXPECT_EQ(named(steps, "roudi").fails_with, "iceoryx RouDi did not start (see /o/roudi.log)");
+}
+
+// --spy-every N (and --spy-full, N = 1) reaches the bridge; without it the bridge picks its default by rate.
+TEST(StartupPlan, TheLiveViewsDecimationIsPassedToTheBridgeOnlyWhenAsked) {
+  const auto count = [](const std::vector<std::string>& argv, const std::string& word) {
+    return std::count(argv.begin(), argv.end(), word);
+  };
+  const auto plain = startup_plan(demo("shm"), options(), {});
+  EXPECT_EQ(count(named(plain, "bridge").argv, "--spy-every"), 0);
+  LaunchOptions o = options();
+  o.spy_every = 7;
+  const std::vector<std::string> argv = named(startup_plan(demo("shm"), o, {}), "bridge").argv;
+  const auto at = std::find(argv.begin(), argv.end(), "--spy-every");
+  ASSERT_NE(at, argv.end());
+  ASSERT_NE(at + 1, argv.end());
+  EXPECT_EQ(*(at + 1), "7");
+  EXPECT_EQ(count(named(startup_plan(demo("shm"), o, {}), "monitor").argv, "--spy-every"), 0) << "the log is the monitor's: complete";
 }
 
 TEST(StartupPlan, SplitStartsTheRelayAfterTheMonitorAndThePlantInTheDrivesNamespace) {
