@@ -32,6 +32,12 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)  # servo import-law: MATLAB .mat files (v5, v7.3)
+# servo tune (experiments/law_tuning.hpp): NLopt's derivative-free local methods, C++ API.
+pkg_check_modules(NLOPT_CXX IMPORTED_TARGET nlopt_cxx)
+if(NOT NLOPT_CXX_FOUND)
+  message(FATAL_ERROR "NLopt's C++ library (pkg-config nlopt_cxx) not found: servo tune needs it. "
+                      "Install the Debian package libnlopt-cxx-dev (./servo installs it).")
+endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
@@ -153,10 +159,13 @@ target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hd
 
 hdd_library(hdd_experiments
   experiments/across_papers.cpp experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp
-  experiments/ieej_batch.cpp experiments/ieej_experiment.cpp experiments/shim_experiment.cpp
+  experiments/ieej_batch.cpp experiments/ieej_cases.cpp experiments/ieej_experiment.cpp experiments/shim_experiment.cpp
   experiments/shim_profile_tables.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
 set_source_files_properties(experiments/ieej_batch.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# servo tune: a law's numbers tuned on the fast simulator under margin constraints (NLopt).
+hdd_library(hdd_tuning experiments/law_tuning.cpp)
+target_link_libraries(hdd_tuning PUBLIC hdd_experiments PRIVATE PkgConfig::NLOPT_CXX)
 
 if(HDD_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -21,7 +21,7 @@ hdd_unit_tests(controller "hdd_controller;hdd_plant;hdd_monitor")
 hdd_unit_tests(refgen "hdd_refgen;hdd_plant")
 hdd_unit_tests(monitor hdd_monitor)
 hdd_unit_tests(scenario "hdd_scenario")
-hdd_unit_tests(experiments "hdd_experiments")
+hdd_unit_tests(experiments "hdd_experiments;hdd_tuning")
 # servo import-law (tools/import_law.*): its tests write .mat files with matio and load the law they import.
 hdd_unit_tests(tools "hdd_import_law;hdd_controller;hdd_plant;PkgConfig::MATIO")
 hdd_unit_tests(transport "hdd_transport;hdd_scenario")
@@ -48,7 +48,7 @@ add_dependencies(test_controller pd_lead_plugin)
 add_dependencies(test_scenario pd_lead_plugin)
 add_dependencies(test_scenario hddservo_sim)  # law_plugin_test runs servo sim
 add_dependencies(test_tools hddservo_sim hddservo_loop)  # the tutorial test (docs/your_own_law.md) runs them
-add_dependencies(test_experiments hddservo_reproduce_shim)  # ShimExperiment.TheToolRefuses... runs it
+add_dependencies(test_experiments hddservo_reproduce_shim hddservo_tune)  # ShimExperiment.TheToolRefuses..., LawTuning.TheToolRefuses... run them
 add_dependencies(test_integration pd_lead_plugin test_allocating_plugin)  # law_plugin_launch_test launches them
 # The CPU shield on this machine's cpusets for a second (tests/cpu_shield/shield_on_this_machine.cpp):
 # label "root"; it skips unless root, with no shield in place and no other run's loop on CPU 1.

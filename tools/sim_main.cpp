@@ -13,6 +13,7 @@
 #include "plant/ieej_model.hpp"
 #include "common/log.hpp"
 #include "common/progress.hpp"
+#include "experiments/ieej_cases.hpp"
 #include "report/report.hpp"
 #include "scenario/run.hpp"
 
@@ -28,6 +29,11 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "override duration_s [s]")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "override the scenario seed");
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
+  bool reference_path = false;
+  app.add_flag("--reference-path", reference_path,
+               "--cases: run every case through the nodes in lockstep (the reference) instead of the fast IEEJ simulator");
+  int threads = 1;
+  app.add_option("--threads", threads, "--cases: threads for a law the fast simulator runs case by case")->check(CLI::Range(1, 64));
   app.add_flag("--plots", plots, "write SVG plots of the run");
   std::string controller_path;
   app.add_option("--controller", controller_path, "a controller YAML to run in place of the scenario's");
@@ -74,32 +80,27 @@ int main(int argc, char** argv) {
           throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(n_cases) + ", got " + cases);
         which.push_back(c);
       }
-      nlohmann::json rows = nlohmann::json::array();
-      nlohmann::json mean = nlohmann::json::object(), worst = nlohmann::json::object();
-      const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp", "rpe_pp_pct_tp", "total_3sigma"};
+      // The fast simulator where the scenario allows it (experiments/ieej_cases.hpp: the same rows as the
+      // reference path to 1e-9 relative); --reference-path runs every case through the nodes.
+      std::optional<Config> controller;
+      if (!controller_path.empty()) controller = spec.controller_config;
       Progress progress("IEEJ plant variations", static_cast<int64_t>(which.size()));
-      int64_t finished = 0;
-      for (int c : which) {
-        scenario::Overrides oc = o;
-        oc.variation_case = c;
-        scenario::ScenarioSpec case_spec = scenario::load_scenario(scenario_path, oc);
-        case_spec.controller_config = spec.controller_config;  // --controller's, if given
-        const scenario::SimResult rc = scenario::simulate(case_spec);
-        nlohmann::json row = {{"case", c}, {"label", plant::ieej_variation_label(c, version)},
-                              {"benchmark_label", c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal")}, {"passed", rc.summary["passed"]},
-                              {"law_errors", rc.summary["law_errors"]}};
-        for (const auto& k : keys)
-          if (rc.summary["pes"].contains(k)) {
-            const double v = rc.summary["pes"][k];
-            row[k] = v;
-            mean[k] = mean.value(k, 0.0) + v / static_cast<double>(which.size());
-            worst[k] = std::max(worst.value(k, -1e300), v);
-          }
-        progress.update(++finished, fmt::format("case {}: PES 3-sigma {:.2f} % TP", c,
-                                                rc.summary["pes"].value("total_3sigma_pct_tp", 0.0)));
-        rows.push_back(row);
-      }
+      experiments::CasesOptions co;
+      co.reference_path = reference_path;
+      co.threads = threads;
+      co.on_case = [&](int64_t done, const nlohmann::json& row) {
+        progress.update(done, row.is_null() ? std::string("fast path")
+                                            : fmt::format("case {}: PES 3-sigma {:.2f} % TP", row["case"].get<int>(),
+                                                          row.value("total_3sigma_pct_tp", 0.0)));
+      };
+      const experiments::CasesResult cr = experiments::run_cases(scenario_path, o, controller, which, co);
       progress.finish();
+      if (!reference_path && cr.path == "reference") spdlog::info("--cases on the reference path: {}", cr.why_reference);
+      if (cr.reference_reruns > 0) spdlog::info("--cases: {} failing case(s) re-run on the reference path", cr.reference_reruns);
+      const nlohmann::json& rows = cr.rows;
+      const nlohmann::json& mean = cr.mean;
+      const nlohmann::json& worst = cr.worst;
+      r.summary["cases_path"] = cr.path;
       r.summary["cases"] = rows;
       r.summary["cases_mean"] = mean;
       r.summary["cases_worst"] = worst;
