@@ -87,15 +87,18 @@ TEST(IeejCases, FastPathEqualsReferenceOnEveryCaseOfEveryLinearLaw) {
   }
 }
 
-// A scenario the batch cannot run (seeks) goes to the reference path and says why.
-TEST(IeejCases, AScenarioWithSeeksRunsOnTheReferencePath) {
+// A scenario the batch cannot run (a seek scenario, starting off track 0) goes to the reference path, says
+// why, and gives the reference's row.
+TEST(IeejCases, AScenarioTheFastSimulatorRefusesRunsOnTheReferencePath) {
   Overrides o;
   o.duration_s = 0.02;
-  const CasesResult r = run_cases(kDir + "scenarios/demo_seek_ieej.yaml", o, std::nullopt, {3});
+  const std::string path = kDir + "scenarios/demo_seek_ieej.yaml";
+  const CasesResult r = run_cases(path, o, std::nullopt, {3});
+  const CasesResult ref = run_cases(path, o, std::nullopt, {3}, {.reference_path = true});
   EXPECT_EQ(r.path, "reference");
-  EXPECT_NE(r.why_reference.find("seeks"), std::string::npos) << r.why_reference;
+  EXPECT_NE(r.why_reference.find("ieej batch: "), std::string::npos) << r.why_reference;
   ASSERT_EQ(r.rows.size(), 1u);
-  EXPECT_EQ(r.rows[0]["case"], 3);
+  EXPECT_EQ(r.rows[0], ref.rows[0]);
 }
 
 }  // namespace

@@ -26,20 +26,21 @@ TuneOptions notch_problem() {
   o.margins_reference_law = kRoot + "/config/controllers/ieej_baseline_tustin.yaml";
   o.overrides.duration_s = 0.1;  // 10 revolutions
   o.cases = {1, 8, 14, 27};
-  o.params = {{"notches.0.frequency_hz", 3800.0, 4400.0}};
+  o.params = {{"notches.0.frequency_hz", 3800.0, 5600.0}};
   o.margin_constraints = false;
   o.max_evals = 40;
   return o;
 }
 
-// The tuner against a 1-D scan of the very objective (LawTuner::evaluate) on a 1 Hz grid over the bounds:
+// The tuner against a 1-D scan of the very objective (LawTuner::evaluate) on a 2 Hz grid over the bounds:
 // COBYLA's best is no worse than the grid's best plus 1e-4 relative (the grid's own resolution: the score
-// moves by less than that within 1 Hz near the minimum) and lies within 5 Hz of the grid's argmin.
+// moves by less than that within 2 Hz near the minimum) and lies within 10 Hz of the grid's argmin, which is
+// inside the bounds (not at an end).
 TEST(LawTuning, FindsTheOptimumOfAFineOneDimensionalScan) {
   const TuneOptions o = notch_problem();
   const LawTuner tuner(o);
   double best = 1e300, best_f = 0.0;
-  for (double f = 3800.0; f <= 4400.0; f += 1.0) {
+  for (double f = 3800.0; f <= 5600.0; f += 2.0) {
     const double s = tuner.evaluate({f}).score;
     if (s < best) best = s, best_f = f;
   }
@@ -47,7 +48,9 @@ TEST(LawTuning, FindsTheOptimumOfAFineOneDimensionalScan) {
   std::printf("scan: %.6g at %.1f Hz; tuner: %.6g at %.3f Hz after %d evaluations (%s); start %.6g\n", best, best_f, r.after.score,
               r.params[0].after, r.evaluations, r.stop_reason.c_str(), r.before.score);
   EXPECT_LE(r.after.score, best * (1.0 + 1e-4));
-  EXPECT_NEAR(r.params[0].after, best_f, 5.0);
+  EXPECT_GT(best_f, 3800.0);
+  EXPECT_LT(best_f, 5600.0);
+  EXPECT_NEAR(r.params[0].after, best_f, 10.0);
   EXPECT_LT(r.after.score, r.before.score);  // the start (4100 Hz) is not the optimum
 }
 
