@@ -93,7 +93,9 @@ CasesResult run_cases(const std::string& path, const scenario::Overrides& overri
   if (!options.reference_path) {
     try {
       batch = std::make_unique<IeejBatch>(spec, cases);
-    } catch (const std::invalid_argument& e) {
+    } catch (const std::exception& e) {
+      // Refused (std::invalid_argument: not a scenario it runs) or failed to build a case's parts: the
+      // reference path runs it, and a configuration error then comes with the reference's own wording.
       out.why_reference = e.what();
     }
   }

@@ -31,7 +31,7 @@ struct CasesOptions {
   bool reference_path = false;  // every case through scenario::simulate
   int threads = 1;              // cases of a law the batch runs case by case (results do not depend on it)
   // Called after each case (reference) or after the batch (fast): cases done, the last row.
-  std::function<void(int64_t, const nlohmann::json&)> on_case;
+  std::function<void(int64_t, const nlohmann::json&)> on_case = {};
 };
 
 struct CasesResult {
