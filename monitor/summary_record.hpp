@@ -533,6 +533,7 @@ struct Summary {
   std::optional<FaultsSection> faults;
   std::optional<RateSection> rate;
   // servo sim --cases.
+  std::optional<std::string> cases_path;  // servo sim --cases: "fast" (experiments/ieej_cases.hpp) or "reference"
   std::optional<std::vector<CaseRow>> cases;
   std::optional<CaseScores> cases_mean, cases_worst;
   // The verdict: every reason the run fails, in the order found.
@@ -597,6 +598,7 @@ struct Summary {
     f("shield", s.shield);
     f("faults", s.faults);
     f("rate", s.rate);
+    f("cases_path", s.cases_path);
     f("cases", s.cases);
     f("cases_mean", s.cases_mean);
     f("cases_worst", s.cases_worst);
