@@ -124,7 +124,7 @@ target_link_libraries(hdd_refgen PUBLIC hdd_common)
 hdd_library(hdd_controller
   controller/cnf.cpp controller/controller_node.cpp controller/fssmc.cpp controller/ieej_baseline.cpp
   controller/law_factory.cpp controller/law_plugin.cpp controller/loop_model.cpp controller/notch.cpp controller/pd_lead.cpp controller/peak_filter.cpp
-  controller/peak_identifier.cpp controller/ptos.cpp controller/riccati.cpp controller/sliding_surface_check.cpp controller/smc.cpp controller/state_space.cpp
+  controller/peak_identifier.cpp controller/ptos.cpp controller/riccati.cpp controller/runout_compensator.cpp controller/sliding_surface_check.cpp controller/smc.cpp controller/state_space.cpp
   controller/two_dof.cpp controller/velocity_estimator.cpp)
 target_link_libraries(hdd_controller PUBLIC hdd_common ${CMAKE_DL_LIBS})  # dl: law plugins (law_plugin.cpp)
 

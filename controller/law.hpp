@@ -93,6 +93,10 @@ struct LawContext {
   LawContext& operator=(const LawContext&) = delete;
   const PlantDesignModel model;
   const PlantInfo& plant;  // = model.info
+  // The nominal plant when `model` is one of its variation cases (`servo sim --cases`), else null: for a
+  // design that must be made once, on the nominal, whatever case it runs on (run-out compensation's
+  // learning filter, controller/runout_compensator.hpp).
+  const PlantDesignModel* nominal = nullptr;
 };
 
 // Builds the law a controller YAML describes ("law: pd_lead | ptos | cnf | smc | fssmc | ieej_baseline | two_dof").

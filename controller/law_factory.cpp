@@ -5,6 +5,7 @@
 #include "controller/law_plugin.hpp"
 #include "controller/ptos.hpp"
 #include "controller/pd_lead.hpp"
+#include "controller/runout_compensator.hpp"
 #include "controller/two_dof.hpp"
 #include "controller/fssmc.hpp"
 #include "controller/smc.hpp"
@@ -12,7 +13,24 @@
 
 namespace hddservo::controller {
 
+namespace {
+std::unique_ptr<ControlLaw> make_feedback_law(const Config& c, const LawContext& ctx);
+}
+
+// A law file with `runout_compensation:` builds the law from the rest of the file and wraps it
+// (controller/runout_compensator.hpp); the law's own loader never sees the key.
 std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
+  if (!c.has("runout_compensation")) return make_feedback_law(c, ctx);
+  const Config rest(c);  // a deep copy (its lines kept): removing the key leaves `c` as it is
+  YAML::Node rest_node = rest.node();
+  rest_node.remove("runout_compensation");
+  auto inner = make_feedback_law(rest, ctx);
+  const RunoutCompensationParams p = load_runout_compensation(c.at("runout_compensation"), *inner, ctx);
+  return std::make_unique<RunoutCompensatedLaw>(std::move(inner), p);
+}
+
+namespace {
+std::unique_ptr<ControlLaw> make_feedback_law(const Config& c, const LawContext& ctx) {
   const std::string law = c.choice("law", {"pd_lead", "ieej_baseline", "smc", "fssmc", "ptos", "cnf", "two_dof", "state_space", "plugin"});
   if (law == "pd_lead") return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx));
   if (law == "two_dof") return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
@@ -25,5 +43,6 @@ std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   if (law == "plugin") return make_plugin_law(c, ctx);
   c.fail("law", "no builder for \"" + law + "\"");
 }
+}  // namespace
 
 }  // namespace hddservo::controller

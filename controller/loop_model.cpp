@@ -8,6 +8,7 @@
 #include "controller/ieej_baseline.hpp"
 #include "controller/notch.hpp"
 #include "controller/pd_lead.hpp"
+#include "controller/runout_compensator.hpp"
 #include "controller/smc.hpp"
 #include "controller/state_space.hpp"
 #include "controller/two_dof.hpp"
@@ -262,6 +263,13 @@ LinearLawModel lift_with_chain(const MatrixXd& A, const VectorXd& B, const RowVe
 }
 
 std::optional<LinearLawModel> linear_law_model(const ControlLaw& law, std::string* why_not) {
+  // Run-out compensation is outside the feedback loop's frequency response: it acts only at the
+  // revolution's harmonics, through its own learning (controller/runout_compensator.hpp).
+  if (const auto* l = dynamic_cast<const RunoutCompensatedLaw*>(&law)) {
+    auto m = linear_law_model(l->inner(), why_not);
+    if (m) m->validity += "; the feedback law without its run-out compensation";
+    return m;
+  }
   if (const auto* l = dynamic_cast<const PdLeadLaw*>(&law)) return pd_lead_model(*l);
   if (const auto* l = dynamic_cast<const IeejBaselineLaw*>(&law)) return ieej_model(*l);
   if (const auto* l = dynamic_cast<const SmcLaw*>(&law))
@@ -309,6 +317,15 @@ std::complex<double> open_loop(const LiftedPlant& plant, const LinearLawModel& l
     K += law.C.cast<cd>() * Zc.partialPivLu().solve(law.B.cast<cd>());
   }
   return -(P * K)(0);
+}
+
+std::complex<double> process_sensitivity(const LiftedPlant& plant, const LinearLawModel& law, double frequency_hz) {
+  const cd z = std::polar(1.0, 2.0 * std::numbers::pi * frequency_hz * plant.sample_time_s);
+  const int np = static_cast<int>(plant.A.rows());
+  const Eigen::MatrixXcd Zp = z * Eigen::MatrixXcd::Identity(np, np) - plant.A.cast<cd>();
+  const Eigen::VectorXcd b_ff = plant.B.rowwise().sum().cast<cd>();
+  const cd p_ff = (plant.C.cast<cd>() * Zp.partialPivLu().solve(b_ff))(0);
+  return p_ff / (1.0 + open_loop(plant, law, frequency_hz));
 }
 
 Eigen::MatrixXcd closed_loop_matrix(const LiftedPlant& plant, const LinearLawModel& law, std::complex<double> gain) {

@@ -60,6 +60,12 @@ LiftedPlant lift_plant(const DiscreteStateSpace& plant_tu, int substeps);
 // `gain` (1 for the loop as built).
 std::complex<double> open_loop(const LiftedPlant& plant, const LinearLawModel& law, double frequency_hz);
 
+// The process sensitivity PS(e^{jwT}) at f [Hz]: from a feed-forward added to every sub-sample input of
+// sample k (u_{k,i} += u_ff,k [input unit]) to the measured position y [output unit] with the loop closed,
+//   PS = P_ff / (1 + L),   P_ff = sum_i P_i = C_p (zI - A_p^{n_u})^{-1} sum_i A_p^{n_u-1-i} B_p.
+// (controller/runout_compensator.hpp learns through it.)
+std::complex<double> process_sensitivity(const LiftedPlant& plant, const LinearLawModel& law, double frequency_hz);
+
 // The closed loop on z = [x_p; x_law] at the sample instants, the law's input scaled by `gain`:
 //   z_{k+1} = [[A_p^n + B_l g D C_p, B_l C], [g B C_p, A]] z_k   (B_l: the lifted plant's input columns).
 Eigen::MatrixXcd closed_loop_matrix(const LiftedPlant& plant, const LinearLawModel& law,

@@ -11,6 +11,7 @@
 
 #include "controller/controller_node.hpp"
 #include "controller/ieej_baseline.hpp"
+#include "controller/runout_compensator.hpp"
 #include "plant/linear_model.hpp"
 #include "plant/model.hpp"
 #include "refgen/refgen_node.hpp"
@@ -24,6 +25,7 @@ constexpr int kMaxModes = 8;      // 2x2 plant blocks (ieej_v1: 7)
 constexpr int kMaxSections = 8;   // 2nd-order filter sections (the example: 4)
 constexpr int kMaxCompensator = 4;
 constexpr int kMaxSubsteps = 4;
+constexpr int kMaxFilterHalfWidth = 64;  // run-out learning filter taps, 2 h + 1 at most
 
 // One lane's plant: per mode m the 2x2 block, its B0 and B1 (coefficient of the delayed input) and C.
 struct ModalPlant {
@@ -67,6 +69,11 @@ struct LinearLaw {
   int sections = 0;
   double sa[kMaxSections][4] = {}, sb[kMaxSections][2] = {}, sc[kMaxSections][2] = {}, sd[kMaxSections] = {};
   double input_limit = 0.0;
+  // Run-out compensation (controller/runout_compensator.hpp), shared by every lane; sectors 0: none.
+  int rro_sectors = 0, rro_first = 0, rro_newest = 0, rro_half_width = 0;
+  double rro_gain = 0.0;
+  double rro_weights[2 * kMaxFilterHalfWidth + 1] = {};
+  std::vector<double> rro_kernel;  // kappa_t, t = 0 .. taps - 1
 };
 
 }  // namespace
@@ -101,7 +108,8 @@ struct Accumulators {
 template <int L>
 [[gnu::always_inline]] inline void loop_kernel(const ModalPlant* const* lane_plant, const LinearLaw& law, int n_u,
                                                const DisturbanceRecord& d, int64_t n, int sectors, int64_t start,
-                                               int64_t revs, Accumulators<L>& acc, double* const* trace) {
+                                               int64_t revs, Accumulators<L>& acc, double* const* trace,
+                                               double* rro_table, double* rro_raw, double* rro_errors) {
   const int M = lane_plant[0]->modes;
   alignas(64) double pa[kMaxModes][4][L], pb0[kMaxModes][2][L], pb1[kMaxModes][2][L], pc[kMaxModes][2][L];
   for (int m = 0; m < M; ++m)
@@ -113,8 +121,15 @@ template <int L>
   // Plant at rest at 0 (reset(0): x = rest_direction * 0), delay register 0; the law at rest at 0.
   alignas(64) double x1[kMaxModes][L] = {}, x2[kMaxModes][L] = {}, u_prev[L] = {};
   alignas(64) double xc[kMaxCompensator][L] = {}, xn1[kMaxSections][L] = {}, xn2[kMaxSections][L] = {};
-  alignas(64) double y[L], e[L], c[L], v[L], w[L], t1[L], t2[L];
+  alignas(64) double y[L], e[L], c[L], v[L], w[L], t1[L], t2[L], ff[L];
   const int nc = law.nc, S = law.sections;
+  // Run-out compensation: rro_table / rro_raw are [sector][lane], zero at the start (the law's reset).
+  // rro_errors is [slot][lane], the last `taps` PES values (slot = seq mod taps).
+  const int64_t N = law.rro_sectors, newest = law.rro_newest, hw = law.rro_half_width;
+  const int64_t taps = static_cast<int64_t>(law.rro_kernel.size());
+  const double* kappa = law.rro_kernel.data();
+  auto sector_of = [N](int64_t q) { const int64_t s = q % N; return static_cast<size_t>(s < 0 ? s + N : s); };
+  auto slot_of = [taps](int64_t q) { const int64_t s = q % taps; return static_cast<size_t>(s < 0 ? s + taps : s); };
   const bool clamp = law.input_limit > 0.0;
   int sector = 0;
   int64_t kept_in_revs = revs * sectors;
@@ -155,6 +170,33 @@ template <int L>
       for (int i = 0; i < nc; ++i)
         for (int l = 0; l < L; ++l) xc[i][l] = next[i][l];
     }
+    // Run-out compensation (runout_compensator.cpp RunoutCompensatedLaw::update): u_ff of sector k mod N,
+    // read before the learning; then (U1) raw[s] = u_ff[s] + gamma sum_t kappa_t e_{s + first + t},
+    // s = k - M, and (U2) u_ff[s - h] = sum_i q_i raw[s - h + i], i = -h .. h.
+    if (N > 0) {
+      const double* t = &rro_table[sector_of(k) * L];
+      for (int l = 0; l < L; ++l) ff[l] = t[l];
+      double* slot = &rro_errors[slot_of(k) * L];
+      for (int l = 0; l < L; ++l) slot[l] = e[l];
+      const int64_t s = k - newest, oldest = s + law.rro_first;
+      for (int l = 0; l < L; ++l) w[l] = 0.0;
+      for (int64_t i = 0; i < taps; ++i) {
+        const double q = kappa[i];
+        const double* r = &rro_errors[slot_of(oldest + i) * L];
+        for (int l = 0; l < L; ++l) w[l] += q * r[l];
+      }
+      const size_t learned = sector_of(s) * L;
+      for (int l = 0; l < L; ++l) rro_raw[learned + l] = rro_table[learned + l] + law.rro_gain * w[l];
+      const int64_t centre = s - hw;
+      for (int l = 0; l < L; ++l) w[l] = 0.0;
+      for (int64_t i = -hw; i <= hw; ++i) {
+        const double q = law.rro_weights[i + hw];
+        const double* r = &rro_raw[sector_of(centre + i) * L];
+        for (int l = 0; l < L; ++l) w[l] += q * r[l];
+      }
+      double* dst = &rro_table[sector_of(centre) * L];
+      for (int l = 0; l < L; ++l) dst[l] = w[l];
+    }
     for (int sub = 0; sub < n_u; ++sub) {
       // Filter chain at Tu on the held c_k: v_j = c_j x_j + d_j v_{j-1}, x_j <- a_j x_j + b_j v_{j-1}.
       for (int l = 0; l < L; ++l) v[l] = c[l];
@@ -167,6 +209,8 @@ template <int L>
           xn1[j][l] = t1[l], xn2[j][l] = t2[l], v[l] = w[l];
         }
       }
+      if (N > 0)
+        for (int l = 0; l < L; ++l) v[l] += ff[l];
       if (clamp)
         for (int l = 0; l < L; ++l) v[l] = std::clamp(v[l], -law.input_limit, law.input_limit);
       // Plant sub-sample with u + force disturbance: x_i <- A_i x_i + B1_i u_{prev} + B0_i u.
@@ -242,13 +286,15 @@ void run_any_law(const ModalPlant& p, controller::ControlLaw& law, const refgen:
 // so both clones give the same bits).
 __attribute__((target_clones("avx512f", "avx2", "default"))) void run_batch_lanes(
     const ModalPlant* const* plants, const LinearLaw& law, int n_u, const DisturbanceRecord& d, int64_t n, int sectors,
-    int64_t start, int64_t revs, Accumulators<kBatchLanes>& acc, double* const* trace) {
-  loop_kernel<kBatchLanes>(plants, law, n_u, d, n, sectors, start, revs, acc, trace);
+    int64_t start, int64_t revs, Accumulators<kBatchLanes>& acc, double* const* trace, double* rro_table, double* rro_raw,
+    double* rro_errors) {
+  loop_kernel<kBatchLanes>(plants, law, n_u, d, n, sectors, start, revs, acc, trace, rro_table, rro_raw, rro_errors);
 }
 
 void run_single_lane(const ModalPlant* const* plants, const LinearLaw& law, int n_u, const DisturbanceRecord& d, int64_t n,
-                     int sectors, int64_t start, int64_t revs, Accumulators<1>& acc, double* const* trace) {
-  loop_kernel<1>(plants, law, n_u, d, n, sectors, start, revs, acc, trace);
+                     int sectors, int64_t start, int64_t revs, Accumulators<1>& acc, double* const* trace,
+                     double* rro_table, double* rro_raw, double* rro_errors) {
+  loop_kernel<1>(plants, law, n_u, d, n, sectors, start, revs, acc, trace, rro_table, rro_raw, rro_errors);
 }
 
 // Metrics of lane l from the accumulators (the definitions of monitor/pes_metrics.hpp).
@@ -329,9 +375,21 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
         if (impl_->sectors < 1) throw std::invalid_argument("ieej batch: the plant has no servo_sectors");
         impl_->law.input_limit = info.input_limit;
         if (!impl_->linear_law) continue;
-        const auto* law = dynamic_cast<const controller::IeejBaselineLaw*>(parts.law.get());
+        const auto* law = dynamic_cast<const controller::IeejBaselineLaw*>(&controller::feedback_law(*parts.law));
         if (law == nullptr) throw std::invalid_argument("ieej batch: expected the ieej_baseline law");
         LinearLaw& L = impl_->law;
+        if (const auto* rc = dynamic_cast<const controller::RunoutCompensatedLaw*>(parts.law.get())) {
+          const controller::RunoutCompensator& comp = rc->compensator();
+          if (comp.params().filter_half_width > kMaxFilterHalfWidth)
+            throw std::invalid_argument("ieej batch: run-out filter_half_width above 64");
+          L.rro_sectors = comp.params().sectors;
+          L.rro_first = comp.params().kernel_first;
+          L.rro_newest = comp.params().newest();
+          L.rro_kernel = comp.params().kernel;
+          L.rro_half_width = comp.params().filter_half_width;
+          L.rro_gain = comp.params().gain;
+          std::copy(comp.weights().begin(), comp.weights().end(), L.rro_weights);
+        }
         const DiscreteStateSpace& k = law->compensator();
         L.nc = k.order();
         if (L.nc > kMaxCompensator) throw std::invalid_argument("ieej batch: compensator order above 4");
@@ -424,7 +482,10 @@ BatchResult IeejBatch::run(const DisturbanceRecord& d, const BatchOptions& o) co
     acc.sector_sq.assign(static_cast<size_t>(p.sectors), 0.0);
     const ModalPlant* plants[1] = {&p.plants[0]};
     double* trace[1] = {o.keep_measured ? r.measured[0].data() : nullptr};
-    run_single_lane(plants, p.law, p.substeps, d, samples_, p.sectors, start, revs, acc, o.keep_measured ? trace : nullptr);
+    std::vector<double> rro_table(static_cast<size_t>(p.law.rro_sectors), 0.0), rro_raw(rro_table.size(), 0.0),
+        rro_errors(p.law.rro_kernel.size(), 0.0);
+    run_single_lane(plants, p.law, p.substeps, d, samples_, p.sectors, start, revs, acc, o.keep_measured ? trace : nullptr,
+                    rro_table.data(), rro_raw.data(), rro_errors.data());
     r.metrics.push_back(finish(acc, 0, p.sectors, kept, revs, p.track_pitch));
     return r;
   }
@@ -440,7 +501,10 @@ BatchResult IeejBatch::run(const DisturbanceRecord& d, const BatchOptions& o) co
       plants[l] = &p.plants[c];
       trace[l] = !o.keep_measured ? nullptr : base + l < n_cases ? r.measured[base + l].data() : padding.data();
     }
-    run_batch_lanes(plants, p.law, p.substeps, d, samples_, p.sectors, start, revs, acc, o.keep_measured ? trace : nullptr);
+    std::vector<double> rro_table(static_cast<size_t>(p.law.rro_sectors) * kBatchLanes, 0.0), rro_raw(rro_table.size(), 0.0),
+        rro_errors(p.law.rro_kernel.size() * kBatchLanes, 0.0);
+    run_batch_lanes(plants, p.law, p.substeps, d, samples_, p.sectors, start, revs, acc, o.keep_measured ? trace : nullptr,
+                    rro_table.data(), rro_raw.data(), rro_errors.data());
     for (size_t l = 0; l < kBatchLanes && base + l < n_cases; ++l)
       r.metrics.push_back(finish(acc, static_cast<int>(l), p.sectors, kept, revs, p.track_pitch));
   }

@@ -6,6 +6,7 @@
 #include "common/format.hpp"
 #include "common/launch_key.hpp"
 #include "controller/law_plugin.hpp"
+#include "controller/runout_compensator.hpp"
 #include <filesystem>
 
 namespace hddservo::scenario {
@@ -176,7 +177,28 @@ std::unique_ptr<plant::PlantEmulator> build_plant(const ScenarioSpec& s) {
 PlantDesignModel build_design_model(const ScenarioSpec& s) { return plant::make_plant_model(s.plant_config)->design_model(); }
 
 std::unique_ptr<controller::ControlLaw> build_law(const ScenarioSpec& s, const PlantDesignModel& design) {
-  return controller::make_law(s.controller_config, controller::LawContext(design));
+  controller::LawContext context(design);
+  // A variation case's law sees the nominal plant too (LawContext::nominal).
+  std::optional<PlantDesignModel> nominal;
+  if (s.plant_config.has("variation_case") && s.plant_config.integer("variation_case", 0, 0, 1000000) != 0) {
+    const Config nominal_config(s.plant_config);  // a deep copy
+    YAML::Node node = nominal_config.node();
+    node["variation_case"] = 0;
+    nominal = plant::make_plant_model(nominal_config)->design_model();
+    context.nominal = &*nominal;
+  }
+  auto law = controller::make_law(s.controller_config, context);
+  // Run-out compensation indexes sample k as sector k mod N: N must be the plant's revolution.
+  if (const auto* c = dynamic_cast<const controller::RunoutCompensatedLaw*>(law.get())) {
+    const long plant_sectors = s.plant_config.integer("servo_sectors", 0, 0, 100000);
+    const int sectors = c->compensator().params().sectors;
+    if (plant_sectors != sectors)
+      s.controller_config.at("runout_compensation")
+          .fail("sectors", "expected the plant's servo_sectors (" +
+                               (plant_sectors > 0 ? std::to_string(plant_sectors) : std::string("none declared in ") + s.plant_config.file()) +
+                               "), got " + std::to_string(sectors));
+  }
+  return law;
 }
 
 std::unique_ptr<refgen::SeekPlanner> build_planner(const ScenarioSpec& s, const PlantDesignModel& design) {

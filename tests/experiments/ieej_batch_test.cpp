@@ -123,5 +123,53 @@ TEST(IeejBatch, ThreadsGiveTheSameNumbers) {
   EXPECT_NE(one.measured[0], one.measured[4]);  // the cases kept their own order and plants
 }
 
+// Run-out compensation (controller/runout_compensator.hpp) in the batched kernel: the 30-case batch equals
+// one case at a time bit for bit, and each case agrees with `servo sim` (the law wrapped in the controller
+// node's path, emulator plant) to the tolerances above; the compensation changes the PES (it is really on).
+const std::string kRroScenario = std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow_rro.yaml";
+
+TEST(IeejBatch, RunoutCompensationBatchEqualsOneCaseAtATimeBitForBit) {
+  Overrides o;
+  o.duration_s = 0.1;
+  const ScenarioSpec spec = load_scenario(kRroScenario, o);
+  std::vector<int> all;
+  for (int c = 1; c <= 30; ++c) all.push_back(c);
+  const IeejBatch batch(spec, all);
+  EXPECT_EQ(batch.lanes(), 32u);
+  const BatchResult b = batch.run(batch.record(), {.keep_measured = true});
+  for (int c : {1, 17, 30}) {
+    const IeejBatch one(spec, {c});
+    const BatchResult s = one.run(one.record(), {.keep_measured = true});
+    EXPECT_EQ(s.measured[0], b.measured[static_cast<size_t>(c - 1)]) << "case " << c;
+    EXPECT_EQ(s.metrics[0].rpe_pp, b.metrics[static_cast<size_t>(c - 1)].rpe_pp) << "case " << c;
+  }
+  // Against the same cases without compensation: different positions.
+  const IeejBatch plain(short_spec(0.1), {1});
+  EXPECT_NE(plain.run(plain.record(), {.keep_measured = true}).measured[0], b.measured[0]);
+}
+
+TEST(IeejBatch, RunoutCompensationAgreesWithServoSim) {
+  for (int c : {1, 27}) {
+    Overrides o;
+    o.duration_s = 0.25;
+    o.variation_case = c;
+    const ScenarioSpec spec = load_scenario(kRroScenario, o);
+    const SimResult sim = simulate(spec);
+    Overrides fast_o;
+    fast_o.duration_s = 0.25;
+    const IeejBatch fast(load_scenario(kRroScenario, fast_o), {c});
+    const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
+    ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
+    double worst = 0.0;
+    for (size_t k = 0; k < r.measured[0].size(); ++k) worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
+    EXPECT_LT(worst, 1e-12) << "case " << c;
+    std::printf("run-out compensation, case %d: max |y_fast - y_sim| = %.3g track\n", c, worst);
+    const nlohmann::json& pes = sim.summary["pes"];
+    EXPECT_NEAR(r.metrics[0].nrpe_3sigma_pct_tp, pes["nrpe_3sigma_pct_tp"].get<double>(), 1e-9 * pes["nrpe_3sigma_pct_tp"].get<double>());
+    EXPECT_NEAR(r.metrics[0].rpe_pp_pct_tp, pes["rpe_pp_pct_tp"].get<double>(), 1e-9 * pes["rpe_pp_pct_tp"].get<double>());
+    EXPECT_NEAR(r.metrics[0].total_3sigma_pct_tp, pes["total_3sigma_pct_tp"].get<double>(), 1e-9 * pes["total_3sigma_pct_tp"].get<double>());
+  }
+}
+
 }  // namespace
 }  // namespace hddservo::experiments

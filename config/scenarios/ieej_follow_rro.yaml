@@ -1,0 +1,31 @@
+# Track following on the IEEJ benchmark plant (Ver.1) as ieej_follow.yaml (every benchmark disturbance,
+# 1001 revolutions at 7200 rpm, 26.4 kHz) with the example controller plus run-out compensation
+# (config/controllers/ieej_baseline_rro.yaml, docs/runout_compensation.md). `servo sim ... --cases all`
+# runs the 30 plant variations.
+name: ieej_follow_rro
+plant: ../plants/ieej_v1.yaml
+controller: ../controllers/ieej_baseline_rro.yaml
+refgen: { profile: step }
+disturbances:
+  sensor_noise_sigma: 0.015       # [track]
+  force_noise_sigma: 1.0e-4       # [A], 1 sigma at Ts as the benchmark defines it
+  force_noise_sigma_at: sample
+  flutter: { preset: ieej_v1 }    # nine resonant NRRO modes, 750 .. 5000 Hz
+  rro: { preset: ieej_v1 }        # SetRRO.m: 120 / 240 / 360 Hz at fixed phases + the written-in sequence
+seed: 1
+initial_position: 0.0
+duration_s: 8.3433333             # 1001 revolutions: the first 10 ms are dropped
+settle_band: 0.1
+criteria:
+  pes_3sigma_max: 0.2             # [track]
+realtime:
+  # The benchmark's real rate, 26.4 kHz (T = 37.9 us). docs/timing.md, "The wake-up strategy", measured with
+  # `servo bench rt`: plant and controller share CPU 1, the controller above the plant, so the answer runs
+  # the moment y_k is out (no cross-CPU wake-up); nothing else runs on CPU 1; the plant's clock spins
+  # (SCHED_OTHER, nice -20) instead of sleeping: on a 2-CPU virtual machine a sleep and wake-up per sample cost 0.83 of
+  # the core in real-time time and RT throttling stopped the loop once a second.
+  time_scale: 1.0
+  plant_clock: spin
+  reserve_plant_cpu: true
+  controller: { priority: 81, cpu: 1 }
+  lead_samples: 512               # 19 ms of reference ahead: the refgen shares CPU 0 with the monitor and the bridge
