@@ -13,7 +13,9 @@
 //      x_i <- A_i x_i + B0_i u_k + B1_i u_{k-1},   position = sum_i C_i x_i         (per sub-sample)
 //    instead of one dense (2M + 1)-square product.
 //  - The law is ieej_baseline (controller/ieej_baseline.hpp): the compensator's state space at Ts and the
-//    filter chain as its 2nd-order sections at Tu, cascaded (v_j = c_j x_j + d_j v_{j-1}).
+//    filter chain as its 2nd-order sections at Tu, cascaded (v_j = c_j x_j + d_j v_{j-1}); with its law
+//    file's runout_compensation (controller/runout_compensator.hpp), the same learning (U1)-(U2) per lane,
+//    one learning filter for every lane (designed on the nominal plant), tables [sector][lane].
 //  - The cases run as one batch, struct of arrays over lanes (case c in lane c), so every operation is a loop
 //    over lanes the compiler vectorises (clones for AVX-512 and AVX2 picked at run time, compiled without
 //    FMA contraction so every clone gives the same bits); a single case is the same code with one lane. No
