@@ -153,7 +153,8 @@ target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hd
 
 hdd_library(hdd_experiments
   experiments/across_papers.cpp experiments/cnf_experiment.cpp experiments/fssmc_experiment.cpp
-  experiments/ieej_batch.cpp experiments/ieej_experiment.cpp experiments/shim_experiment.cpp
+  experiments/ieej_batch.cpp experiments/ieej_experiment.cpp experiments/ieej_follower_design.cpp
+  experiments/shim_experiment.cpp
   experiments/shim_profile_tables.cpp)
 target_link_libraries(hdd_experiments PUBLIC hdd_scenario)
 set_source_files_properties(experiments/ieej_batch.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -45,6 +45,7 @@ struct ControllerEntry {
 };
 const ControllerEntry kControllers[] = {
     {"ieej_baseline", "benchmark example (followdemo.m: PID + its 4 notches)"},
+    {"ieej_follower", "follower designed on the benchmark's NRRO models (servo design-follower)"},
     {"ieej_baseline_tustin", "example compensator + our Tustin notches"},
     {"smc", "discrete SMC (Zheng, Chen & Tomizuka)"},
     {"fssmc", "FSSMC, peak at 1200 Hz (audio set 1)"},
@@ -215,6 +216,25 @@ std::vector<IeejLawScores> score_table(const std::string& repo, const std::strin
   }
   log << "(% of track pitch over the " << plant::ieej_variation_count(version)
       << " cases; worst case named as the benchmark names it, with our case number)\n\n";
+  // The designed follower beside the example, case by case (the follower's claim is every case, not the mean).
+  const auto find_law = [&](const char* name) -> const IeejLawScores* {
+    for (const IeejLawScores& s : laws)
+      if (s.controller == name) return &s;
+    return nullptr;
+  };
+  if (const IeejLawScores *ex = find_law("ieej_baseline"), *fo = find_law("ieej_follower"); ex != nullptr && fo != nullptr) {
+    log << "ieej_v" << version << ", case by case, example -> ieej_follower [% TP]:\n\n"
+        << "| case | benchmark label | NRPE 3σ | RPEpp | total 3σ |\n|---|---|---|---|---|\n";
+    int better = 0;
+    for (size_t k = 0; k < ex->cases.size(); ++k) {
+      const IeejScore &a = ex->cases[k], &b = fo->cases[k];
+      if (b.finite && a.finite && b.nrpe_3sigma < a.nrpe_3sigma) ++better;
+      log << "| " << k + 1 << " | " << plant::ieej_benchmark_label(static_cast<int>(k) + 1, version) << " | "
+          << fixed(a.nrpe_3sigma) << " -> " << fixed(b.nrpe_3sigma) << " | " << fixed(a.rpe_pp) << " -> "
+          << fixed(b.rpe_pp) << " | " << fixed(a.total_3sigma) << " -> " << fixed(b.total_3sigma) << " |\n";
+    }
+    log << "(ieej_follower's NRPE 3σ below the example's on " << better << " of " << ex->cases.size() << " cases)\n\n";
+  }
   rows_out = rows;
   return laws;
 }

@@ -21,4 +21,5 @@ target_include_directories(hdd_import_law PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(hdd_import_law PUBLIC Eigen3::Eigen PRIVATE PkgConfig::MATIO)
 hdd_tool(import_law hdd_import_law)
 hdd_tool(reproduce_ieej hdd_experiments)
+hdd_tool(design_follower hdd_experiments)  # servo design-follower: the IEEJ follower's law file
 hdd_tool(rt_pingpong hdd_transport)

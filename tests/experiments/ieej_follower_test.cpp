@@ -1,0 +1,243 @@
+// The IEEJ follower (experiments/ieej_follower_design.hpp, config/controllers/ieej_follower.yaml):
+// - its margins on every Ver.1 case, recomputed here from the plant's continuous frequency response
+//   P(jw) = Kp sum_i k_i / (s^2 + 2 zeta_i w_i s + w_i^2) e^{-s Td} (the benchmark's modal form), sampled with
+//   the hold at Tu by the aliasing sum and lifted to Ts by its polyphase split, and from the law file's own
+//   numbers, agree with `servo loop`'s (controller/loop_model.hpp) and are no worse than the example's;
+// - the design's grid response (P) equals the lifted law model's; the design is deterministic;
+// - the batch and the nodes agree on the law; its nominal NRPE is below the example's.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "controller/law.hpp"
+#include "controller/loop_model.hpp"
+#include "experiments/ieej_batch.hpp"
+#include "experiments/ieej_follower_design.hpp"
+#include "plant/ieej_model.hpp"
+#include "plant/model.hpp"
+#include "scenario/run.hpp"
+
+namespace hddservo::experiments {
+using namespace hddservo::scenario;
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kPi = std::numbers::pi;
+const std::string kExample = std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml";
+const std::string kBest = std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow_best.yaml";
+
+Config plant_case(const Config& plant, int c) {
+  YAML::Node n = YAML::Clone(plant.node());
+  n["variation_case"] = c;
+  return Config(n, plant.file(), plant.path());
+}
+
+// The sub-sample plant G(e^{j w Tu}) of the held input: (1/Tu) sum_m P(j w_m) (1 - e^{-j w_m Tu}) / (j w_m),
+// w_m = w + 2 pi m / Tu. Terms fall as 1/m^3; |m| <= 600 leaves a relative error below 1e-6.
+cd sampled_plant(const plant::IeejParams& p, double w, double tu) {
+  const double kp = p.acceleration_constant();
+  cd sum = 0.0;
+  for (int m = -600; m <= 600; ++m) {
+    const double wm = w + 2 * kPi * m / tu;
+    const cd s(0.0, wm);
+    cd pm = 0.0;
+    for (const auto& mode : p.modes) {
+      const double wi = 2 * kPi * mode.frequency_hz;
+      pm += mode.gain / (s * s + 2 * mode.damping * wi * s + wi * wi);
+    }
+    sum += kp * pm * std::exp(-s * p.input_delay_s) * (1.0 - std::exp(-s * tu)) / s;
+  }
+  return sum / tu;
+}
+
+// A law file's sections and compensator, evaluated from its numbers.
+struct LawNumbers {
+  std::vector<double> num, den;
+  struct Section {
+    Eigen::MatrixXd a;
+    Eigen::VectorXd b, c;
+    double d;
+  };
+  std::vector<Section> sections;
+};
+LawNumbers law_numbers(const Config& law) {
+  LawNumbers l;
+  l.num = law.numbers("numerator"), l.den = law.numbers("denominator");
+  const Config list = law.at("notches");
+  for (size_t i = 0; i < list.size(); ++i) {
+    const Config item = list.at(i);
+    const YAML::Node n = YAML::Clone(item.node());
+    LawNumbers::Section s;
+    const size_t order = n["b"].size();
+    s.a = Eigen::MatrixXd(order, order), s.b = Eigen::VectorXd(order), s.c = Eigen::VectorXd(order);
+    for (size_t r = 0; r < order; ++r) {
+      for (size_t q = 0; q < order; ++q) s.a(r, q) = n["a"][r][q].as<double>();
+      s.b(r) = n["b"][r].as<double>(), s.c(r) = n["c"][r].as<double>();
+    }
+    s.d = n["d"].as<double>();
+    l.sections.push_back(s);
+  }
+  return l;
+}
+cd poly(const std::vector<double>& c, cd z) {
+  cd v = 0.0;
+  for (double x : c) v = v * z + x;
+  return v;
+}
+
+// L(e^{jwT}) = sum_i P_i C N_i with the polyphase split of the plant G and of the held chain H (1 + z_u^{-1}).
+cd open_loop_independent(const plant::IeejParams& p, const LawNumbers& law, double f, double T) {
+  const double tu = T / 2, w = 2 * kPi * f;
+  const cd zu = std::polar(1.0, w * tu), z = zu * zu;
+  const cd g_p = sampled_plant(p, w, tu), g_m = sampled_plant(p, w + kPi / tu, tu);  // G(z_u), G(-z_u)
+  // y_k = y_{2k}: P_0 = even part, P_1 = odd part of G at z (u_{k,1} one sub-sample later).
+  const cd p0 = (g_p + g_m) / 2.0, p1 = (g_p - g_m) / (2.0 * zu);
+  auto chain = [&](cd x) {
+    cd h = 1.0 + 1.0 / x;
+    for (const auto& s : law.sections) {
+      const Eigen::MatrixXcd m = x * Eigen::MatrixXcd::Identity(s.a.rows(), s.a.cols()) - s.a.cast<cd>();
+      h *= (s.c.cast<cd>().transpose() * m.inverse() * s.b.cast<cd>())(0) + s.d;
+    }
+    return h;
+  };
+  const cd h_p = chain(zu), h_m = chain(-zu);
+  const cd n0 = (h_p + h_m) / 2.0, n1 = zu * (h_p - h_m) / 2.0;
+  const cd c = poly(law.num, z) / poly(law.den, z);
+  return c * (p0 * n0 + p1 * n1);
+}
+
+struct Margins {
+  double crossover_hz = 0, pm_deg = 1e9, gm_db = 1e9, peak_s_db = -1e9;
+};
+Margins margins_independent(const plant::IeejParams& p, const LawNumbers& law, double T) {
+  Margins m;
+  const int n = 3000;
+  cd prev{};
+  double f_prev = 0;
+  bool crossed = false;
+  for (int k = 0; k < n; ++k) {
+    const double f = 100.0 * std::pow(0.4999 / T / 100.0, k / (n - 1.0));
+    const cd l = open_loop_independent(p, law, f, T);
+    m.peak_s_db = std::max(m.peak_s_db, -20 * std::log10(std::abs(1.0 + l)));
+    if (k > 0) {
+      const double a0 = std::abs(prev), a1 = std::abs(l);
+      if ((a0 - 1) * (a1 - 1) < 0) {
+        const double t = (1 - a0) / (a1 - a0);
+        // The crossover nearest -1: least |arg(-L)|.
+        if (const double v = std::arg(-(prev + t * (l - prev))) * 180 / kPi; std::abs(v) < std::abs(m.pm_deg)) m.pm_deg = v;
+        if (!crossed && a0 > 1) m.crossover_hz = f_prev + t * (f - f_prev), crossed = true;
+      }
+      const cd m0 = -prev, m1 = -l;
+      if (m0.imag() * m1.imag() < 0) {
+        const cd mc = m0 + m0.imag() / (m0.imag() - m1.imag()) * (m1 - m0);
+        if (mc.real() > 0 && std::abs(mc) < 1) m.gm_db = std::min(m.gm_db, -20 * std::log10(std::abs(mc)));
+      }
+    }
+    prev = l, f_prev = f;
+  }
+  return m;
+}
+
+controller::LoopMargins project_margins(const Config& plant, int c, const Config& law_config) {
+  const auto model = plant::make_plant_model(plant_case(plant, c));
+  const auto law = controller::make_law(law_config, controller::LawContext(model->design_model()));
+  return controller::analyze_loop(controller::lift_plant(model->linear_model(), 2), *controller::linear_law_model(*law))
+      .margins;
+}
+
+TEST(IeejFollower, MarginsOnEveryCaseRecomputedFromThePlantAreNoWorseThanTheExamples) {
+  const ScenarioSpec ex = load_scenario(kExample), best = load_scenario(kBest);
+  const LawNumbers ex_law = law_numbers(ex.controller_config), new_law = law_numbers(best.controller_config);
+  const double T = ex.sample_time_s;
+  for (int c = 1; c <= 30; ++c) {
+    const plant::IeejParams p = plant::load_ieej_v1(plant_case(ex.plant_config, c));
+    const Margins a = margins_independent(p, ex_law, T), b = margins_independent(p, new_law, T);
+    // The project's loop analysis (state-space lifting, refined crossings) on the same case.
+    const controller::LoopMargins pa = project_margins(ex.plant_config, c, ex.controller_config);
+    const controller::LoopMargins pb = project_margins(best.plant_config, c, best.controller_config);
+    EXPECT_NEAR(b.crossover_hz, pb.crossover_hz, 0.5) << "case " << c;
+    EXPECT_NEAR(b.pm_deg, pb.phase_margin_deg, 0.05) << "case " << c;
+    EXPECT_NEAR(b.gm_db, pb.gain_margin_db, 0.02) << "case " << c;
+    EXPECT_NEAR(b.peak_s_db, pb.peak_sensitivity_db, 0.02) << "case " << c;
+    EXPECT_NEAR(a.pm_deg, pa.phase_margin_deg, 0.05) << "case " << c;
+    EXPECT_NEAR(a.peak_s_db, pa.peak_sensitivity_db, 0.02) << "case " << c;
+    EXPECT_TRUE(pb.stable) << "case " << c;
+    EXPECT_GE(b.crossover_hz, a.crossover_hz) << "case " << c;
+    EXPECT_GE(std::abs(b.pm_deg), std::abs(a.pm_deg)) << "case " << c;
+    EXPECT_GE(b.gm_db, a.gm_db) << "case " << c;
+    EXPECT_LE(b.peak_s_db, a.peak_s_db) << "case " << c;
+  }
+}
+
+TEST(IeejFollower, StableOnEveryVer2Case) {
+  const ScenarioSpec v2 = load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_v2_follow.yaml");
+  const ScenarioSpec best = load_scenario(kBest);
+  for (int c = 1; c <= 54; ++c) EXPECT_TRUE(project_margins(v2.plant_config, c, best.controller_config).stable) << "case " << c;
+}
+
+TEST(IeejFollower, GridResponseEqualsTheLiftedLawModel) {
+  const ScenarioSpec ex = load_scenario(kExample);
+  const NrroSpectra s = nrro_spectra(ex);
+  FollowerParams p;
+  p.gain = 1.3, p.zero_radius = 0.98, p.zero_hz = 120, p.pole = 0.2;
+  p.biquads = {{950, 0.05, 900, 0.01}, {250, 0.7, 300, 0.4}};
+  const std::vector<Response> k = follower_law_response(p, ex.controller_config, s);
+  const Config law(follower_law_node(p, ex.controller_config, s.sample_time_s, s.substeps), "<test>", "");
+  const auto model = plant::make_plant_model(ex.plant_config);
+  const auto built = controller::make_law(law, controller::LawContext(model->design_model()));
+  const auto lin = controller::linear_law_model(*built);
+  ASSERT_TRUE(lin.has_value());
+  for (size_t j = 0; j < s.frequency_hz.size(); j += 97) {
+    const cd z = std::polar(1.0, 2 * kPi * s.frequency_hz[j] * s.sample_time_s);
+    const int n = static_cast<int>(lin->A.rows());
+    const Eigen::VectorXcd x = (z * Eigen::MatrixXcd::Identity(n, n) - lin->A.cast<cd>()).partialPivLu().solve(lin->B.cast<cd>());
+    for (int i = 0; i < 2; ++i) {
+      const cd ki = (lin->C.row(i).cast<cd>() * x)(0) + lin->D(i);
+      EXPECT_LT(std::abs(ki - k[static_cast<size_t>(i)][j]), 1e-9 * std::abs(ki)) << s.frequency_hz[j] << " Hz, i " << i;
+    }
+  }
+}
+
+TEST(IeejFollower, TheDesignIsDeterministic) {
+  const ScenarioSpec ex = load_scenario(kExample);
+  FollowerDesignOptions o;
+  o.evaluations = 150;
+  const FollowerDesign a = design_ieej_follower(ex, o), b = design_ieej_follower(ex, o);
+  const NrroSpectra s = nrro_spectra(ex);
+  EXPECT_EQ(follower_law_yaml(a.params, ex.controller_config, s.sample_time_s, 2, ""),
+            follower_law_yaml(b.params, ex.controller_config, s.sample_time_s, 2, ""));
+  EXPECT_EQ(a.evaluations, b.evaluations);
+}
+
+TEST(IeejFollower, BatchAndNodesAgree) {
+  for (int c : {1, 14, 27}) {
+    Overrides o;
+    o.duration_s = 0.1;
+    o.variation_case = c;
+    const SimResult sim = simulate(load_scenario(kBest, o));
+    Overrides short_o;
+    short_o.duration_s = 0.1;
+    const IeejBatch fast(load_scenario(kBest, short_o), {c});
+    const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
+    ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
+    double worst = 0.0;
+    for (size_t k = 0; k < r.measured[0].size(); ++k) worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
+    EXPECT_LT(worst, 1e-12) << "case " << c;
+  }
+}
+
+TEST(IeejFollower, NominalNrpeBelowTheExamples) {
+  auto nominal = [](const std::string& path) {
+    const ScenarioSpec spec = load_scenario(path);
+    const IeejBatch b(spec, {1});
+    return b.run(b.record()).metrics[0].nrpe_3sigma_pct_tp;
+  };
+  const double ex = nominal(kExample), best = nominal(kBest);
+  std::printf("nominal NRPE 3 sigma: example %.3f, ieej_follower %.3f %% TP\n", ex, best);
+  EXPECT_LT(best, ex);
+}
+
+}  // namespace
+}  // namespace hddservo::experiments
