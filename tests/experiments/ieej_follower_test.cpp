@@ -7,6 +7,7 @@
 // - the batch and the nodes agree on the law; its nominal NRPE is below the example's.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -35,11 +36,11 @@ Config plant_case(const Config& plant, int c) {
 }
 
 // The sub-sample plant G(e^{j w Tu}) of the held input: (1/Tu) sum_m P(j w_m) (1 - e^{-j w_m Tu}) / (j w_m),
-// w_m = w + 2 pi m / Tu. Terms fall as 1/m^3; |m| <= 600 leaves a relative error below 1e-6.
+// w_m = w + 2 pi m / Tu. Terms fall as 1/m^3; |m| <= 400 leaves a relative error of a few 1e-6.
 cd sampled_plant(const plant::IeejParams& p, double w, double tu) {
   const double kp = p.acceleration_constant();
   cd sum = 0.0;
-  for (int m = -600; m <= 600; ++m) {
+  for (int m = -400; m <= 400; ++m) {
     const double wm = w + 2 * kPi * m / tu;
     const cd s(0.0, wm);
     cd pm = 0.0;
@@ -87,13 +88,18 @@ cd poly(const std::vector<double>& c, cd z) {
   return v;
 }
 
-// L(e^{jwT}) = sum_i P_i C N_i with the polyphase split of the plant G and of the held chain H (1 + z_u^{-1}).
-cd open_loop_independent(const plant::IeejParams& p, const LawNumbers& law, double f, double T) {
+// The lifted plant P_0, P_1 at z = e^{jwT} from the polyphase split of G (y_k = y_{2k}: P_0 the even part, P_1
+// the odd part, u_{k,1} one sub-sample later).
+std::array<cd, 2> lifted_plant(const plant::IeejParams& p, double f, double T) {
   const double tu = T / 2, w = 2 * kPi * f;
-  const cd zu = std::polar(1.0, w * tu), z = zu * zu;
+  const cd zu = std::polar(1.0, w * tu);
   const cd g_p = sampled_plant(p, w, tu), g_m = sampled_plant(p, w + kPi / tu, tu);  // G(z_u), G(-z_u)
-  // y_k = y_{2k}: P_0 = even part, P_1 = odd part of G at z (u_{k,1} one sub-sample later).
-  const cd p0 = (g_p + g_m) / 2.0, p1 = (g_p - g_m) / (2.0 * zu);
+  return {(g_p + g_m) / 2.0, (g_p - g_m) / (2.0 * zu)};
+}
+
+// L(e^{jwT}) = sum_i P_i C N_i with the polyphase split of the held chain H (1 + z_u^{-1}).
+cd open_loop_independent(const std::array<cd, 2>& pl, const LawNumbers& law, double f, double T) {
+  const cd zu = std::polar(1.0, kPi * f * T), z = zu * zu;
   auto chain = [&](cd x) {
     cd h = 1.0 + 1.0 / x;
     for (const auto& s : law.sections) {
@@ -105,39 +111,68 @@ cd open_loop_independent(const plant::IeejParams& p, const LawNumbers& law, doub
   const cd h_p = chain(zu), h_m = chain(-zu);
   const cd n0 = (h_p + h_m) / 2.0, n1 = zu * (h_p - h_m) / 2.0;
   const cd c = poly(law.num, z) / poly(law.den, z);
-  return c * (p0 * n0 + p1 * n1);
+  return c * (pl[0] * n0 + pl[1] * n1);
 }
 
 struct Margins {
   double crossover_hz = 0, pm_deg = 1e9, gm_db = 1e9, peak_s_db = -1e9;
 };
-Margins margins_independent(const plant::IeejParams& p, const LawNumbers& law, double T) {
-  Margins m;
-  const int n = 3000;
-  cd prev{};
+// Margins of two laws on one plant case, on a log grid 100 Hz .. Nyquist with linear interpolation.
+std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const LawNumbers& law_a, const LawNumbers& law_b,
+                                           double T) {
+  std::array<Margins, 2> out;
+  std::array<cd, 2> prev{};
+  std::array<bool, 2> crossed{};
+  std::array<double, 2> peak_hz{};
   double f_prev = 0;
-  bool crossed = false;
+  const int n = 2500;
   for (int k = 0; k < n; ++k) {
     const double f = 100.0 * std::pow(0.4999 / T / 100.0, k / (n - 1.0));
-    const cd l = open_loop_independent(p, law, f, T);
-    m.peak_s_db = std::max(m.peak_s_db, -20 * std::log10(std::abs(1.0 + l)));
-    if (k > 0) {
-      const double a0 = std::abs(prev), a1 = std::abs(l);
-      if ((a0 - 1) * (a1 - 1) < 0) {
-        const double t = (1 - a0) / (a1 - a0);
-        // The crossover nearest -1: least |arg(-L)|.
-        if (const double v = std::arg(-(prev + t * (l - prev))) * 180 / kPi; std::abs(v) < std::abs(m.pm_deg)) m.pm_deg = v;
-        if (!crossed && a0 > 1) m.crossover_hz = f_prev + t * (f - f_prev), crossed = true;
+    const std::array<cd, 2> pl = lifted_plant(p, f, T);
+    for (int which = 0; which < 2; ++which) {
+      Margins& m = out[static_cast<size_t>(which)];
+      const cd l = open_loop_independent(pl, which == 0 ? law_a : law_b, f, T);
+      m.peak_s_db = std::max(m.peak_s_db, -20 * std::log10(std::abs(1.0 + l)));
+      const cd lp = prev[static_cast<size_t>(which)];
+      if (k > 0) {
+        const double a0 = std::abs(lp), a1 = std::abs(l);
+        if ((a0 - 1) * (a1 - 1) < 0) {
+          const double t = (1 - a0) / (a1 - a0);
+          // The crossover nearest -1: least |arg(-L)|.
+          if (const double v = std::arg(-(lp + t * (l - lp))) * 180 / kPi; std::abs(v) < std::abs(m.pm_deg)) m.pm_deg = v;
+          if (!crossed[static_cast<size_t>(which)] && a0 > 1)
+            m.crossover_hz = f_prev + t * (f - f_prev), crossed[static_cast<size_t>(which)] = true;
+        }
+        const cd m0 = -lp, m1 = -l;
+        if (m0.imag() * m1.imag() < 0) {
+          const cd mc = m0 + m0.imag() / (m0.imag() - m1.imag()) * (m1 - m0);
+          if (mc.real() > 0 && std::abs(mc) < 1) m.gm_db = std::min(m.gm_db, -20 * std::log10(std::abs(mc)));
+        }
       }
-      const cd m0 = -prev, m1 = -l;
-      if (m0.imag() * m1.imag() < 0) {
-        const cd mc = m0 + m0.imag() / (m0.imag() - m1.imag()) * (m1 - m0);
-        if (mc.real() > 0 && std::abs(mc) < 1) m.gm_db = std::min(m.gm_db, -20 * std::log10(std::abs(mc)));
-      }
+      prev[static_cast<size_t>(which)] = l;
     }
-    prev = l, f_prev = f;
+    f_prev = f;
+    for (int which = 0; which < 2; ++which)
+      if (const double v = -20 * std::log10(std::abs(1.0 + open_loop_independent(pl, which == 0 ? law_a : law_b, f, T)));
+          v >= out[static_cast<size_t>(which)].peak_s_db)
+        peak_hz[static_cast<size_t>(which)] = f;
   }
-  return m;
+  // max |S| refined by golden-section search over the grid cell either side of the grid's largest value
+  // (the lightly damped resonances make peaks narrower than the grid).
+  const double ratio = std::pow(0.4999 / T / 100.0, 1.0 / (n - 1.0));
+  for (int which = 0; which < 2; ++which) {
+    const LawNumbers& law = which == 0 ? law_a : law_b;
+    auto s_db = [&](double f) { return -20 * std::log10(std::abs(1.0 + open_loop_independent(lifted_plant(p, f, T), law, f, T))); };
+    double a = peak_hz[static_cast<size_t>(which)] / ratio, b = std::min(peak_hz[static_cast<size_t>(which)] * ratio, 0.4999 / T);
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    double c = b - g * (b - a), d = a + g * (b - a), fc = s_db(c), fd = s_db(d);
+    for (int i = 0; i < 40; ++i) {
+      if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = s_db(c);
+      else a = c, c = d, fc = fd, d = a + g * (b - a), fd = s_db(d);
+    }
+    out[static_cast<size_t>(which)].peak_s_db = std::max(out[static_cast<size_t>(which)].peak_s_db, s_db(0.5 * (a + b)));
+  }
+  return out;
 }
 
 controller::LoopMargins project_margins(const Config& plant, int c, const Config& law_config) {
@@ -153,7 +188,8 @@ TEST(IeejFollower, MarginsOnEveryCaseRecomputedFromThePlantAreNoWorseThanTheExam
   const double T = ex.sample_time_s;
   for (int c = 1; c <= 30; ++c) {
     const plant::IeejParams p = plant::load_ieej_v1(plant_case(ex.plant_config, c));
-    const Margins a = margins_independent(p, ex_law, T), b = margins_independent(p, new_law, T);
+    const std::array<Margins, 2> ab = margins_independent(p, ex_law, new_law, T);
+    const Margins &a = ab[0], &b = ab[1];
     // The project's loop analysis (state-space lifting, refined crossings) on the same case.
     const controller::LoopMargins pa = project_margins(ex.plant_config, c, ex.controller_config);
     const controller::LoopMargins pb = project_margins(best.plant_config, c, best.controller_config);
