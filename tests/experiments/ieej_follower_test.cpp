@@ -117,7 +117,8 @@ cd open_loop_independent(const std::array<cd, 2>& pl, const LawNumbers& law, dou
 struct Margins {
   double crossover_hz = 0, pm_deg = 1e9, gm_db = 1e9, peak_s_db = -1e9;
 };
-// Margins of two laws on one plant case, on a log grid 100 Hz .. Nyquist with linear interpolation.
+// Margins of two laws on one plant case, on a log grid 100 Hz .. Nyquist: gain crossovers by bisection, phase
+// crossovers by linear interpolation, max |S| refined by golden-section search.
 std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const LawNumbers& law_a, const LawNumbers& law_b,
                                            double T) {
   std::array<Margins, 2> out;
@@ -137,11 +138,21 @@ std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const Law
       if (k > 0) {
         const double a0 = std::abs(lp), a1 = std::abs(l);
         if ((a0 - 1) * (a1 - 1) < 0) {
-          const double t = (1 - a0) / (a1 - a0);
+          // |L| = 1 between the grid points, found by bisection (a resonance turns L fast within a cell).
+          const LawNumbers& law = which == 0 ? law_a : law_b;
+          auto gain = [&](double fx) { return std::abs(open_loop_independent(lifted_plant(p, fx, T), law, fx, T)) - 1.0; };
+          double lo = f_prev, hi = f;
+          const bool lo_above = gain(lo) > 0;
+          for (int i = 0; i < 40; ++i) {
+            const double mid = 0.5 * (lo + hi);
+            if ((gain(mid) > 0) == lo_above) lo = mid;
+            else hi = mid;
+          }
+          const double fx = 0.5 * (lo + hi);
           // The crossover nearest -1: least |arg(-L)|.
-          if (const double v = std::arg(-(lp + t * (l - lp))) * 180 / kPi; std::abs(v) < std::abs(m.pm_deg)) m.pm_deg = v;
-          if (!crossed[static_cast<size_t>(which)] && a0 > 1)
-            m.crossover_hz = f_prev + t * (f - f_prev), crossed[static_cast<size_t>(which)] = true;
+          const double v = std::arg(-open_loop_independent(lifted_plant(p, fx, T), law, fx, T)) * 180 / kPi;
+          if (std::abs(v) < std::abs(m.pm_deg)) m.pm_deg = v;
+          if (!crossed[static_cast<size_t>(which)] && a0 > 1) m.crossover_hz = fx, crossed[static_cast<size_t>(which)] = true;
         }
         const cd m0 = -lp, m1 = -l;
         if (m0.imag() * m1.imag() < 0) {
