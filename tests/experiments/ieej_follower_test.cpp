@@ -208,11 +208,16 @@ TEST(IeejFollower, MarginsOnEveryCaseRecomputedFromThePlantAreNoWorseThanTheExam
     EXPECT_NEAR(b.pm_deg, pb.phase_margin_deg, 0.05) << "case " << c;
     EXPECT_NEAR(b.gm_db, pb.gain_margin_db, 0.02) << "case " << c;
     EXPECT_NEAR(b.peak_s_db, pb.peak_sensitivity_db, 0.02) << "case " << c;
-    EXPECT_NEAR(a.pm_deg, pa.phase_margin_deg, 0.05) << "case " << c;
+    // The example's resonance crossings of 0 dB (cases 13-18, 25-30: the loop crosses 0 dB several times) come
+    // in pairs narrower than this grid, so its phase margin is cross-checked where it crosses once; below, the
+    // designed law must beat the larger of both estimates.
+    if (pa.gain_crossovers == 1) {
+      EXPECT_NEAR(a.pm_deg, pa.phase_margin_deg, 0.05) << "case " << c;
+    }
     EXPECT_NEAR(a.peak_s_db, pa.peak_sensitivity_db, 0.02) << "case " << c;
     EXPECT_TRUE(pb.stable) << "case " << c;
     EXPECT_GE(b.crossover_hz, a.crossover_hz) << "case " << c;
-    EXPECT_GE(std::abs(b.pm_deg), std::abs(a.pm_deg)) << "case " << c;
+    EXPECT_GE(std::abs(b.pm_deg), std::max(std::abs(a.pm_deg), std::abs(pa.phase_margin_deg))) << "case " << c;
     EXPECT_GE(b.gm_db, a.gm_db) << "case " << c;
     EXPECT_LE(b.peak_s_db, a.peak_s_db) << "case " << c;
   }
