@@ -29,7 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const monitor::Trace trace = builder.finish();
   HDD_FUZZ_CHECK(static_cast<int64_t>(trace.measured.size()) <= kSamples);
   HDD_FUZZ_CHECK(builder.counts().events == events);
-  nlohmann::json summary;
+  monitor::Summary summary;
   monitor::add_message_counts(summary, builder);
   (void)builder.skipped_runs();
   (void)builder.recent_following_3sigma(1000);

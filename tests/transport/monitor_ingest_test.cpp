@@ -480,7 +480,7 @@ TEST(LogReplay, ACorruptEventInTheMiddleIsSkippedAndCountedAndTheRestIsRead) {
   EXPECT_EQ(r.events_read, kEvents - 1);
   EXPECT_EQ(r.corrupt_bytes, 0);
   EXPECT_EQ(r.truncated_bytes, 40);
-  nlohmann::json s = {{"passed", true}, {"failures", nlohmann::json::array()}};
+  Summary s;
   add_completeness(s, builder, {.plant_stopped = true, .source = "the log"});
   EXPECT_FALSE(s["passed"].get<bool>());
   EXPECT_NE(s["failures"].dump().find("ends at sample 48 of 50"), std::string::npos) << s["failures"].dump();
