@@ -459,6 +459,53 @@ std::vector<double> Config::numbers(const std::string& key, Range range) const {
   return v;
 }
 
+namespace {
+
+// with_include's walk: `chain` holds the canonical path of every file that includes this one, outermost first.
+Config resolve_include(const Config& c, const std::vector<std::string>& allowed, std::vector<std::string> chain) {
+  if (!c.is_map() || !c.has("include")) return c;
+  const Config key = c.at("include");
+  if (!key.node().IsScalar()) key.fail("expected the name of a YAML file to include, got " + scalar_text(key.node()));
+  const std::string rel = key.node().Scalar();
+  const std::filesystem::path p = (std::filesystem::path(c.directory()) / rel).lexically_normal();
+  std::error_code ec;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(p, ec);
+  const std::string id = ec ? p.string() : canonical.string();
+  if (std::find(chain.begin(), chain.end(), id) != chain.end()) {
+    std::string cycle;
+    for (const std::string& f : chain) cycle += f + " -> ";
+    key.fail("include cycle: " + cycle + id + "; expected a file that does not include itself");
+  }
+  chain.push_back(id);
+  std::optional<Config> loaded;
+  try {
+    loaded = Config::load_file(p.string());
+  } catch (const ConfigError& e) {
+    key.fail(std::string("cannot include the file it names: ") + e.what());
+  }
+  // The included mapping stands where the including one does: its keys are named with this path.
+  Config base(loaded->node(), loaded->file(), c.path());
+  std::vector<std::string> known = allowed;
+  known.push_back("include");
+  try {
+    base.expect_only(known);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string(e.what()) + " (in the file included by " + key.where() + ")");
+  }
+  base = resolve_include(base, allowed, chain);
+  for (const std::string& k : c.keys())  // a null value too: it unsets the included key
+    if (k != "include") base.graft(k, Config(c.node()[k], c.file(), c.path().empty() ? k : c.path() + "." + k));
+  return base;
+}
+
+}  // namespace
+
+Config Config::with_include(const std::vector<std::string>& allowed) const {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::weakly_canonical(file_, ec);
+  return resolve_include(*this, allowed, {ec ? file_ : self.string()});
+}
+
 void Config::expect_only(const std::vector<std::string>& known) const {
   if (!node_.IsMap()) return;
   for (const auto& kv : node_) {

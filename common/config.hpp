@@ -7,7 +7,9 @@
 // Nothing here is used after start-up; a bad file is refused before any process starts its loop.
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cstddef>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -32,6 +34,51 @@ struct Range {
   bool contains(double v) const { return (lo_open ? v > lo : v >= lo) && v <= hi; }
   std::string describe() const;
 };
+
+// The names of an enumerated key (realtime.transport, realtime.plant_clock, refgen.profile, law, ...): one
+// table per enum, and every reading of the key, from a YAML file (Config::enumerated) or from a command
+// line (parse_enum), goes through it, so the names are spelt in one place and every refusal lists them.
+template <class E>
+class EnumNames {
+ public:
+  struct Entry {
+    E value;
+    const char* name;
+  };
+  EnumNames(std::initializer_list<Entry> entries) : entries_(entries) {}
+  std::optional<E> find(const std::string& name) const {
+    for (const Entry& e : entries_)
+      if (name == e.name) return e.value;
+    return std::nullopt;
+  }
+  const char* name(E value) const {
+    for (const Entry& e : entries_)
+      if (e.value == value) return e.name;
+    return "?";
+  }
+  std::vector<std::string> names() const {
+    std::vector<std::string> n;
+    for (const Entry& e : entries_) n.emplace_back(e.name);
+    return n;
+  }
+  // "one of shm, lcm", for an error's "expected ...".
+  std::string expected() const {
+    std::string list;
+    for (const Entry& e : entries_) list += (list.empty() ? "" : ", ") + std::string(e.name);
+    return "one of " + list;
+  }
+
+ private:
+  std::vector<Entry> entries_;
+};
+
+// A command-line value of an enumerated key: ConfigError "`where`: expected one of a, b, got "x"" when it is
+// none of the names (`where`: "--transport").
+template <class E>
+E parse_enum(const EnumNames<E>& names, const std::string& text, const std::string& where) {
+  if (const auto v = names.find(text)) return *v;
+  throw ConfigError(where + ": expected " + names.expected() + ", got \"" + text + "\"");
+}
 
 // The largest configuration file read. The largest in config/ is 3.2 kB; yaml-cpp's tree takes about
 // 70 bytes of memory per byte of text (a 12 MB list of seeks took 821 MB), so 1 MiB bounds a load near 70 MB.
@@ -101,6 +148,27 @@ class Config {
   std::string choice(const std::string& key, const std::vector<std::string>& allowed) const;
   std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed) const;
   std::vector<double> numbers(const std::string& key, Range range = {}) const;
+  // An enumerated key, read through its one table of names; an unknown name fails at the key's line with
+  // the names it expected: "FILE:LINE: realtime.transport: expected one of shm, lcm, got "udp"".
+  template <class E>
+  E enumerated(const std::string& key, const EnumNames<E>& names) const {
+    const std::string v = string(key);
+    if (const auto e = names.find(v)) return *e;
+    fail(key, "expected " + names.expected() + ", got \"" + v + "\"");
+  }
+  template <class E>
+  E enumerated(const std::string& key, E fallback, const EnumNames<E>& names) const {
+    return has(key) ? enumerated(key, names) : fallback;
+  }
+
+  // This mapping with its `include: FILE` resolved (FILE relative to this file's directory): the included
+  // file's top-level mapping is the base, and every other key written here beside `include` overrides the
+  // included one of the same name (so: included file < including mapping). An included file may include
+  // another. The included file's keys are checked against `allowed` (with `include`) at their own lines.
+  // Errors name the including file, its line and `PATH.include`: a missing or unreadable file, an include
+  // cycle (the chain of files), a value that is not a file name. Entries keep the file and line they were
+  // written at, so later errors in them name the included file. A mapping without `include` comes back as it is.
+  Config with_include(const std::vector<std::string>& allowed) const;
 
   // Rejects keys that are not in `known`: a misspelt key must not be silently ignored.
   void expect_only(const std::vector<std::string>& known) const;

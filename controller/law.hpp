@@ -96,6 +96,12 @@ struct LawContext {
 };
 
 // Builds the law a controller YAML describes ("law: pd_lead | ptos | cnf | smc | fssmc | ieej_baseline | two_dof").
+// A controller YAML's `law:` (docs/law_files.md): the kinds the factory builds, named once.
+enum class LawKind { pd_lead, ieej_baseline, smc, fssmc, ptos, cnf, two_dof, state_space, plugin };
+const EnumNames<LawKind>& law_kind_names();
+// The controller YAML's law: key, read through law_kind_names() (an unknown law fails at its line).
+LawKind law_kind(const Config& law_config);
+
 std::unique_ptr<ControlLaw> make_law(const Config& law_config, const LawContext& context);
 
 }  // namespace hddservo::controller

@@ -305,7 +305,7 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases) : 
     if (cases.empty()) throw std::invalid_argument("ieej batch: no cases");
     if (!spec.seeks.empty()) throw std::invalid_argument("ieej batch: track following only (the scenario has seeks)");
     if (spec.initial_position != 0.0) throw std::invalid_argument("ieej batch: initial_position must be 0");
-    impl_->linear_law = spec.controller_config.string("law") == "ieej_baseline";
+    impl_->linear_law = controller::law_kind(spec.controller_config) == controller::LawKind::ieej_baseline;
     samples_ = spec.samples();
     impl_->cases = cases;
     impl_->lead_samples = spec.realtime.lead_samples;

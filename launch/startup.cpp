@@ -17,6 +17,8 @@ std::optional<std::string> run_startup(const std::vector<Step>& steps, StartupHo
   return std::nullopt;
 }
 
+std::string LaunchOptions::resolved_scenario() const { return (fs::absolute(out_dir) / "scenario.yaml").string(); }
+
 std::string exact(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -57,7 +59,8 @@ std::vector<Step> startup_plan(const scenario::ScenarioSpec& spec, const LaunchO
                                const std::vector<transport::FaultSpec>& faults) {
   const auto& rt = spec.realtime;
   const bool realtime = o.realtime();
-  const bool over_shm = rt.transport == "shm";
+  const bool over_shm = rt.transport == TransportKind::shm;
+  const std::string scenario_yaml = o.resolved_scenario();
   const std::string& bin = o.bin_dir;
   std::vector<Step> steps;
   if (!o.stress_args.empty()) {
@@ -71,11 +74,8 @@ std::vector<Step> startup_plan(const scenario::ScenarioSpec& spec, const LaunchO
   std::vector<std::string> rt_flags;
   if (o.lockstep) rt_flags.push_back("--lockstep");
   if (!realtime) rt_flags.push_back("--no-rt");
-  // Every process gets the launch's overrides, so that all of them run the same run (the same samples).
-  std::vector<std::string> hot_flags{"--transport", rt.transport, "--spin-us", exact(rt.spin_us),
-                                     "--early-wake-us", exact(rt.early_wake_us),
-                                     "--time-scale", exact(rt.time_scale), "--log-level", o.log_level};
-  if (o.duration_s) hot_flags.insert(hot_flags.end(), {"--duration", exact(*o.duration_s)});
+  // Every process loads the resolved scenario, the overrides in it, so that all of them run the same run.
+  const std::vector<std::string> hot_flags{"--log-level", o.log_level};
   rt_flags.insert(rt_flags.end(), hot_flags.begin(), hot_flags.end());
   const std::vector<std::string> no_rt = realtime ? std::vector<std::string>{} : std::vector<std::string>{"--no-rt"};
 
@@ -86,7 +86,7 @@ std::vector<Step> startup_plan(const scenario::ScenarioSpec& spec, const LaunchO
                                 "iceoryx RouDi did not start (see " + (fs::path(o.out_dir) / "roudi.log").string() + ")"));
   }
   // The monitor also writes run.lcmlog (transport/monitor_ingest.hpp says why it, not lcm-logger, does).
-  std::vector<std::string> mon{bin + "/hddservo_monitor", o.scenario_abs, "--out", o.out_dir, "--mode",
+  std::vector<std::string> mon{bin + "/hddservo_monitor", scenario_yaml, "--out", o.out_dir, "--mode",
                                o.lockstep ? "lockstep" : "launch", "--log", (fs::path(o.out_dir) / "run.lcmlog").string()};
   if (o.quiet) mon.push_back("--quiet");
   if (!realtime) mon.push_back("--no-rt");
@@ -95,32 +95,32 @@ std::vector<Step> startup_plan(const scenario::ScenarioSpec& spec, const LaunchO
   steps.back().own_log = false;
   if (o.split) {
     // The relay creates the drive's namespace and links its bus to the host's (processes/relay_main.cpp).
-    steps.push_back(process_step("relay", with(with({bin + "/hddservo_relay", o.scenario_abs}, hot_flags), no_rt), &rt.relay,
+    steps.push_back(process_step("relay", with(with({bin + "/hddservo_relay", scenario_yaml}, hot_flags), no_rt), &rt.relay,
                                  realtime, "the relay did not start"));
     steps.back().hosts_the_drive = true;
   }
   if (over_shm)  // the bridge puts the hot channels (and the control bus) on the observation bus, for lcm-spy
-    steps.push_back(process_step("bridge", with(with({bin + "/hddservo_bridge", o.scenario_abs}, hot_flags), no_rt), &rt.bridge,
+    steps.push_back(process_step("bridge", with(with({bin + "/hddservo_bridge", scenario_yaml}, hot_flags), no_rt), &rt.bridge,
                                  realtime, "the bridge did not start"));
   auto with_faults = [&](std::vector<std::string> a, const std::string& process) {
     for (const auto& f : transport::faults_for(faults, process)) a.insert(a.end(), {"--fault", f});
     return a;
   };
-  std::vector<std::string> ctl = with({bin + "/hddservo_controller", o.scenario_abs}, rt_flags);
+  std::vector<std::string> ctl = with({bin + "/hddservo_controller", scenario_yaml}, rt_flags);
   if (o.inject_delay_every > 0)
     ctl.insert(ctl.end(), {"--inject-delay-every", std::to_string(o.inject_delay_every), "--inject-delay-us",
                            std::to_string(o.inject_delay_us)});
   if (o.hold_on_miss) ctl.push_back("--hold-on-miss");
   steps.push_back(process_step("controller", with_faults(ctl, "controller"), &rt.controller, realtime,
                                "the controller did not start"));
-  steps.push_back(process_step("refgen", with_faults(with({bin + "/hddservo_refgen", o.scenario_abs}, rt_flags), "refgen"),
+  steps.push_back(process_step("refgen", with_faults(with({bin + "/hddservo_refgen", scenario_yaml}, rt_flags), "refgen"),
                                &rt.refgen, realtime, "the reference generator did not start"));
   // Each seek command is answered seek_accepted (or seek_rejected) within 5 s.
   if (!spec.seeks.empty()) steps.push_back(action_step("seeks", StepKind::seeks, Await{"refgen", "seek_accepted", 5.0}, ""));
   for (const auto& f : faults) {
     if (f.kind != transport::FaultKind::rogue) continue;
     Step rogue = process_step("rogue",
-                              with({(fs::path(o.tools_dir) / "hddservo_rogue").string(), o.scenario_abs, "--count",
+                              with({(fs::path(o.tools_dir) / "hddservo_rogue").string(), scenario_yaml, "--count",
                                     std::to_string(f.count), "--kind", f.rogue_kind, "--from-sample",
                                     std::to_string(std::llround(f.at_s / spec.sample_time_s))},
                                    hot_flags),
@@ -131,7 +131,7 @@ std::vector<Step> startup_plan(const scenario::ScenarioSpec& spec, const LaunchO
   }
   steps.push_back(action_step("go", StepKind::go, Await{"refgen", "streaming"}, "the reference generator did not start streaming"));
   std::vector<std::string> plant = o.plant_wrapper;
-  const std::vector<std::string> plant_argv = with_faults(with({bin + "/hddservo_plant", o.scenario_abs}, rt_flags), "plant");
+  const std::vector<std::string> plant_argv = with_faults(with({bin + "/hddservo_plant", scenario_yaml}, rt_flags), "plant");
   plant.insert(plant.end(), plant_argv.begin(), plant_argv.end());
   steps.push_back(process_step("plant", plant, &rt.plant, realtime, ""));
   steps.back().in_drive_namespace = o.split;

@@ -72,19 +72,21 @@ std::optional<std::string> run_startup(const std::vector<Step>& steps, StartupHo
 
 // The launcher's command line as the plan needs it (tools/launch_main.cpp parses it).
 struct LaunchOptions {
-  std::string scenario_abs;  // the scenario file's absolute path, as every process gets it
+  std::string scenario_abs;  // the scenario file's absolute path (the launch lock's; the processes get resolved_scenario())
   std::string out_dir = "out/launch";
   std::string bin_dir;    // the process executables (hddservo_monitor, ...)
   std::string tools_dir;  // the tools beside the launcher (hddservo_rogue)
   std::string stress_args;  // --stress: stress-ng's arguments ("" none)
   std::string log_level = "info";
-  std::optional<double> duration_s;  // --duration, passed on to every process
   bool lockstep = false, no_rt = false, quiet = false, plots = false, split = false, hold_on_miss = false;
   int64_t inject_delay_every = 0, inject_delay_us = 0;
   std::vector<std::string> plant_wrapper;  // HDDSERVO_PLANT_WRAPPER's words, put before the plant's argv
   // Lockstep is a correctness mode, not a timing run: the trio ping-pongs flat out, and at SCHED_FIFO it
   // would starve the monitor and the logger; so it runs without real-time priority.
   bool realtime() const { return !(no_rt || lockstep); }
+  // DIR/scenario.yaml, absolute: the scenario with the launch's overrides applied (prepare_run_folder writes
+  // it), the one file every process of the launch loads.
+  std::string resolved_scenario() const;
 };
 
 // A double as text that parses back to the same double (std::to_string keeps 6 decimals).

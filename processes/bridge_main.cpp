@@ -28,18 +28,16 @@ constexpr int64_t kPollPeriodNs = 1'000'000;  // [ns]: the bridge drains the sha
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo bridge: hot channels from shared memory onto LCM"};
-  std::string scenario_path;
-  HotChannelOptions hot_options;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required();
-  hot_options.add_to(app);
+  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
+  process_options.add_to(app);
   bool no_rt = false;
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO for the bridge");
   CLI11_PARSE(app, argc, argv);
-  log::setup("bridge", hot_options.log_level);
+  log::setup("bridge", process_options.log_level);
   return run_process("bridge", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
     if (hot_transport_kind(spec) != transport::TransportKind::shm)
-      throw TransportError("bridge: the scenario's hot channels are on " + spec.realtime.transport + ", not shm: nothing to bridge");
+      throw TransportError("bridge: the scenario's hot channels are on " + std::string(transport::to_string(spec.realtime.transport)) + ", not shm: nothing to bridge");
     transport::prepare_process_transport(transport::TransportKind::shm, "bridge");
     LcmBus aux("bridge", LcmBus::Use::send_only);  // timing reports and events
     LcmBus out("bridge", observation_url(), LcmBus::Use::send_only);  // the republished stream

@@ -17,22 +17,20 @@ using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo controller"};
-  std::string scenario_path;
   bool lockstep = false, no_rt = false, hold_on_miss = false;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_flag("--lockstep", lockstep, "wait for the reference of each sample instead of holding the last one");
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   InjectedDelayOptions inject_delay;
   inject_delay.add_to(app);
   app.add_flag("--hold-on-miss", hold_on_miss, "send no control-ahead prediction: the plant holds u_k on a miss (A/B runs)");
-  HotChannelOptions hot_options;
-  hot_options.add_to(app);
+  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
+  process_options.add_to(app);
   LoopFaultOptions fault_options;  // control drop/dup/reorder, NaN and far-future controls
   fault_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("controller", hot_options.log_level);
+  log::setup("controller", process_options.log_level);
   return run_process("controller", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
     // The law before the transport: a law plugin's library is opened from the host's file system, which
     // the shm transport's private mount namespace (its own /tmp) would hide.
     const PlantDesignModel design = scenario::build_design_model(spec);

@@ -1,8 +1,8 @@
 #pragma once
-// What the processes of a launch share: the command-line overrides of the scenario that the launcher
-// passes on to every one of them (duration_s, realtime.transport, spin_us, early_wake_us and time_scale, so that all of
-// them run the same run) and --log-level, and the hot-channel transport set-up from the loaded scenario:
-// a loop process's hot bus (transport/hot_bus.hpp) with its fault stage, built here for every one of them.
+// What the processes of a launch share: the scenario they load, which is the launch's resolved scenario
+// (DIR/scenario.yaml: the launcher applied its command-line overrides once, and every process reads the
+// result, so that all of them run the same run), --log-level, and the hot-channel transport set-up from
+// the loaded scenario: a loop process's hot bus (transport/hot_bus.hpp) with its fault stage, built here.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -18,35 +18,22 @@
 
 namespace hddservo {
 
-struct HotChannelOptions {
-  std::optional<double> duration_s;
-  std::optional<std::string> transport;
-  std::optional<double> spin_us;
-  std::optional<double> early_wake_us;
-  std::optional<double> time_scale;
+// A launched process's command line: its scenario (the launch's DIR/scenario.yaml, written by the launcher
+// with every override applied; a process takes no overrides of its own) and --log-level.
+struct ProcessOptions {
+  std::string scenario_path;
   std::string log_level = "info";  // the non-real-time side's spdlog level (common/log.hpp); a loop never logs
 
   void add_to(CLI::App& app) {
+    app.add_option("scenario", scenario_path,
+                   "the scenario to run: the launch's resolved DIR/scenario.yaml (servo launch writes it with its "
+                   "--duration, --transport, --time-scale, ... applied)")
+        ->required();
     log::add_level_option(app, log_level);
-    app.add_option("--duration", duration_s, "override duration_s [s]")->check(CLI::PositiveNumber);
-    app.add_option("--transport", transport, "hot channels over shm or lcm (overrides realtime.transport)");
-    app.add_option("--spin-us", spin_us, "poll this long before blocking [us] (overrides realtime.spin_us)");
-    app.add_option("--early-wake-us", early_wake_us, "the plant's clock wakes this early and polls [us] (overrides realtime.early_wake_us)");
-    app.add_option("--time-scale", time_scale, "wall period = T x this (overrides realtime.time_scale)");
-  }
-  scenario::Overrides overrides(scenario::Overrides o = {}) const {
-    o.duration_s = duration_s;
-    o.transport = transport;
-    o.spin_us = spin_us;
-    o.early_wake_us = early_wake_us;
-    o.time_scale = time_scale;
-    return o;
   }
 };
 
-inline transport::TransportKind hot_transport_kind(const scenario::ScenarioSpec& spec) {
-  return transport::transport_kind(spec.realtime.transport);
-}
+inline transport::TransportKind hot_transport_kind(const scenario::ScenarioSpec& spec) { return spec.realtime.transport; }
 // A lockstep loop's publishers wait for the monitor (transport::Delivery says why); a clocked one never waits.
 inline transport::Delivery hot_delivery(bool lockstep) {
   return lockstep ? transport::Delivery::wait_for_lossless : transport::Delivery::drop_oldest;

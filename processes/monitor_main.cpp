@@ -16,9 +16,7 @@ using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo monitor"};
-  std::string scenario_path;
   MonitorOptions options;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_option("--out", options.out_dir, "folder for summary.json")->required();
   app.add_option("--mode", options.mode, "run mode recorded in the summary (launch | lockstep: lossless hot channels)")
       ->check(CLI::IsMember({"launch", "lockstep"}));
@@ -27,12 +25,12 @@ int main(int argc, char** argv) {
   app.add_flag("--no-rt", options.no_rt, "no SCHED_FIFO for the monitor");
   app.add_option("--log", options.log_path, "write every message to this LCM log file");
   app.add_flag("--plots", options.plots, "write SVG plots (trace, PES trace and spectrum, plant Bode) at the end");
-  HotChannelOptions hot_options;  // the launcher's overrides, so that run_info records what really ran
-  hot_options.add_to(app);
+  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
+  process_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("monitor", hot_options.log_level);
+  log::setup("monitor", process_options.log_level);
   return run_process("monitor", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
     // The plant model, for the plant's facts and its Bode plot; the monitor builds nothing else.
     const std::unique_ptr<plant::PlantModel> plant_model = plant::make_plant_model(spec.plant_config);
     const monitor::RunInfo info = scenario::run_info(spec, plant_model->info(), scenario::law_name(spec), options.mode);

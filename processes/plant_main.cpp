@@ -16,9 +16,9 @@ int main(int argc, char** argv) {
   PlantOptions o;
   o.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("plant", o.hot.log_level);
+  log::setup("plant", o.process.log_level);
   return run_process("plant", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(o.scenario_path, o.hot.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(o.process.scenario_path);
     transport::prepare_process_transport(hot_transport_kind(spec), "plant");
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
     plant::PlantNodeConfig node_config = scenario::plant_node_config(spec);
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     PlantSideThread side(aux, node, *emulator);
     // realtime.plant_clock: spin polls the clock on the plant's reserved CPU at SCHED_OTHER, nice -20
     // (common/rt_loop.hpp). A lockstep or --no-rt run has no CPU of its own, so it sleeps.
-    const bool spin = spec.realtime.plant_clock == "spin" && !o.no_rt && !o.lockstep;
+    const bool spin = spec.realtime.plant_clock == PlantClock::spin && !o.no_rt && !o.lockstep;
     const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority, spec.realtime.plant.cpu, !o.no_rt, spin);
     transport::FaultStage* position_faults = nullptr;  // real-time side, after SCHED_FIFO (LCM's thread inherits it)
     const auto bus = transport::with_channel_faults(

@@ -25,18 +25,16 @@
 namespace hddservo {
 
 struct PlantOptions {
-  std::string scenario_path;
   bool lockstep = false, no_rt = false;
   double start_delay_s = 0.2;
-  HotChannelOptions hot;
+  ProcessOptions process;  // the launch's resolved scenario and --log-level
   LoopFaultOptions faults;  // position drop/dup/reorder, stuck sensor, glitch
 
   void add_to(CLI::App& app) {
-    app.add_option("scenario", scenario_path, "scenario YAML")->required();
     app.add_flag("--lockstep", lockstep, "wait for each control instead of the clock");
     app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
     app.add_option("--start-delay", start_delay_s, "seconds between start-up and sample 0");
-    hot.add_to(app);
+    process.add_to(app);
     faults.add_to(app);
   }
 };

@@ -17,19 +17,17 @@ using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo reference generator"};
-  std::string scenario_path;
   bool no_rt = false, lockstep = false;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
   app.add_flag("--lockstep", lockstep, "no wall clock: the position window follows the samples only");
-  HotChannelOptions hot_options;
-  hot_options.add_to(app);
+  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
+  process_options.add_to(app);
   LoopFaultOptions fault_options;  // reference drop/dup/reorder
   fault_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("refgen", hot_options.log_level);
+  log::setup("refgen", process_options.log_level);
   return run_process("refgen", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
     transport::prepare_process_transport(hot_transport_kind(spec), "refgen");  // before any thread
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<refgen::SeekPlanner> planner = scenario::build_planner(spec, design);

@@ -20,18 +20,16 @@ using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo relay: the drive's LCM bus (the plant's network namespace) to the host's and back"};
-  std::string scenario_path;
-  HotChannelOptions hot_options;
+  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
   bool no_rt = false;
-  app.add_option("scenario", scenario_path, "scenario YAML")->required();
-  hot_options.add_to(app);
+  process_options.add_to(app);
   app.add_flag("--no-rt", no_rt, "no SCHED_FIFO / mlockall for the relay");
   CLI11_PARSE(app, argc, argv);
-  log::setup("relay", hot_options.log_level);
+  log::setup("relay", process_options.log_level);
   return run_process("relay", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
     if (hot_transport_kind(spec) != transport::TransportKind::lcm)
-      throw TransportError("relay: a split launch's hot channels are on LCM udpm, the scenario's on " + spec.realtime.transport);
+      throw TransportError("relay: a split launch's hot channels are on LCM udpm, the scenario's on " + std::string(transport::to_string(spec.realtime.transport)));
     // realtime.relay (scenario.hpp: placed by measurement): every sample and every control crosses it.
     const RtStatus rt = enter_realtime_or_warn("relay", spec.realtime.relay.priority, spec.realtime.relay.cpu, !no_rt);
     const std::string host_namespace = transport::network_namespace_of(getpid());

@@ -32,6 +32,10 @@ class SeekPlanner {
 
 // Builds the planner a refgen YAML section describes ("profile: step | min_jerk | shim").
 // `plant` is the configuration-time design model (common/plant_design.hpp).
+// A refgen YAML's `profile:`, named once.
+enum class Profile { step, min_jerk, shim };
+const EnumNames<Profile>& profile_names();
+
 std::unique_ptr<SeekPlanner> make_planner(const Config& refgen_config, const PlantDesignModel& plant);
 
 }  // namespace hddservo::refgen

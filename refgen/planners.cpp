@@ -42,10 +42,15 @@ void MinJerkPlanner::plan(double from, double to, std::vector<ReferenceSample>& 
   profile.back() = ReferenceSample{to, 0.0, 0.0, 0.0};
 }
 
+const EnumNames<Profile>& profile_names() {
+  static const EnumNames<Profile> names{{Profile::step, "step"}, {Profile::min_jerk, "min_jerk"}, {Profile::shim, "shim"}};
+  return names;
+}
+
 std::unique_ptr<SeekPlanner> make_planner(const Config& c, const PlantDesignModel& model) {
-  const std::string profile = c.choice("profile", {"step", "min_jerk", "shim"});
-  if (profile == "shim") return make_shim_planner(c, model);
-  if (profile == "step") {
+  const Profile profile = c.enumerated("profile", profile_names());
+  if (profile == Profile::shim) return make_shim_planner(c, model);
+  if (profile == Profile::step) {
     c.expect_only({"profile", "lead_samples"});
     return std::make_unique<StepPlanner>();
   }

@@ -168,7 +168,8 @@ std::string resolved_scenario_yaml(const ScenarioSpec& s) {
   rt["bridge"] = process_rt_node(s.realtime.bridge);
   rt["intake"] = process_rt_node(s.realtime.intake);
   rt["relay"] = process_rt_node(s.realtime.relay);
-  rt["transport"] = s.realtime.transport;
+  rt["transport"] = transport_names().name(s.realtime.transport);
+  rt["plant_clock"] = plant_clock_names().name(s.realtime.plant_clock);
   rt["spin_us"] = s.realtime.spin_us;
   rt["early_wake_us"] = s.realtime.early_wake_us;
   rt["reserve_plant_cpu"] = s.realtime.reserve_plant_cpu;

@@ -40,6 +40,32 @@ Config merged(Config base, const std::optional<Config>& overrides, const Overrid
   return base;
 }
 
+// A command-line value of a scenario key, as the tree entry `path` (e.g. "realtime.time_scale") of a file
+// named "SCENARIO: --flag": the loader reads it where it reads the file's key, so its errors name both.
+Config command_line(const YAML::Node& value, const std::string& scenario_path, const std::string& flag,
+                    const std::string& path) {
+  return Config(value, scenario_path + ": " + flag, path);
+}
+
+// The realtime section with its include resolved and the command line's values put in it (file < the
+// scenario's own keys < the command line). nullopt: the scenario has none and no value was given.
+std::optional<Config> realtime_section(const Config& scenario, const std::string& path, const Overrides& o) {
+  std::optional<Config> rt = scenario.find("realtime");
+  if (rt) rt = rt->with_include(realtime_keys());
+  const bool any = o.transport || o.spin_us || o.early_wake_us || o.time_scale || o.shield;
+  if (!any) return rt;
+  if (!rt) rt = Config(YAML::Node(YAML::NodeType::Map), path, "realtime");
+  if (!rt->is_map()) rt->fail("expected a mapping of real-time settings");
+  if (o.transport) rt->graft("transport", command_line(YAML::Node(*o.transport), path, "--transport", "realtime.transport"));
+  if (o.spin_us) rt->graft("spin_us", command_line(YAML::Node(*o.spin_us), path, "--spin-us", "realtime.spin_us"));
+  if (o.early_wake_us)
+    rt->graft("early_wake_us", command_line(YAML::Node(*o.early_wake_us), path, "--early-wake-us", "realtime.early_wake_us"));
+  if (o.time_scale) rt->graft("time_scale", command_line(YAML::Node(*o.time_scale), path, "--time-scale", "realtime.time_scale"));
+  if (o.shield)
+    rt->graft("shield", command_line(YAML::Node(*o.shield), path, *o.shield ? "--shield" : "--no-shield", "realtime.shield"));
+  return rt;
+}
+
 ProcessRt process_rt(const std::optional<Config>& rt, const std::string& key, ProcessRt fallback) {
   if (!rt || !rt->has(key)) return fallback;
   const Config c = rt->at(key);
@@ -52,13 +78,20 @@ ProcessRt process_rt(const std::optional<Config>& rt, const std::string& key, Pr
 
 }  // namespace
 
+const std::vector<std::string>& realtime_keys() {
+  static const std::vector<std::string> keys{"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor",
+                                             "bridge", "intake", "relay", "transport", "spin_us", "early_wake_us",
+                                             "controller_wake_us", "reserve_plant_cpu", "plant_clock", "shield"};
+  return keys;
+}
+
 int64_t ScenarioSpec::samples() const { return static_cast<int64_t>(std::llround(duration_s / sample_time_s)); }
 
 
 ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   // The seeks list is bounded while it is scanned: a longer one is refused at the entry that goes over,
   // before a tree of it is built.
-  const Config c = Config::load_file(path, {{"seeks", kMaxSeeks, "per scenario (the reference generator's pool)"}});
+  Config c = Config::load_file(path, {{"seeks", kMaxSeeks, "per scenario (the reference generator's pool)"}});
   c.expect_only({"name", "description", "plant", "plant_overrides", "controller", "refgen", "disturbances", "seed",
                  "initial_position", "duration_s", "seeks", "settle_band", "settle_window_s", "criteria", "realtime"});
   ScenarioSpec s{.file = path,
@@ -70,8 +103,10 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   s.description = c.string("description", "");  // text for people: a string, never a structure
   s.seed = o.seed ? *o.seed : static_cast<uint64_t>(c.integer("seed", 1, 0, std::numeric_limits<long>::max()));
   s.initial_position = c.number("initial_position", 0.0, Range{});
-  const double file_duration_s = c.number("duration_s", Range{0.0, 3600.0, true});
-  s.duration_s = o.duration_s ? *o.duration_s : file_duration_s;
+  const Range duration_range{0.0, 3600.0, true};
+  const double file_duration_s = c.number("duration_s", duration_range);
+  if (o.duration_s) c.graft("duration_s", command_line(YAML::Node(*o.duration_s), path, "--duration", "duration_s"));
+  s.duration_s = c.number("duration_s", duration_range);
   s.settle_band = c.number("settle_band", 0.1, Range::positive());
   s.settle_window_s = c.number("settle_window_s", 0.02, Range::positive());
   s.sample_time_s = s.plant_config.number("sample_time_s", Range{1e-7, 1.0});
@@ -104,17 +139,16 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
     if (cr->has("deadline_misses_max"))
       s.criteria.deadline_misses_max = cr->integer("deadline_misses_max", 0, std::numeric_limits<long>::max());
   }
-  const auto rt = c.find("realtime");
+  const std::optional<Config> rt = realtime_section(c, path, o);
   if (rt) {
-    rt->expect_only({"time_scale", "lead_samples", "plant", "controller", "refgen", "monitor", "bridge", "intake", "relay", "transport", "spin_us", "early_wake_us",
-                     "controller_wake_us", "reserve_plant_cpu", "plant_clock", "shield"});
+    rt->expect_only(realtime_keys());
     s.realtime.time_scale = rt->number("time_scale", 1.0, Range::closed(1.0, 1000.0));
     s.realtime.lead_samples = static_cast<int>(rt->integer("lead_samples", 64, 1, 4096));
-    s.realtime.transport = rt->choice("transport", "shm", {"shm", "lcm"});
+    s.realtime.transport = rt->enumerated("transport", TransportKind::shm, transport_names());
     s.realtime.spin_us = rt->number("spin_us", 0.0, Range::closed(0.0, 1000.0));
     s.realtime.early_wake_us = rt->number("early_wake_us", s.realtime.early_wake_us, Range::closed(0.0, 1000.0));
     s.realtime.reserve_plant_cpu = rt->boolean("reserve_plant_cpu", false);
-    s.realtime.plant_clock = rt->choice("plant_clock", "sleep", {"sleep", "spin"});
+    s.realtime.plant_clock = rt->enumerated("plant_clock", PlantClock::sleep, plant_clock_names());
     if (rt->has("controller_wake_us"))
       s.realtime.controller_wake_us = rt->number("controller_wake_us", 0.0, Range::closed(-1000.0, 1000.0));
   }
@@ -128,33 +162,8 @@ ScenarioSpec load_scenario(const std::string& path, const Overrides& o) {
   const bool plant_cpu_reserved = s.realtime.reserve_plant_cpu && s.realtime.plant.cpu >= 0;
   s.realtime.shield = rt ? rt->boolean("shield", false) : false;
   if (s.realtime.shield && !plant_cpu_reserved)
-    throw ConfigError(rt->at("shield").where() + ": true needs reserve_plant_cpu: true and a plant.cpu (the shield is the plant's CPU)");
-  if (o.shield) {
-    if (*o.shield && !plant_cpu_reserved)
-      throw ConfigError(path + ": --shield: needs realtime.reserve_plant_cpu: true and a realtime.plant.cpu (the shield is the plant's CPU)");
-    s.realtime.shield = *o.shield;
-  }
-  if (o.transport) {
-    if (*o.transport != "shm" && *o.transport != "lcm")
-      throw ConfigError(path + ": --transport: expected shm or lcm, got \"" + *o.transport + "\"");
-    s.realtime.transport = *o.transport;
-  }
-  if (o.time_scale) {
-    if (!(*o.time_scale >= 1.0 && *o.time_scale <= 1000.0))
-      throw ConfigError(path + ": --time-scale: expected 1 .. 1000, got " + std::to_string(*o.time_scale));
-    s.realtime.time_scale = *o.time_scale;
-  }
-  if (o.spin_us) {
-    if (!(*o.spin_us >= 0.0 && *o.spin_us <= 1000.0))
-      throw ConfigError(path + ": --spin-us: expected 0 .. 1000 us, got " + std::to_string(*o.spin_us));
-    s.realtime.spin_us = *o.spin_us;
-  }
-  if (o.early_wake_us) {
-    if (!(*o.early_wake_us >= 0.0 && *o.early_wake_us <= 1000.0))
-      throw ConfigError(path + ": --early-wake-us: expected 0 .. 1000 us, got " + std::to_string(*o.early_wake_us));
-    s.realtime.early_wake_us = *o.early_wake_us;
-  }
-  if (s.realtime.plant_clock == "spin") {
+    rt->fail("shield", "true needs reserve_plant_cpu: true and a plant.cpu (the shield is the plant's CPU)");
+  if (s.realtime.plant_clock == PlantClock::spin) {
     // A spinner takes its whole CPU: only on a CPU the launch keeps for it, and with nothing to wake early from.
     const std::string at = rt->at("plant_clock").where() + ": spin ";
     if (!s.realtime.reserve_plant_cpu || s.realtime.plant.cpu < 0)
@@ -245,11 +254,12 @@ refgen::RefgenNodeConfig refgen_node_config(const ScenarioSpec& s, bool lockstep
 }
 
 std::string law_name(const ScenarioSpec& s) {
-  const std::string law = s.controller_config.string("law");
+  const controller::LawKind law = controller::law_kind(s.controller_config);
   // A plugin's own name is in its library: the monitor (which builds no law) reads it there, so that the
   // summary names the law as the controller process and `servo sim` do (PluginLaw::name()).
-  if (law == "plugin") return controller::plugin_law_identity(s.controller_config).law;
-  return law == "fssmc" && s.controller_config.has("adaptive") ? "fssmc_adaptive" : law;
+  if (law == controller::LawKind::plugin) return controller::plugin_law_identity(s.controller_config).law;
+  if (law == controller::LawKind::fssmc && s.controller_config.has("adaptive")) return "fssmc_adaptive";
+  return controller::law_kind_names().name(law);
 }
 
 monitor::RunInfo run_info(const ScenarioSpec& s, const PlantInfo& plant, const std::string& law_name,
@@ -259,7 +269,7 @@ monitor::RunInfo run_info(const ScenarioSpec& s, const PlantInfo& plant, const s
   r.mode = mode;
   r.plant = plant.name;
   r.law = law_name;
-  if (s.controller_config.string("law") == "plugin") r.law_library = controller::plugin_library_path(s.controller_config);
+  if (controller::law_kind(s.controller_config) == controller::LawKind::plugin) r.law_library = controller::plugin_library_path(s.controller_config);
   r.output_unit = plant.output_unit;
   r.input_unit = plant.input_unit;
   r.settle_band = s.settle_band;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/config.hpp"
+#include "common/realtime_kinds.hpp"
 #include "controller/controller_node.hpp"
 #include "controller/law.hpp"
 #include "monitor/summary.hpp"
@@ -24,6 +25,9 @@ struct ProcessRt {
   int priority = 0;  // SCHED_FIFO priority 1..99 (0: leave the scheduler alone)
   int cpu = -1;      // CPU to pin to (-1: any)
 };
+
+// The keys of a realtime: section (and of a file it includes: docs/scenarios.md, "include").
+const std::vector<std::string>& realtime_keys();
 
 struct RealtimeSpec {
   double time_scale = 1.0;  // wall-clock period = T * time_scale (>= 1 slows the loop for slow machines)
@@ -54,7 +58,7 @@ struct RealtimeSpec {
   int lead_samples = 64;    // how far ahead of the plant the reference generator streams
   // The hot channels' middleware (README, "Transports"): "shm" (iceoryx shared memory, one host) or "lcm"
   // (UDP multicast: multi-host, and the comparison runs). Events, timing and the monitor stay on LCM.
-  std::string transport = "shm";
+  TransportKind transport = TransportKind::shm;
   // How a real-time loop waits for its input (README, "Wake-up strategy"): block at once (0, a futex
   // wake) or poll for up to spin_us first.
   double spin_us = 0.0;
@@ -81,7 +85,7 @@ struct RealtimeSpec {
   // the clock at SCHED_OTHER, nice -20: no timer wake-up, and none of the wait counted against the
   // kernel's real-time budget). spin needs reserve_plant_cpu and a plant.cpu, and takes no early_wake_us.
   // A lockstep or --no-rt run always sleeps: it has no CPU of its own to spin on.
-  std::string plant_clock = "sleep";
+  PlantClock plant_clock = PlantClock::sleep;
 };
 
 // The most seeks a scenario lists: the reference generator plans every seek into its fixed pool of 64
@@ -109,6 +113,9 @@ struct ScenarioSpec {
   int64_t samples() const;
 };
 
+// A launch's or a run's command-line values of scenario keys. load_scenario puts each in the scenario's
+// tree where the file's key would be, so that it is read, range-checked and refused by the same code as the
+// file's, its errors naming the file and the flag ("demo.yaml: --time-scale: realtime.time_scale: ...").
 struct Overrides {
   std::optional<double> duration_s{};
   std::optional<std::string> transport{};  // realtime.transport

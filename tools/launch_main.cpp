@@ -16,10 +16,10 @@
 #include <sstream>
 
 #include "common/log.hpp"
+#include "common/log_cli.hpp"
 #include "launch/launch_lock.hpp"
 #include "launch/launch_shield.hpp"
 #include "launch/launcher.hpp"
-#include "processes/hot_channels.hpp"
 #include "report/report.hpp"
 #include "scenario/scenario.hpp"
 #include "transport/fault_spec.hpp"
@@ -31,14 +31,21 @@ namespace fs = std::filesystem;
 int main(int argc, char** argv) {
   CLI::App app{"Launch the real-time trio and the monitor on a scenario"};
   launch::LaunchOptions o;
-  HotChannelOptions hot;  // --duration, --transport, --spin-us, --early-wake-us, --time-scale, --log-level
+  // The scenario's command-line overrides: applied here once (load_scenario), written with the rest of the
+  // scenario into DIR/scenario.yaml, which every process of the launch loads.
+  scenario::Overrides overrides;
   std::string scenario_path;
   std::vector<std::string> fault_texts;
   bool report = true;
   app.add_option("scenario", scenario_path, "scenario YAML")->required();
   app.add_option("--out", o.out_dir, "output folder: summary.json, run.lcmlog, process logs");
-  hot.add_to(app);
-  app.get_option("--transport")->check(CLI::IsMember({"shm", "lcm"}));
+  log::add_level_option(app, o.log_level);
+  app.add_option("--duration", overrides.duration_s, "override duration_s [s]")->check(CLI::PositiveNumber);
+  app.add_option("--transport", overrides.transport, "hot channels over shm or lcm (overrides realtime.transport)");
+  app.add_option("--spin-us", overrides.spin_us, "poll this long before blocking [us] (overrides realtime.spin_us)");
+  app.add_option("--early-wake-us", overrides.early_wake_us,
+                 "the plant's clock wakes this early and polls [us] (overrides realtime.early_wake_us)");
+  app.add_option("--time-scale", overrides.time_scale, "wall period = T x this (overrides realtime.time_scale)");
   app.add_flag("--lockstep", o.lockstep, "the plant waits for each control instead of the clock (equals servo sim)");
   app.add_flag("--no-rt", o.no_rt, "run without SCHED_FIFO / mlockall");
   app.add_flag("--quiet", o.quiet, "no live status line");
@@ -59,26 +66,26 @@ int main(int argc, char** argv) {
   app.add_flag("--no-shield", no_shield, "no CPU shield for this launch (realtime.shield: false)")->excludes(shield_flag);
   app.add_option("--fault", fault_texts, "inject a fault (servo stress --fault; README, \"Fault injection\"); repeatable");
   CLI11_PARSE(app, argc, argv);
-  log::setup("launch", hot.log_level);
+  log::setup("launch", o.log_level);
   install_stop_handlers();
 
-  if (o.split && hot.transport && *hot.transport != "lcm") {
+  const char* lcm = transport_names().name(TransportKind::lcm);
+  if (o.split && overrides.transport && *overrides.transport != lcm) {
     std::cerr << "servo launch: --split: the link between the drive and the host is LCM udpm; expected --transport lcm "
-                 "or none, got --transport " << *hot.transport << "\n";
+                 "or none, got --transport " << *overrides.transport << "\n";
     return 2;
   }
-  if (o.split) hot.transport = "lcm";  // a split launch's hot channels cross the relay, which is LCM on both sides
+  if (o.split) overrides.transport = lcm;  // a split launch's hot channels cross the relay, which is LCM on both sides
   // Everything is checked before anything starts: a bad law or model (every part is designed once here), a
   // bad fault spec (naming the spec and what was expected) or too many seeks exits 2.
   std::optional<scenario::ScenarioSpec> spec;
   std::vector<transport::FaultSpec> faults;
   try {
-    scenario::Overrides overrides = hot.overrides();
     if (shield || no_shield) overrides.shield = shield;
     spec = scenario::load_scenario(scenario_path, overrides);
     scenario::build_parts(*spec);
     faults = transport::parse_faults(fault_texts);
-    transport::check_faults(faults, spec->duration_s, spec->realtime.transport == "shm", o.split);
+    transport::check_faults(faults, spec->duration_s, spec->realtime.transport == TransportKind::shm, o.split);
     if (!faults.empty() && o.lockstep) throw transport::FaultSpecError("--fault: expected a clocked launch, not --lockstep");
     launch::check_launchable(*spec, scenario_path);
   } catch (const std::exception& e) {
@@ -89,8 +96,6 @@ int main(int argc, char** argv) {
   if (o.bin_dir.empty()) o.bin_dir = self.parent_path().parent_path().string();
   o.tools_dir = self.parent_path().string();
   o.scenario_abs = fs::absolute(scenario_path).string();
-  o.log_level = hot.log_level;
-  o.duration_s = hot.duration_s;
   // HDDSERVO_PLANT_WRAPPER (e.g. "heaptrack -o /tmp/plant") runs the plant under a measuring tool.
   if (const char* wrap = std::getenv("HDDSERVO_PLANT_WRAPPER"); wrap != nullptr && *wrap != '\0') {
     std::istringstream words(wrap);

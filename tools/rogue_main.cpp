@@ -52,9 +52,7 @@ constexpr double kSpoofOffset = 50.0;  // [output unit]: the spoofed positions' 
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo rogue publisher: wrong-sender, bad-size and garbage messages on HDD_CONTROL"};
-  std::string scenario_path;
   int64_t count = 0, interval_us = 1000;
-  app.add_option("scenario", scenario_path, "scenario YAML of the running launch")->required()->check(CLI::ExistingFile);
   app.add_option("--count", count, "messages to send")->required()->check(CLI::PositiveNumber);
   std::string kind = "mixed";
   app.add_option("--kind", kind, "what to send (README, \"Fault injection\")")
@@ -62,12 +60,12 @@ int main(int argc, char** argv) {
   app.add_option("--interval-us", interval_us, "time between two messages [us]")->check(CLI::Range(1, 1000000));
   int64_t from_sample = 0;
   app.add_option("--from-sample", from_sample, "start once the plant has published this sample")->check(CLI::NonNegativeNumber);
-  HotChannelOptions hot_options;
-  hot_options.add_to(app);
+  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
+  process_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("rogue", hot_options.log_level);
+  log::setup("rogue", process_options.log_level);
   return run_process("rogue", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, hot_options.overrides());
+    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
     transport::prepare_process_transport(hot_transport_kind(spec), "rogue");
     LcmBus aux("rogue", LcmBus::Use::send_only);
     const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "rogue");

@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
   std::string transport_name = "shm";
   double rate_hz = 26400.0, seconds = 5.0, spin_us = 0.0;
   int plant_cpu = 1, peer_cpu = 0, plant_priority = 80, peer_priority = 79;
-  app.add_option("--transport", transport_name)->check(CLI::IsMember({"shm", "lcm"}));
+  app.add_option("--transport", transport_name)->check(CLI::IsMember(transport_names().names()));
   app.add_option("--rate", rate_hz, "plant clock [Hz]")->check(CLI::Range(10.0, 100000.0));
   app.add_option("--seconds", seconds, "run length [s]")->check(CLI::Range(0.1, 600.0));
   app.add_option("--plant-cpu", plant_cpu);
@@ -74,10 +74,10 @@ int main(int argc, char** argv) {
   std::string plant_clock = "sleep";
   app.add_option("--plant-clock", plant_clock,
                  "sleep: SCHED_FIFO and clock_nanosleep; spin: poll the clock at SCHED_OTHER, nice -20 (realtime.plant_clock)")
-      ->check(CLI::IsMember({"sleep", "spin"}));
+      ->check(CLI::IsMember(plant_clock_names().names()));
   app.add_option("--spin-us", spin_us, "both loops poll this long before blocking [us]")->check(CLI::Range(0.0, 1000.0));
   CLI11_PARSE(app, argc, argv);
-  const transport::TransportKind kind = transport::transport_kind(transport_name);
+  const transport::TransportKind kind = parse_enum(transport_names(), transport_name, "--transport");
   const transport::WaitPolicy wait{.spin_ns = static_cast<int64_t>(spin_us * 1e3)};
 
   // Shared memory: a RouDi of our own, in namespaces of our own (as `servo launch` does).
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
   if (peer == 0) _exit(run_peer(kind, peer_cpu, peer_priority, wait));
 
   transport::prepare_process_transport(kind, "pingpong_plant");
-  const bool spin = plant_clock == "spin";
+  const bool spin = parse_enum(plant_clock_names(), plant_clock, "--plant-clock") == PlantClock::spin;
   const RtStatus rt = enter_realtime({.priority = plant_priority, .cpu = plant_cpu, .spinner = spin});
   const auto bus = transport::make_loop_transport(kind, "pingpong_plant", wait);
   hddservo::position_t y{};

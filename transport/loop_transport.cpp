@@ -19,13 +19,7 @@ const char* lcm_channel_name(HotChannel channel) noexcept {
   return "HDD_UNKNOWN";
 }
 
-const char* to_string(TransportKind kind) noexcept { return kind == TransportKind::shm ? "shm" : "lcm"; }
-
-TransportKind transport_kind(const std::string& name) {
-  if (name == "shm") return TransportKind::shm;
-  if (name == "lcm") return TransportKind::lcm;
-  throw TransportError("transport: expected shm or lcm, got \"" + name + "\"");
-}
+const char* to_string(TransportKind kind) noexcept { return transport_names().name(kind); }
 
 namespace {
 

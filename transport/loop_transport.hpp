@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "common/realtime_kinds.hpp"
 #include "transport/message_arrays.hpp"
 
 namespace hddservo::transport {
@@ -22,10 +23,8 @@ enum class HotChannel : uint8_t { position, control, reference, truth };
 inline constexpr int kHotChannelCount = 4;
 const char* lcm_channel_name(HotChannel channel) noexcept;  // HDD_POSITION, HDD_CONTROL, ...
 
-enum class TransportKind { shm, lcm };
+using hddservo::TransportKind;  // common/realtime_kinds.hpp: its names, read by the scenario loader
 const char* to_string(TransportKind kind) noexcept;
-// "shm" or "lcm" (the scenario's realtime.transport, checked by the loader); throws otherwise.
-TransportKind transport_kind(const std::string& name);
 
 // How a loop waits for its next input when nothing is there (README, "Wake-up strategy").
 struct WaitPolicy {

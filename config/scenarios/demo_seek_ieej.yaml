@@ -34,10 +34,5 @@ settle_band: 0.1
 # is raised here, stated, from the default 5 %.
 criteria: { settle_time_max_s: 0.007, pes_3sigma_max: 0.5, skipped_samples_fraction_max: 0.3 }
 realtime:
-  # shim_seek_ieej.yaml's placement, chosen by `servo bench rt` (docs/timing.md, "The wake-up strategy"): plant and controller
-  # share CPU 1, the controller above the plant; nothing else runs on CPU 1; the plant's clock spins.
-  time_scale: 1.0
-  plant_clock: spin
-  reserve_plant_cpu: true
-  controller: { priority: 81, cpu: 1 }
-  lead_samples: 512               # 19 ms of reference ahead: the refgen shares CPU 0 with the monitor and the bridge
+  # The IEEJ benchmark's placement and wake-up at 26.4 kHz (the file says why); a key written here overrides it.
+  include: ../realtime/ieej_26k4.yaml

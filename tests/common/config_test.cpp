@@ -1,5 +1,6 @@
 #include "common/config.hpp"
 #include "common/format.hpp"
+#include "common/realtime_kinds.hpp"
 
 #include <gmock/gmock.h>
 #include "tests/common/fifo_release.hpp"
@@ -325,6 +326,97 @@ TEST(Config, FallbacksApplyOnlyWhenAbsent) {
   EXPECT_EQ(c.number("b", 5.0, Range{}), 5.0);
   EXPECT_EQ(c.string("s", "dflt"), "dflt");
   EXPECT_TRUE(c.boolean("flag", true));
+}
+
+// An enumerated key is read through its one table of names: a known name gives its value, an absent key
+// the fallback, and anything else fails at the key's line, naming the file, the key path and every name.
+TEST(ConfigEnum, ReadThroughItsTableAndAnUnknownNameNamesFileKeyLineAndTheNames) {
+  const Config c = Config::parse("name: s\nrealtime:\n  transport: lcm\n  plant_clock: spinning\n", "scen.yaml");
+  const Config rt = c.at("realtime");
+  EXPECT_EQ(rt.enumerated("transport", TransportKind::shm, transport_names()), TransportKind::lcm);
+  EXPECT_EQ(c.enumerated("absent", TransportKind::shm, transport_names()), TransportKind::shm);
+  EXPECT_EQ(error_of([&] { rt.enumerated("plant_clock", plant_clock_names()); }),
+            "scen.yaml:4: realtime.plant_clock: expected one of sleep, spin, got \"spinning\"");
+  EXPECT_EQ(error_of([&] { c.enumerated("name", transport_names()); }), "scen.yaml:1: name: expected one of shm, lcm, got \"s\"");
+  // Every name maps back to its value and the value to the name.
+  for (const std::string& n : transport_names().names())
+    EXPECT_EQ(transport_names().name(*transport_names().find(n)), n);
+  EXPECT_EQ(transport_names().names(), (std::vector<std::string>{"shm", "lcm"}));
+  // A command-line value: the same names, the flag in the error.
+  EXPECT_EQ(parse_enum(plant_clock_names(), "spin", "--plant-clock"), PlantClock::spin);
+  EXPECT_EQ(error_of([] { parse_enum(transport_names(), "udp", "--transport"); }),
+            "--transport: expected one of shm, lcm, got \"udp\"");
+}
+
+// `include: FILE` in a mapping (Config::with_include): the included file is the base, the including
+// mapping's own keys override it, and each entry's errors name the file and line it was written at.
+class ConfigInclude : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("hdd_include_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_ / "sub");
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  Config section(const std::string& top) const { return Config::load_file(top).at("sec").with_include({"a", "b", "c"}); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(ConfigInclude, TheIncludedFileIsTheBaseAndTheIncludingKeysOverrideIt) {
+  const std::string base = write("sub/base.yaml", "a: 1\nb: 2\nc: 3\n");
+  const std::string top = write("top.yaml", "name: t\nsec:\n  include: sub/base.yaml\n  b: 20\n");
+  const Config s = section(top);
+  EXPECT_EQ(s.number("a"), 1.0);
+  EXPECT_EQ(s.number("b"), 20.0) << "the including file's key wins";
+  EXPECT_EQ(s.number("c"), 3.0);
+  EXPECT_FALSE(s.has("include"));
+  // Each entry's errors name where it was written: a in the included file, b in the including one.
+  EXPECT_EQ(error_of([&] { s.number("a", Range::closed(5, 6)); }), base + ":1: sec.a: expected a number in [5, 6], got 1");
+  EXPECT_EQ(error_of([&] { s.number("b", Range::closed(5, 6)); }), top + ":4: sec.b: expected a number in [5, 6], got 20");
+  // A mapping without include comes back as it is.
+  EXPECT_EQ(Config::parse("sec: { a: 7 }\n", "plain.yaml").at("sec").with_include({"a"}).number("a"), 7.0);
+}
+
+TEST_F(ConfigInclude, AChainOfIncludesOverridesInOrderOutermostLast) {
+  write("sub/base.yaml", "a: 1\nb: 2\nc: 3\n");
+  write("sub/mid.yaml", "include: base.yaml\na: 10\nb: 10\n");  // relative to its own folder
+  const std::string top = write("top.yaml", "sec:\n  include: sub/mid.yaml\n  b: 100\n");
+  const Config s = section(top);
+  EXPECT_EQ(s.number("a"), 10.0);
+  EXPECT_EQ(s.number("b"), 100.0);
+  EXPECT_EQ(s.number("c"), 3.0);
+}
+
+TEST_F(ConfigInclude, ACycleIsRefusedNamingTheChain) {
+  const std::string one = write("one.yaml", "include: two.yaml\n");
+  const std::string two = write("two.yaml", "a: 1\ninclude: one.yaml\n");
+  const std::string top = write("top.yaml", "sec:\n  include: one.yaml\n");
+  const std::string msg = error_of([&] { section(top); });
+  EXPECT_THAT(msg, HasSubstr(two + ":2: sec.include: include cycle: "));
+  EXPECT_THAT(msg, HasSubstr(one + " -> " + two + " -> " + one + "; expected a file that does not include itself"));
+  const std::string self = write("self.yaml", "sec:\n  include: self.yaml\n");
+  EXPECT_THAT(error_of([&] { section(self); }), HasSubstr(self + ":2: sec.include: include cycle: " + self + " -> " + self));
+}
+
+TEST_F(ConfigInclude, AMissingFileIsRefusedAtTheIncludingLine) {
+  const std::string top = write("top.yaml", "name: t\nsec:\n  a: 1\n  include: none.yaml\n");
+  EXPECT_EQ(error_of([&] { section(top); }), top + ":4: sec.include: cannot include the file it names: " +
+                                                  (dir_ / "none.yaml").string() +
+                                                  ": cannot open the file (No such file or directory)");
+  const std::string listed = write("listed.yaml", "sec:\n  include: [a.yaml]\n");
+  EXPECT_THAT(error_of([&] { section(listed); }),
+              HasSubstr(listed + ":2: sec.include: expected the name of a YAML file to include, got a list"));
+}
+
+TEST_F(ConfigInclude, AKeyTheIncludedFileMayNotHaveIsRefusedAtItsLineNamingTheIncludingFile) {
+  const std::string base = write("base.yaml", "a: 1\nbogus: 2\n");
+  const std::string top = write("top.yaml", "sec:\n  include: base.yaml\n");
+  EXPECT_EQ(error_of([&] { section(top); }), base + ":2: sec.bogus: unknown key; expected one of: a, b, c, include"
+                                                    " (in the file included by " + top + ":2: sec.include)");
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <vector>
@@ -16,6 +17,8 @@
 #include "hddservo/event_t.hpp"
 #include "hddservo/position_t.hpp"
 #include "hddservo/seek_command_t.hpp"
+#include "scenario/run.hpp"
+#include "scenario/scenario.hpp"
 
 namespace {
 
@@ -26,12 +29,19 @@ TEST(RefgenProcess, RefusesBadSeekCommandsWithAReasonAndKeepsRunning) {
   const char* in_ns = std::getenv("HDDSERVO_IN_NETNS");
   if (in_ns == nullptr || std::string(in_ns) != "1") GTEST_SKIP() << "needs a private network namespace: run under tools/netns_run";
   const std::string refgen = std::string(HDD_BINARY_DIR) + "/hddservo_refgen";
-  const std::string scenario = std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml";
+  // Alone, without a launch's RouDi: its hot channels on LCM (the seek commands are LCM either way). A process
+  // takes the launch's resolved scenario, so the override is in the file it is given, as a launch writes it.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("hdd_refgen_cmds_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string scenario = (dir / "scenario.yaml").string();
+  scenario::Overrides over_lcm;
+  over_lcm.transport = "lcm";
+  scenario::write_resolved_scenario(
+      scenario, scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml", over_lcm));
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    // Alone, without a launch's RouDi: its hot channels on LCM (the seek commands are LCM either way).
-    execl(refgen.c_str(), refgen.c_str(), scenario.c_str(), "--no-rt", "--transport", "lcm", static_cast<char*>(nullptr));
+    execl(refgen.c_str(), refgen.c_str(), scenario.c_str(), "--no-rt", static_cast<char*>(nullptr));
     _exit(127);
   }
   LcmBus bus("test");
@@ -84,6 +94,7 @@ TEST(RefgenProcess, RefusesBadSeekCommandsWithAReasonAndKeepsRunning) {
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the refgen must stop cleanly on SIGTERM";
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

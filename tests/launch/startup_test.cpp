@@ -4,11 +4,18 @@
 #include "launch/startup.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <set>
+
+#include "launch/launcher.hpp"
 
 namespace hddservo::launch {
 namespace {
+
+namespace fs = std::filesystem;
 
 // A launch stand-in: records every call; an awaited event "came" when it is in `arriving`.
 class RecordingHost : public StartupHost {
@@ -73,7 +80,6 @@ LaunchOptions options() {
   o.out_dir = "/o";
   o.bin_dir = "/b";
   o.tools_dir = "/b/tools";
-  o.duration_s = 1.0;
   o.log_level = "debug";
   return o;
 }
@@ -90,8 +96,9 @@ const Step& named(const std::vector<Step>& steps, const std::string& name) {
   throw std::runtime_error("no step " + name);
 }
 
-const std::vector<std::string> kHot{"--transport", "lcm", "--spin-us", "5", "--early-wake-us", "30", "--time-scale", "2",
-                                    "--log-level", "debug", "--duration", "1"};
+// Every process's scenario is the launch's resolved DIR/scenario.yaml, the overrides in it: none on its command line.
+const std::string kResolved = "/o/scenario.yaml";
+const std::vector<std::string> kHot{"--log-level", "debug"};
 
 std::vector<std::string> cat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -127,7 +134,7 @@ TEST(StartupPlan, SplitStartsTheRelayAfterTheMonitorAndThePlantInTheDrivesNamesp
   EXPECT_FALSE(named(steps, "controller").in_drive_namespace);
   // duration 1 s at time scale 2: 2 s of wall time, and 30 s more.
   EXPECT_EQ(named(steps, "stress").argv, (std::vector<std::string>{"stress-ng", "--cpu", "2", "--timeout", "32"}));
-  EXPECT_EQ(named(steps, "relay").argv, cat({"/b/hddservo_relay", "/s/demo.yaml"}, kHot));
+  EXPECT_EQ(named(steps, "relay").argv, cat({"/b/hddservo_relay", kResolved}, kHot));
 }
 
 TEST(StartupPlan, EachProcessGetsTheArgvTheLauncherGivesIt) {
@@ -141,14 +148,14 @@ TEST(StartupPlan, EachProcessGetsTheArgvTheLauncherGivesIt) {
   const auto faults = transport::parse_faults({"kill:refgen@0.2", "drop:position:0.1", "nan-control:every=50"});
   const auto steps = startup_plan(demo("lcm"), o, faults);
   EXPECT_EQ(named(steps, "monitor").argv,
-            cat({"/b/hddservo_monitor", "/s/demo.yaml", "--out", "/o", "--mode", "launch", "--log", "/o/run.lcmlog", "--quiet",
+            cat({"/b/hddservo_monitor", kResolved, "--out", "/o", "--mode", "launch", "--log", "/o/run.lcmlog", "--quiet",
                  "--plots"},
                 kHot));
-  std::vector<std::string> controller = cat({"/b/hddservo_controller", "/s/demo.yaml"}, kHot);
+  std::vector<std::string> controller = cat({"/b/hddservo_controller", kResolved}, kHot);
   controller = cat(controller, {"--inject-delay-every", "100", "--inject-delay-us", "250", "--hold-on-miss", "--fault",
                                  "nan-control:every=50"});
   EXPECT_EQ(named(steps, "controller").argv, controller);
-  std::vector<std::string> plant = cat({"heaptrack", "-o", "/tmp/plant", "/b/hddservo_plant", "/s/demo.yaml"}, kHot);
+  std::vector<std::string> plant = cat({"heaptrack", "-o", "/tmp/plant", "/b/hddservo_plant", kResolved}, kHot);
   plant = cat(plant, {"--fault", "drop:position:0.1"});
   EXPECT_EQ(named(steps, "plant").argv, plant);
   // Real-time: each loop's placement is its scenario's realtime.<process> (defaults: plant 80 on CPU 1).
@@ -160,9 +167,9 @@ TEST(StartupPlan, LockstepRunsEveryProcessWithoutRealTimeAndNoPlacement) {
   LaunchOptions o = options();
   o.lockstep = true;
   const auto steps = startup_plan(demo("lcm"), o, {});
-  EXPECT_EQ(named(steps, "refgen").argv, cat({"/b/hddservo_refgen", "/s/demo.yaml", "--lockstep", "--no-rt"}, kHot));
+  EXPECT_EQ(named(steps, "refgen").argv, cat({"/b/hddservo_refgen", kResolved, "--lockstep", "--no-rt"}, kHot));
   EXPECT_EQ(named(steps, "monitor").argv,
-            cat({"/b/hddservo_monitor", "/s/demo.yaml", "--out", "/o", "--mode", "lockstep", "--log", "/o/run.lcmlog", "--no-rt"},
+            cat({"/b/hddservo_monitor", kResolved, "--out", "/o", "--mode", "lockstep", "--log", "/o/run.lcmlog", "--no-rt"},
                 kHot));
   EXPECT_EQ(named(steps, "plant").placement.cpu, -1);
   EXPECT_EQ(named(steps, "plant").placement.priority, 0);
@@ -178,7 +185,56 @@ TEST(StartupPlan, ARogueStartsBeforeGoAndOutsideTheLaunchWhenItStandsForAStrange
   EXPECT_EQ(rogue.await.kind, "ready");
   // From sample 0.3 s / T.
   const std::string from = std::to_string(std::llround(0.3 / spec.sample_time_s));
-  EXPECT_EQ(rogue.argv, cat({"/b/tools/hddservo_rogue", "/s/demo.yaml", "--count", "5", "--kind", "mixed", "--from-sample", from}, kHot));
+  EXPECT_EQ(rogue.argv, cat({"/b/tools/hddservo_rogue", kResolved, "--count", "5", "--kind", "mixed", "--from-sample", from}, kHot));
+}
+
+// One place applies the overrides: the launcher loads the scenario with them and writes the result as
+// DIR/scenario.yaml (prepare_run_folder), and every process it starts is given that file and no override
+// flag. Each child's file, loaded as the child loads it, holds the launcher's --duration, --transport,
+// --time-scale, --spin-us and --early-wake-us, and so the launcher's samples.
+TEST(StartupPlan, EveryProcessLoadsTheLaunchersOverridesFromTheResolvedScenario) {
+  const fs::path dir = fs::temp_directory_path() / ("hdd_resolved_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  scenario::Overrides overrides;
+  overrides.duration_s = 0.0375;
+  overrides.transport = "lcm";
+  overrides.time_scale = 3.0;
+  overrides.spin_us = 7.5;
+  overrides.early_wake_us = 12.0;
+  const std::string demo_yaml = std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml";
+  const scenario::ScenarioSpec spec = scenario::load_scenario(demo_yaml, overrides);
+  const scenario::ScenarioSpec file = scenario::load_scenario(demo_yaml);
+  ASSERT_NE(file.duration_s, 0.0375);  // each override differs from the file's value
+  ASSERT_NE(file.realtime.transport, TransportKind::lcm);
+  ASSERT_NE(file.realtime.time_scale, 3.0);
+  prepare_run_folder(dir.string(), spec);
+  LaunchOptions o = options();
+  o.out_dir = dir.string();
+  o.split = true;  // the relay too
+  o.stress_args = "--cpu 1";
+  const auto faults = transport::parse_faults({"rogue:control:count=5:kind=mixed@0.01"});
+  const auto steps = startup_plan(spec, o, faults);
+  int processes = 0;
+  for (const Step& step : steps) {
+    if (step.argv.empty() || step.name == "stress") continue;
+    ++processes;
+    const std::string resolved = (dir / "scenario.yaml").string();
+    ASSERT_GE(step.argv.size(), 2u) << step.name;
+    EXPECT_EQ(step.argv[1], resolved) << step.name << " loads the launch's resolved scenario";
+    for (const char* flag : {"--duration", "--transport", "--time-scale", "--spin-us", "--early-wake-us", "--shield"})
+      EXPECT_EQ(std::count(step.argv.begin(), step.argv.end(), flag), 0) << step.name << " gets " << flag;
+    const scenario::ScenarioSpec child = scenario::load_scenario(step.argv[1]);
+    EXPECT_EQ(child.duration_s, 0.0375) << step.name;
+    EXPECT_EQ(child.samples(), spec.samples()) << step.name;
+    EXPECT_EQ(child.realtime.transport, TransportKind::lcm) << step.name;
+    EXPECT_EQ(child.realtime.time_scale, 3.0) << step.name;
+    EXPECT_EQ(child.realtime.spin_us, 7.5) << step.name;
+    EXPECT_EQ(child.realtime.early_wake_us, 12.0) << step.name;
+    EXPECT_EQ(scenario::wall_period_ns(child), scenario::wall_period_ns(spec)) << step.name;
+  }
+  // monitor, relay, controller, refgen, rogue, plant
+  EXPECT_EQ(processes, 6);
+  fs::remove_all(dir);
 }
 
 TEST(StartupPlan, ExactTextParsesBackToTheSameDouble) {

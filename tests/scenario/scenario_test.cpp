@@ -348,7 +348,8 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     o.early_wake_us = 3.0;
     EXPECT_EQ(load_scenario(t.path, o).realtime.early_wake_us, 3.0) << "--early-wake-us wins";
     o.early_wake_us = -1.0;
-    EXPECT_THAT(error_of([&] { load_scenario(t.path, o); }), HasSubstr("--early-wake-us: expected 0 .. 1000 us"));
+    EXPECT_THAT(error_of([&] { load_scenario(t.path, o); }), 
+                HasSubstr(t.path + ": --early-wake-us: realtime.early_wake_us: expected a number in [0, 1000], got -1"));
   }
   {
     TempScenario t(base_text() + "realtime:\n  early_wake_us: -1\n");
@@ -361,10 +362,10 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
   // realtime.plant_clock: sleep unless asked; spin only on a reserved, configured CPU and with no early
   // wake, from the file or --early-wake-us; each refusal names the file, the line and the key.
   {
-    EXPECT_EQ(load_scenario(kDemo).realtime.plant_clock, "sleep");
-    EXPECT_EQ(load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml").realtime.plant_clock, "spin");
+    EXPECT_EQ(load_scenario(kDemo).realtime.plant_clock, PlantClock::sleep);
+    EXPECT_EQ(load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml").realtime.plant_clock, PlantClock::spin);
     TempScenario ok(base_text() + "realtime:\n  plant_clock: spin\n  reserve_plant_cpu: true\n");
-    EXPECT_EQ(load_scenario(ok.path).realtime.plant_clock, "spin");
+    EXPECT_EQ(load_scenario(ok.path).realtime.plant_clock, PlantClock::spin);
     Overrides o;
     o.early_wake_us = 10.0;
     EXPECT_THAT(error_of([&] { load_scenario(ok.path, o); }),
@@ -396,7 +397,7 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     off.shield = false;
     EXPECT_FALSE(load_scenario(asked.path, off).realtime.shield);
     EXPECT_THAT(error_of([&] { load_scenario(kDemo, on); }),
-                HasSubstr(std::string(kDemo) + ": --shield: needs realtime.reserve_plant_cpu: true and a realtime.plant.cpu"));
+                HasSubstr(std::string(kDemo) + ": --shield: realtime.shield: true needs reserve_plant_cpu: true and a plant.cpu"));
     TempScenario unreserved(base_text() + "realtime:\n  shield: true\n");
     EXPECT_THAT(error_of([&] { load_scenario(unreserved.path); }),
                 HasSubstr(unreserved.path + ":7: realtime.shield: true needs reserve_plant_cpu: true and a plant.cpu"));
@@ -625,6 +626,117 @@ TEST(ScenarioOddYaml, ANonScalarKeyIsAConfigError) {
       ADD_FAILURE() << "not a ConfigError for " << text << ": " << e.what();
     }
   }
+}
+
+// The 26.4 kHz scenarios take their realtime: section from config/realtime/ieej_26k4.yaml (docs/scenarios.md,
+// "include"): each reads the values the block pasted into each of them gave, and the default of every key
+// the file does not give.
+TEST(ScenarioInclude, TheSharedRealtimeFileGivesEachScenarioTheSameSettings) {
+  for (const char* name : {"config/scenarios/fssmc_follow.yaml", "config/scenarios/ieej_follow.yaml",
+                           "config/scenarios/ieej_follow_pd_lead.yaml", "config/scenarios/ieej_v2_follow.yaml",
+                           "config/scenarios/shim_seek.yaml", "config/scenarios/shim_seek_ieej.yaml",
+                           "config/scenarios/demo_seek_ieej.yaml", "examples/pd_lead_plugin/pd_lead_plugin_ieej_follow.yaml"}) {
+    const RealtimeSpec rt = load_scenario(std::string(HDD_SOURCE_DIR) + "/" + name).realtime;
+    EXPECT_EQ(rt.time_scale, 1.0) << name;
+    EXPECT_EQ(rt.plant_clock, PlantClock::spin) << name;
+    EXPECT_TRUE(rt.reserve_plant_cpu) << name;
+    EXPECT_EQ(rt.controller.priority, 81) << name;
+    EXPECT_EQ(rt.controller.cpu, 1) << name;
+    EXPECT_EQ(rt.lead_samples, 512) << name;
+    EXPECT_EQ(rt.plant.priority, 80) << name;  // defaults
+    EXPECT_EQ(rt.plant.cpu, 1) << name;
+    EXPECT_EQ(rt.transport, TransportKind::shm) << name;
+    EXPECT_EQ(rt.early_wake_us, 0.0) << name;
+    EXPECT_FALSE(rt.shield) << name;
+  }
+}
+
+// Order: the included file < the scenario's own realtime keys < the command line. An error in an included
+// key names the included file and its line; a key a realtime section does not have is refused in the
+// included file at its line, naming the scenario that includes it.
+TEST(ScenarioInclude, TheScenarioOverridesTheIncludedFileAndTheCommandLineBoth) {
+  TempScenario t(base_text() + "realtime:\n  include: ../realtime/ieej_26k4.yaml\n  lead_samples: 64\n  time_scale: 2\n");
+  const ScenarioSpec s = load_scenario(t.path);
+  EXPECT_EQ(s.realtime.lead_samples, 64);
+  EXPECT_EQ(s.realtime.time_scale, 2.0);
+  EXPECT_EQ(s.realtime.plant_clock, PlantClock::spin) << "from the included file";
+  Overrides o;
+  o.time_scale = 4.0;
+  EXPECT_EQ(load_scenario(t.path, o).realtime.time_scale, 4.0);
+  EXPECT_EQ(load_scenario(t.path, o).realtime.lead_samples, 64);
+
+  const std::string inc = std::string(HDD_SOURCE_DIR) + "/config/scenarios/.tmp_rt_" + std::to_string(::getpid()) + ".yaml";
+  std::ofstream(inc) << "plant_clock: sleep\ntransport: udp\n";
+  const std::string rel = fs::path(inc).filename().string();
+  TempScenario bad(base_text() + "realtime:\n  include: " + rel + "\n");
+  EXPECT_EQ(error_of([&] { load_scenario(bad.path); }),
+            inc + ":2: realtime.transport: expected one of shm, lcm, got \"udp\"");
+  std::ofstream(inc) << "plant_clock: sleep\nseed: 3\n";
+  EXPECT_THAT(error_of([&] { load_scenario(bad.path); }),
+              HasSubstr(inc + ":2: realtime.seed: unknown key; expected one of: time_scale, "));
+  EXPECT_THAT(error_of([&] { load_scenario(bad.path); }), HasSubstr("(in the file included by " + bad.path + ":7: realtime.include)"));
+  fs::remove(inc);
+  EXPECT_THAT(error_of([&] { load_scenario(bad.path); }),
+              HasSubstr(bad.path + ":7: realtime.include: cannot include the file it names: " + inc + ": cannot open the file"));
+}
+
+// Every command-line override is read where the file's key is, by the same check: out of range, it is
+// refused naming the scenario, the flag and the key with the key's own range.
+TEST(ScenarioOverrides, EachOverrideIsCheckedByItsKeysOwnRangeNamingTheFlag) {
+  auto refusal = [](auto set) {
+    Overrides o;
+    set(o);
+    return error_of([&] { load_scenario(kDemo, o); });
+  };
+  EXPECT_EQ(refusal([](Overrides& o) { o.time_scale = 0.5; }),
+            kDemo + ": --time-scale: realtime.time_scale: expected a number in [1, 1000], got 0.5");
+  EXPECT_EQ(refusal([](Overrides& o) { o.spin_us = 1001.0; }),
+            kDemo + ": --spin-us: realtime.spin_us: expected a number in [0, 1000], got 1001");
+  EXPECT_EQ(refusal([](Overrides& o) { o.transport = "udp"; }),
+            kDemo + ": --transport: realtime.transport: expected one of shm, lcm, got \"udp\"");
+  EXPECT_EQ(refusal([](Overrides& o) { o.duration_s = 7200.0; }),
+            kDemo + ": --duration: duration_s: expected a number in (0, 3600], got 7200");
+  Overrides ok;
+  ok.time_scale = 1000.0;
+  ok.duration_s = 0.05;
+  ok.transport = "lcm";
+  const ScenarioSpec s = load_scenario(kDemo, ok);
+  EXPECT_EQ(s.realtime.time_scale, 1000.0);
+  EXPECT_EQ(s.duration_s, 0.05);
+  EXPECT_EQ(s.realtime.transport, TransportKind::lcm);
+}
+
+// The resolved scenario (DIR/scenario.yaml, which every process of a launch loads) reads back to the same
+// real-time settings and run as the scenario with its overrides: a spinning plant clock stays spin.
+TEST(ScenarioResolved, ReadsBackToTheSameRealtimeSettingsAndRun) {
+  for (const char* name : {"config/scenarios/ieej_follow.yaml", "config/scenarios/demo.yaml"}) {
+    Overrides o;
+    o.duration_s = 0.0125;
+    o.transport = "lcm";
+    o.spin_us = 2.5;
+    const ScenarioSpec spec = load_scenario(std::string(HDD_SOURCE_DIR) + "/" + name, o);
+    const fs::path dir = fs::temp_directory_path() / ("hdd_resolved_rt_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    write_resolved_scenario((dir / "scenario.yaml").string(), spec);
+    const ScenarioSpec back = load_scenario((dir / "scenario.yaml").string());
+    fs::remove_all(dir);
+    const RealtimeSpec& a = spec.realtime;
+    const RealtimeSpec& b = back.realtime;
+    EXPECT_EQ(b.plant_clock, a.plant_clock) << name;
+    EXPECT_EQ(b.transport, TransportKind::lcm) << name;
+    EXPECT_EQ(b.spin_us, 2.5) << name;
+    EXPECT_EQ(b.time_scale, a.time_scale) << name;
+    EXPECT_EQ(b.early_wake_us, a.early_wake_us) << name;
+    EXPECT_EQ(b.reserve_plant_cpu, a.reserve_plant_cpu) << name;
+    EXPECT_EQ(b.shield, a.shield) << name;
+    EXPECT_EQ(b.lead_samples, a.lead_samples) << name;
+    EXPECT_EQ(b.controller.priority, a.controller.priority) << name;
+    EXPECT_EQ(b.controller.cpu, a.controller.cpu) << name;
+    EXPECT_EQ(b.plant.cpu, a.plant.cpu) << name;
+    EXPECT_EQ(back.duration_s, 0.0125) << name;
+    EXPECT_EQ(back.samples(), spec.samples()) << name;
+  }
+  EXPECT_EQ(load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml").realtime.plant_clock, PlantClock::spin);
 }
 
 }  // namespace

@@ -259,10 +259,11 @@ TEST(LcmTransport, BytesArriveUnchangedInOrder) {
 }
 
 TEST(TransportKind, NamesMapBothWaysAndAnythingElseIsRefused) {
-  EXPECT_EQ(transport_kind("shm"), TransportKind::shm);
-  EXPECT_EQ(transport_kind("lcm"), TransportKind::lcm);
+  EXPECT_EQ(parse_enum(transport_names(), "shm", "--transport"), TransportKind::shm);
+  EXPECT_EQ(parse_enum(transport_names(), "lcm", "--transport"), TransportKind::lcm);
   EXPECT_STREQ(to_string(TransportKind::shm), "shm");
-  EXPECT_THROW(transport_kind("udp"), TransportError);
+  EXPECT_STREQ(to_string(TransportKind::lcm), "lcm");
+  EXPECT_THROW(parse_enum(transport_names(), "udp", "--transport"), ConfigError);
   EXPECT_STREQ(lcm_channel_name(HotChannel::truth), "HDD_TRUTH");
 }
 
