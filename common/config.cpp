@@ -182,8 +182,11 @@ YAML::Node deep_copy(const YAML::Node& from, const std::vector<YAML::Node>& graf
 // The child `key` (or `index`) of a marks tree, never inserting one (a const lookup).
 YAML::Node marks_child(const YAML::Node& marks, const std::string& key) {
   if (!marks.IsDefined() || !marks.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-  const YAML::Node& m = marks;
-  return m[key];
+  // A key the marks tree lacks (grafted into the copy after it was made) has no marks: an absent node,
+  // never the lookup's invalid one, whose every later use throws YAML::InvalidNode.
+  for (const auto& kv : marks)
+    if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
+  return YAML::Node(YAML::NodeType::Undefined);
 }
 YAML::Node marks_child(const YAML::Node& marks, size_t index) {
   if (!marks.IsDefined() || !marks.IsSequence() || index >= marks.size()) return YAML::Node(YAML::NodeType::Undefined);

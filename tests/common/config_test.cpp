@@ -328,6 +328,19 @@ TEST(Config, FallbacksApplyOnlyWhenAbsent) {
   EXPECT_TRUE(c.boolean("flag", true));
 }
 
+// A key grafted into a copy that its original never had (a command-line override of a key the file does
+// not give) is read, and refused, as its own file names it.
+TEST(Config, AKeyGraftedIntoACopyThatTheOriginalLacksIsReadAndRefusedAsItsOwn) {
+  const Config file = Config::parse("name: s\nrealtime:\n  time_scale: 1.0\n", "s.yaml");
+  Config copy = file.at("realtime");
+  copy = Config(copy);  // a copy: its marks are the original's tree, which has no spin_us
+  copy.graft("spin_us", Config(YAML::Node(3.0), "s.yaml: --spin-us", "realtime.spin_us"));
+  EXPECT_EQ(copy.number("spin_us"), 3.0);
+  EXPECT_EQ(error_of([&] { copy.number("spin_us", Range::closed(0, 1)); }),
+            "s.yaml: --spin-us: realtime.spin_us: expected a number in [0, 1], got 3");
+  EXPECT_EQ(copy.number("time_scale"), 1.0);
+}
+
 // An enumerated key is read through its one table of names: a known name gives its value, an absent key
 // the fallback, and anything else fails at the key's line, naming the file, the key path and every name.
 TEST(ConfigEnum, ReadThroughItsTableAndAnUnknownNameNamesFileKeyLineAndTheNames) {
