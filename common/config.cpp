@@ -253,10 +253,14 @@ Config::Config(const Config& other)
   std::vector<std::pair<YAML::Node, YAML::Node>> copied;
   node_ = deep_copy(other.node_, grafted, copied);
   if (other.grafts_) {
-    auto grafts = std::make_shared<std::vector<Graft>>(*other.grafts_);
-    for (Graft& g : *grafts)
+    // Rebound with reset(), never assigned: a YAML::Node assignment writes through into the original's tree.
+    auto grafts = std::make_shared<std::vector<Graft>>();
+    for (const Graft& g : *other.grafts_) {
+      YAML::Node node = g.node;
       for (const auto& [original, copy] : copied)
-        if (original.is(g.node)) g.node = copy;
+        if (original.is(g.node)) node.reset(copy);
+      grafts->push_back({node, g.file, g.path, g.marks});
+    }
     grafts_ = std::move(grafts);
   }
 }
@@ -328,14 +332,18 @@ Config Config::entry(const std::string& key) const {
   if (!node_.IsMap()) return Config(YAML::Node(YAML::NodeType::Undefined), file_, child_path(key));
   const YAML::Node child = node_[key];
   Config c(child, file_, child_path(key));
-  c.marks_ = marks_child(marks_, key);
   c.grafts_ = grafts_;
+  const Graft* grafted = nullptr;
   if (grafts_ && child.IsDefined())
     for (const Graft& g : *grafts_)
       if (g.node.is(child)) {
         c.file_ = g.file;
         c.path_ = g.path;
+        grafted = &g;
       }
+  // A grafted entry has its own marks, never the line of the entry it replaced. Assigned once: a second
+  // assignment to a YAML::Node writes through into the node it refers to (the original's tree).
+  c.marks_ = grafted ? grafted->marks : marks_child(marks_, key);
   return c;
 }
 
@@ -343,7 +351,9 @@ void Config::graft(const std::string& key, const Config& value) {
   if (!node_.IsMap()) fail("expected a mapping to set '" + key + "' in, got " + scalar_text(node_));
   node_[key] = value.node_;
   auto grafts = grafts_ ? std::make_shared<std::vector<Graft>>(*grafts_) : std::make_shared<std::vector<Graft>>();
-  grafts->push_back({value.node_, value.file_, value.path_});
+  const bool own_mark = value.node_.IsDefined() && !value.node_.Mark().is_null();
+  grafts->push_back({value.node_, value.file_, value.path_,
+                     own_mark || !value.marks_.IsDefined() ? value.node_ : value.marks_});
   grafts_ = std::move(grafts);
 }
 

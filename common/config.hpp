@@ -198,6 +198,7 @@ class Config {
   struct Graft {
     YAML::Node node;
     std::string file, path;
+    YAML::Node marks;  // where it was written (a copy's grafted node carries no mark of its own)
   };
   std::shared_ptr<const std::vector<Graft>> grafts_;
 };
