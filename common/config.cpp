@@ -182,8 +182,11 @@ YAML::Node deep_copy(const YAML::Node& from, const std::vector<YAML::Node>& graf
 // The child `key` (or `index`) of a marks tree, never inserting one (a const lookup).
 YAML::Node marks_child(const YAML::Node& marks, const std::string& key) {
   if (!marks.IsDefined() || !marks.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-  const YAML::Node& m = marks;
-  return m[key];
+  // A key the marks tree lacks (grafted into the copy after it was made) has no marks: an absent node,
+  // never the lookup's invalid one, whose every later use throws YAML::InvalidNode.
+  for (const auto& kv : marks)
+    if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
+  return YAML::Node(YAML::NodeType::Undefined);
 }
 YAML::Node marks_child(const YAML::Node& marks, size_t index) {
   if (!marks.IsDefined() || !marks.IsSequence() || index >= marks.size()) return YAML::Node(YAML::NodeType::Undefined);
@@ -250,10 +253,14 @@ Config::Config(const Config& other)
   std::vector<std::pair<YAML::Node, YAML::Node>> copied;
   node_ = deep_copy(other.node_, grafted, copied);
   if (other.grafts_) {
-    auto grafts = std::make_shared<std::vector<Graft>>(*other.grafts_);
-    for (Graft& g : *grafts)
+    // Rebound with reset(), never assigned: a YAML::Node assignment writes through into the original's tree.
+    auto grafts = std::make_shared<std::vector<Graft>>();
+    for (const Graft& g : *other.grafts_) {
+      YAML::Node node = g.node;
       for (const auto& [original, copy] : copied)
-        if (original.is(g.node)) g.node = copy;
+        if (original.is(g.node)) node.reset(copy);
+      grafts->push_back({node, g.file, g.path, g.marks});
+    }
     grafts_ = std::move(grafts);
   }
 }
@@ -325,14 +332,18 @@ Config Config::entry(const std::string& key) const {
   if (!node_.IsMap()) return Config(YAML::Node(YAML::NodeType::Undefined), file_, child_path(key));
   const YAML::Node child = node_[key];
   Config c(child, file_, child_path(key));
-  c.marks_ = marks_child(marks_, key);
   c.grafts_ = grafts_;
+  const Graft* grafted = nullptr;
   if (grafts_ && child.IsDefined())
     for (const Graft& g : *grafts_)
       if (g.node.is(child)) {
         c.file_ = g.file;
         c.path_ = g.path;
+        grafted = &g;
       }
+  // A grafted entry has its own marks, never the line of the entry it replaced. Assigned once: a second
+  // assignment to a YAML::Node writes through into the node it refers to (the original's tree).
+  c.marks_ = grafted ? grafted->marks : marks_child(marks_, key);
   return c;
 }
 
@@ -340,7 +351,9 @@ void Config::graft(const std::string& key, const Config& value) {
   if (!node_.IsMap()) fail("expected a mapping to set '" + key + "' in, got " + scalar_text(node_));
   node_[key] = value.node_;
   auto grafts = grafts_ ? std::make_shared<std::vector<Graft>>(*grafts_) : std::make_shared<std::vector<Graft>>();
-  grafts->push_back({value.node_, value.file_, value.path_});
+  const bool own_mark = value.node_.IsDefined() && !value.node_.Mark().is_null();
+  grafts->push_back({value.node_, value.file_, value.path_,
+                     own_mark || !value.marks_.IsDefined() ? value.node_ : value.marks_});
   grafts_ = std::move(grafts);
 }
 
@@ -457,6 +470,53 @@ std::vector<double> Config::numbers(const std::string& key, Range range) const {
   std::vector<double> v;
   for (size_t i = 0; i < list.size(); ++i) v.push_back(list.at(i).as_number(range));
   return v;
+}
+
+namespace {
+
+// with_include's walk: `chain` holds the canonical path of every file that includes this one, outermost first.
+Config resolve_include(const Config& c, const std::vector<std::string>& allowed, std::vector<std::string> chain) {
+  if (!c.is_map() || !c.has("include")) return c;
+  const Config key = c.at("include");
+  if (!key.node().IsScalar()) key.fail("expected the name of a YAML file to include, got " + scalar_text(key.node()));
+  const std::string rel = key.node().Scalar();
+  const std::filesystem::path p = (std::filesystem::path(c.directory()) / rel).lexically_normal();
+  std::error_code ec;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(p, ec);
+  const std::string id = ec ? p.string() : canonical.string();
+  if (std::find(chain.begin(), chain.end(), id) != chain.end()) {
+    std::string cycle;
+    for (const std::string& f : chain) cycle += f + " -> ";
+    key.fail("include cycle: " + cycle + id + "; expected a file that does not include itself");
+  }
+  chain.push_back(id);
+  std::optional<Config> loaded;
+  try {
+    loaded = Config::load_file(p.string());
+  } catch (const ConfigError& e) {
+    key.fail(std::string("cannot include the file it names: ") + e.what());
+  }
+  // The included mapping stands where the including one does: its keys are named with this path.
+  Config base(loaded->node(), loaded->file(), c.path());
+  std::vector<std::string> known = allowed;
+  known.push_back("include");
+  try {
+    base.expect_only(known);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string(e.what()) + " (in the file included by " + key.where() + ")");
+  }
+  base = resolve_include(base, allowed, chain);
+  for (const std::string& k : c.keys())  // a null value too: it unsets the included key
+    if (k != "include") base.graft(k, Config(c.node()[k], c.file(), c.path().empty() ? k : c.path() + "." + k));
+  return base;
+}
+
+}  // namespace
+
+Config Config::with_include(const std::vector<std::string>& allowed) const {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::weakly_canonical(file_, ec);
+  return resolve_include(*this, allowed, {ec ? file_ : self.string()});
 }
 
 void Config::expect_only(const std::vector<std::string>& known) const {
