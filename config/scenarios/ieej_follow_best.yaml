@@ -19,9 +19,5 @@ settle_band: 0.1
 criteria:
   pes_3sigma_max: 0.2             # [track]
 realtime:
-  # As ieej_follow.yaml (docs/timing.md, "The wake-up strategy").
-  time_scale: 1.0
-  plant_clock: spin
-  reserve_plant_cpu: true
-  controller: { priority: 81, cpu: 1 }
-  lead_samples: 512
+  # The IEEJ benchmark's placement and wake-up at 26.4 kHz (the file says why); a key written here overrides it.
+  include: ../realtime/ieej_26k4.yaml

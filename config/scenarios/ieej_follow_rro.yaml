@@ -19,13 +19,5 @@ settle_band: 0.1
 criteria:
   pes_3sigma_max: 0.2             # [track]
 realtime:
-  # The benchmark's real rate, 26.4 kHz (T = 37.9 us). docs/timing.md, "The wake-up strategy", measured with
-  # `servo bench rt`: plant and controller share CPU 1, the controller above the plant, so the answer runs
-  # the moment y_k is out (no cross-CPU wake-up); nothing else runs on CPU 1; the plant's clock spins
-  # (SCHED_OTHER, nice -20) instead of sleeping: on a 2-CPU virtual machine a sleep and wake-up per sample cost 0.83 of
-  # the core in real-time time and RT throttling stopped the loop once a second.
-  time_scale: 1.0
-  plant_clock: spin
-  reserve_plant_cpu: true
-  controller: { priority: 81, cpu: 1 }
-  lead_samples: 512               # 19 ms of reference ahead: the refgen shares CPU 0 with the monitor and the bridge
+  # The IEEJ benchmark's placement and wake-up at 26.4 kHz (the file says why); a key written here overrides it.
+  include: ../realtime/ieej_26k4.yaml
