@@ -1,8 +1,9 @@
-// The fault stage's cost on the publishing path (transport/fault_stage.hpp): a hot message published
-// straight to a transport, and through a FaultStage that drops, duplicates and reorders 1 % each,
-// side by side in one run. `stage_over_direct` is the ratio of the per-message times (the decision per
-// seq is one xoshiro256** seeded through splitmix64: a few ns), `stage_ns` and `direct_ns` the times.
-// Without a --fault there is no stage at all (with_channel_faults returns the transport itself).
+// The fault stage's cost on the publishing path (transport/fault_stage.hpp): a hot message
+// published straight to a transport, and through a FaultStage that drops, duplicates and reorders 1
+// % each, side by side in one run. `stage_over_direct` is the ratio of the per-message times (the
+// decision per seq is one xoshiro256** seeded through splitmix64: a few ns), `stage_ns` and
+// `direct_ns` the times. Without a --fault there is no stage at all (with_channel_faults returns
+// the transport itself).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -68,8 +69,10 @@ void publish_through_fault_stage(benchmark::State& state) {
   state.counters["direct_ns"] = 1e9 * direct_s / messages;
   state.counters["stage_ns"] = 1e9 * stage_s / messages;
   state.counters["stage_over_direct"] = stage_s / direct_s;
-  state.counters["faulted_pct"] = 100.0 *
-      static_cast<double>(stage.counts().dropped + stage.counts().duplicated + stage.counts().reordered) /
+  state.counters["faulted_pct"] =
+      100.0 *
+      static_cast<double>(stage.counts().dropped + stage.counts().duplicated +
+                          stage.counts().reordered) /
       static_cast<double>(stage.counts().messages);
 }
 

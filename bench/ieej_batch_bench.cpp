@@ -1,10 +1,11 @@
-// The fast IEEJ simulator (experiments/ieej_batch.hpp) against today's path (scenario::run_lockstep with the
-// plant emulator and the ieej_baseline law, no trace file) on config/scenarios/ieej_follow.yaml, 1 s
-// (26,400 samples) per case. items_per_second: samples (one case) or case-samples (the 30-case batch).
-// `ratio_vs_today`: this benchmark's samples per second over today's path's, both measured in this run
-// (today's path: the fastest of 3 rounds of one case, so load on the machine does not inflate the ratio).
-// Targets for design studies, with the disturbances drawn in each run (a new seed each time): >= 4 M
-// samples/s for one case, >= 40 M case-samples/s for the batch; `of_target` is the rate over the target.
+// The fast IEEJ simulator (experiments/ieej_batch.hpp) against today's path (scenario::run_lockstep
+// with the plant emulator and the ieej_baseline law, no trace file) on
+// config/scenarios/ieej_follow.yaml, 1 s (26,400 samples) per case. items_per_second: samples (one
+// case) or case-samples (the 30-case batch). `ratio_vs_today`: this benchmark's samples per second
+// over today's path's, both measured in this run (today's path: the fastest of 3 rounds of one
+// case, so load on the machine does not inflate the ratio). Targets for design studies, with the
+// disturbances drawn in each run (a new seed each time): >= 4 M samples/s for one case, >= 40 M
+// case-samples/s for the batch; `of_target` is the rate over the target.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -21,7 +22,8 @@ using namespace hddservo::experiments;
 
 constexpr double kDurationS = 1.0;
 
-// CPU time of this thread [s]: the machine is shared, so rates are per CPU second of the one core used.
+// CPU time of this thread [s]: the machine is shared, so rates are per CPU second of the one core
+// used.
 double thread_cpu_s() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -41,8 +43,8 @@ std::vector<int> all_cases() {
   return v;
 }
 
-// Today's path, one case: build the parts and run the lockstep loop (what `servo sim` does before its
-// summary), samples per second.
+// Today's path, one case: build the parts and run the lockstep loop (what `servo sim` does before
+// its summary), samples per second.
 double today_samples_per_s() {
   static const double rate = [] {
     const ScenarioSpec s = spec(1);
@@ -50,7 +52,8 @@ double today_samples_per_s() {
     for (int round = 0; round < 3; ++round) {
       const double t0 = thread_cpu_s();
       ScenarioParts parts = build_parts(s);
-      const Trace t = run_lockstep(*parts.plant, *parts.law, *parts.planner, s.initial_position, s.seeks, s.samples());
+      const Trace t = run_lockstep(*parts.plant, *parts.law, *parts.planner, s.initial_position,
+                                   s.seeks, s.samples());
       benchmark::DoNotOptimize(t.measured.back());
       best = std::min(best, thread_cpu_s() - t0);
     }
@@ -59,13 +62,15 @@ double today_samples_per_s() {
   return rate;
 }
 
-// items/s for Google Benchmark, and the ratio to today's path from the same clock (this thread's CPU
-// time around the loop, as today_samples_per_s measures).
-// `target_per_s` > 0: also `of_target`, the rate over the target (>= 1: met).
-void report(benchmark::State& state, int64_t items_per_iteration, double t0, double target_per_s = 0.0) {
+// items/s for Google Benchmark, and the ratio to today's path from the same clock (this thread's
+// CPU time around the loop, as today_samples_per_s measures). `target_per_s` > 0: also `of_target`,
+// the rate over the target (>= 1: met).
+void report(benchmark::State& state, int64_t items_per_iteration, double t0,
+            double target_per_s = 0.0) {
   const double wall = thread_cpu_s() - t0;
   state.SetItemsProcessed(state.iterations() * items_per_iteration);
-  const double rate = static_cast<double>(state.iterations()) * static_cast<double>(items_per_iteration) / wall;
+  const double rate =
+      static_cast<double>(state.iterations()) * static_cast<double>(items_per_iteration) / wall;
   state.counters["Msamples_per_s"] = rate / 1e6;
   state.counters["ratio_vs_today"] = rate / today_samples_per_s();
   if (target_per_s > 0.0) state.counters["of_target"] = rate / target_per_s;
@@ -79,7 +84,8 @@ void BM_IeejToday_OneCase(benchmark::State& state) {
   const double t0 = thread_cpu_s();
   for (auto _ : state) {
     ScenarioParts parts = build_parts(s);
-    const Trace t = run_lockstep(*parts.plant, *parts.law, *parts.planner, s.initial_position, s.seeks, s.samples());
+    const Trace t = run_lockstep(*parts.plant, *parts.law, *parts.planner, s.initial_position,
+                                 s.seeks, s.samples());
     benchmark::DoNotOptimize(t.measured.back());
   }
   report(state, s.samples(), t0);
@@ -96,7 +102,8 @@ void BM_IeejFast_OneCase_WithDisturbances(benchmark::State& state) {
   report(state, b.samples(), t0, kOneCaseTarget);
 }
 
-// The disturbance record alone (what "disturbances drawn each run" adds to a run): samples per second.
+// The disturbance record alone (what "disturbances drawn each run" adds to a run): samples per
+// second.
 void BM_IeejFast_DisturbanceRecord(benchmark::State& state) {
   const IeejBatch b(spec(), {1});
   const double t0 = thread_cpu_s();

@@ -1,7 +1,7 @@
-// The per-sample work of the real-time loop, for each paper's scenario: one plant-emulator step (model,
-// disturbances, saturation) plus one control-law update, as a percentage of that scenario's sample period
-// T (`pct_of_T`), measured in this run. The rest of T is what wake-up latency and transport may use
-// (cyclictest and the integration runs measure those).
+// The per-sample work of the real-time loop, for each paper's scenario: one plant-emulator step
+// (model, disturbances, saturation) plus one control-law update, as a percentage of that scenario's
+// sample period T (`pct_of_T`), measured in this run. The rest of T is what wake-up latency and
+// transport may use (cyclictest and the integration runs measure those).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -14,7 +14,8 @@ namespace {
 using namespace hddservo;
 
 void loop_kernel(benchmark::State& state, const std::string& scenario_file) {
-  const scenario::ScenarioSpec spec = scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/" + scenario_file);
+  const scenario::ScenarioSpec spec =
+      scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/" + scenario_file);
   scenario::ScenarioParts parts = scenario::build_parts(spec);
   const plant::PlantSample* s = &parts.plant->start(spec.initial_position);
   parts.law->reset(spec.initial_position);
@@ -31,7 +32,8 @@ void loop_kernel(benchmark::State& state, const std::string& scenario_file) {
     benchmark::DoNotOptimize(s->measured);
   }
   const double per_sample_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / static_cast<double>(state.iterations());
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+      static_cast<double>(state.iterations());
   state.counters["T_us"] = spec.sample_time_s * 1e6;
   state.counters["pct_of_T"] = 100.0 * per_sample_s / spec.sample_time_s;
 }

@@ -1,6 +1,7 @@
-// Section IV of Shim & Morris: solving eq. (6)/(9) with the convolution table (block sums, O(1) per stage)
-// against the naive recursion of eq. (3) over the seek length (O(k_f) per solve). Each benchmark solves
-// the same timings; `ratio` on the table benchmark = naive time / table time for the same seek.
+// Section IV of Shim & Morris: solving eq. (6)/(9) with the convolution table (block sums, O(1) per
+// stage) against the naive recursion of eq. (3) over the seek length (O(k_f) per solve). Each
+// benchmark solves the same timings; `ratio` on the table benchmark = naive time / table time for
+// the same seek.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -19,8 +20,10 @@ struct Setup {
   const refgen::ShimMorrisPlanner* shim = nullptr;
   Setup() {
     plant = plant::make_plant_model(Config::load_file("config/plants/vcm_emf.yaml"));
-    base = refgen::make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, voltage_limit_v: 11}",
-                                              "bench"), plant->design_model());
+    base = refgen::make_planner(
+        Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, voltage_limit_v: 11}",
+                      "bench"),
+        plant->design_model());
     shim = dynamic_cast<const refgen::ShimMorrisPlanner*>(base.get());
   }
 };
@@ -43,10 +46,12 @@ double seconds_per_solve(bool table, int64_t len, int reps) {
   for (int round = 0; round < 7; ++round) {
     const auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < reps; ++i) {
-      const refgen::SeekSolution s = table ? P.solve(static_cast<double>(len), t, {}) : P.solve_by_recursion(static_cast<double>(len), t, {});
+      const refgen::SeekSolution s = table ? P.solve(static_cast<double>(len), t, {})
+                                           : P.solve_by_recursion(static_cast<double>(len), t, {});
       sink += s.u_max;
     }
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps);
+    best = std::min(
+        best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps);
   }
   benchmark::DoNotOptimize(sink);
   return best;
@@ -57,13 +62,15 @@ void BM_ShimSolveTable(benchmark::State& state) {
   const int64_t len = state.range(0);
   const refgen::SeekTiming t = timing_for(len);
   for (auto _ : state) benchmark::DoNotOptimize(P.solve(static_cast<double>(len), t, {}));
-  state.counters["ratio"] = seconds_per_solve(false, len, 3000) / seconds_per_solve(true, len, 3000);
+  state.counters["ratio"] =
+      seconds_per_solve(false, len, 3000) / seconds_per_solve(true, len, 3000);
 }
 void BM_ShimSolveNaiveRecursion(benchmark::State& state) {
   const auto& P = *setup().shim;
   const int64_t len = state.range(0);
   const refgen::SeekTiming t = timing_for(len);
-  for (auto _ : state) benchmark::DoNotOptimize(P.solve_by_recursion(static_cast<double>(len), t, {}));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(P.solve_by_recursion(static_cast<double>(len), t, {}));
 }
 BENCHMARK(BM_ShimSolveTable)->Arg(1000)->Arg(10000);
 BENCHMARK(BM_ShimSolveNaiveRecursion)->Arg(1000)->Arg(10000);

@@ -12,9 +12,9 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <unordered_map>
@@ -29,10 +29,11 @@ std::string scalar_text(const YAML::Node& n) {
   return "a mapping";
 }
 
-// A mapping key as text. YAML allows a list or a mapping as a key ("? [a, b]: 1"); as<std::string>()
-// would throw YAML::TypedBadConversion past every ConfigError handler.
+// A mapping key as text. YAML allows a list or a mapping as a key ("? [a, b]: 1");
+// as<std::string>() would throw YAML::TypedBadConversion past every ConfigError handler.
 std::string key_text(const YAML::Node& key, const std::string& file, const std::string& path) {
-  if (!key.IsScalar()) Config(key, file, path).fail("expected a key (a string), got " + scalar_text(key));
+  if (!key.IsScalar())
+    Config(key, file, path).fail("expected a key (a string), got " + scalar_text(key));
   return key.Scalar();
 }
 
@@ -50,26 +51,30 @@ std::string size_limit_text(std::size_t max_bytes, const std::string& what) {
   return "the limit of " + what + " is " + std::to_string(max_bytes) + " bytes";
 }
 
-// Walks a document's parse events, before any tree is built, for what the tree would hide or cost too
-// much to build: a key given twice in one mapping (yaml-cpp's tree keeps one of them, silently) and a
-// list past its limit (refused at the entry that goes over). An alias is one event, never expanded, so
-// neither a self-referring anchor nor a billion laughs makes the walk loop or grow.
+// Walks a document's parse events, before any tree is built, for what the tree would hide or cost
+// too much to build: a key given twice in one mapping (yaml-cpp's tree keeps one of them, silently)
+// and a list past its limit (refused at the entry that goes over). An alias is one event, never
+// expanded, so neither a self-referring anchor nor a billion laughs makes the walk loop or grow.
 class StructureScan : public YAML::EventHandler {
  public:
-  StructureScan(const std::string& origin, const std::vector<ListLimit>& limits) : origin_(origin), limits_(limits) {}
+  StructureScan(const std::string& origin, const std::vector<ListLimit>& limits)
+      : origin_(origin), limits_(limits) {}
 
   void OnDocumentStart(const YAML::Mark&) override {}
   void OnDocumentEnd() override {}
   void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { leaf(mark, nullptr); }
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { leaf(mark, nullptr); }
-  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string& value) override {
     leaf(mark, &value);
   }
-  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
     open(mark, false);
   }
   void OnSequenceEnd() override { close(); }
-  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
     open(mark, true);
   }
   void OnMapEnd() override { close(); }
@@ -77,17 +82,19 @@ class StructureScan : public YAML::EventHandler {
  private:
   struct Frame {
     bool is_map = false;
-    bool is_key = false;    // this node is a key of its parent mapping (a list or a mapping as a key)
-    std::string path;       // key path, as Config names it: "seeks[3].target"
+    bool is_key = false;  // this node is a key of its parent mapping (a list or a mapping as a key)
+    std::string path;     // key path, as Config names it: "seeks[3].target"
     const ListLimit* limit = nullptr;
     std::size_t entries = 0;  // list: entries so far
     bool at_key = true;       // mapping: the next node is a key
     std::string key;          // mapping: the key of the value to come
-    std::unordered_map<std::string, int> key_lines;  // mapping: each scalar key and its line (1-based)
+    std::unordered_map<std::string, int>
+        key_lines;  // mapping: each scalar key and its line (1-based)
   };
 
-  // Places the node that starts at `mark` in its parent; returns its key path and whether it is a key.
-  // `scalar`: the node's text when it is a plain scalar (a key can then be checked for a repeat).
+  // Places the node that starts at `mark` in its parent; returns its key path and whether it is a
+  // key. `scalar`: the node's text when it is a plain scalar (a key can then be checked for a
+  // repeat).
   std::pair<std::string, bool> place(const YAML::Mark& mark, const std::string* scalar) {
     if (stack_.empty()) return {"", false};
     Frame& parent = stack_.back();
@@ -96,9 +103,10 @@ class StructureScan : public YAML::EventHandler {
       const std::string path = parent.path + "[" + std::to_string(index) + "]";
       if (parent.limit && parent.entries > parent.limit->max_entries) {
         const std::string noun = parent.path.substr(parent.path.find_last_of('.') + 1);
-        throw ConfigError(origin_ + ":" + std::to_string(mark.line + 1) + ": " + path + ": more than " +
-                          std::to_string(parent.limit->max_entries) + " entries; expected at most " +
-                          std::to_string(parent.limit->max_entries) + " " + noun + " " + parent.limit->per_what);
+        throw ConfigError(
+            origin_ + ":" + std::to_string(mark.line + 1) + ": " + path + ": more than " +
+            std::to_string(parent.limit->max_entries) + " entries; expected at most " +
+            std::to_string(parent.limit->max_entries) + " " + noun + " " + parent.limit->per_what);
       }
       return {path, false};
     }
@@ -110,9 +118,10 @@ class StructureScan : public YAML::EventHandler {
         const int line = mark.line + 1;
         const auto [it, first] = parent.key_lines.emplace(*scalar, line);
         if (!first)
-          throw ConfigError(origin_ + ":" + std::to_string(line) + ": " + path + ": the key '" + *scalar +
-                            "' is given twice in one mapping, at lines " + std::to_string(it->second) + " and " +
-                            std::to_string(line) + "; expected each key once");
+          throw ConfigError(origin_ + ":" + std::to_string(line) + ": " + path + ": the key '" +
+                            *scalar + "' is given twice in one mapping, at lines " +
+                            std::to_string(it->second) + " and " + std::to_string(line) +
+                            "; expected each key once");
       }
       return {path, true};
     }
@@ -151,8 +160,8 @@ class StructureScan : public YAML::EventHandler {
   std::vector<Frame> stack_;
 };
 
-// A deep copy of `from`. Every node of it that is one of `grafts`' nodes is recorded with its copy in
-// `copied_grafts`, so the copy's grafted entries are still found by identity (Config::entry).
+// A deep copy of `from`. Every node of it that is one of `grafts`' nodes is recorded with its copy
+// in `copied_grafts`, so the copy's grafted entries are still found by identity (Config::entry).
 YAML::Node deep_copy(const YAML::Node& from, const std::vector<YAML::Node>& grafts,
                      std::vector<std::pair<YAML::Node, YAML::Node>>& copied_grafts) {
   // An absent entry (a lookup of a missing key) has no type to ask for: it stays absent.
@@ -162,15 +171,21 @@ YAML::Node deep_copy(const YAML::Node& from, const std::vector<YAML::Node>& graf
     case YAML::NodeType::Map:
       to = YAML::Node(YAML::NodeType::Map);
       for (const auto& kv : from)
-        to.force_insert(deep_copy(kv.first, grafts, copied_grafts), deep_copy(kv.second, grafts, copied_grafts));
+        to.force_insert(deep_copy(kv.first, grafts, copied_grafts),
+                        deep_copy(kv.second, grafts, copied_grafts));
       break;
     case YAML::NodeType::Sequence:
       to = YAML::Node(YAML::NodeType::Sequence);
       for (const auto& item : from) to.push_back(deep_copy(item, grafts, copied_grafts));
       break;
-    case YAML::NodeType::Scalar: to = YAML::Node(from.Scalar()); break;
-    case YAML::NodeType::Null: to = YAML::Node(YAML::NodeType::Null); break;
-    case YAML::NodeType::Undefined: return YAML::Node(YAML::NodeType::Undefined);
+    case YAML::NodeType::Scalar:
+      to = YAML::Node(from.Scalar());
+      break;
+    case YAML::NodeType::Null:
+      to = YAML::Node(YAML::NodeType::Null);
+      break;
+    case YAML::NodeType::Undefined:
+      return YAML::Node(YAML::NodeType::Undefined);
   }
   to.SetTag(from.Tag());
   to.SetStyle(from.Style());
@@ -182,14 +197,15 @@ YAML::Node deep_copy(const YAML::Node& from, const std::vector<YAML::Node>& graf
 // The child `key` (or `index`) of a marks tree, never inserting one (a const lookup).
 YAML::Node marks_child(const YAML::Node& marks, const std::string& key) {
   if (!marks.IsDefined() || !marks.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-  // A key the marks tree lacks (grafted into the copy after it was made) has no marks: an absent node,
-  // never the lookup's invalid one, whose every later use throws YAML::InvalidNode.
+  // A key the marks tree lacks (grafted into the copy after it was made) has no marks: an absent
+  // node, never the lookup's invalid one, whose every later use throws YAML::InvalidNode.
   for (const auto& kv : marks)
     if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
   return YAML::Node(YAML::NodeType::Undefined);
 }
 YAML::Node marks_child(const YAML::Node& marks, size_t index) {
-  if (!marks.IsDefined() || !marks.IsSequence() || index >= marks.size()) return YAML::Node(YAML::NodeType::Undefined);
+  if (!marks.IsDefined() || !marks.IsSequence() || index >= marks.size())
+    return YAML::Node(YAML::NodeType::Undefined);
   const YAML::Node& m = marks;
   return m[index];
 }
@@ -200,10 +216,10 @@ std::string read_config_text(const std::string& path, std::size_t max_bytes) {
   return read_checked_text(path, max_bytes, "a regular YAML file", "a configuration file");
 }
 
-std::string read_checked_text(const std::string& path, std::size_t max_bytes, const std::string& expected,
-                              const std::string& what) {
-  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer (forever). The type is taken
-  // from the open descriptor, so what is checked is what is read.
+std::string read_checked_text(const std::string& path, std::size_t max_bytes,
+                              const std::string& expected, const std::string& what) {
+  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer (forever). The type is
+  // taken from the open descriptor, so what is checked is what is read.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) throw ConfigError(path + ": cannot open the file (" + std::strerror(errno) + ")");
   struct Closer {
@@ -211,10 +227,13 @@ std::string read_checked_text(const std::string& path, std::size_t max_bytes, co
     ~Closer() { ::close(fd); }
   } closer{fd};
   struct stat st {};
-  if (::fstat(fd, &st) != 0) throw ConfigError(path + ": cannot read the file (" + std::strerror(errno) + ")");
-  if (!S_ISREG(st.st_mode)) throw ConfigError(path + ": " + file_kind(st.st_mode) + ", expected " + expected);
+  if (::fstat(fd, &st) != 0)
+    throw ConfigError(path + ": cannot read the file (" + std::strerror(errno) + ")");
+  if (!S_ISREG(st.st_mode))
+    throw ConfigError(path + ": " + file_kind(st.st_mode) + ", expected " + expected);
   if (static_cast<std::uintmax_t>(st.st_size) > max_bytes)
-    throw ConfigError(path + ": " + std::to_string(st.st_size) + " bytes, too large: " + size_limit_text(max_bytes, what));
+    throw ConfigError(path + ": " + std::to_string(st.st_size) +
+                      " bytes, too large: " + size_limit_text(max_bytes, what));
   // Read at most one byte past the limit: a file that grew since fstat is refused all the same.
   std::string text;
   char buf[65536];
@@ -225,7 +244,8 @@ std::string read_checked_text(const std::string& path, std::size_t max_bytes, co
     if (n == 0) break;
     text.append(buf, static_cast<std::size_t>(n));
     if (text.size() > max_bytes)
-      throw ConfigError(path + ": more than " + std::to_string(max_bytes) + " bytes, too large: " + size_limit_text(max_bytes, what));
+      throw ConfigError(path + ": more than " + std::to_string(max_bytes) +
+                        " bytes, too large: " + size_limit_text(max_bytes, what));
   }
   return text;
 }
@@ -235,16 +255,18 @@ std::string Range::describe() const {
   if (lo_inf && hi_inf) return "a number";
   if (hi_inf) return std::string("a number ") + (lo_open ? "> " : ">= ") + format_exact(lo);
   if (lo_inf) return "a number <= " + format_exact(hi);
-  return std::string("a number in ") + (lo_open ? "(" : "[") + format_exact(lo) + ", " + format_exact(hi) + "]";
+  return std::string("a number in ") + (lo_open ? "(" : "[") + format_exact(lo) + ", " +
+         format_exact(hi) + "]";
 }
 
 Config::Config(YAML::Node node, std::string file, std::string path)
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
 
-// The marks to keep: the original's own tree for a Config that is no copy (its marks_ is the default node:
-// defined, type null, no mark), else the tree its marks came from.
+// The marks to keep: the original's own tree for a Config that is no copy (its marks_ is the
+// default node: defined, type null, no mark), else the tree its marks came from.
 Config::Config(const Config& other)
-    : marks_(other.marks_.IsDefined() && !other.marks_.Mark().is_null() ? other.marks_ : other.node_),
+    : marks_(other.marks_.IsDefined() && !other.marks_.Mark().is_null() ? other.marks_
+                                                                        : other.node_),
       file_(other.file_),
       path_(other.path_) {
   std::vector<YAML::Node> grafted;
@@ -253,7 +275,8 @@ Config::Config(const Config& other)
   std::vector<std::pair<YAML::Node, YAML::Node>> copied;
   node_ = deep_copy(other.node_, grafted, copied);
   if (other.grafts_) {
-    // Rebound with reset(), never assigned: a YAML::Node assignment writes through into the original's tree.
+    // Rebound with reset(), never assigned: a YAML::Node assignment writes through into the
+    // original's tree.
     auto grafts = std::make_shared<std::vector<Graft>>();
     for (const Graft& g : *other.grafts_) {
       YAML::Node node = g.node;
@@ -287,7 +310,8 @@ Config Config::load_file(const std::string& path, const std::vector<ListLimit>& 
   return parse(read_config_text(path), path, limits);
 }
 
-Config Config::parse(const std::string& text, const std::string& origin, const std::vector<ListLimit>& limits) {
+Config Config::parse(const std::string& text, const std::string& origin,
+                     const std::vector<ListLimit>& limits) {
   try {
     {
       std::istringstream in(text);
@@ -299,11 +323,14 @@ Config Config::parse(const std::string& text, const std::string& origin, const s
     if (!root.IsMap()) throw ConfigError(origin + ": expected a YAML mapping at the top level");
     return Config(root, origin, "");
   } catch (const YAML::Exception& e) {
-    throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
+    throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) +
+                      ": malformed YAML: " + e.msg);
   }
 }
 
-std::string Config::child_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+std::string Config::child_path(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
 
 std::string Config::where() const {
   std::string w = file_;
@@ -321,8 +348,8 @@ void Config::fail(const std::string& what) const { throw ConfigError(where() + "
 void Config::fail(const std::string& key, const std::string& what) const {
   const Config child = entry(key);
   if (child.node_.IsDefined() && child.mark().line >= 0) child.fail(what);
-  // No line of its own (an absent key, or a value set from the command line): the mapping's line, when
-  // the entry belongs to the mapping's file.
+  // No line of its own (an absent key, or a value set from the command line): the mapping's line,
+  // when the entry belongs to the mapping's file.
   std::string w = child.file_;
   if (child.file_ == file_ && mark().line >= 0) w += ":" + std::to_string(mark().line + 1);
   throw ConfigError(w + ": " + child.path_ + ": " + what);
@@ -341,8 +368,9 @@ Config Config::entry(const std::string& key) const {
         c.path_ = g.path;
         grafted = &g;
       }
-  // A grafted entry has its own marks, never the line of the entry it replaced. Assigned once: a second
-  // assignment to a YAML::Node writes through into the node it refers to (the original's tree).
+  // A grafted entry has its own marks, never the line of the entry it replaced. Assigned once: a
+  // second assignment to a YAML::Node writes through into the node it refers to (the original's
+  // tree).
   c.marks_ = grafted ? grafted->marks : marks_child(marks_, key);
   return c;
 }
@@ -350,14 +378,17 @@ Config Config::entry(const std::string& key) const {
 void Config::graft(const std::string& key, const Config& value) {
   if (!node_.IsMap()) fail("expected a mapping to set '" + key + "' in, got " + scalar_text(node_));
   node_[key] = value.node_;
-  auto grafts = grafts_ ? std::make_shared<std::vector<Graft>>(*grafts_) : std::make_shared<std::vector<Graft>>();
+  auto grafts = grafts_ ? std::make_shared<std::vector<Graft>>(*grafts_)
+                        : std::make_shared<std::vector<Graft>>();
   const bool own_mark = value.node_.IsDefined() && !value.node_.Mark().is_null();
   grafts->push_back({value.node_, value.file_, value.path_,
                      own_mark || !value.marks_.IsDefined() ? value.node_ : value.marks_});
   grafts_ = std::move(grafts);
 }
 
-bool Config::has(const std::string& key) const { return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull(); }
+bool Config::has(const std::string& key) const {
+  return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
+}
 
 Config Config::at(const std::string& key) const {
   if (!node_.IsMap()) fail("expected a mapping with key '" + key + "', got " + scalar_text(node_));
@@ -371,7 +402,8 @@ std::optional<Config> Config::find(const std::string& key) const {
 }
 
 Config Config::at(size_t index) const {
-  if (!node_.IsSequence() || index >= node_.size()) fail("expected a list with at least " + std::to_string(index + 1) + " entries");
+  if (!node_.IsSequence() || index >= node_.size())
+    fail("expected a list with at least " + std::to_string(index + 1) + " entries");
   Config c(node_[index], file_, path_ + "[" + std::to_string(index) + "]");
   c.marks_ = marks_child(marks_, index);
   c.grafts_ = grafts_;
@@ -397,12 +429,15 @@ double Config::as_number(Range range) const {
       ok = false;
     }
   }
-  if (!ok || !std::isfinite(v)) fail("expected " + range.describe() + ", got " + scalar_text(node_));
+  if (!ok || !std::isfinite(v))
+    fail("expected " + range.describe() + ", got " + scalar_text(node_));
   if (!range.contains(v)) fail("expected " + range.describe() + ", got " + format_exact(v));
   return v;
 }
 
-double Config::number(const std::string& key, Range range) const { return at(key).as_number(range); }
+double Config::number(const std::string& key, Range range) const {
+  return at(key).as_number(range);
+}
 
 double Config::number(const std::string& key, double fallback, Range range) const {
   return has(key) ? number(key, range) : fallback;
@@ -419,7 +454,8 @@ long Config::integer(const std::string& key, long lo, long hi) const {
       ok = false;
     }
   }
-  const std::string expected = "a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  const std::string expected =
+      "a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
   if (!ok) c.fail("expected " + expected + ", got " + scalar_text(c.node_));
   if (v < lo || v > hi) c.fail("expected " + expected + ", got " + std::to_string(v));
   return v;
@@ -474,11 +510,14 @@ std::vector<double> Config::numbers(const std::string& key, Range range) const {
 
 namespace {
 
-// with_include's walk: `chain` holds the canonical path of every file that includes this one, outermost first.
-Config resolve_include(const Config& c, const std::vector<std::string>& allowed, std::vector<std::string> chain) {
+// with_include's walk: `chain` holds the canonical path of every file that includes this one,
+// outermost first.
+Config resolve_include(const Config& c, const std::vector<std::string>& allowed,
+                       std::vector<std::string> chain) {
   if (!c.is_map() || !c.has("include")) return c;
   const Config key = c.at("include");
-  if (!key.node().IsScalar()) key.fail("expected the name of a YAML file to include, got " + scalar_text(key.node()));
+  if (!key.node().IsScalar())
+    key.fail("expected the name of a YAML file to include, got " + scalar_text(key.node()));
   const std::string rel = key.node().Scalar();
   const std::filesystem::path p = (std::filesystem::path(c.directory()) / rel).lexically_normal();
   std::error_code ec;
@@ -507,7 +546,8 @@ Config resolve_include(const Config& c, const std::vector<std::string>& allowed,
   }
   base = resolve_include(base, allowed, chain);
   for (const std::string& k : c.keys())  // a null value too: it unsets the included key
-    if (k != "include") base.graft(k, Config(c.node()[k], c.file(), c.path().empty() ? k : c.path() + "." + k));
+    if (k != "include")
+      base.graft(k, Config(c.node()[k], c.file(), c.path().empty() ? k : c.path() + "." + k));
   return base;
 }
 

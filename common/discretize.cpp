@@ -21,8 +21,14 @@ Eigen::VectorXd balance(const Eigen::MatrixXd& M) {
       if (c == 0.0 || r == 0.0) continue;
       double f = 1.0;
       double cc = c;
-      while (cc < r / 2.0) { cc *= 2.0; f *= 2.0; }
-      while (cc >= r * 2.0) { cc /= 2.0; f /= 2.0; }
+      while (cc < r / 2.0) {
+        cc *= 2.0;
+        f *= 2.0;
+      }
+      while (cc >= r * 2.0) {
+        cc /= 2.0;
+        f /= 2.0;
+      }
       if ((cc + r / f) < 0.95 * (c + r)) {
         d(i) *= f;
         B.col(i) *= f;
@@ -39,8 +45,8 @@ Eigen::VectorXd balance(const Eigen::MatrixXd& M) {
 // The integral is linear in B, so B is normalised before the exponential and rescaled after; the
 // augmented matrix is then balanced. Without both, Pade scaling-and-squaring on a plant such as
 // y'' = 3.7e9 u at T = 38 us loses about 1e-12 relative in e^{AT} (measured: tests/common).
-std::pair<Eigen::MatrixXd, Eigen::VectorXd> zoh_blocks(const Eigen::MatrixXd& A, const Eigen::VectorXd& B,
-                                                       double t) {
+std::pair<Eigen::MatrixXd, Eigen::VectorXd> zoh_blocks(const Eigen::MatrixXd& A,
+                                                       const Eigen::VectorXd& B, double t) {
   const Eigen::Index n = A.rows();
   const double b_norm = B.norm();
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + 1, n + 1);
@@ -55,9 +61,10 @@ std::pair<Eigen::MatrixXd, Eigen::VectorXd> zoh_blocks(const Eigen::MatrixXd& A,
 void check_system(const ContinuousStateSpace& sys) {
   const auto n = sys.A.rows();
   if (n == 0 || sys.A.cols() != n || sys.B.size() != n || sys.C.size() != n)
-    throw std::invalid_argument("state-space dimensions disagree: A is " + std::to_string(sys.A.rows()) + "x" +
-                                std::to_string(sys.A.cols()) + ", B has " + std::to_string(sys.B.size()) +
-                                " rows, C has " + std::to_string(sys.C.size()) + " columns");
+    throw std::invalid_argument("state-space dimensions disagree: A is " +
+                                std::to_string(sys.A.rows()) + "x" + std::to_string(sys.A.cols()) +
+                                ", B has " + std::to_string(sys.B.size()) + " rows, C has " +
+                                std::to_string(sys.C.size()) + " columns");
 }
 
 using Poly = std::vector<double>;  // descending powers
@@ -101,9 +108,11 @@ Poly bilinear_substitute(const Poly& p, double c, int n) {
 
 DiscreteStateSpace zoh(const ContinuousStateSpace& sys, double T) {
   check_system(sys);
-  if (!(T > 0.0)) throw std::invalid_argument("zoh: sample time must be positive, got " + std::to_string(T));
+  if (!(T > 0.0))
+    throw std::invalid_argument("zoh: sample time must be positive, got " + std::to_string(T));
   if (sys.A.rows() > kMaxOrder)
-    throw std::invalid_argument("zoh: order " + std::to_string(sys.A.rows()) + " exceeds kMaxOrder");
+    throw std::invalid_argument("zoh: order " + std::to_string(sys.A.rows()) +
+                                " exceeds kMaxOrder");
   auto [Ad, Bd] = zoh_blocks(sys.A, sys.B, T);
   DiscreteStateSpace d;
   d.A = Ad;
@@ -117,14 +126,16 @@ DiscreteStateSpace zoh(const ContinuousStateSpace& sys, double T) {
 DiscreteStateSpace zoh_with_input_delay(const ContinuousStateSpace& sys, double T, double tau) {
   check_system(sys);
   if (!(T > 0.0)) throw std::invalid_argument("zoh: sample time must be positive");
-  if (!(tau >= 0.0) || !std::isfinite(tau)) throw std::invalid_argument("zoh: input delay must be >= 0");
+  if (!(tau >= 0.0) || !std::isfinite(tau))
+    throw std::invalid_argument("zoh: input delay must be >= 0");
   if (tau == 0.0) return zoh(sys, T);
   const Eigen::Index n = sys.A.rows();
   const int whole = static_cast<int>(std::floor(tau / T + 1e-12));
   double frac = tau - whole * T;
   if (frac < 1e-12 * T) frac = 0.0;
   const int m = whole + (frac > 0.0 ? 1 : 0);  // past inputs held as states
-  if (n + m > kMaxOrder) throw std::invalid_argument("zoh: order with delay states exceeds kMaxOrder");
+  if (n + m > kMaxOrder)
+    throw std::invalid_argument("zoh: order with delay states exceeds kMaxOrder");
 
   // Coefficient of u_{k-d} in x_{k+1}, d = 0..m.
   std::vector<Eigen::VectorXd> coef(m + 1, Eigen::VectorXd::Zero(n));
@@ -157,8 +168,8 @@ DiscreteStateSpace zoh_with_input_delay(const ContinuousStateSpace& sys, double 
 
 std::complex<double> freqresp(const ContinuousStateSpace& sys, double w) {
   const Eigen::Index n = sys.A.rows();
-  const Eigen::MatrixXcd M =
-      std::complex<double>(0.0, w) * Eigen::MatrixXcd::Identity(n, n) - sys.A.cast<std::complex<double>>();
+  const Eigen::MatrixXcd M = std::complex<double>(0.0, w) * Eigen::MatrixXcd::Identity(n, n) -
+                             sys.A.cast<std::complex<double>>();
   const Eigen::VectorXcd x = M.partialPivLu().solve(sys.B.cast<std::complex<double>>());
   return (sys.C.cast<std::complex<double>>() * x)(0) + sys.D;
 }
@@ -166,15 +177,17 @@ std::complex<double> freqresp(const ContinuousStateSpace& sys, double w) {
 std::complex<double> freqresp(const DiscreteStateSpace& sys, double w) {
   const Eigen::Index n = sys.A.rows();
   const std::complex<double> z = std::exp(std::complex<double>(0.0, w * sys.sample_time_s));
-  const Eigen::MatrixXcd M = z * Eigen::MatrixXcd::Identity(n, n) -
-                             Eigen::MatrixXd(sys.A).cast<std::complex<double>>();
-  const Eigen::VectorXcd x = M.partialPivLu().solve(Eigen::VectorXd(sys.B).cast<std::complex<double>>());
+  const Eigen::MatrixXcd M =
+      z * Eigen::MatrixXcd::Identity(n, n) - Eigen::MatrixXd(sys.A).cast<std::complex<double>>();
+  const Eigen::VectorXcd x =
+      M.partialPivLu().solve(Eigen::VectorXd(sys.B).cast<std::complex<double>>());
   return (Eigen::RowVectorXd(sys.C).cast<std::complex<double>>() * x)(0) + sys.D;
 }
 
 TransferFunction tustin(const TransferFunction& c, double T, double prewarp) {
   if (c.den.empty() || c.num.empty()) throw std::invalid_argument("tustin: empty polynomial");
-  if (c.num.size() > c.den.size()) throw std::invalid_argument("tustin: improper transfer function");
+  if (c.num.size() > c.den.size())
+    throw std::invalid_argument("tustin: improper transfer function");
   if (!(T > 0.0)) throw std::invalid_argument("tustin: sample time must be positive");
   const double k = prewarp > 0.0 ? prewarp / std::tan(prewarp * T / 2.0) : 2.0 / T;
   const int n = static_cast<int>(c.den.size()) - 1;
@@ -198,8 +211,10 @@ std::complex<double> evaluate(const TransferFunction& tf, std::complex<double> x
 }
 
 DiscreteStateSpace realize(const TransferFunction& tf, double T) {
-  if (tf.den.empty() || tf.den.front() == 0.0) throw std::invalid_argument("realize: leading denominator is zero");
-  if (tf.num.size() > tf.den.size()) throw std::invalid_argument("realize: improper transfer function");
+  if (tf.den.empty() || tf.den.front() == 0.0)
+    throw std::invalid_argument("realize: leading denominator is zero");
+  if (tf.num.size() > tf.den.size())
+    throw std::invalid_argument("realize: improper transfer function");
   const int n = static_cast<int>(tf.den.size()) - 1;
   if (n > kMaxOrder) throw std::invalid_argument("realize: order exceeds kMaxOrder");
   std::vector<double> a = tf.den, b(tf.den.size(), 0.0);

@@ -13,9 +13,9 @@ inline std::string format_number(double v) {
   return buf;
 }
 
-// Values checked against a limit (what a file gave, and the limit itself): the shortest form that reads
-// back as the same double, so a value just past a limit never prints as the limit ("got 100000.001", not
-// "got 100000"). Six digits when they suffice, up to 17.
+// Values checked against a limit (what a file gave, and the limit itself): the shortest form that
+// reads back as the same double, so a value just past a limit never prints as the limit ("got
+// 100000.001", not "got 100000"). Six digits when they suffice, up to 17.
 inline std::string format_exact(double v) {
   char buf[32];
   for (int digits = 6; digits <= 17; ++digits) {

@@ -1,9 +1,10 @@
 #pragma once
 // Fixed-bin latency histogram, preallocated, for the real-time loops (cyclictest's habit).
 //
-// Bin i counts values in [i * bin_ns, (i + 1) * bin_ns); values at or past n_bins * bin_ns go to the
-// overflow count, and the largest value with its sample index is kept exactly, so the one outlier
-// that matters is never lost in a bin. record() is a few integer operations: no allocation, no lock.
+// Bin i counts values in [i * bin_ns, (i + 1) * bin_ns); values at or past n_bins * bin_ns go to
+// the overflow count, and the largest value with its sample index is kept exactly, so the one
+// outlier that matters is never lost in a bin. record() is a few integer operations: no allocation,
+// no lock.
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -19,8 +20,10 @@ class LatencyHistogram {
   void record(int64_t value_ns, int64_t seq) noexcept {
     const int64_t v = std::max<int64_t>(value_ns, 0);  // early wake-ups count as zero latency
     const int64_t bin = v / bin_ns_;
-    if (bin < kBins) ++bins_[static_cast<size_t>(bin)];
-    else ++overflow_;
+    if (bin < kBins)
+      ++bins_[static_cast<size_t>(bin)];
+    else
+      ++overflow_;
     ++count_;
     if (value_ns > max_ || count_ == 1) {
       max_ = value_ns;
@@ -56,7 +59,8 @@ class LatencyHistogram {
   int64_t max_seq() const noexcept { return max_seq_; }
 
   // For rebuilding a histogram received in a message.
-  void assign(const int64_t* bins, int n, int64_t overflow, int64_t max_ns, int64_t max_seq) noexcept {
+  void assign(const int64_t* bins, int n, int64_t overflow, int64_t max_ns,
+              int64_t max_seq) noexcept {
     clear();
     for (int i = 0; i < std::min(n, kBins); ++i) {
       bins_[static_cast<size_t>(i)] = bins[i];

@@ -2,9 +2,9 @@
 // Small fixed-capacity linear algebra for the real-time path.
 //
 // Every vector and matrix a loop touches after start-up has a compile-time upper bound on its size,
-// so Eigen stores it inline and never calls the heap, whatever the model order. kMaxOrder bounds the
-// state dimension of any plant, estimator or law (the IEEJ benchmark plant with its delay states
-// and notch filters is the largest, at about 20).
+// so Eigen stores it inline and never calls the heap, whatever the model order. kMaxOrder bounds
+// the state dimension of any plant, estimator or law (the IEEJ benchmark plant with its delay
+// states and notch filters is the largest, at about 20).
 #include <Eigen/Dense>
 
 namespace hddservo {
@@ -13,7 +13,8 @@ inline constexpr int kMaxOrder = 40;
 
 using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxOrder, 1>;
 using RowVec = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxOrder>;
-using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxOrder, kMaxOrder>;
+using Mat =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxOrder, kMaxOrder>;
 
 // x_{k+1} = A x_k + B u_k,  y_k = C x_k + D u_k  (single input, single output).
 struct DiscreteStateSpace {

@@ -12,8 +12,9 @@ const std::vector<std::string>& level_names() {
 }
 
 spdlog::level::level_enum parse_level(const std::string& name) {
-  static const spdlog::level::level_enum levels[] = {spdlog::level::trace, spdlog::level::debug, spdlog::level::info,
-                                                     spdlog::level::warn,  spdlog::level::err,   spdlog::level::off};
+  static const spdlog::level::level_enum levels[] = {spdlog::level::trace, spdlog::level::debug,
+                                                     spdlog::level::info,  spdlog::level::warn,
+                                                     spdlog::level::err,   spdlog::level::off};
   const auto& names = level_names();
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i] == name) return levels[i];
@@ -22,7 +23,8 @@ spdlog::level::level_enum parse_level(const std::string& name) {
   throw std::invalid_argument("--log-level: expected one of " + all + "; got '" + name + "'");
 }
 
-std::shared_ptr<spdlog::logger> setup(const std::string& process, const std::string& level, spdlog::sink_ptr sink) {
+std::shared_ptr<spdlog::logger> setup(const std::string& process, const std::string& level,
+                                      spdlog::sink_ptr sink) {
   const spdlog::level::level_enum lvl = parse_level(level);
   if (!sink) sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
   auto logger = std::make_shared<spdlog::logger>(process, sink);

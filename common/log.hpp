@@ -19,8 +19,9 @@ const std::vector<std::string>& level_names();
 // Throws std::invalid_argument("--log-level: expected one of trace, debug, ...; got X").
 spdlog::level::level_enum parse_level(const std::string& name);
 
-// Makes a logger named `process` the default (spdlog::info(...) etc.), writing to stderr (or to `sink`,
-// for tests) with kPattern, at `level`. Returns it. Call once at start-up, before any real-time thread.
+// Makes a logger named `process` the default (spdlog::info(...) etc.), writing to stderr (or to
+// `sink`, for tests) with kPattern, at `level`. Returns it. Call once at start-up, before any
+// real-time thread.
 std::shared_ptr<spdlog::logger> setup(const std::string& process, const std::string& level = "info",
                                       spdlog::sink_ptr sink = nullptr);
 

@@ -2,9 +2,10 @@
 // Deterministic random numbers for disturbances and sensor noise.
 //
 // std::normal_distribution is implementation-defined, so its sequence may change with the standard
-// library; the plant must give the same numbers bit for bit for a config and seed, offline or in the
-// real-time process. xoshiro256** (Blackman & Vigna 2018) seeded through splitmix64, and the polar
-// Box-Muller method (Marsaglia 1964), are fixed algorithms that we own. No allocation, no locks.
+// library; the plant must give the same numbers bit for bit for a config and seed, offline or in
+// the real-time process. xoshiro256** (Blackman & Vigna 2018) seeded through splitmix64, and the
+// polar Box-Muller method (Marsaglia 1964), are fixed algorithms that we own. No allocation, no
+// locks.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -54,11 +55,12 @@ class Rng {
     return u * m;
   }
 
-  // The next n values of gaussian(), bit for bit, written to out[0], out[stride], ..., out[(n - 1) stride],
-  // leaving the generator (spare included) where n calls of gaussian() leave it. For blocks of noise drawn
-  // ahead of a simulation (common/rng.cpp): the same polar method, rearranged so that the candidates are
-  // drawn without branches and the log, division and square root run over a block at a time (the division
-  // and the square root vectorised: IEEE operations, correctly rounded, so the same bits as the scalar ones).
+  // The next n values of gaussian(), bit for bit, written to out[0], out[stride], ..., out[(n - 1)
+  // stride], leaving the generator (spare included) where n calls of gaussian() leave it. For
+  // blocks of noise drawn ahead of a simulation (common/rng.cpp): the same polar method, rearranged
+  // so that the candidates are drawn without branches and the log, division and square root run
+  // over a block at a time (the division and the square root vectorised: IEEE operations, correctly
+  // rounded, so the same bits as the scalar ones).
   void fill_gaussian(double* out, size_t n, size_t stride = 1);
 
  private:

@@ -44,10 +44,10 @@ int join_cpuset(const char* tasks_file) noexcept {
   return err;
 }
 
-// The CPUs this process's loops could run on before each pinned itself (enter_realtime), united: where
-// their helpers go (leave_loop_cpu_and_priority). A launch that reserves the plant's CPU starts every
-// other process without it, so a refgen pinned to CPU 0 has no other CPU to leave its helpers on, and
-// must not hand them the plant's. Written and read at start-up only.
+// The CPUs this process's loops could run on before each pinned itself (enter_realtime), united:
+// where their helpers go (leave_loop_cpu_and_priority). A launch that reserves the plant's CPU
+// starts every other process without it, so a refgen pinned to CPU 0 has no other CPU to leave its
+// helpers on, and must not hand them the plant's. Written and read at start-up only.
 std::mutex g_unpinned_mutex;
 cpu_set_t g_unpinned_cpus;
 bool g_a_loop_pinned = false;
@@ -73,7 +73,8 @@ int join_shield_cpuset_for(int cpu) noexcept {
 std::string RtStatus::banner(const std::string& process) const {
   if (realtime()) return "";
   return "*** " + process + ": NOT REAL-TIME: " + problems +
-         " -- timing numbers from this run do not show what the machine can do (\"rt\": false in summary.json) ***";
+         " -- timing numbers from this run do not show what the machine can do (\"rt\": false in "
+         "summary.json) ***";
 }
 
 RtStatus enter_realtime(const RtRequest& r) {
@@ -92,30 +93,36 @@ RtStatus enter_realtime(const RtRequest& r) {
   if (r.cpu >= 0) {
     note_cpus_before_pin();  // before the cpuset, which bounds the affinity, changes
     if (const int err = join_shield_cpuset_for(r.cpu); err != 0)
-      s.problems += "could not join the CPU shield's cpuset for CPU " + std::to_string(r.cpu) + " (" + std::strerror(err) + "); ";
+      s.problems += "could not join the CPU shield's cpuset for CPU " + std::to_string(r.cpu) +
+                    " (" + std::strerror(err) + "); ";
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(r.cpu, &set);
     cpu_set_t got;
     CPU_ZERO(&got);
-    if (sched_setaffinity(0, sizeof set, &set) == 0 && sched_getaffinity(0, sizeof got, &got) == 0 && CPU_EQUAL(&set, &got))
+    if (sched_setaffinity(0, sizeof set, &set) == 0 &&
+        sched_getaffinity(0, sizeof got, &got) == 0 && CPU_EQUAL(&set, &got))
       s.pinned = true;
     else
-      s.problems += "could not pin to CPU " + std::to_string(r.cpu) + " (" + std::strerror(errno) + "); ";
+      s.problems +=
+          "could not pin to CPU " + std::to_string(r.cpu) + " (" + std::strerror(errno) + "); ";
   } else {
     s.pinned = true;
   }
   if (r.spinner) {
     // SCHED_OTHER at the highest nice (rt_loop.hpp says why a poll must not be SCHED_FIFO). Only a
-    // pinned spinner is real-time: one that shares its CPU would take it from whatever else runs there.
+    // pinned spinner is real-time: one that shares its CPU would take it from whatever else runs
+    // there.
     sched_param p{};
     errno = 0;
-    if (sched_setscheduler(0, SCHED_OTHER, &p) == 0 && setpriority(PRIO_PROCESS, 0, kSpinnerNice) == 0 &&
+    if (sched_setscheduler(0, SCHED_OTHER, &p) == 0 &&
+        setpriority(PRIO_PROCESS, 0, kSpinnerNice) == 0 &&
         getpriority(PRIO_PROCESS, 0) == kSpinnerNice && errno == 0)
       s.spinner = true;
     else
-      s.problems += std::string("nice ") + std::to_string(kSpinnerNice) + " for a spinning loop refused (" +
-                    std::strerror(errno) + "; needs root or CAP_SYS_NICE); ";
+      s.problems += std::string("nice ") + std::to_string(kSpinnerNice) +
+                    " for a spinning loop refused (" + std::strerror(errno) +
+                    "; needs root or CAP_SYS_NICE); ";
     if (r.cpu < 0) {
       s.pinned = false;
       s.problems += "a spinning loop needs a CPU of its own, and none was configured; ";
@@ -126,8 +133,9 @@ RtStatus enter_realtime(const RtRequest& r) {
     if (sched_setscheduler(0, SCHED_FIFO, &p) == 0 && sched_getscheduler(0) == SCHED_FIFO) {
       s.fifo = true;
     } else {
-      s.problems += std::string("SCHED_FIFO priority ") + std::to_string(r.priority) + " refused (" +
-                    std::strerror(errno) + "; needs root or CAP_SYS_NICE and an RLIMIT_RTPRIO that allows it); ";
+      s.problems += std::string("SCHED_FIFO priority ") + std::to_string(r.priority) +
+                    " refused (" + std::strerror(errno) +
+                    "; needs root or CAP_SYS_NICE and an RLIMIT_RTPRIO that allows it); ";
     }
   } else {
     s.problems += "no SCHED_FIFO priority configured; ";
@@ -138,7 +146,8 @@ RtStatus enter_realtime(const RtRequest& r) {
 bool leave_loop_cpu_and_priority() noexcept {
   sched_param p{};
   bool ok = sched_setscheduler(0, SCHED_OTHER, &p) == 0;
-  ok = setpriority(PRIO_PROCESS, 0, 0) == 0 && ok;  // a spinner's helper: back from nice -20 (per thread on Linux)
+  ok = setpriority(PRIO_PROCESS, 0, 0) == 0 &&
+       ok;  // a spinner's helper: back from nice -20 (per thread on Linux)
   cpu_set_t set;
   CPU_ZERO(&set);
   cpu_set_t others;  // the loops' CPUs before their pins, less this one's
@@ -150,17 +159,21 @@ bool leave_loop_cpu_and_priority() noexcept {
   if (sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) == 1) {
     for (int c = 0; c < CPU_SETSIZE; ++c)
       if (CPU_ISSET(c, &set)) CPU_CLR(c, &others);
-    if (CPU_COUNT(&others) == 0) return ok;  // none: stays (a process no loop pinned keeps its CPUs)
-    // Under a CPU shield a helper of a loop on the loop CPU is in the loop's cpuset, which has no other CPU.
+    if (CPU_COUNT(&others) == 0)
+      return ok;  // none: stays (a process no loop pinned keeps its CPUs)
+    // Under a CPU shield a helper of a loop on the loop CPU is in the loop's cpuset, which has no
+    // other CPU.
     const int loop_cpu = shield_cpu();
-    if (loop_cpu >= 0 && CPU_ISSET(loop_cpu, &set)) ok = join_cpuset(std::getenv(kShieldSystemTasksEnv)) == 0 && ok;
+    if (loop_cpu >= 0 && CPU_ISSET(loop_cpu, &set))
+      ok = join_cpuset(std::getenv(kShieldSystemTasksEnv)) == 0 && ok;
     ok = sched_setaffinity(0, sizeof others, &others) == 0 && ok;
   }
   return ok;
 }
 
 void sleep_until_ns(int64_t t_ns) noexcept {
-  const timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};
+  const timespec ts{static_cast<time_t>(t_ns / 1'000'000'000),
+                    static_cast<long>(t_ns % 1'000'000'000)};
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
 }
@@ -205,9 +218,10 @@ void note_allocation() noexcept {
 
 }  // namespace hddservo
 
-// Global operator new replacements: count, then allocate as usual. Defined in the library every process
-// links, so the count covers all C++ allocations made by an armed thread (liblcm is C and allocates with
-// malloc directly: it is covered by the heaptrack measurement in the README instead).
+// Global operator new replacements: count, then allocate as usual. Defined in the library every
+// process links, so the count covers all C++ allocations made by an armed thread (liblcm is C and
+// allocates with malloc directly: it is covered by the heaptrack measurement in the README
+// instead).
 void* operator new(size_t n) {
   hddservo::alloc_counter::note_allocation();
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;

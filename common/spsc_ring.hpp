@@ -2,9 +2,9 @@
 // Single-producer single-consumer ring of trivially copyable values, lock-free and wait-free.
 //
 // The hand-off between a real-time thread and its non-real-time side (realtime_tools' habit): the
-// producer never blocks (try_push fails when full and the caller counts the drop), the consumer never
-// blocks (try_pop fails when empty). Capacity is a power of two fixed at compile time; nothing
-// allocates after construction. Acquire/release on the two indices is the whole protocol.
+// producer never blocks (try_push fails when full and the caller counts the drop), the consumer
+// never blocks (try_pop fails when empty). Capacity is a power of two fixed at compile time;
+// nothing allocates after construction. Acquire/release on the two indices is the whole protocol.
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -34,7 +34,9 @@ class SpscRing {
     return true;
   }
 
-  size_t size() const noexcept { return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire); }
+  size_t size() const noexcept {
+    return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
+  }
 
  private:
   alignas(64) std::atomic<size_t> head_{0};

@@ -19,9 +19,7 @@ CnfDesignModel rigid_body_design_model(double a, double T, double u_max) {
 }
 
 namespace {
-double spectral_radius(const Eigen::MatrixXd& M) {
-  return M.eigenvalues().cwiseAbs().maxCoeff();
-}
+double spectral_radius(const Eigen::MatrixXd& M) { return M.eigenvalues().cwiseAbs().maxCoeff(); }
 std::vector<std::complex<double>> eig(const Eigen::MatrixXd& M) {
   const Eigen::VectorXcd ev = M.eigenvalues();
   return {ev.data(), ev.data() + ev.size()};
@@ -32,7 +30,8 @@ Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& Acl, const Eigen:
   const Eigen::Index n = Acl.rows();
   if (n < 1 || n > 6 || Acl.cols() != n || W.rows() != n || W.cols() != n)
     throw std::invalid_argument("solve_discrete_lyapunov: need square n x n matrices, n <= 6");
-  if (!(spectral_radius(Acl) < 1.0)) throw std::invalid_argument("solve_discrete_lyapunov: A + BF is not Schur stable");
+  if (!(spectral_radius(Acl) < 1.0))
+    throw std::invalid_argument("solve_discrete_lyapunov: A + BF is not Schur stable");
   // vec(X P Y) = (Y' (x) X) vec(P) (column-major vec); here X = Acl', Y = Acl, so the entry of
   // (Acl' (x) Acl') at (r1 + c1 n, r2 + c2 n) is Acl(c2, c1) Acl(r2, r1).
   const Eigen::Index n2 = n * n;
@@ -40,7 +39,8 @@ Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& Acl, const Eigen:
   for (Eigen::Index c1 = 0; c1 < n; ++c1)
     for (Eigen::Index r1 = 0; r1 < n; ++r1)
       for (Eigen::Index c2 = 0; c2 < n; ++c2)
-        for (Eigen::Index r2 = 0; r2 < n; ++r2) K(r1 + c1 * n, r2 + c2 * n) -= Acl(c2, c1) * Acl(r2, r1);
+        for (Eigen::Index r2 = 0; r2 < n; ++r2)
+          K(r1 + c1 * n, r2 + c2 * n) -= Acl(c2, c1) * Acl(r2, r1);
   const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(Eigen::MatrixXd(W).data(), n2);
   const Eigen::VectorXd p = K.fullPivLu().solve(w);
   Eigen::MatrixXd P = Eigen::Map<const Eigen::MatrixXd>(p.data(), n, n);
@@ -50,8 +50,10 @@ Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& Acl, const Eigen:
 Eigen::RowVectorXd place_poles(const Eigen::MatrixXd& A, const Eigen::VectorXd& B,
                                const std::vector<std::complex<double>>& poles) {
   const Eigen::Index n = A.rows();
-  if (static_cast<Eigen::Index>(poles.size()) != n) throw std::invalid_argument("place_poles: need n poles");
-  // phi(z) = prod (z - p_i), coefficients c[0..n] in ascending powers (imaginary parts cancel in pairs).
+  if (static_cast<Eigen::Index>(poles.size()) != n)
+    throw std::invalid_argument("place_poles: need n poles");
+  // phi(z) = prod (z - p_i), coefficients c[0..n] in ascending powers (imaginary parts cancel in
+  // pairs).
   std::vector<std::complex<double>> c(1, 1.0);
   for (const auto& p : poles) {
     std::vector<std::complex<double>> next(c.size() + 1, 0.0);
@@ -80,7 +82,8 @@ Eigen::RowVectorXd place_poles(const Eigen::MatrixXd& A, const Eigen::VectorXd& 
 }
 
 std::vector<std::complex<double>> damped_pair(double zeta, double wn, double T) {
-  if (!(zeta > 0.0 && zeta < 1.0 && wn > 0.0)) throw std::invalid_argument("damped_pair: need 0 < zeta < 1, wn > 0");
+  if (!(zeta > 0.0 && zeta < 1.0 && wn > 0.0))
+    throw std::invalid_argument("damped_pair: need 0 < zeta < 1, wn > 0");
   const std::complex<double> s(-zeta * wn, wn * std::sqrt(1.0 - zeta * zeta));
   return {std::exp(s * T), std::exp(std::conj(s) * T)};
 }
@@ -91,7 +94,8 @@ double pole_damping(std::complex<double> z, double T) {
 }
 double pole_natural_freq(std::complex<double> z, double T) { return std::abs(std::log(z) / T); }
 
-CnfGains cnf_gains(const CnfDesignModel& m, const Eigen::RowVectorXd& F, const Eigen::MatrixXd& W, double beta) {
+CnfGains cnf_gains(const CnfDesignModel& m, const Eigen::RowVectorXd& F, const Eigen::MatrixXd& W,
+                   double beta) {
   const Eigen::Index n = m.A.rows();
   CnfGains g;
   g.F = F;
@@ -100,12 +104,13 @@ CnfGains cnf_gains(const CnfDesignModel& m, const Eigen::RowVectorXd& F, const E
   const Eigen::MatrixXd Acl = m.A + m.B * F;
   const Eigen::MatrixXd M = (Eigen::MatrixXd::Identity(n, n) - Acl).inverse();  // (I - A - BF)^{-1}
   const double dc = (m.C * M * m.B)(0);
-  if (!std::isfinite(dc) || std::abs(dc) < 1e-300) throw std::invalid_argument("cnf_gains: invariant zero at z = 1");
-  g.G = 1.0 / dc;                                   // (8)
-  g.Ge = M * m.B * g.G;                             // (13)
-  g.H = (1.0 + (F * M * m.B)(0)) * g.G;             // (12)
-  g.P = solve_discrete_lyapunov(Acl, W);            // (9)
-  g.N = m.B.transpose() * g.P * Acl;                // B'P(A + BF), (25)
+  if (!std::isfinite(dc) || std::abs(dc) < 1e-300)
+    throw std::invalid_argument("cnf_gains: invariant zero at z = 1");
+  g.G = 1.0 / dc;                                       // (8)
+  g.Ge = M * m.B * g.G;                                 // (13)
+  g.H = (1.0 + (F * M * m.B)(0)) * g.G;                 // (12)
+  g.P = solve_discrete_lyapunov(Acl, W);                // (9)
+  g.N = m.B.transpose() * g.P * Acl;                    // B'P(A + BF), (25)
   g.rho_star = 2.0 / (m.B.transpose() * g.P * m.B)(0);  // Theorem 1
   // Dominant (slowest) closed-loop pole of A + BF.
   std::complex<double> dom = 0.0;
@@ -116,7 +121,8 @@ CnfGains cnf_gains(const CnfDesignModel& m, const Eigen::RowVectorXd& F, const E
   return g;
 }
 
-Eigen::MatrixXd fit_diagonal_w(const CnfDesignModel& m, const Eigen::RowVectorXd& F, const Eigen::RowVectorXd& N) {
+Eigen::MatrixXd fit_diagonal_w(const CnfDesignModel& m, const Eigen::RowVectorXd& F,
+                               const Eigen::RowVectorXd& N) {
   if (m.A.rows() != 2) throw std::invalid_argument("fit_diagonal_w: order 2 only");
   const Eigen::MatrixXd Acl = m.A + m.B * F;
   Eigen::Matrix2d M;
@@ -127,11 +133,13 @@ Eigen::MatrixXd fit_diagonal_w(const CnfDesignModel& m, const Eigen::RowVectorXd
     M.col(i) = (m.B.transpose() * solve_discrete_lyapunov(Acl, Ei) * Acl).transpose();
   }
   const Eigen::Vector2d w = M.fullPivLu().solve(N.transpose());
-  if (!(w(0) > 0.0 && w(1) > 0.0)) throw std::invalid_argument("fit_diagonal_w: no positive definite diagonal W gives this N");
+  if (!(w(0) > 0.0 && w(1) > 0.0))
+    throw std::invalid_argument("fit_diagonal_w: no positive definite diagonal W gives this N");
   return Eigen::MatrixXd(w.asDiagonal());
 }
 
-std::vector<std::complex<double>> cnf_poles(const CnfDesignModel& m, const CnfGains& g, double rho) {
+std::vector<std::complex<double>> cnf_poles(const CnfDesignModel& m, const CnfGains& g,
+                                            double rho) {
   return eig(m.A + m.B * (g.F + rho * g.N));  // (38)
 }
 
@@ -162,7 +170,8 @@ double root_locus_beta(const CnfDesignModel& m, const CnfGains& g, double ratio)
     }
     lo = b;
   }
-  if (hi < 0.0) return bmax;  // never real within Theorem 1's bound: the most damped admissible choice
+  if (hi < 0.0)
+    return bmax;  // never real within Theorem 1's bound: the most damped admissible choice
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
     (slow_real_pole(m, g, mid) >= 0.0 ? hi : lo) = mid;
@@ -180,13 +189,16 @@ double root_locus_beta(const CnfDesignModel& m, const CnfGains& g, double ratio)
 }
 
 CnfGains design_cnf(const CnfDesignModel& m, double seek_length, const CnfDesignSpec& spec) {
-  if (m.A.rows() != 2) throw std::invalid_argument("design_cnf: the design model must be of order 2 (x = [y, v])");
+  if (m.A.rows() != 2)
+    throw std::invalid_argument("design_cnf: the design model must be of order 2 (x = [y, v])");
   if (!(spec.input_fraction > 0.0 && spec.input_fraction <= 1.0 && spec.max_natural_freq_hz > 0.0 &&
         spec.velocity_weight > 0.0 && spec.slow_pole_ratio > 0.0))
     throw std::invalid_argument("design_cnf: bad design spec");
   const double T = m.sample_time_s;
   const double r = std::abs(seek_length);
-  auto feedback = [&](double wn) { return place_poles(m.A, m.B, damped_pair(spec.damping, wn, T)); };
+  auto feedback = [&](double wn) {
+    return place_poles(m.A, m.B, damped_pair(spec.damping, wn, T));
+  };
   // |F (x0 - x_e)| at the seek start, x0 at rest at 0 and x_e = Ge r (Lemma 1, (10) and (14)).
   auto start_input = [&](double wn) {
     const CnfGains g = cnf_gains(m, feedback(wn), Eigen::MatrixXd::Identity(2, 2), 0.0);
@@ -196,7 +208,8 @@ CnfGains design_cnf(const CnfDesignModel& m, double seek_length, const CnfDesign
   const double limit = spec.input_fraction * m.u_max;
   if (r > 0.0 && start_input(wn) > limit) {
     double lo = 2.0 * std::numbers::pi * 0.01, hi = wn;
-    if (start_input(lo) > limit) throw std::invalid_argument("design_cnf: seek too long for any linear part within u_max");
+    if (start_input(lo) > limit)
+      throw std::invalid_argument("design_cnf: seek too long for any linear part within u_max");
     for (int i = 0; i < 100; ++i) {
       const double mid = std::sqrt(lo * hi);
       (start_input(mid) > limit ? hi : lo) = mid;
@@ -246,13 +259,15 @@ std::vector<double> seek_lengths(const Config& c) {
   const double to = s.number("to", Range{from, 1e12});
   const long n = s.integer("count", 2, 200);
   std::vector<double> out;
-  for (long i = 0; i < n; ++i) out.push_back(from * std::pow(to / from, static_cast<double>(i) / static_cast<double>(n - 1)));
+  for (long i = 0; i < n; ++i)
+    out.push_back(from * std::pow(to / from, static_cast<double>(i) / static_cast<double>(n - 1)));
   return out;
 }
 }  // namespace
 
 CnfLawConfig load_cnf(const Config& c, const LawContext& ctx) {
-  c.expect_only({"law", "acceleration_constant", "u_max", "gains", "design", "estimator", "source"});
+  c.expect_only(
+      {"law", "acceleration_constant", "u_max", "gains", "design", "estimator", "source"});
   CnfLawConfig out;
   out.sample_time_s = ctx.plant.sample_time_s;
   out.substeps = ctx.plant.control_substeps;
@@ -265,14 +280,16 @@ CnfLawConfig load_cnf(const Config& c, const LawContext& ctx) {
   if (has_gains == has_design) c.fail("expected exactly one of 'gains' and 'design'");
   if (has_gains) {
     const Config list = c.at("gains");
-    if (!list.is_sequence() || list.size() == 0) c.fail("gains", "expected a non-empty list of {seek_length, F, H, beta}");
+    if (!list.is_sequence() || list.size() == 0)
+      c.fail("gains", "expected a non-empty list of {seek_length, F, H, beta}");
     for (size_t i = 0; i < list.size(); ++i) {
       const Config e = list.at(i);
       e.expect_only({"seek_length", "F", "H", "beta"});
       const std::vector<double> f = e.numbers("F"), h = e.numbers("H");
       if (f.size() != 2) e.fail("F", "expected 2 numbers [position, velocity]");
       if (h.size() != 2) e.fail("H", "expected 2 numbers [position, velocity]");
-      const Eigen::RowVectorXd F = Eigen::RowVectorXd{{f[0], f[1]}}, N = Eigen::RowVectorXd{{h[0], h[1]}};
+      const Eigen::RowVectorXd F = Eigen::RowVectorXd{{f[0], f[1]}},
+                               N = Eigen::RowVectorXd{{h[0], h[1]}};
       CnfGains g;
       try {
         g = cnf_gains(m, F, fit_diagonal_w(m, F, N), 0.0);
@@ -286,23 +303,28 @@ CnfLawConfig load_cnf(const Config& c, const LawContext& ctx) {
     }
   } else {
     const Config d = c.at("design");
-    d.expect_only({"damping", "max_natural_freq_hz", "input_fraction", "velocity_weight", "slow_pole_ratio", "seek_lengths"});
+    d.expect_only({"damping", "max_natural_freq_hz", "input_fraction", "velocity_weight",
+                   "slow_pole_ratio", "seek_lengths"});
     CnfDesignSpec spec;
     spec.damping = d.number("damping", spec.damping, Range{0.05, 0.95});
-    spec.max_natural_freq_hz = d.number("max_natural_freq_hz", Range{0.0, 0.05 / ctx.plant.sample_time_s, true});
+    spec.max_natural_freq_hz =
+        d.number("max_natural_freq_hz", Range{0.0, 0.05 / ctx.plant.sample_time_s, true});
     spec.input_fraction = d.number("input_fraction", spec.input_fraction, Range{0.0, 1.0, true});
     spec.velocity_weight = d.number("velocity_weight", spec.velocity_weight, Range::positive());
-    spec.slow_pole_ratio = d.number("slow_pole_ratio", spec.slow_pole_ratio, Range{0.0, 10.0, true});
+    spec.slow_pole_ratio =
+        d.number("slow_pole_ratio", spec.slow_pole_ratio, Range{0.0, 10.0, true});
     for (double r : seek_lengths(d)) {
       try {
         out.schedule.push_back(design_cnf(m, r, spec));
       } catch (const std::invalid_argument& err) {
-        d.fail("seek_lengths", std::string("design failed at ") + std::to_string(r) + ": " + err.what());
+        d.fail("seek_lengths",
+               std::string("design failed at ") + std::to_string(r) + ": " + err.what());
       }
     }
   }
-  std::stable_sort(out.schedule.begin(), out.schedule.end(),
-                   [](const CnfGains& x, const CnfGains& y) { return x.design_seek < y.design_seek; });
+  std::stable_sort(
+      out.schedule.begin(), out.schedule.end(),
+      [](const CnfGains& x, const CnfGains& y) { return x.design_seek < y.design_seek; });
   out.estimator = load_velocity_estimator(c.find("estimator"), a, ctx.plant.sample_time_s);
   return out;
 }
@@ -354,15 +376,16 @@ UpdateStatus CnfLaw::update(const ControlInput& in, ControlOutput& out) noexcept
   const double xt0 = y - g.Ge[0] * r, xt1 = v - g.Ge[1] * r;  // x~ = x - x_e, (13)
   const double span = target_ - start_;
   const double eps = span != 0.0 ? (target_ - y) / span : 0.0;
-  rho_ = linear_only_ ? 0.0 : cnf_rho(g.beta, eps);                      // (39)
-  const double u_l = g.F[0] * xt0 + g.F[1] * xt1 + g.H * r;              // (15)
-  const double u_n = rho_ * (g.N[0] * xt0 + g.N[1] * xt1);              // (25)
-  const double u_raw = u_l + u_n;                                        // (26)
-  const double u = std::clamp(u_raw, -c_.u_max, c_.u_max);               // sat, (6)
+  rho_ = linear_only_ ? 0.0 : cnf_rho(g.beta, eps);          // (39)
+  const double u_l = g.F[0] * xt0 + g.F[1] * xt1 + g.H * r;  // (15)
+  const double u_n = rho_ * (g.N[0] * xt0 + g.N[1] * xt1);   // (25)
+  const double u_raw = u_l + u_n;                            // (26)
+  const double u = std::clamp(u_raw, -c_.u_max, c_.u_max);   // sat, (6)
   u_prev_sat_ = c_.input_limit > 0.0 ? std::clamp(u, -c_.input_limit, c_.input_limit) : u;
   for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
   out.saturated = std::abs(u_raw) > c_.u_max;
-  out.mode = rho_ > -0.5 * g.beta ? LawMode::seek : (std::abs(eps) > 0.01 ? LawMode::settle : LawMode::follow);
+  out.mode = rho_ > -0.5 * g.beta ? LawMode::seek
+                                  : (std::abs(eps) > 0.01 ? LawMode::settle : LawMode::follow);
   return UpdateStatus::ok;
 }
 

@@ -14,19 +14,23 @@ FssmcParams load_fssmc_params(const Config& c, const PlantInfo& plant) {
   pf.expect_only({"a", "b", "phase_deg", "peaks_hz", "prewarp"});
   const double a = pf.number("a", Range{0.0, 1.0, true});
   const double b = pf.number("b", Range::positive());
-  if (!(b > a)) pf.fail("b", "expected b > a (a peak, not a notch: gain b/a > 1 at the peak, eq. (20))");
+  if (!(b > a))
+    pf.fail("b", "expected b > a (a peak, not a notch: gain b/a > 1 at the peak, eq. (20))");
   p.prewarp = pf.boolean("prewarp", false);
   p.phase_deg = pf.number("phase_deg", 0.0, Range{-180.0, 180.0});
   p.a = a;
   p.b = b;
   const double nyquist = 0.5 / p.smc.sample_time_s;
-  std::vector<double> hz = pf.has("peaks_hz") ? pf.numbers("peaks_hz", Range{0.0, nyquist, true}) : std::vector<double>{};
+  std::vector<double> hz = pf.has("peaks_hz") ? pf.numbers("peaks_hz", Range{0.0, nyquist, true})
+                                              : std::vector<double>{};
   if (static_cast<int>(hz.size()) > kMaxPeaks)
-    pf.fail("peaks_hz", "expected at most " + std::to_string(kMaxPeaks) + " peaks, got " + std::to_string(hz.size()));
+    pf.fail("peaks_hz", "expected at most " + std::to_string(kMaxPeaks) + " peaks, got " +
+                            std::to_string(hz.size()));
   for (double f : hz) p.peaks.push_back(PeakSpec{f, a, b, p.phase_deg});
   if (auto ad = c.find("adaptive")) {
     FssmcAdaptiveParams A;
-    A.identifier = load_peak_identifier(*ad, p.smc.sample_time_s, {"retune_interval_s", "retune_threshold_hz"});
+    A.identifier = load_peak_identifier(*ad, p.smc.sample_time_s,
+                                        {"retune_interval_s", "retune_threshold_hz"});
     A.retune_interval_s = ad->number("retune_interval_s", 0.02, Range{0.0, 10.0, true});
     A.retune_threshold_hz = ad->number("retune_threshold_hz", 5.0, Range::non_negative());
     p.adaptive = A;
@@ -38,7 +42,8 @@ FssmcParams load_fssmc_params(const Config& c, const PlantInfo& plant) {
 
 FssmcLaw::FssmcLaw(const FssmcParams& p)
     : p_(p), m_(p.smc), est_(m_), notch_(p.smc.notches, p.smc.sample_time_s / p.smc.substeps) {
-  if (static_cast<int>(p_.peaks.size()) > kMaxPeaks) throw std::invalid_argument("fssmc: too many peaks");
+  if (static_cast<int>(p_.peaks.size()) > kMaxPeaks)
+    throw std::invalid_argument("fssmc: too many peaks");
   PeakFilter f;
   f.design(p_.peaks.data(), static_cast<int>(p_.peaks.size()), p_.smc.sample_time_s, p_.prewarp);
   ew_ = Vec::Zero(2 * kMaxPeaks);
@@ -46,14 +51,15 @@ FssmcLaw::FssmcLaw(const FssmcParams& p)
   set_filter(f);
   if (p_.adaptive) {
     ident_ = PeakIdentifier(p_.adaptive->identifier, p_.smc.sample_time_s);
-    retune_every_ = std::max<int64_t>(1, std::llround(p_.adaptive->retune_interval_s / p_.smc.sample_time_s));
+    retune_every_ =
+        std::max<int64_t>(1, std::llround(p_.adaptive->retune_interval_s / p_.smc.sample_time_s));
   }
 }
 
 void FssmcLaw::set_filter(const PeakFilter& f) noexcept {
   filter_ = f;
   const double dw = filter_.realization().D;
-  hb_ = dw * m_.B1 + p_.smc.h2 * m_.B2;              // Ht Bt
+  hb_ = dw * m_.B1 + p_.smc.h2 * m_.B2;               // Ht Bt
   beta_ = hb_ * p_.smc.D + std::abs(dw) * p_.smc.Va;  // Ht Bt D + Ht Bta V_a
 }
 
@@ -81,7 +87,8 @@ double FssmcLaw::control(const Vec& ew, double e1, double e2) const noexcept {
   }
   const double HAE = cw_next + w.D * (e1 + T * e2) + p_.smc.h2 * e2;
   const double s = surface(ew, e1, e2);
-  return ((1.0 - p_.smc.q * T) * s - HAE - (p_.smc.epsilon * T + beta_) * sat(s / p_.smc.phi)) / hb_;
+  return ((1.0 - p_.smc.q * T) * s - HAE - (p_.smc.epsilon * T + beta_) * sat(s / p_.smc.phi)) /
+         hb_;
 }
 
 void FssmcLaw::advance_filter(Vec& ew, double e1) const noexcept {
@@ -114,17 +121,21 @@ void FssmcLaw::reset(double position) {
 void FssmcLaw::try_retune(int64_t seq) noexcept {
   if (!ident_.all_settled()) return;
   const int n = std::clamp(ident_.count(), 0, kMaxPeaks);
-  // The whole fixed-size array is sorted, the unused entries at +inf so that they come last: the first n
-  // are the identified peaks by ascending frequency. (A sort of a run-time length n <= kMaxPeaks makes g++
-  // 12 warn, -Warray-bounds, in std::sort's heap-sort fallback, which no length below 16 reaches.)
+  // The whole fixed-size array is sorted, the unused entries at +inf so that they come last: the
+  // first n are the identified peaks by ascending frequency. (A sort of a run-time length n <=
+  // kMaxPeaks makes g++ 12 warn, -Warray-bounds, in std::sort's heap-sort fallback, which no length
+  // below 16 reaches.)
   std::array<PeakSpec, kMaxPeaks> pk;
   pk.fill(PeakSpec{std::numeric_limits<double>::infinity(), p_.a, p_.b, p_.phase_deg});
   for (int j = 0; j < n; ++j) pk[j] = PeakSpec{ident_.frequency_hz(j), p_.a, p_.b, p_.phase_deg};
-  std::sort(pk.begin(), pk.end(), [](const PeakSpec& x, const PeakSpec& y) { return x.frequency_hz < y.frequency_hz; });
-  // Retune only when the peaks changed: different count, or some peak moved by more than the threshold.
+  std::sort(pk.begin(), pk.end(),
+            [](const PeakSpec& x, const PeakSpec& y) { return x.frequency_hz < y.frequency_hz; });
+  // Retune only when the peaks changed: different count, or some peak moved by more than the
+  // threshold.
   bool changed = n != filter_.peaks();
   for (int j = 0; !changed && j < n; ++j)
-    changed = std::abs(pk[j].frequency_hz - filter_.peak(j).frequency_hz) > p_.adaptive->retune_threshold_hz;
+    changed = std::abs(pk[j].frequency_hz - filter_.peak(j).frequency_hz) >
+              p_.adaptive->retune_threshold_hz;
   if (!changed) return;
   candidate_.design(pk.data(), n, p_.smc.sample_time_s, p_.prewarp);
   const SurfaceRoots r = sliding_surface_roots(candidate_, p_.smc.h2);
@@ -157,14 +168,16 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  // Through a gap (law.hpp, ControlInput::skipped) the peak filter is a resonator that must not lose a
-  // step per sample the plant ran (at 1.2 kHz and T = 37.9 us, 16 deg of phase each): it is stepped with
-  // the e_1 predicted for each, as the predictions the plant applied meanwhile assumed, and with 0 beyond
-  // them (a resonator stepped with no input keeps its phase).
-  // The output notches take the same planned inputs, n_u steps per sample, as SmcLaw::update's.
-  const int64_t ran = est_.catch_up(in.skipped, in.unseen, [this](double u) {  // the samples the plant ran (law.hpp)
-    for (int i = 0; i < p_.smc.substeps; ++i) (void)notch_.step(u);
-  });
+  // Through a gap (law.hpp, ControlInput::skipped) the peak filter is a resonator that must not
+  // lose a step per sample the plant ran (at 1.2 kHz and T = 37.9 us, 16 deg of phase each): it is
+  // stepped with the e_1 predicted for each, as the predictions the plant applied meanwhile
+  // assumed, and with 0 beyond them (a resonator stepped with no input keeps its phase). The output
+  // notches take the same planned inputs, n_u steps per sample, as SmcLaw::update's.
+  const int64_t ran = est_.catch_up(in.skipped, in.unseen,
+                                    [this](double u) {  // the samples the plant ran (law.hpp)
+                                      for (int i = 0; i < p_.smc.substeps; ++i)
+                                        (void)notch_.step(u);
+                                    });
   for (int64_t j = 0; j < ran; ++j) advance_filter(ew_, j < n_planned_e1_ ? planned_e1_[j] : 0.0);
   n_planned_e1_ = 0;
   est_.correct(in.measured);
@@ -193,11 +206,12 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
 }
 
 UpdateStatus FssmcLaw::restart(const ControlInput& in, ControlOutput& out) noexcept {
-  // A non-finite u_k (a reference velocity or feedforward that is not finite, an error that overflows):
-  // the plant gets u = 0, never the non-finite value, and the estimator, the notches and the peak filter's
-  // state e_w, which would hold it and hand it on to every later sample, start again as reset() leaves
-  // them, at this measurement. The adaptive variant keeps its identifier (not yet fed this sample's e_1)
-  // and the filter it tuned: neither holds the non-finite value, and a redesign would allocate.
+  // A non-finite u_k (a reference velocity or feedforward that is not finite, an error that
+  // overflows): the plant gets u = 0, never the non-finite value, and the estimator, the notches
+  // and the peak filter's state e_w, which would hold it and hand it on to every later sample,
+  // start again as reset() leaves them, at this measurement. The adaptive variant keeps its
+  // identifier (not yet fed this sample's e_1) and the filter it tuned: neither holds the
+  // non-finite value, and a redesign would allocate.
   for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
   out.saturated = false;
   out.n_ahead = 0;
@@ -213,7 +227,8 @@ void FssmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcep
   // As SmcLaw's, with a copy of the peak-filter state e_w advanced by the predicted e_1.
   ew_ahead_ = ew_;
   predict_ahead_smc(
-      est_, notch_, in, out, p_.smc.input_limit, [this](double e1, double e2) { return control(ew_ahead_, e1, e2); },
+      est_, notch_, in, out, p_.smc.input_limit,
+      [this](double e1, double e2) { return control(ew_ahead_, e1, e2); },
       [this](double e1) {
         if (n_planned_e1_ < kMaxAhead) planned_e1_[n_planned_e1_++] = e1;
         advance_filter(ew_ahead_, e1);

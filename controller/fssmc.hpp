@@ -13,14 +13,15 @@
 //   Ht At E = C_w (A_w e_w + B_w e_1) + D_w (e_1 + T e_2) + h2 e_2.
 // With no peaks (Q_f = 1) this is exactly SmcLaw.
 //
-// Configure time: the sliding-surface check of eq. (32) (controller/sliding_surface_check.hpp) and the
-// boundary-layer pole; an unstable design is refused with the roots and parameters in the message.
+// Configure time: the sliding-surface check of eq. (32) (controller/sliding_surface_check.hpp) and
+// the boundary-layer pole; an unstable design is refused with the roots and parameters in the
+// message.
 //
-// Adaptive variant (beyond the paper, `adaptive:` key): a PeakIdentifier runs on the PES every sample;
-// every retune_interval_s, if all its stages have settled and an estimate moved by more than
-// retune_threshold_hz from the filter's current peaks, a candidate filter is designed, the surface
-// check (32) and the boundary-layer check are re-run, and only a stable candidate replaces the filter
-// (the filter state e_w is kept). All of this is allocation-free.
+// Adaptive variant (beyond the paper, `adaptive:` key): a PeakIdentifier runs on the PES every
+// sample; every retune_interval_s, if all its stages have settled and an estimate moved by more
+// than retune_threshold_hz from the filter's current peaks, a candidate filter is designed, the
+// surface check (32) and the boundary-layer check are re-run, and only a stable candidate replaces
+// the filter (the filter state e_w is kept). All of this is allocation-free.
 #include <array>
 #include <optional>
 #include <vector>
@@ -34,21 +35,21 @@ namespace hddservo::controller {
 
 struct FssmcAdaptiveParams {
   PeakIdentifierParams identifier;
-  double retune_interval_s = 0.02;    // [s]
-  double retune_threshold_hz = 5.0;   // [Hz]
+  double retune_interval_s = 0.02;   // [s]
+  double retune_threshold_hz = 5.0;  // [Hz]
 };
 
 struct FssmcParams {
   SmcParams smc;
-  std::vector<PeakSpec> peaks;        // may be empty (then SMC, or the adaptive start)
-  double a = 0.03, b = 3.0;           // peak_filter a, b (every peak; the adaptive retunes use them too)
-  double phase_deg = 0.0;             // peak_filter phase_deg (peak_filter.hpp; 0 is the paper's (20))
-  bool prewarp = false;               // not in the paper: see peak_filter.hpp
+  std::vector<PeakSpec> peaks;  // may be empty (then SMC, or the adaptive start)
+  double a = 0.03, b = 3.0;     // peak_filter a, b (every peak; the adaptive retunes use them too)
+  double phase_deg = 0.0;       // peak_filter phase_deg (peak_filter.hpp; 0 is the paper's (20))
+  bool prewarp = false;         // not in the paper: see peak_filter.hpp
   std::optional<FssmcAdaptiveParams> adaptive;
 };
 
-// SMC keys plus peak_filter: {a, b, peaks_hz: [...], prewarp} and optional adaptive: {identifier keys,
-// retune_interval_s, retune_threshold_hz}; the adaptive peaks use peak_filter's a and b.
+// SMC keys plus peak_filter: {a, b, peaks_hz: [...], prewarp} and optional adaptive: {identifier
+// keys, retune_interval_s, retune_threshold_hz}; the adaptive peaks use peak_filter's a and b.
 FssmcParams load_fssmc_params(const Config& c, const PlantInfo& plant);
 
 struct RetuneEvent {
@@ -80,9 +81,9 @@ class FssmcLaw final : public ControlLaw {
   double HB() const { return hb_; }
   double band() const;  // Delta of eq. (11) [track]
   const FssmcParams& params() const { return p_; }
-  // Eigenvalues of the nominal closed loop E(k+1) = (At - Bt (Ht Bt)^{-1} (Ht At - rho_bl Ht)) E(k) with the
-  // sat in its linear region, rho_bl = 1 - qT - (eps T + beta)/phi: the boundary-layer pole plus the
-  // roots of (32) (configure-time analysis; allocates).
+  // Eigenvalues of the nominal closed loop E(k+1) = (At - Bt (Ht Bt)^{-1} (Ht At - rho_bl Ht)) E(k)
+  // with the sat in its linear region, rho_bl = 1 - qT - (eps T + beta)/phi: the boundary-layer
+  // pole plus the roots of (32) (configure-time analysis; allocates).
   Eigen::VectorXcd nominal_closed_loop_poles() const;
 
   // Adaptive variant: the identifier and the retune log (first kMaxRetuneLog events).
@@ -99,7 +100,8 @@ class FssmcLaw final : public ControlLaw {
  private:
   void set_filter(const PeakFilter& f) noexcept;
   void try_retune(int64_t seq) noexcept;
-  // A non-finite u_k: u = 0 out, the state reset at the measurement, `diverged` (the node counts it).
+  // A non-finite u_k: u = 0 out, the state reset at the measurement, `diverged` (the node counts
+  // it).
   UpdateStatus restart(const ControlInput& in, ControlOutput& out) noexcept;
 
   FssmcParams p_;
@@ -108,8 +110,9 @@ class FssmcLaw final : public ControlLaw {
   NotchChain notch_;
   PeakFilter filter_, candidate_;
   Vec ew_, ew_ahead_;
-  // The predicted e_1 of the samples after the last answer (predict_ahead), for a gap: the peak filter is
-  // stepped once per sample, with these, so it keeps its phase through an overrun (update()).
+  // The predicted e_1 of the samples after the last answer (predict_ahead), for a gap: the peak
+  // filter is stepped once per sample, with these, so it keeps its phase through an overrun
+  // (update()).
   double planned_e1_[kMaxAhead] = {};
   int n_planned_e1_ = 0;
   double hb_ = 0.0, beta_ = 0.0;

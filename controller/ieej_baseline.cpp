@@ -16,13 +16,15 @@ IeejBaselineParams load_ieej_baseline(const Config& c, const PlantInfo& plant) {
   if (p.compensator.den.empty() || p.compensator.den.front() == 0.0)
     c.fail("denominator", "expected a non-empty list with a non-zero leading coefficient");
   if (p.compensator.num.empty() || p.compensator.num.size() > p.compensator.den.size())
-    c.fail("numerator", "expected a proper compensator (no more coefficients than the denominator)");
+    c.fail("numerator",
+           "expected a proper compensator (no more coefficients than the denominator)");
   p.use_feedforward = c.boolean("use_feedforward", true);
   p.notches = load_notch_list(c, p.sample_time_s, p.substeps);
   return p;
 }
 
-IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p, const DiscreteStateSpace* sub_sample_plant)
+IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p,
+                                 const DiscreteStateSpace* sub_sample_plant)
     : p_(p),
       compensator_(realize(p.compensator, p.sample_time_s)),
       notches_(p.notches, p.sample_time_s / p.substeps) {
@@ -49,7 +51,8 @@ IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p, const DiscreteStat
     Eigen::FullPivLU<Eigen::MatrixXd> lu(I_A);
     lu.setThreshold(1e-10);
     if (lu.isInvertible()) {
-      const double dc = Eigen::RowVectorXd(plant.C).dot(lu.solve(Eigen::VectorXd(plant.B))) + plant.D;
+      const double dc =
+          Eigen::RowVectorXd(plant.C).dot(lu.solve(Eigen::VectorXd(plant.B))) + plant.D;
       if (std::isfinite(dc) && dc != 0.0) holding_per_track_ = 1.0 / dc;
     }
   }
@@ -58,10 +61,10 @@ IeejBaselineLaw::IeejBaselineLaw(const IeejBaselineParams& p, const DiscreteStat
 }
 
 void IeejBaselineLaw::reset(double position) {
-  // The plant at rest at `position` needs the holding current u_h = p / P(0) at the notches' output. With
-  // e = 0 held the compensator outputs its integrator's c0 and the notches, at rest, N(1) c0: so c0 =
-  // u_h / N(1) (the benchmark's given notches have N(1) = 0.99994, not 1; a notch at DC, N(1) = 0, cannot
-  // pass a holding current and is left at u_h).
+  // The plant at rest at `position` needs the holding current u_h = p / P(0) at the notches'
+  // output. With e = 0 held the compensator outputs its integrator's c0 and the notches, at rest,
+  // N(1) c0: so c0 = u_h / N(1) (the benchmark's given notches have N(1) = 0.99994, not 1; a notch
+  // at DC, N(1) = 0, cannot pass a holding current and is left at u_h).
   const double u_hold = holding_per_track_ * position;
   const double c0 = std::abs(notch_dc_gain_) > 1e-12 ? u_hold / notch_dc_gain_ : u_hold;
   xc_ = compensator_rest_unit_ * c0;
@@ -90,7 +93,8 @@ UpdateStatus IeejBaselineLaw::update(const ControlInput& in, ControlOutput& out)
 
 Eigen::MatrixXd multirate_closed_loop(const DiscreteStateSpace& K, const DiscreteStateSpace& N,
                                       const DiscreteStateSpace& P, int n_u) {
-  if (P.D != 0.0) throw std::invalid_argument("multirate_closed_loop: the sampled plant must have D = 0");
+  if (P.D != 0.0)
+    throw std::invalid_argument("multirate_closed_loop: the sampled plant must have D = 0");
   if (n_u < 1) throw std::invalid_argument("multirate_closed_loop: substeps must be >= 1");
   const int np = P.order(), nc = K.order(), nn = N.order();
   const int nw = np + nn, nz = np + nc + nn;

@@ -1,24 +1,25 @@
 // The control-law factory: one line per `law:` value of a controller YAML.
-#include "controller/ieej_baseline.hpp"
 #include "controller/cnf.hpp"
+#include "controller/fssmc.hpp"
+#include "controller/ieej_baseline.hpp"
 #include "controller/law.hpp"
 #include "controller/law_plugin.hpp"
-#include "controller/ptos.hpp"
 #include "controller/pd_lead.hpp"
+#include "controller/ptos.hpp"
 #include "controller/runout_compensator.hpp"
-#include "controller/two_dof.hpp"
-#include "controller/fssmc.hpp"
 #include "controller/smc.hpp"
 #include "controller/state_space.hpp"
+#include "controller/two_dof.hpp"
 
 namespace hddservo::controller {
 
 const EnumNames<LawKind>& law_kind_names() {
-  static const EnumNames<LawKind> names{{LawKind::pd_lead, "pd_lead"}, {LawKind::ieej_baseline, "ieej_baseline"},
-                                        {LawKind::smc, "smc"},         {LawKind::fssmc, "fssmc"},
-                                        {LawKind::ptos, "ptos"},       {LawKind::cnf, "cnf"},
-                                        {LawKind::two_dof, "two_dof"}, {LawKind::state_space, "state_space"},
-                                        {LawKind::plugin, "plugin"}};
+  static const EnumNames<LawKind> names{
+      {LawKind::pd_lead, "pd_lead"}, {LawKind::ieej_baseline, "ieej_baseline"},
+      {LawKind::smc, "smc"},         {LawKind::fssmc, "fssmc"},
+      {LawKind::ptos, "ptos"},       {LawKind::cnf, "cnf"},
+      {LawKind::two_dof, "two_dof"}, {LawKind::state_space, "state_space"},
+      {LawKind::plugin, "plugin"}};
   return names;
 }
 
@@ -36,22 +37,33 @@ std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   YAML::Node rest_node = rest.node();
   rest_node.remove("runout_compensation");
   auto inner = make_feedback_law(rest, ctx);
-  const RunoutCompensationParams p = load_runout_compensation(c.at("runout_compensation"), *inner, ctx);
+  const RunoutCompensationParams p =
+      load_runout_compensation(c.at("runout_compensation"), *inner, ctx);
   return std::make_unique<RunoutCompensatedLaw>(std::move(inner), p);
 }
 
 namespace {
 std::unique_ptr<ControlLaw> make_feedback_law(const Config& c, const LawContext& ctx) {
   switch (law_kind(c)) {
-    case LawKind::pd_lead: return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx));
-    case LawKind::two_dof: return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
-    case LawKind::ieej_baseline: return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant), &ctx.model.discrete);
-    case LawKind::smc: return make_smc(c, ctx);
-    case LawKind::fssmc: return make_fssmc(c, ctx);
-    case LawKind::ptos: return std::make_unique<PtosLaw>(load_ptos(c, ctx));
-    case LawKind::cnf: return std::make_unique<CnfLaw>(load_cnf(c, ctx));
-    case LawKind::state_space: return std::make_unique<StateSpaceLaw>(load_state_space(c, ctx));
-    case LawKind::plugin: return make_plugin_law(c, ctx);
+    case LawKind::pd_lead:
+      return std::make_unique<PdLeadLaw>(load_pd_lead(c, ctx));
+    case LawKind::two_dof:
+      return std::make_unique<TwoDofLaw>(load_two_dof(c, ctx));
+    case LawKind::ieej_baseline:
+      return std::make_unique<IeejBaselineLaw>(load_ieej_baseline(c, ctx.plant),
+                                               &ctx.model.discrete);
+    case LawKind::smc:
+      return make_smc(c, ctx);
+    case LawKind::fssmc:
+      return make_fssmc(c, ctx);
+    case LawKind::ptos:
+      return std::make_unique<PtosLaw>(load_ptos(c, ctx));
+    case LawKind::cnf:
+      return std::make_unique<CnfLaw>(load_cnf(c, ctx));
+    case LawKind::state_space:
+      return std::make_unique<StateSpaceLaw>(load_state_space(c, ctx));
+    case LawKind::plugin:
+      return make_plugin_law(c, ctx);
   }
   c.fail("law", "no builder for it");
 }

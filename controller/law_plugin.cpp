@@ -9,8 +9,12 @@
 
 namespace hddservo::controller {
 
-PluginLaw::PluginLaw(std::shared_ptr<void> library, const HddservoLawPluginEntry* entry, std::string path)
-    : library_(std::move(library)), entry_(entry), path_(std::move(path)), plugin_name_(entry->name ? entry->name : "?") {
+PluginLaw::PluginLaw(std::shared_ptr<void> library, const HddservoLawPluginEntry* entry,
+                     std::string path)
+    : library_(std::move(library)),
+      entry_(entry),
+      path_(std::move(path)),
+      plugin_name_(entry->name ? entry->name : "?") {
   plugin_ = entry_->create();
 }
 
@@ -32,8 +36,8 @@ UpdateStatus PluginLaw::update(const ControlInput& in, ControlOutput& out) noexc
   p.unseen = in.unseen;
   p.predictions_wanted = in.predictions_wanted;
   out.n_ahead = 0;
-  // Count what the plugin allocates: on a thread the loop has armed, the count's growth over the call;
-  // otherwise (servo sim, tests) armed for the call alone.
+  // Count what the plugin allocates: on a thread the loop has armed, the count's growth over the
+  // call; otherwise (servo sim, tests) armed for the call alone.
   const bool armed = alloc_counter::armed_this_thread();
   const int64_t before = armed ? alloc_counter::this_thread_count() : 0;
   if (!armed) alloc_counter::arm_this_thread();
@@ -45,9 +49,12 @@ UpdateStatus PluginLaw::update(const ControlInput& in, ControlOutput& out) noexc
     ++allocating_updates_;
   }
   switch (status) {
-    case law_plugin::Status::ok: return UpdateStatus::ok;
-    case law_plugin::Status::bad_input: return UpdateStatus::bad_input;
-    case law_plugin::Status::diverged: return UpdateStatus::diverged;
+    case law_plugin::Status::ok:
+      return UpdateStatus::ok;
+    case law_plugin::Status::bad_input:
+      return UpdateStatus::bad_input;
+    case law_plugin::Status::diverged:
+      return UpdateStatus::diverged;
   }
   return UpdateStatus::diverged;
 }
@@ -60,8 +67,8 @@ std::string plugin_library_path(const Config& c) {
 
 namespace {
 
-// The library a `law: plugin` file names, loaded and checked (configure time; each refusal a ConfigError at
-// the `library` key): its handle, its entry and its path.
+// The library a `law: plugin` file names, loaded and checked (configure time; each refusal a
+// ConfigError at the `library` key): its handle, its entry and its path.
 struct LoadedPlugin {
   std::shared_ptr<void> library;
   const HddservoLawPluginEntry* entry = nullptr;
@@ -70,20 +77,23 @@ struct LoadedPlugin {
 
 LoadedPlugin load_plugin_library(const Config& c) {
   const std::string file = plugin_library_path(c);
-  if (!std::filesystem::exists(file)) c.fail("library", "no such file " + file + " (build the plugin first)");
+  if (!std::filesystem::exists(file))
+    c.fail("library", "no such file " + file + " (build the plugin first)");
   // RTLD_NOW: an unresolved symbol is refused here, not in the loop.
   void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) c.fail("library", std::string("cannot load ") + file + ": " + dlerror());
   std::shared_ptr<void> library(handle, [](void* h) { dlclose(h); });
-  auto entry_fn = reinterpret_cast<HddservoLawPluginEntryFn>(dlsym(handle, HDDSERVO_LAW_PLUGIN_ENTRY_SYMBOL));
+  auto entry_fn =
+      reinterpret_cast<HddservoLawPluginEntryFn>(dlsym(handle, HDDSERVO_LAW_PLUGIN_ENTRY_SYMBOL));
   if (entry_fn == nullptr)
     c.fail("library", file + " has no symbol " HDDSERVO_LAW_PLUGIN_ENTRY_SYMBOL
-                       " (expected a law plugin: HDDSERVO_LAW_PLUGIN(Class, \"name\") of controller/law_plugin_api.hpp)");
+                             " (expected a law plugin: HDDSERVO_LAW_PLUGIN(Class, \"name\") of "
+                             "controller/law_plugin_api.hpp)");
   const HddservoLawPluginEntry* entry = entry_fn();
   if (entry == nullptr || entry->api_version != HDDSERVO_LAW_PLUGIN_API_VERSION)
     c.fail("library", file + " is built against law plugin interface version " +
-                          (entry ? std::to_string(entry->api_version) : std::string("?")) + ", expected version " +
-                          std::to_string(HDDSERVO_LAW_PLUGIN_API_VERSION) +
+                          (entry ? std::to_string(entry->api_version) : std::string("?")) +
+                          ", expected version " + std::to_string(HDDSERVO_LAW_PLUGIN_API_VERSION) +
                           " (rebuild it against this tree's controller/law_plugin_api.hpp)");
   if (entry->create == nullptr || entry->destroy == nullptr || entry->name == nullptr)
     c.fail("library", file + ": its entry has no name, create or destroy");
@@ -147,7 +157,9 @@ std::unique_ptr<ControlLaw> make_plugin_law(const Config& c, const LawContext& c
   } catch (const std::exception& e) {
     error = std::string("configure threw: ") + e.what();
   }
-  if (!error.empty()) c.fail(c.has("params") ? "params" : "library", "plugin " + std::string(entry->name) + " (" + file + "): " + error);
+  if (!error.empty())
+    c.fail(c.has("params") ? "params" : "library",
+           "plugin " + std::string(entry->name) + " (" + file + "): " + error);
   law->reset(0.0);
   return law;
 }

@@ -1,25 +1,30 @@
 #pragma once
-// The interface of a control law built as a shared library (`law: plugin`, controller/law_plugin.hpp),
-// version HDDSERVO_LAW_PLUGIN_API_VERSION. A plugin includes this header only (and, through it,
-// common/loop_signals.hpp and common/reference.hpp: plain structs); it needs neither yaml-cpp nor Eigen.
+// The interface of a control law built as a shared library (`law: plugin`,
+// controller/law_plugin.hpp), version HDDSERVO_LAW_PLUGIN_API_VERSION. A plugin includes this
+// header only (and, through it, common/loop_signals.hpp and common/reference.hpp: plain structs);
+// it needs neither yaml-cpp nor Eigen.
 //
 // A plugin is a class derived from LawPlugin, exported once with
 //   HDDSERVO_LAW_PLUGIN(MyLaw, "my_law")
-// which defines the C entry point `hddservo_law_plugin_entry`: it returns a LawPluginEntry holding the
-// interface version the plugin was compiled against, its name and its factory. The host (the controller
-// process and `servo sim`) dlopens the library once at configure time, refuses a missing entry point or
-// another version before anything starts (exit 2, naming the file and what it expected), then calls:
-//   configure(params, context)  once: check the `params:` block, design, size every buffer; return "" or the
+// which defines the C entry point `hddservo_law_plugin_entry`: it returns a LawPluginEntry holding
+// the interface version the plugin was compiled against, its name and its factory. The host (the
+// controller process and `servo sim`) dlopens the library once at configure time, refuses a missing
+// entry point or another version before anything starts (exit 2, naming the file and what it
+// expected), then calls:
+//   configure(params, context)  once: check the `params:` block, design, size every buffer; return
+//   "" or the
 //                               error (the host prefixes the law file, line and key);
 //   reset(position)             the head at rest at `position` [output unit];
-//   update(in, out)             one sample, real time: no allocation, lock, log, I/O or throw. Fill out.u[0..n_u)
-//                               [input unit], and, to ride missed deadlines, out.u_ahead[0..n_ahead) with the
-//                               answers predicted for the next samples (law.hpp, ControlOutput).
-// The host counts the heap allocations made inside update() (common/rt_loop.hpp's alloc_counter): any
-// fails the run, naming the plugin.
+//   update(in, out)             one sample, real time: no allocation, lock, log, I/O or throw. Fill
+//   out.u[0..n_u)
+//                               [input unit], and, to ride missed deadlines,
+//                               out.u_ahead[0..n_ahead) with the answers predicted for the next
+//                               samples (law.hpp, ControlOutput).
+// The host counts the heap allocations made inside update() (common/rt_loop.hpp's alloc_counter):
+// any fails the run, naming the plugin.
 //
-// The version changes whenever a struct or a virtual function here changes; a plugin built against another
-// version must be rebuilt.
+// The version changes whenever a struct or a virtual function here changes; a plugin built against
+// another version must be rebuilt.
 #include <cstdint>
 #include <string>
 
@@ -38,14 +43,14 @@ using hddservo::Reference;
 
 // The sample's inputs, as the built-in laws get them (controller/law.hpp, ControlInput).
 struct Input {
-  int64_t seq = 0;             // sample index k
-  double measured = 0.0;       // y_k [output unit]
-  Reference reference;         // r_k (the last one held if reference_missing)
+  int64_t seq = 0;        // sample index k
+  double measured = 0.0;  // y_k [output unit]
+  Reference reference;    // r_k (the last one held if reference_missing)
   bool reference_missing = false;
   const Reference* ahead = nullptr;  // r_{k+1} .. r_{k+ahead_count}, for predictions
   int ahead_count = 0;
-  int64_t skipped = 0;         // samples skipped since the previous update (a stalled controller)
-  int64_t unseen = 0;          // of those, the ones no position arrived for (the plant overran)
+  int64_t skipped = 0;  // samples skipped since the previous update (a stalled controller)
+  int64_t unseen = 0;   // of those, the ones no position arrived for (the plant overran)
   bool predictions_wanted = true;
 };
 
@@ -53,10 +58,11 @@ enum class Status : int8_t { ok = 0, bad_input = 1, diverged = 2 };
 
 // What the plant tells a law at configure time (common/plant_design.hpp, PlantInfo).
 struct Context {
-  double sample_time_s = 0.0;           // T [s]: update() runs once per T
-  int substeps = 1;                     // n_u: out.n_u sub-sample inputs per sample, at T / n_u
-  double input_limit = 0.0;             // the amplifier's |u| limit [input unit]; 0: none
-  double acceleration_constant = 0.0;   // the plant's rigid body [output unit / (s^2 input unit)]; 0: not one
+  double sample_time_s = 0.0;  // T [s]: update() runs once per T
+  int substeps = 1;            // n_u: out.n_u sub-sample inputs per sample, at T / n_u
+  double input_limit = 0.0;    // the amplifier's |u| limit [input unit]; 0: none
+  double acceleration_constant =
+      0.0;  // the plant's rigid body [output unit / (s^2 input unit)]; 0: not one
   const char* input_unit = "A";
   const char* output_unit = "track";
 };
@@ -81,7 +87,8 @@ struct Params {
 class LawPlugin {
  public:
   virtual ~LawPlugin() = default;
-  // "" when the parameters are good and the law is designed; else what is wrong, naming the parameter.
+  // "" when the parameters are good and the law is designed; else what is wrong, naming the
+  // parameter.
   virtual std::string configure(const Params& params, const Context& context) = 0;
   virtual void reset(double position) = 0;
   virtual Status update(const Input& in, ControlOutput& out) noexcept = 0;
@@ -101,10 +108,12 @@ typedef const HddservoLawPluginEntry* (*HddservoLawPluginEntryFn)();
 }
 #define HDDSERVO_LAW_PLUGIN_ENTRY_SYMBOL "hddservo_law_plugin_entry"
 
-#define HDDSERVO_LAW_PLUGIN(Class, Name)                                                                     \
-  extern "C" __attribute__((visibility("default"))) const HddservoLawPluginEntry* hddservo_law_plugin_entry() { \
-    static const HddservoLawPluginEntry entry{                                                                  \
-        HDDSERVO_LAW_PLUGIN_API_VERSION, Name, []() -> hddservo::law_plugin::LawPlugin* { return new Class(); }, \
-        [](hddservo::law_plugin::LawPlugin* p) { delete p; }};                                                  \
-    return &entry;                                                                                              \
+#define HDDSERVO_LAW_PLUGIN(Class, Name)                                          \
+  extern "C" __attribute__((visibility("default"))) const HddservoLawPluginEntry* \
+  hddservo_law_plugin_entry() {                                                   \
+    static const HddservoLawPluginEntry entry{                                    \
+        HDDSERVO_LAW_PLUGIN_API_VERSION, Name,                                    \
+        []() -> hddservo::law_plugin::LawPlugin* { return new Class(); },         \
+        [](hddservo::law_plugin::LawPlugin* p) { delete p; }};                    \
+    return &entry;                                                                \
   }

@@ -56,12 +56,14 @@ LiftedChain lift_chain(const DiscreteStateSpace& chain, int substeps) {
 // [e_w; xbar_1; xbar_2] (peak-filter state, the estimator's prediction for this sample):
 //   xhat_1 = (1 - l1) xbar_1 + l1 y,  xhat_2 = xbar_2 - l2 xbar_1 + l2 y        (correction)
 //   c = g_w e_w + g_1 y + g_2 xhat_2                                           (eq. (8), linear)
-//   e_w' = A_w e_w + B_w y,  xbar_1' = xhat_1 + T xhat_2 + B_1 c,  xbar_2' = xhat_2 + B_2 c   (prediction)
+//   e_w' = A_w e_w + B_w y,  xbar_1' = xhat_1 + T xhat_2 + B_1 c,  xbar_2' = xhat_2 + B_2 c
+//   (prediction)
 // with rho = 1 - qT - (eps T + beta) / phi, u = (rho s - Ht At E) / (Ht Bt) and
-//   s = C_w e_w + D_w e_1 + h2 e_2,  Ht At E = C_w (A_w e_w + B_w e_1) + D_w (e_1 + T e_2) + h2 e_2:
-//   g_w = C_w (rho I - A_w) / HB,  g_1 = (rho D_w - C_w B_w - D_w) / HB,  g_2 = (rho h2 - D_w T - h2) / HB.
-LinearLawModel smc_family(const SmcParams& p, double beta, double hb, const DiscreteStateSpace& filter,
-                          const std::string& name) {
+//   s = C_w e_w + D_w e_1 + h2 e_2,  Ht At E = C_w (A_w e_w + B_w e_1) + D_w (e_1 + T e_2) + h2
+//   e_2: g_w = C_w (rho I - A_w) / HB,  g_1 = (rho D_w - C_w B_w - D_w) / HB,  g_2 = (rho h2 - D_w
+//   T - h2) / HB.
+LinearLawModel smc_family(const SmcParams& p, double beta, double hb,
+                          const DiscreteStateSpace& filter, const std::string& name) {
   const NominalErrorModel m(p);
   const double T = p.sample_time_s;
   const double rho = 1.0 - p.q * T - (p.epsilon * T + beta) / p.phi;
@@ -70,11 +72,13 @@ LinearLawModel smc_family(const SmcParams& p, double beta, double hb, const Disc
   const VectorXd Bw = filter.B;
   const RowVectorXd Cw = filter.C;
   const double Dw = filter.D;
-  const RowVectorXd g_w = o > 0 ? RowVectorXd((Cw * (rho * MatrixXd::Identity(o, o) - Aw)) / hb) : RowVectorXd(0);
+  const RowVectorXd g_w =
+      o > 0 ? RowVectorXd((Cw * (rho * MatrixXd::Identity(o, o) - Aw)) / hb) : RowVectorXd(0);
   const double g_1 = (rho * Dw - (o > 0 ? Cw.dot(Bw) : 0.0) - Dw) / hb;
   const double g_2 = (rho * p.h2 - Dw * T - p.h2) / hb;
   const int n = o + 2;
-  RowVectorXd pos_c = RowVectorXd::Zero(n), vel_c = RowVectorXd::Zero(n), c_row = RowVectorXd::Zero(n);
+  RowVectorXd pos_c = RowVectorXd::Zero(n), vel_c = RowVectorXd::Zero(n),
+              c_row = RowVectorXd::Zero(n);
   pos_c(o) = 1.0 - m.l1;
   vel_c(o) = -m.l2;
   vel_c(o + 1) = 1.0;
@@ -96,20 +100,25 @@ LinearLawModel smc_family(const SmcParams& p, double beta, double hb, const Disc
   LinearLawModel law = lift_with_chain(A, B, c_row, c_d, notches.state_space(), p.substeps, T);
   law.law = name;
   char buf[160];
-  std::snprintf(buf, sizeof buf, "inside the boundary layer |s| <= phi = %g (sat(s/phi) = s/phi), no saturation",
+  std::snprintf(buf, sizeof buf,
+                "inside the boundary layer |s| <= phi = %g (sat(s/phi) = s/phi), no saturation",
                 p.phi);
   law.validity = buf;
   return law;
 }
 
 // pd_lead.hpp with r = 0 (e = -y), state [e_{k-1}; d_{k-1}; i_{k-1}], a = exp(-2 pi f_d T):
-//   d_k = a d_{k-1} + (1 - a)(e_k - e_{k-1}) / T,  i_k = i_{k-1} + T e_k,  u = kp e_k + kd d_k + ki i_k.
+//   d_k = a d_{k-1} + (1 - a)(e_k - e_{k-1}) / T,  i_k = i_{k-1} + T e_k,  u = kp e_k + kd d_k + ki
+//   i_k.
 LinearLawModel pd_lead_model(const PdLeadLaw& law) {
   const PdLeadParams& p = law.params();
   const double T = p.sample_time_s;
-  const double a = p.derivative_filter_hz > 0.0 ? std::exp(-2.0 * std::numbers::pi * p.derivative_filter_hz * T) : 0.0;
+  const double a = p.derivative_filter_hz > 0.0
+                       ? std::exp(-2.0 * std::numbers::pi * p.derivative_filter_hz * T)
+                       : 0.0;
   const double g = (1.0 - a) / T;
-  // Without an integral gain the integral state is outside the loop (an unobservable pole at z = 1): left out.
+  // Without an integral gain the integral state is outside the loop (an unobservable pole at z =
+  // 1): left out.
   const int n = p.ki != 0.0 ? 3 : 2;
   MatrixXd A = MatrixXd::Zero(n, n);
   A(1, 0) = -g;
@@ -138,7 +147,8 @@ LinearLawModel pd_lead_model(const PdLeadLaw& law) {
 // ieej_baseline.hpp with r = 0: c = C(z) e, e = -y, then the notch chain at Tu.
 LinearLawModel ieej_model(const IeejBaselineLaw& law) {
   const DiscreteStateSpace& k = law.compensator();
-  const int substeps = static_cast<int>(std::lround(k.sample_time_s / law.notches().state_space().sample_time_s));
+  const int substeps =
+      static_cast<int>(std::lround(k.sample_time_s / law.notches().state_space().sample_time_s));
   LinearLawModel m = lift_with_chain(MatrixXd(k.A), -VectorXd(k.B), RowVectorXd(k.C), -k.D,
                                      law.notches().state_space(), substeps, k.sample_time_s);
   m.law = law.name();
@@ -146,8 +156,8 @@ LinearLawModel ieej_model(const IeejBaselineLaw& law) {
   return m;
 }
 
-// two_dof.hpp's feedback with r = 0 and no saturation, state [xbar; w] (the estimator's prediction for
-// this sample, the input notch chain's state):
+// two_dof.hpp's feedback with r = 0 and no saturation, state [xbar; w] (the estimator's prediction
+// for this sample, the input notch chain's state):
 //   xhat = (I - L C) xbar + L y,  f = -K xhat,  u_j = Cw_j w + G_j f,  w' = A_n^{n_u} w + H f,
 //   xbar' = A^{n_u} xhat + sum_j A^{n_u-1-j} B u_j.
 LinearLawModel two_dof_model(const TwoDofLaw& law) {
@@ -188,15 +198,17 @@ LinearLawModel two_dof_model(const TwoDofLaw& law) {
 }
 
 // state_space.hpp with r = 0 and no feed-forward: its inputs are error = -y, reference = 0,
-// measurement = y, feedforward = 0, so B_y = B s and D_y = D s with s_j = -1, 0, 1, 0. One output: held and
-// notched like ieej_baseline (lift_with_chain). One output per sub-sample, state [x; w] (w the notch
-// chain's state at Tu), sub-sample i: v_i = C_i x + D_{y,i} y, u_i = C_n w_i + D_n v_i,
+// measurement = y, feedforward = 0, so B_y = B s and D_y = D s with s_j = -1, 0, 1, 0. One output:
+// held and notched like ieej_baseline (lift_with_chain). One output per sub-sample, state [x; w] (w
+// the notch chain's state at Tu), sub-sample i: v_i = C_i x + D_{y,i} y, u_i = C_n w_i + D_n v_i,
 // w_{i+1} = A_n w_i + B_n v_i, w' = w_{n_u}, x' = A x + B_y y.
 LinearLawModel state_space_model(const StateSpaceLaw& law) {
   const StateSpaceParams& p = law.params();
   VectorXd s = VectorXd::Zero(static_cast<long>(p.inputs.size()));
   for (size_t j = 0; j < p.inputs.size(); ++j)
-    s(static_cast<long>(j)) = p.inputs[j] == StateSpaceSignal::error ? -1.0 : p.inputs[j] == StateSpaceSignal::measurement ? 1.0 : 0.0;
+    s(static_cast<long>(j)) = p.inputs[j] == StateSpaceSignal::error         ? -1.0
+                              : p.inputs[j] == StateSpaceSignal::measurement ? 1.0
+                                                                             : 0.0;
   const MatrixXd A = p.A;
   const VectorXd By = MatrixXd(p.B) * s;
   const MatrixXd C = p.C;
@@ -242,7 +254,8 @@ LinearLawModel state_space_model(const StateSpaceLaw& law) {
 }  // namespace
 
 LinearLawModel lift_with_chain(const MatrixXd& A, const VectorXd& B, const RowVectorXd& C, double D,
-                               const DiscreteStateSpace& chain, int substeps, double sample_time_s) {
+                               const DiscreteStateSpace& chain, int substeps,
+                               double sample_time_s) {
   if (substeps < 1) throw std::invalid_argument("lift_with_chain: substeps must be >= 1");
   const LiftedChain ch = lift_chain(chain, substeps);
   const int nx = static_cast<int>(A.rows()), nn = static_cast<int>(ch.An.rows()), n = nx + nn;
@@ -273,21 +286,26 @@ std::optional<LinearLawModel> linear_law_model(const ControlLaw& law, std::strin
   if (const auto* l = dynamic_cast<const PdLeadLaw*>(&law)) return pd_lead_model(*l);
   if (const auto* l = dynamic_cast<const IeejBaselineLaw*>(&law)) return ieej_model(*l);
   if (const auto* l = dynamic_cast<const SmcLaw*>(&law))
-    return smc_family(l->params(), l->beta(), l->HB(), DiscreteStateSpace{Mat::Zero(0, 0), Vec::Zero(0), RowVec::Zero(0), 1.0, 0.0},
+    return smc_family(l->params(), l->beta(), l->HB(),
+                      DiscreteStateSpace{Mat::Zero(0, 0), Vec::Zero(0), RowVec::Zero(0), 1.0, 0.0},
                       l->name());
   if (const auto* l = dynamic_cast<const FssmcLaw*>(&law)) {
-    LinearLawModel m = smc_family(l->params().smc, l->beta(), l->HB(), l->filter().realization(), l->name());
-    if (l->params().adaptive) m.validity += "; the adaptive law's filter as configured (before any retune)";
+    LinearLawModel m =
+        smc_family(l->params().smc, l->beta(), l->HB(), l->filter().realization(), l->name());
+    if (l->params().adaptive)
+      m.validity += "; the adaptive law's filter as configured (before any retune)";
     return m;
   }
   if (const auto* l = dynamic_cast<const TwoDofLaw*>(&law)) return two_dof_model(*l);
   if (const auto* l = dynamic_cast<const StateSpaceLaw*>(&law)) return state_space_model(*l);
-  if (why_not != nullptr) *why_not = "law '" + law.name() + "' is nonlinear in track following (no linear loop model)";
+  if (why_not != nullptr)
+    *why_not = "law '" + law.name() + "' is nonlinear in track following (no linear loop model)";
   return std::nullopt;
 }
 
 LiftedPlant lift_plant(const DiscreteStateSpace& p, int substeps) {
-  if (p.D != 0.0) throw std::invalid_argument("lift_plant: the sampled plant must be strictly proper (D = 0)");
+  if (p.D != 0.0)
+    throw std::invalid_argument("lift_plant: the sampled plant must be strictly proper (D = 0)");
   if (substeps < 1) throw std::invalid_argument("lift_plant: substeps must be >= 1");
   const int n = p.order();
   const MatrixXd A = p.A;
@@ -305,7 +323,8 @@ LiftedPlant lift_plant(const DiscreteStateSpace& p, int substeps) {
   return l;
 }
 
-std::complex<double> open_loop(const LiftedPlant& plant, const LinearLawModel& law, double frequency_hz) {
+std::complex<double> open_loop(const LiftedPlant& plant, const LinearLawModel& law,
+                               double frequency_hz) {
   const double T = plant.sample_time_s;
   const cd z = std::polar(1.0, 2.0 * std::numbers::pi * frequency_hz * T);
   const int np = static_cast<int>(plant.A.rows()), nc = static_cast<int>(law.A.rows());
@@ -319,7 +338,8 @@ std::complex<double> open_loop(const LiftedPlant& plant, const LinearLawModel& l
   return -(P * K)(0);
 }
 
-std::complex<double> process_sensitivity(const LiftedPlant& plant, const LinearLawModel& law, double frequency_hz) {
+std::complex<double> process_sensitivity(const LiftedPlant& plant, const LinearLawModel& law,
+                                         double frequency_hz) {
   const cd z = std::polar(1.0, 2.0 * std::numbers::pi * frequency_hz * plant.sample_time_s);
   const int np = static_cast<int>(plant.A.rows());
   const Eigen::MatrixXcd Zp = z * Eigen::MatrixXcd::Identity(np, np) - plant.A.cast<cd>();
@@ -328,7 +348,8 @@ std::complex<double> process_sensitivity(const LiftedPlant& plant, const LinearL
   return p_ff / (1.0 + open_loop(plant, law, frequency_hz));
 }
 
-Eigen::MatrixXcd closed_loop_matrix(const LiftedPlant& plant, const LinearLawModel& law, std::complex<double> gain) {
+Eigen::MatrixXcd closed_loop_matrix(const LiftedPlant& plant, const LinearLawModel& law,
+                                    std::complex<double> gain) {
   const int np = static_cast<int>(plant.A.rows()), nc = static_cast<int>(law.A.rows());
   Eigen::MatrixXcd phi(np + nc, np + nc);
   const Eigen::MatrixXcd Bl = plant.B.cast<cd>();
@@ -389,12 +410,13 @@ std::vector<double> log_grid(double lo, double hi, int n) {
 
 }  // namespace
 
-LoopAnalysis analyze_loop(const LiftedPlant& plant, const LinearLawModel& law, int points, double f_lo_hz,
-                          int search_points) {
+LoopAnalysis analyze_loop(const LiftedPlant& plant, const LinearLawModel& law, int points,
+                          double f_lo_hz, int search_points) {
   const double T = plant.sample_time_s;
   if (std::abs(law.sample_time_s / T - 1.0) > 1e-9)
-    throw std::invalid_argument("analyze_loop: the law runs at " + std::to_string(law.sample_time_s) +
-                                " s, the lifted plant at " + std::to_string(T) + " s");
+    throw std::invalid_argument("analyze_loop: the law runs at " +
+                                std::to_string(law.sample_time_s) + " s, the lifted plant at " +
+                                std::to_string(T) + " s");
   if (law.C.cols() != law.A.rows() || plant.B.cols() != law.substeps())
     throw std::invalid_argument("analyze_loop: law and plant disagree on the sub-steps per sample");
   const double nyquist = 0.5 / T;
@@ -438,9 +460,11 @@ LoopAnalysis analyze_loop(const LiftedPlant& plant, const LinearLawModel& law, i
         m.phase_margin_hz = f;
       }
     }
-    // A phase crossover: L real and negative. At Nyquist (z = -1) L is real, so the last point counts too.
+    // A phase crossover: L real and negative. At Nyquist (z = -1) L is real, so the last point
+    // counts too.
     const bool last = i + 2 == search_points;
-    const bool straddles = (l[i].imag() < 0.0) != (l[i + 1].imag() < 0.0) && l[i].real() < 0.0 && l[i + 1].real() < 0.0;
+    const bool straddles = (l[i].imag() < 0.0) != (l[i + 1].imag() < 0.0) && l[i].real() < 0.0 &&
+                           l[i + 1].real() < 0.0;
     if (straddles || (last && L(nyquist).real() < 0.0)) {
       const double f = straddles ? std::pow(10.0, bisect(imag_part, x[i], x[i + 1])) : nyquist;
       const double gm = -20.0 * std::log10(std::abs(L(f)));
@@ -470,7 +494,8 @@ LoopAnalysis analyze_loop(const LiftedPlant& plant, const LinearLawModel& law, i
     db = 20.0 * std::log10(value);
   };
   peak([](cd v) { return 1.0 / std::abs(1.0 + v); }, m.peak_sensitivity_db, m.peak_sensitivity_hz);
-  peak([](cd v) { return std::abs(v / (1.0 + v)); }, m.peak_complementary_db, m.peak_complementary_hz);
+  peak([](cd v) { return std::abs(v / (1.0 + v)); }, m.peak_complementary_db,
+       m.peak_complementary_hz);
   return a;
 }
 

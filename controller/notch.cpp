@@ -12,7 +12,8 @@ TransferFunction design_notch(const NotchSpec& spec, double T) {
   const double nyquist = 0.5 / T;
   if (!(spec.frequency_hz > 0.0) || !(spec.frequency_hz < nyquist))
     throw std::invalid_argument("notch: frequency " + std::to_string(spec.frequency_hz) +
-                                " Hz must lie in (0, Nyquist = " + std::to_string(nyquist) + " Hz)");
+                                " Hz must lie in (0, Nyquist = " + std::to_string(nyquist) +
+                                " Hz)");
   if (!(spec.depth_db > 0.0)) throw std::invalid_argument("notch: depth_db must be > 0");
   if (!(spec.width_hz > 0.0)) throw std::invalid_argument("notch: width_hz must be > 0");
   const double w = 2.0 * std::numbers::pi * spec.frequency_hz;
@@ -53,8 +54,8 @@ NotchChain::NotchChain(const std::vector<NotchSpec>& specs, double T) : specs_(s
     if (spec.given) {
       if (std::abs(spec.given->sample_time_s / T - 1.0) > 1e-9)
         throw std::invalid_argument("notch chain: section " + spec.name + " is given at " +
-                                    std::to_string(spec.given->sample_time_s) + " s, the chain runs at " +
-                                    std::to_string(T) + " s");
+                                    std::to_string(spec.given->sample_time_s) +
+                                    " s, the chain runs at " + std::to_string(T) + " s");
       section_models_.push_back(*spec.given);
       section_models_.back().sample_time_s = T;
       designed_.push_back(false);
@@ -112,30 +113,37 @@ NotchSpec load_given_section(const Config& c, double run_at_s) {
   s.name = c.string("name", "");
   const double ts = c.number("sample_time_s", Range::positive());
   if (std::abs(ts / run_at_s - 1.0) > 1e-9)
-    c.fail("sample_time_s", "expected the rate the filters run at, Tu = " + std::to_string(run_at_s) +
-                                " s (the plant's sample time / control_substeps), got " + std::to_string(ts) + " s");
+    c.fail("sample_time_s",
+           "expected the rate the filters run at, Tu = " + std::to_string(run_at_s) +
+               " s (the plant's sample time / control_substeps), got " + std::to_string(ts) + " s");
   const Config a = c.at("a");
   const size_t n = a.size();
-  if (!a.is_sequence() || n == 0 || n > 8) c.fail("a", "expected a square matrix as a list of 1 to 8 rows");
+  if (!a.is_sequence() || n == 0 || n > 8)
+    c.fail("a", "expected a square matrix as a list of 1 to 8 rows");
   DiscreteStateSpace ss;
   ss.sample_time_s = ts;
   ss.A = Mat::Zero(n, n);
   for (size_t i = 0; i < n; ++i) {
     const Config row = a.at(i);
     if (!row.is_sequence() || row.size() != n)
-      row.fail("expected a row of " + std::to_string(n) + " numbers (a is " + std::to_string(n) + " x " +
-               std::to_string(n) + ")");
+      row.fail("expected a row of " + std::to_string(n) + " numbers (a is " + std::to_string(n) +
+               " x " + std::to_string(n) + ")");
     for (size_t j = 0; j < n; ++j) ss.A(i, j) = row.at(j).as_number();
   }
   const std::vector<double> b = c.numbers("b"), cr = c.numbers("c");
-  if (b.size() != n) c.fail("b", "expected " + std::to_string(n) + " numbers (one per row of a), got " + std::to_string(b.size()));
-  if (cr.size() != n) c.fail("c", "expected " + std::to_string(n) + " numbers (one per column of a), got " + std::to_string(cr.size()));
+  if (b.size() != n)
+    c.fail("b", "expected " + std::to_string(n) + " numbers (one per row of a), got " +
+                    std::to_string(b.size()));
+  if (cr.size() != n)
+    c.fail("c", "expected " + std::to_string(n) + " numbers (one per column of a), got " +
+                    std::to_string(cr.size()));
   ss.B = Vec::Zero(n);
   ss.C = RowVec::Zero(n);
   for (size_t i = 0; i < n; ++i) ss.B(i) = b[i], ss.C(i) = cr[i];
   ss.D = c.number("d");
   const double radius = Eigen::MatrixXd(ss.A).eigenvalues().cwiseAbs().maxCoeff();
-  if (!(radius < 1.0)) c.fail("a", "the section is not stable: its largest pole has |z| = " + std::to_string(radius));
+  if (!(radius < 1.0))
+    c.fail("a", "the section is not stable: its largest pole has |z| = " + std::to_string(radius));
   s.given = ss;
   return s;
 }
@@ -157,18 +165,22 @@ std::vector<NotchSpec> load_notch_list(const Config& law, double sample_time_s, 
   const auto list = law.find("notches");
   if (!list) return out;
   if (!list->is_sequence())
-    list->fail("expected a list of {frequency_hz, depth_db, width_hz} or {sample_time_s, a, b, c, d}");
+    list->fail(
+        "expected a list of {frequency_hz, depth_db, width_hz} or {sample_time_s, a, b, c, d}");
   const double tu = sample_time_s / substeps;
   for (size_t i = 0; i < list->size(); ++i) {
     const Config item = list->at(i);
-    if (!item.is_map()) item.fail("expected a mapping {frequency_hz, depth_db, width_hz} or {sample_time_s, a, b, c, d}");
+    if (!item.is_map())
+      item.fail(
+          "expected a mapping {frequency_hz, depth_db, width_hz} or {sample_time_s, a, b, c, d}");
     NotchSpec s = load_notch(item, tu);
     if (!s.given) {
       try {
         design_notch(s, tu);
       } catch (const std::invalid_argument& e) {
-        item.fail("frequency_hz", std::string(e.what()) + " at Tu = T / " + std::to_string(substeps) + " = " +
-                                      std::to_string(tu) + " s (Nyquist " + std::to_string(0.5 / tu) + " Hz)");
+        item.fail("frequency_hz", std::string(e.what()) + " at Tu = T / " +
+                                      std::to_string(substeps) + " = " + std::to_string(tu) +
+                                      " s (Nyquist " + std::to_string(0.5 / tu) + " Hz)");
       }
     }
     out.push_back(s);

@@ -9,7 +9,8 @@ namespace hddservo::controller {
 
 PdLeadParams load_pd_lead(const Config& c, const LawContext& ctx) {
   const PlantInfo& plant = ctx.plant;
-  c.expect_only({"law", "kp", "kd", "ki", "derivative_filter_hz", "design", "observer_pole", "source"});
+  c.expect_only(
+      {"law", "kp", "kd", "ki", "derivative_filter_hz", "design", "observer_pole", "source"});
   PdLeadParams p;
   p.sample_time_s = plant.sample_time_s;
   p.substeps = plant.control_substeps;
@@ -17,7 +18,8 @@ PdLeadParams load_pd_lead(const Config& c, const LawContext& ctx) {
   const double nyquist = 0.5 / plant.sample_time_s;
   if (auto d = c.find("design")) {
     d->expect_only({"bandwidth_hz", "damping", "acceleration_constant"});
-    const double wc = 2.0 * std::numbers::pi * d->number("bandwidth_hz", Range{0.0, nyquist / 4.0, true});
+    const double wc =
+        2.0 * std::numbers::pi * d->number("bandwidth_hz", Range{0.0, nyquist / 4.0, true});
     const double zeta = d->number("damping", Range::closed(0.1, 2.0));
     const double K = d->number("acceleration_constant", Range::positive());
     p.kp = wc * wc / K;
@@ -38,10 +40,12 @@ PdLeadParams load_pd_lead(const Config& c, const LawContext& ctx) {
 }
 
 PdLeadLaw::PdLeadLaw(const PdLeadParams& p) : p_(p) {
-  alpha_ = p_.derivative_filter_hz > 0.0 ? std::exp(-2.0 * std::numbers::pi * p_.derivative_filter_hz * p_.sample_time_s)
-                                         : 0.0;
+  alpha_ = p_.derivative_filter_hz > 0.0
+               ? std::exp(-2.0 * std::numbers::pi * p_.derivative_filter_hz * p_.sample_time_s)
+               : 0.0;
   if (p_.prediction_acceleration_constant > 0.0)
-    predictor_.emplace(NominalErrorModel(p_.sample_time_s, p_.prediction_acceleration_constant, p_.observer_pole));
+    predictor_.emplace(
+        NominalErrorModel(p_.sample_time_s, p_.prediction_acceleration_constant, p_.observer_pole));
 }
 
 void PdLeadLaw::reset(double position) {
@@ -55,7 +59,8 @@ double PdLeadLaw::applied(double u) const noexcept {
 }
 
 double PdLeadLaw::step(FilterState& s, double e, int64_t periods) const noexcept {
-  const double diff = s.first ? 0.0 : (e - s.prev_error) / (p_.sample_time_s * static_cast<double>(periods));
+  const double diff =
+      s.first ? 0.0 : (e - s.prev_error) / (p_.sample_time_s * static_cast<double>(periods));
   s.first = false;
   s.derivative = alpha_ * s.derivative + (1.0 - alpha_) * diff;
   s.integral += p_.sample_time_s * e;
@@ -69,18 +74,21 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  // Over a gap the error changed across the periods the plant ran, one more than it ran through the gap
-  // (law.hpp, periods_the_plant_ran): the derivative is the mean change per period over them, as the
-  // velocity estimators of ptos and cnf spread it, not an n + 1 times larger step.
-  const int64_t gap_ran = in.skipped > 0 ? periods_the_plant_ran(in.skipped, in.unseen, predictor_ ? planned_ : 0) : 0;
-  const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
+  // Over a gap the error changed across the periods the plant ran, one more than it ran through the
+  // gap (law.hpp, periods_the_plant_ran): the derivative is the mean change per period over them,
+  // as the velocity estimators of ptos and cnf spread it, not an n + 1 times larger step.
+  const int64_t gap_ran =
+      in.skipped > 0 ? periods_the_plant_ran(in.skipped, in.unseen, predictor_ ? planned_ : 0) : 0;
+  const double u =
+      in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
   for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
   out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
   out.saturated = p_.input_limit > 0.0 && std::abs(u) > p_.input_limit;
   out.n_ahead = 0;
   if (!std::isfinite(u)) {
-    // e.g. a reference and a measurement 1e308 apart: never hand the plant a non-finite input. The filter
-    // starts again from this sample (its state holds the overflow), the predictor from this measurement.
+    // e.g. a reference and a measurement 1e308 apart: never hand the plant a non-finite input. The
+    // filter starts again from this sample (its state holds the overflow), the predictor from this
+    // measurement.
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     out.saturated = false;
     filter_ = FilterState{};
@@ -89,9 +97,10 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     return UpdateStatus::diverged;
   }
   if (predictor_) {
-    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held, for the
-    // periods it ran; when it paused (unseen = skipped: no position of the gap came) only for the ones the
-    // predictions covered. The estimator models the plant, so it is driven with what the amplifier passes.
+    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held,
+    // for the periods it ran; when it paused (unseen = skipped: no position of the gap came) only
+    // for the ones the predictions covered. The estimator models the plant, so it is driven with
+    // what the amplifier passes.
     predictor_->catch_up(in.skipped, in.unseen);
     predictor_->correct(in.measured);
     predictor_->predict(applied(u));

@@ -10,7 +10,8 @@ std::complex<double> peak_response_continuous(const PeakSpec& pk, double w) {
   const double wd = 2.0 * std::numbers::pi * pk.frequency_hz;
   const std::complex<double> p(0.0, w);
   const double psi = pk.phase_deg * std::numbers::pi / 180.0;
-  const double b1 = pk.a + (pk.b - pk.a) * std::cos(psi), b0 = 1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi);
+  const double b1 = pk.a + (pk.b - pk.a) * std::cos(psi),
+               b0 = 1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi);
   return (p * p + 2.0 * b1 * wd * p + b0 * wd * wd) / (p * p + 2.0 * pk.a * wd * p + wd * wd);
 }
 
@@ -18,9 +19,10 @@ Biquad tustin_peak(const PeakSpec& pk, double T, bool prewarp) noexcept {
   double wd = 2.0 * std::numbers::pi * pk.frequency_hz;
   if (prewarp) wd = 2.0 / T * std::tan(wd * T / 2.0);
   // Eq. (26) expanded in powers of z:
-  //   4 (z-1)^2 = 4 z^2 - 8 z + 4;  4 T c w (z-1)(z+1) = 4 T c w (z^2 - 1);  T^2 w^2 (z+1)^2 = T^2 w^2 (z^2 + 2 z + 1).
-  // The phase-rotated numerator (see the header) has damping c = a + (b - a) cos(psi) and stiffness scale
-  // g = 1 - 2 (b - a) sin(psi); psi = 0 gives c = b, g = 1.
+  //   4 (z-1)^2 = 4 z^2 - 8 z + 4;  4 T c w (z-1)(z+1) = 4 T c w (z^2 - 1);  T^2 w^2 (z+1)^2 = T^2
+  //   w^2 (z^2 + 2 z + 1).
+  // The phase-rotated numerator (see the header) has damping c = a + (b - a) cos(psi) and stiffness
+  // scale g = 1 - 2 (b - a) sin(psi); psi = 0 gives c = b, g = 1.
   const double tw2 = T * T * wd * wd;
   auto poly = [&](double c, double g, double& p2, double& p1, double& p0) {
     const double m = 4.0 * T * c * wd;
@@ -43,7 +45,8 @@ void PeakFilter::design(const PeakSpec* peaks, int n, double T, bool prewarp) no
     peaks_[i] = peaks[i];
     sections_[i] = tustin_peak(peaks[i], T, prewarp);
   }
-  // Polynomial products B_d = prod (b0 z^2 + b1 z + b2), A_d = prod (z^2 + a1 z + a2), descending powers.
+  // Polynomial products B_d = prod (b0 z^2 + b1 z + b2), A_d = prod (z^2 + a1 z + a2), descending
+  // powers.
   num_.fill(0.0);
   den_.fill(0.0);
   num_[0] = den_[0] = 1.0;

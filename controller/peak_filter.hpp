@@ -6,28 +6,33 @@
 // unity at DC and at high frequency, gain b/a at w_d (|Q(j w_d)| = 2 b w_d^2 / (2 a w_d^2)).
 // Multi peak, eq. (27): the product of n such sections.
 //
-// Phase-rotated peak (beyond the paper; phase_deg = 0 is exactly (20)). Eq. (20) is unity plus a resonant
-// part, Q = 1 + 2 (b - a) w_d p / (p^2 + 2 a w_d p + w_d^2), which is real (b/a - 1) at w_d. Rotating the
-// resonant part's numerator by psi = phase_deg,
+// Phase-rotated peak (beyond the paper; phase_deg = 0 is exactly (20)). Eq. (20) is unity plus a
+// resonant part, Q = 1 + 2 (b - a) w_d p / (p^2 + 2 a w_d p + w_d^2), which is real (b/a - 1) at
+// w_d. Rotating the resonant part's numerator by psi = phase_deg,
 //   Q(p) = 1 + 2 (b - a) w_d (p cos(psi) - w_d sin(psi)) / (p^2 + 2 a w_d p + w_d^2)
-//        = (p^2 + 2 w_d (a + (b - a) cos(psi)) p + w_d^2 (1 - 2 (b - a) sin(psi))) / (p^2 + 2 a w_d p + w_d^2),
-// gives Q(j w_d) = 1 + (b/a - 1) e^{j psi}, and Q -> 1 far above w_d (Q(0) = 1 - 2 (b - a) sin(psi)).
-// Why: a peak above the loop crossover, where the loop phase is past -180 deg, adds loop gain that points
-// towards the critical point and raises the PES there; psi turns it away (see experiments/fssmc_experiment).
+//        = (p^2 + 2 w_d (a + (b - a) cos(psi)) p + w_d^2 (1 - 2 (b - a) sin(psi))) / (p^2 + 2 a w_d
+//        p + w_d^2),
+// gives Q(j w_d) = 1 + (b/a - 1) e^{j psi}, and Q -> 1 far above w_d (Q(0) = 1 - 2 (b - a)
+// sin(psi)). Why: a peak above the loop crossover, where the loop phase is past -180 deg, adds loop
+// gain that points towards the critical point and raises the PES there; psi turns it away (see
+// experiments/fssmc_experiment).
 //
-// Discrete by Tustin p = (2/T)(z - 1)/(z + 1), eq. (26) (psi = 0; otherwise b -> a + (b - a) cos(psi) and
-// the last term of B_d is scaled by 1 - 2 (b - a) sin(psi)):
+// Discrete by Tustin p = (2/T)(z - 1)/(z + 1), eq. (26) (psi = 0; otherwise b -> a + (b - a)
+// cos(psi) and the last term of B_d is scaled by 1 - 2 (b - a) sin(psi)):
 //   B_d(z) = 4 (z-1)^2 + 4 T b w_d (z-1)(z+1) + T^2 w_d^2 (z+1)^2
 //   A_d(z) = 4 (z-1)^2 + 4 T a w_d (z-1)(z+1) + T^2 w_d^2 (z+1)^2
-// (eq. (26) is B(p)/A(p) multiplied through by T^2 (z+1)^2). Eq. (30) of the extracted text is garbled
-// (the A_di term repeats "2 T a w_di (z-1)(z+1)"); we read it as (26) applied to each section,
+// (eq. (26) is B(p)/A(p) multiplied through by T^2 (z+1)^2). Eq. (30) of the extracted text is
+// garbled (the A_di term repeats "2 T a w_di (z-1)(z+1)"); we read it as (26) applied to each
+// section,
 //   Q(z) = prod_i B_di(z)/A_di(z),  B_di, A_di as in (26) with w_d -> w_di,
-// which is what Tustin of (27) gives since the bilinear map of a product is the product of the maps.
+// which is what Tustin of (27) gives since the bilinear map of a product is the product of the
+// maps.
 //
-// Optional prewarping (not in the paper; default off): w_d in (26) is replaced by (2/T) tan(w_d T/2) so
-// the discrete peak lands exactly on w_d instead of at (2/T) atan(w_d T/2).
+// Optional prewarping (not in the paper; default off): w_d in (26) is replaced by (2/T) tan(w_d
+// T/2) so the discrete peak lands exactly on w_d instead of at (2/T) atan(w_d T/2).
 //
-// Everything here is allocation-free (fixed capacity kMaxPeaks), so a retune can run inside update().
+// Everything here is allocation-free (fixed capacity kMaxPeaks), so a retune can run inside
+// update().
 #include <array>
 #include <complex>
 

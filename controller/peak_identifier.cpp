@@ -6,9 +6,11 @@
 
 namespace hddservo::controller {
 
-PeakIdentifierParams load_peak_identifier(const Config& c, double T, const std::vector<std::string>& extra) {
-  std::vector<std::string> known = {"peaks",     "initial_hz", "min_hz",       "max_hz",      "rho_start",
-                                    "rho_final", "rho_time_s", "step",         "power_time_s", "settle_hz_per_s"};
+PeakIdentifierParams load_peak_identifier(const Config& c, double T,
+                                          const std::vector<std::string>& extra) {
+  std::vector<std::string> known = {"peaks",        "initial_hz",     "min_hz",     "max_hz",
+                                    "rho_start",    "rho_final",      "rho_time_s", "step",
+                                    "power_time_s", "settle_hz_per_s"};
   known.insert(known.end(), extra.begin(), extra.end());
   c.expect_only(known);
   PeakIdentifierParams p;
@@ -20,7 +22,8 @@ PeakIdentifierParams load_peak_identifier(const Config& c, double T, const std::
   if (c.has("initial_hz")) {
     p.initial_hz = c.numbers("initial_hz", Range::closed(p.min_hz, p.max_hz));
     if (static_cast<int>(p.initial_hz.size()) != p.peaks)
-      c.fail("initial_hz", "expected " + std::to_string(p.peaks) + " frequencies (one per peak), got " +
+      c.fail("initial_hz", "expected " + std::to_string(p.peaks) +
+                               " frequencies (one per peak), got " +
                                std::to_string(p.initial_hz.size()));
   }
   p.rho_start = c.number("rho_start", 0.95, Range{0.0, 1.0, true});
@@ -74,7 +77,8 @@ void PeakIdentifier::update(double pes) noexcept {
     s.s1 = s0;
     x = eps;
     // Smoothed estimate [Hz] and its drift [Hz/s] (signed, so jitter averages out).
-    const double f = std::acos(std::clamp(-s.theta / 2.0, -1.0, 1.0)) / (2.0 * std::numbers::pi * T_);
+    const double f =
+        std::acos(std::clamp(-s.theta / 2.0, -1.0, 1.0)) / (2.0 * std::numbers::pi * T_);
     const double prev = s.smooth_hz;
     s.raw_hz = f;
     s.smooth_hz = drift_lambda_ * s.smooth_hz + (1.0 - drift_lambda_) * f;

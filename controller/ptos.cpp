@@ -20,7 +20,8 @@ PtosParams paper_ptos_params() {
 
 PtosParams design_ptos(double a, double u_max, double w, double alpha) {
   if (!(a > 0.0 && u_max > 0.0 && w > 0.0 && alpha > 0.0 && alpha <= 1.0))
-    throw std::invalid_argument("design_ptos: need a > 0, u_max > 0, bandwidth > 0, alpha in (0, 1]");
+    throw std::invalid_argument(
+        "design_ptos: need a > 0, u_max > 0, bandwidth > 0, alpha in (0, 1]");
   PtosParams p;
   p.acceleration_constant = a;
   p.u_max = u_max;
@@ -34,7 +35,8 @@ PtosParams design_ptos(double a, double u_max, double w, double alpha) {
 double ptos_f(const PtosParams& p, double e) noexcept {
   if (std::abs(e) <= p.linear_region) return p.k1 / p.k2 * e;
   const double s = e > 0.0 ? 1.0 : -1.0;
-  return s * (std::sqrt(2.0 * p.u_max * p.acceleration_constant * p.alpha * std::abs(e)) - p.u_max / p.k2);
+  return s * (std::sqrt(2.0 * p.u_max * p.acceleration_constant * p.alpha * std::abs(e)) -
+              p.u_max / p.k2);
 }
 
 double ptos_u(const PtosParams& p, double e, double v) noexcept {
@@ -43,7 +45,8 @@ double ptos_u(const PtosParams& p, double e, double v) noexcept {
 }
 
 PtosLawConfig load_ptos(const Config& c, const LawContext& ctx) {
-  c.expect_only({"law", "acceleration_constant", "u_max", "gains", "design", "estimator", "source"});
+  c.expect_only(
+      {"law", "acceleration_constant", "u_max", "gains", "design", "estimator", "source"});
   PtosLawConfig out;
   out.sample_time_s = ctx.plant.sample_time_s;
   out.substeps = ctx.plant.control_substeps;
@@ -66,7 +69,8 @@ PtosLawConfig load_ptos(const Config& c, const LawContext& ctx) {
     const Config d = c.at("design");
     d.expect_only({"bandwidth_hz", "discount_factor"});
     const double nyquist = 0.5 / ctx.plant.sample_time_s;
-    const double w = 2.0 * std::numbers::pi * d.number("bandwidth_hz", Range{0.0, nyquist / 4.0, true});
+    const double w =
+        2.0 * std::numbers::pi * d.number("bandwidth_hz", Range{0.0, nyquist / 4.0, true});
     out.ptos = design_ptos(a, u_max, w, d.number("discount_factor", Range{0.0, 1.0, true}));
   }
   out.estimator = load_velocity_estimator(c.find("estimator"), a, ctx.plant.sample_time_s);

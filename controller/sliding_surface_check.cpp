@@ -17,8 +17,8 @@ using Poly = std::array<double, 2 * kMaxPeaks + 2>;  // descending powers, degre
 // (simultaneous Newton steps with mutual repulsion; cubic convergence for simple roots), on fixed
 // arrays so that it can run in the real-time path. Starting points on a circle of the Cauchy-bound
 // radius, slightly rotated so that no start is on the real axis. sliding_surface_roots_reference()
-// computes the same roots with Eigen's PolynomialSolver (companion matrix eigenvalues) for the tests
-// and the configure-time report.
+// computes the same roots with Eigen's PolynomialSolver (companion matrix eigenvalues) for the
+// tests and the configure-time report.
 void solve(const Poly& desc, int deg, SurfaceRoots& out) noexcept {
   using C = std::complex<double>;
   out.count = 0;
@@ -29,7 +29,8 @@ void solve(const Poly& desc, int deg, SurfaceRoots& out) noexcept {
   for (int i = 1; i <= deg; ++i) bound = std::max(bound, std::abs(a[i]));
   const double radius = std::min(1.0 + bound, 10.0) * 0.9;
   std::array<C, 2 * kMaxPeaks + 1> z{};
-  for (int i = 0; i < deg; ++i) z[i] = std::polar(radius, 2.0 * std::numbers::pi * (i + 0.25) / deg + 0.4);
+  for (int i = 0; i < deg; ++i)
+    z[i] = std::polar(radius, 2.0 * std::numbers::pi * (i + 0.25) / deg + 0.4);
   for (int iter = 0; iter < 500; ++iter) {
     double biggest = 0.0;
     for (int i = 0; i < deg; ++i) {
@@ -107,7 +108,8 @@ SurfaceRoots sliding_surface_roots_continuous(const PeakSpec* peaks, int n, doub
   A[0] = B[0] = 1.0;
   for (int i = 0; i < n; ++i) {
     const double w = 2.0 * std::numbers::pi * peaks[i].frequency_hz;
-    const double psi = peaks[i].phase_deg * std::numbers::pi / 180.0;  // phase-rotated numerator, peak_filter.hpp
+    const double psi =
+        peaks[i].phase_deg * std::numbers::pi / 180.0;  // phase-rotated numerator, peak_filter.hpp
     const double c = peaks[i].a + (peaks[i].b - peaks[i].a) * std::cos(psi);
     const double g = 1.0 - 2.0 * (peaks[i].b - peaks[i].a) * std::sin(psi);
     Poly a2{}, b2{};
@@ -125,8 +127,8 @@ SurfaceRoots sliding_surface_roots_continuous(const PeakSpec* peaks, int n, doub
   const int m = 2 * n;
   Poly p{};
   for (int i = 0; i <= m; ++i) {
-    p[i] += A[i];             // p * A(p)
-    p[i + 1] += B[i] / h2;    // (1/h2) B(p)
+    p[i] += A[i];           // p * A(p)
+    p[i + 1] += B[i] / h2;  // (1/h2) B(p)
   }
   SurfaceRoots r;
   solve(p, m + 1, r);
@@ -142,8 +144,8 @@ std::string describe_unstable_surface(const PeakFilter& f, double h2, const Surf
   o << "unstable sliding surface (characteristic equation (32)): roots with |z| >= 1:";
   for (int i = 0; i < r.count; ++i) {
     if (std::abs(r.roots[i]) < 1.0) continue;
-    o << " " << r.roots[i].real() << (r.roots[i].imag() < 0 ? "" : "+") << r.roots[i].imag() << "j (|z| = "
-      << std::abs(r.roots[i]) << ")";
+    o << " " << r.roots[i].real() << (r.roots[i].imag() < 0 ? "" : "+") << r.roots[i].imag()
+      << "j (|z| = " << std::abs(r.roots[i]) << ")";
   }
   if (r.count != 2 * f.peaks() + 1) o << " (root finder failed)";
   o << "; parameters: h2 = " << h2 << " s, T = " << f.sample_time_s() << " s, peaks:";
@@ -164,6 +166,5 @@ void require_stable_surface(const PeakFilter& f, double h2, const Config& where)
   const SurfaceRoots q = sliding_surface_roots(f, h2);
   if (!q.stable) where.fail(describe_unstable_surface(f, h2, q));
 }
-
 
 }  // namespace hddservo::controller

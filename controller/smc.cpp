@@ -5,9 +5,11 @@
 
 namespace hddservo::controller {
 
-SmcParams load_smc_params(const Config& c, const PlantInfo& plant, const std::vector<std::string>& extra) {
-  std::vector<std::string> known = {"law", "source", "kv", "ky", "h2", "qT", "epsilon", "phi", "D", "Va",
-                                    "observer_pole", "notches"};
+SmcParams load_smc_params(const Config& c, const PlantInfo& plant,
+                          const std::vector<std::string>& extra) {
+  std::vector<std::string> known = {
+      "law", "source",        "kv",     "ky", "h2", "qT", "epsilon", "phi", "D",
+      "Va",  "observer_pole", "notches"};
   known.insert(known.end(), extra.begin(), extra.end());
   c.expect_only(known);
   SmcParams p;
@@ -17,7 +19,8 @@ SmcParams load_smc_params(const Config& c, const PlantInfo& plant, const std::ve
   p.kv = c.number("kv", 951.2, Range::positive());
   p.ky = c.number("ky", 3.937e6, Range::positive());
   p.h2 = c.number("h2", Range::positive());
-  // Checked on qT as written: (1 / T) * T after the division can round below 1 and let qT = 1 through.
+  // Checked on qT as written: (1 / T) * T after the division can round below 1 and let qT = 1
+  // through.
   const double qT = c.number("qT", 0.1, Range{0.0, 1.0, true});
   if (!(qT < 1.0)) c.fail("qT", "expected q T < 1 (eq. (8): 1 - qT > 0)");
   p.q = qT / p.sample_time_s;
@@ -38,7 +41,8 @@ NominalErrorModel::NominalErrorModel(double sample_time_s, double accel, double 
   T = sample_time_s;
   B1 = T * T * accel / 2.0;
   B2 = T * accel;
-  // Current estimator with a double pole at p: char. polynomial of A - L C A is z^2 - (2 - l1 - l2 T) z + (1 - l1).
+  // Current estimator with a double pole at p: char. polynomial of A - L C A is z^2 - (2 - l1 - l2
+  // T) z + (1 - l1).
   const double z = observer_pole;
   l1 = 1.0 - z * z;
   l2 = (1.0 - z) * (1.0 - z) / T;
@@ -49,9 +53,10 @@ void require_stable_boundary_layer(const SmcParams& p, double beta, const Config
   if (!(std::abs(pole) < 1.0)) {
     std::ostringstream o;
     o << "unstable boundary layer: inside |s| < phi the reaching law is s(k+1) = " << pole
-      << " s(k) (1 - qT - (eps T + beta)/phi), |pole| >= 1; parameters: qT = " << p.q * p.sample_time_s
-      << ", epsilon = " << p.epsilon << ", beta = " << beta << " track (D = " << p.D << " A, Va = " << p.Va
-      << " track), phi = " << p.phi << " track: increase phi or lower D / Va";
+      << " s(k) (1 - qT - (eps T + beta)/phi), |pole| >= 1; parameters: qT = "
+      << p.q * p.sample_time_s << ", epsilon = " << p.epsilon << ", beta = " << beta
+      << " track (D = " << p.D << " A, Va = " << p.Va << " track), phi = " << p.phi
+      << " track: increase phi or lower D / Va";
     where.fail(o.str());
   }
 }
@@ -86,8 +91,9 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  // Through a gap the plant applied the planned inputs through the notches (their preview): the notches
-  // take the same steps, n_u per sample, so that the next output continues the filtered input the plant had.
+  // Through a gap the plant applied the planned inputs through the notches (their preview): the
+  // notches take the same steps, n_u per sample, so that the next output continues the filtered
+  // input the plant had.
   est_.catch_up(in.skipped, in.unseen, [this](double u) {
     for (int i = 0; i < p_.substeps; ++i) (void)notch_.step(u);
   });
@@ -110,9 +116,10 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
 }
 
 UpdateStatus SmcLaw::restart(const ControlInput& in, ControlOutput& out) noexcept {
-  // A non-finite u_k (a reference velocity or feedforward that is not finite, an error that overflows):
-  // the plant gets u = 0, never the non-finite value, and the estimator and the notches, which would hold
-  // it and hand it on to every later sample, start again as reset() leaves them, at this measurement.
+  // A non-finite u_k (a reference velocity or feedforward that is not finite, an error that
+  // overflows): the plant gets u = 0, never the non-finite value, and the estimator and the
+  // notches, which would hold it and hand it on to every later sample, start again as reset()
+  // leaves them, at this measurement.
   for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
   out.saturated = false;
   out.n_ahead = 0;
@@ -122,7 +129,9 @@ UpdateStatus SmcLaw::restart(const ControlInput& in, ControlOutput& out) noexcep
 }
 
 void SmcLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
-  predict_ahead_smc(est_, notch_, in, out, p_.input_limit, [this](double e1, double e2) { return control(e1, e2); }, [](double) {});
+  predict_ahead_smc(
+      est_, notch_, in, out, p_.input_limit,
+      [this](double e1, double e2) { return control(e1, e2); }, [](double) {});
 }
 
 std::unique_ptr<SmcLaw> make_smc(const Config& c, const LawContext& ctx) {

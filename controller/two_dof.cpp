@@ -11,8 +11,8 @@
 namespace hddservo::controller {
 namespace {
 
-// The rigid-body design model y'' = a u of one sub-sample Tu with the input delay tau folded in, and its
-// position, velocity and "current" (delayed input, if any) rows.
+// The rigid-body design model y'' = a u of one sub-sample Tu with the input delay tau folded in,
+// and its position, velocity and "current" (delayed input, if any) rows.
 DiscreteStateSpace rigid_body_design_model(double a, double Tu, double tau, Eigen::MatrixXd& S) {
   ContinuousStateSpace cs;
   cs.A = Eigen::MatrixXd{{0.0, 1.0}, {0.0, 0.0}};
@@ -30,7 +30,8 @@ DiscreteStateSpace rigid_body_design_model(double a, double Tu, double tau, Eige
 }  // namespace
 
 TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
-  c.expect_only({"law", "lqr", "observer", "source", "design_model", "acceleration_constant", "notches"});
+  c.expect_only(
+      {"law", "lqr", "observer", "source", "design_model", "acceleration_constant", "notches"});
   if (!ctx.model.linear) c.fail("law", "two_dof needs a linear plant model");
   const ContinuousPlantDesign& spec = *ctx.model.linear;
   TwoDofParams p;
@@ -41,16 +42,19 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   if (rigid) {
     const double a = load_acceleration_constant(c, ctx.model);
     const double Tu = ctx.plant.sample_time_s / p.substeps;
-    if (!(spec.input_delay_s < Tu)) c.fail("design_model", "the plant's input delay must be shorter than Tu = T / n_u");
+    if (!(spec.input_delay_s < Tu))
+      c.fail("design_model", "the plant's input delay must be shorter than Tu = T / n_u");
     p.plant = rigid_body_design_model(a, Tu, spec.input_delay_s, S);
     p.notches = load_notch_list(c, ctx.plant.sample_time_s, p.substeps);
   } else {
     if (c.has("acceleration_constant") || c.has("notches"))
-      c.fail(c.has("notches") ? "notches" : "acceleration_constant", "applies to design_model: rigid_body only");
+      c.fail(c.has("notches") ? "notches" : "acceleration_constant",
+             "applies to design_model: rigid_body only");
     p.plant = ctx.model.discrete;
     const int n = p.plant.order();
     const int nc = static_cast<int>(spec.continuous.A.rows());
-    // Rows of position [output unit], velocity [output unit / s] and current [A] on the discrete state.
+    // Rows of position [output unit], velocity [output unit / s] and current [A] on the discrete
+    // state.
     S = Eigen::MatrixXd::Zero(3, n);
     S.row(0) = Eigen::RowVectorXd(p.plant.C);
     if (spec.velocity_row.size() == nc) S.block(1, 0, 1, nc) = spec.velocity_row;
@@ -80,17 +84,19 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   }
   const Eigen::RowVectorXd C = Eigen::RowVectorXd(p.plant.C);
   Eigen::MatrixXd Q = qp * S.row(0).transpose() * S.row(0) + qv * S.row(1).transpose() * S.row(1) +
-                      qi * S.row(2).transpose() * S.row(2) + 1e-12 * Eigen::MatrixXd::Identity(n, n);
+                      qi * S.row(2).transpose() * S.row(2) +
+                      1e-12 * Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd P = dare(A, B, Q, ru);
   const Eigen::RowVectorXd K = (B.transpose() * P * A) / (ru + (B.transpose() * P * B)(0, 0));
-  // Kalman (dual): a-priori covariance Z from the dual Riccati equation, then L = Z C' (C Z C' + ry)^-1.
+  // Kalman (dual): a-priori covariance Z from the dual Riccati equation, then L = Z C' (C Z C' +
+  // ry)^-1.
   const Eigen::MatrixXd Qn = qw * B * B.transpose() + 1e-12 * Eigen::MatrixXd::Identity(n, n);
   const Eigen::MatrixXd Z = dare(A.transpose(), C.transpose(), Qn, ry);
   const Eigen::VectorXd L = Z * C.transpose() / ((C * Z * C.transpose())(0, 0) + ry);
   p.K = K;
   p.L = L;
-  // Reference map: with a current state, S is square for a 3-state model and M = S^{-1}; otherwise the
-  // minimum-norm right inverse (current ignored when the model has no current state).
+  // Reference map: with a current state, S is square for a 3-state model and M = S^{-1}; otherwise
+  // the minimum-norm right inverse (current ignored when the model has no current state).
   Eigen::MatrixXd Su = has_current ? S : Eigen::MatrixXd(S.topRows(2));
   Eigen::MatrixXd Mi = Su.completeOrthogonalDecomposition().pseudoInverse();
   p.M = Mat::Zero(n, 3);
@@ -124,19 +130,22 @@ void TwoDofLaw::reset(double position) {
 
 UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexcept {
   out.n_u = p_.substeps;
-  if (!std::isfinite(in.measured) || !std::isfinite(in.reference.position) || !std::isfinite(in.reference.feedforward)) {
+  if (!std::isfinite(in.measured) || !std::isfinite(in.reference.position) ||
+      !std::isfinite(in.reference.feedforward)) {
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
   if (!first_) {
     // Prediction over the period after the last answer, with the input it applied.
     for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);
-    // Through a gap (law.hpp, ControlInput::skipped) the plant applied the plan sent with the last answer,
-    // sample by sample: the estimate is predicted with it and the notches (input and references) take the
-    // steps they would have taken had the law been asked at each of those samples and measured what it
-    // predicted. So the answer after the gap continues the filtered signals the plant had. Beyond the plan
-    // the plant holds its last input (and so does the estimate); when no position of the gap was published
-    // (`unseen`) the plant paused after the plan, and only the plan is run (as SmcVelocityEstimator::catch_up).
+    // Through a gap (law.hpp, ControlInput::skipped) the plant applied the plan sent with the last
+    // answer, sample by sample: the estimate is predicted with it and the notches (input and
+    // references) take the steps they would have taken had the law been asked at each of those
+    // samples and measured what it predicted. So the answer after the gap continues the filtered
+    // signals the plant had. Beyond the plan the plant holds its last input (and so does the
+    // estimate); when no position of the gap was published
+    // (`unseen`) the plant paused after the plan, and only the plan is run (as
+    // SmcVelocityEstimator::catch_up).
     const int64_t ran = periods_the_plant_ran(in.skipped, in.unseen, n_planned_);
     for (int64_t j = 0; j < ran; ++j) {
       if (j < n_planned_) {
@@ -155,10 +164,11 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
   first_ = false;
   const double innovation = in.measured - p_.plant.C.dot(xhat_);
   xhat_ += p_.L * innovation;  // measurement update
-  // The plant is fed N{u_ff + ...}, so for the rigid body (LTI, N and P commute) the position and velocity
-  // it can follow are N{r_position} and N{r_velocity}: the references pass through the same notches.
-  r3_ << ref_position_notch_.step(in.reference.position), ref_velocity_notch_.step(in.reference.velocity),
-      in.reference.current;
+  // The plant is fed N{u_ff + ...}, so for the rigid body (LTI, N and P commute) the position and
+  // velocity it can follow are N{r_position} and N{r_velocity}: the references pass through the
+  // same notches.
+  r3_ << ref_position_notch_.step(in.reference.position),
+      ref_velocity_notch_.step(in.reference.velocity), in.reference.current;
   xref_.noalias() = p_.M * r3_;
   scratch_ = xref_ - xhat_;
   const double feedback = p_.K.dot(scratch_);
@@ -167,7 +177,8 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
   for (int i = 0; i < out.n_u; ++i) {
     // The notch chain (empty for design_model: plant) runs once per sub-sample on the held input.
     const double u = notch_.step(in.reference.feedforward + feedback);
-    const double applied = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+    const double applied =
+        p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
     out.u[i] = u;
     last_u_[i] = applied;
     out.saturated = out.saturated || applied != u;
@@ -178,10 +189,10 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
 }
 
 void TwoDofLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexcept {
-  // Control-ahead: u_{k+h}, h = 1..kMaxAhead, as the law would compute them if every measurement from
-  // y_{k+1} on equalled its prediction, i.e. with the innovations zero: xhat_{k+h} = the model stepped
-  // from xhat_k with the inputs applied (then predicted) sample by sample; r_{k+h} from the stream,
-  // the last one streamed held beyond it.
+  // Control-ahead: u_{k+h}, h = 1..kMaxAhead, as the law would compute them if every measurement
+  // from y_{k+1} on equalled its prediction, i.e. with the innovations zero: xhat_{k+h} = the model
+  // stepped from xhat_k with the inputs applied (then predicted) sample by sample; r_{k+h} from the
+  // stream, the last one streamed held beyond it.
   xpred_ = xhat_;
   const double* applied = last_u_;
   double predicted_applied[kMaxSubsteps];
@@ -193,7 +204,8 @@ void TwoDofLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexce
   for (int h = 0; h < kMaxAhead; ++h) {
     for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xpred_, applied[i], scratch_);
     if (h < in.ahead_count) r = &in.ahead[h];
-    r3_ << ref_position_notch_.preview_step(r->position), ref_velocity_notch_.preview_step(r->velocity), r->current;
+    r3_ << ref_position_notch_.preview_step(r->position),
+        ref_velocity_notch_.preview_step(r->velocity), r->current;
     scratch_.noalias() = p_.M * r3_;
     scratch_ -= xpred_;
     const double feedback = p_.K.dot(scratch_);
@@ -205,8 +217,10 @@ void TwoDofLaw::predict_ahead(const ControlInput& in, ControlOutput& out) noexce
     for (int i = 0; i < out.n_u; ++i) {
       const double u = notch_.preview_step(planned.notch_input);
       finite = finite && std::isfinite(u);
-      predicted_applied[i] = p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
-      // What the plant would apply: the amplifier's limit bounds every prediction whatever the state.
+      predicted_applied[i] =
+          p_.input_limit > 0.0 ? std::clamp(u, -p_.input_limit, p_.input_limit) : u;
+      // What the plant would apply: the amplifier's limit bounds every prediction whatever the
+      // state.
       out.u_ahead[h][i] = predicted_applied[i];
       planned.applied[i] = predicted_applied[i];
     }

@@ -208,7 +208,8 @@ struct SetComparison {
 
 void print_comparison_header(const FssmcConfigs& c, const PeakDesign& d, std::ostream& log) {
   log << "FSSMC vs SMC on ieej_v1 (nominal), T = 3.7879e-5 s, control at T/2 through 4 notches; "
-      << c.run.comparison_s << " s per run,\n"
+      << c.run.comparison_s
+      << " s per run,\n"
          "first 0.05 s dropped; disturbances: audio vibration set + sensor noise 0.015 track + "
          "force noise "
          "1e-4 A\n"
@@ -387,7 +388,8 @@ ScanDesign scan_design(const FssmcConfigs& c, const PeakDesign& d,
       s.reduction.push_back(r.finite ? json(x) : json("diverged"));
       s.worst_reduction =
           std::min(s.worst_reduction, r.finite ? x : -std::numeric_limits<double>::infinity());
-      s.worst_db = std::max(s.worst_db, measure_peak_sensitivity(c.plant, cand, 11, c.run.sensitivity_s).db());
+      s.worst_db = std::max(s.worst_db,
+                            measure_peak_sensitivity(c.plant, cand, 11, c.run.sensitivity_s).db());
     } catch (const ConfigError&) {
       line << " " << std::setw(6) << "refuse";
       s.reduction.push_back("refused");
@@ -420,7 +422,8 @@ json design_scan(const FssmcConfigs& c, const PeakDesign& d, const std::vector<d
   double smc_tuning[3];
   for (int v = 1; v <= 3; ++v)
     smc_tuning[v - 1] = run_follow(c.plant, c.smc, tuning_options(c, v)).total_3sigma;
-  Progress progress("FSSMC design scan", static_cast<int64_t>(c.run.scan_b.size() * c.run.scan_phase_deg.size()));
+  Progress progress("FSSMC design scan",
+                    static_cast<int64_t>(c.run.scan_b.size() * c.run.scan_phase_deg.size()));
   int64_t scanned = 0;
   for (double b : c.run.scan_b) {
     for (double phase : c.run.scan_phase_deg) {
@@ -604,7 +607,8 @@ json variation_case(const FssmcConfigs& c, const std::vector<double>& picked, in
 // Beyond the paper: both laws over the benchmark's 30 plant variations (ieej_v1 variation_case
 // 1..30) and each vibration set; how often FSSMC's PES is lower, and how many loops diverge.
 json variations_check(const FssmcConfigs& c, const std::vector<double>& picked, std::ostream& log) {
-  log << "\n" << c.run.variation_cases << " plant variations (ieej_v1 variation_case 1.."
+  log << "\n"
+      << c.run.variation_cases << " plant variations (ieej_v1 variation_case 1.."
       << c.run.variation_cases << "), " << c.run.variation_s
       << " s per run: total PES 3-sigma [track]\n";
   log << " case | vib1 SMC  FSSMC | vib2 SMC  FSSMC | vib3 SMC  FSSMC\n";
@@ -642,7 +646,8 @@ json run_fssmc_experiment(const std::string& repo, const std::string& out_dir, s
   const FssmcConfigs c{Config::load_file(repo + "/config/plants/ieej_v1.yaml"),
                        Config::load_file(repo + "/config/controllers/smc.yaml"),
                        Config::load_file(repo + "/config/controllers/fssmc.yaml"),
-                       Config::load_file(repo + "/config/controllers/fssmc_adaptive.yaml"), options};
+                       Config::load_file(repo + "/config/controllers/fssmc_adaptive.yaml"),
+                       options};
   const Config& pf = c.fssmc.at("peak_filter");
   const PeakDesign d{pf.number("a"), pf.number("b"), pf.number("phase_deg", 0.0, Range{})};
   const SetComparison cmp = compare_sets(c, d, out_dir, log);

@@ -70,7 +70,7 @@ struct FssmcExperimentOptions {
   double three_peak_s = 0.5;   // each run of the paper's three-peak filter with b = 0.3 [s]
   double tuning_s = 1.0;       // each run of the design scan [s]
   double sensitivity_s = 2.0;  // each peak-sensitivity measurement of the scan [s]
-  std::vector<double> scan_b = {0.2, 0.3, 0.4, 0.5, 0.6, 0.8};                    // peak_filter b
+  std::vector<double> scan_b = {0.2, 0.3, 0.4, 0.5, 0.6, 0.8};  // peak_filter b
   std::vector<double> scan_phase_deg = {0.0, 60.0, 90.0, 105.0, 120.0, 135.0, 150.0};  // [deg]
   double adaptive_s = 2.0;       // each run of the adaptive comparison [s]
   double adaptive_drop_s = 0.5;  // its transient left out of the metrics [s]

@@ -11,16 +11,19 @@
 namespace hddservo::experiments {
 namespace {
 
-int ieej_version(const scenario::ScenarioSpec& spec) { return spec.plant_config.string("model", "") == "ieej_v2" ? 2 : 1; }
+int ieej_version(const scenario::ScenarioSpec& spec) {
+  return spec.plant_config.string("model", "") == "ieej_v2" ? 2 : 1;
+}
 
 nlohmann::json row_head(int c, int version) {
   return {{"case", c},
           {"label", plant::ieej_variation_label(c, version)},
-          {"benchmark_label", c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal")}};
+          {"benchmark_label",
+           c > 0 ? plant::ieej_benchmark_label(c, version) : std::string("nominal")}};
 }
 
-scenario::ScenarioSpec case_spec(const std::string& path, const scenario::Overrides& overrides, const std::optional<Config>& controller,
-                                 int c) {
+scenario::ScenarioSpec case_spec(const std::string& path, const scenario::Overrides& overrides,
+                                 const std::optional<Config>& controller, int c) {
   scenario::Overrides o = overrides;
   o.variation_case = c;
   scenario::ScenarioSpec s = scenario::load_scenario(path, o);
@@ -39,19 +42,19 @@ nlohmann::json reference_row(const scenario::ScenarioSpec& spec, int c, int vers
   return row;
 }
 
-// The fast row from the measured positions: monitor::summarize's definitions for track following at 0 with
-// no seeks (PES window [0, n), mean then the sum of squared deviations, sigma = sqrt(sq / (n - 1)); the
-// bound criteria.pes_3sigma_max on 3 sigma) and the batch's benchmark metrics. nullopt when the PES is not
-// finite or the bound fails: the caller runs the reference then.
-std::optional<nlohmann::json> fast_row(const std::vector<double>& y, const monitor::PesMetrics& m, const monitor::Criteria& criteria,
-                                       int c, int version) {
+// The fast row from the measured positions: monitor::summarize's definitions for track following at
+// 0 with no seeks (PES window [0, n), mean then the sum of squared deviations, sigma = sqrt(sq / (n
+// - 1)); the bound criteria.pes_3sigma_max on 3 sigma) and the batch's benchmark metrics. nullopt
+// when the PES is not finite or the bound fails: the caller runs the reference then.
+std::optional<nlohmann::json> fast_row(const std::vector<double>& y, const monitor::PesMetrics& m,
+                                       const monitor::Criteria& criteria, int c, int version) {
   double mean = 0.0, sq = 0.0;
   for (double e : y) mean += e;
   mean /= static_cast<double>(y.size());
   for (double e : y) sq += (e - mean) * (e - mean);
   const double total_3sigma = 3.0 * std::sqrt(sq / static_cast<double>(y.size() - 1));
-  if (!std::isfinite(total_3sigma) || !std::isfinite(m.nrpe_3sigma_pct_tp) || !std::isfinite(m.rpe_pp_pct_tp) ||
-      !std::isfinite(m.total_3sigma_pct_tp))
+  if (!std::isfinite(total_3sigma) || !std::isfinite(m.nrpe_3sigma_pct_tp) ||
+      !std::isfinite(m.rpe_pp_pct_tp) || !std::isfinite(m.total_3sigma_pct_tp))
     return std::nullopt;
   if (criteria.pes_3sigma_max && total_3sigma > *criteria.pes_3sigma_max) return std::nullopt;
   nlohmann::json row = row_head(c, version);
@@ -67,7 +70,8 @@ std::optional<nlohmann::json> fast_row(const std::vector<double>& y, const monit
 }  // namespace
 
 const std::vector<std::string>& case_metric_keys() {
-  static const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp", "rpe_pp_pct_tp", "total_3sigma"};
+  static const std::vector<std::string> keys = {"total_3sigma_pct_tp", "nrpe_3sigma_pct_tp",
+                                                "rpe_pp_pct_tp", "total_3sigma"};
   return keys;
 }
 
@@ -80,8 +84,9 @@ std::string fast_path_refusal(const scenario::ScenarioSpec& spec, const std::vec
   }
 }
 
-CasesResult run_cases(const std::string& path, const scenario::Overrides& overrides, const std::optional<Config>& controller,
-                      const std::vector<int>& cases, const CasesOptions& options) {
+CasesResult run_cases(const std::string& path, const scenario::Overrides& overrides,
+                      const std::optional<Config>& controller, const std::vector<int>& cases,
+                      const CasesOptions& options) {
   CasesResult out;
   if (cases.empty()) throw std::invalid_argument("--cases: no cases");
   scenario::ScenarioSpec spec = scenario::load_scenario(path, overrides);
@@ -94,18 +99,22 @@ CasesResult run_cases(const std::string& path, const scenario::Overrides& overri
     try {
       batch = std::make_unique<IeejBatch>(spec, cases);
     } catch (const std::exception& e) {
-      // Refused (std::invalid_argument: not a scenario it runs) or failed to build a case's parts: the
-      // reference path runs it, and a configuration error then comes with the reference's own wording.
+      // Refused (std::invalid_argument: not a scenario it runs) or failed to build a case's parts:
+      // the reference path runs it, and a configuration error then comes with the reference's own
+      // wording.
       out.why_reference = e.what();
     }
   }
   int64_t done = 0;
   if (batch) {
     out.path = "fast";
-    const BatchResult r = batch->run(batch->record(), {.keep_measured = true, .threads = options.threads});
+    const BatchResult r =
+        batch->run(batch->record(), {.keep_measured = true, .threads = options.threads});
     out.samples += n * static_cast<int64_t>(cases.size());
-    for (size_t i = 0; i < cases.size(); ++i) rows[i] = fast_row(r.measured[i], r.metrics[i], spec.criteria, cases[i], version);
-    done = static_cast<int64_t>(std::count_if(rows.begin(), rows.end(), [](const auto& row) { return row.has_value(); }));
+    for (size_t i = 0; i < cases.size(); ++i)
+      rows[i] = fast_row(r.measured[i], r.metrics[i], spec.criteria, cases[i], version);
+    done = static_cast<int64_t>(
+        std::count_if(rows.begin(), rows.end(), [](const auto& row) { return row.has_value(); }));
     if (options.on_case && done > 0) options.on_case(done, nlohmann::json(nullptr));
   } else {
     out.path = "reference";

@@ -42,7 +42,8 @@ TransferFunction biquad_tf(const Biquad& b, double tu) {
 
 TransferFunction compensator_tf(const FollowerParams& p, double c0, double T) {
   const double th = 2 * kPi * p.zero_hz * T, r = p.zero_radius;
-  return {{p.gain * c0, -p.gain * c0 * 2 * r * std::cos(th), p.gain * c0 * r * r}, {1.0, -(1.0 + p.pole), p.pole}};
+  return {{p.gain * c0, -p.gain * c0 * 2 * r * std::cos(th), p.gain * c0 * r * r},
+          {1.0, -(1.0 + p.pole), p.pole}};
 }
 
 // The example's compensator gain c0 = b_0 / a_0 and its numerator's zeros as (r, theta).
@@ -52,7 +53,9 @@ struct ExampleCompensator {
 ExampleCompensator example_compensator(const Config& law, double T) {
   const std::vector<double> num = law.numbers("numerator"), den = law.numbers("denominator");
   if (num.size() != 3 || den.size() != 3 || den[0] == 0.0 || num[0] == 0.0)
-    law.fail("numerator", "the follower design starts from a compensator b(z)/a(z) with three coefficients each");
+    law.fail(
+        "numerator",
+        "the follower design starts from a compensator b(z)/a(z) with three coefficients each");
   // a(z) = a0 (z - 1)(z - p): a1 / a0 = -(1 + p), a2 / a0 = p.
   const double p = den[2] / den[0];
   if (std::abs(den[1] / den[0] + 1.0 + p) > 1e-12)
@@ -76,8 +79,8 @@ double lerp(double a, double b, double t) { return a + (b - a) * t; }
 
 // Nelder-Mead minimisation (reflection 1, expansion 2, contraction 1/2, shrink 1/2), deterministic.
 template <typename F>
-std::vector<double> nelder_mead(F&& f, std::vector<double> x0, const std::vector<double>& step, int budget, int& used,
-                                double& best) {
+std::vector<double> nelder_mead(F&& f, std::vector<double> x0, const std::vector<double>& step,
+                                int budget, int& used, double& best) {
   const size_t n = x0.size();
   std::vector<std::vector<double>> pts(n + 1, x0);
   std::vector<double> val(n + 1);
@@ -106,8 +109,10 @@ std::vector<double> nelder_mead(F&& f, std::vector<double> x0, const std::vector
       const std::vector<double> xe = along(-2.0);
       const double fe = f(xe);
       ++local;
-      if (fe < fr) pts[hi] = xe, val[hi] = fe;
-      else pts[hi] = xr, val[hi] = fr;
+      if (fe < fr)
+        pts[hi] = xe, val[hi] = fe;
+      else
+        pts[hi] = xr, val[hi] = fr;
     } else if (fr < val[nh]) {
       pts[hi] = xr, val[hi] = fr;
     } else {
@@ -153,14 +158,17 @@ NrroSpectra nrro_spectra(const scenario::ScenarioSpec& spec) {
   if (spec.disturbances) {
     const Config& d = *spec.disturbances;
     for (const std::string& key : d.keys())
-      if (key != "sensor_noise_sigma" && key != "force_noise_sigma" && key != "force_noise_sigma_at" &&
-          key != "flutter" && key != "rro")
-        throw std::invalid_argument(spec.file + ": disturbances." + key +
-                                    ": the follower design knows sensor noise, force noise, flutter and the rro only");
+      if (key != "sensor_noise_sigma" && key != "force_noise_sigma" &&
+          key != "force_noise_sigma_at" && key != "flutter" && key != "rro")
+        throw std::invalid_argument(
+            spec.file + ": disturbances." + key +
+            ": the follower design knows sensor noise, force noise, flutter and the rro only");
     sensor_sigma = d.number("sensor_noise_sigma", 0.0, Range::non_negative());
     const double force = d.number("force_noise_sigma", 0.0, Range::non_negative());
-    const bool at_sample = d.choice("force_noise_sigma_at", "substep", {"substep", "sample"}) == "sample";
-    s.force_sigma_per_substep = at_sample ? force * std::sqrt(static_cast<double>(s.substeps)) : force;
+    const bool at_sample =
+        d.choice("force_noise_sigma_at", "substep", {"substep", "sample"}) == "sample";
+    s.force_sigma_per_substep =
+        at_sample ? force * std::sqrt(static_cast<double>(s.substeps)) : force;
     if (d.has("flutter")) {
       const Config f = d.at("flutter");
       const double psd = f.number("noise_psd", plant::kIeejNoisePsd, Range::positive());
@@ -172,22 +180,30 @@ NrroSpectra nrro_spectra(const scenario::ScenarioSpec& spec) {
       } else {
         const Config m = f.at("modes");
         for (size_t i = 0; i < m.size(); ++i)
-          list.push_back({m.at(i).number("frequency_hz"), m.at(i).number("zeta"), m.at(i).number("amplitude")});
+          list.push_back({m.at(i).number("frequency_hz"), m.at(i).number("zeta"),
+                          m.at(i).number("amplitude")});
       }
       for (const auto& m : list)
-        modes.push_back({m.frequency_hz, m.zeta, plant::resonant_rms(scale * m.amplitude, m.zeta, m.frequency_hz, psd)});
+        modes.push_back({m.frequency_hz, m.zeta,
+                         plant::resonant_rms(scale * m.amplitude, m.zeta, m.frequency_hz, psd)});
     }
   }
-  // Grid: log-spaced 1 Hz .. f_N, uniform, and dense about each flutter mode (+-12 half-power half-widths).
+  // Grid: log-spaced 1 Hz .. f_N, uniform, and dense about each flutter mode (+-12 half-power
+  // half-widths).
   std::vector<double> f;
   const int n_log = 2400, n_lin = 2000, n_mode = 161;
-  for (int i = 0; i < n_log; ++i) f.push_back(std::exp(lerp(std::log(1.0), std::log(fn * 0.9999), i / (n_log - 1.0))));
+  for (int i = 0; i < n_log; ++i)
+    f.push_back(std::exp(lerp(std::log(1.0), std::log(fn * 0.9999), i / (n_log - 1.0))));
   for (int i = 1; i < n_lin; ++i) f.push_back(fn * i / n_lin);
   for (const auto& m : modes)
-    for (int i = 0; i < n_mode; ++i) f.push_back(m.frequency_hz * (1.0 + 12.0 * m.zeta * (2.0 * i / (n_mode - 1.0) - 1.0)));
+    for (int i = 0; i < n_mode; ++i)
+      f.push_back(m.frequency_hz * (1.0 + 12.0 * m.zeta * (2.0 * i / (n_mode - 1.0) - 1.0)));
   std::sort(f.begin(), f.end());
-  f.erase(std::unique(f.begin(), f.end(), [](double a, double b) { return std::abs(a - b) < 1e-9 * b; }), f.end());
-  f.erase(std::remove_if(f.begin(), f.end(), [&](double v) { return v <= 0.0 || v >= fn; }), f.end());
+  f.erase(std::unique(f.begin(), f.end(),
+                      [](double a, double b) { return std::abs(a - b) < 1e-9 * b; }),
+          f.end());
+  f.erase(std::remove_if(f.begin(), f.end(), [&](double v) { return v <= 0.0 || v >= fn; }),
+          f.end());
   s.frequency_hz = f;
   const size_t n = f.size();
   s.weight.assign(n, 0.0);
@@ -206,7 +222,8 @@ NrroSpectra nrro_spectra(const scenario::ScenarioSpec& spec) {
     c.B = Eigen::VectorXd::Zero(2);
     c.C = Eigen::RowVectorXd::Zero(2);
     const Eigen::MatrixXd Ad = Eigen::MatrixXd(zoh(c, T).A);
-    const Eigen::MatrixXd Q = m.rms * m.rms * (Eigen::MatrixXd::Identity(2, 2) - Ad * Ad.transpose());
+    const Eigen::MatrixXd Q =
+        m.rms * m.rms * (Eigen::MatrixXd::Identity(2, 2) - Ad * Ad.transpose());
     for (size_t k = 0; k < n; ++k) {
       const cd z = std::polar(1.0, 2 * kPi * f[k] * T);
       const Eigen::Matrix2cd M = z * Eigen::Matrix2cd::Identity() - Ad.cast<cd>();
@@ -221,7 +238,8 @@ CaseResponse case_response(const Config& plant_config, int variation_case, const
   CaseResponse c;
   c.variation_case = variation_case;
   const auto model = plant::make_plant_model(with_case(plant_config, variation_case));
-  const controller::LiftedPlant lp = controller::lift_plant(model->linear_model(), model->info().control_substeps);
+  const controller::LiftedPlant lp =
+      controller::lift_plant(model->linear_model(), model->info().control_substeps);
   const int n = static_cast<int>(lp.A.rows()), nu = static_cast<int>(lp.B.cols());
   c.p.assign(static_cast<size_t>(nu), Response(s.frequency_hz.size()));
   for (size_t k = 0; k < s.frequency_hz.size(); ++k) {
@@ -250,14 +268,16 @@ GridLoop grid_loop(const CaseResponse& c, const std::vector<Response>& k, const 
       p2 += std::norm(pp);
     }
     const double s2 = 1.0 / std::norm(1.0 + l);
-    var += s.weight[j] * s2 * (s.output_psd[j] + s.force_sigma_per_substep * s.force_sigma_per_substep * p2);
+    var += s.weight[j] * s2 *
+           (s.output_psd[j] + s.force_sigma_per_substep * s.force_sigma_per_substep * p2);
     peak_s = std::max(peak_s, s2);
     if (j > 0) {
       const double a0 = std::abs(prev_l), a1 = std::abs(l);
       if ((a0 - 1.0) * (a1 - 1.0) < 0.0) {  // gain crossover between j-1 and j
         const double t = (1.0 - a0) / (a1 - a0);
         const cd lc = prev_l + t * (l - prev_l);
-        // As controller::analyze_loop: the crossover whose arg(-L) is nearest 0, the one nearest -1.
+        // As controller::analyze_loop: the crossover whose arg(-L) is nearest 0, the one nearest
+        // -1.
         if (const double v = std::arg(-lc) * 180.0 / kPi; std::abs(v) < std::abs(pm)) pm = v;
         if (!have_crossover && a0 > 1.0) {
           g.crossover_hz = s.frequency_hz[j - 1] + t * (s.frequency_hz[j] - s.frequency_hz[j - 1]);
@@ -269,7 +289,8 @@ GridLoop grid_loop(const CaseResponse& c, const std::vector<Response>& k, const 
       if (m0.imag() * m1.imag() < 0.0) {
         const double t = m0.imag() / (m0.imag() - m1.imag());
         const cd mc = m0 + t * (m1 - m0);
-        if (mc.real() > 0.0 && std::abs(mc) < 1.0) gm = std::min(gm, -20.0 * std::log10(std::abs(mc)));
+        if (mc.real() > 0.0 && std::abs(mc) < 1.0)
+          gm = std::min(gm, -20.0 * std::log10(std::abs(mc)));
       }
     }
     prev_l = l;
@@ -283,13 +304,14 @@ GridLoop grid_loop(const CaseResponse& c, const std::vector<Response>& k, const 
 
 namespace {
 
-// The example's notch chain times the hold, H_n(z_u)(1 + z_u^{-1}), at z_u and -z_u on the grid: fixed
-// through the design, so computed once.
+// The example's notch chain times the hold, H_n(z_u)(1 + z_u^{-1}), at z_u and -z_u on the grid:
+// fixed through the design, so computed once.
 struct FixedChain {
   Response at_plus, at_minus;
 };
 FixedChain fixed_chain(const Config& example_law, const NrroSpectra& s) {
-  const std::vector<DiscreteStateSpace> notch = example_sections(example_law, s.sample_time_s, s.substeps);
+  const std::vector<DiscreteStateSpace> notch =
+      example_sections(example_law, s.sample_time_s, s.substeps);
   FixedChain f;
   for (size_t j = 0; j < s.frequency_hz.size(); ++j) {
     const cd zu = std::polar(1.0, kPi * s.frequency_hz[j] * s.sample_time_s);
@@ -303,7 +325,8 @@ FixedChain fixed_chain(const Config& example_law, const NrroSpectra& s) {
   return f;
 }
 
-std::vector<Response> law_response(const FollowerParams& p, double c0, const FixedChain& fixed, const NrroSpectra& s) {
+std::vector<Response> law_response(const FollowerParams& p, double c0, const FixedChain& fixed,
+                                   const NrroSpectra& s) {
   const double T = s.sample_time_s, tu = T / s.substeps;
   const TransferFunction comp = compensator_tf(p, c0, T);
   std::vector<TransferFunction> bq;
@@ -322,12 +345,16 @@ std::vector<Response> law_response(const FollowerParams& p, double c0, const Fix
 
 }  // namespace
 
-std::vector<Response> follower_law_response(const FollowerParams& p, const Config& example_law, const NrroSpectra& s) {
-  if (s.substeps != 2) throw std::invalid_argument("follower design: the polyphase split (P) is written for n_u = 2");
-  return law_response(p, example_compensator(example_law, s.sample_time_s).c0, fixed_chain(example_law, s), s);
+std::vector<Response> follower_law_response(const FollowerParams& p, const Config& example_law,
+                                            const NrroSpectra& s) {
+  if (s.substeps != 2)
+    throw std::invalid_argument("follower design: the polyphase split (P) is written for n_u = 2");
+  return law_response(p, example_compensator(example_law, s.sample_time_s).c0,
+                      fixed_chain(example_law, s), s);
 }
 
-YAML::Node follower_law_node(const FollowerParams& p, const Config& example_law, double T, int n_u) {
+YAML::Node follower_law_node(const FollowerParams& p, const Config& example_law, double T,
+                             int n_u) {
   const ExampleCompensator ex = example_compensator(example_law, T);
   const TransferFunction comp = compensator_tf(p, ex.c0, T);
   YAML::Node n;
@@ -358,7 +385,9 @@ YAML::Node follower_law_node(const FollowerParams& p, const Config& example_law,
   const std::vector<controller::NotchSpec> specs = controller::load_notch_list(example_law, T, n_u);
   const std::vector<DiscreteStateSpace> secs = example_sections(example_law, T, n_u);
   for (size_t i = 0; i < secs.size(); ++i)
-    add_section(specs[i].name.empty() ? std::string("N").append(std::to_string(i + 1)) : specs[i].name, secs[i]);
+    add_section(
+        specs[i].name.empty() ? std::string("N").append(std::to_string(i + 1)) : specs[i].name,
+        secs[i]);
   n["use_feedforward"] = true;
   return n;
 }
@@ -392,11 +421,13 @@ std::string follower_law_yaml(const FollowerParams& p, const Config& example_law
   return o.str();
 }
 
-FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const FollowerDesignOptions& o) {
+FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec,
+                                    const FollowerDesignOptions& o) {
   const NrroSpectra s = nrro_spectra(spec);
   const Config& example = spec.controller_config;
   if (example.string("law") != "ieej_baseline")
-    example.fail("law", "the follower design starts from an ieej_baseline law (the benchmark's example)");
+    example.fail("law",
+                 "the follower design starts from an ieej_baseline law (the benchmark's example)");
   const double T = s.sample_time_s;
   const int n_cases = plant::ieej_variation_count(1);
   std::vector<CaseResponse> cases;
@@ -409,12 +440,14 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const Fo
   const ExampleCompensator ex = example_compensator(example, T);
   FollowerParams start;
   start.zero_radius = ex.r, start.zero_hz = ex.zero_hz, start.pole = ex.pole;
-  // Biquad starts, from the example's loop on the 30 cases (`servo loop --case N`): its worst cases (14, 17:
-  // model 5/6 at +10 %) peak at 7.0 kHz, where the 8.2 kHz arm mode moved -15 % leaves NF_8200, so the first
-  // starts as a shallow notch there (-14 dB); the others start as unity (wn = wd, zn = zd) at the 3 kHz weak
-  // mode that peaks cases 25-30 (2.85 kHz), the flutter cluster about the crossover (900 Hz) and the 5 kHz
-  // weak mode under the 5 kHz flutter mode.
-  const Biquad start_biquads[] = {{7000.0, 0.05, 7000.0, 0.25}, {2900.0, 0.3, 2900.0, 0.3}, {900.0, 0.3, 900.0, 0.3},
+  // Biquad starts, from the example's loop on the 30 cases (`servo loop --case N`): its worst cases
+  // (14, 17: model 5/6 at +10 %) peak at 7.0 kHz, where the 8.2 kHz arm mode moved -15 % leaves
+  // NF_8200, so the first starts as a shallow notch there (-14 dB); the others start as unity (wn =
+  // wd, zn = zd) at the 3 kHz weak mode that peaks cases 25-30 (2.85 kHz), the flutter cluster
+  // about the crossover (900 Hz) and the 5 kHz weak mode under the 5 kHz flutter mode.
+  const Biquad start_biquads[] = {{7000.0, 0.05, 7000.0, 0.25},
+                                  {2900.0, 0.3, 2900.0, 0.3},
+                                  {900.0, 0.3, 900.0, 0.3},
                                   {5000.0, 0.3, 5000.0, 0.3}};
   for (int i = 0; i < std::min(o.biquads, 4); ++i) start.biquads.push_back(start_biquads[i]);
 
@@ -439,22 +472,25 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const Fo
     }
     return p;
   };
-  std::vector<double> x0 = {0.0, std::log(1.0 - ex.r), std::log(ex.zero_hz), std::atanh(ex.pole / 0.95)};
+  std::vector<double> x0 = {0.0, std::log(1.0 - ex.r), std::log(ex.zero_hz),
+                            std::atanh(ex.pole / 0.95)};
   std::vector<double> step = {0.1, 0.2, 0.2, 0.2};
   for (const auto& b : start.biquads) {
     x0.insert(x0.end(), {std::log(b.wn_hz), std::log(b.zn), std::log(b.wd_hz), std::log(b.zd)});
     step.insert(step.end(), {0.1, 0.3, 0.1, 0.3});
   }
-  // Stability of the multirate loop on every case (closed-loop eigenvalues), of Ver.1 and of the optional
-  // further plant (Ver.2), checked on candidates that would become the best so far. The law's linear model
-  // does not depend on the plant (the model only sets its holding current), so it is built once per check.
+  // Stability of the multirate loop on every case (closed-loop eigenvalues), of Ver.1 and of the
+  // optional further plant (Ver.2), checked on candidates that would become the best so far. The
+  // law's linear model does not depend on the plant (the model only sets its holding current), so
+  // it is built once per check.
   std::vector<controller::LiftedPlant> must_hold = lifted;
   if (o.also_stable_on) {
     YAML::Node probe = YAML::Clone(o.also_stable_on->node());
     const int version = probe["model"] && probe["model"].as<std::string>() == "ieej_v2" ? 2 : 1;
     for (int c = 1; c <= plant::ieej_variation_count(version); ++c) {
       const auto model = plant::make_plant_model(with_case(*o.also_stable_on, c));
-      must_hold.push_back(controller::lift_plant(model->linear_model(), model->info().control_substeps));
+      must_hold.push_back(
+          controller::lift_plant(model->linear_model(), model->info().control_substeps));
     }
   }
   const auto nominal_model = plant::make_plant_model(spec.plant_config);
@@ -464,7 +500,8 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const Fo
     const auto lin = controller::linear_law_model(*l);
     if (!lin) return false;
     for (const auto& plant : must_hold)
-      if (controller::closed_loop_matrix(plant, *lin).eigenvalues().cwiseAbs().maxCoeff() >= 1.0) return false;
+      if (controller::closed_loop_matrix(plant, *lin).eigenvalues().cwiseAbs().maxCoeff() >= 1.0)
+        return false;
     return true;
   };
   double best_so_far = std::numeric_limits<double>::infinity();
@@ -478,7 +515,8 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const Fo
     };
     bound(p.zero_hz, 5.0, 2000.0);
     for (const auto& b : p.biquads) {
-      bound(b.wn_hz, 20.0, fmax), bound(b.wd_hz, 20.0, fmax), bound(b.zn, 1e-3, 3.0), bound(b.zd, 1e-2, 3.0);
+      bound(b.wn_hz, 20.0, fmax), bound(b.wd_hz, 20.0, fmax), bound(b.zn, 1e-3, 3.0),
+          bound(b.zd, 1e-2, 3.0);
     }
     if (penalty > 0.0) return 1e3 + penalty;
     const std::vector<Response> k = law_response(p, ex.c0, fixed, s);
@@ -486,10 +524,13 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const Fo
     for (size_t c = 0; c < cases.size(); ++c) {
       const GridLoop g = grid_loop(cases[c], k, s);
       const GridLoop& r = ref[c];
-      const double v_pm = std::max(0.0, std::abs(r.phase_margin_deg) + 0.3 - std::abs(g.phase_margin_deg));
+      const double v_pm =
+          std::max(0.0, std::abs(r.phase_margin_deg) + 0.3 - std::abs(g.phase_margin_deg));
       const double v_gm = 10.0 * std::max(0.0, r.gain_margin_db + 0.05 - g.gain_margin_db);
-      const double v_s = 20.0 * std::max(0.0, g.peak_sensitivity_db - (r.peak_sensitivity_db - 0.02));
-      const double v_x = 100.0 * std::max(0.0, (r.crossover_hz * 1.002 - g.crossover_hz) / r.crossover_hz);
+      const double v_s =
+          20.0 * std::max(0.0, g.peak_sensitivity_db - (r.peak_sensitivity_db - 0.02));
+      const double v_x =
+          100.0 * std::max(0.0, (r.crossover_hz * 1.002 - g.crossover_hz) / r.crossover_hz);
       penalty += v_pm * v_pm + v_gm * v_gm + v_s * v_s + v_x * v_x;
       const double nrpe = 300.0 * g.sigma;
       worst = std::max(worst, nrpe), sum += nrpe;
@@ -517,7 +558,8 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec, const Fo
   d.objective = best;
   d.evaluations = used;
   const std::vector<Response> k = follower_law_response(d.params, example, s);
-  for (size_t c = 0; c < cases.size(); ++c) d.cases.push_back({cases[c].variation_case, ref[c], grid_loop(cases[c], k, s)});
+  for (size_t c = 0; c < cases.size(); ++c)
+    d.cases.push_back({cases[c].variation_case, ref[c], grid_loop(cases[c], k, s)});
   return d;
 }
 

@@ -142,7 +142,8 @@ nlohmann::json run_shim_experiment(const std::string& scenario_path, const std::
   ScenarioParts parts = build_parts(spec);
   const auto* planner = dynamic_cast<const ShimMorrisPlanner*>(parts.planner.get());
   if (planner == nullptr)
-    throw std::invalid_argument(scenario_path + ": refgen.profile: expected shim (a Shim & Morris seek scenario, "
+    throw std::invalid_argument(scenario_path +
+                                ": refgen.profile: expected shim (a Shim & Morris seek scenario, "
                                 "as config/scenarios/shim_seek.yaml)");
   std::filesystem::create_directories(out_dir);
   const std::string plant_name = parts.plant->info().name;

@@ -127,13 +127,15 @@ class StateLock {
   int fd_ = -1;
 };
 
-std::optional<nlohmann::json> read_state(const ShieldPaths& paths, std::vector<std::string>* problems = nullptr) {
+std::optional<nlohmann::json> read_state(const ShieldPaths& paths,
+                                         std::vector<std::string>* problems = nullptr) {
   if (!fs::exists(paths.state_file())) return std::nullopt;
   nlohmann::json s = nlohmann::json::parse(read_text(paths.state_file()), nullptr, false);
   if (!s.is_object() || s.value("version", 0) != kStateVersion) {
     if (problems != nullptr)
-      problems->push_back(paths.state_file().string() + ": not a version " + std::to_string(kStateVersion) +
-                          " shield state (moved tasks are still returned, IRQ masks and affinities are not known)");
+      problems->push_back(
+          paths.state_file().string() + ": not a version " + std::to_string(kStateVersion) +
+          " shield state (moved tasks are still returned, IRQ masks and affinities are not known)");
     return nlohmann::json::object();
   }
   return s;
@@ -143,7 +145,8 @@ bool owner_alive(const ShieldPaths& paths, const nlohmann::json& state) {
   const pid_t pid = state.value("owner_pid", -1);
   if (pid <= 0) return false;
   const auto st = read_stat(paths, pid);  // a zombie (killed, its parent not yet waited) is dead
-  return st && st->state != 'Z' && st->state != 'X' && st->start == state.value("owner_start", -1LL);
+  return st && st->state != 'Z' && st->state != 'X' &&
+         st->start == state.value("owner_start", -1LL);
 }
 
 }  // namespace
@@ -186,7 +189,8 @@ std::vector<int> parse_cpu_list(const std::string& text) {
     try {
       size_t used = 0;
       const int lo = std::stoi(part.substr(0, dash), &used);
-      if (used != (dash == std::string::npos ? part.size() : dash)) throw std::invalid_argument(part);
+      if (used != (dash == std::string::npos ? part.size() : dash))
+        throw std::invalid_argument(part);
       int hi = lo;
       if (dash != std::string::npos) {
         hi = std::stoi(part.substr(dash + 1), &used);
@@ -223,7 +227,8 @@ std::vector<int> parse_cpu_mask(const std::string& text) {
   for (size_t gi = 0; gi < groups.size(); ++gi) {
     const std::string& g = groups[groups.size() - 1 - gi];
     if (g.empty() || g.size() > 8 || !std::all_of(g.begin(), g.end(), ::isxdigit))
-      throw ShieldError("CPU mask \"" + text + "\": expected hex digits in groups of 32 bits separated by commas");
+      throw ShieldError("CPU mask \"" + text +
+                        "\": expected hex digits in groups of 32 bits separated by commas");
     const unsigned long bits = std::stoul(g, nullptr, 16);
     for (int b = 0; b < 32; ++b)
       if (bits & (1UL << b)) cpus.push_back(static_cast<int>(gi * 32) + b);
@@ -255,16 +260,17 @@ nlohmann::json ShieldReport::to_json() const {
           {"irqs_moved", irqs_moved},
           {"irqs_unmovable", irqs_unmovable},
           {"restored", restored},
-          {"restored_at_s", restored_at_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(restored_at_s)},
+          {"restored_at_s",
+           restored_at_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(restored_at_s)},
           {"problems", problems}};
 }
 
 std::string RestoreReport::text() const {
   if (!had_state) return "no CPU shield in place: nothing to restore";
   std::ostringstream out;
-  out << "restored the CPU shield" << (owner_pid > 0 ? " of pid " + std::to_string(owner_pid) : "") << ": " << tasks_returned
-      << " tasks back in the root cpuset, " << affinities_restored << " affinities and " << irqs_restored
-      << " CPU masks (IRQs, workqueues) written back";
+  out << "restored the CPU shield" << (owner_pid > 0 ? " of pid " + std::to_string(owner_pid) : "")
+      << ": " << tasks_returned << " tasks back in the root cpuset, " << affinities_restored
+      << " affinities and " << irqs_restored << " CPU masks (IRQs, workqueues) written back";
   for (const auto& p : problems) out << "\n  NOT restored: " << p;
   return out.str();
 }
@@ -281,8 +287,12 @@ CpuShield::~CpuShield() {
     }
 }
 
-fs::path CpuShield::loop_tasks_file() const { return paths_.cpuset_root / kShieldLoopCpuset / "tasks"; }
-fs::path CpuShield::system_tasks_file() const { return paths_.cpuset_root / kShieldSystemCpuset / "tasks"; }
+fs::path CpuShield::loop_tasks_file() const {
+  return paths_.cpuset_root / kShieldLoopCpuset / "tasks";
+}
+fs::path CpuShield::system_tasks_file() const {
+  return paths_.cpuset_root / kShieldSystemCpuset / "tasks";
+}
 
 void CpuShield::write_state(const nlohmann::json& state) const {
   try {
@@ -300,39 +310,45 @@ struct Layout {
 
 Layout check_can_apply(const ShieldPaths& paths, int cpu) {
   const fs::path root = paths.cpuset_root;
-  const auto cpus_text = read_trimmed(root / "cpuset.effective_cpus") ? read_trimmed(root / "cpuset.effective_cpus")
-                                                                        : read_trimmed(root / "cpuset.cpus");
+  const auto cpus_text = read_trimmed(root / "cpuset.effective_cpus")
+                             ? read_trimmed(root / "cpuset.effective_cpus")
+                             : read_trimmed(root / "cpuset.cpus");
   if (!cpus_text || !fs::exists(root / "tasks"))
     throw ShieldError("CPU shield: no cgroup v1 cpuset hierarchy at " + root.string() +
                       " (expected its cpuset.cpus and tasks; `mount | grep cpuset`)");
   Layout l;
   l.root_cpus = parse_cpu_list(*cpus_text);
   if (std::find(l.root_cpus.begin(), l.root_cpus.end(), cpu) == l.root_cpus.end())
-    throw ShieldError("CPU shield: CPU " + std::to_string(cpu) + " is not in the root cpuset's CPUs (" + *cpus_text + ")");
+    throw ShieldError("CPU shield: CPU " + std::to_string(cpu) +
+                      " is not in the root cpuset's CPUs (" + *cpus_text + ")");
   for (int c : l.root_cpus)
     if (c != cpu) l.system_cpus.push_back(c);
   if (l.system_cpus.empty())
-    throw ShieldError("CPU shield: CPU " + std::to_string(cpu) + " is the only CPU; the rest of the system needs another");
-  const auto mems = read_trimmed(root / "cpuset.effective_mems") ? read_trimmed(root / "cpuset.effective_mems")
-                                                                  : read_trimmed(root / "cpuset.mems");
+    throw ShieldError("CPU shield: CPU " + std::to_string(cpu) +
+                      " is the only CPU; the rest of the system needs another");
+  const auto mems = read_trimmed(root / "cpuset.effective_mems")
+                        ? read_trimmed(root / "cpuset.effective_mems")
+                        : read_trimmed(root / "cpuset.mems");
   l.mems = mems ? *mems : "0";
   if (fs::exists(paths.state_file())) {
     const auto state = read_state(paths);
-    throw ShieldError("CPU shield: one is already in place (" + paths.state_file().string() + ", pid " +
-                      std::to_string(state ? state->value("owner_pid", -1) : -1) +
+    throw ShieldError("CPU shield: one is already in place (" + paths.state_file().string() +
+                      ", pid " + std::to_string(state ? state->value("owner_pid", -1) : -1) +
                       "): `servo shield --status`, and `servo shield --reset` to restore it");
   }
   for (const char* name : {kShieldSystemCpuset, kShieldLoopCpuset})
     if (fs::exists(root / name))
-      throw ShieldError("CPU shield: " + (root / name).string() + " exists with no state file: `servo shield --reset` removes it");
-  // A user task pinned to the loop CPU alone is another run's loop (another launch's plant, a cyclictest
-  // -a): the shield would force it onto the system's CPUs, where a spinner starves everything else there.
+      throw ShieldError("CPU shield: " + (root / name).string() +
+                        " exists with no state file: `servo shield --reset` removes it");
+  // A user task pinned to the loop CPU alone is another run's loop (another launch's plant, a
+  // cyclictest -a): the shield would force it onto the system's CPUs, where a spinner starves
+  // everything else there.
   for (pid_t tid : read_tasks(root / "tasks")) {
     const auto st = read_stat(paths, tid);
     if (!st || (st->flags & kPfKthread) != 0) continue;
     if (parse_cpu_list(read_cpus_allowed(paths, tid)) == std::vector<int>{cpu})
-      throw ShieldError("CPU shield: CPU " + std::to_string(cpu) + " is taken: " + st->comm + " (" + std::to_string(tid) +
-                        ") is pinned to it alone (another run's loop?)");
+      throw ShieldError("CPU shield: CPU " + std::to_string(cpu) + " is taken: " + st->comm + " (" +
+                        std::to_string(tid) + ") is pinned to it alone (another run's loop?)");
   }
   return l;
 }
@@ -348,9 +364,11 @@ std::string CpuShield::plan() const {
     if (std::find(cpus.begin(), cpus.end(), cpu_) != cpus.end()) ++irqs_on_cpu;
   }
   std::ostringstream out;
-  out << "CPU shield on CPU " << cpu_ << ": " << (paths_.cpuset_root / kShieldLoopCpuset).string() << " = CPU " << cpu_
-      << " (exclusive, no load balancing), " << (paths_.cpuset_root / kShieldSystemCpuset).string() << " = CPUs "
-      << format_cpu_list(l.system_cpus) << " (exclusive); " << read_tasks(paths_.cpuset_root / "tasks").size()
+  out << "CPU shield on CPU " << cpu_ << ": " << (paths_.cpuset_root / kShieldLoopCpuset).string()
+      << " = CPU " << cpu_ << " (exclusive, no load balancing), "
+      << (paths_.cpuset_root / kShieldSystemCpuset).string() << " = CPUs "
+      << format_cpu_list(l.system_cpus) << " (exclusive); "
+      << read_tasks(paths_.cpuset_root / "tasks").size()
       << " tasks of the root cpuset to move there, " << irqs_on_cpu << " IRQs with CPU " << cpu_
       << " in their affinity; state in " << paths_.state_file().string();
   return out.str();
@@ -360,22 +378,25 @@ const ShieldReport& CpuShield::apply() {
   if (applied_) return report_;
   StateLock lock(paths_);
   const Layout layout = check_can_apply(paths_, cpu_);
-  const fs::path root = paths_.cpuset_root, system = root / kShieldSystemCpuset, loop = root / kShieldLoopCpuset;
+  const fs::path root = paths_.cpuset_root, system = root / kShieldSystemCpuset,
+                 loop = root / kShieldLoopCpuset;
   const auto owner = read_stat(paths_, owner_pid_);
 
   // Everything restore needs, before the first change.
-  nlohmann::json state = {{"version", kStateVersion},
-                          {"owner_pid", owner_pid_},
-                          {"owner_start", owner ? owner->start : -1LL},
-                          {"cpu", cpu_},
-                          {"system_cpus", format_cpu_list(layout.system_cpus)},
-                          {"cpuset_root", root.string()},
-                          {"phase", "applying"},
-                          {"root_sched_load_balance", read_trimmed(root / "cpuset.sched_load_balance").value_or("")},
-                          {"default_smp_affinity", read_trimmed(paths_.proc / "irq" / "default_smp_affinity").value_or("")},
-                          {"workqueue_cpumask", read_trimmed(paths_.workqueue_cpumask).value_or("")},
-                          {"irqs", nlohmann::json::array()},
-                          {"tasks", nlohmann::json::array()}};
+  nlohmann::json state = {
+      {"version", kStateVersion},
+      {"owner_pid", owner_pid_},
+      {"owner_start", owner ? owner->start : -1LL},
+      {"cpu", cpu_},
+      {"system_cpus", format_cpu_list(layout.system_cpus)},
+      {"cpuset_root", root.string()},
+      {"phase", "applying"},
+      {"root_sched_load_balance", read_trimmed(root / "cpuset.sched_load_balance").value_or("")},
+      {"default_smp_affinity",
+       read_trimmed(paths_.proc / "irq" / "default_smp_affinity").value_or("")},
+      {"workqueue_cpumask", read_trimmed(paths_.workqueue_cpumask).value_or("")},
+      {"irqs", nlohmann::json::array()},
+      {"tasks", nlohmann::json::array()}};
   for (const auto& [irq, name] : list_irqs(paths_))
     if (const auto mask = read_trimmed(paths_.proc / "irq" / std::to_string(irq) / "smp_affinity"))
       state["irqs"].push_back({{"irq", irq}, {"name", name}, {"mask", *mask}});
@@ -387,7 +408,10 @@ const ShieldReport& CpuShield::apply() {
       recorded.insert(tid);
       const auto st = read_stat(paths_, tid);
       if (!st) continue;  // already gone
-      state["tasks"].push_back({{"tid", tid}, {"start", st->start}, {"comm", st->comm}, {"cpus", read_cpus_allowed(paths_, tid)}});
+      state["tasks"].push_back({{"tid", tid},
+                                {"start", st->start},
+                                {"comm", st->comm},
+                                {"cpus", read_cpus_allowed(paths_, tid)}});
       added.push_back(tid);
     }
     return added;
@@ -399,15 +423,20 @@ const ShieldReport& CpuShield::apply() {
     auto must = [&](int err, const std::string& what) {
       if (err != 0) throw ShieldError("CPU shield: " + what + ": " + describe_errno(err));
     };
-    const std::string system_cpus = format_cpu_list(layout.system_cpus), loop_cpus = std::to_string(cpu_);
+    const std::string system_cpus = format_cpu_list(layout.system_cpus),
+                      loop_cpus = std::to_string(cpu_);
     must(ops_.make_dir(system), "mkdir " + system.string());
-    must(ops_.write(system / "cpuset.cpus", system_cpus), "write " + (system / "cpuset.cpus").string());
-    must(ops_.write(system / "cpuset.mems", layout.mems), "write " + (system / "cpuset.mems").string());
-    must(ops_.write(system / "cpuset.cpu_exclusive", "1"), "write " + (system / "cpuset.cpu_exclusive").string());
+    must(ops_.write(system / "cpuset.cpus", system_cpus),
+         "write " + (system / "cpuset.cpus").string());
+    must(ops_.write(system / "cpuset.mems", layout.mems),
+         "write " + (system / "cpuset.mems").string());
+    must(ops_.write(system / "cpuset.cpu_exclusive", "1"),
+         "write " + (system / "cpuset.cpu_exclusive").string());
     must(ops_.make_dir(loop), "mkdir " + loop.string());
     must(ops_.write(loop / "cpuset.cpus", loop_cpus), "write " + (loop / "cpuset.cpus").string());
     must(ops_.write(loop / "cpuset.mems", layout.mems), "write " + (loop / "cpuset.mems").string());
-    must(ops_.write(loop / "cpuset.cpu_exclusive", "1"), "write " + (loop / "cpuset.cpu_exclusive").string());
+    must(ops_.write(loop / "cpuset.cpu_exclusive", "1"),
+         "write " + (loop / "cpuset.cpu_exclusive").string());
     // One CPU needs no balancing; and with the root's off, the two cpusets are separate scheduling
     // domains: the balancer never pulls a task across.
     if (int err = ops_.write(loop / "cpuset.sched_load_balance", "0"); err != 0)
@@ -423,8 +452,8 @@ const ShieldReport& CpuShield::apply() {
       cpus.erase(std::remove(cpus.begin(), cpus.end(), cpu_), cpus.end());
       return cpus.empty() ? system_mask : format_cpu_mask(cpus);
     };
-    // Before the tasks: the unbound workqueues' kworkers refuse a cpuset but follow this mask, so they
-    // are off the loop CPU by the time the refused tasks are sorted.
+    // Before the tasks: the unbound workqueues' kworkers refuse a cpuset but follow this mask, so
+    // they are off the loop CPU by the time the refused tasks are sorted.
     if (const std::string wq = state["workqueue_cpumask"]; !wq.empty())
       if (const auto mask = without_loop_cpu(wq))
         if (int err = ops_.write(paths_.workqueue_cpumask, *mask); err != 0)
@@ -439,11 +468,13 @@ const ShieldReport& CpuShield::apply() {
         } else if (err == ESRCH) {
           ++report_.tasks_gone;
         } else {
-          // Only a task that can run on the loop CPU matters to the loop (ksoftirqd/0 stays on CPU 0 anyway).
+          // Only a task that can run on the loop CPU matters to the loop (ksoftirqd/0 stays on CPU
+          // 0 anyway).
           const auto cpus = parse_cpu_list(read_cpus_allowed(paths_, tid));
           const auto st = read_stat(paths_, tid);
           if (std::find(cpus.begin(), cpus.end(), cpu_) != cpus.end())
-            report_.tasks_unmovable.push_back((st ? st->comm : "?") + " (" + std::to_string(tid) + "): " + describe_errno(err));
+            report_.tasks_unmovable.push_back((st ? st->comm : "?") + " (" + std::to_string(tid) +
+                                              "): " + describe_errno(err));
           else
             ++unmovable_elsewhere;
         }
@@ -467,7 +498,8 @@ const ShieldReport& CpuShield::apply() {
       if (err == 0)
         ++report_.irqs_moved;
       else
-        report_.irqs_unmovable.push_back(std::to_string(n) + " " + irq["name"].get<std::string>() + ": " + describe_errno(err));
+        report_.irqs_unmovable.push_back(std::to_string(n) + " " + irq["name"].get<std::string>() +
+                                         ": " + describe_errno(err));
     }
     if (const std::string def = state["default_smp_affinity"]; !def.empty())
       if (const auto mask = without_loop_cpu(def))
@@ -505,7 +537,8 @@ RestoreReport restore_shield(const ShieldPaths& paths, const KernelOps& ops) {
   const fs::path root = paths.cpuset_root;
   const std::vector<fs::path> cpusets = {root / kShieldLoopCpuset, root / kShieldSystemCpuset};
   const auto state = read_state(paths, &r.problems);
-  const bool leftovers = std::any_of(cpusets.begin(), cpusets.end(), [](const fs::path& p) { return fs::exists(p); });
+  const bool leftovers =
+      std::any_of(cpusets.begin(), cpusets.end(), [](const fs::path& p) { return fs::exists(p); });
   if (!state && !leftovers) return r;
   r.had_state = true;
   if (state) r.owner_pid = state->value("owner_pid", -1);
@@ -517,35 +550,43 @@ RestoreReport restore_shield(const ShieldPaths& paths, const KernelOps& ops) {
       if (!fs::exists(cs)) continue;
       for (pid_t tid : read_tasks(cs / "tasks")) {
         const int err = ops.write(root / "tasks", std::to_string(tid));
-        if (err == 0) ++r.tasks_returned;
+        if (err == 0)
+          ++r.tasks_returned;
         else if (err != ESRCH) {
           empty = false;
-          if (last) r.problems.push_back("task " + std::to_string(tid) + " stays in " + cs.string() + ": " + describe_errno(err));
+          if (last)
+            r.problems.push_back("task " + std::to_string(tid) + " stays in " + cs.string() + ": " +
+                                 describe_errno(err));
         }
       }
       if (!read_tasks(cs / "tasks").empty()) empty = false;
     }
     return empty;
   };
-  for (int round = 0; round < 20 && !drain(false); ++round) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  // The cpusets go first: a child cpuset's exclusive CPUs must be free before the root balances again.
+  for (int round = 0; round < 20 && !drain(false); ++round)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  // The cpusets go first: a child cpuset's exclusive CPUs must be free before the root balances
+  // again.
   for (const auto& cs : cpusets) {
     if (!fs::exists(cs)) continue;
     int err = ops.remove_dir(cs);
-    for (int tries = 0; err == EBUSY && tries < 20; ++tries) {  // a task forked into it since the drain
+    for (int tries = 0; err == EBUSY && tries < 20;
+         ++tries) {  // a task forked into it since the drain
       drain(tries == 19);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       err = ops.remove_dir(cs);
     }
-    if (err != 0 && err != ENOENT) r.problems.push_back("rmdir " + cs.string() + ": " + describe_errno(err));
+    if (err != 0 && err != ENOENT)
+      r.problems.push_back("rmdir " + cs.string() + ": " + describe_errno(err));
   }
   if (state && state->is_object() && state->contains("tasks")) {
     if (const std::string lb = state->value("root_sched_load_balance", ""); !lb.empty())
       if (read_trimmed(root / "cpuset.sched_load_balance").value_or(lb) != lb)
         if (int err = ops.write(root / "cpuset.sched_load_balance", lb); err != 0)
-          r.problems.push_back("root cpuset's sched_load_balance back to " + lb + ": " + describe_errno(err));
-    // A moved task's affinity was set to its cpuset's CPUs by the kernel; the one it had goes back. A
-    // thread id now used by another task (its start time differs) is not touched.
+          r.problems.push_back("root cpuset's sched_load_balance back to " + lb + ": " +
+                               describe_errno(err));
+    // A moved task's affinity was set to its cpuset's CPUs by the kernel; the one it had goes back.
+    // A thread id now used by another task (its start time differs) is not touched.
     for (const auto& t : (*state)["tasks"]) {
       const pid_t tid = t["tid"].get<pid_t>();
       const auto start = task_start_time(paths, tid);
@@ -553,26 +594,36 @@ RestoreReport restore_shield(const ShieldPaths& paths, const KernelOps& ops) {
       const std::string want = t["cpus"].get<std::string>(), now = read_cpus_allowed(paths, tid);
       if (want.empty() || now.empty() || parse_cpu_list(want) == parse_cpu_list(now)) continue;
       const int err = ops.set_affinity(tid, want);
-      if (err == 0) ++r.affinities_restored;
-      else if (err != ESRCH && err != EINVAL)  // EINVAL: a kernel thread that cannot be set, left as it is
-        r.problems.push_back("affinity of " + t["comm"].get<std::string>() + " (" + std::to_string(tid) + ") back to " + want +
-                             ": " + describe_errno(err));
+      if (err == 0)
+        ++r.affinities_restored;
+      else if (err != ESRCH &&
+               err != EINVAL)  // EINVAL: a kernel thread that cannot be set, left as it is
+        r.problems.push_back("affinity of " + t["comm"].get<std::string>() + " (" +
+                             std::to_string(tid) + ") back to " + want + ": " +
+                             describe_errno(err));
     }
     auto restore_mask = [&](const fs::path& file, const std::string& old, const std::string& what) {
       const auto now = read_trimmed(file);
       if (!now || old.empty() || parse_cpu_mask(*now) == parse_cpu_mask(old)) return;
       const int err = ops.write(file, old);
-      if (err == 0) ++r.irqs_restored;
-      else r.problems.push_back(what + " back to " + old + ": " + describe_errno(err));
+      if (err == 0)
+        ++r.irqs_restored;
+      else
+        r.problems.push_back(what + " back to " + old + ": " + describe_errno(err));
     };
     for (const auto& irq : (*state)["irqs"])
-      restore_mask(paths.proc / "irq" / std::to_string(irq["irq"].get<int>()) / "smp_affinity", irq["mask"].get<std::string>(),
-                   "IRQ " + std::to_string(irq["irq"].get<int>()) + " " + irq["name"].get<std::string>());
-    restore_mask(paths.proc / "irq" / "default_smp_affinity", state->value("default_smp_affinity", ""), "default_smp_affinity");
-    restore_mask(paths.workqueue_cpumask, state->value("workqueue_cpumask", ""), "unbound workqueues' cpumask");
+      restore_mask(
+          paths.proc / "irq" / std::to_string(irq["irq"].get<int>()) / "smp_affinity",
+          irq["mask"].get<std::string>(),
+          "IRQ " + std::to_string(irq["irq"].get<int>()) + " " + irq["name"].get<std::string>());
+    restore_mask(paths.proc / "irq" / "default_smp_affinity",
+                 state->value("default_smp_affinity", ""), "default_smp_affinity");
+    restore_mask(paths.workqueue_cpumask, state->value("workqueue_cpumask", ""),
+                 "unbound workqueues' cpumask");
   }
   std::error_code ec;
-  if (r.problems.empty()) fs::remove(paths.state_file(), ec);  // kept otherwise: --reset can try again
+  if (r.problems.empty())
+    fs::remove(paths.state_file(), ec);  // kept otherwise: --reset can try again
   return r;
 }
 
@@ -581,18 +632,21 @@ std::optional<RestoreReport> recover_if_stale(const ShieldPaths& paths, const Ke
   {
     StateLock lock(paths);
     state = read_state(paths);
-    const bool leftovers = fs::exists(paths.cpuset_root / kShieldLoopCpuset) || fs::exists(paths.cpuset_root / kShieldSystemCpuset);
+    const bool leftovers = fs::exists(paths.cpuset_root / kShieldLoopCpuset) ||
+                           fs::exists(paths.cpuset_root / kShieldSystemCpuset);
     if (!state && !leftovers) return std::nullopt;
     if (state && owner_alive(paths, *state))
-      throw ShieldError("CPU shield: CPU " + std::to_string(state->value("cpu", -1)) + " is shielded by pid " +
-                        std::to_string(state->value("owner_pid", -1)) + ", which is running (`servo shield --status`)");
+      throw ShieldError("CPU shield: CPU " + std::to_string(state->value("cpu", -1)) +
+                        " is shielded by pid " + std::to_string(state->value("owner_pid", -1)) +
+                        ", which is running (`servo shield --status`)");
   }
   return restore_shield(paths, ops);
 }
 
 pid_t start_shield_guardian(const fs::path& shield_tool) {
   int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) throw ShieldError(std::string("CPU shield guardian: pipe: ") + describe_errno(errno));
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    throw ShieldError(std::string("CPU shield guardian: pipe: ") + describe_errno(errno));
   const std::string tool = shield_tool.string(), owner = std::to_string(::getpid());
   const pid_t pid = ::fork();
   if (pid < 0) {
@@ -602,7 +656,8 @@ pid_t start_shield_guardian(const fs::path& shield_tool) {
     throw ShieldError(std::string("CPU shield guardian: fork: ") + describe_errno(err));
   }
   if (pid == 0) {
-    ::dup2(fds[0], STDIN_FILENO);  // dup2 clears close-on-exec on the copy; the write end closes at exec
+    ::dup2(fds[0],
+           STDIN_FILENO);  // dup2 clears close-on-exec on the copy; the write end closes at exec
     ::setsid();
     const char* argv[] = {tool.c_str(), "--guard", owner.c_str(), nullptr};
     ::execv(argv[0], const_cast<char* const*>(argv));
@@ -612,7 +667,8 @@ pid_t start_shield_guardian(const fs::path& shield_tool) {
   return pid;
 }
 
-std::optional<RestoreReport> guard_shield(int fd, pid_t owner, const ShieldPaths& paths, const KernelOps& ops) {
+std::optional<RestoreReport> guard_shield(int fd, pid_t owner, const ShieldPaths& paths,
+                                          const KernelOps& ops) {
   char buf[64];
   for (;;) {
     const ssize_t n = ::read(fd, buf, sizeof buf);
@@ -636,20 +692,25 @@ std::string shield_status(const ShieldPaths& paths) {
     out << "no CPU shield in place (" << paths.state_file().string() << " absent)";
   } else {
     const bool alive = owner_alive(paths, *state);
-    out << "CPU shield on CPU " << state->value("cpu", -1) << " (" << state->value("phase", std::string("?")) << ") by pid "
-        << state->value("owner_pid", -1) << (alive ? ", running" : ", which is gone: `servo shield --reset` restores")
+    out << "CPU shield on CPU " << state->value("cpu", -1) << " ("
+        << state->value("phase", std::string("?")) << ") by pid " << state->value("owner_pid", -1)
+        << (alive ? ", running" : ", which is gone: `servo shield --reset` restores")
         << "\n  state: " << paths.state_file().string();
     if (state->contains("report")) {
       const auto& rep = (*state)["report"];
-      out << "\n  moved: " << rep.value("tasks_moved", 0) << " tasks, " << rep.value("irqs_moved", 0) << " IRQs";
-      for (const auto& t : rep["tasks_unmovable"]) out << "\n  task not moved: " << t.get<std::string>();
-      for (const auto& i : rep["irqs_unmovable"]) out << "\n  IRQ not moved: " << i.get<std::string>();
+      out << "\n  moved: " << rep.value("tasks_moved", 0) << " tasks, "
+          << rep.value("irqs_moved", 0) << " IRQs";
+      for (const auto& t : rep["tasks_unmovable"])
+        out << "\n  task not moved: " << t.get<std::string>();
+      for (const auto& i : rep["irqs_unmovable"])
+        out << "\n  IRQ not moved: " << i.get<std::string>();
     }
   }
   for (const char* cs : {kShieldLoopCpuset, kShieldSystemCpuset})
     if (fs::exists(root / cs))
-      out << "\n  " << (root / cs).string() << ": CPUs " << read_trimmed(root / cs / "cpuset.cpus").value_or("?") << ", "
-          << count(root / cs) << " tasks";
+      out << "\n  " << (root / cs).string() << ": CPUs "
+          << read_trimmed(root / cs / "cpuset.cpus").value_or("?") << ", " << count(root / cs)
+          << " tasks";
   out << "\n  root cpuset: " << count(root) << " tasks";
   for (const auto& p : problems) out << "\n  " << p;
   return out.str();

@@ -11,7 +11,9 @@ namespace hddservo::launch {
 namespace {
 
 // Wall seconds since sample 0.
-double seconds_since(int64_t now_ns, int64_t t0_ns) { return static_cast<double>(now_ns - t0_ns) * 1e-9; }
+double seconds_since(int64_t now_ns, int64_t t0_ns) {
+  return static_cast<double>(now_ns - t0_ns) * 1e-9;
+}
 
 std::string fixed(double v, int digits) {
   char buf[48];
@@ -21,7 +23,8 @@ std::string fixed(double v, int digits) {
 
 }  // namespace
 
-FaultSchedule::FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s, double time_scale)
+FaultSchedule::FaultSchedule(std::vector<transport::FaultSpec> faults, double sample_time_s,
+                             double time_scale)
     : faults_(std::move(faults)), T_(sample_time_s), scale_(time_scale) {
   for (const auto& f : faults_)
     if (f.kind == transport::FaultKind::kill || f.kind == transport::FaultKind::stop)
@@ -34,7 +37,8 @@ bool FaultSchedule::has_process_faults() const {
   return false;
 }
 
-int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<pid_t(const std::string&)>& pid_of) {
+int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns,
+                            const std::function<pid_t(const std::string&)>& pid_of) {
   t0_ns_ = t0_ns;
   int64_t next = std::numeric_limits<int64_t>::max();
   for (Action& a : actions_) {
@@ -54,7 +58,8 @@ int64_t FaultSchedule::poll(int64_t now_ns, int64_t t0_ns, const std::function<p
       kill(a.pid, a.spec.kind == transport::FaultKind::kill ? SIGKILL : SIGSTOP);
     }
     if (a.spec.kind == transport::FaultKind::stop && !a.resumed && a.pid > 0) {
-      const int64_t until = at + static_cast<int64_t>(std::llround(a.spec.duration_s * scale_ * 1e9));
+      const int64_t until =
+          at + static_cast<int64_t>(std::llround(a.spec.duration_s * scale_ * 1e9));
       if (now_ns < until) {
         next = std::min(next, until);
         continue;
@@ -79,7 +84,8 @@ void FaultSchedule::resume_all(int64_t now_ns) {
 
 void FaultSchedule::set_outcome(const std::string& process, const std::string& outcome) {
   for (Action& a : actions_)
-    if (a.spec.kind != transport::FaultKind::rogue && a.spec.process == process && a.outcome.empty() && a.done)
+    if (a.spec.kind != transport::FaultKind::rogue && a.spec.process == process &&
+        a.outcome.empty() && a.done)
       a.outcome = outcome;
 }
 
@@ -88,10 +94,11 @@ std::vector<std::string> FaultSchedule::failures() const {
   for (const Action& a : actions_) {
     if (a.spec.kind == transport::FaultKind::rogue || !a.done) continue;
     const bool is_kill = a.spec.kind == transport::FaultKind::kill;
-    std::string s = "fault injected (" + a.spec.text + "): " + (is_kill ? "SIGKILL" : "SIGSTOP") + " to the " +
-                    a.spec.process;
+    std::string s = "fault injected (" + a.spec.text + "): " + (is_kill ? "SIGKILL" : "SIGSTOP") +
+                    " to the " + a.spec.process;
     if (a.pid > 0) s += " (pid " + std::to_string(a.pid) + ")";
-    s += " at " + fixed(a.done_at_s, 3) + " s (about sample " + std::to_string(std::llround(a.done_at_s / T_)) + ")";
+    s += " at " + fixed(a.done_at_s, 3) + " s (about sample " +
+         std::to_string(std::llround(a.done_at_s / T_)) + ")";
     if (!is_kill && a.resumed) s += ", SIGCONT at " + fixed(a.resumed_at_s, 3) + " s";
     if (!a.outcome.empty()) s += "; " + a.outcome;
     v.push_back(s);
@@ -105,19 +112,20 @@ monitor::FaultsSection FaultSchedule::section(const std::vector<hddservo::event_
   for (const auto& f : faults_) section.specs.push_back(f.text);
   for (const Action& a : actions_) {
     if (a.spec.kind == transport::FaultKind::rogue) continue;
-    monitor::FaultProcessRow p{.spec = a.spec.text,
-                               .kind = transport::to_string(a.spec.kind),
-                               .process = a.spec.process,
-                               .signal = a.spec.kind == transport::FaultKind::kill ? "SIGKILL" : "SIGSTOP",
-                               .at_s = a.spec.at_s,
-                               .done = a.done,
-                               .pid = a.pid,
-                               .outcome = a.outcome,
-                               .done_at_s = {},
-                               .about_sample = {},
-                               .duration_s = {},
-                               .resumed = {},
-                               .resumed_at_s = {}};
+    monitor::FaultProcessRow p{
+        .spec = a.spec.text,
+        .kind = transport::to_string(a.spec.kind),
+        .process = a.spec.process,
+        .signal = a.spec.kind == transport::FaultKind::kill ? "SIGKILL" : "SIGSTOP",
+        .at_s = a.spec.at_s,
+        .done = a.done,
+        .pid = a.pid,
+        .outcome = a.outcome,
+        .done_at_s = {},
+        .about_sample = {},
+        .duration_s = {},
+        .resumed = {},
+        .resumed_at_s = {}};
     if (a.done) {
       p.done_at_s = a.done_at_s;
       p.about_sample = std::llround(a.done_at_s / T_);
@@ -140,17 +148,19 @@ monitor::FaultsSection FaultSchedule::section(const std::vector<hddservo::event_
     }
   }
   if (summary.messages) {
-    monitor::FaultsObservedByMonitor m{.messages = *summary.messages,
-                                       .monitor_lost_samples = {},
-                                       .skipped_samples = summary.skipped_samples.value_or(monitor::Nullable<int64_t>()),
-                                       .gap_samples = {}};
+    monitor::FaultsObservedByMonitor m{
+        .messages = *summary.messages,
+        .monitor_lost_samples = {},
+        .skipped_samples = summary.skipped_samples.value_or(monitor::Nullable<int64_t>()),
+        .gap_samples = {}};
     if (summary.monitor_lost_samples) m.monitor_lost_samples = *summary.monitor_lost_samples;
     if (summary.gaps) {
-      monitor::PerChannel<std::vector<monitor::SampleRun>>::fields(*summary.gaps, [&](const char* channel, const auto& runs) {
-        int64_t n = 0;
-        for (const auto& r : runs) n += r[1];
-        m.gap_samples[channel] = n;
-      });
+      monitor::PerChannel<std::vector<monitor::SampleRun>>::fields(
+          *summary.gaps, [&](const char* channel, const auto& runs) {
+            int64_t n = 0;
+            for (const auto& r : runs) n += r[1];
+            m.gap_samples[channel] = n;
+          });
     }
     section.observed["monitor"] = m;
   }

@@ -28,7 +28,8 @@ std::string read_all(int fd) {
   std::string text;
   char buf[512];
   off_t at = 0;
-  for (ssize_t n; (n = pread(fd, buf, sizeof buf, at)) > 0; at += n) text.append(buf, static_cast<size_t>(n));
+  for (ssize_t n; (n = pread(fd, buf, sizeof buf, at)) > 0; at += n)
+    text.append(buf, static_cast<size_t>(n));
   return text;
 }
 
@@ -48,15 +49,16 @@ std::map<std::string, std::string> fields(const std::string& text) {
 }
 
 struct Lock {
-  std::string file;     // lock file path
-  std::string what;     // "CPU 1" or "the output folder DIR"
-  std::string mine;     // this launch's use of it, for the message
+  std::string file;  // lock file path
+  std::string what;  // "CPU 1" or "the output folder DIR"
+  std::string mine;  // this launch's use of it, for the message
 };
 
 }  // namespace
 
 std::string default_lock_dir() {
-  if (const char* env = std::getenv("HDDSERVO_LOCK_DIR"); env != nullptr && *env != '\0') return env;
+  if (const char* env = std::getenv("HDDSERVO_LOCK_DIR"); env != nullptr && *env != '\0')
+    return env;
   std::error_code ec;
   fs::create_directories("/run/hddservo", ec);
   if (!ec && access("/run/hddservo", W_OK) == 0) return "/run/hddservo";
@@ -73,25 +75,31 @@ std::vector<RtClaim> rt_claims(const scenario::ScenarioSpec& spec, bool split) {
   return claims;
 }
 
-LaunchLocks::LaunchLocks(const std::vector<RtClaim>& claims, const std::string& out_dir, const std::string& scenario,
-                         const std::string& lock_dir) {
+LaunchLocks::LaunchLocks(const std::vector<RtClaim>& claims, const std::string& out_dir,
+                         const std::string& scenario, const std::string& lock_dir) {
   std::error_code ec;
   fs::create_directories(lock_dir, ec);
-  if (ec) throw std::runtime_error("cannot create the lock folder " + lock_dir + ": " + ec.message());
-  // One lock per CPU (in CPU order, so two launches never wait on each other crosswise), then the folder.
+  if (ec)
+    throw std::runtime_error("cannot create the lock folder " + lock_dir + ": " + ec.message());
+  // One lock per CPU (in CPU order, so two launches never wait on each other crosswise), then the
+  // folder.
   std::map<int, std::string> cpus;
   for (const auto& c : claims)
     if (c.cpu >= 0 && c.priority > 0)
-      cpus[c.cpu] += (cpus[c.cpu].empty() ? "" : ", ") + c.process + " at SCHED_FIFO " + std::to_string(c.priority);
+      cpus[c.cpu] += (cpus[c.cpu].empty() ? "" : ", ") + c.process + " at SCHED_FIFO " +
+                     std::to_string(c.priority);
   std::vector<Lock> locks;
   for (const auto& [cpu, use] : cpus)
-    locks.push_back({lock_dir + "/cpu" + std::to_string(cpu) + ".lock", "CPU " + std::to_string(cpu), use});
+    locks.push_back(
+        {lock_dir + "/cpu" + std::to_string(cpu) + ".lock", "CPU " + std::to_string(cpu), use});
   const std::string out_abs = fs::weakly_canonical(fs::absolute(out_dir)).string();
   char hash[17];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a(out_abs)));
-  locks.push_back({lock_dir + "/out-" + hash + ".lock", "the output folder " + out_abs, "its output"});
+  locks.push_back(
+      {lock_dir + "/out-" + hash + ".lock", "the output folder " + out_abs, "its output"});
 
-  const std::string record = "pid " + std::to_string(getpid()) + "\nout " + out_abs + "\nscenario " + scenario + "\n";
+  const std::string record =
+      "pid " + std::to_string(getpid()) + "\nout " + out_abs + "\nscenario " + scenario + "\n";
   for (const Lock& l : locks) {
     const int fd = open(l.file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) {
@@ -111,17 +119,22 @@ LaunchLocks::LaunchLocks(const std::vector<RtClaim>& claims, const std::string& 
       if (owner.count("scenario")) msg += ", scenario " + owner["scenario"];
       msg += " (lock " + l.file + "). This launch wants it for " + l.mine + ". ";
       msg += l.file.find("/cpu") != std::string::npos
-                 ? "Two launches' real-time loops on one CPU take turns and both miss deadlines. Wait for it to "
-                   "end, stop it (kill " + pid + "), or give this scenario other CPUs (realtime: { plant: { cpu: N } }) "
-                   "or --no-rt."
+                 ? "Two launches' real-time loops on one CPU take turns and both miss deadlines. "
+                   "Wait for it to "
+                   "end, stop it (kill " +
+                       pid +
+                       "), or give this scenario other CPUs (realtime: { plant: { cpu: N } }) "
+                       "or --no-rt."
                  : "Wait for it to end or choose another --out.";
       throw LaunchBusy(msg);
     }
     // Ours now: say who holds it (the previous owner's record, if any, is stale).
-    if (ftruncate(fd, 0) != 0 || pwrite(fd, record.data(), record.size(), 0) != static_cast<ssize_t>(record.size())) {
+    if (ftruncate(fd, 0) != 0 ||
+        pwrite(fd, record.data(), record.size(), 0) != static_cast<ssize_t>(record.size())) {
       close(fd);
       release();
-      throw std::runtime_error("cannot write the lock file " + l.file + ": " + std::strerror(errno));
+      throw std::runtime_error("cannot write the lock file " + l.file + ": " +
+                               std::strerror(errno));
     }
     fds_.push_back(fd);
   }
@@ -137,7 +150,8 @@ LaunchLocks::~LaunchLocks() { release(); }
 LaunchLocks launch_locks_or_exit(const scenario::ScenarioSpec& spec, const std::string& out_dir,
                                  const std::string& scenario_path, bool realtime, bool split) {
   try {
-    return LaunchLocks(realtime ? rt_claims(spec, split) : std::vector<RtClaim>{}, out_dir, scenario_path);
+    return LaunchLocks(realtime ? rt_claims(spec, split) : std::vector<RtClaim>{}, out_dir,
+                       scenario_path);
   } catch (const LaunchBusy& e) {
     std::cerr << "servo launch: refused: " << e.what() << "\n";
     std::exit(3);

@@ -37,29 +37,35 @@ namespace fs = std::filesystem;
 
 void check_launchable(const scenario::ScenarioSpec& spec, const std::string& scenario_path) {
   if (spec.seeks.size() >= refgen::ReferenceStreamer::kPoolSize)
-    throw std::runtime_error(scenario_path + ": seeks: " + std::to_string(spec.seeks.size()) + " seeks, at most " +
+    throw std::runtime_error(scenario_path + ": seeks: " + std::to_string(spec.seeks.size()) +
+                             " seeks, at most " +
                              std::to_string(refgen::ReferenceStreamer::kPoolSize - 1) + " per run");
 }
 
-std::optional<std::string> reserve_plant_cpu(const scenario::ScenarioSpec& spec, const std::string& scenario_path,
-                                             bool realtime) {
-  if (!spec.realtime.reserve_plant_cpu || spec.realtime.plant.cpu < 0 || !realtime) return std::nullopt;
+std::optional<std::string> reserve_plant_cpu(const scenario::ScenarioSpec& spec,
+                                             const std::string& scenario_path, bool realtime) {
+  if (!spec.realtime.reserve_plant_cpu || spec.realtime.plant.cpu < 0 || !realtime)
+    return std::nullopt;
   cpu_set_t set;
   CPU_ZERO(&set);
   const int plant_cpu = spec.realtime.plant.cpu;
-  if (sched_getaffinity(0, sizeof set, &set) != 0 || !CPU_ISSET(plant_cpu, &set) || CPU_COUNT(&set) < 2)
-    return scenario_path + ": realtime.reserve_plant_cpu: expected CPU " + std::to_string(plant_cpu) +
-           " and at least one other CPU available to this launch";
+  if (sched_getaffinity(0, sizeof set, &set) != 0 || !CPU_ISSET(plant_cpu, &set) ||
+      CPU_COUNT(&set) < 2)
+    return scenario_path + ": realtime.reserve_plant_cpu: expected CPU " +
+           std::to_string(plant_cpu) + " and at least one other CPU available to this launch";
   CPU_CLR(plant_cpu, &set);
   if (sched_setaffinity(0, sizeof set, &set) != 0)
-    return std::string("realtime.reserve_plant_cpu: sched_setaffinity failed: ") + std::strerror(errno);
+    return std::string("realtime.reserve_plant_cpu: sched_setaffinity failed: ") +
+           std::strerror(errno);
   return std::nullopt;
 }
 
 void prepare_run_folder(const std::string& out_dir, const scenario::ScenarioSpec& spec) {
   fs::create_directories(out_dir);
   for (const char* stale : {"summary.json", "run.lcmlog"}) fs::remove(fs::path(out_dir) / stale);
-  { std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n"; }  // `servo spy` joins this namespace
+  {
+    std::ofstream(fs::path(out_dir) / "launcher.pid") << getpid() << "\n";
+  }                                           // `servo spy` joins this namespace
   scenario::write_run_record(out_dir, spec);  // scenario.yaml and machine.json, for the report
   const uint64_t launch_key = draw_launch_key();
   setenv(kLaunchKeyEnv, format_launch_key(launch_key).c_str(), 1);
@@ -68,13 +74,18 @@ void prepare_run_folder(const std::string& out_dir, const scenario::ScenarioSpec
 
 namespace {
 
-using EventSubscription = TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>>;
+using EventSubscription =
+    TypedSubscription<hddservo::event_t,
+                      std::function<void(const hddservo::event_t*, const char*, int64_t)>>;
 
 class Launch final : public StartupHost {
  public:
-  Launch(const scenario::ScenarioSpec& spec, const LaunchOptions& o, const std::vector<transport::FaultSpec>& faults,
-         const LaunchHooks& hooks)
-      : spec_(spec), o_(o), hooks_(hooks), schedule_(faults, spec.sample_time_s, spec.realtime.time_scale),
+  Launch(const scenario::ScenarioSpec& spec, const LaunchOptions& o,
+         const std::vector<transport::FaultSpec>& faults, const LaunchHooks& hooks)
+      : spec_(spec),
+        o_(o),
+        hooks_(hooks),
+        schedule_(faults, spec.sample_time_s, spec.realtime.time_scale),
         summary_path_(fs::path(o.out_dir) / "summary.json") {
     facts_.launch_started_ns = monotonic_ns();
     facts_.samples_expected = spec.samples();
@@ -84,24 +95,30 @@ class Launch final : public StartupHost {
   int run() {
     try {
       bus_ = std::make_unique<LcmBus>("launch");
-      // --split: the plant's events are taken from the drive's bus (opened after the relay's step); over
-      // the relay they are only marked as relayed.
-      sub_ = std::make_unique<EventSubscription>(*bus_, channel::event, [this](const hddservo::event_t* e, const char*, int64_t) {
-        if (e == nullptr) return;
-        if (o_.split && e->process == "plant") facts_.relayed_plant_events.insert({e->t_mono_ns, e->kind});
-        else facts_.events.push_back(*e);
-      });
-      if (const auto failure = run_startup(startup_plan(spec_, o_, schedule_.faults()), *this)) return fail(*failure);
+      // --split: the plant's events are taken from the drive's bus (opened after the relay's step);
+      // over the relay they are only marked as relayed.
+      sub_ = std::make_unique<EventSubscription>(
+          *bus_, channel::event, [this](const hddservo::event_t* e, const char*, int64_t) {
+            if (e == nullptr) return;
+            if (o_.split && e->process == "plant")
+              facts_.relayed_plant_events.insert({e->t_mono_ns, e->kind});
+            else
+              facts_.events.push_back(*e);
+          });
+      if (const auto failure = run_startup(startup_plan(spec_, o_, schedule_.faults()), *this))
+        return fail(*failure);
       const double run_s = spec_.duration_s * spec_.realtime.time_scale;
       if (!o_.quiet)
-        std::cerr << "launch: running " << spec_.name << " for " << run_s << " s (" << spec_.samples() << " samples"
-                  << (o_.lockstep ? ", lockstep" : "") << "); logs in " << o_.out_dir << "\n";
+        std::cerr << "launch: running " << spec_.name << " for " << run_s << " s ("
+                  << spec_.samples() << " samples" << (o_.lockstep ? ", lockstep" : "")
+                  << "); logs in " << o_.out_dir << "\n";
       if (const auto status = watch_the_plant(run_s)) return *status;
       stop_after_the_plant();
-      // The verdict: the monitor's summary (or the launcher's own, when there is none) with the launcher's
-      // sections, written once; printed on stdout whether or not it could be written.
+      // The verdict: the monitor's summary (or the launcher's own, when there is none) with the
+      // launcher's sections, written once; printed on stdout whether or not it could be written.
       pump_events();  // the relay's counts, the monitor's last events
-      monitor::Summary summary = summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
+      monitor::Summary summary =
+          summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
       finish_summary(summary, record(), schedule_, false, std::cout);
       const bool written = write_summary(summary);
       return verdict(summary, written, hooks_.write_report);
@@ -118,10 +135,11 @@ class Launch final : public StartupHost {
   void start(const Step& step) override {
     switch (step.kind) {
       case StepKind::process:
-        sup_.start(step.name, step.argv,
-                   {.log_path = step.own_log ? (fs::path(o_.out_dir) / (step.name + ".log")).string() : "",
-                    .network_namespace = step.in_drive_namespace ? drive_namespace_ : -1,
-                    .without_launch_key = step.without_launch_key});
+        sup_.start(
+            step.name, step.argv,
+            {.log_path = step.own_log ? (fs::path(o_.out_dir) / (step.name + ".log")).string() : "",
+             .network_namespace = step.in_drive_namespace ? drive_namespace_ : -1,
+             .without_launch_key = step.without_launch_key});
         if (step.name == "plant") facts_.plant_started_ns = monotonic_ns();
         break;
       case StepKind::roudi:
@@ -138,12 +156,14 @@ class Launch final : public StartupHost {
 
   std::optional<std::string> await(const Step& step) override {
     if (step.kind == StepKind::roudi) {
-      if (!wait_roudi_ready(roudi_, step.await.timeout_s, [&] { return sup_.reap(step.name); })) return step.fails_with;
+      if (!wait_roudi_ready(roudi_, step.await.timeout_s, [&] { return sup_.reap(step.name); }))
+        return step.fails_with;
       setenv(transport::kShmNamespaceEnv, std::to_string(roudi_.pid).c_str(), 1);
       return std::nullopt;
     }
     if (step.kind == StepKind::seeks) return seek_hand_shake(step.await.timeout_s);
-    if (step.await.any() && !wait_for(step.await.process, step.await.kind, step.await.timeout_s)) return step.fails_with;
+    if (step.await.any() && !wait_for(step.await.process, step.await.kind, step.await.timeout_s))
+      return step.fails_with;
     if (step.hosts_the_drive) open_the_drive_bus(sup_[step.name].pid);
     return std::nullopt;
   }
@@ -184,14 +204,15 @@ class Launch final : public StartupHost {
     drive_namespace_ = transport::open_network_namespace(relay);
     transport::in_network_namespace(drive_namespace_, [&] {
       drive_bus_ = std::make_unique<LcmBus>("launch");
-      drive_sub_ = std::make_unique<EventSubscription>(*drive_bus_, channel::event, [this](const hddservo::event_t* e, const char*, int64_t) {
-        if (e != nullptr && e->process == "plant") facts_.events.push_back(*e);
-      });
+      drive_sub_ = std::make_unique<EventSubscription>(
+          *drive_bus_, channel::event, [this](const hddservo::event_t* e, const char*, int64_t) {
+            if (e != nullptr && e->process == "plant") facts_.events.push_back(*e);
+          });
     });
   }
 
-  // Each of the scenario's seeks, answered seek_accepted (or seek_rejected: the launch fails) within
-  // `seconds` of its command.
+  // Each of the scenario's seeks, answered seek_accepted (or seek_rejected: the launch fails)
+  // within `seconds` of its command.
   std::optional<std::string> seek_hand_shake(double seconds) {
     hddservo::seek_command_t cmd{};
     cmd.sender_id = kLauncher;
@@ -206,18 +227,23 @@ class Launch final : public StartupHost {
       while (!answered && monotonic_ns() < until && !g_stop_requested) {
         handle_buses(20);
         for (const auto& e : facts_.events)
-          if (e.process == "refgen" && e.ref_id == cmd.seq && (e.kind == "seek_accepted" || e.kind == "seek_rejected")) {
+          if (e.process == "refgen" && e.ref_id == cmd.seq &&
+              (e.kind == "seek_accepted" || e.kind == "seek_rejected")) {
             answered = true;
-            if (e.kind == "seek_rejected") return "the reference generator refused seek " + std::to_string(cmd.seq) + ": " + e.text;
+            if (e.kind == "seek_rejected")
+              return "the reference generator refused seek " + std::to_string(cmd.seq) + ": " +
+                     e.text;
           }
       }
-      if (!answered) return "no answer from the reference generator to seek " + std::to_string(cmd.seq);
+      if (!answered)
+        return "no answer from the reference generator to seek " + std::to_string(cmd.seq);
     }
     return std::nullopt;
   }
 
-  // Where each process may run once the plant's loop runs (every loop has pinned itself by then) and how
-  // the kernel schedules its threads, for summary.json's cpu section; split, each one's network namespace.
+  // Where each process may run once the plant's loop runs (every loop has pinned itself by then)
+  // and how the kernel schedules its threads, for summary.json's cpu section; split, each one's
+  // network namespace.
   void record_placement() {
     for (const auto& [name, c] : sup_.children()) {
       if (c.exited) continue;
@@ -225,8 +251,10 @@ class Launch final : public StartupHost {
       facts_.scheduling[name] = describe_scheduling(c.pid);
       if (o_.split) facts_.namespaces[name] = transport::network_namespace_of(c.pid);
     }
-    if (o_.split && !sup_["plant"].exited) facts_.plant_interfaces = transport::interfaces_of(sup_["plant"].pid);
-    // Under a CPU shield (launch/launch_shield.hpp): which of each process's threads are in the loop's cpuset.
+    if (o_.split && !sup_["plant"].exited)
+      facts_.plant_interfaces = transport::interfaces_of(sup_["plant"].pid);
+    // Under a CPU shield (launch/launch_shield.hpp): which of each process's threads are in the
+    // loop's cpuset.
     const char* loop_tasks_file = std::getenv(kShieldLoopTasksEnv);
     if (loop_tasks_file == nullptr) return;
     std::set<std::string> in_loop;
@@ -236,24 +264,30 @@ class Launch final : public StartupHost {
     for (const auto& [name, c] : sup_.children()) {
       std::error_code ec;
       if (!c.exited)
-        for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(c.pid) + "/task", ec))
+        for (const auto& task :
+             fs::directory_iterator("/proc/" + std::to_string(c.pid) + "/task", ec))
           if (in_loop.count(task.path().filename().string())) ++facts_.loop_threads[name];
     }
   }
 
-  // Until the plant ends: faults at their times, placement recorded, every other process watched. An exit
-  // status when the launch ends otherwise (a process died, the plant overran its time, an interruption).
+  // Until the plant ends: faults at their times, placement recorded, every other process watched.
+  // An exit status when the launch ends otherwise (a process died, the plant overran its time, an
+  // interruption).
   std::optional<int> watch_the_plant(double run_s) {
-    const int64_t give_up = monotonic_ns() + static_cast<int64_t>((o_.lockstep ? 20.0 * run_s + 60.0 : run_s + 30.0) * 1e9);
+    const int64_t give_up =
+        monotonic_ns() +
+        static_cast<int64_t>((o_.lockstep ? 20.0 * run_s + 60.0 : run_s + 30.0) * 1e9);
     // Fault times count from sample 0: the plant's "started" event plus its start delay (0.2 s).
     int64_t t0_ns = -1, next_fault_ns = std::numeric_limits<int64_t>::max();
     int recorded = 0;
     while (!sup_.reap("plant")) {
-      // Once when the plant starts, and again half a second into its loop, when every helper thread a
-      // loop created has left its CPU and priority (a run shorter than that keeps the first record).
+      // Once when the plant starts, and again half a second into its loop, when every helper thread
+      // a loop created has left its CPU and priority (a run shorter than that keeps the first
+      // record).
       if (recorded < 2)
         for (const auto& e : facts_.events)
-          if (e.process == "plant" && e.kind == "started" && (recorded == 0 || monotonic_ns() > e.t_mono_ns + 700'000'000)) {
+          if (e.process == "plant" && e.kind == "started" &&
+              (recorded == 0 || monotonic_ns() > e.t_mono_ns + 700'000'000)) {
             record_placement();
             ++recorded;
             break;
@@ -262,7 +296,9 @@ class Launch final : public StartupHost {
         if (t0_ns < 0)
           for (const auto& e : facts_.events)
             if (e.process == "plant" && e.kind == "started") t0_ns = e.t_mono_ns + 200'000'000;
-        if (t0_ns >= 0) next_fault_ns = schedule_.poll(monotonic_ns(), t0_ns, [this](const std::string& n) { return sup_.running_pid(n); });
+        if (t0_ns >= 0)
+          next_fault_ns = schedule_.poll(
+              monotonic_ns(), t0_ns, [this](const std::string& n) { return sup_.running_pid(n); });
       }
       if (g_stop_requested) {
         std::cerr << "launch: interrupted; stopping every process\n";
@@ -272,13 +308,16 @@ class Launch final : public StartupHost {
       if (monotonic_ns() > give_up) return fail("the plant did not finish in time");
       for (const char* n : {"controller", "refgen", "monitor", "bridge", "roudi", "relay"})
         if (sup_.has(n) && sup_.reap(n)) {
-          // Without its controller (or, split, the relay to it) the plant's watchdog retracts the head: let
-          // it reach the ramp (up to 2 s) before everything stops, so the run's record has the park (the
-          // drive's bus has it when the relay is gone: split.plant_events_not_relayed).
+          // Without its controller (or, split, the relay to it) the plant's watchdog retracts the
+          // head: let it reach the ramp (up to 2 s) before everything stops, so the run's record
+          // has the park (the drive's bus has it when the relay is gone:
+          // split.plant_events_not_relayed).
           const bool loop_cut = std::string(n) == "controller" || std::string(n) == "relay";
           const int64_t until = monotonic_ns() + (loop_cut ? 2'000'000'000 : 0);
-          while (monotonic_ns() < until && !seen("plant", "parked") && !sup_.reap("plant")) handle_buses(20);
-          return fail(std::string("the ") + n + " stopped during the run: " + describe_exit(sup_[n]));
+          while (monotonic_ns() < until && !seen("plant", "parked") && !sup_.reap("plant"))
+            handle_buses(20);
+          return fail(std::string("the ") + n +
+                      " stopped during the run: " + describe_exit(sup_[n]));
         }
       const int64_t to_next_fault_ms = (next_fault_ns - monotonic_ns()) / 1'000'000;
       handle_buses(static_cast<int>(std::clamp<int64_t>(to_next_fault_ms, 1, 50)));
@@ -287,23 +326,28 @@ class Launch final : public StartupHost {
     return std::nullopt;
   }
 
-  // The plant is done: the others stop now; the monitor writes its summary on the plant's stop event.
+  // The plant is done: the others stop now; the monitor writes its summary on the plant's stop
+  // event.
   void stop_after_the_plant() {
     schedule_.resume_all(monotonic_ns());
-    // A plant that did not exit by itself (killed) sent no "stopped" event: the monitor is told at once.
-    // And its shm peers may then hang in their iceoryx teardown after their last report (seen in 2 of 4
+    // A plant that did not exit by itself (killed) sent no "stopped" event: the monitor is told at
+    // once. And its shm peers may then hang in their iceoryx teardown after their last report (seen
+    // in 2 of 4
     // `--fault kill:plant` runs: SIGTERM ignored until SIGKILL), so they get 1 s, not 3.
     const bool plant_exited = WIFEXITED(sup_["plant"].status);
     if (sup_.has("controller")) sup_.stop("controller", SIGTERM, plant_exited ? 3.0 : 1.0);
     loop_stopped();
-    // The relay goes after the others: it still carries the plant's last truth batch and "stopped" event.
+    // The relay goes after the others: it still carries the plant's last truth batch and "stopped"
+    // event.
     for (const char* n : {"refgen", "bridge", "rogue", "relay"})
       if (sup_.has(n)) sup_.stop(n, SIGTERM, plant_exited ? 3.0 : 1.0);
-    // The monitor's summary of a long run takes a while: 12.8 s for a 10-minute soak's 6,000,000 samples
-    // (2026-12-16), and a 15 s wait once killed it mid-way. Its log is closed before that work starts
-    // (processes/monitor_main.cpp), so only a hung monitor is killed, and it loses no logged message.
+    // The monitor's summary of a long run takes a while: 12.8 s for a 10-minute soak's 6,000,000
+    // samples (2026-12-16), and a 15 s wait once killed it mid-way. Its log is closed before that
+    // work starts (processes/monitor_main.cpp), so only a hung monitor is killed, and it loses no
+    // logged message.
     const double monitor_finish_s = 10.0 + 4e-6 * static_cast<double>(spec_.samples());
-    if (!sup_.wait_exit("monitor", plant_exited ? monitor_finish_s : 0.0)) sup_.stop("monitor", SIGTERM, 5.0);
+    if (!sup_.wait_exit("monitor", plant_exited ? monitor_finish_s : 0.0))
+      sup_.stop("monitor", SIGTERM, 5.0);
     if (sup_.has("roudi")) sup_.stop("roudi", SIGTERM, 5.0);
     if (sup_.has("stress")) sup_.stop("stress", SIGTERM, 3.0);
     after_stop();
@@ -311,7 +355,8 @@ class Launch final : public StartupHost {
 
   // RouDi goes last: it must outlive every application registered with it (the monitor included).
   void stop_all() {
-    schedule_.resume_all(monotonic_ns());  // a stopped process takes SIGTERM only once it runs again
+    schedule_.resume_all(
+        monotonic_ns());  // a stopped process takes SIGTERM only once it runs again
     for (const char* n : {"plant", "controller"})
       if (sup_.has(n)) sup_.stop(n, SIGTERM, 3.0);
     loop_stopped();
@@ -323,8 +368,9 @@ class Launch final : public StartupHost {
     after_stop();
   }
 
-  // The loop's CPU is given back (the shield) as soon as the loop is gone: the observers stop, and the
-  // monitor writes its summary, with every CPU, not on the one that held the whole machine's load for the run.
+  // The loop's CPU is given back (the shield) as soon as the loop is gone: the observers stop, and
+  // the monitor writes its summary, with every CPU, not on the one that held the whole machine's
+  // load for the run.
   void loop_stopped() {
     if (hooks_.loop_stopped && !loop_stopped_done_) hooks_.loop_stopped();
     loop_stopped_done_ = true;
@@ -364,8 +410,10 @@ class Launch final : public StartupHost {
     }
   }
 
-  int verdict(const monitor::Summary& summary, bool written, const std::function<std::optional<std::string>()>& report) {
-    return print_verdict(std::cout, summary, spec_.name, {summary_path_.string(), (fs::path(o_.out_dir) / "run.lcmlog").string()},
+  int verdict(const monitor::Summary& summary, bool written,
+              const std::function<std::optional<std::string>()>& report) {
+    return print_verdict(std::cout, summary, spec_.name,
+                         {summary_path_.string(), (fs::path(o_.out_dir) / "run.lcmlog").string()},
                          written, write_errors_, report);
   }
 
@@ -374,11 +422,13 @@ class Launch final : public StartupHost {
     stop_all();
     pump_events();
     // The monitor wrote its summary on SIGTERM; a run cut short never passes, whatever it measured.
-    monitor::Summary s = summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
+    monitor::Summary s =
+        summary_or_launchers_own(monitors_summary(), facts_.events, facts_.samples_expected);
     s.fail(why);
     try {
       finish_summary(s, record(), schedule_, true, std::cout);
-    } catch (const std::exception& e) {  // a summary the launcher cannot complete still leaves its verdict
+    } catch (const std::exception&
+                 e) {  // a summary the launcher cannot complete still leaves its verdict
       s.fail(std::string("the launcher could not complete the summary: ") + e.what());
     }
     const bool written = write_summary(s);

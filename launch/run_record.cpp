@@ -7,7 +7,8 @@
 
 namespace hddservo::launch {
 
-monitor::Summary summary_or_launchers_own(const nlohmann::json& monitors, const std::vector<hddservo::event_t>& events,
+monitor::Summary summary_or_launchers_own(const nlohmann::json& monitors,
+                                          const std::vector<hddservo::event_t>& events,
                                           int64_t samples_expected) {
   std::string unreadable;
   if (monitors.is_object()) {
@@ -36,7 +37,9 @@ monitor::Summary summary_or_launchers_own(const nlohmann::json& monitors, const 
       } catch (const monitor::SummaryKeyError& err) {
         s.fail(err.what());
       }
-      s.fail("summary.json: the monitor could not write it; this summary holds its core (the launcher's copy)");
+      s.fail(
+          "summary.json: the monitor could not write it; this summary holds its core (the "
+          "launcher's copy)");
     }
   return s;
 }
@@ -50,20 +53,25 @@ void add_processes_section(monitor::Summary& summary, const RunFacts& facts, boo
                              .outcome = describe_exit(c),
                              .exit_code = {},
                              .signal = {},
-                             .ended_at_s = c.exited ? monitor::Nullable<double>(at_s(c.ended_ns)) : monitor::Nullable<double>(),
+                             .ended_at_s = c.exited ? monitor::Nullable<double>(at_s(c.ended_ns))
+                                                    : monitor::Nullable<double>(),
                              .stopped_by_launcher = c.stop_sent,
                              .ended_early = false};
     if (c.exit_code()) p.exit_code = *c.exit_code();
     if (c.signal()) p.signal = signal_name(*c.signal());
-    const bool ended_early = name == "plant" ? !(c.exited && !c.stop_sent && c.exited_zero())
-                                             : c.exited && !c.stop_sent && (facts.plant_done_ns < 0 || c.ended_ns < facts.plant_done_ns);
-    p.ended_early = ended_early && name != "stress" && name != "rogue";  // load and fault tools end when done
+    const bool ended_early =
+        name == "plant" ? !(c.exited && !c.stop_sent && c.exited_zero())
+                        : c.exited && !c.stop_sent &&
+                              (facts.plant_done_ns < 0 || c.ended_ns < facts.plant_done_ns);
+    p.ended_early =
+        ended_early && name != "stress" && name != "rogue";  // load and fault tools end when done
     early = early || p.ended_early;
     section[name] = p;
   }
   summary.processes = section;
-  summary.plant_started_at_s =
-      facts.plant_started_ns < 0 ? monitor::Nullable<double>() : monitor::Nullable<double>(at_s(facts.plant_started_ns));
+  summary.plant_started_at_s = facts.plant_started_ns < 0
+                                   ? monitor::Nullable<double>()
+                                   : monitor::Nullable<double>(at_s(facts.plant_started_ns));
   summary.ended_early = early;  // fails the run by Summary::passed()
   for (const char* n : {"plant", "controller", "refgen", "monitor", "bridge", "relay"}) {
     const auto it = facts.processes.find(n);
@@ -79,12 +87,15 @@ void add_processes_section(monitor::Summary& summary, const RunFacts& facts, boo
     }
     if (!summary.has_failure(why)) summary.fail(why);
   }
-  // What the monitor could not write (run.lcmlog, summary.json, trace.csv): its "write_failed" events.
+  // What the monitor could not write (run.lcmlog, summary.json, trace.csv): its "write_failed"
+  // events.
   for (const auto& e : facts.events)
-    if (e.process == "monitor" && e.kind == "write_failed" && !summary.has_failure(e.text)) summary.fail(e.text);
+    if (e.process == "monitor" && e.kind == "write_failed" && !summary.has_failure(e.text))
+      summary.fail(e.text);
 }
 
-void add_safety_from_the_plant(monitor::Summary& summary, const std::vector<hddservo::event_t>& events) {
+void add_safety_from_the_plant(monitor::Summary& summary,
+                               const std::vector<hddservo::event_t>& events) {
   if (summary.safety && summary.safety->is_object()) {
     summary.safety_source = "monitor";
     return;
@@ -104,7 +115,9 @@ void add_safety_from_the_plant(monitor::Summary& summary, const std::vector<hdds
 
 void add_cpu_section(monitor::Summary& summary, const RunFacts& facts) {
   const int64_t end_ns = facts.plant_done_ns >= 0 ? facts.plant_done_ns : facts.now_ns;
-  const double run_wall_s = facts.plant_started_ns < 0 ? 0.0 : static_cast<double>(end_ns - facts.plant_started_ns) * 1e-9;
+  const double run_wall_s = facts.plant_started_ns < 0
+                                ? 0.0
+                                : static_cast<double>(end_ns - facts.plant_started_ns) * 1e-9;
   auto recorded = [](const std::map<std::string, std::string>& m, const std::string& name) {
     const auto it = m.find(name);
     return it == m.end() ? std::string() : it->second;
@@ -130,17 +143,21 @@ void add_split_section(monitor::Summary& summary, const RunFacts& facts) {
                                 .plant_events_not_relayed = {},
                                 .safety_from_the_drive = false};
   for (const auto& e : facts.events)
-    if (e.process == "relay" && e.kind == "counts") section.relay = nlohmann::json::parse(e.text, nullptr, false);
+    if (e.process == "relay" && e.kind == "counts")
+      section.relay = nlohmann::json::parse(e.text, nullptr, false);
   if (const auto relay = facts.processes.find("relay"); relay != facts.processes.end())
     section.relay_outcome = describe_exit(relay->second);
   if (section.relay.is_object())
-    monitor::judge_loop_allocations(summary, "relay", section.relay.value("allocations", int64_t{0}));
+    monitor::judge_loop_allocations(summary, "relay",
+                                    section.relay.value("allocations", int64_t{0}));
   for (const auto& e : facts.events)
     if (e.process == "plant" && !facts.relayed_plant_events.count({e.t_mono_ns, e.kind}))
-      section.plant_events_not_relayed.push_back(e.kind + " (sample " + std::to_string(e.seq) + "): " + e.text.substr(0, 300));
-  // With the relay gone before the plant's end, the monitor never got the plant's safety report; the
-  // drive's bus had it (add_safety_from_the_plant), and it is the record of what the head did.
-  section.safety_from_the_drive = summary.safety_source && *summary.safety_source && **summary.safety_source == "launcher";
+      section.plant_events_not_relayed.push_back(e.kind + " (sample " + std::to_string(e.seq) +
+                                                 "): " + e.text.substr(0, 300));
+  // With the relay gone before the plant's end, the monitor never got the plant's safety report;
+  // the drive's bus had it (add_safety_from_the_plant), and it is the record of what the head did.
+  section.safety_from_the_drive =
+      summary.safety_source && *summary.safety_source && **summary.safety_source == "launcher";
   summary.split = section;
 }
 
@@ -154,18 +171,21 @@ void add_shield_section(monitor::Summary& summary, const RunFacts& facts) {
   summary.shield = monitor::Nullable<nlohmann::json>(section);
 }
 
-void add_faults_section(monitor::Summary& summary, FaultSchedule& schedule, const RunFacts& facts, std::ostream& out) {
+void add_faults_section(monitor::Summary& summary, FaultSchedule& schedule, const RunFacts& facts,
+                        std::ostream& out) {
   for (const auto& [name, c] : facts.processes)
     if (c.exited) schedule.set_outcome(name, describe_exit(c));
-  const monitor::FaultsSection& faults = summary.faults.emplace(schedule.section(facts.events, summary));
+  const monitor::FaultsSection& faults =
+      summary.faults.emplace(schedule.section(facts.events, summary));
   for (const auto& f : schedule.failures()) summary.fail(f);
   for (const auto& f : faults.process) out << "fault " << nlohmann::json(f).dump() << "\n";
   for (const auto& f : faults.injected) out << "injected: " << f.dump() << "\n";
-  for (const auto& [p, o] : faults.observed) out << "observed by the " << p << ": " << o.dump() << "\n";
+  for (const auto& [p, o] : faults.observed)
+    out << "observed by the " << p << ": " << o.dump() << "\n";
 }
 
-void finish_summary(monitor::Summary& summary, const RunFacts& facts, FaultSchedule& schedule, bool cut_short,
-                    std::ostream& out) {
+void finish_summary(monitor::Summary& summary, const RunFacts& facts, FaultSchedule& schedule,
+                    bool cut_short, std::ostream& out) {
   if (!schedule.faults().empty()) add_faults_section(summary, schedule, facts, out);
   add_processes_section(summary, facts, cut_short);
   add_safety_from_the_plant(summary, facts.events);
@@ -175,34 +195,46 @@ void finish_summary(monitor::Summary& summary, const RunFacts& facts, FaultSched
   add_shield_section(summary, facts);
 }
 
-int print_verdict(std::ostream& out, const monitor::Summary& record, const std::string& scenario_name,
-                  const VerdictPaths& paths, bool written, const std::vector<std::string>& write_errors,
+int print_verdict(std::ostream& out, const monitor::Summary& record,
+                  const std::string& scenario_name, const VerdictPaths& paths, bool written,
+                  const std::vector<std::string>& write_errors,
                   const std::function<std::optional<std::string>()>& write_report) {
   nlohmann::json summary = record;  // as written (operator[] on a missing key inserts null: a copy)
-  const auto number = [](const nlohmann::json& v) { return v.is_null() ? std::string("?") : v.dump(); };
-  out << "scenario " << scenario_name << ": " << number(summary["samples"]) << " samples, rt=" << number(summary["rt"])
-      << ", PES 3-sigma " << number(summary["pes"]["total_3sigma"]) << " "
+  const auto number = [](const nlohmann::json& v) {
+    return v.is_null() ? std::string("?") : v.dump();
+  };
+  out << "scenario " << scenario_name << ": " << number(summary["samples"])
+      << " samples, rt=" << number(summary["rt"]) << ", PES 3-sigma "
+      << number(summary["pes"]["total_3sigma"]) << " "
       << (summary["plant"].is_object() ? summary["plant"].value("output_unit", "") : "") << "\n";
   for (const auto& s : summary["seeks"])
     out << "  seek " << s["id"] << " " << s["from"] << " -> " << s["target"] << ": settling "
-        << (s["settled"].get<bool>() ? std::to_string(s["settling_time_s"].get<double>() * 1e3) + " ms" : "never")
+        << (s["settled"].get<bool>()
+                ? std::to_string(s["settling_time_s"].get<double>() * 1e3) + " ms"
+                : "never")
         << ", overshoot " << s["overshoot"] << "\n";
   for (const auto& [p, t] : summary["timing"].items())
-    out << "  " << p << ": cycles " << t["cycles"] << ", deadline misses " << t["deadline_misses"] << ", overruns "
-        << t["overruns"] << ", wake latency p50/p99/max " << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
-        << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/" << t["wake_latency_ns"]["max"].get<int64_t>() / 1000
-        << " us, allocations " << t["allocations"] << "\n";
+    out << "  " << p << ": cycles " << t["cycles"] << ", deadline misses " << t["deadline_misses"]
+        << ", overruns " << t["overruns"] << ", wake latency p50/p99/max "
+        << t["wake_latency_ns"]["p50"].get<int64_t>() / 1000 << "/"
+        << t["wake_latency_ns"]["p99"].get<int64_t>() / 1000 << "/"
+        << t["wake_latency_ns"]["max"].get<int64_t>() / 1000 << " us, allocations "
+        << t["allocations"] << "\n";
   if (const nlohmann::json& sf = summary["safety"]; sf.is_object())
     out << "  safety (the plant's report, via the "
-        << (summary["safety_source"].is_string() ? summary["safety_source"].get<std::string>() : "?") << "): retracts "
-        << number(sf["retracts"]) << (sf["cause"].is_string() ? " (" + sf["cause"].get<std::string>() + ")" : "")
-        << ", head within [" << number(sf["min_position"]) << ", " << number(sf["max_position"]) << "]"
+        << (summary["safety_source"].is_string() ? summary["safety_source"].get<std::string>()
+                                                 : "?")
+        << "): retracts " << number(sf["retracts"])
+        << (sf["cause"].is_string() ? " (" + sf["cause"].get<std::string>() + ")" : "")
+        << ", head within [" << number(sf["min_position"]) << ", " << number(sf["max_position"])
+        << "]"
         << (sf.value("parked", false) ? ", parked at sample " + number(sf["parked_seq"]) : "")
         << ", crash-stop hits " << number(sf["crash_stop_hits"]) << "\n";
   if (const nlohmann::json& wg = summary["write_gate"]; wg.is_object())
     out << "  write gate: inhibited " << number(wg["inhibited"]) << " of " << number(wg["samples"])
         << " samples, writes over threshold " << number(wg["writes_over_threshold"]) << "\n";
-  out << "summary: " << paths.summary << (written ? "" : " (NOT WRITTEN)") << "\nlog:     " << paths.log << "\n";
+  out << "summary: " << paths.summary << (written ? "" : " (NOT WRITTEN)")
+      << "\nlog:     " << paths.log << "\n";
   if (write_report && written)
     if (const auto page = write_report()) out << "report:  " << *page << "\n";
   std::vector<std::string> problems;

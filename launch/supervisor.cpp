@@ -50,7 +50,8 @@ pid_t spawn(const std::vector<std::string>& argv, const SpawnOptions& options) {
       }
     }
     if (options.network_namespace >= 0 && setns(options.network_namespace, CLONE_NEWNET) != 0) {
-      std::fprintf(stderr, "cannot enter the drive's network namespace: %s\n", std::strerror(errno));
+      std::fprintf(stderr, "cannot enter the drive's network namespace: %s\n",
+                   std::strerror(errno));
       _exit(127);
     }
     if (options.without_launch_key) unsetenv(kLaunchKeyEnv);
@@ -67,7 +68,8 @@ pid_t spawn(const std::vector<std::string>& argv, const SpawnOptions& options) {
 std::string describe_exit(const Child& c) {
   if (!c.exited) return "still running";
   if (WIFEXITED(c.status)) return "exit status " + std::to_string(WEXITSTATUS(c.status));
-  if (WIFSIGNALED(c.status)) return std::string("killed by signal ") + strsignal(WTERMSIG(c.status));
+  if (WIFSIGNALED(c.status))
+    return std::string("killed by signal ") + strsignal(WTERMSIG(c.status));
   return "ended";
 }
 
@@ -76,11 +78,14 @@ std::string signal_name(int sig) {
   return abbrev != nullptr ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
 }
 
-Child& Supervisor::start(const std::string& name, const std::vector<std::string>& argv, const SpawnOptions& options) {
+Child& Supervisor::start(const std::string& name, const std::vector<std::string>& argv,
+                         const SpawnOptions& options) {
   return children_[name] = Child{.name = name, .pid = spawn(argv, options)};
 }
 
-Child& Supervisor::adopt(const std::string& name, pid_t pid) { return children_[name] = Child{.name = name, .pid = pid}; }
+Child& Supervisor::adopt(const std::string& name, pid_t pid) {
+  return children_[name] = Child{.name = name, .pid = pid};
+}
 
 bool Supervisor::reap(const std::string& name, bool block) {
   Child& c = children_.at(name);
@@ -130,7 +135,9 @@ std::optional<ThreadScheduling> parse_task_stat(const std::string& stat) {
   for (std::string f; rest >> f;) field.push_back(f);
   if (field.size() <= 41) return std::nullopt;
   try {
-    return ThreadScheduling{.policy = std::stoi(field[41]), .rt_priority = std::stoi(field[40]), .nice = std::stoi(field[19])};
+    return ThreadScheduling{.policy = std::stoi(field[41]),
+                            .rt_priority = std::stoi(field[40]),
+                            .nice = std::stoi(field[19])};
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -145,10 +152,12 @@ std::string describe_scheduling(const std::vector<ThreadScheduling>& threads) {
   std::string text;
   for (const auto& [key, count] : kinds) {
     const auto [order, policy] = key;
-    const std::string kind = policy == SCHED_FIFO    ? "SCHED_FIFO " + std::to_string(-order)
-                             : policy == SCHED_RR    ? "SCHED_RR " + std::to_string(-order)
-                             : policy == SCHED_OTHER ? "SCHED_OTHER nice " + std::to_string(order - 100)
-                                                     : "policy " + std::to_string(policy) + " nice " + std::to_string(order - 100);
+    const std::string kind =
+        policy == SCHED_FIFO ? "SCHED_FIFO " + std::to_string(-order)
+        : policy == SCHED_RR ? "SCHED_RR " + std::to_string(-order)
+        : policy == SCHED_OTHER
+            ? "SCHED_OTHER nice " + std::to_string(order - 100)
+            : "policy " + std::to_string(policy) + " nice " + std::to_string(order - 100);
     text += (text.empty() ? "" : ", ") + kind + " x" + std::to_string(count);
   }
   return text;
@@ -168,7 +177,8 @@ std::string describe_scheduling(pid_t pid) {
 std::string cpus_allowed_list(pid_t pid) {
   std::ifstream status("/proc/" + std::to_string(pid) + "/status");
   for (std::string line; std::getline(status, line);)
-    if (line.rfind("Cpus_allowed_list:", 0) == 0) return line.substr(line.find_first_not_of(" \t", 18));
+    if (line.rfind("Cpus_allowed_list:", 0) == 0)
+      return line.substr(line.find_first_not_of(" \t", 18));
   return "";
 }
 

@@ -21,13 +21,15 @@ std::vector<double> unwrap_phase(const std::vector<double>& phase) {
   return out;
 }
 
-BodeData bode_data(const plant::PlantModel& model, const ContinuousStateSpace* continuous, double delay_s, int points,
-                   double f_lo) {
+BodeData bode_data(const plant::PlantModel& model, const ContinuousStateSpace* continuous,
+                   double delay_s, int points, double f_lo) {
   const DiscreteStateSpace d = model.linear_model();
   const double nyquist = 0.5 / d.sample_time_s;
   if (points < 2) throw std::invalid_argument("bode: need at least 2 points");
-  if (!(f_lo > 0.0 && f_lo < nyquist)) throw std::invalid_argument("bode: f_lo must lie in (0, Nyquist)");
-  const double f_hi = 0.999 * nyquist;  // e^{jwT} = -1 exactly is avoided (a real pole/zero may sit there)
+  if (!(f_lo > 0.0 && f_lo < nyquist))
+    throw std::invalid_argument("bode: f_lo must lie in (0, Nyquist)");
+  const double f_hi =
+      0.999 * nyquist;  // e^{jwT} = -1 exactly is avoided (a real pole/zero may sit there)
   BodeData b;
   std::vector<double> pc, pd;
   for (int i = 0; i < points; ++i) {
@@ -48,12 +50,13 @@ BodeData bode_data(const plant::PlantModel& model, const ContinuousStateSpace* c
   for (double p : unwrap_phase(pd)) b.discrete_deg.push_back(p * deg);
   const std::vector<double> uc = unwrap_phase(pc);
   for (size_t i = 0; i < uc.size(); ++i)
-    b.continuous_deg.push_back((uc[i] - 2.0 * std::numbers::pi * b.frequency_hz[i] * delay_s) * deg);
+    b.continuous_deg.push_back((uc[i] - 2.0 * std::numbers::pi * b.frequency_hz[i] * delay_s) *
+                               deg);
   return b;
 }
 
-void write_bode_plot(const std::string& path, const plant::PlantModel& model, const ContinuousStateSpace* continuous,
-                     double delay_s) {
+void write_bode_plot(const std::string& path, const plant::PlantModel& model,
+                     const ContinuousStateSpace* continuous, double delay_s) {
   const BodeData b = bode_data(model, continuous, delay_s);
   const plant::PlantInfo& info = model.info();
   const std::string unit = info.output_unit + "/" + info.input_unit;

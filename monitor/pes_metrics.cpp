@@ -8,7 +8,8 @@
 namespace hddservo::monitor {
 namespace {
 
-// First kept sample: the first at t = k T >= drop_s (with a little slack for rounding of drop_s / T).
+// First kept sample: the first at t = k T >= drop_s (with a little slack for rounding of drop_s /
+// T).
 int64_t first_kept(double sample_time_s, double drop_s) {
   if (!(sample_time_s > 0.0)) throw std::invalid_argument("pes_metrics: sample time must be > 0");
   if (!(drop_s >= 0.0)) throw std::invalid_argument("pes_metrics: drop time must be >= 0");
@@ -19,14 +20,15 @@ void check(const std::vector<double>& pes, int64_t start, int sectors) {
   if (sectors < 1) throw std::invalid_argument("pes_metrics: sectors per revolution must be >= 1");
   const int64_t kept = static_cast<int64_t>(pes.size()) - start;
   if (kept < 2 * static_cast<int64_t>(sectors))
-    throw std::invalid_argument("pes_metrics: need at least 2 whole revolutions (" + std::to_string(2 * sectors) +
-                                " samples) after the drop, got " + std::to_string(std::max<int64_t>(kept, 0)));
+    throw std::invalid_argument("pes_metrics: need at least 2 whole revolutions (" +
+                                std::to_string(2 * sectors) + " samples) after the drop, got " +
+                                std::to_string(std::max<int64_t>(kept, 0)));
 }
 
 }  // namespace
 
-std::vector<double> repeatable_pes(const std::vector<double>& pes, double sample_time_s, int sectors,
-                                   double drop_s) {
+std::vector<double> repeatable_pes(const std::vector<double>& pes, double sample_time_s,
+                                   int sectors, double drop_s) {
   const int64_t start = first_kept(sample_time_s, drop_s);
   check(pes, start, sectors);
   const int64_t revs = (static_cast<int64_t>(pes.size()) - start) / sectors;
@@ -37,8 +39,8 @@ std::vector<double> repeatable_pes(const std::vector<double>& pes, double sample
   return rpe;
 }
 
-PesMetrics pes_metrics(const std::vector<double>& pes, double sample_time_s, int sectors, double drop_s,
-                       double track_pitch) {
+PesMetrics pes_metrics(const std::vector<double>& pes, double sample_time_s, int sectors,
+                       double drop_s, double track_pitch) {
   if (!(track_pitch > 0.0)) throw std::invalid_argument("pes_metrics: track pitch must be > 0");
   const int64_t start = first_kept(sample_time_s, drop_s);
   const std::vector<double> rpe = repeatable_pes(pes, sample_time_s, sectors, drop_s);
@@ -71,7 +73,8 @@ PesMetrics pes_metrics(const std::vector<double>& pes, double sample_time_s, int
   }
   mean /= static_cast<double>(kept);
   double var = 0.0;
-  for (int64_t k = start; k < static_cast<int64_t>(pes.size()); ++k) var += (pes[k] - mean) * (pes[k] - mean);
+  for (int64_t k = start; k < static_cast<int64_t>(pes.size()); ++k)
+    var += (pes[k] - mean) * (pes[k] - mean);
   m.total_3sigma = 3.0 * std::sqrt(var / static_cast<double>(kept - 1));
   m.rms = std::sqrt(sq / static_cast<double>(kept));
 

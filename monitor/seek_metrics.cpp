@@ -6,11 +6,13 @@
 
 namespace hddservo::monitor {
 
-SeekMetrics seek_metrics(const std::vector<double>& y, const std::vector<double>& u, int64_t start, int64_t end,
-                         double from, double target, double band, double sample_time_s) {
+SeekMetrics seek_metrics(const std::vector<double>& y, const std::vector<double>& u, int64_t start,
+                         int64_t end, double from, double target, double band,
+                         double sample_time_s) {
   if (start < 0 || end > static_cast<int64_t>(y.size()) || start >= end)
-    throw std::invalid_argument("seek_metrics: window [" + std::to_string(start) + ", " + std::to_string(end) +
-                                ") outside the trace of " + std::to_string(y.size()) + " samples");
+    throw std::invalid_argument("seek_metrics: window [" + std::to_string(start) + ", " +
+                                std::to_string(end) + ") outside the trace of " +
+                                std::to_string(y.size()) + " samples");
   SeekMetrics m;
   // Walk back from the end to the last sample outside the band; settling ends one sample later.
   int64_t last_outside = start - 1;

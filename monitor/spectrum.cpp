@@ -12,11 +12,12 @@
 namespace hddservo::monitor {
 
 Spectrum welch_spectrum(const std::vector<double>& x, double sample_time_s, int L) {
-  if (!(sample_time_s > 0.0)) throw std::invalid_argument("welch_spectrum: sample time must be > 0");
+  if (!(sample_time_s > 0.0))
+    throw std::invalid_argument("welch_spectrum: sample time must be > 0");
   if (L < 4) throw std::invalid_argument("welch_spectrum: segment length must be >= 4");
   if (x.size() < static_cast<size_t>(L))
-    throw std::invalid_argument("welch_spectrum: " + std::to_string(x.size()) + " samples, fewer than one segment of " +
-                                std::to_string(L));
+    throw std::invalid_argument("welch_spectrum: " + std::to_string(x.size()) +
+                                " samples, fewer than one segment of " + std::to_string(L));
   const double fs = 1.0 / sample_time_s;
   std::vector<double> w(L);
   double U = 0.0;
@@ -60,9 +61,11 @@ Spectrum welch_spectrum(const std::vector<double>& x, double sample_time_s, int 
 double band_amplitude(const Spectrum& s, double f_lo, double f_hi) {
   double best = -1.0;
   for (size_t k = 0; k < s.frequency_hz.size(); ++k)
-    if (s.frequency_hz[k] >= f_lo && s.frequency_hz[k] <= f_hi) best = std::max(best, s.amplitude[k]);
+    if (s.frequency_hz[k] >= f_lo && s.frequency_hz[k] <= f_hi)
+      best = std::max(best, s.amplitude[k]);
   if (best < 0.0)
-    throw std::invalid_argument("band_amplitude: no bin in [" + std::to_string(f_lo) + ", " + std::to_string(f_hi) + "] Hz");
+    throw std::invalid_argument("band_amplitude: no bin in [" + std::to_string(f_lo) + ", " +
+                                std::to_string(f_hi) + "] Hz");
   return best;
 }
 
@@ -74,24 +77,30 @@ double band_3sigma(const Spectrum& s, double f_lo, double f_hi) {
       power += s.amplitude[k] * s.amplitude[k] * s.resolution_hz;
       any = true;
     }
-  if (!any) throw std::invalid_argument("band_3sigma: no bin in [" + std::to_string(f_lo) + ", " + std::to_string(f_hi) + "] Hz");
+  if (!any)
+    throw std::invalid_argument("band_3sigma: no bin in [" + std::to_string(f_lo) + ", " +
+                                std::to_string(f_hi) + "] Hz");
   return 3.0 * std::sqrt(power);
 }
 
 std::vector<SpectralPeak> dominant_peaks(const Spectrum& s, int n, double f_min) {
   std::vector<size_t> maxima;
   for (size_t k = 1; k + 1 < s.amplitude.size(); ++k)
-    if (s.frequency_hz[k] >= f_min && s.amplitude[k] > s.amplitude[k - 1] && s.amplitude[k] >= s.amplitude[k + 1])
+    if (s.frequency_hz[k] >= f_min && s.amplitude[k] > s.amplitude[k - 1] &&
+        s.amplitude[k] >= s.amplitude[k + 1])
       maxima.push_back(k);
-  std::sort(maxima.begin(), maxima.end(), [&](size_t a, size_t b) { return s.amplitude[a] > s.amplitude[b]; });
+  std::sort(maxima.begin(), maxima.end(),
+            [&](size_t a, size_t b) { return s.amplitude[a] > s.amplitude[b]; });
   std::vector<SpectralPeak> out;
   const double df = s.resolution_hz;
   for (size_t k : maxima) {
     if (static_cast<int>(out.size()) >= n) break;
     const double f = s.frequency_hz[k];
-    // A maximum within the +-2-bin band of a larger one is part of that peak (a Hann window's main lobe).
+    // A maximum within the +-2-bin band of a larger one is part of that peak (a Hann window's main
+    // lobe).
     bool separate = true;
-    for (const SpectralPeak& p : out) separate = separate && std::abs(p.frequency_hz - f) > 2.5 * df;
+    for (const SpectralPeak& p : out)
+      separate = separate && std::abs(p.frequency_hz - f) > 2.5 * df;
     if (separate) out.push_back({f, band_3sigma(s, f - 2.0 * df, f + 2.0 * df)});
   }
   return out;

@@ -6,11 +6,11 @@
 #include <cerrno>
 #include <cmath>
 
-#include "common/format.hpp"
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include "common/format.hpp"
 
 #include "common/write_gate.hpp"
 #include "monitor/pes_metrics.hpp"
@@ -19,8 +19,8 @@
 namespace hddservo::monitor {
 namespace {
 
-// The histogram itself rides along, sparse ([bin index, count] for the non-empty bins only: a loop's
-// latencies fill tens of the 1000 bins), so a report can draw it without the log.
+// The histogram itself rides along, sparse ([bin index, count] for the non-empty bins only: a
+// loop's latencies fill tens of the 1000 bins), so a report can draw it without the log.
 LatencySection latency_section(const LatencyHistogram& h) {
   LatencySection l{.count = h.count(),
                    .p50 = h.quantile_ns(0.50),
@@ -52,8 +52,8 @@ std::vector<SeekRecord> seeks_from_trace(const Trace& t, double initial_position
   return seeks;
 }
 
-std::vector<PesWindow> track_following_windows(const Trace& t, const std::vector<SeekRecord>& seeks, double band,
-                                               int64_t settle_window) {
+std::vector<PesWindow> track_following_windows(const Trace& t, const std::vector<SeekRecord>& seeks,
+                                               double band, int64_t settle_window) {
   std::vector<PesWindow> windows;
   const auto n = static_cast<int64_t>(t.size());
   if (seeks.empty()) {
@@ -65,7 +65,8 @@ std::vector<PesWindow> track_following_windows(const Trace& t, const std::vector
     const int64_t end = i + 1 < seeks.size() ? seeks[i + 1].start_seq : n;
     if (begin >= end) continue;
     const SeekMetrics m =
-        seek_metrics(t.true_position, {}, begin, std::min(end, begin + settle_window), seeks[i].from, seeks[i].target, band, 1.0);
+        seek_metrics(t.true_position, {}, begin, std::min(end, begin + settle_window),
+                     seeks[i].from, seeks[i].target, band, 1.0);
     if (!m.settled) continue;
     const int64_t settled_at = begin + static_cast<int64_t>(std::llround(m.settling_time_s));
     if (settled_at < end) windows.push_back({settled_at, end});
@@ -73,22 +74,26 @@ std::vector<PesWindow> track_following_windows(const Trace& t, const std::vector
   return windows;
 }
 
-std::vector<double> following_pes(const Trace& t, const std::vector<SeekRecord>& seeks, const RunInfo& info) {
-  const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+std::vector<double> following_pes(const Trace& t, const std::vector<SeekRecord>& seeks,
+                                  const RunInfo& info) {
+  const int64_t settle_window =
+      static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
   std::vector<double> pes;
   for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window))
-    for (int64_t k = w.begin; k < w.end; ++k) pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
+    for (int64_t k = w.begin; k < w.end; ++k)
+      pes.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
   return pes;
 }
 
 Nullable<WriteGateSection> write_gate_summary(const Trace& t, const std::vector<SeekRecord>& seeks,
                                               const RunInfo& info) {
   if (!(info.write_fault_threshold > 0.0)) return std::nullopt;
-  // Reported from the trace here; a drive gates on the same rule at the sample the PES is demodulated
-  // (controller side: it holds e_k first). The rule depends only on the PES sequence, so this count is
-  // the one the drive's gate would make on the same samples.
+  // Reported from the trace here; a drive gates on the same rule at the sample the PES is
+  // demodulated (controller side: it holds e_k first). The rule depends only on the PES sequence,
+  // so this count is the one the drive's gate would make on the same samples.
   WriteGate gate(info.write_fault_threshold, info.write_reenable_samples);
-  const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+  const int64_t settle_window =
+      static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
   for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, settle_window)) {
     gate.restart();
     for (int64_t k = w.begin; k < w.end; ++k)
@@ -117,8 +122,8 @@ std::string trace_digest(const Trace& t) {
   return buf;
 }
 
-Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const std::vector<LoopTimingStats>& timing,
-                  const RunInfo& info) {
+Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
+                  const std::vector<LoopTimingStats>& timing, const RunInfo& info) {
   Summary j;
   const auto n = static_cast<int64_t>(t.size());
   j.scenario = info.scenario;
@@ -139,27 +144,32 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
   std::vector<SeekRow> seek_rows;
   for (size_t i = 0; i < seeks.size(); ++i) {
     const SeekRecord& s = seeks[i];
-    const int64_t window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
-    const int64_t end = std::min(i + 1 < seeks.size() ? seeks[i + 1].start_seq : n, s.start_seq + window);
+    const int64_t window =
+        static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+    const int64_t end =
+        std::min(i + 1 < seeks.size() ? seeks[i + 1].start_seq : n, s.start_seq + window);
     if (s.start_seq >= end) continue;
-    const SeekMetrics m =
-        seek_metrics(t.true_position, t.applied_u, s.start_seq, end, s.from, s.target, info.settle_band, t.sample_time_s);
-    seek_rows.push_back({.id = s.id,
-                         .start_seq = s.start_seq,
-                         .from = s.from,
-                         .target = s.target,
-                         .length = std::abs(s.target - s.from),
-                         .settled = m.settled,
-                         .settling_time_s = m.settled ? Nullable<double>(m.settling_time_s) : Nullable<double>(),
-                         .overshoot = m.overshoot,
-                         .peak_abs_u = m.peak_abs_u});
+    const SeekMetrics m = seek_metrics(t.true_position, t.applied_u, s.start_seq, end, s.from,
+                                       s.target, info.settle_band, t.sample_time_s);
+    seek_rows.push_back(
+        {.id = s.id,
+         .start_seq = s.start_seq,
+         .from = s.from,
+         .target = s.target,
+         .length = std::abs(s.target - s.from),
+         .settled = m.settled,
+         .settling_time_s = m.settled ? Nullable<double>(m.settling_time_s) : Nullable<double>(),
+         .overshoot = m.overshoot,
+         .peak_abs_u = m.peak_abs_u});
     if (info.criteria.settle_time_max_s) {
       if (!m.settled)
-        failures.push_back("seek " + std::to_string(s.id) + " to " + format_number(s.target) + " never settled within " +
-                           format_exact(info.settle_band) + " " + info.output_unit);
+        failures.push_back("seek " + std::to_string(s.id) + " to " + format_number(s.target) +
+                           " never settled within " + format_exact(info.settle_band) + " " +
+                           info.output_unit);
       else if (m.settling_time_s > *info.criteria.settle_time_max_s)
-        failures.push_back("seek " + std::to_string(s.id) + " settled in " + format_number(m.settling_time_s * 1e3) +
-                           " ms, more than the " + format_exact(*info.criteria.settle_time_max_s * 1e3) + " ms allowed");
+        failures.push_back("seek " + std::to_string(s.id) + " settled in " +
+                           format_number(m.settling_time_s * 1e3) + " ms, more than the " +
+                           format_exact(*info.criteria.settle_time_max_s * 1e3) + " ms allowed");
     }
   }
   j.settle_band = info.settle_band;
@@ -168,8 +178,10 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
 
   // Track-following PES: measured position minus the target, inside the windows.
   const std::vector<double> pes = following_pes(t, seeks, info);
-  const int64_t settle_window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
-  const std::vector<PesWindow> windows = track_following_windows(t, seeks, info.settle_band, settle_window);
+  const int64_t settle_window =
+      static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
+  const std::vector<PesWindow> windows =
+      track_following_windows(t, seeks, info.settle_band, settle_window);
   double mean = 0.0, sq = 0.0;
   for (double e : pes) mean += e;
   if (!pes.empty()) mean /= static_cast<double>(pes.size());
@@ -196,7 +208,8 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
     const auto drop = static_cast<int64_t>(std::llround(drop_s / t.sample_time_s));
     if (longest->end - begin >= 2 * S + drop) {
       std::vector<double> e;
-      for (int64_t k = begin; k < longest->end; ++k) e.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
+      for (int64_t k = begin; k < longest->end; ++k)
+        e.push_back(t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)]);
       const PesMetrics m = pes_metrics(e, t.sample_time_s, S, drop_s, info.track_pitch);
       pes_section.benchmark = PesBenchmark{.first_sample = begin,
                                            .end_sample = longest->end,
@@ -212,10 +225,11 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
     }
   }
   if (info.criteria.pes_3sigma_max) {
-    if (pes.empty()) failures.push_back("no track-following samples to judge the PES bound on");
+    if (pes.empty())
+      failures.push_back("no track-following samples to judge the PES bound on");
     else if (3.0 * sigma > *info.criteria.pes_3sigma_max)
-      failures.push_back("PES 3-sigma " + format_number(3.0 * sigma) + " " + info.output_unit + " exceeds the bound " +
-                         format_exact(*info.criteria.pes_3sigma_max));
+      failures.push_back("PES 3-sigma " + format_number(3.0 * sigma) + " " + info.output_unit +
+                         " exceeds the bound " + format_exact(*info.criteria.pes_3sigma_max));
   }
 
   int64_t misses = 0, saturated = 0, bad_status = 0;
@@ -231,7 +245,8 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
   bool all_rt = !timing.empty();
   std::map<std::string, LoopTimingSection>& tj = j.timing.emplace();
   for (const LoopTimingStats& s : timing) {
-    // "rt" is about the loop: the bridge of a shared-memory launch is an observer, real-time or not.
+    // "rt" is about the loop: the bridge of a shared-memory launch is an observer, real-time or
+    // not.
     if (s.process != "bridge") all_rt = all_rt && s.realtime;
     tj[s.process] = {.realtime = s.realtime,
                      .period_ns = s.period_ns,
@@ -246,21 +261,26 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
                      .wake_latency_ns = latency_section(s.wake),
                      .exec_time_ns = latency_section(s.exec)};
     if (info.criteria.deadline_misses_max && s.deadline_misses > *info.criteria.deadline_misses_max)
-      failures.push_back(s.process + ": " + std::to_string(s.deadline_misses) + " deadline misses, more than " +
+      failures.push_back(s.process + ": " + std::to_string(s.deadline_misses) +
+                         " deadline misses, more than " +
                          std::to_string(*info.criteria.deadline_misses_max));
-    if (auto why = loop_allocations_failure(s.process, s.allocations, info.law)) failures.push_back(*why);
+    if (auto why = loop_allocations_failure(s.process, s.allocations, info.law))
+      failures.push_back(*why);
   }
   j.rt = all_rt;
 
-  // Each scenario criterion with its bound and the measured value it was judged on (the report's verdict
-  // table). settle_time: the slowest seek (null when one never settled); deadline_misses: the worst process.
+  // Each scenario criterion with its bound and the measured value it was judged on (the report's
+  // verdict table). settle_time: the slowest seek (null when one never settled); deadline_misses:
+  // the worst process.
   std::vector<CriterionRow>& criteria = j.criteria.emplace();
   if (info.criteria.settle_time_max_s) {
     bool all_settled = true;
     double worst = 0.0;
     for (const SeekRow& row : seek_rows)
-      if (!row.settled) all_settled = false;
-      else if (all_settled) worst = std::max(worst, row.settling_time_s.value_or(0.0));
+      if (!row.settled)
+        all_settled = false;
+      else if (all_settled)
+        worst = std::max(worst, row.settling_time_s.value_or(0.0));
     const bool ok = all_settled && worst <= *info.criteria.settle_time_max_s;
     criteria.push_back({.name = "settle_time_max_s",
                         .bound = *info.criteria.settle_time_max_s,
@@ -270,7 +290,9 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
   if (info.criteria.pes_3sigma_max)
     criteria.push_back({.name = "pes_3sigma_max",
                         .bound = *info.criteria.pes_3sigma_max,
-                        .measured = pes.empty() || !std::isfinite(sigma) ? Nullable<Number>() : Nullable<Number>(3.0 * sigma),
+                        .measured = pes.empty() || !std::isfinite(sigma)
+                                        ? Nullable<Number>()
+                                        : Nullable<Number>(3.0 * sigma),
                         .passed = !pes.empty() && 3.0 * sigma <= *info.criteria.pes_3sigma_max});
   if (info.criteria.deadline_misses_max) {
     int64_t worst = 0;
@@ -281,16 +303,17 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
                         .passed = worst <= *info.criteria.deadline_misses_max});
   }
   {
-    // The plant's skipped samples: its timing report's overruns (indices its clock never ticked); a run with
-    // no plant report is a stepped model's, which skips only what a replay tells it to.
+    // The plant's skipped samples: its timing report's overruns (indices its clock never ticked); a
+    // run with no plant report is a stepped model's, which skips only what a replay tells it to.
     int64_t skipped = info.replayed_skipped_samples;
     for (const LoopTimingStats& s : timing)
       if (s.process == "plant") skipped = s.overruns;
     const double fraction = n > 0 ? static_cast<double>(skipped) / static_cast<double>(n) : 0.0;
     const bool ok = fraction <= info.criteria.skipped_samples_fraction_max;
     if (!ok)
-      failures.push_back("skipped_samples_fraction_max: the plant skipped " + std::to_string(skipped) + " of " +
-                         std::to_string(n) + " samples (" + format_number(100.0 * fraction) + " %), more than " +
+      failures.push_back("skipped_samples_fraction_max: the plant skipped " +
+                         std::to_string(skipped) + " of " + std::to_string(n) + " samples (" +
+                         format_number(100.0 * fraction) + " %), more than " +
                          format_exact(100.0 * info.criteria.skipped_samples_fraction_max) + " %");
     criteria.push_back({.name = "skipped_samples_fraction_max",
                         .bound = info.criteria.skipped_samples_fraction_max,
@@ -300,13 +323,15 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
   {
     int64_t allocations = 0;
     for (const LoopTimingStats& s : timing) allocations += s.allocations;
-    criteria.push_back(
-        {.name = "rt_loop_allocations", .bound = 0, .measured = Number(allocations), .passed = allocations == 0});
+    criteria.push_back({.name = "rt_loop_allocations",
+                        .bound = 0,
+                        .measured = Number(allocations),
+                        .passed = allocations == 0});
   }
-  // A criterion that cannot be evaluated fails the run, by name: its measured value null (nothing to
-  // judge, or a seek that never settled) or not finite. A NaN PES makes 3 sigma NaN, and NaN > bound is
-  // false: judged by the bound alone, the run would pass with `failures` empty.
-  // Any criterion judged false fails the run too, whatever the checks above said.
+  // A criterion that cannot be evaluated fails the run, by name: its measured value null (nothing
+  // to judge, or a seek that never settled) or not finite. A NaN PES makes 3 sigma NaN, and NaN >
+  // bound is false: judged by the bound alone, the run would pass with `failures` empty. Any
+  // criterion judged false fails the run too, whatever the checks above said.
   for (CriterionRow& c : criteria) {
     if (!c.measured || !std::isfinite(c.measured->as_double())) {
       const bool null = !c.measured;
@@ -315,8 +340,8 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks, const st
       failures.push_back("criterion " + c.name + " cannot be evaluated: its measured value is " +
                          (null ? "null" : "not finite") + ", so the run does not pass");
     } else if (!c.passed && failures.empty()) {
-      failures.push_back("criterion " + c.name + " failed: measured " + c.measured->value.dump() + ", bound " +
-                         c.bound.value.dump());
+      failures.push_back("criterion " + c.name + " failed: measured " + c.measured->value.dump() +
+                         ", bound " + c.bound.value.dump());
     }
   }
   return j;
@@ -328,14 +353,23 @@ nlohmann::json run_info_to_json(const RunInfo& r, double sample_time_s, int64_t 
   if (r.criteria.pes_3sigma_max) c["pes_3sigma_max"] = *r.criteria.pes_3sigma_max;
   if (r.criteria.deadline_misses_max) c["deadline_misses_max"] = *r.criteria.deadline_misses_max;
   c["skipped_samples_fraction_max"] = r.criteria.skipped_samples_fraction_max;
-  nlohmann::json j = {{"scenario", r.scenario},       {"mode", r.mode},
-          {"plant", r.plant},             {"law", r.law},
-          {"output_unit", r.output_unit}, {"input_unit", r.input_unit},
-          {"settle_band", r.settle_band}, {"settle_window_s", r.settle_window_s}, {"initial_position", r.initial_position},
-          {"time_scale", r.time_scale},   {"criteria", c},
-          {"sectors_per_revolution", r.sectors_per_revolution}, {"track_pitch", r.track_pitch},
-          {"write_fault_threshold", r.write_fault_threshold}, {"write_reenable_samples", r.write_reenable_samples},
-          {"sample_time_s", sample_time_s}, {"expected_samples", expected_samples}};
+  nlohmann::json j = {{"scenario", r.scenario},
+                      {"mode", r.mode},
+                      {"plant", r.plant},
+                      {"law", r.law},
+                      {"output_unit", r.output_unit},
+                      {"input_unit", r.input_unit},
+                      {"settle_band", r.settle_band},
+                      {"settle_window_s", r.settle_window_s},
+                      {"initial_position", r.initial_position},
+                      {"time_scale", r.time_scale},
+                      {"criteria", c},
+                      {"sectors_per_revolution", r.sectors_per_revolution},
+                      {"track_pitch", r.track_pitch},
+                      {"write_fault_threshold", r.write_fault_threshold},
+                      {"write_reenable_samples", r.write_reenable_samples},
+                      {"sample_time_s", sample_time_s},
+                      {"expected_samples", expected_samples}};
   if (!r.law_library.empty()) j["law_library"] = r.law_library;
   return j;
 }
@@ -358,9 +392,11 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
   r.write_fault_threshold = j.value("write_fault_threshold", 0.0);
   r.write_reenable_samples = j.value("write_reenable_samples", int64_t{5});
   const auto& c = j.at("criteria");
-  if (c.contains("settle_time_max_s")) r.criteria.settle_time_max_s = c["settle_time_max_s"].get<double>();
+  if (c.contains("settle_time_max_s"))
+    r.criteria.settle_time_max_s = c["settle_time_max_s"].get<double>();
   if (c.contains("pes_3sigma_max")) r.criteria.pes_3sigma_max = c["pes_3sigma_max"].get<double>();
-  if (c.contains("deadline_misses_max")) r.criteria.deadline_misses_max = c["deadline_misses_max"].get<int64_t>();
+  if (c.contains("deadline_misses_max"))
+    r.criteria.deadline_misses_max = c["deadline_misses_max"].get<int64_t>();
   r.criteria.skipped_samples_fraction_max =
       c.value("skipped_samples_fraction_max", Criteria::kSkippedSamplesFractionMax);
   return r;
@@ -369,10 +405,11 @@ RunInfo run_info_from_json(const nlohmann::json& j) {
 void add_rate(Summary& summary) {
   RateSection rate;
   const std::optional<PlantSection>& plant = summary.plant;
-  // Nominal: one sample per wall period T' = T * time_scale [Hz]. Effective: what the loop achieved,
-  // the plant's published samples over its loop's wall time [Hz]; every emulator stall lowers it (the
-  // world waited), a controller miss does not (the world ran on).
-  if (summary.sample_time_s && summary.time_scale && *summary.sample_time_s > 0 && *summary.time_scale > 0)
+  // Nominal: one sample per wall period T' = T * time_scale [Hz]. Effective: what the loop
+  // achieved, the plant's published samples over its loop's wall time [Hz]; every emulator stall
+  // lowers it (the world waited), a controller miss does not (the world ran on).
+  if (summary.sample_time_s && summary.time_scale && *summary.sample_time_s > 0 &&
+      *summary.time_scale > 0)
     rate.nominal_hz = 1.0 / (*summary.sample_time_s * *summary.time_scale);
   if (plant && plant->loop_samples && plant->loop_wall_s) {
     rate.loop_samples = *plant->loop_samples;
@@ -380,17 +417,19 @@ void add_rate(Summary& summary) {
     if (plant->loop_wall_s->as_double() > 0)
       rate.effective_hz = plant->loop_samples->as_double() / plant->loop_wall_s->as_double();
   }
-  if (rate.nominal_hz && rate.effective_hz) rate.effective_over_nominal = *rate.effective_hz / *rate.nominal_hz;
+  if (rate.nominal_hz && rate.effective_hz)
+    rate.effective_over_nominal = *rate.effective_hz / *rate.nominal_hz;
   if (summary.control_misses) rate.control_misses = Number(*summary.control_misses);
   if (plant && plant->emulator_stalls) rate.emulator_stalls = *plant->emulator_stalls;
-  if (plant && plant->emulator_stall_wall_s) rate.emulator_stall_wall_s = *plant->emulator_stall_wall_s;
+  if (plant && plant->emulator_stall_wall_s)
+    rate.emulator_stall_wall_s = *plant->emulator_stall_wall_s;
   summary.rate = rate;
 }
 
 void add_safety(Summary& summary, const nlohmann::json& safety) {
   summary.safety = safety;
-  // The plant's report also carries its emulator's stalls (plant/sample_clock.hpp stall_report_json):
-  // timing of the emulator, not safety, so they are filed under `plant`.
+  // The plant's report also carries its emulator's stalls (plant/sample_clock.hpp
+  // stall_report_json): timing of the emulator, not safety, so they are filed under `plant`.
   if (safety.is_object() && safety.contains("emulator") && safety["emulator"].is_object()) {
     PlantSection& plant = summary.plant ? *summary.plant : summary.plant.emplace();
     nlohmann::json merged = plant;
@@ -401,15 +440,18 @@ void add_safety(Summary& summary, const nlohmann::json& safety) {
   if (!safety.is_object()) return summary.fail(kNoSafetyReport);
   if (safety.value("retracts", int64_t{0}) > 0) {
     const auto seq = [&](const char* key) {
-      return safety[key].is_null() ? std::string("none") : std::to_string(safety[key].get<int64_t>());
+      return safety[key].is_null() ? std::string("none")
+                                   : std::to_string(safety[key].get<int64_t>());
     };
-    summary.fail("plant: emergency retract (" + safety.value("cause", std::string("?")) + ") latched at sample " +
-                 seq("latched_seq") + ", no valid control since sample " + seq("last_good_seq") +
-                 (safety.value("parked", false) ? ", parked at sample " + seq("parked_seq") : std::string(", not parked")));
+    summary.fail("plant: emergency retract (" + safety.value("cause", std::string("?")) +
+                 ") latched at sample " + seq("latched_seq") + ", no valid control since sample " +
+                 seq("last_good_seq") +
+                 (safety.value("parked", false) ? ", parked at sample " + seq("parked_seq")
+                                                : std::string(", not parked")));
   }
   if (safety.value("crash_stop_hits", int64_t{0}) > 0)
-    summary.fail("plant: the head struck a crash stop " + std::to_string(safety["crash_stop_hits"].get<int64_t>()) +
-                 " times");
+    summary.fail("plant: the head struck a crash stop " +
+                 std::to_string(safety["crash_stop_hits"].get<int64_t>()) + " times");
 }
 
 void take_safety_report(Summary& summary, const nlohmann::json& safety) {
@@ -417,7 +459,8 @@ void take_safety_report(Summary& summary, const nlohmann::json& safety) {
   add_safety(summary, safety);
 }
 
-std::optional<std::string> loop_allocations_failure(const std::string& process, int64_t allocations, const std::string& law) {
+std::optional<std::string> loop_allocations_failure(const std::string& process, int64_t allocations,
+                                                    const std::string& law) {
   if (allocations <= 0) return std::nullopt;
   // A law from a plugin runs in the controller's loop: name it, since its allocations are its own.
   const bool plugin_law = process == "controller" && law.rfind("plugin:", 0) == 0;
@@ -440,9 +483,10 @@ Summary read_summary(const std::string& path) {
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {
-  // Atomic: the whole text goes to a temporary file in the same folder (so rename(2) cannot cross a file
-  // system), is fsync'ed, then renamed over `path`. A reader sees the old file or the new one, never a
-  // truncated one, and a full disk leaves the old file (or none) and an error naming the file and errno.
+  // Atomic: the whole text goes to a temporary file in the same folder (so rename(2) cannot cross a
+  // file system), is fsync'ed, then renamed over `path`. A reader sees the old file or the new one,
+  // never a truncated one, and a full disk leaves the old file (or none) and an error naming the
+  // file and errno.
   const std::string text = j.dump(2) + "\n";
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   auto fail = [&](const std::string& what, int err) {

@@ -31,7 +31,8 @@ Summary summary_from_json(const nlohmann::json& j, const std::string& source) {
   try {
     return j.get<Summary>();
   } catch (const SummaryKeyError& e) {
-    throw SummaryKeyError(e.path, source + ": summary.json: " + (e.path.empty() ? "" : "key `" + e.path + "`: ") + e.detail);
+    throw SummaryKeyError(e.path, source + ": summary.json: " +
+                                      (e.path.empty() ? "" : "key `" + e.path + "`: ") + e.detail);
   }
 }
 
@@ -54,16 +55,26 @@ struct is_map<std::map<std::string, T>> : std::true_type {};
 
 template <class V>
 std::string type_name() {
-  if constexpr (Record<V>) return "object";
-  else if constexpr (std::is_same_v<V, bool>) return "boolean";
-  else if constexpr (std::is_integral_v<V>) return "integer";
-  else if constexpr (std::is_floating_point_v<V> || std::is_same_v<V, Number>) return "number";
-  else if constexpr (std::is_same_v<V, std::string>) return "string";
-  else if constexpr (std::is_same_v<V, SampleRun> || std::is_same_v<V, std::array<int64_t, 2>>) return "[integer, integer]";
-  else if constexpr (is_vector<V>::value) return "array of " + type_name<typename V::value_type>();
-  else if constexpr (is_map<V>::value) return "object of " + type_name<typename V::mapped_type>();
-  else if constexpr (is_nullable<V>::value || is_optional<V>::value) return type_name<typename V::value_type>();
-  else return "JSON";
+  if constexpr (Record<V>)
+    return "object";
+  else if constexpr (std::is_same_v<V, bool>)
+    return "boolean";
+  else if constexpr (std::is_integral_v<V>)
+    return "integer";
+  else if constexpr (std::is_floating_point_v<V> || std::is_same_v<V, Number>)
+    return "number";
+  else if constexpr (std::is_same_v<V, std::string>)
+    return "string";
+  else if constexpr (std::is_same_v<V, SampleRun> || std::is_same_v<V, std::array<int64_t, 2>>)
+    return "[integer, integer]";
+  else if constexpr (is_vector<V>::value)
+    return "array of " + type_name<typename V::value_type>();
+  else if constexpr (is_map<V>::value)
+    return "object of " + type_name<typename V::mapped_type>();
+  else if constexpr (is_nullable<V>::value || is_optional<V>::value)
+    return type_name<typename V::value_type>();
+  else
+    return "JSON";
 }
 
 template <class V>
@@ -73,7 +84,8 @@ template <class R>
 void describe_fields(std::vector<SummaryKey>& out, const std::string& prefix) {
   R probe{};
   R::fields(probe, [&](const char* key, auto& member) {
-    describe<std::decay_t<decltype(member)>>(out, prefix.empty() ? key : prefix + "." + key, false, false);
+    describe<std::decay_t<decltype(member)>>(out, prefix.empty() ? key : prefix + "." + key, false,
+                                             false);
   });
 }
 
@@ -88,7 +100,8 @@ void describe(std::vector<SummaryKey>& out, const std::string& path, bool option
     if constexpr (Record<V>) {
       describe_fields<V>(out, path);
     } else if constexpr (is_vector<V>::value) {
-      if constexpr (Record<typename V::value_type>) describe_fields<typename V::value_type>(out, path + "[]");
+      if constexpr (Record<typename V::value_type>)
+        describe_fields<typename V::value_type>(out, path + "[]");
     } else if constexpr (is_map<V>::value) {
       if constexpr (Record<typename V::mapped_type>) {
         out.push_back({path + ".<name>", "object", false, false});
@@ -102,14 +115,16 @@ void describe(std::vector<SummaryKey>& out, const std::string& path, bool option
 std::vector<SummaryKey> summary_keys() {
   std::vector<SummaryKey> keys;
   describe_fields<Summary>(keys, "");
-  keys.push_back({"passed", "boolean", false, false});  // Summary::passed(): no failures and not ended early
+  keys.push_back(
+      {"passed", "boolean", false, false});  // Summary::passed(): no failures and not ended early
   return keys;
 }
 
 std::string summary_key_table() {
   std::string t = std::string(kSummaryKeysBegin) + "\n\n| key | type |\n|---|---|\n";
   for (const SummaryKey& k : summary_keys())
-    t += "| `" + k.path + "` | " + k.type + (k.nullable ? " or null" : "") + (k.optional ? " (absent in some runs)" : "") + " |\n";
+    t += "| `" + k.path + "` | " + k.type + (k.nullable ? " or null" : "") +
+         (k.optional ? " (absent in some runs)" : "") + " |\n";
   return t + "\n" + kSummaryKeysEnd + "\n";
 }
 

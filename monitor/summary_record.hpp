@@ -1,20 +1,24 @@
 #pragma once
-// summary.json as one typed record: every key every writer sets (the monitor, `servo sim`, `servo replay`,
-// the launcher) is one field of a struct below, and the verdict (`passed`, `failures`) has one rule.
+// summary.json as one typed record: every key every writer sets (the monitor, `servo sim`, `servo
+// replay`, the launcher) is one field of a struct below, and the verdict (`passed`, `failures`) has
+// one rule.
 //
-// Adding a key is one member and one line in its struct's fields() (the key's name, next to the member).
-// to_json writes the record, from_json reads one back and refuses a key the record does not have (naming
-// it, with its path), and summary_key_table() lists every key for docs/summary_json.md, whose generated
-// block a test compares with it (tests/monitor/summary_record_test.cpp).
+// Adding a key is one member and one line in its struct's fields() (the key's name, next to the
+// member). to_json writes the record, from_json reads one back and refuses a key the record does
+// not have (naming it, with its path), and summary_key_table() lists every key for
+// docs/summary_json.md, whose generated block a test compares with it
+// (tests/monitor/summary_record_test.cpp).
 //
 // How a member's C++ type says what the key does:
 //   T                 always written;
 //   std::optional<T>  written only when set (absent otherwise);
 //   Nullable<T>       always written, null when not set;
-//   Number            a JSON number kept as it came (integer or floating), for values whose writer chooses
+//   Number            a JSON number kept as it came (integer or floating), for values whose writer
+//   chooses
 //                     (a criterion's bound; the plant's stall report, printed with %.9g);
 //   nlohmann::json    a section another module owns and documents (the plant's safety report, ...).
-// nlohmann::json objects keep their keys sorted, so the order of fields() does not change the bytes.
+// nlohmann::json objects keep their keys sorted, so the order of fields() does not change the
+// bytes.
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -32,15 +36,16 @@ namespace hddservo::monitor {
 template <class T>
 struct Nullable : std::optional<T> {
   Nullable() = default;
-  Nullable(std::nullopt_t) {}                           // NOLINT(google-explicit-constructor)
-  Nullable(T v) : std::optional<T>(std::move(v)) {}     // NOLINT(google-explicit-constructor)
+  Nullable(std::nullopt_t) {}                        // NOLINT(google-explicit-constructor)
+  Nullable(T v) : std::optional<T>(std::move(v)) {}  // NOLINT(google-explicit-constructor)
   Nullable& operator=(T v) {
     std::optional<T>::operator=(std::move(v));
     return *this;
   }
 };
 
-// A JSON number as its writer made it (an integer stays an integer, 1.0 stays 1.0); null is refused.
+// A JSON number as its writer made it (an integer stays an integer, 1.0 stays 1.0); null is
+// refused.
 struct Number {
   nlohmann::json value = 0;
   Number() = default;
@@ -52,8 +57,8 @@ struct Number {
 void to_json(nlohmann::json& j, const Number& n);
 void from_json(const nlohmann::json& j, Number& n);
 
-// summary.json read back with a key it does not know, a missing key or a value of the wrong type: the key's
-// path (e.g. `pes.benchmark.rpe_pp`) and what was expected.
+// summary.json read back with a key it does not know, a missing key or a value of the wrong type:
+// the key's path (e.g. `pes.benchmark.rpe_pp`) and what was expected.
 struct SummaryKeyError : std::runtime_error {
   std::string path, detail;
   SummaryKeyError(std::string key_path, std::string what)
@@ -62,10 +67,12 @@ struct SummaryKeyError : std::runtime_error {
         detail(std::move(what)) {}
 };
 
-// A record is a struct with `using is_record = void;` and a static fields(self, f) that calls f(key, member)
-// for each of its keys.
+// A record is a struct with `using is_record = void;` and a static fields(self, f) that calls
+// f(key, member) for each of its keys.
 template <class T>
-concept Record = requires { typename T::is_record; };
+concept Record = requires {
+  typename T::is_record;
+};
 
 // [first sample, length] of a run of samples (gaps, skipped runs).
 using SampleRun = std::array<int64_t, 2>;
@@ -80,15 +87,15 @@ struct EmulatorStall {
   }
 };
 
-// `plant`: what ran (the monitor's), and the emulator's stalls (the plant's safety report's "emulator"
-// object: a launcher's own summary may have only those).
+// `plant`: what ran (the monitor's), and the emulator's stalls (the plant's safety report's
+// "emulator" object: a launcher's own summary may have only those).
 struct PlantSection {
   using is_record = void;
   std::optional<std::string> name, output_unit, input_unit;
   std::optional<Number> emulator_stalls, emulator_stall_wall_s, emulator_stall_max_s;
   std::optional<std::vector<EmulatorStall>> emulator_stall_longest;
-  // The plant's loop: samples published and its wall time from sample 0's first scheduled tick to the
-  // loop's end, stalls included [s] (what `rate` is computed from).
+  // The plant's loop: samples published and its wall time from sample 0's first scheduled tick to
+  // the loop's end, stalls included [s] (what `rate` is computed from).
   std::optional<Number> loop_samples, loop_wall_s;
   template <class S, class F>
   static void fields(S& s, F&& f) {
@@ -104,12 +111,13 @@ struct PlantSection {
   }
 };
 
-// `rate` of a live launch (monitor/summary.hpp add_rate): the rate the loop was asked for and the one it
-// achieved, beside the two kinds of lateness, each null where the plant sent no report.
+// `rate` of a live launch (monitor/summary.hpp add_rate): the rate the loop was asked for and the
+// one it achieved, beside the two kinds of lateness, each null where the plant sent no report.
 struct RateSection {
   using is_record = void;
   Nullable<double> nominal_hz, effective_hz, effective_over_nominal;
-  Nullable<Number> loop_samples, loop_wall_s, control_misses, emulator_stalls, emulator_stall_wall_s;
+  Nullable<Number> loop_samples, loop_wall_s, control_misses, emulator_stalls,
+      emulator_stall_wall_s;
   template <class S, class F>
   static void fields(S& s, F&& f) {
     f("nominal_hz", s.nominal_hz);
@@ -144,7 +152,8 @@ struct SeekRow {
   }
 };
 
-// `pes.benchmark`: the IEEJ benchmark's cut of the longest following window (monitor/pes_metrics.hpp).
+// `pes.benchmark`: the IEEJ benchmark's cut of the longest following window
+// (monitor/pes_metrics.hpp).
 struct PesBenchmark {
   using is_record = void;
   int64_t first_sample = 0, end_sample = 0;
@@ -227,8 +236,8 @@ struct LatencySection {
 struct LoopTimingSection {
   using is_record = void;
   bool realtime = false;
-  int64_t period_ns = 0, cycles = 0, overruns = 0, deadline_misses = 0, missing_inputs = 0, refused_inputs = 0,
-          skipped_inputs = 0, allocations = 0, last_seq = -1;
+  int64_t period_ns = 0, cycles = 0, overruns = 0, deadline_misses = 0, missing_inputs = 0,
+          refused_inputs = 0, skipped_inputs = 0, allocations = 0, last_seq = -1;
   LatencySection wake_latency_ns, exec_time_ns;
   template <class S, class F>
   static void fields(S& s, F&& f) {
@@ -266,9 +275,10 @@ struct CriterionRow {
 // `messages`: what the monitor received (monitor/trace_builder.hpp MessageCounts).
 struct MessagesSection {
   using is_record = void;
-  int64_t positions = 0, truths = 0, controls = 0, references = 0, timing_reports = 0, events = 0, duplicates = 0,
-          out_of_order = 0, bad_values = 0, non_finite_positions = 0, non_finite_truths = 0, unknown = 0,
-          out_of_run = 0, bad_key = 0, positions_from_truth = 0, controls_from_truth = 0;
+  int64_t positions = 0, truths = 0, controls = 0, references = 0, timing_reports = 0, events = 0,
+          duplicates = 0, out_of_order = 0, bad_values = 0, non_finite_positions = 0,
+          non_finite_truths = 0, unknown = 0, out_of_run = 0, bad_key = 0, positions_from_truth = 0,
+          controls_from_truth = 0;
   template <class S, class F>
   static void fields(S& s, F&& f) {
     f("positions", s.positions);
@@ -354,7 +364,8 @@ struct ProcessRecord {
   }
 };
 
-// `cpu.<name>`: a reaped process's CPU time over the run's wall time, where it ran, how it was scheduled.
+// `cpu.<name>`: a reaped process's CPU time over the run's wall time, where it ran, how it was
+// scheduled.
 struct CpuRecord {
   using is_record = void;
   double cpu_s = 0.0, share = 0.0;
@@ -374,7 +385,8 @@ struct SplitSection {
   std::map<std::string, std::string> namespaces;
   std::vector<std::string> plant_interfaces;
   std::string host_namespace;
-  nlohmann::json relay;  // the relay's "counts" event (transport/bus_relay.hpp), null when none came
+  nlohmann::json
+      relay;  // the relay's "counts" event (transport/bus_relay.hpp), null when none came
   std::optional<std::string> relay_outcome;
   std::vector<std::string> plant_events_not_relayed;
   bool safety_from_the_drive = false;
@@ -454,7 +466,8 @@ struct FaultsSection {
   }
 };
 
-// The IEEJ scores of one variation (`cases[]`) and their mean and worst (`cases_mean`, `cases_worst`).
+// The IEEJ scores of one variation (`cases[]`) and their mean and worst (`cases_mean`,
+// `cases_worst`).
 struct CaseScores {
   using is_record = void;
   std::optional<double> total_3sigma_pct_tp, nrpe_3sigma_pct_tp, rpe_pp_pct_tp, total_3sigma;
@@ -485,9 +498,10 @@ struct CaseRow {
   }
 };
 
-// summary.json. Every key is optional at this level: the monitor's summary has the measurements, the
-// launcher adds what it saw, and a launcher's own summary (no monitor summary came) has only the verdict
-// and what the launcher knows. `passed` is not a member: it is passed(), written from the verdict's rule.
+// summary.json. Every key is optional at this level: the monitor's summary has the measurements,
+// the launcher adds what it saw, and a launcher's own summary (no monitor summary came) has only
+// the verdict and what the launcher knows. `passed` is not a member: it is passed(), written from
+// the verdict's rule.
 struct Summary {
   using is_record = void;
   std::optional<std::string> scenario, mode;
@@ -505,7 +519,8 @@ struct Summary {
   std::optional<bool> rt;
   std::optional<std::map<std::string, LoopTimingSection>> timing;
   std::optional<std::vector<CriterionRow>> criteria;
-  // The run's completeness (monitor/trace_builder.hpp add_completeness; the sim: complete by construction).
+  // The run's completeness (monitor/trace_builder.hpp add_completeness; the sim: complete by
+  // construction).
   std::optional<bool> completed;
   std::optional<bool> ended_early;  // the launcher's; the monitor writes false
   std::optional<int64_t> samples_expected, samples_seen;
@@ -516,11 +531,12 @@ struct Summary {
   std::optional<PerChannel<std::vector<SampleRun>>> gaps;
   std::optional<PerChannel<int64_t>> gap_runs;
   std::optional<MessagesSection> messages;
-  std::optional<nlohmann::json> events;          // [{process, kind, seq, text}] as the monitor lists them
-  std::optional<nlohmann::json> safety;          // the plant's safety report (drive_safety.md), or null
+  std::optional<nlohmann::json> events;  // [{process, kind, seq, text}] as the monitor lists them
+  std::optional<nlohmann::json> safety;  // the plant's safety report (drive_safety.md), or null
   std::optional<Nullable<std::string>> safety_source;
   std::optional<Nullable<std::string>> log_write_error;
-  std::optional<nlohmann::json> monitor_intake;  // transport/hot_channel_intake.hpp intake_report_json
+  std::optional<nlohmann::json>
+      monitor_intake;  // transport/hot_channel_intake.hpp intake_report_json
   std::optional<LogSection> log;
   std::optional<PlantSkipsReplayed> plant_skips_replayed;
   // The launcher's (launch/run_record.hpp).
@@ -529,11 +545,13 @@ struct Summary {
   std::optional<std::map<std::string, CpuRecord>> cpu;
   std::optional<double> cpu_wall_s;
   std::optional<SplitSection> split;
-  std::optional<Nullable<nlohmann::json>> shield;  // launch/cpu_shield.hpp ShieldReport::to_json + loop_threads
+  std::optional<Nullable<nlohmann::json>>
+      shield;  // launch/cpu_shield.hpp ShieldReport::to_json + loop_threads
   std::optional<FaultsSection> faults;
   std::optional<RateSection> rate;
   // servo sim --cases.
-  std::optional<std::string> cases_path;  // servo sim --cases: "fast" (experiments/ieej_cases.hpp) or "reference"
+  std::optional<std::string>
+      cases_path;  // servo sim --cases: "fast" (experiments/ieej_cases.hpp) or "reference"
   std::optional<std::vector<CaseRow>> cases;
   std::optional<CaseScores> cases_mean, cases_worst;
   // The verdict: every reason the run fails, in the order found.
@@ -545,8 +563,11 @@ struct Summary {
   void fail(const std::string& why) { failures.push_back(why); }
   bool has_failure(const std::string& why) const;
   nlohmann::json as_json() const;  // what summary.json holds
-  // A key's value as summary.json holds it (null when absent), and the whole text: for tests and printing.
-  nlohmann::json operator[](const std::string& key) const { return as_json().value(key, nlohmann::json()); }
+  // A key's value as summary.json holds it (null when absent), and the whole text: for tests and
+  // printing.
+  nlohmann::json operator[](const std::string& key) const {
+    return as_json().value(key, nlohmann::json());
+  }
   std::string dump(int indent = -1) const { return as_json().dump(indent); }
 
   template <class S, class F>
@@ -621,8 +642,10 @@ struct is_nullable<Nullable<T>> : std::true_type {};
 template <class V>
 void put(nlohmann::json& j, const char* key, const V& v) {
   if constexpr (is_nullable<V>::value) {
-    if (v) put(j, key, *v);
-    else j[key] = nullptr;
+    if (v)
+      put(j, key, *v);
+    else
+      j[key] = nullptr;
   } else if constexpr (is_optional<V>::value) {
     if (v) put(j, key, *v);
   } else {
@@ -657,13 +680,16 @@ void take_value(const nlohmann::json& value, V& v) {
     take_value(value, inner);
     v = std::move(inner);
   } else if constexpr (std::is_same_v<V, double>) {
-    if (!value.is_number()) throw SummaryKeyError("", "expected a number, got " + std::string(value.type_name()));
+    if (!value.is_number())
+      throw SummaryKeyError("", "expected a number, got " + std::string(value.type_name()));
     v = value.get<double>();
   } else if constexpr (std::is_integral_v<V> && !std::is_same_v<V, bool>) {
-    if (!value.is_number_integer()) throw SummaryKeyError("", "expected an integer, got " + value.dump());
+    if (!value.is_number_integer())
+      throw SummaryKeyError("", "expected an integer, got " + value.dump());
     v = value.get<V>();
   } else if constexpr (std::is_same_v<V, bool>) {
-    if (!value.is_boolean()) throw SummaryKeyError("", "expected true or false, got " + value.dump());
+    if (!value.is_boolean())
+      throw SummaryKeyError("", "expected true or false, got " + value.dump());
     v = value.get<bool>();
   } else if constexpr (std::is_same_v<V, std::string>) {
     if (!value.is_string()) throw SummaryKeyError("", "expected a string, got " + value.dump());
@@ -698,21 +724,26 @@ void to_json(nlohmann::json& j, const T& r) {
   if constexpr (std::is_same_v<T, Summary>) j["passed"] = r.passed();
 }
 
-// Strict: a key the record does not have, a missing key that is not optional, a value of another type
-// throw SummaryKeyError naming the key's path. A summary's `passed` must agree with its failures.
+// Strict: a key the record does not have, a missing key that is not optional, a value of another
+// type throw SummaryKeyError naming the key's path. A summary's `passed` must agree with its
+// failures.
 template <Record T>
 void from_json(const nlohmann::json& j, T& r) {
-  if (!j.is_object()) throw SummaryKeyError("", "expected an object, got " + std::string(j.type_name()));
+  if (!j.is_object())
+    throw SummaryKeyError("", "expected an object, got " + std::string(j.type_name()));
   size_t known = 0;
   T::fields(r, [&](const char* key, auto& v) {
     known += j.contains(key) ? 1 : 0;
     summary_detail::take(j, key, v);
   });
   if constexpr (std::is_same_v<T, Summary>) {
-    if (!j.contains("passed") || !j["passed"].is_boolean()) throw SummaryKeyError("passed", "expected true or false");
+    if (!j.contains("passed") || !j["passed"].is_boolean())
+      throw SummaryKeyError("passed", "expected true or false");
     if (j["passed"].get<bool>() != r.passed())
-      throw SummaryKeyError("passed", std::string(j["passed"].get<bool>() ? "true" : "false") +
-                                          " contradicts failures and ended_early (passed is no failures and not ended early)");
+      throw SummaryKeyError(
+          "passed",
+          std::string(j["passed"].get<bool>() ? "true" : "false") +
+              " contradicts failures and ended_early (passed is no failures and not ended early)");
     ++known;
   }
   if (known == j.size()) return;
@@ -724,21 +755,22 @@ void from_json(const nlohmann::json& j, T& r) {
       throw SummaryKeyError(key, "not a summary.json key (monitor/summary_record.hpp lists them)");
 }
 
-// summary.json text (as written) to the record; throws SummaryKeyError (with `source`, e.g. the file, in
-// its text) when it does not match.
+// summary.json text (as written) to the record; throws SummaryKeyError (with `source`, e.g. the
+// file, in its text) when it does not match.
 Summary summary_from_json(const nlohmann::json& j, const std::string& source);
 nlohmann::json summary_to_json(const Summary& s);
 
-// Every key path the record can write, one per line: `path` (its JSON type) [, optional | or null]. Nested
-// keys are `a.b`, list rows `a[].b`, map entries `a.<name>.b`. docs/summary_json.md holds this list
-// between kSummaryKeysBegin and kSummaryKeysEnd.
+// Every key path the record can write, one per line: `path` (its JSON type) [, optional | or null].
+// Nested keys are `a.b`, list rows `a[].b`, map entries `a.<name>.b`. docs/summary_json.md holds
+// this list between kSummaryKeysBegin and kSummaryKeysEnd.
 struct SummaryKey {
   std::string path, type;
   bool optional = false, nullable = false;
 };
 std::vector<SummaryKey> summary_keys();
 std::string summary_key_table();
-inline constexpr const char* kSummaryKeysBegin = "<!-- summary keys: generated from monitor/summary_record.hpp -->";
+inline constexpr const char* kSummaryKeysBegin =
+    "<!-- summary keys: generated from monitor/summary_record.hpp -->";
 inline constexpr const char* kSummaryKeysEnd = "<!-- end of summary keys -->";
 
 }  // namespace hddservo::monitor

@@ -7,8 +7,9 @@
 namespace hddservo::plant {
 
 std::unique_ptr<PlantModel> make_cnf_st31276a(const Config& c) {
-  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track",
-                 "acceleration_constant", "resonance", "rigid_body_only", "input_delay_s", "source"}));
+  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps",
+                                  "input_limit", "last_track", "acceleration_constant", "resonance",
+                                  "rigid_body_only", "input_delay_s", "source"}));
   LinearPlantSpec s;
   s.info.input_unit = std::string("V");
   s.info.output_unit = std::string("um");
@@ -22,7 +23,8 @@ std::unique_ptr<PlantModel> make_cnf_st31276a(const Config& c) {
   const double a = c.number("acceleration_constant", Range::positive());
   const bool rigid = c.boolean("rigid_body_only", false);
   if (rigid) {
-    if (c.has("resonance")) c.fail("resonance", "not used with rigid_body_only: true (remove one of them)");
+    if (c.has("resonance"))
+      c.fail("resonance", "not used with rigid_body_only: true (remove one of them)");
     s.continuous.A = Eigen::MatrixXd{{0.0, 1.0}, {0.0, 0.0}};
     s.continuous.B = Eigen::VectorXd{{0.0, a}};
     s.continuous.C = Eigen::RowVectorXd{{1.0, 0.0}};

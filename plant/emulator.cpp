@@ -5,10 +5,12 @@
 
 namespace hddservo::plant {
 
-PlantEmulator::PlantEmulator(std::unique_ptr<PlantModel> model, DisturbanceSet disturbances, SafetyConfig safety)
+PlantEmulator::PlantEmulator(std::unique_ptr<PlantModel> model, DisturbanceSet disturbances,
+                             SafetyConfig safety)
     : model_(std::move(model)), disturbances_(std::move(disturbances)), safety_(safety) {
-  // The retract loop's gain, measured: v4 = velocity after 4 periods of unit input from rest (4 a T for a
-  // double integrator y'' = a u), K_r = 2 / v4 (velocity error halved per period on a double integrator).
+  // The retract loop's gain, measured: v4 = velocity after 4 periods of unit input from rest (4 a T
+  // for a double integrator y'' = a u), K_r = 2 / v4 (velocity error halved per period on a double
+  // integrator).
   const PlantInfo& info = model_->info();
   const int n_u = info.control_substeps;
   double one[kMaxSubsteps], zero[kMaxSubsteps];
@@ -19,7 +21,8 @@ PlantEmulator::PlantEmulator(std::unique_ptr<PlantModel> model, DisturbanceSet d
   const double v4 = model_->velocity();
   model_->reset(0.0);
   retract_gain_ = std::isfinite(v4) && v4 > 0.0 ? 2.0 / v4 : 0.0;
-  // Without a stated limit: the input that reaches v_r in 1 ms at the measured acceleration v4 / (4 T).
+  // Without a stated limit: the input that reaches v_r in 1 ms at the measured acceleration v4 / (4
+  // T).
   retract_limit_ = std::isfinite(safety_.retract_input_limit) ? safety_.retract_input_limit
                    : v4 > 0.0 ? safety_.retract_velocity * 4.0 * info.sample_time_s / (v4 * 1e-3)
                               : 0.0;
@@ -72,19 +75,22 @@ const PlantSample& PlantEmulator::step(const double* u_in, int n_in, AppliedInpu
 bool PlantEmulator::apply_crash_stops() noexcept {
   const double p = model_->position();
   double stop = p;
-  if (p < safety_.inner_crash_stop) stop = safety_.inner_crash_stop;
-  else if (p > safety_.outer_crash_stop) stop = safety_.outer_crash_stop;
+  if (p < safety_.inner_crash_stop)
+    stop = safety_.inner_crash_stop;
+  else if (p > safety_.outer_crash_stop)
+    stop = safety_.outer_crash_stop;
   if (stop == p) {
     at_stop_ = false;
     return false;
   }
-  // A rebound slower than what the period's push adds (e |v| <= |dv|, dv = the velocity change over the
-  // period, towards the stop) would be back on the stop within one period: the head rests on it
+  // A rebound slower than what the period's push adds (e |v| <= |dv|, dv = the velocity change over
+  // the period, towards the stop) would be back on the stop within one period: the head rests on it
   // (restitution 0) instead of chattering.
   const double v = model_->velocity(), dv = v - sample_.velocity;
   const bool resting = dv * v > 0.0 && safety_.crash_stop_restitution * std::abs(v) <= std::abs(dv);
   model_->strike(stop, resting ? 0.0 : safety_.crash_stop_restitution);
-  if (!at_stop_) ++crash_stop_hits_;  // a new contact (resting against the stop under current is one hit)
+  if (!at_stop_)
+    ++crash_stop_hits_;  // a new contact (resting against the stop under current is one hit)
   at_stop_ = true;
   return true;
 }
@@ -92,7 +98,8 @@ bool PlantEmulator::apply_crash_stops() noexcept {
 const PlantSample& PlantEmulator::step_retract() noexcept {
   const PlantInfo& info = model_->info();
   const int n_u = info.control_substeps;
-  std::fill(std::begin(held_u_), std::end(held_u_), 0.0);  // after a reset, a miss holds 0, not a stale input
+  std::fill(std::begin(held_u_), std::end(held_u_),
+            0.0);  // after a reset, a miss holds 0, not a stale input
   sample_.control_missed = true;
   sample_.control_predicted = false;
   sample_.retracting = true;
@@ -101,7 +108,8 @@ const PlantSample& PlantEmulator::step_retract() noexcept {
   double u_sum = 0.0, d_sum = 0.0;
   if (!parked_) {
     const double direction = have_ramp && safety_.park_position < model_->position() ? -1.0 : 1.0;
-    const double v_emf = model_->velocity();  // back-EMF sensing: Ke omega, without the servo sectors
+    const double v_emf =
+        model_->velocity();  // back-EMF sensing: Ke omega, without the servo sectors
     double v = have_ramp ? retract_gain_ * (direction * safety_.retract_velocity - v_emf) : 0.0;
     if (!std::isfinite(v)) v = 0.0;
     v = std::clamp(v, -retract_limit_, retract_limit_);

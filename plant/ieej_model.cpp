@@ -28,19 +28,22 @@ struct CaseIndex {
 };
 
 CaseIndex split_case(int c) {
-  if (c < 1 || c > kCases) throw std::invalid_argument("variation case must be 0..30, got " + std::to_string(c));
+  if (c < 1 || c > kCases)
+    throw std::invalid_argument("variation case must be 0..30, got " + std::to_string(c));
   const int idx = c - 1;
   return {idx / 6, (idx / 3) % 2, idx % 3};
 }
 
-// Ver.2 (hdd_plantparam_v2.m): 18 models, row m of pert_idx = (frequency row, damping row, gain row), each a
-// multiplicative change of all 7 modes [%]; loop gains 1 + DeltaKp, DeltaKp = 0, +10, -10 % as in Ver.1.
+// Ver.2 (hdd_plantparam_v2.m): 18 models, row m of pert_idx = (frequency row, damping row, gain
+// row), each a multiplicative change of all 7 modes [%]; loop gains 1 + DeltaKp, DeltaKp = 0, +10,
+// -10 % as in Ver.1.
 constexpr int kModelsV2 = 18;
-constexpr std::array<std::array<double, 7>, 3> kDeltaFnV2{{
-    {0, 0, 0, 0, 0, 0, 0}, {0, 1, 2.5, 0.5, 0.5, 0.5, 0.5}, {0, -2, -5, -2, -2, -2, -2}}};
-constexpr std::array<std::array<double, 7>, 3> kDeltaZetaV2{{
-    {0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, -50, -50, -50}, {0, 0, 0, 0, 100, 100, 100}}};
-constexpr std::array<std::array<double, 7>, 2> kDeltaGainV2{{{0, 0, 0, 0, 0, 0, 0}, {0, -200, 20, -200, 0, 0, 0}}};
+constexpr std::array<std::array<double, 7>, 3> kDeltaFnV2{
+    {{0, 0, 0, 0, 0, 0, 0}, {0, 1, 2.5, 0.5, 0.5, 0.5, 0.5}, {0, -2, -5, -2, -2, -2, -2}}};
+constexpr std::array<std::array<double, 7>, 3> kDeltaZetaV2{
+    {{0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, -50, -50, -50}, {0, 0, 0, 0, 100, 100, 100}}};
+constexpr std::array<std::array<double, 7>, 2> kDeltaGainV2{
+    {{0, 0, 0, 0, 0, 0, 0}, {0, -200, 20, -200, 0, 0, 0}}};
 // pert_idx rows (1-based in the file): frequency row runs slowest, then damping, then gain.
 std::array<int, 3> pert_idx_v2(int model) {
   const int i = model - 1;
@@ -52,7 +55,8 @@ std::array<int, 3> pert_idx_v2(int model) {
 int ieej_variation_count(int version) {
   if (version == 1) return kCases;
   if (version == 2) return 3 * kModelsV2;
-  throw std::invalid_argument("IEEJ benchmark version must be 1 or 2, got " + std::to_string(version));
+  throw std::invalid_argument("IEEJ benchmark version must be 1 or 2, got " +
+                              std::to_string(version));
 }
 
 int ieej_model_count(int version) { return ieej_variation_count(version) / 3; }
@@ -75,16 +79,20 @@ std::string ieej_variation_label(int c, int version) {
 
 IeejBenchmarkCase ieej_benchmark_case(int c, int version) {
   const int n = ieej_variation_count(version);
-  if (c < 1 || c > n) throw std::invalid_argument("variation case must be 1.." + std::to_string(n) + ", got " + std::to_string(c));
+  if (c < 1 || c > n)
+    throw std::invalid_argument("variation case must be 1.." + std::to_string(n) + ", got " +
+                                std::to_string(c));
   return {(c - 1) / 3 + 1, (c - 1) % 3};
 }
 
 int ieej_case_number(int model, int loop_gain_index, int version) {
   const int models = ieej_model_count(version);
   if (model < 1 || model > models)
-    throw std::invalid_argument("benchmark model must be 1.." + std::to_string(models) + ", got " + std::to_string(model));
+    throw std::invalid_argument("benchmark model must be 1.." + std::to_string(models) + ", got " +
+                                std::to_string(model));
   if (loop_gain_index < 0 || loop_gain_index > 2)
-    throw std::invalid_argument("loop gain index must be 0 (1.0), 1 (+10 %) or 2 (-10 %), got " + std::to_string(loop_gain_index));
+    throw std::invalid_argument("loop gain index must be 0 (1.0), 1 (+10 %) or 2 (-10 %), got " +
+                                std::to_string(loop_gain_index));
   return 3 * (model - 1) + loop_gain_index + 1;
 }
 
@@ -102,7 +110,8 @@ IeejParams apply_ieej_variation(const IeejParams& nominal, int c) {
     throw std::invalid_argument("variation cases need the benchmark's 7 modes, the model has " +
                                 std::to_string(p.modes.size()));
   if (p.benchmark_version == 2) {
-    // hdd_plantparam_v2.m: MechFn = MechFn0 (1 + DeltaFn(row)), likewise zeta and gain; loop gain 1 + DeltaKp.
+    // hdd_plantparam_v2.m: MechFn = MechFn0 (1 + DeltaFn(row)), likewise zeta and gain; loop gain 1
+    // + DeltaKp.
     const IeejBenchmarkCase b = ieej_benchmark_case(c, 2);
     const std::array<int, 3> row = pert_idx_v2(b.model);
     for (int i = 0; i < kBenchmarkModes; ++i) {
@@ -125,9 +134,10 @@ IeejParams apply_ieej_variation(const IeejParams& nominal, int c) {
 }
 
 IeejParams load_ieej_v1(const Config& c) {
-  c.expect_only(with_safety_keys({"model", "name", "source", "sample_time_s", "spindle_rpm", "servo_sectors", "control_substeps",
-                 "input_limit", "last_track", "force_constant_n_per_a", "mass_kg", "track_pitch_m", "loop_gain",
-                 "modes", "input_delay_s", "seek_mode", "variation_case"}));
+  c.expect_only(with_safety_keys({"model", "name", "source", "sample_time_s", "spindle_rpm",
+                                  "servo_sectors", "control_substeps", "input_limit", "last_track",
+                                  "force_constant_n_per_a", "mass_kg", "track_pitch_m", "loop_gain",
+                                  "modes", "input_delay_s", "seek_mode", "variation_case"}));
   IeejParams p;
   // ieej_v1: hdd_plantparam_v1.m and its 30 cases; ieej_v2: hdd_plantparam_v2.m and its 54.
   p.benchmark_version = c.string("model") == "ieej_v2" ? 2 : 1;
@@ -139,8 +149,9 @@ IeejParams load_ieej_v1(const Config& c) {
     const double sectors = static_cast<double>(c.integer("servo_sectors", 1, 100000));
     const double ts = 60.0 / rpm / sectors;
     if (std::abs(ts - p.sample_time_s) > 1e-9 * ts)
-      c.fail("sample_time_s", "expected 60 / (spindle_rpm * servo_sectors) = " + std::to_string(ts) + " s, got " +
-                                  std::to_string(p.sample_time_s));
+      c.fail("sample_time_s",
+             "expected 60 / (spindle_rpm * servo_sectors) = " + std::to_string(ts) + " s, got " +
+                 std::to_string(p.sample_time_s));
   }
   p.control_substeps = static_cast<int>(c.integer("control_substeps", 2, 1, 4));
   p.input_limit = c.number("input_limit", 0.0, Range::non_negative());
@@ -151,7 +162,8 @@ IeejParams load_ieej_v1(const Config& c) {
   p.loop_gain = c.number("loop_gain", 1.0, Range::positive());
   p.input_delay_s = c.number("input_delay_s", Range::closed(0.0, 1e-3));
   p.seek_mode = c.boolean("seek_mode", false);
-  p.variation_case = static_cast<int>(c.integer("variation_case", 0, 0, ieej_variation_count(p.benchmark_version)));
+  p.variation_case = static_cast<int>(
+      c.integer("variation_case", 0, 0, ieej_variation_count(p.benchmark_version)));
 
   const Config modes = c.at("modes");
   if (!modes.is_sequence() || modes.size() == 0) modes.fail("expected a non-empty list of modes");
@@ -160,20 +172,24 @@ IeejParams load_ieej_v1(const Config& c) {
     const Config m = modes.at(i);
     m.expect_only({"frequency_hz", "damping", "gain"});
     IeejMode mode;
-    // Modes far above the control Nyquist frequency are allowed (they alias, as in the drive), but a
-    // frequency beyond 10x Nyquist is almost certainly a unit error.
+    // Modes far above the control Nyquist frequency are allowed (they alias, as in the drive), but
+    // a frequency beyond 10x Nyquist is almost certainly a unit error.
     mode.frequency_hz = m.number("frequency_hz", Range{0.0, 10.0 * nyquist_sub, false});
     mode.damping = m.number("damping", Range::closed(0.0, 10.0));
     mode.gain = m.number("gain", Range::closed(-100.0, 100.0));
-    if (mode.frequency_hz == 0.0 && mode.damping != 0.0) m.fail("damping", "expected 0 for a rigid-body mode (frequency_hz 0)");
-    if (mode.frequency_hz > 0.0 && mode.damping == 0.0) m.fail("damping", "expected > 0 for a flexible mode");
+    if (mode.frequency_hz == 0.0 && mode.damping != 0.0)
+      m.fail("damping", "expected 0 for a rigid-body mode (frequency_hz 0)");
+    if (mode.frequency_hz > 0.0 && mode.damping == 0.0)
+      m.fail("damping", "expected > 0 for a flexible mode");
     p.modes.push_back(mode);
   }
   if (p.variation_case > 0 && p.modes.size() != kBenchmarkModes)
     c.fail("variation_case", "expected 0 unless `modes` lists the benchmark's 7 modes, got " +
-                                 std::to_string(p.variation_case) + " with " + std::to_string(p.modes.size()) + " modes");
+                                 std::to_string(p.variation_case) + " with " +
+                                 std::to_string(p.modes.size()) + " modes");
   p = apply_ieej_variation(p, p.variation_case);
-  if (p.seek_mode) p.modes[0] = IeejMode{0.0, 0.0, 1.0};  // the benchmark's seek model: mode 1 -> 1/s^2
+  if (p.seek_mode)
+    p.modes[0] = IeejMode{0.0, 0.0, 1.0};  // the benchmark's seek model: mode 1 -> 1/s^2
   return p;
 }
 
@@ -227,11 +243,13 @@ LinearPlantSpec ieej_spec(const IeejParams& p) {
     // A rigid body rests anywhere without current: only its position state carries p.
     for (int i = 0; i < n_modes; ++i)
       if (p.modes[i].frequency_hz == 0.0) {
-        s.rest_direction(2 * i) = 1.0;  // q_i is already in tracks (y = sum q); the first rigid mode carries p
+        s.rest_direction(2 * i) =
+            1.0;  // q_i is already in tracks (y = sum q); the first rigid mode carries p
         break;
       }
   } else if (dc_gain != 0.0) {
-    // Equilibrium under the holding current u0 = p / P(0): q_i = Kp k_i u0 / w_i^2 (see the header).
+    // Equilibrium under the holding current u0 = p / P(0): q_i = Kp k_i u0 / w_i^2 (see the
+    // header).
     for (int i = 0; i < n_modes; ++i) {
       const double w = 2.0 * std::numbers::pi * p.modes[i].frequency_hz;
       s.rest_direction(2 * i) = kp * p.modes[i].gain / (w * w) / dc_gain;

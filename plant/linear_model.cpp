@@ -10,7 +10,8 @@ namespace hddservo::plant {
 LinearPlantModel::LinearPlantModel(LinearPlantSpec spec) : spec_(std::move(spec)) {
   const int n_u = spec_.info.control_substeps;
   if (n_u < 1 || n_u > 4) throw std::invalid_argument("control_substeps must be 1..4");
-  discrete_ = zoh_with_input_delay(spec_.continuous, spec_.info.sample_time_s / n_u, spec_.input_delay_s);
+  discrete_ =
+      zoh_with_input_delay(spec_.continuous, spec_.info.sample_time_s / n_u, spec_.input_delay_s);
   const int n = static_cast<int>(spec_.continuous.A.rows());
   const int n_aug = discrete_.order();
   velocity_row_ = RowVec::Zero(n_aug);

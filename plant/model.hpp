@@ -1,7 +1,7 @@
 #pragma once
-// The plant-model interface: what the emulator (real-time or lockstep) needs from a head-positioning
-// plant. A model is built at configure time from YAML (allocation allowed), then stepped in the loop
-// through advance(), which must not allocate, lock, log or throw.
+// The plant-model interface: what the emulator (real-time or lockstep) needs from a
+// head-positioning plant. A model is built at configure time from YAML (allocation allowed), then
+// stepped in the loop through advance(), which must not allocate, lock, log or throw.
 #include <memory>
 #include <string>
 
@@ -26,7 +26,8 @@ class PlantModel {
   // Real-time safe.
   virtual void advance(const double* u, const double* input_disturbance, int n_u) noexcept = 0;
 
-  // True head position at the current sample, without sensor noise or output disturbances [output unit].
+  // True head position at the current sample, without sensor noise or output disturbances [output
+  // unit].
   virtual double position() const noexcept = 0;
   // Head velocity at the current sample [output unit / s].
   virtual double velocity() const noexcept = 0;
@@ -47,13 +48,14 @@ class PlantModel {
   virtual PlantDesignModel design_model() const { return {info(), linear_model(), std::nullopt}; }
 };
 
-// The plant's rigid-body acceleration constant (common/plant_design.hpp), measured on its linear model.
+// The plant's rigid-body acceleration constant (common/plant_design.hpp), measured on its linear
+// model.
 inline double measured_acceleration_constant(const PlantModel& model) {
   return hddservo::measured_acceleration_constant(model.linear_model());
 }
 
-// Builds the model a plant YAML describes ("model: double_integrator | ieej_v1 | cnf_st31276a | vcm_emf").
-// Throws ConfigError naming the file, key and expectation.
+// Builds the model a plant YAML describes ("model: double_integrator | ieej_v1 | cnf_st31276a |
+// vcm_emf"). Throws ConfigError naming the file, key and expectation.
 std::unique_ptr<PlantModel> make_plant_model(const Config& plant_config);
 
 }  // namespace hddservo::plant

@@ -16,7 +16,6 @@
 namespace hddservo::plant {
 namespace {
 
-
 PlantInfo read_common_info(const Config& c, const std::string& model) {
   PlantInfo info;
   info.name = c.string("name", model);
@@ -30,8 +29,9 @@ PlantInfo read_common_info(const Config& c, const std::string& model) {
 // The FSSMC paper's nominal model, its eqs. (1)-(2): y'' = kv ky u, with u the coil current [A],
 // kv the acceleration constant [m/(s^2 A)] and ky the position-sensing gain [track/m].
 std::unique_ptr<PlantModel> make_double_integrator(const Config& c) {
-  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track", "kv", "ky",
-                 "input_delay_s", "source"}));
+  c.expect_only(
+      with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit",
+                        "last_track", "kv", "ky", "input_delay_s", "source"}));
   LinearPlantSpec s;
   s.info = read_common_info(c, "double_integrator");
   // Not `= "A"`: g++ 12 warns falsely on assigning a 1-char literal (-Wrestrict, GCC bug 105329).
@@ -53,7 +53,8 @@ std::unique_ptr<PlantModel> make_double_integrator(const Config& c) {
 }  // namespace
 
 std::unique_ptr<PlantModel> make_plant_model(const Config& c) {
-  const std::string model = c.choice("model", {"double_integrator", "ieej_v1", "ieej_v2", "vcm_emf", "cnf_st31276a"});
+  const std::string model =
+      c.choice("model", {"double_integrator", "ieej_v1", "ieej_v2", "vcm_emf", "cnf_st31276a"});
   try {
     if (model == "double_integrator") return make_double_integrator(c);
     if (model == "vcm_emf") return make_vcm_emf(c);
@@ -64,6 +65,5 @@ std::unique_ptr<PlantModel> make_plant_model(const Config& c) {
   }
   c.fail("model", "no builder for \"" + model + "\"");
 }
-
 
 }  // namespace hddservo::plant

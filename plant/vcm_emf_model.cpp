@@ -21,9 +21,11 @@ ContinuousStateSpace vcm_emf_continuous(const VcmEmfParams& p) {
 }
 
 std::unique_ptr<PlantModel> make_vcm_emf(const Config& c) {
-  c.expect_only(with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit", "last_track", "inertia_kg_m2",
-                 "torque_constant_nm_per_a", "back_emf_v_s_per_rad", "inductance_h", "coil_resistance_ohm",
-                 "sense_resistance_ohm", "arm_length_m", "tpi", "input_delay_s", "source"}));
+  c.expect_only(
+      with_safety_keys({"model", "name", "sample_time_s", "control_substeps", "input_limit",
+                        "last_track", "inertia_kg_m2", "torque_constant_nm_per_a",
+                        "back_emf_v_s_per_rad", "inductance_h", "coil_resistance_ohm",
+                        "sense_resistance_ohm", "arm_length_m", "tpi", "input_delay_s", "source"}));
   LinearPlantSpec s;
   s.info.name = c.string("name", "vcm_emf");
   s.info.sample_time_s = c.number("sample_time_s", Range{1e-7, 1.0});
@@ -46,7 +48,8 @@ std::unique_ptr<PlantModel> make_vcm_emf(const Config& c) {
   p.sample_time_s = s.info.sample_time_s;
   s.input_delay_s = c.number("input_delay_s", 0.0, Range::closed(0.0, 1e-2));
   s.continuous = vcm_emf_continuous(p);
-  s.velocity_row = Eigen::RowVectorXd{{0.0, 1.0 / p.sample_time_s, 0.0}};  // [track/s] from [track/sample]
+  s.velocity_row =
+      Eigen::RowVectorXd{{0.0, 1.0 / p.sample_time_s, 0.0}};  // [track/s] from [track/sample]
   s.current_row = Eigen::RowVectorXd{{0.0, 0.0, 1.0}};
   s.current_feedthrough = 0.0;
   s.rest_direction = Eigen::VectorXd{{1.0, 0.0, 0.0}};

@@ -21,15 +21,15 @@
 namespace hddservo::plant {
 
 struct VcmEmfParams {
-  double inertia_kg_m2 = 0.0;          // J
-  double torque_constant_nm_per_a = 0.0;   // Kt
-  double back_emf_v_s_per_rad = 0.0;   // Ke
-  double inductance_h = 0.0;           // L
-  double coil_resistance_ohm = 0.0;    // Rc
-  double sense_resistance_ohm = 0.0;   // Rs
-  double arm_length_m = 0.0;           // Ra
-  double tracks_per_m = 0.0;           // TPI in track / m
-  double sample_time_s = 0.0;          // Ts
+  double inertia_kg_m2 = 0.0;             // J
+  double torque_constant_nm_per_a = 0.0;  // Kt
+  double back_emf_v_s_per_rad = 0.0;      // Ke
+  double inductance_h = 0.0;              // L
+  double coil_resistance_ohm = 0.0;       // Rc
+  double sense_resistance_ohm = 0.0;      // Rs
+  double arm_length_m = 0.0;              // Ra
+  double tracks_per_m = 0.0;              // TPI in track / m
+  double sample_time_s = 0.0;             // Ts
 };
 
 // The continuous model of eq. (1) in the paper's state scaling (A, B, C = position row).

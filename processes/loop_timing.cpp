@@ -11,7 +11,8 @@ ClockedWait controller_clocked_wait(const scenario::ScenarioSpec& spec, bool loc
           .wake_offset_ns = std::llround(spec.realtime.controller_wake_us.value_or(0.0) * 1e3)};
 }
 
-PeriodicClock::Tick tick_for_sample(PeriodicClock::Tick tick, int64_t sample, int64_t period_ns) noexcept {
+PeriodicClock::Tick tick_for_sample(PeriodicClock::Tick tick, int64_t sample,
+                                    int64_t period_ns) noexcept {
   tick.intended_ns -= (tick.index - sample) * period_ns;
   tick.index = sample;
   return tick;
@@ -25,7 +26,8 @@ PeriodicClock::Tick lockstep_tick(int64_t last_published, int64_t now_ns) noexce
 }
 
 int64_t refgen_poll_period_ns(const scenario::ScenarioSpec& spec, bool lockstep) {
-  return lockstep ? 0 : scenario::wall_period_ns(spec) * std::max(1, spec.realtime.lead_samples / 8);
+  return lockstep ? 0
+                  : scenario::wall_period_ns(spec) * std::max(1, spec.realtime.lead_samples / 8);
 }
 
 }  // namespace hddservo

@@ -1,8 +1,9 @@
 #pragma once
-// The plant process's wiring pieces (processes/plant_main.cpp stays a page): the sensor faults from the
-// --fault specs, the non-real-time side (safety events, the reset command), the clocked wait that takes
-// controls as they come, and the end-of-run reports. No loop rule is here: those are PlantNode's
-// (plant/plant_node.hpp) and SampleClock's (plant/sample_clock.hpp).
+// The plant process's wiring pieces (processes/plant_main.cpp stays a page): the sensor faults from
+// the
+// --fault specs, the non-real-time side (safety events, the reset command), the clocked wait that
+// takes controls as they come, and the end-of-run reports. No loop rule is here: those are
+// PlantNode's (plant/plant_node.hpp) and SampleClock's (plant/sample_clock.hpp).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -28,7 +29,7 @@ namespace hddservo {
 struct PlantOptions {
   bool lockstep = false, no_rt = false;
   double start_delay_s = 0.2;
-  ProcessOptions process;  // the launch's resolved scenario and --log-level
+  ProcessOptions process;   // the launch's resolved scenario and --log-level
   LoopFaultOptions faults;  // position drop/dup/reorder, stuck sensor, glitch
 
   void add_to(CLI::App& app) {
@@ -43,15 +44,18 @@ struct PlantOptions {
 // What one tick sends: y_k on HDD_POSITION, and the truth in batches on HDD_TRUTH. Real-time safe.
 class TickPublisher {
  public:
-  TickPublisher(transport::LoopTransport& bus, uint64_t launch_key) : bus_(bus), truth_(kPlant, launch_key), key_(launch_key) {}
-  // Sample k of tick time t_k; `answer`: the control answering k-1 if it came in time (nullptr: a miss).
-  // `to_controller` false: the truth only (the controller's missed ticks before the newest, run at once:
-  // published one by one, each would wake a controller above the plant on its CPU to answer a sample
-  // already past, late again; it answers the newest, as after any overrun of its own).
-  void publish(int64_t k, int64_t t_k_ns, const plant::PlantSample& s, double measured, int64_t misses,
-               const ControlAnswer* answer, bool to_controller) noexcept {
+  TickPublisher(transport::LoopTransport& bus, uint64_t launch_key)
+      : bus_(bus), truth_(kPlant, launch_key), key_(launch_key) {}
+  // Sample k of tick time t_k; `answer`: the control answering k-1 if it came in time (nullptr: a
+  // miss). `to_controller` false: the truth only (the controller's missed ticks before the newest,
+  // run at once: published one by one, each would wake a controller above the plant on its CPU to
+  // answer a sample already past, late again; it answers the newest, as after any overrun of its
+  // own).
+  void publish(int64_t k, int64_t t_k_ns, const plant::PlantSample& s, double measured,
+               int64_t misses, const ControlAnswer* answer, bool to_controller) noexcept {
     if (to_controller) {
-      transport::to_message({k, kPlant, monotonic_ns(), t_k_ns, measured, static_cast<int32_t>(misses), key_}, pos_);
+      transport::to_message(
+          {k, kPlant, monotonic_ns(), t_k_ns, measured, static_cast<int32_t>(misses), key_}, pos_);
       bus_.publish(transport::HotChannel::position, pos_);
     }
     send(truth_.add(k, s, measured, k - 1, answer));
@@ -70,8 +74,8 @@ class TickPublisher {
   uint64_t key_;
 };
 
-inline plant::SensorFaultConfig sensor_fault_config(const scenario::ScenarioSpec& spec,
-                                                    const std::vector<transport::FaultSpec>& faults) {
+inline plant::SensorFaultConfig sensor_fault_config(
+    const scenario::ScenarioSpec& spec, const std::vector<transport::FaultSpec>& faults) {
   plant::SensorFaultConfig c;
   for (const auto& f : faults) {
     if (f.kind == transport::FaultKind::stuck_sensor) {
@@ -85,32 +89,39 @@ inline plant::SensorFaultConfig sensor_fault_config(const scenario::ScenarioSpec
   return c;
 }
 
-// The non-real-time side on the aux bus. Safety events (the retract's latch and park) leave from a thread
-// created before SCHED_FIFO, so it stays SCHED_OTHER; the loop only stores the samples in atomics
-// (note()). The node's latch fields it reads are written before the release store of latched_seq and stay
-// fixed until a reset. It also takes the explicit reset that releases a latched retract (HDD_PLANT_RESET,
-// from the launcher's sender id) and hands it to the loop (take_reset()), which applies it at its next tick.
+// The non-real-time side on the aux bus. Safety events (the retract's latch and park) leave from a
+// thread created before SCHED_FIFO, so it stays SCHED_OTHER; the loop only stores the samples in
+// atomics (note()). The node's latch fields it reads are written before the release store of
+// latched_seq and stay fixed until a reset. It also takes the explicit reset that releases a
+// latched retract (HDD_PLANT_RESET, from the launcher's sender id) and hands it to the loop
+// (take_reset()), which applies it at its next tick.
 class PlantSideThread {
  public:
   PlantSideThread(LcmBus& aux, const plant::PlantNode& node, const plant::PlantEmulator& emulator)
-      : resets_(aux, channel::plant_reset, [this](const hddservo::seek_command_t* m, const char*, int64_t) {
-          if (m != nullptr && m->sender_id == kLauncher) reset_requested_.store(true, std::memory_order_release);
-        }) {
+      : resets_(aux, channel::plant_reset,
+                [this](const hddservo::seek_command_t* m, const char*, int64_t) {
+                  if (m != nullptr && m->sender_id == kLauncher)
+                    reset_requested_.store(true, std::memory_order_release);
+                }) {
     thread_ = std::thread([this, &aux, &node, &emulator] {
       int64_t told_latch = -1, told_park = -1;
       while (!done_.load(std::memory_order_acquire)) {
         aux.handle_timeout(2);
-        if (const int64_t k = latched_seq_.load(std::memory_order_acquire); k != told_latch && k >= 0)
-          publish_event(aux, kPlant, "plant", "fault", plant::describe_retract(node, emulator), told_latch = k);
+        if (const int64_t k = latched_seq_.load(std::memory_order_acquire);
+            k != told_latch && k >= 0)
+          publish_event(aux, kPlant, "plant", "fault", plant::describe_retract(node, emulator),
+                        told_latch = k);
         if (const int64_t k = parked_seq_.load(std::memory_order_acquire); k != told_park && k >= 0)
-          publish_event(aux, kPlant, "plant", "parked", "the head is on the ramp at sample " + std::to_string(k), told_park = k);
+          publish_event(aux, kPlant, "plant", "parked",
+                        "the head is on the ramp at sample " + std::to_string(k), told_park = k);
       }
     });
   }
   ~PlantSideThread() { stop(); }
   // Real-time safe.
   void note(const plant::PlantNode& node) noexcept {
-    latched_seq_.store(node.retracting() ? node.safety().latched_seq : -1, std::memory_order_release);
+    latched_seq_.store(node.retracting() ? node.safety().latched_seq : -1,
+                       std::memory_order_release);
     parked_seq_.store(node.safety().parked_seq, std::memory_order_release);
   }
   bool take_reset() noexcept { return reset_requested_.exchange(false, std::memory_order_acq_rel); }
@@ -122,12 +133,15 @@ class PlantSideThread {
  private:
   std::atomic<int64_t> latched_seq_{-1}, parked_seq_{-1};
   std::atomic<bool> done_{false}, reset_requested_{false};
-  TypedSubscription<hddservo::seek_command_t, std::function<void(const hddservo::seek_command_t*, const char*, int64_t)>> resets_;
+  TypedSubscription<hddservo::seek_command_t,
+                    std::function<void(const hddservo::seek_command_t*, const char*, int64_t)>>
+      resets_;
   std::thread thread_;
 };
 
-// Drains the control ring (every control there goes to its handler), remembering when each drain started:
-// a control taken in one drain was not there when the previous one started (control_arrival_ns's `looked`).
+// Drains the control ring (every control there goes to its handler), remembering when each drain
+// started: a control taken in one drain was not there when the previous one started
+// (control_arrival_ns's `looked`).
 struct ControlRing {
   transport::LoopTransport& bus;
   int64_t looked_ns = 0;  // the start of the previous drain
@@ -138,21 +152,23 @@ struct ControlRing {
   }
 };
 
-// The calling thread's CPU time [ns] (CLOCK_THREAD_CPUTIME_ID: it stops while the thread is off its CPU or
-// stopped; without steal-time accounting a frozen virtual CPU is charged to the thread that was on it).
+// The calling thread's CPU time [ns] (CLOCK_THREAD_CPUTIME_ID: it stops while the thread is off its
+// CPU or stopped; without steal-time accounting a frozen virtual CPU is charged to the thread that
+// was on it).
 inline int64_t thread_cpu_ns() noexcept {
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// Waits for t_k = tick_ns and returns the wake-up time. take() drains the control ring; it runs in every
-// poll of the wait (a spinning clock's whole wait, a sleeping one's early-wake poll), so that a control's
-// take-off time bounds its arrival there (plant/sample_clock.hpp control_arrival_ns). `wait` (begun when
-// the last sample went out) gets the polls' time, the planned sleep, the wake-up and the thread's CPU time
-// since (sample_clock.hpp held_ns). Real-time safe.
+// Waits for t_k = tick_ns and returns the wake-up time. take() drains the control ring; it runs in
+// every poll of the wait (a spinning clock's whole wait, a sleeping one's early-wake poll), so that
+// a control's take-off time bounds its arrival there (plant/sample_clock.hpp control_arrival_ns).
+// `wait` (begun when the last sample went out) gets the polls' time, the planned sleep, the wake-up
+// and the thread's CPU time since (sample_clock.hpp held_ns). Real-time safe.
 template <typename Take>
-int64_t wait_for_tick(int64_t tick_ns, int64_t early_wake_ns, bool spin, Take&& take, plant::PlantWait& wait) noexcept {
+int64_t wait_for_tick(int64_t tick_ns, int64_t early_wake_ns, bool spin, Take&& take,
+                      plant::PlantWait& wait) noexcept {
   int64_t now = monotonic_ns();
   if (!spin) {
     const int64_t wake_at = tick_ns - early_wake_ns;
@@ -180,61 +196,78 @@ inline plant::PlantWait begin_wait(int64_t from_ns) noexcept {
   return w;
 }
 
-// Whether the controller shares the plant's CPU (sample_clock.hpp "The hold"): unless both are pinned to
-// different CPUs, it may, and only the plant's own CPU time counts as held.
+// Whether the controller shares the plant's CPU (sample_clock.hpp "The hold"): unless both are
+// pinned to different CPUs, it may, and only the plant's own CPU time counts as held.
 inline bool controller_on_plant_cpu(const scenario::ScenarioSpec& spec, const RtStatus& rt) {
   const int plant_cpu = spec.realtime.plant.cpu, controller_cpu = spec.realtime.controller.cpu;
   return !rt.realtime() || plant_cpu < 0 || controller_cpu < 0 || plant_cpu == controller_cpu;
 }
 
-// Lockstep: waits for the control answering the last published sample, up to 5 s (a stalled controller is
-// an error there, not a miss). Returns whether it came (or there is nothing to answer yet).
+// Lockstep: waits for the control answering the last published sample, up to 5 s (a stalled
+// controller is an error there, not a miss). Returns whether it came (or there is nothing to answer
+// yet).
 inline bool wait_for_answer(const plant::PlantNode& node, transport::LoopTransport& bus) noexcept {
   const int64_t give_up = monotonic_ns() + 5'000'000'000;
-  while (node.started() && !node.answered() && !g_stop_requested && monotonic_ns() < give_up) bus.dispatch(100'000'000);
+  while (node.started() && !node.answered() && !g_stop_requested && monotonic_ns() < give_up)
+    bus.dispatch(100'000'000);
   return !node.started() || node.answered();
 }
 
-inline void publish_started(LcmBus& aux, const scenario::ScenarioSpec& spec, bool lockstep, int64_t period_ns,
-                            const RtStatus& rt, bool spin) {
+inline void publish_started(LcmBus& aux, const scenario::ScenarioSpec& spec, bool lockstep,
+                            int64_t period_ns, const RtStatus& rt, bool spin) {
   publish_event(aux, kPlant, "plant", "started",
-                std::string(lockstep ? "lockstep" : "clocked") + ", " + std::to_string(spec.samples()) + " samples, period " +
-                    std::to_string(period_ns) + " ns, rt=" + (rt.realtime() ? "yes" : "no") + (spin ? ", spinning" : ""));
+                std::string(lockstep ? "lockstep" : "clocked") + ", " +
+                    std::to_string(spec.samples()) + " samples, period " +
+                    std::to_string(period_ns) + " ns, rt=" + (rt.realtime() ? "yes" : "no") +
+                    (spin ? ", spinning" : ""));
 }
 
-// The end-of-run events: the safety report (summary.json's `safety`, with the emulator's stalls and the
-// loop's wall time under "emulator", which the monitor files in summary.json's `plant`), the node's counts by
-// cause (faults.observed .plant), the fault injectors' counts and the "stopped" line. loop_wall_ns: from
-// sample 0's first scheduled time to the loop's end, the wall time the published samples took (a stall
-// re-anchors the clock, so it is in it; summary.json's `rate` divides the samples by it).
-inline void publish_end_of_run(LcmBus& aux, const plant::PlantNode& node, const plant::PlantEmulator& emulator,
-                               const plant::SampleClock& clock, int64_t loop_wall_ns, const LoopCounters& count,
-                               const transport::FaultStage* position_faults, const plant::SensorFaultConfig& sensor_config,
+// The end-of-run events: the safety report (summary.json's `safety`, with the emulator's stalls and
+// the loop's wall time under "emulator", which the monitor files in summary.json's `plant`), the
+// node's counts by cause (faults.observed .plant), the fault injectors' counts and the "stopped"
+// line. loop_wall_ns: from sample 0's first scheduled time to the loop's end, the wall time the
+// published samples took (a stall re-anchors the clock, so it is in it; summary.json's `rate`
+// divides the samples by it).
+inline void publish_end_of_run(LcmBus& aux, const plant::PlantNode& node,
+                               const plant::PlantEmulator& emulator,
+                               const plant::SampleClock& clock, int64_t loop_wall_ns,
+                               const LoopCounters& count,
+                               const transport::FaultStage* position_faults,
+                               const plant::SensorFaultConfig& sensor_config,
                                const plant::SensorFault& sensor) {
   nlohmann::json safety = nlohmann::json::parse(plant::safety_report_json(node, emulator));
   safety["emulator"] = nlohmann::json::parse(plant::stall_report_json(clock.stalls()));
   safety["emulator"]["loop_samples"] = node.last_published() + 1;
-  safety["emulator"]["loop_wall_s"] = static_cast<double>(std::max<int64_t>(loop_wall_ns, 0)) * 1e-9;
+  safety["emulator"]["loop_wall_s"] =
+      static_cast<double>(std::max<int64_t>(loop_wall_ns, 0)) * 1e-9;
   publish_event(aux, kPlant, "plant", "safety", safety.dump(), node.last_published());
   nlohmann::json counts = nlohmann::json::parse(plant::counts_json(node.counts()));
   counts["wrong_type"] = count.wrong_type.load();
   counts["emulator_stalls"] = clock.stalls().count;
   publish_event(aux, kPlant, "plant", "counts", counts.dump(), node.last_published());
   if (position_faults != nullptr)
-    publish_event(aux, kPlant, "plant", "fault_counts", transport::fault_counts_json("plant", *position_faults));
+    publish_event(aux, kPlant, "plant", "fault_counts",
+                  transport::fault_counts_json("plant", *position_faults));
   if (sensor_config.stuck_from >= 0 || sensor_config.glitch_at >= 0) {
     const plant::SensorFaultCounts& c = sensor.counts();
     publish_event(aux, kPlant, "plant", "fault_counts",
-                  nlohmann::json{{"injector", "plant"}, {"sensor", true}, {"stuck_from", sensor_config.stuck_from},
-                                 {"stuck_samples", c.stuck}, {"frozen_value", c.frozen_value},
-                                 {"glitch_at", sensor_config.glitch_at}, {"glitch_offset", sensor_config.glitch_offset},
-                                 {"glitched", c.glitched}, {"glitched_seq", c.glitched_seq}}
+                  nlohmann::json{{"injector", "plant"},
+                                 {"sensor", true},
+                                 {"stuck_from", sensor_config.stuck_from},
+                                 {"stuck_samples", c.stuck},
+                                 {"frozen_value", c.frozen_value},
+                                 {"glitch_at", sensor_config.glitch_at},
+                                 {"glitch_offset", sensor_config.glitch_offset},
+                                 {"glitched", c.glitched},
+                                 {"glitched_seq", c.glitched_seq}}
                       .dump());
   }
   const plant::EmulatorStallRecord& st = clock.stalls();
   publish_event(aux, kPlant, "plant", "stopped",
-                "last sample " + std::to_string(node.last_published()) + ", " + plant::describe(node.counts()) +
-                    ", emulator stalls " + std::to_string(st.count) + " (" + std::to_string(static_cast<double>(st.total_ns) * 1e-6) +
+                "last sample " + std::to_string(node.last_published()) + ", " +
+                    plant::describe(node.counts()) + ", emulator stalls " +
+                    std::to_string(st.count) + " (" +
+                    std::to_string(static_cast<double>(st.total_ns) * 1e-6) +
                     " ms), wrong-type messages " + std::to_string(count.wrong_type.load()),
                 node.last_published());
 }

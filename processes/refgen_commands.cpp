@@ -23,23 +23,27 @@ void RefgenCommands::handle(int timeout_ms) {
   bus_.handle_timeout(timeout_ms);
   if (!streaming_.load() || announced_) return;
   announced_ = true;
-  publish_event(bus_, kRefgen, "refgen", "streaming", "first " + std::to_string(lead_samples_ + 1) + " references sent");
+  publish_event(bus_, kRefgen, "refgen", "streaming",
+                "first " + std::to_string(lead_samples_ + 1) + " references sent");
 }
 
 void RefgenCommands::wait_for_go() const noexcept {
-  while (!go_.load() && !g_stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  while (!go_.load() && !g_stop_requested)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 void RefgenCommands::on_command(const hddservo::seek_command_t* m) {
   if (m == nullptr) {
     publish_event(bus_, kRefgen, "refgen", "seek_rejected",
-                  std::string("a message on ") + channel::seek_command + " that is not a hddservo.seek_command_t");
+                  std::string("a message on ") + channel::seek_command +
+                      " that is not a hddservo.seek_command_t");
     return;
   }
   SeekRequest request;
   transport::from_message(*m, request);
   const refgen::SeekDecision d = node_.on_seek(request);
-  publish_event(bus_, kRefgen, "refgen", d.accepted ? "seek_accepted" : "seek_rejected", d.text, d.start_seq, request.id);
+  publish_event(bus_, kRefgen, "refgen", d.accepted ? "seek_accepted" : "seek_rejected", d.text,
+                d.start_seq, request.id);
 }
 
 }  // namespace hddservo

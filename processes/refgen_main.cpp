@@ -1,8 +1,8 @@
 // hddservo_refgen: the reference-generator process. Wiring only: seek admission and streaming are
-// RefgenNode's (refgen/refgen_node.hpp). The main thread takes seek commands (planning allocates, so it
-// is not real-time) and answers each with a seek_accepted or seek_rejected event that says why
-// (processes/refgen_commands.hpp); the real-time thread streams references on each position sample. A bad
-// command never stops the loop.
+// RefgenNode's (refgen/refgen_node.hpp). The main thread takes seek commands (planning allocates,
+// so it is not real-time) and answers each with a seek_accepted or seek_rejected event that says
+// why (processes/refgen_commands.hpp); the real-time thread streams references on each position
+// sample. A bad command never stops the loop.
 #include <CLI/CLI.hpp>
 
 #include "processes/fault_options.hpp"
@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   CLI::App app{"hddservo reference generator"};
   bool no_rt = false, lockstep = false;
   app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
-  app.add_flag("--lockstep", lockstep, "no wall clock: the position window follows the samples only");
+  app.add_flag("--lockstep", lockstep,
+               "no wall clock: the position window follows the samples only");
   ProcessOptions process_options;  // the launch's resolved scenario and --log-level
   process_options.add_to(app);
   LoopFaultOptions fault_options;  // reference drop/dup/reorder
@@ -35,14 +36,16 @@ int main(int argc, char** argv) {
     const std::vector<transport::FaultSpec> faults = fault_options.parse("refgen");
     std::string reference_fault_counts;  // the fault stage's report, made once the loop is over
     LcmBus aux("refgen");
-    RefgenCommands commands(aux, node, spec.realtime.lead_samples);  // seek commands, the go: on this thread
+    RefgenCommands commands(aux, node,
+                            spec.realtime.lead_samples);  // seek commands, the go: on this thread
     TimingReporter reporter("refgen", kRefgen, 0, false);
     LoopCounters& count = reporter.counters;
 
     // Real-time thread: positions in, references out; it starts streaming on the launcher's go.
     StartedThread rt_thread([&](const std::function<void()>& started) {
       const RtStatus rt = enter_realtime_or_warn("refgen", spec.realtime.refgen, !no_rt);
-      const transport::HotBus bus = make_hot_bus(spec, "refgen", transport::HotChannel::reference, lockstep, faults);
+      const transport::HotBus bus =
+          make_hot_bus(spec, "refgen", transport::HotChannel::reference, lockstep, faults);
       hddservo::reference_t msg{};
       auto emit = [&](const ReferenceRun& run) {
         transport::to_message(run, msg);
@@ -60,14 +63,17 @@ int main(int argc, char** argv) {
           });
       bus->advertise(transport::HotChannel::reference);
       // The controller (started first) must see the first window: wait until it is connected.
-      if (!bus->wait_for_subscribers(5.0)) throw TransportError("refgen: no controller on HDD_REFERENCE within 5 s");
+      if (!bus->wait_for_subscribers(5.0))
+        throw TransportError("refgen: no controller on HDD_REFERENCE within 5 s");
       reporter.set_realtime(rt.realtime());
       started();
-      // Every start-up seek is submitted before the go: r_0 .. r_lead reach the controller before y_0.
+      // Every start-up seek is submitted before the go: r_0 .. r_lead reach the controller before
+      // y_0.
       commands.wait_for_go();
       node.start_streaming(emit);
       commands.streaming();
-      InputPoll poll(refgen_poll_period_ns(spec, lockstep), monotonic_ns());  // clocked: not a wake per position
+      InputPoll poll(refgen_poll_period_ns(spec, lockstep),
+                     monotonic_ns());  // clocked: not a wake per position
       alloc_counter::arm_this_thread();
       while (!g_stop_requested) {
         poll.dispatch(*bus);
@@ -75,7 +81,9 @@ int main(int argc, char** argv) {
         have_position = false;
         reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
         const refgen::RefgenNodeCounts& c = node.counts();
-        count.store({.cycles = c.positions, .last_seq = y.seq, .refused_inputs = c.wrong_sender + c.old + c.future + c.bad_key,
+        count.store({.cycles = c.positions,
+                     .last_seq = y.seq,
+                     .refused_inputs = c.wrong_sender + c.old + c.future + c.bad_key,
                      .skipped_inputs = c.resumed_after_stall});
       }
       alloc_counter::disarm_this_thread();
@@ -85,12 +93,14 @@ int main(int argc, char** argv) {
 
     // Non-real-time side: seek commands and the launcher's go.
     publish_event(aux, kRefgen, "refgen", "ready",
-                  planner->name() + " profiles, lead " + std::to_string(spec.realtime.lead_samples) + " samples");
+                  planner->name() + " profiles, lead " +
+                      std::to_string(spec.realtime.lead_samples) + " samples");
     reporter.start(aux);
     while (!g_stop_requested) commands.handle(20);
     rt_thread.join();
     reporter.stop();
-    if (!reference_fault_counts.empty()) publish_event(aux, kRefgen, "refgen", "fault_counts", reference_fault_counts);
+    if (!reference_fault_counts.empty())
+      publish_event(aux, kRefgen, "refgen", "fault_counts", reference_fault_counts);
     publish_event(aux, kRefgen, "refgen", "stopped", refgen::describe(node.counts()));
     return 0;
   });

@@ -2,7 +2,8 @@
 // Seek planning: from a start and a target position to a sampled reference trajectory.
 //
 // Planning runs on the reference generator's non-real-time side when a seek command arrives (it may
-// solve small least-squares problems and fill a vector); the real-time side only streams the samples.
+// solve small least-squares problems and fill a vector); the real-time side only streams the
+// samples.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -24,9 +25,10 @@ class SeekPlanner {
  public:
   virtual ~SeekPlanner() = default;
   virtual std::string name() const = 0;
-  // Fills `profile` with the samples from the seek's first sample to the one where the profile reaches
-  // `to` at rest (the streamer holds `to` after the last one). `profile` is cleared first; its
-  // capacity is reused. Throws std::invalid_argument with a reason when the seek cannot be planned.
+  // Fills `profile` with the samples from the seek's first sample to the one where the profile
+  // reaches `to` at rest (the streamer holds `to` after the last one). `profile` is cleared first;
+  // its capacity is reused. Throws std::invalid_argument with a reason when the seek cannot be
+  // planned.
   virtual void plan(double from, double to, std::vector<ReferenceSample>& profile) const = 0;
 };
 
@@ -36,6 +38,7 @@ class SeekPlanner {
 enum class Profile { step, min_jerk, shim };
 const EnumNames<Profile>& profile_names();
 
-std::unique_ptr<SeekPlanner> make_planner(const Config& refgen_config, const PlantDesignModel& plant);
+std::unique_ptr<SeekPlanner> make_planner(const Config& refgen_config,
+                                          const PlantDesignModel& plant);
 
 }  // namespace hddservo::refgen

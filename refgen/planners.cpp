@@ -43,7 +43,8 @@ void MinJerkPlanner::plan(double from, double to, std::vector<ReferenceSample>& 
 }
 
 const EnumNames<Profile>& profile_names() {
-  static const EnumNames<Profile> names{{Profile::step, "step"}, {Profile::min_jerk, "min_jerk"}, {Profile::shim, "shim"}};
+  static const EnumNames<Profile> names{
+      {Profile::step, "step"}, {Profile::min_jerk, "min_jerk"}, {Profile::shim, "shim"}};
   return names;
 }
 

@@ -4,8 +4,9 @@
 
 namespace hddservo::refgen {
 
-// A step: the reference jumps to the target at the seek's first sample. For laws that plan the motion
-// themselves (PTOS, CNF: the reference is the target, the law handles seek, settle and follow).
+// A step: the reference jumps to the target at the seek's first sample. For laws that plan the
+// motion themselves (PTOS, CNF: the reference is the target, the law handles seek, settle and
+// follow).
 class StepPlanner final : public SeekPlanner {
  public:
   std::string name() const override { return "step"; }
@@ -17,13 +18,14 @@ class StepPlanner final : public SeekPlanner {
 //   r'(t) = D / t_f (30 tau^2 - 60 tau^3 + 30 tau^4)
 //   r''(t)= D / t_f^2 (60 tau - 180 tau^2 + 120 tau^3),  peak |r''| = (10 / sqrt 3) |D| / t_f^2,
 // so t_f = sqrt((10 / sqrt 3) |D| / a_max), rounded up to whole samples. The feed-forward held over
-// [kT, (k+1)T) is u_ff,k = (r'((k+1)T) - r'(kT)) / (K T), the mean acceleration over the hold, so that a
-// ZOH double integrator driven by it reaches the profile's velocity exactly at every sample instant
-// (sampling r''(kT) instead lags by half a sample). K is the acceleration per unit input
+// [kT, (k+1)T) is u_ff,k = (r'((k+1)T) - r'(kT)) / (K T), the mean acceleration over the hold, so
+// that a ZOH double integrator driven by it reaches the profile's velocity exactly at every sample
+// instant (sampling r''(kT) instead lags by half a sample). K is the acceleration per unit input
 // [output unit / s^2 per input unit]; 0 disables the feed-forward.
 struct MinJerkParams {
-  double max_acceleration = 0.0;      // a_max [output unit / s^2]
-  double acceleration_constant = 0.0; // K [output unit / s^2 per input unit]; 0 disables feed-forward
+  double max_acceleration = 0.0;  // a_max [output unit / s^2]
+  double acceleration_constant =
+      0.0;  // K [output unit / s^2 per input unit]; 0 disables feed-forward
   double sample_time_s = 0.0;
 };
 

@@ -19,20 +19,22 @@ int64_t first_seq_max(const RefgenNodeConfig& c) {
 std::string check_seek_target(const PlantInfo& plant, double target) {
   if (!std::isfinite(target)) return "the target is not a finite number";
   if (target < 0.0 || target > plant.last_track)
-    return "target " + format_exact(target) + " " + plant.output_unit + " is outside the stroke [0, " +
-           format_exact(plant.last_track) + "] of plant " + plant.name;
+    return "target " + format_exact(target) + " " + plant.output_unit +
+           " is outside the stroke [0, " + format_exact(plant.last_track) + "] of plant " +
+           plant.name;
   return "";
 }
 
 std::string describe(const RefgenNodeCounts& c) {
   auto n = [](int64_t v) { return std::to_string(v); };
-  return "accepted " + n(c.seeks_accepted) + " seeks, rejected " + n(c.seeks_refused) + ", positions refused " +
-         n(c.wrong_sender + c.old + c.future + c.bad_key) + " (future " + n(c.future) + ", old " + n(c.old) +
-         ", wrong sender " + n(c.wrong_sender) + ", bad key " + n(c.bad_key) + "), samples passed during a stall " +
-         n(c.resumed_after_stall);
+  return "accepted " + n(c.seeks_accepted) + " seeks, rejected " + n(c.seeks_refused) +
+         ", positions refused " + n(c.wrong_sender + c.old + c.future + c.bad_key) + " (future " +
+         n(c.future) + ", old " + n(c.old) + ", wrong sender " + n(c.wrong_sender) + ", bad key " +
+         n(c.bad_key) + "), samples passed during a stall " + n(c.resumed_after_stall);
 }
 
-RefgenNode::RefgenNode(const SeekPlanner& planner, const PlantInfo& plant, const RefgenNodeConfig& config)
+RefgenNode::RefgenNode(const SeekPlanner& planner, const PlantInfo& plant,
+                       const RefgenNodeConfig& config)
     : planner_(planner),
       plant_(plant),
       config_(config),
@@ -51,7 +53,8 @@ SeekDecision RefgenNode::on_seek(const SeekRequest& m) {
   };
   if (const std::string why = check_seek_target(plant_, m.target); !why.empty()) return refuse(why);
   PlannedSeek* slot = streamer_.acquire_slot();
-  if (slot == nullptr) return refuse(std::to_string(ReferenceStreamer::kPoolSize) + " seeks already queued");
+  if (slot == nullptr)
+    return refuse(std::to_string(ReferenceStreamer::kPoolSize) + " seeks already queued");
   const int64_t horizon = next_unstreamed();
   slot->id = m.id;
   slot->start_seq = m.start_seq < 0 ? horizon : std::max(m.start_seq, horizon);
@@ -69,9 +72,12 @@ SeekDecision RefgenNode::on_seek(const SeekRequest& m) {
   d.start_seq = slot->start_seq;
   d.samples = static_cast<int64_t>(slot->samples.size());
   d.from = slot->from;
-  d.text = name + " from " + format_number(slot->from) + " to " + format_number(slot->to) + " starts at sample " +
-           std::to_string(slot->start_seq) + ", " + std::to_string(slot->samples.size()) + " samples" +
-           (m.start_seq >= 0 && slot->start_seq != m.start_seq ? " (later than asked: already streamed)" : "");
+  d.text =
+      name + " from " + format_number(slot->from) + " to " + format_number(slot->to) +
+      " starts at sample " + std::to_string(slot->start_seq) + ", " +
+      std::to_string(slot->samples.size()) + " samples" +
+      (m.start_seq >= 0 && slot->start_seq != m.start_seq ? " (later than asked: already streamed)"
+                                                          : "");
   return d;
 }
 

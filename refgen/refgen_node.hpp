@@ -1,19 +1,20 @@
 #pragma once
-// The reference generator's node: seek admission and reference streaming, with no transport, clock or
-// file I/O. It has two sides, used from two threads (the streamer's SPSC hand-off joins them):
+// The reference generator's node: seek admission and reference streaming, with no transport, clock
+// or file I/O. It has two sides, used from two threads (the streamer's SPSC hand-off joins them):
 //
 // Non-real-time side, on_seek(): a seek request is checked (finite target inside the stroke
-// [0, last_track], a free slot), planned by the planner into a preallocated slot (planning allocates:
-// never on the real-time side) and handed over; it starts at its start sample, or at the first sample not
-// yet streamed when that one has passed. The decision says why in words a user can act on.
+// [0, last_track], a free slot), planned by the planner into a preallocated slot (planning
+// allocates: never on the real-time side) and handed over; it starts at its start sample, or at the
+// first sample not yet streamed when that one has passed. The decision says why in words a user can
+// act on.
 //
-// Real-time side: start_streaming() sends r_0 .. r_lead; on_position(y_k) refills up to k + lead when
-// less than lead/2 is left, so the controller always has at least lead/2 samples in hand. A moving
-// profile goes out one sample per run; a run of samples holding the same target goes out as one run
-// (ReferenceRun.last_seq), which keeps the traffic down while track following. After a stall
-// (y_k far beyond what was streamed) the samples already past are not streamed: streaming resumes at k.
-// Positions are accepted from the plant's sender id only, with a seq that fits the sample clock's window
-// (common/seq_window.hpp); others are counted and ignored.
+// Real-time side: start_streaming() sends r_0 .. r_lead; on_position(y_k) refills up to k + lead
+// when less than lead/2 is left, so the controller always has at least lead/2 samples in hand. A
+// moving profile goes out one sample per run; a run of samples holding the same target goes out as
+// one run (ReferenceRun.last_seq), which keeps the traffic down while track following. After a
+// stall (y_k far beyond what was streamed) the samples already past are not streamed: streaming
+// resumes at k. Positions are accepted from the plant's sender id only, with a seq that fits the
+// sample clock's window (common/seq_window.hpp); others are counted and ignored.
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -33,7 +34,8 @@ struct RefgenNodeConfig {
   int64_t period_ns = 0;          // T' (0: lockstep)
   int32_t plant_id = kPlant, sender_id = kRefgen;
   int64_t window_slack = 64;
-  uint64_t launch_key = 0;  // the launch's key (common/launch_key.hpp): stamped on every run, checked on positions
+  uint64_t launch_key =
+      0;  // the launch's key (common/launch_key.hpp): stamped on every run, checked on positions
 };
 
 struct SeekDecision {
@@ -41,13 +43,15 @@ struct SeekDecision {
   int64_t start_seq = -1;  // the sample the accepted seek starts at
   int64_t samples = 0;     // its profile length
   double from = 0.0;
-  std::string text;        // accepted: what was planned; refused: why
+  std::string text;  // accepted: what was planned; refused: why
 };
 
 struct RefgenNodeCounts {
-  std::atomic<int64_t> positions{0};        // positions accepted
-  std::atomic<int64_t> wrong_sender{0}, old{0}, future{0}, bad_key{0};  // positions refused, by cause
-  std::atomic<int64_t> resumed_after_stall{0};  // samples not streamed because they had already passed
+  std::atomic<int64_t> positions{0};  // positions accepted
+  std::atomic<int64_t> wrong_sender{0}, old{0}, future{0},
+      bad_key{0};  // positions refused, by cause
+  std::atomic<int64_t> resumed_after_stall{
+      0};  // samples not streamed because they had already passed
   std::atomic<int64_t> runs_sent{0};
   std::atomic<int64_t> seeks_accepted{0}, seeks_refused{0};
 };
@@ -75,9 +79,12 @@ class RefgenNode {
     if (y.sender_id != config_.plant_id) return refuse(counts_.wrong_sender);
     if (y.launch_key != config_.launch_key) return refuse(counts_.bad_key);
     switch (window_.check(y.seq, now_ns)) {
-      case SeqWindow::Fit::old: return refuse(counts_.old);
-      case SeqWindow::Fit::future: return refuse(counts_.future);
-      case SeqWindow::Fit::ok: break;
+      case SeqWindow::Fit::old:
+        return refuse(counts_.old);
+      case SeqWindow::Fit::future:
+        return refuse(counts_.future);
+      case SeqWindow::Fit::ok:
+        break;
     }
     window_.accept(y.seq, now_ns);
     counts_.positions.fetch_add(1, std::memory_order_relaxed);
@@ -112,9 +119,11 @@ class RefgenNode {
       if (!run_.ref.seeking) {
         while (next_ <= last) {
           const Reference h = streamer_.reference(next_);
-          // reference(seq) is idempotent for a repeated seq: the sample that ends the run is streamed
-          // again as the head of the next run.
-          if (h.seeking || h.seek_id != run_.ref.seek_id || h.position != run_.ref.position || h.feedforward != 0.0) break;
+          // reference(seq) is idempotent for a repeated seq: the sample that ends the run is
+          // streamed again as the head of the next run.
+          if (h.seeking || h.seek_id != run_.ref.seek_id || h.position != run_.ref.position ||
+              h.feedforward != 0.0)
+            break;
           run_.last_seq = next_++;
         }
       }

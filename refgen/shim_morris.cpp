@@ -26,12 +26,14 @@ ShimModel shim_model_from_continuous(const Mat3& Ac, const Vec3& Bc, double Ts) 
 }
 
 ShimModel shim_model_from_plant(const PlantDesignModel& model) {
-  if (!model.linear) throw std::invalid_argument("the shim profile needs a linear plant model (vcm_emf)");
+  if (!model.linear)
+    throw std::invalid_argument("the shim profile needs a linear plant model (vcm_emf)");
   const ContinuousPlantDesign& s = *model.linear;
   if (s.continuous.A.rows() != 3 || s.input_delay_s != 0.0 || model.info.control_substeps != 1 ||
       s.velocity_row.size() != 3 || s.current_row.size() != 3)
     throw std::invalid_argument(
-        "the shim profile needs the 3rd-order model of Shim & Morris eq. (1) (position, velocity, current; "
+        "the shim profile needs the 3rd-order model of Shim & Morris eq. (1) (position, velocity, "
+        "current; "
         "no input delay; one control update per sample), e.g. model: vcm_emf");
   const double Ts = model.info.sample_time_s;
   // New coordinates z = S x = [position, velocity * Ts, current] (the paper's X).
@@ -40,14 +42,16 @@ ShimModel shim_model_from_plant(const PlantDesignModel& model) {
   S.row(1) = s.velocity_row * Ts;
   S.row(2) = s.current_row;
   Eigen::FullPivLU<Eigen::Matrix3d> lu(S);
-  if (!lu.isInvertible()) throw std::invalid_argument("the plant's position, velocity and current rows are dependent");
+  if (!lu.isInvertible())
+    throw std::invalid_argument("the plant's position, velocity and current rows are dependent");
   const Mat3 Ac = S * s.continuous.A * lu.inverse();
   const Vec3 Bc = S * s.continuous.B;
   return shim_model_from_continuous(Ac, Bc, Ts);
 }
 
 ShimModel shim_model_current_loop(double a, double wc, double Ts) {
-  if (!(a > 0.0) || !(wc > 0.0) || !(Ts > 0.0)) throw std::invalid_argument("current-loop design model: a, wc and Ts must be > 0");
+  if (!(a > 0.0) || !(wc > 0.0) || !(Ts > 0.0))
+    throw std::invalid_argument("current-loop design model: a, wc and Ts must be > 0");
   // [position, velocity * Ts, current]:  x1' = x2 / Ts,  x2' = a Ts x3,  x3' = wc (u - x3).
   Mat3 Ac = Mat3::Zero();
   Ac(0, 1) = 1.0 / Ts;
@@ -109,7 +113,8 @@ bool voltage_shape(const SeekTiming& t, const std::vector<double>& weights, Volt
     if (e - s < head_n + tail_n + 1) return false;
     for (int k = 0; k < head_n; ++k) {
       const double w = weights[static_cast<size_t>(k)];
-      const double v[3] = {prev[0] + w * (c[0] - prev[0]), prev[1] + w * (c[1] - prev[1]), prev[2] + w * (c[2] - prev[2])};
+      const double v[3] = {prev[0] + w * (c[0] - prev[0]), prev[1] + w * (c[1] - prev[1]),
+                           prev[2] + w * (c[2] - prev[2])};
       if (!add_piece(shape, s + k, s + k + 1, v)) return false;
     }
     if (!add_piece(shape, s + head_n, e - tail_n, c)) return false;
@@ -122,22 +127,26 @@ bool voltage_shape(const SeekTiming& t, const std::vector<double>& weights, Volt
   return true;
 }
 
-std::vector<double> voltage_sequence(const SeekTiming& t, const std::vector<double>& weights, double u_max,
-                                     double u_min, double u_cv) {
+std::vector<double> voltage_sequence(const SeekTiming& t, const std::vector<double>& weights,
+                                     double u_max, double u_min, double u_cv) {
   VoltageShape shape;
-  if (!voltage_shape(t, weights, shape)) throw std::invalid_argument("voltage_sequence: infeasible timing");
+  if (!voltage_shape(t, weights, shape))
+    throw std::invalid_argument("voltage_sequence: infeasible timing");
   std::vector<double> u(static_cast<size_t>(t.k_f), 0.0);
   for (int p = 0; p < shape.count; ++p) {
     const VoltagePiece& q = shape.pieces[static_cast<size_t>(p)];
-    for (int j = q.a; j < q.b; ++j) u[static_cast<size_t>(j)] = q.c_max * u_max + q.c_min * u_min + q.c_cv * u_cv;
+    for (int j = q.a; j < q.b; ++j)
+      u[static_cast<size_t>(j)] = q.c_max * u_max + q.c_min * u_min + q.c_cv * u_cv;
   }
   return u;
 }
 
 ShimMorrisPlanner::ShimMorrisPlanner(const ShimModel& model, ShimParams params)
     : model_(model), params_(std::move(params)) {
-  if (params_.voltage_limit_v <= 0.0) throw std::invalid_argument("the shim profile needs a supply limit > 0 V");
-  if (params_.velocity_limit_track_per_s <= 0.0) throw std::invalid_argument("the shim profile needs a velocity limit > 0");
+  if (params_.voltage_limit_v <= 0.0)
+    throw std::invalid_argument("the shim profile needs a supply limit > 0 V");
+  if (params_.velocity_limit_track_per_s <= 0.0)
+    throw std::invalid_argument("the shim profile needs a velocity limit > 0");
   if (static_cast<int>(params_.intermediate_weights.size()) > kMaxIntermediate)
     throw std::invalid_argument("at most 4 intermediate levels");
   table_ = ConvolutionTable(model_.Phi, model_.Gamma, params_.table_length);
@@ -146,27 +155,32 @@ ShimMorrisPlanner::ShimMorrisPlanner(const ShimModel& model, ShimParams params)
   const double Ts = model_.sample_time_s;
   const double v_cv = params_.coast_velocity_fraction * params_.velocity_limit_track_per_s * Ts;
   Vec3 x = Vec3::Zero();
-  for (k_acc_ = 0; k_acc_ < params_.table_length && x(1) < v_cv; ++k_acc_) x = model_.Phi * x + model_.Gamma * params_.voltage_limit_v;
+  for (k_acc_ = 0; k_acc_ < params_.table_length && x(1) < v_cv; ++k_acc_)
+    x = model_.Phi * x + model_.Gamma * params_.voltage_limit_v;
   x = Vec3(0.0, v_cv, 0.0);
-  for (k_dec_ = 0; k_dec_ < params_.table_length && x(1) > 0.0; ++k_dec_) x = model_.Phi * x - model_.Gamma * params_.voltage_limit_v;
+  for (k_dec_ = 0; k_dec_ < params_.table_length && x(1) > 0.0; ++k_dec_)
+    x = model_.Phi * x - model_.Gamma * params_.voltage_limit_v;
 }
 
 ShimMorrisPlanner::~ShimMorrisPlanner() = default;
 
-SeekSolution ShimMorrisPlanner::solve_columns(double D, const SeekTiming& t, const Eigen::Matrix<double, 3, 2>& A,
+SeekSolution ShimMorrisPlanner::solve_columns(double D, const SeekTiming& t,
+                                              const Eigen::Matrix<double, 3, 2>& A,
                                               const Vec3& C) const {
   SeekSolution s;
   s.timing = t;
-  s.u_cv = t.stages == 5 ? model_.coast_voltage(params_.coast_velocity_fraction * params_.velocity_limit_track_per_s *
-                                                model_.sample_time_s)
-                         : 0.0;
+  s.u_cv = t.stages == 5
+               ? model_.coast_voltage(params_.coast_velocity_fraction *
+                                      params_.velocity_limit_track_per_s * model_.sample_time_s)
+               : 0.0;
   const Vec3 Yf(D, 0.0, 0.0);
   const Vec3 Y = Yf - C * s.u_cv;  // eq. (9): Y_f - Y_cv
   const Eigen::Matrix2d N = A.transpose() * W_ * A;
   const Eigen::Vector2d rhs = A.transpose() * W_ * Y;
   const double det = N(0, 0) * N(1, 1) - N(0, 1) * N(1, 0);
   if (!(std::abs(det) > 0.0)) return s;
-  const Eigen::Vector2d U((N(1, 1) * rhs(0) - N(0, 1) * rhs(1)) / det, (N(0, 0) * rhs(1) - N(1, 0) * rhs(0)) / det);
+  const Eigen::Vector2d U((N(1, 1) * rhs(0) - N(0, 1) * rhs(1)) / det,
+                          (N(0, 0) * rhs(1) - N(1, 0) * rhs(0)) / det);
   s.u_max = U(0);
   s.u_min = U(1);
   s.final_error = A * U + C * s.u_cv - Yf;
@@ -175,7 +189,8 @@ SeekSolution ShimMorrisPlanner::solve_columns(double D, const SeekTiming& t, con
   return s;
 }
 
-SeekSolution ShimMorrisPlanner::solve(double D, const SeekTiming& t, const std::vector<double>& weights) const {
+SeekSolution ShimMorrisPlanner::solve(double D, const SeekTiming& t,
+                                      const std::vector<double>& weights) const {
   VoltageShape shape;
   if (t.k_f > table_.length() || !voltage_shape(t, weights, shape)) return SeekSolution{t};
   Eigen::Matrix<double, 3, 2> A = Eigen::Matrix<double, 3, 2>::Zero();
@@ -190,17 +205,20 @@ SeekSolution ShimMorrisPlanner::solve(double D, const SeekTiming& t, const std::
   return solve_columns(D, t, A, C);
 }
 
-SeekSolution ShimMorrisPlanner::solve_by_recursion(double D, const SeekTiming& t, const std::vector<double>& weights) const {
+SeekSolution ShimMorrisPlanner::solve_by_recursion(double D, const SeekTiming& t,
+                                                   const std::vector<double>& weights) const {
   VoltageShape shape;
   if (!voltage_shape(t, weights, shape)) return SeekSolution{t};
   // Per-sample coefficients of (u_max, u_min, u_cv), then X <- Phi X + Gamma c(j) for j = 0..kf-1.
   std::vector<Eigen::Vector3d> c(static_cast<size_t>(t.k_f), Eigen::Vector3d::Zero());
   for (int p = 0; p < shape.count; ++p) {
     const VoltagePiece& q = shape.pieces[static_cast<size_t>(p)];
-    for (int j = q.a; j < q.b; ++j) c[static_cast<size_t>(j)] = Eigen::Vector3d(q.c_max, q.c_min, q.c_cv);
+    for (int j = q.a; j < q.b; ++j)
+      c[static_cast<size_t>(j)] = Eigen::Vector3d(q.c_max, q.c_min, q.c_cv);
   }
   Mat3 X = Mat3::Zero();  // columns: responses to u_max, u_min, u_cv
-  for (int j = 0; j < t.k_f; ++j) X = model_.Phi * X + model_.Gamma * c[static_cast<size_t>(j)].transpose();
+  for (int j = 0; j < t.k_f; ++j)
+    X = model_.Phi * X + model_.Gamma * c[static_cast<size_t>(j)].transpose();
   return solve_columns(D, t, X.leftCols<2>(), X.col(2));
 }
 
@@ -208,20 +226,23 @@ bool ShimMorrisPlanner::acceptable(const SeekSolution& s) const {
   const double V = params_.voltage_limit_v;
   return s.valid && s.u_max > 0.0 && s.u_max <= V && s.u_min < 0.0 && s.u_min >= -V &&
          std::abs(s.final_error(0)) <= params_.position_tolerance_track &&
-         std::abs(s.final_error(1)) <= params_.velocity_tolerance_track_per_s * model_.sample_time_s &&
+         std::abs(s.final_error(1)) <=
+             params_.velocity_tolerance_track_per_s * model_.sample_time_s &&
          std::abs(s.final_error(2)) <= params_.current_tolerance_a;
 }
 
-void ShimMorrisPlanner::simulate(const SeekSolution& s, const std::vector<double>& weights, std::vector<Vec3>& states,
-                                 std::vector<double>& inputs) const {
+void ShimMorrisPlanner::simulate(const SeekSolution& s, const std::vector<double>& weights,
+                                 std::vector<Vec3>& states, std::vector<double>& inputs) const {
   inputs = voltage_sequence(s.timing, weights, s.u_max, s.u_min, s.u_cv);
   inputs.push_back(0.0);
   states.assign(static_cast<size_t>(s.timing.k_f) + 1, Vec3::Zero());
   for (int k = 0; k < s.timing.k_f; ++k)  // eq. (2)
-    states[static_cast<size_t>(k) + 1] = model_.Phi * states[static_cast<size_t>(k)] + model_.Gamma * inputs[static_cast<size_t>(k)];
+    states[static_cast<size_t>(k) + 1] =
+        model_.Phi * states[static_cast<size_t>(k)] + model_.Gamma * inputs[static_cast<size_t>(k)];
 }
 
-double ShimMorrisPlanner::profile_max_velocity(const SeekSolution& s, const std::vector<double>& weights) const {
+double ShimMorrisPlanner::profile_max_velocity(const SeekSolution& s,
+                                               const std::vector<double>& weights) const {
   VoltageShape shape;
   if (!voltage_shape(s.timing, weights, shape)) return std::numeric_limits<double>::infinity();
   Vec3 x = Vec3::Zero();
@@ -230,7 +251,8 @@ double ShimMorrisPlanner::profile_max_velocity(const SeekSolution& s, const std:
   double u = 0.0;
   for (int k = 0; k < s.timing.k_f; ++k) {
     // Pieces are in sample order; samples between them have zero input.
-    while (next_piece < shape.count && shape.pieces[static_cast<size_t>(next_piece)].b <= k) ++next_piece;
+    while (next_piece < shape.count && shape.pieces[static_cast<size_t>(next_piece)].b <= k)
+      ++next_piece;
     u = 0.0;
     if (next_piece < shape.count) {
       const VoltagePiece& q = shape.pieces[static_cast<size_t>(next_piece)];
@@ -247,15 +269,18 @@ Vec3 ShimMorrisPlanner::state_at(const VoltageShape& shape, const SeekSolution& 
   for (int p = 0; p < shape.count; ++p) {
     const VoltagePiece& q = shape.pieces[static_cast<size_t>(p)];
     if (q.a >= k) break;
-    x += table_.block(k, q.a, std::min(q.b, k)) * (q.c_max * s.u_max + q.c_min * s.u_min + q.c_cv * s.u_cv);
+    x += table_.block(k, q.a, std::min(q.b, k)) *
+         (q.c_max * s.u_max + q.c_min * s.u_min + q.c_cv * s.u_cv);
   }
   return x;
 }
 
-bool ShimMorrisPlanner::velocity_below(const SeekSolution& s, const std::vector<double>& weights, double x2lim) const {
+bool ShimMorrisPlanner::velocity_below(const SeekSolution& s, const std::vector<double>& weights,
+                                       double x2lim) const {
   VoltageShape shape;
   if (!voltage_shape(s.timing, weights, shape)) return false;
-  const int span = 4 * static_cast<int>(std::ceil(1.0 / (-model_.Ac(2, 2) * model_.sample_time_s))) + 4;
+  const int span =
+      4 * static_cast<int>(std::ceil(1.0 / (-model_.Ac(2, 2) * model_.sample_time_s))) + 4;
   const int starts[2] = {s.timing.k_sw, s.timing.stages == 5 ? s.timing.k_cv : s.timing.k_sw};
   for (int k0 : starts)
     for (int k = k0 + 1; k <= std::min(s.timing.k_f, k0 + span); ++k)
@@ -263,17 +288,21 @@ bool ShimMorrisPlanner::velocity_below(const SeekSolution& s, const std::vector<
   return true;
 }
 
-SeekSolution ShimMorrisPlanner::search(double D, const std::vector<double>& weights, SearchStats* stats) const {
+SeekSolution ShimMorrisPlanner::search(double D, const std::vector<double>& weights,
+                                       SearchStats* stats) const {
   const int n = static_cast<int>(weights.size());
   const double x2lim = params_.velocity_limit_track_per_s * model_.sample_time_s;  // [track/sample]
   const int N = table_.length();
   // Lower bounds on k_f: no profile peaking at or below the limit covers D in fewer than D / x2lim
   // samples, and none faster than bang-bang at the largest current the supply can drive against or
-  // with the back-EMF, i_max = (V + u_cv(limit)) / R:  k_f >= 2 sqrt(D / a_max), a_max [track/sample^2].
+  // with the back-EMF, i_max = (V + u_cv(limit)) / R:  k_f >= 2 sqrt(D / a_max), a_max
+  // [track/sample^2].
   const double R_over_L = -model_.Ac(2, 2), inv_L = model_.Bc(2);
-  const double i_max = (params_.voltage_limit_v + std::abs(model_.coast_voltage(x2lim))) * inv_L / R_over_L;
+  const double i_max =
+      (params_.voltage_limit_v + std::abs(model_.coast_voltage(x2lim))) * inv_L / R_over_L;
   const double a_max = std::abs(model_.Ac(1, 2)) * model_.sample_time_s * i_max;
-  int kf = std::max({2 * n + 2, static_cast<int>(std::floor(D / x2lim)), static_cast<int>(std::floor(2.0 * std::sqrt(D / a_max)))});
+  int kf = std::max({2 * n + 2, static_cast<int>(std::floor(D / x2lim)),
+                     static_cast<int>(std::floor(2.0 * std::sqrt(D / a_max)))});
   bool try5 = false;
   std::vector<SeekSolution> cands;
   cands.reserve(4096);
@@ -299,7 +328,8 @@ SeekSolution ShimMorrisPlanner::search(double D, const std::vector<double>& weig
         }
       }
     }
-    std::sort(cands.begin(), cands.end(), [](const SeekSolution& a, const SeekSolution& b) { return a.cost < b.cost; });
+    std::sort(cands.begin(), cands.end(),
+              [](const SeekSolution& a, const SeekSolution& b) { return a.cost < b.cost; });
     bool velocity_bound = false;
     for (SeekSolution& s : cands) {
       // Cheap necessary test first: the velocity peaks within a few electrical time constants of a
@@ -319,23 +349,26 @@ SeekSolution ShimMorrisPlanner::search(double D, const std::vector<double>& weig
     }
   }
   std::ostringstream os;
-  os << "seek of " << D << " tracks: no profile within " << N << " samples (table_length) respects the supply "
-     << params_.voltage_limit_v << " V, the velocity limit " << params_.velocity_limit_track_per_s
+  os << "seek of " << D << " tracks: no profile within " << N
+     << " samples (table_length) respects the supply " << params_.voltage_limit_v
+     << " V, the velocity limit " << params_.velocity_limit_track_per_s
      << " track/s and the final-state tolerances";
   throw std::invalid_argument(os.str());
 }
 
 void ShimMorrisPlanner::build_transition_table(const std::vector<double>& grid_lengths) {
   auto t = std::make_unique<TransitionTable>();
-  for (double L : grid_lengths) t->entries.push_back({L, search(L, params_.intermediate_weights).timing});
-  std::sort(t->entries.begin(), t->entries.end(), [](const auto& a, const auto& b) { return a.length < b.length; });
+  for (double L : grid_lengths)
+    t->entries.push_back({L, search(L, params_.intermediate_weights).timing});
+  std::sort(t->entries.begin(), t->entries.end(),
+            [](const auto& a, const auto& b) { return a.length < b.length; });
   transition_ = std::move(t);
 }
 
 SeekTiming TransitionTable::lookup(double D, int stages) const {
   // The two grid entries of this stage count nearest to D (in log D): interpolate between them, or
-  // extrapolate past the 4/5 boundary. Four stages: bang-bang-like, k_f grows as sqrt(D): interpolate in
-  // sqrt(D). Five stages: the coast grows linearly with D: interpolate in D.
+  // extrapolate past the 4/5 boundary. Four stages: bang-bang-like, k_f grows as sqrt(D):
+  // interpolate in sqrt(D). Five stages: the coast grows linearly with D: interpolate in D.
   std::vector<const Entry*> same;
   for (const Entry& e : entries)
     if (e.timing.stages == stages) same.push_back(&e);
@@ -347,7 +380,8 @@ SeekTiming TransitionTable::lookup(double D, int stages) const {
   const Entry& b = *same[i];
   const SeekTiming& ta = a.timing;
   const SeekTiming& tb = b.timing;
-  const double f = stages == 4 ? (std::sqrt(D) - std::sqrt(a.length)) / (std::sqrt(b.length) - std::sqrt(a.length))
+  const double f = stages == 4 ? (std::sqrt(D) - std::sqrt(a.length)) /
+                                     (std::sqrt(b.length) - std::sqrt(a.length))
                                : (D - a.length) / (b.length - a.length);
   auto lerp = [f](int x, int y) { return static_cast<int>(std::lround(x + f * (y - x))); };
   SeekTiming t;
@@ -371,7 +405,8 @@ SeekTiming TransitionTable::lookup(double D) const {
   return lookup(D, best->timing.stages);
 }
 
-SeekSolution ShimMorrisPlanner::fast_timing(double D, const std::vector<double>& weights, SearchStats* stats) const {
+SeekSolution ShimMorrisPlanner::fast_timing(double D, const std::vector<double>& weights,
+                                            SearchStats* stats) const {
   if (!transition_) return search(D, weights, stats);
   // Near the 4/5-stage boundary both stage counts are tried (each from its own grid entries).
   const double D4max = [&] {
@@ -393,7 +428,8 @@ SeekSolution ShimMorrisPlanner::fast_timing(double D, const std::vector<double>&
   return search(D, weights, stats);  // outside what the table covers: exact search
 }
 
-SeekSolution ShimMorrisPlanner::nudge(double D, const SeekTiming& t0, const std::vector<double>& weights,
+SeekSolution ShimMorrisPlanner::nudge(double D, const SeekTiming& t0,
+                                      const std::vector<double>& weights,
                                       SearchStats* stats) const {
   const double x2lim = params_.velocity_limit_track_per_s * model_.sample_time_s;
   // k_f from the table's value upward, the transition samples within +-2 of the table's.
@@ -423,10 +459,12 @@ SeekSolution ShimMorrisPlanner::nudge(double D, const SeekTiming& t0, const std:
 
 void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample>& profile) const {
   profile.clear();
-  if (!std::isfinite(from) || !std::isfinite(to)) throw std::invalid_argument("seek endpoints must be finite");
+  if (!std::isfinite(from) || !std::isfinite(to))
+    throw std::invalid_argument("seek endpoints must be finite");
   if (to < 0.0 || to > params_.last_track) {
     std::ostringstream os;
-    os << "target " << to << " track is outside the data band [0, " << params_.last_track << "] (last_track)";
+    os << "target " << to << " track is outside the data band [0, " << params_.last_track
+       << "] (last_track)";
     throw std::invalid_argument(os.str());
   }
   const double D = to - from;
@@ -435,8 +473,9 @@ void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample
     return;
   }
   const double sign = D > 0.0 ? 1.0 : -1.0;
-  const SeekSolution s = params_.use_fast_timing ? fast_timing(std::abs(D), params_.intermediate_weights)
-                                                 : search(std::abs(D), params_.intermediate_weights);
+  const SeekSolution s = params_.use_fast_timing
+                             ? fast_timing(std::abs(D), params_.intermediate_weights)
+                             : search(std::abs(D), params_.intermediate_weights);
   std::vector<Vec3> states;
   std::vector<double> inputs;
   simulate(s, params_.intermediate_weights, states, inputs);
@@ -444,13 +483,15 @@ void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample
   profile.reserve(states.size());
   for (size_t k = 0; k < states.size(); ++k) {
     const Vec3& x = states[k];
-    profile.push_back(ReferenceSample{from + sign * x(0), sign * x(1) / Ts, sign * x(2), sign * inputs[k]});
+    profile.push_back(
+        ReferenceSample{from + sign * x(0), sign * x(1) / Ts, sign * x(2), sign * inputs[k]});
   }
   if (params_.feedforward_acceleration_constant > 0.0) {
     // Current-driven plant: its input is held over each sample, so the feed-forward is the current
     // whose held value gives the profile's velocity change over that sample,
     //   u_ff(k) = (v(k+1) - v(k)) / (a Ts)   [A],
-    // i.e. the sample mean of the design model's current (velocities match the plant's at every sample).
+    // i.e. the sample mean of the design model's current (velocities match the plant's at every
+    // sample).
     const double a = params_.feedforward_acceleration_constant;
     for (size_t k = 0; k + 1 < profile.size(); ++k)
       profile[k].feedforward = (profile[k + 1].velocity - profile[k].velocity) / (a * Ts);
@@ -460,37 +501,48 @@ void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample
 
 std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesignModel& model) {
   const PlantInfo& plant = model.info;
-  c.expect_only({"profile", "lead_samples", "R_diagonal", "voltage_limit_v", "current_limit_a", "current_loop_hz",
-                 "velocity_limit_track_per_s", "coast_velocity_fraction", "final_tolerance", "stop_samples_max",
-                 "table_length", "intermediate_levels", "timing", "timing_grid_points"});
+  c.expect_only({"profile", "lead_samples", "R_diagonal", "voltage_limit_v", "current_limit_a",
+                 "current_loop_hz", "velocity_limit_track_per_s", "coast_velocity_fraction",
+                 "final_tolerance", "stop_samples_max", "table_length", "intermediate_levels",
+                 "timing", "timing_grid_points"});
   ShimParams p;
   if (c.has("R_diagonal")) {
     const std::vector<double> r = c.numbers("R_diagonal", Range::positive());
-    if (r.size() != 3) c.fail("R_diagonal", "expected 3 positive numbers (position, velocity, current)");
+    if (r.size() != 3)
+      c.fail("R_diagonal", "expected 3 positive numbers (position, velocity, current)");
     p.R = Eigen::Vector3d(r[0], r[1], r[2]).asDiagonal();
   }
   const bool current_driven = plant.input_unit == "A";
   if (!current_driven && plant.input_unit != "V")
-    c.fail("profile", "the shim profile needs a voltage- or current-driven plant, got input unit " + plant.input_unit);
+    c.fail("profile", "the shim profile needs a voltage- or current-driven plant, got input unit " +
+                          plant.input_unit);
   const double supply = plant.input_limit;
-  if (supply <= 0.0) c.fail("profile", "the shim profile needs the plant's input_limit (amplifier limit) > 0");
+  if (supply <= 0.0)
+    c.fail("profile", "the shim profile needs the plant's input_limit (amplifier limit) > 0");
   if (current_driven) {
     // The plant's input is the coil current (ieej_v1): the profile's command level is a current.
-    if (c.has("voltage_limit_v")) c.fail("voltage_limit_v", "expected current_limit_a: the plant is current-driven");
+    if (c.has("voltage_limit_v"))
+      c.fail("voltage_limit_v", "expected current_limit_a: the plant is current-driven");
     if (!c.has("current_loop_hz"))
-      c.fail("current_loop_hz", "expected the design current loop's bandwidth [Hz] for a current-driven plant");
+      c.fail("current_loop_hz",
+             "expected the design current loop's bandwidth [Hz] for a current-driven plant");
     p.voltage_limit_v = c.number("current_limit_a", supply, Range{0.0, supply, true});
   } else {
     for (const char* k : {"current_limit_a", "current_loop_hz"})
-      if (c.has(k)) c.fail(k, "applies to a current-driven plant only (this one is voltage-driven: use voltage_limit_v)");
+      if (c.has(k))
+        c.fail(k,
+               "applies to a current-driven plant only (this one is voltage-driven: use "
+               "voltage_limit_v)");
     p.voltage_limit_v = c.number("voltage_limit_v", supply, Range{0.0, supply, true});
   }
   p.velocity_limit_track_per_s = c.number("velocity_limit_track_per_s", Range::positive());
   p.coast_velocity_fraction = c.number("coast_velocity_fraction", 0.95, Range{0.0, 1.0, true});
   if (auto t = c.find("final_tolerance")) {
     t->expect_only({"position_track", "velocity_track_per_s", "current_a"});
-    p.position_tolerance_track = t->number("position_track", p.position_tolerance_track, Range::positive());
-    p.velocity_tolerance_track_per_s = t->number("velocity_track_per_s", p.velocity_tolerance_track_per_s, Range::positive());
+    p.position_tolerance_track =
+        t->number("position_track", p.position_tolerance_track, Range::positive());
+    p.velocity_tolerance_track_per_s =
+        t->number("velocity_track_per_s", p.velocity_tolerance_track_per_s, Range::positive());
     p.current_tolerance_a = t->number("current_a", p.current_tolerance_a, Range::positive());
   }
   p.stop_samples_max = static_cast<int>(c.integer("stop_samples_max", 24, 0, 64));
@@ -500,7 +552,8 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesig
     if (p.intermediate_weights.size() > static_cast<size_t>(kMaxIntermediate))
       c.fail("intermediate_levels", "expected at most 4 weights in (0, 1)");
     for (size_t i = 0; i < p.intermediate_weights.size(); ++i)
-      if (p.intermediate_weights[i] >= 1.0 || (i > 0 && p.intermediate_weights[i] <= p.intermediate_weights[i - 1]))
+      if (p.intermediate_weights[i] >= 1.0 ||
+          (i > 0 && p.intermediate_weights[i] <= p.intermediate_weights[i - 1]))
         c.fail("intermediate_levels", "expected ascending weights in (0, 1)");
   }
   p.last_track = plant.last_track;
@@ -511,7 +564,8 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesig
   try {
     if (current_driven) {
       const double nyquist = 0.5 / plant.sample_time_s;
-      const double wc = 2.0 * std::numbers::pi * c.number("current_loop_hz", Range{0.0, nyquist, true});
+      const double wc =
+          2.0 * std::numbers::pi * c.number("current_loop_hz", Range{0.0, nyquist, true});
       p.feedforward_acceleration_constant = measured_acceleration_constant(model);
       m = shim_model_current_loop(p.feedforward_acceleration_constant, wc, plant.sample_time_s);
     } else {
@@ -523,8 +577,11 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesig
   auto planner = std::make_unique<ShimMorrisPlanner>(m, p);
   if (p.use_fast_timing) {
     std::vector<double> lengths;
-    const double hi = std::min(plant.last_track, 0.9 * p.velocity_limit_track_per_s * p.table_length * plant.sample_time_s);
-    for (long i = 0; i < grid; ++i) lengths.push_back(std::exp(std::log(hi) * static_cast<double>(i) / static_cast<double>(grid - 1)));
+    const double hi = std::min(plant.last_track, 0.9 * p.velocity_limit_track_per_s *
+                                                     p.table_length * plant.sample_time_s);
+    for (long i = 0; i < grid; ++i)
+      lengths.push_back(
+          std::exp(std::log(hi) * static_cast<double>(i) / static_cast<double>(grid - 1)));
     planner->build_transition_table(lengths);
   }
   return planner;

@@ -10,26 +10,28 @@
 // The input is piecewise constant in a few levels, so every stage is a block sum of table entries:
 //   sum_{j=a}^{b-1} Phi^{kf-1-j} Gamma = P(kf-a) - P(kf-b),  P(m) = sum_{i=0}^{m-1} Phi^i Gamma
 // (the convolution table of Section IV holds G(i) = Phi^i Gamma and its running sum P).
-//   four-stage, eq. (4)-(5):  u = u_max on [0, k_sw), u_min on [k_sw, k_settle), 0 on [k_settle, kf)
-//   five-stage, eq. (7)-(8):  u = u_max on [0, k_cv), u_cv on [k_cv, k_sw), u_min on [k_sw, k_settle), 0
+//   four-stage, eq. (4)-(5):  u = u_max on [0, k_sw), u_min on [k_sw, k_settle), 0 on [k_settle,
+//   kf) five-stage, eq. (7)-(8):  u = u_max on [0, k_cv), u_cv on [k_cv, k_sw), u_min on [k_sw,
+//   k_settle), 0
 // so X(kf) = A U + C u_cv with A (3x2) and C (3x1) read from the table, U = [u_max, u_min], and the
-// over-determined A U = Y_f - C u_cv (Y_f = [D, 0, 0]) is solved in the weighted least-squares sense,
-// eq. (6)/(9):   U = (A^T R^{-1} A)^{-1} A^T R^{-1} (Y_f - C u_cv).
-// u_cv is the coasting voltage that holds velocity v_cv with zero current (x2' = x3' = 0 in eq. (1)):
+// over-determined A U = Y_f - C u_cv (Y_f = [D, 0, 0]) is solved in the weighted least-squares
+// sense, eq. (6)/(9):   U = (A^T R^{-1} A)^{-1} A^T R^{-1} (Y_f - C u_cv). u_cv is the coasting
+// voltage that holds velocity v_cv with zero current (x2' = x3' = 0 in eq. (1)):
 //   u_cv = -A_c(3,2) v_cv / B_c(3)  (= Ke v / (Ra TPI Ts) in eq. (1)'s notation).
 //
-// Intermediate levels, eq. (10)-(11) (the extracted (10) is garbled; derived again from (3)). At every
-// level change a -> b, n samples take the values a + w_i (b - a), i = 1..n (weights 0 < w_i < 1,
-// ascending; the paper's example is n = 1, w = 1/2, "the half value of the two control voltages").
-// Where the new level is zero (the settle transition u_min -> 0) the n samples are the last n of the
-// u_min stage (the paper's Phi^{kf-1-(k_settle-1)} Gamma u_min/2 term); elsewhere they are the first
-// n samples of the new stage (the paper's Phi^{kf-1} Gamma u_max/2 term at j = 0). Every sample is
-// still linear in (u_max, u_min, u_cv), so the same pseudo-inverse (11) applies, with single table
-// entries G(kf-1-j) for the intermediate samples.
+// Intermediate levels, eq. (10)-(11) (the extracted (10) is garbled; derived again from (3)). At
+// every level change a -> b, n samples take the values a + w_i (b - a), i = 1..n (weights 0 < w_i <
+// 1, ascending; the paper's example is n = 1, w = 1/2, "the half value of the two control
+// voltages"). Where the new level is zero (the settle transition u_min -> 0) the n samples are the
+// last n of the u_min stage (the paper's Phi^{kf-1-(k_settle-1)} Gamma u_min/2 term); elsewhere
+// they are the first n samples of the new stage (the paper's Phi^{kf-1} Gamma u_max/2 term at j =
+// 0). Every sample is still linear in (u_max, u_min, u_cv), so the same pseudo-inverse (11)
+// applies, with single table entries G(kf-1-j) for the intermediate samples.
 //
-// Seek-time selection (the paper's Fig. 4, computed): the smallest kf, with k_sw, k_settle (and k_cv
-// for five stages) searched, whose solved voltages satisfy |u| <= the supply, whose final-state
-// residuals are within tolerance, and whose profile never exceeds the velocity safety limit.
+// Seek-time selection (the paper's Fig. 4, computed): the smallest kf, with k_sw, k_settle (and
+// k_cv for five stages) searched, whose solved voltages satisfy |u| <= the supply, whose
+// final-state residuals are within tolerance, and whose profile never exceeds the velocity safety
+// limit.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -52,24 +54,28 @@ struct ShimModel {
   Vec3 Gamma = Vec3::Zero();
   double sample_time_s = 0.0;
   // u_cv holding velocity v [track/sample] at zero current [V].
-  double coast_voltage(double v_track_per_sample) const { return -Ac(2, 1) * v_track_per_sample / Bc(2); }
+  double coast_voltage(double v_track_per_sample) const {
+    return -Ac(2, 1) * v_track_per_sample / Bc(2);
+  }
 };
 
 ShimModel shim_model_from_continuous(const Mat3& Ac, const Vec3& Bc, double Ts);
-// From a plant's design model: it must be a 3-state linear model without input delay and with one control update
-// per sample; the coordinates are changed to [position, velocity * Ts, current]. Throws invalid_argument.
+// From a plant's design model: it must be a 3-state linear model without input delay and with one
+// control update per sample; the coordinates are changed to [position, velocity * Ts, current].
+// Throws invalid_argument.
 ShimModel shim_model_from_plant(const PlantDesignModel& model);
 
 // Beyond the paper: a current-driven plant (ieej_v1: the input is the coil current, a rigid body
-// y'' = a i at low frequency) has no electrical state to shape. The profile is designed on the rigid body
-// behind a first-order current loop of bandwidth wc [rad/s], the paper's third state:
+// y'' = a i at low frequency) has no electrical state to shape. The profile is designed on the
+// rigid body behind a first-order current loop of bandwidth wc [rad/s], the paper's third state:
 //   pos' = vel,  vel' = a i,  i' = wc (u - i),  |u| <= current limit,
 // so the closed form yields a current reference with bounded slew instead of a bang-bang step (the
 // plant's 4.1 kHz arm mode is excited less). u is the current command of the design model only; the
 // plant is fed the sample-held current (ShimParams::feedforward_acceleration_constant).
 ShimModel shim_model_current_loop(double a, double wc, double Ts);
 
-// Section IV's table: G(i) = Phi^i Gamma and P(m) = sum_{i<m} G(i), i < N, m <= N. Built once per plant.
+// Section IV's table: G(i) = Phi^i Gamma and P(m) = sum_{i<m} G(i), i < N, m <= N. Built once per
+// plant.
 class ConvolutionTable {
  public:
   ConvolutionTable() = default;
@@ -78,7 +84,8 @@ class ConvolutionTable {
   const Vec3& G(int i) const { return G_[static_cast<size_t>(i)]; }
   // sum_{j=a}^{b-1} Phi^{kf-1-j} Gamma, 0 <= a <= b <= kf <= N.
   Vec3 block(int kf, int a, int b) const {
-    return b == a + 1 ? G_[static_cast<size_t>(kf - 1 - a)] : Vec3(P_[static_cast<size_t>(kf - a)] - P_[static_cast<size_t>(kf - b)]);
+    return b == a + 1 ? G_[static_cast<size_t>(kf - 1 - a)]
+                      : Vec3(P_[static_cast<size_t>(kf - a)] - P_[static_cast<size_t>(kf - b)]);
   }
 
  private:
@@ -105,36 +112,41 @@ struct VoltageShape {
   std::array<VoltagePiece, 4 + 4 * kMaxIntermediate + 4> pieces{};
   int count = 0;
 };
-// The pieces of the input for a timing and intermediate weights; false if a stage is too short for them.
+// The pieces of the input for a timing and intermediate weights; false if a stage is too short for
+// them.
 bool voltage_shape(const SeekTiming& t, const std::vector<double>& weights, VoltageShape& shape);
-// The input sequence u(0..k_f-1) [V] for given levels (for the direct eq. (3) check and the profile).
-std::vector<double> voltage_sequence(const SeekTiming& t, const std::vector<double>& weights, double u_max,
-                                     double u_min, double u_cv);
+// The input sequence u(0..k_f-1) [V] for given levels (for the direct eq. (3) check and the
+// profile).
+std::vector<double> voltage_sequence(const SeekTiming& t, const std::vector<double>& weights,
+                                     double u_max, double u_min, double u_cv);
 
 struct SeekSolution {
   SeekTiming timing;
   double u_max = 0.0, u_min = 0.0, u_cv = 0.0;  // [V]
-  Vec3 final_error = Vec3::Zero();  // X(k_f) - [D, 0, 0] predicted by the solve [track, track/sample, A]
-  double cost = 0.0;                // final_error^T R^{-1} final_error
-  double max_velocity = 0.0;        // max |x2| over the profile [track/sample] (set by the search)
+  Vec3 final_error =
+      Vec3::Zero();           // X(k_f) - [D, 0, 0] predicted by the solve [track, track/sample, A]
+  double cost = 0.0;          // final_error^T R^{-1} final_error
+  double max_velocity = 0.0;  // max |x2| over the profile [track/sample] (set by the search)
   bool valid = false;
 };
 
 struct ShimParams {
   Mat3 R = Eigen::Vector3d(0.25, 0.5, 1.0).asDiagonal();  // final-state weights, eq. (6)
-  double voltage_limit_v = 0.0;          // |u| <= supply [V]
-  double velocity_limit_track_per_s = 0.0;  // velocity safety limit
-  double coast_velocity_fraction = 0.95;    // v_cv = fraction * limit (five stages)
-  double position_tolerance_track = 0.05;   // accepted final-state residuals
+  double voltage_limit_v = 0.0;                           // |u| <= supply [V]
+  double velocity_limit_track_per_s = 0.0;                // velocity safety limit
+  double coast_velocity_fraction = 0.95;                  // v_cv = fraction * limit (five stages)
+  double position_tolerance_track = 0.05;                 // accepted final-state residuals
   double velocity_tolerance_track_per_s = 50.0;
   double current_tolerance_a = 0.01;
-  int stop_samples_max = 24;                // k_f - k_settle searched in 0..stop_samples_max (the current decays as e^{-kTs R/L})
-  int table_length = 2048;                  // N: longest seek time [samples]
-  std::vector<double> intermediate_weights; // eq. (10)-(11); empty: none
-  double last_track = 1e9;                  // seeks outside [0, last_track] are refused
-  bool use_fast_timing = false;             // Section IV: timing from the TransitionTable
-  // > 0 for a current-driven plant (shim_model_current_loop): the feed-forward is then the held current
-  // that reproduces the profile's velocity at every sample [track/(s^2 A)]; 0: the voltage u(k) itself.
+  int stop_samples_max =
+      24;  // k_f - k_settle searched in 0..stop_samples_max (the current decays as e^{-kTs R/L})
+  int table_length = 2048;                   // N: longest seek time [samples]
+  std::vector<double> intermediate_weights;  // eq. (10)-(11); empty: none
+  double last_track = 1e9;                   // seeks outside [0, last_track] are refused
+  bool use_fast_timing = false;              // Section IV: timing from the TransitionTable
+  // > 0 for a current-driven plant (shim_model_current_loop): the feed-forward is then the held
+  // current that reproduces the profile's velocity at every sample [track/(s^2 A)]; 0: the voltage
+  // u(k) itself.
   double feedforward_acceleration_constant = 0.0;
 };
 
@@ -155,14 +167,16 @@ class ShimMorrisPlanner final : public SeekPlanner {
 
   // Eq. (6)/(9)/(11) for a seek of D >= 0 tracks at a given timing, columns from the table.
   SeekSolution solve(double D, const SeekTiming& t, const std::vector<double>& weights) const;
-  // The same solve with the columns summed by the recursion of eq. (3) over the seek length: the naive
-  // baseline of Section IV (benchmark) and an independent check of the table.
-  SeekSolution solve_by_recursion(double D, const SeekTiming& t, const std::vector<double>& weights) const;
+  // The same solve with the columns summed by the recursion of eq. (3) over the seek length: the
+  // naive baseline of Section IV (benchmark) and an independent check of the table.
+  SeekSolution solve_by_recursion(double D, const SeekTiming& t,
+                                  const std::vector<double>& weights) const;
   // Smallest feasible k_f for D > 0 tracks (throws invalid_argument when none within the table).
-  SeekSolution search(double D, const std::vector<double>& weights, SearchStats* stats = nullptr) const;
+  SeekSolution search(double D, const std::vector<double>& weights,
+                      SearchStats* stats = nullptr) const;
   // The states X(0..k_f) and inputs u(0..k_f) (u(k_f) = 0) of a solution by the recursion (2).
-  void simulate(const SeekSolution& s, const std::vector<double>& weights, std::vector<Vec3>& states,
-                std::vector<double>& inputs) const;
+  void simulate(const SeekSolution& s, const std::vector<double>& weights,
+                std::vector<Vec3>& states, std::vector<double>& inputs) const;
 
   const ShimModel& model() const { return model_; }
   const ShimParams& params() const { return params_; }
@@ -170,28 +184,36 @@ class ShimMorrisPlanner final : public SeekPlanner {
   // Section IV's processor-friendly timing: built on demand (exact searches at grid lengths).
   void build_transition_table(const std::vector<double>& grid_lengths);
   const TransitionTable* transition_table() const { return transition_.get(); }
-  // Timing from the transition table (interpolated), voltages by the closed form, nudged until feasible.
-  SeekSolution fast_timing(double D, const std::vector<double>& weights, SearchStats* stats = nullptr) const;
+  // Timing from the transition table (interpolated), voltages by the closed form, nudged until
+  // feasible.
+  SeekSolution fast_timing(double D, const std::vector<double>& weights,
+                           SearchStats* stats = nullptr) const;
 
   // Maximum |x2| [track/sample] of the profile of s.
   double profile_max_velocity(const SeekSolution& s, const std::vector<double>& weights) const;
 
  private:
-  SeekSolution solve_columns(double D, const SeekTiming& t, const Eigen::Matrix<double, 3, 2>& A, const Vec3& C) const;
+  SeekSolution solve_columns(double D, const SeekTiming& t, const Eigen::Matrix<double, 3, 2>& A,
+                             const Vec3& C) const;
   bool acceptable(const SeekSolution& s) const;
-  SeekSolution nudge(double D, const SeekTiming& t0, const std::vector<double>& weights, SearchStats* stats) const;
-  Vec3 state_at(const VoltageShape& shape, const SeekSolution& s, int k) const;  // X(k) from the table
-  bool velocity_below(const SeekSolution& s, const std::vector<double>& weights, double x2lim) const;
+  SeekSolution nudge(double D, const SeekTiming& t0, const std::vector<double>& weights,
+                     SearchStats* stats) const;
+  Vec3 state_at(const VoltageShape& shape, const SeekSolution& s,
+                int k) const;  // X(k) from the table
+  bool velocity_below(const SeekSolution& s, const std::vector<double>& weights,
+                      double x2lim) const;
   ShimModel model_;
   ShimParams params_;
   ConvolutionTable table_;
   Mat3 W_;  // R^{-1}
-  int k_acc_ = 0, k_dec_ = 0;  // samples to reach / lose v_cv at full voltage (five-stage search window)
+  int k_acc_ = 0,
+      k_dec_ = 0;  // samples to reach / lose v_cv at full voltage (five-stage search window)
   std::unique_ptr<TransitionTable> transition_;
 };
 
-// The processor-friendly path: k_f and the transition samples as functions of seek length, stored at
-// grid lengths and interpolated (in sqrt(D) for four stages, in D for five); exact timing at the grid points.
+// The processor-friendly path: k_f and the transition samples as functions of seek length, stored
+// at grid lengths and interpolated (in sqrt(D) for four stages, in D for five); exact timing at the
+// grid points.
 class TransitionTable {
  public:
   struct Entry {
@@ -205,7 +227,8 @@ class TransitionTable {
   SeekTiming lookup(double D, int stages) const;
 };
 
-// Builds the planner from a refgen section: profile: shim, plus the keys above (see config/scenarios).
+// Builds the planner from a refgen section: profile: shim, plus the keys above (see
+// config/scenarios).
 std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesignModel& model);
 
 }  // namespace hddservo::refgen

@@ -22,7 +22,9 @@ bool ReferenceStreamer::submit(PlannedSeek* slot) {
   return true;
 }
 
-void ReferenceStreamer::release_slot(PlannedSeek* slot) { in_use_[static_cast<size_t>(slot - pool_.data())] = false; }
+void ReferenceStreamer::release_slot(PlannedSeek* slot) {
+  in_use_[static_cast<size_t>(slot - pool_.data())] = false;
+}
 
 void ReferenceStreamer::reclaim() {
   PlannedSeek* done = nullptr;
@@ -35,7 +37,8 @@ Reference ReferenceStreamer::reference(int64_t seq) noexcept {
     if (active_ != nullptr) from_rt_.try_push(active_);
     active_ = pending_;
     pending_ = nullptr;
-    // A seek handed over after its start sample was already streamed starts now, from its first sample.
+    // A seek handed over after its start sample was already streamed starts now, from its first
+    // sample.
     if (seq > active_->start_seq) active_->start_seq = seq;
     hold_.target = active_->to;
     hold_.seek_id = active_->id;

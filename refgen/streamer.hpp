@@ -1,9 +1,9 @@
 #pragma once
 // Streams planned seeks sample by sample.
 //
-// Seeks are planned on the non-real-time side (planner.hpp) into PlannedSeek slots from a fixed pool
-// and handed over through an SPSC ring; reference(seq) runs in the real-time loop, activates a seek
-// when seq reaches its start sample, and otherwise holds the last target. Calls must come with
+// Seeks are planned on the non-real-time side (planner.hpp) into PlannedSeek slots from a fixed
+// pool and handed over through an SPSC ring; reference(seq) runs in the real-time loop, activates a
+// seek when seq reaches its start sample, and otherwise holds the last target. Calls must come with
 // non-decreasing seq.
 #include <array>
 #include <cstdint>
@@ -24,7 +24,8 @@ struct PlannedSeek {
 
 class ReferenceStreamer {
  public:
-  static constexpr size_t kPoolSize = 64;  // a scenario's seeks are all submitted before the plant starts
+  static constexpr size_t kPoolSize =
+      64;  // a scenario's seeks are all submitted before the plant starts
 
   explicit ReferenceStreamer(double initial_position);
 

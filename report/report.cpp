@@ -21,7 +21,8 @@
 #include "monitor/summary.hpp"
 
 namespace hddservo::report {
-// The report reads what the monitor's statistics produce (trace, seeks, PES metrics, summary schema).
+// The report reads what the monitor's statistics produce (trace, seeks, PES metrics, summary
+// schema).
 using namespace hddservo::monitor;
 
 namespace {
@@ -62,11 +63,13 @@ std::optional<std::string> read_text(const fs::path& p) {
 }
 
 // A number from the summary at JSON pointer `key`, shown as value * scale (e.g. 1e-3 for ns -> us),
-// marked so the test can find it. Integers at scale 1 are shown exactly; others to 6 significant digits.
+// marked so the test can find it. Integers at scale 1 are shown exactly; others to 6 significant
+// digits.
 std::string num(const json& summary, const std::string& key, double scale = 1.0) {
   const json::json_pointer ptr(key);
   const std::string attrs = "class='n' data-key='" + key + "' data-scale='" + fmt(scale, 17) + "'";
-  if (!summary.contains(ptr) || summary.at(ptr).is_null()) return "<span " + attrs + " data-null='1'>&mdash;</span>";
+  if (!summary.contains(ptr) || summary.at(ptr).is_null())
+    return "<span " + attrs + " data-null='1'>&mdash;</span>";
   const json& v = summary.at(ptr);
   if (v.is_boolean()) return "<span " + attrs + ">" + (v.get<bool>() ? "yes" : "no") + "</span>";
   if (!v.is_number()) return "<span " + attrs + ">" + escape(v.dump()) + "</span>";
@@ -80,7 +83,8 @@ std::string str(const json& j, const char* key, const std::string& fallback = ""
 }
 
 // Inline SVG: the xmlns URL is not needed inside HTML, and the page must carry no URL at all.
-std::string inline_svg(const std::string& title, const std::vector<PlotSpec>& panels, const PlotSize& size = {}) {
+std::string inline_svg(const std::string& title, const std::vector<PlotSpec>& panels,
+                       const PlotSize& size = {}) {
   std::string svg = svg_panels(title, panels, size);
   const std::string ns = " xmlns='http://www.w3.org/2000/svg'";
   if (const auto at = svg.find(ns); at != std::string::npos) svg.erase(at, ns.size());
@@ -90,8 +94,8 @@ std::string inline_svg(const std::string& title, const std::vector<PlotSpec>& pa
 std::vector<SeekRecord> seek_records(const json& summary) {
   std::vector<SeekRecord> v;
   for (const auto& s : summary.value("seeks", json::array()))
-    v.push_back({s.at("id").get<int64_t>(), s.at("start_seq").get<int64_t>(), s.at("from").get<double>(),
-                 s.at("target").get<double>()});
+    v.push_back({s.at("id").get<int64_t>(), s.at("start_seq").get<int64_t>(),
+                 s.at("from").get<double>(), s.at("target").get<double>()});
   return v;
 }
 
@@ -137,14 +141,17 @@ pre{background:#f6f6f6;border:1px solid #ddd;padding:8px;font-size:12px;overflow
 
 void verdict_section(std::ostream& os, const json& s) {
   const bool passed = s.value("passed", false);
-  os << "<section id='verdict'><h2>Verdict</h2>\n<div class='verdict " << (passed ? "pass'>PASSED" : "fail'>FAILED")
-     << "</div>\n";
-  os << "<table><tr><th class='l'>criterion</th><th>bound</th><th>measured</th><th>held</th></tr>\n";
+  os << "<section id='verdict'><h2>Verdict</h2>\n<div class='verdict "
+     << (passed ? "pass'>PASSED" : "fail'>FAILED") << "</div>\n";
+  os << "<table><tr><th "
+        "class='l'>criterion</th><th>bound</th><th>measured</th><th>held</th></tr>\n";
   const json crit = s.value("criteria", json::array());
   static const std::map<std::string, std::pair<std::string, double>> shown = {
       {"settle_time_max_s", {"slowest seek settling time [ms]", 1e3}},
       {"pes_3sigma_max",
-       {"track-following PES 3&sigma; [" + str(s.value("plant", json::object()), "output_unit", "unit") + "]", 1.0}},
+       {"track-following PES 3&sigma; [" +
+            str(s.value("plant", json::object()), "output_unit", "unit") + "]",
+        1.0}},
       {"deadline_misses_max", {"deadline misses, worst process", 1.0}},
       {"skipped_samples_fraction_max", {"fraction of the samples the plant skipped", 1.0}},
       {"rt_loop_allocations", {"heap allocations in real-time loops", 1.0}}};
@@ -155,15 +162,18 @@ void verdict_section(std::ostream& os, const json& s) {
     const double scale = it != shown.end() ? it->second.second : 1.0;
     const std::string base = "/criteria/" + std::to_string(i);
     const bool ok = crit[i].value("passed", false);
-    os << "<tr><td class='l'>" << label << "</td><td>" << num(s, base + "/bound", scale) << "</td><td>"
-       << num(s, base + "/measured", scale) << "</td><td class='" << (ok ? "ok'>yes" : "bad'>no") << "</td></tr>\n";
+    os << "<tr><td class='l'>" << label << "</td><td>" << num(s, base + "/bound", scale)
+       << "</td><td>" << num(s, base + "/measured", scale) << "</td><td class='"
+       << (ok ? "ok'>yes" : "bad'>no") << "</td></tr>\n";
   }
   os << "</table>\n";
-  if (crit.empty()) os << "<p class='note'>summary.json lists no criteria (written by an older version).</p>\n";
+  if (crit.empty())
+    os << "<p class='note'>summary.json lists no criteria (written by an older version).</p>\n";
   const json failures = s.value("failures", json::array());
   if (!failures.empty()) {
     os << "<h3>Failures</h3><ul>\n";
-    for (const auto& f : failures) os << "<li>" << escape(f.is_string() ? f.get<std::string>() : f.dump()) << "</li>\n";
+    for (const auto& f : failures)
+      os << "<li>" << escape(f.is_string() ? f.get<std::string>() : f.dump()) << "</li>\n";
     os << "</ul>\n";
   }
   os << "</section>\n";
@@ -190,7 +200,8 @@ std::string histogram_svg(const json& h, const std::string& what, double period_
   }
   x_hi = std::max({x_hi, max_us, period_us}) * 1.05;
   std::vector<Series> series{bars};
-  if (period_us > 0) series.push_back({"period " + fmt(period_us, 4) + " us", {period_us}, {}, SeriesStyle::vlines});
+  if (period_us > 0)
+    series.push_back({"period " + fmt(period_us, 4) + " us", {period_us}, {}, SeriesStyle::vlines});
   series.push_back({"max " + fmt(max_us, 4) + " us", {max_us}, {}, SeriesStyle::vlines});
   PlotSpec p{what, "[us]", "samples (log)", false, true, series};
   p.x_min = 0.0;
@@ -201,15 +212,17 @@ std::string histogram_svg(const json& h, const std::string& what, double period_
 }
 
 // summary.json's `rate`: the rate the loop achieved beside the two ways a sample can be late, which
-// count differently (docs/timing.md, "Controller misses and emulator stalls"): a controller miss leaves
-// the rate alone (the world ran on), an emulator stall lowers it (the world waited).
+// count differently (docs/timing.md, "Controller misses and emulator stalls"): a controller miss
+// leaves the rate alone (the world ran on), an emulator stall lowers it (the world waited).
 void rate_table(std::ostream& os, const json& s) {
   if (!s.contains("rate") || !s["rate"].is_object()) return;
-  os << "<table id='rate'><tr><th>nominal rate [Hz]</th><th>effective rate [Hz]</th><th>effective / nominal</th>"
+  os << "<table id='rate'><tr><th>nominal rate [Hz]</th><th>effective rate [Hz]</th><th>effective "
+        "/ nominal</th>"
         "<th>samples</th><th>loop wall [s]</th><th>controller misses</th><th>emulator stalls</th>"
         "<th>stall wall [s]</th></tr>\n<tr>";
-  for (const char* k : {"nominal_hz", "effective_hz", "effective_over_nominal", "loop_samples", "loop_wall_s",
-                        "control_misses", "emulator_stalls", "emulator_stall_wall_s"})
+  for (const char* k :
+       {"nominal_hz", "effective_hz", "effective_over_nominal", "loop_samples", "loop_wall_s",
+        "control_misses", "emulator_stalls", "emulator_stall_wall_s"})
     os << "<td>" << num(s, std::string("/rate/") + k) << "</td>";
   os << "</tr></table>\n";
 }
@@ -219,23 +232,27 @@ void timing_section(std::ostream& os, const json& s) {
   const json timing = s.value("timing", json::object());
   if (timing.empty()) {
     os << "<p class='note'>No loop timing in this run (mode " << escape(str(s, "mode"))
-       << "): a <code>servo sim</code> runs every part in one process, in lockstep, with no clock. Launch and replay "
+       << "): a <code>servo sim</code> runs every part in one process, in lockstep, with no clock. "
+          "Launch and replay "
           "runs show each process's cycles, misses and latency histograms here.</p></section>\n";
     return;
   }
   rate_table(os, s);
-  os << "<p class='note'>Wake latency: wake time minus the time the loop asked for (for the controller: reception "
-        "minus the plant's publication). Exec: one iteration's work. Histograms: 1-bin bars on a log count axis; a "
+  os << "<p class='note'>Wake latency: wake time minus the time the loop asked for (for the "
+        "controller: reception "
+        "minus the plant's publication). Exec: one iteration's work. Histograms: 1-bin bars on a "
+        "log count axis; a "
         "bar at the maximum holds the overflow count. p-values in &micro;s.</p>\n";
-  os << "<table><tr><th class='l'>process</th><th>RT</th><th>period [&micro;s]</th><th>cycles</th><th>deadline "
+  os << "<table><tr><th class='l'>process</th><th>RT</th><th>period "
+        "[&micro;s]</th><th>cycles</th><th>deadline "
         "misses</th>"
         "<th>overruns</th><th>missing inputs</th><th>allocations</th>"
         "<th>wake p50</th><th>p99</th><th>p99.9</th><th>max</th><th>exec "
         "p50</th><th>p99</th><th>p99.9</th><th>max</th></tr>\n";
   for (const auto& [name, t] : timing.items()) {
     const std::string b = "/timing/" + name;
-    os << "<tr><td class='l'>" << escape(name) << "</td><td>" << num(s, b + "/realtime") << "</td><td>"
-       << num(s, b + "/period_ns", 1e-3) << "</td>";
+    os << "<tr><td class='l'>" << escape(name) << "</td><td>" << num(s, b + "/realtime")
+       << "</td><td>" << num(s, b + "/period_ns", 1e-3) << "</td>";
     for (const char* k : {"cycles", "deadline_misses", "overruns", "missing_inputs", "allocations"})
       os << "<td>" << num(s, b + "/" + k) << "</td>";
     for (const char* h : {"wake_latency_ns", "exec_time_ns"})
@@ -247,14 +264,17 @@ void timing_section(std::ostream& os, const json& s) {
   for (const auto& [name, t] : timing.items()) {
     const double period_us = t.value("period_ns", int64_t{0}) / 1e3;
     os << "<h3>" << escape(name) << "</h3><div class='row'>\n"
-       << histogram_svg(t.value("wake_latency_ns", json::object()), name + " wake latency", period_us)
-       << histogram_svg(t.value("exec_time_ns", json::object()), name + " exec time", period_us) << "</div>\n";
+       << histogram_svg(t.value("wake_latency_ns", json::object()), name + " wake latency",
+                        period_us)
+       << histogram_svg(t.value("exec_time_ns", json::object()), name + " exec time", period_us)
+       << "</div>\n";
   }
   if (s.contains("messages")) {
     os << "<h3>Messages received by the monitor</h3><table><tr>";
     for (const auto& [k, v] : s["messages"].items()) os << "<th>" << escape(k) << "</th>";
     os << "</tr><tr>";
-    for (const auto& [k, v] : s["messages"].items()) os << "<td>" << num(s, "/messages/" + k) << "</td>";
+    for (const auto& [k, v] : s["messages"].items())
+      os << "<td>" << num(s, "/messages/" + k) << "</td>";
     os << "</tr></table>\n";
   }
   os << "</section>\n";
@@ -263,7 +283,8 @@ void timing_section(std::ostream& os, const json& s) {
 void timeline_section(std::ostream& os, const json& s, const std::optional<Trace>& trace) {
   os << "<section id='timeline'><h2>Timeline</h2>\n";
   os << "<p class='note'>Control misses (the plant held its input) " << num(s, "/control_misses")
-     << "; samples with no position at the monitor (the plant's overruns, or messages the monitor lost) "
+     << "; samples with no position at the monitor (the plant's overruns, or messages the monitor "
+        "lost) "
      << num(s, "/skipped_samples") << ". Thin vertical lines mark seek commands.</p>\n";
   if (!trace || trace->size() == 0) {
     os << "<p class='note'>trace.csv not found: no timeline.</p></section>\n";
@@ -276,16 +297,19 @@ void timeline_section(std::ostream& os, const json& s, const std::optional<Trace
   const RunInfo info = info_from_summary(s);
   const std::string unit = info.output_unit;
   Series seek_marks{"seek command", {}, {}, SeriesStyle::vlines};
-  for (const auto& k : seeks) seek_marks.x.push_back(static_cast<double>(k.start_seq) * t.sample_time_s);
-  PlotSpec position{"position", "time [s]",
-                    unit,       false,
-                    false,      {{"measured", time, t.measured}, {"reference", time, t.reference}, seek_marks}};
+  for (const auto& k : seeks)
+    seek_marks.x.push_back(static_cast<double>(k.start_seq) * t.sample_time_s);
+  PlotSpec position{
+      "position", "time [s]",
+      unit,       false,
+      false,      {{"measured", time, t.measured}, {"reference", time, t.reference}, seek_marks}};
   // PES where the summary judges it (track-following windows), gaps elsewhere.
   std::vector<double> pes(n, std::nan(""));
   const auto window = static_cast<int64_t>(std::llround(info.settle_window_s / t.sample_time_s));
   for (const PesWindow& w : track_following_windows(t, seeks, info.settle_band, window))
     for (int64_t k = w.begin; k < w.end; ++k)
-      pes[static_cast<size_t>(k)] = t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)];
+      pes[static_cast<size_t>(k)] =
+          t.measured[static_cast<size_t>(k)] - t.target[static_cast<size_t>(k)];
   PlotSpec pes_panel{"track-following PES (measured - target)", "time [s]", unit, false, false,
                      {{"PES", time, pes}, seek_marks}};
   // Misses and overruns counted per time bin, so thousands of them stay readable.
@@ -294,7 +318,8 @@ void timeline_section(std::ostream& os, const json& s, const std::optional<Trace
   std::vector<double> centre(bins), misses(bins, 0.0), overruns(bins, 0.0);
   for (size_t b = 0; b < bins; ++b) centre[b] = (static_cast<double>(b) + 0.5) * bin_s;
   auto bin_of = [&](int64_t k) {
-    return std::min(bins - 1, static_cast<size_t>(static_cast<double>(k) * t.sample_time_s / bin_s));
+    return std::min(bins - 1,
+                    static_cast<size_t>(static_cast<double>(k) * t.sample_time_s / bin_s));
   };
   for (size_t k = 0; k < n; ++k)
     if (t.control_missed[k]) misses[bin_of(static_cast<int64_t>(k))] += 1.0;
@@ -324,7 +349,8 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
   os << "<section id='seeks'><h2>Seeks</h2>\n";
   const json rows = s.value("seeks", json::array());
   const RunInfo info = info_from_summary(s);
-  os << "<p class='note'>Settling: from the seek command until |true position - target| stays within the band "
+  os << "<p class='note'>Settling: from the seek command until |true position - target| stays "
+        "within the band "
      << num(s, "/settle_band") << " " << escape(info.output_unit) << " to the end of the window "
      << num(s, "/settle_window_s", 1e3)
      << " ms (or the next seek). Overshoot: past the target in the direction of motion.</p>\n";
@@ -332,23 +358,25 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
     os << "<p class='note'>No seeks in this run.</p></section>\n";
     return;
   }
-  os << "<table><tr><th>id</th><th>start sample</th><th>from</th><th>target</th><th>length</th><th>settled</th>"
+  os << "<table><tr><th>id</th><th>start "
+        "sample</th><th>from</th><th>target</th><th>length</th><th>settled</th>"
         "<th>settling time [ms]</th><th>overshoot</th><th>peak |u| ["
      << escape(info.input_unit) << "]</th></tr>\n";
   for (size_t i = 0; i < rows.size(); ++i) {
     const std::string b = "/seeks/" + std::to_string(i);
     os << "<tr><td>" << num(s, b + "/id") << "</td><td>" << num(s, b + "/start_seq") << "</td><td>"
-       << num(s, b + "/from") << "</td><td>" << num(s, b + "/target") << "</td><td>" << num(s, b + "/length")
-       << "</td><td>" << num(s, b + "/settled") << "</td><td>" << num(s, b + "/settling_time_s", 1e3) << "</td><td>"
-       << num(s, b + "/overshoot") << "</td><td>" << num(s, b + "/peak_abs_u") << "</td></tr>\n";
+       << num(s, b + "/from") << "</td><td>" << num(s, b + "/target") << "</td><td>"
+       << num(s, b + "/length") << "</td><td>" << num(s, b + "/settled") << "</td><td>"
+       << num(s, b + "/settling_time_s", 1e3) << "</td><td>" << num(s, b + "/overshoot")
+       << "</td><td>" << num(s, b + "/peak_abs_u") << "</td></tr>\n";
   }
   os << "</table>\n";
   if (!trace || trace->size() == 0) {
     os << "<p class='note'>trace.csv not found: no seek traces.</p></section>\n";
     return;
   }
-  // Error to the target in the direction of motion (positive = past the target), against time since the
-  // command, every seek overlaid; the lower panel zooms on the settle band.
+  // Error to the target in the direction of motion (positive = past the target), against time since
+  // the command, every seek overlaid; the lower panel zooms on the settle band.
   const Trace& t = *trace;
   const std::vector<SeekRecord> seeks = seek_records(s);
   const size_t shown = std::min<size_t>(seeks.size(), 8);
@@ -360,7 +388,8 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
     const int64_t end = std::min<int64_t>(
         static_cast<int64_t>(t.size()),
         std::min(i + 1 < seeks.size() ? seeks[i + 1].start_seq : INT64_MAX,
-                 k.start_seq + static_cast<int64_t>(std::llround(1.5 * info.settle_window_s / t.sample_time_s))));
+                 k.start_seq + static_cast<int64_t>(
+                                   std::llround(1.5 * info.settle_window_s / t.sample_time_s))));
     Series e{"seek " + std::to_string(k.id) + ": " + fmt(k.from) + " -> " + fmt(k.target), {}, {}};
     for (int64_t j = k.start_seq; j < end; ++j) {
       e.x.push_back(static_cast<double>(j - k.start_seq) * t.sample_time_s * 1e3);
@@ -382,14 +411,20 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
              false,
              false,
              full};
-  PlotSpec z{"zoom on the settle band", "time since the seek command [ms]", info.output_unit, false, false, zoom};
+  PlotSpec z{"zoom on the settle band",
+             "time since the seek command [ms]",
+             info.output_unit,
+             false,
+             false,
+             zoom};
   a.x_min = z.x_min = 0.0;
   a.x_max = z.x_max = 1.5 * window_ms;
   z.y_min = -4.0 * band;
   z.y_max = 4.0 * band;
   os << inline_svg("", {a, z}, {1200.0, 300.0, 230.0});
   if (shown < seeks.size())
-    os << "<p class='note'>The first " << shown << " of " << seeks.size() << " seeks are drawn.</p>\n";
+    os << "<p class='note'>The first " << shown << " of " << seeks.size()
+       << " seeks are drawn.</p>\n";
   os << "</section>\n";
 }
 
@@ -397,16 +432,18 @@ void pes_section(std::ostream& os, const json& s, const std::optional<Trace>& tr
   const RunInfo info = info_from_summary(s);
   const std::string unit = escape(info.output_unit);
   os << "<section id='pes'><h2>Position error (track following)</h2>\n";
-  os << "<table><tr><th>samples</th><th>mean [" << unit << "]</th><th>rms [" << unit << "]</th><th>total 3&sigma; ["
-     << unit << "]</th>";
+  os << "<table><tr><th>samples</th><th>mean [" << unit << "]</th><th>rms [" << unit
+     << "]</th><th>total 3&sigma; [" << unit << "]</th>";
   const bool bench = s.contains("pes") && s["pes"].contains("benchmark");
   if (bench)
-    os << "<th>total 3&sigma; [% TP]</th><th>NRPE 3&sigma; [% TP]</th><th>RPEpp [% TP]</th><th>revolutions</th>";
-  os << "</tr><tr><td>" << num(s, "/pes/samples") << "</td><td>" << num(s, "/pes/mean") << "</td><td>"
-     << num(s, "/pes/rms") << "</td><td>" << num(s, "/pes/total_3sigma") << "</td>";
+    os << "<th>total 3&sigma; [% TP]</th><th>NRPE 3&sigma; [% TP]</th><th>RPEpp [% "
+          "TP]</th><th>revolutions</th>";
+  os << "</tr><tr><td>" << num(s, "/pes/samples") << "</td><td>" << num(s, "/pes/mean")
+     << "</td><td>" << num(s, "/pes/rms") << "</td><td>" << num(s, "/pes/total_3sigma") << "</td>";
   if (bench)
-    os << "<td>" << num(s, "/pes/total_3sigma_pct_tp") << "</td><td>" << num(s, "/pes/nrpe_3sigma_pct_tp")
-       << "</td><td>" << num(s, "/pes/rpe_pp_pct_tp") << "</td><td>" << num(s, "/pes/benchmark/revolutions") << "</td>";
+    os << "<td>" << num(s, "/pes/total_3sigma_pct_tp") << "</td><td>"
+       << num(s, "/pes/nrpe_3sigma_pct_tp") << "</td><td>" << num(s, "/pes/rpe_pp_pct_tp")
+       << "</td><td>" << num(s, "/pes/benchmark/revolutions") << "</td>";
   os << "</tr></table>\n";
   if (!bench) os << "<p class='note'>The plant has no servo sectors: no RPE/NRPE split.</p>\n";
   if (!trace || trace->size() == 0) {
@@ -419,20 +456,23 @@ void pes_section(std::ostream& os, const json& s, const std::optional<Trace>& tr
   else
     os << "<p class='note'>Fewer than 64 track-following samples: no spectrum.</p>\n";
   if (bench) {
-    // The same cut as the summary's benchmark metrics (monitor/summary.cpp): the longest following window
-    // from a sector-0 boundary, the first drop_s dropped.
+    // The same cut as the summary's benchmark metrics (monitor/summary.cpp): the longest following
+    // window from a sector-0 boundary, the first drop_s dropped.
     const json& b = s["pes"]["benchmark"];
-    const int64_t first = b.value("first_sample", int64_t{0}), end = b.value("end_sample", int64_t{0});
+    const int64_t first = b.value("first_sample", int64_t{0}),
+                  end = b.value("end_sample", int64_t{0});
     const int S = b.value("sectors_per_revolution", 0);
     if (S > 0 && end > first && end <= static_cast<int64_t>(trace->size())) {
       std::vector<double> e;
       for (int64_t k = first; k < end; ++k)
-        e.push_back(trace->measured[static_cast<size_t>(k)] - trace->target[static_cast<size_t>(k)]);
-      const std::vector<double> rpe = repeatable_pes(e, trace->sample_time_s, S, b.value("drop_s", 0.01));
+        e.push_back(trace->measured[static_cast<size_t>(k)] -
+                    trace->target[static_cast<size_t>(k)]);
+      const std::vector<double> rpe =
+          repeatable_pes(e, trace->sample_time_s, S, b.value("drop_s", 0.01));
       std::vector<double> sector(rpe.size());
       for (size_t i = 0; i < sector.size(); ++i) sector[i] = static_cast<double>(i);
-      PlotSpec p{"repeatable PES over one revolution (mean over " + std::to_string(b.value("revolutions", 0)) +
-                     " revolutions)",
+      PlotSpec p{"repeatable PES over one revolution (mean over " +
+                     std::to_string(b.value("revolutions", 0)) + " revolutions)",
                  "servo sector",
                  info.output_unit,
                  false,
@@ -448,18 +488,21 @@ void events_section(std::ostream& os, const json& s, double T) {
   os << "<section id='events'><h2>Events</h2>\n";
   const json ev = s.value("events", json::array());
   if (ev.empty()) {
-    os << "<p class='note'>No events recorded (a sim has none; launch and replay list start-ups, seeks accepted or "
+    os << "<p class='note'>No events recorded (a sim has none; launch and replay list start-ups, "
+          "seeks accepted or "
           "refused, faults and stops).</p></section>\n";
     return;
   }
-  os << "<p class='note'>In the order the monitor received them.</p>\n<table><tr><th>#</th><th class='l'>process</th>"
+  os << "<p class='note'>In the order the monitor received them.</p>\n<table><tr><th>#</th><th "
+        "class='l'>process</th>"
         "<th class='l'>kind</th><th>sample</th><th>t [s]</th><th class='l'>text</th></tr>\n";
   for (size_t i = 0; i < ev.size(); ++i) {
     const int64_t seq = ev[i].value("seq", int64_t{-1});
-    os << "<tr><td>" << i + 1 << "</td><td class='l'>" << escape(str(ev[i], "process")) << "</td><td class='l'>"
-       << escape(str(ev[i], "kind")) << "</td><td>" << num(s, "/events/" + std::to_string(i) + "/seq") << "</td><td>"
-       << (seq >= 0 ? fmt(static_cast<double>(seq) * T) : "") << "</td><td class='l'>" << escape(str(ev[i], "text"))
-       << "</td></tr>\n";
+    os << "<tr><td>" << i + 1 << "</td><td class='l'>" << escape(str(ev[i], "process"))
+       << "</td><td class='l'>" << escape(str(ev[i], "kind")) << "</td><td>"
+       << num(s, "/events/" + std::to_string(i) + "/seq") << "</td><td>"
+       << (seq >= 0 ? fmt(static_cast<double>(seq) * T) : "") << "</td><td class='l'>"
+       << escape(str(ev[i], "text")) << "</td></tr>\n";
   }
   os << "</table></section>\n";
 }
@@ -467,25 +510,30 @@ void events_section(std::ostream& os, const json& s, double T) {
 void cases_section(std::ostream& os, const json& s) {
   os << "<section id='cases'><h2>Plant variations</h2>\n";
   if (!s.contains("cases")) {
-    os << "<p class='note'>One plant (<code>servo sim --cases all</code> adds the IEEJ benchmark's 30 variations "
+    os << "<p class='note'>One plant (<code>servo sim --cases all</code> adds the IEEJ benchmark's "
+          "30 variations "
           "here).</p></section>\n";
     return;
   }
-  const std::vector<std::pair<std::string, std::string>> cols = {{"total_3sigma_pct_tp", "total 3&sigma; [% TP]"},
-                                                                 {"nrpe_3sigma_pct_tp", "NRPE 3&sigma; [% TP]"},
-                                                                 {"rpe_pp_pct_tp", "RPEpp [% TP]"}};
+  const std::vector<std::pair<std::string, std::string>> cols = {
+      {"total_3sigma_pct_tp", "total 3&sigma; [% TP]"},
+      {"nrpe_3sigma_pct_tp", "NRPE 3&sigma; [% TP]"},
+      {"rpe_pp_pct_tp", "RPEpp [% TP]"}};
   os << "<table><tr><th>case</th><th class='l'>variation</th>";
   for (const auto& c : cols) os << "<th>" << c.second << "</th>";
   os << "<th>passed</th></tr>\n";
   for (size_t i = 0; i < s["cases"].size(); ++i) {
     const std::string b = "/cases/" + std::to_string(i);
-    os << "<tr><td>" << num(s, b + "/case") << "</td><td class='l'>" << escape(str(s["cases"][i], "label")) << "</td>";
+    os << "<tr><td>" << num(s, b + "/case") << "</td><td class='l'>"
+       << escape(str(s["cases"][i], "label")) << "</td>";
     for (const auto& c : cols) os << "<td>" << num(s, b + "/" + c.first) << "</td>";
     os << "<td>" << num(s, b + "/passed") << "</td></tr>\n";
   }
   for (const char* agg : {"cases_mean", "cases_worst"}) {
-    os << "<tr><th colspan='2' class='l'>" << (std::string(agg) == "cases_mean" ? "mean" : "worst") << "</th>";
-    for (const auto& c : cols) os << "<th>" << num(s, std::string("/") + agg + "/" + c.first) << "</th>";
+    os << "<tr><th colspan='2' class='l'>" << (std::string(agg) == "cases_mean" ? "mean" : "worst")
+       << "</th>";
+    for (const auto& c : cols)
+      os << "<th>" << num(s, std::string("/") + agg + "/" + c.first) << "</th>";
     os << "<th></th></tr>\n";
   }
   os << "</table></section>\n";
@@ -496,10 +544,11 @@ void scenario_section(std::ostream& os, const RunDirectory& run) {
   if (run.scenario_yaml)
     os << "<p class='note'>scenario.yaml: every file it named inlined, the overrides applied. "
           "<code>servo sim "
-       << escape(run.dir) << "/scenario.yaml</code> runs it again.</p><pre>" << escape(*run.scenario_yaml)
-       << "</pre>\n";
+       << escape(run.dir) << "/scenario.yaml</code> runs it again.</p><pre>"
+       << escape(*run.scenario_yaml) << "</pre>\n";
   else
-    os << "<p class='note'>scenario.yaml not found in the run directory (written by launch and sim since the report "
+    os << "<p class='note'>scenario.yaml not found in the run directory (written by launch and sim "
+          "since the report "
           "was added; a replay copies it when it sits next to the log).</p>\n";
   os << "</section>\n";
 }
@@ -508,31 +557,36 @@ void machine_section(std::ostream& os, const RunDirectory& run) {
   const json& s = run.summary;
   os << "<section id='machine'><h2>Machine</h2>\n<table>";
   if (s.value("timing", json::object()).empty())
-    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td class='l'>no real-time loops ("
+    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td class='l'>no real-time "
+          "loops ("
        << escape(str(s, "mode")) << ")</td></tr>\n";
   else
-    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td>" << num(s, "/rt") << "</td></tr>\n";
+    os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td>" << num(s, "/rt")
+       << "</td></tr>\n";
   if (run.machine) {
     const json& m = *run.machine;
     for (const auto& [k, v] : m.items())
       os << "<tr><th class='l'>" << escape(k) << "</th><td class='l'>"
          << escape(v.is_string() ? v.get<std::string>() : v.dump()) << "</td></tr>\n";
   } else {
-    os << "<tr><td colspan='2' class='note'>machine.json not found in the run directory.</td></tr>\n";
+    os << "<tr><td colspan='2' class='note'>machine.json not found in the run "
+          "directory.</td></tr>\n";
   }
   os << "</table></section>\n";
 }
 
-
 // A number from loop.json at JSON pointer `key` (relative to the file), marked like num() but with
-// class 'nl' so the test checks it against loop.json and `servo loop` (tests/scenario/loop_test.cpp).
+// class 'nl' so the test checks it against loop.json and `servo loop`
+// (tests/scenario/loop_test.cpp).
 std::string loop_num(const json& loop, const std::string& key) {
   const json::json_pointer ptr(key);
   const std::string attrs = "class='nl' data-key='" + key + "'";
-  if (!loop.contains(ptr) || loop.at(ptr).is_null()) return "<span " + attrs + " data-null='1'>&mdash;</span>";
+  if (!loop.contains(ptr) || loop.at(ptr).is_null())
+    return "<span " + attrs + " data-null='1'>&mdash;</span>";
   const json& v = loop.at(ptr);
   if (v.is_boolean()) return "<span " + attrs + ">" + (v.get<bool>() ? "yes" : "no") + "</span>";
-  if (v.is_number_integer()) return "<span " + attrs + ">" + std::to_string(v.get<int64_t>()) + "</span>";
+  if (v.is_number_integer())
+    return "<span " + attrs + ">" + std::to_string(v.get<int64_t>()) + "</span>";
   return "<span " + attrs + ">" + fmt(v.get<double>()) + "</span>";
 }
 
@@ -545,28 +599,36 @@ void loop_section(std::ostream& os, const std::optional<json>& loop) {
   }
   const json& j = *loop;
   if (!j.value("linear", false)) {
-    os << "<p class='note'>No loop analysis: " << escape(j.value("why_not", std::string())) << ".</p></section>\n";
+    os << "<p class='note'>No loop analysis: " << escape(j.value("why_not", std::string()))
+       << ".</p></section>\n";
     return;
   }
   os << "<p>Law <b>" << escape(j.value("law", std::string())) << "</b> on plant <b>"
-     << escape(j.value("plant", std::string())) << "</b>, loop broken at the measurement, at the sample rate ("
-     << loop_num(j, "/substeps") << " plant input update(s) per sample, the input delay included). Linear model "
-     << escape(j.value("validity", std::string())) << ". L is the open loop, S = 1/(1+L) the sensitivity "
-     << "(output disturbance to PES), T = L/(1+L) the complementary sensitivity (sensor noise to position).</p>\n";
+     << escape(j.value("plant", std::string()))
+     << "</b>, loop broken at the measurement, at the sample rate (" << loop_num(j, "/substeps")
+     << " plant input update(s) per sample, the input delay included). Linear model "
+     << escape(j.value("validity", std::string()))
+     << ". L is the open loop, S = 1/(1+L) the sensitivity "
+     << "(output disturbance to PES), T = L/(1+L) the complementary sensitivity (sensor noise to "
+        "position).</p>\n";
   os << "<table><tr><th>closed loop stable</th><th>spectral radius</th><th>crossover [Hz]</th>"
         "<th>phase margin [deg]</th><th>at [Hz]</th><th>gain margin [dB]</th><th>at [Hz]</th>"
         "<th>lower gain margin [dB]</th><th>at [Hz]</th><th>max |S| [dB]</th><th>at [Hz]</th>"
         "<th>max |T| [dB]</th><th>at [Hz]</th></tr><tr>";
-  for (const char* k : {"stable", "spectral_radius", "crossover_hz", "gain_crossovers", "phase_margin_deg", "phase_margin_hz",
-                        "gain_margin_db", "gain_margin_hz", "lower_gain_margin_db", "lower_gain_margin_hz",
-                        "peak_sensitivity_db", "peak_sensitivity_hz", "peak_complementary_db", "peak_complementary_hz"})
+  for (const char* k : {"stable", "spectral_radius", "crossover_hz", "gain_crossovers",
+                        "phase_margin_deg", "phase_margin_hz", "gain_margin_db", "gain_margin_hz",
+                        "lower_gain_margin_db", "lower_gain_margin_hz", "peak_sensitivity_db",
+                        "peak_sensitivity_hz", "peak_complementary_db", "peak_complementary_hz"})
     os << "<td>" << loop_num(j, std::string("/margins/") + k) << "</td>";
   os << "</tr></table>\n";
   const std::vector<PlotSpec> panels = loop_panels(j);
   os << inline_svg("", panels, {1200.0, 240.0, 170.0});
-  os << "<p class='note'>Read it: the crossover is where |L| falls through 0 dB; the phase margin is arg L + 180 deg "
-        "there; the gain margin is how much the loop gain may grow where arg L = -180 deg (the lower one, how much it "
-        "may shrink). max |S| is the worst amplification of a disturbance (6 dB or less is the usual aim); below the "
+  os << "<p class='note'>Read it: the crossover is where |L| falls through 0 dB; the phase margin "
+        "is arg L + 180 deg "
+        "there; the gain margin is how much the loop gain may grow where arg L = -180 deg (the "
+        "lower one, how much it "
+        "may shrink). max |S| is the worst amplification of a disturbance (6 dB or less is the "
+        "usual aim); below the "
         "crossover |S| &lt; 0 dB says how much the loop rejects.</p></section>\n";
 }
 
@@ -575,21 +637,38 @@ void loop_section(std::ostream& os, const std::optional<json>& loop) {
 std::vector<PlotSpec> loop_panels(const json& j) {
   const json& c = j.at("curves");
   const auto f = c.at("frequency_hz").get<std::vector<double>>();
-  PlotSpec gain{"open loop |L|", "frequency [Hz]", "dB", true, false,
+  PlotSpec gain{"open loop |L|",
+                "frequency [Hz]",
+                "dB",
+                true,
+                false,
                 {{"|L|", f, c.at("open_loop_db").get<std::vector<double>>()},
                  {"0 dB", {f.front(), f.back()}, {0.0, 0.0}, SeriesStyle::dashed}}};
-  PlotSpec phase{"open loop arg L", "frequency [Hz]", "deg", true, false,
+  PlotSpec phase{"open loop arg L",
+                 "frequency [Hz]",
+                 "deg",
+                 true,
+                 false,
                  {{"arg L", f, c.at("open_loop_deg").get<std::vector<double>>()}}};
-  // -180 deg, shifted by the turns the unwrapped phase has made at its crossover (a line to read PM on).
+  // -180 deg, shifted by the turns the unwrapped phase has made at its crossover (a line to read PM
+  // on).
   if (!phase.series[0].y.empty()) {
     const double turns = std::round((phase.series[0].y.front() + 180.0) / 360.0);
-    phase.series.push_back({"-180 deg", {f.front(), f.back()}, {-180.0 + 360.0 * turns, -180.0 + 360.0 * turns},
+    phase.series.push_back({"-180 deg",
+                            {f.front(), f.back()},
+                            {-180.0 + 360.0 * turns, -180.0 + 360.0 * turns},
                             SeriesStyle::dashed});
   }
-  PlotSpec sens{"sensitivity |S| and complementary |T|", "frequency [Hz]", "dB", true, false,
-                {{"|S|", f, c.at("sensitivity_db").get<std::vector<double>>()},
-                 {"|T|", f, c.at("complementary_db").get<std::vector<double>>(), SeriesStyle::dashed}}};
-  for (PlotSpec* p : {&gain, &phase, &sens}) {  // the analysed band, f_lo .. Nyquist, not the next decade
+  PlotSpec sens{
+      "sensitivity |S| and complementary |T|",
+      "frequency [Hz]",
+      "dB",
+      true,
+      false,
+      {{"|S|", f, c.at("sensitivity_db").get<std::vector<double>>()},
+       {"|T|", f, c.at("complementary_db").get<std::vector<double>>(), SeriesStyle::dashed}}};
+  for (PlotSpec* p :
+       {&gain, &phase, &sens}) {  // the analysed band, f_lo .. Nyquist, not the next decade
     p->x_min = f.front();
     p->x_max = f.back();
   }
@@ -600,7 +679,8 @@ Trace read_trace_csv(const std::string& path, double sample_time_s) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot read (" + std::strerror(errno) + ")");
   std::string header;
-  if (!std::getline(in, header)) throw std::runtime_error(path + ": empty file, expected a header line");
+  if (!std::getline(in, header))
+    throw std::runtime_error(path + ": empty file, expected a header line");
   std::vector<std::string> names;
   {
     std::istringstream h(header);
@@ -608,12 +688,14 @@ Trace read_trace_csv(const std::string& path, double sample_time_s) {
   }
   auto column = [&](const std::string& name) {
     const auto it = std::find(names.begin(), names.end(), name);
-    if (it == names.end()) throw std::runtime_error(path + ":1: expected a column '" + name + "' in the header");
+    if (it == names.end())
+      throw std::runtime_error(path + ":1: expected a column '" + name + "' in the header");
     return static_cast<size_t>(it - names.begin());
   };
-  const size_t c_measured = column("measured"), c_true = column("true_position"), c_ref = column("reference"),
-               c_target = column("target"), c_u = column("u"), c_applied = column("applied_u"),
-               c_ff = column("feedforward"), c_seeking = column("seeking"), c_missed = column("control_missed");
+  const size_t c_measured = column("measured"), c_true = column("true_position"),
+               c_ref = column("reference"), c_target = column("target"), c_u = column("u"),
+               c_applied = column("applied_u"), c_ff = column("feedforward"),
+               c_seeking = column("seeking"), c_missed = column("control_missed");
   Trace t;
   t.sample_time_s = sample_time_s;
   std::string line;
@@ -627,7 +709,8 @@ Trace read_trace_csv(const std::string& path, double sample_time_s) {
       char* end = nullptr;
       v[i] = std::strtod(p, &end);
       if (end == p)
-        throw std::runtime_error(path + ":" + std::to_string(line_no) + ": column " + names[i] + ": expected a number");
+        throw std::runtime_error(path + ":" + std::to_string(line_no) + ": column " + names[i] +
+                                 ": expected a number");
       p = *end == ',' ? end + 1 : end;
     }
     t.measured.push_back(v[c_measured]);
@@ -656,19 +739,24 @@ RunDirectory read_run_directory(const std::string& dir) {
   const fs::path base(dir);
   const fs::path summary_path = base / "summary.json";
   const auto text = read_text(summary_path);
-  if (!text) throw std::runtime_error(summary_path.string() + ": cannot read (is " + dir + " a run directory?)");
+  if (!text)
+    throw std::runtime_error(summary_path.string() + ": cannot read (is " + dir +
+                             " a run directory?)");
   try {
     r.summary = json::parse(*text);
   } catch (const std::exception& e) {
     throw std::runtime_error(summary_path.string() + ": not valid JSON: " + e.what());
   }
-  if (!r.summary.is_object() || !r.summary.contains("sample_time_s") || !r.summary["sample_time_s"].is_number())
-    throw std::runtime_error(summary_path.string() + ": sample_time_s: expected a number (not a summary.json?)");
-  // Every key the page reads is one of the record's (monitor/summary_record.hpp): a file that is not one
-  // is refused here, naming the key, rather than drawn with holes.
+  if (!r.summary.is_object() || !r.summary.contains("sample_time_s") ||
+      !r.summary["sample_time_s"].is_number())
+    throw std::runtime_error(summary_path.string() +
+                             ": sample_time_s: expected a number (not a summary.json?)");
+  // Every key the page reads is one of the record's (monitor/summary_record.hpp): a file that is
+  // not one is refused here, naming the key, rather than drawn with holes.
   (void)monitor::summary_from_json(r.summary, summary_path.string());
   if (fs::exists(base / "trace.csv"))
-    r.trace = read_trace_csv((base / "trace.csv").string(), r.summary["sample_time_s"].get<double>());
+    r.trace =
+        read_trace_csv((base / "trace.csv").string(), r.summary["sample_time_s"].get<double>());
   r.scenario_yaml = read_text(base / "scenario.yaml");
   if (const auto m = read_text(base / "machine.json")) {
     try {
@@ -683,8 +771,10 @@ RunDirectory read_run_directory(const std::string& dir) {
     } catch (const std::exception& e) {
       throw std::runtime_error((base / "loop.json").string() + ": not valid JSON: " + e.what());
     }
-    if (r.loop->value("linear", false) && !(r.loop->contains("curves") && r.loop->contains("margins")))
-      throw std::runtime_error((base / "loop.json").string() + ": curves, margins: expected both for a linear law");
+    if (r.loop->value("linear", false) &&
+        !(r.loop->contains("curves") && r.loop->contains("margins")))
+      throw std::runtime_error((base / "loop.json").string() +
+                               ": curves, margins: expected both for a linear law");
   }
   return r;
 }
@@ -692,18 +782,21 @@ RunDirectory read_run_directory(const std::string& dir) {
 std::string render_report(const RunDirectory& run) {
   const json& s = run.summary;
   std::ostringstream os;
-  const std::string title = "hddservo run report: " + str(s, "scenario") + " (" + str(s, "mode") + ")";
-  // The Content-Security-Policy makes the browser refuse any fetch the page might still attempt; the
-  // browser test sees a refusal as a console error.
+  const std::string title =
+      "hddservo run report: " + str(s, "scenario") + " (" + str(s, "mode") + ")";
+  // The Content-Security-Policy makes the browser refuse any fetch the page might still attempt;
+  // the browser test sees a refusal as a console error.
   os << "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>\n"
-        "<meta http-equiv='Content-Security-Policy' content=\"default-src 'none'; style-src 'unsafe-inline'\">\n"
+        "<meta http-equiv='Content-Security-Policy' content=\"default-src 'none'; style-src "
+        "'unsafe-inline'\">\n"
         "<title>"
      << escape(title) << "</title>\n<style>" << kCss << "</style></head><body>\n";
   const json plant = s.value("plant", json::object());
-  os << "<header><h1>" << escape(title) << "</h1><p>plant <b>" << escape(str(plant, "name")) << "</b>, law <b>"
-     << escape(str(s, "law")) << "</b>, " << num(s, "/samples") << " samples of " << num(s, "/sample_time_s", 1e6)
-     << " &micro;s (" << num(s, "/duration_s") << " s model time, time scale " << num(s, "/time_scale")
-     << "), digest <code>" << escape(str(s, "digest")) << "</code>";
+  os << "<header><h1>" << escape(title) << "</h1><p>plant <b>" << escape(str(plant, "name"))
+     << "</b>, law <b>" << escape(str(s, "law")) << "</b>, " << num(s, "/samples") << " samples of "
+     << num(s, "/sample_time_s", 1e6) << " &micro;s (" << num(s, "/duration_s")
+     << " s model time, time scale " << num(s, "/time_scale") << "), digest <code>"
+     << escape(str(s, "digest")) << "</code>";
   if (run.machine && run.machine->contains("written_utc"))
     os << ", run at " << escape(str(*run.machine, "written_utc"));
   os << "</p>\n<nav>";
@@ -719,9 +812,10 @@ std::string render_report(const RunDirectory& run) {
   scenario_section(os, run);
   loop_section(os, run.loop);
   machine_section(os, run);
-  os << "<footer class='note'><p>Written by <code>servo report</code> from " << escape(run.dir) << " (summary.json"
-     << (run.trace ? ", trace.csv" : "") << (run.scenario_yaml ? ", scenario.yaml" : "")
-     << (run.machine ? ", machine.json" : "") << (run.loop ? ", loop.json" : "") << ").</p></footer>\n</body></html>\n";
+  os << "<footer class='note'><p>Written by <code>servo report</code> from " << escape(run.dir)
+     << " (summary.json" << (run.trace ? ", trace.csv" : "")
+     << (run.scenario_yaml ? ", scenario.yaml" : "") << (run.machine ? ", machine.json" : "")
+     << (run.loop ? ", loop.json" : "") << ").</p></footer>\n</body></html>\n";
   return os.str();
 }
 
@@ -732,7 +826,9 @@ std::string write_report(const std::string& dir) {
   if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
   errno = 0;
   out << html << std::flush;
-  if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno != 0 ? errno : EIO) + ")");
+  if (!out)
+    throw std::runtime_error(path + ": cannot write (" + std::strerror(errno != 0 ? errno : EIO) +
+                             ")");
   return path;
 }
 
@@ -749,13 +845,15 @@ json machine_info() {
     const auto at = info->find("model name");
     if (at != std::string::npos) {
       const auto colon = info->find(':', at), eol = info->find('\n', at);
-      if (colon != std::string::npos && colon < eol) m["cpu_model"] = info->substr(colon + 2, eol - colon - 2);
+      if (colon != std::string::npos && colon < eol)
+        m["cpu_model"] = info->substr(colon + 2, eol - colon - 2);
     }
   }
   const auto rt_flag = read_text("/sys/kernel/realtime");
   m["preempt_rt"] = rt_flag && !rt_flag->empty() && (*rt_flag)[0] == '1';
   for (const char* k : {"sched_rt_runtime_us", "sched_rt_period_us"})
-    if (const auto v = read_text(std::string("/proc/sys/kernel/") + k)) m[k] = std::strtoll(v->c_str(), nullptr, 10);
+    if (const auto v = read_text(std::string("/proc/sys/kernel/") + k))
+      m[k] = std::strtoll(v->c_str(), nullptr, 10);
   char when[32];
   const std::time_t now = std::time(nullptr);
   std::tm tm{};

@@ -10,25 +10,32 @@
 
 namespace hddservo::scenario {
 
-Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, const refgen::SeekPlanner& planner,
-                   double initial_position, const std::vector<SeekSpec>& seeks_in, int64_t n_samples,
+Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law,
+                   const refgen::SeekPlanner& planner, double initial_position,
+                   const std::vector<SeekSpec>& seeks_in, int64_t n_samples,
                    const LockstepOptions& options) {
-  // With skips replayed the refgen and the controller judge seqs on a clock, as live: a position that jumps a
-  // gap longer than their window's slack is on time when it comes at its own t_k = k T (lockstep's clockless
-  // window would refuse it as far-future). Without skips the window stays clockless, as before.
+  // With skips replayed the refgen and the controller judge seqs on a clock, as live: a position
+  // that jumps a gap longer than their window's slack is on time when it comes at its own t_k = k T
+  // (lockstep's clockless window would refuse it as far-future). Without skips the window stays
+  // clockless, as before.
   const bool replaying_skips = options.plant_skips != nullptr && !options.plant_skips->empty();
   const int64_t period_ns = replaying_skips ? std::llround(plant.info().sample_time_s * 1e9) : 0;
   plant::PlantNode plant_node(plant, {.samples = n_samples, .initial_position = initial_position});
-  controller::ControllerNode controller_node(law, {.samples = n_samples, .initial_position = initial_position, .period_ns = period_ns});
+  controller::ControllerNode controller_node(
+      law, {.samples = n_samples, .initial_position = initial_position, .period_ns = period_ns});
   refgen::RefgenNode refgen_node(planner, plant.info(),
-                                 {.samples = n_samples, .initial_position = initial_position, .lead = options.lead_samples,
+                                 {.samples = n_samples,
+                                  .initial_position = initial_position,
+                                  .lead = options.lead_samples,
                                   .period_ns = period_ns});
   std::vector<SeekSpec> seeks = seeks_in;
-  std::stable_sort(seeks.begin(), seeks.end(), [](const SeekSpec& a, const SeekSpec& b) { return a.start_seq < b.start_seq; });
+  std::stable_sort(seeks.begin(), seeks.end(),
+                   [](const SeekSpec& a, const SeekSpec& b) { return a.start_seq < b.start_seq; });
   for (size_t i = 0; i < seeks.size(); ++i) {
-    const refgen::SeekDecision d =
-        refgen_node.on_seek({.id = static_cast<int64_t>(i) + 1, .sender_id = kLauncher, .start_seq = seeks[i].start_seq,
-                             .target = seeks[i].target});
+    const refgen::SeekDecision d = refgen_node.on_seek({.id = static_cast<int64_t>(i) + 1,
+                                                        .sender_id = kLauncher,
+                                                        .start_seq = seeks[i].start_seq,
+                                                        .target = seeks[i].target});
     if (!d.accepted) throw std::runtime_error("run_lockstep: " + d.text);
   }
   auto to_controller = [&](const ReferenceRun& run) { controller_node.on_reference(run); };
@@ -44,17 +51,21 @@ Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, con
   for (int64_t k = 0; k < n_samples; ++k) {
     if (options.plant_skips != nullptr) {
       const auto& runs = *options.plant_skips;
-      while (skip_run < runs.size() && runs[skip_run].first + runs[skip_run].second <= k) ++skip_run;
+      while (skip_run < runs.size() && runs[skip_run].first + runs[skip_run].second <= k)
+        ++skip_run;
       if (skip_run < runs.size() && runs[skip_run].first <= k) {
-        // Never published: nobody hears of sample k. Before the first tick the head rests where it starts.
+        // Never published: nobody hears of sample k. Before the first tick the head rests where it
+        // starts.
         if (t.size() == 0) {
           t.resize(1);
-          for (auto* v : {&t.measured, &t.true_position, &t.reference, &t.target}) (*v)[0] = initial_position;
+          for (auto* v : {&t.measured, &t.true_position, &t.reference, &t.target})
+            (*v)[0] = initial_position;
         } else {
           t.hold_last_sample();
         }
-        // But the refgen streamed r_k all the same (ahead of need, as live), and the monitor files its seek
-        // fields under k: a seek that starts at a skipped sample starts there (monitor/trace_builder.cpp).
+        // But the refgen streamed r_k all the same (ahead of need, as live), and the monitor files
+        // its seek fields under k: a seek that starts at a skipped sample starts there
+        // (monitor/trace_builder.cpp).
         if (const Reference* r = controller_node.streamed_reference(k)) {
           t.target.back() = r->target;
           t.feedforward.back() = r->feedforward;
@@ -70,7 +81,8 @@ Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, con
     y.t_sample_ns = k * period_ns;
     refgen_node.on_position(y, y.t_sample_ns, to_controller);
     state = {s->true_position, s->velocity};
-    controller_node.on_position(y, y.t_sample_ns, options.full_state_measurement ? &state : nullptr);
+    controller_node.on_position(y, y.t_sample_ns,
+                                options.full_state_measurement ? &state : nullptr);
     const ControlAnswer& a = controller_node.answer();
     const Reference& r = controller_node.reference_used();
     t.measured.push_back(s->measured);
@@ -90,7 +102,8 @@ Trace run_lockstep(plant::PlantEmulator& plant, controller::ControlLaw& law, con
     t.status.push_back(static_cast<int8_t>(controller_node.last_status()));
     plant_node.on_control(a);
   }
-  if (options.safety_json != nullptr) *options.safety_json = plant::safety_report_json(plant_node, plant);
+  if (options.safety_json != nullptr)
+    *options.safety_json = plant::safety_report_json(plant_node, plant);
   return t;
 }
 

@@ -14,16 +14,19 @@ using nlohmann::json;
 ScenarioLoop analyze_scenario_loop(const ScenarioSpec& spec) {
   ScenarioLoop out;
   out.scenario = spec.name;
-  // The model a run's emulator steps (plant_overrides and --cases merged in), and the law designed on it.
+  // The model a run's emulator steps (plant_overrides and --cases merged in), and the law designed
+  // on it.
   const auto model = plant::make_plant_model(spec.plant_config);
   out.plant_model = model->info().name;
-  const auto law = controller::make_law(spec.controller_config, controller::LawContext(model->design_model()));
+  const auto law =
+      controller::make_law(spec.controller_config, controller::LawContext(model->design_model()));
   out.law = law->name();
   const auto linear = controller::linear_law_model(*law, &out.why_not);
   if (!linear) return out;
   out.linear = true;
   out.validity = linear->validity;
-  const controller::LiftedPlant plant = controller::lift_plant(model->linear_model(), model->info().control_substeps);
+  const controller::LiftedPlant plant =
+      controller::lift_plant(model->linear_model(), model->info().control_substeps);
   out.analysis = controller::analyze_loop(plant, *linear);
   return out;
 }
@@ -35,7 +38,10 @@ json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(); }
 }  // namespace
 
 json loop_json(const ScenarioLoop& loop) {
-  json j = {{"scenario", loop.scenario}, {"plant", loop.plant_model}, {"law", loop.law}, {"linear", loop.linear}};
+  json j = {{"scenario", loop.scenario},
+            {"plant", loop.plant_model},
+            {"law", loop.law},
+            {"linear", loop.linear}};
   if (!loop.linear) {
     j["why_not"] = loop.why_not;
     return j;
@@ -79,8 +85,8 @@ json loop_json(const ScenarioLoop& loop) {
 }
 
 std::string loop_text(const json& j) {
-  std::string s = "scenario " + j.value("scenario", "") + ": law " + j.value("law", "") + " on plant " +
-                  j.value("plant", "") + "\n";
+  std::string s = "scenario " + j.value("scenario", "") + ": law " + j.value("law", "") +
+                  " on plant " + j.value("plant", "") + "\n";
   if (!j.value("linear", false)) return s + "no loop analysis: " + j.value("why_not", "") + "\n";
   const json& m = j["margins"];
   char buf[200];
@@ -89,19 +95,22 @@ std::string loop_text(const json& j) {
     if (v.is_null()) {
       std::snprintf(buf, sizeof buf, "  %-26s none\n", what);
     } else if (hz_key != nullptr && !m[hz_key].is_null()) {
-      std::snprintf(buf, sizeof buf, "  %-26s %.6g %s at %.6g Hz\n", what, v.get<double>(), unit, m[hz_key].get<double>());
+      std::snprintf(buf, sizeof buf, "  %-26s %.6g %s at %.6g Hz\n", what, v.get<double>(), unit,
+                    m[hz_key].get<double>());
     } else {
       std::snprintf(buf, sizeof buf, "  %-26s %.6g %s\n", what, v.get<double>(), unit);
     }
     s += buf;
   };
-  std::snprintf(buf, sizeof buf, "  sample time %.6g us, %d sub-step(s) per sample; plant order %d, law order %d\n",
-                j["sample_time_s"].get<double>() * 1e6, j["substeps"].get<int>(), j["plant_order"].get<int>(),
-                j["law_order"].get<int>());
+  std::snprintf(buf, sizeof buf,
+                "  sample time %.6g us, %d sub-step(s) per sample; plant order %d, law order %d\n",
+                j["sample_time_s"].get<double>() * 1e6, j["substeps"].get<int>(),
+                j["plant_order"].get<int>(), j["law_order"].get<int>());
   s += buf;
   s += "  linear model valid " + j.value("validity", "") + "\n";
   std::snprintf(buf, sizeof buf, "  %-26s %s (spectral radius %.9g)\n", "closed loop",
-                m["stable"].get<bool>() ? "stable" : "UNSTABLE", m["spectral_radius"].get<double>());
+                m["stable"].get<bool>() ? "stable" : "UNSTABLE",
+                m["spectral_radius"].get<double>());
   s += buf;
   line("crossover", "crossover_hz", "Hz", nullptr);
   line("phase margin", "phase_margin_deg", "deg", "phase_margin_hz");

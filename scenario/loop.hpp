@@ -1,9 +1,10 @@
 #pragma once
-// `servo loop SCENARIO.yaml`: the track-following loop's frequency response on the scenario's plant model
-// (its sub-sample linear model with the input delay, multirate included) and its law's linear model
-// (controller/loop_model.hpp): open loop L, sensitivity S = 1/(1 + L), complementary T = L/(1 + L),
-// crossover, gain and phase margins, peaks of |S| and |T|. The same numbers go to the tool's output,
-// DIR/loop.json of every run (write_run_record) and the report's loop section. Offline; allocates.
+// `servo loop SCENARIO.yaml`: the track-following loop's frequency response on the scenario's plant
+// model (its sub-sample linear model with the input delay, multirate included) and its law's linear
+// model (controller/loop_model.hpp): open loop L, sensitivity S = 1/(1 + L), complementary T = L/(1
+// + L), crossover, gain and phase margins, peaks of |S| and |T|. The same numbers go to the tool's
+// output, DIR/loop.json of every run (write_run_record) and the report's loop section. Offline;
+// allocates.
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -14,7 +15,8 @@ namespace hddservo::scenario {
 
 struct ScenarioLoop {
   std::string scenario, plant_model, law;
-  bool linear = false;   // false: the law has no linear model (`why_not` says why), nothing else is set
+  bool linear =
+      false;  // false: the law has no linear model (`why_not` says why), nothing else is set
   std::string why_not;
   std::string validity;  // where the law's linear model holds
   controller::LoopAnalysis analysis;

@@ -1,30 +1,34 @@
 #include "scenario/run.hpp"
 
+#include <yaml-cpp/yaml.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
-#include <yaml-cpp/yaml.h>
 
 #include "common/plot.hpp"
 #include "controller/law_plugin.hpp"
 #include "monitor/bode.hpp"
 #include "monitor/pes_plots.hpp"
 #include "monitor/trace_builder.hpp"
-#include "report/report.hpp"
 #include "plant/linear_model.hpp"
+#include "report/report.hpp"
 #include "scenario/loop.hpp"
 
 namespace hddservo::scenario {
 
-SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t, int64_t>>* plant_skips) {
+SimResult simulate(const ScenarioSpec& spec,
+                   const std::vector<std::pair<int64_t, int64_t>>* plant_skips) {
   ScenarioParts parts = build_parts(spec);
   SimResult r;
   std::string safety;
-  r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples(),
-                         {.lead_samples = spec.realtime.lead_samples, .safety_json = &safety, .plant_skips = plant_skips});
+  r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position,
+                         spec.seeks, spec.samples(),
+                         {.lead_samples = spec.realtime.lead_samples,
+                          .safety_json = &safety,
+                          .plant_skips = plant_skips});
   r.seeks = monitor::seeks_from_trace(r.trace, spec.initial_position);
   monitor::RunInfo info = run_info(spec, parts.plant->info(), parts.law->name(), "sim");
   if (plant_skips != nullptr)
@@ -37,61 +41,87 @@ SimResult simulate(const ScenarioSpec& spec, const std::vector<std::pair<int64_t
   r.summary.samples_seen = n;
   r.summary.log_complete = true;
   r.summary.safety = nlohmann::json::parse(safety);
-  // A law plugin that allocated in update() breaks the real-time rule the loop's counter enforces live.
-  if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty()) r.summary.fail(why);
+  // A law plugin that allocated in update() breaks the real-time rule the loop's counter enforces
+  // live.
+  if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty())
+    r.summary.fail(why);
   if (plant_skips != nullptr) {
     int64_t skipped = 0;
     for (const auto& run : *plant_skips) skipped += run.second;
-    r.summary.plant_skips_replayed = monitor::PlantSkipsReplayed{.runs = static_cast<int64_t>(plant_skips->size()), .samples = skipped};
+    r.summary.plant_skips_replayed = monitor::PlantSkipsReplayed{
+        .runs = static_cast<int64_t>(plant_skips->size()), .samples = skipped};
   }
   return r;
 }
 
-std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& path, const ScenarioSpec& spec) {
+std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& path,
+                                                          const ScenarioSpec& spec) {
   const nlohmann::json s = nlohmann::json::parse(
-      read_checked_text(path, kMaxSummaryFileBytes, "a regular JSON file (a launch's summary.json)", "a summary.json"),
+      read_checked_text(path, kMaxSummaryFileBytes, "a regular JSON file (a launch's summary.json)",
+                        "a summary.json"),
       nullptr, false);
-  if (s.is_discarded() || !s.is_object()) throw std::runtime_error(path + ": expected a summary.json (a JSON object)");
-  if (!s.contains("samples_expected") || !s["samples_expected"].is_number_integer() || s["samples_expected"].get<int64_t>() != spec.samples())
-    throw std::runtime_error(path + ": samples_expected: expected " + std::to_string(spec.samples()) + " (the scenario's samples), got " +
-                             (s.contains("samples_expected") ? s["samples_expected"].dump() : std::string("none")));
+  if (s.is_discarded() || !s.is_object())
+    throw std::runtime_error(path + ": expected a summary.json (a JSON object)");
+  if (!s.contains("samples_expected") || !s["samples_expected"].is_number_integer() ||
+      s["samples_expected"].get<int64_t>() != spec.samples())
+    throw std::runtime_error(
+        path + ": samples_expected: expected " + std::to_string(spec.samples()) +
+        " (the scenario's samples), got " +
+        (s.contains("samples_expected") ? s["samples_expected"].dump() : std::string("none")));
   if (!s.contains("skipped_runs") || !s["skipped_runs"].is_array())
-    throw std::runtime_error(path + ": skipped_runs: expected a list of [first seq, length] (a launch's summary)");
+    throw std::runtime_error(
+        path + ": skipped_runs: expected a list of [first seq, length] (a launch's summary)");
   const auto& list = s["skipped_runs"];
   if (list.size() >= monitor::kSkippedRunsListed)
-    throw std::runtime_error(path + ": skipped_runs: " + std::to_string(list.size()) + " runs, the most a summary lists: the launch may have "
+    throw std::runtime_error(path + ": skipped_runs: " + std::to_string(list.size()) +
+                             " runs, the most a summary lists: the launch may have "
                              "skipped more, so its gaps cannot be replayed exactly");
   std::vector<std::pair<int64_t, int64_t>> runs;
   for (size_t i = 0; i < list.size(); ++i) {
     const auto& e = list[i];
-    const bool pair = e.is_array() && e.size() == 2 && e[0].is_number_integer() && e[1].is_number_integer();
+    const bool pair =
+        e.is_array() && e.size() == 2 && e[0].is_number_integer() && e[1].is_number_integer();
     const int64_t first = pair ? e[0].get<int64_t>() : -1, length = pair ? e[1].get<int64_t>() : 0;
     const int64_t previous_end = runs.empty() ? 0 : runs.back().first + runs.back().second;
     if (!pair || length < 1 || first < previous_end || first + length > spec.samples())
-      throw std::runtime_error(path + ": skipped_runs[" + std::to_string(i) + "]: expected [first seq, length >= 1], sorted, apart, inside the " +
+      throw std::runtime_error(path + ": skipped_runs[" + std::to_string(i) +
+                               "]: expected [first seq, length >= 1], sorted, apart, inside the " +
                                std::to_string(spec.samples()) + " samples; got " + e.dump());
     runs.emplace_back(first, length);
   }
   return runs;
 }
 
-std::vector<std::string> write_run_plots(const std::string& dir, const Trace& trace, const std::vector<monitor::SeekRecord>& seeks,
-                                         const monitor::RunInfo& info, const plant::PlantModel* model) {
+std::vector<std::string> write_run_plots(const std::string& dir, const Trace& trace,
+                                         const std::vector<monitor::SeekRecord>& seeks,
+                                         const monitor::RunInfo& info,
+                                         const plant::PlantModel* model) {
   std::vector<std::string> written;
   std::vector<double> t(trace.size());
   for (size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) * trace.sample_time_s;
   const std::string trace_path = dir + "/trace.svg";
   write_svg_panels(trace_path, info.scenario + " (" + info.mode + ")",
-                   {{"position", "time [s]", info.output_unit, false, false,
+                   {{"position",
+                     "time [s]",
+                     info.output_unit,
+                     false,
+                     false,
                      {{"measured", t, trace.measured}, {"reference", t, trace.reference}}},
-                    {"plant input (applied, after saturation)", "time [s]", info.input_unit, false, false,
+                    {"plant input (applied, after saturation)",
+                     "time [s]",
+                     info.input_unit,
+                     false,
+                     false,
                      {{"applied u", t, trace.applied_u}}}});
   written.push_back(trace_path);
   const std::vector<double> pes = monitor::following_pes(trace, seeks, info);
-  for (const auto& p : monitor::write_pes_plots(dir, "following", pes, trace.sample_time_s, info.output_unit)) written.push_back(p);
+  for (const auto& p :
+       monitor::write_pes_plots(dir, "following", pes, trace.sample_time_s, info.output_unit))
+    written.push_back(p);
   if (const auto* linear = dynamic_cast<const plant::LinearPlantModel*>(model)) {
     const std::string bode = dir + "/plant_bode.svg";
-    monitor::write_bode_plot(bode, *linear, &linear->spec().continuous, linear->spec().input_delay_s);
+    monitor::write_bode_plot(bode, *linear, &linear->spec().continuous,
+                             linear->spec().input_delay_s);
     written.push_back(bode);
   }
   return written;
@@ -99,8 +129,9 @@ std::vector<std::string> write_run_plots(const std::string& dir, const Trace& tr
 
 namespace {
 
-// A relative `file:` inside a disturbance section names a file next to the scenario, and a law plugin's
-// `library:` one next to its law file; written elsewhere, the resolved scenario must name them absolutely.
+// A relative `file:` inside a disturbance section names a file next to the scenario, and a law
+// plugin's `library:` one next to its law file; written elsewhere, the resolved scenario must name
+// them absolutely.
 YAML::Node absolute_files(const YAML::Node& node, const std::string& directory) {
   YAML::Node out = YAML::Clone(node);
   if (out.IsMap()) {
@@ -108,7 +139,10 @@ YAML::Node absolute_files(const YAML::Node& node, const std::string& directory) 
       const std::string key = kv.first.as<std::string>();
       if ((key == "file" || key == "library") && kv.second.IsScalar() && !directory.empty()) {
         const std::filesystem::path p(kv.second.as<std::string>());
-        if (p.is_relative()) out[key] = std::filesystem::absolute(std::filesystem::path(directory) / p).lexically_normal().string();
+        if (p.is_relative())
+          out[key] = std::filesystem::absolute(std::filesystem::path(directory) / p)
+                         .lexically_normal()
+                         .string();
       } else {
         out[key] = absolute_files(kv.second, directory);
       }
@@ -135,14 +169,16 @@ std::string resolved_scenario_yaml(const ScenarioSpec& s) {
   root["plant"] = absolute_files(s.plant_config.node(), s.plant_config.directory());
   root["controller"] = absolute_files(s.controller_config.node(), s.controller_config.directory());
   root["refgen"] = absolute_files(s.refgen_config.node(), s.refgen_config.directory());
-  if (s.disturbances) root["disturbances"] = absolute_files(s.disturbances->node(), s.disturbances->directory());
+  if (s.disturbances)
+    root["disturbances"] = absolute_files(s.disturbances->node(), s.disturbances->directory());
   root["seed"] = s.seed;
   root["initial_position"] = s.initial_position;
   root["duration_s"] = s.duration_s;
   YAML::Node seeks(YAML::NodeType::Sequence);
   for (const SeekSpec& k : s.seeks) {
     YAML::Node e;
-    e["at_s"] = static_cast<double>(k.start_seq) * s.sample_time_s;  // load_scenario rounds it back to start_seq
+    e["at_s"] = static_cast<double>(k.start_seq) *
+                s.sample_time_s;  // load_scenario rounds it back to start_seq
     e["target"] = k.target;
     seeks.push_back(e);
   }
@@ -152,7 +188,8 @@ std::string resolved_scenario_yaml(const ScenarioSpec& s) {
   YAML::Node criteria(YAML::NodeType::Map);
   if (s.criteria.settle_time_max_s) criteria["settle_time_max_s"] = *s.criteria.settle_time_max_s;
   if (s.criteria.pes_3sigma_max) criteria["pes_3sigma_max"] = *s.criteria.pes_3sigma_max;
-  if (s.criteria.deadline_misses_max) criteria["deadline_misses_max"] = *s.criteria.deadline_misses_max;
+  if (s.criteria.deadline_misses_max)
+    criteria["deadline_misses_max"] = *s.criteria.deadline_misses_max;
   criteria["skipped_samples_fraction_max"] = s.criteria.skipped_samples_fraction_max;
   root["criteria"] = criteria;
   YAML::Node rt;
@@ -191,27 +228,33 @@ void write_run_record(const std::string& dir, const ScenarioSpec& spec) {
   std::filesystem::create_directories(dir);
   write_resolved_scenario(dir + "/scenario.yaml", spec);
   monitor::write_json(dir + "/machine.json", report::machine_info());
-  // The loop's frequency response (scenario/loop.hpp) for the report; a law without a linear model, or a
-  // model the analysis refuses, is recorded as such rather than stopping the run.
+  // The loop's frequency response (scenario/loop.hpp) for the report; a law without a linear model,
+  // or a model the analysis refuses, is recorded as such rather than stopping the run.
   nlohmann::json loop;
   try {
     loop = loop_json(analyze_scenario_loop(spec));
   } catch (const std::exception& e) {
-    loop = {{"scenario", spec.name}, {"linear", false}, {"why_not", std::string("loop analysis failed: ") + e.what()}};
+    loop = {{"scenario", spec.name},
+            {"linear", false},
+            {"why_not", std::string("loop analysis failed: ") + e.what()}};
   }
   monitor::write_json(dir + "/loop.json", loop);
 }
 
 void write_trace_csv(const std::string& path, const Trace& t) {
   FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
-  std::fprintf(f, "seq,t_s,measured,true_position,reference,target,u,applied_u,feedforward,seeking,control_missed\n");
+  if (f == nullptr)
+    throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+  std::fprintf(f,
+               "seq,t_s,measured,true_position,reference,target,u,applied_u,feedforward,seeking,"
+               "control_missed\n");
   for (size_t k = 0; k < t.size(); ++k)
-    std::fprintf(f, "%zu,%.9g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d\n", k, static_cast<double>(k) * t.sample_time_s,
-                 t.measured[k], t.true_position[k], t.reference[k], t.target[k], t.u[k], t.applied_u[k], t.feedforward[k],
+    std::fprintf(f, "%zu,%.9g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d\n", k,
+                 static_cast<double>(k) * t.sample_time_s, t.measured[k], t.true_position[k],
+                 t.reference[k], t.target[k], t.u[k], t.applied_u[k], t.feedforward[k],
                  t.seeking[k], t.control_missed[k]);
-  // A full disk shows in the stream's error flag (a buffered fprintf's failure) or in the last flush.
-  // A failed write leaves its errno (every later one fails alike).
+  // A full disk shows in the stream's error flag (a buffered fprintf's failure) or in the last
+  // flush. A failed write leaves its errno (every later one fails alike).
   int err = std::ferror(f) ? (errno != 0 ? errno : EIO) : 0;
   if (std::fflush(f) != 0) err = errno;
   if (std::fclose(f) != 0 && err == 0) err = errno;

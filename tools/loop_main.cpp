@@ -1,7 +1,8 @@
-// hddservo_loop: `servo loop SCENARIO.yaml [--out DIR] [--case N]` -- the track-following loop's frequency
-// response without a run (scenario/loop.hpp): prints crossover, phase and gain margins, max |S| and |T|,
-// writes DIR/loop.json (the numbers and curves the run report shows) and DIR/loop_open.svg (|L|, arg L)
-// and DIR/loop_sensitivity.svg (|S|, |T|). Exit 0 stable, 3 unstable, 4 no linear model, 2 on error.
+// hddservo_loop: `servo loop SCENARIO.yaml [--out DIR] [--case N]` -- the track-following loop's
+// frequency response without a run (scenario/loop.hpp): prints crossover, phase and gain margins,
+// max |S| and |T|, writes DIR/loop.json (the numbers and curves the run report shows) and
+// DIR/loop_open.svg (|L|, arg L) and DIR/loop_sensitivity.svg (|S|, |T|). Exit 0 stable, 3
+// unstable, 4 no linear model, 2 on error.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
@@ -35,7 +36,8 @@ int main(int argc, char** argv) {
     spdlog::info("wrote {}/loop.json", out_dir);
     if (!j["linear"].get<bool>()) return 4;
     const std::vector<PlotSpec> panels = report::loop_panels(j);
-    write_svg_panels(out_dir + "/loop_open.svg", spec.name + ": open loop L", {panels[0], panels[1]});
+    write_svg_panels(out_dir + "/loop_open.svg", spec.name + ": open loop L",
+                     {panels[0], panels[1]});
     write_svg_panels(out_dir + "/loop_sensitivity.svg", spec.name + ": sensitivity", {panels[2]});
     spdlog::info("wrote {}/loop_open.svg and {}/loop_sensitivity.svg", out_dir, out_dir);
     return j["margins"]["stable"].get<bool>() ? 0 : 3;

@@ -1,6 +1,7 @@
-// hddservo_report: `servo report DIR` -- writes DIR/report.html, one self-contained page (inline SVG and
-// CSS, nothing fetched) from what the run directory holds: summary.json (required), trace.csv,
-// scenario.yaml, machine.json (report/report.hpp). Works on the output of launch, sim and replay.
+// hddservo_report: `servo report DIR` -- writes DIR/report.html, one self-contained page (inline
+// SVG and CSS, nothing fetched) from what the run directory holds: summary.json (required),
+// trace.csv, scenario.yaml, machine.json (report/report.hpp). Works on the output of launch, sim
+// and replay.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -10,9 +11,12 @@
 int main(int argc, char** argv) {
   CLI::App app{"Write the run report (DIR/report.html) of a launch, sim or replay directory"};
   std::string dir;
-  app.add_option("dir", dir, "run directory (holds summary.json)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("dir", dir, "run directory (holds summary.json)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   std::string log_level = "info";
-  app.add_option("--log-level", log_level, "log level")->check(CLI::IsMember(hddservo::log::level_names()));
+  app.add_option("--log-level", log_level, "log level")
+      ->check(CLI::IsMember(hddservo::log::level_names()));
   CLI11_PARSE(app, argc, argv);
   hddservo::log::setup("report", log_level);
   try {

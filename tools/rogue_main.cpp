@@ -1,36 +1,43 @@
-// hddservo_rogue: the rogue publisher of `servo stress --fault rogue:...` (README, "Fault injection").
-// Started by the launcher with the launch's other processes, before the plant (over shm it joins that
-// launch's RouDi through HDDSERVO_SHM_NAMESPACE_PID, which the launcher sets; over LCM it publishes in the
-// launch's network namespace), it announces "ready", watches HDD_POSITION and, from the first position with
-// seq >= --from-sample, puts N messages on HDD_CONTROL or HDD_POSITION, one every --interval-us, of the
-// --kind asked for. Two are outsiders, started without the launch key (common/launch_key.hpp), so every
-// well-formed message they send carries key 0 and is refused as bad_key:
+// hddservo_rogue: the rogue publisher of `servo stress --fault rogue:...` (README, "Fault
+// injection"). Started by the launcher with the launch's other processes, before the plant (over
+// shm it joins that launch's RouDi through HDDSERVO_SHM_NAMESPACE_PID, which the launcher sets;
+// over LCM it publishes in the launch's network namespace), it announces "ready", watches
+// HDD_POSITION and, from the first position with seq >= --from-sample, puts N messages on
+// HDD_CONTROL or HDD_POSITION, one every --interval-us, of the
+// --kind asked for. Two are outsiders, started without the launch key (common/launch_key.hpp), so
+// every well-formed message they send carries key 0 and is refused as bad_key:
 //   mixed (HDD_CONTROL), cycling three kinds:
-//     i mod 3 = 0  a well-formed control_t from a foreign sender id (99): the plant counts wrong_sender
-//     i mod 3 = 1  a control_t with the controller's sender id and n_u = 0: the plant counts bad_size
-//     i mod 3 = 2  40 bytes of garbage (common/rng.hpp): no control_t, the plant counts wrong_type
+//     i mod 3 = 0  a well-formed control_t from a foreign sender id (99): the plant counts
+//     wrong_sender i mod 3 = 1  a control_t with the controller's sender id and n_u = 0: the plant
+//     counts bad_size i mod 3 = 2  40 bytes of garbage (common/rng.hpp): no control_t, the plant
+//     counts wrong_type
 //   spoof-position (HDD_POSITION): on each new real position y_p, a well-formed position_t with the
 //     plant's sender id, seq p + 1 and y_p + 50 tracks, racing the real one: the controller counts
 //     position_bad_key, the refgen and the monitor bad_key
-// The other three stand for a faulty process inside the launch: the launcher gives them its key, so what
-// they send is judged on its content:
-//   negative-count (HDD_CONTROL): the fixed part of a control_t declaring n_ahead_values = -1 (LCM's
-//     decoder, given it, resizes u_ahead to 2^64 - 1 and throws): the plant counts wrong_type, the monitor unknown
+// The other three stand for a faulty process inside the launch: the launcher gives them its key, so
+// what they send is judged on its content:
+//   negative-count (HDD_CONTROL): the fixed part of a control_t declaring n_ahead_values = -1
+//   (LCM's
+//     decoder, given it, resizes u_ahead to 2^64 - 1 and throws): the plant counts wrong_type, the
+//     monitor unknown
 //   future-no-ahead (HDD_CONTROL): a well-formed control_t from the controller's sender id with no
-//     predictions and seq 10^9 past the newest position: the plant counts future (not bad_size: decoded
-//     into the message of an honest control, it would keep that control's predictions), the monitor out_of_run
-//   nan-position (HDD_POSITION): a position_t from the plant's sender id for the sample after the newest
-//     one, position NaN: the controller counts position_not_finite, the monitor non_finite_positions
-// Every control of mixed and negative-count has seq = samples + i, past the run, so that none of them lands
-// in the run's trace. At the end it reports what it sent as a "fault_counts" event.
+//     predictions and seq 10^9 past the newest position: the plant counts future (not bad_size:
+//     decoded into the message of an honest control, it would keep that control's predictions), the
+//     monitor out_of_run
+//   nan-position (HDD_POSITION): a position_t from the plant's sender id for the sample after the
+//   newest
+//     one, position NaN: the controller counts position_not_finite, the monitor
+//     non_finite_positions
+// Every control of mixed and negative-count has seq = samples + i, past the run, so that none of
+// them lands in the run's trace. At the end it reports what it sent as a "fault_counts" event.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <vector>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <vector>
 
 #include "common/launch_key.hpp"
 #include "common/rng.hpp"
@@ -51,15 +58,19 @@ constexpr double kSpoofOffset = 50.0;  // [output unit]: the spoofed positions' 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hddservo rogue publisher: wrong-sender, bad-size and garbage messages on HDD_CONTROL"};
+  CLI::App app{
+      "hddservo rogue publisher: wrong-sender, bad-size and garbage messages on HDD_CONTROL"};
   int64_t count = 0, interval_us = 1000;
   app.add_option("--count", count, "messages to send")->required()->check(CLI::PositiveNumber);
   std::string kind = "mixed";
   app.add_option("--kind", kind, "what to send (README, \"Fault injection\")")
-      ->check(CLI::IsMember({"mixed", "negative-count", "future-no-ahead", "nan-position", "spoof-position"}));
-  app.add_option("--interval-us", interval_us, "time between two messages [us]")->check(CLI::Range(1, 1000000));
+      ->check(CLI::IsMember(
+          {"mixed", "negative-count", "future-no-ahead", "nan-position", "spoof-position"}));
+  app.add_option("--interval-us", interval_us, "time between two messages [us]")
+      ->check(CLI::Range(1, 1000000));
   int64_t from_sample = 0;
-  app.add_option("--from-sample", from_sample, "start once the plant has published this sample")->check(CLI::NonNegativeNumber);
+  app.add_option("--from-sample", from_sample, "start once the plant has published this sample")
+      ->check(CLI::NonNegativeNumber);
   ProcessOptions process_options;  // the launch's resolved scenario and --log-level
   process_options.add_to(app);
   CLI11_PARSE(app, argc, argv);
@@ -70,9 +81,11 @@ int main(int argc, char** argv) {
     LcmBus aux("rogue", LcmBus::Use::send_only);
     const auto bus = transport::make_loop_transport(hot_transport_kind(spec), "rogue");
     const bool on_position = kind == "nan-position" || kind == "spoof-position";
-    const transport::HotChannel target = on_position ? transport::HotChannel::position : transport::HotChannel::control;
+    const transport::HotChannel target =
+        on_position ? transport::HotChannel::position : transport::HotChannel::control;
     bus->advertise(target);
-    // 0 for an outsider (mixed, spoof-position: the launcher withholds the key), the launch's otherwise.
+    // 0 for an outsider (mixed, spoof-position: the launcher withholds the key), the launch's
+    // otherwise.
     const auto key = static_cast<int64_t>(launch_key_from_environment());
     int64_t newest_position = -1;  // the seq of the newest real position seen
     hddservo::position_t seen{}, fake{};
@@ -82,16 +95,21 @@ int main(int argc, char** argv) {
       if (seq <= newest_position) return;  // older, or one of its own
       hddservo::position_t m{};
       if (!transport::decode_checked(m, data, size) || m.sender_id != kPlant) return;
-      if (m.seq == fake.seq && m.position == fake.position) return;  // its own spoof (LCM loops it back)
-      if (!std::isfinite(m.position)) return;                           // its own NaN position
+      if (m.seq == fake.seq && m.position == fake.position)
+        return;                                // its own spoof (LCM loops it back)
+      if (!std::isfinite(m.position)) return;  // its own NaN position
       newest_position = seq;
       seen = m;
       seen_new = true;
     });
     if (!bus->wait_for_subscribers(5.0))
-      throw TransportError(std::string("rogue: no subscriber on ") + transport::lcm_channel_name(target) + " within 5 s");
-    if (!bus->wait_for_subscriptions(5.0)) throw TransportError("rogue: HDD_POSITION not connected within 5 s");
-    publish_event(aux, 99, "rogue", "ready", "from sample " + std::to_string(from_sample) + ", " + std::to_string(count) + " messages");
+      throw TransportError(std::string("rogue: no subscriber on ") +
+                           transport::lcm_channel_name(target) + " within 5 s");
+    if (!bus->wait_for_subscriptions(5.0))
+      throw TransportError("rogue: HDD_POSITION not connected within 5 s");
+    publish_event(
+        aux, 99, "rogue", "ready",
+        "from sample " + std::to_string(from_sample) + ", " + std::to_string(count) + " messages");
     while (newest_position < from_sample && !g_stop_requested) bus->dispatch(10'000'000);
     const int64_t started_at = newest_position;
     if (kind == "spoof-position") {
@@ -105,7 +123,9 @@ int main(int argc, char** argv) {
         fake = seen;
         fake.seq = seen.seq + 1;
         fake.t_mono_ns = monotonic_ns();
-        fake.t_sample_ns = seen.t_sample_ns + (seen.t_sample_ns > 0 ? static_cast<int64_t>(spec.sample_time_s * 1e9) : 0);
+        fake.t_sample_ns =
+            seen.t_sample_ns +
+            (seen.t_sample_ns > 0 ? static_cast<int64_t>(spec.sample_time_s * 1e9) : 0);
         fake.position = seen.position + kSpoofOffset;
         fake.launch_key = key;
         const bool ok = bus->publish(transport::HotChannel::position, fake);
@@ -114,9 +134,15 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_for(std::chrono::microseconds(interval_us));
       }
       publish_event(aux, 99, "rogue", "fault_counts",
-                    nlohmann::json{{"injector", "rogue"}, {"channel", "position"}, {"kind", kind},
-                                   {"spoofed_positions", spoofed}, {"offset", kSpoofOffset}, {"failed", failed},
-                                   {"sent", spoofed}, {"from_sample", from_sample}, {"started_at_sample", started_at}}
+                    nlohmann::json{{"injector", "rogue"},
+                                   {"channel", "position"},
+                                   {"kind", kind},
+                                   {"spoofed_positions", spoofed},
+                                   {"offset", kSpoofOffset},
+                                   {"failed", failed},
+                                   {"sent", spoofed},
+                                   {"from_sample", from_sample},
+                                   {"started_at_sample", started_at}}
                         .dump());
       return 0;
     }
@@ -167,8 +193,12 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_for(std::chrono::microseconds(interval_us));
       }
       publish_event(aux, 99, "rogue", "fault_counts",
-                    nlohmann::json{{"injector", "rogue"}, {"channel", kind == "nan-position" ? "position" : "control"}, {"kind", kind},
-                                   {"sent", sent}, {"failed", failed}, {"from_sample", from_sample},
+                    nlohmann::json{{"injector", "rogue"},
+                                   {"channel", kind == "nan-position" ? "position" : "control"},
+                                   {"kind", kind},
+                                   {"sent", sent},
+                                   {"failed", failed},
+                                   {"from_sample", from_sample},
                                    {"started_at_sample", started_at}}
                         .dump());
       return 0;
@@ -200,9 +230,14 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::microseconds(interval_us));
     }
     publish_event(aux, 99, "rogue", "fault_counts",
-                  nlohmann::json{{"injector", "rogue"}, {"channel", "control"}, {"wrong_sender", wrong_sender},
-                                 {"bad_size", bad_size}, {"garbage", garbage_sent}, {"failed", failed},
-                                 {"sent", wrong_sender + bad_size + garbage_sent}, {"from_sample", from_sample},
+                  nlohmann::json{{"injector", "rogue"},
+                                 {"channel", "control"},
+                                 {"wrong_sender", wrong_sender},
+                                 {"bad_size", bad_size},
+                                 {"garbage", garbage_sent},
+                                 {"failed", failed},
+                                 {"sent", wrong_sender + bad_size + garbage_sent},
+                                 {"from_sample", from_sample},
                                  {"started_at_sample", started_at}}
                       .dump());
     return 0;

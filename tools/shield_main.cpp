@@ -1,16 +1,20 @@
-// hddservo_shield: `servo shield --status | --reset | --plan CPU | --run CPU -- COMMAND..` -- the CPU
-// shield of real-time launches (launch/cpu_shield.hpp) by hand.
+// hddservo_shield: `servo shield --status | --reset | --plan CPU | --run CPU -- COMMAND..` -- the
+// CPU shield of real-time launches (launch/cpu_shield.hpp) by hand.
 //   --status   whether a shield is in place, whose, what it moved, the tasks in each cpuset
-//   --reset    restores from the state file (a launcher that died without restoring); exit 0 also when
-//              there was nothing to restore, 1 when something could not be put back (the state is kept)
+//   --reset    restores from the state file (a launcher that died without restoring); exit 0 also
+//   when
+//              there was nothing to restore, 1 when something could not be put back (the state is
+//              kept)
 //   --plan     what a shield on CPU would do, without a change
-//   --run      applies a shield on CPU, runs COMMAND with its threads in the loop cpuset, restores, and
-//              prints the shield's summary.json section (a measurement under the shield: cyclictest -a CPU)
+//   --run      applies a shield on CPU, runs COMMAND with its threads in the loop cpuset, restores,
+//   and
+//              prints the shield's summary.json section (a measurement under the shield: cyclictest
+//              -a CPU)
 //   --guard    (the launcher's guardian) waits for EOF on stdin, then restores the shield of PID
-#include <CLI/CLI.hpp>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <cstring>
 #include <iostream>
@@ -25,11 +29,16 @@ int main(int argc, char** argv) {
   bool status = false, reset = false;
   std::optional<int> plan_cpu, run_cpu, guard_pid;
   std::vector<std::string> command;
-  auto* st = app.add_flag("--status", status, "show whether a shield is in place and what it moved");
-  auto* rs = app.add_flag("--reset", reset, "restore from the state file (exit 0 when nothing to do)");
-  auto* pl = app.add_option("--plan", plan_cpu, "what a shield on this CPU would do, without a change");
+  auto* st =
+      app.add_flag("--status", status, "show whether a shield is in place and what it moved");
+  auto* rs =
+      app.add_flag("--reset", reset, "restore from the state file (exit 0 when nothing to do)");
+  auto* pl =
+      app.add_option("--plan", plan_cpu, "what a shield on this CPU would do, without a change");
   auto* rn = app.add_option("--run", run_cpu, "shield this CPU while COMMAND runs in its cpuset");
-  auto* gd = app.add_option("--guard", guard_pid, "restore PID's shield once stdin reaches EOF (the launcher's guardian)");
+  auto* gd =
+      app.add_option("--guard", guard_pid,
+                     "restore PID's shield once stdin reaches EOF (the launcher's guardian)");
   app.add_option("command", command, "the command of --run (after --)");
   st->excludes(rs, pl, rn, gd);
   rs->excludes(pl, rn, gd);
@@ -37,7 +46,8 @@ int main(int argc, char** argv) {
   rn->excludes(gd);
   CLI11_PARSE(app, argc, argv);
   if (!status && !reset && !plan_cpu && !run_cpu && !guard_pid) {
-    std::cerr << "servo shield: expected --status, --reset, --plan CPU or --run CPU -- COMMAND\n" << app.help();
+    std::cerr << "servo shield: expected --status, --reset, --plan CPU or --run CPU -- COMMAND\n"
+              << app.help();
     return 2;
   }
   if (run_cpu.has_value() != !command.empty()) {
@@ -59,15 +69,19 @@ int main(int argc, char** argv) {
       signal(SIGHUP, SIG_IGN);
       signal(SIGTERM, SIG_IGN);
       const auto r = launch::guard_shield(STDIN_FILENO, *guard_pid);
-      if (r) std::cerr << "servo shield: the launcher (pid " << *guard_pid << ") ended with its shield in place; " << r->text() << "\n";
+      if (r)
+        std::cerr << "servo shield: the launcher (pid " << *guard_pid
+                  << ") ended with its shield in place; " << r->text() << "\n";
       return r && !r->complete() ? 1 : 0;
     }
-    // --plan and --run: a CPU the shield cannot take is a usage error (exit 2), found before any change.
+    // --plan and --run: a CPU the shield cannot take is a usage error (exit 2), found before any
+    // change.
     const int cpu = plan_cpu ? *plan_cpu : *run_cpu;
     std::string plan;
     try {
       if (run_cpu)
-        if (auto stale = launch::recover_if_stale()) std::cerr << "servo shield: a stale shield: " << stale->text() << "\n";
+        if (auto stale = launch::recover_if_stale())
+          std::cerr << "servo shield: a stale shield: " << stale->text() << "\n";
       plan = launch::CpuShield(cpu).plan();
     } catch (const launch::ShieldError& e) {
       std::cerr << "servo shield: " << e.what() << "\n";
@@ -88,9 +102,11 @@ int main(int argc, char** argv) {
     const pid_t child = fork();
     if (child == 0) {
       signal(SIGINT, SIG_DFL);
-      // The whole command in the loop cpuset: this thread before exec, so every thread it creates too.
+      // The whole command in the loop cpuset: this thread before exec, so every thread it creates
+      // too.
       if (const int err = join_shield_cpuset_for(*run_cpu); err != 0) {
-        std::fprintf(stderr, "servo shield: cannot join %s: %s\n", loop_tasks.c_str(), std::strerror(err));
+        std::fprintf(stderr, "servo shield: cannot join %s: %s\n", loop_tasks.c_str(),
+                     std::strerror(err));
         _exit(127);
       }
       std::vector<char*> args;

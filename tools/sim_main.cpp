@@ -1,19 +1,20 @@
-// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots] [--plant-skips-from SUMMARY]` --
-// the scenario offline, in lockstep, as fast as the machine allows; writes DIR/summary.json (the schema of a
-// real-time run) and DIR/trace.csv. --plant-skips-from replays a launch's skipped samples (its plant's
-// overruns), so a live run's difference from sim can be told apart: the gaps' own, or the machine's. With
-// --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case) and adds `cases`
-// (one row each), `cases_mean` and `cases_worst` to the summary. --controller runs the scenario with another
-// law file in place of the one it names (a design study: the same plant, profile, disturbances, seed and
-// gaps under two laws; `servo gaps` compares them so).
+// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots] [--plant-skips-from
+// SUMMARY]` -- the scenario offline, in lockstep, as fast as the machine allows; writes
+// DIR/summary.json (the schema of a real-time run) and DIR/trace.csv. --plant-skips-from replays a
+// launch's skipped samples (its plant's overruns), so a live run's difference from sim can be told
+// apart: the gaps' own, or the machine's. With
+// --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case) and adds
+// `cases` (one row each), `cases_mean` and `cases_worst` to the summary. --controller runs the
+// scenario with another law file in place of the one it names (a design study: the same plant,
+// profile, disturbances, seed and gaps under two laws; `servo gaps` compares them so).
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
 
-#include "plant/ieej_model.hpp"
 #include "common/log.hpp"
 #include "common/progress.hpp"
 #include "experiments/ieej_cases.hpp"
+#include "plant/ieej_model.hpp"
 #include "report/report.hpp"
 #include "scenario/run.hpp"
 
@@ -31,15 +32,20 @@ int main(int argc, char** argv) {
   app.add_option("--cases", cases, "IEEJ plant variations: all (1..30) or one case number");
   bool reference_path = false;
   app.add_flag("--reference-path", reference_path,
-               "--cases: run every case through the nodes in lockstep (the reference) instead of the fast IEEJ simulator");
+               "--cases: run every case through the nodes in lockstep (the reference) instead of "
+               "the fast IEEJ simulator");
   int threads = 1;
-  app.add_option("--threads", threads, "--cases: threads for a law the fast simulator runs case by case")->check(CLI::Range(1, 64));
+  app.add_option("--threads", threads,
+                 "--cases: threads for a law the fast simulator runs case by case")
+      ->check(CLI::Range(1, 64));
   app.add_flag("--plots", plots, "write SVG plots of the run");
   std::string controller_path;
-  app.add_option("--controller", controller_path, "a controller YAML to run in place of the scenario's");
+  app.add_option("--controller", controller_path,
+                 "a controller YAML to run in place of the scenario's");
   std::string skips_from;
   app.add_option("--plant-skips-from", skips_from,
-                 "a launch's summary.json: replay the samples its plant skipped (skipped_runs), so the loop meets the same gaps offline");
+                 "a launch's summary.json: replay the samples its plant skipped (skipped_runs), so "
+                 "the loop meets the same gaps offline");
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
   app.add_flag("!--no-report", report, "do not write report.html");
   std::string log_level = "info";
@@ -53,7 +59,9 @@ int main(int argc, char** argv) {
     scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
     if (!controller_path.empty()) spec.controller_config = Config::load_file(controller_path);
     // The summary is read (read_plant_skips: a regular file, checked) before anything is written.
-    if (!skips_from.empty() && !cases.empty()) throw std::invalid_argument("--plant-skips-from: expected no --cases (a launch ran one plant)");
+    if (!skips_from.empty() && !cases.empty())
+      throw std::invalid_argument(
+          "--plant-skips-from: expected no --cases (a launch ran one plant)");
     std::vector<std::pair<int64_t, int64_t>> skips;
     if (!skips_from.empty()) skips = scenario::read_plant_skips(skips_from, spec);
     std::filesystem::create_directories(out_dir);
@@ -62,9 +70,10 @@ int main(int argc, char** argv) {
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
       const std::unique_ptr<plant::PlantModel> model = plant::make_plant_model(spec.plant_config);
-      for (const auto& f : scenario::write_run_plots(out_dir, r.trace, r.seeks,
-                                                     scenario::run_info(spec, model->info(), scenario::law_name(spec), "sim"),
-                                                     model.get()))
+      for (const auto& f : scenario::write_run_plots(
+               out_dir, r.trace, r.seeks,
+               scenario::run_info(spec, model->info(), scenario::law_name(spec), "sim"),
+               model.get()))
         spdlog::info("wrote {}", f);
     }
     if (!cases.empty()) {
@@ -77,11 +86,13 @@ int main(int argc, char** argv) {
       } else {
         const int c = std::stoi(cases);
         if (c < 0 || c > n_cases)
-          throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(n_cases) + ", got " + cases);
+          throw std::invalid_argument("--cases: expected all or 0.." + std::to_string(n_cases) +
+                                      ", got " + cases);
         which.push_back(c);
       }
-      // The fast simulator where the scenario allows it (experiments/ieej_cases.hpp: the same rows as the
-      // reference path to 1e-9 relative); --reference-path runs every case through the nodes.
+      // The fast simulator where the scenario allows it (experiments/ieej_cases.hpp: the same rows
+      // as the reference path to 1e-9 relative); --reference-path runs every case through the
+      // nodes.
       std::optional<Config> controller;
       if (!controller_path.empty()) controller = spec.controller_config;
       Progress progress("IEEJ plant variations", static_cast<int64_t>(which.size()));
@@ -90,18 +101,27 @@ int main(int argc, char** argv) {
       co.threads = threads;
       co.on_case = [&](int64_t done, const nlohmann::json& row) {
         progress.update(done, row.is_null() ? std::string("fast path")
-                                            : fmt::format("case {}: PES 3-sigma {:.2f} % TP", row["case"].get<int>(),
+                                            : fmt::format("case {}: PES 3-sigma {:.2f} % TP",
+                                                          row["case"].get<int>(),
                                                           row.value("total_3sigma_pct_tp", 0.0)));
       };
-      const experiments::CasesResult cr = experiments::run_cases(scenario_path, o, controller, which, co);
+      const experiments::CasesResult cr =
+          experiments::run_cases(scenario_path, o, controller, which, co);
       progress.finish();
-      if (!reference_path && cr.path == "reference") spdlog::info("--cases on the reference path: {}", cr.why_reference);
-      if (cr.reference_reruns > 0) spdlog::info("--cases: {} failing case(s) re-run on the reference path", cr.reference_reruns);
-      // The rows through the summary record (monitor/summary_record.hpp): the keys are checked as they are filed.
+      if (!reference_path && cr.path == "reference")
+        spdlog::info("--cases on the reference path: {}", cr.why_reference);
+      if (cr.reference_reruns > 0)
+        spdlog::info("--cases: {} failing case(s) re-run on the reference path",
+                     cr.reference_reruns);
+      // The rows through the summary record (monitor/summary_record.hpp): the keys are checked as
+      // they are filed.
       r.summary.cases_path = cr.path;
-      r.summary.cases = monitor::summary_detail::read_as<std::vector<monitor::CaseRow>>(cr.rows, "cases");
-      r.summary.cases_mean = monitor::summary_detail::read_as<monitor::CaseScores>(cr.mean, "cases_mean");
-      r.summary.cases_worst = monitor::summary_detail::read_as<monitor::CaseScores>(cr.worst, "cases_worst");
+      r.summary.cases =
+          monitor::summary_detail::read_as<std::vector<monitor::CaseRow>>(cr.rows, "cases");
+      r.summary.cases_mean =
+          monitor::summary_detail::read_as<monitor::CaseScores>(cr.mean, "cases_mean");
+      r.summary.cases_worst =
+          monitor::summary_detail::read_as<monitor::CaseScores>(cr.worst, "cases_worst");
     }
     monitor::write_summary(out_dir + "/summary.json", r.summary);
     std::cout << r.summary.as_json().dump(2) << "\n";

@@ -1,7 +1,9 @@
 // hddservo_summary_keys: the key list of summary.json (monitor/summary_record.hpp) in
-// docs/summary_json.md. Prints it; --write PAGE replaces the page's generated block with it; --check PAGE
-// exits 1 when the page's block is not the record's (tests/monitor/summary_record_test.cpp checks the same);
-// --reread FILE prints a summary.json read back through the record (byte-equal to FILE when it matches).
+// docs/summary_json.md. Prints it; --write PAGE replaces the page's generated block with it;
+// --check PAGE exits 1 when the page's block is not the record's
+// (tests/monitor/summary_record_test.cpp checks the same);
+// --reread FILE prints a summary.json read back through the record (byte-equal to FILE when it
+// matches).
 #include <CLI/CLI.hpp>
 #include <fstream>
 #include <iostream>
@@ -14,9 +16,12 @@ int main(int argc, char** argv) {
   using namespace hddservo::monitor;
   CLI::App app{"summary.json's key list, generated from its record, for docs/summary_json.md"};
   std::string write_page, check_page, reread;
-  app.add_option("--write", write_page, "replace the generated key list in this page (e.g. docs/summary_json.md)");
-  app.add_option("--check", check_page, "exit 1 when this page's generated key list is not the record's");
-  app.add_option("--reread", reread, "print a summary.json read back through the record, as it would be written");
+  app.add_option("--write", write_page,
+                 "replace the generated key list in this page (e.g. docs/summary_json.md)");
+  app.add_option("--check", check_page,
+                 "exit 1 when this page's generated key list is not the record's");
+  app.add_option("--reread", reread,
+                 "print a summary.json read back through the record, as it would be written");
   CLI11_PARSE(app, argc, argv);
   if (!reread.empty()) {
     try {
@@ -44,7 +49,8 @@ int main(int argc, char** argv) {
   const size_t begin = page.find(kSummaryKeysBegin), end = page.find(kSummaryKeysEnd);
   if (begin == std::string::npos || end == std::string::npos || end < begin) {
     if (!check_page.empty()) {
-      std::cerr << page_path << ": no generated key list (" << kSummaryKeysBegin << " ... " << kSummaryKeysEnd << ")\n";
+      std::cerr << page_path << ": no generated key list (" << kSummaryKeysBegin << " ... "
+                << kSummaryKeysEnd << ")\n";
       return 1;
     }
     page += "\n" + table;  // first time: the list goes at the end
@@ -54,7 +60,9 @@ int main(int argc, char** argv) {
     const std::string current = page.substr(begin, stop - begin);
     if (!check_page.empty()) {
       if (current == table) return 0;
-      std::cerr << page_path << ": the key list is not summary.json's record's (regenerate: hddservo_summary_keys --write "
+      std::cerr << page_path
+                << ": the key list is not summary.json's record's (regenerate: "
+                   "hddservo_summary_keys --write "
                 << page_path << ")\n";
       return 1;
     }

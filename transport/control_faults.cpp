@@ -5,7 +5,8 @@
 
 namespace hddservo::transport {
 
-ControlFaultInjector::ControlFaultInjector(const std::vector<FaultSpec>& faults, int64_t max_seq) : max_seq_(max_seq) {
+ControlFaultInjector::ControlFaultInjector(const std::vector<FaultSpec>& faults, int64_t max_seq)
+    : max_seq_(max_seq) {
   for (const FaultSpec& f : faults) {
     if (f.kind == FaultKind::nan_control) nan_every_ = f.every;
     if (f.kind == FaultKind::future_control) future_every_ = f.every;
@@ -24,9 +25,13 @@ void ControlFaultInjector::apply(int64_t seq, hddservo::control_t& msg) noexcept
 }
 
 std::string ControlFaultInjector::counts_json() const {
-  return nlohmann::json{{"injector", "controller"}, {"nan_every", nan_every_},       {"nan_controls", nan_sent_},
-                        {"future_every", future_every_}, {"future_controls", future_sent_},
-                        {"future_offset", kFutureSeqOffset}, {"max_seq", max_seq_}}
+  return nlohmann::json{{"injector", "controller"},
+                        {"nan_every", nan_every_},
+                        {"nan_controls", nan_sent_},
+                        {"future_every", future_every_},
+                        {"future_controls", future_sent_},
+                        {"future_offset", kFutureSeqOffset},
+                        {"max_seq", max_seq_}}
       .dump();
 }
 

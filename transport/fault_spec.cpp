@@ -11,14 +11,16 @@ namespace {
 
 const char* const kGrammar =
     "kill:PROC@T, stop:PROC@T+D, drop|dup|reorder:CHANNEL:RATE[:seed=N], nan-control:every=N, "
-    "future-control:every=N, rogue:control:count=N[:kind=mixed|negative-count|future-no-ahead][@T], "
+    "future-control:every=N, "
+    "rogue:control:count=N[:kind=mixed|negative-count|future-no-ahead][@T], "
     "rogue:position:count=N[:kind=spoof|nan][@T], stuck-sensor@T+D or glitch@T:tracks=N";
 
 [[noreturn]] void fail(const std::string& text, const std::string& what) {
   throw FaultSpecError("--fault '" + text + "': expected " + what);
 }
 
-double number(const std::string& text, const std::string& field, const std::string& s, const char* what) {
+double number(const std::string& text, const std::string& field, const std::string& s,
+              const char* what) {
   errno = 0;
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
@@ -80,16 +82,26 @@ const std::map<std::string, std::pair<HotChannel, const char*>>& channels() {
 
 const char* to_string(FaultKind kind) noexcept {
   switch (kind) {
-    case FaultKind::kill: return "kill";
-    case FaultKind::stop: return "stop";
-    case FaultKind::drop: return "drop";
-    case FaultKind::duplicate: return "dup";
-    case FaultKind::reorder: return "reorder";
-    case FaultKind::nan_control: return "nan-control";
-    case FaultKind::future_control: return "future-control";
-    case FaultKind::rogue: return "rogue";
-    case FaultKind::stuck_sensor: return "stuck-sensor";
-    case FaultKind::glitch: return "glitch";
+    case FaultKind::kill:
+      return "kill";
+    case FaultKind::stop:
+      return "stop";
+    case FaultKind::drop:
+      return "drop";
+    case FaultKind::duplicate:
+      return "dup";
+    case FaultKind::reorder:
+      return "reorder";
+    case FaultKind::nan_control:
+      return "nan-control";
+    case FaultKind::future_control:
+      return "future-control";
+    case FaultKind::rogue:
+      return "rogue";
+    case FaultKind::stuck_sensor:
+      return "stuck-sensor";
+    case FaultKind::glitch:
+      return "glitch";
   }
   return "?";
 }
@@ -108,18 +120,23 @@ FaultSpec parse_fault(const std::string& text) {
     if (sep != ':' || at == std::string::npos)
       fail(text, head + ":PROCESS@T" + (head == "stop" ? "+D" : std::string()));
     f.process = rest.substr(0, at);
-    if (f.process != "plant" && f.process != "controller" && f.process != "refgen" && f.process != "monitor" &&
-        f.process != "bridge" && f.process != "relay")
-      fail(text, "a process among plant, controller, refgen, monitor, bridge and relay, got '" + f.process + "'");
+    if (f.process != "plant" && f.process != "controller" && f.process != "refgen" &&
+        f.process != "monitor" && f.process != "bridge" && f.process != "relay")
+      fail(text, "a process among plant, controller, refgen, monitor, bridge and relay, got '" +
+                     f.process + "'");
     when(text, rest.substr(at + 1), f.kind == FaultKind::stop, f);
     return f;
   }
   if (head == "drop" || head == "dup" || head == "reorder") {
-    f.kind = head == "drop" ? FaultKind::drop : head == "dup" ? FaultKind::duplicate : FaultKind::reorder;
+    f.kind = head == "drop"  ? FaultKind::drop
+             : head == "dup" ? FaultKind::duplicate
+                             : FaultKind::reorder;
     const std::vector<std::string> parts = split(rest, ':');
-    if (sep != ':' || parts.size() < 2 || parts.size() > 3) fail(text, head + ":CHANNEL:RATE[:seed=N]");
+    if (sep != ':' || parts.size() < 2 || parts.size() > 3)
+      fail(text, head + ":CHANNEL:RATE[:seed=N]");
     const auto ch = channels().find(parts[0]);
-    if (ch == channels().end()) fail(text, "a channel among position, control and reference, got '" + parts[0] + "'");
+    if (ch == channels().end())
+      fail(text, "a channel among position, control and reference, got '" + parts[0] + "'");
     f.channel = ch->second.first;
     f.process = ch->second.second;
     f.rate = number(text, "the rate", parts[1], "a probability");
@@ -151,7 +168,8 @@ FaultSpec parse_fault(const std::string& text) {
     if (sep != ':' || parts.size() < 2 || parts.size() > 3)
       fail(text, "rogue:control:count=N[:kind=K][@T] or rogue:position:count=N[:kind=K][@T]");
     if (parts[0] != "control" && parts[0] != "position")
-      fail(text, "the channel control (the plant's input) or position (the controller's), got '" + parts[0] + "'");
+      fail(text, "the channel control (the plant's input) or position (the controller's), got '" +
+                     parts[0] + "'");
     f.channel = parts[0] == "control" ? HotChannel::control : HotChannel::position;
     f.count = positive_integer(text, "count", keyed(text, parts[1], "count"));
     // The rogue's --kind (tools/rogue_main.cpp): on control mixed (the default), negative-count or
@@ -164,7 +182,8 @@ FaultSpec parse_fault(const std::string& text) {
           fail(text, "kind mixed, negative-count or future-no-ahead, got '" + kind + "'");
         f.rogue_kind = kind;
       } else {
-        if (kind != "spoof" && kind != "nan") fail(text, "kind spoof or nan on position, got '" + kind + "'");
+        if (kind != "spoof" && kind != "nan")
+          fail(text, "kind spoof or nan on position, got '" + kind + "'");
         f.rogue_kind = kind + "-position";
       }
     }
@@ -184,7 +203,8 @@ FaultSpec parse_fault(const std::string& text) {
     const auto colon = rest.find(':');
     if (sep != '@' || colon == std::string::npos) fail(text, "glitch@T:tracks=N");
     when(text, rest.substr(0, colon), false, f);
-    f.offset = number(text, "tracks", keyed(text, rest.substr(colon + 1), "tracks"), "a number of output units");
+    f.offset = number(text, "tracks", keyed(text, rest.substr(colon + 1), "tracks"),
+                      "a number of output units");
     if (f.offset == 0.0) fail(text, "a non-zero offset for tracks, got 0");
     return f;
   }
@@ -197,37 +217,49 @@ std::vector<FaultSpec> parse_faults(const std::vector<std::string>& texts) {
   return v;
 }
 
-void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool has_bridge, bool has_relay) {
+void check_faults(const std::vector<FaultSpec>& faults, double duration_s, bool has_bridge,
+                  bool has_relay) {
   double rates[kHotChannelCount] = {};
   for (const FaultSpec& f : faults) {
-    const bool timed = f.kind == FaultKind::kill || f.kind == FaultKind::stop || f.kind == FaultKind::rogue ||
-                       f.kind == FaultKind::stuck_sensor || f.kind == FaultKind::glitch;
+    const bool timed = f.kind == FaultKind::kill || f.kind == FaultKind::stop ||
+                       f.kind == FaultKind::rogue || f.kind == FaultKind::stuck_sensor ||
+                       f.kind == FaultKind::glitch;
     if (timed && f.at_s >= duration_s)
       throw FaultSpecError("--fault '" + f.text + "': expected a time before the run's end (" +
-                           std::to_string(duration_s) + " s), got " + std::to_string(f.at_s) + " s");
-    if (f.kind == FaultKind::rogue && f.at_s + 1e-3 * static_cast<double>(f.count) + 0.2 > duration_s)
-      throw FaultSpecError("--fault '" + f.text + "': expected the rogue's messages (one per ms from T) to end 0.2 s "
-                           "before the run does (" + std::to_string(duration_s) + " s)");
+                           std::to_string(duration_s) + " s), got " + std::to_string(f.at_s) +
+                           " s");
+    if (f.kind == FaultKind::rogue &&
+        f.at_s + 1e-3 * static_cast<double>(f.count) + 0.2 > duration_s)
+      throw FaultSpecError("--fault '" + f.text +
+                           "': expected the rogue's messages (one per ms from T) to end 0.2 s "
+                           "before the run does (" +
+                           std::to_string(duration_s) + " s)");
     if (f.process == "bridge" && !has_bridge)
-      throw FaultSpecError("--fault '" + f.text + "': expected a process of this launch: the bridge runs only "
+      throw FaultSpecError("--fault '" + f.text +
+                           "': expected a process of this launch: the bridge runs only "
                            "when the hot channels are on shm");
     if (f.process == "relay" && !has_relay)
-      throw FaultSpecError("--fault '" + f.text + "': expected a process of this launch: the relay runs only in a "
+      throw FaultSpecError("--fault '" + f.text +
+                           "': expected a process of this launch: the relay runs only in a "
                            "split launch (--split)");
-    if (f.kind == FaultKind::drop || f.kind == FaultKind::duplicate || f.kind == FaultKind::reorder) {
+    if (f.kind == FaultKind::drop || f.kind == FaultKind::duplicate ||
+        f.kind == FaultKind::reorder) {
       double& sum = rates[static_cast<int>(f.channel)];
       sum += f.rate;
       if (sum > 1.0 + 1e-12)
-        throw FaultSpecError("--fault '" + f.text + "': expected the drop, dup and reorder rates of channel " +
-                             lcm_channel_name(f.channel) + " to sum to at most 1, got " + std::to_string(sum));
+        throw FaultSpecError(
+            "--fault '" + f.text + "': expected the drop, dup and reorder rates of channel " +
+            lcm_channel_name(f.channel) + " to sum to at most 1, got " + std::to_string(sum));
     }
   }
 }
 
-std::vector<std::string> faults_for(const std::vector<FaultSpec>& faults, const std::string& process) {
+std::vector<std::string> faults_for(const std::vector<FaultSpec>& faults,
+                                    const std::string& process) {
   std::vector<std::string> v;
   for (const FaultSpec& f : faults)
-    if (f.process == process && f.kind != FaultKind::kill && f.kind != FaultKind::stop) v.push_back(f.text);
+    if (f.process == process && f.kind != FaultKind::kill && f.kind != FaultKind::stop)
+      v.push_back(f.text);
   return v;
 }
 

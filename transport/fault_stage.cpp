@@ -11,8 +11,10 @@ namespace hddservo::transport {
 
 namespace {
 
-// The samples a message covers: reference_t's last_seq (bytes 16..23) - seq + 1, clipped to the run.
-int64_t span_of(HotChannel channel, const uint8_t* data, int size, int64_t seq, int64_t run_samples) noexcept {
+// The samples a message covers: reference_t's last_seq (bytes 16..23) - seq + 1, clipped to the
+// run.
+int64_t span_of(HotChannel channel, const uint8_t* data, int size, int64_t seq,
+                int64_t run_samples) noexcept {
   if (channel != HotChannel::reference || size < 24 || seq < 0) return 1;
   const int64_t last = std::min(static_cast<int64_t>(wire_u64(data + 16)), run_samples - 1);
   return last >= seq ? last - seq + 1 : 0;
@@ -22,9 +24,11 @@ int64_t span_of(HotChannel channel, const uint8_t* data, int size, int64_t seq, 
 
 int fault_decision(const ChannelFaultRates& rates, HotChannel channel, int64_t seq) noexcept {
   if (seq < 0 || seq > rates.max_seq) return 0;
-  // One generator per channel and seq (splitmix64 of the seed mixed with the seq times the golden-ratio
-  // increment and the channel): the decision of a sample depends on the seed, the channel and the seq only.
-  const uint64_t mix = static_cast<uint64_t>(seq) * 0x9e3779b97f4a7c15ULL + (static_cast<uint64_t>(channel) << 56);
+  // One generator per channel and seq (splitmix64 of the seed mixed with the seq times the
+  // golden-ratio increment and the channel): the decision of a sample depends on the seed, the
+  // channel and the seq only.
+  const uint64_t mix =
+      static_cast<uint64_t>(seq) * 0x9e3779b97f4a7c15ULL + (static_cast<uint64_t>(channel) << 56);
   Rng rng(rates.seed ^ mix);
   const double u = rng.uniform();
   if (u < rates.drop) return 1;
@@ -33,7 +37,8 @@ int fault_decision(const ChannelFaultRates& rates, HotChannel channel, int64_t s
   return 0;
 }
 
-FaultStage::FaultStage(std::unique_ptr<LoopTransport> inner, HotChannel channel, const ChannelFaultRates& rates)
+FaultStage::FaultStage(std::unique_ptr<LoopTransport> inner, HotChannel channel,
+                       const ChannelFaultRates& rates)
     : inner_(std::move(inner)), channel_(channel), rates_(rates) {}
 
 bool FaultStage::send(const uint8_t* data, int size) noexcept {
@@ -84,20 +89,29 @@ std::string fault_counts_json(const std::string& process, const FaultStage& stag
   const ChannelFaultRates& r = stage.rates();
   const ChannelFaultCounts& c = stage.counts();
   static const char* const names[] = {"position", "control", "reference", "truth"};
-  return nlohmann::json{{"injector", process},       {"channel", names[static_cast<int>(stage.channel())]},
-                        {"drop", r.drop},            {"dup", r.duplicate},
-                        {"reorder", r.reorder},      {"seed", r.seed},
-                        {"max_seq", r.max_seq},      {"messages", c.messages},
-                        {"eligible", c.eligible},    {"dropped", c.dropped},
-                        {"duplicated", c.duplicated}, {"reordered", c.reordered},
-                        {"published", c.published}, {"dropped_samples", c.dropped_samples},
-                        {"duplicated_samples", c.duplicated_samples}, {"reordered_samples", c.reordered_samples}}
+  return nlohmann::json{{"injector", process},
+                        {"channel", names[static_cast<int>(stage.channel())]},
+                        {"drop", r.drop},
+                        {"dup", r.duplicate},
+                        {"reorder", r.reorder},
+                        {"seed", r.seed},
+                        {"max_seq", r.max_seq},
+                        {"messages", c.messages},
+                        {"eligible", c.eligible},
+                        {"dropped", c.dropped},
+                        {"duplicated", c.duplicated},
+                        {"reordered", c.reordered},
+                        {"published", c.published},
+                        {"dropped_samples", c.dropped_samples},
+                        {"duplicated_samples", c.duplicated_samples},
+                        {"reordered_samples", c.reordered_samples}}
       .dump();
 }
 
 std::unique_ptr<LoopTransport> with_channel_faults(std::unique_ptr<LoopTransport> inner,
-                                                   const std::vector<FaultSpec>& faults, HotChannel channel,
-                                                   uint64_t default_seed, int64_t max_seq, int64_t run_samples,
+                                                   const std::vector<FaultSpec>& faults,
+                                                   HotChannel channel, uint64_t default_seed,
+                                                   int64_t max_seq, int64_t run_samples,
                                                    FaultStage*& stage) {
   stage = nullptr;
   ChannelFaultRates rates;
@@ -107,10 +121,14 @@ std::unique_ptr<LoopTransport> with_channel_faults(std::unique_ptr<LoopTransport
   bool any = false, seeded = false;
   for (const FaultSpec& f : faults) {
     if (f.channel != channel) continue;
-    if (f.kind == FaultKind::drop) rates.drop += f.rate;
-    else if (f.kind == FaultKind::duplicate) rates.duplicate += f.rate;
-    else if (f.kind == FaultKind::reorder) rates.reorder += f.rate;
-    else continue;
+    if (f.kind == FaultKind::drop)
+      rates.drop += f.rate;
+    else if (f.kind == FaultKind::duplicate)
+      rates.duplicate += f.rate;
+    else if (f.kind == FaultKind::reorder)
+      rates.reorder += f.rate;
+    else
+      continue;
     any = true;
     if (f.has_seed && !seeded) rates.seed = f.seed, seeded = true;
   }

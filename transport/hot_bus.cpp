@@ -8,8 +8,8 @@ std::string HotBus::fault_counts_json() const {
 
 HotBus make_hot_bus(std::unique_ptr<LoopTransport> inner, const HotBusSpec& spec) {
   FaultStage* stage = nullptr;
-  auto bus = with_channel_faults(std::move(inner), spec.faults, spec.published, spec.seed, spec.max_faulted_seq,
-                                 spec.run_samples, stage);
+  auto bus = with_channel_faults(std::move(inner), spec.faults, spec.published, spec.seed,
+                                 spec.max_faulted_seq, spec.run_samples, stage);
   return HotBus(std::move(bus), stage, spec.process);
 }
 

@@ -1,9 +1,9 @@
 #pragma once
-// LCM transport helpers: the session's URL, a start-up receive check, and allocation-free publish and
-// receive of the fixed-size loop messages.
+// LCM transport helpers: the session's URL, a start-up receive check, and allocation-free publish
+// and receive of the fixed-size loop messages.
 //
-// The network rule: UDP multicast with ttl=0, on loopback, inside the private network namespace that
-// `servo launch` creates. Nothing here ever names another address.
+// The network rule: UDP multicast with ttl=0, on loopback, inside the private network namespace
+// that `servo launch` creates. Nothing here ever names another address.
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
@@ -25,10 +25,12 @@ inline constexpr const char* seek_command = "HDD_SEEK_CMD";
 inline constexpr const char* timing = "HDD_TIMING";
 inline constexpr const char* truth = "HDD_TRUTH";
 inline constexpr const char* event = "HDD_EVENT";
-inline constexpr const char* plant_reset = "HDD_PLANT_RESET";  // seek_command_t from kLauncher: release a retract
-inline constexpr const char* pes_spectrum = "HDD_PES_SPECTRUM";  // monitor output (pes_spectrum_t); not ingested
-// LcmBus's start-up receive check publishes probes (event_t, kind "probe") on probe_prefix + pid; the
-// monitor leaves them out of run.lcmlog (lcm tools could not decode them).
+inline constexpr const char* plant_reset =
+    "HDD_PLANT_RESET";  // seek_command_t from kLauncher: release a retract
+inline constexpr const char* pes_spectrum =
+    "HDD_PES_SPECTRUM";  // monitor output (pes_spectrum_t); not ingested
+// LcmBus's start-up receive check publishes probes (event_t, kind "probe") on probe_prefix + pid;
+// the monitor leaves them out of run.lcmlog (lcm tools could not decode them).
 inline constexpr const char* probe_prefix = "HDD_PROBE_";
 inline bool is_probe(const char* channel_name) {
   return std::strncmp(channel_name, probe_prefix, std::strlen(probe_prefix)) == 0;
@@ -37,22 +39,25 @@ inline bool is_probe(const char* channel_name) {
 
 // Sender ids: common/loop_signals.hpp (SenderId).
 
-// recv_buf_size: a 2 MiB socket buffer (the kernel caps it at net.core.rmem_max) holds about 100 ms of
-// the loop's traffic, so a receiver descheduled for a few milliseconds does not drop packets.
+// recv_buf_size: a 2 MiB socket buffer (the kernel caps it at net.core.rmem_max) holds about 100 ms
+// of the loop's traffic, so a receiver descheduled for a few milliseconds does not drop packets.
 // LCM queues at most 30 undelivered messages per subscription by default and silently drops the
 // rest; every subscription here gets this bound instead (about 2 s of the loop's traffic).
 inline constexpr int kSubscriptionQueue = 10000;
 
-inline constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152";
+inline constexpr const char* kDefaultLcmUrl =
+    "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152";
 
 // HDDSERVO_LCM_URL if set, else the default (ttl=0). Refuses a udpm URL with a ttl other than 0.
 std::string lcm_url();
 
-// The observation bus of a shared-memory launch: the bridge republishes the hot channels and the control
-// bus there, for lcm-spy and any LCM tool. A port of its own, so that the full-rate stream does not reach
-// the sockets of the monitor, the launcher and the processes on the control bus (every socket in a
-// multicast group receives every packet). HDDSERVO_OBSERVE_URL overrides it (ttl=0 required).
-inline constexpr const char* kDefaultObservationUrl = "udpm://239.255.76.67:7668?ttl=0&recv_buf_size=2097152";
+// The observation bus of a shared-memory launch: the bridge republishes the hot channels and the
+// control bus there, for lcm-spy and any LCM tool. A port of its own, so that the full-rate stream
+// does not reach the sockets of the monitor, the launcher and the processes on the control bus
+// (every socket in a multicast group receives every packet). HDDSERVO_OBSERVE_URL overrides it
+// (ttl=0 required).
+inline constexpr const char* kDefaultObservationUrl =
+    "udpm://239.255.76.67:7668?ttl=0&recv_buf_size=2097152";
 std::string observation_url();
 
 class TransportError : public std::runtime_error {
@@ -62,12 +67,14 @@ class TransportError : public std::runtime_error {
 
 class LcmBus {
  public:
-  // Creates the LCM instance and checks that it can receive its own multicast; throws TransportError
-  // with what to do otherwise (the usual cause: no multicast route on lo).
+  // Creates the LCM instance and checks that it can receive its own multicast; throws
+  // TransportError with what to do otherwise (the usual cause: no multicast route on lo).
   enum class Use { send_and_receive, send_only };
-  // A send-only bus skips the receive check: subscribing would start LCM's receive thread, which reads
-  // every packet on the group, and every socket in the group costs each sender one more loopback copy.
-  explicit LcmBus(const std::string& process, const std::string& url = lcm_url(), Use use = Use::send_and_receive);
+  // A send-only bus skips the receive check: subscribing would start LCM's receive thread, which
+  // reads every packet on the group, and every socket in the group costs each sender one more
+  // loopback copy.
+  explicit LcmBus(const std::string& process, const std::string& url = lcm_url(),
+                  Use use = Use::send_and_receive);
   LcmBus(const std::string& process, Use use) : LcmBus(process, lcm_url(), use) {}
 
   lcm::LCM& lcm() { return lcm_; }
@@ -98,7 +105,8 @@ class LcmBus {
 template <typename Msg, typename Handler>
 class TypedSubscription {
  public:
-  TypedSubscription(LcmBus& bus, const char* channel_name, Handler handler) : handler_(std::move(handler)) {
+  TypedSubscription(LcmBus& bus, const char* channel_name, Handler handler)
+      : handler_(std::move(handler)) {
     transport::reserve_arrays(msg_);
     sub_ = lcm_subscribe(bus.raw(), channel_name, &TypedSubscription::dispatch, this);
     lcm_subscription_set_queue_capacity(sub_, kSubscriptionQueue);

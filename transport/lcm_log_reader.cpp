@@ -22,7 +22,8 @@ uint64_t be(const uint8_t* p, int bytes) noexcept {
 
 LcmLogReader::LcmLogReader(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
+  if (fd < 0)
+    throw std::runtime_error(path + ": cannot read the LCM log (" + std::strerror(errno) + ")");
   struct stat st {};
   if (::fstat(fd, &st) != 0) {
     const int err = errno;
@@ -52,8 +53,10 @@ bool LcmLogReader::sync_at(size_t at) const noexcept {
   return at + 4 <= size_ && be(bytes_ + at, 4) == kSyncWord;
 }
 
-LcmLogReader::Frame LcmLogReader::frame_at(size_t at, LogEventView* event, size_t* end) const noexcept {
-  // The bytes left from `at` that exist, compared with the sync word's: a cut-off start is past_end.
+LcmLogReader::Frame LcmLogReader::frame_at(size_t at, LogEventView* event,
+                                           size_t* end) const noexcept {
+  // The bytes left from `at` that exist, compared with the sync word's: a cut-off start is
+  // past_end.
   const size_t left = size_ - at;
   if (left < 4) {
     for (size_t i = 0; i < left; ++i)
@@ -66,28 +69,34 @@ LcmLogReader::Frame LcmLogReader::frame_at(size_t at, LogEventView* event, size_
   const auto channel_bytes = static_cast<int32_t>(be(h + 20, 4));
   const auto data_bytes = static_cast<int32_t>(be(h + 24, 4));
   if (channel_bytes < 1 || channel_bytes > kMaxChannelBytes || data_bytes < 0) return Frame::bad;
-  const size_t frame = kHeaderBytes + static_cast<size_t>(channel_bytes) + static_cast<size_t>(data_bytes);
+  const size_t frame =
+      kHeaderBytes + static_cast<size_t>(channel_bytes) + static_cast<size_t>(data_bytes);
   if (frame > left) {
     // Past the end: a log cut there (the channel, as far as it goes, must still look like one).
-    for (size_t i = kHeaderBytes; i < left && i < kHeaderBytes + static_cast<size_t>(channel_bytes); ++i)
+    for (size_t i = kHeaderBytes; i < left && i < kHeaderBytes + static_cast<size_t>(channel_bytes);
+         ++i)
       if (h[i] < 0x20 || h[i] > 0x7e) return Frame::bad;
     return Frame::past_end;
   }
   for (int32_t i = 0; i < channel_bytes; ++i)
-    if (h[kHeaderBytes + static_cast<size_t>(i)] < 0x20 || h[kHeaderBytes + static_cast<size_t>(i)] > 0x7e) return Frame::bad;
-  // The next event (or the end of the file) must follow: a data length too small or too large by any
-  // amount lands elsewhere.
+    if (h[kHeaderBytes + static_cast<size_t>(i)] < 0x20 ||
+        h[kHeaderBytes + static_cast<size_t>(i)] > 0x7e)
+      return Frame::bad;
+  // The next event (or the end of the file) must follow: a data length too small or too large by
+  // any amount lands elsewhere.
   const size_t next = at + frame;
   bool followed = true;
   if (next < size_) {
     const size_t rest = size_ - next;
-    if (rest >= 4 ? !sync_at(next) : be(bytes_ + next, static_cast<int>(rest)) != (kSyncWord >> (32 - 8 * rest)))
+    if (rest >= 4 ? !sync_at(next)
+                  : be(bytes_ + next, static_cast<int>(rest)) != (kSyncWord >> (32 - 8 * rest)))
       followed = false;
   }
   if (event) {
     event->eventnum = static_cast<int64_t>(be(h + 4, 8));
     event->timestamp_us = static_cast<int64_t>(be(h + 12, 8));
-    event->channel = std::string_view(reinterpret_cast<const char*>(h + kHeaderBytes), static_cast<size_t>(channel_bytes));
+    event->channel = std::string_view(reinterpret_cast<const char*>(h + kHeaderBytes),
+                                      static_cast<size_t>(channel_bytes));
     event->data = h + kHeaderBytes + channel_bytes;
     event->size = data_bytes;
   }
@@ -118,13 +127,14 @@ bool LcmLogReader::next(LogEventView& event) noexcept {
     // Resynchronise: the next place a whole event starts.
     const size_t q = next_whole(at_);
     if (f == Frame::unfollowed && q >= end) {
-      // No event starts inside this one: its length holds, and what follows it is corrupt (counted on
-      // the next call, which starts there).
+      // No event starts inside this one: its length holds, and what follows it is corrupt (counted
+      // on the next call, which starts there).
       at_ = end;
       return true;
     }
     if (q >= size_) {  // nothing whole after at_: a cut-off last event, or corrupt bytes to the end
-      if (f == Frame::past_end) truncated_bytes_ += static_cast<int64_t>(size_ - at_);
+      if (f == Frame::past_end)
+        truncated_bytes_ += static_cast<int64_t>(size_ - at_);
       else {
         corrupt_bytes_ += static_cast<int64_t>(size_ - at_);
         ++corrupt_runs_;

@@ -12,37 +12,39 @@
 #include <stdexcept>
 
 #include "hddservo/control_t.hpp"
+#include "hddservo/event_t.hpp"
+#include "hddservo/loop_timing_t.hpp"
 #include "hddservo/pes_spectrum_t.hpp"
+#include "hddservo/plant_truth_t.hpp"
+#include "hddservo/position_t.hpp"
+#include "hddservo/reference_t.hpp"
 #include "monitor/spectrum.hpp"
 #include "transport/lcm_log_reader.hpp"
 #include "transport/process.hpp"
 #include "transport/translators.hpp"
-#include "hddservo/event_t.hpp"
-#include "hddservo/loop_timing_t.hpp"
-#include "hddservo/plant_truth_t.hpp"
-#include "hddservo/position_t.hpp"
-#include "hddservo/reference_t.hpp"
 
 namespace hddservo::monitor {
 
 void RunEvents::add(const EventRecord& e) {
   list.push_back(e);
   if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
-  if (e.sender_id == kPlant && e.kind == "safety") safety = nlohmann::json::parse(e.text, nullptr, false);
+  if (e.sender_id == kPlant && e.kind == "safety")
+    safety = nlohmann::json::parse(e.text, nullptr, false);
 }
 
 nlohmann::json RunEvents::to_json() const {
   nlohmann::json ev = nlohmann::json::array();
   for (const auto& e : list)
-    if (e.kind != "run_info") ev.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
+    if (e.kind != "run_info")
+      ev.push_back({{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
   return ev;
 }
 
 namespace {
 
-// One message into the builder. Each is decoded into a fresh message (transport::decode_checked: its
-// counts and string lengths walked before LCM's decoder sees them), so its classification depends on it
-// alone.
+// One message into the builder. Each is decoded into a fresh message (transport::decode_checked:
+// its counts and string lengths walked before LCM's decoder sees them), so its classification
+// depends on it alone.
 bool ingest_one(TraceBuilder& b, const std::string& ch, const void* data, int size,
                 const std::function<void(const EventRecord&)>& on_event) {
   auto decode = [&](auto& msg) { return transport::decode_checked(msg, data, size); };
@@ -57,18 +59,22 @@ bool ingest_one(TraceBuilder& b, const std::string& ch, const void* data, int si
     hddservo::plant_truth_t m{};
     if (!decode(m)) return b.on_unknown(), false;
     if (!b.launch_key_ok(static_cast<uint64_t>(m.launch_key))) return true;
-    // A batch whose seq + 25 would overflow (no sender makes one) is one bad value: seq + i below must not.
+    // A batch whose seq + 25 would overflow (no sender makes one) is one bad value: seq + i below
+    // must not.
     if (m.seq < 0 || m.seq > std::numeric_limits<int64_t>::max() - 25) {
       b.on_truth(-1, 0.0, 0.0, 0.0, 0.0, false);
       return true;
     }
     for (int i = 0; i < std::clamp<int>(m.n, 0, 25); ++i) {
-      const bool taken = b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i], m.output_disturbance[i],
-                                    m.control_missed[i] != 0, m.measured_position[i]);
-      // The control answering the sample before this one, as the plant had it (plant_truth_t.answered).
+      const bool taken =
+          b.on_truth(m.seq + i, m.true_position[i], m.velocity[i], m.applied_u[i],
+                     m.output_disturbance[i], m.control_missed[i] != 0, m.measured_position[i]);
+      // The control answering the sample before this one, as the plant had it
+      // (plant_truth_t.answered).
       const int64_t answered_seq = i == 0 ? m.previous_seq : m.seq + i - 1;
       if (taken && m.answered[i] != 0 && answered_seq >= 0 && answered_seq < m.seq + i)
-        b.on_control_from_truth(answered_seq, m.answer_u0[i], m.answer_reference[i], m.answer_mode[i], m.answer_saturated[i] != 0);
+        b.on_control_from_truth(answered_seq, m.answer_u0[i], m.answer_reference[i],
+                                m.answer_mode[i], m.answer_saturated[i] != 0);
     }
   } else if (ch == channel::control) {
     hddservo::control_t m{};
@@ -83,7 +89,8 @@ bool ingest_one(TraceBuilder& b, const std::string& ch, const void* data, int si
     if (!b.launch_key_ok(static_cast<uint64_t>(m.launch_key))) return true;
     ReferenceRun r;
     transport::from_message(m, r);
-    b.on_reference_run(r.seq, r.last_seq, r.ref.position, r.ref.target, r.ref.feedforward, r.ref.seeking, r.ref.seek_id);
+    b.on_reference_run(r.seq, r.last_seq, r.ref.position, r.ref.target, r.ref.feedforward,
+                       r.ref.seeking, r.ref.seek_id);
   } else if (ch == channel::timing) {
     hddservo::loop_timing_t m{};
     if (!decode(m)) return b.on_unknown(), false;
@@ -129,12 +136,15 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   }
 }
 
-LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder, std::function<void(const EventRecord&)> on_event,
+LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder,
+                       std::function<void(const EventRecord&)> on_event,
                        const std::string& log_path, const std::string& lcm_channels)
     : bus_(bus), builder_(builder), on_event_(std::move(on_event)), log_path_(log_path) {
   if (!log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(log_path, "w");
-    if (!log_->good()) throw std::runtime_error(log_path + ": cannot write the LCM log (" + std::strerror(errno) + ")");
+    if (!log_->good())
+      throw std::runtime_error(log_path + ": cannot write the LCM log (" + std::strerror(errno) +
+                               ")");
   }
   sub_ = lcm_subscribe(bus_.raw(), lcm_channels.c_str(), &LiveIngest::dispatch, this);
   lcm_subscription_set_queue_capacity(sub_, kSubscriptionQueue);
@@ -146,11 +156,13 @@ LiveIngest::~LiveIngest() {
 }
 
 void LiveIngest::dispatch(const lcm_recv_buf_t* rbuf, const char* ch, void* self_ptr) {
-  static_cast<LiveIngest*>(self_ptr)->on_message(ch, rbuf->data, static_cast<int>(rbuf->data_size), rbuf->recv_utime);
+  static_cast<LiveIngest*>(self_ptr)->on_message(ch, rbuf->data, static_cast<int>(rbuf->data_size),
+                                                 rbuf->recv_utime);
 }
 
 void LiveIngest::on_message(const char* ch, const void* data, int size, int64_t recv_utime) {
-  if (channel::is_probe(ch)) return;  // start-up probes: not the run's traffic, and no decodable type
+  if (channel::is_probe(ch))
+    return;  // start-up probes: not the run's traffic, and no decodable type
   if (log_) {
     lcm::LogEvent e;
     e.eventnum = logged_++;
@@ -170,10 +182,10 @@ void LiveIngest::on_message(const char* ch, const void* data, int size, int64_t 
 }
 
 void LiveIngest::log_failed(const char* what, int err) {
-  // What reached the file: the stream's position less what is still in its buffer is not known to the
-  // byte, so the count is of whole messages handed to it before the failure.
-  log_error_ = log_path_ + ": cannot " + what + " (" + std::strerror(err != 0 ? err : EIO) + ") after " +
-               std::to_string(logged_) + " messages: the log is incomplete";
+  // What reached the file: the stream's position less what is still in its buffer is not known to
+  // the byte, so the count is of whole messages handed to it before the failure.
+  log_error_ = log_path_ + ": cannot " + what + " (" + std::strerror(err != 0 ? err : EIO) +
+               ") after " + std::to_string(logged_) + " messages: the log is incomplete";
   log_.reset();
 }
 
@@ -188,10 +200,11 @@ void LiveIngest::close_log() {
 }
 
 void LiveIngest::pace_writeback() {
-  // Written back in 4 MB pieces as the log grows, not in the kernel's own bursts: left to itself, the kernel
-  // writes a 10 kHz run's dirty pages out every 30 s (dirty_expire), 100 MB at a time, and each burst stalls
-  // the refgen for 5 to 67 ms (a 10-minute soak: reference gaps every 30.7 s). The piece before
-  // the last is waited for and dropped from the page cache, so a long run does not fill memory either.
+  // Written back in 4 MB pieces as the log grows, not in the kernel's own bursts: left to itself,
+  // the kernel writes a 10 kHz run's dirty pages out every 30 s (dirty_expire), 100 MB at a time,
+  // and each burst stalls the refgen for 5 to 67 ms (a 10-minute soak: reference gaps every 30.7
+  // s). The piece before the last is waited for and dropped from the page cache, so a long run does
+  // not fill memory either.
   constexpr off_t kPiece = off_t{4} << 20;
   FILE* f = log_->getFilePtr();
   const off_t written = ftello(f);
@@ -200,8 +213,9 @@ void LiveIngest::pace_writeback() {
   const int fd = fileno(f);
   (void)sync_file_range(fd, synced_, written - synced_, SYNC_FILE_RANGE_WRITE);
   if (synced_ > 0) {
-    (void)sync_file_range(fd, dropped_, synced_ - dropped_,
-                          SYNC_FILE_RANGE_WAIT_BEFORE | SYNC_FILE_RANGE_WRITE | SYNC_FILE_RANGE_WAIT_AFTER);
+    (void)sync_file_range(
+        fd, dropped_, synced_ - dropped_,
+        SYNC_FILE_RANGE_WAIT_BEFORE | SYNC_FILE_RANGE_WRITE | SYNC_FILE_RANGE_WAIT_AFTER);
     (void)posix_fadvise(fd, dropped_, synced_ - dropped_, POSIX_FADV_DONTNEED);
     dropped_ = synced_;
   }
@@ -254,7 +268,8 @@ LogReplay replay_log(transport::LcmLogReader& log, TraceBuilder& builder) {
       continue;
     }
     channel_name.assign(e.channel);
-    ingest(builder, channel_name, e.data, e.size, [&](const EventRecord& ev) { r.events.push_back(ev); });
+    ingest(builder, channel_name, e.data, e.size,
+           [&](const EventRecord& ev) { r.events.push_back(ev); });
   }
   r.corrupt_bytes = log.corrupt_bytes();
   r.corrupt_runs = log.corrupt_runs();
@@ -273,11 +288,13 @@ nlohmann::json find_run_info(const std::string& path) {
       try {
         return nlohmann::json::parse(m.text);
       } catch (const nlohmann::json::exception& ex) {
-        throw std::runtime_error(path + ": the run_info event does not hold valid JSON: " + ex.what());
+        throw std::runtime_error(path +
+                                 ": the run_info event does not hold valid JSON: " + ex.what());
       }
     }
   }
-  throw std::runtime_error(path + ": no run_info event in the log (was it written by servo launch?)");
+  throw std::runtime_error(path +
+                           ": no run_info event in the log (was it written by servo launch?)");
 }
 
 }  // namespace hddservo::monitor

@@ -38,7 +38,8 @@ sockaddr ipv4(const char* dotted) {
 
 void enter_private_loopback_namespace() {
   if (unshare(CLONE_NEWNET) != 0) fail("unshare(CLONE_NEWNET)");
-  const int s = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);  // a control socket for the ioctls, in the new namespace
+  const int s = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC,
+                       0);  // a control socket for the ioctls, in the new namespace
   if (s < 0) fail("socket");
   struct Closer {
     int fd;
@@ -56,7 +57,8 @@ void enter_private_loopback_namespace() {
   route.rt_flags = RTF_UP;
   char device[] = "lo";
   route.rt_dev = device;
-  if (ioctl(s, SIOCADDRT, &route) != 0 && errno != EEXIST) fail("routing 224.0.0.0/4 to lo (SIOCADDRT)");
+  if (ioctl(s, SIOCADDRT, &route) != 0 && errno != EEXIST)
+    fail("routing 224.0.0.0/4 to lo (SIOCADDRT)");
 }
 
 std::string network_namespace_of(pid_t pid) {

@@ -54,7 +54,8 @@ int run_process(const char* process, const std::function<int()>& body) {
   }
 }
 
-RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt, bool spinner) {
+RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt,
+                                bool spinner) {
   RtRequest r;
   r.priority = allow_rt && !spinner ? priority : 0;
   r.spinner = allow_rt && spinner;

@@ -6,8 +6,8 @@
 #include <functional>
 #include <string>
 
-#include "transport/lcm_bus.hpp"
 #include "common/rt_loop.hpp"
+#include "transport/lcm_bus.hpp"
 
 namespace hddservo {
 
@@ -21,12 +21,14 @@ void die_with_parent();
 void publish_event(LcmBus& bus, int32_t sender, const std::string& process, const std::string& kind,
                    const std::string& text, int64_t seq = -1, int64_t ref_id = 0);
 
-// The shared frame of a process main: installs the stop handlers, ties the process to its parent, runs
-// `body` and returns its exit code; an exception is printed as "process: what" and exits 2.
+// The shared frame of a process main: installs the stop handlers, ties the process to its parent,
+// runs `body` and returns its exit code; an exception is printed as "process: what" and exits 2.
 int run_process(const char* process, const std::function<int()>& body);
 
-// Enters real time as configured and prints the banner to stderr when it did not take effect. spinner:
-// a loop that polls its clock (RtRequest::spinner: SCHED_OTHER at nice -20 on `cpu`, priority unused).
-RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt, bool spinner = false);
+// Enters real time as configured and prints the banner to stderr when it did not take effect.
+// spinner: a loop that polls its clock (RtRequest::spinner: SCHED_OTHER at nice -20 on `cpu`,
+// priority unused).
+RtStatus enter_realtime_or_warn(const std::string& process, int priority, int cpu, bool allow_rt,
+                                bool spinner = false);
 
 }  // namespace hddservo

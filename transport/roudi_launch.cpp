@@ -44,9 +44,9 @@ RoudiNamespace start_roudi(const std::string& out_dir) {
     f << roudi_config_toml();
     if (!f) throw std::runtime_error("cannot write " + config);
   }
-  // The shell reads the config before it mounts the private /tmp over a folder the config may be in,
-  // then execs RouDi in place (same pid: the launcher's handle on the namespaces). Monitoring is off: the
-  // launcher, not RouDi, watches the processes, and RouDi must never kill one.
+  // The shell reads the config before it mounts the private /tmp over a folder the config may be
+  // in, then execs RouDi in place (same pid: the launcher's handle on the namespaces). Monitoring
+  // is off: the launcher, not RouDi, watches the processes, and RouDi must never kill one.
   const char* script =
       "set -e; cfg=$(cat \"$1\"); "
       "mount -t tmpfs -o size=256m,mode=1777 hddservo_shm /dev/shm; "
@@ -61,8 +61,9 @@ RoudiNamespace start_roudi(const std::string& out_dir) {
       dup2(fileno(f), STDOUT_FILENO);
       dup2(fileno(f), STDERR_FILENO);
     }
-    std::vector<const char*> args{"unshare", "--ipc", "--mount", "--propagation", "private", "--", "sh", "-c", script,
-                                  "roudi", config.c_str(), nullptr};
+    std::vector<const char*> args{"unshare", "--ipc", "--mount",      "--propagation",
+                                  "private", "--",    "sh",           "-c",
+                                  script,    "roudi", config.c_str(), nullptr};
     execvp(args[0], const_cast<char* const*>(args.data()));
     std::fprintf(stderr, "cannot start unshare/iox-roudi: %s\n", std::strerror(errno));
     _exit(127);
@@ -70,7 +71,8 @@ RoudiNamespace start_roudi(const std::string& out_dir) {
   return {pid};
 }
 
-bool wait_roudi_ready(const RoudiNamespace& roudi, double timeout_s, const std::function<bool()>& died) {
+bool wait_roudi_ready(const RoudiNamespace& roudi, double timeout_s,
+                      const std::function<bool()>& died) {
   // /proc/PID/root resolves paths in that process's mount namespace.
   const std::string socket = "/proc/" + std::to_string(roudi.pid) + "/root/tmp/roudi";
   const int64_t until = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);

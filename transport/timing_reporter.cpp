@@ -20,8 +20,13 @@ void LoopCounters::store(const Snapshot& s) noexcept {
   allocations.store(alloc_counter::this_thread_count(), r);
 }
 
-TimingReporter::TimingReporter(std::string process, int32_t sender_id, int64_t period_ns, bool realtime, int32_t bin_ns)
-    : process_(std::move(process)), sender_id_(sender_id), period_ns_(period_ns), realtime_(realtime), wake_(bin_ns),
+TimingReporter::TimingReporter(std::string process, int32_t sender_id, int64_t period_ns,
+                               bool realtime, int32_t bin_ns)
+    : process_(std::move(process)),
+      sender_id_(sender_id),
+      period_ns_(period_ns),
+      realtime_(realtime),
+      wake_(bin_ns),
       exec_(bin_ns) {}
 
 TimingReporter::~TimingReporter() { stop(); }
@@ -70,7 +75,8 @@ void TimingReporter::start(LcmBus& bus, int interval_ms) {
   thread_ = std::thread([this, interval_ms] {
     (void)leave_loop_cpu_and_priority();  // not part of the loop (common/rt_loop.hpp says why)
     while (running_.load()) {
-      for (int i = 0; i < interval_ms / 10 && running_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      for (int i = 0; i < interval_ms / 10 && running_.load(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
       publish_report(*bus_);
     }
   });

@@ -32,10 +32,11 @@ void to_message(const ControlAnswer& s, hddservo::control_t& m) noexcept {
   m.launch_key = static_cast<int64_t>(s.launch_key);
   m.n_u = static_cast<int8_t>(o.n_u);
   for (int i = 0; i < kMaxSubsteps; ++i) m.u[i] = i < o.n_u ? o.u[i] : 0.0;
-  // Only the predictions the law made go out (lean on the hot path); a size outside the protocol's is
-  // sent as none, so nothing is read outside o.u_ahead. m.u_ahead has kMaxAheadValues reserved
+  // Only the predictions the law made go out (lean on the hot path); a size outside the protocol's
+  // is sent as none, so nothing is read outside o.u_ahead. m.u_ahead has kMaxAheadValues reserved
   // (reserve_arrays), so the resize does not allocate.
-  const bool sizes_ok = o.n_u >= 1 && o.n_u <= kMaxSubsteps && o.n_ahead >= 0 && o.n_ahead <= kMaxAhead;
+  const bool sizes_ok =
+      o.n_u >= 1 && o.n_u <= kMaxSubsteps && o.n_ahead >= 0 && o.n_ahead <= kMaxAhead;
   const int n_ahead = sizes_ok ? o.n_ahead : 0;
   m.n_ahead = static_cast<int8_t>(n_ahead);
   m.n_ahead_values = static_cast<int16_t>(n_ahead * o.n_u);
@@ -57,15 +58,17 @@ void from_message(const hddservo::control_t& m, ControlAnswer& s) noexcept {
   s.launch_key = static_cast<uint64_t>(m.launch_key);
   o.n_u = m.n_u;
   std::copy(std::begin(m.u), std::end(m.u), o.u);
-  // u_ahead holds n_ahead predictions of n_u sub-samples each. Sizes that disagree are passed on as an
-  // n_ahead the node refuses (bad_size), and nothing is read outside either array.
-  const bool sizes_ok = m.n_u >= 1 && m.n_u <= kMaxSubsteps && m.n_ahead >= 0 && m.n_ahead <= kMaxAhead &&
-                        m.n_ahead_values == m.n_ahead * m.n_u &&
+  // u_ahead holds n_ahead predictions of n_u sub-samples each. Sizes that disagree are passed on as
+  // an n_ahead the node refuses (bad_size), and nothing is read outside either array.
+  const bool sizes_ok = m.n_u >= 1 && m.n_u <= kMaxSubsteps && m.n_ahead >= 0 &&
+                        m.n_ahead <= kMaxAhead && m.n_ahead_values == m.n_ahead * m.n_u &&
                         m.u_ahead.size() == static_cast<size_t>(m.n_ahead_values);
   o.n_ahead = sizes_ok ? m.n_ahead : (m.n_ahead >= 0 && m.n_ahead <= kMaxAhead ? -1 : m.n_ahead);
   for (int h = 0; h < kMaxAhead; ++h)
     for (int i = 0; i < kMaxSubsteps; ++i)
-      o.u_ahead[h][i] = sizes_ok && h < m.n_ahead && i < m.n_u ? m.u_ahead[static_cast<size_t>(h * m.n_u + i)] : 0.0;
+      o.u_ahead[h][i] = sizes_ok && h < m.n_ahead && i < m.n_u
+                            ? m.u_ahead[static_cast<size_t>(h * m.n_u + i)]
+                            : 0.0;
   o.mode = static_cast<LawMode>(m.mode);
   o.saturated = m.saturated != 0;
   s.reference = m.reference;
@@ -117,8 +120,9 @@ void from_message(const hddservo::seek_command_t& m, SeekRequest& s) noexcept {
   s.target = m.target;
 }
 
-hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& s, double measured_position,
-                                           int64_t previous_seq, const ControlAnswer* answer) noexcept {
+hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& s,
+                                           double measured_position, int64_t previous_seq,
+                                           const ControlAnswer* answer) noexcept {
   hddservo::plant_truth_t* done = nullptr;
   if (msg_.n > 0 && (msg_.n == kBatch || msg_.seq + msg_.n != k)) done = flush();
   if (msg_.n == 0) {
@@ -137,7 +141,8 @@ hddservo::plant_truth_t* TruthBatcher::add(int64_t k, const plant::PlantSample& 
   msg_.answered[i] = answer != nullptr ? 1 : 0;
   msg_.answer_u0[i] = answer != nullptr ? answer->out.u[0] : 0.0;
   msg_.answer_reference[i] = answer != nullptr ? answer->reference : 0.0;
-  msg_.answer_mode[i] = static_cast<int8_t>(answer != nullptr ? static_cast<int>(answer->out.mode) : 0);
+  msg_.answer_mode[i] =
+      static_cast<int8_t>(answer != nullptr ? static_cast<int>(answer->out.mode) : 0);
   msg_.answer_saturated[i] = answer != nullptr && answer->out.saturated ? 1 : 0;
   return done;
 }

@@ -2,9 +2,10 @@
 // Message <-> signal translators, written once: every process main, the lockstep-over-LCM path, the
 // monitor's ingest and `servo replay` convert LCM messages (lcmtypes/) to the neutral loop signals
 // (common/loop_signals.hpp) and back here and nowhere else. They only copy: validation (sender, seq
-// window, finiteness, sizes) is the receiving node's rule. A size field outside its array's bounds is
-// passed through unchanged so that the node refuses and counts it; the arrays are copied whole, so a bad
-// size never reads or writes outside them. Real-time safe: no allocation for the fixed-size types.
+// window, finiteness, sizes) is the receiving node's rule. A size field outside its array's bounds
+// is passed through unchanged so that the node refuses and counts it; the arrays are copied whole,
+// so a bad size never reads or writes outside them. Real-time safe: no allocation for the
+// fixed-size types.
 #include <atomic>
 #include <functional>
 
@@ -34,14 +35,15 @@ void to_message(const SeekRequest& s, hddservo::seek_command_t& m) noexcept;
 void from_message(const hddservo::seek_command_t& m, SeekRequest& s) noexcept;
 
 // Subscribes to `channel` for messages of type Msg and hands each one, translated, to `on_signal`
-// (called on the thread that handles the bus; the signal is a preallocated member, nothing allocates).
-// A message that is not a Msg is counted in `wrong_type`.
+// (called on the thread that handles the bus; the signal is a preallocated member, nothing
+// allocates). A message that is not a Msg is counted in `wrong_type`.
 template <typename Msg, typename Signal>
 class SignalSubscription {
  public:
   SignalSubscription(LcmBus& bus, const char* channel, std::atomic<int64_t>& wrong_type,
                      std::function<void(const Signal&)> on_signal)
-      : wrong_type_(wrong_type), on_signal_(std::move(on_signal)),
+      : wrong_type_(wrong_type),
+        on_signal_(std::move(on_signal)),
         sub_(bus, channel, [this](const Msg* m, const char*, int64_t) {
           if (m == nullptr) return void(wrong_type_.fetch_add(1, std::memory_order_relaxed));
           from_message(*m, signal_);
@@ -56,8 +58,8 @@ class SignalSubscription {
 };
 
 // A typed subscription on a hot channel: decodes into a preallocated message (its arrays reserved),
-// translates into the node's signal (transport/translators.hpp's from_message) and hands it on; bytes that
-// are not a Msg count in `wrong_type`.
+// translates into the node's signal (transport/translators.hpp's from_message) and hands it on;
+// bytes that are not a Msg count in `wrong_type`.
 template <typename Msg, typename Signal>
 class HotSubscription {
  public:
@@ -86,8 +88,8 @@ class HotSubscription {
   Signal signal_{};
 };
 
-// The plant's truth goes out in batches of consecutive samples (plant_truth_t holds 25): nothing in the
-// loop waits for it, and one message per sample would double the loopback traffic.
+// The plant's truth goes out in batches of consecutive samples (plant_truth_t holds 25): nothing in
+// the loop waits for it, and one message per sample would double the loopback traffic.
 class TruthBatcher {
  public:
   static constexpr int kBatch = 25;
@@ -95,12 +97,13 @@ class TruthBatcher {
     msg_.sender_id = sender_id;
     msg_.launch_key = static_cast<int64_t>(launch_key);
   }
-  // Adds sample k, with the measured position that went out for it in position_t (after the sensor's
-  // fault stage), the sample published before it (-1: none) and the control answering that one if it had
-  // come by k's tick (nullptr: a deadline miss). When the batch was full, or k does not follow it (a
-  // skipped sample starts a new batch), the finished batch is returned first to be published; else nullptr.
-  hddservo::plant_truth_t* add(int64_t k, const plant::PlantSample& s, double measured_position, int64_t previous_seq,
-                               const ControlAnswer* answer) noexcept;
+  // Adds sample k, with the measured position that went out for it in position_t (after the
+  // sensor's fault stage), the sample published before it (-1: none) and the control answering that
+  // one if it had come by k's tick (nullptr: a deadline miss). When the batch was full, or k does
+  // not follow it (a skipped sample starts a new batch), the finished batch is returned first to be
+  // published; else nullptr.
+  hddservo::plant_truth_t* add(int64_t k, const plant::PlantSample& s, double measured_position,
+                               int64_t previous_seq, const ControlAnswer* answer) noexcept;
   // The partial batch at the end of a run (nullptr when empty); publish it, then it is empty.
   hddservo::plant_truth_t* flush() noexcept;
   hddservo::plant_truth_t& message() noexcept { return msg_; }

@@ -1,12 +1,14 @@
-// PD/lead (controller/pd_lead.hpp) as a law plugin (controller/law_plugin_api.hpp): the same recursion and
-// the same control-ahead predictions, written with the same operations in the same order, so that
-// `law: plugin` with this library equals `law: pd_lead` bit for bit (tests/scenario/law_plugin_test.cpp).
+// PD/lead (controller/pd_lead.hpp) as a law plugin (controller/law_plugin_api.hpp): the same
+// recursion and the same control-ahead predictions, written with the same operations in the same
+// order, so that `law: plugin` with this library equals `law: pd_lead` bit for bit
+// (tests/scenario/law_plugin_test.cpp).
 //
-//   e_k = r_k - y_k,  d_k = a d_{k-1} + (1 - a)(e_k - e_{k-1}) / T,  a = exp(-2 pi f_d T),  i_k = i_{k-1} + T e_k
-//   u_k = u_ff,k + kp e_k + kd d_k + ki i_k                                               [input unit]
-// Gains: params kp, kd, or bandwidth_hz, damping, acceleration_constant (kp = w_c^2 / K, kd = 2 zeta w_c / K).
-// Predictions: a current estimator on the plant's rigid body (Context::acceleration_constant a), double pole
-// at observer_pole p: l1 = 1 - p^2, l2 = (1 - p)^2 / T; predict pos += T vel + (T^2 a / 2) u, vel += T a u.
+//   e_k = r_k - y_k,  d_k = a d_{k-1} + (1 - a)(e_k - e_{k-1}) / T,  a = exp(-2 pi f_d T),  i_k =
+//   i_{k-1} + T e_k u_k = u_ff,k + kp e_k + kd d_k + ki i_k [input unit]
+// Gains: params kp, kd, or bandwidth_hz, damping, acceleration_constant (kp = w_c^2 / K, kd = 2
+// zeta w_c / K). Predictions: a current estimator on the plant's rigid body
+// (Context::acceleration_constant a), double pole at observer_pole p: l1 = 1 - p^2, l2 = (1 - p)^2
+// / T; predict pos += T vel + (T^2 a / 2) u, vel += T a u.
 #include <cmath>
 #include <numbers>
 
@@ -21,9 +23,11 @@ class PdLeadPlugin final : public LawPlugin {
   std::string configure(const Params& p, const Context& ctx) override {
     for (int i = 0; i < p.count; ++i) {
       const std::string n = p.names[i];
-      if (n != "kp" && n != "kd" && n != "ki" && n != "derivative_filter_hz" && n != "observer_pole" && n != "bandwidth_hz" &&
-          n != "damping" && n != "acceleration_constant")
-        return "unknown parameter \"" + n + "\" (expected kp, kd or bandwidth_hz, damping, acceleration_constant; ki, "
+      if (n != "kp" && n != "kd" && n != "ki" && n != "derivative_filter_hz" &&
+          n != "observer_pole" && n != "bandwidth_hz" && n != "damping" &&
+          n != "acceleration_constant")
+        return "unknown parameter \"" + n +
+               "\" (expected kp, kd or bandwidth_hz, damping, acceleration_constant; ki, "
                "derivative_filter_hz, observer_pole)";
     }
     T_ = ctx.sample_time_s;
@@ -31,15 +35,18 @@ class PdLeadPlugin final : public LawPlugin {
     limit_ = ctx.input_limit;
     const double nyquist = 0.5 / T_;
     if (p.has("bandwidth_hz")) {
-      const double f = p.get("bandwidth_hz", 0.0), zeta = p.get("damping", -1.0), K = p.get("acceleration_constant", 0.0);
+      const double f = p.get("bandwidth_hz", 0.0), zeta = p.get("damping", -1.0),
+                   K = p.get("acceleration_constant", 0.0);
       if (!(f > 0.0 && f <= nyquist / 4.0)) return "bandwidth_hz: expected (0, Nyquist / 4]";
-      if (!(zeta >= 0.1 && zeta <= 2.0)) return "damping: expected [0.1, 2] (needed with bandwidth_hz)";
+      if (!(zeta >= 0.1 && zeta <= 2.0))
+        return "damping: expected [0.1, 2] (needed with bandwidth_hz)";
       if (!(K > 0.0)) return "acceleration_constant: expected > 0 (needed with bandwidth_hz)";
       const double wc = 2.0 * std::numbers::pi * f;
       kp_ = wc * wc / K;
       kd_ = 2.0 * zeta * wc / K;
     } else {
-      if (!p.has("kp") || !p.has("kd")) return "expected kp and kd, or bandwidth_hz, damping and acceleration_constant";
+      if (!p.has("kp") || !p.has("kd"))
+        return "expected kp and kd, or bandwidth_hz, damping and acceleration_constant";
       kp_ = p.get("kp", 0.0);
       kd_ = p.get("kd", 0.0);
       if (!(kp_ >= 0.0)) return "kp: expected >= 0";
@@ -72,11 +79,13 @@ class PdLeadPlugin final : public LawPlugin {
       for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
       return Status::bad_input;
     }
-    // Over a gap the error changed across the periods the plant ran, one more than it ran through the
-    // gap: the derivative is the mean change per period over them (as controller/law.hpp's
+    // Over a gap the error changed across the periods the plant ran, one more than it ran through
+    // the gap: the derivative is the mean change per period over them (as controller/law.hpp's
     // periods_the_plant_ran counts them).
-    const int64_t gap_ran = in.skipped > 0 ? periods_ran(in.skipped, in.unseen, predict_ ? n_planned_ : 0) : 0;
-    const double u = in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
+    const int64_t gap_ran =
+        in.skipped > 0 ? periods_ran(in.skipped, in.unseen, predict_ ? n_planned_ : 0) : 0;
+    const double u =
+        in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
     for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
     out.mode = in.reference.seeking ? LawMode::seek : LawMode::follow;
     out.saturated = limit_ > 0.0 && std::abs(u) > limit_;
@@ -132,19 +141,23 @@ class PdLeadPlugin final : public LawPlugin {
     n_planned_ = 0;
   }
   // u as the plant applies it: clamped to the amplifier's limit (none when 0) [input unit].
-  double applied(double u) const noexcept { return limit_ > 0.0 ? (u < -limit_ ? -limit_ : u > limit_ ? limit_ : u) : u; }
-  // The periods the plant ran through a gap of `skipped` samples: all of them (at most 256) when positions
-  // of the gap came; when none came (unseen = skipped: the plant paused) only the `planned` predictions.
+  double applied(double u) const noexcept {
+    return limit_ > 0.0 ? (u < -limit_ ? -limit_ : u > limit_ ? limit_ : u) : u;
+  }
+  // The periods the plant ran through a gap of `skipped` samples: all of them (at most 256) when
+  // positions of the gap came; when none came (unseen = skipped: the plant paused) only the
+  // `planned` predictions.
   static int64_t periods_ran(int64_t skipped, int64_t unseen, int64_t planned) noexcept {
     const int64_t n = unseen >= skipped ? (skipped < planned ? skipped : planned) : skipped;
     return n < 256 ? n : 256;
   }
-  // Through a gap: the predictions sent, then the last of them held (u_k held if none), for the periods
-  // the plant ran.
+  // Through a gap: the predictions sent, then the last of them held (u_k held if none), for the
+  // periods the plant ran.
   void catch_up(int64_t skipped, int64_t unseen) noexcept {
     const int64_t n = periods_ran(skipped, unseen, n_planned_);
     for (int64_t i = 0; i < n; ++i) {
-      const double u = n_planned_ == 0 ? est_.last_u : planned_[i < n_planned_ ? i : n_planned_ - 1];
+      const double u =
+          n_planned_ == 0 ? est_.last_u : planned_[i < n_planned_ ? i : n_planned_ - 1];
       predict(est_, u);
     }
     n_planned_ = 0;

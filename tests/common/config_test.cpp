@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <fcntl.h>
 
 #include <chrono>
 #include <condition_variable>
@@ -33,7 +33,8 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 TEST(Config, MalformedYamlNamesFileAndLine) {
-  const std::string msg = error_of([] { Config::parse("a: 1\nb: [1, 2\nc: 3\n", "plants/bad.yaml"); });
+  const std::string msg =
+      error_of([] { Config::parse("a: 1\nb: [1, 2\nc: 3\n", "plants/bad.yaml"); });
   EXPECT_THAT(msg, HasSubstr("plants/bad.yaml:"));
   EXPECT_THAT(msg, HasSubstr("malformed YAML"));
 }
@@ -44,14 +45,17 @@ TEST(Config, MissingFileSaysSo) {
 }
 
 TEST(Config, OutOfRangeNamesKeyLineAndExpectation) {
-  const Config c = Config::parse("plant:\n  modes:\n    - { zeta: 0.5 }\n    - { zeta: -0.2 }\n", "p.yaml");
-  const std::string msg = error_of([&] { c.at("plant").at("modes").at(1).number("zeta", Range::closed(0, 1)); });
+  const Config c =
+      Config::parse("plant:\n  modes:\n    - { zeta: 0.5 }\n    - { zeta: -0.2 }\n", "p.yaml");
+  const std::string msg =
+      error_of([&] { c.at("plant").at("modes").at(1).number("zeta", Range::closed(0, 1)); });
   EXPECT_EQ(msg, "p.yaml:4: plant.modes[1].zeta: expected a number in [0, 1], got -0.2");
 }
 
 TEST(Config, NonNumberIsRefusedWithItsText) {
   const Config c = Config::parse("kv: fast\n", "p.yaml");
-  EXPECT_EQ(error_of([&] { c.number("kv", Range::positive()); }), "p.yaml:1: kv: expected a number > 0, got \"fast\"");
+  EXPECT_EQ(error_of([&] { c.number("kv", Range::positive()); }),
+            "p.yaml:1: kv: expected a number > 0, got \"fast\"");
 }
 
 TEST(Config, NanIsRefused) {
@@ -61,7 +65,8 @@ TEST(Config, NanIsRefused) {
 
 TEST(Config, MissingKeyIsNamed) {
   const Config c = Config::parse("a: 1\n", "s.yaml");
-  EXPECT_THAT(error_of([&] { c.number("sample_time_s"); }), HasSubstr("missing required key 'sample_time_s'"));
+  EXPECT_THAT(error_of([&] { c.number("sample_time_s"); }),
+              HasSubstr("missing required key 'sample_time_s'"));
 }
 
 TEST(Config, UnknownKeyIsRefusedWithTheKnownOnes) {
@@ -72,18 +77,22 @@ TEST(Config, UnknownKeyIsRefusedWithTheKnownOnes) {
 
 TEST(Config, ChoiceListsTheAllowedValues) {
   const Config c = Config::parse("law: fuzzy\n", "ctl.yaml");
-  EXPECT_EQ(error_of([&] { c.choice("law", {"pd_lead", "cnf"}); }),
+  EXPECT_EQ(error_of([&] {
+              c.choice("law", {"pd_lead", "cnf"});
+            }),
             "ctl.yaml:1: law: expected one of pd_lead, cnf, got \"fuzzy\"");
 }
 
 TEST(Config, IntegerRange) {
   const Config c = Config::parse("n: 7\nm: 2.5\n", "x.yaml");
   EXPECT_EQ(c.integer("n", 1, 10), 7);
-  EXPECT_THAT(error_of([&] { c.integer("n", 1, 4); }), HasSubstr("n: expected a whole number in [1, 4], got 7"));
+  EXPECT_THAT(error_of([&] { c.integer("n", 1, 4); }),
+              HasSubstr("n: expected a whole number in [1, 4], got 7"));
   EXPECT_THAT(error_of([&] { c.integer("m", 1, 4); }), HasSubstr("got \"2.5\""));
 }
 
-// Range limits: just inside, on and just outside each bound (closed and open), NaN and both infinities.
+// Range limits: just inside, on and just outside each bound (closed and open), NaN and both
+// infinities.
 TEST(Config, RangeBoundsInsideOnAndOutside) {
   auto accepts = [](const std::string& value, Range r) {
     const Config c = Config::parse("x: " + value + "\n", "r.yaml");
@@ -111,18 +120,25 @@ TEST(Config, RangeBoundsInsideOnAndOutside) {
     EXPECT_FALSE(accepts(v, Range::non_negative())) << v;
   }
   const Config c = Config::parse("x: -.inf\n", "r.yaml");
-  EXPECT_EQ(error_of([&] { c.number("x", Range::non_negative()); }), "r.yaml:1: x: expected a number >= 0, got \"-.inf\"");
+  EXPECT_EQ(error_of([&] { c.number("x", Range::non_negative()); }),
+            "r.yaml:1: x: expected a number >= 0, got \"-.inf\"");
   const Config o = Config::parse("x: 0\n", "r.yaml");
-  EXPECT_EQ(error_of([&] { o.number("x", Range::positive()); }), "r.yaml:1: x: expected a number > 0, got 0");
-  EXPECT_EQ(error_of([&] { o.number("x", Range{1e-7, 1.0}); }), "r.yaml:1: x: expected a number in [1e-07, 1], got 0");
+  EXPECT_EQ(error_of([&] { o.number("x", Range::positive()); }),
+            "r.yaml:1: x: expected a number > 0, got 0");
+  EXPECT_EQ(error_of([&] {
+              o.number("x", Range{1e-7, 1.0});
+            }),
+            "r.yaml:1: x: expected a number in [1e-07, 1], got 0");
 }
 
 TEST(Config, IntegerBoundsInsideOnAndOutside) {
   const Config c = Config::parse("lo: 1\nhi: 4\nbelow: 0\nabove: 5\nneg: -1\n", "i.yaml");
   EXPECT_EQ(c.integer("lo", 1, 4), 1);
   EXPECT_EQ(c.integer("hi", 1, 4), 4);
-  EXPECT_THAT(error_of([&] { c.integer("below", 1, 4); }), HasSubstr("below: expected a whole number in [1, 4], got 0"));
-  EXPECT_THAT(error_of([&] { c.integer("above", 1, 4); }), HasSubstr("above: expected a whole number in [1, 4], got 5"));
+  EXPECT_THAT(error_of([&] { c.integer("below", 1, 4); }),
+              HasSubstr("below: expected a whole number in [1, 4], got 0"));
+  EXPECT_THAT(error_of([&] { c.integer("above", 1, 4); }),
+              HasSubstr("above: expected a whole number in [1, 4], got 5"));
   EXPECT_THAT(error_of([&] { c.integer("neg", 0, 10); }), HasSubstr("got -1"));
   EXPECT_EQ(c.integer("neg", -1, 10), -1);
 }
@@ -137,27 +153,44 @@ TEST(FormatExact, ShortestFormThatGivesTheNumberBack) {
   EXPECT_EQ(format_exact(1.0 / 3.0), "0.3333333333333333");
   EXPECT_EQ(format_number(100000.001), "100000");  // measured values keep six digits
   const Config c = Config::parse("x: 1.0000001\n", "r.yaml");
-  EXPECT_EQ(error_of([&] { c.number("x", Range::closed(0.0, 1.0)); }), "r.yaml:1: x: expected a number in [0, 1], got 1.0000001");
+  EXPECT_EQ(error_of([&] { c.number("x", Range::closed(0.0, 1.0)); }),
+            "r.yaml:1: x: expected a number in [0, 1], got 1.0000001");
 }
 
-// yaml-cpp's tree keeps one of two equal keys; the loader refuses the mapping, naming both lines and the key,
-// at any depth, in a file on disk as in text.
+// yaml-cpp's tree keeps one of two equal keys; the loader refuses the mapping, naming both lines
+// and the key, at any depth, in a file on disk as in text.
 TEST(Config, DuplicateKeyNamesTheFileBothLinesAndTheKey) {
   EXPECT_EQ(error_of([] { Config::parse("a: 1\nduration_s: 2\nb: 3\nduration_s: 4\n", "s.yaml"); }),
-            "s.yaml:4: duration_s: the key 'duration_s' is given twice in one mapping, at lines 2 and 4; expected each key once");
-  EXPECT_EQ(error_of([] { Config::parse("plant:\n  modes:\n    - { zeta: 0.5 }\n    - { zeta: 0.5, zeta: 0.6 }\n", "p.yaml"); }),
-            "p.yaml:4: plant.modes[1].zeta: the key 'zeta' is given twice in one mapping, at lines 4 and 4; expected each key once");
-  EXPECT_EQ(error_of([] { Config::parse("rt:\n  plant:\n    cpu: 1\n  plant: { cpu: 2 }\n", "r.yaml"); }),
-            "r.yaml:4: rt.plant: the key 'plant' is given twice in one mapping, at lines 2 and 4; expected each key once");
+            "s.yaml:4: duration_s: the key 'duration_s' is given twice in one mapping, at lines 2 "
+            "and 4; expected each key once");
+  EXPECT_EQ(error_of([] {
+              Config::parse(
+                  "plant:\n  modes:\n    - { zeta: 0.5 }\n    - { zeta: 0.5, zeta: 0.6 }\n",
+                  "p.yaml");
+            }),
+            "p.yaml:4: plant.modes[1].zeta: the key 'zeta' is given twice in one mapping, at lines "
+            "4 and 4; expected each key once");
+  EXPECT_EQ(
+      error_of([] { Config::parse("rt:\n  plant:\n    cpu: 1\n  plant: { cpu: 2 }\n", "r.yaml"); }),
+      "r.yaml:4: rt.plant: the key 'plant' is given twice in one mapping, at lines 2 and 4; "
+      "expected each key once");
   // The same key in two mappings, or in two entries of a list, is no repeat.
-  EXPECT_EQ(error_of([] { Config::parse("a: { x: 1 }\nb: { x: 2 }\nl:\n  - { x: 1 }\n  - { x: 2 }\n", "ok.yaml"); }), "(no error)");
+  EXPECT_EQ(error_of([] {
+              Config::parse("a: { x: 1 }\nb: { x: 2 }\nl:\n  - { x: 1 }\n  - { x: 2 }\n",
+                            "ok.yaml");
+            }),
+            "(no error)");
   // The values are read as written (the scan does not disturb the tree).
   const Config ok = Config::parse("a: { x: 1 }\nb: { x: 2.5 }\n", "ok.yaml");
   EXPECT_EQ(ok.at("b").number("x"), 2.5);
-  const std::string path = (std::filesystem::temp_directory_path() / ("dup_" + std::to_string(::getpid()) + ".yaml")).string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("dup_" + std::to_string(::getpid()) + ".yaml"))
+          .string();
   std::ofstream(path) << "kp: 1\n# the gain again\nkp: 2\n";
   EXPECT_EQ(error_of([&] { Config::load_file(path); }),
-            path + ":3: kp: the key 'kp' is given twice in one mapping, at lines 1 and 3; expected each key once");
+            path +
+                ":3: kp: the key 'kp' is given twice in one mapping, at lines 1 and 3; expected "
+                "each key once");
   std::filesystem::remove(path);
 }
 
@@ -166,7 +199,8 @@ TEST(Config, AliasesDoNotMultiplyTheScan) {
   std::string laughs = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
   for (int i = 1; i < 12; ++i) {
     laughs += 'a' + std::to_string(i) + ": &a" + std::to_string(i) + " [";
-    for (int j = 0; j < 10; ++j) laughs += std::string(j ? ", " : "") + "*a" + std::to_string(i - 1);
+    for (int j = 0; j < 10; ++j)
+      laughs += std::string(j ? ", " : "") + "*a" + std::to_string(i - 1);
     laughs += "]\n";
   }
   const auto start = std::chrono::steady_clock::now();
@@ -187,30 +221,34 @@ class ConfigFileChecks : public ::testing::Test {
 };
 
 TEST_F(ConfigFileChecks, ADirectoryIsRefusedNamingWhatItIs) {
-  EXPECT_EQ(error_of([&] { Config::load_file(dir_.string()); }), dir_.string() + ": a directory, expected a regular YAML file");
+  EXPECT_EQ(error_of([&] { Config::load_file(dir_.string()); }),
+            dir_.string() + ": a directory, expected a regular YAML file");
 }
 
 TEST_F(ConfigFileChecks, ADeviceIsRefusedNamingWhatItIs) {
-  EXPECT_EQ(error_of([] { Config::load_file("/dev/null"); }), "/dev/null: a character device, expected a regular YAML file");
+  EXPECT_EQ(error_of([] { Config::load_file("/dev/null"); }),
+            "/dev/null: a character device, expected a regular YAML file");
 }
 
 TEST_F(ConfigFileChecks, AMissingFileNamesThePath) {
   const std::string path = (dir_ / "none.yaml").string();
-  EXPECT_EQ(error_of([&] { Config::load_file(path); }), path + ": cannot open the file (No such file or directory)");
+  EXPECT_EQ(error_of([&] { Config::load_file(path); }),
+            path + ": cannot open the file (No such file or directory)");
 }
 
-// A FIFO is refused at once, never opened for a blocking read. (Were it opened so, the writer below would
-// let the read end after 3 s, and the message would not be this one.)
+// A FIFO is refused at once, never opened for a blocking read. (Were it opened so, the writer below
+// would let the read end after 3 s, and the message would not be this one.)
 TEST_F(ConfigFileChecks, AFifoIsRefusedAtOnce) {
   const std::string fifo = (dir_ / "plant.yaml").string();
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  const auto [msg, elapsed_s] = test_support::read_with_the_fifo_released_after_3_s(fifo, [&] { return error_of([&] { Config::load_file(fifo); }); });
+  const auto [msg, elapsed_s] = test_support::read_with_the_fifo_released_after_3_s(
+      fifo, [&] { return error_of([&] { Config::load_file(fifo); }); });
   EXPECT_EQ(msg, fifo + ": a FIFO (named pipe), expected a regular YAML file");
   EXPECT_LT(elapsed_s, 1.0);
 }
 
-// On the limit (1 MiB = 1048576 bytes) a file loads; one byte past it, it is refused with its size and
-// the limit, before it is read.
+// On the limit (1 MiB = 1048576 bytes) a file loads; one byte past it, it is refused with its size
+// and the limit, before it is read.
 TEST_F(ConfigFileChecks, SizeLimitOnJustInsideAndJustPast) {
   const size_t limit = size_t{1} << 20;
   auto write_of_size = [&](size_t bytes) {
@@ -223,15 +261,17 @@ TEST_F(ConfigFileChecks, SizeLimitOnJustInsideAndJustPast) {
   };
   for (size_t bytes : {limit - 1, limit}) {
     const std::string path = write_of_size(bytes);
-    EXPECT_EQ(error_of([&] { EXPECT_EQ(Config::load_file(path).number("kp"), 1.5); }), "(no error)") << bytes;
+    EXPECT_EQ(error_of([&] { EXPECT_EQ(Config::load_file(path).number("kp"), 1.5); }), "(no error)")
+        << bytes;
   }
   const std::string past = write_of_size(limit + 1);
-  EXPECT_EQ(error_of([&] { Config::load_file(past); }),
-            past + ": 1048577 bytes, too large: the limit of a configuration file is 1048576 bytes");
+  EXPECT_EQ(
+      error_of([&] { Config::load_file(past); }),
+      past + ": 1048577 bytes, too large: the limit of a configuration file is 1048576 bytes");
 }
 
-// A list with a stated maximum: on the limit it loads; the entry past it is refused at its own line,
-// while scanning (the malformed text after it is never reached).
+// A list with a stated maximum: on the limit it loads; the entry past it is refused at its own
+// line, while scanning (the malformed text after it is never reached).
 TEST(Config, ListLimitRefusesTheEntryPastItAtItsLine) {
   auto list_of = [](int n, const std::string& tail = "") {
     std::string t = "name: x\nseeks:\n";
@@ -244,27 +284,37 @@ TEST(Config, ListLimitRefusesTheEntryPastItAtItsLine) {
             "s.yaml:6: seeks[3]: more than 3 entries; expected at most 3 seeks per scenario");
   EXPECT_EQ(error_of([&] { Config::parse(list_of(5, "  - { at_s: [\n"), "s.yaml", limits); }),
             "s.yaml:6: seeks[3]: more than 3 entries; expected at most 3 seeks per scenario");
-  // Only the list at that key path: another list, or "seeks" under another key, is not bounded by it.
-  EXPECT_EQ(Config::parse("other:\n  seeks: [1, 2, 3, 4, 5]\n", "s.yaml", limits).at("other").at("seeks").size(), 5u);
+  // Only the list at that key path: another list, or "seeks" under another key, is not bounded by
+  // it.
+  EXPECT_EQ(Config::parse("other:\n  seeks: [1, 2, 3, 4, 5]\n", "s.yaml", limits)
+                .at("other")
+                .at("seeks")
+                .size(),
+            5u);
   // A flow list goes over on its own line too.
   EXPECT_EQ(error_of([&] { Config::parse("a: 1\nseeks: [1, 2, 3, 4]\n", "s.yaml", limits); }),
             "s.yaml:2: seeks[3]: more than 3 entries; expected at most 3 seeks per scenario");
 }
 
-// A grafted entry (plant_overrides onto a plant file) names the file, key path and line it was written
-// at; the mapping's own entries keep theirs.
+// A grafted entry (plant_overrides onto a plant file) names the file, key path and line it was
+// written at; the mapping's own entries keep theirs.
 TEST(Config, GraftedEntryNamesItsOwnFileAndLine) {
   Config plant = Config::parse("model: m\nkv: 1\nky: 2\n", "plant.yaml");
-  const Config scenario = Config::parse("name: s\nplant_overrides:\n  ky: -3\n  bogus: 1\n", "scenario.yaml");
+  const Config scenario =
+      Config::parse("name: s\nplant_overrides:\n  ky: -3\n  bogus: 1\n", "scenario.yaml");
   const Config overrides = scenario.at("plant_overrides");
   for (const std::string& key : overrides.keys()) plant.graft(key, overrides.at(key));
   EXPECT_EQ(plant.number("ky", Range{}), -3.0) << "the override's value wins";
   EXPECT_EQ(error_of([&] { plant.number("ky", Range::positive()); }),
             "scenario.yaml:3: plant_overrides.ky: expected a number > 0, got -3");
-  EXPECT_EQ(error_of([&] { plant.expect_only({"model", "kv", "ky"}); }),
+  EXPECT_EQ(error_of([&] {
+              plant.expect_only({"model", "kv", "ky"});
+            }),
             "scenario.yaml:4: plant_overrides.bogus: unknown key; expected one of: model, kv, ky");
-  EXPECT_EQ(error_of([&] { plant.number("kv", Range::closed(5, 6)); }), "plant.yaml:2: kv: expected a number in [5, 6], got 1");
-  EXPECT_EQ(error_of([&] { plant.number("missing"); }), "plant.yaml:1: missing required key 'missing'");
+  EXPECT_EQ(error_of([&] { plant.number("kv", Range::closed(5, 6)); }),
+            "plant.yaml:2: kv: expected a number in [5, 6], got 1");
+  EXPECT_EQ(error_of([&] { plant.number("missing"); }),
+            "plant.yaml:1: missing required key 'missing'");
 }
 
 // A copy of a Config owns its tree: a graft on the copy, or an edit of the copy's tree, leaves the
@@ -284,7 +334,8 @@ TEST(Config, AssigningOverACopyLeavesTheOriginalWhole) {
   second = copy;  // copy assignment too
   EXPECT_EQ(second.number("other"), 2.0);
   EXPECT_EQ(original.number("kv"), 1.0);
-  EXPECT_EQ(error_of([&] { original.number("missing"); }), "plant.yaml:1: missing required key 'missing'");
+  EXPECT_EQ(error_of([&] { original.number("missing"); }),
+            "plant.yaml:1: missing required key 'missing'");
 }
 
 TEST(Config, ACopyOwnsItsTreeAndKeepsTheLines) {
@@ -305,7 +356,8 @@ TEST(Config, ACopyOwnsItsTreeAndKeepsTheLines) {
   const Config again = original;
   EXPECT_EQ(error_of([&] { again.at("modes").at(0).number("f", Range::closed(0, 10)); }),
             "plant.yaml:4: modes[0].f: expected a number in [0, 10], got 90");
-  EXPECT_EQ(error_of([&] { again.number("missing"); }), "plant.yaml:1: missing required key 'missing'");
+  EXPECT_EQ(error_of([&] { again.number("missing"); }),
+            "plant.yaml:1: missing required key 'missing'");
   Config grafted = Config::parse("model: m\nkv: 1\n", "plant.yaml");
   grafted.graft("kv", scenario.at("plant_overrides").at("kv"));
   Config grafted_copy = grafted;
@@ -328,8 +380,8 @@ TEST(Config, FallbacksApplyOnlyWhenAbsent) {
   EXPECT_TRUE(c.boolean("flag", true));
 }
 
-// A key grafted into a copy that its original never had (a command-line override of a key the file does
-// not give) is read, and refused, as its own file names it.
+// A key grafted into a copy that its original never had (a command-line override of a key the file
+// does not give) is read, and refused, as its own file names it.
 TEST(Config, AKeyGraftedIntoACopyThatTheOriginalLacksIsReadAndRefusedAsItsOwn) {
   const Config file = Config::parse("name: s\nrealtime:\n  time_scale: 1.0\n", "s.yaml");
   Config copy = file.at("realtime");
@@ -341,16 +393,19 @@ TEST(Config, AKeyGraftedIntoACopyThatTheOriginalLacksIsReadAndRefusedAsItsOwn) {
   EXPECT_EQ(copy.number("time_scale"), 1.0);
 }
 
-// An enumerated key is read through its one table of names: a known name gives its value, an absent key
-// the fallback, and anything else fails at the key's line, naming the file, the key path and every name.
+// An enumerated key is read through its one table of names: a known name gives its value, an absent
+// key the fallback, and anything else fails at the key's line, naming the file, the key path and
+// every name.
 TEST(ConfigEnum, ReadThroughItsTableAndAnUnknownNameNamesFileKeyLineAndTheNames) {
-  const Config c = Config::parse("name: s\nrealtime:\n  transport: lcm\n  plant_clock: spinning\n", "scen.yaml");
+  const Config c =
+      Config::parse("name: s\nrealtime:\n  transport: lcm\n  plant_clock: spinning\n", "scen.yaml");
   const Config rt = c.at("realtime");
   EXPECT_EQ(rt.enumerated("transport", TransportKind::shm, transport_names()), TransportKind::lcm);
   EXPECT_EQ(c.enumerated("absent", TransportKind::shm, transport_names()), TransportKind::shm);
   EXPECT_EQ(error_of([&] { rt.enumerated("plant_clock", plant_clock_names()); }),
             "scen.yaml:4: realtime.plant_clock: expected one of sleep, spin, got \"spinning\"");
-  EXPECT_EQ(error_of([&] { c.enumerated("name", transport_names()); }), "scen.yaml:1: name: expected one of shm, lcm, got \"s\"");
+  EXPECT_EQ(error_of([&] { c.enumerated("name", transport_names()); }),
+            "scen.yaml:1: name: expected one of shm, lcm, got \"s\"");
   // Every name maps back to its value and the value to the name.
   for (const std::string& n : transport_names().names())
     EXPECT_EQ(transport_names().name(*transport_names().find(n)), n);
@@ -375,7 +430,9 @@ class ConfigInclude : public ::testing::Test {
     std::ofstream(path) << text;
     return path;
   }
-  Config section(const std::string& top) const { return Config::load_file(top).at("sec").with_include({"a", "b", "c"}); }
+  Config section(const std::string& top) const {
+    return Config::load_file(top).at("sec").with_include({"a", "b", "c"});
+  }
   std::filesystem::path dir_;
 };
 
@@ -388,10 +445,14 @@ TEST_F(ConfigInclude, TheIncludedFileIsTheBaseAndTheIncludingKeysOverrideIt) {
   EXPECT_EQ(s.number("c"), 3.0);
   EXPECT_FALSE(s.has("include"));
   // Each entry's errors name where it was written: a in the included file, b in the including one.
-  EXPECT_EQ(error_of([&] { s.number("a", Range::closed(5, 6)); }), base + ":1: sec.a: expected a number in [5, 6], got 1");
-  EXPECT_EQ(error_of([&] { s.number("b", Range::closed(5, 6)); }), top + ":4: sec.b: expected a number in [5, 6], got 20");
+  EXPECT_EQ(error_of([&] { s.number("a", Range::closed(5, 6)); }),
+            base + ":1: sec.a: expected a number in [5, 6], got 1");
+  EXPECT_EQ(error_of([&] { s.number("b", Range::closed(5, 6)); }),
+            top + ":4: sec.b: expected a number in [5, 6], got 20");
   // A mapping without include comes back as it is.
-  EXPECT_EQ(Config::parse("sec: { a: 7 }\n", "plain.yaml").at("sec").with_include({"a"}).number("a"), 7.0);
+  EXPECT_EQ(
+      Config::parse("sec: { a: 7 }\n", "plain.yaml").at("sec").with_include({"a"}).number("a"),
+      7.0);
 }
 
 TEST_F(ConfigInclude, AChainOfIncludesOverridesInOrderOutermostLast) {
@@ -410,26 +471,34 @@ TEST_F(ConfigInclude, ACycleIsRefusedNamingTheChain) {
   const std::string top = write("top.yaml", "sec:\n  include: one.yaml\n");
   const std::string msg = error_of([&] { section(top); });
   EXPECT_THAT(msg, HasSubstr(two + ":2: sec.include: include cycle: "));
-  EXPECT_THAT(msg, HasSubstr(one + " -> " + two + " -> " + one + "; expected a file that does not include itself"));
+  EXPECT_THAT(msg, HasSubstr(one + " -> " + two + " -> " + one +
+                             "; expected a file that does not include itself"));
   const std::string self = write("self.yaml", "sec:\n  include: self.yaml\n");
-  EXPECT_THAT(error_of([&] { section(self); }), HasSubstr(self + ":2: sec.include: include cycle: " + self + " -> " + self));
+  EXPECT_THAT(error_of([&] { section(self); }),
+              HasSubstr(self + ":2: sec.include: include cycle: " + self + " -> " + self));
 }
 
 TEST_F(ConfigInclude, AMissingFileIsRefusedAtTheIncludingLine) {
   const std::string top = write("top.yaml", "name: t\nsec:\n  a: 1\n  include: none.yaml\n");
-  EXPECT_EQ(error_of([&] { section(top); }), top + ":4: sec.include: cannot include the file it names: " +
-                                                  (dir_ / "none.yaml").string() +
-                                                  ": cannot open the file (No such file or directory)");
+  EXPECT_EQ(
+      error_of([&] { section(top); }),
+      top + ":4: sec.include: cannot include the file it names: " + (dir_ / "none.yaml").string() +
+          ": cannot open the file (No such file or directory)");
   const std::string listed = write("listed.yaml", "sec:\n  include: [a.yaml]\n");
-  EXPECT_THAT(error_of([&] { section(listed); }),
-              HasSubstr(listed + ":2: sec.include: expected the name of a YAML file to include, got a list"));
+  EXPECT_THAT(
+      error_of([&] { section(listed); }),
+      HasSubstr(listed +
+                ":2: sec.include: expected the name of a YAML file to include, got a list"));
 }
 
 TEST_F(ConfigInclude, AKeyTheIncludedFileMayNotHaveIsRefusedAtItsLineNamingTheIncludingFile) {
   const std::string base = write("base.yaml", "a: 1\nbogus: 2\n");
   const std::string top = write("top.yaml", "sec:\n  include: base.yaml\n");
-  EXPECT_EQ(error_of([&] { section(top); }), base + ":2: sec.bogus: unknown key; expected one of: a, b, c, include"
-                                                    " (in the file included by " + top + ":2: sec.include)");
+  EXPECT_EQ(error_of([&] { section(top); }),
+            base +
+                ":2: sec.bogus: unknown key; expected one of: a, b, c, include"
+                " (in the file included by " +
+                top + ":2: sec.include)");
 }
 
 }  // namespace

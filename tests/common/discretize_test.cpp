@@ -13,7 +13,8 @@ namespace {
 //   Ad = [[1, T], [0, 1]],  Bd = K [T^2 / 2, T].
 TEST(Zoh, DoubleIntegratorMatchesClosedForm) {
   const double K = 3.7449e9, T = 3.7879e-5;
-  ContinuousStateSpace c{Eigen::MatrixXd{{0, 1}, {0, 0}}, Eigen::VectorXd{{0, K}}, Eigen::RowVectorXd{{1, 0}}, 0};
+  ContinuousStateSpace c{Eigen::MatrixXd{{0, 1}, {0, 0}}, Eigen::VectorXd{{0, K}},
+                         Eigen::RowVectorXd{{1, 0}}, 0};
   const DiscreteStateSpace d = zoh(c, T);
   EXPECT_NEAR(d.A(0, 0), 1.0, 1e-15);
   EXPECT_NEAR(d.A(0, 1), T, 1e-15 * T);
@@ -64,14 +65,16 @@ TEST(Zoh, WholeSampleDelayShiftsTheResponse) {
   for (int k = 2; k < 10; ++k) EXPECT_NEAR(y2[k], y1[k - 2], 1e-14) << "k=" << k;
 }
 
-// Asymmetric fractional delays (tau' = 0.3 T, 0.8 T, and 1.3 T, 2.7 T with whole samples) on a double
-// integrator y'' = K u, against an independent piecewise-exact simulation: the controller's u_k is held on
-// [kT, (k+1)T) and reaches the plant tau later, so the plant input is constant between the breakpoints
-// {kT} and {kT + tau}; over each such piece of length h, y += v h + K u h^2 / 2, v += K u h. A swap of B0
-// and B1 (invisible at tau' = T/2 on a symmetric input) or an off-by-one in the whole-sample count fails.
+// Asymmetric fractional delays (tau' = 0.3 T, 0.8 T, and 1.3 T, 2.7 T with whole samples) on a
+// double integrator y'' = K u, against an independent piecewise-exact simulation: the controller's
+// u_k is held on [kT, (k+1)T) and reaches the plant tau later, so the plant input is constant
+// between the breakpoints {kT} and {kT + tau}; over each such piece of length h, y += v h + K u h^2
+// / 2, v += K u h. A swap of B0 and B1 (invisible at tau' = T/2 on a symmetric input) or an
+// off-by-one in the whole-sample count fails.
 TEST(Zoh, AsymmetricFractionalDelaysMatchAPiecewiseExactSimulation) {
   const double K = 3.7449e9, T = 3.7879e-5;
-  const ContinuousStateSpace c{Eigen::MatrixXd{{0, 1}, {0, 0}}, Eigen::VectorXd{{0, K}}, Eigen::RowVectorXd{{1, 0}}, 0};
+  const ContinuousStateSpace c{Eigen::MatrixXd{{0, 1}, {0, 0}}, Eigen::VectorXd{{0, K}},
+                               Eigen::RowVectorXd{{1, 0}}, 0};
   // An input sequence with no symmetry [A].
   const std::vector<double> u = {1.0, -0.4, 0.25, 0.9, -1.3, 0.0, 0.6, -0.2, 0.05, 0.7, -0.9, 0.3};
   for (double frac : {0.3, 0.8, 1.3, 2.7}) {
@@ -86,7 +89,8 @@ TEST(Zoh, AsymmetricFractionalDelaysMatchAPiecewiseExactSimulation) {
       d.step(x, u[k], scratch);
       // Plant input on [kT, (k+1)T): u_{k-whole-1} before kT + (tau - whole T), u_{k-whole} after.
       const double split = tau - whole * T;
-      const long i_before = static_cast<long>(k) - whole - 1, i_after = static_cast<long>(k) - whole;
+      const long i_before = static_cast<long>(k) - whole - 1,
+                 i_after = static_cast<long>(k) - whole;
       for (const auto& [h, i] : {std::pair<double, long>{split, i_before}, {T - split, i_after}}) {
         const double ui = i >= 0 ? u[static_cast<size_t>(i)] : 0.0;
         y += v * h + K * ui * h * h / 2.0;
@@ -151,7 +155,8 @@ TEST(Realize, StateSpaceMatchesTransferFunction) {
   for (double f : {10.0, 300.0, 2000.0, 9000.0}) {
     const double w = 2 * std::numbers::pi * f;
     const auto z = std::exp(std::complex<double>(0, w / 26400.0));
-    EXPECT_NEAR(std::abs(freqresp(ss, w) - evaluate(tf, z)), 0.0, 1e-9 * std::abs(evaluate(tf, z))) << f;
+    EXPECT_NEAR(std::abs(freqresp(ss, w) - evaluate(tf, z)), 0.0, 1e-9 * std::abs(evaluate(tf, z)))
+        << f;
   }
 }
 

@@ -1,8 +1,8 @@
 #pragma once
-// For the tests that a FIFO named as a file is refused at once, never opened for a blocking read: the
-// reader runs while a writer thread stands by; should the reader block in open() (the old behaviour), the
-// writer opens the FIFO's write end after 3 s and closes it, so the read ends (with another message, and
-// late) instead of hanging the test.
+// For the tests that a FIFO named as a file is refused at once, never opened for a blocking read:
+// the reader runs while a writer thread stands by; should the reader block in open() (the old
+// behaviour), the writer opens the FIFO's write end after 3 s and closes it, so the read ends (with
+// another message, and late) instead of hanging the test.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -16,7 +16,8 @@ namespace hddservo::test_support {
 
 // Runs `read()` (returns the refusal's text); returns that text and the seconds it took.
 template <class Read>
-std::pair<std::string, double> read_with_the_fifo_released_after_3_s(const std::string& fifo, Read&& read) {
+std::pair<std::string, double> read_with_the_fifo_released_after_3_s(const std::string& fifo,
+                                                                     Read&& read) {
   std::mutex m;
   std::condition_variable cv;
   bool done = false;
@@ -28,7 +29,8 @@ std::pair<std::string, double> read_with_the_fifo_released_after_3_s(const std::
   });
   const auto start = std::chrono::steady_clock::now();
   std::string text = read();
-  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   {
     std::lock_guard<std::mutex> lock(m);
     done = true;

@@ -19,7 +19,8 @@ TEST(Log, OneFormatWithTimestampProcessAndLevel) {
   spdlog::info("wrote {}", "out/sim/summary.json");
   spdlog::warn("case {} did not settle", 7);
   spdlog::debug("not shown at info");
-  const std::regex line(R"(\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2}\.\d{3} \[sim\] \[(info|warning)\] .*)");
+  const std::regex line(
+      R"(\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2}\.\d{3} \[sim\] \[(info|warning)\] .*)");
   std::istringstream lines(out.str());
   std::vector<std::string> got;
   for (std::string l; std::getline(lines, l);) {
@@ -48,14 +49,16 @@ TEST(Log, BadLevelNamesTheOptionAndTheChoices) {
     log::parse_level("verbose");
     FAIL() << "an unknown level must be refused";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "--log-level: expected one of trace, debug, info, warn, error, off; got 'verbose'");
+    EXPECT_STREQ(
+        e.what(),
+        "--log-level: expected one of trace, debug, info, warn, error, off; got 'verbose'");
   }
   EXPECT_EQ(log::parse_level("warn"), spdlog::level::warn);
   EXPECT_EQ(log::parse_level("off"), spdlog::level::off);
 }
 
-// The one-line --log-level option of the mains (common/log_cli.hpp): parsed into the string setup() takes,
-// default kept when absent, an unknown level refused by the parser naming the option.
+// The one-line --log-level option of the mains (common/log_cli.hpp): parsed into the string setup()
+// takes, default kept when absent, an unknown level refused by the parser naming the option.
 TEST(Log, LevelOptionParsesAndRefuses) {
   auto parse = [](std::vector<std::string> args, std::string& level) {
     CLI::App app{"test"};

@@ -16,7 +16,8 @@ size_t count(const std::string& s, const std::string& what) {
 }
 
 TEST(Plot, ImpulsesDrawOneBarPerPointAboveTheAxisFloor) {
-  PlotSpec p{"h", "x", "y", false, true, {{"bars", {1, 2, 3, 4}, {10, 0, 1000, 0.2}, SeriesStyle::impulses}}};
+  PlotSpec p{"h",   "x",  "y",
+             false, true, {{"bars", {1, 2, 3, 4}, {10, 0, 1000, 0.2}, SeriesStyle::impulses}}};
   p.y_min = 0.5;  // counts of 0 and 0.2 lie below the floor: no bar
   const std::string svg = svg_panels("", {p});
   EXPECT_EQ(count(svg, "V"), 2u) << svg;
@@ -25,8 +26,13 @@ TEST(Plot, ImpulsesDrawOneBarPerPointAboveTheAxisFloor) {
 }
 
 TEST(Plot, VerticalLinesSpanThePlotAndDoNotScaleY) {
-  PlotSpec p{"t",   "x",   "y",
-             false, false, {{"trace", {0, 1, 2}, {5, 6, 7}}, {"events", {0.5, 1.5, 9.0}, {}, SeriesStyle::vlines}}};
+  PlotSpec p{
+      "t",
+      "x",
+      "y",
+      false,
+      false,
+      {{"trace", {0, 1, 2}, {5, 6, 7}}, {"events", {0.5, 1.5, 9.0}, {}, SeriesStyle::vlines}}};
   p.x_min = 0.0;
   p.x_max = 2.0;  // the event at 9 is outside the axis
   const std::string svg = svg_panels("", {p});
@@ -44,7 +50,8 @@ TEST(Plot, NonFiniteValuesSplitALine) {
 
 TEST(Plot, SizeAndViewBoxFollowThePlotSize) {
   const std::string svg = svg_panels("", {PlotSpec{}, PlotSpec{}}, {600.0, 250.0, 100.0});
-  EXPECT_NE(svg.find("width='600' height='500' viewBox='0 0 600 500'"), std::string::npos) << svg.substr(0, 200);
+  EXPECT_NE(svg.find("width='600' height='500' viewBox='0 0 600 500'"), std::string::npos)
+      << svg.substr(0, 200);
 }
 
 }  // namespace

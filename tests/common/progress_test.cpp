@@ -15,8 +15,8 @@ TEST(Progress, PlainLinesAtMostEveryIntervalWithTheEta) {
   double now = 100.0;
   std::vector<std::string> lines;
   Progress p(
-      "IEEJ cases", 30, stderr, /*tty=*/0, [&] { return now; }, [&](const std::string& s) { lines.push_back(s); },
-      10.0);
+      "IEEJ cases", 30, stderr, /*tty=*/0, [&] { return now; },
+      [&](const std::string& s) { lines.push_back(s); }, 10.0);
   for (int done = 1; done <= 30; ++done) {
     now += 2.0;  // 2 s per case
     p.update(done, "case " + std::to_string(done));
@@ -36,7 +36,8 @@ TEST(Progress, BarRedrawsInPlaceOnATerminal) {
   std::vector<std::string> lines;
   {
     Progress p(
-        "scan", 4, out, /*tty=*/1, [&] { return now; }, [&](const std::string& s) { lines.push_back(s); });
+        "scan", 4, out, /*tty=*/1, [&] { return now; },
+        [&](const std::string& s) { lines.push_back(s); });
     now = 3.0;
     p.update(1);
     now = 6.0;
@@ -47,9 +48,10 @@ TEST(Progress, BarRedrawsInPlaceOnATerminal) {
   std::free(buffer);
   EXPECT_TRUE(lines.empty()) << "no plain lines on a terminal";
   // 1/4: 7 of 30 marks (floor(0.25 * 30)), ETA 3 s * 3 left; 2/4: 15 marks, ETA 6 s.
-  EXPECT_EQ(text,
-            "\rscan [#######.......................] 1/4  25%, elapsed 0:03, ETA 0:09\x1b[K"
-            "\rscan [###############...............] 2/4  50%, elapsed 0:06, ETA 0:06: half\x1b[K\n");
+  EXPECT_EQ(
+      text,
+      "\rscan [#######.......................] 1/4  25%, elapsed 0:03, ETA 0:09\x1b[K"
+      "\rscan [###############...............] 2/4  50%, elapsed 0:06, ETA 0:06: half\x1b[K\n");
 }
 
 TEST(Progress, ClockText) {

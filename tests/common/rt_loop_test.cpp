@@ -2,10 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <atomic>
 #include <cerrno>
@@ -21,13 +21,13 @@
 namespace hddservo {
 namespace {
 
-// A step that starts at t_2 and takes 3.5 periods ends at t_5.5: the deadlines of periods 3 (t_4) and
-// 4 (t_5) have passed, so both are skipped and counted; period 5 runs late (its deadline t_6 is still
-// ahead) and later periods run on the original grid.
-// The early wake (realtime.early_wake_us): it sleeps to t_k - E and polls the clock up to t_k, so the
-// thread spends CPU time in the poll (about E per period, less the wake-up latency), yet never returns
-// before t_k. Without it the same loop uses almost none. CPU time, not wall time: a loaded VM may preempt
-// the poll, so the bound asks for a quarter of E per period only.
+// A step that starts at t_2 and takes 3.5 periods ends at t_5.5: the deadlines of periods 3 (t_4)
+// and 4 (t_5) have passed, so both are skipped and counted; period 5 runs late (its deadline t_6 is
+// still ahead) and later periods run on the original grid. The early wake (realtime.early_wake_us):
+// it sleeps to t_k - E and polls the clock up to t_k, so the thread spends CPU time in the poll
+// (about E per period, less the wake-up latency), yet never returns before t_k. Without it the same
+// loop uses almost none. CPU time, not wall time: a loaded VM may preempt the poll, so the bound
+// asks for a quarter of E per period only.
 TEST(PeriodicClock, AnEarlyWakePollsUpToTheDeadlineAndNeverReturnsBeforeIt) {
   auto cpu_ns = [] {
     timespec ts;
@@ -52,10 +52,11 @@ TEST(PeriodicClock, AnEarlyWakePollsUpToTheDeadlineAndNeverReturnsBeforeIt) {
   EXPECT_LT(slept, polled / 4);
 }
 
-// A spinning clock (realtime.plant_clock: spin) never sleeps: over 20 periods of 2 ms the thread gives up
-// its CPU no time of its own accord (voluntary context switches, getrusage RUSAGE_THREAD), where the
-// sleeping clock does once per period; and it keeps the same grid, never returning before t_k. A preempted
-// spinner is an involuntary switch, so a loaded machine cannot fail the first bound.
+// A spinning clock (realtime.plant_clock: spin) never sleeps: over 20 periods of 2 ms the thread
+// gives up its CPU no time of its own accord (voluntary context switches, getrusage RUSAGE_THREAD),
+// where the sleeping clock does once per period; and it keeps the same grid, never returning before
+// t_k. A preempted spinner is an involuntary switch, so a loaded machine cannot fail the first
+// bound.
 TEST(PeriodicClock, ASpinningClockKeepsTheGridWithoutEverSleeping) {
   auto voluntary_switches = [] {
     rusage u{};
@@ -76,11 +77,13 @@ TEST(PeriodicClock, ASpinningClockKeepsTheGridWithoutEverSleeping) {
     return voluntary_switches() - before;
   };
   EXPECT_EQ(run(PeriodicClock::Wait::spin), 0) << "a spinner polls the clock; it never sleeps";
-  EXPECT_GE(run(PeriodicClock::Wait::sleep), n / 2) << "the sleeping clock gives the CPU up every period";
+  EXPECT_GE(run(PeriodicClock::Wait::sleep), n / 2)
+      << "the sleeping clock gives the CPU up every period";
 }
 
-// enter_realtime's spinner: SCHED_OTHER at nice -20 on its one CPU, real-time only when pinned; and a
-// helper it creates goes back to nice 0 (nice is per thread on Linux) with leave_loop_cpu_and_priority.
+// enter_realtime's spinner: SCHED_OTHER at nice -20 on its one CPU, real-time only when pinned; and
+// a helper it creates goes back to nice 0 (nice is per thread on Linux) with
+// leave_loop_cpu_and_priority.
 TEST(EnterRealtime, ASpinnerIsSchedOtherAtNiceMinus20PinnedAndItsHelperGoesBackToNice0) {
   if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "one CPU";
   RtStatus pinned, unpinned;
@@ -103,7 +106,8 @@ TEST(EnterRealtime, ASpinnerIsSchedOtherAtNiceMinus20PinnedAndItsHelperGoesBackT
   EXPECT_EQ(nice, kSpinnerNice);
   EXPECT_TRUE(pinned.pinned);
   EXPECT_FALSE(pinned.fifo);
-  EXPECT_NE(unpinned.problems.find("a spinning loop needs a CPU of its own"), std::string::npos) << unpinned.problems;
+  EXPECT_NE(unpinned.problems.find("a spinning loop needs a CPU of its own"), std::string::npos)
+      << unpinned.problems;
   EXPECT_EQ(helper_nice, 0);
   // Memory was not locked here (lock_memory false), so neither reports real time; the rule itself:
   RtStatus s;
@@ -113,8 +117,8 @@ TEST(EnterRealtime, ASpinnerIsSchedOtherAtNiceMinus20PinnedAndItsHelperGoesBackT
   EXPECT_TRUE(s.realtime());
 }
 
-// A loop's helper thread leaves the loop's CPU and priority: made SCHED_FIFO on CPU 1 as a loop would be,
-// it is SCHED_OTHER on every other CPU afterwards.
+// A loop's helper thread leaves the loop's CPU and priority: made SCHED_FIFO on CPU 1 as a loop
+// would be, it is SCHED_OTHER on every other CPU afterwards.
 TEST(LeaveLoopCpu, AHelperCreatedByAPinnedFifoLoopLeavesItsCpuAndPriority) {
   if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "one CPU";
   int policy_after = -1;
@@ -137,15 +141,16 @@ TEST(LeaveLoopCpu, AHelperCreatedByAPinnedFifoLoopLeavesItsCpuAndPriority) {
   EXPECT_FALSE(on_cpu1_after);
 }
 
-// A process started on CPU 0 alone, where (loop_pins) a loop pins itself to CPU 0 first, creates a helper
-// that leaves the loop's CPU and priority: exits 0 when the helper is on CPU 0 alone afterwards, 1 when
-// it is elsewhere, 3 when CPU 0 alone or the pin was refused.
+// A process started on CPU 0 alone, where (loop_pins) a loop pins itself to CPU 0 first, creates a
+// helper that leaves the loop's CPU and priority: exits 0 when the helper is on CPU 0 alone
+// afterwards, 1 when it is elsewhere, 3 when CPU 0 alone or the pin was refused.
 [[noreturn]] void helper_of_a_process_on_cpu0(bool loop_pins) {
   cpu_set_t zero;
   CPU_ZERO(&zero);
   CPU_SET(0, &zero);
   if (sched_setaffinity(0, sizeof zero, &zero) != 0) _exit(3);
-  if (loop_pins && !enter_realtime({.priority = 0, .cpu = 0, .lock_memory = false}).pinned) _exit(3);
+  if (loop_pins && !enter_realtime({.priority = 0, .cpu = 0, .lock_memory = false}).pinned)
+    _exit(3);
   cpu_set_t after;
   CPU_ZERO(&after);
   std::thread([&] {
@@ -155,11 +160,11 @@ TEST(LeaveLoopCpu, AHelperCreatedByAPinnedFifoLoopLeavesItsCpuAndPriority) {
   _exit(CPU_COUNT(&after) == 1 && CPU_ISSET(0, &after) ? 0 : 1);
 }
 
-// In a launch that reserves the plant's CPU 1, every other process starts on CPU 0 alone: a loop there
-// (the refgen) pinned to CPU 0 leaves its helper on CPU 0, and a helper in a process no loop pinned (the
-// bridge's timing reporter) keeps its CPU; neither goes to the plant's CPU 1. Each in a process of its
-// own, started afresh (death-test style "threadsafe" re-executes the test binary), so that no other
-// test's pins count among the CPUs its loops had.
+// In a launch that reserves the plant's CPU 1, every other process starts on CPU 0 alone: a loop
+// there (the refgen) pinned to CPU 0 leaves its helper on CPU 0, and a helper in a process no loop
+// pinned (the bridge's timing reporter) keeps its CPU; neither goes to the plant's CPU 1. Each in a
+// process of its own, started afresh (death-test style "threadsafe" re-executes the test binary),
+// so that no other test's pins count among the CPUs its loops had.
 TEST(LeaveLoopCpu, WithThePlantsCpuReservedNoHelperGoesToIt) {
   if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "one CPU";
   GTEST_FLAG_SET(death_test_style, "threadsafe");
@@ -169,10 +174,10 @@ TEST(LeaveLoopCpu, WithThePlantsCpuReservedNoHelperGoesToIt) {
       << "the helper of a loop pinned to CPU 0 went to the reserved CPU";
 }
 
-// Under a launch's CPU shield (kShieldCpuEnv), a thread that pins itself to the loop CPU writes its own
-// thread id into the loop cpuset's tasks file, one that pins elsewhere into the system's, and a loop's
-// helper leaving the loop CPU into the system's; without the shield nothing is written. The tasks files
-// are plain files here: what is checked is which thread asked to join which cpuset.
+// Under a launch's CPU shield (kShieldCpuEnv), a thread that pins itself to the loop CPU writes its
+// own thread id into the loop cpuset's tasks file, one that pins elsewhere into the system's, and a
+// loop's helper leaving the loop CPU into the system's; without the shield nothing is written. The
+// tasks files are plain files here: what is checked is which thread asked to join which cpuset.
 TEST(ShieldCpuset, EachThreadJoinsTheCpusetOfTheCpuItPinsItselfTo) {
   if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "one CPU";
   char dir_template[] = "/tmp/hddservo-shield-env-XXXXXX";
@@ -210,7 +215,8 @@ TEST(ShieldCpuset, EachThreadJoinsTheCpusetOfTheCpuItPinsItselfTo) {
   }).join();
   EXPECT_TRUE(pinned);
   EXPECT_EQ(text_of(loop_tasks), std::to_string(loop_tid) + "\n");
-  EXPECT_EQ(text_of(system_tasks), std::to_string(helper_tid) + "\n") << "the helper leaves the loop's cpuset";
+  EXPECT_EQ(text_of(system_tasks), std::to_string(helper_tid) + "\n")
+      << "the helper leaves the loop's cpuset";
   reset_files();
   std::thread([&] {
     other_tid = gettid();
@@ -221,8 +227,13 @@ TEST(ShieldCpuset, EachThreadJoinsTheCpusetOfTheCpuItPinsItselfTo) {
   // A tasks file that cannot be written is named among the problems.
   setenv(kShieldLoopTasksEnv, (dir + "/absent/tasks").c_str(), 1);
   std::string problems;
-  std::thread([&] { problems = enter_realtime({.priority = 0, .cpu = 1, .lock_memory = false}).problems; }).join();
-  EXPECT_NE(problems.find("could not join the CPU shield's cpuset for CPU 1 (No such file or directory)"), std::string::npos) << problems;
+  std::thread([&] {
+    problems = enter_realtime({.priority = 0, .cpu = 1, .lock_memory = false}).problems;
+  }).join();
+  EXPECT_NE(
+      problems.find("could not join the CPU shield's cpuset for CPU 1 (No such file or directory)"),
+      std::string::npos)
+      << problems;
   for (const char* v : {kShieldCpuEnv, kShieldLoopTasksEnv, kShieldSystemTasksEnv}) unsetenv(v);
   std::remove(loop_tasks.c_str());
   std::remove(system_tasks.c_str());
@@ -242,7 +253,8 @@ TEST(PeriodicClock, InjectedSlowStepSkipsAndCountsTheMissedPeriods) {
   EXPECT_EQ(ticks[2].index, 2);
   EXPECT_EQ(ticks[3].index, 5) << "woke in period 5 after a 3.5-period step started in period 2";
   EXPECT_EQ(ticks[3].skipped, 2);
-  EXPECT_GE(ticks[3].late_ns, 2 * period) << "the latency is measured against the wake time asked for";
+  EXPECT_GE(ticks[3].late_ns, 2 * period)
+      << "the latency is measured against the wake time asked for";
   EXPECT_EQ(ticks[4].index, 6);
   EXPECT_EQ(ticks[4].skipped, 0);
   EXPECT_EQ(clock.overruns(), 2);
@@ -255,23 +267,26 @@ TEST(PeriodicClock, InjectedSlowStepSkipsAndCountsTheMissedPeriods) {
 TEST(LatencyHistogram, QuantilesOverflowAndOutlier) {
   LatencyHistogram h(1000);
   for (int i = 0; i < 1000; ++i) h.record(500 + (i % 10) * 1000, i);  // bins 0..9, 100 each
-  h.record(5'000'000, 4242);                                           // past the last bin
+  h.record(5'000'000, 4242);                                          // past the last bin
   EXPECT_EQ(h.count(), 1001);
   EXPECT_EQ(h.overflow(), 1);
   EXPECT_EQ(h.max_ns(), 5'000'000);
   EXPECT_EQ(h.max_seq(), 4242);
-  EXPECT_EQ(h.quantile_ns(0.5), 6000);    // bins 0..4 hold 500 values: the 501st lies in bin 5, [5000, 6000)
+  EXPECT_EQ(h.quantile_ns(0.5),
+            6000);  // bins 0..4 hold 500 values: the 501st lies in bin 5, [5000, 6000)
   EXPECT_EQ(h.quantile_ns(0.99), 10000);  // bin 9
   EXPECT_EQ(h.quantile_ns(1.0), 5'000'000);
 }
 
-// The quantile is the rank-th smallest value, rank = floor(q (n - 1)) + 1, resolved to the upper edge of
-// its bin: checked against the sorted values themselves for every q on a fine grid, with bins that end
-// exactly on a rank (two values per bin), where the next bin would be one rank too far.
+// The quantile is the rank-th smallest value, rank = floor(q (n - 1)) + 1, resolved to the upper
+// edge of its bin: checked against the sorted values themselves for every q on a fine grid, with
+// bins that end exactly on a rank (two values per bin), where the next bin would be one rank too
+// far.
 TEST(LatencyHistogram, TheQuantileIsTheBinOfTheRankthSmallestValue) {
   LatencyHistogram h(1000);
   std::vector<int64_t> values;
-  for (int i = 0; i < 20; ++i) values.push_back(1000 * (i / 2) + 100 + 37 * (i % 2));  // 2 per bin, bins 0..9
+  for (int i = 0; i < 20; ++i)
+    values.push_back(1000 * (i / 2) + 100 + 37 * (i % 2));  // 2 per bin, bins 0..9
   for (size_t i = 0; i < values.size(); ++i) h.record(values[i], static_cast<int64_t>(i));
   std::vector<int64_t> sorted = values;
   std::sort(sorted.begin(), sorted.end());
@@ -283,7 +298,8 @@ TEST(LatencyHistogram, TheQuantileIsTheBinOfTheRankthSmallestValue) {
   }
 }
 
-// An early wake-up (a negative latency) counts as zero latency: bin 0, never the bin of its magnitude.
+// An early wake-up (a negative latency) counts as zero latency: bin 0, never the bin of its
+// magnitude.
 TEST(LatencyHistogram, AnEarlyWakeCountsAsZeroLatency) {
   LatencyHistogram h(1000);
   h.record(-2500, 0);

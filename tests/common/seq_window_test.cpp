@@ -16,8 +16,8 @@ TEST(SeqWindow, TheFirstSeqIsAcceptedUpToFirstMaxInclusive) {
   EXPECT_EQ(w.check(-1, 0), Fit::old);
 }
 
-// Lockstep (no clock): after seq `last`, last + 1 .. last + slack fit, last + slack + 1 does not; last
-// itself and below are old.
+// Lockstep (no clock): after seq `last`, last + 1 .. last + slack fit, last + slack + 1 does not;
+// last itself and below are old.
 TEST(SeqWindow, InLockstepTheWindowIsLastPlusOneToLastPlusSlack) {
   for (const int64_t slack : {1, 4, 64}) {
     SeqWindow w(0, slack, 100);
@@ -30,9 +30,9 @@ TEST(SeqWindow, InLockstepTheWindowIsLastPlusOneToLastPlusSlack) {
   }
 }
 
-// With a clock (period 1000 ns): the offset is the smallest arrival - seq T seen, and a seq fits up to
-// (now - offset) / T + slack. Sample 5 arrived at 5300 (offset 300), sample 6 at 6100 (offset 100, kept:
-// the smaller). At now = 10100: (10100 - 100) / 1000 = 10, so up to 10 + slack fits.
+// With a clock (period 1000 ns): the offset is the smallest arrival - seq T seen, and a seq fits up
+// to (now - offset) / T + slack. Sample 5 arrived at 5300 (offset 300), sample 6 at 6100 (offset
+// 100, kept: the smaller). At now = 10100: (10100 - 100) / 1000 = 10, so up to 10 + slack fits.
 TEST(SeqWindow, WithAClockTheWindowEndsAtTheElapsedSamplesPlusSlack) {
   SeqWindow w(1000, 2, 100);
   w.accept(5, 5300);

@@ -18,8 +18,9 @@ struct Expected {
   std::vector<uint8_t> bytes;
 };
 
-// Random sizes 0..300 bytes through a 1 kB ring, interleaved pushes and pops, many wraps: every record
-// comes out once, in order, with its tag, stamp and bytes, checked against a plain queue of copies.
+// Random sizes 0..300 bytes through a 1 kB ring, interleaved pushes and pops, many wraps: every
+// record comes out once, in order, with its tag, stamp and bytes, checked against a plain queue of
+// copies.
 TEST(SpscByteRing, RecordsComeOutInOrderAndIntactAcrossWraps) {
   SpscByteRing ring(1024);
   std::mt19937 rng(3);
@@ -27,7 +28,8 @@ TEST(SpscByteRing, RecordsComeOutInOrderAndIntactAcrossWraps) {
   int64_t pushed = 0, popped = 0, refused = 0;
   for (int step = 0; step < 20000; ++step) {
     if (rng() % 2 == 0) {
-      Expected e{static_cast<uint32_t>(rng()), static_cast<int64_t>(rng()) << 20, std::vector<uint8_t>(rng() % 301)};
+      Expected e{static_cast<uint32_t>(rng()), static_cast<int64_t>(rng()) << 20,
+                 std::vector<uint8_t>(rng() % 301)};
       for (auto& b : e.bytes) b = static_cast<uint8_t>(rng());
       if (ring.try_push(e.tag, e.stamp, e.bytes.data(), static_cast<uint32_t>(e.bytes.size()))) {
         queue.push_back(std::move(e));
@@ -46,10 +48,15 @@ TEST(SpscByteRing, RecordsComeOutInOrderAndIntactAcrossWraps) {
         queue.pop_front();
         ++popped;
       });
-      if (!got) { EXPECT_TRUE(queue.empty()); }
+      if (!got) {
+        EXPECT_TRUE(queue.empty());
+      }
     }
   }
-  while (ring.try_pop([&](const SpscByteRing::Record&) { queue.pop_front(); ++popped; })) {
+  while (ring.try_pop([&](const SpscByteRing::Record&) {
+    queue.pop_front();
+    ++popped;
+  })) {
   }
   EXPECT_TRUE(queue.empty());
   EXPECT_EQ(pushed, popped);
@@ -58,10 +65,11 @@ TEST(SpscByteRing, RecordsComeOutInOrderAndIntactAcrossWraps) {
   EXPECT_EQ(ring.used(), 0u);
 }
 
-// Random sizes against an independent model of the buffer: a map of which bytes hold an unread record (or
-// a wrap gap before one). A push must be accepted exactly when the bytes it needs are free: its header and
-// padded payload from the write position, or, when they would run past the end, the rest of the buffer
-// (the wrap gap) and then as many bytes from offset 0. Both what fits and what does not are checked.
+// Random sizes against an independent model of the buffer: a map of which bytes hold an unread
+// record (or a wrap gap before one). A push must be accepted exactly when the bytes it needs are
+// free: its header and padded payload from the write position, or, when they would run past the
+// end, the rest of the buffer (the wrap gap) and then as many bytes from offset 0. Both what fits
+// and what does not are checked.
 TEST(SpscByteRing, APushIsAcceptedExactlyWhenTheBytesItNeedsAreFree) {
   constexpr size_t kCapacity = 512;
   SpscByteRing ring(kCapacity);
@@ -91,7 +99,8 @@ TEST(SpscByteRing, APushIsAcceptedExactlyWhenTheBytesItNeedsAreFree) {
       const bool fits = size <= kCapacity / 2 - 16 && claim <= kCapacity && all_free(head, claim);
       uint8_t payload[260] = {};
       EXPECT_EQ(ring.try_push(static_cast<uint32_t>(step), 0, payload, size), fits)
-          << "step " << step << ": size " << size << ", offset " << offset << ", used " << ring.used();
+          << "step " << step << ": size " << size << ", offset " << offset << ", used "
+          << ring.used();
       if (fits) {
         mark(head, claim, true);
         claims.push_back({head, claim});
@@ -116,9 +125,9 @@ TEST(SpscByteRing, APushIsAcceptedExactlyWhenTheBytesItNeedsAreFree) {
   EXPECT_GT(refused, 1000);
 }
 
-// Capacity: a record costs a 16-byte header plus its payload padded to 16 bytes, so a 256-byte ring takes
-// exactly four 48-byte records; the fifth is refused and never appears; after one pop one more fits (at
-// offset 0, no wrap gap). A payload over half the ring is refused outright.
+// Capacity: a record costs a 16-byte header plus its payload padded to 16 bytes, so a 256-byte ring
+// takes exactly four 48-byte records; the fifth is refused and never appears; after one pop one
+// more fits (at offset 0, no wrap gap). A payload over half the ring is refused outright.
 TEST(SpscByteRing, FullRingRefusesAndTheRefusedRecordNeverAppears) {
   SpscByteRing ring(256);
   uint8_t payload[48] = {};
@@ -134,13 +143,14 @@ TEST(SpscByteRing, FullRingRefusesAndTheRefusedRecordNeverAppears) {
   }
   EXPECT_EQ(tags, (std::vector<uint32_t>{1, 2, 3, 5}));
   EXPECT_EQ(ring.max_payload(), 112u);
-  const uint8_t oversized[113] = {};  // as long as the size it claims: a wrongly accepted push reads no further
+  const uint8_t oversized[113] =
+      {};  // as long as the size it claims: a wrongly accepted push reads no further
   EXPECT_FALSE(ring.try_push(6, 0, oversized, 113));
   EXPECT_THROW(SpscByteRing(1000), std::invalid_argument);
 }
 
-// Two threads, 300,000 records of 1..200 bytes whose bytes and stamp encode their index, through a 4 kB
-// ring: the consumer sees exactly the records the producer could push, in order and intact.
+// Two threads, 300,000 records of 1..200 bytes whose bytes and stamp encode their index, through a
+// 4 kB ring: the consumer sees exactly the records the producer could push, in order and intact.
 TEST(SpscByteRing, TwoThreadsHandOverEveryPushedRecordIntact) {
   SpscByteRing ring(4096);
   constexpr int kRecords = 300000;
@@ -159,7 +169,9 @@ TEST(SpscByteRing, TwoThreadsHandOverEveryPushedRecordIntact) {
   int64_t next = 0, bad = 0;
   while (true) {
     const bool got = ring.try_pop([&](const SpscByteRing::Record& r) {
-      if (r.stamp != next || r.tag != static_cast<uint32_t>(next) || r.size != 1 + static_cast<uint32_t>(next % 200)) ++bad;
+      if (r.stamp != next || r.tag != static_cast<uint32_t>(next) ||
+          r.size != 1 + static_cast<uint32_t>(next % 200))
+        ++bad;
       for (uint32_t b = 0; b < r.size; ++b)
         if (r.data[b] != static_cast<uint8_t>(next + b)) ++bad;
       ++next;

@@ -1,6 +1,6 @@
-// The write gate of track following (common/write_gate.hpp) on its limits: |PES| exactly on the threshold
-// is on track at either sign, one ulp over it is off track; write is enabled again after exactly
-// reenable_samples good samples, never after one fewer.
+// The write gate of track following (common/write_gate.hpp) on its limits: |PES| exactly on the
+// threshold is on track at either sign, one ulp over it is off track; write is enabled again after
+// exactly reenable_samples good samples, never after one fewer.
 #include "common/write_gate.hpp"
 
 #include <gtest/gtest.h>
@@ -56,8 +56,8 @@ TEST(WriteGateLimits, ReenablesAfterExactlyTheConfiguredGoodSamples) {
     EXPECT_TRUE(gate.enabled()) << n;
     EXPECT_EQ(gate.counts().samples, n + 1 + 1 + (n - 1) + 1 + n);
     EXPECT_EQ(gate.counts().inhibited, n + (n - 1) + 1 + n);
-    // Two samples over the threshold: 0.2 while write was enabled (an off-track write), -0.3 while it
-    // was already inhibited (no write).
+    // Two samples over the threshold: 0.2 while write was enabled (an off-track write), -0.3 while
+    // it was already inhibited (no write).
     EXPECT_EQ(gate.counts().over_threshold, 2);
     EXPECT_EQ(gate.counts().writes_over_threshold, 1);
   }

@@ -1,12 +1,13 @@
-// CNF (Venkataramanan et al. 2003, eqs. (7)-(26), (38)-(44)): design math, the printed gains, the law.
+// CNF (Venkataramanan et al. 2003, eqs. (7)-(26), (38)-(44)): design math, the printed gains, the
+// law.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "common/discretize.hpp"
 #include "controller/cnf.hpp"
-#include "plant/linear_model.hpp"
 #include "plant/emulator.hpp"
+#include "plant/linear_model.hpp"
 
 namespace hddservo::controller {
 namespace {
@@ -34,8 +35,8 @@ TEST(Cnf, DesignModelIsEq40AndEqualsThePlantsZoh) {
 }
 
 TEST(Cnf, PlantModelIsEq4) {
-  // cnf_st31276a's continuous model against eq. (4) as printed, G(s) = 6.4013 x 2.467e15 / (s^2 (s^2 +
-  // 2.513e3 s + 2.467e8)), at 20 frequencies from 10 Hz to Nyquist (5 kHz): 1e-9 relative.
+  // cnf_st31276a's continuous model against eq. (4) as printed, G(s) = 6.4013 x 2.467e15 / (s^2
+  // (s^2 + 2.513e3 s + 2.467e8)), at 20 frequencies from 10 Hz to Nyquist (5 kHz): 1e-9 relative.
   auto model = load_plant("cnf_st31276a");
   const auto* linear = dynamic_cast<const plant::LinearPlantModel*>(model.get());
   ASSERT_NE(linear, nullptr);
@@ -52,8 +53,8 @@ TEST(Cnf, PlantModelIsEq4) {
 }
 
 TEST(Cnf, LyapunovResidualAndSmithIteration) {
-  // P = Acl' P Acl + W (9) for stable matrices of order 2..6: residual below 1e-12 relative, and equal to the
-  // independently summed series P = sum_k (Acl')^k W Acl^k within 1e-9 relative.
+  // P = Acl' P Acl + W (9) for stable matrices of order 2..6: residual below 1e-12 relative, and
+  // equal to the independently summed series P = sum_k (Acl')^k W Acl^k within 1e-9 relative.
   for (int n = 2; n <= 6; ++n) {
     Eigen::MatrixXd A(n, n);
     for (int i = 0; i < n; ++i)
@@ -74,12 +75,14 @@ TEST(Cnf, LyapunovResidualAndSmithIteration) {
     EXPECT_GT(P.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff(), 0.0);
   }
   Eigen::MatrixXd unstable = Eigen::MatrixXd::Identity(2, 2) * 1.01;
-  EXPECT_THROW(solve_discrete_lyapunov(unstable, Eigen::MatrixXd::Identity(2, 2)), std::invalid_argument);
+  EXPECT_THROW(solve_discrete_lyapunov(unstable, Eigen::MatrixXd::Identity(2, 2)),
+               std::invalid_argument);
 }
 
 TEST(Cnf, GGivesUnitSteadyStateGainAndHIsTheSteadyInput) {
-  // A plant with no integrator (G != -F1, H != 0): x1' = x2, x2' = -w^2 x1 - 2 z w x2 + u, ZOH at 1e-3 s,
-  // and the rigid body (40). Simulating the linear law (7) to steady state gives y = r and u = H r (15).
+  // A plant with no integrator (G != -F1, H != 0): x1' = x2, x2' = -w^2 x1 - 2 z w x2 + u, ZOH at
+  // 1e-3 s, and the rigid body (40). Simulating the linear law (7) to steady state gives y = r and
+  // u = H r (15).
   CnfDesignModel osc;
   const double w = 50.0, z = 0.2, T = 1e-3;
   const Eigen::Matrix2d Ac{{0.0, 1.0}, {-w * w, -2.0 * z * w}};
@@ -98,7 +101,8 @@ TEST(Cnf, GGivesUnitSteadyStateGainAndHIsTheSteadyInput) {
   osc.sample_time_s = T;
   osc.u_max = 1e9;
   for (const CnfDesignModel& m : {osc, paper_model()}) {
-    const Eigen::RowVectorXd F = place_poles(m.A, m.B, damped_pair(0.5, 2.0 * M_PI * 20.0, m.sample_time_s));
+    const Eigen::RowVectorXd F =
+        place_poles(m.A, m.B, damped_pair(0.5, 2.0 * M_PI * 20.0, m.sample_time_s));
     const CnfGains g = cnf_gains(m, F, Eigen::MatrixXd::Identity(2, 2), 0.0);
     const double r = 7.0;
     Eigen::VectorXd x = Eigen::VectorXd::Zero(2);
@@ -114,21 +118,26 @@ TEST(Cnf, GGivesUnitSteadyStateGainAndHIsTheSteadyInput) {
 }
 
 TEST(Cnf, PrintedGainsArePolePlacementsAndBtPAplusBFForAPositiveDiagonalW) {
-  // How we read (41)-(44): F puts A + BF at damping 0.3 with wn 150 Hz (100 um) and 127 Hz (300 um);
-  // the printed H is the nonlinear gain N = B'P(A + BF) for a positive definite diagonal W.
+  // How we read (41)-(44): F puts A + BF at damping 0.3 with wn 150 Hz (100 um) and 127 Hz (300
+  // um); the printed H is the nonlinear gain N = B'P(A + BF) for a positive definite diagonal W.
   const CnfDesignModel m = paper_model();
-  const struct { int r; double wn_hz; } cases[] = {{100, 150.0}, {300, 127.0}};
+  const struct {
+    int r;
+    double wn_hz;
+  } cases[] = {{100, 150.0}, {300, 127.0}};
   for (const auto& c : cases) {
     const CnfGains g = paper_cnf_gains(m, c.r);
     EXPECT_NEAR(g.damping, 0.3, 1e-4) << c.r;
     EXPECT_NEAR(g.natural_freq_rad_s / (2.0 * M_PI), c.wn_hz, 0.05) << c.r;
     EXPECT_GT(g.W(0, 0), 0.0);
     EXPECT_GT(g.W(1, 1), 0.0);
-    const Eigen::RowVectorXd N = m.B.transpose() * g.P * (m.A + m.B * g.F);  // from the fitted W via (9)
+    const Eigen::RowVectorXd N =
+        m.B.transpose() * g.P * (m.A + m.B * g.F);  // from the fitted W via (9)
     EXPECT_NEAR(N(0) / g.N(0), 1.0, 1e-9) << c.r;
     EXPECT_NEAR(N(1) / g.N(1), 1.0, 1e-9) << c.r;
     EXPECT_LT(g.beta, g.rho_star) << "Theorem 1's bound";
-    EXPECT_NEAR(g.G, -g.F(0), 1e-12);  // (8) for the rigid body: G = -F1, so H (12) = 0 = G_r of (42)
+    EXPECT_NEAR(g.G, -g.F(0),
+                1e-12);  // (8) for the rigid body: G = -F1, so H (12) = 0 = G_r of (42)
     EXPECT_NEAR(g.H, 0.0, 1e-12);
     EXPECT_NEAR(g.Ge(0), 1.0, 1e-12);  // x_e = [r, 0]', (42)
     EXPECT_NEAR(g.Ge(1), 0.0, 1e-12);
@@ -136,9 +145,10 @@ TEST(Cnf, PrintedGainsArePolePlacementsAndBtPAplusBFForAPositiveDiagonalW) {
 }
 
 TEST(Cnf, DesignProcedureReproducesThePrintedDesigns) {
-  // Sec. IV's procedure with CnfDesignSpec's defaults: F within 0.5 % of the printed gains; the nonlinear
-  // feedback at rho = -beta, beta N, within 10 % of the printed beta H (W and beta are not printed, only their
-  // product matters: scaling W scales N and rho* alike and the root-locus beta inversely).
+  // Sec. IV's procedure with CnfDesignSpec's defaults: F within 0.5 % of the printed gains; the
+  // nonlinear feedback at rho = -beta, beta N, within 10 % of the printed beta H (W and beta are
+  // not printed, only their product matters: scaling W scales N and rho* alike and the root-locus
+  // beta inversely).
   const CnfDesignModel m = paper_model();
   for (int r : {100, 300}) {
     const CnfGains p = paper_cnf_gains(m, r);
@@ -158,7 +168,8 @@ TEST(Cnf, DesignProcedureReproducesThePrintedDesigns) {
 }
 
 TEST(Cnf, RhoOfEq39) {
-  // (39) as printed, -1.5820 beta (e^{-|1 - y/r|} - 0.3679), with y0 = 0 so eps = 1 - y/r; 1e-4 relative.
+  // (39) as printed, -1.5820 beta (e^{-|1 - y/r|} - 0.3679), with y0 = 0 so eps = 1 - y/r; 1e-4
+  // relative.
   const double beta = 1.36, r = 100.0;
   for (double y : {0.0, 10.0, 50.0, 90.0, 99.0, 100.0, 120.0, 199.0}) {
     const double printed = -1.5820 * beta * (std::exp(-std::abs(1.0 - y / r)) - 0.3679);
@@ -166,7 +177,7 @@ TEST(Cnf, RhoOfEq39) {
   }
   EXPECT_DOUBLE_EQ(cnf_rho(beta, 0.0), -beta);
   EXPECT_DOUBLE_EQ(cnf_rho(beta, 1.0), 0.0);
-  EXPECT_DOUBLE_EQ(cnf_rho(beta, 1.5), 0.0);   // clipped: (39) would be positive here
+  EXPECT_DOUBLE_EQ(cnf_rho(beta, 1.5), 0.0);  // clipped: (39) would be positive here
   EXPECT_DOUBLE_EQ(cnf_rho(beta, -1.5), 0.0);
 }
 
@@ -174,7 +185,8 @@ struct LoopResult {
   std::vector<double> u, y;
 };
 
-// Runs a law on a plant in lockstep (as scenario::run_lockstep does) for one seek from 0 to `target` at k = 0.
+// Runs a law on a plant in lockstep (as scenario::run_lockstep does) for one seek from 0 to
+// `target` at k = 0.
 LoopResult run(ControlLaw& law, plant::PlantEmulator& emu, double target, int n) {
   LoopResult r;
   const plant::PlantSample* s = &emu.start(0.0);
@@ -195,8 +207,9 @@ LoopResult run(ControlLaw& law, plant::PlantEmulator& emu, double target, int n)
 }
 
 TEST(Cnf, WithRhoZeroEqualsTheLinearLawSampleForSample) {
-  // An independent implementation of (7) with the estimator (47) as printed, on the 4th-order plant with
-  // sensor noise: u_k = sat(F [y_k - r, v^_k]), v^_k = 0.6 v^_{k-1} + 5121 u_{k-1} + 4000 (y_k - y_{k-1}).
+  // An independent implementation of (7) with the estimator (47) as printed, on the 4th-order plant
+  // with sensor noise: u_k = sat(F [y_k - r, v^_k]), v^_k = 0.6 v^_{k-1} + 5121 u_{k-1} + 4000 (y_k
+  // - y_{k-1}).
   auto model = load_plant("cnf_st31276a");
   const LawContext ctx(model->design_model());
   CnfLaw law(load_cnf(Config::load_file(kRoot + "/config/controllers/cnf.yaml"), ctx));
@@ -233,7 +246,8 @@ TEST(Cnf, InputNeverExceedsTheLimit) {
 TEST(Cnf, ScheduleSelectsTheSmallestDesignCoveringTheSeek) {
   auto model = load_plant("cnf_st31276a");
   const LawContext ctx(model->design_model());
-  const CnfLawConfig c = load_cnf(Config::load_file(kRoot + "/config/controllers/cnf_scheduled.yaml"), ctx);
+  const CnfLawConfig c =
+      load_cnf(Config::load_file(kRoot + "/config/controllers/cnf_scheduled.yaml"), ctx);
   ASSERT_EQ(c.schedule.size(), 31u);
   EXPECT_NEAR(c.schedule.front().design_seek, 1.0, 1e-12);
   EXPECT_NEAR(c.schedule.back().design_seek, 1000.0, 1e-9);
@@ -252,21 +266,26 @@ TEST(Cnf, YamlErrorsNameFileAndKey) {
   auto model = load_plant("cnf_st31276a");
   const LawContext ctx(model->design_model());
   try {
-    load_cnf(Config::parse("law: cnf\nu_max: 3\ngains:\n  - { seek_length: 100, F: [-0.01, -1e-5, 0], H: [0.01, 2e-5], beta: 1 }\n",
+    load_cnf(Config::parse("law: cnf\nu_max: 3\ngains:\n  - { seek_length: 100, F: [-0.01, -1e-5, "
+                           "0], H: [0.01, 2e-5], beta: 1 }\n",
                            "bad_cnf.yaml"),
              ctx);
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad_cnf.yaml:4: gains[0].F: expected 2 numbers"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad_cnf.yaml:4: gains[0].F: expected 2 numbers"),
+              std::string::npos)
+        << e.what();
   }
   try {
-    load_cnf(Config::parse("law: cnf\nu_max: 3\ngains:\n  - { seek_length: 100, F: [-0.013481, -9.2629e-6], "
-                           "H: [0.0135, 2.58562e-5], beta: 50 }\n",
-                           "beta.yaml"),
+    load_cnf(Config::parse(
+                 "law: cnf\nu_max: 3\ngains:\n  - { seek_length: 100, F: [-0.013481, -9.2629e-6], "
+                 "H: [0.0135, 2.58562e-5], beta: 50 }\n",
+                 "beta.yaml"),
              ctx);
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("beta.yaml:4: gains[0].beta: expected"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("beta.yaml:4: gains[0].beta: expected"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -11,10 +11,11 @@
 
 namespace hddservo::controller {
 
-// The input of sample k: measurement y, reference ref(k), and ref(k + 1 .. k + kMaxAhead) in `ahead`
-// (the caller's storage, which must outlive the input).
+// The input of sample k: measurement y, reference ref(k), and ref(k + 1 .. k + kMaxAhead) in
+// `ahead` (the caller's storage, which must outlive the input).
 template <class Ref>
-ControlInput input_with_references_ahead(int k, double measured, Ref&& ref, Reference (&ahead)[kMaxAhead]) {
+ControlInput input_with_references_ahead(int k, double measured, Ref&& ref,
+                                         Reference (&ahead)[kMaxAhead]) {
   for (int h = 0; h < kMaxAhead; ++h) ahead[h] = ref(k + 1 + h);
   ControlInput in;
   in.seq = k;
@@ -34,28 +35,34 @@ struct ControlAheadRecord {
   double worst_mismatch() const {
     double worst = 0.0;
     for (size_t k = 0; k + kMaxAhead < controls.size(); ++k)
-      for (int h = 0; h < kMaxAhead; ++h) worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
+      for (int h = 0; h < kMaxAhead; ++h)
+        worst = std::max(worst, std::abs(predictions[k][h] - controls[k + 1 + h]));
     return worst;
   }
-  // The same against what the plant applies: each control clamped to +-input_limit [input unit] (the
-  // amplifier's saturation, plant/emulator.cpp), and every prediction must lie within the limit too.
+  // The same against what the plant applies: each control clamped to +-input_limit [input unit]
+  // (the amplifier's saturation, plant/emulator.cpp), and every prediction must lie within the
+  // limit too.
   double worst_mismatch_with_the_applied(double input_limit) const {
     double worst = 0.0;
     for (size_t k = 0; k < controls.size(); ++k)
       for (int h = 0; h < kMaxAhead; ++h) {
-        if (std::abs(predictions[k][h]) > input_limit) worst = std::max(worst, std::abs(predictions[k][h]));
+        if (std::abs(predictions[k][h]) > input_limit)
+          worst = std::max(worst, std::abs(predictions[k][h]));
         if (k + 1 + h < controls.size())
-          worst = std::max(worst, std::abs(predictions[k][h] - std::clamp(controls[k + 1 + h], -input_limit, input_limit)));
+          worst =
+              std::max(worst, std::abs(predictions[k][h] -
+                                       std::clamp(controls[k + 1 + h], -input_limit, input_limit)));
       }
     return worst;
   }
 };
 
-// Runs `law` in closed loop for `samples` samples: measure() gives y_k, advance(u_k) moves the plant one
-// sample on with the answer's first sub-sample input held. Every answer must be ok and carry kMaxAhead
-// predictions (checked).
+// Runs `law` in closed loop for `samples` samples: measure() gives y_k, advance(u_k) moves the
+// plant one sample on with the answer's first sub-sample input held. Every answer must be ok and
+// carry kMaxAhead predictions (checked).
 template <class Ref, class Measure, class Advance>
-ControlAheadRecord record_control_ahead(ControlLaw& law, int samples, Ref&& ref, Measure&& measure, Advance&& advance) {
+ControlAheadRecord record_control_ahead(ControlLaw& law, int samples, Ref&& ref, Measure&& measure,
+                                        Advance&& advance) {
   ControlAheadRecord rec;
   ControlOutput out;
   for (int k = 0; k < samples; ++k) {
@@ -74,24 +81,29 @@ ControlAheadRecord record_control_ahead(ControlLaw& law, int samples, Ref&& ref,
 }
 
 // A plant stopped for `pause` samples (a SIGSTOP of the plant process) after it published sample
-// `pause_after`: it runs the periods the answer to that sample covers, u_k and then its predictions, and
-// pauses the model for the rest (plant_node.hpp); the next position it publishes is sample
-// pause_after + 1 + pause, and the law is told skipped = unseen = pause (no position of the gap came). The
-// loop then runs on without gaps for `after` answers. Returns those answers, from the first after the pause:
-// their controls and predictions, to compare the predictions with the controls the law then computed on the
-// plant (ControlAheadRecord::worst_mismatch_with_the_applied). `apply(u, n_u)` runs the plant one sample.
+// `pause_after`: it runs the periods the answer to that sample covers, u_k and then its
+// predictions, and pauses the model for the rest (plant_node.hpp); the next position it publishes
+// is sample pause_after + 1 + pause, and the law is told skipped = unseen = pause (no position of
+// the gap came). The loop then runs on without gaps for `after` answers. Returns those answers,
+// from the first after the pause: their controls and predictions, to compare the predictions with
+// the controls the law then computed on the plant
+// (ControlAheadRecord::worst_mismatch_with_the_applied). `apply(u, n_u)` runs the plant one sample.
 template <class Ref, class Measure, class Apply>
-ControlAheadRecord record_control_ahead_across_a_pause(ControlLaw& law, int pause_after, int64_t pause, int after, Ref&& ref,
-                                                        Measure&& measure, Apply&& apply) {
+ControlAheadRecord record_control_ahead_across_a_pause(ControlLaw& law, int pause_after,
+                                                       int64_t pause, int after, Ref&& ref,
+                                                       Measure&& measure, Apply&& apply) {
   ControlAheadRecord rec;
   ControlOutput out;
   int64_t k = 0;
   for (; k <= pause_after; ++k) {
     Reference ahead[kMaxAhead];
-    EXPECT_EQ(law.update(input_with_references_ahead(static_cast<int>(k), measure(), ref, ahead), out), UpdateStatus::ok);
+    EXPECT_EQ(
+        law.update(input_with_references_ahead(static_cast<int>(k), measure(), ref, ahead), out),
+        UpdateStatus::ok);
     apply(out.u, out.n_u);
   }
-  for (int h = 0; h < out.n_ahead; ++h) apply(out.u_ahead[h], out.n_u);  // the periods the plan covers, then the pause
+  for (int h = 0; h < out.n_ahead; ++h)
+    apply(out.u_ahead[h], out.n_u);  // the periods the plan covers, then the pause
   k += pause;
   for (int j = 0; j < after; ++j, ++k) {
     Reference ahead[kMaxAhead];
@@ -109,27 +121,30 @@ ControlAheadRecord record_control_ahead_across_a_pause(ControlLaw& law, int paus
   return rec;
 }
 
-// Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp), against an independent loop.
-// The law is run twice in closed loop for `samples` samples; a gap of gap_length[i] samples follows
-// sample gap_after[i], and through it the plant applies what the answer before it sent: u_ahead[j].
+// Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp), against an independent
+// loop. The law is run twice in closed loop for `samples` samples; a gap of gap_length[i] samples
+// follows sample gap_after[i], and through it the plant applies what the answer before it sent:
+// u_ahead[j].
 //  - told: the law is also told every sample of the gap, each with the measurement it expects
-//    (`expected()`: its estimator's prediction, zero innovation). It then computes the very inputs it
-//    had planned and steps all of its state (notches, filters, estimator) with them.
-//  - gapped: the law is not told; its next input says `skipped` = `unseen` = the gap's length (no position
+//    (`expected()`: its estimator's prediction, zero innovation). It then computes the very inputs
+//    it had planned and steps all of its state (notches, filters, estimator) with them.
+//  - gapped: the law is not told; its next input says `skipped` = `unseen` = the gap's length (no
+//  position
 //    of the gap was published), and it must catch up on its own.
-// After each gap both must answer the same. The plant here may be any model: the comparison does not need
-// the predictions to be right, only the law to go through the gap as it would have.
-// reset_plant() restarts the plant; measure() gives y_k; apply(u, n_u) runs it one sample with the sub-sample
-// inputs u[0..n_u).
+// After each gap both must answer the same. The plant here may be any model: the comparison does
+// not need the predictions to be right, only the law to go through the gap as it would have.
+// reset_plant() restarts the plant; measure() gives y_k; apply(u, n_u) runs it one sample with the
+// sub-sample inputs u[0..n_u).
 struct GapComparison {
-  double worst = 0.0, largest = 0.0;  // max |u_gapped - u_told| and max |u_told| over the compared answers [A]
-  int compared = 0;                   // answers compared (every one outside the gaps)
+  double worst = 0.0,
+         largest = 0.0;  // max |u_gapped - u_told| and max |u_told| over the compared answers [A]
+  int compared = 0;      // answers compared (every one outside the gaps)
 };
 template <class Ref, class ResetPlant, class Measure, class Apply, class Expected>
-GapComparison compare_gaps_with_the_law_told_every_sample(ControlLaw& law, double start, int samples, Ref&& ref,
-                                                           const std::vector<int>& gap_after,
-                                                           const std::vector<int>& gap_length, ResetPlant&& reset_plant,
-                                                           Measure&& measure, Apply&& apply, Expected&& expected) {
+GapComparison compare_gaps_with_the_law_told_every_sample(
+    ControlLaw& law, double start, int samples, Ref&& ref, const std::vector<int>& gap_after,
+    const std::vector<int>& gap_length, ResetPlant&& reset_plant, Measure&& measure, Apply&& apply,
+    Expected&& expected) {
   auto loop = [&](bool told) {
     law.reset(start);
     reset_plant();
@@ -137,7 +152,9 @@ GapComparison compare_gaps_with_the_law_told_every_sample(ControlLaw& law, doubl
     ControlOutput out;
     for (int k = 0; k < samples; ++k) {
       Reference ahead[kMaxAhead];
-      EXPECT_EQ(law.update(input_with_references_ahead(k, measure(), ref, ahead), out), UpdateStatus::ok) << k;
+      EXPECT_EQ(law.update(input_with_references_ahead(k, measure(), ref, ahead), out),
+                UpdateStatus::ok)
+          << k;
       controls[static_cast<size_t>(k)] = out.u[0];
       apply(out.u, out.n_u);
       const auto gap = std::find(gap_after.begin(), gap_after.end(), k);
@@ -146,7 +163,8 @@ GapComparison compare_gaps_with_the_law_told_every_sample(ControlLaw& law, doubl
       if (told) {
         for (int j = 1; j <= n; ++j) {
           Reference ahead_j[kMaxAhead];
-          EXPECT_EQ(law.update(input_with_references_ahead(k + j, expected(), ref, ahead_j), out), UpdateStatus::ok);
+          EXPECT_EQ(law.update(input_with_references_ahead(k + j, expected(), ref, ahead_j), out),
+                    UpdateStatus::ok);
           apply(out.u, out.n_u);
         }
         k += n;

@@ -1,6 +1,7 @@
-// The controller node's rules (controller/controller_node.hpp), driven with a fake clock and in-memory
-// messages. The law is a recorder with a known output (u = r - y), so each test can see exactly which
-// sample the node answered, with which reference, and how many samples it was told were skipped.
+// The controller node's rules (controller/controller_node.hpp), driven with a fake clock and
+// in-memory messages. The law is a recorder with a known output (u = r - y), so each test can see
+// exactly which sample the node answered, with which reference, and how many samples it was told
+// were skipped.
 #include "controller/controller_node.hpp"
 
 #include <gtest/gtest.h>
@@ -33,7 +34,8 @@ class RecordingLaw final : public ControlLaw {
   std::string name() const override { return "recorder"; }
   void reset(double position) override { reset_at = position; }
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override {
-    seen.push_back({in.seq, in.measured, in.reference.position, in.reference_missing, in.skipped, in.ahead_count, in.unseen});
+    seen.push_back({in.seq, in.measured, in.reference.position, in.reference_missing, in.skipped,
+                    in.ahead_count, in.unseen});
     out.n_u = 1;
     out.u[0] = in.reference.position - in.measured;
     out.n_ahead = 2;
@@ -117,7 +119,8 @@ TEST(ControllerNode, AfterAStallItAnswersTheNewestSampleAndCountsTheSupersededOn
   EXPECT_FALSE(f.node.has_pending());
 }
 
-// A gap no position arrived for (the plant overran: law.hpp, ControlInput::unseen), and a gap with both.
+// A gap no position arrived for (the plant overran: law.hpp, ControlInput::unseen), and a gap with
+// both.
 TEST(ControllerNode, SamplesOfAGapThatNeverArrivedAreToldApartFromSupersededOnes) {
   Fixture f;
   f.node.on_reference(r(0, 999, 0.0));
@@ -154,17 +157,19 @@ TEST(ControllerNode, TheWindowFollowsTheTimeThatPassed) {
   Fixture f;
   f.node.on_position(y(0, 0.0), 0);
   f.node.answer();
-  // 300 periods later a jump of 300 samples is honest (a plant overrun, or a stall of this process).
+  // 300 periods later a jump of 300 samples is honest (a plant overrun, or a stall of this
+  // process).
   EXPECT_EQ(f.node.on_position(y(300, 0.0), 300 * kPeriod), InputVerdict::accepted);
   // ... but at the same moment, no sample beyond 300 + slack exists yet.
   EXPECT_EQ(f.node.on_position(y(300 + 64 + 1, 0.0), 300 * kPeriod), InputVerdict::future);
   EXPECT_EQ(f.node.on_position(y(300 + 64, 0.0), 300 * kPeriod), InputVerdict::accepted);
 }
 
-// A stall whose backlog lost messages (the socket buffer overflowed): the backlog is handed over at one
-// instant, then the live samples follow a gap of thousands. They are honest and must be answered; a window
-// that measured time from the last accepted message refused every one of them (seen in a launch with the
-// controller stopped for 1 s: 20,780 positions refused, 26,030 plant misses).
+// A stall whose backlog lost messages (the socket buffer overflowed): the backlog is handed over at
+// one instant, then the live samples follow a gap of thousands. They are honest and must be
+// answered; a window that measured time from the last accepted message refused every one of them
+// (seen in a launch with the controller stopped for 1 s: 20,780 positions refused, 26,030 plant
+// misses).
 TEST(ControllerNode, AGapAfterAStalledBacklogIsAcceptedAndTheLiveSamplesFollow) {
   Fixture f;
   for (int64_t k = 0; k <= 10; ++k) {
@@ -172,7 +177,8 @@ TEST(ControllerNode, AGapAfterAStalledBacklogIsAcceptedAndTheLiveSamplesFollow) 
     f.node.answer();
   }
   const int64_t resumed = 900 * kPeriod;  // the controller runs again at t_900
-  for (int64_t k = 11; k <= 100; ++k) ASSERT_EQ(f.node.on_position(y(k, 0.0), resumed), InputVerdict::accepted) << k;
+  for (int64_t k = 11; k <= 100; ++k)
+    ASSERT_EQ(f.node.on_position(y(k, 0.0), resumed), InputVerdict::accepted) << k;
   for (int64_t k = 895; k < 999; ++k) {  // 101 .. 894 were dropped; the live ones come on time
     const int64_t arrival = std::max(resumed, k * kPeriod);
     EXPECT_EQ(f.node.on_position(y(k, 0.0), arrival), InputVerdict::accepted) << k;
@@ -189,14 +195,16 @@ TEST(ControllerNode, RefusesStaleNonFiniteAndWrongSenderInputs) {
   EXPECT_EQ(f.node.on_position(y(3, 0.0), 0), InputVerdict::old);  // a duplicate
   EXPECT_EQ(f.node.on_position(y(2, 0.0), 0), InputVerdict::old);
   EXPECT_EQ(f.node.on_position(y(-1, 0.0), 0), InputVerdict::out_of_run);
-  EXPECT_EQ(f.node.on_position(y(4, std::numeric_limits<double>::quiet_NaN()), 0), InputVerdict::not_finite);
+  EXPECT_EQ(f.node.on_position(y(4, std::numeric_limits<double>::quiet_NaN()), 0),
+            InputVerdict::not_finite);
   EXPECT_EQ(f.node.on_position(y(4, 0.0, kRefgen), 0), InputVerdict::wrong_sender);
   ReferenceRun nan_ref = r(4, 4, 0.0);
   nan_ref.ref.feedforward = std::numeric_limits<double>::infinity();
   EXPECT_EQ(f.node.on_reference(nan_ref), InputVerdict::not_finite);
   EXPECT_EQ(f.node.on_reference(r(4, 4, 1.0, kPlant)), InputVerdict::wrong_sender);
   EXPECT_EQ(f.node.on_reference(r(9, 4, 1.0)), InputVerdict::bad_range);
-  EXPECT_EQ(f.node.on_reference(r(1000 + ControllerNode::kReferenceTable, 1000 + ControllerNode::kReferenceTable, 1.0)),
+  EXPECT_EQ(f.node.on_reference(r(1000 + ControllerNode::kReferenceTable,
+                                  1000 + ControllerNode::kReferenceTable, 1.0)),
             InputVerdict::out_of_run);
   EXPECT_FALSE(f.node.has_pending());
   const ControllerNodeCounts& c = f.node.counts();
@@ -226,12 +234,12 @@ TEST(ControllerNode, PredictionsAreDroppedWhenControlAheadIsOff) {
   EXPECT_EQ(node.answer().out.n_ahead, 0);
 }
 
-
-// A position or a reference with another key than the launch's (common/launch_key.hpp) is refused as
-// bad_key, whatever its sender and seq; the answer carries the launch's key.
+// A position or a reference with another key than the launch's (common/launch_key.hpp) is refused
+// as bad_key, whatever its sender and seq; the answer carries the launch's key.
 TEST(ControllerNode, InputsWithAnotherLaunchKeyAreRefusedAndTheAnswerCarriesTheLaunchs) {
   RecordingLaw law;
-  ControllerNode node{law, {.samples = 1000, .initial_position = 5.0, .period_ns = kPeriod, .launch_key = 0xabc}};
+  ControllerNode node{
+      law, {.samples = 1000, .initial_position = 5.0, .period_ns = kPeriod, .launch_key = 0xabc}};
   ReferenceRun ref = r(0, 9, 10.0);
   EXPECT_EQ(node.on_reference(ref), InputVerdict::bad_key);
   ref.launch_key = 0xabc;
@@ -250,17 +258,20 @@ TEST(ControllerNode, InputsWithAnotherLaunchKeyAreRefusedAndTheAnswerCarriesTheL
   EXPECT_EQ(node.counts().refused_references(), 1);
 }
 
-// Plausibility (controller_node.hpp, (R)): the skeleton plant (5 kHz, K = kv ky = 3.7449e9 track/(s^2 A),
-// amplifier limit 0.5 A) closed by pd_lead through the node. A 1,000-track seek at full current is accepted
-// sample by sample (no real position is ever implausible); settled at 1,500 the head's reach one period on is
-// 1,500 +- (½ K U T^2 + m) = 37.45 + 2 tracks, computed here from the plant's parameters; a spoofed position
-// with the plant's sender and the next seq, 50 tracks off, arriving before the real one, is refused and
-// counted as implausible, the real one is answered, and the head stays on its track.
+// Plausibility (controller_node.hpp, (R)): the skeleton plant (5 kHz, K = kv ky = 3.7449e9
+// track/(s^2 A), amplifier limit 0.5 A) closed by pd_lead through the node. A 1,000-track seek at
+// full current is accepted sample by sample (no real position is ever implausible); settled at
+// 1,500 the head's reach one period on is 1,500 +- (½ K U T^2 + m) = 37.45 + 2 tracks, computed
+// here from the plant's parameters; a spoofed position with the plant's sender and the next seq, 50
+// tracks off, arriving before the real one, is refused and counted as implausible, the real one is
+// answered, and the head stays on its track.
 TEST(ControllerNode, APositionBeyondTheHeadsReachIsRefusedAndTheRealOneAnswered) {
   const std::string root = HDD_SOURCE_DIR;
-  auto plant = plant::make_plant_model(Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml"));
+  auto plant = plant::make_plant_model(
+      Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml"));
   LawContext ctx(plant->design_model());
-  PdLeadLaw law(load_pd_lead(Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml"), ctx));
+  PdLeadLaw law(
+      load_pd_lead(Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml"), ctx));
   constexpr double kK = 951.2 * 3.937e6, kU = 0.5, kT = 2e-4, kMargin = 2.0;
   ControllerNodeConfig config{.samples = 10000, .initial_position = 500.0, .period_ns = kPeriod};
   config.reach_acceleration = measured_acceleration_constant(ctx.model);
@@ -284,7 +295,8 @@ TEST(ControllerNode, APositionBeyondTheHeadsReachIsRefusedAndTheRealOneAnswered)
   };
   int64_t k = 0;
   for (; k < 400; ++k) {
-    ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted) << "k = " << k;
+    ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted)
+        << "k = " << k;
     run(k);
   }
   EXPECT_GT(largest_u, kU) << "the seek saturated the amplifier";
@@ -295,34 +307,41 @@ TEST(ControllerNode, APositionBeyondTheHeadsReachIsRefusedAndTheRealOneAnswered)
   EXPECT_NEAR(centre, plant->position(), 0.01);
   // K is measured on the plant's response (plant_design.hpp), 5e-8 off kv ky: 2e-6 track here.
   EXPECT_NEAR(half_width, 0.5 * kK * kU * kT * kT + kMargin, 1e-5);
-  EXPECT_EQ(node.on_position(y(k, plant->position() + 50.0), k * kPeriod), InputVerdict::implausible);
-  EXPECT_EQ(node.on_position(y(k, centre + half_width + 0.01), k * kPeriod), InputVerdict::implausible);
+  EXPECT_EQ(node.on_position(y(k, plant->position() + 50.0), k * kPeriod),
+            InputVerdict::implausible);
+  EXPECT_EQ(node.on_position(y(k, centre + half_width + 0.01), k * kPeriod),
+            InputVerdict::implausible);
   EXPECT_EQ(node.counts().position_implausible, 2);
   EXPECT_FALSE(node.has_pending());
   ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted);
   for (; k < 450; ++k) {
-    if (k > 400) { ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted); }
+    if (k > 400) {
+      ASSERT_EQ(node.on_position(y(k, plant->position()), k * kPeriod), InputVerdict::accepted);
+    }
     run(k);
   }
   EXPECT_NEAR(plant->position(), 1500.0, 0.01) << "the head stayed on its track";
   EXPECT_EQ(node.counts().refused_positions(), 2);
 }
 
-// The plant's emergency retract (controller_node.hpp, (Rr)) on the skeleton plant (watchdog 5 ms = 25
-// samples, v_r = 5e5 track/s, u_r = 0.125 A, ramp at 100,500): settled on track 1,500 under pd_lead, the
-// controller stalls for W + 5 samples (the plant holds its input W periods, then latches the retract) and
-// comes back answering every sample while the retract, ignoring its controls, carries the head 99,000
-// tracks to the ramp and parks it. Every real position of the retract is accepted (none implausible); the
-// reach is then widened by at least v_r T + 4 K (U + u_r) T^2 (computed here from the plant file), and a
-// position just outside it on either side is refused, one just inside accepted. Before the stall the reach is
-// (R)'s own, ½ K U T^2 + m.
-TEST(ControllerNode, RealPositionsOfThePlantsRetractAreAcceptedAndAJumpBeyondTheWidenedReachIsRefused) {
+// The plant's emergency retract (controller_node.hpp, (Rr)) on the skeleton plant (watchdog 5 ms =
+// 25 samples, v_r = 5e5 track/s, u_r = 0.125 A, ramp at 100,500): settled on track 1,500 under
+// pd_lead, the controller stalls for W + 5 samples (the plant holds its input W periods, then
+// latches the retract) and comes back answering every sample while the retract, ignoring its
+// controls, carries the head 99,000 tracks to the ramp and parks it. Every real position of the
+// retract is accepted (none implausible); the reach is then widened by at least v_r T + 4 K (U +
+// u_r) T^2 (computed here from the plant file), and a position just outside it on either side is
+// refused, one just inside accepted. Before the stall the reach is (R)'s own, ½ K U T^2 + m.
+TEST(ControllerNode,
+     RealPositionsOfThePlantsRetractAreAcceptedAndAJumpBeyondTheWidenedReachIsRefused) {
   const std::string root = HDD_SOURCE_DIR;
-  const Config plant_file = Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml");
+  const Config plant_file =
+      Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml");
   auto model = plant::make_plant_model(plant_file);
   const plant::SafetyConfig safety = plant::read_safety_config(plant_file, model->info());
   LawContext ctx(model->design_model());
-  PdLeadLaw law(load_pd_lead(Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml"), ctx));
+  PdLeadLaw law(
+      load_pd_lead(Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml"), ctx));
   plant::PlantEmulator emulator(std::move(model), plant::DisturbanceSet{}, safety);
   constexpr double kT = 2e-4, kMargin = 2.0;
   ControllerNodeConfig config{.samples = 100000, .initial_position = 1500.0, .period_ns = kPeriod};
@@ -335,7 +354,8 @@ TEST(ControllerNode, RealPositionsOfThePlantsRetractAreAcceptedAndAJumpBeyondThe
   ASSERT_EQ(config.watchdog_samples, 25);
   ASSERT_EQ(config.retract_velocity, 5e5);
   ASSERT_EQ(config.retract_input_limit, 0.125);
-  const double K = config.reach_acceleration, U = config.reach_input_limit, ur = config.retract_input_limit;
+  const double K = config.reach_acceleration, U = config.reach_input_limit,
+               ur = config.retract_input_limit;
   ControllerNode node(law, config);
   node.on_reference(r(0, 99999, 1500.0));
   emulator.start(1500.0);
@@ -346,7 +366,8 @@ TEST(ControllerNode, RealPositionsOfThePlantsRetractAreAcceptedAndAJumpBeyondThe
     emulator.step(a.out.u, a.out.n_u, plant::AppliedInput::control);
   };
   for (; k < 200; ++k) {
-    ASSERT_EQ(node.on_position(y(k, emulator.last().measured), k * kPeriod), InputVerdict::accepted) << k;
+    ASSERT_EQ(node.on_position(y(k, emulator.last().measured), k * kPeriod), InputVerdict::accepted)
+        << k;
     answer_and_step();
   }
   double centre = 0.0, half_width = 0.0;
@@ -355,8 +376,10 @@ TEST(ControllerNode, RealPositionsOfThePlantsRetractAreAcceptedAndAJumpBeyondThe
   EXPECT_NEAR(half_width, 0.5 * K * U * kT * kT + kMargin, 1e-9);
   // The stall: W periods held, then the retract latched.
   for (int64_t s = 0; s < config.watchdog_samples + 5; ++s, ++k) {
-    if (s < config.watchdog_samples) emulator.step(nullptr, 0, plant::AppliedInput::held);
-    else emulator.step_retract();
+    if (s < config.watchdog_samples)
+      emulator.step(nullptr, 0, plant::AppliedInput::held);
+    else
+      emulator.step_retract();
   }
   int64_t parked_at = -1;
   for (; parked_at < 0 || k < parked_at + 200; ++k) {
@@ -373,10 +396,13 @@ TEST(ControllerNode, RealPositionsOfThePlantsRetractAreAcceptedAndAJumpBeyondThe
   ASSERT_TRUE(node.reach(k, centre, half_width));
   const double plain = 0.5 * K * U * kT * kT + kMargin;
   EXPECT_GE(half_width - plain, safety.retract_velocity * kT + 4.0 * K * (U + ur) * kT * kT - 1e-9);
-  EXPECT_EQ(node.on_position(y(k, centre + half_width + 0.01), k * kPeriod), InputVerdict::implausible);
-  EXPECT_EQ(node.on_position(y(k, centre - half_width - 0.01), k * kPeriod), InputVerdict::implausible);
+  EXPECT_EQ(node.on_position(y(k, centre + half_width + 0.01), k * kPeriod),
+            InputVerdict::implausible);
+  EXPECT_EQ(node.on_position(y(k, centre - half_width - 0.01), k * kPeriod),
+            InputVerdict::implausible);
   EXPECT_EQ(node.counts().position_implausible, 2);
-  EXPECT_EQ(node.on_position(y(k, centre + half_width - 0.01), k * kPeriod), InputVerdict::accepted);
+  EXPECT_EQ(node.on_position(y(k, centre + half_width - 0.01), k * kPeriod),
+            InputVerdict::accepted);
 }
 
 }  // namespace

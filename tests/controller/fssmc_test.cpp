@@ -27,9 +27,10 @@ const std::string kRoot = HDD_SOURCE_DIR;
 constexpr double kT = 3.7879e-5;
 constexpr double kPi = std::numbers::pi;
 
-// Every h2 > 0 at which a root of eq. (29), h2 p A(p) + B(p) = 0 (A, B the products of (20)'s denominators and
-// numerators), lies on the imaginary axis, sorted. With F(g) = B(jg) / (jg A(jg)) that is h2 = -F(g) where
-// Im F(g) = 0: sign changes of Im F on a fine log grid of g (1 Hz .. 100 kHz), refined by bisection.
+// Every h2 > 0 at which a root of eq. (29), h2 p A(p) + B(p) = 0 (A, B the products of (20)'s
+// denominators and numerators), lies on the imaginary axis, sorted. With F(g) = B(jg) / (jg A(jg))
+// that is h2 = -F(g) where Im F(g) = 0: sign changes of Im F on a fine log grid of g (1 Hz .. 100
+// kHz), refined by bisection.
 std::vector<double> imaginary_axis_crossings(const PeakSpec* peaks, int n) {
   auto F = [&](double g) {
     const std::complex<double> p(0.0, g);
@@ -82,14 +83,16 @@ TEST(Fssmc, WithoutPeaksItIsSmc) {
   Vec ew = Vec::Zero(0);
   for (int i = 0; i < 100; ++i) {
     const double e1 = 0.2 * rng.gaussian(), e2 = 500.0 * rng.gaussian();
-    EXPECT_NEAR(f.control(ew, e1, e2), s.control(e1, e2), 1e-12 * std::abs(s.control(e1, e2)) + 1e-15);
+    EXPECT_NEAR(f.control(ew, e1, e2), s.control(e1, e2),
+                1e-12 * std::abs(s.control(e1, e2)) + 1e-15);
   }
 }
 
-// Control-ahead for SMC and FSSMC: on their own nominal model (exact start, no noise, no notches) every
-// measurement equals the estimator's prediction, so the predictions u_ahead[h] sent with u_k are the
-// controls u_{k+1+h} the law then computes (to 1e-12 A), given the references ahead. The reference steps
-// by 2 tracks (inside neither law's boundary layer: the saturated reaching law is exercised too).
+// Control-ahead for SMC and FSSMC: on their own nominal model (exact start, no noise, no notches)
+// every measurement equals the estimator's prediction, so the predictions u_ahead[h] sent with u_k
+// are the controls u_{k+1+h} the law then computes (to 1e-12 A), given the references ahead. The
+// reference steps by 2 tracks (inside neither law's boundary layer: the saturated reaching law is
+// exercised too).
 void expect_predictions_are_the_next_controls(ControlLaw& law, const SmcParams& p) {
   const NominalErrorModel m(p);
   law.reset(0.0);
@@ -138,12 +141,12 @@ TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
   for_smc_and_fssmc(expect_predictions_are_the_next_controls);
 }
 
-// A plant stopped for 5,000 samples (a SIGSTOP of the plant) two samples into a step from track 500: it
-// runs the answer's eight predictions, then pauses (control_ahead_check.hpp). SMC and FSSMC on the nominal
-// model (2), amplifier limit 0.5 A: after a 10-track step (unsaturated) the predictions sent from the pause
-// on are the controls each law then computes on the plant, to 1e-10 A (the estimator ran the eight periods
-// the plant ran, with what it applied); through a 500-track step (saturated) every prediction lies within
-// the amplifier's +-0.5 A, what the plant can apply.
+// A plant stopped for 5,000 samples (a SIGSTOP of the plant) two samples into a step from track
+// 500: it runs the answer's eight predictions, then pauses (control_ahead_check.hpp). SMC and FSSMC
+// on the nominal model (2), amplifier limit 0.5 A: after a 10-track step (unsaturated) the
+// predictions sent from the pause on are the controls each law then computes on the plant, to 1e-10
+// A (the estimator ran the eight periods the plant ran, with what it applied); through a 500-track
+// step (saturated) every prediction lies within the amplifier's +-0.5 A, what the plant can apply.
 TEST(Fssmc, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmplifiersLimit) {
   SmcParams p = base_params(2e-4);
   p.kv = 951.2;
@@ -190,10 +193,12 @@ TEST(Fssmc, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmpl
 }
 
 // Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp): the plant applies the
-// predictions through the gap, and the law told `skipped` catches up with the same inputs and, for FSSMC,
-// steps its peak filter once per skipped sample with the predicted e_1. On the nominal model every answer
-// after a gap then equals the answer of the loop that never skipped (to 1e-12 A): compared sample by sample.
-void expect_gaps_with_predictions_leave_the_controls_unchanged(ControlLaw& law, const SmcParams& p) {
+// predictions through the gap, and the law told `skipped` catches up with the same inputs and, for
+// FSSMC, steps its peak filter once per skipped sample with the predicted e_1. On the nominal model
+// every answer after a gap then equals the answer of the loop that never skipped (to 1e-12 A):
+// compared sample by sample.
+void expect_gaps_with_predictions_leave_the_controls_unchanged(ControlLaw& law,
+                                                               const SmcParams& p) {
   const NominalErrorModel m(p);
   auto ref = [](int k) {
     Reference r;
@@ -245,12 +250,13 @@ TEST(Fssmc, GapsInsideTheHorizonWithThePredictionsAppliedLeaveTheControlsUnchang
   for_smc_and_fssmc(expect_gaps_with_predictions_leave_the_controls_unchanged);
 }
 
-// The output notches through a gap (control_ahead_check.hpp, compare_gaps_with_the_law_told_every_sample).
-// The plant is the nominal model driven by the notched output, so the estimator's predictions miss and
-// the comparison above with the loop that never skipped does not apply; the law told every sample of the
-// gap with the measurement it expects is the reference instead. After each gap the law told `skipped` must
-// answer as that one does (to 1e-12 A). With the notches left as they were through the gap, it is off by
-// 9.5e-6 A (SMC) and 3.1e-5 A (FSSMC) (measured).
+// The output notches through a gap (control_ahead_check.hpp,
+// compare_gaps_with_the_law_told_every_sample). The plant is the nominal model driven by the
+// notched output, so the estimator's predictions miss and the comparison above with the loop that
+// never skipped does not apply; the law told every sample of the gap with the measurement it
+// expects is the reference instead. After each gap the law told `skipped` must answer as that one
+// does (to 1e-12 A). With the notches left as they were through the gap, it is off by 9.5e-6 A
+// (SMC) and 3.1e-5 A (FSSMC) (measured).
 template <class Law>
 void expect_gaps_step_the_notches_as_the_planned_inputs_would(Law& law, const SmcParams& p) {
   ASSERT_FALSE(p.notches.empty());
@@ -275,15 +281,19 @@ void expect_gaps_step_the_notches_as_the_planned_inputs_would(Law& law, const Sm
 }
 
 TEST(Fssmc, GapsStepTheOutputNotchesWithThePlannedInputs) {
-  for_smc_and_fssmc([](auto& law, const SmcParams& p) { expect_gaps_step_the_notches_as_the_planned_inputs_would(law, p); },
-                    /*with_notches=*/true);
+  for_smc_and_fssmc(
+      [](auto& law, const SmcParams& p) {
+        expect_gaps_step_the_notches_as_the_planned_inputs_would(law, p);
+      },
+      /*with_notches=*/true);
 }
 
-// A non-finite u_k (a reference velocity or a feedforward that is not finite, past the law's check of the
-// measurement and the reference position) must not latch: the law answers u = 0, no predictions and
-// `diverged`, and from the next sample on answers exactly as a copy of it made before any sample and reset
-// at that sample's measurement (bit for bit: the same operations on the same state). Before, its estimator,
-// notches and peak-filter state held the NaN and every later output was NaN.
+// A non-finite u_k (a reference velocity or a feedforward that is not finite, past the law's check
+// of the measurement and the reference position) must not latch: the law answers u = 0, no
+// predictions and `diverged`, and from the next sample on answers exactly as a copy of it made
+// before any sample and reset at that sample's measurement (bit for bit: the same operations on the
+// same state). Before, its estimator, notches and peak-filter state held the NaN and every later
+// output was NaN.
 template <class Law>
 void expect_a_non_finite_control_restarts_the_law(Law& law, const SmcParams& p) {
   for (const char* what : {"velocity", "feedforward"}) {
@@ -308,7 +318,8 @@ void expect_a_non_finite_control_restarts_the_law(Law& law, const SmcParams& p) 
       ASSERT_EQ(law.update(input(k), out), UpdateStatus::ok) << k;
       advance(out);
     }
-    ASSERT_GT(std::abs(v), 0.0) << "the head moves: the state the non-finite sample meets is not a reset one";
+    ASSERT_GT(std::abs(v), 0.0)
+        << "the head moves: the state the non-finite sample meets is not a reset one";
     ControlInput bad = input(60);
     (std::string(what) == "velocity" ? bad.reference.velocity : bad.reference.feedforward) =
         std::string(what) == "velocity" ? std::nan("") : std::numeric_limits<double>::infinity();
@@ -328,7 +339,8 @@ void expect_a_non_finite_control_restarts_the_law(Law& law, const SmcParams& p) 
         EXPECT_EQ(out.u[i], expected.u[i]) << k << " " << i;
       }
       ASSERT_EQ(out.n_ahead, expected.n_ahead) << k;
-      for (int h = 0; h < out.n_ahead; ++h) EXPECT_EQ(out.u_ahead[h][0], expected.u_ahead[h][0]) << k << " " << h;
+      for (int h = 0; h < out.n_ahead; ++h)
+        EXPECT_EQ(out.u_ahead[h][0], expected.u_ahead[h][0]) << k << " " << h;
       advance(out);
       ++compared;
     }
@@ -338,13 +350,14 @@ void expect_a_non_finite_control_restarts_the_law(Law& law, const SmcParams& p) 
 }
 
 TEST(Fssmc, ANonFiniteControlRestartsTheLawAsAFreshResetOne) {
-  for_smc_and_fssmc([](auto& law, const SmcParams& p) { expect_a_non_finite_control_restarts_the_law(law, p); },
-                    /*with_notches=*/true);
+  for_smc_and_fssmc(
+      [](auto& law, const SmcParams& p) { expect_a_non_finite_control_restarts_the_law(law, p); },
+      /*with_notches=*/true);
 }
 
 TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {
-  // Augmented dynamics (5)-(7) simulated here from the filter realization and eq. (2): with d = v_a = 0 and
-  // the sat in its linear region, s(k+1) = (1 - qT - (eps T + beta)/phi) s(k) exactly.
+  // Augmented dynamics (5)-(7) simulated here from the filter realization and eq. (2): with d = v_a
+  // = 0 and the sat in its linear region, s(k+1) = (1 - qT - (eps T + beta)/phi) s(k) exactly.
   FssmcParams fp;
   fp.smc = base_params(2e-4);
   fp.smc.phi = 10.0;
@@ -372,8 +385,9 @@ TEST(Fssmc, Eq8MakesTheAugmentedSurfaceFollowTheReachingLaw) {
 }
 
 TEST(SlidingSurface, SinglePeakTheoremHoldsOverAGrid) {
-  // Theorem (sec. 4.1): 0 < a < b < 1 and h2 > 0 -> the surface is stable. Checked three ways: eq. (32)
-  // (discrete, Aberth and Eigen's PolynomialSolver), eq. (29) (continuous), and Routh on the cubic (25).
+  // Theorem (sec. 4.1): 0 < a < b < 1 and h2 > 0 -> the surface is stable. Checked three ways: eq.
+  // (32) (discrete, Aberth and Eigen's PolynomialSolver), eq. (29) (continuous), and Routh on the
+  // cubic (25).
   int cases = 0;
   for (double a : {0.001, 0.01, 0.05, 0.2, 0.5, 0.9})
     for (double b : {0.002, 0.02, 0.1, 0.3, 0.6, 0.95, 0.999})
@@ -437,7 +451,8 @@ TEST(SlidingSurface, NominalClosedLoopPolesAreTheRootsOf32AndTheReachingPole) {
 
 TEST(SlidingSurface, PapersThreePeakExampleOverARangeOfH2) {
   // Sec. 4.2 claims a = 0.03, b = 3, peaks 900 / 1170 / 2500 Hz is stable for every h2 > 0. We scan
-  // h2 over 1e-7 .. 1 s (log grid); the discrete and continuous verdicts must agree, and we print what we find.
+  // h2 over 1e-7 .. 1 s (log grid); the discrete and continuous verdicts must agree, and we print
+  // what we find.
   const PeakSpec peaks[3] = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
   PeakFilter f;
   f.design(peaks, 3, kT, false);
@@ -461,9 +476,10 @@ TEST(SlidingSurface, PapersThreePeakExampleOverARangeOfH2) {
   if (unstable) std::printf(" (from h2 = %.3g to %.3g s)", first_bad, last_bad);
   std::printf("; worst |z| = %.9f\n", worst);
   RecordProperty("unstable_h2_count", unstable);
-  // What we find (and the report quotes): the claim does NOT hold. The root loci of (29) leave the left
-  // half plane for h2 between about 1.8e-5 s and 4.4e-2 s. The boundaries are checked independently of the
-  // root finders below (ImaginaryAxisCrossings...); here the scan must bracket them to one grid step.
+  // What we find (and the report quotes): the claim does NOT hold. The root loci of (29) leave the
+  // left half plane for h2 between about 1.8e-5 s and 4.4e-2 s. The boundaries are checked
+  // independently of the root finders below (ImaginaryAxisCrossings...); here the scan must bracket
+  // them to one grid step.
   const std::vector<double> crossings = imaginary_axis_crossings(peaks, 3);
   ASSERT_EQ(crossings.size(), 2u);
   EXPECT_GT(unstable, 0);
@@ -476,8 +492,9 @@ TEST(SlidingSurface, PapersThreePeakExampleOverARangeOfH2) {
 
 TEST(SlidingSurface, ImaginaryAxisCrossingsOfThePapersExampleBoundItsUnstableRange) {
   // Independent of the root finders: the paper's own argument (sec. 4.1). A root of (29),
-  // h2 p A(p) + B(p) = 0, sits on the imaginary axis at p = j g exactly when h2 = -B(jg) / (jg A(jg)) is real and
-  // positive; scanning g for sign changes of the imaginary part gives every h2 at which a root crosses.
+  // h2 p A(p) + B(p) = 0, sits on the imaginary axis at p = j g exactly when h2 = -B(jg) / (jg
+  // A(jg)) is real and positive; scanning g for sign changes of the imaginary part gives every h2
+  // at which a root crosses.
   const PeakSpec peaks[3] = {{900.0, 0.03, 3.0}, {1170.0, 0.03, 3.0}, {2500.0, 0.03, 3.0}};
   const std::vector<double> h = imaginary_axis_crossings(peaks, 3);
   ASSERT_EQ(h.size(), 2u);
@@ -486,9 +503,12 @@ TEST(SlidingSurface, ImaginaryAxisCrossingsOfThePapersExampleBoundItsUnstableRan
   EXPECT_NEAR(h[1], 4.4e-2, 0.3e-2);
   PeakFilter f;
   f.design(peaks, 3, kT, false);
-  // Just inside and just outside each crossing (1 %): the discrete check (32) and the continuous one flip there.
+  // Just inside and just outside each crossing (1 %): the discrete check (32) and the continuous
+  // one flip there.
   for (const double hc : h) {
-    EXPECT_NE(sliding_surface_roots(f, hc * 0.99).stable, sliding_surface_roots(f, hc * 1.01).stable) << hc;
+    EXPECT_NE(sliding_surface_roots(f, hc * 0.99).stable,
+              sliding_surface_roots(f, hc * 1.01).stable)
+        << hc;
     EXPECT_NE(sliding_surface_roots_continuous(peaks, 3, hc * 0.99).stable,
               sliding_surface_roots_continuous(peaks, 3, hc * 1.01).stable)
         << hc;
@@ -499,13 +519,14 @@ TEST(SlidingSurface, ImaginaryAxisCrossingsOfThePapersExampleBoundItsUnstableRan
 }
 
 TEST(SlidingSurface, AnUnstableDesignIsRefusedWithRootsAndParameters) {
-  // The paper's own three-peak example (a = 0.03, b = 3, 900 / 1170 / 2500 Hz) at h2 = 2e-4 s: inside the
-  // unstable range found above.
+  // The paper's own three-peak example (a = 0.03, b = 3, 900 / 1170 / 2500 Hz) at h2 = 2e-4 s:
+  // inside the unstable range found above.
   const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
   auto plant = plant::make_plant_model(pc);
   const LawContext ctx(plant->design_model());
   const std::string yaml =
-      "law: fssmc\nh2: 2.0e-4\nphi: 1.0\npeak_filter: {a: 0.03, b: 3, peaks_hz: [900, 1170, 2500]}\n";
+      "law: fssmc\nh2: 2.0e-4\nphi: 1.0\npeak_filter: {a: 0.03, b: 3, peaks_hz: [900, 1170, "
+      "2500]}\n";
   // First make sure the design really is unstable by the independent continuous check.
   const PeakSpec pk[3] = {{900, 0.03, 3}, {1170, 0.03, 3}, {2500, 0.03, 3}};
   ASSERT_FALSE(sliding_surface_roots_continuous(pk, 3, 2e-4).stable);
@@ -515,7 +536,8 @@ TEST(SlidingSurface, AnUnstableDesignIsRefusedWithRootsAndParameters) {
   } catch (const ConfigError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("unstable_fssmc.yaml"), std::string::npos) << m;
-    EXPECT_NE(m.find("unstable sliding surface (characteristic equation (32))"), std::string::npos) << m;
+    EXPECT_NE(m.find("unstable sliding surface (characteristic equation (32))"), std::string::npos)
+        << m;
     EXPECT_NE(m.find("|z| = "), std::string::npos) << m;
     EXPECT_NE(m.find("h2 = 0.0002 s"), std::string::npos) << m;
     EXPECT_NE(m.find("2500 Hz (a = 0.03, b = 3)"), std::string::npos) << m;
@@ -523,7 +545,8 @@ TEST(SlidingSurface, AnUnstableDesignIsRefusedWithRootsAndParameters) {
 }
 
 TEST(PeakIdentifier, FindsThreeTonesInNoise) {
-  // Three sinusoids (900, 1200, 2500 Hz, different levels) plus white noise, as a PES would carry them.
+  // Three sinusoids (900, 1200, 2500 Hz, different levels) plus white noise, as a PES would carry
+  // them.
   PeakIdentifierParams p;
   p.peaks = 3;
   p.min_hz = 300.0;

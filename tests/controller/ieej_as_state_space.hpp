@@ -1,11 +1,15 @@
 #pragma once
-// The IEEJ benchmark's example law (config/controllers/ieej_baseline.yaml: followdemo.m's PID-like C(z) and
-// its four notch sections at Tu = Ts / 2) written as ONE discrete state-space realization at Ts, computed
-// here from the law file's own numbers and independently of controller/state_space.* and of the loop model:
-//   C(z) = num(z) / den(z)        controllable canonical form (common/discretize: realize), at Ts, e -> c
-//   N = N_4 N_3 N_2 N_1           the sections in the file's order (v passes N_1 first), in series at Tu:
-//     x_i' = a_i x_i + b_i v_{i-1},  v_i = c_i x_i + d_i v_{i-1}  ->  one (A_n, B_n, C_n, D_n), block triangular
-//   lifted to Ts with c_k held over the two sub-samples, state [x_c; x_n], input e_k, outputs u_{k,0}, u_{k,1}:
+// The IEEJ benchmark's example law (config/controllers/ieej_baseline.yaml: followdemo.m's PID-like
+// C(z) and its four notch sections at Tu = Ts / 2) written as ONE discrete state-space realization
+// at Ts, computed here from the law file's own numbers and independently of
+// controller/state_space.* and of the loop model:
+//   C(z) = num(z) / den(z)        controllable canonical form (common/discretize: realize), at Ts,
+//   e -> c N = N_4 N_3 N_2 N_1           the sections in the file's order (v passes N_1 first), in
+//   series at Tu:
+//     x_i' = a_i x_i + b_i v_{i-1},  v_i = c_i x_i + d_i v_{i-1}  ->  one (A_n, B_n, C_n, D_n),
+//     block triangular
+//   lifted to Ts with c_k held over the two sub-samples, state [x_c; x_n], input e_k, outputs
+//   u_{k,0}, u_{k,1}:
 //     c = C_c x_c + D_c e,        u_0 = C_n x_n + D_n c,     x_n1 = A_n x_n + B_n c,
 //     u_1 = C_n x_n1 + D_n c,     x_n' = A_n x_n1 + B_n c,   x_c' = A_c x_c + B_c e.
 #include <cstdio>
@@ -43,8 +47,8 @@ inline LiftedLaw ieej_example_lifted(const Config& law, double Ts) {
       for (int j = 0; j < o; ++j) a(i, j) = sec.at("a").at(i).at(j).as_number();
     const std::vector<double> b = sec.numbers("b"), c = sec.numbers("c");
     const double d = sec.number("d");
-    // The section's input is the chain so far, v = Cn x + Dn u: its state rows gain b Cn, its input b Dn;
-    // the chain's output becomes c x_s + d (Cn x + Dn u).
+    // The section's input is the chain so far, v = Cn x + Dn u: its state rows gain b Cn, its input
+    // b Dn; the chain's output becomes c x_s + d (Cn x + Dn u).
     for (int i = 0; i < o; ++i) {
       An.row(at + i).head(at) = b[i] * Cn.head(at);
       for (int j = 0; j < o; ++j) An(at + i, at + j) = a(i, j);
@@ -97,14 +101,16 @@ inline std::string yaml_matrix(const Eigen::MatrixXd& m) {
   return s + "]";
 }
 
-// The law file of `law: state_space` for the lifted realization (the compensator's integrator puts a pole
-// at z = 1: allow_unstable).
+// The law file of `law: state_space` for the lifted realization (the compensator's integrator puts
+// a pole at z = 1: allow_unstable).
 inline std::string ieej_example_state_space_yaml(const Config& law, double Ts) {
   const LiftedLaw l = ieej_example_lifted(law, Ts);
   char ts[40];
   std::snprintf(ts, sizeof ts, "%.17g", Ts);
-  return std::string("law: state_space\nTs_s: ") + ts + "\ninputs: [error]\nallow_unstable: true\nA: " + yaml_matrix(l.A) +
-         "\nB: " + yaml_matrix(l.B) + "\nC: " + yaml_matrix(l.C) + "\nD: " + yaml_matrix(l.D) + "\n";
+  return std::string("law: state_space\nTs_s: ") + ts +
+         "\ninputs: [error]\nallow_unstable: true\nA: " + yaml_matrix(l.A) +
+         "\nB: " + yaml_matrix(l.B) + "\nC: " + yaml_matrix(l.C) + "\nD: " + yaml_matrix(l.D) +
+         "\n";
 }
 
 }  // namespace hddservo::test

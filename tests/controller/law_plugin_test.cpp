@@ -1,7 +1,8 @@
-// law: plugin (controller/law_plugin.hpp): the example plugin (examples/pd_lead_plugin) answers as pd_lead,
-// bit for bit, predictions and gaps included; a library without the entry point, or built against another
-// interface version, is refused at the `library` key naming the file and what was expected; a plugin's
-// parameter error is refused at `params`; the allocations a plugin makes in update() are counted.
+// law: plugin (controller/law_plugin.hpp): the example plugin (examples/pd_lead_plugin) answers as
+// pd_lead, bit for bit, predictions and gaps included; a library without the entry point, or built
+// against another interface version, is refused at the `library` key naming the file and what was
+// expected; a plugin's parameter error is refused at `params`; the allocations a plugin makes in
+// update() are counted.
 #include "controller/law_plugin.hpp"
 
 #include <gtest/gtest.h>
@@ -17,14 +18,20 @@ namespace {
 
 const std::string kBin = HDD_BINARY_DIR;
 const std::string kExample = kBin + "/examples/pd_lead_plugin/libpd_lead_plugin.so";
-const std::string kSkeletonPlant = std::string(HDD_SOURCE_DIR) + "/config/plants/skeleton_double_integrator.yaml";
+const std::string kSkeletonPlant =
+    std::string(HDD_SOURCE_DIR) + "/config/plants/skeleton_double_integrator.yaml";
 
-std::unique_ptr<plant::PlantModel> skeleton() { return plant::make_plant_model(Config::load_file(kSkeletonPlant)); }
+std::unique_ptr<plant::PlantModel> skeleton() {
+  return plant::make_plant_model(Config::load_file(kSkeletonPlant));
+}
 
 std::string plugin_yaml(const std::string& library, const std::string& params) {
-  return "law: plugin\nlibrary: " + library + "\n" + (params.empty() ? "" : "params: " + params + "\n");
+  return "law: plugin\nlibrary: " + library + "\n" +
+         (params.empty() ? "" : "params: " + params + "\n");
 }
-const std::string kDesign = "{bandwidth_hz: 300, damping: 0.8, acceleration_constant: 3.7449e9, derivative_filter_hz: 1500}";
+const std::string kDesign =
+    "{bandwidth_hz: 300, damping: 0.8, acceleration_constant: 3.7449e9, derivative_filter_hz: "
+    "1500}";
 
 std::string load_error(const std::string& text, const LawContext& ctx) {
   try {
@@ -35,12 +42,14 @@ std::string load_error(const std::string& text, const LawContext& ctx) {
   return "";
 }
 
-// 20,000 samples of random measurements, seeks of the reference, references ahead and stalls of 1 to 12
-// samples: every sub-sample input and every prediction equal bit for bit.
+// 20,000 samples of random measurements, seeks of the reference, references ahead and stalls of 1
+// to 12 samples: every sub-sample input and every prediction equal bit for bit.
 TEST(LawPlugin, TheExamplePluginAnswersAsPdLeadBitForBit) {
   auto model = skeleton();
   const LawContext ctx(model->design_model());
-  auto builtin = make_law(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/pd_lead_skeleton.yaml"), ctx);
+  auto builtin = make_law(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/pd_lead_skeleton.yaml"),
+      ctx);
   auto plugin = make_law(Config::parse(plugin_yaml(kExample, kDesign), "pd.yaml"), ctx);
   EXPECT_EQ(plugin->name(), "plugin:pd_lead_plugin");
   builtin->reset(1000.0);
@@ -92,7 +101,10 @@ TEST(LawPlugin, APluginBuiltAgainstAnotherInterfaceVersionIsRefused) {
   const std::string e = load_error(plugin_yaml(lib, ""), ctx);
   EXPECT_NE(e.find("my_plugin.yaml:2"), std::string::npos) << e;
   EXPECT_NE(e.find(lib), std::string::npos) << e;
-  EXPECT_NE(e.find("version 99, expected version " + std::to_string(HDDSERVO_LAW_PLUGIN_API_VERSION)), std::string::npos) << e;
+  EXPECT_NE(
+      e.find("version 99, expected version " + std::to_string(HDDSERVO_LAW_PLUGIN_API_VERSION)),
+      std::string::npos)
+      << e;
 }
 
 TEST(LawPlugin, MissingLibraryAndBadParamsAreRefused) {
@@ -110,7 +122,8 @@ TEST(LawPlugin, MissingLibraryAndBadParamsAreRefused) {
   EXPECT_NE(e.find("my_plugin.yaml:3"), std::string::npos) << e;
 }
 
-// The adapter counts a plugin's allocations in update(), and the failure text names the plugin and its file.
+// The adapter counts a plugin's allocations in update(), and the failure text names the plugin and
+// its file.
 TEST(LawPlugin, AnAllocatingPluginIsCaughtByName) {
   auto model = skeleton();
   const LawContext ctx(model->design_model());
@@ -129,7 +142,8 @@ TEST(LawPlugin, AnAllocatingPluginIsCaughtByName) {
   const std::string why = plugin_allocation_failure(*law);
   EXPECT_NE(why.find("plugin:allocating_plugin"), std::string::npos) << why;
   EXPECT_NE(why.find(lib), std::string::npos) << why;
-  // On a thread the loop has armed, the plugin's share is counted and the loop's own count keeps it.
+  // On a thread the loop has armed, the plugin's share is counted and the loop's own count keeps
+  // it.
   alloc_counter::arm_this_thread();
   (void)law->update(in, out);
   const int64_t loop_count = alloc_counter::this_thread_count();

@@ -1,13 +1,13 @@
-// Loop margins (controller/loop_model.hpp: analyze_loop) on a loop with two gain crossovers, against
-// margins computed by hand. The loop: a one-sample delay plant P(z) = 1/z and a law
-// K(z) = -g (1 + beta z^-2), so L(z) = -P K = g z^-1 (1 + beta z^-2), g = 0.8, beta = -0.5:
-//   |L(e^{j theta})|^2 = g^2 (1 + beta^2 + 2 beta cos 2 theta): 0.4 at DC and Nyquist, 1.2 at theta = pi/2,
-//   so |L| rises through 1 at theta_1 and falls through it at theta_2 = pi - theta_1, where
+// Loop margins (controller/loop_model.hpp: analyze_loop) on a loop with two gain crossovers,
+// against margins computed by hand. The loop: a one-sample delay plant P(z) = 1/z and a law K(z) =
+// -g (1 + beta z^-2), so L(z) = -P K = g z^-1 (1 + beta z^-2), g = 0.8, beta = -0.5:
+//   |L(e^{j theta})|^2 = g^2 (1 + beta^2 + 2 beta cos 2 theta): 0.4 at DC and Nyquist, 1.2 at theta
+//   = pi/2, so |L| rises through 1 at theta_1 and falls through it at theta_2 = pi - theta_1, where
 //   cos 2 theta_1 = (1/g^2 - 1 - beta^2) / (2 beta) = -0.3125.
-//   Phase crossovers (Im L = 0): Im L = -g sin(theta) (1 + beta (4 cos^2 theta - 1)) = 0 at theta = pi/6
-//   (L = +0.4 sqrt 3: not towards -1), theta = 5 pi/6 (L = -0.4 sqrt 3: the gain margin,
-//   -20 log10(0.4 sqrt 3) = 3.19 dB) and at Nyquist (L = -0.4, 7.96 dB); none with |L| > 1.
-//   Closed loop 1 + L = 0: z^3 + g z^2 + g beta = 0, spectral radius 0.856 (stable).
+//   Phase crossovers (Im L = 0): Im L = -g sin(theta) (1 + beta (4 cos^2 theta - 1)) = 0 at theta =
+//   pi/6 (L = +0.4 sqrt 3: not towards -1), theta = 5 pi/6 (L = -0.4 sqrt 3: the gain margin, -20
+//   log10(0.4 sqrt 3) = 3.19 dB) and at Nyquist (L = -0.4, 7.96 dB); none with |L| > 1. Closed loop
+//   1 + L = 0: z^3 + g z^2 + g beta = 0, spectral radius 0.856 (stable).
 #include "controller/loop_model.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -82,10 +82,12 @@ TEST(LoopMargins, ALoopWithTwoGainCrossoversHasTheHandComputedMargins) {
   EXPECT_NEAR(m.gain_margin_hz, hz(5.0 * kPi / 6.0), 1e-2);
   EXPECT_TRUE(std::isnan(m.lower_gain_margin_db)) << m.lower_gain_margin_db;
   EXPECT_TRUE(m.stable);
-  // Spectral radius: z^3 + g z^2 + g beta has one real root r (Newton from 1: 0.5453) and a complex pair
-  // whose product is -g beta / r (the roots' product is -g beta), so |pair| = sqrt(-g beta / r) = 0.8565.
+  // Spectral radius: z^3 + g z^2 + g beta has one real root r (Newton from 1: 0.5453) and a complex
+  // pair whose product is -g beta / r (the roots' product is -g beta), so |pair| = sqrt(-g beta /
+  // r) = 0.8565.
   double r = 1.0;
-  for (int i = 0; i < 100; ++i) r -= (r * r * r + kG * r * r + kG * kBeta) / (3.0 * r * r + 2.0 * kG * r);
+  for (int i = 0; i < 100; ++i)
+    r -= (r * r * r + kG * r * r + kG * kBeta) / (3.0 * r * r + 2.0 * kG * r);
   EXPECT_NEAR(m.spectral_radius, std::max(std::abs(r), std::sqrt(-kG * kBeta / r)), 1e-9);
   // Peak |S| and |T| by a dense sweep of the hand formula.
   double s_peak = 0.0, t_peak = 0.0, s_at = 0.0;
@@ -102,8 +104,8 @@ TEST(LoopMargins, ALoopWithTwoGainCrossoversHasTheHandComputedMargins) {
   EXPECT_NEAR(m.peak_complementary_db, 20.0 * std::log10(t_peak), 1e-4);
 }
 
-// FIR loops L(z) = sum_i c_i z^-i on the delay plant: the law K(z) = -sum_i c_i z^-(i-1) on the state of
-// its past inputs [y_{k-1} .. y_{k-n+1}].
+// FIR loops L(z) = sum_i c_i z^-i on the delay plant: the law K(z) = -sum_i c_i z^-(i-1) on the
+// state of its past inputs [y_{k-1} .. y_{k-n+1}].
 LinearLawModel fir_law(const std::vector<double>& c) {  // c[0] multiplies z^-1, c[1] z^-2, ...
   const int n = static_cast<int>(c.size()) - 1;
   LinearLawModel k;
@@ -121,7 +123,8 @@ LinearLawModel fir_law(const std::vector<double>& c) {  // c[0] multiplies z^-1,
 
 std::complex<double> fir_loop(const std::vector<double>& c, double theta) {
   std::complex<double> l = 0.0;
-  for (size_t i = 0; i < c.size(); ++i) l += c[i] * std::exp(std::complex<double>(0.0, -theta * static_cast<double>(i + 1)));
+  for (size_t i = 0; i < c.size(); ++i)
+    l += c[i] * std::exp(std::complex<double>(0.0, -theta * static_cast<double>(i + 1)));
   return l;
 }
 
@@ -140,18 +143,20 @@ TEST(LoopMargins, AGainMarginAtNyquistOnlyIsFound) {
   EXPECT_TRUE(m.stable);
 }
 
-// L = g z^-1 (1 + beta z^-4), g = 0.8, beta = 0.5: |L|^2 = g^2 (1 + beta^2 + 2 beta cos 4 theta) = 1 where
-// cos 4 theta = x0 = (1/g^2 - 1 - beta^2) / (2 beta) = 0.3125: four gain crossovers, falling at
-// theta = acos(x0) / 4 and (2 pi + acos(x0)) / 4, rising between; the first falling one is the crossover.
-// The phase margin is the smallest |arg(-L)| of the four; phase crossovers found independently by a fine
-// sweep of Im L on the formula (bisected), plus Nyquist, where L = -g (1 + beta) = -1.2: a lower gain
-// margin of -1.58 dB unless another crossover with |L| > 1 is closer to 0 dB.
+// L = g z^-1 (1 + beta z^-4), g = 0.8, beta = 0.5: |L|^2 = g^2 (1 + beta^2 + 2 beta cos 4 theta) =
+// 1 where cos 4 theta = x0 = (1/g^2 - 1 - beta^2) / (2 beta) = 0.3125: four gain crossovers,
+// falling at theta = acos(x0) / 4 and (2 pi + acos(x0)) / 4, rising between; the first falling one
+// is the crossover. The phase margin is the smallest |arg(-L)| of the four; phase crossovers found
+// independently by a fine sweep of Im L on the formula (bisected), plus Nyquist, where L = -g (1 +
+// beta) = -1.2: a lower gain margin of -1.58 dB unless another crossover with |L| > 1 is closer to
+// 0 dB.
 TEST(LoopMargins, FourGainCrossoversAndSeveralPhaseCrossoversAgainstTheFormula) {
   const std::vector<double> c{0.8, 0.0, 0.0, 0.0, 0.4};
   const LoopAnalysis a = analyze_loop(delay_plant(), fir_law(c));
   const LoopMargins& m = a.margins;
   const double x0 = (1.0 / 0.64 - 1.0 - 0.25) / (2.0 * 0.5), ac = std::acos(x0);
-  const double thetas[] = {ac / 4.0, (2.0 * kPi - ac) / 4.0, (2.0 * kPi + ac) / 4.0, (4.0 * kPi - ac) / 4.0};
+  const double thetas[] = {ac / 4.0, (2.0 * kPi - ac) / 4.0, (2.0 * kPi + ac) / 4.0,
+                           (4.0 * kPi - ac) / 4.0};
   EXPECT_EQ(m.gain_crossovers, 4);
   EXPECT_NEAR(m.crossover_hz, hz(thetas[0]), 1e-3);
   double pm = INFINITY, pm_theta = 0.0;
@@ -185,15 +190,18 @@ TEST(LoopMargins, FourGainCrossoversAndSeveralPhaseCrossoversAgainstTheFormula) 
   consider(kPi);
   ASSERT_FALSE(std::isnan(lower));
   EXPECT_NEAR(m.lower_gain_margin_db, lower, 1e-6) << "nyquist alone: " << -20.0 * std::log10(1.2);
-  if (std::isnan(gm)) EXPECT_TRUE(std::isnan(m.gain_margin_db));
-  else EXPECT_NEAR(m.gain_margin_db, gm, 1e-6);
+  if (std::isnan(gm))
+    EXPECT_TRUE(std::isnan(m.gain_margin_db));
+  else
+    EXPECT_NEAR(m.gain_margin_db, gm, 1e-6);
 }
 
-// Two phase crossovers with |L| > 1: L = g z^-1 (1 + beta z^-2), g = 0.8, beta = 2. Im L = -g sin theta
-// (1 + beta (4 cos^2 theta - 1)) = 0 at cos theta = 1 / (2 sqrt 2), where cos 2 theta = -3/4, Re L < 0 and
-// |L|^2 = g^2 (1 + beta^2 + 2 beta cos 2 theta) = 1.28 (-1.07 dB), and at Nyquist, L = -g (1 + beta) = -2.4
-// (-7.60 dB). The lower gain margin is the one nearest 0 dB (how far the gain may drop), -1.07 dB at the
-// first, not Nyquist's.
+// Two phase crossovers with |L| > 1: L = g z^-1 (1 + beta z^-2), g = 0.8, beta = 2. Im L = -g sin
+// theta (1 + beta (4 cos^2 theta - 1)) = 0 at cos theta = 1 / (2 sqrt 2), where cos 2 theta = -3/4,
+// Re L < 0 and |L|^2 = g^2 (1 + beta^2 + 2 beta cos 2 theta) = 1.28 (-1.07 dB), and at Nyquist, L =
+// -g (1 + beta) = -2.4
+// (-7.60 dB). The lower gain margin is the one nearest 0 dB (how far the gain may drop), -1.07 dB
+// at the first, not Nyquist's.
 TEST(LoopMargins, TheLowerGainMarginIsTheNearerToZeroDbOfTwoPhaseCrossoversAboveOne) {
   const LoopAnalysis a = analyze_loop(delay_plant(), fir_law({0.8, 0.0, 1.6}));
   const LoopMargins& m = a.margins;
@@ -206,9 +214,10 @@ TEST(LoopMargins, TheLowerGainMarginIsTheNearerToZeroDbOfTwoPhaseCrossoversAbove
   EXPECT_NEAR(m.lower_gain_margin_hz, hz(theta), 1e-3);
 }
 
-// The closed loop with the law's input scaled by a gain k (closed_loop_matrix, as a gain margin is checked
-// on): for the two-tap loop, 1 + k L = 0 is z^3 + k g z^2 + k g beta = 0. Its real root r (Newton) and the
-// complex pair of magnitude sqrt(|k g beta / r|) give the spectral radius; at k = 1.25 and k = 0.5.
+// The closed loop with the law's input scaled by a gain k (closed_loop_matrix, as a gain margin is
+// checked on): for the two-tap loop, 1 + k L = 0 is z^3 + k g z^2 + k g beta = 0. Its real root r
+// (Newton) and the complex pair of magnitude sqrt(|k g beta / r|) give the spectral radius; at k
+// = 1.25 and k = 0.5.
 TEST(LoopMargins, TheClosedLoopWithAScaledLawHasTheRootsOfOnePlusKL) {
   for (const double gain : {0.5, 1.25}) {
     const Eigen::MatrixXcd phi = closed_loop_matrix(delay_plant(), two_tap_law(), gain);
@@ -218,39 +227,51 @@ TEST(LoopMargins, TheClosedLoopWithAScaledLawHasTheRootsOfOnePlusKL) {
     ASSERT_NEAR(r * r * r + a * r * r + c0, 0.0, 1e-12);
     // Quotient z^2 + (a + r) z + r (a + r): complex roots when its discriminant is negative.
     const double q1 = a + r, q0 = r * q1, disc = q1 * q1 - 4.0 * q0;
-    const double pair = disc < 0.0 ? std::sqrt(q0) : std::max(std::abs((-q1 + std::sqrt(disc)) / 2.0), std::abs((-q1 - std::sqrt(disc)) / 2.0));
+    const double pair = disc < 0.0 ? std::sqrt(q0)
+                                   : std::max(std::abs((-q1 + std::sqrt(disc)) / 2.0),
+                                              std::abs((-q1 - std::sqrt(disc)) / 2.0));
     EXPECT_NEAR(phi.eigenvalues().cwiseAbs().maxCoeff(), std::max(std::abs(r), pair), 1e-9) << gain;
   }
 }
 
 // pd_lead's linear model against the law's recursion written out as a transfer function, with the
 // derivative filter's corner taken in Hz from the YAML (derivative_filter_hz: 1500):
-//   K(z) = -(kp + kd (1 - a)(1 - z^-1) / (T (1 - a z^-1))),  a = exp(-2 pi f_d T)   (e = -y, ki = 0).
+//   K(z) = -(kp + kd (1 - a)(1 - z^-1) / (T (1 - a z^-1))),  a = exp(-2 pi f_d T)   (e = -y, ki =
+//   0).
 TEST(LoopMargins, PdLeadsLinearModelIsItsRecursionWithTheFilterCornerInHz) {
   const std::string root = HDD_SOURCE_DIR;
-  auto model = plant::make_plant_model(Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml"));
+  auto model = plant::make_plant_model(
+      Config::load_file(root + "/config/plants/skeleton_double_integrator.yaml"));
   const LawContext ctx(model->design_model());
   const Config lc = Config::load_file(root + "/config/controllers/pd_lead_skeleton.yaml");
   const PdLeadLaw law(load_pd_lead(lc, ctx));
   const PdLeadParams& p = law.params();
   ASSERT_EQ(p.ki, 0.0);
-  const double T = p.sample_time_s, fd = YAML::LoadFile(root + "/config/controllers/pd_lead_skeleton.yaml")["derivative_filter_hz"].as<double>();
+  const double T = p.sample_time_s,
+               fd = YAML::LoadFile(
+                        root + "/config/controllers/pd_lead_skeleton.yaml")["derivative_filter_hz"]
+                        .as<double>();
   const double a = std::exp(-2.0 * kPi * fd * T);
   const std::optional<LinearLawModel> m = linear_law_model(law);
   ASSERT_TRUE(m.has_value());
   for (const double f : {30.0, 300.0, 1500.0, 6000.0}) {
-    const std::complex<double> z = std::exp(std::complex<double>(0.0, 2.0 * kPi * f * T)), zi = 1.0 / z;
-    const std::complex<double> expected = -(p.kp + p.kd * (1.0 - a) * (1.0 - zi) / (T * (1.0 - a * zi)));
-    const Eigen::MatrixXcd zI_A = z * Eigen::MatrixXcd::Identity(m->A.rows(), m->A.cols()) - m->A.cast<std::complex<double>>();
-    const std::complex<double> k = (m->C.row(0).cast<std::complex<double>>() * zI_A.inverse() * m->B.cast<std::complex<double>>())(0) + m->D(0);
+    const std::complex<double> z = std::exp(std::complex<double>(0.0, 2.0 * kPi * f * T)),
+                               zi = 1.0 / z;
+    const std::complex<double> expected =
+        -(p.kp + p.kd * (1.0 - a) * (1.0 - zi) / (T * (1.0 - a * zi)));
+    const Eigen::MatrixXcd zI_A = z * Eigen::MatrixXcd::Identity(m->A.rows(), m->A.cols()) -
+                                  m->A.cast<std::complex<double>>();
+    const std::complex<double> k = (m->C.row(0).cast<std::complex<double>>() * zI_A.inverse() *
+                                    m->B.cast<std::complex<double>>())(0) +
+                                   m->D(0);
     EXPECT_NEAR(std::abs(k - expected) / std::abs(expected), 0.0, 1e-9) << f;
   }
 }
 
 // The plant lifted over n_u = 2 sub-steps (L2): A_p^2 and the input columns A_p^{n_u-1-i} B_p in
 // sub-step order, column 0 (the input applied first) propagated over the second sub-step. A double
-// integrator at Tu: A_p = [[1, Tu], [0, 1]], B_p = [Tu^2 / 2, Tu]: column 0 = A_p B_p = [3 Tu^2 / 2, Tu],
-// column 1 = B_p.
+// integrator at Tu: A_p = [[1, Tu], [0, 1]], B_p = [Tu^2 / 2, Tu]: column 0 = A_p B_p = [3 Tu^2 /
+// 2, Tu], column 1 = B_p.
 TEST(LoopMargins, TheLiftedPlantsInputColumnsAreInSubStepOrder) {
   constexpr double Tu = 1e-5;
   DiscreteStateSpace p;

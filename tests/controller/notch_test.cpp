@@ -12,7 +12,8 @@ namespace {
 
 using cd = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
-constexpr double kTu = 60.0 / 7200.0 / 220.0 / 2.0;  // the IEEJ benchmark's control period Tu = Ts/2 [s]
+constexpr double kTu =
+    60.0 / 7200.0 / 220.0 / 2.0;  // the IEEJ benchmark's control period Tu = Ts/2 [s]
 
 cd at(const TransferFunction& tf, double f_hz, double T) {
   return evaluate(tf, std::exp(cd(0.0, 2.0 * kPi * f_hz * T)));
@@ -21,25 +22,27 @@ cd at(const TransferFunction& tf, double f_hz, double T) {
 // Continuous N(s) at s = j w.
 cd continuous_notch(const NotchSpec& s, double w) {
   const double wn = 2.0 * kPi * s.frequency_hz;
-  const double zp = s.width_hz / (2.0 * s.frequency_hz), zz = zp * std::pow(10.0, -s.depth_db / 20.0);
+  const double zp = s.width_hz / (2.0 * s.frequency_hz),
+               zz = zp * std::pow(10.0, -s.depth_db / 20.0);
   const cd j(0.0, w);
   return (j * j + 2.0 * zz * wn * j + wn * wn) / (j * j + 2.0 * zp * wn * j + wn * wn);
 }
 
-const std::vector<NotchSpec> kSpecs = {{4100, 18, 6000}, {5000, 6, 1500}, {8200, 12, 4000}, {12300, 6, 2500},
-                                       {20000, 40, 300}};
+const std::vector<NotchSpec> kSpecs = {
+    {4100, 18, 6000}, {5000, 6, 1500}, {8200, 12, 4000}, {12300, 6, 2500}, {20000, 40, 300}};
 
 // Prewarping makes the depth exact at f: |N_d(e^{j w T})| = 10^(-depth/20) to rounding.
 TEST(Notch, DepthIsExactAtTheNotchFrequency) {
   for (const NotchSpec& s : kSpecs) {
     const TransferFunction tf = design_notch(s, kTu);
-    EXPECT_NEAR(std::abs(at(tf, s.frequency_hz, kTu)), std::pow(10.0, -s.depth_db / 20.0), 1e-10) << s.frequency_hz;
+    EXPECT_NEAR(std::abs(at(tf, s.frequency_hz, kTu)), std::pow(10.0, -s.depth_db / 20.0), 1e-10)
+        << s.frequency_hz;
   }
 }
 
-// Unity gain far from f: exactly 1 at DC (z = 1) and at Nyquist (z = -1, the image of s = infinity); a decade
-// below f, |N(j w_n/10)|^2 = (0.9801 + 0.04 zeta_z^2) / (0.9801 + 0.04 zeta_p^2), so 1 - |N| <= 0.0205 zeta_p^2
-// (plus a little frequency warping, < 1e-4 there).
+// Unity gain far from f: exactly 1 at DC (z = 1) and at Nyquist (z = -1, the image of s =
+// infinity); a decade below f, |N(j w_n/10)|^2 = (0.9801 + 0.04 zeta_z^2) / (0.9801 + 0.04
+// zeta_p^2), so 1 - |N| <= 0.0205 zeta_p^2 (plus a little frequency warping, < 1e-4 there).
 TEST(Notch, UnityGainFarFromTheNotch) {
   for (const NotchSpec& s : kSpecs) {
     const TransferFunction tf = design_notch(s, kTu);
@@ -51,8 +54,8 @@ TEST(Notch, UnityGainFarFromTheNotch) {
   }
 }
 
-// The whole response equals the continuous notch at the prewarped frequency: N_d(e^{jwT}) = N(j c tan(wT/2)),
-// c = w_n / tan(w_n T / 2); 24 frequencies up to just below Nyquist, tolerance 1e-9.
+// The whole response equals the continuous notch at the prewarped frequency: N_d(e^{jwT}) = N(j c
+// tan(wT/2)), c = w_n / tan(w_n T / 2); 24 frequencies up to just below Nyquist, tolerance 1e-9.
 TEST(Notch, ResponseIsTheContinuousNotchAtTheWarpedFrequency) {
   for (const NotchSpec& s : kSpecs) {
     const TransferFunction tf = design_notch(s, kTu);
@@ -66,8 +69,9 @@ TEST(Notch, ResponseIsTheContinuousNotchAtTheWarpedFrequency) {
   }
 }
 
-// The -3 dB band: the continuous edges w_n (sqrt(1 + zeta_p^2) -/+ zeta_p), mapped by the inverse warping
-// w_d = (2/T) atan(w_c / c), have |N_d|^2 = (1 + 10^(-depth/10)) / 2 (exactly 1/2 for an infinitely deep notch).
+// The -3 dB band: the continuous edges w_n (sqrt(1 + zeta_p^2) -/+ zeta_p), mapped by the inverse
+// warping w_d = (2/T) atan(w_c / c), have |N_d|^2 = (1 + 10^(-depth/10)) / 2 (exactly 1/2 for an
+// infinitely deep notch).
 TEST(Notch, WidthIsTheMinus3dBBand) {
   const NotchSpec s{8200, 40, 2000};
   const TransferFunction tf = design_notch(s, kTu);
@@ -147,20 +151,24 @@ TEST(Notch, LoadNotchNamesFileAndKey) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message("frequency_hz: 4100\ndepth_db: -3\nwidth_hz: 500\n").find("notch.yaml:2: depth_db: expected"),
+  EXPECT_NE(message("frequency_hz: 4100\ndepth_db: -3\nwidth_hz: 500\n")
+                .find("notch.yaml:2: depth_db: expected"),
             std::string::npos);
   EXPECT_NE(message("frequency_hz: 4100\ndepth_db: 3\n").find("width_hz"), std::string::npos);
-  EXPECT_NE(message("frequency_hz: 4100\ndepth_db: 3\nwidth_hz: 5\nwidht: 3\n").find("widht"), std::string::npos);
-  const NotchSpec s = load_notch(Config::parse("frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 6000\n", "x.yaml"), 1.0 / 52800.0);
+  EXPECT_NE(message("frequency_hz: 4100\ndepth_db: 3\nwidth_hz: 5\nwidht: 3\n").find("widht"),
+            std::string::npos);
+  const NotchSpec s = load_notch(
+      Config::parse("frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 6000\n", "x.yaml"), 1.0 / 52800.0);
   EXPECT_EQ(s.frequency_hz, 4100.0);
   EXPECT_EQ(s.depth_db, 18.0);
   EXPECT_EQ(s.width_hz, 6000.0);
 }
 
 // Amplitude gain of a sampled system at f [Hz], measured in the time domain: a unit sinusoid
-// sin(2 pi f k T) stepped through `step` for 2 n samples, the output projected on sin and cos over the
-// second n (after the transient). Leakage of the projection over a non-integer number of cycles: below
-// 1 / (pi cycles) of the output amplitude (n = 40000 at 52.8 kHz: >= 3000 cycles above 4 kHz, < 1e-4).
+// sin(2 pi f k T) stepped through `step` for 2 n samples, the output projected on sin and cos over
+// the second n (after the transient). Leakage of the projection over a non-integer number of
+// cycles: below 1 / (pi cycles) of the output amplitude (n = 40000 at 52.8 kHz: >= 3000 cycles
+// above 4 kHz, < 1e-4).
 template <typename Step>
 double measured_gain(Step&& step, double f_hz, double T, int n = 40000) {
   const double w = 2.0 * kPi * f_hz * T;
@@ -175,12 +183,13 @@ double measured_gain(Step&& step, double f_hz, double T, int n = 40000) {
   return 2.0 / n * std::hypot(ps, pc);
 }
 
-// Hz, not rad/s, from the YAML key to the running filter: a notch loaded from `frequency_hz`, stepped as
-// the law steps it, is deepest at that frequency in Hz (its depth there, measured in the time domain)
-// and shallower 3 % either side; at f / (2 pi) and 2 pi f it passes nearly unity. NotchChain::response
-// takes rad/s: at w = 2 pi f it equals the measured gain.
+// Hz, not rad/s, from the YAML key to the running filter: a notch loaded from `frequency_hz`,
+// stepped as the law steps it, is deepest at that frequency in Hz (its depth there, measured in the
+// time domain) and shallower 3 % either side; at f / (2 pi) and 2 pi f it passes nearly unity.
+// NotchChain::response takes rad/s: at w = 2 pi f it equals the measured gain.
 TEST(Notch, TheCentreMeasuredFromTheSteppedFilterIsTheConfiguredFrequencyInHz) {
-  for (const char* yaml : {"frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 1000\n", "frequency_hz: 12300\ndepth_db: 30\nwidth_hz: 600\n"}) {
+  for (const char* yaml : {"frequency_hz: 4100\ndepth_db: 18\nwidth_hz: 1000\n",
+                           "frequency_hz: 12300\ndepth_db: 30\nwidth_hz: 600\n"}) {
     const NotchSpec spec = load_notch(Config::parse(yaml, "notch.yaml"), kTu);
     NotchChain chain({spec}, kTu);
     auto gain = [&](double f) {
@@ -194,7 +203,9 @@ TEST(Notch, TheCentreMeasuredFromTheSteppedFilterIsTheConfiguredFrequencyInHz) {
     EXPECT_GT(gain(0.97 * f0), 1.2 * at) << f0;
     EXPECT_GT(gain(1.03 * f0), 1.2 * at) << f0;
     EXPECT_GT(gain(f0 / (2.0 * kPi)), 0.99) << f0;
-    if (2.0 * kPi * f0 < 0.5 / kTu) { EXPECT_GT(gain(2.0 * kPi * f0), 0.99) << f0; }
+    if (2.0 * kPi * f0 < 0.5 / kTu) {
+      EXPECT_GT(gain(2.0 * kPi * f0), 0.99) << f0;
+    }
     for (const double f : {0.5 * f0, 0.9 * f0, 1.1 * f0, 1.6 * f0})
       EXPECT_NEAR(std::abs(chain.response(2.0 * kPi * f)), gain(f), 1e-3) << f0 << " at " << f;
   }

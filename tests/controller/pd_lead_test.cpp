@@ -1,5 +1,5 @@
-// The skeleton's PD-lead law on the skeleton double integrator: its recursion, and its control-ahead
-// predictions (pd_lead.hpp).
+// The skeleton's PD-lead law on the skeleton double integrator: its recursion, and its
+// control-ahead predictions (pd_lead.hpp).
 #include "controller/pd_lead.hpp"
 
 #include <gtest/gtest.h>
@@ -15,7 +15,8 @@
 namespace hddservo::controller {
 namespace {
 
-const std::string kPlant = std::string(HDD_SOURCE_DIR) + "/config/plants/skeleton_double_integrator.yaml";
+const std::string kPlant =
+    std::string(HDD_SOURCE_DIR) + "/config/plants/skeleton_double_integrator.yaml";
 const std::string kLaw = std::string(HDD_SOURCE_DIR) + "/config/controllers/pd_lead_skeleton.yaml";
 
 std::unique_ptr<PdLeadLaw> make(const plant::PlantModel& m) {
@@ -31,8 +32,9 @@ Reference step_reference(int k) {
   return r;
 }
 
-// The design gives kp = wc^2 / K, kd = 2 zeta wc / K (300 Hz, zeta 0.8, K = 3.7449e9 track/(s^2 A)), and
-// the predictor's acceleration constant, measured on the plant's model, is kv ky = 951.2 * 3.937e6.
+// The design gives kp = wc^2 / K, kd = 2 zeta wc / K (300 Hz, zeta 0.8, K = 3.7449e9 track/(s^2
+// A)), and the predictor's acceleration constant, measured on the plant's model, is kv ky = 951.2
+// * 3.937e6.
 TEST(PdLead, GainsFromTheDesignAndPredictorFromThePlant) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   const auto law = make(*m);
@@ -43,8 +45,9 @@ TEST(PdLead, GainsFromTheDesignAndPredictorFromThePlant) {
   EXPECT_NEAR(p.prediction_acceleration_constant, 951.2 * 3.937e6, 1e-6 * 951.2 * 3.937e6);
 }
 
-// u_k follows the recursion of pd_lead.hpp, computed here independently from the measurements fed in:
-// u = u_ff + kp e + kd d, d_k = a d_{k-1} + (1 - a)(e_k - e_{k-1}) / T, a = exp(-2 pi 1500 Hz T).
+// u_k follows the recursion of pd_lead.hpp, computed here independently from the measurements fed
+// in: u = u_ff + kp e + kd d, d_k = a d_{k-1} + (1 - a)(e_k - e_{k-1}) / T, a = exp(-2 pi 1500 Hz
+// T).
 TEST(PdLead, OutputIsThePdRecursion) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
@@ -66,11 +69,11 @@ TEST(PdLead, OutputIsThePdRecursion) {
   }
 }
 
-// Control-ahead: with an exact model, exact start and no noise every measurement equals the predictor's
-// estimate, so the predictions u_ahead[h] sent with u_k are the controls u_{k+1+h} the law then computes,
-// h = 0..7, given the references ahead. To 1e-8 A against controls up to 0.01 A: the predictor's acceleration
-// constant is measured on the plant's response (plant_design.hpp), 5e-8 off kv ky here, which shows at the
-// 1e-9 A level.
+// Control-ahead: with an exact model, exact start and no noise every measurement equals the
+// predictor's estimate, so the predictions u_ahead[h] sent with u_k are the controls u_{k+1+h} the
+// law then computes, h = 0..7, given the references ahead. To 1e-8 A against controls up to 0.01 A:
+// the predictor's acceleration constant is measured on the plant's response (plant_design.hpp),
+// 5e-8 off kv ky here, which shows at the 1e-9 A level.
 TEST(PdLead, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredicted) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
@@ -87,11 +90,12 @@ TEST(PdLead, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredi
   EXPECT_LT(rec.worst_mismatch(), 1e-8);
 }
 
-// A controller that stops answering for 8 samples right after the step: over the outage the head driven by
-// the 8 predictions stays within 3e-6 track of the loop that never missed (the measured acceleration constant
-// again, as above); holding u_k instead leaves it more than 0.05 track off (the loop is mid-transient, u
-// changes by a lot each sample). After the outage the law's predictor was run on with what the plant
-// applied, so its next predictions are as exact as before it (1e-8 A).
+// A controller that stops answering for 8 samples right after the step: over the outage the head
+// driven by the 8 predictions stays within 3e-6 track of the loop that never missed (the measured
+// acceleration constant again, as above); holding u_k instead leaves it more than 0.05 track off
+// (the loop is mid-transient, u changes by a lot each sample). After the outage the law's predictor
+// was run on with what the plant applied, so its next predictions are as exact as before it (1e-8
+// A).
 TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
   auto run = [](int outage_at, bool use_predictions) {
     auto m = plant::make_plant_model(Config::load_file(kPlant));
@@ -102,7 +106,8 @@ TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
     const double d[1] = {0.0};
     struct Run {
       std::vector<double> positions;
-      double prediction_error_after = 0.0;  // |u_ahead[0] of answer k - u of answer k + 1|, after the outage
+      double prediction_error_after =
+          0.0;  // |u_ahead[0] of answer k - u of answer k + 1|, after the outage
     } result;
     int since = 0;
     bool answered = false;
@@ -115,7 +120,8 @@ TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
         in.skipped = since;
         EXPECT_EQ(law->update(in, out), UpdateStatus::ok);
         if (answered && since == 0 && outage_at >= 0 && k > outage_at + kMaxAhead + 1)
-          result.prediction_error_after = std::max(result.prediction_error_after, std::abs(last.u_ahead[0][0] - out.u[0]));
+          result.prediction_error_after =
+              std::max(result.prediction_error_after, std::abs(last.u_ahead[0][0] - out.u[0]));
         last = out;
         answered = true;
         since = 0;
@@ -131,7 +137,8 @@ TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
     return result;
   };
   constexpr int kOutageAt = 11;
-  const auto reference = run(-1, true), bridged = run(kOutageAt, true), held = run(kOutageAt, false);
+  const auto reference = run(-1, true), bridged = run(kOutageAt, true),
+             held = run(kOutageAt, false);
   double bridged_off = 0.0, held_off = 0.0;
   for (size_t k = 0; k <= kOutageAt + kMaxAhead; ++k) {
     bridged_off = std::max(bridged_off, std::abs(bridged.positions[k] - reference.positions[k]));
@@ -142,15 +149,16 @@ TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
   EXPECT_LT(bridged.prediction_error_after, 1e-8);
 }
 
-// A plant stopped for a second (5,000 samples at 5 kHz) two samples into a seek of 60,000 tracks from 500,
-// the amplifier saturated throughout: the plant runs the answer's eight predictions, then pauses; the next
-// position comes 5,000 samples on. The predictions sent from then on are the controls the law then computes
-// on the plant (its design model, which saturates at 0.5 A), clamped to the limit, to 1e-6 A (3.3e-7 A
-// measured: the predictor's acceleration constant is measured on the plant's response, 5e-8 off kv ky, and
-// a 60,000-track seek shows it): the predictor was run through the eight periods the plant ran with what it
-// applied, not through kMaxCatchUp periods of the last prediction held, and every prediction is within the
-// amplifier's limit. (Holding the last prediction instead leaves them 0.17 A off after a pause in the
-// skeleton demo, while the law's controls are 0.65 mA: 270 times.)
+// A plant stopped for a second (5,000 samples at 5 kHz) two samples into a seek of 60,000 tracks
+// from 500, the amplifier saturated throughout: the plant runs the answer's eight predictions, then
+// pauses; the next position comes 5,000 samples on. The predictions sent from then on are the
+// controls the law then computes on the plant (its design model, which saturates at 0.5 A), clamped
+// to the limit, to 1e-6 A (3.3e-7 A measured: the predictor's acceleration constant is measured on
+// the plant's response, 5e-8 off kv ky, and a 60,000-track seek shows it): the predictor was run
+// through the eight periods the plant ran with what it applied, not through kMaxCatchUp periods of
+// the last prediction held, and every prediction is within the amplifier's limit. (Holding the last
+// prediction instead leaves them 0.17 A off after a pause in the skeleton demo, while the law's
+// controls are 0.65 mA: 270 times.)
 TEST(PdLead, AfterTheSampleIndexJumpsPastAPauseOfThePlantThePredictionsAreTheControlsToCome) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
@@ -176,8 +184,9 @@ TEST(PdLead, AfterTheSampleIndexJumpsPastAPauseOfThePlantThePredictionsAreTheCon
 }
 
 // The controller fuzz target's case: a reference and a measurement 1e308 apart overflow
-// the error. The law must not hand on a non-finite input: u = 0, no predictions, `diverged`; and its state
-// must not keep the overflow: the next ordinary sample gives the recursion's answer from a fresh start.
+// the error. The law must not hand on a non-finite input: u = 0, no predictions, `diverged`; and
+// its state must not keep the overflow: the next ordinary sample gives the recursion's answer from
+// a fresh start.
 TEST(PdLead, AnOverflowingErrorGivesZeroAndDivergedAndTheLawRecovers) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
@@ -199,10 +208,11 @@ TEST(PdLead, AnOverflowingErrorGivesZeroAndDivergedAndTheLawRecovers) {
   for (int h = 0; h < out.n_ahead; ++h) EXPECT_TRUE(std::isfinite(out.u_ahead[h][0])) << h;
 }
 
-// The saturation flag says |u| > the amplifier's limit: on the skeleton plant (0.5 A) exactly when |u|
-// exceeds 0.5, on the double integrator without an input_limit never, however large u is.
+// The saturation flag says |u| > the amplifier's limit: on the skeleton plant (0.5 A) exactly when
+// |u| exceeds 0.5, on the double integrator without an input_limit never, however large u is.
 TEST(PdLead, SaturatedMeansBeyondTheAmplifiersLimitAndNeverWithoutOne) {
-  for (const std::string& plant_file : {kPlant, std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"}) {
+  for (const std::string& plant_file :
+       {kPlant, std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"}) {
     auto m = plant::make_plant_model(Config::load_file(plant_file));
     const double limit = m->info().input_limit;
     auto law = make(*m);
@@ -212,13 +222,18 @@ TEST(PdLead, SaturatedMeansBeyondTheAmplifiersLimitAndNeverWithoutOne) {
       ControlInput in;
       in.seq = k;
       in.measured = 0.0;
-      in.reference.position = k < 20 ? 0.05 * k : -2000.0;  // from small errors to one past the limit (kp 9.5e-4 A/track)
+      in.reference.position =
+          k < 20 ? 0.05 * k
+                 : -2000.0;  // from small errors to one past the limit (kp 9.5e-4 A/track)
       ControlOutput out;
       ASSERT_EQ(law->update(in, out), UpdateStatus::ok);
-      EXPECT_EQ(out.saturated, limit > 0.0 && std::abs(out.u[0]) > limit) << plant_file << " k " << k << " u " << out.u[0];
+      EXPECT_EQ(out.saturated, limit > 0.0 && std::abs(out.u[0]) > limit)
+          << plant_file << " k " << k << " u " << out.u[0];
       saturated += out.saturated ? 1 : 0;
     }
-    if (limit > 0.0) { EXPECT_GT(saturated, 0) << "the run must reach the limit"; }
+    if (limit > 0.0) {
+      EXPECT_GT(saturated, 0) << "the run must reach the limit";
+    }
   }
 }
 

@@ -29,10 +29,13 @@ TEST(PeakFilter, ContinuousPeakGainIsBOverAAndUnityFarAway) {
   // |Q(j w_d)| = (2 b w_d^2) / (2 a w_d^2) = b / a, and the phase is 0 there.
   EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd)), 100.0, 1e-10);
   EXPECT_NEAR(std::arg(peak_response_continuous(pk, wd)), 0.0, 1e-12);
-  // Far below and above: |Q| -> 1. At w = wd/1000: Q = (1 + 2jb r - r^2)/(1 + 2ja r - r^2), |Q|^2 - 1 ~ 4 (b^2 - a^2) r^2.
+  // Far below and above: |Q| -> 1. At w = wd/1000: Q = (1 + 2jb r - r^2)/(1 + 2ja r - r^2), |Q|^2 -
+  // 1 ~ 4 (b^2 - a^2) r^2.
   const double r = 1e-3;
-  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd * r)), std::sqrt(1 + 4 * (9.0 - 0.0009) * r * r), 1e-8);
-  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd / r)), std::sqrt(1 + 4 * (9.0 - 0.0009) * r * r), 1e-8);
+  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd * r)),
+              std::sqrt(1 + 4 * (9.0 - 0.0009) * r * r), 1e-8);
+  EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd / r)),
+              std::sqrt(1 + 4 * (9.0 - 0.0009) * r * r), 1e-8);
 }
 
 TEST(PeakFilter, Eq26MatchesTheGenericTustinTransform) {
@@ -64,7 +67,8 @@ TEST(PeakFilter, DiscretePeakGainAndUnityAtDcAndNyquist) {
   // Unity far from the peak: exactly 1 at z = 1 (DC) and z = -1 (Nyquist): B_d(+-1) = A_d(+-1).
   EXPECT_NEAR(std::abs(plain.response(0.0)), 1.0, 1e-12);
   EXPECT_NEAR(std::abs(plain.response(kPi / kT)), 1.0, 1e-12);
-  // 10 Hz: within 0.1 % of 1 (continuous estimate |Q| - 1 ~ 2 (b^2 - a^2) r^2 = 2.9e-4 with r = 1/250).
+  // 10 Hz: within 0.1 % of 1 (continuous estimate |Q| - 1 ~ 2 (b^2 - a^2) r^2 = 2.9e-4 with r =
+  // 1/250).
   EXPECT_NEAR(std::abs(plain.response(2 * kPi * 10.0)), 1.0, 1e-3);
 }
 
@@ -73,7 +77,8 @@ TEST(PeakFilter, PhaseRotatedPeakIs1PlusTheRotatedResonanceAtTheLineAndEq20AtZer
   for (double psi_deg : {-150.0, -60.0, 0.0, 45.0, 120.0, 180.0}) {
     const PeakSpec pk{2500.0, 0.1, 0.6, psi_deg};
     const double wd = 2 * kPi * pk.frequency_hz;
-    const std::complex<double> expected = 1.0 + (pk.b / pk.a - 1.0) * std::polar(1.0, psi_deg * kPi / 180.0);
+    const std::complex<double> expected =
+        1.0 + (pk.b / pk.a - 1.0) * std::polar(1.0, psi_deg * kPi / 180.0);
     EXPECT_NEAR(std::abs(peak_response_continuous(pk, wd) - expected), 0.0, 1e-10) << psi_deg;
     PeakFilter pre;
     pre.design(&pk, 1, kT, true);
@@ -90,12 +95,13 @@ TEST(PeakFilter, PhaseRotatedPeakIs1PlusTheRotatedResonanceAtTheLineAndEq20AtZer
     PeakFilter plain;
     plain.design(&pk, 1, kT, false);
     EXPECT_NEAR(std::abs(plain.response(kPi / kT) - 1.0), 0.0, 1e-12);
-    EXPECT_NEAR(std::abs(plain.response(0.0) - (1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi))), 0.0, 1e-12);
+    EXPECT_NEAR(std::abs(plain.response(0.0) - (1.0 - 2.0 * (pk.b - pk.a) * std::sin(psi))), 0.0,
+                1e-12);
   }
 }
 
-// Independent of the code's expanded polynomials: eq. (20) in the paper's form, and its rotation written as
-// unity plus the rotated resonant part (peak_filter.hpp), evaluated directly at p = j W.
+// Independent of the code's expanded polynomials: eq. (20) in the paper's form, and its rotation
+// written as unity plus the rotated resonant part (peak_filter.hpp), evaluated directly at p = j W.
 std::complex<double> eq20(const PeakSpec& pk, double W) {
   const double wd = 2 * kPi * pk.frequency_hz;
   const std::complex<double> p(0.0, W);
@@ -119,8 +125,8 @@ std::complex<double> eq26(const PeakSpec& pk, double w) {
 }
 
 TEST(PeakFilter, ResponseEqualsEq20AndTheRotatedFormAtEveryFrequency) {
-  // Tustin maps z = e^{j w T} to p = j (2/T) tan(w T / 2) exactly, so the plain discrete response at w is
-  // the continuous one at the warped frequency, at every w, not only at the peak.
+  // Tustin maps z = e^{j w T} to p = j (2/T) tan(w T / 2) exactly, so the plain discrete response
+  // at w is the continuous one at the warped frequency, at every w, not only at the peak.
   const double freqs_hz[] = {37.0, 410.0, 1000.0, 1300.0, 2400.0, 2500.0, 2650.0, 7000.0, 12500.0};
   for (double psi_deg : {0.0, -150.0, -60.0, 30.0, 120.0, 180.0}) {
     const PeakSpec pk{2500.0, 0.07, 0.45, psi_deg};
@@ -132,22 +138,28 @@ TEST(PeakFilter, ResponseEqualsEq20AndTheRotatedFormAtEveryFrequency) {
       const std::complex<double> expected = rotated_resonance(pk, W);
       EXPECT_LT(std::abs(peak_response_continuous(pk, W) - expected), 1e-11 * std::abs(expected))
           << psi_deg << " deg, " << hz << " Hz";
-      EXPECT_LT(std::abs(plain.response(w) - expected), 1e-9 * std::abs(expected)) << psi_deg << " deg, " << hz << " Hz";
+      EXPECT_LT(std::abs(plain.response(w) - expected), 1e-9 * std::abs(expected))
+          << psi_deg << " deg, " << hz << " Hz";
       EXPECT_LT(std::abs(q.response(std::polar(1.0, w * kT)) - expected), 1e-9 * std::abs(expected))
           << psi_deg << " deg, " << hz << " Hz";
       if (psi_deg == 0.0) {
         // psi = 0 is the paper's (20) and (26): their printed forms, not the code's expansion.
         EXPECT_LT(std::abs(expected - eq20(pk, W)), 1e-12 * std::abs(expected)) << hz << " Hz";
-        EXPECT_LT(std::abs(plain.response(w) - eq26(pk, w)), 1e-9 * std::abs(expected)) << hz << " Hz";
-        EXPECT_LT(std::abs(peak_response_continuous(pk, W) - eq20(pk, W)), 1e-11 * std::abs(expected)) << hz << " Hz";
+        EXPECT_LT(std::abs(plain.response(w) - eq26(pk, w)), 1e-9 * std::abs(expected))
+            << hz << " Hz";
+        EXPECT_LT(std::abs(peak_response_continuous(pk, W) - eq20(pk, W)),
+                  1e-11 * std::abs(expected))
+            << hz << " Hz";
       }
     }
-    // The phase at w_d of the prewarped filter is psi itself (mod 360) when b/a - 1 dominates: arg(1 + 5.4 e^{j psi}).
+    // The phase at w_d of the prewarped filter is psi itself (mod 360) when b/a - 1 dominates:
+    // arg(1 + 5.4 e^{j psi}).
     PeakFilter pre;
     pre.design(&pk, 1, kT, true);
     const std::complex<double> at_peak = pre.response(2 * kPi * pk.frequency_hz);
     const double psi = psi_deg * kPi / 180.0, g = pk.b / pk.a - 1.0;
-    EXPECT_NEAR(std::arg(at_peak), std::atan2(g * std::sin(psi), 1.0 + g * std::cos(psi)), 1e-8) << psi_deg;
+    EXPECT_NEAR(std::arg(at_peak), std::atan2(g * std::sin(psi), 1.0 + g * std::cos(psi)), 1e-8)
+        << psi_deg;
   }
 }
 
@@ -160,7 +172,8 @@ TEST(PeakFilter, MultiPeakRealizationEqualsTheProductOfSections) {
   for (double hz : {50.0, 600.0, 900.0, 1000.0, 1170.0, 2000.0, 2500.0, 6000.0, 12000.0}) {
     const double w = 2 * kPi * hz;
     std::complex<double> prod = 1.0;
-    for (const auto& pk : peaks) prod *= tustin_peak(pk, kT, false).response(std::polar(1.0, w * kT));
+    for (const auto& pk : peaks)
+      prod *= tustin_peak(pk, kT, false).response(std::polar(1.0, w * kT));
     const std::complex<double> h = freqresp(ss, w);
     EXPECT_NEAR(std::abs(h - prod) / std::abs(prod), 0.0, 1e-9) << hz << " Hz";
     EXPECT_NEAR(std::abs(f.response(w) - prod) / std::abs(prod), 0.0, 1e-12) << hz << " Hz";
@@ -176,8 +189,9 @@ TEST(PeakFilter, MultiPeakRealizationEqualsTheProductOfSections) {
 }
 
 TEST(PeakFilter, TimeDomainSinusoidAtThePeakIsAmplifiedByTheResponse) {
-  // Simulate the realization (4) with a sinusoid at the (warped) peak of a single section; after the
-  // transient (pole radius ~ 1 - a w T: time constant ~ 1/(a w) = 2 ms) the amplitude is |Q| = b/a.
+  // Simulate the realization (4) with a sinusoid at the (warped) peak of a single section; after
+  // the transient (pole radius ~ 1 - a w T: time constant ~ 1/(a w) = 2 ms) the amplitude is |Q| =
+  // b/a.
   const PeakSpec pk{1200.0, 0.03, 3.0};
   PeakFilter f;
   f.design(&pk, 1, kT, true);
@@ -208,9 +222,10 @@ TEST(PeakFilter, NoPeaksIsTheIdentity) {
   EXPECT_DOUBLE_EQ(std::abs(f.response(1000.0)), 1.0);
 }
 
-// Hz, not rad/s: a prewarped peak designed at frequency_hz, stepped through its realization (4), has its
-// largest time-domain gain at that frequency in Hz: b / a there, less 3 % either side, and nearly unity at
-// f / (2 pi); PeakFilter::response takes rad/s and equals the measured gain at w = 2 pi f.
+// Hz, not rad/s: a prewarped peak designed at frequency_hz, stepped through its realization (4),
+// has its largest time-domain gain at that frequency in Hz: b / a there, less 3 % either side, and
+// nearly unity at f / (2 pi); PeakFilter::response takes rad/s and equals the measured gain at w =
+// 2 pi f.
 TEST(PeakFilter, TheCentreMeasuredFromTheSteppedFilterIsTheConfiguredFrequencyInHz) {
   for (const double f0 : {700.0, 2500.0}) {
     const PeakSpec pk{f0, 0.03, 3.0};

@@ -18,8 +18,8 @@ std::unique_ptr<plant::PlantModel> load_plant(const std::string& name) {
 }
 
 TEST(Ptos, DesignReproducesThePapersParameters) {
-  // With the paper's a, u_max, alpha and the bandwidth implied by k1 (w^2 = a k1), Workman's continuity
-  // conditions give k2 and y_l; the paper prints them rounded: 0.2 % tolerance.
+  // With the paper's a, u_max, alpha and the bandwidth implied by k1 (w^2 = a k1), Workman's
+  // continuity conditions give k2 and y_l; the paper prints them rounded: 0.2 % tolerance.
   const PtosParams paper = paper_ptos_params();
   const double w = std::sqrt(paper.acceleration_constant * paper.k1);
   const PtosParams d = design_ptos(paper.acceleration_constant, paper.u_max, w, paper.alpha);
@@ -57,8 +57,9 @@ TEST(VelocityEstimator, DerivedCoefficientsArePapers) {
 }
 
 TEST(VelocityEstimator, DeadBeatIsExactAndPaperPoleDecaysAtPointSix) {
-  // On the exact rigid body (cnf_rigid, eq. (40)) under a varying input: with pole 0 the estimate equals
-  // the true velocity from the first step on; with pole 0.6 the error shrinks by 0.6 per sample.
+  // On the exact rigid body (cnf_rigid, eq. (40)) under a varying input: with pole 0 the estimate
+  // equals the true velocity from the first step on; with pole 0.6 the error shrinks by 0.6 per
+  // sample.
   for (double pole : {0.0, 0.6}) {
     plant::PlantEmulator emu(load_plant("cnf_rigid"), plant::DisturbanceSet{});
     const VelocityEstimatorParams p = design_velocity_estimator(6.4013e7, 1e-4, pole);
@@ -82,17 +83,18 @@ TEST(VelocityEstimator, DeadBeatIsExactAndPaperPoleDecaysAtPointSix) {
 }
 
 TEST(VelocityEstimator, LagModelIsExactOnTheCoilWithoutBackEmf) {
-  // vcm_emf with Ke = 0 is the rigid body y'' = a R i driven through L di/dt + R i = u: the lag model of the
-  // header with tau = L / R. With pole 0 its estimate equals the true velocity from the first step on, under
-  // an input that keeps the current far from steady state; without the lag model (tau = 0, the paper's (47))
-  // the dead-beat estimate is off by more than 10 % of the velocity scale.
+  // vcm_emf with Ke = 0 is the rigid body y'' = a R i driven through L di/dt + R i = u: the lag
+  // model of the header with tau = L / R. With pole 0 its estimate equals the true velocity from
+  // the first step on, under an input that keeps the current far from steady state; without the lag
+  // model (tau = 0, the paper's (47)) the dead-beat estimate is off by more than 10 % of the
+  // velocity scale.
   YAML::Node n = YAML::LoadFile(kRoot + "/config/plants/vcm_emf.yaml");
   n["back_emf_v_s_per_rad"] = 0.0;
   const Config c(n, "vcm_emf_no_emf", "");
   const double R = c.number("coil_resistance_ohm") + c.number("sense_resistance_ohm");
   const double tau = c.number("inductance_h") / R;
-  const double a = c.number("torque_constant_nm_per_a") * c.number("arm_length_m") / c.number("inertia_kg_m2") *
-                   (c.number("tpi") / 0.0254) / R;  // [track/(s^2 V)]
+  const double a = c.number("torque_constant_nm_per_a") * c.number("arm_length_m") /
+                   c.number("inertia_kg_m2") * (c.number("tpi") / 0.0254) / R;  // [track/(s^2 V)]
   for (double lag : {tau, 0.0}) {
     plant::PlantEmulator emu(plant::make_plant_model(c), plant::DisturbanceSet{});
     const double T = emu.info().sample_time_s;
@@ -119,21 +121,24 @@ TEST(VelocityEstimator, ZeroLagIsThePapersEstimator) {
   EXPECT_EQ(p.lag_gain, 0.0);
   EXPECT_EQ(p.input_lag_s, 0.0);
   const VelocityEstimatorParams q = load_velocity_estimator(
-      Config::parse("{pole: 0.6, position_gain: 4000, input_gain: 5121}", "e.yaml"), 6.4013e7, 1e-4);
+      Config::parse("{pole: 0.6, position_gain: 4000, input_gain: 5121}", "e.yaml"), 6.4013e7,
+      1e-4);
   EXPECT_EQ(q.lag_gain, 0.0);
   EXPECT_EQ(q.position_gain, 4000.0);
 }
 
 TEST(VelocityEstimator, MeasuredAccelerationConstant) {
-  // The 4th-order model (4) and its rigid body have the same a = 6.4013e7 um/(s^2 V); 1e-5 relative.
+  // The 4th-order model (4) and its rigid body have the same a = 6.4013e7 um/(s^2 V); 1e-5
+  // relative.
   EXPECT_NEAR(measured_acceleration_constant(*load_plant("cnf_st31276a")) / 6.4013e7, 1.0, 1e-5);
   EXPECT_NEAR(measured_acceleration_constant(*load_plant("cnf_rigid")) / 6.4013e7, 1.0, 1e-5);
 }
 
-// The estimator (47) is fed sat(u), the input the amplifier applies, not the law's u: with u_max = 3 over an
-// amplifier limit of 1, a first sample far from the target gives u = 3, and the second sample's estimate is
-// v = p 0 + b_u sat(u) + L (y_1 - y_0) = b_u 1 + L y_1, which the second output (linear region, unsaturated)
-// shows: u_2 = ptos_u(e_2, v), computed here from the estimator's coefficients.
+// The estimator (47) is fed sat(u), the input the amplifier applies, not the law's u: with u_max =
+// 3 over an amplifier limit of 1, a first sample far from the target gives u = 3, and the second
+// sample's estimate is v = p 0 + b_u sat(u) + L (y_1 - y_0) = b_u 1 + L y_1, which the second
+// output (linear region, unsaturated) shows: u_2 = ptos_u(e_2, v), computed here from the
+// estimator's coefficients.
 TEST(Ptos, TheEstimatorIsFedTheInputTheAmplifierApplied) {
   PtosLawConfig c;
   c.ptos = paper_ptos_params();
@@ -166,17 +171,24 @@ TEST(Ptos, YamlErrorsNameFileAndKey) {
   auto model = load_plant("cnf_st31276a");
   const LawContext ctx(model->design_model());
   try {
-    load_ptos(Config::parse("law: ptos\ngains: { k1: 0.0178, k2: -1, alpha: 0.62, linear_region: 168 }\n", "bad_ptos.yaml"),
-              ctx);
+    load_ptos(
+        Config::parse("law: ptos\ngains: { k1: 0.0178, k2: -1, alpha: 0.62, linear_region: 168 }\n",
+                      "bad_ptos.yaml"),
+        ctx);
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad_ptos.yaml:2: gains.k2: expected"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad_ptos.yaml:2: gains.k2: expected"), std::string::npos)
+        << e.what();
   }
   try {
-    load_ptos(Config::parse("law: ptos\ndesign: { bandwidth_hz: 150, discount_factor: 0.6 }\ngains: {}\n", "two.yaml"), ctx);
+    load_ptos(
+        Config::parse("law: ptos\ndesign: { bandwidth_hz: 150, discount_factor: 0.6 }\ngains: {}\n",
+                      "two.yaml"),
+        ctx);
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("exactly one of 'gains' and 'design'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("exactly one of 'gains' and 'design'"), std::string::npos)
+        << e.what();
   }
 }
 

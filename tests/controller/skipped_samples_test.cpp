@@ -1,6 +1,6 @@
-// How the estimators keep a coherent state when the controller skips samples (it fell behind and answers
-// the newest one; law.hpp, ControlInput::skipped). Each check compares with the exact answer of a
-// noise-free trajectory, and would fail if the gap were treated as one period.
+// How the estimators keep a coherent state when the controller skips samples (it fell behind and
+// answers the newest one; law.hpp, ControlInput::skipped). Each check compares with the exact
+// answer of a noise-free trajectory, and would fail if the gap were treated as one period.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,8 +12,8 @@ namespace hddservo::controller {
 namespace {
 
 // Estimator (47) on a constant-velocity ramp y_k = v0 k T with no input converges to
-// v_ss = L v0 T / (1 - p) (= v0 for the designed L = (1 - p) / T). A gap of n samples with the same ramp
-// must leave it there: the mean per-period change is still v0 T.
+// v_ss = L v0 T / (1 - p) (= v0 for the designed L = (1 - p) / T). A gap of n samples with the same
+// ramp must leave it there: the mean per-period change is still v0 T.
 TEST(SkippedSamples, VelocityEstimatorSpreadsTheGapsPositionChangeOverItsPeriods) {
   const double T = 1e-4, v0 = 250.0;  // [s], [track/s]
   VelocityEstimatorParams p;
@@ -34,8 +34,8 @@ TEST(SkippedSamples, VelocityEstimatorSpreadsTheGapsPositionChangeOverItsPeriods
   EXPECT_GT(naive.update(v0 * T * static_cast<double>(400 + gap), 0.0), 5.0 * v0);
 }
 
-// The SMC family's estimator on its own nominal model (2) with the input held: predicting through the gap
-// with the held input is exact, so after the correction the estimate equals the true state.
+// The SMC family's estimator on its own nominal model (2) with the input held: predicting through
+// the gap with the held input is exact, so after the correction the estimate equals the true state.
 TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithTheHeldInput) {
   SmcParams params;  // the paper's T, kv, ky
   const NominalErrorModel m(params);
@@ -64,8 +64,9 @@ TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithTheHeldInput) {
   EXPECT_GT(std::abs(naive.velocity() - vel), 0.05 * std::abs(vel));
 }
 
-// After an answer with control-ahead predictions, the plant applies them through a gap (plant_node.hpp):
-// catching up with the plan is exact; with the last output held instead, the estimate is off.
+// After an answer with control-ahead predictions, the plant applies them through a gap
+// (plant_node.hpp): catching up with the plan is exact; with the last output held instead, the
+// estimate is off.
 TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithThePredictionsSent) {
   SmcParams params;
   const NominalErrorModel m(params);
@@ -82,7 +83,7 @@ TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithThePredictionsSent
   const double plan[] = {0.03, -0.01, 0.04};  // u_{k+1..k+3}, as predict_ahead_smc records them
   for (double u : plan) est.plan(u);
   SmcVelocityEstimator held = est;
-  held.catch_up(0);  // drops the plan: the held output only
+  held.catch_up(0);   // drops the plan: the held output only
   const int gap = 5;  // the plant applies the three predictions, then holds the last
   for (int i = 0; i < gap; ++i) plant_step(plan[std::min(i, 2)]);
   est.catch_up(gap);

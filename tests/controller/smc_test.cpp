@@ -1,6 +1,6 @@
-// Discrete SMC (Zheng, Chen & Tomizuka, eqs. (2), (8)-(11)): the reaching law and its band in simulation of
-// the error dynamics (2), the boundary layer with sat(s/phi), the closed loop through update() on the
-// double-integrator plant, and the configure-time refusals.
+// Discrete SMC (Zheng, Chen & Tomizuka, eqs. (2), (8)-(11)): the reaching law and its band in
+// simulation of the error dynamics (2), the boundary layer with sat(s/phi), the closed loop through
+// update() on the double-integrator plant, and the configure-time refusals.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,7 +30,8 @@ SmcParams paper_params(double h2, double phi, double D, double Va) {
   return p;
 }
 
-// Eq. (2) written out here independently of the law: A = [[1, T], [0, 1]], B = [T^2 ky kv / 2, T ky kv].
+// Eq. (2) written out here independently of the law: A = [[1, T], [0, 1]], B = [T^2 ky kv / 2, T ky
+// kv].
 struct ErrorDynamics {
   double e1, e2;
   void step(double u, double d, double va) {
@@ -71,7 +72,8 @@ TEST(Smc, ReachingLawEq9AndBandEq11HoldWithSgn) {
     ASSERT_GE(gamma, -1e-15);
     ASSERT_LE(gamma, 2.0 * beta + 1e-15);
     const double Dk = (epsT + gamma) / (1.0 - qT);
-    ASSERT_NEAR(s_next, (std::abs(s) - Dk) * (1.0 - qT) * sg, 1e-9 * std::max(std::abs(s), Delta)) << k;
+    ASSERT_NEAR(s_next, (std::abs(s) - Dk) * (1.0 - qT) * sg, 1e-9 * std::max(std::abs(s), Delta))
+        << k;
     if (!inside) {
       if (std::abs(s) > Delta) {
         // Approach: monotone, no crossing (condition (a) of Gao et al.).
@@ -88,18 +90,21 @@ TEST(Smc, ReachingLawEq9AndBandEq11HoldWithSgn) {
       // Condition (c): stays in the band [-Delta, Delta] thereafter.
       ASSERT_LE(std::abs(s_next), Delta * (1.0 + 1e-9)) << k;
       ++steps_inside;
-      if (std::abs(s) < Dk && s_next * s < 0.0) ++flips;  // condition (b): zigzag when |s| < Delta(k)
+      if (std::abs(s) < Dk && s_next * s < 0.0)
+        ++flips;  // condition (b): zigzag when |s| < Delta(k)
     }
   }
   ASSERT_TRUE(inside);
-  // Finite-time reaching: |s| shrinks by at least the factor (1 - qT) per step: 5 track -> Delta in < 80 steps.
-  EXPECT_LT(reached_at, static_cast<int>(std::ceil(std::log(Delta / 5.0) / std::log(1.0 - qT))) + 1);
+  // Finite-time reaching: |s| shrinks by at least the factor (1 - qT) per step: 5 track -> Delta in
+  // < 80 steps.
+  EXPECT_LT(reached_at,
+            static_cast<int>(std::ceil(std::log(Delta / 5.0) / std::log(1.0 - qT))) + 1);
   EXPECT_GT(flips, steps_inside / 2);
 }
 
 TEST(Smc, BoundaryLayerKeepsSWithinItsLinearBound) {
-  // With sat(s/phi), inside |s| <= phi: s(k+1) = rho s(k) + (HB d + va),  rho = 1 - qT - (eps T + beta)/phi,
-  // so |s| ends below beta / (1 - |rho|) (when that is < phi).
+  // With sat(s/phi), inside |s| <= phi: s(k+1) = rho s(k) + (HB d + va),  rho = 1 - qT - (eps T +
+  // beta)/phi, so |s| ends below beta / (1 - |rho|) (when that is < phi).
   const double D = 1e-4, Va = 1e-3, h2 = 2e-4, phi = 0.05;
   SmcLaw law(paper_params(h2, phi, D, Va));
   const double rho = 1.0 - 0.1 - (1e-4 * kT + law.beta()) / phi;
@@ -114,17 +119,20 @@ TEST(Smc, BoundaryLayerKeepsSWithinItsLinearBound) {
     if (k > 3000) worst_late = std::max(worst_late, std::abs(e.e1 + h2 * e.e2));
   }
   EXPECT_LE(worst_late, bound * (1.0 + 1e-9));
-  EXPECT_GT(worst_late, 0.2 * bound);  // the disturbance does push s around: the bound is not vacuous
+  EXPECT_GT(worst_late,
+            0.2 * bound);  // the disturbance does push s around: the bound is not vacuous
 }
 
 TEST(Smc, ClosedLoopThroughUpdateDecaysAtTheReachingPole) {
-  // Double integrator plant of eqs. (1)-(2), the law with its velocity estimator: the loop poles are the
-  // reaching pole 1 - qT - eps T/phi (~ 0.9), the sliding pole (1 - c)/(1 + c), c = T/(2 h2), and the
-  // estimator's double pole. From a 1-track offset the error decays at the slowest: 0.9 per sample.
+  // Double integrator plant of eqs. (1)-(2), the law with its velocity estimator: the loop poles
+  // are the reaching pole 1 - qT - eps T/phi (~ 0.9), the sliding pole (1 - c)/(1 + c), c = T/(2
+  // h2), and the estimator's double pole. From a 1-track offset the error decays at the slowest:
+  // 0.9 per sample.
   const Config pc = Config::load_file(kRoot + "/config/plants/double_integrator.yaml");
   auto plant = plant::make_plant_model(pc);
   const LawContext ctx(plant->design_model());
-  const Config lc = Config::parse("law: smc\nh2: 2.0e-4\nphi: 1.0\nobserver_pole: 0.3\n", "smc_test.yaml");
+  const Config lc =
+      Config::parse("law: smc\nh2: 2.0e-4\nphi: 1.0\nobserver_pole: 0.3\n", "smc_test.yaml");
   auto law = make_law(lc, ctx);
   ASSERT_EQ(law->name(), "smc");
   plant->reset(1.0);
@@ -148,8 +156,8 @@ TEST(Smc, ClosedLoopThroughUpdateDecaysAtTheReachingPole) {
 }
 
 TEST(Smc, EstimatorConvergesToTheTrueVelocity) {
-  // Current estimator on eq. (2): error dynamics A - L C A with a double pole at p; after 60 steps the
-  // error is ~ 60 p^59 of the initial one.
+  // Current estimator on eq. (2): error dynamics A - L C A with a double pole at p; after 60 steps
+  // the error is ~ 60 p^59 of the initial one.
   SmcParams p = paper_params(2e-4, 1.0, 0.0, 0.0);
   p.observer_pole = 0.5;
   const NominalErrorModel m(p);
@@ -197,12 +205,13 @@ TEST(Smc, BadKeysAreRefusedWithFileAndKey) {
       EXPECT_NE(m.find(needle), std::string::npos) << m;
     }
   };
-  expect_error("law: smc\nphi: 1.0\n", "h2");                          // required
-  expect_error("law: smc\nh2: 2.0e-4\nphi: 1.0\nqT: 1.5\n", "qT");     // 1 - qT > 0
-  expect_error("law: smc\nh2: -1\nphi: 1.0\n", "h2");                  // h2 > 0
-  expect_error("law: smc\nh2: 2.0e-4\nphi: 1.0\nh3: 1\n", "h3");       // misspelt key
+  expect_error("law: smc\nphi: 1.0\n", "h2");                       // required
+  expect_error("law: smc\nh2: 2.0e-4\nphi: 1.0\nqT: 1.5\n", "qT");  // 1 - qT > 0
+  expect_error("law: smc\nh2: -1\nphi: 1.0\n", "h2");               // h2 > 0
+  expect_error("law: smc\nh2: 2.0e-4\nphi: 1.0\nh3: 1\n", "h3");    // misspelt key
   // The limits of eq. (8) at their edges: 0 < qT < 1 and 0 <= epsilon < 1, both ends open where the
-  // paper's inequalities are strict (a pole at 1 - qT = 0 or an epsilon of 1 is not a reaching law).
+  // paper's inequalities are strict (a pole at 1 - qT = 0 or an epsilon of 1 is not a reaching
+  // law).
   auto expect_ok = [&](const std::string& text) {
     EXPECT_NO_THROW(make_law(Config::parse(text, "smc_keys.yaml"), ctx)) << text;
   };

@@ -1,14 +1,15 @@
-// law: state_space (controller/state_space.hpp): the IEEJ example law as one lifted realization answers as
-// ieej_baseline does, sample by sample; its loop model is ieej_baseline's; its control-ahead predictions are
-// the answers it then gives on a plant that follows its estimator; update() allocates nothing; and every
-// bad law file is refused at its key's line with the file's name.
+// law: state_space (controller/state_space.hpp): the IEEJ example law as one lifted realization
+// answers as ieej_baseline does, sample by sample; its loop model is ieej_baseline's; its
+// control-ahead predictions are the answers it then gives on a plant that follows its estimator;
+// update() allocates nothing; and every bad law file is refused at its key's line with the file's
+// name.
 #include "controller/state_space.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <complex>
+#include <cstdio>
 #include <random>
 
 #include "common/rt_loop.hpp"
@@ -22,17 +23,22 @@ namespace hddservo::controller {
 namespace {
 
 const std::string kPlantYaml = std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml";
-const std::string kSkeletonPlant = std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml";
-const std::string kExampleYaml = std::string(HDD_SOURCE_DIR) + "/config/controllers/ieej_baseline.yaml";
+const std::string kSkeletonPlant =
+    std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml";
+const std::string kExampleYaml =
+    std::string(HDD_SOURCE_DIR) + "/config/controllers/ieej_baseline.yaml";
 
-std::unique_ptr<plant::PlantModel> ieej_plant() { return plant::make_plant_model(Config::load_file(kPlantYaml)); }
-
-Config example_as_state_space(double Ts) {
-  return Config::parse(test::ieej_example_state_space_yaml(Config::load_file(kExampleYaml), Ts), "ieej_ss.yaml");
+std::unique_ptr<plant::PlantModel> ieej_plant() {
+  return plant::make_plant_model(Config::load_file(kPlantYaml));
 }
 
-// The measurement sequence both laws are fed: a random walk around a few tracks, with a stall every 97
-// samples (skipped = 3) so that the gap rule is compared too.
+Config example_as_state_space(double Ts) {
+  return Config::parse(test::ieej_example_state_space_yaml(Config::load_file(kExampleYaml), Ts),
+                       "ieej_ss.yaml");
+}
+
+// The measurement sequence both laws are fed: a random walk around a few tracks, with a stall every
+// 97 samples (skipped = 3) so that the gap rule is compared too.
 struct Stimulus {
   std::mt19937_64 rng{7};
   std::normal_distribution<double> step{0.0, 0.05};
@@ -48,9 +54,10 @@ struct Stimulus {
   }
 };
 
-// ieej_baseline and the same law as one 10-state lifted realization (tests/controller/ieej_as_state_space.hpp)
-// give the same sub-sample currents for 20,000 samples of random measurements and reference steps, to
-// 1e-12 of the largest current (the realizations differ, so rounding does: measured 6.3e-13 A of 2.03 A).
+// ieej_baseline and the same law as one 10-state lifted realization
+// (tests/controller/ieej_as_state_space.hpp) give the same sub-sample currents for 20,000 samples
+// of random measurements and reference steps, to 1e-12 of the largest current (the realizations
+// differ, so rounding does: measured 6.3e-13 A of 2.03 A).
 TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySample) {
   auto model = ieej_plant();
   const LawContext ctx(model->design_model());
@@ -77,18 +84,20 @@ TEST(StateSpace, TheIeejExampleAsOneRealizationAnswersAsIeejBaselineSampleBySamp
   }
   EXPECT_GT(largest, 0.01);
   EXPECT_LE(worst, 1e-12 * largest) << "worst " << worst << " A of " << largest << " A";
-  std::printf("state_space vs ieej_baseline: worst |u difference| %.3g A of %.3g A\n", worst, largest);
-  // ieej_v1's track-following model has a 90 Hz spring, not a rigid body at low frequency: the law predicts
-  // on the plant's design model, every answer with the whole horizon.
+  std::printf("state_space vs ieej_baseline: worst |u difference| %.3g A of %.3g A\n", worst,
+              largest);
+  // ieej_v1's track-following model has a 90 Hz spring, not a rigid body at low frequency: the law
+  // predicts on the plant's design model, every answer with the whole horizon.
   EXPECT_EQ(predictions, 20000 * kMaxAhead);
 }
 
-// On ieej_v1 (no rigid body) the control-ahead predictions come from the law's own state and the plant's
-// design model: each answer's u_ahead equals the recursion x' = A x + B w, v = C x + D w run on from the
-// law's state with y_{k+1+h} = C_p xbar_{k+1+h}, xbar stepped by the design model with the predicted
-// sub-sample inputs, from the law's xbar_{k+1} (state_space.hpp), computed here with plain loops. The
-// loop is closed around the design model itself with sensor noise and an input disturbance (so the
-// estimator's corrections matter), the reference stepping by 1 track every 400 samples.
+// On ieej_v1 (no rigid body) the control-ahead predictions come from the law's own state and the
+// plant's design model: each answer's u_ahead equals the recursion x' = A x + B w, v = C x + D w
+// run on from the law's state with y_{k+1+h} = C_p xbar_{k+1+h}, xbar stepped by the design model
+// with the predicted sub-sample inputs, from the law's xbar_{k+1} (state_space.hpp), computed here
+// with plain loops. The loop is closed around the design model itself with sensor noise and an
+// input disturbance (so the estimator's corrections matter), the reference stepping by 1 track
+// every 400 samples.
 TEST(StateSpace, PredictsOnIeejFromItsStateAndTheDesignModel) {
   auto model = ieej_plant();
   const LawContext ctx(model->design_model());
@@ -114,7 +123,8 @@ TEST(StateSpace, PredictsOnIeejFromItsStateAndTheDesignModel) {
   int64_t allocations = 0;
   for (int k = 0; k < 3000; ++k) {
     Reference ahead[kMaxAhead];
-    const ControlInput in = input_with_references_ahead(k, P.C.dot(Vec(xt)) + sensor(rng), ref, ahead);
+    const ControlInput in =
+        input_with_references_ahead(k, P.C.dot(Vec(xt)) + sensor(rng), ref, ahead);
     ControlOutput out;
     alloc_counter::arm_this_thread();  // the design-model predictor allocates nothing either
     const int64_t before = alloc_counter::this_thread_count();
@@ -123,8 +133,10 @@ TEST(StateSpace, PredictsOnIeejFromItsStateAndTheDesignModel) {
     alloc_counter::disarm_this_thread();
     ASSERT_EQ(status, UpdateStatus::ok) << k;
     ASSERT_EQ(out.n_ahead, kMaxAhead) << k;
-    // The independent prediction: the matrices' state x_{k+1} and the model's xbar_{k+1} as the law left them.
-    Eigen::VectorXd x = Eigen::VectorXd(law.state()), xb = Eigen::VectorXd(law.predicted_plant_state());
+    // The independent prediction: the matrices' state x_{k+1} and the model's xbar_{k+1} as the law
+    // left them.
+    Eigen::VectorXd x = Eigen::VectorXd(law.state()),
+                    xb = Eigen::VectorXd(law.predicted_plant_state());
     ASSERT_EQ(xb.size(), np);
     for (int h = 0; h < kMaxAhead; ++h) {
       double y = 0.0;
@@ -153,7 +165,8 @@ TEST(StateSpace, PredictsOnIeejFromItsStateAndTheDesignModel) {
     }
     // The plant: the design model, one sub-sample per input, with an input disturbance.
     const double d = force(rng);
-    for (int i = 0; i < 2; ++i) xt = Eigen::MatrixXd(P.A) * xt + Eigen::VectorXd(P.B) * (out.u[i] + d);
+    for (int i = 0; i < 2; ++i)
+      xt = Eigen::MatrixXd(P.A) * xt + Eigen::VectorXd(P.B) * (out.u[i] + d);
   }
   EXPECT_EQ(predictions, 3000 * kMaxAhead);
   EXPECT_EQ(allocations, 0);
@@ -161,18 +174,24 @@ TEST(StateSpace, PredictsOnIeejFromItsStateAndTheDesignModel) {
   EXPECT_LE(worst, 1e-9 * largest) << "worst " << worst << " A of " << largest << " A";
 }
 
-// With neither noise nor disturbance the design model is the plant: the estimate is exact, and each answer's
-// predictions are the answers the law then gives (to 1e-9 of the largest current), both sub-samples.
+// With neither noise nor disturbance the design model is the plant: the estimate is exact, and each
+// answer's predictions are the answers the law then gives (to 1e-9 of the largest current), both
+// sub-samples.
 TEST(StateSpace, OnIeejItsPredictionsAreTheAnswersOnTheDesignModel) {
   auto model = ieej_plant();
   const LawContext ctx(model->design_model());
   auto law = make_law(example_as_state_space(ctx.plant.sample_time_s), ctx);
   const DiscreteStateSpace& P = ctx.model.discrete;
   law->reset(2.0);
-  // The plant at rest at 2 tracks under its holding current (the law's reset state): x = A x + B u0.
+  // The plant at rest at 2 tracks under its holding current (the law's reset state): x = A x + B
+  // u0.
   const double u0 = 2.0 / (Eigen::RowVectorXd(P.C) *
-                           (Eigen::MatrixXd::Identity(P.order(), P.order()) - Eigen::MatrixXd(P.A)).lu().solve(Eigen::VectorXd(P.B)))(0);
-  Vec xt = Vec((Eigen::MatrixXd::Identity(P.order(), P.order()) - Eigen::MatrixXd(P.A)).lu().solve(Eigen::VectorXd(P.B) * u0));
+                           (Eigen::MatrixXd::Identity(P.order(), P.order()) - Eigen::MatrixXd(P.A))
+                               .lu()
+                               .solve(Eigen::VectorXd(P.B)))(0);
+  Vec xt = Vec((Eigen::MatrixXd::Identity(P.order(), P.order()) - Eigen::MatrixXd(P.A))
+                   .lu()
+                   .solve(Eigen::VectorXd(P.B) * u0));
   Vec scratch = xt;
   const auto ref = [](int k) {
     Reference r;
@@ -183,7 +202,8 @@ TEST(StateSpace, OnIeejItsPredictionsAreTheAnswersOnTheDesignModel) {
   for (int k = 0; k < 1500; ++k) {
     Reference ahead[kMaxAhead];
     ControlOutput out;
-    ASSERT_EQ(law->update(input_with_references_ahead(k, P.C.dot(xt), ref, ahead), out), UpdateStatus::ok);
+    ASSERT_EQ(law->update(input_with_references_ahead(k, P.C.dot(xt), ref, ahead), out),
+              UpdateStatus::ok);
     ASSERT_EQ(out.n_ahead, kMaxAhead);
     answers.push_back(out);
     for (int i = 0; i < out.n_u; ++i) P.step(xt, out.u[i], scratch);
@@ -199,8 +219,8 @@ TEST(StateSpace, OnIeejItsPredictionsAreTheAnswersOnTheDesignModel) {
   EXPECT_LE(worst, 1e-9 * largest) << "worst " << worst << " A of " << largest << " A";
 }
 
-// Its loop model (controller/loop_model) has ieej_baseline's frequency response: L(e^{jwT}) on the nominal
-// plant at 40 frequencies, 10 Hz to Nyquist, to 1e-9 relative.
+// Its loop model (controller/loop_model) has ieej_baseline's frequency response: L(e^{jwT}) on the
+// nominal plant at 40 frequencies, 10 Hz to Nyquist, to 1e-9 relative.
 TEST(StateSpace, LoopModelIsIeejBaselines) {
   auto model = ieej_plant();
   const LawContext ctx(model->design_model());
@@ -216,16 +236,21 @@ TEST(StateSpace, LoopModelIsIeejBaselines) {
     const std::complex<double> lb = open_loop(plant, *mb, f), ls = open_loop(plant, *ms, f);
     EXPECT_LE(std::abs(lb - ls), 1e-9 * std::abs(lb)) << f << " Hz";
   }
-  // And one output held with the notches given as sections: the compensator alone plus notches: the law.
+  // And one output held with the notches given as sections: the compensator alone plus notches: the
+  // law.
   const Config example = Config::load_file(kExampleYaml);
-  const DiscreteStateSpace k = realize({example.numbers("numerator"), example.numbers("denominator")}, ctx.plant.sample_time_s);
-  std::string text = "law: state_space\nTs_s: " + std::to_string(ctx.plant.sample_time_s) + "\ninputs: [error]\nallow_unstable: true\n";
+  const DiscreteStateSpace k = realize(
+      {example.numbers("numerator"), example.numbers("denominator")}, ctx.plant.sample_time_s);
+  std::string text = "law: state_space\nTs_s: " + std::to_string(ctx.plant.sample_time_s) +
+                     "\ninputs: [error]\nallow_unstable: true\n";
   text = "law: state_space\ninputs: [error]\nallow_unstable: true\n";
   char buf[64];
   std::snprintf(buf, sizeof buf, "Ts_s: %.17g\n", ctx.plant.sample_time_s);
   text += buf;
-  text += "A: " + test::yaml_matrix(Eigen::MatrixXd(k.A)) + "\nB: " + test::yaml_matrix(Eigen::MatrixXd(Eigen::VectorXd(k.B))) +
-          "\nC: " + test::yaml_matrix(Eigen::MatrixXd(Eigen::RowVectorXd(k.C))) + "\nD: " + test::yaml_matrix(Eigen::MatrixXd::Constant(1, 1, k.D)) + "\n";
+  text += "A: " + test::yaml_matrix(Eigen::MatrixXd(k.A)) +
+          "\nB: " + test::yaml_matrix(Eigen::MatrixXd(Eigen::VectorXd(k.B))) +
+          "\nC: " + test::yaml_matrix(Eigen::MatrixXd(Eigen::RowVectorXd(k.C))) +
+          "\nD: " + test::yaml_matrix(Eigen::MatrixXd::Constant(1, 1, k.D)) + "\n";
   YAML::Node node = YAML::Load(text);
   node["notches"] = YAML::Clone(example.node()["notches"]);
   auto held = make_law(Config(node, "held.yaml", ""), ctx);
@@ -268,9 +293,9 @@ TEST(StateSpace, UpdateAllocatesNothing) {
   EXPECT_EQ(predicted, 1000 * kMaxAhead);  // the rigid body gives predictions
 }
 
-// On a plant that moves as the law's rigid-body predictor expects (the skeleton's double integrator, no
-// noise), each answer's predictions are the answers the law then gives, to 1e-9 of the largest current
-// (the same check as pd_lead's and the SMC family's: control_ahead_check.hpp).
+// On a plant that moves as the law's rigid-body predictor expects (the skeleton's double
+// integrator, no noise), each answer's predictions are the answers the law then gives, to 1e-9 of
+// the largest current (the same check as pd_lead's and the SMC family's: control_ahead_check.hpp).
 TEST(StateSpace, PredictionsAreTheAnswersOnTheDesignModel) {
   auto model = plant::make_plant_model(Config::load_file(kSkeletonPlant));
   const LawContext ctx(model->design_model());
@@ -279,15 +304,23 @@ TEST(StateSpace, PredictionsAreTheAnswersOnTheDesignModel) {
   // PD on the error: x = e_{k-1}; u = kp e + kd (e - e_{k-1}) / T.
   const double kp = 0.2, kd = 0.2 * 4e-4;
   char text[512];
-  std::snprintf(text, sizeof text, "law: state_space\nTs_s: %.17g\ninputs: [error]\nA: [[0]]\nB: [[1]]\nC: [[%.17g]]\nD: [[%.17g]]\nobserver_pole: 0\n",
+  std::snprintf(text, sizeof text,
+                "law: state_space\nTs_s: %.17g\ninputs: [error]\nA: [[0]]\nB: [[1]]\nC: "
+                "[[%.17g]]\nD: [[%.17g]]\nobserver_pole: 0\n",
                 T, -kd / T, kp + kd / T);
   auto law = make_law(Config::parse(text, "pd.yaml"), ctx);
   law->reset(0.0);
-  // The predictor's own model: position += T v + T^2 K u / 2, v += T K u; with observer pole 0 and exact
-  // measurements it equals the plant.
+  // The predictor's own model: position += T v + T^2 K u / 2, v += T K u; with observer pole 0 and
+  // exact measurements it equals the plant.
   double pos = 0.0, vel = 0.0;
   const auto rec = record_control_ahead(
-      *law, 600, [](int k) { Reference r; r.position = k < 50 ? 0.0 : 1.0; return r; }, [&] { return pos; },
+      *law, 600,
+      [](int k) {
+        Reference r;
+        r.position = k < 50 ? 0.0 : 1.0;
+        return r;
+      },
+      [&] { return pos; },
       [&](double u) {
         pos += T * vel + 0.5 * T * T * K * u;
         vel += T * K * u;
@@ -337,12 +370,15 @@ TEST(StateSpace, BadFilesAreRefusedAtTheKeysLine) {
   EXPECT_NE(e.find("my_law.yaml:4"), std::string::npos) << e;
   EXPECT_NE(e.find("spectral radius"), std::string::npos) << e;
   EXPECT_NE(e.find("allow_unstable"), std::string::npos) << e;
-  EXPECT_EQ(load_error(good_head + "allow_unstable: true\nA: [[1.2]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\n"), "");
+  EXPECT_EQ(
+      load_error(good_head + "allow_unstable: true\nA: [[1.2]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\n"),
+      "");
   // An integrator (|z| = 1) is refused too without allow_unstable.
   e = load_error(good_head + "A: [[1]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\n");
   EXPECT_NE(e.find("spectral radius"), std::string::npos) << e;
   // Sample time not the plant's.
-  e = load_error("law: state_space\nTs_s: 1e-3\ninputs: [error]\nA: [[0.5]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\n");
+  e = load_error(
+      "law: state_space\nTs_s: 1e-3\ninputs: [error]\nA: [[0.5]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\n");
   EXPECT_NE(e.find("my_law.yaml:2"), std::string::npos) << e;
   EXPECT_NE(e.find("Ts_s"), std::string::npos) << e;
   EXPECT_NE(e.find("sample time"), std::string::npos) << e;
@@ -351,7 +387,9 @@ TEST(StateSpace, BadFilesAreRefusedAtTheKeysLine) {
   EXPECT_NE(e.find("my_law.yaml:6"), std::string::npos) << e;
   EXPECT_NE(e.find("C"), std::string::npos) << e;
   // An unknown input signal, and a misspelt key.
-  e = load_error("law: state_space\nTs_s: $T\ninputs: [error, velocity]\nA: [[0.5]]\nB: [[1, 1]]\nC: [[1]]\nD: [[0, 0]]\n");
+  e = load_error(
+      "law: state_space\nTs_s: $T\ninputs: [error, velocity]\nA: [[0.5]]\nB: [[1, 1]]\nC: "
+      "[[1]]\nD: [[0, 0]]\n");
   EXPECT_NE(e.find("my_law.yaml:3"), std::string::npos) << e;
   EXPECT_NE(e.find("velocity"), std::string::npos) << e;
   e = load_error(good_head + "A: [[0.5]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\nallow_unstabel: true\n");

@@ -27,16 +27,17 @@ TEST(TwoDof, ClosedLoopAndEstimatorStable) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
   const auto& p = law->params();
-  const Eigen::MatrixXd A = p.plant.A, B = Eigen::VectorXd(p.plant.B), C = Eigen::RowVectorXd(p.plant.C);
+  const Eigen::MatrixXd A = p.plant.A, B = Eigen::VectorXd(p.plant.B),
+                        C = Eigen::RowVectorXd(p.plant.C);
   const Eigen::MatrixXd Acl = A - B * Eigen::RowVectorXd(p.K);
   const Eigen::MatrixXd Aest = (Eigen::MatrixXd::Identity(3, 3) - Eigen::VectorXd(p.L) * C) * A;
   for (auto v : Acl.eigenvalues()) EXPECT_LT(std::abs(v), 0.999);
   for (auto v : Aest.eigenvalues()) EXPECT_LT(std::abs(v), 0.999);
 }
 
-// Reference state built from a consistent trajectory of the model itself (a voltage pulse train, the
-// shape of a seek): with an exact model, exact start and no noise the feedback never acts, so the head
-// follows the reference to rounding (|r - y| < 1e-6 track) and u equals the feed-forward.
+// Reference state built from a consistent trajectory of the model itself (a voltage pulse train,
+// the shape of a seek): with an exact model, exact start and no noise the feedback never acts, so
+// the head follows the reference to rounding (|r - y| < 1e-6 track) and u equals the feed-forward.
 TEST(TwoDof, ExactModelFollowsConsistentReferenceExactly) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto ref_model = plant::make_plant_model(Config::load_file(kPlant));
@@ -67,10 +68,10 @@ TEST(TwoDof, ExactModelFollowsConsistentReferenceExactly) {
   EXPECT_LT(worst_u, 1e-6);
 }
 
-// Control-ahead: with an exact model, exact start and no noise every measurement equals the estimator's
-// prediction, so the predictions u_ahead[h] sent with u_k are the controls u_{k+1+h} the law then computes
-// (to 1e-9 V), h = 0..7, given the references ahead; the reference is a step the model cannot follow, so
-// the feedback (and the predictions) are busy.
+// Control-ahead: with an exact model, exact start and no noise every measurement equals the
+// estimator's prediction, so the predictions u_ahead[h] sent with u_k are the controls u_{k+1+h}
+// the law then computes (to 1e-9 V), h = 0..7, given the references ahead; the reference is a step
+// the model cannot follow, so the feedback (and the predictions) are busy.
 TEST(TwoDof, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredicted) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
@@ -93,10 +94,11 @@ TEST(TwoDof, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredi
   EXPECT_LT(rec.worst_mismatch(), 1e-9);
 }
 
-// A plant stopped for 5,000 samples (a SIGSTOP of the plant) two samples into a 2-track step from track
-// 500 (control_ahead_check.hpp): the predictions sent from the pause on are the controls the law then
-// computes on the plant, as the plant applies them (clamped to the amplifier's +-12 V), to 1e-9 V, and none
-// lies outside the limit: the Kalman predictor ran the eight periods the plant ran with the plan.
+// A plant stopped for 5,000 samples (a SIGSTOP of the plant) two samples into a 2-track step from
+// track 500 (control_ahead_check.hpp): the predictions sent from the pause on are the controls the
+// law then computes on the plant, as the plant applies them (clamped to the amplifier's +-12 V), to
+// 1e-9 V, and none lies outside the limit: the Kalman predictor ran the eight periods the plant ran
+// with the plan.
 TEST(TwoDof, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmplifiersLimit) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*m);
@@ -122,13 +124,15 @@ TEST(TwoDof, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmp
   EXPECT_NEAR(m->position(), 502.0, 0.01);
 }
 
-// With the plant's inertia 20 % above the design (the feed-forward then under-accelerates), the feedback
-// still brings the head to the target: within 0.1 track 3 ms after the reference stops, and stays.
+// With the plant's inertia 20 % above the design (the feed-forward then under-accelerates), the
+// feedback still brings the head to the target: within 0.1 track 3 ms after the reference stops,
+// and stays.
 TEST(TwoDof, FeedbackCorrectsModelError) {
   auto design = plant::make_plant_model(Config::load_file(kPlant));
   auto law = make(*design);
   // The same plant with J x 1.2 (built from the YAML's constants).
-  plant::VcmEmfParams vp{2.5e-6 * 1.2, 0.04756, 0.04756, 6.0e-4, 6.0, 0.5, 0.05, 1e5 / 0.0254, 60.0 / 7200.0 / 220.0};
+  plant::VcmEmfParams vp{
+      2.5e-6 * 1.2, 0.04756, 0.04756, 6.0e-4, 6.0, 0.5, 0.05, 1e5 / 0.0254, 60.0 / 7200.0 / 220.0};
   plant::LinearPlantSpec s = dynamic_cast<const plant::LinearPlantModel&>(*design).spec();
   s.continuous = plant::vcm_emf_continuous(vp);
   plant::LinearPlantModel real(s);
@@ -175,7 +179,9 @@ TEST(TwoDof, MissingLqrSectionNamesKey) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
   LawContext ctx(m->design_model());
   try {
-    load_two_dof(Config::parse("{law: two_dof, observer: {process_noise: 1, measurement_noise: 1}}", "bad_law.yaml"), ctx);
+    load_two_dof(Config::parse("{law: two_dof, observer: {process_noise: 1, measurement_noise: 1}}",
+                               "bad_law.yaml"),
+                 ctx);
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("bad_law.yaml"), std::string::npos) << e.what();
@@ -183,17 +189,20 @@ TEST(TwoDof, MissingLqrSectionNamesKey) {
   }
 }
 
-// design_model: rigid_body on ieej_v1 (seek mode, n_u = 2, 10 us input delay): the law against a plant
-// that IS its design model (sub-sample steps with u held over the sample, the law's own notches on the
-// input) returns from a 5-track error to within 1e-6 track and settles u, so the lifted LQR / Kalman
-// design is stable in the way the law applies it; and the reference map inverts the rows it was built on.
+// design_model: rigid_body on ieej_v1 (seek mode, n_u = 2, 10 us input delay): the law against a
+// plant that IS its design model (sub-sample steps with u held over the sample, the law's own
+// notches on the input) returns from a 5-track error to within 1e-6 track and settles u, so the
+// lifted LQR / Kalman design is stable in the way the law applies it; and the reference map inverts
+// the rows it was built on.
 TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
-  YAML::Node pn = YAML::Clone(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml").node());
+  YAML::Node pn = YAML::Clone(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml").node());
   pn["seek_mode"] = true;
   auto m = plant::make_plant_model(Config(pn, "ieej_v1 seek", ""));
-  const Config lc = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml");
+  const Config lc =
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml");
   const TwoDofParams p = load_two_dof(lc, LawContext(m->design_model()));
-  ASSERT_EQ(p.plant.order(), 3);   // position, velocity, delayed input
+  ASSERT_EQ(p.plant.order(), 3);  // position, velocity, delayed input
   ASSERT_EQ(p.substeps, 2);
   EXPECT_NEAR(p.plant.sample_time_s, m->info().sample_time_s / 2, 1e-18);
   // S M = I on (position, velocity, current = delayed input).
@@ -217,34 +226,40 @@ TEST(TwoDofRigidBody, LiftedDesignIsStableOnItsOwnModel) {
     in.ahead = &next_ref;
     in.ahead_count = 1;
     ASSERT_EQ(law.update(in, out), UpdateStatus::ok);
-    // Control-ahead through the input notches: once the estimate has converged onto the (exact) model the
-    // measurement is as predicted and u_ahead[0] of k is u of k + 1, sub-sample by sub-sample.
+    // Control-ahead through the input notches: once the estimate has converged onto the (exact)
+    // model the measurement is as predicted and u_ahead[0] of k is u of k + 1, sub-sample by
+    // sub-sample.
     if (k > 1900 && k < 2400)
-      for (int i = 0; i < out.n_u; ++i) prediction_error = std::max(prediction_error, std::abs(out.u[i] - predicted[i]));
+      for (int i = 0; i < out.n_u; ++i)
+        prediction_error = std::max(prediction_error, std::abs(out.u[i] - predicted[i]));
     for (int i = 0; i < out.n_u; ++i) predicted[i] = out.u_ahead[0][i];
     if (k > 2000 && k < 2400) early_u = std::max(early_u, std::abs(out.u[0]));
     for (int i = 0; i < out.n_u; ++i) p.plant.step(x, out.u[i], next);
-    if (k >= 1500 && k < 2000) late_error = std::max(late_error, std::abs(p.plant.C.dot(x) - 100.0));
+    if (k >= 1500 && k < 2000)
+      late_error = std::max(late_error, std::abs(p.plant.C.dot(x) - 100.0));
     if (k >= 1500 && k < 2000) late_u = std::max(late_u, std::abs(out.u[0]));
   }
   EXPECT_LT(late_error, 1e-6);
   EXPECT_LT(late_u, 1e-9);
-  EXPECT_GT(early_u, 1e-4);               // the step made the loop work ...
+  EXPECT_GT(early_u, 1e-4);                                    // the step made the loop work ...
   EXPECT_LT(prediction_error, 1e-9 * std::max(1.0, early_u));  // ... and the prediction held
 }
 
-// Gaps inside the control-ahead horizon (control_ahead_check.hpp): on the IEEJ seek design (four input
-// notches at T/2, the references through the same notches), during a ramp of the reference and after it,
-// the law told `skipped` answers after each gap as the law told every sample of it with the measurement it
-// expected (to 1e-9 of the largest output, 0.032 A): its estimate, its input notches and its reference
-// notches went through the gap with the plan it sent. Holding the last input through the gap with the
-// notches left as they were is off by 1.6e-3 A, 5 % of it (measured).
+// Gaps inside the control-ahead horizon (control_ahead_check.hpp): on the IEEJ seek design (four
+// input notches at T/2, the references through the same notches), during a ramp of the reference
+// and after it, the law told `skipped` answers after each gap as the law told every sample of it
+// with the measurement it expected (to 1e-9 of the largest output, 0.032 A): its estimate, its
+// input notches and its reference notches went through the gap with the plan it sent. Holding the
+// last input through the gap with the notches left as they were is off by 1.6e-3 A, 5 % of it
+// (measured).
 TEST(TwoDofRigidBody, GapsRunThePlanThroughTheEstimateAndEveryNotch) {
-  YAML::Node pn = YAML::Clone(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml").node());
+  YAML::Node pn = YAML::Clone(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml").node());
   pn["seek_mode"] = true;
   auto m = plant::make_plant_model(Config(pn, "ieej_v1 seek", ""));
-  const TwoDofParams p = load_two_dof(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml"),
-                                      LawContext(m->design_model()));
+  const TwoDofParams p = load_two_dof(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/controllers/two_dof_ieej.yaml"),
+      LawContext(m->design_model()));
   ASSERT_FALSE(p.notches.empty());
   ASSERT_EQ(p.substeps, 2);
   TwoDofLaw law(p);
@@ -257,7 +272,9 @@ TEST(TwoDofRigidBody, GapsRunThePlanThroughTheEstimateAndEveryNotch) {
     r.feedforward = k == 10 ? 0.05 : (k == 49 ? -0.05 : 0.0);
     return r;
   };
-  const auto limit = [&](double u) { return p.input_limit > 0.0 ? std::clamp(u, -p.input_limit, p.input_limit) : u; };
+  const auto limit = [&](double u) {
+    return p.input_limit > 0.0 ? std::clamp(u, -p.input_limit, p.input_limit) : u;
+  };
   Vec x = Vec::Zero(3), next = Vec::Zero(3);
   double last_applied[kMaxSubsteps] = {};
   const GapComparison c = compare_gaps_with_the_law_told_every_sample(
@@ -285,17 +302,24 @@ TEST(TwoDofRigidBody, GapsRunThePlanThroughTheEstimateAndEveryNotch) {
 
 TEST(TwoDofRigidBody, KeysOfTheOtherDesignModelAreRefused) {
   auto m = plant::make_plant_model(Config::load_file(kPlant));
-  const std::string text = "law: two_dof\nlqr: {q_position: 1, r_input: 1}\nobserver: {process_noise: 1, measurement_noise: 1}\n";
+  const std::string text =
+      "law: two_dof\nlqr: {q_position: 1, r_input: 1}\nobserver: {process_noise: 1, "
+      "measurement_noise: 1}\n";
   try {
-    load_two_dof(Config::parse(text + "notches: [{frequency_hz: 4100, depth_db: 18, width_hz: 6000}]\n", "td.yaml"),
-                 LawContext(m->design_model()));
+    load_two_dof(
+        Config::parse(text + "notches: [{frequency_hz: 4100, depth_db: 18, width_hz: 6000}]\n",
+                      "td.yaml"),
+        LawContext(m->design_model()));
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("td.yaml"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("notches: applies to design_model: rigid_body only"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("notches: applies to design_model: rigid_body only"),
+              std::string::npos)
+        << e.what();
   }
   try {
-    load_two_dof(Config::parse(text + "design_model: rigid\n", "td.yaml"), LawContext(m->design_model()));
+    load_two_dof(Config::parse(text + "design_model: rigid\n", "td.yaml"),
+                 LawContext(m->design_model()));
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("design_model"), std::string::npos) << e.what();

@@ -1,8 +1,9 @@
 // The CPU shield (launch/cpu_shield.hpp) on a fake cgroup v1 cpuset tree and a fake /proc in a
-// temporary folder, with a model of the kernel (FakeKernel) behind KernelOps: a write of a thread id to
-// a cpuset's `tasks` moves it there from wherever it was and sets its Cpus_allowed_list to the cpuset's
-// CPUs (as cpuset_attach does), a kernel thread is refused with EINVAL, a managed IRQ with EIO, an
-// exited thread with ESRCH, a cpuset with tasks cannot be removed (EBUSY). Nothing here touches the machine.
+// temporary folder, with a model of the kernel (FakeKernel) behind KernelOps: a write of a thread
+// id to a cpuset's `tasks` moves it there from wherever it was and sets its Cpus_allowed_list to
+// the cpuset's CPUs (as cpuset_attach does), a kernel thread is refused with EINVAL, a managed IRQ
+// with EIO, an exited thread with ESRCH, a cpuset with tasks cannot be removed (EBUSY). Nothing
+// here touches the machine.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -56,10 +57,10 @@ std::map<std::string, std::string> snapshot(const fs::path& dir) {
 
 struct FakeMachine {
   fs::path dir, cpusets, proc, state;
-  std::set<pid_t> kernel_threads;   // refused with EINVAL (PF_NO_SETAFFINITY)
-  std::set<int> managed_irqs;       // refused with EIO
-  int writes = 0;                   // kernel writes made (cgroup, IRQ and affinity)
-  int crash_at_write = -1;          // _exit(0) at this write: a launcher dying mid-apply (forked tests)
+  std::set<pid_t> kernel_threads;  // refused with EINVAL (PF_NO_SETAFFINITY)
+  std::set<int> managed_irqs;      // refused with EIO
+  int writes = 0;                  // kernel writes made (cgroup, IRQ and affinity)
+  int crash_at_write = -1;  // _exit(0) at this write: a launcher dying mid-apply (forked tests)
 
   FakeMachine() {
     char tmpl[] = "/tmp/hddservo-shield-test-XXXXXX";
@@ -78,11 +79,13 @@ struct FakeMachine {
   }
   ~FakeMachine() { fs::remove_all(dir); }
 
-  void add_task(pid_t tid, const std::string& comm, const std::string& cpus, long long start = 1000, bool kernel = false) {
-    put(proc / std::to_string(tid) / "stat", std::to_string(tid) + " (" + comm + ") S 2 0 0 0 -1 " + (kernel ? "2129984" : "4194560") +
-                                                 " 0 0 0 0 0 0 0 0 20 0 1 0 " +
-                                                 std::to_string(start) + " 0 0\n");
-    put(proc / std::to_string(tid) / "status", "Name:\t" + comm + "\nCpus_allowed_list:\t" + cpus + "\n");
+  void add_task(pid_t tid, const std::string& comm, const std::string& cpus, long long start = 1000,
+                bool kernel = false) {
+    put(proc / std::to_string(tid) / "stat",
+        std::to_string(tid) + " (" + comm + ") S 2 0 0 0 -1 " + (kernel ? "2129984" : "4194560") +
+            " 0 0 0 0 0 0 0 0 20 0 1 0 " + std::to_string(start) + " 0 0\n");
+    put(proc / std::to_string(tid) / "status",
+        "Name:\t" + comm + "\nCpus_allowed_list:\t" + cpus + "\n");
     std::ofstream(cpusets / "tasks", std::ios::app) << tid << "\n";
     if (kernel) kernel_threads.insert(tid);
   }
@@ -104,7 +107,8 @@ struct FakeMachine {
   }
   void set_cpus_allowed(pid_t tid, const std::string& cpus) {
     std::string status = slurp(proc / std::to_string(tid) / "status");
-    status = status.substr(0, status.find("Cpus_allowed_list:")) + "Cpus_allowed_list:\t" + cpus + "\n";
+    status =
+        status.substr(0, status.find("Cpus_allowed_list:")) + "Cpus_allowed_list:\t" + cpus + "\n";
     put(proc / std::to_string(tid) / "status", status);
   }
   static void remove_from(const fs::path& tasks_file, pid_t tid) {
@@ -129,10 +133,13 @@ struct FakeMachine {
         for (const auto& e : fs::recursive_directory_iterator(cpusets))
           if (e.path().filename() == "tasks") remove_from(e.path(), tid);
         std::ofstream(file, std::ios::app) << tid << "\n";
-        set_cpus_allowed(tid, slurp(file.parent_path() / "cpuset.cpus").substr(0, slurp(file.parent_path() / "cpuset.cpus").find('\n')));
+        set_cpus_allowed(tid, slurp(file.parent_path() / "cpuset.cpus")
+                                  .substr(0, slurp(file.parent_path() / "cpuset.cpus").find('\n')));
         return 0;
       }
-      if (file.filename() == "smp_affinity" && managed_irqs.count(std::stoi(file.parent_path().filename().string()))) return EIO;
+      if (file.filename() == "smp_affinity" &&
+          managed_irqs.count(std::stoi(file.parent_path().filename().string())))
+        return EIO;
       std::ofstream(file) << text << "\n";
       return 0;
     };
@@ -157,10 +164,13 @@ struct FakeMachine {
     };
     return k;
   }
-  ShieldPaths paths() const { return {cpusets, proc, state, dir / "machine" / "workqueue" / "cpumask"}; }
+  ShieldPaths paths() const {
+    return {cpusets, proc, state, dir / "machine" / "workqueue" / "cpumask"};
+  }
 
-  // A machine like this VM's, on 4 CPUs: user tasks, a movable kernel thread (kthreadd), per-CPU kernel
-  // threads, IRQs on every CPU, one pinned to CPU 2 already, one the kernel manages; and the launcher.
+  // A machine like this VM's, on 4 CPUs: user tasks, a movable kernel thread (kthreadd), per-CPU
+  // kernel threads, IRQs on every CPU, one pinned to CPU 2 already, one the kernel manages; and the
+  // launcher.
   static constexpr pid_t kLauncher = 4242;
   void populate() {
     add_task(1, "systemd", "0-3", 5);
@@ -215,13 +225,15 @@ TEST(CpuShield, ApplyMovesEveryMovableTaskAndRecordsTheOnesTheKernelRefuses) {
   // 8 tasks: 3 per-CPU kernel threads stay, 5 move.
   EXPECT_EQ(r.tasks_moved, 5);
   EXPECT_EQ(tasks_of(m.cpusets / "tasks"), (std::vector<pid_t>{15, 21, 22}));
-  EXPECT_EQ(tasks_of(m.cpusets / "hddservo_system" / "tasks"), (std::vector<pid_t>{1, 2, 300, 301, FakeMachine::kLauncher}));
+  EXPECT_EQ(tasks_of(m.cpusets / "hddservo_system" / "tasks"),
+            (std::vector<pid_t>{1, 2, 300, 301, FakeMachine::kLauncher}));
   EXPECT_TRUE(tasks_of(m.cpusets / "hddservo_loop" / "tasks").empty());
   // Only the ones that can run on the loop CPU are listed: ksoftirqd/0 is on CPU 0 anyway.
   ASSERT_EQ(r.tasks_unmovable.size(), 2u);
   EXPECT_THAT(r.tasks_unmovable[0], HasSubstr("ksoftirqd/1 (21): Invalid argument"));
   EXPECT_THAT(r.tasks_unmovable[1], HasSubstr("migration/1 (22)"));
-  EXPECT_EQ(m.cpus_allowed(300), "0,2-3") << "the kernel sets a moved task's affinity to its cpuset's CPUs";
+  EXPECT_EQ(m.cpus_allowed(300), "0,2-3")
+      << "the kernel sets a moved task's affinity to its cpuset's CPUs";
   EXPECT_EQ(slurp(m.cpusets / "hddservo_loop" / "cpuset.cpus"), "1\n");
   EXPECT_EQ(slurp(m.cpusets / "hddservo_loop" / "cpuset.cpu_exclusive"), "1\n");
   EXPECT_EQ(slurp(m.cpusets / "hddservo_system" / "cpuset.cpus"), "0,2-3\n");
@@ -245,7 +257,8 @@ TEST(CpuShield, IrqMasksLoseTheLoopCpuAndComeBackExactly) {
   EXPECT_EQ(slurp(m.proc / "irq" / "50" / "smp_affinity"), "d\n");
   EXPECT_EQ(slurp(m.proc / "irq" / "41" / "smp_affinity"), "f\n");
   EXPECT_EQ(slurp(m.proc / "irq" / "default_smp_affinity"), "d\n");
-  EXPECT_EQ(slurp(m.dir / "machine" / "workqueue" / "cpumask"), "d\n") << "the unbound kworkers' CPUs";
+  EXPECT_EQ(slurp(m.dir / "machine" / "workqueue" / "cpumask"), "d\n")
+      << "the unbound kworkers' CPUs";
   EXPECT_EQ(r.irqs_moved, 4);
   ASSERT_EQ(r.irqs_unmovable.size(), 1u);
   EXPECT_THAT(r.irqs_unmovable[0], HasSubstr("41 virtio3-rx: Input/output error"));
@@ -264,7 +277,8 @@ TEST(CpuShield, RestorePutsEveryTaskBackWithItsAffinityAndIsIdempotent) {
   CpuShield shield(1, m.paths(), m.ops(), FakeMachine::kLauncher);
   shield.apply();
   EXPECT_EQ(m.cpus_allowed(301), "0,2-3");
-  // During the run: a task forks in the system cpuset, one ends, the plant's loop thread joins the loop's.
+  // During the run: a task forks in the system cpuset, one ends, the plant's loop thread joins the
+  // loop's.
   m.add_task(500, "cc1plus", "0,2-3", 200);
   FakeMachine::remove_from(m.cpusets / "tasks", 500);
   std::ofstream(m.cpusets / "hddservo_system" / "tasks", std::ios::app) << 500 << "\n";
@@ -316,14 +330,16 @@ TEST(CpuShield, ApplyRefusesWithNothingChangedWhenItCannot) {
   FakeMachine m;
   m.populate();
   const auto before = snapshot(m.dir / "machine");
-  EXPECT_THAT([&] {
-    try {
-      CpuShield(7, m.paths(), m.ops()).apply();
-    } catch (const ShieldError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  }(), HasSubstr("CPU 7 is not in the root cpuset's CPUs (0-3)"));
+  EXPECT_THAT(
+      [&] {
+        try {
+          CpuShield(7, m.paths(), m.ops()).apply();
+        } catch (const ShieldError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      HasSubstr("CPU 7 is not in the root cpuset's CPUs (0-3)"));
   // Another run's loop pinned to CPU 1 (a user task, not a per-CPU kernel thread): refused, named.
   m.add_task(777, "hddservo_plant", "1", 300);
   try {
@@ -346,7 +362,8 @@ TEST(CpuShield, ApplyRefusesWithNothingChangedWhenItCannot) {
     CpuShield(1, m.paths(), m.ops()).apply();
     ADD_FAILURE() << "a second shield was applied";
   } catch (const ShieldError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("already in place (" + m.paths().state_file().string() + ", pid 4242)"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("already in place (" + m.paths().state_file().string() + ", pid 4242)"));
     EXPECT_THAT(e.what(), HasSubstr("servo shield --reset"));
   }
 }
@@ -364,7 +381,8 @@ TEST(CpuShield, AStateFileOfADeadLauncherIsRecoveredByTheNextLaunch) {
   ASSERT_TRUE(fs::exists(m.cpusets / "hddservo_loop"));
   // Its pid still runs the launcher: the shield is its, and recovery refuses.
   EXPECT_THROW(recover_if_stale(m.paths(), m.ops()), ShieldError);
-  EXPECT_THAT(shield_status(m.paths()), HasSubstr("CPU shield on CPU 1 (applied) by pid 4242, running"));
+  EXPECT_THAT(shield_status(m.paths()),
+              HasSubstr("CPU shield on CPU 1 (applied) by pid 4242, running"));
   // A zombie (SIGKILLed, its parent has not waited for it yet) is dead.
   {
     const fs::path stat = m.proc / std::to_string(FakeMachine::kLauncher) / "stat";
@@ -379,14 +397,17 @@ TEST(CpuShield, AStateFileOfADeadLauncherIsRecoveredByTheNextLaunch) {
   m.end_task(FakeMachine::kLauncher);
   m.add_task(FakeMachine::kLauncher, "bash", "0-3", 777);  // forked in the system cpuset
   FakeMachine::remove_from(m.cpusets / "tasks", FakeMachine::kLauncher);
-  std::ofstream(m.cpusets / "hddservo_system" / "tasks", std::ios::app) << FakeMachine::kLauncher << "\n";
-  EXPECT_THAT(shield_status(m.paths()), HasSubstr("which is gone: `servo shield --reset` restores"));
+  std::ofstream(m.cpusets / "hddservo_system" / "tasks", std::ios::app)
+      << FakeMachine::kLauncher << "\n";
+  EXPECT_THAT(shield_status(m.paths()),
+              HasSubstr("which is gone: `servo shield --reset` restores"));
   const auto r = recover_if_stale(m.paths(), m.ops());
   ASSERT_TRUE(r.has_value());
   EXPECT_TRUE(r->complete()) << r->text();
   EXPECT_FALSE(fs::exists(m.paths().state_file()));
   EXPECT_FALSE(recover_if_stale(m.paths(), m.ops()).has_value()) << "nothing left";
-  // The machine as before, once the reused pid is the launcher's again (bash is in the root cpuset too).
+  // The machine as before, once the reused pid is the launcher's again (bash is in the root cpuset
+  // too).
   EXPECT_EQ(tasks_of(m.cpusets / "tasks").size(), 8u);
   m.end_task(FakeMachine::kLauncher);
   m.add_task(FakeMachine::kLauncher, "hddservo_launch", "0,2-3", 100);
@@ -435,7 +456,8 @@ TEST(CpuShield, TheGuardianRestoresOnlyItsOwnersShieldOnceThePipeCloses) {
   int fds[2];
   ASSERT_EQ(pipe(fds), 0);
   close(fds[1]);  // the owner is gone
-  EXPECT_FALSE(guard_shield(fds[0], FakeMachine::kLauncher + 1, m.paths(), m.ops()).has_value()) << "not its shield";
+  EXPECT_FALSE(guard_shield(fds[0], FakeMachine::kLauncher + 1, m.paths(), m.ops()).has_value())
+      << "not its shield";
   EXPECT_TRUE(fs::exists(m.paths().state_file()));
   const auto r = guard_shield(fds[0], FakeMachine::kLauncher, m.paths(), m.ops());
   close(fds[0]);

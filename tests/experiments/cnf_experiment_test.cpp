@@ -1,11 +1,12 @@
-// The CNF paper's simulation claims on our models: CNF settles faster than PTOS (Table I), the scheduled
-// CNF does not overshoot over seek lengths 1..1000 um, and the settling-time definition on known signals.
+// The CNF paper's simulation claims on our models: CNF settles faster than PTOS (Table I), the
+// scheduled CNF does not overshoot over seek lengths 1..1000 um, and the settling-time definition
+// on known signals.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "monitor/seek_metrics.hpp"
 #include "experiments/cnf_experiment.hpp"
+#include "monitor/seek_metrics.hpp"
 
 namespace hddservo::experiments {
 using namespace hddservo::scenario;
@@ -15,12 +16,13 @@ const std::string kRoot = HDD_SOURCE_DIR;
 Config load(const std::string& rel) { return Config::load_file(kRoot + "/config/" + rel); }
 
 TEST(CnfExperiment, SettlingTimeOnSignalsWithKnownAnswers) {
-  // y = r (1 - e^{-t / tau}) enters |y - r| <= band for good at t = tau ln(r / band); sampled at T the first
-  // sample inside is k* = ceil(tau ln(r / band) / T), measured from the seek sample.
+  // y = r (1 - e^{-t / tau}) enters |y - r| <= band for good at t = tau ln(r / band); sampled at T
+  // the first sample inside is k* = ceil(tau ln(r / band) / T), measured from the seek sample.
   const double T = 1e-4, tau = 1e-3, r = 100.0, band = 0.2;
   const int64_t start = 5;
   std::vector<double> y(400, 0.0);
-  for (size_t k = start; k < y.size(); ++k) y[k] = r * (1.0 - std::exp(-static_cast<double>(k - start) * T / tau));
+  for (size_t k = start; k < y.size(); ++k)
+    y[k] = r * (1.0 - std::exp(-static_cast<double>(k - start) * T / tau));
   const monitor::SeekMetrics m = monitor::seek_metrics(y, {}, start, 400, 0.0, r, band, T);
   const double k_star = std::ceil(tau * std::log(r / band) / T);
   EXPECT_TRUE(m.settled);
@@ -45,18 +47,19 @@ TEST(CnfExperiment, CnfSettlesAtLeast20PercentFasterThanPtos) {
     ASSERT_TRUE(a.metrics.settled);
     ASSERT_TRUE(b.metrics.settled);
     EXPECT_LE(b.metrics.settling_time_s, 0.8 * a.metrics.settling_time_s)
-        << seek << " um: PTOS " << a.metrics.settling_time_s * 1e3 << " ms, CNF " << b.metrics.settling_time_s * 1e3 << " ms";
+        << seek << " um: PTOS " << a.metrics.settling_time_s * 1e3 << " ms, CNF "
+        << b.metrics.settling_time_s * 1e3 << " ms";
     EXPECT_LE(b.metrics.peak_abs_u, 3.0);
     EXPECT_LE(a.metrics.peak_abs_u, 3.0);
   }
 }
 
 TEST(CnfExperiment, ScheduledCnfSweepOvershootBound) {
-  // Bound: overshoot <= the settle band, 0.2 % of the seek length (at least 0.01 um). Why this bound: the linear
-  // part alone (damping 0.3) would overshoot by exp(-pi 0.3 / sqrt(1 - 0.09)) = 37 %; the nonlinear part is
-  // designed to damp the approach fully (at rho = -beta both poles of (38) are real), so any overshoot left
-  // comes from the unmodelled 2.5 kHz resonance and the estimator lag and must stay small enough not to
-  // delay settling, i.e. within the band.
+  // Bound: overshoot <= the settle band, 0.2 % of the seek length (at least 0.01 um). Why this
+  // bound: the linear part alone (damping 0.3) would overshoot by exp(-pi 0.3 / sqrt(1 - 0.09)) =
+  // 37 %; the nonlinear part is designed to damp the approach fully (at rho = -beta both poles of
+  // (38) are real), so any overshoot left comes from the unmodelled 2.5 kHz resonance and the
+  // estimator lag and must stay small enough not to delay settling, i.e. within the band.
   const Config plant = load("plants/cnf_st31276a.yaml");
   const Config cnf = load("controllers/cnf_scheduled.yaml");
   for (double seek : {1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0}) {

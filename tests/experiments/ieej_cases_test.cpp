@@ -1,8 +1,9 @@
-// `servo sim --cases` (experiments/ieej_cases.hpp): the fast path and the reference path (every case through
-// scenario::simulate) give the same rows. On every case of every linear law the fast path runs (ieej_baseline
-// with followdemo.m's notches and with Tustin notches, batched; the same law as one state_space realization
-// and pd_lead, through their nodes): positions to 1e-12 track, each row's metrics to 1e-9 relative, the same
-// passed and law_errors, and cases_mean / cases_worst to 1e-9 relative.
+// `servo sim --cases` (experiments/ieej_cases.hpp): the fast path and the reference path (every
+// case through scenario::simulate) give the same rows. On every case of every linear law the fast
+// path runs (ieej_baseline with followdemo.m's notches and with Tustin notches, batched; the same
+// law as one state_space realization and pd_lead, through their nodes): positions to 1e-12 track,
+// each row's metrics to 1e-9 relative, the same passed and law_errors, and cases_mean / cases_worst
+// to 1e-9 relative.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -24,7 +25,8 @@ struct LawCase {
   int cases;
 };
 
-void expect_near_relative(const nlohmann::json& fast, const nlohmann::json& ref, const std::string& key, const std::string& where) {
+void expect_near_relative(const nlohmann::json& fast, const nlohmann::json& ref,
+                          const std::string& key, const std::string& where) {
   ASSERT_TRUE(fast.contains(key)) << where << " " << key;
   ASSERT_TRUE(ref.contains(key)) << where << " " << key;
   const double f = fast[key], r = ref[key];
@@ -32,11 +34,12 @@ void expect_near_relative(const nlohmann::json& fast, const nlohmann::json& ref,
 }
 
 TEST(IeejCases, FastPathEqualsReferenceOnEveryCaseOfEveryLinearLaw) {
-  const LawCase laws[] = {{"scenarios/ieej_follow.yaml", "", 30},
-                          {"scenarios/ieej_follow.yaml", "controllers/ieej_baseline_tustin.yaml", 30},
-                          {"scenarios/ieej_follow.yaml", "controllers/ieej_baseline_state_space.yaml", 30},
-                          {"scenarios/ieej_follow_pd_lead.yaml", "", 30},
-                          {"scenarios/ieej_v2_follow.yaml", "", 54}};
+  const LawCase laws[] = {
+      {"scenarios/ieej_follow.yaml", "", 30},
+      {"scenarios/ieej_follow.yaml", "controllers/ieej_baseline_tustin.yaml", 30},
+      {"scenarios/ieej_follow.yaml", "controllers/ieej_baseline_state_space.yaml", 30},
+      {"scenarios/ieej_follow_pd_lead.yaml", "", 30},
+      {"scenarios/ieej_v2_follow.yaml", "", 54}};
   Overrides o;
   o.duration_s = 0.1;  // 10 revolutions (2640 samples): 9 whole ones after the 10 ms drop
   for (const LawCase& law : laws) {
@@ -68,7 +71,8 @@ TEST(IeejCases, FastPathEqualsReferenceOnEveryCaseOfEveryLinearLaw) {
       const SimResult sim = simulate(cs);
       ASSERT_EQ(b.measured[i].size(), sim.trace.measured.size()) << where;
       double worst = 0.0;
-      for (size_t k = 0; k < sim.trace.measured.size(); ++k) worst = std::max(worst, std::abs(b.measured[i][k] - sim.trace.measured[k]));
+      for (size_t k = 0; k < sim.trace.measured.size(); ++k)
+        worst = std::max(worst, std::abs(b.measured[i][k] - sim.trace.measured[k]));
       EXPECT_LT(worst, 1e-12) << where;
       worst_position = std::max(worst_position, worst);
       const nlohmann::json &f = fast.rows[i], &r = ref.rows[i];
@@ -83,12 +87,13 @@ TEST(IeejCases, FastPathEqualsReferenceOnEveryCaseOfEveryLinearLaw) {
       expect_near_relative(fast.mean, ref.mean, k, name + " cases_mean");
       expect_near_relative(fast.worst, ref.worst, k, name + " cases_worst");
     }
-    std::printf("%s: %d cases, max |y_fast - y_ref| = %.3g track\n", name.c_str(), law.cases, worst_position);
+    std::printf("%s: %d cases, max |y_fast - y_ref| = %.3g track\n", name.c_str(), law.cases,
+                worst_position);
   }
 }
 
-// A scenario the batch cannot run (a seek scenario, starting off track 0) goes to the reference path, says
-// why, and gives the reference's row.
+// A scenario the batch cannot run (a seek scenario, starting off track 0) goes to the reference
+// path, says why, and gives the reference's row.
 TEST(IeejCases, AScenarioTheFastSimulatorRefusesRunsOnTheReferencePath) {
   Overrides o;
   o.duration_s = 0.02;

@@ -1,5 +1,6 @@
-// `servo reproduce ieej` pieces: the mean / worst summary over the 30 cases (a diverged case is the worst and
-// voids the mean), and one scored case equal to `servo sim` of the same variation with the same controller.
+// `servo reproduce ieej` pieces: the mean / worst summary over the 30 cases (a diverged case is the
+// worst and voids the mean), and one scored case equal to `servo sim` of the same variation with
+// the same controller.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -37,7 +38,8 @@ TEST(IeejExperiment, SummaryTakesMeanAndNamesWorstCase) {
   EXPECT_NEAR(s.mean.total_3sigma, 9.0 + 0.1 * 15.5, 1e-12);
   EXPECT_TRUE(s.mean.finite);
   // A diverged case (NaN metrics) is the worst of every metric and leaves no mean.
-  s.cases[20].nrpe_3sigma = s.cases[20].rpe_pp = s.cases[20].total_3sigma = std::numeric_limits<double>::quiet_NaN();
+  s.cases[20].nrpe_3sigma = s.cases[20].rpe_pp = s.cases[20].total_3sigma =
+      std::numeric_limits<double>::quiet_NaN();
   s.cases[20].finite = false;
   summarize_ieej_cases(s);
   EXPECT_EQ(s.worst_nrpe_case, 21);
@@ -47,8 +49,8 @@ TEST(IeejExperiment, SummaryTakesMeanAndNamesWorstCase) {
   EXPECT_EQ(s.diverged, 1);
 }
 
-// score_ieej_case(case 14, the Tustin baseline) is `servo sim` of ieej_follow with that controller and
-// plant_overrides.variation_case 14, to the last bit (0.2 s: 20 revolutions).
+// score_ieej_case(case 14, the Tustin baseline) is `servo sim` of ieej_follow with that controller
+// and plant_overrides.variation_case 14, to the last bit (0.2 s: 20 revolutions).
 TEST(IeejExperiment, ScoredCaseIsServoSimOfThatVariation) {
   const std::string scenario = kRoot + "/config/scenarios/ieej_follow.yaml";
   const Config tustin = Config::load_file(kRoot + "/config/controllers/ieej_baseline_tustin.yaml");
@@ -72,10 +74,11 @@ TEST(IeejExperiment, ScoredCaseIsServoSimOfThatVariation) {
   EXPECT_NE(x.nrpe_3sigma, nominal["nrpe_3sigma_pct_tp"].get<double>());
 }
 
-// The table's fast path (score_ieej_cases_fast) against the `servo sim` path (score_ieej_case), case by
-// case, for a batched law (the example, on both plants) and a law run through its nodes (SMC), with RRO
-// phases other than the preset's: scores equal to 1e-9 relative (the plant's sums are ordered differently,
-// so rounding differs at 1e-15 track), the same cases diverging (the Tustin notches on ieej_v2).
+// The table's fast path (score_ieej_cases_fast) against the `servo sim` path (score_ieej_case),
+// case by case, for a batched law (the example, on both plants) and a law run through its nodes
+// (SMC), with RRO phases other than the preset's: scores equal to 1e-9 relative (the plant's sums
+// are ordered differently, so rounding differs at 1e-15 track), the same cases diverging (the
+// Tustin notches on ieej_v2).
 TEST(IeejExperiment, FastScoresEqualServoSimScores) {
   IeejRunOptions o;
   o.duration_s = 0.1;
@@ -91,12 +94,14 @@ TEST(IeejExperiment, FastScoresEqualServoSimScores) {
                       {"ieej_follow", "smc", {1, 17}}};
   for (const Run& run : runs) {
     const std::string scenario = kRoot + "/config/scenarios/" + run.scenario + ".yaml";
-    const Config controller = Config::load_file(kRoot + "/config/controllers/" + run.controller + ".yaml");
+    const Config controller =
+        Config::load_file(kRoot + "/config/controllers/" + run.controller + ".yaml");
     const std::vector<IeejScore> fast = score_ieej_cases_fast(scenario, controller, run.cases, o);
     ASSERT_EQ(fast.size(), run.cases.size());
     for (size_t i = 0; i < run.cases.size(); ++i) {
       const IeejScore slow = score_ieej_case(scenario, controller, run.cases[i], o);
-      const std::string where = std::string(run.scenario) + " " + run.controller + " case " + std::to_string(run.cases[i]);
+      const std::string where = std::string(run.scenario) + " " + run.controller + " case " +
+                                std::to_string(run.cases[i]);
       EXPECT_EQ(fast[i].finite, slow.finite) << where;
       if (!slow.finite) continue;
       EXPECT_NEAR(fast[i].nrpe_3sigma, slow.nrpe_3sigma, 1e-9 * slow.nrpe_3sigma) << where;

@@ -1,8 +1,9 @@
 // The IEEJ follower (experiments/ieej_follower_design.hpp, config/controllers/ieej_follower.yaml):
 // - its margins on every Ver.1 case, recomputed here from the plant's continuous frequency response
-//   P(jw) = Kp sum_i k_i / (s^2 + 2 zeta_i w_i s + w_i^2) e^{-s Td} (the benchmark's modal form), sampled with
-//   the hold at Tu by the aliasing sum and lifted to Ts by its polyphase split, and from the law file's own
-//   numbers, agree with `servo loop`'s (controller/loop_model.hpp) and are no worse than the example's;
+//   P(jw) = Kp sum_i k_i / (s^2 + 2 zeta_i w_i s + w_i^2) e^{-s Td} (the benchmark's modal form),
+//   sampled with the hold at Tu by the aliasing sum and lifted to Ts by its polyphase split, and
+//   from the law file's own numbers, agree with `servo loop`'s (controller/loop_model.hpp) and are
+//   no worse than the example's;
 // - the design's grid response (P) equals the lifted law model's; the design is deterministic;
 // - the batch and the nodes agree on the law; its nominal NRPE is below the example's.
 #include <gtest/gtest.h>
@@ -35,8 +36,9 @@ Config plant_case(const Config& plant, int c) {
   return Config(n, plant.file(), plant.path());
 }
 
-// The sub-sample plant G(e^{j w Tu}) of the held input: (1/Tu) sum_m P(j w_m) (1 - e^{-j w_m Tu}) / (j w_m),
-// w_m = w + 2 pi m / Tu. Terms fall as 1/m^3; |m| <= 400 leaves a relative error of a few 1e-6.
+// The sub-sample plant G(e^{j w Tu}) of the held input: (1/Tu) sum_m P(j w_m) (1 - e^{-j w_m Tu}) /
+// (j w_m), w_m = w + 2 pi m / Tu. Terms fall as 1/m^3; |m| <= 400 leaves a relative error of a few
+// 1e-6.
 cd sampled_plant(const plant::IeejParams& p, double w, double tu) {
   const double kp = p.acceleration_constant();
   cd sum = 0.0;
@@ -88,12 +90,13 @@ cd poly(const std::vector<double>& c, cd z) {
   return v;
 }
 
-// The lifted plant P_0, P_1 at z = e^{jwT} from the polyphase split of G (y_k = y_{2k}: P_0 the even part, P_1
-// the odd part, u_{k,1} one sub-sample later).
+// The lifted plant P_0, P_1 at z = e^{jwT} from the polyphase split of G (y_k = y_{2k}: P_0 the
+// even part, P_1 the odd part, u_{k,1} one sub-sample later).
 std::array<cd, 2> lifted_plant(const plant::IeejParams& p, double f, double T) {
   const double tu = T / 2, w = 2 * kPi * f;
   const cd zu = std::polar(1.0, w * tu);
-  const cd g_p = sampled_plant(p, w, tu), g_m = sampled_plant(p, w + kPi / tu, tu);  // G(z_u), G(-z_u)
+  const cd g_p = sampled_plant(p, w, tu),
+           g_m = sampled_plant(p, w + kPi / tu, tu);  // G(z_u), G(-z_u)
   return {(g_p + g_m) / 2.0, (g_p - g_m) / (2.0 * zu)};
 }
 
@@ -103,7 +106,8 @@ cd open_loop_independent(const std::array<cd, 2>& pl, const LawNumbers& law, dou
   auto chain = [&](cd x) {
     cd h = 1.0 + 1.0 / x;
     for (const auto& s : law.sections) {
-      const Eigen::MatrixXcd m = x * Eigen::MatrixXcd::Identity(s.a.rows(), s.a.cols()) - s.a.cast<cd>();
+      const Eigen::MatrixXcd m =
+          x * Eigen::MatrixXcd::Identity(s.a.rows(), s.a.cols()) - s.a.cast<cd>();
       h *= (s.c.cast<cd>().transpose() * m.inverse() * s.b.cast<cd>())(0) + s.d;
     }
     return h;
@@ -117,10 +121,10 @@ cd open_loop_independent(const std::array<cd, 2>& pl, const LawNumbers& law, dou
 struct Margins {
   double crossover_hz = 0, pm_deg = 1e9, gm_db = 1e9, peak_s_db = -1e9;
 };
-// Margins of two laws on one plant case, on a log grid 100 Hz .. Nyquist: gain crossovers by bisection, phase
-// crossovers by linear interpolation, max |S| refined by golden-section search.
-std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const LawNumbers& law_a, const LawNumbers& law_b,
-                                           double T) {
+// Margins of two laws on one plant case, on a log grid 100 Hz .. Nyquist: gain crossovers by
+// bisection, phase crossovers by linear interpolation, max |S| refined by golden-section search.
+std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const LawNumbers& law_a,
+                                           const LawNumbers& law_b, double T) {
   std::array<Margins, 2> out;
   std::array<cd, 2> prev{};
   std::array<bool, 2> crossed{};
@@ -138,50 +142,67 @@ std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const Law
       if (k > 0) {
         const double a0 = std::abs(lp), a1 = std::abs(l);
         if ((a0 - 1) * (a1 - 1) < 0) {
-          // |L| = 1 between the grid points, found by bisection (a resonance turns L fast within a cell).
+          // |L| = 1 between the grid points, found by bisection (a resonance turns L fast within a
+          // cell).
           const LawNumbers& law = which == 0 ? law_a : law_b;
-          auto gain = [&](double fx) { return std::abs(open_loop_independent(lifted_plant(p, fx, T), law, fx, T)) - 1.0; };
+          auto gain = [&](double fx) {
+            return std::abs(open_loop_independent(lifted_plant(p, fx, T), law, fx, T)) - 1.0;
+          };
           double lo = f_prev, hi = f;
           const bool lo_above = gain(lo) > 0;
           for (int i = 0; i < 40; ++i) {
             const double mid = 0.5 * (lo + hi);
-            if ((gain(mid) > 0) == lo_above) lo = mid;
-            else hi = mid;
+            if ((gain(mid) > 0) == lo_above)
+              lo = mid;
+            else
+              hi = mid;
           }
           const double fx = 0.5 * (lo + hi);
           // The crossover nearest -1: least |arg(-L)|.
-          const double v = std::arg(-open_loop_independent(lifted_plant(p, fx, T), law, fx, T)) * 180 / kPi;
+          const double v =
+              std::arg(-open_loop_independent(lifted_plant(p, fx, T), law, fx, T)) * 180 / kPi;
           if (std::abs(v) < std::abs(m.pm_deg)) m.pm_deg = v;
-          if (!crossed[static_cast<size_t>(which)] && a0 > 1) m.crossover_hz = fx, crossed[static_cast<size_t>(which)] = true;
+          if (!crossed[static_cast<size_t>(which)] && a0 > 1)
+            m.crossover_hz = fx, crossed[static_cast<size_t>(which)] = true;
         }
         const cd m0 = -lp, m1 = -l;
         if (m0.imag() * m1.imag() < 0) {
           const cd mc = m0 + m0.imag() / (m0.imag() - m1.imag()) * (m1 - m0);
-          if (mc.real() > 0 && std::abs(mc) < 1) m.gm_db = std::min(m.gm_db, -20 * std::log10(std::abs(mc)));
+          if (mc.real() > 0 && std::abs(mc) < 1)
+            m.gm_db = std::min(m.gm_db, -20 * std::log10(std::abs(mc)));
         }
       }
       prev[static_cast<size_t>(which)] = l;
     }
     f_prev = f;
     for (int which = 0; which < 2; ++which)
-      if (const double v = -20 * std::log10(std::abs(1.0 + open_loop_independent(pl, which == 0 ? law_a : law_b, f, T)));
+      if (const double v =
+              -20 * std::log10(std::abs(
+                        1.0 + open_loop_independent(pl, which == 0 ? law_a : law_b, f, T)));
           v >= out[static_cast<size_t>(which)].peak_s_db)
         peak_hz[static_cast<size_t>(which)] = f;
   }
-  // max |S| refined by golden-section search over the grid cell either side of the grid's largest value
-  // (the lightly damped resonances make peaks narrower than the grid).
+  // max |S| refined by golden-section search over the grid cell either side of the grid's largest
+  // value (the lightly damped resonances make peaks narrower than the grid).
   const double ratio = std::pow(0.4999 / T / 100.0, 1.0 / (n - 1.0));
   for (int which = 0; which < 2; ++which) {
     const LawNumbers& law = which == 0 ? law_a : law_b;
-    auto s_db = [&](double f) { return -20 * std::log10(std::abs(1.0 + open_loop_independent(lifted_plant(p, f, T), law, f, T))); };
-    double a = peak_hz[static_cast<size_t>(which)] / ratio, b = std::min(peak_hz[static_cast<size_t>(which)] * ratio, 0.4999 / T);
+    auto s_db = [&](double f) {
+      return -20 *
+             std::log10(std::abs(1.0 + open_loop_independent(lifted_plant(p, f, T), law, f, T)));
+    };
+    double a = peak_hz[static_cast<size_t>(which)] / ratio,
+           b = std::min(peak_hz[static_cast<size_t>(which)] * ratio, 0.4999 / T);
     const double g = (std::sqrt(5.0) - 1) / 2;
     double c = b - g * (b - a), d = a + g * (b - a), fc = s_db(c), fd = s_db(d);
     for (int i = 0; i < 40; ++i) {
-      if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = s_db(c);
-      else a = c, c = d, fc = fd, d = a + g * (b - a), fd = s_db(d);
+      if (fc > fd)
+        b = d, d = c, fd = fc, c = b - g * (b - a), fc = s_db(c);
+      else
+        a = c, c = d, fc = fd, d = a + g * (b - a), fd = s_db(d);
     }
-    out[static_cast<size_t>(which)].peak_s_db = std::max(out[static_cast<size_t>(which)].peak_s_db, s_db(0.5 * (a + b)));
+    out[static_cast<size_t>(which)].peak_s_db =
+        std::max(out[static_cast<size_t>(which)].peak_s_db, s_db(0.5 * (a + b)));
   }
   return out;
 }
@@ -189,13 +210,15 @@ std::array<Margins, 2> margins_independent(const plant::IeejParams& p, const Law
 controller::LoopMargins project_margins(const Config& plant, int c, const Config& law_config) {
   const auto model = plant::make_plant_model(plant_case(plant, c));
   const auto law = controller::make_law(law_config, controller::LawContext(model->design_model()));
-  return controller::analyze_loop(controller::lift_plant(model->linear_model(), 2), *controller::linear_law_model(*law))
+  return controller::analyze_loop(controller::lift_plant(model->linear_model(), 2),
+                                  *controller::linear_law_model(*law))
       .margins;
 }
 
 TEST(IeejFollower, MarginsOnEveryCaseRecomputedFromThePlantAreNoWorseThanTheExamples) {
   const ScenarioSpec ex = load_scenario(kExample), best = load_scenario(kBest);
-  const LawNumbers ex_law = law_numbers(ex.controller_config), new_law = law_numbers(best.controller_config);
+  const LawNumbers ex_law = law_numbers(ex.controller_config),
+                   new_law = law_numbers(best.controller_config);
   const double T = ex.sample_time_s;
   for (int c = 1; c <= 30; ++c) {
     const plant::IeejParams p = plant::load_ieej_v1(plant_case(ex.plant_config, c));
@@ -203,30 +226,34 @@ TEST(IeejFollower, MarginsOnEveryCaseRecomputedFromThePlantAreNoWorseThanTheExam
     const Margins &a = ab[0], &b = ab[1];
     // The project's loop analysis (state-space lifting, refined crossings) on the same case.
     const controller::LoopMargins pa = project_margins(ex.plant_config, c, ex.controller_config);
-    const controller::LoopMargins pb = project_margins(best.plant_config, c, best.controller_config);
+    const controller::LoopMargins pb =
+        project_margins(best.plant_config, c, best.controller_config);
     EXPECT_NEAR(b.crossover_hz, pb.crossover_hz, 0.5) << "case " << c;
     EXPECT_NEAR(b.pm_deg, pb.phase_margin_deg, 0.05) << "case " << c;
     EXPECT_NEAR(b.gm_db, pb.gain_margin_db, 0.02) << "case " << c;
     EXPECT_NEAR(b.peak_s_db, pb.peak_sensitivity_db, 0.02) << "case " << c;
-    // The example's resonance crossings of 0 dB (cases 13-18, 25-30: the loop crosses 0 dB several times) come
-    // in pairs narrower than this grid, so its phase margin is cross-checked where it crosses once; below, the
-    // designed law must beat the larger of both estimates.
+    // The example's resonance crossings of 0 dB (cases 13-18, 25-30: the loop crosses 0 dB several
+    // times) come in pairs narrower than this grid, so its phase margin is cross-checked where it
+    // crosses once; below, the designed law must beat the larger of both estimates.
     if (pa.gain_crossovers == 1) {
       EXPECT_NEAR(a.pm_deg, pa.phase_margin_deg, 0.05) << "case " << c;
     }
     EXPECT_NEAR(a.peak_s_db, pa.peak_sensitivity_db, 0.02) << "case " << c;
     EXPECT_TRUE(pb.stable) << "case " << c;
     EXPECT_GE(b.crossover_hz, a.crossover_hz) << "case " << c;
-    EXPECT_GE(std::abs(b.pm_deg), std::max(std::abs(a.pm_deg), std::abs(pa.phase_margin_deg))) << "case " << c;
+    EXPECT_GE(std::abs(b.pm_deg), std::max(std::abs(a.pm_deg), std::abs(pa.phase_margin_deg)))
+        << "case " << c;
     EXPECT_GE(b.gm_db, a.gm_db) << "case " << c;
     EXPECT_LE(b.peak_s_db, a.peak_s_db) << "case " << c;
   }
 }
 
 TEST(IeejFollower, StableOnEveryVer2Case) {
-  const ScenarioSpec v2 = load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_v2_follow.yaml");
+  const ScenarioSpec v2 =
+      load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_v2_follow.yaml");
   const ScenarioSpec best = load_scenario(kBest);
-  for (int c = 1; c <= 54; ++c) EXPECT_TRUE(project_margins(v2.plant_config, c, best.controller_config).stable) << "case " << c;
+  for (int c = 1; c <= 54; ++c)
+    EXPECT_TRUE(project_margins(v2.plant_config, c, best.controller_config).stable) << "case " << c;
 }
 
 TEST(IeejFollower, GridResponseEqualsTheLiftedLawModel) {
@@ -236,7 +263,8 @@ TEST(IeejFollower, GridResponseEqualsTheLiftedLawModel) {
   p.gain = 1.3, p.zero_radius = 0.98, p.zero_hz = 120, p.pole = 0.2;
   p.biquads = {{950, 0.05, 900, 0.01}, {250, 0.7, 300, 0.4}};
   const std::vector<Response> k = follower_law_response(p, ex.controller_config, s);
-  const Config law(follower_law_node(p, ex.controller_config, s.sample_time_s, s.substeps), "<test>", "");
+  const Config law(follower_law_node(p, ex.controller_config, s.sample_time_s, s.substeps),
+                   "<test>", "");
   const auto model = plant::make_plant_model(ex.plant_config);
   const auto built = controller::make_law(law, controller::LawContext(model->design_model()));
   const auto lin = controller::linear_law_model(*built);
@@ -244,10 +272,13 @@ TEST(IeejFollower, GridResponseEqualsTheLiftedLawModel) {
   for (size_t j = 0; j < s.frequency_hz.size(); j += 97) {
     const cd z = std::polar(1.0, 2 * kPi * s.frequency_hz[j] * s.sample_time_s);
     const int n = static_cast<int>(lin->A.rows());
-    const Eigen::VectorXcd x = (z * Eigen::MatrixXcd::Identity(n, n) - lin->A.cast<cd>()).partialPivLu().solve(lin->B.cast<cd>());
+    const Eigen::VectorXcd x = (z * Eigen::MatrixXcd::Identity(n, n) - lin->A.cast<cd>())
+                                   .partialPivLu()
+                                   .solve(lin->B.cast<cd>());
     for (int i = 0; i < 2; ++i) {
       const cd ki = (lin->C.row(i).cast<cd>() * x)(0) + lin->D(i);
-      EXPECT_LT(std::abs(ki - k[static_cast<size_t>(i)][j]), 1e-9 * std::abs(ki)) << s.frequency_hz[j] << " Hz, i " << i;
+      EXPECT_LT(std::abs(ki - k[static_cast<size_t>(i)][j]), 1e-9 * std::abs(ki))
+          << s.frequency_hz[j] << " Hz, i " << i;
     }
   }
 }
@@ -275,7 +306,8 @@ TEST(IeejFollower, BatchAndNodesAgree) {
     const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
     ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
     double worst = 0.0;
-    for (size_t k = 0; k < r.measured[0].size(); ++k) worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
+    for (size_t k = 0; k < r.measured[0].size(); ++k)
+      worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
     EXPECT_LT(worst, 1e-12) << "case " << c;
   }
 }

@@ -1,7 +1,7 @@
-// servo tune (experiments/law_tuning.hpp): on a one-parameter problem the tuner finds the optimum a fine
-// 1-D scan of the same objective finds; the seed makes runs identical; the tuned point meets the margin
-// constraints; bad keys, bounds out of order and a law without a linear model are refused with exit 2
-// naming the key.
+// servo tune (experiments/law_tuning.hpp): on a one-parameter problem the tuner finds the optimum a
+// fine 1-D scan of the same objective finds; the seed makes runs identical; the tuned point meets
+// the margin constraints; bad keys, bounds out of order and a law without a linear model are
+// refused with exit 2 naming the key.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -32,10 +32,10 @@ TuneOptions notch_problem() {
   return o;
 }
 
-// The tuner against a 1-D scan of the very objective (LawTuner::evaluate) on a 2 Hz grid over the bounds:
-// COBYLA's best is no worse than the grid's best plus 1e-4 relative (the grid's own resolution: the score
-// moves by less than that within 2 Hz near the minimum) and lies within 10 Hz of the grid's argmin, which is
-// inside the bounds (not at an end).
+// The tuner against a 1-D scan of the very objective (LawTuner::evaluate) on a 2 Hz grid over the
+// bounds: COBYLA's best is no worse than the grid's best plus 1e-4 relative (the grid's own
+// resolution: the score moves by less than that within 2 Hz near the minimum) and lies within 10 Hz
+// of the grid's argmin, which is inside the bounds (not at an end).
 TEST(LawTuning, FindsTheOptimumOfAFineOneDimensionalScan) {
   const TuneOptions o = notch_problem();
   const LawTuner tuner(o);
@@ -45,8 +45,10 @@ TEST(LawTuning, FindsTheOptimumOfAFineOneDimensionalScan) {
     if (s < best) best = s, best_f = f;
   }
   const TuneResult r = tuner.tune();
-  std::printf("scan: %.6g at %.1f Hz; tuner: %.6g at %.3f Hz after %d evaluations (%s); start %.6g\n", best, best_f, r.after.score,
-              r.params[0].after, r.evaluations, r.stop_reason.c_str(), r.before.score);
+  std::printf(
+      "scan: %.6g at %.1f Hz; tuner: %.6g at %.3f Hz after %d evaluations (%s); start %.6g\n", best,
+      best_f, r.after.score, r.params[0].after, r.evaluations, r.stop_reason.c_str(),
+      r.before.score);
   EXPECT_LE(r.after.score, best * (1.0 + 1e-4));
   EXPECT_GT(best_f, 3800.0);
   EXPECT_LT(best_f, 5600.0);
@@ -65,8 +67,8 @@ TEST(LawTuning, TheSeedMakesRunsIdentical) {
   EXPECT_EQ(a.evaluations, b.evaluations);
 }
 
-// With margins constrained, the tuned point keeps, on every case, the gain and phase margins and max |S|
-// of the reference law (here the law itself, so its start is feasible on the boundary).
+// With margins constrained, the tuned point keeps, on every case, the gain and phase margins and
+// max |S| of the reference law (here the law itself, so its start is feasible on the boundary).
 TEST(LawTuning, TheTunedPointMeetsTheMarginConstraints) {
   TuneOptions o = notch_problem();
   o.margin_constraints = true;
@@ -88,7 +90,8 @@ TEST(LawTuning, TheTunedPointMeetsTheMarginConstraints) {
 TEST(LawTuning, TheToolRefusesBadKeysBoundsAndLawsWithExitTwoNamingTheKey) {
   namespace fs = std::filesystem;
   const std::string tool = std::string(HDD_BINARY_DIR) + "/tools/hddservo_tune";
-  const fs::path dir = fs::path(::testing::TempDir()) / ("tune_refusals_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("tune_refusals_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path out = dir / "tuned.yaml", err = dir / "stderr.txt";
@@ -101,7 +104,8 @@ TEST(LawTuning, TheToolRefusesBadKeysBoundsAndLawsWithExitTwoNamingTheKey) {
            {law + " --param notches", "notches: expected a number"},
            {ptos + " --param u_max", "ptos.yaml: law: "},
            {law + " --param numerator.0 --objective worst", "--objective: expected worst_nrpe"}}) {
-    const std::string cmd = tool + " " + args + " --duration 0.05 --cases 1 --out " + out.string() + " 2>" + err.string() + " >/dev/null";
+    const std::string cmd = tool + " " + args + " --duration 0.05 --cases 1 --out " + out.string() +
+                            " 2>" + err.string() + " >/dev/null";
     const int rc = std::system(cmd.c_str());
     std::ifstream in(err);
     std::stringstream text;

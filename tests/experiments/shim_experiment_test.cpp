@@ -1,5 +1,6 @@
 // The across-papers table of `servo reproduce shim`: the same five seeks on vcm_emf with
-// 2-DOF + Shim profile, PTOS and CNF (PTOS and CNF from config/controllers/ptos_vcm.yaml and cnf_vcm.yaml).
+// 2-DOF + Shim profile, PTOS and CNF (PTOS and CNF from config/controllers/ptos_vcm.yaml and
+// cnf_vcm.yaml).
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -27,33 +28,38 @@ const std::string kScenario = kRoot + "/config/scenarios/shim_seek.yaml";
 // file's comments): Kt Ra / J = 951.2 m/(s^2 A), 1e5 tpi, Rc + Rs = 6.5 ohm, Ke = 0.04756 V s/rad,
 // L = 0.6 mH, Ra = 0.05 m.
 constexpr double kAccelPerAmp = 951.2 * (1e5 / 0.0254);  // [track/(s^2 A)]
-constexpr double kResistance = 6.5;                        // [ohm]
-constexpr double kBackEmf = 0.04756;                       // [V s/rad]
-constexpr double kArm = 0.05;                              // [m]
-constexpr double kCoilTau = 6.0e-4 / 6.5;                  // L / R [s]
+constexpr double kResistance = 6.5;                      // [ohm]
+constexpr double kBackEmf = 0.04756;                     // [V s/rad]
+constexpr double kArm = 0.05;                            // [m]
+constexpr double kCoilTau = 6.0e-4 / 6.5;                // L / R [s]
 constexpr double kTrackPerM = 1e5 / 0.0254;
 
-// `servo reproduce shim --scenario FILE` (tools/reproduce_shim_main.cpp): a scenario it cannot run -- missing,
-// a directory, or not a Shim & Morris seek scenario -- and an unknown option are refused with exit 2, the
-// file and what was expected named on stderr, and no output folder made.
+// `servo reproduce shim --scenario FILE` (tools/reproduce_shim_main.cpp): a scenario it cannot run
+// -- missing, a directory, or not a Shim & Morris seek scenario -- and an unknown option are
+// refused with exit 2, the file and what was expected named on stderr, and no output folder made.
 TEST(ShimExperiment, TheToolRefusesWhatItCannotRunWithExitTwoAndWritesNothing) {
   namespace fs = std::filesystem;
   const std::string tool = std::string(HDD_BINARY_DIR) + "/tools/hddservo_reproduce_shim";
-  const fs::path dir = fs::path(::testing::TempDir()) / ("shim_refusals_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("shim_refusals_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "a_folder.yaml");
   const fs::path out = dir / "out", err = dir / "stderr.txt";
   auto refusal = [&](const std::string& args) {
-    const int rc = std::system((tool + " --no-scan --out " + out.string() + " " + args + " 2>" + err.string() + " >/dev/null").c_str());
+    const int rc = std::system((tool + " --no-scan --out " + out.string() + " " + args + " 2>" +
+                                err.string() + " >/dev/null")
+                                   .c_str());
     std::ifstream in(err);
     std::stringstream text;
     text << in.rdbuf();
     return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, text.str());
   };
-  const std::string missing = (dir / "missing.yaml").string(), folder = (dir / "a_folder.yaml").string();
+  const std::string missing = (dir / "missing.yaml").string(),
+                    folder = (dir / "a_folder.yaml").string();
   const std::string demo = kRoot + "/config/scenarios/demo.yaml";
   for (const auto& [args, expected] : std::vector<std::pair<std::string, std::string>>{
-           {"--scenario " + missing, missing + ": cannot open the file (No such file or directory)"},
+           {"--scenario " + missing,
+            missing + ": cannot open the file (No such file or directory)"},
            {"--scenario " + folder, folder + ": a directory, expected a regular YAML file"},
            {"--scenario " + demo, demo + ": refgen.profile: expected shim"},
            {"--no-such-option", "--no-such-option"}}) {
@@ -66,9 +72,10 @@ TEST(ShimExperiment, TheToolRefusesWhatItCannotRunWithExitTwoAndWritesNothing) {
 }
 
 TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
-  // Bound: overshoot <= the scenario's settle band (0.1 track). It is the scan's admissibility condition for
-  // PTOS and CNF (a seek that overshoots past the band has to come back into it, which is what the settling
-  // time is meant to exclude), and the 2-DOF law tracks a profile that ends at rest on the target.
+  // Bound: overshoot <= the scenario's settle band (0.1 track). It is the scan's admissibility
+  // condition for PTOS and CNF (a seek that overshoots past the band has to come back into it,
+  // which is what the settling time is meant to exclude), and the 2-DOF law tracks a profile that
+  // ends at rest on the target.
   const std::string out = ::testing::TempDir() + "/shim_across";
   std::ostringstream log;
   const nlohmann::json j = run_shim_experiment(kScenario, out, log, /*with_scan=*/false);
@@ -92,7 +99,8 @@ TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
       ASSERT_TRUE(s.at("overshoot_track").is_number()) << laws[r] << " " << lengths[i];
       EXPECT_TRUE(s.at("settled").get<bool>()) << laws[r] << " " << lengths[i] << " tracks";
       EXPECT_GT(s.at("settling_time_s").get<double>(), 0.0) << laws[r] << " " << lengths[i];
-      EXPECT_LE(s.at("overshoot_track").get<double>(), band) << laws[r] << " " << lengths[i] << " tracks";
+      EXPECT_LE(s.at("overshoot_track").get<double>(), band)
+          << laws[r] << " " << lengths[i] << " tracks";
       EXPECT_LE(s.at("peak_abs_u").get<double>(), 12.0) << laws[r] << " " << lengths[i];
       // No law gets the head into the band sooner than it physically can: from rest, with the coil
       // current i <= 12 V / R while the head accelerates (L di/dt = u - R i - Ke w, w >= 0), even
@@ -102,8 +110,8 @@ TEST(ShimExperiment, AcrossPapersEveryLawSettlesEverySeekWithinTheBand) {
           << laws[r] << " " << lengths[i];
     }
   }
-  // The same profile structure on ieej_v1 (config/scenarios/shim_seek_ieej.yaml): every seek settles inside
-  // the band and within the 1 A amplifier limit.
+  // The same profile structure on ieej_v1 (config/scenarios/shim_seek_ieej.yaml): every seek
+  // settles inside the band and within the 1 A amplifier limit.
   ASSERT_TRUE(j.contains("closed_loop_ieej")) << log.str();
   const nlohmann::json& ieej = j.at("closed_loop_ieej").at("seeks");
   ASSERT_EQ(ieej.size(), lengths.size());
@@ -124,14 +132,17 @@ TEST(ShimExperiment, SeekTableMeetsTheClosedFormBoundsAndEndsAtRestOnTheTarget) 
   //  - its voltage sequence, rebuilt here from the stage definitions and driven through the plant
   //    model (the emulator's exact ZOH of vcm_emf, not the planner's table), ends on the target at
   //    rest within the planner's final tolerances (0.05 track, 50 track/s, 0.01 A), with the final
-  //    errors the table reports (1e-6 track, 1e-3 track/s, 1e-6 A: two discretizations of one model);
-  //  - the coil current stays within (V + Ke w_max) / R, w_max = v_lim / Ra (L di/dt = u - R i - Ke w);
-  //  - k_f T is no shorter than the bang-bang time 2 sqrt(D / a_max) with a_max = (Kt Ra / J) ky i_max
+  //    errors the table reports (1e-6 track, 1e-3 track/s, 1e-6 A: two discretizations of one
+  //    model);
+  //  - the coil current stays within (V + Ke w_max) / R, w_max = v_lim / Ra (L di/dt = u - R i - Ke
+  //  w);
+  //  - k_f T is no shorter than the bang-bang time 2 sqrt(D / a_max) with a_max = (Kt Ra / J) ky
+  //  i_max
   //    nor than D / v_lim (rigorous lower bounds), and no longer than a trapezoid at the weakest
-  //    acceleration a_min = (Kt Ra / J) ky (V - Ke w_max) / R, top speed min(0.95 v_lim, sqrt(a_min D)),
-  //    plus 4 coil time constants of current lag (0 -> +i, +i -> -i, -i -> 0) and one sample per
-  //    switch rounded up (a model, not a proof; measured margins 0.23 samples at 1000 tracks, 0.9 to
-  //    7.5 samples at the others);
+  //    acceleration a_min = (Kt Ra / J) ky (V - Ke w_max) / R, top speed min(0.95 v_lim, sqrt(a_min
+  //    D)), plus 4 coil time constants of current lag (0 -> +i, +i -> -i, -i -> 0) and one sample
+  //    per switch rounded up (a model, not a proof; measured margins 0.23 samples at 1000 tracks,
+  //    0.9 to 7.5 samples at the others);
   //  - the long seeks (1000, 10000 tracks) reach the saturated current (V - Ke w_max) / R.
   const std::string out = ::testing::TempDir() + "/shim_table";
   std::ostringstream log;
@@ -151,23 +162,29 @@ TEST(ShimExperiment, SeekTableMeetsTheClosedFormBoundsAndEndsAtRestOnTheTarget) 
     const nlohmann::json& row = rows[r];
     const double D = lengths[r];
     ASSERT_DOUBLE_EQ(row.at("seek_tracks").get<double>(), D);
-    const int stages = row.at("stages").get<int>(), k_cv = row.at("k_cv").get<int>(), k_sw = row.at("k_sw").get<int>(),
-              k_settle = row.at("k_settle").get<int>(), kf = row.at("kf").get<int>();
+    const int stages = row.at("stages").get<int>(), k_cv = row.at("k_cv").get<int>(),
+              k_sw = row.at("k_sw").get<int>(), k_settle = row.at("k_settle").get<int>(),
+              kf = row.at("kf").get<int>();
     const double umax = row.at("umax_v").get<double>(), umin = row.at("umin_v").get<double>(),
                  ucv = row.at("ucv_v").get<double>();
     // Four stages below the velocity limit, five (with coasting) at 10000 tracks.
     EXPECT_EQ(stages, D < 10000 ? 4 : 5) << D;
     const int accel_end = stages == 5 ? k_cv : k_sw;
     EXPECT_GT(accel_end, 0) << D;
-    if (stages == 5) { EXPECT_GT(k_sw, k_cv) << D; }
+    if (stages == 5) {
+      EXPECT_GT(k_sw, k_cv) << D;
+    }
     EXPECT_GT(k_settle, k_sw) << D;
     EXPECT_GT(kf, k_settle) << D;
     EXPECT_LE(std::abs(umax), V) << D;
     EXPECT_LE(std::abs(umin), V) << D;
     EXPECT_GT(umax, 0.0) << D;
     EXPECT_LT(umin, 0.0) << D;
-    // The coasting voltage holds v_cv = 0.95 v_lim at zero current: Ke w / Ra-free form Ke v / (ky Ra).
-    if (stages == 5) { EXPECT_NEAR(ucv, kBackEmf * 0.95 * v_lim / kTrackPerM / kArm, 1e-6) << D; }
+    // The coasting voltage holds v_cv = 0.95 v_lim at zero current: Ke w / Ra-free form Ke v / (ky
+    // Ra).
+    if (stages == 5) {
+      EXPECT_NEAR(ucv, kBackEmf * 0.95 * v_lim / kTrackPerM / kArm, 1e-6) << D;
+    }
 
     // The plan through the plant model, from rest at 0.
     auto model = plant::make_plant_model(Config::load_file(kRoot + "/config/plants/vcm_emf.yaml"));
@@ -196,12 +213,15 @@ TEST(ShimExperiment, SeekTableMeetsTheClosedFormBoundsAndEndsAtRestOnTheTarget) 
     const double v_top = std::min(0.95 * v_lim, std::sqrt(a_min * D));
     const double trapezoid = D / v_top + v_top / a_min;
     EXPECT_LE(t, trapezoid + 4.0 * kCoilTau + 3.0 * Ts) << D;
-    // The long seeks drive the coil into saturation: the accelerating current reaches (V - Ke w_max) / R.
-    if (D >= 1000) { EXPECT_GE(peak_current, (V - kBackEmf * w_max) / kResistance) << D; }
+    // The long seeks drive the coil into saturation: the accelerating current reaches (V - Ke
+    // w_max) / R.
+    if (D >= 1000) {
+      EXPECT_GE(peak_current, (V - kBackEmf * w_max) / kResistance) << D;
+    }
   }
-  // The 2-DOF loop tracking these plans (closed_loop): every seek settles no earlier than a head can
-  // physically get into the band (from rest with i <= V / R while accelerating: sqrt(2 (D - band) /
-  // a)), and no later than the plan's end plus 1 ms.
+  // The 2-DOF loop tracking these plans (closed_loop): every seek settles no earlier than a head
+  // can physically get into the band (from rest with i <= V / R while accelerating: sqrt(2 (D -
+  // band) / a)), and no later than the plan's end plus 1 ms.
   const nlohmann::json& cl = j.at("closed_loop").at("seeks");
   ASSERT_EQ(cl.size(), lengths.size());
   const double band = j.at("closed_loop").at("settle_band_track").get<double>();
@@ -215,11 +235,12 @@ TEST(ShimExperiment, SeekTableMeetsTheClosedFormBoundsAndEndsAtRestOnTheTarget) 
 }
 
 TEST(ShimExperiment, AccelerationConstantOfTheConfigsIsVcmEmfsRestValue) {
-  // a = (Kt Ra / J) ky / (Rc + Rs) [track/(s^2 V)]: the current per volt at rest (i = u / R) times the
-  // acceleration per ampere, in tracks (ky = tpi / 0.0254 track/m).
+  // a = (Kt Ra / J) ky / (Rc + Rs) [track/(s^2 V)]: the current per volt at rest (i = u / R) times
+  // the acceleration per ampere, in tracks (ky = tpi / 0.0254 track/m).
   const Config p = Config::load_file(kRoot + "/config/plants/vcm_emf.yaml");
-  const double a = p.number("torque_constant_nm_per_a") * p.number("arm_length_m") / p.number("inertia_kg_m2") *
-                   (p.number("tpi") / 0.0254) / (p.number("coil_resistance_ohm") + p.number("sense_resistance_ohm"));
+  const double a = p.number("torque_constant_nm_per_a") * p.number("arm_length_m") /
+                   p.number("inertia_kg_m2") * (p.number("tpi") / 0.0254) /
+                   (p.number("coil_resistance_ohm") + p.number("sense_resistance_ohm"));
   for (const std::string name : {"ptos", "cnf"}) {
     const Config law = Config::load_file(kRoot + "/config/controllers/" + name + "_vcm.yaml");
     EXPECT_NEAR(law.number("acceleration_constant") / a, 1.0, 1e-9) << name;

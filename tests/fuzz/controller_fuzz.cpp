@@ -1,10 +1,11 @@
 // libFuzzer target: the controller's input paths. LCM bytes on HDD_POSITION and HDD_REFERENCE ->
 // position_t / reference_t decode -> transport::from_message -> ControllerNode::on_position /
-// on_reference (the validation: sender, finiteness, run bounds, the seq window), and the law's answer,
-// as controller_main does. Frames: kind 0 a position, kind 1 a reference, kind 2 the clock advancing
-// (first two bytes: by how many periods T'), kind 3 answer the pending sample now.
-// Invariants: every input is accepted or refused for exactly one counted cause; an answer is to a sample
-// that was accepted, and every control value it carries is finite (what the plant would accept).
+// on_reference (the validation: sender, finiteness, run bounds, the seq window), and the law's
+// answer, as controller_main does. Frames: kind 0 a position, kind 1 a reference, kind 2 the clock
+// advancing (first two bytes: by how many periods T'), kind 3 answer the pending sample now.
+// Invariants: every input is accepted or refused for exactly one counted cause; an answer is to a
+// sample that was accepted, and every control value it carries is finite (what the plant would
+// accept).
 #include <cmath>
 #include <cstdint>
 
@@ -32,7 +33,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const int64_t k = node.pending().seq;
     const ControlAnswer& a = node.answer();
     HDD_FUZZ_CHECK(a.seq == k && k >= 0 && k < config.samples);
-    HDD_FUZZ_CHECK(a.out.n_u >= 1 && a.out.n_u <= kMaxSubsteps && a.out.n_ahead >= 0 && a.out.n_ahead <= kMaxAhead);
+    HDD_FUZZ_CHECK(a.out.n_u >= 1 && a.out.n_u <= kMaxSubsteps && a.out.n_ahead >= 0 &&
+                   a.out.n_ahead <= kMaxAhead);
     for (int i = 0; i < a.out.n_u; ++i) HDD_FUZZ_CHECK(std::isfinite(a.out.u[i]));
     for (int h = 0; h < a.out.n_ahead; ++h)
       for (int i = 0; i < a.out.n_u; ++i) HDD_FUZZ_CHECK(std::isfinite(a.out.u_ahead[h][i]));
@@ -63,7 +65,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   });
   answer();
   const controller::ControllerNodeCounts& c = node.counts();
-  // Accepted positions are answered, superseded or still pending (answer() above took the last one).
+  // Accepted positions are answered, superseded or still pending (answer() above took the last
+  // one).
   HDD_FUZZ_CHECK(c.answered + c.superseded + c.refused_positions() == positions);
   HDD_FUZZ_CHECK(c.refused_references() <= references);
   return 0;

@@ -1,8 +1,9 @@
-// libFuzzer target: transport::decode_checked (transport/message_arrays.hpp), the one decode of every
-// message type, as every receiver calls it: into a reused message of each type, kind picking the type.
-// Invariants: it never throws (an exception would end the target) and never allocates more than the
-// protocol allows (ASan's and libFuzzer's malloc limits); a message it accepts is exactly as long as its
-// own encoding says, and its arrays hold exactly the counts it declares (nothing kept from an earlier one).
+// libFuzzer target: transport::decode_checked (transport/message_arrays.hpp), the one decode of
+// every message type, as every receiver calls it: into a reused message of each type, kind picking
+// the type. Invariants: it never throws (an exception would end the target) and never allocates
+// more than the protocol allows (ASan's and libFuzzer's malloc limits); a message it accepts is
+// exactly as long as its own encoding says, and its arrays hold exactly the counts it declares
+// (nothing kept from an earlier one).
 #include <cstdint>
 
 #include "hddservo/control_t.hpp"
@@ -40,7 +41,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     switch (f.kind % 8) {
       case 0:
         if (decoded(f, control)) {
-          HDD_FUZZ_CHECK(control.n_ahead_values >= 0 && control.n_ahead_values <= transport::kMaxAheadValues);
+          HDD_FUZZ_CHECK(control.n_ahead_values >= 0 &&
+                         control.n_ahead_values <= transport::kMaxAheadValues);
           HDD_FUZZ_CHECK(control.u_ahead.size() == static_cast<size_t>(control.n_ahead_values));
           HDD_FUZZ_CHECK(control.getEncodedSize() == f.size);
         }
@@ -62,7 +64,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         }
         break;
       case 3:
-        if (decoded(f, event)) HDD_FUZZ_CHECK(static_cast<int64_t>(event.process.size() + event.kind.size() + event.text.size()) <= f.size);
+        if (decoded(f, event))
+          HDD_FUZZ_CHECK(static_cast<int64_t>(event.process.size() + event.kind.size() +
+                                              event.text.size()) <= f.size);
         break;
       case 4:
         if (decoded(f, position)) HDD_FUZZ_CHECK(position.getEncodedSize() == f.size);

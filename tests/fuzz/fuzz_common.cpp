@@ -11,7 +11,8 @@ void invariant_failed(const char* what) {
 }
 
 const scenario::ScenarioSpec& demo_spec() {
-  static const scenario::ScenarioSpec spec = scenario::load_scenario(HDD_SOURCE_DIR "/config/scenarios/demo.yaml");
+  static const scenario::ScenarioSpec spec =
+      scenario::load_scenario(HDD_SOURCE_DIR "/config/scenarios/demo.yaml");
   return spec;
 }
 

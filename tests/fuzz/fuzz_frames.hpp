@@ -1,10 +1,11 @@
 #pragma once
-// The fuzz targets' input: a sequence of frames, each one message (or one action) for the node under
-// test, so that one input drives a node through a history, as a run does, and not one message alone:
+// The fuzz targets' input: a sequence of frames, each one message (or one action) for the node
+// under test, so that one input drives a node through a history, as a run does, and not one message
+// alone:
 //   [kind: 1 byte][length: 2 bytes, little-endian][length bytes of LCM-encoded message]
-// `kind` picks the channel (taken modulo the target's number of kinds); a frame cut short by the end of
-// the input carries what is left. The seed corpus (tests/fuzz/corpus/, written by fuzz_seeds) holds
-// valid messages of every kind framed this way.
+// `kind` picks the channel (taken modulo the target's number of kinds); a frame cut short by the
+// end of the input carries what is left. The seed corpus (tests/fuzz/corpus/, written by
+// fuzz_seeds) holds valid messages of every kind framed this way.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -63,10 +64,11 @@ inline std::string raw_frame(uint8_t kind, const std::string& bytes) {
   return out + bytes;
 }
 
-// Decodes exactly `f` into `msg` as a subscription does (transport/translators.hpp, transport/lcm_bus.hpp):
-// declared array sizes checked against the protocol before decoding (wire_sizes_ok: LCM's own decode sizes
-// a vector by them, and a hostile n_ahead_values threw std::length_error here), then decoded; false when the
-// bytes are not a Msg (what the subscriptions count as a wrong type and drop).
+// Decodes exactly `f` into `msg` as a subscription does (transport/translators.hpp,
+// transport/lcm_bus.hpp): declared array sizes checked against the protocol before decoding
+// (wire_sizes_ok: LCM's own decode sizes a vector by them, and a hostile n_ahead_values threw
+// std::length_error here), then decoded; false when the bytes are not a Msg (what the subscriptions
+// count as a wrong type and drop).
 template <typename Msg>
 bool decode(const Frame& f, Msg& msg) {
   return transport::decode_checked(msg, f.data, f.size);
@@ -74,13 +76,13 @@ bool decode(const Frame& f, Msg& msg) {
 
 // Aborts with a message: a violated invariant is a finding, as a crash is.
 [[noreturn]] void invariant_failed(const char* what);
-#define HDD_FUZZ_CHECK(cond)                                          \
-  do {                                                                \
-    if (!(cond)) ::hddservo::fuzz::invariant_failed(#cond);           \
+#define HDD_FUZZ_CHECK(cond)                                \
+  do {                                                      \
+    if (!(cond)) ::hddservo::fuzz::invariant_failed(#cond); \
   } while (0)
 
-// The demo scenario (config/scenarios/demo.yaml), loaded once per fuzz process: the nodes under test
-// are built from it as the processes build theirs.
+// The demo scenario (config/scenarios/demo.yaml), loaded once per fuzz process: the nodes under
+// test are built from it as the processes build theirs.
 const scenario::ScenarioSpec& demo_spec();
 
 }  // namespace hddservo::fuzz

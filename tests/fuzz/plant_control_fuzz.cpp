@@ -1,9 +1,9 @@
 // libFuzzer target: the plant's control path. LCM bytes on HDD_CONTROL -> control_t decode ->
 // transport::from_message -> PlantNode::on_control (the control validation), interleaved with clock
-// ticks, as plant_main does. Frames (tests/fuzz/fuzz_frames.hpp): kind 0 a control message, kind 1 a tick
-// (its first byte, mod 4, is how many samples the clock skips: a late wake-up).
-// Invariants: every control is accepted or refused for exactly one counted cause, and the head's position
-// stays finite whatever arrives (a refused control never reaches the model).
+// ticks, as plant_main does. Frames (tests/fuzz/fuzz_frames.hpp): kind 0 a control message, kind 1
+// a tick (its first byte, mod 4, is how many samples the clock skips: a late wake-up). Invariants:
+// every control is accepted or refused for exactly one counted cause, and the head's position stays
+// finite whatever arrives (a refused control never reaches the model).
 #include <cmath>
 #include <cstdint>
 

@@ -1,11 +1,12 @@
-// libFuzzer target: the reference generator's input paths. LCM bytes on HDD_SEEK_CMD and HDD_POSITION ->
-// seek_command_t / position_t decode -> transport::from_message -> RefgenNode::on_seek (seek admission,
-// planning) and RefgenNode::on_position (sender and seq-window validation, streaming), as refgen_main
-// does. Frames: kind 0 a seek command, kind 1 a position, kind 2 the clock advancing (first two bytes: by
-// how many periods). Streaming starts before the first frame, as after the launcher's "go".
-// Invariants: every seek is accepted or refused, with a reason in words; every position accepted or
-// refused for one counted cause; every streamed run covers samples inside the run, in order, without gaps,
-// with finite values, and a seeking sample's target is inside the stroke.
+// libFuzzer target: the reference generator's input paths. LCM bytes on HDD_SEEK_CMD and
+// HDD_POSITION -> seek_command_t / position_t decode -> transport::from_message ->
+// RefgenNode::on_seek (seek admission, planning) and RefgenNode::on_position (sender and seq-window
+// validation, streaming), as refgen_main does. Frames: kind 0 a seek command, kind 1 a position,
+// kind 2 the clock advancing (first two bytes: by how many periods). Streaming starts before the
+// first frame, as after the launcher's "go". Invariants: every seek is accepted or refused, with a
+// reason in words; every position accepted or refused for one counted cause; every streamed run
+// covers samples inside the run, in order, without gaps, with finite values, and a seeking sample's
+// target is inside the stroke.
 #include <cmath>
 #include <cstdint>
 
@@ -53,7 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         // The main skips ahead to the newest sample after a stall; next_expected follows the node.
         const int64_t before = node.next_unstreamed();
         if (node.on_position(y, now_ns, [&](const ReferenceRun& run) {
-              if (next_expected < run.seq && run.seq == std::max(before, y.seq)) next_expected = run.seq;
+              if (next_expected < run.seq && run.seq == std::max(before, y.seq))
+                next_expected = run.seq;
               emit(run);
             }))
           ++positions;

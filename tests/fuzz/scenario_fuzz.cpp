@@ -1,9 +1,9 @@
 // libFuzzer target: the scenario loader. YAML text -> scenario::load_scenario -> build_parts (what
 // `servo launch` and `servo sim` do before anything starts). The text is written as
-// <tmp>/config/scenarios/fuzz.yaml next to links to the repository's config/plants, config/controllers and
-// data/, so the seeds' relative includes ("../plants/ieej_v1.yaml") resolve as in the real tree.
-// Invariant: bad input is refused with a ConfigError (file, line, key, what was expected) and nothing else:
-// any other exception escaping, a crash or a hang is a finding.
+// <tmp>/config/scenarios/fuzz.yaml next to links to the repository's config/plants,
+// config/controllers and data/, so the seeds' relative includes ("../plants/ieej_v1.yaml") resolve
+// as in the real tree. Invariant: bad input is refused with a ConfigError (file, line, key, what
+// was expected) and nothing else: any other exception escaping, a crash or a hang is a finding.
 #include <unistd.h>
 
 #include <cstdint>

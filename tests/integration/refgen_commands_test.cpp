@@ -1,5 +1,6 @@
-// The reference-generator process refuses bad seek commands with an event that says why, and goes on.
-// Runs the real process over LCM; needs the private network namespace that `./servo test` gives ctest.
+// The reference-generator process refuses bad seek commands with an event that says why, and goes
+// on. Runs the real process over LCM; needs the private network namespace that `./servo test` gives
+// ctest.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -12,13 +13,13 @@
 #include <limits>
 #include <vector>
 
-#include "transport/lcm_bus.hpp"
 #include "common/rt_loop.hpp"
 #include "hddservo/event_t.hpp"
 #include "hddservo/position_t.hpp"
 #include "hddservo/seek_command_t.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
+#include "transport/lcm_bus.hpp"
 
 namespace {
 
@@ -27,17 +28,21 @@ using EventHandler = std::function<void(const hddservo::event_t*, const char*, i
 
 TEST(RefgenProcess, RefusesBadSeekCommandsWithAReasonAndKeepsRunning) {
   const char* in_ns = std::getenv("HDDSERVO_IN_NETNS");
-  if (in_ns == nullptr || std::string(in_ns) != "1") GTEST_SKIP() << "needs a private network namespace: run under tools/netns_run";
+  if (in_ns == nullptr || std::string(in_ns) != "1")
+    GTEST_SKIP() << "needs a private network namespace: run under tools/netns_run";
   const std::string refgen = std::string(HDD_BINARY_DIR) + "/hddservo_refgen";
-  // Alone, without a launch's RouDi: its hot channels on LCM (the seek commands are LCM either way). A process
-  // takes the launch's resolved scenario, so the override is in the file it is given, as a launch writes it.
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("hdd_refgen_cmds_" + std::to_string(::getpid()));
+  // Alone, without a launch's RouDi: its hot channels on LCM (the seek commands are LCM either
+  // way). A process takes the launch's resolved scenario, so the override is in the file it is
+  // given, as a launch writes it.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hdd_refgen_cmds_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string scenario = (dir / "scenario.yaml").string();
   scenario::Overrides over_lcm;
   over_lcm.transport = "lcm";
   scenario::write_resolved_scenario(
-      scenario, scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml", over_lcm));
+      scenario, scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml",
+                                        over_lcm));
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -46,10 +51,12 @@ TEST(RefgenProcess, RefusesBadSeekCommandsWithAReasonAndKeepsRunning) {
   }
   LcmBus bus("test");
   std::vector<hddservo::event_t> events;
-  TypedSubscription<hddservo::event_t, EventHandler> sub(bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
-    if (e != nullptr && e->process == "refgen") events.push_back(*e);
-  });
-  auto wait_for = [&](const std::string& kind, int64_t id, double seconds) -> const hddservo::event_t* {
+  TypedSubscription<hddservo::event_t, EventHandler> sub(
+      bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
+        if (e != nullptr && e->process == "refgen") events.push_back(*e);
+      });
+  auto wait_for = [&](const std::string& kind, int64_t id,
+                      double seconds) -> const hddservo::event_t* {
     const int64_t until = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
     while (monotonic_ns() < until) {
       for (const auto& e : events)
@@ -93,7 +100,8 @@ TEST(RefgenProcess, RefusesBadSeekCommandsWithAReasonAndKeepsRunning) {
   kill(pid, SIGTERM);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the refgen must stop cleanly on SIGTERM";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "the refgen must stop cleanly on SIGTERM";
   std::filesystem::remove_all(dir);
 }
 

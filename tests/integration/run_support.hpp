@@ -1,6 +1,6 @@
 #pragma once
-// Helpers for the integration tests: running a command with its output in a file, reading what a run
-// wrote, and a fresh output folder under the build tree.
+// Helpers for the integration tests: running a command with its output in a file, reading what a
+// run wrote, and a fresh output folder under the build tree.
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -15,7 +15,8 @@ inline const std::string kSrc = HDD_SOURCE_DIR;
 inline const std::string kBuild = HDD_BINARY_DIR;
 inline const std::string kBin = std::string(HDD_BINARY_DIR) + "/tools";
 
-// Runs `cmd` through the shell with stdout and stderr to `log`; its exit status (-1: killed by a signal).
+// Runs `cmd` through the shell with stdout and stderr to `log`; its exit status (-1: killed by a
+// signal).
 inline int run(const std::string& cmd, const std::string& log) {
   const int rc = std::system((cmd + " >" + log + " 2>&1").c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;

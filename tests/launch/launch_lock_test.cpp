@@ -1,5 +1,5 @@
-// The launch lock (launch/launch_lock.hpp) within one process: flock(2) locks belong to an open file, so a
-// second LaunchLocks on the same files is refused exactly as a second launcher would be.
+// The launch lock (launch/launch_lock.hpp) within one process: flock(2) locks belong to an open
+// file, so a second LaunchLocks on the same files is refused exactly as a second launcher would be.
 #include "launch/launch_lock.hpp"
 
 #include <gtest/gtest.h>
@@ -25,14 +25,17 @@ class LaunchLockUnit : public testing::Test {
   fs::path dir_;
 };
 
-const std::vector<RtClaim> kPlantOnCpu1{{"plant", 1, 80}, {"controller", 0, 79}, {"monitor", -1, 0}};
+const std::vector<RtClaim> kPlantOnCpu1{
+    {"plant", 1, 80}, {"controller", 0, 79}, {"monitor", -1, 0}};
 
 TEST_F(LaunchLockUnit, TakesOneLockPerRealTimeCpuAndOneForTheFolderAndRecordsItsOwner) {
   const LaunchLocks held(kPlantOnCpu1, out("a"), "demo.yaml", locks());
-  EXPECT_EQ(held.count(), 3u);  // CPU 0, CPU 1, the folder; the monitor (not real-time) claims no CPU
+  EXPECT_EQ(held.count(),
+            3u);  // CPU 0, CPU 1, the folder; the monitor (not real-time) claims no CPU
   std::ifstream in(locks() + "/cpu1.lock");
   const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  EXPECT_EQ(text, "pid " + std::to_string(getpid()) + "\nout " + fs::weakly_canonical(out("a")).string() + "\nscenario demo.yaml\n");
+  EXPECT_EQ(text, "pid " + std::to_string(getpid()) + "\nout " +
+                      fs::weakly_canonical(out("a")).string() + "\nscenario demo.yaml\n");
 }
 
 TEST_F(LaunchLockUnit, ASecondLaunchOnATakenCpuIsRefusedNamingTheHolderAndTakesNothing) {
@@ -42,11 +45,13 @@ TEST_F(LaunchLockUnit, ASecondLaunchOnATakenCpuIsRefusedNamingTheHolderAndTakesN
     FAIL() << "the second launch was not refused";
   } catch (const LaunchBusy& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("CPU 1 is taken by another launch: pid " + std::to_string(getpid()) + ", output " +
-                        fs::weakly_canonical(out("a")).string() + ", scenario first.yaml"),
-              std::string::npos)
+    EXPECT_NE(
+        what.find("CPU 1 is taken by another launch: pid " + std::to_string(getpid()) +
+                  ", output " + fs::weakly_canonical(out("a")).string() + ", scenario first.yaml"),
+        std::string::npos)
         << what;
-    EXPECT_NE(what.find("This launch wants it for plant at SCHED_FIFO 60."), std::string::npos) << what;
+    EXPECT_NE(what.find("This launch wants it for plant at SCHED_FIFO 60."), std::string::npos)
+        << what;
   }
   // The refused launch released what it had taken: its folder is free.
   const LaunchLocks other_folder(std::vector<RtClaim>{}, out("b"), "third.yaml", locks());
@@ -65,7 +70,8 @@ TEST_F(LaunchLockUnit, LocksGoWithTheirHolder) {
 }
 
 TEST(LaunchLockClaims, ASplitLaunchAlsoClaimsTheRelaysCpu) {
-  const auto spec = scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml");
+  const auto spec =
+      scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml");
   std::vector<std::string> names;
   for (const auto& c : rt_claims(spec, true)) names.push_back(c.process);
   EXPECT_EQ(names, (std::vector<std::string>{"plant", "controller", "refgen", "monitor", "relay"}));

@@ -1,5 +1,5 @@
-// The launcher's edits of summary.json (launch/run_record.hpp) on sample summaries and run facts, each
-// against the exact JSON it must give.
+// The launcher's edits of summary.json (launch/run_record.hpp) on sample summaries and run facts,
+// each against the exact JSON it must give.
 #include "launch/run_record.hpp"
 
 #include <gtest/gtest.h>
@@ -20,7 +20,8 @@ constexpr int64_t kSecond = 1'000'000'000;
 // A process's times in the record are seconds after the launch's start: (t - t0) x 1e-9.
 double at_s(int64_t ns, int64_t t0_ns) { return static_cast<double>(ns - t0_ns) * 1e-9; }
 
-Child child(const std::string& name, pid_t pid, int wait_status, int64_t ended_ns, bool stop_sent, double cpu_s = 0.0) {
+Child child(const std::string& name, pid_t pid, int wait_status, int64_t ended_ns, bool stop_sent,
+            double cpu_s = 0.0) {
   Child c;
   c.name = name;
   c.pid = pid;
@@ -32,8 +33,8 @@ Child child(const std::string& name, pid_t pid, int wait_status, int64_t ended_n
   return c;
 }
 
-hddservo::event_t event(const std::string& process, const std::string& kind, const std::string& text, int64_t seq = -1,
-                        int64_t t_mono_ns = 0) {
+hddservo::event_t event(const std::string& process, const std::string& kind,
+                        const std::string& text, int64_t seq = -1, int64_t t_mono_ns = 0) {
   hddservo::event_t e{};
   e.process = process;
   e.kind = kind;
@@ -43,17 +44,19 @@ hddservo::event_t event(const std::string& process, const std::string& kind, con
   return e;
 }
 
-// A launch that started at t0 = 1 s: the plant ran from 1.5 s to 11.5 s and exited 0, the monitor exited 0
-// after it, the controller was stopped (SIGTERM) after the plant, the refgen was SIGKILLed at 6 s (by no
-// one the launcher knows), stress-ng ended by itself at 3 s.
+// A launch that started at t0 = 1 s: the plant ran from 1.5 s to 11.5 s and exited 0, the monitor
+// exited 0 after it, the controller was stopped (SIGTERM) after the plant, the refgen was SIGKILLed
+// at 6 s (by no one the launcher knows), stress-ng ended by itself at 3 s.
 RunFacts sample_facts() {
   RunFacts f;
   f.launch_started_ns = 1 * kSecond;
   f.plant_started_ns = 1 * kSecond + kSecond / 2;
   f.plant_done_ns = 11 * kSecond + kSecond / 2;
   f.processes["plant"] = child("plant", 13, W_EXITCODE(0, 0), f.plant_done_ns, false, 9.5);
-  f.processes["monitor"] = child("monitor", 12, W_EXITCODE(0, 0), 11 * kSecond + 7 * kSecond / 10, false, 2.0);
-  f.processes["controller"] = child("controller", 11, SIGTERM, 11 * kSecond + 6 * kSecond / 10, true, 5.0);
+  f.processes["monitor"] =
+      child("monitor", 12, W_EXITCODE(0, 0), 11 * kSecond + 7 * kSecond / 10, false, 2.0);
+  f.processes["controller"] =
+      child("controller", 11, SIGTERM, 11 * kSecond + 6 * kSecond / 10, true, 5.0);
   f.processes["refgen"] = child("refgen", 14, SIGKILL, 6 * kSecond, false, 0.25);
   f.processes["stress"] = child("stress", 15, W_EXITCODE(0, 0), 3 * kSecond, false, 7.0);
   return f;
@@ -63,29 +66,58 @@ TEST(RunRecord, ProcessesSectionNamesHowEachEndedAndWhichEndedEarly) {
   const RunFacts f = sample_facts();
   monitor::Summary summary;
   RunFacts with_write_failure = f;
-  with_write_failure.events.push_back(event("monitor", "write_failed", "run.lcmlog: cannot write (No space left on device)"));
+  with_write_failure.events.push_back(
+      event("monitor", "write_failed", "run.lcmlog: cannot write (No space left on device)"));
   add_processes_section(summary, with_write_failure, false);
   const int64_t t0 = f.launch_started_ns;
-  const json expected = {
-      {"passed", false},
-      {"failures",
-       {"controller: killed by signal Terminated (SIGTERM) at 10.60 s", "refgen: killed by signal Killed (SIGKILL) at 5.00 s",
-        "run.lcmlog: cannot write (No space left on device)"}},
-      {"processes",
-       {{"controller", {{"pid", 11}, {"outcome", "killed by signal Terminated"}, {"exit_code", nullptr}, {"signal", "SIGTERM"},
-                        {"ended_at_s", at_s(11 * kSecond + 6 * kSecond / 10, t0)}, {"stopped_by_launcher", true},
-                        {"ended_early", false}}},
-        {"monitor", {{"pid", 12}, {"outcome", "exit status 0"}, {"exit_code", 0}, {"signal", nullptr},
-                     {"ended_at_s", at_s(11 * kSecond + 7 * kSecond / 10, t0)}, {"stopped_by_launcher", false},
-                     {"ended_early", false}}},
-        {"plant", {{"pid", 13}, {"outcome", "exit status 0"}, {"exit_code", 0}, {"signal", nullptr},
-                   {"ended_at_s", at_s(f.plant_done_ns, t0)}, {"stopped_by_launcher", false}, {"ended_early", false}}},
-        {"refgen", {{"pid", 14}, {"outcome", "killed by signal Killed"}, {"exit_code", nullptr}, {"signal", "SIGKILL"},
-                    {"ended_at_s", at_s(6 * kSecond, t0)}, {"stopped_by_launcher", false}, {"ended_early", true}}},
-        {"stress", {{"pid", 15}, {"outcome", "exit status 0"}, {"exit_code", 0}, {"signal", nullptr},
-                    {"ended_at_s", at_s(3 * kSecond, t0)}, {"stopped_by_launcher", false}, {"ended_early", false}}}}},
-      {"plant_started_at_s", at_s(f.plant_started_ns, t0)},
-      {"ended_early", true}};
+  const json expected = {{"passed", false},
+                         {"failures",
+                          {"controller: killed by signal Terminated (SIGTERM) at 10.60 s",
+                           "refgen: killed by signal Killed (SIGKILL) at 5.00 s",
+                           "run.lcmlog: cannot write (No space left on device)"}},
+                         {"processes",
+                          {{"controller",
+                            {{"pid", 11},
+                             {"outcome", "killed by signal Terminated"},
+                             {"exit_code", nullptr},
+                             {"signal", "SIGTERM"},
+                             {"ended_at_s", at_s(11 * kSecond + 6 * kSecond / 10, t0)},
+                             {"stopped_by_launcher", true},
+                             {"ended_early", false}}},
+                           {"monitor",
+                            {{"pid", 12},
+                             {"outcome", "exit status 0"},
+                             {"exit_code", 0},
+                             {"signal", nullptr},
+                             {"ended_at_s", at_s(11 * kSecond + 7 * kSecond / 10, t0)},
+                             {"stopped_by_launcher", false},
+                             {"ended_early", false}}},
+                           {"plant",
+                            {{"pid", 13},
+                             {"outcome", "exit status 0"},
+                             {"exit_code", 0},
+                             {"signal", nullptr},
+                             {"ended_at_s", at_s(f.plant_done_ns, t0)},
+                             {"stopped_by_launcher", false},
+                             {"ended_early", false}}},
+                           {"refgen",
+                            {{"pid", 14},
+                             {"outcome", "killed by signal Killed"},
+                             {"exit_code", nullptr},
+                             {"signal", "SIGKILL"},
+                             {"ended_at_s", at_s(6 * kSecond, t0)},
+                             {"stopped_by_launcher", false},
+                             {"ended_early", true}}},
+                           {"stress",
+                            {{"pid", 15},
+                             {"outcome", "exit status 0"},
+                             {"exit_code", 0},
+                             {"signal", nullptr},
+                             {"ended_at_s", at_s(3 * kSecond, t0)},
+                             {"stopped_by_launcher", false},
+                             {"ended_early", false}}}}},
+                         {"plant_started_at_s", at_s(f.plant_started_ns, t0)},
+                         {"ended_early", true}};
   EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
@@ -125,14 +157,15 @@ TEST(RunRecord, TheDrivesSafetyReportReplacesTheMissingOneAndIsJudged) {
   monitor::Summary summary;
   summary.safety = nullptr;
   summary.failures = {monitor::kNoSafetyReport, "seek 1 never settled"};
-  add_safety_from_the_plant(summary, {event("plant", "stopped", "{}"), event("plant", "safety", kRetract)});
-  const json expected = {
-      {"passed", false},
-      {"safety", json::parse(kRetract)},
-      {"safety_source", "launcher"},
-      {"failures",
-       {"seek 1 never settled",
-        "plant: emergency retract (watchdog) latched at sample 100, no valid control since sample 99, parked at sample 150"}}};
+  add_safety_from_the_plant(summary,
+                            {event("plant", "stopped", "{}"), event("plant", "safety", kRetract)});
+  const json expected = {{"passed", false},
+                         {"safety", json::parse(kRetract)},
+                         {"safety_source", "launcher"},
+                         {"failures",
+                          {"seek 1 never settled",
+                           "plant: emergency retract (watchdog) latched at sample 100, no valid "
+                           "control since sample 99, parked at sample 150"}}};
   EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
@@ -140,7 +173,8 @@ TEST(RunRecord, TheMonitorsSafetyReportStandsAndAReportThatIsNotJsonIsNone) {
   monitor::Summary monitors;
   monitors.safety = json::parse(kRetract);
   const json before = monitors;
-  add_safety_from_the_plant(monitors, {event("plant", "safety", R"({"retracts":0,"crash_stop_hits":0})")});
+  add_safety_from_the_plant(monitors,
+                            {event("plant", "safety", R"({"retracts":0,"crash_stop_hits":0})")});
   json expected = before;
   expected["safety_source"] = "monitor";
   EXPECT_EQ(monitors.as_json(), expected);
@@ -148,7 +182,10 @@ TEST(RunRecord, TheMonitorsSafetyReportStandsAndAReportThatIsNotJsonIsNone) {
   // A report that is not JSON is no report: the summary says it has none, from no one.
   monitor::Summary own;
   add_safety_from_the_plant(own, {event("plant", "safety", "not json")});
-  EXPECT_EQ(own.as_json(), json({{"passed", true}, {"safety", nullptr}, {"safety_source", nullptr}, {"failures", json::array()}}));
+  EXPECT_EQ(own.as_json(), json({{"passed", true},
+                                 {"safety", nullptr},
+                                 {"safety_source", nullptr},
+                                 {"failures", json::array()}}));
 }
 
 TEST(RunRecord, CpuSectionIsEachReapedProcessesTimeOverTheRunsWallTime) {
@@ -158,14 +195,19 @@ TEST(RunRecord, CpuSectionIsEachReapedProcessesTimeOverTheRunsWallTime) {
   monitor::Summary summary;
   add_cpu_section(summary, f);
   // The plant ran 10 s of wall time; stress-ng is load, not part of the run.
-  const json expected = {{"cpu",
-                          {{"controller", {{"cpu_s", 5.0}, {"share", 0.5}, {"cpus_allowed", "0"}, {"scheduling", ""}}},
-                           {"monitor", {{"cpu_s", 2.0}, {"share", 0.2}, {"cpus_allowed", ""}, {"scheduling", ""}}},
-                           {"plant", {{"cpu_s", 9.5}, {"share", 0.95}, {"cpus_allowed", "1"}, {"scheduling", "SCHED_FIFO 80 x1"}}},
-                           {"refgen", {{"cpu_s", 0.25}, {"share", 0.025}, {"cpus_allowed", ""}, {"scheduling", ""}}}}},
-                         {"cpu_wall_s", 10.0},
-                         {"passed", true},
-                         {"failures", json::array()}};
+  const json expected = {
+      {"cpu",
+       {{"controller", {{"cpu_s", 5.0}, {"share", 0.5}, {"cpus_allowed", "0"}, {"scheduling", ""}}},
+        {"monitor", {{"cpu_s", 2.0}, {"share", 0.2}, {"cpus_allowed", ""}, {"scheduling", ""}}},
+        {"plant",
+         {{"cpu_s", 9.5},
+          {"share", 0.95},
+          {"cpus_allowed", "1"},
+          {"scheduling", "SCHED_FIFO 80 x1"}}},
+        {"refgen", {{"cpu_s", 0.25}, {"share", 0.025}, {"cpus_allowed", ""}, {"scheduling", ""}}}}},
+      {"cpu_wall_s", 10.0},
+      {"passed", true},
+      {"failures", json::array()}};
   EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
@@ -176,8 +218,10 @@ TEST(RunRecord, SplitSectionJudgesTheRelaysAllocationsAndListsThePlantEventsThat
   f.namespaces = {{"plant", "net:[2]"}, {"relay", "net:[2]"}, {"monitor", "net:[1]"}};
   f.plant_interfaces = {"lo"};
   f.host_namespace = "net:[1]";
-  f.events = {event("relay", "counts", R"({"allocations":0})"), event("relay", "counts", R"({"allocations":3,"forwarded":10})"),
-              event("plant", "started", "clock", 0, 100), event("plant", "parked", "head on the ramp", 900, 300)};
+  f.events = {event("relay", "counts", R"({"allocations":0})"),
+              event("relay", "counts", R"({"allocations":3,"forwarded":10})"),
+              event("plant", "started", "clock", 0, 100),
+              event("plant", "parked", "head on the ramp", 900, 300)};
   f.relayed_plant_events = {{100, "started"}};
   monitor::Summary summary;
   summary.safety_source = "launcher";
@@ -213,7 +257,8 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
   r.irqs_moved = 9;
   r.irqs_unmovable = {"irq 24 virtio0-config: Input/output error"};
   r.restored = true;
-  r.restored_at_s = 7.25;  // given back 7.25 s into the launch (launch/launch_shield.hpp, loop_stopped)
+  r.restored_at_s =
+      7.25;  // given back 7.25 s into the launch (launch/launch_shield.hpp, loop_stopped)
   f.shield = r;
   f.loop_threads = {{"controller", 1}, {"plant", 1}};
   monitor::Summary summary;
@@ -233,7 +278,8 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
                            {"problems", json::array()},
                            {"loop_threads", {{"controller", 1}, {"plant", 1}}}}}};
   EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
-  // Asked for but not applied: the reason, nothing moved, no loop threads; the run's verdict untouched.
+  // Asked for but not applied: the reason, nothing moved, no loop threads; the run's verdict
+  // untouched.
   ShieldReport refused;
   refused.cpu = 1;
   refused.problems = {"no cgroup v1 cpuset at /sys/fs/cgroup/cpuset"};
@@ -241,7 +287,9 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
   f.loop_threads.clear();
   monitor::Summary not_applied;
   add_shield_section(not_applied, f);
-  EXPECT_EQ(not_applied.as_json(), json::parse(R"({"passed":true,"failures":[],"shield":{"cpu":1,"applied":false,"tasks_moved":0,
+  EXPECT_EQ(
+      not_applied.as_json(),
+      json::parse(R"({"passed":true,"failures":[],"shield":{"cpu":1,"applied":false,"tasks_moved":0,
       "tasks_unmovable":[],"tasks_gone":0,"irqs_moved":0,"irqs_unmovable":[],"restored":false,
       "restored_at_s":null,"problems":["no cgroup v1 cpuset at /sys/fs/cgroup/cpuset"],"loop_threads":{}}})"))
       << not_applied.dump(2);
@@ -249,20 +297,34 @@ TEST(RunRecord, ShieldSectionIsTheShieldsReportWithTheLoopThreadsAndNullWhenNone
   f.shield.reset();
   monitor::Summary none;
   add_shield_section(none, f);
-  EXPECT_EQ(none.as_json(), json({{"passed", true}, {"failures", json::array()}, {"shield", nullptr}}));
+  EXPECT_EQ(none.as_json(),
+            json({{"passed", true}, {"failures", json::array()}, {"shield", nullptr}}));
 }
 
 TEST(RunRecord, WithoutTheMonitorsSummaryTheLauncherWritesItsOwnWithTheCoreTheMonitorSent) {
   const json own = summary_or_launchers_own(json(), {}, 5000).as_json();
-  EXPECT_EQ(own, json({{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", 5000},
-                       {"failures", {"no summary from the monitor: it ended before writing one (the launcher wrote this one)"}}}));
+  EXPECT_EQ(own, json({{"passed", false},
+                       {"completed", false},
+                       {"ended_early", true},
+                       {"samples_expected", 5000},
+                       {"failures",
+                        {"no summary from the monitor: it ended before writing one (the launcher "
+                         "wrote this one)"}}}));
   const json core =
-      summary_or_launchers_own(json::parse("[1]"), {event("monitor", "summary_unwritten", R"({"samples":4999,"passed":true})")}, 5000)
+      summary_or_launchers_own(
+          json::parse("[1]"),
+          {event("monitor", "summary_unwritten", R"({"samples":4999,"passed":true})")}, 5000)
           .as_json();
-  EXPECT_EQ(core, json({{"passed", false}, {"completed", false}, {"ended_early", true}, {"samples_expected", 5000}, {"samples", 4999},
+  EXPECT_EQ(core, json({{"passed", false},
+                        {"completed", false},
+                        {"ended_early", true},
+                        {"samples_expected", 5000},
+                        {"samples", 4999},
                         {"failures",
-                         {"no summary from the monitor: it ended before writing one (the launcher wrote this one)",
-                          "summary.json: the monitor could not write it; this summary holds its core (the launcher's copy)"}}}));
+                         {"no summary from the monitor: it ended before writing one (the launcher "
+                          "wrote this one)",
+                          "summary.json: the monitor could not write it; this summary holds its "
+                          "core (the launcher's copy)"}}}));
   const json monitors = {{"passed", true}, {"failures", json::array()}};
   EXPECT_EQ(summary_or_launchers_own(monitors, {}, 5000).as_json(), monitors);
 }
@@ -271,21 +333,32 @@ TEST(RunRecord, AProcessFaultCarriedOutFailsTheRunAndIsRecordedWithItsTime) {
   // 5 kHz at time scale 1: the kill at 0.5 s after sample 0 is about sample 2500. pid_of finds no
   // controller, so nothing is signalled.
   FaultSchedule schedule(transport::parse_faults({"kill:controller@0.5"}), 2e-4, 1.0);
-  EXPECT_EQ(schedule.poll(kSecond / 4, 0, [](const std::string&) { return pid_t{-1}; }), kSecond / 2);  // not due yet
+  EXPECT_EQ(schedule.poll(kSecond / 4, 0, [](const std::string&) { return pid_t{-1}; }),
+            kSecond / 2);  // not due yet
   schedule.poll(kSecond / 2, 0, [](const std::string&) { return pid_t{-1}; });
   monitor::Summary summary;
   std::ostringstream out;
   add_faults_section(summary, schedule, RunFacts{}, out);
-  const json process = {{"spec", "kill:controller@0.5"}, {"kind", "kill"}, {"process", "controller"}, {"signal", "SIGKILL"},
-                        {"at_s", 0.5}, {"done", true}, {"pid", -1}, {"outcome", "not running at the fault's time"},
-                        {"done_at_s", 0.5}, {"about_sample", 2500}};
-  const json expected = {
-      {"passed", false},
-      {"failures",
-       {"fault injected (kill:controller@0.5): SIGKILL to the controller at 0.500 s (about sample 2500); not running at the "
-        "fault's time"}},
-      {"faults",
-       {{"specs", {"kill:controller@0.5"}}, {"process", {process}}, {"injected", json::array()}, {"observed", json::object()}}}};
+  const json process = {{"spec", "kill:controller@0.5"},
+                        {"kind", "kill"},
+                        {"process", "controller"},
+                        {"signal", "SIGKILL"},
+                        {"at_s", 0.5},
+                        {"done", true},
+                        {"pid", -1},
+                        {"outcome", "not running at the fault's time"},
+                        {"done_at_s", 0.5},
+                        {"about_sample", 2500}};
+  const json expected = {{"passed", false},
+                         {"failures",
+                          {"fault injected (kill:controller@0.5): SIGKILL to the controller at "
+                           "0.500 s (about sample 2500); not running at the "
+                           "fault's time"}},
+                         {"faults",
+                          {{"specs", {"kill:controller@0.5"}},
+                           {"process", {process}},
+                           {"injected", json::array()},
+                           {"observed", json::object()}}}};
   EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
   EXPECT_EQ(out.str(), "fault " + process.dump() + "\n");
 }
@@ -299,11 +372,12 @@ TEST(RunRecord, TheVerdictListsEveryFailureAndWriteErrorAndExitsOne) {
   summary.failures = {"refgen: exit status 1"};
   std::ostringstream out;
   bool report_asked = false;
-  const int status = print_verdict(out, summary, "demo", {"/o/summary.json", "/o/run.lcmlog"}, false, {"/o/summary.json: cannot write"},
-                                   [&]() -> std::optional<std::string> {
-                                     report_asked = true;
-                                     return "/o/report.html";
-                                   });
+  const int status =
+      print_verdict(out, summary, "demo", {"/o/summary.json", "/o/run.lcmlog"}, false,
+                    {"/o/summary.json: cannot write"}, [&]() -> std::optional<std::string> {
+                      report_asked = true;
+                      return "/o/report.html";
+                    });
   EXPECT_EQ(status, 1);
   EXPECT_FALSE(report_asked);  // no report of a summary that was not written
   EXPECT_EQ(out.str(),

@@ -1,6 +1,6 @@
-// The start-up sequence (launch/startup.hpp): its steps run in order, one whose awaited event never comes
-// stops it (the later steps never start), and the plan gives each process the argv the launcher always
-// gave it.
+// The start-up sequence (launch/startup.hpp): its steps run in order, one whose awaited event never
+// comes stops it (the later steps never start), and the plan gives each process the argv the
+// launcher always gave it.
 #include "launch/startup.hpp"
 
 #include <gtest/gtest.h>
@@ -43,27 +43,32 @@ Step step(const std::string& name, const std::string& awaited_kind, const std::s
 TEST(Startup, StepsRunInOrderEachStartedOnlyAfterTheOneBeforeItCame) {
   RecordingHost host;
   host.arriving = {{"monitor", "ready"}, {"controller", "ready"}};
-  const auto failure = run_startup({step("monitor", "ready", "m"), step("controller", "ready", "c"), step("plant", "", "")}, host);
+  const auto failure = run_startup(
+      {step("monitor", "ready", "m"), step("controller", "ready", "c"), step("plant", "", "")},
+      host);
   EXPECT_FALSE(failure.has_value());
-  EXPECT_EQ(host.calls, (std::vector<std::string>{"before monitor", "start monitor", "await monitor ready", "before controller",
-                                                  "start controller", "await controller ready", "before plant", "start plant"}));
+  EXPECT_EQ(host.calls,
+            (std::vector<std::string>{"before monitor", "start monitor", "await monitor ready",
+                                      "before controller", "start controller",
+                                      "await controller ready", "before plant", "start plant"}));
 }
 
 TEST(Startup, AStepWhoseEventNeverCameStopsTheSequenceWithItsFailure) {
   RecordingHost host;
   host.arriving = {{"monitor", "ready"}};  // the controller never announces itself
   const auto failure = run_startup({step("monitor", "ready", "the monitor did not start"),
-                                    step("controller", "ready", "the controller did not start"), step("refgen", "ready", "r"),
-                                    step("plant", "", "")},
+                                    step("controller", "ready", "the controller did not start"),
+                                    step("refgen", "ready", "r"), step("plant", "", "")},
                                    host);
   ASSERT_TRUE(failure.has_value());
   EXPECT_EQ(*failure, "the controller did not start");
-  EXPECT_EQ(host.calls, (std::vector<std::string>{"before monitor", "start monitor", "await monitor ready", "before controller",
+  EXPECT_EQ(host.calls, (std::vector<std::string>{"before monitor", "start monitor",
+                                                  "await monitor ready", "before controller",
                                                   "start controller", "await controller ready"}));
 }
 
-// The demo scenario (its first seek at 0.5 s) with every override the processes are given, so that the expected argv below are
-// literal text.
+// The demo scenario (its first seek at 0.5 s) with every override the processes are given, so that
+// the expected argv below are literal text.
 scenario::ScenarioSpec demo(const std::string& transport) {
   scenario::Overrides o;
   o.transport = transport;
@@ -96,7 +101,8 @@ const Step& named(const std::vector<Step>& steps, const std::string& name) {
   throw std::runtime_error("no step " + name);
 }
 
-// Every process's scenario is the launch's resolved DIR/scenario.yaml, the overrides in it: none on its command line.
+// Every process's scenario is the launch's resolved DIR/scenario.yaml, the overrides in it: none on
+// its command line.
 const std::string kResolved = "/o/scenario.yaml";
 const std::vector<std::string> kHot{"--log-level", "debug"};
 
@@ -107,7 +113,8 @@ std::vector<std::string> cat(std::vector<std::string> a, const std::vector<std::
 
 TEST(StartupPlan, OverLcmTheMonitorComesFirstAndThePlantLast) {
   const auto steps = startup_plan(demo("lcm"), options(), {});
-  EXPECT_EQ(names(steps), (std::vector<std::string>{"monitor", "controller", "refgen", "seeks", "go", "plant"}));
+  EXPECT_EQ(names(steps),
+            (std::vector<std::string>{"monitor", "controller", "refgen", "seeks", "go", "plant"}));
   EXPECT_EQ(named(steps, "monitor").await.kind, "ready");
   EXPECT_EQ(named(steps, "monitor").fails_with, "the monitor did not start");
   EXPECT_FALSE(named(steps, "monitor").own_log);  // its status line is the launcher's
@@ -118,12 +125,14 @@ TEST(StartupPlan, OverLcmTheMonitorComesFirstAndThePlantLast) {
 
 TEST(StartupPlan, OverShmRoudiStartsFirstAndTheBridgeAfterTheMonitor) {
   const auto steps = startup_plan(demo("shm"), options(), {});
-  EXPECT_EQ(names(steps), (std::vector<std::string>{"roudi", "monitor", "bridge", "controller", "refgen", "seeks", "go", "plant"}));
+  EXPECT_EQ(names(steps), (std::vector<std::string>{"roudi", "monitor", "bridge", "controller",
+                                                    "refgen", "seeks", "go", "plant"}));
   EXPECT_EQ(named(steps, "roudi").kind, StepKind::roudi);
   EXPECT_EQ(named(steps, "roudi").fails_with, "iceoryx RouDi did not start (see /o/roudi.log)");
 }
 
-// --spy-every N (and --spy-full, N = 1) reaches the bridge; without it the bridge picks its default by rate.
+// --spy-every N (and --spy-full, N = 1) reaches the bridge; without it the bridge picks its default
+// by rate.
 TEST(StartupPlan, TheLiveViewsDecimationIsPassedToTheBridgeOnlyWhenAsked) {
   const auto count = [](const std::vector<std::string>& argv, const std::string& word) {
     return std::count(argv.begin(), argv.end(), word);
@@ -137,7 +146,8 @@ TEST(StartupPlan, TheLiveViewsDecimationIsPassedToTheBridgeOnlyWhenAsked) {
   ASSERT_NE(at, argv.end());
   ASSERT_NE(at + 1, argv.end());
   EXPECT_EQ(*(at + 1), "7");
-  EXPECT_EQ(count(named(startup_plan(demo("shm"), o, {}), "monitor").argv, "--spy-every"), 0) << "the log is the monitor's: complete";
+  EXPECT_EQ(count(named(startup_plan(demo("shm"), o, {}), "monitor").argv, "--spy-every"), 0)
+      << "the log is the monitor's: complete";
 }
 
 TEST(StartupPlan, SplitStartsTheRelayAfterTheMonitorAndThePlantInTheDrivesNamespace) {
@@ -145,12 +155,14 @@ TEST(StartupPlan, SplitStartsTheRelayAfterTheMonitorAndThePlantInTheDrivesNamesp
   o.split = true;
   o.stress_args = "--cpu 2";
   const auto steps = startup_plan(demo("lcm"), o, {});
-  EXPECT_EQ(names(steps), (std::vector<std::string>{"stress", "monitor", "relay", "controller", "refgen", "seeks", "go", "plant"}));
+  EXPECT_EQ(names(steps), (std::vector<std::string>{"stress", "monitor", "relay", "controller",
+                                                    "refgen", "seeks", "go", "plant"}));
   EXPECT_TRUE(named(steps, "relay").hosts_the_drive);
   EXPECT_TRUE(named(steps, "plant").in_drive_namespace);
   EXPECT_FALSE(named(steps, "controller").in_drive_namespace);
   // duration 1 s at time scale 2: 2 s of wall time, and 30 s more.
-  EXPECT_EQ(named(steps, "stress").argv, (std::vector<std::string>{"stress-ng", "--cpu", "2", "--timeout", "32"}));
+  EXPECT_EQ(named(steps, "stress").argv,
+            (std::vector<std::string>{"stress-ng", "--cpu", "2", "--timeout", "32"}));
   EXPECT_EQ(named(steps, "relay").argv, cat({"/b/hddservo_relay", kResolved}, kHot));
 }
 
@@ -162,20 +174,23 @@ TEST(StartupPlan, EachProcessGetsTheArgvTheLauncherGivesIt) {
   o.inject_delay_us = 250;
   o.hold_on_miss = true;
   o.plant_wrapper = {"heaptrack", "-o", "/tmp/plant"};
-  const auto faults = transport::parse_faults({"kill:refgen@0.2", "drop:position:0.1", "nan-control:every=50"});
+  const auto faults =
+      transport::parse_faults({"kill:refgen@0.2", "drop:position:0.1", "nan-control:every=50"});
   const auto steps = startup_plan(demo("lcm"), o, faults);
   EXPECT_EQ(named(steps, "monitor").argv,
-            cat({"/b/hddservo_monitor", kResolved, "--out", "/o", "--mode", "launch", "--log", "/o/run.lcmlog", "--quiet",
-                 "--plots"},
+            cat({"/b/hddservo_monitor", kResolved, "--out", "/o", "--mode", "launch", "--log",
+                 "/o/run.lcmlog", "--quiet", "--plots"},
                 kHot));
   std::vector<std::string> controller = cat({"/b/hddservo_controller", kResolved}, kHot);
-  controller = cat(controller, {"--inject-delay-every", "100", "--inject-delay-us", "250", "--hold-on-miss", "--fault",
-                                 "nan-control:every=50"});
+  controller = cat(controller, {"--inject-delay-every", "100", "--inject-delay-us", "250",
+                                "--hold-on-miss", "--fault", "nan-control:every=50"});
   EXPECT_EQ(named(steps, "controller").argv, controller);
-  std::vector<std::string> plant = cat({"heaptrack", "-o", "/tmp/plant", "/b/hddservo_plant", kResolved}, kHot);
+  std::vector<std::string> plant =
+      cat({"heaptrack", "-o", "/tmp/plant", "/b/hddservo_plant", kResolved}, kHot);
   plant = cat(plant, {"--fault", "drop:position:0.1"});
   EXPECT_EQ(named(steps, "plant").argv, plant);
-  // Real-time: each loop's placement is its scenario's realtime.<process> (defaults: plant 80 on CPU 1).
+  // Real-time: each loop's placement is its scenario's realtime.<process> (defaults: plant 80 on
+  // CPU 1).
   EXPECT_EQ(named(steps, "plant").placement.cpu, 1);
   EXPECT_EQ(named(steps, "plant").placement.priority, 80);
 }
@@ -184,9 +199,11 @@ TEST(StartupPlan, LockstepRunsEveryProcessWithoutRealTimeAndNoPlacement) {
   LaunchOptions o = options();
   o.lockstep = true;
   const auto steps = startup_plan(demo("lcm"), o, {});
-  EXPECT_EQ(named(steps, "refgen").argv, cat({"/b/hddservo_refgen", kResolved, "--lockstep", "--no-rt"}, kHot));
+  EXPECT_EQ(named(steps, "refgen").argv,
+            cat({"/b/hddservo_refgen", kResolved, "--lockstep", "--no-rt"}, kHot));
   EXPECT_EQ(named(steps, "monitor").argv,
-            cat({"/b/hddservo_monitor", kResolved, "--out", "/o", "--mode", "lockstep", "--log", "/o/run.lcmlog", "--no-rt"},
+            cat({"/b/hddservo_monitor", kResolved, "--out", "/o", "--mode", "lockstep", "--log",
+                 "/o/run.lcmlog", "--no-rt"},
                 kHot));
   EXPECT_EQ(named(steps, "plant").placement.cpu, -1);
   EXPECT_EQ(named(steps, "plant").placement.priority, 0);
@@ -196,18 +213,22 @@ TEST(StartupPlan, ARogueStartsBeforeGoAndOutsideTheLaunchWhenItStandsForAStrange
   const auto spec = demo("lcm");
   const auto faults = transport::parse_faults({"rogue:control:count=5:kind=mixed@0.3"});
   const auto steps = startup_plan(spec, options(), faults);
-  EXPECT_EQ(names(steps), (std::vector<std::string>{"monitor", "controller", "refgen", "seeks", "rogue", "go", "plant"}));
+  EXPECT_EQ(names(steps), (std::vector<std::string>{"monitor", "controller", "refgen", "seeks",
+                                                    "rogue", "go", "plant"}));
   const Step& rogue = named(steps, "rogue");
   EXPECT_TRUE(rogue.without_launch_key);
   EXPECT_EQ(rogue.await.kind, "ready");
   // From sample 0.3 s / T.
   const std::string from = std::to_string(std::llround(0.3 / spec.sample_time_s));
-  EXPECT_EQ(rogue.argv, cat({"/b/tools/hddservo_rogue", kResolved, "--count", "5", "--kind", "mixed", "--from-sample", from}, kHot));
+  EXPECT_EQ(rogue.argv, cat({"/b/tools/hddservo_rogue", kResolved, "--count", "5", "--kind",
+                             "mixed", "--from-sample", from},
+                            kHot));
 }
 
-// One place applies the overrides: the launcher loads the scenario with them and writes the result as
-// DIR/scenario.yaml (prepare_run_folder), and every process it starts is given that file and no override
-// flag. Each child's file, loaded as the child loads it, holds the launcher's --duration, --transport,
+// One place applies the overrides: the launcher loads the scenario with them and writes the result
+// as DIR/scenario.yaml (prepare_run_folder), and every process it starts is given that file and no
+// override flag. Each child's file, loaded as the child loads it, holds the launcher's --duration,
+// --transport,
 // --time-scale, --spin-us and --early-wake-us, and so the launcher's samples.
 TEST(StartupPlan, EveryProcessLoadsTheLaunchersOverridesFromTheResolvedScenario) {
   const fs::path dir = fs::temp_directory_path() / ("hdd_resolved_" + std::to_string(::getpid()));
@@ -238,8 +259,10 @@ TEST(StartupPlan, EveryProcessLoadsTheLaunchersOverridesFromTheResolvedScenario)
     const std::string resolved = (dir / "scenario.yaml").string();
     ASSERT_GE(step.argv.size(), 2u) << step.name;
     EXPECT_EQ(step.argv[1], resolved) << step.name << " loads the launch's resolved scenario";
-    for (const char* flag : {"--duration", "--transport", "--time-scale", "--spin-us", "--early-wake-us", "--shield"})
-      EXPECT_EQ(std::count(step.argv.begin(), step.argv.end(), flag), 0) << step.name << " gets " << flag;
+    for (const char* flag :
+         {"--duration", "--transport", "--time-scale", "--spin-us", "--early-wake-us", "--shield"})
+      EXPECT_EQ(std::count(step.argv.begin(), step.argv.end(), flag), 0)
+          << step.name << " gets " << flag;
     const scenario::ScenarioSpec child = scenario::load_scenario(step.argv[1]);
     EXPECT_EQ(child.duration_s, 0.0375) << step.name;
     EXPECT_EQ(child.samples(), spec.samples()) << step.name;

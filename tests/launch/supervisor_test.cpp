@@ -1,5 +1,6 @@
-// The launcher's supervisor (launch/supervisor.hpp) on small system commands: /bin/true, /bin/false,
-// sleep and sh. Every wait is bounded; no test sleeps for a fixed time to let a child get somewhere.
+// The launcher's supervisor (launch/supervisor.hpp) on small system commands: /bin/true,
+// /bin/false, sleep and sh. Every wait is bounded; no test sleeps for a fixed time to let a child
+// get somewhere.
 #include "launch/supervisor.hpp"
 
 #include <gtest/gtest.h>
@@ -26,8 +27,8 @@ std::string read_file(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// Waits (at most 5 s) until the child has exec'ed `comm`: from then on its signal dispositions are the
-// ones that program keeps.
+// Waits (at most 5 s) until the child has exec'ed `comm`: from then on its signal dispositions are
+// the ones that program keeps.
 bool wait_until_running(pid_t pid, const std::string& comm) {
   const int64_t until = monotonic_ns() + 5'000'000'000;
   while (monotonic_ns() < until) {
@@ -61,17 +62,20 @@ TEST(Supervisor, FalseExitsOneAndIsNotACleanEnd) {
 }
 
 TEST(Supervisor, ACommandThatCannotStartEndsWithStatus127AndSaysWhyInItsLog) {
-  const std::string log = std::filesystem::temp_directory_path() / ("supervisor_127_" + std::to_string(getpid()) + ".log");
+  const std::string log = std::filesystem::temp_directory_path() /
+                          ("supervisor_127_" + std::to_string(getpid()) + ".log");
   Supervisor s;
   s.start("x", {"/nonexistent/hddservo_nothing"}, {.log_path = log});
   ASSERT_TRUE(s.reap("x", true));
   EXPECT_EQ(s["x"].exit_code(), 127);
-  EXPECT_NE(read_file(log).find("cannot start /nonexistent/hddservo_nothing"), std::string::npos) << read_file(log);
+  EXPECT_NE(read_file(log).find("cannot start /nonexistent/hddservo_nothing"), std::string::npos)
+      << read_file(log);
   std::filesystem::remove(log);
 }
 
 TEST(Supervisor, AChildsOutputGoesToItsLog) {
-  const std::string log = std::filesystem::temp_directory_path() / ("supervisor_log_" + std::to_string(getpid()) + ".log");
+  const std::string log = std::filesystem::temp_directory_path() /
+                          ("supervisor_log_" + std::to_string(getpid()) + ".log");
   Supervisor s;
   s.start("echo", {"sh", "-c", "echo out; echo err >&2"}, {.log_path = log});
   ASSERT_TRUE(s.reap("echo", true));
@@ -86,7 +90,8 @@ TEST(Supervisor, SleepRunsUntilItsTimeAndIsReapedOnlyThen) {
   EXPECT_FALSE(s.reap("sleep"));  // running: not reaped yet
   EXPECT_EQ(s.running_pid("sleep"), c.pid);
   ASSERT_TRUE(s.wait_exit("sleep", 10.0));
-  // sleep 0.3 ends no earlier than 0.3 s after it was started (10 ms for the clock's and exec's rounding).
+  // sleep 0.3 ends no earlier than 0.3 s after it was started (10 ms for the clock's and exec's
+  // rounding).
   EXPECT_GE(seconds_since(t0), 0.29);
   EXPECT_GE(static_cast<double>(c.ended_ns - t0) * 1e-9, 0.29);
   EXPECT_EQ(c.exit_code(), 0);
@@ -163,14 +168,18 @@ TEST(Supervisor, SignalNamesAreTheAbbreviationsAUserLooksUp) {
   EXPECT_EQ(signal_name(1000), "signal 1000");
 }
 
-// A /proc/PID/task/TID/stat line: "PID (COMM) STATE" then fields 4..52, with nice (19), rt_priority (40)
-// and policy (41) set; the command holds a space and a closing parenthesis.
+// A /proc/PID/task/TID/stat line: "PID (COMM) STATE" then fields 4..52, with nice (19), rt_priority
+// (40) and policy (41) set; the command holds a space and a closing parenthesis.
 std::string stat_line(int nice, int rt_priority, int policy) {
   std::string s = "4242 (odd) name) S";
   for (int field = 4; field <= 52; ++field) {
-    const int v = field == 19 ? nice : field == 40 ? rt_priority : field == 41 ? policy : 1000 + field;
+    const int v = field == 19   ? nice
+                  : field == 40 ? rt_priority
+                  : field == 41 ? policy
+                                : 1000 + field;
     s += ' ';
-    s += std::to_string(v);  // not " " + to_string(v): g++ 12's -Wrestrict false positive (GCC bug 105329)
+    s += std::to_string(
+        v);  // not " " + to_string(v): g++ 12's -Wrestrict false positive (GCC bug 105329)
   }
   return s + "\n";
 }
@@ -186,18 +195,22 @@ TEST(ProcParsing, TaskStatFieldsCountFromTheCommandsLastParenthesis) {
 }
 
 TEST(ProcParsing, SchedulingKindsAreCountedMostUrgentFirst) {
-  const std::vector<ThreadScheduling> threads{{SCHED_OTHER, 0, 0}, {SCHED_FIFO, 81, 0}, {SCHED_OTHER, 0, 0},
-                                              {SCHED_OTHER, 0, -20}, {SCHED_FIFO, 90, 0}, {SCHED_RR, 5, 0}};
+  const std::vector<ThreadScheduling> threads{{SCHED_OTHER, 0, 0}, {SCHED_FIFO, 81, 0},
+                                              {SCHED_OTHER, 0, 0}, {SCHED_OTHER, 0, -20},
+                                              {SCHED_FIFO, 90, 0}, {SCHED_RR, 5, 0}};
   EXPECT_EQ(describe_scheduling(threads),
-            "SCHED_FIFO 90 x1, SCHED_FIFO 81 x1, SCHED_RR 5 x1, SCHED_OTHER nice -20 x1, SCHED_OTHER nice 0 x2");
+            "SCHED_FIFO 90 x1, SCHED_FIFO 81 x1, SCHED_RR 5 x1, SCHED_OTHER nice -20 x1, "
+            "SCHED_OTHER nice 0 x2");
   EXPECT_EQ(describe_scheduling(std::vector<ThreadScheduling>{}), "");
 }
 
 TEST(ProcParsing, ThisProcessIsDescribedByItsOwnNiceAndCpus) {
-  if (sched_getscheduler(0) != SCHED_OTHER) GTEST_SKIP() << "the test runs under a real-time policy";
+  if (sched_getscheduler(0) != SCHED_OTHER)
+    GTEST_SKIP() << "the test runs under a real-time policy";
   // One thread (gtest runs the tests in the main thread), at the nice value getpriority(2) gives.
   const int nice = getpriority(PRIO_PROCESS, 0);
-  EXPECT_EQ(describe_scheduling(getpid()), std::string("SCHED_OTHER nice ") + std::to_string(nice) + " x1");
+  EXPECT_EQ(describe_scheduling(getpid()),
+            std::string("SCHED_OTHER nice ") + std::to_string(nice) + " x1");
   // Cpus_allowed_list as ranges of the affinity mask sched_getaffinity(2) gives.
   cpu_set_t set;
   ASSERT_EQ(sched_getaffinity(0, sizeof set, &set), 0);

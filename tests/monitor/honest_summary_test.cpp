@@ -1,7 +1,8 @@
-// An honest summary (monitor/trace_builder.hpp, monitor/summary.hpp): a lost truth batch never reads as
-// position 0, gaps are listed by channel and seq, the monitor's own losses are their own key (never the
-// plant's skipped_samples), a run that did not reach its last sample or whose plant never reported its
-// stop does not pass, a safety report with a retract fails the run, and the write gate counts exactly.
+// An honest summary (monitor/trace_builder.hpp, monitor/summary.hpp): a lost truth batch never
+// reads as position 0, gaps are listed by channel and seq, the monitor's own losses are their own
+// key (never the plant's skipped_samples), a run that did not reach its last sample or whose plant
+// never reported its stop does not pass, a safety report with a retract fails the run, and the
+// write gate counts exactly.
 #include <gtest/gtest.h>
 
 #include <limits>
@@ -13,11 +14,14 @@
 namespace hddservo::monitor {
 namespace {
 
-// A run of n samples at 1000 tracks: position, truth and control for every sample except those listed.
-TraceBuilder run(int64_t n, int64_t received, const std::vector<int64_t>& no_truth, const std::vector<int64_t>& no_position,
-                 int64_t plant_overruns) {
+// A run of n samples at 1000 tracks: position, truth and control for every sample except those
+// listed.
+TraceBuilder run(int64_t n, int64_t received, const std::vector<int64_t>& no_truth,
+                 const std::vector<int64_t>& no_position, int64_t plant_overruns) {
   TraceBuilder b(1e-4, n);
-  auto in = [](const std::vector<int64_t>& v, int64_t k) { return std::find(v.begin(), v.end(), k) != v.end(); };
+  auto in = [](const std::vector<int64_t>& v, int64_t k) {
+    return std::find(v.begin(), v.end(), k) != v.end();
+  };
   for (int64_t k = 0; k < received; ++k) {
     if (!in(no_position, k)) b.on_position(k, 1000.0 + 1e-3 * static_cast<double>(k));
     if (!in(no_truth, k) && !in(no_position, k)) b.on_truth(k, 1000.0, 0.0, 0.0, 0.0, false);
@@ -36,7 +40,8 @@ TEST(HonestSummary, ALostTruthBatchIsAGapNotPositionZero) {
   for (int64_t k = 25; k < 50; ++k) batch.push_back(k);  // one plant_truth_t of 25 samples lost
   const TraceBuilder b = run(100, 100, batch, {}, 0);
   const Trace t = b.finish();
-  for (int64_t k = 25; k < 50; ++k) EXPECT_NEAR(t.true_position[static_cast<size_t>(k)], 1000.0, 0.1) << k;
+  for (int64_t k = 25; k < 50; ++k)
+    EXPECT_NEAR(t.true_position[static_cast<size_t>(k)], 1000.0, 0.1) << k;
   EXPECT_EQ(b.truth_lost(), 25);
   EXPECT_EQ(b.gaps()["truth"], nlohmann::json::parse("[[25, 25]]"));
   EXPECT_EQ(b.gaps()["position"], nlohmann::json::array());
@@ -45,14 +50,16 @@ TEST(HonestSummary, ALostTruthBatchIsAGapNotPositionZero) {
   EXPECT_TRUE(s["completed"].get<bool>());
   EXPECT_FALSE(s["log_complete"].get<bool>());
   EXPECT_FALSE(s["passed"].get<bool>());
-  EXPECT_NE(s["failures"][0].get<std::string>().find("25 truth samples lost"), std::string::npos) << s.dump();
+  EXPECT_NE(s["failures"][0].get<std::string>().find("25 truth samples lost"), std::string::npos)
+      << s.dump();
 }
 
-// Position messages lost at the monitor (its queue overflowed) whose samples came in the plant's truth
-// batch: the batch's measured position stands in for each (plant_truth_t.measured_position), so nothing is
-// lost and the run is whole, and the summary counts them (messages.positions_from_truth). A position
-// message that comes after its truth (the intake drained the truth queue first) is no duplicate and no
-// longer counted as taken from the truth; a NaN in the batch is a bad value and the sample stays lost.
+// Position messages lost at the monitor (its queue overflowed) whose samples came in the plant's
+// truth batch: the batch's measured position stands in for each (plant_truth_t.measured_position),
+// so nothing is lost and the run is whole, and the summary counts them
+// (messages.positions_from_truth). A position message that comes after its truth (the intake
+// drained the truth queue first) is no duplicate and no longer counted as taken from the truth; a
+// NaN in the batch is a bad value and the sample stays lost.
 TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted) {
   TraceBuilder b(1e-4, 100);
   auto measured = [](int64_t k) { return 1000.0 + 1e-3 * static_cast<double>(k); };
@@ -73,7 +80,8 @@ TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted)
   EXPECT_EQ(b.counts().duplicates, 0);
   EXPECT_EQ(b.counts().bad_values, 1);
   const Trace t = b.finish();
-  for (int64_t k : {30, 35, 36, 38, 39}) EXPECT_EQ(t.measured[static_cast<size_t>(k)], measured(k)) << k;
+  for (int64_t k : {30, 35, 36, 38, 39})
+    EXPECT_EQ(t.measured[static_cast<size_t>(k)], measured(k)) << k;
   EXPECT_EQ(t.measured[37], measured(36)) << "the lost sample holds the last value";
   EXPECT_EQ(b.gaps()["position"], nlohmann::json::parse("[[37, 1]]"));
   Summary s;
@@ -82,10 +90,12 @@ TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted)
   EXPECT_EQ(s["monitor_lost_samples"], 1);
   add_completeness(s, b, {.plant_stopped = true, .source = "the run"});
   EXPECT_FALSE(s["passed"].get<bool>()) << "37 is lost: its truth carried no position";
-  EXPECT_NE(s["failures"][0].get<std::string>().find("1 position samples lost"), std::string::npos) << s.dump();
+  EXPECT_NE(s["failures"][0].get<std::string>().find("1 position samples lost"), std::string::npos)
+      << s.dump();
 
-  // Controls too (plant_truth_t.answered): one lost at the monitor is taken from the batch, with every
-  // field the trace keeps; one whose message comes after its truth is the message's, and no duplicate.
+  // Controls too (plant_truth_t.answered): one lost at the monitor is taken from the batch, with
+  // every field the trace keeps; one whose message comes after its truth is the message's, and no
+  // duplicate.
   TraceBuilder c(1e-4, 20);
   for (int64_t k = 0; k < 20; ++k) {
     c.on_position(k, measured(k));
@@ -95,7 +105,7 @@ TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted)
   c.on_control_from_truth(7, 0.7, 500.0, 1, true);
   c.on_control_from_truth(9, 0.9, 500.0, 1, false);
   c.on_control_from_truth(8, 123.0, 0.0, 0, false);  // the message came: it stays the record
-  c.on_control(9, 0.9, 500.0, 1, false);              // late, after its truth
+  c.on_control(9, 0.9, 500.0, 1, false);             // late, after its truth
   c.on_control_from_truth(std::numeric_limits<int64_t>::max(), 1.0, 0.0, 0, false);  // a rogue seq
   const Trace ct = c.finish();
   EXPECT_EQ(c.counts().controls_from_truth, 1);
@@ -123,7 +133,8 @@ TEST(HonestSummary, APositionLostAtTheMonitorIsTakenFromTheTruthBatchAndCounted)
   EXPECT_EQ(whole.counts().positions_from_truth, 7);
 }
 
-// A run with more gaps than summary.json lists: gaps has the first 1,000 runs, gap_runs counts them all.
+// A run with more gaps than summary.json lists: gaps has the first 1,000 runs, gap_runs counts them
+// all.
 TEST(HonestSummary, GapRunsCountEveryRunWhereGapsListTheFirstThousand) {
   std::vector<int64_t> every_third;
   for (int64_t k = 1; k < 4500; k += 3) every_third.push_back(k);  // 1,500 one-sample runs
@@ -137,7 +148,8 @@ TEST(HonestSummary, GapRunsCountEveryRunWhereGapsListTheFirstThousand) {
 }
 
 TEST(HonestSummary, TheMonitorsLossesAreTheirOwnKeyNotThePlantsSkippedSamples) {
-  // The plant skipped 2 samples (its timing report says so); the monitor has 6 samples with no position.
+  // The plant skipped 2 samples (its timing report says so); the monitor has 6 samples with no
+  // position.
   const TraceBuilder b = run(100, 100, {}, {10, 11, 40, 41, 42, 43}, 2);
   Summary s;
   add_message_counts(s, b);
@@ -185,12 +197,14 @@ TEST(HonestSummary, ARetractInTheSafetyReportFailsTheRunNamingCauseAndSample) {
   EXPECT_TRUE(quiet["passed"].get<bool>());
 }
 
-// The plant's report carries its emulator's stalls under "emulator" (plant/sample_clock.hpp): they are
-// filed in summary.json's `plant` section, beside the plant's name, and not left under `safety`.
+// The plant's report carries its emulator's stalls under "emulator" (plant/sample_clock.hpp): they
+// are filed in summary.json's `plant` section, beside the plant's name, and not left under
+// `safety`.
 TEST(HonestSummary, TheEmulatorsStallsInThePlantsReportAreFiledUnderPlant) {
   Summary s;
   s.plant.emplace().name = "ieej_v1";
-  add_safety(s, nlohmann::json::parse(R"({"retracts": 0, "crash_stop_hits": 0, "emulator": {"emulator_stalls": 2,
+  add_safety(s, nlohmann::json::parse(
+                    R"({"retracts": 0, "crash_stop_hits": 0, "emulator": {"emulator_stalls": 2,
       "emulator_stall_wall_s": 0.051, "emulator_stall_max_s": 0.05, "emulator_stall_longest": [{"seq": 4000, "wall_s": 0.05},
       {"seq": 12, "wall_s": 0.001}]}})"));
   EXPECT_TRUE(s["passed"].get<bool>());
@@ -204,15 +218,16 @@ TEST(HonestSummary, TheEmulatorsStallsInThePlantsReportAreFiledUnderPlant) {
 }
 
 // summary.json's `rate`: a 26.4 kHz loop (T = 1/26400 s, time scale 1) whose plant published 52,800
-// samples in 2.05 s of wall time, 0.05 s of it two emulator stalls: effective 52800 / 2.05 = 25756.1 Hz,
-// 0.9756 of nominal (2 / 2.05), beside the controller misses and the stalls.
+// samples in 2.05 s of wall time, 0.05 s of it two emulator stalls: effective 52800 / 2.05 =
+// 25756.1 Hz, 0.9756 of nominal (2 / 2.05), beside the controller misses and the stalls.
 TEST(HonestSummary, TheRateIsThePlantsSamplesOverItsLoopsWallTimeBesideMissesAndStalls) {
   Summary s;
   s.plant.emplace().name = "ieej_v1";
   s.sample_time_s = 1.0 / 26400.0;
   s.time_scale = 1.0;
   s.control_misses = 7;
-  add_safety(s, nlohmann::json::parse(R"({"retracts": 0, "crash_stop_hits": 0, "emulator": {"emulator_stalls": 2,
+  add_safety(s, nlohmann::json::parse(
+                    R"({"retracts": 0, "crash_stop_hits": 0, "emulator": {"emulator_stalls": 2,
       "emulator_stall_wall_s": 0.05, "emulator_stall_max_s": 0.04, "emulator_stall_longest": [],
       "loop_samples": 52800, "loop_wall_s": 2.05}})"));
   add_rate(s);
@@ -239,9 +254,10 @@ TEST(HonestSummary, TheRateIsThePlantsSamplesOverItsLoopsWallTimeBesideMissesAnd
   EXPECT_NEAR(none["rate"]["nominal_hz"].get<double>(), 1e4, 1e-9);
 }
 
-// The skipped-samples criterion (Criteria::skipped_samples_fraction_max, default 5 %): a run of 1,000 samples
-// whose plant skipped 170 of them (17 %, a second's SIGSTOP of the plant) fails by the criterion's name with
-// the count; 50 skipped (5 %) is at the bound and passes; the scenario's bound, when set, is the one judged.
+// The skipped-samples criterion (Criteria::skipped_samples_fraction_max, default 5 %): a run of
+// 1,000 samples whose plant skipped 170 of them (17 %, a second's SIGSTOP of the plant) fails by
+// the criterion's name with the count; 50 skipped (5 %) is at the bound and passes; the scenario's
+// bound, when set, is the one judged.
 TEST(HonestSummary, ARunWhosePlantSkippedMoreThanTheBoundFailsByName) {
   Trace t;
   t.sample_time_s = 1e-4;
@@ -265,18 +281,22 @@ TEST(HonestSummary, ARunWhosePlantSkippedMoreThanTheBoundFailsByName) {
   EXPECT_EQ(criterion["bound"].get<double>(), 0.05);
   EXPECT_FALSE(criterion["passed"].get<bool>());
   const std::string f = stopped["failures"].dump();
-  EXPECT_NE(f.find("skipped_samples_fraction_max: the plant skipped 170 of 1000 samples"), std::string::npos) << f;
+  EXPECT_NE(f.find("skipped_samples_fraction_max: the plant skipped 170 of 1000 samples"),
+            std::string::npos)
+      << f;
   const auto [at_bound, at_bound_criterion] = judged(50, info);
   EXPECT_TRUE(at_bound["passed"].get<bool>()) << at_bound["failures"].dump();
   EXPECT_TRUE(at_bound_criterion["passed"].get<bool>());
   info.criteria.skipped_samples_fraction_max = 0.2;
   EXPECT_TRUE(judged(170, info).first["passed"].get<bool>());
   // The bound travels with the run's info (a replay judges by the launch's scenario).
-  EXPECT_EQ(run_info_from_json(run_info_to_json(info, 1e-4, 1000)).criteria.skipped_samples_fraction_max, 0.2);
+  EXPECT_EQ(
+      run_info_from_json(run_info_to_json(info, 1e-4, 1000)).criteria.skipped_samples_fraction_max,
+      0.2);
 }
 
-// Without the plant's timing report nobody vouches for skipped samples: every missing position is the
-// monitor's loss, and the run does not pass.
+// Without the plant's timing report nobody vouches for skipped samples: every missing position is
+// the monitor's loss, and the run does not pass.
 TEST(HonestSummary, WithoutThePlantsReportEveryMissingPositionIsLost) {
   TraceBuilder b(1e-4, 50);
   for (int64_t k = 0; k < 50; ++k) {
@@ -298,8 +318,10 @@ TEST(HonestSummary, WithoutThePlantsReportEveryMissingPositionIsLost) {
 TEST(WriteGate, InhibitsAboveTheThresholdAndReenablesAfterTheStatedGoodSamples) {
   WriteGate gate(0.15, 3);
   gate.restart();
-  // PES:      good x3 (window start: inhibited until 3 good), good, 0.2 (written: the one-sample latency),
-  //           good x2 (still inhibited), good (re-enabled after it), good, -0.16 (written), NaN (inhibited).
+  // PES:      good x3 (window start: inhibited until 3 good), good, 0.2 (written: the one-sample
+  // latency),
+  //           good x2 (still inhibited), good (re-enabled after it), good, -0.16 (written), NaN
+  //           (inhibited).
   const double pes[] = {0.0, 0.1, -0.1, 0.05, 0.2, 0.0, 0.0, 0.0, 0.1, -0.16, std::nan("")};
   const bool written[] = {false, false, false, true, true, false, false, false, true, true, false};
   for (size_t k = 0; k < std::size(pes); ++k) EXPECT_EQ(gate.on_sample(pes[k]), written[k]) << k;
@@ -321,7 +343,8 @@ TEST(WriteGate, TheSummaryRunsTheGateOverTheFollowingWindows) {
   info.write_fault_threshold = 0.15;
   info.write_reenable_samples = 5;
   const nlohmann::json g = write_gate_summary(t, {}, info).value();
-  // Inhibited: the first 5 (window start) and the 5 good ones after the spike; the spike was written.
+  // Inhibited: the first 5 (window start) and the 5 good ones after the spike; the spike was
+  // written.
   EXPECT_EQ(g["samples"], 200);
   EXPECT_EQ(g["inhibited"], 10);
   EXPECT_EQ(g["over_threshold"], 1);
@@ -331,10 +354,10 @@ TEST(WriteGate, TheSummaryRunsTheGateOverTheFollowingWindows) {
   EXPECT_FALSE(write_gate_summary(t, {}, info).has_value());
 }
 
-
-// A trace whose PES cannot be judged (a NaN in a following window: 3 sigma is NaN, and NaN > bound is
-// false) must not give `criteria[pes_3sigma_max].passed` false with `failures` empty and `passed` true.
-// Every criterion whose measured value is null, NaN or absent fails the run with its name in `failures`.
+// A trace whose PES cannot be judged (a NaN in a following window: 3 sigma is NaN, and NaN > bound
+// is false) must not give `criteria[pes_3sigma_max].passed` false with `failures` empty and
+// `passed` true. Every criterion whose measured value is null, NaN or absent fails the run with its
+// name in `failures`.
 TEST(HonestSummary, ACriterionThatCannotBeEvaluatedFailsTheRunByName) {
   Trace t;
   t.sample_time_s = 1e-4;
@@ -357,8 +380,10 @@ TEST(HonestSummary, ACriterionThatCannotBeEvaluatedFailsTheRunByName) {
   EXPECT_TRUE(c["measured"].is_null());
   EXPECT_FALSE(c["passed"].get<bool>());
   ASSERT_EQ(s["failures"].size(), 1u) << s["failures"].dump();
-  EXPECT_NE(s["failures"][0].get<std::string>().find("pes_3sigma_max"), std::string::npos) << s["failures"].dump();
-  // A seek that never settles leaves settle_time_max_s with nothing to measure: it fails by name too.
+  EXPECT_NE(s["failures"][0].get<std::string>().find("pes_3sigma_max"), std::string::npos)
+      << s["failures"].dump();
+  // A seek that never settles leaves settle_time_max_s with nothing to measure: it fails by name
+  // too.
   Trace seek = t;
   seek.measured[150] = 1000.0;
   for (size_t k = 100; k < seek.size(); ++k) {
@@ -370,15 +395,17 @@ TEST(HonestSummary, ACriterionThatCannotBeEvaluatedFailsTheRunByName) {
   settle.criteria.settle_time_max_s = 1e-3;
   const nlohmann::json u = summarize(seek, seeks_from_trace(seek, 1000.0), {}, settle);
   EXPECT_FALSE(u["passed"].get<bool>());
-  EXPECT_NE(u["failures"].dump().find("settle_time_max_s cannot be evaluated"), std::string::npos) << u["failures"].dump();
+  EXPECT_NE(u["failures"].dump().find("settle_time_max_s cannot be evaluated"), std::string::npos)
+      << u["failures"].dump();
 }
 
 // NaN positions never enter the trace: a rogue NaN for sample k that comes before the plant's own
-// position would take the sample, and the real one be dropped as a duplicate (PES 3 sigma null). It is
-// counted by cause (non_finite_positions, within bad_values) and the sample stays open.
+// position would take the sample, and the real one be dropped as a duplicate (PES 3 sigma null). It
+// is counted by cause (non_finite_positions, within bad_values) and the sample stays open.
 TEST(HonestSummary, ANonFinitePositionIsCountedAndKeptOutOfTheTrace) {
   TraceBuilder b(1e-4, 10);
-  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN(),
+               inf = std::numeric_limits<double>::infinity();
   b.on_position(3, nan);
   b.on_position(4, -inf);
   for (int64_t k = 0; k < 10; ++k) b.on_position(k, 1000.0 + static_cast<double>(k));

@@ -10,8 +10,8 @@
 namespace hddservo::monitor {
 namespace {
 
-// y = target - D e^{-t/tau}: |y - target| <= band from t = tau ln(D / band) on, so the settling time is
-// the first sample at or after that instant.
+// y = target - D e^{-t/tau}: |y - target| <= band from t = tau ln(D / band) on, so the settling
+// time is the first sample at or after that instant.
 TEST(SeekMetrics, ExponentialApproachSettlesAtTheAnalyticTime) {
   const double T = 1e-4, tau = 1e-3, D = 100.0, band = 0.2;
   std::vector<double> y(400);
@@ -23,7 +23,8 @@ TEST(SeekMetrics, ExponentialApproachSettlesAtTheAnalyticTime) {
   EXPECT_EQ(m.overshoot, 0.0);
 }
 
-// A damped oscillation that crosses back out of the band: settling is the last entry, not the first.
+// A damped oscillation that crosses back out of the band: settling is the last entry, not the
+// first.
 TEST(SeekMetrics, LeavingTheBandAgainMovesTheSettlingTime) {
   std::vector<double> y = {0, 50, 99.9, 100.1, 100.5, 100.1, 99.95, 100.0, 100.0};
   const SeekMetrics m = seek_metrics(y, {0, 3, -2, 1}, 0, 9, 0.0, 100.0, 0.2, 1.0);
@@ -37,12 +38,14 @@ TEST(SeekMetrics, NeverSettlingAndNegativeSeeks) {
   std::vector<double> y = {100, 80, 60, 40, 20, -5, 10};
   const SeekMetrics down = seek_metrics(y, {}, 0, 7, 100.0, 0.0, 1.0, 1.0);
   EXPECT_FALSE(down.settled);
-  EXPECT_NEAR(down.overshoot, 5.0, 1e-12);  // past the target in the direction of motion (downwards)
+  EXPECT_NEAR(down.overshoot, 5.0,
+              1e-12);  // past the target in the direction of motion (downwards)
   EXPECT_THROW(seek_metrics(y, {}, 3, 99, 0, 0, 1, 1), std::invalid_argument);
 }
 
-// The band edge by hand (band 0.25, exact in binary): |y - target| = band is inside. Settling is counted
-// from the window's start, one sample after the last one outside; a last sample outside is not settled.
+// The band edge by hand (band 0.25, exact in binary): |y - target| = band is inside. Settling is
+// counted from the window's start, one sample after the last one outside; a last sample outside is
+// not settled.
 TEST(SeekMetrics, OnTheBandEdgeIsInsideAndTimesCountFromTheWindowStart) {
   const std::vector<double> y = {0.0, 99.0, 100.25, 99.75, 100.0};
   const SeekMetrics m = seek_metrics(y, {}, 0, 5, 0.0, 100.0, 0.25, 0.5);
@@ -55,13 +58,14 @@ TEST(SeekMetrics, OnTheBandEdgeIsInsideAndTimesCountFromTheWindowStart) {
   const SeekMetrics late = seek_metrics({100.0, 100.0, 100.5}, {}, 0, 3, 0.0, 100.0, 0.25, 1.0);
   EXPECT_FALSE(late.settled);
   // A window that starts at sample 2 of a longer trace (samples before it are ignored).
-  const SeekMetrics offset = seek_metrics({7.0, 7.0, 0.0, 100.0, 100.0}, {9.0, 9.0, 1.0, -2.0, 0.5}, 2, 5, 0.0, 100.0,
-                                          0.25, 1.0);
+  const SeekMetrics offset = seek_metrics({7.0, 7.0, 0.0, 100.0, 100.0}, {9.0, 9.0, 1.0, -2.0, 0.5},
+                                          2, 5, 0.0, 100.0, 0.25, 1.0);
   EXPECT_TRUE(offset.settled);
   EXPECT_DOUBLE_EQ(offset.settling_time_s, 1.0);
   EXPECT_DOUBLE_EQ(offset.peak_abs_u, 2.0);
   // Downwards: overshoot is below the target; a rise above it is not overshoot.
-  const SeekMetrics down = seek_metrics({500.0, 300.0, 299.0, 300.5, 300.0}, {}, 0, 5, 500.0, 300.0, 0.25, 1.0);
+  const SeekMetrics down =
+      seek_metrics({500.0, 300.0, 299.0, 300.5, 300.0}, {}, 0, 5, 500.0, 300.0, 0.25, 1.0);
   EXPECT_DOUBLE_EQ(down.overshoot, 1.0);
   // Window edges: empty or beyond the trace is refused; the whole trace is allowed.
   EXPECT_THROW(seek_metrics(y, {}, 2, 2, 0.0, 100.0, 0.25, 1.0), std::invalid_argument);
@@ -89,7 +93,8 @@ TEST(TraceBuilder, OrderOfArrivalDoesNotMatter) {
   EXPECT_EQ(in_order.counts().out_of_order, 0);
   shuffled.on_position(1, 99.0);
   EXPECT_EQ(shuffled.counts().duplicates, 1);
-  EXPECT_EQ(shuffled.finish().measured[1], 11.0) << "a duplicate never overwrites the first message";
+  EXPECT_EQ(shuffled.finish().measured[1], 11.0)
+      << "a duplicate never overwrites the first message";
 }
 
 TEST(Summary, TrackFollowingWindowStartsWhenTheSeekSettles) {

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-#include <string>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "common/rng.hpp"
@@ -42,13 +42,15 @@ TEST(Welch, SinusoidOnABinHasTheAnalyticAmplitudeAndAllItsPower) {
   for (size_t k = 0; k < s.amplitude.size(); ++k)
     if (s.amplitude[k] > s.amplitude[peak]) peak = k;
   EXPECT_EQ(peak, static_cast<size_t>(k0));
-  // Hann, on a bin: PSD = (a^2/2)/ENBW with ENBW = 1.5 fs / L; the neighbours carry a quarter of it.
+  // Hann, on a bin: PSD = (a^2/2)/ENBW with ENBW = 1.5 fs / L; the neighbours carry a quarter of
+  // it.
   EXPECT_NEAR(s.amplitude[k0], a * std::sqrt(L / (3.0 * fs)), 1e-9 * a * std::sqrt(L / (3.0 * fs)));
   EXPECT_NEAR(s.amplitude[k0 + 1] / s.amplitude[k0], 0.5, 1e-9);
   EXPECT_LT(s.amplitude[k0 + 3] / s.amplitude[k0], 1e-9);
   // Parseval, exactly for a sinusoid on a bin: 3 sigma = 3 a / sqrt(2).
   EXPECT_NEAR(s.cumulative_3sigma.back(), 3.0 * a / std::sqrt(2.0), 1e-10);
-  EXPECT_NEAR(band_3sigma(s, f0 - 2 * s.resolution_hz, f0 + 2 * s.resolution_hz), 3.0 * a / std::sqrt(2.0), 1e-10);
+  EXPECT_NEAR(band_3sigma(s, f0 - 2 * s.resolution_hz, f0 + 2 * s.resolution_hz),
+              3.0 * a / std::sqrt(2.0), 1e-10);
   EXPECT_NEAR(band_amplitude(s, 1000.0, 1400.0), s.amplitude[k0], 0.0);
   EXPECT_LT(band_amplitude(s, 2000.0, 3000.0), 1e-9 * s.amplitude[k0]);
 }
@@ -69,12 +71,14 @@ TEST(Welch, WhiteNoiseLevelAndParseval) {
   // 0.1 % here (2^20 samples); tolerance 0.5 %.
   EXPECT_NEAR(s.cumulative_3sigma.back(), 3.0 * std_of(x), 0.005 * 3.0 * std_of(x));
   // Cumulative 3-sigma is non-decreasing and starts near zero.
-  for (size_t k = 1; k < s.cumulative_3sigma.size(); ++k) ASSERT_GE(s.cumulative_3sigma[k], s.cumulative_3sigma[k - 1]);
+  for (size_t k = 1; k < s.cumulative_3sigma.size(); ++k)
+    ASSERT_GE(s.cumulative_3sigma[k], s.cumulative_3sigma[k - 1]);
   EXPECT_LT(s.cumulative_3sigma.front(), 0.05 * s.cumulative_3sigma.back());
 }
 
 TEST(Welch, ParsevalForNarrowBandNoiseOffTheBins) {
-  // AR(2) resonance at 1234.5 Hz (not on a bin), pole radius 0.995, plus a DC offset the segments remove.
+  // AR(2) resonance at 1234.5 Hz (not on a bin), pole radius 0.995, plus a DC offset the segments
+  // remove.
   const double w = 2.0 * kPi * 1234.5 * kTs, r = 0.995;
   Rng rng(8);
   std::vector<double> x(1 << 20);
@@ -102,14 +106,16 @@ TEST(Welch, RefusesShortInputAndEmptyBands) {
 }
 
 // The live monitor's peak list: two sines (0.1 track at 1200 Hz, 0.05 at 2500 Hz) in white noise
-// (0.01 track): found largest first within one bin, each band's 3-sigma that of its sine, 3 A / sqrt(2),
-// within 5 %; a third, weaker maximum is noise, and no peak is reported twice for one sine's main lobe.
+// (0.01 track): found largest first within one bin, each band's 3-sigma that of its sine, 3 A /
+// sqrt(2), within 5 %; a third, weaker maximum is noise, and no peak is reported twice for one
+// sine's main lobe.
 TEST(DominantPeaks, TwoSinesInNoiseAreFoundWithTheirThreeSigma) {
   Rng rng(3);
   std::vector<double> x(26400);
   for (size_t k = 0; k < x.size(); ++k) {
     const double t = static_cast<double>(k) * kTs;
-    x[k] = 0.1 * std::sin(2 * kPi * 1200.0 * t) + 0.05 * std::sin(2 * kPi * 2500.0 * t + 0.3) + 0.01 * rng.gaussian();
+    x[k] = 0.1 * std::sin(2 * kPi * 1200.0 * t) + 0.05 * std::sin(2 * kPi * 2500.0 * t + 0.3) +
+           0.01 * rng.gaussian();
   }
   const Spectrum s = welch_spectrum(x, kTs, 1024);
   const std::vector<SpectralPeak> p = dominant_peaks(s, 3, 50.0);

@@ -1,6 +1,6 @@
-// summary.json's record (monitor/summary_record.hpp): what it writes reads back to the same bytes, a file
-// with a key it does not have or a value of another type is refused naming the key's path, the verdict
-// has one rule, and docs/summary_json.md documents exactly the record's keys.
+// summary.json's record (monitor/summary_record.hpp): what it writes reads back to the same bytes,
+// a file with a key it does not have or a value of another type is refused naming the key's path,
+// the verdict has one rule, and docs/summary_json.md documents exactly the record's keys.
 #include "monitor/summary_record.hpp"
 
 #include <gtest/gtest.h>
@@ -16,8 +16,8 @@
 namespace hddservo::monitor {
 namespace {
 
-// A run with a seek, a rotating plant's benchmark window, a write gate and a plant timing report: most of
-// the monitor's sections are set.
+// A run with a seek, a rotating plant's benchmark window, a write gate and a plant timing report:
+// most of the monitor's sections are set.
 Summary sample_summary() {
   Trace t;
   t.sample_time_s = 1e-4;
@@ -74,7 +74,8 @@ TEST(SummaryRecord, AKeyItDoesNotHaveOrAValueOfAnotherTypeIsRefusedByItsPath) {
   nlohmann::json top = good;
   top["effective_rate_hz"] = 5000.0;
   EXPECT_EQ(error_of(top).first, "effective_rate_hz");
-  EXPECT_NE(error_of(top).second.find("x/summary.json: summary.json: key `effective_rate_hz`: not a summary.json key"),
+  EXPECT_NE(error_of(top).second.find(
+                "x/summary.json: summary.json: key `effective_rate_hz`: not a summary.json key"),
             std::string::npos)
       << error_of(top).second;
   nlohmann::json nested = good;
@@ -85,11 +86,13 @@ TEST(SummaryRecord, AKeyItDoesNotHaveOrAValueOfAnotherTypeIsRefusedByItsPath) {
   EXPECT_EQ(error_of(typed).first, "pes.rms");
   nlohmann::json in_map = good;
   in_map["timing"]["plant"]["cycles"] = 1.5;
-  EXPECT_EQ(error_of(in_map).first, "timing.cycles") << "a map entry's error names the key under the map";
+  EXPECT_EQ(error_of(in_map).first, "timing.cycles")
+      << "a map entry's error names the key under the map";
   nlohmann::json missing = good;
   missing["seeks"][0].erase("target");
   EXPECT_EQ(error_of(missing).first, "seeks.target");
-  EXPECT_NE(error_of(missing).second.find("missing"), std::string::npos) << error_of(missing).second;
+  EXPECT_NE(error_of(missing).second.find("missing"), std::string::npos)
+      << error_of(missing).second;
   nlohmann::json contradicts = good;
   contradicts["passed"] = false;
   EXPECT_EQ(error_of(contradicts).first, "passed");
@@ -113,7 +116,8 @@ TEST(SummaryRecord, PassedIsNoFailuresAndNotEndedEarly) {
 
 TEST(SummaryRecord, KeyListHasEveryNestedKeyWithItsType) {
   std::map<std::string, SummaryKey> keys;
-  for (const SummaryKey& k : summary_keys()) EXPECT_TRUE(keys.emplace(k.path, k).second) << "twice: " << k.path;
+  for (const SummaryKey& k : summary_keys())
+    EXPECT_TRUE(keys.emplace(k.path, k).second) << "twice: " << k.path;
   ASSERT_TRUE(keys.count("pes.benchmark.rpe_pp"));
   EXPECT_EQ(keys["pes.benchmark.rpe_pp"].type, "number");
   EXPECT_TRUE(keys["pes.benchmark"].optional);
@@ -126,13 +130,15 @@ TEST(SummaryRecord, KeyListHasEveryNestedKeyWithItsType) {
   EXPECT_EQ(keys["failures"].type, "array of string");
 }
 
-// The core a monitor that cannot write summary.json sends the launcher is a list of the record's keys.
+// The core a monitor that cannot write summary.json sends the launcher is a list of the record's
+// keys.
 TEST(SummaryRecord, TheUnwrittenSummarysCoreKeysAreTheRecords) {
   std::set<std::string> top;
   for (const SummaryKey& k : summary_keys()) top.insert(k.path);
   for (const char* key : kSummaryCoreKeys) EXPECT_TRUE(top.count(key)) << key;
   const nlohmann::json core = summary_core(nlohmann::json(sample_summary()));
-  for (const char* key : {"passed", "failures", "samples", "rt", "pes", "seeks", "write_gate", "safety", "plant"})
+  for (const char* key :
+       {"passed", "failures", "samples", "rt", "pes", "seeks", "write_gate", "safety", "plant"})
     EXPECT_TRUE(core.contains(key)) << key;
   EXPECT_FALSE(core.contains("timing")) << core.dump();
 }
@@ -145,7 +151,8 @@ std::string read_doc() {
 }
 
 // The key names in the first column of the page's table: `a` {`b`, `c`} names a, a.b and a.c; `x[]`
-// and `x.<process>` are a list's rows and a map's entries, written `x[]` and `x.<name>` in the key list.
+// and `x.<process>` are a list's rows and a map's entries, written `x[]` and `x.<name>` in the key
+// list.
 std::set<std::string> documented_keys(const std::string& page) {
   std::set<std::string> keys;
   std::istringstream lines(page);
@@ -175,12 +182,14 @@ std::set<std::string> documented_keys(const std::string& page) {
 TEST(SummaryRecord, TheReferencePageListsExactlyTheRecordsKeys) {
   const std::string page = read_doc();
   ASSERT_FALSE(page.empty()) << "docs/summary_json.md";
-  // The generated list is the record's (regenerate: build/tools/hddservo_summary_keys --write docs/summary_json.md).
+  // The generated list is the record's (regenerate: build/tools/hddservo_summary_keys --write
+  // docs/summary_json.md).
   const size_t begin = page.find(kSummaryKeysBegin);
   const size_t end = page.find(kSummaryKeysEnd);
   ASSERT_NE(begin, std::string::npos) << "docs/summary_json.md has no generated key list";
   ASSERT_NE(end, std::string::npos);
-  EXPECT_EQ(page.substr(begin, end - begin + std::string(kSummaryKeysEnd).size() + 1), summary_key_table());
+  EXPECT_EQ(page.substr(begin, end - begin + std::string(kSummaryKeysEnd).size() + 1),
+            summary_key_table());
   // Every key the table describes is the record's; every top-level key of the record has a row.
   std::set<std::string> paths;
   for (const SummaryKey& k : summary_keys()) {
@@ -195,7 +204,8 @@ TEST(SummaryRecord, TheReferencePageListsExactlyTheRecordsKeys) {
   for (const std::string& d : documented) {
     std::string p = d;
     for (size_t at; (at = p.find("[]")) != std::string::npos;) p.erase(at, 2);
-    EXPECT_TRUE(paths.count(p)) << "docs/summary_json.md describes `" << d << "`, which summary.json does not have";
+    EXPECT_TRUE(paths.count(p)) << "docs/summary_json.md describes `" << d
+                                << "`, which summary.json does not have";
   }
   for (const SummaryKey& k : summary_keys()) {
     if (k.path.find_first_of(".[") != std::string::npos) continue;

@@ -1,5 +1,6 @@
-// TraceBuilder's record of what did not arrive: the runs of samples with no position (summary.json's
-// skipped_runs, drawn on the report's timeline) and the reference held over a lost control message.
+// TraceBuilder's record of what did not arrive: the runs of samples with no position
+// (summary.json's skipped_runs, drawn on the report's timeline) and the reference held over a lost
+// control message.
 #include "monitor/trace_builder.hpp"
 
 #include <gtest/gtest.h>
@@ -26,9 +27,10 @@ TEST(TraceBuilder, SkippedRunsAndHeldReference) {
 }
 
 // A sample whose position message was lost keeps what did arrive for it: the truth (head position,
-// applied input), the control (u, and the reference it used) and the reference message. Only the measured
-// position is held from the sample before; a sample with nothing but its position lost differs from its
-// neighbours in every other column here, so a held value cannot pass for the real one.
+// applied input), the control (u, and the reference it used) and the reference message. Only the
+// measured position is held from the sample before; a sample with nothing but its position lost
+// differs from its neighbours in every other column here, so a held value cannot pass for the real
+// one.
 TEST(TraceBuilder, ALostPositionKeepsTheTruthControlAndReferenceThatArrived) {
   TraceBuilder b(1e-4, 4);
   for (int64_t k = 0; k < 4; ++k) {

@@ -1,6 +1,6 @@
-// The monitor's ingest core (monitor/trace_builder.hpp): messages joined by their own sample index, never
-// by arrival order; duplicates and seqs past the run refused and counted, so a rogue far-future seq can
-// neither grow the trace without bound nor pass for the run's progress.
+// The monitor's ingest core (monitor/trace_builder.hpp): messages joined by their own sample index,
+// never by arrival order; duplicates and seqs past the run refused and counted, so a rogue
+// far-future seq can neither grow the trace without bound nor pass for the run's progress.
 #include "monitor/trace_builder.hpp"
 
 #include <gtest/gtest.h>
@@ -49,7 +49,7 @@ TEST(TraceBuilder, RefusesSeqsPastTheRunAndDuplicates) {
 TEST(TraceBuilder, AReferenceRunIsClippedToTheRunAndABackwardRunIsABadValue) {
   TraceBuilder b(1e-4, 10);
   b.on_reference_run(5, 1'000'000'000'000, 7.0, 7.0, 0.0, false, 1);  // a held target past the end
-  b.on_reference_run(3, 2, 1.0, 1.0, 0.0, false, 1);                 // last_seq < seq
+  b.on_reference_run(3, 2, 1.0, 1.0, 0.0, false, 1);                  // last_seq < seq
   b.on_position(9, 7.0);
   const Trace t = b.finish();
   EXPECT_EQ(b.counts().references, 5 + 1);  // samples 5 .. 9, and the bad run
@@ -58,8 +58,8 @@ TEST(TraceBuilder, AReferenceRunIsClippedToTheRunAndABackwardRunIsABadValue) {
   EXPECT_EQ(t.target[4], 0.0);
 }
 
-// The monitor_ingest fuzz target's case: a reference run from seq -2^63 into the run, walked sample by
-// sample from -2^63, hangs the monitor. A run that starts before sample 0 is one bad value.
+// The monitor_ingest fuzz target's case: a reference run from seq -2^63 into the run, walked sample
+// by sample from -2^63, hangs the monitor. A run that starts before sample 0 is one bad value.
 TEST(TraceBuilder, AReferenceRunStartingBeforeTheRunIsABadValueAndReturnsAtOnce) {
   TraceBuilder b(1e-4, 10);
   b.on_reference_run(std::numeric_limits<int64_t>::min(), 5, 7.0, 7.0, 0.0, false, 1);
@@ -71,9 +71,9 @@ TEST(TraceBuilder, AReferenceRunStartingBeforeTheRunIsABadValueAndReturnsAtOnce)
   for (size_t k = 0; k < 10; ++k) EXPECT_EQ(t.target[k], 0.0) << k;
 }
 
-// The live PES statistic covers exactly the last `window` samples: an outlier one sample before them is
-// left out. Samples 90 .. 99 alternate PES +1, -1 (mean 0, sample variance 10 / 9): 3 sigma = 3 sqrt(10/9);
-// sample 89 has PES 100.
+// The live PES statistic covers exactly the last `window` samples: an outlier one sample before
+// them is left out. Samples 90 .. 99 alternate PES +1, -1 (mean 0, sample variance 10 / 9): 3 sigma
+// = 3 sqrt(10/9); sample 89 has PES 100.
 TEST(TraceBuilderWindow, TheRecentStatisticCoversExactlyTheLastWindowSamples) {
   TraceBuilder b(1e-4, 100);
   for (int64_t k = 0; k < 100; ++k) {
@@ -85,8 +85,8 @@ TEST(TraceBuilderWindow, TheRecentStatisticCoversExactlyTheLastWindowSamples) {
   EXPECT_EQ(b.recent_following_pes(10).size(), 10u);
 }
 
-// A position taken from the truth batch (its message lost) counts as heard: a run whose last positions
-// came only that way still ends at its last sample.
+// A position taken from the truth batch (its message lost) counts as heard: a run whose last
+// positions came only that way still ends at its last sample.
 TEST(TraceBuilderWindow, PositionsFromTheTruthBatchExtendTheRunToItsLastSample) {
   TraceBuilder b(1e-4, 100);
   for (int64_t k = 0; k < 100; ++k) {

@@ -1,6 +1,6 @@
 // monitor::write_json writes atomically: a write that fails part-way (here the file-size limit,
-// RLIMIT_FSIZE, standing in for a full disk) leaves the previous file whole and no temporary file, and
-// the error names the file and the system's error.
+// RLIMIT_FSIZE, standing in for a full disk) leaves the previous file whole and no temporary file,
+// and the error names the file and the system's error.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -19,7 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(WriteJson, AFailedWriteLeavesThePreviousFileWholeAndNamesTheFileAndTheError) {
-  const fs::path dir = fs::temp_directory_path() / ("hddservo_write_json_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("hddservo_write_json_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string path = (dir / "summary.json").string();
@@ -32,7 +33,8 @@ TEST(WriteJson, AFailedWriteLeavesThePreviousFileWholeAndNamesTheFileAndTheError
 
   // A document of 100 kB against a 4 kB limit: write(2) fails with EFBIG (SIGXFSZ ignored).
   nlohmann::json big = {{"failures", nlohmann::json::array()}};
-  for (int i = 0; i < 2000; ++i) big["failures"].push_back("failure number " + std::to_string(i) + " of many");
+  for (int i = 0; i < 2000; ++i)
+    big["failures"].push_back("failure number " + std::to_string(i) + " of many");
   struct rlimit old_limit {};
   ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old_limit), 0);
   const struct rlimit small = {4096, old_limit.rlim_max};
@@ -51,8 +53,8 @@ TEST(WriteJson, AFailedWriteLeavesThePreviousFileWholeAndNamesTheFileAndTheError
   EXPECT_NE(error.find(std::strerror(EFBIG)), std::string::npos) << error;
   std::ifstream in(path);
   const std::string after(std::istreambuf_iterator<char>(in), {});
-  EXPECT_TRUE(after == before) << "the previous summary.json (" << before.size() << " bytes) is now " << after.size()
-                               << " bytes";
+  EXPECT_TRUE(after == before) << "the previous summary.json (" << before.size()
+                               << " bytes) is now " << after.size() << " bytes";
   int files = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++files;
   EXPECT_EQ(files, 1) << "no temporary file is left";

@@ -16,7 +16,8 @@ namespace hddservo::plant {
 namespace {
 
 PlantEmulator make() {
-  const Config c = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
+  const Config c =
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml");
   auto model = make_plant_model(c);
   const PlantInfo info = model->info();
   return PlantEmulator(std::move(model), make_disturbances(std::nullopt, info, 1));
@@ -30,12 +31,14 @@ ControlOutput control(double u, std::initializer_list<double> ahead) {
   return out;
 }
 
-// A double integrator y'' = kv ky u with three control sub-steps per sample and a 0.5 A amplifier limit.
+// A double integrator y'' = kv ky u with three control sub-steps per sample and a 0.5 A amplifier
+// limit.
 constexpr double kT = 3.7879e-5, kGain = 951.2 * 3.937e6;  // [s], [track/s^2 per A]
 PlantEmulator make_three_substeps() {
-  const Config c = Config::parse("{model: double_integrator, sample_time_s: 3.7879e-5, control_substeps: 3, "
-                                 "input_limit: 0.5, kv: 951.2, ky: 3.937e6}",
-                                 "three_substeps.yaml");
+  const Config c = Config::parse(
+      "{model: double_integrator, sample_time_s: 3.7879e-5, control_substeps: 3, "
+      "input_limit: 0.5, kv: 951.2, ky: 3.937e6}",
+      "three_substeps.yaml");
   auto model = make_plant_model(c);
   const PlantInfo info = model->info();
   return PlantEmulator(std::move(model), make_disturbances(std::nullopt, info, 1));
@@ -65,8 +68,8 @@ TEST(PlantEmulator, FewerSubSamplesThanThePlantTakesRepeatTheLastOneAndSaturate)
   ASSERT_EQ(e.info().control_substeps, 3);
   Rigid ref{1234.0, 0.0};
   EXPECT_EQ(e.start(1234.0).true_position, 1234.0);
-  // (sent, applied on the three sub-steps): one sub-sample; two (the last repeated); three; beyond the
-  // limit in both directions (clamped at +-0.5 A); a NaN (0, the controller reports it).
+  // (sent, applied on the three sub-steps): one sub-sample; two (the last repeated); three; beyond
+  // the limit in both directions (clamped at +-0.5 A); a NaN (0, the controller reports it).
   const std::vector<std::pair<ControlOutput, std::array<double, 3>>> cases = {
       {sub_samples({0.3}), {0.3, 0.3, 0.3}},
       {sub_samples({0.2, -0.1}), {0.2, -0.1, -0.1}},
@@ -85,7 +88,8 @@ TEST(PlantEmulator, FewerSubSamplesThanThePlantTakesRepeatTheLastOneAndSaturate)
     EXPECT_NEAR(s.applied_u, (applied[0] + applied[1] + applied[2]) / 3.0, 1e-15) << "case " << i;
     EXPECT_FALSE(s.control_missed);
   }
-  // A miss bridged by a one-sub-sample prediction: the prediction is repeated over the three sub-steps too.
+  // A miss bridged by a one-sub-sample prediction: the prediction is repeated over the three
+  // sub-steps too.
   ControlOutput with_ahead = sub_samples({0.1, 0.2});
   with_ahead.n_u = 2;
   with_ahead.n_ahead = 1;
@@ -100,14 +104,17 @@ TEST(PlantEmulator, FewerSubSamplesThanThePlantTakesRepeatTheLastOneAndSaturate)
   EXPECT_NEAR(s.applied_u, (-0.3 + 0.25 + 0.25) / 3.0, 1e-15);
 }
 
-// The force disturbance reaches the model: with no control, the head moves as the exact ZOH of the input
-// disturbance the emulator reports (one sub-step per sample, so the reported mean is the applied value).
+// The force disturbance reaches the model: with no control, the head moves as the exact ZOH of the
+// input disturbance the emulator reports (one sub-step per sample, so the reported mean is the
+// applied value).
 TEST(PlantEmulator, TheInputDisturbanceDrivesTheModel) {
-  const Config c = Config::parse("{model: double_integrator, sample_time_s: 3.7879e-5, kv: 951.2, ky: 3.937e6}",
-                                 "one_substep.yaml");
+  const Config c =
+      Config::parse("{model: double_integrator, sample_time_s: 3.7879e-5, kv: 951.2, ky: 3.937e6}",
+                    "one_substep.yaml");
   auto model = make_plant_model(c);
   const PlantInfo info = model->info();
-  const Config d = Config::parse("disturbances: { force_noise_sigma: 1.0e-3 }", "d.yaml").at("disturbances");
+  const Config d =
+      Config::parse("disturbances: { force_noise_sigma: 1.0e-3 }", "d.yaml").at("disturbances");
   PlantEmulator e(std::move(model), make_disturbances(d, info, 5));
   e.start(500.0);
   const ControlOutput zero = sub_samples({0.0});

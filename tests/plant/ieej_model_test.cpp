@@ -1,5 +1,5 @@
-// The IEEJ benchmark plant: sampled-data frequency response against independent closed forms, DC gain,
-// resonance peaks, the variation cases, rest states and bad input.
+// The IEEJ benchmark plant: sampled-data frequency response against independent closed forms, DC
+// gain, resonance peaks, the variation cases, rest states and bad input.
 #include "plant/ieej_model.hpp"
 
 #include <gtest/gtest.h>
@@ -31,12 +31,15 @@ cd mode_continuous(const IeejParams& p, const IeejMode& m, double w) {
   return kp * m.gain / (s * s + 2.0 * m.damping * wn * s + wn * wn);
 }
 
-// Exact step-invariant (ZOH) transform of one mode with an input delay 0 < d < Tu, by the closed form:
-// y_k = h(k Tu - d), h the step response, so with eps = Tu - d, x = 1/z,
+// Exact step-invariant (ZOH) transform of one mode with an input delay 0 < d < Tu, by the closed
+// form: y_k = h(k Tu - d), h the step response, so with eps = Tu - d, x = 1/z,
 //   G(z) = (1 - x) x sum_{j>=0} h(j Tu + eps) x^j;
-// flexible mode: h(t) = c + r e^{pt} + conj(r) e^{conj(p) t}, c = Kp k / w^2, r = Kp k / (p (p - conj p)),
-//   sum_j h(j Tu + eps) x^j = c / (1 - x) + r e^{p eps} / (1 - e^{p Tu} x) + (same with conj p, conj r);
-// rigid body: h(t) = Kp k t^2 / 2, sum_j (j Tu + eps)^2 x^j = Tu^2 x (1 + x)/(1 - x)^3 + 2 Tu eps x/(1 - x)^2
+// flexible mode: h(t) = c + r e^{pt} + conj(r) e^{conj(p) t}, c = Kp k / w^2, r = Kp k / (p (p -
+// conj p)),
+//   sum_j h(j Tu + eps) x^j = c / (1 - x) + r e^{p eps} / (1 - e^{p Tu} x) + (same with conj p,
+//   conj r);
+// rigid body: h(t) = Kp k t^2 / 2, sum_j (j Tu + eps)^2 x^j = Tu^2 x (1 + x)/(1 - x)^3 + 2 Tu eps
+// x/(1 - x)^2
 //   + eps^2 / (1 - x).
 cd mode_sampled(const IeejParams& p, const IeejMode& m, double w, double tu, double d) {
   const double kp = p.acceleration_constant();
@@ -46,8 +49,8 @@ cd mode_sampled(const IeejParams& p, const IeejMode& m, double w, double tu, dou
   if (m.frequency_hz == 0.0) {
     const cd one = 1.0;
     sum = kp * m.gain / 2.0 *
-          (tu * tu * x * (one + x) / std::pow(one - x, 3) + 2.0 * tu * eps * x / std::pow(one - x, 2) +
-           eps * eps / (one - x));
+          (tu * tu * x * (one + x) / std::pow(one - x, 3) +
+           2.0 * tu * eps * x / std::pow(one - x, 2) + eps * eps / (one - x));
   } else {
     const double wn = 2.0 * kPi * m.frequency_hz;
     const cd pole(-m.damping * wn, wn * std::sqrt(1.0 - m.damping * m.damping));
@@ -65,13 +68,15 @@ std::vector<double> test_frequencies_hz(double nyquist_hz, const IeejParams& p) 
   std::vector<double> f;
   for (int i = 0; i < 25; ++i) f.push_back(20.0 * std::pow(0.98 * nyquist_hz / 20.0, i / 24.0));
   for (const IeejMode& m : p.modes)
-    if (m.frequency_hz > 0.0 && m.frequency_hz < nyquist_hz) f.push_back(m.frequency_hz);  // on the resonances
+    if (m.frequency_hz > 0.0 && m.frequency_hz < nyquist_hz)
+      f.push_back(m.frequency_hz);  // on the resonances
   return f;
 }
 
-// The discrete model (ZOH at Tu = Ts/2 with the 10 us delay folded into the state, computed by the matrix
-// exponential) against the closed-form step-invariant transform of each mode. Tolerance: 1e-9 of the sum of
-// the modes' magnitudes (the scale of the sum; the total can nearly cancel between resonances).
+// The discrete model (ZOH at Tu = Ts/2 with the 10 us delay folded into the state, computed by the
+// matrix exponential) against the closed-form step-invariant transform of each mode. Tolerance:
+// 1e-9 of the sum of the modes' magnitudes (the scale of the sum; the total can nearly cancel
+// between resonances).
 void expect_sampled_response_exact(const IeejParams& p) {
   const LinearPlantModel model(ieej_spec(p));
   const DiscreteStateSpace d = model.linear_model();
@@ -92,11 +97,14 @@ void expect_sampled_response_exact(const IeejParams& p) {
       scale += std::abs(g);
     }
     const cd got = freqresp(d, w);
-    EXPECT_LT(std::abs(got - exact), 1e-9 * scale) << "f = " << f << " Hz, got " << got << ", exact " << exact;
+    EXPECT_LT(std::abs(got - exact), 1e-9 * scale)
+        << "f = " << f << " Hz, got " << got << ", exact " << exact;
   }
 }
 
-TEST(IeejModel, SampledResponseEqualsClosedFormStepInvariantTransform) { expect_sampled_response_exact(nominal()); }
+TEST(IeejModel, SampledResponseEqualsClosedFormStepInvariantTransform) {
+  expect_sampled_response_exact(nominal());
+}
 
 TEST(IeejModel, SampledResponseExactOnExtremeVariationCaseAndSeekModel) {
   expect_sampled_response_exact(apply_ieej_variation(nominal(), 30));
@@ -106,10 +114,12 @@ TEST(IeejModel, SampledResponseExactOnExtremeVariationCaseAndSeekModel) {
 }
 
 // The same discrete response as "continuous x ZOH x delay" summed over the aliases (Poisson sum):
-//   G(e^{jw Tu}) = sum_k P(j w_k) e^{-j w_k Td} (1 - e^{-j w_k Tu}) / (j w_k Tu),  w_k = w + k 2 pi / Tu.
-// The k = 0 term is the continuous response x ZOH x delay; the aliases matter near Nyquist. The sum is cut
-// at |k| <= K; the tail is bounded with |P(jw)| <= 2 Kp sum|k_i| / w^2 (w > 1.42 max w_i) and
-// |1 - e^{-jwTu}| <= 2: tail <= 2 sum_{|k|>K} 8 Kp sum|k_i| / (Tu w_s^3 (|k| - 1)^3) <= 8 Kp sum|k_i| / (Tu w_s^3 (K-1)^2).
+//   G(e^{jw Tu}) = sum_k P(j w_k) e^{-j w_k Td} (1 - e^{-j w_k Tu}) / (j w_k Tu),  w_k = w + k 2 pi
+//   / Tu.
+// The k = 0 term is the continuous response x ZOH x delay; the aliases matter near Nyquist. The sum
+// is cut at |k| <= K; the tail is bounded with |P(jw)| <= 2 Kp sum|k_i| / w^2 (w > 1.42 max w_i)
+// and |1 - e^{-jwTu}| <= 2: tail <= 2 sum_{|k|>K} 8 Kp sum|k_i| / (Tu w_s^3 (|k| - 1)^3) <= 8 Kp
+// sum|k_i| / (Tu w_s^3 (K-1)^2).
 TEST(IeejModel, SampledResponseEqualsAliasedContinuousTimesZohTimesDelay) {
   const IeejParams p = nominal();
   const LinearPlantModel model(ieej_spec(p));
@@ -118,7 +128,8 @@ TEST(IeejModel, SampledResponseEqualsAliasedContinuousTimesZohTimesDelay) {
   const int K = 3000;
   double sum_abs_k = 0.0;
   for (const IeejMode& m : p.modes) sum_abs_k += std::abs(m.gain);
-  const double tail = 8.0 * p.acceleration_constant() * sum_abs_k / (tu * ws * ws * ws * (K - 1.0) * (K - 1.0));
+  const double tail =
+      8.0 * p.acceleration_constant() * sum_abs_k / (tu * ws * ws * ws * (K - 1.0) * (K - 1.0));
   const auto freqs = test_frequencies_hz(0.5 / tu, p);
   for (double f : freqs) {
     const double w = 2.0 * kPi * f;
@@ -128,13 +139,14 @@ TEST(IeejModel, SampledResponseEqualsAliasedContinuousTimesZohTimesDelay) {
       const double wk = w + k * ws;
       cd pk = 0.0;
       for (const IeejMode& m : p.modes) pk += mode_continuous(p, m, wk);
-      const cd term = pk * std::exp(cd(0.0, -wk * p.input_delay_s)) * (1.0 - std::exp(cd(0.0, -wk * tu))) /
-                      cd(0.0, wk * tu);
+      const cd term = pk * std::exp(cd(0.0, -wk * p.input_delay_s)) *
+                      (1.0 - std::exp(cd(0.0, -wk * tu))) / cd(0.0, wk * tu);
       sum += term;
       if (k == 0) scale = std::abs(term);
     }
     const cd got = freqresp(d, w);
-    EXPECT_LT(std::abs(got - sum), tail + 1e-9 * std::max(scale, std::abs(sum))) << "f = " << f << " Hz";
+    EXPECT_LT(std::abs(got - sum), tail + 1e-9 * std::max(scale, std::abs(sum)))
+        << "f = " << f << " Hz";
   }
 }
 
@@ -143,25 +155,30 @@ TEST(IeejModel, DcGainMatchesModalSum) {
   for (int c : {0, 7, 30}) {
     const IeejParams p = apply_ieej_variation(nominal(), c);
     double dc = 0.0;
-    for (const IeejMode& m : p.modes) dc += p.acceleration_constant() * m.gain / std::pow(2.0 * kPi * m.frequency_hz, 2);
+    for (const IeejMode& m : p.modes)
+      dc += p.acceleration_constant() * m.gain / std::pow(2.0 * kPi * m.frequency_hz, 2);
     const LinearPlantSpec spec = ieej_spec(p);
     EXPECT_NEAR(std::real(freqresp(spec.continuous, 0.0)), dc, 1e-12 * dc) << "case " << c;
     const DiscreteStateSpace d = LinearPlantModel(spec).linear_model();
-    const Eigen::MatrixXd I_A = Eigen::MatrixXd::Identity(d.order(), d.order()) - Eigen::MatrixXd(d.A);
+    const Eigen::MatrixXd I_A =
+        Eigen::MatrixXd::Identity(d.order(), d.order()) - Eigen::MatrixXd(d.A);
     const double ddc = Eigen::RowVectorXd(d.C).dot(I_A.fullPivLu().solve(Eigen::VectorXd(d.B)));
     EXPECT_NEAR(ddc, dc, 1e-7 * dc) << "case " << c;
   }
-  // Nominal: Kp = 0.9512 / 1e-3 / 2.54e-7 = 3.7449e9 track/(s^2 A); mode 1 alone gives Kp / (2 pi 90)^2.
+  // Nominal: Kp = 0.9512 / 1e-3 / 2.54e-7 = 3.7449e9 track/(s^2 A); mode 1 alone gives Kp / (2 pi
+  // 90)^2.
   EXPECT_NEAR(nominal().acceleration_constant(), 0.9512 / 1e-3 / 2.54e-7, 1e-6);
 }
 
-// Each flexible mode's resonance: at w_i its own term is Kp |k_i| / (2 zeta_i w_i^2) in magnitude; the other
-// modes can change |P(j w_i)| by at most the sum of their magnitudes there (triangle inequality). The local
-// maximum of |P| within +-3 % lies within 0.5 % of the damped peak w_i sqrt(1 - 2 zeta_i^2).
+// Each flexible mode's resonance: at w_i its own term is Kp |k_i| / (2 zeta_i w_i^2) in magnitude;
+// the other modes can change |P(j w_i)| by at most the sum of their magnitudes there (triangle
+// inequality). The local maximum of |P| within +-3 % lies within 0.5 % of the damped peak w_i
+// sqrt(1 - 2 zeta_i^2).
 TEST(IeejModel, ResonancePeaksAtEachModeWithExpectedHeight) {
   const IeejParams p = nominal();
   const ContinuousStateSpace cs = ieej_spec(p).continuous;
-  for (int i : {1, 2, 3, 4, 6}) {  // 4.1, 8.2, 12.3, 16.4 and 5 kHz (the 3 kHz mode is not dominant)
+  for (int i :
+       {1, 2, 3, 4, 6}) {  // 4.1, 8.2, 12.3, 16.4 and 5 kHz (the 3 kHz mode is not dominant)
     const IeejMode& m = p.modes[i];
     const double wn = 2.0 * kPi * m.frequency_hz;
     const double own = p.acceleration_constant() * std::abs(m.gain) / (2.0 * m.damping * wn * wn);
@@ -186,7 +203,8 @@ TEST(IeejModel, VariationCasesFollowTheDocumentedOrder) {
   const IeejParams n = nominal();
   // Case 1: nominal.
   const IeejParams c1 = apply_ieej_variation(n, 1);
-  for (size_t i = 0; i < n.modes.size(); ++i) EXPECT_EQ(c1.modes[i].frequency_hz, n.modes[i].frequency_hz);
+  for (size_t i = 0; i < n.modes.size(); ++i)
+    EXPECT_EQ(c1.modes[i].frequency_hz, n.modes[i].frequency_hz);
   EXPECT_EQ(c1.loop_gain, 1.0);
   // Case 2, 3: loop gain 1.1, 0.9. Case 4: modes 6, 7 gains flipped.
   EXPECT_DOUBLE_EQ(apply_ieej_variation(n, 2).loop_gain, 1.1);
@@ -198,23 +216,30 @@ TEST(IeejModel, VariationCasesFollowTheDocumentedOrder) {
   // Case 7: first frequency set +15, +15, +10, +10, +5, +5 % on modes 2..7; mode 1 unchanged.
   const IeejParams c7 = apply_ieej_variation(n, 7);
   const double up[6] = {1.15, 1.15, 1.10, 1.10, 1.05, 1.05};
-  for (int i = 1; i < 7; ++i) EXPECT_NEAR(c7.modes[i].frequency_hz, n.modes[i].frequency_hz * up[i - 1], 1e-9);
+  for (int i = 1; i < 7; ++i)
+    EXPECT_NEAR(c7.modes[i].frequency_hz, n.modes[i].frequency_hz * up[i - 1], 1e-9);
   EXPECT_EQ(c7.modes[0].frequency_hz, 90.0);
   // Case 30: last frequency set (-15, +15, +10, -10, -5, -5 %), gains flipped, loop gain 0.9.
   const IeejParams c30 = apply_ieej_variation(n, 30);
   const double last[6] = {0.85, 1.15, 1.10, 0.90, 0.95, 0.95};
-  for (int i = 1; i < 7; ++i) EXPECT_NEAR(c30.modes[i].frequency_hz, n.modes[i].frequency_hz * last[i - 1], 1e-9);
+  for (int i = 1; i < 7; ++i)
+    EXPECT_NEAR(c30.modes[i].frequency_hz, n.modes[i].frequency_hz * last[i - 1], 1e-9);
   EXPECT_EQ(c30.modes[6].gain, -0.03);
   EXPECT_DOUBLE_EQ(c30.loop_gain, 0.9);
-  EXPECT_EQ(ieej_variation_label(30), "case 30: freq -15/+15/+10/-10/-5/-5 %, k6,k7 flipped, loop gain 0.9");
+  EXPECT_EQ(ieej_variation_label(30),
+            "case 30: freq -15/+15/+10/-10/-5/-5 %, k6,k7 flipped, loop gain 0.9");
   EXPECT_THROW(apply_ieej_variation(n, 31), std::invalid_argument);
   // The YAML key gives the same plant as the function.
   const Config c = Config::parse(
-      "model: ieej_v1\nsample_time_s: 3.787878787878788e-05\nforce_constant_n_per_a: 0.9512\nmass_kg: 1.0e-3\n"
+      "model: ieej_v1\nsample_time_s: 3.787878787878788e-05\nforce_constant_n_per_a: "
+      "0.9512\nmass_kg: 1.0e-3\n"
       "track_pitch_m: 2.54e-7\ninput_delay_s: 1.0e-5\nvariation_case: 30\nmodes:\n"
-      "  - {frequency_hz: 90, damping: 0.5, gain: 1}\n  - {frequency_hz: 4100, damping: 0.02, gain: -1}\n"
-      "  - {frequency_hz: 8200, damping: 0.02, gain: 1}\n  - {frequency_hz: 12300, damping: 0.02, gain: -1}\n"
-      "  - {frequency_hz: 16400, damping: 0.02, gain: 1}\n  - {frequency_hz: 3000, damping: 0.005, gain: 0.01}\n"
+      "  - {frequency_hz: 90, damping: 0.5, gain: 1}\n  - {frequency_hz: 4100, damping: 0.02, "
+      "gain: -1}\n"
+      "  - {frequency_hz: 8200, damping: 0.02, gain: 1}\n  - {frequency_hz: 12300, damping: 0.02, "
+      "gain: -1}\n"
+      "  - {frequency_hz: 16400, damping: 0.02, gain: 1}\n  - {frequency_hz: 3000, damping: 0.005, "
+      "gain: 0.01}\n"
       "  - {frequency_hz: 5000, damping: 0.001, gain: 0.03}\n",
       "inline.yaml");
   const IeejParams y30 = load_ieej_v1(c);
@@ -225,17 +250,20 @@ TEST(IeejModel, VariationCasesFollowTheDocumentedOrder) {
   EXPECT_EQ(y30.acceleration_constant(), c30.acceleration_constant());
 }
 
-// Track-following model: at rest at p means the modes' equilibrium under the holding current u0 = p / P(0).
-// Held at u0 the head stays at p; the only transient is the delay register starting at 0 (the first Td of
-// current missing, LinearPlantModel::reset clears it): a velocity deficit Kp u0 Td ~ w1^2 p Td on the
-// 90 Hz mode, i.e. an excursion below w1 Td p (5.7e-3 p; its damping makes it ~3e-3 p), dying out.
-// The benchmark's numbering, both ways: model m = 1..10 is row m of hdd_plantparam_v1.m's pert_idx
-// (typed here from the file: frequency-set row, gain-set row), loop gain 1 + DeltaKp with DeltaKp = 0, +10 %,
-// -10 % (evperf.m runs loop gains outer, models inner). Our case c = ieej_case_number(m, g) must be that plant:
-// mode frequencies MechFn0 (1 + DeltaFn(row)), gains MechGain0 (1 + DeltaGain(row)), Kp (1 + DeltaKp).
+// Track-following model: at rest at p means the modes' equilibrium under the holding current u0 = p
+// / P(0). Held at u0 the head stays at p; the only transient is the delay register starting at 0
+// (the first Td of current missing, LinearPlantModel::reset clears it): a velocity deficit Kp u0 Td
+// ~ w1^2 p Td on the 90 Hz mode, i.e. an excursion below w1 Td p (5.7e-3 p; its damping makes it
+// ~3e-3 p), dying out. The benchmark's numbering, both ways: model m = 1..10 is row m of
+// hdd_plantparam_v1.m's pert_idx (typed here from the file: frequency-set row, gain-set row), loop
+// gain 1 + DeltaKp with DeltaKp = 0, +10 %, -10 % (evperf.m runs loop gains outer, models inner).
+// Our case c = ieej_case_number(m, g) must be that plant: mode frequencies MechFn0 (1 +
+// DeltaFn(row)), gains MechGain0 (1 + DeltaGain(row)), Kp (1 + DeltaKp).
 TEST(IeejModel, BenchmarkModelAndLoopGainMapToOurCasesBothWays) {
-  const int pert_idx[10][2] = {{1, 1}, {1, 2}, {2, 1}, {2, 2}, {3, 1}, {3, 2}, {4, 1}, {4, 2}, {5, 1}, {5, 2}};
-  const double fn0[7] = {90, 4100, 8200, 12300, 16400, 3000, 5000}, gain0[7] = {1.0, -1.0, 1.0, -1.0, 1.0, 0.01, 0.03};
+  const int pert_idx[10][2] = {{1, 1}, {1, 2}, {2, 1}, {2, 2}, {3, 1},
+                               {3, 2}, {4, 1}, {4, 2}, {5, 1}, {5, 2}};
+  const double fn0[7] = {90, 4100, 8200, 12300, 16400, 3000, 5000},
+               gain0[7] = {1.0, -1.0, 1.0, -1.0, 1.0, 0.01, 0.03};
   const double delta_fn[5][7] = {{0, 0, 0, 0, 0, 0, 0},
                                  {0, 15, 15, 10, 10, 5, 5},
                                  {0, -15, -15, -10, -10, -5, -5},
@@ -256,9 +284,11 @@ TEST(IeejModel, BenchmarkModelAndLoopGainMapToOurCasesBothWays) {
       EXPECT_EQ(back.loop_gain_index, g);
       const IeejParams p = apply_ieej_variation(nom, c);
       for (int i = 0; i < 7; ++i) {
-        EXPECT_NEAR(p.modes[i].frequency_hz, fn0[i] * (1 + delta_fn[pert_idx[m - 1][0] - 1][i] / 100.0), 1e-9)
+        EXPECT_NEAR(p.modes[i].frequency_hz,
+                    fn0[i] * (1 + delta_fn[pert_idx[m - 1][0] - 1][i] / 100.0), 1e-9)
             << "model " << m << " mode " << i + 1;
-        EXPECT_DOUBLE_EQ(p.modes[i].gain, gain0[i] * (1 + delta_gain[pert_idx[m - 1][1] - 1][i] / 100.0))
+        EXPECT_DOUBLE_EQ(p.modes[i].gain,
+                         gain0[i] * (1 + delta_gain[pert_idx[m - 1][1] - 1][i] / 100.0))
             << "model " << m << " mode " << i + 1;
       }
       EXPECT_NEAR(p.acceleration_constant(), nom.acceleration_constant() * (1 + delta_kp[g]), 1e-6);
@@ -272,8 +302,9 @@ TEST(IeejModel, BenchmarkModelAndLoopGainMapToOurCasesBothWays) {
   EXPECT_THROW(ieej_benchmark_case(0), std::invalid_argument);
 }
 
-// Ver.2 (config/plants/ieej_v2.yaml, hdd_plantparam_v2.m): its 18 models x 3 loop gains, typed here from
-// the file (pert_idx, DeltaFn, DeltaZeta, DeltaGain, MechFn0, MechZeta0, MechGain0, Kf = 1.0), both ways.
+// Ver.2 (config/plants/ieej_v2.yaml, hdd_plantparam_v2.m): its 18 models x 3 loop gains, typed here
+// from the file (pert_idx, DeltaFn, DeltaZeta, DeltaGain, MechFn0, MechZeta0, MechGain0, Kf = 1.0),
+// both ways.
 TEST(IeejModel, Version2ModelsAndLoopGainsAreTheBenchmarksBothWays) {
   const int pert_idx[18][3] = {{1, 1, 1}, {1, 1, 2}, {1, 2, 1}, {1, 2, 2}, {1, 3, 1}, {1, 3, 2},
                                {2, 1, 1}, {2, 1, 2}, {2, 2, 1}, {2, 2, 2}, {2, 3, 1}, {2, 3, 2},
@@ -281,13 +312,17 @@ TEST(IeejModel, Version2ModelsAndLoopGainsAreTheBenchmarksBothWays) {
   const double fn0[7] = {90, 3000, 4100, 5000, 7000, 12300, 16400};
   const double zeta0[7] = {0.5, 0.01, 0.03, 0.01, 0.01, 0.005, 0.005};
   const double gain0[7] = {1.0, -0.01, -1.0, 0.3, -1.0, 1.0, -1.0};
-  const double delta_fn[3][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, 1, 2.5, 0.5, 0.5, 0.5, 0.5}, {0, -2, -5, -2, -2, -2, -2}};
-  const double delta_zeta[3][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, -50, -50, -50}, {0, 0, 0, 0, 100, 100, 100}};
+  const double delta_fn[3][7] = {
+      {0, 0, 0, 0, 0, 0, 0}, {0, 1, 2.5, 0.5, 0.5, 0.5, 0.5}, {0, -2, -5, -2, -2, -2, -2}};
+  const double delta_zeta[3][7] = {
+      {0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, -50, -50, -50}, {0, 0, 0, 0, 100, 100, 100}};
   const double delta_gain[2][7] = {{0, 0, 0, 0, 0, 0, 0}, {0, -200, 20, -200, 0, 0, 0}};
   const double delta_kp[3] = {0.0, 0.10, -0.10};
-  const IeejParams nom = load_ieej_v1(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v2.yaml"));
+  const IeejParams nom =
+      load_ieej_v1(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v2.yaml"));
   EXPECT_EQ(nom.benchmark_version, 2);
-  EXPECT_NEAR(nom.acceleration_constant(), 1.0 / 1e-3 / 2.54e-7, 1e-3);  // Kp = Kf / m / Tp with Kf = 1.0
+  EXPECT_NEAR(nom.acceleration_constant(), 1.0 / 1e-3 / 2.54e-7,
+              1e-3);  // Kp = Kf / m / Tp with Kf = 1.0
   EXPECT_EQ(ieej_variation_count(2), 54);
   std::vector<int> seen(55, 0);
   for (int m = 1; m <= 18; ++m)
@@ -301,9 +336,12 @@ TEST(IeejModel, Version2ModelsAndLoopGainsAreTheBenchmarksBothWays) {
       const IeejParams p = apply_ieej_variation(nom, c);
       const int* row = pert_idx[m - 1];
       for (int i = 0; i < 7; ++i) {
-        EXPECT_NEAR(p.modes[i].frequency_hz, fn0[i] * (1 + delta_fn[row[0] - 1][i] / 100.0), 1e-9) << m << " " << i;
-        EXPECT_NEAR(p.modes[i].damping, zeta0[i] * (1 + delta_zeta[row[1] - 1][i] / 100.0), 1e-15) << m << " " << i;
-        EXPECT_NEAR(p.modes[i].gain, gain0[i] * (1 + delta_gain[row[2] - 1][i] / 100.0), 1e-15) << m << " " << i;
+        EXPECT_NEAR(p.modes[i].frequency_hz, fn0[i] * (1 + delta_fn[row[0] - 1][i] / 100.0), 1e-9)
+            << m << " " << i;
+        EXPECT_NEAR(p.modes[i].damping, zeta0[i] * (1 + delta_zeta[row[1] - 1][i] / 100.0), 1e-15)
+            << m << " " << i;
+        EXPECT_NEAR(p.modes[i].gain, gain0[i] * (1 + delta_gain[row[2] - 1][i] / 100.0), 1e-15)
+            << m << " " << i;
       }
       EXPECT_NEAR(p.acceleration_constant(), nom.acceleration_constant() * (1 + delta_kp[g]), 1e-3);
     }
@@ -318,7 +356,8 @@ TEST(IeejModel, RestsAtPositionUnderHoldingCurrent) {
   ASSERT_EQ(model->info().control_substeps, 2);
   const double p = 100.0;
   const DiscreteStateSpace d = model->linear_model();
-  const Eigen::MatrixXd I_A = Eigen::MatrixXd::Identity(d.order(), d.order()) - Eigen::MatrixXd(d.A);
+  const Eigen::MatrixXd I_A =
+      Eigen::MatrixXd::Identity(d.order(), d.order()) - Eigen::MatrixXd(d.A);
   const double dc = Eigen::RowVectorXd(d.C).dot(I_A.fullPivLu().solve(Eigen::VectorXd(d.B)));
   const double u0 = p / dc;
   model->reset(p);
@@ -356,8 +395,8 @@ TEST(IeejModel, SeekModeIsARigidBody) {
   const int n = 2000;
   for (int k = 0; k < n; ++k) model->advance(u, zero, 2);
   const double t = n * p.sample_time_s - p.input_delay_s;  // current on for t seconds
-  // Rigid part exact: Kp u t^2 / 2 and Kp u t. A flexible mode's step response stays within twice its DC
-  // value Kp |k| u / w^2 (position) and within Kp |k| u / w (velocity) for these dampings.
+  // Rigid part exact: Kp u t^2 / 2 and Kp u t. A flexible mode's step response stays within twice
+  // its DC value Kp |k| u / w^2 (position) and within Kp |k| u / w (velocity) for these dampings.
   double pos_bound = 0.0, vel_bound = 0.0;
   for (int i = 1; i < 7; ++i) {
     const double w = 2 * kPi * p.modes[i].frequency_hz;
@@ -371,7 +410,8 @@ TEST(IeejModel, SeekModeIsARigidBody) {
 
 TEST(IeejModel, BadInputNamesFileAndKey) {
   const std::string head =
-      "model: ieej_v1\nsample_time_s: 3.787878787878788e-05\nforce_constant_n_per_a: 0.9512\nmass_kg: 1.0e-3\n"
+      "model: ieej_v1\nsample_time_s: 3.787878787878788e-05\nforce_constant_n_per_a: "
+      "0.9512\nmass_kg: 1.0e-3\n"
       "track_pitch_m: 2.54e-7\ninput_delay_s: 1.0e-5\n";
   auto message = [](const std::string& text) {
     try {
@@ -382,19 +422,25 @@ TEST(IeejModel, BadInputNamesFileAndKey) {
     return std::string("no error");
   };
   const std::string modes = "modes:\n  - {frequency_hz: 90, damping: 0.5, gain: 1}\n";
-  EXPECT_NE(message(head + "modes:\n  - {frequency_hz: 90, damping: -0.5, gain: 1}\n").find("bad.yaml:8: modes[0].damping: expected"),
+  EXPECT_NE(message(head + "modes:\n  - {frequency_hz: 90, damping: -0.5, gain: 1}\n")
+                .find("bad.yaml:8: modes[0].damping: expected"),
             std::string::npos);
-  EXPECT_NE(message(head + modes + "variation_case: 31\n").find("bad.yaml:9: variation_case: expected"), std::string::npos);
-  EXPECT_NE(message(head + modes + "variation_case: 3\n").find("variation_case: expected 0 unless"), std::string::npos);
+  EXPECT_NE(
+      message(head + modes + "variation_case: 31\n").find("bad.yaml:9: variation_case: expected"),
+      std::string::npos);
+  EXPECT_NE(message(head + modes + "variation_case: 3\n").find("variation_case: expected 0 unless"),
+            std::string::npos);
   EXPECT_NE(message(head + modes + "modez: 1\n").find("modez"), std::string::npos);
-  EXPECT_NE(message(head + modes + "spindle_rpm: 5400\nservo_sectors: 220\n").find("sample_time_s: expected 60 / (spindle_rpm"),
+  EXPECT_NE(message(head + modes + "spindle_rpm: 5400\nservo_sectors: 220\n")
+                .find("sample_time_s: expected 60 / (spindle_rpm"),
             std::string::npos);
 }
 
 // config/plants/double_integrator.yaml is the FSSMC paper's eq. (1)-(2): A = [[1, T], [0, 1]],
 // B = [T^2 ky kv / 2, T ky kv] with kv = 951.2, ky = 3.937e6, T = 3.7879e-5 s.
 TEST(DoubleIntegratorYaml, GivesTheFssmcPapersEquation2) {
-  auto model = make_plant_model(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"));
+  auto model = make_plant_model(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"));
   const DiscreteStateSpace d = model->linear_model();
   const double T = 3.7879e-5, K = 951.2 * 3.937e6;
   ASSERT_EQ(d.order(), 2);

@@ -1,7 +1,8 @@
-// Drive safety in the plant (plant/safety.hpp): the watchdog that latches RETRACT, the retract's back-EMF
-// velocity loop to the ramp, the crash stops, and the plant YAML keys. The plant is a double integrator
-// y'' = K u without disturbances (K = kv ky), so every expectation is an exact recurrence computed here
-// independently: position p_{k+1} = p_k + v_k T + K u T^2 / 2, velocity v_{k+1} = v_k + K u T.
+// Drive safety in the plant (plant/safety.hpp): the watchdog that latches RETRACT, the retract's
+// back-EMF velocity loop to the ramp, the crash stops, and the plant YAML keys. The plant is a
+// double integrator y'' = K u without disturbances (K = kv ky), so every expectation is an exact
+// recurrence computed here independently: position p_{k+1} = p_k + v_k T + K u T^2 / 2, velocity
+// v_{k+1} = v_k + K u T.
 #include <gtest/gtest.h>
 
 #include <limits>
@@ -20,10 +21,12 @@ namespace {
 
 constexpr double kT = 2.0e-4, kK = 951.2 * 3.937e6;  // [s], [track/s^2 per A]
 const std::string kPlant =
-    "{model: double_integrator, sample_time_s: 2.0e-4, kv: 951.2, ky: 3.937e6, input_limit: 0.5, last_track: 100000";
+    "{model: double_integrator, sample_time_s: 2.0e-4, kv: 951.2, ky: 3.937e6, input_limit: 0.5, "
+    "last_track: 100000";
 
 PlantEmulator make(const std::string& safety_keys) {
-  const Config c = Config::parse(kPlant + (safety_keys.empty() ? "" : ", " + safety_keys) + "}", "safety_plant.yaml");
+  const Config c = Config::parse(kPlant + (safety_keys.empty() ? "" : ", " + safety_keys) + "}",
+                                 "safety_plant.yaml");
   auto model = make_plant_model(c);
   const PlantInfo info = model->info();
   const SafetyConfig safety = read_safety_config(c, info);
@@ -63,8 +66,9 @@ TEST(SafetyConfig, BadKeysNameTheFileTheKeyAndTheExpectation) {
     }
     return "";
   };
-  for (const std::string keys : {"watchdog_timeout_s: -1", "park_position: 500", "inner_crash_stop: 10",
-                                  "crash_stop_restitution: 1.5", "retract_input_limit: 0.9", "retract_velocity: 0"}) {
+  for (const std::string keys :
+       {"watchdog_timeout_s: -1", "park_position: 500", "inner_crash_stop: 10",
+        "crash_stop_restitution: 1.5", "retract_input_limit: 0.9", "retract_velocity: 0"}) {
     const std::string e = error_of(keys);
     const std::string key = keys.substr(0, keys.find(':'));
     EXPECT_NE(e.find("safety_plant.yaml"), std::string::npos) << keys << ": " << e;
@@ -72,7 +76,9 @@ TEST(SafetyConfig, BadKeysNameTheFileTheKeyAndTheExpectation) {
     EXPECT_NE(e.find("expected"), std::string::npos) << keys << ": " << e;
   }
   // A misspelt safety key is refused by the model builder like any other.
-  EXPECT_THROW(make_plant_model(Config::parse(kPlant + ", watchdog_timout_s: 1e-3}", "safety_plant.yaml")), ConfigError);
+  EXPECT_THROW(
+      make_plant_model(Config::parse(kPlant + ", watchdog_timout_s: 1e-3}", "safety_plant.yaml")),
+      ConfigError);
 }
 
 TEST(Watchdog, LatchesRetractAfterTheConfiguredHeldPeriodsPastTheControlAheadHorizon) {
@@ -121,11 +127,12 @@ TEST(Watchdog, IgnoresControlsUntilAnExplicitReset) {
   ASSERT_TRUE(node.retracting());
   EXPECT_EQ(node.safety().latched_seq, 15);
   EXPECT_EQ(node.on_control(control(15, 0.2)), ControlVerdict::retracting);
-  // Malformed and misordered controls keep their own causes while latched (servo stress --fault counts
-  // them one for one whether or not a stall latched a retract meanwhile).
+  // Malformed and misordered controls keep their own causes while latched (servo stress --fault
+  // counts them one for one whether or not a stall latched a retract meanwhile).
   EXPECT_EQ(node.on_control(control(15, 0.2)), ControlVerdict::duplicate);
   EXPECT_EQ(node.on_control(control(14, 0.2)), ControlVerdict::out_of_order);
-  EXPECT_EQ(node.on_control(control(15, std::numeric_limits<double>::quiet_NaN())), ControlVerdict::not_finite);
+  EXPECT_EQ(node.on_control(control(15, std::numeric_limits<double>::quiet_NaN())),
+            ControlVerdict::not_finite);
   node.on_tick(16);
   EXPECT_TRUE(node.retracting());
   EXPECT_EQ(node.safety().ignored_controls, 1);
@@ -152,11 +159,13 @@ TEST(Watchdog, NeverFiresWhileEveryControlArrives) {
 
 TEST(Retract, BackEmfVelocityLoopDrivesTheHeadToTheRampWithinTheCurrentLimitAndParks) {
   PlantEmulator emulator = make("crash_stop_restitution: 0.5");
-  EXPECT_NEAR(emulator.retract_gain(), 2.0 / (4.0 * kK * kT), 1e-9 * emulator.retract_gain());  // K_r = 1 / (2 K T)
+  EXPECT_NEAR(emulator.retract_gain(), 2.0 / (4.0 * kK * kT),
+              1e-9 * emulator.retract_gain());  // K_r = 1 / (2 K T)
   EXPECT_DOUBLE_EQ(emulator.retract_input_limit(), 0.125);
   PlantNode node(emulator, {.samples = 100000, .initial_position = 50000.0, .watchdog_samples = 2});
   node.on_tick(0);
-  node.on_control(control(0, -0.5));  // full current towards the inner stop, then the controller dies
+  node.on_control(
+      control(0, -0.5));  // full current towards the inner stop, then the controller dies
   // Independent recurrence of the same periods: -0.5 A for periods 1..3 (answer, then 2 held), then
   // u = clamp(K_r (v_r - v), +-0.125) until p >= 100500, where the ramp holds the head at rest.
   const double Kr = 1.0 / (2.0 * kK * kT), vr = 5.0e5, ur = 0.125, park = 100500.0;
@@ -189,7 +198,8 @@ TEST(Retract, BackEmfVelocityLoopDrivesTheHeadToTheRampWithinTheCurrentLimitAndP
     EXPECT_DOUBLE_EQ(s->velocity, 0.0);
     EXPECT_TRUE(s->parked);
   }
-  // About 50,500 tracks at 5e5 track/s plus the stop of the -0.5 A swing: a tenth of a second or so.
+  // About 50,500 tracks at 5e5 track/s plus the stop of the -0.5 A swing: a tenth of a second or
+  // so.
   EXPECT_GT((parked_at - 4) * kT, 0.1);
   EXPECT_LT((parked_at - 4) * kT, 0.2);
 }
@@ -220,22 +230,23 @@ TEST(CrashStops, TheHeadBouncesOffTheInnerStopWithTheStatedRestitutionAndNeverLe
   }
   // sqrt(2 * 1000 / (K * 0.5)) = 1.03 ms: the sixth period.
   EXPECT_EQ(first_hit, 6);
-  // Under a constant push (a T per period) each impact returns at the speed it left: impacts at about
-  // 6 a T, 3 a T, 1.5 a T; the third rebound (0.75 a T) is slower than one period's push, so the head
-  // rests on the stop from then on: three hits, then one resting contact.
+  // Under a constant push (a T per period) each impact returns at the speed it left: impacts at
+  // about 6 a T, 3 a T, 1.5 a T; the third rebound (0.75 a T) is slower than one period's push, so
+  // the head rests on the stop from then on: three hits, then one resting contact.
   EXPECT_EQ(emulator.crash_stop_hits(), 3);
   EXPECT_DOUBLE_EQ(emulator.last().true_position, -1000.0);
   EXPECT_DOUBLE_EQ(emulator.last().velocity, 0.0);
 }
 
 TEST(CrashStops, TheOuterStopBoundsAHeldFullCurrentAndAStrikeKeepsTheCoilCurrent) {
-  // A voltage-driven VCM with back-EMF and inductance (three states): the strike resets position and
-  // velocity only.
+  // A voltage-driven VCM with back-EMF and inductance (three states): the strike resets position
+  // and velocity only.
   const Config c = Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf.yaml");
   auto model = make_plant_model(c);
   const PlantInfo info = model->info();
   PlantModel* raw = model.get();
-  PlantEmulator emulator(std::move(model), make_disturbances(std::nullopt, info, 1), read_safety_config(c, info));
+  PlantEmulator emulator(std::move(model), make_disturbances(std::nullopt, info, 1),
+                         read_safety_config(c, info));
   emulator.start(99000.0);
   ControlOutput push;
   push.u[0] = 12.0;
@@ -251,7 +262,9 @@ TEST(CrashStops, TheOuterStopBoundsAHeldFullCurrentAndAStrikeKeepsTheCoilCurrent
   for (int k = 0; k < 20000; ++k) {
     const PlantSample& s = emulator.step(&push);
     max_position = std::max(max_position, s.true_position);
-    if (s.at_crash_stop) { EXPECT_DOUBLE_EQ(s.true_position, 101000.0); }
+    if (s.at_crash_stop) {
+      EXPECT_DOUBLE_EQ(s.true_position, 101000.0);
+    }
   }
   EXPECT_LE(max_position, 101000.0);
   EXPECT_GE(emulator.crash_stop_hits(), 1);
@@ -274,8 +287,8 @@ std::string config_error(const std::string& keys) {
   return "";
 }
 
-// Each key's limit itself (accepted or refused as its range says), the closest double inside and the
-// closest outside. Stroke 100000 tracks, input_limit 0.5 A.
+// Each key's limit itself (accepted or refused as its range says), the closest double inside and
+// the closest outside. Stroke 100000 tracks, input_limit 0.5 A.
 TEST(SafetyConfig, EveryKeysLimitIsJudgedOnTheLimitAndOneUlpEitherSide) {
   const double up = std::numeric_limits<double>::infinity(), down = -up;
   struct Case {
@@ -290,7 +303,8 @@ TEST(SafetyConfig, EveryKeysLimitIsJudgedOnTheLimitAndOneUlpEitherSide) {
       {"watchdog_timeout_s", std::nextafter(10e-3, up), false},
       {"inner_crash_stop", 0.0, false},  // must lie below track 0
       {"inner_crash_stop", std::nextafter(0.0, down), true},
-      {"outer_crash_stop", 100000.0, false},  // must lie beyond last_track (park_position given inside)
+      {"outer_crash_stop", 100000.0,
+       false},  // must lie beyond last_track (park_position given inside)
       {"crash_stop_restitution", 0.0, true},
       {"crash_stop_restitution", std::nextafter(0.0, down), false},
       {"crash_stop_restitution", 1.0, true},
@@ -309,22 +323,26 @@ TEST(SafetyConfig, EveryKeysLimitIsJudgedOnTheLimitAndOneUlpEitherSide) {
   for (const Case& c : cases) {
     const std::string e = config_error(c.key + ": " + exact(c.value));
     EXPECT_EQ(e.empty(), c.accepted) << c.key << " = " << exact(c.value) << ": " << e;
-    if (!c.accepted) { EXPECT_NE(e.find(c.key), std::string::npos) << e; }
+    if (!c.accepted) {
+      EXPECT_NE(e.find(c.key), std::string::npos) << e;
+    }
   }
   // The outer stop one ulp past the stroke is accepted (with the ramp between them).
-  EXPECT_EQ(config_error("outer_crash_stop: " + exact(std::nextafter(100000.0, up)) + ", park_position: " +
-                         exact(std::nextafter(100000.0, up))),
+  EXPECT_EQ(config_error("outer_crash_stop: " + exact(std::nextafter(100000.0, up)) +
+                         ", park_position: " + exact(std::nextafter(100000.0, up))),
             "");
 }
 
 // Configured values come back as given (none at its default), and the watchdog's periods are
-// ceil(timeout / T): a timeout of exactly n periods is n, one a hair longer n + 1, one shorter than a
-// period still 1.
+// ceil(timeout / T): a timeout of exactly n periods is n, one a hair longer n + 1, one shorter than
+// a period still 1.
 TEST(SafetyConfig, ConfiguredValuesAreReadBackAndTheWatchdogRoundsUpToWholePeriods) {
-  const Config c = Config::parse(kPlant + ", watchdog_timeout_s: 1.0e-3, inner_crash_stop: -250, outer_crash_stop: 100700,"
-                                          " crash_stop_restitution: 0.42, park_position: 100321, retract_velocity: 2.5e5,"
-                                          " retract_input_limit: 0.07}",
-                                 "safety_plant.yaml");
+  const Config c = Config::parse(
+      kPlant +
+          ", watchdog_timeout_s: 1.0e-3, inner_crash_stop: -250, outer_crash_stop: 100700,"
+          " crash_stop_restitution: 0.42, park_position: 100321, retract_velocity: 2.5e5,"
+          " retract_input_limit: 0.07}",
+      "safety_plant.yaml");
   const SafetyConfig s = read_safety_config(c, make_plant_model(c)->info());
   EXPECT_EQ(s.watchdog_timeout_s, 1.0e-3);
   EXPECT_EQ(s.watchdog_samples, 5);
@@ -335,7 +353,8 @@ TEST(SafetyConfig, ConfiguredValuesAreReadBackAndTheWatchdogRoundsUpToWholePerio
   EXPECT_EQ(s.retract_velocity, 2.5e5);
   EXPECT_EQ(s.retract_input_limit, 0.07);
   auto periods = [](double timeout) {
-    const Config c = Config::parse(kPlant + ", watchdog_timeout_s: " + exact(timeout) + "}", "safety_plant.yaml");
+    const Config c = Config::parse(kPlant + ", watchdog_timeout_s: " + exact(timeout) + "}",
+                                   "safety_plant.yaml");
     return read_safety_config(c, make_plant_model(c)->info()).watchdog_samples;
   };
   EXPECT_EQ(periods(3 * kT), 3);
@@ -348,7 +367,8 @@ TEST(SafetyConfig, ConfiguredValuesAreReadBackAndTheWatchdogRoundsUpToWholePerio
   const PlantInfo info = model->info();
   PlantEmulator emulator(std::move(model), make_disturbances(std::nullopt, info, 1), s);
   EXPECT_EQ(emulator.retract_input_limit(), 0.07);
-  PlantNode node(emulator, {.samples = 10, .initial_position = 0.0, .watchdog_samples = s.watchdog_samples});
+  PlantNode node(emulator,
+                 {.samples = 10, .initial_position = 0.0, .watchdog_samples = s.watchdog_samples});
   const nlohmann::json r = nlohmann::json::parse(safety_report_json(node, emulator));
   EXPECT_EQ(r["watchdog_samples"], 5);
   EXPECT_NEAR(r["watchdog_timeout_s"].get<double>(), 1.0e-3, 1e-15);
@@ -361,18 +381,18 @@ TEST(SafetyConfig, ConfiguredValuesAreReadBackAndTheWatchdogRoundsUpToWholePerio
   EXPECT_NEAR(r["retract_gain"].get<double>(), 1.0 / (2.0 * kK * kT), 1e-9 / (kK * kT));
 }
 
-// One held period fewer than the watchdog allows never latches; a control that then arrives restarts the
-// count; watchdog_samples held periods after it, the next uncovered period latches.
+// One held period fewer than the watchdog allows never latches; a control that then arrives
+// restarts the count; watchdog_samples held periods after it, the next uncovered period latches.
 TEST(Watchdog, OneHeldPeriodUnderTheLimitNeverLatchesAndAControlRestartsTheCount) {
   for (const int64_t n : {1, 3, 5}) {
     PlantEmulator emulator = make("");
     PlantNode node(emulator, {.samples = 1000, .initial_position = 1000.0, .watchdog_samples = n});
     node.on_tick(0);
     node.on_control(control(0, 0.0));
-    node.on_tick(1);                                       // the answer
-    for (int64_t k = 2; k <= n; ++k) node.on_tick(k);      // n - 1 held
+    node.on_tick(1);                                   // the answer
+    for (int64_t k = 2; k <= n; ++k) node.on_tick(k);  // n - 1 held
     EXPECT_FALSE(node.retracting()) << n;
-    node.on_control(control(n, 0.0));                      // in time for n + 1
+    node.on_control(control(n, 0.0));  // in time for n + 1
     const int64_t answered = n + 1;
     node.on_tick(answered);
     for (int64_t k = answered + 1; k <= answered + n; ++k) {  // n held
@@ -387,11 +407,12 @@ TEST(Watchdog, OneHeldPeriodUnderTheLimitNeverLatchesAndAControlRestartsTheCount
   }
 }
 
-// Retract from the other side of the ramp: a head between the ramp and the outer stop is driven back
-// down to it, u = clamp(K_r (-v_r - v), +-u_r), and parks when it reaches it from above.
+// Retract from the other side of the ramp: a head between the ramp and the outer stop is driven
+// back down to it, u = clamp(K_r (-v_r - v), +-u_r), and parks when it reaches it from above.
 TEST(Retract, AHeadPastTheRampIsDrivenBackDownToItAndParks) {
   PlantEmulator emulator = make("");
-  PlantNode node(emulator, {.samples = 100000, .initial_position = 100900.0, .watchdog_samples = 2});
+  PlantNode node(emulator,
+                 {.samples = 100000, .initial_position = 100900.0, .watchdog_samples = 2});
   node.on_tick(0);
   node.on_control(control(0, 0.0));
   const double Kr = 1.0 / (2.0 * kK * kT), vr = 5.0e5, ur = 0.125, park = 100500.0;
@@ -416,19 +437,21 @@ TEST(Retract, AHeadPastTheRampIsDrivenBackDownToItAndParks) {
   }
   ASSERT_GT(parked_at, 4);
   EXPECT_EQ(node.safety().parked_seq, parked_at);
-  // The report: retract periods 4 .. parked_at, i.e. parked_at - 4 + 1 periods of T from latch to ramp.
+  // The report: retract periods 4 .. parked_at, i.e. parked_at - 4 + 1 periods of T from latch to
+  // ramp.
   const nlohmann::json report = nlohmann::json::parse(safety_report_json(node, emulator));
   EXPECT_EQ(report["latched_seq"], 4);
   EXPECT_EQ(report["parked_seq"], parked_at);
   EXPECT_TRUE(report["parked"].get<bool>());
-  EXPECT_NEAR(report["time_to_park_s"].get<double>(), static_cast<double>(parked_at - 4 + 1) * kT, 1e-15);
+  EXPECT_NEAR(report["time_to_park_s"].get<double>(), static_cast<double>(parked_at - 4 + 1) * kT,
+              1e-15);
   EXPECT_EQ(node.on_tick(parked_at + 1)->applied_u, 0.0) << "parked: no input";
   EXPECT_DOUBLE_EQ(node.on_tick(parked_at + 2)->true_position, park);
   EXPECT_EQ(emulator.crash_stop_hits(), 0);
 }
 
-// A head exactly on a crash stop is not a hit (the stops are the ends of [inner, outer]); the smallest
-// push past it is one, at either end.
+// A head exactly on a crash stop is not a hit (the stops are the ends of [inner, outer]); the
+// smallest push past it is one, at either end.
 TEST(CrashStops, AHeadOnEitherStopIsNoHitAndThePushPastItIs) {
   for (const double stop : {-1000.0, 101000.0}) {
     PlantEmulator emulator = make("");
@@ -449,11 +472,12 @@ TEST(CrashStops, AHeadOnEitherStopIsNoHitAndThePushPastItIs) {
   }
 }
 
-// Both stops, mirrored, against an independent recurrence of the documented rule (plant/safety.hpp): a
-// push of a = K 0.5 A towards the stop from 1000 tracks short of it, restitution 0.45 (chosen so that no
-// return to the stop falls exactly on a sample instant). Impacts: 6 a T (k = 6), rebound 2.7 a T, back
-// after 6 periods at 3.3 a T (k = 12), rebound 1.485 a T, back after 3 at 1.515 a T (k = 15), whose
-// rebound 0.68 a T is slower than one period's push a T: at rest from then on. Three hits at either end.
+// Both stops, mirrored, against an independent recurrence of the documented rule
+// (plant/safety.hpp): a push of a = K 0.5 A towards the stop from 1000 tracks short of it,
+// restitution 0.45 (chosen so that no return to the stop falls exactly on a sample instant).
+// Impacts: 6 a T (k = 6), rebound 2.7 a T, back after 6 periods at 3.3 a T (k = 12), rebound 1.485
+// a T, back after 3 at 1.515 a T (k = 15), whose rebound 0.68 a T is slower than one period's push
+// a T: at rest from then on. Three hits at either end.
 TEST(CrashStops, EitherStopTurnsTheHeadBackWithTheStatedRestitutionAtTheSameSamples) {
   constexpr double e = 0.45;
   for (const double direction : {-1.0, 1.0}) {
@@ -474,7 +498,8 @@ TEST(CrashStops, EitherStopTurnsTheHeadBackWithTheStatedRestitutionAtTheSameSamp
       p += v * kT + a * kT * kT / 2.0;
       v += a * kT;
       if (direction * (p - stop) > 0.0) {
-        if (!(direction * (s.true_position - stop) <= 0.0)) ADD_FAILURE() << "past the stop at " << k;
+        if (!(direction * (s.true_position - stop) <= 0.0))
+          ADD_FAILURE() << "past the stop at " << k;
         const double dv = v - v_before;
         const bool resting = e * std::abs(v) <= std::abs(dv);
         p = stop;

@@ -1,5 +1,6 @@
-// The sensor faults of `--fault stuck-sensor@T+D` and `--fault glitch@T:tracks=N` (plant/sensor_fault.hpp):
-// y_k = y_{k0-1} for k0 <= k < k0 + n, y_{kg} + offset at kg, every other sample untouched.
+// The sensor faults of `--fault stuck-sensor@T+D` and `--fault glitch@T:tracks=N`
+// (plant/sensor_fault.hpp): y_k = y_{k0-1} for k0 <= k < k0 + n, y_{kg} + offset at kg, every other
+// sample untouched.
 #include "plant/sensor_fault.hpp"
 
 #include <gtest/gtest.h>
@@ -35,7 +36,8 @@ TEST(SensorFault, AGlitchOffsetsOneSampleByTheGivenTracks) {
 
 TEST(SensorFault, AGlitchWhoseSampleWasSkippedFallsOnTheNextPublishedOne) {
   SensorFault f({.glitch_at = 5, .glitch_offset = 3.0});
-  for (int64_t k : {3, 4, 7, 8}) EXPECT_EQ(f.apply(k, 1.0), k == 7 ? 4.0 : 1.0) << k;  // 5 and 6 skipped
+  for (int64_t k : {3, 4, 7, 8})
+    EXPECT_EQ(f.apply(k, 1.0), k == 7 ? 4.0 : 1.0) << k;  // 5 and 6 skipped
   EXPECT_EQ(f.counts().glitched, 1);
   EXPECT_EQ(f.counts().glitched_seq, 7);
 }

@@ -23,9 +23,10 @@ TEST(VcmEmf, AccelerationConstantMatchesBenchmark) {
   EXPECT_DOUBLE_EQ(m->info().input_limit, 12.0);
 }
 
-// Held voltage V from rest: the current rises as V/R (1 - e^{-t R/L}) while the back-EMF is still small,
-// and the velocity settles where the back-EMF balances V with zero current, omega = V / Ke, i.e.
-// v = V Ra ky / Ke [track/s] (relative 1e-6 after 40 mechanical time constants J R / (Kt Ke) = 7.2 ms).
+// Held voltage V from rest: the current rises as V/R (1 - e^{-t R/L}) while the back-EMF is still
+// small, and the velocity settles where the back-EMF balances V with zero current, omega = V / Ke,
+// i.e. v = V Ra ky / Ke [track/s] (relative 1e-6 after 40 mechanical time constants J R / (Kt Ke)
+// = 7.2 ms).
 TEST(VcmEmf, StepResponseMatchesElectricalAndBackEmfAnalytics) {
   auto m = make_plant_model(Config::load_file(kPlant));
   m->reset(0.0);
@@ -38,8 +39,8 @@ TEST(VcmEmf, StepResponseMatchesElectricalAndBackEmfAnalytics) {
   EXPECT_NEAR(m->current(), 0.0, 1e-6);
 }
 
-// The discrete model is the exact ZOH of eq. (1): one step from a state equals the matrix exponential
-// evaluated independently by a 40-term Taylor series of the augmented matrix.
+// The discrete model is the exact ZOH of eq. (1): one step from a state equals the matrix
+// exponential evaluated independently by a 40-term Taylor series of the augmented matrix.
 TEST(VcmEmf, DiscreteModelIsExactZoh) {
   auto m = make_plant_model(Config::load_file(kPlant));
   const auto& lin = dynamic_cast<const LinearPlantModel&>(*m);
@@ -56,8 +57,10 @@ TEST(VcmEmf, DiscreteModelIsExactZoh) {
   }
   for (int i = 0; i < s; ++i) E = E * E;
   const DiscreteStateSpace d = m->linear_model();
-  EXPECT_LE((Eigen::MatrixXd(d.A) - E.topLeftCorner(3, 3)).norm(), 1e-9 * E.topLeftCorner(3, 3).norm());
-  EXPECT_LE((Eigen::VectorXd(d.B) - E.topRightCorner(3, 1)).norm(), 1e-9 * E.topRightCorner(3, 1).norm());
+  EXPECT_LE((Eigen::MatrixXd(d.A) - E.topLeftCorner(3, 3)).norm(),
+            1e-9 * E.topLeftCorner(3, 3).norm());
+  EXPECT_LE((Eigen::VectorXd(d.B) - E.topRightCorner(3, 1)).norm(),
+            1e-9 * E.topRightCorner(3, 1).norm());
 }
 
 TEST(VcmEmf, RestsAtPosition) {
@@ -72,10 +75,11 @@ TEST(VcmEmf, RestsAtPosition) {
 
 TEST(VcmEmf, BadInductanceNamesFileAndKey) {
   try {
-    make_plant_model(Config::parse("{model: vcm_emf, sample_time_s: 3.8e-5, input_limit: 12, inertia_kg_m2: 2.5e-6, "
-                                   "torque_constant_nm_per_a: 0.04756, back_emf_v_s_per_rad: 0.04756, inductance_h: -1, "
-                                   "coil_resistance_ohm: 6, arm_length_m: 0.05, tpi: 1e5}",
-                                   "bad_vcm.yaml"));
+    make_plant_model(Config::parse(
+        "{model: vcm_emf, sample_time_s: 3.8e-5, input_limit: 12, inertia_kg_m2: 2.5e-6, "
+        "torque_constant_nm_per_a: 0.04756, back_emf_v_s_per_rad: 0.04756, inductance_h: -1, "
+        "coil_resistance_ohm: 6, arm_length_m: 0.05, tpi: 1e5}",
+        "bad_vcm.yaml"));
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("bad_vcm.yaml"), std::string::npos) << e.what();

@@ -1,4 +1,5 @@
-// A law plugin compiled against another interface version (as if built from an older or newer tree).
+// A law plugin compiled against another interface version (as if built from an older or newer
+// tree).
 #include "controller/law_plugin_api.hpp"
 
 #undef HDDSERVO_LAW_PLUGIN_API_VERSION

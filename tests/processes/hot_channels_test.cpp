@@ -1,5 +1,6 @@
-// A loop process's hot bus from its scenario (processes/hot_channels.hpp, hot_bus_spec): the scenario's
-// transport, wait policy and seed, the lockstep delivery, faults kept off the run's last two samples.
+// A loop process's hot bus from its scenario (processes/hot_channels.hpp, hot_bus_spec): the
+// scenario's transport, wait policy and seed, the lockstep delivery, faults kept off the run's last
+// two samples.
 #include "processes/hot_channels.hpp"
 
 #include <gtest/gtest.h>
@@ -16,7 +17,8 @@ TEST(HotBusSpec, TakesTheScenariosTransportWaitSeedAndLastFaultedSample) {
   o.spin_us = 3.4996;
   const scenario::ScenarioSpec spec = scenario::load_scenario(kDemo, o);
   const transport::HotBusSpec b =
-      hot_bus_spec(spec, "plant", transport::HotChannel::position, false, transport::parse_faults({"drop:position:0.1"}));
+      hot_bus_spec(spec, "plant", transport::HotChannel::position, false,
+                   transport::parse_faults({"drop:position:0.1"}));
   EXPECT_EQ(b.kind, transport::TransportKind::lcm);
   EXPECT_EQ(b.process, "plant");
   EXPECT_EQ(b.wait.spin_ns, 3'500);

@@ -1,5 +1,6 @@
-// The loop processes' timing rules (processes/loop_timing.hpp) on given numbers: the clocked controller's
-// wake and poll deadlines, the plant's tick remapped onto its sample, the lockstep tick, the refgen's poll.
+// The loop processes' timing rules (processes/loop_timing.hpp) on given numbers: the clocked
+// controller's wake and poll deadlines, the plant's tick remapped onto its sample, the lockstep
+// tick, the refgen's poll.
 #include "processes/loop_timing.hpp"
 
 #include <gtest/gtest.h>
@@ -21,7 +22,8 @@ TEST(ClockedWait, TheScenarioSetsItOnlyWithControllerWakeUsAndNeverInLockstep) {
   scenario::Overrides slower;
   slower.time_scale = 2.0;
   scenario::ScenarioSpec spec = scenario::load_scenario(kDemo, slower);
-  EXPECT_FALSE(controller_clocked_wait(spec, false).enabled);  // demo.yaml has no controller_wake_us
+  EXPECT_FALSE(
+      controller_clocked_wait(spec, false).enabled);  // demo.yaml has no controller_wake_us
   spec.realtime.controller_wake_us = -2.4996;
   const ClockedWait w = controller_clocked_wait(spec, false);
   EXPECT_TRUE(w.enabled);
@@ -31,7 +33,10 @@ TEST(ClockedWait, TheScenarioSetsItOnlyWithControllerWakeUsAndNeverInLockstep) {
 }
 
 TEST(PlantTick, AnOverrunPastTheEndIsTheLastSampleWithItsOwnIntendedTime) {
-  PeriodicClock::Tick tick{.index = 105, .intended_ns = 1'000 + 105 * 40'000, .woke_ns = 5'300'000, .skipped = 3,
+  PeriodicClock::Tick tick{.index = 105,
+                           .intended_ns = 1'000 + 105 * 40'000,
+                           .woke_ns = 5'300'000,
+                           .skipped = 3,
                            .late_ns = 77};
   const PeriodicClock::Tick t = tick_for_sample(tick, 99, 40'000);
   EXPECT_EQ(t.index, 99);
@@ -39,7 +44,8 @@ TEST(PlantTick, AnOverrunPastTheEndIsTheLastSampleWithItsOwnIntendedTime) {
   EXPECT_EQ(t.woke_ns, 5'300'000);
   EXPECT_EQ(t.skipped, 3);
   EXPECT_EQ(t.late_ns, 77);
-  EXPECT_EQ(tick_for_sample(tick, 105, 40'000).intended_ns, tick.intended_ns);  // in the run: unchanged
+  EXPECT_EQ(tick_for_sample(tick, 105, 40'000).intended_ns,
+            tick.intended_ns);  // in the run: unchanged
 }
 
 TEST(PlantTick, ALockstepTickIsTheSampleAfterTheLastOnePublishedAtNow) {

@@ -1,6 +1,6 @@
-// The refgen's non-real-time side (processes/refgen_commands.hpp) on LCM's in-process memq:// bus: a seek
-// command is answered by an event naming its id and why, a message of another type is rejected by name,
-// only the launcher's go counts, and "streaming" is said once.
+// The refgen's non-real-time side (processes/refgen_commands.hpp) on LCM's in-process memq:// bus:
+// a seek command is answered by an event naming its id and why, a message of another type is
+// rejected by name, only the launcher's go counts, and "streaming" is said once.
 #include "processes/refgen_commands.hpp"
 
 #include <gtest/gtest.h>
@@ -16,15 +16,17 @@ namespace hddservo {
 namespace {
 
 TEST(RefgenCommands, EachCommandIsAnsweredByIdTheGoIsTheLaunchersAndStreamingIsSaidOnce) {
-  const scenario::ScenarioSpec spec = scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml");
+  const scenario::ScenarioSpec spec =
+      scenario::load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/demo.yaml");
   const PlantDesignModel design = scenario::build_design_model(spec);
   const std::unique_ptr<refgen::SeekPlanner> planner = scenario::build_planner(spec, design);
   refgen::RefgenNode node(*planner, design.info, scenario::refgen_node_config(spec, false));
   LcmBus bus("test", "memq://");
   RefgenCommands commands(bus, node, 64);
   std::vector<hddservo::event_t> events;
-  TypedSubscription<hddservo::event_t, std::function<void(const hddservo::event_t*, const char*, int64_t)>> seen(
-      bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
+  TypedSubscription<hddservo::event_t,
+                    std::function<void(const hddservo::event_t*, const char*, int64_t)>>
+      seen(bus, channel::event, [&](const hddservo::event_t* e, const char*, int64_t) {
         if (e != nullptr && e->sender_id == kRefgen) events.push_back(*e);
       });
   const auto handle_all = [&] {
@@ -46,9 +48,11 @@ TEST(RefgenCommands, EachCommandIsAnsweredByIdTheGoIsTheLaunchersAndStreamingIsS
   ASSERT_EQ(events.size(), 3u);
   EXPECT_EQ(events[0].kind, "seek_rejected");
   EXPECT_EQ(events[0].ref_id, 7);
-  EXPECT_NE(events[0].text.find("outside the stroke [0, 100000]"), std::string::npos) << events[0].text;
+  EXPECT_NE(events[0].text.find("outside the stroke [0, 100000]"), std::string::npos)
+      << events[0].text;
   EXPECT_EQ(events[1].kind, "seek_rejected");
-  EXPECT_NE(events[1].text.find("not a hddservo.seek_command_t"), std::string::npos) << events[1].text;
+  EXPECT_NE(events[1].text.find("not a hddservo.seek_command_t"), std::string::npos)
+      << events[1].text;
   EXPECT_EQ(events[2].kind, "seek_accepted");
   EXPECT_EQ(events[2].ref_id, 8);
   EXPECT_EQ(events[2].seq, 100);  // it starts at its start sample

@@ -1,5 +1,5 @@
-// A real-time thread's start-up (processes/started_thread.hpp): the main thread goes on only once it is
-// done, and a start-up error is rethrown on the main thread with its own text.
+// A real-time thread's start-up (processes/started_thread.hpp): the main thread goes on only once
+// it is done, and a start-up error is rethrown on the main thread with its own text.
 #include "processes/started_thread.hpp"
 
 #include <gtest/gtest.h>
@@ -27,7 +27,9 @@ TEST(StartedThread, TheMainThreadGoesOnOnlyAfterTheStartUpAndTheLoopRunsOn) {
 }
 
 TEST(StartedThread, AStartUpErrorIsRethrownWithItsText) {
-  StartedThread t([](const std::function<void()>&) { throw std::runtime_error("refgen: no controller within 5 s"); });
+  StartedThread t([](const std::function<void()>&) {
+    throw std::runtime_error("refgen: no controller within 5 s");
+  });
   try {
     t.wait_started();
     FAIL() << "no exception";

@@ -1,6 +1,7 @@
-// The reference generator's node (refgen/refgen_node.hpp) with a step planner, whose profile is known
-// exactly: the first window, refills at lead/2, held targets as runs, seek admission with its reasons,
-// seeks that start from a non-zero track, and what happens after a stall or with rogue positions.
+// The reference generator's node (refgen/refgen_node.hpp) with a step planner, whose profile is
+// known exactly: the first window, refills at lead/2, held targets as runs, seek admission with its
+// reasons, seeks that start from a non-zero track, and what happens after a stall or with rogue
+// positions.
 #include "refgen/refgen_node.hpp"
 
 #include <gtest/gtest.h>
@@ -33,7 +34,9 @@ MeasuredPosition y(int64_t k, int32_t sender = kPlant) {
 
 struct Fixture {
   StepPlanner planner;
-  RefgenNode node{planner, stroke(1000.0), {.samples = 10000, .initial_position = 300.0, .lead = 16, .period_ns = kPeriod}};
+  RefgenNode node{planner,
+                  stroke(1000.0),
+                  {.samples = 10000, .initial_position = 300.0, .lead = 16, .period_ns = kPeriod}};
   std::vector<ReferenceRun> sent;
   void start() {
     node.start_streaming([&](const ReferenceRun& r) { sent.push_back(r); });
@@ -63,7 +66,8 @@ TEST(RefgenNode, AHeldTargetGoesOutAsOneRunCoveringTheFirstWindow) {
 TEST(RefgenNode, RefillsWhenLessThanHalfTheLeadIsLeft) {
   Fixture f;
   f.start();
-  for (int64_t k = 0; k <= 8; ++k) f.position(k, k * kPeriod);  // 17 > k + 8: more than half is left
+  for (int64_t k = 0; k <= 8; ++k)
+    f.position(k, k * kPeriod);  // 17 > k + 8: more than half is left
   EXPECT_EQ(f.sent.size(), 1u);
   f.position(9, 9 * kPeriod);  // 17 <= 9 + 8: refill to 9 + 16
   EXPECT_EQ(f.node.next_unstreamed(), 26);
@@ -74,7 +78,8 @@ TEST(RefgenNode, RefillsWhenLessThanHalfTheLeadIsLeft) {
 
 TEST(RefgenNode, ASeekFromANonZeroTrackStartsAtItsSampleFromTheLastTarget) {
   Fixture f;
-  const SeekDecision d = f.node.on_seek({.id = 7, .sender_id = kLauncher, .start_seq = 20, .target = 700.0});
+  const SeekDecision d =
+      f.node.on_seek({.id = 7, .sender_id = kLauncher, .start_seq = 20, .target = 700.0});
   ASSERT_TRUE(d.accepted) << d.text;
   EXPECT_EQ(d.start_seq, 20);
   EXPECT_DOUBLE_EQ(d.from, 300.0);
@@ -85,7 +90,8 @@ TEST(RefgenNode, ASeekFromANonZeroTrackStartsAtItsSampleFromTheLastTarget) {
   EXPECT_EQ(f.covering(20)->ref.seek_id, 7);
   EXPECT_DOUBLE_EQ(f.covering(40)->ref.position, 700.0);
   // A second seek starts from the first one's target.
-  const SeekDecision d2 = f.node.on_seek({.id = 8, .sender_id = kLauncher, .start_seq = -1, .target = 0.0});
+  const SeekDecision d2 =
+      f.node.on_seek({.id = 8, .sender_id = kLauncher, .start_seq = -1, .target = 0.0});
   ASSERT_TRUE(d2.accepted);
   EXPECT_DOUBLE_EQ(d2.from, 700.0);
   EXPECT_EQ(d2.start_seq, f.node.next_unstreamed());
@@ -94,7 +100,8 @@ TEST(RefgenNode, ASeekFromANonZeroTrackStartsAtItsSampleFromTheLastTarget) {
 TEST(RefgenNode, ASeekAskedForASampleAlreadyStreamedStartsAtTheFirstUnstreamedOne) {
   Fixture f;
   f.start();
-  const SeekDecision d = f.node.on_seek({.id = 1, .sender_id = kLauncher, .start_seq = 3, .target = 500.0});
+  const SeekDecision d =
+      f.node.on_seek({.id = 1, .sender_id = kLauncher, .start_seq = 3, .target = 500.0});
   ASSERT_TRUE(d.accepted);
   EXPECT_EQ(d.start_seq, 17);
   EXPECT_NE(d.text.find("later than asked"), std::string::npos) << d.text;
@@ -102,14 +109,16 @@ TEST(RefgenNode, ASeekAskedForASampleAlreadyStreamedStartsAtTheFirstUnstreamedOn
 
 TEST(RefgenNode, RefusesTargetsOutsideTheStrokeAtItsBoundariesAndNaN) {
   Fixture f;
-  for (double ok : {0.0, 1000.0, 999.5}) EXPECT_TRUE(f.node.on_seek({.id = 1, .target = ok}).accepted) << ok;
+  for (double ok : {0.0, 1000.0, 999.5})
+    EXPECT_TRUE(f.node.on_seek({.id = 1, .target = ok}).accepted) << ok;
   for (double bad : {-1e-9, -1.0, 1000.0 + 1e-9, 1001.0, std::numeric_limits<double>::quiet_NaN(),
                      std::numeric_limits<double>::infinity()}) {
     const SeekDecision d = f.node.on_seek({.id = 2, .target = bad});
     EXPECT_FALSE(d.accepted) << bad;
     EXPECT_NE(d.text.find("seek 2 refused: "), std::string::npos) << d.text;
   }
-  EXPECT_NE(f.node.on_seek({.id = 3, .target = 1001.0}).text.find("outside the stroke [0, 1000] of plant test_plant"),
+  EXPECT_NE(f.node.on_seek({.id = 3, .target = 1001.0})
+                .text.find("outside the stroke [0, 1000] of plant test_plant"),
             std::string::npos);
   EXPECT_EQ(f.node.counts().seeks_refused.load(), 7);
 }

@@ -1,5 +1,5 @@
-// The shim profile on a current-driven plant (ieej_v1 in seek mode): the design model behind a current
-// loop (refgen/shim_morris.hpp, shim_model_current_loop) and the held-current feed-forward.
+// The shim profile on a current-driven plant (ieej_v1 in seek mode): the design model behind a
+// current loop (refgen/shim_morris.hpp, shim_model_current_loop) and the held-current feed-forward.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,9 +21,12 @@ std::unique_ptr<plant::PlantModel> seek_plant() {
 }
 
 std::unique_ptr<SeekPlanner> planner(const plant::PlantModel& m, const std::string& extra = "") {
-  return make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, current_limit_a: 0.9, "
-                                    "current_loop_hz: 600" + extra + "}",
-                                    "shim_ieej.yaml"), m.design_model());
+  return make_planner(
+      Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, current_limit_a: 0.9, "
+                    "current_loop_hz: 600" +
+                        extra + "}",
+                    "shim_ieej.yaml"),
+      m.design_model());
 }
 
 // The design model is eq. (1)'s structure with the coil replaced by a first-order current loop: its
@@ -43,13 +46,14 @@ TEST(ShimCurrentLoop, DesignModelIsTheRigidBodyBehindAFirstOrderCurrentLoop) {
 }
 
 // Every length: the profile ends at the target at rest, never exceeds the current limit or the
-// velocity limit, and its feed-forward, held over each sample on the rigid body y'' = a i, reproduces
-// the profile's velocity at every sample (to 1e-6 relative of the peak velocity). Positions: the held
-// current advances y by the trapezoid T (v_k + v_{k+1}) / 2, the design model by the integral of v, which
-// is the trapezoid minus (T^3 / 12) a i' (to leading order); so the gap r - y at sample k is
-// -(a T^2 / 12) i(k) from rest (0.45 track/A here) and is down to the final current's share at the end.
-// Asserted: that expression within 5 % + 1e-6 track at every sample, the last one included, where the
-// final current is within the 0.01 A tolerance (gap <= 4.5e-3 track).
+// velocity limit, and its feed-forward, held over each sample on the rigid body y'' = a i,
+// reproduces the profile's velocity at every sample (to 1e-6 relative of the peak velocity).
+// Positions: the held current advances y by the trapezoid T (v_k + v_{k+1}) / 2, the design model
+// by the integral of v, which is the trapezoid minus (T^3 / 12) a i' (to leading order); so the gap
+// r - y at sample k is
+// -(a T^2 / 12) i(k) from rest (0.45 track/A here) and is down to the final current's share at the
+// end. Asserted: that expression within 5 % + 1e-6 track at every sample, the last one included,
+// where the final current is within the 0.01 A tolerance (gap <= 4.5e-3 track).
 TEST(ShimCurrentLoop, HeldCurrentFeedforwardReproducesTheProfileOnTheRigidBody) {
   auto m = seek_plant();
   auto p = planner(*m);
@@ -69,7 +73,8 @@ TEST(ShimCurrentLoop, HeldCurrentFeedforwardReproducesTheProfileOnTheRigidBody) 
       vpeak = std::max(vpeak, std::abs(prof[k].velocity));
       worst_v = std::max(worst_v, std::abs(v - prof[k].velocity));
       const double predicted_gap = -a * T * T / 12.0 * prof[k].current;
-      EXPECT_NEAR(prof[k].position - y, predicted_gap, 0.05 * std::abs(predicted_gap) + 1e-6) << D << " k " << k;
+      EXPECT_NEAR(prof[k].position - y, predicted_gap, 0.05 * std::abs(predicted_gap) + 1e-6)
+          << D << " k " << k;
       // Exact ZOH of the rigid body over one sample.
       y += v * T + 0.5 * a * T * T * prof[k].feedforward;
       v += a * T * prof[k].feedforward;
@@ -86,27 +91,39 @@ TEST(ShimCurrentLoop, KeysOfTheOtherDriveAreRefusedByName) {
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("shim_ieej.yaml"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("voltage_limit_v: expected current_limit_a"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("voltage_limit_v: expected current_limit_a"),
+              std::string::npos)
+        << e.what();
   }
   try {
-    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_limit_a: 0.9}", "no_loop.yaml"), m->design_model());
+    make_planner(
+        Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_limit_a: 0.9}",
+                      "no_loop.yaml"),
+        m->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("current_loop_hz"), std::string::npos) << e.what();
   }
   try {
-    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_limit_a: 1.5, current_loop_hz: 600}",
-                               "over.yaml"), m->design_model());
+    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, "
+                               "current_limit_a: 1.5, current_loop_hz: 600}",
+                               "over.yaml"),
+                 m->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("current_limit_a"), std::string::npos) << e.what();
   }
-  auto vcm = plant::make_plant_model(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf.yaml"));
+  auto vcm = plant::make_plant_model(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf.yaml"));
   try {
-    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_loop_hz: 600}", "vcm.yaml"), vcm->design_model());
+    make_planner(
+        Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9e6, current_loop_hz: 600}",
+                      "vcm.yaml"),
+        vcm->design_model());
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("current_loop_hz: applies to a current-driven plant only"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("current_loop_hz: applies to a current-driven plant only"),
+              std::string::npos)
         << e.what();
   }
 }

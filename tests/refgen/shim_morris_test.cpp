@@ -11,17 +11,20 @@ namespace hddservo::refgen {
 namespace {
 
 const std::string kPlant = std::string(HDD_SOURCE_DIR) + "/config/plants/vcm_emf.yaml";
-constexpr double kVlim = 11.0;          // [V]
-constexpr double kVelLim = 5.9055e6;    // [track/s]
+constexpr double kVlim = 11.0;        // [V]
+constexpr double kVelLim = 5.9055e6;  // [track/s]
 
 struct Fixture {
   std::unique_ptr<plant::PlantModel> plant = plant::make_plant_model(Config::load_file(kPlant));
   std::unique_ptr<SeekPlanner> base;
   const ShimMorrisPlanner* shim = nullptr;
   explicit Fixture(const std::string& extra = "") {
-    base = make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 5.9055e6, voltage_limit_v: 11.0" +
-                                          extra + "}",
-                                      "shim_test.yaml"), plant->design_model());
+    base = make_planner(
+        Config::parse(
+            "{profile: shim, velocity_limit_track_per_s: 5.9055e6, voltage_limit_v: 11.0" + extra +
+                "}",
+            "shim_test.yaml"),
+        plant->design_model());
     shim = dynamic_cast<const ShimMorrisPlanner*>(base.get());
   }
 };
@@ -41,9 +44,9 @@ double max_didt(const ShimMorrisPlanner& p, const SeekSolution& s, const std::ve
   return m / p.model().sample_time_s;
 }
 
-// Final state at k_f within the search's stated tolerances: |pos| <= 0.05 track, |vel| <= 50 track/s,
-// |cur| <= 0.01 A, checked on the profile that plan() produces by the recursion (2), independent of the
-// table's prediction; in both directions.
+// Final state at k_f within the search's stated tolerances: |pos| <= 0.05 track, |vel| <= 50
+// track/s, |cur| <= 0.01 A, checked on the profile that plan() produces by the recursion (2),
+// independent of the table's prediction; in both directions.
 TEST(ShimMorris, FinalStateNearRestAtTargetForEveryLength) {
   Fixture f;
   ASSERT_NE(f.shim, nullptr);
@@ -62,14 +65,16 @@ TEST(ShimMorris, FinalStateNearRestAtTargetForEveryLength) {
   }
 }
 
-// Section IV: the table's block sums equal the direct summation of eq. (3) with explicit matrix powers,
-// X(kf) = sum_j Phi^{kf-1-j} Gamma u(j), to 1e-9 relative, for four and five stages, with and without
-// intermediate levels; the recursion baseline gives the same solve.
+// Section IV: the table's block sums equal the direct summation of eq. (3) with explicit matrix
+// powers, X(kf) = sum_j Phi^{kf-1-j} Gamma u(j), to 1e-9 relative, for four and five stages, with
+// and without intermediate levels; the recursion baseline gives the same solve.
 TEST(ShimMorris, TableEqualsDirectSummationOfEq3) {
   Fixture f;
   const ShimMorrisPlanner& P = *f.shim;
-  const std::vector<std::pair<double, SeekTiming>> cases = {
-      {1000.0, {4, 0, 10, 21, 34}}, {10000.0, {5, 24, 46, 68, 81}}, {50000.0, {5, 24, 229, 251, 264}}, {30.0, {4, 0, 5, 12, 20}}};
+  const std::vector<std::pair<double, SeekTiming>> cases = {{1000.0, {4, 0, 10, 21, 34}},
+                                                            {10000.0, {5, 24, 46, 68, 81}},
+                                                            {50000.0, {5, 24, 229, 251, 264}},
+                                                            {30.0, {4, 0, 5, 12, 20}}};
   for (const auto& [D, t] : cases) {
     for (int n = 0; n <= 2; ++n) {
       const auto w = levels(n);
@@ -91,7 +96,8 @@ TEST(ShimMorris, TableEqualsDirectSummationOfEq3) {
   }
 }
 
-// The weighted pseudo-inverse (6) is the minimiser of e' R^-1 e: perturbing U in any direction raises the cost.
+// The weighted pseudo-inverse (6) is the minimiser of e' R^-1 e: perturbing U in any direction
+// raises the cost.
 TEST(ShimMorris, PseudoInverseMinimisesWeightedResidual) {
   Fixture f;
   const ShimMorrisPlanner& P = *f.shim;
@@ -131,20 +137,23 @@ TEST(ShimMorris, StageCountFollowsTheVelocityLimit) {
   EXPECT_EQ(f.shim->search(1000.0, {}).timing.stages, 4);
   const SeekSolution s = f.shim->search(50000.0, {});
   EXPECT_EQ(s.timing.stages, 5);
-  // Coasting voltage holds v_cv = 0.95 limit at zero current: u_cv = Ke v / (Ra TPI) with Ke = 0.04756 V s/rad,
-  // Ra TPI = 0.05 m x 3.937e6 track/m  ->  0.95 x 5.9055e6 x 0.04756 / 196850.4 = 1.3554 V.
+  // Coasting voltage holds v_cv = 0.95 limit at zero current: u_cv = Ke v / (Ra TPI) with Ke =
+  // 0.04756 V s/rad, Ra TPI = 0.05 m x 3.937e6 track/m  ->  0.95 x 5.9055e6 x 0.04756 / 196850.4
+  // = 1.3554 V.
   EXPECT_NEAR(s.u_cv, 0.95 * 5.9055e6 * 0.04756 / (0.05 * 1e5 / 0.0254), 1e-6);
 }
 
-// Intermediate levels (10)-(11): with the timing re-chosen for them, max |di/dt| falls with 1 and with
-// 2 levels (measured on the 1000- and 10000-track seeks); at the 0-level timing it is reported, not asserted.
+// Intermediate levels (10)-(11): with the timing re-chosen for them, max |di/dt| falls with 1 and
+// with 2 levels (measured on the 1000- and 10000-track seeks); at the 0-level timing it is
+// reported, not asserted.
 TEST(ShimMorris, IntermediateLevelsLowerDidtOnceTimingIsRechosen) {
   Fixture f;
   for (double D : {1000.0, 10000.0}) {
     const SeekSolution s0 = f.shim->search(D, {});
     const SeekSolution s1 = f.shim->search(D, levels(1));
     const SeekSolution s2 = f.shim->search(D, levels(2));
-    const double d0 = max_didt(*f.shim, s0, {}), d1 = max_didt(*f.shim, s1, levels(1)), d2 = max_didt(*f.shim, s2, levels(2));
+    const double d0 = max_didt(*f.shim, s0, {}), d1 = max_didt(*f.shim, s1, levels(1)),
+                 d2 = max_didt(*f.shim, s2, levels(2));
     EXPECT_LT(d1, d0) << D;
     EXPECT_LT(d2, d1) << D;
   }
@@ -172,7 +181,9 @@ TEST(ShimMorris, RefusesSeeksItCannotPlan) {
     f.base->plan(0.0, 2e5, prof);
     FAIL() << "beyond last_track accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("outside the data band [0, 100000] (last_track)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("outside the data band [0, 100000] (last_track)"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(f.base->plan(0.0, -5.0, prof), std::invalid_argument);
   EXPECT_THROW(f.base->plan(0.0, std::nan(""), prof), std::invalid_argument);
@@ -181,7 +192,9 @@ TEST(ShimMorris, RefusesSeeksItCannotPlan) {
     short_table.base->plan(0.0, 50000.0, prof);
     FAIL() << "seek longer than the table accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("no profile within 64 samples (table_length)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no profile within 64 samples (table_length)"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -192,11 +205,15 @@ TEST(ShimMorris, BadConfigNamesFileAndKey) {
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("bad_refgen.yaml"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("velocity_limit_track_per_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("velocity_limit_track_per_s"), std::string::npos)
+        << e.what();
   }
   try {
-    make_planner(Config::parse("{profile: shim, velocity_limit_track_per_s: 1e6, intermediate_levels: [0.7, 0.3]}",
-                               "bad_levels.yaml"), plant->design_model());
+    make_planner(
+        Config::parse(
+            "{profile: shim, velocity_limit_track_per_s: 1e6, intermediate_levels: [0.7, 0.3]}",
+            "bad_levels.yaml"),
+        plant->design_model());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("intermediate_levels"), std::string::npos) << e.what();

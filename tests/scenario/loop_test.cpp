@@ -1,12 +1,17 @@
-// The loop analysis (controller/loop_model.hpp, scenario/loop.hpp) against independent computations:
-//  - a simulated sine response: the law's own update() closed around the plant model's own advance(), a
-//    sine added to the measurement; the complex ratio measured/disturbance over whole periods after the
-//    transient equals S = 1/(1 + L) at that frequency;
-//  - the closed-loop eigenvalues of the loop stepped sub-sample by sub-sample (not lifted): stable at the
-//    loop's gain, a pole crossing the unit circle when the gain is scaled by the gain margin, and a pole on
-//    the circle at the crossover when the loop is rotated by the phase margin; for ieej_baseline also the
-//    eigenvalues of controller::multirate_closed_loop, written separately for that law;
-//  - the report's loop section shows loop.json's numbers, and loop.json is what `servo loop` computes.
+// The loop analysis (controller/loop_model.hpp, scenario/loop.hpp) against independent
+// computations:
+//  - a simulated sine response: the law's own update() closed around the plant model's own
+//  advance(), a
+//    sine added to the measurement; the complex ratio measured/disturbance over whole periods after
+//    the transient equals S = 1/(1 + L) at that frequency;
+//  - the closed-loop eigenvalues of the loop stepped sub-sample by sub-sample (not lifted): stable
+//  at the
+//    loop's gain, a pole crossing the unit circle when the gain is scaled by the gain margin, and a
+//    pole on the circle at the crossover when the loop is rotated by the phase margin; for
+//    ieej_baseline also the eigenvalues of controller::multirate_closed_loop, written separately
+//    for that law;
+//  - the report's loop section shows loop.json's numbers, and loop.json is what `servo loop`
+//  computes.
 #include "scenario/loop.hpp"
 
 #include <gtest/gtest.h>
@@ -35,7 +40,9 @@ const std::string kSource = HDD_SOURCE_DIR;
 
 ScenarioSpec scenario(const std::string& name, const std::string& controller = "") {
   ScenarioSpec s = load_scenario(kSource + "/config/scenarios/" + name + ".yaml");
-  if (!controller.empty()) s.controller_config = Config::load_file(kSource + "/config/controllers/" + controller + ".yaml");
+  if (!controller.empty())
+    s.controller_config =
+        Config::load_file(kSource + "/config/controllers/" + controller + ".yaml");
   return s;
 }
 
@@ -50,7 +57,8 @@ struct Loop {
 Loop build(const ScenarioSpec& spec) {
   Loop l;
   l.model = plant::make_plant_model(spec.plant_config);
-  l.law = controller::make_law(spec.controller_config, controller::LawContext(l.model->design_model()));
+  l.law =
+      controller::make_law(spec.controller_config, controller::LawContext(l.model->design_model()));
   auto linear = controller::linear_law_model(*l.law);
   EXPECT_TRUE(linear.has_value()) << spec.name;
   l.linear = *linear;
@@ -59,8 +67,9 @@ Loop build(const ScenarioSpec& spec) {
   return l;
 }
 
-// Runs the law and the plant model in closed loop with y_k = position_k + a sin(2 pi f k T) and returns
-// sum y_k e^{-j w k T} / sum d_k e^{-j w k T} over the last `periods` whole periods (f = m / (N T)).
+// Runs the law and the plant model in closed loop with y_k = position_k + a sin(2 pi f k T) and
+// returns sum y_k e^{-j w k T} / sum d_k e^{-j w k T} over the last `periods` whole periods (f = m
+// / (N T)).
 cd simulated_sensitivity(const Loop& l, double f_wanted, double settle_s) {
   const double T = l.model->info().sample_time_s;
   const int n_u = l.model->info().control_substeps;
@@ -100,12 +109,14 @@ struct Case {
   const char* controller;  // "" = the scenario's
   double settle_s;
 };
-const Case kCases[] = {{"demo", "", 0.2},            {"ieej_follow", "", 0.5},   {"fssmc_follow", "", 0.5},
-                       {"fssmc_follow", "smc", 0.5}, {"shim_seek_ieej", "", 0.5}, {"ieej_follow_pd_lead", "", 0.6}};
+const Case kCases[] = {{"demo", "", 0.2},           {"ieej_follow", "", 0.5},
+                       {"fssmc_follow", "", 0.5},   {"fssmc_follow", "smc", 0.5},
+                       {"shim_seek_ieej", "", 0.5}, {"ieej_follow_pd_lead", "", 0.6}};
 
-// The tolerance: 1e-3 of |S| on the complex ratio. What is left of the slowest closed-loop pole after the
-// settling time (spectral radius^samples) is below 1e-5 for every case; the window's leakage at whole
-// periods is zero. A law model off by one sample, a wrong sign or gain gives errors of order 1.
+// The tolerance: 1e-3 of |S| on the complex ratio. What is left of the slowest closed-loop pole
+// after the settling time (spectral radius^samples) is below 1e-5 for every case; the window's
+// leakage at whole periods is zero. A law model off by one sample, a wrong sign or gain gives
+// errors of order 1.
 TEST(Loop, SimulatedSineResponseEqualsSensitivity) {
   for (const Case& c : kCases) {
     const Loop l = build(scenario(c.scenario, c.controller));
@@ -114,23 +125,28 @@ TEST(Loop, SimulatedSineResponseEqualsSensitivity) {
     const double T = l.model->info().sample_time_s;
     EXPECT_LT(std::pow(m.spectral_radius, c.settle_s / T), 1e-5) << c.scenario;
     // Below the crossover, at the peak of |S|, and between the peak and Nyquist.
-    for (double f : {0.3 * m.crossover_hz, m.peak_sensitivity_hz, 0.5 * (m.peak_sensitivity_hz + 0.5 / T)}) {
+    for (double f :
+         {0.3 * m.crossover_hz, m.peak_sensitivity_hz, 0.5 * (m.peak_sensitivity_hz + 0.5 / T)}) {
       const double window = std::lround(0.05 / T) * T;
-      const double f_run = std::max(1.0, std::round(f * window)) / window;  // as simulated_sensitivity rounds it
+      const double f_run =
+          std::max(1.0, std::round(f * window)) / window;  // as simulated_sensitivity rounds it
       const cd measured = simulated_sensitivity(l, f, c.settle_s);
       const cd expected = 1.0 / (1.0 + controller::open_loop(l.lifted, l.linear, f_run));
       EXPECT_LT(std::abs(measured - expected), 1e-3 * std::abs(expected))
-          << c.scenario << " " << c.controller << " at " << f_run << " Hz: |S| simulated " << std::abs(measured)
-          << ", computed " << std::abs(expected);
+          << c.scenario << " " << c.controller << " at " << f_run << " Hz: |S| simulated "
+          << std::abs(measured) << ", computed " << std::abs(expected);
     }
-    // The reported peak is a maximum of |S| on a fine grid (the refinement found it, it did not guess).
+    // The reported peak is a maximum of |S| on a fine grid (the refinement found it, it did not
+    // guess).
     for (double r = 0.9; r <= 1.1; r += 0.005)
-      EXPECT_LE(sensitivity_db(l, m.peak_sensitivity_hz * r), m.peak_sensitivity_db + 1e-9) << c.scenario;
+      EXPECT_LE(sensitivity_db(l, m.peak_sensitivity_hz * r), m.peak_sensitivity_db + 1e-9)
+          << c.scenario;
   }
 }
 
-// Phi of the loop stepped one sub-sample at a time on z = [x_p (at Tu); x_law], the law's input scaled
-// by `gain`: column i is z_{k+1} for z_k = e_i. Uses the plant's sub-sample model directly (no lifting).
+// Phi of the loop stepped one sub-sample at a time on z = [x_p (at Tu); x_law], the law's input
+// scaled by `gain`: column i is z_{k+1} for z_k = e_i. Uses the plant's sub-sample model directly
+// (no lifting).
 Eigen::MatrixXcd stepped_closed_loop(const Loop& l, cd gain) {
   const DiscreteStateSpace p = l.model->linear_model();
   const int np = p.order(), nc = static_cast<int>(l.linear.A.rows()), n_u = l.linear.substeps();
@@ -167,12 +183,13 @@ TEST(Loop, MarginsAgreeWithClosedLoopEigenvalues) {
     const double g = std::pow(10.0, m.gain_margin_db / 20.0);
     EXPECT_LT(radius(stepped_closed_loop(l, g * (1.0 - 1e-3))), 1.0) << what;
     EXPECT_GT(radius(stepped_closed_loop(l, g * (1.0 + 1e-3))), 1.0) << what;
-    // Phase margin: rotated by e^{-j PM}, 1 + e^{-j PM} L has a root at the crossover, so the loop has a
-    // pole on the unit circle at z = e^{j 2 pi f T} there.
+    // Phase margin: rotated by e^{-j PM}, 1 + e^{-j PM} L has a root at the crossover, so the loop
+    // has a pole on the unit circle at z = e^{j 2 pi f T} there.
     const double T = l.lifted.sample_time_s;
     const cd zc = std::polar(1.0, 2.0 * std::numbers::pi * m.phase_margin_hz * T);
     const Eigen::VectorXcd poles =
-        stepped_closed_loop(l, std::polar(1.0, -m.phase_margin_deg * std::numbers::pi / 180.0)).eigenvalues();
+        stepped_closed_loop(l, std::polar(1.0, -m.phase_margin_deg * std::numbers::pi / 180.0))
+            .eigenvalues();
     double nearest = INFINITY;
     for (int i = 0; i < poles.size(); ++i) nearest = std::min(nearest, std::abs(poles(i) - zc));
     EXPECT_LT(nearest, 1e-6) << what << ": no pole at the crossover " << m.phase_margin_hz << " Hz";
@@ -181,11 +198,12 @@ TEST(Loop, MarginsAgreeWithClosedLoopEigenvalues) {
   }
 }
 
-// pd_lead_ieej.yaml's design (PD/lead on ieej_v1, nominal plant) meets the bounds its file states, as
-// `servo loop` computes them (analyze_scenario_loop, the tool's numbers; MarginsAgreeWithClosedLoopEigenvalues
-// checks those against the closed loop's eigenvalues for this scenario): a crossover of several hundred Hz,
-// phase margin >= 35 deg, gain margin >= 4 dB, max |S| <= 6 dB, stable; one gain crossover (the 4.1 kHz arm
-// mode stays below 0 dB: gain-stabilised, not only phase-stabilised).
+// pd_lead_ieej.yaml's design (PD/lead on ieej_v1, nominal plant) meets the bounds its file states,
+// as `servo loop` computes them (analyze_scenario_loop, the tool's numbers;
+// MarginsAgreeWithClosedLoopEigenvalues checks those against the closed loop's eigenvalues for this
+// scenario): a crossover of several hundred Hz, phase margin >= 35 deg, gain margin >= 4 dB, max
+// |S| <= 6 dB, stable; one gain crossover (the 4.1 kHz arm mode stays below 0 dB: gain-stabilised,
+// not only phase-stabilised).
 TEST(Loop, PdLeadIeejDesignMeetsItsStatedMargins) {
   const ScenarioLoop loop = analyze_scenario_loop(scenario("ieej_follow_pd_lead"));
   ASSERT_TRUE(loop.linear) << loop.why_not;
@@ -199,20 +217,25 @@ TEST(Loop, PdLeadIeejDesignMeetsItsStatedMargins) {
   EXPECT_GE(m.phase_margin_deg, 35.0);
   EXPECT_GE(m.gain_margin_db, 4.0);
   EXPECT_LE(m.peak_sensitivity_db, 6.0);
-  std::printf("pd_lead_ieej: crossover %.6g Hz, phase margin %.6g deg, gain margin %.6g dB at %.6g Hz, max |S| %.6g dB\n",
-              m.crossover_hz, m.phase_margin_deg, m.gain_margin_db, m.gain_margin_hz, m.peak_sensitivity_db);
+  std::printf(
+      "pd_lead_ieej: crossover %.6g Hz, phase margin %.6g deg, gain margin %.6g dB at %.6g Hz, max "
+      "|S| %.6g dB\n",
+      m.crossover_hz, m.phase_margin_deg, m.gain_margin_db, m.gain_margin_hz,
+      m.peak_sensitivity_db);
 }
 
 TEST(Loop, IeejBaselineEigenvaluesEqualTheLawsOwnMultirateClosure) {
   const Loop l = build(scenario("ieej_follow"));
   const auto& law = dynamic_cast<const controller::IeejBaselineLaw&>(*l.law);
-  const double own = controller::spectral_radius(controller::multirate_closed_loop(
-      law.compensator(), law.notches().state_space(), l.model->linear_model(), l.model->info().control_substeps));
+  const double own = controller::spectral_radius(
+      controller::multirate_closed_loop(law.compensator(), law.notches().state_space(),
+                                        l.model->linear_model(), l.model->info().control_substeps));
   EXPECT_NEAR(l.analysis.margins.spectral_radius, own, 1e-9);
 }
 
 std::string temp_dir(const std::string& name) {
-  const std::string d = std::string(HDD_BINARY_DIR) + "/loop_test_" + name + "_" + std::to_string(::getpid());
+  const std::string d =
+      std::string(HDD_BINARY_DIR) + "/loop_test_" + name + "_" + std::to_string(::getpid());
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -235,11 +258,13 @@ TEST(Loop, ReportShowsTheToolsNumbers) {
   const json tool = loop_json(analyze_scenario_loop(spec));  // what `servo loop` prints and writes
   std::ifstream in(dir + "/loop.json");
   const json file = json::parse(in);
-  EXPECT_EQ(file["margins"], json::parse(tool["margins"].dump())) << "loop.json is the tool's analysis";
+  EXPECT_EQ(file["margins"], json::parse(tool["margins"].dump()))
+      << "loop.json is the tool's analysis";
   const std::string html = report::render_report(report::read_run_directory(dir));
   const std::regex span("<span class='nl' data-key='([^']*)'( data-null='1')?>([^<]*)</span>");
   std::set<std::string> keys;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), span); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), span); it != std::sregex_iterator();
+       ++it) {
     const std::string key = (*it)[1];
     keys.insert(key);
     const json& v = tool.at(json::json_pointer(key));
@@ -252,7 +277,8 @@ TEST(Loop, ReportShowsTheToolsNumbers) {
       EXPECT_NEAR(shown, expected, 5e-6 * std::abs(expected)) << key;  // 6 significant digits
     }
   }
-  for (const auto& [k, v] : tool["margins"].items()) EXPECT_TRUE(keys.count("/margins/" + k)) << k << " not on the page";
+  for (const auto& [k, v] : tool["margins"].items())
+    EXPECT_TRUE(keys.count("/margins/" + k)) << k << " not on the page";
   EXPECT_NE(html.find("<section id='loop'>"), std::string::npos);
   // The tool's text carries the same numbers.
   const std::string text = loop_text(tool);
@@ -272,11 +298,12 @@ TEST(Loop, NonlinearLawIsRecordedWithTheReason) {
   EXPECT_EQ(json::parse(in)["linear"], false);
 }
 
-// loop.json and `servo loop`'s lines on a loop with two gain crossovers, against the hand-computed margins
-// (the loop of tests/controller/loop_model_test.cpp: P = 1/z, K = -g (1 + beta z^-2), g = 0.8, beta = -0.5,
-// T = 1e-4 s): |L| rises through 1 at theta_1 and falls through it at theta_2 = pi - theta_1,
-// cos 2 theta_1 = (1/g^2 - 1 - beta^2) / (2 beta); the phase margin is arg(-L) at theta_2 (31.77 deg), the
-// gain margin -20 log10(0.4 sqrt 3) = 3.19 dB at 5 pi / 6; no lower gain margin.
+// loop.json and `servo loop`'s lines on a loop with two gain crossovers, against the hand-computed
+// margins (the loop of tests/controller/loop_model_test.cpp: P = 1/z, K = -g (1 + beta z^-2), g =
+// 0.8, beta = -0.5, T = 1e-4 s): |L| rises through 1 at theta_1 and falls through it at theta_2 =
+// pi - theta_1, cos 2 theta_1 = (1/g^2 - 1 - beta^2) / (2 beta); the phase margin is arg(-L) at
+// theta_2 (31.77 deg), the gain margin -20 log10(0.4 sqrt 3) = 3.19 dB at 5 pi / 6; no lower gain
+// margin.
 TEST(Loop, TwoGainCrossoversReachLoopJsonAndTheTextWithTheHandComputedMargins) {
   constexpr double T = 1e-4, g = 0.8, beta = -0.5, pi = std::numbers::pi;
   controller::LiftedPlant p;
@@ -319,12 +346,14 @@ TEST(Loop, TwoGainCrossoversReachLoopJsonAndTheTextWithTheHandComputedMargins) {
   EXPECT_TRUE(m["stable"].get<bool>());
   const std::string text = loop_text(j);
   char expected[200];
-  std::snprintf(expected, sizeof expected, "%.6g deg at %.6g Hz", m["phase_margin_deg"].get<double>(), m["phase_margin_hz"].get<double>());
+  std::snprintf(expected, sizeof expected, "%.6g deg at %.6g Hz",
+                m["phase_margin_deg"].get<double>(), m["phase_margin_hz"].get<double>());
   EXPECT_NE(text.find(expected), std::string::npos) << text;
   EXPECT_NE(text.find("lower gain margin          none"), std::string::npos) << text;
   EXPECT_NEAR(std::stod(text.substr(text.find("phase margin") + 27)), pm, 1e-3) << text;
-  // The curves loop.json plots, at every frequency of the grid, against the hand loop L = g z^-1 (1 + beta z^-2):
-  // |L|, the sensitivity |1 / (1 + L)| and the complementary sensitivity |L / (1 + L)| in dB.
+  // The curves loop.json plots, at every frequency of the grid, against the hand loop L = g z^-1 (1
+  // + beta z^-2): |L|, the sensitivity |1 / (1 + L)| and the complementary sensitivity |L / (1 +
+  // L)| in dB.
   const auto& curves = j["curves"];
   const auto& f_hz = curves["frequency_hz"];
   ASSERT_GT(f_hz.size(), 10u);
@@ -332,8 +361,10 @@ TEST(Loop, TwoGainCrossoversReachLoopJsonAndTheTextWithTheHandComputedMargins) {
     const std::complex<double> l = hand_loop(2.0 * pi * f_hz[i].get<double>() * T);
     SCOPED_TRACE("f = " + std::to_string(f_hz[i].get<double>()) + " Hz");
     EXPECT_NEAR(curves["open_loop_db"][i].get<double>(), 20.0 * std::log10(std::abs(l)), 1e-9);
-    EXPECT_NEAR(curves["sensitivity_db"][i].get<double>(), 20.0 * std::log10(std::abs(1.0 / (1.0 + l))), 1e-9);
-    EXPECT_NEAR(curves["complementary_db"][i].get<double>(), 20.0 * std::log10(std::abs(l / (1.0 + l))), 1e-9);
+    EXPECT_NEAR(curves["sensitivity_db"][i].get<double>(),
+                20.0 * std::log10(std::abs(1.0 / (1.0 + l))), 1e-9);
+    EXPECT_NEAR(curves["complementary_db"][i].get<double>(),
+                20.0 * std::log10(std::abs(l / (1.0 + l))), 1e-9);
   }
 }
 

@@ -1,6 +1,6 @@
-// The run report (report/report.hpp) and the run record it reads (scenario/run.hpp): every number on
-// the page equals summary.json, the resolved scenario reruns to the same digest, the trace CSV reads back
-// exactly, the histogram bins in the summary are the recorded ones.
+// The run report (report/report.hpp) and the run record it reads (scenario/run.hpp): every number
+// on the page equals summary.json, the resolved scenario reruns to the same digest, the trace CSV
+// reads back exactly, the histogram bins in the summary are the recorded ones.
 #include "report/report.hpp"
 
 #include <gtest/gtest.h>
@@ -24,14 +24,15 @@ using nlohmann::json;
 const std::string kScenarios = std::string(HDD_SOURCE_DIR) + "/config/scenarios/";
 
 std::string temp_dir(const std::string& name) {
-  const std::string d = std::string(HDD_BINARY_DIR) + "/report_test_" + name + "_" + std::to_string(::getpid());
+  const std::string d =
+      std::string(HDD_BINARY_DIR) + "/report_test_" + name + "_" + std::to_string(::getpid());
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
 }
 
-// Loop timing as a live run would report it, from a deterministic pattern: wake latencies of 3..62 us
-// with one 2.5 ms stall (overflow: past the 1000 1-us bins), exec times of 5..24 us.
+// Loop timing as a live run would report it, from a deterministic pattern: wake latencies of 3..62
+// us with one 2.5 ms stall (overflow: past the 1000 1-us bins), exec times of 5..24 us.
 std::vector<monitor::LoopTimingStats> synthetic_timing() {
   std::vector<monitor::LoopTimingStats> v;
   for (const char* name : {"controller", "plant"}) {
@@ -61,10 +62,15 @@ std::string demo_run_directory(const std::string& name) {
   const ScenarioSpec spec = load_scenario(kScenarios + "demo.yaml", o);
   const SimResult r = simulate(spec);
   const ScenarioParts parts = build_parts(spec);
-  json summary = monitor::summarize(r.trace, r.seeks, synthetic_timing(), run_info(spec, parts.plant->info(), parts.law->name(), "launch"));
-  summary["events"] =
-      json::array({{{"process", "plant"}, {"kind", "started"}, {"seq", 0}, {"text", "clock <running>"}},
-                   {{"process", "refgen"}, {"kind", "seek_rejected"}, {"seq", 1234}, {"text", "beyond & out"}}});
+  json summary =
+      monitor::summarize(r.trace, r.seeks, synthetic_timing(),
+                         run_info(spec, parts.plant->info(), parts.law->name(), "launch"));
+  summary["events"] = json::array(
+      {{{"process", "plant"}, {"kind", "started"}, {"seq", 0}, {"text", "clock <running>"}},
+       {{"process", "refgen"},
+        {"kind", "seek_rejected"},
+        {"seq", 1234},
+        {"text", "beyond & out"}}});
   summary["skipped_runs"] = json::array({json::array({2000, 3}), json::array({9000, 1})});
   summary["skipped_samples"] = 4;
   monitor::write_json(dir + "/summary.json", summary);
@@ -81,10 +87,13 @@ struct PageNumber {
 };
 
 std::vector<PageNumber> page_numbers(const std::string& html) {
-  // Spans as render_report writes them: <span class='n' data-key='K' data-scale='S'[ data-null='1']>TEXT</span>
-  const std::regex span("<span class='n' data-key='([^']*)' data-scale='([^']*)'( data-null='1')?>([^<]*)</span>");
+  // Spans as render_report writes them: <span class='n' data-key='K' data-scale='S'[
+  // data-null='1']>TEXT</span>
+  const std::regex span(
+      "<span class='n' data-key='([^']*)' data-scale='([^']*)'( data-null='1')?>([^<]*)</span>");
   std::vector<PageNumber> v;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), span); it != std::sregex_iterator(); ++it)
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), span); it != std::sregex_iterator();
+       ++it)
     v.push_back({(*it)[1], std::stod((*it)[2]), (*it)[4], (*it)[3].matched});
   return v;
 }
@@ -99,9 +108,13 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
   // times in milliseconds, the sample time in microseconds, everything else as in summary.json.
   auto shown_scale = [&summary](const std::string& key) {
     if (key.rfind("/criteria/", 0) == 0)
-      return summary.at(json::json_pointer(key.substr(0, key.rfind('/')) + "/name")) == "settle_time_max_s" ? 1e3 : 1.0;
+      return summary.at(json::json_pointer(key.substr(0, key.rfind('/')) + "/name")) ==
+                     "settle_time_max_s"
+                 ? 1e3
+                 : 1.0;
     if (key.find("_ns") != std::string::npos) return 1e-3;
-    if (key.find("settling_time_s") != std::string::npos || key.find("settle_window_s") != std::string::npos)
+    if (key.find("settling_time_s") != std::string::npos ||
+        key.find("settle_window_s") != std::string::npos)
       return 1e3;
     if (key == "/sample_time_s") return 1e6;
     return 1.0;
@@ -127,14 +140,16 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
     if (v.is_number_integer() && n.scale == 1.0)
       EXPECT_EQ(static_cast<int64_t>(shown), v.get<int64_t>()) << n.key;
     else
-      EXPECT_NEAR(shown, expected, 5e-6 * std::abs(expected) + 1e-300) << n.key << " shows " << n.text;
+      EXPECT_NEAR(shown, expected, 5e-6 * std::abs(expected) + 1e-300)
+          << n.key << " shows " << n.text;
   }
   // The page shows every number a servo engineer reads from the summary (an omission fails here).
   std::vector<std::string> required = {"/samples",         "/pes/total_3sigma", "/pes/rms",
                                        "/pes/mean",        "/pes/samples",      "/control_misses",
                                        "/skipped_samples", "/settle_band",      "/rt"};
   for (size_t i = 0; i < summary["criteria"].size(); ++i)
-    for (const char* f : {"bound", "measured"}) required.push_back("/criteria/" + std::to_string(i) + "/" + f);
+    for (const char* f : {"bound", "measured"})
+      required.push_back("/criteria/" + std::to_string(i) + "/" + f);
   for (size_t i = 0; i < summary["seeks"].size(); ++i)
     for (const char* f : {"from", "target", "settling_time_s", "overshoot", "peak_abs_u"})
       required.push_back("/seeks/" + std::to_string(i) + "/" + f);
@@ -147,11 +162,13 @@ TEST(Report, EveryNumberOnThePageEqualsTheSummary) {
   }
   for (const std::string& k : required) EXPECT_TRUE(keys.count(k)) << k << " is not on the page";
   EXPECT_EQ(summary["seeks"].size(), 2u);
-  EXPECT_EQ(summary["criteria"].size(), 4u);  // demo.yaml's two criteria, the skipped samples and the allocation rule
+  EXPECT_EQ(summary["criteria"].size(),
+            4u);  // demo.yaml's two criteria, the skipped samples and the allocation rule
   EXPECT_GT(numbers.size(), 60u);
   // The verdict badge says what the summary says.
   const bool passed = summary["passed"].get<bool>();
-  EXPECT_NE(html.find(passed ? "'verdict pass'>PASSED" : "'verdict fail'>FAILED"), std::string::npos);
+  EXPECT_NE(html.find(passed ? "'verdict pass'>PASSED" : "'verdict fail'>FAILED"),
+            std::string::npos);
 }
 
 TEST(Report, PageIsSelfContainedAndHasEverySection) {
@@ -168,13 +185,16 @@ TEST(Report, PageIsSelfContainedAndHasEverySection) {
   EXPECT_EQ(html.find("src="), std::string::npos);
   EXPECT_EQ(html.find("url("), std::string::npos);
   const std::regex href("href='([^']*)'");
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), href); it != std::sregex_iterator(); ++it)
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), href); it != std::sregex_iterator();
+       ++it)
     EXPECT_EQ((*it)[1].str().front(), '#') << "only links inside the page: " << (*it)[1];
-  // Event text is escaped, and the figures are there: 2 processes x 2 histograms, timeline, seeks, spectrum.
+  // Event text is escaped, and the figures are there: 2 processes x 2 histograms, timeline, seeks,
+  // spectrum.
   EXPECT_NE(html.find("clock &lt;running&gt;"), std::string::npos);
   EXPECT_NE(html.find("beyond &amp; out"), std::string::npos);
   size_t svgs = 0;
-  for (size_t at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) ++svgs;
+  for (size_t at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1))
+    ++svgs;
   EXPECT_EQ(svgs, 8u);  // and the loop section
   EXPECT_NE(html.find("name: demo"), std::string::npos) << "the resolved scenario is shown";
 }
@@ -221,7 +241,9 @@ TEST(Report, ResolvedScenarioRunsToTheSameDigest) {
     EXPECT_EQ(again.seed, 11u) << name;
     EXPECT_EQ(again.duration_s, 0.3) << name;
     EXPECT_EQ(again.seeks.size(), spec.seeks.size()) << name;
-    EXPECT_EQ(simulate(again).summary.as_json()["digest"], simulate(spec).summary.as_json()["digest"]) << name;
+    EXPECT_EQ(simulate(again).summary.as_json()["digest"],
+              simulate(spec).summary.as_json()["digest"])
+        << name;
     const json m = json::parse(std::ifstream(dir + "/machine.json"));
     EXPECT_EQ(m["cpus_online"].get<long>(), sysconf(_SC_NPROCESSORS_ONLN));
   }

@@ -1,7 +1,7 @@
-// servo import-law (tools/import_law.hpp): .mat files written here with matio, in MATLAB v5 and v7.3 (HDF5),
-// holding an `ss`-like struct or plain variables, import into a law: state_space file whose law has the very
-// matrices of the file (bit for bit); a missing variable, wrong dimensions and a continuous system are
-// refused by name, and the command exits 2.
+// servo import-law (tools/import_law.hpp): .mat files written here with matio, in MATLAB v5 and
+// v7.3 (HDF5), holding an `ss`-like struct or plain variables, import into a law: state_space file
+// whose law has the very matrices of the file (bit for bit); a missing variable, wrong dimensions
+// and a continuous system are refused by name, and the command exits 2.
 #include "tools/import_law.hpp"
 
 #include <gtest/gtest.h>
@@ -25,7 +25,8 @@ namespace fs = std::filesystem;
 const std::string kPlantYaml = std::string(HDD_SOURCE_DIR) + "/config/plants/ieej_v1.yaml";
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("hddservo_import_law_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("hddservo_import_law_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }
@@ -55,8 +56,8 @@ Source random_source(double Ts) {
 }
 
 // As a struct variable `name` with fields A, B, C, D, Ts, or as plain variables prefix + A .. Ts.
-void write_mat(const fs::path& path, mat_ft version, const Source& s, const std::string& name, bool as_struct,
-               bool skip_d = false) {
+void write_mat(const fs::path& path, mat_ft version, const Source& s, const std::string& name,
+               bool as_struct, bool skip_d = false) {
   mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, version);
   ASSERT_NE(mat, nullptr) << path;
   const Eigen::MatrixXd ts = Eigen::MatrixXd::Constant(1, 1, s.Ts);
@@ -65,7 +66,8 @@ void write_mat(const fs::path& path, mat_ft version, const Source& s, const std:
   if (as_struct) {
     size_t dims[2] = {1, 1};
     matvar_t* st = Mat_VarCreateStruct(name.c_str(), 2, dims, fields, 5);
-    for (int i = 0; i < 5; ++i) Mat_VarSetStructFieldByName(st, fields[i], 0, double_var(fields[i], *parts[i]));
+    for (int i = 0; i < 5; ++i)
+      Mat_VarSetStructFieldByName(st, fields[i], 0, double_var(fields[i], *parts[i]));
     ASSERT_EQ(Mat_VarWrite(mat, st, MAT_COMPRESSION_NONE), 0);
     Mat_VarFree(st);
   } else {
@@ -89,9 +91,9 @@ std::string import_error(const fs::path& path, const std::string& var) {
   return "";
 }
 
-// v5 and v7.3, struct and plain variables: the imported matrices equal the source exactly, and the law file
-// written from them loads (law: state_space on ieej_v1, whose sample time the source has) with the same
-// matrices, every entry bit for bit.
+// v5 and v7.3, struct and plain variables: the imported matrices equal the source exactly, and the
+// law file written from them loads (law: state_space on ieej_v1, whose sample time the source has)
+// with the same matrices, every entry bit for bit.
 TEST(ImportLaw, MatFilesImportExactlyAndLoadAsTheLaw) {
   auto model = plant::make_plant_model(Config::load_file(kPlantYaml));
   const controller::LawContext ctx(model->design_model());
@@ -99,7 +101,8 @@ TEST(ImportLaw, MatFilesImportExactlyAndLoadAsTheLaw) {
   int checked = 0;
   for (mat_ft version : {MAT_FT_MAT5, MAT_FT_MAT73}) {
     for (bool as_struct : {true, false}) {
-      const fs::path path = scratch(std::string(version == MAT_FT_MAT5 ? "v5" : "v73") + (as_struct ? "_struct" : "_plain") + ".mat");
+      const fs::path path = scratch(std::string(version == MAT_FT_MAT5 ? "v5" : "v73") +
+                                    (as_struct ? "_struct" : "_plain") + ".mat");
       write_mat(path, version, src, as_struct ? "K" : "K_", as_struct);
       const ImportedLaw law = read_mat_law(path, "K");
       EXPECT_EQ(law.A, src.A) << path;
@@ -156,7 +159,8 @@ int run(const std::string& command) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// The command: exit 0 and the file written; exit 2 on each refusal (and on a missing file), nothing written.
+// The command: exit 0 and the file written; exit 2 on each refusal (and on a missing file), nothing
+// written.
 TEST(ImportLaw, TheCommandExitsTwoOnEveryRefusal) {
   const std::string tool = std::string(HDD_BINARY_DIR) + "/tools/hddservo_import_law";
   const Source src = random_source(3.7878787878787879e-05);
@@ -174,10 +178,15 @@ TEST(ImportLaw, TheCommandExitsTwoOnEveryRefusal) {
   const fs::path cont = scratch("cont.mat");
   write_mat(cont, MAT_FT_MAT5, continuous, "K", true);
   const fs::path not_written = scratch("not_written.yaml");
-  EXPECT_EQ(run(tool + " " + cont.string() + " --var K --out " + not_written.string() + " 2>/dev/null"), 2);
-  EXPECT_EQ(run(tool + " " + good.string() + " --var Missing --out " + not_written.string() + " 2>/dev/null"), 2);
+  EXPECT_EQ(
+      run(tool + " " + cont.string() + " --var K --out " + not_written.string() + " 2>/dev/null"),
+      2);
+  EXPECT_EQ(run(tool + " " + good.string() + " --var Missing --out " + not_written.string() +
+                " 2>/dev/null"),
+            2);
   EXPECT_EQ(run(tool + " " + scratch("absent.mat").string() + " --var K 2>/dev/null"), 2);
-  EXPECT_EQ(run(tool + " " + good.string() + " --var K --inputs error,reference 2>/dev/null"), 2);  // B has 1 column
+  EXPECT_EQ(run(tool + " " + good.string() + " --var K --inputs error,reference 2>/dev/null"),
+            2);  // B has 1 column
   EXPECT_FALSE(fs::exists(not_written));
 }
 

@@ -1,8 +1,9 @@
-// The split launch's relay (transport/bus_relay.hpp) between two LCM groups on two ports of this test's
-// network namespace, standing in for the drive's and the host's namespaces (two buses that never meet):
-// the kernel filter passes exactly the channels named, each loop channel crosses one way only, byte for
-// byte, nothing comes back, and the hop's age is what the sender's stamp says. Runs inside
-// tools/netns_run, as the whole suite does (multicast on lo); each test has ports of its own.
+// The split launch's relay (transport/bus_relay.hpp) between two LCM groups on two ports of this
+// test's network namespace, standing in for the drive's and the host's namespaces (two buses that
+// never meet): the kernel filter passes exactly the channels named, each loop channel crosses one
+// way only, byte for byte, nothing comes back, and the hop's age is what the sender's stamp says.
+// Runs inside tools/netns_run, as the whole suite does (multicast on lo); each test has ports of
+// its own.
 #include "transport/bus_relay.hpp"
 
 #include <arpa/inet.h>
@@ -73,14 +74,16 @@ TEST(BusRelay, TheKernelFilterPassesExactlyTheNamedChannels) {
   LcmBus node("node", url(7781));
   const RelayPort port(url(7781), {channel::control, channel::plant_reset});
   const std::vector<uint8_t> payload(40, 0x5A);
-  for (const char* ch : {"HDD_CONTROL", "HDD_CONTROLX", "HDD_CONTRO", "HDD_REFERENCE", "HDD_PLANT_RESET", "XDD_CONTROL"})
+  for (const char* ch : {"HDD_CONTROL", "HDD_CONTROLX", "HDD_CONTRO", "HDD_REFERENCE",
+                         "HDD_PLANT_RESET", "XDD_CONTROL"})
     publish(node, ch, payload);
   EXPECT_EQ(queued_channels(port), (std::vector<std::string>{"HDD_CONTROL", "HDD_PLANT_RESET"}));
 }
 
-// A datagram that is not a whole LCM message (not "LC02": a fragment "LC03", or anything else) is dropped by
-// the filter even when a named channel sits where a short message's name would: only the first sent, a
-// short message on a named channel, is queued. Sent raw to the group (ttl 0, loopback of this namespace).
+// A datagram that is not a whole LCM message (not "LC02": a fragment "LC03", or anything else) is
+// dropped by the filter even when a named channel sits where a short message's name would: only the
+// first sent, a short message on a named channel, is queued. Sent raw to the group (ttl 0, loopback
+// of this namespace).
 TEST(BusRelay, TheKernelFilterDropsWhatIsNotAShortLcmMessageWhateverItCarries) {
   const RelayPort port(url(7787), {channel::control});
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
@@ -99,10 +102,11 @@ TEST(BusRelay, TheKernelFilterDropsWhatIsNotAShortLcmMessageWhateverItCarries) {
     std::memcpy(d.data() + 8, name, std::strlen(name) + 1);
     return d;
   };
-  for (const auto& d : {datagram("LC02", "HDD_CONTROL"), datagram("LC03", "HDD_CONTROL"), datagram("XXXX", "HDD_CONTROL"),
-                        datagram("LC02", "HDD_CONTROLS")}) {
-    ASSERT_EQ(sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&group), sizeof group),
-              static_cast<ssize_t>(d.size()));
+  for (const auto& d : {datagram("LC02", "HDD_CONTROL"), datagram("LC03", "HDD_CONTROL"),
+                        datagram("XXXX", "HDD_CONTROL"), datagram("LC02", "HDD_CONTROLS")}) {
+    ASSERT_EQ(
+        sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&group), sizeof group),
+        static_cast<ssize_t>(d.size()));
   }
   close(fd);
   EXPECT_EQ(queued_channels(port), (std::vector<std::string>{"HDD_CONTROL"}));
@@ -135,14 +139,14 @@ TEST(BusRelay, EachLoopChannelCrossesOneWayByteForByteAndNothingComesBack) {
   go.kind = "go";
   publish(drive, channel::position, y_bytes);
   publish(host, channel::control, u_bytes);
-  // The host's own traffic that the drive has no use for, and a control on the drive (a rogue there):
-  // neither crosses.
+  // The host's own traffic that the drive has no use for, and a control on the drive (a rogue
+  // there): neither crosses.
   publish(host, channel::event, encoded(go));
   publish(host, channel::reference, u_bytes);
   publish(drive, channel::control, u_bytes);
-  // Pumped until the four messages the host expects and the three the drive expects are in (10 s at most:
-  // a loaded machine delays the datagrams, it does not lose them on lo), then 200 ms more, in which
-  // nothing else may come: an echo or a second copy would arrive in it.
+  // Pumped until the four messages the host expects and the three the drive expects are in (10 s at
+  // most: a loaded machine delays the datagrams, it does not lose them on lo), then 200 ms more, in
+  // which nothing else may come: an echo or a second copy would arrive in it.
   auto pump_for = [&](int64_t until_ns, bool stop_when_all_in) {
     while (monotonic_ns() < until_ns) {
       relay.pump(5);
@@ -160,9 +164,12 @@ TEST(BusRelay, EachLoopChannelCrossesOneWayByteForByteAndNothingComesBack) {
   // The host has its own three and the position, once, with the bytes the plant sent.
   std::vector<std::string> host_got = on_host.channels;
   std::sort(host_got.begin(), host_got.end());
-  EXPECT_EQ(host_got, (std::vector<std::string>{channel::control, channel::event, channel::position, channel::reference}));
+  EXPECT_EQ(host_got, (std::vector<std::string>{channel::control, channel::event, channel::position,
+                                                channel::reference}));
   for (size_t i = 0; i < on_host.channels.size(); ++i)
-    if (on_host.channels[i] == channel::position) { EXPECT_EQ(on_host.bytes[i], y_bytes); }
+    if (on_host.channels[i] == channel::position) {
+      EXPECT_EQ(on_host.bytes[i], y_bytes);
+    }
   // The drive has its position and its own control, and the host's control, once, byte for byte.
   ASSERT_EQ(on_drive.channels.size(), 3u);
   int controls = 0;
@@ -174,24 +181,28 @@ TEST(BusRelay, EachLoopChannelCrossesOneWayByteForByteAndNothingComesBack) {
   EXPECT_EQ(controls, 2);
   const nlohmann::json counts = nlohmann::json::parse(relay.counts_json());
   EXPECT_EQ(counts["drive_to_host"]["HDD_POSITION"], 1);
-  EXPECT_EQ(counts["host_to_drive"]["HDD_CONTROL"], 1) << "a drive-side control is no host-to-drive traffic";
-  EXPECT_EQ(counts["drive_to_host"]["HDD_EVENT"], 0) << "a host event is not sent to the drive, nor back";
+  EXPECT_EQ(counts["host_to_drive"]["HDD_CONTROL"], 1)
+      << "a drive-side control is no host-to-drive traffic";
+  EXPECT_EQ(counts["drive_to_host"]["HDD_EVENT"], 0)
+      << "a host event is not sent to the drive, nor back";
   EXPECT_EQ(counts["send_failures"], 0);
   EXPECT_EQ(counts["unforwarded"], 0);
-  // The hop's age is what the sender's stamp says: the position's at least its 2 ms since publication, the
-  // control's at least 0, and neither more than the time from its stamp until every message was in (the
-  // relay measured it before then), however slowly a loaded machine delivered them.
+  // The hop's age is what the sender's stamp says: the position's at least its 2 ms since
+  // publication, the control's at least 0, and neither more than the time from its stamp until
+  // every message was in (the relay measured it before then), however slowly a loaded machine
+  // delivered them.
   ASSERT_EQ(relay.position_age().count(), 1);
   EXPECT_GE(relay.position_age().max_ns(), 2'000'000);
   EXPECT_LE(relay.position_age().max_ns(), all_in_ns - y.t_mono_ns);
   EXPECT_EQ(relay.position_age().max_seq(), 41);
   ASSERT_EQ(relay.control_age().count(), 1);
   EXPECT_GE(relay.control_age().max_ns(), 0);
-  EXPECT_LE(relay.control_age().max_ns(), all_in_ns - u.t_mono_ns) << "the control was stamped just before it was sent";
+  EXPECT_LE(relay.control_age().max_ns(), all_in_ns - u.t_mono_ns)
+      << "the control was stamped just before it was sent";
 }
 
-// Garbage on the position channel is forwarded as it came (the relay is a wire: the controller refuses
-// it) but gives no age; a channel name without its NUL is forwarded nowhere and counted.
+// Garbage on the position channel is forwarded as it came (the relay is a wire: the controller
+// refuses it) but gives no age; a channel name without its NUL is forwarded nowhere and counted.
 TEST(BusRelay, GarbageIsForwardedUntouchedAndGivesNoAge) {
   LcmBus host("host", url(7773)), drive("drive", url(7774));
   Received on_host;

@@ -1,5 +1,6 @@
-// The controller's own loop faults (transport/control_faults.hpp): the answer to every N-th sample k,
-// 0 < k <= max_seq, carries u = NaN or a far-future seq; a NaN wins where both fall; the report counts them.
+// The controller's own loop faults (transport/control_faults.hpp): the answer to every N-th sample
+// k, 0 < k <= max_seq, carries u = NaN or a far-future seq; a NaN wins where both fall; the report
+// counts them.
 #include "transport/control_faults.hpp"
 
 #include <gtest/gtest.h>
@@ -19,17 +20,20 @@ TEST(ControlFaults, EveryNthAnswerInsideTheFaultedSamplesIsCorruptedAndANanWinsW
     msg.u[0] = 0.25;
     corrupt.apply(k, msg);
     if (std::isnan(msg.u[0])) nan.push_back(k);
-    if (msg.seq == k + kFutureSeqOffset) future.push_back(k);
-    else EXPECT_EQ(msg.seq, k);
+    if (msg.seq == k + kFutureSeqOffset)
+      future.push_back(k);
+    else
+      EXPECT_EQ(msg.seq, k);
   }
   // k = 0 and k > 20 stay clean; 15 is a multiple of both: NaN.
   EXPECT_EQ(nan, (std::vector<int64_t>{5, 10, 15, 20}));
   EXPECT_EQ(future, (std::vector<int64_t>{3, 6, 9, 12, 18}));
   EXPECT_EQ(corrupt.nan_controls(), 4);
   EXPECT_EQ(corrupt.future_controls(), 5);
-  EXPECT_EQ(corrupt.counts_json(),
-            R"({"future_controls":5,"future_every":3,"future_offset":1000000000,"injector":"controller","max_seq":20,)"
-            R"("nan_controls":4,"nan_every":5})");
+  EXPECT_EQ(
+      corrupt.counts_json(),
+      R"({"future_controls":5,"future_every":3,"future_offset":1000000000,"injector":"controller","max_seq":20,)"
+      R"("nan_controls":4,"nan_every":5})");
 }
 
 TEST(ControlFaults, WithoutItsFaultsNothingIsTouched) {

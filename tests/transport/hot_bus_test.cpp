@@ -1,6 +1,6 @@
-// The hot bus (transport/hot_bus.hpp): a process's --fault on the channel it publishes puts the fault stage
-// in front of its transport, with the process's seed unless the spec gives one and only up to the last
-// faulted sample; a fault on another channel leaves the transport as it is.
+// The hot bus (transport/hot_bus.hpp): a process's --fault on the channel it publishes puts the
+// fault stage in front of its transport, with the process's seed unless the spec gives one and only
+// up to the last faulted sample; a fault on another channel leaves the transport as it is.
 #include "transport/hot_bus.hpp"
 
 #include <gtest/gtest.h>
@@ -21,16 +21,22 @@ void publish_seqs(LoopTransport& bus, HotChannel channel, int64_t n) {
 }
 
 HotBusSpec control_bus(std::vector<std::string> faults) {
-  return {.process = "controller", .published = HotChannel::control, .faults = parse_faults(faults), .seed = 42,
-          .max_faulted_seq = 9, .run_samples = 20};
+  return {.process = "controller",
+          .published = HotChannel::control,
+          .faults = parse_faults(faults),
+          .seed = 42,
+          .max_faulted_seq = 9,
+          .run_samples = 20};
 }
 
 TEST(HotBus, ADropOfEveryMessageOnItsChannelDropsExactlyTheSamplesUpToTheLastFaultedOne) {
   std::vector<int64_t> out;
-  const HotBus bus = make_hot_bus(std::make_unique<SeqRecorder>(out), control_bus({"drop:control:1.0"}));
+  const HotBus bus =
+      make_hot_bus(std::make_unique<SeqRecorder>(out), control_bus({"drop:control:1.0"}));
   ASSERT_NE(bus.fault_stage(), nullptr);
   publish_seqs(*bus, HotChannel::control, 15);
-  EXPECT_EQ(out, (std::vector<int64_t>{10, 11, 12, 13, 14}));  // 0 .. 9 dropped, 10 .. 14 past max_faulted_seq
+  EXPECT_EQ(out, (std::vector<int64_t>{10, 11, 12, 13,
+                                       14}));  // 0 .. 9 dropped, 10 .. 14 past max_faulted_seq
   const nlohmann::json j = nlohmann::json::parse(bus.fault_counts_json());
   EXPECT_EQ(j.at("injector"), "controller");
   EXPECT_EQ(j.at("channel"), "control");
@@ -43,7 +49,8 @@ TEST(HotBus, ADropOfEveryMessageOnItsChannelDropsExactlyTheSamplesUpToTheLastFau
 
 TEST(HotBus, ASpecsOwnSeedWinsAndDecidesTheSameSamplesAsTheStageAlone) {
   std::vector<int64_t> out;
-  const HotBus bus = make_hot_bus(std::make_unique<SeqRecorder>(out), control_bus({"drop:control:0.5:seed=9"}));
+  const HotBus bus =
+      make_hot_bus(std::make_unique<SeqRecorder>(out), control_bus({"drop:control:0.5:seed=9"}));
   publish_seqs(*bus, HotChannel::control, 10);
   std::vector<int64_t> expected;
   const ChannelFaultRates rates{.drop = 0.5, .seed = 9, .max_seq = 9, .run_samples = 20};
@@ -58,7 +65,8 @@ TEST(HotBus, AFaultOnAnotherChannelMakesNoStageAndTheTransportIsUsedAsItIs) {
   std::vector<int64_t> out;
   auto inner = std::make_unique<SeqRecorder>(out);
   const LoopTransport* raw = inner.get();
-  const HotBus bus = make_hot_bus(std::move(inner), control_bus({"drop:position:1.0", "nan-control:every=5"}));
+  const HotBus bus =
+      make_hot_bus(std::move(inner), control_bus({"drop:position:1.0", "nan-control:every=5"}));
   EXPECT_EQ(bus.fault_stage(), nullptr);
   EXPECT_EQ(&*bus, raw);
   EXPECT_EQ(bus.fault_counts_json(), "");

@@ -20,12 +20,12 @@ TEST(LcmBus, RoundTripOfAFixedSizeMessageThroughThePreallocatedBuffer) {
   LcmBus bus("test", "memq://");
   int64_t got_seq = -1;
   double got_pos = 0;
-  TypedSubscription<hddservo::position_t, PositionHandler> sub(bus, channel::position,
-                                                               [&](const hddservo::position_t* m, const char*, int64_t) {
-                                                                 ASSERT_NE(m, nullptr);
-                                                                 got_seq = m->seq;
-                                                                 got_pos = m->position;
-                                                               });
+  TypedSubscription<hddservo::position_t, PositionHandler> sub(
+      bus, channel::position, [&](const hddservo::position_t* m, const char*, int64_t) {
+        ASSERT_NE(m, nullptr);
+        got_seq = m->seq;
+        got_pos = m->position;
+      });
   hddservo::position_t p{};
   p.seq = 42;
   p.position = 1234.5;
@@ -35,15 +35,15 @@ TEST(LcmBus, RoundTripOfAFixedSizeMessageThroughThePreallocatedBuffer) {
   EXPECT_EQ(got_pos, 1234.5);
 }
 
-// A message of another type on the channel is not decoded as a position: the handler is told (nullptr)
-// and the subscription counts it.
+// A message of another type on the channel is not decoded as a position: the handler is told
+// (nullptr) and the subscription counts it.
 TEST(LcmBus, WrongTypeOnAChannelIsDetectedAndCounted) {
   LcmBus bus("test", "memq://");
   int wrong = 0, right = 0;
-  TypedSubscription<hddservo::position_t, PositionHandler> sub(bus, channel::position,
-                                                               [&](const hddservo::position_t* m, const char*, int64_t) {
-                                                                 (m == nullptr ? wrong : right)++;
-                                                               });
+  TypedSubscription<hddservo::position_t, PositionHandler> sub(
+      bus, channel::position, [&](const hddservo::position_t* m, const char*, int64_t) {
+        (m == nullptr ? wrong : right)++;
+      });
   hddservo::control_t c{};
   c.seq = 1;
   c.n_u = 1;
@@ -55,7 +55,8 @@ TEST(LcmBus, WrongTypeOnAChannelIsDetectedAndCounted) {
 }
 
 // Regression: decoding into a value-initialised message in the same function must see the decoded
-// doubles (lcm-gen's coders alias doubles through int64_t*; see CMakeLists.txt, -fno-strict-aliasing).
+// doubles (lcm-gen's coders alias doubles through int64_t*; see CMakeLists.txt,
+// -fno-strict-aliasing).
 TEST(LcmTypes, DecodeIntoValueInitialisedMessageSeesTheValues) {
   hddservo::position_t sent{};
   sent.seq = 7;

@@ -1,31 +1,31 @@
-// The hot-channel transports (transport/loop_transport.hpp) hold the same contract: the bytes published
-// on a channel arrive unchanged, in order, at that channel's subscribers only; a message of the wrong type
-// is counted, not handed on; and over shared memory a subscriber that falls more than its queue behind loses
-// the oldest messages, and says so, while the publisher never waits.
+// The hot-channel transports (transport/loop_transport.hpp) hold the same contract: the bytes
+// published on a channel arrive unchanged, in order, at that channel's subscribers only; a message
+// of the wrong type is counted, not handed on; and over shared memory a subscriber that falls more
+// than its queue behind loses the oldest messages, and says so, while the publisher never waits.
 //
-// The shm tests start a RouDi of their own in private IPC and mount namespaces (as `servo launch` does); each
-// test's body runs in a child process that joins them (they need root, as the integration tests do). The
-// test process itself never joins: a joined process sees RouDi's private /tmp in place of its own, and a
-// multithreaded one (iceoryx's runtime starts threads) cannot setns back, so every later test of the binary
-// run as one process would find /tmp empty.
+// The shm tests start a RouDi of their own in private IPC and mount namespaces (as `servo launch`
+// does); each test's body runs in a child process that joins them (they need root, as the
+// integration tests do). The test process itself never joins: a joined process sees RouDi's private
+// /tmp in place of its own, and a multithreaded one (iceoryx's runtime starts threads) cannot setns
+// back, so every later test of the binary run as one process would find /tmp empty.
 #include "transport/loop_transport.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <string>
-#include <thread>
 #include <cstdlib>
 #include <filesystem>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include "common/rt_loop.hpp"
@@ -51,23 +51,24 @@ hddservo::position_t position(int64_t seq) {
   return m;
 }
 
-// The test process's mount namespace as it was before any test ran (static initialisation), for the check
-// that the shm tests leave it so.
+// The test process's mount namespace as it was before any test ran (static initialisation), for the
+// check that the shm tests leave it so.
 ino_t mount_namespace_inode() {
   struct stat st {};
   return ::stat("/proc/self/ns/mnt", &st) == 0 ? st.st_ino : 0;
 }
 const ino_t kMountNamespaceAtStart = mount_namespace_inode();
 
-// One RouDi per test suite, in namespaces of its own, stopped when the suite ends (and with the process:
-// PDEATHSIG). Each test's body runs in_launch_namespaces().
+// One RouDi per test suite, in namespaces of its own, stopped when the suite ends (and with the
+// process: PDEATHSIG). Each test's body runs in_launch_namespaces().
 class ShmTransportTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = std::filesystem::temp_directory_path() / ("hdd_shm_test_" + std::to_string(getpid()));
     std::filesystem::create_directories(dir_);
     roudi_ = start_roudi(dir_);
-    ASSERT_TRUE(wait_roudi_ready(roudi_, 10.0, [&] { return waitpid(roudi_.pid, nullptr, WNOHANG) == roudi_.pid; }))
+    ASSERT_TRUE(wait_roudi_ready(
+        roudi_, 10.0, [&] { return waitpid(roudi_.pid, nullptr, WNOHANG) == roudi_.pid; }))
         << "RouDi did not start: " << dir_ << "/roudi.log";
   }
   static void TearDownTestSuite() {
@@ -79,9 +80,9 @@ class ShmTransportTest : public ::testing::Test {
     std::error_code ignored;
     std::filesystem::remove_all(dir_, ignored);
   }
-  // Runs `body` in a child process that joins RouDi's namespaces and registers with it, as a launch's loop
-  // process does. The child's own gtest prints its failures; any makes it exit non-zero, which fails the test
-  // here.
+  // Runs `body` in a child process that joins RouDi's namespaces and registers with it, as a
+  // launch's loop process does. The child's own gtest prints its failures; any makes it exit
+  // non-zero, which fails the test here.
   template <class Body>
   static void in_launch_namespaces(Body&& body) {
     std::fflush(nullptr);  // nothing buffered may be written twice
@@ -104,23 +105,27 @@ class ShmTransportTest : public ::testing::Test {
     int status = 0;
     ASSERT_EQ(::waitpid(child, &status, 0), child);
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
-        << "the test's body failed in its child process (its failures are printed above), status " << status;
+        << "the test's body failed in its child process (its failures are printed above), status "
+        << status;
   }
   static inline std::string dir_;
   static inline RoudiNamespace roudi_;
 };
 
-// The shm tests leave the test process in the mount namespace it started in, with its own /tmp: a file made
-// there before a shm test is still there after it (a binary run as one process runs later tests on it).
+// The shm tests leave the test process in the mount namespace it started in, with its own /tmp: a
+// file made there before a shm test is still there after it (a binary run as one process runs later
+// tests on it).
 TEST_F(ShmTransportTest, TheTestProcessKeepsItsOwnMountNamespaceAndTmp) {
-  const std::filesystem::path marker = std::filesystem::temp_directory_path() / ("hdd_shm_marker_" + std::to_string(getpid()));
+  const std::filesystem::path marker =
+      std::filesystem::temp_directory_path() / ("hdd_shm_marker_" + std::to_string(getpid()));
   { std::ofstream(marker) << "here"; }
   in_launch_namespaces([&] {
     EXPECT_FALSE(std::filesystem::exists(marker)) << "the child sees RouDi's private /tmp";
     const auto sub = make_loop_transport(TransportKind::shm, "sub");
   });
   EXPECT_NE(kMountNamespaceAtStart, 0u);
-  EXPECT_EQ(mount_namespace_inode(), kMountNamespaceAtStart) << "the test process left its mount namespace";
+  EXPECT_EQ(mount_namespace_inode(), kMountNamespaceAtStart)
+      << "the test process left its mount namespace";
   EXPECT_TRUE(std::filesystem::exists(marker)) << marker << " hidden after a shm test";
   std::error_code ignored;
   std::filesystem::remove(marker, ignored);
@@ -131,8 +136,10 @@ TEST_F(ShmTransportTest, BytesArriveUnchangedInOrderOnTheirChannelOnly) {
     const auto pub = make_loop_transport(TransportKind::shm, "pub");
     const auto sub = make_loop_transport(TransportKind::shm, "sub");
     std::vector<std::vector<uint8_t>> got_position, got_control;
-    sub->subscribe(HotChannel::position, [&](const uint8_t* d, int n) { got_position.emplace_back(d, d + n); });
-    sub->subscribe(HotChannel::control, [&](const uint8_t* d, int n) { got_control.emplace_back(d, d + n); });
+    sub->subscribe(HotChannel::position,
+                   [&](const uint8_t* d, int n) { got_position.emplace_back(d, d + n); });
+    sub->subscribe(HotChannel::control,
+                   [&](const uint8_t* d, int n) { got_control.emplace_back(d, d + n); });
     pub->advertise(HotChannel::position);
     ASSERT_TRUE(pub->wait_for_subscribers(5.0));
     pub->advertise(HotChannel::reference);
@@ -143,7 +150,8 @@ TEST_F(ShmTransportTest, BytesArriveUnchangedInOrderOnTheirChannelOnly) {
     int handled = 0;
     for (int tries = 0; tries < 100 && handled < 5; ++tries) handled += sub->dispatch(10'000'000);
     ASSERT_EQ(got_position.size(), 5u);
-    for (int k = 0; k < 5; ++k) EXPECT_EQ(got_position[static_cast<size_t>(k)], encoded(position(k))) << k;
+    for (int k = 0; k < 5; ++k)
+      EXPECT_EQ(got_position[static_cast<size_t>(k)], encoded(position(k))) << k;
     EXPECT_TRUE(got_control.empty());
     EXPECT_EQ(sub->dispatch(0), 0) << "the reference went to nobody";
   });
@@ -164,7 +172,8 @@ TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSa
     ASSERT_TRUE(pub->wait_for_subscribers(5.0));
     EXPECT_EQ(sub->dispatch(0), 0);
     EXPECT_TRUE(seqs.empty()) << "no loss reported before one happened";
-    for (int k = 0; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k))) << "the publisher never waits";
+    for (int k = 0; k < 300; ++k)
+      ASSERT_TRUE(pub->publish(HotChannel::position, position(k))) << "the publisher never waits";
     EXPECT_EQ(sub->dispatch(0), 256);  // iceoryx's queue: the newest 256 of 300
     ASSERT_EQ(seqs.size(), 257u);
     EXPECT_EQ(seqs.front(), -1) << "the loss comes first: seqs 0 to 43 went before 44";
@@ -177,11 +186,11 @@ TEST_F(ShmTransportTest, ASubscriberFartherBehindThanItsQueueLosesTheOldestAndSa
   });
 }
 
-// A queue that overflows while it is being drained (the reader is slow, the publisher fast) is reported where
-// the loss is, not at the next drain: here handling seq 0 of a full queue publishes 44 more, of which 43
-// push out seqs 1 to 43, the oldest still queued. The stream is then 0, the loss, 44, ..., 299, so a reader
-// counting the seq gap after a loss finds all 43. (Read before the drain only, the flag put the report
-// after 299, where the gap was already passed.)
+// A queue that overflows while it is being drained (the reader is slow, the publisher fast) is
+// reported where the loss is, not at the next drain: here handling seq 0 of a full queue publishes
+// 44 more, of which 43 push out seqs 1 to 43, the oldest still queued. The stream is then 0, the
+// loss, 44, ..., 299, so a reader counting the seq gap after a loss finds all 43. (Read before the
+// drain only, the flag put the report after 299, where the gap was already passed.)
 TEST_F(ShmTransportTest, AnOverflowDuringADrainIsReportedWhereTheMessagesWereLost) {
   in_launch_namespaces([&] {
     const auto pub = make_loop_transport(TransportKind::shm, "pub");
@@ -192,13 +201,15 @@ TEST_F(ShmTransportTest, AnOverflowDuringADrainIsReportedWhereTheMessagesWereLos
       ASSERT_TRUE(decode_checked(m, d, n));
       seqs.push_back(m.seq);
       if (m.seq == 0) {
-        for (int k = 256; k < 300; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
+        for (int k = 256; k < 300; ++k)
+          ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));
       }
     });
     sub->report_losses(HotChannel::position, [&] { seqs.push_back(-1); });
     pub->advertise(HotChannel::position);
     ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-    for (int k = 0; k < 256; ++k) ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));  // the queue, full
+    for (int k = 0; k < 256; ++k)
+      ASSERT_TRUE(pub->publish(HotChannel::position, position(k)));  // the queue, full
     EXPECT_EQ(sub->dispatch(0), 1 + 256);
     std::vector<int64_t> expected{0, -1};
     for (int64_t k = 44; k < 300; ++k) expected.push_back(k);
@@ -224,7 +235,8 @@ void expect_wrong_type_is_counted(LoopTransport* pub, LoopTransport* sub) {
                                                         [&](const ControlAnswer&) { ++controls; });
   pub->advertise(HotChannel::control);
   ASSERT_TRUE(pub->wait_for_subscribers(5.0));
-  ASSERT_TRUE(pub->publish(HotChannel::control, position(1)));  // a position_t on the control channel
+  ASSERT_TRUE(
+      pub->publish(HotChannel::control, position(1)));  // a position_t on the control channel
   hddservo::control_t c{};
   c.n_u = 1;
   ASSERT_TRUE(pub->publish(HotChannel::control, c));
@@ -242,16 +254,19 @@ TEST_F(ShmTransportTest, AMessageOfTheWrongTypeIsCountedNotHandedOn) {
 }
 
 TEST(LcmTransport, AMessageOfTheWrongTypeIsCountedNotHandedOn) {
-  setenv("HDDSERVO_LCM_URL", "memq://", 1);  // in-process, one instance sends and receives: no network
+  setenv("HDDSERVO_LCM_URL", "memq://",
+         1);  // in-process, one instance sends and receives: no network
   const auto bus = make_loop_transport(TransportKind::lcm, "both");
   expect_wrong_type_is_counted(bus.get(), bus.get());
 }
 
 TEST(LcmTransport, BytesArriveUnchangedInOrder) {
   setenv("HDDSERVO_LCM_URL", "memq://", 1);
-  const auto bus = make_loop_transport(TransportKind::lcm, "both");  // memq: one instance sends and receives
+  const auto bus =
+      make_loop_transport(TransportKind::lcm, "both");  // memq: one instance sends and receives
   std::vector<std::vector<uint8_t>> got;
-  bus->subscribe(HotChannel::position, [&](const uint8_t* d, int n) { got.emplace_back(d, d + n); });
+  bus->subscribe(HotChannel::position,
+                 [&](const uint8_t* d, int n) { got.emplace_back(d, d + n); });
   for (int k = 0; k < 5; ++k) ASSERT_TRUE(bus->publish(HotChannel::position, position(k)));
   EXPECT_EQ(bus->dispatch(10'000'000), 5);
   ASSERT_EQ(got.size(), 5u);
@@ -267,12 +282,13 @@ TEST(TransportKind, NamesMapBothWaysAndAnythingElseIsRefused) {
   EXPECT_STREQ(lcm_channel_name(HotChannel::truth), "HDD_TRUTH");
 }
 
-// The monitor's intake (transport/hot_channel_intake.hpp): 6,000 positions published at 20 kHz while
-// nobody drains the intake for the whole 0.3 s (a monitor main thread stalled 47 times longer than the
-// shared-memory queue of 256 holds): every one arrives, in order and unchanged, and the counts say so.
-// Through a ring too small for them (8 kB: about 100 positions) the rest are counted as ring_full,
-// exactly: records + ring_full == published, and what arrives is the records.
-TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsReaderAndCountsWhatItCannot) {
+// The monitor's intake (transport/hot_channel_intake.hpp): 6,000 positions published at 20 kHz
+// while nobody drains the intake for the whole 0.3 s (a monitor main thread stalled 47 times longer
+// than the shared-memory queue of 256 holds): every one arrives, in order and unchanged, and the
+// counts say so. Through a ring too small for them (8 kB: about 100 positions) the rest are counted
+// as ring_full, exactly: records + ring_full == published, and what arrives is the records.
+TEST_F(ShmTransportTest,
+       TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsReaderAndCountsWhatItCannot) {
   in_launch_namespaces([&] {
     for (const size_t ring_bytes : {size_t{1} << 20, size_t{8} << 10}) {
       const auto pub = make_loop_transport(TransportKind::shm, "pub");
@@ -299,13 +315,15 @@ TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsRead
       });
       const IntakeCounts c = intake.counts();
       EXPECT_TRUE(intact);
-      EXPECT_EQ(c.queue_overflows, 0) << "the intake polls every 1 ms; 256 queued positions are 12.8 ms here";
+      EXPECT_EQ(c.queue_overflows, 0)
+          << "the intake polls every 1 ms; 256 queued positions are 12.8 ms here";
       EXPECT_EQ(c.records + c.ring_full, kPublished) << "ring " << ring_bytes;
       EXPECT_EQ(static_cast<int64_t>(seqs.size()), c.records);
       EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
       if (ring_bytes == (size_t{1} << 20)) {
         EXPECT_EQ(c.records, kPublished);
-        for (int k = 0; k < kPublished && k < static_cast<int>(seqs.size()); ++k) ASSERT_EQ(seqs[static_cast<size_t>(k)], k);
+        for (int k = 0; k < kPublished && k < static_cast<int>(seqs.size()); ++k)
+          ASSERT_EQ(seqs[static_cast<size_t>(k)], k);
       } else {
         EXPECT_GT(c.ring_full, kPublished / 2);
         EXPECT_LE(c.peak_bytes, ring_bytes);
@@ -314,11 +332,11 @@ TEST_F(ShmTransportTest, TheMonitorIntakeKeepsEveryMessageThroughAStallOfItsRead
   });
 }
 
-
-// A queue overflow reaches the intake's reader where it happened in the stream (the bridge counts the seqs
-// lost across it from the next message): polls 1 and 3 of a scripted transport deliver positions 0, 1 and
-// 5, 6; poll 3 reports, before 5, that the position queue overflowed. drain() then hands on 0, 1, the overflow,
-// 5, 6, in that order; a reader without on_overflow sees only the messages.
+// A queue overflow reaches the intake's reader where it happened in the stream (the bridge counts
+// the seqs lost across it from the next message): polls 1 and 3 of a scripted transport deliver
+// positions 0, 1 and 5, 6; poll 3 reports, before 5, that the position queue overflowed. drain()
+// then hands on 0, 1, the overflow, 5, 6, in that order; a reader without on_overflow sees only the
+// messages.
 class ScriptedTransport final : public LoopTransport {
  public:
   TransportKind kind() const noexcept override { return TransportKind::shm; }
@@ -332,7 +350,9 @@ class ScriptedTransport final : public LoopTransport {
   bool publish_bytes(HotChannel, const uint8_t*, int) noexcept override { return false; }
   int dispatch(int64_t) noexcept override {
     const int poll = ++polls_;
-    const std::vector<int64_t> seqs = poll == 1 ? std::vector<int64_t>{0, 1} : poll == 3 ? std::vector<int64_t>{5, 6} : std::vector<int64_t>{};
+    const std::vector<int64_t> seqs = poll == 1   ? std::vector<int64_t>{0, 1}
+                                      : poll == 3 ? std::vector<int64_t>{5, 6}
+                                                  : std::vector<int64_t>{};
     for (int64_t k : seqs) {
       if (k == 5 && on_loss_) on_loss_();  // 2, 3 and 4 were lost before 5
       const std::vector<uint8_t> b = encoded(position(k));

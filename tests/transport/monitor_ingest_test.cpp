@@ -8,9 +8,9 @@
 
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
-#include <filesystem>
 #include <limits>
 #include <vector>
 
@@ -42,23 +42,24 @@ std::vector<uint8_t> timing_bytes(int32_t bins) {
   return b;
 }
 
-// The offset of n_bins in an encoded loop_timing_t whose process is "plant": hash 8, seq 8, sender_id 4,
-// t_mono_ns 8, process 4 + 6, realtime 1, nine int64 72, bin_ns 4 (lcmtypes/loop_timing_t.lcm).
+// The offset of n_bins in an encoded loop_timing_t whose process is "plant": hash 8, seq 8,
+// sender_id 4, t_mono_ns 8, process 4 + 6, realtime 1, nine int64 72, bin_ns 4
+// (lcmtypes/loop_timing_t.lcm).
 constexpr size_t kNBinsOffset = 8 + 8 + 4 + 8 + 10 + 1 + 72 + 4;
 
 void set_n_bins(std::vector<uint8_t>& b, int32_t n) {
   const uint32_t u = static_cast<uint32_t>(n);
-  const uint8_t be[4] = {static_cast<uint8_t>(u >> 24), static_cast<uint8_t>(u >> 16), static_cast<uint8_t>(u >> 8),
-                         static_cast<uint8_t>(u)};
+  const uint8_t be[4] = {static_cast<uint8_t>(u >> 24), static_cast<uint8_t>(u >> 16),
+                         static_cast<uint8_t>(u >> 8), static_cast<uint8_t>(u)};
   std::memcpy(b.data() + kNBinsOffset, be, 4);
 }
 
 // A truth batch's control answers fill only controls that are missing, and only from an entry the
-// builder took: a second copy of the batch (a duplicate, or a rogue one with other answers) writes none,
-// and an answer whose seq is not before its sample (a forged previous_seq) is ignored.
-// The monitor takes only the launch's key (common/launch_key.hpp): a position with another is counted in
-// bad_key and not taken, so the real one for that sample is not a duplicate; a builder told no key (a replay
-// with no launch.key) takes the first hot message's.
+// builder took: a second copy of the batch (a duplicate, or a rogue one with other answers) writes
+// none, and an answer whose seq is not before its sample (a forged previous_seq) is ignored. The
+// monitor takes only the launch's key (common/launch_key.hpp): a position with another is counted
+// in bad_key and not taken, so the real one for that sample is not a duplicate; a builder told no
+// key (a replay with no launch.key) takes the first hot message's.
 TEST(MonitorIngest, AHotMessageWithAnotherLaunchKeyIsCountedAndNotTaken) {
   auto encoded = [](int64_t seq, double position, uint64_t key) {
     hddservo::position_t m{};
@@ -82,7 +83,8 @@ TEST(MonitorIngest, AHotMessageWithAnotherLaunchKeyIsCountedAndNotTaken) {
   EXPECT_EQ(b.finish().measured[0], 100.0);
   TraceBuilder learner(2e-4, 100);
   EXPECT_TRUE(ingest(learner, "HDD_POSITION", real.data(), static_cast<int>(real.size()), nullptr));
-  EXPECT_TRUE(ingest(learner, "HDD_POSITION", spoof.data(), static_cast<int>(spoof.size()), nullptr));
+  EXPECT_TRUE(
+      ingest(learner, "HDD_POSITION", spoof.data(), static_cast<int>(spoof.size()), nullptr));
   EXPECT_EQ(learner.counts().bad_key, 1);
 }
 
@@ -105,11 +107,13 @@ TEST(MonitorIngest, OnlyATakenTruthEntryStandsInForAMissingControl) {
   TraceBuilder b(2e-4, 100);
   for (int64_t k = 0; k < 13; ++k) {
     b.on_position(k, 100.0);
-    if (k != 5 && k != 9 && k != 11) b.on_control(k, 0.0, 7.0, 0, false);  // controls 5, 9 and 11 lost
+    if (k != 5 && k != 9 && k != 11)
+      b.on_control(k, 0.0, 7.0, 0, false);  // controls 5, 9 and 11 lost
   }
   const std::vector<uint8_t> first = encode(m);
   EXPECT_TRUE(ingest(b, channel::truth, first.data(), static_cast<int>(first.size()), nullptr));
-  EXPECT_EQ(b.counts().controls_from_truth, 2) << "entry 0 answers 9 (previous_seq), entry 2 answers 11";
+  EXPECT_EQ(b.counts().controls_from_truth, 2)
+      << "entry 0 answers 9 (previous_seq), entry 2 answers 11";
   hddservo::plant_truth_t rogue = m;
   rogue.previous_seq = 5;  // its entry 0 would answer the still missing control 5
   rogue.answer_u0[0] = rogue.answer_u0[2] = -99.0;
@@ -137,15 +141,16 @@ TEST(MonitorIngest, OnlyATakenTruthEntryStandsInForAMissingControl) {
   edge.seq = std::numeric_limits<int64_t>::max() - 3;
   const std::vector<uint8_t> edge_bytes = encode(edge);
   TraceBuilder e(2e-4, 100);
-  EXPECT_TRUE(ingest(e, channel::truth, edge_bytes.data(), static_cast<int>(edge_bytes.size()), nullptr));
+  EXPECT_TRUE(
+      ingest(e, channel::truth, edge_bytes.data(), static_cast<int>(edge_bytes.size()), nullptr));
   EXPECT_EQ(e.counts().bad_values, 1);
   EXPECT_EQ(e.counts().positions_from_truth + e.counts().controls_from_truth, 0);
 }
 
-// Every field the monitor takes from a truth batch lands in the trace at its own sample: true position,
-// velocity, applied input, output disturbance, the miss flag, the measured position (for a position
-// message that never came) and the answering control (u0, reference, mode, saturation, for a control
-// message that never came). Each entry's values are distinct; none is a default.
+// Every field the monitor takes from a truth batch lands in the trace at its own sample: true
+// position, velocity, applied input, output disturbance, the miss flag, the measured position (for
+// a position message that never came) and the answering control (u0, reference, mode, saturation,
+// for a control message that never came). Each entry's values are distinct; none is a default.
 TEST(MonitorIngest, EveryFieldOfATruthBatchLandsInTheTraceAtItsSample) {
   hddservo::plant_truth_t m{};
   m.seq = 40;
@@ -168,7 +173,8 @@ TEST(MonitorIngest, EveryFieldOfATruthBatchLandsInTheTraceAtItsSample) {
     m.answer_saturated[i] = i % 4 == 1 ? 1 : 0;
   }
   std::vector<uint8_t> bytes(static_cast<size_t>(m.getEncodedSize()));
-  ASSERT_EQ(m.encode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()));
+  ASSERT_EQ(m.encode(bytes.data(), 0, static_cast<int>(bytes.size())),
+            static_cast<int>(bytes.size()));
   TraceBuilder b(2e-4, 100);
   for (int64_t k = 0; k < 40; ++k) {
     b.on_position(k, 700.0);
@@ -209,12 +215,12 @@ TEST(MonitorIngest, ATimingReportDecodesWithItsBins) {
   EXPECT_EQ(b.counts().unknown, 0);
 }
 
-// loop_timing_t's bins are variable-length arrays: lcm-gen's decoder resizes them to n_bins before it
-// checks that the bytes hold them, so n_bins = -1 would throw std::length_error out of the monitor's
-// receive callback (the monitor dies), and a large n_bins in a 200-byte message would make it allocate
-// n_bins * 16 bytes. Such a message is refused as not a timing report, and counted.
-// Every field of a timing report reaches the monitor's LoopTimingStats: each a distinct value, none a
-// default.
+// loop_timing_t's bins are variable-length arrays: lcm-gen's decoder resizes them to n_bins before
+// it checks that the bytes hold them, so n_bins = -1 would throw std::length_error out of the
+// monitor's receive callback (the monitor dies), and a large n_bins in a 200-byte message would
+// make it allocate n_bins * 16 bytes. Such a message is refused as not a timing report, and
+// counted. Every field of a timing report reaches the monitor's LoopTimingStats: each a distinct
+// value, none a default.
 TEST(MonitorIngest, EveryFieldOfATimingReportIsTaken) {
   hddservo::loop_timing_t m{};
   m.process = "controller";
@@ -244,7 +250,8 @@ TEST(MonitorIngest, EveryFieldOfATimingReportIsTaken) {
   TraceBuilder b(2e-4, 100);
   ASSERT_TRUE(ingest(b, channel::timing, bytes.data(), static_cast<int>(bytes.size()), nullptr));
   ASSERT_EQ(b.timing().size(), 1u);
-  const std::vector<LoopTimingStats> timings = b.timing();  // by value: hold it, not a reference into a temporary
+  const std::vector<LoopTimingStats> timings =
+      b.timing();  // by value: hold it, not a reference into a temporary
   const LoopTimingStats& t = timings[0];
   EXPECT_EQ(t.process, "controller");
   EXPECT_TRUE(t.realtime);
@@ -275,13 +282,14 @@ TEST(MonitorIngest, ATimingReportWhoseBinCountTheBytesCannotHoldIsRefusedWithout
     std::vector<uint8_t> bytes = timing_bytes(4);
     set_n_bins(bytes, n);
     bool ok = true;
-    EXPECT_NO_THROW(ok = ingest(b, channel::timing, bytes.data(), static_cast<int>(bytes.size()), nullptr)) << n;
+    EXPECT_NO_THROW(
+        ok = ingest(b, channel::timing, bytes.data(), static_cast<int>(bytes.size()), nullptr))
+        << n;
     EXPECT_FALSE(ok) << n;
     EXPECT_EQ(b.counts().unknown, 1) << n;
     EXPECT_TRUE(b.timing().empty()) << n;
   }
 }
-
 
 template <typename Msg>
 std::vector<uint8_t> encoded(const Msg& m) {
@@ -290,14 +298,16 @@ std::vector<uint8_t> encoded(const Msg& m) {
   return b;
 }
 void put_be(std::vector<uint8_t>& b, size_t at, int64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) b[at + static_cast<size_t>(i)] = static_cast<uint8_t>(static_cast<uint64_t>(v) >> (8 * (bytes - 1 - i)));
+  for (int i = 0; i < bytes; ++i)
+    b[at + static_cast<size_t>(i)] =
+        static_cast<uint8_t>(static_cast<uint64_t>(v) >> (8 * (bytes - 1 - i)));
 }
 
-// The hostile control: the fixed part alone (94 bytes with the launch key) declaring n_ahead_values = -1.
-// LCM's decoder resizes u_ahead to 2^64 - 1 and throws std::length_error out of the monitor's receive callback
-// (over shm: vector::_M_default_append; over LCM, through liblcm's dispatch, its ringbuffer assertion):
-// the monitor would die with no summary. It is one unknown message, as are the other counts the bytes
-// cannot hold, and the monitor goes on.
+// The hostile control: the fixed part alone (94 bytes with the launch key) declaring n_ahead_values
+// = -1. LCM's decoder resizes u_ahead to 2^64 - 1 and throws std::length_error out of the monitor's
+// receive callback (over shm: vector::_M_default_append; over LCM, through liblcm's dispatch, its
+// ringbuffer assertion): the monitor would die with no summary. It is one unknown message, as are
+// the other counts the bytes cannot hold, and the monitor goes on.
 TEST(MonitorIngest, AControlWithANegativeOrHugePredictionCountIsOneUnknownMessage) {
   hddservo::control_t c{};
   c.seq = 3;
@@ -309,7 +319,9 @@ TEST(MonitorIngest, AControlWithANegativeOrHugePredictionCountIsOneUnknownMessag
     put_be(bytes, transport::kControlFixedBytes - 2, n, 2);
     TraceBuilder b(2e-4, 100);
     bool ok = true;
-    EXPECT_NO_THROW(ok = ingest(b, channel::control, bytes.data(), static_cast<int>(bytes.size()), nullptr)) << n;
+    EXPECT_NO_THROW(
+        ok = ingest(b, channel::control, bytes.data(), static_cast<int>(bytes.size()), nullptr))
+        << n;
     EXPECT_FALSE(ok) << n;
     EXPECT_EQ(b.counts().unknown, 1) << n;
     EXPECT_EQ(b.counts().controls, 0) << n;
@@ -340,8 +352,12 @@ TEST(MonitorIngest, AStringWhoseDeclaredLengthIsBelowOneIsOneUnknownMessage) {
     put_be(timing, kProcessLengthAt, n, 4);
     TraceBuilder b(2e-4, 100);
     int events = 0;
-    EXPECT_NO_THROW(EXPECT_FALSE(ingest(b, channel::event, ev.data(), static_cast<int>(ev.size()), [&](const EventRecord&) { ++events; }))) << n;
-    EXPECT_NO_THROW(EXPECT_FALSE(ingest(b, channel::timing, timing.data(), static_cast<int>(timing.size()), nullptr))) << n;
+    EXPECT_NO_THROW(EXPECT_FALSE(ingest(b, channel::event, ev.data(), static_cast<int>(ev.size()),
+                                        [&](const EventRecord&) { ++events; })))
+        << n;
+    EXPECT_NO_THROW(EXPECT_FALSE(
+        ingest(b, channel::timing, timing.data(), static_cast<int>(timing.size()), nullptr)))
+        << n;
     EXPECT_EQ(b.counts().unknown, 2) << n;
     EXPECT_EQ(events, 0) << n;
     EXPECT_TRUE(b.timing().empty()) << n;
@@ -349,8 +365,8 @@ TEST(MonitorIngest, AStringWhoseDeclaredLengthIsBelowOneIsOneUnknownMessage) {
 }
 
 // wire_sizes_ok walks every type with a variable-length part (control_t, loop_timing_t, event_t,
-// pes_spectrum_t): a valid message passes; each negative count, a count past what the bytes hold, one
-// byte more or one less does not; and decode_checked never throws on them.
+// pes_spectrum_t): a valid message passes; each negative count, a count past what the bytes hold,
+// one byte more or one less does not; and decode_checked never throws on them.
 TEST(DecodeChecked, EveryVariableLengthTypeRefusesNegativeCountsAndWrongLengths) {
   using transport::decode_checked;
   using transport::wire_sizes_ok;
@@ -365,7 +381,8 @@ TEST(DecodeChecked, EveryVariableLengthTypeRefusesNegativeCountsAndWrongLengths)
   constexpr size_t kSpectrumNAt = 8 + 8 + 4 + 8 + 4 + 8 + 8;
   const size_t peaks_at = kSpectrumNAt + 4 + 3 * 3 * 8;
   const std::vector<uint8_t> spectrum = encoded(s);
-  ASSERT_TRUE(wire_sizes_ok<hddservo::pes_spectrum_t>(spectrum.data(), static_cast<int>(spectrum.size())));
+  ASSERT_TRUE(
+      wire_sizes_ok<hddservo::pes_spectrum_t>(spectrum.data(), static_cast<int>(spectrum.size())));
   hddservo::pes_spectrum_t back{};
   ASSERT_TRUE(decode_checked(back, spectrum.data(), static_cast<int>(spectrum.size())));
   EXPECT_EQ(back.peak_3sigma, s.peak_3sigma);
@@ -374,22 +391,28 @@ TEST(DecodeChecked, EveryVariableLengthTypeRefusesNegativeCountsAndWrongLengths)
     int bytes;
     int64_t value;
   };
-  for (const Case& c : {Case{kSpectrumNAt, 4, -1}, Case{kSpectrumNAt, 4, 4}, Case{kSpectrumNAt, 4, 1 << 28},
-                        Case{peaks_at, 1, -1}, Case{peaks_at, 1, 3}, Case{peaks_at, 1, -128}}) {
+  for (const Case& c :
+       {Case{kSpectrumNAt, 4, -1}, Case{kSpectrumNAt, 4, 4}, Case{kSpectrumNAt, 4, 1 << 28},
+        Case{peaks_at, 1, -1}, Case{peaks_at, 1, 3}, Case{peaks_at, 1, -128}}) {
     std::vector<uint8_t> b = spectrum;
     put_be(b, c.at, c.value, c.bytes);
-    EXPECT_FALSE(wire_sizes_ok<hddservo::pes_spectrum_t>(b.data(), static_cast<int>(b.size()))) << c.at << " " << c.value;
-    EXPECT_FALSE(decode_checked(back, b.data(), static_cast<int>(b.size()))) << c.at << " " << c.value;
+    EXPECT_FALSE(wire_sizes_ok<hddservo::pes_spectrum_t>(b.data(), static_cast<int>(b.size())))
+        << c.at << " " << c.value;
+    EXPECT_FALSE(decode_checked(back, b.data(), static_cast<int>(b.size())))
+        << c.at << " " << c.value;
   }
   std::vector<uint8_t> timing = timing_bytes(4);
   for (int delta : {-1, 1}) {
     std::vector<uint8_t> b = spectrum, t = timing;
     b.resize(static_cast<size_t>(static_cast<int>(b.size()) + delta));
     t.resize(static_cast<size_t>(static_cast<int>(t.size()) + delta));
-    EXPECT_FALSE(wire_sizes_ok<hddservo::pes_spectrum_t>(b.data(), static_cast<int>(b.size()))) << delta;
-    EXPECT_FALSE(wire_sizes_ok<hddservo::loop_timing_t>(t.data(), static_cast<int>(t.size()))) << delta;
+    EXPECT_FALSE(wire_sizes_ok<hddservo::pes_spectrum_t>(b.data(), static_cast<int>(b.size())))
+        << delta;
+    EXPECT_FALSE(wire_sizes_ok<hddservo::loop_timing_t>(t.data(), static_cast<int>(t.size())))
+        << delta;
   }
-  EXPECT_TRUE(wire_sizes_ok<hddservo::loop_timing_t>(timing.data(), static_cast<int>(timing.size())));
+  EXPECT_TRUE(
+      wire_sizes_ok<hddservo::loop_timing_t>(timing.data(), static_cast<int>(timing.size())));
   hddservo::event_t e{};
   e.process = "p";
   const std::vector<uint8_t> ev = encoded(e);
@@ -399,8 +422,8 @@ TEST(DecodeChecked, EveryVariableLengthTypeRefusesNegativeCountsAndWrongLengths)
   EXPECT_FALSE(decode_checked(e, ev.data(), -5));
 }
 
-// A log of `n` position messages (seq 0 .. n-1) on HDD_POSITION, as the monitor writes it; returns each
-// event's byte offset in the file and the file's size last.
+// A log of `n` position messages (seq 0 .. n-1) on HDD_POSITION, as the monitor writes it; returns
+// each event's byte offset in the file and the file's size last.
 std::vector<size_t> write_position_log(const std::string& path, int n) {
   lcm::LogFile log(path, "w");
   std::vector<size_t> at;
@@ -428,16 +451,20 @@ std::vector<uint8_t> read_file(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 void write_file(const std::string& path, const std::vector<uint8_t>& b) {
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
-// One corrupt event in the middle of a log: liblcm's reader ends the log there (a channel length outside
-// 1..999 or a negative data length), so `servo replay` on it would drop the rest and report the log as
-// cut. The reader resynchronises on the next whole event: every other event is read, the corrupt event's bytes
-// are counted exactly, and the sample it held is a gap. A corrupt length that still looks valid (data
-// length too large or too small) is caught by the sync word that must follow the event.
+// One corrupt event in the middle of a log: liblcm's reader ends the log there (a channel length
+// outside 1..999 or a negative data length), so `servo replay` on it would drop the rest and report
+// the log as cut. The reader resynchronises on the next whole event: every other event is read, the
+// corrupt event's bytes are counted exactly, and the sample it held is a gap. A corrupt length that
+// still looks valid (data length too large or too small) is caught by the sync word that must
+// follow the event.
 TEST(LogReplay, ACorruptEventInTheMiddleIsSkippedAndCountedAndTheRestIsRead) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("hddservo_corrupt_" + std::to_string(::getpid()) + ".lcmlog")).string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("hddservo_corrupt_" + std::to_string(::getpid()) + ".lcmlog"))
+                               .string();
   constexpr int kEvents = 50, kCorrupt = 20;
   const std::vector<size_t> at = write_position_log(path, kEvents);
   const std::vector<uint8_t> clean = read_file(path);
@@ -450,14 +477,17 @@ TEST(LogReplay, ACorruptEventInTheMiddleIsSkippedAndCountedAndTheRestIsRead) {
     int64_t corrupt_bytes;
     int events_read, unknown;
   };
-  // A data length of 3 leaves an event of 3 bytes (no position: unknown) followed by the rest of its data.
-  for (const Corruption c : {Corruption{20, 5000, static_cast<int64_t>(frame), kEvents - 1, 0},
-                             Corruption{20, 0, static_cast<int64_t>(frame), kEvents - 1, 0},
-                             Corruption{24, -1, static_cast<int64_t>(frame), kEvents - 1, 0},
-                             Corruption{24, 100000, static_cast<int64_t>(frame), kEvents - 1, 0},
-                             Corruption{24, static_cast<int64_t>(data + 200), static_cast<int64_t>(frame), kEvents - 1, 0},
-                             Corruption{24, 3, static_cast<int64_t>(data - 3), kEvents, 1},
-                             Corruption{0, 0x12345678, static_cast<int64_t>(frame), kEvents - 1, 0}}) {
+  // A data length of 3 leaves an event of 3 bytes (no position: unknown) followed by the rest of
+  // its data.
+  for (const Corruption c :
+       {Corruption{20, 5000, static_cast<int64_t>(frame), kEvents - 1, 0},
+        Corruption{20, 0, static_cast<int64_t>(frame), kEvents - 1, 0},
+        Corruption{24, -1, static_cast<int64_t>(frame), kEvents - 1, 0},
+        Corruption{24, 100000, static_cast<int64_t>(frame), kEvents - 1, 0},
+        Corruption{24, static_cast<int64_t>(data + 200), static_cast<int64_t>(frame), kEvents - 1,
+                   0},
+        Corruption{24, 3, static_cast<int64_t>(data - 3), kEvents, 1},
+        Corruption{0, 0x12345678, static_cast<int64_t>(frame), kEvents - 1, 0}}) {
     std::vector<uint8_t> b = clean;
     put_be(b, at[kCorrupt] + c.offset, c.value, 4);
     write_file(path, b);
@@ -470,10 +500,13 @@ TEST(LogReplay, ACorruptEventInTheMiddleIsSkippedAndCountedAndTheRestIsRead) {
     EXPECT_EQ(builder.counts().unknown, c.unknown);
     EXPECT_EQ(builder.counts().positions, kEvents - 1);
     EXPECT_EQ(builder.last_position_seq(), kEvents - 1);
-    EXPECT_EQ(builder.gaps()["position"], nlohmann::json::parse("[[20, 1]]")) << c.offset << " " << c.value;
+    EXPECT_EQ(builder.gaps()["position"], nlohmann::json::parse("[[20, 1]]"))
+        << c.offset << " " << c.value;
   }
-  // A log cut in its last event is read to the event before, and is still cut (short of its last sample).
-  std::vector<uint8_t> cut(clean.begin(), clean.begin() + static_cast<std::ptrdiff_t>(at[kEvents - 1] + 40));
+  // A log cut in its last event is read to the event before, and is still cut (short of its last
+  // sample).
+  std::vector<uint8_t> cut(clean.begin(),
+                           clean.begin() + static_cast<std::ptrdiff_t>(at[kEvents - 1] + 40));
   write_file(path, cut);
   TraceBuilder builder(2e-4, kEvents);
   const LogReplay r = replay_log(path, builder);
@@ -483,14 +516,17 @@ TEST(LogReplay, ACorruptEventInTheMiddleIsSkippedAndCountedAndTheRestIsRead) {
   Summary s;
   add_completeness(s, builder, {.plant_stopped = true, .source = "the log"});
   EXPECT_FALSE(s["passed"].get<bool>());
-  EXPECT_NE(s["failures"].dump().find("ends at sample 48 of 50"), std::string::npos) << s["failures"].dump();
+  EXPECT_NE(s["failures"].dump().find("ends at sample 48 of 50"), std::string::npos)
+      << s["failures"].dump();
   std::filesystem::remove(path);
 }
 
 // The hostile control (n_ahead_values = -1) in a log: LCM's decoder would kill `servo replay` as it
 // would the monitor. It is one unknown message, and the events after it are read.
 TEST(LogReplay, AHostileControlInTheLogIsOneUnknownMessage) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("hddservo_hostile_" + std::to_string(::getpid()) + ".lcmlog")).string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("hddservo_hostile_" + std::to_string(::getpid()) + ".lcmlog"))
+                               .string();
   {
     lcm::LogFile log(path, "w");
     hddservo::control_t c{};
@@ -524,12 +560,14 @@ TEST(LogReplay, AHostileControlInTheLogIsOneUnknownMessage) {
   std::filesystem::remove(path);
 }
 
-// The log is closed before the monitor's summary work (a 10-minute soak's took 12.8 s, and a launch that
-// killed the monitor during it lost the log's last buffered events: replay counted 74 events, the run 75).
-// After close_log() every message handled before it is on disk, whatever happens to the process, and none
-// after it is logged.
+// The log is closed before the monitor's summary work (a 10-minute soak's took 12.8 s, and a launch
+// that killed the monitor during it lost the log's last buffered events: replay counted 74 events,
+// the run 75). After close_log() every message handled before it is on disk, whatever happens to
+// the process, and none after it is logged.
 TEST(MonitorIngest, CloseLogPutsEveryMessageHandledSoFarOnDiskAndLogsNoMore) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("hddservo_ingest_" + std::to_string(::getpid()) + ".lcmlog")).string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("hddservo_ingest_" + std::to_string(::getpid()) + ".lcmlog"))
+                               .string();
   LcmBus bus("test", "memq://");
   TraceBuilder live(2e-4, 100);
   LiveIngest ingest(bus, live, nullptr, path, "HDD_NONE_.*");
@@ -547,19 +585,23 @@ TEST(MonitorIngest, CloseLogPutsEveryMessageHandledSoFarOnDiskAndLogsNoMore) {
   std::filesystem::remove(path);
 }
 
-// A log that cannot be written (/dev/full: every write fails with ENOSPC) is not lost silently: the first
-// failure names the file and the system's error and says the log is incomplete, and the messages still
-// reach the builder.
+// A log that cannot be written (/dev/full: every write fails with ENOSPC) is not lost silently: the
+// first failure names the file and the system's error and says the log is incomplete, and the
+// messages still reach the builder.
 TEST(MonitorIngest, ALogOnAFullDiskNamesTheFileAndTheErrorAndIngestGoesOn) {
   LcmBus bus("test", "memq://");
   TraceBuilder live(2e-4, 100);
   LiveIngest ingest(bus, live, nullptr, "/dev/full", "HDD_NONE_.*");
   const std::vector<uint8_t> bytes = timing_bytes(4);
-  for (int i = 0; i < 3; ++i) ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), i);
+  for (int i = 0; i < 3; ++i)
+    ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), i);
   ingest.close_log();  // the buffered messages meet the full disk here at the latest
-  EXPECT_EQ(ingest.log_error().rfind(std::string("/dev/full: cannot write (") + std::strerror(ENOSPC) + ") after ", 0), 0u)
+  EXPECT_EQ(ingest.log_error().rfind(
+                std::string("/dev/full: cannot write (") + std::strerror(ENOSPC) + ") after ", 0),
+            0u)
       << ingest.log_error();
-  EXPECT_NE(ingest.log_error().find("the log is incomplete"), std::string::npos) << ingest.log_error();
+  EXPECT_NE(ingest.log_error().find("the log is incomplete"), std::string::npos)
+      << ingest.log_error();
   ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), 4);
   EXPECT_EQ(live.timing().size(), 1u) << "the timing reports were ingested";
 }

@@ -1,5 +1,5 @@
-// What the monitor takes from a run's events (transport/monitor_ingest.hpp, RunEvents): the plant's stop
-// and safety report only from the plant's sender id, and the events list without run_info.
+// What the monitor takes from a run's events (transport/monitor_ingest.hpp, RunEvents): the plant's
+// stop and safety report only from the plant's sender id, and the events list without run_info.
 #include <gtest/gtest.h>
 
 #include "transport/monitor_ingest.hpp"
@@ -7,9 +7,15 @@
 namespace hddservo::monitor {
 namespace {
 
-EventRecord event(int32_t sender, const std::string& process, const std::string& kind, const std::string& text,
-                  int64_t seq = -1) {
-  return {.seq = seq, .ref_id = 0, .t_mono_ns = 0, .sender_id = sender, .process = process, .kind = kind, .text = text};
+EventRecord event(int32_t sender, const std::string& process, const std::string& kind,
+                  const std::string& text, int64_t seq = -1) {
+  return {.seq = seq,
+          .ref_id = 0,
+          .t_mono_ns = 0,
+          .sender_id = sender,
+          .process = process,
+          .kind = kind,
+          .text = text};
 }
 
 TEST(RunEvents, ThePlantsStopAndSafetyReportCountOnlyFromThePlantAndRunInfoIsNotListed) {

@@ -1,7 +1,7 @@
 #pragma once
-// A loop transport that records the seq of every message published through it (the int64 after LCM's 8-byte
-// fingerprint, big-endian: transport::wire_seq), and the minimal message that carries a seq: what the fault
-// stage and the hot bus tests put through a transport to see what leaves it.
+// A loop transport that records the seq of every message published through it (the int64 after
+// LCM's 8-byte fingerprint, big-endian: transport::wire_seq), and the minimal message that carries
+// a seq: what the fault stage and the hot bus tests put through a transport to see what leaves it.
 #include <array>
 #include <cstdint>
 #include <vector>

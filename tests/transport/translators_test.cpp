@@ -1,7 +1,7 @@
 // The message <-> signal translators (transport/translators.hpp): every field survives a round trip
-// through the LCM encoding bit for bit, a message of another type does not decode, NaN passes through for
-// the node to refuse, sizes outside their arrays are passed through unchanged (never used to index), and
-// truth batches split at gaps.
+// through the LCM encoding bit for bit, a message of another type does not decode, NaN passes
+// through for the node to refuse, sizes outside their arrays are passed through unchanged (never
+// used to index), and truth batches split at gaps.
 #include "transport/translators.hpp"
 
 #include <gtest/gtest.h>
@@ -31,16 +31,20 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 // translated control.
 struct PlantAtSampleZero {
   PlantAtSampleZero() { node.on_tick(0); }
-  std::unique_ptr<plant::PlantModel> model =
-      plant::make_plant_model(Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"));
+  std::unique_ptr<plant::PlantModel> model = plant::make_plant_model(
+      Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"));
   PlantInfo info = model->info();
   plant::PlantEmulator emulator{std::move(model), plant::make_disturbances(std::nullopt, info, 1)};
   plant::PlantNode node{emulator, {.samples = 10}};
 };
 
 TEST(Translators, PositionRoundTripsBitForBit) {
-  const MeasuredPosition in{.seq = 123456789012, .sender_id = kPlant, .t_sent_ns = 77, .t_sample_ns = 55,
-                            .position = 1000.0 + 1.0 / 3.0, .misses = 4};
+  const MeasuredPosition in{.seq = 123456789012,
+                            .sender_id = kPlant,
+                            .t_sent_ns = 77,
+                            .t_sample_ns = 55,
+                            .position = 1000.0 + 1.0 / 3.0,
+                            .misses = 4};
   hddservo::position_t m{};
   to_message(in, m);
   MeasuredPosition out;
@@ -53,9 +57,9 @@ TEST(Translators, PositionRoundTripsBitForBit) {
   EXPECT_EQ(out.misses, in.misses);
 }
 
-// The launch key (common/launch_key.hpp) crosses every hot message unchanged, all 64 bits, at the byte
-// offset message_arrays.hpp states (bytes 28..35, big-endian; reference_t 8 later, after last_seq), and into
-// the truth batch.
+// The launch key (common/launch_key.hpp) crosses every hot message unchanged, all 64 bits, at the
+// byte offset message_arrays.hpp states (bytes 28..35, big-endian; reference_t 8 later, after
+// last_seq), and into the truth batch.
 TEST(Translators, TheLaunchKeyCrossesEveryHotMessageAtItsWireOffset) {
   const uint64_t key = 0xfedcba9876543210ull;
   auto wire_key = [](const auto& m, int after = 0) {
@@ -121,7 +125,8 @@ TEST(Translators, ControlRoundTripsWithItsPredictionsAndZeroesWhatIsNotValid) {
   EXPECT_EQ(out.out.n_ahead, 3);
   for (int h = 0; h < kMaxAhead; ++h)
     for (int i = 0; i < kMaxSubsteps; ++i)
-      EXPECT_EQ(out.out.u_ahead[h][i], h < 3 && i < 2 ? in.out.u_ahead[h][i] : 0.0) << h << "," << i;
+      EXPECT_EQ(out.out.u_ahead[h][i], h < 3 && i < 2 ? in.out.u_ahead[h][i] : 0.0)
+          << h << "," << i;
   EXPECT_EQ(out.out.mode, LawMode::settle);
   EXPECT_TRUE(out.out.saturated);
   EXPECT_EQ(out.reference, 5.5);
@@ -134,7 +139,12 @@ TEST(Translators, ReferenceAndSeekRoundTrip) {
   in.seq = 10;
   in.last_seq = 20;
   in.sender_id = kRefgen;
-  in.ref = {.position = 1.5, .velocity = 2.5, .current = 0.5, .feedforward = -0.125, .target = 7.0, .seeking = true,
+  in.ref = {.position = 1.5,
+            .velocity = 2.5,
+            .current = 0.5,
+            .feedforward = -0.125,
+            .target = 7.0,
+            .seeking = true,
             .seek_id = 3};
   hddservo::reference_t m{};
   to_message(in, m);
@@ -165,7 +175,8 @@ TEST(Translators, AMessageOfAnotherTypeDoesNotDecode) {
   std::vector<uint8_t> buf(static_cast<size_t>(p.getEncodedSize()));
   p.encode(buf.data(), 0, static_cast<int>(buf.size()));
   hddservo::control_t c{};
-  EXPECT_FALSE(decode_checked(c, buf.data(), static_cast<int>(buf.size())));  // fingerprint mismatch
+  EXPECT_FALSE(
+      decode_checked(c, buf.data(), static_cast<int>(buf.size())));  // fingerprint mismatch
 }
 
 TEST(Translators, NaNAndOutOfRangeSizesPassThroughForTheNodeToRefuse) {
@@ -207,7 +218,8 @@ TEST(Translators, TruthBatchesHoldConsecutiveSamplesAndSplitAtAGap) {
     answer.reference = 7.0;
     answer.out.mode = LawMode::seek;
     answer.out.saturated = k == 5;
-    if (hddservo::plant_truth_t* m = b.add(k, s, 0.5 * static_cast<double>(k), k - 1, k % 4 == 2 ? nullptr : &answer)) {
+    if (hddservo::plant_truth_t* m =
+            b.add(k, s, 0.5 * static_cast<double>(k), k - 1, k % 4 == 2 ? nullptr : &answer)) {
       first = *m;
       take(m);
     }
@@ -234,10 +246,10 @@ TEST(Translators, TruthBatchesHoldConsecutiveSamplesAndSplitAtAGap) {
   EXPECT_EQ(first_seqs[1], 25);
 }
 
-
-// Every field of the truth batch, every entry, through TruthBatcher and the LCM encoding: each sample's
-// values are distinct and none is a default, so a field copied from the wrong source, entry or sample, or
-// not at all, differs. Samples 100 .. 124 (one full batch); sample k's answer is absent when k % 5 == 3.
+// Every field of the truth batch, every entry, through TruthBatcher and the LCM encoding: each
+// sample's values are distinct and none is a default, so a field copied from the wrong source,
+// entry or sample, or not at all, differs. Samples 100 .. 124 (one full batch); sample k's answer
+// is absent when k % 5 == 3.
 plant::PlantSample truth_sample(int64_t k) {
   plant::PlantSample s;
   const double x = static_cast<double>(k);
@@ -268,7 +280,8 @@ TEST(Translators, TheTruthBatchCarriesEveryFieldOfEveryEntryThroughTheEncoding) 
   TruthBatcher b(kPlant);
   for (int64_t k = 100; k < 125; ++k) {
     const ControlAnswer answer = truth_answer(k);
-    ASSERT_EQ(b.add(k, truth_sample(k), 5000.0 + 0.5 * static_cast<double>(k), k - 1, k % 5 == 3 ? nullptr : &answer),
+    ASSERT_EQ(b.add(k, truth_sample(k), 5000.0 + 0.5 * static_cast<double>(k), k - 1,
+                    k % 5 == 3 ? nullptr : &answer),
               nullptr);
   }
   hddservo::plant_truth_t* done = b.flush();
@@ -301,8 +314,9 @@ TEST(Translators, TheTruthBatchCarriesEveryFieldOfEveryEntryThroughTheEncoding) 
   }
 }
 
-// Lean on the hot path: a control carries only the predictions the law made, n_ahead x n_u doubles after
-// the 86-byte fixed part (LCM encoding: 8-byte fingerprint + the fields), not a fixed 8 x 4 block.
+// Lean on the hot path: a control carries only the predictions the law made, n_ahead x n_u doubles
+// after the 86-byte fixed part (LCM encoding: 8-byte fingerprint + the fields), not a fixed 8 x 4
+// block.
 TEST(Translators, AControlCarriesOnlyThePredictionsTheLawMade) {
   ControlAnswer in;
   in.seq = 3;
@@ -328,8 +342,9 @@ TEST(Translators, AControlCarriesOnlyThePredictionsTheLawMade) {
   EXPECT_EQ(out.out.u_ahead[3][0], 0.0);
 }
 
-// The bytes of a received control are checked before LCM decodes them: a declared prediction count over
-// the protocol's 32 (which would make the decoder allocate) or a length that disagrees with it is refused.
+// The bytes of a received control are checked before LCM decodes them: a declared prediction count
+// over the protocol's 32 (which would make the decoder allocate) or a length that disagrees with it
+// is refused.
 TEST(Translators, AControlWhoseDeclaredSizesExceedTheProtocolIsRefusedBeforeDecoding) {
   hddservo::control_t m{};
   m.n_u = 4;
@@ -338,20 +353,24 @@ TEST(Translators, AControlWhoseDeclaredSizesExceedTheProtocolIsRefusedBeforeDeco
   m.u_ahead.assign(32, 1.0);
   std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
   m.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  EXPECT_TRUE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));  // 32: the limit
-  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size()) - 8));  // truncated
+  EXPECT_TRUE(wire_sizes_ok<hddservo::control_t>(buf.data(),
+                                                 static_cast<int>(buf.size())));  // 32: the limit
+  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(),
+                                                  static_cast<int>(buf.size()) - 8));  // truncated
   m.n_ahead_values = 33;
   m.u_ahead.assign(33, 1.0);
   buf.resize(static_cast<size_t>(m.getEncodedSize()));
   m.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));  // just past it
+  EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(),
+                                                  static_cast<int>(buf.size())));  // just past it
   buf[kControlFixedBytes - 2] = 0x80;  // a negative count
   EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), static_cast<int>(buf.size())));
   EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(buf.data(), 10));
 }
 
-// A control's length must be exactly its fixed part plus 8 bytes per declared prediction value: bytes past
-// them (trailing garbage, a second message run on) are refused as a wrong length, one byte or eight.
+// A control's length must be exactly its fixed part plus 8 bytes per declared prediction value:
+// bytes past them (trailing garbage, a second message run on) are refused as a wrong length, one
+// byte or eight.
 TEST(Translators, AControlWithTrailingBytesIsRefusedBeforeDecoding) {
   hddservo::control_t m{};
   m.n_u = 2;
@@ -365,11 +384,13 @@ TEST(Translators, AControlWithTrailingBytesIsRefusedBeforeDecoding) {
   for (const int extra : {1, 8}) {
     std::vector<uint8_t> longer = buf;
     longer.resize(buf.size() + static_cast<size_t>(extra), 0xA5);
-    EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(longer.data(), static_cast<int>(longer.size()))) << extra;
+    EXPECT_FALSE(wire_sizes_ok<hddservo::control_t>(longer.data(), static_cast<int>(longer.size())))
+        << extra;
   }
 }
 
-// A control whose prediction count disagrees with n_ahead x n_u reaches the plant node as a size it refuses.
+// A control whose prediction count disagrees with n_ahead x n_u reaches the plant node as a size it
+// refuses.
 TEST(Translators, APredictionCountThatDisagreesWithNAheadTimesNuIsRefusedByThePlant) {
   hddservo::control_t m{};
   m.sender_id = kController;
@@ -398,12 +419,11 @@ TEST(Translators, APredictionCountThatDisagreesWithNAheadTimesNuIsRefusedByThePl
   EXPECT_EQ(exact.out.u_ahead[1][1], 0.25);
 }
 
-
-// LCM 1.3.1's decoder leaves an array alone when its count is 0, so a control with no predictions decoded
-// into the message that held one with 8 kept those 8: its sizes disagreed, and the plant counted a
-// far-future control with no predictions as bad_size instead of future. A subscription decodes into a
-// reused message (no allocation in the loop); decode_checked clears its arrays first, so the second
-// control reads exactly as it does decoded alone.
+// LCM 1.3.1's decoder leaves an array alone when its count is 0, so a control with no predictions
+// decoded into the message that held one with 8 kept those 8: its sizes disagreed, and the plant
+// counted a far-future control with no predictions as bad_size instead of future. A subscription
+// decodes into a reused message (no allocation in the loop); decode_checked clears its arrays
+// first, so the second control reads exactly as it does decoded alone.
 TEST(Translators, AControlDecodedIntoAReusedMessageDependsOnThatControlAlone) {
   ControlAnswer ahead;
   ahead.seq = 5;
@@ -445,8 +465,9 @@ TEST(Translators, AControlDecodedIntoAReusedMessageDependsOnThatControlAlone) {
   } transport;
   std::atomic<int64_t> wrong_type{0};
   std::vector<int> n_ahead_seen;
-  HotSubscription<hddservo::control_t, ControlAnswer> sub(transport, HotChannel::control, wrong_type,
-                                                          [&](const ControlAnswer& a) { n_ahead_seen.push_back(a.out.n_ahead); });
+  HotSubscription<hddservo::control_t, ControlAnswer> sub(
+      transport, HotChannel::control, wrong_type,
+      [&](const ControlAnswer& a) { n_ahead_seen.push_back(a.out.n_ahead); });
   transport.handler(first.data(), static_cast<int>(first.size()));
   transport.handler(second.data(), static_cast<int>(second.size()));
   EXPECT_EQ(n_ahead_seen, (std::vector<int>{8, 0}));
