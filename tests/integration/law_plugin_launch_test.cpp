@@ -73,8 +73,8 @@ TEST(LawPluginLaunch, ALockstepIeejLaunchWithTheExamplePluginEqualsServoSimOfPdL
                             "library: " + kBuild + "/examples/pd_lead_plugin/libpd_lead_plugin.so");
   std::ofstream(law) << text;
   std::string scenario = slurp(kSrc + "/examples/pd_lead_plugin/pd_lead_plugin_ieej_follow.yaml");
-  scenario = std::regex_replace(scenario, std::regex("plant: \\.\\./\\.\\./config"),
-                                "plant: " + kSrc + "/config");
+  // Its plant and its shared realtime block, named relative to examples/pd_lead_plugin/.
+  scenario = std::regex_replace(scenario, std::regex("\\.\\./\\.\\./config/"), kSrc + "/config/");
   scenario = std::regex_replace(scenario, std::regex("controller: pd_lead_plugin_ieej\\.yaml"),
                                 "controller: " + law);
   const std::string plugin_scenario = dir + "/scenario_in.yaml";

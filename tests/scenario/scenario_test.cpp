@@ -512,14 +512,16 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     EXPECT_THAT(error_of([&] { load_scenario(misspelt.path); }),
                 HasSubstr(":7: realtime.plant_clock"));
   }
-  // realtime.shield: off unless asked for, also where the plant's CPU is reserved and configured;
-  // asked for without that, refused at its line; --shield / --no-shield (Overrides::shield) over
-  // the file's.
+  // realtime.shield: off unless asked for (the 26.4 kHz scenarios ask for it in their shared block);
+  // asked for without a reserved and configured plant CPU, refused at its line; --shield /
+  // --no-shield (Overrides::shield) over the file's.
   {
     EXPECT_FALSE(load_scenario(kDemo).realtime.shield) << "the demo skeleton reserves no CPU";
     const std::string ieej = std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml";
-    EXPECT_FALSE(load_scenario(ieej).realtime.shield)
-        << "a reserved plant CPU is not shielded by default";
+    EXPECT_TRUE(load_scenario(ieej).realtime.shield) << "config/realtime/ieej_26k4.yaml asks for it";
+    Overrides off;
+    off.shield = false;
+    EXPECT_FALSE(load_scenario(ieej, off).realtime.shield);
     Overrides on;
     on.shield = true;
     EXPECT_TRUE(load_scenario(ieej, on).realtime.shield);
@@ -527,8 +529,6 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     EXPECT_FALSE(load_scenario(reserved.path).realtime.shield);
     TempScenario asked(base_text() + "realtime:\n  reserve_plant_cpu: true\n  shield: true\n");
     EXPECT_TRUE(load_scenario(asked.path).realtime.shield);
-    Overrides off;
-    off.shield = false;
     EXPECT_FALSE(load_scenario(asked.path, off).realtime.shield);
     EXPECT_THAT(
         error_of([&] { load_scenario(kDemo, on); }),
@@ -823,7 +823,8 @@ TEST(ScenarioInclude, TheSharedRealtimeFileGivesEachScenarioTheSameSettings) {
        {"config/scenarios/fssmc_follow.yaml", "config/scenarios/ieej_follow.yaml",
         "config/scenarios/ieej_follow_pd_lead.yaml", "config/scenarios/ieej_v2_follow.yaml",
         "config/scenarios/shim_seek.yaml", "config/scenarios/shim_seek_ieej.yaml",
-        "config/scenarios/demo_seek_ieej.yaml",
+        "config/scenarios/demo_seek_ieej.yaml", "config/scenarios/ieej_follow_rro.yaml",
+        "config/scenarios/ieej_follow_best.yaml",
         "examples/pd_lead_plugin/pd_lead_plugin_ieej_follow.yaml"}) {
     const RealtimeSpec rt = load_scenario(std::string(HDD_SOURCE_DIR) + "/" + name).realtime;
     EXPECT_EQ(rt.time_scale, 1.0) << name;
@@ -836,7 +837,7 @@ TEST(ScenarioInclude, TheSharedRealtimeFileGivesEachScenarioTheSameSettings) {
     EXPECT_EQ(rt.plant.cpu, 1) << name;
     EXPECT_EQ(rt.transport, TransportKind::shm) << name;
     EXPECT_EQ(rt.early_wake_us, 0.0) << name;
-    EXPECT_FALSE(rt.shield) << name;
+    EXPECT_TRUE(rt.shield) << name;
   }
 }
 
