@@ -1,10 +1,11 @@
 # Track following on the IEEJ benchmark plant (Ver.1) with every benchmark disturbance, as
 # ieej_follow.yaml, with the follower designed for the benchmark's non-repeatable disturbances
-# (config/controllers/ieej_follower.yaml, written by `servo design-follower`, docs/follower_design.md).
+# (config/controllers/ieej_follower.yaml, written by `servo design-follower`, docs/follower_design.md) and
+# run-out compensation learned online (config/controllers/ieej_follower_rro.yaml, docs/runout_compensation.md).
 # `servo sim config/scenarios/ieej_follow_best.yaml --cases all` runs the 30 plant variations.
 name: ieej_follow_best
 plant: ../plants/ieej_v1.yaml
-controller: ../controllers/ieej_follower.yaml
+controller: ../controllers/ieej_follower_rro.yaml
 refgen: { profile: step }
 disturbances:
   sensor_noise_sigma: 0.015       # [track]
