@@ -512,13 +512,14 @@ TEST(Scenario, WakeUpKeysAreReadAndCheckedAtTheirLine) {
     EXPECT_THAT(error_of([&] { load_scenario(misspelt.path); }),
                 HasSubstr(":7: realtime.plant_clock"));
   }
-  // realtime.shield: off unless asked for (the 26.4 kHz scenarios ask for it in their shared block);
-  // asked for without a reserved and configured plant CPU, refused at its line; --shield /
+  // realtime.shield: off unless asked for (the 26.4 kHz scenarios ask for it in their shared
+  // block); asked for without a reserved and configured plant CPU, refused at its line; --shield /
   // --no-shield (Overrides::shield) over the file's.
   {
     EXPECT_FALSE(load_scenario(kDemo).realtime.shield) << "the demo skeleton reserves no CPU";
     const std::string ieej = std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow.yaml";
-    EXPECT_TRUE(load_scenario(ieej).realtime.shield) << "config/realtime/ieej_26k4.yaml asks for it";
+    EXPECT_TRUE(load_scenario(ieej).realtime.shield)
+        << "config/realtime/ieej_26k4.yaml asks for it";
     Overrides off;
     off.shield = false;
     EXPECT_FALSE(load_scenario(ieej, off).realtime.shield);
