@@ -194,10 +194,25 @@ TEST(EmulatorStall, AnInjectedControllerDelayIsCountedAsTheControllersMissesAndN
       << s["timing"]["controller"].dump();
   // The plant counts the periods each late answer missed, right after the delayed sample (500 n + 1
   // ..).
+  // Where the VM also held the plant next to a delayed answer, the world waited that long (the
+  // hold, plant/sample_clock.hpp) and fewer of the delay's periods are the controller's: such an
+  // answer is not judged here, but most of the fourteen must be.
   const std::vector<int> missed = missed_by_seq(dir + "/trace.csv");
   ASSERT_EQ(missed.size(), 7500u);
-  for (int64_t n = 1; n <= 14; ++n)
+  ASSERT_TRUE(s["plant"].contains("emulator_stall_longest")) << s["plant"].dump();
+  const auto held_near = [&](int64_t k) {
+    for (const json& stall : s["plant"]["emulator_stall_longest"])
+      if (const int64_t q = stall["seq"].get<int64_t>(); q >= k - 5 && q <= k + 8) return true;
+    return false;
+  };
+  int judged = 0;
+  for (int64_t n = 1; n <= 14; ++n) {
+    if (held_near(500 * n)) continue;
+    ++judged;
     EXPECT_GE(misses_in(missed, 500 * n + 1, 500 * n + 8), 3) << "delayed answer to " << 500 * n;
+  }
+  EXPECT_GE(judged, 10) << "the VM held the plant next to most delayed answers: "
+                        << s["plant"].dump();
   // None of them is an emulator stall: no stall at a delayed sample among the longest (a 1 ms delay
   // taken for a stall would be one of the longest: this VM's own stalls of the plant are mostly
   // shorter).
