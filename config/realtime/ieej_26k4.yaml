@@ -8,10 +8,9 @@
 time_scale: 1.0
 plant_clock: spin
 reserve_plant_cpu: true
-# The loop's CPU belongs to the loop (docs/launch.md, "The CPU shield"): every movable task and IRQ leaves
-# CPU 1 for the run and is put back on every exit. Under `stress-ng --cpu 2`, 3 runs each (servo stress):
-# effective rate 99.8-99.9 % of 26.4 kHz shielded against 24.6-42.1 % without, emulator stalls 2.3-3.9 ms
-# against 2.8-6.1 s; `--no-shield` turns it off for one launch.
+# The loop's CPU belongs to the loop (docs/launch.md, "CPU shield", with the loaded runs shielded and not
+# that decided it): every movable task and IRQ leaves CPU 1 for the run and is put back on every exit;
+# `--no-shield` turns it off for one launch.
 shield: true
 controller: { priority: 81, cpu: 1 }
 lead_samples: 512               # 19 ms of reference ahead: the refgen shares CPU 0 with the monitor and the bridge

@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "experiments/ieej_batch.hpp"
+#include "fast_vs_nodes.hpp"
 #include "monitor/pes_metrics.hpp"
 #include "scenario/run.hpp"
 
@@ -52,17 +53,11 @@ TEST(IeejBatch, BatchOf30EqualsOneCaseAtATimeBitForBit) {
 TEST(IeejBatch, AgreesWithServoSim) {
   for (const double duration : {0.25}) {
     for (int c : {1, 14, 27}) {
-      Overrides o;
-      o.duration_s = duration;
-      o.variation_case = c;
-      const ScenarioSpec spec = load_scenario(kScenario, o);
-      const SimResult sim = simulate(spec);
-      const IeejBatch fast(short_spec(duration), {c});
-      const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
+      const FastAndNodes both = fast_and_nodes(kScenario, c, duration);
+      const SimResult& sim = both.nodes;
+      const BatchResult& r = both.fast;
       ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
-      double worst = 0.0;
-      for (size_t k = 0; k < r.measured[0].size(); ++k)
-        worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
+      const double worst = both.max_abs_diff;
       EXPECT_LT(worst, 1e-12) << "case " << c;
       std::printf("case %d: max |y_fast - y_sim| = %.3g track over %zu samples\n", c, worst,
                   r.measured[0].size());
@@ -76,7 +71,7 @@ TEST(IeejBatch, AgreesWithServoSim) {
                   1e-9 * pes["total_3sigma_pct_tp"].get<double>());
       // Its own on-the-fly metrics against pes_metrics on its own trace.
       const monitor::PesMetrics m =
-          monitor::pes_metrics(r.measured[0], spec.sample_time_s, 220, 0.01, 1.0);
+          monitor::pes_metrics(r.measured[0], sim.summary.sample_time_s.value(), 220, 0.01, 1.0);
       EXPECT_EQ(r.metrics[0].rpe_pp, m.rpe_pp);
       EXPECT_EQ(r.metrics[0].rms, m.rms);
       EXPECT_EQ(r.metrics[0].revolutions, m.revolutions);
@@ -171,19 +166,11 @@ TEST(IeejBatch, RunoutCompensationBatchEqualsOneCaseAtATimeBitForBit) {
 
 TEST(IeejBatch, RunoutCompensationAgreesWithServoSim) {
   for (int c : {1, 27}) {
-    Overrides o;
-    o.duration_s = 0.25;
-    o.variation_case = c;
-    const ScenarioSpec spec = load_scenario(kRroScenario, o);
-    const SimResult sim = simulate(spec);
-    Overrides fast_o;
-    fast_o.duration_s = 0.25;
-    const IeejBatch fast(load_scenario(kRroScenario, fast_o), {c});
-    const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
+    const FastAndNodes both = fast_and_nodes(kRroScenario, c, 0.25);
+    const SimResult& sim = both.nodes;
+    const BatchResult& r = both.fast;
     ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
-    double worst = 0.0;
-    for (size_t k = 0; k < r.measured[0].size(); ++k)
-      worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
+    const double worst = both.max_abs_diff;
     EXPECT_LT(worst, 1e-12) << "case " << c;
     std::printf("run-out compensation, case %d: max |y_fast - y_sim| = %.3g track\n", c, worst);
     const nlohmann::json& pes = sim.summary["pes"];

@@ -17,6 +17,7 @@
 #include "controller/loop_model.hpp"
 #include "experiments/ieej_batch.hpp"
 #include "experiments/ieej_follower_design.hpp"
+#include "fast_vs_nodes.hpp"
 #include "plant/ieej_model.hpp"
 #include "plant/model.hpp"
 #include "scenario/run.hpp"
@@ -296,19 +297,9 @@ TEST(IeejFollower, TheDesignIsDeterministic) {
 
 TEST(IeejFollower, BatchAndNodesAgree) {
   for (int c : {1, 14, 27}) {
-    Overrides o;
-    o.duration_s = 0.1;
-    o.variation_case = c;
-    const SimResult sim = simulate(load_scenario(kBest, o));
-    Overrides short_o;
-    short_o.duration_s = 0.1;
-    const IeejBatch fast(load_scenario(kBest, short_o), {c});
-    const BatchResult r = fast.run(fast.record(), {.keep_measured = true});
-    ASSERT_EQ(r.measured[0].size(), sim.trace.measured.size());
-    double worst = 0.0;
-    for (size_t k = 0; k < r.measured[0].size(); ++k)
-      worst = std::max(worst, std::abs(r.measured[0][k] - sim.trace.measured[k]));
-    EXPECT_LT(worst, 1e-12) << "case " << c;
+    const FastAndNodes both = fast_and_nodes(kBest, c, 0.1);
+    ASSERT_EQ(both.fast.measured[0].size(), both.nodes.trace.measured.size());
+    EXPECT_LT(both.max_abs_diff, 1e-12) << "case " << c;
   }
 }
 
