@@ -2,7 +2,7 @@
 // The signals that cross process boundaries in the servo loop, as plain structs: what the plant
 // measures, what the controller answers, what the reference generator streams, what a user
 // commands. Every process library, `servo sim` and the transport translators speak these; none of
-// them includes another process's headers for them (DESIGN.md, "Layout": one neutral header).
+// them includes another process's headers for them (docs/architecture.md: one neutral header).
 //
 // Units follow the plant: positions in its output unit (track or um), inputs in its input unit (A
 // or V), times in CLOCK_MONOTONIC nanoseconds.

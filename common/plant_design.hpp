@@ -2,8 +2,8 @@
 // What a control law or a reference generator may know of the plant, fixed at configuration time:
 // the plant's facts (sample time, units, limits, stroke) and its linear design model. It is a copy,
 // never a handle on the running emulator, so no law can read the plant's true state at run time
-// (DESIGN.md: "a law never reads the plant's truth"). The plant library builds it from its model
-// (plant::design_model); laws and planners take it through their configure step.
+// (docs/architecture.md: a law never reads the plant's truth). The plant library builds it from its
+// model (plant::design_model); laws and planners take it through their configure step.
 #include <optional>
 #include <string>
 

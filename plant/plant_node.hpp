@@ -1,8 +1,8 @@
 #pragma once
 // The plant process's node: the sample clock's rules, with no transport, clock or file I/O.
 //
-// The plant is the sample clock, like servo sectors passing under the head (DESIGN.md, "Messages
-// and timing"). The main calls on_tick(k, t_k) at t_k = t_0 + k T' and publishes what it returns;
+// The plant is the sample clock, like servo sectors passing under the head (docs/timing.md, "Timing
+// semantics"). The main calls on_tick(k, t_k) at t_k = t_0 + k T' and publishes what it returns;
 // controls are handed to on_control(c, arrival) as they arrive, in between ticks, with their
 // arrival time (plant/sample_clock.hpp: which ticks are due, the emulator's stalls). A control
 // counts for tick k only if it arrived by t_k: one that came later is kept (in arrival order, at

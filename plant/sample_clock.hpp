@@ -1,8 +1,8 @@
 #pragma once
-// The plant's sample clock rules (DESIGN.md, "Messages and timing"), with time as an argument: when
-// a control arrived, which ticks are due when the plant wakes, and when the emulated world waits
-// for the emulator instead of running on. The plant process owns the real clock; this owns the
-// rules.
+// The plant's sample clock rules (docs/timing.md, "Timing semantics"), with time as an argument:
+// when a control arrived, which ticks are due when the plant wakes, and when the emulated world
+// waits for the emulator instead of running on. The plant process owns the real clock; this owns
+// the rules.
 //
 // The emulator stands for physics, which never runs late. Two kinds of lateness are kept apart:
 //   - the controller's deadline miss: the answer to sample k-1 arrived after t_k or not at all. The

@@ -3,7 +3,7 @@
 // runs in a namespace of its own, the rest of the launch (the "host") in the launch's, and only the
 // relay (processes/relay_main.cpp) has a socket in both. Each namespace has nothing but its own
 // loopback, with multicast on and 224.0.0.0/4 routed to it, and LCM sends with ttl=0: no packet can
-// reach any interface but a loopback (DESIGN.md, the network rule), and the two buses meet only in
+// reach any interface but a loopback (docs/network.md), and the two buses meet only in
 // the relay.
 #include <sys/types.h>
 

@@ -1,5 +1,5 @@
 // The emulator's stalls are not the controller's deadline misses (plant/sample_clock.hpp;
-// DESIGN.md, "Messages and timing"). A real-time launch of the demo scenario (5 kHz, the plant on
+// docs/timing.md, "Timing semantics"). A real-time launch of the demo scenario (5 kHz, the plant on
 // CPU 1 and the controller on CPU 0):
 //   - with the plant SIGSTOPped for 50 ms mid-run (the launcher's stop:plant fault; at --time-scale
 //   5), the run counts one
