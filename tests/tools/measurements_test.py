@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """tools/measurements on fixtures in the tools' own JSON formats (tests/tools/measurements_data/): the
-`servo bench rt` record (tools/bench_rt), the demo's demo.json (tools/demo) and `servo mutate --json`
+`servo bench rt` records (tools/bench_rt: an old one with a sidecar, one idle and loaded with each process's
+CPU, one whose loaded cells failed), the demo's demo.json (tools/demo) and `servo mutate --json`
 (tools/mutate). Each expected cell below is worked out by hand from the fixture's numbers (a ratio of
 0.0011 is "0.11 %", 32000 ns is "32 µs"), not copied from the generator's output."""
 import json
@@ -40,7 +41,7 @@ class Generated(unittest.TestCase):
                                              "papers.md"])
         self.assertIn("No run recorded.", self.page["ieej.md"])
         self.assertEqual(self.page["papers.md"].count("No run recorded."), 2)  # fssmc, shim
-        self.assertIn("| [The real-time bench](bench_rt.md) | `bench_rt*.json` | 1 |", self.page["README.md"])
+        self.assertIn("| [The real-time bench](bench_rt.md) | `bench_rt*.json` | 3 |", self.page["README.md"])
 
     def test_bench_rt_heading_takes_the_date_from_the_json_and_the_rest_from_the_sidecar(self):
         p = self.page["bench_rt.md"]
@@ -61,6 +62,59 @@ class Generated(unittest.TestCase):
         self.assertIn("13.27 % miss, 5.59 % overrun, exec p99 27 µs; PES 3σ 747.6; throttled CPU 1 (peak 874 / 951 ms); RETRACT", p)
         self.assertIn("One long trio run over shm at 26.4 kHz: 0.00 % miss, 0.97 % overrun, exec p99 62 µs; PES 3σ 0.1038;", p)
         self.assertIn("Kernel 6.18.44-test, 2 CPUs, 5 s per cell; RT throttling (the kernel's log): not activated.", p)
+
+    def test_bench_rt_record_with_its_own_date_machine_commit_and_command_needs_no_sidecar(self):
+        p = self.page["bench_rt.md"]
+        self.assertIn("### 2026-12-22T10:00:00 · testbox (2 CPUs, x86_64), kernel 6.18.44-test, load average 0.20 at "
+                      "the start", p)
+        self.assertIn("- command: `./servo bench rt --seconds 10 --rates 10000,26400` (commit abc1234)", p)
+        self.assertIn("(date, machine and command from `bench_rt-idle-and-loaded.json`)", p)
+        # newest first: the 22nd, the 21st, the 20th
+        self.assertLess(p.index("2026-12-22T10:00:00"), p.index("2026-12-21T10:00:00"))
+        self.assertLess(p.index("2026-12-21T10:00:00"), p.index("### 2026-12-20 "))
+
+    def test_bench_rt_loaded_column_puts_each_loaded_cell_beside_its_ratio_to_the_unloaded_one(self):
+        p = self.page["bench_rt.md"]
+        self.assertIn("| loaded (`stress-ng --cpu 2`): cyclictest and the trio over shm, × loaded / unloaded |", p)
+        # cyclictest p99 60 / 40 = 1.50, late 0.05 / 0.02 = 2.50; the plant's wake p99 24 / 16 = 1.50, its misses
+        # 0.006 / 0.004 = 1.50; the observers 0.15 + 0.08 = 0.230 against 0.12 + 0.06 = 0.180: x1.28
+        self.assertIn("| 26.4 kHz (38 µs) | 20 / 40 µs, 2.00 % | 30.00 % miss, 5.00 % overrun, wake p99 50 µs, exec p99 25 µs | "
+                      "0.40 % miss, 0.00 % overrun, exec p99 40 µs; PES 3σ 0.1051; not throttled (peak 250 / 400 ms) | "
+                      "failed: the controller sent no timing report | - | "
+                      "cyclictest 22 / 60 µs, 5.00 % late (p99 ×1.50, late ×2.50); "
+                      "trio 0.60 % miss, 0.10 % overrun, exec p99 44 µs; PES 3σ 0.1049; not throttled (peak 300 / 500 ms); "
+                      "plant wake p99 24 µs (×1.50), miss ×1.50, observers' CPU 0.230 (×1.28); "
+                      "rate 99.80 % of nominal, 10 emulator stalls (0.004 s) |", p)
+        # a rate the load was not run at has no loaded cell
+        self.assertRegex(p, r"\| 10 kHz \(100 µs\) \|[^\n]*\| - \| - \|\n")
+        # a loaded cell whose measurements failed says so, with no ratio
+        self.assertIn("| failed: servo launch: refused | - | cyclictest failed; trio failed: launch: the plant did not start |", p)
+        # a run without a load (the oldest fixture) says the column was not measured
+        self.assertIn("| loaded (not measured): cyclictest and the trio over shm, × loaded / unloaded |", p)
+
+    def test_bench_rt_cpu_table_is_each_process_share_and_the_observers_sum_against_a_fifth_of_a_core(self):
+        p = self.page["bench_rt.md"]
+        run = p.split("### 2026-12-22T10:00:00")[1].split("### 2026-12-21")[0]
+        expected = "\n".join([
+            "| trio launch | plant | controller | refgen | monitor | bridge | relay | roudi | bridge + monitor (≤ 0.2) |",
+            "|---|---|---|---|---|---|---|---|---|",
+            # 0.05 + 0.04; over LCM there is no bridge: the monitor alone
+            "| 10 kHz, trio over shm | 0.500 | 0.100 | 0.010 | 0.050 | 0.040 | - | 0.010 | 0.090 (within) |",
+            "| 10 kHz, trio over LCM | 0.450 | 0.300 | 0.020 | 0.110 | - | - | - | 0.110 (within) |",
+            # 0.12 + 0.06 = 0.18; loaded 0.15 + 0.08 = 0.23 > 0.2
+            "| 26.4 kHz, trio over shm | 0.700 | 0.250 | 0.030 | 0.120 | 0.060 | - | 0.025 | 0.180 (within) |",
+            "| 26.4 kHz, trio over LCM | - | - | - | - | - | - | - | failed |",
+            "| 26.4 kHz, trio over shm under `stress-ng --cpu 2` | 0.700 | 0.260 | 0.040 | 0.150 | 0.080 | - | 0.030 | 0.230 (OVER) |",
+            "| 26.4 kHz, futex wake across CPUs (controller on CPU 0) | - | - | - | - | - | - | - | failed |",
+            # 0.19 + 0.05 = 0.24; the relay is not an observer
+            "| 26.4 kHz, one CPU, controller above the plant, plant wakes on time | 0.600 | 0.200 | - | 0.190 | 0.050 | 0.330 | - | "
+            "0.240 (OVER) |"])
+        self.assertIn("against 0.2 of a core:\n\n" + expected + "\n", run)
+        # a record without a `cpu` section (written before the launcher recorded one) is not a zero
+        partial = p.split("### 2026-12-21T10:00:00")[1].split("### 2026-12-20")[0]
+        self.assertIn("| trio launch | bridge + monitor (≤ 0.2) |\n|---|---|\n| 26.4 kHz, trio over shm | not recorded |\n"
+                      "| 26.4 kHz, trio over LCM | failed |\n| 26.4 kHz, trio over shm under `stress-ng --cpu 2` | failed |\n",
+                      partial)
 
     def test_demo_page(self):
         p = self.page["demo.md"]
