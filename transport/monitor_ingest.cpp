@@ -136,6 +136,13 @@ bool ingest(TraceBuilder& b, const std::string& ch, const void* data, int size,
   }
 }
 
+namespace {
+// An LCM log event on disk (liblcm eventlog.c, lcm_eventlog_write_event): sync word (int32), event
+// number (int64), timestamp (int64), channel length (int32), data length (int32), then the channel
+// name and the data [bytes].
+constexpr off_t kEventHeaderBytes = 4 + 8 + 8 + 4 + 4;
+}  // namespace
+
 LiveIngest::LiveIngest(LcmBus& bus, TraceBuilder& builder,
                        std::function<void(const EventRecord&)> on_event,
                        const std::string& log_path, const std::string& lcm_channels)
@@ -175,6 +182,7 @@ void LiveIngest::on_message(const char* ch, const void* data, int size, int64_t 
       --logged_;
       log_failed("write", errno);
     } else {
+      handed_ += kEventHeaderBytes + static_cast<off_t>(std::strlen(ch)) + size;
       pace_writeback();
     }
   }
@@ -206,9 +214,9 @@ void LiveIngest::pace_writeback() {
   // s). The piece before the last is waited for and dropped from the page cache, so a long run does
   // not fill memory either.
   constexpr off_t kPiece = off_t{4} << 20;
-  FILE* f = log_->getFilePtr();
-  const off_t written = ftello(f);
+  const off_t written = handed_;
   if (written < synced_ + kPiece) return;
+  FILE* f = log_->getFilePtr();
   if (std::fflush(f) != 0) return log_failed("write", errno);
   const int fd = fileno(f);
   (void)sync_file_range(fd, synced_, written - synced_, SYNC_FILE_RANGE_WRITE);

@@ -76,6 +76,10 @@ class LiveIngest {
   std::unique_ptr<lcm::LogFile> log_;
   int64_t logged_ = 0;
   std::string log_path_, log_error_;
+  // Log bytes handed to the stream, counted from each event's size (kept here because ftello on a
+  // write stream is an lseek system call: once per message it was half the monitor's CPU at 26.4
+  // kHz).
+  off_t handed_ = 0;
   off_t synced_ = 0,
         dropped_ = 0;  // log bytes whose writeback was started / waited for and dropped
 };

@@ -4,8 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <linux/filter.h>
+#include <linux/seccomp.h>
+#include <sys/prctl.h>
+#include <sys/syscall.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -583,6 +589,56 @@ TEST(MonitorIngest, CloseLogPutsEveryMessageHandledSoFarOnDiskAndLogsNoMore) {
   TraceBuilder replayed(2e-4, 100);
   EXPECT_EQ(replay_log(path, replayed).events_read, 2) << "not logged after close_log";
   std::filesystem::remove(path);
+}
+
+// Logging a message makes no lseek system call: the bytes to write back are counted from each
+// event's size, not asked of the stream (ftello on a write stream is an lseek; once per message
+// at 26.4 kHz it was half the monitor's CPU). A child process whose lseek kills it (seccomp) logs
+// 40,000 timing reports, 7 MB, through the 4 MB writeback pacing; the log then holds every one of
+// them, the size the LCM log format gives (28 header bytes, the channel name, the data, per event).
+TEST(MonitorIngest, LoggingMakesNoSeekAndTheLogHoldsEveryMessage) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "the seccomp filter here checks x86-64 system call numbers";
+#else
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("hddservo_ingest_seek_" + std::to_string(::getpid()) + ".lcmlog"))
+                               .string();
+  constexpr int kMessages = 40000;
+  const std::vector<uint8_t> bytes = timing_bytes(4);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    LcmBus bus("test", "memq://");
+    TraceBuilder live(2e-4, 100);
+    LiveIngest ingest(bus, live, nullptr, path, "HDD_NONE_.*");
+    sock_filter filter[] = {
+        BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, nr)),
+        BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_lseek, 0, 1),
+        BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_KILL_PROCESS),
+        BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
+    };
+    sock_fprog program{static_cast<unsigned short>(sizeof(filter) / sizeof(filter[0])), filter};
+    if (::prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0 ||
+        ::prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &program) != 0)
+      ::_exit(3);
+    for (int i = 0; i < kMessages; ++i)
+      ingest.on_message(channel::timing, bytes.data(), static_cast<int>(bytes.size()), i);
+    ingest.close_log();
+    ::_exit(ingest.log_error().empty() && ingest.logged() == kMessages ? 0 : 4);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_FALSE(WIFSIGNALED(status))
+      << "the child was killed by signal " << WTERMSIG(status) << " (SIGSYS: it made an lseek)";
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "3: no seccomp filter; 4: the log failed or lost messages";
+  EXPECT_EQ(
+      std::filesystem::file_size(path),
+      static_cast<uintmax_t>(kMessages) * (28u + std::strlen(channel::timing) + bytes.size()));
+  TraceBuilder replayed(2e-4, 100);
+  EXPECT_EQ(replay_log(path, replayed).events_read, kMessages);
+  std::filesystem::remove(path);
+#endif
 }
 
 // A log that cannot be written (/dev/full: every write fails with ENOSPC) is not lost silently: the
