@@ -65,6 +65,9 @@ add_test(NAME Measurements.CommittedPagesAreWhatTheirJsonGives
          COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/tools/measurements --check)
 set_tests_properties(Measurements.GeneratorOnTheToolsFormats Measurements.CommittedPagesAreWhatTheirJsonGives
                      PROPERTIES LABELS docs)
+# tools/bench_rt: every trio placement it launches is a scenario the loader takes (servo sim runs each).
+add_test(NAME BenchRt.EveryPlacementOfTheTrioLoads
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_rt_test.py $<TARGET_FILE:hddservo_sim>)
 # tools/mutate --refit: fragments re-anchored after a reformatting.
 add_test(NAME Mutate.RefitReanchorsFragmentsThatMovedByWhitespace
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/mutate_refit_test.py)
