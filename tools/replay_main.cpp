@@ -44,12 +44,9 @@ int main(int argc, char** argv) {
     const auto seeks = monitor::seeks_from_trace(trace, info.initial_position);
     monitor::Summary summary = monitor::summarize(trace, seeks, builder.timing(), info);
     monitor::add_message_counts(summary, builder);
-    nlohmann::json events = nlohmann::json::array();  // as the live monitor lists them
-    for (const auto& e : r.events)
-      if (e.kind != "run_info")
-        events.push_back(
-            {{"process", e.process}, {"kind", e.kind}, {"seq", e.seq}, {"text", e.text}});
-    summary.events = events;
+    monitor::RunEvents events;  // what the live monitor takes from the same events
+    for (const auto& e : r.events) events.add(e);
+    summary.events = events.to_json();
     // corrupt_bytes: bytes the reader skipped to resynchronise on the next whole event (at
     // corrupt_runs places); truncated_bytes: a last event cut off by the end of the file (the log
     // is then cut there).
@@ -66,16 +63,9 @@ int main(int argc, char** argv) {
           log_path, r.corrupt_bytes, r.corrupt_runs);
     // A gap is reported (summary.json `gaps`, by channel and seq), never filled with zeros; a log
     // cut short (no plant stop, or short of the last sample) says so and fails.
-    bool plant_stopped = false;
-    nlohmann::json safety = nullptr;
-    for (const auto& e : r.events) {
-      if (e.sender_id == kPlant && e.kind == "stopped") plant_stopped = true;
-      if (e.sender_id == kPlant && e.kind == "safety")
-        safety = nlohmann::json::parse(e.text, nullptr, false);
-    }
-    monitor::add_safety(summary, safety);
-    monitor::add_completeness(summary, builder,
-                              {.plant_stopped = plant_stopped, .source = "the log " + log_path});
+    monitor::add_safety(summary, events.safety);
+    monitor::add_completeness(
+        summary, builder, {.plant_stopped = events.plant_stopped, .source = "the log " + log_path});
     std::filesystem::create_directories(out_dir);
     monitor::write_summary(out_dir + "/summary.json", summary);
     scenario::write_trace_csv(out_dir + "/trace.csv", trace);
