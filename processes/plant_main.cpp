@@ -35,29 +35,14 @@ int main(int argc, char** argv) {
     // realtime.plant_clock: spin polls the clock on the plant's reserved CPU at SCHED_OTHER, nice
     // -20 (common/rt_loop.hpp). A lockstep or --no-rt run has no CPU of its own, so it sleeps.
     const bool spin = spec.realtime.plant_clock == PlantClock::spin && !o.no_rt && !o.lockstep;
-    const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant.priority,
-                                               spec.realtime.plant.cpu, !o.no_rt, spin);
-    transport::FaultStage* position_faults =
-        nullptr;  // real-time side, after SCHED_FIFO (LCM's thread inherits it)
-    const auto bus = transport::with_channel_faults(
-        transport::make_loop_transport(hot_transport_kind(spec), "plant", hot_wait_policy(spec),
-                                       hot_delivery(o.lockstep)),
-        faults, transport::HotChannel::position, spec.seed, last_faulted_seq(spec), spec.samples(),
-        position_faults);
+    const RtStatus rt = enter_realtime_or_warn("plant", spec.realtime.plant, !o.no_rt, spin);
+    // After SCHED_FIFO: LCM's receive thread inherits it.
+    const transport::HotBus bus =
+        make_hot_bus(spec, "plant", transport::HotChannel::position, o.lockstep, faults);
     TimingReporter reporter("plant", kPlant, o.lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
-    ControlRing ring{
-        *bus};  // controls are stamped on arrival (sample_clock.hpp control_arrival_ns)
-    transport::HotSubscription<hddservo::control_t, ControlAnswer> controls(
-        *bus, transport::HotChannel::control, count.wrong_type, [&](const ControlAnswer& c) {
-          node.on_control(c, o.lockstep ? plant::kAlwaysInTime
-                                        : plant::control_arrival_ns(c.t_sent_ns, ring.looked_ns,
-                                                                    monotonic_ns()));
-        });
-    bus->advertise(transport::HotChannel::position);
-    bus->advertise(transport::HotChannel::truth);
-    if (!bus->wait_for_subscribers(5.0) || !bus->wait_for_subscriptions(5.0))
-      throw TransportError("plant: no controller on the hot channels within 5 s");
+    PlantControls controls(*bus, node, o.lockstep, count.wrong_type);
+    connect_plant_channels(*bus);
     TickPublisher out(*bus, node_config.launch_key);
     publish_started(aux, spec, o.lockstep, period_ns, rt, spin);
     reporter.start(aux);
@@ -70,6 +55,7 @@ int main(int argc, char** argv) {
     plant::PlantWait since_sent = begin_wait(monotonic_ns());
     const int64_t loop_start_ns =
         o.lockstep ? monotonic_ns() : clock.tick_ns(0);  // before a stall moves t_0
+    PlantTicks ticks{node, clock, out, sensor, reporter, o.lockstep};
     alloc_counter::arm_this_thread();
     bool lockstep_timeout = false;
     while (!g_stop_requested && !node.finished()) {
@@ -81,47 +67,14 @@ int main(int argc, char** argv) {
           break;
         woke_ns = monotonic_ns();
       } else {
-        woke_ns = wait_for_tick(
-            clock.tick_ns(k), early_wake_ns, spin, [&] { ring.take(); }, since_sent);
-        ring.take();  // every control that has come
-        // Held a period or more since y_{k-1} (a stall, the controller maybe frozen with it): the
-        // world waited; wait out the rest of the period on the re-anchored clock (sample_clock.hpp
-        // "The hold").
-        while (clock.hold_over(k, woke_ns, plant::held_ns(since_sent, shared_cpu)) &&
-               !g_stop_requested) {
-          since_sent = begin_wait(woke_ns);
-          woke_ns = wait_for_tick(
-              clock.tick_ns(k), early_wake_ns, spin, [&] { ring.take(); }, since_sent);
-          ring.take();
-        }
+        woke_ns =
+            wait_for_sample(clock, k, early_wake_ns, spin, shared_cpu, controls.ring, since_sent);
         arrival = node.answer_arrival_ns();
         last = clock.last_due(k, woke_ns, arrival, spec.samples() - 1);
       }
       if (side.take_reset()) node.reset_retract();
-      for (int64_t j = k; j <= last;
-           ++j) {  // one tick, or the controller's missed ticks in wall time
-        const int64_t t_j = o.lockstep ? woke_ns : clock.tick_ns(j);
-        const plant::PlantSample* s = node.on_tick(j, o.lockstep ? plant::kNoDeadline : t_j);
-        if (s == nullptr) break;
-        // Stamped just before y_j goes out: after it, a controller above the plant on its CPU runs,
-        // and its time is its own. A stall: the world waits, and y_j carries the re-anchored t_j.
-        if (!o.lockstep && j == last) {
-          const int64_t out_ns = monotonic_ns();
-          clock.settle(j, out_ns, arrival);
-          since_sent = begin_wait(out_ns);
-        }
-        out.publish(j, o.lockstep ? t_j : clock.tick_ns(j), *s, sensor.apply(j, s->measured),
-                    node.counts().deadline_misses,
-                    node.in_force().seq == j - 1 ? &node.in_force() : nullptr, j == last);
-        reporter.push({j, woke_ns - t_j, monotonic_ns() - woke_ns});
-      }
-      const plant::PlantNodeCounts& c = node.counts();
-      count.store({.cycles = c.ticks,
-                   .overruns = c.skipped,
-                   .deadline_misses = c.deadline_misses,
-                   .missing_inputs = c.deadline_misses,
-                   .last_seq = node.last_published(),
-                   .refused_inputs = c.refused()});
+      ticks.run(k, last, woke_ns, arrival, since_sent);
+      count.store(plant_loop_counts(node));
       side.note(node);
     }
     out.flush();
@@ -133,7 +86,7 @@ int main(int argc, char** argv) {
     alloc_counter::disarm_this_thread();
     side.stop();
     reporter.stop();
-    publish_end_of_run(aux, node, *emulator, clock, loop_wall_ns, count, position_faults,
+    publish_end_of_run(aux, node, *emulator, clock, loop_wall_ns, count, bus.fault_stage(),
                        sensor_config, sensor);
     if (lockstep_timeout)
       spdlog::error("lockstep: no control answering sample {} within 5 s; stopping",

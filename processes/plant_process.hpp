@@ -152,6 +152,33 @@ struct ControlRing {
   }
 };
 
+// The controls in: each handed to the node with its arrival time (sample_clock.hpp
+// control_arrival_ns: max(looked, min(sent, taken)), `looked` the start of the drain before the one
+// that took it; lockstep: always in time). The loop drains them through `ring`.
+struct PlantControls {
+  PlantControls(transport::LoopTransport& bus, plant::PlantNode& node, bool lockstep,
+                std::atomic<int64_t>& wrong_type)
+      : ring{bus},
+        subscription(bus, transport::HotChannel::control, wrong_type,
+                     [this, &node, lockstep](const ControlAnswer& c) {
+                       node.on_control(c, lockstep
+                                              ? plant::kAlwaysInTime
+                                              : plant::control_arrival_ns(
+                                                    c.t_sent_ns, ring.looked_ns, monotonic_ns()));
+                     }) {}
+  ControlRing ring;
+  transport::HotSubscription<hddservo::control_t, ControlAnswer> subscription;
+};
+
+// Offers y_k and the truth and waits (up to 5 s each) until the controller is on both and the plant
+// on the controls; throws TransportError when it is not. Start-up only.
+inline void connect_plant_channels(transport::LoopTransport& bus) {
+  bus.advertise(transport::HotChannel::position);
+  bus.advertise(transport::HotChannel::truth);
+  if (!bus.wait_for_subscribers(5.0) || !bus.wait_for_subscriptions(5.0))
+    throw TransportError("plant: no controller on the hot channels within 5 s");
+}
+
 // The calling thread's CPU time [ns] (CLOCK_THREAD_CPUTIME_ID: it stops while the thread is off its
 // CPU or stopped; without steal-time accounting a frozen virtual CPU is charged to the thread that
 // was on it).
@@ -211,6 +238,69 @@ inline bool wait_for_answer(const plant::PlantNode& node, transport::LoopTranspo
   while (node.started() && !node.answered() && !g_stop_requested && monotonic_ns() < give_up)
     bus.dispatch(100'000'000);
   return !node.started() || node.answered();
+}
+
+// Clocked: waits for t_k (wait_for_tick, taking every control as it comes, and once more on
+// waking). Held a period or more since y_{k-1} (a stall, the controller maybe frozen with it): the
+// world waited; it waits out the rest of the period on the re-anchored clock (sample_clock.hpp
+// "The hold"), `since_sent` begun again at each wake-up. Returns the wake-up time. Real-time safe.
+inline int64_t wait_for_sample(plant::SampleClock& clock, int64_t k, int64_t early_wake_ns,
+                               bool spin, bool shared_cpu, ControlRing& ring,
+                               plant::PlantWait& since_sent) noexcept {
+  const auto take = [&] { ring.take(); };
+  int64_t woke_ns = wait_for_tick(clock.tick_ns(k), early_wake_ns, spin, take, since_sent);
+  ring.take();  // every control that has come
+  while (clock.hold_over(k, woke_ns, plant::held_ns(since_sent, shared_cpu)) && !g_stop_requested) {
+    since_sent = begin_wait(woke_ns);
+    woke_ns = wait_for_tick(clock.tick_ns(k), early_wake_ns, spin, take, since_sent);
+    ring.take();
+  }
+  return woke_ns;
+}
+
+// The ticks k..last that are due at a wake-up at `woke_ns` (one, or the controller's missed ticks
+// in wall time), each run by the node and published; `arrival`: the answer's arrival (clocked,
+// sample_clock.hpp control_arrival_ns). Lockstep: every tick's time is the wake-up and none has a
+// deadline. Real-time safe.
+struct PlantTicks {
+  plant::PlantNode& node;
+  plant::SampleClock& clock;
+  TickPublisher& out;
+  plant::SensorFault& sensor;
+  TimingReporter& reporter;
+  bool lockstep = false;
+
+  void run(int64_t k, int64_t last, int64_t woke_ns, int64_t arrival,
+           plant::PlantWait& since_sent) noexcept {
+    for (int64_t j = k; j <= last; ++j) {
+      const int64_t t_j = lockstep ? woke_ns : clock.tick_ns(j);
+      const plant::PlantSample* s = node.on_tick(j, lockstep ? plant::kNoDeadline : t_j);
+      if (s == nullptr) break;
+      // Stamped just before y_j goes out: after it, a controller above the plant on its CPU runs,
+      // and its time is its own. A stall: the world waits, and y_j carries the re-anchored t_j.
+      if (!lockstep && j == last) {
+        const int64_t out_ns = monotonic_ns();
+        clock.settle(j, out_ns, arrival);
+        since_sent = begin_wait(out_ns);
+      }
+      out.publish(j, lockstep ? t_j : clock.tick_ns(j), *s, sensor.apply(j, s->measured),
+                  node.counts().deadline_misses,
+                  node.in_force().seq == j - 1 ? &node.in_force() : nullptr, j == last);
+      reporter.push({j, woke_ns - t_j, monotonic_ns() - woke_ns});
+    }
+  }
+};
+
+// The plant's loop counters (loop_timing_t) from its node: a cycle is a published sample, an
+// overrun a skipped index, a missing input a deadline miss (the control had not come by t_k).
+inline LoopCounters::Snapshot plant_loop_counts(const plant::PlantNode& node) noexcept {
+  const plant::PlantNodeCounts& c = node.counts();
+  return {.cycles = c.ticks,
+          .overruns = c.skipped,
+          .deadline_misses = c.deadline_misses,
+          .missing_inputs = c.deadline_misses,
+          .last_seq = node.last_published(),
+          .refused_inputs = c.refused()};
 }
 
 inline void publish_started(LcmBus& aux, const scenario::ScenarioSpec& spec, bool lockstep,
