@@ -15,6 +15,7 @@
 #include <limits>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "common/launch_key.hpp"
@@ -40,6 +41,34 @@ void check_launchable(const scenario::ScenarioSpec& spec, const std::string& sce
     throw std::runtime_error(scenario_path + ": seeks: " + std::to_string(spec.seeks.size()) +
                              " seeks, at most " +
                              std::to_string(refgen::ReferenceStreamer::kPoolSize - 1) + " per run");
+}
+
+CheckedLaunch check_launch(const std::string& scenario_path, scenario::Overrides overrides,
+                           const std::vector<std::string>& fault_texts,
+                           const LaunchOptions& options) {
+  const char* lcm = transport_names().name(TransportKind::lcm);
+  if (options.split && overrides.transport && *overrides.transport != lcm)
+    throw std::runtime_error(
+        "--split: the link between the drive and the host is LCM udpm; expected --transport lcm "
+        "or none, got --transport " +
+        *overrides.transport);
+  if (options.split) overrides.transport = lcm;
+  CheckedLaunch c{scenario::load_scenario(scenario_path, overrides), {}};
+  scenario::build_parts(c.spec);
+  c.faults = transport::parse_faults(fault_texts);
+  transport::check_faults(c.faults, c.spec.duration_s,
+                          c.spec.realtime.transport == TransportKind::shm, options.split);
+  if (!c.faults.empty() && options.lockstep)
+    throw transport::FaultSpecError("--fault: expected a clocked launch, not --lockstep");
+  check_launchable(c.spec, scenario_path);
+  return c;
+}
+
+std::vector<std::string> plant_wrapper_words(const char* wrapper) {
+  std::vector<std::string> words;
+  std::istringstream in(wrapper != nullptr ? wrapper : "");
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
 }
 
 std::optional<std::string> reserve_plant_cpu(const scenario::ScenarioSpec& spec,

@@ -41,6 +41,23 @@ struct LaunchHooks {
 // naming the file and the key.
 void check_launchable(const scenario::ScenarioSpec& spec, const std::string& scenario_path);
 
+// A launch's scenario and faults, checked before anything starts (exit 2 material).
+struct CheckedLaunch {
+  scenario::ScenarioSpec spec;
+  std::vector<transport::FaultSpec> faults;
+};
+// Loads the scenario with the command line's `overrides` (a --split launch's hot channels on LCM:
+// the relay is LCM on both sides; another --transport is refused), designs every part once (a bad
+// law or model), parses and checks the --fault specs (naming the spec and what was expected: none
+// with `options.lockstep`) and check_launchable. Throws std::runtime_error on the first problem.
+CheckedLaunch check_launch(const std::string& scenario_path, scenario::Overrides overrides,
+                           const std::vector<std::string>& fault_texts,
+                           const LaunchOptions& options);
+
+// HDDSERVO_PLANT_WRAPPER's value (e.g. "heaptrack -o /tmp/plant": a measuring tool the plant runs
+// under) as the words put before the plant's argv; none for nullptr or blanks.
+std::vector<std::string> plant_wrapper_words(const char* wrapper);
+
 // realtime.reserve_plant_cpu: this thread, and so every process forked from it, leaves the plant's
 // CPU to the loop; the plant (and a controller configured onto that CPU) pins itself there. The
 // error (naming the file and key) when the CPU or no other CPU is available; nullopt when done or

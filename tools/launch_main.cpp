@@ -14,7 +14,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
-#include <sstream>
 
 #include "common/log.hpp"
 #include "common/log_cli.hpp"
@@ -97,58 +96,37 @@ int main(int argc, char** argv) {
   log::setup("launch", o.log_level);
   install_stop_handlers();
 
-  const char* lcm = transport_names().name(TransportKind::lcm);
-  if (o.split && overrides.transport && *overrides.transport != lcm) {
-    std::cerr << "servo launch: --split: the link between the drive and the host is LCM udpm; "
-                 "expected --transport lcm "
-                 "or none, got --transport "
-              << *overrides.transport << "\n";
-    return 2;
-  }
-  if (o.split)
-    overrides.transport =
-        lcm;  // a split launch's hot channels cross the relay, which is LCM on both sides
   // Everything is checked before anything starts: a bad law or model (every part is designed once
   // here), a bad fault spec (naming the spec and what was expected) or too many seeks exits 2.
-  std::optional<scenario::ScenarioSpec> spec;
-  std::vector<transport::FaultSpec> faults;
+  std::optional<launch::CheckedLaunch> checked;
   try {
     if (shield || no_shield) overrides.shield = shield;
-    spec = scenario::load_scenario(scenario_path, overrides);
-    scenario::build_parts(*spec);
-    faults = transport::parse_faults(fault_texts);
-    transport::check_faults(faults, spec->duration_s,
-                            spec->realtime.transport == TransportKind::shm, o.split);
-    if (!faults.empty() && o.lockstep)
-      throw transport::FaultSpecError("--fault: expected a clocked launch, not --lockstep");
-    launch::check_launchable(*spec, scenario_path);
+    checked = launch::check_launch(scenario_path, overrides, fault_texts, o);
   } catch (const std::exception& e) {
     std::cerr << "servo launch: " << e.what() << "\n";
     return 2;
   }
+  const scenario::ScenarioSpec& spec = checked->spec;
   const fs::path self = fs::canonical("/proc/self/exe");
   if (o.bin_dir.empty()) o.bin_dir = self.parent_path().parent_path().string();
   o.tools_dir = self.parent_path().string();
   o.scenario_abs = fs::absolute(scenario_path).string();
   // HDDSERVO_PLANT_WRAPPER (e.g. "heaptrack -o /tmp/plant") runs the plant under a measuring tool.
-  if (const char* wrap = std::getenv("HDDSERVO_PLANT_WRAPPER"); wrap != nullptr && *wrap != '\0') {
-    std::istringstream words(wrap);
-    for (std::string w; words >> w;) o.plant_wrapper.push_back(w);
-  }
+  o.plant_wrapper = launch::plant_wrapper_words(std::getenv("HDDSERVO_PLANT_WRAPPER"));
   // Before anything is created: refused (exit 3) while another launch holds these CPUs or this
   // folder.
   const launch::LaunchLocks locks =
-      launch::launch_locks_or_exit(*spec, o.out_dir, o.scenario_abs, o.realtime(), o.split);
-  if (const auto why = launch::reserve_plant_cpu(*spec, scenario_path, o.realtime())) {
+      launch::launch_locks_or_exit(spec, o.out_dir, o.scenario_abs, o.realtime(), o.split);
+  if (const auto why = launch::reserve_plant_cpu(spec, scenario_path, o.realtime())) {
     std::cerr << "servo launch: " << *why << "\n";
     return 2;
   }
   // Whatever the launch, a dead launcher's shield goes back first; a shielded one starts its
   // guardian.
-  launch::LaunchShield cpu_shield(spec->realtime.plant.cpu, spec->realtime.shield && o.realtime(),
+  launch::LaunchShield cpu_shield(spec.realtime.plant.cpu, spec.realtime.shield && o.realtime(),
                                   self.parent_path() / "hddservo_shield");
   cpu_shield.start();
-  launch::prepare_run_folder(o.out_dir, *spec);
+  launch::prepare_run_folder(o.out_dir, spec);
 
   launch::LaunchHooks hooks;
   cpu_shield.hook_into(hooks);
@@ -161,5 +139,5 @@ int main(int argc, char** argv) {
         return std::nullopt;
       }
     };
-  return launch::run_launch(*spec, o, faults, hooks);
+  return launch::run_launch(spec, o, checked->faults, hooks);
 }
