@@ -7,47 +7,34 @@
 #include <CLI/CLI.hpp>
 
 #include "controller/law_plugin.hpp"
-#include "processes/fault_options.hpp"
-#include "processes/hot_channels.hpp"
+#include "processes/controller_process.hpp"
 #include "processes/loop_timing.hpp"
-#include "transport/control_faults.hpp"
-#include "transport/timing_reporter.hpp"
 #include "transport/translators.hpp"
 
 using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo controller"};
-  bool lockstep = false, no_rt = false, hold_on_miss = false;
-  app.add_flag("--lockstep", lockstep,
-               "wait for the reference of each sample instead of holding the last one");
-  app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
-  InjectedDelayOptions inject_delay;
-  inject_delay.add_to(app);
-  app.add_flag("--hold-on-miss", hold_on_miss,
-               "send no control-ahead prediction: the plant holds u_k on a miss (A/B runs)");
-  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
-  process_options.add_to(app);
-  LoopFaultOptions fault_options;  // control drop/dup/reorder, NaN and far-future controls
-  fault_options.add_to(app);
+  ControllerOptions o;
+  o.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("controller", process_options.log_level);
+  log::setup("controller", o.process.log_level);
   return run_process("controller", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
+    const scenario::ScenarioSpec spec = scenario::load_scenario(o.process.scenario_path);
     // The law before the transport: a law plugin's library is opened from the host's file system,
     // which the shm transport's private mount namespace (its own /tmp) would hide.
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<controller::ControlLaw> law = scenario::build_law(spec, design);
     transport::prepare_process_transport(hot_transport_kind(spec), "controller");
     controller::ControllerNode node(
-        *law, scenario::controller_node_config(spec, lockstep, !hold_on_miss));
-    const std::vector<transport::FaultSpec> faults = fault_options.parse("controller");
+        *law, scenario::controller_node_config(spec, o.lockstep, !o.hold_on_miss));
+    const std::vector<transport::FaultSpec> faults = o.faults.parse("controller");
     transport::ControlFaultInjector corrupt(faults, last_faulted_seq(spec));
-    const ClockedWait clocked_wait = controller_clocked_wait(spec, lockstep);
+    const ClockedWait clocked_wait = controller_clocked_wait(spec, o.lockstep);
     LcmBus aux("controller", LcmBus::Use::send_only);
-    const RtStatus rt = enter_realtime_or_warn("controller", spec.realtime.controller, !no_rt);
+    const RtStatus rt = enter_realtime_or_warn("controller", spec.realtime.controller, !o.no_rt);
     const transport::HotBus bus =
-        make_hot_bus(spec, "controller", transport::HotChannel::control, lockstep, faults);
+        make_hot_bus(spec, "controller", transport::HotChannel::control, o.lockstep, faults);
     TimingReporter reporter("controller", kController, 0, rt.realtime());
     LoopCounters& count = reporter.counters;
     int64_t recv_ns = 0;
@@ -57,7 +44,7 @@ int main(int argc, char** argv) {
     transport::HotSubscription<hddservo::reference_t, ReferenceRun> references(
         *bus, transport::HotChannel::reference, count.wrong_type,
         [&](const ReferenceRun& r) { node.on_reference(r); },
-        lockstep ? transport::Wake::on_message : transport::Wake::never);
+        o.lockstep ? transport::Wake::on_message : transport::Wake::never);
     transport::HotSubscription<hddservo::position_t, MeasuredPosition> positions(
         *bus, transport::HotChannel::position, count.wrong_type,
         [&](const MeasuredPosition& y) { node.on_position(y, recv_ns = monotonic_ns()); });
@@ -65,7 +52,7 @@ int main(int argc, char** argv) {
     hddservo::control_t msg{};
     transport::reserve_arrays(msg);
     publish_event(aux, kController, "controller", "ready",
-                  law->name() + " on " + design.info.name + (lockstep ? ", lockstep" : "") +
+                  law->name() + " on " + design.info.name + (o.lockstep ? ", lockstep" : "") +
                       ", rt=" + (rt.realtime() ? "yes" : "no"));
     reporter.start(aux);
     alloc_counter::arm_this_thread();
@@ -74,25 +61,18 @@ int main(int argc, char** argv) {
                         ? 0
                         : 50'000'000);  // everything that has come: the node keeps the newest
       if (!node.has_pending()) continue;
-      if (lockstep)
+      if (o.lockstep)
         lockstep_wait(*bus, [&] { return node.reference_ready(); });  // r_k must come: wait for it
       const MeasuredPosition y = node.pending();
       const ControlAnswer& answer = node.answer();
-      inject_delay.apply(answer.seq);  // stress: an overrun
+      o.inject_delay.apply(answer.seq);  // stress: an overrun
       const int64_t sent_ns = monotonic_ns();
       node.sent(sent_ns);
       transport::to_message(answer, msg);
       corrupt.apply(answer.seq, msg);
       bus->publish(transport::HotChannel::control, msg);
       reporter.push({answer.seq, recv_ns - y.t_sent_ns, sent_ns - recv_ns});
-      const controller::ControllerNodeCounts& c = node.counts();
-      count.store({.cycles = c.answered,
-                   .deadline_misses = c.late,
-                   .missing_inputs = c.missing_references,
-                   .last_seq = answer.seq,
-                   .bad_inputs = c.bad_inputs,
-                   .refused_inputs = c.refused_positions() + c.refused_references(),
-                   .skipped_inputs = c.superseded});
+      count.store(controller_loop_counts(node.counts(), answer.seq));
       clocked_wait.wait(y.t_sample_ns, *bus, [&] { return node.has_pending(); });
     }
     alloc_counter::disarm_this_thread();
@@ -101,19 +81,9 @@ int main(int argc, char** argv) {
     // allocations.
     if (const std::string why = controller::plugin_allocation_failure(*law); !why.empty())
       spdlog::error("{}", why);
-    // The node's counts by cause, for summary.json's faults.observed.controller (servo stress
-    // --fault).
-    publish_event(aux, kController, "controller", "counts",
-                  controller::counts_json(node.counts(), count.wrong_type.load()),
-                  node.last_answered());
-    if (bus.fault_stage() != nullptr)
-      publish_event(aux, kController, "controller", "fault_counts", bus.fault_counts_json());
-    if (corrupt.active())
-      publish_event(aux, kController, "controller", "fault_counts", corrupt.counts_json());
-    publish_event(aux, kController, "controller", "stopped",
-                  controller::describe(node.counts()) + ", wrong-type messages " +
-                      std::to_string(count.wrong_type.load()),
-                  node.last_answered());
+    publish_events(
+        aux, kController, "controller",
+        controller_end_events(node, count.wrong_type.load(), bus.fault_counts_json(), corrupt));
     return 0;
   });
 }

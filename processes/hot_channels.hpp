@@ -9,6 +9,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/log_cli.hpp"
 #include "processes/fault_options.hpp"
@@ -46,6 +47,17 @@ inline transport::Delivery hot_delivery(bool lockstep) {
 }
 inline transport::WaitPolicy hot_wait_policy(const scenario::ScenarioSpec& spec) {
   return {.spin_ns = static_cast<int64_t>(std::llround(spec.realtime.spin_us * 1e3))};
+}
+
+// An event a process sends when its loop is over (publish_event's kind, text and seq): the
+// process's pieces make the list, so that a test reads it without a bus; publish_events sends it.
+struct ProcessEvent {
+  std::string kind, text;
+  int64_t seq = -1;
+};
+inline void publish_events(LcmBus& bus, int32_t sender, const std::string& process,
+                           const std::vector<ProcessEvent>& events) {
+  for (const ProcessEvent& e : events) publish_event(bus, sender, process, e.kind, e.text, e.seq);
 }
 
 // Enters real time at the scenario's placement of the process (realtime.PROCESS), with the banner
