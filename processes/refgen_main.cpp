@@ -5,35 +5,27 @@
 // sample. A bad command never stops the loop.
 #include <CLI/CLI.hpp>
 
-#include "processes/fault_options.hpp"
-#include "processes/hot_channels.hpp"
 #include "processes/loop_timing.hpp"
 #include "processes/refgen_commands.hpp"
+#include "processes/refgen_process.hpp"
 #include "processes/started_thread.hpp"
-#include "transport/timing_reporter.hpp"
 #include "transport/translators.hpp"
 
 using namespace hddservo;
 
 int main(int argc, char** argv) {
   CLI::App app{"hddservo reference generator"};
-  bool no_rt = false, lockstep = false;
-  app.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
-  app.add_flag("--lockstep", lockstep,
-               "no wall clock: the position window follows the samples only");
-  ProcessOptions process_options;  // the launch's resolved scenario and --log-level
-  process_options.add_to(app);
-  LoopFaultOptions fault_options;  // reference drop/dup/reorder
-  fault_options.add_to(app);
+  RefgenOptions o;
+  o.add_to(app);
   CLI11_PARSE(app, argc, argv);
-  log::setup("refgen", process_options.log_level);
+  log::setup("refgen", o.process.log_level);
   return run_process("refgen", [&] {
-    const scenario::ScenarioSpec spec = scenario::load_scenario(process_options.scenario_path);
+    const scenario::ScenarioSpec spec = scenario::load_scenario(o.process.scenario_path);
     transport::prepare_process_transport(hot_transport_kind(spec), "refgen");  // before any thread
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<refgen::SeekPlanner> planner = scenario::build_planner(spec, design);
-    refgen::RefgenNode node(*planner, design.info, scenario::refgen_node_config(spec, lockstep));
-    const std::vector<transport::FaultSpec> faults = fault_options.parse("refgen");
+    refgen::RefgenNode node(*planner, design.info, scenario::refgen_node_config(spec, o.lockstep));
+    const std::vector<transport::FaultSpec> faults = o.faults.parse("refgen");
     std::string reference_fault_counts;  // the fault stage's report, made once the loop is over
     LcmBus aux("refgen");
     RefgenCommands commands(aux, node,
@@ -43,9 +35,9 @@ int main(int argc, char** argv) {
 
     // Real-time thread: positions in, references out; it starts streaming on the launcher's go.
     StartedThread rt_thread([&](const std::function<void()>& started) {
-      const RtStatus rt = enter_realtime_or_warn("refgen", spec.realtime.refgen, !no_rt);
+      const RtStatus rt = enter_realtime_or_warn("refgen", spec.realtime.refgen, !o.no_rt);
       const transport::HotBus bus =
-          make_hot_bus(spec, "refgen", transport::HotChannel::reference, lockstep, faults);
+          make_hot_bus(spec, "refgen", transport::HotChannel::reference, o.lockstep, faults);
       hddservo::reference_t msg{};
       auto emit = [&](const ReferenceRun& run) {
         transport::to_message(run, msg);
@@ -72,7 +64,7 @@ int main(int argc, char** argv) {
       commands.wait_for_go();
       node.start_streaming(emit);
       commands.streaming();
-      InputPoll poll(refgen_poll_period_ns(spec, lockstep),
+      InputPoll poll(refgen_poll_period_ns(spec, o.lockstep),
                      monotonic_ns());  // clocked: not a wake per position
       alloc_counter::arm_this_thread();
       while (!g_stop_requested) {
@@ -80,11 +72,7 @@ int main(int argc, char** argv) {
         if (!have_position) continue;
         have_position = false;
         reporter.push({y.seq, recv_ns - y.t_sent_ns, monotonic_ns() - recv_ns});
-        const refgen::RefgenNodeCounts& c = node.counts();
-        count.store({.cycles = c.positions,
-                     .last_seq = y.seq,
-                     .refused_inputs = c.wrong_sender + c.old + c.future + c.bad_key,
-                     .skipped_inputs = c.resumed_after_stall});
+        count.store(refgen_loop_counts(node.counts(), y.seq));
       }
       alloc_counter::disarm_this_thread();
       reference_fault_counts = bus.fault_counts_json();
