@@ -178,7 +178,7 @@ endif()
 # What the mains share above scenario and transport (the hot bus from a scenario, the loop processes'
 # timing rules, the monitor's run, the refgen's commands) is hdd_processes, so that each main only wires.
 hdd_library(hdd_processes
-  processes/hot_channels.cpp processes/live_monitor.cpp processes/loop_timing.cpp processes/refgen_commands.cpp)
+  processes/bridge_process.cpp processes/hot_channels.cpp processes/live_monitor.cpp processes/loop_timing.cpp processes/refgen_commands.cpp)
 target_link_libraries(hdd_processes PUBLIC hdd_scenario hdd_transport spdlog::spdlog CLI11::CLI11)
 function(hdd_process name node_library)
   add_executable(hddservo_${name} ${CMAKE_SOURCE_DIR}/processes/${name}_main.cpp)
