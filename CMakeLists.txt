@@ -154,7 +154,8 @@ target_link_libraries(hdd_transport PUBLIC hdd_common hdd_plant hdd_monitor hdd_
   PRIVATE iceoryx_posh::iceoryx_posh)
 
 # The composition root: one scenario file -> plant, refgen, controller and pass criteria; `servo sim`.
-hdd_library(hdd_scenario scenario/lockstep.cpp scenario/loop.cpp scenario/run.cpp scenario/scenario.cpp)
+hdd_library(hdd_scenario scenario/controller_misses.cpp scenario/lockstep.cpp scenario/loop.cpp scenario/run.cpp
+            scenario/scenario.cpp)
 target_link_libraries(hdd_scenario PUBLIC hdd_plant hdd_refgen hdd_controller hdd_monitor hdd_report)
 
 hdd_library(hdd_experiments

@@ -304,8 +304,8 @@ Summary summarize(const Trace& t, const std::vector<SeekRecord>& seeks,
   }
   {
     // The plant's skipped samples: its timing report's overruns (indices its clock never ticked); a
-    // run with no plant report is a stepped model's, which skips only what a replay tells it to.
-    int64_t skipped = info.replayed_skipped_samples;
+    // run with no plant report is a stepped model's, which skips nothing.
+    int64_t skipped = 0;
     for (const LoopTimingStats& s : timing)
       if (s.process == "plant") skipped = s.overruns;
     const double fraction = n > 0 ? static_cast<double>(skipped) / static_cast<double>(n) : 0.0;

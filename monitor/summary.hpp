@@ -66,9 +66,6 @@ struct RunInfo {
   // |PES| [output unit] (0: no gate), re-enable after this many good samples.
   double write_fault_threshold = 0.0;
   int64_t write_reenable_samples = 5;
-  // The samples the plant skipped, for a run with no plant timing report: `servo sim` with a live
-  // run's skips replayed (--plant-skips-from) sets it; 0 otherwise (a stepped model skips nothing).
-  int64_t replayed_skipped_samples = 0;
 };
 
 // The `write_gate` section of summary.json: the gate run over each track-following window's PES

@@ -332,14 +332,24 @@ struct LogSection {
   }
 };
 
-// `plant_skips_replayed`: servo sim --plant-skips-from.
-struct PlantSkipsReplayed {
+// `controller_misses_replayed`: servo sim --controller-misses-from
+// (scenario/controller_misses.hpp): the summary whose record was replayed and the exceptions in it.
+struct ControllerMissesReplayed {
   using is_record = void;
-  int64_t runs = 0, samples = 0;
+  std::string record;
+  int64_t late_answers = 0;          // accepted controls in force after the tick after their sample
+  int64_t never_in_force = 0;        // accepted controls never in force (a newer one was first)
+  int64_t refused_controls = 0;      // controls the plant refused (stale, ...)
+  int64_t unpublished_ticks = 0;     // ticks whose position went only into the truth
+  int64_t superseded_positions = 0;  // received positions the controller never answered
   template <class S, class F>
   static void fields(S& s, F&& f) {
-    f("runs", s.runs);
-    f("samples", s.samples);
+    f("record", s.record);
+    f("late_answers", s.late_answers);
+    f("never_in_force", s.never_in_force);
+    f("refused_controls", s.refused_controls);
+    f("unpublished_ticks", s.unpublished_ticks);
+    f("superseded_positions", s.superseded_positions);
   }
 };
 
@@ -538,7 +548,7 @@ struct Summary {
   std::optional<nlohmann::json>
       monitor_intake;  // transport/hot_channel_intake.hpp intake_report_json
   std::optional<LogSection> log;
-  std::optional<PlantSkipsReplayed> plant_skips_replayed;
+  std::optional<ControllerMissesReplayed> controller_misses_replayed;
   // The launcher's (launch/run_record.hpp).
   std::optional<std::map<std::string, ProcessRecord>> processes;
   std::optional<Nullable<double>> plant_started_at_s;
@@ -610,7 +620,7 @@ struct Summary {
     f("log_write_error", s.log_write_error);
     f("monitor_intake", s.monitor_intake);
     f("log", s.log);
-    f("plant_skips_replayed", s.plant_skips_replayed);
+    f("controller_misses_replayed", s.controller_misses_replayed);
     f("processes", s.processes);
     f("plant_started_at_s", s.plant_started_at_s);
     f("cpu", s.cpu);

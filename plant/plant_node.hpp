@@ -17,9 +17,8 @@
 //     with its prediction u_ahead[p - j - 1] when p - j - 1 < its n_ahead (control-ahead), else the
 //     last input is held; then the model advances one period and y_k is published;
 //   - indices skipped (k > p + 1) are counted as skipped samples. The live plant never skips now
-//   (an
-//     emulator stall dilates time, sample_clock.hpp); `servo sim --plant-skips-from` still replays
-//     a recorded pattern of skips through this rule. The periods after them that the controller's
+//     (an emulator stall dilates time, sample_clock.hpp); the rule stands for a wake-up that jumped
+//     past the run's last sample (sample_for_tick). The periods after them that the controller's
 //     answer and predictions cover run too, with those inputs (counted in skipped_run), so a short
 //     overrun keeps the model in wall time, as the laws' catch-up over a gap assumes; the rest of a
 //     longer gap is a pause of the model (running it on through a stall with an input nobody chose

@@ -10,6 +10,7 @@
 #include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
 #include "processes/loop_timing.hpp"
+#include "processes/miss_log.hpp"
 #include "transport/control_faults.hpp"
 #include "transport/timing_reporter.hpp"
 #include "transport/translators.hpp"
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
     // which the shm transport's private mount namespace (its own /tmp) would hide.
     const PlantDesignModel design = scenario::build_design_model(spec);
     const std::unique_ptr<controller::ControlLaw> law = scenario::build_law(spec, design);
+    ControllerMissLog misses(process_options.scenario_path);  // before the shm namespace
     transport::prepare_process_transport(hot_transport_kind(spec), "controller");
     controller::ControllerNode node(
         *law, scenario::controller_node_config(spec, lockstep, !hold_on_miss));
@@ -78,6 +80,7 @@ int main(int argc, char** argv) {
         lockstep_wait(*bus, [&] { return node.reference_ready(); });  // r_k must come: wait for it
       const MeasuredPosition y = node.pending();
       const ControlAnswer& answer = node.answer();
+      misses.record.on_answer(answer.seq, node.counts().superseded);
       inject_delay.apply(answer.seq);  // stress: an overrun
       const int64_t sent_ns = monotonic_ns();
       node.sent(sent_ns);
@@ -97,6 +100,7 @@ int main(int argc, char** argv) {
     }
     alloc_counter::disarm_this_thread();
     reporter.stop();
+    misses.write(spec);
     // The loop's count fails the run (summary.json); this names the plugin that made the
     // allocations.
     if (const std::string why = controller::plugin_allocation_failure(*law); !why.empty())

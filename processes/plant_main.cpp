@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   log::setup("plant", o.process.log_level);
   return run_process("plant", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(o.process.scenario_path);
+    PlantMissLog misses(o.process.scenario_path);  // before the shm namespace hides its folder
     transport::prepare_process_transport(hot_transport_kind(spec), "plant");
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
     plant::PlantNodeConfig node_config = scenario::plant_node_config(spec);
@@ -50,9 +51,11 @@ int main(int argc, char** argv) {
         *bus};  // controls are stamped on arrival (sample_clock.hpp control_arrival_ns)
     transport::HotSubscription<hddservo::control_t, ControlAnswer> controls(
         *bus, transport::HotChannel::control, count.wrong_type, [&](const ControlAnswer& c) {
-          node.on_control(c, o.lockstep ? plant::kAlwaysInTime
-                                        : plant::control_arrival_ns(c.t_sent_ns, ring.looked_ns,
-                                                                    monotonic_ns()));
+          misses.record.on_control(
+              c.seq, node.last_published(),
+              node.on_control(c, o.lockstep ? plant::kAlwaysInTime
+                                            : plant::control_arrival_ns(c.t_sent_ns, ring.looked_ns,
+                                                                        monotonic_ns())));
         });
     bus->advertise(transport::HotChannel::position);
     bus->advertise(transport::HotChannel::truth);
@@ -103,6 +106,7 @@ int main(int argc, char** argv) {
         const int64_t t_j = o.lockstep ? woke_ns : clock.tick_ns(j);
         const plant::PlantSample* s = node.on_tick(j, o.lockstep ? plant::kNoDeadline : t_j);
         if (s == nullptr) break;
+        misses.record.after_tick(j, node.in_force().seq, j == last);
         // Stamped just before y_j goes out: after it, a controller above the plant on its CPU runs,
         // and its time is its own. A stall: the world waits, and y_j carries the re-anchored t_j.
         if (!o.lockstep && j == last) {
@@ -133,6 +137,7 @@ int main(int argc, char** argv) {
     alloc_counter::disarm_this_thread();
     side.stop();
     reporter.stop();
+    misses.write(spec, node);
     publish_end_of_run(aux, node, *emulator, clock, loop_wall_ns, count, position_faults,
                        sensor_config, sensor);
     if (lockstep_timeout)

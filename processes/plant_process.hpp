@@ -19,6 +19,7 @@
 #include "plant/sensor_fault.hpp"
 #include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
+#include "processes/miss_log.hpp"
 #include "transport/fault_stage.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"

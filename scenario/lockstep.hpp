@@ -20,6 +20,7 @@
 #include "monitor/trace.hpp"
 #include "plant/emulator.hpp"
 #include "refgen/planner.hpp"
+#include "scenario/controller_misses.hpp"
 
 namespace hddservo::scenario {
 
@@ -40,13 +41,18 @@ struct LockstepOptions {
   // crash stop hits, position extremes; the watchdog is off in lockstep, where every control
   // arrives).
   std::string* safety_json = nullptr;
-  // Runs [first seq, length] of sample indices the plant's clock skipped (a launch's summary.json
-  // `skipped_runs`), replayed offline: for them the plant is not ticked and the refgen and the
-  // controller hear nothing, as in the launch, so the plant node and the law meet the same gaps
-  // (the plan run, the pause, the catch-up). The trace holds the last values there, as the
-  // monitor's does for a sample the plant never published. Sorted, not overlapping; nullptr or
-  // empty: every sample is ticked.
-  const std::vector<std::pair<int64_t, int64_t>>* plant_skips = nullptr;
+  // A live run's controller misses (scenario/controller_misses.hpp), replayed: each answer reaches
+  // the plant node after the tick the record says and is in force from its recorded tick (the node
+  // judges it then as live, in the ticks' order: on_tick(j) has deadline j, a control arrives at
+  // the tick it came in force); the positions of unpublished ticks reach neither the refgen nor the
+  // controller, and the controller answers a received position only if the record does not say a
+  // newer one superseded it. The refgen and the controller judge seqs on the clock (t_k = k T), and
+  // the plant's watchdog is the scenario's (`watchdog_samples`), as live. A record that does not
+  // fit the run as it unfolds (an answer the replay's controller never made, a control the plant
+  // node judges otherwise) throws std::runtime_error naming the record. nullptr: lockstep, every
+  // answer in time.
+  const ControllerMissRecord* controller_misses = nullptr;
+  int64_t watchdog_samples = 0;  // with controller_misses: the plant's watchdog [samples]
 };
 
 // `applied_u[k]` is the saturated input the plant applied over [k-1, k] (0 at k = 0); `u[k]` the

@@ -19,20 +19,19 @@
 
 namespace hddservo::scenario {
 
-SimResult simulate(const ScenarioSpec& spec,
-                   const std::vector<std::pair<int64_t, int64_t>>* plant_skips) {
+SimResult simulate(const ScenarioSpec& spec, const ControllerMissRecord* controller_misses) {
   ScenarioParts parts = build_parts(spec);
   SimResult r;
   std::string safety;
-  r.trace = run_lockstep(*parts.plant, *parts.law, *parts.planner, spec.initial_position,
-                         spec.seeks, spec.samples(),
-                         {.lead_samples = spec.realtime.lead_samples,
-                          .safety_json = &safety,
-                          .plant_skips = plant_skips});
+  r.trace = run_lockstep(
+      *parts.plant, *parts.law, *parts.planner, spec.initial_position, spec.seeks, spec.samples(),
+      {.lead_samples = spec.realtime.lead_samples,
+       .safety_json = &safety,
+       .controller_misses = controller_misses,
+       .watchdog_samples =
+           controller_misses != nullptr ? plant_node_config(spec).watchdog_samples : 0});
   r.seeks = monitor::seeks_from_trace(r.trace, spec.initial_position);
   monitor::RunInfo info = run_info(spec, parts.plant->info(), parts.law->name(), "sim");
-  if (plant_skips != nullptr)
-    for (const auto& run : *plant_skips) info.replayed_skipped_samples += run.second;
   r.summary = monitor::summarize(r.trace, r.seeks, {}, info);
   // Lockstep runs every sample in one process: complete by construction.
   const auto n = static_cast<int64_t>(r.trace.size());
@@ -45,51 +44,22 @@ SimResult simulate(const ScenarioSpec& spec,
   // live.
   if (const std::string why = controller::plugin_allocation_failure(*parts.law); !why.empty())
     r.summary.fail(why);
-  if (plant_skips != nullptr) {
-    int64_t skipped = 0;
-    for (const auto& run : *plant_skips) skipped += run.second;
-    r.summary.plant_skips_replayed = monitor::PlantSkipsReplayed{
-        .runs = static_cast<int64_t>(plant_skips->size()), .samples = skipped};
+  if (controller_misses != nullptr) {
+    monitor::ControllerMissesReplayed replayed{.record = controller_misses->source};
+    for (const IrregularControl& c : controller_misses->controls) {
+      if (c.verdict != plant::ControlVerdict::accepted)
+        ++replayed.refused_controls;
+      else if (c.in_force_at < 0)
+        ++replayed.never_in_force;
+      else
+        ++replayed.late_answers;
+    }
+    for (const auto& run : controller_misses->unpublished) replayed.unpublished_ticks += run.second;
+    for (const SupersededAnswer& a : controller_misses->superseded)
+      replayed.superseded_positions += a.superseded;
+    r.summary.controller_misses_replayed = replayed;
   }
   return r;
-}
-
-std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& path,
-                                                          const ScenarioSpec& spec) {
-  const nlohmann::json s = nlohmann::json::parse(
-      read_checked_text(path, kMaxSummaryFileBytes, "a regular JSON file (a launch's summary.json)",
-                        "a summary.json"),
-      nullptr, false);
-  if (s.is_discarded() || !s.is_object())
-    throw std::runtime_error(path + ": expected a summary.json (a JSON object)");
-  if (!s.contains("samples_expected") || !s["samples_expected"].is_number_integer() ||
-      s["samples_expected"].get<int64_t>() != spec.samples())
-    throw std::runtime_error(
-        path + ": samples_expected: expected " + std::to_string(spec.samples()) +
-        " (the scenario's samples), got " +
-        (s.contains("samples_expected") ? s["samples_expected"].dump() : std::string("none")));
-  if (!s.contains("skipped_runs") || !s["skipped_runs"].is_array())
-    throw std::runtime_error(
-        path + ": skipped_runs: expected a list of [first seq, length] (a launch's summary)");
-  const auto& list = s["skipped_runs"];
-  if (list.size() >= monitor::kSkippedRunsListed)
-    throw std::runtime_error(path + ": skipped_runs: " + std::to_string(list.size()) +
-                             " runs, the most a summary lists: the launch may have "
-                             "skipped more, so its gaps cannot be replayed exactly");
-  std::vector<std::pair<int64_t, int64_t>> runs;
-  for (size_t i = 0; i < list.size(); ++i) {
-    const auto& e = list[i];
-    const bool pair =
-        e.is_array() && e.size() == 2 && e[0].is_number_integer() && e[1].is_number_integer();
-    const int64_t first = pair ? e[0].get<int64_t>() : -1, length = pair ? e[1].get<int64_t>() : 0;
-    const int64_t previous_end = runs.empty() ? 0 : runs.back().first + runs.back().second;
-    if (!pair || length < 1 || first < previous_end || first + length > spec.samples())
-      throw std::runtime_error(path + ": skipped_runs[" + std::to_string(i) +
-                               "]: expected [first seq, length >= 1], sorted, apart, inside the " +
-                               std::to_string(spec.samples()) + " samples; got " + e.dump());
-    runs.emplace_back(first, length);
-  }
-  return runs;
 }
 
 std::vector<std::string> write_run_plots(const std::string& dir, const Trace& trace,

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "scenario/controller_misses.hpp"
 #include "scenario/scenario.hpp"
 
 namespace hddservo::scenario {
@@ -14,20 +15,10 @@ struct SimResult {
   monitor::Summary summary;
 };
 
-// `plant_skips`: replay a launch's skipped samples offline (LockstepOptions::plant_skips); the
-// summary then says so (`plant_skips_replayed`: runs and samples).
+// `controller_misses`: replay a launch's controller misses (LockstepOptions::controller_misses,
+// read_controller_misses); the summary then says what was replayed (`controller_misses_replayed`).
 SimResult simulate(const ScenarioSpec& spec,
-                   const std::vector<std::pair<int64_t, int64_t>>* plant_skips = nullptr);
-// A launch's summary.json `skipped_runs`, checked for a replay of `spec`: the same number of
-// samples, runs inside the run, sorted and apart, and fewer than the 10,000 a summary lists (more
-// could have been cut). Throws std::runtime_error naming the file, the key and what was expected.
-// The file is read as a configuration file is (read_checked_text): a FIFO or a directory is refused
-// before it is opened for a blocking read, and a file past kMaxSummaryFileBytes (16 MiB; a
-// summary's largest part, its skipped_runs, is at most 10,000 pairs, about 250 kB) before it is
-// read.
-inline constexpr std::size_t kMaxSummaryFileBytes = std::size_t{16} << 20;
-std::vector<std::pair<int64_t, int64_t>> read_plant_skips(const std::string& summary_path,
-                                                          const ScenarioSpec& spec);
+                   const ControllerMissRecord* controller_misses = nullptr);
 
 // --plots: the position/input trace, the track-following PES trace and spectrum with its cumulative
 // 3-sigma, and (when the plant model is known, i.e. not in a replay) Bode plots of the plant,

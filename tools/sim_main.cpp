@@ -1,12 +1,12 @@
-// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots] [--plant-skips-from
-// SUMMARY]` -- the scenario offline, in lockstep, as fast as the machine allows; writes
-// DIR/summary.json (the schema of a real-time run) and DIR/trace.csv. --plant-skips-from replays a
-// launch's skipped samples (its plant's overruns), so a live run's difference from sim can be told
-// apart: the gaps' own, or the machine's. With
+// hddservo_sim: `servo sim SCENARIO.yaml [--out DIR] [--cases all|N] [--plots]
+// [--controller-misses-from SUMMARY]` -- the scenario offline, in lockstep, as fast as the machine
+// allows; writes DIR/summary.json (the schema of a real-time run) and DIR/trace.csv.
+// --controller-misses-from replays a launch's controller misses from the record beside its summary
+// (scenario/controller_misses.hpp), so the live run is the offline one bit for bit. With
 // --cases it runs the IEEJ benchmark's plant variations (plant_overrides.variation_case) and adds
 // `cases` (one row each), `cases_mean` and `cases_worst` to the summary. --controller runs the
 // scenario with another law file in place of the one it names (a design study: the same plant,
-// profile, disturbances, seed and gaps under two laws; `servo gaps` compares them so).
+// profile, disturbances and seed under two laws).
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
@@ -42,10 +42,10 @@ int main(int argc, char** argv) {
   std::string controller_path;
   app.add_option("--controller", controller_path,
                  "a controller YAML to run in place of the scenario's");
-  std::string skips_from;
-  app.add_option("--plant-skips-from", skips_from,
-                 "a launch's summary.json: replay the samples its plant skipped (skipped_runs), so "
-                 "the loop meets the same gaps offline");
+  std::string misses_from;
+  app.add_option("--controller-misses-from", misses_from,
+                 "a launch's summary.json: replay its controller's misses (the record beside it, "
+                 "controller_misses.*.json), so the loop meets the same late answers offline");
   app.add_flag("!--no-csv", csv, "do not write trace.csv");
   app.add_flag("!--no-report", report, "do not write report.html");
   std::string log_level = "info";
@@ -58,15 +58,15 @@ int main(int argc, char** argv) {
     o.seed = seed;
     scenario::ScenarioSpec spec = scenario::load_scenario(scenario_path, o);
     if (!controller_path.empty()) spec.controller_config = Config::load_file(controller_path);
-    // The summary is read (read_plant_skips: a regular file, checked) before anything is written.
-    if (!skips_from.empty() && !cases.empty())
+    // The record is read and checked (read_controller_misses) before anything is written.
+    if (!misses_from.empty() && !cases.empty())
       throw std::invalid_argument(
-          "--plant-skips-from: expected no --cases (a launch ran one plant)");
-    std::vector<std::pair<int64_t, int64_t>> skips;
-    if (!skips_from.empty()) skips = scenario::read_plant_skips(skips_from, spec);
+          "--controller-misses-from: expected no --cases (a launch ran one plant)");
+    std::optional<scenario::ControllerMissRecord> misses;
+    if (!misses_from.empty()) misses = scenario::read_controller_misses(misses_from, spec);
     std::filesystem::create_directories(out_dir);
     scenario::write_run_record(out_dir, spec);
-    scenario::SimResult r = scenario::simulate(spec, skips_from.empty() ? nullptr : &skips);
+    scenario::SimResult r = scenario::simulate(spec, misses ? &*misses : nullptr);
     if (csv) scenario::write_trace_csv(out_dir + "/trace.csv", r.trace);
     if (plots) {
       const std::unique_ptr<plant::PlantModel> model = plant::make_plant_model(spec.plant_config);

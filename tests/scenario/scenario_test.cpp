@@ -280,11 +280,10 @@ TEST(Scenario, ToolsExitTwoNamingAMissingScenario) {
     EXPECT_EQ(dstatus, 2) << tool << ": " << dtext;
     EXPECT_THAT(dtext, HasSubstr(dir + ": a directory, expected a regular YAML file")) << tool;
   }
-  // The scripts behind `servo stress` and `servo gaps` refuse it before any load, baseline or run.
+  // The script behind `servo stress` refuses it before any load, baseline or run.
   const std::string src = HDD_SOURCE_DIR;
   for (const std::string& script :
-       {src + "/tools/stress " + HDD_BINARY_DIR + " --no-load --scenario " + missing,
-        src + "/tools/gap_study " + HDD_BINARY_DIR + " " + missing}) {
+       {src + "/tools/stress " + HDD_BINARY_DIR + " --no-load --scenario " + missing}) {
     const auto start = std::chrono::steady_clock::now();
     const auto [status, text] = run_command(script);
     EXPECT_EQ(status, 2) << script << ": " << text;
