@@ -38,14 +38,14 @@ Launched launch_and_replay(const std::string& name, const std::string& scenario,
   EXPECT_TRUE(r.live.is_object()) << "status " << launched << ": " << slurp(dir + "/launch.txt");
   if (!r.live.is_object()) return r;
   EXPECT_TRUE(r.live["completed"].get<bool>()) << slurp(dir + "/launch.txt");
-  const json& controller = r.live["faults"]["observed"]["controller"];
+  const json& controller = r.live["timing"]["controller"];
   if (r.live["monitor_lost_samples"] != 0)
     r.skip = "the monitor lost " + r.live["monitor_lost_samples"].dump() + " samples";
-  else if (controller["missing_references"] != 0)
-    r.skip = "the controller held a missing reference " + controller["missing_references"].dump() +
+  else if (controller["missing_inputs"] != 0)
+    r.skip = "the controller held a missing reference " + controller["missing_inputs"].dump() +
              " times (the VM starved the refgen)";
-  else if (r.live["refused_inputs"]["controller"] != 0)
-    r.skip = "the controller refused inputs: " + controller.dump();
+  else if (controller["refused_inputs"] != 0)
+    r.skip = "the controller refused " + controller["refused_inputs"].dump() + " inputs";
   // The duration as the launch ran it: the resolved scenario beside the summary.
   EXPECT_EQ(
       run(kBin + "/hddservo_sim " + dir + "/live/scenario.yaml --no-report --no-csv " +

@@ -1,5 +1,5 @@
 // law: plugin in `servo sim`: the example plugin (examples/pd_lead_plugin) runs the skeleton demo
-// bit for bit as pd_lead does (trace digests), also through plant overruns where the plant applies
+// bit for bit as pd_lead does (trace digests), also through late answers where the plant applies
 // the laws' control-ahead predictions; a plugin that allocates in update() fails the run naming it;
 // a plugin built against another interface version stops `servo sim` before it starts, exit 2,
 // naming the file and the version expected.
@@ -32,6 +32,19 @@ ScenarioSpec with_library(ScenarioSpec spec, const std::string& library) {
   return spec;
 }
 
+// Answers late as on a shared CPU, replayed (scenario/controller_misses.hpp): the answer to s, m
+// periods late, in force from tick s + m + 1; the overdue ticks run at once and only the newest of
+// them is published.
+ControllerMissRecord late_answers(const std::vector<std::pair<int64_t, int64_t>>& late) {
+  ControllerMissRecord r;
+  r.source = "late answers";
+  for (const auto& [s, m] : late) {
+    r.controls.push_back({.seq = s, .delivered_after = s, .in_force_at = s + m + 1});
+    if (m > 1) r.unpublished.emplace_back(s + 1, m - 1);
+  }
+  return r;
+}
+
 TEST(LawPluginSim, TheExamplePluginRunsTheDemoAsPdLeadBitForBit) {
   const ScenarioSpec plugin =
       with_library(load_scenario(kDemo), kBin + "/examples/pd_lead_plugin/libpd_lead_plugin.so");
@@ -43,19 +56,18 @@ TEST(LawPluginSim, TheExamplePluginRunsTheDemoAsPdLeadBitForBit) {
   EXPECT_EQ(b.summary.as_json()["law"], "plugin:pd_lead_plugin");
   EXPECT_EQ(monitor::trace_digest(a.trace), monitor::trace_digest(b.trace));
   EXPECT_TRUE(b.summary.as_json()["passed"].get<bool>()) << b.summary.as_json()["failures"].dump();
-  // Plant overruns of 3 and 7 samples in following and one in the seek: the plant runs the
-  // predictions.
-  const std::vector<std::pair<int64_t, int64_t>> skips = {{2550, 3}, {4000, 7}, {6100, 2}};
-  const SimResult c = simulate(builtin, &skips), d = simulate(plugin, &skips);
+  // Answers 3 and 7 periods late in following and 2 in the seek: the plant runs the predictions.
+  const ControllerMissRecord late = late_answers({{2550, 3}, {4000, 7}, {6100, 2}});
+  const SimResult c = simulate(builtin, &late), d = simulate(plugin, &late);
   EXPECT_EQ(monitor::trace_digest(c.trace), monitor::trace_digest(d.trace));
   EXPECT_NE(monitor::trace_digest(a.trace),
-            monitor::trace_digest(c.trace));  // the skips changed the run
+            monitor::trace_digest(c.trace));  // the misses changed the run
 }
 
 // The same on the IEEJ benchmark plant at 26.4 kHz
 // (examples/pd_lead_plugin/pd_lead_plugin_ieej_follow.yaml against
 // config/scenarios/ieej_follow_pd_lead.yaml, 1 s of track following with every benchmark
-// disturbance), also through plant overruns: there neither law predicts (ieej_v1 is not a rigid
+// disturbance), also through late answers: there neither law predicts (ieej_v1 is not a rigid
 // body at low frequency: the plant holds), and both take the same gap rule.
 TEST(LawPluginSim, TheExamplePluginRunsIeejFollowAsPdLeadBitForBit) {
   Overrides one_second;
@@ -73,11 +85,11 @@ TEST(LawPluginSim, TheExamplePluginRunsIeejFollowAsPdLeadBitForBit) {
   EXPECT_EQ(monitor::trace_digest(a.trace), monitor::trace_digest(b.trace));
   EXPECT_EQ(a.summary.as_json()["pes"]["total_3sigma"], b.summary.as_json()["pes"]["total_3sigma"]);
   EXPECT_TRUE(a.summary.as_json()["passed"].get<bool>()) << a.summary.as_json()["failures"].dump();
-  const std::vector<std::pair<int64_t, int64_t>> skips = {{5000, 3}, {12000, 7}, {20000, 1}};
-  const SimResult c = simulate(builtin, &skips), d = simulate(plugin, &skips);
+  const ControllerMissRecord late = late_answers({{5000, 3}, {12000, 7}, {20000, 1}});
+  const SimResult c = simulate(builtin, &late), d = simulate(plugin, &late);
   EXPECT_EQ(monitor::trace_digest(c.trace), monitor::trace_digest(d.trace));
   EXPECT_NE(monitor::trace_digest(a.trace),
-            monitor::trace_digest(c.trace));  // the skips changed the run
+            monitor::trace_digest(c.trace));  // the misses changed the run
 }
 
 // A plugin law has one name: "plugin:" and the name its entry gives. `servo sim`'s summary (the law
