@@ -35,6 +35,12 @@ Launched launch_and_replay(const std::string& name, const std::string& scenario,
                                " --quiet --no-report --out " + dir + "/live " + options,
                            dir + "/launch.txt");
   r.live = read_json(dir + "/live/summary.json");
+  // Another launch on the machine holding the CPUs this one reserves (its shield): nothing ran.
+  if (launched == 2 &&
+      slurp(dir + "/launch.txt").find("available to this launch") != std::string::npos) {
+    r.skip = "the launch could not reserve its CPUs: " + slurp(dir + "/launch.txt");
+    return r;
+  }
   EXPECT_TRUE(r.live.is_object()) << "status " << launched << ": " << slurp(dir + "/launch.txt");
   if (!r.live.is_object()) return r;
   EXPECT_TRUE(r.live["completed"].get<bool>()) << slurp(dir + "/launch.txt");
@@ -76,8 +82,8 @@ TEST(ControllerMissesReplay, ALaunchOnTheSharedCpuWithLateAnswersIsItsReplayBitF
   const Launched r =
       launch_and_replay("misses_shared", kSrc + "/config/scenarios/ieej_follow.yaml",
                         "--duration 0.5 --inject-delay-every 97 --inject-delay-us 150");
-  ASSERT_TRUE(r.live.is_object());
   if (!r.skip.empty()) GTEST_SKIP() << r.skip;
+  ASSERT_TRUE(r.live.is_object());
   expect_the_replay_is_the_run(r);
   EXPECT_GT(r.offline["controller_misses_replayed"]["late_answers"].get<int64_t>(), 0);
   EXPECT_GT(r.offline["controller_misses_replayed"]["unpublished_ticks"].get<int64_t>(), 0)
@@ -90,8 +96,8 @@ TEST(ControllerMissesReplay, ASplitLaunchWithLateAnswersIsItsReplayBitForBit) {
   const Launched r =
       launch_and_replay("misses_split", kSrc + "/config/scenarios/demo.yaml",
                         "--duration 1.5 --inject-delay-every 97 --inject-delay-us 600");
-  ASSERT_TRUE(r.live.is_object());
   if (!r.skip.empty()) GTEST_SKIP() << r.skip;
+  ASSERT_TRUE(r.live.is_object());
   expect_the_replay_is_the_run(r);
   EXPECT_GT(r.offline["controller_misses_replayed"]["superseded_positions"].get<int64_t>(), 0)
       << "the late controller answers the newest of its backlog";
@@ -123,6 +129,7 @@ TEST(SimController, AnotherLawFileRunsInPlaceOfTheScenariosOwn) {
   };
   replace("../plants/ieej_v1.yaml", kSrc + "/config/plants/ieej_v1.yaml");
   replace("../controllers/two_dof_ieej_live.yaml", law);
+  replace("../realtime/ieej_26k4.yaml", kSrc + "/config/realtime/ieej_26k4.yaml");
   { std::ofstream(rewritten + "/scenario.yaml") << text; }
   ASSERT_NE(run(sim + rewritten + "/scenario.yaml" + common + rewritten, rewritten + "/sim.txt"), 2)
       << slurp(rewritten + "/sim.txt");
