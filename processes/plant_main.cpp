@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   log::setup("plant", o.process.log_level);
   return run_process("plant", [&] {
     const scenario::ScenarioSpec spec = scenario::load_scenario(o.process.scenario_path);
+    PlantMissLog misses(o.process.scenario_path);  // before the shm namespace hides its folder
     transport::prepare_process_transport(hot_transport_kind(spec), "plant");
     const std::unique_ptr<plant::PlantEmulator> emulator = scenario::build_plant(spec);
     plant::PlantNodeConfig node_config = scenario::plant_node_config(spec);
@@ -41,7 +42,7 @@ int main(int argc, char** argv) {
         make_hot_bus(spec, "plant", transport::HotChannel::position, o.lockstep, faults);
     TimingReporter reporter("plant", kPlant, o.lockstep ? 0 : period_ns, rt.realtime());
     LoopCounters& count = reporter.counters;
-    PlantControls controls(*bus, node, o.lockstep, count.wrong_type);
+    PlantControls controls(*bus, node, o.lockstep, count.wrong_type, misses.record);
     connect_plant_channels(*bus);
     TickPublisher out(*bus, node_config.launch_key);
     publish_started(aux, spec, o.lockstep, period_ns, rt, spin);
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
     plant::PlantWait since_sent = begin_wait(monotonic_ns());
     const int64_t loop_start_ns =
         o.lockstep ? monotonic_ns() : clock.tick_ns(0);  // before a stall moves t_0
-    PlantTicks ticks{node, clock, out, sensor, reporter, o.lockstep};
+    PlantTicks ticks{node, clock, out, sensor, reporter, misses.record, o.lockstep};
     alloc_counter::arm_this_thread();
     bool lockstep_timeout = false;
     while (!g_stop_requested && !node.finished()) {
@@ -86,6 +87,7 @@ int main(int argc, char** argv) {
     alloc_counter::disarm_this_thread();
     side.stop();
     reporter.stop();
+    misses.write(spec, node);
     publish_end_of_run(aux, node, *emulator, clock, loop_wall_ns, count, bus.fault_stage(),
                        sensor_config, sensor);
     if (lockstep_timeout)

@@ -19,6 +19,8 @@
 #include "plant/sensor_fault.hpp"
 #include "processes/fault_options.hpp"
 #include "processes/hot_channels.hpp"
+#include "processes/miss_log.hpp"
+#include "scenario/controller_misses.hpp"
 #include "transport/fault_stage.hpp"
 #include "transport/process.hpp"
 #include "transport/timing_reporter.hpp"
@@ -157,15 +159,18 @@ struct ControlRing {
 // that took it; lockstep: always in time). The loop drains them through `ring`.
 struct PlantControls {
   PlantControls(transport::LoopTransport& bus, plant::PlantNode& node, bool lockstep,
-                std::atomic<int64_t>& wrong_type)
+                std::atomic<int64_t>& wrong_type, scenario::PlantMissRecorder& misses)
       : ring{bus},
-        subscription(bus, transport::HotChannel::control, wrong_type,
-                     [this, &node, lockstep](const ControlAnswer& c) {
-                       node.on_control(c, lockstep
-                                              ? plant::kAlwaysInTime
+        subscription(
+            bus, transport::HotChannel::control, wrong_type,
+            [this, &node, lockstep, &misses](const ControlAnswer& c) {
+              // The node's verdict goes into the run's record of controller misses.
+              misses.on_control(
+                  c.seq, node.last_published(),
+                  node.on_control(c, lockstep ? plant::kAlwaysInTime
                                               : plant::control_arrival_ns(
-                                                    c.t_sent_ns, ring.looked_ns, monotonic_ns()));
-                     }) {}
+                                                    c.t_sent_ns, ring.looked_ns, monotonic_ns())));
+            }) {}
   ControlRing ring;
   transport::HotSubscription<hddservo::control_t, ControlAnswer> subscription;
 };
@@ -268,6 +273,7 @@ struct PlantTicks {
   TickPublisher& out;
   plant::SensorFault& sensor;
   TimingReporter& reporter;
+  scenario::PlantMissRecorder& misses;
   bool lockstep = false;
 
   void run(int64_t k, int64_t last, int64_t woke_ns, int64_t arrival,
@@ -276,6 +282,7 @@ struct PlantTicks {
       const int64_t t_j = lockstep ? woke_ns : clock.tick_ns(j);
       const plant::PlantSample* s = node.on_tick(j, lockstep ? plant::kNoDeadline : t_j);
       if (s == nullptr) break;
+      misses.after_tick(j, node.in_force().seq, j == last);
       // Stamped just before y_j goes out: after it, a controller above the plant on its CPU runs,
       // and its time is its own. A stall: the world waits, and y_j carries the re-anchored t_j.
       if (!lockstep && j == last) {

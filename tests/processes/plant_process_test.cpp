@@ -23,13 +23,14 @@ struct PlantParts {
   TickPublisher out{bus, config.launch_key};
   plant::SensorFault sensor{plant::SensorFaultConfig{}};
   TimingReporter reporter{"plant", kPlant, 40'000, false};
+  scenario::PlantMissRecorder misses;
 };
 
 TEST(PlantTicks, MissedTicksGoToTheTruthOnlyAndTheNewestToTheControllerAtItsTickTime) {
   PlantParts p;
   const int64_t period = 40'000, t0 = 1'000'000'000;
   plant::SampleClock clock(period, t0);
-  PlantTicks ticks{p.node, clock, p.out, p.sensor, p.reporter, false};
+  PlantTicks ticks{p.node, clock, p.out, p.sensor, p.reporter, p.misses, false};
   plant::PlantWait since_sent{};
   // Woken 2.5 periods after t_0 with no control: samples 0, 1 and 2 are due at once.
   ticks.run(0, 2, t0 + 5 * period / 2, plant::kNoArrival, since_sent);
@@ -50,7 +51,7 @@ TEST(PlantTicks, MissedTicksGoToTheTruthOnlyAndTheNewestToTheControllerAtItsTick
 TEST(PlantTicks, ALockstepTickCarriesTheWakeUpAsItsSampleTime) {
   PlantParts p;
   plant::SampleClock clock(0, 0);
-  PlantTicks ticks{p.node, clock, p.out, p.sensor, p.reporter, true};
+  PlantTicks ticks{p.node, clock, p.out, p.sensor, p.reporter, p.misses, true};
   plant::PlantWait since_sent{};
   ticks.run(0, 0, 777'000, plant::kAlwaysInTime, since_sent);
   const auto positions = p.bus.sent<hddservo::position_t>(HotChannel::position);
@@ -63,7 +64,7 @@ TEST(PlantTicks, ALockstepTickCarriesTheWakeUpAsItsSampleTime) {
 TEST(PlantLoopCounts, ACycleIsAPublishedSampleAndAMissingInputADeadlineMiss) {
   PlantParts p;
   plant::SampleClock clock(40'000, 1'000'000'000);
-  PlantTicks ticks{p.node, clock, p.out, p.sensor, p.reporter, false};
+  PlantTicks ticks{p.node, clock, p.out, p.sensor, p.reporter, p.misses, false};
   plant::PlantWait since_sent{};
   ticks.run(0, 3, clock.tick_ns(3), plant::kNoArrival, since_sent);
   const plant::PlantNodeCounts& c = p.node.counts();
@@ -92,7 +93,7 @@ hddservo::control_t control_answering(uint64_t key, int64_t seq) {
 TEST(PlantControls, AControlGoesToTheNodeAndBytesOfAnotherTypeAreCountedAsWrongType) {
   PlantParts p;
   std::atomic<int64_t> wrong_type{0};
-  PlantControls controls(p.bus, p.node, true, wrong_type);
+  PlantControls controls(p.bus, p.node, true, wrong_type, p.misses);
   ASSERT_NE(p.node.on_tick(0), nullptr);
   EXPECT_FALSE(p.node.answered());
   p.bus.deliver(HotChannel::control, control_answering(p.config.launch_key, 0));
@@ -105,7 +106,7 @@ TEST(PlantControls, AControlGoesToTheNodeAndBytesOfAnotherTypeAreCountedAsWrongT
 TEST(PlantControls, ADrainRemembersWhenItStarted) {
   PlantParts p;
   std::atomic<int64_t> wrong_type{0};
-  PlantControls controls(p.bus, p.node, false, wrong_type);
+  PlantControls controls(p.bus, p.node, false, wrong_type, p.misses);
   const int64_t before = monotonic_ns();
   controls.ring.take();
   EXPECT_EQ(p.bus.dispatches, 1);
@@ -116,7 +117,7 @@ TEST(PlantControls, ADrainRemembersWhenItStarted) {
 TEST(WaitForSample, WakesAtTheSampleTimeHavingTakenTheControlsOnTheWay) {
   PlantParts p;
   std::atomic<int64_t> wrong_type{0};
-  PlantControls controls(p.bus, p.node, false, wrong_type);
+  PlantControls controls(p.bus, p.node, false, wrong_type, p.misses);
   const int64_t period = 2'000'000;  // 2 ms, not real time: only the order of times is asserted
   plant::SampleClock clock(period, monotonic_ns() + 3'000'000);
   plant::PlantWait since_sent = begin_wait(monotonic_ns());
