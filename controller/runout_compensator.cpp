@@ -51,7 +51,8 @@ RunoutCompensator::RunoutCompensator(const RunoutCompensationParams& p)
       table_(static_cast<size_t>(p.sectors), 0.0),
       raw_(static_cast<size_t>(p.sectors), 0.0),
       weights_(static_cast<size_t>(2 * p.filter_half_width + 1)),
-      errors_(p.kernel.size(), 0.0) {
+      errors_(p.kernel.size(), 0.0),
+      harmonics_(p.identification) {
   const int h = p.filter_half_width;
   const double norm = static_cast<double>(h + 1) * (h + 1);
   for (int i = -h; i <= h; ++i) weights_[static_cast<size_t>(i + h)] = (h + 1 - std::abs(i)) / norm;
@@ -61,6 +62,7 @@ void RunoutCompensator::reset() {
   std::fill(table_.begin(), table_.end(), 0.0);
   std::fill(raw_.begin(), raw_.end(), 0.0);
   std::fill(errors_.begin(), errors_.end(), 0.0);
+  harmonics_.reset();
 }
 
 void RunoutCompensator::step(int64_t seq, double error) noexcept {
@@ -86,10 +88,18 @@ void RunoutCompensator::step(int64_t seq, double error) noexcept {
   table_[sector(centre)] = sum;
 }
 
-void RunoutCompensator::learn(int64_t seq, double error, int64_t skipped) noexcept {
+void RunoutCompensator::learn(int64_t seq, double error, int64_t skipped, bool teaches) noexcept {
   const int64_t gap = std::min<int64_t>(std::max<int64_t>(skipped, 0), p_.sectors);
   for (int64_t j = seq - gap; j < seq; ++j) step(j, 0.0);
   step(seq, error);
+  if (harmonics_.enabled()) learn_harmonics(seq, error, gap, teaches);
+}
+
+void RunoutCompensator::learn_harmonics(int64_t seq, double error, int64_t gap,
+                                        bool teaches) noexcept {
+  // The gap's samples drop their revolution; at most N of them (one revolution boundary).
+  for (int64_t j = seq - gap; j < seq; ++j) harmonics_.skip(static_cast<int>(sector(j)));
+  harmonics_.learn(static_cast<int>(sector(seq)), &error, teaches);
 }
 
 RunoutCompensatedLaw::RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner,
@@ -115,7 +125,7 @@ UpdateStatus RunoutCompensatedLaw::update(const ControlInput& in, ControlOutput&
   const double error = in.reference.position - in.measured;
   const bool following = status == UpdateStatus::ok && out.mode == LawMode::follow &&
                          !in.reference.seeking && std::isfinite(error);
-  compensator_.learn(in.seq, following ? error : 0.0, in.skipped);
+  compensator_.learn(in.seq, following ? error : 0.0, in.skipped, following);
   return status;
 }
 
@@ -128,8 +138,12 @@ RunoutCompensationParams load_runout_compensation(const Config& c, const Control
                                                   const LawContext& ctx, LearningCheck* out_check) {
   if (!c.is_map())
     c.fail(
-        "expected a mapping {sectors, learning, gain, filter_half_width, lead_samples, bands_hz}");
-  c.expect_only({"sectors", "learning", "gain", "filter_half_width", "lead_samples", "bands_hz"});
+        "expected a mapping {sectors, learning, gain, filter_half_width, lead_samples, bands_hz, "
+        "identified_bands_hz, identified_gain, identification_prior_pes, "
+        "identification_forgetting}");
+  c.expect_only({"sectors", "learning", "gain", "filter_half_width", "lead_samples", "bands_hz",
+                 "identified_bands_hz", "identified_gain", "identification_prior_pes",
+                 "identification_forgetting"});
   RunoutCompensationParams p;
   p.sectors = static_cast<int>(c.integer("sectors", 1, 100000));
   const bool inverse = c.choice("learning", "lead", {"lead", "inverse"}) == "inverse";
@@ -139,6 +153,13 @@ RunoutCompensationParams load_runout_compensation(const Config& c, const Control
   const int lead =
       static_cast<int>(c.integer("lead_samples", inverse ? p.sectors / 2 : 0, 0, p.sectors / 2));
   if (!inverse && c.has("bands_hz")) c.fail("bands_hz", "only with learning: inverse");
+  for (const char* key : {"identified_bands_hz", "identified_gain", "identification_prior_pes",
+                          "identification_forgetting"})
+    if (!inverse && c.has(key)) c.fail(key, "only with learning: inverse");
+  if (!c.has("identified_bands_hz"))
+    for (const char* key :
+         {"identified_gain", "identification_prior_pes", "identification_forgetting"})
+      if (c.has(key)) c.fail(key, "only with identified_bands_hz");
   std::string why_not;
   const auto law_model = linear_law_model(inner, &why_not);
   if (!law_model)
@@ -159,26 +180,59 @@ RunoutCompensationParams load_runout_compensation(const Config& c, const Control
     // kappa_i = (1/N) sum_{n=0}^{N-1} G_n e^{-j w_n i}, G_n = W_n / PS_n, G_{N-n} = conj(G_n), i =
     // M - N + 1 .. M. The learning bands [lo, hi] [Hz]: the harmonics where the nominal inverse is
     // trusted.
-    const Config bands = c.at("bands_hz");
-    if (!bands.is_sequence() || bands.size() == 0)
-      c.fail("bands_hz", "expected a list of [lo, hi] pairs [Hz]");
-    std::vector<std::pair<double, double>> band_list;
-    for (size_t b = 0; b < bands.size(); ++b) {
-      const Config pair = bands.at(b);
-      if (!pair.is_sequence() || pair.size() != 2) pair.fail("expected [lo, hi] [Hz]");
-      const double lo = pair.at(0).as_number(Range{0.0, 0.5 / T, false}),
-                   hi = pair.at(1).as_number(Range{0.0, 0.5 / T, false});
-      if (!(lo < hi))
-        pair.fail("expected lo < hi, got [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-      band_list.emplace_back(lo, hi);
-    }
-    std::vector<std::complex<double>> G(static_cast<size_t>(N / 2 + 1), 0.0);
-    for (int n = 1; n <= N / 2; ++n) {
+    auto read_bands = [&](const char* key) {
+      const Config bands = c.at(key);
+      if (!bands.is_sequence() || bands.size() == 0)
+        c.fail(key, "expected a list of [lo, hi] pairs [Hz]");
+      std::vector<std::pair<double, double>> band_list;
+      for (size_t b = 0; b < bands.size(); ++b) {
+        const Config pair = bands.at(b);
+        if (!pair.is_sequence() || pair.size() != 2) pair.fail("expected [lo, hi] [Hz]");
+        const double lo = pair.at(0).as_number(Range{0.0, 0.5 / T, false}),
+                     hi = pair.at(1).as_number(Range{0.0, 0.5 / T, false});
+        if (!(lo < hi))
+          pair.fail("expected lo < hi, got [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                    "]");
+        band_list.emplace_back(lo, hi);
+      }
+      return band_list;
+    };
+    auto in_bands = [&](const std::vector<std::pair<double, double>>& band_list, int n) {
       const double f = n / (N * T);
       bool in_band = false;
       for (const auto& [lo, hi] : band_list)
         in_band = in_band || (f >= lo * (1.0 - 1e-12) && f <= hi * (1.0 + 1e-12));
-      if (!in_band) continue;
+      return in_band;
+    };
+    const auto band_list = read_bands("bands_hz");
+    if (c.has("identified_bands_hz")) {
+      // The harmonics learned with the drive's own PS (controller/harmonic_identification.hpp):
+      // 1 <= n < N / 2, none of them in bands_hz.
+      const auto identified = read_bands("identified_bands_hz");
+      HarmonicIdentificationParams& id = p.identification;
+      id.sectors = N;
+      id.gain = c.number("identified_gain", 0.5, Range{0.0, 1.0, true});
+      id.prior_pes = c.number("identification_prior_pes", Range::positive());
+      id.forgetting = c.number("identification_forgetting", 1.0, Range{0.0, 1.0, true});
+      for (int n = 1; 2 * n < N; ++n) {
+        if (!in_bands(identified, n)) continue;
+        if (in_bands(band_list, n))
+          c.fail("identified_bands_hz", "harmonic " + std::to_string(n) + " (" +
+                                            std::to_string(n / (N * T)) +
+                                            " Hz) is also in bands_hz");
+        const std::complex<double> g = ps[static_cast<size_t>(n)];
+        if (!std::isfinite(std::abs(g)) || std::abs(g) == 0.0)
+          c.fail("identified_bands_hz",
+                 "the loop's process sensitivity is 0 at harmonic " + std::to_string(n));
+        id.harmonics.push_back(n);
+        id.nominal.push_back(g);
+      }
+      if (id.harmonics.empty())
+        c.fail("identified_bands_hz", "expected at least one harmonic n, 1 <= n < N / 2");
+    }
+    std::vector<std::complex<double>> G(static_cast<size_t>(N / 2 + 1), 0.0);
+    for (int n = 1; n <= N / 2; ++n) {
+      if (!in_bands(band_list, n)) continue;
       const std::complex<double> g = 1.0 / ps[static_cast<size_t>(n)];
       if (!std::isfinite(std::abs(g)))
         c.fail("bands_hz", "the loop's process sensitivity is 0 at harmonic " + std::to_string(n));

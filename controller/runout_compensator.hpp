@@ -60,6 +60,7 @@
 #include <string>
 #include <vector>
 
+#include "controller/harmonic_identification.hpp"
 #include "controller/law.hpp"
 
 namespace hddservo::controller {
@@ -74,6 +75,9 @@ struct RunoutCompensationParams {
   // (load_runout_compensation).
   std::vector<double> kernel{1.0};
   int kernel_first = 0;
+  // The harmonics learned with the drive's own identified process sensitivity
+  // (controller/harmonic_identification.hpp); none: identification.harmonics empty.
+  HarmonicIdentificationParams identification;
   int newest() const {
     return kernel_first + static_cast<int>(kernel.size()) - 1;
   }  // M: the newest error used
@@ -102,12 +106,20 @@ class RunoutCompensator {
  public:
   explicit RunoutCompensator(const RunoutCompensationParams& p);
   void reset();  // an empty table
-  // u_ff of sample `seq` [input unit] (sector seq mod N).
-  double feedforward(int64_t seq) const noexcept { return table_[sector(seq)]; }
+  // u_ff of sample `seq` [input unit] (sector seq mod N): the table plus the identified harmonics.
+  double feedforward(int64_t seq) const noexcept {
+    const size_t s = sector(seq);
+    double harmonic = 0.0;
+    if (harmonics_.enabled()) harmonics_.add_feedforward(static_cast<int>(s), &harmonic);
+    return table_[s] + harmonic;
+  }
   // The PES e_k of sample `seq` (r_k - y_k), after `skipped` samples without one (header, "Gaps":
   // their PES counts as 0 in (U1)). A sample whose PES must not teach (a seek) is learned with
   // error 0.
-  void learn(int64_t seq, double error, int64_t skipped) noexcept;
+  // `teaches` false: a sample that must not teach (its error is passed as 0); the identified
+  // harmonics drop its revolution (controller/harmonic_identification.hpp).
+  void learn(int64_t seq, double error, int64_t skipped, bool teaches = true) noexcept;
+  const HarmonicLearner<1>& harmonics() const { return harmonics_; }
   const std::vector<double>& table() const { return table_; }
   const std::vector<double>& weights() const { return weights_; }  // q_{-h} .. q_h
   const RunoutCompensationParams& params() const { return p_; }
@@ -118,9 +130,11 @@ class RunoutCompensator {
     return static_cast<size_t>(s < 0 ? s + n : s);
   }
   void step(int64_t seq, double error) noexcept;
+  void learn_harmonics(int64_t seq, double error, int64_t gap, bool teaches) noexcept;
   RunoutCompensationParams p_;
   std::vector<double> table_, raw_, weights_;  // weights_[i + h] = q_i
   std::vector<double> errors_;  // the last kernel.size() PES values, errors_[seq mod size]
+  HarmonicLearner<1> harmonics_;
 };
 
 // A law with run-out compensation: the inner law's output plus the table's feedforward (header).

@@ -81,6 +81,7 @@ struct LinearLaw {
   double rro_gain = 0.0;
   double rro_weights[2 * kMaxFilterHalfWidth + 1] = {};
   std::vector<double> rro_kernel;  // kappa_t, t = 0 .. taps - 1
+  controller::HarmonicIdentificationParams rro_identification;  // the identified harmonics
 };
 
 }  // namespace
@@ -119,7 +120,8 @@ template <int L>
                                                const DisturbanceRecord& d, int64_t n, int sectors,
                                                int64_t start, int64_t revs, Accumulators<L>& acc,
                                                double* const* trace, double* rro_table,
-                                               double* rro_raw, double* rro_errors) {
+                                               double* rro_raw, double* rro_errors,
+                                               controller::HarmonicLearner<L>& harmonics) {
   const int M = lane_plant[0]->modes;
   alignas(64) double pa[kMaxModes][4][L], pb0[kMaxModes][2][L], pb1[kMaxModes][2][L],
       pc[kMaxModes][2][L];
@@ -134,7 +136,7 @@ template <int L>
   alignas(64) double x1[kMaxModes][L] = {}, x2[kMaxModes][L] = {}, u_prev[L] = {};
   alignas(64) double xc[kMaxCompensator][L] = {}, xn1[kMaxSections][L] = {},
                      xn2[kMaxSections][L] = {};
-  alignas(64) double y[L], e[L], c[L], v[L], w[L], t1[L], t2[L], ff[L];
+  alignas(64) double y[L], e[L], c[L], v[L], w[L], t1[L], t2[L], ff[L], hf[L];
   const int nc = law.nc, S = law.sections;
   // Run-out compensation: rro_table / rro_raw are [sector][lane], zero at the start (the law's
   // reset). rro_errors is [slot][lane], the last `taps` PES values (slot = seq mod taps).
@@ -195,7 +197,10 @@ template <int L>
     // first + t}, s = k - M, and (U2) u_ff[s - h] = sum_i q_i raw[s - h + i], i = -h .. h.
     if (N > 0) {
       const double* t = &rro_table[sector_of(k) * L];
-      for (int l = 0; l < L; ++l) ff[l] = t[l];
+      // RunoutCompensator::feedforward: the table plus the identified harmonics.
+      for (int l = 0; l < L; ++l) hf[l] = 0.0;
+      if (harmonics.enabled()) harmonics.add_feedforward(static_cast<int>(sector_of(k)), hf);
+      for (int l = 0; l < L; ++l) ff[l] = t[l] + hf[l];
       double* slot = &rro_errors[slot_of(k) * L];
       for (int l = 0; l < L; ++l) slot[l] = e[l];
       const int64_t s = k - newest, oldest = s + law.rro_first;
@@ -217,6 +222,8 @@ template <int L>
       }
       double* dst = &rro_table[sector_of(centre) * L];
       for (int l = 0; l < L; ++l) dst[l] = w[l];
+      // RunoutCompensator::learn_harmonics (no gaps, always following here).
+      if (harmonics.enabled()) harmonics.learn(static_cast<int>(sector_of(k)), e, true);
     }
     for (int sub = 0; sub < n_u; ++sub) {
       // Filter chain at Tu on the held c_k: v_j = c_j x_j + d_j v_{j-1}, x_j <- a_j x_j + b_j
@@ -318,17 +325,28 @@ void run_any_law(const ModalPlant& p, controller::ControlLaw& law,
 __attribute__((target_clones("avx512f", "avx2", "default"))) void run_batch_lanes(
     const ModalPlant* const* plants, const LinearLaw& law, int n_u, const DisturbanceRecord& d,
     int64_t n, int sectors, int64_t start, int64_t revs, Accumulators<kBatchLanes>& acc,
-    double* const* trace, double* rro_table, double* rro_raw, double* rro_errors) {
+    double* const* trace, double* rro_table, double* rro_raw, double* rro_errors,
+    controller::HarmonicLearner<kBatchLanes>& harmonics) {
   loop_kernel<kBatchLanes>(plants, law, n_u, d, n, sectors, start, revs, acc, trace, rro_table,
-                           rro_raw, rro_errors);
+                           rro_raw, rro_errors, harmonics);
 }
 
 void run_single_lane(const ModalPlant* const* plants, const LinearLaw& law, int n_u,
                      const DisturbanceRecord& d, int64_t n, int sectors, int64_t start,
                      int64_t revs, Accumulators<1>& acc, double* const* trace, double* rro_table,
-                     double* rro_raw, double* rro_errors) {
+                     double* rro_raw, double* rro_errors, controller::HarmonicLearner<1>& harmonics) {
   loop_kernel<1>(plants, law, n_u, d, n, sectors, start, revs, acc, trace, rro_table, rro_raw,
-                 rro_errors);
+                 rro_errors, harmonics);
+}
+
+// Lane l's final estimates PS_hat of the identified harmonics.
+template <int L>
+std::vector<std::complex<double>> identified(const controller::HarmonicLearner<L>& harmonics,
+                                             int l) {
+  std::vector<std::complex<double>> out;
+  for (size_t h = 0; h < harmonics.params().harmonics.size(); ++h)
+    out.push_back(harmonics.estimate(static_cast<int>(h), l));
+  return out;
 }
 
 // Metrics of lane l from the accumulators (the definitions of monitor/pes_metrics.hpp).
@@ -438,6 +456,7 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases)
           L.rro_kernel = comp.params().kernel;
           L.rro_half_width = comp.params().filter_half_width;
           L.rro_gain = comp.params().gain;
+          L.rro_identification = comp.params().identification;
           std::copy(comp.weights().begin(), comp.weights().end(), L.rro_weights);
         }
         const DiscreteStateSpace& k = law->compensator();
@@ -544,10 +563,12 @@ BatchResult IeejBatch::run(const DisturbanceRecord& d, const BatchOptions& o) co
     double* trace[1] = {o.keep_measured ? r.measured[0].data() : nullptr};
     std::vector<double> rro_table(static_cast<size_t>(p.law.rro_sectors), 0.0),
         rro_raw(rro_table.size(), 0.0), rro_errors(p.law.rro_kernel.size(), 0.0);
+    controller::HarmonicLearner<1> harmonics(p.law.rro_identification);
     run_single_lane(plants, p.law, p.substeps, d, samples_, p.sectors, start, revs, acc,
                     o.keep_measured ? trace : nullptr, rro_table.data(), rro_raw.data(),
-                    rro_errors.data());
+                    rro_errors.data(), harmonics);
     r.metrics.push_back(finish(acc, 0, p.sectors, kept, revs, p.track_pitch));
+    r.identified_ps.push_back(identified(harmonics, 0));
     return r;
   }
   std::vector<double> padding(o.keep_measured ? static_cast<size_t>(samples_) : 0);
@@ -567,11 +588,14 @@ BatchResult IeejBatch::run(const DisturbanceRecord& d, const BatchOptions& o) co
     }
     std::vector<double> rro_table(static_cast<size_t>(p.law.rro_sectors) * kBatchLanes, 0.0),
         rro_raw(rro_table.size(), 0.0), rro_errors(p.law.rro_kernel.size() * kBatchLanes, 0.0);
+    controller::HarmonicLearner<kBatchLanes> harmonics(p.law.rro_identification);
     run_batch_lanes(plants, p.law, p.substeps, d, samples_, p.sectors, start, revs, acc,
                     o.keep_measured ? trace : nullptr, rro_table.data(), rro_raw.data(),
-                    rro_errors.data());
-    for (size_t l = 0; l < kBatchLanes && base + l < n_cases; ++l)
+                    rro_errors.data(), harmonics);
+    for (size_t l = 0; l < kBatchLanes && base + l < n_cases; ++l) {
       r.metrics.push_back(finish(acc, static_cast<int>(l), p.sectors, kept, revs, p.track_pitch));
+      r.identified_ps.push_back(identified(harmonics, static_cast<int>(l)));
+    }
   }
   return r;
 }

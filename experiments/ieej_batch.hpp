@@ -51,6 +51,7 @@
 //  same order
 //    (equal); the per-sector variance uses sums of squares instead of pes_metrics' two passes, so
 //    NRPE and total 3-sigma agree to 1e-9 relative.
+#include <complex>
 #include <cstdint>
 #include <vector>
 
@@ -93,6 +94,10 @@ struct BatchResult {
   std::vector<monitor::PesMetrics>
       metrics;  // per case, PES = y - 0 from sample 0 (track following at 0)
   std::vector<std::vector<double>> measured;  // per case, if kept
+  // Run-out compensation with identified harmonics (controller/harmonic_identification.hpp): per
+  // case, the final estimate PS_hat of each identified harmonic (in the law's order); empty
+  // otherwise, and for a law run case by case.
+  std::vector<std::vector<std::complex<double>>> identified_ps;
 };
 
 // The loop of an IEEJ track-following scenario (refgen step, no seeks, initial position 0) for a

@@ -61,3 +61,9 @@ runout_compensation:
   bands_hz: [[0, 2800], [4900, 6900]]
   gain: 0.02
   filter_half_width: 0
+  # Above 6.9 kHz the cases' resonances move PS's phase by more than 90 degrees against the nominal:
+  # each drive identifies its own PS per harmonic and learns with its inverse
+  # (controller/harmonic_identification.hpp, docs/runout_compensation.md "Identified harmonics").
+  identified_bands_hz: [[6950, 13100]]
+  identified_gain: 0.1
+  identification_prior_pes: 1.0e-4

@@ -183,5 +183,29 @@ TEST(IeejBatch, RunoutCompensationAgreesWithServoSim) {
   }
 }
 
+// With identified harmonics (config/scenarios/ieej_follow_best.yaml, controller/
+// harmonic_identification.hpp): each lane identifies its own case's process sensitivity, and the
+// 30-case batch still equals one case at a time bit for bit, estimates included.
+TEST(IeejBatch, IdentifiedRunoutCompensationBatchEqualsOneCaseAtATimeBitForBit) {
+  Overrides o;
+  o.duration_s = 0.1;
+  const ScenarioSpec spec =
+      load_scenario(std::string(HDD_SOURCE_DIR) + "/config/scenarios/ieej_follow_best.yaml", o);
+  std::vector<int> all;
+  for (int c = 1; c <= 30; ++c) all.push_back(c);
+  const IeejBatch batch(spec, all);
+  const BatchResult b = batch.run(batch.record(), {.keep_measured = true});
+  ASSERT_EQ(b.identified_ps.size(), 30u);
+  ASSERT_FALSE(b.identified_ps[0].empty());
+  for (int c : {1, 17, 27, 30}) {
+    const IeejBatch one(spec, {c});
+    const BatchResult s = one.run(one.record(), {.keep_measured = true});
+    EXPECT_EQ(s.measured[0], b.measured[static_cast<size_t>(c - 1)]) << "case " << c;
+    EXPECT_EQ(s.identified_ps[0], b.identified_ps[static_cast<size_t>(c - 1)]) << "case " << c;
+  }
+  // The lanes identify different estimates (each its own case).
+  EXPECT_NE(b.identified_ps[0], b.identified_ps[26]);
+}
+
 }  // namespace
 }  // namespace hddservo::experiments

@@ -314,5 +314,57 @@ TEST(IeejFollower, NominalNrpeBelowTheExamples) {
   EXPECT_LT(best, ex);
 }
 
+// The run-out compensation's identified harmonics (controller/harmonic_identification.hpp): after
+// the scenario's 1001 revolutions, each case's estimate PS_hat_n of its own process sensitivity
+// must meet the learning's convergence condition |1 - PS_n / PS_hat_n| < 1 at every identified
+// harmonic, PS_n = (P_0 + P_1) / (1 + L) computed here from the case's continuous-time plant (a
+// current added to both sub-samples) and the law's numbers. The nominal estimate alone fails it on
+// some case (that is why the harmonics are identified).
+TEST(IeejFollower, IdentifiedProcessSensitivityMeetsTheConvergenceConditionOnEveryCase) {
+  const ScenarioSpec best = load_scenario(kBest);
+  const Config rro = best.controller_config.at("runout_compensation");
+  const LawNumbers law = law_numbers(best.controller_config);
+  const double T = best.sample_time_s;
+  const int N = static_cast<int>(rro.at("sectors").as_number());
+  std::vector<int> all;
+  for (int c = 1; c <= 30; ++c) all.push_back(c);
+  const IeejBatch batch(best, all);
+  const BatchResult r = batch.run(batch.record());
+  ASSERT_EQ(r.identified_ps.size(), 30u);
+  // The identified harmonics: those of identified_bands_hz, 1 <= n < N / 2.
+  std::vector<int> harmonics;
+  const Config bands = rro.at("identified_bands_hz");
+  for (int n = 1; 2 * n < N; ++n) {
+    const double f = n / (N * T);
+    for (size_t b = 0; b < bands.size(); ++b)
+      if (f >= bands.at(b).at(0).as_number() && f <= bands.at(b).at(1).as_number()) {
+        harmonics.push_back(n);
+        break;
+      }
+  }
+  ASSERT_EQ(r.identified_ps[0].size(), harmonics.size());
+  const plant::IeejParams nominal_plant = plant::load_ieej_v1(best.plant_config);
+  double worst = 0.0, worst_nominal = 0.0;
+  int worst_case = 0, worst_n = 0;
+  for (int c = 1; c <= 30; ++c) {
+    const plant::IeejParams p = plant::load_ieej_v1(plant_case(best.plant_config, c));
+    for (size_t h = 0; h < harmonics.size(); ++h) {
+      const double f = harmonics[h] / (N * T);
+      const std::array<cd, 2> pl = lifted_plant(p, f, T), pn = lifted_plant(nominal_plant, f, T);
+      const cd ps = (pl[0] + pl[1]) / (1.0 + open_loop_independent(pl, law, f, T));
+      const cd ps_nominal = (pn[0] + pn[1]) / (1.0 + open_loop_independent(pn, law, f, T));
+      const double error = std::abs(1.0 - ps / r.identified_ps[static_cast<size_t>(c - 1)][h]);
+      if (error > worst) worst = error, worst_case = c, worst_n = harmonics[h];
+      worst_nominal = std::max(worst_nominal, std::abs(1.0 - ps / ps_nominal));
+    }
+  }
+  std::printf(
+      "identified PS on the 30 cases: worst |1 - PS / PS_hat| %.4f (case %d, harmonic %d); "
+      "nominal: worst |1 - PS / PS_nom| %.3f\n",
+      worst, worst_case, worst_n, worst_nominal);
+  EXPECT_LT(worst, 1.0);
+  EXPECT_GT(worst_nominal, 1.0);
+}
+
 }  // namespace
 }  // namespace hddservo::experiments
