@@ -58,12 +58,13 @@ use_feedforward: true
 runout_compensation:
   sectors: 220
   learning: inverse
-  bands_hz: [[0, 2800], [4900, 6900]]
+  bands_hz: [[0, 130]]
   gain: 0.02
   filter_half_width: 0
-  # Above 6.9 kHz the cases' resonances move PS's phase by more than 90 degrees against the nominal:
-  # each drive identifies its own PS per harmonic and learns with its inverse
-  # (controller/harmonic_identification.hpp, docs/runout_compensation.md "Identified harmonics").
-  identified_bands_hz: [[6950, 13100]]
-  identified_gain: 0.1
+  # The 30 Ver.1 cases (and Ver.2's) move PS's phase by more than 90 degrees against the nominal at
+  # many harmonics: above the first, each drive identifies its own PS per harmonic and learns with
+  # its inverse (controller/harmonic_identification.hpp, docs/runout_compensation.md "Identified
+  # harmonics"); the nominal inverse learns only n = 1 (120 Hz).
+  identified_bands_hz: [[200, 13100]]
+  identified_gain: 0.03
   identification_prior_pes: 1.0e-4
