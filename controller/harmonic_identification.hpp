@@ -53,12 +53,12 @@
 namespace hddservo::controller {
 
 struct HarmonicIdentificationParams {
-  int sectors = 0;                            // N
-  std::vector<int> harmonics;                 // n, 1 <= n < N / 2, increasing
-  std::vector<std::complex<double>> nominal;  // PS_nom at each harmonic [output / input unit]
-  double gain = 0.5;                          // g, 0 < g <= 1
-  double prior_pes = 0.0;                     // epsilon [output unit] (header)
-  double forgetting = 1.0;                    // lambda, 0 < lambda <= 1
+  int sectors = 0;                              // N
+  std::vector<int> harmonics;                   // n, 1 <= n < N / 2, increasing
+  std::vector<std::complex<double>> nominal;    // PS_nom at each harmonic [output / input unit]
+  double gain = 0.5;                            // g, 0 < g <= 1
+  double prior_pes = 0.0;                       // epsilon [output unit] (header)
+  double forgetting = 1.0;                      // lambda, 0 < lambda <= 1
   static constexpr double kMinimumRatio = 0.1;  // phi
   bool enabled() const { return !harmonics.empty(); }
 };
@@ -72,9 +72,20 @@ class HarmonicLearner {
         H_(static_cast<int>(p.harmonics.size())),
         cos_(static_cast<size_t>(p.sectors)),
         sin_(static_cast<size_t>(p.sectors)),
-        a_re_(size()), a_im_(size()), acc_re_(size()), acc_im_(size()), sx_re_(size()),
-        sx_im_(size()), sxx_(size()), se_re_(size()), se_im_(size()), sex_re_(size()),
-        sex_im_(size()), ps_re_(size()), ps_im_(size()), mu_(p.harmonics.size()) {
+        a_re_(size()),
+        a_im_(size()),
+        acc_re_(size()),
+        acc_im_(size()),
+        sx_re_(size()),
+        sx_im_(size()),
+        sxx_(size()),
+        se_re_(size()),
+        se_im_(size()),
+        sex_re_(size()),
+        sex_im_(size()),
+        ps_re_(size()),
+        ps_im_(size()),
+        mu_(p.harmonics.size()) {
     const int N = p.sectors;
     for (size_t h = 0; h < mu_.size(); ++h) {
       const double e = p.prior_pes / std::abs(p.nominal[h]);
@@ -147,8 +158,8 @@ class HarmonicLearner {
   size_t size() const { return p_.harmonics.size() * static_cast<size_t>(L); }
   static size_t at(int h, int l) { return static_cast<size_t>(h) * L + static_cast<size_t>(l); }
   size_t angle(int h, int sector) const noexcept {
-    return static_cast<size_t>((static_cast<int64_t>(p_.harmonics[static_cast<size_t>(h)]) * sector) %
-                               p_.sectors);
+    return static_cast<size_t>(
+        (static_cast<int64_t>(p_.harmonics[static_cast<size_t>(h)]) * sector) % p_.sectors);
   }
 
   void finish_revolution() noexcept {
@@ -178,8 +189,8 @@ class HarmonicLearner {
         // C = SEx - SE conj(Sx) / S0, V = Sxx - |Sx|^2 / S0.
         const double cr = sex_re_[i] - (se_re_[i] * sx_re_[i] + se_im_[i] * sx_im_[i]) / s0_;
         const double ci = sex_im_[i] - (se_im_[i] * sx_re_[i] - se_re_[i] * sx_im_[i]) / s0_;
-        const double v = std::max(
-            sxx_[i] - (sx_re_[i] * sx_re_[i] + sx_im_[i] * sx_im_[i]) / s0_, 0.0);
+        const double v =
+            std::max(sxx_[i] - (sx_re_[i] * sx_re_[i] + sx_im_[i] * sx_im_[i]) / s0_, 0.0);
         double pr = (cr + mu * nr) / (v + mu), pi = (ci + mu * ni) / (v + mu);
         const double magnitude = std::hypot(pr, pi);
         if (!(magnitude >= floor)) {
@@ -202,8 +213,8 @@ class HarmonicLearner {
   HarmonicIdentificationParams p_;
   int H_ = 0;
   std::vector<double> cos_, sin_;
-  std::vector<double> a_re_, a_im_, acc_re_, acc_im_, sx_re_, sx_im_, sxx_, se_re_, se_im_,
-      sex_re_, sex_im_, ps_re_, ps_im_;
+  std::vector<double> a_re_, a_im_, acc_re_, acc_im_, sx_re_, sx_im_, sxx_, se_re_, se_im_, sex_re_,
+      sex_im_, ps_re_, ps_im_;
   std::vector<double> mu_;  // the prior weight per harmonic [input unit^2]
   double s0_ = 0.0;
   bool complete_ = true;

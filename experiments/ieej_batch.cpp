@@ -80,7 +80,7 @@ struct LinearLaw {
   int rro_sectors = 0, rro_first = 0, rro_newest = 0, rro_half_width = 0;
   double rro_gain = 0.0;
   double rro_weights[2 * kMaxFilterHalfWidth + 1] = {};
-  std::vector<double> rro_kernel;  // kappa_t, t = 0 .. taps - 1
+  std::vector<double> rro_kernel;                               // kappa_t, t = 0 .. taps - 1
   controller::HarmonicIdentificationParams rro_identification;  // the identified harmonics
 };
 
@@ -334,7 +334,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void run_batch_lane
 void run_single_lane(const ModalPlant* const* plants, const LinearLaw& law, int n_u,
                      const DisturbanceRecord& d, int64_t n, int sectors, int64_t start,
                      int64_t revs, Accumulators<1>& acc, double* const* trace, double* rro_table,
-                     double* rro_raw, double* rro_errors, controller::HarmonicLearner<1>& harmonics) {
+                     double* rro_raw, double* rro_errors,
+                     controller::HarmonicLearner<1>& harmonics) {
   loop_kernel<1>(plants, law, n_u, d, n, sectors, start, revs, acc, trace, rro_table, rro_raw,
                  rro_errors, harmonics);
 }

@@ -1,6 +1,6 @@
-// The identified-harmonic run-out learning (controller/harmonic_identification.hpp) against analytic
-// answers, on a harmonic plant whose PES is exactly e_s = sum_n 2 Re((E0_n - PS_n A_n) e^{j w_n s})
-// (the steady state of any loop with process sensitivity PS_n, without its transient):
+// The identified-harmonic run-out learning (controller/harmonic_identification.hpp) against
+// analytic answers, on a harmonic plant whose PES is exactly e_s = sum_n 2 Re((E0_n - PS_n A_n)
+// e^{j w_n s}) (the steady state of any loop with process sensitivity PS_n, without its transient):
 //  - with a nominal PS whose phase is 126 degrees off the true one, learning with the nominal alone
 //    diverges by |1 - g PS / PS_nom| per revolution, and with the identification the fit is exact
 //    after two revolutions of data and the PES harmonic then shrinks by exactly (1 - g) per
@@ -78,7 +78,7 @@ TEST(HarmonicIdentification, NominalAloneDivergesByThePredictedFactor) {
     for (size_t h = 0; h < plant.n.size(); ++h) {
       const cd nominal = learner.params().nominal[h];
       const cd factor = 1.0 - g * plant.ps[h] / nominal;  // E_{j+1} = (1 - g PS / PS_nom) E_j
-      ASSERT_GT(std::abs(factor), 1.0);                      // the nominal's phase is > 90 deg off
+      ASSERT_GT(std::abs(factor), 1.0);                   // the nominal's phase is > 90 deg off
       EXPECT_NEAR(std::abs(E[h] - factor * previous[h]), 0.0, 1e-9 * std::abs(E[h])) << h;
     }
     previous = E;
