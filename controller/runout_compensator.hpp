@@ -161,10 +161,13 @@ class RunoutCompensatedLaw final : public ControlLaw {
 // sectors: N (1 .. 100000; checked against the plant's servo_sectors by the scenario loader);
 // learning: lead (default) or inverse; gain > 0; filter_half_width 0 .. N / 4; lead_samples 0 .. N
 // / 2 (lead: m, default 0; inverse: M, default N / 2); bands_hz (inverse only, required): [lo, hi]
-// pairs in [0, 1 / (2 T)]. The inner law must have a linear loop model (controller/loop_model.hpp)
-// so that the learning's convergence can be checked on the plant's design model; a design with
-// rho_n >= 1 at some harmonic is refused (ConfigError naming the file, line, key and the harmonic).
-// `inner` is the law built from the rest of the file.
+// pairs in [0, 1 / (2 T)]; identified_bands_hz (inverse only, optional): the harmonics 1 <= n < N /
+// 2 learned with the drive's own identified PS (controller/harmonic_identification.hpp), none in
+// bands_hz, with identified_gain (0, 1] (0.5), identification_prior_pes > 0 (required) and
+// identification_forgetting (0, 1] (1). The inner law must have a linear loop model
+// (controller/loop_model.hpp) so that the learning's convergence can be checked on the plant's
+// design model; a design with rho_n >= 1 at some harmonic is refused (ConfigError naming the file,
+// line, key and the harmonic). `inner` is the law built from the rest of the file.
 RunoutCompensationParams load_runout_compensation(const Config& key, const ControlLaw& inner,
                                                   const LawContext& context,
                                                   LearningCheck* check = nullptr);
