@@ -375,6 +375,64 @@ TEST(RunoutCompensatorIeej, KeyErrorsNameFileLineAndKey) {
             std::string::npos);
 }
 
+// The identified harmonics' keys (controller/harmonic_identification.hpp): refused with the key
+// named when they overlap bands_hz, come without identified_bands_hz or with the lead, or are out
+// of range; accepted otherwise, with the harmonics of the band and the nominal PS of each.
+TEST(RunoutCompensatorIeej, IdentifiedHarmonicKeys) {
+  const auto model = ieej_plant();
+  const LawContext ctx(model->design_model());
+  const Config file = Config::load_file(kRroLaw);
+  auto build = [&](const std::string& extra) {
+    YAML::Node node = YAML::Clone(file.node());
+    const YAML::Node add = YAML::Load(extra);
+    for (const auto& kv : add) node["runout_compensation"][kv.first.as<std::string>()] = kv.second;
+    return make_law(Config(node, "rro.yaml", ""), ctx);
+  };
+  auto error_of = [&](const std::string& extra) {
+    try {
+      build(extra);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(error_of("{ identified_bands_hz: [[2000, 3000]], identification_prior_pes: 1e-4 }")
+                .find("is also in bands_hz"),
+            std::string::npos);
+  EXPECT_NE(error_of("{ identified_gain: 0.1 }").find("only with identified_bands_hz"),
+            std::string::npos);
+  EXPECT_NE(error_of("{ identified_bands_hz: [[7000, 8000]] }").find("identification_prior_pes"),
+            std::string::npos);
+  EXPECT_NE(error_of("{ identified_bands_hz: [[7000, 8000]], identification_prior_pes: 1e-4, "
+                     "identified_gain: 1.5 }")
+                .find("identified_gain"),
+            std::string::npos);
+  EXPECT_NE(error_of("{ identified_bands_hz: [[7000, 8000]], identification_prior_pes: 1e-4, "
+                     "learning: lead }")
+                .find("only with learning: inverse"),
+            std::string::npos);
+  const auto law = build("{ identified_bands_hz: [[7000, 8000]], identification_prior_pes: 1e-4 }");
+  const auto* rc = dynamic_cast<const RunoutCompensatedLaw*>(law.get());
+  ASSERT_NE(rc, nullptr);
+  const HarmonicIdentificationParams& id = rc->compensator().params().identification;
+  // 7000 .. 8000 Hz at 120 Hz a harmonic: n = 59 .. 66.
+  ASSERT_EQ(id.harmonics, (std::vector<int>{59, 60, 61, 62, 63, 64, 65, 66}));
+  const auto feedback = linear_law_model(rc->inner());
+  ASSERT_TRUE(feedback);
+  const LiftedPlant lifted =
+      lift_plant(model->design_model().discrete, model->info().control_substeps);
+  const double T = model->info().sample_time_s;
+  for (size_t h = 0; h < id.harmonics.size(); ++h) {
+    const int n = id.harmonics[h];
+    const cd ps = decimated_plant(model->design_model().discrete, model->info().control_substeps,
+                                  2.0 * kPi * n / 220) /
+                  (1.0 + open_loop(lifted, *feedback, n / (220 * T)));
+    EXPECT_LT(std::abs(id.nominal[h] - ps), 1e-9 * std::abs(ps)) << n;
+  }
+  EXPECT_EQ(id.gain, 0.5);
+  EXPECT_EQ(id.forgetting, 1.0);
+}
+
 TEST(RunoutCompensatorIeej, NonlinearLawIsRefused) {
   const auto model =
       plant::make_plant_model(Config::load_file(kRoot + "/config/plants/cnf_st31276a.yaml"));
