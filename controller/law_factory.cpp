@@ -37,9 +37,10 @@ std::unique_ptr<ControlLaw> make_law(const Config& c, const LawContext& ctx) {
   YAML::Node rest_node = rest.node();
   rest_node.remove("runout_compensation");
   auto inner = make_feedback_law(rest, ctx);
+  HarmonicIdentificationParams identification;
   const RunoutCompensationParams p =
-      load_runout_compensation(c.at("runout_compensation"), *inner, ctx);
-  return std::make_unique<RunoutCompensatedLaw>(std::move(inner), p);
+      load_runout_compensation(c.at("runout_compensation"), *inner, ctx, nullptr, &identification);
+  return std::make_unique<RunoutCompensatedLaw>(std::move(inner), p, identification);
 }
 
 namespace {

@@ -46,13 +46,14 @@ LearningCheck check_learning(const RunoutCompensationParams& p,
   return c;
 }
 
-RunoutCompensator::RunoutCompensator(const RunoutCompensationParams& p)
+RunoutCompensator::RunoutCompensator(const RunoutCompensationParams& p,
+                                     const HarmonicIdentificationParams& identification)
     : p_(p),
       table_(static_cast<size_t>(p.sectors), 0.0),
       raw_(static_cast<size_t>(p.sectors), 0.0),
       weights_(static_cast<size_t>(2 * p.filter_half_width + 1)),
       errors_(p.kernel.size(), 0.0),
-      harmonics_(p.identification) {
+      harmonics_(identification) {
   const int h = p.filter_half_width;
   const double norm = static_cast<double>(h + 1) * (h + 1);
   for (int i = -h; i <= h; ++i) weights_[static_cast<size_t>(i + h)] = (h + 1 - std::abs(i)) / norm;
@@ -103,8 +104,9 @@ void RunoutCompensator::learn_harmonics(int64_t seq, double error, int64_t gap,
 }
 
 RunoutCompensatedLaw::RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner,
-                                           const RunoutCompensationParams& p)
-    : inner_(std::move(inner)), compensator_(p) {}
+                                           const RunoutCompensationParams& p,
+                                           const HarmonicIdentificationParams& identification)
+    : inner_(std::move(inner)), compensator_(p, identification) {}
 
 void RunoutCompensatedLaw::reset(double position) {
   inner_->reset(position);
@@ -134,8 +136,9 @@ const ControlLaw& feedback_law(const ControlLaw& law) {
   return law;
 }
 
-RunoutCompensationParams load_runout_compensation(const Config& c, const ControlLaw& inner,
-                                                  const LawContext& ctx, LearningCheck* out_check) {
+RunoutCompensationParams load_runout_compensation(
+    const Config& c, const ControlLaw& inner, const LawContext& ctx, LearningCheck* out_check,
+    HarmonicIdentificationParams* out_identification) {
   if (!c.is_map())
     c.fail(
         "expected a mapping {sectors, learning, gain, filter_half_width, lead_samples, bands_hz, "
@@ -209,7 +212,7 @@ RunoutCompensationParams load_runout_compensation(const Config& c, const Control
       // The harmonics learned with the drive's own PS (controller/harmonic_identification.hpp):
       // 1 <= n < N / 2, none of them in bands_hz.
       const auto identified = read_bands("identified_bands_hz");
-      HarmonicIdentificationParams& id = p.identification;
+      HarmonicIdentificationParams id;
       id.sectors = N;
       id.gain = c.number("identified_gain", 0.5, Range{0.0, 1.0, true});
       id.prior_pes = c.number("identification_prior_pes", Range::positive());
@@ -229,6 +232,7 @@ RunoutCompensationParams load_runout_compensation(const Config& c, const Control
       }
       if (id.harmonics.empty())
         c.fail("identified_bands_hz", "expected at least one harmonic n, 1 <= n < N / 2");
+      if (out_identification != nullptr) *out_identification = id;
     }
     std::vector<std::complex<double>> G(static_cast<size_t>(N / 2 + 1), 0.0);
     for (int n = 1; n <= N / 2; ++n) {

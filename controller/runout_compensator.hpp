@@ -75,9 +75,6 @@ struct RunoutCompensationParams {
   // (load_runout_compensation).
   std::vector<double> kernel{1.0};
   int kernel_first = 0;
-  // The harmonics learned with the drive's own identified process sensitivity
-  // (controller/harmonic_identification.hpp); none: identification.harmonics empty.
-  HarmonicIdentificationParams identification;
   int newest() const {
     return kernel_first + static_cast<int>(kernel.size()) - 1;
   }  // M: the newest error used
@@ -104,7 +101,10 @@ LearningCheck check_learning(const RunoutCompensationParams& p,
 // real-time safe.
 class RunoutCompensator {
  public:
-  explicit RunoutCompensator(const RunoutCompensationParams& p);
+  // `identification`: the harmonics learned with the drive's own identified process sensitivity
+  // (controller/harmonic_identification.hpp); none by default.
+  explicit RunoutCompensator(const RunoutCompensationParams& p,
+                             const HarmonicIdentificationParams& identification = {});
   void reset();  // an empty table
   // u_ff of sample `seq` [input unit] (sector seq mod N): the table plus the identified harmonics.
   double feedforward(int64_t seq) const noexcept {
@@ -142,7 +142,8 @@ class RunoutCompensator {
 // otherwise the sectors are held (no correction).
 class RunoutCompensatedLaw final : public ControlLaw {
  public:
-  RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner, const RunoutCompensationParams& p);
+  RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner, const RunoutCompensationParams& p,
+                       const HarmonicIdentificationParams& identification = {});
   std::string name() const override { return inner_->name(); }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
@@ -168,9 +169,9 @@ class RunoutCompensatedLaw final : public ControlLaw {
 // (controller/loop_model.hpp) so that the learning's convergence can be checked on the plant's
 // design model; a design with rho_n >= 1 at some harmonic is refused (ConfigError naming the file,
 // line, key and the harmonic). `inner` is the law built from the rest of the file.
-RunoutCompensationParams load_runout_compensation(const Config& key, const ControlLaw& inner,
-                                                  const LawContext& context,
-                                                  LearningCheck* check = nullptr);
+RunoutCompensationParams load_runout_compensation(
+    const Config& key, const ControlLaw& inner, const LawContext& context,
+    LearningCheck* check = nullptr, HarmonicIdentificationParams* identification = nullptr);
 
 // The law without its compensation (the law itself when it has none).
 const ControlLaw& feedback_law(const ControlLaw& law);

@@ -457,7 +457,7 @@ IeejBatch::IeejBatch(const ScenarioSpec& spec, const std::vector<int>& cases)
           L.rro_kernel = comp.params().kernel;
           L.rro_half_width = comp.params().filter_half_width;
           L.rro_gain = comp.params().gain;
-          L.rro_identification = comp.params().identification;
+          L.rro_identification = comp.harmonics().params();
           std::copy(comp.weights().begin(), comp.weights().end(), L.rro_weights);
         }
         const DiscreteStateSpace& k = law->compensator();

@@ -414,7 +414,7 @@ TEST(RunoutCompensatorIeej, IdentifiedHarmonicKeys) {
   const auto law = build("{ identified_bands_hz: [[7000, 8000]], identification_prior_pes: 1e-4 }");
   const auto* rc = dynamic_cast<const RunoutCompensatedLaw*>(law.get());
   ASSERT_NE(rc, nullptr);
-  const HarmonicIdentificationParams& id = rc->compensator().params().identification;
+  const HarmonicIdentificationParams& id = rc->compensator().harmonics().params();
   // 7000 .. 8000 Hz at 120 Hz a harmonic: n = 59 .. 66.
   ASSERT_EQ(id.harmonics, (std::vector<int>{59, 60, 61, 62, 63, 64, 65, 66}));
   const auto feedback = linear_law_model(rc->inner());
