@@ -316,16 +316,18 @@ TEST(IeejFollower, NominalNrpeBelowTheExamples) {
 
 // The run-out compensation's identified harmonics (controller/harmonic_identification.hpp): after
 // the scenario's 1001 revolutions, each case's estimate PS_hat_n of its own process sensitivity
-// must meet the learning's convergence condition |1 - PS_n / PS_hat_n| < 1 at every identified
-// harmonic, PS_n = (P_0 + P_1) / (1 + L) computed here from the case's continuous-time plant (a
-// current added to both sub-samples) and the law's numbers. The nominal estimate alone fails it on
-// some case (that is why the harmonics are identified).
-TEST(IeejFollower, IdentifiedProcessSensitivityMeetsTheConvergenceConditionOnEveryCase) {
+// must give a converging learning, rho_n = |1 - g PS_n / PS_hat_n| < 1 at every identified harmonic
+// (g the law file's identified_gain), PS_n = (P_0 + P_1) / (1 + L) computed here from the case's
+// continuous-time plant (a current added to both sub-samples) and the law's numbers. With the
+// nominal in place of the estimate rho_n > 1 on some case (that is why the harmonics are
+// identified).
+TEST(IeejFollower, IdentifiedProcessSensitivityGivesAConvergingLearningOnEveryCase) {
   const ScenarioSpec best = load_scenario(kBest);
   const Config rro = best.controller_config.at("runout_compensation");
   const LawNumbers law = law_numbers(best.controller_config);
   const double T = best.sample_time_s;
   const int N = static_cast<int>(rro.at("sectors").as_number());
+  const double g = rro.at("identified_gain").as_number();
   std::vector<int> all;
   for (int c = 1; c <= 30; ++c) all.push_back(c);
   const IeejBatch batch(best, all);
@@ -353,14 +355,14 @@ TEST(IeejFollower, IdentifiedProcessSensitivityMeetsTheConvergenceConditionOnEve
       const std::array<cd, 2> pl = lifted_plant(p, f, T), pn = lifted_plant(nominal_plant, f, T);
       const cd ps = (pl[0] + pl[1]) / (1.0 + open_loop_independent(pl, law, f, T));
       const cd ps_nominal = (pn[0] + pn[1]) / (1.0 + open_loop_independent(pn, law, f, T));
-      const double error = std::abs(1.0 - ps / r.identified_ps[static_cast<size_t>(c - 1)][h]);
-      if (error > worst) worst = error, worst_case = c, worst_n = harmonics[h];
-      worst_nominal = std::max(worst_nominal, std::abs(1.0 - ps / ps_nominal));
+      const double rho = std::abs(1.0 - g * ps / r.identified_ps[static_cast<size_t>(c - 1)][h]);
+      if (rho > worst) worst = rho, worst_case = c, worst_n = harmonics[h];
+      worst_nominal = std::max(worst_nominal, std::abs(1.0 - g * ps / ps_nominal));
     }
   }
   std::printf(
-      "identified PS on the 30 cases: worst |1 - PS / PS_hat| %.4f (case %d, harmonic %d); "
-      "nominal: worst |1 - PS / PS_nom| %.3f\n",
+      "identified PS on the 30 cases: worst rho = |1 - g PS / PS_hat| %.6f (case %d, harmonic %d); "
+      "with the nominal: worst |1 - g PS / PS_nom| %.6f\n",
       worst, worst_case, worst_n, worst_nominal);
   EXPECT_LT(worst, 1.0);
   EXPECT_GT(worst_nominal, 1.0);
