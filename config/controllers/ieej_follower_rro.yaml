@@ -61,10 +61,10 @@ runout_compensation:
   bands_hz: [[0, 130]]
   gain: 0.02
   filter_half_width: 0
-  # The 30 Ver.1 cases (and Ver.2's) move PS's phase by more than 90 degrees against the nominal at
-  # many harmonics: above the first, each drive identifies its own PS per harmonic and learns with
-  # its inverse (controller/harmonic_identification.hpp, docs/runout_compensation.md "Identified
-  # harmonics"); the nominal inverse learns only n = 1 (120 Hz).
+  # The nominal inverse converges on every case only where every case's PS is within 90 degrees of the
+  # nominal: on Ver.1 not above 7 kHz, and on Ver.2 its 0-2.8 kHz band already diverges on 28 of the 54
+  # cases. So above the first harmonic each drive identifies its own PS per harmonic and learns with its
+  # inverse (controller/harmonic_identification.hpp, docs/runout_compensation.md "Identified harmonics").
   identified_bands_hz: [[200, 13100]]
   identified_gain: 0.03
   identification_prior_pes: 1.0e-4
