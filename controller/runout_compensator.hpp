@@ -60,6 +60,7 @@
 #include <string>
 #include <vector>
 
+#include "controller/harmonic_identification.hpp"
 #include "controller/law.hpp"
 
 namespace hddservo::controller {
@@ -100,14 +101,25 @@ LearningCheck check_learning(const RunoutCompensationParams& p,
 // real-time safe.
 class RunoutCompensator {
  public:
-  explicit RunoutCompensator(const RunoutCompensationParams& p);
+  // `identification`: the harmonics learned with the drive's own identified process sensitivity
+  // (controller/harmonic_identification.hpp); none by default.
+  explicit RunoutCompensator(const RunoutCompensationParams& p,
+                             const HarmonicIdentificationParams& identification = {});
   void reset();  // an empty table
-  // u_ff of sample `seq` [input unit] (sector seq mod N).
-  double feedforward(int64_t seq) const noexcept { return table_[sector(seq)]; }
+  // u_ff of sample `seq` [input unit] (sector seq mod N): the table plus the identified harmonics.
+  double feedforward(int64_t seq) const noexcept {
+    const size_t s = sector(seq);
+    double harmonic = 0.0;
+    if (harmonics_.enabled()) harmonics_.add_feedforward(static_cast<int>(s), &harmonic);
+    return table_[s] + harmonic;
+  }
   // The PES e_k of sample `seq` (r_k - y_k), after `skipped` samples without one (header, "Gaps":
   // their PES counts as 0 in (U1)). A sample whose PES must not teach (a seek) is learned with
   // error 0.
-  void learn(int64_t seq, double error, int64_t skipped) noexcept;
+  // `teaches` false: a sample that must not teach (its error is passed as 0); the identified
+  // harmonics drop its revolution (controller/harmonic_identification.hpp).
+  void learn(int64_t seq, double error, int64_t skipped, bool teaches = true) noexcept;
+  const HarmonicLearner<1>& harmonics() const { return harmonics_; }
   const std::vector<double>& table() const { return table_; }
   const std::vector<double>& weights() const { return weights_; }  // q_{-h} .. q_h
   const RunoutCompensationParams& params() const { return p_; }
@@ -118,9 +130,11 @@ class RunoutCompensator {
     return static_cast<size_t>(s < 0 ? s + n : s);
   }
   void step(int64_t seq, double error) noexcept;
+  void learn_harmonics(int64_t seq, double error, int64_t gap, bool teaches) noexcept;
   RunoutCompensationParams p_;
   std::vector<double> table_, raw_, weights_;  // weights_[i + h] = q_i
   std::vector<double> errors_;  // the last kernel.size() PES values, errors_[seq mod size]
+  HarmonicLearner<1> harmonics_;
 };
 
 // A law with run-out compensation: the inner law's output plus the table's feedforward (header).
@@ -128,7 +142,8 @@ class RunoutCompensator {
 // otherwise the sectors are held (no correction).
 class RunoutCompensatedLaw final : public ControlLaw {
  public:
-  RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner, const RunoutCompensationParams& p);
+  RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner, const RunoutCompensationParams& p,
+                       const HarmonicIdentificationParams& identification = {});
   std::string name() const override { return inner_->name(); }
   void reset(double position) override;
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override;
@@ -147,13 +162,16 @@ class RunoutCompensatedLaw final : public ControlLaw {
 // sectors: N (1 .. 100000; checked against the plant's servo_sectors by the scenario loader);
 // learning: lead (default) or inverse; gain > 0; filter_half_width 0 .. N / 4; lead_samples 0 .. N
 // / 2 (lead: m, default 0; inverse: M, default N / 2); bands_hz (inverse only, required): [lo, hi]
-// pairs in [0, 1 / (2 T)]. The inner law must have a linear loop model (controller/loop_model.hpp)
-// so that the learning's convergence can be checked on the plant's design model; a design with
-// rho_n >= 1 at some harmonic is refused (ConfigError naming the file, line, key and the harmonic).
-// `inner` is the law built from the rest of the file.
-RunoutCompensationParams load_runout_compensation(const Config& key, const ControlLaw& inner,
-                                                  const LawContext& context,
-                                                  LearningCheck* check = nullptr);
+// pairs in [0, 1 / (2 T)]; identified_bands_hz (inverse only, optional): the harmonics 1 <= n < N /
+// 2 learned with the drive's own identified PS (controller/harmonic_identification.hpp), none in
+// bands_hz, with identified_gain (0, 1] (0.5), identification_prior_pes > 0 (required) and
+// identification_forgetting (0, 1] (1). The inner law must have a linear loop model
+// (controller/loop_model.hpp) so that the learning's convergence can be checked on the plant's
+// design model; a design with rho_n >= 1 at some harmonic is refused (ConfigError naming the file,
+// line, key and the harmonic). `inner` is the law built from the rest of the file.
+RunoutCompensationParams load_runout_compensation(
+    const Config& key, const ControlLaw& inner, const LawContext& context,
+    LearningCheck* check = nullptr, HarmonicIdentificationParams* identification = nullptr);
 
 // The law without its compensation (the law itself when it has none).
 const ControlLaw& feedback_law(const ControlLaw& law);

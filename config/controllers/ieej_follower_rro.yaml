@@ -58,6 +58,13 @@ use_feedforward: true
 runout_compensation:
   sectors: 220
   learning: inverse
-  bands_hz: [[0, 2800], [4900, 6900]]
+  bands_hz: [[0, 130]]
   gain: 0.02
   filter_half_width: 0
+  # The nominal inverse converges on every case only where every case's PS is within 90 degrees of the
+  # nominal: on Ver.1 not above 7 kHz, and on Ver.2 its 0-2.8 kHz band already diverges on 28 of the 54
+  # cases. So above the first harmonic each drive identifies its own PS per harmonic and learns with its
+  # inverse (controller/harmonic_identification.hpp, docs/runout_compensation.md "Identified harmonics").
+  identified_bands_hz: [[200, 13100]]
+  identified_gain: 0.03
+  identification_prior_pes: 1.0e-4
