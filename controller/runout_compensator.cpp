@@ -64,19 +64,18 @@ void RunoutCompensator::reset() {
 }
 
 void RunoutCompensator::step(int64_t seq, double error) noexcept {
-  const int64_t M = p_.newest(), h = p_.filter_half_width,
-                taps = static_cast<int64_t>(errors_.size());
-  auto slot = [taps](int64_t q) {
-    const int64_t r = q % taps;
-    return static_cast<size_t>(r < 0 ? r + taps : r);
-  };
-  errors_[slot(seq)] = error;
+  const int64_t M = p_.newest(), h = p_.filter_half_width;
+  const size_t taps = errors_.size();
+  errors_[error_slot(seq)] = error;
   // (U1): sector s = seq - M gets gamma sum_t kappa_t e_{s + first + t}, the errors of the last
-  // `taps` samples.
-  const int64_t s = seq - M, oldest = s + p_.kernel_first;
+  // `taps` samples. The ring holds them from slot(oldest) to its end, then from its start: two
+  // contiguous runs, summed in the order t = 0 .. taps - 1 (no index arithmetic per tap).
+  const int64_t s = seq - M;
+  const size_t first_slot = error_slot(s + p_.kernel_first), wrap = taps - first_slot;
+  const double* kappa = p_.kernel.data();
   double correction = 0.0;
-  for (int64_t t = 0; t < taps; ++t)
-    correction += p_.kernel[static_cast<size_t>(t)] * errors_[slot(oldest + t)];
+  for (size_t t = 0; t < wrap; ++t) correction += kappa[t] * errors_[first_slot + t];
+  for (size_t t = wrap; t < taps; ++t) correction += kappa[t] * errors_[t - wrap];
   const size_t learned = sector(s);
   raw_[learned] = table_[learned] + p_.gain * correction;
   const int64_t centre = s - h;
@@ -86,9 +85,23 @@ void RunoutCompensator::step(int64_t seq, double error) noexcept {
   table_[sector(centre)] = sum;
 }
 
+void RunoutCompensator::skip(int64_t seq) noexcept {
+  // No PES for this sample: it counts as 0 in the (U1) sums that follow, and the sector it would
+  // have taught gets no correction (raw = u_ff, what (U1) with no error gives), so the (U2) sums
+  // that read it after the gap see its table value. (U2) is not run for its centre: that sector
+  // keeps its value of the previous revolution.
+  errors_[error_slot(seq)] = 0.0;
+  const size_t untaught = sector(seq - p_.newest());
+  raw_[untaught] = table_[untaught];
+}
+
 void RunoutCompensator::learn(int64_t seq, double error, int64_t skipped) noexcept {
-  const int64_t gap = std::min<int64_t>(std::max<int64_t>(skipped, 0), p_.sectors);
-  for (int64_t j = seq - gap; j < seq; ++j) step(j, 0.0);
+  // Only the gap's last max(N, taps) samples leave a trace: their sectors are all the sectors there
+  // are, and the error ring holds no older sample. So a gap of any length is skipped exactly, and
+  // the answer after it costs at most 2 max(N, taps) stores on top of its own step (no sums).
+  const int64_t reach = std::max<int64_t>(p_.sectors, static_cast<int64_t>(errors_.size()));
+  const int64_t gap = std::min<int64_t>(std::max<int64_t>(skipped, 0), reach);
+  for (int64_t j = seq - gap; j < seq; ++j) skip(j);
   step(seq, error);
 }
 
@@ -106,9 +119,25 @@ UpdateStatus RunoutCompensatedLaw::update(const ControlInput& in, ControlOutput&
   // The feedforward of this revolution, read before the learning rewrites any sector (header).
   const double ff = compensator_.feedforward(in.seq);
   const int n_u = std::clamp(out.n_u, 0, kMaxSubsteps);
+  int n_ahead = std::clamp(out.n_ahead, 0, kMaxAhead);
+  // The periods of the plan that get their own sector's feedforward: all of an inner law's own
+  // predictions; of the plan made here, all but the last.
+  int n_fed = n_ahead;
+  if (n_ahead == 0 && in.predictions_wanted && n_u > 0) {
+    // A law that plans nothing leaves a late answer's periods to the plant's hold of u_k, which
+    // would carry sector k's feedforward into the following sectors' periods: through a run of
+    // late answers, a step of up to the table's peak current, held. Planned here instead: the
+    // law's own u_k held as the plant would hold it, plus each period's own sector; the last
+    // period, which the plant holds past the plan, without feedforward (the table's mean is not
+    // learned: DC is left to the law), so a longer run of late answers holds u_k alone, as it
+    // would without compensation.
+    for (int h = 0; h < kHeldPlan; ++h)
+      for (int i = 0; i < n_u; ++i) out.u_ahead[h][i] = out.u[i];
+    out.n_ahead = n_ahead = kHeldPlan;
+    n_fed = kHeldPlan - 1;
+  }
   for (int i = 0; i < n_u; ++i) out.u[i] += ff;
-  const int n_ahead = std::clamp(out.n_ahead, 0, kMaxAhead);
-  for (int h = 0; h < n_ahead; ++h) {
+  for (int h = 0; h < n_fed; ++h) {
     const double ahead = compensator_.feedforward(in.seq + 1 + h);
     for (int i = 0; i < n_u; ++i) out.u_ahead[h][i] += ahead;
   }

@@ -44,13 +44,13 @@
 // so DC is checked only when PS(1) != 0. The check (check_learning) runs at configure time on the
 // law's linear model and the plant's design model; a design that fails it is refused.
 //
-// Gaps (a controller miss, a plant stall: ControlInput::skipped = g > 0): the sector index is
-// always the sample index the controller sees (k mod N), so a gap cannot shift the table against
-// the disk. The samples of the gap had no PES: their raw values are the table's own (no correction,
-// (U1) with e = 0) and (U2) runs for them as it would have, so after the gap the table is what one
-// revolution without learning on those sectors gives (the low-pass applied once). A gap longer than
-// a revolution is processed as one revolution (bounded work: at most N (2h + 2) operations in the
-// answer after a gap).
+// Gaps (ControlInput::skipped = g > 0: samples never answered): the sector index is always the
+// sample index the controller sees (k mod N), so a gap cannot shift the table against the disk. A
+// gap's samples have no PES: they count as 0 in the (U1) sums that follow, the sector each would
+// have taught gets no correction (raw = u_ff) and (U2) is not run for its centre, so the gap's
+// sectors keep their table of the previous revolution and the learning resumes after the gap. The
+// answer after a gap of any length runs (U1)-(U2) of its own sector only, plus at most
+// 2 max(N, taps) stores (docs/runout_compensation.md, "Gaps").
 //
 // Real-time safety: the two tables are allocated at construction; update() never allocates or
 // throws.
@@ -117,7 +117,12 @@ class RunoutCompensator {
     const int64_t n = p_.sectors, s = seq % n;
     return static_cast<size_t>(s < 0 ? s + n : s);
   }
-  void step(int64_t seq, double error) noexcept;
+  size_t error_slot(int64_t seq) const noexcept {
+    const int64_t n = static_cast<int64_t>(errors_.size()), s = seq % n;
+    return static_cast<size_t>(s < 0 ? s + n : s);
+  }
+  void step(int64_t seq, double error) noexcept;  // (U1) and (U2) of an answered sample
+  void skip(int64_t seq) noexcept;                // a gap's sample: no PES, no correction
   RunoutCompensationParams p_;
   std::vector<double> table_, raw_, weights_;  // weights_[i + h] = q_i
   std::vector<double> errors_;  // the last kernel.size() PES values, errors_[seq mod size]
@@ -126,8 +131,20 @@ class RunoutCompensator {
 // A law with run-out compensation: the inner law's output plus the table's feedforward (header).
 // Learns in track following only (the inner law's mode is follow and the reference is not seeking);
 // otherwise the sectors are held (no correction).
+//
+// Control-ahead: u_ff of sample k + 1 + h goes on the inner law's prediction for it. An inner law
+// that predicts nothing (n_ahead = 0, e.g. ieej_baseline) would leave a late answer's periods to
+// the plant's hold of u_k, which carries sector k's feedforward into the following sectors' periods
+// (a held per-sector current is a step of up to the table's peak, a drift of tracks over a
+// 19-sample run of late answers); so, when predictions are wanted, the compensated law plans
+// kHeldPlan periods itself: the inner law's u_k held, as the plant would hold it, plus each
+// period's own sector.
 class RunoutCompensatedLaw final : public ControlLaw {
  public:
+  // [samples] planned for an inner law with none: the first late period with its own sector, then
+  // the hold. Short, as every planned period is 2 n_u more doubles in each control message (with 8,
+  // the 26.4 kHz launch's monitor fell behind and lost a fifth of the samples).
+  static constexpr int kHeldPlan = 2;
   RunoutCompensatedLaw(std::unique_ptr<ControlLaw> inner, const RunoutCompensationParams& p);
   std::string name() const override { return inner_->name(); }
   void reset(double position) override;

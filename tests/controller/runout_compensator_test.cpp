@@ -193,6 +193,127 @@ TEST(RunoutCompensator, GapKeepsTheSectorOnTheSampleIndexAndTeachesNothing) {
   EXPECT_EQ(c.table(), held);
 }
 
+// The gap rule written out on the whole history (no ring, no catch-up): e_j = 0 for a gap's sample
+// j; an answered sample k teaches sector s = k - M, raw[s] = u_ff[s] + gamma sum_t kappa_t
+// e_{s + first + t}, then u_ff[s - h] = sum_i q_i raw[s - h + i]; a gap's sample j only sets
+// raw[j - M] = u_ff[j - M] (no correction) and rewrites no table value.
+std::vector<double> table_by_hand(const RunoutCompensationParams& p, const std::vector<double>& pes,
+                                  const std::vector<bool>& answered) {
+  const int N = p.sectors, h = p.filter_half_width, M = p.newest();
+  auto sec = [N](int64_t s) { return static_cast<size_t>(((s % N) + N) % N); };
+  std::vector<double> table(static_cast<size_t>(N), 0.0), raw(static_cast<size_t>(N), 0.0);
+  auto e = [&](int64_t j) {
+    return j >= 0 && answered[static_cast<size_t>(j)] ? pes[static_cast<size_t>(j)] : 0.0;
+  };
+  for (int64_t k = 0; k < static_cast<int64_t>(pes.size()); ++k) {
+    const int64_t s = k - M;
+    if (!answered[static_cast<size_t>(k)]) {
+      raw[sec(s)] = table[sec(s)];
+      continue;
+    }
+    double correction = 0.0;
+    for (size_t t = 0; t < p.kernel.size(); ++t)
+      correction += p.kernel[t] * e(s + p.kernel_first + static_cast<int64_t>(t));
+    raw[sec(s)] = table[sec(s)] + p.gain * correction;
+    double sum = 0.0;
+    for (int i = -h; i <= h; ++i)
+      sum += (h + 1 - std::abs(i)) / static_cast<double>((h + 1) * (h + 1)) * raw[sec(s - h + i)];
+    table[sec(s - h)] = sum;
+  }
+  return table;
+}
+
+TEST(RunoutCompensator, GapSectorsKeepTheirTableAndTheLearningResumesAfterIt) {
+  // A multi-tap kernel (the inverse learning's shape: taps before and after the sector) and a
+  // low-pass, so a gap's sample is in many sectors' sums and in the low-pass of its neighbours.
+  const int N = 24;
+  RunoutCompensationParams p{.sectors = N, .gain = 0.3, .filter_half_width = 2};
+  p.kernel = {0.1, -0.25, 0.6, 1.0, 0.45, -0.2, 0.05};
+  p.kernel_first = -3;  // M = 3
+  // Ten revolutions of a deterministic PES, with gaps of 1, 2, 5, a revolution and 2.5
+  // revolutions.
+  const int64_t n = 10 * N;
+  std::vector<double> pes(static_cast<size_t>(n));
+  for (int64_t k = 0; k < n; ++k)
+    pes[static_cast<size_t>(k)] = std::sin(0.37 * k) + 0.5 * std::cos(2.0 * kPi * 3 * k / N);
+  std::vector<bool> answered(static_cast<size_t>(n), true);
+  for (auto [from, length] :
+       {std::pair<int64_t, int64_t>{30, 1}, {41, 2}, {60, 5}, {90, N}, {130, 5 * N / 2}})
+    for (int64_t j = from; j < from + length; ++j) answered[static_cast<size_t>(j)] = false;
+  RunoutCompensator c(p);
+  int64_t last = -1;
+  for (int64_t k = 0; k < n; ++k) {
+    if (!answered[static_cast<size_t>(k)]) continue;
+    c.learn(k, pes[static_cast<size_t>(k)], k - last - 1);
+    last = k;
+  }
+  const std::vector<double> expected = table_by_hand(p, pes, answered);
+  double scale = 0.0;
+  for (double v : expected) scale = std::max(scale, std::abs(v));
+  ASSERT_GT(scale, 0.1);  // the table learned something
+  for (int s = 0; s < N; ++s)
+    EXPECT_NEAR(c.table()[static_cast<size_t>(s)], expected[static_cast<size_t>(s)], 1e-12) << s;
+}
+
+TEST(RunoutCompensator, AnswerAfterAGapRewritesOnlyItsOwnSector) {
+  // The inverse learning's N-tap kernel with h = 0: the answer after a gap of any length runs
+  // (U1)-(U2) of its own sector only; every other sector keeps its value.
+  const int N = 20;
+  RunoutCompensationParams p{.sectors = N, .gain = 0.1, .filter_half_width = 0};
+  p.kernel.assign(static_cast<size_t>(N), 0.0);
+  for (int t = 0; t < N; ++t) p.kernel[static_cast<size_t>(t)] = 1.0 / (1.0 + t);
+  p.kernel_first = N / 2 - N + 1;  // M = N / 2
+  RunoutCompensator c(p);
+  for (int64_t k = 0; k < 3 * N; ++k) c.learn(k, std::cos(0.9 * k), 0);
+  for (int64_t gap : {int64_t{1}, int64_t{7}, int64_t{N}, int64_t{40 * N}}) {
+    const std::vector<double> before = c.table();
+    const int64_t k = 3 * N + gap;  // samples 3N .. k - 1 missed
+    RunoutCompensator fresh = c;
+    fresh.learn(k, 0.5, gap);
+    const size_t own = static_cast<size_t>((k - N / 2) % N);
+    for (size_t s = 0; s < static_cast<size_t>(N); ++s)
+      if (s != own) EXPECT_EQ(fresh.table()[s], before[s]) << "gap " << gap << " sector " << s;
+  }
+}
+
+TEST(RunoutCompensatedLawAhead, InnerLawWithoutPredictionsGetsItsHeldOutputPlusEachSector) {
+  // The proportional law predicts nothing: the compensated law plans kHeldPlan periods, each the
+  // inner u_k (kp (r - y), as the plant would hold it) plus u_ff of its own sector k + 1 + h, but
+  // the last one (held past the plan), which is u_k alone.
+  const int N = 16;
+  RunoutCompensatedLaw law(
+      std::make_unique<ProportionalLaw>(kKp),
+      {.sectors = N, .gain = 0.25, .filter_half_width = 0, .kernel = {1.0}, .kernel_first = 3});
+  law.reset(0.0);
+  ControlInput in;
+  ControlOutput out;
+  for (int64_t k = 0; k < 2 * N; ++k) {  // a table that differs per sector
+    in.seq = k;
+    in.measured = 0.1 * std::sin(0.7 * k) + 0.01 * k;
+    law.update(in, out);
+  }
+  const std::vector<double> table = law.compensator().table();
+  ASSERT_NE(table[3], table[4]);
+  in.seq = 2 * N + 5;
+  in.measured = 0.2;
+  out = ControlOutput{};
+  law.update(in, out);
+  ASSERT_EQ(out.n_ahead, RunoutCompensatedLaw::kHeldPlan);
+  const double inner = kKp * (0.0 - 0.2);
+  EXPECT_DOUBLE_EQ(out.u[0], inner + table[static_cast<size_t>(in.seq % N)]);
+  for (int h = 0; h + 1 < out.n_ahead; ++h)
+    EXPECT_DOUBLE_EQ(out.u_ahead[h][0], inner + table[static_cast<size_t>((in.seq + 1 + h) % N)])
+        << h;
+  // The last period, held by the plant past the plan: the inner law's u_k alone.
+  EXPECT_DOUBLE_EQ(out.u_ahead[out.n_ahead - 1][0], inner);
+  // Nobody reads the predictions: none are made.
+  in.seq += 1;
+  in.predictions_wanted = false;
+  out = ControlOutput{};
+  law.update(in, out);
+  EXPECT_EQ(out.n_ahead, 0);
+}
+
 TEST(RunoutCompensator, FilterIsZeroPhaseTriangular) {
   for (int h : {0, 1, 3}) {
     const RunoutCompensator c(
