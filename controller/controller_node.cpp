@@ -153,10 +153,7 @@ InputVerdict ControllerNode::on_position(const MeasuredPosition& y, int64_t now_
     }
   }
   window_.accept(y.seq, now_ns);
-  if (has_pending_) {
-    ++counts_.superseded;
-    ++superseded_since_answer_;
-  }
+  if (has_pending_) ++counts_.superseded;
   pending_ = y;
   has_pending_ = true;
   pending_has_state_ = state != nullptr;
@@ -175,8 +172,6 @@ const ControlAnswer& ControllerNode::answer() noexcept {
   in.seq = k;
   in.measured = pending_.position;
   in.skipped = last_answered_ >= 0 ? k - last_answered_ - 1 : 0;
-  in.unseen = std::max<int64_t>(0, in.skipped - superseded_since_answer_);
-  superseded_since_answer_ = 0;
   in.state = pending_has_state_ ? &pending_state_ : nullptr;
   in.predictions_wanted = config_.send_predictions;
   if (const ReferenceSlot& s = slot(k); s.seq == k) {
@@ -207,9 +202,10 @@ const ControlAnswer& ControllerNode::answer() noexcept {
   answer_.error = in.reference.position - in.measured;
   answer_.missing_refs = static_cast<int32_t>(counts_.missing_references);
   if (head_) {
-    // The head's estimate (header, (R)): through the gap with what the plant applied, corrected
-    // with y_k, predicted with u_k and planned with the predictions sent, each as the amplifier
-    // passes it.
+    // The head's estimate (header, (R)): through every period of the gap with what the plant
+    // applied (the predictions sent, then the last of them held: law.hpp, ControlInput::skipped),
+    // corrected with y_k, predicted with u_k and planned with the predictions sent, each as the
+    // amplifier passes it.
     const double U = config_.reach_input_limit;
     auto applied = [&](const double* u) {
       double mean = 0.0;
@@ -219,7 +215,7 @@ const ControlAnswer& ControllerNode::answer() noexcept {
     if (head_seq_ < 0)
       head_->reset(in.measured);
     else
-      head_->catch_up(in.skipped, in.unseen);
+      head_->catch_up(in.skipped);
     head_->correct(in.measured);
     head_seq_ = k;
     head_position_ = head_->position();

@@ -201,8 +201,6 @@ class ControllerNode {
   Reference held_;
   Reference ahead_[kMaxAhead];
   int64_t last_answered_ = -1;
-  int64_t superseded_since_answer_ =
-      0;  // positions that arrived after the last answer and were not answered
   ControlAnswer answer_;
   UpdateStatus last_status_ = UpdateStatus::ok;
   ControllerNodeCounts counts_;

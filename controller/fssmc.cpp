@@ -168,16 +168,15 @@ UpdateStatus FssmcLaw::update(const ControlInput& in, ControlOutput& out) noexce
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  // Through a gap (law.hpp, ControlInput::skipped) the peak filter is a resonator that must not
-  // lose a step per sample the plant ran (at 1.2 kHz and T = 37.9 us, 16 deg of phase each): it is
-  // stepped with the e_1 predicted for each, as the predictions the plant applied meanwhile
-  // assumed, and with 0 beyond them (a resonator stepped with no input keeps its phase). The output
-  // notches take the same planned inputs, n_u steps per sample, as SmcLaw::update's.
-  const int64_t ran = est_.catch_up(in.skipped, in.unseen,
-                                    [this](double u) {  // the samples the plant ran (law.hpp)
-                                      for (int i = 0; i < p_.smc.substeps; ++i)
-                                        (void)notch_.step(u);
-                                    });
+  // Through a gap (law.hpp, ControlInput::skipped) the plant ran every period, with the planned
+  // inputs, then the last one held. The peak filter is a resonator that must not lose a step per
+  // period the plant ran (at 1.2 kHz and T = 37.9 us, 16 deg of phase each): it is stepped with the
+  // e_1 predicted for each, as the predictions the plant applied meanwhile assumed, and with 0
+  // beyond them (a resonator stepped with no input keeps its phase). The output notches take the
+  // same inputs as the estimator, n_u steps per sample, as SmcLaw::update's.
+  const int64_t ran = est_.catch_up(in.skipped, [this](double u) {  // every period of the gap
+    for (int i = 0; i < p_.smc.substeps; ++i) (void)notch_.step(u);
+  });
   for (int64_t j = 0; j < ran; ++j) advance_filter(ew_, j < n_planned_e1_ ? planned_e1_[j] : 0.0);
   n_planned_e1_ = 0;
   est_.correct(in.measured);

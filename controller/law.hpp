@@ -42,27 +42,23 @@ struct ControlInput {
   const Reference* ahead = nullptr;
   int ahead_count = 0;
   // Samples skipped since the previous update (a stalled controller answers the newest sample): the
-  // law keeps its state coherent across them. 0 in normal operation. How, per law:
+  // law keeps its state coherent across them. 0 in normal operation. Every gap is the controller's
+  // miss: the live plant never skips a sample (an emulator stall dilates time,
+  // plant/sample_clock.hpp) and runs every period of the gap, with the last answer's control-ahead
+  // predictions for the periods they cover, then the last input held (plant_node.hpp), whether the
+  // gap's positions reached the controller or not. How each law goes through it:
   //   pd_lead, ieej_baseline: their state is a filter on the error; it continues from the last
-  //   answered
-  //     sample, as a drive's compensator does over a missed servo sector (pd_lead's prediction
-  //     estimator is run on through the gap with the inputs the plant applied: pd_lead.hpp);
-  //   ptos, cnf (velocity estimator (47)): the position change over the gap is spread over its n +
-  //   1
-  //     periods, so the velocity estimate sees the mean per-period change, not an n + 1 times
+  //     answered sample, as a drive's compensator does over a missed servo sector (pd_lead's
+  //     prediction estimator is run on through the gap with the inputs the plant applied:
+  //     pd_lead.hpp);
+  //   ptos, cnf (velocity estimator (47)): the position change over the gap is spread over its
+  //     n + 1 periods, so the velocity estimate sees the mean per-period change, not an n + 1 times
   //     larger step;
-  //   smc, fssmc (estimator on model (2)) and two_dof (Kalman predictor): the estimator is
-  //   propagated
-  //     open loop through the gap with the last law output held (what the plant applies once the
-  //     control-ahead predictions run out), at most kMaxCatchUp samples; the measurement corrects
-  //     the rest.
+  //   smc, fssmc (estimator on model (2)), two_dof (Kalman predictor) and state_space's predictor:
+  //     the estimator is propagated open loop through the gap with the inputs the plant applied
+  //     (the predictions, then the last of them held), at most kMaxCatchUp samples; the
+  //     measurement corrects the rest.
   int64_t skipped = 0;
-  // Of the skipped samples, those no position arrived for. When that is all of them, the plant
-  // itself overran (or the transport lost them): it ran only the periods the last answer's
-  // predictions covered and paused for the rest (plant_node.hpp), so smc and fssmc catch up through
-  // the predictions only. Otherwise the controller was late and the plant held on past the
-  // predictions, as above.
-  int64_t unseen = 0;
   // Optional full-state measurement (nullptr: none); laws configured for full-state feedback use
   // it.
   const StateMeasurement* state = nullptr;
@@ -75,13 +71,12 @@ struct ControlInput {
 inline constexpr int64_t kMaxCatchUp =
     256;  // samples an estimator is propagated through a gap, at most
 
-// How many periods of a gap of `skipped` samples the plant ran (plant_node.hpp), for a law catching
-// up with the `planned` predictions it sent: all of them when the controller was late (the plant
-// held on past the predictions), only the planned ones when none of the gap's positions was
-// published (`unseen` >= skipped: the plant overran and paused after the predictions); at most
-// kMaxCatchUp.
-inline int64_t periods_the_plant_ran(int64_t skipped, int64_t unseen, int64_t planned) noexcept {
-  return std::min(unseen >= skipped ? std::min(skipped, planned) : skipped, kMaxCatchUp);
+// How many periods of a gap of `skipped` samples a law catching up runs: every one, since the plant
+// ran them all (ControlInput::skipped: u_ahead[0..n_ahead) of the last answer, then its last input
+// held), at most kMaxCatchUp; past that the measurement corrects the estimate alone.
+//   periods = min(skipped, kMaxCatchUp)
+inline int64_t periods_the_plant_ran(int64_t skipped) noexcept {
+  return std::min(skipped, kMaxCatchUp);
 }
 
 enum class UpdateStatus : int8_t { ok = 0, bad_input = 1, diverged = 2 };

@@ -33,7 +33,6 @@ UpdateStatus PluginLaw::update(const ControlInput& in, ControlOutput& out) noexc
   p.ahead = in.ahead;
   p.ahead_count = in.ahead_count;
   p.skipped = in.skipped;
-  p.unseen = in.unseen;
   p.predictions_wanted = in.predictions_wanted;
   out.n_ahead = 0;
   // Count what the plugin allocates: on a thread the loop has armed, the count's growth over the

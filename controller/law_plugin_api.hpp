@@ -31,7 +31,7 @@
 #include "common/loop_signals.hpp"
 #include "common/reference.hpp"
 
-#define HDDSERVO_LAW_PLUGIN_API_VERSION 1u
+#define HDDSERVO_LAW_PLUGIN_API_VERSION 2u
 
 namespace hddservo::law_plugin {
 
@@ -49,8 +49,10 @@ struct Input {
   bool reference_missing = false;
   const Reference* ahead = nullptr;  // r_{k+1} .. r_{k+ahead_count}, for predictions
   int ahead_count = 0;
-  int64_t skipped = 0;  // samples skipped since the previous update (a stalled controller)
-  int64_t unseen = 0;   // of those, the ones no position arrived for (the plant overran)
+  // Samples skipped since the previous update (a stalled controller): the plant ran every period of
+  // them, with the last answer's u_ahead, then its last input held (controller/law.hpp,
+  // ControlInput::skipped).
+  int64_t skipped = 0;
   bool predictions_wanted = true;
 };
 

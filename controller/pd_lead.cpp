@@ -50,7 +50,6 @@ PdLeadLaw::PdLeadLaw(const PdLeadParams& p) : p_(p) {
 
 void PdLeadLaw::reset(double position) {
   filter_ = FilterState{};
-  planned_ = 0;
   if (predictor_) predictor_->reset(position);
 }
 
@@ -74,11 +73,11 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  // Over a gap the error changed across the periods the plant ran, one more than it ran through the
-  // gap (law.hpp, periods_the_plant_ran): the derivative is the mean change per period over them,
-  // as the velocity estimators of ptos and cnf spread it, not an n + 1 times larger step.
-  const int64_t gap_ran =
-      in.skipped > 0 ? periods_the_plant_ran(in.skipped, in.unseen, predictor_ ? planned_ : 0) : 0;
+  // Over a gap the error changed across the periods the plant ran, every one of the gap and the one
+  // after it (law.hpp, periods_the_plant_ran): the derivative is the mean change per period over
+  // them, (e_k - e_{k-n-1}) / ((n + 1) T), as the velocity estimators of ptos and cnf spread it,
+  // not an n + 1 times larger step.
+  const int64_t gap_ran = in.skipped > 0 ? periods_the_plant_ran(in.skipped) : 0;
   const double u =
       in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
   for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
@@ -92,21 +91,18 @@ UpdateStatus PdLeadLaw::update(const ControlInput& in, ControlOutput& out) noexc
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     out.saturated = false;
     filter_ = FilterState{};
-    planned_ = 0;
     if (predictor_) predictor_->reset(in.measured);
     return UpdateStatus::diverged;
   }
   if (predictor_) {
     // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held,
-    // for the periods it ran; when it paused (unseen = skipped: no position of the gap came) only
-    // for the ones the predictions covered. The estimator models the plant, so it is driven with
-    // what the amplifier passes.
-    predictor_->catch_up(in.skipped, in.unseen);
+    // for every period of it (law.hpp, ControlInput::skipped). The estimator models the plant, so
+    // it is driven with what the amplifier passes.
+    predictor_->catch_up(in.skipped);
     predictor_->correct(in.measured);
     predictor_->predict(applied(u));
     if (in.predictions_wanted) predict_ahead(in, out);
     for (int h = 0; h < out.n_ahead; ++h) predictor_->plan(out.u_ahead[h][0]);
-    planned_ = out.n_ahead;
   }
   return UpdateStatus::ok;
 }

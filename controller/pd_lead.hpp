@@ -21,10 +21,10 @@
 // (plant_node.hpp), instead of holding u_k. The predictions and the estimator's inputs are clamped
 // to the amplifier's limit (+-input_limit): what the plant applies, so a prediction never exceeds
 // what the actuator can do. Over a gap of s skipped samples the estimator is run on with what the
-// plant applied, for the periods it ran (law.hpp, periods_the_plant_ran): the predictions sent with
-// the last answer, the last of them held past their horizon (u_k held if none were sent); after a
-// pause of the plant (no position of the gap came) only the predictions. The derivative over the
-// gap is the error's mean change per period the plant ran.
+// plant applied, for every period it ran (law.hpp, periods_the_plant_ran: all s, at most
+// kMaxCatchUp): the predictions sent with the last answer, the last of them held past their horizon
+// (u_k held if none were sent). The derivative over the gap is the error's mean change per period
+// the plant ran.
 #include <optional>
 
 #include "controller/law.hpp"
@@ -80,8 +80,6 @@ class PdLeadLaw final : public ControlLaw {
   // Present when predictions are made; it keeps u_k and the predictions sent with it as its plan
   // for a gap.
   std::optional<SmcVelocityEstimator> predictor_;
-  int planned_ =
-      0;  // predictions sent with the last answer (the periods a plant overrun runs on them)
 };
 
 }  // namespace hddservo::controller

@@ -91,10 +91,10 @@ UpdateStatus SmcLaw::update(const ControlInput& in, ControlOutput& out) noexcept
     for (int i = 0; i < out.n_u; ++i) out.u[i] = 0.0;
     return UpdateStatus::bad_input;
   }
-  // Through a gap the plant applied the planned inputs through the notches (their preview): the
-  // notches take the same steps, n_u per sample, so that the next output continues the filtered
-  // input the plant had.
-  est_.catch_up(in.skipped, in.unseen, [this](double u) {
+  // Through a gap the plant ran every period (law.hpp, ControlInput::skipped): the planned inputs
+  // through the notches (their preview), then the last one held. The notches take the same steps
+  // with the same inputs, n_u per sample, so that the next output continues the filtered input.
+  est_.catch_up(in.skipped, [this](double u) {
     for (int i = 0; i < p_.substeps; ++i) (void)notch_.step(u);
   });
   est_.correct(in.measured);

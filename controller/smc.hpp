@@ -87,16 +87,17 @@ class SmcVelocityEstimator {
     last_u_ = u;
   }
   // `samples` were skipped since the last correction: predict through them with the inputs the
-  // plant applied (law.hpp, ControlInput::skipped), at most kMaxCatchUp of them: the control-ahead
-  // predictions sent with the last answer, in order, then the last of them held (the plant holds
-  // its last input once they run out); with none sent, the last output held. The plan is used once.
-  // `unseen` (ControlInput::unseen) = samples: the plant overran and paused after the predictions,
-  // so only they are run. Returns the number of samples predicted through; `each_input(u)` is told
-  // every input used, in order, so that the law's other state (its notches) goes through the gap
-  // with the same inputs.
+  // plant applied (law.hpp, ControlInput::skipped): it ran every period of the gap, with the
+  // control-ahead predictions sent with the last answer, in order, then the last of them held (the
+  // plant holds its last input once they run out); with none sent, the last output held. So for
+  // j = 0 .. n - 1, n = min(samples, kMaxCatchUp) (periods_the_plant_ran),
+  //   u_j = planned_j for j < n_planned, else the last input (planned_{n_planned - 1} or u_k),
+  //   xbar <- A xbar + B u_j.
+  // The plan is used once. Returns n; `each_input(u)` is told every input used, in order, so that
+  // the law's other state (its notches) goes through the gap with the same inputs.
   template <class EachInput>
-  int64_t catch_up(int64_t samples, int64_t unseen, EachInput&& each_input) noexcept {
-    const int64_t n = periods_the_plant_ran(samples, unseen, n_planned_);
+  int64_t catch_up(int64_t samples, EachInput&& each_input) noexcept {
+    const int64_t n = periods_the_plant_ran(samples);
     for (int64_t i = 0; i < n; ++i) {
       // Past the plan, last_u_ is its last entry (predict() keeps the input it was given), or with
       // no plan the last output.
@@ -107,8 +108,8 @@ class SmcVelocityEstimator {
     n_planned_ = 0;
     return n;
   }
-  int64_t catch_up(int64_t samples, int64_t unseen = 0) noexcept {
-    return catch_up(samples, unseen, [](double) {});
+  int64_t catch_up(int64_t samples) noexcept {
+    return catch_up(samples, [](double) {});
   }
   // The predictions sent with this answer, before the notches (the input of model (2)), in order.
   void plan(double u) noexcept {

@@ -281,10 +281,11 @@ void StateSpaceLaw::model_predict(Vec& x, const double* u) noexcept {
   for (int i = 0; i < p_.substeps; ++i) p_.prediction_model.step(x, applied(u[i]), xp_scratch_);
 }
 
-void StateSpaceLaw::model_catch_up(int64_t skipped, int64_t unseen) noexcept {
-  // The plant ran the plan sent with the last answer, then held its last input (plant_node.hpp);
-  // when it paused (unseen = skipped) only the plan.
-  const int64_t ran = periods_the_plant_ran(skipped, unseen, n_planned_);
+void StateSpaceLaw::model_catch_up(int64_t skipped) noexcept {
+  // The plant ran every period of the gap (law.hpp, ControlInput::skipped): the plan sent with the
+  // last answer, then its last input held (plant_node.hpp); the model runs the same inputs,
+  // xbar <- A_p^{n_u} xbar + sum_i A_p^{n_u-1-i} B_p sat(u_{j,i}), for each period it ran.
+  const int64_t ran = periods_the_plant_ran(skipped);
   for (int64_t j = 0; j < ran; ++j) {
     if (j < n_planned_)
       for (int i = 0; i < p_.substeps; ++i) last_applied_[i] = applied(planned_[j][i]);
@@ -336,8 +337,9 @@ UpdateStatus StateSpaceLaw::update(const ControlInput& in, ControlOutput& out) n
     return UpdateStatus::diverged;
   }
   if (predictor_) {
-    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held.
-    predictor_->catch_up(in.skipped, in.unseen);
+    // The plant's inputs over the gap (plant_node.hpp): the predictions, then the last one held,
+    // for every period of it.
+    predictor_->catch_up(in.skipped);
     predictor_->correct(in.measured);
     predictor_->predict(mean);
     if (in.predictions_wanted) predict_ahead(in, out);
@@ -347,7 +349,7 @@ UpdateStatus StateSpaceLaw::update(const ControlInput& in, ControlOutput& out) n
       predictor_->plan(planned);
     }
   } else if (model_predictor_) {
-    model_catch_up(in.skipped, in.unseen);
+    model_catch_up(in.skipped);
     xp_ += p_.prediction_gain * (in.measured - p_.prediction_model.C.dot(xp_));  // xhat_k
     for (int i = 0; i < out.n_u; ++i) last_applied_[i] = applied(out.u[i]);
     model_predict(xp_, last_applied_);  // xbar_{k+1}

@@ -127,7 +127,7 @@ class StateSpaceLaw final : public ControlLaw {
   // sub-sample inputs u[0..n_u) (applied); the gap rule.
   double applied(double u) const noexcept;
   void model_predict(Vec& x, const double* u) noexcept;
-  void model_catch_up(int64_t skipped, int64_t unseen) noexcept;
+  void model_catch_up(int64_t skipped) noexcept;
 
   StateSpaceParams p_;
   NotchChain notches_;

@@ -138,15 +138,14 @@ UpdateStatus TwoDofLaw::update(const ControlInput& in, ControlOutput& out) noexc
   if (!first_) {
     // Prediction over the period after the last answer, with the input it applied.
     for (int i = 0; i < p_.substeps; ++i) p_.plant.step(xhat_, last_u_[i], scratch_);
-    // Through a gap (law.hpp, ControlInput::skipped) the plant applied the plan sent with the last
-    // answer, sample by sample: the estimate is predicted with it and the notches (input and
-    // references) take the steps they would have taken had the law been asked at each of those
-    // samples and measured what it predicted. So the answer after the gap continues the filtered
-    // signals the plant had. Beyond the plan the plant holds its last input (and so does the
-    // estimate); when no position of the gap was published
-    // (`unseen`) the plant paused after the plan, and only the plan is run (as
-    // SmcVelocityEstimator::catch_up).
-    const int64_t ran = periods_the_plant_ran(in.skipped, in.unseen, n_planned_);
+    // Through a gap (law.hpp, ControlInput::skipped) the plant ran every period: the plan sent
+    // with the last answer, sample by sample, then its last input held. The estimate is predicted
+    // with those inputs, xhat <- A xhat + B u_j for each of the n = periods_the_plant_ran periods,
+    // and through the plan the notches (input and references) take the steps they would have
+    // taken had the law been asked at each of those samples and measured what it predicted. So
+    // the answer after the gap continues the filtered signals the plant had. Beyond the plan the
+    // plant holds its last input, and so does the estimate (last_u_ keeps the plan's last entry).
+    const int64_t ran = periods_the_plant_ran(in.skipped);
     for (int64_t j = 0; j < ran; ++j) {
       if (j < n_planned_) {
         const PlannedSample& s = plan_[j];

@@ -82,8 +82,7 @@ class PdLeadPlugin final : public LawPlugin {
     // Over a gap the error changed across the periods the plant ran, one more than it ran through
     // the gap: the derivative is the mean change per period over them (as controller/law.hpp's
     // periods_the_plant_ran counts them).
-    const int64_t gap_ran =
-        in.skipped > 0 ? periods_ran(in.skipped, in.unseen, predict_ ? n_planned_ : 0) : 0;
+    const int64_t gap_ran = in.skipped > 0 ? periods_ran(in.skipped) : 0;
     const double u =
         in.reference.feedforward + step(filter_, in.reference.position - in.measured, gap_ran + 1);
     for (int i = 0; i < out.n_u; ++i) out.u[i] = u;
@@ -98,7 +97,7 @@ class PdLeadPlugin final : public LawPlugin {
       return Status::diverged;
     }
     if (predict_) {
-      catch_up(in.skipped, in.unseen);
+      catch_up(in.skipped);
       correct(est_, in.measured);
       predict(est_, applied(u));
       if (in.predictions_wanted) predict_ahead(in, out);
@@ -144,17 +143,13 @@ class PdLeadPlugin final : public LawPlugin {
   double applied(double u) const noexcept {
     return limit_ > 0.0 ? (u < -limit_ ? -limit_ : u > limit_ ? limit_ : u) : u;
   }
-  // The periods the plant ran through a gap of `skipped` samples: all of them (at most 256) when
-  // positions of the gap came; when none came (unseen = skipped: the plant paused) only the
-  // `planned` predictions.
-  static int64_t periods_ran(int64_t skipped, int64_t unseen, int64_t planned) noexcept {
-    const int64_t n = unseen >= skipped ? (skipped < planned ? skipped : planned) : skipped;
-    return n < 256 ? n : 256;
-  }
+  // The periods the plant ran through a gap of `skipped` samples: every one (the predictions, then
+  // the last input held), at most 256 (controller/law.hpp, periods_the_plant_ran).
+  static int64_t periods_ran(int64_t skipped) noexcept { return skipped < 256 ? skipped : 256; }
   // Through a gap: the predictions sent, then the last of them held (u_k held if none), for the
   // periods the plant ran.
-  void catch_up(int64_t skipped, int64_t unseen) noexcept {
-    const int64_t n = periods_ran(skipped, unseen, n_planned_);
+  void catch_up(int64_t skipped) noexcept {
+    const int64_t n = periods_ran(skipped);
     for (int64_t i = 0; i < n; ++i) {
       const double u =
           n_planned_ == 0 ? est_.last_u : planned_[i < n_planned_ ? i : n_planned_ - 1];

@@ -80,35 +80,40 @@ ControlAheadRecord record_control_ahead(ControlLaw& law, int samples, Ref&& ref,
   return rec;
 }
 
-// A plant stopped for `pause` samples (a SIGSTOP of the plant process) after it published sample
-// `pause_after`: it runs the periods the answer to that sample covers, u_k and then its
-// predictions, and pauses the model for the rest (plant_node.hpp); the next position it publishes
-// is sample pause_after + 1 + pause, and the law is told skipped = unseen = pause (no position of
-// the gap came). The loop then runs on without gaps for `after` answers. Returns those answers,
-// from the first after the pause: their controls and predictions, to compare the predictions with
-// the controls the law then computed on the plant
+// A controller that missed `gap` samples after it answered sample `gap_after` (a gap no position of
+// which reached it: the plant on a shared CPU ran the overdue ticks at once and published only the
+// newest). The plant ran every period of the gap (plant_node.hpp): u_k, then the answer's
+// predictions u_ahead[0 .. n_ahead) in order, then its last input held; the next position the law
+// sees is sample gap_after + 1 + gap, with skipped = gap. The loop then runs on without gaps for
+// `after` answers. Returns those answers, from the first after the gap: their controls and
+// predictions, to compare the predictions with the controls the law then computed on the plant
 // (ControlAheadRecord::worst_mismatch_with_the_applied). `apply(u, n_u)` runs the plant one sample.
 template <class Ref, class Measure, class Apply>
-ControlAheadRecord record_control_ahead_across_a_pause(ControlLaw& law, int pause_after,
-                                                       int64_t pause, int after, Ref&& ref,
-                                                       Measure&& measure, Apply&& apply) {
+ControlAheadRecord record_control_ahead_across_a_hold(ControlLaw& law, int gap_after, int64_t gap,
+                                                      int after, Ref&& ref, Measure&& measure,
+                                                      Apply&& apply) {
   ControlAheadRecord rec;
   ControlOutput out;
   int64_t k = 0;
-  for (; k <= pause_after; ++k) {
+  for (; k <= gap_after; ++k) {
     Reference ahead[kMaxAhead];
     EXPECT_EQ(
         law.update(input_with_references_ahead(static_cast<int>(k), measure(), ref, ahead), out),
         UpdateStatus::ok);
     apply(out.u, out.n_u);
   }
-  for (int h = 0; h < out.n_ahead; ++h)
-    apply(out.u_ahead[h], out.n_u);  // the periods the plan covers, then the pause
-  k += pause;
+  EXPECT_EQ(out.n_ahead, kMaxAhead);
+  EXPECT_GT(gap, out.n_ahead) << "the gap must outlast the plan, or nothing is held";
+  const double* held = out.u;
+  for (int64_t j = 0; j < gap; ++j) {
+    if (j < out.n_ahead) held = out.u_ahead[j];  // the plan, then its last entry held
+    apply(held, out.n_u);
+  }
+  k += gap;
   for (int j = 0; j < after; ++j, ++k) {
     Reference ahead[kMaxAhead];
     ControlInput in = input_with_references_ahead(static_cast<int>(k), measure(), ref, ahead);
-    if (j == 0) in.skipped = in.unseen = pause;
+    if (j == 0) in.skipped = gap;
     EXPECT_EQ(law.update(in, out), UpdateStatus::ok) << "k = " << k;
     EXPECT_EQ(out.n_ahead, kMaxAhead) << "k = " << k;
     std::array<double, kMaxAhead> p{};
@@ -121,16 +126,15 @@ ControlAheadRecord record_control_ahead_across_a_pause(ControlLaw& law, int paus
   return rec;
 }
 
-// Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp), against an independent
+// Gaps inside the control-ahead horizon (a controller miss, plant_node.hpp), against an independent
 // loop. The law is run twice in closed loop for `samples` samples; a gap of gap_length[i] samples
 // follows sample gap_after[i], and through it the plant applies what the answer before it sent:
 // u_ahead[j].
 //  - told: the law is also told every sample of the gap, each with the measurement it expects
 //    (`expected()`: its estimator's prediction, zero innovation). It then computes the very inputs
 //    it had planned and steps all of its state (notches, filters, estimator) with them.
-//  - gapped: the law is not told; its next input says `skipped` = `unseen` = the gap's length (no
-//  position
-//    of the gap was published), and it must catch up on its own.
+//  - gapped: the law is not told; its next input says `skipped` = the gap's length, and it must
+//    catch up on its own.
 // After each gap both must answer the same. The plant here may be any model: the comparison does
 // not need the predictions to be right, only the law to go through the gap as it would have.
 // reset_plant() restarts the plant; measure() gives y_k; apply(u, n_u) runs it one sample with the
@@ -176,7 +180,6 @@ GapComparison compare_gaps_with_the_law_told_every_sample(
       Reference ahead_next[kMaxAhead];
       ControlInput next = input_with_references_ahead(k + n + 1, measure(), ref, ahead_next);
       next.skipped = n;
-      next.unseen = n;
       EXPECT_EQ(law.update(next, out), UpdateStatus::ok);
       controls[static_cast<size_t>(k + n + 1)] = out.u[0];
       apply(out.u, out.n_u);

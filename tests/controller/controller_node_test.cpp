@@ -26,7 +26,6 @@ struct Seen {
   bool reference_missing;
   int64_t skipped;
   int ahead_count;
-  int64_t unseen;
 };
 
 class RecordingLaw final : public ControlLaw {
@@ -35,7 +34,7 @@ class RecordingLaw final : public ControlLaw {
   void reset(double position) override { reset_at = position; }
   UpdateStatus update(const ControlInput& in, ControlOutput& out) noexcept override {
     seen.push_back({in.seq, in.measured, in.reference.position, in.reference_missing, in.skipped,
-                    in.ahead_count, in.unseen});
+                    in.ahead_count});
     out.n_u = 1;
     out.u[0] = in.reference.position - in.measured;
     out.n_ahead = 2;
@@ -114,14 +113,14 @@ TEST(ControllerNode, AfterAStallItAnswersTheNewestSampleAndCountsTheSupersededOn
   EXPECT_EQ(a.seq, 999);
   EXPECT_EQ(f.law.seen.size(), 2u);
   EXPECT_EQ(f.law.seen[1].skipped, 998);
-  EXPECT_EQ(f.law.seen[1].unseen, 0) << "every position of the gap came: the controller was late";
   EXPECT_EQ(f.node.counts().superseded, 998);
   EXPECT_FALSE(f.node.has_pending());
 }
 
-// A gap no position arrived for (the plant overran: law.hpp, ControlInput::unseen), and a gap with
-// both.
-TEST(ControllerNode, SamplesOfAGapThatNeverArrivedAreToldApartFromSupersededOnes) {
+// A gap no position arrived for (the plant on a shared CPU ran the overdue ticks at once and
+// published the newest), and a gap with both: each is told as skipped samples alike, since over
+// either the plant ran every period (law.hpp, ControlInput::skipped).
+TEST(ControllerNode, AGapIsToldAsSkippedSamplesWhetherItsPositionsNeverArrivedOrWereSuperseded) {
   Fixture f;
   f.node.on_reference(r(0, 999, 0.0));
   f.node.on_position(y(0, 0.0), 0);
@@ -129,12 +128,64 @@ TEST(ControllerNode, SamplesOfAGapThatNeverArrivedAreToldApartFromSupersededOnes
   f.node.on_position(y(4, 0.0), 4 * kPeriod);  // 1, 2, 3 never published
   f.node.answer();
   EXPECT_EQ(f.law.seen[1].skipped, 3);
-  EXPECT_EQ(f.law.seen[1].unseen, 3);
   f.node.on_position(y(6, 0.0), 7 * kPeriod);  // 5 never published, 6 superseded by 7
   f.node.on_position(y(7, 0.0), 7 * kPeriod);
   f.node.answer();
   EXPECT_EQ(f.law.seen[2].skipped, 2);
-  EXPECT_EQ(f.law.seen[2].unseen, 1);
+  EXPECT_EQ(f.node.counts().superseded, 1);
+}
+
+// The head's estimate (controller_node.hpp, (R)) through a miss of 12 and of 20 samples, longer
+// than the plan, none of whose positions arrived: the plant ran every period of the gap, u_0, the
+// two predictions, then the last held, each clamped to the amplifier's +-U (plant_node.hpp). A law
+// with a known plan (u = 0.3 A, predictions 0.45 and 0.7 A, the last beyond U) and a rigid body
+// run on those inputs in the test: the position after the gap matches the estimate's prediction,
+// so the estimate is that body's state and the centre of the reach one period on is p + v T, to
+// 1e-9 relative. An estimate that stopped after the plan is 10 to 18 held periods behind.
+class PlanLaw final : public ControlLaw {
+ public:
+  std::string name() const override { return "plan"; }
+  void reset(double) override {}
+  UpdateStatus update(const ControlInput&, ControlOutput& out) noexcept override {
+    out.n_u = 1;
+    out.u[0] = 0.3;
+    out.n_ahead = 2;
+    out.u_ahead[0][0] = 0.45;
+    out.u_ahead[1][0] = 0.7;
+    return UpdateStatus::ok;
+  }
+};
+
+TEST(ControllerNode, TheHeadsEstimateRunsEveryPeriodOfAMissLongerThanThePlanWithTheHeldInput) {
+  constexpr double kK = 3.7449e9, kU = 0.5, kT = 2e-4;  // [track/(s^2 A)], [A], [s]
+  for (const int64_t gap : {12, 20}) {
+    SCOPED_TRACE("gap " + std::to_string(gap));
+    PlanLaw law;
+    ControllerNodeConfig config{.samples = 1000, .initial_position = 100.0, .period_ns = kPeriod};
+    config.reach_acceleration = kK;
+    config.reach_input_limit = kU;
+    config.sample_time_s = kT;
+    ControllerNode node(law, config);
+    node.on_reference(r(0, 999, 100.0));
+    // The body at rest at 100 tracks: u_0 over period 0, then the plan, then its last input held.
+    double p = 100.0, v = 0.0;
+    auto run = [&](double u) {
+      const double a = kK * std::clamp(u, -kU, kU);
+      p += v * kT + 0.5 * a * kT * kT;
+      v += a * kT;
+    };
+    ASSERT_EQ(node.on_position(y(0, p), 0), InputVerdict::accepted);
+    (void)node.answer();
+    run(0.3);
+    for (int64_t j = 0; j < gap; ++j) run(j == 0 ? 0.45 : 0.7);
+    const int64_t k = gap + 1;
+    ASSERT_EQ(node.on_position(y(k, p), k * kPeriod), InputVerdict::accepted);
+    (void)node.answer();
+    double centre = 0.0, half_width = 0.0;
+    ASSERT_TRUE(node.reach(k + 1, centre, half_width));
+    EXPECT_NEAR(centre, p + v * kT, 1e-9 * (p + v * kT));
+    EXPECT_GT(v * kT, 1.0) << "the held input moved the head";
+  }
 }
 
 TEST(ControllerNode, RefusesFarFuturePositionsSoTheRealOnesKeepBeingAnswered) {

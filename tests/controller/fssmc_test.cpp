@@ -141,13 +141,16 @@ TEST(Fssmc, ControlAheadPredictionsAreTheNextControlsOnTheNominalModel) {
   for_smc_and_fssmc(expect_predictions_are_the_next_controls);
 }
 
-// A plant stopped for 5,000 samples (a SIGSTOP of the plant) two samples into a step from track
-// 500: it runs the answer's eight predictions, then pauses (control_ahead_check.hpp). SMC and FSSMC
-// on the nominal model (2), amplifier limit 0.5 A: after a 10-track step (unsaturated) the
-// predictions sent from the pause on are the controls each law then computes on the plant, to 1e-10
-// A (the estimator ran the eight periods the plant ran, with what it applied); through a 500-track
-// step (saturated) every prediction lies within the amplifier's +-0.5 A, what the plant can apply.
-TEST(Fssmc, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmplifiersLimit) {
+// A controller miss of 12 and of 20 samples, longer than the plan, two samples into a step from
+// track 500, none of whose positions reached the controller (skipped = the gap: the plant on a
+// shared CPU ran the overdue ticks at once and published the newest): the plant ran every period of
+// it, the answer's eight predictions, then the last one held (control_ahead_check.hpp). SMC and
+// FSSMC on the nominal model (2), amplifier limit 0.5 A: after a 10-track step (unsaturated) the
+// predictions sent from the gap on are the controls each law then computes on the plant, to 1e-10 A
+// (the estimator ran every period the plant ran, with what it applied: an estimate that stopped
+// after the plan is 4 to 20 held periods behind the head); through a 500-track step (saturated)
+// every prediction lies within the amplifier's +-0.5 A, what the plant can apply.
+TEST(Fssmc, AfterAMissLongerThanThePlanThePredictionsAreTheControlsToComeWithinTheAmplifiersLimit) {
   SmcParams p = base_params(2e-4);
   p.kv = 951.2;
   p.ky = 3.937e6;
@@ -159,40 +162,43 @@ TEST(Fssmc, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmpl
   fp.phase_deg = 120.0;
   fp.peaks = {PeakSpec{1200.0, 0.1, 0.6, 120.0}};
   const NominalErrorModel m(p);
-  for (const double step : {10.0, 500.0}) {
-    SmcLaw smc(p);
-    FssmcLaw fssmc(fp);
-    for (ControlLaw* law : {static_cast<ControlLaw*>(&smc), static_cast<ControlLaw*>(&fssmc)}) {
-      double y = 500.0, v = 0.0;
-      law->reset(500.0);
-      auto ref = [step](int k) {
-        Reference r;
-        r.position = k < 10 ? 500.0 : 500.0 + step;
-        return r;
-      };
-      const ControlAheadRecord rec = record_control_ahead_across_a_pause(
-          *law, 12, 5000, 300, ref, [&] { return y; },
-          [&](const double* u, int) {
-            const double applied = std::clamp(u[0], -p.input_limit, p.input_limit);
-            y += m.T * v + m.B1 * applied;
-            v += m.B2 * applied;
-          });
-      double largest_prediction = 0.0;
-      for (const auto& pr : rec.predictions)
-        for (double u : pr) largest_prediction = std::max(largest_prediction, std::abs(u));
-      EXPECT_LE(largest_prediction, p.input_limit) << law->name() << ", step " << step;
-      if (step == 10.0) {
-        EXPECT_LT(rec.largest_u, p.input_limit) << law->name();
-        EXPECT_GT(rec.largest_u, 1e-3) << law->name();
-        EXPECT_LT(rec.worst_mismatch_with_the_applied(p.input_limit), 1e-10) << law->name();
-      } else {
-        EXPECT_GT(rec.largest_u, p.input_limit) << law->name() << ": the 500-track step saturates";
+  for (const int64_t gap : {12, 20})
+    for (const double step : {10.0, 500.0}) {
+      SmcLaw smc(p);
+      FssmcLaw fssmc(fp);
+      for (ControlLaw* law : {static_cast<ControlLaw*>(&smc), static_cast<ControlLaw*>(&fssmc)}) {
+        SCOPED_TRACE(law->name() + ", gap " + std::to_string(gap) + ", step " +
+                     std::to_string(step));
+        double y = 500.0, v = 0.0;
+        law->reset(500.0);
+        auto ref = [step](int k) {
+          Reference r;
+          r.position = k < 10 ? 500.0 : 500.0 + step;
+          return r;
+        };
+        const ControlAheadRecord rec = record_control_ahead_across_a_hold(
+            *law, 12, gap, 300, ref, [&] { return y; },
+            [&](const double* u, int) {
+              const double applied = std::clamp(u[0], -p.input_limit, p.input_limit);
+              y += m.T * v + m.B1 * applied;
+              v += m.B2 * applied;
+            });
+        double largest_prediction = 0.0;
+        for (const auto& pr : rec.predictions)
+          for (double u : pr) largest_prediction = std::max(largest_prediction, std::abs(u));
+        EXPECT_LE(largest_prediction, p.input_limit);
+        if (step == 10.0) {
+          EXPECT_LT(rec.largest_u, p.input_limit);
+          EXPECT_GT(rec.largest_u, 1e-3);
+          EXPECT_LT(rec.worst_mismatch_with_the_applied(p.input_limit), 1e-10);
+        } else {
+          EXPECT_GT(rec.largest_u, p.input_limit) << "the 500-track step saturates";
+        }
       }
     }
-  }
 }
 
-// Gaps inside the control-ahead horizon (a plant overrun, plant_node.hpp): the plant applies the
+// Gaps inside the control-ahead horizon (a controller miss, plant_node.hpp): the plant applies the
 // predictions through the gap, and the law told `skipped` catches up with the same inputs and, for
 // FSSMC, steps its peak filter once per skipped sample with the predicted e_1. On the nominal model
 // every answer after a gap then equals the answer of the loop that never skipped (to 1e-12 A):
@@ -214,8 +220,7 @@ void expect_gaps_with_predictions_leave_the_controls_unchanged(ControlLaw& law,
     for (int k = 0; k < 400; ++k) {
       Reference ahead[kMaxAhead];
       ControlInput in = input_with_references_ahead(k, y, ref, ahead);
-      in.skipped = skipped;
-      in.unseen = skipped;  // the plant overran: no position of the gap was published
+      in.skipped = skipped;  // none of the gap's positions reached the law
       EXPECT_EQ(law.update(in, out), UpdateStatus::ok);
       controls[k] = out.u[0];
       const auto gap = std::find(skipped_at.begin(), skipped_at.end(), k);

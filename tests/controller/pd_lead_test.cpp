@@ -149,38 +149,39 @@ TEST(PdLead, PredictionsBridgeAnEightSampleOutageWhereHoldingDoesNot) {
   EXPECT_LT(bridged.prediction_error_after, 1e-8);
 }
 
-// A plant stopped for a second (5,000 samples at 5 kHz) two samples into a seek of 60,000 tracks
-// from 500, the amplifier saturated throughout: the plant runs the answer's eight predictions, then
-// pauses; the next position comes 5,000 samples on. The predictions sent from then on are the
-// controls the law then computes on the plant (its design model, which saturates at 0.5 A), clamped
-// to the limit, to 1e-6 A (3.3e-7 A measured: the predictor's acceleration constant is measured on
-// the plant's response, 5e-8 off kv ky, and a 60,000-track seek shows it): the predictor was run
-// through the eight periods the plant ran with what it applied, not through kMaxCatchUp periods of
-// the last prediction held, and every prediction is within the amplifier's limit. (Holding the last
-// prediction instead leaves them 0.17 A off after a pause in the skeleton demo, while the law's
-// controls are 0.65 mA: 270 times.)
-TEST(PdLead, AfterTheSampleIndexJumpsPastAPauseOfThePlantThePredictionsAreTheControlsToCome) {
-  auto m = plant::make_plant_model(Config::load_file(kPlant));
-  auto law = make(*m);
-  const double limit = m->info().input_limit;
-  ASSERT_EQ(limit, 0.5);
-  m->reset(500.0);
-  law->reset(500.0);
-  const double d[1] = {0.0};
-  auto seek = [](int k) {
-    Reference r;
-    r.position = k < 10 ? 500.0 : 60500.0;
-    return r;
-  };
-  const ControlAheadRecord rec = record_control_ahead_across_a_pause(
-      *law, 12, 5000, 600, seek, [&] { return m->position(); },
-      [&](const double* u, int) {
-        const double uu[1] = {std::clamp(u[0], -limit, limit)};
-        m->advance(uu, d, 1);
-      });
-  EXPECT_GT(rec.largest_u, limit) << "the seek must saturate the amplifier";
-  EXPECT_LT(rec.worst_mismatch_with_the_applied(limit), 1e-6);
-  EXPECT_NEAR(m->position(), 60500.0, 1.0) << "and the loop arrived";
+// A controller miss of 12 and of 20 samples, longer than the plan, two samples into a seek of
+// 60,000 tracks from 500, the amplifier saturated throughout, none of whose positions reached the
+// controller: the plant ran every period of the gap, the answer's eight predictions, then the last
+// one held (control_ahead_check.hpp). The predictions sent from then on are the controls the law
+// then computes on the plant (its design model, which saturates at 0.5 A), clamped to the limit, to
+// 1e-6 A (the predictor's acceleration constant is measured on the plant's response, 5e-8 off
+// kv ky, and a 60,000-track seek shows it): the predictor was run through every period the plant
+// ran with what it applied, and every prediction is within the amplifier's limit.
+TEST(PdLead, AfterAMissLongerThanThePlanThePredictionsAreTheControlsToCome) {
+  for (const int64_t gap : {12, 20}) {
+    SCOPED_TRACE("gap " + std::to_string(gap));
+    auto m = plant::make_plant_model(Config::load_file(kPlant));
+    auto law = make(*m);
+    const double limit = m->info().input_limit;
+    ASSERT_EQ(limit, 0.5);
+    m->reset(500.0);
+    law->reset(500.0);
+    const double d[1] = {0.0};
+    auto seek = [](int k) {
+      Reference r;
+      r.position = k < 10 ? 500.0 : 60500.0;
+      return r;
+    };
+    const ControlAheadRecord rec = record_control_ahead_across_a_hold(
+        *law, 12, gap, 600, seek, [&] { return m->position(); },
+        [&](const double* u, int) {
+          const double uu[1] = {std::clamp(u[0], -limit, limit)};
+          m->advance(uu, d, 1);
+        });
+    EXPECT_GT(rec.largest_u, limit) << "the seek must saturate the amplifier";
+    EXPECT_LT(rec.worst_mismatch_with_the_applied(limit), 1e-6);
+    EXPECT_NEAR(m->position(), 60500.0, 1.0) << "and the loop arrived";
+  }
 }
 
 // The controller fuzz target's case: a reference and a measurement 1e308 apart overflow

@@ -91,17 +91,28 @@ TEST(SkippedSamples, SmcEstimatorIsPropagatedThroughTheGapWithThePredictionsSent
   EXPECT_NEAR(est.position(), pos, 1e-12 * std::abs(pos));
   EXPECT_NEAR(est.velocity(), vel, 1e-9 * std::abs(vel));
   EXPECT_GT(std::abs(held.velocity() - vel), 0.1 * std::abs(vel));
-  // A plant overrun longer than the plan (ControlInput::unseen = skipped): the plant ran the three
-  // predictions and paused, and so does the estimator.
-  {
+  // A miss longer than the plan (12 and 20 samples, none of whose positions reached the
+  // controller): the plant ran every period of it, the three predictions, then the last held, and
+  // so does the estimator: it equals the plant run on those inputs.
+  for (const int long_gap : {12, 20}) {
     SmcVelocityEstimator with_plan(m);
     with_plan.reset(10.0);
     for (double u : plan) with_plan.plan(u);
-    SmcVelocityEstimator by_hand = with_plan;
-    EXPECT_EQ(with_plan.catch_up(7, 7), 3) << "only the planned periods ran";
-    for (double u : plan) by_hand.predict(u);
-    EXPECT_EQ(with_plan.position(), by_hand.position());
-    EXPECT_EQ(with_plan.velocity(), by_hand.velocity());
+    double p = 10.0, v = 0.0;
+    for (int i = 0; i < long_gap; ++i) {
+      const double u = plan[std::min(i, 2)];
+      p += m.T * v + m.B1 * u;
+      v += m.B2 * u;
+    }
+    EXPECT_EQ(with_plan.catch_up(long_gap), long_gap) << "every period of the gap ran";
+    EXPECT_NEAR(with_plan.position(), p, 1e-12 * std::abs(p)) << long_gap;
+    EXPECT_NEAR(with_plan.velocity(), v, 1e-9 * std::abs(v)) << long_gap;
+  }
+  // At most kMaxCatchUp periods: past them the measurement corrects the estimate alone.
+  {
+    SmcVelocityEstimator longest(m);
+    longest.reset(10.0);
+    EXPECT_EQ(longest.catch_up(kMaxCatchUp + 100), kMaxCatchUp);
   }
   // The plan is used once: a later gap holds the last output again.
   SmcVelocityEstimator again = est;

@@ -219,6 +219,42 @@ TEST(StateSpace, OnIeejItsPredictionsAreTheAnswersOnTheDesignModel) {
   EXPECT_LE(worst, 1e-9 * largest) << "worst " << worst << " A of " << largest << " A";
 }
 
+// A controller miss of 12 and of 20 samples, longer than the plan, one sample into a 1-track step,
+// none of whose positions reached the law (control_ahead_check.hpp): the plant ran every period of
+// the gap, the answer's eight predictions (both sub-samples), then the last of them held. The
+// design-model predictor ran the same inputs through every period, so on the design model the
+// predictions sent from the gap on are the answers the law then gives, to 1e-9 of the largest
+// current.
+TEST(StateSpace, OnIeejAfterAMissLongerThanThePlanItsPredictionsAreTheAnswersToCome) {
+  auto model = ieej_plant();
+  const LawContext ctx(model->design_model());
+  const DiscreteStateSpace& P = ctx.model.discrete;
+  const Eigen::MatrixXd I_minus_A =
+      Eigen::MatrixXd::Identity(P.order(), P.order()) - Eigen::MatrixXd(P.A);
+  const double u0 = 2.0 / (Eigen::RowVectorXd(P.C) * I_minus_A.lu().solve(Eigen::VectorXd(P.B)))(0);
+  for (const int64_t gap : {12, 20}) {
+    SCOPED_TRACE("gap " + std::to_string(gap));
+    auto law = make_law(example_as_state_space(ctx.plant.sample_time_s), ctx);
+    law->reset(2.0);
+    // The plant at rest at 2 tracks under its holding current (the law's reset state).
+    Vec xt = Vec(I_minus_A.lu().solve(Eigen::VectorXd(P.B) * u0));
+    Vec scratch = xt;
+    const auto rec = record_control_ahead_across_a_hold(
+        *law, 12, gap, 1500,
+        [](int k) {
+          Reference r;
+          r.position = k < 11 ? 2.0 : 3.0;
+          return r;
+        },
+        [&] { return P.C.dot(xt); },
+        [&](const double* u, int n_u) {
+          for (int i = 0; i < n_u; ++i) P.step(xt, u[i], scratch);
+        });
+    EXPECT_GT(rec.largest_u, 0.01);
+    EXPECT_LE(rec.worst_mismatch(), 1e-9 * rec.largest_u);
+  }
+}
+
 // Its loop model (controller/loop_model) has ieej_baseline's frequency response: L(e^{jwT}) on the
 // nominal plant at 40 frequencies, 10 Hz to Nyquist, to 1e-9 relative.
 TEST(StateSpace, LoopModelIsIeejBaselines) {
@@ -327,6 +363,43 @@ TEST(StateSpace, PredictionsAreTheAnswersOnTheDesignModel) {
       });
   EXPECT_GT(rec.largest_u, 0.0);
   EXPECT_LE(rec.worst_mismatch(), 1e-9 * rec.largest_u);
+}
+
+// The rigid-body predictor through a controller miss of 12 and of 20 samples, longer than the plan
+// (control_ahead_check.hpp): the plant (the predictor's own model) ran every period of the gap, the
+// eight predictions, then the last held; the predictor ran the same, so the predictions sent from
+// the gap on are the answers the law then gives, to 1e-9 of the largest current.
+TEST(StateSpace, AfterAMissLongerThanThePlanThePredictionsAreTheAnswersToCome) {
+  auto model = plant::make_plant_model(Config::load_file(kSkeletonPlant));
+  const LawContext ctx(model->design_model());
+  const double T = ctx.plant.sample_time_s;
+  const double K = measured_acceleration_constant(ctx.model);
+  const double kp = 0.2, kd = 0.2 * 4e-4;  // PD on the error, as above
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "law: state_space\nTs_s: %.17g\ninputs: [error]\nA: [[0]]\nB: [[1]]\nC: "
+                "[[%.17g]]\nD: [[%.17g]]\nobserver_pole: 0\n",
+                T, -kd / T, kp + kd / T);
+  for (const int64_t gap : {12, 20}) {
+    SCOPED_TRACE("gap " + std::to_string(gap));
+    auto law = make_law(Config::parse(text, "pd.yaml"), ctx);
+    law->reset(0.0);
+    double pos = 0.0, vel = 0.0;
+    const auto rec = record_control_ahead_across_a_hold(
+        *law, 12, gap, 600,
+        [](int k) {
+          Reference r;
+          r.position = k < 11 ? 0.0 : 1.0;
+          return r;
+        },
+        [&] { return pos; },
+        [&](const double* u, int) {
+          pos += T * vel + 0.5 * T * T * K * u[0];
+          vel += T * K * u[0];
+        });
+    EXPECT_GT(rec.largest_u, 0.0);
+    EXPECT_LE(rec.worst_mismatch(), 1e-9 * rec.largest_u);
+  }
 }
 
 std::string load_error(const std::string& body, const std::string& plant_yaml = kSkeletonPlant) {

@@ -94,34 +94,39 @@ TEST(TwoDof, ControlAheadPredictionsAreTheNextControlsWhenMeasurementsAreAsPredi
   EXPECT_LT(rec.worst_mismatch(), 1e-9);
 }
 
-// A plant stopped for 5,000 samples (a SIGSTOP of the plant) two samples into a 2-track step from
-// track 500 (control_ahead_check.hpp): the predictions sent from the pause on are the controls the
-// law then computes on the plant, as the plant applies them (clamped to the amplifier's +-12 V), to
-// 1e-9 V, and none lies outside the limit: the Kalman predictor ran the eight periods the plant ran
-// with the plan.
-TEST(TwoDof, AfterAPauseOfThePlantThePredictionsAreTheControlsToComeWithinTheAmplifiersLimit) {
-  auto m = plant::make_plant_model(Config::load_file(kPlant));
-  auto law = make(*m);
-  const double limit = m->info().input_limit;
-  ASSERT_GT(limit, 0.0);
-  m->reset(500.0);
-  law->reset(500.0);
-  const double d[1] = {0.0};
-  auto ref = [](int k) {
-    Reference r;
-    r.position = k < 10 ? 500.0 : 502.0;
-    r.feedforward = k == 10 ? 1.0 : 0.0;
-    return r;
-  };
-  const ControlAheadRecord rec = record_control_ahead_across_a_pause(
-      *law, 12, 5000, 300, ref, [&] { return m->position(); },
-      [&](const double* u, int) {
-        const double uu[1] = {std::clamp(u[0], -limit, limit)};
-        m->advance(uu, d, 1);
-      });
-  EXPECT_GT(rec.largest_u, 1e-3);
-  EXPECT_LT(rec.worst_mismatch_with_the_applied(limit), 1e-9);
-  EXPECT_NEAR(m->position(), 502.0, 0.01);
+// A controller miss of 12 and of 20 samples, longer than the plan, two samples into a 2-track step
+// from track 500, none of whose positions reached it (control_ahead_check.hpp): the plant ran every
+// period of the gap, the answer's eight predictions, then the last one held. The predictions sent
+// from the gap on are the controls the law then computes on the plant, as the plant applies them
+// (clamped to the amplifier's +-12 V), to 1e-9 V, and none lies outside the limit: the Kalman
+// predictor ran every period the plant ran, the plan and then the held input.
+TEST(TwoDof,
+     AfterAMissLongerThanThePlanThePredictionsAreTheControlsToComeWithinTheAmplifiersLimit) {
+  for (const int64_t gap : {12, 20}) {
+    SCOPED_TRACE("gap " + std::to_string(gap));
+    auto m = plant::make_plant_model(Config::load_file(kPlant));
+    auto law = make(*m);
+    const double limit = m->info().input_limit;
+    ASSERT_GT(limit, 0.0);
+    m->reset(500.0);
+    law->reset(500.0);
+    const double d[1] = {0.0};
+    auto ref = [](int k) {
+      Reference r;
+      r.position = k < 10 ? 500.0 : 502.0;
+      r.feedforward = k == 10 ? 1.0 : 0.0;
+      return r;
+    };
+    const ControlAheadRecord rec = record_control_ahead_across_a_hold(
+        *law, 12, gap, 300, ref, [&] { return m->position(); },
+        [&](const double* u, int) {
+          const double uu[1] = {std::clamp(u[0], -limit, limit)};
+          m->advance(uu, d, 1);
+        });
+    EXPECT_GT(rec.largest_u, 1e-3);
+    EXPECT_LT(rec.worst_mismatch_with_the_applied(limit), 1e-9);
+    EXPECT_NEAR(m->position(), 502.0, 0.01);
+  }
 }
 
 // With the plant's inertia 20 % above the design (the feed-forward then under-accelerates), the
