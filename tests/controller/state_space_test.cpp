@@ -386,7 +386,7 @@ TEST(StateSpace, AfterAMissLongerThanThePlanThePredictionsAreTheAnswersToCome) {
     law->reset(0.0);
     double pos = 0.0, vel = 0.0;
     const auto rec = record_control_ahead_across_a_hold(
-        *law, 12, gap, 600,
+        *law, 12, gap, 150,
         [](int k) {
           Reference r;
           r.position = k < 11 ? 0.0 : 1.0;
