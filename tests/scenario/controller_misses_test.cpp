@@ -39,11 +39,11 @@ class RecordingLaw : public controller::ControlLaw {
   controller::UpdateStatus update(const controller::ControlInput& in,
                                   controller::ControlOutput& out) noexcept override {
     const controller::UpdateStatus s = law_->update(in, out);
-    inputs[in.seq] = {in.skipped, in.unseen};
+    skipped[in.seq] = in.skipped;
     outputs[in.seq] = out;
     return s;
   }
-  std::map<int64_t, std::pair<int64_t, int64_t>> inputs;  // seq -> (skipped, unseen)
+  std::map<int64_t, int64_t> skipped;  // seq -> the gap the law was told of
   std::map<int64_t, controller::ControlOutput> outputs;
 
  private:
@@ -52,7 +52,7 @@ class RecordingLaw : public controller::ControlLaw {
 
 struct Replayed {
   Trace trace;
-  std::map<int64_t, std::pair<int64_t, int64_t>> inputs;
+  std::map<int64_t, int64_t> skipped;
   std::map<int64_t, controller::ControlOutput> outputs;
 };
 
@@ -65,7 +65,7 @@ Replayed replay(const ScenarioSpec& spec, const ControllerMissRecord* record) {
                          {.lead_samples = spec.realtime.lead_samples,
                           .controller_misses = record,
                           .watchdog_samples = plant_node_config(spec).watchdog_samples});
-  r.inputs = law.inputs;
+  r.skipped = law.skipped;
   r.outputs = law.outputs;
   return r;
 }
@@ -106,7 +106,7 @@ TEST(ControllerMissReplay, ALateAnswerLeavesThePlantThePredictionOfTheAnswerBefo
   EXPECT_EQ(r.trace.applied_u[102], r.outputs.at(101).u[0]);
   EXPECT_EQ(r.trace.control_missed[102], 0);
   // The controller answered every sample, 101 with no gap.
-  EXPECT_EQ(r.inputs.at(101), std::make_pair(int64_t{0}, int64_t{0}));
+  EXPECT_EQ(r.skipped.at(101), 0);
   EXPECT_NE(r.trace.measured[102], plain.trace.measured[102]);
   EXPECT_EQ(r.trace.u[100], r.outputs.at(100).u[0]);
 }
@@ -130,7 +130,7 @@ TEST(ControllerMissReplay, UnpublishedTicksAreAGapTheLawNeverSaw) {
   EXPECT_EQ(r.outputs.count(202), 0u);
   EXPECT_EQ(r.trace.u[201], 0.0);
   EXPECT_EQ(r.trace.u[202], 0.0);
-  EXPECT_EQ(r.inputs.at(203), std::make_pair(int64_t{2}, int64_t{2}));
+  EXPECT_EQ(r.skipped.at(203), 2);
   EXPECT_EQ(r.trace.applied_u[204], r.outputs.at(203).u[0]);
   EXPECT_EQ(r.trace.control_missed[204], 0);
 }
@@ -144,7 +144,7 @@ TEST(ControllerMissReplay, ASupersededPositionIsOneTheLawSawAndDidNotAnswer) {
   backlog.superseded.push_back({.seq = 303, .superseded = 1});
   const Replayed r = replay(spec, &backlog);
   EXPECT_EQ(r.outputs.count(302), 0u);
-  EXPECT_EQ(r.inputs.at(303), std::make_pair(int64_t{1}, int64_t{0}));
+  EXPECT_EQ(r.skipped.at(303), 1);
   EXPECT_EQ(r.trace.applied_u[303], r.outputs.at(301).u_ahead[0][0]);
   EXPECT_EQ(r.trace.control_missed[303], 1);
   EXPECT_EQ(r.trace.u[302], 0.0);
