@@ -271,8 +271,9 @@ TEST(RunoutCompensator, AnswerAfterAGapRewritesOnlyItsOwnSector) {
     RunoutCompensator fresh = c;
     fresh.learn(k, 0.5, gap);
     const size_t own = static_cast<size_t>((k - N / 2) % N);
-    for (size_t s = 0; s < static_cast<size_t>(N); ++s)
+    for (size_t s = 0; s < static_cast<size_t>(N); ++s) {
       if (s != own) EXPECT_EQ(fresh.table()[s], before[s]) << "gap " << gap << " sector " << s;
+    }
   }
 }
 
