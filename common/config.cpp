@@ -485,19 +485,8 @@ std::string Config::string(const std::string& key, const std::string& fallback) 
   return has(key) ? string(key) : fallback;
 }
 
-std::string Config::choice(const std::string& key, const std::vector<std::string>& allowed) const {
-  const std::string v = string(key);
-  if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
-    std::string list;
-    for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-    at(key).fail("expected one of " + list + ", got \"" + v + "\"");
-  }
-  return v;
-}
-
-std::string Config::choice(const std::string& key, const std::string& fallback,
-                           const std::vector<std::string>& allowed) const {
-  return has(key) ? choice(key, allowed) : fallback;
+void Config::fail_not_one_of(const std::string& key, const std::string& expected) const {
+  fail(key, "expected " + expected + ", got " + scalar_text(entry(key).node_));
 }
 
 std::vector<double> Config::numbers(const std::string& key, Range range) const {

@@ -151,18 +151,16 @@ class Config {
   bool boolean(const std::string& key, bool fallback) const;
   std::string string(const std::string& key) const;
   std::string string(const std::string& key, const std::string& fallback) const;
-  std::string choice(const std::string& key, const std::vector<std::string>& allowed) const;
-  std::string choice(const std::string& key, const std::string& fallback,
-                     const std::vector<std::string>& allowed) const;
   std::vector<double> numbers(const std::string& key, Range range = {}) const;
-  // An enumerated key, read through its one table of names; an unknown name fails at the key's line
-  // with the names it expected: "FILE:LINE: realtime.transport: expected one of shm, lcm, got
-  // "udp"".
+  // An enumerated key, read through its one table of names; an unknown name, a list or a mapping
+  // fails at the key's line with the names it expected: "FILE:LINE: realtime.transport: expected
+  // one of shm, lcm, got "udp"" (or "..., got a list").
   template <class E>
   E enumerated(const std::string& key, const EnumNames<E>& names) const {
-    const std::string v = string(key);
-    if (const auto e = names.find(v)) return *e;
-    fail(key, "expected " + names.expected() + ", got \"" + v + "\"");
+    const Config value = at(key);
+    if (value.node_.IsScalar())
+      if (const auto e = names.find(value.node_.Scalar())) return *e;
+    fail_not_one_of(key, names.expected());
   }
   template <class E>
   E enumerated(const std::string& key, E fallback, const EnumNames<E>& names) const {
@@ -194,6 +192,8 @@ class Config {
 
  private:
   std::string child_path(const std::string& key) const;
+  // enumerated's refusal at `key`: "expected `expected`, got "x"" (or "got a list", "a mapping").
+  [[noreturn]] void fail_not_one_of(const std::string& key, const std::string& expected) const;
   // Where this node was written: its own mark, or in a copy (whose nodes carry none) the
   // original's.
   YAML::Mark mark() const;

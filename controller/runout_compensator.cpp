@@ -132,7 +132,8 @@ RunoutCompensationParams load_runout_compensation(const Config& c, const Control
   c.expect_only({"sectors", "learning", "gain", "filter_half_width", "lead_samples", "bands_hz"});
   RunoutCompensationParams p;
   p.sectors = static_cast<int>(c.integer("sectors", 1, 100000));
-  const bool inverse = c.choice("learning", "lead", {"lead", "inverse"}) == "inverse";
+  const bool inverse = c.enumerated("learning", RunoutLearning::lead, runout_learning_names()) ==
+                       RunoutLearning::inverse;
   p.gain = c.number("gain", Range::positive());
   p.filter_half_width =
       static_cast<int>(c.integer("filter_half_width", 0, 0, std::max(p.sectors / 4, 0)));

@@ -64,6 +64,14 @@
 
 namespace hddservo::controller {
 
+// learning (header): the learning filter, a lead of m samples or the inverse of the nominal loop.
+enum class RunoutLearning { lead, inverse };
+inline const EnumNames<RunoutLearning>& runout_learning_names() {
+  static const EnumNames<RunoutLearning> names{{RunoutLearning::lead, "lead"},
+                                               {RunoutLearning::inverse, "inverse"}};
+  return names;
+}
+
 struct RunoutCompensationParams {
   int sectors = 0;  // N: samples per revolution
   double gain =

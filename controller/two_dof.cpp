@@ -37,9 +37,10 @@ TwoDofParams load_two_dof(const Config& c, const LawContext& ctx) {
   TwoDofParams p;
   p.substeps = ctx.plant.control_substeps;
   p.input_limit = ctx.plant.input_limit;
-  const bool rigid = c.choice("design_model", "plant", {"plant", "rigid_body"}) == "rigid_body";
+  const TwoDofDesignModel design =
+      c.enumerated("design_model", TwoDofDesignModel::plant, two_dof_design_model_names());
   Eigen::MatrixXd S;
-  if (rigid) {
+  if (design == TwoDofDesignModel::rigid_body) {
     const double a = load_acceleration_constant(c, ctx.model);
     const double Tu = ctx.plant.sample_time_s / p.substeps;
     if (!(spec.input_delay_s < Tu))

@@ -39,6 +39,14 @@
 
 namespace hddservo::controller {
 
+// design_model (above): the plant's own model, or the rigid body with notches.
+enum class TwoDofDesignModel { plant, rigid_body };
+inline const EnumNames<TwoDofDesignModel>& two_dof_design_model_names() {
+  static const EnumNames<TwoDofDesignModel> names{{TwoDofDesignModel::plant, "plant"},
+                                                  {TwoDofDesignModel::rigid_body, "rigid_body"}};
+  return names;
+}
+
 struct TwoDofParams {
   DiscreteStateSpace plant;  // one sub-sample
   RowVec K;                  // [input unit per state unit]

@@ -12,7 +12,7 @@ namespace hddservo::experiments {
 namespace {
 
 int ieej_version(const scenario::ScenarioSpec& spec) {
-  return spec.plant_config.string("model", "") == "ieej_v2" ? 2 : 1;
+  return plant::ieej_benchmark_version(plant::plant_model_kind(spec.plant_config));
 }
 
 nlohmann::json row_head(int c, int version) {

@@ -163,30 +163,20 @@ NrroSpectra nrro_spectra(const scenario::ScenarioSpec& spec) {
         throw std::invalid_argument(
             spec.file + ": disturbances." + key +
             ": the follower design knows sensor noise, force noise, flutter and the rro only");
-    sensor_sigma = d.number("sensor_noise_sigma", 0.0, Range::non_negative());
-    const double force = d.number("force_noise_sigma", 0.0, Range::non_negative());
-    const bool at_sample =
-        d.choice("force_noise_sigma_at", "substep", {"substep", "sample"}) == "sample";
-    s.force_sigma_per_substep =
-        at_sample ? force * std::sqrt(static_cast<double>(s.substeps)) : force;
-    if (d.has("flutter")) {
-      const Config f = d.at("flutter");
-      const double psd = f.number("noise_psd", plant::kIeejNoisePsd, Range::positive());
-      const double scale = f.number("scale", 1.0, Range::non_negative());
-      std::vector<plant::FlutterMode> list;
-      if (f.has("preset")) {
-        f.choice("preset", {"ieej_v1"});
-        list = plant::ieej_flutter_modes();
-      } else {
-        const Config m = f.at("modes");
-        for (size_t i = 0; i < m.size(); ++i)
-          list.push_back({m.at(i).number("frequency_hz"), m.at(i).number("zeta"),
-                          m.at(i).number("amplitude")});
-      }
-      for (const auto& m : list)
-        modes.push_back({m.frequency_hz, m.zeta,
-                         plant::resonant_rms(scale * m.amplitude, m.zeta, m.frequency_hz, psd)});
-    }
+    // The sources as the scenario's plant builds them (scenario::build_plant), every key checked
+    // and typed there: the sensor noise's sigma per sample, the force noise's per sub-sample (a
+    // sigma "at sample" already scaled by sqrt(n_u)) and the flutter's modes with their rms.
+    const plant::DisturbanceSet set =
+        plant::make_disturbances(spec.disturbances, model->info(), spec.seed);
+    for (const auto& source : set.sensor)
+      if (const auto* w = dynamic_cast<const plant::WhiteNoise*>(source.get()))
+        sensor_sigma = w->sigma();
+    for (const auto& source : set.input)
+      if (const auto* w = dynamic_cast<const plant::WhiteNoise*>(source.get()))
+        s.force_sigma_per_substep = w->sigma();
+    for (const auto& source : set.output)  // the flutter; the rro is a RepeatingTable
+      if (const auto* r = dynamic_cast<const plant::ResonantNoise*>(source.get()))
+        modes = r->modes();
   }
   // Grid: log-spaced 1 Hz .. f_N, uniform, and dense about each flutter mode (+-12 half-power
   // half-widths).
@@ -485,8 +475,7 @@ FollowerDesign design_ieej_follower(const scenario::ScenarioSpec& spec,
   // it is built once per check.
   std::vector<controller::LiftedPlant> must_hold = lifted;
   if (o.also_stable_on) {
-    YAML::Node probe = YAML::Clone(o.also_stable_on->node());
-    const int version = probe["model"] && probe["model"].as<std::string>() == "ieej_v2" ? 2 : 1;
+    const int version = plant::ieej_benchmark_version(plant::plant_model_kind(*o.also_stable_on));
     for (int c = 1; c <= plant::ieej_variation_count(version); ++c) {
       const auto model = plant::make_plant_model(with_case(*o.also_stable_on, c));
       must_hold.push_back(

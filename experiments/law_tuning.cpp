@@ -215,7 +215,8 @@ LawTuner::LawTuner(const TuneOptions& o) : impl_(new Impl), options_(o) {
     }
     impl_->spec.emplace(scenario::load_scenario(o.scenario_path, o.overrides));
     impl_->spec->controller_config = law_file;
-    const int version = impl_->spec->plant_config.string("model", "") == "ieej_v2" ? 2 : 1;
+    const int version =
+        plant::ieej_benchmark_version(plant::plant_model_kind(impl_->spec->plant_config));
     cases_ = o.cases;
     if (cases_.empty())
       for (int c = 1; c <= plant::ieej_variation_count(version); ++c) cases_.push_back(c);

@@ -81,8 +81,11 @@ std::unique_ptr<Disturbance> make_flutter(const Config& c, const PlantInfo& plan
   const double scale = c.number("scale", 1.0, Range::non_negative());
   std::vector<FlutterMode> list;
   if (c.has("preset")) {
-    c.choice("preset", {"ieej_v1"});
-    list = ieej_flutter_modes();
+    switch (c.enumerated("preset", flutter_preset_names())) {
+      case FlutterPreset::ieej_v1:
+        list = ieej_flutter_modes();
+        break;
+    }
   } else {
     const Config modes = c.at("modes");
     if (!modes.is_sequence() || modes.size() == 0)
@@ -137,11 +140,11 @@ std::unique_ptr<Disturbance> make_rro(const Config& c, const PlantInfo& plant, u
   // ieej_v1: the benchmark's RRO as SetRRO.m builds it (harmonics + written-in sequence);
   // ieej_v1_harmonics: the three harmonics alone. Both with fixed phases (kIeejRroPhasesRad).
   const bool preset = c.has("preset");
-  const std::string preset_name =
-      preset ? c.choice("preset", {"ieej_v1", "ieej_v1_harmonics"}) : "";
+  const std::optional<RroPreset> preset_kind =
+      preset ? std::optional(c.enumerated("preset", rro_preset_names())) : std::nullopt;
   if (preset && (c.has("harmonics") || c.has("amplitudes")))
     c.fail("preset", "give either 'preset' or 'harmonics'/'amplitudes', not both");
-  const bool preset_written_in = preset_name == "ieej_v1";
+  const bool preset_written_in = preset_kind == RroPreset::ieej_v1;
   if (preset_written_in) {
     for (const char* key : {"written_in", "written_in_csv", "written_in_sigma"})
       if (c.has(key))
@@ -238,18 +241,25 @@ std::unique_ptr<Disturbance> make_rro(const Config& c, const PlantInfo& plant, u
 void add_replay(const Config& r, size_t index, const PlantInfo& plant, DisturbanceSet& set) {
   r.expect_only({"file", "at", "column", "after_end", "scale"});
   const std::string path = resolve(r, r.string("file"));
-  const std::string at = r.choice("at", {"output", "sensor", "input"});
-  const std::string end = r.choice("after_end", "zero", {"zero", "hold", "repeat"});
+  const ReplayAt at = r.enumerated("at", replay_at_names());
+  const AfterEnd after = r.enumerated("after_end", AfterEnd::zero, after_end_names());
   const double scale = r.number("scale", 1.0, Range{});
   const CsvSeries s = read_csv_series(path, r.string("column", ""));
-  const AfterEnd after = end == "zero"   ? AfterEnd::zero
-                         : end == "hold" ? AfterEnd::hold
-                                         : AfterEnd::repeat;
   const double period =
-      at == "input" ? plant.sample_time_s / plant.control_substeps : plant.sample_time_s;
+      at == ReplayAt::input ? plant.sample_time_s / plant.control_substeps : plant.sample_time_s;
   auto d = std::make_unique<CsvReplay>("replay[" + std::to_string(index) + "]:" + path, s, period,
                                        after, scale);
-  (at == "output" ? set.output : at == "sensor" ? set.sensor : set.input).push_back(std::move(d));
+  switch (at) {
+    case ReplayAt::output:
+      set.output.push_back(std::move(d));
+      break;
+    case ReplayAt::sensor:
+      set.sensor.push_back(std::move(d));
+      break;
+    case ReplayAt::input:
+      set.input.push_back(std::move(d));
+      break;
+  }
 }
 
 }  // namespace
@@ -264,13 +274,14 @@ DisturbanceSet make_disturbances(const std::optional<Config>& cfg, const PlantIn
   if (const double s = cfg->number("sensor_noise_sigma", 0.0, Range::non_negative()); s > 0.0)
     set.sensor.push_back(
         std::make_unique<WhiteNoise>("sensor_noise", s, source_seed(seed, "sensor_noise")));
-  const std::string force_at =
-      cfg->choice("force_noise_sigma_at", "substep", {"substep", "sample"});
+  const ForceNoiseSigmaAt force_at = cfg->enumerated(
+      "force_noise_sigma_at", ForceNoiseSigmaAt::substep, force_noise_sigma_at_names());
   if (const double s = cfg->number("force_noise_sigma", 0.0, Range::non_negative()); s > 0.0) {
     // "sample": the benchmark's 1 sigma with sampling T; per sub-sample T/n_u the same PSD needs
     // sigma sqrt(n_u).
-    const double per_substep =
-        force_at == "sample" ? s * std::sqrt(static_cast<double>(plant.control_substeps)) : s;
+    const double per_substep = force_at == ForceNoiseSigmaAt::sample
+                                   ? s * std::sqrt(static_cast<double>(plant.control_substeps))
+                                   : s;
     set.input.push_back(
         std::make_unique<WhiteNoise>("force_noise", per_substep, source_seed(seed, "force_noise")));
   }

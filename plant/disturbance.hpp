@@ -103,6 +103,7 @@ class WhiteNoise final : public Disturbance {
   double next() noexcept override { return sigma_ * rng_.gaussian(); }
   void restart() override { rng_.reseed(seed_); }
   void add_to(double* dst, size_t n) override;
+  double sigma() const { return sigma_; }  // per call [unit where it enters]
 
  private:
   std::string name_;
@@ -110,6 +111,16 @@ class WhiteNoise final : public Disturbance {
   uint64_t seed_;
   Rng rng_;
 };
+
+// force_noise_sigma_at, what force_noise_sigma is the sigma of: one value per control sub-sample
+// T/n_u (substep), or the benchmark's "1 sigma with sampling T" (sample: each sub-sample gets
+// sigma sqrt(n_u), the same PSD).
+enum class ForceNoiseSigmaAt { substep, sample };
+inline const EnumNames<ForceNoiseSigmaAt>& force_noise_sigma_at_names() {
+  static const EnumNames<ForceNoiseSigmaAt> names{{ForceNoiseSigmaAt::substep, "substep"},
+                                                  {ForceNoiseSigmaAt::sample, "sample"}};
+  return names;
+}
 
 // Seed for one source: splitmix-style mix of the scenario seed and a hash of the source name.
 uint64_t source_seed(uint64_t scenario_seed, const std::string& source_name);

@@ -52,6 +52,13 @@ struct FlutterMode {
 };
 const std::vector<FlutterMode>& ieej_flutter_modes();
 
+// flutter.preset: ieej_v1, the benchmark's nine modes (ieej_flutter_modes).
+enum class FlutterPreset { ieej_v1 };
+inline const EnumNames<FlutterPreset>& flutter_preset_names() {
+  static const EnumNames<FlutterPreset> names{{FlutterPreset::ieej_v1, "ieej_v1"}};
+  return names;
+}
+
 // Sum of independent resonant modes, each with its own Rng (seeded from `seed` and its index).
 class ResonantNoise final : public Disturbance {
  public:
@@ -112,6 +119,15 @@ inline constexpr double kIeejRroPhasesRad[3] = {0.0, 0.0, 0.0};
 // RROSequence.mat, 220 values [track], sector 0 first (plant/ieej_rro_sequence.cpp).
 const std::vector<double>& ieej_rro_written_in();
 
+// rro.preset: ieej_v1, the benchmark's harmonics with its written-in sequence; ieej_v1_harmonics,
+// the harmonics alone (plant/disturbance.hpp).
+enum class RroPreset { ieej_v1, ieej_v1_harmonics };
+inline const EnumNames<RroPreset>& rro_preset_names() {
+  static const EnumNames<RroPreset> names{{RroPreset::ieej_v1, "ieej_v1"},
+                                          {RroPreset::ieej_v1_harmonics, "ieej_v1_harmonics"}};
+  return names;
+}
+
 class RepeatingTable final : public Disturbance {
  public:
   RepeatingTable(std::string name, std::vector<double> one_period);
@@ -155,7 +171,22 @@ inline constexpr std::size_t kMaxDataFileBytes = std::size_t{64} << 20;
 // `value_column` empty: the second column.
 CsvSeries read_csv_series(const std::string& path, const std::string& value_column = "");
 
+// replay[].after_end, what a CsvReplay gives past its last row (below).
 enum class AfterEnd { zero, hold, repeat };
+inline const EnumNames<AfterEnd>& after_end_names() {
+  static const EnumNames<AfterEnd> names{
+      {AfterEnd::zero, "zero"}, {AfterEnd::hold, "hold"}, {AfterEnd::repeat, "repeat"}};
+  return names;
+}
+
+// replay[].at, where a replayed signal enters: added to the head position (output), to the
+// measurement only (sensor), or to the plant input, one value per sub-sample (input).
+enum class ReplayAt { output, sensor, input };
+inline const EnumNames<ReplayAt>& replay_at_names() {
+  static const EnumNames<ReplayAt> names{
+      {ReplayAt::output, "output"}, {ReplayAt::sensor, "sensor"}, {ReplayAt::input, "input"}};
+  return names;
+}
 
 // Replays a CSV series, one value per call at the call period T (k-th call: t = k T, or sample k),
 // linearly interpolated between rows; before the first row the first value. After the last row:

@@ -140,7 +140,7 @@ IeejParams load_ieej_v1(const Config& c) {
                                   "modes", "input_delay_s", "seek_mode", "variation_case"}));
   IeejParams p;
   // ieej_v1: hdd_plantparam_v1.m and its 30 cases; ieej_v2: hdd_plantparam_v2.m and its 54.
-  p.benchmark_version = c.string("model") == "ieej_v2" ? 2 : 1;
+  p.benchmark_version = ieej_benchmark_version(plant_model_kind(c));
   p.name = c.string("name", p.benchmark_version == 2 ? "ieej_v2" : "ieej_v1");
   p.sample_time_s = c.number("sample_time_s", Range{1e-7, 1.0});
   // Optional cross-check: Ts = 60 / (rpm * sectors), the servo sector period.

@@ -106,5 +106,9 @@ IeejParams load_ieej_v1(const Config& c);
 LinearPlantSpec ieej_spec(const IeejParams& p);
 // Builder for the factory in plant/models.cpp.
 std::unique_ptr<LinearPlantModel> make_ieej_v1(const Config& c);
+// The benchmark version of a plant model: 2 for ieej_v2 (54 variation cases), else 1 (30).
+inline int ieej_benchmark_version(PlantModelKind model) {
+  return model == PlantModelKind::ieej_v2 ? 2 : 1;
+}
 
 }  // namespace hddservo::plant

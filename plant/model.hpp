@@ -54,8 +54,24 @@ inline double measured_acceleration_constant(const PlantModel& model) {
   return hddservo::measured_acceleration_constant(model.linear_model());
 }
 
-// Builds the model a plant YAML describes ("model: double_integrator | ieej_v1 | cnf_st31276a |
-// vcm_emf"). Throws ConfigError naming the file, key and expectation.
+// A plant YAML's `model:`, the builder make_plant_model picks: the FSSMC paper's double integrator,
+// the IEEJ benchmark's Ver.1 and Ver.2 plants (plant/ieej_model.hpp), the VCM with back-EMF
+// (plant/vcm_emf_model.hpp) and the CNF paper's ST31276A (plant/cnf_vcm_model.hpp).
+enum class PlantModelKind { double_integrator, ieej_v1, ieej_v2, vcm_emf, cnf_st31276a };
+inline const EnumNames<PlantModelKind>& plant_model_names() {
+  static const EnumNames<PlantModelKind> names{
+      {PlantModelKind::double_integrator, "double_integrator"},
+      {PlantModelKind::ieej_v1, "ieej_v1"},
+      {PlantModelKind::ieej_v2, "ieej_v2"},
+      {PlantModelKind::vcm_emf, "vcm_emf"},
+      {PlantModelKind::cnf_st31276a, "cnf_st31276a"}};
+  return names;
+}
+// The plant YAML's required `model:`; ConfigError at its line naming the names otherwise.
+PlantModelKind plant_model_kind(const Config& plant_config);
+
+// Builds the model a plant YAML describes (its `model:`, above). Throws ConfigError naming the
+// file, key and expectation.
 std::unique_ptr<PlantModel> make_plant_model(const Config& plant_config);
 
 }  // namespace hddservo::plant

@@ -52,18 +52,28 @@ std::unique_ptr<PlantModel> make_double_integrator(const Config& c) {
 
 }  // namespace
 
+PlantModelKind plant_model_kind(const Config& c) {
+  return c.enumerated("model", plant_model_names());
+}
+
 std::unique_ptr<PlantModel> make_plant_model(const Config& c) {
-  const std::string model =
-      c.choice("model", {"double_integrator", "ieej_v1", "ieej_v2", "vcm_emf", "cnf_st31276a"});
+  const PlantModelKind model = plant_model_kind(c);
   try {
-    if (model == "double_integrator") return make_double_integrator(c);
-    if (model == "vcm_emf") return make_vcm_emf(c);
-    if (model == "ieej_v1" || model == "ieej_v2") return make_ieej_v1(c);
-    if (model == "cnf_st31276a") return make_cnf_st31276a(c);
+    switch (model) {
+      case PlantModelKind::double_integrator:
+        return make_double_integrator(c);
+      case PlantModelKind::vcm_emf:
+        return make_vcm_emf(c);
+      case PlantModelKind::ieej_v1:
+      case PlantModelKind::ieej_v2:
+        return make_ieej_v1(c);
+      case PlantModelKind::cnf_st31276a:
+        return make_cnf_st31276a(c);
+    }
   } catch (const std::invalid_argument& e) {
     c.fail(std::string("cannot build the model: ") + e.what());
   }
-  c.fail("model", "no builder for \"" + model + "\"");
+  c.fail("model", "no builder for \"" + std::string(plant_model_names().name(model)) + "\"");
 }
 
 }  // namespace hddservo::plant

@@ -473,7 +473,7 @@ void ShimMorrisPlanner::plan(double from, double to, std::vector<ReferenceSample
     return;
   }
   const double sign = D > 0.0 ? 1.0 : -1.0;
-  const SeekSolution s = params_.use_fast_timing
+  const SeekSolution s = params_.timing == ShimTiming::table
                              ? fast_timing(std::abs(D), params_.intermediate_weights)
                              : search(std::abs(D), params_.intermediate_weights);
   std::vector<Vec3> states;
@@ -557,8 +557,7 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesig
         c.fail("intermediate_levels", "expected ascending weights in (0, 1)");
   }
   p.last_track = plant.last_track;
-  const std::string timing = c.choice("timing", "exact", {"exact", "table"});
-  p.use_fast_timing = timing == "table";
+  p.timing = c.enumerated("timing", ShimTiming::exact, shim_timing_names());
   const long grid = c.integer("timing_grid_points", 24, 2, 256);
   ShimModel m;
   try {
@@ -575,7 +574,7 @@ std::unique_ptr<SeekPlanner> make_shim_planner(const Config& c, const PlantDesig
     c.fail("profile", e.what());
   }
   auto planner = std::make_unique<ShimMorrisPlanner>(m, p);
-  if (p.use_fast_timing) {
+  if (p.timing == ShimTiming::table) {
     std::vector<double> lengths;
     const double hi = std::min(plant.last_track, 0.9 * p.velocity_limit_track_per_s *
                                                      p.table_length * plant.sample_time_s);

@@ -130,6 +130,16 @@ struct SeekSolution {
   bool valid = false;
 };
 
+// timing: how a seek's stage lengths are found: exact (the search of Section III at every seek) or
+// table (Section IV's processor-friendly timing, interpolated from a TransitionTable built at
+// configure time).
+enum class ShimTiming { exact, table };
+inline const EnumNames<ShimTiming>& shim_timing_names() {
+  static const EnumNames<ShimTiming> names{{ShimTiming::exact, "exact"},
+                                           {ShimTiming::table, "table"}};
+  return names;
+}
+
 struct ShimParams {
   Mat3 R = Eigen::Vector3d(0.25, 0.5, 1.0).asDiagonal();  // final-state weights, eq. (6)
   double voltage_limit_v = 0.0;                           // |u| <= supply [V]
@@ -143,7 +153,7 @@ struct ShimParams {
   int table_length = 2048;                   // N: longest seek time [samples]
   std::vector<double> intermediate_weights;  // eq. (10)-(11); empty: none
   double last_track = 1e9;                   // seeks outside [0, last_track] are refused
-  bool use_fast_timing = false;              // Section IV: timing from the TransitionTable
+  ShimTiming timing = ShimTiming::exact;     // table: Section IV, from the TransitionTable
   // > 0 for a current-driven plant (shim_model_current_loop): the feed-forward is then the held
   // current that reproduces the profile's velocity at every sample [track/(s^2 A)]; 0: the voltage
   // u(k) itself.

@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
     if (!cases.empty()) {
       std::vector<int> which;
       // ieej_v1 has 30 cases, ieej_v2 54.
-      const int version = spec.plant_config.string("model", "") == "ieej_v2" ? 2 : 1;
+      const int version = plant::ieej_benchmark_version(plant::plant_model_kind(spec.plant_config));
       const int n_cases = plant::ieej_variation_count(version);
       if (cases == "all") {
         for (int c = 1; c <= n_cases; ++c) which.push_back(c);

@@ -75,12 +75,33 @@ TEST(Config, UnknownKeyIsRefusedWithTheKnownOnes) {
   EXPECT_EQ(msg, "ctl.yaml:2: kd_typo: unknown key; expected one of: kp, kd");
 }
 
-TEST(Config, ChoiceListsTheAllowedValues) {
-  const Config c = Config::parse("law: fuzzy\n", "ctl.yaml");
-  EXPECT_EQ(error_of([&] {
-              c.choice("law", {"pd_lead", "cnf"});
-            }),
-            "ctl.yaml:1: law: expected one of pd_lead, cnf, got \"fuzzy\"");
+// An enumerated key of a test's own table: a known name gives its value, an absent key the
+// fallback; an unknown name, a list or a mapping fails at the key's line with the names expected.
+enum class TestLaw { pd_lead, cnf };
+const EnumNames<TestLaw>& test_law_names() {
+  static const EnumNames<TestLaw> names{{TestLaw::pd_lead, "pd_lead"}, {TestLaw::cnf, "cnf"}};
+  return names;
+}
+
+TEST(Config, EnumeratedListsTheExpectedNames) {
+  const Config c = Config::parse(
+      "name: x\nlaw: fuzzy\nother: cnf\nlist: [pd_lead]\nmap: {pd_lead: 1}\nnone:\n", "ctl.yaml");
+  EXPECT_EQ(error_of([&] { c.enumerated("law", test_law_names()); }),
+            "ctl.yaml:2: law: expected one of pd_lead, cnf, got \"fuzzy\"");
+  EXPECT_EQ(error_of([&] { c.enumerated("law", TestLaw::pd_lead, test_law_names()); }),
+            "ctl.yaml:2: law: expected one of pd_lead, cnf, got \"fuzzy\"");
+  EXPECT_EQ(c.enumerated("other", test_law_names()), TestLaw::cnf);
+  EXPECT_EQ(c.enumerated("other", TestLaw::pd_lead, test_law_names()), TestLaw::cnf);
+  // Absent, or written with no value: the fallback; without one, the key is required.
+  EXPECT_EQ(c.enumerated("absent", TestLaw::cnf, test_law_names()), TestLaw::cnf);
+  EXPECT_EQ(c.enumerated("none", TestLaw::cnf, test_law_names()), TestLaw::cnf);
+  EXPECT_EQ(error_of([&] { c.enumerated("absent", test_law_names()); }),
+            "ctl.yaml:1: missing required key 'absent'");
+  // A value that is not a name at all: refused at its line with the names, not taken as text.
+  EXPECT_EQ(error_of([&] { c.enumerated("list", TestLaw::cnf, test_law_names()); }),
+            "ctl.yaml:4: list: expected one of pd_lead, cnf, got a list");
+  EXPECT_EQ(error_of([&] { c.enumerated("map", test_law_names()); }),
+            "ctl.yaml:5: map: expected one of pd_lead, cnf, got a mapping");
 }
 
 TEST(Config, IntegerRange) {

@@ -373,6 +373,9 @@ TEST(RunoutCompensatorIeej, KeyErrorsNameFileLineAndKey) {
   EXPECT_NE(error_of("runout_compensation: { sectors: 220, gain: 0.01, bands_hz: [[0, 100]] }\n")
                 .find("only with learning: inverse"),
             std::string::npos);
+  EXPECT_EQ(error_of("runout_compensation: { sectors: 220, gain: 0.01, learning: inverted }\n"),
+            "bad.yaml:7: runout_compensation.learning: expected one of lead, inverse, got "
+            "\"inverted\"");
 }
 
 TEST(RunoutCompensatorIeej, NonlinearLawIsRefused) {

@@ -322,7 +322,8 @@ TEST(TwoDofRigidBody, KeysOfTheOtherDesignModelAreRefused) {
                  LawContext(m->design_model()));
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("design_model"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()),
+              "td.yaml:4: design_model: expected one of plant, rigid_body, got \"rigid\"");
   }
 }
 

@@ -284,6 +284,40 @@ TEST(IeejFollower, GridResponseEqualsTheLiftedLawModel) {
   }
 }
 
+// The design's spectra take the scenario's disturbances as its plant builds them: the force
+// noise's sigma per sub-sample (force_noise_sigma_at: sample, the benchmark's sigma at Ts, is
+// sigma sqrt(n_u) per sub-sample; substep is sigma itself), and every key checked by the plant's
+// own parse: a misspelt name or key is refused at its line, not read past.
+TEST(IeejFollower, SpectraTakeTheDisturbancesTheScenarioPlantBuilds) {
+  ScenarioSpec ex = load_scenario(kExample);
+  EXPECT_DOUBLE_EQ(nrro_spectra(ex).force_sigma_per_substep, 1.0e-4 * std::sqrt(2.0));
+  auto with = [&](const std::string& yaml) {
+    ex.disturbances = Config::parse("disturbances:\n" + yaml, "d.yaml").at("disturbances");
+    return ex;
+  };
+  EXPECT_DOUBLE_EQ(
+      nrro_spectra(with("  force_noise_sigma: 1.0e-4\n  force_noise_sigma_at: substep\n"))
+          .force_sigma_per_substep,
+      1.0e-4);
+  auto error = [&](const std::string& yaml) {
+    try {
+      nrro_spectra(with(yaml));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("  force_noise_sigma: 1.0e-4\n  force_noise_sigma_at: per_sample\n"),
+            "d.yaml:3: disturbances.force_noise_sigma_at: expected one of substep, sample, got "
+            "\"per_sample\"");
+  EXPECT_EQ(error("  flutter: { preset: ieej_v2 }\n"),
+            "d.yaml:2: disturbances.flutter.preset: expected one of ieej_v1, got \"ieej_v2\"");
+  EXPECT_EQ(
+      error("  flutter: { preset: ieej_v1, noise_pds: 1.0e-5 }\n"),
+      "d.yaml:2: disturbances.flutter.noise_pds: unknown key; expected one of: preset, modes, "
+      "noise_psd, scale");
+}
+
 TEST(IeejFollower, TheDesignIsDeterministic) {
   const ScenarioSpec ex = load_scenario(kExample);
   FollowerDesignOptions o;

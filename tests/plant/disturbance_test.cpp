@@ -601,6 +601,62 @@ TEST(BadInput, MessagesNameFileLineAndKey) {
             std::string::npos);
 }
 
+// Every enumerated disturbance key: a misspelt name is refused at its line with the key path and
+// every name expected; the names written in a scenario give their sources.
+TEST(BadInput, MisspeltEnumeratedNamesAreRefusedWithTheNamesExpected) {
+  const auto error = [](const std::string& yaml) {
+    try {
+      make_disturbances(Config::parse(yaml, "d.yaml").at("disturbances"), ieej_info(), 1);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("disturbances:\n  flutter:\n    preset: ieej_v2\n"),
+            "d.yaml:3: disturbances.flutter.preset: expected one of ieej_v1, got \"ieej_v2\"");
+  EXPECT_EQ(error("disturbances:\n  rro:\n    preset: ieej_v1_harmonic\n"),
+            "d.yaml:3: disturbances.rro.preset: expected one of ieej_v1, ieej_v1_harmonics, got "
+            "\"ieej_v1_harmonic\"");
+  EXPECT_EQ(error("disturbances:\n  force_noise_sigma: 1.0e-4\n  force_noise_sigma_at: samples\n"),
+            "d.yaml:3: disturbances.force_noise_sigma_at: expected one of substep, sample, got "
+            "\"samples\"");
+  EXPECT_EQ(error("disturbances:\n  replay:\n    - file: x.csv\n      at: outptu\n"),
+            "d.yaml:4: disturbances.replay[0].at: expected one of output, sensor, input, got "
+            "\"outptu\"");
+  EXPECT_EQ(
+      error(
+          "disturbances:\n  replay:\n    - file: x.csv\n      at: input\n      after_end: loop\n"),
+      "d.yaml:5: disturbances.replay[0].after_end: expected one of zero, hold, repeat, got "
+      "\"loop\"");
+  // A list where a name belongs is refused the same way.
+  EXPECT_EQ(error("disturbances:\n  flutter: { preset: [ieej_v1] }\n"),
+            "d.yaml:2: disturbances.flutter.preset: expected one of ieej_v1, got a list");
+}
+
+// Each replay `at` name puts its source in its group, and each `after_end` name gives its end:
+// rows 1, 2 at samples 0, 1, then 0 (zero), 2 held (hold) or the record again (repeat).
+TEST_F(CsvTest, ReplayAtAndAfterEndNamesGiveTheirGroupAndEnd) {
+  const auto path = write("names.csv", "sample,v\n0,1\n1,2\n");
+  const std::vector<std::pair<std::string, int>> groups = {
+      {"output", 0}, {"sensor", 1}, {"input", 2}};
+  for (const auto& [at, group] : groups) {
+    const auto set = make_disturbances(
+        disturbances("{ replay: { file: " + path + ", at: " + at + " } }"), ieej_info(), 1);
+    EXPECT_EQ(set.output.size(), group == 0 ? 1u : 0u) << at;
+    EXPECT_EQ(set.sensor.size(), group == 1 ? 1u : 0u) << at;
+    EXPECT_EQ(set.input.size(), group == 2 ? 1u : 0u) << at;
+  }
+  const std::vector<std::pair<std::string, std::vector<double>>> ends = {
+      {"zero", {1, 2, 0, 0, 0}}, {"hold", {1, 2, 2, 2, 2}}, {"repeat", {1, 2, 1, 2, 1}}};
+  for (const auto& [end, expected] : ends) {
+    const auto set = make_disturbances(
+        disturbances("{ replay: { file: " + path + ", at: output, after_end: " + end + " } }"),
+        ieej_info(), 1);
+    ASSERT_EQ(set.output.size(), 1u);
+    EXPECT_EQ(draw(*set.output[0], 5), expected) << end;
+  }
+}
+
 TEST(BadInput, CsvErrorsFromTheScenarioNameTheCsvFile) {
   const std::string err = config_error("{ replay: { file: /nonexistent/vib.csv, at: output } }");
   EXPECT_NE(err.find("/nonexistent/vib.csv: cannot open the file"), std::string::npos) << err;

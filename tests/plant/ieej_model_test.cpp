@@ -438,6 +438,35 @@ TEST(IeejModel, BadInputNamesFileAndKey) {
 
 // config/plants/double_integrator.yaml is the FSSMC paper's eq. (1)-(2): A = [[1, T], [0, 1]],
 // B = [T^2 ky kv / 2, T ky kv] with kv = 951.2, ky = 3.937e6, T = 3.7879e-5 s.
+// A plant file's `model:` picks its builder through one table: every file in config/plants gives
+// the kind its text names and builds; the IEEJ files give their benchmark version (30 or 54
+// cases); a misspelt name is refused at its line with every name.
+TEST(PlantModelYaml, ModelNamesPickTheirBuilderAndAMisspeltOneIsRefused) {
+  const std::string dir = std::string(HDD_SOURCE_DIR) + "/config/plants/";
+  for (const char* file :
+       {"cnf_rigid.yaml", "cnf_st31276a.yaml", "double_integrator.yaml", "ieej_v1.yaml",
+        "ieej_v2.yaml", "skeleton_double_integrator.yaml", "vcm_emf.yaml"}) {
+    const Config c = Config::load_file(dir + file);
+    const PlantModelKind kind = plant_model_kind(c);
+    EXPECT_EQ(plant_model_names().name(kind), c.node()["model"].Scalar()) << file;
+    EXPECT_NE(make_plant_model(c), nullptr) << file;
+  }
+  const Config v1 = Config::load_file(dir + "ieej_v1.yaml"),
+               v2 = Config::load_file(dir + "ieej_v2.yaml");
+  EXPECT_EQ(load_ieej_v1(v1).benchmark_version, 1);
+  EXPECT_EQ(load_ieej_v1(v2).benchmark_version, 2);
+  EXPECT_EQ(ieej_variation_count(ieej_benchmark_version(plant_model_kind(v1))), 30);
+  EXPECT_EQ(ieej_variation_count(ieej_benchmark_version(plant_model_kind(v2))), 54);
+  try {
+    make_plant_model(Config::parse("sample_time_s: 1.0e-4\nmodel: ieej_v3\n", "bad.yaml"));
+    FAIL() << "accepted model: ieej_v3";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "bad.yaml:2: model: expected one of double_integrator, ieej_v1, ieej_v2, vcm_emf, "
+              "cnf_st31276a, got \"ieej_v3\"");
+  }
+}
+
 TEST(DoubleIntegratorYaml, GivesTheFssmcPapersEquation2) {
   auto model = make_plant_model(
       Config::load_file(std::string(HDD_SOURCE_DIR) + "/config/plants/double_integrator.yaml"));

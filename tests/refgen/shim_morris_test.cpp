@@ -198,6 +198,27 @@ TEST(ShimMorris, RefusesSeeksItCannotPlan) {
   }
 }
 
+// timing: exact (the default) searches every seek and builds no transition table; table builds it
+// at configure time (Section IV); a misspelt name is refused at its line with both names.
+TEST(ShimMorris, TimingNamesPickTheSearchAndAMisspeltOneIsRefused) {
+  EXPECT_EQ(Fixture().shim->params().timing, ShimTiming::exact);
+  EXPECT_EQ(Fixture().shim->transition_table(), nullptr);
+  EXPECT_EQ(Fixture(", timing: exact").shim->transition_table(), nullptr);
+  const Fixture table(", timing: table");
+  EXPECT_EQ(table.shim->params().timing, ShimTiming::table);
+  EXPECT_NE(table.shim->transition_table(), nullptr);
+  auto plant = plant::make_plant_model(Config::load_file(kPlant));
+  try {
+    make_planner(Config::parse("profile: shim\nvelocity_limit_track_per_s: 5.9e6\ntiming: fast\n",
+                               "bad_timing.yaml"),
+                 plant->design_model());
+    FAIL() << "accepted timing: fast";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "bad_timing.yaml:3: timing: expected one of exact, table, got \"fast\"");
+  }
+}
+
 TEST(ShimMorris, BadConfigNamesFileAndKey) {
   auto plant = plant::make_plant_model(Config::load_file(kPlant));
   try {
