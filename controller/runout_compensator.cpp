@@ -179,7 +179,8 @@ RunoutCompensationParams load_runout_compensation(
                  "identification_forgetting"});
   RunoutCompensationParams p;
   p.sectors = static_cast<int>(c.integer("sectors", 1, 100000));
-  const bool inverse = c.choice("learning", "lead", {"lead", "inverse"}) == "inverse";
+  const bool inverse = c.enumerated("learning", RunoutLearning::lead, runout_learning_names()) ==
+                       RunoutLearning::inverse;
   p.gain = c.number("gain", Range::positive());
   p.filter_half_width =
       static_cast<int>(c.integer("filter_half_width", 0, 0, std::max(p.sectors / 4, 0)));
