@@ -128,7 +128,24 @@ void add_cpu_section(monitor::Summary& summary, const RunFacts& facts) {
       cpu[name] = {.cpu_s = c.cpu_s,
                    .share = run_wall_s > 0 ? c.cpu_s / run_wall_s : 0.0,
                    .cpus_allowed = recorded(facts.cpus_allowed, name),
-                   .scheduling = recorded(facts.scheduling, name)};
+                   .scheduling = recorded(facts.scheduling, name),
+                   .in_run_cpu_s = std::nullopt,
+                   .in_run_wall_s = std::nullopt,
+                   .in_run_share = std::nullopt};
+  // An observer's own measure of the loop's window (its "cpu_in_run" event: {"cpu_s", "wall_s"}).
+  for (const auto& e : facts.events) {
+    if (e.kind != "cpu_in_run") continue;
+    const auto it = cpu.find(e.process);
+    const nlohmann::json window = nlohmann::json::parse(e.text, nullptr, false);
+    if (it == cpu.end() || !window.is_object() ||
+        !window.value("cpu_s", nlohmann::json()).is_number() ||
+        !window.value("wall_s", nlohmann::json()).is_number())
+      continue;
+    const double cpu_s = window["cpu_s"].get<double>(), wall_s = window["wall_s"].get<double>();
+    it->second.in_run_cpu_s = cpu_s;
+    it->second.in_run_wall_s = wall_s;
+    if (wall_s > 0) it->second.in_run_share = cpu_s / wall_s;
+  }
   summary.cpu = cpu;
   summary.cpu_wall_s = run_wall_s;
 }

@@ -365,17 +365,23 @@ struct ProcessRecord {
 };
 
 // `cpu.<name>`: a reaped process's CPU time over the run's wall time, where it ran, how it was
-// scheduled.
+// scheduled; for an observer (the monitor, the bridge) also its CPU while the loop ran at rate, as
+// it measured it itself (common/cpu_window.hpp: its "cpu_in_run" event), without its start-up and
+// shutdown.
 struct CpuRecord {
   using is_record = void;
   double cpu_s = 0.0, share = 0.0;
   std::string cpus_allowed, scheduling;
+  std::optional<double> in_run_cpu_s, in_run_wall_s, in_run_share;
   template <class S, class F>
   static void fields(S& s, F&& f) {
     f("cpu_s", s.cpu_s);
     f("share", s.share);
     f("cpus_allowed", s.cpus_allowed);
     f("scheduling", s.scheduling);
+    f("in_run_cpu_s", s.in_run_cpu_s);
+    f("in_run_wall_s", s.in_run_wall_s);
+    f("in_run_share", s.in_run_share);
   }
 };
 

@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
         counts.send_failed();
     };
     const auto overflowed = [&](transport::HotChannel ch) { counts.overflowed(ch); };
+    const auto counted = [&](transport::HotChannel ch, int64_t seq) { counts.taken(ch, seq); };
     const auto store_counts = [&] {
       const transport::BridgeCounts::Totals t = counts.totals();
       count.store({.cycles = t.taken,
@@ -115,7 +116,7 @@ int main(int argc, char** argv) {
     while (!g_stop_requested) {
       // Exec time: one drain of what was there (the wait for the next poll is not work).
       const int64_t drain_start = monotonic_ns();
-      if (intake.drain(forward_message, overflowed) > 0)
+      if (intake.drain(forward_message, overflowed, counted) > 0)
         reporter.push({counts.channel(transport::HotChannel::position).last_seq, 0,
                        monotonic_ns() - drain_start});
       (void)poll.wait_next();
@@ -125,9 +126,10 @@ int main(int argc, char** argv) {
     }
     intake.stop();  // after one last poll: the tail of the run (the plant has stopped before the
                     // bridge is told to)
-    (void)intake.drain(forward_message, overflowed);
+    (void)intake.drain(forward_message, overflowed, counted);
     store_counts();
     reporter.stop();
+    publish_event(aux, kBridge, "bridge", "cpu_in_run", intake.cpu_in_run().to_json_text());
     publish_event(aux, kBridge, "bridge", "stopped", counts.describe());
     return 0;
   });

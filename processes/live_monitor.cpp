@@ -145,6 +145,8 @@ int LiveMonitor::finish(const plant::PlantModel* plant_model) {
     intake_->stop();
     drain_intake();
     intake_json = transport::intake_report_json(*intake_);
+    // Before the summary's work: the launcher puts it in summary.json's cpu.monitor.
+    publish_event(bus_, kMonitor, "monitor", "cpu_in_run", intake_->cpu_in_run().to_json_text());
   }
   ingest_.close_log();  // the log is complete before the summary's work starts (launch waits, then
                         // kills)

@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <stdexcept>
 #include <vector>
 
 #include "common/rt_loop.hpp"
+#include "transport/message_arrays.hpp"
 
 namespace hddservo::transport {
 
@@ -25,6 +27,14 @@ HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_
     hot_.subscribe(
         static_cast<HotChannel>(i),
         [this, i](const uint8_t* data, int size) {
+          if (keep_ && !keep_(static_cast<HotChannel>(i), data, size)) {
+            if (ring_.try_push(kSeqOnlyTag + static_cast<uint32_t>(i), wire_seq(data, size),
+                               nullptr, 0))
+              records_.fetch_add(1, std::memory_order_relaxed);
+            else
+              ring_full_.fetch_add(1, std::memory_order_relaxed);
+            return;
+          }
           // The log's timestamp on LCM's clock (wall time [us], as lcm_recv_buf_t.recv_utime), so
           // that the shared-memory and LCM events of one run.lcmlog interleave in time for
           // lcm-logplayer.
@@ -48,6 +58,12 @@ HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_
 }
 
 HotChannelIntake::~HotChannelIntake() { stop(); }
+
+void HotChannelIntake::copy_only_if(std::function<bool(HotChannel, const uint8_t*, int)> keep) {
+  if (thread_.joinable())
+    throw std::logic_error("HotChannelIntake::copy_only_if: the intake has already started");
+  keep_ = std::move(keep);
+}
 
 void HotChannelIntake::start() {
   thread_ = std::thread([this] { run(); });
@@ -124,13 +140,22 @@ void HotChannelIntake::run() {
   }
   poll_once();
   if (schedstat_fd_ >= 0) ::close(schedstat_fd_);
+  timespec cpu{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu) == 0)
+    thread_cpu_ns_ = static_cast<int64_t>(cpu.tv_sec) * 1'000'000'000 + cpu.tv_nsec;
 }
 
 int HotChannelIntake::drain(
     const std::function<void(HotChannel, const uint8_t*, int, int64_t)>& on_message,
-    const std::function<void(HotChannel)>& on_overflow) {
+    const std::function<void(HotChannel)>& on_overflow,
+    const std::function<void(HotChannel, int64_t)>& on_seq_only) {
   int n = 0;
   while (ring_.try_pop([&](const SpscByteRing::Record& r) {
+    if (r.tag >= kSeqOnlyTag) {
+      if (on_seq_only) on_seq_only(static_cast<HotChannel>(r.tag - kSeqOnlyTag), r.stamp);
+      ++n;
+      return;
+    }
     if (r.tag >= kOverflowTag) {
       if (on_overflow) on_overflow(static_cast<HotChannel>(r.tag - kOverflowTag));
       return;
@@ -139,6 +164,7 @@ int HotChannelIntake::drain(
     ++n;
   })) {
   }
+  if (n > 0) cpu_in_run_.mark(process_cpu_ns(), monotonic_ns());
   return n;
 }
 

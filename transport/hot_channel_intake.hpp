@@ -22,13 +22,14 @@
 #include <span>
 #include <thread>
 
+#include "common/cpu_window.hpp"
 #include "common/spsc_byte_ring.hpp"
 #include "transport/loop_transport.hpp"
 
 namespace hddservo::transport {
 
 struct IntakeCounts {
-  int64_t records = 0;    // messages copied into the ring
+  int64_t records = 0;    // messages put in the ring (copied, or their seq only: copy_only_if)
   int64_t ring_full = 0;  // messages lost because the ring was full
   int64_t queue_overflows =
       0;  // polls that found a subscriber queue had overflowed (messages lost before)
@@ -59,14 +60,30 @@ class HotChannelIntake {
   HotChannelIntake(const HotChannelIntake&) = delete;
   HotChannelIntake& operator=(const HotChannelIntake&) = delete;
 
+  // Before start(): copy into the ring only the messages keep(channel, data, size) accepts (on the
+  // intake thread: it must be cheap and must not allocate); of each other message only its sample
+  // index (transport::wire_seq) goes in, a 16-byte record in place of the message's 16 + its bytes,
+  // and drain hands it to on_seq_only. The bridge's use: it forwards one sample in 53 to lcm-spy
+  // but counts every message, and the copies, the clock read and its own handling of the rest
+  // were most of its work. Without a filter every message is copied (the monitor's use).
+  void copy_only_if(std::function<bool(HotChannel, const uint8_t*, int)> keep);
   void start();
   // Stops the thread after one last poll (so nothing already queued is left behind).
   void stop();
   // Hands every message in the ring to on_message(channel, data, size, recv_utime [us, wall clock])
-  // on the calling thread, and each queue overflow, where it happened in the stream, to
-  // on_overflow(channel) if given; returns how many messages.
+  // on the calling thread, each queue overflow, where it happened in the stream, to
+  // on_overflow(channel) if given, and each message that copy_only_if left uncopied, in its place
+  // in the stream, to on_seq_only(channel, seq) if given; returns how many messages (of both
+  // kinds).
   int drain(const std::function<void(HotChannel, const uint8_t*, int, int64_t)>& on_message,
-            const std::function<void(HotChannel)>& on_overflow = nullptr);
+            const std::function<void(HotChannel)>& on_overflow = nullptr,
+            const std::function<void(HotChannel, int64_t)>& on_seq_only = nullptr);
+  // The process's CPU while messages came (common/cpu_window.hpp): marked by each drain that handed
+  // on at least one message, so from the first drain of the run to the last. Read on the draining
+  // thread.
+  const CpuWindow& cpu_in_run() const noexcept { return cpu_in_run_; }
+  // The intake thread's own CPU time over its life [s]. Read after stop().
+  double thread_cpu_s() const noexcept { return static_cast<double>(thread_cpu_ns_) * 1e-9; }
   // Safe to read at any time (the thread's own counters, published after each poll).
   IntakeCounts counts() const;
   bool realtime() const { return realtime_.load(); }
@@ -82,6 +99,9 @@ class HotChannelIntake {
   void poll_once() noexcept;
   static constexpr uint32_t kOverflowTag =
       1000;  // ring tag of an overflow marker: kOverflowTag + channel
+  // Ring tag of a message left uncopied: kSeqOnlyTag + channel, its seq in the record's stamp.
+  static constexpr uint32_t kSeqOnlyTag = 2000;
+  std::function<bool(HotChannel, const uint8_t*, int)> keep_;  // empty: copy everything
 
   LoopTransport& hot_;
   SpscByteRing ring_;
@@ -105,6 +125,8 @@ class HotChannelIntake {
   ThreadUsage last_{};
   std::array<IntakeStall, kMaxStalls> stalls_{};
   int stall_count_ = 0;
+  int64_t thread_cpu_ns_ = 0;
+  CpuWindow cpu_in_run_;  // the draining thread's
 };
 
 // summary.json's monitor_intake (README, summary.json keys): the counts, whether the thread was
