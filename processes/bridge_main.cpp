@@ -94,6 +94,9 @@ int main(int argc, char** argv) {
         counts.send_failed();
     };
     const auto overflowed = [&](transport::HotChannel ch) { counts.overflowed(ch); };
+    // Only what the view publishes is copied into the ring; of the rest the intake keeps the seq.
+    intake.copy_only_if(
+        [&view](auto ch, const uint8_t* d, int n) { return view.publishes(ch, d, n); });
     const auto counted = [&](transport::HotChannel ch, int64_t seq) { counts.taken(ch, seq); };
     const auto store_counts = [&] {
       const transport::BridgeCounts::Totals t = counts.totals();

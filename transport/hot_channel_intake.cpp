@@ -60,7 +60,7 @@ HotChannelIntake::HotChannelIntake(LoopTransport& hot, size_t ring_bytes, int64_
 HotChannelIntake::~HotChannelIntake() { stop(); }
 
 void HotChannelIntake::copy_only_if(std::function<bool(HotChannel, const uint8_t*, int)> keep) {
-  if (thread_.joinable())
+  if (thread_.joinable() || stop_.load())  // running, or stopped (stop() sets stop_)
     throw std::logic_error("HotChannelIntake::copy_only_if: the intake has already started");
   keep_ = std::move(keep);
 }

@@ -211,6 +211,25 @@ TEST(RunRecord, CpuSectionIsEachReapedProcessesTimeOverTheRunsWallTime) {
   EXPECT_EQ(summary.as_json(), expected) << summary.dump(2);
 }
 
+// The monitor's own measure of the loop's window ("cpu_in_run": 1.5 s of CPU over 9.8 s) goes
+// beside its whole-life share: in_run_share = 1.5 / 9.8 = 0.15306 cores. An event that is not JSON,
+// or from a process that was not reaped, adds nothing.
+TEST(RunRecord, CpuSectionHasAnObserversInRunShareFromItsCpuInRunEvent) {
+  RunFacts f = sample_facts();
+  f.events.push_back(event("monitor", "cpu_in_run", R"({"cpu_s": 1.5, "wall_s": 9.8})"));
+  f.events.push_back(event("refgen", "cpu_in_run", "not json"));
+  f.events.push_back(event("bridge", "cpu_in_run", R"({"cpu_s": 0.5, "wall_s": 9.8})"));
+  monitor::Summary summary;
+  add_cpu_section(summary, f);
+  const json cpu = summary.as_json()["cpu"];
+  EXPECT_NEAR(cpu["monitor"]["in_run_cpu_s"].get<double>(), 1.5, 1e-12);
+  EXPECT_NEAR(cpu["monitor"]["in_run_wall_s"].get<double>(), 9.8, 1e-12);
+  EXPECT_NEAR(cpu["monitor"]["in_run_share"].get<double>(), 1.5 / 9.8, 1e-12);
+  EXPECT_NEAR(cpu["monitor"]["share"].get<double>(), 0.2, 1e-12) << "the whole-life share stays";
+  EXPECT_FALSE(cpu["refgen"].contains("in_run_share"));
+  EXPECT_FALSE(cpu.contains("bridge")) << "no reaped bridge in these facts";
+}
+
 TEST(RunRecord, SplitSectionJudgesTheRelaysAllocationsAndListsThePlantEventsThatNeverCrossed) {
   RunFacts f;
   f.split = true;

@@ -96,24 +96,28 @@ class Generated(unittest.TestCase):
         p = self.page["bench_rt.md"]
         run = p.split("### 2026-12-22T10:00:00")[1].split("### 2026-12-21")[0]
         expected = "\n".join([
-            "| trio launch | plant | controller | refgen | monitor | bridge | relay | roudi | bridge + monitor (≤ 0.2) |",
-            "|---|---|---|---|---|---|---|---|---|",
-            # 0.05 + 0.04; over LCM there is no bridge: the monitor alone
-            "| 10 kHz, trio over shm | 0.500 | 0.100 | 0.010 | 0.050 | 0.040 | - | 0.010 | 0.090 (within) |",
-            "| 10 kHz, trio over LCM | 0.450 | 0.300 | 0.020 | 0.110 | - | - | - | 0.110 (within) |",
-            # 0.12 + 0.06 = 0.18; loaded 0.15 + 0.08 = 0.23 > 0.2
-            "| 26.4 kHz, trio over shm | 0.700 | 0.250 | 0.030 | 0.120 | 0.060 | - | 0.025 | 0.180 (within) |",
-            "| 26.4 kHz, trio over LCM | - | - | - | - | - | - | - | failed |",
-            "| 26.4 kHz, trio over shm under `stress-ng --cpu 2` | 0.700 | 0.260 | 0.040 | 0.150 | 0.080 | - | 0.030 | 0.230 (OVER) |",
-            "| 26.4 kHz, futex wake across CPUs (controller on CPU 0) | - | - | - | - | - | - | - | failed |",
+            "| trio launch | plant | controller | refgen | monitor | bridge | relay | roudi | bridge + monitor, whole life | "
+            "bridge + monitor in the run (≤ 0.2) |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+            # 0.05 + 0.04; over LCM there is no bridge: the monitor alone; no in-run figure: judged on the whole life
+            "| 10 kHz, trio over shm | 0.500 | 0.100 | 0.010 | 0.050 | 0.040 | - | 0.010 | 0.090 (within) | - |",
+            "| 10 kHz, trio over LCM | 0.450 | 0.300 | 0.020 | 0.110 | - | - | - | 0.110 (within) | - |",
+            # whole life 0.12 + 0.06 = 0.18, in the run 0.08 + 0.05 = 0.13 (the judged one);
+            # loaded 0.15 + 0.08 = 0.23 whole life, in the run 0.13 + 0.09 = 0.22 > 0.2
+            "| 26.4 kHz, trio over shm | 0.700 | 0.250 | 0.030 | 0.120 | 0.060 | - | 0.025 | 0.180 | 0.130 (within) |",
+            "| 26.4 kHz, trio over LCM | - | - | - | - | - | - | - | failed | - |",
+            "| 26.4 kHz, trio over shm under `stress-ng --cpu 2` | 0.700 | 0.260 | 0.040 | 0.150 | 0.080 | - | 0.030 | 0.230 | "
+            "0.220 (OVER) |",
+            "| 26.4 kHz, futex wake across CPUs (controller on CPU 0) | - | - | - | - | - | - | - | failed | - |",
             # 0.19 + 0.05 = 0.24; the relay is not an observer
             "| 26.4 kHz, one CPU, controller above the plant, plant wakes on time | 0.600 | 0.200 | - | 0.190 | 0.050 | 0.330 | - | "
-            "0.240 (OVER) |"])
-        self.assertIn("against 0.2 of a core:\n\n" + expected + "\n", run)
+            "0.240 (OVER) | - |"])
+        self.assertIn("by the whole-life sum):\n\n" + expected + "\n", run)
         # a record without a `cpu` section (written before the launcher recorded one) is not a zero
         partial = p.split("### 2026-12-21T10:00:00")[1].split("### 2026-12-20")[0]
-        self.assertIn("| trio launch | bridge + monitor (≤ 0.2) |\n|---|---|\n| 26.4 kHz, trio over shm | not recorded |\n"
-                      "| 26.4 kHz, trio over LCM | failed |\n| 26.4 kHz, trio over shm under `stress-ng --cpu 2` | failed |\n",
+        self.assertIn("| trio launch | bridge + monitor, whole life | bridge + monitor in the run (≤ 0.2) |\n|---|---|---|\n"
+                      "| 26.4 kHz, trio over shm | not recorded | - |\n"
+                      "| 26.4 kHz, trio over LCM | failed | - |\n| 26.4 kHz, trio over shm under `stress-ng --cpu 2` | failed | - |\n",
                       partial)
 
     def test_demo_page(self):

@@ -28,8 +28,11 @@
 #include <thread>
 #include <vector>
 
+#include "common/cpu_window.hpp"
 #include "common/rt_loop.hpp"
 #include "transport/hot_channel_intake.hpp"
+#include "transport/message_arrays.hpp"
+#include "transport/observation_bridge.hpp"
 #include "transport/roudi_launch.hpp"
 #include "transport/shm_transport.hpp"
 #include "transport/translators.hpp"
@@ -388,6 +391,62 @@ TEST(HotChannelIntake, AQueueOverflowIsHandedOnWhereItHappenedInTheStream) {
   EXPECT_EQ(seen, (std::vector<std::string>{"0", "1", "overflow HDD_POSITION", "5", "6"}));
   EXPECT_EQ(intake.counts().queue_overflows, 1);
   EXPECT_EQ(intake.counts().records, 4);
+}
+
+// The bridge's intake copies only what the live view publishes: with a filter keeping the even
+// seqs, the scripted stream 0, 1, overflow, 5, 6 reaches drain as 0 (copied), 1 (seq only), the
+// overflow, 5 (seq only), 6 (copied), in that order, and BridgeCounts fed from it counts all four
+// taken and the 3 positions lost across the overflow (5 - 1 - 1), as from the full copies.
+TEST(HotChannelIntake, AFilteredIntakeCopiesWhatItKeepsAndHandsOnTheSeqOfTheRestInStreamOrder) {
+  ScriptedTransport hot;
+  HotChannelIntake intake(hot, size_t{1} << 16);
+  intake.copy_only_if([](HotChannel, const uint8_t* d, int n) { return wire_seq(d, n) % 2 == 0; });
+  intake.start();
+  while (hot.polls_.load() < 4) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  intake.stop();
+  std::vector<std::string> seen;
+  BridgeCounts counts;
+  const int messages = intake.drain(
+      [&](HotChannel ch, const uint8_t* d, int n, int64_t) {
+        hddservo::position_t m{};
+        ASSERT_TRUE(decode_checked(m, d, n));
+        seen.push_back("copied " + std::to_string(m.seq));
+        counts.taken(ch, m.seq);
+      },
+      [&](HotChannel ch) {
+        seen.push_back("overflow");
+        counts.overflowed(ch);
+      },
+      [&](HotChannel ch, int64_t seq) {
+        seen.push_back("seq " + std::to_string(seq));
+        counts.taken(ch, seq);
+      });
+  EXPECT_EQ(messages, 4);
+  EXPECT_EQ(seen, (std::vector<std::string>{"copied 0", "seq 1", "overflow", "seq 5", "copied 6"}));
+  EXPECT_EQ(counts.channel(HotChannel::position).taken, 4);
+  EXPECT_EQ(counts.channel(HotChannel::position).lost, 3);
+  EXPECT_EQ(counts.channel(HotChannel::position).last_seq, 6);
+  EXPECT_EQ(intake.counts().records, 4);
+  EXPECT_THROW(intake.copy_only_if(nullptr), std::logic_error) << "only before start()";
+}
+
+// CpuWindow: the CPU and wall time between the first and the last mark, hand-worked: marks at
+// (cpu 1.0 s, wall 5.0 s), (1.2, 5.5), (1.5, 7.0) give 0.5 s of CPU over 2.0 s, a quarter of a
+// core.
+TEST(CpuWindow, MeasuresFromTheFirstMarkToTheLast) {
+  CpuWindow w;
+  EXPECT_FALSE(w.seen());
+  EXPECT_EQ(w.share(), 0.0);
+  w.mark(1'000'000'000, 5'000'000'000);
+  EXPECT_EQ(w.share(), 0.0) << "one mark is a window of no length";
+  w.mark(1'200'000'000, 5'500'000'000);
+  w.mark(1'500'000'000, 7'000'000'000);
+  EXPECT_NEAR(w.cpu_s(), 0.5, 1e-12);
+  EXPECT_NEAR(w.wall_s(), 2.0, 1e-12);
+  EXPECT_NEAR(w.share(), 0.25, 1e-12);
+  const nlohmann::json j = nlohmann::json::parse(w.to_json_text());
+  EXPECT_NEAR(j["cpu_s"].get<double>(), 0.5, 1e-6);
+  EXPECT_NEAR(j["wall_s"].get<double>(), 2.0, 1e-6);
 }
 
 }  // namespace
