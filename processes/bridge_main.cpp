@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
         o.live_view_every(spec), [&](const char* ch, const uint8_t* data, int size) {
           return lcm_publish(out.raw(), ch, data, static_cast<unsigned>(size));
         });
+    // Only what the view publishes is copied into the ring; of the rest the intake keeps the seq.
+    forwarder.copy_only_published(intake);
     intake.start();
     publish_event(aux, kBridge, "bridge", "ready", forwarder.ready_text());
     reporter.start(aux);
@@ -80,6 +82,7 @@ int main(int argc, char** argv) {
     (void)forwarder.drain(intake);
     count.store(forwarder.loop_counts(intake.counts().ring_full));
     reporter.stop();
+    publish_event(aux, kBridge, "bridge", "cpu_in_run", intake.cpu_in_run().to_json_text());
     publish_event(aux, kBridge, "bridge", "stopped", forwarder.counts().describe());
     return 0;
   });

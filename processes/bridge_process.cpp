@@ -33,10 +33,17 @@ void BridgeForwarder::forward(transport::HotChannel channel, const uint8_t* data
   if (send_(transport::lcm_channel_name(channel), data, size) != 0) counts_.send_failed();
 }
 
+void BridgeForwarder::copy_only_published(transport::HotChannelIntake& intake) const {
+  intake.copy_only_if([view = view_](transport::HotChannel ch, const uint8_t* data, int size) {
+    return view.publishes(ch, data, size);
+  });
+}
+
 int BridgeForwarder::drain(transport::HotChannelIntake& intake) {
   return intake.drain([this](transport::HotChannel ch, const uint8_t* data, int size,
                              int64_t) { forward(ch, data, size); },
-                      [this](transport::HotChannel ch) { overflowed(ch); });
+                      [this](transport::HotChannel ch) { overflowed(ch); },
+                      [this](transport::HotChannel ch, int64_t seq) { counts_.taken(ch, seq); });
 }
 
 LoopCounters::Snapshot BridgeForwarder::loop_counts(int64_t ring_full) const noexcept {

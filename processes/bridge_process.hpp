@@ -47,8 +47,11 @@ class BridgeForwarder {
   void forward(transport::HotChannel channel, const uint8_t* data, int size);
   // The channel's queue overflowed before the next message (drain's on_overflow).
   void overflowed(transport::HotChannel channel) noexcept { counts_.overflowed(channel); }
-  // Forwards every message in the intake's ring, and counts its overflows where they happened in
-  // the stream; returns how many messages.
+  // Makes `intake` copy into its ring only the messages the live view publishes (of the rest it
+  // keeps the seq, which drain counts as taken). Before intake.start().
+  void copy_only_published(transport::HotChannelIntake& intake) const;
+  // Forwards every message in the intake's ring, counts the ones kept by seq only, and counts its
+  // overflows where they happened in the stream; returns how many messages.
   int drain(transport::HotChannelIntake& intake);
 
   // The bridge's loop counters (loop_timing_t, process "bridge"): cycles = messages taken from
