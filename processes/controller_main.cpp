@@ -80,7 +80,6 @@ int main(int argc, char** argv) {
     }
     alloc_counter::disarm_this_thread();
     reporter.stop();
-    misses.write(spec);
     // The loop's count fails the run (summary.json); this names the plugin that made the
     // allocations.
     if (const std::string why = controller::plugin_allocation_failure(*law); !why.empty())
@@ -88,6 +87,7 @@ int main(int argc, char** argv) {
     publish_events(
         aux, kController, "controller",
         controller_end_events(node, count.wrong_type.load(), bus.fault_counts_json(), corrupt));
+    misses.write(spec);
     return 0;
   });
 }

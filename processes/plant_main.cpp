@@ -87,9 +87,9 @@ int main(int argc, char** argv) {
     alloc_counter::disarm_this_thread();
     side.stop();
     reporter.stop();
-    misses.write(spec, node);
     publish_end_of_run(aux, node, *emulator, clock, loop_wall_ns, count, bus.fault_stage(),
                        sensor_config, sensor);
+    misses.write(spec, node);
     if (lockstep_timeout)
       spdlog::error("lockstep: no control answering sample {} within 5 s; stopping",
                     node.last_published());
