@@ -86,11 +86,17 @@ TEST(EmulatorStall, APlantStoppedFor50msIsOneStallOfThatLengthAndTheRunStillEqua
   ASSERT_GE(plant["emulator_stall_longest"].size(), 1u);
   const json& longest = plant["emulator_stall_longest"][0];
   // The world waited as long as the plant was stopped, within the launcher's and the VM's
-  // scheduling (10 ms), at the sample of the stop (0.8 s = sample 4,000, within the launcher's 50
-  // ms poll: 10 samples here).
+  // scheduling (10 ms), at the sample of the stop: 0.8 s of the launcher's clock = sample 4,000,
+  // within the launcher's 50 ms poll (10 samples here) and 60 samples in all, less one sample per
+  // T' = 1 ms of wall time the world waited in the VM's own stalls before it (each dilated time, so
+  // the wall clock ran ahead of the sample index by their length). The stalls after the stop are in
+  // that sum too, so it bounds the shift from above.
   EXPECT_NEAR(longest["wall_s"].get<double>(), stopped_s, 0.01) << plant.dump();
   const int64_t at = longest["seq"].get<int64_t>();
-  EXPECT_NEAR(static_cast<double>(at), 4000.0, 60.0) << plant.dump();
+  const double other_stalls_s =
+      plant["emulator_stall_wall_s"].get<double>() - longest["wall_s"].get<double>();
+  EXPECT_LE(static_cast<double>(at), 4000.0 + 60.0) << plant.dump();
+  EXPECT_GE(static_cast<double>(at), 4000.0 - 1000.0 * other_stalls_s - 60.0) << plant.dump();
   EXPECT_DOUBLE_EQ(plant["emulator_stall_max_s"].get<double>(), longest["wall_s"].get<double>());
   if (plant["emulator_stall_longest"].size() > 1) {
     EXPECT_LT(plant["emulator_stall_longest"][1]["wall_s"].get<double>(), 0.5 * stopped_s)
