@@ -5,14 +5,13 @@
 # law's last plan open loop. The head then coasts
 # on whatever velocity it had, and at 1e-4 A^2 the loop's noise-driven velocity is 177 track/s (1-sigma, true
 # head, `servo sim` of demo_seek_ieej while following): 8 samples of it are 0.054 track, and the tail leaves
-# the 0.1-track settle band. At 1e-5 A^2 it is 100 track/s. Measured offline on the demo's own recorded gap
-# patterns (data/live_skips/: six live runs, 1 to 3 with the 1e-4 law, 4 to 6 with this one) and 180
-# shuffles of them (`servo gaps config/scenarios/demo_seek_ieej.yaml --controller
-# config/controllers/two_dof_ieej.yaml --patterns 30`): the recordings pass 6 of 6 at 1e-5
+# the 0.1-track settle band. At 1e-5 A^2 it is 100 track/s. Measured offline (2026-12-16) on the demo's own
+# recorded gap patterns (six live runs, 1 to 3 with the 1e-4 law, 4 to 6 with this one) and 180 seeded
+# shuffles of them: the recordings pass 6 of 6 at 1e-5
 # and 3 of 6 at 1e-4 (runs 1 and 3 fail as they did live, seek settling 12.6 and 10.5 ms against 7; run 4
 # fails too), the shuffles 140 of 180 against 101. Of the failures, 27 of 40 at 1e-5 (44 of 82 at 1e-4) have
-# a gap longer than the law's 8-sample plan inside the failing seek, where the plant's model pauses and no
-# law rides it out (docs/demo.md, "The seek law and the plant's gaps").
+# a gap longer than the law's 8-sample plan inside the failing seek, which no law rides out (docs/demo.md,
+# "The seek law and gaps in the loop").
 # Without gaps the price is small but real (`servo sim`): demo_seek_ieej's PES 3-sigma 0.0541 against 0.0545
 # track, every seek settling as fast or faster but the first 1-track one (0.38 against 0.27 ms); on
 # shim_seek_ieej the 1-track seek overshoots by 0.105 track, past the 0.1 band that two_dof_ieej.yaml was

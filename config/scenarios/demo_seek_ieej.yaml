@@ -29,9 +29,9 @@ seeks:                                   # 1, 10, 100, 1,000 and 10,000 tracks o
   - { at_s: 1.75, target: 1001.0 }
   - { at_s: 1.85, target: 1000.0 }
 settle_band: 0.1
-# skipped_samples_fraction_max: at 26.4 kHz this 2-core VM's plant skips 15-22 % of the samples
-# (data/live_skips/: 18.7 and 21.2 % in runs 1 and 2); the seeks are judged through those gaps, so the bound
-# is raised here, stated, from the default 5 %.
+# skipped_samples_fraction_max: the live plant skips no sample (an emulator stall dilates time, and a
+# controller's miss runs every tick), so a run that skips any is an anomaly the summary names; the bound is
+# left at 0.3, above the default 5 %, so that such a run is still judged on its seeks.
 criteria: { settle_time_max_s: 0.007, pes_3sigma_max: 0.5, skipped_samples_fraction_max: 0.3 }
 realtime:
   # The IEEJ benchmark's placement and wake-up at 26.4 kHz (the file says why); a key written here overrides it.
