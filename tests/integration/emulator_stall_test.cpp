@@ -58,10 +58,14 @@ int misses_in(const std::vector<int>& missed, int64_t from, int64_t to) {
   return n;
 }
 
-json sim_demo(const std::string& name) {
+// `servo sim` of the demo scenario's 1.5 s; with `misses_from` (a launch's summary.json), with that
+// launch's record of controller misses replayed (`--controller-misses-from`).
+json sim_demo(const std::string& name, const std::string& misses_from = "") {
   const std::string dir = out_dir(name);
+  const std::string replay = misses_from.empty() ? "" : " --controller-misses-from " + misses_from;
   EXPECT_EQ(run(kBin + "/hddservo_sim " + kSrc +
-                    "/config/scenarios/demo.yaml --duration 1.5 --no-report --no-csv --out " + dir,
+                    "/config/scenarios/demo.yaml --duration 1.5 --no-report --no-csv --out " + dir +
+                    replay,
                 dir + "/sim.txt"),
             0)
       << slurp(dir + "/sim.txt");
@@ -126,14 +130,14 @@ TEST(EmulatorStall, APlantStoppedFor50msIsOneStallOfThatLengthAndTheRunStillEqua
   EXPECT_EQ(rate["emulator_stalls"], plant["emulator_stalls"]);
   EXPECT_EQ(rate["control_misses"], s["control_misses"]);
   // Where the controller met every deadline the live run is `servo sim` bit for bit, the stall
-  // included. A run in which the VM made the controller late elsewhere cannot show that: reported
-  // and skipped, as in plant_skips_replay_test.cpp (that is the VM, not the claim).
-  if (s["control_misses"] != 0)
-    GTEST_SKIP() << "the controller missed " << s["control_misses"]
-                 << " deadlines away from the stop (the VM): no digest claim";
-  const json sim = sim_demo("stall_stop_plant_sim");
+  // included. Where the VM made the controller late elsewhere, it is `servo sim` with the run's
+  // record of those misses replayed: the stall still changes no sample.
+  const bool missed = s["control_misses"] != 0;
+  const json sim = sim_demo("stall_stop_plant_sim", missed ? dir + "/summary.json" : std::string());
   ASSERT_TRUE(sim.is_object());
-  EXPECT_EQ(s["digest"], sim["digest"]) << "measured positions and controls differ from sim";
+  EXPECT_EQ(s["digest"], sim["digest"])
+      << "measured positions and controls differ from sim"
+      << (missed ? " with the run's controller misses replayed" : "");
   EXPECT_EQ(s["pes"], sim["pes"]);
 }
 
