@@ -17,21 +17,6 @@ constexpr double kLeft = 80.0, kTop = 30.0, kBottom = 45.0;
 const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
                                 "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
-std::string escape(const std::string& s) {
-  std::string r;
-  for (char c : s) {
-    if (c == '<')
-      r += "&lt;";
-    else if (c == '>')
-      r += "&gt;";
-    else if (c == '&')
-      r += "&amp;";
-    else
-      r += c;
-  }
-  return r;
-}
-
 std::string num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
@@ -113,7 +98,7 @@ void panel(std::ostream& os, const PlotSpec& spec, double y0, const PlotSize& si
   const double px0 = kLeft, px1 = size.width - size.legend_width,
                py0 = y0 + size.panel_height - kBottom, py1 = y0 + kTop;
   os << "<text x='" << (px0 + px1) / 2 << "' y='" << y0 + 18
-     << "' text-anchor='middle' font-weight='bold'>" << escape(spec.title) << "</text>\n";
+     << "' text-anchor='middle' font-weight='bold'>" << xml_escape(spec.title) << "</text>\n";
   os << "<rect x='" << px0 << "' y='" << py1 << "' width='" << px1 - px0 << "' height='"
      << py0 - py1 << "' fill='none' stroke='#000'/>\n";
   for (double t : ax.ticks()) {
@@ -131,9 +116,10 @@ void panel(std::ostream& os, const PlotSpec& spec, double y0, const PlotSize& si
        << num(t) << "</text>\n";
   }
   os << "<text x='" << (px0 + px1) / 2 << "' y='" << py0 + 35
-     << "' text-anchor='middle' font-size='12'>" << escape(spec.xlabel) << "</text>\n";
+     << "' text-anchor='middle' font-size='12'>" << xml_escape(spec.xlabel) << "</text>\n";
   os << "<text transform='translate(" << 18 << "," << (py0 + py1) / 2
-     << ") rotate(-90)' text-anchor='middle' font-size='12'>" << escape(spec.ylabel) << "</text>\n";
+     << ") rotate(-90)' text-anchor='middle' font-size='12'>" << xml_escape(spec.ylabel)
+     << "</text>\n";
   for (size_t i = 0; i < spec.series.size(); ++i) {
     const Series& s = spec.series[i];
     const char* colour = kColours[i % (sizeof kColours / sizeof kColours[0])];
@@ -200,7 +186,7 @@ void panel(std::ostream& os, const PlotSpec& spec, double y0, const PlotSize& si
     const double ly = py1 + 15 + 16 * static_cast<double>(i);
     os << "<line x1='" << px1 + 10 << "' y1='" << ly << "' x2='" << px1 + 30 << "' y2='" << ly
        << "' stroke='" << colour << "' stroke-width='2'/><text x='" << px1 + 35 << "' y='" << ly + 4
-       << "' font-size='11'>" << escape(s.label) << "</text>\n";
+       << "' font-size='11'>" << xml_escape(s.label) << "</text>\n";
   }
 }
 
@@ -214,6 +200,24 @@ void write_file(const std::string& path, const std::string& text) {
 
 }  // namespace
 
+std::string xml_escape(const std::string& s) {
+  std::string r;
+  r.reserve(s.size());
+  for (char c : s) {
+    if (c == '<')
+      r += "&lt;";
+    else if (c == '>')
+      r += "&gt;";
+    else if (c == '&')
+      r += "&amp;";
+    else if (c == '"')
+      r += "&quot;";
+    else
+      r += c;
+  }
+  return r;
+}
+
 std::string svg_panels(const std::string& title, const std::vector<PlotSpec>& panels,
                        const PlotSize& size) {
   std::ostringstream os;
@@ -224,7 +228,7 @@ std::string svg_panels(const std::string& title, const std::vector<PlotSpec>& pa
      << "' font-family='sans-serif'>\n<rect width='100%' height='100%' fill='white'/>\n";
   if (!title.empty())
     os << "<text x='" << size.width / 2
-       << "' y='20' text-anchor='middle' font-size='15' font-weight='bold'>" << escape(title)
+       << "' y='20' text-anchor='middle' font-size='15' font-weight='bold'>" << xml_escape(title)
        << "</text>\n";
   for (size_t i = 0; i < panels.size(); ++i)
     panel(os, panels[i], top + size.panel_height * static_cast<double>(i), size);

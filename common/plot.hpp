@@ -36,6 +36,9 @@ struct PlotSize {
   double width = 900.0, panel_height = 300.0, legend_width = 170.0;
 };
 
+// `s` as XML/HTML character data or a quoted attribute value: < > & and " as entities.
+std::string xml_escape(const std::string& s);
+
 // The SVG text of several panels stacked vertically, for embedding in an HTML page (no XML prolog;
 // the root element carries a viewBox so CSS can scale it). Deterministic: same data, same bytes.
 std::string svg_panels(const std::string& title, const std::vector<PlotSpec>& panels,

@@ -30,24 +30,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string escape(const std::string& s) {
-  std::string r;
-  r.reserve(s.size());
-  for (char c : s) {
-    if (c == '<')
-      r += "&lt;";
-    else if (c == '>')
-      r += "&gt;";
-    else if (c == '&')
-      r += "&amp;";
-    else if (c == '"')
-      r += "&quot;";
-    else
-      r += c;
-  }
-  return r;
-}
-
 std::string fmt(double v, int digits = 6) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.*g", digits, v);
@@ -72,7 +54,7 @@ std::string num(const json& summary, const std::string& key, double scale = 1.0)
     return "<span " + attrs + " data-null='1'>&mdash;</span>";
   const json& v = summary.at(ptr);
   if (v.is_boolean()) return "<span " + attrs + ">" + (v.get<bool>() ? "yes" : "no") + "</span>";
-  if (!v.is_number()) return "<span " + attrs + ">" + escape(v.dump()) + "</span>";
+  if (!v.is_number()) return "<span " + attrs + ">" + xml_escape(v.dump()) + "</span>";
   if (v.is_number_integer() && scale == 1.0)
     return "<span " + attrs + ">" + std::to_string(v.get<int64_t>()) + "</span>";
   return "<span " + attrs + ">" + fmt(v.get<double>() * scale) + "</span>";
@@ -158,7 +140,7 @@ void verdict_section(std::ostream& os, const json& s) {
   for (size_t i = 0; i < crit.size(); ++i) {
     const std::string name = crit[i].value("name", "");
     const auto it = shown.find(name);
-    const std::string label = it != shown.end() ? it->second.first : escape(name);
+    const std::string label = it != shown.end() ? it->second.first : xml_escape(name);
     const double scale = it != shown.end() ? it->second.second : 1.0;
     const std::string base = "/criteria/" + std::to_string(i);
     const bool ok = crit[i].value("passed", false);
@@ -173,7 +155,7 @@ void verdict_section(std::ostream& os, const json& s) {
   if (!failures.empty()) {
     os << "<h3>Failures</h3><ul>\n";
     for (const auto& f : failures)
-      os << "<li>" << escape(f.is_string() ? f.get<std::string>() : f.dump()) << "</li>\n";
+      os << "<li>" << xml_escape(f.is_string() ? f.get<std::string>() : f.dump()) << "</li>\n";
     os << "</ul>\n";
   }
   os << "</section>\n";
@@ -231,7 +213,7 @@ void timing_section(std::ostream& os, const json& s) {
   os << "<section id='timing'><h2>Real-time loops</h2>\n";
   const json timing = s.value("timing", json::object());
   if (timing.empty()) {
-    os << "<p class='note'>No loop timing in this run (mode " << escape(str(s, "mode"))
+    os << "<p class='note'>No loop timing in this run (mode " << xml_escape(str(s, "mode"))
        << "): a <code>servo sim</code> runs every part in one process, in lockstep, with no clock. "
           "Launch and replay "
           "runs show each process's cycles, misses and latency histograms here.</p></section>\n";
@@ -251,7 +233,7 @@ void timing_section(std::ostream& os, const json& s) {
         "p50</th><th>p99</th><th>p99.9</th><th>max</th></tr>\n";
   for (const auto& [name, t] : timing.items()) {
     const std::string b = "/timing/" + name;
-    os << "<tr><td class='l'>" << escape(name) << "</td><td>" << num(s, b + "/realtime")
+    os << "<tr><td class='l'>" << xml_escape(name) << "</td><td>" << num(s, b + "/realtime")
        << "</td><td>" << num(s, b + "/period_ns", 1e-3) << "</td>";
     for (const char* k : {"cycles", "deadline_misses", "overruns", "missing_inputs", "allocations"})
       os << "<td>" << num(s, b + "/" + k) << "</td>";
@@ -263,7 +245,7 @@ void timing_section(std::ostream& os, const json& s) {
   os << "</table>\n";
   for (const auto& [name, t] : timing.items()) {
     const double period_us = t.value("period_ns", int64_t{0}) / 1e3;
-    os << "<h3>" << escape(name) << "</h3><div class='row'>\n"
+    os << "<h3>" << xml_escape(name) << "</h3><div class='row'>\n"
        << histogram_svg(t.value("wake_latency_ns", json::object()), name + " wake latency",
                         period_us)
        << histogram_svg(t.value("exec_time_ns", json::object()), name + " exec time", period_us)
@@ -271,7 +253,7 @@ void timing_section(std::ostream& os, const json& s) {
   }
   if (s.contains("messages")) {
     os << "<h3>Messages received by the monitor</h3><table><tr>";
-    for (const auto& [k, v] : s["messages"].items()) os << "<th>" << escape(k) << "</th>";
+    for (const auto& [k, v] : s["messages"].items()) os << "<th>" << xml_escape(k) << "</th>";
     os << "</tr><tr>";
     for (const auto& [k, v] : s["messages"].items())
       os << "<td>" << num(s, "/messages/" + k) << "</td>";
@@ -351,8 +333,8 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
   const RunInfo info = info_from_summary(s);
   os << "<p class='note'>Settling: from the seek command until |true position - target| stays "
         "within the band "
-     << num(s, "/settle_band") << " " << escape(info.output_unit) << " to the end of the window "
-     << num(s, "/settle_window_s", 1e3)
+     << num(s, "/settle_band") << " " << xml_escape(info.output_unit)
+     << " to the end of the window " << num(s, "/settle_window_s", 1e3)
      << " ms (or the next seek). Overshoot: past the target in the direction of motion.</p>\n";
   if (rows.empty()) {
     os << "<p class='note'>No seeks in this run.</p></section>\n";
@@ -361,7 +343,7 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
   os << "<table><tr><th>id</th><th>start "
         "sample</th><th>from</th><th>target</th><th>length</th><th>settled</th>"
         "<th>settling time [ms]</th><th>overshoot</th><th>peak |u| ["
-     << escape(info.input_unit) << "]</th></tr>\n";
+     << xml_escape(info.input_unit) << "]</th></tr>\n";
   for (size_t i = 0; i < rows.size(); ++i) {
     const std::string b = "/seeks/" + std::to_string(i);
     os << "<tr><td>" << num(s, b + "/id") << "</td><td>" << num(s, b + "/start_seq") << "</td><td>"
@@ -430,7 +412,7 @@ void seeks_section(std::ostream& os, const json& s, const std::optional<Trace>& 
 
 void pes_section(std::ostream& os, const json& s, const std::optional<Trace>& trace) {
   const RunInfo info = info_from_summary(s);
-  const std::string unit = escape(info.output_unit);
+  const std::string unit = xml_escape(info.output_unit);
   os << "<section id='pes'><h2>Position error (track following)</h2>\n";
   os << "<table><tr><th>samples</th><th>mean [" << unit << "]</th><th>rms [" << unit
      << "]</th><th>total 3&sigma; [" << unit << "]</th>";
@@ -498,11 +480,11 @@ void events_section(std::ostream& os, const json& s, double T) {
         "<th class='l'>kind</th><th>sample</th><th>t [s]</th><th class='l'>text</th></tr>\n";
   for (size_t i = 0; i < ev.size(); ++i) {
     const int64_t seq = ev[i].value("seq", int64_t{-1});
-    os << "<tr><td>" << i + 1 << "</td><td class='l'>" << escape(str(ev[i], "process"))
-       << "</td><td class='l'>" << escape(str(ev[i], "kind")) << "</td><td>"
+    os << "<tr><td>" << i + 1 << "</td><td class='l'>" << xml_escape(str(ev[i], "process"))
+       << "</td><td class='l'>" << xml_escape(str(ev[i], "kind")) << "</td><td>"
        << num(s, "/events/" + std::to_string(i) + "/seq") << "</td><td>"
        << (seq >= 0 ? fmt(static_cast<double>(seq) * T) : "") << "</td><td class='l'>"
-       << escape(str(ev[i], "text")) << "</td></tr>\n";
+       << xml_escape(str(ev[i], "text")) << "</td></tr>\n";
   }
   os << "</table></section>\n";
 }
@@ -525,7 +507,7 @@ void cases_section(std::ostream& os, const json& s) {
   for (size_t i = 0; i < s["cases"].size(); ++i) {
     const std::string b = "/cases/" + std::to_string(i);
     os << "<tr><td>" << num(s, b + "/case") << "</td><td class='l'>"
-       << escape(str(s["cases"][i], "label")) << "</td>";
+       << xml_escape(str(s["cases"][i], "label")) << "</td>";
     for (const auto& c : cols) os << "<td>" << num(s, b + "/" + c.first) << "</td>";
     os << "<td>" << num(s, b + "/passed") << "</td></tr>\n";
   }
@@ -544,8 +526,8 @@ void scenario_section(std::ostream& os, const RunDirectory& run) {
   if (run.scenario_yaml)
     os << "<p class='note'>scenario.yaml: every file it named inlined, the overrides applied. "
           "<code>servo sim "
-       << escape(run.dir) << "/scenario.yaml</code> runs it again.</p><pre>"
-       << escape(*run.scenario_yaml) << "</pre>\n";
+       << xml_escape(run.dir) << "/scenario.yaml</code> runs it again.</p><pre>"
+       << xml_escape(*run.scenario_yaml) << "</pre>\n";
   else
     os << "<p class='note'>scenario.yaml not found in the run directory (written by launch and sim "
           "since the report "
@@ -559,15 +541,15 @@ void machine_section(std::ostream& os, const RunDirectory& run) {
   if (s.value("timing", json::object()).empty())
     os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td class='l'>no real-time "
           "loops ("
-       << escape(str(s, "mode")) << ")</td></tr>\n";
+       << xml_escape(str(s, "mode")) << ")</td></tr>\n";
   else
     os << "<tr><th class='l'>every loop SCHED_FIFO and mlockall</th><td>" << num(s, "/rt")
        << "</td></tr>\n";
   if (run.machine) {
     const json& m = *run.machine;
     for (const auto& [k, v] : m.items())
-      os << "<tr><th class='l'>" << escape(k) << "</th><td class='l'>"
-         << escape(v.is_string() ? v.get<std::string>() : v.dump()) << "</td></tr>\n";
+      os << "<tr><th class='l'>" << xml_escape(k) << "</th><td class='l'>"
+         << xml_escape(v.is_string() ? v.get<std::string>() : v.dump()) << "</td></tr>\n";
   } else {
     os << "<tr><td colspan='2' class='note'>machine.json not found in the run "
           "directory.</td></tr>\n";
@@ -599,15 +581,15 @@ void loop_section(std::ostream& os, const std::optional<json>& loop) {
   }
   const json& j = *loop;
   if (!j.value("linear", false)) {
-    os << "<p class='note'>No loop analysis: " << escape(j.value("why_not", std::string()))
+    os << "<p class='note'>No loop analysis: " << xml_escape(j.value("why_not", std::string()))
        << ".</p></section>\n";
     return;
   }
-  os << "<p>Law <b>" << escape(j.value("law", std::string())) << "</b> on plant <b>"
-     << escape(j.value("plant", std::string()))
+  os << "<p>Law <b>" << xml_escape(j.value("law", std::string())) << "</b> on plant <b>"
+     << xml_escape(j.value("plant", std::string()))
      << "</b>, loop broken at the measurement, at the sample rate (" << loop_num(j, "/substeps")
      << " plant input update(s) per sample, the input delay included). Linear model "
-     << escape(j.value("validity", std::string()))
+     << xml_escape(j.value("validity", std::string()))
      << ". L is the open loop, S = 1/(1+L) the sensitivity "
      << "(output disturbance to PES), T = L/(1+L) the complementary sensitivity (sensor noise to "
         "position).</p>\n";
@@ -790,15 +772,15 @@ std::string render_report(const RunDirectory& run) {
         "<meta http-equiv='Content-Security-Policy' content=\"default-src 'none'; style-src "
         "'unsafe-inline'\">\n"
         "<title>"
-     << escape(title) << "</title>\n<style>" << kCss << "</style></head><body>\n";
+     << xml_escape(title) << "</title>\n<style>" << kCss << "</style></head><body>\n";
   const json plant = s.value("plant", json::object());
-  os << "<header><h1>" << escape(title) << "</h1><p>plant <b>" << escape(str(plant, "name"))
-     << "</b>, law <b>" << escape(str(s, "law")) << "</b>, " << num(s, "/samples") << " samples of "
-     << num(s, "/sample_time_s", 1e6) << " &micro;s (" << num(s, "/duration_s")
+  os << "<header><h1>" << xml_escape(title) << "</h1><p>plant <b>" << xml_escape(str(plant, "name"))
+     << "</b>, law <b>" << xml_escape(str(s, "law")) << "</b>, " << num(s, "/samples")
+     << " samples of " << num(s, "/sample_time_s", 1e6) << " &micro;s (" << num(s, "/duration_s")
      << " s model time, time scale " << num(s, "/time_scale") << "), digest <code>"
-     << escape(str(s, "digest")) << "</code>";
+     << xml_escape(str(s, "digest")) << "</code>";
   if (run.machine && run.machine->contains("written_utc"))
-    os << ", run at " << escape(str(*run.machine, "written_utc"));
+    os << ", run at " << xml_escape(str(*run.machine, "written_utc"));
   os << "</p>\n<nav>";
   for (const char* id : kReportSections) os << "<a href='#" << id << "'>" << id << "</a>";
   os << "</nav></header>\n";
@@ -812,7 +794,7 @@ std::string render_report(const RunDirectory& run) {
   scenario_section(os, run);
   loop_section(os, run.loop);
   machine_section(os, run);
-  os << "<footer class='note'><p>Written by <code>servo report</code> from " << escape(run.dir)
+  os << "<footer class='note'><p>Written by <code>servo report</code> from " << xml_escape(run.dir)
      << " (summary.json" << (run.trace ? ", trace.csv" : "")
      << (run.scenario_yaml ? ", scenario.yaml" : "") << (run.machine ? ", machine.json" : "")
      << (run.loop ? ", loop.json" : "") << ").</p></footer>\n</body></html>\n";
